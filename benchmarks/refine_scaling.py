@@ -46,7 +46,8 @@ def one_size(n_vertices: int, solver: str) -> dict:
     """Measure one size in this process (called in a subprocess)."""
     from numeric.energies import Weights
     from numeric.flexion import _build
-    from numeric.linsolve import make_spd_solver
+    from numeric.linsolve import dense_rows, make_spd_solver
+    from numeric.lm import normal_equations
     from numeric.memory import available_memory_bytes, estimate_refine_memory
     from numeric.mesh import MeshSequence
     from numeric.scenarios import initial_derivatives, mesh_scale
@@ -80,19 +81,20 @@ def one_size(n_vertices: int, solver: str) -> dict:
     sol = make_spd_solver(solver, structure=prob.block_structure)
     out["solver"] = sol.name
     times = {"assemble": [], "normal": [], "solve": [], "trial": []}
+    dense = None
     for it in range(2):                                # first call includes the symbolic analysis
         t = time.perf_counter()
         prob.update(x)
         r, J = prob.evaluate(x, jacobian=True)
         times["assemble"].append(time.perf_counter() - t)
+        if dense is None:
+            dense = dense_rows(J)
         t = time.perf_counter()
-        JT = J.T.tocsr()
-        A = (JT @ J).tocsr()
-        g = JT @ r
+        A, G, g = normal_equations(r, J, dense)
         times["normal"].append(time.perf_counter() - t)
         mu = 1e-6 * float(A.diagonal().max()) * (1 + it)
         t = time.perf_counter()
-        h = sol(A, mu, -g)
+        h = sol(A, mu, -g, lowrank=G)
         times["solve"].append(time.perf_counter() - t)
         t = time.perf_counter()
         prob.residuals(x + h)

@@ -59,22 +59,38 @@ __all__ = ["FlexionResult", "extrapolate", "handle_flexion", "interpolate", "seq
 MIN_MOTION = 1e-4
 
 #: Default LM options of the flexions: Algorithm 3.16's defaults with at most
-#: 100 iterations per stage.
-FLEXION_OPTIONS = LMOptions(max_iterations=100)
+#: 100 iterations per stage, and a stage stops when F fell by less than 0.1 %
+#: over 10 iterations (measured: row 17b crawled 76 iterations along the
+#: admissible bound, ADMISSIBLE_FRACTION, without progress).
+FLEXION_OPTIONS = LMOptions(max_iterations=100, stall_iterations=10)
 
 #: Shortest admissible distance of two vertices of a face, in mean edge lengths
 #: of the input: a flexion whose meshes collapse a pair below it is degenerate
 #: (collapsing a face makes a mesh "flexible" trivially) and not a success.
 MIN_PAIR_LENGTH = 1e-3
 
-#: LM stops a flexion once ``E_max <= GOAL_MARGIN * tol`` (and the flex goal holds).
+#: LM stops a flexion once ``E_max <= GOAL_MARGIN * tol`` (and the flex goal
+#: holds).  The margin is for certification: a flexion is only as flexible as
+#: it is isometric, and its flexibility defect is E_max amplified 10-100x
+#: (tests/test_end_to_end.py certifies the 3.5.3 flexion of a skew 3x3 at
+#: 1e-4 rad; with the margin 0.99 it is certified rigid).  numeric.refine
+#: stops at its target itself (REFINE_GOAL_MARGIN).
 GOAL_MARGIN = 0.25
+
+#: A trial step that makes a vertex pair of a face shorter than this fraction
+#: of its shortest length over the positions at the start is rejected by LM
+#: (numeric.lm ``admissible``): collapsing a face makes a sequence isometric
+#: (and flexible) trivially, and LM otherwise finds such sequences from
+#: subdivided starts (measured: row 17b of Table 1 collapsed an edge to
+#: 3e-10 mean edge lengths in the positions stage; 0.05 stalls there at the
+#: bound, 0.1 reaches a non-degenerate isometric sequence).
+ADMISSIBLE_FRACTION = 0.1
 
 #: Stage (1) of the staged strategy stops at ``E_max <= POSITIONS_GOAL * GOAL_MARGIN * tol``.
 POSITIONS_GOAL = 1.0
 
 #: Iteration cap of stage (2) (derivatives of fixed positions: an initialisation).
-DERIVATIVE_ITERATIONS = 20
+DERIVATIVE_ITERATIONS = 10
 
 #: Iteration cap of stage (3) (joint) of the staged strategy (Table 1 reports 10
 #: iterations for every row); stage (4) restores isometry.
@@ -206,7 +222,9 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
                     callback=None, method: str, tol: float, meta: dict,
                     strategy: str = "staged", goal_margin: float = GOAL_MARGIN,
                     flex_goal: float = FLEX_GOAL, planar: bool = False,
-                    joint_iterations: int = JOINT_ITERATIONS) -> FlexionResult:
+                    joint_iterations: int = JOINT_ITERATIONS,
+                    normalise_derivatives: bool = False,
+                    admissible_fraction: float = ADMISSIBLE_FRACTION) -> FlexionResult:
     """Optimise positions ``P`` (N, nV, 3) (input units) jointly; see module docstring.
 
     ``strategy="joint"`` minimises the whole energy from the start.
@@ -254,8 +272,27 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     def goal_for(lay, prob, emax_goal, with_flex):
         return sequence_goal(lay, prob, F, (N, nV), reference, emax_goal, with_flex, flex_goal, handle_s)
 
+    pairs_all = face_pair_list(F)
+    d0 = Ps[:, pairs_all[:, 0]] - Ps[:, pairs_all[:, 1]]
+    floor2 = (admissible_fraction ** 2) * np.einsum("npk,npk->np", d0, d0).min(axis=0)   # (pairs,)
+
+    def admissible_for(lay, prob):
+        """No vertex pair of a face shorter than ``admissible_fraction`` of its
+        shortest length over the positions at the start (a collapsing face
+        makes a sequence isometric trivially)."""
+        if not admissible_fraction:
+            return None
+        Xi = lay.index("X")
+
+        def ok(x):
+            X = prob.full(x)[Xi].reshape(N, nV, 3)
+            d = X[:, pairs_all[:, 0]] - X[:, pairs_all[:, 1]]
+            return bool(np.all(np.einsum("npk,npk->np", d, d) >= floor2))
+        return ok
+
     stages = []
     nrm = {"N": face_normals(Ps, F)} if planar else None
+    isometric = None
 
     def build(Q, order_, d1_, d2_, **kw):
         return _build(Q, F, order=order_, D1=d1_, D2=d2_,
@@ -268,16 +305,21 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     if strategy == "staged" and order >= 1:
         lay, prob = build(Ps, 0, None, None)
         res = levenberg_marquardt(prob, options, callback=callback,
-                                  goal=goal_for(lay, prob, target * POSITIONS_GOAL, False))
+                                  goal=goal_for(lay, prob, target * POSITIONS_GOAL, False),
+                                  admissible=admissible_for(lay, prob))
         stages.append(("positions", res))
         Ps = lay.values(res.z, "X").reshape(N, nV, 3)
         keep_normals(lay, res.z)
+        if goal_for(lay, prob, target, False)(res.x):     # kept in case (3)-(4) lose it
+            isometric = {"X": Ps.copy(), "N": None if nrm is None else nrm["N"].copy()}
     if order >= 1:
         if derivatives is None:
             d1, d2 = initial_derivatives(Ps, F, order, fixed_face, weights)
         else:
             d1 = np.asarray(derivatives[0], dtype=np.float64) / s
             d2 = np.asarray(derivatives[1], dtype=np.float64) / s
+            if normalise_derivatives:
+                d1, d2 = normalised_derivatives(d1, d2)
         if strategy == "staged" and order == 2:
             lay, prob = build(Ps, order, d1, d2, fix_positions=True)
             res = levenberg_marquardt(prob, replace(options, max_iterations=min(
@@ -285,13 +327,16 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
             stages.append(("derivatives", res))
             d1 = lay.values(res.z, "D1").reshape(N, nV, 3)
             d2 = lay.values(res.z, "D2").reshape(N, nV, 3)
+        if isometric is not None:
+            isometric["D"] = (d1.copy(), None if d2 is None else d2.copy())
     else:
         d1 = d2 = None
     lay, prob = build(Ps, order, d1, d2)
     joint_opts = options if strategy == "joint" else replace(
         options, max_iterations=min(options.max_iterations, joint_iterations))
     res = levenberg_marquardt(prob, joint_opts, callback=callback,
-                              goal=goal_for(lay, prob, target, order >= 1))
+                              goal=goal_for(lay, prob, target, order >= 1),
+                              admissible=admissible_for(lay, prob))
     stages.append(("joint", res))
     Ps = lay.values(res.z, "X").reshape(N, nV, 3)
     keep_normals(lay, res.z)
@@ -302,10 +347,22 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     if strategy == "staged" and order >= 1 and not goal_for(lay, prob, target, False)(res.x):
         lay0, prob0 = build(Ps, 0, None, None)
         final = levenberg_marquardt(prob0, options, callback=callback,
-                                    goal=goal_for(lay0, prob0, target, False))
+                                    goal=goal_for(lay0, prob0, target, False),
+                                    admissible=admissible_for(lay0, prob0))
         stages.append(("isometry", final))
         Ps = lay0.values(final.z, "X").reshape(N, nV, 3)
         keep_normals(lay0, final.z)
+        if isometric is not None and not goal_for(lay0, prob0, target, False)(final.x):
+            # (3)-(4) lost the isometric sequence of (1): return that one, with
+            # the derivatives of (2) computed for exactly those positions
+            Ps = isometric["X"]
+            d1, d2 = isometric["D"]
+            d2 = d1 if order < 2 else d2
+            if nrm is not None:
+                nrm["N"] = isometric["N"]
+            meta = dict(meta, fallback="the joint and isometry stages did not reach E_max <= "
+                        f"{target:.1e} ({final.termination.message}); returned the positions of "
+                        "stage (1) with the derivatives of stage (2)")
     Pout = Ps * s
     vel = d1 * s if order >= 1 else None
     acc = d2 * s if order == 2 else None
@@ -344,6 +401,17 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
               and metrics.emax <= tol and motion.max() >= MIN_MOTION)
     return FlexionResult(method, seq, Pout, final, metrics, reference, motion, tol, ok,
                          time.perf_counter() - t0, meta)
+
+
+def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
+    """Derivatives ``(l d1, l^2 d2)`` of every position (N, nV, 3), scaled units,
+    with ``l`` per position such that c_fl,norm (17) holds: the mean of
+    ``|l d1_i|^2`` is 1.  (15) is homogeneous under this scaling
+    (``c_fl,1 -> l c_fl,1``, ``c_fl,2 -> l^2 c_fl,2``), so a flexion stays a
+    flexion; positions whose velocities vanish are left as they are."""
+    m = np.mean(np.sum(d1 * d1, axis=2), axis=1)                 # (N,)
+    lam = np.where(m > 0, 1.0 / np.sqrt(np.where(m > 0, m, 1.0)), 1.0)
+    return d1 * lam[:, None, None], d2 * (lam * lam)[:, None, None]
 
 
 def sequence_goal(lay, prob, F, shape, reference: int, emax_goal: float, with_flex: bool,

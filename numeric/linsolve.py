@@ -70,7 +70,7 @@ AUTO_ORDER = ("cholmod", "qdldl", "splu")
 #: Table 1 (m = 9 |V| = 2025: 0.5 s vs 2.0 / 1.5 s; m = 3969: 4.3 s vs 18.5 /
 #: 11.3 s per factorisation); the cap keeps one block's dense factor
 #: (8 m^2 bytes) below about 1 GiB.
-BLOCKARROW_MAX_BLOCK = 12000
+BLOCKARROW_MAX_BLOCK = 160
 
 #: ``"auto"`` takes the block-arrow solver only while its dense blocks
 #: (:meth:`BlockArrow.dense_bytes`) take at most this fraction of the
@@ -83,16 +83,59 @@ class NotPositiveDefinite(ArithmeticError):
 
 
 class SPDSolver:
-    """Solve ``(A + shift I) x = b`` for sparse symmetric ``A`` (CSR or CSC).
+    """Solve ``(A + G G^T + shift I) x = b`` for sparse symmetric ``A`` (CSR or
+    CSC) and an optional low-rank ``G`` (n, r) (the dense Jacobian rows,
+    :func:`dense_rows`).
 
-    Call ``solver(A, shift, b)``; the first call fixes the sparsity pattern
-    that later calls must share (the pattern of ``J^T J`` of one problem).
+    Call ``solver(A, shift, b, lowrank=G)``; the first call fixes the sparsity
+    pattern that later calls must share (the pattern of ``J^T J`` of one
+    problem).  Backends implement :meth:`factor_solve` (``A + shift I`` only);
+    the low-rank term is then handled by the Woodbury identity on top of that
+    factorisation (``r`` extra right-hand sides, one step of iterative
+    refinement against the whole matrix), or, for backends that hold dense
+    blocks anyway (``lowrank_dense = True``), added to ``A`` explicitly.
     """
 
     name = "abstract"
+    lowrank_dense = False
 
-    def __call__(self, A: sp.spmatrix, shift: float, b: np.ndarray) -> np.ndarray:
+    def factor_solve(self, A: sp.spmatrix, shift: float, B: np.ndarray) -> np.ndarray:
+        """Factor ``A + shift I`` and solve for ``B`` (n,) or (n, k)."""
         raise NotImplementedError
+
+    def __call__(self, A: sp.spmatrix, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
+        if lowrank is None or lowrank.shape[1] == 0:
+            return self.factor_solve(A, shift, b)
+        if self.lowrank_dense:
+            Gs = sp.csr_matrix(lowrank)
+            return self.factor_solve((A + Gs @ Gs.T).tocsr(), shift, b)
+        return _woodbury(self, A, shift, np.asarray(b, dtype=np.float64), lowrank)
+
+
+def _woodbury(solver, A, shift, b, lowrank, refine: int = 1):
+    """``(A + shift I + G G^T)^{-1} b`` by the Woodbury identity on one
+    factorisation of ``A + shift I`` (``solver.factor_solve`` with the extra
+    right-hand sides ``G``, then ``solver.solve_again``)."""
+    G = lowrank.toarray() if sp.issparse(lowrank) else np.asarray(lowrank, dtype=np.float64)
+    vec = b.ndim == 1
+    B = b.reshape(b.shape[0], -1)
+    k = B.shape[1]
+    W = solver.factor_solve(A, shift, np.hstack([B, G]))
+    Y, Z = W[:, :k], W[:, k:]
+    C = np.eye(G.shape[1]) + G.T @ Z
+    try:
+        LC = sla.cho_factor(0.5 * (C + C.T), lower=True, check_finite=False)
+    except np.linalg.LinAlgError as exc:
+        raise NotPositiveDefinite(f"Woodbury capacitance not positive definite: {exc}") from None
+
+    def wood(Yv):
+        return Yv - Z @ sla.cho_solve(LC, G.T @ Yv, check_finite=False)
+    X = wood(Y)
+    for _ in range(refine):
+        R = B - (A @ X + shift * X + G @ (G.T @ X))
+        X = X + wood(solver.solve_again(R))
+    X = _check(X)
+    return X.ravel() if vec else X
 
 
 def _with_shift(A: sp.spmatrix, shift: float) -> sp.csc_matrix:
@@ -109,7 +152,7 @@ def _check(x: np.ndarray) -> np.ndarray:
 class _SuperLUSymmetric(SPDSolver):
     name = "splu"
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         M = _with_shift(A, shift)
         try:
             lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
@@ -119,13 +162,18 @@ class _SuperLUSymmetric(SPDSolver):
         d = lu.U.diagonal()
         if np.any(d <= 0):  # no pivoting: U's diagonal is D of LDL^T
             raise NotPositiveDefinite("non-positive pivot")
+        self._lu = lu
         return _check(lu.solve(b))
+
+    def solve_again(self, b):
+        return self._lu.solve(b)
 
 
 class _SpSolve(SPDSolver):
     name = "spsolve"
+    lowrank_dense = True
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         M = _with_shift(A, shift)
         with np.errstate(all="ignore"):
             x = spla.spsolve(M, b)
@@ -134,8 +182,9 @@ class _SpSolve(SPDSolver):
 
 class _Dense(SPDSolver):
     name = "dense"
+    lowrank_dense = True
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         M = A.toarray()
         M[np.diag_indices_from(M)] += shift
         try:
@@ -153,7 +202,7 @@ class _Cholmod(SPDSolver):
         self._cholmod = cholmod
         self._factor = None
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         A = sp.csc_matrix(A)
         try:
             if self._factor is None:
@@ -162,6 +211,9 @@ class _Cholmod(SPDSolver):
         except self._cholmod.CholmodNotPositiveDefiniteError as exc:
             raise NotPositiveDefinite(str(exc)) from None
         return _check(self._factor(b))
+
+    def solve_again(self, b):
+        return self._factor(b)
 
 
 class _QDLDL(SPDSolver):
@@ -173,7 +225,7 @@ class _QDLDL(SPDSolver):
         self._solver = None
         self._n = None
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         M = sp.triu(_with_shift(A, shift), format="csc")
         try:
             if self._solver is None:
@@ -182,7 +234,13 @@ class _QDLDL(SPDSolver):
                 self._solver.update(M)
         except ValueError as exc:
             raise NotPositiveDefinite(str(exc)) from None
-        return _check(self._solver.solve(b))
+        return _check(self.solve_again(b))
+
+    def solve_again(self, b):
+        b = np.asarray(b, dtype=np.float64)
+        if b.ndim == 1:
+            return self._solver.solve(b)
+        return np.column_stack([self._solver.solve(np.ascontiguousarray(b[:, j])) for j in range(b.shape[1])])
 
 
 @dataclass(frozen=True)
@@ -229,6 +287,7 @@ class _BlockArrowSolver(SPDSolver):
     """Dense block-arrow Cholesky (module docstring, ``"blockarrow"``)."""
 
     name = "blockarrow"
+    lowrank_dense = True
 
     def __init__(self, structure: BlockArrow):
         if not isinstance(structure, BlockArrow):
@@ -304,7 +363,7 @@ class _BlockArrowSolver(SPDSolver):
         return (ip.size == A.indptr.size and ix.size == A.indices.size
                 and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
 
-    def __call__(self, A, shift, b):
+    def factor_solve(self, A, shift, b):
         A = sp.csr_matrix(A)       # any index order: the analysis maps entries as they come
         if not self._same_pattern(A):
             self._analyse(A)
@@ -395,33 +454,71 @@ def available_solvers() -> List[str]:
     return out
 
 
+class _Multifrontal(SPDSolver):
+    """numeric.multifrontal: nested-dissection multifrontal arms, dense hub, Woodbury."""
+
+    name = "multifrontal"
+
+    def __init__(self, structure: Optional[BlockArrow] = None):
+        from .multifrontal import MultifrontalCholesky
+        self._mf = MultifrontalCholesky(None if structure is None else structure.blocks)
+
+    def factor_solve(self, A, shift, b):
+        return self._mf(A, shift, b)
+
+    def __call__(self, A, shift, b, lowrank=None):
+        return self._mf(A, shift, b, lowrank=lowrank)
+
+
+_BACKENDS["multifrontal"] = _Multifrontal
+
+
+def dense_rows(J: sp.spmatrix) -> np.ndarray:
+    """Rows of the Jacobian ``J`` treated as low rank (sorted int64 indices):
+    those with more than ``max(DENSE_ROW_MIN, DENSE_ROW_FACTOR x median)``
+    nonzeros -- in the problems of (21) the c_fl,norm (17) residuals, one per
+    position, each over all ``3 |V|`` velocities of its position.  numeric.lm
+    passes them to the solver as ``G = J_dense^T``
+    (``J^T J = J_rest^T J_rest + G G^T``)."""
+    J = sp.csr_matrix(J)
+    nnz = np.diff(J.indptr)
+    if nnz.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    lim = max(DENSE_ROW_MIN, DENSE_ROW_FACTOR * float(np.median(nnz)))
+    return np.flatnonzero(nnz > lim).astype(np.int64)
+
+
+#: A Jacobian row is dense (:func:`dense_rows`) above this many nonzeros ...
+DENSE_ROW_MIN = 64
+#: ... and above this multiple of the median row.
+DENSE_ROW_FACTOR = 10.0
+
+
 def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) -> SPDSolver:
     """A fresh solver (it keeps the symbolic analysis of one problem).
 
-    ``name``: one of ``"auto"``, ``"blockarrow"``, ``"splu"``, ``"cholmod"``,
-    ``"qdldl"``, ``"spsolve"``, ``"dense"``.  ``structure``: the problem's
-    block-arrow partition (required by ``"blockarrow"``, used by ``"auto"``
-    when its largest block has at most :data:`BLOCKARROW_MAX_BLOCK`
-    variables).  Otherwise ``"auto"`` takes the first of :data:`AUTO_ORDER`
-    that imports; an explicitly named backend that does not import raises
-    ``ImportError``.
+    ``name``: one of ``"auto"``, ``"multifrontal"``, ``"blockarrow"``,
+    ``"splu"``, ``"cholmod"``, ``"qdldl"``, ``"spsolve"``, ``"dense"``.
+    ``structure``: the problem's block-arrow partition (required by
+    ``"blockarrow"``, used by ``"multifrontal"`` and ``"auto"``).  ``"auto"``
+    takes ``"blockarrow"`` for sequence problems whose largest block has at
+    most :data:`BLOCKARROW_MAX_BLOCK` variables (and whose dense blocks fit
+    :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), else ``"multifrontal"``
+    (measured, benchmarks/RESULTS.md "flex" and "refine-scaling").  An
+    explicitly named backend that does not import raises ``ImportError``.
     """
     if name == "blockarrow":
         if structure is None:
             raise ValueError("linear solver 'blockarrow' needs the problem's BlockArrow partition")
         return _BlockArrowSolver(structure)
-    if name == "auto" and structure is not None and len(structure.blocks) > 1 \
-            and structure.largest <= BLOCKARROW_MAX_BLOCK:
-        from .memory import available_memory_bytes
-        if structure.dense_bytes() <= BLOCKARROW_MEMORY_FRACTION * available_memory_bytes():
-            return _BlockArrowSolver(structure)
+    if name == "multifrontal":
+        return _Multifrontal(structure)
     if name == "auto":
-        for cand in AUTO_ORDER:
-            try:
-                return _BACKENDS[cand]()
-            except ImportError:
-                continue
-        return _SuperLUSymmetric()
+        if structure is not None and len(structure.blocks) > 1 and structure.largest <= BLOCKARROW_MAX_BLOCK:
+            from .memory import available_memory_bytes
+            if structure.dense_bytes() <= BLOCKARROW_MEMORY_FRACTION * available_memory_bytes():
+                return _BlockArrowSolver(structure)
+        return _Multifrontal(structure)
     if name not in _BACKENDS:
         raise ValueError(f"unknown linear solver {name!r}; choose from "
                          f"{['auto', 'blockarrow', *_BACKENDS]}")

@@ -6,7 +6,8 @@ prescribe (damping parameter 1e-6):
 
     A = J^T J,  g = J^T r,  mu = tau * max_i A_ii,  nu = 2
     repeat
-        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.linsolve)
+        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.linsolve;
+                                                      dense rows of J as a low-rank term)
         if ||h|| <= eps2 (||x|| + eps2): stop (STEP)
         rho = (F(x) - F(x + h)) / (L(0) - L(h)),  L(0) - L(h) = h^T (mu h - g) / 2
         if rho > 0: x = x + h; recompute A, g; mu *= max(1/3, 1 - (2 rho - 1)^3); nu = 2
@@ -18,10 +19,12 @@ prescribe (damping parameter 1e-6):
 
 Deviations, all documented in the result: a factorisation that breaks down
 (``A + mu I`` not numerically positive definite) counts as a rejected step
-(``mu *= nu; nu *= 2``); a non-finite ``F(x + h)`` likewise; an optional
+(``mu *= nu; nu *= 2``); a non-finite ``F(x + h)`` likewise, and a trial
+point outside the caller's admissible set (``admissible``); an optional
 ``eps3`` stops when ``F <= eps3`` (off by default); blocks that hold data
 fixed during one iteration (the closest points of (19)) are updated at every
-accepted iterate, before ``A`` and ``g`` are recomputed (3.1).
+accepted iterate, before ``A`` and ``g`` are recomputed (3.1); an optional
+stall test (``stall_iterations``) stops LM when ``F`` no longer falls.
 
 The solver never claims more than it reached: the result records the
 termination reason; ``converged`` means only that a stopping test of
@@ -35,11 +38,12 @@ from dataclasses import dataclass, field
 from typing import Callable, Dict, Optional
 
 import numpy as np
+import scipy.sparse as sp
 
-from .linsolve import NotPositiveDefinite, make_spd_solver
+from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
 from .problem import Problem
 
-__all__ = ["LMOptions", "LMResult", "Termination", "levenberg_marquardt"]
+__all__ = ["LMOptions", "LMResult", "Termination", "levenberg_marquardt", "normal_equations"]
 
 
 class Termination(enum.Enum):
@@ -51,6 +55,7 @@ class Termination(enum.Enum):
     GOAL = "goal reached: the caller's test of the iterate holds"
     MAX_ITERATIONS = "iteration limit: k >= kmax"
     DAMPING_OVERFLOW = "damping mu overflowed: no step reduces F"
+    STALLED = "stalled: F fell by less than stall_decrease over stall_iterations iterations"
     NON_FINITE = "residual or Jacobian not finite at the start"
 
     @property
@@ -72,6 +77,10 @@ class LMOptions:
     eps3 : stop when ``F <= eps3`` (0 = off, as in Algorithm 3.16).
     max_iterations : ``kmax``.
     linear_solver : backend of :func:`numeric.linsolve.make_spd_solver`.
+    stall_iterations, stall_decrease : stop (not converged) when ``F`` fell by
+        less than the fraction ``stall_decrease`` over the last
+        ``stall_iterations`` iterations (0 = off, as in Algorithm 3.16): LM
+        crawling along the boundary of the caller's admissible set.
     """
 
     tau: float = 1e-6
@@ -80,6 +89,8 @@ class LMOptions:
     eps3: float = 0.0
     max_iterations: int = 200
     linear_solver: str = "auto"
+    stall_iterations: int = 0
+    stall_decrease: float = 1e-3
 
 
 @dataclass(frozen=True)
@@ -135,10 +146,29 @@ class LMResult:
         return "\n".join(lines)
 
 
+def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
+    """The normal equations of one LM iteration: ``(A, G, g)`` with
+    ``J^T J = A + G G^T``, ``A = J_rest^T J_rest`` sparse (CSR), ``G =
+    J_dense^T`` (CSC, None without dense rows) for the rows ``dense``
+    (numeric.linsolve.dense_rows), and ``g = J^T r``.  Keeping the dense rows
+    out of ``A`` keeps it sparse (c_fl,norm (17) alone would put a dense
+    ``(3 |V|)^2`` block per position into it)."""
+    J = sp.csr_matrix(J)
+    if dense.size == 0:
+        JT = J.T.tocsr()
+        return (JT @ J).tocsr(), None, JT @ r
+    keep = np.ones(J.shape[0], dtype=bool)
+    keep[dense] = False
+    Js, G = J[keep], J[dense].T.tocsc()
+    JsT = Js.T.tocsr()
+    return (JsT @ Js).tocsr(), G, JsT @ r[keep] + G @ r[dense]
+
+
 def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
                         x0: Optional[np.ndarray] = None,
                         callback: Optional[Callable[[int, int, str], None]] = None,
                         goal: Optional[Callable[[np.ndarray], bool]] = None,
+                        admissible: Optional[Callable[[np.ndarray], bool]] = None,
                         trace: Optional[list] = None) -> LMResult:
     """Minimise ``F = 1/2 ||r||^2`` of ``problem`` by Algorithm 3.16.
 
@@ -153,6 +183,9 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     goal : callable ``x -> bool``, optional
         A caller's test of success (e.g. E_max <= target); checked at the start
         and after every accepted step, it stops LM with ``Termination.GOAL``.
+    admissible : callable ``x -> bool``, optional
+        The admissible set (e.g. no face collapsed): a trial point outside it
+        counts as a rejected step (``mu *= nu``), like a non-finite ``F``.
     trace : list, optional
         If given, ``(k, F, mu, rho)`` of every iteration is appended to it.
 
@@ -184,11 +217,19 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     if n == 0:
         return finish(Termination.GRADIENT, 0, 0, 0.0, 0.0, 0)
 
-    JT = J.T.tocsr()
-    A = (JT @ J).tocsr()
-    g = JT @ r
+    dense = dense_rows(J)
+
+    def normal(r, J):
+        return normal_equations(r, J, dense)
+
+    A, G, g = normal(r, J)
     g_inf = float(np.abs(g).max())
-    mu = options.tau * float(A.diagonal().max())
+    w = int(options.stall_iterations)
+
+    def stalled(hist):
+        return w > 0 and len(hist) > w and hist[-1] > (1.0 - options.stall_decrease) * hist[-1 - w]
+    diag = A.diagonal() if G is None else A.diagonal() + np.asarray(G.multiply(G).sum(axis=1)).ravel()
+    mu = options.tau * float(diag.max())
     if mu <= 0.0:
         mu = options.tau
     nu = 2.0
@@ -205,7 +246,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     while k < kmax:
         k += 1
         try:
-            h = solve(A, mu, -g)
+            h = solve(A, mu, -g, lowrank=G)
         except NotPositiveDefinite:
             fails += 1
             mu *= nu
@@ -218,8 +259,11 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             history.append(F)
             return finish(Termination.STEP, k, accepted, g_inf, mu, fails)
         x_new = x + h
-        r_new = problem.residuals(x_new)
-        F_new = 0.5 * float(r_new @ r_new)
+        if admissible is not None and not admissible(x_new):
+            F_new = float("inf")
+        else:
+            r_new = problem.residuals(x_new)
+            F_new = 0.5 * float(r_new @ r_new)
         denom = 0.5 * float(h @ (mu * h - g))
         rho = (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
         if trace is not None:
@@ -230,9 +274,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             problem.update(x)
             r, J = problem.evaluate(x, jacobian=True)
             F = 0.5 * float(r @ r)
-            JT = J.T.tocsr()
-            A = (JT @ J).tocsr()
-            g = JT @ r
+            A, G, g = normal(r, J)
             g_inf = float(np.abs(g).max())
             mu *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
@@ -245,6 +287,8 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
                 return finish(Termination.COST, k, accepted, g_inf, mu, fails)
             if goal is not None and goal(x):
                 return finish(Termination.GOAL, k, accepted, g_inf, mu, fails)
+            if stalled(history):
+                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
         else:
             mu *= nu
             nu *= 2.0
@@ -253,4 +297,6 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
                 callback(k, kmax, f"F={F:.3e} (step rejected)")
             if not np.isfinite(mu) or mu > 1e300:
                 return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
+            if stalled(history):
+                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
     return finish(Termination.MAX_ITERATIONS, k, accepted, g_inf, mu, fails)

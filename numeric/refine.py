@@ -58,7 +58,7 @@ import numpy as np
 
 from .energies import Weights
 from .errors import MeshError
-from .flexion import GOAL_MARGIN, _solve_sequence
+from .flexion import FLEXION_OPTIONS, _solve_sequence
 from .lm import LMOptions
 from .memory import check_memory, estimate_refine_memory
 from .mesh import MeshSequence
@@ -67,6 +67,16 @@ from .scenarios import initial_derivatives, mesh_scale
 from .subdivision import catmull_clark
 
 __all__ = ["RefineRound", "RefineResult", "refine_sequence", "REFINE_ITERATIONS", "REFINE_TOL"]
+
+#: LM stops a round as soon as ``E_max <= REFINE_GOAL_MARGIN * tol``: at the
+#: target (Table 1's E_max of the row in benchmarks/table1.py); the 1 % keeps
+#: the final test, made in input units, clear of rounding.  (numeric.flexion's
+#: margin 0.25 made the last factor 4 cost up to 20 more iterations of linear
+#: convergence, benchmarks/RESULTS.md "table1".)
+REFINE_GOAL_MARGIN = 0.99
+
+#: Rescale the subdivided derivatives so that c_fl,norm (17) holds before a round.
+NORMALISE_DERIVATIVES = True
 
 #: Joint iterations per round (Table 1 reports 10 for every refined row).
 REFINE_ITERATIONS = 10
@@ -158,8 +168,8 @@ class RefineResult:
 def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, order: int = 2,
                     fixed_face: int = 0, weights: Weights = Weights(), planar: bool = False,
                     tol: float = REFINE_TOL, iterations: int = REFINE_ITERATIONS,
-                    options: LMOptions = LMOptions(max_iterations=100),
-                    goal_margin: float = GOAL_MARGIN, memory_limit: Optional[int] = None,
+                    options: LMOptions = FLEXION_OPTIONS,
+                    goal_margin: float = REFINE_GOAL_MARGIN, memory_limit: Optional[int] = None,
                     callback: Optional[Callable[[int, int, str], None]] = None) -> RefineResult:
     """Refine a sequence ``rounds`` times, restoring isometry after each (4.2).
 
@@ -267,7 +277,8 @@ def _restore(P, F, gs, D1, D2, *, level, reference, order, fixed_face, weights, 
     res = _solve_sequence(P, F, gs, reference=reference, fixed=[], order=order,
                           fixed_face=fixed_face, weights=weights, options=options, handle=None,
                           derivatives=derivs, callback=callback, method="refine", tol=tol, meta={},
-                          goal_margin=goal_margin, planar=planar, joint_iterations=iterations)
+                          goal_margin=goal_margin, planar=planar, joint_iterations=iterations,
+                          normalise_derivatives=NORMALISE_DERIVATIVES)
     rnd = RefineRound(level=level, n_vertices=nV, n_faces=int(F.shape[0]), n_positions=N,
                       start_metrics=start, metrics=res.metrics, iterations=res.iterations,
                       time=time.perf_counter() - t0, success=res.success, reason=res.reason,

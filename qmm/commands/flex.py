@@ -42,8 +42,9 @@ def run(args) -> int:
     import numpy as np
 
     from numeric import MeshError, read_sequence, write_npz
-    from numeric.flexion import extrapolate, handle_flexion, interpolate
-    from numeric.lm import LMOptions
+    from dataclasses import replace
+
+    from numeric.flexion import FLEXION_OPTIONS, extrapolate, handle_flexion, interpolate
     from numeric.scenarios import flexion_derivatives
 
     if args.iterations < 1:
@@ -52,7 +53,7 @@ def run(args) -> int:
         raise MeshError(f"--tol must be positive, got {args.tol}")
     seq = read_sequence(args.input)
     progress = Progress(f"flex {args.method}", quiet=args.quiet)
-    options = LMOptions(max_iterations=args.iterations)
+    options = replace(FLEXION_OPTIONS, max_iterations=args.iterations)
     n = args.positions
     if args.method == "handle":
         if n < 2:

@@ -1,0 +1,675 @@
+"""Sparse Cholesky of the LM normal equations: supernodal multifrontal arms, a dense hub,
+and dense rows as a low-rank (Woodbury) term.
+
+Solves ``(A + G G^T + shift I) x = b`` for sparse symmetric ``A`` (n, n), an
+optional low-rank ``G`` (n, r) and ``shift > 0``; the solver of numeric.lm for
+the flexion problems of 3.5 and 4.2 at all but the smallest sizes
+(numeric.linsolve ``"multifrontal"``).
+
+Why this shape
+--------------
+The energies (21) of a sequence ``M_0, ..., M_n`` give ``J^T J`` three kinds of
+structure:
+
+- *mesh-local* terms: c_len (10), c_vol (11), c_fl,1 / c_fl,2 (15), c_fix (18),
+  c_planar / c_norm (20), the handle of 3.5.2 couple a few variables of one
+  or two positions (vertices sharing a face);
+- *the hub*: ``E_iso(M_0, M_k)`` couples position 0 to every other position,
+  nothing else couples two positions, so the matrix is block-arrow
+  (:class:`numeric.linsolve.BlockArrow`);
+- *dense rows*: c_fl,norm (17) has one residual per position whose Jacobian
+  row covers all velocities of that position, so it alone puts a dense
+  ``(3 |V|)^2`` block per position into ``J^T J`` (at 169 vertices two thirds
+  of its nonzeros).  numeric.lm passes such rows as ``G = J_dense^T``
+  instead (numeric.linsolve.dense_rows), so ``A`` stays sparse.
+
+The factorisation orders every *arm* (the variables of one position, and those
+of position 0 that no other position sees) by nested dissection
+(numeric.ordering) and the *hub* (the variables of position 0 coupled to other
+positions: its vertex positions X_0) last.  Each arm is then factored by a
+supernodal multifrontal Cholesky (Duff & Reid 1983; Liu 1992): a dense front
+per supernode -- pivots and the later variables it touches, the hub variables
+among them -- assembled from ``A`` and the children's update matrices, then
+``dpotrf`` / ``dtrsm`` / ``dsyrk`` (LAPACK / BLAS).  The arms' updates sum into
+the dense hub matrix, the Schur complement ``B_0 - sum_k C_k^T B_k^{-1} C_k``,
+factored by ``dpotrf``.  That is one sparse Cholesky ``L L^T`` of ``A + shift
+I`` in a fixed order, exact to rounding like any Cholesky; it only never forms
+the fill between two arms (there is none) and keeps the arms' fronts small.
+
+Arms with the same sparsity (every position k >= 1 of a sequence, as a rule)
+share one symbolic analysis.  The analysis (grouping of variables with equal
+sparsity into supernodes, the ordering, front patterns, assembly maps) runs
+once per sparsity pattern; every call refactors numerically.
+
+Low rank: ``(M + G G^T)^{-1} b = y - Z (I + G^T Z)^{-1} G^T y`` with ``M = A +
+shift I``, ``y = M^{-1} b``, ``Z = M^{-1} G`` (Woodbury), i.e. ``r`` extra
+right-hand sides through the same factor and an ``r x r`` Cholesky
+(``I + G^T Z`` is SPD, eigenvalues >= 1).  Followed by one step of iterative
+refinement against the exact ``A + G G^T + shift I``, so that the result has
+the backward error of a direct Cholesky of the whole matrix (tested against
+SuperLU and dense LAPACK in tests/test_multifrontal.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import blas as _blas
+from scipy.linalg import lapack as _lapack
+
+from .ordering import nested_dissection
+
+__all__ = ["MultifrontalCholesky", "LEAF_WEIGHT", "factor_statistics"]
+
+#: Variables of a nested-dissection leaf (one dense front); measured on the
+#: refine-scaling problems (benchmarks/refine_scaling.py): 32..128 are within
+#: 10 % of each other, smaller leaves cost Python overhead, larger ones flops.
+LEAF_WEIGHT = 64
+
+
+class _NotPD(ArithmeticError):
+    pass
+
+
+@dataclass
+class _Front:
+    """One supernode of an arm's analysis (arm-local numbering).
+
+    ``piv`` pivots (arm-local variables, elimination order), ``bnd`` the later
+    variables of the front as codes (``< m``: arm variable, ``>= m``: hub
+    variable ``code - m``), sorted by elimination rank; ``children`` /
+    ``parent`` indices of fronts; ``e11, d11`` / ``e21, d21``: canonical
+    entries of ``A`` assembled into the pivot block / the block below it and
+    their flat (column-major) positions; ``add``: where this front's update
+    goes (:class:`_ExtendAdd`: into its parent, or for a root into the hub)."""
+
+    piv: np.ndarray
+    bnd: np.ndarray
+    children: list
+    parent: int
+    e11: np.ndarray = None
+    d11: np.ndarray = None
+    e21: np.ndarray = None
+    d21: np.ndarray = None
+    add: "_ExtendAdd" = None
+
+
+class _ArmAnalysis:
+    """Symbolic analysis of one arm pattern (shared by the arms of a group).
+
+    ``rows, codes``: the arm's canonical pattern (arm-local row, code of the
+    column; see :class:`_Front`), sorted by row then code.  The constructor
+    groups variables into supernodes and orders them (nested dissection);
+    :meth:`build_fronts` then fixes the fronts for a given order of the hub."""
+
+    def __init__(self, m: int, nh: int, rows: np.ndarray, codes: np.ndarray, leaf_weight: int):
+        self.m, self.nh = m, nh
+        self.rows, self.codes = rows, codes
+        # -- supernodes: variables with equal closed neighbourhoods ----------
+        rng = np.random.default_rng(12345)
+        wts = rng.integers(1, 2 ** 62, size=m + nh, dtype=np.int64)
+        indptr = np.zeros(m + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows, minlength=m), out=indptr[1:])
+        self.indptr = indptr
+        has_diag = np.zeros(m, dtype=bool)
+        has_diag[rows[rows == codes]] = True
+        with np.errstate(over="ignore"):
+            h = np.zeros(m, dtype=np.int64)
+            np.add.at(h, rows, wts[codes])
+            h = h + np.where(has_diag, 0, wts[:m])
+        nnz_row = np.diff(indptr) + (~has_diag)
+        _, label = np.unique(np.stack([h, nnz_row]), axis=1, return_inverse=True)
+        label = label.ravel()
+        ng = int(label.max()) + 1 if m else 0
+        members = np.argsort(label, kind="stable")
+        gstart = np.zeros(ng + 1, dtype=np.int64)
+        np.cumsum(np.bincount(label, minlength=ng), out=gstart[1:])
+        arm = codes < m
+        Gc = sp.csr_matrix((np.ones(int(arm.sum())), (label[rows[arm]], label[codes[arm]])), shape=(ng, ng))
+        tree = nested_dissection(Gc, np.diff(gstart), leaf_weight)
+        # within a supernode, variables in their original order (along a separator)
+        self.piv = [np.sort(np.concatenate([members[gstart[g]:gstart[g + 1]] for g in sn]))
+                    for sn in tree.supernodes]
+        self.parent = tree.parent
+        order = np.concatenate(self.piv) if self.piv else np.zeros(0, np.int64)
+        self.rank = np.empty(m, dtype=np.int64)
+        self.rank[order] = np.arange(m)
+
+    def hub_first_touch(self) -> np.ndarray:
+        """(nh,) for every hub variable the earliest rank of an arm variable
+        coupled to it (m + 1 if none): a hub order compatible with this arm's."""
+        hubc = self.codes >= self.m
+        key = np.full(self.nh, self.m + 1, dtype=np.int64)
+        np.minimum.at(key, self.codes[hubc] - self.m, self.rank[self.rows[hubc]])
+        return key
+
+    def build_fronts(self, hub_rank: np.ndarray) -> None:
+        """Front patterns, assembly and extend-add maps for hub variables
+        ranked ``hub_rank`` (nh,) (their positions in the dense hub matrix)."""
+        m, nh, rows, codes, indptr = self.m, self.nh, self.rows, self.codes, self.indptr
+        rank = np.concatenate([self.rank, m + np.asarray(hub_rank, dtype=np.int64)])
+        piv = self.piv
+        nf = len(piv)
+        children: List[list] = [[] for _ in range(nf)]
+        for t, p in enumerate(self.parent):
+            if p >= 0:
+                children[p].append(t)
+        fronts: List[_Front] = []
+        for t in range(nf):
+            pv = piv[t]
+            end = rank[pv].max()
+            adj = [codes[indptr[v]:indptr[v + 1]] for v in pv] + [fronts[c].bnd for c in children[t]]
+            cand = np.unique(np.concatenate(adj)) if adj else np.zeros(0, np.int64)
+            cand = cand[rank[cand] > end]
+            bnd = cand[np.argsort(rank[cand], kind="stable")]
+            fronts.append(_Front(piv=pv, bnd=bnd, children=children[t], parent=int(self.parent[t])))
+        # -- assembly maps: an entry goes once into the front of its earlier variable
+        arm = codes < m
+        keep = ~arm | (rank[rows] >= rank[np.where(arm, codes, 0)])
+        owner_var = np.where(arm, codes, rows)
+        sn_of = np.empty(m, dtype=np.int64)
+        for t, pv in enumerate(piv):
+            sn_of[pv] = t
+        ent = np.flatnonzero(keep)
+        own = sn_of[owner_var[ent]]
+        other = np.where(owner_var[ent] == codes[ent], rows[ent], codes[ent])
+        by = np.argsort(own, kind="stable")
+        ent, own, other = ent[by], own[by], other[by]
+        starts = np.searchsorted(own, np.arange(nf + 1))
+        pos = np.full(m + nh, -1, dtype=np.int64)
+        for t, fr in enumerate(fronts):
+            p, b = fr.piv.size, fr.bnd.size
+            pos[fr.piv] = np.arange(p)
+            pos[fr.bnd] = p + np.arange(b)
+            e = ent[starts[t]:starts[t + 1]]
+            r = pos[other[starts[t]:starts[t + 1]]]
+            c = pos[owner_var[e]]
+            low = r < p
+            fr.e11, fr.d11 = e[low], r[low] + c[low] * p
+            fr.e21, fr.d21 = e[~low], (r[~low] - p) + c[~low] * b
+            for ch in fr.children:
+                cf = fronts[ch]
+                cf.add = _ExtendAdd(pos[cf.bnd], p)
+            if fr.parent < 0:
+                fr.add = _ExtendAdd(rank[fr.bnd] - m, 0)
+            pos[fr.piv] = -1
+            pos[fr.bnd] = -1
+        self.fronts = fronts
+
+    def flops(self) -> float:
+        """Multiply-adds of one numeric factorisation of an arm."""
+        tot = 0.0
+        for fr in self.fronts:
+            p, b = fr.piv.size, fr.bnd.size
+            tot += p ** 3 / 3 + p * p * b + p * b * (b + 1) / 2
+        return tot
+
+    def factor_entries(self) -> int:
+        return int(sum(fr.piv.size * (fr.piv.size + fr.bnd.size) for fr in self.fronts))
+
+    def working_bytes(self) -> int:
+        """Peak bytes of fronts and pending updates while factoring one arm
+        (postorder: an update lives until its parent is assembled)."""
+        live, peak = 0, 0
+        for fr in self.fronts:
+            p, b = fr.piv.size, fr.bnd.size
+            peak = max(peak, live + 8 * (p + b) ** 2)
+            live -= sum(8 * self.fronts[c].bnd.size ** 2 for c in fr.children)
+            if fr.parent >= 0:
+                live += 8 * b * b
+        return int(peak)
+
+
+#: Largest number of contiguous runs for which an extend-add goes by slices
+#: (``runs (runs + 1) / 2`` block additions); beyond it by fancy indexing.
+MAX_RUNS = 40
+
+#: Bytes of working storage (fronts and pending updates) a chunk of arms may
+#: take; arms with the same analysis are factored together in chunks that fit.
+CHUNK_BYTES = 256 * 2 ** 20
+
+
+class _ExtendAdd:
+    """Where a front's update matrix ``U`` (its boundary x boundary, lower
+    triangle valid) goes: positions ``dst`` (ascending) in the parent front,
+    the first ``p`` of which are the parent's pivots (``p = 0``: the hub
+    matrix).  Contiguous runs of ``dst`` are added as blocks.
+
+    Storage convention of all fronts (and the hub): a stack ``T`` of shape
+    ``(g, cols, rows)`` in C order holds ``g`` matrices ``T[k].T`` (column-major,
+    so LAPACK works on them in place); ``M[i, j]`` is ``T[k, j, i]``."""
+
+    def __init__(self, dst: np.ndarray, p: int):
+        dst = np.asarray(dst, dtype=np.int64)
+        self.q = int(np.count_nonzero(dst < p))
+        self.ip, self.ib = dst[:self.q], dst[self.q:] - p
+        if dst.size:
+            brk = np.flatnonzero((np.diff(dst) != 1) | (dst[1:] == p)) + 1
+            s = np.concatenate([[0], brk])
+            e = np.concatenate([brk, [dst.size]])
+        else:
+            s = e = np.zeros(0, np.int64)
+        self.runs = [(int(a), int(b), int(dst[a]) - (p if dst[a] >= p else 0), bool(dst[a] >= p))
+                     for a, b in zip(s, e)]
+        self.by_runs = len(self.runs) <= MAX_RUNS
+
+    def apply(self, UT: np.ndarray, T11, T21, T22) -> None:
+        """Add the stacked updates ``UT`` (g, b, b) into the parent's stacked
+        blocks (pivots T11, below them T21, boundary T22)."""
+        if self.by_runs:
+            runs = self.runs
+            for i, (a0, a1, da, ba) in enumerate(runs):
+                la = a1 - a0
+                for b0, b1, db, bb in runs[:i + 1]:
+                    lb = b1 - b0
+                    T = (T22 if bb else T21) if ba else T11
+                    T[:, db:db + lb, da:da + la] += UT[:, b0:b1, a0:a1]
+            return
+        q = self.q
+        ip, ib = self.ip, self.ib
+        if q:
+            T11[:, ip[:, None], ip[None, :]] += UT[:, :q, :q]
+        if q < UT.shape[1]:
+            T21[:, ip[:, None], ib[None, :]] += UT[:, :q, q:]
+            T22[:, ib[:, None], ib[None, :]] += UT[:, q:, q:]
+
+
+class _Chunk:
+    """Arms of one analysis factored together: their global variables
+    ``globs`` (g, m), per front the indices into ``A.data`` of the entries
+    assembled into it (``S11``, ``S21``: (g, e)), and after :func:`_factor_chunk`
+    the stacked factor blocks ``L11[t]`` (g, p, p) and ``L21[t]`` (g, p, b)
+    (transposed storage, :class:`_ExtendAdd`)."""
+
+    def __init__(self, an: "_ArmAnalysis", globs: np.ndarray, srcs: np.ndarray):
+        self.an, self.globs = an, globs
+        self.g = globs.shape[0]
+        self.S11 = [srcs[:, fr.e11] for fr in an.fronts]
+        self.S21 = [srcs[:, fr.e21] for fr in an.fronts]
+        self.L11: list = []
+        self.L21: list = []
+
+
+def factor_statistics(solver: "MultifrontalCholesky") -> dict:
+    """Sizes of an analysed solver (for benchmarks and numeric.memory's check):
+    multiply-adds per factorisation, stored factor entries, hub size."""
+    fl, ent, arms, fronts = 0.0, 0, 0, 0
+    for ch in solver._chunks:
+        fl += ch.g * ch.an.flops()
+        ent += ch.g * ch.an.factor_entries()
+        arms += ch.g
+        fronts += ch.g * len(ch.an.fronts)
+    nh = solver._hub.size
+    return {"flops": fl + nh ** 3 / 3.0, "factor_entries": ent + nh * nh, "hub": int(nh),
+            "arms": arms, "groups": len(solver._groups), "chunks": len(solver._chunks),
+            "fronts": fronts, "working_bytes": int(max((ch.g * ch.an.working_bytes()
+                                                        for ch in solver._chunks), default=0))}
+
+
+class MultifrontalCholesky:
+    """Factor-and-solve of ``(A + G G^T + shift I) x = b`` (module docstring).
+
+    Parameters
+    ----------
+    blocks : sequence of int arrays, optional
+        The block-arrow partition (numeric.linsolve.BlockArrow.blocks, the hub
+        position first).  Without it the whole matrix is one arm.
+    leaf_weight : int
+        Nested-dissection leaf size in variables (:data:`LEAF_WEIGHT`).
+    refine : int
+        Steps of iterative refinement after a solve with a low-rank term.
+
+    Call ``solver(A, shift, b, lowrank=G)``; ``A`` CSR/CSC symmetric with a
+    sparsity pattern shared by later calls (a new pattern triggers a new
+    analysis); ``b`` (n,) or (n, k); ``G`` (n, r) dense or sparse, or None.
+    Raises :class:`numeric.linsolve.NotPositiveDefinite` when a pivot block is
+    not positive definite, ``ValueError`` when the matrix couples two arms.
+    """
+
+    def __init__(self, blocks=None, leaf_weight: int = LEAF_WEIGHT, refine: int = 1):
+        self.blocks = None if blocks is None else [np.asarray(b, dtype=np.int64).ravel() for b in blocks]
+        self.leaf_weight = int(leaf_weight)
+        self.refine = int(refine)
+        self._key = None
+
+    # -- analysis ---------------------------------------------------------------
+    def analyse(self, A: sp.csr_matrix) -> None:
+        n = A.shape[0]
+        A = sp.csr_matrix(A)
+        rows_all = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
+        cols_all = A.indices.astype(np.int64)
+        if self.blocks is None or len(self.blocks) < 2:
+            arms = [np.arange(n, dtype=np.int64)] if self.blocks is None else [self.blocks[0]]
+            hub = np.zeros(0, dtype=np.int64)
+        else:
+            blk = np.full(n, -1, dtype=np.int64)
+            for k, b in enumerate(self.blocks):
+                blk[b] = k
+            if np.any(blk < 0):
+                raise ValueError("block partition misses some variables (or repeats some)")
+            br, bc = blk[rows_all], blk[cols_all]
+            off = br != bc
+            if np.any(off & (br != 0) & (bc != 0)):
+                raise ValueError("matrix couples two non-hub blocks: not block-arrow")
+            is_hub = np.zeros(n, dtype=bool)
+            is_hub[rows_all[off & (br == 0)]] = True
+            b0 = self.blocks[0]
+            hub = b0[is_hub[b0]]
+            arms = [b0[~is_hub[b0]]] + list(self.blocks[1:])
+            arms = [a for a in arms if a.size]
+        if sum(a.size for a in arms) + hub.size != n:
+            raise ValueError(f"block partition covers {sum(a.size for a in arms) + hub.size} variables, "
+                             f"the matrix has {n}")
+        nh = hub.size
+        code_of = np.full(n, -1, dtype=np.int64)
+        groups: Dict[tuple, list] = {}
+        made = []
+        for glob in arms:
+            m = glob.size
+            code_of[hub] = m + np.arange(nh)
+            code_of[glob] = np.arange(m)
+            cnt = np.diff(A.indptr)[glob]
+            e = _ranges(A.indptr[glob], cnt)
+            r = np.repeat(np.arange(m, dtype=np.int64), cnt)
+            c = code_of[cols_all[e]]
+            code_of[glob] = -1
+            if np.any(c < 0):
+                raise ValueError("matrix couples two non-hub blocks: not block-arrow")
+            o = np.lexsort((c, r))
+            r, c, e = r[o], c[o], e[o]
+            key = (m, r.size, hash(r.tobytes()), hash(c.tobytes()))
+            an = None
+            for cand_r, cand_c, cand_an in groups.get(key, []):
+                if np.array_equal(cand_r, r) and np.array_equal(cand_c, c):
+                    an = cand_an
+                    break
+            if an is None:
+                an = _ArmAnalysis(m, nh, r, c, self.leaf_weight)
+                groups.setdefault(key, []).append((r, c, an))
+                an.count = 0
+            an.count += 1
+            made.append((glob, an, e))
+        self._groups = [g[2] for v in groups.values() for g in v]
+        # the hub's order follows the most frequent arm's elimination order
+        # (the position k's X_k of the hub's X_0 when the blocks correspond)
+        hub_rank = np.zeros(nh, dtype=np.int64)
+        if nh:
+            rep = max(self._groups, key=lambda a: (a.count, a.m))
+            rep_glob = next(g for g, a, _ in made if a is rep)
+            b0 = self.blocks[0]
+            if rep_glob.size == b0.size:
+                loc0 = np.full(n, -1, dtype=np.int64)
+                loc0[b0] = np.arange(b0.size)
+                key = rep.rank[loc0[hub]]
+            else:
+                key = rep.hub_first_touch()
+            hub_rank[np.argsort(key, kind="stable")] = np.arange(nh)
+        for an in self._groups:
+            an.build_fronts(hub_rank)
+        self._chunks: List[_Chunk] = []
+        for an in self._groups:
+            mine = [(glob, e) for glob, a, e in made if a is an]
+            size = max(1, min(len(mine), CHUNK_BYTES // max(an.working_bytes(), 1)))
+            for c0 in range(0, len(mine), size):
+                part = mine[c0:c0 + size]
+                self._chunks.append(_Chunk(an, np.stack([g for g, _ in part]), np.stack([e for _, e in part])))
+        # the hub in the order of the dense hub matrix; hub-hub entries (lower, column-major)
+        self._hub = hub[np.argsort(hub_rank)] if nh else hub
+        self._hub_rank = hub_rank
+        hpos = np.full(n, -1, dtype=np.int64)
+        hpos[hub] = hub_rank
+        sel = np.flatnonzero((hpos[rows_all] >= 0) & (hpos[cols_all] >= 0))
+        hr, hc = hpos[rows_all[sel]], hpos[cols_all[sel]]
+        low = hr >= hc
+        self._hsrc, self._hdst = sel[low], hr[low] + hc[low] * nh
+        self._n = n
+        self._key = (A.indptr.copy(), A.indices.copy())
+
+    def _same_pattern(self, A) -> bool:
+        if self._key is None:
+            return False
+        ip, ix = self._key
+        return (ip.size == A.indptr.size and ix.size == A.indices.size
+                and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
+
+    # -- numeric factorisation ------------------------------------------------------
+    def factor(self, A, shift: float) -> None:
+        """Numeric factorisation of ``A + shift I`` (analysis if the pattern is new)."""
+        A = sp.csr_matrix(A)
+        if not self._same_pattern(A):
+            self.analyse(A)
+        data = A.data
+        nh = self._hub.size
+        HT = np.zeros((nh, nh))                    # transposed storage: H = HT.T
+        Hv = HT.reshape(-1)
+        Hv[self._hdst] = data[self._hsrc]
+        Hv[np.arange(nh) * (nh + 1)] += shift
+        try:
+            for ch in self._chunks:
+                _factor_chunk(ch, data, shift, HT)
+            if nh:
+                _potrf(HT)
+        except _NotPD as exc:
+            raise _not_pd(str(exc)) from None
+        self._LH = HT.T if nh else None
+
+    # -- solves ---------------------------------------------------------------------------
+    def _forward(self, B: np.ndarray, G: Optional[np.ndarray] = None, gcols=None):
+        """Forward substitution ``L u = [B, G]`` with the last factorisation.
+
+        ``B`` (n, k); ``G`` (n, r) with ``gcols[c][i]`` the columns of ``G``
+        with support in arm ``i`` of chunk ``c``.  Returns ``(U, U_hub)``: per
+        chunk the stacked arm rows (g, m, k + r_c) of ``[u_B, u_G[:, cols]]``
+        (zero-padded to the chunk's widest ``cols``) and the hub rows (nh, k + r)
+        of ``[u_B, u_G]`` in dense-hub order."""
+        k = B.shape[1]
+        r = 0 if G is None else G.shape[1]
+        nh = self._hub.size
+        HubR = np.zeros((nh, k + r))
+        HubR[:, :k] = B[self._hub]
+        if r:
+            HubR[:, k:] = G[self._hub]
+        out = []
+        for c, ch in enumerate(self._chunks):
+            an, g = ch.an, ch.g
+            m = an.m
+            cols = gcols[c] if r else [()] * g
+            rc = max((len(cc) for cc in cols), default=0)
+            Y = np.zeros((g, m + nh, k + rc))
+            Y[:, :m, :k] = B[ch.globs]
+            for i, cc in enumerate(cols):
+                if len(cc):
+                    Y[i, :m, k:k + len(cc)] = G[ch.globs[i]][:, cc]
+            for fr, L11, L21 in zip(an.fronts, ch.L11, ch.L21):
+                yp = Y[:, fr.piv]
+                for i in range(g):
+                    yp[i] = _blas.dtrsm(1.0, L11[i].T, yp[i], side=0, lower=1, trans_a=0)
+                Y[:, fr.piv] = yp
+                if fr.bnd.size:
+                    Y[:, fr.bnd] -= np.matmul(L21.transpose(0, 2, 1), yp)
+            if nh:
+                HubR[self._hub_rank, :k] += Y[:, m:, :k].sum(axis=0)
+                for i, cc in enumerate(cols):
+                    if len(cc):
+                        HubR[np.ix_(self._hub_rank, k + np.asarray(cc))] += Y[i, m:, k:k + len(cc)]
+            out.append(Y[:, :m])
+        if nh:
+            HubR = _blas.dtrsm(1.0, self._LH, HubR, side=0, lower=1, trans_a=0)
+        return out, HubR
+
+    def _backward(self, W, W_hub: np.ndarray) -> np.ndarray:
+        """Backward substitution ``L^T x = w``; ``W`` per chunk (g, m, k),
+        ``W_hub`` (nh, k) in dense-hub order.  Returns ``x`` (n, k)."""
+        k = W_hub.shape[1]
+        X = np.zeros((self._n, k))
+        nh = self._hub.size
+        if nh:
+            xh = _blas.dtrsm(1.0, self._LH, W_hub, side=0, lower=1, trans_a=1)
+            X[self._hub] = xh
+        for ch, Wc in zip(self._chunks, W):
+            an, g = ch.an, ch.g
+            m = an.m
+            Y = np.empty((g, m + nh, k))
+            Y[:, :m] = Wc
+            if nh:
+                Y[:, m:] = xh[self._hub_rank]
+            for fr, L11, L21 in zip(an.fronts[::-1], ch.L11[::-1], ch.L21[::-1]):
+                xp = Y[:, fr.piv]
+                if fr.bnd.size:
+                    xp -= np.matmul(L21, Y[:, fr.bnd])
+                for i in range(g):
+                    xp[i] = _blas.dtrsm(1.0, L11[i].T, xp[i], side=0, lower=1, trans_a=1)
+                Y[:, fr.piv] = xp
+            X[ch.globs] = Y[:, :m]
+        return X
+
+    def solve_factored(self, B: np.ndarray) -> np.ndarray:
+        """``(A + shift I)^{-1} B`` with the last factorisation; ``B`` (n, k)."""
+        B = np.asarray(B, dtype=np.float64).reshape(self._n, -1)
+        U, UH = self._forward(B)
+        return self._backward(U, UH)
+
+    def __call__(self, A, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
+        A = sp.csr_matrix(A)
+        try:
+            self.factor(A, shift)
+        except _NotPD as exc:
+            raise _not_pd(str(exc)) from None
+        b = np.asarray(b, dtype=np.float64)
+        vec = b.ndim == 1
+        B = b.reshape(b.shape[0], -1)
+        if lowrank is None or lowrank.shape[1] == 0:
+            X = self.solve_factored(B)
+        else:
+            X = self._woodbury(A, shift, B, lowrank)
+        if not np.all(np.isfinite(X)):
+            raise _not_pd("solution has NaN or inf")
+        return X.ravel() if vec else X
+
+    def _woodbury(self, A, shift, B, lowrank):
+        """``(M + G G^T)^{-1} B``, ``M = L L^T``: with ``u = L^{-1} B``,
+        ``V = L^{-1} G`` (forward substitutions only; a column of ``G`` living
+        in one arm stays in that arm and the hub), ``x = L^{-T} (u - V c)``,
+        ``(I + V^T V) c = V^T u``; then :attr:`refine` steps of iterative
+        refinement with the same ``V`` (measured: without it the residual of
+        ``(A + G G^T + shift I) x = b`` grows to 1e-12 .. 1e-10 relative at
+        ``shift = 1e-10 .. 1e-14 max diag``, with one step it is at the level
+        of SuperLU and dense LAPACK, 4e-15)."""
+        Gs = sp.csc_matrix(lowrank)
+        G = Gs.toarray()
+        r = G.shape[1]
+        owner = np.full(self._n, -1, dtype=np.int64)
+        slot = np.zeros(self._n, dtype=np.int64)
+        for c, ch in enumerate(self._chunks):
+            owner[ch.globs] = c
+            slot[ch.globs] = np.arange(ch.g)[:, None]
+        col_of = np.repeat(np.arange(r), np.diff(Gs.indptr))
+        own = owner[Gs.indices]
+        gcols = []
+        for c, ch in enumerate(self._chunks):
+            here = own == c
+            gcols.append([np.unique(col_of[here & (slot[Gs.indices] == i)]) for i in range(ch.g)])
+        k = B.shape[1]
+        U, UH = self._forward(B, G, gcols)
+        VH = UH[:, k:]
+        C = np.eye(r) + VH.T @ VH
+        V = []
+        for Uc, cols in zip(U, gcols):
+            Vc = []
+            for i, cc in enumerate(cols):
+                Va = Uc[i, :, k:k + len(cc)]
+                if len(cc):
+                    C[np.ix_(cc, cc)] += Va.T @ Va
+                Vc.append((Va, cc))
+            V.append(Vc)
+        LC, info = _lapack.dpotrf(0.5 * (C + C.T), lower=1)
+        if info != 0:
+            raise _not_pd(f"Woodbury capacitance not positive definite (dpotrf info {info})")
+
+        def finish(Ub, UHb):
+            kk = UHb.shape[1]
+            rhs = VH.T @ UHb
+            for Vc, Uc in zip(V, Ub):
+                for i, (Va, cc) in enumerate(Vc):
+                    if len(cc):
+                        rhs[cc] += Va.T @ Uc[i, :, :kk]
+            coef, _ = _lapack.dpotrs(LC, rhs, lower=1)
+            W = []
+            for Vc, Uc in zip(V, Ub):
+                Wc = Uc[:, :, :kk].copy()
+                for i, (Va, cc) in enumerate(Vc):
+                    if len(cc):
+                        Wc[i] -= Va @ coef[cc]
+                W.append(Wc)
+            return self._backward(W, UHb - VH @ coef)
+
+        X = finish(U, UH[:, :k])
+        for _ in range(self.refine):
+            R = B - (A @ X + shift * X + G @ (Gs.T @ X))
+            X = X + finish(*self._forward(R))
+        return X
+
+
+def _potrf(T: np.ndarray) -> None:
+    """In-place lower Cholesky of the matrix ``T.T`` (``T`` C-contiguous, so
+    ``T.T`` is column-major); raises _NotPD."""
+    L, info = _lapack.dpotrf(T.T, lower=1, clean=0, overwrite_a=1)
+    if info != 0:
+        raise _NotPD(f"front not positive definite (dpotrf info {info})")
+    if not np.may_share_memory(L, T):
+        T.T[...] = L
+
+
+def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray) -> None:
+    """Numeric multifrontal factorisation of the arms of a chunk (postorder
+    over their fronts, all arms of the chunk at once); the roots' updates are
+    added to the hub matrix (transposed storage ``HT``)."""
+    an, g = ch.an, ch.g
+    fronts = an.fronts
+    pending: Dict[int, np.ndarray] = {}
+    ch.L11, ch.L21 = [], []
+    for t, fr in enumerate(fronts):
+        p, b = fr.piv.size, fr.bnd.size
+        T11 = np.zeros((g, p, p))
+        v = T11.reshape(g, -1)
+        v[:, fr.d11] = data[ch.S11[t]]
+        v[:, np.arange(p) * (p + 1)] += shift
+        T21 = np.zeros((g, p, b))
+        T21.reshape(g, -1)[:, fr.d21] = data[ch.S21[t]]
+        T22 = np.zeros((g, b, b)) if b else None
+        for c in fr.children:
+            fronts[c].add.apply(pending.pop(c), T11, T21, T22)
+        for i in range(g):
+            _potrf(T11[i])
+            if b:
+                L21 = _blas.dtrsm(1.0, T11[i].T, T21[i].T, side=1, lower=1, trans_a=1, overwrite_b=1)
+                if not np.may_share_memory(L21, T21):
+                    T21[i].T[...] = L21
+                U = _blas.dsyrk(-1.0, T21[i].T, beta=1.0, c=T22[i].T, lower=1, overwrite_c=1)
+                if not np.may_share_memory(U, T22):
+                    T22[i].T[...] = U
+        if b:
+            if fr.parent >= 0:
+                pending[t] = T22
+            else:
+                fr.add.apply(T22.sum(axis=0, keepdims=True) if g > 1 else T22, None, None, HT[None])
+        ch.L11.append(T11)
+        ch.L21.append(T21)
+
+
+def _not_pd(msg):
+    from .linsolve import NotPositiveDefinite
+    return NotPositiveDefinite(msg)
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenated ``arange(s, s + c)`` for every start ``s`` and count ``c``."""
+    counts = np.asarray(counts, dtype=np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offs = np.repeat(np.asarray(starts, dtype=np.int64) - np.concatenate([[0], np.cumsum(counts)[:-1]]),
+                     counts)
+    return offs + np.arange(total, dtype=np.int64)

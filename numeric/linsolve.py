@@ -489,9 +489,9 @@ def dense_rows(J: sp.spmatrix) -> np.ndarray:
 
 
 #: A Jacobian row is dense (:func:`dense_rows`) above this many nonzeros ...
-DENSE_ROW_MIN = 64
+DENSE_ROW_MIN = 32
 #: ... and above this multiple of the median row.
-DENSE_ROW_FACTOR = 10.0
+DENSE_ROW_FACTOR = 4.0
 
 
 def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) -> SPDSolver:

@@ -27,13 +27,26 @@ weights of Table 1 rows 16-20: E_iso against position 0 plus E_flex,k, (21))
   other position for the same vertex pairs, and with ``flexion_norm`` a
   dense ``(3 nV)^2`` block per position (the rank-one term of (17), if the
   solver forms it explicitly rather than as a low-rank update);
-- sparse Cholesky factor: a fill ratio times the nonzeros of the lower
-  triangle of J^T J (measured, :data:`FILL_TABLE`, or given);
-- or the dense blocks of the block-arrow solver (numeric.linsolve
-  ``"blockarrow"``, the default for sequence problems): per position a dense
-  ``m x m`` block, ``m = 3 (1 + k) nV``, and its hub coupling (at most
-  ``(3 nV)^2``), float64.  The peak counts the larger of the two factor models
-  (the solver chosen depends on the memory available at run time).
+- the factor of numeric.linsolve's ``"auto"`` solver for the level:
+  ``"multifrontal"`` (numeric.multifrontal: the sparse Cholesky with the
+  c_fl,norm rows as a low-rank term; the default above the smallest sizes):
+  per position its stored fronts, :func:`multifrontal_entries` (measured on
+  refined grids, :data:`MULTIFRONTAL_TABLE`), the dense hub ``(3 nV)^2``
+  twice (the new and the previous factor), the working storage of the
+  factorisation (fronts and pending updates of one chunk of positions,
+  :data:`MULTIFRONTAL_TABLE` / numeric.multifrontal.CHUNK_BYTES) and the
+  solve's buffers (``8 n (N + 6)`` bytes: the low-rank columns and
+  forward-substitution work);
+- or the dense blocks of the block-arrow solver (``"blockarrow"``, chosen
+  while a position has at most numeric.linsolve.BLOCKARROW_MAX_BLOCK
+  variables): per position a dense ``m x m`` block, ``m = 3 (1 + k) nV``, and
+  its hub coupling (at most ``(3 nV)^2``), float64;
+- for the explicitly named ``"splu"`` backend, a fill ratio times the
+  nonzeros of the lower triangle of J^T J (measured, :data:`FILL_TABLE`, or
+  given; ``factor_nnz``, ``factor_bytes``).
+:meth:`MemoryEstimate.peak_bytes_for` follows the choice of ``"auto"`` for
+the available memory; :attr:`MemoryEstimate.peak_bytes` is the largest of the
+three models (an upper bound).
 
 Sparse matrices are counted as CSR with float64 values and int32 indices
 (int64 once the nonzeros reach 2**31), as scipy stores them.
@@ -53,7 +66,7 @@ from .topology import connectivity
 
 __all__ = ["LevelEstimate", "MemoryEstimate", "estimate_refine_memory",
            "available_memory_bytes", "check_memory", "jacobian_pattern", "factor_fill_ratio",
-           "FILL_TABLE"]
+           "FILL_TABLE", "MULTIFRONTAL_TABLE", "multifrontal_entries"]
 
 #: Measured Cholesky fill, nnz(L) / nnz(lower triangle of J^T J), of the
 #: model's normal matrix on grids refined from 4 x 4, factored by SuperLU in
@@ -65,6 +78,38 @@ __all__ = ["LevelEstimate", "MemoryEstimate", "estimate_refine_memory",
 #: last slope.  A nested-dissection ordering (CHOLMOD) would fill less; pass
 #: ``fill_ratio`` to use another solver's measured value.
 FILL_TABLE = ((16, 1.69), (49, 2.77), (169, 5.02), (625, 9.15), (2401, 15.9), (9409, 24.9))
+
+
+#: numeric.multifrontal on the joint problem of a refined 3x3 grid (order 2,
+#: Table 1's weights): ``(|V|, stored factor entries per position, working
+#: bytes of one position)`` from numeric.multifrontal.factor_statistics and
+#: ``working_bytes`` (benchmarks/refine_scaling.py prints both; measured
+#: 2026-12-14 at N = 20, within 10 % of N = 4).  Interpolated log-log in |V|,
+#: extrapolated with the last slope.  A strip (Table 1 row 16b) stores less
+#: than a grid of the same |V|: an upper bound there.
+MULTIFRONTAL_TABLE = ((16, 17793, 256385), (49, 76602, 909647), (169, 418332, 6112915),
+                      (625, 2503239, 62174624), (2401, 16197468, 787046256))
+
+
+def _loglog(table, col: int, n_vertices: int) -> float:
+    x = np.log([row[0] for row in table])
+    y = np.log([row[col] for row in table])
+    t = math.log(max(int(n_vertices), 1))  # python int: any number of rounds
+    if t >= x[-1]:
+        return float(math.exp(y[-1] + (t - x[-1]) * (y[-1] - y[-2]) / (x[-1] - x[-2])))
+    if t <= x[0]:
+        return float(math.exp(y[0] + (t - x[0]) * (y[1] - y[0]) / (x[1] - x[0])))
+    return float(np.exp(np.interp(t, x, y)))
+
+
+def multifrontal_entries(n_vertices: int, flexion_order: int = 2) -> tuple:
+    """``(factor entries, working bytes)`` of numeric.multifrontal for one
+    position of a mesh of ``n_vertices`` (:data:`MULTIFRONTAL_TABLE`); for
+    ``flexion_order < 2`` (fewer variables per vertex) scaled by
+    ``(1 + k) / 3``, an upper bound (the hub part of a front grows linearly
+    with the variables per vertex, the rest quadratically)."""
+    f = (1 + int(flexion_order)) / 3.0
+    return _loglog(MULTIFRONTAL_TABLE, 1, n_vertices) * f, _loglog(MULTIFRONTAL_TABLE, 2, n_vertices) * f
 
 
 def factor_fill_ratio(n_vertices: int) -> float:
@@ -112,6 +157,8 @@ class LevelEstimate:
     factor_bytes: int
     fill_ratio: float
     dense_bytes: int = 0
+    multifrontal_bytes: int = 0
+    block_variables: int = 0
 
     @property
     def subdivision_bytes(self) -> int:
@@ -121,15 +168,26 @@ class LevelEstimate:
 
     @property
     def optimisation_bytes(self) -> int:
-        """Peak of one re-optimisation iteration at this level (the larger of
-        the two factor models)."""
-        return self.optimisation_bytes_with(self.dense_bytes >= self.factor_bytes)
+        """Peak of one re-optimisation iteration at this level (the largest of
+        the factor models)."""
+        return max(self.optimisation_bytes_with(s) for s in ("blockarrow", "multifrontal", "splu"))
 
-    def optimisation_bytes_with(self, dense: bool) -> int:
-        """Peak of one iteration with the dense block-arrow factor (``dense``)
-        or the sparse Cholesky factor."""
-        return int(self.positions_bytes * 2 + self.jacobian_bytes + self.normal_bytes
-                   + (self.dense_bytes if dense else self.factor_bytes))
+    def optimisation_bytes_with(self, solver: str) -> int:
+        """Peak of one iteration with the factor of ``solver``:
+        ``"blockarrow"`` (dense blocks), ``"multifrontal"`` or ``"splu"``
+        (module docstring)."""
+        factor = {"blockarrow": self.dense_bytes, "multifrontal": self.multifrontal_bytes,
+                  "splu": self.factor_bytes}[solver]
+        return int(self.positions_bytes * 2 + self.jacobian_bytes + self.normal_bytes + factor)
+
+    def auto_solver(self, available: int) -> str:
+        """The solver numeric.linsolve's ``"auto"`` takes at this level when
+        ``available`` bytes are free."""
+        from .linsolve import BLOCKARROW_MAX_BLOCK, BLOCKARROW_MEMORY_FRACTION
+        if (self.block_variables <= BLOCKARROW_MAX_BLOCK
+                and self.dense_bytes <= BLOCKARROW_MEMORY_FRACTION * available):
+            return "blockarrow"
+        return "multifrontal"
 
 
 @dataclass(frozen=True)
@@ -161,13 +219,10 @@ class MemoryEstimate:
         return int(max(self.subdivision_peak_bytes, max(opt)))
 
     def peak_bytes_for(self, available: int) -> int:
-        """Peak with the factor numeric.linsolve's ``"auto"`` picks when
-        ``available`` bytes are free: the dense block-arrow blocks where they
-        take at most ``BLOCKARROW_MEMORY_FRACTION`` of it, else the sparse factor."""
-        from .linsolve import BLOCKARROW_MEMORY_FRACTION
+        """Peak with the factor numeric.linsolve's ``"auto"`` picks at every
+        level when ``available`` bytes are free (:meth:`LevelEstimate.auto_solver`)."""
         levels = self.levels[1:] or self.levels[:1]
-        opt = [lv.optimisation_bytes_with(lv.dense_bytes <= BLOCKARROW_MEMORY_FRACTION * available)
-               for lv in levels]
+        opt = [lv.optimisation_bytes_with(lv.auto_solver(available)) for lv in levels]
         return int(max(self.subdivision_peak_bytes, max(opt)))
 
     def summary(self, include_optimisation: bool = True) -> str:
@@ -317,9 +372,19 @@ def estimate_refine_memory(F, n_vertices: int, rounds: int, n_positions: int,
             factor_nnz=factor_nnz, factor_bytes=_csr_bytes(opt["jacobian_cols"], factor_nnz),
             fill_ratio=fill,
             dense_bytes=int(8 * N * ((3 * (1 + k) * nV) ** 2 + (3 * nV) ** 2)) if (N > 1 or k) else 0,
-            **opt))
+            multifrontal_bytes=_multifrontal_bytes(nV, N, k, opt["jacobian_cols"]),
+            block_variables=3 * (1 + k) * nV, **opt))
     return MemoryEstimate(levels=tuple(levels), n_positions=N, flexion_order=k,
                           flexion_norm=bool(flexion_norm))
+
+
+def _multifrontal_bytes(nV: int, N: int, k: int, n: int) -> int:
+    """Peak bytes of numeric.multifrontal at one level (module docstring)."""
+    from .multifrontal import CHUNK_BYTES
+    entries, work = multifrontal_entries(nV, k)
+    per_chunk = max(work, min(N * work, max(CHUNK_BYTES, work)))
+    hub = 8 * (3 * nV) ** 2 if N > 1 else 0
+    return int(8 * N * entries + 2 * hub + per_chunk + 8 * n * (N + 6))
 
 
 def available_memory_bytes(meminfo: str = "/proc/meminfo") -> int:

@@ -442,6 +442,9 @@ class MultifrontalCholesky:
             self.analyse(A)
         data = A.data
         nh = self._hub.size
+        self._LH = None                            # the previous factor goes before the new one comes
+        for ch in self._chunks:
+            ch.L11, ch.L21 = [], []
         HT = np.zeros((nh, nh))                    # transposed storage: H = HT.T
         Hv = HT.reshape(-1)
         Hv[self._hdst] = data[self._hsrc]

@@ -103,3 +103,29 @@ def test_extrapolate_needs_derivatives(miura):
         extrapolate(miura, [0.1])
     with pytest.raises(MeshError):
         extrapolate(miura, [0.0], np.zeros_like(miura.V))
+
+
+def test_normalised_derivatives_fulfil_the_normalisation_and_keep_flexions():
+    """(l d1, l^2 d2) with mean |l d1|^2 = 1 (17); (15) is homogeneous, so the residuals scale."""
+    from numeric.flexion import normalised_derivatives
+    from numeric.residuals import CFl2
+    from numeric.problem import VariableLayout
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(2, 9, 3))
+    d1, d2 = 3.0 * rng.normal(size=X.shape), rng.normal(size=X.shape)
+    n1, n2 = normalised_derivatives(d1, d2)
+    assert np.allclose(np.mean(np.sum(n1 * n1, axis=2), axis=1), 1.0)
+    lam = np.sqrt(np.mean(np.sum(d1 * d1, axis=2), axis=1))[:, None, None]
+    assert np.allclose(n1 * lam, d1) and np.allclose(n2 * lam ** 2, d2)
+    F = np.array([[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]])
+    lay = VariableLayout()
+    xi = lay.add("X", X.reshape(-1, 3)).reshape(2, 9, 3)
+    a = lay.add("A", d1.reshape(-1, 3)).reshape(2, 9, 3)
+    b = lay.add("B", d2.reshape(-1, 3)).reshape(2, 9, 3)
+    z = lay.initial()
+    c2 = CFl2(F, xi, a, b).residuals(z)
+    z[a.ravel()], z[b.ravel()] = n1.ravel(), n2.ravel()
+    c2n = CFl2(F, xi, a, b).residuals(z)
+    assert np.allclose(c2n.reshape(2, -1) * lam[:, 0] ** 2, c2.reshape(2, -1))
+    zero = normalised_derivatives(np.zeros_like(d1), d2)
+    assert np.array_equal(zero[0], np.zeros_like(d1)) and np.array_equal(zero[1], d2)

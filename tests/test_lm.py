@@ -155,3 +155,26 @@ def test_block_structure_counts_hub_coupled_variables():
     st = prob.block_structure
     assert [b.size for b in st.blocks] == [144] * 6 and st.coupled == (48,) * 6
     assert st.dense_bytes() == 8 * (6 * 144 ** 2 + 5 * 48 * 48)
+
+
+def test_lm_rejects_steps_outside_the_admissible_set():
+    """A trial point outside the caller's admissible set counts as a rejected step."""
+    seen = []
+
+    def ok(x):
+        seen.append(x[0])
+        return x[0] <= 0.5
+    res = levenberg_marquardt(_rosenbrock_problem(), LMOptions(max_iterations=60), admissible=ok)
+    assert res.x[0] <= 0.5 and res.cost > 1e-3          # the minimum (1, 1) is not admissible
+    assert any(v > 0.5 for v in seen)                   # such steps were tried and refused
+    free = levenberg_marquardt(_rosenbrock_problem(), LMOptions(max_iterations=60))
+    assert free.cost < 1e-20
+
+
+def test_lm_stall_test_stops_without_claiming_convergence():
+    res = levenberg_marquardt(_rosenbrock_problem(), LMOptions(max_iterations=200, stall_iterations=3,
+                                                             stall_decrease=0.9),
+                              admissible=lambda x: x[0] <= 0.5)
+    assert res.termination is Termination.STALLED and not res.converged
+    h = res.cost_history
+    assert h[-1] > 0.1 * h[-4]

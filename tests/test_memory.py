@@ -64,7 +64,8 @@ def test_peak_grows_with_rounds_and_huge_rounds_do_not_overflow():
 def test_check_memory_passes_when_it_fits():
     est = estimate_refine_memory(grid_faces(4, 4), 16, 2, 20)
     check_memory(est, available=est.peak_bytes)          # the upper bound fits
-    sparse = est.peak_bytes_for(2 ** 20)                 # little memory: the sparse factor model
+    sparse = est.peak_bytes_for(2 ** 20)                 # little memory: the multifrontal model
+    assert est.levels[-1].auto_solver(2 ** 20) == "multifrontal"
     assert sparse < est.peak_bytes
     check_memory(est, available=sparse)
     with pytest.raises(MeshError) as err:
@@ -79,6 +80,24 @@ def test_memory_estimate_counts_the_dense_block_arrow_factor():
     lv = est.levels[-1]
     assert lv.dense_bytes == 8 * 20 * ((9 * 169) ** 2 + (3 * 169) ** 2)
     assert est.peak_bytes >= lv.dense_bytes
+
+
+def test_multifrontal_model_follows_the_measured_table():
+    """The multifrontal factor model: the measured entries per position at the table's sizes,
+    growing in between and beyond; "auto" takes it above the block-arrow threshold."""
+    from numeric.memory import MULTIFRONTAL_TABLE, multifrontal_entries
+    for nV, entries, work in MULTIFRONTAL_TABLE:
+        e, w = multifrontal_entries(nV)
+        assert e == pytest.approx(entries, rel=1e-12) and w == pytest.approx(work, rel=1e-12)
+    sizes = [4, 16, 100, 625, 5000, 10 ** 5]
+    ent = [multifrontal_entries(n)[0] for n in sizes]
+    assert all(b > a for a, b in zip(ent, ent[1:]))
+    assert multifrontal_entries(169, 0)[0] < multifrontal_entries(169, 2)[0]
+    est = estimate_refine_memory(grid_faces(4, 4), 16, 3, 20)
+    lv = est.levels[-1]                                   # 625 vertices
+    assert lv.auto_solver(24 * 2 ** 30) == "multifrontal" and est.levels[0].auto_solver(2 ** 30) == "blockarrow"
+    assert lv.multifrontal_bytes >= 8 * 20 * MULTIFRONTAL_TABLE[3][1] + 2 * 8 * (3 * 625) ** 2
+    assert lv.multifrontal_bytes < lv.dense_bytes / 5
 
 
 def test_available_memory_from_meminfo(tmp_path):

@@ -33,8 +33,8 @@ from scipy.optimize import least_squares  # noqa: E402
 
 from numeric.energies import Weights, e_flex, e_iso  # noqa: E402
 from numeric.flexion import handle_flexion, interpolate, position_partition  # noqa: E402
-from numeric.linsolve import available_solvers, make_spd_solver  # noqa: E402
-from numeric.lm import LMOptions, levenberg_marquardt  # noqa: E402
+from numeric.linsolve import available_solvers, dense_rows, make_spd_solver  # noqa: E402
+from numeric.lm import LMOptions, levenberg_marquardt, normal_equations  # noqa: E402
 from numeric.mesh import QuadMesh  # noqa: E402
 from numeric.problem import Problem, VariableLayout  # noqa: E402
 from numeric.scenarios import initial_derivatives, mesh_scale  # noqa: E402
@@ -133,13 +133,14 @@ def compare_lm(prob, iterations=40):
                 ls_total=rec[-1][0] if rec else float("nan"))
 
 
-SOLVERS = ("blockarrow", "cholmod", "qdldl", "splu", "spsolve", "dense")
+SOLVERS = ("blockarrow", "multifrontal", "cholmod", "qdldl", "splu", "spsolve", "dense")
 
 
 def compare_solvers(prob, repeats=5):
+    """One factorisation + solve of the LM system as numeric.lm forms it (sparse ``A`` and the dense
+    c_fl,norm rows as ``G``, numeric.lm.normal_equations; each backend handles ``G`` its way)."""
     r, J = prob.evaluate(prob.x0)
-    A = (J.T @ J).tocsr()
-    g = J.T @ r
+    A, G, g = normal_equations(r, J, dense_rows(J))
     mu = 1e-6 * A.diagonal().max()
     out = {}
     for name in SOLVERS:
@@ -147,10 +148,10 @@ def compare_solvers(prob, repeats=5):
             out[name] = None
             continue
         s = make_spd_solver(name, structure=prob.block_structure)
-        s(A, mu, -g)  # symbolic analysis
+        s(A, mu, -g, lowrank=G)  # symbolic analysis
         t = time.perf_counter()
         for k in range(repeats):
-            s(A, mu * (1 + k), -g)
+            s(A, mu * (1 + k), -g, lowrank=G)
         out[name] = (time.perf_counter() - t) / repeats
     return A.shape[0], A.nnz, out
 
@@ -200,7 +201,7 @@ def main():
                      f"{c['ours_cost']:.1e} / {c['ls_cost']:.1e}"])
     _table(hdr, rows, md)
     print("\n# SPD solve of (J^T J + mu I) h = -g, one numeric factorisation + solve [ms]\n")
-    hdr = ["row", "n", "nnz(A)", *SOLVERS]
+    hdr = ["row", "n", "nnz(A) (without the c_fl,norm rows)", *SOLVERS]
     rows = []
     for row, (kind, data) in S.items():
         n, nnz, t = compare_solvers(joint_problem(kind, data))

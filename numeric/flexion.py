@@ -28,11 +28,18 @@ numeric.scenarios) and returned in the input's units.
 
 Every sequence problem carries its partition into positions
 (:func:`position_partition`, ``M_0`` first): ``E_iso(M_0, M_k)`` couples only
-``M_0`` with ``M_k``, so the LM normal equations are block-arrow and are
-solved by numeric.linsolve's ``"blockarrow"`` solver (exactly the same
-equations as a sparse Cholesky of the whole system, 5-9x faster on Table 1's
-rows).  ``planar=True`` (handle flexion, and the coarse-to-fine pipeline of
+``M_0`` with ``M_k``, so the LM normal equations are block-arrow; numeric.linsolve
+solves them by dense blocks for 16 vertices and by the multifrontal sparse
+Cholesky (numeric.multifrontal: nested dissection inside every position,
+position 0's vertex positions as a dense hub, the c_fl,norm (17) rows as a
+low-rank term) above: the same equations either way, to rounding.
+``planar=True`` (handle flexion, and the coarse-to-fine pipeline of
 numeric.refine) adds the face normals of (20) as variables of every mesh.
+
+Every stage rejects LM steps that shrink a vertex pair of a face below
+:data:`ADMISSIBLE_FRACTION` of its shortest length at the start (a collapsing
+face makes a sequence isometric trivially) and stops when F stalls
+(:data:`FLEXION_OPTIONS`).
 """
 from __future__ import annotations
 
@@ -239,10 +246,15 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     restores isometry where the weighted sum of (3) settled for a compromise
     between E_iso and E_flex,k (the returned derivatives then fulfil (15)
     only to ``meta["max_fl"]``, which is measured at the returned positions).
+    If (1) reached its goal but (3)-(4) end above it, the positions of (1)
+    are returned with the derivatives of (2) (``meta["fallback"]``): an
+    isometric sequence found is never lost.
 
     ``derivatives`` (velocities, accelerations in input units), when given,
     start the derivatives instead of numeric.scenarios.initial_derivatives
-    (the coarse-to-fine pipeline passes the subdivided ones).  ``planar``
+    (the coarse-to-fine pipeline passes the subdivided ones, rescaled to
+    fulfil (17) when ``normalise_derivatives``).  ``admissible_fraction``:
+    see :data:`ADMISSIBLE_FRACTION` (0 switches the test off).  ``planar``
     adds the face normals of (20) as variables of every stage that moves the
     positions (E_geom with ``lambda_pl``, ``lambda_n,1``); ``meta["planarity"]``
     is then the largest face planarity (Table 2) of the result.

@@ -1,30 +1,26 @@
 """Sparse symmetric positive definite solves for the LM normal equations.
 
-Levenberg-Marquardt (numeric.lm) solves ``(A + mu I) h = -g`` with
-``A = J^T J`` at every iteration; the sparsity pattern of ``A`` never changes
-within one problem, so a solver may analyse it once (fill-reducing ordering,
-symbolic factorisation) and only refactor numerically afterwards.
+Levenberg-Marquardt (numeric.lm) solves ``(A + G G^T + mu I) h = -g`` at
+every iteration, ``J^T J = A + G G^T``: ``A = J_rest^T J_rest`` sparse and
+``G = J_dense^T`` the few dense rows of the Jacobian (:func:`dense_rows`: the
+c_fl,norm (17) residuals, one per position, each over all ``3 |V|``
+velocities of its position; kept in ``J^T J`` they alone fill a dense
+``(3 |V|)^2`` block per position).  The sparsity pattern never changes within
+one problem, so a solver analyses it once (fill-reducing ordering, symbolic
+factorisation) and only refactors numerically afterwards.
 
 Backends (``make_spd_solver(name)``), all measured by
-``benchmarks/flex_table1.py`` on the systems of Table 1:
+``benchmarks/flex_table1.py`` and ``benchmarks/refine_scaling.py``:
 
-- ``"splu"``: scipy's SuperLU (``scipy.sparse.linalg.splu``) with the
-  symmetric-mode settings (ordering ``MMD_AT_PLUS_A``, ``diag_pivot_thresh=0``,
-  no equilibration), i.e. an LU without pivoting that is a Cholesky in
-  disguise.  Needs only scipy: the default.
-- ``"cholmod"``: CHOLMOD through scikit-sparse (supernodal Cholesky, symbolic
-  analysis reused, ``A + mu I`` factored in place via ``beta``).  Optional: on
-  PyPI scikit-sparse is a source tarball that needs SuiteSparse headers and a
-  C compiler (Debian: ``libsuitesparse-dev``), so it does not install by plain
-  ``pip`` on a fresh machine.
-- ``"qdldl"``: the QDLDL LDL^T of OSQP (wheels on PyPI), symbolic analysis
-  reused through ``Solver.update``.  Optional.
-- ``"spsolve"``: ``scipy.sparse.linalg.spsolve`` (SuperLU, general settings).
-- ``"dense"``: LAPACK Cholesky of the densified matrix (``scipy.linalg.cho_factor``);
-  a reference for small systems.
+- ``"multifrontal"``: numeric.multifrontal -- nested-dissection ordering of
+  every position (computed once per pattern), a supernodal multifrontal
+  Cholesky with LAPACK/BLAS fronts, the positions coupled only through the
+  dense Schur complement of position 0's vertex positions (the *hub*), and
+  ``G`` by the Woodbury identity with one step of iterative refinement.
+  Needs only numpy / scipy; the default above the smallest sizes.
 - ``"blockarrow"``: the block-arrow structure of the flexion problems (3.5),
   given as a :class:`BlockArrow` partition of the variables into positions.
-  ``E_iso(M_0, M_k)`` (21) couples position 0 (the *hub*) to every other
+  ``E_iso(M_0, M_k)`` (21) couples position 0 (the hub) to every other
   position; everything else (``E_flex,k``, handles) stays inside one
   position.  So ``A + mu I`` is block-arrow: diagonal blocks ``B_k``, hub
   couplings ``C_k`` (rows of block k, columns of the hub), nothing between two
@@ -32,17 +28,32 @@ Backends (``make_spd_solver(name)``), all measured by
   loop over positions, not over faces), the variables of block k that touch
   the hub (its positions ``X_k``) ordered last, so that ``L_k^{-1} C_k`` has
   only those rows; the hub is solved through its Schur complement
-  ``B_0 - sum_k C_k^T B_k^{-1} C_k``.  The same normal equations, solved
-  exactly (to rounding, tests/test_lm.py compares it with the sparse
-  solvers); the dense blocks include the dense ``c_fl,norm`` (17) terms at no
-  extra cost.  Needs only numpy / scipy.
+  ``B_0 - sum_k C_k^T B_k^{-1} C_k``.  ``G G^T`` is added to the dense blocks.
+  Fastest for the smallest meshes (16 vertices).
+- ``"splu"``: scipy's SuperLU (``scipy.sparse.linalg.splu``) with the
+  symmetric-mode settings (ordering ``MMD_AT_PLUS_A``, ``diag_pivot_thresh=0``,
+  no equilibration), i.e. an LU without pivoting that is a Cholesky in
+  disguise; ``G`` by Woodbury.
+- ``"cholmod"``: CHOLMOD through scikit-sparse (supernodal Cholesky, symbolic
+  analysis reused, ``A + mu I`` factored in place via ``beta``); ``G`` by
+  Woodbury.  Optional: on PyPI scikit-sparse is a source tarball that needs
+  SuiteSparse headers and a C compiler, so it does not install by plain
+  ``pip`` on a fresh machine (and on this machine it links the reference
+  BLAS: 3 s for a factorisation the multifrontal solver does in 0.3 s).
+- ``"qdldl"``: the QDLDL LDL^T of OSQP (wheels on PyPI), symbolic analysis
+  reused through ``Solver.update``; ``G`` by Woodbury.  Optional; slower
+  than ``"multifrontal"`` at every size measured (no BLAS), so not needed.
+- ``"spsolve"``: ``scipy.sparse.linalg.spsolve`` (SuperLU, general settings).
+- ``"dense"``: LAPACK Cholesky of the densified matrix (``scipy.linalg.cho_factor``);
+  a reference for small systems.
 
-``"auto"`` takes ``"blockarrow"`` when the problem supplies its partition
-and the dense blocks are small enough (:data:`BLOCKARROW_MAX_BLOCK`,
-:data:`BLOCKARROW_MEMORY_FRACTION`), else the first of
-:data:`AUTO_ORDER` that imports.  A solver raises
-:class:`NotPositiveDefinite` when the factorisation breaks down; LM then
-treats the step as failed and raises the damping.
+``"auto"`` takes ``"blockarrow"`` when the problem supplies its partition and
+a position has at most :data:`BLOCKARROW_MAX_BLOCK` variables (and the dense
+blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), ``"dense"``
+for a problem without partition of at most that many variables, else
+``"multifrontal"``.  A solver raises :class:`NotPositiveDefinite` when the
+factorisation breaks down; LM then treats the step as failed and raises the
+damping.
 """
 from __future__ import annotations
 
@@ -56,20 +67,18 @@ from scipy.linalg import lapack as _lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["NotPositiveDefinite", "SPDSolver", "BlockArrow", "make_spd_solver",
-           "available_solvers", "AUTO_ORDER", "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION"]
-
-#: Preference of ``"auto"`` for problems without a block-arrow partition (or
-#: with blocks too large for dense factors), fastest first as measured
-#: (benchmarks/RESULTS.md, "flex").
-AUTO_ORDER = ("cholmod", "qdldl", "splu")
+__all__ = ["NotPositiveDefinite", "SPDSolver", "BlockArrow", "make_spd_solver", "dense_rows",
+           "available_solvers", "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION",
+           "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
 
 #: Largest block (variables of one position) for which ``"auto"`` takes the
-#: dense block-arrow solver.  Measured (benchmarks/RESULTS.md, "table1"): the
-#: dense blocks beat CHOLMOD and SuperLU on the whole system at every size of
-#: Table 1 (m = 9 |V| = 2025: 0.5 s vs 2.0 / 1.5 s; m = 3969: 4.3 s vs 18.5 /
-#: 11.3 s per factorisation); the cap keeps one block's dense factor
-#: (8 m^2 bytes) below about 1 GiB.
+#: dense block-arrow solver, and largest problem without partition it solves
+#: densely.  Measured 2026-12-14 on this 2-core machine, one factorisation +
+#: solve (benchmarks/RESULTS.md "flex"): 16 vertices, order 2 (144 variables
+#: per position) blockarrow 1.5 / multifrontal 2.2 ms at N = 4, 6.7 / 7.5 ms
+#: at N = 20; 49 vertices of positions only (147) 3.4 / 2.8 ms; 49 vertices,
+#: order 2 (441) 16.9 / 14.9 ms at N = 4, 80 / 55 ms at N = 20; 169 vertices
+#: (1521) 295 / 72 ms at N = 4.
 BLOCKARROW_MAX_BLOCK = 160
 
 #: ``"auto"`` takes the block-arrow solver only while its dense blocks
@@ -473,6 +482,22 @@ class _Multifrontal(SPDSolver):
 _BACKENDS["multifrontal"] = _Multifrontal
 
 
+class _AutoUnstructured(SPDSolver):
+    """``"auto"`` without a partition: dense LAPACK up to BLOCKARROW_MAX_BLOCK
+    variables, else the multifrontal solver (one arm), decided on the first call."""
+
+    name = "auto"
+
+    def __init__(self):
+        self._impl = None
+
+    def __call__(self, A, shift, b, lowrank=None):
+        if self._impl is None:
+            self._impl = _Dense() if A.shape[0] <= BLOCKARROW_MAX_BLOCK else _Multifrontal(None)
+            self.name = self._impl.name
+        return self._impl(A, shift, b, lowrank=lowrank)
+
+
 def dense_rows(J: sp.spmatrix) -> np.ndarray:
     """Rows of the Jacobian ``J`` treated as low rank (sorted int64 indices):
     those with more than ``max(DENSE_ROW_MIN, DENSE_ROW_FACTOR x median)``
@@ -490,7 +515,8 @@ def dense_rows(J: sp.spmatrix) -> np.ndarray:
 
 #: A Jacobian row is dense (:func:`dense_rows`) above this many nonzeros ...
 DENSE_ROW_MIN = 32
-#: ... and above this multiple of the median row.
+#: ... and above this multiple of the median row (the rows of (10), (15) have
+#: 12-18 nonzeros; c_fl,norm (17) has 3 |V|, 108 at 36 vertices).
 DENSE_ROW_FACTOR = 4.0
 
 
@@ -514,11 +540,11 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) 
     if name == "multifrontal":
         return _Multifrontal(structure)
     if name == "auto":
-        if structure is not None and len(structure.blocks) > 1 and structure.largest <= BLOCKARROW_MAX_BLOCK:
+        if structure is not None and structure.largest <= BLOCKARROW_MAX_BLOCK:
             from .memory import available_memory_bytes
             if structure.dense_bytes() <= BLOCKARROW_MEMORY_FRACTION * available_memory_bytes():
                 return _BlockArrowSolver(structure)
-        return _Multifrontal(structure)
+        return _Multifrontal(structure) if structure is not None else _AutoUnstructured()
     if name not in _BACKENDS:
         raise ValueError(f"unknown linear solver {name!r}; choose from "
                          f"{['auto', 'blockarrow', *_BACKENDS]}")

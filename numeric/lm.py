@@ -24,7 +24,9 @@ point outside the caller's admissible set (``admissible``); an optional
 ``eps3`` stops when ``F <= eps3`` (off by default); blocks that hold data
 fixed during one iteration (the closest points of (19)) are updated at every
 accepted iterate, before ``A`` and ``g`` are recomputed (3.1); an optional
-stall test (``stall_iterations``) stops LM when ``F`` no longer falls.
+stall test (``stall_iterations``) stops LM when ``F`` no longer falls; an
+optional faster damping decrease (``fast_decrease``) for steps whose gain
+ratio is at least 1/2.
 
 The solver never claims more than it reached: the result records the
 termination reason; ``converged`` means only that a stopping test of
@@ -81,6 +83,10 @@ class LMOptions:
         less than the fraction ``stall_decrease`` over the last
         ``stall_iterations`` iterations (0 = off, as in Algorithm 3.16): LM
         crawling along the boundary of the caller's admissible set.
+    fast_decrease : on an accepted step with gain ratio ``rho >= 1/2`` take
+        Nielsen's largest decrease ``mu *= 1/3`` (off: ``mu *= max(1/3, 1 -
+        (2 rho - 1)^3)``, Algorithm 3.16, which at the ``rho ~ 0.7`` of the
+        linearly converging refined problems lowers mu by 6 % per step).
     """
 
     tau: float = 1e-6
@@ -91,6 +97,7 @@ class LMOptions:
     linear_solver: str = "auto"
     stall_iterations: int = 0
     stall_decrease: float = 1e-3
+    fast_decrease: bool = False
 
 
 @dataclass(frozen=True)
@@ -276,7 +283,8 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             F = 0.5 * float(r @ r)
             A, G, g = normal(r, J)
             g_inf = float(np.abs(g).max())
-            mu *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            mu *= 1.0 / 3.0 if (options.fast_decrease and rho >= 0.5) else max(
+                1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
             nu = 2.0
             history.append(F)
             if callback is not None:

@@ -36,7 +36,8 @@ weights of Table 1 rows 16-20: E_iso against position 0 plus E_flex,k, (21))
   factorisation (fronts and pending updates of one chunk of positions,
   :data:`MULTIFRONTAL_TABLE` / numeric.multifrontal.CHUNK_BYTES) and the
   solve's buffers (``8 n (N + 6)`` bytes: the low-rank columns and
-  forward-substitution work);
+  forward-substitution work), and its assembly maps (``4 nnz(J^T J)`` bytes:
+  an int64 per stored lower entry);
 - or the dense blocks of the block-arrow solver (``"blockarrow"``, chosen
   while a position has at most numeric.linsolve.BLOCKARROW_MAX_BLOCK
   variables): per position a dense ``m x m`` block, ``m = 3 (1 + k) nV``, and
@@ -46,7 +47,11 @@ weights of Table 1 rows 16-20: E_iso against position 0 plus E_flex,k, (21))
   given; ``factor_nnz``, ``factor_bytes``).
 :meth:`MemoryEstimate.peak_bytes_for` follows the choice of ``"auto"`` for
 the available memory; :attr:`MemoryEstimate.peak_bytes` is the largest of the
-three models (an upper bound).
+three models (an upper bound).  Every model also counts the Jacobian three
+times (J, and J without its dense rows and its transpose for ``J^T J``,
+numeric.lm.normal_equations) and the block-arrow solver its assembly maps
+(``16 nnz(J^T J)`` bytes).  Measured against the peak resident set by
+benchmarks/refine_scaling.py (benchmarks/RESULTS.md "refine-scaling").
 
 Sparse matrices are counted as CSR with float64 values and int32 indices
 (int64 once the nonzeros reach 2**31), as scipy stores them.
@@ -176,9 +181,10 @@ class LevelEstimate:
         """Peak of one iteration with the factor of ``solver``:
         ``"blockarrow"`` (dense blocks), ``"multifrontal"`` or ``"splu"``
         (module docstring)."""
-        factor = {"blockarrow": self.dense_bytes, "multifrontal": self.multifrontal_bytes,
+        factor = {"blockarrow": self.dense_bytes + 16 * self.normal_nnz,
+                  "multifrontal": self.multifrontal_bytes + 4 * self.normal_nnz,
                   "splu": self.factor_bytes}[solver]
-        return int(self.positions_bytes * 2 + self.jacobian_bytes + self.normal_bytes + factor)
+        return int(self.positions_bytes * 2 + 3 * self.jacobian_bytes + self.normal_bytes + factor)
 
     def auto_solver(self, available: int) -> str:
         """The solver numeric.linsolve's ``"auto"`` takes at this level when

@@ -16,19 +16,36 @@ get a sequence of finer meshes" (4.2, Figs. 16-18, 20; Table 1 rows 16b, 16d,
 
    with the weights of Table 1 (``lambda_len = lambda_vol = lambda_fl,1 =
    lambda_fl,2 = lambda_fix = 1``; row 16d also ``lambda_pl = lambda_n,1 =
-   1``), every mesh free, by Levenberg-Marquardt (numeric.lm, block-arrow
-   solver of numeric.linsolve), in the stages of numeric.flexion's staged
-   strategy: (1) the positions (and normals) alone until E_max reaches its
-   goal, (2) the derivatives of the fixed positions (at most 20 iterations,
-   started from the *subdivided* derivatives), (3) everything jointly, at
-   most ``iterations`` (Table 1: 10) iterations, stopping at ``E_max <=
-   goal_margin * tol`` with every ``|c_fl,m|`` (15) at most ``FLEX_GOAL``;
-   (4) only if (3) left E_max above its goal, the positions alone again.
+   1``), every mesh free, by Levenberg-Marquardt (numeric.lm; the
+   multifrontal sparse Cholesky of numeric.linsolve above 16 vertices), in
+   the stages of numeric.flexion's staged strategy: (1) the positions (and
+   normals) alone until ``E_max <= goal_margin * tol``, (2) the derivatives
+   of the fixed positions (at most numeric.flexion.DERIVATIVE_ITERATIONS =
+   10 iterations, started from the *subdivided* derivatives rescaled so that
+   c_fl,norm (17) holds, :func:`numeric.flexion.normalised_derivatives`),
+   (3) everything jointly, at most ``iterations`` (Table 1: 10) iterations,
+   stopping at ``E_max <= goal_margin * tol`` with every ``|c_fl,m|`` (15)
+   at most ``FLEX_GOAL``; (4) only if (3) left E_max above its goal, the
+   positions alone again.  If (3)-(4) end above the goal, the isometric
+   positions of (1) are returned with the derivatives of (2)
+   (``meta["fallback"]`` of the flexion result; measured on row 17b).  Every
+   stage rejects steps that shrink a vertex pair of a face below
+   numeric.flexion.ADMISSIBLE_FRACTION of its length at the start of the
+   round and stops when it stalls; LM takes the faster damping decrease
+   (:data:`REFINE_OPTIONS`).
    Measured: optimising everything jointly from the subdivided sequence
-   (E_max 0.2 .. 0.6 after subdivision: the boundary rules move the boundary
-   inwards) lets faces collapse -- a degenerate sequence is trivially
-   isometric -- on a Miura-ori 2x2 and a vertex star of 6 quads; (1) first
-   does not.
+   (E_max 0.1 .. 0.7 after subdivision) lets faces collapse -- a degenerate
+   sequence is trivially isometric -- on a Miura-ori 2x2, a vertex star of 6
+   quads and rows 17c, 18b, 20b of Table 1; (1) first does not.
+
+   Why a round needs more than the paper's 10 iterations
+   (benchmarks/RESULTS.md "table1"): (1) takes 4-6 iterations (quadratic
+   convergence from E_max 0.1-0.7 to the target), (2) its 10 (it never
+   converges in them: the subdivided derivatives do not fit the moved
+   positions), (3) its 10 (the flex goal is never met: the refined meshes
+   are not infinitesimally flexible at isometry, certified rigid), and (4)
+   0-20 of linear convergence back to the target (the solution sets are
+   singular).
 
 The input need not be exactly isometric: its E_max is reported
 (``start_metrics``) and a warning is recorded when it exceeds ``tol``; it is
@@ -74,6 +91,11 @@ __all__ = ["RefineRound", "RefineResult", "refine_sequence", "REFINE_ITERATIONS"
 #: margin 0.25 made the last factor 4 cost up to 20 more iterations of linear
 #: convergence, benchmarks/RESULTS.md "table1".)
 REFINE_GOAL_MARGIN = 0.99
+
+#: LM options of a round: numeric.flexion's, with the faster damping decrease
+#: (numeric.lm ``fast_decrease``; measured: row 16d 92 -> 33 iterations, the
+#: other refined rows within +-2).
+REFINE_OPTIONS = replace(FLEXION_OPTIONS, fast_decrease=True)
 
 #: Rescale the subdivided derivatives so that c_fl,norm (17) holds before a round.
 NORMALISE_DERIVATIVES = True
@@ -168,7 +190,7 @@ class RefineResult:
 def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, order: int = 2,
                     fixed_face: int = 0, weights: Weights = Weights(), planar: bool = False,
                     tol: float = REFINE_TOL, iterations: int = REFINE_ITERATIONS,
-                    options: LMOptions = FLEXION_OPTIONS,
+                    options: LMOptions = REFINE_OPTIONS,
                     goal_margin: float = REFINE_GOAL_MARGIN, memory_limit: Optional[int] = None,
                     callback: Optional[Callable[[int, int, str], None]] = None) -> RefineResult:
     """Refine a sequence ``rounds`` times, restoring isometry after each (4.2).
@@ -185,7 +207,9 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
         ``lambda_n,1`` default to 1 if given as 0 (row 16d).
     tol : largest accepted E_max after every round (default REFINE_TOL).
     iterations : joint LM iterations per round (Table 1: 10).
-    options : LM options of the isometry stage (its iteration cap).
+    options : LM options of the stages (:data:`REFINE_OPTIONS`).
+    goal_margin : every stage stops at ``E_max <= goal_margin * tol``
+        (:data:`REFINE_GOAL_MARGIN`: at the target).
     memory_limit : bytes (default: MemAvailable).
     callback : progress ``(k, n, note)``; called with LM's iterations.
 

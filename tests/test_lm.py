@@ -178,3 +178,18 @@ def test_lm_stall_test_stops_without_claiming_convergence():
     assert res.termination is Termination.STALLED and not res.converged
     h = res.cost_history
     assert h[-1] > 0.1 * h[-4]
+
+
+def test_lm_fast_damping_decrease():
+    """fast_decrease: mu /= 3 after an accepted step with rho >= 1/2, Nielsen's rule otherwise."""
+    trace = []
+    levenberg_marquardt(_rosenbrock_problem(), LMOptions(linear_solver="dense", max_iterations=30,
+                                                         fast_decrease=True), trace=trace)
+    seen_fast = False
+    for (k, F, mu, rho), nxt in zip(trace, trace[1:]):
+        if rho >= 0.5:
+            assert nxt[2] == pytest.approx(mu / 3)
+            seen_fast = True
+        elif rho > 0:
+            assert nxt[2] == pytest.approx(mu * max(1 / 3, 1 - (2 * rho - 1) ** 3))
+    assert seen_fast

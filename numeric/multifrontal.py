@@ -82,8 +82,10 @@ class _Front:
     variable ``code - m``), sorted by elimination rank; ``children`` /
     ``parent`` indices of fronts; ``e11, d11`` / ``e21, d21``: canonical
     entries of ``A`` assembled into the pivot block / the block below it and
-    their flat (column-major) positions; ``add``: where this front's update
-    goes (:class:`_ExtendAdd`: into its parent, or for a root into the hub)."""
+    their flat (column-major) positions; ``na``: how many of ``bnd`` are arm
+    variables (they come first); ``add``: where the arm columns of this
+    front's update go in its parent, ``hub_add``: where its hub x hub part
+    goes in the hub matrix (:class:`_ExtendAdd`)."""
 
     piv: np.ndarray
     bnd: np.ndarray
@@ -94,6 +96,8 @@ class _Front:
     e21: np.ndarray = None
     d21: np.ndarray = None
     add: "_ExtendAdd" = None
+    hub_add: "_ExtendAdd" = None
+    na: int = 0
 
 
 class _ArmAnalysis:
@@ -189,11 +193,11 @@ class _ArmAnalysis:
             low = r < p
             fr.e11, fr.d11 = e[low], r[low] + c[low] * p
             fr.e21, fr.d21 = e[~low], (r[~low] - p) + c[~low] * b
+            fr.na = int(np.count_nonzero(fr.bnd < m))        # arm variables lead the boundary
             for ch in fr.children:
                 cf = fronts[ch]
-                cf.add = _ExtendAdd(pos[cf.bnd], p)
-            if fr.parent < 0:
-                fr.add = _ExtendAdd(rank[fr.bnd] - m, 0)
+                cf.add = _ExtendAdd(pos[cf.bnd], p, cf.na)
+            fr.hub_add = _ExtendAdd(rank[fr.bnd[fr.na:]] - m, 0) if fr.na < b else None
             pos[fr.piv] = -1
             pos[fr.bnd] = -1
         self.fronts = fronts
@@ -202,8 +206,8 @@ class _ArmAnalysis:
         """Multiply-adds of one numeric factorisation of an arm."""
         tot = 0.0
         for fr in self.fronts:
-            p, b = fr.piv.size, fr.bnd.size
-            tot += p ** 3 / 3 + p * p * b + p * b * (b + 1) / 2
+            p, b, na = fr.piv.size, fr.bnd.size, fr.na
+            tot += p ** 3 / 3 + p * p * b + p * b * na + p * (b - na) * (b - na + 1) / 2
         return tot
 
     def factor_entries(self) -> int:
@@ -214,11 +218,11 @@ class _ArmAnalysis:
         (postorder: an update lives until its parent is assembled)."""
         live, peak = 0, 0
         for fr in self.fronts:
-            p, b = fr.piv.size, fr.bnd.size
-            peak = max(peak, live + 8 * (p + b) ** 2)
-            live -= sum(8 * self.fronts[c].bnd.size ** 2 for c in fr.children)
+            p, b, na = fr.piv.size, fr.bnd.size, fr.na
+            peak = max(peak, live + 8 * (p * p + b * p + b * na + (b - na) ** 2))
+            live -= sum(8 * self.fronts[c].bnd.size * self.fronts[c].na for c in fr.children)
             if fr.parent >= 0:
-                live += 8 * b * b
+                live += 8 * b * na
         return int(peak)
 
 
@@ -232,23 +236,30 @@ CHUNK_BYTES = 256 * 2 ** 20
 
 
 class _ExtendAdd:
-    """Where a front's update matrix ``U`` (its boundary x boundary, lower
-    triangle valid) goes: positions ``dst`` (ascending) in the parent front,
+    """Where (part of) a front's update matrix ``U`` goes: its rows (the
+    front's boundary) at positions ``dst`` (ascending) in the parent front,
     the first ``p`` of which are the parent's pivots (``p = 0``: the hub
-    matrix).  Contiguous runs of ``dst`` are added as blocks.
+    matrix), and its first ``ncols`` columns (default all): the update's arm
+    columns, below them the arm and hub rows (``U`` lower triangle valid).
+    Contiguous runs of ``dst`` are added as blocks.
 
     Storage convention of all fronts (and the hub): a stack ``T`` of shape
     ``(g, cols, rows)`` in C order holds ``g`` matrices ``T[k].T`` (column-major,
-    so LAPACK works on them in place); ``M[i, j]`` is ``T[k, j, i]``."""
+    so LAPACK works on them in place); ``M[i, j]`` is ``T[k, j, i]``.  A
+    front's blocks: pivots ``T11`` (p x p), below them ``T21`` (boundary x p),
+    and ``T22`` (boundary x arm boundary)."""
 
-    def __init__(self, dst: np.ndarray, p: int):
+    def __init__(self, dst: np.ndarray, p: int, ncols: Optional[int] = None):
         dst = np.asarray(dst, dtype=np.int64)
+        self.ncols = dst.size if ncols is None else int(ncols)
         self.q = int(np.count_nonzero(dst < p))
         self.ip, self.ib = dst[:self.q], dst[self.q:] - p
         if dst.size:
             brk = np.flatnonzero((np.diff(dst) != 1) | (dst[1:] == p)) + 1
-            s = np.concatenate([[0], brk])
-            e = np.concatenate([brk, [dst.size]])
+            if 0 < self.ncols < dst.size:
+                brk = np.union1d(brk, [self.ncols])
+            s = np.concatenate([[0], brk]).astype(np.int64)
+            e = np.concatenate([brk, [dst.size]]).astype(np.int64)
         else:
             s = e = np.zeros(0, np.int64)
         self.runs = [(int(a), int(b), int(dst[a]) - (p if dst[a] >= p else 0), bool(dst[a] >= p))
@@ -256,13 +267,16 @@ class _ExtendAdd:
         self.by_runs = len(self.runs) <= MAX_RUNS
 
     def apply(self, UT: np.ndarray, T11, T21, T22) -> None:
-        """Add the stacked updates ``UT`` (g, b, b) into the parent's stacked
-        blocks (pivots T11, below them T21, boundary T22)."""
+        """Add the stacked updates ``UT`` (g, ncols, b) into the parent's
+        stacked blocks (pivots T11, below them T21, boundary T22)."""
+        nc = self.ncols
         if self.by_runs:
             runs = self.runs
             for i, (a0, a1, da, ba) in enumerate(runs):
                 la = a1 - a0
                 for b0, b1, db, bb in runs[:i + 1]:
+                    if b0 >= nc:
+                        break
                     lb = b1 - b0
                     T = (T22 if bb else T21) if ba else T11
                     T[:, db:db + lb, da:da + la] += UT[:, b0:b1, a0:a1]
@@ -271,9 +285,11 @@ class _ExtendAdd:
         ip, ib = self.ip, self.ib
         if q:
             T11[:, ip[:, None], ip[None, :]] += UT[:, :q, :q]
-        if q < UT.shape[1]:
+        if q < UT.shape[2]:
             T21[:, ip[:, None], ib[None, :]] += UT[:, :q, q:]
-            T22[:, ib[:, None], ib[None, :]] += UT[:, q:, q:]
+            if q < nc:
+                ibc = ib[:nc - q]
+                T22[:, ibc[:, None], ib[None, :]] += UT[:, q:nc, q:]
 
 
 class _Chunk:
@@ -627,37 +643,43 @@ def _potrf(T: np.ndarray) -> None:
 
 def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray) -> None:
     """Numeric multifrontal factorisation of the arms of a chunk (postorder
-    over their fronts, all arms of the chunk at once); the roots' updates are
-    added to the hub matrix (transposed storage ``HT``)."""
+    over their fronts, all arms of the chunk at once).  A front's update
+    ``F22 - L21 L21^T`` goes to its parent for the columns of arm variables;
+    its hub x hub part ``- L21_H L21_H^T`` (summed over the chunk) straight into
+    the hub matrix (transposed storage ``HT``), not up through the tree."""
     an, g = ch.an, ch.g
     fronts = an.fronts
     pending: Dict[int, np.ndarray] = {}
     ch.L11, ch.L21 = [], []
     for t, fr in enumerate(fronts):
-        p, b = fr.piv.size, fr.bnd.size
+        p, b, na = fr.piv.size, fr.bnd.size, fr.na
         T11 = np.zeros((g, p, p))
         v = T11.reshape(g, -1)
         v[:, fr.d11] = data[ch.S11[t]]
         v[:, np.arange(p) * (p + 1)] += shift
         T21 = np.zeros((g, p, b))
         T21.reshape(g, -1)[:, fr.d21] = data[ch.S21[t]]
-        T22 = np.zeros((g, b, b)) if b else None
+        T22 = np.zeros((g, na, b)) if na else None
         for c in fr.children:
             fronts[c].add.apply(pending.pop(c), T11, T21, T22)
+        W = np.zeros((b - na, b - na), order="F") if na < b else None
         for i in range(g):
             _potrf(T11[i])
             if b:
                 L21 = _blas.dtrsm(1.0, T11[i].T, T21[i].T, side=1, lower=1, trans_a=1, overwrite_b=1)
                 if not np.may_share_memory(L21, T21):
                     T21[i].T[...] = L21
-                U = _blas.dsyrk(-1.0, T21[i].T, beta=1.0, c=T22[i].T, lower=1, overwrite_c=1)
-                if not np.may_share_memory(U, T22):
-                    T22[i].T[...] = U
-        if b:
-            if fr.parent >= 0:
-                pending[t] = T22
-            else:
-                fr.add.apply(T22.sum(axis=0, keepdims=True) if g > 1 else T22, None, None, HT[None])
+                L21 = T21[i].T
+                if na:
+                    U = _blas.dgemm(-1.0, L21, L21[:na], beta=1.0, c=T22[i].T, trans_b=1, overwrite_c=1)
+                    if not np.may_share_memory(U, T22):
+                        T22[i].T[...] = U
+                if W is not None:
+                    W = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
+        if na and fr.parent >= 0:
+            pending[t] = T22
+        if W is not None:
+            fr.hub_add.apply(W.T[None], None, None, HT[None])
         ch.L11.append(T11)
         ch.L21.append(T21)
 

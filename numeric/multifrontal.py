@@ -286,7 +286,8 @@ class _ExtendAdd:
         if q:
             T11[:, ip[:, None], ip[None, :]] += UT[:, :q, :q]
         if q < UT.shape[2]:
-            T21[:, ip[:, None], ib[None, :]] += UT[:, :q, q:]
+            if q:
+                T21[:, ip[:, None], ib[None, :]] += UT[:, :q, q:]
             if q < nc:
                 ibc = ib[:nc - q]
                 T22[:, ibc[:, None], ib[None, :]] += UT[:, q:nc, q:]

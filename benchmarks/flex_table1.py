@@ -51,8 +51,10 @@ STARTS = Path(__file__).resolve().parent / "data" / "flex_starts.npz"
 
 
 def starts(rebuild: bool = False):
-    """The rows' starts.  Stored in ``benchmarks/data/flex_starts.npz`` (built once by
-    ``make_starts`` with the code of commit 6bfdc35): the start pipeline of 17a and 22
+    """The rows' starts.  Stored in ``benchmarks/data/flex_starts.npz`` (built by
+    ``make_starts``; rebuilt 2026-12-14 once numeric.admissible kept corners from going
+    flat: the first 17a start, of commit 6bfdc35, had an interior corner 0.26 degrees
+    from flat, and its flexions a degenerate vertex star): the start pipeline of 17a and 22
     (make_flexible, then extrapolate) is chaotic -- a rounding-level change in any
     solver it uses gives another pair M, M' -- so speed work must compare the solver
     on the same problems.  ``rebuild=True`` builds them with the current code."""

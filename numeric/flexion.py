@@ -53,6 +53,7 @@ from .energies import Weights, e_flex, e_geom, e_handle, e_iso
 from .errors import MeshError
 from .lm import LMOptions, LMResult, levenberg_marquardt
 from .mesh import MeshSequence, QuadMesh
+from .admissible import ADMISSIBLE_FRACTION, non_degenerate
 from .metrics import IsometryMetrics, face_pair_list, isometry_metrics, planarity, rigid_deviation
 from .problem import Problem, VariableLayout
 from .scenarios import initial_derivatives, mesh_scale
@@ -84,14 +85,7 @@ MIN_PAIR_LENGTH = 1e-3
 #: stops at its target itself (REFINE_GOAL_MARGIN).
 GOAL_MARGIN = 0.25
 
-#: A trial step that makes a vertex pair of a face shorter than this fraction
-#: of its shortest length over the positions at the start is rejected by LM
-#: (numeric.lm ``admissible``): collapsing a face makes a sequence isometric
-#: (and flexible) trivially, and LM otherwise finds such sequences from
-#: subdivided starts (measured: row 17b of Table 1 collapsed an edge to
-#: 3e-10 mean edge lengths in the positions stage; 0.05 stalls there at the
-#: bound, 0.1 reaches a non-degenerate isometric sequence).
-ADMISSIBLE_FRACTION = 0.1
+#: The admissible set's fraction: numeric.admissible.ADMISSIBLE_FRACTION.
 
 #: Stage (1) of the staged strategy stops at ``E_max <= POSITIONS_GOAL * GOAL_MARGIN * tol``.
 POSITIONS_GOAL = 1.0
@@ -284,23 +278,16 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     def goal_for(lay, prob, emax_goal, with_flex):
         return sequence_goal(lay, prob, F, (N, nV), reference, emax_goal, with_flex, flex_goal, handle_s)
 
-    pairs_all = face_pair_list(F)
-    d0 = Ps[:, pairs_all[:, 0]] - Ps[:, pairs_all[:, 1]]
-    floor2 = (admissible_fraction ** 2) * np.einsum("npk,npk->np", d0, d0).min(axis=0)   # (pairs,)
+    inside = non_degenerate(F, Ps, admissible_fraction) if admissible_fraction else None
 
     def admissible_for(lay, prob):
-        """No vertex pair of a face shorter than ``admissible_fraction`` of its
-        shortest length over the positions at the start (a collapsing face
-        makes a sequence isometric trivially)."""
-        if not admissible_fraction:
+        """The start's admissible set (numeric.admissible.non_degenerate: no
+        face pair shorter, no corner flatter than ``admissible_fraction`` of
+        its start value) on the positions of ``x``."""
+        if inside is None:
             return None
         Xi = lay.index("X")
-
-        def ok(x):
-            X = prob.full(x)[Xi].reshape(N, nV, 3)
-            d = X[:, pairs_all[:, 0]] - X[:, pairs_all[:, 1]]
-            return bool(np.all(np.einsum("npk,npk->np", d, d) >= floor2))
-        return ok
+        return lambda x: inside(prob.full(x)[Xi].reshape(N, nV, 3))
 
     stages = []
     nrm = {"N": face_normals(Ps, F)} if planar else None

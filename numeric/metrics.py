@@ -28,13 +28,30 @@ from .errors import MeshError
 from .residuals import closest_points, face_pairs
 
 __all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "planarity", "closeness",
-           "rigid_deviation"]
+           "rigid_deviation", "corner_sines"]
 
 
 def face_pair_list(F: np.ndarray) -> np.ndarray:
     """Unique vertex pairs (i < j) lying in a common face: (nP, 2) int64."""
     pairs, _ = face_pairs(F)
     return np.unique(np.sort(pairs, axis=1), axis=0)
+
+
+def corner_sines(P, F) -> np.ndarray:
+    """``|sin|`` of every corner angle of every face: at corner ``p`` of face
+    ``(p, a, b, c)`` the angle between the edges ``p -> a`` and ``p -> c`` (the
+    sector angle of the vertex relations (28); for skew faces the angle of the
+    corner triangle (p, a, c)).  ``P`` (..., nV, 3), ``F`` (nF, 4); returns
+    (..., nF, 4).  Near 0: a corner of 0 or 180 degrees, where a face can turn
+    about a straight hinge and the mesh flexes trivially."""
+    P = np.asarray(P, dtype=float)
+    F = np.asarray(F)
+    p = P[..., F, :]                                   # (..., nF, 4, 3)
+    a = np.roll(p, -1, axis=-2) - p
+    c = np.roll(p, 1, axis=-2) - p
+    cr = np.linalg.norm(np.cross(a, c), axis=-1)
+    den = np.linalg.norm(a, axis=-1) * np.linalg.norm(c, axis=-1)
+    return cr / np.where(den > 0, den, np.inf)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .admissible import ADMISSIBLE_FRACTION, non_degenerate
 from .energies import Weights, e_flex, e_geom, e_iso
 from .errors import MeshError
 from .lm import LMOptions, LMResult, levenberg_marquardt
@@ -384,7 +385,10 @@ def _optimise_meshes(Ps, F, order, fixed_face, weights, reference, options, call
     if reference is not None and weights.cl > 0:
         blocks += e_geom(F, X[0:1], weights, reference=reference)
     prob = Problem(lay, blocks)
-    res = levenberg_marquardt(prob, options, callback=callback)
+    inside = non_degenerate(F, Ps, ADMISSIBLE_FRACTION)
+    Xi = lay.index("X")
+    res = levenberg_marquardt(prob, options, callback=callback,
+                              admissible=lambda x: inside(prob.full(x)[Xi].reshape(M, nV, 3)))
     P = lay.values(res.z, "X").reshape(M, nV, 3)
     V1 = lay.values(res.z, "D1").reshape(M, nV, 3)
     V2 = lay.values(res.z, "D2").reshape(M, nV, 3) if order == 2 else np.zeros_like(V1)

@@ -20,7 +20,8 @@ def test_7a_interpolation_of_a_random_skew_3x3():
     """Random 3x3 skew mesh -> 2nd order flexible (3.1) -> extrapolated second position
     optimised for isometry (3.5.1) -> interpolation (3.5.3): N = 20, E_max <= 1e-6."""
     M, Mp, info = second_position(random_skew_grid(3, 3, seed=4), t=0.6)
-    assert info["extrapolate_emax"] > 1e-6          # M' is not isometric to M before 3.5.3
+    mid = isometry_metrics(np.stack([M.V, 0.5 * (M.V + Mp.V)]), M.F).emax
+    assert mid > 1e-3                               # the straight path M -> M' is far from isometric
     res = interpolate(M, Mp, n_positions=20)
     assert res.success, res.summary()
     assert res.sequence.n_positions == 20 and res.sequence.n_vertices == 16

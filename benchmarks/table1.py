@@ -8,7 +8,10 @@ The paper does not publish its meshes; every row is rebuilt from its description
        handle-driven flexion (3.5.2), N = 6 ("6 discrete samples", Fig. 16a)
   16b  16a refined twice (4.2): 51 -> 165 -> 585 vertices
   16c  the same strip with planar faces (planar=True), handle-driven with face normals
-       (lambda_pl = lambda_n,1 = 1), N = 6
+       (lambda_pl = lambda_n,1 = 1), N = 6, handle distance +-2 % (the planar strip's
+       flexion does not reach the default +-5 % of this handle: with M_0 held fixed LM
+       stalls at E_max 9e-2, with all positions free it could only succeed by crushing
+       faces -- corner |sin| 0.86 -> 0.07, refused by numeric.admissible -- measured)
   16d  16c refined once keeping faces planar (lambda_pl = lambda_n,1 = 1): 165 vertices
   17a  random 3x3 skew mesh -> 2nd order flexible -> second position (the stored start of
        benchmarks/flex_table1.py) -> interpolation (3.5.3), N = 4 (Fig. 17: four positions)
@@ -94,7 +97,7 @@ class Row:
 
 def _flex_row(name, res, weights=Weights()):
     seq = res.sequence
-    if seq is None:
+    if seq is None or not res.success:
         raise RuntimeError(f"{name}: {res.summary()}")
     return Row(name, seq, res.iterations, res.time, res.success, res.summary(), weights)
 
@@ -123,7 +126,7 @@ def build_rows(wanted):
         "16": lambda: _flex_row("16a", handle_flexion(strip_2xn(16, seed=0).mesh(0), n_positions=6,
                                                       tol=PAPER["16a"][4])),
         "16c": lambda: _flex_row("16c", handle_flexion(strip_2xn(16, seed=0, planar=True).mesh(0),
-                                                       n_positions=6, tol=PAPER["16c"][4],
+                                                       n_positions=6, rel_range=0.02, tol=PAPER["16c"][4],
                                                        weights=PLANAR, planar=True), PLANAR),
         "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
         "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4)),

@@ -35,7 +35,6 @@ several positions at once.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 

@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import MeshError
 from .mesh import edge_list
 
 __all__ = ["rotation_matrices", "frame_motions", "rigid_fit", "sphere_circle_intersection",

@@ -67,6 +67,8 @@ from scipy.linalg import lapack as _lapack
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .multifrontal import same_pattern
+
 __all__ = ["NotPositiveDefinite", "SPDSolver", "BlockArrow", "make_spd_solver", "dense_rows",
            "available_solvers", "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION",
            "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
@@ -339,7 +341,6 @@ class _BlockArrowSolver(SPDSolver):
             local[ob] = np.arange(ob.size)
             order.append(ob)
         self._order = order
-        m0 = int(self._m[0])
         self._boff = np.concatenate([[0], np.cumsum(self._m * self._m)])
         diag = ~off
         # hub variables coupled to some block (the hub's positions X_0): the
@@ -366,11 +367,7 @@ class _BlockArrowSolver(SPDSolver):
         self._key = (A.indptr.copy(), A.indices.copy())
 
     def _same_pattern(self, A) -> bool:
-        if self._key is None:
-            return False
-        ip, ix = self._key
-        return (ip.size == A.indptr.size and ix.size == A.indices.size
-                and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
+        return same_pattern(self._key, A)
 
     def factor_solve(self, A, shift, b):
         A = sp.csr_matrix(A)       # any index order: the analysis maps entries as they come

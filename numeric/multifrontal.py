@@ -69,6 +69,16 @@ __all__ = ["MultifrontalCholesky", "LEAF_WEIGHT", "factor_statistics"]
 LEAF_WEIGHT = 64
 
 
+def same_pattern(key, A) -> bool:
+    """Whether CSR ``A`` has the pattern ``key = (indptr, indices)`` of an
+    earlier analysis (None: no analysis yet)."""
+    if key is None:
+        return False
+    ip, ix = key
+    return (ip.size == A.indptr.size and ix.size == A.indices.size
+            and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
+
+
 class _NotPD(ArithmeticError):
     pass
 
@@ -445,11 +455,7 @@ class MultifrontalCholesky:
         self._key = (A.indptr.copy(), A.indices.copy())
 
     def _same_pattern(self, A) -> bool:
-        if self._key is None:
-            return False
-        ip, ix = self._key
-        return (ip.size == A.indptr.size and ix.size == A.indices.size
-                and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
+        return same_pattern(self._key, A)
 
     # -- numeric factorisation ------------------------------------------------------
     def factor(self, A, shift: float) -> None:

@@ -240,7 +240,6 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
 
     P = np.array(seq.positions, dtype=np.float64)
     F, gs = seq.faces, seq.grid_shape
-    N = P.shape[0]
     start = isometry_metrics(P, F, reference=reference)
     warnings = []
     if start.emax > tol:

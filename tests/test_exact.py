@@ -1,5 +1,4 @@
 """Exact certification (JSON input): angles and Pythagorean coordinates."""
-import json
 from fractions import Fraction as Fr
 
 import numpy as np

@@ -1,7 +1,6 @@
 """proofs/: every statement runs and shows what it claims (reduced sizes)."""
 import json
 
-import flint
 import numpy as np
 import pytest
 
@@ -124,8 +123,8 @@ def test_resolve_keys_and_record_validation():
 
 
 def test_meshbuild_roundtrip_and_newton():
-    from algebra.bricard import relations_from_sector_tangents, submesh_fold_tangents, submesh_relations
-    from algebra.domains import FLOAT, QQ
+    from algebra.bricard import submesh_fold_tangents, submesh_relations
+    from algebra.domains import FLOAT
     from proofs.appendix_b import constraints, regularised_newton
     from proofs.meshbuild import planar_3x3
     from proofs.tangency import build_example, cs_from_tan_half

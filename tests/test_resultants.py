@@ -12,7 +12,7 @@ from algebra.ball64 import Ball
 from algebra.bricard import submesh_relations
 from algebra.domains import BALL64, FLOAT, QQ, arb_domain
 from algebra.fold_angles import gather_points
-from algebra.resultants import res_F, res_G, res_H, resultants_FGH
+from algebra.resultants import resultants_FGH
 from algebra.submeshes import find_submeshes
 
 z, w, v, u = sp.symbols("z w v u")

@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from numeric import MeshError
-from numeric.metrics import isometry_metrics
 from numeric.residuals import face_pairs
 from numeric.scenarios import (flexion_derivatives, isometric_flexible_pair, make_flexible,
                                vertex_normals)
@@ -27,7 +26,6 @@ def test_first_order_derivatives_of_a_flexible_mesh(miura, miura_sequence):
     s = np.mean(np.linalg.norm(miura.V[1] - miura.V[0]))
     assert np.abs(c1).max() < 1e-10 * s * s
     assert np.allclose(r.velocities[miura.F[0]], 0, atol=1e-10)          # (18)
-    scaled = r.velocities / np.mean(np.linalg.norm(np.diff(miura.V[:2], axis=0)))
     assert r.singular_values[0] < 1e-10
 
 

@@ -142,26 +142,28 @@ def _to_nested(R, P, nw, nv):
     return rows + [[zero] * nv for _ in range(nw - len(rows))]
 
 
+def _res_shared(Ta, Tb, a_in, b_in):
+    """Res over the variable shared by ``Ta`` (its first index) and ``Tb`` (its
+    second index): ``a_in`` / ``b_in`` (:func:`_bi_in_w` or :func:`_bi_in_v`) say
+    which of w, v the other variable of each relation is.  5 x 5 nested result."""
+    R = ring_for(Ta[0][0])
+    f = [a_in(R, Ta[i]) for i in range(3)]                                     # coeff of s^i in Ta
+    g = [b_in(R, [Tb[0][j], Tb[1][j], Tb[2][j]]) for j in range(3)]            # coeff of s^j in Tb
+    return _to_nested(R, resultant_bezout(f, g, _BiRing(R)), 5, 5)
+
+
 def res_F(T1, T2):
     """``F(w, v) = Res_z(T1, T2)`` for ``T1(z, w)`` and ``T2(v, z)`` (31).
 
     Returns ``F[i][j]`` = coefficient of ``w**i v**j`` (5 x 5)."""
-    R = ring_for(T1[0][0])
-    BI = _BiRing(R)
-    f = [_bi_in_w(R, T1[i]) for i in range(3)]                                 # coeff of z^i in T1
-    g = [_bi_in_v(R, [T2[0][j], T2[1][j], T2[2][j]]) for j in range(3)]        # coeff of z^j in T2
-    return _to_nested(R, resultant_bezout(f, g, BI), 5, 5)
+    return _res_shared(T1, T2, _bi_in_w, _bi_in_v)
 
 
 def res_G(T3, T4):
     """``G(w, v) = Res_u(T3, T4)`` for ``T3(u, v)`` and ``T4(w, u)``.
 
     Returns ``G[i][j]`` = coefficient of ``w**i v**j`` (5 x 5)."""
-    R = ring_for(T3[0][0])
-    BI = _BiRing(R)
-    f = [_bi_in_v(R, T3[i]) for i in range(3)]                                 # coeff of u^i in T3
-    g = [_bi_in_w(R, [T4[0][j], T4[1][j], T4[2][j]]) for j in range(3)]        # coeff of u^j in T4
-    return _to_nested(R, resultant_bezout(f, g, BI), 5, 5)
+    return _res_shared(T3, T4, _bi_in_v, _bi_in_w)
 
 
 def res_H(F, G):

@@ -36,9 +36,10 @@ low-rank term) above: the same equations either way, to rounding.
 ``planar=True`` (handle flexion, and the coarse-to-fine pipeline of
 numeric.refine) adds the face normals of (20) as variables of every mesh.
 
-Every stage rejects LM steps that shrink a vertex pair of a face below
-:data:`ADMISSIBLE_FRACTION` of its shortest length at the start (a collapsing
-face makes a sequence isometric trivially) and stops when F stalls
+Every stage rejects LM steps that shrink a vertex pair of a face, or flatten
+a corner, below :data:`ADMISSIBLE_FRACTION` of its start value
+(numeric.admissible: a collapsed face or a flat corner makes a sequence
+isometric and flexible trivially) and stops when F stalls
 (:data:`FLEXION_OPTIONS`).
 """
 from __future__ import annotations

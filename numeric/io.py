@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Iterable, Sequence, Union
 
@@ -94,6 +95,8 @@ def read_obj(path: PathLike) -> QuadMesh:
 def read_npz(path: PathLike) -> MeshSequence:
     """Read a sequence from ``.npz`` (see the module docstring)."""
     path = Path(path)
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise MeshError(f"{path}: not a readable .npz file (not a zip archive of arrays)")
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}

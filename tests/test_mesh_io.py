@@ -103,7 +103,7 @@ def test_mixed_connectivity(tmp_path):
 
 def test_unreadable_files(tmp_path):
     (tmp_path / "x.npz").write_bytes(b"not a zip")
-    with pytest.raises(MeshError, match="npz"):
+    with pytest.raises(MeshError, match=r"not a readable .npz file \(not a zip archive"):
         read_sequence(tmp_path / "x.npz")
     with pytest.raises(MeshError, match="no such file"):
         read_sequence(tmp_path / "missing.npz")

@@ -25,8 +25,8 @@ arb at 128 and 256 bits before being reported undecided.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
-from typing import Optional
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -37,94 +37,22 @@ from .defect import flexibility_defect
 from .domains import BALL64, FLOAT, arb_domain
 from .errors import AlgebraInputError
 from .fold_angles import gather_points
-from .genericity import FALSE, TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all, tri_name
-from .isometry import isometry_errors
+from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all, tri_every,
+                         tri_name)
+from .isometry import FACE_PAIRS, isometry_errors
+from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
+from .strips import certify_strip
 from .submeshes import check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, samples_required
+from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
+                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, RIGID_MOTION_REL,
+                         VANISHING_ABS, VANISHING_REL)
 
-__all__ = ["Certificate", "SubmeshCertificate", "certify_sequence", "face_planarity",
+__all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
            "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL"]
 
-DEFAULT_TOL = 1e-8          # radians: the flexibility defect a user accepts
-DEFAULT_ISO_TOL = 1e-6      # E_max for "mutually isometric" (premise of Theorem 3.2)
-DEFAULT_PLANAR_TOL = 1e-10  # face planarity (diagonal distance / mean diagonal) for "planar faces"
-DEGENERATE_SIN = 1e-6       # |sin| of a sector angle below which a vertex star is degenerate
-                            # (or 100 x E_max: within the data's precision the angle is then 0 or pi)
 RELATION_NAMES = ("T1", "T2", "T3", "T4")
-
-
-@dataclass(frozen=True)
-class SubmeshCertificate:
-    """One 3x3 submesh.  ``defect`` is the certified upper bound (radians;
-    ``inf`` when not certified), ``defect_lower`` the certified lower bound."""
-
-    origin: tuple
-    central_face: int
-    vertices: tuple
-    defect: float
-    defect_lower: float
-    defect_estimate: float
-    defect_status: str
-    dropped_relation: str
-    chain: dict
-    bricard_residual: float
-    self_check: float
-    property_A: str
-    genericity: dict
-    n_good_samples: int
-    H: dict
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class Certificate:
-    verdict: str
-    proof: Optional[str]
-    reasons: tuple
-    mode: str
-    faces: str
-    planarity: float
-    n_positions: int
-    n_vertices: int
-    n_faces: int
-    grid_shape: Optional[tuple]
-    tol: float
-    isometry: dict
-    flexibility_defect: float
-    flexibility_defect_lower: float
-    theorem_3_2: dict
-    submeshes: tuple
-    arithmetic: str
-    timings: dict = field(default_factory=dict)
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        return _jsonable(d)
-
-    @property
-    def is_flexible(self) -> bool:
-        """True only for a ``flexible`` verdict (False does not mean rigid)."""
-        return self.verdict == "flexible"
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        if np.isnan(v):
-            return None
-        if np.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return v
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    return x
 
 
 def face_planarity(V, faces) -> np.ndarray:
@@ -147,7 +75,7 @@ def _infinitesimal_order(P, faces, velocities, accelerations, tol):
     selects which count of Theorem 3.2 is compared)."""
     if velocities is None:
         return 0, "no velocities given: samples counted as order 0"
-    pairs = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
+    pairs = FACE_PAIRS
     Vd = np.asarray(velocities, float)
     Q = P[:, faces]
     dQ = Vd[:, faces]
@@ -170,7 +98,7 @@ def _infinitesimal_order(P, faces, velocities, accelerations, tol):
         b = Vd[k].ravel()
         res = b - A @ np.linalg.lstsq(A, b, rcond=None)[0]
         nontriv = max(nontriv, float(np.linalg.norm(res) / max(np.linalg.norm(b), 1e-300)))
-    if r1 > tol or nontriv < 1e-6:
+    if r1 > tol or nontriv < RIGID_MOTION_REL:
         why = f"(13) residual {r1:.1e}" if r1 > tol else "velocities are a rigid motion"
         return 0, f"velocities not a non-trivial infinitesimal flexion ({why}): order 0"
     if accelerations is None:
@@ -189,7 +117,7 @@ def _ball_points(P, index):
     return [tuple(Ball(c) for c in q) for q in gather_points(P, index)]
 
 
-def _h_report(res, faces_kind):
+def _h_report(res):
     H = res.H
     mags = np.stack([h.mag() for h in H])        # (33, nS)
     migs = np.stack([h.mig() for h in H])
@@ -214,7 +142,7 @@ def _escalate(P0, Psamples, index, delta):
     """Recompute the conditions of one submesh in arb at rising precision
     (coordinates as balls of radius ``delta``)."""
     out = {}
-    for prec in (128, 256):
+    for prec in ESCALATION_PRECISIONS:
         dom = arb_domain(prec)
         with dom.context():
             import flint
@@ -239,16 +167,7 @@ def _escalate(P0, Psamples, index, delta):
     return out
 
 
-def certify_sequence(positions, faces, grid_shape=None, **kw) -> Certificate:
-    """Certify N floating-point positions of a quad mesh (see :func:`_certify_sequence`
-    for the parameters).  Floating-point exceptions (overflow, 0 * inf) only
-    widen balls to infinity, which every decision treats as unknown, so numpy's
-    warnings about them are silenced here."""
-    with np.errstate(all="ignore"):
-        return _certify_sequence(positions, faces, grid_shape, **kw)
-
-
-def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
+def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
                      iso_tol: float = DEFAULT_ISO_TOL, planar_tol: float = DEFAULT_PLANAR_TOL,
                      data_tol: float | None = None, velocities=None, accelerations=None, length=None,
                      progress=None) -> Certificate:
@@ -273,18 +192,88 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         default from the data: the stretch the positions occupy along the
         chain, padded, at least 0.6 in total (``algebra.defect``)
     progress : optional callable ``progress(step, total, note)``
+
+    Floating-point exceptions (overflow, 0 * inf) only widen balls to
+    infinity, which every decision treats as unknown, so numpy's warnings
+    about them are silenced here.  The tolerances are
+    ``algebra.tolerances``' defaults (:class:`CertifyOptions`).
     """
-    t_start = time.perf_counter()
-    timings = {}
+    opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length)
+    with np.errstate(all="ignore"):
+        return _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
 
-    def tick(name, t0):
-        timings[name] = round(time.perf_counter() - t0, 6)
-        return time.perf_counter()
 
-    def prog(k, n, note):
-        if progress is not None:
-            progress(k, n, note)
+class _Clock:
+    """Stage timings (seconds) for the certificate's ``timings``."""
 
+    def __init__(self):
+        self.start = self.t0 = time.perf_counter()
+        self.timings = {}
+
+    def tick(self, name):
+        self.timings[name] = round(time.perf_counter() - self.t0, 6)
+        self.t0 = time.perf_counter()
+
+    def total(self):
+        self.timings["total"] = round(time.perf_counter() - self.start, 6)
+        return self.timings
+
+
+def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts: CertifyOptions,
+                      progress) -> Certificate:
+    """The stages in order: setup, coefficients (with the Bricard self-check
+    and the resultants), genericity, defect, verdict."""
+    prog = progress if progress is not None else (lambda k, n, note: None)
+    clock = _Clock()
+    inp = _setup(positions, faces, grid_shape, velocities, accelerations, opts)
+    clock.tick("setup")
+    if len(inp.sub) == 0:
+        if inp.sub.n_interior == 0:
+            raise AlgebraInputError("mesh has no interior vertex: it is too small to contain a 3x3 submesh "
+                                    "(nothing to certify)")
+        return certify_strip(inp, opts, clock.timings, clock.start)
+    prog(0, 5, f"{len(inp.sub)} submeshes, {inp.n_positions} positions")
+    co = _coefficients(inp, opts)
+    clock.tick("coefficients")
+    checks = _bricard_check(inp, co)
+    clock.tick("bricard")
+    prog(1, 5, "resultants F, G, H")
+    h_report = _h_report(resultants_FGH(co.relations, BALL64))
+    clock.tick("resultants")
+    prog(2, 5, "genericity and property (A)")
+    gen = _genericity(inp, co.anchor, opts)
+    clock.tick("genericity")
+    prog(3, 5, "flexibility defect (chain continuation and certification)")
+    dres = flexibility_defect(co.T, co.psi[co.anchor], length=opts.length,
+                              targets=co.psi if inp.n_positions > 1 else None)
+    clock.tick("defect")
+    prog(4, 5, "verdict")
+    subs = _submesh_records(inp, co, checks, h_report, gen, dres, opts)
+    theorem, prem_reasons, gen_all = _theorem_premises(inp, gen, opts)
+    verdict, proof, reasons = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
+    verdict, proof, reasons, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, opts)
+    theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
+    timings = clock.total()
+    prog(5, 5, verdict)
+    theorem["data_tol"] = gen.data_tol
+    theorem["anchor_position"] = co.anchor
+    arith = (f"binary64 balls (coefficients, resultants, genericity, defect certification); "
+             f"arb at 128/256 bits for {gen.escalated} submeshes with undecided conditions; "
+             f"float continuation for the chain points")
+    return Certificate(
+        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=inp.faces_kind,
+        planarity=float(inp.planarity.max()), n_positions=inp.n_positions, n_vertices=inp.n_vertices,
+        n_faces=int(inp.F.shape[0]), grid_shape=tuple(inp.sub.grid_shape) if inp.sub.grid_shape else None,
+        tol=float(opts.tol), isometry=inp.isometry_dict(opts.iso_tol), flexibility_defect=float(np.max(dres.upper)),
+        flexibility_defect_lower=float(np.max(dres.lower)), theorem_3_2=theorem, submeshes=tuple(subs),
+        arithmetic=arith, timings=timings)
+
+
+# --------------------------------------------------------------------------- stage 1: setup
+def _setup(positions, faces, grid_shape, velocities, accelerations, opts) -> FloatInput:
+    """Check the input (one-line :class:`AlgebraInputError`), find the 3x3
+    submeshes (Prop. 2.2), the isometry errors (Table 1), the planarity
+    (Table 2) and the infinitesimal order of the samples (15)."""
     P = np.asarray(positions, dtype=np.float64) if not isinstance(positions, np.ndarray) else positions.astype(np.float64)
     if P.ndim == 2:
         P = P[None]
@@ -292,27 +281,38 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         raise AlgebraInputError(f"positions must have shape (N, nV, 3), got {P.shape}")
     F = check_faces(faces, P.shape[1])
     P = check_positions(P, F)
-    N, nV = P.shape[0], P.shape[1]
     for name, D in (("velocities", velocities), ("accelerations", accelerations)):
         if D is not None and np.shape(D) != P.shape:
             raise AlgebraInputError(f"{name} have shape {np.shape(D)}, positions have {P.shape}")
-    t0 = time.perf_counter()
-    sub = find_submeshes(F, nV, grid_shape)
+    sub = find_submeshes(F, P.shape[1], grid_shape)
     iso = isometry_errors(P, F)
     plan = np.max([face_planarity(X, F) for X in P], axis=0)
-    faces_kind = "planar" if plan.max() <= planar_tol else "skew"
-    order, order_note = _infinitesimal_order(P, F, velocities, accelerations, iso_tol)
-    t0 = tick("setup", t0)
-    if len(sub) == 0:
-        if sub.n_interior == 0:
-            raise AlgebraInputError("mesh has no interior vertex: it is too small to contain a 3x3 submesh "
-                                    "(nothing to certify)")
-        from .strips import certify_strip
-        return certify_strip(P, F, grid_shape, sub, iso, faces_kind, float(plan.max()), tol, iso_tol,
-                             order, order_note, timings, t_start)
-    prog(0, 5, f"{len(sub)} submeshes, {N} positions")
-    # ---- fold angles (all positions) and coefficients (the anchor position), binary64 balls
-    nS = len(sub)
+    faces_kind = "planar" if plan.max() <= opts.planar_tol else "skew"
+    order, order_note = _infinitesimal_order(P, F, velocities, accelerations, opts.iso_tol)
+    return FloatInput(P, F, grid_shape, sub, iso, plan, faces_kind, order, order_note)
+
+
+# --------------------------------------------------------------------------- stage 2: coefficients
+@dataclass(frozen=True)
+class _Coefficients:
+    """Fold angles of all positions and T1..T4 of the anchor position, in
+    binary64 balls.  ``psi`` (N, nS, 4); ``tangents`` the four Balls (N, nS)
+    of ``w, z, v, u``; ``relations`` the four 3x3 Ball matrices; ``T`` the
+    same stacked (nS, 4, 3, 3); ``sins`` (16, nS) |sin| of the sector angles;
+    ``degenerate`` (nS,) bool below ``deg_thr``."""
+
+    anchor: int
+    psi: np.ndarray
+    tangents: tuple
+    relations: tuple
+    T: Any
+    sins: np.ndarray
+    deg_thr: float
+    degenerate: np.ndarray
+
+
+def _coefficients(inp: FloatInput, opts) -> _Coefficients:
+    P, sub, N = inp.P, inp.sub, inp.n_positions
     QbN = _ball_points(P, sub.index)                 # each scalar (N, nS)
     tanb = submesh_fold_tangents(BALL64, QbN)        # 4 Balls (N, nS)
     psi = 2 * np.arctan(np.stack([t.mid for t in tanb], -1))   # (N, nS, 4)
@@ -326,30 +326,54 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
     # degenerate vertex stars: a sector angle of (nearly) 0 or pi makes two edges collinear, a face can then
     # turn about a straight hinge without changing any central fold, and the vertex relations miss it
     sins = np.stack([np.abs(sysb.sectors[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
-    deg_thr = max(DEGENERATE_SIN, 100.0 * min(iso.E_max, iso_tol))
-    degenerate = sins.min(0) < deg_thr
-    t0 = tick("coefficients", t0)
-    # ---- self-check (own coefficients) and Bricard residual (the anchor's coefficients), float
-    Qf = gather_points(P, sub.index)
-    sysf = submesh_relations(FLOAT, Qf)
-    wf, zf, vf, uf = [t.mid for t in tanb]
+    deg_thr = max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(inp.iso.E_max, opts.iso_tol))
+    return _Coefficients(anchor, psi, tanb, sysb.T, Tb, sins, deg_thr, sins.min(0) < deg_thr)
+
+
+def _bricard_check(inp: FloatInput, co: _Coefficients):
+    """Self-check (each position's own coefficients; never fails on valid
+    input, DESIGN.md 5) and Bricard residual (the anchor's coefficients at
+    every position's fold angles), float: ``(self_check, residual)`` (nS,)."""
+    sysf = submesh_relations(FLOAT, gather_points(inp.P, inp.sub.index))
+    wf, zf, vf, uf = [t.mid for t in co.tangents]
     pairs = ((zf, wf), (vf, zf), (uf, vf), (wf, uf))
     self_res = np.max(np.stack([np.abs(evaluate_relation(sysf.T[k], *pairs[k])) for k in range(4)]), axis=(0, 1))
-    T0 = Tb.mid
-    bres = np.zeros(nS)
+    T0 = co.T.mid
+    bres = np.zeros(len(inp.sub))
     for k in range(4):
         M = [[T0[:, k, i, j][None] for j in range(3)] for i in range(3)]
         bres = np.maximum(bres, np.abs(evaluate_relation(M, *pairs[k])).max(0))
-    t0 = tick("bricard", t0)
-    prog(1, 5, "resultants F, G, H")
-    # ---- resultants in balls (data as given)
-    res = resultants_FGH(sysb.T, BALL64)
-    hdeg, hsize, hodd = _h_report(res, faces_kind)
-    t0 = tick("resultants", t0)
-    prog(2, 5, "genericity and property (A)")
-    # ---- genericity and property (A): data as balls of its precision
+    return self_res, bres
+
+
+# --------------------------------------------------------------------------- stage 3: genericity
+@dataclass(frozen=True)
+class _Genericity:
+    """Genericity conditions and property (A) at the data's precision, three-
+    valued (``algebra.genericity``): ``mesh_cond`` name -> (nS,),
+    ``samples_good`` (N, nS), ``property_A`` (nS,); ``n_good`` (nS,)
+    samples certified generic; ``coef_sizes`` name -> (nS,) |A_ij| of the
+    anchor; ``n_undecided``: submeshes undecided in binary64, of which
+    ``escalated`` were retried in arb."""
+
+    data_tol: float
+    delta: float
+    mesh_cond: dict
+    samples_good: np.ndarray
+    property_A: np.ndarray
+    n_good: np.ndarray
+    coef_sizes: dict
+    n_undecided: int
+    escalated: int
+
+
+def _genericity(inp: FloatInput, anchor: int, opts) -> _Genericity:
+    """(29), (30), (32)-(34) and property (A) with the coordinates as balls of
+    radius ``data_tol`` x (mean edge length); undecided submeshes retried in
+    arb (:func:`_escalate`)."""
+    P, F, sub, N = inp.P, inp.F, inp.sub, inp.n_positions
     elen = np.linalg.norm(P[anchor][F] - P[anchor][np.roll(F, -1, axis=1)], axis=2).mean()
-    dtol = max(1e-12, iso.E_max) if data_tol is None else float(data_tol)
+    dtol = max(DATA_TOL_FLOOR, inp.iso.E_max) if opts.data_tol is None else float(opts.data_tol)
     delta = dtol * elen
     Pn = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(P, sub.index)]
     Pn0 = [tuple(Ball(c.mid[anchor], c.rad[anchor]) for c in q) for q in Pn]
@@ -363,10 +387,10 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
     pa = property_A(BALL64, samples)
     mesh_cond = {k: v.copy() for k, v in mc.items()}
     samp_good = np.stack([tri_all(*s.values()) for s in sc])          # (N, nS)
-    escalated = 0
     undecided_sub = np.flatnonzero((pa == UNDECIDED) | (np.stack(list(mc.values())) == UNDECIDED).any(0)
                                    | (samp_good == UNDECIDED).any(0))
-    for b in undecided_sub[:64]:          # arb is per submesh: bounded effort
+    escalated = 0
+    for b in undecided_sub[:MAX_ESCALATED_SUBMESHES]:          # arb is per submesh: bounded effort
         e = _escalate(P[anchor], P, sub.index[b], delta)
         escalated += 1
         for k, v in e["mesh"].items():
@@ -374,23 +398,25 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         samp_good[:, b] = [tri_all(*[np.array([x], np.int8) for x in s.values()])[0] for s in e["samples"]]
         pa[b] = e["property_A"]
     coef_sizes = {name: np.abs(sysn.T[k][i][j].mid) for name, (k, i, j) in _NAMED.items()}
-    n_good = (samp_good == TRUE).sum(0)
-    t0 = tick("genericity", t0)
-    prog(3, 5, "flexibility defect (chain continuation and certification)")
-    # ---- flexibility defect
-    dres = flexibility_defect(Tb, psi[anchor], length=length, targets=psi if N > 1 else None)
-    t0 = tick("defect", t0)
-    prog(4, 5, "verdict")
-    # ---- per-submesh records
-    subs = []
+    return _Genericity(dtol, delta, mesh_cond, samp_good, pa, (samp_good == TRUE).sum(0), coef_sizes,
+                       int(undecided_sub.size), escalated)
+
+
+# --------------------------------------------------------------------------- stage 5: verdict
+def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
+    """One :class:`SubmeshCertificate` per 3x3 submesh."""
+    sub, N, tol = inp.sub, inp.n_positions, opts.tol
+    self_res, bres = checks
+    hdeg, hsize, hodd = h_report
     status = np.where(dres.upper < tol, "below_tol", np.where(dres.lower > tol, "above_tol", "undecided"))
-    status = np.where(degenerate, "degenerate", status)
-    for b in range(nS):
-        gen = {k: tri_name(v[b]) for k, v in mesh_cond.items()}
-        gen["samples (30) (33) (34)"] = f"{int(n_good[b])} of {N} certified"
-        small = [nm for nm, v in coef_sizes.items() if v[b] <= 1e3 * delta + 1e-14]
+    status = np.where(co.degenerate, "degenerate", status)
+    subs = []
+    for b in range(len(sub)):
+        g = {k: tri_name(v[b]) for k, v in gen.mesh_cond.items()}
+        g["samples (30) (33) (34)"] = f"{int(gen.n_good[b])} of {N} certified"
+        small = [nm for nm, v in gen.coef_sizes.items() if v[b] <= VANISHING_REL * gen.delta + VANISHING_ABS]
         if small:
-            gen["vanishing to data precision"] = ", ".join(small)
+            g["vanishing to data precision"] = ", ".join(small)
         subs.append(SubmeshCertificate(
             origin=tuple(int(x) for x in sub.origin[b]), central_face=int(sub.central_face[b]),
             vertices=tuple(int(x) for x in sub.index[b]),
@@ -401,61 +427,77 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
                    "stop": list(dres.stop_reasons(b)), "points": int(dres.n_points[b]),
                    "certified": int(dres.n_certified[b])},
             bricard_residual=float(bres[b]), self_check=float(self_res[b]),
-            property_A=tri_name(pa[b]), genericity=gen, n_good_samples=int(n_good[b]),
+            property_A=tri_name(gen.property_A[b]), genericity=g, n_good_samples=int(gen.n_good[b]),
             H={"degree_bound": 32, "degree": int(hdeg[b]), "normalized_size": float(hsize[b]),
                "odd_part_relative": float(hodd[b])},
-            note=(f"degenerate vertex star (|sin| of a sector angle {sins[:, b].min():.1e} < {deg_thr:.0e}): a face "
-                  f"can turn about a straight hinge, which the vertex relations do not describe"
-                  if degenerate[b] else dres.note[b])))
-    # ---- Theorem 3.2 premises
-    bound = samples_required(faces_kind, order, generic=False)
-    bound_g = samples_required(faces_kind, order, generic=True)
+            note=(f"degenerate vertex star (|sin| of a sector angle {co.sins[:, b].min():.1e} < {co.deg_thr:.0e}): "
+                  f"a face can turn about a straight hinge, which the vertex relations do not describe"
+                  if co.degenerate[b] else dres.note[b])))
+    return subs
+
+
+_PREMISE_CONDITIONS = ("(29) A22,B22,C22,D22 != 0", "(32) B20,B00,A02 != 0", "(32') D20,C02,C00 != 0")
+_REPORTED_CONDITIONS = ("C4 not identically 0", "D4 not identically 0")
+
+
+def _theorem_premises(inp, gen, opts):
+    """The premises of Theorem 3.2 (N mutually isometric positions with
+    property (A), genericity (29), (32), enough samples certified generic
+    for the bound of ``algebra.theorem32``): ``(theorem, reasons, genericity)``,
+    ``reasons`` empty when they hold."""
+    N, nS, iso, kind, order = inp.n_positions, len(inp.sub), inp.iso, inp.faces_kind, inp.order
+    bound = samples_required(kind, order, generic=False)
+    bound_g = samples_required(kind, order, generic=True)
     prem_reasons = []
     if N < 2:
         prem_reasons.append("only one position")
-    if iso.E_max > iso_tol:
-        prem_reasons.append(f"positions not mutually isometric: E_max = {iso.E_max:.2e} > {iso_tol:.0e}")
+    if iso.E_max > opts.iso_tol:
+        prem_reasons.append(f"positions not mutually isometric: E_max = {iso.E_max:.2e} > {opts.iso_tol:.0e}")
     if iso.orientation_flips:
         prem_reasons.append(f"{iso.orientation_flips} faces change orientation (11)")
-    pa_all = TRUE if (pa == TRUE).all() else (FALSE if (pa == FALSE).any() else UNDECIDED)
+    pa = gen.property_A
+    pa_all = tri_every(pa)
     if pa_all != TRUE:
-        nbad = int((pa != TRUE).sum())
-        prem_reasons.append(f"property (A) {tri_name(pa_all)} ({nbad} of {nS} submeshes not certified)")
+        prem_reasons.append(f"property (A) {tri_name(pa_all)} ({int((pa != TRUE).sum())} of {nS} submeshes "
+                            f"not certified)")
     gen_all = {}
-    for k in ("(29) A22,B22,C22,D22 != 0", "(32) B20,B00,A02 != 0", "(32') D20,C02,C00 != 0"):
-        v = mesh_cond[k]
-        g = TRUE if (v == TRUE).all() else (FALSE if (v == FALSE).any() else UNDECIDED)
+    for k in _PREMISE_CONDITIONS + _REPORTED_CONDITIONS:
+        v = gen.mesh_cond[k]
+        g = tri_every(v)
         gen_all[k] = tri_name(g)
-        if g != TRUE:
+        if g != TRUE and k in _PREMISE_CONDITIONS:
             prem_reasons.append(f"genericity {k} {tri_name(g)} for {int((v != TRUE).sum())} of {nS} submeshes")
-    for k in ("C4 not identically 0", "D4 not identically 0"):
-        v = mesh_cond[k]
-        gen_all[k] = tri_name(TRUE if (v == TRUE).all() else (FALSE if (v == FALSE).any() else UNDECIDED))
-    counts_ok = np.array([effective_premise(faces_kind, order, int(n_good[b]), N) for b in range(nS)])
+    n_good = gen.n_good
+    counts_ok = np.array([effective_premise(kind, order, int(n_good[b]), N) for b in range(nS)])
     if not counts_ok.all():
         prem_reasons.append(f"N = {N} positions: below the bound ({bound.N}, or {bound_g.N} for generic samples) "
                             f"for {int((~counts_ok).sum())} of {nS} submeshes (min {int(n_good.min())} samples "
                             f"certified generic)")
-    premises = not prem_reasons
     theorem = {"N_required": bound.N, "N_required_generic": bound_g.N, "N_given": N,
-               "N_good_min": int(n_good.min()), "order": order, "order_note": order_note,
+               "N_good_min": int(n_good.min()), "order": order, "order_note": inp.order_note,
                "bound": bound.statement, "property_A": tri_name(pa_all), "genericity": gen_all,
-               "premises_hold": premises, "reasons": prem_reasons}
-    # ---- verdict
+               "premises_hold": not prem_reasons, "reasons": prem_reasons}
+    return theorem, prem_reasons, gen_all
+
+
+def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
+    """Verdict of the submeshes (DESIGN.md 5.5): ``(verdict, proof, reasons)``."""
+    N, nS, iso, tol = inp.n_positions, len(inp.sub), inp.iso, opts.tol
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
+    degenerate = co.degenerate
     reasons = []
     if degenerate.any():
         verdict, proof = "inconclusive", None
         reasons.append(f"{int(degenerate.sum())} of {nS} submeshes have a degenerate vertex star (|sin| of a sector "
-                       f"angle below {deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
+                       f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
     elif (dres.upper < tol).all():
         verdict, proof = "flexible", "numerical"
         reasons.append(f"every 3x3 submesh ({nS}) has flexibility defect < {tol:.1e} rad "
                        f"(max certified bound {dmax:.2e})")
-        if not premises:
+        if prem_reasons:
             reasons.append("Theorem 3.2 premises do not hold (" + "; ".join(prem_reasons)
                            + "): the verdict rests on the defect alone")
         if any(gen_all[k] != "certified" for k in gen_all):
@@ -466,7 +508,7 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         worst = int(np.argmax(dres.lower))
         reasons.append(f"{int((dres.lower > tol).sum())} of {nS} submeshes have defect certifiably > {tol:.1e} rad "
                        f"(largest lower bound {dlo:.2e} at submesh {subs[worst].origin})")
-        if N > 1 and iso.E_max <= iso_tol and np.isfinite(dmax):
+        if N > 1 and iso.E_max <= opts.iso_tol and np.isfinite(dmax):
             reasons.append(f"the {N} positions are mutually isometric to E_max = {iso.E_max:.1e}: an optimised "
                            f"flexion is only that close to a flexing mesh, which shows in the defect amplified by the "
                            f"mesh's angles (or the positions are isolated configurations, not a flexion)")
@@ -475,8 +517,16 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         und = [s for s in subs if s.defect_status == "undecided"]
         why = sorted({s.note for s in und if s.note}) or ["defect bounds straddle the tolerance"]
         reasons.append(f"{len(und)} of {nS} submeshes undecided: " + "; ".join(why[:3]))
-    # ---- straight hinge lines: the mesh folds about them whatever its submeshes do (algebra.creases)
-    lines = straight_lines(P[anchor], F)
+    return verdict, proof, reasons
+
+
+def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, opts):
+    """Straight hinge lines (``algebra.creases``): the mesh folds about them
+    whatever its submeshes do.  Returns ``(verdict, proof, reasons, lines)``."""
+    tol = opts.tol
+    dmax = float(np.max(dres.upper))
+    dlo = float(np.max(dres.lower))
+    lines = straight_lines(inp.P[co.anchor], inp.F)
     dev = lines[0].deviation if lines else float("inf")
     if lines and dev <= tol and verdict != "flexible":
         ln = lines[0]
@@ -496,19 +546,4 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         accept = min(dmax, dev)
         if np.isfinite(accept):
             reasons.append(f"with --tol above {accept:.1e} rad it would be accepted as flexible")
-    theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
-    timings["total"] = round(time.perf_counter() - t_start, 6)
-    prog(5, 5, verdict)
-    theorem["data_tol"] = dtol
-    theorem["anchor_position"] = anchor
-    arith = (f"binary64 balls (coefficients, resultants, genericity, defect certification); "
-             f"arb at 128/256 bits for {escalated} submeshes with undecided conditions; "
-             f"float continuation for the chain points")
-    return Certificate(
-        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=faces_kind,
-        planarity=float(plan.max()), n_positions=N, n_vertices=nV, n_faces=int(F.shape[0]),
-        grid_shape=tuple(sub.grid_shape) if sub.grid_shape else None, tol=float(tol),
-        isometry={"E_2": iso.E_2, "E_max": iso.E_max, "orientation_flips": iso.orientation_flips,
-                  "iso_tol": iso_tol},
-        flexibility_defect=dmax, flexibility_defect_lower=dlo, theorem_3_2=theorem,
-        submeshes=tuple(subs), arithmetic=arith, timings=timings)
+    return verdict, proof, reasons, lines

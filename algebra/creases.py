@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .submeshes import vertex_stars
+from .submeshes import vertex_one_rings
 
 __all__ = ["EdgeLine", "edge_lines", "straight_lines", "exact_straight_lines"]
 
@@ -43,7 +43,7 @@ def edge_lines(F, nV):
     """Edge lines as vertex lists (each starting and ending at a boundary
     vertex, passing interior valence-4 vertices through opposite edges)."""
     F = np.asarray(F)
-    stars = {p: qs for p, (qs, _) in vertex_stars(F, nV).items()}
+    stars = {p: qs for p, (qs, _) in vertex_one_rings(F, nV).items()}
     opposite = {}
     for p, qs in stars.items():
         for k in range(4):

@@ -49,6 +49,7 @@ from .bricard import (CENTRAL, CORNER, LOCAL_FACES, SIDE, relations_from_sector_
 from .domains import QQ, arb_domain
 from .errors import AlgebraInputError
 from .genericity import mesh_conditions, tri_name
+from .records import Certificate, SubmeshCertificate
 from .resultants import resultants_FGH
 from .submeshes import check_faces, find_submeshes
 
@@ -355,8 +356,7 @@ def _angle_straight_lines(mesh):
 
 def certify_exact(mesh: ExactMesh, progress=None):
     """Certify exact input (see the module docstring); returns a
-    :class:`algebra.certificate.Certificate` with ``mode = 'exact'``."""
-    from .certificate import Certificate, SubmeshCertificate
+    :class:`algebra.records.Certificate` with ``mode = 'exact'``."""
     t_start = time.perf_counter()
     nV = len(mesh.vertices) if mesh.kind == "coordinates" else mesh.grid_shape[0] * mesh.grid_shape[1]
     sub = find_submeshes(mesh.faces, nV, mesh.grid_shape)

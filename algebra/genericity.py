@@ -30,7 +30,7 @@ import numpy as np
 
 from .polys import peval
 
-__all__ = ["tri", "tri_all", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
+__all__ = ["tri", "tri_all", "tri_every", "tri_any", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
            "UNDECIDED", "tri_name"]
 
 TRUE, FALSE, UNDECIDED = 1, 0, -1
@@ -47,7 +47,26 @@ def tri(dom, x) -> np.ndarray:
 def tri_all(*results) -> np.ndarray:
     """Conjunction of three-valued arrays: false if any is false, true if all
     are true, else undecided."""
-    R = np.stack([np.asarray(r, np.int8) for r in results])
+    return _conjunction(np.stack([np.asarray(r, np.int8) for r in results]))
+
+
+def tri_every(values) -> int:
+    """Conjunction of all entries of one three-valued array (e.g. a condition
+    over all submeshes): ``TRUE``, ``FALSE`` or ``UNDECIDED``."""
+    return int(_conjunction(np.asarray(values, np.int8).reshape(-1, 1))[0])
+
+
+def tri_any(R) -> np.ndarray:
+    """Disjunction along the first axis: true if any is true, false if all
+    are false, else undecided."""
+    R = np.asarray(R, np.int8)
+    out = np.full(R.shape[1:], UNDECIDED, np.int8)
+    out[(R == TRUE).any(0)] = TRUE
+    out[(R == FALSE).all(0)] = FALSE
+    return out
+
+
+def _conjunction(R):
     out = np.full(R.shape[1:], UNDECIDED, np.int8)
     out[(R == TRUE).all(0)] = TRUE
     out[(R == FALSE).any(0)] = FALSE
@@ -70,15 +89,8 @@ def mesh_conditions(dom, T, F, G) -> dict:
         }
         c4 = np.stack([tri(dom, c) for c in F[4]])
         d4 = np.stack([tri(dom, c) for c in G[4]])
-        out["C4 not identically 0"] = _any_true(c4)
-        out["D4 not identically 0"] = _any_true(d4)
-    return out
-
-
-def _any_true(R):
-    out = np.full(R.shape[1:], UNDECIDED, np.int8)
-    out[(R == TRUE).any(0)] = TRUE
-    out[(R == FALSE).all(0)] = FALSE
+        out["C4 not identically 0"] = tri_any(c4)
+        out["D4 not identically 0"] = tri_any(d4)
     return out
 
 

@@ -17,16 +17,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Isometry", "isometry_errors", "face_pair_lengths"]
+__all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "FACE_PAIRS"]
 
-_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
+#: The six vertex pairs of a quad face (four edges, two diagonals): c_len (10), Table 1's l_ij.
+FACE_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
 
 def face_pair_lengths(positions, faces):
     """Lengths (N, nF, 6) of the six vertex pairs of every face."""
     P = np.asarray(positions, float)
     Q = P[:, faces]                                    # (N, nF, 4, 3)
-    d = Q[:, :, _PAIRS[:, 0]] - Q[:, :, _PAIRS[:, 1]]
+    d = Q[:, :, FACE_PAIRS[:, 0]] - Q[:, :, FACE_PAIRS[:, 1]]
     return np.linalg.norm(d, axis=3)
 
 

@@ -32,9 +32,12 @@ import numpy as np
 from .bricard import vertex_relation
 from .domains import arb_domain
 from .geometry import angle_about, corner_cos_sin, corner_normal, half_tan, vsub
-from .submeshes import vertex_stars
+from .records import Certificate
+from .submeshes import interior_vertices, vertex_one_rings
 
 __all__ = ["certify_strip"]
+
+STRIP_PREC = 128     # bits of the arb balls of the regularity test
 
 
 def _star_derivatives(dom, V, p, qs, fs, F):
@@ -70,23 +73,54 @@ def _driven_by(dom, der, i):
     return fwd or bwd
 
 
-def certify_strip(P, F, grid_shape, sub, iso, faces_kind, planarity, tol, iso_tol, order, order_note,
-                  timings, t_start):
-    from .certificate import Certificate
+def certify_strip(inp, opts, timings, t_start):
+    """Certificate of a mesh with interior vertices but no 3x3 submesh (see the
+    module docstring).  ``inp`` : :class:`algebra.records.FloatInput`; ``opts``
+    : :class:`algebra.records.CertifyOptions`; ``timings`` (updated) and
+    ``t_start`` (``time.perf_counter()`` at the start) for the timings."""
     t0 = time.perf_counter()
+    P, F = inp.P, inp.F
     nV = P.shape[1]
-    from .submeshes import interior_vertices
     interior, _ = interior_vertices(F, nV)
     verts = [int(v) for v in np.flatnonzero(interior)]
-    stars = vertex_stars(F, nV, verts)
+    stars = vertex_one_rings(F, nV, verts)
     vset = set(verts)
     adj = {p: [q for q in stars[p][0] if q in vset] for p in verts}
-    n_edges = sum(len(a) for a in adj.values()) // 2
-    dom = arb_domain(128)
     reasons = []
     verdict, proof = "inconclusive", None
-    # tree check: a forest has (vertices - components) edges
-    is_tree = True
+    if not _is_forest(verts, adj):
+        reasons.append("interior vertices form a cycle: the strip argument does not apply")
+    else:
+        details = _regular_stars(P[0], F, verts, stars, adj)
+        bad = [x for x, good in details if not good]
+        if not bad:
+            verdict, proof = "flexible", "numerical"
+            reasons.append(f"no 3x3 submesh; {len(verts)} interior vertex stars (a tree) are regular at the "
+                           f"configuration: the implicit function theorem gives a one-parameter flexion through "
+                           f"position 0 (certified in arb, {STRIP_PREC} bits)")
+        else:
+            reasons.append(f"no 3x3 submesh; vertex stars {bad[:5]} not certified regular at the configuration")
+    timings["strip"] = round(time.perf_counter() - t0, 6)
+    timings["total"] = round(time.perf_counter() - t_start, 6)
+    N = inp.n_positions
+    theorem = {"N_required": None, "N_required_generic": None, "N_given": N, "N_good_min": None,
+               "order": inp.order, "order_note": inp.order_note, "bound": "not applicable: no 3x3 submesh",
+               "property_A": "not applicable", "genericity": {}, "premises_hold": False,
+               "reasons": ["no 3x3 submesh: Theorem 3.2 is not needed (Prop. 2.2 is vacuous)"]}
+    return Certificate(
+        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=inp.faces_kind,
+        planarity=float(inp.planarity.max()), n_positions=N, n_vertices=nV, n_faces=int(F.shape[0]),
+        grid_shape=tuple(inp.grid_shape) if inp.grid_shape is not None else None, tol=float(opts.tol),
+        isometry=inp.isometry_dict(opts.iso_tol),
+        flexibility_defect=0.0 if verdict == "flexible" else float("inf"), flexibility_defect_lower=0.0,
+        theorem_3_2=theorem, submeshes=(), arithmetic=f"arb {STRIP_PREC} bits (vertex-star regularity)",
+        timings=timings)
+
+
+def _is_forest(verts, adj) -> bool:
+    """Whether the graph of interior vertices and interior edges has no cycle
+    (a forest has (vertices - components) edges)."""
+    n_edges = sum(len(a) for a in adj.values()) // 2
     n_comp = 0
     seen = set()
     for r in verts:
@@ -100,58 +134,33 @@ def certify_strip(P, F, grid_shape, sub, iso, faces_kind, planarity, tol, iso_to
                     if y not in seen:
                         seen.add(y)
                         stack.append(y)
-    if n_edges != len(verts) - n_comp:
-        is_tree = False
-        reasons.append("interior vertices form a cycle: the strip argument does not apply")
+    return n_edges == len(verts) - n_comp
+
+
+def _regular_stars(V, F, verts, stars, adj):
+    """Walk each tree of interior vertices breadth-first from a root; a vertex
+    is good if its folds are smooth functions of the fold of the edge shared
+    with its parent (a root: of any interior edge, or any edge).  Returns
+    ``[(vertex, good), ...]`` in walk order (arb at ``STRIP_PREC`` bits)."""
+    dom = arb_domain(STRIP_PREC)
     details = []
-    if is_tree:
-        ok_all = True
-        with dom.context():
-            parent = {}
-            seen = set()
-            for root in verts:
-                if root in seen:
-                    continue
-                seen.add(root)
-                dq = deque([root])
-                while dq:
-                    x = dq.popleft()
-                    qs, fs = stars[x]
-                    der = _star_derivatives(dom, P[0], x, qs, fs, F)
-                    if x in parent:
-                        drivers = [qs.index(parent[x])]
-                    else:
-                        drivers = [qs.index(a) for a in adj[x]] or [0, 1, 2, 3]
-                    good = any(_driven_by(dom, der, i) for i in drivers)
-                    details.append((x, good))
-                    if not good:
-                        ok_all = False
-                    for y in adj[x]:
-                        if y not in seen:
-                            seen.add(y)
-                            parent[y] = x
-                            dq.append(y)
-        if ok_all:
-            verdict, proof = "flexible", "numerical"
-            reasons.append(f"no 3x3 submesh; {len(verts)} interior vertex stars (a tree) are regular at the "
-                           f"configuration: the implicit function theorem gives a one-parameter flexion through "
-                           f"position 0 (certified in arb, 128 bits)")
-        else:
-            bad = [x for x, g in details if not g]
-            reasons.append(f"no 3x3 submesh; vertex stars {bad[:5]} not certified regular at the configuration")
-    timings["strip"] = round(time.perf_counter() - t0, 6)
-    timings["total"] = round(time.perf_counter() - t_start, 6)
-    N = P.shape[0]
-    theorem = {"N_required": None, "N_required_generic": None, "N_given": N, "N_good_min": None,
-               "order": order, "order_note": order_note, "bound": "not applicable: no 3x3 submesh",
-               "property_A": "not applicable", "genericity": {}, "premises_hold": False,
-               "reasons": ["no 3x3 submesh: Theorem 3.2 is not needed (Prop. 2.2 is vacuous)"]}
-    return Certificate(
-        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=faces_kind,
-        planarity=planarity, n_positions=N, n_vertices=nV, n_faces=int(F.shape[0]),
-        grid_shape=tuple(grid_shape) if grid_shape is not None else None, tol=float(tol),
-        isometry={"E_2": iso.E_2, "E_max": iso.E_max, "orientation_flips": iso.orientation_flips,
-                  "iso_tol": iso_tol},
-        flexibility_defect=0.0 if verdict == "flexible" else float("inf"), flexibility_defect_lower=0.0,
-        theorem_3_2=theorem, submeshes=(), arithmetic="arb 128 bits (vertex-star regularity)",
-        timings=timings)
+    with dom.context():
+        parent = {}
+        seen = set()
+        for root in verts:
+            if root in seen:
+                continue
+            seen.add(root)
+            dq = deque([root])
+            while dq:
+                x = dq.popleft()
+                qs, fs = stars[x]
+                der = _star_derivatives(dom, V, x, qs, fs, F)
+                drivers = [qs.index(parent[x])] if x in parent else ([qs.index(a) for a in adj[x]] or [0, 1, 2, 3])
+                details.append((x, any(_driven_by(dom, der, i) for i in drivers)))
+                for y in adj[x]:
+                    if y not in seen:
+                        seen.add(y)
+                        parent[y] = x
+                        dq.append(y)
+    return details

@@ -17,7 +17,8 @@ import numpy as np
 
 from .errors import AlgebraInputError
 
-__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices", "vertex_stars"]
+__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices",
+           "vertex_one_rings"]
 
 
 def check_faces(faces, n_vertices: int) -> np.ndarray:
@@ -224,8 +225,8 @@ def find_submeshes(faces, n_vertices: int, grid_shape=None, require_regular: boo
     return Submeshes(idx, central.astype(np.int64), org, int(interior.sum()), None)
 
 
-def vertex_stars(F, n_vertices, vertices=None):
-    """Closed stars of valence-4 vertices: ``{p: (q, f)}`` with the neighbours
+def vertex_one_rings(F, n_vertices, vertices=None):
+    """One-rings (combinatorics only) of valence-4 vertices: ``{p: (q, f)}`` with the neighbours
     ``q`` (4,) and faces ``f`` (4,) in cyclic order, ``f[k]`` having
     ``nxt = q[k]`` and ``prv = q[k+1]`` at ``p`` (so ``q[k+2]`` is opposite
     ``q[k]``).  Vertices whose faces do not close around them are left out."""

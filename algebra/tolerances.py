@@ -1,0 +1,94 @@
+"""Named thresholds of the verifier (one home; DESIGN.md section 5.5).
+
+Each constant says what it means, where it is used and where its value comes
+from.  "Judgement" means the value was chosen when the code was written, not
+derived; the line then says what it was measured against.  Guards against
+division by zero (``max(x, 1e-300)``) are not thresholds and stay in place.
+The first three are the defaults of ``qmm certify`` (the CLI imports them).
+"""
+from __future__ import annotations
+
+__all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
+           "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
+           "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
+           "ORIENTATION_REL"]
+
+#: Radians.  The flexibility defect (``algebra.defect``) accepted as flexible: ``--tol``.
+#: Judgement: closed-form flexions certify with defects of 1e-13 .. 1e-10 (tests/test_certify.py),
+#: and a mesh moved by eps has a defect of order eps (the calibration, benchmarks/calibration.py),
+#: so 1e-8 accepts rounding of binary64 data and rejects any perturbation above about 1e-8.
+DEFAULT_TOL = 1e-8
+
+#: E_max (Table 1) below which N positions count as mutually isometric (premise of Theorem 3.2):
+#: ``--iso-tol``.  Judgement: the order of the paper's own coarse flexions (Table 1: E_max 6.0e-7,
+#: 8.2e-7 for Figs. 16a, 17a).
+DEFAULT_ISO_TOL = 1e-6
+
+#: Face planarity (Table 2: distance of the diagonals over the mean diagonal) below which the faces
+#: count as planar, which selects the planar bounds of Theorem 3.2 (25 instead of 49): ``--planar-tol``.
+#: Judgement: six orders above the rounding of planar constructions (~1e-16).
+DEFAULT_PLANAR_TOL = 1e-10
+
+# ---------------------------------------------------------------- certificate.py (float input)
+
+#: |sin| of a sector angle below which a vertex star is degenerate (two edges collinear: a face can
+#: turn about a straight hinge that the vertex relations do not describe; the submesh is then
+#: inconclusive).  Judgement (commit 4e2f532): a corner 6e-5 degrees from 0 or 180; the solver's
+#: admissible set keeps corners far from that (numeric.admissible, 0.1 x the start's |sin|).
+DEGENERATE_SIN = 1e-6
+
+#: The degeneracy threshold is ``max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(E_max, iso_tol))``:
+#: within the data's precision a sector angle of |sin| below 100 x E_max may be 0 or pi.  Judgement:
+#: a relative length error E moves an angle by about E / |sin|, so 100 x E leaves a factor 100 of margin.
+DEGENERATE_ISO_FACTOR = 100.0
+
+#: Smallest relative data precision for the genericity conditions and property (A): the default
+#: ``data_tol`` is ``max(DATA_TOL_FLOOR, E_max)``.  Judgement: about 1e4 unit roundoffs, so a
+#: coefficient that vanishes in exact arithmetic (Miura-ori's A22) is not certified nonzero by the
+#: rounding noise of binary64 data.
+DATA_TOL_FLOOR = 1e-12
+
+#: A coefficient ``A_ij`` of (28) with ``|A_ij| <= VANISHING_REL * delta + VANISHING_ABS`` (``delta`` the
+#: radius of the coordinate balls) is reported as "vanishing to data precision" (a report line, no
+#: decision rests on it).  Judgement: coefficients are O(1) functions of the coordinates, so an error
+#: of delta in the data moves them by a modest multiple of delta; 1e3 allows for that multiple.
+VANISHING_REL = 1e3
+VANISHING_ABS = 1e-14
+
+#: Velocities whose residual after the best rigid-motion fit ``c x v + cbar`` is below this fraction
+#: of their norm are a rigid motion, not an infinitesimal flexion: the samples then count as order 0
+#: (Theorem 3.2's bound for order 0).  Judgement: a velocity field of binary64 data fitted by a rigid
+#: motion leaves ~1e-15; a genuine flexion leaves O(1).
+RIGID_MOTION_REL = 1e-6
+
+#: Submeshes whose conditions stay undecided in binary64 balls are retried in arb, at most this many
+#: per certificate (arb runs one submesh at a time); the rest stay undecided and the
+#: certificate says how many (``theorem_3_2["arb_escalation"]``).  Judgement: bounded effort.
+MAX_ESCALATED_SUBMESHES = 64
+
+#: Precisions (bits) of the arb retries, cheapest first (HomotopyContinuation.jl's escalation).
+ESCALATION_PRECISIONS = (128, 256)
+
+# ---------------------------------------------------------------- defect.py (chain range)
+# Named here for algebra.defect (owned by engineer "defect"); defect.py still writes them as literals.
+
+#: Radians.  A submesh whose fold angles move by less than this over the positions counts as still
+#: (measured over the largest span of the sequence, or the default range).  Judgement.
+STILL_SPAN = 1e-3
+
+#: Radians.  Longest chain followed in each direction from the anchor when the range comes from the
+#: data (``min(FOLLOW_SPAN_FACTOR * span + 2 min_pad, MAX_FOLLOW)``): a little more than pi, a full turn
+#: of the half-angle tangents.  Judgement.
+MAX_FOLLOW = 3.5
+FOLLOW_SPAN_FACTOR = 1.2
+
+# ---------------------------------------------------------------- input checks, isometry
+
+#: Relative size below which an edge is zero-length (``|e| <= DEGENERATE_REL * (max |coordinate| + 1)``)
+#: or a face corner is degenerate (``|e1 x e2| <= DEGENERATE_REL |e1| |e2|``, collinear edges)
+#: (algebra.submeshes.check_positions).  Judgement: about 1e4 unit roundoffs.
+DEGENERATE_REL = 1e-12
+
+#: A face's volume sign (11) counts in ``orientation_flips`` only where ``|det| > ORIENTATION_REL *
+#: (longest face pair)^3``: for planar faces the determinant is rounding noise (algebra.isometry).
+ORIENTATION_REL = 1e-6

@@ -20,7 +20,15 @@ Verdicts for float input
 - ``inconclusive``: anything else, with the reason.
 "False" never means "the opposite is proved": an undecided condition is
 reported as undecided.  Conditions undecided in binary64 balls are retried in
-arb at 128 and 256 bits before being reported undecided.
+arb at 128 and 256 bits before being reported undecided, for at most
+``MAX_ESCALATED_SUBMESHES`` (64) submeshes; ``theorem_3_2["arb_escalation"]``
+says how many were undecided, retried, and left undecided by that cap.
+
+Stages (``_certify_sequence``): setup (input checks, submeshes, isometry,
+planarity, infinitesimal order), coefficients (fold angles, T1..T4, the
+Bricard self-check, F, G, H), genericity (conditions and property (A) at the
+data's precision), defect (``algebra.defect``), verdict (submesh records,
+Theorem 3.2 premises, verdict, straight hinge lines).
 """
 from __future__ import annotations
 
@@ -257,9 +265,11 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     prog(5, 5, verdict)
     theorem["data_tol"] = gen.data_tol
     theorem["anchor_position"] = co.anchor
+    left = gen.n_undecided - gen.escalated
+    capped = f" ({left} more left undecided: at most {MAX_ESCALATED_SUBMESHES} are retried)" if left else ""
     arith = (f"binary64 balls (coefficients, resultants, genericity, defect certification); "
-             f"arb at 128/256 bits for {gen.escalated} submeshes with undecided conditions; "
-             f"float continuation for the chain points")
+             f"arb at {'/'.join(str(p) for p in ESCALATION_PRECISIONS)} bits for {gen.escalated} submeshes with "
+             f"undecided conditions{capped}; float continuation for the chain points")
     return Certificate(
         verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=inp.faces_kind,
         planarity=float(inp.planarity.max()), n_positions=inp.n_positions, n_vertices=inp.n_vertices,
@@ -473,10 +483,16 @@ def _theorem_premises(inp, gen, opts):
         prem_reasons.append(f"N = {N} positions: below the bound ({bound.N}, or {bound_g.N} for generic samples) "
                             f"for {int((~counts_ok).sum())} of {nS} submeshes (min {int(n_good.min())} samples "
                             f"certified generic)")
+    left = gen.n_undecided - gen.escalated
+    if left and prem_reasons:
+        prem_reasons.append(f"{left} of the {gen.n_undecided} submeshes with conditions undecided in binary64 "
+                            f"balls were not retried in arb (at most {MAX_ESCALATED_SUBMESHES} are)")
     theorem = {"N_required": bound.N, "N_required_generic": bound_g.N, "N_given": N,
                "N_good_min": int(n_good.min()), "order": order, "order_note": inp.order_note,
                "bound": bound.statement, "property_A": tri_name(pa_all), "genericity": gen_all,
-               "premises_hold": not prem_reasons, "reasons": prem_reasons}
+               "premises_hold": not prem_reasons, "reasons": prem_reasons,
+               "arb_escalation": {"undecided_in_binary64": gen.n_undecided, "retried_in_arb": gen.escalated,
+                                  "max_retried": MAX_ESCALATED_SUBMESHES, "left_undecided_by_cap": left}}
     return theorem, prem_reasons, gen_all
 
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .tolerances import ORIENTATION_REL
+
 __all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "FACE_PAIRS"]
 
 #: The six vertex pairs of a quad face (four edges, two diagonals): c_len (10), Table 1's l_ij.
@@ -56,7 +58,7 @@ def isometry_errors(positions, faces) -> Isometry:
     Q = P[:, faces]
     vol = np.linalg.det(np.stack([Q[:, :, 1] - Q[:, :, 0], Q[:, :, 2] - Q[:, :, 0], Q[:, :, 3] - Q[:, :, 0]], -1))
     scale = L0.max(1) ** 3
-    sig = np.abs(vol) > 1e-6 * scale[None]
+    sig = np.abs(vol) > ORIENTATION_REL * scale[None]
     s = np.sign(vol)
     flips = int(((s != s[0:1]) & sig & sig[0:1]).any(0).sum())
     return Isometry(e2, float(per.max()), per, flips)

@@ -16,6 +16,7 @@ from typing import Optional
 import numpy as np
 
 from .errors import AlgebraInputError
+from .tolerances import DEGENERATE_REL
 
 __all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices",
            "vertex_one_rings"]
@@ -82,14 +83,14 @@ def check_positions(positions, faces: np.ndarray) -> np.ndarray:
     e = np.roll(Q, -1, axis=2) - Q
     el = np.linalg.norm(e, axis=3)
     scale = np.abs(P).max(axis=(1, 2), keepdims=True)[..., 0] + 1.0
-    tiny = el <= 1e-12 * scale[:, :, None]
+    tiny = el <= DEGENERATE_REL * scale[:, :, None]
     if tiny.any():
         k, f, j = np.argwhere(tiny)[0]
         raise AlgebraInputError(f"position {k}: zero-length edge ({faces[f, j]}, {faces[f, (j + 1) % 4]}) "
                                 f"in face {f}")
     cr = np.linalg.norm(np.cross(e, -np.roll(e, 1, axis=2)), axis=3)  # corner triangle areas x2
     lp = el * np.roll(el, 1, axis=2)
-    deg = cr <= 1e-12 * lp
+    deg = cr <= DEGENERATE_REL * lp
     if deg.any():
         k, f, j = np.argwhere(deg)[0]
         raise AlgebraInputError(f"position {k}: degenerate face {f} (its corner at vertex {faces[f, j]} "

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from algebra.tolerances import DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL
+
 from ..progress import Progress
 
 
@@ -17,9 +19,9 @@ def add_parser(sub):
     p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, or exact .json")
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")
-    p.add_argument("--tol", type=float, default=1e-8, help="flexibility defect accepted as flexible (radians, default 1e-8)")
-    p.add_argument("--iso-tol", type=float, default=1e-6, help="E_max for mutually isometric positions (default 1e-6)")
-    p.add_argument("--planar-tol", type=float, default=1e-10, help="face planarity for 'planar faces' (default 1e-10)")
+    p.add_argument("--tol", type=float, default=DEFAULT_TOL, help="flexibility defect accepted as flexible (radians, default %(default)g)")
+    p.add_argument("--iso-tol", type=float, default=DEFAULT_ISO_TOL, help="E_max for mutually isometric positions (default %(default)g)")
+    p.add_argument("--planar-tol", type=float, default=DEFAULT_PLANAR_TOL, help="face planarity for 'planar faces' (default %(default)g)")
     p.add_argument("--data-tol", type=float, default=None,
                    help="relative data precision for genericity / property (A) (default max(1e-12, E_max))")
     p.add_argument("--length", type=float, default=None, help="chain arclength in each direction (radians)")

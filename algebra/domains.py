@@ -19,8 +19,10 @@ domain      scalar type           batched     sqrt
 "Batched" domains carry one value per item (3x3 submesh, position) in each
 scalar, so the same formulas evaluate all items at once.  Three-valued
 predicates (``nonzero``, ``sign``) return ``True``/``False``/``None`` for
-scalars and, for batched domains, int8 arrays with 1 (certainly true),
-0 (certainly false), -1 (undecided).  There is no global precision: an
+scalars and, for batched domains, int8 arrays with one encoding: ``nonzero``
+1 (certainly true), 0 (certainly false); ``sign`` +1, -1, 0 (an exact zero);
+both ``UNDECIDED`` = 2 where the balls cannot tell (2 is no sign, so one code
+serves both; ``algebra.genericity`` uses the same constants).  There is no global precision: an
 ``ARB`` domain carries its ``prec`` and its computations run inside
 ``with dom.context():``.
 """
@@ -36,7 +38,7 @@ from .errors import AlgebraInputError
 
 __all__ = ["Domain", "QQ", "ARB", "BALL64", "FLOAT", "SYMBOLIC", "arb_domain", "TRUE", "FALSE", "UNDECIDED"]
 
-TRUE, FALSE, UNDECIDED = 1, 0, -1
+TRUE, FALSE, UNDECIDED = 1, 0, 2     # three-valued int8 codes of batched predicates (see above)
 
 
 class Domain:
@@ -223,8 +225,7 @@ class _BALL64(Domain):
 
     def sign(self, x):
         x = self(x)
-        out = np.zeros(x.shape, dtype=np.int8)
-        out[:] = 2  # undecided marker
+        out = np.full(x.shape, UNDECIDED, dtype=np.int8)
         out[x.is_positive()] = 1
         out[x.is_negative()] = -1
         out[(x.mid == 0) & (x.rad == 0)] = 0

@@ -1,8 +1,9 @@
 """Genericity conditions (29), (30), (32)-(34) and property (A) (Def. A.2).
 
 Every condition is decided in the domain's arithmetic and is three-valued:
-``1`` certified true, ``0`` certified false, ``-1`` undecided (the balls
-could not tell; never a float comparison).  For batched domains each result
+``TRUE`` (1) certified true, ``FALSE`` (0) certified false, ``UNDECIDED`` (2)
+the balls could not tell (never a float comparison); the codes are
+``algebra.domains``'.  For batched domains each result
 is an int8 array over submeshes; for scalar domains an array of length 1.
 
 Conditions (coefficients normalised as in (28); A_ij of ``z^i w^j`` in T1,
@@ -28,12 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .domains import FALSE, TRUE, UNDECIDED
 from .polys import peval
 
 __all__ = ["tri", "tri_all", "tri_every", "tri_any", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
            "UNDECIDED", "tri_name"]
-
-TRUE, FALSE, UNDECIDED = 1, 0, -1
 
 
 def tri(dom, x) -> np.ndarray:
@@ -118,10 +118,10 @@ def property_A(dom, samples) -> np.ndarray:
     res = []
     for j in range(4):
         col = [s[j] for s in samples]
-        signs = np.stack([_sign_arr(dom, x) for x in col])          # (N, B): +1, -1, 0 or 2 (undecided)
+        signs = np.stack([_sign_arr(dom, x) for x in col])          # (N, B): +1, -1, 0 or UNDECIDED
         pos = (signs == 1).all(0)
         neg = (signs == -1).all(0)
-        definite = (signs != 2).all(0)
+        definite = (signs != UNDECIDED).all(0)
         mixed = definite & ~pos & ~neg                               # a certain zero or a sign change
         distinct = _pairwise_distinct(dom, col)
         r = np.full(signs.shape[1], UNDECIDED, np.int8)
@@ -135,12 +135,12 @@ def _sign_arr(dom, x):
     s = dom.sign(x)
     if isinstance(s, np.ndarray):
         return s.astype(np.int8).ravel()
-    return np.array([2 if s is None else s], np.int8)
+    return np.array([UNDECIDED if s is None else s], np.int8)
 
 
 def _pairwise_distinct(dom, col):
-    """1 if all values are certainly distinct, 0 if two are certainly equal,
-    else -1 (per submesh)."""
+    """TRUE if all values are certainly distinct, FALSE if two are certainly
+    equal, else UNDECIDED (per submesh)."""
     from .ball64 import Ball
     n = len(col)
     if isinstance(col[0], Ball):

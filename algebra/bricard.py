@@ -138,10 +138,6 @@ class BricardSystem:
     sectors: tuple
 
 
-def _pt(Q, q):
-    return Q[q]
-
-
 def submesh_relations(dom, Q) -> BricardSystem:
     """T1..T4 of the 3x3 submesh with vertices ``Q`` (sequence of 16 points,
     local index ``4a + b``; each point a 3-tuple of ``dom`` scalars)."""

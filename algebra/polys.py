@@ -9,8 +9,7 @@ batched or not, runs the same code.  Degrees are formal: nothing is trimmed.
 """
 from __future__ import annotations
 
-__all__ = ["padd", "psub", "pmul", "pscale", "pneg", "p2add", "p2sub", "p2mul", "p2neg",
-           "peval", "p2eval", "p2_from_w", "p2_from_v", "p2_coeffs_in_w", "pderiv"]
+__all__ = ["padd", "psub", "pmul", "pneg", "peval", "p2eval"]
 
 
 def _z(p):
@@ -33,10 +32,6 @@ def pneg(p):
     return [-c for c in p]
 
 
-def pscale(p, c):
-    return [c * a for a in p]
-
-
 def pmul(p, q):
     """Product of univariate polynomials (schoolbook; degrees here are <= 32)."""
     if not p or not q:
@@ -50,10 +45,6 @@ def pmul(p, q):
     return out
 
 
-def pderiv(p):
-    return [k * p[k] for k in range(1, len(p))] or [_z(p)]
-
-
 def peval(p, x):
     """Horner evaluation."""
     acc = p[-1] * 1
@@ -62,60 +53,9 @@ def peval(p, x):
     return acc
 
 
-def p2add(P, Q):
-    n = max(len(P), len(Q))
-    out = []
-    for i in range(n):
-        if i >= len(P):
-            out.append(list(Q[i]))
-        elif i >= len(Q):
-            out.append(list(P[i]))
-        else:
-            out.append(padd(P[i], Q[i]))
-    return out
-
-
-def p2neg(P):
-    return [pneg(r) for r in P]
-
-
-def p2sub(P, Q):
-    return p2add(P, p2neg(Q))
-
-
-def p2mul(P, Q):
-    """Product of bivariate polynomials ``P[i][j] w^i v^j``."""
-    out = [None] * (len(P) + len(Q) - 1)
-    for i, a in enumerate(P):
-        for k, b in enumerate(Q):
-            t = pmul(a, b)
-            out[i + k] = t if out[i + k] is None else padd(out[i + k], t)
-    return out
-
-
 def p2eval(P, w, v):
     """Evaluate ``P(w, v)``."""
     return peval([peval(row, v) for row in P], w)
-
-
-def p2_from_w(coeffs):
-    """Bivariate polynomial in ``w`` only from univariate coefficients."""
-    return [[c] for c in coeffs]
-
-
-def p2_from_v(coeffs):
-    """Bivariate polynomial in ``v`` only from univariate coefficients."""
-    return [list(coeffs)]
-
-
-def p2_coeffs_in_w(P, deg_v=None):
-    """Coefficients of ``w**i`` as univariate polynomials in ``v`` (padded to
-    ``deg_v + 1`` coefficients when given)."""
-    rows = [list(r) for r in P]
-    if deg_v is not None:
-        z = _z(rows[0])
-        rows = [r + [z] * (deg_v + 1 - len(r)) for r in rows]
-    return rows
 
 
 # --------------------------------------------------------------------------- rings
@@ -200,5 +140,34 @@ def ring_for(x):
     return LIST_RING
 
 
-__all__ += ["ListPolyRing", "FlintPolyRing", "ring_for", "LIST_RING"]
+class BiRing:
+    """Polynomials in (w, v) as lists over the w-degree of elements of a
+    univariate ring ``R`` in v (:class:`ListPolyRing` or :class:`FlintPolyRing`):
+    the ring the resultants F, G, H are computed in (``algebra.resultants``)."""
+
+    def __init__(self, R):
+        self.R = R
+
+    def add(self, P, Q):
+        R = self.R
+        n = max(len(P), len(Q))
+        return [P[i] if i >= len(Q) else Q[i] if i >= len(P) else R.add(P[i], Q[i]) for i in range(n)]
+
+    def sub(self, P, Q):
+        return self.add(P, self.neg(Q))
+
+    def neg(self, P):
+        return [self.R.neg(p) for p in P]
+
+    def mul(self, P, Q):
+        R = self.R
+        out = [None] * (len(P) + len(Q) - 1)
+        for i, a in enumerate(P):
+            for k, b in enumerate(Q):
+                t = R.mul(a, b)
+                out[i + k] = t if out[i + k] is None else R.add(out[i + k], t)
+        return out
+
+
+__all__ += ["ListPolyRing", "FlintPolyRing", "BiRing", "ring_for", "LIST_RING"]
 

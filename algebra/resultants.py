@@ -27,41 +27,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import combinations
 
-from .polys import p2eval, peval, ring_for
+from .polys import BiRing, p2eval, peval, ring_for
 
 __all__ = ["Resultants", "resultant_bezout", "res_F", "res_G", "res_H", "resultants_FGH",
            "DEG_H_BOUND"]
 
 DEG_H_BOUND = 32
-
-
-class _BiRing:
-    """Polynomials in (w, v) as lists over the w-degree of elements of a
-    univariate ring in v (``algebra.polys``: coefficient lists, or
-    python-flint fmpq_poly / arb_poly)."""
-
-    def __init__(self, R):
-        self.R = R
-
-    def add(self, P, Q):
-        R = self.R
-        n = max(len(P), len(Q))
-        return [P[i] if i >= len(Q) else Q[i] if i >= len(P) else R.add(P[i], Q[i]) for i in range(n)]
-
-    def sub(self, P, Q):
-        return self.add(P, self.neg(Q))
-
-    def neg(self, P):
-        return [self.R.neg(p) for p in P]
-
-    def mul(self, P, Q):
-        R = self.R
-        out = [None] * (len(P) + len(Q) - 1)
-        for i, a in enumerate(P):
-            for k, b in enumerate(Q):
-                t = R.mul(a, b)
-                out[i + k] = t if out[i + k] is None else R.add(out[i + k], t)
-        return out
 
 
 def _bezout(f, g, ring):
@@ -149,7 +120,7 @@ def _res_shared(Ta, Tb, a_in, b_in):
     R = ring_for(Ta[0][0])
     f = [a_in(R, Ta[i]) for i in range(3)]                                     # coeff of s^i in Ta
     g = [b_in(R, [Tb[0][j], Tb[1][j], Tb[2][j]]) for j in range(3)]            # coeff of s^j in Tb
-    return _to_nested(R, resultant_bezout(f, g, _BiRing(R)), 5, 5)
+    return _to_nested(R, resultant_bezout(f, g, BiRing(R)), 5, 5)
 
 
 def res_F(T1, T2):
@@ -221,6 +192,3 @@ def _fgh(T):
     G = res_G(T3, T4)
     return Resultants(F, G, res_H(F, G))
 
-
-# keep a name for the evaluation helper used by tests and reports
-evaluate = peval

@@ -146,12 +146,13 @@ def _pairwise_distinct(dom, col):
     if isinstance(col[0], Ball):
         lo = np.stack([np.atleast_1d(x.lower()) for x in col])
         hi = np.stack([np.atleast_1d(x.upper()) for x in col])
-        order = np.argsort(np.stack([np.atleast_1d(x.mid) for x in col]), axis=0)
-        lo = np.take_along_axis(lo, order, 0)
-        hi = np.take_along_axis(hi, order, 0)
+        mid = np.stack([np.atleast_1d(x.mid) for x in col])
+        rad = np.stack([np.broadcast_to(np.atleast_1d(x.rad), np.shape(np.atleast_1d(x.mid))) for x in col])
+        order = np.argsort(mid, axis=0)
+        lo, hi, mid, rad = (np.take_along_axis(a, order, 0) for a in (lo, hi, mid, rad))
         sep = (hi[:-1] < lo[1:]).all(0) if n > 1 else np.ones(lo.shape[1], bool)
-        point = (lo == hi)
-        same = ((lo[:-1] == lo[1:]) & point[:-1] & point[1:]).any(0) if n > 1 else np.zeros(lo.shape[1], bool)
+        point = rad == 0          # exact values (lower()/upper() round outward, so compare midpoints)
+        same = ((mid[:-1] == mid[1:]) & point[:-1] & point[1:]).any(0) if n > 1 else np.zeros(lo.shape[1], bool)
         out = np.full(lo.shape[1], UNDECIDED, np.int8)
         out[sep] = TRUE
         out[same] = FALSE

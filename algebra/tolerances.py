@@ -5,6 +5,12 @@ from.  "Judgement" means the value was chosen when the code was written, not
 derived; the line then says what it was measured against.  Guards against
 division by zero (``max(x, 1e-300)``) are not thresholds and stay in place.
 The first three are the defaults of ``qmm certify`` (the CLI imports them).
+
+What ``tol`` to use for an optimised flexion: it is only as flexible as it is
+isometric, and its certified defect is its isometry error E_max amplified by
+the mesh's angles.  Measured on 11 of the solver's N = 20 flexions
+(notes/algclean_amplification.py, 2026-12-17): 13-190x on the 7 that certify
+flexible at 1e-4 rad, 570-66000x on the 4 that do not (certified rigid).
 """
 from __future__ import annotations
 

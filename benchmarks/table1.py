@@ -35,7 +35,8 @@ round), excluding the certification.
 Certification (algebra.certificate.certify_sequence) of grid rows: the certified interval of
 the largest flexibility defect (radians) and the verdict at tol = CERT_TOL (1e-4 rad: an
 optimised sequence is only as flexible as it is isometric, and its defect is its isometry
-error amplified by the mesh's angles, 10-300x measured), iso_tol = 2 x E_max; for the vertex star (no grid, Prop. 2.2
+error amplified by the mesh's angles, 13-190x measured where it certifies flexible,
+notes/algclean_amplification.py), iso_tol = 2 x E_max; for the vertex star (no grid, Prop. 2.2
 covers regular meshes only): numeric.infinitesimal's count of non-trivial infinitesimal
 flexions of position 0 and the isometry metrics.
 """

@@ -1,8 +1,9 @@
 """Issue 3 item 7(c): the solver's flexions are certified flexible by algebra, a rigid control is not.
 
 The tolerance: an optimised flexion is only as flexible as it is isometric (E_max <= 1e-6 here), and the
-closure-gap defect of such a sequence is that error amplified by the mesh's angles (10-100x measured), so it
-is certified at tol 1e-4 rad; the defect itself is asserted to be small against E_max too.
+closure-gap defect of such a sequence is that error amplified by the mesh's angles (13-190x on the solver's
+flexions that certify flexible, notes/algclean_amplification.py), so it is certified at tol 1e-4 rad; the defect
+itself is asserted to be small against E_max too.
 """
 import numpy as np
 

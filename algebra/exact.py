@@ -46,6 +46,7 @@ import numpy as np
 
 from .bricard import (CENTRAL, CORNER, LOCAL_FACES, SIDE, relations_from_sector_tangents,
                       submesh_fold_tangents, submesh_relations)
+from .creases import exact_straight_lines
 from .domains import QQ, arb_domain
 from .errors import AlgebraInputError
 from .genericity import mesh_conditions, tri_name
@@ -237,28 +238,74 @@ def _lift(T, F, G, v_candidates, config=None, prec=256):
     Gm = _as_mpoly(G, ctx)
     if Fm == 0 and Gm == 0:
         return None, "F and G vanish identically (degenerate vertices): no curve to lift along"
+    K = _common_curve(Fm, Gm)
+    if K is None:
+        return None, "gcd(F, G) does not involve w: no common curve"
+    Kd = K.to_dict()
+    dw = max(i for i, _ in Kd)
+    zdata, udata = _shared_roots(T, K, ctx)
+    F1 = _cofactor(Fm, K)
+    G1 = _cofactor(Gm, K)
+    with flint.ctx.workprec(prec):
+        for vq in v_candidates:
+            v = vq if isinstance(vq, arb) else arb(vq)
+            kc = [sum((arb(c) * v ** j for (ii, j), c in Kd.items() if ii == i), arb(0)) for i in range(dw + 1)]
+            if config is not None:
+                w0 = config[0]
+                # F(w0, v0) = G(w0, v0) = 0 exactly (a realisation); K(w0, v0) = 0 if a cofactor is nonzero there
+                if not ((F1 is not None and 0 not in _evalm(F1, w0, v)) or
+                        (G1 is not None and 0 not in _evalm(G1, w0, v))):
+                    return None, "cannot show that the configuration lies on the common curve gcd(F, G) = 0"
+                cand = [w0]
+            else:
+                kp = flint.fmpq_poly([sum((c * vq ** j for (ii, j), c in Kd.items() if ii == i), QQ(0))
+                                      for i in range(dw + 1)])
+                cand = [r.real for r, m in kp.complex_roots() if r.imag == 0 and m == 1] if kp.degree() > 0 else []
+            for w in cand:
+                dK = sum((kc[i] * i * w ** (i - 1) for i in range(1, dw + 1)), arb(0))
+                if 0 in dK:
+                    continue
+                zs = _roots_of(zdata, w, v)
+                us = _roots_of(udata, w, v)
+                if config is not None:
+                    zs = [z for z in zs if z.overlaps(config[1])]
+                    us = [u for u in us if u.overlaps(config[3])]
+                if zs and us:
+                    return True, _branch_message(w, zs[0], v, us[0], zdata, udata)
+    return None, "no real regular point of gcd(F, G) = 0 found at the sampled v"
+
+
+def _common_curve(Fm, Gm):
+    """Squarefree part of ``gcd(F, G)`` from its factors involving ``w`` (None if none does)."""
     _, facs = Fm.gcd(Gm).factor_squarefree()
     K = None
     for fac, _e in facs:
         if fac.degrees()[0] >= 1:
             K = fac if K is None else K * fac
-    if K is None:
-        return None, "gcd(F, G) does not involve w: no common curve"
-    Kd = K.to_dict()
-    dw = max(i for i, _ in Kd)
+    return K
 
-    def cofactor(P):      # P with every power of K divided out
-        if P == 0:
-            return None
-        while True:
-            q, r = divmod(P, K)
-            if r != 0:
-                return P
-            P = q
 
-    def evalm(Pm, w, v):
-        return sum((arb(c) * w ** i * v ** j for (i, j), c in Pm.to_dict().items()), arb(0))
+def _cofactor(P, K):
+    """``P`` with every power of ``K`` divided out (None for ``P == 0``)."""
+    if P == 0:
+        return None
+    while True:
+        q, r = divmod(P, K)
+        if r != 0:
+            return P
+        P = q
 
+
+def _evalm(Pm, w, v):
+    """An fmpq_mpoly in (w, v) at arb balls."""
+    from flint import arb
+    return sum((arb(c) * w ** i * v ** j for (i, j), c in Pm.to_dict().items()), arb(0))
+
+
+def _shared_roots(T, K, ctx):
+    """For ``z`` (T1, T2) and ``u`` (T3, T4): the coefficients of the
+    relation solved for the shared variable, ``E1``, ``E0`` (the shared root
+    is ``-E0 / E1``) and whether the two quadratics are proportional on ``K = 0``."""
     W, Vv = ctx.gens()
     T1, T2, T3, T4 = T
 
@@ -277,56 +324,32 @@ def _lift(T, F, G, v_candidates, config=None, prec=256):
 
     zdata = pair([wpoly(T1[i]) for i in range(3)], [vpoly([T2[0][j], T2[1][j], T2[2][j]]) for j in range(3)])
     udata = pair([vpoly(T3[i]) for i in range(3)], [wpoly([T4[0][j], T4[1][j], T4[2][j]]) for j in range(3)])
+    return zdata, udata
 
-    def roots_of(data, w, v):
-        pcoef, E1, E0, prop = data
-        if not prop:
-            e1 = evalm(E1, w, v)
-            return [] if 0 in e1 else [-evalm(E0, w, v) / e1]
-        a, b_, c = (evalm(pcoef[2], w, v), evalm(pcoef[1], w, v), evalm(pcoef[0], w, v))
-        if 0 in a:
-            return []
-        disc = b_ * b_ - 4 * a * c
-        if not disc > 0:
-            return []
-        r = disc.sqrt()
-        return [(-b_ - r) / (2 * a), (-b_ + r) / (2 * a)]
 
-    F1 = cofactor(Fm)
-    G1 = cofactor(Gm)
-    with flint.ctx.workprec(prec):
-        for vq in v_candidates:
-            v = vq if isinstance(vq, arb) else arb(vq)
-            kc = [sum((arb(c) * v ** j for (ii, j), c in Kd.items() if ii == i), arb(0)) for i in range(dw + 1)]
-            if config is not None:
-                w0 = config[0]
-                # F(w0, v0) = G(w0, v0) = 0 exactly (a realisation); K(w0, v0) = 0 if a cofactor is nonzero there
-                if not ((F1 is not None and 0 not in evalm(F1, w0, v)) or (G1 is not None and 0 not in evalm(G1, w0, v))):
-                    return None, "cannot show that the configuration lies on the common curve gcd(F, G) = 0"
-                cand = [w0]
-            else:
-                kp = flint.fmpq_poly([sum((c * vq ** j for (ii, j), c in Kd.items() if ii == i), QQ(0))
-                                      for i in range(dw + 1)])
-                cand = [r.real for r, m in kp.complex_roots() if r.imag == 0 and m == 1] if kp.degree() > 0 else []
-            for w in cand:
-                dK = sum((kc[i] * i * w ** (i - 1) for i in range(1, dw + 1)), arb(0))
-                if 0 in dK:
-                    continue
-                zs = roots_of(zdata, w, v)
-                us = roots_of(udata, w, v)
-                if config is not None:
-                    zs = [z for z in zs if z.overlaps(config[1])]
-                    us = [u for u in us if u.overlaps(config[3])]
-                if not zs or not us:
-                    continue
-                z, u = zs[0], us[0]
-                how = ["z: " + ("a simple root of T1 (T1, T2 proportional on the branch)" if zdata[3]
-                                else "the unique shared root of T1, T2"),
-                       "u: " + ("a simple root of T3 (T3, T4 proportional on the branch)" if udata[3]
-                                else "the unique shared root of T3, T4")]
-                return True, (f"real branch through (w, z, v, u) = ({float(w.mid()):.6g}, {float(z.mid()):.6g}, "
-                              f"{float(v.mid()):.6g}, {float(u.mid()):.6g}): w a simple root of gcd(F, G)(., v); " + "; ".join(how))
-    return None, "no real regular point of gcd(F, G) = 0 found at the sampled v"
+def _roots_of(data, w, v):
+    """Candidates (arb) for the shared variable at ``(w, v)`` (see :func:`_shared_roots`)."""
+    pcoef, E1, E0, prop = data
+    if not prop:
+        e1 = _evalm(E1, w, v)
+        return [] if 0 in e1 else [-_evalm(E0, w, v) / e1]
+    a, b_, c = (_evalm(pcoef[2], w, v), _evalm(pcoef[1], w, v), _evalm(pcoef[0], w, v))
+    if 0 in a:
+        return []
+    disc = b_ * b_ - 4 * a * c
+    if not disc > 0:
+        return []
+    r = disc.sqrt()
+    return [(-b_ - r) / (2 * a), (-b_ + r) / (2 * a)]
+
+
+def _branch_message(w, z, v, u, zdata, udata):
+    how = ["z: " + ("a simple root of T1 (T1, T2 proportional on the branch)" if zdata[3]
+                    else "the unique shared root of T1, T2"),
+           "u: " + ("a simple root of T3 (T3, T4 proportional on the branch)" if udata[3]
+                    else "the unique shared root of T3, T4")]
+    return (f"real branch through (w, z, v, u) = ({float(w.mid()):.6g}, {float(z.mid()):.6g}, "
+            f"{float(v.mid()):.6g}, {float(u.mid()):.6g}): w a simple root of gcd(F, G)(., v); " + "; ".join(how))
 
 
 V_SAMPLES = ["1/3", "1/2", "1/5", "2/3", "1", "3/2", "-1/3", "-1/2", "1/7", "3"]
@@ -370,49 +393,75 @@ def certify_exact(mesh: ExactMesh, progress=None):
     for b in range(len(sub)):
         if progress:
             progress(b, len(sub), "exact submesh")
-        t0 = time.perf_counter()
-        sysq = exact_submesh_system(mesh, sub, b, QQ)
-        res = resultants_FGH(sysq.T, QQ)
-        H = res.H
-        h_zero = all(c == 0 for c in H)
-        deg = max((k for k, c in enumerate(H) if c != 0), default=-1)
-        mc = mesh_conditions(QQ, sysq.T, res.F, res.G)
-        gen = {k: tri_name(v[0]) for k, v in mc.items()}
-        config = None
-        if mesh.kind == "coordinates":
-            dom = arb_domain(256)
-            with dom.context():
-                idx = sub.index[b]
-                Q = [tuple(dom(c) for c in mesh.vertices[idx[q]]) for q in range(16)]
-                config = submesh_fold_tangents(dom, Q)
-        if h_zero:
-            ok, msg = _lift(sysq.T, res.F, res.G, [config[2]] if config is not None else [QQ(Fraction(s)) for s in V_SAMPLES],
-                            config=config)
-            status = "flexible" if ok else "undecided"
-        else:
-            ok, msg = None, ""
-            nd = _nondegenerate(sysq.T)
-            status = "rigid" if nd else "undecided"
-            msg = (f"H != 0 (degree {deg})" if nd else
-                   f"H != 0 (degree {deg}) but a relation degenerates for some real value: rigidity not proved")
-        odd = any(H[k] != 0 for k in range(1, 33, 2))
+        record, status = _exact_submesh(mesh, sub, b)
+        subs.append(record)
         flags.append(status)
-        subs.append(SubmeshCertificate(
-            origin=tuple(int(x) for x in sub.origin[b]), central_face=int(sub.central_face[b]),
-            vertices=tuple(int(x) for x in sub.index[b]),
-            defect=0.0 if status == "flexible" else float("nan"), defect_lower=0.0, defect_estimate=float("nan"),
-            defect_status="exact", dropped_relation="", chain={},
-            bricard_residual=0.0, self_check=0.0, property_A="not applicable", genericity=gen,
-            n_good_samples=0,
-            H={"degree_bound": 32, "degree": int(deg), "is_zero": bool(h_zero), "has_odd_powers": bool(odd),
-               "seconds": round(time.perf_counter() - t0, 6)},
-            note=msg))
+    verdict, proof, reasons = _exact_verdict(mesh, sub, subs, flags)
+    timings = {"total": round(time.perf_counter() - t_start, 6)}
+    theorem = {"N_required": None, "N_required_generic": None, "N_given": None, "N_good_min": None,
+               "order": None, "bound": "not used: exact H", "property_A": "not applicable",
+               "genericity": {k: ("certified" if all(s.genericity.get(k) == "certified" for s in subs) else "not certified")
+                              for k in subs[0].genericity}, "premises_hold": verdict == "flexible", "reasons": []}
+    return Certificate(
+        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="exact", faces=faces_kind, planarity=0.0,
+        n_positions=1 if mesh.kind == "coordinates" else 0, n_vertices=nV, n_faces=int(mesh.faces.shape[0]),
+        grid_shape=tuple(mesh.grid_shape) if mesh.grid_shape else None, tol=0.0,
+        isometry={"E_2": 0.0, "E_max": 0.0, "orientation_flips": 0}, flexibility_defect=0.0 if verdict == "flexible" else float("nan"),
+        flexibility_defect_lower=0.0, theorem_3_2=theorem, submeshes=tuple(subs),
+        arithmetic="exact rationals (python-flint fmpq, fmpq_mpoly gcd); arb 256 bits for the lifting step",
+        timings=timings)
+
+
+def _exact_submesh(mesh, sub, b):
+    """Exact T1..T4, H and the genericity conditions of submesh ``b``, and
+    the lifting step where H == 0: ``(SubmeshCertificate, status)`` with
+    status 'flexible' | 'rigid' | 'undecided'."""
+    t0 = time.perf_counter()
+    sysq = exact_submesh_system(mesh, sub, b, QQ)
+    res = resultants_FGH(sysq.T, QQ)
+    H = res.H
+    h_zero = all(c == 0 for c in H)
+    deg = max((k for k, c in enumerate(H) if c != 0), default=-1)
+    mc = mesh_conditions(QQ, sysq.T, res.F, res.G)
+    gen = {k: tri_name(v[0]) for k, v in mc.items()}
+    config = None
+    if mesh.kind == "coordinates":
+        dom = arb_domain(256)
+        with dom.context():
+            idx = sub.index[b]
+            Q = [tuple(dom(c) for c in mesh.vertices[idx[q]]) for q in range(16)]
+            config = submesh_fold_tangents(dom, Q)
+    if h_zero:
+        ok, msg = _lift(sysq.T, res.F, res.G, [config[2]] if config is not None else [QQ(Fraction(s)) for s in V_SAMPLES],
+                        config=config)
+        status = "flexible" if ok else "undecided"
+    else:
+        nd = _nondegenerate(sysq.T)
+        status = "rigid" if nd else "undecided"
+        msg = (f"H != 0 (degree {deg})" if nd else
+               f"H != 0 (degree {deg}) but a relation degenerates for some real value: rigidity not proved")
+    odd = any(H[k] != 0 for k in range(1, 33, 2))
+    record = SubmeshCertificate(
+        origin=tuple(int(x) for x in sub.origin[b]), central_face=int(sub.central_face[b]),
+        vertices=tuple(int(x) for x in sub.index[b]),
+        defect=0.0 if status == "flexible" else float("nan"), defect_lower=0.0, defect_estimate=float("nan"),
+        defect_status="exact", dropped_relation="", chain={},
+        bricard_residual=0.0, self_check=0.0, property_A="not applicable", genericity=gen,
+        n_good_samples=0,
+        H={"degree_bound": 32, "degree": int(deg), "is_zero": bool(h_zero), "has_odd_powers": bool(odd),
+           "seconds": round(time.perf_counter() - t0, 6)},
+        note=msg)
+    return record, status
+
+
+def _exact_verdict(mesh, sub, subs, flags):
+    """Verdict of exact input from its submeshes and straight lines: ``(verdict, proof, reasons)``."""
     reasons = []
     if mesh.kind == "coordinates":
-        from .creases import exact_straight_lines
         creases = [f"vertices {l.vertices[0]} .. {l.vertices[-1]}" for l in exact_straight_lines(mesh.vertices, mesh.faces)]
     else:
         creases = [f"grid {k} {n}" for k, n in _angle_straight_lines(mesh)]
+    generic_fails = lambda s: any(v != "certified" for k, v in s.genericity.items() if k.startswith("("))
     if creases and mesh.kind == "coordinates":
         verdict, proof = "flexible", "exact"
         reasons.append(f"the mesh folds about a straight line of hinges ({creases[0]}, exactly collinear): its two "
@@ -421,7 +470,7 @@ def certify_exact(mesh: ExactMesh, progress=None):
         verdict, proof = "flexible", "exact"
         reasons.append(f"H == 0 exactly for all {len(sub)} submeshes and a real branch is certified for each "
                        f"(Prop. 2.2, lifting step of Prop. A.3)")
-        if any(any(v != "certified" for k, v in s.genericity.items() if k.startswith("(")) for s in subs):
+        if any(generic_fails(s) for s in subs):
             reasons.append("genericity (29)/(32) fails for some submesh: Prop. A.3 does not apply there, "
                            "the verdict rests on the certified branch")
     elif creases:
@@ -437,23 +486,10 @@ def certify_exact(mesh: ExactMesh, progress=None):
         verdict, proof = "inconclusive", None
         notes = sorted({s.note for s, f in zip(subs, flags) if f == "undecided"})
         reasons.append("; ".join(notes[:3]) or "undecided")
-        if any(s.H["is_zero"] and any(v != "certified" for k, v in s.genericity.items() if k.startswith("("))
-               for s in subs):
+        if any(s.H["is_zero"] and generic_fails(s) for s in subs):
             reasons.append("genericity fails (e.g. Miura-ori: A22 = A20 = 0, F and G vanish identically): "
                            "H == 0 proves nothing; certify float positions for the flexibility defect")
-    timings = {"total": round(time.perf_counter() - t_start, 6)}
-    theorem = {"N_required": None, "N_required_generic": None, "N_given": None, "N_good_min": None,
-               "order": None, "bound": "not used: exact H", "property_A": "not applicable",
-               "genericity": {k: ("certified" if all(s.genericity.get(k) == "certified" for s in subs) else "not certified")
-                              for k in subs[0].genericity}, "premises_hold": verdict == "flexible", "reasons": []}
-    return Certificate(
-        verdict=verdict, proof=proof, reasons=tuple(reasons), mode="exact", faces=faces_kind, planarity=0.0,
-        n_positions=1 if mesh.kind == "coordinates" else 0, n_vertices=nV, n_faces=int(mesh.faces.shape[0]),
-        grid_shape=tuple(mesh.grid_shape) if mesh.grid_shape else None, tol=0.0,
-        isometry={"E_2": 0.0, "E_max": 0.0, "orientation_flips": 0}, flexibility_defect=0.0 if verdict == "flexible" else float("nan"),
-        flexibility_defect_lower=0.0, theorem_3_2=theorem, submeshes=tuple(subs),
-        arithmetic="exact rationals (python-flint fmpq, fmpq_mpoly gcd); arb 256 bits for the lifting step",
-        timings=timings)
+    return verdict, proof, reasons
 
 
 def _exact_face_kind(mesh):

@@ -297,9 +297,20 @@ def _H_size(T, dom=None):
 def prove(reduced: bool = False) -> ProofRecord:
     tmr = StepTimer()
     rng = np.random.default_rng(2024)
-    ev, facts, computed = [], [], []
-    ok = True
-    # 1. regularised Newton (float64, as in 4.3.1) from a random start, then a 60-digit polish
+    ev1, facts1, ok1 = _newton_solutions(rng, reduced, tmr)
+    ev2, facts2, ok2 = _controls(rng, tmr)
+    ev3, facts3, ok3 = _exact_instance_flex(tmr)
+    ok = ok1 & ok2 & ok3
+    return ProofRecord(KEY, "Appendix B: linear conjugate, anti-deltoid type is flexible", STATEMENT,
+                       "Appendix B; 4.3.1", "See the module docstring (labelling, slots, delta_i = d_i).", COMPUTED,
+                       ERRATUM if ok else REFUTED, tuple(ev1 + ev2 + ev3), ERRATA, tuple(facts1 + facts2 + facts3),
+                       tmr.steps, tmr.total)
+
+
+def _newton_solutions(rng, reduced, tmr):
+    """Step 1: regularised Newton (float64, as in 4.3.1) from random starts, H at the solutions, and a
+    60-digit polish with H in arb: ``(evidence, facts, ok)``."""
+    ev, facts, ok = [], [], True
     with tmr.step("regularised Newton (float64, pinv) from random starts"):
         newton_runs = []
         for kappa in (("S", "S"), ("S", "C"), ("C", "S"), ("C", "C")):
@@ -337,7 +348,14 @@ def prove(reduced: bool = False) -> ProofRecord:
     facts += [("newton_converged", len(newton_runs)), ("newton_residuals", tuple(s[2] for s in sizes)),
               ("newton_H_max", tuple(s[3] for s in sizes)), ("polished_H_max", Hp_max)]
     ok &= all(s[2] < 1e-12 for s in sizes) and all(s[3] < 1e-9 for s in sizes) and Hp_max < 1e-40
-    # 2. controls: random point, linear constraints only, printed constraints, the sentence's vertex types
+    return ev, facts, ok
+
+
+def _controls(rng, tmr):
+    """Step 2: controls (a random point, linear constraints only, the printed constraints, the vertex types
+    as the sentence names them): H is certainly nonzero for each: ``(evidence, facts, ok)``."""
+    ev, facts, ok = [], [], True
+    dom = arb_domain(300)
     with tmr.step("controls (random point, linear only, printed, sentence)"):
         xr = rng.uniform(0.3, 2.8, 16)
         tr = slot_tangents({k: flint.fmpq(*float(val).as_integer_ratio()) for k, val in _tan_half_dict(xr, np.tan).items()})
@@ -366,7 +384,13 @@ def prove(reduced: bool = False) -> ProofRecord:
                   f"a coefficient certainly nonzero (arb): {certain} -> not flexible.")
     facts += [("random_H_nonzero", rand_nonzero)] + [(f"control_{n.split()[0]}_H_nonzero", c[3]) for n, c in ctrl.items()]
     ok &= rand_nonzero and all(c[3] for c in ctrl.values())
-    # 3. exact rational instance: H == 0 exactly, exact flex points, 3D coordinates
+    return ev, facts, ok
+
+
+def _exact_instance_flex(tmr):
+    """Step 3: the exact rational instance: constraints exact, H == 0 over QQ, exact flex points and their 3D
+    coordinates: ``(evidence, facts, ok)``."""
+    ev, facts, ok = [], [], True
     with tmr.step("exact rational instance: constraints, H == 0 over QQ"):
         vals, kappas = exact_instance("S")
         lin, dsum, nonlin = _exact_constraint_check(vals, kappas, "S")
@@ -411,38 +435,39 @@ def prove(reduced: bool = False) -> ProofRecord:
               ("coords_fold_err", ft_err), ("coords_relation_err", T_err), ("coords_isometry", iso)]
     ok &= H_exact_zero and lin and dsum and nonlin and not F_zero and C4_nonzero and D4_nonzero
     ok &= len(v_values) >= 5 and ft_err < 1e-9 and T_err < 1e-9 and iso < 1e-9
-    errata = (
-        Erratum("Appendix B, linear constraints, vertex 2", "a_2 + c_2 = b_2 + c_2 = pi", "a_2 + c_2 = b_2 + d_2 = pi",
-                "anti-isogram at vertex 2 (opposite angles supplementary); with the printed version Newton "
-                "solutions give H certainly != 0 (control 'printed constraints'), with the corrected one H == 0 "
-                "(exactly on a rational instance)."),
-        Erratum("Appendix B, linear constraints, vertex 4", "a_4 + c_4 = b_4 + c_4 = pi", "a_4 + c_4 = b_4 + d_4 = pi",
-                "as for vertex 2 (11 equations in 16 unknowns, as 4.3.1 states)."),
-        Erratum("Appendix B, last sentence", "opposite vertices No. 2 and 4 are of the anti-deltoid type and vertices "
-                "No. 1 and 3 are of the anti-isogram type",
-                "vertices No. 1 and 3 are of the anti-deltoid type (a1 + d1 = b1 + c1 = pi, a3 + b3 = c3 + d3 = pi: "
-                "adjacent angles supplementary) and vertices No. 2 and 4 of the anti-isogram type",
-                "kappa_i (the (anti)isogram factor) is used at 2 and 4, lambda_3, mu_1 ((anti)deltoid factors) at 3 "
-                "and 1; the loop closure in algebra's vertex relations reproduces the two nonlinear constraints "
-                "exactly with this assignment; with the types as the sentence names them Newton solutions are "
-                "rigid (control 'vertex types as the sentence names them')."),
-        Erratum("Appendix B, labels a_i, b_i, c_i, d_i 'according to Fig. 15' (figure not in the text)",
-                "letters attached by position in Fig. 15",
-                "d_i central-face angle (delta_i = d_i), b_i corner face, a_i the side face shared by vertices 1-2 "
-                "(resp. 3-4), c_i the other side face; in algebra.bricard's slots (a1, a2, a3, a4): vertices 1, 3 = "
-                "(d, c, b, a), vertices 2, 4 = (d, a, b, c)",
-                "with this labelling every Newton solution (all four kappa choices) and the exact rational instance "
-                "give H == 0."),
-    )
-    computed = (
-        ("constraints (reconstructed)", r"d_1+d_2+d_3+d_4=2\pi;\ a_1+d_1=b_1+c_1=a_3+b_3=c_3+d_3=a_2+c_2=b_2+d_2="
-                                        r"a_4+c_4=b_4+d_4=\pi;\ \kappa_4\frac{\mu_1-1}{\cos d_1}=\kappa_2\frac{\lambda_3-1}"
-                                        r"{\cos d_3},\ \kappa_4^2\mu_1=\lambda_3"),
-        ("anti-deltoid vertex (a1 + a4 = pi)", r"1/x = -\frac{\sin(d-c)}{2\sin c}\,(y + \mu/y),\quad "
-                                               r"\frac{\mu-1}{\cos d} = \frac{2\sin c}{\sin(d-c)}"),
-        ("anti-isogram vertex", r"y/x = \kappa"),
-        ("Newton step (4.3.1)", r"X \leftarrow X - (\partial F/\partial X)^{+} F(X)"),
-    )
-    return ProofRecord(KEY, "Appendix B: linear conjugate, anti-deltoid type is flexible", STATEMENT,
-                       "Appendix B; 4.3.1", "See the module docstring (labelling, slots, delta_i = d_i).", computed,
-                       ERRATUM if ok else REFUTED, tuple(ev), errata, tuple(facts), tmr.steps, tmr.total)
+    return ev, facts, ok
+
+
+ERRATA = (
+    Erratum("Appendix B, linear constraints, vertex 2", "a_2 + c_2 = b_2 + c_2 = pi", "a_2 + c_2 = b_2 + d_2 = pi",
+            "anti-isogram at vertex 2 (opposite angles supplementary); with the printed version Newton "
+            "solutions give H certainly != 0 (control 'printed constraints'), with the corrected one H == 0 "
+            "(exactly on a rational instance)."),
+    Erratum("Appendix B, linear constraints, vertex 4", "a_4 + c_4 = b_4 + c_4 = pi", "a_4 + c_4 = b_4 + d_4 = pi",
+            "as for vertex 2 (11 equations in 16 unknowns, as 4.3.1 states)."),
+    Erratum("Appendix B, last sentence", "opposite vertices No. 2 and 4 are of the anti-deltoid type and vertices "
+            "No. 1 and 3 are of the anti-isogram type",
+            "vertices No. 1 and 3 are of the anti-deltoid type (a1 + d1 = b1 + c1 = pi, a3 + b3 = c3 + d3 = pi: "
+            "adjacent angles supplementary) and vertices No. 2 and 4 of the anti-isogram type",
+            "kappa_i (the (anti)isogram factor) is used at 2 and 4, lambda_3, mu_1 ((anti)deltoid factors) at 3 "
+            "and 1; the loop closure in algebra's vertex relations reproduces the two nonlinear constraints "
+            "exactly with this assignment; with the types as the sentence names them Newton solutions are "
+            "rigid (control 'vertex types as the sentence names them')."),
+    Erratum("Appendix B, labels a_i, b_i, c_i, d_i 'according to Fig. 15' (figure not in the text)",
+            "letters attached by position in Fig. 15",
+            "d_i central-face angle (delta_i = d_i), b_i corner face, a_i the side face shared by vertices 1-2 "
+            "(resp. 3-4), c_i the other side face; in algebra.bricard's slots (a1, a2, a3, a4): vertices 1, 3 = "
+            "(d, c, b, a), vertices 2, 4 = (d, a, b, c)",
+            "with this labelling every Newton solution (all four kappa choices) and the exact rational instance "
+            "give H == 0."),
+)
+
+COMPUTED = (
+    ("constraints (reconstructed)", r"d_1+d_2+d_3+d_4=2\pi;\ a_1+d_1=b_1+c_1=a_3+b_3=c_3+d_3=a_2+c_2=b_2+d_2="
+                                    r"a_4+c_4=b_4+d_4=\pi;\ \kappa_4\frac{\mu_1-1}{\cos d_1}=\kappa_2\frac{\lambda_3-1}"
+                                    r"{\cos d_3},\ \kappa_4^2\mu_1=\lambda_3"),
+    ("anti-deltoid vertex (a1 + a4 = pi)", r"1/x = -\frac{\sin(d-c)}{2\sin c}\,(y + \mu/y),\quad "
+                                           r"\frac{\mu-1}{\cos d} = \frac{2\sin c}{\sin(d-c)}"),
+    ("anti-isogram vertex", r"y/x = \kappa"),
+    ("Newton step (4.3.1)", r"X \leftarrow X - (\partial F/\partial X)^{+} F(X)"),
+)

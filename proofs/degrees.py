@@ -176,6 +176,28 @@ def prove(reduced: bool = False) -> ProofRecord:
                   (f"{tag}_relations_symmetric", all(par))]
     ok &= out[False][0] == 4 and out[False][1] == 4 and not out[False][2] and not out[False][3]
     ok &= all(out[False][4]) and not any(out[True][4]) and bool(out[True][2])
+    ev_i, ok_i, (degs_p, odd_p, degs_g, odd_g, degs_s, odd_s), example = _random_instances(t, rng, n_inst)
+    ev_s, ok_s, odd_certain = _skew_mesh(t, rng)
+    ev += ev_i + ev_s
+    ok &= ok_i
+    ok &= ok_s
+    facts += [("planar_deg_H_instances", tuple(degs_p + degs_g)), ("planar_odd_coeffs_instances", tuple(odd_p + odd_g)),
+              ("skew_deg_H_instances", tuple(degs_s)), ("skew_odd_coeffs_instances", tuple(odd_s)),
+              ("skew_mesh_odd_certain", tuple(odd_certain)), ("generic_res_even", sym_even),
+              ("generic_res_bidegree", tuple(sorted(bideg)))]
+    computed = (("deg_v H", "<= deg_w(G) max deg_v F_i + deg_w(F) max deg_v G_i = 4*4 + 4*4 = 32 (attained)"),
+                ("planar parity", "F(-w,-v) = F(w,v), G(-w,-v) = G(w,v) ; Res_w(f(-w), g(-w)) = Res_w(f, g) "
+                                  "=> H(-v) = H(v)"),
+                ("skew T~(-x,-y) - T~(x,y)", "-2 (P21 x^2 y + P12 x y^2 + P10 x + P01 y)"),
+                ("skew odd coefficient example", f"[v^{example[0]}] H = {example[1]}"))
+    return ProofRecord(KEY, "Degree of H, evenness, skew odd powers, symmetry", STATEMENT,
+                       "Appendix A, after (34), (35); Prop. A.5", CONVENTIONS, computed,
+                       ESTABLISHED if ok else REFUTED, tuple(ev), (), tuple(facts), t.steps, t.total)
+
+
+def _random_instances(t, rng, n_inst):
+    """Random exact instances (QQ): degree and parity of H for planar systems, planar meshes from sector
+    angles, and skew systems: ``(evidence, ok, degrees/odd counts, example)``."""
     with t.step("random exact instances (QQ): degree and parity of H"):
         degs_p, odd_p, degs_g, odd_g, degs_s, odd_s = [], [], [], [], [], []
         example = None
@@ -193,13 +215,18 @@ def prove(reduced: bool = False) -> ProofRecord:
             odd_s.append(len(odds))
             if example is None and odds:
                 example = (odds[0], H[odds[0]])
-    ev.append(f"{n_inst} random rational planar systems: deg H = {degs_p}, nonzero odd coefficients "
-              f"{odd_p}; {n_inst} planar 3x3 meshes from random rational sector angles "
-              f"(relations_from_sector_tangents): deg H = {degs_g}, nonzero odd coefficients {odd_g}.")
+    ev = [f"{n_inst} random rational planar systems: deg H = {degs_p}, nonzero odd coefficients "
+          f"{odd_p}; {n_inst} planar 3x3 meshes from random rational sector angles "
+          f"(relations_from_sector_tangents): deg H = {degs_g}, nonzero odd coefficients {odd_g}."]
     ev.append(f"{n_inst} random rational skew systems: deg H = {degs_s}, nonzero odd coefficients {odd_s}; "
               f"e.g. the coefficient of v^{example[0]} is {example[1]}.")
-    ok &= all(d == 32 for d in degs_p + degs_g + degs_s) and not any(odd_p) and not any(odd_g)
+    ok = all(d == 32 for d in degs_p + degs_g + degs_s) and not any(odd_p) and not any(odd_g)
     ok &= all(o > 0 for o in odd_s)
+    return ev, ok, (degs_p, odd_p, degs_g, odd_g, degs_s, odd_s), example
+
+
+def _skew_mesh(t, rng):
+    """A skew 3x3 mesh from coordinates in arb (128 bits): odd coefficients of H certainly nonzero."""
     with t.step("skew 3x3 mesh from coordinates (arb balls, 128 bits)"):
         dom = arb_domain(128)
         with dom.context():
@@ -211,19 +238,7 @@ def prove(reduced: bool = False) -> ProofRecord:
             deg_certain = max((k for k in range(33) if dom.nonzero(H[k]) is True), default=-1)
             ex_k = odd_certain[0] if odd_certain else None
             ex_val = H[ex_k].str(5, radius=True) if ex_k is not None else ""
-    ev.append(f"skew 3x3 mesh from coordinates (twists certainly nonzero: {twist_nonzero}): odd k with the "
-              f"coefficient of v^k certainly nonzero (ball excludes 0): {odd_certain}; e.g. v^{ex_k}: {ex_val}; "
-              f"highest certainly nonzero coefficient v^{deg_certain}.")
-    ok &= bool(odd_certain)
-    facts += [("planar_deg_H_instances", tuple(degs_p + degs_g)), ("planar_odd_coeffs_instances", tuple(odd_p + odd_g)),
-              ("skew_deg_H_instances", tuple(degs_s)), ("skew_odd_coeffs_instances", tuple(odd_s)),
-              ("skew_mesh_odd_certain", tuple(odd_certain)), ("generic_res_even", sym_even),
-              ("generic_res_bidegree", tuple(sorted(bideg)))]
-    computed = (("deg_v H", "<= deg_w(G) max deg_v F_i + deg_w(F) max deg_v G_i = 4*4 + 4*4 = 32 (attained)"),
-                ("planar parity", "F(-w,-v) = F(w,v), G(-w,-v) = G(w,v) ; Res_w(f(-w), g(-w)) = Res_w(f, g) "
-                                  "=> H(-v) = H(v)"),
-                ("skew T~(-x,-y) - T~(x,y)", "-2 (P21 x^2 y + P12 x y^2 + P10 x + P01 y)"),
-                ("skew odd coefficient example", f"[v^{example[0]}] H = {example[1]}"))
-    return ProofRecord(KEY, "Degree of H, evenness, skew odd powers, symmetry", STATEMENT,
-                       "Appendix A, after (34), (35); Prop. A.5", CONVENTIONS, computed,
-                       ESTABLISHED if ok else REFUTED, tuple(ev), (), tuple(facts), t.steps, t.total)
+    ev = [f"skew 3x3 mesh from coordinates (twists certainly nonzero: {twist_nonzero}): odd k with the "
+          f"coefficient of v^k certainly nonzero (ball excludes 0): {odd_certain}; e.g. v^{ex_k}: {ex_val}; "
+          f"highest certainly nonzero coefficient v^{deg_certain}."]
+    return ev, bool(odd_certain), odd_certain

@@ -223,9 +223,28 @@ def _coords_check(t, points):
 
 def prove(reduced: bool = False) -> ProofRecord:
     tm = StepTimer()
-    ev, facts, computed = [], [], []
-    ok = True
     ws = [Q(k, 5) for k in (1, 2, 3, 4, 6, 7, 8)]
+    parts = [_vertex_reductions(tm), _class_resultants(tm), _instances(tm, ws)]
+    miura, zero_pattern = _miura(tm, ws)
+    parts += [miura, _tnet(tm)]
+    ev = [x for p in parts for x in p[0]]
+    facts = [x for p in parts for x in p[1]]
+    computed = [x for p in parts for x in p[2]] + CLASS_FORMULAS
+    ok = all(p[3] for p in parts)
+    ev.append("Conclusion: the vertex conditions alone do not give H == 0; each class needs one more relation "
+              "between the four vertices (products of the branch constants around the central face), and for "
+              "Miura-ori and T-nets the formal resultant of Appendix A vanishes identically whatever the angles "
+              "((30) resp. (34) fail identically), so only the true-degree computation or the branch condition decides.")
+    return ProofRecord(KEY, "Known classes: Voss, flat-foldable/Miura-ori, T-nets", STATEMENT,
+                       "par. 2.1, 3.4.1; DESIGN.md par. 6", CONVENTIONS, tuple(computed),
+                       ESTABLISHED if ok else REFUTED, tuple(ev), (), tuple(facts), tm.steps, tm.total,
+                       notes=("Miura zero pattern per relation (row-major 3x3, True = coefficient 0): "
+                              + str(zero_pattern),))
+
+
+def _vertex_reductions(tm):
+    """The vertex types' relations reduced symbolically (sympy): which coefficients vanish, the branch constants."""
+    ev, facts, computed, ok = [], [], [], True
     with tm.step("vertex reductions (sympy, algebra.vertex_relation on tan-halves)"):
         red = {}
         for kind in ("isogonal", "anti-isogonal", "deltoid (T-net, paired across y)", "Miura (paired across x)"):
@@ -245,6 +264,12 @@ def prove(reduced: bool = False) -> ProofRecord:
     ok &= iso_ok and anti_ok and set(red["isogonal"][1]) == {"02", "20"} and set(red["anti-isogonal"][1]) == {"00", "22"}
     ok &= set(red["deltoid (T-net, paired across y)"][1]) == {"02", "22"}
     ok &= set(red["Miura (paired across x)"][1]) == {"00", "20", "22"}
+    return ev, facts, computed, ok
+
+
+def _class_resultants(tm):
+    """Isogonal and anti-isogonal classes with symbolic coefficients: H = c v^16 and c against the condition."""
+    ev, facts, computed, ok = [], [], [], True
     with tm.step("class resultants: H = c v^16, c vs the product resultant (flint)"):
         cls = {k: class_H_condition(k) for k in ("iso", "anti")}
     for k, (nz, same, n) in cls.items():
@@ -254,6 +279,12 @@ def prove(reduced: bool = False) -> ProofRecord:
         ok &= nz == [16] and same
     facts += [("iso_H_support", tuple(cls["iso"][0])), ("iso_condition_matches", cls["iso"][1]),
               ("anti_H_support", tuple(cls["anti"][0])), ("anti_condition_matches", cls["anti"][1])]
+    return ev, facts, computed, ok
+
+
+def _instances(tm, ws):
+    """Exact Voss and flat-foldable instances: H == 0, controls, exact flex points, 3D coordinates."""
+    ev, facts, computed, ok = [], [], [], True
     with tm.step("Voss (isogonal) and flat-foldable instances, controls, flex points, coordinates"):
         inst = {}
         for name, fn, tc, ts in (
@@ -276,6 +307,12 @@ def prove(reduced: bool = False) -> ProofRecord:
                   f"coefficients at v^{hb}.")
         ok &= hz and hb == [16] and nv >= 5 and ef < 1e-9 and eT < 1e-9 and valid
         facts += [(f"{name.split()[0]}_H_zero", hz), (f"{name.split()[0]}_control_support", tuple(hb))]
+    return ev, facts, computed, ok
+
+
+def _miura(tm, ws):
+    """Miura-ori: formal F, G vanish identically; the non-flat branch condition A02 C02 = B20 D20."""
+    ev, facts, computed, ok = [], [], [], True
     with tm.step("Miura-ori: vacuous formal resultants, non-flat branch condition"):
         g = Q(1, 2)
         out = {}
@@ -297,6 +334,12 @@ def prove(reduced: bool = False) -> ProofRecord:
     facts += [("miura_formal_F_zero", out["Miura-ori"][0]), ("miura_condition", str(out["Miura-ori"][2])),
               ("miura_control_condition_zero", ctrl[2] == 0), ("miura_flex_v_values", out["Miura-ori"][3]),
               ("miura_control_flex_v_values", ctrl[3])]
+    return (ev, facts, computed, ok), zero_pattern
+
+
+def _tnet(tm):
+    """T-nets (surfaces of revolution): the true resultant vanishes (F and G share a component)."""
+    ev, facts, computed, ok = [], [], [], True
     with tm.step("T-net (surface of revolution): true resultant, double line"):
         outT = {}
         for label, t in (("surface of revolution", revolution_angles(Q(3, 2), Q(3, 5), Q(3, 4))),
@@ -319,22 +362,16 @@ def prove(reduced: bool = False) -> ProofRecord:
     facts += [("tnet_formal_H_zero", rev[0]), ("tnet_true_H_zero", rev[2]), ("tnet_F_factors", tuple(x[0] for x in rev[3])),
               ("tnet_control_true_H_zero", ctl[2]), ("tnet_control_formal_H_zero", ctl[0]),
               ("tnet_flex_residual", rev[6][1]), ("tnet_control_flex_residual", ctl[6][1])]
-    computed += [
-        ("isogonal condition", r"H = c\,v^{16},\ c=0 \iff p_1p_3=p_2p_4,\ p\in\Big\{\frac{\cos\frac{a_1+a_2}{2}}"
-                               r"{\cos\frac{a_1-a_2}{2}},\ -\frac{\sin\frac{a_1+a_2}{2}}{\sin\frac{a_1-a_2}{2}}\Big\}"),
-        ("anti-isogonal condition", r"H = c\,v^{16},\ c=0 \iff k_1k_2k_3k_4=1,\ k\in\Big\{\frac{\sin\frac{a_1-a_2}{2}}"
-                                    r"{\sin\frac{a_1+a_2}{2}},\ -\frac{\cos\frac{a_1-a_2}{2}}{\cos\frac{a_1+a_2}{2}}\Big\}"),
-        ("Miura-ori", r"T_1=w(2z+A_{02}w),\ T_2=v(2z+B_{20}v),\ T_3=v(2u+C_{02}v),\ T_4=w(2u+D_{20}w);"
-                      r"\ F\equiv G\equiv 0;\ \text{flex} \iff A_{02}C_{02}=B_{20}D_{20}"),
-        ("T-net", r"F = 4B_{02}B_{00}w^2-4(A_{20}B_{00}+A_{00}B_{02})vw+4A_{20}A_{00}v^2+(A_{20}B_{00}-A_{00}B_{02})^2;"
-                  r"\ \mathrm{Res}_w(F,G)\equiv0 \iff F, G \text{ share a component}"),
-    ]
-    ev.append("Conclusion: the vertex conditions alone do not give H == 0; each class needs one more relation "
-              "between the four vertices (products of the branch constants around the central face), and for "
-              "Miura-ori and T-nets the formal resultant of Appendix A vanishes identically whatever the angles "
-              "((30) resp. (34) fail identically), so only the true-degree computation or the branch condition decides.")
-    return ProofRecord(KEY, "Known classes: Voss, flat-foldable/Miura-ori, T-nets", STATEMENT,
-                       "par. 2.1, 3.4.1; DESIGN.md par. 6", CONVENTIONS, tuple(computed),
-                       ESTABLISHED if ok else REFUTED, tuple(ev), (), tuple(facts), tm.steps, tm.total,
-                       notes=("Miura zero pattern per relation (row-major 3x3, True = coefficient 0): "
-                              + str(zero_pattern),))
+    return ev, facts, computed, ok
+
+
+CLASS_FORMULAS = [
+    ("isogonal condition", r"H = c\,v^{16},\ c=0 \iff p_1p_3=p_2p_4,\ p\in\Big\{\frac{\cos\frac{a_1+a_2}{2}}"
+                           r"{\cos\frac{a_1-a_2}{2}},\ -\frac{\sin\frac{a_1+a_2}{2}}{\sin\frac{a_1-a_2}{2}}\Big\}"),
+    ("anti-isogonal condition", r"H = c\,v^{16},\ c=0 \iff k_1k_2k_3k_4=1,\ k\in\Big\{\frac{\sin\frac{a_1-a_2}{2}}"
+                                r"{\sin\frac{a_1+a_2}{2}},\ -\frac{\cos\frac{a_1-a_2}{2}}{\cos\frac{a_1+a_2}{2}}\Big\}"),
+    ("Miura-ori", r"T_1=w(2z+A_{02}w),\ T_2=v(2z+B_{20}v),\ T_3=v(2u+C_{02}v),\ T_4=w(2u+D_{20}w);"
+                  r"\ F\equiv G\equiv 0;\ \text{flex} \iff A_{02}C_{02}=B_{20}D_{20}"),
+    ("T-net", r"F = 4B_{02}B_{00}w^2-4(A_{20}B_{00}+A_{00}B_{02})vw+4A_{20}A_{00}v^2+(A_{20}B_{00}-A_{00}B_{02})^2;"
+              r"\ \mathrm{Res}_w(F,G)\equiv0 \iff F, G \text{ share a component}"),
+]

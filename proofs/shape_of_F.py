@@ -67,46 +67,14 @@ def prove(reduced: bool = False) -> ProofRecord:
         monos = sorted(set(monos))
         odd = [m for m in monos if (m[0] + m[1]) % 2]
     with t.step("C4: closed form and comparison with the printed formula"):
-        A02, A22, B00, B02, B20, B22, vs = (S[n] for n in ("A02", "A22", "B00", "B02", "B20", "B22", "v"))
-        C4s = sp.expand(to_sympy(C4, R))
-        closed = (A22 * (B20 * vs**2 + B00) - A02 * (B22 * vs**2 + B02))**2 + 4 * A02 * A22 * vs**2
-        closed_ok = sp.expand(closed - C4s) == 0
-        pr = sp.expand(printed_C4(S))
-        gens = (A02, A22, B00, B02, B20, B22, vs)
-        tc, tp = _terms(C4s, gens), _terms(pr, gens)
-        diff = []
-        for mono in sorted(set(tc) | set(tp), reverse=True):
-            a, b = tc.get(mono, 0), tp.get(mono, 0)
-            if a != b:
-                m = sp.Mul(*[g**e for g, e in zip(gens, mono)])
-                diff.append(f"{m}: computed {a}, printed {b}")
-        swapped = sp.expand(pr.subs({B02: B20, B20: B02}, simultaneous=True))
-        printed_is_swap = sp.expand(swapped - C4s) == 0
-        # which reading agrees with Lemma A.1 (C4 == 0 iff A02 = B00 = B20 = 0)?
-        lemma_point = {A02: 0, B00: 0, B20: 0}
-        computed_zero_at_lemma = sp.expand(C4s.subs(lemma_point)) == 0
-        printed_zero_at_lemma = sp.expand(pr.subs(lemma_point)) == 0
-        printed_at_lemma = sp.factor(pr.subs(lemma_point))
-        printed_zero_at_swap = sp.expand(pr.subs({A02: 0, B00: 0, B02: 0})) == 0
+        c = _c4_against_printed(C4, R, S)
+    C4s, vs, closed, closed_ok, pr, diff = (c[k] for k in ("C4s", "vs", "closed", "closed_ok", "pr", "diff"))
+    printed_is_swap, printed_at_lemma = c["printed_is_swap"], c["printed_at_lemma"]
+    computed_zero_at_lemma, printed_zero_at_lemma = c["computed_zero_at_lemma"], c["printed_zero_at_lemma"]
+    printed_zero_at_swap = c["printed_zero_at_swap"]
     ok = same_flint and same_sympy and closed_ok and deg_w == 4 and deg_v == 4
     status = ERRATUM if (ok and printed_is_swap and diff) else REFUTED
-    errata = (
-        Erratum("Appendix A, formula for C4(v) after (31)",
-                "C4 = (A02^2B22^2 - 2A02A22B02B22 + A22^2B02^2)v^4 + (... - 2A02A22B00B22 ... + "
-                "2A22^2B00B02 ...)v^2 + (A02^2B20^2 - 2A02A22B00B20 + A22^2B00^2)",
-                "C4 = (A22(B20 v^2 + B00) - A02(B22 v^2 + B02))^2 + 4 A02 A22 v^2 = "
-                + sp.sstr(sp.collect(C4s, vs)),
-                "Res_z(T1, T2) computed three ways (Bezout in algebra.res_F, flint Sylvester, "
-                "sympy.resultant) with T2 read as in (28)/(30)/(37); the printed formula is the "
-                "computed one with B02 and B20 exchanged (exact identity), i.e. it reads B_ij as "
-                "the coefficient of z^i v^j. Only the computed reading makes Lemma A.1 true."),
-        Erratum("Appendix A, (28), second line",
-                "T_2(u, z) := B22 u^2 z^2 + B20 u^2 + B02 z^2 + 2uz + B00",
-                "T_2(v, z) := B22 v^2 z^2 + B20 v^2 + B02 z^2 + 2vz + B00",
-                "psi_3 = v is the fold shared by the vertices of T2 and T3 (Appendix A, variables "
-                "w, z, v, u); F = Res_z(T1, T2) is said to depend on (w, v), and (30), (37) use "
-                "v; u belongs to T3 and T4."),
-    )
+    errata = _errata(C4s, vs)
     computed = (
         ("F = Res_z(T1, T2)", f"polynomial in w, v of degree {deg_w} in w and {deg_v} in v, "
                               f"{len(Fp.to_dict())} terms; monomials w^i v^j present: {monos}"),
@@ -135,3 +103,53 @@ def prove(reduced: bool = False) -> ProofRecord:
     return ProofRecord(KEY, "Shape of F and its leading coefficient C4(v)", STATEMENT,
                        "Appendix A, (28), (31)", CONVENTIONS, computed, status, evidence, errata, facts,
                        t.steps, t.total)
+
+
+def _c4_against_printed(C4, R, S):
+    """The computed C4 against its closed form, the printed formula (term by term), the B02 <-> B20
+    exchange and Lemma A.1's point: a dict of the values the record reports."""
+    A02, A22, B00, B02, B20, B22, vs = (S[n] for n in ("A02", "A22", "B00", "B02", "B20", "B22", "v"))
+    C4s = sp.expand(to_sympy(C4, R))
+    closed = (A22 * (B20 * vs**2 + B00) - A02 * (B22 * vs**2 + B02))**2 + 4 * A02 * A22 * vs**2
+    closed_ok = sp.expand(closed - C4s) == 0
+    pr = sp.expand(printed_C4(S))
+    gens = (A02, A22, B00, B02, B20, B22, vs)
+    tc, tp = _terms(C4s, gens), _terms(pr, gens)
+    diff = []
+    for mono in sorted(set(tc) | set(tp), reverse=True):
+        a, b = tc.get(mono, 0), tp.get(mono, 0)
+        if a != b:
+            m = sp.Mul(*[g**e for g, e in zip(gens, mono)])
+            diff.append(f"{m}: computed {a}, printed {b}")
+    swapped = sp.expand(pr.subs({B02: B20, B20: B02}, simultaneous=True))
+    printed_is_swap = sp.expand(swapped - C4s) == 0
+    # which reading agrees with Lemma A.1 (C4 == 0 iff A02 = B00 = B20 = 0)?
+    lemma_point = {A02: 0, B00: 0, B20: 0}
+    computed_zero_at_lemma = sp.expand(C4s.subs(lemma_point)) == 0
+    printed_zero_at_lemma = sp.expand(pr.subs(lemma_point)) == 0
+    printed_at_lemma = sp.factor(pr.subs(lemma_point))
+    printed_zero_at_swap = sp.expand(pr.subs({A02: 0, B00: 0, B02: 0})) == 0
+    return dict(vs=vs, C4s=C4s, closed=closed, closed_ok=closed_ok, pr=pr, diff=diff, printed_is_swap=printed_is_swap,
+                computed_zero_at_lemma=computed_zero_at_lemma, printed_zero_at_lemma=printed_zero_at_lemma,
+                printed_at_lemma=printed_at_lemma, printed_zero_at_swap=printed_zero_at_swap)
+
+
+def _errata(C4s, vs):
+    """The two corrections to Appendix A this statement shows."""
+    return (
+        Erratum("Appendix A, formula for C4(v) after (31)",
+                "C4 = (A02^2B22^2 - 2A02A22B02B22 + A22^2B02^2)v^4 + (... - 2A02A22B00B22 ... + "
+                "2A22^2B00B02 ...)v^2 + (A02^2B20^2 - 2A02A22B00B20 + A22^2B00^2)",
+                "C4 = (A22(B20 v^2 + B00) - A02(B22 v^2 + B02))^2 + 4 A02 A22 v^2 = "
+                + sp.sstr(sp.collect(C4s, vs)),
+                "Res_z(T1, T2) computed three ways (Bezout in algebra.res_F, flint Sylvester, "
+                "sympy.resultant) with T2 read as in (28)/(30)/(37); the printed formula is the "
+                "computed one with B02 and B20 exchanged (exact identity), i.e. it reads B_ij as "
+                "the coefficient of z^i v^j. Only the computed reading makes Lemma A.1 true."),
+        Erratum("Appendix A, (28), second line",
+                "T_2(u, z) := B22 u^2 z^2 + B20 u^2 + B02 z^2 + 2uz + B00",
+                "T_2(v, z) := B22 v^2 z^2 + B20 v^2 + B02 z^2 + 2vz + B00",
+                "psi_3 = v is the fold shared by the vertices of T2 and T3 (Appendix A, variables "
+                "w, z, v, u); F = Res_z(T1, T2) is said to depend on (w, v), and (30), (37) use "
+                "v; u belongs to T3 and T4."),
+    )

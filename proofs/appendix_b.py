@@ -31,9 +31,10 @@ import flint
 import mpmath
 import numpy as np
 
-from algebra.bricard import relations_from_sector_tangents, submesh_fold_tangents, \
+from algebra.bricard import LOCAL_FACES, relations_from_sector_tangents, submesh_fold_tangents, \
     submesh_relations
 from algebra.domains import FLOAT, QQ, arb_domain
+from algebra.isometry import face_pair_lengths
 from algebra.resultants import resultants_FGH
 
 from .flexes import flex_points
@@ -280,13 +281,9 @@ def _sector_cs_float(v):
 
 
 def _face_distances(P):
-    from algebra.bricard import LOCAL_FACES
-    d = []
-    for f in LOCAL_FACES.values():
-        for i in range(4):
-            for j in range(i + 1, 4):
-                d.append(np.linalg.norm(P[f[i]] - P[f[j]]))
-    return np.array(d)
+    """The six vertex-pair distances of each of the nine faces of a 3x3 submesh (flattened)."""
+    faces = np.array(list(LOCAL_FACES.values()))
+    return face_pair_lengths(np.asarray(P, float)[None], faces)[0].ravel()
 
 
 def _H_size(T, dom=None):

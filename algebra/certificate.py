@@ -47,78 +47,20 @@ from .errors import AlgebraInputError
 from .fold_angles import gather_points
 from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all, tri_every,
                          tri_name)
-from .isometry import FACE_PAIRS, isometry_errors
+from .derivatives import infinitesimal_order
+from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
 from .strips import certify_strip
 from .submeshes import check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
-                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, RIGID_MOTION_REL,
-                         VANISHING_ABS, VANISHING_REL)
+                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, VANISHING_ABS, VANISHING_REL)
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
            "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL"]
 
 RELATION_NAMES = ("T1", "T2", "T3", "T4")
-
-
-def face_planarity(V, faces) -> np.ndarray:
-    """Planarity of each face (Table 2): distance between the two diagonal
-    lines over the mean diagonal length (0 for planar faces)."""
-    Q = V[faces]
-    d1 = Q[:, 2] - Q[:, 0]
-    d2 = Q[:, 3] - Q[:, 1]
-    n = np.cross(d1, d2)
-    nn = np.linalg.norm(n, axis=1)
-    dist = np.abs(np.einsum("ij,ij->i", n, Q[:, 1] - Q[:, 0])) / np.where(nn > 0, nn, 1.0)
-    mean = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
-    return dist / mean
-
-
-def _infinitesimal_order(P, faces, velocities, accelerations, tol):
-    """Order (0, 1, 2) of infinitesimal flexibility that the supplied
-    derivatives satisfy at every position, by the residuals of (15) relative
-    to their natural scale, and a note.  A float check (the order only
-    selects which count of Theorem 3.2 is compared)."""
-    if velocities is None:
-        return 0, "no velocities given: samples counted as order 0"
-    pairs = FACE_PAIRS
-    Vd = np.asarray(velocities, float)
-    Q = P[:, faces]
-    dQ = Vd[:, faces]
-    dv = Q[:, :, pairs[:, 0]] - Q[:, :, pairs[:, 1]]
-    dd = dQ[:, :, pairs[:, 0]] - dQ[:, :, pairs[:, 1]]
-    c1 = np.einsum("...i,...i->...", dv, dd)
-    scale1 = np.linalg.norm(dv, axis=-1) * np.linalg.norm(dd, axis=-1).max()
-    if not np.isfinite(c1).all() or np.linalg.norm(dd) == 0:
-        return 0, "velocities are zero or not finite"
-    r1 = float(np.abs(c1).max() / max(scale1.max(), 1e-300))
-    # a rigid motion is not an infinitesimal flexion: fit c x v + cbar per position
-    nontriv = 0.0
-    for k in range(P.shape[0]):
-        X = P[k]
-        A = np.zeros((3 * X.shape[0], 6))
-        A[0::3, 1], A[0::3, 2] = X[:, 2], -X[:, 1]
-        A[1::3, 0], A[1::3, 2] = -X[:, 2], X[:, 0]
-        A[2::3, 0], A[2::3, 1] = X[:, 1], -X[:, 0]
-        A[0::3, 3] = A[1::3, 4] = A[2::3, 5] = 1.0
-        b = Vd[k].ravel()
-        res = b - A @ np.linalg.lstsq(A, b, rcond=None)[0]
-        nontriv = max(nontriv, float(np.linalg.norm(res) / max(np.linalg.norm(b), 1e-300)))
-    if r1 > tol or nontriv < RIGID_MOTION_REL:
-        why = f"(13) residual {r1:.1e}" if r1 > tol else "velocities are a rigid motion"
-        return 0, f"velocities not a non-trivial infinitesimal flexion ({why}): order 0"
-    if accelerations is None:
-        return 1, f"velocities satisfy (13) to {r1:.1e}: order 1"
-    Ad = np.asarray(accelerations, float)
-    da = Ad[:, faces][:, :, pairs[:, 0]] - Ad[:, faces][:, :, pairs[:, 1]]
-    c2 = np.einsum("...i,...i->...", dv, da) + np.einsum("...i,...i->...", dd, dd)
-    scale2 = np.linalg.norm(dv, axis=-1) * np.linalg.norm(da, axis=-1).max() + (np.linalg.norm(dd, axis=-1) ** 2).max()
-    r2 = float(np.abs(c2).max() / max(scale2.max(), 1e-300))
-    if r2 > tol:
-        return 1, f"accelerations violate (15) (residual {r2:.1e}): order 1"
-    return 2, f"derivatives satisfy (15) to {max(r1, r2):.1e}: order 2"
 
 
 def _ball_points(P, index):
@@ -298,7 +240,7 @@ def _setup(positions, faces, grid_shape, velocities, accelerations, opts) -> Flo
     iso = isometry_errors(P, F)
     plan = np.max([face_planarity(X, F) for X in P], axis=0)
     faces_kind = "planar" if plan.max() <= opts.planar_tol else "skew"
-    order, order_note = _infinitesimal_order(P, F, velocities, accelerations, opts.iso_tol)
+    order, order_note = infinitesimal_order(P, F, velocities, accelerations, opts.iso_tol)
     return FloatInput(P, F, grid_shape, sub, iso, plan, faces_kind, order, order_note)
 
 

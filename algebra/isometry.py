@@ -1,4 +1,4 @@
-"""Isometry errors of a sequence of positions (Table 1) and orientation.
+"""Isometry errors of a sequence of positions (Table 1), orientation, planarity (Table 2).
 
 Definitions (Table 1 of the paper): for two positions M, M' the lengths
 ``l_ij = |v_i - v_j|`` of all vertex pairs in a face (6 per face) form
@@ -19,7 +19,7 @@ import numpy as np
 
 from .tolerances import ORIENTATION_REL
 
-__all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "FACE_PAIRS"]
+__all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "face_planarity", "FACE_PAIRS"]
 
 #: The six vertex pairs of a quad face (four edges, two diagonals): c_len (10), Table 1's l_ij.
 FACE_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
@@ -62,3 +62,16 @@ def isometry_errors(positions, faces) -> Isometry:
     s = np.sign(vol)
     flips = int(((s != s[0:1]) & sig & sig[0:1]).any(0).sum())
     return Isometry(e2, float(per.max()), per, flips)
+
+
+def face_planarity(V, faces) -> np.ndarray:
+    """Planarity of each face (Table 2): distance between the two diagonal
+    lines over the mean diagonal length (0 for planar faces)."""
+    Q = V[faces]
+    d1 = Q[:, 2] - Q[:, 0]
+    d2 = Q[:, 3] - Q[:, 1]
+    n = np.cross(d1, d2)
+    nn = np.linalg.norm(n, axis=1)
+    dist = np.abs(np.einsum("ij,ij->i", n, Q[:, 1] - Q[:, 0])) / np.where(nn > 0, nn, 1.0)
+    mean = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
+    return dist / mean

@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 import numeric.catalog as cat
-from algebra.certificate import face_planarity
+from algebra.isometry import face_planarity
 from algebra.domains import arb_domain
 from algebra.isometry import isometry_errors
 from algebra.records import CertifyOptions, FloatInput

@@ -39,15 +39,15 @@ from typing import Any
 import numpy as np
 
 from .ball64 import Ball
-from .creases import straight_lines
 from .bricard import evaluate_relation, stack_matrices, submesh_fold_tangents, submesh_relations
+from .creases import straight_lines
 from .defect import flexibility_defect
+from .derivatives import infinitesimal_order
 from .domains import BALL64, FLOAT, arb_domain
 from .errors import AlgebraInputError
 from .fold_angles import gather_points
 from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all, tri_every,
                          tri_name)
-from .derivatives import infinitesimal_order
 from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
@@ -68,6 +68,9 @@ def _ball_points(P, index):
 
 
 def _h_report(res):
+    """Per submesh: the certified degree of H (highest coefficient whose ball
+    excludes 0, -1 if none), its size |H| / (|F|^4 |G|^4) and the relative
+    size of its odd part (0 for planar faces, up to rounding)."""
     H = res.H
     mags = np.stack([h.mag() for h in H])        # (33, nS)
     migs = np.stack([h.mig() for h in H])

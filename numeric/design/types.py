@@ -1,0 +1,179 @@
+"""Constraint systems F(X) = 0 of flexible planar 3x3 types (paper 4.3.1, Izmestiev 2017).
+
+X (16,) are the sector angles in the order of :mod:`.stars` (vertex (1,1),
+(1,2), (2,1), (2,2); at each ``s_rd, s_dl, s_lu, s_ur``).  Every system
+contains the planarity of the central face (its four angles sum to 2 pi);
+the side and corner faces have boundary vertices and impose nothing.
+
+isogonal (Izmestiev 2017, section 3.3; Voss nets)
+    Every vertex an *isogram* (opposite sectors equal: the vertex relation of
+    a pair of adjacent edges loses its x^2 and y^2 terms, ``x y = P`` with P a
+    root of ``k22 P^2 + k11 P + k00``) or an *anti-isogram* (opposite sectors
+    supplementary: it loses x^2 y^2 and 1, ``y = rho x`` with rho a root of
+    ``k02 rho^2 + k11 rho + k20``).  Going round the central face the four
+    monomial maps ``z -> w -> u -> v`` and ``z -> v`` must agree: the
+    exponents (a condition on the pattern of kinds: an even number of
+    anti-isograms) and the constants (the *closure condition*, one equation).
+    All isograms: the 3x3 discrete Voss net (Schief et al. 2008); all
+    anti-isograms: flat-foldable vertices.  ``branches`` picks the root at
+    each vertex.  8 + 1 + 1 = 10 equations, a 6-dimensional variety.
+
+linear_conjugate (Appendix B: linear conjugate, anti-deltoid subtype)
+    With the errata of ``proofs/appendix_b.py`` (the printed text has two
+    wrong linear constraints and swaps the vertex types): vertices 1, 3 are
+    anti-deltoids, 2, 4 anti-isograms; d1 + d2 + d3 + d4 = 2 pi;
+    a1 + d1 = b1 + c1 = a3 + b3 = c3 + d3 = a2 + c2 = b2 + d2 = a4 + c4 =
+    b4 + d4 = pi; kappa4 (mu1 - 1)/cos d1 = kappa2 (lambda3 - 1)/cos d3 and
+    kappa4^2 mu1 = lambda3 with lambda_i = (tan d_i + tan a_i)/(tan d_i -
+    tan a_i), mu_i = (tan d_i + tan c_i)/(tan d_i - tan c_i), kappa_i the sine
+    ('S') or cosine ('C') form.  11 equations, a 5-dimensional variety.
+    Labels (Fig. 15 is not in the text; the reconstruction of
+    ``proofs/appendix_b.py``): vertex 1..4 = grid vertex (1,1), (1,2), (2,2),
+    (2,1); d_i the central-face angle, b_i the corner-face angle, a_i the side
+    face across the top (vertices 1, 2) or bottom (3, 4) central edge, c_i the
+    other side face.  :data:`APPENDIX_B_LETTERS` maps them to X.
+
+Every type is checked by certification (tests/test_design.py), not by
+trusting the formula.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import MeshError
+from .stars import pair_coefficients, quadratic_roots
+
+__all__ = ["TYPES", "DesignType", "isogonal_residuals", "linear_conjugate_residuals",
+           "APPENDIX_B_LETTERS", "VERTEX_INDEX", "get_type"]
+
+# vertex (a, b) -> block of X
+VERTEX_INDEX = {(0, 0): 0, (0, 1): 1, (1, 0): 2, (1, 1): 3}
+RD, DL, LU, UR = 0, 1, 2, 3
+# Appendix B vertex i (1..4) and letter -> index into X
+_B_VERTEX = {1: (0, 0), 2: (0, 1), 3: (1, 1), 4: (1, 0)}
+_B_SLOTS = {1: dict(d=RD, c=DL, b=LU, a=UR), 2: dict(c=RD, d=DL, a=LU, b=UR),
+            3: dict(b=RD, a=DL, d=LU, c=UR), 4: dict(a=RD, b=DL, c=LU, d=UR)}
+APPENDIX_B_LETTERS = {(L, i): 4 * VERTEX_INDEX[_B_VERTEX[i]] + _B_SLOTS[i][L]
+                      for i in range(1, 5) for L in "abcd"}
+# central face angle of each vertex (planarity of the central face)
+CENTRAL_SECTORS = (4 * 0 + RD, 4 * 1 + DL, 4 * 3 + LU, 4 * 2 + UR)
+
+
+def _S(X):
+    return np.asarray(X, dtype=np.float64).reshape(4, 4)
+
+
+def _planarity(X):
+    return np.sum(np.asarray(X)[list(CENTRAL_SECTORS)]) - 2 * np.pi
+
+
+# the chain pairs: vertex block, pair k (edges k, k+1), x/y roles documented in .curve
+_CHAIN = ((0, 0), (1, 1), (2, 3), (3, 2))   # (block, k): V11 (r,d), V12 (d,l), V21 (u,r), V22 (l,u)
+
+
+def _monomial(S4, k, kind, branch):
+    """(constant, exponent) of y = c x^e at one chain vertex."""
+    c = pair_coefficients(S4, k)
+    k22, k20, k02, k11, k00 = c
+    if kind == "iso":
+        return quadratic_roots(k22, k11, k00)[branch], -1
+    return quadratic_roots(k02, k11, k20)[branch], 1
+
+
+def isogonal_exponents_ok(kinds):
+    e = [(-1 if k == "iso" else 1) for k in kinds]
+    return e[1] == e[0] * e[2] * e[3]
+
+
+def isogonal_residuals(X, kinds=("iso",) * 4, branches=(0, 0, 0, 0)):
+    """10 residuals of the isogonal type (module docstring), kinds and branches
+    per vertex block (1,1), (1,2), (2,1), (2,2)."""
+    S = _S(X)
+    out = []
+    for blk, kind in enumerate(kinds):
+        if kind == "iso":
+            out += [S[blk, RD] - S[blk, LU], S[blk, DL] - S[blk, UR]]
+        else:
+            out += [S[blk, RD] + S[blk, LU] - np.pi, S[blk, DL] + S[blk, UR] - np.pi]
+    out.append(_planarity(X))
+    (A, e1), (c12, e2), (B, e3), (C, e4) = (_monomial(S[blk], k, kinds[blk], branches[blk])
+                                            for blk, k in _CHAIN)
+    # V12 relates x = v, y = z: iso  v z = P -> v = P / z; anti  z = rho v -> v = z / rho
+    D = c12 if kinds[1] == "iso" else 1.0 / c12
+    R = C * B ** e4 * A ** (e3 * e4)
+    out.append((D - R) / (abs(D) + abs(R)))
+    return np.array(out)
+
+
+def _kappa(a, b, kind):
+    if kind == "S":
+        return np.sin((a - b) / 2) / np.sin((a + b) / 2)
+    return np.cos((a - b) / 2) / np.cos((a + b) / 2)
+
+
+def linear_conjugate_residuals(X, kappa=("S", "S")):
+    """11 residuals of Appendix B's type with the errata (module docstring)."""
+    X = np.asarray(X, dtype=np.float64)
+    g = lambda L, i: X[APPENDIX_B_LETTERS[(L, i)]]                    # noqa: E731
+    out = [g("d", 1) + g("d", 2) + g("d", 3) + g("d", 4) - 2 * np.pi]
+    for p, i, q, j in (("a", 1, "d", 1), ("b", 1, "c", 1), ("a", 3, "b", 3), ("c", 3, "d", 3),
+                       ("a", 2, "c", 2), ("b", 2, "d", 2), ("a", 4, "c", 4), ("b", 4, "d", 4)):
+        out.append(g(p, i) + g(q, j) - np.pi)
+    lam3 = (np.tan(g("d", 3)) + np.tan(g("a", 3))) / (np.tan(g("d", 3)) - np.tan(g("a", 3)))
+    mu1 = (np.tan(g("d", 1)) + np.tan(g("c", 1))) / (np.tan(g("d", 1)) - np.tan(g("c", 1)))
+    k2 = _kappa(g("a", 2), g("b", 2), kappa[0])
+    k4 = _kappa(g("a", 4), g("b", 4), kappa[1])
+    out += [k4 * (mu1 - 1) / np.cos(g("d", 1)) - k2 * (lam3 - 1) / np.cos(g("d", 3)), k4 ** 2 * mu1 - lam3]
+    return np.array(out)
+
+
+@dataclass(frozen=True)
+class DesignType:
+    """One implemented type: ``residuals(X, **params)``, the parameter choices
+    a random design draws from (``choices``: name -> tuple of options), and a
+    random initial guess ``guess(rng) -> X``."""
+
+    name: str
+    residuals: object
+    choices: dict
+    guess: object
+    description: str
+
+
+def _iso_guess(rng, kinds=("iso",) * 4, **_):
+    a = rng.uniform(0.9, 2.2, 4)
+    b = rng.uniform(0.9, 2.2, 4)
+    anti = np.array([k == "anti" for k in kinds])
+    return np.stack([a, b, np.where(anti, np.pi - a, a), np.where(anti, np.pi - b, b)], axis=1).ravel()
+
+
+def _b_guess(rng, **_):
+    return rng.uniform(0.3, 2.8, 16)
+
+
+TYPES = {
+    "voss": DesignType("voss", isogonal_residuals,
+                       {"kinds": (("iso",) * 4,), "branches": tuple((i, j, k, l) for i in (0, 1) for j in (0, 1)
+                                                                   for k in (0, 1) for l in (0, 1))},
+                       _iso_guess, "isogonal type, all four vertices isograms: the 3x3 discrete Voss net"),
+    "isogonal": DesignType("isogonal", isogonal_residuals,
+                           {"kinds": (("iso", "anti", "iso", "anti"), ("anti", "anti", "iso", "iso"),
+                                      ("anti", "iso", "anti", "iso"), ("iso", "iso", "anti", "anti"),
+                                      ("anti",) * 4),
+                            "branches": tuple((i, j, k, l) for i in (0, 1) for j in (0, 1)
+                                              for k in (0, 1) for l in (0, 1))},
+                           _iso_guess, "isogonal type with anti-isograms (opposite sectors "
+                                        "supplementary) at an even number of vertices"),
+    "linear_conjugate": DesignType("linear_conjugate", linear_conjugate_residuals,
+                                   {"kappa": (("S", "S"), ("S", "C"), ("C", "S"), ("C", "C"))},
+                                   _b_guess, "Appendix B: linear conjugate, anti-deltoid subtype, "
+                                             "with the errata of proofs/appendix_b.py"),
+}
+
+
+def get_type(name):
+    if name not in TYPES:
+        raise MeshError(f"unknown 3x3 design type {name!r}; implemented: {', '.join(TYPES)}")
+    return TYPES[name]

@@ -169,21 +169,26 @@ def _walk(S, psi0, state, target, opts):
 def follow_curve(S, psi0, opts: CurveOptions = CurveOptions()) -> Branch:
     """The branch through the drive fold ``psi0`` on which the closure holds.
 
-    Picks, at ``psi0``, the root combination with the smallest closure residual
-    (it must be below ``closure_tol``: else :class:`MeshError`, the angles do
-    not flex there), then walks both ways up to ``opts.span`` (or until a root
+    Picks, at ``psi0``, among the root combinations whose closure residual is
+    below ``closure_tol`` (none: :class:`MeshError`, the angles do not flex
+    there) and whose folds are below ``max_fold``, the least degenerate one
+    (largest smallest |fold|: a branch keeping one edge flat is a last
+    resort), then walks both ways up to ``opts.span`` (or until a root
     turns complex, a fold exceeds ``max_fold`` or the residual grows: the
     curve's end within the allowed set).
     """
     if abs(psi0) >= opts.max_fold or psi0 == 0:
         raise MeshError(f"the drive fold must be nonzero and below {np.degrees(opts.max_fold):.0f} degrees")
     cand, res = central_candidates(S, np.tan(psi0 / 2))
-    ok = np.all(np.isfinite(cand), axis=-1)
+    ang = np.abs(2 * np.arctan(cand))
+    ok = np.all(np.isfinite(cand), axis=-1) & np.all(ang < opts.max_fold, axis=-1)
     r = np.where(ok, np.abs(res), np.inf)
-    k = int(np.argmin(r))
-    if not r[k] <= opts.closure_tol:
-        raise MeshError(f"no configuration closes at psi_z = {psi0:.4g} (best closure residual {r[k]:.2e}): "
-                        "the angles do not flex there")
+    closing = np.flatnonzero(r <= opts.closure_tol)
+    if closing.size == 0:
+        raise MeshError(f"no configuration closes at psi_z = {psi0:.4g} (best closure residual "
+                        f"{np.min(r):.2e}): the angles do not flex there")
+    # several branches may close (e.g. a component with one edge kept flat): take the least degenerate
+    k = int(closing[np.argmax(np.min(ang[closing], axis=-1))])
     start = (psi0, cand[k].copy(), float(res[k]))
     lo = _walk(S, psi0, cand[k], psi0 - opts.span, opts)
     hi = _walk(S, psi0, cand[k], psi0 + opts.span, opts)

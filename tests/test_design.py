@@ -1,0 +1,126 @@
+"""Design of flexible 3x3 meshes from the classification (paper 4.3.1): every type's
+random designs certify flexible, exact off-variety neighbours certify rigid."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from algebra.certificate import certify_sequence
+from algebra.exact import certify_exact, parse_exact
+from numeric import MeshError
+from numeric.angle_mesh import vertex_stars
+from numeric.design import design_3x3
+from numeric.design.exact_json import sector_angles_json
+from numeric.design.perturb import off_variety
+from numeric.design.stars import pair_coefficients
+from numeric.design.types import APPENDIX_B_LETTERS, TYPES, linear_conjugate_residuals
+from numeric.linkage import vertex_relation
+
+TYPE_NAMES = ("voss", "isogonal", "linear_conjugate")
+
+
+def measured_sectors(P):
+    """Sector angles (2, 2, 4) measured from a 4x4 grid position (16, 3)."""
+    P = np.asarray(P).reshape(4, 4, 3)
+    out = np.zeros((2, 2, 4))
+    for a in range(2):
+        for b in range(2):
+            c = P[a + 1, b + 1]
+            e = [P[a + 1, b + 2] - c, P[a + 2, b + 1] - c, P[a + 1, b] - c, P[a, b + 1] - c]
+            for k in range(4):
+                x, y = e[k], e[(k + 1) % 4]
+                out[a, b, k] = math.acos(np.dot(x, y) / np.linalg.norm(x) / np.linalg.norm(y))
+    return out
+
+
+def face_distances(P, F):
+    Q = P[..., F, :]
+    i, j = np.triu_indices(4, 1)
+    return np.linalg.norm(Q[..., i, :] - Q[..., j, :], axis=-1)
+
+
+def test_pair_relations_hold_on_closed_stars():
+    rng = np.random.default_rng(3)
+    S = np.array([1.3, 1.7, 1.1, 1.6])
+    xr = 0.4
+    g = lambda d: float(vertex_stars(S, xr, d)["gap"])            # noqa: E731
+    ds = np.linspace(-2.5, 2.5, 501)
+    gs = [g(d) for d in ds]
+    roots = [brentq(g, ds[k], ds[k + 1], xtol=1e-15) for k in range(500) if gs[k] * gs[k + 1] < 0]
+    assert roots
+    for xd in roots:
+        st = vertex_stars(S, xr, xd)
+        t = np.tan(np.array([xr, xd, float(st["fold_left"]), float(st["fold_up"])]) / 2)
+        for k in range(4):
+            c = pair_coefficients(S, k)
+            val = c[0] * t[k] ** 2 * t[(k + 1) % 4] ** 2 + c[1] * t[k] ** 2 + c[2] * t[(k + 1) % 4] ** 2 \
+                + c[3] * t[k] * t[(k + 1) % 4] + c[4]
+            assert abs(val) < 1e-9
+    del rng
+
+
+@pytest.mark.parametrize("type_name", TYPE_NAMES)
+@pytest.mark.parametrize("seed", [0, 5])
+def test_random_designs_certify_flexible(type_name, seed):
+    d = design_3x3(type_name, seed=seed, n_positions=8)
+    assert d.newton.converged and d.newton.residual < 1e-12
+    res = TYPES[type_name].residuals(d.sectors.ravel(), **d.params)
+    assert np.max(np.abs(res)) < 1e-12
+    P, F = d.sequence.positions, d.sequence.faces
+    assert np.max(np.abs(measured_sectors(P[0]) - d.sectors)) < 1e-9
+    assert np.max(np.abs(measured_sectors(P[-1]) - d.sectors)) < 1e-9
+    D = face_distances(P, F)
+    assert np.max(np.abs(D - D[0])) < 1e-9                      # rigid faces: an exact flexion
+    assert np.ptp(d.psi) > 0.3                                     # the drive fold moves
+    c = certify_sequence(P, F, (4, 4))                             # default tol 1e-8
+    assert c.verdict == "flexible", c.reasons
+
+
+@pytest.mark.parametrize("type_name", TYPE_NAMES)
+def test_off_variety_neighbours_certify_rigid(type_name):
+    d = design_3x3(type_name, seed=1, n_positions=6)
+    for eps in (1e-3, 1e-5):
+        P, S2, gap = off_variety(d, eps, index=2)
+        assert gap > eps * 1e-3                                    # the closure no longer vanishes
+        assert np.max(np.abs(measured_sectors(P) - S2)) < 1e-9
+        c = certify_sequence(P[None], d.sequence.faces, (4, 4))
+        assert c.verdict == "rigid" and c.flexibility_defect_lower > 1e-8
+
+
+def _appendix_b_exact():
+    from proofs.appendix_b import exact_instance
+    vals, _ = exact_instance("S")
+    t = [None] * 16
+    for key, idx in APPENDIX_B_LETTERS.items():
+        t[idx] = vals[key]
+    return t
+
+
+def test_appendix_b_exact_instance_is_flexible_exactly_and_designs_from_it():
+    t = _appendix_b_exact()
+    c = certify_exact(parse_exact(sector_angles_json(t)))
+    assert c.verdict == "flexible" and c.proof == "exact"
+    X = np.array([2 * math.atan(float(q)) for q in t])
+    assert np.max(np.abs(linear_conjugate_residuals(X, ("S", "S")))) < 1e-13   # our system, errata included
+    d = design_3x3("linear_conjugate", angles=X, n_positions=8, params={"kappa": ("S", "S")})
+    assert np.max(np.abs(d.sectors.ravel() - X)) < 1e-12
+    cf = certify_sequence(d.sequence.positions, d.sequence.faces, (4, 4))
+    assert cf.verdict == "flexible"
+
+
+def test_printed_appendix_b_constraints_do_not_give_this_type():
+    """The printed b2 + c2 = pi, b4 + c4 = pi: a design satisfying them is rigid (the erratum)."""
+    t = _appendix_b_exact()
+    X = np.array([2 * math.atan(float(q)) for q in t])
+    g = lambda L, i: X[APPENDIX_B_LETTERS[(L, i)]]                 # noqa: E731
+    assert abs(g("b", 2) + g("d", 2) - math.pi) < 1e-12 and abs(g("b", 2) + g("c", 2) - math.pi) > 1e-3
+
+
+def test_bad_design_input():
+    with pytest.raises(MeshError, match="unknown 3x3 design type"):
+        design_3x3("nonsense")
+    with pytest.raises(MeshError, match="16 finite"):
+        design_3x3("voss", angles=np.ones(15))
+    with pytest.raises(MeshError, match="positions"):
+        design_3x3("voss", n_positions=1)

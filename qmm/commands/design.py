@@ -1,0 +1,181 @@
+"""`qmm design`: flexible meshes by design (paper 4.3).
+
+- ``qmm design 3x3 --type TYPE [--angles FILE.json | --seed S] --positions N --out OUT.npz``:
+  a planar 3x3 of an implemented type of the classification (4.3.1), its
+  exact flexion driven by the fold of the top central edge, and its
+  certificate (``OUT.certificate.json`` beside OUT.npz).
+- ``qmm design combescure INPUT --scale ROW COL [--polylines I J] --out OUT.npz``:
+  the parallel mesh of every position of a planar-faced grid sequence (4.3.2)
+  and its certificate.
+
+Exit 0 when the work ran and the result certifies ``flexible``; 1 when no
+design was found or the result does not certify (nothing written); 2 for bad
+input (one line).
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..progress import Progress
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("design", help="design flexible meshes (paper 4.3)",
+                              description="Design flexible quad meshes: 3x3 types of the classification "
+                                          "(4.3.1) and Combescure transforms (4.3.2).")
+    sub = p.add_subparsers(dest="design_command", metavar="WHAT", required=True)
+    from numeric.design.types import TYPES
+    q = sub.add_parser("3x3", help="a flexible planar 3x3 of a named type with its exact flexion")
+    q.add_argument("--type", required=True, choices=sorted(TYPES), help="the type (notes/design.md)")
+    src = q.add_mutually_exclusive_group()
+    src.add_argument("--angles", metavar="FILE.json",
+                     help='initial guess: {"sectors": [16 radians]} or {"sectors_deg": [...]}, optional '
+                          '"params" (the type\'s discrete choices) and "drive" (start fold, radians)')
+    src.add_argument("--seed", type=int, default=0, help="random initial guesses from this seed (default 0)")
+    q.add_argument("--positions", "-n", type=int, default=20, metavar="N", help="positions of the flexion")
+    q.add_argument("--out", "-o", required=True, metavar="OUT.npz")
+    q.add_argument("--quiet", "-q", action="store_true")
+    q.set_defaults(run=run_3x3)
+    c = sub.add_parser("combescure", help="parallel mesh (Combescure transform) of a planar grid sequence")
+    c.add_argument("input", metavar="INPUT", help=".npz or .obj input (planar faces, grid)")
+    c.add_argument("--scale", nargs=2, required=True, metavar=("ROW", "COL"),
+                   help="comma-separated factors of the edges of the row polyline and of the column "
+                        "polyline (one number: all edges of that polyline)")
+    c.add_argument("--polylines", nargs=2, type=int, metavar=("I", "J"),
+                   help="row I and column J carrying the factors (default: the middle ones)")
+    c.add_argument("--out", "-o", required=True, metavar="OUT.npz")
+    c.add_argument("--quiet", "-q", action="store_true")
+    c.set_defaults(run=run_combescure)
+    return p
+
+
+def _certificate_path(out):
+    return Path(out).with_suffix(".certificate.json")
+
+
+def _check_out(out, inputs=()):
+    from ..cli import CommandError
+    path = Path(out)
+    if path.suffix.lower() != ".npz":
+        raise CommandError(f"{out}: the output must be an .npz file")
+    if not path.resolve().parent.is_dir():
+        raise CommandError(f"{out}: folder does not exist")
+    for i in inputs:
+        if Path(i).resolve() in (path.resolve(), _certificate_path(out).resolve()):
+            raise CommandError(f"{out}: would overwrite the input")
+
+
+def _read_angles(path):
+    import math
+
+    from ..cli import CommandError
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise CommandError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(data, dict) or ("sectors" in data) == ("sectors_deg" in data):
+        raise CommandError(f'{path}: needs exactly one of "sectors" (radians) or "sectors_deg"')
+    vals = data.get("sectors", data.get("sectors_deg"))
+    if not isinstance(vals, list) or len(vals) != 16 or not all(isinstance(v, (int, float)) for v in vals):
+        raise CommandError(f"{path}: the sectors must be a list of 16 numbers")
+    if "sectors_deg" in data:
+        vals = [math.radians(v) for v in vals]
+    params = data.get("params") or {}
+    if not isinstance(params, dict):
+        raise CommandError(f'{path}: "params" must be an object')
+    drive = data.get("drive")
+    if drive is not None and not isinstance(drive, (int, float)):
+        raise CommandError(f'{path}: "drive" must be a number (radians)')
+    return vals, params, drive
+
+
+def _certify(seq, progress):
+    from algebra.certificate import certify_sequence
+    return certify_sequence(seq.positions, seq.faces, seq.grid_shape, progress=progress)
+
+
+def _write(out, seq, cert, **extra):
+    from algebra import report
+    from numeric.io import write_npz, write_text
+    write_npz(out, seq, **extra)
+    write_text(_certificate_path(out), report.to_json(cert))
+
+
+def run_3x3(args) -> int:
+    from dataclasses import replace
+
+    import numpy as np
+
+    from numeric import MeshError
+    from numeric.design import DesignOptions, design_3x3
+    from numeric.design.realise import _check_angles
+    from numeric.design.types import get_type
+
+    from ..cli import CommandError
+    _check_out(args.out, [args.angles] if args.angles else [])
+    if args.positions < 2:
+        raise CommandError(f"--positions must be at least 2, got {args.positions}")
+    t = get_type(args.type)
+    options, angles, params = DesignOptions(), None, None
+    if args.angles:
+        vals, params, drive = _read_angles(args.angles)
+        angles = _check_angles(np.array(vals, dtype=float))
+        unknown = set(params) - set(t.choices)
+        if unknown:
+            raise CommandError(f"{args.angles}: unknown params {sorted(unknown)} for type {args.type} "
+                               f"(known: {sorted(t.choices)})")
+        if drive is not None:
+            options = replace(options, drive=float(drive))
+    progress = Progress(f"design 3x3 {args.type}", quiet=args.quiet)
+    progress.say(f"design 3x3 {args.type}: regularised Newton (4.3.1), configuration curve, realisation")
+    try:
+        d = design_3x3(args.type, angles=angles, seed=None if angles is not None else args.seed,
+                       n_positions=args.positions, params=params, options=options)
+    except MeshError as exc:
+        print(f"qmm design 3x3: FAILED ({exc}); nothing written", file=sys.stderr)
+        return 1
+    progress.say(f"certify {d.sequence.n_positions} positions")
+    cert = _certify(d.sequence, progress)
+    line = (f"qmm design 3x3: {args.type} {d.params}: verdict {cert.verdict} ({cert.proof}), N {len(d.psi)}, "
+            f"defect {cert.flexibility_defect:.1e} rad, Newton {d.newton.iterations} it (residual "
+            f"{d.newton.residual:.1e}), psi_z {d.psi[0]:.3f}..{d.psi[-1]:.3f} rad")
+    if cert.verdict != "flexible":
+        print(f"{line}: does not certify flexible; nothing written", file=sys.stderr)
+        return 1
+    _write(args.out, d.sequence, cert, sectors=d.sectors, psi=d.psi)
+    print(f"{line} -> {args.out}")
+    return 0
+
+
+def _factor_list(text, what):
+    from ..cli import CommandError
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise CommandError(f"--scale {what}: not a comma-separated list of numbers: {text!r}") from None
+    if not vals:
+        raise CommandError(f"--scale {what}: no factors")
+    return vals
+
+
+def run_combescure(args) -> int:
+    from numeric import read_sequence
+    from numeric.design.combescure import combescure
+
+    _check_out(args.out, [args.input])
+    rf, cf = _factor_list(args.scale[0], "ROW"), _factor_list(args.scale[1], "COL")
+    seq = read_sequence(args.input)
+    row, col = args.polylines if args.polylines else (None, None)
+    res = combescure(seq, rf, cf, row=row, col=col)          # bad factors: MeshError, exit 2
+    progress = Progress("design combescure", quiet=args.quiet)
+    out = res.sequence
+    cert = _certify(out, progress)
+    ci = out.meta["combescure"]
+    line = (f"qmm design combescure: row {ci['row']}, column {ci['col']}: verdict {cert.verdict} ({cert.proof}), "
+            f"N {out.n_positions}, defect {cert.flexibility_defect:.1e} rad, edge length ratios "
+            f"{min(res.row_ratios.min(), res.col_ratios.min()):.3g}..{max(res.row_ratios.max(), res.col_ratios.max()):.3g}")
+    _write(args.out, out, cert, row_ratios=res.row_ratios, col_ratios=res.col_ratios)
+    print(f"{line} -> {args.out}")
+    return 0

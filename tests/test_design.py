@@ -17,7 +17,7 @@ from numeric.design.stars import pair_coefficients
 from numeric.design.types import APPENDIX_B_LETTERS, TYPES, linear_conjugate_residuals
 from numeric.linkage import vertex_relation
 
-TYPE_NAMES = ("voss", "isogonal", "linear_conjugate")
+TYPE_NAMES = ("voss", "isogonal", "linear_conjugate", "orthodiagonal", "trapezoidal")
 
 
 def measured_sectors(P):
@@ -79,13 +79,25 @@ def test_random_designs_certify_flexible(type_name, seed):
 
 @pytest.mark.parametrize("type_name", TYPE_NAMES)
 def test_off_variety_neighbours_certify_rigid(type_name):
+    """Exact planar neighbours off the variety.  Trapezoidal designs: the perturbation breaks one
+    trapezoid condition (s_ur of (2,2)); their neighbours are rigid at some configurations and
+    inconclusive (a singular point of the relations, the certifier says) at others, never flexible."""
     d = design_3x3(type_name, seed=1, n_positions=6)
-    for eps in (1e-3, 1e-5):
-        P, S2, gap = off_variety(d, eps, index=2)
+    sector = "ur" if type_name == "trapezoidal" else "dl"
+    verdicts = []
+    for eps, index in ((1e-3, 0), (1e-5, 0), (1e-4, 3)):
+        P, S2, gap = off_variety(d, eps, index=index, sector=sector)
         assert gap > eps * 1e-3                                    # the closure no longer vanishes
         assert np.max(np.abs(measured_sectors(P) - S2)) < 1e-9
         c = certify_sequence(P[None], d.sequence.faces, (4, 4))
-        assert c.verdict == "rigid" and c.flexibility_defect_lower > 1e-8
+        assert c.verdict != "flexible"
+        if c.verdict == "rigid":
+            assert c.flexibility_defect_lower > 1e-8
+        verdicts.append(c.verdict)
+    if type_name == "trapezoidal":
+        assert "rigid" in verdicts
+    else:
+        assert verdicts == ["rigid"] * 3
 
 
 def _appendix_b_exact():
@@ -115,6 +127,37 @@ def test_printed_appendix_b_constraints_do_not_give_this_type():
     X = np.array([2 * math.atan(float(q)) for q in t])
     g = lambda L, i: X[APPENDIX_B_LETTERS[(L, i)]]                 # noqa: E731
     assert abs(g("b", 2) + g("d", 2) - math.pi) < 1e-12 and abs(g("b", 2) + g("c", 2) - math.pi) > 1e-3
+
+
+def test_surfaces_of_revolution_satisfy_the_orthodiagonal_and_trapezoidal_systems():
+    """An independent check of the derived systems: the catalogue's T-nets (closed form) satisfy them."""
+    from numeric import catalog
+    for seed in (0, 1, 2):
+        s = catalog.t_net(3, 3, seed=seed, n_positions=2, velocities=False)
+        X = measured_sectors(s.positions[0]).ravel()
+        assert np.max(np.abs(TYPES["trapezoidal"].residuals(X))) < 1e-12
+        # ... on the degenerate locus k22 = 0 (the relations' A22 vanish), which the normalised
+        # form used for designing excludes: designed trapezoidal meshes are not surfaces of revolution
+        with np.errstate(all="ignore"):
+            r = TYPES["trapezoidal"].residuals(X, normalised=True)
+        assert not (np.all(np.isfinite(r)) and np.max(np.abs(r)) < 1e-9)
+
+
+def test_orthodiagonal_vertices_make_the_relation_involutive():
+    """cos a1 cos a3 = cos a2 cos a4 iff k22 k00 = k20 k02 for every adjacent pair (used by the type)."""
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a1, a2, a4 = rng.uniform(0.7, 2.4, 3)
+        c3 = np.cos(a2) * np.cos(a4) / np.cos(a1)
+        if abs(c3) >= 1:
+            continue
+        S = np.array([a1, a2, math.acos(c3), a4])
+        for k in range(4):
+            c = pair_coefficients(S, k)
+            assert abs(c[0] * c[4] - c[1] * c[2]) < 1e-14
+        S[2] += 0.01
+        assert abs(pair_coefficients(S, 0)[0] * pair_coefficients(S, 0)[4]
+                   - pair_coefficients(S, 0)[1] * pair_coefficients(S, 0)[2]) > 1e-5
 
 
 def test_bad_design_input():

@@ -27,8 +27,9 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def off_variety(design, eps: float, index: int = 0):
-    """One position (nV, 3) of the design's mesh with s_dl(2,2) moved by eps.
+def off_variety(design, eps: float, index: int = 0, sector: str = "dl"):
+    """One position (nV, 3) of the design's mesh with s_dl(2,2) (or, ``sector="ur"``,
+    s_ur(2,2): the right side face's angle) moved by eps.
 
     Returns ``(positions (nV, 3), sectors (2, 2, 4), closure_gap)`` where
     ``closure_gap`` is the largest |closure residual| of the new angles along
@@ -42,7 +43,9 @@ def off_variety(design, eps: float, index: int = 0):
     RF, CF, _ = all_folds(S, np.tan(psi / 2), w, v, u)
     fl, fu = RF[1, 1], CF[1, 1]
     S2 = S.copy()
-    S2[1, 1, 1] += eps
+    if sector not in ("dl", "ur"):
+        raise MeshError(f"sector must be 'dl' or 'ur', got {sector!r}")
+    S2[1, 1, 1 if sector == "dl" else 3] += eps
 
     def fun(y):
         s = S2[1, 1].copy()

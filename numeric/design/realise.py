@@ -46,7 +46,7 @@ class DesignOptions:
     planar_mesh_from_angles (dict; None: 1); newton, curve: stage options."""
 
     min_angle: float = 0.15
-    attempts: int = 60
+    attempts: int = 100
     min_span: float = 0.3
     drive: float | None = None
     lengths: dict | None = None
@@ -95,8 +95,9 @@ def _check_angles(X):
 def solve_angles(type_name, x0, params, options=DesignOptions()):
     """Newton (4.3.1) on the type's system from x0; returns the NewtonResult."""
     t = get_type(type_name)
+    extra = {"normalised": True} if t.normalised else {}
     with np.errstate(all="ignore"):
-        return regularised_newton(lambda x: t.residuals(x, **params), x0, options.newton)
+        return regularised_newton(lambda x: t.residuals(x, **params, **extra), x0, options.newton)
 
 
 def _lengths_try(options, rng):
@@ -166,7 +167,8 @@ def _attempt(type_name, x0, params, n_positions, options, rng):
     last = None
     for psi0 in starts:
         try:
-            psi, P, closure, L = realise_3x3(X, psi0, n_positions, options, rng)
+            with np.errstate(all="ignore"):     # roots at infinity / complex roots are nan, handled
+                psi, P, closure, L = realise_3x3(X, psi0, n_positions, options, rng)
             return nr, psi, P, closure, L
         except MeshError as exc:
             last = exc

@@ -18,6 +18,28 @@ isogonal (Izmestiev 2017, section 3.3; Voss nets)
     anti-isograms: flat-foldable vertices.  ``branches`` picks the root at
     each vertex.  8 + 1 + 1 = 10 equations, a 6-dimensional variety.
 
+orthodiagonal (Izmestiev 2017, the orthodiagonal involutive type; T-nets)
+    Every vertex orthodiagonal, ``cos s_rd cos s_lu = cos s_dl cos s_ur``,
+    which is exactly ``k22 k00 = k20 k02`` for every pair relation (checked
+    in the tests), so each relation factors as ``(x^2 + A)(y^2 + B) + (k11 /
+    k22) x y = 0``, i.e. ``(x + A/x)(y + B/y) = -k11/k22``: the involution
+    ``x -> A/x`` swaps the two roots.  The type requires the involution
+    constant of each central edge to agree at its two ends (4 equations) and
+    the four products ``Z W, V Z, W U, U V`` (``Z = z + A_z/z``, ...) to
+    close: ``c11 c22 = c12 c21`` (1 equation).  4 + 1 + 4 + 1 = 10
+    equations, a 6-dimensional variety.  (Derived here from the relation of
+    :mod:`numeric.linkage`; the anti-involutive variant, constants of
+    opposite sign, is not implemented.)
+
+trapezoidal (T-nets, Graf and Sauer; Sauer 1970)
+    The orthodiagonal system plus trapezoidal faces with the row edges as
+    bases: in the central face and the left and right side faces the two
+    angles along each column edge sum to pi (4 linear equations; the side
+    faces above and below and the corner faces have their legs at boundary
+    vertices).  The system is redundant (Jacobian rank 9..10 of 14 measured);
+    the minimum-norm Newton step does not mind.  Discrete surfaces of
+    revolution (``numeric.catalog.t_net``) satisfy it exactly (tested).
+
 linear_conjugate (Appendix B: linear conjugate, anti-deltoid subtype)
     With the errata of ``proofs/appendix_b.py`` (the printed text has two
     wrong linear constraints and swaps the vertex types): vertices 1, 3 are
@@ -46,7 +68,7 @@ from ..errors import MeshError
 from .stars import pair_coefficients, quadratic_roots
 
 __all__ = ["TYPES", "DesignType", "isogonal_residuals", "linear_conjugate_residuals",
-           "APPENDIX_B_LETTERS", "VERTEX_INDEX", "get_type"]
+           "orthodiagonal_residuals", "trapezoidal_residuals", "APPENDIX_B_LETTERS", "VERTEX_INDEX", "get_type"]
 
 # vertex (a, b) -> block of X
 VERTEX_INDEX = {(0, 0): 0, (0, 1): 1, (1, 0): 2, (1, 1): 3}
@@ -129,6 +151,47 @@ def linear_conjugate_residuals(X, kappa=("S", "S")):
     return np.array(out)
 
 
+def orthodiagonal_residuals(X, normalised=False):
+    """10 residuals of the orthodiagonal involutive type (module docstring).
+
+    The ratio equalities p/q = r/t are ``p t - r q`` or, ``normalised``, the
+    relative ``(p t - r q) / (|p t| + |r q|)``, which is nan rather than 0 at
+    the degenerate q = t = 0 (the polynomial form lets Newton stop at such
+    degenerate zeros, about half of its solutions measured): designs use the
+    normalised form.
+    """
+    S = _S(X)
+    out = [np.cos(S[b, 0]) * np.cos(S[b, 2]) - np.cos(S[b, 1]) * np.cos(S[b, 3]) for b in range(4)]
+    out.append(_planarity(X))
+    K = []
+    for blk, k in _CHAIN:
+        c = pair_coefficients(S[blk], k)
+        K.append(c / np.linalg.norm(c))
+    (k11, k12, k21, k22) = K           # chain vertices (1,1), (1,2), (2,1), (2,2); entries (k22, k20, k02, k11, k00)
+    # involution constant of x: k02 / k22, of y: k20 / k22; equal ratios p/q = r/s as the relative
+    # cross product (p s - r q) / (|p s| + |r q|), which is nan (not 0) at the degenerate q = s = 0
+    def same(p, q, r, t):
+        if normalised:
+            return (p * t - r * q) / (abs(p * t) + abs(r * q))
+        return p * t - r * q
+
+    out += [same(k11[2], k11[0], k12[1], k12[0]),       # z: x at (1,1), y at (1,2)
+            same(k11[1], k11[0], k21[2], k21[0]),       # w: y at (1,1), x at (2,1)
+            same(k21[1], k21[0], k22[2], k22[0]),       # u: y at (2,1), x at (2,2)
+            same(k12[2], k12[0], k22[1], k22[0])]       # v: x at (1,2), y at (2,2)
+    # products Z W = c11, V Z = c12, W U = c21, U V = c22 with c = -k11 / k22: c11 c22 = c12 c21
+    out.append(same(k11[3] * k22[3], k11[0] * k22[0], k12[3] * k21[3], k12[0] * k21[0]))
+    return np.array(out)
+
+
+def trapezoidal_residuals(X, normalised=False):
+    """The orthodiagonal system plus trapezoidal faces (module docstring): 14 residuals."""
+    S = _S(X)
+    trap = [S[0, RD] + S[2, UR] - np.pi, S[1, DL] + S[3, LU] - np.pi,      # central face: legs w, v
+            S[0, DL] + S[2, LU] - np.pi, S[1, RD] + S[3, UR] - np.pi]      # left, right side faces
+    return np.concatenate([orthodiagonal_residuals(X, normalised), trap])
+
+
 @dataclass(frozen=True)
 class DesignType:
     """One implemented type: ``residuals(X, **params)``, the parameter choices
@@ -140,6 +203,7 @@ class DesignType:
     choices: dict
     guess: object
     description: str
+    normalised: bool = False      # Newton on residuals(X, normalised=True) (no degenerate zeros)
 
 
 def _iso_guess(rng, kinds=("iso",) * 4, **_):
@@ -147,6 +211,13 @@ def _iso_guess(rng, kinds=("iso",) * 4, **_):
     b = rng.uniform(0.9, 2.2, 4)
     anti = np.array([k == "anti" for k in kinds])
     return np.stack([a, b, np.where(anti, np.pi - a, a), np.where(anti, np.pi - b, b)], axis=1).ravel()
+
+
+def _deltoid_guess(rng, **_):
+    """Near a discrete surface of revolution: symmetric stars (s_rd = s_dl, s_lu = s_ur), moved by 0.15."""
+    a = rng.uniform(1.0, 2.1, 4)
+    b = rng.uniform(1.0, 2.1, 4)
+    return np.stack([a, a, b, b], axis=1).ravel() + rng.uniform(-0.15, 0.15, 16)
 
 
 def _b_guess(rng, **_):
@@ -166,6 +237,11 @@ TYPES = {
                                               for k in (0, 1) for l in (0, 1))},
                            _iso_guess, "isogonal type with anti-isograms (opposite sectors "
                                         "supplementary) at an even number of vertices"),
+    "orthodiagonal": DesignType("orthodiagonal", orthodiagonal_residuals, {}, _deltoid_guess,
+                                "orthodiagonal involutive type (T-nets of Graf and Sauer are a special case)",
+                                True),
+    "trapezoidal": DesignType("trapezoidal", trapezoidal_residuals, {}, _deltoid_guess,
+                              "orthodiagonal type with trapezoidal faces (row edges parallel): T-nets", True),
     "linear_conjugate": DesignType("linear_conjugate", linear_conjugate_residuals,
                                    {"kappa": (("S", "S"), ("S", "C"), ("C", "S"), ("C", "C"))},
                                    _b_guess, "Appendix B: linear conjugate, anti-deltoid subtype, "

@@ -167,3 +167,22 @@ def test_bad_design_input():
         design_3x3("voss", angles=np.ones(15))
     with pytest.raises(MeshError, match="positions"):
         design_3x3("voss", n_positions=1)
+
+
+@pytest.mark.parametrize("entry", __import__("numeric.design", fromlist=["ENTRIES"]).ENTRIES, ids=lambda e: e[0])
+def test_named_designed_classes(entry):
+    name, gen, desc, flexible, planar, grid = entry
+    seq = gen(seed=2, n_positions=6)
+    assert seq.meta["name"] == name and seq.meta["flexible"] and seq.n_positions == 6
+    lo, hi = seq.meta["domain"]
+    assert lo <= seq.meta["parameter_values"].min() and seq.meta["parameter_values"].max() <= hi
+    # velocities: first-order isometric (15): (p_i - p_j) . (v_i - v_j) = 0 on every face
+    Q, W = seq.positions[:, seq.faces], seq.velocities[:, seq.faces]
+    i, j = np.triu_indices(4, 1)
+    assert np.max(np.abs(np.sum((Q[:, :, i] - Q[:, :, j]) * (W[:, :, i] - W[:, :, j]), axis=-1))) < 1e-8
+    # and they are the derivative of the positions along psi (a coarse check of scale and sign)
+    ps = seq.meta["parameter_values"]
+    fd = (seq.positions[2] - seq.positions[1]) / (ps[2] - ps[1])
+    mid = 0.5 * (seq.velocities[1] + seq.velocities[2])
+    assert np.linalg.norm(fd - mid) < 0.1 * np.linalg.norm(mid)
+    assert certify_sequence(seq.positions, seq.faces, seq.grid_shape).verdict == "flexible"

@@ -26,14 +26,16 @@ import numpy as np
 from ..angle_mesh import planar_mesh_from_angles
 from ..errors import MeshError
 from ..mesh import MeshSequence, grid_faces
-from .curve import CurveOptions, all_folds, follow_curve
+from .curve import CurveOptions, all_folds, central_candidates, follow_curve
 from .newton import NewtonOptions, NewtonResult, regularised_newton
 from .types import get_type
 
-__all__ = ["DesignOptions", "Design", "design_3x3", "solve_angles", "realise_3x3", "convexity"]
+__all__ = ["DesignOptions", "Design", "design_3x3", "solve_angles", "realise_3x3", "convexity",
+           "flexion_velocities"]
 
 CLOSURE_TOL = 1e-9        # largest accepted construction defect of planar_mesh_from_angles
 MIN_CONVEXITY = 0.02      # smallest accepted corner convexity (sine of the turning angle)
+END_MARGIN = 0.05         # fraction of the followed stretch left out at either end
 DRIVE_STARTS = (0.5, -0.5, 0.8, -0.8, 0.3, -0.3, 1.1, -1.1, 1.5, -1.5)
 
 
@@ -59,7 +61,8 @@ class Design:
     """A designed 3x3: ``type``, ``params`` (the type's discrete choices),
     ``sectors`` (2, 2, 4), the ``newton`` result, the followed drive folds
     ``psi`` (N,), ``sequence`` (MeshSequence of N positions), ``closure`` (the
-    worst construction defect), ``attempts`` used."""
+    worst construction defect), ``attempts`` used, the free edge ``lengths``
+    and the ``central`` (N, 4) tan-halves (w, z, v, u) of the positions."""
 
     type: str
     params: dict
@@ -70,6 +73,7 @@ class Design:
     closure: float
     attempts: int
     lengths: dict = field(default_factory=dict)
+    central: np.ndarray | None = None
 
 
 def convexity(P, F):
@@ -112,7 +116,8 @@ def _lengths_try(options, rng):
 
 
 def realise_3x3(sectors, psi0, n_positions, options=DesignOptions(), rng=None):
-    """Follow the curve from psi0 and realise N positions: (psi, positions, closure, lengths).
+    """Follow the curve from psi0 and realise N positions: (psi, positions, closure, lengths,
+    central (N, 4) tan-halves (w, z, v, u)).
 
     Raises MeshError when the curve is shorter than ``min_span`` or no tried
     length choice gives convex faces.
@@ -122,7 +127,9 @@ def realise_3x3(sectors, psi0, n_positions, options=DesignOptions(), rng=None):
     if br.psi[-1] - br.psi[0] < options.min_span:
         raise MeshError(f"the configuration curve through psi_z = {psi0:.3g} is only "
                         f"{br.psi[-1] - br.psi[0]:.3g} rad long")
-    idx = np.unique(np.round(np.linspace(0, len(br.psi) - 1, n_positions)).astype(int))
+    # keep off the ends of the followed stretch (a turning point of the curve may end it), by 5 %
+    margin = max(2, int(round(END_MARGIN * len(br.psi))))
+    idx = np.unique(np.round(np.linspace(margin, len(br.psi) - 1 - margin, n_positions)).astype(int))
     if len(idx) < n_positions:
         raise MeshError(f"the curve has fewer than {n_positions} distinct steps")
     folds = [all_folds(S, *br.central[i][[1, 0, 2, 3]]) for i in idx]
@@ -141,7 +148,7 @@ def realise_3x3(sectors, psi0, n_positions, options=DesignOptions(), rng=None):
         if closure > CLOSURE_TOL:
             raise MeshError(f"construction closure defect {closure:.2e} (expected rounding)")
         if convexity(res.positions, F) >= MIN_CONVEXITY:
-            return br.psi[idx], res.positions, closure, L
+            return br.psi[idx], res.positions, closure, L, br.central[idx]
         last = "a face is not convex"
     raise MeshError(f"no tried edge lengths realise convex faces ({last})")
 
@@ -168,15 +175,16 @@ def _attempt(type_name, x0, params, n_positions, options, rng):
     for psi0 in starts:
         try:
             with np.errstate(all="ignore"):     # roots at infinity / complex roots are nan, handled
-                psi, P, closure, L = realise_3x3(X, psi0, n_positions, options, rng)
-            return nr, psi, P, closure, L
+                psi, P, closure, L, central = realise_3x3(X, psi0, n_positions, options, rng)
+            return nr, psi, P, closure, L, central
         except MeshError as exc:
             last = exc
     raise last
 
 
 def design_3x3(type_name: str, *, angles=None, seed: int | None = 0, n_positions: int = 20,
-               params: dict | None = None, options: DesignOptions = DesignOptions()) -> Design:
+               params: dict | None = None, options: DesignOptions = DesignOptions(),
+               velocities: bool = False) -> Design:
     """Design a flexible planar 3x3 of the named type (4.3.1) and its exact flexion.
 
     type_name : a key of :data:`numeric.design.types.TYPES`.
@@ -186,6 +194,7 @@ def design_3x3(type_name: str, *, angles=None, seed: int | None = 0, n_positions
         wins).  None: random guesses from ``seed``, up to ``options.attempts``.
     params : fixes the type's discrete choices (e.g. ``{"kappa": ("S", "C")}``).
     n_positions : N >= 2 positions of the flexion.
+    velocities : also d positions / d psi_z (:func:`flexion_velocities`).
 
     Raises :class:`MeshError` for bad input or when no attempt gives a
     flexible convex mesh (the message says the last reason).
@@ -212,26 +221,57 @@ def design_3x3(type_name: str, *, angles=None, seed: int | None = 0, n_positions
                 best = (dist, p, out)
         if best is None:
             raise MeshError(f"{type_name}: no flexible design from the given angles ({last})")
-        _, p, (nr, psi, P, closure, L) = best
-        return _design(type_name, p, nr, psi, P, closure, 1, L)
+        _, p, out = best
+        return _design(type_name, p, *out, 1, velocities)
     last = None
     for k in range(options.attempts):
         p = _param_choices(t, params, rng)
         x0 = t.guess(rng, **p)
         try:
-            nr, psi, P, closure, L = _attempt(type_name, x0, p, n_positions, options, rng)
+            out = _attempt(type_name, x0, p, n_positions, options, rng)
         except MeshError as exc:
             last = exc
             continue
-        return _design(type_name, p, nr, psi, P, closure, k + 1, L)
+        return _design(type_name, p, *out, k + 1, velocities)
     raise MeshError(f"{type_name}: no flexible design in {options.attempts} attempts (seed {seed}; last: {last})")
 
 
-def _design(type_name, p, nr, psi, P, closure, attempts, L):
+def _design(type_name, p, nr, psi, P, closure, L, central, attempts, velocities):
     S = nr.x.reshape(2, 2, 4)
     meta = dict(name=f"design_{type_name}", flexible=True, planar=True, type=type_name, params=p,
                 parameter="psi_z: fold angle of the top central edge (1,1)-(1,2)", parameter_values=psi,
                 sectors=S, closure_defect=closure, newton_residual=nr.residual,
                 newton_iterations=nr.iterations, lengths={k: np.asarray(v).tolist() for k, v in L.items()})
-    seq = MeshSequence(P, grid_faces(4, 4), (4, 4), meta=meta)
-    return Design(type_name, p, S, nr, psi, seq, closure, attempts, L)
+    D = flexion_velocities(S, psi, central, L) if velocities else None
+    seq = MeshSequence(P, grid_faces(4, 4), (4, 4), velocities=D, meta=meta)
+    return Design(type_name, p, S, nr, psi, seq, closure, attempts, L, central)
+
+
+VELOCITY_STEP = 1e-3      # step in psi_z of the Richardson-extrapolated five-point derivative
+
+
+def _configuration(S, psi, state):
+    """The curve's configuration at psi nearest (in fold angles) to state (w, z, v, u)."""
+    cand, _ = central_candidates(S, np.tan(psi / 2))
+    ang = 2 * np.arctan(cand)
+    dist = np.max(np.abs(ang - 2 * np.arctan(np.asarray(state)[[0, 2, 3]])), axis=-1)
+    w, v, u = cand[int(np.nanargmin(dist))]
+    return np.array([w, np.tan(psi / 2), v, u])
+
+
+def flexion_velocities(sectors, psi, central, lengths, h=VELOCITY_STEP):
+    """d positions / d psi_z (N, 16, 3) of the realised flexion: five-point differences of the
+    exact construction at psi +- h, +- 2h (and h/2), Richardson-extrapolated (error O(h^6))."""
+    S = np.asarray(sectors, dtype=np.float64).reshape(2, 2, 4)
+
+    def pos(ps, states):
+        folds = [all_folds(S, *_configuration(S, p, c)[[1, 0, 2, 3]]) for p, c in zip(ps, states)]
+        return planar_mesh_from_angles(S, np.array([f[0] for f in folds]), np.array([f[1] for f in folds]),
+                                       **lengths).positions
+
+    def five(step):
+        with np.errstate(all="ignore"):
+            P = [pos(psi + k * step, central) for k in (-2, -1, 1, 2)]
+        return (P[0] - 8 * P[1] + 8 * P[2] - P[3]) / (12 * step)
+
+    return (16 * five(h / 2) - five(h)) / 15

@@ -1,0 +1,63 @@
+"""Designed 3x3 classes in the shape of the catalogue's generators (issue item 7).
+
+Each function returns a :class:`numeric.MeshSequence` of N positions of an
+exact flexion (nothing fitted) of a planar 3x3 designed by
+:func:`numeric.design.design_3x3` from the ``seed``, with ``meta`` as the
+catalogue's (``name``, ``flexible``, ``planar``, ``parameter``,
+``parameter_values``, ``domain``, ``seed``) plus the design data (``type``,
+``params``, ``sectors``, ``lengths``, Newton figures).  The parameter is the
+fold ``psi_z`` of the top central edge; ``domain`` is the stretch of the
+configuration curve that was sampled (inside the followed one, 5 % off its ends).  ``velocities``
+are d positions / d psi_z (:func:`numeric.design.realise.flexion_velocities`).
+
+:data:`ENTRIES` lists ``(name, generator, description, flexible, planar,
+grid)`` for registration in the catalogue (the fields of
+``numeric.catalog.CatalogEntry``).
+"""
+from __future__ import annotations
+
+from ..mesh import MeshSequence
+from .realise import design_3x3
+from .types import TYPES
+
+__all__ = ["voss_3x3", "isogonal_3x3", "linear_conjugate_3x3", "orthodiagonal_3x3", "trapezoidal_3x3",
+           "ENTRIES"]
+
+
+def _designed(type_name, seed, n_positions, velocities) -> MeshSequence:
+    d = design_3x3(type_name, seed=seed, n_positions=n_positions, velocities=velocities)
+    seq = d.sequence
+    seq.meta.update(name=f"{type_name}_3x3", seed=seed, domain=(float(d.psi[0]), float(d.psi[-1])))
+    return seq
+
+
+def voss_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 discrete Voss net (isogonal type, all isograms; 4.3.1)."""
+    return _designed("voss", seed, n_positions, velocities)
+
+
+def isogonal_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 of the isogonal type with anti-isograms at an even number of vertices."""
+    return _designed("isogonal", seed, n_positions, velocities)
+
+
+def linear_conjugate_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 of Appendix B's linear conjugate, anti-deltoid type (with the errata)."""
+    return _designed("linear_conjugate", seed, n_positions, velocities)
+
+
+def orthodiagonal_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 of the orthodiagonal involutive type."""
+    return _designed("orthodiagonal", seed, n_positions, velocities)
+
+
+def trapezoidal_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 T-net (orthodiagonal with trapezoidal faces)."""
+    return _designed("trapezoidal", seed, n_positions, velocities)
+
+
+ENTRIES = tuple((f"{name}_3x3", fn, f"designed planar 3x3 (4.3.1): {TYPES[name].description}; exact flexion "
+                 "along the configuration curve", True, True, True)
+                for name, fn in (("voss", voss_3x3), ("isogonal", isogonal_3x3),
+                                 ("linear_conjugate", linear_conjugate_3x3),
+                                 ("orthodiagonal", orthodiagonal_3x3), ("trapezoidal", trapezoidal_3x3)))

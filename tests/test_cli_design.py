@@ -53,6 +53,10 @@ def test_design_3x3_bad_angles_file(tmp_path, capsys):
     src.write_text(json.dumps({"sectors": [1.0] * 15}))
     rc = main(["design", "3x3", "--type", "voss", "--angles", str(src), "--out", str(tmp_path / "o.npz")])
     assert rc == 2 and "16 numbers" in capsys.readouterr().err
+    binary = tmp_path / "b.json"
+    binary.write_bytes(b"PK\x03\x04\xf9\xfa")
+    rc = main(["design", "3x3", "--type", "voss", "--angles", str(binary), "--out", str(tmp_path / "o.npz")])
+    assert rc == 2 and "not a JSON" in capsys.readouterr().err
 
 
 def test_design_combescure(tmp_path, capsys):

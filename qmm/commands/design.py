@@ -72,9 +72,11 @@ def _read_angles(path):
 
     from ..cli import CommandError
     try:
-        data = json.loads(Path(path).read_text())
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise CommandError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    except UnicodeDecodeError:
+        raise CommandError(f"{path}: not a JSON text file") from None
     if not isinstance(data, dict) or ("sectors" in data) == ("sectors_deg" in data):
         raise CommandError(f'{path}: needs exactly one of "sectors" (radians) or "sectors_deg"')
     vals = data.get("sectors", data.get("sectors_deg"))

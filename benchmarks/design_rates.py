@@ -1,0 +1,60 @@
+"""Designed flexible 3x3 meshes per type: success rate, seconds per design, certified designs per minute.
+
+For each type and each seed 0..K-1: ``numeric.design.design_3x3`` (random guesses from the seed,
+regularised Newton, exact curve following, realisation; up to DesignOptions.attempts restarts)
+and ``algebra.certificate.certify_sequence`` at the default tol.  Best of 3 repetitions of the
+whole per-type loop (wall time).  Usage: python benchmarks/design_rates.py [K] [N]
+"""
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from algebra.certificate import certify_sequence  # noqa: E402
+from numeric import MeshError  # noqa: E402
+from numeric.design import TYPES, design_3x3  # noqa: E402
+
+
+def run_type(name, K, N):
+    ok = certified = attempts = 0
+    t0 = time.perf_counter()
+    for seed in range(K):
+        try:
+            d = design_3x3(name, seed=seed, n_positions=N)
+        except MeshError:
+            continue
+        ok += 1
+        attempts += d.attempts
+        c = certify_sequence(d.sequence.positions, d.sequence.faces, (4, 4))
+        certified += c.verdict == "flexible"
+    return time.perf_counter() - t0, ok, certified, attempts
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    K = int(argv[0]) if argv else 10
+    N = int(argv[1]) if len(argv) > 1 else 10
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
+          f"commit {commit}; {K} seeds per type, N = {N} positions, best of 3")
+    print(f"{'type':<18} {'designed':>9} {'certified':>10} {'attempts/design':>16} {'s/design':>9} {'certified/min':>14}")
+    for name in TYPES:
+        best = None
+        for _ in range(3):
+            r = run_type(name, K, N)
+            best = r if best is None or r[0] < best[0] else best
+        wall, ok, cert, att = best
+        print(f"{name:<18} {ok:>6}/{K:<2} {cert:>7}/{K:<2} {att / max(ok, 1):>16.1f} {wall / max(ok, 1):>9.2f} "
+              f"{60 * cert / wall:>14.1f}")
+
+
+if __name__ == "__main__":
+    main()

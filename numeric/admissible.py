@@ -24,17 +24,11 @@ from typing import Callable
 import numpy as np
 
 from .metrics import corner_sines, face_pair_list
+from .tolerances import ADMISSIBLE_FRACTION
 
 __all__ = ["non_degenerate", "ADMISSIBLE_FRACTION"]
 
-#: A trial step that makes a vertex pair of a face shorter (a corner flatter)
-#: than this fraction of its start value is rejected by LM
-#: (numeric.lm ``admissible``): collapsing a face makes a sequence isometric
-#: (and flexible) trivially, and LM otherwise finds such sequences from
-#: subdivided starts (measured: row 17b of Table 1 collapsed an edge to
-#: 3e-10 mean edge lengths in the positions stage; 0.05 stalls there at the
-#: bound, 0.1 reaches a non-degenerate isometric sequence).
-ADMISSIBLE_FRACTION = 0.1
+#: numeric.tolerances.ADMISSIBLE_FRACTION (re-exported: the flexion generators import it here).
 
 
 def non_degenerate(F, start, fraction: float) -> Callable[[np.ndarray], bool]:

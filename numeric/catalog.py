@@ -109,12 +109,13 @@ from .angle_mesh import planar_mesh_from_angles, vertex_stars
 from .errors import MeshError
 from .linkage import frame_motions, rotation_matrices, sphere_circle_intersection, vertex_relation_coefficients
 from .mesh import MeshSequence, QuadMesh, edge_list, grid_faces
+from .tolerances import CLOSURE_DEFECT_MAX, CONVEXITY_MIN, DERIVATIVE_STEP, ROOT_RESIDUAL_MAX, ROOT_XTOL
 
 __all__ = ["CatalogEntry", "names", "entries", "get", "perturb", "miura_ori", "translational_net",
            "t_net", "voss_net", "flat_foldable_3x3", "strip_2xn", "vertex_star", "rigid_planar", "rigid_skew",
            "voss_angles"]
 
-_H = 1e-3  # step of the Richardson-extrapolated five-point derivative
+_H = DERIVATIVE_STEP  # step of the Richardson-extrapolated five-point derivative
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -417,7 +418,7 @@ def _angle_sequence(name, sectors, folds, lengths, ts, domain, velocities, meta)
     def fn(t):
         res = planar_mesh_from_angles(sectors, *folds(t), **lengths)
         w = max(res.vertex_closure, res.frame_closure, res.ray_gap)
-        if w > 1e-9:
+        if w > CLOSURE_DEFECT_MAX:
             raise MeshError(f"{name}: construction closure defect {w:.2e} (expected rounding)")
         worst[0] = max(worst[0], w)
         return res.positions
@@ -525,7 +526,7 @@ def voss_net(rows: int = 4, cols: int = 4, *, seed: int = 0, fold: float = 0.6,
     seq = _angle_sequence("voss_net", sectors, folds, lengths, ts, domain, velocities,
                           dict(flexible=True, planar=True, parameter="log(tau): tan(psi_i/2) times tau, "
                                "tan(phi_j/2) divided by tau", x=x, y=y, seed=seed))
-    if _convexity(seq.positions[0], seq.faces) <= 1e-6:
+    if _convexity(seq.positions[0], seq.faces) <= CONVEXITY_MIN:
         raise MeshError("voss_net: a face came out non-convex; use a smaller shape or fold")
     return seq
 
@@ -589,8 +590,8 @@ def _flat_foldable_candidates(rng, attempts=200):
             vals = closure(grid)
         for k in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
             b22 = brentq(lambda b: float(closure(np.array(b))), grid[k], grid[k + 1],
-                         xtol=1e-15, rtol=1e-15, maxiter=200)
-            if abs(closure(np.array(b22))) > 1e-12:      # a pole, not a root
+                         xtol=ROOT_XTOL, rtol=ROOT_XTOL, maxiter=200)
+            if abs(closure(np.array(b22))) > ROOT_RESIDUAL_MAX:      # a pole, not a root
                 continue
             S = sectors(np.array(b22))
             ratios = {v: _star_ratios(S[v[0], v[1]], sg[v]) for v in _INNER}

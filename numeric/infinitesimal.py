@@ -44,6 +44,7 @@ import scipy.sparse.linalg as spla
 from .errors import MeshError
 from .linkage import interior_edges
 from .mesh import validate_faces
+from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL
 
 __all__ = ["rigidity_matrix", "InfinitesimalFlexibility", "infinitesimal_flexibility",
            "trivial_flexions", "face_motions", "DiagramChecks", "Diagrams", "velocity_diagrams", "PairDiagrams",
@@ -156,7 +157,7 @@ class InfinitesimalFlexibility:
     rigid_faces: bool
 
 
-def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = 1e-8,
+def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = INFINITESIMAL_RANK_TOL,
                               method: str = "auto", dense_limit: int = 900) -> InfinitesimalFlexibility:
     """Count the non-trivial infinitesimal flexions of a mesh (paper 2.3).
 
@@ -192,7 +193,7 @@ def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = 1e
         thr = tol * np.sqrt(smax2)
         k = min(n - 1, 16)
         while True:
-            _, X = spla.eigsh(A, k=k, sigma=-1e-10 * smax2, which="LM")
+            _, X = spla.eigsh(A, k=k, sigma=-EIGSH_SHIFT_RELATIVE * smax2, which="LM")
             # Rayleigh-Ritz with R itself: singular values of R X (upper bounds on
             # those of R, resolved to rounding rather than to sqrt(rounding))
             _, s, Wt = np.linalg.svd(R @ X, full_matrices=False)

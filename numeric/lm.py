@@ -44,6 +44,7 @@ import scipy.sparse as sp
 
 from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
 from .problem import Problem
+from .tolerances import LM_EPS1, LM_EPS2, LM_MU_MAX, LM_STALL_DECREASE, LM_TAU
 
 __all__ = ["LMOptions", "LMResult", "Termination", "levenberg_marquardt", "normal_equations"]
 
@@ -89,14 +90,14 @@ class LMOptions:
         linearly converging refined problems lowers mu by 6 % per step).
     """
 
-    tau: float = 1e-6
-    eps1: float = 1e-12
-    eps2: float = 1e-14
+    tau: float = LM_TAU
+    eps1: float = LM_EPS1
+    eps2: float = LM_EPS2
     eps3: float = 0.0
     max_iterations: int = 200
     linear_solver: str = "auto"
     stall_iterations: int = 0
-    stall_decrease: float = 1e-3
+    stall_decrease: float = LM_STALL_DECREASE
     fast_decrease: bool = False
 
 
@@ -259,7 +260,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             mu *= nu
             nu *= 2.0
             history.append(F)
-            if not np.isfinite(mu) or mu > 1e300:
+            if not np.isfinite(mu) or mu > LM_MU_MAX:
                 return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
             continue
         if np.linalg.norm(h) <= options.eps2 * (np.linalg.norm(x) + options.eps2):
@@ -303,7 +304,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             history.append(F)
             if callback is not None:
                 callback(k, kmax, f"F={F:.3e} (step rejected)")
-            if not np.isfinite(mu) or mu > 1e300:
+            if not np.isfinite(mu) or mu > LM_MU_MAX:
                 return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
             if stalled(history):
                 return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)

@@ -25,6 +25,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .errors import MeshError
+from .tolerances import DIVISION_FLOOR, degeneracy_threshold, is_degenerate_length
 
 __all__ = ["QuadMesh", "MeshSequence", "grid_faces", "validate_faces",
            "edge_list", "boundary_vertices"]
@@ -139,7 +140,7 @@ def _check_geometry(P: np.ndarray, F: np.ndarray, where: str = "") -> None:
     edges = np.roll(Q, -1, axis=1) - Q
     elen = np.linalg.norm(edges, axis=2)
     scale = max(float(np.abs(P).max()), 1.0)
-    tol = 1e-12 * scale
+    tol = degeneracy_threshold(scale)
     if (elen <= tol).any():
         f, k = np.argwhere(elen <= tol)[0]
         a, b = F[f, k], F[f, (k + 1) % 4]
@@ -149,7 +150,8 @@ def _check_geometry(P: np.ndarray, F: np.ndarray, where: str = "") -> None:
     d2 = Q[:, 3] - Q[:, 1]
     corner = np.linalg.norm(np.cross(edges, -np.roll(edges, 1, axis=1)), axis=2)  # (nF, 4)
     diag = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
-    bad = (corner.max(axis=1) <= 1e-12 * np.maximum(elen.max(axis=1) ** 2, 1e-300)) | (diag <= tol * tol)
+    bad = (is_degenerate_length(corner.max(axis=1), np.maximum(elen.max(axis=1) ** 2, DIVISION_FLOOR))
+           | (diag <= tol * tol))
     if bad.any():
         f = int(np.flatnonzero(bad)[0])
         raise MeshError(f"degenerate face {f} (its vertices are collinear or coincide){where}")

@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import MeshError
 from .residuals import closest_points, face_pairs
+from .tolerances import DIVISION_FLOOR
 
 __all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "planarity", "closeness",
            "rigid_deviation", "corner_sines"]
@@ -102,7 +103,7 @@ def planarity(V, F):
     n = np.cross(d1, d2)
     nn = np.linalg.norm(n, axis=1)
     w = Q[:, 1] - Q[:, 0]
-    dist = np.abs(np.einsum("fk,fk->f", w, n)) / np.maximum(nn, 1e-300)
+    dist = np.abs(np.einsum("fk,fk->f", w, n)) / np.maximum(nn, DIVISION_FLOOR)
     mean_diag = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
     p = dist / mean_diag
     return float(np.sqrt(np.mean(p * p))), float(p.max())

@@ -31,6 +31,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from .errors import MeshError
+from .tolerances import DIVISION_FLOOR, is_degenerate_length
 
 __all__ = ["face_pairs", "ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
            "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "closest_points"]
@@ -400,7 +401,7 @@ class CClose(ResidualBlock):
     :meth:`update` at every iterate (3.1, "[Tang et al. 2014]"); the
     Jacobian row of vertex ``i`` is then ``n_i^*`` (point-to-plane distance,
     so vertices glide along Phi).  Where ``v_i`` lies on Phi (distance below
-    1e-12 of the reference's size) ``n_i^*`` is the unit normal of the
+    ``DEGENERACY_RELATIVE`` of the reference's size) ``n_i^*`` is the unit normal of the
     reference triangle holding ``v_i^*``.
 
     (19) writes ``c_close`` as the *sum* of the squares and (21) squares it
@@ -439,8 +440,8 @@ class CClose(ResidualBlock):
         dist = np.linalg.norm(d, axis=1)
         T = self.ref_V[self.tris[tri]]
         tn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-        tn /= np.maximum(np.linalg.norm(tn, axis=1, keepdims=True), 1e-300)
-        on = dist <= 1e-12 * self._scale
+        tn /= np.maximum(np.linalg.norm(tn, axis=1, keepdims=True), DIVISION_FLOOR)
+        on = is_degenerate_length(dist, self._scale)
         n = np.where(on[:, None], tn, d / np.where(on, 1.0, dist)[:, None])
         self.foot, self.normal = foot, n
 
@@ -496,7 +497,7 @@ def _closest_on_triangles(p, a, b, c):
     shape = np.broadcast(d1, va).shape
     out = np.empty(shape + (3,))
     done = np.zeros(shape, dtype=bool)
-    tiny = 1e-300
+    tiny = DIVISION_FLOOR
 
     def put(mask, val):
         nonlocal done

@@ -33,6 +33,7 @@ from .errors import MeshError
 from .flexion import extrapolate
 from .mesh import QuadMesh, grid_faces
 from .scenarios import make_flexible
+from .tolerances import SHORTEST_PAIR_MIN
 
 __all__ = ["random_skew_grid", "second_position", "cylinder_moebius_grid"]
 
@@ -60,7 +61,7 @@ def second_position(mesh: QuadMesh, t: float = 0.6) -> Tuple[QuadMesh, QuadMesh,
     optimisation degenerates a face.
     """
     mf = make_flexible(mesh, order=2)
-    if mf.meta["shortest_pair"] < 1e-3:
+    if mf.meta["shortest_pair"] < SHORTEST_PAIR_MIN:
         raise MeshError("making the mesh flexible collapsed a face; try another start")
     M = QuadMesh(mf.positions[0], mesh.F, mesh.grid_shape)
     ex = extrapolate(M, [t], mf.velocities[0], mf.accelerations[0], fix_base=True)

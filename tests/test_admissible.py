@@ -2,7 +2,8 @@
 or a flat corner (a mesh there flexes trivially about a straight hinge)."""
 import numpy as np
 
-from numeric.admissible import ADMISSIBLE_FRACTION, non_degenerate
+from numeric.admissible import non_degenerate
+from numeric.tolerances import ADMISSIBLE_FRACTION
 from numeric.metrics import corner_sines
 from numeric.scenarios import make_flexible
 from numeric.starts import random_skew_grid

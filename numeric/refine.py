@@ -109,6 +109,26 @@ REFINE_TOL = 1e-4
 
 
 @dataclass(frozen=True)
+class RoundOptions:
+    """The options every round of :func:`refine_sequence` shares (its
+    arguments after validation; see there): the reference position, the
+    derivative order, the fixed face, the weights of (21), ``planar``, the
+    accepted E_max ``tol``, the joint ``iterations``, the LM options ``lm``,
+    ``goal_margin`` and the progress ``callback``."""
+
+    reference: int
+    order: int
+    fixed_face: int
+    weights: Weights
+    planar: bool
+    tol: float
+    iterations: int
+    lm: LMOptions
+    goal_margin: float
+    callback: Optional[Callable[[int, int, str], None]] = None
+
+
+@dataclass(frozen=True)
 class RefineRound:
     """One round: subdivision level ``level`` (1 = after the first round).
 
@@ -254,6 +274,10 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
             s = mesh_scale(P[reference], F)
             d1, d2 = initial_derivatives(P / s, F, order, fixed_face, weights)
             D1, D2 = d1 * s, (d2 * s if order == 2 else None)
+    round_options = RoundOptions(reference=reference, order=order, fixed_face=fixed_face,
+                                 weights=weights, planar=planar, tol=float(tol),
+                                 iterations=int(iterations), lm=options, goal_margin=goal_margin,
+                                 callback=callback)
     done = []
     ok = True
     for level in range(1, int(rounds) + 1):
@@ -263,10 +287,7 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
         D1 = None if D1 is None else sub.apply(D1)
         D2 = None if D2 is None else sub.apply(D2)
         F, gs = np.array(sub.F), sub.grid_shape
-        rnd, P, D1, D2 = _restore(P, F, gs, D1, D2, level=level, reference=reference, order=order,
-                                  fixed_face=fixed_face, weights=weights, planar=planar, tol=tol,
-                                  iterations=int(iterations), options=options,
-                                  goal_margin=goal_margin, callback=callback, t0=tr)
+        rnd, P, D1, D2 = _restore(P, F, gs, D1, D2, level, round_options, t0=tr)
         done.append(rnd)
         if not rnd.success:
             ok = False
@@ -287,20 +308,21 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
                         meta={"grid_shape": gs, "memory_estimate": est.summary()})
 
 
-def _restore(P, F, gs, D1, D2, *, level, reference, order, fixed_face, weights, planar, tol,
-             iterations, options, goal_margin, callback, t0):
-    """Step 2 of a round (module docstring) on subdivided ``P`` (N, nV, 3):
+def _restore(P, F, gs, D1, D2, level: int, opts: RoundOptions, t0: float):
+    """Step 2 of round ``level`` (module docstring) on subdivided ``P`` (N, nV, 3):
     the staged strategy of numeric.flexion started from the subdivided
-    derivatives.  Returns ``(RefineRound, positions, velocities, accelerations)``."""
+    derivatives ``D1``, ``D2``, with the options ``opts`` of every round.
+    Returns ``(RefineRound, positions, velocities, accelerations)``."""
     N, nV = P.shape[0], P.shape[1]
-    start = isometry_metrics(P, F, reference=reference)
+    start = isometry_metrics(P, F, reference=opts.reference)
     derivs = None
-    if order >= 1:
+    if opts.order >= 1:
         derivs = (D1, D2 if D2 is not None else np.zeros_like(D1))
-    res = _solve_sequence(P, F, gs, reference=reference, fixed=[], order=order,
-                          fixed_face=fixed_face, weights=weights, options=options, handle=None,
-                          derivatives=derivs, callback=callback, method="refine", tol=tol, meta={},
-                          goal_margin=goal_margin, planar=planar, joint_iterations=iterations,
+    res = _solve_sequence(P, F, gs, reference=opts.reference, fixed=[], order=opts.order,
+                          fixed_face=opts.fixed_face, weights=opts.weights, options=opts.lm,
+                          handle=None, derivatives=derivs, callback=opts.callback, method="refine",
+                          tol=opts.tol, meta={}, goal_margin=opts.goal_margin, planar=opts.planar,
+                          joint_iterations=opts.iterations,
                           normalise_derivatives=NORMALISE_DERIVATIVES)
     rnd = RefineRound(level=level, n_vertices=nV, n_faces=int(F.shape[0]), n_positions=N,
                       start_metrics=start, metrics=res.metrics, iterations=res.iterations,

@@ -23,7 +23,8 @@ from scipy.sparse.linalg import splu
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from numeric.mesh import grid_faces  # noqa: E402
-from numeric.memory import estimate_refine_memory, jacobian_pattern  # noqa: E402
+from numeric.jacobian_model import jacobian_pattern  # noqa: E402
+from numeric.memory import estimate_refine_memory  # noqa: E402
 
 
 def main(max_vertices=625, N=20):

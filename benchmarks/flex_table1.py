@@ -33,7 +33,7 @@ from scipy.optimize import least_squares  # noqa: E402
 
 from numeric.energies import Weights, e_flex, e_iso  # noqa: E402
 from numeric.flexion import handle_flexion, interpolate, position_partition  # noqa: E402
-from numeric.linsolve import available_solvers, dense_rows, make_spd_solver  # noqa: E402
+from numeric.sparse import available_solvers, dense_rows, make_spd_solver  # noqa: E402
 from numeric.lm import LMOptions, levenberg_marquardt, normal_equations  # noqa: E402
 from numeric.mesh import QuadMesh  # noqa: E402
 from numeric.problem import Problem, VariableLayout  # noqa: E402
@@ -232,7 +232,10 @@ def profile_row(kind, data):
     def tot(pred):
         return sum(v[2] for k, v in st.items() if pred(k))
     assemble = cum(lambda k: k[0].endswith("problem.py") and k[2] == "evaluate")
-    solve = cum(lambda k: k[0].endswith("linsolve.py") and k[2] == "__call__")
+    # the solver entry points: SPDSolver.__call__ (numeric/sparse/base.py) and the
+    # adapters of numeric/sparse/linsolve.py (the multifrontal and "auto" ones)
+    entry = (os.path.join("sparse", "base.py"), os.path.join("sparse", "linsolve.py"))
+    solve = cum(lambda k: k[0].endswith(entry) and k[2] == "__call__")
     init = cum(lambda k: k[0].endswith("scenarios.py") and k[2] == "initial_derivatives")
     normal = tot(lambda k: "csr_matmat" in k[2] or "csr_tocsc" in k[2] or "csr_matvec" in k[2])
     return dict(total=total, assemble=assemble, normal=normal, solve=solve, init=init,

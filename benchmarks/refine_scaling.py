@@ -10,7 +10,7 @@ start, and one LM iteration as numeric.lm does it, each part timed:
 
   assemble   residuals + analytic Jacobian (numeric.problem.evaluate)
   normal     J^T J and J^T r (scipy sparse products)
-  solve      factorisation + solve of (J^T J + mu I) h = -g (numeric.linsolve)
+  solve      factorisation + solve of (J^T J + mu I) h = -g (numeric.sparse.linsolve)
   trial      residuals at x + h (the gain ratio)
 
 Each size runs in its own process (peak memory = its maximum resident set, ru_maxrss),
@@ -46,9 +46,10 @@ def one_size(n_vertices: int, solver: str) -> dict:
     """Measure one size in this process (called in a subprocess)."""
     from numeric.energies import Weights
     from numeric.flexion import _build
-    from numeric.linsolve import dense_rows, make_spd_solver
+    from numeric.sparse import dense_rows, make_spd_solver
     from numeric.lm import normal_equations
-    from numeric.memory import available_memory_bytes, estimate_refine_memory
+    from numeric.meminfo import available_memory_bytes
+    from numeric.memory import estimate_refine_memory
     from numeric.mesh import MeshSequence
     from numeric.scenarios import initial_derivatives, mesh_scale
     from numeric.starts import random_skew_grid

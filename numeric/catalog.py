@@ -107,8 +107,9 @@ from scipy.optimize import brentq
 
 from .angle_mesh import planar_mesh_from_angles, vertex_stars
 from .errors import MeshError
+from .face_geometry import mean_edge_length
 from .linkage import frame_motions, rotation_matrices, sphere_circle_intersection, vertex_relation_coefficients
-from .mesh import MeshSequence, QuadMesh, edge_list, grid_faces
+from .mesh import MeshSequence, QuadMesh, grid_faces
 from .tolerances import CLOSURE_DEFECT_MAX, CONVEXITY_MIN, DERIVATIVE_STEP, ROOT_RESIDUAL_MAX, ROOT_XTOL
 
 __all__ = ["CatalogEntry", "names", "entries", "get", "perturb", "miura_ori", "translational_net",
@@ -204,11 +205,6 @@ def _scan_domain(ok, limit, step=0.01):
             a, b = tt[k - 1], tt[k]
         bounds.append(a)
     return bounds[0], bounds[1]
-
-
-def _mean_edge(V, F):
-    E, _ = edge_list(F)
-    return float(np.mean(np.linalg.norm(V[..., E[:, 0], :] - V[..., E[:, 1], :], axis=-1)))
 
 
 def _smooth(rng, k, amp, periods=(0.3, 0.7), span=1):
@@ -933,7 +929,7 @@ def perturb(x, eps: float, vertex: Optional[int] = None, seed: int = 0):
         raise MeshError(f"eps must be finite and >= 0, got {eps}")
     nV = P.shape[1]
     rng = np.random.default_rng(seed)
-    L = _mean_edge(P[0], F)
+    L = mean_edge_length(P[0], F)
     if vertex is None:
         d = rng.standard_normal((nV, 3))
     else:

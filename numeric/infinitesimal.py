@@ -42,6 +42,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import MeshError
+from .face_geometry import FACE_PAIRS
 from .linkage import interior_edges
 from .mesh import validate_faces
 from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL
@@ -49,9 +50,6 @@ from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL
 __all__ = ["rigidity_matrix", "InfinitesimalFlexibility", "infinitesimal_flexibility",
            "trivial_flexions", "face_motions", "DiagramChecks", "Diagrams", "velocity_diagrams", "PairDiagrams",
            "pair_diagrams", "velocities_from_rotations"]
-
-PAIRS = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
-
 
 def _check(V, F, name="V"):
     try:
@@ -89,15 +87,16 @@ def rigidity_matrix(V, F, *, rigid_faces: bool = True, normalized: bool = False)
 
     V : (nV, 3) float; F : (nF, 4) int.  Returns ``R`` (6 nF [+ nF], 3 nV) csr:
     ``(R @ Vdot.ravel())[6 f + k] = <v_i - v_j, vdot_i - vdot_j>`` for the k-th
-    pair (i, j) of face f; with ``rigid_faces`` the rows ``6 nF + f`` are the
+    pair (i, j) of face f (numeric.face_geometry.FACE_PAIRS: the edges 01, 12,
+    23, 30, then the diagonals 02, 13); with ``rigid_faces`` the rows ``6 nF + f`` are the
     gradient of the volume (11) of face f (module docstring).
     ``normalized=True`` scales every row to unit length (same null space; what
     the rank decision uses).
     """
     V, F = _check(V, F)
     nF, nV = F.shape[0], V.shape[0]
-    i = F[:, PAIRS[:, 0]].ravel()
-    j = F[:, PAIRS[:, 1]].ravel()
+    i = F[:, FACE_PAIRS[:, 0]].ravel()
+    j = F[:, FACE_PAIRS[:, 1]].ravel()
     d = (V[i] - V[j])
     rows = np.arange(6 * nF)
     if normalized:
@@ -247,7 +246,7 @@ def face_motions(V, F, Vdot):
 
 def _pair_scale(V, F, X):
     """Largest |x_i - x_j| over vertex pairs in a face (1 if all vanish)."""
-    d = X[F[:, PAIRS[:, 0]]] - X[F[:, PAIRS[:, 1]]]
+    d = X[F[:, FACE_PAIRS[:, 0]]] - X[F[:, FACE_PAIRS[:, 1]]]
     s = float(np.max(np.linalg.norm(d, axis=-1)))
     return s if s > 0 else 1.0
 
@@ -255,8 +254,8 @@ def _pair_scale(V, F, X):
 def _diagram_checks(V, F, X, c, residual):
     """Checks shared by Props. 2.3/2.5 and 2.7 for a mesh V and its velocity/difference diagram X."""
     S = _pair_scale(V, F, X)
-    dv = V[F[:, PAIRS[:, 0]]] - V[F[:, PAIRS[:, 1]]]            # (nF, 6, 3)
-    dx = X[F[:, PAIRS[:, 0]]] - X[F[:, PAIRS[:, 1]]]
+    dv = V[F[:, FACE_PAIRS[:, 0]]] - V[F[:, FACE_PAIRS[:, 1]]]            # (nF, 6, 3)
+    dx = X[F[:, FACE_PAIRS[:, 0]]] - X[F[:, FACE_PAIRS[:, 1]]]
     orth = np.abs(np.sum(dv * dx, axis=-1)) / (np.linalg.norm(dv, axis=-1) * S)
     Q = X[F]
     vol = np.linalg.det(np.stack([Q[:, 1] - Q[:, 0], Q[:, 2] - Q[:, 0], Q[:, 3] - Q[:, 0]], axis=-1))

@@ -42,10 +42,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .face_geometry import face_normals
 from .mesh import edge_list
 
 __all__ = ["rotation_matrices", "frame_motions", "rigid_fit", "sphere_circle_intersection",
-           "vertex_relation_coefficients", "vertex_relation", "face_normals", "interior_edges",
+           "vertex_relation_coefficients", "vertex_relation", "interior_edges",
            "fold_angles", "hinge_rotations"]
 
 
@@ -164,12 +165,6 @@ def vertex_relation(a1, a2, a3, a4, x, y) -> np.ndarray:
     y = np.asarray(y, dtype=np.float64)
     return (k[..., 0] * x * x * y * y + k[..., 1] * x * x + k[..., 2] * y * y
             + k[..., 3] * x * y + k[..., 4])
-
-
-def face_normals(V, F) -> np.ndarray:
-    """Unit diagonal normals ``(q2 - q0) x (q3 - q1)`` of the faces: (..., nF, 3)."""
-    Q = np.asarray(V, dtype=np.float64)[..., np.asarray(F), :]
-    return _unit(np.cross(Q[..., 2, :] - Q[..., 0, :], Q[..., 3, :] - Q[..., 1, :]))
 
 
 def interior_edges(F) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

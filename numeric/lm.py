@@ -6,7 +6,7 @@ prescribe (damping parameter 1e-6):
 
     A = J^T J,  g = J^T r,  mu = tau * max_i A_ii,  nu = 2
     repeat
-        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.linsolve;
+        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.sparse.linsolve;
                                                       dense rows of J as a low-rank term)
         if ||h|| <= eps2 (||x|| + eps2): stop (STEP)
         rho = (F(x) - F(x + h)) / (L(0) - L(h)),  L(0) - L(h) = h^T (mu h - g) / 2
@@ -42,7 +42,8 @@ from typing import Callable, Dict, Optional
 import numpy as np
 import scipy.sparse as sp
 
-from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from .sparse.base import NotPositiveDefinite
+from .sparse.linsolve import dense_rows, make_spd_solver
 from .problem import Problem
 from .tolerances import LM_EPS1, LM_EPS2, LM_MU_MAX, LM_STALL_DECREASE, LM_TAU
 
@@ -79,7 +80,7 @@ class LMOptions:
     eps2 : relative step tolerance.
     eps3 : stop when ``F <= eps3`` (0 = off, as in Algorithm 3.16).
     max_iterations : ``kmax``.
-    linear_solver : backend of :func:`numeric.linsolve.make_spd_solver`.
+    linear_solver : backend of :func:`numeric.sparse.linsolve.make_spd_solver`.
     stall_iterations, stall_decrease : stop (not converged) when ``F`` fell by
         less than the fraction ``stall_decrease`` over the last
         ``stall_iterations`` iterations (0 = off, as in Algorithm 3.16): LM
@@ -158,7 +159,7 @@ def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
     """The normal equations of one LM iteration: ``(A, G, g)`` with
     ``J^T J = A + G G^T``, ``A = J_rest^T J_rest`` sparse (CSR), ``G =
     J_dense^T`` (CSC, None without dense rows) for the rows ``dense``
-    (numeric.linsolve.dense_rows), and ``g = J^T r``.  Keeping the dense rows
+    (numeric.sparse.linsolve.dense_rows), and ``g = J^T r``.  Keeping the dense rows
     out of ``A`` keeps it sparse (c_fl,norm (17) alone would put a dense
     ``(3 |V|)^2`` block per position into it)."""
     J = sp.csr_matrix(J)

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MeshError
-from .residuals import closest_points, face_pairs
+from .face_geometry import face_pairs
+from .residuals import closest_points
 from .tolerances import DIVISION_FLOOR
 
 __all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "planarity", "closeness",

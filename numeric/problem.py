@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import MeshError
-from .linsolve import BlockArrow
+from .sparse.blockarrow import BlockArrow
 from .residuals import ResidualBlock
 
 __all__ = ["VariableLayout", "Problem"]
@@ -99,7 +99,7 @@ class Problem:
         Indices into ``z`` of the variables of each position of a sequence,
         the hub position (M_0 of the E_iso terms) first: the block-arrow
         structure of (21) that the linear solver may exploit
-        (:class:`numeric.linsolve.BlockArrow`).  Fixed entries are dropped;
+        (:class:`numeric.sparse.blockarrow.BlockArrow`).  Fixed entries are dropped;
         positions left with no free variable are dropped.
 
     Attributes

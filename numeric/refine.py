@@ -17,7 +17,7 @@ get a sequence of finer meshes" (4.2, Figs. 16-18, 20; Table 1 rows 16b, 16d,
    with the weights of Table 1 (``lambda_len = lambda_vol = lambda_fl,1 =
    lambda_fl,2 = lambda_fix = 1``; row 16d also ``lambda_pl = lambda_n,1 =
    1``), every mesh free, by Levenberg-Marquardt (numeric.lm; the
-   multifrontal sparse Cholesky of numeric.linsolve above 16 vertices), in
+   multifrontal sparse Cholesky of numeric.sparse.linsolve above 16 vertices), in
    the stages of numeric.flexion's staged strategy: (1) the positions (and
    normals) alone until ``E_max <= goal_margin * tol``, (2) the derivatives
    of the fixed positions (at most numeric.flexion.DERIVATIVE_ITERATIONS =

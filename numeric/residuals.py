@@ -26,31 +26,16 @@ of squares is the energy (21).
 """
 from __future__ import annotations
 
-from typing import Optional, Tuple
+from typing import Optional
 
 import numpy as np
 
 from .errors import MeshError
+from .face_geometry import face_pairs
 from .tolerances import DIVISION_FLOOR, is_degenerate_length
 
-__all__ = ["face_pairs", "ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
+__all__ = ["ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
            "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "closest_points"]
-
-_PAIRS = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]], dtype=np.int64)
-
-
-def face_pairs(F: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """The six vertex pairs of every face (see the module docstring).
-
-    Returns ``(pairs, face)``: ``pairs`` (6*nF, 2) int64 vertex indices and
-    ``face`` (6*nF,) int64 the face each pair belongs to (pairs of face ``f``
-    are rows ``6f .. 6f+5``).
-    """
-    F = np.asarray(F, dtype=np.int64)
-    pairs = F[:, _PAIRS].reshape(-1, 2)
-    face = np.repeat(np.arange(F.shape[0], dtype=np.int64), 6)
-    return pairs, face
-
 
 def _batch(idx: np.ndarray, name: str) -> np.ndarray:
     idx = np.asarray(idx, dtype=np.int64)

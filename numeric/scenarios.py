@@ -26,17 +26,18 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .admissible import ADMISSIBLE_FRACTION, non_degenerate
 from .energies import Weights, e_flex, e_geom, e_iso
 from .errors import MeshError
+from .face_geometry import face_pairs, mean_edge_length
 from .lm import LMOptions, LMResult, levenberg_marquardt
-from .mesh import QuadMesh, edge_list
+from .mesh import QuadMesh
 from .metrics import closeness, isometry_metrics
 from .problem import Problem, VariableLayout
-from .residuals import CFix, CFl1, CFl2, face_pairs
+from .residuals import CFix, CFl1, CFl2
+from .sparse.lsqr import lsqr_batch
 
 __all__ = ["DerivativesResult", "MeshOptimisationResult", "flexion_derivatives", "initial_derivatives",
            "make_flexible", "isometric_flexible_pair", "vertex_normals", "mesh_scale"]
@@ -44,8 +45,7 @@ __all__ = ["DerivativesResult", "MeshOptimisationResult", "flexion_derivatives",
 
 def mesh_scale(V, F) -> float:
     """Mean edge length of ``V`` (nV, 3), ``F`` (nF, 4): the unit of the scaled problems."""
-    E, _ = edge_list(F)
-    s = float(np.mean(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)))
+    s = mean_edge_length(V, F)
     if not s > 0:
         raise MeshError("mesh has zero size")
     return s
@@ -141,7 +141,8 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights):
     ``X``, ``D1`` : (nV, 3) or a batch (nb, nV, 3) of independent meshes;
     returns D2 of the same shape.  Solved by LSQR (Paige & Saunders 1982) from
     0 with ``atol = btol = 1e-14``, ``conlim = 1e8`` and at most ``20 n``
-    iterations per mesh (n = 3 |V|), all meshes at once by :func:`lsqr_batch`
+    iterations per mesh (n = 3 |V|), all meshes at once by
+    :func:`numeric.sparse.lsqr.lsqr_batch`
     (the iterates and stopping tests of ``scipy.sparse.linalg.lsqr`` per mesh,
     to rounding: on ill-conditioned meshes, where LSQR stops at ``conlim``,
     rounding differences grow to about 1e-4 relative, as between any two
@@ -165,109 +166,6 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights):
     sol = lsqr_batch(J, -r, col_block, nb, atol=1e-14, btol=1e-14, iter_lim=20 * n)
     out = sol.reshape(nb, nV, 3)
     return out[0] if single else out
-
-
-def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
-               conlim: float = 1e8, iter_lim: Optional[int] = None) -> np.ndarray:
-    """LSQR of Paige & Saunders (1982) on ``nb`` independent systems at once.
-
-    ``A`` (m, n) sparse is block diagonal: column ``j`` belongs to system
-    ``col_block[j]`` (int, non-decreasing) and every row touches one system
-    only; ``b`` (m,).  Each system runs the recurrences, estimates and
-    stopping tests of ``scipy.sparse.linalg.lsqr`` (``damp = 0``, ``x0 = 0``)
-    as if solved alone: one sparse product per iteration serves them all, a
-    system that has stopped is frozen.  Returns ``x`` (n,).
-    """
-    A = sp.csr_matrix(A)
-    m, n = A.shape
-    col_block = np.asarray(col_block, dtype=np.int64)
-    row_block = np.zeros(m, dtype=np.int64)
-    nz = np.diff(A.indptr) > 0
-    row_block[nz] = col_block[A.indices[A.indptr[:-1][nz]]]
-    AT = A.T.tocsr()
-    eps = np.finfo(np.float64).eps
-    if iter_lim is None:
-        iter_lim = 2 * int(np.bincount(col_block, minlength=nb).max())
-    ctol = 1.0 / conlim if conlim > 0 else 0.0
-
-    def norms(x, blk):
-        return np.sqrt(np.bincount(blk, weights=x * x, minlength=nb))
-
-    x = np.zeros(n)
-    u = np.asarray(b, dtype=np.float64).copy()
-    bnorm = norms(u, row_block)
-    beta = bnorm.copy()
-    safe = lambda a: np.where(a > 0, a, 1.0)  # noqa: E731
-    u = np.where(beta[row_block] > 0, u / safe(beta)[row_block], u)
-    v = np.where(beta[col_block] > 0, AT @ u, x)
-    alfa = norms(v, col_block)
-    v = np.where(alfa[col_block] > 0, v / safe(alfa)[col_block], v)
-    w = v.copy()
-    rhobar, phibar = alfa.copy(), beta.copy()
-    anorm = np.zeros(nb)
-    ddnorm = np.zeros(nb)
-    xxnorm = np.zeros(nb)
-    z = np.zeros(nb)
-    cs2 = -np.ones(nb)
-    sn2 = np.zeros(nb)
-    active = alfa * beta != 0                        # arnorm == 0: x = 0 is the solution
-    itn = 0
-    # Only x is frozen once a system stops; its other iterates run on (the
-    # products are block diagonal, so nothing leaks into other systems).
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        while itn < iter_lim and active.any():
-            itn += 1
-            u = A @ v - alfa[row_block] * u
-            beta = norms(u, row_block)
-            u = u / safe(beta)[row_block]
-            anorm = np.sqrt(anorm ** 2 + alfa ** 2 + beta ** 2)
-            v = AT @ u - beta[col_block] * v
-            alfa = norms(v, col_block)
-            v = v / safe(alfa)[col_block]
-            cs, sn, rho = _sym_ortho(rhobar, beta)
-            theta = sn * alfa
-            rhobar = -cs * alfa
-            phi = cs * phibar
-            phibar = sn * phibar
-            tau = sn * phi
-            t1 = phi / rho
-            t2 = -theta / rho
-            ddnorm = ddnorm + np.bincount(col_block, weights=w * w, minlength=nb) / rho ** 2
-            x = np.where(active[col_block], x + t1[col_block] * w, x)
-            w = v + t2[col_block] * w
-            delta = sn2 * rho
-            gambar = -cs2 * rho
-            rhs = phi - delta * z
-            zbar = rhs / gambar
-            xnorm = np.sqrt(xxnorm + zbar ** 2)
-            gamma = np.sqrt(gambar ** 2 + theta ** 2)
-            cs2 = gambar / gamma
-            sn2 = theta / gamma
-            z = rhs / gamma
-            xxnorm = xxnorm + z ** 2
-            acond = anorm * np.sqrt(ddnorm)
-            rnorm = np.abs(phibar)
-            arnorm = alfa * np.abs(tau)
-            test1 = rnorm / bnorm
-            test2 = arnorm / (anorm * rnorm + eps)
-            test3 = 1.0 / (acond + eps)
-            t1 = test1 / (1 + anorm * xnorm / bnorm)
-            rtol = btol + atol * anorm * xnorm / bnorm
-            stop = ((1 + test3 <= 1) | (1 + test2 <= 1) | (1 + t1 <= 1) | (test3 <= ctol)
-                    | (test2 <= atol) | (test1 <= rtol))
-            active = active & ~stop
-    return x
-
-
-def _sym_ortho(a, b):
-    """``(c, s, r)`` with ``[c s; -s c] [a; b] = [r; 0]``, ``r = hypot(a, b) >= 0``,
-    elementwise (the plane rotation of LSQR; scipy's ``_sym_ortho`` computes the
-    same rotation with branches, equal to rounding; ``a = b = 0`` gives
-    ``c = 1, s = 0``)."""
-    r = np.hypot(a, b)
-    safe = np.where(r > 0, r, 1.0)
-    c = np.where(r > 0, a / safe, 1.0)
-    return c, b / safe, r
 
 
 def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights = Weights()):

@@ -1,7 +1,7 @@
 """Shared fixtures: a Miura-ori 3x3 from numeric.catalog and a random skew 3x3 mesh.
 
 BLAS threads: one (set before numpy is imported).  The solver's dense LAPACK
-calls on small blocks (numeric.linsolve "blockarrow") are many times slower
+calls on small blocks (numeric.sparse.linsolve "blockarrow") are many times slower
 with two OpenBLAS threads on this 2-core machine when another process holds
 a core (measured: tests/test_refine.py 50 s with two threads, 1.8 s with one).
 """

@@ -21,7 +21,7 @@ def test_rigidity_matrix_is_13_and_volume_derivative():
     R = rigidity_matrix(V, F)
     assert R.shape == (7 * F.shape[0], 3 * V.shape[0])
     got = R @ W.ravel()
-    pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+    pairs = [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)]     # numeric.face_geometry.FACE_PAIRS
     want = [np.dot(V[f[a]] - V[f[b]], W[f[a]] - W[f[b]]) for f in F for a, b in pairs]
     assert np.allclose(got[:6 * F.shape[0]], want, rtol=0, atol=1e-13)
 

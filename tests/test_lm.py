@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from numeric.linsolve import NotPositiveDefinite, available_solvers, make_spd_solver
+from numeric.sparse import NotPositiveDefinite, available_solvers, make_spd_solver
 from numeric.lm import LMOptions, Termination, levenberg_marquardt
 from numeric.problem import Problem, VariableLayout
 from numeric.residuals import ResidualBlock
@@ -129,7 +129,7 @@ def test_blockarrow_step_equals_sparse_solve(order, fixed_base):
 
 
 def test_blockarrow_refuses_indefinite_and_non_arrow():
-    from numeric.linsolve import BlockArrow
+    from numeric.sparse import BlockArrow
     st = BlockArrow((np.array([0]), np.array([1]), np.array([2])))
     A = sp.csr_matrix(np.diag([1.0, -2.0, 3.0]))
     with pytest.raises(NotPositiveDefinite):

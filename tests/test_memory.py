@@ -4,8 +4,9 @@ import pytest
 
 from numeric import MeshError
 from numeric.mesh import grid_faces
-from numeric.memory import (FILL_TABLE, available_memory_bytes, check_memory,
-                            estimate_refine_memory, factor_fill_ratio, jacobian_pattern)
+from numeric.jacobian_model import jacobian_pattern
+from numeric.meminfo import available_memory_bytes
+from numeric.memory import FILL_TABLE, check_memory, estimate_refine_memory, factor_fill_ratio
 from numeric.subdivision import catmull_clark
 
 from meshes_for_tests import cube, cylinder, star, strip_2xn
@@ -74,7 +75,7 @@ def test_check_memory_passes_when_it_fits():
 
 
 def test_memory_estimate_counts_the_dense_block_arrow_factor():
-    """The dense blocks of numeric.linsolve's block-arrow solver: per position a
+    """The dense blocks of numeric.sparse.linsolve's block-arrow solver: per position a
     (9 nV)^2 block and a (3 nV)^2 coupling (order 2), float64."""
     est = estimate_refine_memory(grid_faces(4, 4), 16, 2, 20)
     lv = est.levels[-1]

@@ -1,4 +1,4 @@
-"""numeric.multifrontal and numeric.ordering: the sparse Cholesky of the LM normal equations.
+"""numeric.sparse.multifrontal and numeric.sparse.ordering: the sparse Cholesky of the LM normal equations.
 
 The step of the multifrontal solver (sparse arms, dense hub, dense c_fl,norm rows by Woodbury) must be
 the step of the same normal equations solved by SuperLU and by dense LAPACK, on problems of every kind
@@ -10,13 +10,14 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-import numeric.multifrontal as mfmod
+import numeric.sparse.multifrontal as mfmod
 from numeric.energies import Weights
-from numeric.flexion import _build, face_normals
-from numeric.linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from numeric.face_geometry import face_normals
+from numeric.flexion import _build
+from numeric.sparse import NotPositiveDefinite, dense_rows, make_spd_solver
 from numeric.lm import LMOptions, levenberg_marquardt, normal_equations
-from numeric.multifrontal import MultifrontalCholesky, factor_statistics
-from numeric.ordering import nested_dissection
+from numeric.sparse.multifrontal import MultifrontalCholesky, factor_statistics
+from numeric.sparse.ordering import nested_dissection
 from numeric.starts import random_skew_grid
 from numeric.subdivision import catmull_clark
 
@@ -25,7 +26,7 @@ EPS = np.finfo(float).eps
 
 def _problem(kind, seed=1, n_positions=3):
     """A sequence problem of the given kind at a random point near a 5x5 skew grid (36 vertices:
-    the c_fl,norm rows have 108 entries, so numeric.linsolve.dense_rows picks them)."""
+    the c_fl,norm rows have 108 entries, so numeric.sparse.linsolve.dense_rows picks them)."""
     m = random_skew_grid(5, 5, seed=seed)
     V, F = m.V, m.F
     if kind == "refine":                       # a subdivided 3x3 (49 vertices), faces kept planar
@@ -115,7 +116,7 @@ def test_chunks_and_shared_analysis(monkeypatch):
 
 def test_scattered_extend_add_equals_contiguous_runs(monkeypatch):
     """Updates with many runs of destinations are added by fancy indexing instead of block runs
-    (numeric.multifrontal.MAX_RUNS; large meshes, e.g. the 2401-vertex refine, take that path for
+    (numeric.sparse.multifrontal.MAX_RUNS; large meshes, e.g. the 2401-vertex refine, take that path for
     the hub): with every update forced onto it the step is the same."""
     prob = _problem("refine", n_positions=3)
     r, J = prob.evaluate(prob.x0)

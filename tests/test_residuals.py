@@ -6,7 +6,8 @@ import scipy.sparse as sp
 from numeric.mesh import grid_faces
 from numeric.problem import Problem, VariableLayout
 from numeric.residuals import (CClose, CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm,
-                               CPlanar, CVol, closest_points, face_pairs)
+                               CPlanar, CVol, closest_points)
+from numeric.face_geometry import face_pairs
 
 RNG = np.random.default_rng(7)
 F = grid_faces(3, 4)          # 6 faces, 12 vertices

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from numeric import MeshError
-from numeric.residuals import face_pairs
+from numeric.face_geometry import face_pairs
 from numeric.scenarios import (flexion_derivatives, isometric_flexible_pair, make_flexible,
                                vertex_normals)
 

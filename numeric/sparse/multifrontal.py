@@ -4,7 +4,7 @@ and dense rows as a low-rank (Woodbury) term.
 Solves ``(A + G G^T + shift I) x = b`` for sparse symmetric ``A`` (n, n), an
 optional low-rank ``G`` (n, r) and ``shift > 0``; the solver of numeric.lm for
 the flexion problems of 3.5 and 4.2 at all but the smallest sizes
-(numeric.linsolve ``"multifrontal"``).
+(numeric.sparse.linsolve ``"multifrontal"``).
 
 Why this shape
 --------------
@@ -16,16 +16,16 @@ structure:
   or two positions (vertices sharing a face);
 - *the hub*: ``E_iso(M_0, M_k)`` couples position 0 to every other position,
   nothing else couples two positions, so the matrix is block-arrow
-  (:class:`numeric.linsolve.BlockArrow`);
+  (:class:`numeric.sparse.blockarrow.BlockArrow`);
 - *dense rows*: c_fl,norm (17) has one residual per position whose Jacobian
   row covers all velocities of that position, so it alone puts a dense
   ``(3 |V|)^2`` block per position into ``J^T J`` (at 169 vertices two thirds
   of its nonzeros).  numeric.lm passes such rows as ``G = J_dense^T``
-  instead (numeric.linsolve.dense_rows), so ``A`` stays sparse.
+  instead (numeric.sparse.linsolve.dense_rows), so ``A`` stays sparse.
 
 The factorisation orders every *arm* (the variables of one position, and those
 of position 0 that no other position sees) by nested dissection
-(numeric.ordering) and the *hub* (the variables of position 0 coupled to other
+(numeric.sparse.ordering) and the *hub* (the variables of position 0 coupled to other
 positions: its vertex positions X_0) last.  Each arm is then factored by a
 supernodal multifrontal Cholesky (Duff & Reid 1983; Liu 1992): a dense front
 per supernode -- pivots and the later variables it touches, the hub variables
@@ -59,6 +59,8 @@ import scipy.sparse as sp
 from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 
+from .base import (NotPositiveDefinite, block_arrow_labels, capacitance_factor, capacitance_solve,
+                   lowrank_residual, same_pattern)
 from .ordering import nested_dissection
 
 __all__ = ["MultifrontalCholesky", "LEAF_WEIGHT", "factor_statistics"]
@@ -67,20 +69,6 @@ __all__ = ["MultifrontalCholesky", "LEAF_WEIGHT", "factor_statistics"]
 #: refine-scaling problems (benchmarks/refine_scaling.py): 32..128 are within
 #: 10 % of each other, smaller leaves cost Python overhead, larger ones flops.
 LEAF_WEIGHT = 64
-
-
-def same_pattern(key, A) -> bool:
-    """Whether CSR ``A`` has the pattern ``key = (indptr, indices)`` of an
-    earlier analysis (None: no analysis yet)."""
-    if key is None:
-        return False
-    ip, ix = key
-    return (ip.size == A.indptr.size and ix.size == A.indices.size
-            and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
-
-
-class _NotPD(ArithmeticError):
-    pass
 
 
 @dataclass
@@ -341,7 +329,7 @@ class MultifrontalCholesky:
     Parameters
     ----------
     blocks : sequence of int arrays, optional
-        The block-arrow partition (numeric.linsolve.BlockArrow.blocks, the hub
+        The block-arrow partition (numeric.sparse.blockarrow.BlockArrow.blocks, the hub
         position first).  Without it the whole matrix is one arm.
     leaf_weight : int
         Nested-dissection leaf size in variables (:data:`LEAF_WEIGHT`).
@@ -351,7 +339,7 @@ class MultifrontalCholesky:
     Call ``solver(A, shift, b, lowrank=G)``; ``A`` CSR/CSC symmetric with a
     sparsity pattern shared by later calls (a new pattern triggers a new
     analysis); ``b`` (n,) or (n, k); ``G`` (n, r) dense or sparse, or None.
-    Raises :class:`numeric.linsolve.NotPositiveDefinite` when a pivot block is
+    Raises :class:`numeric.sparse.base.NotPositiveDefinite` when a pivot block is
     not positive definite, ``ValueError`` when the matrix couples two arms.
     """
 
@@ -371,15 +359,7 @@ class MultifrontalCholesky:
             arms = [np.arange(n, dtype=np.int64)] if self.blocks is None else [self.blocks[0]]
             hub = np.zeros(0, dtype=np.int64)
         else:
-            blk = np.full(n, -1, dtype=np.int64)
-            for k, b in enumerate(self.blocks):
-                blk[b] = k
-            if np.any(blk < 0):
-                raise ValueError("block partition misses some variables (or repeats some)")
-            br, bc = blk[rows_all], blk[cols_all]
-            off = br != bc
-            if np.any(off & (br != 0) & (bc != 0)):
-                raise ValueError("matrix couples two non-hub blocks: not block-arrow")
+            _, br, bc, off = block_arrow_labels(self.blocks, n, rows_all, cols_all)
             is_hub = np.zeros(n, dtype=bool)
             is_hub[rows_all[off & (br == 0)]] = True
             b0 = self.blocks[0]
@@ -472,13 +452,10 @@ class MultifrontalCholesky:
         Hv = HT.reshape(-1)
         Hv[self._hdst] = data[self._hsrc]
         Hv[np.arange(nh) * (nh + 1)] += shift
-        try:
-            for ch in self._chunks:
-                _factor_chunk(ch, data, shift, HT)
-            if nh:
-                _potrf(HT)
-        except _NotPD as exc:
-            raise _not_pd(str(exc)) from None
+        for ch in self._chunks:
+            _factor_chunk(ch, data, shift, HT)
+        if nh:
+            _potrf(HT)
         self._LH = HT.T if nh else None
 
     # -- solves ---------------------------------------------------------------------------
@@ -559,10 +536,7 @@ class MultifrontalCholesky:
 
     def __call__(self, A, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
         A = sp.csr_matrix(A)
-        try:
-            self.factor(A, shift)
-        except _NotPD as exc:
-            raise _not_pd(str(exc)) from None
+        self.factor(A, shift)
         b = np.asarray(b, dtype=np.float64)
         vec = b.ndim == 1
         B = b.reshape(b.shape[0], -1)
@@ -571,7 +545,7 @@ class MultifrontalCholesky:
         else:
             X = self._woodbury(A, shift, B, lowrank)
         if not np.all(np.isfinite(X)):
-            raise _not_pd("solution has NaN or inf")
+            raise NotPositiveDefinite("solution has NaN or inf")
         return X.ravel() if vec else X
 
     def _woodbury(self, A, shift, B, lowrank):
@@ -610,9 +584,7 @@ class MultifrontalCholesky:
                     C[np.ix_(cc, cc)] += Va.T @ Va
                 Vc.append((Va, cc))
             V.append(Vc)
-        LC, info = _lapack.dpotrf(0.5 * (C + C.T), lower=1)
-        if info != 0:
-            raise _not_pd(f"Woodbury capacitance not positive definite (dpotrf info {info})")
+        LC = capacitance_factor(C)
 
         def finish(Ub, UHb):
             kk = UHb.shape[1]
@@ -621,7 +593,7 @@ class MultifrontalCholesky:
                 for i, (Va, cc) in enumerate(Vc):
                     if len(cc):
                         rhs[cc] += Va.T @ Uc[i, :, :kk]
-            coef, _ = _lapack.dpotrs(LC, rhs, lower=1)
+            coef = capacitance_solve(LC, rhs)
             W = []
             for Vc, Uc in zip(V, Ub):
                 Wc = Uc[:, :, :kk].copy()
@@ -633,17 +605,16 @@ class MultifrontalCholesky:
 
         X = finish(U, UH[:, :k])
         for _ in range(self.refine):
-            R = B - (A @ X + shift * X + G @ (Gs.T @ X))
-            X = X + finish(*self._forward(R))
+            X = X + finish(*self._forward(lowrank_residual(A, shift, G, Gs.T, X, B)))
         return X
 
 
 def _potrf(T: np.ndarray) -> None:
     """In-place lower Cholesky of the matrix ``T.T`` (``T`` C-contiguous, so
-    ``T.T`` is column-major); raises _NotPD."""
+    ``T.T`` is column-major); raises NotPositiveDefinite."""
     L, info = _lapack.dpotrf(T.T, lower=1, clean=0, overwrite_a=1)
     if info != 0:
-        raise _NotPD(f"front not positive definite (dpotrf info {info})")
+        raise NotPositiveDefinite(f"front not positive definite (dpotrf info {info})")
     if not np.may_share_memory(L, T):
         T.T[...] = L
 
@@ -689,11 +660,6 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray) ->
             fr.hub_add.apply(W.T[None], None, None, HT[None])
         ch.L11.append(T11)
         ch.L21.append(T21)
-
-
-def _not_pd(msg):
-    from .linsolve import NotPositiveDefinite
-    return NotPositiveDefinite(msg)
 
 
 def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Nested dissection of a sparse graph: the fill-reducing ordering of numeric.multifrontal.
+"""Nested dissection of a sparse graph: the fill-reducing ordering of numeric.sparse.multifrontal.
 
 The LM normal matrices of the flexion problems (3.5, 4.2) are mesh-structured:
 a variable couples only with variables of vertices that share a face with its

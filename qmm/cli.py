@@ -1,14 +1,16 @@
 """Entry point ``qmm``: sub-command dispatch and the exit-code contract.
 
 Every sub-command lives in ``qmm/commands/<name>.py`` with two functions,
-``add_parser(subparsers)`` and ``run(args) -> int``.  Bad input from any
-library (``numeric.MeshError``, ``algebra.AlgebraInputError``, ...) and
-unreadable files become one line ``qmm: error: ...`` on stderr and exit code 2.
+``add_parser(subparsers)`` and ``run(args) -> int`` (an exit code of
+qmm.errors), and is registered in :data:`COMMANDS` by name: a command that
+does not import is an error of qmm, never skipped.  Bad input from any
+library (``numeric.MeshError``, ``algebra.AlgebraInputError``,
+``proofs.ProofInputError``), :class:`qmm.errors.CommandError` and unreadable
+files become one line ``qmm: error: ...`` on stderr and exit code 2.
 """
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
 
@@ -16,15 +18,12 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-COMMANDS = ["demo", "certify", "flex", "refine", "design", "proofs"]
+from .commands import certify, demo, flex, proofs, refine  # noqa: E402  (after the thread setting)
+from .errors import EXIT_BAD_INPUT, EXIT_OK, CommandError  # noqa: E402
 
-EXIT_OK = 0
-EXIT_SOLVER_FAILED = 1
-EXIT_BAD_INPUT = 2
-
-
-class CommandError(Exception):
-    """Raised by a command for bad input it detects itself (exit 2)."""
+#: The sub-commands, in the order of ``qmm --help`` (DESIGN.md section 7 also
+#: names design, explore, remesh, export, catalog: not written yet).
+COMMANDS = (demo, certify, flex, refine, proofs)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,14 +32,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _bad_input_types():
-    types = [CommandError, OSError]
-    for mod, name in (("numeric.errors", "MeshError"), ("algebra.errors", "AlgebraInputError"),
-                      ("proofs.errors", "ProofInputError")):
-        try:
-            types.append(getattr(importlib.import_module(mod), name))
-        except (ImportError, AttributeError):
-            pass
-    return tuple(types)
+    """The exceptions that mean bad input (imported here, not at start-up:
+    ``qmm --help`` needs no numpy)."""
+    from algebra.errors import AlgebraInputError
+    from numeric.errors import MeshError
+    from proofs.errors import ProofInputError
+    return (CommandError, OSError, MeshError, AlgebraInputError, ProofInputError)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,12 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="qmm", description="Quad mesh mechanisms: flex, refine, certify, prove.")
     p.add_argument("--version", action="version", version=f"qmm {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
-        try:
-            mod = importlib.import_module(f"qmm.commands.{name}")
-        except ImportError:
-            continue
-        mod.add_parser(sub)
+    for command in COMMANDS:
+        command.add_parser(sub)
     return p
 
 
@@ -65,13 +58,13 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     bad = _bad_input_types()
     try:
-        return int(args.run(args) or 0)
+        return int(args.run(args) or EXIT_OK)
     except BrokenPipeError:          # output piped into e.g. `head`: not an error of the input
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
-        return 0
+        return EXIT_OK
     except bad as exc:
         msg = str(exc) if not isinstance(exc, OSError) else f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": ")
         msg = " ".join(msg.split())  # one line

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import EXIT_OK, CommandError
 from ..progress import Progress
 
 
@@ -30,7 +31,6 @@ def add_parser(sub):
 
 def run(args) -> int:
     from algebra import report
-    from ..cli import CommandError
     for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
@@ -59,4 +59,4 @@ def run(args) -> int:
     print(report.summary_line(cert))
     for r in cert.reasons:
         print(f"  {r}")
-    return 0
+    return EXIT_OK

@@ -12,6 +12,8 @@ import os
 import platform
 import tempfile
 
+from ..errors import EXIT_NOT_REACHED, EXIT_OK
+
 __all__ = ["add_parser", "run"]
 
 
@@ -57,4 +59,4 @@ def run(args) -> int:
                                             indent=2) + "\n")
     if args.report:
         _atomic_write(args.report, markdown_report(records, machine))
-    return 0 if all(proofs.is_success(r.status) for r in records) else 1
+    return EXIT_OK if all(proofs.is_success(r.status) for r in records) else EXIT_NOT_REACHED

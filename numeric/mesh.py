@@ -28,7 +28,7 @@ from .errors import MeshError
 from .tolerances import DIVISION_FLOOR, degeneracy_threshold, is_degenerate_length
 
 __all__ = ["QuadMesh", "MeshSequence", "grid_faces", "validate_faces",
-           "edge_list", "boundary_vertices"]
+           "edge_list"]
 
 
 def grid_faces(rows: int, cols: int) -> np.ndarray:
@@ -79,15 +79,6 @@ def edge_list(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     und = np.sort(he, axis=1)
     E, count = np.unique(und, axis=0, return_counts=True)
     return E, count
-
-
-def boundary_vertices(F: np.ndarray, nV: int) -> np.ndarray:
-    """Boolean mask (nV,) of vertices on a boundary edge."""
-    E, count = edge_list(F)
-    mask = np.zeros(nV, dtype=bool)
-    b = E[count == 1]
-    mask[b.ravel()] = True
-    return mask
 
 
 def validate_faces(F, nV: int) -> np.ndarray:

@@ -107,10 +107,11 @@ from scipy.optimize import brentq
 
 from .angle_mesh import planar_mesh_from_angles, vertex_stars
 from .errors import MeshError
-from .face_geometry import mean_edge_length
+from .face_geometry import face_normals, mean_edge_length
 from .linkage import frame_motions, rotation_matrices, sphere_circle_intersection, vertex_relation_coefficients
 from .mesh import MeshSequence, QuadMesh, grid_faces
-from .tolerances import CLOSURE_DEFECT_MAX, CONVEXITY_MIN, DERIVATIVE_STEP, ROOT_RESIDUAL_MAX, ROOT_XTOL
+from .tolerances import (CANDIDATE_CONVEXITY_MIN, CLOSURE_DEFECT_MAX, CONVEXITY_MIN, DERIVATIVE_STEP,
+                         ROOT_RESIDUAL_MAX, ROOT_XTOL, SECTOR_ANGLE_MARGIN)
 
 __all__ = ["CatalogEntry", "names", "entries", "get", "perturb", "miura_ori", "translational_net",
            "t_net", "voss_net", "flat_foldable_3x3", "strip_2xn", "vertex_star", "rigid_planar", "rigid_skew",
@@ -476,8 +477,9 @@ def voss_angles(rows: int, cols: int, *, seed: int = 0, fold: float = 0.6,
         for b in range(1, J):
             al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
             be[a, b] = _isogonal_beta(al[a, b], P[a, b])
-    if np.any(al <= 0.05) or np.any(al >= np.pi - 0.05) or np.any(be <= 0.05) or np.any(be >= np.pi - 0.05):
-        raise MeshError(f"the Voss angles of a {rows} x {cols} net left (0.05, pi - 0.05); "
+    lo, hi = SECTOR_ANGLE_MARGIN, np.pi - SECTOR_ANGLE_MARGIN
+    if np.any(al <= lo) or np.any(al >= hi) or np.any(be <= lo) or np.any(be >= hi):
+        raise MeshError(f"the Voss angles of a {rows} x {cols} net left ({lo}, pi - {lo}); "
                         f"use a smaller fold or shape")
     return np.stack([al, be, al, be], axis=-1), x, y
 
@@ -487,8 +489,7 @@ def _convexity(P, F):
     Q = P[..., F, :]
     e = np.roll(Q, -1, axis=-2) - Q
     c = np.cross(np.roll(e, 1, axis=-2), e)
-    n = np.cross(Q[..., 2, :] - Q[..., 0, :], Q[..., 3, :] - Q[..., 1, :])
-    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    n = face_normals(P, F)
     den = np.linalg.norm(np.roll(e, 1, axis=-2), axis=-1) * np.linalg.norm(e, axis=-1)
     return float(np.min(np.sum(c * n[..., None, :], axis=-1) / den))
 
@@ -639,7 +640,7 @@ def flat_foldable_3x3(*, seed: int = 0, n_positions: int = 20, t_range=None,
             P = planar_mesh_from_angles(S, *_flat_foldable_folds(ratios, np.array([0.3])), **lengths).positions
         except MeshError:
             continue
-        if _convexity(P[0], F) > 0.05:
+        if _convexity(P[0], F) > CANDIDATE_CONVEXITY_MIN:
             break
     else:
         raise MeshError(f"flat_foldable_3x3: no flexible convex angle data found for seed {seed}")

@@ -19,6 +19,7 @@ __all__ = [
     "DIVISION_FLOOR",
     "ADMISSIBLE_FRACTION",
     "CLOSURE_DEFECT_MAX", "ROOT_RESIDUAL_MAX", "ROOT_XTOL", "CONVEXITY_MIN",
+    "SECTOR_ANGLE_MARGIN", "CANDIDATE_CONVEXITY_MIN",
     "DERIVATIVE_STEP",
     "SHORTEST_PAIR_MIN",
     "INFINITESIMAL_RANK_TOL", "EIGSH_SHIFT_RELATIVE",
@@ -116,3 +117,15 @@ LM_EPS2 = 1e-14
 LM_STALL_DECREASE = 1e-3
 #: Damping above this (or not finite) means no step can be taken: stop.
 LM_MU_MAX = 1e300
+
+#: Sector angles of a generated Voss net must lie in (0.05, pi - 0.05) radians
+#: (2.9 degrees from a degenerate corner): a margin of the construction, so the
+#: catalogue's Voss nets stay clear of the degenerate vertex stars the
+#: certifier rejects; larger fold or shape amplitudes raise MeshError.
+SECTOR_ANGLE_MARGIN = 0.05
+
+#: A flat-foldable 3 x 3 candidate is kept only if the convexity of every corner
+#: (numeric.catalog's ``_convexity``: sine of the turning angle) exceeds 0.05,
+#: the same margin of about 3 degrees from a straight corner; else the next
+#: candidate is tried.
+CANDIDATE_CONVEXITY_MIN = 0.05

@@ -126,8 +126,8 @@ def test_dense_block_arrow_bytes_bound_the_real_partition(N, k):
 
 
 def test_multifrontal_model_follows_the_measured_table():
-    """The multifrontal factor model: the measured entries per position at the table's sizes,
-    growing in between and beyond; "auto" takes it above the block-arrow threshold."""
+    """The multifrontal factor model grows with the mesh between and beyond the table's
+    sizes, with the derivative order; "auto" takes it above the block-arrow threshold."""
     from numeric.memory import MULTIFRONTAL_TABLE, multifrontal_entries
     sizes = [4, 16, 100, 625, 5000, 10 ** 5]
     ent = [multifrontal_entries(n)[0] for n in sizes]

@@ -76,7 +76,7 @@ CLOSURE_DEFECT_MAX = 1e-9
 ROOT_RESIDUAL_MAX = 1e-12
 ROOT_XTOL = 1e-15
 
-#: A Voss net whose smallest face convexity (numeric.catalog._convexity) is at
+#: A Voss net whose smallest face convexity (numeric.catalog.common._convexity) is at
 #: most 1e-6 has a face that is non-convex or about to be: refused.
 CONVEXITY_MIN = 1e-6
 

@@ -1,0 +1,121 @@
+"""Discrete Voss nets from sector angles.
+
+``voss_net``
+    Discrete Voss net (planar faces, every interior vertex isogonal: opposite
+    sector angles equal), not a Miura-ori, built by
+    :func:`numeric.angle_mesh.planar_mesh_from_angles`.  At an isogonal vertex
+    with sectors ``(alpha, beta, alpha, beta)`` opposite folds are equal and
+    ``P = tan(psi/2) tan(phi/2)`` of a row and a column edge solves
+    ``sin(alpha-beta) P^2 + 2 sin(beta) P - sin(alpha+beta) = 0`` (the vertex
+    relation of :mod:`numeric.linkage` with ``a1 = a3``, ``a2 = a4``).  So the
+    folds are constant along every polyline (``psi_i`` on row ``i``,
+    ``phi_j`` on column ``j``) and the flexion is
+    ``tan(psi_i/2) -> tau tan(psi_i/2)``, ``tan(phi_j/2) -> tan(phi_j/2)/tau``.
+    Parameter ``log(tau)``, domain the whole real line (folds tend to 0 or
+    pi at the ends).  The angles are marched from smooth data around the
+    egg-box net (congruent parallelograms, alternately elliptic and hyperbolic
+    vertices) through the face closure ``alpha + beta' + alpha'' + beta''' =
+    2 pi``; sizes up to about 20 x 20 faces with the default shape amplitude.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from ..errors import MeshError
+from ..mesh import MeshSequence
+from ..tolerances import CONVEXITY_MIN, SECTOR_ANGLE_MARGIN
+from .common import _angle_sequence, _convexity, _int, _parameters, _positive, _random_lengths, _smooth
+
+
+def _isogonal_beta(alpha, P):
+    """beta in (0, pi) with sin(alpha-beta) P^2 + 2 sin(beta) P - sin(alpha+beta) = 0."""
+    return np.mod(np.arctan2(np.sin(alpha) * (1 - P * P), 2 * P - np.cos(alpha) * (1 + P * P)), np.pi)
+
+
+def voss_angles(rows: int, cols: int, *, seed: int = 0, fold: float = 0.6,
+                shape: Optional[float] = None):
+    """Sector angles and folds of a discrete Voss net with ``rows x cols`` faces.
+
+    Returns ``(sectors, x, y)``: sectors (rows-1, cols-1, 4) ``(alpha, beta,
+    alpha, beta)`` at the interior vertices (order of
+    :mod:`numeric.angle_mesh`), ``x`` (rows-1,) = tan(psi_i / 2) of the row
+    polylines 1..rows-1 and ``y`` (cols-1,) = tan(phi_j / 2) of the column
+    polylines.  The signs of x and y alternate (the egg-box pattern) with
+    magnitudes ``tan(fold/2)`` times a smooth factor in ``1 +- 2 shape``;
+    ``alpha`` on row 1 and column 1 is the egg-box value ``pi/2 - P`` plus a
+    smooth term of amplitude ``shape`` (default ``0.1 min(1, 8 / max(rows,
+    cols))``; 0.3..0.7 periods over ``max(rows, cols, 8)`` steps, so small nets
+    get proportionally small changes per step); the other alphas follow from the face closure, beta from the
+    vertex relation.  Raises :class:`MeshError` when an angle leaves
+    ``(0.05, pi - 0.05)``.
+    """
+    rows, cols = _int(rows, "rows", 2), _int(cols, "cols", 2)
+    fold = _positive(fold, "fold")
+    if fold >= 2.0:
+        raise MeshError(f"fold must lie in (0, 2), got {fold}")
+    if shape is None:
+        shape = 0.1 * min(1.0, 8.0 / max(rows, cols))
+    shape = float(shape)
+    if not np.isfinite(shape) or shape < 0 or shape > 0.5:
+        raise MeshError(f"shape must lie in [0, 0.5], got {shape}")
+    rng = np.random.default_rng(seed)
+    I, J = rows - 1, cols - 1
+    span = max(rows, cols, 8)
+    X = np.tan(fold / 2) * (1 + 2 * _smooth(rng, I, shape, span=span))
+    Y = np.tan(fold / 2) * (1 + 2 * _smooth(rng, J, shape, span=span))
+    x = (-1.0) ** np.arange(I) * X
+    y = (-1.0) ** np.arange(J) * Y
+    P = x[:, None] * y[None, :]
+    al = np.zeros((I, J))
+    be = np.zeros((I, J))
+    row = _smooth(rng, J, shape, span=span)
+    col = _smooth(rng, I, shape, span=span)
+    al[0, :] = np.pi / 2 - P[0, :] + row
+    al[:, 0] = np.pi / 2 - P[:, 0] + col - col[0] + row[0]
+    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
+    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
+    for a in range(1, I):
+        for b in range(1, J):
+            al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
+            be[a, b] = _isogonal_beta(al[a, b], P[a, b])
+    lo, hi = SECTOR_ANGLE_MARGIN, np.pi - SECTOR_ANGLE_MARGIN
+    if np.any(al <= lo) or np.any(al >= hi) or np.any(be <= lo) or np.any(be >= hi):
+        raise MeshError(f"the Voss angles of a {rows} x {cols} net left ({lo}, pi - {lo}); "
+                        f"use a smaller fold or shape")
+    return np.stack([al, be, al, be], axis=-1), x, y
+
+
+def voss_net(rows: int = 4, cols: int = 4, *, seed: int = 0, fold: float = 0.6,
+             shape: Optional[float] = None, n_positions: int = 20, t_range=None,
+             velocities: bool = True) -> MeshSequence:
+    """A non-Miura discrete Voss net with ``rows x cols`` faces (rows, cols >= 2).
+
+    Angles from :func:`voss_angles`; edge lengths of row 1, column 1 and the
+    border random in [0.85, 1.15] (``seed``); positions from
+    :func:`numeric.angle_mesh.planar_mesh_from_angles`.  Parameter
+    ``log(tau)`` (module docstring); default ``t_range`` keeps every fold
+    within 120 degrees.  Raises :class:`MeshError` if a face comes out
+    non-convex or a closure defect exceeds 1e-9 (construction failed: use a
+    smaller ``shape``).
+    """
+    sectors, x, y = voss_angles(rows, cols, seed=seed, fold=fold, shape=shape)
+    m, n = rows + 1, cols + 1
+    lengths = _random_lengths(np.random.default_rng([seed, 1]), m, n)
+
+    def folds(t):
+        tau = np.exp(np.asarray(t, dtype=np.float64))[:, None]
+        psi = 2 * np.arctan(x[None, :] * tau)
+        phi = 2 * np.arctan(y[None, :] / tau)
+        return np.repeat(psi[:, :, None], n - 1, axis=2), np.repeat(phi[:, None, :], m - 1, axis=1)
+
+    T = 0.8 * min(np.log(np.tan(np.pi / 3) / np.max(np.abs(x))), np.log(np.tan(np.pi / 3) / np.max(np.abs(y))))
+    domain = (-np.inf, np.inf)
+    ts = _parameters(t_range, n_positions, domain, (-T, T), "log(tau)")
+    seq = _angle_sequence("voss_net", sectors, folds, lengths, ts, domain, velocities,
+                          dict(flexible=True, planar=True, parameter="log(tau): tan(psi_i/2) times tau, "
+                               "tan(phi_j/2) divided by tau", x=x, y=y, seed=seed))
+    if _convexity(seq.positions[0], seq.faces) <= CONVEXITY_MIN:
+        raise MeshError("voss_net: a face came out non-convex; use a smaller shape or fold")
+    return seq

@@ -350,11 +350,10 @@ class MultifrontalCholesky:
         self._key = None
 
     # -- analysis ---------------------------------------------------------------
-    def analyse(self, A: sp.csr_matrix) -> None:
-        n = A.shape[0]
-        A = sp.csr_matrix(A)
-        rows_all = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
-        cols_all = A.indices.astype(np.int64)
+    def _arms_and_hub(self, n: int, rows_all: np.ndarray, cols_all: np.ndarray):
+        """The arms (global variables of each, non-empty) and the hub (variables
+        of block 0 coupled to another block) of the partition for the pattern
+        ``rows_all, cols_all``; ``ValueError`` when the partition does not fit."""
         if self.blocks is None or len(self.blocks) < 2:
             arms = [np.arange(n, dtype=np.int64)] if self.blocks is None else [self.blocks[0]]
             hub = np.zeros(0, dtype=np.int64)
@@ -369,6 +368,17 @@ class MultifrontalCholesky:
         if sum(a.size for a in arms) + hub.size != n:
             raise ValueError(f"block partition covers {sum(a.size for a in arms) + hub.size} variables, "
                              f"the matrix has {n}")
+        return arms, hub
+
+    def analyse(self, A: sp.csr_matrix) -> None:
+        """Symbolic analysis of the pattern of ``A`` (module docstring): arms
+        grouped by equal patterns, each group's supernodes and fronts, the hub
+        ordered after the most frequent arm, and the assembly maps."""
+        n = A.shape[0]
+        A = sp.csr_matrix(A)
+        rows_all = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
+        cols_all = A.indices.astype(np.int64)
+        arms, hub = self._arms_and_hub(n, rows_all, cols_all)
         nh = hub.size
         code_of = np.full(n, -1, dtype=np.int64)
         groups: Dict[tuple, list] = {}

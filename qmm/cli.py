@@ -2,7 +2,7 @@
 
 Every sub-command lives in ``qmm/commands/<name>.py`` with two functions,
 ``add_parser(subparsers)`` and ``run(args) -> int`` (an exit code of
-qmm.errors), and is registered in :data:`COMMANDS` by name: a command that
+qmm.exit_codes), and is registered in :data:`COMMANDS` by name: a command that
 does not import is an error of qmm, never skipped.  Bad input from any
 library (``numeric.MeshError``, ``algebra.AlgebraInputError``,
 ``proofs.ProofInputError``), :class:`qmm.errors.CommandError` and unreadable
@@ -18,12 +18,13 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .commands import certify, demo, flex, proofs, refine  # noqa: E402  (after the thread setting)
-from .errors import EXIT_BAD_INPUT, EXIT_OK, CommandError  # noqa: E402
+from .commands import certify, demo, flex, proofs, refine  # noqa: E402
 
-#: The sub-commands, in the order of ``qmm --help`` (DESIGN.md section 7 also
-#: names design, explore, remesh, export, catalog: not written yet).
-COMMANDS = (demo, certify, flex, refine, proofs)
+#: The sub-commands, registered explicitly (an ImportError in one is a bug to see, not to skip).
+COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "proofs": proofs}
+
+from .errors import CommandError  # noqa: E402
+from .exit_codes import EXIT_BAD_INPUT, EXIT_OK  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _bad_input_types():
     """The exceptions that mean bad input (imported here, not at start-up:
-    ``qmm --help`` needs no numpy)."""
+    ``qmm --help`` needs no numpy; a missing one is an error of qmm, not skipped)."""
     from algebra.errors import AlgebraInputError
     from numeric.errors import MeshError
     from proofs.errors import ProofInputError
@@ -45,8 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="qmm", description="Quad mesh mechanisms: flex, refine, certify, prove.")
     p.add_argument("--version", action="version", version=f"qmm {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for command in COMMANDS:
-        command.add_parser(sub)
+    for mod in COMMANDS.values():
+        mod.add_parser(sub)
     return p
 
 

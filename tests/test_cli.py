@@ -5,18 +5,19 @@ import pytest
 
 import qmm.commands
 from qmm import cli
-from qmm.errors import EXIT_BAD_INPUT, EXIT_NOT_REACHED, EXIT_OK
+from qmm.exit_codes import EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVER_FAILED
 
 
 def test_every_command_module_is_registered_and_none_is_missing():
     files = {p.stem for p in Path(qmm.commands.__file__).parent.glob("*.py") if p.stem != "__init__"}
-    assert {c.__name__.rpartition(".")[2] for c in cli.COMMANDS} == files
+    assert set(cli.COMMANDS) == files
+    assert all(c.__name__ == f"qmm.commands.{name}" for name, c in cli.COMMANDS.items())
     sub = cli.build_parser()._subparsers._group_actions[0]
     assert sorted(sub.choices) == sorted(files)
 
 
 def test_exit_codes_are_the_documented_ones():
-    assert (EXIT_OK, EXIT_NOT_REACHED, EXIT_BAD_INPUT) == (0, 1, 2)
+    assert (EXIT_OK, EXIT_SOLVER_FAILED, EXIT_BAD_INPUT) == (0, 1, 2)
 
 
 def test_unknown_command_is_bad_input(capsys):

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import EXIT_OK, CommandError
+from ..errors import CommandError
+from ..exit_codes import EXIT_OK
 from ..progress import Progress
 
 

@@ -12,7 +12,7 @@ import os
 import platform
 import tempfile
 
-from ..errors import EXIT_NOT_REACHED, EXIT_OK
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 
 __all__ = ["add_parser", "run"]
 
@@ -59,4 +59,5 @@ def run(args) -> int:
                                             indent=2) + "\n")
     if args.report:
         _atomic_write(args.report, markdown_report(records, machine))
-    return EXIT_OK if all(proofs.is_success(r.status) for r in records) else EXIT_NOT_REACHED
+    established = all(proofs.is_success(r.status) for r in records)
+    return EXIT_OK if established else EXIT_SOLVER_FAILED      # a statement not established: 1

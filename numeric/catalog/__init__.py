@@ -113,8 +113,9 @@ from .voss import voss_angles, voss_net
 
 # private helpers that tests of other branches import from numeric.catalog
 # (tests/test_collisions.py, tests/multiconfig_local.py): still found here
-from .common import _qnet, _wavy_grid  # noqa: F401
-from .miura import _miura_positions  # noqa: F401
+from . import common as _common, miura as _miura
+
+_qnet, _wavy_grid, _miura_positions = _common._qnet, _common._wavy_grid, _miura._miura_positions
 
 __all__ = ["CatalogEntry", "names", "entries", "get", "perturb", "miura_ori", "translational_net",
            "t_net", "voss_net", "flat_foldable_3x3", "strip_2xn", "vertex_star", "rigid_planar", "rigid_skew",

@@ -173,6 +173,45 @@ def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
     return (JsT @ Js).tocsr(), G, JsT @ r[keep] + G @ r[dense]
 
 
+def _initial_damping(A, G, tau: float) -> float:
+    """``mu0 = tau * max diag(J^T J)`` (Algorithm 3.16), ``tau`` if the diagonal vanishes;
+    the diagonal of ``G G^T`` (the dense rows) counted."""
+    diag = A.diagonal() if G is None else A.diagonal() + np.asarray(G.multiply(G).sum(axis=1)).ravel()
+    mu = tau * float(diag.max())
+    return tau if mu <= 0.0 else mu
+
+
+def _converged(g_inf: float, F: float, x, options: LMOptions, goal) -> Optional[Termination]:
+    """The stopping tests at an accepted point: gradient, cost, the caller's goal."""
+    if g_inf <= options.eps1:
+        return Termination.GRADIENT
+    if F <= options.eps3:
+        return Termination.COST
+    if goal is not None and goal(x):
+        return Termination.GOAL
+    return None
+
+
+def _trial_cost(problem: Problem, x_new, admissible) -> float:
+    """``F`` at the trial point, ``inf`` outside the admissible set."""
+    if admissible is not None and not admissible(x_new):
+        return float("inf")
+    r_new = problem.residuals(x_new)
+    return 0.5 * float(r_new @ r_new)
+
+
+def _gain_ratio(F: float, F_new: float, h, mu: float, g) -> float:
+    """Actual over predicted decrease, ``(F - F_new) / (h^T (mu h - g) / 2)``;
+    -1 when the prediction is not positive or ``F_new`` is not finite."""
+    denom = 0.5 * float(h @ (mu * h - g))
+    return (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
+
+
+def _damping_after_accept(mu: float, rho: float, fast: bool) -> float:
+    """Nielsen's update after an accepted step (``fast``: ``mu / 3`` once ``rho >= 1/2``)."""
+    return mu * (1.0 / 3.0 if (fast and rho >= 0.5) else max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3))
+
+
 def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
                         x0: Optional[np.ndarray] = None,
                         callback: Optional[Callable[[int, int, str], None]] = None,
@@ -237,20 +276,14 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
 
     def stalled(hist):
         return w > 0 and len(hist) > w and hist[-1] > (1.0 - options.stall_decrease) * hist[-1 - w]
-    diag = A.diagonal() if G is None else A.diagonal() + np.asarray(G.multiply(G).sum(axis=1)).ravel()
-    mu = options.tau * float(diag.max())
-    if mu <= 0.0:
-        mu = options.tau
+    mu = _initial_damping(A, G, options.tau)
     nu = 2.0
     k = 0
     accepted = 0
     fails = 0
-    if g_inf <= options.eps1:
-        return finish(Termination.GRADIENT, 0, 0, g_inf, mu, 0)
-    if F <= options.eps3:
-        return finish(Termination.COST, 0, 0, g_inf, mu, 0)
-    if goal is not None and goal(x):
-        return finish(Termination.GOAL, 0, 0, g_inf, mu, 0)
+    term = _converged(g_inf, F, x, options, goal)
+    if term is not None:
+        return finish(term, 0, 0, g_inf, mu, 0)
 
     while k < kmax:
         k += 1
@@ -268,13 +301,8 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             history.append(F)
             return finish(Termination.STEP, k, accepted, g_inf, mu, fails)
         x_new = x + h
-        if admissible is not None and not admissible(x_new):
-            F_new = float("inf")
-        else:
-            r_new = problem.residuals(x_new)
-            F_new = 0.5 * float(r_new @ r_new)
-        denom = 0.5 * float(h @ (mu * h - g))
-        rho = (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
+        F_new = _trial_cost(problem, x_new, admissible)
+        rho = _gain_ratio(F, F_new, h, mu, g)
         if trace is not None:
             trace.append((k, F, mu, rho))
         if rho > 0:
@@ -285,18 +313,14 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             F = 0.5 * float(r @ r)
             A, G, g = normal(r, J)
             g_inf = float(np.abs(g).max())
-            mu *= 1.0 / 3.0 if (options.fast_decrease and rho >= 0.5) else max(
-                1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            mu = _damping_after_accept(mu, rho, options.fast_decrease)
             nu = 2.0
             history.append(F)
             if callback is not None:
                 callback(k, kmax, f"F={F:.3e}")
-            if g_inf <= options.eps1:
-                return finish(Termination.GRADIENT, k, accepted, g_inf, mu, fails)
-            if F <= options.eps3:
-                return finish(Termination.COST, k, accepted, g_inf, mu, fails)
-            if goal is not None and goal(x):
-                return finish(Termination.GOAL, k, accepted, g_inf, mu, fails)
+            term = _converged(g_inf, F, x, options, goal)
+            if term is not None:
+                return finish(term, k, accepted, g_inf, mu, fails)
             if stalled(history):
                 return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
         else:

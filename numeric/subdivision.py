@@ -142,39 +142,11 @@ def _grid_permutation(F: np.ndarray, n_vertices: int, edges: np.ndarray,
     return fine, forward, (2 * r - 1, cf)
 
 
-def catmull_clark(F, n_vertices: int, grid_shape=None) -> Subdivision:
-    """One round of Catmull-Clark subdivision of a quad mesh as a sparse map.
-
-    Implements the refinement step of the coarse-to-fine pipeline (paper
-    section 4.2); rules, boundary treatment and fine numbering in the module
-    docstring.
-
-    Parameters
-    ----------
-    F : (nF, 4) int
-        Consistently oriented quads of a manifold mesh (single fans at every
-        vertex, see :mod:`numeric.topology`); boundaries and interior
-        vertices of any valence are allowed.
-    n_vertices : int
-        Number of coarse vertices ``nV`` (every one must be in a face).
-    grid_shape : (rows, cols), optional
-        If given, ``F`` must be the faces of that vertex grid (as in
-        ``MeshSequence``) and the fine mesh is numbered as the fine grid.
-
-    Returns
-    -------
-    Subdivision
-        ``S`` (nV + nE + nF, nV) csr, fine faces (4 nF, 4), fine grid shape.
-
-    Raises
-    ------
-    MeshError
-        Non-manifold or badly oriented input (naming the edge or vertex),
-        faces that are not the given grid.
-
-    Construction is vectorised over corners and edges (no loop over faces).
-    """
-    conn = connectivity(F, n_vertices)
+def _stencils(conn):
+    """The Catmull-Clark weights of every fine point (module docstring) as
+    ``(rows, cols, vals)`` lists of arrays: fine point, coarse vertex, weight
+    (entries of a fine point summed later), fine points numbered vertices,
+    edge points, face points."""
     F = conn.F
     nV, nF = conn.n_vertices, F.shape[0]
     nE = conn.edges.shape[0]
@@ -224,6 +196,49 @@ def catmull_clark(F, n_vertices: int, grid_shape=None) -> Subdivision:
     cv = np.flatnonzero(corner)
     add(cv, cv, 1.0)
 
+    return rows, cols, vals
+
+
+def catmull_clark(F, n_vertices: int, grid_shape=None) -> Subdivision:
+    """One round of Catmull-Clark subdivision of a quad mesh as a sparse map.
+
+    Implements the refinement step of the coarse-to-fine pipeline (paper
+    section 4.2); rules, boundary treatment and fine numbering in the module
+    docstring.
+
+    Parameters
+    ----------
+    F : (nF, 4) int
+        Consistently oriented quads of a manifold mesh (single fans at every
+        vertex, see :mod:`numeric.topology`); boundaries and interior
+        vertices of any valence are allowed.
+    n_vertices : int
+        Number of coarse vertices ``nV`` (every one must be in a face).
+    grid_shape : (rows, cols), optional
+        If given, ``F`` must be the faces of that vertex grid (as in
+        ``MeshSequence``) and the fine mesh is numbered as the fine grid.
+
+    Returns
+    -------
+    Subdivision
+        ``S`` (nV + nE + nF, nV) csr, fine faces (4 nF, 4), fine grid shape.
+
+    Raises
+    ------
+    MeshError
+        Non-manifold or badly oriented input (naming the edge or vertex),
+        faces that are not the given grid.
+
+    Construction is vectorised over corners and edges (no loop over faces).
+    """
+    conn = connectivity(F, n_vertices)
+    F = conn.F
+    nV, nF = conn.n_vertices, F.shape[0]
+    nE = conn.edges.shape[0]
+    rows, cols, vals = _stencils(conn)
+    corner_v = F.ravel()
+    corner_face = np.repeat(np.arange(nF), 4)
+    e = conn.corner_edge.ravel()
     n_fine = nV + nE + nF
     r = np.concatenate(rows)
     fine_faces = np.stack([corner_v, nV + e,

@@ -132,6 +132,90 @@ def _lengths(x, k, name):
     return x
 
 
+def _glue_frames(st, batch, I, J):
+    """Rotate the local frames of the vertex stars ``st`` (:func:`vertex_stars`
+    on the ``I x J`` interior vertices) into one frame: along row 1 through the
+    row edges, then down every column.  Returns the edge directions ``R, D,
+    L, U`` in that frame and the frame closure (how far the edges and normals
+    not used for gluing disagree)."""
+    # glue the star frames: Q[..., a, b] for interior vertex (a+1, b+1)
+    Q = np.zeros(batch + (I, J, 3, 3))
+    Q[..., 0, 0, :, :] = np.eye(3)
+    r, d, l, u, nn = st["r"], st["d"], st["l"], st["u"], st["n"]
+
+    def mv(A, x):
+        return np.einsum("...ij,...j->...i", A, x)
+
+    for b in range(J - 1):  # along row 1 through the row edges
+        Fv = _frame(mv(Q[..., 0, b, :, :], r[..., 0, b, :]), mv(Q[..., 0, b, :, :], nn[..., 0, b, 0, :]))
+        Fw = _frame(-l[..., 0, b + 1, :], nn[..., 0, b + 1, 1, :])
+        Q[..., 0, b + 1, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
+    for a in range(I - 1):  # down every column through the column edges
+        Fv = _frame(-mv(Q[..., a, :, :, :], d[..., a, :, :]), mv(Q[..., a, :, :, :], nn[..., a, :, 0, :]))
+        Fw = _frame(u[..., a + 1, :, :], nn[..., a + 1, :, 3, :])
+        Q[..., a + 1, :, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
+    R, D, L, U = (mv(Q, x) for x in (r, d, l, u))
+    N = np.einsum("...ij,...kj->...ki", Q, nn)
+    fclose = 0.0
+    if J > 1:  # row adjacencies not used for gluing (rows >= 2) and all normals across row edges
+        fclose = max(float(np.max(np.linalg.norm(R[..., :, :-1, :] + L[..., :, 1:, :], axis=-1))),
+                     float(np.max(np.linalg.norm(N[..., :, :-1, 0, :] - N[..., :, 1:, 1, :], axis=-1))),
+                     float(np.max(np.linalg.norm(N[..., :, :-1, 3, :] - N[..., :, 1:, 2, :], axis=-1))))
+    if I > 1:
+        fclose = max(fclose,
+                     float(np.max(np.linalg.norm(D[..., :-1, :, :] + U[..., 1:, :, :], axis=-1))),
+                     float(np.max(np.linalg.norm(N[..., :-1, :, 1, :] - N[..., 1:, :, 2, :], axis=-1))))
+
+    return R, D, L, U, fclose
+
+
+def _place_vertices(R, D, L, U, lengths, batch, m, n):
+    """Vertex positions (batch + (m, n, 3)) from the glued edge directions and
+    the free lengths ``(row, col, top, bottom, left, right)``: row 1 and
+    column 1 by the given lengths, vertex ``(a+1, b+1)`` where the down ray of
+    ``(a, b+1)`` meets the right ray of ``(a+1, b)`` (the midpoint of the
+    closest points; their distance over the mean length is the ray gap), the
+    boundary rows and columns by the given lengths, corners completing
+    parallelograms.  Returns ``(P, ray gap)``."""
+    Lr, Lc, Lt, Lb, Ll, Lrt = lengths
+    I, J = m - 2, n - 2
+    P = np.zeros(batch + (m, n, 3))
+    for b in range(1, J):
+        P[..., 1, b + 1, :] = P[..., 1, b, :] + Lr[b - 1] * R[..., 0, b - 1, :]
+    for a in range(1, I):
+        P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[a - 1] * D[..., a - 1, 0, :]
+    scale = float(np.mean(np.concatenate([Lr, Lc, Lt, Lb, Ll, Lrt])))
+    gap = 0.0
+    for a in range(1, I):          # vertex (a+1, b+1) from the face (a, b)
+        for b in range(1, J):
+            D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
+            R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
+            w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
+            g11 = np.sum(D1 * D1, axis=-1)
+            g12 = -np.sum(D1 * R2, axis=-1)
+            g22 = np.sum(R2 * R2, axis=-1)
+            h1 = np.sum(D1 * w, axis=-1)
+            h2 = -np.sum(R2 * w, axis=-1)
+            det = g11 * g22 - g12 * g12
+            sd = (g22 * h1 - g12 * h2) / det
+            tr = (g11 * h2 - g12 * h1) / det
+            if np.any(sd <= 0) or np.any(tr <= 0):
+                raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
+                                f"(vertex ({a + 1}, {b + 1}))")
+            p1 = P[..., a, b + 1, :] + sd[..., None] * D1
+            p2 = P[..., a + 1, b, :] + tr[..., None] * R2
+            gap = max(gap, float(np.max(np.linalg.norm(p1 - p2, axis=-1))) / scale)
+            P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
+    P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[:, None] * U[..., 0, :, :]
+    P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[:, None] * D[..., I - 1, :, :]
+    P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[:, None] * L[..., :, 0, :]
+    P[..., 1:m - 1, n - 1, :] = P[..., 1:m - 1, n - 2, :] + Lrt[:, None] * R[..., :, J - 1, :]
+    for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
+                               ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
+        P[..., ci, cj, :] = P[..., ci, aj, :] + P[..., ai, cj, :] - P[..., ai, aj, :]
+    return P, gap
+
+
 def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
                             col_lengths=None, top=None, bottom=None, left=None,
                             right=None) -> AngleMesh:
@@ -185,67 +269,6 @@ def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
                  float(np.max(np.abs(_wrap(st["fold_left"] - xl)), initial=0.0)),
                  float(np.max(np.abs(_wrap(st["fold_up"] - xu)), initial=0.0)))
 
-    # glue the star frames: Q[..., a, b] for interior vertex (a+1, b+1)
-    I, J = m - 2, n - 2
-    Q = np.zeros(batch + (I, J, 3, 3))
-    Q[..., 0, 0, :, :] = np.eye(3)
-    r, d, l, u, nn = st["r"], st["d"], st["l"], st["u"], st["n"]
-
-    def mv(A, x):
-        return np.einsum("...ij,...j->...i", A, x)
-
-    for b in range(J - 1):  # along row 1 through the row edges
-        Fv = _frame(mv(Q[..., 0, b, :, :], r[..., 0, b, :]), mv(Q[..., 0, b, :, :], nn[..., 0, b, 0, :]))
-        Fw = _frame(-l[..., 0, b + 1, :], nn[..., 0, b + 1, 1, :])
-        Q[..., 0, b + 1, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
-    for a in range(I - 1):  # down every column through the column edges
-        Fv = _frame(-mv(Q[..., a, :, :, :], d[..., a, :, :]), mv(Q[..., a, :, :, :], nn[..., a, :, 0, :]))
-        Fw = _frame(u[..., a + 1, :, :], nn[..., a + 1, :, 3, :])
-        Q[..., a + 1, :, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
-    R, D, L, U = (mv(Q, x) for x in (r, d, l, u))
-    N = np.einsum("...ij,...kj->...ki", Q, nn)
-    fclose = 0.0
-    if J > 1:  # row adjacencies not used for gluing (rows >= 2) and all normals across row edges
-        fclose = max(float(np.max(np.linalg.norm(R[..., :, :-1, :] + L[..., :, 1:, :], axis=-1))),
-                     float(np.max(np.linalg.norm(N[..., :, :-1, 0, :] - N[..., :, 1:, 1, :], axis=-1))),
-                     float(np.max(np.linalg.norm(N[..., :, :-1, 3, :] - N[..., :, 1:, 2, :], axis=-1))))
-    if I > 1:
-        fclose = max(fclose,
-                     float(np.max(np.linalg.norm(D[..., :-1, :, :] + U[..., 1:, :, :], axis=-1))),
-                     float(np.max(np.linalg.norm(N[..., :-1, :, 1, :] - N[..., 1:, :, 2, :], axis=-1))))
-
-    P = np.zeros(batch + (m, n, 3))
-    for b in range(1, J):
-        P[..., 1, b + 1, :] = P[..., 1, b, :] + Lr[b - 1] * R[..., 0, b - 1, :]
-    for a in range(1, I):
-        P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[a - 1] * D[..., a - 1, 0, :]
-    scale = float(np.mean(np.concatenate([Lr, Lc, Lt, Lb, Ll, Lrt])))
-    gap = 0.0
-    for a in range(1, I):          # vertex (a+1, b+1) from the face (a, b)
-        for b in range(1, J):
-            D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
-            R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
-            w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
-            g11 = np.sum(D1 * D1, axis=-1)
-            g12 = -np.sum(D1 * R2, axis=-1)
-            g22 = np.sum(R2 * R2, axis=-1)
-            h1 = np.sum(D1 * w, axis=-1)
-            h2 = -np.sum(R2 * w, axis=-1)
-            det = g11 * g22 - g12 * g12
-            sd = (g22 * h1 - g12 * h2) / det
-            tr = (g11 * h2 - g12 * h1) / det
-            if np.any(sd <= 0) or np.any(tr <= 0):
-                raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
-                                f"(vertex ({a + 1}, {b + 1}))")
-            p1 = P[..., a, b + 1, :] + sd[..., None] * D1
-            p2 = P[..., a + 1, b, :] + tr[..., None] * R2
-            gap = max(gap, float(np.max(np.linalg.norm(p1 - p2, axis=-1))) / scale)
-            P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
-    P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[:, None] * U[..., 0, :, :]
-    P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[:, None] * D[..., I - 1, :, :]
-    P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[:, None] * L[..., :, 0, :]
-    P[..., 1:m - 1, n - 1, :] = P[..., 1:m - 1, n - 2, :] + Lrt[:, None] * R[..., :, J - 1, :]
-    for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
-                               ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
-        P[..., ci, cj, :] = P[..., ci, aj, :] + P[..., ai, cj, :] - P[..., ai, aj, :]
+    R, D, L, U, fclose = _glue_frames(st, batch, m - 2, n - 2)
+    P, gap = _place_vertices(R, D, L, U, (Lr, Lc, Lt, Lb, Ll, Lrt), batch, m, n)
     return AngleMesh(P.reshape(batch + (m * n, 3)), (m, n), vclose, fclose, gap)

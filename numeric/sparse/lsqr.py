@@ -8,6 +8,8 @@ a sequence this way).  Written here because scipy's ``lsqr`` takes one system:
 run on one mesh at a time it took about 500 iterations per mesh, all Python
 overhead (1.0 s of Table 1 row 17a's 1.2 s; benchmarks/RESULTS.md, "Initial
 accelerations").  Agrees with scipy's ``lsqr`` to 1e-9 (tests/test_scenarios.py).
+It is one function of about 90 lines, as scipy's ``lsqr`` is: the two read
+side by side, recurrence by recurrence.
 """
 from __future__ import annotations
 

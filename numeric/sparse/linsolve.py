@@ -92,7 +92,7 @@ def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] 
     MemAvailable, read only when needed), else ``"multifrontal"``.  The one
     rule: make_spd_solver and numeric.memory's estimate both ask it."""
     if largest_block <= BLOCKARROW_MAX_BLOCK:
-        avail = available_memory_bytes() if available is None else int(available)
+        avail = available_memory_bytes() if available is None else available
         if dense_bytes <= BLOCKARROW_MEMORY_FRACTION * avail:
             return "blockarrow"
     return "multifrontal"

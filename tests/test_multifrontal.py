@@ -10,6 +10,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+import numeric.sparse.fronts as frmod
 import numeric.sparse.multifrontal as mfmod
 from numeric.energies import Weights
 from numeric.face_geometry import face_normals
@@ -116,14 +117,14 @@ def test_chunks_and_shared_analysis(monkeypatch):
 
 def test_scattered_extend_add_equals_contiguous_runs(monkeypatch):
     """Updates with many runs of destinations are added by fancy indexing instead of block runs
-    (numeric.sparse.multifrontal.MAX_RUNS; large meshes, e.g. the 2401-vertex refine, take that path for
+    (numeric.sparse.fronts.MAX_RUNS; large meshes, e.g. the 2401-vertex refine, take that path for
     the hub): with every update forced onto it the step is the same."""
     prob = _problem("refine", n_positions=3)
     r, J = prob.evaluate(prob.x0)
     A_s, G, g = normal_equations(r, J, dense_rows(J))
     mu = 1e-6 * A_s.diagonal().max()
     h_runs = MultifrontalCholesky(prob.block_structure.blocks)(A_s, mu, -g, lowrank=G)
-    monkeypatch.setattr(mfmod, "MAX_RUNS", 0)
+    monkeypatch.setattr(frmod, "MAX_RUNS", 0)
     h_scat = MultifrontalCholesky(prob.block_structure.blocks)(A_s, mu, -g, lowrank=G)
     assert np.allclose(h_scat, h_runs, rtol=0, atol=1e-10 * np.abs(h_runs).max())
 

@@ -34,7 +34,7 @@ from .errors import MeshError
 from .face_geometry import face_pairs
 from .tolerances import DIVISION_FLOOR, is_degenerate_length
 
-__all__ = ["ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
+__all__ = ["face_pairs", "ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
            "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "closest_points"]
 
 def _batch(idx: np.ndarray, name: str) -> np.ndarray:

@@ -23,8 +23,12 @@ from .commands import certify, demo, flex, proofs, refine  # noqa: E402
 #: The sub-commands, registered explicitly (an ImportError in one is a bug to see, not to skip).
 COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "proofs": proofs}
 
+from .exit_codes import EXIT_BAD_INPUT  # noqa: E402
+
+
+# CommandError lives in qmm.errors: a command raising it needs no import of this dispatcher
 from .errors import CommandError  # noqa: E402
-from .exit_codes import EXIT_BAD_INPUT, EXIT_OK  # noqa: E402
+from .exit_codes import EXIT_OK  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import CommandError
-from ..exit_codes import EXIT_OK
 from ..progress import Progress
 
 
@@ -32,6 +30,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     from algebra import report
+    from ..errors import CommandError
     for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
@@ -60,4 +59,4 @@ def run(args) -> int:
     print(report.summary_line(cert))
     for r in cert.reasons:
         print(f"  {r}")
-    return EXIT_OK
+    return 0

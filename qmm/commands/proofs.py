@@ -12,8 +12,6 @@ import os
 import platform
 import tempfile
 
-from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
-
 __all__ = ["add_parser", "run"]
 
 
@@ -59,5 +57,4 @@ def run(args) -> int:
                                             indent=2) + "\n")
     if args.report:
         _atomic_write(args.report, markdown_report(records, machine))
-    established = all(proofs.is_success(r.status) for r in records)
-    return EXIT_OK if established else EXIT_SOLVER_FAILED      # a statement not established: 1
+    return 0 if all(proofs.is_success(r.status) for r in records) else 1

@@ -72,7 +72,7 @@ CLOSURE_DEFECT_MAX = 1e-9
 
 #: A sign change of the closure function found by Brent's method is a root only
 #: if the closure there is at most 1e-12 (a pole gives a sign change too, with a
-#: large value).  Brent's xtol = rtol = ROOT_XTOL: near float64's 2.2e-16.
+#: large value).  Brent's xtol = rtol = ROOT_XTOL: a few float64 rounding units.
 ROOT_RESIDUAL_MAX = 1e-12
 ROOT_XTOL = 1e-15
 
@@ -83,6 +83,18 @@ CONVEXITY_MIN = 1e-6
 #: Step of the Richardson-extrapolated five-point derivative of the catalogue's
 #: velocities: with steps h and h/2 the error is O(h^6), about 1e-12 relative.
 DERIVATIVE_STEP = 1e-3
+
+#: Sector angles of a generated Voss net must lie in (0.05, pi - 0.05) radians
+#: (2.9 degrees from a degenerate corner): a margin of the construction, not a
+#: measurement (sector angles near 0 or pi make degenerate vertex stars);
+#: larger fold or shape amplitudes raise MeshError.
+SECTOR_ANGLE_MARGIN = 0.05
+
+#: A flat-foldable 3 x 3 candidate is kept only if the convexity of every corner
+#: (numeric.catalog's ``_convexity``: sine of the turning angle) exceeds 0.05,
+#: the same margin of about 3 degrees from a straight corner; else the next
+#: candidate is tried.
+CANDIDATE_CONVEXITY_MIN = 0.05
 
 # --- starts of the flexion generators (numeric.starts) -------------------------
 
@@ -109,23 +121,19 @@ EIGSH_SHIFT_RELATIVE = 1e-10
 
 #: Initial damping mu0 = tau * max diag(J^T J); the paper (3.1) prescribes 1e-6.
 LM_TAU = 1e-6
-#: Gradient stop ||g||_inf <= eps1 (Algorithm 3.16).
+#: Gradient stop ||g||_inf <= eps1 (Algorithm 3.16).  Set when numeric.lm was
+#: written (commit 6cc8105; no measurement recorded): it fires only at a
+#: stationary point to rounding, e.g. the derivatives stage of a flexion (a
+#: linear least-squares problem, done in one step).
 LM_EPS1 = 1e-12
-#: Relative step stop ||h|| <= eps2 (||x|| + eps2) (Algorithm 3.16).
+#: Relative step stop ||h|| <= eps2 (||x|| + eps2) (Algorithm 3.16): 14
+#: digits, about 50 float64 rounding units of x (same origin as LM_EPS1).
 LM_EPS2 = 1e-14
-#: Stall stop: F fell by less than this fraction over the stall window.
+#: Stall stop: F fell by less than this fraction over the stall window
+#: (``LMOptions.stall_iterations``, off by default): LM crawling along the
+#: boundary of the admissible set (numeric.admissible) -- set with the
+#: admissible set (commit a434265), no measurement recorded.
 LM_STALL_DECREASE = 1e-3
-#: Damping above this (or not finite) means no step can be taken: stop.
+#: Damping above this (or not finite) means no step can be taken: stop
+#: (DAMPING_OVERFLOW); 1e300 is just below float64's largest, 1.8e308.
 LM_MU_MAX = 1e300
-
-#: Sector angles of a generated Voss net must lie in (0.05, pi - 0.05) radians
-#: (2.9 degrees from a degenerate corner): a margin of the construction, so the
-#: catalogue's Voss nets stay clear of the degenerate vertex stars the
-#: certifier rejects; larger fold or shape amplitudes raise MeshError.
-SECTOR_ANGLE_MARGIN = 0.05
-
-#: A flat-foldable 3 x 3 candidate is kept only if the convexity of every corner
-#: (numeric.catalog's ``_convexity``: sine of the turning angle) exceeds 0.05,
-#: the same margin of about 3 degrees from a straight corner; else the next
-#: candidate is tried.
-CANDIDATE_CONVEXITY_MIN = 0.05

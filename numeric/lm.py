@@ -212,6 +212,43 @@ def _damping_after_accept(mu: float, rho: float, fast: bool) -> float:
     return mu * (1.0 / 3.0 if (fast and rho >= 0.5) else max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3))
 
 
+@dataclass
+class _Iterate:
+    """An accepted point of LM and its normal equations (:func:`normal_equations`)."""
+
+    x: np.ndarray
+    F: float
+    A: sp.csr_matrix
+    G: Optional[sp.csc_matrix]
+    g: np.ndarray
+    g_inf: float
+
+
+def _linearise(x, r, J, dense) -> _Iterate:
+    """``F``, the normal equations and ``||g||_inf`` at ``x`` with residuals ``r``, Jacobian ``J``."""
+    A, G, g = normal_equations(r, J, dense)
+    return _Iterate(x, 0.5 * float(r @ r), A, G, g, float(np.abs(g).max()))
+
+
+class _Run:
+    """The counters of one LM run and its :class:`LMResult` (``finish``)."""
+
+    def __init__(self, problem, solve, x, F, history, t0):
+        self.problem, self.solve, self.history, self.t0 = problem, solve, history, t0
+        self.x, self.F, self.F0 = x, F, F
+        self.k = self.accepted = self.fails = 0
+
+    def finish(self, term: Termination, g_inf: float, mu: float) -> LMResult:
+        p = self.problem
+        return LMResult(x=self.x, z=p.full(self.x), initial_cost=self.F0, cost=self.F,
+                        cost_history=np.asarray(self.history), iterations=self.k,
+                        accepted=self.accepted, termination=term, gradient_norm=g_inf, mu=mu,
+                        time=time.perf_counter() - self.t0, linear_solver=self.solve.name,
+                        n_free=self.x.size, n_residuals=p.n_residuals,
+                        factorisation_failures=self.fails, energies=p.energies(self.x),
+                        max_constraints=p.max_abs_constraint(self.x))
+
+
 def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
                         x0: Optional[np.ndarray] = None,
                         callback: Optional[Callable[[int, int, str], None]] = None,
@@ -243,94 +280,63 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     solve = make_spd_solver(options.linear_solver, structure=getattr(problem, "block_structure", None))
     x = (problem.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     kmax = int(options.max_iterations)
-
     problem.update(x)
     r, J = problem.evaluate(x, jacobian=True)
-    F = 0.5 * float(r @ r)
-    F0 = F
-    history = [F]
-    n = x.size
-
-    def finish(term, k, accepted, g_inf, mu, fails):
-        return LMResult(x=x, z=problem.full(x), initial_cost=F0, cost=F,
-                        cost_history=np.asarray(history), iterations=k, accepted=accepted,
-                        termination=term, gradient_norm=g_inf, mu=mu,
-                        time=time.perf_counter() - t0, linear_solver=solve.name,
-                        n_free=n, n_residuals=problem.n_residuals,
-                        factorisation_failures=fails, energies=problem.energies(x),
-                        max_constraints=problem.max_abs_constraint(x))
-
-    if not (np.isfinite(F) and np.all(np.isfinite(J.data))):
-        return finish(Termination.NON_FINITE, 0, 0, float("nan"), float("nan"), 0)
-    if n == 0:
-        return finish(Termination.GRADIENT, 0, 0, 0.0, 0.0, 0)
-
+    F0 = 0.5 * float(r @ r)
+    history = [F0]
+    run = _Run(problem, solve, x, F0, history, t0)
+    if not (np.isfinite(F0) and np.all(np.isfinite(J.data))):
+        return run.finish(Termination.NON_FINITE, float("nan"), float("nan"))
+    if x.size == 0:
+        return run.finish(Termination.GRADIENT, 0.0, 0.0)
     dense = dense_rows(J)
-
-    def normal(r, J):
-        return normal_equations(r, J, dense)
-
-    A, G, g = normal(r, J)
-    g_inf = float(np.abs(g).max())
+    it = _linearise(x, r, J, dense)
+    mu, nu = _initial_damping(it.A, it.G, options.tau), 2.0
     w = int(options.stall_iterations)
 
     def stalled(hist):
         return w > 0 and len(hist) > w and hist[-1] > (1.0 - options.stall_decrease) * hist[-1 - w]
-    mu = _initial_damping(A, G, options.tau)
-    nu = 2.0
-    k = 0
-    accepted = 0
-    fails = 0
-    term = _converged(g_inf, F, x, options, goal)
+    term = _converged(it.g_inf, it.F, x, options, goal)
     if term is not None:
-        return finish(term, 0, 0, g_inf, mu, 0)
-
-    while k < kmax:
-        k += 1
+        return run.finish(term, it.g_inf, mu)
+    while run.k < kmax:
+        run.k += 1
         try:
-            h = solve(A, mu, -g, lowrank=G)
+            h = solve(it.A, mu, -it.g, lowrank=it.G)
         except NotPositiveDefinite:
-            fails += 1
-            mu *= nu
-            nu *= 2.0
-            history.append(F)
+            run.fails += 1
+            mu, nu = mu * nu, nu * 2.0
+            history.append(it.F)
             if not np.isfinite(mu) or mu > LM_MU_MAX:
-                return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
+                return run.finish(Termination.DAMPING_OVERFLOW, it.g_inf, mu)
             continue
-        if np.linalg.norm(h) <= options.eps2 * (np.linalg.norm(x) + options.eps2):
-            history.append(F)
-            return finish(Termination.STEP, k, accepted, g_inf, mu, fails)
-        x_new = x + h
+        if np.linalg.norm(h) <= options.eps2 * (np.linalg.norm(it.x) + options.eps2):
+            history.append(it.F)
+            return run.finish(Termination.STEP, it.g_inf, mu)
+        x_new = it.x + h
         F_new = _trial_cost(problem, x_new, admissible)
-        rho = _gain_ratio(F, F_new, h, mu, g)
+        rho = _gain_ratio(it.F, F_new, h, mu, it.g)
         if trace is not None:
-            trace.append((k, F, mu, rho))
+            trace.append((run.k, it.F, mu, rho))
         if rho > 0:
-            x = x_new
-            accepted += 1
-            problem.update(x)
-            r, J = problem.evaluate(x, jacobian=True)
-            F = 0.5 * float(r @ r)
-            A, G, g = normal(r, J)
-            g_inf = float(np.abs(g).max())
-            mu = _damping_after_accept(mu, rho, options.fast_decrease)
-            nu = 2.0
-            history.append(F)
+            run.accepted += 1
+            problem.update(x_new)
+            r, J = problem.evaluate(x_new, jacobian=True)
+            it = _linearise(x_new, r, J, dense)
+            run.x, run.F = it.x, it.F
+            mu, nu = _damping_after_accept(mu, rho, options.fast_decrease), 2.0
+            history.append(it.F)
             if callback is not None:
-                callback(k, kmax, f"F={F:.3e}")
-            term = _converged(g_inf, F, x, options, goal)
-            if term is not None:
-                return finish(term, k, accepted, g_inf, mu, fails)
-            if stalled(history):
-                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
+                callback(run.k, kmax, f"F={it.F:.3e}")
+            term = _converged(it.g_inf, it.F, it.x, options, goal)
         else:
-            mu *= nu
-            nu *= 2.0
-            history.append(F)
+            mu, nu = mu * nu, nu * 2.0
+            history.append(it.F)
             if callback is not None:
-                callback(k, kmax, f"F={F:.3e} (step rejected)")
-            if not np.isfinite(mu) or mu > LM_MU_MAX:
-                return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
-            if stalled(history):
-                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
-    return finish(Termination.MAX_ITERATIONS, k, accepted, g_inf, mu, fails)
+                callback(run.k, kmax, f"F={it.F:.3e} (step rejected)")
+            term = Termination.DAMPING_OVERFLOW if (not np.isfinite(mu) or mu > LM_MU_MAX) else None
+        if term is None and stalled(history):
+            term = Termination.STALLED
+        if term is not None:
+            return run.finish(term, it.g_inf, mu)
+    return run.finish(Termination.MAX_ITERATIONS, it.g_inf, mu)

@@ -1,4 +1,4 @@
-"""Isometry errors of a sequence of positions (Table 1) and orientation.
+"""Isometry errors of a sequence of positions (Table 1), orientation, planarity (Table 2).
 
 Definitions (Table 1 of the paper): for two positions M, M' the lengths
 ``l_ij = |v_i - v_j|`` of all vertex pairs in a face (6 per face) form
@@ -17,16 +17,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Isometry", "isometry_errors", "face_pair_lengths"]
+from .tolerances import ORIENTATION_REL
 
-_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
+__all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "face_planarity", "FACE_PAIRS"]
+
+#: The six vertex pairs of a quad face (four edges, two diagonals): c_len (10), Table 1's l_ij.
+FACE_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
 
 def face_pair_lengths(positions, faces):
     """Lengths (N, nF, 6) of the six vertex pairs of every face."""
     P = np.asarray(positions, float)
     Q = P[:, faces]                                    # (N, nF, 4, 3)
-    d = Q[:, :, _PAIRS[:, 0]] - Q[:, :, _PAIRS[:, 1]]
+    d = Q[:, :, FACE_PAIRS[:, 0]] - Q[:, :, FACE_PAIRS[:, 1]]
     return np.linalg.norm(d, axis=3)
 
 
@@ -55,7 +58,20 @@ def isometry_errors(positions, faces) -> Isometry:
     Q = P[:, faces]
     vol = np.linalg.det(np.stack([Q[:, :, 1] - Q[:, :, 0], Q[:, :, 2] - Q[:, :, 0], Q[:, :, 3] - Q[:, :, 0]], -1))
     scale = L0.max(1) ** 3
-    sig = np.abs(vol) > 1e-6 * scale[None]
+    sig = np.abs(vol) > ORIENTATION_REL * scale[None]
     s = np.sign(vol)
     flips = int(((s != s[0:1]) & sig & sig[0:1]).any(0).sum())
     return Isometry(e2, float(per.max()), per, flips)
+
+
+def face_planarity(V, faces) -> np.ndarray:
+    """Planarity of each face (Table 2): distance between the two diagonal
+    lines over the mean diagonal length (0 for planar faces)."""
+    Q = V[faces]
+    d1 = Q[:, 2] - Q[:, 0]
+    d2 = Q[:, 3] - Q[:, 1]
+    n = np.cross(d1, d2)
+    nn = np.linalg.norm(n, axis=1)
+    dist = np.abs(np.einsum("ij,ij->i", n, Q[:, 1] - Q[:, 0])) / np.where(nn > 0, nn, 1.0)
+    mean = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
+    return dist / mean

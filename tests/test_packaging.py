@@ -132,9 +132,7 @@ def _describe(graph: dict, comp: list) -> str:
 
 @pytest.mark.parametrize("package", [
     "numeric",
-    pytest.param("algebra", marks=pytest.mark.xfail(
-        strict=True, reason="algebra.certificate <-> algebra.strips: engineer algclean removes it "
-                            "(issue 11 item 1); delete this mark when that is merged")),
+    "algebra",
     "proofs",
     "qmm",
 ])

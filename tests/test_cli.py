@@ -8,12 +8,14 @@ from qmm import cli
 from qmm.exit_codes import EXIT_BAD_INPUT, EXIT_OK, EXIT_SOLVER_FAILED
 
 
-def test_every_command_module_is_registered_and_none_is_missing():
+def test_every_command_module_is_registered_and_none_is_missing(capsys):
     files = {p.stem for p in Path(qmm.commands.__file__).parent.glob("*.py") if p.stem != "__init__"}
     assert set(cli.COMMANDS) == files
     assert all(c.__name__ == f"qmm.commands.{name}" for name, c in cli.COMMANDS.items())
-    sub = cli.build_parser()._subparsers._group_actions[0]
-    assert sorted(sub.choices) == sorted(files)
+    for name in files:                    # the parser knows each one: its --help exits 0
+        with pytest.raises(SystemExit) as exc:
+            cli.build_parser().parse_args([name, "--help"])
+        assert exc.value.code == 0
 
 
 def test_exit_codes_are_the_documented_ones():

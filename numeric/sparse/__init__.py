@@ -9,8 +9,9 @@ Modules (one job each):
   ``"auto"`` rule), :func:`dense_rows`;
 - ``blockarrow``: the dense block-arrow Cholesky and its :class:`BlockArrow`
   partition (paper 3.5: E_iso(M_0, M_k) couples position 0 to every other);
-- ``multifrontal`` and ``ordering``: the supernodal multifrontal Cholesky
-  with nested dissection (the default above the smallest sizes);
+- ``multifrontal``, ``fronts`` and ``ordering``: the supernodal multifrontal
+  Cholesky (numeric factorisation and solves; the symbolic analysis of an
+  arm; nested dissection), the default above the smallest sizes;
 - ``backends``: the library backends (SuperLU, CHOLMOD, QDLDL, dense LAPACK);
 - ``lsqr``: :func:`lsqr_batch`, LSQR on many independent systems at once.
 

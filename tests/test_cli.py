@@ -24,7 +24,7 @@ def test_exit_codes_are_the_documented_ones():
 
 def test_unknown_command_is_bad_input(capsys):
     with pytest.raises(SystemExit) as exc:
-        cli.main(["design"])
+        cli.main(["no-such-command"])
     assert exc.value.code == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert err.startswith("qmm: error:") and err.count("\n") == 1

@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 from ..progress import Progress
 
 
@@ -56,7 +57,7 @@ def _certificate_path(out):
 
 
 def _check_out(out, inputs=()):
-    from ..cli import CommandError
+    from ..errors import CommandError
     path = Path(out)
     if path.suffix.lower() != ".npz":
         raise CommandError(f"{out}: the output must be an .npz file")
@@ -70,7 +71,7 @@ def _check_out(out, inputs=()):
 def _read_angles(path):
     import math
 
-    from ..cli import CommandError
+    from ..errors import CommandError
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
@@ -115,7 +116,7 @@ def run_3x3(args) -> int:
     from numeric.design.realise import _check_angles
     from numeric.design.types import get_type
 
-    from ..cli import CommandError
+    from ..errors import CommandError
     _check_out(args.out, [args.angles] if args.angles else [])
     if args.positions < 2:
         raise CommandError(f"--positions must be at least 2, got {args.positions}")
@@ -137,7 +138,7 @@ def run_3x3(args) -> int:
                        n_positions=args.positions, params=params, options=options)
     except MeshError as exc:
         print(f"qmm design 3x3: FAILED ({exc}); nothing written", file=sys.stderr)
-        return 1
+        return EXIT_SOLVER_FAILED
     progress.say(f"certify {d.sequence.n_positions} positions")
     cert = _certify(d.sequence, progress)
     line = (f"qmm design 3x3: {args.type} {d.params}: verdict {cert.verdict} ({cert.proof}), N {len(d.psi)}, "
@@ -145,14 +146,14 @@ def run_3x3(args) -> int:
             f"{d.newton.residual:.1e}), psi_z {d.psi[0]:.3f}..{d.psi[-1]:.3f} rad")
     if cert.verdict != "flexible":
         print(f"{line}: does not certify flexible; nothing written", file=sys.stderr)
-        return 1
+        return EXIT_SOLVER_FAILED
     _write(args.out, d.sequence, cert, sectors=d.sectors, psi=d.psi)
     print(f"{line} -> {args.out}")
-    return 0
+    return EXIT_OK
 
 
 def _factor_list(text, what):
-    from ..cli import CommandError
+    from ..errors import CommandError
     try:
         vals = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
@@ -180,4 +181,4 @@ def run_combescure(args) -> int:
             f"{min(res.row_ratios.min(), res.col_ratios.min()):.3g}..{max(res.row_ratios.max(), res.col_ratios.max()):.3g}")
     _write(args.out, out, cert, row_ratios=res.row_ratios, col_ratios=res.col_ratios)
     print(f"{line} -> {args.out}")
-    return 0
+    return EXIT_OK

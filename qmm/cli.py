@@ -18,10 +18,11 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .commands import certify, demo, design, flex, proofs, refine  # noqa: E402
+from .commands import certify, demo, design, explore, flex, proofs, refine  # noqa: E402
 
 #: The sub-commands, registered explicitly (an ImportError in one is a bug to see, not to skip).
-COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "design": design, "proofs": proofs}
+COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "design": design, "explore": explore,
+            "proofs": proofs}
 
 from .exit_codes import EXIT_BAD_INPUT  # noqa: E402
 

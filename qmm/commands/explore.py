@@ -1,0 +1,48 @@
+"""`qmm explore SPEC.json --out DIR [--scheduler ADDRESS] [--workers K]`: a Dask sweep of
+design-and-certify tasks (issue 14 item 6; :mod:`qmm.explore`).  Resumable; progress on stderr.
+Exit 0 when the sweep ran (failed tasks are recorded in the catalogue), 2 for bad input."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..exit_codes import EXIT_OK
+from ..progress import Progress
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("explore", help="sweep design-and-certify tasks on Dask",
+                              description="Run types x seeds of `qmm design 3x3` with certification on Dask "
+                                          "and write DIR/catalogue.jsonl (resumable).")
+    p.add_argument("spec", metavar="SPEC.json",
+                   help='{"types": [...], "seeds": [...] or {"start": 0, "count": K}, "positions": N}')
+    p.add_argument("--out", "-o", required=True, metavar="DIR", help="catalogue folder (created)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
+    p.add_argument("--quiet", "-q", action="store_true")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from ..errors import CommandError
+    from ..explore import parse_spec, run_sweep
+    try:
+        data = json.loads(Path(args.spec).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise CommandError(f"{args.spec}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    except UnicodeDecodeError:
+        raise CommandError(f"{args.spec}: not a JSON text file") from None
+    tasks = parse_spec(data)
+    if args.workers is not None and args.workers < 1:
+        raise CommandError("--workers must be at least 1")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CommandError(f"{args.out}: exists and is not a folder")
+    progress = Progress("explore", quiet=args.quiet)
+    progress.say(f"explore: {len(tasks)} tasks on {'scheduler ' + args.scheduler if args.scheduler else 'a local cluster'}")
+    c = run_sweep(tasks, out, scheduler=args.scheduler, n_workers=args.workers, progress=progress)
+    rate = (c["ok"] + c["failed"]) / c["seconds"] if c["seconds"] else 0.0
+    print(f"qmm explore: {c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped (already in the catalogue), "
+          f"{c['seconds']:.1f} s ({rate:.2f} tasks/s) -> {out / 'catalogue.jsonl'}")
+    return EXIT_OK

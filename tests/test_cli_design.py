@@ -34,7 +34,7 @@ def test_design_3x3_writes_mesh_flexion_and_certificate(tmp_path, capsys):
 @pytest.mark.parametrize("argv, msg", [
     (["--type", "voss", "--positions", "1"], "--positions"),
     (["--type", "voss", "--out", "x.txt"], ".npz"),
-    (["--type", "nonsense"], "invalid choice"),
+    (["--type", "nonsense"], "unknown 3x3 design type"),
 ])
 def test_design_3x3_bad_input(tmp_path, capsys, argv, msg):
     if "--out" not in argv:

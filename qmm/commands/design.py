@@ -27,14 +27,16 @@ def add_parser(subparsers):
                               description="Design flexible quad meshes: 3x3 types of the classification "
                                           "(4.3.1) and Combescure transforms (4.3.2).")
     sub = p.add_subparsers(dest="design_command", metavar="WHAT", required=True)
-    from numeric.design.types import TYPES
     q = sub.add_parser("3x3", help="a flexible planar 3x3 of a named type with its exact flexion")
-    q.add_argument("--type", required=True, choices=sorted(TYPES), help="the type (notes/design.md)")
+    q.add_argument("--type", required=True,
+                   help="voss, isogonal, linear_conjugate, orthodiagonal or trapezoidal (notes/design.md; "
+                        "the list is numeric.design.TYPES, checked when the command runs)")
     src = q.add_mutually_exclusive_group()
     src.add_argument("--angles", metavar="FILE.json",
                      help='initial guess: {"sectors": [16 radians]} or {"sectors_deg": [...]}, optional '
                           '"params" (the type\'s discrete choices) and "drive" (start fold, radians)')
-    src.add_argument("--seed", type=int, default=0, help="random initial guesses from this seed (default 0)")
+    src.add_argument("--seed", type=int, default=0, help="random initial guesses from this seed (default 0; with --angles, "
+                     "seed 0 draws the edge-length retries)")
     q.add_argument("--positions", "-n", type=int, default=20, metavar="N", help="positions of the flexion")
     q.add_argument("--out", "-o", required=True, metavar="OUT.npz")
     q.add_argument("--quiet", "-q", action="store_true")
@@ -134,7 +136,7 @@ def run_3x3(args) -> int:
     progress = Progress(f"design 3x3 {args.type}", quiet=args.quiet)
     progress.say(f"design 3x3 {args.type}: regularised Newton (4.3.1), configuration curve, realisation")
     try:
-        d = design_3x3(args.type, angles=angles, seed=None if angles is not None else args.seed,
+        d = design_3x3(args.type, angles=angles, seed=args.seed,
                        n_positions=args.positions, params=params, options=options)
     except MeshError as exc:
         print(f"qmm design 3x3: FAILED ({exc}); nothing written", file=sys.stderr)

@@ -5,7 +5,7 @@ X (16,) are the sector angles in the order of :mod:`.stars` (vertex (1,1),
 contains the planarity of the central face (its four angles sum to 2 pi);
 the side and corner faces have boundary vertices and impose nothing.
 
-isogonal (Izmestiev 2017, section 3.3; Voss nets)
+isogonal (Izmestiev 2017, the isogonal type; Voss nets)
     Every vertex an *isogram* (opposite sectors equal: the vertex relation of
     a pair of adjacent edges loses its x^2 and y^2 terms, ``x y = P`` with P a
     root of ``k22 P^2 + k11 P + k00``) or an *anti-isogram* (opposite sectors

@@ -5,7 +5,9 @@ certifies), so it lives in ``qmm``; the command ``qmm explore`` only parses and 
 :func:`run_sweep`.
 
 Spec (JSON): ``{"types": ["voss", ...], "seeds": [0, 1, ...] or {"start": 0, "count": 100},
-"positions": 10}``: one task per (type, seed).  Catalogue: ``DIR/catalogue.jsonl``, one JSON
+"positions": 10}``: one task per (type, seed); or ``{"combescure": {"input": "mesh.npz", "row":
+[factors], "col": [factors]}}``: one Combescure transform (4.3.2) per (row, col) factor pair, each
+factor scaling every edge of the middle row (column) polyline.  Catalogue: ``DIR/catalogue.jsonl``, one JSON
 record per finished task (``id``, ``type``, ``seed``, ``positions``, ``status`` = ``ok`` or
 ``failed``, ``verdict``, ``proof``, ``defect``, ``attempts``, ``seconds``, ``mesh`` (path of
 the task's .npz relative to DIR), ``error``).  Resumable: tasks whose ``id`` is already in the
@@ -21,7 +23,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Task", "parse_spec", "run_task", "run_sweep", "read_catalogue"]
+__all__ = ["Task", "CombescureTask", "parse_spec", "run_task", "run_sweep", "read_catalogue"]
 
 CATALOGUE = "catalogue.jsonl"
 
@@ -39,6 +41,36 @@ class Task:
         return f"{self.type}-s{self.seed}-n{self.positions}"
 
 
+@dataclass(frozen=True)
+class CombescureTask:
+    """One Combescure transform of a planar grid sequence: every edge of the middle row polyline
+    scaled by ``row``, of the middle column polyline by ``col`` (4.3.2), then certified."""
+
+    input: str
+    row: float
+    col: float
+
+    @property
+    def id(self) -> str:
+        return f"combescure-{Path(self.input).stem}-r{self.row:g}-c{self.col:g}"
+
+
+def _parse_combescure(c):
+    from .errors import CommandError
+    if not isinstance(c, dict) or not isinstance(c.get("input"), str):
+        raise CommandError('"combescure" needs "input" (a .npz path) and "row", "col" (lists of factors)')
+    if not Path(c["input"]).is_file():
+        raise CommandError(f"{c['input']}: no such file")
+    grids = []
+    for key in ("row", "col"):
+        v = c.get(key)
+        if not isinstance(v, list) or not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                        for x in v):
+            raise CommandError(f'"combescure" needs "{key}": a non-empty list of numbers')
+        grids.append(v)
+    return [CombescureTask(c["input"], float(r), float(k)) for r in grids[0] for k in grids[1]]
+
+
 def parse_spec(data) -> list:
     """Tasks of a spec dict (module docstring); bad specs raise CommandError."""
     from numeric.design import TYPES
@@ -46,6 +78,8 @@ def parse_spec(data) -> list:
     from .errors import CommandError
     if not isinstance(data, dict):
         raise CommandError("the spec must be a JSON object")
+    if "combescure" in data:
+        return _parse_combescure(data["combescure"])
     types = data.get("types")
     if not isinstance(types, list) or not types or not all(isinstance(t, str) for t in types):
         raise CommandError('the spec needs "types": a non-empty list of type names')
@@ -66,9 +100,27 @@ def parse_spec(data) -> list:
     return [Task(t, s, n) for t in types for s in seeds]
 
 
-def run_task(task: Task, out_dir: str) -> dict:
-    """Design, certify, write the mesh; returns the catalogue record (raises on failure)."""
+def _run_combescure(task: CombescureTask, out_dir: str) -> dict:
+    from algebra.certificate import certify_sequence
+    from numeric import read_sequence
+    from numeric.design import combescure
+    from numeric.io import write_npz
+    t0 = time.perf_counter()
+    res = combescure(read_sequence(task.input), task.row, task.col)
+    seq = res.sequence
+    cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape)
+    rel = f"meshes/{task.id}.npz"
+    write_npz(Path(out_dir) / rel, seq, row_ratios=res.row_ratios, col_ratios=res.col_ratios)
+    return dict(id=task.id, type="combescure", input=task.input, row=task.row, col=task.col, status="ok",
+                verdict=cert.verdict, proof=cert.proof, defect=float(cert.flexibility_defect),
+                seconds=time.perf_counter() - t0, mesh=rel, error=None)
+
+
+def run_task(task, out_dir: str) -> dict:
+    """Design (or transform), certify, write the mesh; returns the catalogue record (raises on failure)."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if isinstance(task, CombescureTask):
+        return _run_combescure(task, out_dir)
     from algebra.certificate import certify_sequence
     from numeric.design import design_3x3
     from numeric.io import write_npz
@@ -82,6 +134,12 @@ def run_task(task: Task, out_dir: str) -> dict:
                 verdict=cert.verdict, proof=cert.proof, defect=float(cert.flexibility_defect),
                 attempts=d.attempts, params={k: list(v) for k, v in d.params.items()},
                 seconds=time.perf_counter() - t0, mesh=rel, error=None)
+
+
+def _parameters(t) -> dict:
+    if isinstance(t, CombescureTask):
+        return dict(type="combescure", input=t.input, row=t.row, col=t.col)
+    return dict(type=t.type, seed=t.seed, positions=t.positions)
 
 
 def read_catalogue(out_dir) -> list:
@@ -125,9 +183,8 @@ def run_sweep(tasks, out_dir, *, scheduler: str | None = None, n_workers: int | 
                     rec = fut.result()
                     counts["ok"] += 1
                 except Exception as exc:          # a task's failure is data, the sweep goes on
-                    rec = dict(id=t.id, type=t.type, seed=t.seed, positions=t.positions, status="failed",
-                               verdict=None, proof=None, defect=None, attempts=None, seconds=None, mesh=None,
-                               error=f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+                    rec = dict(id=t.id, **_parameters(t), status="failed", verdict=None, proof=None, defect=None,
+                               seconds=None, mesh=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())}")
                     counts["failed"] += 1
                 fh.write(json.dumps(rec) + "\n")
                 fh.flush()

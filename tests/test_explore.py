@@ -52,3 +52,19 @@ def test_cli_explore(tmp_path, capsys):
     assert "0 ok, 0 failed, 1 skipped" in capsys.readouterr().out
     spec.write_text("{")
     assert main(["explore", str(spec), "--out", str(tmp_path / "cat2")]) == 2
+
+
+def test_combescure_grid_sweep(tmp_path):
+    from numeric.design import design_3x3
+    from numeric.io import write_npz
+    src = tmp_path / "v.npz"
+    write_npz(src, design_3x3("voss", seed=3, n_positions=5).sequence)
+    tasks = parse_spec({"combescure": {"input": str(src), "row": [0.8, 1.2], "col": [1.0, 8.0]}})
+    assert len(tasks) == 4
+    c = run_sweep(tasks, tmp_path / "cat", n_workers=2)
+    recs = {r["id"]: r for r in read_catalogue(tmp_path / "cat")}
+    assert c["ok"] + c["failed"] == 4 and len(recs) == 4
+    for r in recs.values():                          # every transform either flexes or is refused
+        assert (r["status"] == "ok" and r["verdict"] == "flexible") or \
+            (r["status"] == "failed" and "turn face" in r["error"])
+    assert any(r["status"] == "ok" for r in recs.values())

@@ -12,10 +12,11 @@ from ..progress import Progress
 
 def add_parser(subparsers):
     p = subparsers.add_parser("explore", help="sweep design-and-certify tasks on Dask",
-                              description="Run types x seeds of `qmm design 3x3` with certification on Dask "
-                                          "and write DIR/catalogue.jsonl (resumable).")
+                              description="Run types x seeds of `qmm design 3x3`, or a grid of Combescure factors, "
+                                          "with certification on Dask and write DIR/catalogue.jsonl (resumable).")
     p.add_argument("spec", metavar="SPEC.json",
-                   help='{"types": [...], "seeds": [...] or {"start": 0, "count": K}, "positions": N}')
+                   help='{"types": [...], "seeds": [...] or {"start": 0, "count": K}, "positions": N}, or '
+                        '{"combescure": {"input": "mesh.npz", "row": [factors], "col": [factors]}}')
     p.add_argument("--out", "-o", required=True, metavar="DIR", help="catalogue folder (created)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")

@@ -34,6 +34,8 @@ class NewtonOptions:
     max_iterations: int = 60
     step: float = 1e-7
     max_step: float = 0.5
+    stall_iterations: int = 12
+    stall_factor: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -62,12 +64,17 @@ def regularised_newton(fun: Callable[[np.ndarray], np.ndarray], x0,
     """
     x = np.array(x0, dtype=np.float64)
     r = np.asarray(fun(x), dtype=np.float64)
+    history = []
     for it in range(options.max_iterations):
         res = float(np.linalg.norm(r))
         if not np.isfinite(res):
             return NewtonResult(x, it, res, False)
         if res < options.tol:
             return NewtonResult(x, it, res, True)
+        history.append(res)
+        k = options.stall_iterations
+        if len(history) > k and not res < options.stall_factor * history[-1 - k]:
+            return NewtonResult(x, it, res, False)
         J = _jacobian(fun, x, options.step)
         if not np.all(np.isfinite(J)):
             return NewtonResult(x, it, res, False)

@@ -12,7 +12,9 @@ Formats
   paths, all with identical faces: one position each.
 
 Writers never leave a partial file: they write to a temporary file in the
-target folder and rename it into place.  Exact (rational) input is a JSON
+target folder and rename it into place (:func:`atomic_write`; the file gets
+the umask's mode, or that of the file it replaces).  Commands check their
+output paths before any work with :func:`check_output_path`.  Exact (rational) input is a JSON
 format read by ``algebra`` (see ``algebra.exact_input``), not here.
 """
 from __future__ import annotations
@@ -30,7 +32,7 @@ from .errors import MeshError
 from .mesh import MeshSequence, QuadMesh
 
 __all__ = ["read_sequence", "read_obj", "write_npz", "write_obj", "write_obj_folder",
-           "read_npz", "write_text"]
+           "read_npz", "write_text", "atomic_write", "check_output_path", "check_distinct_outputs"]
 
 PathLike = Union[str, os.PathLike]
 
@@ -162,15 +164,45 @@ def _stack_objs(paths: Iterable[Path]) -> MeshSequence:
     return MeshSequence(np.stack([m.V for m in meshes]), F0, gs)
 
 
-def _atomic_write(path: Path, writer) -> None:
+def _new_file_mode() -> int:
+    """The mode a new file gets from ``open()``: ``0o666`` minus the umask.
+    Read from /proc (Linux >= 4.7) where possible, so that the process umask is
+    never changed, else by setting and restoring it."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def atomic_write(path: PathLike, writer) -> None:
+    """Write ``path`` atomically: ``writer(tmp)`` fills a temporary file in the
+    target folder, which is then renamed into place, so a reader never sees a
+    partial file and a failed write leaves the old file untouched.
+
+    The file gets the mode any other tool would give it: that of the file it
+    replaces, else ``0o666`` minus the umask (``tempfile`` alone would leave
+    0600).  Raises :class:`MeshError` if the folder does not exist."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    if not folder.exists():
+    if not folder.is_dir():
         raise MeshError(f"{path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise MeshError(f"{path}: is a folder, not a file")
+    try:
+        mode = path.stat().st_mode & 0o7777
+    except OSError:
+        mode = _new_file_mode()
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-" + path.name, suffix=path.suffix)
     os.close(fd)
     try:
         writer(tmp)
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -180,11 +212,82 @@ def _atomic_write(path: Path, writer) -> None:
         raise
 
 
+def _input_paths(inputs) -> set:
+    """Resolved paths of every file (and folder) an input names: a folder
+    input stands for itself and each ``.obj`` file in it."""
+    out = set()
+    if inputs is None:
+        return out
+    if isinstance(inputs, (str, os.PathLike)):
+        inputs = [inputs]
+    for src in inputs:
+        p = Path(src).resolve()
+        out.add(p)
+        if p.is_dir():
+            out.update(q.resolve() for q in p.iterdir() if q.suffix.lower() == ".obj")
+    return out
+
+
+def check_output_path(path: PathLike, inputs=(), kind: str = "file", option: str = "--out") -> Path:
+    """Check an output path before any work (DESIGN.md section 7); returns it.
+
+    ``kind="file"``: ``path`` must not be a folder, its folder must exist and
+    be writable.  ``kind="folder"``: ``path`` must not be a file; the nearest
+    existing folder on its way must be writable (missing folders are
+    created by the writer).  In both cases neither ``path`` nor (for a folder)
+    anything in it may be one of ``inputs`` (files or folders of ``.obj``;
+    resolved paths are compared, so ``./a.npz`` and ``a.npz`` are the same).
+    Raises a one-line :class:`MeshError` naming ``option``."""
+    if kind not in ("file", "folder"):
+        raise ValueError(f"kind must be 'file' or 'folder', got {kind!r}")
+    if path is None or str(path) == "":
+        raise MeshError(f"{option}: empty output path")
+    p = Path(path)
+    target = p.resolve()
+    ins = _input_paths(inputs)
+    if kind == "file":
+        if p.is_dir():
+            raise MeshError(f"{option} {path}: is an existing folder (give a file name)")
+        folder = target.parent
+        if not folder.is_dir():
+            raise MeshError(f"{option} {path}: folder {p.parent} does not exist")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise MeshError(f"{option} {path}: folder {p.parent} is not writable")
+        if target in ins:
+            raise MeshError(f"{option} {path}: would overwrite the input (choose another output name)")
+        return p
+    if p.exists() and not p.is_dir():
+        raise MeshError(f"{option} {path}: is an existing file, not a folder")
+    base = target
+    while not base.exists():
+        base = base.parent
+    if not base.is_dir():
+        raise MeshError(f"{option} {path}: {base} is a file, cannot create a folder in it")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise MeshError(f"{option} {path}: folder {base} is not writable")
+    clash = sorted(q for q in ins if q == target or target in q.parents)
+    if clash:
+        raise MeshError(f"{option} {path}: would write over the input {clash[0]}")
+    return p
+
+
+def check_distinct_outputs(paths, options) -> None:
+    """One-line :class:`MeshError` if two output options name the same file."""
+    seen = {}
+    for path, opt in zip(paths, options):
+        if path is None:
+            continue
+        r = Path(path).resolve()
+        if r in seen:
+            raise MeshError(f"{seen[r]} and {opt} name the same file {path}")
+        seen[r] = opt
+
+
 def write_text(path: PathLike, text: str) -> None:
     """Write a text file atomically (a report, a certificate)."""
     def writer(tmp):
         Path(tmp).write_text(text, encoding="utf-8")
-    _atomic_write(Path(path), writer)
+    atomic_write(path, writer)
 
 
 def write_npz(path: PathLike, seq: MeshSequence, **extra) -> None:
@@ -201,7 +304,7 @@ def write_npz(path: PathLike, seq: MeshSequence, **extra) -> None:
     def writer(tmp):
         with open(tmp, "wb") as fh:
             np.savez(fh, **data)
-    _atomic_write(Path(path), writer)
+    atomic_write(path, writer)
 
 
 def _obj_text(V: np.ndarray, F: np.ndarray, grid_shape=None, comment: str = "") -> str:
@@ -221,7 +324,7 @@ def write_obj(path: PathLike, mesh: QuadMesh, comment: str = "") -> None:
 
     def writer(tmp):
         Path(tmp).write_text(text, encoding="utf-8")
-    _atomic_write(Path(path), writer)
+    atomic_write(path, writer)
 
 
 def write_obj_folder(folder: PathLike, seq: MeshSequence, stem: str = "position") -> list:

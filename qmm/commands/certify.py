@@ -6,8 +6,6 @@ analysis ran, whatever the verdict; 2 for bad input.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 from ..progress import Progress
 
 
@@ -34,9 +32,11 @@ def run(args) -> int:
     for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
-    for out in (args.json, args.report):
-        if out and not Path(out).resolve().parent.is_dir():
-            raise CommandError(f"{out}: folder does not exist")
+    from numeric.io import check_distinct_outputs, check_output_path
+    for out, opt in ((args.json, "--json"), (args.report, "--report")):
+        if out:
+            check_output_path(out, args.input, option=opt)
+    check_distinct_outputs((args.json, args.report), ("--json", "--report"))
     prog = Progress("certify", quiet=args.quiet)
     inp = args.input
     if len(inp) == 1 and inp[0].lower().endswith(".json"):

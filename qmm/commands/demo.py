@@ -51,6 +51,8 @@ def _certify(seq, out_dir, emax):
 def run(args) -> int:
     from numeric import MeshSequence, write_npz, write_obj_folder
     from numeric.flexion import handle_flexion
+    from numeric.io import check_output_path
+    check_output_path(args.out, kind="folder")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

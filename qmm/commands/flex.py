@@ -46,6 +46,8 @@ def run(args) -> int:
 
     from numeric.flexion import FLEXION_OPTIONS, extrapolate, handle_flexion, interpolate
     from numeric.scenarios import flexion_derivatives
+    from numeric.io import check_output_path
+    check_output_path(args.out, [args.input])
 
     if args.iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {args.iterations}")

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import tempfile
 
 __all__ = ["add_parser", "run"]
 
@@ -28,24 +27,16 @@ def add_parser(subparsers):
     return p
 
 
-def _atomic_write(path, text):
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".qmm-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def run(args) -> int:
     import proofs
     from proofs.report import markdown_report, status_table
 
+    from numeric.io import check_distinct_outputs, check_output_path, write_text
     from qmm.progress import Progress
+    for out, opt in ((args.json, "--json"), (args.report, "--report")):
+        if out:
+            check_output_path(out, option=opt)
+    check_distinct_outputs((args.json, args.report), ("--json", "--report"))
     keys = [k for k in args.only.split(",") if k.strip()] if args.only else None
     proofs.resolve_keys(keys)          # bad keys -> ProofInputError -> exit 2 before any work
     prog = Progress("proofs", every=0.0, quiet=args.quiet)
@@ -53,8 +44,8 @@ def run(args) -> int:
     print(status_table(records))
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     if args.json:
-        _atomic_write(args.json, json.dumps({"machine": machine, "records": [r.as_dict() for r in records]},
+        write_text(args.json, json.dumps({"machine": machine, "records": [r.as_dict() for r in records]},
                                             indent=2) + "\n")
     if args.report:
-        _atomic_write(args.report, markdown_report(records, machine))
+        write_text(args.report, markdown_report(records, machine))
     return 0 if all(proofs.is_success(r.status) for r in records) else 1

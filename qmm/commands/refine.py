@@ -47,6 +47,8 @@ def add_parser(subparsers):
 def run(args) -> int:
     from numeric import MeshError, read_sequence, write_npz
     from numeric.refine import REFINE_ITERATIONS, REFINE_TOL, refine_sequence
+    from numeric.io import check_output_path
+    check_output_path(args.out, [args.input])
 
     tol = REFINE_TOL if args.tol is None else args.tol
     if not (tol > 0):

@@ -1,0 +1,161 @@
+"""Output paths checked before any work, inputs never overwritten, file modes
+following the umask (issue 10: output paths and modes; DESIGN.md section 7)."""
+import os
+import time
+
+import pytest
+
+from numeric import MeshError, MeshSequence, grid_faces, write_npz, write_obj_folder
+from numeric.io import atomic_write, check_output_path, write_text
+from qmm.cli import main
+
+from conftest import miura_positions
+
+
+@pytest.fixture
+def miura_npz(tmp_path):
+    p = tmp_path / "miura.npz"
+    write_npz(p, MeshSequence(miura_positions([0.4, 0.5, 0.6]), grid_faces(4, 4), (4, 4)))
+    return p
+
+
+# ------------------------------------------------------------------ the library function
+
+def test_check_output_path_accepts_a_new_file(tmp_path):
+    assert check_output_path(tmp_path / "new.npz", [tmp_path / "in.npz"]) == tmp_path / "new.npz"
+
+
+def test_check_output_path_refuses_folder_missing_folder_and_input(tmp_path, miura_npz):
+    with pytest.raises(MeshError, match="is an existing folder"):
+        check_output_path(tmp_path, [miura_npz])
+    with pytest.raises(MeshError, match="does not exist"):
+        check_output_path(tmp_path / "missing" / "o.npz", [miura_npz])
+    with pytest.raises(MeshError, match="would overwrite the input"):
+        check_output_path(miura_npz, [miura_npz])
+    # the same file by another spelling
+    other = tmp_path / "." / ".." / tmp_path.name / "miura.npz"
+    with pytest.raises(MeshError, match="would overwrite the input"):
+        check_output_path(other, [str(miura_npz)])
+
+
+def test_check_output_path_folder_inputs(tmp_path):
+    seq = MeshSequence(miura_positions([0.4, 0.5]), grid_faces(4, 4), (4, 4))
+    objs = write_obj_folder(tmp_path / "objs", seq)
+    with pytest.raises(MeshError, match="would overwrite the input"):
+        check_output_path(objs[1], [tmp_path / "objs"])
+    with pytest.raises(MeshError, match="is an existing folder"):
+        check_output_path(tmp_path / "objs", [tmp_path / "objs"])
+    # an output folder holding the input is refused, a fresh one is fine
+    with pytest.raises(MeshError, match="would write over the input"):
+        check_output_path(tmp_path, [objs[0]], kind="folder")
+    assert check_output_path(tmp_path / "a" / "b", [objs[0]], kind="folder") == tmp_path / "a" / "b"
+    with pytest.raises(MeshError, match="is an existing file"):
+        check_output_path(objs[0], kind="folder")
+
+
+def test_check_output_path_unwritable_folder(tmp_path):
+    if os.geteuid() == 0:
+        pytest.skip("root can write anywhere")
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        with pytest.raises(MeshError, match="not writable"):
+            check_output_path(ro / "o.npz")
+    finally:
+        ro.chmod(0o700)
+
+
+# ------------------------------------------------------------------ every command, before any work
+
+def _fails_fast(argv, capsys, pattern):
+    t0 = time.perf_counter()
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.startswith("qmm: error: ") and err.count("\n") == 1, err
+    assert pattern in err, err
+    assert ".tmp" not in err
+    return time.perf_counter() - t0
+
+
+@pytest.mark.parametrize("command", [["flex", "--method", "handle"], ["refine"]])
+def test_flex_and_refine_outputs_checked_first(command, miura_npz, tmp_path, capsys):
+    before = miura_npz.read_bytes()
+    base = [command[0], str(miura_npz), *command[1:], "-q", "--out"]
+    _fails_fast(base + [str(tmp_path)], capsys, "is an existing folder")
+    _fails_fast(base + [str(tmp_path / "no" / "o.npz")], capsys, "does not exist")
+    _fails_fast(base + [str(miura_npz)], capsys, "would overwrite the input")
+    assert miura_npz.read_bytes() == before
+
+
+def test_flex_refuses_to_overwrite_an_obj_of_a_folder_input(tmp_path, capsys):
+    seq = MeshSequence(miura_positions([0.4, 0.5]), grid_faces(4, 4), (4, 4))
+    objs = write_obj_folder(tmp_path / "objs", seq)
+    before = objs[0].read_bytes()
+    _fails_fast(["flex", str(tmp_path / "objs"), "--method", "interpolate", "-q", "--out", str(objs[0])],
+                capsys, "would overwrite the input")
+    assert objs[0].read_bytes() == before
+
+
+def test_demo_out_checked_first(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    _fails_fast(["demo", "-q", "--out", str(f)], capsys, "is an existing file")
+    assert f.read_text() == "x"
+
+
+def test_certify_outputs_checked_first(miura_npz, tmp_path, capsys):
+    before = miura_npz.read_bytes()
+    _fails_fast(["certify", str(miura_npz), "--quiet", "--json", str(tmp_path)], capsys, "--json")
+    _fails_fast(["certify", str(miura_npz), "--quiet", "--report", str(tmp_path / "no" / "c.md")],
+                capsys, "does not exist")
+    _fails_fast(["certify", str(miura_npz), "--quiet", "--json", str(miura_npz)], capsys,
+                "would overwrite the input")
+    _fails_fast(["certify", str(miura_npz), "--quiet", "--json", str(tmp_path / "c"), "--report",
+                 str(tmp_path / "c")], capsys, "name the same file")
+    assert miura_npz.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["miura.npz"]
+
+
+def test_proofs_outputs_checked_first(tmp_path, capsys):
+    dt = _fails_fast(["proofs", "--quiet", "--json", str(tmp_path)], capsys, "is an existing folder")
+    _fails_fast(["proofs", "--quiet", "--report", str(tmp_path / "no" / "r.md")], capsys, "does not exist")
+    assert dt < 5.0 and list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ modes follow the umask
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_written_files_follow_the_umask(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        write_text(tmp_path / "r.md", "text\n")
+        write_npz(tmp_path / "s.npz", MeshSequence(miura_positions([0.5]), grid_faces(4, 4), (4, 4)))
+        atomic_write(tmp_path / "raw.bin", lambda tmp: open(tmp, "wb").write(b"\0"))
+    finally:
+        os.umask(old)
+    for name in ("r.md", "s.npz", "raw.bin"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == mode, name
+
+
+def test_replaced_file_keeps_its_mode(tmp_path):
+    p = tmp_path / "r.md"
+    p.write_text("old")
+    p.chmod(0o640)
+    write_text(p, "new")
+    assert p.read_text() == "new" and p.stat().st_mode & 0o777 == 0o640
+
+
+def test_proofs_files_follow_the_umask(tmp_path, capsys):
+    old = os.umask(0o022)
+    try:
+        rc = main(["proofs", "--only", "F-shape", "--reduced", "--quiet", "--json", str(tmp_path / "p.json"),
+                   "--report", str(tmp_path / "p.md")])
+    finally:
+        os.umask(old)
+    capsys.readouterr()
+    assert rc == 0
+    for name in ("p.json", "p.md"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644, name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json", "p.md"]

@@ -97,6 +97,7 @@ class Certificate:
     submeshes: tuple
     arithmetic: str
     timings: dict = field(default_factory=dict)
+    collisions: Optional[dict] = None     # algebra.collisions.CollisionReport.to_dict(), when asked for
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -239,13 +240,24 @@ def _escalate(P0, Psamples, index, delta):
     return out
 
 
-def certify_sequence(positions, faces, grid_shape=None, **kw) -> Certificate:
+def certify_sequence(positions, faces, grid_shape=None, *, collisions=False, **kw) -> Certificate:
     """Certify N floating-point positions of a quad mesh (see :func:`_certify_sequence`
     for the parameters).  Floating-point exceptions (overflow, 0 * inf) only
     widen balls to infinity, which every decision treats as unknown, so numpy's
-    warnings about them are silenced here."""
+    warnings about them are silenced here.
+
+    ``collisions``: True (or an ``algebra.collisions.CollisionOptions``) adds
+    the face-face collision check along the positions in the given order
+    (``Certificate.collisions``; it does not change the verdict, which is
+    about flexibility)."""
     with np.errstate(all="ignore"):
-        return _certify_sequence(positions, faces, grid_shape, **kw)
+        cert = _certify_sequence(positions, faces, grid_shape, **kw)
+    if collisions is not False and collisions is not None:
+        from dataclasses import replace
+        from .collisions import CollisionOptions, check_collisions
+        opts = collisions if isinstance(collisions, CollisionOptions) else None
+        cert = replace(cert, collisions=check_collisions(positions, faces, opts).to_dict())
+    return cert
 
 
 def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,

@@ -41,7 +41,34 @@ def summary_line(cert) -> str:
         parts.append("Thm 3.2 premises " + ("hold" if cert.theorem_3_2.get("premises_hold") else "do not hold"))
     else:
         parts.append("H == 0 for all" if all(s.H.get("is_zero") for s in cert.submeshes) else "H != 0 somewhere")
+    col = getattr(cert, "collisions", None)
+    if col:
+        parts.append(col["summary"])
     return "; ".join(parts)
+
+
+def _collision_lines(col) -> list:
+    """The Markdown section of a collision check (``algebra.collisions``)."""
+    L = ["", "## Collisions", "", f"**{col['summary']}**", "",
+         "| | |", "|---|---|",
+         f"| faces tested as | {col['faces_as']} |",
+         f"| motion between positions | {col['motion']} |",
+         f"| method | {col['method']} |",
+         f"| contact tolerance | {_fmt(col['contact_tol'], 0)} x mean edge length |"]
+    ca, th = col["closest_approach"], col["tightest_hinge"]
+    if ca.get("faces") is not None:
+        L.append(f"| closest approach at the positions | {_fmt(ca['gap'])} x mean edge length "
+                 f"(faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}) |")
+    if th.get("edge") is not None:
+        L.append(f"| hinge closest to folded shut, at the positions | {th['theta']:.3g} rad "
+                 f"(edge {th['edge'][0]}-{th['edge'][1]} at position {th['position']}) |")
+    if col.get("hinge_substeps_capped"):
+        L.append(f"| hinge sampling | capped at {col['hinge_substeps_max']} substeps per interval |")
+    f = col.get("first")
+    if f:
+        L.append(f"| first contact | faces {f['faces'][0]}, {f['faces'][1]} ({f['kind']}) at position "
+                 f"{f['position']}, parameter {f['parameter']:.6g}, gap {_fmt(f['gap'])} |")
+    return L
 
 
 def to_markdown(cert, title: str = "Certificate") -> str:
@@ -101,4 +128,6 @@ def to_markdown(cert, title: str = "Certificate") -> str:
           "against the others (Table 1).",
           "- *H size*: |H| / (|F|^4 |G|^4) (coefficient 2-norms), a Hadamard-type normalisation; not calibrated.",
           "", f"Arithmetic: {cert.arithmetic}.", f"Timings (s): {cert.timings}."]
+    if getattr(cert, "collisions", None):
+        L += _collision_lines(cert.collisions)
     return "\n".join(L) + "\n"

@@ -21,6 +21,9 @@ def add_parser(sub):
     p.add_argument("--data-tol", type=float, default=None,
                    help="relative data precision for genericity / property (A) (default max(1e-12, E_max))")
     p.add_argument("--length", type=float, default=None, help="chain arclength in each direction (radians)")
+    p.add_argument("--collisions", action="store_true",
+                   help="also check that faces do not meet, at the positions and along the motion between "
+                        "consecutive positions (float input; a section of the certificate)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
@@ -41,6 +44,8 @@ def run(args) -> int:
     inp = args.input
     if len(inp) == 1 and inp[0].lower().endswith(".json"):
         from algebra.exact import certify_exact, read_exact
+        if args.collisions:
+            raise CommandError("--collisions needs positions (.npz or .obj input), not exact input")
         mesh = read_exact(inp[0])
         cert = certify_exact(mesh, progress=prog)
     else:
@@ -50,7 +55,8 @@ def run(args) -> int:
         prog.say(f"certify {seq.n_positions} positions, {seq.n_vertices} vertices, {seq.n_faces} faces")
         cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=args.tol, iso_tol=args.iso_tol,
                                 planar_tol=args.planar_tol, data_tol=args.data_tol, velocities=seq.velocities,
-                                accelerations=seq.accelerations, length=args.length, progress=prog)
+                                accelerations=seq.accelerations, length=args.length, progress=prog,
+                                collisions=args.collisions)
     from numeric.io import write_text
     if args.json:
         write_text(args.json, report.to_json(cert))

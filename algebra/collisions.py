@@ -1,0 +1,660 @@
+"""Collision check along a flexion: do faces meet at, or between, the positions?
+
+The paper (section 5) says "we did not implement collision detection"; a
+rigid-face flexion is only a mechanism over the range where its faces do not
+pass through one another.  :func:`check_collisions` takes positions
+``(N, nV, 3)`` and faces ``(nF, 4)`` (plain arrays, as the rest of ``algebra``)
+and returns a :class:`CollisionReport`: "collision-free over the computed
+range", or the first position (and parameter between positions) where faces
+``i`` and ``j`` meet.
+
+Model
+-----
+- **Faces** are two triangles each, split along the diagonal ``v0 v2``
+  (``(v0, v1, v2)`` and ``(v0, v2, v3)``).  For planar faces this is the face;
+  for skew faces it is the usual triangulation (not the bilinear patch, whose
+  intersection tests need root finding and whose predicates no library
+  offers).  A face's own two triangles are never tested against each other.
+- **Motion between positions** ``k`` and ``k+1``: every vertex moves on the
+  straight segment between its two positions, parameter ``s`` in ``[0, 1]``.
+  The positions are samples of a rigid-face flexion; this interpolation is
+  the only motion the samples define without a solver (it keeps the faces
+  rigid to second order in the step, not exactly).
+- **Contact**: faces meet when their distance is at most ``contact_tol``
+  (relative to the mean edge length; default 1e-9), beyond the contact they
+  are allowed:
+
+  * no common vertex: the distance between the triangles;
+  * one common vertex ``a`` (triangles ``abc``, ``ade``): the distance of each
+    triangle's edge opposite ``a`` to the other triangle.  This is zero iff the
+    triangles meet at a point other than ``a``: for non-coplanar triangles the
+    intersection is a segment on the line of the two planes starting at ``a``,
+    whose far end lies on ``bc`` or ``de``; the coplanar case is the same
+    argument along a ray of the common sector;
+  * a common edge ``ab`` (apexes ``c``, ``d``; the hinge of two faces): they
+    meet beyond ``ab`` iff they are folded onto each other (signed opening
+    angle ``theta`` about ``ab`` equal to 0; near two triangles on the same side
+    of ``ab`` in one plane always overlap next to ``ab``).  The separation is
+    ``|theta| min(h_c, h_d)`` (``h``: apex heights over ``ab``), to first order
+    the distance of the nearer apex from the other face.  Coplanar faces on
+    opposite sides of their edge (``theta = pi``, a flat mesh) touch only
+    along the edge and are not a collision.
+
+Tests along the motion
+----------------------
+- Pairs at a distance (no common vertex, or one): **conservative**.  Along
+  the interpolated motion every point of a triangle moves linearly in ``s``
+  and the relative velocity of a point of each is a convex combination of the
+  vertices' relative displacements ``D_a - D_b``, so the distance ``g(s)`` of
+  a pair is Lipschitz with ``L = max_ab |D_a - D_b|`` (a rigid motion of the
+  pair's neighbourhood costs nothing).  An interval ``[s0, s1]``
+  is proved contact-free when ``g(s0) + g(s1) - L (s1 - s0) > 2 contact_tol``;
+  otherwise it is halved, until ``L (s1 - s0) <= contact_tol`` (then the pair
+  comes within ``1.5 contact_tol``: a contact).  Broad phase: axis-aligned
+  boxes swept over the interval (they contain every interpolated triangle),
+  sort and sweep along the longest axis.
+- Hinges (common edge): **sampled**.  ``theta`` is evaluated at substeps
+  small enough that no vertex moves more than ``hinge_step`` (default 0.05) of
+  the smallest triangle height, so a hinge turns by well under ``pi/2`` per
+  substep; a sign change of ``theta`` between substeps with ``|theta| < pi/2``
+  at both is the two faces passing through each other (a sign change near
+  ``pi`` is the hinge passing through flat).  The substeps per interval are
+  capped (``max_substeps``); the report says when the cap was reached.
+
+Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
+-----------------------------------------------------------------------
+- python-fcl 0.7 (FCL): one collision object per triangle in a
+  ``DynamicAABBTreeCollisionManager``: 0.05 s to build and 0.17 s to
+  self-collide 5,000 triangles (2,500 faces), about the cost of this module's
+  whole static test; but it reports every pair sharing an edge or a vertex as
+  colliding, with distance 0 whether the faces lie flat side by side or are
+  folded onto each other, so the contacts that matter here (hinges folding
+  through) would need this module's own predicates anyway; its continuous
+  collision (``continuousCollide``) moves rigid objects, not the vertices of
+  a deforming mesh.  13 MB installed.
+- trimesh 5.2: its collision manager is FCL's; it has no triangle-triangle
+  self-intersection of one mesh.
+- So the predicates are written here in numpy (closest points after Ericson,
+  *Real-Time Collision Detection*, 2005, sections 5.1.5 and 5.1.9),
+  vectorised over pairs, with no extra dependency: ``pip install .`` suffices.
+  Timings: ``benchmarks/collisions.py``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from typing import Optional
+
+import numpy as np
+
+from .errors import AlgebraInputError
+from .submeshes import check_faces, check_positions
+
+__all__ = ["CollisionOptions", "CollisionReport", "check_collisions", "triangle_distance",
+           "CONTACT_TOL", "HINGE_STEP", "MAX_SUBSTEPS"]
+
+CONTACT_TOL = 1e-9    # faces closer than this (x mean edge length) meet: rounding of exact contacts
+HINGE_STEP = 0.05     # largest vertex move per hinge substep (x smallest triangle height)
+MAX_SUBSTEPS = 1024   # cap on hinge substeps per interval (reported when reached)
+BROAD_STEP = 2.0      # largest vertex move per broad-phase piece of an interval (x mean edge length)
+PARAM_SNAP = 1e-6     # a contact this close (in s) to the next position is reported at that position
+_PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
+_PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
+
+
+@dataclass(frozen=True)
+class CollisionOptions:
+    """``contact_tol``: distance (x mean edge length) at which faces meet;
+    ``continuous``: also test between consecutive positions; ``hinge_step``,
+    ``max_substeps``: sampling of hinges (module docstring)."""
+
+    contact_tol: float = CONTACT_TOL
+    continuous: bool = True
+    hinge_step: float = HINGE_STEP
+    max_substeps: int = MAX_SUBSTEPS
+
+
+@dataclass(frozen=True)
+class CollisionReport:
+    """Result of :func:`check_collisions`.
+
+    ``status``: ``"collision-free"`` (over the computed range) or
+    ``"collision"``; ``first``: ``None`` or the first contact, a dict with
+    ``position`` (k), ``parameter`` (s in [0, 1] towards position k + 1; 0 means
+    at position k), ``faces`` (i, j), ``kind`` (``"faces meet"`` or ``"hinge
+    folds through"``), ``edge`` (the common edge of a hinge, else None) and
+    ``gap`` (distance at the contact, x mean edge length).
+    ``closest_approach``: smallest distance of faces at the positions
+    (x mean edge length, hinges excluded), with its position and faces;
+    ``tightest_hinge``: smallest ``|theta|`` (rad) of a hinge at the positions.
+    """
+
+    status: str
+    summary: str
+    first: Optional[dict]
+    n_positions: int
+    n_faces: int
+    faces_as: str
+    motion: str
+    method: str
+    contact_tol: float
+    closest_approach: dict
+    tightest_hinge: dict
+    hinge_substeps_max: int
+    hinge_substeps_capped: bool
+    pairs_tested: int
+    time: float
+
+    @property
+    def is_collision_free(self) -> bool:
+        """True only when no contact was found over the computed range."""
+        return self.status == "collision-free"
+
+    def to_dict(self) -> dict:
+        return _plain(asdict(self))
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    return x
+
+
+# ----------------------------------------------------------------------------- predicates
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+def _point_segment(p, a, b):
+    ab = b - a
+    t = np.clip(_dot(p - a, ab) / np.maximum(_dot(ab, ab), np.finfo(float).tiny), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def _point_triangle(p, a, b, c):
+    """Distance of points p to triangles abc (broadcast over leading axes)."""
+    n = np.cross(b - a, c - a)
+    inside = ((_dot(np.cross(b - a, p - a), n) >= 0) & (_dot(np.cross(c - b, p - b), n) >= 0)
+              & (_dot(np.cross(a - c, p - c), n) >= 0))
+    nn = np.linalg.norm(n, axis=-1)
+    plane = np.abs(_dot(p - a, n)) / np.maximum(nn, np.finfo(float).tiny)
+    edges = np.minimum(np.minimum(_point_segment(p, a, b), _point_segment(p, b, c)), _point_segment(p, c, a))
+    return np.where(inside & (nn > 0), plane, edges)
+
+
+def _segment_segment(p1, q1, p2, q2):
+    """Distance between segments p1q1 and p2q2 (Ericson 5.1.9), vectorised."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
+    c, b = _dot(d1, r), _dot(d1, d2)
+    den = a * e - b * b
+    tiny = np.finfo(float).tiny
+    s = np.where(den > _PARALLEL * a * e, np.clip((b * f - c * e) / np.maximum(den, tiny), 0.0, 1.0), 0.0)
+    t = (b * s + f) / np.maximum(e, tiny)
+    s = np.where(t < 0, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0),
+                 np.where(t > 1, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm((p1 + s[..., None] * d1) - (p2 + t[..., None] * d2), axis=-1)
+
+
+def _orient(a, b, c, d):
+    return _dot(np.cross(b - a, c - a), d - a)
+
+
+def _crosses(p, q, a, b, c):
+    """Segments pq that cross triangles abc (strictly; the touching cases are
+    caught by the distance terms, which are then near 0)."""
+    sp, sq = _orient(a, b, c, p), _orient(a, b, c, q)
+    o1, o2, o3 = _orient(p, q, a, b), _orient(p, q, b, c), _orient(p, q, c, a)
+    return (sp * sq < 0) & (((o1 > 0) & (o2 > 0) & (o3 > 0)) | ((o1 < 0) & (o2 < 0) & (o3 < 0)))
+
+
+def _segment_triangle(p, q, a, b, c):
+    """Distance between segments pq and triangles abc: 0 where the segment
+    crosses the triangle, else the nearest of endpoints-to-triangle and
+    segment-to-edges."""
+    d = np.minimum(_point_triangle(p, a, b, c), _point_triangle(q, a, b, c))
+    for u, v in ((a, b), (b, c), (c, a)):
+        d = np.minimum(d, _segment_segment(p, q, u, v))
+    return np.where(_crosses(p, q, a, b, c), 0.0, d)
+
+
+def triangle_distance(A, B) -> np.ndarray:
+    """Distances between triangles ``A`` (M, 3, 3) and ``B`` (M, 3, 3) (0 when
+    they intersect): the nearest of the six vertex-triangle and nine
+    edge-edge distances, 0 where an edge of one crosses the other."""
+    d = np.full(A.shape[:-2], np.inf)
+    hit = np.zeros(A.shape[:-2], dtype=bool)
+    for X, Y in ((A, B), (B, A)):
+        for m in range(3):
+            d = np.minimum(d, _point_triangle(X[..., m, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :]))
+            hit |= _crosses(X[..., m, :], X[..., (m + 1) % 3, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :])
+    for m in range(3):
+        for n in range(3):
+            d = np.minimum(d, _segment_segment(A[..., m, :], A[..., (m + 1) % 3, :],
+                                               B[..., n, :], B[..., (n + 1) % 3, :]))
+    return np.where(hit, 0.0, d)
+
+
+def _vertex_gap(A, B):
+    """Triangles A, B (M, 3, 3) sharing vertex 0: distance of each one's
+    opposite edge to the other triangle (0 iff they meet beyond vertex 0)."""
+    g1 = _segment_triangle(A[:, 1], A[:, 2], B[:, 0], B[:, 1], B[:, 2])
+    g2 = _segment_triangle(B[:, 1], B[:, 2], A[:, 0], A[:, 1], A[:, 2])
+    return np.minimum(g1, g2)
+
+
+def _hinge_angle(U, W, C, D):
+    """Signed opening angle theta about the edge UW from apex C to apex D (0:
+    folded onto each other, +-pi: flat), and min apex height.  Shapes (..., 3)."""
+    e = W - U
+    e = e / np.linalg.norm(e, axis=-1, keepdims=True)
+    w1 = (C - U) - _dot(C - U, e)[..., None] * e
+    w2 = (D - U) - _dot(D - U, e)[..., None] * e
+    theta = np.arctan2(_dot(e, np.cross(w1, w2)), _dot(w1, w2))
+    return theta, np.minimum(np.linalg.norm(w1, axis=-1), np.linalg.norm(w2, axis=-1))
+
+
+# ----------------------------------------------------------------------------- structure
+
+@dataclass(frozen=True)
+class _Pairs:
+    """Triangle pairs of one class: triangles ``i``, ``j`` with their vertex
+    indices reordered so that shared vertices come first."""
+
+    i: np.ndarray
+    j: np.ndarray
+    vi: np.ndarray      # (M, 3) vertex indices of triangle i (shared first)
+    vj: np.ndarray
+
+
+def _triangles(F):
+    T = np.concatenate([F[:, [0, 1, 2]], F[:, [0, 2, 3]]])
+    return T, np.concatenate([np.arange(F.shape[0]), np.arange(F.shape[0])])
+
+
+def _hinges(T, tface):
+    """Triangle pairs of different faces sharing an edge: (i, j, u, w, c, d)
+    with edge (u, w) and apexes c (in i), d (in j)."""
+    nT = T.shape[0]
+    E = np.stack([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]], 1).reshape(-1, 2)
+    apex = T[:, [2, 0, 1]].reshape(-1)
+    tri = np.repeat(np.arange(nT), 3)
+    key = np.sort(E, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    ks = key[order]
+    same = np.flatnonzero((ks[1:] == ks[:-1]).all(1))
+    a, b = order[same], order[same + 1]
+    keep = tface[tri[a]] != tface[tri[b]]
+    a, b = a[keep], b[keep]
+    u, w = key[a, 0], key[a, 1]
+    return tri[a], tri[b], u, w, apex[a], apex[b]
+
+
+def _box_pairs(lo, hi):
+    """Index pairs (p < q) of axis-aligned boxes that overlap (closed)."""
+    ax = int(np.argmax(hi.max(0) - lo.min(0)))
+    order = np.argsort(lo[:, ax], kind="stable")
+    los = lo[order, ax]
+    end = np.searchsorted(los, hi[order, ax], side="right")
+    count = np.maximum(end - np.arange(order.size) - 1, 0)
+    out_i, out_j = [], []
+    start = 0
+    while start < order.size:
+        stop = start + 1
+        csum = np.cumsum(count[start:])
+        stop = start + max(1, int(np.searchsorted(csum, _PAIR_CHUNK, side="right")))
+        c = count[start:stop]
+        p = np.repeat(np.arange(start, stop), c)
+        off = np.cumsum(c) - c
+        q = p + 1 + (np.arange(p.size) - np.repeat(off, c))
+        i, j = order[p], order[q]
+        ok = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(1)
+        out_i.append(i[ok])
+        out_j.append(j[ok])
+        start = stop
+    i, j = np.concatenate(out_i), np.concatenate(out_j)
+    return np.minimum(i, j), np.maximum(i, j)
+
+
+def _classify(i, j, T, tface):
+    """Split candidate triangle pairs into (no common vertex, one common
+    vertex) classes; pairs of one face and hinges (two common) are dropped.
+    Pairs of distinct faces with three common vertices (coincident triangles)
+    are returned separately: they always meet."""
+    keep = tface[i] != tface[j]
+    i, j = i[keep], j[keep]
+    eq = T[i][:, :, None] == T[j][:, None, :]          # (M, 3, 3)
+    n = eq.sum((1, 2))
+    z = n == 0
+    far = _Pairs(i[z], j[z], T[i[z]], T[j[z]])
+    o = np.flatnonzero(n == 1)
+    ri = np.argmax(eq[o].any(2), axis=1)                # slot of the shared vertex in i
+    rj = np.argmax(eq[o].any(1), axis=1)
+    roll = np.array([[0, 1, 2], [1, 2, 0], [2, 0, 1]])
+    vi = np.take_along_axis(T[i[o]], roll[ri], 1)
+    vj = np.take_along_axis(T[j[o]], roll[rj], 1)
+    one = _Pairs(i[o], j[o], vi, vj)
+    three = np.flatnonzero(n == 3)
+    return far, one, (i[three], j[three])
+
+
+def _gaps(pairs, X0, X1, s, shared):
+    """Gaps of ``pairs`` at parameters ``s`` (M,) between positions X0, X1."""
+    s = np.asarray(s, dtype=np.float64)[:, None, None]
+    A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
+    B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
+    return triangle_distance(A, B) if not shared else _vertex_gap(A, B)
+
+
+def _ball(X):
+    c = X.mean(-2)
+    return c, np.linalg.norm(X - c[..., None, :], axis=-1).max(-1)
+
+
+def _ball_gap(X, Y):
+    """Lower bound of the distance of point sets X (..., k, 3), Y (..., l, 3)
+    by their centroid balls; also the centroid distance (an upper bound when
+    both centroids lie in the sets)."""
+    (cx, rx), (cy, ry) = _ball(X), _ball(Y)
+    d = np.linalg.norm(cx - cy, axis=-1)
+    return d - rx - ry, d
+
+
+def _lower_gaps(pairs, X0, X1, s, shared):
+    """Cheap lower bounds of :func:`_gaps` (centroid balls) and, for pairs
+    apart, an upper bound (centroid distance)."""
+    s = np.asarray(s, dtype=np.float64)[:, None, None]
+    A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
+    B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
+    if not shared:
+        return _ball_gap(A, B)
+    l1, _ = _ball_gap(A[:, 1:], B)
+    l2, _ = _ball_gap(B[:, 1:], A)
+    return np.minimum(l1, l2), np.full(l1.shape, np.inf)
+
+
+def _refined_gaps(pairs, X0, X1, s, shared, need):
+    """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower bound."""
+    lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
+    m = need(lb)
+    out = lb.copy()
+    if m.any():
+        out[m] = _gaps(_subset(pairs, m), X0, X1, np.asarray(s)[m], shared)
+    return out
+
+
+def _subset(pairs, m):
+    return _Pairs(pairs.i[m], pairs.j[m], pairs.vi[m], pairs.vj[m])
+
+
+# ----------------------------------------------------------------------------- along the motion
+
+def _lipschitz(pairs, D):
+    """Bound on |d gap / ds| of each pair: the largest relative displacement
+    ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
+    of each at fixed barycentric coordinates has relative velocity
+    ``sum_ab alpha_a beta_b (D_a - D_b)``)."""
+    return np.linalg.norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :], axis=-1).max((1, 2))
+
+
+def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):
+    """Earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
+    ``tol`` along the interpolated motion, by the Lipschitz bisection of the
+    module docstring; ``None`` when every pair is proved apart.  ``g0``, ``g1``
+    may be lower bounds where they exceed ``tol``; midpoints are evaluated
+    exactly only where the centroid-ball bound does not decide."""
+    best = [np.inf, -1, np.nan]
+
+    def offer(s, m, g):
+        if s.size:
+            k = int(np.lexsort((m, s))[0])
+            if s[k] < best[0]:
+                best[:] = [float(s[k]), int(m[k]), float(g[k])]
+
+    h = g0 <= tol
+    offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
+    if best[1] >= 0:
+        return tuple(best)
+    h = g1 <= tol
+    offer(np.ones(int(h.sum())), np.flatnonzero(h), g1[h])
+    idx = np.arange(g0.size)
+    s0, s1, a, b = np.zeros(g0.size), np.ones(g0.size), g0, g1
+    while idx.size:
+        w = s1 - s0
+        keep = (a + b - L[idx] * w <= 2 * tol) & (s0 < best[0])
+        idx, s0, s1, a, b, w = idx[keep], s0[keep], s1[keep], a[keep], b[keep], w[keep]
+        tiny = L[idx] * w <= tol
+        offer(s0[tiny], idx[tiny], np.minimum(a, b)[tiny])
+        idx, s0, s1, a, b = idx[~tiny], s0[~tiny], s1[~tiny], a[~tiny], b[~tiny]
+        if not idx.size:
+            break
+        mid = 0.5 * (s0 + s1)
+        half = L[idx] * (s1 - s0) / 2
+        gm = _refined_gaps(_subset(pairs, idx), X0, X1, mid, shared,
+                           lambda lb: (lb <= tol) | (a + lb - half <= 2 * tol) | (lb + b - half <= 2 * tol))
+        h = gm <= tol
+        offer(mid[h], idx[h], gm[h])
+        idx = np.concatenate([idx, idx])
+        s0, s1 = np.concatenate([s0, mid]), np.concatenate([mid, s1])
+        a, b = np.concatenate([a, gm]), np.concatenate([gm, b])
+    return tuple(best) if best[1] >= 0 else None
+
+
+def _min_height(X, T):
+    A, B, C = X[T[:, 0]], X[T[:, 1]], X[T[:, 2]]
+    area2 = np.linalg.norm(np.cross(B - A, C - A), axis=1)
+    longest = np.max([np.linalg.norm(B - A, axis=1), np.linalg.norm(C - B, axis=1),
+                      np.linalg.norm(A - C, axis=1)], axis=0)
+    return float((area2 / longest).min())
+
+
+def _hinge_first(hinge, X0, X1, T, tol, opts):
+    """Hinges along the interval, sampled: ``(event or None, substeps, capped)``
+    with event ``(s, m, gap, through)``; ``through``: theta changed sign between
+    substeps (the faces passed through each other), else folded onto each other
+    at a substep."""
+    hi, hj, U, W, C, D = hinge
+    if U.size == 0:
+        return None, 0, False
+    move = float(np.linalg.norm(X1 - X0, axis=1).max())
+    hmin = min(_min_height(X0, T), _min_height(X1, T))
+    n = int(np.ceil(move / (opts.hinge_step * hmin))) if move > 0 else 0
+    capped = n > opts.max_substeps
+    n = min(n, opts.max_substeps)
+    s = np.linspace(0.0, 1.0, n + 1) if n else np.zeros(1)
+    rows = max(2, int(1_000_000 // max(U.size, 1)))
+    best = None
+    start = 0
+    prev = None
+    while start < s.size:
+        ss = s[start:start + rows][:, None, None]
+        th, hh = _hinge_angle(*((1 - ss) * X0[v][None] + ss * X1[v][None] for v in (U, W, C, D)))
+        gap = np.abs(th) * hh
+        if prev is not None:
+            th = np.vstack([prev[0], th])
+            gap = np.vstack([prev[1], gap])
+            sc = np.concatenate([[s[start - 1]], s[start:start + rows]])
+        else:
+            sc = s[start:start + rows]
+        r, m = np.nonzero(gap <= tol)
+        ev = [(sc[r], m, gap[r, m], False)]
+        near = np.abs(th) < np.pi / 2
+        r, m = np.nonzero((np.sign(th[1:]) != np.sign(th[:-1])) & near[1:] & near[:-1])
+        if r.size:
+            f = th[r, m] / (th[r, m] - th[r + 1, m])
+            ev.append((sc[r] + f * (sc[r + 1] - sc[r]), m, np.zeros(r.size), True))
+        for es, em, eg, through in ev:
+            if es.size:
+                k = int(np.lexsort((em, es))[0])
+                if best is None or es[k] < best[0]:
+                    best = (float(es[k]), int(em[k]), float(eg[k]), through)
+        if best is not None:
+            break
+        prev = (th[-1:], gap[-1:])
+        start += rows
+    return best, n, capped
+
+
+def _static_summary(far, one, g0, X0, hinge, scale):
+    """(closest distance, faces, tightest hinge |theta|, hinge index) at one position."""
+    gmin, pair = np.inf, None
+    for cls, g in zip((far, one), g0):
+        if g.size and g.min() < gmin:
+            m = int(np.argmin(g))
+            gmin, pair = float(g[m]), (int(cls.i[m]), int(cls.j[m]))
+    hi, hj, U, W, C, D = hinge
+    tmin, hm = np.inf, None
+    if U.size:
+        th, _ = _hinge_angle(X0[U], X0[W], X0[C], X0[D])
+        hm = int(np.argmin(np.abs(th)))
+        tmin = float(np.abs(th[hm]))
+    return gmin / scale, pair, tmin, hm
+
+
+def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving):
+    """Earliest contact on the motion from X0 (position k) to X1, and the
+    static summary at X0 (and X1).  Returns (event or None, summaries, info)."""
+    lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
+    hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
+    i, j = _box_pairs(lo, hi)
+    far, one, three = _classify(i, j, T, tface)
+    D = X1 - X0
+    events = []
+    if three[0].size:
+        events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
+    ends = []
+    for cls, shared in ((far, False), (one, True)):
+        n = cls.i.size
+        L = _lipschitz(cls, D)
+        lb0, ub0 = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+        lb1, ub1 = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, ub0)
+        undecided = lb0 + lb1 - L <= 2 * tol
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared,
+                           lambda lb: (lb <= max(tol, ub0.min(initial=np.inf))) | undecided)
+        g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared,
+                           lambda lb: (lb <= max(tol, ub1.min(initial=np.inf))) | undecided) if moving else g0
+        ends.append((g0, g1))
+        if moving:
+            ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
+        else:
+            h = np.flatnonzero(g0 <= tol)
+            ev = (0.0, int(h[0]), float(g0[h[0]])) if h.size else None
+        if ev is not None:
+            events.append((ev[0], "faces meet", int(cls.i[ev[1]]), int(cls.j[ev[1]]), None, ev[2]))
+    if moving:
+        hev, nsub, capped = _hinge_first(hinge, X0, X1, T, tol, opts)
+    else:
+        hev, nsub, capped = _hinge_first(hinge, X0, X0, T, tol, opts)
+    if hev is not None:
+        m = hev[1]
+        kind = "hinge folds through" if hev[3] else "folded onto each other"
+        events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
+                       hev[2]))
+    first = min(events, key=lambda e: (e[0], e[2], e[3])) if events else None
+    summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
+    if moving:
+        summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
+    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), nsub, capped)
+
+
+def _pieces(P, step):
+    """Intervals between consecutive positions cut into pieces in which no
+    vertex moves more than ``step`` (so that swept boxes stay local):
+    ``(k, s_a, s_b, X(s_a), X(s_b), True)``."""
+    out = []
+    for k in range(P.shape[0] - 1):
+        D = P[k + 1] - P[k]
+        n = max(1, int(np.ceil(float(np.linalg.norm(D, axis=1).max()) / step)))
+        s = np.linspace(0.0, 1.0, n + 1)
+        for a, b in zip(s[:-1], s[1:]):
+            out.append((k, float(a), float(b), P[k] + a * D, P[k] + b * D, True))
+    return out
+
+
+def check_collisions(positions, faces, options: CollisionOptions | None = None) -> CollisionReport:
+    """Face-face contacts of a quad mesh at every position and along the
+    interpolated motion between consecutive positions (module docstring).
+
+    Parameters
+    ----------
+    positions : (N, nV, 3) float (or (nV, 3)), the positions of a flexion in order
+    faces : (nF, 4) int, consistently oriented quads
+    options : :class:`CollisionOptions`
+
+    Returns the :class:`CollisionReport` of the first contact in the order of
+    the positions (earliest parameter first), or "collision-free".  Raises
+    :class:`AlgebraInputError` for bad input."""
+    t_start = time.perf_counter()
+    opts = CollisionOptions() if options is None else options
+    if not (opts.contact_tol >= 0 and np.isfinite(opts.contact_tol)):
+        raise AlgebraInputError(f"contact_tol must be a finite number >= 0, got {opts.contact_tol}")
+    if not (opts.hinge_step > 0) or int(opts.max_substeps) < 1:
+        raise AlgebraInputError("hinge_step must be positive and max_substeps at least 1")
+    P = np.asarray(positions, dtype=np.float64)
+    if P.ndim == 2:
+        P = P[None]
+    if P.ndim != 3:
+        raise AlgebraInputError(f"positions must have shape (N, nV, 3), got {P.shape}")
+    F = check_faces(faces, P.shape[1])
+    P = check_positions(P, F)
+    N = P.shape[0]
+    E = P[0][F] - P[0][np.roll(F, -1, axis=1)]
+    scale = float(np.linalg.norm(E, axis=2).mean())
+    tol = opts.contact_tol * scale
+    T, tface = _triangles(F)
+    hinge = _hinges(T, tface)
+    continuous = opts.continuous and N > 1
+    steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
+    first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
+    n_pairs, nsub_max, capped_any = 0, 0, False
+    for k, sa, sb, X0, X1, moving in steps:
+        ev, summaries, (npairs, nsub, capped) = _interval(k, X0, X1, T, tface, hinge, tol, opts, moving)
+        n_pairs += npairs
+        nsub_max, capped_any = max(nsub_max, nsub), capped_any or capped
+        for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):
+            if pos is None:
+                continue
+            if g / scale < closest["gap"]:
+                closest = dict(gap=g / scale, position=pos,
+                               faces=None if pair is None else (int(tface[pair[0]]), int(tface[pair[1]])))
+            if th < tight["theta"]:
+                tight = dict(theta=th, position=pos,
+                             edge=None if hm is None else (int(hinge[2][hm]), int(hinge[3][hm])))
+        if ev is not None:
+            s, kind, ti, tj, edge, gap = ev
+            s = sa + s * (sb - sa)
+            pos, par = (k + 1, 0.0) if s >= 1.0 - PARAM_SNAP else (k, float(s))
+            fi, fj = sorted((int(tface[ti]), int(tface[tj])))
+            first = dict(position=pos, parameter=par, faces=(fi, fj), kind=kind, edge=edge, gap=gap / scale)
+            break
+    if first is None:
+        status = "collision-free"
+        summary = (f"collision-free over the computed range ({N} positions"
+                   f"{', and the motion between them' if continuous else ''})")
+    else:
+        status = "collision"
+        where = (f"at position {first['position']}" if first["parameter"] == 0.0 else
+                 f"between positions {first['position']} and {first['position'] + 1} "
+                 f"(parameter {first['parameter']:.4f})")
+        summary = f"faces {first['faces'][0]} and {first['faces'][1]} meet {where}" + \
+            (f" ({first['kind']} about edge {first['edge']})" if first["edge"] else "")
+    motion = ("linear interpolation of every vertex between consecutive positions" if continuous
+              else "positions only (no motion between them)")
+    method = ("conservative (Lipschitz bisection) for faces apart or sharing a vertex; sampled for hinges "
+              f"(faces sharing an edge), at most {opts.hinge_step} x the smallest triangle height per substep"
+              if continuous else "static tests at each position")
+    return CollisionReport(
+        status=status, summary=summary, first=first, n_positions=N, n_faces=int(F.shape[0]),
+        faces_as="two triangles per face, split along the diagonal v0-v2", motion=motion, method=method,
+        contact_tol=float(opts.contact_tol),
+        closest_approach={k: (float(v) if isinstance(v, float) else v) for k, v in closest.items()},
+        tightest_hinge=tight, hinge_substeps_max=int(nsub_max), hinge_substeps_capped=bool(capped_any),
+        pairs_tested=int(n_pairs), time=round(time.perf_counter() - t_start, 6))

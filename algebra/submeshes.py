@@ -7,6 +7,10 @@ its 16 vertices are returned in the local order of ``algebra.bricard``
 (``Q[a][b]`` at index ``4a + b``, central face ``Q11 Q12 Q22 Q21`` in the
 mesh's orientation).  Prop. 2.2 (a regular mesh is flexible iff all its 3x3
 submeshes are) needs every interior vertex to have valence 4.
+
+Without a stated ``grid_shape``, :func:`infer_grid` recovers the grid of a
+quad mesh from its connectivity alone (any vertex and face order, any
+rotation or reflection of the grid), so that submeshes get grid origins.
 """
 from __future__ import annotations
 
@@ -17,7 +21,8 @@ import numpy as np
 
 from .errors import AlgebraInputError
 
-__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices", "vertex_stars"]
+__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "infer_grid", "interior_vertices",
+           "vertex_stars"]
 
 
 def check_faces(faces, n_vertices: int) -> np.ndarray:
@@ -118,28 +123,115 @@ class Submeshes:
 
     ``index`` : (nS, 16) int, mesh vertex of local vertex ``4a + b``;
     ``central_face`` : (nS,) int; ``origin`` : (nS, 2) int, for a grid mesh
-    the grid position ``(i, j)`` of local vertex ``Q[0][0]`` (else
-    ``(central_face, -1)``); ``n_interior`` : number of interior vertices."""
+    (stated ``grid_shape`` or :func:`infer_grid`) the grid position ``(i, j)``
+    of local vertex ``Q[0][0]`` (else ``(central_face, -1)``);
+    ``n_interior`` : number of interior vertices; ``grid_vertices`` : the grid
+    (rows, cols) of mesh vertices, or None."""
 
     index: np.ndarray
     central_face: np.ndarray
     origin: np.ndarray
     n_interior: int
     grid_shape: Optional[tuple]
+    grid_vertices: Optional[np.ndarray] = None   # (rows, cols): mesh vertex at grid position (i, j)
 
     def __len__(self):
         return int(self.index.shape[0])
 
 
-def _grid_submeshes(F, grid_shape):
-    rows, cols = grid_shape
+def _other_neighbour(face, p, q):
+    """The neighbour of ``p`` in the quad ``face`` (a list) other than ``q``."""
+    k = face.index(p)
+    a, b = face[(k + 1) % 4], face[(k - 1) % 4]
+    return b if a == q else a
+
+
+def infer_grid(faces, n_vertices: int) -> Optional[np.ndarray]:
+    """The vertex grid of a quad mesh from its connectivity alone, or ``None``.
+
+    A mesh is a grid when its faces form a ``rows x cols`` rectangle of quads:
+    every vertex is used, lies in at most 4 faces, and the faces can be laid
+    out so that face ``(i, j)`` has the grid vertices ``(i, j), (i, j+1),
+    (i+1, j+1), (i+1, j)``.  The walk starts at the corner (a vertex of one
+    face) of smallest index, runs along one side through the faces across
+    edges, then row by row, and checks at the end that every face was met
+    once and every vertex got one grid position.  Returns ``G`` (rows, cols)
+    int with ``G[i, j]`` the mesh vertex at grid position ``(i, j)``
+    (``rows``, ``cols`` counting vertices).  The result is one of the grid's
+    eight symmetries (the side walked first is the one towards the smaller
+    neighbour index of the corner)."""
+    F = np.asarray(faces)
+    if F.ndim != 2 or F.shape[1] != 4 or F.shape[0] == 0:
+        return None
+    count = np.bincount(F.ravel(), minlength=n_vertices)
+    if count.size != n_vertices or (count == 0).any() or (count > 4).any():
+        return None
+    corners = np.flatnonzero(count == 1)
+    if corners.size != 4:
+        return None
+    FL = F.tolist()
+    across = {}
+    for fi, f in enumerate(FL):
+        for k in range(4):
+            across.setdefault(frozenset((f[k], f[(k + 1) % 4])), []).append(fi)
+
+    def next_face(fi, u, v):
+        other = [g for g in across.get(frozenset((u, v)), ()) if g != fi]
+        return other[0] if other else None
+
+    c0 = int(corners[0])
+    f0 = int(np.flatnonzero((F == c0).any(1))[0])
+    k = FL[f0].index(c0)
+    a, b = sorted((FL[f0][(k + 1) % 4], FL[f0][(k - 1) % 4]))
+    top = [c0, a]                                   # grid row 0
+    below = [b, _other_neighbour(FL[f0], a, c0)]    # grid row 1
+    row_faces = [f0]
+    while True:                                     # walk along row 0 of faces
+        g = next_face(row_faces[-1], top[-1], below[-1])
+        if g is None:
+            break
+        if g in row_faces:
+            return None
+        top.append(_other_neighbour(FL[g], top[-1], below[-1]))
+        below.append(_other_neighbour(FL[g], below[-1], top[-2]))
+        row_faces.append(g)
+    rows_v, used = [top, below], set(row_faces)
+    while True:                                     # the rows below
+        up = rows_v[-1]
+        nxt = [next_face(f, up[j], up[j + 1]) for j, f in enumerate(row_faces)]
+        if all(g is None for g in nxt):
+            break
+        if any(g is None for g in nxt) or used.intersection(nxt) or len(set(nxt)) != len(nxt):
+            return None
+        new = []
+        for j, g in enumerate(nxt):
+            left = _other_neighbour(FL[g], up[j], up[j + 1])
+            if j == 0:
+                new.append(left)
+            elif new[j] != left:
+                return None
+            new.append(_other_neighbour(FL[g], up[j + 1], up[j]))
+        used.update(nxt)
+        rows_v.append(new)
+        row_faces = nxt
+    G = np.array(rows_v, dtype=np.int64)
+    if len(used) != F.shape[0] or G.size != n_vertices or np.unique(G).size != n_vertices:
+        return None
+    quads = np.stack([G[:-1, :-1], G[:-1, 1:], G[1:, 1:], G[1:, :-1]], -1).reshape(-1, 4)
+    if not np.array_equal(np.unique(np.sort(quads, 1), axis=0), np.unique(np.sort(F, 1), axis=0)):
+        return None
+    return G
+
+
+def _grid_submeshes(F, G):
+    rows, cols = G.shape
     if rows < 4 or cols < 4:
         return np.zeros((0, 16), np.int64), np.zeros(0, np.int64), np.zeros((0, 2), np.int64)
     i, j = np.meshgrid(np.arange(rows - 3), np.arange(cols - 3), indexing="ij")
     i = i.ravel()
     j = j.ravel()
     a, b = np.meshgrid(np.arange(4), np.arange(4), indexing="ij")
-    idx = (i[:, None] + a.ravel()[None]) * cols + (j[:, None] + b.ravel()[None])
+    idx = G[i[:, None] + a.ravel()[None], j[:, None] + b.ravel()[None]]
     # the orientation of the grid decides which way the local grid runs
     c = idx[:, [5, 6, 10, 9]]
     fkey = {tuple(np.roll(f, -int(np.argmin(f)))): n for n, f in enumerate(F.tolist())}
@@ -173,8 +265,12 @@ def find_submeshes(faces, n_vertices: int, grid_shape=None, require_regular: boo
         gs = tuple(int(x) for x in grid_shape)
         if len(gs) != 2 or gs[0] * gs[1] != n_vertices:
             raise AlgebraInputError(f"grid_shape {grid_shape} does not match {n_vertices} vertices")
-        idx, cf, org = _grid_submeshes(F, gs)
-        return Submeshes(idx, cf, org, int(interior.sum()), gs)
+        G = np.arange(n_vertices, dtype=np.int64).reshape(gs)
+    else:
+        G = infer_grid(F, n_vertices)
+    if G is not None:
+        idx, cf, org = _grid_submeshes(F, G)
+        return Submeshes(idx, cf, org, int(interior.sum()), tuple(int(x) for x in G.shape), G)
     central = np.flatnonzero(interior[F].all(axis=1) & (valence[F] == 4).all(axis=1))
     nS = central.size
     idx = np.zeros((nS, 16), np.int64)

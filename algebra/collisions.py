@@ -100,6 +100,7 @@ BROAD_STEP = 2.0      # largest vertex move per broad-phase piece of an interval
 PARAM_SNAP = 1e-6     # a contact this close (in s) to the next position is reported at that position
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
+_SETTLE_CHUNK = 512       # pairs evaluated at once while settling the closest approach
 
 
 @dataclass(frozen=True)
@@ -368,26 +369,54 @@ def _ball_gap(X, Y):
     return d - rx - ry, d
 
 
+def _plane_gap(X, T):
+    """Lower bound of the distance of point sets X (M, k, 3) to triangles T
+    (M, 3, 3): when all of X lies on one side of T's plane, its nearest
+    distance to that plane; else 0."""
+    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.finfo(float).tiny)
+    d = np.einsum("mki,mi->mk", X - T[:, :1], n)
+    lo, hi = d.min(1), d.max(1)
+    return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
+
+
 def _lower_gaps(pairs, X0, X1, s, shared):
-    """Cheap lower bounds of :func:`_gaps` (centroid balls) and, for pairs
-    apart, an upper bound (centroid distance)."""
+    """Cheap lower bounds of :func:`_gaps` (centroid balls, and one triangle
+    on one side of the other's plane) and, for pairs apart, an upper bound
+    (centroid distance)."""
     s = np.asarray(s, dtype=np.float64)[:, None, None]
     A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
     B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
     if not shared:
-        return _ball_gap(A, B)
+        lb, ub = _ball_gap(A, B)
+        return np.maximum(lb, np.maximum(_plane_gap(B, A), _plane_gap(A, B))), ub
     l1, _ = _ball_gap(A[:, 1:], B)
     l2, _ = _ball_gap(B[:, 1:], A)
+    l1 = np.maximum(l1, _plane_gap(A[:, 1:], B))
+    l2 = np.maximum(l2, _plane_gap(B[:, 1:], A))
     return np.minimum(l1, l2), np.full(l1.shape, np.inf)
 
 
-def _refined_gaps(pairs, X0, X1, s, shared, need):
-    """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower bound."""
+def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
+    """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower
+    bound.  ``settle``: also make the minimum exact, evaluating the other
+    pairs in the order of their lower bounds until none can beat it."""
     lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
     m = need(lb)
     out = lb.copy()
     if m.any():
         out[m] = _gaps(_subset(pairs, m), X0, X1, np.asarray(s)[m], shared)
+    if settle:
+        rest = np.flatnonzero(~m)
+        rest = rest[np.argsort(out[rest], kind="stable")]
+        best = out[m].min(initial=np.inf)
+        for k in range(0, rest.size, _SETTLE_CHUNK):
+            chunk = rest[k:k + _SETTLE_CHUNK]
+            chunk = chunk[out[chunk] < best]
+            if not chunk.size:
+                break
+            out[chunk] = _gaps(_subset(pairs, chunk), X0, X1, np.asarray(s)[chunk], shared)
+            best = min(best, float(out[chunk].min()))
     return out
 
 
@@ -534,13 +563,12 @@ def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving):
     for cls, shared in ((far, False), (one, True)):
         n = cls.i.size
         L = _lipschitz(cls, D)
-        lb0, ub0 = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
-        lb1, ub1 = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, ub0)
+        lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+        lb1, _ = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, None)
         undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared,
-                           lambda lb: (lb <= max(tol, ub0.min(initial=np.inf))) | undecided)
-        g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared,
-                           lambda lb: (lb <= max(tol, ub1.min(initial=np.inf))) | undecided) if moving else g0
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True)
+        g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
+                           settle=True) if moving else g0
         ends.append((g0, g1))
         if moving:
             ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)

@@ -196,3 +196,19 @@ def test_bad_input_one_line_error():
     with pytest.raises(AlgebraInputError, match="contact_tol"):
         seq = miura_ori(1, 1, n_positions=2)
         check_collisions(seq.positions, seq.faces, CollisionOptions(contact_tol=-1.0))
+
+
+def test_cli_certify_collisions(tmp_path):
+    import subprocess
+    import sys
+    from numeric import MeshSequence, write_npz
+    seq = miura_ori(3, 3, n_positions=5, t_range=(0.3 * GAMMA, 0.9 * GAMMA))
+    P = np.concatenate([seq.positions, _miura_positions(3, 3, 1.0, 1.0, GAMMA, [GAMMA])])
+    write_npz(tmp_path / "m.npz", MeshSequence(P, seq.faces, seq.grid_shape))
+    run = [sys.executable, "-m", "qmm", "certify", str(tmp_path / "m.npz"), "--quiet", "--tol", "1e-6"]
+    p = subprocess.run(run + ["--collisions", "--json", str(tmp_path / "c.json")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "meet at position 5" in p.stdout
+    assert json.loads((tmp_path / "c.json").read_text())["collisions"]["first"]["position"] == 5
+    p = subprocess.run(run, capture_output=True, text=True)
+    assert p.returncode == 0 and "meet" not in p.stdout and "collision" not in p.stdout

@@ -25,13 +25,14 @@ arb at 128 and 256 bits before being reported undecided.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Optional
 
 import numpy as np
 
 from .ball64 import Ball
 from .creases import straight_lines
+from .collisions import CollisionOptions, check_collisions
 from .bricard import evaluate_relation, stack_matrices, submesh_fold_tangents, submesh_relations
 from .defect import flexibility_defect
 from .domains import BALL64, FLOAT, arb_domain
@@ -253,8 +254,6 @@ def certify_sequence(positions, faces, grid_shape=None, *, collisions=False, **k
     with np.errstate(all="ignore"):
         cert = _certify_sequence(positions, faces, grid_shape, **kw)
     if collisions is not False and collisions is not None:
-        from dataclasses import replace
-        from .collisions import CollisionOptions, check_collisions
         opts = collisions if isinstance(collisions, CollisionOptions) else None
         cert = replace(cert, collisions=check_collisions(positions, faces, opts).to_dict())
     return cert

@@ -51,8 +51,10 @@ Tests along the motion
   is proved contact-free when ``g(s0) + g(s1) - L (s1 - s0) > 2 contact_tol``;
   otherwise it is halved, until ``L (s1 - s0) <= contact_tol`` (then the pair
   comes within ``1.5 contact_tol``: a contact).  Broad phase: axis-aligned
-  boxes swept over the interval (they contain every interpolated triangle),
-  sort and sweep along the longest axis.
+  boxes swept over pieces of the interval in which no vertex moves more than
+  two mean edge lengths (they contain every interpolated triangle), sort and
+  sweep along the longest axis; then cheap lower bounds (centroid balls, one
+  triangle on one side of the other's plane) before the exact distances.
 - Hinges (common edge): **sampled**.  ``theta`` is evaluated at substeps
   small enough that no vertex moves more than ``hinge_step`` (default 0.05) of
   the smallest triangle height, so a hinge turns by well under ``pi/2`` per
@@ -65,13 +67,15 @@ Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
 -----------------------------------------------------------------------
 - python-fcl 0.7 (FCL): one collision object per triangle in a
   ``DynamicAABBTreeCollisionManager``: 0.05 s to build and 0.17 s to
-  self-collide 5,000 triangles (2,500 faces), about the cost of this module's
-  whole static test; but it reports every pair sharing an edge or a vertex as
-  colliding, with distance 0 whether the faces lie flat side by side or are
-  folded onto each other, so the contacts that matter here (hinges folding
-  through) would need this module's own predicates anyway; its continuous
-  collision (``continuousCollide``) moves rigid objects, not the vertices of
-  a deforming mesh.  13 MB installed.
+  self-collide 5,000 triangles (2,500 faces), several times faster than this
+  module's static test (1.2 s per position on the shared machine, see
+  ``benchmarks/collisions.py``); but it reports every pair sharing an edge or
+  a vertex as colliding, with distance 0 whether the faces lie flat side by
+  side or are folded onto each other, so the contacts that matter here
+  (hinges folding shut or through) would need this module's own predicates
+  anyway, and its continuous collision (``continuousCollide``) moves rigid
+  objects, not the vertices of a deforming mesh.  13 MB installed, a compiled
+  dependency for ``pip install .``.
 - trimesh 5.2: its collision manager is FCL's; it has no triangle-triangle
   self-intersection of one mesh.
 - So the predicates are written here in numpy (closest points after Ericson,
@@ -439,7 +443,7 @@ def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):
     ``tol`` along the interpolated motion, by the Lipschitz bisection of the
     module docstring; ``None`` when every pair is proved apart.  ``g0``, ``g1``
     may be lower bounds where they exceed ``tol``; midpoints are evaluated
-    exactly only where the centroid-ball bound does not decide."""
+    exactly only where the cheap bounds of :func:`_lower_gaps` do not decide."""
     best = [np.inf, -1, np.nan]
 
     def offer(s, m, g):

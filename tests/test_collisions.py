@@ -212,3 +212,12 @@ def test_cli_certify_collisions(tmp_path):
     assert json.loads((tmp_path / "c.json").read_text())["collisions"]["first"]["position"] == 5
     p = subprocess.run(run, capture_output=True, text=True)
     assert p.returncode == 0 and "meet" not in p.stdout and "collision" not in p.stdout
+
+
+def test_cli_certify_collisions_needs_positions(capsys):
+    from pathlib import Path
+    from qmm.cli import main
+    ex = Path(__file__).resolve().parents[1] / "examples" / "miura_3x3_angles.json"
+    assert main(["certify", str(ex), "--collisions", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qmm: error: --collisions needs positions") and err.count("\n") == 1

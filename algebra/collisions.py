@@ -552,7 +552,7 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving):
+def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap_from=np.inf):
     """Earliest contact on the motion from X0 (position k) to X1, and the
     static summary at X0 (and X1).  Returns (event or None, summaries, info)."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
@@ -590,7 +590,10 @@ def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving):
         kind = "hinge folds through" if hev[3] else "folded onto each other"
         events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
                        hev[2]))
-    first = min(events, key=lambda e: (e[0], e[2], e[3])) if events else None
+    # earliest first (a contact within the snap of the next position counts as at it); at equal parameters a
+    # hinge (it names the edge) before other pairs
+    events = [(1.0 if e[0] >= snap_from else e[0],) + tuple(e[1:]) for e in events]
+    first = min(events, key=lambda e: (e[0], e[4] is None, e[2], e[3])) if events else None
     summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
     if moving:
         summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
@@ -648,7 +651,8 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
     n_pairs, nsub_max, capped_any = 0, 0, False
     for k, sa, sb, X0, X1, moving in steps:
-        ev, summaries, (npairs, nsub, capped) = _interval(k, X0, X1, T, tface, hinge, tol, opts, moving)
+        snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
+        ev, summaries, (npairs, nsub, capped) = _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap)
         n_pairs += npairs
         nsub_max, capped_any = max(nsub_max, nsub), capped_any or capped
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

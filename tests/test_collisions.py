@@ -70,7 +70,7 @@ def test_faces_folded_onto_each_other_meet():
     r = check_collisions(P, HINGE_F)
     assert r.status == "collision"
     assert r.first["position"] == 2 and r.first["parameter"] == 0.0 and r.first["faces"] == (0, 1)
-    assert r.first["gap"] <= 1e-9
+    assert r.first["gap"] <= 1e-9 and r.first["edge"] == (0, 1) and r.first["kind"] == "folded onto each other"
 
 
 def test_hinge_folding_through_between_positions():

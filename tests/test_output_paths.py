@@ -38,6 +38,13 @@ def test_check_output_path_refuses_folder_missing_folder_and_input(tmp_path, miu
         check_output_path(other, [str(miura_npz)])
 
 
+def test_check_output_path_symlink_to_input(tmp_path, miura_npz):
+    link = tmp_path / "link.npz"
+    link.symlink_to(miura_npz)
+    with pytest.raises(MeshError, match="would overwrite the input"):
+        check_output_path(link, [miura_npz])
+
+
 def test_check_output_path_folder_inputs(tmp_path):
     seq = MeshSequence(miura_positions([0.4, 0.5]), grid_faces(4, 4), (4, 4))
     objs = write_obj_folder(tmp_path / "objs", seq)

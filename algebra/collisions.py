@@ -55,13 +55,18 @@ Tests along the motion
   two mean edge lengths (they contain every interpolated triangle), sort and
   sweep along the longest axis; then cheap lower bounds (centroid balls, one
   triangle on one side of the other's plane) before the exact distances.
-- Hinges (common edge): **sampled**.  ``theta`` is evaluated at substeps
-  small enough that no vertex moves more than ``hinge_step`` (default 0.05) of
-  the smallest triangle height, so a hinge turns by well under ``pi/2`` per
-  substep; a sign change of ``theta`` between substeps with ``|theta| < pi/2``
-  at both is the two faces passing through each other (a sign change near
-  ``pi`` is the hinge passing through flat).  The substeps per interval are
-  capped (``max_substeps``); the report says when the cap was reached.
+- Hinges (common edge ``uw``, apexes ``c``, ``d``): **exact up to root
+  finding**.  The faces can only meet beyond ``uw`` when the four points are
+  coplanar, and under the interpolation the signed volume
+  ``V(s) = det[w - u, c - u, d - u]`` is a cubic in ``s``.  Its Bernstein
+  coefficients on the interval bound it: when they share one strict sign, no
+  coplanar moment exists; otherwise the real roots in ``[0, 1]`` are found
+  (``numpy.roots``) and at each the side test says whether the faces are
+  folded shut (``|theta| < pi/2``: a contact, "hinge folds through") or lie
+  flat (``theta = pi``: the hinge passing through flat, no contact).  Near
+  roots (complex pairs with a small imaginary part) count when the faces come
+  within ``contact_tol`` there.  A hinge coplanar throughout (``V`` == 0, a
+  flat sheet moving in its plane) is decided at the positions.
 
 Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
 -----------------------------------------------------------------------
@@ -95,11 +100,11 @@ from .errors import AlgebraInputError
 from .submeshes import check_faces, check_positions
 
 __all__ = ["CollisionOptions", "CollisionReport", "check_collisions", "triangle_distance",
-           "CONTACT_TOL", "HINGE_STEP", "MAX_SUBSTEPS"]
+           "CONTACT_TOL"]
 
 CONTACT_TOL = 1e-9    # faces closer than this (x mean edge length) meet: rounding of exact contacts
-HINGE_STEP = 0.05     # largest vertex move per hinge substep (x smallest triangle height)
-MAX_SUBSTEPS = 1024   # cap on hinge substeps per interval (reported when reached)
+_ROOT_IMAG = 1e-6     # |imaginary part| below which a root of a hinge's cubic is examined as near-real
+_FLAT_CUBIC = 1e-14   # Bernstein coefficients below this x edge^3: the hinge stays coplanar
 BROAD_STEP = 2.0      # largest vertex move per broad-phase piece of an interval (x mean edge length)
 PARAM_SNAP = 1e-6     # a contact this close (in s) to the next position is reported at that position
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
@@ -110,13 +115,10 @@ _SETTLE_CHUNK = 512       # pairs evaluated at once while settling the closest a
 @dataclass(frozen=True)
 class CollisionOptions:
     """``contact_tol``: distance (x mean edge length) at which faces meet;
-    ``continuous``: also test between consecutive positions; ``hinge_step``,
-    ``max_substeps``: sampling of hinges (module docstring)."""
+    ``continuous``: also test between consecutive positions."""
 
     contact_tol: float = CONTACT_TOL
     continuous: bool = True
-    hinge_step: float = HINGE_STEP
-    max_substeps: int = MAX_SUBSTEPS
 
 
 @dataclass(frozen=True)
@@ -145,8 +147,7 @@ class CollisionReport:
     contact_tol: float
     closest_approach: dict
     tightest_hinge: dict
-    hinge_substeps_max: int
-    hinge_substeps_capped: bool
+    hinge_cubics_solved: int
     pairs_tested: int
     time: float
 
@@ -481,59 +482,54 @@ def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):
     return tuple(best) if best[1] >= 0 else None
 
 
-def _min_height(X, T):
-    A, B, C = X[T[:, 0]], X[T[:, 1]], X[T[:, 2]]
-    area2 = np.linalg.norm(np.cross(B - A, C - A), axis=1)
-    longest = np.max([np.linalg.norm(B - A, axis=1), np.linalg.norm(C - B, axis=1),
-                      np.linalg.norm(A - C, axis=1)], axis=0)
-    return float((area2 / longest).min())
+# Bernstein coefficients on [0, 1] of the cubic through its values at s = 0, 1/3, 2/3, 1
+_VALUES_TO_BERNSTEIN = np.array([[1.0, 0.0, 0.0, 0.0], [-5 / 6, 3.0, -3 / 2, 1 / 3],
+                                 [1 / 3, -3 / 2, 3.0, -5 / 6], [0.0, 0.0, 0.0, 1.0]])
+# power coefficients a0..a3 of the cubic from the same values
+_VALUES_TO_POWER = np.linalg.inv(np.vander(np.array([0.0, 1 / 3, 2 / 3, 1.0]), 4, increasing=True))
 
 
-def _hinge_first(hinge, X0, X1, T, tol, opts):
-    """Hinges along the interval, sampled: ``(event or None, substeps, capped)``
-    with event ``(s, m, gap, through)``; ``through``: theta changed sign between
-    substeps (the faces passed through each other), else folded onto each other
-    at a substep."""
+def _hinge_volume(X0, X1, U, W, C, D, s):
+    """Signed volumes det[w - u, c - u, d - u] at parameters s (k,): (k, nH)."""
+    s = np.asarray(s, dtype=np.float64)[:, None, None]
+    P = [(1 - s) * X0[v][None] + s * X1[v][None] for v in (U, W, C, D)]
+    return _orient(P[0], P[1], P[2], P[3])
+
+
+def _hinge_first(hinge, X0, X1, tol, scale):
+    """Hinges along the interval (module docstring): ``(event or None, cubics
+    solved)`` with event ``(s, m, gap, through)``; ``through``: a coplanar
+    moment with the faces on one side (they fold shut or through), else
+    folded shut within ``tol`` at an end of the interval."""
     hi, hj, U, W, C, D = hinge
     if U.size == 0:
-        return None, 0, False
-    move = float(np.linalg.norm(X1 - X0, axis=1).max())
-    hmin = min(_min_height(X0, T), _min_height(X1, T))
-    n = int(np.ceil(move / (opts.hinge_step * hmin))) if move > 0 else 0
-    capped = n > opts.max_substeps
-    n = min(n, opts.max_substeps)
-    s = np.linspace(0.0, 1.0, n + 1) if n else np.zeros(1)
-    rows = max(2, int(1_000_000 // max(U.size, 1)))
-    best = None
-    start = 0
-    prev = None
-    while start < s.size:
-        ss = s[start:start + rows][:, None, None]
-        th, hh = _hinge_angle(*((1 - ss) * X0[v][None] + ss * X1[v][None] for v in (U, W, C, D)))
-        gap = np.abs(th) * hh
-        if prev is not None:
-            th = np.vstack([prev[0], th])
-            gap = np.vstack([prev[1], gap])
-            sc = np.concatenate([[s[start - 1]], s[start:start + rows]])
-        else:
-            sc = s[start:start + rows]
-        r, m = np.nonzero(gap <= tol)
-        ev = [(sc[r], m, gap[r, m], False)]
-        near = np.abs(th) < np.pi / 2
-        r, m = np.nonzero((np.sign(th[1:]) != np.sign(th[:-1])) & near[1:] & near[:-1])
-        if r.size:
-            f = th[r, m] / (th[r, m] - th[r + 1, m])
-            ev.append((sc[r] + f * (sc[r + 1] - sc[r]), m, np.zeros(r.size), True))
-        for es, em, eg, through in ev:
-            if es.size:
-                k = int(np.lexsort((em, es))[0])
-                if best is None or es[k] < best[0]:
-                    best = (float(es[k]), int(em[k]), float(eg[k]), through)
-        if best is not None:
-            break
-        prev = (th[-1:], gap[-1:])
-        start += rows
-    return best, n, capped
+        return None, 0
+    events = []
+    for s in (0.0, 1.0):
+        X = X0 + s * (X1 - X0)
+        th, hh = _hinge_angle(X[U], X[W], X[C], X[D])
+        m = np.flatnonzero(np.abs(th) * hh <= tol)
+        events += [(s, int(k), float(np.abs(th[k]) * hh[k]), False) for k in m[:1]]
+    vals = _hinge_volume(X0, X1, U, W, C, D, [0.0, 1 / 3, 2 / 3, 1.0])     # (4, nH)
+    bern = _VALUES_TO_BERNSTEIN @ vals
+    flat = np.abs(bern).max(0) <= _FLAT_CUBIC * scale ** 3
+    cand = np.flatnonzero(~flat & ~((bern > 0).all(0) | (bern < 0).all(0)))
+    power = _VALUES_TO_POWER @ vals[:, cand]
+    for n, k in enumerate(cand):
+        a = power[:, n]
+        lead = np.flatnonzero(np.abs(a[::-1]) > 1e-13 * np.abs(a).max())
+        roots = np.roots(a[::-1][lead[0]:]) if lead.size and lead[0] < 3 else np.zeros(0)
+        roots = roots[(np.abs(roots.imag) <= _ROOT_IMAG) & (roots.real >= -_ROOT_IMAG)
+                      & (roots.real <= 1 + _ROOT_IMAG)]
+        for r in np.sort(np.clip(roots.real, 0.0, 1.0)):
+            X = X0 + r * (X1 - X0)
+            th, hh = _hinge_angle(X[U[k]], X[W[k]], X[C[k]], X[D[k]])
+            if abs(th) < np.pi / 2:
+                events.append((float(r), int(k), float(abs(th) * hh), True))
+                break
+    if not events:
+        return None, int(cand.size)
+    return min(events, key=lambda e: (e[0], e[1])), int(cand.size)
 
 
 def _static_summary(far, one, g0, X0, hinge, scale):
@@ -552,7 +548,7 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap_from=np.inf):
+def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
     """Earliest contact on the motion from X0 (position k) to X1, and the
     static summary at X0 (and X1).  Returns (event or None, summaries, info)."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
@@ -581,13 +577,11 @@ def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap_from=np.inf):
             ev = (0.0, int(h[0]), float(g0[h[0]])) if h.size else None
         if ev is not None:
             events.append((ev[0], "faces meet", int(cls.i[ev[1]]), int(cls.j[ev[1]]), None, ev[2]))
-    if moving:
-        hev, nsub, capped = _hinge_first(hinge, X0, X1, T, tol, opts)
-    else:
-        hev, nsub, capped = _hinge_first(hinge, X0, X0, T, tol, opts)
+    hev, ncub = _hinge_first(hinge, X0, X1 if moving else X0, tol, scale)
     if hev is not None:
         m = hev[1]
-        kind = "hinge folds through" if hev[3] else "folded onto each other"
+        inside = hev[3] and 0.0 < hev[0] < min(1.0, snap_from)     # a coplanar moment strictly between positions
+        kind = "hinge folds through" if inside else "folded onto each other"
         events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
                        hev[2]))
     # earliest first (a contact within the snap of the next position counts as at it); at equal parameters a
@@ -597,7 +591,7 @@ def _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap_from=np.inf):
     summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
     if moving:
         summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
-    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), nsub, capped)
+    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub)
 
 
 def _pieces(P, step):
@@ -631,8 +625,6 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     opts = CollisionOptions() if options is None else options
     if not (opts.contact_tol >= 0 and np.isfinite(opts.contact_tol)):
         raise AlgebraInputError(f"contact_tol must be a finite number >= 0, got {opts.contact_tol}")
-    if not (opts.hinge_step > 0) or int(opts.max_substeps) < 1:
-        raise AlgebraInputError("hinge_step must be positive and max_substeps at least 1")
     P = np.asarray(positions, dtype=np.float64)
     if P.ndim == 2:
         P = P[None]
@@ -649,12 +641,12 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     continuous = opts.continuous and N > 1
     steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
-    n_pairs, nsub_max, capped_any = 0, 0, False
+    n_pairs, n_cubics = 0, 0
     for k, sa, sb, X0, X1, moving in steps:
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, nsub, capped) = _interval(k, X0, X1, T, tface, hinge, tol, opts, moving, snap)
+        ev, summaries, (npairs, ncub) = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap)
         n_pairs += npairs
-        nsub_max, capped_any = max(nsub_max, nsub), capped_any or capped
+        n_cubics += ncub
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):
             if pos is None:
                 continue
@@ -684,13 +676,13 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
             (f" ({first['kind']} about edge {first['edge']})" if first["edge"] else "")
     motion = ("linear interpolation of every vertex between consecutive positions" if continuous
               else "positions only (no motion between them)")
-    method = ("conservative (Lipschitz bisection) for faces apart or sharing a vertex; sampled for hinges "
-              f"(faces sharing an edge), at most {opts.hinge_step} x the smallest triangle height per substep"
-              if continuous else "static tests at each position")
+    method = ("conservative (Lipschitz bisection) for faces apart or sharing a vertex; for hinges (faces "
+              "sharing an edge) the real roots of the cubic coplanarity determinant, each tested for the faces "
+              "being folded shut" if continuous else "static tests at each position")
     return CollisionReport(
         status=status, summary=summary, first=first, n_positions=N, n_faces=int(F.shape[0]),
         faces_as="two triangles per face, split along the diagonal v0-v2", motion=motion, method=method,
         contact_tol=float(opts.contact_tol),
         closest_approach={k: (float(v) if isinstance(v, float) else v) for k, v in closest.items()},
-        tightest_hinge=tight, hinge_substeps_max=int(nsub_max), hinge_substeps_capped=bool(capped_any),
+        tightest_hinge=tight, hinge_cubics_solved=int(n_cubics),
         pairs_tested=int(n_pairs), time=round(time.perf_counter() - t_start, 6))

@@ -62,8 +62,6 @@ def _collision_lines(col) -> list:
     if th.get("edge") is not None:
         L.append(f"| hinge closest to folded shut, at the positions | {th['theta']:.3g} rad "
                  f"(edge {th['edge'][0]}-{th['edge'][1]} at position {th['position']}) |")
-    if col.get("hinge_substeps_capped"):
-        L.append(f"| hinge sampling | capped at {col['hinge_substeps_max']} substeps per interval |")
     f = col.get("first")
     if f:
         L.append(f"| first contact | faces {f['faces'][0]}, {f['faces'][1]} ({f['kind']}) at position "

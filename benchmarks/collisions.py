@@ -37,7 +37,7 @@ def main(argv=None):
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
           f"commit {_commit()}; best of {repeat}; Miura-ori, N = {N} positions")
     print(f"{'faces':>6} {'static s/pos':>13} {'continuous s/pos':>17} {'pairs/pos':>10} "
-          f"{'hinge substeps':>15} {'closest':>9}  result")
+          f"{'hinge cubics':>13} {'closest':>9}  result")
     for n in (3, 20, 50):
         seq = miura_ori(n, n, n_positions=N)
         rows = []
@@ -49,7 +49,7 @@ def main(argv=None):
                 best = min(best, time.perf_counter() - t0)
             rows.append((best / N, rep))
         (ts, _), (tc, rc) = rows
-        print(f"{n * n:>6} {ts:>13.4f} {tc:>17.4f} {rc.pairs_tested / N:>10.0f} {rc.hinge_substeps_max:>15} "
+        print(f"{n * n:>6} {ts:>13.4f} {tc:>17.4f} {rc.pairs_tested / N:>10.0f} {rc.hinge_cubics_solved / N:>13.1f} "
               f"{rc.closest_approach['gap']:>9.3f}  {rc.status}")
 
 

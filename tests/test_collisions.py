@@ -84,14 +84,23 @@ def test_hinge_folding_through_between_positions():
 
 
 def test_hinge_sampler_alone():
-    from algebra.collisions import CollisionOptions as O, _hinge_first, _hinges, _triangles
+    from algebra.collisions import _hinge_first, _hinges, _triangles
     T, tface = _triangles(HINGE_F)
     hinge = _hinges(T, tface)
     assert hinge[0].size == 1 and sorted((int(hinge[2][0]), int(hinge[3][0]))) == [0, 1]
-    ev, n, capped = _hinge_first(hinge, _hinge_pair(0.3), _hinge_pair(-0.3), T, 0.0, O())
-    assert ev[3] and ev[0] == pytest.approx(0.5, abs=1e-9) and n >= 2 and not capped
-    ev, _, _ = _hinge_first(hinge, _hinge_pair(2.0), _hinge_pair(-2.0), T, 0.0, O())   # through flat: fine
-    assert ev is None
+    ev, n = _hinge_first(hinge, _hinge_pair(0.3), _hinge_pair(-0.3), 0.0, 1.0)
+    assert ev[3] and ev[0] == pytest.approx(0.5, abs=1e-9) and n == 1
+    ev, n = _hinge_first(hinge, _hinge_pair(2.0), _hinge_pair(-2.0), 0.0, 1.0)   # through flat: no contact
+    assert ev is None and n == 1
+    ev, n = _hinge_first(hinge, _hinge_pair(0.5), _hinge_pair(1.0), 0.0, 1.0)    # opening: no coplanar moment
+    assert ev is None and n == 0
+    # the pair also turning as a whole (every vertex moves: the coplanarity determinant is a true cubic)
+    c, s_ = np.cos(1.0), np.sin(1.0)
+    R = np.array([[c, 0, s_], [0, 1, 0], [-s_, 0, c]])
+    ev, n = _hinge_first(hinge, _hinge_pair(0.3), _hinge_pair(-0.3) @ R.T + [0.2, 0.1, 0.3], 0.0, 1.0)
+    assert ev is not None and ev[3] and 0.2 < ev[0] < 0.8 and n == 1
+    ev, n = _hinge_first(hinge, _hinge_pair(2.5), _hinge_pair(-2.5) @ R.T, 0.0, 1.0)
+    assert ev is None and n == 1
 
 
 def test_faces_sharing_a_vertex():

@@ -33,7 +33,7 @@ Model
     argument along a ray of the common sector;
   * a common edge ``ab`` (apexes ``c``, ``d``; the hinge of two faces): they
     meet beyond ``ab`` iff they are folded onto each other (signed opening
-    angle ``theta`` about ``ab`` equal to 0; near two triangles on the same side
+    angle ``theta`` about ``ab`` equal to 0: two triangles on the same side
     of ``ab`` in one plane always overlap next to ``ab``).  The separation is
     ``|theta| min(h_c, h_d)`` (``h``: apex heights over ``ab``), to first order
     the distance of the nearer apex from the other face.  Coplanar faces on

@@ -76,14 +76,14 @@ def test_faces_folded_onto_each_other_meet():
 def test_hinge_folding_through_between_positions():
     P = np.stack([_hinge_pair(t) for t in (0.6, 0.3, -0.3, -0.6)])
     r = check_collisions(P, HINGE_F)
-    # found by the conservative test of the triangles sharing a vertex, or by the hinge sampler
+    # found by the conservative test of the triangles sharing a vertex, or by the hinge test
     assert r.first["kind"] in ("faces meet", "hinge folds through")
     assert r.first["position"] == 1 and r.first["parameter"] == pytest.approx(0.5, abs=0.02)
     # positions alone do not see it
     assert check_collisions(P, HINGE_F, CollisionOptions(continuous=False)).is_collision_free
 
 
-def test_hinge_sampler_alone():
+def test_hinge_test_alone():
     from algebra.collisions import _hinge_first, _hinges, _triangles
     T, tface = _triangles(HINGE_F)
     hinge = _hinges(T, tface)

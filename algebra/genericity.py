@@ -1,8 +1,9 @@
 """Genericity conditions (29), (30), (32)-(34) and property (A) (Def. A.2).
 
 Every condition is decided in the domain's arithmetic and is three-valued:
-``1`` certified true, ``0`` certified false, ``-1`` undecided (the balls
-could not tell; never a float comparison).  For batched domains each result
+``TRUE`` (1) certified true, ``FALSE`` (0) certified false, ``UNDECIDED`` (2)
+the balls could not tell (never a float comparison); the codes are
+``algebra.domains``'.  For batched domains each result
 is an int8 array over submeshes; for scalar domains an array of length 1.
 
 Conditions (coefficients normalised as in (28); A_ij of ``z^i w^j`` in T1,
@@ -28,12 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .domains import FALSE, TRUE, UNDECIDED
 from .polys import peval
 
-__all__ = ["tri", "tri_all", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
+__all__ = ["tri", "tri_all", "tri_every", "tri_any", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
            "UNDECIDED", "tri_name"]
-
-TRUE, FALSE, UNDECIDED = 1, 0, -1
 
 
 def tri(dom, x) -> np.ndarray:
@@ -47,7 +47,26 @@ def tri(dom, x) -> np.ndarray:
 def tri_all(*results) -> np.ndarray:
     """Conjunction of three-valued arrays: false if any is false, true if all
     are true, else undecided."""
-    R = np.stack([np.asarray(r, np.int8) for r in results])
+    return _conjunction(np.stack([np.asarray(r, np.int8) for r in results]))
+
+
+def tri_every(values) -> int:
+    """Conjunction of all entries of one three-valued array (e.g. a condition
+    over all submeshes): ``TRUE``, ``FALSE`` or ``UNDECIDED``."""
+    return int(_conjunction(np.asarray(values, np.int8).reshape(-1, 1))[0])
+
+
+def tri_any(R) -> np.ndarray:
+    """Disjunction along the first axis: true if any is true, false if all
+    are false, else undecided."""
+    R = np.asarray(R, np.int8)
+    out = np.full(R.shape[1:], UNDECIDED, np.int8)
+    out[(R == TRUE).any(0)] = TRUE
+    out[(R == FALSE).all(0)] = FALSE
+    return out
+
+
+def _conjunction(R):
     out = np.full(R.shape[1:], UNDECIDED, np.int8)
     out[(R == TRUE).all(0)] = TRUE
     out[(R == FALSE).any(0)] = FALSE
@@ -70,15 +89,8 @@ def mesh_conditions(dom, T, F, G) -> dict:
         }
         c4 = np.stack([tri(dom, c) for c in F[4]])
         d4 = np.stack([tri(dom, c) for c in G[4]])
-        out["C4 not identically 0"] = _any_true(c4)
-        out["D4 not identically 0"] = _any_true(d4)
-    return out
-
-
-def _any_true(R):
-    out = np.full(R.shape[1:], UNDECIDED, np.int8)
-    out[(R == TRUE).any(0)] = TRUE
-    out[(R == FALSE).all(0)] = FALSE
+        out["C4 not identically 0"] = tri_any(c4)
+        out["D4 not identically 0"] = tri_any(d4)
     return out
 
 
@@ -106,10 +118,10 @@ def property_A(dom, samples) -> np.ndarray:
     res = []
     for j in range(4):
         col = [s[j] for s in samples]
-        signs = np.stack([_sign_arr(dom, x) for x in col])          # (N, B): +1, -1, 0 or 2 (undecided)
+        signs = np.stack([_sign_arr(dom, x) for x in col])          # (N, B): +1, -1, 0 or UNDECIDED
         pos = (signs == 1).all(0)
         neg = (signs == -1).all(0)
-        definite = (signs != 2).all(0)
+        definite = (signs != UNDECIDED).all(0)
         mixed = definite & ~pos & ~neg                               # a certain zero or a sign change
         distinct = _pairwise_distinct(dom, col)
         r = np.full(signs.shape[1], UNDECIDED, np.int8)
@@ -123,23 +135,24 @@ def _sign_arr(dom, x):
     s = dom.sign(x)
     if isinstance(s, np.ndarray):
         return s.astype(np.int8).ravel()
-    return np.array([2 if s is None else s], np.int8)
+    return np.array([UNDECIDED if s is None else s], np.int8)
 
 
 def _pairwise_distinct(dom, col):
-    """1 if all values are certainly distinct, 0 if two are certainly equal,
-    else -1 (per submesh)."""
+    """TRUE if all values are certainly distinct, FALSE if two are certainly
+    equal, else UNDECIDED (per submesh)."""
     from .ball64 import Ball
     n = len(col)
     if isinstance(col[0], Ball):
         lo = np.stack([np.atleast_1d(x.lower()) for x in col])
         hi = np.stack([np.atleast_1d(x.upper()) for x in col])
-        order = np.argsort(np.stack([np.atleast_1d(x.mid) for x in col]), axis=0)
-        lo = np.take_along_axis(lo, order, 0)
-        hi = np.take_along_axis(hi, order, 0)
+        mid = np.stack([np.atleast_1d(x.mid) for x in col])
+        rad = np.stack([np.broadcast_to(np.atleast_1d(x.rad), np.shape(np.atleast_1d(x.mid))) for x in col])
+        order = np.argsort(mid, axis=0)
+        lo, hi, mid, rad = (np.take_along_axis(a, order, 0) for a in (lo, hi, mid, rad))
         sep = (hi[:-1] < lo[1:]).all(0) if n > 1 else np.ones(lo.shape[1], bool)
-        point = (lo == hi)
-        same = ((lo[:-1] == lo[1:]) & point[:-1] & point[1:]).any(0) if n > 1 else np.zeros(lo.shape[1], bool)
+        point = rad == 0          # exact values (lower()/upper() round outward, so compare midpoints)
+        same = ((mid[:-1] == mid[1:]) & point[:-1] & point[1:]).any(0) if n > 1 else np.zeros(lo.shape[1], bool)
         out = np.full(lo.shape[1], UNDECIDED, np.int8)
         out[sep] = TRUE
         out[same] = FALSE

@@ -98,15 +98,11 @@ import numpy as np
 
 from .errors import AlgebraInputError
 from .submeshes import check_faces, check_positions
+from .tolerances import BROAD_STEP, CONTACT_TOL, FLAT_CUBIC, PARAM_SNAP, ROOT_IMAG
 
 __all__ = ["CollisionOptions", "CollisionReport", "check_collisions", "triangle_distance",
            "CONTACT_TOL"]
 
-CONTACT_TOL = 1e-9    # faces closer than this (x mean edge length) meet: rounding of exact contacts
-_ROOT_IMAG = 1e-6     # |imaginary part| below which a root of a hinge's cubic is examined as near-real
-_FLAT_CUBIC = 1e-14   # Bernstein coefficients below this x edge^3: the hinge stays coplanar
-BROAD_STEP = 2.0      # largest vertex move per broad-phase piece of an interval (x mean edge length)
-PARAM_SNAP = 1e-6     # a contact this close (in s) to the next position is reported at that position
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once while settling the closest approach
@@ -512,15 +508,15 @@ def _hinge_first(hinge, X0, X1, tol, scale):
         events += [(s, int(k), float(np.abs(th[k]) * hh[k]), False) for k in m[:1]]
     vals = _hinge_volume(X0, X1, U, W, C, D, [0.0, 1 / 3, 2 / 3, 1.0])     # (4, nH)
     bern = _VALUES_TO_BERNSTEIN @ vals
-    flat = np.abs(bern).max(0) <= _FLAT_CUBIC * scale ** 3
+    flat = np.abs(bern).max(0) <= FLAT_CUBIC * scale ** 3
     cand = np.flatnonzero(~flat & ~((bern > 0).all(0) | (bern < 0).all(0)))
     power = _VALUES_TO_POWER @ vals[:, cand]
     for n, k in enumerate(cand):
         a = power[:, n]
         lead = np.flatnonzero(np.abs(a[::-1]) > 1e-13 * np.abs(a).max())
         roots = np.roots(a[::-1][lead[0]:]) if lead.size and lead[0] < 3 else np.zeros(0)
-        roots = roots[(np.abs(roots.imag) <= _ROOT_IMAG) & (roots.real >= -_ROOT_IMAG)
-                      & (roots.real <= 1 + _ROOT_IMAG)]
+        roots = roots[(np.abs(roots.imag) <= ROOT_IMAG) & (roots.real >= -ROOT_IMAG)
+                      & (roots.real <= 1 + ROOT_IMAG)]
         for r in np.sort(np.clip(roots.real, 0.0, 1.0)):
             X = X0 + r * (X1 - X0)
             th, hh = _hinge_angle(X[U[k]], X[W[k]], X[C[k]], X[D[k]])

@@ -17,7 +17,7 @@ from __future__ import annotations
 __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
            "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
-           "ORIENTATION_REL"]
+           "ORIENTATION_REL", "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
 
 #: Radians.  The flexibility defect (``algebra.defect``) accepted as flexible: ``--tol``.
 #: Judgement: closed-form flexions certify with defects of 1e-13 .. 1e-10 (tests/test_certify.py),
@@ -98,3 +98,28 @@ DEGENERATE_REL = 1e-12
 #: A face's volume sign (11) counts in ``orientation_flips`` only where ``|det| > ORIENTATION_REL *
 #: (longest face pair)^3``: for planar faces the determinant is rounding noise (algebra.isometry).
 ORIENTATION_REL = 1e-6
+
+# ---------------------------------------------------------------- collisions.py (faces meeting)
+
+#: Distance (x mean edge length) at or below which two faces meet (``CollisionOptions.contact_tol``).
+#: Judgement: about 1e7 unit roundoffs, so an exact touching computed in binary64 (the flat-folded
+#: Miura-ori: gap ~1e-16) counts, and a computed flexion's faces 1e-7 apart do not.
+CONTACT_TOL = 1e-9
+
+#: Largest vertex move (x mean edge length) in one broad-phase piece of an interval between positions:
+#: swept boxes then stay local.  Judgement (speed only; the test is conservative at any value).
+BROAD_STEP = 2.0
+
+#: A contact found within this parameter distance before the next position is reported at that
+#: position.  Judgement: far below any step a flexion is sampled with.
+PARAM_SNAP = 1e-6
+
+#: A root of a hinge's cubic coplanarity determinant with ``|imag| <= ROOT_IMAG`` is examined as a
+#: (near-)real root: a double root (the hinge touching shut) comes out of numpy.roots as a complex
+#: pair with imaginary parts ~sqrt(eps) ~ 1e-8.  Judgement.
+ROOT_IMAG = 1e-6
+
+#: Bernstein coefficients of that cubic all below ``FLAT_CUBIC x (mean edge)^3``: the hinge stays
+#: coplanar over the interval (a flat sheet moving in its plane) and is decided at the positions.
+#: Judgement: about 100 unit roundoffs of a volume.
+FLAT_CUBIC = 1e-14

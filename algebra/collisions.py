@@ -411,13 +411,15 @@ def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
         rest = np.flatnonzero(~m)
         rest = rest[np.argsort(out[rest], kind="stable")]
         best = out[m].min(initial=np.inf)
-        for k in range(0, rest.size, _SETTLE_CHUNK):
-            chunk = rest[k:k + _SETTLE_CHUNK]
+        k, size = 0, _SETTLE_CHUNK
+        while k < rest.size:                       # chunks doubling in size: few calls, little waste
+            chunk = rest[k:k + size]
             chunk = chunk[out[chunk] < best]
             if not chunk.size:
                 break
             out[chunk] = _gaps(_subset(pairs, chunk), X0, X1, np.asarray(s)[chunk], shared)
             best = min(best, float(out[chunk].min()))
+            k, size = k + size, 2 * size
     return out
 
 

@@ -45,7 +45,7 @@ def run(args) -> int:
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     if args.json:
         write_text(args.json, json.dumps({"machine": machine, "records": [r.as_dict() for r in records]},
-                                            indent=2) + "\n")
+                                         indent=2) + "\n")
     if args.report:
         write_text(args.report, markdown_report(records, machine))
     return 0 if all(proofs.is_success(r.status) for r in records) else 1

@@ -73,7 +73,7 @@ Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
 - python-fcl 0.7 (FCL): one collision object per triangle in a
   ``DynamicAABBTreeCollisionManager``: 0.05 s to build and 0.17 s to
   self-collide 5,000 triangles (2,500 faces), several times faster than this
-  module's static test (1.2 s per position on the shared machine, see
+  module's static test (about 1 s per position on the shared machine, see
   ``benchmarks/collisions.py``); but it reports every pair sharing an edge or
   a vertex as colliding, with distance 0 whether the faces lie flat side by
   side or are folded onto each other, so the contacts that matter here
@@ -105,7 +105,8 @@ __all__ = ["CollisionOptions", "CollisionReport", "check_collisions", "triangle_
 
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
-_SETTLE_CHUNK = 512       # pairs evaluated at once while settling the closest approach
+_SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
+_DEGREE_DROP = 1e-13      # a cubic's leading coefficients below this x the largest are dropped before roots
 
 
 @dataclass(frozen=True)
@@ -515,15 +516,17 @@ def _hinge_first(hinge, X0, X1, tol, scale):
     power = _VALUES_TO_POWER @ vals[:, cand]
     for n, k in enumerate(cand):
         a = power[:, n]
-        lead = np.flatnonzero(np.abs(a[::-1]) > 1e-13 * np.abs(a).max())
+        lead = np.flatnonzero(np.abs(a[::-1]) > _DEGREE_DROP * np.abs(a).max())
         roots = np.roots(a[::-1][lead[0]:]) if lead.size and lead[0] < 3 else np.zeros(0)
         roots = roots[(np.abs(roots.imag) <= ROOT_IMAG) & (roots.real >= -ROOT_IMAG)
                       & (roots.real <= 1 + ROOT_IMAG)]
-        for r in np.sort(np.clip(roots.real, 0.0, 1.0)):
+        for root in roots[np.argsort(roots.real)]:
+            r = float(np.clip(root.real, 0.0, 1.0))
             X = X0 + r * (X1 - X0)
             th, hh = _hinge_angle(X[U[k]], X[W[k]], X[C[k]], X[D[k]])
-            if abs(th) < np.pi / 2:
-                events.append((float(r), int(k), float(abs(th) * hh), True))
+            # a real root: coplanar there, shut if on one side; a near-real pair: only if within tol
+            if abs(th) < np.pi / 2 and (root.imag == 0 or abs(th) * hh <= tol):
+                events.append((r, int(k), float(abs(th) * hh), True))
                 break
     if not events:
         return None, int(cand.size)

@@ -230,3 +230,30 @@ def test_cli_certify_collisions_needs_positions(capsys):
     assert main(["certify", str(ex), "--collisions", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("qmm: error: --collisions needs positions") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_continuous_check_against_dense_sampling(seed):
+    """Random motions of two separate quads and of a hinged pair: whenever dense
+    sampling of the interpolated motion sees the faces meet, the continuous
+    check reports a contact no later; whenever it reports one, the faces are
+    within the tolerance there (it found a real contact)."""
+    rng = np.random.default_rng(seed)
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    cases = [(np.vstack([sq, sq + [0.3, 0.2, 0.4]]), np.array([[0, 1, 2, 3], [4, 5, 6, 7]])),
+             (_hinge_pair(0.5), HINGE_F)]
+    for V, F in cases:
+        P0 = V + rng.normal(scale=0.05, size=V.shape)
+        P1 = V + rng.normal(scale=0.6, size=V.shape)
+        r = check_collisions(np.stack([P0, P1]), F)
+        s = np.linspace(0, 1, 401)
+        dense = check_collisions(np.stack([P0 + t * (P1 - P0) for t in s]), F, CollisionOptions(continuous=False))
+        if dense.status == "collision":
+            assert r.status == "collision"
+            assert r.first["position"] + r.first["parameter"] <= s[dense.first["position"]] + 1e-9
+        if r.status == "collision":
+            t = r.first["position"] + r.first["parameter"]
+            at = check_collisions((P0 + t * (P1 - P0))[None], F, CollisionOptions(contact_tol=2e-9))
+            near = check_collisions(np.stack([P0 + u * (P1 - P0) for u in (max(t - 1e-6, 0), min(t + 1e-6, 1))]),
+                                    F, CollisionOptions(continuous=False, contact_tol=1e-5))
+            assert at.status == "collision" or near.status == "collision"

@@ -232,7 +232,7 @@ def test_cli_certify_collisions_needs_positions(capsys):
     assert err.startswith("qmm: error: --collisions needs positions") and err.count("\n") == 1
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", [0, 1, 2] + [pytest.param(k, marks=pytest.mark.slow) for k in range(3, 12)])
 def test_continuous_check_against_dense_sampling(seed):
     """Random motions of two separate quads and of a hinged pair: whenever dense
     sampling of the interpolated motion sees the faces meet, the continuous

@@ -125,12 +125,16 @@ class CollisionReport:
     ``status``: ``"collision-free"`` (over the computed range) or
     ``"collision"``; ``first``: ``None`` or the first contact, a dict with
     ``position`` (k), ``parameter`` (s in [0, 1] towards position k + 1; 0 means
-    at position k), ``faces`` (i, j), ``kind`` (``"faces meet"`` or ``"hinge
-    folds through"``), ``edge`` (the common edge of a hinge, else None) and
-    ``gap`` (distance at the contact, x mean edge length).
+    at position k), ``faces`` (i, j), ``kind`` (``"faces meet"``, ``"folded
+    onto each other"`` at a position, or ``"hinge folds through"`` between
+    positions), ``edge`` (the common edge of a hinge, else None) and ``gap``
+    (distance at the contact, x mean edge length).
     ``closest_approach``: smallest distance of faces at the positions
     (x mean edge length, hinges excluded), with its position and faces;
-    ``tightest_hinge``: smallest ``|theta|`` (rad) of a hinge at the positions.
+    ``tightest_hinge``: smallest ``|theta|`` (rad) of a hinge at the positions;
+    ``hinge_cubics_solved``: hinges whose coplanarity cubic needed roots;
+    ``pairs_tested``: candidate triangle pairs after the broad phase (summed
+    over the intervals), ``time`` in seconds.
     """
 
     status: str

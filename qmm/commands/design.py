@@ -59,15 +59,14 @@ def _certificate_path(out):
 
 
 def _check_out(out, inputs=()):
+    from numeric.io import check_output_path
+
     from ..errors import CommandError
-    path = Path(out)
-    if path.suffix.lower() != ".npz":
+    if Path(out).suffix.lower() != ".npz":
         raise CommandError(f"{out}: the output must be an .npz file")
-    if not path.resolve().parent.is_dir():
-        raise CommandError(f"{out}: folder does not exist")
-    for i in inputs:
-        if Path(i).resolve() in (path.resolve(), _certificate_path(out).resolve()):
-            raise CommandError(f"{out}: would overwrite the input")
+    inputs = [i for i in inputs if i]
+    check_output_path(out, inputs)
+    check_output_path(_certificate_path(out), inputs, option="--out (its .certificate.json)")
 
 
 def _read_angles(path):

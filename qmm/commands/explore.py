@@ -37,9 +37,8 @@ def run(args) -> int:
     tasks = parse_spec(data)
     if args.workers is not None and args.workers < 1:
         raise CommandError("--workers must be at least 1")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CommandError(f"{args.out}: exists and is not a folder")
+    from numeric.io import check_output_path
+    out = check_output_path(args.out, [args.spec], kind="folder")
     progress = Progress("explore", quiet=args.quiet)
     progress.say(f"explore: {len(tasks)} tasks on {'scheduler ' + args.scheduler if args.scheduler else 'a local cluster'}")
     c = run_sweep(tasks, out, scheduler=args.scheduler, n_workers=args.workers, progress=progress)

@@ -55,7 +55,8 @@ from .geometry import (angle_about, corner_cos_sin, corner_normal, edge_twist, h
 
 __all__ = ["LOCAL_FACES", "CENTRAL", "vertex_relation", "substitute_second", "normalize",
            "submesh_relations", "submesh_fold_tangents", "evaluate_relation", "BricardSystem",
-           "relations_from_sector_tangents", "VARIABLES"]
+           "relations_from_sector_tangents", "VARIABLES", "relation_form", "poly_basis", "trig_basis",
+           "evaluate_relation_trig"]
 
 VARIABLES = ("w", "z", "v", "u")  # psi_1 .. psi_4
 
@@ -113,13 +114,84 @@ def normalize(M):
     return [[M[i][j] * f for j in range(3)] for i in range(3)]
 
 
-def evaluate_relation(M, x, y):
-    """``T(x, y) = sum M[i][j] x^i y^j``."""
-    x2 = x * x
-    y2 = y * y
-    return (M[0][0] + M[0][1] * y + M[0][2] * y2
-            + (M[1][0] + M[1][1] * y + M[1][2] * y2) * x
-            + (M[2][0] + M[2][1] * y + M[2][2] * y2) * x2)
+def _coef(M, i, j):
+    """``M[i][j]`` of a nested 3x3 list, or ``M[..., i, j]`` of a stacked array
+    (numpy array or :class:`~algebra.ball64.Ball` of shape (..., 3, 3))."""
+    return M[i][j] if isinstance(M, (list, tuple)) else M[..., i, j]
+
+
+def _times(a, b):
+    """``a * b`` where ``b`` may be the exact integer 1 (kept out of ball radii)."""
+    return a if (isinstance(b, int) and b == 1) else a * b
+
+
+def relation_form(M, bx, by):
+    """``sum_ij M[i][j] bx[i] by[j]`` for bases ``bx``, ``by`` of three entries
+    each (``None`` stands for 0, the integer 1 for an exact 1).
+
+    The one evaluator of the vertex relations: the polynomial ``T(x, y)`` uses
+    the monomials ``(1, x, x^2)`` (:func:`poly_basis`), the trigonometric form
+    ``R(a, b) = T(tan a/2, tan b/2) cos^2(a/2) cos^2(b/2)`` of
+    ``algebra.continuation`` the half-angle monomials (:func:`trig_basis`),
+    and partial derivatives the derivatives of the bases.  Only ``+`` and
+    ``*`` are used, so it runs over every domain (exact QQ, arb, binary64
+    balls, float arrays, sympy) and batched coefficient stacks alike."""
+    acc = None
+    for i in range(3):
+        if bx[i] is None:
+            continue
+        row = None
+        for j in range(3):
+            if by[j] is None:
+                continue
+            t = _times(_coef(M, i, j), by[j])
+            row = t if row is None else row + t
+        t = _times(row, bx[i])
+        acc = t if acc is None else acc + t
+    return acc
+
+
+def _square(x):
+    return x.sqr() if hasattr(x, "sqr") and hasattr(x, "rad") else x * x
+
+
+def poly_basis(x):
+    """Monomials ``(1, x, x^2)`` of one variable of ``T`` and their derivatives."""
+    return (1, x, _square(x)), (None, 1, x * 2)
+
+
+def trig_basis(a):
+    """Half-angle monomials ``(cos^2, sin cos, sin^2)`` of ``a/2`` (float
+    arrays) and their derivatives in ``a``: the basis of the trigonometric
+    form of a relation (no poles, same zeros as ``T``)."""
+    s = np.sin(0.5 * a)
+    c = np.cos(0.5 * a)
+    sc, cc, ss = s * c, c * c, s * s
+    return (cc, sc, ss), (-sc, 0.5 * (cc - ss), sc)
+
+
+def evaluate_relation(M, x, y, partials: bool = False, dom=None):
+    """``T(x, y) = sum M[i][j] x^i y^j`` (and ``dT/dx``, ``dT/dy`` with
+    ``partials=True``), by :func:`relation_form`.  ``M``: a nested 3x3 list of
+    scalars or a stacked (..., 3, 3) array or Ball; ``dom`` (optional)
+    converts ``x`` and ``y`` first (e.g. ``BALL64`` makes float arguments
+    exact balls, so that ``x^2`` is enclosed rigorously)."""
+    if dom is not None:
+        x, y = dom(x), dom(y)
+    bx, dbx = poly_basis(x)
+    by, dby = poly_basis(y)
+    value = relation_form(M, bx, by)
+    if not partials:
+        return value
+    return value, relation_form(M, dbx, by), relation_form(M, bx, dby)
+
+
+def evaluate_relation_trig(M, a, b):
+    """Trigonometric form ``R(a, b)`` and its partials in the angles (float
+    arrays ``a``, ``b``; ``M`` (..., 3, 3))."""
+    fa, da = trig_basis(a)
+    fb, db = trig_basis(b)
+    return relation_form(M, fa, fb), relation_form(M, da, fb), relation_form(M, fa, db)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bricard import X_VAR, Y_VAR
+from .bricard import X_VAR, Y_VAR, evaluate_relation_trig
 
 __all__ = ["relation_value_grad", "chain_jacobian", "follow_chain", "ChainSamples", "null_vector"]
 
@@ -31,23 +31,11 @@ STOP_NAMES = {STOP_REACHED: "range reached", STOP_SINGULAR: "step size collapsed
               STOP_FOLDED: "a fold angle approached +-pi", STOP_MAXITER: "iteration limit"}
 
 
-def _half(a):
-    s = np.sin(0.5 * a)
-    c = np.cos(0.5 * a)
-    sc = s * c
-    cc = c * c
-    ss = s * s
-    return np.stack([cc, sc, ss], -1), np.stack([-sc, 0.5 * (cc - ss), sc], -1)
-
-
 def relation_value_grad(M, a, b):
     """Trigonometric relation ``R(a, b)`` and its partials for coefficient
-    matrices ``M`` (..., 3, 3) at angles ``a``, ``b`` (...)."""
-    fa, da = _half(a)
-    fb, db = _half(b)
-    Mfb = (M * fb[..., None, :]).sum(-1)
-    Mdb = (M * db[..., None, :]).sum(-1)
-    return (fa * Mfb).sum(-1), (da * Mfb).sum(-1), (fa * Mdb).sum(-1)
+    matrices ``M`` (..., 3, 3) at angles ``a``, ``b`` (...)
+    (:func:`algebra.bricard.evaluate_relation_trig`)."""
+    return evaluate_relation_trig(M, a, b)
 
 
 def chain_jacobian(T, psi, kept):

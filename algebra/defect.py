@@ -56,7 +56,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .ball64 import Ball, ball_dot_rows
-from .bricard import X_VAR, Y_VAR
+from .bricard import X_VAR, Y_VAR, evaluate_relation
+from .domains import BALL64
 from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
 __all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH"]
@@ -123,43 +124,15 @@ def choose_dropped(T, psi0):
     return best
 
 
-# ----------------------------------------------------------- ball polynomials
-def _entry(M: Ball, i, j):
-    return Ball(M.mid[..., i, j], M.rad[..., i, j])
-
-
+# ----------------------------------------------------------- relations (one evaluator: algebra.bricard)
 def _rel_ball(M: Ball, x, y):
     """``T(x, y)`` and its partials for ball coefficients ``M`` (..., 3, 3)
     and ball (or exact float) arguments."""
-    x = x if isinstance(x, Ball) else Ball(x)
-    y = y if isinstance(y, Ball) else Ball(y)
-    one = Ball(np.ones_like(x.mid))
-    xs = [one, x, x.sqr()]
-    ys = [one, y, y.sqr()]
-    val = None
-    dx = None
-    dy = None
-    for i in range(3):
-        for j in range(3):
-            m = _entry(M, i, j)
-            t = m * xs[i] * ys[j]
-            val = t if val is None else val + t
-            if i:
-                t = m * (i * 1.0) * xs[i - 1] * ys[j]
-                dx = t if dx is None else dx + t
-            if j:
-                t = m * (j * 1.0) * xs[i] * ys[j - 1]
-                dy = t if dy is None else dy + t
-    return val, dx, dy
+    return evaluate_relation(M, x, y, partials=True, dom=BALL64)
 
 
 def _rel_float(M, x, y):
-    xs = np.stack([np.ones_like(x), x, x * x], -1)
-    ys = np.stack([np.ones_like(y), y, y * y], -1)
-    dxs = np.stack([np.zeros_like(x), np.ones_like(x), 2 * x], -1)
-    dys = np.stack([np.zeros_like(y), np.ones_like(y), 2 * y], -1)
-    return (np.einsum("pi,pij,pj->p", xs, M, ys), np.einsum("pi,pij,pj->p", dxs, M, ys),
-            np.einsum("pi,pij,pj->p", xs, M, dys))
+    return evaluate_relation(M, x, y, partials=True)
 
 
 def _system_float(Mf, kept, x, slice_dir, x_ref):

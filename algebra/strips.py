@@ -29,7 +29,7 @@ from collections import deque
 
 import numpy as np
 
-from .bricard import vertex_relation
+from .bricard import evaluate_relation, vertex_relation
 from .domains import arb_domain
 from .geometry import angle_about, corner_cos_sin, corner_normal, half_tan, vsub
 from .submeshes import vertex_stars
@@ -55,9 +55,7 @@ def _star_derivatives(dom, V, p, qs, fs, F):
     out = []
     for k in range(4):
         M = vertex_relation(corners[k], corners[(k + 1) % 4], corners[(k + 2) % 4], corners[(k + 3) % 4])
-        x, y = t[k], t[(k + 1) % 4]
-        dx = sum(i * M[i][j] * x ** (i - 1) * y ** j for i in range(1, 3) for j in range(3))
-        dy = sum(j * M[i][j] * x ** i * y ** (j - 1) for i in range(3) for j in range(1, 3))
+        _, dx, dy = evaluate_relation(M, t[k], t[(k + 1) % 4], partials=True)
         out.append((dx, dy))
     return out
 

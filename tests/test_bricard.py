@@ -82,3 +82,49 @@ def test_vertex_relation_matches_an_independent_spherical_linkage():
         val = sum(M[i][j] * x ** i * y ** j for i in range(3) for j in range(3))
         scale = sum(abs(M[i][j]) * abs(x) ** i * abs(y) ** j for i in range(3) for j in range(3))
         assert abs(val) < 1e-12 * scale
+
+
+def test_one_relation_evaluator_agrees_over_every_domain():
+    """``evaluate_relation`` (value and partials) over QQ, arb, binary64 balls and float arrays, nested or
+    stacked coefficients, and its trigonometric form: exact values lie in the balls, floats near them, and
+    R(a, b) = T(tan a/2, tan b/2) cos^2(a/2) cos^2(b/2) with the chain rule for the partials."""
+    from fractions import Fraction
+
+    import flint
+
+    from algebra.ball64 import Ball
+    from algebra.bricard import evaluate_relation_trig
+    from algebra.domains import BALL64, QQ, arb_domain
+    rng = np.random.default_rng(5)
+    Mq = [[QQ(Fraction(int(rng.integers(-30, 31)), int(rng.integers(1, 9)))) for _ in range(3)] for _ in range(3)]
+    x, y = QQ(Fraction(3, 7)), QQ(Fraction(-5, 11))
+    exact = evaluate_relation(Mq, x, y, partials=True)
+    # the definition, term by term
+    assert exact[0] == sum(Mq[i][j] * x ** i * y ** j for i in range(3) for j in range(3))
+    assert exact[1] == sum(i * Mq[i][j] * x ** (i - 1) * y ** j for i in range(1, 3) for j in range(3))
+    assert exact[2] == sum(j * Mq[i][j] * x ** i * y ** (j - 1) for i in range(3) for j in range(1, 3))
+    Mf = np.array([[float(c.p) / float(c.q) for c in row] for row in Mq])
+    xf, yf = 3 / 7, -5 / 11
+    arb = arb_domain(128)
+    with arb.context():
+        Ma = [[arb(c) for c in row] for row in Mq]
+        va = evaluate_relation(Ma, arb(x), arb(y), partials=True)
+    stacked = np.broadcast_to(Mf, (2, 3, 3))
+    vb = evaluate_relation(Ball(stacked), np.full(2, xf), np.full(2, yf), partials=True, dom=BALL64)
+    vf = evaluate_relation(stacked, np.full(2, xf), np.full(2, yf), partials=True)
+    for e, a_, b_, f_ in zip(exact, va, vb, vf):
+        ev = float(e.p) / float(e.q)
+        assert flint.arb(e) in a_ or abs(float(a_.mid()) - ev) < 1e-30
+        assert abs(ev - f_[0]) < 1e-12 * (1 + abs(ev)) and np.allclose(f_, f_[0])
+    # balls around the float coefficients contain the float evaluation
+    assert all(b_.contains(f_).all() for b_, f_ in zip(vb, vf))
+    a, b = 0.7, -1.9
+    R, Ra, Rb = evaluate_relation_trig(stacked, np.full(2, a), np.full(2, b))
+    T, Tx, Ty = evaluate_relation(Mf, np.tan(a / 2), np.tan(b / 2), partials=True)
+    ca2, cb2 = np.cos(a / 2) ** 2, np.cos(b / 2) ** 2
+    assert np.allclose(R, T * ca2 * cb2)
+    h = 1e-6
+    num_a = (evaluate_relation_trig(Mf, a + h, b)[0] - evaluate_relation_trig(Mf, a - h, b)[0]) / (2 * h)
+    num_b = (evaluate_relation_trig(Mf, a, b + h)[0] - evaluate_relation_trig(Mf, a, b - h)[0]) / (2 * h)
+    assert np.allclose(Ra, num_a, atol=1e-8) and np.allclose(Rb, num_b, atol=1e-8)
+    assert np.isfinite(Tx) and np.isfinite(Ty)

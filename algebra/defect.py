@@ -60,11 +60,15 @@ from .bricard import X_VAR, Y_VAR, evaluate_relation
 from .domains import BALL64
 from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
-__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH"]
+__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "MIN_STRETCH"]
 
-DEFAULT_LENGTH = 1.5      # radians of arclength each way for one position (or congruent positions)
-MIN_PAD = 0.01            # radians: the least padding of a moving sequence's range at each end
-MIN_REACH_FRACTION = 0.25  # a chain shorter than this fraction of 2L leaves the defect undecided
+DEFAULT_LENGTH = 1.5      # radians of arclength measured each way from the anchor (at least)
+MAX_LENGTH = 3.5          # radians: the longest stretch followed each way to cover the data
+MIN_STRETCH = 0.75        # radians: the least certified stretch on which the defect alone supports `flexible`
+MIN_PAD = 0.01            # radians: the least padding of the data's stretch at each end
+KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)   # point boxes: radius = factor x the Newton step
+TUBE_MARGINS = (0.02, 0.1, 0.3)        # tube boxes: margin for the arc's bow, times the chord length
+TUBE_BISECTIONS = 3                    # a failed tube is halved (new certified midpoint) up to this depth
 
 _XV = np.asarray(X_VAR)
 _YV = np.asarray(Y_VAR)
@@ -74,14 +78,18 @@ _YV = np.asarray(Y_VAR)
 class DefectResult:
     """Flexibility defects of a batch of submeshes (radians).
 
-    ``lower``/``upper``: rigorous bounds (``upper = inf`` where not certified);
-    ``estimate``: floating-point value; ``dropped``: index 0..3 of the relation
-    tested (T1..T4); ``length`` (B, 2): the arclength range measured (from,
-    to; position 0 at 0);
-    ``reach`` (B, 2): arclength reached backwards / forwards; ``stop`` (B, 2):
-    why each direction stopped; ``n_points``/``n_certified``: chain points and
-    how many were certified; ``note``: per submesh, why the upper bound is
-    infinite (empty when it is finite)."""
+    ``lower``/``upper``: rigorous bounds over the certified branch stretch
+    (``upper = inf`` where nothing was certified); ``estimate``:
+    floating-point value; ``dropped``: index 0..3 of the relation tested
+    (T1..T4); ``length`` (B, 2): the arclength range wanted (from, to; the
+    anchor at 0), after stopping short of nodes of the tested curve;
+    ``reach`` (B, 2): arclength followed backwards / forwards; ``stop``
+    (B, 2): why each direction stopped; ``n_points``/``n_certified``: chain
+    points in the range and how many are on the certified branch (point and
+    tube certificates unbroken from the anchor); ``stretch`` (B, 2): the
+    certified branch's arclength range; ``short`` (B,): that stretch is
+    shorter than ``MIN_STRETCH`` (the defect alone then supports no
+    ``flexible``); ``note``: per submesh, why (empty when all is well)."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -93,6 +101,8 @@ class DefectResult:
     n_points: np.ndarray
     n_certified: np.ndarray
     note: tuple
+    stretch: np.ndarray
+    short: np.ndarray
 
     def stop_reasons(self, i):
         return tuple(STOP_NAMES[int(s)] for s in self.stop[i])
@@ -154,71 +164,172 @@ def _system_float(Mf, kept, x, slice_dir, x_ref):
     return f, J
 
 
-def _krawczyk(Mb: Ball, kept, xt, slice_dir):
-    """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
-    ``slice_dir . (x - xt) = 0``.  Returns (ok (P,), box Ball (P, 4))."""
-    P = xt.shape[0]
-    rows = np.arange(P)
-    Mf = Mb.mid
-    f0, J0 = _system_float(Mf, kept, xt, slice_dir, xt)
+def _relations_ball(Mb: Ball, kept, X):
+    """Kept relations at the ball points ``X`` (P, 4): values (Ball (P, 3)) and
+    the Jacobian's three relation rows (mid, rad (P, 3, 4))."""
+    P = X.shape[0]
+    a = np.arange(P)
+    vm, vr = np.zeros((P, 3)), np.zeros((P, 3))
+    Jm, Jr = np.zeros((P, 4, 4)), np.zeros((P, 4, 4))
+    for rr in range(3):
+        k = kept[:, rr]
+        v, dx, dy = _rel_ball(Mb[a, k], X[a, _XV[k]], X[a, _YV[k]])
+        vm[:, rr], vr[:, rr] = v.mid, v.rad
+        Jm[a, rr, _XV[k]] += dx.mid
+        Jr[a, rr, _XV[k]] += dx.rad
+        Jm[a, rr, _YV[k]] += dy.mid
+        Jr[a, rr, _YV[k]] += dy.rad
+    return Ball(vm, vr), Jm, Jr
+
+
+def _float_inverse(Mf, kept, m, slice_dir):
+    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner)."""
+    _, J0 = _system_float(Mf, kept, m, slice_dir, m)
     with np.errstate(all="ignore"):
         J0 = np.where(np.isfinite(J0), J0, 0.0)
         try:
             Y = np.linalg.inv(J0)
         except np.linalg.LinAlgError:
             Y = batched_pinv(J0)
-    Y = np.where(np.isfinite(Y), Y, 0.0)
-    # f at the exact float point, in balls
-    fb_mid = np.zeros((P, 4))
-    fb_rad = np.zeros((P, 4))
-    for r in range(3):
-        k = kept[:, r]
-        M = Mb[rows, k]
-        v, _, _ = _rel_ball(M, xt[rows, _XV[k]], xt[rows, _YV[k]])
-        fb_mid[:, r] = v.mid
-        fb_rad[:, r] = v.rad
-    fb = Ball(fb_mid, fb_rad)       # slice residual is exactly 0 at xt
+    return np.where(np.isfinite(Y), Y, 0.0)
+
+
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
+    """One Krawczyk test of the kept relations plus the slice
+    ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
+
+    ``g`` (Ball (P,)) encloses the slice residual at ``m`` for every slice
+    offset considered (0 for a single slice through ``m``; an interval for a
+    tube).  With ``Y`` the float inverse of the Jacobian at ``m``,
+    ``K = m - Y F(m) + (I - Y J(X)) (X - m)``; ``K`` inside the interior of
+    ``X`` proves, for every slice offset in ``g``, exactly one solution in
+    ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
+    1983).  Returns (inside (P,), K Ball (P, 4))."""
+    P = m.shape[0]
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir)
+    fm, _, _ = _relations_ball(Mb, kept, Ball(m))
+    fb = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    _, Jm, Jr = _relations_ball(Mb, kept, Ball(m, r))
+    Jm[:, 3, :] = slice_dir
+    Yb = Ball(Y)
+    YJ = ball_dot_rows(Yb, Ball(Jm, Jr))
+    I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+    d = Ball(np.zeros((P, 4, 1)), r[:, :, None])
+    K = (Ball(m[..., None]) - ball_dot_rows(Yb, fb.reshape(P, 4, 1)) + ball_dot_rows(I_YJ, d)).reshape(P, 4)
+    hi = np.nextafter(m + r, -np.inf)
+    lo = np.nextafter(m - r, np.inf)
+    return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
+
+
+def _krawczyk(Mb: Ball, kept, xt, slice_dir):
+    """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
+    ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
+    Ball (P, 4)): a unique chain point on the slice in each certified box."""
+    P = xt.shape[0]
     ok = np.zeros(P, bool)
     box = Ball(xt.copy(), np.full((P, 4), np.inf))
     scale = 1.0 + np.abs(xt).max(1)
-    newton = np.abs(np.einsum("pij,pj->pi", Y, f0)).max(1)
-    for factor in (1e3, 1e6, 1e9):
-        todo = ~ok
-        if not todo.any():
+    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt)
+    with np.errstate(all="ignore"):
+        newton = np.abs(batched_solve(J0, f0)).max(1)
+    for factor in KRAWCZYK_INFLATION:
+        idx = np.flatnonzero(~ok)
+        if idx.size == 0:
             break
-        idx = np.flatnonzero(todo)
         r = np.maximum(factor * newton[idx], 1e-13 * factor * scale[idx])
         r = np.minimum(r, 1e-3 * scale[idx])
-        X = Ball(xt[idx], np.repeat(r[:, None], 4, 1))
-        Jm = np.zeros((idx.size, 4, 4))
-        Jr = np.zeros((idx.size, 4, 4))
-        for rr in range(3):
-            k = kept[idx, rr]
-            M = Mb[idx, k]
-            _, dx, dy = _rel_ball(M, X[np.arange(idx.size), _XV[k]], X[np.arange(idx.size), _YV[k]])
-            a = np.arange(idx.size)
-            Jm[a, rr, _XV[k]] += dx.mid
-            Jr[a, rr, _XV[k]] += dx.rad
-            Jm[a, rr, _YV[k]] += dy.mid
-            Jr[a, rr, _YV[k]] += dy.rad
-        Jm[:, 3, :] = slice_dir[idx]
-        JX = Ball(Jm, Jr)
-        Yb = Ball(Y[idx])
-        YJ = ball_dot_rows(Yb, JX)
-        I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
-        d = Ball(np.zeros((idx.size, 4, 1)), np.repeat(r[:, None, None], 4, 1))
-        Yf = ball_dot_rows(Yb, fb[idx].reshape(idx.size, 4, 1))
-        corr = ball_dot_rows(I_YJ, d)
-        K = Ball(xt[idx][..., None]) - Yf + corr
-        K = K.reshape(idx.size, 4)
-        hi = np.nextafter(xt[idx] + r[:, None], -np.inf)
-        lo = np.nextafter(xt[idx] - r[:, None], np.inf)
-        inside = (K.upper() < hi).all(1) & (K.lower() > lo).all(1)
+        inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
+                                   Ball(np.zeros(idx.size)))
         good = idx[inside]
         ok[good] = True
         box.mid[good] = K.mid[inside]
         box.rad[good] = K.rad[inside]
     return ok, box
+
+
+# ----------------------------------------------------------- certified tubes between chain points
+def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
+    """Krawczyk test of the tube between two certified chain points (boxes
+    ``boxa``, ``boxb``; ``xa`` the float point of ``a``).
+
+    The slice direction is the chord ``t = (b - a) / |b - a|`` and the slice
+    offset ``sigma = t . (x - xa)`` runs over an interval ``S`` enclosing both
+    boxes' offsets; the box ``X`` contains both point boxes plus a margin
+    ``eta |b - a|`` for the arc's bow.  Success proves: for every ``sigma`` in
+    ``S`` the chain has exactly one point in ``X`` on that slice, a smooth
+    function of ``sigma`` (every Jacobian in ``J(X)`` is nonsingular: the
+    implicit function theorem), so ``a`` and ``b`` (in ``X``, with offsets in
+    ``S``) lie on one smooth arc of the chain inside ``X``: no branch jump, no
+    singular point between them.  Returns ok (P,)."""
+    P = xa.shape[0]
+    ok = np.zeros(P, bool)
+    chord = boxb.mid - boxa.mid
+    h = np.linalg.norm(chord, axis=1)
+    with np.errstate(all="ignore"):
+        t = np.where(h[:, None] > 0, chord / np.where(h > 0, h, 1.0)[:, None], 0.0)
+    m = 0.5 * (boxa.mid + boxb.mid)
+    tb = Ball(t)
+    sa = (tb * (boxa - Ball(xa))).sum(axis=1)
+    sb = (tb * (boxb - Ball(xa))).sum(axis=1)
+    S = Ball.from_bounds(np.minimum(sa.lower(), sb.lower()), np.maximum(sa.upper(), sb.upper()))
+    g = (tb * (Ball(m) - Ball(xa))).sum(axis=1) - S          # slice residual at m, every offset in S
+    reach = np.maximum(np.abs(boxa.mid - m) + boxa.rad, np.abs(boxb.mid - m) + boxb.rad)
+    for eta in TUBE_MARGINS:
+        idx = np.flatnonzero(~ok & (h > 0) & np.isfinite(reach).all(1))
+        if idx.size == 0:
+            break
+        r = np.nextafter((reach[idx] + eta * h[idx, None]) * (1 + 1e-12), np.inf)
+        inside, _ = _krawczyk_core(Mb[idx], kept[idx], m[idx], r, t[idx], g[idx])
+        ok[idx[inside]] = True
+    return ok
+
+
+def _chain_point(Mb: Ball, kept, x0, slice_dir):
+    """Float chain point on the slice through ``x0`` with normal ``slice_dir``
+    (Newton), and its point certificate: (x, ok, box)."""
+    x = x0.copy()
+    for _ in range(4):
+        f, J = _system_float(Mb.mid, kept, x, slice_dir, x0)
+        with np.errstate(all="ignore"):
+            dx = batched_solve(J, f)
+        x = x - np.where(np.isfinite(dx), dx, 0.0)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir)
+    return x, ok, box
+
+
+def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BISECTIONS):
+    """Whether consecutive certified points ``a``, ``b`` are joined by
+    certified tubes: one tube, or (where it fails) a certified midpoint and
+    two half tubes, bisecting up to ``depth`` times (as an adaptive certified
+    path tracker halves its step).  Returns ok (P,)."""
+    ok = _tube(Mb, kept, boxa, boxb, xa)
+    bad = np.flatnonzero(~ok & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if depth == 0 or bad.size == 0:
+        return ok
+    chord = boxb.mid[bad] - boxa.mid[bad]
+    nrm = np.linalg.norm(chord, axis=1, keepdims=True)
+    xm, okm, boxm = _chain_point(Mb[bad], kept[bad], 0.5 * (xa[bad] + xb[bad]), chord / np.where(nrm > 0, nrm, 1.0))
+    first = _links(Mb[bad], kept[bad], xa[bad], boxa[bad], xm, boxm, depth - 1)
+    second = _links(Mb[bad], kept[bad], xm, boxm, xb[bad], boxb[bad], depth - 1)
+    ok[bad] = okm & first & second
+    return ok
+
+
+def _on_branch(item, arclength, ok_point, ok_link):
+    """Points on the certified branch through the anchor: the anchor point
+    (arclength 0) and every point whose chain of certified points and tubes
+    back to the anchor is unbroken.  ``ok_link[p]``: the tube from the
+    previous point towards the anchor to ``p``.  Points must be sorted by
+    (item, arclength)."""
+    side = np.sign(arclength).astype(int)
+    key = item * 3 + side + 1
+    rank = np.abs(arclength)
+    good = ok_point & (ok_link | (side == 0))
+    first_bad = np.full(int(key.max()) + 1 if key.size else 1, np.inf)
+    np.minimum.at(first_bad, key[~good], rank[~good])
+    anchor_bad = np.zeros(int(item.max()) + 1 if item.size else 1, bool)
+    anchor_bad[item[(side == 0) & ~good]] = True
+    return (rank < first_bad[key]) & ~anchor_bad[item]
 
 
 def _atan_dist_upper(x, t1, t2):
@@ -362,6 +473,56 @@ def _node_limits(Tf, cs, dropped, B):
     return lim_lo, lim_hi
 
 
+def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin):
+    """Follow the chains and choose the arclength range measured (module
+    docstring, "The stretch"): ``(cs, r_lo, r_hi)``."""
+    B = psi0.shape[0]
+    if length is not None:
+        follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
+        cs = follow_chain(Tf, psi0, kept, follow)
+        return cs, -follow, follow
+    if targets is not None and len(targets) > 1:
+        span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
+        follow = np.maximum(DEFAULT_LENGTH, np.minimum(1.2 * span + 2 * min_pad, MAX_LENGTH))
+    else:
+        targets = None
+        follow = np.full(B, DEFAULT_LENGTH)
+    cs = follow_chain(Tf, psi0, kept, follow)
+    h_lo, h_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
+    return cs, np.minimum(h_lo, -DEFAULT_LENGTH), np.maximum(h_hi, DEFAULT_LENGTH)
+
+
+def _sorted_points(cs, keep):
+    """Chain points in the range, sorted by (submesh, arclength)."""
+    idx = np.flatnonzero(keep)
+    order = np.lexsort((cs.arclength[idx], cs.item[idx]))
+    idx = idx[order]
+    return cs.item[idx], cs.psi[idx], cs.tangent[idx], cs.arclength[idx]
+
+
+def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
+    """Certify the points (tangent coordinates) and the tubes between
+    consecutive ones; returns (x, ok_point, box, on_branch)."""
+    xt = np.tan(0.5 * psi_pts)
+    slice_dir = tang * (1.0 + xt * xt) * 0.5
+    sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
+    slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
+    Mb = T[item]
+    kp = kept[item]
+    x, ok, box = _chain_point(Mb, kp, xt, slice_dir)
+    # the link of each point: the tube from its neighbour towards the anchor
+    n = item.size
+    prev = np.where(s > 0, np.arange(n) - 1, np.arange(n) + 1)
+    valid = (s != 0) & (prev >= 0) & (prev < n)
+    prev = np.clip(prev, 0, max(n - 1, 0))
+    valid &= item[prev] == item
+    link = np.zeros(n, bool)
+    v = np.flatnonzero(valid & ok & ok[prev])
+    if v.size:
+        link[v] = _links(Mb[v], kp[v], x[prev[v]], box[prev[v]], x[v], box[v])
+    return x, ok, box, _on_branch(item, s, ok, link | (s == 0))
+
+
 def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
                        min_pad: float = MIN_PAD, margin: float = 0.05) -> DefectResult:
     """Flexibility defect of a batch of 3x3 submeshes (see the module docstring).
@@ -371,109 +532,70 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     T : Ball (B, 4, 3, 3)
         Normalised coefficient matrices of T1..T4 in binary64 balls.
     psi0 : (B, 4) float
-        Fold angles psi_1..psi_4 of the configuration to start from (position 0).
+        Fold angles psi_1..psi_4 of the configuration to start from (the anchor).
     length : float or (B,) float, optional
-        Arclength (radians) in each direction; overrides the range from data.
+        Arclength (radians) in each direction; overrides the range below
+        (a stretch shorter than ``MIN_STRETCH`` is then reported short).
     targets : (N, B, 4) float, optional
-        Fold angles of all positions: the chain is then measured over the range
-        the positions occupy along it (their nearest chain points), padded by
-        ``margin`` of its length on each side (at least ``min_pad``): where the
-        data is.  A rigid mesh has gap ~ |arclength|, so over a range of length
-        R its defect is of order R times its closure rate, far above any useful
-        tolerance unless R is below ~1e-6 rad, when the positions count as not
-        moving.  A submesh whose fold angles move by less than 1e-3 rad while
-        others move more is measured over +-(the largest span of the
-        sequence).  Without targets, or when no submesh moves:
-        ``DEFAULT_LENGTH`` each way, as far as the chain goes (a long range is the most sensitive:
-        a perturbation can leave a mesh flexible to second order at its
-        configuration, with a gap growing like arclength squared).
+        Fold angles of all positions.  The range measured is
+        ``DEFAULT_LENGTH`` each way from the anchor, extended to the stretch
+        the positions occupy along the chain (their nearest chain points,
+        padded by ``margin`` of its length, at least ``min_pad``): never less
+        than the fixed stretch, whatever the data.
     dropped : (B,) int, optional
         Relation to test (0..3); default :func:`choose_dropped`.
     """
     Tf = T.mid
     psi0 = np.asarray(psi0, float)
     B = psi0.shape[0]
-    if dropped is None:
-        dropped = choose_dropped(Tf, psi0)
-    dropped = np.asarray(dropped, int)
+    dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
     kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
-    if length is not None:
-        follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
-        targets = None
-    elif targets is not None and len(targets) > 1:
-        targets = np.asarray(targets, float)
-        span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
-        still = ~(span > 1e-3)
-        moving = span[~still]
-        # a submesh that barely moves while others do is measured over the arclength the sequence moves
-        # (its largest span); only a sequence that does not move at all gets the single-position range
-        still_len = DEFAULT_LENGTH if moving.size == 0 else max(float(moving.max()) * (1 + margin), min_pad)
-        follow = np.where(still, still_len, np.minimum(1.2 * span + 2 * min_pad, 3.5))
-    else:
-        targets = None
-        still = np.ones(B, bool)
-        follow = np.full(B, DEFAULT_LENGTH)
-    cs = follow_chain(Tf, psi0, kept, follow)
-    if length is not None:
-        r_lo, r_hi = -follow, follow
-    else:
-        r_lo, r_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
-        r_lo = np.where(still, -follow, r_lo)
-        r_hi = np.where(still, follow, r_hi)
+    targets = None if targets is None else np.asarray(targets, float)
+    cs, r_lo, r_hi = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin)
     n_lo, n_hi = _node_limits(Tf, cs, dropped, B)
     at_node = (n_lo > r_lo) | (n_hi < r_hi)
-    wanted = r_hi - r_lo
     r_lo = np.maximum(r_lo, n_lo)
     r_hi = np.minimum(r_hi, n_hi)
     keep = (cs.arclength >= r_lo[cs.item] - 1e-12) & (cs.arclength <= r_hi[cs.item] + 1e-12)
-    item = cs.item[keep]
-    psi_pts = cs.psi[keep]
-    tang = cs.tangent[keep]
-    # certification in tangent coordinates
-    xt = np.tan(0.5 * psi_pts)
-    slice_dir = tang * (1.0 + xt * xt) * 0.5
-    sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
-    slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
-    Mb = T[item]
-    kp = kept[item]
-    # refine in tangent coordinates (float Newton on relations + slice through the point)
-    x = xt.copy()
-    for _ in range(2):
-        f, J = _system_float(Mb.mid, kp, x, slice_dir, xt)
-        with np.errstate(all="ignore"):
-            dx = batched_solve(J, f)
-        dx = np.where(np.isfinite(dx), dx, 0.0)
-        x = x - dx
-    ok, box = _krawczyk(Mb, kp, x, slice_dir)
-    lo, hi, est = _gap_bounds(Mb, dropped[item], box, ok)
-    hi = np.where(ok, hi, np.inf)
-    lower = np.zeros(B)
-    upper = np.zeros(B)
-    estimate = np.zeros(B)
-    np.maximum.at(lower, item, lo)
-    np.maximum.at(upper, item, hi)
-    np.maximum.at(estimate, item, np.where(np.isfinite(est), est, np.inf))
+    item, psi_pts, tang, s = _sorted_points(cs, keep)
+    x, ok, box, branch = _certified_branch(T, kept, item, psi_pts, tang, s)
+    lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
+    sel = branch & ok
+    lower, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B)
+    np.maximum.at(lower, item[sel], lo[sel])
+    np.maximum.at(upper, item[sel], hi[sel])
+    np.maximum.at(estimate, item[sel], np.where(np.isfinite(est[sel]), est[sel], np.inf))
     n_points = np.bincount(item, minlength=B)
-    n_cert = np.bincount(item, weights=ok.astype(float), minlength=B).astype(int)
-    # how much of the wanted range the chain covered (stopping short of nodes counts against it)
-    covered = np.maximum(np.minimum(cs.reach[:, 1], r_hi), 0) + np.maximum(np.minimum(cs.reach[:, 0], -r_lo), 0)
-    short = covered < MIN_REACH_FRACTION * wanted
+    n_cert = np.bincount(item[sel], minlength=B)
+    # the certified stretch: from the farthest branch point backwards to the farthest forwards
+    s_lo, s_hi = np.zeros(B), np.zeros(B)
+    np.minimum.at(s_lo, item[sel], s[sel])
+    np.maximum.at(s_hi, item[sel], s[sel])
+    stretch = s_hi - s_lo
+    short = stretch < MIN_STRETCH
+    upper = np.where(n_cert > 0, upper, np.inf)
+    broken = n_cert < n_points
+    notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
+    return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
+                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short)
+
+
+def _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper):
     notes = []
     for b in range(B):
-        if covered[b] == 0 and n_points[b] <= 1:
-            notes.append("the chain cannot leave the configuration: it is a singular point of the vertex relations "
-                         "(e.g. a flat state where two branches cross)")
-        elif n_cert[b] < n_points[b]:
-            notes.append(f"{n_points[b] - n_cert[b]} of {n_points[b]} chain points not certified")
+        why = []
+        if n_points[b] <= 1 and stretch[b] == 0:
+            why.append("the chain cannot leave the configuration: it is a singular point of the vertex relations "
+                       "(e.g. a flat state where two branches cross)")
         elif short[b]:
-            why = "; ".join(STOP_NAMES[int(s)] for s in cs.stop[b])
+            stops = "; ".join(STOP_NAMES[int(x)] for x in cs.stop[b])
+            if broken[b]:
+                stops = (f"{n_points[b] - n_cert[b]} of {n_points[b]} chain points or tubes not certified "
+                         f"(a singular point or a branch jump); " + stops)
             if at_node[b]:
-                why = "near a node of the tested relation's curve; " + why
-            notes.append(f"chain measured over only {covered[b]:.3g} of {wanted[b]:.3g} rad ({why})")
+                stops = "near a node of the tested relation's curve; " + stops
+            why.append(f"certified stretch of the chain only {stretch[b]:.3g} rad < {MIN_STRETCH} rad ({stops})")
         elif not np.isfinite(upper[b]):
-            notes.append("no certified point of the tested relation's curve near the chain")
-        else:
-            notes.append("")
-    upper = np.where(short, np.inf, upper)
-    return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
-                        n_points, n_cert, tuple(notes))
+            why.append("no certified point of the tested relation's curve near the chain")
+        notes.append("; ".join(why))
+    return notes

@@ -17,16 +17,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Isometry", "isometry_errors", "face_pair_lengths"]
+from .tolerances import ORIENTATION_REL
 
-_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
+__all__ = ["Isometry", "isometry_errors", "face_pair_lengths", "FACE_PAIRS"]
+
+#: The six vertex pairs of a quad face (four edges, two diagonals): c_len (10), Table 1's l_ij.
+FACE_PAIRS = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)])
 
 
 def face_pair_lengths(positions, faces):
     """Lengths (N, nF, 6) of the six vertex pairs of every face."""
     P = np.asarray(positions, float)
     Q = P[:, faces]                                    # (N, nF, 4, 3)
-    d = Q[:, :, _PAIRS[:, 0]] - Q[:, :, _PAIRS[:, 1]]
+    d = Q[:, :, FACE_PAIRS[:, 0]] - Q[:, :, FACE_PAIRS[:, 1]]
     return np.linalg.norm(d, axis=3)
 
 
@@ -55,7 +58,7 @@ def isometry_errors(positions, faces) -> Isometry:
     Q = P[:, faces]
     vol = np.linalg.det(np.stack([Q[:, :, 1] - Q[:, :, 0], Q[:, :, 2] - Q[:, :, 0], Q[:, :, 3] - Q[:, :, 0]], -1))
     scale = L0.max(1) ** 3
-    sig = np.abs(vol) > 1e-6 * scale[None]
+    sig = np.abs(vol) > ORIENTATION_REL * scale[None]
     s = np.sign(vol)
     flips = int(((s != s[0:1]) & sig & sig[0:1]).any(0).sum())
     return Isometry(e2, float(per.max()), per, flips)

@@ -16,8 +16,10 @@ from typing import Optional
 import numpy as np
 
 from .errors import AlgebraInputError
+from .tolerances import DEGENERATE_REL
 
-__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices", "vertex_stars"]
+__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices",
+           "vertex_one_rings"]
 
 
 def check_faces(faces, n_vertices: int) -> np.ndarray:
@@ -81,14 +83,14 @@ def check_positions(positions, faces: np.ndarray) -> np.ndarray:
     e = np.roll(Q, -1, axis=2) - Q
     el = np.linalg.norm(e, axis=3)
     scale = np.abs(P).max(axis=(1, 2), keepdims=True)[..., 0] + 1.0
-    tiny = el <= 1e-12 * scale[:, :, None]
+    tiny = el <= DEGENERATE_REL * scale[:, :, None]
     if tiny.any():
         k, f, j = np.argwhere(tiny)[0]
         raise AlgebraInputError(f"position {k}: zero-length edge ({faces[f, j]}, {faces[f, (j + 1) % 4]}) "
                                 f"in face {f}")
     cr = np.linalg.norm(np.cross(e, -np.roll(e, 1, axis=2)), axis=3)  # corner triangle areas x2
     lp = el * np.roll(el, 1, axis=2)
-    deg = cr <= 1e-12 * lp
+    deg = cr <= DEGENERATE_REL * lp
     if deg.any():
         k, f, j = np.argwhere(deg)[0]
         raise AlgebraInputError(f"position {k}: degenerate face {f} (its corner at vertex {faces[f, j]} "
@@ -224,8 +226,8 @@ def find_submeshes(faces, n_vertices: int, grid_shape=None, require_regular: boo
     return Submeshes(idx, central.astype(np.int64), org, int(interior.sum()), None)
 
 
-def vertex_stars(F, n_vertices, vertices=None):
-    """Closed stars of valence-4 vertices: ``{p: (q, f)}`` with the neighbours
+def vertex_one_rings(F, n_vertices, vertices=None):
+    """One-rings (combinatorics only) of valence-4 vertices: ``{p: (q, f)}`` with the neighbours
     ``q`` (4,) and faces ``f`` (4,) in cyclic order, ``f[k]`` having
     ``nxt = q[k]`` and ``prv = q[k+1]`` at ``p`` (so ``q[k+2]`` is opposite
     ``q[k]``).  Vertices whose faces do not close around them are left out."""

@@ -67,8 +67,10 @@ MAX_LENGTH = 3.5          # radians: the longest stretch followed each way to co
 MIN_STRETCH = 0.75        # radians: the least certified stretch on which the defect alone supports `flexible`
 MIN_PAD = 0.01            # radians: the least padding of the data's stretch at each end
 KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)   # point boxes: radius = factor x the Newton step
-TUBE_MARGINS = (0.02, 0.1, 0.3)        # tube boxes: margin for the arc's bow, times the chord length
-TUBE_BISECTIONS = 3                    # a failed tube is halved (new certified midpoint) up to this depth
+TUBE_MARGIN = 0.01        # tube boxes: first thickness across the chord, times the chord length
+TUBE_ITERATIONS = 3        # epsilon-inflation rounds of a tube's Krawczyk test
+TUBE_INFLATE = 1.5         # each round widens the thin axes to this multiple of the Krawczyk image
+TUBE_BISECTIONS = 3        # a failed tube is halved (new certified midpoint) up to this depth
 
 _XV = np.asarray(X_VAR)
 _YV = np.asarray(Y_VAR)
@@ -248,39 +250,98 @@ def _krawczyk(Mb: Ball, kept, xt, slice_dir):
 
 
 # ----------------------------------------------------------- certified tubes between chain points
+def _chord_frames(t):
+    """Orthonormal frames (P, 4, 4) (float) whose first column is the unit chord ``t``."""
+    P = t.shape[0]
+    big = np.argmax(np.abs(t), axis=1)
+    others = np.array([[j for j in range(4) if j != k] for k in range(4)])[big]      # (P, 3)
+    A = np.zeros((P, 4, 4))
+    A[:, :, 0] = t                               # t replaces the unit vector it is closest to
+    A[np.arange(P)[:, None], others, np.arange(1, 4)[None, :]] = 1.0
+    Q, _ = np.linalg.qr(A)
+    return Q * np.where(np.einsum("pi,pi->p", Q[:, :, 0], t) < 0, -1.0, 1.0)[:, None, None]
+
+
+def _frame_coordinates(Q, V: Ball) -> Ball:
+    """Enclosure of ``Q^-1 v`` for ``v`` in the balls ``V`` (P, 4): ``Q^T v``
+    widened by ``|E| |Q^T v| / (1 - |E|)``, ``E = I - Q^T Q`` (infinity norms;
+    ``Q`` is orthogonal up to rounding)."""
+    R = Ball(np.swapaxes(Q, 1, 2))
+    E = Ball(np.eye(4)[None]) - ball_dot_rows(R, Ball(Q))
+    e = E.mag().sum(2).max(1)
+    y = ball_dot_rows(R, V.reshape(V.shape[0], 4, 1)).reshape(V.shape[0], 4)
+    with np.errstate(all="ignore"):
+        extra = np.where(e < 0.5, e * y.mag().max(1) / (1 - e), np.inf)
+    return Ball(y.mid, np.nextafter((y.rad + extra[:, None]) * (1 + 4e-16), np.inf))
+
+
 def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
     """Krawczyk test of the tube between two certified chain points (boxes
-    ``boxa``, ``boxb``; ``xa`` the float point of ``a``).
+    ``boxa``, ``boxb``; ``xa`` the float point of ``a``), in the chord's frame.
 
-    The slice direction is the chord ``t = (b - a) / |b - a|`` and the slice
-    offset ``sigma = t . (x - xa)`` runs over an interval ``S`` enclosing both
-    boxes' offsets; the box ``X`` contains both point boxes plus a margin
-    ``eta |b - a|`` for the arc's bow.  Success proves: for every ``sigma`` in
-    ``S`` the chain has exactly one point in ``X`` on that slice, a smooth
-    function of ``sigma`` (every Jacobian in ``J(X)`` is nonsingular: the
-    implicit function theorem), so ``a`` and ``b`` (in ``X``, with offsets in
-    ``S``) lie on one smooth arc of the chain inside ``X``: no branch jump, no
-    singular point between them.  Returns ok (P,)."""
+    With ``t`` the unit chord and ``Q`` an orthonormal frame whose first axis
+    is ``t``, the unknowns are ``y`` with ``x = m + Q y`` (``m`` the chord's
+    midpoint); the slice ``t . (x - xa) = sigma`` has ``sigma`` running over an
+    interval ``S`` that encloses both boxes' offsets.  The box ``Y`` is long
+    along the chord (it holds ``S``) and thin across it (the arc's bow), its
+    thickness found by epsilon-inflation (a few Krawczyk iterates).  Success
+    (``K(Y)`` inside ``Y``) proves: for every ``sigma`` in ``S`` the chain has
+    exactly one point in ``m + Q Y`` on that slice, and every Jacobian there
+    is nonsingular, so these points form one smooth arc (the implicit
+    function theorem); ``a`` and ``b`` (their boxes inside, their offsets in
+    ``S``) lie on it: no branch jump and no singular point between them.
+    Returns ok (P,)."""
     P = xa.shape[0]
-    ok = np.zeros(P, bool)
     chord = boxb.mid - boxa.mid
     h = np.linalg.norm(chord, axis=1)
-    with np.errstate(all="ignore"):
-        t = np.where(h[:, None] > 0, chord / np.where(h > 0, h, 1.0)[:, None], 0.0)
+    ok = np.zeros(P, bool)
+    idx = np.flatnonzero((h > 0) & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if idx.size == 0:
+        return ok
+    Mb, kept, boxa, boxb, xa, h = Mb[idx], kept[idx], boxa[idx], boxb[idx], xa[idx], h[idx]
+    t = chord[idx] / h[:, None]
+    Q = _chord_frames(t)
     m = 0.5 * (boxa.mid + boxb.mid)
     tb = Ball(t)
     sa = (tb * (boxa - Ball(xa))).sum(axis=1)
     sb = (tb * (boxb - Ball(xa))).sum(axis=1)
     S = Ball.from_bounds(np.minimum(sa.lower(), sb.lower()), np.maximum(sa.upper(), sb.upper()))
     g = (tb * (Ball(m) - Ball(xa))).sum(axis=1) - S          # slice residual at m, every offset in S
-    reach = np.maximum(np.abs(boxa.mid - m) + boxa.rad, np.abs(boxb.mid - m) + boxb.rad)
-    for eta in TUBE_MARGINS:
-        idx = np.flatnonzero(~ok & (h > 0) & np.isfinite(reach).all(1))
-        if idx.size == 0:
+    need = np.maximum(_frame_coordinates(Q, boxa - Ball(m)).mag(), _frame_coordinates(Q, boxb - Ball(m)).mag())
+    r = need.copy()                                          # Y holds both point boxes
+    r[:, 0] = np.maximum(r[:, 0], g.mag()) * (1 + TUBE_MARGIN) + 1e-15
+    r[:, 1:] += TUBE_MARGIN * h[:, None]
+    Qb = Ball(Q)
+    fm, _, _ = _relations_ball(Mb, kept, Ball(m))
+    Fm = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    slice_row = ball_dot_rows(tb.reshape(-1, 1, 4), Qb).reshape(-1, 4)      # t^T Q, ~ (1, 0, 0, 0)
+    J0 = np.einsum("pij,pjk->pik", _system_float(Mb.mid, kept, m, t, m)[1], Q)
+    with np.errstate(all="ignore"):
+        try:
+            Y = np.linalg.inv(np.where(np.isfinite(J0), J0, 0.0))
+        except np.linalg.LinAlgError:
+            Y = batched_pinv(J0)
+    Yb = Ball(np.where(np.isfinite(Y), Y, 0.0))
+    YF = ball_dot_rows(Yb, Fm.reshape(-1, 4, 1)).reshape(-1, 4)
+    done = np.zeros(idx.size, bool)
+    for _ in range(TUBE_ITERATIONS):
+        rx = np.nextafter(np.einsum("pij,pj->pi", np.abs(Q), r) * (1 + 1e-12), np.inf)
+        _, Jm, Jr = _relations_ball(Mb, kept, Ball(m, rx))     # J over an x-box holding m + Q Y
+        JQ = ball_dot_rows(Ball(Jm, Jr), Qb)
+        JQ = Ball(np.concatenate([JQ.mid[:, :3], slice_row.mid[:, None]], 1),
+                  np.concatenate([JQ.rad[:, :3], slice_row.rad[:, None]], 1))
+        YJ = ball_dot_rows(Yb, JQ)
+        I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+        K = ball_dot_rows(I_YJ, Ball(np.zeros(r.shape + (1,)), r[..., None])).reshape(-1, 4) - YF
+        lim = np.nextafter(r, -np.inf)
+        inside = (K.upper() < lim).all(1) & (K.lower() > -lim).all(1)
+        done |= inside
+        if done.all():
             break
-        r = np.nextafter((reach[idx] + eta * h[idx, None]) * (1 + 1e-12), np.inf)
-        inside, _ = _krawczyk_core(Mb[idx], kept[idx], m[idx], r, t[idx], g[idx])
-        ok[idx[inside]] = True
+        grow = np.maximum(r, np.nextafter(TUBE_INFLATE * K.mag(), np.inf))   # epsilon-inflation
+        grow[:, 0] = r[:, 0]
+        r = np.where(done[:, None], r, grow)
+    ok[idx] = done
     return ok
 
 

@@ -41,7 +41,7 @@ import numpy as np
 from .ball64 import Ball
 from .creases import straight_lines
 from .bricard import evaluate_relation, stack_matrices, submesh_fold_tangents, submesh_relations
-from .defect import flexibility_defect
+from .defect import MIN_STRETCH, flexibility_defect
 from .domains import BALL64, FLOAT, arb_domain
 from .errors import AlgebraInputError
 from .fold_angles import gather_points
@@ -258,8 +258,8 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     prog(4, 5, "verdict")
     subs = _submesh_records(inp, co, checks, h_report, gen, dres, opts)
     theorem, prem_reasons, gen_all = _theorem_premises(inp, gen, opts)
-    verdict, proof, reasons = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
-    verdict, proof, reasons, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, opts)
+    verdict, proof, reasons, basis = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
+    verdict, proof, reasons, basis, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts)
     theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
     timings = clock.total()
     prog(5, 5, verdict)
@@ -269,14 +269,15 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     capped = f" ({left} more left undecided: at most {MAX_ESCALATED_SUBMESHES} are retried)" if left else ""
     arith = (f"binary64 balls (coefficients, resultants, genericity, defect certification); "
              f"arb at {'/'.join(str(p) for p in ESCALATION_PRECISIONS)} bits for {gen.escalated} submeshes with "
-             f"undecided conditions{capped}; float continuation for the chain points")
+             f"undecided conditions{capped}; chain points proposed by float continuation, each point and each "
+             f"tube between consecutive points certified by a Krawczyk test in binary64 balls")
     return Certificate(
         verdict=verdict, proof=proof, reasons=tuple(reasons), mode="float", faces=inp.faces_kind,
         planarity=float(inp.planarity.max()), n_positions=inp.n_positions, n_vertices=inp.n_vertices,
         n_faces=int(inp.F.shape[0]), grid_shape=tuple(inp.sub.grid_shape) if inp.sub.grid_shape else None,
         tol=float(opts.tol), isometry=inp.isometry_dict(opts.iso_tol), flexibility_defect=float(np.max(dres.upper)),
         flexibility_defect_lower=float(np.max(dres.lower)), theorem_3_2=theorem, submeshes=tuple(subs),
-        arithmetic=arith, timings=timings)
+        arithmetic=arith, timings=timings, basis=basis)
 
 
 # --------------------------------------------------------------------------- stage 1: setup
@@ -418,7 +419,9 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
     sub, N, tol = inp.sub, inp.n_positions, opts.tol
     self_res, bres = checks
     hdeg, hsize, hodd = h_report
-    status = np.where(dres.upper < tol, "below_tol", np.where(dres.lower > tol, "above_tol", "undecided"))
+    below = dres.upper < tol
+    status = np.where(below & ~dres.short, "below_tol", np.where(dres.lower > tol, "above_tol",
+                                                                  np.where(below, "short", "undecided")))
     status = np.where(co.degenerate, "degenerate", status)
     subs = []
     for b in range(len(sub)):
@@ -435,7 +438,8 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
             dropped_relation=RELATION_NAMES[int(dres.dropped[b])],
             chain={"range": [float(x) for x in dres.length[b]], "reach": [float(x) for x in dres.reach[b]],
                    "stop": list(dres.stop_reasons(b)), "points": int(dres.n_points[b]),
-                   "certified": int(dres.n_certified[b])},
+                   "certified": int(dres.n_certified[b]),
+                   "certified_stretch": [float(x) for x in dres.stretch[b]]},
             bricard_residual=float(bres[b]), self_check=float(self_res[b]),
             property_A=tri_name(gen.property_A[b]), genericity=g, n_good_samples=int(gen.n_good[b]),
             H={"degree_bound": 32, "degree": int(hdeg[b]), "normalized_size": float(hsize[b]),
@@ -497,22 +501,34 @@ def _theorem_premises(inp, gen, opts):
 
 
 def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
-    """Verdict of the submeshes (DESIGN.md 5.5): ``(verdict, proof, reasons)``."""
+    """Verdict of the submeshes (DESIGN.md 5.5): ``(verdict, proof, reasons, basis)``.
+
+    ``flexible`` needs every defect below ``tol`` over a certified stretch of
+    at least ``MIN_STRETCH`` (``algebra.defect``); a submesh whose stretch is
+    shorter ("short") counts only where Theorem 3.2's premises hold.  N > 1
+    positions that are not mutually isometric (E_max > iso_tol) never give
+    ``flexible``, whatever ``tol``."""
     N, nS, iso, tol = inp.n_positions, len(inp.sub), inp.iso, opts.tol
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
     degenerate = co.degenerate
+    short = dres.short & (dres.upper < tol)
     reasons = []
+    basis = "defect"
     if degenerate.any():
-        verdict, proof = "inconclusive", None
+        verdict, proof, basis = "inconclusive", None, ""
         reasons.append(f"{int(degenerate.sum())} of {nS} submeshes have a degenerate vertex star (|sin| of a sector "
                        f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
-    elif (dres.upper < tol).all():
+    elif (dres.upper < tol).all() and not _not_isometric(inp, opts) and (not short.any() or not prem_reasons):
         verdict, proof = "flexible", "numerical"
         reasons.append(f"every 3x3 submesh ({nS}) has flexibility defect < {tol:.1e} rad "
                        f"(max certified bound {dmax:.2e})")
+        if short.any():
+            basis = "theorem_3_2"
+            reasons.append(f"{int(short.sum())} of {nS} submeshes were measured over a certified stretch shorter "
+                           f"than {MIN_STRETCH} rad: for them the verdict rests on Theorem 3.2, whose premises hold")
         if prem_reasons:
             reasons.append("Theorem 3.2 premises do not hold (" + "; ".join(prem_reasons)
                            + "): the verdict rests on the defect alone")
@@ -529,22 +545,48 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
                            f"flexion is only that close to a flexing mesh, which shows in the defect amplified by the "
                            f"mesh's angles (or the positions are isolated configurations, not a flexion)")
     else:
-        verdict, proof = "inconclusive", None
-        und = [s for s in subs if s.defect_status == "undecided"]
-        why = sorted({s.note for s in und if s.note}) or ["defect bounds straddle the tolerance"]
-        reasons.append(f"{len(und)} of {nS} submeshes undecided: " + "; ".join(why[:3]))
-    return verdict, proof, reasons
+        verdict, proof, basis = "inconclusive", None, ""
+        reasons.append(_inconclusive_reason(inp, dres, subs, prem_reasons, opts))
+    return verdict, proof, reasons, basis
 
 
-def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, opts):
+def _not_isometric(inp, opts) -> bool:
+    """N > 1 positions that are not mutually isometric to the data's stated precision."""
+    return inp.n_positions > 1 and not inp.iso.E_max <= opts.iso_tol
+
+
+def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
+    """Why no verdict: positions not isometric, short stretches, or undecided submeshes."""
+    nS, tol = len(inp.sub), opts.tol
+    if _not_isometric(inp, opts) and (dres.upper < tol).all():
+        return (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
+                f"iso_tol = {opts.iso_tol:.0e}; every defect is below {tol:.1e} rad, but positions that disagree "
+                f"with the data's stated precision never give 'flexible' (the defect measures the anchor's mesh only)")
+    sh = [s for s in subs if s.defect_status == "short"]
+    if sh and len(sh) + sum(s.defect_status == "below_tol" for s in subs) == nS:
+        return (f"{len(sh)} of {nS} submeshes have defect < {tol:.1e} rad only over a certified stretch shorter "
+                f"than {MIN_STRETCH} rad ({sh[0].note or 'stretch ' + str(sh[0].chain['certified_stretch'])}), "
+                f"and Theorem 3.2's premises do not hold (" + "; ".join(prem_reasons[:2]) + "): near isolated "
+                f"configurations the defect over a short stretch is small whether or not the mesh flexes")
+    und = [s for s in subs if s.defect_status in ("undecided", "short")]
+    why = sorted({s.note for s in und if s.note}) or ["defect bounds straddle the tolerance"]
+    return f"{len(und)} of {nS} submeshes undecided: " + "; ".join(why[:3])
+
+
+def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
     """Straight hinge lines (``algebra.creases``): the mesh folds about them
-    whatever its submeshes do.  Returns ``(verdict, proof, reasons, lines)``."""
+    whatever its submeshes do (not from positions that are not mutually
+    isometric).  Returns ``(verdict, proof, reasons, basis, lines)``."""
     tol = opts.tol
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
     lines = straight_lines(inp.P[co.anchor], inp.F)
     dev = lines[0].deviation if lines else float("inf")
-    if lines and dev <= tol and verdict != "flexible":
+    if lines and dev <= tol and verdict != "flexible" and _not_isometric(inp, opts):
+        reasons.append(f"the edge line through vertices {lines[0].vertices[0]} .. {lines[0].vertices[-1]} is "
+                       f"straight to {dev:.1e} rad, but the positions are not mutually isometric "
+                       f"(E_max = {inp.iso.E_max:.2e} > {opts.iso_tol:.0e}): no 'flexible' from them")
+    elif lines and dev <= tol and verdict != "flexible":
         ln = lines[0]
         stiff = [s.origin for s in subs if s.defect_status != "below_tol"]
         reasons = [f"the mesh folds about a straight line of hinges through vertices {ln.vertices[0]} .. "
@@ -553,13 +595,13 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, opts):
         if stiff:
             reasons.append(f"{len(stiff)} submeshes (e.g. {stiff[0]}) are not flexible on their own: in this flexion "
                            f"they move rigidly (Prop. 2.2's 'only if' does not cover such flexions)")
-        verdict, proof = "flexible", "numerical"
+        verdict, proof, basis = "flexible", "numerical", "straight_hinge_line"
     elif lines and verdict == "rigid" and dev < dlo:
         ln = lines[0]
         reasons.append(f"but the edge line through vertices {ln.vertices[0]} .. {ln.vertices[-1]} is straight to "
                        f"{dev:.1e} rad: the mesh is within about that of folding about a straight line of hinges")
-    if verdict == "rigid":
-        accept = min(dmax, dev)
+    if verdict == "rigid" and not _not_isometric(inp, opts):
+        accept = min(dmax if not dres.short.any() else np.inf, dev)
         if np.isfinite(accept):
             reasons.append(f"with --tol above {accept:.1e} rad it would be accepted as flexible")
-    return verdict, proof, reasons, lines
+    return verdict, proof, reasons, basis, lines

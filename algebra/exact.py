@@ -453,7 +453,7 @@ def certify_exact(mesh: ExactMesh, progress=None):
         isometry={"E_2": 0.0, "E_max": 0.0, "orientation_flips": 0}, flexibility_defect=0.0 if verdict == "flexible" else float("nan"),
         flexibility_defect_lower=0.0, theorem_3_2=theorem, submeshes=tuple(subs),
         arithmetic="exact rationals (python-flint fmpq, fmpq_mpoly gcd); arb 256 bits for the lifting step",
-        timings=timings)
+        timings=timings, basis="exact" if verdict in ("flexible", "rigid") else "")
 
 
 def _exact_face_kind(mesh):

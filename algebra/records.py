@@ -66,6 +66,10 @@ class Certificate:
     submeshes: tuple
     arithmetic: str
     timings: dict = field(default_factory=dict)
+    #: what a ``flexible`` or ``rigid`` verdict rests on: "defect" (the flexibility defect over a
+    #: certified stretch), "theorem_3_2" (its premises, the defect's stretch being short),
+    #: "straight_hinge_line", "vertex_stars" (no 3x3 submesh), "exact"; "" when inconclusive
+    basis: str = ""
 
     def to_dict(self) -> dict:
         d = asdict(self)

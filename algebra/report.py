@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import math
 
-__all__ = ["to_json", "to_markdown", "summary_line"]
+__all__ = ["to_json", "to_markdown", "summary_line", "basis_phrase"]
 
 
 def to_json(cert) -> str:
@@ -31,12 +31,43 @@ def _fmt(x, digits=2):
     return str(x)
 
 
+_BASIS = {"defect": "the flexibility defect", "theorem_3_2": "Theorem 3.2 (premises hold)",
+          "straight_hinge_line": "a straight line of hinges", "vertex_stars": "regular vertex stars (no 3x3 submesh)",
+          "exact": "exact H", "": "nothing decisive (inconclusive)"}
+
+
+def basis_phrase(cert) -> str:
+    """What the verdict rests on, with the figure that decides it (never an
+    infinite bound beside a verdict)."""
+    tol = f"tol {_fmt(cert.tol, 0)}"
+    basis = getattr(cert, "basis", "")
+    up, lo = cert.flexibility_defect, cert.flexibility_defect_lower
+    if basis == "straight_hinge_line":
+        lines = cert.theorem_3_2.get("straightest_hinge_lines") or [{}]
+        return f"folds about a straight line of hinges (straight to {_fmt(lines[0].get('deviation'))} rad, {tol})"
+    if basis == "vertex_stars":
+        return "no 3x3 submesh: regular vertex stars (implicit function theorem)"
+    if basis == "theorem_3_2":
+        return f"Theorem 3.2 premises hold; defect <= {_fmt(up)} rad over a short stretch ({tol})"
+    if cert.verdict == "flexible":
+        return f"defect <= {_fmt(up)} rad ({tol})"
+    if cert.verdict == "rigid":
+        return f"defect >= {_fmt(lo)} rad ({tol})"
+    if math.isfinite(up):
+        return f"defect {_fmt(lo)} .. {_fmt(up)} rad ({tol})"
+    return f"defect >= {_fmt(lo)} rad, upper bound not certified ({tol})"
+
+
+def _bound(x):
+    return "not certified" if isinstance(x, float) and math.isinf(x) else _fmt(x)
+
+
 def summary_line(cert) -> str:
-    """One line: verdict, proof, defect, isometry, premises."""
+    """One line: verdict, proof, what it rests on, isometry, premises."""
     proof = f" ({cert.proof})" if cert.proof else ""
     parts = [f"{cert.verdict}{proof}", f"{cert.faces} faces", f"{len(cert.submeshes)} submeshes"]
     if cert.mode == "float":
-        parts.append(f"defect <= {_fmt(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)})")
+        parts.append(basis_phrase(cert))
         parts.append(f"N = {cert.n_positions}, E_max = {_fmt(cert.isometry['E_max'])}")
         parts.append("Thm 3.2 premises " + ("hold" if cert.theorem_3_2.get("premises_hold") else "do not hold"))
     else:
@@ -61,7 +92,8 @@ def to_markdown(cert, title: str = "Certificate") -> str:
         L += [f"| E_2 / E_max (Table 1) | {_fmt(iso['E_2'])} / {_fmt(iso['E_max'])} |",
               f"| orientation flips (11) | {iso['orientation_flips']} |",
               f"| flexibility defect (max over submeshes) | {_fmt(cert.flexibility_defect_lower)} .. "
-              f"{_fmt(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)}) |"]
+              f"{_bound(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)}) |",
+              f"| verdict rests on | {basis_phrase(cert)} |"]
     t = d["theorem_3_2"]
     L += ["", "## Theorem 3.2", "", f"- bound: {t.get('bound')}"]
     if cert.mode == "float" and t.get("N_required") is not None:
@@ -82,7 +114,7 @@ def to_markdown(cert, title: str = "Certificate") -> str:
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
             for s in cert.submeshes:
                 rng = s.chain.get("range", [0, 0])
-                L.append(f"| {s.origin} | {_fmt(s.defect_lower)} .. {_fmt(s.defect)} | {s.defect_status} | "
+                L.append(f"| {s.origin} | {_fmt(s.defect_lower)} .. {_bound(s.defect)} | {s.defect_status} | "
                          f"{s.dropped_relation} | {rng[0]:.2f} .. {rng[1]:.2f} | {_fmt(s.bricard_residual)} | "
                          f"{s.property_A} | {s.n_good_samples} | {s.H.get('degree')} | "
                          f"{_fmt(s.H.get('normalized_size'))} | {s.note} |")
@@ -94,9 +126,11 @@ def to_markdown(cert, title: str = "Certificate") -> str:
                          f"{g} | {s.note} |")
     L += ["", "## Definitions", "",
           "- *flexibility defect*: drop one vertex relation, follow the chain of the other three from the actual "
-          "configuration over the stated arclength, and take the largest distance (radians, in the plane of the two "
-          "fold angles it relates) from the chain to the curve of the dropped relation; bounds certified in ball "
-          "arithmetic at every chain point.",
+          "configuration at least 1.5 rad each way (and over the stretch the positions occupy), and take the largest "
+          "distance (radians, in the plane of the two fold angles it relates) from the chain to the curve of the "
+          "dropped relation; bounds certified in ball arithmetic at every chain point, and every tube between "
+          "consecutive points certified to hold one smooth arc of the chain (no branch jump).  A certified stretch "
+          "shorter than 0.75 rad ('short') supports 'flexible' only with Theorem 3.2's premises.",
           "- *E_2, E_max*: relative l2 and maximal relative errors of all vertex-pair distances in faces, position 0 "
           "against the others (Table 1).",
           "- *H size*: |H| / (|F|^4 |G|^4) (coefficient 2-norms), a Hadamard-type normalisation; not calibrated.",

@@ -91,7 +91,11 @@ def certify_strip(inp, opts, timings, t_start):
     else:
         details = _regular_stars(P[0], F, verts, stars, adj)
         bad = [x for x, good in details if not good]
-        if not bad:
+        if not bad and inp.n_positions > 1 and not inp.iso.E_max <= opts.iso_tol:
+            reasons.append(f"no 3x3 submesh; the vertex stars are regular at position 0, but the "
+                           f"{inp.n_positions} positions are not mutually isometric (E_max = {inp.iso.E_max:.2e} > "
+                           f"{opts.iso_tol:.0e}): positions that disagree never give 'flexible'")
+        elif not bad:
             verdict, proof = "flexible", "numerical"
             reasons.append(f"no 3x3 submesh; {len(verts)} interior vertex stars (a tree) are regular at the "
                            f"configuration: the implicit function theorem gives a one-parameter flexion through "
@@ -112,7 +116,7 @@ def certify_strip(inp, opts, timings, t_start):
         isometry=inp.isometry_dict(opts.iso_tol),
         flexibility_defect=0.0 if verdict == "flexible" else float("inf"), flexibility_defect_lower=0.0,
         theorem_3_2=theorem, submeshes=(), arithmetic=f"arb {STRIP_PREC} bits (vertex-star regularity)",
-        timings=timings)
+        timings=timings, basis="vertex_stars" if verdict == "flexible" else "")
 
 
 def _is_forest(verts, adj) -> bool:

@@ -562,6 +562,13 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
         return (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
                 f"iso_tol = {opts.iso_tol:.0e}; every defect is below {tol:.1e} rad, but positions that disagree "
                 f"with the data's stated precision never give 'flexible' (the defect measures the anchor's mesh only)")
+    beyond = np.flatnonzero(dres.lower_beyond > tol)
+    if beyond.size:
+        b = int(beyond[np.argmax(dres.lower_beyond[beyond])])
+        return (f"{beyond.size} of {nS} submeshes have defect certifiably > {tol:.1e} rad beyond the stretch the "
+                f"{inp.n_positions} positions occupy (lower bound {dres.lower_beyond[b]:.2e} at submesh "
+                f"{subs[b].origin}), not on it: the positions are isolated configurations close together, or a "
+                f"flexion of limited range, within tol only near the data (the mesh does not keep flexing)")
     sh = [s for s in subs if s.defect_status == "short"]
     if sh and len(sh) + sum(s.defect_status == "below_tol" for s in subs) == nS:
         return (f"{len(sh)} of {nS} submeshes have defect < {tol:.1e} rad only over a certified stretch shorter "

@@ -60,10 +60,13 @@ from .bricard import X_VAR, Y_VAR, evaluate_relation
 from .domains import BALL64
 from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
-__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "MIN_STRETCH"]
+__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH"]
 
-DEFAULT_LENGTH = 1.5      # radians of arclength measured each way from the anchor (at least)
-MAX_LENGTH = 3.5          # radians: the longest stretch followed each way to cover the data
+DEFAULT_LENGTH = 1.5      # radians of arclength measured each way from the anchor for one position
+SEQUENCE_LENGTH = 1.0     # radians: the least arclength measured each way for N > 1 positions
+MAX_FOLLOW = 3.5          # radians: the longest stretch followed each way to cover the data
+FOLLOW_SPAN_FACTOR = 1.2  # the data's largest fold-angle span, times this, is followed each way
+STILL_SPAN = 1e-3         # radians: fold angles moving less than this count as not moving
 MIN_STRETCH = 0.75        # radians: the least certified stretch on which the defect alone supports `flexible`
 MIN_PAD = 0.01            # radians: the least padding of the data's stretch at each end
 KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)   # point boxes: radius = factor x the Newton step
@@ -91,7 +94,9 @@ class DefectResult:
     tube certificates unbroken from the anchor); ``stretch`` (B, 2): the
     certified branch's arclength range; ``short`` (B,): that stretch is
     shorter than ``MIN_STRETCH`` (the defect alone then supports no
-    ``flexible``); ``note``: per submesh, why (empty when all is well)."""
+    ``flexible``); ``note``: per submesh, why (empty when all is well);
+    ``lower`` is taken over the data's own stretch (the whole range for one
+    position), ``lower_beyond`` over the whole certified stretch."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -105,6 +110,7 @@ class DefectResult:
     note: tuple
     stretch: np.ndarray
     short: np.ndarray
+    lower_beyond: np.ndarray
 
     def stop_reasons(self, i):
         return tuple(STOP_NAMES[int(s)] for s in self.stop[i])
@@ -509,22 +515,43 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
 NODE_FRACTION = 0.25   # stop where |grad T_d| falls below this fraction of its value at the start
 
 
-def _node_limits(Tf, cs, dropped, B):
-    """Arclength, in each direction, of the first chain point where the
-    tested relation's gradient (in angle coordinates, normalised by its
-    coefficients) falls below ``NODE_FRACTION`` of its value at position 0:
-    the chain approaches a node of the curve ``T_d = 0`` (e.g. the flat state
-    of a flat-foldable vertex, where two branches cross).  There a
-    perturbation splits the crossing and the distance to the curve is no
-    longer of the order of the perturbation, so the range stops short of it."""
+def _chain_conditioning(Tf, cs, kept):
+    """Smallest singular value of the kept relations' Jacobian (angle
+    coordinates, each row scaled by its relation's coefficient size) at every
+    chain point: it vanishes at a singular point of the chain (a node, where
+    branches of the chain cross) and is small near one that a perturbation
+    has split."""
+    k = kept[cs.item]
+    _, J = chain_jacobian(Tf[cs.item], cs.psi, k)
+    scale = np.linalg.norm(Tf[cs.item[:, None], k], axis=(2, 3))
+    Jn = J / np.maximum(scale[:, :, None], 1e-300)
+    Jn = np.where(np.isfinite(Jn), Jn, 0.0)
+    try:
+        return np.linalg.svd(Jn, compute_uv=False)[:, -1]
+    except np.linalg.LinAlgError:
+        return np.zeros(cs.item.size)
+
+
+def _node_limits(Tf, cs, dropped, kept, B):
+    """Arclength, in each direction, of the first chain point near a node:
+    where the tested relation's gradient (in angle coordinates, normalised by
+    its coefficients) or the chain's conditioning (:func:`_chain_conditioning`)
+    falls below ``NODE_FRACTION`` of its value at the anchor.  Near a node of
+    the curve ``T_d = 0`` or of the chain (e.g. the flat state of flat-foldable
+    vertices, where branches cross) a perturbation splits the crossing, the
+    perturbed chain can turn onto another branch, and the gap is no longer of
+    the order of the perturbation (it grows like its square root), so the
+    range stops short of it."""
     d = dropped[cs.item]
     M = Tf[cs.item, d]
     _, ga, gb = relation_value_grad(M, cs.psi[np.arange(d.size), _XV[d]], cs.psi[np.arange(d.size), _YV[d]])
-    g = np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300)
-    g0 = np.zeros(B)
     at0 = np.abs(cs.arclength) == 0
-    np.maximum.at(g0, cs.item[at0], g[at0])
-    low = g < NODE_FRACTION * g0[cs.item]
+    low = np.zeros(cs.item.size, bool)
+    for g in (np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300),
+              _chain_conditioning(Tf, cs, kept)):
+        g0 = np.zeros(B)
+        np.maximum.at(g0, cs.item[at0], g[at0])
+        low |= g < NODE_FRACTION * g0[cs.item]
     lim_lo = np.full(B, -np.inf)
     lim_hi = np.full(B, np.inf)
     neg = low & (cs.arclength < 0)
@@ -534,23 +561,33 @@ def _node_limits(Tf, cs, dropped, B):
     return lim_lo, lim_hi
 
 
-def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin):
+def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=None):
     """Follow the chains and choose the arclength range measured (module
-    docstring, "The stretch"): ``(cs, r_lo, r_hi)``."""
+    docstring, "The stretch"): ``(cs, r_lo, r_hi, h_lo, h_hi)``, the last two
+    the data's own stretch (the whole range for one position)."""
     B = psi0.shape[0]
     if length is not None:
         follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
-        cs = follow_chain(Tf, psi0, kept, follow)
-        return cs, -follow, follow
+        cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
+        return cs, -follow, follow, -follow, follow
     if targets is not None and len(targets) > 1:
         span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
-        follow = np.maximum(DEFAULT_LENGTH, np.minimum(1.2 * span + 2 * min_pad, MAX_LENGTH))
+        follow = np.maximum(SEQUENCE_LENGTH, np.minimum(FOLLOW_SPAN_FACTOR * span + 2 * min_pad, MAX_FOLLOW))
     else:
         targets = None
         follow = np.full(B, DEFAULT_LENGTH)
-    cs = follow_chain(Tf, psi0, kept, follow)
+    cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
+    if targets is None:
+        return cs, -follow, follow, -follow, follow
+    # the data's own stretch; a submesh whose fold angles do not move while others do gets +-(the
+    # largest span), and a sequence that does not move at all the fixed stretch (as one position)
+    still = ~(span > STILL_SPAN)
+    moving = span[~still]
+    still_len = DEFAULT_LENGTH if moving.size == 0 else max(float(moving.max()) * (1 + margin), min_pad)
     h_lo, h_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
-    return cs, np.minimum(h_lo, -DEFAULT_LENGTH), np.maximum(h_hi, DEFAULT_LENGTH)
+    h_lo = np.where(still, -still_len, h_lo)
+    h_hi = np.where(still, still_len, h_hi)
+    return cs, np.minimum(h_lo, -SEQUENCE_LENGTH), np.maximum(h_hi, SEQUENCE_LENGTH), h_lo, h_hi
 
 
 def _sorted_points(cs, keep):
@@ -585,7 +622,7 @@ def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
 
 
 def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
-                       min_pad: float = MIN_PAD, margin: float = 0.05) -> DefectResult:
+                       min_pad: float = MIN_PAD, margin: float = 0.05, max_step=None) -> DefectResult:
     """Flexibility defect of a batch of 3x3 submeshes (see the module docstring).
 
     Parameters
@@ -605,6 +642,9 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
         than the fixed stretch, whatever the data.
     dropped : (B,) int, optional
         Relation to test (0..3); default :func:`choose_dropped`.
+    max_step : float or (B,) float, optional
+        Largest continuation step (default ``algebra.continuation``'s: a
+        twelfth of the length followed).
     """
     Tf = T.mid
     psi0 = np.asarray(psi0, float)
@@ -612,8 +652,8 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
     kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
     targets = None if targets is None else np.asarray(targets, float)
-    cs, r_lo, r_hi = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin)
-    n_lo, n_hi = _node_limits(Tf, cs, dropped, B)
+    cs, r_lo, r_hi, h_lo, h_hi = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step)
+    n_lo, n_hi = _node_limits(Tf, cs, dropped, kept, B)
     at_node = (n_lo > r_lo) | (n_hi < r_hi)
     r_lo = np.maximum(r_lo, n_lo)
     r_hi = np.minimum(r_hi, n_hi)
@@ -622,8 +662,10 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     x, ok, box, branch = _certified_branch(T, kept, item, psi_pts, tang, s)
     lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
     sel = branch & ok
-    lower, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B)
-    np.maximum.at(lower, item[sel], lo[sel])
+    lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+    in_data = sel & (s >= h_lo[item] - 1e-12) & (s <= h_hi[item] + 1e-12)
+    np.maximum.at(lower, item[in_data], lo[in_data])
+    np.maximum.at(lower_all, item[sel], lo[sel])
     np.maximum.at(upper, item[sel], hi[sel])
     np.maximum.at(estimate, item[sel], np.where(np.isfinite(est[sel]), est[sel], np.inf))
     n_points = np.bincount(item, minlength=B)
@@ -638,7 +680,7 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     broken = n_cert < n_points
     notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
     return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
-                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short)
+                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all)
 
 
 def _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper):

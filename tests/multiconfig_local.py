@@ -34,52 +34,57 @@ def _points(X):
 
 
 def fold_angles(X):
-    """psi_1..psi_4 (w, z, v, u) of the central edges of a 3x3 mesh (16, 3)."""
-    return 2 * np.arctan(np.array([float(t) for t in submesh_fold_tangents(FLOAT, _points(X))]))
+    """psi_1..psi_4 (w, z, v, u) of the central edges of 3x3 meshes (..., 16, 3) -> (..., 4)."""
+    return 2 * np.arctan(np.stack(submesh_fold_tangents(FLOAT, _points(X)), -1))
 
 
 def relations(X):
-    """Normalised coefficient matrices (4, 3, 3) of T1..T4 of the mesh ``X``."""
+    """Normalised coefficient matrices (..., 4, 3, 3) of T1..T4 of meshes ``X`` (..., 16, 3)."""
     Q = [tuple(np.atleast_1d(c) for c in q) for q in _points(X)]
-    return stack_matrices(submesh_relations(FLOAT, Q).T)[0]
+    T = stack_matrices(submesh_relations(FLOAT, Q).T)
+    return T if X.ndim > 2 else T[0]
 
 
-def _trig(M, a, b):
-    """Trigonometric relation R(a, b) = T(tan a/2, tan b/2) cos^2 cos^2 and its partials."""
-    sa, ca, sb, cb = np.sin(a / 2), np.cos(a / 2), np.sin(b / 2), np.cos(b / 2)
-    fa = np.array([ca * ca, sa * ca, sa * sa])
-    fb = np.array([cb * cb, sb * cb, sb * sb])
-    da = np.array([-sa * ca, 0.5 * (ca * ca - sa * sa), sa * ca])
-    db = np.array([-sb * cb, 0.5 * (cb * cb - sb * sb), sb * cb])
-    return fa @ M @ fb, da @ M @ fb, fa @ M @ db
+def _basis(a):
+    s, c = np.sin(a / 2), np.cos(a / 2)
+    return np.stack([c * c, s * c, s * s], -1), np.stack([-s * c, 0.5 * (c * c - s * s), s * c], -1)
 
 
 def system(T, psi):
-    """Values (4,) and Jacobian (4, 4) of the four relations at fold angles psi."""
-    f = np.empty(4)
-    J = np.zeros((4, 4))
+    """Values (..., 4) and Jacobian (..., 4, 4) of the four relations (trigonometric
+    form R(a, b) = T(tan a/2, tan b/2) cos^2 cos^2) at fold angles psi (..., 4)."""
+    T = np.broadcast_to(T, psi.shape[:-1] + (4, 3, 3))
+    f = np.zeros(psi.shape)
+    J = np.zeros(psi.shape + (4,))
     for k in range(4):
-        v, da, db = _trig(T[k], psi[X_VAR[k]], psi[Y_VAR[k]])
-        f[k] = v
-        J[k, X_VAR[k]] += da
-        J[k, Y_VAR[k]] += db
+        fa, da = _basis(psi[..., X_VAR[k]])
+        fb, db = _basis(psi[..., Y_VAR[k]])
+        M = T[..., k, :, :]
+        f[..., k] = np.einsum("...i,...ij,...j->...", fa, M, fb)
+        J[..., k, X_VAR[k]] += np.einsum("...i,...ij,...j->...", da, M, fb)
+        J[..., k, Y_VAR[k]] += np.einsum("...i,...ij,...j->...", fa, M, db)
     return f, J
 
 
-def newton_root(T, psi, iters=60):
-    """Newton on the square system; returns (psi, converged)."""
-    p = np.array(psi, float)
+def newton_roots(T, starts, iters=40):
+    """Batched Newton on the square system from fold angles ``starts`` (S, 4):
+    (roots (S, 4), converged (S,))."""
+    p = np.array(starts, float)
     for _ in range(iters):
         f, J = system(T, p)
-        try:
-            dp = np.linalg.solve(J, f)
-        except np.linalg.LinAlgError:
-            return p, False
-        p = p - dp
-        if np.abs(dp).max() < 1e-15:
-            break
+        with np.errstate(all="ignore"):
+            try:
+                dp = np.linalg.solve(J, f[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                dp = np.stack([np.linalg.lstsq(Jk, fk, rcond=None)[0] for Jk, fk in zip(J, f)])
+        p = p - np.where(np.isfinite(dp), np.clip(dp, -0.5, 0.5), 0.0)
     f, _ = system(T, p)
-    return p, bool(np.abs(f).max() < 1e-13 and np.isfinite(p).all())
+    return p, (np.abs(f).max(-1) < 1e-13) & np.isfinite(p).all(-1)
+
+
+def newton_root(T, psi):
+    p, ok = newton_roots(T, np.asarray(psi, float)[None])
+    return p[0], bool(ok[0])
 
 
 def base_mesh(planar, seed):
@@ -92,26 +97,26 @@ def mesh_of(targets, planar):
     return (_qnet(targets) if planar else targets).reshape(16, 3)
 
 
-def design_second_root(planar, seed, d, direction=None, iters=40):
+def design_second_root(planar, seed, d, direction=None, iters=30):
     """A mesh (16, 3) with a second configuration ``d`` (radians, 2-norm in
     fold angles) away from its own; returns (X, psi_own, psi_second) or None."""
     targets, rng = base_mesh(planar, seed)
     e = rng.standard_normal(4) if direction is None else np.asarray(direction, float)
     e = d * e / np.linalg.norm(e)
+    h = 1e-7
 
-    def resid(t):
-        X = mesh_of(t.reshape(4, 4, 3), planar)
+    def resid(ts):                       # (K, 48) -> (K, 4)
+        X = np.stack([mesh_of(t.reshape(4, 4, 3), planar) for t in ts])
         return system(relations(X), fold_angles(X) + e)[0]
 
     t = targets.ravel().copy()
     for _ in range(iters):
-        r = resid(t)
+        R = resid(np.vstack([t, t + h * np.eye(48)]))
+        r = R[0]
         if np.abs(r).max() < 1e-14:
             break
-        h = 1e-7
-        J = np.stack([(resid(t + h * np.eye(48)[i]) - r) / h for i in range(48)], 1)
-        step = np.linalg.lstsq(J, r, rcond=None)[0]
-        t = t - np.clip(step, -0.05, 0.05)
+        J = ((R[1:] - r) / h).T
+        t = t - np.clip(np.linalg.lstsq(J, r, rcond=None)[0], -0.05, 0.05)
     X = mesh_of(t.reshape(4, 4, 3), planar)
     T = relations(X)
     p0 = fold_angles(X)
@@ -121,13 +126,11 @@ def design_second_root(planar, seed, d, direction=None, iters=40):
     return X, p0, p1
 
 
-def other_roots(T, known, rng, n_starts=150):
+def other_roots(T, known, rng, n_starts=200):
     """Further distinct real roots (fold angles within +-(pi - 0.2))."""
+    P, ok = newton_roots(T, rng.uniform(-2.6, 2.6, (n_starts, 4)))
     roots = [np.asarray(k) for k in known]
-    for _ in range(n_starts):
-        p, ok = newton_root(T, rng.uniform(-2.6, 2.6, 4))
-        if not ok or np.abs(p).max() > np.pi - 0.2:
-            continue
+    for p in P[ok & (np.abs(P).max(1) < np.pi - 0.2)]:
         if all(np.linalg.norm(p - r) > 1e-6 for r in roots):
             roots.append(p)
     return roots[len(known):]
@@ -194,3 +197,37 @@ def multiconfig(planar, seed, d, n_configs=2):
             return None
     P = np.stack([realise_checked(X, p0, p) for p in roots])
     return P, np.stack(roots)
+
+
+def track_chain(T, psi0, drop=3, length=1.0, h=0.005):
+    """An independent, plain float tracker of the chain of the three relations other than
+    ``drop`` (small predictor steps along the SVD null vector, Newton on the relations plus the
+    step's hyperplane), both ways from ``psi0``.  Returns (arclength (K,), psi (K, 4),
+    first-order distance |R_drop| / |grad R_drop| (K,))."""
+    keep = [k for k in range(4) if k != drop]
+    out = [(0.0, np.array(psi0, float))]
+    for sign in (-1.0, 1.0):
+        p = np.array(psi0, float)
+        t_prev = None
+        s = 0.0
+        while s < length:
+            _, J = system(T, p)
+            t = np.linalg.svd(J[keep])[2][-1]
+            t = t * (np.sign(t @ t_prev) if t_prev is not None else sign)
+            q = p + h * t
+            for _ in range(20):
+                f, J = system(T, q)
+                A = np.vstack([J[keep], t])
+                rhs = np.concatenate([f[keep], [t @ (q - p) - h]])
+                dq = np.linalg.solve(A, rhs)
+                q = q - dq
+                if np.abs(dq).max() < 1e-15:
+                    break
+            s += np.linalg.norm(q - p)
+            p, t_prev = q, t
+            out.append((sign * s, p.copy()))
+    out.sort(key=lambda x: x[0])
+    S = np.array([o[0] for o in out])
+    Psi = np.stack([o[1] for o in out])
+    f, J = system(T, Psi)
+    return S, Psi, np.abs(f[:, drop]) / np.linalg.norm(J[:, drop], axis=1)

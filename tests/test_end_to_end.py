@@ -1,4 +1,5 @@
-"""Issue 3 item 7(c): the solver's flexions are certified flexible by algebra, a rigid control is not.
+"""Issue 3 item 7(c): the solver's flexions are certified flexible by algebra, a rigid control is not
+(and an interpolated pair whose mesh flexes only over the data's own stretch is not, issue 10).
 
 The tolerance: an optimised flexion is only as flexible as it is isometric (E_max <= 1e-6 here), and the
 closure-gap defect of such a sequence is that error amplified by the mesh's angles (10-100x measured), so it
@@ -17,7 +18,7 @@ def _certify(seq, tol):
                             velocities=seq.velocities, accelerations=seq.accelerations)
 
 
-def test_interpolated_skew_flexion_is_certified_flexible():
+def test_interpolated_skew_flexion_of_limited_range_is_not_certified_flexible():
     M, Mp, _ = second_position(random_skew_grid(3, 3, seed=4), t=0.6)
     res = interpolate(M, Mp, n_positions=20)
     assert res.success
@@ -25,9 +26,20 @@ def test_interpolated_skew_flexion_is_certified_flexible():
     psi, _, _ = submesh_fold_angles(res.sequence.positions, res.sequence.faces, res.sequence.grid_shape)
     assert np.ptp(psi[:, 0, :], axis=0).max() > 0.05          # a real flexion, not a wobble
     c = _certify(res.sequence, tol=1e-4)
-    assert c.verdict == "flexible" and c.faces == "skew"
-    assert c.flexibility_defect < 1e3 * max(c.isometry["E_max"], 1e-12)
-    assert c.isometry["E_max"] <= 1e-6
+    assert c.isometry["E_max"] <= 1e-6 and c.faces == "skew"
+    # The positions are an approximate flexion over their own stretch only: beyond it the mesh does not keep
+    # flexing, so `flexible` (a flexion within tol over a stretch that does not shrink with the data, issue 10)
+    # is not earned.  Shown independently of algebra.defect by a plain float tracker of the chain of T1..T3
+    # from position 0: the first-order distance to T4 = 0 stays below the tolerance on the data and exceeds
+    # the tolerance 100-fold within the fixed stretch (1 rad each way).
+    from multiconfig_local import fold_angles, relations, track_chain
+    X = np.asarray(res.sequence.positions)
+    data = np.array([fold_angles(x) for x in X])
+    S, Psi, gap = track_chain(relations(X[0]), data[0], drop=3, length=1.0)
+    near = np.array([np.linalg.norm(data - p, axis=1).min() < 0.02 for p in Psi])
+    assert gap[near].max() < 1e-4               # within tol on the data
+    assert gap[np.abs(S) <= 1.0].max() > 1e-2
+    assert c.verdict == "inconclusive" and "beyond the stretch" in c.reasons[0]
 
 
 def test_handle_flexion_of_known_flexible_mesh_is_certified_flexible():

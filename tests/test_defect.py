@@ -138,7 +138,15 @@ def test_float_continuation_jumps_branches_and_the_certified_branch_stops_before
     res = flexibility_defect(Ball(T), psi0, length=1.0, dropped=np.array([3]), max_step=0.1)
     reached = res.stretch[0][1] if side > 0 else -res.stretch[0][0]
     assert reached < s_jump                     # nothing beyond the jump is reported
-    assert res.n_certified[0] < res.n_points[0]
+    # the tubes alone catch the jump (without the stop near nodes): every point on the certified branch
+    # lies on the anchor's branch of the hyperbola, and the jumped points are cut off
+    from algebra.defect import _certified_branch, _sorted_points
+    item, psi, tang, s_ = _sorted_points(cs, np.ones(cs.item.size, bool))
+    _, ok_pt, _, on = _certified_branch(Ball(T), kept, item, psi, tang, s_)
+    assert on.any() and (_branch(psi[on]) == b[0]).all()
+    other = _branch(psi) != b[0]
+    assert other.any() and not on[other].any()
+    assert ok_pt[other].all()                   # true chain points, each certified: only the tubes tell
     # the same chain followed finely is certified along the branch, through the turn near the node
     ok = flexibility_defect(Ball(T), psi0, length=1.0, dropped=np.array([3]), max_step=0.01)
     assert ok.n_certified[0] == ok.n_points[0] and not ok.short[0]

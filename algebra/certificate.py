@@ -573,8 +573,8 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
     if sh and len(sh) + sum(s.defect_status == "below_tol" for s in subs) == nS:
         return (f"{len(sh)} of {nS} submeshes have defect < {tol:.1e} rad only over a certified stretch shorter "
                 f"than {MIN_STRETCH} rad ({sh[0].note or 'stretch ' + str(sh[0].chain['certified_stretch'])}), "
-                f"and Theorem 3.2's premises do not hold (" + "; ".join(prem_reasons[:2]) + "): near isolated "
-                f"configurations the defect over a short stretch is small whether or not the mesh flexes")
+                "and Theorem 3.2's premises do not hold (" + "; ".join(prem_reasons[:2]) + "): near isolated "
+                "configurations the defect over a short stretch is small whether or not the mesh flexes")
     und = [s for s in subs if s.defect_status in ("undecided", "short")]
     why = sorted({s.note for s in und if s.note}) or ["defect bounds straddle the tolerance"]
     return f"{len(und)} of {nS} submeshes undecided: " + "; ".join(why[:3])

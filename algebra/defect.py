@@ -4,31 +4,72 @@ distance from flexing, in radians.
 Definition (the closure gap)
 ----------------------------
 Drop one of the four vertex relations, ``T_d``; the other three leave a
-one-parameter curve (a chain around three vertices of the central face).
-Follow the branch of it through the actual configuration (the fold angles of
-position 0) by pseudo-arclength continuation (``algebra.continuation``) over
-an arclength range chosen from the data and reported: the stretch of the
-chain that the given positions occupy (their nearest chain points), padded
-by 5% (at least 0.01 rad) at each end; for a single position (or positions
-whose fold angles move by less than 1e-3 rad) +-1.5 rad, as far as the chain
-goes.  At each point ``p`` of the chain the *closure gap* is the
-distance, in radians in the plane of the two fold angles that ``T_d``
-relates, from ``p`` to the real curve ``T_d = 0``.  The defect is the largest
-closure gap over the chain points.
+one-parameter curve ``C`` (the chain around three vertices of the central
+face).  Follow the branch of ``C`` through the actual configuration (the fold
+angles of the anchor position) by pseudo-arclength continuation
+(``algebra.continuation``).  At each point ``p`` of the chain the *closure
+gap* is the distance, in radians in the plane of the two fold angles that
+``T_d`` relates, from ``p`` to the real curve ``T_d = 0``.  The defect is the
+largest closure gap over the certified chain points of the stretch below.
 
-- A flexible submesh has gap 0 along the whole branch (its flexion lies in
-  the chain), so a closed-form flexion gives rounding-level defects.
 - Moving a vertex of a flexible mesh by ``eps`` times the edge length moves
   the chain and the curve ``T_d = 0`` by ``O(eps)``: the defect is of order
-  ``eps`` (slope 1 on a log-log plot; see ``benchmarks/calibration.py``).
-  The distance to the curve, not the distance along one fold angle to a root
-  of ``T_d(., u)``, keeps this true near points where ``dT_d/dw = 0``.
+  ``eps`` (slope 1 on a log-log plot; ``benchmarks/calibration.py``).  The
+  distance to the curve, not the distance along one fold angle to a root of
+  ``T_d(., u)``, keeps this true near points where ``dT_d/dw = 0``.
 - The plain size of the resultant H has no such calibration (near a flexible
   mesh F and G nearly share a factor and ``|H|`` falls like ``eps^2`` or
   faster); H is reported separately.
 
 The dropped relation is the one whose removal leaves the best-conditioned
 chain at the configuration (largest normalised 3x3 minor).
+
+Why a flexible mesh has gap 0 along the whole branch
+----------------------------------------------------
+The relations are polynomials in the half-angle sines and cosines
+(``algebra.continuation``), so ``C`` is a real algebraic curve on the torus
+of fold angles.  Let ``p0`` be a smooth point of ``C`` (the kept relations'
+Jacobian has rank 3; otherwise the chain cannot leave it and nothing is
+certified).  Near ``p0``, ``C`` is one real-analytic arc.  A flexion is a
+continuous, non-constant path of configurations through ``p0``; it lies in
+``C`` (it satisfies all four relations), so it covers a piece of that arc
+with ``p0`` at its end, and ``T_d`` vanishes on that piece.  ``T_d``
+restricted to the arc is a real-analytic function of the arc's parameter,
+zero on an interval, hence zero on the whole connected arc of smooth points
+of ``C`` through ``p0``: the gap is 0 from ``p0`` up to the first singular
+point of ``C`` in each direction (or all the way round a closed loop).  At a
+singular point (a node where branches of ``C`` cross, a cusp) continuation may
+turn onto another branch, which may lie in another irreducible component of
+``C`` on which ``T_d`` does not vanish; so the argument, and the stretch,
+stop there.  Conversely, for a rigid submesh ``T_d`` is not zero on the arc,
+and its zeros on it (the configurations) are isolated.
+
+The stretch (why it does not shrink with the data)
+---------------------------------------------------
+Near two isolated configurations ``d`` apart on the arc the gap is of order
+``d^2`` between them, so a stretch as short as the data's proves nothing
+(a rigid mesh in two close configurations, the bistable snaps of Fig. 9).
+The defect is therefore measured over a stretch fixed in advance, whatever
+the positions: ``DEFAULT_LENGTH`` (1.5 rad) each way for one position,
+``SEQUENCE_LENGTH`` (1 rad) each way for N > 1 positions, extended to cover
+the stretch the positions occupy (their nearest chain points, padded by 5 %,
+at least ``MIN_PAD``).  It stops short of nodes: of the curve ``T_d = 0`` and
+of the chain itself, detected where the tested relation's gradient or the
+chain's conditioning falls below ``NODE_FRACTION`` of its value at the anchor
+(there a perturbation splits the crossing and the gap grows like the square
+root of the perturbation, not like it), and at the first chain point or tube
+that is not certified (below).  The *certified stretch* is what remains; the
+rigid meshes in close configurations then show gaps of order (arclength)^2,
+far above any useful tolerance (``tests/test_defect.py``).
+
+Where the certified stretch is shorter than ``MIN_STRETCH`` (0.75 rad in all;
+``short``), the defect alone supports no ``flexible``: ``algebra.certificate``
+then requires Theorem 3.2's premises (N mutually isometric generic positions
+above the bound, which a rigid mesh cannot have), and otherwise answers
+``inconclusive``.  The lower bound that supports ``rigid`` is taken over the
+data's own stretch (``lower``; for one position, the whole stretch), as
+before: a gap beyond the data (``lower_beyond``) only withholds ``flexible``
+(an approximate flexion of limited range, or isolated configurations).
 
 Rigour
 ------
@@ -42,12 +83,28 @@ it, intermediate value theorem) and a lower bound from proving ``T_d != 0``
 on a box containing a disc around the chain point.  Angle differences are
 bounded from tangent differences by ``|atan a - atan b| <= |a - b| / (1 +
 m^2)`` (``m`` the smallest ``|t|`` between them), so no transcendental
-function enters the bounds.  What is rigorous: each reported chain point is a
-true point of the chain curve (within its box) and the gap bounds hold there.
-What is numerical: that consecutive points lie on one branch (the steps are
-small and the tangents consistent, but no tube is certified).  A point whose
-certification fails makes the upper bound infinite (never rounds towards a
-claim).
+function enters the bounds.
+
+Certified tubes: between consecutive certified points a parametric Krawczyk
+test on the chord's slab (:func:`_tube`, as in certified homotopy tracking:
+Duff and Lee's Krawczyk-based tracker, HomotopyContinuation.jl's
+certification) proves that for every slice offset along the chord the chain
+has exactly one point in a thin box around the chord, with every Jacobian
+there nonsingular: one smooth arc joins the two points, with no singular
+point and no other branch of the chain in the box.  A failed tube is halved
+(a certified midpoint and two half tubes) up to ``TUBE_BISECTIONS`` times,
+as an adaptive tracker halves its step; a tube that still fails ends the
+certified stretch there.  So what is reported is one connected smooth arc of
+the chain through the anchor's configuration, and a branch jump of the float
+continuation between points cannot enter it (``tests/test_defect.py`` builds
+one).
+
+What is numerical: the gap is bounded at the certified points, not between
+them (the sampling of the arc, at most ``length / 12`` apart); the choice of
+the stretch and the node thresholds are judgements (``algebra.tolerances``);
+and "flexible within tol" is the calibrated, first-order meaning above, not a
+proof that a flexing mesh lies within ``tol``.  A point whose certification
+fails ends the stretch (never rounds towards a claim).
 """
 from __future__ import annotations
 
@@ -58,22 +115,12 @@ import numpy as np
 from .ball64 import Ball, ball_dot_rows
 from .bricard import X_VAR, Y_VAR, evaluate_relation
 from .domains import BALL64
+from .tolerances import (DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
+                         NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
+                         TUBE_MARGIN)
 from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
 __all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH"]
-
-DEFAULT_LENGTH = 1.5      # radians of arclength measured each way from the anchor for one position
-SEQUENCE_LENGTH = 1.0     # radians: the least arclength measured each way for N > 1 positions
-MAX_FOLLOW = 3.5          # radians: the longest stretch followed each way to cover the data
-FOLLOW_SPAN_FACTOR = 1.2  # the data's largest fold-angle span, times this, is followed each way
-STILL_SPAN = 1e-3         # radians: fold angles moving less than this count as not moving
-MIN_STRETCH = 0.75        # radians: the least certified stretch on which the defect alone supports `flexible`
-MIN_PAD = 0.01            # radians: the least padding of the data's stretch at each end
-KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)   # point boxes: radius = factor x the Newton step
-TUBE_MARGIN = 0.01        # tube boxes: first thickness across the chord, times the chord length
-TUBE_ITERATIONS = 3        # epsilon-inflation rounds of a tube's Krawczyk test
-TUBE_INFLATE = 1.5         # each round widens the thin axes to this multiple of the Krawczyk image
-TUBE_BISECTIONS = 3        # a failed tube is halved (new certified midpoint) up to this depth
 
 _XV = np.asarray(X_VAR)
 _YV = np.asarray(Y_VAR)
@@ -510,9 +557,6 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
     width = hi - lo
     pad = np.maximum(margin * width, min_pad)
     return lo - pad, hi + pad
-
-
-NODE_FRACTION = 0.25   # stop where |grad T_d| falls below this fraction of its value at the start
 
 
 def _chain_conditioning(Tf, cs, kept):

@@ -11,7 +11,8 @@ from __future__ import annotations
 __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
            "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
-           "ORIENTATION_REL"]
+           "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH", "MIN_PAD", "NODE_FRACTION",
+           "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS"]
 
 #: Radians.  The flexibility defect (``algebra.defect``) accepted as flexible: ``--tol``.
 #: Judgement: closed-form flexions certify with defects of 1e-13 .. 1e-10 (tests/test_certify.py),
@@ -69,11 +70,27 @@ MAX_ESCALATED_SUBMESHES = 64
 #: Precisions (bits) of the arb retries, cheapest first (HomotopyContinuation.jl's escalation).
 ESCALATION_PRECISIONS = (128, 256)
 
-# ---------------------------------------------------------------- defect.py (chain range)
-# Named here for algebra.defect (owned by engineer "defect"); defect.py still writes them as literals.
+# ---------------------------------------------------------------- defect.py (the stretch measured)
 
-#: Radians.  A submesh whose fold angles move by less than this over the positions counts as still
-#: (measured over the largest span of the sequence, or the default range).  Judgement.
+#: Radians of arclength measured each way from the anchor for one position (the calibration's range,
+#: benchmarks/calibration.py).  Judgement: long enough that a rigid mesh's gap, which grows like the
+#: arclength (or its square, near a second-order flexible configuration), is far above any useful tolerance.
+DEFAULT_LENGTH = 1.5
+
+#: Radians: the least arclength measured each way for N > 1 positions, whatever the positions span (issue 10:
+#: a stretch as short as the data's proves nothing near isolated configurations).  Judgement: rigid 3x3
+#: meshes in 2-6 exactly isometric configurations 1e-3 .. 0.3 rad apart all show gaps above 1e-3 over it
+#: (tests/test_defect.py), and the solver's optimised flexions of catalogue meshes (E_max ~ 3e-7) keep
+#: defects below 1e-4 over it (tests/test_end_to_end.py).
+SEQUENCE_LENGTH = 1.0
+
+#: Radians: the least certified stretch (in all) on which the defect alone supports `flexible`; shorter
+#: (stopped at a node, a fold angle near +-pi, or an uncertified tube) needs Theorem 3.2's premises.
+#: Judgement: a quarter of the single-position range (the previous "reach" rule).
+MIN_STRETCH = 0.75
+
+#: Radians: fold angles moving less than this over the positions count as still (the data's own stretch is
+#: then the largest span of the others, or the fixed stretch).  Judgement.
 STILL_SPAN = 1e-3
 
 #: Radians.  Longest chain followed in each direction from the anchor when the range comes from the
@@ -81,6 +98,25 @@ STILL_SPAN = 1e-3
 #: of the half-angle tangents.  Judgement.
 MAX_FOLLOW = 3.5
 FOLLOW_SPAN_FACTOR = 1.2
+
+#: Radians: the least padding of the data's stretch at each end.  Judgement.
+MIN_PAD = 0.01
+
+#: The stretch stops where the tested relation's gradient or the chain's conditioning falls below this
+#: fraction of its value at the anchor (near a node a perturbation's gap grows like its square root).
+#: Judgement: the calibration slopes stay 1 +- 0.02 with it (benchmarks/calibration.py).
+NODE_FRACTION = 0.25
+
+#: Point certificates: Krawczyk boxes of radius factor x the Newton step, tried in turn.  Judgement.
+KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)
+
+#: Tubes: first thickness across the chord (times the chord length), epsilon-inflation rounds and factor,
+#: and how many times a failed tube is halved before the stretch ends there.  Judgement: with these,
+#: every tube of the catalogue's closed-form flexions is certified (tests/test_defect.py).
+TUBE_MARGIN = 0.01
+TUBE_ITERATIONS = 3
+TUBE_INFLATE = 1.5
+TUBE_BISECTIONS = 3
 
 # ---------------------------------------------------------------- input checks, isometry
 

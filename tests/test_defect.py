@@ -157,7 +157,6 @@ def test_tube_between_two_branches_fails_and_along_one_branch_holds():
     T, psi0 = _split_node()
     kept = np.array([[0, 1, 2]])
     Mb = Ball(T)
-    x_a = np.tan(psi0 / 2)
 
     def point(x0, direction):
         d = np.asarray(direction, float)[None]

@@ -558,10 +558,18 @@ def _not_isometric(inp, opts) -> bool:
 def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
     """Why no verdict: positions not isometric, short stretches, or undecided submeshes."""
     nS, tol = len(inp.sub), opts.tol
-    if _not_isometric(inp, opts) and (dres.upper < tol).all():
-        return (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
-                f"iso_tol = {opts.iso_tol:.0e}; every defect is below {tol:.1e} rad, but positions that disagree "
-                f"with the data's stated precision never give 'flexible' (the defect measures the anchor's mesh only)")
+    if _not_isometric(inp, opts):
+        head = (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
+                f"iso_tol = {opts.iso_tol:.0e}; positions that disagree with the data's stated precision never "
+                f"give 'flexible' (the defect measures the anchor's mesh only)")
+        if (dres.upper < tol).all():
+            return head + f"; every defect is below {tol:.1e} rad"
+        return head + "; and " + _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
+    return _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
+
+
+def _defect_reason(inp, dres, subs, prem_reasons, nS, tol) -> str:
+    """The defect's side of an inconclusive verdict: beyond the data, short stretches, undecided."""
     beyond = np.flatnonzero(dres.lower_beyond > tol)
     if beyond.size:
         b = int(beyond[np.argmax(dres.lower_beyond[beyond])])
@@ -595,13 +603,18 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
                        f"(E_max = {inp.iso.E_max:.2e} > {opts.iso_tol:.0e}): no 'flexible' from them")
     elif lines and dev <= tol and verdict != "flexible":
         ln = lines[0]
-        stiff = [s.origin for s in subs if s.defect_status != "below_tol"]
+        stiff = [s.origin for s in subs if s.defect_status == "above_tol"]
+        open_ = [s for s in subs if s.defect_status not in ("above_tol", "below_tol")]
         reasons = [f"the mesh folds about a straight line of hinges through vertices {ln.vertices[0]} .. "
                    f"{ln.vertices[-1]} ({len(ln.vertices)} vertices, collinear to {ln.deviation:.1e} rad <= tol): "
                    f"its two sides turn as rigid bodies, a non-trivial flexion"]
         if stiff:
             reasons.append(f"{len(stiff)} submeshes (e.g. {stiff[0]}) are not flexible on their own: in this flexion "
                            f"they move rigidly (Prop. 2.2's 'only if' does not cover such flexions)")
+        if open_:
+            reasons.append(f"{len(open_)} submeshes (e.g. {open_[0].origin}) are undecided on their own "
+                           f"({open_[0].note or open_[0].defect_status}); the verdict rests on the straight line, "
+                           f"not on their defect")
         verdict, proof, basis = "flexible", "numerical", "straight_hinge_line"
     elif lines and verdict == "rigid" and dev < dlo:
         ln = lines[0]

@@ -175,3 +175,89 @@ def test_folding_about_a_straight_line_is_a_flexion():
     c = certify_sequence(V2, grid_faces(n, n), (n, n))
     assert c.verdict == "rigid"
     assert c.theorem_3_2["straightest_hinge_lines"][0]["deviation"] > 1e-4
+
+
+# ----------------------------------------------------------------------------- issue 10: no unearned `flexible`
+def test_positions_not_mutually_isometric_never_give_flexible_whatever_tol():
+    """examples/rigid_skew_3x3_N5.npz: five positions with E_max 3.6e-2 (isometry_errors, independently of the
+    defect) against iso_tol 1e-6.  At --tol 0.02 (the hint's tolerance) it was `flexible`; at any tol it is not,
+    and where every defect is below tol the answer is `inconclusive` with the measured E_max."""
+    import os
+    from algebra.isometry import isometry_errors
+    from numeric.io import read_npz
+    seq = read_npz(os.path.join(os.path.dirname(__file__), "..", "examples", "rigid_skew_3x3_N5.npz"))
+    assert isometry_errors(seq.positions, seq.faces).E_max > 1e-2
+    for tol in (1e-8, 1e-4, 0.02, 0.5, 10.0):
+        c = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=tol)
+        assert c.verdict != "flexible", tol
+    c = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=10.0)
+    assert c.verdict == "inconclusive" and "not mutually isometric" in c.reasons[0]
+    assert f"{c.isometry['E_max']:.2e}" in c.reasons[0]
+
+
+def test_a_flexible_mesh_with_one_position_off_is_inconclusive_not_flexible():
+    """Closed-form translational-net positions with the LAST one moved by 1e-3 (the anchor, the middle
+    position, is untouched, so every defect stays at rounding level): it was `flexible`; the positions
+    disagree (E_max computed independently by isometry_errors), so it is `inconclusive` with that E_max."""
+    from algebra.isometry import isometry_errors
+    seq = cat.get("translational_net", n_positions=5)
+    P = np.array(seq.positions)
+    P[-1, 5] += [1e-3, 0.0, 0.0]
+    e = isometry_errors(P, seq.faces).E_max
+    assert e > 1e-4
+    c = certify_sequence(P, seq.faces, seq.grid_shape)
+    assert c.theorem_3_2["anchor_position"] == 2 and c.flexibility_defect < 1e-10
+    assert c.verdict == "inconclusive" and "not mutually isometric" in c.reasons[0]
+    assert f"{e:.2e}" in c.reasons[0]
+    c = certify_sequence(P[:-1], seq.faces, seq.grid_shape)          # the four that agree: flexible
+    assert c.verdict == "flexible"
+
+
+def _hinged_pair(n=6, seed=3, t=0.4):
+    """A random n x n grid whose vertex row 1 is a straight line, and the same turned about it by t:
+    two exactly isometric positions (row 0 turns rigidly about the line)."""
+    rng = np.random.default_rng(seed)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    V = np.stack([j * 1.0, i * 1.2, 0.3 * rng.standard_normal((n, n))], -1).reshape(-1, 3)
+    V[n:2 * n, 0], V[n:2 * n, 2] = np.arange(float(n)), 0.0
+    W = V.copy()
+    m = np.arange(n * n) < n
+    y, z = W[m, 1] - 1.2, W[m, 2]
+    W[m, 1], W[m, 2] = 1.2 + y * np.cos(t) - z * np.sin(t), y * np.sin(t) + z * np.cos(t)
+    return V, W
+
+
+def test_straight_hinge_line_from_non_isometric_positions_is_not_flexible():
+    from algebra.isometry import isometry_errors
+    from numeric.mesh import grid_faces
+    n = 6
+    V, W = _hinged_pair(n)
+    F = grid_faces(n, n)
+    assert isometry_errors(np.stack([V, W]), F).E_max < 1e-12
+    assert certify_sequence(np.stack([V, W]), F, (n, n)).basis == "straight_hinge_line"
+    W2 = W.copy()
+    W2[3 * n + 3] += [0.0, 0.0, 2e-3]                   # one vertex away from the line moved: not isometric
+    assert isometry_errors(np.stack([V, W2]), F).E_max > 1e-6
+    c = certify_sequence(np.stack([V, W2]), F, (n, n), tol=1e-2)
+    assert c.verdict != "flexible"
+    assert any("not mutually isometric" in r for r in c.reasons)
+
+
+def test_flat_grid_summary_says_what_the_verdict_rests_on():
+    """A flat 4 x 4 grid folds about any straight row (an exact flexion, built here); the summary names the
+    straight line of hinges, never 'defect <= inf'."""
+    from algebra.report import summary_line, to_markdown
+    from numeric.mesh import grid_faces
+    for n in (4, 5):
+        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        V = np.stack([j * 1.0, i * 1.0, 0.0 * i], -1).reshape(-1, 3)
+        W = V.copy()                                       # fold row 0 about row 1 by 0.5 rad: exactly isometric
+        m = np.arange(n * n) < n
+        W[m, 1], W[m, 2] = 1.0 - np.cos(0.5), np.sin(0.5)
+        for P in (V[None], np.stack([V, W])):
+            c = certify_sequence(P, grid_faces(n, n), (n, n))
+            line = summary_line(c)
+            assert c.verdict == "flexible" and c.basis == "straight_hinge_line"
+            assert "inf" not in line and "straight line of hinges" in line
+            assert not any("inf" in r for r in c.reasons)
+            assert "<= inf" not in to_markdown(c)

@@ -2,8 +2,9 @@
 (and an interpolated pair whose mesh flexes only over the data's own stretch is not, issue 10).
 
 The tolerance: an optimised flexion is only as flexible as it is isometric (E_max <= 1e-6 here), and the
-closure-gap defect of such a sequence is that error amplified by the mesh's angles (10-100x measured), so it
-is certified at tol 1e-4 rad; the defect itself is asserted to be small against E_max too.
+closure-gap defect of such a sequence is that error amplified by the mesh's angles (13-190x on the solver's
+flexions that certify flexible, notes/algclean_amplification.py), so it is certified at tol 1e-4 rad; the defect
+itself is asserted to be small against E_max too.
 """
 import numpy as np
 

@@ -77,6 +77,8 @@ CENTRAL_EDGES = ((5, 6), (6, 10), (9, 10), (5, 9))   # e0 top, e1 right, e2 bott
 CHAIN_IN = (3, 0, 1, 2)
 CHAIN_OUT = (0, 1, 2, 3)
 
+MIN_COEF = 1e-2         # least |A22|, |A20|, |A02|, |A00| (normalised as in (28)): no degenerate star
+                         # (Newton is otherwise drawn to flexible degenerate meshes, e.g. a flat hinge)
 ISO_TARGET = 1e-13       # E_max every output must reach
 MIN_SEPARATION = 5e-4    # radians: consecutive configurations differ at least this much in a central fold
 MIN_GAP = 1e-10          # radians: chain closure gap between configurations (0 on a flexion)
@@ -257,6 +259,17 @@ def _march(V, psi_start, ref, off):
     return float(abs(np.angle(np.exp(1j * (psi - float(psi_start)))))), new
 
 
+def _pair_degeneracy(coef):
+    """min over the four relations of max(|k_a|, |k_b|) / (k11 / 2) over the pairs
+    (k02, k00), (k22, k20), (k20, k00), (k22, k02): a pair near 0 lets the
+    relation hold for every value of one fold at a fold of 0 or pi of the other
+    (a flat or folded-flat hinge: a flexible degenerate star)."""
+    c = np.abs(coef) / (0.5 * np.abs(coef[:, 3:4]))
+    k22, k20, k02, k00 = c[:, 0], c[:, 1], c[:, 2], c[:, 4]
+    pairs = [np.maximum(k02, k00), np.maximum(k22, k20), np.maximum(k20, k00), np.maximum(k22, k02)]
+    return float(np.min(pairs))
+
+
 def _check_output(P, planar):
     """E_max, orientation, separation and rigidity checks; returns a meta dict."""
     iso = isometry_metrics(P, FACES).emax
@@ -268,7 +281,15 @@ def _check_output(P, planar):
                         Q[:, :, 3] - Q[:, :, 0])
         if np.any(np.sign(vol) != np.sign(vol[0])):
             raise MeshError("multiconfig: a face changed orientation between configurations")
+    coef = central_chain(P[0])[0]
+    small = _pair_degeneracy(coef)
+    if small < MIN_COEF:
+        raise MeshError(f"multiconfig: a vertex relation coefficient is {small:.1e} (normalised as in (28)): "
+                        f"degenerate vertex star")
     folds = np.array([central_chain(p)[1] for p in P])          # (N, 4, 2)
+    self_gap = max(chain_closure_gap(p, f[0, 1], f) for p, f in zip(P, folds))
+    if not self_gap <= 1e-10:
+        raise MeshError(f"multiconfig: the chain does not close at a configuration itself ({self_gap:.1e})")
     sep = np.max(np.abs(np.diff(folds, axis=0)), axis=(1, 2))
     if np.any(sep < MIN_SEPARATION):
         raise MeshError(f"multiconfig: configurations only {sep.min():.1e} rad apart")

@@ -48,6 +48,9 @@ def test_multiconfig_isometric_distinct_rigid(gen, planar, n, seed):
     assert np.all(q.meta["midpoint_gaps"] > 1e-10)
     assert q.meta["rigidity_margin"] >= 1e-3
     assert q.meta["flexible"] is False
+    # independent: the certifier's normalised |H| (flexible meshes: below 1e-15)
+    from algebra.certificate import certify_sequence
+    assert certify_sequence(P, q.faces, q.grid_shape).submeshes[0].H["normalized_size"] > 1e-8
 
 
 def test_close_configurations():

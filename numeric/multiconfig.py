@@ -26,6 +26,12 @@ corners 5, 6, 10, 9 and the central edges ``e0 = 5-6`` (top), ``e1 = 6-10``
   folds follow from :func:`numeric.angle_mesh.vertex_stars`, and
   :func:`numeric.angle_mesh.planar_mesh_from_angles` realises every
   configuration with the same angles and lengths (hence exactly isometric).
+- **more configurations** (:func:`extend_configurations`, used by
+  :func:`sample_multiconfig` beyond 3-4): every real solution of the chain of
+  vertex relations around the central face (:func:`chain_configurations`: 16
+  root choices, zeros of the closure over a grid of the top fold, bisection),
+  realised by hinge rotations of the edge faces and rigid motions of the
+  corner faces (:func:`realise_configuration`).
 - **skew faces** (:func:`skew_multiconfig`): unknowns are all vertex
   positions of every configuration; residuals are the squared distances of
   the 42 face vertex pairs (10) of configuration ``k`` against configuration
@@ -67,6 +73,7 @@ from .mesh import MeshSequence, grid_faces
 from .metrics import face_pair_list, isometry_metrics
 
 __all__ = ["MultiConfigOptions", "multiconfig", "planar_multiconfig", "skew_multiconfig",
+           "chain_configurations", "realise_configuration", "extend_configurations",
            "sample_multiconfig", "central_chain", "chain_closure_gap", "chain_gap_profile", "random_spacings"]
 
 GRID = (4, 4)
@@ -555,16 +562,131 @@ def skew_multiconfig(n_configs: int = 2, *, seed: int = 0, spacings=None) -> Mes
     return _sequence(z.reshape(N, 16, 3), False, seed, sp, dict(residual=res))
 
 
+# ----------------------------------------------------------------------------- all real configurations
+
+# edge face of central edge e_k: its two vertices off the central face; corner faces: (free vertex,
+# interior vertex, neighbour on one edge face, neighbour on the other)
+_EDGE_FACE_VERTS = ((1, 2), (7, 11), (13, 14), (4, 8))
+_CORNERS = ((0, 5, 1, 4), (3, 6, 2, 7), (15, 10, 11, 14), (12, 9, 8, 13))
+ENUM_SAMPLES = 4001      # top-fold samples over (-pi, pi) when enumerating configurations
+
+
+def _chain_end(coef, off, psi, bits):
+    """Vectorised chain: psi (K,) -> (end (K,), folds (K, 4, 2)); nan where a root is not real."""
+    folds = np.full(psi.shape + (4, 2), np.nan)
+    folds[:, 0, 1] = psi
+    cur = psi
+    for n, step in enumerate((1, 2, 3, 0)):
+        psi_in = cur + off[(step - 1) % 4]
+        folds[:, step, 0] = psi_in
+        x = np.tan(psi_in / 2)
+        c = coef[step]
+        a, b, d = c[0] * x * x + c[2], c[3] * x, c[1] * x * x + c[4]
+        r = np.sqrt(np.where(b * b - 4 * a * d >= 0, b * b - 4 * a * d, np.nan))
+        sgn = 1.0 if (bits >> n) & 1 else -1.0
+        y = (-b + sgn * r) / (2 * a)
+        cur = 2 * np.arctan(y)
+        if step:
+            folds[:, step, 1] = cur
+    return cur, folds
+
+
+def chain_configurations(V) -> np.ndarray:
+    """Every real configuration of the 3 x 3 through V's sector angles and offsets.
+
+    The real solutions of the four vertex relations (28) around the central
+    face: for each of the 16 root choices of the chain, the zeros of the signed
+    closure ``psi_end - psi_start`` over a grid of the top fold (``ENUM_SAMPLES``),
+    refined by bisection to rounding.  Returns (K, 4, 2) local dihedrals (the
+    ``folds`` of :func:`central_chain`), duplicates removed.  Zeros where a
+    branch is tangent to the closure (a double root) can be missed.
+    """
+    from scipy.optimize import brentq
+    coef, _, off = central_chain(V)
+    grid = np.linspace(-np.pi + 1e-6, np.pi - 1e-6, ENUM_SAMPLES)
+    found = []
+    for bits in range(16):
+        def gap(p):
+            end, _ = _chain_end(coef, off, np.atleast_1d(p), bits)
+            return np.angle(np.exp(1j * (end - p)))
+        g = gap(grid)
+        ok = np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.abs(g[:-1]) < 1) & (np.abs(g[1:]) < 1)
+        for k in np.flatnonzero(ok & (np.sign(g[:-1]) != np.sign(g[1:]))):
+            p = brentq(lambda t: float(gap(t)[0]), grid[k], grid[k + 1], xtol=1e-16, rtol=1e-15)
+            found.append(_chain_end(coef, off, np.array([p]), bits)[1][0])
+    out = []
+    for f in found:
+        if all(np.max(np.abs(f - h)) > 1e-9 for h in out):
+            out.append(f)
+    return np.array(out).reshape(-1, 4, 2)
+
+
+def realise_configuration(V, folds) -> np.ndarray:
+    """Positions of the configuration with central local dihedrals ``folds`` (4, 2)
+    of the 3 x 3 ``V`` (16, 3): the central face stays, each edge face turns about
+    its central edge (the hinge rotation of :mod:`numeric.linkage`), each corner
+    face follows its two edge-face neighbours (:func:`numeric.linkage.frame_motions`)."""
+    from .linkage import frame_motions, rotation_matrices
+    V = np.asarray(V, dtype=np.float64)
+    W = V.copy()
+    for k, (p, q) in enumerate(((5, 6), (6, 10), (10, 9), (9, 5))):
+        target = folds[k, 1]
+        delta = target - _local_fold(V, p, q)
+        best = None
+        for t in (delta, -delta):
+            R = rotation_matrices(V[q] - V[p], t)
+            U = W.copy()
+            idx = list(_EDGE_FACE_VERTS[k])
+            U[idx] = (V[idx] - V[p]) @ R.T + V[p]
+            err = abs(np.angle(np.exp(1j * (_local_fold(U, p, q) - target))))
+            if best is None or err < best[0]:
+                best = (err, U[idx])
+        W[list(_EDGE_FACE_VERTS[k])] = best[1]
+    for free, c, a, b in _CORNERS:
+        R, t = frame_motions(V[[c, a, b]], W[[c, a, b]])
+        W[free] = R @ V[free] + t
+    return W
+
+
+def extend_configurations(seq: MeshSequence, n_configs: int) -> MeshSequence:
+    """Add further real configurations of ``seq``'s mesh (:func:`chain_configurations`),
+    nearest in central folds to the given ones, up to ``n_configs``; checked as
+    every output (module docstring).  Raises :class:`MeshError` if the mesh has
+    too few real configurations."""
+    P = seq.positions
+    have = np.array([central_chain(p)[1] for p in P])
+    cand = [f for f in chain_configurations(P[0]) if np.min(np.max(np.abs(have - f), axis=(1, 2))) > 1e-6]
+    need = n_configs - P.shape[0]
+    if len(cand) < need:
+        raise MeshError(f"extend_configurations: the mesh has {len(cand) + P.shape[0]} real configurations, "
+                        f"{n_configs} asked")
+    cand.sort(key=lambda f: float(np.min(np.max(np.abs(have - f), axis=(1, 2)))))
+    new = np.array([realise_configuration(P[0], f) for f in cand[:need]])
+    Q = np.concatenate([P, new])
+    m = seq.meta
+    extra = {k: m[k] for k in ("sectors", "residual", "closure") if k in m}
+    extra["extended_from"] = P.shape[0]
+    return _sequence(Q, m["planar"], m["seed"], m["spacings"], extra)
+
+
 def sample_multiconfig(n_configs: int, *, planar: bool, seed: int, attempts: int = 8) -> MeshSequence:
-    """The first of :func:`planar_multiconfig` / :func:`skew_multiconfig` at seeds
-    ``seed, seed + 100003, ...`` that passes every check (a solve or a check
-    fails for some seeds: no convergence, a near-flexible result).  Raises
-    :class:`MeshError` after ``attempts`` failures."""
+    """A checked rigid 3 x 3 in ``n_configs`` (2..6) exactly isometric configurations.
+
+    Up to 3 (4 for even seeds) configurations come from the Newton solve
+    (:func:`planar_multiconfig` / :func:`skew_multiconfig`, close to each
+    other); more are the mesh's further real configurations
+    (:func:`extend_configurations`).  Seeds ``seed, seed + 100003, ...`` are
+    tried until one passes every check; :class:`MeshError` after ``attempts``.
+    """
     gen = planar_multiconfig if planar else skew_multiconfig
+    N, _ = _configs(n_configs, seed, None)
+    base = min(N, 4 if seed % 2 == 0 else 3)
     last = None
     for a in range(attempts):
         try:
-            q = gen(n_configs, seed=seed + 100003 * a)
+            q = gen(base, seed=seed + 100003 * a)
+            if N > base:
+                q = extend_configurations(q, N)
         except MeshError as exc:
             last = exc
             continue

@@ -87,3 +87,27 @@ def test_options_and_errors():
 def test_sample_multiconfig_retries():
     q = sample_multiconfig(2, planar=True, seed=11)
     assert q.meta["attempts"] >= 1 and isometry_metrics(q.positions, q.faces).emax <= ISO_TARGET
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_chain_configurations_and_extension(planar):
+    """Every real configuration of the chain is found (the given ones among them),
+    realises isometrically, and extends a mesh to 5 checked configurations."""
+    from numeric.multiconfig import chain_configurations, extend_configurations, realise_configuration
+    q = (planar_multiconfig if planar else skew_multiconfig)(2, seed=3)
+    C = chain_configurations(q.positions[0])
+    given = np.array([central_chain(V)[1] for V in q.positions])
+    for g in given:
+        assert np.min(np.max(np.abs(C - g), axis=(1, 2))) < 1e-10
+    W = np.array([realise_configuration(q.positions[0], f) for f in C])
+    assert isometry_metrics(np.concatenate([q.positions[:1], W]), q.faces).emax <= ISO_TARGET
+    r = extend_configurations(q, 5)
+    assert r.n_positions == 5 and r.meta["extended_from"] == 2
+    assert isometry_metrics(r.positions, r.faces).emax <= ISO_TARGET
+    np.testing.assert_array_equal(r.positions[:2], q.positions)
+
+
+@pytest.mark.parametrize("n", [5, 6])
+def test_sample_multiconfig_many(n):
+    q = sample_multiconfig(n, planar=True, seed=2)
+    assert q.n_positions == n and q.meta["e_max"] <= ISO_TARGET

@@ -19,9 +19,8 @@ corners 5, 6, 10, 9 and the central edges ``e0 = 5-6`` (top), ``e1 = 6-10``
   angles of the four interior vertices and the tan-half folds of the central
   edges in every configuration.  Equations: the vertex relation of each
   interior vertex in each configuration (normalised as in (28): the ``xy``
-  coefficient is 2), the central face's angle sum ``2 pi``, configuration 0's
-  folds kept, and configuration ``k``'s top fold ``psi_0`` pinned to its
-  target.  Newton with minimum-norm steps (``numpy.linalg.lstsq``) and
+  coefficient is 2), the central face's angle sum ``2 pi``, and configuration
+  ``k``'s top fold ``psi_0`` pinned to its target (the other folds free).  Newton with minimum-norm steps (``numpy.linalg.lstsq``) and
   backtracking solves this underdetermined system to rounding; the other
   folds follow from :func:`numeric.angle_mesh.vertex_stars`, and
   :func:`numeric.angle_mesh.planar_mesh_from_angles` realises every
@@ -45,13 +44,18 @@ Checks (every output; :class:`MeshError` when one fails)
 - ``E_max`` (Table 1) of all positions against position 0 at most
   ``ISO_TARGET`` (1e-13); faces keep their orientation (signed volumes of the
   skew faces' tetrahedra keep their sign);
+- no degenerate vertex star (:func:`_pair_degeneracy`: Newton is drawn to
+  flexible meshes with a hinge that stays flat), and the chain closes at every
+  configuration itself (validates the check below);
 - configurations distinct: consecutive configurations differ in some central
   fold by at least ``MIN_SEPARATION``;
 - **not flexible**: :func:`chain_closure_gap`, the closure of the chain of
   local vertex relations around the central face, driven by the top edge's
   local dihedral and started from each configuration, is at least
   ``MIN_GAP`` at the midpoint between consecutive configurations (it
-  vanishes identically on a flexion).  The tests confirm rigidity
+  vanishes identically on a flexion), and somewhere within 0.3 rad of the
+  configurations it reaches ``MIN_MARGIN`` = 1e-3 or the branch ends (so a
+  ``flexible`` verdict at tol <= 1e-4 is false).  The tests confirm rigidity
   independently with the certifier's normalised ``|H|`` (``algebra``).
 
 Libraries: the solves are a few dozen unknowns; ``numpy.linalg.lstsq`` gives

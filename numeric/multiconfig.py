@@ -121,12 +121,19 @@ def random_spacings(rng, n: int, lo: float = 1e-3, hi: float = 0.3) -> np.ndarra
 
 # ----------------------------------------------------------------------------- local chain (planar and skew)
 
+def _cross(a, b):
+    """np.cross for (..., 3) arrays without its per-call overhead (the solves call it often)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 def _ang(a, b):
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+    return np.arctan2(np.linalg.norm(_cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
 
 def _star(p):
@@ -159,10 +166,10 @@ def _local_fold(V, p, q):
     (fa, fb), (ga, gb) = _STENCILS[(p, q)][0]
     forward = _STENCILS[(p, q)][1]
     V = np.asarray(V, dtype=np.float64)
-    nf = _unit(np.cross(V[..., fb, :] - V[..., p, :], V[..., fa, :] - V[..., p, :]))
-    ng = _unit(np.cross(V[..., gb, :] - V[..., p, :], V[..., ga, :] - V[..., p, :]))
+    nf = _unit(_cross(V[..., fb, :] - V[..., p, :], V[..., fa, :] - V[..., p, :]))
+    ng = _unit(_cross(V[..., gb, :] - V[..., p, :], V[..., ga, :] - V[..., p, :]))
     d = _unit(V[..., q, :] - V[..., p, :]) * (1.0 if forward else -1.0)
-    return np.arctan2(np.sum(np.cross(nf, ng) * d, axis=-1), np.sum(nf * ng, axis=-1))
+    return np.arctan2(np.sum(_cross(nf, ng) * d, axis=-1), np.sum(nf * ng, axis=-1))
 
 
 def central_chain(V):
@@ -239,21 +246,20 @@ def chain_gap_profile(V, psi_values):
     through V every gap is 0 to rounding.
     """
     psi_values = np.asarray(psi_values, dtype=np.float64)
-    _, folds, off = central_chain(V)
+    coef, folds, off = central_chain(V)
     psi0 = folds[0, 1]
     gaps = np.full(psi_values.shape, np.inf)
     for sel in (np.flatnonzero(psi_values >= psi0), np.flatnonzero(psi_values < psi0)[::-1]):
         ref = folds.copy()
         for idx in sel:
-            g, ref_new = _march(V, psi_values[idx], ref, off)
+            g, ref_new = _march(coef, psi_values[idx], ref, off)
             if not np.isfinite(g):
                 break
             gaps[idx], ref = g, ref_new
     return gaps
 
 
-def _march(V, psi_start, ref, off):
-    coef = central_chain(V)[0]
+def _march(coef, psi_start, ref, off):
     new = ref.copy()
     psi = float(psi_start)
     new[0, 1] = psi
@@ -288,7 +294,7 @@ def _check_output(P, planar):
         raise MeshError(f"multiconfig: E_max {iso:.2e} above {ISO_TARGET:g}")
     if not planar:
         Q = P[:, FACES, :]
-        vol = np.einsum("nfk,nfk->nf", np.cross(Q[:, :, 1] - Q[:, :, 0], Q[:, :, 2] - Q[:, :, 0]),
+        vol = np.einsum("nfk,nfk->nf", _cross(Q[:, :, 1] - Q[:, :, 0], Q[:, :, 2] - Q[:, :, 0]),
                         Q[:, :, 3] - Q[:, :, 0])
         if np.any(np.sign(vol) != np.sign(vol[0])):
             raise MeshError("multiconfig: a face changed orientation between configurations")
@@ -493,7 +499,7 @@ def _top_fold(X):
 
 def _volumes(X):
     Q = X[..., FACES, :]
-    return np.einsum("...fk,...fk->...f", np.cross(Q[..., 1, :] - Q[..., 0, :], Q[..., 2, :] - Q[..., 0, :]),
+    return np.einsum("...fk,...fk->...f", _cross(Q[..., 1, :] - Q[..., 0, :], Q[..., 2, :] - Q[..., 0, :]),
                      Q[..., 3, :] - Q[..., 0, :])
 
 

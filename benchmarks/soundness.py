@@ -1,78 +1,237 @@
-"""Soundness count (issue: algebra, item 10): random rigid meshes (planar and
-skew) and flexible meshes perturbed by 1e-3 of the edge length must get no
-`flexible` claim.  Prints the counts.
+"""Soundness campaign (issue 10, item 1): no unearned `flexible`, at any tolerance.
 
-    python3 benchmarks/soundness.py [--n 10000] [--tol 1e-8]
+    python3 benchmarks/soundness.py [--n 10000] [--tols 1e-8,1e-6,1e-4] [--quick] [--seed 0]
 
-Meshes are 3x3 (one submesh each) and certified in batches as disjoint
-unions (one call per batch), single positions.
+Kinds of 3x3 meshes (all rigid; what makes a `flexible` verdict false):
+
+- ``rigid_planar``, ``rigid_skew``: random rigid meshes (:func:`numeric.catalog.rigid_planar`
+  / ``rigid_skew``, one position).  Any `flexible` is false.
+- ``<class>+<eps>``: a flexible catalogue mesh (Miura-ori, Voss net, translational net,
+  T-net, flat-foldable 3x3) with one vertex moved by ``eps`` (1e-3 or 1e-6) times the mean
+  edge length (:func:`numeric.catalog.perturb`), one position.  Such a mesh is about ``eps``
+  from a flexible one, so `flexible` counts as false only where ``tol <= eps / 100``
+  (column ``false`` = 0 is then required; above that it is listed as allowed).
+- ``multiconfig_planar``, ``multiconfig_skew``: rigid meshes in 2..6 exactly isometric
+  configurations, some 1e-3 .. 0.3 rad apart (:func:`numeric.multiconfig.sample_multiconfig`,
+  E_max ~1e-15; their chain gap reaches 1e-3 within 0.3 rad, so `flexible` is false at every
+  tol <= 1e-4).  Certified in the given order and, as rows ``... reversed``, in reverse order.
+
+Single-position meshes are certified in batches (disjoint unions, one call per batch and
+tol); a mesh whose submesh the batch does not certify ``above_tol`` is then certified on its
+own, and its own verdict counts (so every `flexible` and `inconclusive` is a real
+verdict of :func:`algebra.certificate.certify_sequence`).  Multi-configuration meshes are
+certified one by one.  ``--quick`` certifies a few dozen meshes one by one (the fast test
+suite runs it).  Exit status 1 if any `flexible` is false.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import platform
+import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-import numeric.catalog as cat                       # noqa: E402
-from algebra.certificate import certify_sequence    # noqa: E402
+import numeric.catalog as cat                                        # noqa: E402
+from numeric import MeshError                                        # noqa: E402
+from numeric.multiconfig import sample_multiconfig                   # noqa: E402
+from algebra.certificate import certify_sequence                     # noqa: E402
 
-KINDS = ["rigid_planar", "rigid_skew", "miura_ori+1e-3", "voss_net+1e-3", "translational_net+1e-3", "t_net+1e-3"]
+TOLS = (1e-8, 1e-6, 1e-4)
+FLEX_CLASSES = ("miura_ori", "voss_net", "translational_net", "t_net", "flat_foldable_3x3")
+EPSILONS = (1e-3, 1e-6)
+EPS_MARGIN = 100.0       # a perturbed mesh's `flexible` is false where tol <= eps / EPS_MARGIN
+SINGLE_KINDS = ("rigid_planar", "rigid_skew") + tuple(f"{c}+{e:g}" for c in FLEX_CLASSES for e in EPSILONS)
+MULTI_KINDS = ("multiconfig_planar", "multiconfig_skew")
+# share of --n per kind (sums to 1): random rigid 1/8 each, perturbed 0.065 each, multi-configuration 1/20 each
+SHARE = {k: (0.125 if k.startswith("rigid") else 0.065) for k in SINGLE_KINDS} | {k: 0.05 for k in MULTI_KINDS}
 
 
-def make(kind, s):
+@dataclass(frozen=True)
+class Case:
+    """One mesh: positions (N, 16, 3), faces, grid shape; ``eps`` its distance to a
+    flexible mesh (0 for rigid meshes far from any)."""
+
+    kind: str
+    seed: int
+    positions: np.ndarray
+    faces: np.ndarray
+    grid_shape: tuple
+    eps: float = 0.0
+
+    def false_flexible(self, tol: float) -> bool:
+        """Whether a `flexible` verdict at ``tol`` is false for this mesh."""
+        return self.eps == 0.0 or tol <= self.eps / EPS_MARGIN
+
+
+def single_case(kind: str, s: int) -> Case:
+    """A one-position case of a single kind (seed ``s``)."""
     if kind.startswith("rigid"):
         q = cat.get(kind, rows=3, cols=3, seed=10_000 + s, mode="single")
+        return Case(kind, s, q.positions[:1], q.faces, q.grid_shape)
+    name, eps = kind.split("+")
+    if name == "miura_ori":
+        q = cat.get(name, rows=3, cols=3, n_positions=2, b=0.8 + 0.4 * ((s * 0.618) % 1),
+                    gamma=0.6 + 0.6 * ((s * 0.414) % 1))
+    elif name == "flat_foldable_3x3":
+        q = cat.get(name, n_positions=2, seed=s)
     else:
-        name = kind.split("+")[0]
-        kw = dict(b=0.8 + 0.4 * ((s * 0.618) % 1), gamma=0.6 + 0.6 * ((s * 0.414) % 1)) if name == "miura_ori" \
-            else dict(seed=s)
-        q = cat.get(name, rows=3, cols=3, n_positions=2, **kw)
-        q = cat.perturb(q, 1e-3, vertex=[5, 6, 9, 10, 1, 4][s % 6], seed=s)
-    return q.positions[0], q.faces
+        q = cat.get(name, rows=3, cols=3, n_positions=2, seed=s)
+    q = cat.perturb(q, float(eps), vertex=[5, 6, 9, 10, 1, 4][s % 6], seed=s)
+    return Case(kind, s, q.positions[:1], q.faces, q.grid_shape, float(eps))
+
+
+def multi_case(kind: str, s: int) -> Case:
+    """A rigid mesh in 2 + s % 5 exactly isometric configurations."""
+    q = sample_multiconfig(2 + s % 5, planar=kind.endswith("planar"), seed=s)
+    return Case(kind, s, q.positions, q.faces, q.grid_shape)
+
+
+class Tally:
+    """Counts per (row, tol): meshes, verdicts, false flexibles, certification time."""
+
+    def __init__(self):
+        self.rows = {}
+
+    def add(self, row, tol, verdict, false, seconds):
+        d = self.rows.setdefault((row, tol), dict(n=0, flexible=0, false=0, rigid=0, inconclusive=0, time=0.0))
+        d["n"] += 1
+        d[verdict] += 1
+        d["false"] += int(verdict == "flexible" and false)
+        d["time"] += seconds
+
+    def false_total(self):
+        return sum(d["false"] for d in self.rows.values())
+
+
+def _certify(P, F, gs, tol):
+    t = time.perf_counter()
+    c = certify_sequence(P, F, gs, tol=tol)
+    return c, time.perf_counter() - t
+
+
+def run_single(cases, tols, tally, batch, individual):
+    """Certify one-position cases (batched unless ``individual``)."""
+    for tol in tols:
+        for b0 in range(0, len(cases), 1 if individual else batch):
+            chunk = cases[b0:b0 + (1 if individual else batch)]
+            status = ["check"] * len(chunk)
+            per = 0.0
+            if not individual:
+                P = np.concatenate([c.positions[0] for c in chunk])[None]
+                F = np.concatenate([c.faces + 16 * k for k, c in enumerate(chunk)])
+                cert, sec = _certify(P, F, None, tol)
+                per = sec / len(chunk)
+                by_face = {s.central_face: s for s in cert.submeshes}
+                status = [by_face[9 * k + 4].defect_status for k in range(len(chunk))]
+            for c, st in zip(chunk, status):
+                if st == "above_tol":
+                    tally.add(c.kind, tol, "rigid", False, per)
+                    continue
+                cert, sec = _certify(c.positions, c.faces, c.grid_shape, tol)
+                tally.add(c.kind, tol, cert.verdict, c.false_flexible(tol), per + sec)
+
+
+def run_multi(cases, tols, tally):
+    for c in cases:
+        for row, P in ((c.kind, c.positions), (c.kind + " reversed", c.positions[::-1])):
+            for tol in tols:
+                cert, sec = _certify(np.ascontiguousarray(P), c.faces, c.grid_shape, tol)
+                tally.add(row, tol, cert.verdict, c.false_flexible(tol), sec)
+
+
+def _commit():
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip() or "unknown"
+    except OSError:
+        return "unknown"
+
+
+def print_table(tally, tols, n_meshes, gen_time, total, rows_order, out=sys.stdout):
+    print(f"# benchmarks/soundness.py: {n_meshes} meshes, tols {', '.join(f'{t:g}' for t in tols)}; "
+          f"commit {_commit()}; {platform.machine()}, Python {platform.python_version()}; "
+          f"generation {gen_time:.0f} s, total {total:.0f} s", file=out)
+    print(f"| kind | tol | meshes | flexible | false flexible | rigid | inconclusive | s/mesh |", file=out)
+    print(f"|---|---|---|---|---|---|---|---|", file=out)
+    for row in rows_order:
+        for tol in tols:
+            d = tally.rows.get((row, tol))
+            if d is None:
+                continue
+            print(f"| {row} | {tol:g} | {d['n']} | {d['flexible']} | {d['false']} | {d['rigid']} | "
+                  f"{d['inconclusive']} | {d['time'] / max(d['n'], 1):.3f} |", file=out)
+    print(f"false flexible claims: {tally.false_total()}", file=out)
+
+
+def build_cases(counts, seed, progress):
+    single, multi, skipped = [], [], 0
+    for kind, n in counts.items():
+        for s in range(seed, seed + n):
+            try:
+                (multi if kind in MULTI_KINDS else single).append(
+                    (multi_case if kind in MULTI_KINDS else single_case)(kind, s))
+            except MeshError as exc:   # a generator without a mesh for this seed: counted, not hidden
+                skipped += 1
+                print(f"  skipped {kind} seed {s}: {exc}", file=sys.stderr)
+            if progress and (s - seed + 1) % 100 == 0:
+                print(f"  built {kind}: {s - seed + 1}/{n}", file=sys.stderr, flush=True)
+    return single, multi, skipped
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, default=10_000)
-    ap.add_argument("--tol", type=float, default=1e-8)
-    ap.add_argument("--batch", type=int, default=600)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10_000, help="meshes in total (shared out over the kinds)")
+    ap.add_argument("--tols", default=",".join(f"{t:g}" for t in TOLS))
+    ap.add_argument("--batch", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true", help="a few dozen meshes, certified one by one")
+    ap.add_argument("--kinds", help="comma-separated subset of the kinds (default all)")
+    ap.add_argument("--out", help="also write the table to this file")
     args = ap.parse_args(argv)
-    per = args.n // len(KINDS)
-    counts = {k: dict(n=0, flexible=0, rigid=0, undecided=0, min_lower=np.inf) for k in KINDS}
+    tols = tuple(float(t) for t in args.tols.split(","))
+    if args.quick:
+        counts = {k: 1 for k in SINGLE_KINDS} | {"multiconfig_planar": 3, "multiconfig_skew": 1}
+    else:
+        counts = {k: max(1, int(round(args.n * SHARE[k]))) for k in SINGLE_KINDS + MULTI_KINDS}
+    if args.kinds:
+        unknown = set(args.kinds.split(",")) - set(counts)
+        if unknown:
+            ap.error(f"unknown kinds {sorted(unknown)}; known: {', '.join(counts)}")
+        counts = {k: n for k, n in counts.items() if k in args.kinds.split(",")}
     t0 = time.perf_counter()
-    jobs = [(k, s) for s in range(per) for k in KINDS]
-    for b0 in range(0, len(jobs), args.batch):
-        chunk = jobs[b0:b0 + args.batch]
-        meshes = [make(k, s) for k, s in chunk]
-        P = np.concatenate([m[0] for m in meshes])[None]
-        offs = np.cumsum([0] + [m[0].shape[0] for m in meshes[:-1]])
-        F = np.concatenate([m[1] + o for m, o in zip(meshes, offs)])
-        c = certify_sequence(P, F, tol=args.tol)
-        # submeshes come in face order; each 3x3 mesh has exactly one
-        by_face = {s.central_face: s for s in c.submeshes}
-        face_off = np.cumsum([0] + [m[1].shape[0] for m in meshes[:-1]])
-        for (k, _), fo in zip(chunk, face_off):
-            s = by_face[int(fo) + 4]
-            d = counts[k]
-            d["n"] += 1
-            d["flexible"] += s.defect < args.tol
-            d["rigid"] += s.defect_lower > args.tol
-            d["undecided"] += not (s.defect < args.tol or s.defect_lower > args.tol)
-            d["min_lower"] = min(d["min_lower"], s.defect_lower)
-        print(f"  {min(b0 + args.batch, len(jobs))}/{len(jobs)} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
-    print(f"# benchmarks/soundness.py: {len(jobs)} meshes, tol {args.tol:g} rad, {time.perf_counter() - t0:.1f} s")
-    print(f"{'kind':26s} {'meshes':>7s} {'flexible':>9s} {'rigid':>7s} {'undecided':>10s} {'min lower bound':>16s}")
-    total_flex = 0
-    for k, d in counts.items():
-        total_flex += d["flexible"]
-        print(f"{k:26s} {d['n']:7d} {d['flexible']:9d} {d['rigid']:7d} {d['undecided']:10d} {d['min_lower']:16.2e}")
-    print(f"flexible claims: {total_flex} of {len(jobs)}")
-    return 0 if total_flex == 0 else 1
+    single, multi, skipped = build_cases(counts, args.seed, progress=not args.quick)
+    gen_time = time.perf_counter() - t0
+    tally = Tally()
+    rows = list(SINGLE_KINDS) + [r for k in MULTI_KINDS for r in (k, k + " reversed")]
+    n_meshes = len(single) + len(multi)
+
+    def report(done, _):
+        print(f"  certified {done} ({time.perf_counter() - t0:.0f} s, false so far "
+              f"{tally.false_total()})", file=sys.stderr, flush=True)
+        if args.out:                     # the table so far, so a long run can be read while it goes
+            with open(args.out, "w") as fh:
+                print_table(tally, tols, n_meshes, gen_time, time.perf_counter() - t0, rows, out=fh)
+
+    # interleave the kinds so a partial table covers all of them
+    single.sort(key=lambda c: c.seed)
+    chunk = 50 if args.quick else 600
+    for b0 in range(0, len(single), chunk):
+        run_single(single[b0:b0 + chunk], tols, tally, args.batch, args.quick)
+        report(f"{min(b0 + chunk, len(single))}/{len(single)} single-position meshes", "")
+    multi.sort(key=lambda c: c.seed)
+    for b0 in range(0, len(multi), 20):
+        run_multi(multi[b0:b0 + 20], tols, tally)
+        report(f"{min(b0 + 20, len(multi))}/{len(multi)} multi-configuration meshes", "")
+    print_table(tally, tols, n_meshes, gen_time, time.perf_counter() - t0, rows)
+    if skipped:
+        print(f"generator skipped {skipped} seeds (no mesh passed its checks)")
+    return 0 if tally.false_total() == 0 else 1
 
 
 if __name__ == "__main__":

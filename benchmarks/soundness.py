@@ -157,8 +157,8 @@ def print_table(tally, tols, n_meshes, gen_time, total, rows_order, out=sys.stdo
     print(f"# benchmarks/soundness.py: {n_meshes} meshes, tols {', '.join(f'{t:g}' for t in tols)}; "
           f"commit {_commit()}; {platform.machine()}, Python {platform.python_version()}; "
           f"generation {gen_time:.0f} s, total {total:.0f} s", file=out)
-    print(f"| kind | tol | meshes | flexible | false flexible | rigid | inconclusive | s/mesh |", file=out)
-    print(f"|---|---|---|---|---|---|---|---|", file=out)
+    print("| kind | tol | meshes | flexible | false flexible | rigid | inconclusive | s/mesh |", file=out)
+    print("|---|---|---|---|---|---|---|---|", file=out)
     for row in rows_order:
         for tol in tols:
             d = tally.rows.get((row, tol))

@@ -1,0 +1,46 @@
+"""benchmarks/soundness.py --quick: the soundness campaign in small (issue 10, item 1)."""
+import importlib.util
+import os
+import sys
+
+import pytest
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "soundness.py")
+
+
+def _campaign():
+    spec = importlib.util.spec_from_file_location("soundness_campaign", _PATH)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod          # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_quick_campaign_no_false_flexible_at_default_tol(capsys):
+    """Every kind (random rigid, perturbed flexible, multi-configuration rigid in
+    both orders) at the default tol 1e-8: no false `flexible`."""
+    rc = _campaign().main(["--quick", "--tols", "1e-8"])
+    out = capsys.readouterr().out
+    assert "false flexible claims: 0" in out
+    assert rc == 0
+
+
+@pytest.mark.xfail(reason="issue 10 item 1: rigid meshes in close, exactly isometric configurations are called "
+                          "flexible at tol 1e-6 .. 1e-4 until algebra/defect.py measures the defect over a stretch "
+                          "that does not shrink with the data (engineer defect); drop this mark once merged",
+                   strict=False)
+def test_quick_campaign_multiconfig_loose_tols(capsys):
+    rc = _campaign().main(["--quick", "--tols", "1e-6,1e-4", "--kinds", "multiconfig_planar,multiconfig_skew"])
+    out = capsys.readouterr().out
+    assert "false flexible claims: 0" in out
+    assert rc == 0
+
+
+def test_case_ground_truth():
+    """What counts as a false `flexible`: always for rigid meshes far from flexible
+    ones; for an eps-perturbed flexible mesh only where tol <= eps / 100."""
+    m = _campaign()
+    rigid = m.single_case("rigid_skew", 0)
+    near = m.single_case("voss_net+1e-06", 0)
+    assert rigid.false_flexible(1e-4) and near.false_flexible(1e-8)
+    assert not near.false_flexible(1e-6) and not near.false_flexible(1e-4)

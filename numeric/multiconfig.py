@@ -622,7 +622,10 @@ def chain_configurations(V) -> np.ndarray:
         g = gap(grid)
         ok = np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (np.abs(g[:-1]) < 1) & (np.abs(g[1:]) < 1)
         for k in np.flatnonzero(ok & (np.sign(g[:-1]) != np.sign(g[1:]))):
-            p = brentq(lambda t: float(gap(t)[0]), grid[k], grid[k + 1], xtol=1e-16, rtol=1e-15)
+            try:
+                p = brentq(lambda t: float(gap(t)[0]), grid[k], grid[k + 1], xtol=1e-16, rtol=1e-15)
+            except ValueError:     # the branch has no real root somewhere inside the bracket
+                continue
             found.append(_chain_end(coef, off, np.array([p]), bits)[1][0])
     out = []
     for f in found:
@@ -697,7 +700,7 @@ def sample_multiconfig(n_configs: int, *, planar: bool, seed: int, attempts: int
             q = gen(base, seed=seed + 100003 * a)
             if N > base:
                 q = extend_configurations(q, N)
-        except MeshError as exc:
+        except (MeshError, np.linalg.LinAlgError) as exc:     # no mesh from this seed: next seed
             last = exc
             continue
         q.meta["attempts"] = a + 1

@@ -16,6 +16,7 @@ A.1        ``lemma_a1``             Lemma A.1 and the analogue for D4(v) (Groebn
 H-degree   ``degrees``              deg H <= 32, evenness (planar), odd powers (skew)
 N-table    ``sample_counts``        N of Props. A.3-A.5 / Th. 3.2 from degrees
 A.4        ``tangency``             Prop. A.4: tangency, double root (exact example)
+A.4-2      ``second_order``         Prop. A.4, order 2: triple root of H (exact example)
 B          ``appendix_b``           Appendix B reconstructed, solved, H == 0
 classes    ``known_classes``        Voss, flat-foldable/Miura-ori, T-nets
 2.2        ``prop22``               Prop. 2.2 sanity on a 5x5 Miura-ori
@@ -32,7 +33,7 @@ __all__ = ["STATEMENTS", "statement_keys", "resolve_keys", "run_statement", "run
            "ProofInputError", "is_success"]
 
 STATEMENTS = (("F-shape", "shape_of_F"), ("A.1", "lemma_a1"), ("H-degree", "degrees"), ("N-table", "sample_counts"),
-              ("A.4", "tangency"), ("B", "appendix_b"), ("classes", "known_classes"), ("2.2", "prop22"))
+              ("A.4", "tangency"), ("A.4-2", "second_order"), ("B", "appendix_b"), ("classes", "known_classes"), ("2.2", "prop22"))
 
 
 def statement_keys():

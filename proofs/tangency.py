@@ -220,4 +220,5 @@ def prove(reduced: bool = False) -> ProofRecord:
              ("leading_nonzero", lead_ok), ("control_mult_v0", c["mult"]), ("control_detJ_zero", c["detJ"] == 0))
     return ProofRecord(KEY, "Prop. A.4: tangency and double root of H", STATEMENT, "Appendix A, Prop. A.4 (proof)",
                        CONVENTIONS, computed, ESTABLISHED if ok else REFUTED, ev, (), facts, t.steps, t.total,
-                       notes=("The 2nd-order claim (multiplicity >= 3, 3(N - 8) >= 17) is not checked here.",))
+                       notes=("The 2nd-order claim (multiplicity >= 3, 3(N - 8) >= 17) is checked by A.4-2 "
+                              "(proofs.second_order).",))

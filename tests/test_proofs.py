@@ -77,6 +77,34 @@ def test_tangency_double_root(rec):
     assert r.fact("control_mult_v0") == 1 and not r.fact("control_detJ_zero")
 
 
+def test_second_order_triple_root(rec):
+    """Issue 9 item 8: a rational rigid 3x3, infinitesimally flexible of order 2 at a
+    configuration that is a root of H of multiplicity exactly 3 (Prop. A.4's
+    3(N - 8) >= 17); the 1st-order control is a double root."""
+    r = rec("A.4-2")
+    assert r.status == ESTABLISHED
+    assert r.fact("detJ_zero") and r.fact("rank_J") == 3 and r.fact("second_order")
+    assert r.fact("H_nonzero") and r.fact("mult_v0") == 3 and r.fact("mult_minus_v0") == 3
+    assert r.fact("leading_nonzero") and r.fact("star_real") and r.fact("star_arb")
+    assert r.fact("control_second_order") is False and r.fact("control_mult_v0") == 2
+
+
+def test_second_order_osculation_is_exact():
+    """The construction's own step: the chain w -> z -> v -> u and T4 agree to h^2
+    (T4(w0 + h, u(h)) has no h^0, h^1, h^2 terms) and T4's star is real."""
+    import flint
+    from proofs.second_order import build_second_order_example, chain_expansion
+    from algebra.bricard import evaluate_relation
+    T, X, info = build_second_order_example(3, 2)
+    u0, u1, u2 = chain_expansion(T[:3], X)
+    def r(h):
+        return evaluate_relation(T[3], X[0] + h, u0 + u1 * h + u2 * h * h)
+    for h in (flint.fmpq(1, 10**5), flint.fmpq(-1, 10**5)):
+        ratio = r(h) / r(h / 10)            # exactly cubic: 1000 up to O(h)
+        assert flint.fmpq(990) < ratio < flint.fmpq(1010)
+    assert info["cos2_a3"] < 1 and info["arb_star"]
+
+
 def test_appendix_B_reconstruction(rec):
     r = rec("B")
     assert r.status == ERRATUM and len(r.errata) == 4

@@ -18,7 +18,7 @@ __all__ = ["add_parser", "run"]
 def add_parser(subparsers):
     p = subparsers.add_parser("proofs", help="reproduce the Appendix A/B statements of the paper",
                               description="Run the executable statements of proofs/ and report their status.")
-    p.add_argument("--only", default="", help="comma-separated statement keys (F-shape,A.1,H-degree,N-table,A.4,B,"
+    p.add_argument("--only", default="", help="comma-separated statement keys (F-shape,A.1,H-degree,N-table,A.4,A.4-2,B,"
                                               "classes,2.2); default: all")
     p.add_argument("--json", metavar="OUT", help="write the records as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")

@@ -16,9 +16,10 @@ Kinds of 3x3 meshes (all rigid; what makes a `flexible` verdict false):
   E_max ~1e-15; their chain gap reaches 1e-3 within 0.3 rad, so `flexible` is false at every
   tol <= 1e-4).  Certified in the given order and, as rows ``... reversed``, in reverse order.
 
-Single-position meshes are certified in batches (disjoint unions, one call per batch and
-tol); a mesh whose submesh the batch does not certify ``above_tol`` is then certified on its
-own, and its own verdict counts (so every `flexible` and `inconclusive` is a real
+Single-position meshes are certified in batches (disjoint unions, one call per batch: the
+certified defect bounds do not depend on tol); a mesh whose certified lower bound exceeds
+tol counts as `rigid` at that tol, every other one is certified on its own at that tol and
+its own verdict counts (so every `flexible` and `inconclusive` is a real
 verdict of :func:`algebra.certificate.certify_sequence`).  Multi-configuration meshes are
 certified one by one.  ``--quick`` certifies a few dozen meshes one by one (the fast test
 suite runs it).  Exit status 1 if any `flexible` is false.
@@ -116,25 +117,28 @@ def _certify(P, F, gs, tol):
 
 
 def run_single(cases, tols, tally, batch, individual):
-    """Certify one-position cases (batched unless ``individual``)."""
-    for tol in tols:
-        for b0 in range(0, len(cases), 1 if individual else batch):
-            chunk = cases[b0:b0 + (1 if individual else batch)]
-            status = ["check"] * len(chunk)
-            per = 0.0
-            if not individual:
-                P = np.concatenate([c.positions[0] for c in chunk])[None]
-                F = np.concatenate([c.faces + 16 * k for k, c in enumerate(chunk)])
-                cert, sec = _certify(P, F, None, tol)
-                per = sec / len(chunk)
-                by_face = {s.central_face: s for s in cert.submeshes}
-                status = [by_face[9 * k + 4].defect_status for k in range(len(chunk))]
-            for c, st in zip(chunk, status):
-                if st == "above_tol":
-                    tally.add(c.kind, tol, "rigid", False, per)
+    """Certify one-position cases.  Batched (unless ``individual``): one call per batch
+    gives each submesh's certified defect bounds (they do not depend on tol); a mesh
+    whose lower bound exceeds tol counts as `rigid` at that tol, every other one is
+    certified on its own at that tol and its own verdict counts."""
+    for b0 in range(0, len(cases), 1 if individual else batch):
+        chunk = cases[b0:b0 + (1 if individual else batch)]
+        lower = [None] * len(chunk)
+        per = 0.0
+        if not individual:
+            P = np.concatenate([c.positions[0] for c in chunk])[None]
+            F = np.concatenate([c.faces + 16 * k for k, c in enumerate(chunk)])
+            cert, sec = _certify(P, F, None, min(tols))
+            per = sec / len(chunk)
+            by_face = {s.central_face: s for s in cert.submeshes}
+            lower = [by_face[9 * k + 4].defect_lower for k in range(len(chunk))]
+        for c, lo in zip(chunk, lower):
+            for tol in tols:
+                if lo is not None and lo > tol:
+                    tally.add(c.kind, tol, "rigid", False, per / len(tols))
                     continue
                 cert, sec = _certify(c.positions, c.faces, c.grid_shape, tol)
-                tally.add(c.kind, tol, cert.verdict, c.false_flexible(tol), per + sec)
+                tally.add(c.kind, tol, cert.verdict, c.false_flexible(tol), per / len(tols) + sec)
 
 
 def run_multi(cases, tols, tally):
@@ -169,18 +173,19 @@ def print_table(tally, tols, n_meshes, gen_time, total, rows_order, out=sys.stdo
     print(f"false flexible claims: {tally.false_total()}", file=out)
 
 
-def build_cases(counts, seed, progress):
+def build_cases(kinds, seeds):
+    """Cases of ``kinds`` for ``seeds``; generator failures are counted, not hidden."""
     single, multi, skipped = [], [], 0
-    for kind, n in counts.items():
-        for s in range(seed, seed + n):
+    for s in seeds:
+        for kind in kinds:
             try:
-                (multi if kind in MULTI_KINDS else single).append(
-                    (multi_case if kind in MULTI_KINDS else single_case)(kind, s))
-            except MeshError as exc:   # a generator without a mesh for this seed: counted, not hidden
+                if kind in MULTI_KINDS:
+                    multi.append(multi_case(kind, s))
+                else:
+                    single.append(single_case(kind, s))
+            except MeshError as exc:
                 skipped += 1
                 print(f"  skipped {kind} seed {s}: {exc}", file=sys.stderr)
-            if progress and (s - seed + 1) % 100 == 0:
-                print(f"  built {kind}: {s - seed + 1}/{n}", file=sys.stderr, flush=True)
     return single, multi, skipped
 
 
@@ -205,29 +210,29 @@ def main(argv=None):
             ap.error(f"unknown kinds {sorted(unknown)}; known: {', '.join(counts)}")
         counts = {k: n for k, n in counts.items() if k in args.kinds.split(",")}
     t0 = time.perf_counter()
-    single, multi, skipped = build_cases(counts, args.seed, progress=not args.quick)
-    gen_time = time.perf_counter() - t0
     tally = Tally()
     rows = list(SINGLE_KINDS) + [r for k in MULTI_KINDS for r in (k, k + " reversed")]
-    n_meshes = len(single) + len(multi)
-
-    def report(done, _):
-        print(f"  certified {done} ({time.perf_counter() - t0:.0f} s, false so far "
+    gen_time, n_meshes, skipped = 0.0, 0, 0
+    block = 1 if args.quick else 50
+    n_max = max(counts.values())
+    # blocks of seeds over every kind at once, so the table so far always covers all kinds
+    for s0 in range(args.seed, args.seed + n_max, block):
+        t = time.perf_counter()
+        kinds = [k for k, n in counts.items() if s0 < args.seed + n]
+        seeds = range(s0, min(s0 + block, args.seed + n_max))
+        single, multi, sk = build_cases(kinds, [s for s in seeds])
+        single = [c for c in single if c.seed < args.seed + counts[c.kind]]
+        multi = [c for c in multi if c.seed < args.seed + counts[c.kind]]
+        gen_time += time.perf_counter() - t
+        skipped += sk
+        run_single(single, tols, tally, args.batch, args.quick)
+        run_multi(multi, tols, tally)
+        n_meshes += len(single) + len(multi)
+        print(f"  {n_meshes} meshes certified ({time.perf_counter() - t0:.0f} s, false so far "
               f"{tally.false_total()})", file=sys.stderr, flush=True)
         if args.out:                     # the table so far, so a long run can be read while it goes
             with open(args.out, "w") as fh:
                 print_table(tally, tols, n_meshes, gen_time, time.perf_counter() - t0, rows, out=fh)
-
-    # interleave the kinds so a partial table covers all of them
-    single.sort(key=lambda c: c.seed)
-    chunk = 50 if args.quick else 600
-    for b0 in range(0, len(single), chunk):
-        run_single(single[b0:b0 + chunk], tols, tally, args.batch, args.quick)
-        report(f"{min(b0 + chunk, len(single))}/{len(single)} single-position meshes", "")
-    multi.sort(key=lambda c: c.seed)
-    for b0 in range(0, len(multi), 20):
-        run_multi(multi[b0:b0 + 20], tols, tally)
-        report(f"{min(b0 + 20, len(multi))}/{len(multi)} multi-configuration meshes", "")
     print_table(tally, tols, n_meshes, gen_time, time.perf_counter() - t0, rows)
     if skipped:
         print(f"generator skipped {skipped} seeds (no mesh passed its checks)")

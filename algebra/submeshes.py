@@ -170,8 +170,14 @@ def find_submeshes(faces, n_vertices: int, grid_shape=None, require_regular: boo
                 f"vertex {int(bad[0])} is interior with valence {int(valence[bad[0]])}: 3x3 submeshes and "
                 f"Prop. 2.2 need a regular mesh (every interior vertex of valence 4)")
     if grid_shape is not None:
-        gs = tuple(int(x) for x in grid_shape)
-        if len(gs) != 2 or gs[0] * gs[1] != n_vertices:
+        try:
+            gs = tuple(int(x) for x in np.asarray(grid_shape, dtype=object).ravel()
+                       if float(x) == int(x))
+        except (TypeError, ValueError, OverflowError):
+            raise AlgebraInputError(f"grid_shape must be two integers (rows, cols), got {grid_shape!r}") from None
+        if len(gs) != 2 or min(gs) < 2:
+            raise AlgebraInputError(f"grid_shape must be two integers (rows, cols) >= 2, got {grid_shape!r}")
+        if gs[0] * gs[1] != n_vertices:
             raise AlgebraInputError(f"grid_shape {grid_shape} does not match {n_vertices} vertices")
         idx, cf, org = _grid_submeshes(F, gs)
         return Submeshes(idx, cf, org, int(interior.sum()), gs)

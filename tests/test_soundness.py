@@ -3,7 +3,6 @@ import importlib.util
 import os
 import sys
 
-import pytest
 
 _PATH = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "soundness.py")
 
@@ -25,11 +24,9 @@ def test_quick_campaign_no_false_flexible_at_default_tol(capsys):
     assert rc == 0
 
 
-@pytest.mark.xfail(reason="issue 10 item 1: rigid meshes in close, exactly isometric configurations are called "
-                          "flexible at tol 1e-6 .. 1e-4 until algebra/defect.py measures the defect over a stretch "
-                          "that does not shrink with the data (engineer defect); drop this mark once merged",
-                   strict=False)
 def test_quick_campaign_multiconfig_loose_tols(capsys):
+    """The multi-configuration rigid meshes (numeric.multiconfig) at tol 1e-6 and 1e-4: no false `flexible`
+    (the defect's stretch does not shrink with the data, algebra.defect)."""
     rc = _campaign().main(["--quick", "--tols", "1e-6,1e-4", "--kinds", "multiconfig_planar,multiconfig_skew"])
     out = capsys.readouterr().out
     assert "false flexible claims: 0" in out

@@ -190,3 +190,17 @@ def test_closed_form_flexions_keep_gap_zero_over_the_whole_fixed_stretch():
             lo, hi = s.chain["certified_stretch"]
             assert hi - lo >= MIN_STRETCH and s.defect < 1e-10, (name, s.chain)
             assert s.chain["range"][1] - s.chain["range"][0] >= min(2 * DEFAULT_LENGTH, hi - lo) - 1e-9
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_adversarial_generator_meshes_are_never_flexible_at_any_tol(planar):
+    """The soundness campaign's generator (numeric.multiconfig, engineer adversarial) in 2, 4 and 6
+    configurations: never `flexible` in either order at tol 1e-3 (hence at no smaller tol: `flexible` needs
+    every bound below tol); rigid independently (H != 0)."""
+    from numeric.multiconfig import sample_multiconfig
+    meshes = [np.asarray(sample_multiconfig(n, planar=planar, seed=7 + n).positions) for n in (2, 4, 6)]
+    for P in meshes:
+        assert isometry_errors(P, F44).E_max < 1e-12
+        assert _H_certified_nonzero(P[0])
+        for order in (P, P[::-1]):
+            assert certify_sequence(order, F44, (4, 4), tol=TOLS[-1]).verdict != "flexible"

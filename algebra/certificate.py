@@ -8,16 +8,27 @@ mesh); ``algebra.exact`` certifies exact input.  Both return a
 Verdicts for float input
 ------------------------
 - ``flexible`` / ``numerical``: every 3x3 submesh has a flexibility defect
-  (``algebra.defect``, radians) certifiably below ``tol``.  The premises of
-  Theorem 3.2 are checked and reported separately
+  (``algebra.defect``, radians) certifiably below ``tol`` over a certified
+  stretch of its chain that does not shrink with the data (at least
+  ``MIN_STRETCH``; a submesh with a shorter one counts only where Theorem
+  3.2's premises hold, ``basis = "theorem_3_2"``), and N > 1 positions are
+  mutually isometric (``E_max <= iso_tol``): positions that disagree never
+  give ``flexible``, whatever ``tol`` (straight hinge lines included).  The
+  premises of Theorem 3.2 are checked and reported separately
   (``theorem_3_2.premises_hold``, with reasons): N mutually isometric
-  positions (``E_max <= iso_tol``), property (A) and the genericity
-  conditions certified in ball arithmetic, N at least the bound.  Where a
-  premise fails the verdict rests on the defect alone and the report says so.
+  positions, property (A) and the genericity conditions certified in ball
+  arithmetic, N at least the bound.  Where a premise fails the verdict rests
+  on the defect alone and the report says so.
 - ``rigid`` / ``interval``: some submesh has a defect certifiably above
-  ``tol``: the mesh as given is farther than ``tol`` from flexing (to first
-  order).
-- ``inconclusive``: anything else, with the reason.
+  ``tol`` on the data's own stretch (the whole stretch for one position):
+  the mesh as given is farther than ``tol`` from flexing (to first order).
+- ``inconclusive``: anything else, with the reason (e.g. a defect above
+  ``tol`` only beyond the data: an approximate flexion of limited range, or
+  isolated configurations close together).
+
+``Certificate.basis`` says what a verdict rests on ("defect",
+"theorem_3_2", "straight_hinge_line", "vertex_stars", "exact"; "" when
+inconclusive); ``algebra.report`` prints it instead of an unbounded defect.
 "False" never means "the opposite is proved": an undecided condition is
 reported as undecided.  Conditions undecided in binary64 balls are retried in
 arb at 128 and 256 bits before being reported undecided, for at most

@@ -120,6 +120,11 @@ def _coef(M, i, j):
     return M[i][j] if isinstance(M, (list, tuple)) else M[..., i, j]
 
 
+def _nested(M):
+    """The nine coefficients as a nested list, taken out of a stacked array once."""
+    return M if isinstance(M, (list, tuple)) else [[M[..., i, j] for j in range(3)] for i in range(3)]
+
+
 def _times(a, b):
     """``a * b`` where ``b`` may be the exact integer 1 (kept out of ball radii)."""
     return a if (isinstance(b, int) and b == 1) else a * b
@@ -178,6 +183,7 @@ def evaluate_relation(M, x, y, partials: bool = False, dom=None):
     exact balls, so that ``x^2`` is enclosed rigorously)."""
     if dom is not None:
         x, y = dom(x), dom(y)
+    M = _nested(M) if partials else M
     bx, dbx = poly_basis(x)
     by, dby = poly_basis(y)
     value = relation_form(M, bx, by)
@@ -191,6 +197,7 @@ def evaluate_relation_trig(M, a, b):
     arrays ``a``, ``b``; ``M`` (..., 3, 3))."""
     fa, da = trig_basis(a)
     fb, db = trig_basis(b)
+    M = _nested(M)
     return relation_form(M, fa, fb), relation_form(M, da, fb), relation_form(M, fa, db)
 
 

@@ -45,11 +45,14 @@ def test_summary_line_and_markdown_of_a_float_certificate():
     c = _float_cert([_sub((0, 0), float("inf"), 2e-3, "above_tol"), _sub((1, 0), 1e-12, 0.0, "below_tol")])
     line = summary_line(c)
     assert line.startswith("rigid (interval); planar faces; 2 submeshes")
-    assert "defect <= inf rad (tol 1e-08)" in line and "N = 20" in line and "premises hold" in line
+    # a rigid verdict rests on the lower bound; an infinite upper bound is never printed beside a verdict (issue 10)
+    assert "defect >= 2.00e-03 rad (tol 1e-08)" in line and "N = 20" in line and "premises hold" in line
+    assert "inf" not in line
     md = to_markdown(c, title="T")
     assert md.startswith("# T\n") and "**Verdict: rigid** (proof: interval)" in md and "- because" in md
     rows = [l for l in md.splitlines() if l.startswith("| (")]
-    assert len(rows) == 2 and "above_tol" in rows[0] and "2.00e-03 .. inf" in rows[0]
+    assert len(rows) == 2 and "above_tol" in rows[0] and "2.00e-03 .. not certified" in rows[0]
+    assert "verdict rests on | defect >= 2.00e-03 rad" in md
     assert "| (1, 0) | 0 .. 1.00e-12 | below_tol | T2 |" in rows[1]
     assert "**premises hold: True**" in md
 

@@ -261,3 +261,20 @@ def test_flat_grid_summary_says_what_the_verdict_rests_on():
             assert "inf" not in line and "straight line of hinges" in line
             assert not any("inf" in r for r in c.reasons)
             assert "<= inf" not in to_markdown(c)
+
+
+def test_a_short_stretch_supports_flexible_only_with_theorem_32():
+    """A certified stretch shorter than MIN_STRETCH (forced here with length=0.2) proves nothing near isolated
+    configurations: with Theorem 3.2's premises (20 closed-form positions of a translational net, velocities
+    given: N >= 17) the verdict is `flexible` resting on the theorem; with 2 positions `inconclusive`."""
+    from algebra.defect import MIN_STRETCH
+    seq = cat.get("translational_net")
+    c = _cert(seq, length=0.2)
+    assert all(s.defect_status == "short" for s in c.submeshes)
+    assert all(s.chain["certified_stretch"][1] - s.chain["certified_stretch"][0] < MIN_STRETCH for s in c.submeshes)
+    assert c.theorem_3_2["premises_hold"]
+    assert c.verdict == "flexible" and c.basis == "theorem_3_2"
+    two = certify_sequence(seq.positions[:2], seq.faces, seq.grid_shape, length=0.2)
+    assert not two.theorem_3_2["premises_hold"]
+    assert two.verdict == "inconclusive" and "shorter than" in two.reasons[0]
+    assert certify_sequence(seq.positions[:2], seq.faces, seq.grid_shape).verdict == "flexible"

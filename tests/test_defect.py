@@ -83,9 +83,8 @@ def test_rigid_meshes_in_two_exactly_isometric_close_configurations_are_never_fl
     _check_never_flexible(family)
 
 
-@pytest.mark.parametrize("n_configs", [3, 6])
-def test_rigid_meshes_in_several_exactly_isometric_configurations_are_never_flexible(n_configs):
-    family = _family(n_configs, (3e-3, 0.1), (2, 3))
+def test_rigid_meshes_in_several_exactly_isometric_configurations_are_never_flexible():
+    family = _family(5, (3e-3, 0.1), (2, 3))      # N = 3, 4, 6: the slow campaign and the generator test below
     assert len(family) >= 5
     _check_never_flexible(family)
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import AlgebraInputError
 
-__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "interior_vertices", "vertex_stars"]
+__all__ = ["check_faces", "check_positions", "as_real_array", "Submeshes", "find_submeshes", "interior_vertices", "vertex_stars"]
 
 
 def check_faces(faces, n_vertices: int) -> np.ndarray:
@@ -63,13 +63,25 @@ def check_faces(faces, n_vertices: int) -> np.ndarray:
     return F
 
 
+def as_real_array(x, name: str) -> np.ndarray:
+    """``x`` as a float64 array; complex, text, bytes and booleans are errors (numpy
+    would drop imaginary parts, parse strings as numbers, or read booleans as 0/1)."""
+    try:
+        A = np.asarray(x)
+    except Exception:
+        raise AlgebraInputError(f"{name} are not a rectangular numeric array") from None
+    if A.dtype.kind in "cUSbMmV":
+        raise AlgebraInputError(f"{name} must be real numbers, got an array of {A.dtype}")
+    try:
+        return A.astype(np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise AlgebraInputError(f"{name} are not a numeric array") from None
+
+
 def check_positions(positions, faces: np.ndarray) -> np.ndarray:
     """Positions as (N, nV, 3) float64; NaN/inf, zero-length edges and
     degenerate faces (collinear corner triangles) are errors."""
-    try:
-        P = np.asarray(positions, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise AlgebraInputError("positions are not a numeric array") from None
+    P = as_real_array(positions, "positions")
     if P.ndim == 2:
         P = P[None]
     if P.ndim != 3 or P.shape[2] != 3 or P.shape[0] == 0:

@@ -40,7 +40,7 @@ from .fold_angles import gather_points
 from .genericity import FALSE, TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all, tri_name
 from .isometry import isometry_errors
 from .resultants import res_F, res_G, resultants_FGH
-from .submeshes import check_faces, check_positions, find_submeshes
+from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, samples_required
 
 __all__ = ["Certificate", "SubmeshCertificate", "certify_sequence", "face_planarity",
@@ -239,6 +239,23 @@ def _escalate(P0, Psamples, index, delta):
     return out
 
 
+def _check_options(tol, iso_tol, planar_tol, data_tol, length):
+    """Input checks of the numeric options (one-line AlgebraInputError): a NaN, infinite,
+    zero or negative tolerance or length would make every comparison meaningless (NaN
+    length measured the defect over nothing: `flexible` with defect 0)."""
+    for name, x, none_ok, zero_ok in (("tol", tol, False, False), ("iso_tol", iso_tol, False, False),
+                                      ("planar_tol", planar_tol, False, False),
+                                      ("data_tol", data_tol, True, True), ("length", length, True, False)):
+        if x is None and none_ok:
+            continue
+        try:
+            v = float(x)
+        except (TypeError, ValueError):
+            raise AlgebraInputError(f"{name} must be a number, got {x!r}") from None
+        if not np.isfinite(v) or v < 0 or (v == 0 and not zero_ok):
+            raise AlgebraInputError(f"{name} must be a finite number {'>= 0' if zero_ok else '> 0'}, got {x!r}")
+
+
 def certify_sequence(positions, faces, grid_shape=None, **kw) -> Certificate:
     """Certify N floating-point positions of a quad mesh (see :func:`_certify_sequence`
     for the parameters).  Floating-point exceptions (overflow, 0 * inf) only
@@ -285,7 +302,8 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
         if progress is not None:
             progress(k, n, note)
 
-    P = np.asarray(positions, dtype=np.float64) if not isinstance(positions, np.ndarray) else positions.astype(np.float64)
+    _check_options(tol, iso_tol, planar_tol, data_tol, length)
+    P = as_real_array(positions, "positions")
     if P.ndim == 2:
         P = P[None]
     if P.ndim != 3:
@@ -296,6 +314,8 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
     for name, D in (("velocities", velocities), ("accelerations", accelerations)):
         if D is not None and np.shape(D) != P.shape:
             raise AlgebraInputError(f"{name} have shape {np.shape(D)}, positions have {P.shape}")
+        if D is not None and not np.isfinite(as_real_array(D, name)).all():
+            raise AlgebraInputError(f"{name} contain NaN or inf")
     t0 = time.perf_counter()
     sub = find_submeshes(F, nV, grid_shape)
     iso = isometry_errors(P, F)

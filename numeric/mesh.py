@@ -121,8 +121,14 @@ def validate_faces(F, nV: int) -> np.ndarray:
 
 def _as_positions(P, name: str, ndim: int) -> np.ndarray:
     try:
-        P = np.asarray(P, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        A = np.asarray(P)
+    except Exception:
+        raise MeshError(f"{name} are not a rectangular numeric array") from None
+    if A.dtype.kind in "cUSbMmV":   # numpy would drop imaginary parts, parse text, read booleans as 0/1
+        raise MeshError(f"{name} must be real numbers, got an array of {A.dtype}")
+    try:
+        P = A.astype(np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise MeshError(f"{name} are not a numeric array ({exc})") from None
     if P.ndim != ndim or P.shape[-1] != 3:
         want = "(nV, 3)" if ndim == 2 else "(N, nV, 3)"

@@ -165,11 +165,13 @@ def _check_grid(grid_shape, nV: int, F: np.ndarray):
     if grid_shape is None:
         return None
     try:
-        gs = tuple(int(x) for x in np.asarray(grid_shape).ravel())
+        raw = [float(x) for x in np.asarray(grid_shape).ravel()]
     except (TypeError, ValueError):
         raise MeshError(f"grid_shape must be two integers, got {grid_shape!r}") from None
-    if len(gs) != 2 or gs[0] < 2 or gs[1] < 2:
-        raise MeshError(f"grid_shape must be (rows, cols) with rows, cols >= 2, got {grid_shape!r}")
+    if len(raw) != 2 or not all(np.isfinite(x) and x == int(x) and 2 <= x <= nV for x in raw):
+        shown = [f"{x:g}" for x in raw[:3]]
+        raise MeshError(f"grid_shape must be (rows, cols), integers in 2..{nV}, got ({', '.join(shown)})")
+    gs = (int(raw[0]), int(raw[1]))
     if gs[0] * gs[1] != nV:
         raise MeshError(f"grid_shape {gs} needs {gs[0] * gs[1]} vertices, the mesh has {nV}")
     G = grid_faces(*gs)

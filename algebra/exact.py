@@ -65,11 +65,16 @@ class ExactMesh:
         self.vertices, self.corners, self.source = vertices, corners, source
 
 
+def _short(text, n=60):
+    """``text`` cut to ``n`` characters (error messages stay one short line)."""
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
 def _q(x, where):
     if x is None:
         return None
     if isinstance(x, bool):
-        raise AlgebraInputError(f"{where}: expected a rational number, got {x!r}")
+        raise AlgebraInputError(f"{where}: expected a rational number, got {_short(repr(x))}")
     if isinstance(x, int):
         return QQ(x)
     if isinstance(x, float):
@@ -78,7 +83,8 @@ def _q(x, where):
         try:
             return QQ(Fraction(x.strip()))
         except (ValueError, ZeroDivisionError):
-            raise AlgebraInputError(f"{where}: not a rational number: {x!r}") from None
+            raise AlgebraInputError(f"{where}: not a rational number (or too many digits): "
+                                    f"{_short(repr(x))}") from None
     raise AlgebraInputError(f"{where}: expected a rational number, got {type(x).__name__}")
 
 
@@ -129,7 +135,7 @@ def parse_exact(data: dict, source: str = "input") -> ExactMesh:
                 if t is not None and t == 0:
                     raise AlgebraInputError(f"{source}: face {f} corner {k}: angle 0 (tan-half 0) is degenerate")
         return ExactMesh("sector_angles", F, gs, corners=corners, source=source)
-    raise AlgebraInputError(f"{source}: 'kind' must be \"coordinates\" or \"sector_angles\", got {kind!r}")
+    raise AlgebraInputError(f"{source}: 'kind' must be \"coordinates\" or \"sector_angles\", got {_short(repr(kind))}")
 
 
 def _check_closes(ts, f, source):
@@ -155,6 +161,10 @@ def read_exact(path) -> ExactMesh:
         raise AlgebraInputError(f"{path}: cannot read ({exc.strerror or exc})") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise AlgebraInputError(f"{path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise AlgebraInputError(f"{path}: not qmm exact input (JSON nested too deeply)") from None
+    except ValueError as exc:       # e.g. an integer literal beyond Python's digit limit
+        raise AlgebraInputError(f"{path}: not usable JSON ({_short(str(exc), 120)})") from None
     return parse_exact(data, str(path))
 
 

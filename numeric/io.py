@@ -35,6 +35,11 @@ __all__ = ["read_sequence", "read_obj", "write_npz", "write_obj", "write_obj_fol
 PathLike = Union[str, os.PathLike]
 
 
+def _short(text: str, n: int = 60) -> str:
+    """``text`` cut to ``n`` characters (error messages stay one short line)."""
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
 def _natural_key(p: Path):
     return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", p.name)]
 
@@ -62,11 +67,11 @@ def read_obj(path: PathLike) -> QuadMesh:
         tok = line.split()
         if tok[0] == "v":
             if len(tok) < 4:
-                raise MeshError(f"{path}:{lineno}: vertex line needs 3 coordinates: {line!r}")
+                raise MeshError(f"{path}:{lineno}: vertex line needs 3 coordinates: {_short(repr(line))}")
             try:
                 V.append([float(t) for t in tok[1:4]])
             except ValueError:
-                raise MeshError(f"{path}:{lineno}: cannot parse vertex: {line!r}") from None
+                raise MeshError(f"{path}:{lineno}: cannot parse vertex: {_short(repr(line))}") from None
         elif tok[0] == "f":
             idx = []
             for t in tok[1:]:
@@ -74,7 +79,7 @@ def read_obj(path: PathLike) -> QuadMesh:
                 try:
                     k = int(head)
                 except ValueError:
-                    raise MeshError(f"{path}:{lineno}: cannot parse face index {t!r}") from None
+                    raise MeshError(f"{path}:{lineno}: cannot parse face index {_short(repr(t))}") from None
                 if k == 0:
                     raise MeshError(f"{path}:{lineno}: face index 0 (obj indices start at 1)")
                 idx.append(k - 1 if k > 0 else len(V) + k)

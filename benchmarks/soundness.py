@@ -197,6 +197,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="a few dozen meshes, certified one by one")
     ap.add_argument("--kinds", help="comma-separated subset of the kinds (default all)")
+    ap.add_argument("--block", type=int, default=50, help="seeds per block (the table is written after each)")
     ap.add_argument("--out", help="also write the table to this file")
     args = ap.parse_args(argv)
     tols = tuple(float(t) for t in args.tols.split(","))
@@ -213,7 +214,7 @@ def main(argv=None):
     tally = Tally()
     rows = list(SINGLE_KINDS) + [r for k in MULTI_KINDS for r in (k, k + " reversed")]
     gen_time, n_meshes, skipped = 0.0, 0, 0
-    block = 1 if args.quick else 50
+    block = 1 if args.quick else max(1, args.block)
     n_max = max(counts.values())
     # blocks of seeds over every kind at once, so the table so far always covers all kinds
     for s0 in range(args.seed, args.seed + n_max, block):

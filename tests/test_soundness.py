@@ -44,3 +44,13 @@ def test_case_ground_truth():
     near = m.single_case("voss_net+1e-06", 0)
     assert rigid.false_flexible(1e-4) and near.false_flexible(1e-8)
     assert not near.false_flexible(1e-6) and not near.false_flexible(1e-4)
+
+
+@pytest.mark.xfail(reason="issue 10 item 1: a short --length makes the measured stretch short, so the defect of a "
+                          "rigid mesh passes any tol (engineer defect's fix); drop this mark once merged", strict=False)
+def test_short_length_gives_no_flexible():
+    """A rigid random 3x3: measuring the chain over 1e-6 rad must not earn `flexible`."""
+    import numeric.catalog as cat
+    from algebra.certificate import certify_sequence
+    q = cat.get("rigid_skew", rows=3, cols=3, seed=1, mode="single")
+    assert certify_sequence(q.positions, q.faces, q.grid_shape, length=1e-6).verdict != "flexible"

@@ -157,9 +157,12 @@ def _commit():
         return "unknown"
 
 
+_COMMIT = _commit()       # at start: the code that runs (HEAD may move during a long run)
+
+
 def print_table(tally, tols, n_meshes, gen_time, total, rows_order, out=sys.stdout):
     print(f"# benchmarks/soundness.py: {n_meshes} meshes, tols {', '.join(f'{t:g}' for t in tols)}; "
-          f"commit {_commit()}; {platform.machine()}, Python {platform.python_version()}; "
+          f"commit {_COMMIT}; {platform.machine()}, Python {platform.python_version()}; "
           f"generation {gen_time:.0f} s, total {total:.0f} s", file=out)
     print("| kind | tol | meshes | flexible | false flexible | rigid | inconclusive | s/mesh |", file=out)
     print("|---|---|---|---|---|---|---|---|", file=out)

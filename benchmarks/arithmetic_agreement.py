@@ -74,7 +74,16 @@ def _central(rng):
 
 
 def case(kind: str, rng) -> tuple:
-    """``(planar, data)``: tan-halves t[k][m] (planar) or four 3x3 coefficient matrices (skew form)."""
+    """``(planar, data)``: tan-halves t[k][m] (planar) or four 3x3 coefficient matrices (skew form).
+    Draws again where the closing angle does not exist (a division by zero in the closure)."""
+    while True:
+        try:
+            return _case(kind, rng)
+        except ZeroDivisionError:
+            continue
+
+
+def _case(kind, rng):
     if kind == "planar_generic":
         c = _central(rng)
         c.append(-(c[0] + c[1] + c[2] - c[0] * c[1] * c[2]) / (1 - c[0] * c[1] - c[1] * c[2] - c[2] * c[0]))

@@ -32,7 +32,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     from algebra import report
-    from ..cli import CommandError
+    from ..errors import CommandError
     for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")

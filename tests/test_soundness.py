@@ -44,6 +44,7 @@ def test_case_ground_truth():
     near = m.single_case("voss_net+1e-06", 0)
     assert rigid.false_flexible(1e-4) and near.false_flexible(1e-8)
     assert not near.false_flexible(1e-6) and not near.false_flexible(1e-4)
+    assert near.false_flexible(1e-8, 1e-6) and not near.false_flexible(1e-8, 1e-20)   # |H| ~ 0: still flexible
 
 
 @pytest.mark.xfail(reason="issue 10 item 1: a short --length makes the measured stretch short, so the defect of a "

@@ -64,7 +64,7 @@ from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
 from .strips import certify_strip
-from .submeshes import check_faces, check_positions, find_submeshes
+from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
                          DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, VANISHING_ABS, VANISHING_REL)
@@ -132,6 +132,23 @@ def _escalate(P0, Psamples, index, delta):
     return out
 
 
+def _check_options(tol, iso_tol, planar_tol, data_tol, length):
+    """Input checks of the numeric options (one-line AlgebraInputError): a NaN, infinite,
+    zero or negative tolerance or length would make every comparison meaningless (NaN
+    length measured the defect over nothing: `flexible` with defect 0)."""
+    for name, x, none_ok, zero_ok in (("tol", tol, False, False), ("iso_tol", iso_tol, False, False),
+                                      ("planar_tol", planar_tol, False, False),
+                                      ("data_tol", data_tol, True, True), ("length", length, True, False)):
+        if x is None and none_ok:
+            continue
+        try:
+            v = float(x)
+        except (TypeError, ValueError):
+            raise AlgebraInputError(f"{name} must be a number, got {x!r}") from None
+        if not np.isfinite(v) or v < 0 or (v == 0 and not zero_ok):
+            raise AlgebraInputError(f"{name} must be a finite number {'>= 0' if zero_ok else '> 0'}, got {x!r}")
+
+
 def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
                      iso_tol: float = DEFAULT_ISO_TOL, planar_tol: float = DEFAULT_PLANAR_TOL,
                      data_tol: float | None = None, velocities=None, accelerations=None, length=None,
@@ -167,6 +184,7 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
     about them are silenced here.  The tolerances are
     ``algebra.tolerances``' defaults (:class:`CertifyOptions`).
     """
+    _check_options(tol, iso_tol, planar_tol, data_tol, length)
     opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length)
     with np.errstate(all="ignore"):
         cert = _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
@@ -250,7 +268,7 @@ def _setup(positions, faces, grid_shape, velocities, accelerations, opts) -> Flo
     """Check the input (one-line :class:`AlgebraInputError`), find the 3x3
     submeshes (Prop. 2.2), the isometry errors (Table 1), the planarity
     (Table 2) and the infinitesimal order of the samples (15)."""
-    P = np.asarray(positions, dtype=np.float64) if not isinstance(positions, np.ndarray) else positions.astype(np.float64)
+    P = as_real_array(positions, "positions")
     if P.ndim == 2:
         P = P[None]
     if P.ndim != 3:
@@ -260,6 +278,8 @@ def _setup(positions, faces, grid_shape, velocities, accelerations, opts) -> Flo
     for name, D in (("velocities", velocities), ("accelerations", accelerations)):
         if D is not None and np.shape(D) != P.shape:
             raise AlgebraInputError(f"{name} have shape {np.shape(D)}, positions have {P.shape}")
+        if D is not None and not np.isfinite(as_real_array(D, name)).all():
+            raise AlgebraInputError(f"{name} contain NaN or inf")
     sub = find_submeshes(F, P.shape[1], grid_shape)
     iso = isometry_errors(P, F)
     plan = np.max([face_planarity(X, F) for X in P], axis=0)

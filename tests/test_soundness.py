@@ -44,8 +44,6 @@ def test_case_ground_truth():
     assert near.false_flexible(1e-8, 1e-6) and not near.false_flexible(1e-8, 1e-20)   # |H| ~ 0: still flexible
 
 
-@pytest.mark.xfail(reason="issue 10 item 1: a short --length makes the measured stretch short, so the defect of a "
-                          "rigid mesh passes any tol (engineer defect's fix); drop this mark once merged", strict=False)
 def test_short_length_gives_no_flexible():
     """A rigid random 3x3: measuring the chain over 1e-6 rad must not earn `flexible`."""
     import numeric.catalog as cat

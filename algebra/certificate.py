@@ -41,7 +41,7 @@ from .genericity import FALSE, TRUE, UNDECIDED, mesh_conditions, property_A, sam
 from .isometry import isometry_errors
 from .resultants import res_F, res_G, resultants_FGH
 from .submeshes import check_faces, check_positions, find_submeshes
-from .theorem32 import effective_premise, samples_required
+from .theorem32 import effective_premise, precision_relation, samples_required
 
 __all__ = ["Certificate", "SubmeshCertificate", "certify_sequence", "face_planarity",
            "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL"]
@@ -500,6 +500,7 @@ def _certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT
     timings["total"] = round(time.perf_counter() - t_start, 6)
     prog(5, 5, verdict)
     theorem["data_tol"] = dtol
+    theorem["precision_relation"] = precision_relation(verdict, premises, dtol, tol)
     theorem["anchor_position"] = anchor
     arith = (f"binary64 balls (coefficients, resultants, genericity, defect certification); "
              f"arb at 128/256 bits for {escalated} submeshes with undecided conditions; "

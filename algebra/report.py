@@ -38,7 +38,8 @@ def summary_line(cert) -> str:
     if cert.mode == "float":
         parts.append(f"defect <= {_fmt(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)})")
         parts.append(f"N = {cert.n_positions}, E_max = {_fmt(cert.isometry['E_max'])}")
-        parts.append("Thm 3.2 premises " + ("hold" if cert.theorem_3_2.get("premises_hold") else "do not hold"))
+        parts.append("Thm 3.2 premises " + ("hold" if cert.theorem_3_2.get("premises_hold") else "do not hold")
+                     + " (at data precision)")
     else:
         parts.append("H == 0 for all" if all(s.H.get("is_zero") for s in cert.submeshes) else "H != 0 somewhere")
     return "; ".join(parts)
@@ -71,9 +72,13 @@ def to_markdown(cert, title: str = "Certificate") -> str:
               f"- property (A): {t['property_A']}"]
     for k, v in (t.get("genericity") or {}).items():
         L.append(f"- {k}: {v}")
-    L.append(f"- **premises hold: {t.get('premises_hold')}**")
+    at = (f" (checked at the data's precision, relative {_fmt(t.get('data_tol'))}; the verdict's defect "
+          f"at tol {_fmt(cert.tol, 0)} rad)") if cert.mode == "float" else ""
+    L.append(f"- **premises hold: {t.get('premises_hold')}**{at}")
     for r in t.get("reasons", []):
         L.append(f"  - {r}")
+    if t.get("precision_relation"):
+        L.append(f"- how the two read together: {t['precision_relation']}")
     if cert.submeshes:
         L += ["", "## 3x3 submeshes", ""]
         if cert.mode == "float":

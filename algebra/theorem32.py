@@ -129,3 +129,31 @@ def effective_premise(faces: str, order: int, n_good: int, n_given: int) -> bool
     zeros = zeros_forcing_zero(faces)
     bad = min(n_given - n_good, bad_sample_count(faces))
     return (order + 1) * (n_given - bad) >= zeros
+
+
+def precision_relation(verdict: str, premises_hold: bool, data_tol: float, tol: float) -> str:
+    """The sentence that relates the two halves of a float certificate
+    (DESIGN.md 5.5): Theorem 3.2's premises (isometry, property (A), the
+    genericity conditions (29), (30), (32)-(34), the count of samples) are
+    checked at the data's precision ``data_tol`` (relative), the verdict's
+    flexibility defect at the user's ``tol`` (radians).  The two are separate
+    questions, so "premises hold" beside "rigid", or "flexible" beside a
+    failed premise, is not a contradiction; the sentence says which case the
+    certificate is in."""
+    head = (f"Theorem 3.2's premises are checked at the data's precision (relative {data_tol:.1e}); "
+            f"the verdict's flexibility defect at tol {tol:.1e} rad.")
+    if verdict == "flexible" and premises_hold:
+        case = " Both hold: Theorem 3.2 applies, and the defect agrees."
+    elif verdict == "flexible":
+        case = (" The defect is below tol but a premise fails: the verdict rests on the defect alone, "
+                "Theorem 3.2 does not apply.")
+    elif premises_hold and verdict == "rigid":
+        case = (" The premises hold for the data as given, and the defect is certifiably above tol: "
+                "the positions are farther than tol from any flexing mesh (an isometry error at the "
+                "data's precision can still be amplified above tol by the mesh's angles), so Theorem "
+                "3.2, which needs exactly isometric samples of one mesh, concludes nothing here.")
+    elif premises_hold:
+        case = " The premises hold, but the defect is not certified below tol: no conclusion."
+    else:
+        case = " Neither the premises nor the defect certify flexibility."
+    return head + case

@@ -1,0 +1,165 @@
+"""More positions of a flexion: insert between neighbours, or extend past the ends.
+
+Theorem 3.2 needs N mutually isometric positions (N >= 6 .. 49 by the samples'
+infinitesimal order and the faces, Props. A.3-A.5); a flexion computed with
+fewer (Table 1 uses N = 4-6) is densified here, then re-solved to isometry by
+the caller (a polish, numeric.polish).  The new positions are *starts*, not
+solutions: only the polish makes them isometric.
+
+Conventions
+-----------
+- The positions of a sequence are taken in the order of the configuration
+  curve (the order numeric.flexion returns them: by handle distance, by the
+  interpolation parameter, by time; the catalogue's by its parameter).
+- Velocities, when given, are tangents of the curve at every position, each
+  of any length and either sign (numeric.flexion normalises them by
+  c_fl,norm (17), mean |v|^2 = 1): :func:`insert_between` orients and scales
+  them along the chord between neighbours before using them.
+- ``reference`` (the position that is the user's mesh, M_0) is never moved;
+  its new index is in ``meta["reference"]`` of the result.
+
+Methods
+-------
+``insert_between``: at the midpoint of the neighbours ``P0, P1``, the cubic
+Hermite interpolant ``(P0 + P1)/2 + h/8 (v0 - v1)`` with the velocities
+oriented along ``P1 - P0`` and ``h`` fitted to the chord
+(``P1 - P0 ~ h (v0 + v1)/2``); without velocities the midpoint.  Its
+velocity ``3/(2h) (P1 - P0) - (v0 + v1)/4`` and the mean of the
+accelerations start the derivatives.  ``extend_ends``: one step past each
+end along ``P + h v + h^2/2 a`` with ``h`` the neighbouring gap (3.5.1's
+extrapolation formula).  Both are a few lines of numpy; no library does this
+for a mesh sequence (scipy.interpolate.CubicHermiteSpline needs one common
+parameter, which these sequences do not carry).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import MeshError
+from .mesh import MeshSequence
+
+__all__ = ["insert_between", "extend_ends", "densify", "gap_sizes"]
+
+
+def gap_sizes(positions) -> np.ndarray:
+    """(N - 1,) rms distance between neighbouring positions (N, nV, 3)."""
+    P = np.asarray(positions, dtype=np.float64)
+    return np.sqrt(np.mean(np.sum((P[1:] - P[:-1]) ** 2, axis=2), axis=1))
+
+
+def _oriented(v, chord):
+    """``v`` with the sign that points along ``chord``."""
+    return -v if float(np.sum(v * chord)) < 0 else v
+
+
+def _hermite_mid(P0, P1, v0, v1, a0, a1):
+    """Midpoint position, velocity and acceleration of the cubic Hermite piece."""
+    chord = P1 - P0
+    if v0 is None:
+        mid = 0.5 * (P0 + P1)
+        return mid, None, None
+    v0, v1 = _oriented(v0, chord), _oriented(v1, chord)
+    vbar = 0.5 * (v0 + v1)
+    vv = float(np.sum(vbar * vbar))
+    h = float(np.sum(chord * vbar)) / vv if vv > 0 else 0.0
+    if not h > 0:                      # tangents useless here: midpoint
+        return 0.5 * (P0 + P1), 0.5 * (v0 + v1), None if a0 is None else 0.5 * (a0 + a1)
+    mid = 0.5 * (P0 + P1) + h / 8.0 * (v0 - v1)
+    vel = 1.5 / h * chord - 0.25 * (v0 + v1)
+    acc = None if a0 is None else 0.5 * (a0 + a1)
+    return mid, vel, acc
+
+
+def _rebuild(seq, P, D1, D2, reference, note):
+    meta = dict(seq.meta, reference=int(reference), densified=note)
+    return MeshSequence(P, seq.faces, seq.grid_shape, velocities=D1, accelerations=D2, meta=meta)
+
+
+def _check(seq, reference):
+    if not isinstance(seq, MeshSequence):
+        raise MeshError(f"densify needs a MeshSequence, got {type(seq).__name__}")
+    if not 0 <= reference < seq.n_positions:
+        raise MeshError(f"reference position {reference} outside 0..{seq.n_positions - 1}")
+
+
+def insert_between(seq: MeshSequence, gaps, reference: int = 0) -> MeshSequence:
+    """Insert one position into each gap ``k`` (between positions ``k`` and
+    ``k + 1``) listed in ``gaps``; see the module docstring.  Returns the new
+    sequence (``meta["reference"]``: the index of the reference position)."""
+    _check(seq, reference)
+    if seq.n_positions < 2:
+        raise MeshError("insert_between needs at least 2 positions")
+    gaps = sorted({int(g) for g in gaps})
+    if any(not 0 <= g < seq.n_positions - 1 for g in gaps):
+        raise MeshError(f"gaps must lie in 0..{seq.n_positions - 2}, got {gaps}")
+    P, V1, V2 = seq.positions, seq.velocities, seq.accelerations
+    outP, out1, out2 = [], [], []
+    ref_new = reference
+    for k in range(seq.n_positions):
+        outP.append(P[k])
+        out1.append(None if V1 is None else V1[k])
+        out2.append(None if V2 is None else V2[k])
+        if k in gaps:
+            m, v, a = _hermite_mid(P[k], P[k + 1], None if V1 is None else V1[k],
+                                   None if V1 is None else V1[k + 1],
+                                   None if V2 is None else V2[k], None if V2 is None else V2[k + 1])
+            outP.append(m)
+            out1.append(v if v is not None else (None if V1 is None else 0.5 * (V1[k] + V1[k + 1])))
+            out2.append(a if a is not None else (None if V2 is None else 0.5 * (V2[k] + V2[k + 1])))
+            if k < reference:
+                ref_new += 1
+    D1 = None if V1 is None else np.stack(out1)
+    D2 = None if V2 is None or V1 is None else np.stack(out2)
+    return _rebuild(seq, np.stack(outP), D1, D2, ref_new, f"inserted into gaps {gaps}")
+
+
+def extend_ends(seq: MeshSequence, reference: int = 0, step: float = 1.0) -> MeshSequence:
+    """One new position past each end: ``P + h v + h^2/2 a`` (3.5.1) with the
+    velocity oriented away from the neighbour and ``h`` = ``step`` x the
+    neighbouring gap measured along ``v``.  Needs velocities."""
+    _check(seq, reference)
+    if seq.n_positions < 2 or seq.velocities is None:
+        raise MeshError("extend_ends needs at least 2 positions with velocities")
+    P, V1 = seq.positions, seq.velocities
+    V2 = seq.accelerations if seq.accelerations is not None else np.zeros_like(V1)
+    new = []
+    for end, nb in ((0, 1), (seq.n_positions - 1, seq.n_positions - 2)):
+        away = P[end] - P[nb]
+        v = _oriented(V1[end], away)
+        vv = float(np.sum(v * v))
+        h = step * float(np.sum(away * v)) / vv if vv > 0 else 0.0
+        if not h > 0:
+            raise MeshError("extend_ends: the velocity at an end does not point along the curve")
+        # the acceleration's sign follows the velocity's (v -> -v is t -> -t: a keeps its sign)
+        new.append((P[end] + h * v + 0.5 * h * h * V2[end], v, V2[end]))
+    Pn = np.concatenate([new[0][0][None], P, new[1][0][None]])
+    D1 = np.concatenate([new[0][1][None], V1, new[1][1][None]])
+    D2 = None if seq.accelerations is None else np.concatenate([new[0][2][None], V2, new[1][2][None]])
+    return _rebuild(seq, Pn, D1, D2, reference + 1, "extended at both ends")
+
+
+def densify(seq: MeshSequence, n_target: int, reference: int = 0,
+            mode: str = "insert") -> MeshSequence:
+    """At least ``n_target`` positions: ``mode="insert"`` splits the largest
+    gaps (:func:`gap_sizes`) until there are ``n_target``; ``"extend"`` adds
+    positions past both ends (:func:`extend_ends`) until there are at least
+    ``n_target``.  The result's ``meta["reference"]`` is the reference's index."""
+    _check(seq, reference)
+    if int(n_target) <= seq.n_positions:
+        return _rebuild(seq, seq.positions, seq.velocities, seq.accelerations, reference, "unchanged")
+    if mode == "extend":
+        out = seq
+        while out.n_positions < n_target:
+            out = extend_ends(out, reference)
+            reference = out.meta["reference"]
+        return out
+    if mode != "insert":
+        raise MeshError(f"densify mode must be 'insert' or 'extend', got {mode!r}")
+    out = seq
+    while out.n_positions < n_target:
+        g = gap_sizes(out.positions)
+        want = min(int(n_target) - out.n_positions, g.size)
+        pick = np.argsort(-g, kind="stable")[:want]
+        out = insert_between(out, pick, reference)
+        reference = out.meta["reference"]
+    return out

@@ -1,0 +1,52 @@
+"""Options of the certified pipelines (issue 9 item 3): one frozen record, named defaults."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from algebra.certificate import DEFAULT_ISO_TOL, DEFAULT_TOL
+
+__all__ = ["PipelineOptions", "PIPELINE_OPTIONS", "MAX_ROUNDS", "MAX_POSITIONS", "POLISH_EMAX"]
+
+#: Rounds of "add positions, polish, certify" after the first certificate.
+MAX_ROUNDS = 4
+
+#: Never densify beyond this many positions (the skew bound of Prop. A.5 is 49 for
+#: samples of order 0, 27 of order 2; planar order 2 needs 6 generic / 14 any).
+MAX_POSITIONS = 60
+
+#: E_max (relative, Table 1) at or below which a sequence counts as polished (issue 9 item 2:
+#: "machine precision" is E_max <= 1e-12).
+POLISH_EMAX = 1e-12
+
+
+@dataclass(frozen=True)
+class PipelineOptions:
+    """How the certify-in-the-loop driver (qmm.pipelines.certified) runs.
+
+    tol : flexibility defect (radians) accepted as flexible: the certifier's DEFAULT
+        (1e-8).  The pipelines never loosen it to make solver output pass.
+    iso_tol : E_max for "mutually isometric" (Theorem 3.2's premise): the certifier's default.
+    certify : run the certificate at all (``--no-certify`` sets False: the sequence is then
+        returned with the verdict ``not certified``).
+    polish : polish every sequence to machine precision before it is certified (numeric.polish).
+    free_base : the polish may move the reference position (the user's mesh); default False:
+        the given mesh is the one that flexes.
+    free_shape : the polish may move every position (refinement: the shape is free); the
+        reference is then free too.
+    max_rounds, max_positions : the limit of the densify loop.
+    densify : ``"insert"`` (between neighbours, numeric.densify.insert_between) or
+        ``"extend"`` (past the ends, extend_ends).
+    """
+
+    tol: float = DEFAULT_TOL
+    iso_tol: float = DEFAULT_ISO_TOL
+    certify: bool = True
+    polish: bool = True
+    free_base: bool = False
+    free_shape: bool = False
+    max_rounds: int = MAX_ROUNDS
+    max_positions: int = MAX_POSITIONS
+    densify: str = "insert"
+
+
+PIPELINE_OPTIONS = PipelineOptions()

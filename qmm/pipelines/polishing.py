@@ -1,0 +1,48 @@
+"""The polish stage: numeric.polish (Gauss-Newton to machine precision) behind one call.
+
+:func:`polish` takes a sequence and returns a :class:`PolishOutcome`; the
+certified driver (qmm.pipelines.certified) calls it before every certificate.
+It holds the reference position (the user's mesh) fixed unless ``free_base``
+or ``free_shape`` says otherwise.  When numeric.polish is not available the
+outcome says so (``available=False``) and the sequence is returned unchanged.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+__all__ = ["PolishOutcome", "polish", "polish_available"]
+
+
+@dataclass(frozen=True)
+class PolishOutcome:
+    """sequence (polished, or the input when the polish was not run), iterations,
+    seconds, ``ok`` (the polish reached its targets), ``note`` (why not), ``available``."""
+
+    sequence: object
+    iterations: int
+    seconds: float
+    ok: bool
+    note: str
+    available: bool = True
+
+
+def polish_available() -> bool:
+    try:
+        import numeric.polish  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool = False) -> PolishOutcome:
+    """Polish ``seq`` (numeric.MeshSequence) to machine precision: positions, velocities,
+    accelerations; position ``reference`` held unless ``free_base`` or ``free_shape``."""
+    t0 = time.perf_counter()
+    try:
+        from numeric import polish as npolish
+    except ImportError:
+        return PolishOutcome(seq, 0, 0.0, False, "numeric.polish is not available", available=False)
+    res = npolish.polish_sequence(seq, reference=reference, fix_reference=not (free_base or free_shape))
+    return PolishOutcome(res.sequence if res.sequence is not None else seq, int(res.iterations),
+                         time.perf_counter() - t0, bool(res.success), getattr(res, "reason", ""))

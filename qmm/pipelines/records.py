@@ -1,0 +1,132 @@
+"""Records of the certified pipelines: what each round did, and the result.
+
+Plain frozen dataclasses (``to_dict()`` for the JSON written beside every output).
+The verdict is always the certificate's own (``algebra.certificate``); without a
+certificate it is ``"not certified"``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+__all__ = ["StageTime", "Round", "PipelineResult", "NOT_CERTIFIED"]
+
+#: The verdict of a sequence that was not certified (``--no-certify``, irregular meshes).
+NOT_CERTIFIED = "not certified"
+
+
+@dataclass(frozen=True)
+class StageTime:
+    """Seconds and iterations (LM / Gauss-Newton; 0 where none) of one stage."""
+
+    seconds: float = 0.0
+    iterations: int = 0
+    calls: int = 0
+
+    def plus(self, seconds: float, iterations: int = 0) -> "StageTime":
+        return StageTime(self.seconds + float(seconds), self.iterations + int(iterations), self.calls + 1)
+
+
+@dataclass(frozen=True)
+class Round:
+    """One certificate of the loop: the sequence it judged, what it said, what came next."""
+
+    index: int
+    n_positions: int
+    e_max: float
+    verdict: str
+    defect: float
+    premises_hold: Optional[bool]
+    assessment: str
+    action: str
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class PipelineResult:
+    """What a certified pipeline reached.
+
+    sequence : the best sequence (the certified-flexible one when there is one), input units.
+    certificate : its ``algebra.certificate.Certificate`` (None when not certified).
+    verdict, proof : the certificate's (``NOT_CERTIFIED`` and None without one).
+    defect : the certificate's largest certified defect bound (radians; nan without one).
+    premises_hold : Theorem 3.2's premises as the certificate reports them (None without one).
+    generic_premises : the premises hold on every submesh whose genericity (29), (32), (32')
+        is certified (True when all such submeshes meet the count; None without a certificate).
+    rests_on_defect : '' or why the verdict rests on the defect alone (degenerate class,
+        property (A), ...), from the certificate.
+    stop : why the loop stopped.
+    rounds : one :class:`Round` per certificate.
+    stages : ``{"solve" | "polish" | "certify" | "densify": StageTime}``.
+    reference : index of the user's mesh (M_0) in ``sequence``.
+    base_distance : largest vertex distance of ``sequence[reference]`` from the input mesh
+        over the input's bounding-box diagonal (0 when the base was kept).
+    input_length_error : largest relative error of a face's vertex-pair distance of any
+        position against the input mesh (10): how isometric the output is *to the input*.
+    infinitesimal : for irregular meshes (no certificate: Prop. 2.2 covers regular meshes
+        only), the infinitesimal count of position ``reference`` (numeric.infinitesimal).
+    notes : other facts worth a line (polish stalls, limits).
+    """
+
+    sequence: object
+    certificate: object
+    verdict: str
+    proof: Optional[str]
+    n_positions: int
+    defect: float
+    premises_hold: Optional[bool]
+    generic_premises: Optional[bool]
+    rests_on_defect: str
+    stop: str
+    rounds: tuple
+    stages: dict
+    reference: int
+    base_distance: float
+    input_length_error: float
+    e_max: float
+    infinitesimal: Optional[dict] = None
+    notes: tuple = ()
+    meta: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def is_flexible(self) -> bool:
+        """True only when the certificate said ``flexible`` (False does not mean rigid)."""
+        return self.verdict == "flexible"
+
+    @property
+    def base_moved(self) -> bool:
+        return self.base_distance > 0.0
+
+    def summary(self) -> str:
+        """One line: verdict, N, defect, premises, distance to the input."""
+        parts = [f"verdict {self.verdict}" + (f" ({self.proof})" if self.proof else ""),
+                 f"N = {self.n_positions}"]
+        if self.certificate is not None:
+            parts.append(f"defect <= {self.defect:.1e} rad (tol {self.certificate.tol:.0e})")
+            if self.premises_hold:
+                parts.append("Thm 3.2 premises hold")
+            elif self.rests_on_defect:
+                parts.append("rests on the defect (" + self.rests_on_defect + ")")
+            else:
+                parts.append("Thm 3.2 premises do not hold")
+        elif self.infinitesimal is not None:
+            parts.append(f"{self.infinitesimal['n_nontrivial']} non-trivial infinitesimal flexion(s)")
+        parts.append(f"E_max {self.e_max:.1e}")
+        parts.append(f"base moved {self.base_distance:.1e}" if self.base_moved else "base = input")
+        return "; ".join(parts)
+
+    def to_dict(self) -> dict:
+        """The pipeline record (JSON-ready; the certificate goes in its own key)."""
+        return {
+            "verdict": self.verdict, "proof": self.proof, "n_positions": self.n_positions,
+            "flexibility_defect": self.defect, "premises_hold": self.premises_hold,
+            "generic_premises": self.generic_premises, "rests_on_defect": self.rests_on_defect,
+            "stop": self.stop, "reference": self.reference, "E_max": self.e_max,
+            "base_moved": self.base_moved, "base_distance": self.base_distance,
+            "input_length_error": self.input_length_error, "infinitesimal": self.infinitesimal,
+            "notes": list(self.notes), "rounds": [r.to_dict() for r in self.rounds],
+            "stages": {k: dict(v.__dict__) for k, v in self.stages.items()},
+            "summary": self.summary(),
+        }

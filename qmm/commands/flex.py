@@ -1,8 +1,15 @@
-"""`qmm flex`: time-discrete flexions of 3.5 (handle-driven, interpolation, extrapolation).
+"""`qmm flex`: time-discrete flexions of 3.5 (handle-driven, interpolation, extrapolation), certified.
 
-Writes OUT.npz (atomically) only when the solver reports success (E_max below
---tol and a non-trivial, non-degenerate sequence); otherwise exit 1 with the
-achieved figures and nothing written.  Bad input: `qmm: error: ...`, exit 2.
+The work is qmm.pipelines.flexion.certified_flexion: solve (numeric.flexion),
+polish to machine precision, certify at the certifier's default tol, add
+positions while Theorem 3.2 needs more.  This module parses, calls, prints and
+sets the exit code:
+
+- 0: the solver reached its goal; OUT.npz and OUT.certificate.json are written
+  (atomically) whatever the verdict, which the one-line summary states (never
+  ``flexible`` unless the certificate said so);
+- 1: the solver did not reach its goal; nothing written;
+- 2: bad input, one line ``qmm: error: ...``; nothing written.
 """
 from __future__ import annotations
 
@@ -13,81 +20,65 @@ from ..progress import Progress
 
 def add_parser(subparsers):
     p = subparsers.add_parser(
-        "flex", help="compute a time-discrete flexion (paper 3.5)",
-        description="Compute N mutually isometric positions of a quad mesh (paper 3.5) and write "
-                    "them to an .npz file when E_max < --tol.")
+        "flex", help="compute a certified time-discrete flexion (paper 3.5)",
+        description="Compute N mutually isometric positions of a quad mesh (paper 3.5), polish them to "
+                    "machine precision and certify them (Theorem 3.2), adding positions where the "
+                    "certificate needs more.  Writes OUT.npz and, beside it, OUT.certificate.json (the "
+                    "pipeline record and the certificate).  The given mesh (position 0 of INPUT) is "
+                    "the one that flexes unless --free-base.")
     p.add_argument("input", metavar="INPUT", help=".npz, .obj or a folder of .obj files")
     p.add_argument("--method", choices=["handle", "interpolate", "extrapolate"], required=True,
                    help="handle: sweep the distance of a vertex pair (3.5.2); interpolate: between "
-                        "the first and last position of INPUT (3.5.3); extrapolate: from the "
-                        "2nd order derivatives of the first position (3.5.1)")
+                        "the first and last position of INPUT, all meshes free (3.5.3); extrapolate: "
+                        "from the 2nd order derivatives of the first position (3.5.1)")
     p.add_argument("--positions", "-n", type=int, default=20, metavar="N",
-                   help="number of positions N of the output (default 20)")
-    p.add_argument("--out", "-o", required=True, metavar="OUT.npz", help="output file")
+                   help="number of positions N of the solve (default 20; the certificate may add more)")
+    p.add_argument("--out", "-o", required=True, metavar="OUT.npz",
+                   help="output file; the certificate goes to OUT.certificate.json")
     p.add_argument("--handle", type=int, nargs=2, metavar=("I", "J"),
                    help="handle vertices (default: two far-apart vertices sharing no face)")
     p.add_argument("--range", type=float, default=None, metavar="R",
                    help="handle: relative change of the handle distance each way (default 0.05); "
                         "extrapolate: last time t_N (mean edge length 1, mean |velocity|^2 = 1; "
                         "default 0.5)")
-    p.add_argument("--tol", type=float, default=1e-6, help="largest accepted E_max (default 1e-6)")
+    p.add_argument("--free-base", action="store_true",
+                   help="let the given mesh move (a non-flexible input may become a nearby flexible "
+                        "one); the summary and the JSON give its distance to the input")
+    p.add_argument("--no-certify", action="store_true",
+                   help="skip polish and certificate (the verdict is then 'not certified')")
+    p.add_argument("--tol", type=float, default=1e-6, help="largest accepted E_max of the solve (default 1e-6)")
     p.add_argument("--iterations", type=int, default=100,
-                   help="LM iteration limit per stage (default 100)")
+                   help="LM iterations per stage of the solve (default 100)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
 
 
 def run(args) -> int:
-    import numpy as np
+    from numeric import read_sequence
+    from numeric.io import write_npz, write_text
+    from ..pipelines.flexion import FlexRequest, certified_flexion
+    from ..pipelines.options import PipelineOptions
+    from ..pipelines.output import certificate_path, check_outputs, pipeline_json
 
-    from numeric import MeshError, read_sequence, write_npz
-    from dataclasses import replace
-
-    from numeric.flexion import FLEXION_OPTIONS, extrapolate, handle_flexion, interpolate
-    from numeric.scenarios import flexion_derivatives
-
-    if args.iterations < 1:
-        raise MeshError(f"--iterations must be at least 1, got {args.iterations}")
-    if not (args.tol > 0):
-        raise MeshError(f"--tol must be positive, got {args.tol}")
     seq = read_sequence(args.input)
+    cpath = certificate_path(args.out)
+    check_outputs([args.out, cpath], inputs=[args.input])
+    req = FlexRequest(args.method, args.positions, None if args.handle is None else tuple(args.handle),
+                      args.range, args.tol, args.iterations)
+    req.check(seq)
+    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, free_base=args.free_base)
     progress = Progress(f"flex {args.method}", quiet=args.quiet)
-    options = replace(FLEXION_OPTIONS, max_iterations=args.iterations)
-    n = args.positions
-    if args.method == "handle":
-        if n < 2:
-            raise MeshError(f"--positions must be at least 2 for handle, got {n}")
-        progress.say(f"handle-driven flexion of {seq.n_vertices} vertices, {n} positions")
-        res = handle_flexion(seq.mesh(0), handle=args.handle, n_positions=n,
-                             rel_range=0.05 if args.range is None else args.range,
-                             options=options, tol=args.tol, callback=progress)
-    elif args.method == "interpolate":
-        if seq.n_positions < 2:
-            raise MeshError(f"{args.input}: interpolate needs two positions (first and last), got 1")
-        if n < 2:
-            raise MeshError(f"--positions must be at least 2 for interpolate, got {n}")
-        progress.say(f"interpolation between positions 0 and {seq.n_positions - 1}, {n} positions")
-        res = interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n,
-                          options=options, tol=args.tol, callback=progress)
-    else:
-        if n < 2:
-            raise MeshError(f"--positions must be at least 2 for extrapolate, got {n}")
-        T = 0.5 if args.range is None else args.range
-        if not (np.isfinite(T) and T > 0):
-            raise MeshError(f"--range must be a positive time for extrapolate, got {T}")
-        progress.say("2nd order derivatives of position 0 (3.1)")
-        der = flexion_derivatives(seq.mesh(0), order=2, init="first_order", options=options)
-        times = T * np.arange(1, n) / (n - 1)
-        progress.say(f"extrapolation to {n - 1} times up to t = {T}")
-        res = extrapolate(seq.mesh(0), times, der.velocities, der.accelerations,
-                          options=options, tol=args.tol, callback=progress)
-    line = (f"qmm flex: {args.method}, {res.positions.shape[0]} positions, {res.iterations} iterations, "
-            f"E_2 {res.metrics.e2:.2e}, E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
-    if not res.success:
+    progress.say(f"{args.method} flexion of {seq.n_vertices} vertices, {args.positions} positions")
+    run_ = certified_flexion(seq, req, opts, progress=progress)
+    res = run_.solver
+    line = (f"qmm flex: {args.method}, {res.iterations} iterations, E_2 {res.metrics.e2:.2e}, "
+            f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
+    if not run_.success:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
         return 1
-    write_npz(args.out, res.sequence, e2=res.metrics.e2, emax=res.metrics.emax,
-              reference=res.reference)
-    print(f"{line} -> {args.out}")
+    pr = run_.pipeline
+    write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "flex", "method": args.method, "input": str(args.input)}))
+    print(f"qmm flex: {args.method}: {pr.summary()} -> {args.out}, {cpath.name}")
     return 0

@@ -70,11 +70,11 @@ def certify_once(seq, options: PipelineOptions = PIPELINE_OPTIONS, reference: in
 
 def input_distance(seq, reference: int, base) -> tuple:
     """``(base_distance, input_length_error)`` of ``seq`` against the input mesh ``base``
-    (nV, 3): the largest vertex distance of position ``reference`` from it over its
+    (nV, 3) (``base`` None: no input mesh to compare with; ``(None, E_max)``): the largest vertex distance of position ``reference`` from it over its
     bounding-box diagonal, and the largest relative face-pair length error (10) of any
     position against it."""
     if base is None:
-        return 0.0, float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
+        return None, float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
     B = np.asarray(base, dtype=np.float64)
     diag = float(np.linalg.norm(B.max(0) - B.min(0)))
     dist = float(np.abs(seq.positions[reference] - B).max()) / diag
@@ -99,6 +99,8 @@ class _Loop:
         o = self.options
         out = polish(seq, reference, free_base=o.free_base, free_shape=o.free_shape)
         if not out.available:
+            if out.note not in self.notes:
+                self.notes.append(out.note)
             return seq, False
         self.stages["polish"] = self.stages["polish"].plus(out.seconds, out.iterations)
         if not out.ok:
@@ -219,5 +221,6 @@ def _result(loop, seq, ref, cert, inf, a, stop, base) -> PipelineResult:
     return PipelineResult(seq, cert, cert.verdict, cert.proof, cert.n_positions,
                           float(cert.flexibility_defect), bool(cert.theorem_3_2.get("premises_hold")),
                           bool(a.generic_premises), a.rests_on if cert.verdict == "flexible" else "",
-                          stop, tuple(loop.rounds), dict(loop.stages), ref, dist, lerr, emax,
+                          stop, tuple(loop.rounds), dict(loop.stages), ref, dist, lerr,
+                          float(cert.isometry["E_max"]),
                           notes=tuple(loop.notes))

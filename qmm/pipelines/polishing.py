@@ -43,6 +43,15 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
         from numeric import polish as npolish
     except ImportError:
         return PolishOutcome(seq, 0, 0.0, False, "numeric.polish is not available", available=False)
-    res = npolish.polish_sequence(seq, reference=reference, fix_reference=not (free_base or free_shape))
-    return PolishOutcome(res.sequence if res.sequence is not None else seq, int(res.iterations),
-                         time.perf_counter() - t0, bool(res.success), getattr(res, "reason", ""))
+    res = npolish.polish_sequence(seq.positions, seq.faces, reference=reference,
+                                  free_shape=bool(free_base or free_shape), velocities=seq.velocities,
+                                  accelerations=seq.accelerations)
+    from numeric import MeshError, MeshSequence
+    try:
+        out = MeshSequence(res.positions, seq.faces, seq.grid_shape, velocities=res.velocities,
+                           accelerations=res.accelerations, meta=dict(seq.meta, reference=int(reference)))
+    except MeshError as exc:          # a degenerate polished position: keep the input
+        return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,
+                             f"polished sequence invalid: {exc}")
+    return PolishOutcome(out, int(res.iterations), time.perf_counter() - t0, bool(res.converged),
+                         str(res.reason))

@@ -62,7 +62,8 @@ class PipelineResult:
     stages : ``{"solve" | "polish" | "certify" | "densify": StageTime}``.
     reference : index of the user's mesh (M_0) in ``sequence``.
     base_distance : largest vertex distance of ``sequence[reference]`` from the input mesh
-        over the input's bounding-box diagonal (0 when the base was kept).
+        over the input's bounding-box diagonal (0 when the base was kept; None when there is
+        no input mesh of the same connectivity, e.g. after refinement).
     input_length_error : largest relative error of a face's vertex-pair distance of any
         position against the input mesh (10): how isometric the output is *to the input*.
     infinitesimal : for irregular meshes (no certificate: Prop. 2.2 covers regular meshes
@@ -83,7 +84,7 @@ class PipelineResult:
     rounds: tuple
     stages: dict
     reference: int
-    base_distance: float
+    base_distance: Optional[float]
     input_length_error: float
     e_max: float
     infinitesimal: Optional[dict] = None
@@ -97,7 +98,7 @@ class PipelineResult:
 
     @property
     def base_moved(self) -> bool:
-        return self.base_distance > 0.0
+        return self.base_distance is not None and self.base_distance > 0.0
 
     def summary(self) -> str:
         """One line: verdict, N, defect, premises, distance to the input."""
@@ -114,7 +115,9 @@ class PipelineResult:
         elif self.infinitesimal is not None:
             parts.append(f"{self.infinitesimal['n_nontrivial']} non-trivial infinitesimal flexion(s)")
         parts.append(f"E_max {self.e_max:.1e}")
-        parts.append(f"base moved {self.base_distance:.1e}" if self.base_moved else "base = input")
+        if self.base_distance is not None:
+            parts.append(f"base moved {self.base_distance:.1e} (of the bbox diagonal)" if self.base_moved
+                         else "base = input")
         return "; ".join(parts)
 
     def to_dict(self) -> dict:

@@ -1,0 +1,128 @@
+"""Certified flexions (3.5) and refinements (4.2): solve, then certify in the loop.
+
+:func:`certified_flexion` runs one of numeric.flexion's methods (handle-driven
+3.5.2, interpolation 3.5.3, extrapolation 3.5.1) and then
+:func:`qmm.pipelines.certified.certified_sequence`; :func:`certified_refinement`
+does the same for numeric.refine (the shape is free in its polish: after
+subdivision the mesh is a new one).  Input checks (MeshError) come before any
+work.  When the solver does not reach its goal the outcome has no pipeline
+result (``pipeline is None``): nothing is certified, and the CLI writes nothing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Optional, Tuple
+
+import numpy as np
+
+from numeric.errors import MeshError
+
+from .certified import certified_sequence
+from .options import PIPELINE_OPTIONS, PipelineOptions
+from .records import PipelineResult, StageTime
+
+__all__ = ["FlexRequest", "CertifiedRun", "certified_flexion", "certified_refinement",
+           "DEFAULT_HANDLE_RANGE", "DEFAULT_EXTRAPOLATION_TIME", "FLEX_SOLVER_TOL"]
+
+#: Relative change of the handle distance each way (3.5.2).
+DEFAULT_HANDLE_RANGE = 0.05
+#: Last time t_N of an extrapolation (mean edge length 1, mean |velocity|^2 = 1; 3.5.1).
+DEFAULT_EXTRAPOLATION_TIME = 0.5
+#: E_max the LM solve of a flexion must reach before the polish (numeric.flexion's default).
+FLEX_SOLVER_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class FlexRequest:
+    """What to compute: ``method`` ("handle", "interpolate", "extrapolate"),
+    ``n_positions`` (N >= 2), ``handle`` (i, j) or None, ``range`` (handle: relative
+    range; extrapolate: last time; None: the defaults above), ``solver_tol`` (E_max
+    of the LM solve), ``iterations`` (LM iterations per stage)."""
+
+    method: str
+    n_positions: int = 20
+    handle: Optional[Tuple[int, int]] = None
+    range: Optional[float] = None
+    solver_tol: float = FLEX_SOLVER_TOL
+    iterations: int = 100
+
+    def check(self, seq) -> None:
+        """MeshError for a request that cannot run on ``seq`` (before any work)."""
+        if self.method not in ("handle", "interpolate", "extrapolate"):
+            raise MeshError(f"method must be handle, interpolate or extrapolate, got {self.method!r}")
+        if int(self.n_positions) < 2:
+            raise MeshError(f"--positions must be at least 2 for {self.method}, got {self.n_positions}")
+        if int(self.iterations) < 1:
+            raise MeshError(f"--iterations must be at least 1, got {self.iterations}")
+        if not (np.isfinite(self.solver_tol) and self.solver_tol > 0):
+            raise MeshError(f"--tol must be positive, got {self.solver_tol}")
+        if self.method == "interpolate" and seq.n_positions < 2:
+            raise MeshError("interpolate needs two positions (first and last), got 1")
+        if self.method == "extrapolate" and self.range is not None and not (
+                np.isfinite(self.range) and self.range > 0):
+            raise MeshError(f"--range must be a positive time for extrapolate, got {self.range}")
+
+
+@dataclass(frozen=True)
+class CertifiedRun:
+    """The solver's record (FlexionResult / RefineResult) and, when it reached its goal,
+    the certified pipeline's result."""
+
+    solver: object
+    pipeline: Optional[PipelineResult]
+
+    @property
+    def success(self) -> bool:
+        """The solver reached its goal (the certificate's verdict is ``pipeline.verdict``)."""
+        return self.pipeline is not None
+
+
+def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
+    from numeric.flexion import FLEXION_OPTIONS, extrapolate, handle_flexion, interpolate
+    from numeric.scenarios import flexion_derivatives
+    opts = replace(FLEXION_OPTIONS, max_iterations=int(req.iterations))
+    n = int(req.n_positions)
+    if req.method == "handle":
+        rng = DEFAULT_HANDLE_RANGE if req.range is None else req.range
+        return handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
+                              tol=req.solver_tol, fix_base=not options.free_base,
+                              callback=progress)
+    if req.method == "interpolate":
+        return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
+                           tol=req.solver_tol, callback=progress)
+    T = DEFAULT_EXTRAPOLATION_TIME if req.range is None else req.range
+    der = flexion_derivatives(seq.mesh(0), order=2, init="first_order", options=opts)
+    times = T * np.arange(1, n) / (n - 1)
+    return extrapolate(seq.mesh(0), times, der.velocities, der.accelerations, options=opts,
+                       tol=req.solver_tol, callback=progress)
+
+
+def certified_flexion(seq, req: FlexRequest, options: PipelineOptions = PIPELINE_OPTIONS,
+                      progress=None) -> CertifiedRun:
+    """A time-discrete flexion of ``seq`` (numeric.MeshSequence; its first position is
+    M_0, for interpolation its first and last), certified in the loop.  The base (M_0)
+    is kept unless ``options.free_base``; interpolation frees every mesh (3.5.3)."""
+    req.check(seq)
+    if req.method == "interpolate":
+        options = replace(options, free_base=True)
+    res = _solve(seq, req, options, progress)
+    if not res.success:
+        return CertifiedRun(res, None)
+    solve = StageTime(float(res.time), int(res.iterations), 1)
+    out = certified_sequence(res.sequence, options, reference=int(res.reference), base=seq.positions[0],
+                             solve=solve, progress=progress)
+    return CertifiedRun(res, out)
+
+
+def certified_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_OPTIONS, *,
+                         progress=None, **refine_kw) -> CertifiedRun:
+    """numeric.refine.refine_sequence(seq, rounds, **refine_kw), then the certified loop
+    with the shape free in the polish (the refined mesh is a new mesh)."""
+    from numeric.refine import refine_sequence
+    res = refine_sequence(seq, rounds, callback=progress, **refine_kw)
+    if not res.success:
+        return CertifiedRun(res, None)
+    solve = StageTime(float(res.time), int(res.iterations), len(res.rounds))
+    out = certified_sequence(res.sequence, replace(options, free_shape=True), reference=int(res.reference),
+                             base=None, solve=solve, progress=progress)
+    return CertifiedRun(res, out)

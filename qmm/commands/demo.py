@@ -1,8 +1,9 @@
 """`qmm demo`: the main job on an embedded example.
 
-A known flexible mesh (Miura-ori, 3x3 faces), its computed handle-driven flexion
-(3.5.2, N = 20 positions), the certificate (once `algebra` has
-`certify_sequence`) and a picture of a few positions, written to a folder.
+A known flexible mesh (Miura-ori, 3x3 faces), the handle-driven flexion of
+that very mesh (3.5.2, N = 20 positions, the given mesh kept), polished and
+certified at the certifier's default tol (qmm.pipelines), and a picture of a
+few positions, written to a folder.
 """
 from __future__ import annotations
 
@@ -23,71 +24,64 @@ def add_parser(subparsers):
     return p
 
 
+#: Positions of the demo's flexion and the relative change of the handle distance each way.
+DEMO_POSITIONS = 20
+DEMO_RANGE = 0.15
+
+
 def _known_flexible_mesh():
     """Miura-ori 3x3 from numeric.catalog (the catalogue of known flexible classes)."""
     from numeric.catalog import miura_ori
     return miura_ori(3, 3).mesh(0)
 
 
-def _certify(seq, out_dir, emax):
-    """Certify ``seq`` with ``algebra`` and write certificate.json / .md into
-    ``out_dir``; returns the one-line summary.  The tolerance (radians of
-    flexibility defect accepted) is 1e-4: an optimised flexion is only as
-    flexible as it is isometric, and a relative isometry error ``E_max`` shows
-    up in the closure gap amplified by the mesh's angles (typically 10-100x);
-    the certificate reports the defect itself, so a stricter reader can apply
-    their own tolerance."""
-    from algebra import report
-    from algebra.certificate import certify_sequence
-    tol = max(1e-4, 100.0 * float(emax))
-    cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=tol,
-                            velocities=seq.velocities, accelerations=seq.accelerations)
-    from numeric.io import write_text
-    write_text(Path(out_dir) / "certificate.json", report.to_json(cert))
-    write_text(Path(out_dir) / "certificate.md", report.to_markdown(cert, "qmm demo certificate"))
-    return report.summary_line(cert) + f" [tol {tol:.1e} rad]"
-
-
 def run(args) -> int:
     from numeric import MeshSequence, write_npz, write_obj_folder
-    from numeric.flexion import handle_flexion
+    from numeric.io import write_text
+    from ..pipelines.flexion import FlexRequest, certified_flexion
+    from ..pipelines.output import pipeline_json, pipeline_markdown
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     progress = Progress("demo", quiet=args.quiet)
     mesh = _known_flexible_mesh()
-    write_npz(out / "mesh.npz", MeshSequence(mesh.V[None], mesh.F, mesh.grid_shape))
-    progress.say(f"Miura-ori 3x3 ({mesh.n_vertices} vertices): handle-driven flexion, 20 positions")
-    res = handle_flexion(mesh, n_positions=20, rel_range=0.15, callback=progress)
-    line = (f"qmm demo: flexion of 20 positions, {res.iterations} iterations, "
-            f"E_2 {res.metrics.e2:.2e}, E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
-    if not res.success:
+    seq_in = MeshSequence(mesh.V[None], mesh.F, mesh.grid_shape)
+    write_npz(out / "mesh.npz", seq_in)
+    progress.say(f"Miura-ori 3x3 ({mesh.n_vertices} vertices): handle-driven flexion, {DEMO_POSITIONS} "
+                 f"positions, the given mesh kept")
+    run_ = certified_flexion(seq_in, FlexRequest("handle", DEMO_POSITIONS, range=DEMO_RANGE), progress=progress)
+    res = run_.solver
+    line = (f"qmm demo: flexion of {DEMO_POSITIONS} positions, {res.iterations} iterations, "
+            f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
+    if not run_.success:
         print(f"{line}: FAILED ({res.reason})", file=sys.stderr)
         return 1
-    write_npz(out / "flexion.npz", res.sequence, e2=res.metrics.e2, emax=res.metrics.emax)
-    write_obj_folder(out / "flexion_obj", res.sequence)
-    _picture(res, out / "flexion.png")
-    progress.say("certify the flexion (algebra)")
-    verdict = _certify(res.sequence, out, res.metrics.emax)
+    pr = run_.pipeline
+    write_npz(out / "flexion.npz", pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_obj_folder(out / "flexion_obj", pr.sequence)
+    _picture(pr, res.meta["handle"], out / "flexion.png")
+    write_text(out / "certificate.json", pipeline_json(pr, {"command": "demo", "mesh": "Miura-ori 3x3"}))
+    write_text(out / "certificate.md", pipeline_markdown(pr, "qmm demo certificate"))
     print(line)
     print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md")
-    print(f"qmm demo: certificate: {verdict}")
+    print(f"qmm demo: {pr.summary()}")
     return 0
 
 
-def _picture(res, path):
-    """Four positions side by side, faces shaded by their normal's z component."""
+def _picture(pr, handle, path):
+    """Four positions side by side, faces shaded by their normal's z component.  The
+    reference position is labelled "input" only when it is the input (base kept)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    P, F = res.sequence.positions, res.sequence.faces
-    d = res.meta["distances"]
-    i, j = res.meta["handle"]
-    last = P.shape[0] - 1
-    picks = np.unique([0, res.reference // 2, res.reference, last])
+    P, F = pr.sequence.positions, pr.sequence.faces
+    i, j = handle
+    d = np.linalg.norm(P[:, i] - P[:, j], axis=1)
+    ref, last = pr.reference, P.shape[0] - 1
+    picks = np.unique([0, ref // 2, ref, last])
     lo, hi = P.reshape(-1, 3).min(0), P.reshape(-1, 3).max(0)
     mid, half = (lo + hi) / 2, (hi - lo) / 2 * 1.02
     fig = plt.figure(figsize=(4.2 * len(picks), 3.6))
@@ -108,10 +102,12 @@ def _picture(res, path):
         ax.set_box_aspect(tuple(half), zoom=1.05)
         ax.view_init(elev=28, azim=-60)
         ax.set_axis_off()
-        tag = " (input)" if k == res.reference else ""
+        tag = ""
+        if k == ref:
+            tag = f" (moved base, distance {pr.base_distance:.1e})" if pr.base_moved else " (input)"
         ax.set_title(f"position {k}{tag}\nhandle distance {d[k]:.3f}", fontsize=11)
     fig.suptitle(f"Miura-ori 3x3: handle-driven flexion (paper 3.5.2), {P.shape[0]} positions, "
-                 f"E_max {res.metrics.emax:.1e}  (red: handle vertices {i}, {j})", fontsize=12)
+                 f"{pr.verdict}, E_max {pr.e_max:.1e}  (red: handle vertices {i}, {j})", fontsize=12)
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.80, wspace=0.02)
     fig.savefig(path, dpi=110)
     plt.close(fig)

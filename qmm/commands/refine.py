@@ -1,8 +1,12 @@
 """`qmm refine`: the coarse-to-fine pipeline of 4.2 (subdivide, restore isometry).
 
-Writes OUT.npz (atomically) only when every round reaches E_max below --tol
-with a non-trivial, non-degenerate sequence; otherwise exit 1 with the
-achieved figures and nothing written.  An input that is not isometric to
+Refines (numeric.refine), then polishes with the shape free, certifies at the
+certifier's default tol and adds positions while Theorem 3.2 needs more
+(qmm.pipelines.flexion.certified_refinement).  Writes OUT.npz and
+OUT.certificate.json (atomically) when every round reaches E_max below --tol
+with a non-trivial, non-degenerate sequence, whatever the verdict (which the
+summary states; exit 0); otherwise exit 1 with the achieved figures and
+nothing written.  An input that is not isometric to
 --tol is refined all the same, with a warning giving its starting E_max.
 Rounds that would not fit in memory are refused with the estimate (exit 2).
 """
@@ -18,8 +22,8 @@ def add_parser(subparsers):
         "refine", help="refine a flexion by Catmull-Clark subdivision plus optimisation (paper 4.2)",
         description="Subdivide every position of a sequence of mutually isometric meshes "
                     "(Catmull-Clark) and re-optimise all positions jointly for isometry and "
-                    "infinitesimal flexibility (paper 4.2), --rounds times; write the result "
-                    "when E_max < --tol.")
+                    "infinitesimal flexibility (paper 4.2), --rounds times; polish and certify "
+                    "the result; write it and OUT.certificate.json when E_max < --tol.")
     p.add_argument("input", metavar="INPUT", help=".npz, or a folder of .obj files (N >= 2 positions)")
     p.add_argument("--rounds", "-r", type=int, default=1, metavar="R",
                    help="rounds of subdivision plus optimisation (default 1)")
@@ -34,11 +38,12 @@ def add_parser(subparsers):
                    help="position playing M_0 in the isometry terms (default 0)")
     p.add_argument("--iterations", type=int, default=None,
                    help="joint LM iterations per round (default 10, as in Table 1)")
-    p.add_argument("--certify", action="store_true",
-                   help="after success, certify the refined sequence: algebra's certificate for "
-                        "regular (grid) meshes with tol = 10 x E_max; for irregular meshes the "
-                        "isometry metrics and the infinitesimal analysis (Prop. 2.2 covers regular "
-                        "meshes only)")
+    p.add_argument("--no-certify", action="store_true",
+                   help="skip the polish (shape free) and the certificate; by default the refined "
+                        "sequence is polished to machine precision and certified at the certifier's "
+                        "default tol, adding positions where Theorem 3.2 needs more (irregular meshes: "
+                        "the infinitesimal count instead, Prop. 2.2 covers regular meshes only); the "
+                        "certificate goes to OUT.certificate.json")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
@@ -46,7 +51,11 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from numeric import MeshError, read_sequence, write_npz
-    from numeric.refine import REFINE_ITERATIONS, REFINE_TOL, refine_sequence
+    from numeric.io import write_text
+    from numeric.refine import REFINE_ITERATIONS, REFINE_TOL
+    from ..pipelines.flexion import certified_refinement
+    from ..pipelines.options import PipelineOptions
+    from ..pipelines.output import certificate_path, check_outputs, pipeline_json
 
     tol = REFINE_TOL if args.tol is None else args.tol
     if not (tol > 0):
@@ -57,49 +66,30 @@ def run(args) -> int:
     if iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {iterations}")
     seq = read_sequence(args.input)
+    cpath = certificate_path(args.out)
+    check_outputs([args.out, cpath], inputs=[args.input])
     progress = Progress("refine", quiet=args.quiet)
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "
                  f"{args.rounds} round(s)")
-    res = refine_sequence(seq, args.rounds, reference=args.reference, planar=args.planar, tol=tol,
-                          iterations=iterations, callback=progress)
+    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify)
+    run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
+                                planar=args.planar, tol=tol, iterations=iterations)
+    res = run_.solver
     for w in res.warnings:
         print(f"qmm refine: warning: {w}", file=sys.stderr)
     for r in res.rounds:
         progress.say(r.summary())
     line = (f"qmm refine: {len(res.rounds)} round(s), {res.positions.shape[1]} vertices, "
-            f"{res.positions.shape[0]} positions, {res.iterations} iterations, "
-            f"E_2 {res.metrics.e2:.2e}, E_max {res.metrics.emax:.2e} "
+            f"{res.iterations} iterations, E_max {res.metrics.emax:.2e} "
             f"(input {res.start_metrics.emax:.2e}), {res.time:.2f} s")
-    if not res.success:
+    if not run_.success:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
         return 1
-    write_npz(args.out, res.sequence, e2=res.metrics.e2, emax=res.metrics.emax,
-              reference=res.reference, start_emax=res.start_metrics.emax)
-    print(f"{line} -> {args.out}")
-    if args.certify:
-        for text in certification_lines(res.sequence, res.metrics.emax, progress):
-            print(f"qmm refine: {text}")
+    pr = run_.pipeline
+    write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference,
+              start_emax=res.start_metrics.emax, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input)}))
+    print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}")
+    for n in pr.notes:
+        print(f"qmm refine: note: {n}")
     return 0
-
-
-def certification_lines(seq, emax: float, progress=None) -> list:
-    """What can be certified of a refined sequence (issue 5 item 6), as lines."""
-    if seq.grid_shape is not None:
-        from algebra import report
-        from algebra.certificate import certify_sequence
-        # an optimised sequence is only as flexible as it is isometric; its closure-gap defect is E_max
-        # amplified by the mesh's angles (10-300x measured), so accept 1e-4 rad or 100 x E_max
-        tol = max(1e-4, 100.0 * max(emax, 1e-12))
-        cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=tol,
-                                iso_tol=2.0 * max(emax, 1e-12), velocities=seq.velocities,
-                                accelerations=seq.accelerations, progress=progress)
-        return [f"certificate (tol {tol:.1e} rad = max(1e-4, 100 x E_max)): {report.summary_line(cert)}"] + \
-            [f"  {r}" for r in cert.reasons]
-    from numeric.infinitesimal import infinitesimal_flexibility
-    from numeric.topology import irregular_vertices
-    inf = infinitesimal_flexibility(seq.positions[0], seq.faces)
-    irr = irregular_vertices(seq.faces, seq.n_vertices)
-    return [f"irregular mesh ({len(irr)} irregular vertices): no algebraic certificate -- Prop. 2.2 "
-            f"(flexible iff every 3x3 submesh is) covers regular meshes only",
-            f"isometry: E_max {emax:.2e}; position 0 has {inf.n_nontrivial} non-trivial infinitesimal "
-            f"flexion(s) (rigidity matrix (13) with volume rows, singular-value gap {inf.gap:.1e})"]

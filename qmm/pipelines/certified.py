@@ -26,7 +26,6 @@ instead and the verdict ``not certified``.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from typing import Callable, Optional
 
 import numpy as np
@@ -36,7 +35,7 @@ from numeric.metrics import isometry_metrics
 from numeric.topology import irregular_vertices
 
 from . import assess as A
-from .options import PIPELINE_OPTIONS, POLISH_EMAX, PipelineOptions
+from .options import PIPELINE_OPTIONS, PipelineOptions
 from .polishing import polish
 from .records import NOT_CERTIFIED, PipelineResult, Round, StageTime
 

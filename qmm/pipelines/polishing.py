@@ -11,7 +11,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-__all__ = ["PolishOutcome", "polish", "polish_available"]
+import numpy as np
+
+__all__ = ["PolishOutcome", "polish", "polish_available", "BASE_ROUNDING"]
+
+#: A held reference position that moved by at most this (relative to its bounding-box
+#: diagonal) in the polish moved by the rounding of its scaled units only.
+BASE_ROUNDING = 1e-14
 
 
 @dataclass(frozen=True)
@@ -28,11 +34,8 @@ class PolishOutcome:
 
 
 def polish_available() -> bool:
-    try:
-        import numeric.polish  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+    return importlib.util.find_spec("numeric.polish") is not None
 
 
 def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool = False) -> PolishOutcome:
@@ -47,8 +50,16 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
                                   free_shape=bool(free_base or free_shape), velocities=seq.velocities,
                                   accelerations=seq.accelerations)
     from numeric import MeshError, MeshSequence
+    P = np.array(res.positions, dtype=np.float64)
+    if not (free_base or free_shape):
+        # the polish holds M_0 but works in scaled units: put back the given coordinates bitwise
+        # when they moved by rounding only, so that "base = input" is exact
+        ref0 = np.asarray(seq.positions[reference])
+        diag = float(np.linalg.norm(ref0.max(0) - ref0.min(0)))
+        if float(np.abs(P[reference] - ref0).max()) <= BASE_ROUNDING * diag:
+            P[reference] = ref0
     try:
-        out = MeshSequence(res.positions, seq.faces, seq.grid_shape, velocities=res.velocities,
+        out = MeshSequence(P, seq.faces, seq.grid_shape, velocities=res.velocities,
                            accelerations=res.accelerations, meta=dict(seq.meta, reference=int(reference)))
     except MeshError as exc:          # a degenerate polished position: keep the input
         return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,

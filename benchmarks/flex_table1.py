@@ -1,7 +1,10 @@
 """Table 1 rows 17a, 22 and 5/23l: our flexions beside the paper's figures; our LM
 against scipy.optimize.least_squares; the sparse SPD solvers on these systems.
 
-Run:  python3 benchmarks/flex_table1.py [--markdown]
+Run:  python3 benchmarks/flex_table1.py [--markdown] [--no-certify] [--only-flexions]
+
+The first table also runs each flexion through the certified pipeline (qmm.pipelines:
+polish, certificate at the default tol 1e-8, positions added while Theorem 3.2 needs more).
 
 Starts (the paper's meshes are not published; see numeric/starts.py):
   17a   random 3x3 skew mesh (seed 4) -> 2nd order flexible (3.1) -> second position by
@@ -84,6 +87,21 @@ def run_row(kind, data):
     return handle_flexion(data, n_positions=20, rel_range=0.05)
 
 
+def certified_columns(row, kind, res):
+    """The row's flexion through the certified pipeline (qmm.pipelines): polish (all meshes
+    free, as the solve had them: 3.5.3 interpolation, 3.5.2 with every mesh free), the
+    certificate at its default tol, positions added where Theorem 3.2 needs more."""
+    from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
+    pr = certified_sequence(res.sequence, PipelineOptions(free_base=True), reference=int(res.reference),
+                            solve=StageTime(res.time, res.iterations, 1))
+    st = pr.stages
+    print(f"  [{row}] pipeline: {pr.summary()}; {pr.stop}; " + " | ".join(pr.notes), file=sys.stderr, flush=True)
+    verdict = pr.verdict + (", premises hold" if pr.premises_hold else
+                            (f", rests on the defect ({pr.rests_on_defect})" if pr.rests_on_defect else ""))
+    return [str(pr.n_positions), f"{st['polish'].seconds:.2f} ({st['polish'].iterations})",
+            f"{st['certify'].seconds + st['densify'].seconds:.2f}", f"{pr.e_max:.1e}", f"{pr.defect:.1e}", verdict]
+
+
 def joint_problem(kind, data):
     """The joint problem of (21) for the row (order 2, derivatives initialised as in
     numeric.flexion), from the linearly interpolated / copied start."""
@@ -161,6 +179,8 @@ def compare_solvers(prob, repeats=5):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--markdown", action="store_true", help="print Markdown tables")
+    ap.add_argument("--no-certify", action="store_true", help="skip the certified pipeline of the first table")
+    ap.add_argument("--only-flexions", action="store_true", help="print the first table only")
     args = ap.parse_args()
     md = args.markdown
     machine = (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -169,17 +189,21 @@ def main():
     print(f"# flex: Table 1 ({time.strftime('%Y-%m-%d')}, {machine})\n")
     S = starts()
     hdr = ["row", "|V|", "|F|", "N", "#it ours/paper", "T [s] ours/paper", "E_max ours/paper",
-           "E_2 ours/paper", "ok"]
+           "E_2 ours/paper", "ok", "N certified", "polish T [s] (#it)", "certify+densify T [s]",
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
     rows = []
     for row, (kind, data) in S.items():
         res = run_row(kind, data)
         p = PAPER[row]
         nF = (data[0] if kind == "interpolate" else data).F.shape[0]
+        cert = ["-"] * 6 if args.no_certify or not res.success else certified_columns(row, kind, res)
         rows.append([row, str(res.positions.shape[1]), str(nF), str(res.positions.shape[0]),
                      f"{res.iterations} / {p[2]}", f"{res.time:.2f} / {p[3]}",
                      f"{res.metrics.emax:.1e} / {p[4]:.1e}", f"{res.metrics.e2:.1e} / {p[5]:.1e}",
-                     "yes" if res.success else "NO: " + res.reason])
+                     "yes" if res.success else "NO: " + res.reason, *cert])
     _table(hdr, rows, md)
+    if args.only_flexions:
+        return
     print("\n# Where a row's time goes (cProfile shares)\n")
     hdr = ["row", "total [s]", "Jacobian assembly", "J^T J, J^T r", "factorisation + solve",
            "initial derivatives", "rest (Python: LM, goals, metrics)"]

@@ -32,12 +32,15 @@ is the paper's E_max), i.e. at the paper's quality or better; "#it" counts every
 iteration of every stage; times are wall-clock of that row alone (a refined row: its own
 round), excluding the certification.
 
-Certification (algebra.certificate.certify_sequence) of grid rows: the certified interval of
-the largest flexibility defect (radians) and the verdict at tol = CERT_TOL (1e-4 rad: an
-optimised sequence is only as flexible as it is isometric, and its defect is its isometry
-error amplified by the mesh's angles, 10-300x measured), iso_tol = 2 x E_max; for the vertex star (no grid, Prop. 2.2
-covers regular meshes only): numeric.infinitesimal's count of non-trivial infinitesimal
-flexions of position 0 and the isometry metrics.
+Certification: every row goes through the certified pipeline (qmm.pipelines.certified_sequence):
+polish to machine precision (numeric.polish; refined and free-base rows with the shape free), the
+certificate of algebra.certificate at its DEFAULT tol (1e-8 rad) and iso_tol, and positions added
+(numeric.densify between neighbours, or more positions of the exact flexion for 18a / 20a) while
+Theorem 3.2's premises lack them on the generic submeshes.  Columns: N the paper's / the certificate's
+(more where the certificate needed more), time and iterations of solve / polish, the polish's share of
+the row's time, certify + densify time, the verdict and what it rests on.  The vertex-star rows
+(irregular: Prop. 2.2 covers regular meshes only) keep numeric.infinitesimal's count of non-trivial
+infinitesimal flexions of position 0.
 """
 from __future__ import annotations
 
@@ -60,7 +63,6 @@ import scipy  # noqa: E402
 from numeric.catalog import strip_2xn, vertex_star, voss_net  # noqa: E402
 from numeric.energies import Weights  # noqa: E402
 from numeric.flexion import handle_flexion, interpolate  # noqa: E402
-from numeric.infinitesimal import infinitesimal_flexibility  # noqa: E402
 from numeric.metrics import isometry_metrics  # noqa: E402
 from numeric.refine import refine_sequence  # noqa: E402
 from numeric.starts import cylinder_moebius_grid  # noqa: E402
@@ -83,15 +85,16 @@ PAPER = {
     "23r": (441, 400, 10, 3.82, 1.3e-4, 2.8e-5),
 }
 PLANAR = Weights(pl=1.0, n1=1.0)
-CERT_TOL = 1e-4
 
 
 class Row:
     """One measured row: the sequence, iterations, time, what it was made by."""
 
-    def __init__(self, name, seq, iterations, seconds, ok, note, weights=Weights()):
+    def __init__(self, name, seq, iterations, seconds, ok, note, weights=Weights(), free_shape=True,
+                 producer=None):
         self.name, self.seq, self.iterations, self.time = name, seq, iterations, seconds
         self.ok, self.note, self.weights = ok, note, weights
+        self.free_shape, self.producer = free_shape, producer
         self.metrics = isometry_metrics(seq.positions, seq.faces, reference=seq.meta.get("reference", 0))
 
 
@@ -102,8 +105,10 @@ def _flex_row(name, res, weights=Weights()):
     return Row(name, seq, res.iterations, res.time, res.success, res.summary(), weights)
 
 
-def _exact_row(name, seq):
-    return Row(name, seq, 0, 0.0, True, "exact flexion of the catalogue (no optimisation)")
+def _exact_row(name, seq, producer):
+    """An exact catalogue flexion: more positions come from the catalogue itself."""
+    return Row(name, seq, 0, 0.0, True, "exact flexion of the catalogue (no optimisation)", free_shape=False,
+               producer=producer)
 
 
 def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
@@ -129,8 +134,9 @@ def build_rows(wanted):
                                                        n_positions=6, rel_range=0.02, tol=PAPER["16c"][4],
                                                        weights=PLANAR, planar=True), PLANAR),
         "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
-        "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4)),
-        "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6)),
+        "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n)),
+        "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6),
+                                 lambda n: vertex_star(6, seed=1, planar=False, n_positions=n)),
         "23": lambda: _flex_row("5/23l", handle_flexion(cylinder_moebius_grid(), n_positions=5,
                                                         rel_range=0.05, tol=PAPER["5/23l"][4])),
     }
@@ -167,21 +173,29 @@ def _start_17a():
 
 
 def certify(row):
-    """(defect, verdict, tol used) from algebra for grid rows; infinitesimal count otherwise."""
+    """The row through the certified pipeline: (PipelineResult, its columns)."""
+    from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
     seq = row.seq
-    emax = max(row.metrics.emax, 1e-12)
-    if seq.grid_shape is None:
-        inf = infinitesimal_flexibility(seq.positions[0], seq.faces)
-        smax = inf.threshold / 1e-8                  # the default tol of infinitesimal_flexibility
-        s7 = inf.singular_values[6] / smax if inf.singular_values.size > 6 else float("nan")
-        return (f"{inf.n_nontrivial} inf. flexions at 1e-8; sigma_7 / sigma_max = {s7:.1e}",
-                "irregular: Prop. 2.2 n/a", "-")
-    from algebra.certificate import certify_sequence
-    tol = CERT_TOL
-    c = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=tol, iso_tol=2 * emax,
-                         velocities=seq.velocities, accelerations=seq.accelerations)
-    # the largest defect over the submeshes, as the certified interval [lower, upper]
-    return (f"[{c.flexibility_defect_lower:.1e}, {c.flexibility_defect:.1e}]", c.verdict, f"{tol:.0e}")
+    opts = PipelineOptions(free_shape=row.free_shape)
+    solve = StageTime(row.time, row.iterations, 1)
+    pr = certified_sequence(seq, opts, reference=int(seq.meta.get("reference", 0)), producer=row.producer,
+                            solve=solve)
+    st = pr.stages
+    total = st["solve"].seconds + st["polish"].seconds + st["certify"].seconds + st["densify"].seconds
+    share = 100.0 * st["polish"].seconds / total if total > 0 else 0.0
+    if pr.certificate is None:
+        inf = pr.infinitesimal or {}
+        verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular: Prop. 2.2 n/a)"
+        defect = "-"
+    else:
+        verdict = pr.verdict + (", Thm 3.2 premises hold" if pr.premises_hold else
+                                (f", rests on the defect ({pr.rests_on_defect})" if pr.rests_on_defect
+                                 else ", premises do not hold"))
+        defect = f"{pr.defect:.1e}"
+    cols = [f"{row.seq.n_positions} / {pr.n_positions}", f"{st['polish'].seconds:.2f} ({st['polish'].iterations})",
+            f"{share:.0f} %", f"{st['certify'].seconds + st['densify'].seconds:.2f}",
+            f"{pr.e_max:.1e}", defect, verdict]
+    return pr, cols
 
 
 def _fmt(x, spec):
@@ -199,16 +213,22 @@ def main():
                f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
                f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
     print(f"# table1 ({time.strftime('%Y-%m-%d')}, {machine})\n")
-    hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "N", "#it ours/paper",
-           "T [s] ours/paper", "E_max ours/paper", "E_2 ours/paper", "defect [rad] (largest, certified)",
-           "verdict", "cert tol [rad]"]
+    hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
+           "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
+           "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
     out = []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
-        cert = ("-", "-", "-") if args.no_certify else certify(r)
+        cert = ["-"] * 7
+        if not args.no_certify:
+            pr, cert = certify(r)
+            print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
+                  + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
+                  + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)
         wt = " ".join(f"{v:g}" for v in (w.len, w.vol, w.pl, w.n1, w.cl, w.fl1, w.fl2, w.fix))
-        out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt, str(r.seq.n_positions),
+        out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
                     f"{r.iterations} / {_fmt(p[2], 'd')}", f"{r.time:.2f} / {_fmt(p[3], 'g')}",
                     f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert])
         print(f"  [{r.name}] {r.note}", file=sys.stderr, flush=True)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from algebra.theorem32 import bad_sample_count, effective_premise, zeros_forcing_zero
+from algebra.theorem32 import bad_sample_count, effective_premise, samples_required, zeros_forcing_zero
 
 __all__ = ["Assessment", "assess", "GENERICITY_KEYS", "DONE", "DEGENERATE", "POSITIONS", "POLISH",
            "NOT_FLEXIBLE"]
@@ -50,9 +50,23 @@ def _needed(faces: str, order: int, n_good: int, n_given: int) -> int:
     return bad + -(-zeros // (order + 1))
 
 
-def assess(cert, polished: bool) -> Assessment:
+def shape_target(faces: str, n_given: int) -> int:
+    """Positions to ask of a free-shape polish whose result is not flexible: Theorem 3.2's
+    count for 2nd-order samples, generic first (6 planar / 11 skew), then any (14 / 27).
+    N mutually isometric positions of one free mesh, that many, force a mechanism; fewer
+    may be isolated configurations of a rigid mesh.  0 when ``n_given`` reaches both."""
+    for generic in (True, False):
+        n = samples_required(faces, 2, generic=generic).N
+        if n_given < n:
+            return n
+    return 0
+
+
+def assess(cert, polished: bool, free_shape: bool = False) -> Assessment:
     """The loop's next step for ``cert``; ``polished``: the data are at machine precision
-    already (polishing again would not change them)."""
+    already (polishing again would not change them); ``free_shape``: the polish may move
+    every position, the reference included (then a rigid verdict asks for more positions,
+    :func:`shape_target`)."""
     t = cert.theorem_3_2
     iso = cert.isometry
     order, faces, N = int(t.get("order", 0)), cert.faces, cert.n_positions
@@ -69,6 +83,11 @@ def assess(cert, polished: bool) -> Assessment:
     if cert.verdict != "flexible":
         if not polished:
             return Assessment(POLISH, n_needed, False, "; ".join(rests), f"{cert.verdict} before polish")
+        target = shape_target(faces, N) if free_shape else 0
+        if target:
+            return Assessment(POSITIONS, target, False, "; ".join(rests),
+                              f"{cert.verdict} at N = {N} with the shape free: Theorem 3.2 asks for "
+                              f"N >= {target} isometric positions (2nd order, {faces} faces) to force a mechanism")
         return Assessment(NOT_FLEXIBLE, n_needed, False, "; ".join(rests),
                           f"{cert.verdict} at tol {cert.tol:.0e} with E_max {iso['E_max']:.1e}")
     if not isometric or (order < 2 and not polished):

@@ -166,7 +166,7 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
             loop.keep(cur, ref, None, inf, None)
             stop = "irregular mesh: no algebraic certificate (Prop. 2.2)"
             break
-        a = A.assess(cert, polished)
+        a = A.assess(cert, polished, free_shape=options.polish and (options.free_shape or options.free_base))
         loop.keep(cur, ref, cert, inf, a)
         action = _next_action(a, cur, k, options)
         loop.rounds.append(Round(k, cur.n_positions, float(cert.isometry["E_max"]), cert.verdict,

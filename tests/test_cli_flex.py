@@ -21,11 +21,12 @@ def test_flex_handle_writes_isometric_sequence(miura_npz, tmp_path, capsys):
     rc = main(["flex", str(miura_npz), "--method", "handle", "--positions", "8", "--out", str(out), "-q"])
     assert rc == 0
     line = capsys.readouterr().out
-    assert "E_max" in line and "iterations" in line
+    assert "E_max" in line and "verdict" in line and "N = " in line
     seq = read_sequence(out)
-    assert seq.n_positions == 8
+    assert seq.n_positions >= 8
     with np.load(out) as z:
-        assert float(z["emax"]) <= 1e-6
+        assert float(z["emax"]) <= 1e-12 and str(z["verdict"]) == "flexible"
+    assert (tmp_path / "out.certificate.json").exists()
 
 
 def test_flex_failure_writes_nothing(tmp_path, capsys, skew_mesh):
@@ -34,7 +35,7 @@ def test_flex_failure_writes_nothing(tmp_path, capsys, skew_mesh):
     out = tmp_path / "out.npz"
     rc = main(["flex", str(src), "--method", "extrapolate", "--positions", "4", "--out", str(out),
                "--iterations", "5", "-q"])
-    assert rc == 1 and not out.exists()
+    assert rc == 1 and not out.exists() and not (tmp_path / "out.certificate.json").exists()
     assert "FAILED" in capsys.readouterr().err
 
 
@@ -77,9 +78,9 @@ def test_flex_bad_mesh_exit_2(tmp_path, capsys, bad):
 def test_demo_writes_mesh_flexion_and_picture(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "-q"]) == 0
-    for name in ("mesh.npz", "flexion.npz", "flexion.png"):
+    for name in ("mesh.npz", "flexion.npz", "flexion.png", "certificate.json", "certificate.md"):
         assert (out / name).stat().st_size > 0
-    assert len(list((out / "flexion_obj").glob("*.obj"))) == 20
     seq = read_sequence(out / "flexion.npz")
+    assert len(list((out / "flexion_obj").glob("*.obj"))) == seq.n_positions >= 20
     from numeric.metrics import isometry_metrics
-    assert isometry_metrics(seq.positions, seq.faces).emax <= 1e-6
+    assert isometry_metrics(seq.positions, seq.faces).emax <= 1e-12

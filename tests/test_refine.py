@@ -107,21 +107,19 @@ def test_cli_refine_bad_input_exit_2(miura4, tmp_path, capsys):
     assert rc == 2
 
 
-def test_cli_refine_certify_irregular(tmp_path, capsys):
+def test_cli_refine_irregular_gets_the_infinitesimal_count(tmp_path, capsys):
+    """No algebraic certificate for an irregular mesh (Prop. 2.2 covers regular meshes only):
+    the refined star is written with the verdict 'not certified' and its infinitesimal count."""
     star = vertex_star(6, seed=1, n_positions=4)
     src = tmp_path / "star.npz"
     write_npz(src, star)
     out = tmp_path / "fine.npz"
-    assert main(["refine", str(src), "--out", str(out), "--tol", "1e-5", "--certify", "-q"]) == 0
+    assert main(["refine", str(src), "--out", str(out), "--tol", "1e-5", "-q"]) == 0
     text = capsys.readouterr().out
-    assert "Prop. 2.2" in text and "infinitesimal" in text
-
-
-def test_cli_refine_certify_grid(miura4, tmp_path, capsys):
-    src = tmp_path / "m.npz"
-    write_npz(src, miura4)
-    assert main(["refine", str(src), "--out", str(tmp_path / "f.npz"), "--tol", "1e-6", "--certify", "-q"]) == 0
-    assert "certificate" in capsys.readouterr().out
+    assert "verdict not certified" in text and "Prop. 2.2" in text and "infinitesimal" in text
+    import json
+    d = json.loads((tmp_path / "fine.certificate.json").read_text())
+    assert d["certificate"] is None and d["infinitesimal"]["irregular_vertices"] == 1
 
 
 def test_refine_refuses_non_manifold_input(tmp_path, capsys):

@@ -90,9 +90,14 @@ def assess(cert, polished: bool, free_shape: bool = False) -> Assessment:
                               f"N >= {target} isometric positions (2nd order, {faces} faces) to force a mechanism")
         return Assessment(NOT_FLEXIBLE, n_needed, False, "; ".join(rests),
                           f"{cert.verdict} at tol {cert.tol:.0e} with E_max {iso['E_max']:.1e}")
-    if not isometric or (order < 2 and not polished):
+    if not polished and (not isometric or order < 2):
         return Assessment(POLISH, n_needed, False, "; ".join(rests),
                           f"flexible but E_max {iso['E_max']:.1e} / order {order}")
+    if not isometric:
+        rests.append(f"positions not mutually isometric (E_max {iso['E_max']:.1e} > {iso['iso_tol']:.0e}"
+                     + (f", {iso['orientation_flips']} orientation flips" if iso.get("orientation_flips") else "")
+                     + ")")
+        return Assessment(DEGENERATE, 0, False, "; ".join(rests), "flexible, but not isometric to iso_tol")
     if short:
         return Assessment(POSITIONS, n_needed, False, "; ".join(rests),
                           f"{len(short)} generic submeshes below the count of Theorem 3.2 at N = {N} "

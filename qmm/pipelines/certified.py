@@ -116,10 +116,12 @@ class _Loop:
 
     def keep(self, seq, reference, cert, inf, a):
         if cert is None:
-            rank = (0, 0, 0, 0.0)
+            rank = (0, 0, 0, 0, 0.0)
         else:
-            rank = (int(cert.verdict == "flexible"), int(bool(cert.theorem_3_2.get("premises_hold"))),
-                    int(a.generic_premises), -float(cert.flexibility_defect))
+            iso = cert.isometry
+            rank = (int(cert.verdict == "flexible"), int(iso["E_max"] <= iso["iso_tol"]),
+                    int(bool(cert.theorem_3_2.get("premises_hold"))), int(a.generic_premises),
+                    -float(cert.flexibility_defect))
         if self.best is None or rank >= self.best[0]:
             self.best = (rank, seq, reference, cert, inf, a)
 
@@ -153,10 +155,10 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     if solve is not None:
         loop.stages["solve"] = solve
     cur, ref = seq, int(reference)
-    polished = not options.polish
+    can_polish = False
     if options.polish and options.certify:
-        cur, polished = loop.polish(cur, ref)
-        polished = polished or True     # without numeric.polish nothing more can be done to the data
+        cur, can_polish = loop.polish(cur, ref)
+    polished = True     # polished now, or nothing more can be done to the data
     if not options.certify:
         return _result(loop, cur, ref, None, None, None, "not certified (certification skipped)", base)
     stop = ""
@@ -168,7 +170,7 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
             break
         a = A.assess(cert, polished, free_shape=options.polish and (options.free_shape or options.free_base))
         loop.keep(cur, ref, cert, inf, a)
-        action = _next_action(a, cur, k, options)
+        action = _next_action(a, cur, k, options, can_densify=producer is not None or can_polish)
         loop.rounds.append(Round(k, cur.n_positions, float(cert.isometry["E_max"]), cert.verdict,
                                  float(cert.flexibility_defect), cert.theorem_3_2.get("premises_hold"),
                                  f"{a.kind}: {a.detail}", action))
@@ -192,7 +194,7 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     return _result(loop, bseq, bref, bcert, binf, ba, stop, base)
 
 
-def _next_action(a, seq, k, options) -> str:
+def _next_action(a, seq, k, options, can_densify: bool) -> str:
     if a.kind == A.DONE:
         return "stop: certified flexible, Theorem 3.2's premises hold"
     if a.kind == A.DEGENERATE:
@@ -203,6 +205,8 @@ def _next_action(a, seq, k, options) -> str:
         return f"stop: round limit ({options.max_rounds}) reached ({a.kind})"
     if a.kind == A.POLISH:
         return "polish"
+    if not can_densify:
+        return f"stop: {a.kind} ({a.detail}), but no polish to make added positions isometric"
     n = max(a.n_needed, seq.n_positions + 1)
     if n > options.max_positions:
         return f"stop: {n} positions needed, above the limit {options.max_positions}"

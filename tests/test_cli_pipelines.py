@@ -1,0 +1,99 @@
+"""Every pipeline ends in a certificate (issue 9 items 1, 3, 7): `qmm flex`, `qmm refine`, `qmm demo`
+certify what they produce at the certifier's DEFAULT tol (1e-8 rad) and write OUT.certificate.json."""
+import json
+
+import numpy as np
+import pytest
+
+import numeric.catalog as cat
+from numeric import MeshSequence, read_sequence, write_npz
+from numeric.metrics import isometry_metrics
+from numeric.starts import random_skew_grid, second_position
+from qmm.cli import main
+
+
+def _input(tmp_path, seq, name="in.npz"):
+    p = tmp_path / name
+    write_npz(p, seq)
+    return p
+
+
+def _record(out):
+    path = out.with_name(out.name[:-4] + ".certificate.json")
+    assert path.exists()
+    return json.loads(path.read_text())
+
+
+def _length_error_to(V, seq):
+    P = np.concatenate([np.asarray(V)[None], seq.positions])
+    return isometry_metrics(P, seq.faces, reference=0).emax
+
+
+@pytest.mark.parametrize("name,kw", [("t_net", dict(rows=3, cols=4)), ("miura_ori", dict(rows=3, cols=3))])
+def test_flex_handle_keeps_the_input_and_certifies(tmp_path, capsys, name, kw):
+    mesh = cat.get(name, n_positions=1, velocities=False, **kw)
+    src = _input(tmp_path, MeshSequence(mesh.positions[:1], mesh.faces, mesh.grid_shape))
+    out = tmp_path / "out.npz"
+    assert main(["flex", str(src), "--method", "handle", "-n", "8", "-o", str(out), "-q"]) == 0
+    line = capsys.readouterr().out.strip()
+    seq = read_sequence(out)
+    d = _record(out)
+    assert _length_error_to(mesh.positions[0], seq) <= 1e-12          # isometric to the input itself
+    assert d["base_distance"] == 0.0 and not d["base_moved"]
+    assert np.array_equal(seq.positions[d["reference"]], mesh.positions[0])
+    assert d["verdict"] == "flexible" and d["certificate"]["tol"] == 1e-8
+    assert d["certificate"]["verdict"] == "flexible"
+    assert d["n_positions"] == seq.n_positions and d["summary"] in line
+    assert f"N = {seq.n_positions}" in line and "verdict flexible" in line and "defect" in line
+
+
+def test_flex_interpolate_random_skew_pair_certifies(tmp_path, capsys):
+    M, Mp, _ = second_position(random_skew_grid(3, 3, seed=4), t=0.6)
+    src = _input(tmp_path, MeshSequence(np.stack([M.V, Mp.V]), M.F, M.grid_shape))
+    out = tmp_path / "interp.npz"
+    assert main(["flex", str(src), "--method", "interpolate", "-n", "12", "-o", str(out), "-q"]) == 0
+    d = _record(out)
+    assert d["verdict"] == "flexible", d["summary"]
+    assert d["certificate"]["tol"] == 1e-8 and d["E_max"] <= 1e-10
+    assert "verdict flexible" in capsys.readouterr().out
+
+
+def test_refine_one_round_certifies(tmp_path, capsys):
+    src = _input(tmp_path, cat.miura_ori(2, 2, n_positions=4))
+    out = tmp_path / "fine.npz"
+    assert main(["refine", str(src), "--rounds", "1", "-o", str(out), "--tol", "1e-6", "-q"]) == 0
+    d = _record(out)
+    fine = read_sequence(out)
+    assert fine.n_vertices == 25 and d["n_positions"] == fine.n_positions
+    assert d["verdict"] == "flexible", d["summary"]
+    assert d["certificate"]["tol"] == 1e-8
+    assert d["summary"] in capsys.readouterr().out
+
+
+def test_no_certify_skips_and_says_so(tmp_path, capsys):
+    src = _input(tmp_path, cat.miura_ori(2, 2, n_positions=4))
+    out = tmp_path / "fine.npz"
+    assert main(["refine", str(src), "-o", str(out), "--tol", "1e-6", "--no-certify", "-q"]) == 0
+    d = _record(out)
+    assert d["verdict"] == "not certified" and d["certificate"] is None and d["rounds"] == []
+    assert "verdict not certified" in capsys.readouterr().out
+
+
+def test_output_over_the_input_is_refused(tmp_path, capsys):
+    src = _input(tmp_path, cat.miura_ori(2, 2, n_positions=4), "same.npz")
+    before = src.read_bytes()
+    assert main(["refine", str(src), "-o", str(src), "-q"]) == 2
+    assert capsys.readouterr().err.startswith("qmm: error:") and src.read_bytes() == before
+
+
+def test_demo_flexes_its_own_mesh_and_certifies(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "-q"]) == 0
+    d = json.loads((out / "certificate.json").read_text())
+    given = read_sequence(out / "mesh.npz").positions[0]
+    seq = read_sequence(out / "flexion.npz")
+    assert d["verdict"] == "flexible" and not d["base_moved"]
+    assert np.array_equal(seq.positions[d["reference"]], given)
+    assert _length_error_to(given, seq) <= 1e-12
+    assert (out / "flexion.png").stat().st_size > 0 and (out / "certificate.md").exists()
+    assert "verdict flexible" in capsys.readouterr().out

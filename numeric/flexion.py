@@ -56,7 +56,7 @@ from .lm import LMOptions, LMResult, levenberg_marquardt
 from .mesh import MeshSequence, QuadMesh
 from .admissible import ADMISSIBLE_FRACTION, non_degenerate
 from .metrics import IsometryMetrics, face_pair_list, isometry_metrics, planarity, rigid_deviation
-from .problem import Problem, VariableLayout
+from .problem import Problem, VariableLayout, position_partition
 from .scenarios import initial_derivatives, mesh_scale
 
 __all__ = ["FlexionResult", "extrapolate", "handle_flexion", "interpolate", "sequence_goal",
@@ -207,15 +207,6 @@ def face_normals(P, F) -> np.ndarray:
     Q = np.asarray(P, dtype=np.float64)[..., np.asarray(F), :]
     n = np.cross(Q[..., 2, :] - Q[..., 0, :], Q[..., 3, :] - Q[..., 1, :])
     return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
-
-
-def position_partition(groups, reference: int):
-    """The variables of each position (index arrays (N, nV, 3) of X, D1, D2
-    stacked per position), position ``reference`` first: the block-arrow
-    partition of a sequence problem (numeric.linsolve.BlockArrow)."""
-    N = groups[0].shape[0]
-    order = [reference] + [k for k in range(N) if k != reference]
-    return [np.concatenate([g[k].ravel() for g in groups]) for k in order]
 
 
 def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], order: int,

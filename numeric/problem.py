@@ -26,7 +26,16 @@ from .errors import MeshError
 from .linsolve import BlockArrow
 from .residuals import ResidualBlock
 
-__all__ = ["VariableLayout", "Problem"]
+__all__ = ["VariableLayout", "Problem", "position_partition"]
+
+
+def position_partition(groups, reference: int):
+    """The variables of each position (index arrays (N, nV, 3) of X, D1, D2
+    stacked per position), position ``reference`` first: the block-arrow
+    partition of a sequence problem (numeric.linsolve.BlockArrow)."""
+    N = groups[0].shape[0]
+    order = [reference] + [k for k in range(N) if k != reference]
+    return [np.concatenate([g[k].ravel() for g in groups]) for k in order]
 
 
 class VariableLayout:

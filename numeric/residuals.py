@@ -33,7 +33,7 @@ import numpy as np
 from .errors import MeshError
 
 __all__ = ["face_pairs", "ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
-           "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "closest_points"]
+           "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "CVolDot", "closest_points"]
 
 _PAIRS = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]], dtype=np.int64)
 
@@ -520,3 +520,67 @@ def _closest_on_triangles(p, a, b, c):
     v, w = vb / s, vc / s
     put(np.ones(shape, dtype=bool), a + v[..., None] * ab + w[..., None] * ac)
     return out
+
+
+_TERMS_VOLDOT = {
+    # d/dt det(a, b, c) and d^2/dt^2 det(a, b, c) by multilinearity: (coefficient,
+    # derivative level of the a-, b- and c-argument)
+    1: ((1.0, (1, 0, 0)), (1.0, (0, 1, 0)), (1.0, (0, 0, 1))),
+    2: ((1.0, (2, 0, 0)), (1.0, (0, 2, 0)), (1.0, (0, 0, 2)),
+        (2.0, (1, 1, 0)), (2.0, (1, 0, 1)), (2.0, (0, 1, 1))),
+}
+
+
+class CVolDot(ResidualBlock):
+    """Derivatives of the face volume (11) along a flexion: order 1
+    ``d/dt det(v1-v0, v2-v0, v3-v0)`` (the volume row of the rigidity
+    matrix, numeric.infinitesimal) and order 2 ``d^2/dt^2 det(...)`` with
+    ``\\dot v = D1``, ``\\ddot v = D2``.
+
+    A rigid face keeps its volume, so both vanish on a rigid-face flexion.
+    For a skew face they follow from (15); for a planar face they do not:
+    (13) alone lets one vertex move normal to the face plane (a spurious
+    "twist", numeric.infinitesimal's module docstring), which these rows
+    exclude.  Parameters: ``F``; index arrays ``X``, ``D1`` (and ``D2`` for
+    order 2), (nb, nV, 3).  One residual per face (batch-major).
+    """
+
+    name = "c_vol'"
+
+    def __init__(self, F, X, D1, D2=None, weight: float = 1.0, order: int = 1):
+        if order not in (1, 2) or (order == 2 and D2 is None):
+            raise MeshError("CVolDot: order 1 needs D1, order 2 needs D1 and D2")
+        self.weight = float(weight)
+        self.order = int(order)
+        self.name = "c_vol'" if order == 1 else "c_vol''"
+        self.F = np.asarray(F, dtype=np.int64)
+        levels = [_batch(X, "c_vol' X"), _batch(D1, "c_vol' D1")]
+        if order == 2:
+            levels.append(_batch(D2, "c_vol'' D2"))
+        _same_batch(*levels)
+        self.levels = levels
+        cols = np.concatenate([L[:, self.F[:, k]] for L in levels for k in range(4)], axis=2)
+        self._pattern(cols)
+
+    def evaluate(self, z, jacobian=False):
+        abc = []
+        for L in self.levels:
+            P = [z[L[:, self.F[:, k]]] for k in range(4)]
+            abc.append((P[1] - P[0], P[2] - P[0], P[3] - P[0]))
+        c = 0.0
+        grads = [[np.zeros_like(abc[0][0]) for _ in range(3)] for _ in self.levels]
+        for coef, (la, lb, lc) in _TERMS_VOLDOT[self.order]:
+            u, v, w = abc[la][0], abc[lb][1], abc[lc][2]
+            vxw = np.cross(v, w)
+            c = c + coef * np.einsum("...k,...k->...", u, vxw)
+            if jacobian:
+                grads[la][0] += coef * vxw
+                grads[lb][1] += coef * np.cross(w, u)
+                grads[lc][2] += coef * np.cross(u, v)
+        c = np.asarray(c).ravel()
+        if not jacobian:
+            return c, None
+        vals = []
+        for ga, gb, gc in grads:
+            vals += [-(ga + gb + gc), ga, gb, gc]
+        return c, np.concatenate(vals, axis=2).ravel()

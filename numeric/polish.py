@@ -1,0 +1,755 @@
+"""Polishing a flexion to machine precision: Gauss-Newton with minimum-norm steps.
+
+The LM stages of numeric.flexion minimise a weighted sum of squares (21) and
+stop at E_max ~ 1e-7: good enough to see a flexion, not to certify one (the
+certifier's default tolerance, 1e-8 rad of flexibility defect, is below the
+defect such a sequence has).  This stage solves the constraints themselves,
+``c(z) = 0``, to rounding, by the paper's regularised Newton method (4.3.1):
+linearise, ``J h = -c``, and take the least-norm solution (Moore-Penrose
+pseudo-inverse), i.e. move as little as possible onto the constraint set.
+Dense problems take the truncated SVD (singular values below
+``rank_rtol * sigma_max`` count as zero, so the near-null direction of a
+mechanism, whose singular value shrinks with the distance to the solution set,
+does not disturb the step); larger ones the Tikhonov-regularised normal
+equations ``(J^T J + mu I) h = -J^T c`` with ``mu = rank_rtol^2 max diag``
+(numeric.linsolve's solvers: the limit mu -> 0 of LM).  A step that does not
+reduce ``||c||`` is halved (at most 8 times).
+
+Constraints (paper's equations; all unweighted, in units of the mean edge
+length of M_0):
+
+- positions: c_len (10) of all 6 vertex pairs of every face of M_k against
+  M_0, c_vol (11) (so that a nearly planar skew face cannot pass through its
+  mirror image, DESIGN.md section 4; the result counts orientation flips), and
+  the handle distance of 3.5.2 when given.  M_0 is fixed unless the shape is
+  free (``free_shape=True``: free base, interpolation, refinement; then every
+  position is a variable).  The gauge (rigid motions) is fixed by the
+  minimum-norm step itself: it never moves along the rigid motions.
+- derivatives (positions fixed, each position on its own): c_fl,1 (13)/(15),
+  the volume rows ``d/dt det`` (numeric.residuals.CVolDot, which exclude the
+  spurious twist of planar faces), c_fix (18) on face ``fixed_face`` and
+  c_fl,norm (17); for order 2 also c_fl,2 (15), ``d^2/dt^2 det`` and c_fix of
+  the accelerations.  The velocities start from the sequence's own tangent
+  (central differences, the rigid motion of face ``fixed_face`` removed), so
+  the chosen infinitesimal flexion is the one the sequence follows and its
+  sign is consistent along the sequence; a single position starts from the
+  smallest right singular vector of (13)+(18).
+- jointly (``free_shape=True``): positions and derivatives together, so that
+  the 2nd order conditions constrain the shape too -- what makes N samples a
+  mechanism by Theorem 3.2.
+
+Public API
+----------
+``PolishOptions`` (frozen): ``order`` (0, 1, 2), ``fixed_face``,
+``max_iterations`` (per stage and position), ``emax_goal``, ``flex_goal``,
+``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``.
+
+``polish_sequence(positions, faces, *, reference=0, free_shape=False,
+handle=None, velocities=None, accelerations=None, options=PolishOptions())
+-> PolishResult``: positions (N, nV, 3) in input units; ``handle = (i, j,
+distances (N,))``; optional starting derivatives (N, nV, 3).
+
+``correct_position(X, X_ref, faces, *, handle=None, options) -> (X, CorrectionReport)``:
+one position made isometric to the fixed ``X_ref`` (and to its handle
+target ``handle = (i, j, d)``): the corrector of the handle continuation.
+
+``sequence_derivatives(positions, faces, *, order=2, velocities=None, ...)``
+-> ``(velocities, accelerations, StageReport)``: the derivatives stage alone.
+
+``PolishResult`` (frozen): ``positions``, ``velocities``, ``accelerations``
+(input units; None below the order), ``reference``, ``free_shape``, ``emax``
+(Table 1, against the reference), ``handle_error`` (largest relative error of
+the handle distances, nan without a handle), ``residual_13``, ``residual_15``
+((13) and (15) relative: ``max |c_fl,1| / max(|e| max|de|)`` and ``max
+|c_fl,2| / max(|e| max|dde| + max|de|^2)``, the certifier's scales),
+``volume_error`` (largest ``|c_vol|`` over the mean edge cubed),
+``orientation_flips`` (faces whose volume sign differs from M_0's where both
+are clear of zero), ``motion`` (largest rigid deviation of a position from
+M_0, numeric.metrics.rigid_deviation: near 0 the polish found the trivial,
+congruent solution -- what a rigid mesh without a handle gets), ``nontrivial_flexions`` (per position: the nullity of
+(13)+(18)+volume rows, i.e. the number of independent non-trivial
+infinitesimal flexions of the polished position), ``stages`` (one
+:class:`StageReport` per stage), ``iterations``, ``time``, ``converged`` (all
+targets met) and ``reason`` (why not: the stage, the residual at which it
+stagnated, the rank of its Jacobian and what that means).
+
+What it reaches (measured, tests/test_polish.py and the flexion tests): with
+M_0 fixed, every position of an exactly flexible mesh converges
+quadratically (2-3 iterations from 1e-6 to E_max ~1e-15; derivatives in 3-4);
+with the shape free, exact flexions perturbed by up to 1e-6 (every position,
+M_0 included) converge to E_max ~1e-15 as well.  From an LM interpolation of a
+*rigid* mesh (a random skew 3x3 made 2nd order flexible by 3.1, certified
+rigid with defect 2.5e-5 rad) the shape-free stages stop at ||c|| ~3e-5: a
+least-squares minimum, not a zero (the residual is orthogonal to the
+Jacobian's range); the result says so in ``reason`` and never claims
+convergence.
+
+Libraries measured: scipy.optimize.least_squares (TRF / LM) stops at
+``ftol``/``xtol`` and its LM has no minimum-norm step on rank-deficient
+Jacobians (MINPACK's LM regularises with a damping it keeps >0), so it stalls
+at about 1e-10 on these singular solution sets; numpy's lstsq (LAPACK gelsd,
+a truncated SVD) is what the dense path uses.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+import scipy.sparse as sp
+
+from .energies import Weights
+from .errors import MeshError
+from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from .lm import normal_equations
+from .metrics import isometry_metrics, rigid_deviation
+from .problem import Problem, VariableLayout, position_partition
+from .residuals import CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CVol, CVolDot, face_pairs
+from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
+from .tolerances import (ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_EMAX_GOAL,
+                         POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
+                         POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
+
+__all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
+           "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips",
+           "gauss_newton"]
+
+
+@dataclass(frozen=True)
+class PolishOptions:
+    """Options of the polish (module docstring).
+
+    order : derivatives to compute (0: positions only; 1; 2).
+    fixed_face : the face f_0 of (18) (its vertices' derivatives are 0).
+    max_iterations : Gauss-Newton iterations per stage (per position when
+        positions are solved one by one).
+    emax_goal : a positions stage stops at E_max (and handle error, and
+        ``|c_vol|``) below this.
+    flex_goal : a derivatives stage stops when (13), (15) relative, the
+        volume rows, c_fix and c_fl,norm are below this.
+    rank_rtol : singular values below ``rank_rtol * sigma_max`` count as zero
+        in a dense step (the sparse step uses ``max(rank_rtol,
+        POLISH_SPARSE_RTOL_MIN)``: normal equations square the condition).
+    dense_limit : at most this many free variables: dense SVD step.
+    stall_window, stall_factor : a stage has stagnated when ``||c||`` fell by
+        less than ``stall_factor`` over ``stall_window`` iterations.
+    """
+
+    order: int = 2
+    fixed_face: int = 0
+    max_iterations: int = POLISH_MAX_ITERATIONS
+    emax_goal: float = POLISH_EMAX_GOAL
+    flex_goal: float = POLISH_FLEX_GOAL
+    rank_rtol: float = POLISH_RANK_RTOL
+    dense_limit: int = POLISH_DENSE_LIMIT
+    stall_window: int = POLISH_STALL_WINDOW
+    stall_factor: float = POLISH_STALL_FACTOR
+
+    def __post_init__(self):
+        if self.order not in (0, 1, 2):
+            raise MeshError(f"polish order must be 0, 1 or 2, got {self.order}")
+        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise MeshError(f"polish option {name} must be positive, got {v}")
+        if int(self.max_iterations) < 0:
+            raise MeshError(f"polish max_iterations must be >= 0, got {self.max_iterations}")
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """One Gauss-Newton stage: name, iterations, ``||c||`` at start and end,
+    status ('converged', 'stalled', 'no_descent', 'max_iterations'), rank and
+    size of the last Jacobian (rank None for the sparse step), time, reason."""
+
+    name: str
+    iterations: int
+    start_residual: float
+    residual: float
+    status: str
+    rank: Optional[int]
+    n_free: int
+    time: float
+    reason: str = ""
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    def short_report(self) -> str:
+        rk = "" if self.rank is None else f", rank {self.rank}/{self.n_free}"
+        return (f"{self.name}: {self.status} after {self.iterations} iterations, ||c|| "
+                f"{self.start_residual:.1e} -> {self.residual:.1e}{rk}, {self.time:.3f} s")
+
+
+#: One corrector run of the handle continuation (same record as a stage).
+CorrectionReport = StageReport
+
+
+@dataclass(frozen=True)
+class PolishResult:
+    """What the polish reached (module docstring, "Public API")."""
+
+    positions: np.ndarray
+    velocities: Optional[np.ndarray]
+    accelerations: Optional[np.ndarray]
+    reference: int
+    free_shape: bool
+    emax: float
+    handle_error: float
+    residual_13: float
+    residual_15: float
+    volume_error: float
+    orientation_flips: int
+    motion: float
+    nontrivial_flexions: tuple
+    stages: tuple
+    time: float
+    converged: bool
+    reason: str
+    meta: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def iterations(self) -> int:
+        return int(sum(s.iterations for s in self.stages))
+
+    def summary(self) -> str:
+        verdict = "converged" if self.converged else "NOT converged: " + self.reason
+        r15 = "" if not np.isfinite(self.residual_15) else f", (15) {self.residual_15:.1e}"
+        r13 = "" if not np.isfinite(self.residual_13) else f", (13) {self.residual_13:.1e}"
+        return (f"polish: {self.positions.shape[0]} positions, {self.iterations} iterations, "
+                f"E_max {self.emax:.1e}{r13}{r15}, {self.orientation_flips} orientation flips, "
+                f"{self.time:.2f} s, {verdict}")
+
+
+# ----------------------------------------------------------------------------- the engine
+
+#: Truncation levels tried in turn when a step does not reduce ``||c||``
+#: (factors on ``rank_rtol``): a trust region on the minimum-norm step.
+_CUT_FACTORS = (1.0, 1e2, 1e4, 1e6)
+
+
+class _Stepper:
+    """Minimum-norm solutions ``h`` of ``J h = -r`` at rising truncation
+    levels (dense: truncated SVD; sparse: Tikhonov ``mu``) for one ``J``."""
+
+    def __init__(self, J, r, opts: PolishOptions, structure=None):
+        self.n = J.shape[1]
+        self.opts = opts
+        self.rank = None
+        self.dense = self.n <= opts.dense_limit
+        if self.n == 0:
+            return
+        if self.dense:
+            U, self.s, self.Vt = np.linalg.svd(J.toarray(), full_matrices=False)
+            self.b = U.T @ r
+        else:
+            self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
+            d = self.A.diagonal()
+            if self.G is not None:
+                d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
+            self.dmax = float(d.max())
+            self.solve = make_spd_solver("auto", structure=structure)
+
+    def step(self, factor: float) -> Optional[np.ndarray]:
+        if self.n == 0:
+            return np.zeros(0)
+        rt = self.opts.rank_rtol * factor
+        if self.dense:
+            if self.s.size == 0 or self.s[0] == 0 or rt >= 1:
+                return None
+            keep = self.s > rt * self.s[0]
+            self.rank = int(keep.sum())
+            return -(self.Vt[keep].T @ (self.b[keep] / self.s[keep]))
+        rt = max(rt, POLISH_SPARSE_RTOL_MIN * factor)
+        if rt >= 1:
+            return None
+        mu = rt * rt * self.dmax
+        for _ in range(4):
+            try:
+                return self.solve(self.A, mu, -self.g, lowrank=self.G)
+            except NotPositiveDefinite:
+                mu *= 100.0
+        return None
+
+
+def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
+                 name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
+    """Minimum-norm Gauss-Newton on ``prob``'s residuals (unweighted blocks)
+    until ``done(x)``; returns ``(x, StageReport)``.  A step that does not
+    reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
+    and then halved.  Never claims more than it reached: the report says why
+    it stopped."""
+    t0 = time.perf_counter()
+    x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
+    hist: List[float] = []
+    rank = None
+    status = "max_iterations"
+    it = 0
+    structure = getattr(prob, "block_structure", None)
+    while True:
+        r, J = prob.evaluate(x, jacobian=True)
+        nr = float(np.linalg.norm(r))
+        hist.append(nr)
+        if not np.isfinite(nr):
+            status = "no_descent"
+            break
+        if done(x):
+            status = "converged"
+            break
+        if it >= opts.max_iterations:
+            break
+        w = opts.stall_window
+        if len(hist) > w and hist[-1] > opts.stall_factor * hist[-1 - w]:
+            status = "stalled"
+            break
+        xn = _descent(prob, _Stepper(J, r, opts, structure), x, nr)
+        it += 1
+        if xn is None:
+            status = "no_descent"
+            break
+        x, rank = xn
+    rep = StageReport(name, it, hist[0], hist[-1], status, rank, prob.n_free,
+                      time.perf_counter() - t0)
+    return x, rep
+
+
+def _descent(prob, stepper, x, nr):
+    """The first trial point that reduces ``||c||``: full minimum-norm steps at
+    rising truncation, then halved steps at the finest; None if none does."""
+    first = None
+    for factor in _CUT_FACTORS:
+        h = stepper.step(factor)
+        if h is None:
+            break
+        if first is None:
+            first = (h, stepper.rank)
+        if float(np.linalg.norm(prob.residuals(x + h))) < nr:
+            return x + h, stepper.rank
+    if first is None:
+        return None
+    h, rank = first
+    t = 0.5
+    for _ in range(8):
+        if float(np.linalg.norm(prob.residuals(x + t * h))) < nr:
+            return x + t * h, rank
+        t *= 0.5
+    return None
+
+
+# ----------------------------------------------------------------------------- measures
+
+def flex_residuals(P, F, D1, D2=None) -> Tuple[float, float]:
+    """(13) and (15) relative residuals of derivatives ``D1`` (``D2``) of
+    positions ``P`` (N, nV, 3): ``max |<e, de>| / max(|e| max|de|)`` and
+    ``max |<e, dde> + |de|^2| / max(|e| max|dde| + max|de|^2)`` over the six
+    pairs of every face (e, de, dde the pair differences); nan when absent."""
+    pairs, _ = face_pairs(F)
+    P = np.asarray(P, dtype=np.float64).reshape(-1, *np.shape(P)[-2:])
+    e = P[:, pairs[:, 0]] - P[:, pairs[:, 1]]
+    ne = np.linalg.norm(e, axis=-1)
+    if D1 is None:
+        return float("nan"), float("nan")
+    D1 = np.asarray(D1, dtype=np.float64).reshape(P.shape)
+    de = D1[:, pairs[:, 0]] - D1[:, pairs[:, 1]]
+    nde = np.linalg.norm(de, axis=-1)
+    c1 = np.abs(np.einsum("npk,npk->np", e, de))
+    r13 = float(c1.max() / max(float((ne * nde.max()).max()), 1e-300))
+    if D2 is None:
+        return r13, float("nan")
+    D2 = np.asarray(D2, dtype=np.float64).reshape(P.shape)
+    dde = D2[:, pairs[:, 0]] - D2[:, pairs[:, 1]]
+    c2 = np.abs(np.einsum("npk,npk->np", e, dde) + np.einsum("npk,npk->np", de, de))
+    scale2 = ne * np.linalg.norm(dde, axis=-1).max() + (nde ** 2).max()
+    return r13, float(c2.max() / max(float(scale2.max()), 1e-300))
+
+
+def _face_volumes(P, F):
+    Q = np.asarray(P)[..., np.asarray(F), :]
+    a, b, c = Q[..., 1, :] - Q[..., 0, :], Q[..., 2, :] - Q[..., 0, :], Q[..., 3, :] - Q[..., 0, :]
+    return np.einsum("...k,...k->...", a, np.cross(b, c))
+
+
+def orientation_flips(P, F, reference: int = 0, scale: float = 1.0) -> int:
+    """Faces x positions whose volume (11) has the opposite sign of M_0's,
+    counted where both volumes exceed ``ORIENTATION_MIN_VOLUME * scale^3``."""
+    vol = _face_volumes(P, F)
+    thr = ORIENTATION_MIN_VOLUME * scale ** 3
+    v0 = vol[reference]
+    clear = (np.abs(vol) > thr) & (np.abs(v0) > thr)[None]
+    return int(np.sum(clear & (np.sign(vol) != np.sign(v0)[None])))
+
+
+def _handle_error(Ps, handle):
+    if handle is None:
+        return float("nan")
+    i, j, d = handle
+    got = np.linalg.norm(Ps[:, i] - Ps[:, j], axis=1)
+    return float(np.max(np.abs(got - d) / d))
+
+
+def _emax(Ps, F, reference):
+    return isometry_metrics(Ps, F, reference=reference).emax
+
+
+# ----------------------------------------------------------------------------- positions
+
+def _position_problem(Ps, F, reference, free_shape, handle_s, rows=None):
+    """Positions problem: c_len, c_vol of every position against the
+    reference, the handle; ``rows`` restricts the moving positions (M_0 fixed
+    unless ``free_shape``)."""
+    N, nV = Ps.shape[:2]
+    lay = VariableLayout()
+    X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
+    if not free_shape:
+        lay.fix("X", rows=np.arange(reference * nV, (reference + 1) * nV))
+    others = np.array([k for k in range(N) if k != reference], dtype=np.int64)
+    Y = np.repeat(X[reference:reference + 1], others.size, axis=0)
+    blocks = [CLen(F, X[others], Y), CVol(F, X[others], Y)]
+    if handle_s is not None:
+        blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
+    part = position_partition([X], reference) if free_shape else None
+    return lay, X, Problem(lay, blocks, partition=part)
+
+
+def _positions_done(lay, prob, F, shape, reference, handle_s, goal):
+    N, nV = shape
+    Xi = lay.index("X")
+
+    def done(x):
+        Q = prob.full(x)[Xi].reshape(N, nV, 3)
+        if _emax(Q, F, reference) > goal:
+            return False
+        if handle_s is not None and _handle_error(Q, handle_s) > goal:
+            return False
+        vol = _face_volumes(Q, F)
+        return bool(np.abs(vol - vol[reference]).max() <= goal)
+    return done
+
+
+def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = PolishOptions(),
+                     scale: Optional[float] = None) -> Tuple[np.ndarray, StageReport]:
+    """One position ``X`` (nV, 3) made isometric to the fixed ``X_ref`` (c_len
+    (10), c_vol (11)) and, with ``handle = (i, j, d)``, at handle distance
+    ``d``: Gauss-Newton with minimum-norm steps.  Units: input; the problem
+    is solved in units of ``scale`` (default the mean edge length of
+    ``X_ref``).  Returns ``(X, StageReport)``."""
+    F = np.asarray(F)
+    s = mesh_scale(X_ref, F) if scale is None else float(scale)
+    Ps = np.stack([np.asarray(X_ref, float), np.asarray(X, float)]) / s
+    hs = None
+    if handle is not None:
+        hs = (int(handle[0]), int(handle[1]),
+              np.array([np.linalg.norm(Ps[0, handle[0]] - Ps[0, handle[1]]), handle[2] / s]))
+    lay, _, prob = _position_problem(Ps, F, 0, False, hs)
+    done = _positions_done(lay, prob, F, Ps.shape[:2], 0, hs, options.emax_goal)
+    x, rep = gauss_newton(prob, done, options, "position")
+    return lay.values(prob.full(x), "X").reshape(2, -1, 3)[1] * s, rep
+
+
+def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
+    """All positions (scaled units): one coupled problem when the shape is
+    free, else one small problem per position against the fixed M_0."""
+    N, nV = Ps.shape[:2]
+    if free_shape or N == 1:
+        lay, _, prob = _position_problem(Ps, F, reference, True, handle_s)
+        done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+        x, rep = gauss_newton(prob, done, opts, "positions (shape free)")
+        return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
+    out = Ps.copy()
+    reps = []
+    for k in range(N):
+        if k == reference:
+            continue
+        hs = None
+        if handle_s is not None:
+            hs = (handle_s[0], handle_s[1], np.array([handle_s[2][reference], handle_s[2][k]]))
+        Q = np.stack([Ps[reference], Ps[k]])
+        lay, _, prob = _position_problem(Q, F, 0, False, hs)
+        done = _positions_done(lay, prob, F, (2, nV), 0, hs, opts.emax_goal)
+        x, rep = gauss_newton(prob, done, opts, f"position {k}")
+        out[k] = lay.values(prob.full(x), "X").reshape(2, nV, 3)[1]
+        reps.append(rep)
+    return out, reps
+
+
+# ----------------------------------------------------------------------------- derivatives
+
+def _derivative_blocks(F, X, D1, D2, order, fixed_face):
+    """(13)/(15) with the volume rows, (18) and (17) for index arrays (nb, nV, 3)."""
+    f0 = np.asarray(F)[fixed_face]
+    blocks = [CFl1(F, X, D1), CVolDot(F, X, D1, order=1), CFix(f0, D1, order=1), CFlNorm(D1)]
+    if order == 2:
+        blocks += [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
+    return blocks
+
+
+def _trivial_part(X, T, verts):
+    """The rigid motion ``c x v + cbar`` fitted to ``T`` on the vertices ``verts``
+    (least squares), evaluated at every vertex of ``X``."""
+    A = np.zeros((3 * len(verts), 6))
+    Xv = X[verts]
+    for r, (x, y, z) in enumerate(Xv):
+        A[3 * r:3 * r + 3, :3] = [[0, z, -y], [-z, 0, x], [y, -x, 0]]
+        A[3 * r:3 * r + 3, 3:] = np.eye(3)
+    sol = np.linalg.lstsq(A, T[verts].ravel(), rcond=None)[0]
+    c, cbar = sol[:3], sol[3:]
+    return np.cross(c, X) + cbar
+
+
+def _start_velocities(Ps, F, given, fixed_face):
+    """Velocities to start from (scaled units, (17) normalised): the given
+    ones, else the sequence's tangent with face f_0's rigid motion removed,
+    else (one position, or congruent neighbours) the smallest singular vector."""
+    N = Ps.shape[0]
+    f0 = np.asarray(F)[fixed_face]
+    if given is not None:
+        T = np.array(given, dtype=np.float64)
+    elif N >= 2:
+        T = np.empty_like(Ps)
+        T[1:-1] = Ps[2:] - Ps[:-2]
+        T[0], T[-1] = Ps[1] - Ps[0], Ps[-1] - Ps[-2]
+    else:
+        T = None
+    out = np.empty_like(Ps)
+    for k in range(N):
+        t = None
+        if T is not None:
+            t = T[k] - _trivial_part(Ps[k], T[k], f0)
+            if not np.linalg.norm(t) > 1e-9 * np.sqrt(Ps.shape[1]):
+                t = None
+        if t is None:
+            t = initial_derivatives(Ps[k], F, 1, fixed_face)[0]
+        out[k] = t / np.sqrt(np.mean(np.sum(t * t, axis=1)))
+    return out
+
+
+def _derivatives_done(lay, prob, F, order, goal, nb, nV):
+    X = lay.index("X")
+
+    def done(x):
+        z = prob.full(x)
+        P = z[X].reshape(nb, nV, 3)
+        d1 = z[lay.index("D1")].reshape(nb, nV, 3)
+        d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
+        r13, r15 = flex_residuals(P, F, d1, d2)
+        if r13 > goal or (order == 2 and r15 > goal):
+            return False
+        mc = prob.max_abs_constraint(x)
+        return all(mc[k] <= goal for k in mc if not k.startswith("c_fl,") or k == "c_fl,norm")
+    return done
+
+
+def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name):
+    nV = Xk.shape[0]
+    lay = VariableLayout()
+    X = lay.add("X", Xk)[None]
+    D1 = lay.add("D1", D1k)[None]
+    D2 = lay.add("D2", D2k)[None] if order == 2 else None
+    lay.fix("X")
+    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
+    x, rep = gauss_newton(prob, done, opts, name)
+    z = prob.full(x)
+    d1 = lay.values(z, "D1")
+    d2 = lay.values(z, "D2") if order == 2 else None
+    return d1, d2, rep
+
+
+def _second_order_start(Ps, D1, F, fixed_face):
+    """Least-squares accelerations of (15) given ``D1`` (numeric.scenarios, LSQR)."""
+    return _second_order_given_first(Ps, D1, F, fixed_face, Weights())
+
+
+def sequence_derivatives(positions, faces, *, order: int = 2, velocities=None, accelerations=None,
+                         reference: int = 0, options: PolishOptions = PolishOptions()):
+    """The derivatives stage alone (positions fixed): velocities and
+    accelerations (input units) of every position fulfilling (13), (15),
+    (17), (18) to ``options.flex_goal``.  Returns ``(velocities,
+    accelerations or None, [StageReport per position])``."""
+    P = np.asarray(positions, dtype=np.float64)
+    F = np.asarray(faces)
+    s = mesh_scale(P[reference], F)
+    Ps = P / s
+    d1, d2, reps = _polish_derivatives(Ps, F, order, velocities, accelerations, s, options)
+    return d1 * s, (None if d2 is None else d2 * s), reps
+
+
+def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts):
+    given = None if velocities is None else np.asarray(velocities, dtype=np.float64) / s
+    D1 = _start_velocities(Ps, F, given, opts.fixed_face)
+    if order == 2:
+        D2 = (_second_order_start(Ps, D1, F, opts.fixed_face) if accelerations is None
+              else np.asarray(accelerations, dtype=np.float64) / s)
+    else:
+        D2 = None
+    reps = []
+    for k in range(Ps.shape[0]):
+        d1, d2, rep = _derivatives_of_position(Ps[k], D1[k], None if D2 is None else D2[k], F,
+                                               order, opts, f"derivatives {k}")
+        D1[k] = d1
+        if d2 is not None:
+            D2[k] = d2
+        reps.append(rep)
+    return D1, D2, reps
+
+
+# ----------------------------------------------------------------------------- joint
+
+def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
+    """Positions and derivatives together, every position free (scaled units)."""
+    N, nV = Ps.shape[:2]
+    order = opts.order
+    lay = VariableLayout()
+    X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
+    I1 = lay.add("D1", D1.reshape(-1, 3)).reshape(N, nV, 3)
+    I2 = lay.add("D2", D2.reshape(-1, 3)).reshape(N, nV, 3) if order == 2 else None
+    others = np.array([k for k in range(N) if k != reference], dtype=np.int64)
+    Y = np.repeat(X[reference:reference + 1], others.size, axis=0)
+    blocks = [CLen(F, X[others], Y), CVol(F, X[others], Y)]
+    if handle_s is not None:
+        blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
+    blocks += _derivative_blocks(F, X, I1, I2, order, opts.fixed_face)
+    groups = [X, I1] + ([I2] if order == 2 else [])
+    prob = Problem(lay, blocks, partition=position_partition(groups, reference))
+    pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+    der_done = _derivatives_done(lay, prob, F, order, opts.flex_goal, N, nV)
+    x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), opts, "joint (shape free)")
+    z = prob.full(x)
+    P = lay.values(z, "X").reshape(N, nV, 3)
+    d1 = lay.values(z, "D1").reshape(N, nV, 3)
+    d2 = lay.values(z, "D2").reshape(N, nV, 3) if order == 2 else None
+    return P, d1, d2, rep
+
+
+# ----------------------------------------------------------------------------- driver
+
+def _nontrivial_flexions(Ps, F, fixed_face, rtol):
+    """Per position: the nullity of (13) + volume rows + (18) (non-trivial
+    infinitesimal flexions with face f_0 held), by a dense SVD (small meshes)."""
+    out = []
+    for k in range(Ps.shape[0]):
+        lay = VariableLayout()
+        X = lay.add("X", Ps[k])[None]
+        D = lay.add("D1", np.zeros_like(Ps[k]))[None]
+        lay.fix("X")
+        f0 = np.asarray(F)[fixed_face]
+        prob = Problem(lay, [CFl1(F, X, D), CVolDot(F, X, D, order=1), CFix(f0, D, order=1)])
+        J = prob.jacobian(prob.x0)
+        if J.shape[1] > 3000:
+            out.append(-1)
+            continue
+        s = np.linalg.svd(J.toarray(), compute_uv=False)
+        s = np.concatenate([s, np.zeros(max(0, J.shape[1] - s.size))])
+        out.append(int(np.sum(s <= rtol * s[0])))
+    return tuple(out)
+
+
+def _stall_reason(rep: StageReport, what: str) -> str:
+    rk = "" if rep.rank is None else f", Jacobian rank {rep.rank} of {rep.n_free}"
+    return (f"{rep.name}: {rep.status} at ||c|| {rep.residual:.1e} after {rep.iterations} "
+            f"iterations{rk}: {what}")
+
+
+def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = False,
+                    handle=None, velocities=None, accelerations=None,
+                    options: PolishOptions = PolishOptions()) -> PolishResult:
+    """Polish a sequence to machine precision (module docstring).
+
+    positions : (N, nV, 3) input units; faces : (nF, 4).
+    reference : the index of M_0 (the mesh the isometry constraints use).
+    free_shape : every position is a variable, M_0 included (free base,
+        interpolation, refinement); else M_0 is fixed exactly as given.
+    handle : ``(i, j, distances (N,))`` handle constraint of 3.5.2, optional.
+    velocities, accelerations : (N, nV, 3) starting derivatives, optional
+        (default: the sequence's tangent, see :func:`sequence_derivatives`).
+    """
+    t0 = time.perf_counter()
+    P = np.asarray(positions, dtype=np.float64)
+    F = np.asarray(faces)
+    if P.ndim != 3 or P.shape[2] != 3 or not np.all(np.isfinite(P)):
+        raise MeshError(f"positions must be a finite (N, nV, 3) array, got shape {P.shape}")
+    N, nV = P.shape[:2]
+    if not -N <= reference < N:
+        raise MeshError(f"reference position {reference} outside 0..{N - 1}")
+    reference %= N
+    if not 0 <= options.fixed_face < F.shape[0]:
+        raise MeshError(f"fixed face {options.fixed_face} outside 0..{F.shape[0] - 1}")
+    s = mesh_scale(P[reference], F)
+    Ps = P / s
+    hs = None
+    if handle is not None:
+        i, j, d = handle
+        hs = (int(i), int(j), np.asarray(d, dtype=np.float64).ravel() / s)
+        if hs[2].shape != (N,):
+            raise MeshError(f"handle needs {N} distances, got {hs[2].shape[0]}")
+    stages = []
+    Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options)
+    stages += reps
+    reason = ""
+    bad = [r for r in reps if not r.converged]
+    if bad:
+        reason = _stall_reason(bad[0], "no exact isometric position near the start (M_0 does not "
+                               "flex there, or the handle distance is beyond the flexion's reach)")
+    D1 = D2 = None
+    if options.order >= 1:
+        D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options)
+        stages += dreps
+        dbad = [r for r in dreps if not r.converged]
+        if dbad and free_shape and not bad:
+            Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options)
+            stages.append(jrep)
+            if not jrep.converged:
+                reason = _stall_reason(jrep, "the nearest exact solution is not a mechanism "
+                                       "(isometry and 2nd order flexibility do not hold together)")
+        elif dbad and not reason:
+            reason = _stall_reason(dbad[0], f"the positions are not {options.order}"
+                                   f"{'st' if options.order == 1 else 'nd'} order infinitesimally "
+                                   "flexible: (13)/(15) have a least-squares minimum, not a zero")
+    emax = _emax(Ps, F, reference)
+    r13, r15 = flex_residuals(Ps, F, D1, D2)
+    out = Ps * s
+    if not free_shape:
+        out[reference] = P[reference]           # M_0 exactly as given (not rescaled)
+    vol = _face_volumes(Ps, F)
+    res = PolishResult(
+        positions=out, velocities=None if D1 is None else D1 * s,
+        accelerations=None if D2 is None else D2 * s, reference=reference, free_shape=free_shape,
+        emax=float(emax), handle_error=_handle_error(Ps, hs), residual_13=r13, residual_15=r15,
+        volume_error=float(np.abs(vol - vol[reference]).max()),
+        motion=float(rigid_deviation(Ps, reference).max()),
+        orientation_flips=orientation_flips(Ps, F, reference),
+        nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol)
+        if options.order >= 1 else (),
+        stages=tuple(stages), time=time.perf_counter() - t0, converged=False, reason=reason,
+        meta={"scale": s})
+    ok = _targets_met(res, options)
+    if ok:
+        reason = ""
+    elif not reason:
+        reason = "targets not met: " + _unmet(res, options)
+    return _replace(res, converged=ok, reason=reason)
+
+
+def _targets_met(res: PolishResult, opts: PolishOptions) -> bool:
+    return not _unmet(res, opts)
+
+
+def _unmet(res: PolishResult, opts: PolishOptions) -> str:
+    out = []
+    if not res.emax <= opts.emax_goal:
+        out.append(f"E_max {res.emax:.1e}")
+    if np.isfinite(res.handle_error) and not res.handle_error <= opts.emax_goal:
+        out.append(f"handle error {res.handle_error:.1e}")
+    if opts.order >= 1 and not res.residual_13 <= opts.flex_goal:
+        out.append(f"(13) {res.residual_13:.1e}")
+    if opts.order == 2 and not res.residual_15 <= opts.flex_goal:
+        out.append(f"(15) {res.residual_15:.1e}")
+    if res.orientation_flips:
+        out.append(f"{res.orientation_flips} orientation flips")
+    return ", ".join(out)
+
+
+def _replace(res, **kw):
+    return replace(res, **kw)

@@ -1,0 +1,79 @@
+"""numeric.polish: the constraints solved to machine precision (issue 9 item 2)."""
+import numpy as np
+import pytest
+
+from numeric import catalog
+from numeric.mesh import grid_faces
+from numeric.metrics import isometry_metrics
+from numeric.polish import PolishOptions, flex_residuals, orientation_flips, polish_sequence
+from numeric.problem import Problem, VariableLayout
+from numeric.residuals import CVolDot
+from numeric.tolerances import EXACT_EMAX, EXACT_FLEX
+
+
+def _noisy(seq, eps, seed=0):
+    P = seq.positions.copy()
+    P[1:] += eps * np.random.default_rng(seed).normal(size=P[1:].shape)
+    return P
+
+
+@pytest.mark.parametrize("seq", [catalog.miura_ori(4, 5, a=1.0, b=1.3, n_positions=6),
+                                 catalog.t_net(4, 5, n_positions=6),
+                                 catalog.voss_net(3, 4, n_positions=6)],
+                         ids=["miura_uneven", "t_net", "voss_net"])
+def test_polish_with_fixed_base_reaches_machine_precision(seq):
+    P = _noisy(seq, 1e-6)
+    res = polish_sequence(P, seq.faces)
+    assert res.converged, res.summary()
+    assert np.array_equal(res.positions[0], P[0])                 # M_0 exactly as given
+    m = isometry_metrics(res.positions, seq.faces)                # recomputed, not trusted
+    assert m.emax <= EXACT_EMAX and res.emax == pytest.approx(m.emax)
+    r13, r15 = flex_residuals(res.positions, seq.faces, res.velocities, res.accelerations)
+    assert r13 <= EXACT_FLEX and r15 <= EXACT_FLEX
+    assert orientation_flips(res.positions, seq.faces) == 0
+    assert all(k >= 1 for k in res.nontrivial_flexions)
+    assert res.motion > 1e-3
+    # velocities (17)-normalised, with one sign along the sequence
+    s = res.meta["scale"]
+    assert np.allclose(np.mean(np.sum((res.velocities / s) ** 2, axis=2), axis=1), 1.0)
+    dots = np.einsum("nvk,nvk->n", res.velocities[1:], res.velocities[:-1])
+    assert np.all(dots > 0)
+
+
+def test_polish_of_a_rigid_mesh_finds_only_the_trivial_flexion():
+    seq = catalog.rigid_skew(3, 3, seed=2, n_positions=4, noise=0.01)
+    res = polish_sequence(seq.positions, seq.faces, options=PolishOptions(order=0))
+    assert res.emax <= EXACT_EMAX and res.motion < 1e-12      # congruent copies of M_0
+    # with a handle distance that a congruent copy cannot have, it stalls and says why
+    i, j = 0, 15
+    d0 = np.linalg.norm(seq.positions[0, i] - seq.positions[0, j])
+    res = polish_sequence(seq.positions, seq.faces, handle=(i, j, d0 * np.array([1, 1.01, 1.02, 1.03])),
+                          options=PolishOptions(order=0))
+    assert not res.converged and res.emax > 1e-6
+    assert "no exact isometric position" in res.reason
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_volume_derivative_rows_match_finite_differences(order):
+    rng = np.random.default_rng(order)
+    F = grid_faces(3, 3)
+    lay = VariableLayout()
+    X = lay.add("X", rng.normal(size=(9, 3)))[None]
+    D1 = lay.add("D1", rng.normal(size=(9, 3)))[None]
+    D2 = lay.add("D2", rng.normal(size=(9, 3)))[None]
+    prob = Problem(lay, [CVolDot(F, X, D1, D2 if order == 2 else None, order=order)])
+    x = prob.x0
+    r, J = prob.evaluate(x)
+    h = 1e-6
+    Jn = np.stack([(prob.residuals(x + h * e) - prob.residuals(x - h * e)) / (2 * h)
+                   for e in np.eye(x.size)], axis=1)
+    assert np.abs(J.toarray() - Jn).max() < 1e-7
+    z = prob.full(x)
+    P0, V1, V2 = (lay.values(z, k) for k in ("X", "D1", "D2"))
+
+    def det(t):
+        Q = (P0 + t * V1 + 0.5 * t * t * V2)[F]
+        return np.einsum("fk,fk->f", Q[:, 1] - Q[:, 0], np.cross(Q[:, 2] - Q[:, 0], Q[:, 3] - Q[:, 0]))
+    t = 1e-4
+    fd = (det(t) - det(-t)) / (2 * t) if order == 1 else (det(t) - 2 * det(0) + det(-t)) / t ** 2
+    assert np.abs(fd - r).max() < 1e-5

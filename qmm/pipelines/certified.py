@@ -162,8 +162,16 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     if not options.certify:
         return _result(loop, cur, ref, None, None, None, "not certified (certification skipped)", base)
     stop = ""
+    from algebra.errors import AlgebraInputError
     for k in range(options.max_rounds + 1):
-        cert, inf = loop.certify(cur, ref)
+        try:
+            cert, inf = loop.certify(cur, ref)
+        except AlgebraInputError as exc:     # a solver's degenerate output, not the user's input
+            loop.notes.append(f"certificate refused the sequence of N = {cur.n_positions}: {exc}")
+            stop = f"stop: the certifier refused the sequence of N = {cur.n_positions} ({exc})"
+            if loop.best is None:
+                loop.keep(cur, ref, None, None, None)
+            break
         if cert is None:
             loop.keep(cur, ref, None, inf, None)
             stop = "irregular mesh: no algebraic certificate (Prop. 2.2)"

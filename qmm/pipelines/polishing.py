@@ -50,6 +50,7 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
                                   free_shape=bool(free_base or free_shape), velocities=seq.velocities,
                                   accelerations=seq.accelerations)
     from numeric import MeshError, MeshSequence
+    from numeric.metrics import isometry_metrics
     P = np.array(res.positions, dtype=np.float64)
     if not (free_base or free_shape):
         # the polish holds M_0 but works in scaled units: put back the given coordinates bitwise
@@ -58,6 +59,11 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
         diag = float(np.linalg.norm(ref0.max(0) - ref0.min(0)))
         if float(np.abs(P[reference] - ref0).max()) <= BASE_ROUNDING * diag:
             P[reference] = ref0
+    before = float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
+    after = float(isometry_metrics(P, seq.faces, reference=reference).emax)
+    if not res.converged and after > before:
+        return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,
+                             f"{res.reason}; E_max {before:.1e} -> {after:.1e}: kept the unpolished sequence")
     try:
         out = MeshSequence(P, seq.faces, seq.grid_shape, velocities=res.velocities,
                            accelerations=res.accelerations, meta=dict(seq.meta, reference=int(reference)))

@@ -84,9 +84,11 @@ def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
     n = int(req.n_positions)
     if req.method == "handle":
         rng = DEFAULT_HANDLE_RANGE if req.range is None else req.range
+        import inspect
+        base = ({"free_base": options.free_base} if "free_base" in inspect.signature(handle_flexion).parameters
+                else {"fix_base": not options.free_base})
         return handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
-                              tol=req.solver_tol, fix_base=not options.free_base,
-                              callback=progress)
+                              tol=req.solver_tol, callback=progress, **base)
     if req.method == "interpolate":
         return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
                            tol=req.solver_tol, callback=progress)

@@ -16,11 +16,12 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-COMMANDS = ["demo", "certify", "flex", "refine", "design", "proofs"]
+from .commands import certify, demo, flex, proofs, refine  # noqa: E402
 
-EXIT_OK = 0
-EXIT_SOLVER_FAILED = 1
-EXIT_BAD_INPUT = 2
+#: The sub-commands, registered explicitly (an ImportError in one is a bug to see, not to skip).
+COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "proofs": proofs}
+
+from .exit_codes import EXIT_BAD_INPUT  # noqa: E402
 
 
 class CommandError(Exception):
@@ -48,11 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="qmm", description="Quad mesh mechanisms: flex, refine, certify, prove.")
     p.add_argument("--version", action="version", version=f"qmm {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
-        try:
-            mod = importlib.import_module(f"qmm.commands.{name}")
-        except ImportError:
-            continue
+    for mod in COMMANDS.values():
         mod.add_parser(sub)
     return p
 

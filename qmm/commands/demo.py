@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 from ..progress import Progress
 
 
@@ -55,7 +56,7 @@ def run(args) -> int:
             f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
     if not run_.success:
         print(f"{line}: FAILED ({res.reason})", file=sys.stderr)
-        return 1
+        return EXIT_SOLVER_FAILED
     pr = run_.pipeline
     write_npz(out / "flexion.npz", pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_obj_folder(out / "flexion_obj", pr.sequence)
@@ -65,7 +66,7 @@ def run(args) -> int:
     print(line)
     print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md")
     print(f"qmm demo: {pr.summary()}")
-    return 0
+    return EXIT_OK
 
 
 def _picture(pr, handle, path):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sys
 
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 from ..progress import Progress
 
 
@@ -76,9 +77,9 @@ def run(args) -> int:
             f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
     if not run_.success:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
-        return 1
+        return EXIT_SOLVER_FAILED
     pr = run_.pipeline
     write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "flex", "method": args.method, "input": str(args.input)}))
     print(f"qmm flex: {args.method}: {pr.summary()} -> {args.out}, {cpath.name}")
-    return 0
+    return EXIT_OK

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 from ..progress import Progress
 
 
@@ -84,7 +85,7 @@ def run(args) -> int:
             f"(input {res.start_metrics.emax:.2e}), {res.time:.2f} s")
     if not run_.success:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
-        return 1
+        return EXIT_SOLVER_FAILED
     pr = run_.pipeline
     write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference,
               start_emax=res.start_metrics.emax, verdict=pr.verdict)
@@ -92,4 +93,4 @@ def run(args) -> int:
     print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}")
     for n in pr.notes:
         print(f"qmm refine: note: {n}")
-    return 0
+    return EXIT_OK

@@ -94,10 +94,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Tuple
 
 import numpy as np
-import scipy.sparse as sp
 
 from .energies import Weights
 from .errors import MeshError
@@ -112,7 +111,7 @@ from .tolerances import (ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_EMAX
                          POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
-           "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips",
+           "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
            "gauss_newton"]
 
 
@@ -625,24 +624,35 @@ def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
 
 # ----------------------------------------------------------------------------- driver
 
+def flexion_basis(X, F, fixed_face: int = 0, rtol: float = POLISH_RANK_RTOL):
+    """Non-trivial infinitesimal flexions of one position ``X`` (nV, 3) with
+    face ``fixed_face`` held (18): an orthonormal basis ``(k, nV, 3)`` of the
+    null space of (13) + volume rows (numeric.residuals.CVolDot) + (18), and
+    the singular values ascending (smallest 8).  Dense SVD."""
+    lay = VariableLayout()
+    Xi = lay.add("X", np.asarray(X, dtype=np.float64))[None]
+    D = lay.add("D1", np.zeros_like(X, dtype=np.float64))[None]
+    lay.fix("X")
+    f0 = np.asarray(F)[fixed_face]
+    prob = Problem(lay, [CFl1(F, Xi, D), CVolDot(F, Xi, D, order=1), CFix(f0, D, order=1)])
+    A = prob.jacobian(prob.x0).toarray()
+    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    s = np.concatenate([s, np.zeros(max(0, A.shape[1] - s.size))])
+    order = np.argsort(s)
+    null = s[order] <= rtol * max(float(s.max()), 1e-300)
+    basis = Vt[order[null]].reshape(-1, *np.shape(X))
+    return basis, s[order][:8]
+
+
 def _nontrivial_flexions(Ps, F, fixed_face, rtol):
-    """Per position: the nullity of (13) + volume rows + (18) (non-trivial
-    infinitesimal flexions with face f_0 held), by a dense SVD (small meshes)."""
+    """Per position: the number of non-trivial infinitesimal flexions
+    (:func:`flexion_basis`); -1 where the mesh is too large for a dense SVD."""
     out = []
     for k in range(Ps.shape[0]):
-        lay = VariableLayout()
-        X = lay.add("X", Ps[k])[None]
-        D = lay.add("D1", np.zeros_like(Ps[k]))[None]
-        lay.fix("X")
-        f0 = np.asarray(F)[fixed_face]
-        prob = Problem(lay, [CFl1(F, X, D), CVolDot(F, X, D, order=1), CFix(f0, D, order=1)])
-        J = prob.jacobian(prob.x0)
-        if J.shape[1] > 3000:
+        if 3 * Ps.shape[1] > 3000:
             out.append(-1)
             continue
-        s = np.linalg.svd(J.toarray(), compute_uv=False)
-        s = np.concatenate([s, np.zeros(max(0, J.shape[1] - s.size))])
-        out.append(int(np.sum(s <= rtol * s[0])))
+        out.append(int(flexion_basis(Ps[k], F, fixed_face, rtol)[0].shape[0]))
     return tuple(out)
 
 

@@ -63,7 +63,7 @@ def second_position(mesh: QuadMesh, t: float = 0.6) -> Tuple[QuadMesh, QuadMesh,
     if mf.meta["shortest_pair"] < 1e-3:
         raise MeshError("making the mesh flexible collapsed a face; try another start")
     M = QuadMesh(mf.positions[0], mesh.F, mesh.grid_shape)
-    ex = extrapolate(M, [t], mf.velocities[0], mf.accelerations[0], fix_base=True)
+    ex = extrapolate(M, [t], mf.velocities[0], mf.accelerations[0])
     Mp = QuadMesh(ex.positions[1], mesh.F, mesh.grid_shape)
     info = {"make_flexible": mf.lm.short_report(), "max_fl": mf.max_fl[0],
             "extrapolate": ex.summary(), "extrapolate_emax": ex.metrics.emax,

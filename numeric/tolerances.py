@@ -63,3 +63,25 @@ POLISH_STALL_FACTOR = 0.5
 #: Face volumes (11) below this (units: mean edge length cubed) have no
 #: reliable sign: orientation flips are counted only above it.
 ORIENTATION_MIN_VOLUME = 1e-9
+
+#: Handle continuation (numeric.continuation): steps are relative changes of
+#: the handle distance.  The first step 1 %, at most 5 % (Miura-ori 3x3 over
+#: +-15 % in about 10 steps each way), at least 1e-6 (below: a singular
+#: position), growth 1.5 after a corrector of <= 3 iterations.
+CONTINUATION_INITIAL_STEP = 0.01
+CONTINUATION_MAX_STEP = 0.05
+CONTINUATION_MIN_STEP = 1e-6
+CONTINUATION_GROW = 1.5
+CONTINUATION_MAX_STEPS = 2000
+
+#: A corrector that moves the prediction by more than this fraction of the
+#: predictor's step is rejected (it may have jumped to another branch).
+CONTINUATION_MAX_CORRECTION = 0.5
+
+#: Gauss-Newton iterations of one corrector run (quadratic convergence from
+#: a good prediction needs 2-4).
+CORRECTOR_MAX_ITERATIONS = 10
+
+#: Below this rate ``d|v_i - v_j|/dt`` of the unit-normalised velocity (scaled
+#: units) the handle distance is stationary on the flexion (an extremum).
+CONTINUATION_MIN_RATE = 1e-9

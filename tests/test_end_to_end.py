@@ -31,11 +31,18 @@ def test_interpolated_skew_flexion_is_certified_flexible():
 
 
 def test_handle_flexion_of_known_flexible_mesh_is_certified_flexible():
-    miura = cat.miura_ori(3, 3, n_positions=2).mesh(0)
+    # issue 9 items 1, 2: the given Miura-ori itself flexes (M_0 held), polished to machine
+    # precision, and is certified at the certifier's DEFAULT tol with order-2 samples.
+    # (The catalogue's mesh(0) sits near the flat state, where the default handle's distance is
+    # at most 1.2 % above its own: +5 % is out of reach there; mesh(1) is mid-range.)
+    miura = cat.miura_ori(3, 3, n_positions=3).mesh(1)
     res = handle_flexion(miura, n_positions=20, rel_range=0.05)
-    assert res.success
-    c = _certify(res.sequence, tol=1e-4)
-    assert c.verdict == "flexible"
+    assert res.success and res.exact, res.summary()
+    assert np.array_equal(res.sequence.positions[res.reference], miura.V)
+    c = certify_sequence(res.sequence.positions, res.sequence.faces, res.sequence.grid_shape,
+                         velocities=res.sequence.velocities, accelerations=res.sequence.accelerations)
+    assert c.verdict == "flexible" and c.tol == 1e-8
+    assert c.theorem_3_2["order"] == 2
     assert c.flexibility_defect < 1e3 * max(c.isometry["E_max"], 1e-12)
 
 

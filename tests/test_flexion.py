@@ -41,18 +41,28 @@ def test_7b_handle_driven_flexion_of_miura(miura):
     assert res.sequence.accelerations.shape == (20, 16, 3)
 
 
-def test_7b_handle_with_the_given_mesh_held_fixed(miura):
-    res = handle_flexion(miura, n_positions=8, rel_range=0.05, fix_base=True)
+def test_7b_handle_keeps_the_given_mesh_by_default(miura):
+    # issue 9 item 1: the given mesh is the one that flexes (M_0 held exactly)
+    res = handle_flexion(miura, n_positions=8, rel_range=0.05)
     assert res.success, res.summary()
     assert np.array_equal(res.sequence.positions[res.reference], miura.V)
+    assert res.meta["input_position"] == res.reference
+    assert res.meta["input_length_error"] <= 1e-12
+
+
+def test_7b_handle_with_free_base_records_the_moved_base(miura):
+    res = handle_flexion(miura, n_positions=8, rel_range=0.05, free_base=True)
+    assert res.success, res.summary()
+    moved = not np.array_equal(res.sequence.positions[res.reference], miura.V)
+    assert (res.meta["input_position"] is None) == moved
+    assert res.meta["base_change"] >= 0 and np.isfinite(res.meta["input_length_error"])
 
 
 def test_7c_rigid_control_does_not_flex():
     rigid = random_skew_grid(3, 3, seed=11)
-    res = handle_flexion(rigid, n_positions=6, rel_range=0.05, fix_base=True)
+    res = handle_flexion(rigid, n_positions=6, rel_range=0.05)
     assert not res.success
-    assert res.metrics.emax > 1e-4
-    assert "E_max" in res.reason
+    assert "not reached" in res.reason and "rigid" in res.reason
 
 
 def test_extrapolation_of_a_flexible_mesh(miura_sequence):

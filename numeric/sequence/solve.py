@@ -1,0 +1,133 @@
+"""Stage 4 of the sequence solver: the staged Levenberg-Marquardt solve.
+
+``strategy="joint"`` minimises the whole energy from the start.
+``strategy="staged"`` (default) first initialises, then minimises the same
+whole energy: (1) the positions alone (E_iso and the handle, no
+derivatives), (2) the derivatives of every position with the positions of
+(1) held fixed (E_flex,k), (3) everything jointly from there (at most
+``joint_iterations``), and (4), only if (3) left ``E_max`` above its goal, the
+positions alone again from the result of (3), derivatives kept.  (1) and (2)
+give (3) a start near the solution set (the coupling of positions and
+derivatives in (15) makes the joint problem hard from afar); (4) restores
+isometry where the weighted sum of (3) settled for a compromise between
+E_iso and E_flex,k.  If (1) reached its goal but (3)-(4) end above it, the
+positions of (1) are returned with the derivatives of (2) (``fallback``): an
+isometric sequence found is never lost.
+
+Goals: near solutions these problems converge linearly (the solution sets are
+singular: flexible meshes are special), so LM also stops as soon as the
+sequence is good enough (numeric.sequence.build.sequence_goal): stage (1) at
+``E_max <= POSITIONS_GOAL * goal_margin * tol``, stage (2) after at most
+``DERIVATIVE_ITERATIONS`` iterations, the last stage at ``E_max <= goal_margin *
+tol`` with every ``|c_fl,m|`` (15) at most ``flex_goal``.  Every stage
+rejects steps that leave the admissible set (numeric.admissible).  Exactness
+is the polish's job (numeric.polish), not LM's.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..lm import LMResult, levenberg_marquardt
+from .build import admissible_test, build_problem, face_normals, sequence_goal
+from .inputs import SequenceInput
+from .options import DERIVATIVE_ITERATIONS, POSITIONS_GOAL, SequenceOptions
+from .start import start_derivatives
+
+__all__ = ["LMStages", "solve_lm"]
+
+
+@dataclass(frozen=True)
+class LMStages:
+    """What the LM stages reached (scaled units): positions ``Ps``, face
+    normals (or None), derivatives ``d1``, ``d2`` (None below the order),
+    ``stages`` ((name, LMResult) per run), ``final`` (the last run) and
+    ``fallback`` ('' or why the positions of stage (1) were returned)."""
+
+    Ps: np.ndarray
+    normals: Optional[np.ndarray]
+    d1: Optional[np.ndarray]
+    d2: Optional[np.ndarray]
+    stages: tuple
+    final: LMResult
+    fallback: str = ""
+
+
+class _Stager:
+    """Runs LM stages of one sequence problem and keeps their records."""
+
+    def __init__(self, inp: SequenceInput, opts: SequenceOptions, callback):
+        self.inp, self.opts, self.callback = inp, opts, callback
+        self.target = opts.goal_margin * opts.tol
+        self.admissible = admissible_test(inp.F, inp.Ps, opts.admissible_fraction)
+        self.stages = []
+        self.normals = face_normals(inp.Ps, inp.F) if opts.planar else None
+
+    def run(self, name, Ps, order, d1, d2, goal_emax=None, with_flex=False, iterations=None,
+            fix_positions=False):
+        o, inp = self.opts, self.inp
+        lay, prob = build_problem(Ps, inp.F, reference=o.reference, fixed=o.fixed, order=order,
+                                  fixed_face=o.fixed_face, weights=o.weights, handle_s=inp.handle_s,
+                                  D1=d1, D2=d2, fix_positions=fix_positions,
+                                  normals=None if fix_positions else self.normals)
+        lm = o.lm if iterations is None else replace(o.lm, max_iterations=min(o.lm.max_iterations,
+                                                                                iterations))
+        goal = None if goal_emax is None else self.goal(lay, prob, goal_emax, with_flex)
+        res = levenberg_marquardt(prob, lm, callback=self.callback, goal=goal,
+                                  admissible=None if fix_positions else self.admissible(lay, prob))
+        self.stages.append((name, res))
+        N, nV = inp.shape
+        out = {"X": lay.values(res.z, "X").reshape(N, nV, 3), "lay": lay, "prob": prob, "res": res}
+        if order >= 1:
+            out["D1"] = lay.values(res.z, "D1").reshape(N, nV, 3)
+            out["D2"] = lay.values(res.z, "D2").reshape(N, nV, 3) if order == 2 else None
+        if self.normals is not None and not fix_positions:
+            self.normals = lay.values(res.z, "N").reshape(N, -1, 3)
+        return out
+
+    def goal(self, lay, prob, emax_goal, with_flex):
+        o = self.opts
+        return sequence_goal(lay, prob, self.inp.F, self.inp.shape, o.reference, emax_goal,
+                             with_flex, o.flex_goal, self.inp.handle_s)
+
+    def reached(self, out) -> bool:
+        return self.goal(out["lay"], out["prob"], self.target, False)(out["res"].x)
+
+
+def solve_lm(inp: SequenceInput, opts: SequenceOptions,
+             callback: Optional[Callable] = None) -> LMStages:
+    """The staged (or joint) LM solve of the module docstring."""
+    st = _Stager(inp, opts, callback)
+    staged = opts.strategy == "staged"
+    Ps, isometric = inp.Ps, None
+    if staged and opts.order >= 1:                                     # (1)
+        out = st.run("positions", Ps, 0, None, None, goal_emax=st.target * POSITIONS_GOAL)
+        Ps = out["X"]
+        if st.reached(out):
+            isometric = {"X": Ps.copy(), "N": None if st.normals is None else st.normals.copy()}
+    d1, d2 = start_derivatives(inp, Ps, opts)
+    if staged and opts.order == 2:                                     # (2)
+        out = st.run("derivatives", Ps, 2, d1, d2, iterations=DERIVATIVE_ITERATIONS,
+                     fix_positions=True)
+        d1, d2 = out["D1"], out["D2"]
+    if isometric is not None:
+        isometric["D"] = (d1.copy(), None if d2 is None else d2.copy())
+    out = st.run("joint", Ps, opts.order, d1, d2, goal_emax=st.target, with_flex=opts.order >= 1,
+                 iterations=None if not staged else opts.joint_iterations)    # (3)
+    Ps = out["X"]
+    if opts.order >= 1:
+        d1, d2 = out["D1"], out["D2"]
+    fallback = ""
+    if staged and opts.order >= 1 and not st.reached(out):              # (4)
+        out = st.run("isometry", Ps, 0, None, None, goal_emax=st.target)
+        Ps = out["X"]
+        if isometric is not None and not st.reached(out):
+            Ps, (d1, d2) = isometric["X"], isometric["D"]
+            st.normals = isometric["N"]
+            fallback = (f"the joint and isometry stages did not reach E_max <= {st.target:.1e} "
+                        f"({out['res'].termination.message}); returned the positions of stage (1) "
+                        "with the derivatives of stage (2)")
+    return LMStages(Ps, st.normals, d1, d2 if opts.order == 2 else None, tuple(st.stages),
+                    st.stages[-1][1], fallback)

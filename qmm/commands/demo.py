@@ -27,13 +27,17 @@ def add_parser(subparsers):
 
 #: Positions of the demo's flexion and the relative change of the handle distance each way.
 DEMO_POSITIONS = 20
-DEMO_RANGE = 0.15
+#: The demo's Miura-ori at fold parameter psi = 0.5 (domain (0, pi/3)).
+DEMO_FOLD = 0.5
+DEMO_RANGE = 0.05
 
 
 def _known_flexible_mesh():
-    """Miura-ori 3x3 from numeric.catalog (the catalogue of known flexible classes)."""
+    """Miura-ori 3x3 from numeric.catalog (the catalogue of known flexible classes), at the fold
+    parameter DEMO_FOLD: the default handle's distance then changes by more than DEMO_RANGE both
+    ways along the flexion (at psi near 0, the flat end, it has a maximum)."""
     from numeric.catalog import miura_ori
-    return miura_ori(3, 3).mesh(0)
+    return miura_ori(3, 3, t_range=(DEMO_FOLD, DEMO_FOLD), n_positions=1, velocities=False).mesh(0)
 
 
 def run(args) -> int:

@@ -73,6 +73,8 @@ def run(args) -> int:
     progress.say(f"{args.method} flexion of {seq.n_vertices} vertices, {args.positions} positions")
     run_ = certified_flexion(seq, req, opts, progress=progress)
     res = run_.solver
+    for n in run_.notes:
+        print(f"qmm flex: note: {n}", file=sys.stderr)
     line = (f"qmm flex: {args.method}, {res.iterations} iterations, E_2 {res.metrics.e2:.2e}, "
             f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
     if not run_.success:

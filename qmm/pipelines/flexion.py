@@ -70,11 +70,32 @@ class CertifiedRun:
 
     solver: object
     pipeline: Optional[PipelineResult]
+    notes: tuple = ()
 
     @property
     def success(self) -> bool:
         """The solver reached its goal (the certificate's verdict is ``pipeline.verdict``)."""
         return self.pipeline is not None
+
+
+def _within_reach(res, d0: float, n: int, rng: float):
+    """Handle targets (N - 1 of them, M_0's own distance apart) inside the reach of a first
+    continuation that stopped short: a side whose targets were all reached keeps ``rng``,
+    the other goes half-way to its first unreached target.  None when nothing can be said."""
+    from numeric.flexion import handle_distances
+    want, _ = handle_distances(d0, n, rng)
+    got = np.asarray(res.meta.get("distances", []), dtype=np.float64)
+    missed = np.array([t for t in want if not np.any(np.isclose(got, t, rtol=1e-12, atol=0.0))])
+    if missed.size == 0 or got.size == 0:
+        return None, ""
+    up, down = missed[missed > d0], missed[missed < d0]
+    hi = rng if up.size == 0 else 0.5 * (up.min() - d0) / d0
+    lo = rng if down.size == 0 else 0.5 * (d0 - down.max()) / d0
+    k_hi = max(1, int(round((n - 1) * hi / (hi + lo))))
+    k_lo = max(1, n - 1 - k_hi)
+    dd = np.concatenate([d0 * (1 - lo * np.arange(k_lo, 0, -1) / k_lo), d0 * (1 + hi * np.arange(1, k_hi + 1) / k_hi)])
+    return dd, (f"the default handle range +-{rng:.0%} is beyond the flexion's reach ({res.reason}); "
+                f"taken -{lo:.2%} .. +{hi:.2%} instead")
 
 
 def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
@@ -87,16 +108,25 @@ def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
         import inspect
         base = ({"free_base": options.free_base} if "free_base" in inspect.signature(handle_flexion).parameters
                 else {"fix_base": not options.free_base})
-        return handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
-                              tol=req.solver_tol, callback=progress, **base)
+        res = handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
+                             tol=req.solver_tol, callback=progress, **base)
+        if res.success or req.range is not None or "unreached" not in res.meta:
+            return res, ""
+        i, j = res.meta["handle"]
+        d0 = float(np.linalg.norm(seq.positions[0][i] - seq.positions[0][j]))
+        dd, note = _within_reach(res, d0, n, rng)
+        if dd is None:
+            return res, ""
+        return handle_flexion(seq.mesh(0), handle=(i, j), distances=dd, options=opts, tol=req.solver_tol,
+                              callback=progress, **base), note
     if req.method == "interpolate":
         return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
-                           tol=req.solver_tol, callback=progress)
+                           tol=req.solver_tol, callback=progress), ""
     T = DEFAULT_EXTRAPOLATION_TIME if req.range is None else req.range
     der = flexion_derivatives(seq.mesh(0), order=2, init="first_order", options=opts)
     times = T * np.arange(1, n) / (n - 1)
     return extrapolate(seq.mesh(0), times, der.velocities, der.accelerations, options=opts,
-                       tol=req.solver_tol, callback=progress)
+                       tol=req.solver_tol, callback=progress), ""
 
 
 def certified_flexion(seq, req: FlexRequest, options: PipelineOptions = PIPELINE_OPTIONS,
@@ -107,13 +137,14 @@ def certified_flexion(seq, req: FlexRequest, options: PipelineOptions = PIPELINE
     req.check(seq)
     if req.method == "interpolate":
         options = replace(options, free_base=True)
-    res = _solve(seq, req, options, progress)
+    res, note = _solve(seq, req, options, progress)
+    notes = (note,) if note else ()
     if not res.success:
-        return CertifiedRun(res, None)
+        return CertifiedRun(res, None, notes)
     solve = StageTime(float(res.time), int(res.iterations), 1)
     out = certified_sequence(res.sequence, options, reference=int(res.reference), base=seq.positions[0],
                              solve=solve, progress=progress)
-    return CertifiedRun(res, out)
+    return CertifiedRun(res, out, notes)
 
 
 def certified_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_OPTIONS, *,

@@ -78,24 +78,45 @@ class CertifiedRun:
         return self.pipeline is not None
 
 
-def _within_reach(res, d0: float, n: int, rng: float):
-    """Handle targets (N - 1 of them, M_0's own distance apart) inside the reach of a first
-    continuation that stopped short: a side whose targets were all reached keeps ``rng``,
-    the other goes half-way to its first unreached target.  None when nothing can be said."""
-    from numeric.flexion import handle_distances
-    want, _ = handle_distances(d0, n, rng)
+def _within_reach(res, d0: float, n: int, lo: float, hi: float):
+    """Handle targets (N - 1 of them, M_0's own distance apart) for a retry after a
+    continuation that stopped short: a side whose targets were all reached keeps its
+    range, the other goes half-way to its first unreached target.  ``(targets, lo, hi)``,
+    or None when every target was reached (then the failure was something else)."""
+    want = _targets(d0, n, lo, hi)
     got = np.asarray(res.meta.get("distances", []), dtype=np.float64)
     missed = np.array([t for t in want if not np.any(np.isclose(got, t, rtol=1e-12, atol=0.0))])
     if missed.size == 0 or got.size == 0:
-        return None, ""
+        return None
     up, down = missed[missed > d0], missed[missed < d0]
-    hi = rng if up.size == 0 else 0.5 * (up.min() - d0) / d0
-    lo = rng if down.size == 0 else 0.5 * (d0 - down.max()) / d0
-    k_hi = max(1, int(round((n - 1) * hi / (hi + lo))))
-    k_lo = max(1, n - 1 - k_hi)
-    dd = np.concatenate([d0 * (1 - lo * np.arange(k_lo, 0, -1) / k_lo), d0 * (1 + hi * np.arange(1, k_hi + 1) / k_hi)])
-    return dd, (f"the default handle range +-{rng:.0%} is beyond the flexion's reach ({res.reason}); "
-                f"taken -{lo:.2%} .. +{hi:.2%} instead")
+    if up.size and down.size:
+        return None                 # short on both sides: not a matter of range
+    # the short side: half-way to its first unreached target, or dropped once that is tiny
+    hi = hi if up.size == 0 else (0.5 * (up.min() - d0) / d0 if hi > REACH_DROP * lo else 0.0)
+    lo = lo if down.size == 0 else (0.5 * (d0 - down.max()) / d0 if lo > REACH_DROP * hi else 0.0)
+    return _targets(d0, n, lo, hi), lo, hi
+
+
+def _targets(d0: float, n: int, lo: float, hi: float) -> np.ndarray:
+    """N - 1 handle distances from ``d0 (1 - lo)`` to ``d0 (1 + hi)`` (``d0`` itself apart),
+    shared between the sides in proportion to their ranges."""
+    if hi <= 0 or lo <= 0:          # one side only (M_0 at an end of the sweep)
+        k_hi = n - 1 if lo <= 0 else 0
+    else:
+        k_hi = min(n - 2, max(1, int(round((n - 1) * hi / (hi + lo)))))
+    k_lo = n - 1 - k_hi
+    below = d0 * (1 - lo * np.arange(k_lo, 0, -1) / k_lo) if k_lo else np.zeros(0)
+    above = d0 * (1 + hi * np.arange(1, k_hi + 1) / k_hi) if k_hi else np.zeros(0)
+    return np.concatenate([below, above])
+
+
+#: A short side whose range fell below this fraction of the other side's is dropped (the sweep
+#: then has M_0 at one end).
+REACH_DROP = 0.05
+
+#: Retries of a default handle range that is beyond the flexion's reach (each halves the
+#: short side's range).
+REACH_RETRIES = 4
 
 
 def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
@@ -110,15 +131,23 @@ def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
                 else {"fix_base": not options.free_base})
         res = handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
                              tol=req.solver_tol, callback=progress, **base)
-        if res.success or req.range is not None or "unreached" not in res.meta:
+        if res.success or req.range is not None or "unreached" not in res.meta or n < 3:
             return res, ""
         i, j = res.meta["handle"]
         d0 = float(np.linalg.norm(seq.positions[0][i] - seq.positions[0][j]))
-        dd, note = _within_reach(res, d0, n, rng)
-        if dd is None:
-            return res, ""
-        return handle_flexion(seq.mesh(0), handle=(i, j), distances=dd, options=opts, tol=req.solver_tol,
-                              callback=progress, **base), note
+        lo = hi = rng
+        first = res.reason
+        for _ in range(REACH_RETRIES):
+            nxt = _within_reach(res, d0, n, lo, hi)
+            if nxt is None:
+                break
+            dd, lo, hi = nxt
+            res = handle_flexion(seq.mesh(0), handle=(i, j), distances=dd, options=opts, tol=req.solver_tol,
+                                 callback=progress, **base)
+            if res.success:
+                return res, (f"the default handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
+                             f"taken -{lo:.3%} .. +{hi:.3%} instead")
+        return res, ""
     if req.method == "interpolate":
         return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
                            tol=req.solver_tol, callback=progress), ""

@@ -5,13 +5,12 @@ Run:  python3 benchmarks/table1.py [--markdown] [--rows 17a,17b,...] [--no-certi
 The paper does not publish its meshes; every row is rebuilt from its description:
 
   16a  2 x 16 strip (skew, numeric.catalog.strip_2xn, seed 0), position 0 ->
-       handle-driven flexion (3.5.2), N = 6 ("6 discrete samples", Fig. 16a)
+       handle-driven flexion (3.5.2) of that very mesh (held exactly: continuation in the
+       handle distance, numeric.flexion), N = 6 ("6 discrete samples", Fig. 16a); a handle
+       range beyond the flexion's reach is clipped to it (the row's note says so)
   16b  16a refined twice (4.2): 51 -> 165 -> 585 vertices
-  16c  the same strip with planar faces (planar=True), handle-driven with face normals
-       (lambda_pl = lambda_n,1 = 1), N = 6, handle distance +-2 % (the planar strip's
-       flexion does not reach the default +-5 % of this handle: with M_0 held fixed LM
-       stalls at E_max 9e-2, with all positions free it could only succeed by crushing
-       faces -- corner |sin| 0.86 -> 0.07, refused by numeric.admissible -- measured)
+  16c  the same strip with planar faces (planar=True), handle-driven, the mesh held (its faces
+       stay planar: isometric copies of planar faces), N = 6, handle distance +-2 %
   16d  16c refined once keeping faces planar (lambda_pl = lambda_n,1 = 1): 165 vertices
   17a  random 3x3 skew mesh -> 2nd order flexible -> second position (the stored start of
        benchmarks/flex_table1.py) -> interpolation (3.5.3), N = 4 (Fig. 17: four positions)
@@ -22,7 +21,7 @@ The paper does not publish its meshes; every row is rebuilt from its description
   20a  vertex star of 6 quads (numeric.catalog.vertex_star(6, seed 1, skew)), N = 6 exact
   20b  20a refined twice: 13 -> 37 -> 121 vertices (irregular vertex of valence 6)
   5/23l  5x5 skew net on a cylinder, Moebius-inverted (numeric.starts.cylinder_moebius_grid)
-       -> handle-driven flexion, +-5 %, N = 5
+       -> handle-driven flexion of that mesh (held), +-5 % (clipped to its reach), N = 5
   23r  5/23l refined twice: 36 -> 121 -> 441 vertices
 
 Weights: Table 1's (lambda_len = lambda_vol = lambda_f,1 = lambda_f,2 = lambda_fix = 1,
@@ -62,7 +61,7 @@ import scipy  # noqa: E402
 
 from numeric.catalog import strip_2xn, vertex_star, voss_net  # noqa: E402
 from numeric.energies import Weights  # noqa: E402
-from numeric.flexion import handle_flexion, interpolate  # noqa: E402
+from numeric.flexion import interpolate  # noqa: E402
 from numeric.metrics import isometry_metrics  # noqa: E402
 from numeric.refine import refine_sequence  # noqa: E402
 from numeric.starts import cylinder_moebius_grid  # noqa: E402
@@ -98,11 +97,22 @@ class Row:
         self.metrics = isometry_metrics(seq.positions, seq.faces, reference=seq.meta.get("reference", 0))
 
 
-def _flex_row(name, res, weights=Weights()):
+def _flex_row(name, res, weights=Weights(), free_shape=True):
+    note = ""
+    if isinstance(res, tuple):
+        res, note = res
     seq = res.sequence
     if seq is None or not res.success:
         raise RuntimeError(f"{name}: {res.summary()}")
-    return Row(name, seq, res.iterations, res.time, res.success, res.summary(), weights)
+    return Row(name, seq, res.iterations, res.time, res.success, res.summary() + (f" ({note})" if note else ""),
+               weights, free_shape=free_shape)
+
+
+def _handle_row(name, mesh, n, rng, weights=Weights()):
+    """A handle-driven row with the given mesh kept (continuation, numeric.flexion), the range
+    clipped to the flexion's reach where it is shorter (qmm.pipelines.flexion.handle_within_reach)."""
+    from qmm.pipelines.flexion import handle_within_reach
+    return _flex_row(name, handle_within_reach(mesh, None, n, rng, tol=PAPER[name][4]), weights, free_shape=False)
 
 
 def _exact_row(name, seq, producer):
@@ -128,17 +138,13 @@ def build_rows(wanted):
     """All rows (in order) whose name is in ``wanted`` (their coarse rows are built too)."""
     rows = {}
     chains = {
-        "16": lambda: _flex_row("16a", handle_flexion(strip_2xn(16, seed=0).mesh(0), n_positions=6,
-                                                      tol=PAPER["16a"][4])),
-        "16c": lambda: _flex_row("16c", handle_flexion(strip_2xn(16, seed=0, planar=True).mesh(0),
-                                                       n_positions=6, rel_range=0.02, tol=PAPER["16c"][4],
-                                                       weights=PLANAR, planar=True), PLANAR),
+        "16": lambda: _handle_row("16a", strip_2xn(16, seed=0).mesh(0), 6, 0.05),
+        "16c": lambda: _handle_row("16c", strip_2xn(16, seed=0, planar=True).mesh(0), 6, 0.02, PLANAR),
         "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
         "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n)),
         "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6),
                                  lambda n: vertex_star(6, seed=1, planar=False, n_positions=n)),
-        "23": lambda: _flex_row("5/23l", handle_flexion(cylinder_moebius_grid(), n_positions=5,
-                                                        rel_range=0.05, tol=PAPER["5/23l"][4])),
+        "23": lambda: _handle_row("5/23l", cylinder_moebius_grid(), 5, 0.05),
     }
     plan = [("16", "16a", [("16b", 2, Weights(), False)]),
             ("16c", "16c", [("16d", 1, PLANAR, True)]),

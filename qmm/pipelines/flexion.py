@@ -21,7 +21,7 @@ from .certified import certified_sequence
 from .options import PIPELINE_OPTIONS, PipelineOptions
 from .records import PipelineResult, StageTime
 
-__all__ = ["FlexRequest", "CertifiedRun", "certified_flexion", "certified_refinement",
+__all__ = ["FlexRequest", "CertifiedRun", "certified_flexion", "certified_refinement", "handle_within_reach",
            "DEFAULT_HANDLE_RANGE", "DEFAULT_EXTRAPOLATION_TIME", "FLEX_SOLVER_TOL"]
 
 #: Relative change of the handle distance each way (3.5.2).
@@ -119,35 +119,45 @@ REACH_DROP = 0.05
 REACH_RETRIES = 4
 
 
+def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True, free_base: bool = False,
+                        **kw):
+    """numeric.flexion.handle_flexion of ``mesh`` over +-``rng`` (relative), ``n`` positions;
+    with ``retry``, a range beyond the flexion's reach (the continuation stops at a turning
+    point of the handle distance) is retried within it (:func:`_within_reach`, at most
+    REACH_RETRIES times).  ``kw`` go to handle_flexion.  Returns ``(result, note)``."""
+    import inspect
+    from numeric.flexion import handle_flexion
+    base = ({"free_base": free_base} if "free_base" in inspect.signature(handle_flexion).parameters
+            else {"fix_base": not free_base})
+    res = handle_flexion(mesh, handle=handle, n_positions=n, rel_range=rng, **base, **kw)
+    if res.success or not retry or "unreached" not in res.meta or n < 3:
+        return res, ""
+    i, j = res.meta["handle"]
+    d0 = float(np.linalg.norm(mesh.V[i] - mesh.V[j]))
+    lo = hi = rng
+    first = res.reason
+    for _ in range(REACH_RETRIES):
+        nxt = _within_reach(res, d0, n, lo, hi)
+        if nxt is None:
+            break
+        dd, lo, hi = nxt
+        res = handle_flexion(mesh, handle=(i, j), distances=dd, **base, **kw)
+        if res.success:
+            return res, (f"the handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
+                         f"taken -{lo:.3%} .. +{hi:.3%} instead")
+    return res, ""
+
+
 def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
-    from numeric.flexion import FLEXION_OPTIONS, extrapolate, handle_flexion, interpolate
+    from numeric.flexion import FLEXION_OPTIONS, extrapolate, interpolate
     from numeric.scenarios import flexion_derivatives
     opts = replace(FLEXION_OPTIONS, max_iterations=int(req.iterations))
     n = int(req.n_positions)
     if req.method == "handle":
         rng = DEFAULT_HANDLE_RANGE if req.range is None else req.range
-        import inspect
-        base = ({"free_base": options.free_base} if "free_base" in inspect.signature(handle_flexion).parameters
-                else {"fix_base": not options.free_base})
-        res = handle_flexion(seq.mesh(0), handle=req.handle, n_positions=n, rel_range=rng, options=opts,
-                             tol=req.solver_tol, callback=progress, **base)
-        if res.success or req.range is not None or "unreached" not in res.meta or n < 3:
-            return res, ""
-        i, j = res.meta["handle"]
-        d0 = float(np.linalg.norm(seq.positions[0][i] - seq.positions[0][j]))
-        lo = hi = rng
-        first = res.reason
-        for _ in range(REACH_RETRIES):
-            nxt = _within_reach(res, d0, n, lo, hi)
-            if nxt is None:
-                break
-            dd, lo, hi = nxt
-            res = handle_flexion(seq.mesh(0), handle=(i, j), distances=dd, options=opts, tol=req.solver_tol,
-                                 callback=progress, **base)
-            if res.success:
-                return res, (f"the default handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
-                             f"taken -{lo:.3%} .. +{hi:.3%} instead")
-        return res, ""
+        return handle_within_reach(seq.mesh(0), req.handle, n, rng, retry=req.range is None,
+                                   free_base=options.free_base, options=opts, tol=req.solver_tol,
+                                   callback=progress)
     if req.method == "interpolate":
         return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
                            tol=req.solver_tol, callback=progress), ""

@@ -11,7 +11,8 @@ Starts (the paper's meshes are not published; see numeric/starts.py):
         extrapolation t = 0.6 + isometry to M (3.5.1) -> interpolation, N = 20 (3.5.3)
   22    the same pipeline from another random 3x3 skew mesh (seed 0)
   5/23l screw-symmetric 5x5 net on a cylinder of revolution, inverted in a far sphere
-        (Moebius) -> handle-driven flexion, +-5 %, N = 20, all meshes free (3.5.2, 4.3.3)
+        (Moebius) -> handle-driven flexion, +-5 % (clipped to the reach), N = 20, the given
+        mesh held (3.5.2, numeric.flexion's continuation)
 Times exclude building the start; they are wall-clock on this machine.
 BLAS threads: OPENBLAS_NUM_THREADS=1 unless set (small dense LAPACK calls are slower
 with 2 threads on this 2-core machine).
@@ -35,7 +36,7 @@ import scipy  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
 from numeric.energies import Weights, e_flex, e_iso  # noqa: E402
-from numeric.flexion import handle_flexion, interpolate, position_partition  # noqa: E402
+from numeric.flexion import interpolate, position_partition  # noqa: E402
 from numeric.linsolve import available_solvers, dense_rows, make_spd_solver  # noqa: E402
 from numeric.lm import LMOptions, levenberg_marquardt, normal_equations  # noqa: E402
 from numeric.mesh import QuadMesh  # noqa: E402
@@ -84,15 +85,17 @@ def make_starts():
 def run_row(kind, data):
     if kind == "interpolate":
         return interpolate(data[0], data[1], n_positions=20)
-    return handle_flexion(data, n_positions=20, rel_range=0.05)
+    from qmm.pipelines.flexion import handle_within_reach     # the given mesh held; range within reach
+    return handle_within_reach(data, None, 20, 0.05)[0]
 
 
 def certified_columns(row, kind, res):
     """The row's flexion through the certified pipeline (qmm.pipelines): polish (all meshes
-    free, as the solve had them: 3.5.3 interpolation, 3.5.2 with every mesh free), the
+    free for the 3.5.3 interpolation; the given mesh held for the handle-driven 3.5.2), the
     certificate at its default tol, positions added where Theorem 3.2 needs more."""
     from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
-    pr = certified_sequence(res.sequence, PipelineOptions(free_base=True), reference=int(res.reference),
+    pr = certified_sequence(res.sequence, PipelineOptions(free_base=kind == "interpolate"),
+                            reference=int(res.reference),
                             solve=StageTime(res.time, res.iterations, 1))
     st = pr.stages
     print(f"  [{row}] pipeline: {pr.summary()}; {pr.stop}; " + " | ".join(pr.notes), file=sys.stderr, flush=True)

@@ -102,6 +102,8 @@ def _targets(d0: float, n: int, lo: float, hi: float) -> np.ndarray:
     shared between the sides in proportion to their ranges."""
     if hi <= 0 or lo <= 0:          # one side only (M_0 at an end of the sweep)
         k_hi = n - 1 if lo <= 0 else 0
+    elif hi == lo:                  # numeric.flexion.handle_distances' split
+        k_hi = n - 1 - (n - 1) // 2
     else:
         k_hi = min(n - 2, max(1, int(round((n - 1) * hi / (hi + lo)))))
     k_lo = n - 1 - k_hi

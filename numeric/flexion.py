@@ -15,7 +15,9 @@
   how far (``meta["base_change"]``, ``meta["input_length_error"]``) and no
   position is the input (``meta["input_position"]`` None).
 - :func:`interpolate` (3.5.3): between two positions, every mesh free
-  including the two given ones (numeric.interpolation).
+  including the two given ones; the trivial congruent solution is excluded
+  by anchoring the end meshes to the given pair with a decreasing weight
+  (numeric.interpolation), then polished with the shape free.
 
 The sequence solver (:func:`solve_sequence`) runs in stages, each in one
 module of numeric.sequence: input and scaling, start, problem building,
@@ -35,18 +37,19 @@ import numpy as np
 from .continuation import ContinuationOptions, handle_continuation
 from .energies import Weights
 from .errors import MeshError
+from .interpolation import anchored_interpolation
 from .lm import LMOptions
 from .polish import PolishOptions, polish_sequence
 from .scenarios import initial_derivatives, mesh_scale
 from .sequence.build import build_problem, face_normals, sequence_goal
-from .sequence.inputs import check_handle, prepare_input, sequence_input
+from .sequence.inputs import check_handle, sequence_input
 from .sequence.options import (DERIVATIVE_ITERATIONS, FLEXION_OPTIONS, JOINT_ITERATIONS,
                                POSITIONS_GOAL, SequenceOptions)
-from .sequence.result import FlexionResult, make_result
-from .sequence.solve import solve_lm
+from .sequence.result import FlexionResult, Solution, make_result
+from .sequence.driver import solve_sequence
 from .sequence.start import normalised_derivatives
 from .problem import position_partition
-from .tolerances import FLEX_GOAL, FLEXION_TOL, GOAL_MARGIN, MIN_MOTION, MIN_PAIR_LENGTH
+from .tolerances import ANCHOR_SCHEDULE, FLEX_GOAL, FLEXION_TOL, GOAL_MARGIN, MIN_MOTION, MIN_PAIR_LENGTH
 
 __all__ = ["FlexionResult", "SequenceOptions", "solve_sequence", "extrapolate", "handle_flexion",
            "interpolate", "sequence_goal", "default_handle", "handle_distances", "MIN_MOTION",
@@ -57,55 +60,6 @@ __all__ = ["FlexionResult", "SequenceOptions", "solve_sequence", "extrapolate", 
 #: The problem builder under its former name (tests and benchmarks build
 #: sequence problems with it).
 _build = build_problem
-
-
-def solve_sequence(P, F, grid_shape, options: SequenceOptions = SequenceOptions(), *,
-                   handle: Optional[Tuple[int, int, np.ndarray]] = None, derivatives=None,
-                   callback: Optional[Callable] = None, method: str = "sequence",
-                   meta: Optional[dict] = None) -> FlexionResult:
-    """Optimise positions ``P`` (N, nV, 3) (input units) jointly: the stages of
-    numeric.sequence in one pass (module docstring).
-
-    handle : ``(i, j, distances (N,))`` of 3.5.2; derivatives :
-    ``(velocities, accelerations)`` (N, nV, 3) to start from (default 3.1's).
-    The polish (``options.polish``) replaces the LM sequence only when it
-    converged; otherwise ``meta["polish"]`` says why not and the LM sequence
-    is returned."""
-    t0 = time.perf_counter()
-    inp = prepare_input(P, F, grid_shape, options, handle, derivatives)
-    lm = solve_lm(inp, options, callback)
-    Ps, d1, d2 = lm.Ps, lm.d1, lm.d2
-    meta = dict(meta or {})
-    if lm.fallback:
-        meta["fallback"] = lm.fallback
-    pol = None
-    if options.polish is not None:
-        pol = _polish_stage(inp, Ps, options)
-        meta["polish"] = pol.summary()
-        if pol.converged:
-            Ps = pol.positions / inp.scale
-            d1 = None if pol.velocities is None else pol.velocities / inp.scale
-            d2 = None if pol.accelerations is None else pol.accelerations / inp.scale
-    return make_result(method=method, V_input=inp.P[options.reference],
-                       held={k: inp.P[k] for k in options.fixed}, Ps=Ps, F=inp.F,
-                       grid_shape=grid_shape, scale=inp.scale, reference=options.reference, d1=d1,
-                       d2=d2, order=options.order, fixed_face=options.fixed_face,
-                       weights=options.weights, tol=options.tol, handle=handle, lm=lm.final,
-                       stages=lm.stages, meta=meta, t0=t0, time_now=time.perf_counter(),
-                       polish=pol)
-
-
-def _polish_stage(inp, Ps, options: SequenceOptions):
-    """numeric.polish on the LM result (input units); the shape is free
-    exactly when no position is held."""
-    po = replace(options.polish, order=options.order, fixed_face=options.fixed_face)
-    s = inp.scale
-    Pin = Ps * s
-    for k in options.fixed:
-        Pin[k] = inp.P[k]
-    handle = None if inp.handle_s is None else (inp.handle_s[0], inp.handle_s[1], inp.handle_s[2] * s)
-    return polish_sequence(Pin, inp.F, reference=options.reference, free_shape=options.free_shape,
-                           handle=handle, options=po)
 
 
 def _solve_sequence(P, F, grid_shape, *, reference, fixed, order, fixed_face, weights, options,
@@ -331,11 +285,10 @@ def _handle_by_continuation(V, F, grid_shape, i, j, dist, order, fixed_face, wei
         P = pol.positions
         d1 = None if pol.velocities is None else pol.velocities / s
         d2 = None if pol.accelerations is None else pol.accelerations / s
-    return make_result(method="handle", V_input=V, held={ref: V}, Ps=P / s, F=F,
-                       grid_shape=grid_shape, scale=s, reference=ref, d1=d1, d2=d2, order=order,
-                       fixed_face=fixed_face, weights=weights, tol=tol,
-                       handle=(i, j, cont.distances), lm=None, stages=(), meta=meta, t0=t0,
-                       time_now=time.perf_counter(), polish=pol, continuation=cont)
+    opts = SequenceOptions(reference=ref, order=order, fixed_face=fixed_face, weights=weights, tol=tol)
+    sol = Solution(P / s, d1, d2, held={ref: V}, polish=pol, continuation=cont)
+    return make_result("handle", V, F, grid_shape, s, opts, sol, handle=(i, j, cont.distances),
+                       meta=meta, elapsed=time.perf_counter() - t0)
 
 
 def _small_root(a: float, b: float, c: float) -> float:
@@ -353,7 +306,7 @@ def _small_root(a: float, b: float, c: float) -> float:
 def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixed_face: int = 0,
                 weights: Weights = Weights(), options: LMOptions = FLEXION_OPTIONS,
                 tol: float = FLEXION_TOL, strategy: str = "staged",
-                polish: Optional[PolishOptions] = PolishOptions(),
+                polish: Optional[PolishOptions] = PolishOptions(), schedule=ANCHOR_SCHEDULE,
                 callback: Optional[Callable] = None) -> FlexionResult:
     """Interpolation between two positions (3.5.3), all meshes free.
 
@@ -365,6 +318,8 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         then ``E_iso(M_0, M_1) + ... + E_iso(M_0, M_{N-1})`` (+ ``E_flex,k`` of
         every mesh) minimised over all of them, the given two included, and
         polished with the shape free.
+    schedule : decreasing weights of the anchors of the end meshes to the
+        given pair (numeric.interpolation: they exclude the trivial solution).
     """
     if last is None:
         seq = sequence_input(first)
@@ -380,8 +335,7 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         raise MeshError(f"interpolation needs N >= 2 positions, got {n_positions}")
     _check_order(order)
     _check_tol(tol)
-    lam = np.linspace(0.0, 1.0, int(n_positions))[:, None, None]
-    P = (1 - lam) * A[None] + lam * B[None]
     opts = SequenceOptions(reference=0, fixed=(), order=order, fixed_face=fixed_face,
                            weights=weights, lm=options, tol=tol, strategy=strategy, polish=polish)
-    return solve_sequence(P, F, gs, opts, callback=callback, method="interpolate", meta={})
+    return anchored_interpolation(A, B, F, gs, int(n_positions), opts, schedule=schedule,
+                                  callback=callback)

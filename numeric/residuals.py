@@ -33,7 +33,7 @@ import numpy as np
 from .errors import MeshError
 
 __all__ = ["face_pairs", "ResidualBlock", "CLen", "CVol", "CFl1", "CFl2", "CFlNorm",
-           "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "CVolDot", "closest_points"]
+           "CFix", "CClose", "CPlanar", "CNorm", "CHandle", "CVolDot", "CAnchor", "closest_points"]
 
 _PAIRS = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]], dtype=np.int64)
 
@@ -584,3 +584,31 @@ class CVolDot(ResidualBlock):
         for ga, gb, gc in grads:
             vals += [-(ga + gb + gc), ga, gb, gc]
         return c, np.concatenate(vals, axis=2).ravel()
+
+
+class CAnchor(ResidualBlock):
+    """Closeness to given positions, a point-to-point form of (19):
+    ``c_i = v_i - v_i^target`` (three residuals per vertex) for the meshes of
+    the index array ``X`` (nb, nV, 3) against ``targets`` (nb, nV, 3).
+
+    Unlike c_close, a mesh cannot glide along the target surface, nor move
+    rigidly: interpolation (3.5.3) anchors its two end meshes to the given
+    pair with it, so that the trivial solution (every mesh congruent to
+    M_0) is excluded while the weight is positive.
+    """
+
+    name = "c_anchor"
+
+    def __init__(self, X, targets, weight: float = 1.0):
+        self.weight = float(weight)
+        self.X = _batch(X, "c_anchor X")
+        self.targets = np.asarray(targets, dtype=np.float64).reshape(self.X.shape)
+        self.n_residuals = self.X.size
+        self.rows = np.arange(self.X.size, dtype=np.int64)
+        self.cols = self.X.ravel()
+
+    def evaluate(self, z, jacobian=False):
+        c = (z[self.X] - self.targets).ravel()
+        if not jacobian:
+            return c, None
+        return c, np.ones_like(c)

@@ -75,3 +75,35 @@ def test_polished_handle_flexion_is_certified_at_the_default_tol(name):
                          accelerations=s.accelerations)
     assert c.tol == 1e-8 and c.verdict == "flexible", c.reasons
     assert c.theorem_3_2["order"] == 2
+
+
+def test_interpolation_of_a_random_skew_pair_does_not_collapse():
+    # issue 9 item 4: the trivial congruent solution is excluded by construction
+    from numeric.flexion import interpolate
+    from numeric.mesh import QuadMesh
+    A = cat.rigid_skew(3, 3, seed=3, mode="single").mesh(0)
+    rng = np.random.default_rng(7)
+    B = QuadMesh(A.V + 0.02 * rng.normal(size=A.V.shape), A.F, A.grid_shape)
+    res = interpolate(A, B, n_positions=8)
+    assert res.success, res.summary()
+    assert res.motion.max() > 1e-3                         # not congruent copies of M_0
+    assert max(res.meta["end_distance"]) < 0.1             # the ends stay near the given pair
+    # a random skew 3x3 is rigid: exactness is claimed only when the polish converged
+    assert res.exact == res.polish.converged
+    if not res.exact:
+        assert res.polish.reason
+
+
+def test_interpolation_of_two_positions_of_a_flexible_mesh_is_exact_and_certified():
+    from algebra.certificate import certify_sequence
+    from numeric.flexion import interpolate
+    seq = cat.t_net(3, 3, n_positions=5)
+    res = interpolate(seq.mesh(1), seq.mesh(3), n_positions=10)
+    assert res.success and res.exact, res.summary()
+    s = res.sequence
+    assert res.metrics.emax <= EXACT_EMAX
+    r13, r15 = flex_residuals(s.positions, s.faces, s.velocities, s.accelerations)
+    assert r13 <= EXACT_FLEX and r15 <= EXACT_FLEX
+    c = certify_sequence(s.positions, s.faces, s.grid_shape, velocities=s.velocities,
+                         accelerations=s.accelerations)
+    assert c.verdict == "flexible" and c.theorem_3_2["order"] == 2

@@ -18,19 +18,22 @@ from ..admissible import non_degenerate
 from ..energies import e_flex, e_geom, e_handle, e_iso
 from ..metrics import face_pair_list
 from ..problem import Problem, VariableLayout, position_partition
+from ..residuals import CAnchor
 from ..tolerances import FLEX_GOAL
 
 __all__ = ["build_problem", "face_normals", "sequence_goal", "admissible_test"]
 
 
 def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
-                  fix_positions=False, normals=None):
+                  fix_positions=False, normals=None, anchors=None):
     """Layout and problem of one sequence (scaled units).
 
     ``Ps`` (N, nV, 3) positions, ``fixed`` positions held, ``D1``/``D2``
     derivatives (order >= 1 / 2), ``fix_positions`` holds every position (the
     derivatives stage), ``normals`` (N, nF, 3): face-normal variables of every
-    mesh, adding ``E_geom``'s c_planar and c_norm (20)."""
+    mesh, adding ``E_geom``'s c_planar and c_norm (20); ``anchors`` ``(indices,
+    targets (k, nV, 3), weight)``: positions ``indices`` pulled to ``targets``
+    (numeric.residuals.CAnchor, the interpolation's end meshes)."""
     N, nV = Ps.shape[0], Ps.shape[1]
     lay = VariableLayout()
     X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
@@ -46,6 +49,8 @@ def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle
                         weights)
         if handle_s is not None:
             blocks += e_handle(handle_s[0], handle_s[1], X, handle_s[2], weights)
+        if anchors is not None and anchors[2] > 0:
+            blocks.append(CAnchor(X[np.asarray(anchors[0])], anchors[1], anchors[2]))
     groups = [X]
     if normals is not None and not fix_positions:
         Nn = lay.add("N", np.asarray(normals, dtype=np.float64).reshape(-1, 3)).reshape(N, -1, 3)

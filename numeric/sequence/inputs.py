@@ -28,7 +28,8 @@ class SequenceInput:
     Ps : the same over ``scale``; F : (nF, 4); grid_shape : or None;
     scale : mean edge length of M_0 (input units); handle_s : ``(i, j,
     distances (N,))`` scaled, or None; derivatives_s : ``(D1, D2)`` scaled,
-    or None.
+    or None; anchors_s : ``(indices, targets (k, nV, 3))`` scaled, or None
+    (the weight is ``SequenceOptions.anchor_weight``).
     """
 
     P: np.ndarray
@@ -38,6 +39,7 @@ class SequenceInput:
     scale: float
     handle_s: Optional[tuple]
     derivatives_s: Optional[tuple]
+    anchors_s: Optional[tuple] = None
 
     @property
     def shape(self) -> Tuple[int, int]:
@@ -45,9 +47,10 @@ class SequenceInput:
 
 
 def prepare_input(P, F, grid_shape, options: SequenceOptions, handle=None,
-                  derivatives=None) -> SequenceInput:
-    """Scale positions ``P`` (N, nV, 3), the handle ``(i, j, distances)`` and
-    the derivatives ``(velocities, accelerations)`` (input units)."""
+                  derivatives=None, anchors=None) -> SequenceInput:
+    """Scale positions ``P`` (N, nV, 3), the handle ``(i, j, distances)``,
+    the derivatives ``(velocities, accelerations)`` and the anchors
+    ``(indices, targets)`` (input units)."""
     P = np.asarray(P, dtype=np.float64)
     F = np.asarray(F)
     N = P.shape[0]
@@ -62,7 +65,10 @@ def prepare_input(P, F, grid_shape, options: SequenceOptions, handle=None,
         d1 = np.asarray(derivatives[0], dtype=np.float64) / s
         d2 = None if derivatives[1] is None else np.asarray(derivatives[1], dtype=np.float64) / s
         ds = (d1, d2)
-    return SequenceInput(P, P / s, F, grid_shape, s, hs, ds)
+    an = None
+    if anchors is not None:
+        an = (np.asarray(anchors[0], dtype=np.int64), np.asarray(anchors[1], dtype=np.float64) / s)
+    return SequenceInput(P, P / s, F, grid_shape, s, hs, ds, an)
 
 
 def sequence_input(mesh) -> MeshSequence:

@@ -47,6 +47,8 @@ class SequenceOptions:
     joint_iterations : cap of the joint stage (3).
     normalise_derivatives : rescale given derivatives to fulfil (17).
     admissible_fraction : numeric.admissible (0 switches the test off).
+    anchor_weight : weight of the anchors of the input (numeric.residuals.
+        CAnchor; interpolation's end meshes), 0 = off.
     polish : PolishOptions of the final stage (numeric.polish), None = no
         polish.  The shape is free in the polish exactly when no position is
         in ``fixed``.
@@ -66,6 +68,7 @@ class SequenceOptions:
     joint_iterations: int = JOINT_ITERATIONS
     normalise_derivatives: bool = False
     admissible_fraction: float = ADMISSIBLE_FRACTION
+    anchor_weight: float = 0.0
     polish: Optional[PolishOptions] = PolishOptions()
 
     def __post_init__(self):

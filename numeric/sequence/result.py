@@ -24,7 +24,7 @@ from ..metrics import IsometryMetrics, face_pair_list, isometry_metrics, planari
 from ..tolerances import MIN_MOTION, MIN_PAIR_LENGTH
 from .build import build_problem
 
-__all__ = ["FlexionResult", "make_result", "input_distance"]
+__all__ = ["FlexionResult", "Solution", "make_result", "input_distance"]
 
 
 @dataclass(frozen=True)
@@ -125,16 +125,37 @@ def _derivative_residuals(Ps, F, d1, d2, order, fixed_face, weights):
     return tuple(mc[k] for k in ("c_fl,1", "c_fl,2") if k in mc)
 
 
-def make_result(*, method, V_input, held, Ps, F, grid_shape, scale, reference, d1, d2, order,
-                fixed_face, weights, tol, handle, lm, stages, meta, t0, time_now,
-                polish=None, continuation=None) -> FlexionResult:
-    """Assemble a :class:`FlexionResult` from scaled positions ``Ps`` and
-    derivatives.  ``V_input`` (nV, 3) is the given M_0 (the mesh whose fate
-    ``meta`` records); ``held`` maps the indices of positions that were held
-    to their exact input coordinates (put back unscaled)."""
+@dataclass(frozen=True)
+class Solution:
+    """What the solving stages hand to the result stage (scaled units).
+
+    Ps : (N, nV, 3) positions; d1, d2 : derivatives or None; held : index ->
+    exact input coordinates of the positions that were held (put back
+    unscaled); lm : the last LM run or None; stages : (name, LMResult) of all
+    runs; polish, continuation : their records or None."""
+
+    Ps: np.ndarray
+    d1: Optional[np.ndarray] = None
+    d2: Optional[np.ndarray] = None
+    held: dict = field(default_factory=dict)
+    lm: Optional[LMResult] = None
+    stages: tuple = ()
+    polish: Optional[object] = None
+    continuation: Optional[object] = None
+
+
+def make_result(method: str, V_input, F, grid_shape, scale: float, options, sol: Solution, *,
+                handle=None, meta=None, elapsed: float = 0.0) -> FlexionResult:
+    """Assemble a :class:`FlexionResult` from a :class:`Solution`.  ``V_input``
+    (nV, 3) is the given M_0 (the mesh whose fate ``meta`` records);
+    ``options`` a numeric.sequence.options.SequenceOptions (reference, order,
+    fixed_face, weights, tol); ``handle`` ``(i, j, distances)`` input units."""
+    Ps, d1, d2, lm, stages = sol.Ps, sol.d1, sol.d2, sol.lm, sol.stages
+    reference, order, tol = options.reference, options.order, options.tol
+    meta = dict(meta or {})
     s = scale
     Pout = Ps * s
-    for k, X in held.items():
+    for k, X in sol.held.items():
         Pout[k] = X
     N = Pout.shape[0]
     vel = None if d1 is None else d1 * s
@@ -143,7 +164,7 @@ def make_result(*, method, V_input, held, Ps, F, grid_shape, scale, reference, d
     bbox = float(np.linalg.norm(V_in.max(0) - V_in.min(0)))
     meta = dict(meta, scale=s, stages=[(name, r.short_report()) for name, r in stages],
                 iterations=sum(r.iterations for _, r in stages),
-                max_fl=_derivative_residuals(Ps, F, d1, d2, order, fixed_face, weights),
+                max_fl=_derivative_residuals(Ps, F, d1, d2, order, options.fixed_face, options.weights),
                 base_change=float(np.linalg.norm(Pout[reference] - V_in, axis=1).max() / bbox),
                 planarity=max(planarity(Pout[k], F)[1] for k in range(N)),
                 input_position=reference if np.array_equal(Pout[reference], V_in) else None,
@@ -171,5 +192,5 @@ def make_result(*, method, V_input, held, Ps, F, grid_shape, scale, reference, d
     ok = bool(seq is not None and not degenerate and "unreached" not in meta
               and (lm is None or lm.termination.name != "NON_FINITE")
               and metrics.emax <= tol and motion.max() >= MIN_MOTION)
-    return FlexionResult(method, seq, Pout, lm, metrics, reference, motion, tol, ok,
-                         time_now - t0, meta, polish=polish, continuation=continuation)
+    return FlexionResult(method, seq, Pout, lm, metrics, reference, motion, tol, ok, elapsed, meta,
+                         polish=sol.polish, continuation=sol.continuation)

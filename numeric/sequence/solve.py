@@ -71,7 +71,9 @@ class _Stager:
         lay, prob = build_problem(Ps, inp.F, reference=o.reference, fixed=o.fixed, order=order,
                                   fixed_face=o.fixed_face, weights=o.weights, handle_s=inp.handle_s,
                                   D1=d1, D2=d2, fix_positions=fix_positions,
-                                  normals=None if fix_positions else self.normals)
+                                  normals=None if fix_positions else self.normals,
+                                  anchors=None if inp.anchors_s is None
+                                  else (*inp.anchors_s, o.anchor_weight))
         lm = o.lm if iterations is None else replace(o.lm, max_iterations=min(o.lm.max_iterations,
                                                                                 iterations))
         goal = None if goal_emax is None else self.goal(lay, prob, goal_emax, with_flex)

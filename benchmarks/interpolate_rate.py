@@ -1,0 +1,101 @@
+"""Interpolation (3.5.3) without collapse: how often is the result a certified mechanism?
+
+Issue 9 item 4.  For each seed: a random skew 3x3 (numeric.catalog.rigid_skew,
+mode "single") and a second position moved by a 2 % deformation (every vertex
+by a normal vector of standard deviation 0.02 mean edge lengths), interpolated by
+numeric.flexion.interpolate (N = 20, order 2; anchors + motion handle exclude the
+trivial solution, then the shape-free polish), certified by
+algebra.certificate.certify_sequence at its DEFAULT tol.  Controls: pairs of
+positions of exactly flexible catalogue meshes (Miura-ori, T-net, skew 2 x n
+strip, Voss net) from other seeds/parameters.
+
+Columns: non-trivial (success: E_max <= 1e-6, motion >= 1e-4, no degenerate
+mesh), exact (polish converged: E_max <= 1e-13 target, (13)/(15) <= 1e-11),
+E_max <= 1e-12, order 2 (the certificate's infinitesimal order), certified
+flexible.  Run: python benchmarks/interpolate_rate.py [n_pairs] (default 20).
+"""
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from algebra.certificate import certify_sequence  # noqa: E402
+from numeric import catalog  # noqa: E402
+from numeric.flexion import interpolate  # noqa: E402
+from numeric.mesh import QuadMesh  # noqa: E402
+from numeric.scenarios import mesh_scale  # noqa: E402
+
+
+def random_pair(seed: int, deformation: float = 0.02):
+    A = catalog.rigid_skew(3, 3, seed=seed, mode="single").mesh(0)
+    L = mesh_scale(A.V, A.F)
+    rng = np.random.default_rng(1000 + seed)
+    B = QuadMesh(A.V + deformation * L * rng.normal(size=A.V.shape), A.F, A.grid_shape)
+    return A, B
+
+
+def flexible_pair(k: int):
+    makers = [lambda s: catalog.miura_ori(3, 3, n_positions=5, gamma=0.9 + 0.05 * s),
+              lambda s: catalog.t_net(3, 3, seed=s, n_positions=5),
+              lambda s: catalog.strip_2xn(3 + s % 3, seed=s, n_positions=5),
+              lambda s: catalog.voss_net(3, 3, seed=s, n_positions=5)]
+    seq = makers[k % len(makers)](k // len(makers))
+    return seq.mesh(1), seq.mesh(3), seq.meta["name"]
+
+
+def run_one(A, B):
+    t0 = time.perf_counter()
+    res = interpolate(A, B, n_positions=20)
+    row = dict(nontrivial=bool(res.success), exact=bool(res.exact), emax=float(res.metrics.emax),
+               order=0, flexible=False, verdict="-", defect=float("nan"))
+    if res.sequence is not None:
+        s = res.sequence
+        c = certify_sequence(s.positions, s.faces, s.grid_shape, velocities=s.velocities,
+                             accelerations=s.accelerations)
+        row.update(order=int(c.theorem_3_2.get("order", 0)), verdict=c.verdict,
+                   flexible=c.verdict == "flexible", defect=float(c.flexibility_defect))
+    row["time"] = time.perf_counter() - t0
+    row["motion"] = float(res.motion.max())
+    return row
+
+
+def table(title, rows):
+    n = len(rows)
+    print(f"\n{title}: {n} pairs")
+    print(f"{'':>4} {'non-trivial':>11} {'exact':>6} {'E_max':>9} {'order':>5} {'verdict':>9} "
+          f"{'defect':>9} {'motion':>7} {'time':>6}")
+    for k, r in enumerate(rows):
+        print(f"{k:>4} {str(r['nontrivial']):>11} {str(r['exact']):>6} {r['emax']:9.1e} {r['order']:>5} "
+              f"{r['verdict']:>9} {r['defect']:9.1e} {r['motion']:7.3f} {r['time']:6.1f}")
+
+    def rate(key, f=lambda v: bool(v)):
+        return f"{sum(f(r[key]) for r in rows)}/{n} ({100.0 * sum(f(r[key]) for r in rows) / n:.0f} %)"
+    print(f"rate: non-trivial {rate('nontrivial')}, exact {rate('exact')}, "
+          f"E_max <= 1e-12 {rate('emax', lambda v: v <= 1e-12)}, order 2 {rate('order', lambda v: v == 2)}, "
+          f"certified flexible at the default tol {rate('flexible')}")
+
+
+def main():
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
+    print(f"interpolate_rate: machine {platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}, commit {commit}")
+    table("random skew 3x3, second position a 2 % deformation", [run_one(*random_pair(s)) for s in range(n)])
+    flex = [flexible_pair(k) for k in range(max(4, n // 4))]
+    table("controls: two positions of an exactly flexible catalogue mesh (" +
+          ", ".join(sorted({f[2] for f in flex})) + ")", [run_one(A, B) for A, B, _ in flex])
+
+
+if __name__ == "__main__":
+    main()

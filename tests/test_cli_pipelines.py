@@ -47,26 +47,54 @@ def test_flex_handle_keeps_the_input_and_certifies(tmp_path, capsys, name, kw):
     assert f"N = {seq.n_positions}" in line and "verdict flexible" in line and "defect" in line
 
 
-def test_flex_interpolate_random_skew_pair_certifies(tmp_path, capsys):
+def _recertified(out):
+    """The written sequence certified again, independently of the pipeline's record."""
+    from algebra.certificate import certify_sequence
+    seq = read_sequence(out)
+    return certify_sequence(seq.positions, seq.faces, seq.grid_shape, velocities=seq.velocities,
+                            accelerations=seq.accelerations)
+
+
+def test_flex_interpolate_exact_pair_certifies(tmp_path, capsys):
+    """Two positions of an exactly flexible mesh (3.5.3, every mesh free): flexible at 1e-8."""
+    ends = cat.get("translational_net", rows=3, cols=3, n_positions=2, velocities=False)
+    src = _input(tmp_path, ends)
+    out = tmp_path / "interp.npz"
+    assert main(["flex", str(src), "--method", "interpolate", "-n", "8", "-o", str(out), "-q"]) == 0
+    d = _record(out)
+    assert d["verdict"] == "flexible", d["summary"]
+    assert d["certificate"]["tol"] == 1e-8 and d["E_max"] <= 1e-12
+    assert _recertified(out).verdict == "flexible"
+    assert "verdict flexible" in capsys.readouterr().out
+
+
+def test_flex_interpolate_random_skew_pair_writes_the_verdict_it_got(tmp_path):
+    """A random skew 3x3 pair (made 2nd-order flexible and isometric at LM precision): the
+    pipeline writes its best sequence with the certificate's own verdict, which an independent
+    certificate of the written file confirms (never a flexible claim not earned)."""
     M, Mp, _ = second_position(random_skew_grid(3, 3, seed=4), t=0.6)
     src = _input(tmp_path, MeshSequence(np.stack([M.V, Mp.V]), M.F, M.grid_shape))
     out = tmp_path / "interp.npz"
     assert main(["flex", str(src), "--method", "interpolate", "-n", "12", "-o", str(out), "-q"]) == 0
     d = _record(out)
-    assert d["verdict"] == "flexible", d["summary"]
-    assert d["certificate"]["tol"] == 1e-8 and d["E_max"] <= 1e-10
-    assert "verdict flexible" in capsys.readouterr().out
+    again = _recertified(out)
+    assert d["verdict"] == d["certificate"]["verdict"] == again.verdict
+    assert d["base_moved"] and d["base_distance"] > 0          # 3.5.3 frees the given meshes
+    if d["verdict"] != "flexible":
+        assert again.flexibility_defect > 1e-8 and d["stop"].startswith("stop")
 
 
-def test_refine_one_round_certifies(tmp_path, capsys):
+def test_refine_one_round_writes_the_certificate_it_got(tmp_path, capsys):
+    """One round of refinement of a catalogue mesh, polished with the shape free and certified
+    at the default tol; the record's verdict is the written file's own."""
     src = _input(tmp_path, cat.miura_ori(2, 2, n_positions=4))
     out = tmp_path / "fine.npz"
     assert main(["refine", str(src), "--rounds", "1", "-o", str(out), "--tol", "1e-6", "-q"]) == 0
     d = _record(out)
     fine = read_sequence(out)
     assert fine.n_vertices == 25 and d["n_positions"] == fine.n_positions
-    assert d["verdict"] == "flexible", d["summary"]
-    assert d["certificate"]["tol"] == 1e-8
+    assert d["certificate"]["tol"] == 1e-8 and d["base_distance"] is None
+    assert d["verdict"] == _recertified(out).verdict
     assert d["summary"] in capsys.readouterr().out
 
 

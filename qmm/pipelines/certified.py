@@ -88,6 +88,7 @@ class _Loop:
         self.options, self.progress = options, progress
         self.stages = {k: StageTime() for k in ("solve", "polish", "certify", "densify")}
         self.rounds, self.notes = [], []
+        self.stalls = []          # per polish: it did not reach its targets
         self.best = None          # (rank, seq, reference, cert, inf, assessment)
 
     def say(self, text):
@@ -102,6 +103,7 @@ class _Loop:
                 self.notes.append(out.note)
             return seq, False
         self.stages["polish"] = self.stages["polish"].plus(out.seconds, out.iterations)
+        self.stalls.append(not out.ok)
         if not out.ok:
             self.notes.append(f"polish at N = {seq.n_positions}: {out.note or 'did not reach its targets'}")
         self.say(f"polish N = {seq.n_positions}: {out.iterations} iterations, {out.seconds:.2f} s"
@@ -179,6 +181,10 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
         a = A.assess(cert, polished, free_shape=options.polish and (options.free_shape or options.free_base))
         loop.keep(cur, ref, cert, inf, a)
         action = _next_action(a, cur, k, options, can_densify=producer is not None or can_polish)
+        if action.startswith("densify") and producer is None and loop.stalls[-2:] == [True, True]:
+            action = (f"stop: {a.kind}, but the polish stalled at the last two sizes (N = "
+                      f"{loop.rounds[-1].n_positions if loop.rounds else cur.n_positions} and "
+                      f"{cur.n_positions}): more positions do not bring an exact solution nearer")
         loop.rounds.append(Round(k, cur.n_positions, float(cert.isometry["E_max"]), cert.verdict,
                                  float(cert.flexibility_defect), cert.theorem_3_2.get("premises_hold"),
                                  f"{a.kind}: {a.detail}", action))

@@ -94,6 +94,8 @@ class Row:
         self.name, self.seq, self.iterations, self.time = name, seq, iterations, seconds
         self.ok, self.note, self.weights = ok, note, weights
         self.free_shape, self.producer = free_shape, producer
+        self.base = None          # the given mesh of a handle row (for the distance of a moved base)
+        self.reference = int(seq.meta.get("reference", 0))
         self.metrics = isometry_metrics(seq.positions, seq.faces, reference=seq.meta.get("reference", 0))
 
 
@@ -104,15 +106,26 @@ def _flex_row(name, res, weights=Weights(), free_shape=True):
     seq = res.sequence
     if seq is None or not res.success:
         raise RuntimeError(f"{name}: {res.summary()}")
-    return Row(name, seq, res.iterations, res.time, res.success, res.summary() + (f" ({note})" if note else ""),
-               weights, free_shape=free_shape)
+    row = Row(name, seq, res.iterations, res.time, res.success, res.summary() + (f" ({note})" if note else ""),
+              weights, free_shape=free_shape)
+    row.reference = int(res.reference)
+    return row
 
 
 def _handle_row(name, mesh, n, rng, weights=Weights()):
     """A handle-driven row with the given mesh kept (continuation, numeric.flexion), the range
     clipped to the flexion's reach where it is shorter (qmm.pipelines.flexion.handle_within_reach)."""
     from qmm.pipelines.flexion import handle_within_reach
-    return _flex_row(name, handle_within_reach(mesh, None, n, rng, tol=PAPER[name][4]), weights, free_shape=False)
+    res, note = handle_within_reach(mesh, None, n, rng, tol=PAPER[name][4])
+    if res.success:
+        row = _flex_row(name, (res, note), weights, free_shape=False)
+    else:       # the given mesh does not flex: the paper's formulation, every mesh free
+        why = res.reason
+        res, note = handle_within_reach(mesh, None, n, rng, free_base=True, tol=PAPER[name][4])
+        row = _flex_row(name, (res, f"the given mesh does not flex ({why}); every mesh free as in 3.5.2"
+                                    + (f"; {note}" if note else "")), weights, free_shape=True)
+    row.base = mesh.V
+    return row
 
 
 def _exact_row(name, seq, producer):
@@ -122,7 +135,7 @@ def _exact_row(name, seq, producer):
 
 
 def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
-    res = refine_sequence(coarse.seq, 1, reference=coarse.seq.meta.get("reference", 0), tol=PAPER[name][4],
+    res = refine_sequence(coarse.seq, 1, reference=coarse.reference, tol=PAPER[name][4],
                           weights=weights, planar=planar)
     seq = res.sequence if res.success else None
     if seq is None:
@@ -131,6 +144,7 @@ def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     note = rnd.summary().replace("round 1:", f"{coarse.seq.n_vertices} ->", 1) + "; " + "; ".join(rnd.stages)
     r = Row(name, seq, res.iterations, res.time, res.success, note, weights)
     r.planarity = res.rounds[-1].planarity
+    r.reference = int(res.reference)
     return r
 
 
@@ -184,8 +198,8 @@ def certify(row):
     seq = row.seq
     opts = PipelineOptions(free_shape=row.free_shape)
     solve = StageTime(row.time, row.iterations, 1)
-    pr = certified_sequence(seq, opts, reference=int(seq.meta.get("reference", 0)), producer=row.producer,
-                            solve=solve)
+    pr = certified_sequence(seq, opts, reference=row.reference, producer=row.producer,
+                            solve=solve, base=row.base)
     st = pr.stages
     total = st["solve"].seconds + st["polish"].seconds + st["certify"].seconds + st["densify"].seconds
     share = 100.0 * st["polish"].seconds / total if total > 0 else 0.0

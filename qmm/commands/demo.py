@@ -16,8 +16,10 @@ from ..progress import Progress
 
 def add_parser(subparsers):
     p = subparsers.add_parser("demo", help="flex and picture a known flexible mesh",
-                              description="Compute the flexion of a known flexible 3x3 mesh and "
-                                          "write mesh, flexion, certificate and picture.")
+                              description="Compute the flexion of a known flexible 3x3 mesh (the given "
+                                          "mesh kept), polish and certify it at the default tol, and "
+                                          "write mesh.npz, flexion.npz, flexion_obj/, flexion.png, "
+                                          "certificate.json and certificate.md into DIR.")
     p.add_argument("--out", default="qmm-demo", metavar="DIR",
                    help="output folder (default ./qmm-demo)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")

@@ -28,7 +28,8 @@ def add_parser(subparsers):
     p.add_argument("input", metavar="INPUT", help=".npz, or a folder of .obj files (N >= 2 positions)")
     p.add_argument("--rounds", "-r", type=int, default=1, metavar="R",
                    help="rounds of subdivision plus optimisation (default 1)")
-    p.add_argument("--out", "-o", required=True, metavar="OUT.npz", help="output file")
+    p.add_argument("--out", "-o", required=True, metavar="OUT.npz",
+                   help="output file; the certificate goes to OUT.certificate.json beside it")
     p.add_argument("--tol", type=float, default=None,
                    help="largest accepted E_max after each round (default 1e-4, the level of "
                         "Table 1's refined rows)")

@@ -208,7 +208,8 @@ def certify(row):
         verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular: Prop. 2.2 n/a)"
         defect = "-"
     else:
-        verdict = pr.verdict + (", Thm 3.2 premises hold" if pr.premises_hold else
+        verdict = pr.verdict + (", no 3x3 submesh" if not pr.certificate.submeshes else
+                                ", Thm 3.2 premises hold" if pr.premises_hold else
                                 (f", rests on the defect ({pr.rests_on_defect})" if pr.rests_on_defect
                                  else ", premises do not hold"))
         defect = f"{pr.defect:.1e}"

@@ -18,7 +18,7 @@ __all__ = ["Assessment", "assess", "GENERICITY_KEYS", "DONE", "DEGENERATE", "POS
 #: The mesh conditions Theorem 3.2's premise uses (the certificate's own list).
 GENERICITY_KEYS = ("(29) A22,B22,C22,D22 != 0", "(32) B20,B00,A02 != 0", "(32') D20,C02,C00 != 0")
 
-DONE = "certified"               # flexible, premises hold wherever the mesh is generic
+DONE = "certified"               # flexible, premises hold wherever the mesh is generic (or no 3x3 submesh)
 DEGENERATE = "rests on defect"   # flexible; no generic submesh needs more (degenerate class)
 POSITIONS = "needs positions"    # flexible; generic submeshes below Theorem 3.2's count
 POLISH = "needs polish"          # not isometric enough for the premises / the defect
@@ -69,6 +69,9 @@ def assess(cert, polished: bool, free_shape: bool = False) -> Assessment:
     :func:`shape_target`)."""
     t = cert.theorem_3_2
     iso = cert.isometry
+    if not cert.submeshes:          # a strip: no 3x3 submesh, Theorem 3.2 is not needed
+        kind = DONE if cert.verdict == "flexible" else NOT_FLEXIBLE
+        return Assessment(kind, 0, cert.verdict == "flexible", "", (cert.reasons or ("no 3x3 submesh",))[0])
     order, faces, N = int(t.get("order", 0)), cert.faces, cert.n_positions
     generic = [s for s in cert.submeshes if _is_generic(s)]
     short = [s for s in generic if not effective_premise(faces, order, s.n_good_samples, N)]

@@ -210,6 +210,8 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
 
 def _next_action(a, seq, k, options, can_densify: bool) -> str:
     if a.kind == A.DONE:
+        if a.detail.startswith("no 3x3 submesh"):
+            return f"stop: certified flexible ({a.detail})"
         return "stop: certified flexible, Theorem 3.2's premises hold"
     if a.kind == A.DEGENERATE:
         return f"stop: certified flexible, the verdict rests on the defect ({a.rests_on})"

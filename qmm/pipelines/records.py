@@ -106,7 +106,9 @@ class PipelineResult:
                  f"N = {self.n_positions}"]
         if self.certificate is not None:
             parts.append(f"defect <= {self.defect:.1e} rad (tol {self.certificate.tol:.0e})")
-            if self.premises_hold:
+            if not self.certificate.submeshes:
+                parts.append("no 3x3 submesh (Theorem 3.2 not needed)")
+            elif self.premises_hold:
                 parts.append("Thm 3.2 premises hold")
             elif self.rests_on_defect:
                 parts.append("rests on the defect (" + self.rests_on_defect + ")")

@@ -28,10 +28,13 @@ further distances are not on this flexion near M_0), or the step fell below
 ``min_step`` (a singular position or the end of the flexion's reach).
 Collisions of the surface are not checked.
 
-Libraries measured: none of the continuation packages on PyPI (pycont,
-PyDSTool's PyCont) takes the min-norm corrector on an underdetermined,
-rank-deficient system that the rigid motions make this one; the loop here
-is 100 lines.
+Libraries: not measured against one.  The continuation packages of the
+field (PyDSTool's PyCont, the AUTO family) trace solution curves of square
+systems ``f(x, lambda) = 0`` with pseudo-arclength steps; here the system is
+underdetermined and rank-deficient (the rigid motions, redundant c_vol rows)
+and the parameter is the handle distance itself, which the minimum-norm
+corrector of numeric.polish handles directly, so the loop is written here
+(about 100 lines).
 """
 from __future__ import annotations
 

@@ -93,3 +93,9 @@ CONTINUATION_MIN_RATE = 1e-9
 #: random skew 3x3 pairs with a 2 % deformation); the polish then solves the
 #: exact constraints without anchors by minimum-norm steps from there.
 ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
+
+#: Velocity columns (3 |V|) up to which the derivatives of a position are
+#: computed by one dense SVD (numeric.polish._linear_derivatives) and the
+#: number of infinitesimal flexions is counted; above, Gauss-Newton with the
+#: sparse step.
+POLISH_DERIVATIVE_DENSE_LIMIT = 1500

@@ -64,3 +64,17 @@ def test_json_record_matches_the_summary(tmp_path):
     moved = MeshSequence(seq.positions + 1e-3, seq.faces, seq.grid_shape)
     r2 = certified_sequence(moved, NO_POLISH, base=base)
     assert r2.base_moved and "base moved" in r2.summary()
+
+
+def test_handle_targets_within_reach():
+    """The retry's targets: the symmetric split of numeric.flexion.handle_distances, and one side
+    only when the other is dropped (M_0 at an end of the sweep)."""
+    from numeric.flexion import handle_distances
+    from qmm.pipelines.flexion import _targets
+    for n in (3, 6, 20):
+        want, ref = handle_distances(2.0, n, 0.05)
+        assert np.allclose(_targets(2.0, n, 0.05, 0.05), np.delete(want, ref))
+    up = _targets(2.0, 6, 0.0, 0.03)
+    assert up.size == 5 and np.all(up > 2.0) and np.isclose(up.max(), 2.06)
+    both = _targets(2.0, 11, 0.05, 0.01)
+    assert both.size == 10 and (both > 2.0).sum() < (both < 2.0).sum()

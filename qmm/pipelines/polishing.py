@@ -59,6 +59,15 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
         diag = float(np.linalg.norm(ref0.max(0) - ref0.min(0)))
         if float(np.abs(P[reference] - ref0).max()) <= BASE_ROUNDING * diag:
             P[reference] = ref0
+    from numeric.metrics import rigid_deviation
+    from numeric.tolerances import MIN_MOTION
+    moved_before = float(rigid_deviation(seq.positions, reference).max())
+    moved_after = float(rigid_deviation(P, reference).max())
+    if moved_after < MIN_MOTION <= moved_before:
+        return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,
+                             f"the polish made the positions congruent (rigid deviation {moved_before:.1e} -> "
+                             f"{moved_after:.1e} < {MIN_MOTION:.0e}: a trivial flexion, 2.2.3); kept the "
+                             f"unpolished sequence")
     before = float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
     after = float(isometry_metrics(P, seq.faces, reference=reference).emax)
     if not res.converged and after > before:

@@ -12,7 +12,8 @@ Starts (the paper's meshes are not published; see numeric/starts.py):
   22    the same pipeline from another random 3x3 skew mesh (seed 0)
   5/23l screw-symmetric 5x5 net on a cylinder of revolution, inverted in a far sphere
         (Moebius) -> handle-driven flexion, +-5 % (clipped to the reach), N = 20, the given
-        mesh held (3.5.2, numeric.flexion's continuation)
+        mesh held (3.5.2, numeric.flexion's continuation); it is rigid to first order, so
+        every mesh is freed as in the paper (the base moves)
 Times exclude building the start; they are wall-clock on this machine.
 BLAS threads: OPENBLAS_NUM_THREADS=1 unless set (small dense LAPACK calls are slower
 with 2 threads on this 2-core machine).
@@ -86,7 +87,10 @@ def run_row(kind, data):
     if kind == "interpolate":
         return interpolate(data[0], data[1], n_positions=20)
     from qmm.pipelines.flexion import handle_within_reach     # the given mesh held; range within reach
-    return handle_within_reach(data, None, 20, 0.05)[0]
+    res = handle_within_reach(data, None, 20, 0.05)[0]
+    if not res.success:        # the given mesh does not flex (5/23l): every mesh free, as in the paper
+        res = handle_within_reach(data, None, 20, 0.05, free_base=True)[0]
+    return res
 
 
 def certified_columns(row, kind, res):
@@ -94,7 +98,8 @@ def certified_columns(row, kind, res):
     free for the 3.5.3 interpolation; the given mesh held for the handle-driven 3.5.2), the
     certificate at its default tol, positions added where Theorem 3.2 needs more."""
     from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
-    pr = certified_sequence(res.sequence, PipelineOptions(free_base=kind == "interpolate"),
+    free = kind == "interpolate" or res.meta.get("input_position", 0) is None
+    pr = certified_sequence(res.sequence, PipelineOptions(free_base=free),
                             reference=int(res.reference),
                             solve=StageTime(res.time, res.iterations, 1))
     st = pr.stages

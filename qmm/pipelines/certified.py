@@ -89,7 +89,7 @@ class _Loop:
         self.stages = {k: StageTime() for k in ("solve", "polish", "certify", "densify")}
         self.rounds, self.notes = [], []
         self.stalls = []          # per polish: it did not reach its targets
-        self.best = None          # (rank, seq, reference, cert, inf, assessment)
+        self.best = None          # (rank, seq, reference, cert, inf, assessment); ties keep the earlier
 
     def say(self, text):
         if self.progress is not None and hasattr(self.progress, "say"):
@@ -118,13 +118,13 @@ class _Loop:
 
     def keep(self, seq, reference, cert, inf, a):
         if cert is None:
-            rank = (0, 0, 0, 0, 0.0)
+            rank = (0, 0, 0, 0, 0.0, 0.0)
         else:
             iso = cert.isometry
             rank = (int(cert.verdict == "flexible"), int(iso["E_max"] <= iso["iso_tol"]),
                     int(bool(cert.theorem_3_2.get("premises_hold"))), int(a.generic_premises),
-                    -float(cert.flexibility_defect))
-        if self.best is None or rank >= self.best[0]:
+                    -float(cert.flexibility_defect), -float(iso["E_max"]))
+        if self.best is None or rank > self.best[0]:
             self.best = (rank, seq, reference, cert, inf, a)
 
 

@@ -54,7 +54,13 @@ one position made isometric to the fixed ``X_ref`` (and to its handle
 target ``handle = (i, j, d)``): the corrector of the handle continuation.
 
 ``sequence_derivatives(positions, faces, *, order=2, velocities=None, ...)``
--> ``(velocities, accelerations, StageReport)``: the derivatives stage alone.
+-> ``(velocities, accelerations, [StageReport])``: the derivatives stage alone
+(per position one dense SVD of (13) + volume rows + (18): D1 is the start
+projected onto the null space, D2 the pseudo-inverse solution of (15), whose
+D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal).
+
+``flexion_basis(X, faces, fixed_face=0) -> (basis (k, nV, 3), singular values)``:
+the non-trivial infinitesimal flexions of one position with f_0 held.
 
 ``PolishResult`` (frozen): ``positions``, ``velocities``, ``accelerations``
 (input units; None below the order), ``reference``, ``free_shape``, ``emax``

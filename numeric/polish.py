@@ -116,7 +116,8 @@ from .metrics import isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition
 from .residuals import CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CVol, CVolDot, face_pairs
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
-from .tolerances import (ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
+from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
+                         FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
                          POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
@@ -458,6 +459,14 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
     return lay.values(prob.full(x), "X").reshape(2, -1, 3)[1] * s, rep
 
 
+def _patient(opts: PolishOptions) -> PolishOptions:
+    """The options of a shape-free stage: at least FREE_SHAPE_* patience
+    (linear convergence near singular solution sets)."""
+    return replace(opts, stall_window=max(opts.stall_window, FREE_SHAPE_STALL_WINDOW),
+                   stall_factor=max(opts.stall_factor, FREE_SHAPE_STALL_FACTOR),
+                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS))
+
+
 def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
     """All positions (scaled units): one coupled problem when the shape is
     free, else one small problem per position against the fixed M_0."""
@@ -465,7 +474,7 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
     if free_shape or N == 1:
         lay, _, prob = _position_problem(Ps, F, reference, True, handle_s)
         done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
-        x, rep = gauss_newton(prob, done, opts, "positions (shape free)")
+        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
     reps = []
@@ -679,7 +688,8 @@ def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
     prob = Problem(lay, blocks, partition=position_partition(groups, reference))
     pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
     der_done = _derivatives_done(lay, prob, F, order, opts.flex_goal, N, nV)
-    x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), opts, "joint (shape free)")
+    x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), _patient(opts),
+                          "joint (shape free)")
     z = prob.full(x)
     P = lay.values(z, "X").reshape(N, nV, 3)
     d1 = lay.values(z, "D1").reshape(N, nV, 3)

@@ -99,3 +99,14 @@ ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
 #: number of infinitesimal flexions is counted; above, Gauss-Newton with the
 #: sparse step.
 POLISH_DERIVATIVE_DENSE_LIMIT = 1500
+
+#: Shape-free polish stages (positions of every mesh, joint): near a singular
+#: solution set Gauss-Newton converges linearly, so these stages get more
+#: patience: stagnation is a fall of less than 10 % over 10 iterations, at
+#: most 100 iterations.  Measured (benchmarks/interpolate_rate.py seed 5): the
+#: positions stage converges from 4e-7 to 1.5e-14 in 68 iterations (rate
+#: 0.78), and the sequence certifies flexible; with the fixed-base settings
+#: it was declared stalled after 4.
+FREE_SHAPE_STALL_WINDOW = 10
+FREE_SHAPE_STALL_FACTOR = 0.9
+FREE_SHAPE_MAX_ITERATIONS = 100

@@ -6,7 +6,7 @@ prescribe (damping parameter 1e-6):
 
     A = J^T J,  g = J^T r,  mu = tau * max_i A_ii,  nu = 2
     repeat
-        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.linsolve;
+        solve (A + mu I) h = -g                      (sparse Cholesky, numeric.sparse.linsolve;
                                                       dense rows of J as a low-rank term)
         if ||h|| <= eps2 (||x|| + eps2): stop (STEP)
         rho = (F(x) - F(x + h)) / (L(0) - L(h)),  L(0) - L(h) = h^T (mu h - g) / 2
@@ -42,8 +42,10 @@ from typing import Callable, Dict, Optional
 import numpy as np
 import scipy.sparse as sp
 
-from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from .sparse.base import NotPositiveDefinite
+from .sparse.linsolve import dense_rows, make_spd_solver
 from .problem import Problem
+from .tolerances import LM_EPS1, LM_EPS2, LM_MU_MAX, LM_STALL_DECREASE, LM_TAU
 
 __all__ = ["LMOptions", "LMResult", "Termination", "levenberg_marquardt", "normal_equations"]
 
@@ -78,7 +80,7 @@ class LMOptions:
     eps2 : relative step tolerance.
     eps3 : stop when ``F <= eps3`` (0 = off, as in Algorithm 3.16).
     max_iterations : ``kmax``.
-    linear_solver : backend of :func:`numeric.linsolve.make_spd_solver`.
+    linear_solver : backend of :func:`numeric.sparse.linsolve.make_spd_solver`.
     stall_iterations, stall_decrease : stop (not converged) when ``F`` fell by
         less than the fraction ``stall_decrease`` over the last
         ``stall_iterations`` iterations (0 = off, as in Algorithm 3.16): LM
@@ -89,14 +91,14 @@ class LMOptions:
         linearly converging refined problems lowers mu by 6 % per step).
     """
 
-    tau: float = 1e-6
-    eps1: float = 1e-12
-    eps2: float = 1e-14
+    tau: float = LM_TAU
+    eps1: float = LM_EPS1
+    eps2: float = LM_EPS2
     eps3: float = 0.0
     max_iterations: int = 200
     linear_solver: str = "auto"
     stall_iterations: int = 0
-    stall_decrease: float = 1e-3
+    stall_decrease: float = LM_STALL_DECREASE
     fast_decrease: bool = False
 
 
@@ -157,7 +159,7 @@ def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
     """The normal equations of one LM iteration: ``(A, G, g)`` with
     ``J^T J = A + G G^T``, ``A = J_rest^T J_rest`` sparse (CSR), ``G =
     J_dense^T`` (CSC, None without dense rows) for the rows ``dense``
-    (numeric.linsolve.dense_rows), and ``g = J^T r``.  Keeping the dense rows
+    (numeric.sparse.linsolve.dense_rows), and ``g = J^T r``.  Keeping the dense rows
     out of ``A`` keeps it sparse (c_fl,norm (17) alone would put a dense
     ``(3 |V|)^2`` block per position into it)."""
     J = sp.csr_matrix(J)
@@ -169,6 +171,82 @@ def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
     Js, G = J[keep], J[dense].T.tocsc()
     JsT = Js.T.tocsr()
     return (JsT @ Js).tocsr(), G, JsT @ r[keep] + G @ r[dense]
+
+
+def _initial_damping(A, G, tau: float) -> float:
+    """``mu0 = tau * max diag(J^T J)`` (Algorithm 3.16), ``tau`` if the diagonal vanishes;
+    the diagonal of ``G G^T`` (the dense rows) counted."""
+    diag = A.diagonal() if G is None else A.diagonal() + np.asarray(G.multiply(G).sum(axis=1)).ravel()
+    mu = tau * float(diag.max())
+    return tau if mu <= 0.0 else mu
+
+
+def _converged(g_inf: float, F: float, x, options: LMOptions, goal) -> Optional[Termination]:
+    """The stopping tests at an accepted point: gradient, cost, the caller's goal."""
+    if g_inf <= options.eps1:
+        return Termination.GRADIENT
+    if F <= options.eps3:
+        return Termination.COST
+    if goal is not None and goal(x):
+        return Termination.GOAL
+    return None
+
+
+def _trial_cost(problem: Problem, x_new, admissible) -> float:
+    """``F`` at the trial point, ``inf`` outside the admissible set."""
+    if admissible is not None and not admissible(x_new):
+        return float("inf")
+    r_new = problem.residuals(x_new)
+    return 0.5 * float(r_new @ r_new)
+
+
+def _gain_ratio(F: float, F_new: float, h, mu: float, g) -> float:
+    """Actual over predicted decrease, ``(F - F_new) / (h^T (mu h - g) / 2)``;
+    -1 when the prediction is not positive or ``F_new`` is not finite."""
+    denom = 0.5 * float(h @ (mu * h - g))
+    return (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
+
+
+def _damping_after_accept(mu: float, rho: float, fast: bool) -> float:
+    """Nielsen's update after an accepted step (``fast``: ``mu / 3`` once ``rho >= 1/2``)."""
+    return mu * (1.0 / 3.0 if (fast and rho >= 0.5) else max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3))
+
+
+@dataclass
+class _Iterate:
+    """An accepted point of LM and its normal equations (:func:`normal_equations`)."""
+
+    x: np.ndarray
+    F: float
+    A: sp.csr_matrix
+    G: Optional[sp.csc_matrix]
+    g: np.ndarray
+    g_inf: float
+
+
+def _linearise(x, r, J, dense) -> _Iterate:
+    """``F``, the normal equations and ``||g||_inf`` at ``x`` with residuals ``r``, Jacobian ``J``."""
+    A, G, g = normal_equations(r, J, dense)
+    return _Iterate(x, 0.5 * float(r @ r), A, G, g, float(np.abs(g).max()))
+
+
+class _Run:
+    """The counters of one LM run and its :class:`LMResult` (``finish``)."""
+
+    def __init__(self, problem, solve, x, F, history, t0):
+        self.problem, self.solve, self.history, self.t0 = problem, solve, history, t0
+        self.x, self.F, self.F0 = x, F, F
+        self.k = self.accepted = self.fails = 0
+
+    def finish(self, term: Termination, g_inf: float, mu: float) -> LMResult:
+        p = self.problem
+        return LMResult(x=self.x, z=p.full(self.x), initial_cost=self.F0, cost=self.F,
+                        cost_history=np.asarray(self.history), iterations=self.k,
+                        accepted=self.accepted, termination=term, gradient_norm=g_inf, mu=mu,
+                        time=time.perf_counter() - self.t0, linear_solver=self.solve.name,
+                        n_free=self.x.size, n_residuals=p.n_residuals,
+                        factorisation_failures=self.fails, energies=p.energies(self.x),
+                        max_constraints=p.max_abs_constraint(self.x))
 
 
 def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
@@ -202,109 +280,63 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     solve = make_spd_solver(options.linear_solver, structure=getattr(problem, "block_structure", None))
     x = (problem.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     kmax = int(options.max_iterations)
-
     problem.update(x)
     r, J = problem.evaluate(x, jacobian=True)
-    F = 0.5 * float(r @ r)
-    F0 = F
-    history = [F]
-    n = x.size
-
-    def finish(term, k, accepted, g_inf, mu, fails):
-        return LMResult(x=x, z=problem.full(x), initial_cost=F0, cost=F,
-                        cost_history=np.asarray(history), iterations=k, accepted=accepted,
-                        termination=term, gradient_norm=g_inf, mu=mu,
-                        time=time.perf_counter() - t0, linear_solver=solve.name,
-                        n_free=n, n_residuals=problem.n_residuals,
-                        factorisation_failures=fails, energies=problem.energies(x),
-                        max_constraints=problem.max_abs_constraint(x))
-
-    if not (np.isfinite(F) and np.all(np.isfinite(J.data))):
-        return finish(Termination.NON_FINITE, 0, 0, float("nan"), float("nan"), 0)
-    if n == 0:
-        return finish(Termination.GRADIENT, 0, 0, 0.0, 0.0, 0)
-
+    F0 = 0.5 * float(r @ r)
+    history = [F0]
+    run = _Run(problem, solve, x, F0, history, t0)
+    if not (np.isfinite(F0) and np.all(np.isfinite(J.data))):
+        return run.finish(Termination.NON_FINITE, float("nan"), float("nan"))
+    if x.size == 0:
+        return run.finish(Termination.GRADIENT, 0.0, 0.0)
     dense = dense_rows(J)
-
-    def normal(r, J):
-        return normal_equations(r, J, dense)
-
-    A, G, g = normal(r, J)
-    g_inf = float(np.abs(g).max())
+    it = _linearise(x, r, J, dense)
+    mu, nu = _initial_damping(it.A, it.G, options.tau), 2.0
     w = int(options.stall_iterations)
 
     def stalled(hist):
         return w > 0 and len(hist) > w and hist[-1] > (1.0 - options.stall_decrease) * hist[-1 - w]
-    diag = A.diagonal() if G is None else A.diagonal() + np.asarray(G.multiply(G).sum(axis=1)).ravel()
-    mu = options.tau * float(diag.max())
-    if mu <= 0.0:
-        mu = options.tau
-    nu = 2.0
-    k = 0
-    accepted = 0
-    fails = 0
-    if g_inf <= options.eps1:
-        return finish(Termination.GRADIENT, 0, 0, g_inf, mu, 0)
-    if F <= options.eps3:
-        return finish(Termination.COST, 0, 0, g_inf, mu, 0)
-    if goal is not None and goal(x):
-        return finish(Termination.GOAL, 0, 0, g_inf, mu, 0)
-
-    while k < kmax:
-        k += 1
+    term = _converged(it.g_inf, it.F, x, options, goal)
+    if term is not None:
+        return run.finish(term, it.g_inf, mu)
+    while run.k < kmax:
+        run.k += 1
         try:
-            h = solve(A, mu, -g, lowrank=G)
+            h = solve(it.A, mu, -it.g, lowrank=it.G)
         except NotPositiveDefinite:
-            fails += 1
-            mu *= nu
-            nu *= 2.0
-            history.append(F)
-            if not np.isfinite(mu) or mu > 1e300:
-                return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
+            run.fails += 1
+            mu, nu = mu * nu, nu * 2.0
+            history.append(it.F)
+            if not np.isfinite(mu) or mu > LM_MU_MAX:
+                return run.finish(Termination.DAMPING_OVERFLOW, it.g_inf, mu)
             continue
-        if np.linalg.norm(h) <= options.eps2 * (np.linalg.norm(x) + options.eps2):
-            history.append(F)
-            return finish(Termination.STEP, k, accepted, g_inf, mu, fails)
-        x_new = x + h
-        if admissible is not None and not admissible(x_new):
-            F_new = float("inf")
-        else:
-            r_new = problem.residuals(x_new)
-            F_new = 0.5 * float(r_new @ r_new)
-        denom = 0.5 * float(h @ (mu * h - g))
-        rho = (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
+        if np.linalg.norm(h) <= options.eps2 * (np.linalg.norm(it.x) + options.eps2):
+            history.append(it.F)
+            return run.finish(Termination.STEP, it.g_inf, mu)
+        x_new = it.x + h
+        F_new = _trial_cost(problem, x_new, admissible)
+        rho = _gain_ratio(it.F, F_new, h, mu, it.g)
         if trace is not None:
-            trace.append((k, F, mu, rho))
+            trace.append((run.k, it.F, mu, rho))
         if rho > 0:
-            x = x_new
-            accepted += 1
-            problem.update(x)
-            r, J = problem.evaluate(x, jacobian=True)
-            F = 0.5 * float(r @ r)
-            A, G, g = normal(r, J)
-            g_inf = float(np.abs(g).max())
-            mu *= 1.0 / 3.0 if (options.fast_decrease and rho >= 0.5) else max(
-                1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
-            nu = 2.0
-            history.append(F)
+            run.accepted += 1
+            problem.update(x_new)
+            r, J = problem.evaluate(x_new, jacobian=True)
+            it = _linearise(x_new, r, J, dense)
+            run.x, run.F = it.x, it.F
+            mu, nu = _damping_after_accept(mu, rho, options.fast_decrease), 2.0
+            history.append(it.F)
             if callback is not None:
-                callback(k, kmax, f"F={F:.3e}")
-            if g_inf <= options.eps1:
-                return finish(Termination.GRADIENT, k, accepted, g_inf, mu, fails)
-            if F <= options.eps3:
-                return finish(Termination.COST, k, accepted, g_inf, mu, fails)
-            if goal is not None and goal(x):
-                return finish(Termination.GOAL, k, accepted, g_inf, mu, fails)
-            if stalled(history):
-                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
+                callback(run.k, kmax, f"F={it.F:.3e}")
+            term = _converged(it.g_inf, it.F, it.x, options, goal)
         else:
-            mu *= nu
-            nu *= 2.0
-            history.append(F)
+            mu, nu = mu * nu, nu * 2.0
+            history.append(it.F)
             if callback is not None:
-                callback(k, kmax, f"F={F:.3e} (step rejected)")
-            if not np.isfinite(mu) or mu > 1e300:
-                return finish(Termination.DAMPING_OVERFLOW, k, accepted, g_inf, mu, fails)
-            if stalled(history):
-                return finish(Termination.STALLED, k, accepted, g_inf, mu, fails)
-    return finish(Termination.MAX_ITERATIONS, k, accepted, g_inf, mu, fails)
+                callback(run.k, kmax, f"F={it.F:.3e} (step rejected)")
+            term = Termination.DAMPING_OVERFLOW if (not np.isfinite(mu) or mu > LM_MU_MAX) else None
+        if term is None and stalled(history):
+            term = Termination.STALLED
+        if term is not None:
+            return run.finish(term, it.g_inf, mu)
+    return run.finish(Termination.MAX_ITERATIONS, it.g_inf, mu)

@@ -12,7 +12,7 @@ Dense problems take the truncated SVD (singular values below
 mechanism, whose singular value shrinks with the distance to the solution set,
 does not disturb the step); larger ones the Tikhonov-regularised normal
 equations ``(J^T J + mu I) h = -J^T c`` with ``mu = rank_rtol^2 max diag``
-(numeric.linsolve's solvers: the limit mu -> 0 of LM).  A step that does not
+(numeric.sparse's solvers: the limit mu -> 0 of LM).  A step that does not
 reduce ``||c||`` is halved (at most 8 times).
 
 Constraints (paper's equations; all unweighted, in units of the mean edge
@@ -98,7 +98,7 @@ iterations, 0.02 s, here (stopped at the goal).  It lost for the rest: its
 "lm" is dense MINPACK, its "trf" with the sparse LSMR does not take the
 minimum-norm step the shape-free problems need (it damps, as LM does), and
 neither reports the rank at a stall.  numpy's lstsq-style truncated SVD
-(LAPACK gesdd) is the dense step; numeric.linsolve's solvers the sparse one.
+(LAPACK gesdd) is the dense step; numeric.sparse's solvers the sparse one.
 """
 from __future__ import annotations
 
@@ -110,7 +110,8 @@ import numpy as np
 
 from .energies import Weights
 from .errors import MeshError
-from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from .sparse.base import NotPositiveDefinite
+from .sparse.linsolve import dense_rows, make_spd_solver
 from .lm import normal_equations
 from .metrics import isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition

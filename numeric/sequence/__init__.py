@@ -11,7 +11,7 @@ which only sequences these stages, each in one module:
 3. :mod:`.build` -- problem building: energies (21) from residual blocks
    (numeric.energies, numeric.residuals), the LM goal and the admissible set;
 4. :mod:`.solve` -- the solve: the staged LM strategy (numeric.lm with
-   numeric.linsolve's solvers);
+   numeric.sparse's solvers);
 5. numeric.polish -- the polish to machine precision (its own stage);
 6. :mod:`.result` -- the result record: metrics (Table 1), success.
 

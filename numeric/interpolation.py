@@ -21,13 +21,13 @@ solution is excluded by construction:
   exact constraints by minimum-norm steps, which move the sequence as little
   as possible.
 
-Measured (benchmarks/interpolate_rate.py): every random skew 3x3 pair with
-a 2 % deformation gives a non-trivial sequence at LM precision, but the
-nearest exact solution is not a mechanism -- a random skew 3x3 is rigid and
-the exactly flexible meshes are not within the linearisation's reach (the
-polish stalls at a least-squares minimum, the certifier says rigid).  Pairs
-of positions of a flexible mesh (catalogue) are interpolated exactly and
-certified flexible at the default tolerance.
+Measured (benchmarks/interpolate_rate.py, 20 random skew 3x3 pairs with a 2 %
+deformation, N = 20): 14 give a non-trivial sequence at LM precision, 4 of
+them polish to machine precision and certify flexible at the certifier's
+default tolerance; the others stall in the polish at a least-squares
+minimum -- a random skew 3x3 is rigid, and an exactly flexible mesh is not
+always within reach.  Pairs of positions of a flexible mesh (catalogue)
+interpolate exactly and certify flexible (5 of 5).
 
 The result records how far the end meshes ended from the given pair
 (``meta["end_distance"]``: largest vertex distance over the bbox diagonal,

@@ -12,7 +12,7 @@ Dense problems take the truncated SVD (singular values below
 mechanism, whose singular value shrinks with the distance to the solution set,
 does not disturb the step); larger ones the Tikhonov-regularised normal
 equations ``(J^T J + mu I) h = -J^T c`` with ``mu = rank_rtol^2 max diag``
-(numeric.linsolve's solvers: the limit mu -> 0 of LM).  A step that does not
+(numeric.sparse's solvers: the limit mu -> 0 of LM).  A step that does not
 reduce ``||c||`` is halved (at most 8 times).
 
 Constraints (paper's equations; all unweighted, in units of the mean edge
@@ -54,7 +54,13 @@ one position made isometric to the fixed ``X_ref`` (and to its handle
 target ``handle = (i, j, d)``): the corrector of the handle continuation.
 
 ``sequence_derivatives(positions, faces, *, order=2, velocities=None, ...)``
--> ``(velocities, accelerations, StageReport)``: the derivatives stage alone.
+-> ``(velocities, accelerations, [StageReport])``: the derivatives stage alone
+(per position one dense SVD of (13) + volume rows + (18): D1 is the start
+projected onto the null space, D2 the pseudo-inverse solution of (15), whose
+D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal).
+
+``flexion_basis(X, faces, fixed_face=0) -> (basis (k, nV, 3), singular values)``:
+the non-trivial infinitesimal flexions of one position with f_0 held.
 
 ``PolishResult`` (frozen): ``positions``, ``velocities``, ``accelerations``
 (input units; None below the order), ``reference``, ``free_shape``, ``emax``
@@ -92,7 +98,7 @@ iterations, 0.02 s, here (stopped at the goal).  It lost for the rest: its
 "lm" is dense MINPACK, its "trf" with the sparse LSMR does not take the
 minimum-norm step the shape-free problems need (it damps, as LM does), and
 neither reports the rank at a stall.  numpy's lstsq-style truncated SVD
-(LAPACK gesdd) is the dense step; numeric.linsolve's solvers the sparse one.
+(LAPACK gesdd) is the dense step; numeric.sparse's solvers the sparse one.
 """
 from __future__ import annotations
 
@@ -104,13 +110,15 @@ import numpy as np
 
 from .energies import Weights
 from .errors import MeshError
-from .linsolve import NotPositiveDefinite, dense_rows, make_spd_solver
+from .sparse.base import NotPositiveDefinite
+from .sparse.linsolve import dense_rows, make_spd_solver
 from .lm import normal_equations
 from .metrics import isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition
 from .residuals import CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CVol, CVolDot, face_pairs
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
-from .tolerances import (ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
+from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
+                         FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
                          POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
@@ -452,6 +460,14 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
     return lay.values(prob.full(x), "X").reshape(2, -1, 3)[1] * s, rep
 
 
+def _patient(opts: PolishOptions) -> PolishOptions:
+    """The options of a shape-free stage: at least FREE_SHAPE_* patience
+    (linear convergence near singular solution sets)."""
+    return replace(opts, stall_window=max(opts.stall_window, FREE_SHAPE_STALL_WINDOW),
+                   stall_factor=max(opts.stall_factor, FREE_SHAPE_STALL_FACTOR),
+                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS))
+
+
 def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
     """All positions (scaled units): one coupled problem when the shape is
     free, else one small problem per position against the fixed M_0."""
@@ -459,7 +475,7 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
     if free_shape or N == 1:
         lay, _, prob = _position_problem(Ps, F, reference, True, handle_s)
         done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
-        x, rep = gauss_newton(prob, done, opts, "positions (shape free)")
+        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
     reps = []
@@ -673,7 +689,8 @@ def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
     prob = Problem(lay, blocks, partition=position_partition(groups, reference))
     pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
     der_done = _derivatives_done(lay, prob, F, order, opts.flex_goal, N, nV)
-    x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), opts, "joint (shape free)")
+    x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), _patient(opts),
+                          "joint (shape free)")
     z = prob.full(x)
     P = lay.values(z, "X").reshape(N, nV, 3)
     d1 = lay.values(z, "D1").reshape(N, nV, 3)

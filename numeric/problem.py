@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import MeshError
-from .linsolve import BlockArrow
+from .sparse.blockarrow import BlockArrow
 from .residuals import ResidualBlock
 
 __all__ = ["VariableLayout", "Problem", "position_partition"]
@@ -32,7 +32,7 @@ __all__ = ["VariableLayout", "Problem", "position_partition"]
 def position_partition(groups, reference: int):
     """The variables of each position (index arrays (N, nV, 3) of X, D1, D2
     stacked per position), position ``reference`` first: the block-arrow
-    partition of a sequence problem (numeric.linsolve.BlockArrow)."""
+    partition of a sequence problem (numeric.sparse.BlockArrow)."""
     N = groups[0].shape[0]
     order = [reference] + [k for k in range(N) if k != reference]
     return [np.concatenate([g[k].ravel() for g in groups]) for k in order]
@@ -108,7 +108,7 @@ class Problem:
         Indices into ``z`` of the variables of each position of a sequence,
         the hub position (M_0 of the E_iso terms) first: the block-arrow
         structure of (21) that the linear solver may exploit
-        (:class:`numeric.linsolve.BlockArrow`).  Fixed entries are dropped;
+        (:class:`numeric.sparse.blockarrow.BlockArrow`).  Fixed entries are dropped;
         positions left with no free variable are dropped.
 
     Attributes

@@ -16,7 +16,8 @@ solution is excluded by construction:
   CAnchor, a point-to-point closeness (19)) with a decreasing weight
   (``ANCHOR_SCHEDULE``, one staged LM solve per weight, each from the
   previous one, the last with weight 0: the paper's energy plus the
-  handle), so that the sequence stays near the given pair;
+  handle, run to E_max <= INTERPOLATION_LM_GOAL), so that the sequence
+  stays near the given pair;
 - the final polish (numeric.polish, shape free, with the handle) solves the
   exact constraints by minimum-norm steps, which move the sequence as little
   as possible.
@@ -42,7 +43,7 @@ import numpy as np
 from .sequence.driver import solve_sequence
 from .sequence.options import SequenceOptions
 from .sequence.result import FlexionResult
-from .tolerances import ANCHOR_SCHEDULE
+from .tolerances import ANCHOR_SCHEDULE, INTERPOLATION_LM_GOAL
 
 __all__ = ["anchored_interpolation", "motion_handle"]
 
@@ -85,6 +86,8 @@ def anchored_interpolation(A, B, F, grid_shape, n_positions: int, options: Seque
     for k, w in enumerate(schedule):
         last = k == len(schedule) - 1
         o = replace(options, anchor_weight=float(w), polish=options.polish if last else None)
+        if last:
+            o = replace(o, goal_margin=min(o.goal_margin, INTERPOLATION_LM_GOAL / o.tol))
         res = solve_sequence(P, F, grid_shape, o, derivatives=derivs, anchors=anchors,
                              handle=handle, callback=callback, method="interpolate")
         runs.append(f"anchor weight {w:.0e}: E_max {res.metrics.emax:.2e}, "

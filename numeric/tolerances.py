@@ -33,7 +33,7 @@ __all__ = [
     "CONTINUATION_MIN_STEP", "CONTINUATION_GROW", "CONTINUATION_MAX_STEPS",
     "CONTINUATION_MAX_CORRECTION", "CORRECTOR_MAX_ITERATIONS", "CONTINUATION_MIN_RATE",
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
-    "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS",
+    "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -253,3 +253,11 @@ POLISH_DERIVATIVE_DENSE_LIMIT = 1500
 FREE_SHAPE_STALL_WINDOW = 10
 FREE_SHAPE_STALL_FACTOR = 0.9
 FREE_SHAPE_MAX_ITERATIONS = 100
+
+#: The last LM run of an interpolation aims at E_max <= this (not at the
+#: acceptance ``GOAL_MARGIN * tol``): the polish starts closer, and a
+#: sequence the polish cannot improve keeps LM's precision.  Measured
+#: (benchmarks/interpolate_rate.py seeds 0, 2, 6, 8, 9): seed 6 then reaches
+#: E_max 5e-13 and certifies flexible (defect 1.7e-11 rad); the others stay
+#: as they were.
+INTERPOLATION_LM_GOAL = 1e-11

@@ -23,9 +23,9 @@ solution is excluded by construction:
   as possible.
 
 Measured (benchmarks/interpolate_rate.py, 20 random skew 3x3 pairs with a 2 %
-deformation, N = 20): 14 give a non-trivial sequence at LM precision, 4 of
-them polish to machine precision and certify flexible at the certifier's
-default tolerance; the others stall in the polish at a least-squares
+deformation, N = 20): 13 give a non-trivial sequence at LM precision, 5
+certify flexible at the certifier's default tolerance (4 of them polished to
+machine precision); the others stall in the polish at a least-squares
 minimum -- a random skew 3x3 is rigid, and an exactly flexible mesh is not
 always within reach.  Pairs of positions of a flexible mesh (catalogue)
 interpolate exactly and certify flexible (5 of 5).

@@ -136,7 +136,7 @@ def _predict(X, F, hist, d_next, i, j, fixed_face):
     return sum(wa * Xa for wa, Xa in zip(w, Xs)), ""
 
 
-def _march(V, F, i, j, targets, sign, s, opts, counts):
+def _march(V, F, i, j, targets, sign, s, opts, counts, callback=None):
     """Positions at ``targets`` (all on one side of d_0, ordered away from it),
     scaled units; returns (list of positions reached, reason)."""
     d0 = float(np.linalg.norm(V[i] - V[j]))
@@ -165,6 +165,8 @@ def _march(V, F, i, j, targets, sign, s, opts, counts):
             if hit:
                 out.append(Xc)
                 k += 1
+                if callback is not None:
+                    callback(k, len(targets), f"handle distance {d_next * s:.6g} reached")
             if rep.iterations <= 3:
                 step = min(opts.max_step, step * opts.grow)
             continue
@@ -186,13 +188,16 @@ def _march(V, F, i, j, targets, sign, s, opts, counts):
 
 
 def handle_continuation(V, F, handle, distances, *,
-                        options: ContinuationOptions = ContinuationOptions()) -> ContinuationResult:
+                        options: ContinuationOptions = ContinuationOptions(),
+                        callback=None) -> ContinuationResult:
     """Trace the flexion of ``V`` (nV, 3) (held exactly) through the handle
     ``distances`` (module docstring).
 
     V : M_0; F : (nF, 4); handle : (i, j) vertices sharing no face;
     distances : (N,) positive targets (input units, any order; d_0 = |v_i - v_j|
-    may be among them).  Returns a :class:`ContinuationResult`.
+    may be among them); callback : progress ``(k, n, note)`` after every
+    target reached (each direction counts from 1).  Returns a
+    :class:`ContinuationResult`.
     """
     t0 = time.perf_counter()
     V = np.asarray(V, dtype=np.float64)
@@ -210,8 +215,8 @@ def handle_continuation(V, F, handle, distances, *,
     at0 = np.isclose(ds, d0, rtol=1e-14, atol=0.0)
     up, down = ds[(ds > d0) & ~at0], ds[(ds < d0) & ~at0][::-1]
     counts = {"steps": 0, "rejected": 0, "corrector": 0}
-    hi, why_up = _march(Vs, F, i, j, up, +1, s, options, counts)
-    lo, why_down = _march(Vs, F, i, j, down, -1, s, options, counts)
+    hi, why_up = _march(Vs, F, i, j, up, +1, s, options, counts, callback)
+    lo, why_down = _march(Vs, F, i, j, down, -1, s, options, counts, callback)
     reached_d = np.concatenate([down[:len(lo)][::-1], [d0], up[:len(hi)]])
     Ps = np.stack(lo[::-1] + [Vs] + hi) * s
     ref = len(lo)

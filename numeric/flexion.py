@@ -240,7 +240,7 @@ def handle_flexion(mesh, handle: Optional[Tuple[int, int]] = None, n_positions: 
         return solve_sequence(P, F, seq.grid_shape, opts, handle=(i, j, dist), callback=callback,
                               method="handle", meta=meta)
     return _handle_by_continuation(V, F, seq.grid_shape, i, j, dist, order, fixed_face, weights,
-                                   tol, polish, continuation, meta)
+                                   tol, polish, continuation, meta, callback)
 
 
 def _free_base_start(V, F, i, j, dist, ref, init, fixed_face, weights):
@@ -263,11 +263,11 @@ def _free_base_start(V, F, i, j, dist, ref, init, fixed_face, weights):
 
 
 def _handle_by_continuation(V, F, grid_shape, i, j, dist, order, fixed_face, weights, tol,
-                            polish, continuation, meta):
+                            polish, continuation, meta, callback=None):
     """M_0 held: continuation through the targets, then the derivatives."""
     t0 = time.perf_counter()
     cont = handle_continuation(V, F, (i, j), dist,
-                               options=replace(continuation, fixed_face=fixed_face))
+                               options=replace(continuation, fixed_face=fixed_face), callback=callback)
     P, ref = cont.positions, cont.reference
     meta = dict(meta, distances=cont.distances, continuation=(
         f"{cont.steps} steps, {cont.rejected} rejected, {cont.corrector_iterations} corrector "

@@ -66,6 +66,7 @@ class Certificate:
     submeshes: tuple
     arithmetic: str
     timings: dict = field(default_factory=dict)
+    collisions: Optional[dict] = None     # algebra.collisions.CollisionReport.to_dict(), when asked for
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -47,6 +47,8 @@ def run(args) -> int:
     from numeric.io import write_text
     from ..pipelines.flexion import FlexRequest, certified_flexion
     from ..pipelines.output import pipeline_json, pipeline_markdown
+    from numeric.io import check_output_path
+    check_output_path(args.out, kind="folder")
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -60,11 +60,13 @@ def run(args) -> int:
     from numeric.io import write_npz, write_text
     from ..pipelines.flexion import FlexRequest, certified_flexion
     from ..pipelines.options import PipelineOptions
-    from ..pipelines.output import certificate_path, check_outputs, pipeline_json
+    from numeric.io import check_output_path
+    from ..pipelines.output import certificate_path, pipeline_json
 
-    seq = read_sequence(args.input)
     cpath = certificate_path(args.out)
-    check_outputs([args.out, cpath], inputs=[args.input])
+    check_output_path(args.out, [args.input])
+    check_output_path(cpath, [args.input], option="--out (its certificate)")
+    seq = read_sequence(args.input)
     req = FlexRequest(args.method, args.positions, None if args.handle is None else tuple(args.handle),
                       args.range, args.tol, args.iterations)
     req.check(seq)

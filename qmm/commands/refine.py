@@ -57,7 +57,8 @@ def run(args) -> int:
     from numeric.refine import REFINE_ITERATIONS, REFINE_TOL
     from ..pipelines.flexion import certified_refinement
     from ..pipelines.options import PipelineOptions
-    from ..pipelines.output import certificate_path, check_outputs, pipeline_json
+    from numeric.io import check_output_path
+    from ..pipelines.output import certificate_path, pipeline_json
 
     tol = REFINE_TOL if args.tol is None else args.tol
     if not (tol > 0):
@@ -67,9 +68,10 @@ def run(args) -> int:
     iterations = REFINE_ITERATIONS if args.iterations is None else args.iterations
     if iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {iterations}")
-    seq = read_sequence(args.input)
     cpath = certificate_path(args.out)
-    check_outputs([args.out, cpath], inputs=[args.input])
+    check_output_path(args.out, [args.input])
+    check_output_path(cpath, [args.input], option="--out (its certificate)")
+    seq = read_sequence(args.input)
     progress = Progress("refine", quiet=args.quiet)
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "
                  f"{args.rounds} round(s)")

@@ -16,7 +16,7 @@ import numpy as np
 
 from algebra import report
 
-__all__ = ["check_outputs", "certificate_path", "pipeline_json", "pipeline_markdown", "CERTIFICATE_SUFFIX"]
+__all__ = ["certificate_path", "pipeline_json", "pipeline_markdown", "CERTIFICATE_SUFFIX"]
 
 #: ``OUT.npz`` -> ``OUT.certificate.json`` (and ``.md``) beside it.
 CERTIFICATE_SUFFIX = ".certificate.json"
@@ -34,19 +34,6 @@ def _jsonable(x):
         v = float(x)
         return None if math.isnan(v) else (("inf" if v > 0 else "-inf") if math.isinf(v) else v)
     return x
-
-
-def check_outputs(outputs, inputs=()) -> None:
-    """MeshError (exit 2) before any work when an output's folder does not exist or an
-    output would overwrite an input."""
-    from numeric.errors import MeshError
-    ins = {Path(p).resolve() for p in inputs}
-    for out in outputs:
-        p = Path(out).resolve()
-        if not p.parent.is_dir():
-            raise MeshError(f"{out}: folder {Path(out).parent} does not exist")
-        if p in ins or any(p.is_relative_to(i) for i in ins if i.is_dir()):
-            raise MeshError(f"{out}: would overwrite the input")
 
 
 def certificate_path(out, suffix: str = CERTIFICATE_SUFFIX) -> Path:

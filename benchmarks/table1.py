@@ -5,13 +5,12 @@ Run:  python3 benchmarks/table1.py [--markdown] [--rows 17a,17b,...] [--no-certi
 The paper does not publish its meshes; every row is rebuilt from its description:
 
   16a  2 x 16 strip (skew, numeric.catalog.strip_2xn, seed 0), position 0 ->
-       handle-driven flexion (3.5.2), N = 6 ("6 discrete samples", Fig. 16a)
+       handle-driven flexion (3.5.2) of that very mesh (held exactly: continuation in the
+       handle distance, numeric.flexion), N = 6 ("6 discrete samples", Fig. 16a); a handle
+       range beyond the flexion's reach is clipped to it (the row's note says so)
   16b  16a refined twice (4.2): 51 -> 165 -> 585 vertices
-  16c  the same strip with planar faces (planar=True), handle-driven with face normals
-       (lambda_pl = lambda_n,1 = 1), N = 6, handle distance +-2 % (the planar strip's
-       flexion does not reach the default +-5 % of this handle: with M_0 held fixed LM
-       stalls at E_max 9e-2, with all positions free it could only succeed by crushing
-       faces -- corner |sin| 0.86 -> 0.07, refused by numeric.admissible -- measured)
+  16c  the same strip with planar faces (planar=True), handle-driven, the mesh held (its faces
+       stay planar: isometric copies of planar faces), N = 6, handle distance +-2 %
   16d  16c refined once keeping faces planar (lambda_pl = lambda_n,1 = 1): 165 vertices
   17a  random 3x3 skew mesh -> 2nd order flexible -> second position (the stored start of
        benchmarks/flex_table1.py) -> interpolation (3.5.3), N = 4 (Fig. 17: four positions)
@@ -22,7 +21,7 @@ The paper does not publish its meshes; every row is rebuilt from its description
   20a  vertex star of 6 quads (numeric.catalog.vertex_star(6, seed 1, skew)), N = 6 exact
   20b  20a refined twice: 13 -> 37 -> 121 vertices (irregular vertex of valence 6)
   5/23l  5x5 skew net on a cylinder, Moebius-inverted (numeric.starts.cylinder_moebius_grid)
-       -> handle-driven flexion, +-5 %, N = 5
+       -> handle-driven flexion of that mesh (held), +-5 % (clipped to its reach), N = 5
   23r  5/23l refined twice: 36 -> 121 -> 441 vertices
 
 Weights: Table 1's (lambda_len = lambda_vol = lambda_f,1 = lambda_f,2 = lambda_fix = 1,
@@ -32,13 +31,15 @@ is the paper's E_max), i.e. at the paper's quality or better; "#it" counts every
 iteration of every stage; times are wall-clock of that row alone (a refined row: its own
 round), excluding the certification.
 
-Certification (algebra.certificate.certify_sequence) of grid rows: the certified interval of
-the largest flexibility defect (radians) and the verdict at tol = CERT_TOL (1e-4 rad: an
-optimised sequence is only as flexible as it is isometric, and its defect is its isometry
-error amplified by the mesh's angles, 13-190x measured where it certifies flexible,
-notes/algclean_amplification.py), iso_tol = 2 x E_max; for the vertex star (no grid, Prop. 2.2
-covers regular meshes only): numeric.infinitesimal's count of non-trivial infinitesimal
-flexions of position 0 and the isometry metrics.
+Certification: every row goes through the certified pipeline (qmm.pipelines.certified_sequence):
+polish to machine precision (numeric.polish; refined and free-base rows with the shape free), the
+certificate of algebra.certificate at its DEFAULT tol (1e-8 rad) and iso_tol, and positions added
+(numeric.densify between neighbours, or more positions of the exact flexion for 18a / 20a) while
+Theorem 3.2's premises lack them on the generic submeshes.  Columns: N the paper's / the certificate's
+(more where the certificate needed more), time and iterations of solve / polish, the polish's share of
+the row's time, certify + densify time, the verdict and what it rests on.  The vertex-star rows
+(irregular: Prop. 2.2 covers regular meshes only) keep numeric.infinitesimal's count of non-trivial
+infinitesimal flexions of position 0.
 """
 from __future__ import annotations
 
@@ -60,8 +61,7 @@ import scipy  # noqa: E402
 
 from numeric.catalog import strip_2xn, vertex_star, voss_net  # noqa: E402
 from numeric.energies import Weights  # noqa: E402
-from numeric.flexion import handle_flexion, interpolate  # noqa: E402
-from numeric.infinitesimal import infinitesimal_flexibility  # noqa: E402
+from numeric.flexion import interpolate  # noqa: E402
 from numeric.metrics import isometry_metrics  # noqa: E402
 from numeric.refine import refine_sequence  # noqa: E402
 from numeric.starts import cylinder_moebius_grid  # noqa: E402
@@ -84,31 +84,58 @@ PAPER = {
     "23r": (441, 400, 10, 3.82, 1.3e-4, 2.8e-5),
 }
 PLANAR = Weights(pl=1.0, n1=1.0)
-CERT_TOL = 1e-4
 
 
 class Row:
     """One measured row: the sequence, iterations, time, what it was made by."""
 
-    def __init__(self, name, seq, iterations, seconds, ok, note, weights=Weights()):
+    def __init__(self, name, seq, iterations, seconds, ok, note, weights=Weights(), free_shape=True,
+                 producer=None):
         self.name, self.seq, self.iterations, self.time = name, seq, iterations, seconds
         self.ok, self.note, self.weights = ok, note, weights
+        self.free_shape, self.producer = free_shape, producer
+        self.base = None          # the given mesh of a handle row (for the distance of a moved base)
+        self.reference = int(seq.meta.get("reference", 0))
         self.metrics = isometry_metrics(seq.positions, seq.faces, reference=seq.meta.get("reference", 0))
 
 
-def _flex_row(name, res, weights=Weights()):
+def _flex_row(name, res, weights=Weights(), free_shape=True):
+    note = ""
+    if isinstance(res, tuple):
+        res, note = res
     seq = res.sequence
     if seq is None or not res.success:
         raise RuntimeError(f"{name}: {res.summary()}")
-    return Row(name, seq, res.iterations, res.time, res.success, res.summary(), weights)
+    row = Row(name, seq, res.iterations, res.time, res.success, res.summary() + (f" ({note})" if note else ""),
+              weights, free_shape=free_shape)
+    row.reference = int(res.reference)
+    return row
 
 
-def _exact_row(name, seq):
-    return Row(name, seq, 0, 0.0, True, "exact flexion of the catalogue (no optimisation)")
+def _handle_row(name, mesh, n, rng, weights=Weights()):
+    """A handle-driven row with the given mesh kept (continuation, numeric.flexion), the range
+    clipped to the flexion's reach where it is shorter (qmm.pipelines.flexion.handle_within_reach)."""
+    from qmm.pipelines.flexion import handle_within_reach
+    res, note = handle_within_reach(mesh, None, n, rng, tol=PAPER[name][4])
+    if res.success:
+        row = _flex_row(name, (res, note), weights, free_shape=False)
+    else:       # the given mesh does not flex: the paper's formulation, every mesh free
+        why = res.reason
+        res, note = handle_within_reach(mesh, None, n, rng, free_base=True, tol=PAPER[name][4])
+        row = _flex_row(name, (res, f"the given mesh does not flex ({why}); every mesh free as in 3.5.2"
+                                    + (f"; {note}" if note else "")), weights, free_shape=True)
+    row.base = mesh.V
+    return row
+
+
+def _exact_row(name, seq, producer):
+    """An exact catalogue flexion: more positions come from the catalogue itself."""
+    return Row(name, seq, 0, 0.0, True, "exact flexion of the catalogue (no optimisation)", free_shape=False,
+               producer=producer)
 
 
 def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
-    res = refine_sequence(coarse.seq, 1, reference=coarse.seq.meta.get("reference", 0), tol=PAPER[name][4],
+    res = refine_sequence(coarse.seq, 1, reference=coarse.reference, tol=PAPER[name][4],
                           weights=weights, planar=planar)
     seq = res.sequence if res.success else None
     if seq is None:
@@ -117,6 +144,7 @@ def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     note = rnd.summary().replace("round 1:", f"{coarse.seq.n_vertices} ->", 1) + "; " + "; ".join(rnd.stages)
     r = Row(name, seq, res.iterations, res.time, res.success, note, weights)
     r.planarity = res.rounds[-1].planarity
+    r.reference = int(res.reference)
     return r
 
 
@@ -124,16 +152,13 @@ def build_rows(wanted):
     """All rows (in order) whose name is in ``wanted`` (their coarse rows are built too)."""
     rows = {}
     chains = {
-        "16": lambda: _flex_row("16a", handle_flexion(strip_2xn(16, seed=0).mesh(0), n_positions=6,
-                                                      tol=PAPER["16a"][4])),
-        "16c": lambda: _flex_row("16c", handle_flexion(strip_2xn(16, seed=0, planar=True).mesh(0),
-                                                       n_positions=6, rel_range=0.02, tol=PAPER["16c"][4],
-                                                       weights=PLANAR, planar=True), PLANAR),
+        "16": lambda: _handle_row("16a", strip_2xn(16, seed=0).mesh(0), 6, 0.05),
+        "16c": lambda: _handle_row("16c", strip_2xn(16, seed=0, planar=True).mesh(0), 6, 0.02, PLANAR),
         "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
-        "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4)),
-        "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6)),
-        "23": lambda: _flex_row("5/23l", handle_flexion(cylinder_moebius_grid(), n_positions=5,
-                                                        rel_range=0.05, tol=PAPER["5/23l"][4])),
+        "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n)),
+        "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6),
+                                 lambda n: vertex_star(6, seed=1, planar=False, n_positions=n)),
+        "23": lambda: _handle_row("5/23l", cylinder_moebius_grid(), 5, 0.05),
     }
     plan = [("16", "16a", [("16b", 2, Weights(), False)]),
             ("16c", "16c", [("16d", 1, PLANAR, True)]),
@@ -168,21 +193,30 @@ def _start_17a():
 
 
 def certify(row):
-    """(defect, verdict, tol used) from algebra for grid rows; infinitesimal count otherwise."""
+    """The row through the certified pipeline: (PipelineResult, its columns)."""
+    from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
     seq = row.seq
-    emax = max(row.metrics.emax, 1e-12)
-    if seq.grid_shape is None:
-        inf = infinitesimal_flexibility(seq.positions[0], seq.faces)
-        smax = inf.threshold / 1e-8                  # the default tol of infinitesimal_flexibility
-        s7 = inf.singular_values[6] / smax if inf.singular_values.size > 6 else float("nan")
-        return (f"{inf.n_nontrivial} inf. flexions at 1e-8; sigma_7 / sigma_max = {s7:.1e}",
-                "irregular: Prop. 2.2 n/a", "-")
-    from algebra.certificate import certify_sequence
-    tol = CERT_TOL
-    c = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=tol, iso_tol=2 * emax,
-                         velocities=seq.velocities, accelerations=seq.accelerations)
-    # the largest defect over the submeshes, as the certified interval [lower, upper]
-    return (f"[{c.flexibility_defect_lower:.1e}, {c.flexibility_defect:.1e}]", c.verdict, f"{tol:.0e}")
+    opts = PipelineOptions(free_shape=row.free_shape)
+    solve = StageTime(row.time, row.iterations, 1)
+    pr = certified_sequence(seq, opts, reference=row.reference, producer=row.producer,
+                            solve=solve, base=row.base)
+    st = pr.stages
+    total = st["solve"].seconds + st["polish"].seconds + st["certify"].seconds + st["densify"].seconds
+    share = 100.0 * st["polish"].seconds / total if total > 0 else 0.0
+    if pr.certificate is None:
+        inf = pr.infinitesimal or {}
+        verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular: Prop. 2.2 n/a)"
+        defect = "-"
+    else:
+        verdict = pr.verdict + (", no 3x3 submesh" if not pr.certificate.submeshes else
+                                ", Thm 3.2 premises hold" if pr.premises_hold else
+                                (f", rests on the defect ({pr.rests_on_defect})" if pr.rests_on_defect
+                                 else ", premises do not hold"))
+        defect = f"{pr.defect:.1e}"
+    cols = [f"{row.seq.n_positions} / {pr.n_positions}", f"{st['polish'].seconds:.2f} ({st['polish'].iterations})",
+            f"{share:.0f} %", f"{st['certify'].seconds + st['densify'].seconds:.2f}",
+            f"{pr.e_max:.1e}", defect, verdict]
+    return pr, cols
 
 
 def _fmt(x, spec):
@@ -200,16 +234,22 @@ def main():
                f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
                f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
     print(f"# table1 ({time.strftime('%Y-%m-%d')}, {machine})\n")
-    hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "N", "#it ours/paper",
-           "T [s] ours/paper", "E_max ours/paper", "E_2 ours/paper", "defect [rad] (largest, certified)",
-           "verdict", "cert tol [rad]"]
+    hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
+           "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
+           "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
     out = []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
-        cert = ("-", "-", "-") if args.no_certify else certify(r)
+        cert = ["-"] * 7
+        if not args.no_certify:
+            pr, cert = certify(r)
+            print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
+                  + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
+                  + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)
         wt = " ".join(f"{v:g}" for v in (w.len, w.vol, w.pl, w.n1, w.cl, w.fl1, w.fl2, w.fix))
-        out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt, str(r.seq.n_positions),
+        out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
                     f"{r.iterations} / {_fmt(p[2], 'd')}", f"{r.time:.2f} / {_fmt(p[3], 'g')}",
                     f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert])
         print(f"  [{r.name}] {r.note}", file=sys.stderr, flush=True)

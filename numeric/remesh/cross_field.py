@@ -1,0 +1,146 @@
+"""Conjugate cross fields for planar-quad remeshing, per face (paper 3.2.2, (26)).
+
+Given the checkerboard second fundamental forms ``Lambda_f`` of ``M`` and
+``Lambda_f'`` of ``M'`` (3.2.1), both in the coordinates of the basis (22) (a
+checkerboard isometry carries ``b1, b2`` to ``b1', b2'`` rigidly, so one
+coordinate vector names corresponding tangent vectors of f and f'), we look for
+``t, tbar`` with ``Pi_f(t, tbar) = Pi_f'(t, tbar) = 0``  (26).  Following the
+paper, solve ``det(lambda Lambda_f + mu Lambda_f') = 0``: a homogeneous quadratic
+``a lambda^2 + b lambda mu + c mu^2`` with ``a = det Lambda_f``,
+``c = det Lambda_f'`` and ``b = L11 L'22 + L22 L'11 - 2 L12 L'12``.  Its two real
+roots give singular matrices whose kernels are t and tbar (each kernel vector
+is conjugate to the other w.r.t. both forms).  Per face the outcome is
+
+- ``OK``: discriminant ``b^2 - 4ac > 0``, two real roots;
+- ``COMPLEX``: ``b^2 - 4ac < 0``: no real conjugate pair exists (negative
+  curvature without the condition of Prop. 2.8; the paper's "quadratic equation
+  with only complex solutions", 4.1).  The catenoid / helicoid pair is such a
+  case on every face: the associated family's forms span a pencil without a
+  singular real member;
+- ``DEGENERATE``: discriminant zero to ``DISCRIMINANT_TOL`` (relative), or a
+  form (25) that determines nothing (flat face): the pair is not unique.
+
+The discriminant is compared relative to ``|Lambda_f|^2 |Lambda_f'|^2``.
+The optimisation of 3.2.2 for faces that are not OK is not implemented (see
+notes/remesh.md).  Written with numpy: a 2x2 pencil per face needs no library
+(scipy.linalg.eig(A, B) per face would do the same one face at a time, and
+fails on singular B).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fundamental_form import SecondForm, checkerboard_second_form
+from .pairs import SurfacePair
+
+__all__ = ["CrossField", "conjugate_cross_field", "OK", "COMPLEX", "DEGENERATE", "DISCRIMINANT_TOL"]
+
+OK, COMPLEX, DEGENERATE = 0, 1, 2
+_STATUS_NAMES = {OK: "ok", COMPLEX: "complex", DEGENERATE: "degenerate"}
+DISCRIMINANT_TOL = 1e-10  # |b^2 - 4ac| / (|Lambda|^2 |Lambda'|^2) below this: repeated root
+
+
+@dataclass(frozen=True)
+class CrossField:
+    """Per-face conjugate pair (26).
+
+    t, tbar : (nF, 2) coordinates in the basis (22), scaled to unit length in M
+    (nan where status != OK); vectors, vectors_bar : (nF, 3) the same on M;
+    status : (nF,) int (OK, COMPLEX, DEGENERATE); discriminant : (nF,) relative;
+    form, form_prime : the :class:`SecondForm` of M and M'.
+    """
+
+    t: np.ndarray
+    tbar: np.ndarray
+    vectors: np.ndarray
+    vectors_bar: np.ndarray
+    status: np.ndarray
+    discriminant: np.ndarray
+    form: SecondForm
+    form_prime: SecondForm
+
+    @property
+    def solvable(self) -> bool:
+        return bool(np.all(self.status == OK))
+
+    def faces_with(self, status: int) -> np.ndarray:
+        return np.flatnonzero(self.status == status)
+
+    def conjugacy_residual(self) -> np.ndarray:
+        """(nF, 2) ``|Pi(t, tbar)| / (|Lambda| |t| |tbar|)`` on M and M' (nan where not OK)."""
+        out = []
+        for form in (self.form, self.form_prime):
+            num = np.abs(form.evaluate(self.t, self.tbar))
+            den = (np.linalg.norm(form.Lambda.reshape(-1, 4), axis=1)
+                   * np.linalg.norm(self.t, axis=1) * np.linalg.norm(self.tbar, axis=1))
+            out.append(num / den)
+        return np.stack(out, axis=1)
+
+    def message(self) -> str:
+        """One line naming the faces without a real conjugate pair ('' when solvable)."""
+        parts = []
+        for status, why in ((COMPLEX, "no real solution of det(lambda Lambda_f + mu Lambda_f') = 0 "
+                                      "(negative curvature without Prop. 2.8's condition)"),
+                            (DEGENERATE, "the conjugate pair is not determined (repeated root or flat face)")):
+            faces = self.faces_with(status)
+            if faces.size:
+                parts.append(f"{faces.size} of {self.status.size} faces: {why}: faces {_ranges(faces)}")
+        return "; ".join(parts)
+
+
+def _ranges(idx: np.ndarray) -> str:
+    """'0-3, 7, 9-10' for sorted indices."""
+    out, start = [], idx[0]
+    for a, b in zip(idx, np.append(idx[1:], -2)):
+        if b != a + 1:
+            out.append(f"{start}" if start == a else f"{start}-{a}")
+            start = b
+    return ", ".join(out)
+
+
+def _kernel(M: np.ndarray) -> np.ndarray:
+    """A kernel vector of each singular symmetric 2x2 matrix (nF, 2, 2), from its larger row."""
+    row0 = np.stack([-M[:, 0, 1], M[:, 0, 0]], axis=1)
+    row1 = np.stack([-M[:, 1, 1], M[:, 1, 0]], axis=1)
+    use0 = np.linalg.norm(row0, axis=1) >= np.linalg.norm(row1, axis=1)
+    return np.where(use0[:, None], row0, row1)
+
+
+def _unit_in_mesh(coords, basis):
+    vec = np.einsum("fi,fik->fk", coords, basis)
+    norm = np.linalg.norm(vec, axis=1)
+    norm[norm == 0] = np.nan  # faces that are not OK; overwritten with nan by the caller
+    return coords / norm[:, None], vec / norm[:, None]
+
+
+def conjugate_cross_field(pair: SurfacePair) -> CrossField:
+    """Solve (26) per face of ``pair`` by the pencil ``det(lambda Lambda_f + mu Lambda_f') = 0``.
+
+    Never raises for unsolvable faces: see ``status`` and :meth:`CrossField.message`.
+    """
+    A = checkerboard_second_form(pair.V0, pair.F)
+    B = checkerboard_second_form(pair.V1, pair.F)
+    LA, LB = A.Lambda, B.Lambda
+    a, c = np.linalg.det(LA), np.linalg.det(LB)
+    b = LA[:, 0, 0] * LB[:, 1, 1] + LA[:, 1, 1] * LB[:, 0, 0] - 2 * LA[:, 0, 1] * LB[:, 0, 1]
+    scale = (np.linalg.norm(LA.reshape(-1, 4), axis=1) * np.linalg.norm(LB.reshape(-1, 4), axis=1)) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = (b * b - 4 * a * c) / scale
+    status = np.where(disc > DISCRIMINANT_TOL, OK, np.where(disc < -DISCRIMINANT_TOL, COMPLEX, DEGENERATE))
+    status[A.degenerate | B.degenerate | ~np.isfinite(disc)] = DEGENERATE
+    ok = status == OK
+    # stable roots (lambda : mu) = (q : a) and (c : q) with q = -(b + sign(b) sqrt(D)) / 2
+    sq = np.sqrt(np.where(ok, b * b - 4 * a * c, 0.0))
+    q = -0.5 * (b + np.where(b >= 0, 1.0, -1.0) * sq)
+    roots = [(q, a), (c, q)]
+    vecs = []
+    for lam, mu in roots:
+        M = lam[:, None, None] * LA + mu[:, None, None] * LB
+        vecs.append(_kernel(M))
+    t, tv = _unit_in_mesh(vecs[0], A.basis)
+    tb, tbv = _unit_in_mesh(vecs[1], A.basis)
+    for arr in (t, tv, tb, tbv):
+        arr[~ok] = np.nan
+    return CrossField(t, tb, tv, tbv, status, disc, A, B)

@@ -20,9 +20,23 @@ neighbour across a direction is missing, the difference is one-sided (``n1 - n``
 or ``n - n-1``; the form is homogeneous in r1 and in r2, so the halved step
 changes nothing but the accuracy, which drops to first order); where both are
 missing, r is 0 and the face is flagged.  A face whose r1 and r2 are parallel
-(a developable, e.g. a cylinder) has ``det Lambda_f = 0`` exactly; one whose r1
-or r2 vanishes (a flat face, or a grid line on a ruling) has ``Lambda_f = 0``:
-(25) then does not determine the form, and ``degenerate`` says so.
+(a developable, e.g. a cylinder) has ``det Lambda_f = 0`` exactly.
+
+Conditioning (measured, not in the paper).  (25) determines the form from the
+two conditions ``Pi(b1, r1) = Pi(b2, r2) = 0``.  When the grid directions b1,
+b2 are themselves (nearly) conjugate, r1 is (nearly) parallel to b2 and r2 to
+b1, so ``alpha_1`` and ``beta_2`` vanish and every entry of Lambda_f with
+them: the two conditions coincide and (25) gives 0, or noise of relative size
+(discretisation error) / ``grid_conjugacy``.  This happens on every grid of
+lines of curvature (surfaces of revolution on meridians and parallels, the
+catenoid on its (u, v) grid), on every orthogonal grid of a sphere, on a grid
+line along a ruling, and on flat faces (r = 0).  ``grid_conjugacy`` =
+``min(|alpha_1| |b1| / |r1|, |beta_2| |b2| / |r2|)`` (0 where r vanishes) measures
+it; faces with ``grid_conjugacy <= GRID_CONJUGACY_TOL`` are ``degenerate``.  On a
+sphere sampled on a near-orthogonal 9 x 9 grid the form is 11% off the smooth
+one (1 - |cos| of the angle between the matrices) and does not improve under
+refinement; on a sheared grid it converges at second order
+(``tests/test_remesh_form.py``).
 
 Written here (numpy, vectorised): libigl / gpytoolbox offer smooth-surface
 curvature on triangle meshes, not this checkerboard form of quad meshes.
@@ -35,9 +49,11 @@ import numpy as np
 
 from ..errors import MeshError
 
-__all__ = ["SecondForm", "face_neighbours", "checkerboard_second_form", "FLAT_FORM_TOL"]
+__all__ = ["SecondForm", "face_neighbours", "checkerboard_second_form", "GRID_CONJUGACY_TOL",
+           "FLAT_NORMAL_TOL"]
 
-FLAT_FORM_TOL = 1e-10  # |Lambda_f| * |b|^2 below this: (25) determines no form (flat / ruled face)
+GRID_CONJUGACY_TOL = 1e-8  # grid_conjugacy at or below this: (25) determines no form
+FLAT_NORMAL_TOL = 1e-12    # |r_k| (a difference of unit normals) below this counts as 0: flat
 
 
 @dataclass(frozen=True)
@@ -47,7 +63,9 @@ class SecondForm:
     basis : (nF, 2, 3) b1, b2 of (22); normals : (nF, 3); r : (nF, 2, 3) r1, r2
     of (23); alpha, beta : (nF, 2) coordinates of r1, r2 of (24); Lambda :
     (nF, 2, 2) of (25); one_sided : (nF, 2) bool, r1 / r2 from a one-sided
-    difference (boundary); degenerate : (nF,) bool, (25) determines no form.
+    difference (boundary); grid_conjugacy : (nF,) float, see the module
+    docstring (about 1 for a grid far from conjugate, 0 for a conjugate one);
+    degenerate : (nF,) bool, (25) determines no form.
     """
 
     basis: np.ndarray
@@ -57,6 +75,7 @@ class SecondForm:
     beta: np.ndarray
     Lambda: np.ndarray
     one_sided: np.ndarray
+    grid_conjugacy: np.ndarray
     degenerate: np.ndarray
 
     def evaluate(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -127,5 +146,11 @@ def checkerboard_second_form(V: np.ndarray, F: np.ndarray) -> SecondForm:
     L[:, 0, 0] = alpha[:, 1] * beta[:, 1]
     L[:, 0, 1] = L[:, 1, 0] = -alpha[:, 0] * beta[:, 1]
     L[:, 1, 1] = alpha[:, 0] * beta[:, 0]
-    degenerate = np.linalg.norm(L.reshape(-1, 4), axis=1) * scale2 <= FLAT_FORM_TOL
-    return SecondForm(np.stack([b1, b2], axis=1), n, r, alpha, beta, L, one_sided, degenerate)
+    rn = np.linalg.norm(r, axis=2)  # (nF, 2)
+    bn = np.stack([np.linalg.norm(b1, axis=1), np.linalg.norm(b2, axis=1)], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.abs(np.stack([alpha[:, 0], beta[:, 1]], axis=1)) * bn / rn
+    ratio[rn <= FLAT_NORMAL_TOL] = 0.0
+    conj = ratio.min(axis=1)
+    degenerate = conj <= GRID_CONJUGACY_TOL
+    return SecondForm(np.stack([b1, b2], axis=1), n, r, alpha, beta, L, one_sided, conj, degenerate)

@@ -21,6 +21,10 @@ is conjugate to the other w.r.t. both forms).  Per face the outcome is
   form (25) that determines nothing (flat face): the pair is not unique.
 
 The discriminant is compared relative to ``|Lambda_f|^2 |Lambda_f'|^2``.
+Faces OK by status but where either form has ``grid_conjugacy`` below
+``GRID_CONJUGACY_WARN`` (the sampling grid is nearly conjugate there, so (25)
+is ill-conditioned, see ``fundamental_form``) are listed by ``ill_conditioned``
+and named in :meth:`CrossField.message`: their field may be far off.
 The optimisation of 3.2.2 for faces that are not OK is not implemented (see
 notes/remesh.md).  Written with numpy: a 2x2 pencil per face needs no library
 (scipy.linalg.eig(A, B) per face would do the same one face at a time, and
@@ -35,11 +39,17 @@ import numpy as np
 from .fundamental_form import SecondForm, checkerboard_second_form
 from .pairs import SurfacePair
 
-__all__ = ["CrossField", "conjugate_cross_field", "OK", "COMPLEX", "DEGENERATE", "DISCRIMINANT_TOL"]
+__all__ = ["CrossField", "conjugate_cross_field", "OK", "COMPLEX", "DEGENERATE", "DISCRIMINANT_TOL",
+           "GRID_CONJUGACY_WARN"]
 
 OK, COMPLEX, DEGENERATE = 0, 1, 2
 _STATUS_NAMES = {OK: "ok", COMPLEX: "complex", DEGENERATE: "degenerate"}
 DISCRIMINANT_TOL = 1e-10  # |b^2 - 4ac| / (|Lambda|^2 |Lambda'|^2) below this: repeated root
+# Below this grid_conjugacy a face's field is called unreliable.  A heuristic, not a bound: the
+# error is about (O(h^2) inside, O(h) on the boundary) / grid_conjugacy.  Measured (sphere and its
+# c = 1.2 deformation, grid turned 0.5 rad, interior faces, sin of the angle to the exact field):
+# conjugacy < 0.01: 0.43 / 0.44 / 0.44 at 9 / 17 / 33 vertices a side; 0.05-0.2: 0.043 / 0.012 / 0.003.
+GRID_CONJUGACY_WARN = 0.05
 
 
 @dataclass(frozen=True)
@@ -65,6 +75,12 @@ class CrossField:
     def solvable(self) -> bool:
         return bool(np.all(self.status == OK))
 
+    @property
+    def ill_conditioned(self) -> np.ndarray:
+        """(nF,) bool: OK faces where a form's grid_conjugacy < GRID_CONJUGACY_WARN."""
+        conj = np.minimum(self.form.grid_conjugacy, self.form_prime.grid_conjugacy)
+        return (self.status == OK) & (conj < GRID_CONJUGACY_WARN)
+
     def faces_with(self, status: int) -> np.ndarray:
         return np.flatnonzero(self.status == status)
 
@@ -79,7 +95,8 @@ class CrossField:
         return np.stack(out, axis=1)
 
     def message(self) -> str:
-        """One line naming the faces without a real conjugate pair ('' when solvable)."""
+        """One line naming the faces without a real conjugate pair, and the OK faces
+        where (25) is ill-conditioned ('' when neither)."""
         parts = []
         for status, why in ((COMPLEX, "no real solution of det(lambda Lambda_f + mu Lambda_f') = 0 "
                                       "(negative curvature without Prop. 2.8's condition)"),
@@ -87,6 +104,10 @@ class CrossField:
             faces = self.faces_with(status)
             if faces.size:
                 parts.append(f"{faces.size} of {self.status.size} faces: {why}: faces {_ranges(faces)}")
+        ill = np.flatnonzero(self.ill_conditioned)
+        if ill.size:
+            parts.append(f"{ill.size} of {self.status.size} faces: the sampling grid is nearly conjugate, "
+                         f"(25) is ill-conditioned and the field unreliable: faces {_ranges(ill)}")
         return "; ".join(parts)
 
 

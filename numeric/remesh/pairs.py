@@ -90,17 +90,18 @@ def _grid_count(n, name):
     return int(n)
 
 
-def _param_grid(rows, cols, a_range, b_range, grid_angle=0.0):
-    """Parameters of a rows x cols grid over a_range x b_range, turned by grid_angle
-    (radians) about the range's centre."""
+def _param_grid(rows, cols, a_range, b_range, grid_angle=0.0, grid_shear=0.0):
+    """Parameters of a rows x cols grid over a_range x b_range, sheared
+    (``a += grid_shear * b``) and turned by grid_angle (radians) about the range's centre."""
     rows, cols = _grid_count(rows, "rows"), _grid_count(cols, "cols")
     for rng, nm in ((a_range, "first parameter range"), (b_range, "second parameter range")):
         if len(rng) != 2 or not np.all(np.isfinite(rng)) or rng[0] == rng[1]:
             raise MeshError(f"{nm} must be two distinct finite numbers, got {rng!r}")
     a, b = np.meshgrid(np.linspace(*a_range, rows), np.linspace(*b_range, cols), indexing="ij")
     a, b = a.ravel(), b.ravel()
+    ca, cb = 0.5 * (a_range[0] + a_range[1]), 0.5 * (b_range[0] + b_range[1])
+    a = a + grid_shear * (b - cb)
     if grid_angle:
-        ca, cb = 0.5 * (a_range[0] + a_range[1]), 0.5 * (b_range[0] + b_range[1])
         co, si = np.cos(grid_angle), np.sin(grid_angle)
         a, b = ca + co * (a - ca) - si * (b - cb), cb + si * (a - ca) + co * (b - cb)
     return rows, cols, a, b
@@ -113,16 +114,18 @@ def _associated_family(u, v, t):
 
 
 def catenoid_helicoid_pair(rows: int = 9, cols: int = 9, *, u_range=(0.0, 1.2), v_range=(-0.6, 0.6),
-                           t0: float = 0.0, t1: float = np.pi / 2, grid_angle: float = 0.0) -> SurfacePair:
+                           t0: float = 0.0, t1: float = np.pi / 2, grid_angle: float = 0.0,
+                           grid_shear: float = 0.0) -> SurfacePair:
     """Members ``t0`` and ``t1`` of the catenoid's associated family on one grid.
 
     Vertex ``(i, j)`` samples ``u`` (rotation angle, along rows) and ``v``
     (meridian, along columns).  Default: the catenoid (t0 = 0) and the helicoid
     (t1 = pi/2).  Both have Gaussian curvature ``-1/cosh(v)^4 < 0``.  grid_angle
     turns the sampling grid in the (u, v) plane (0: grid lines on the catenoid's
-    lines of curvature, where (25) degenerates, see ``fundamental_form``).
+    lines of curvature, where (25) degenerates, see ``fundamental_form``);
+    grid_shear shears it (``u += grid_shear * v``) before turning.
     """
-    rows, cols, u, v = _param_grid(rows, cols, u_range, v_range, grid_angle)
+    rows, cols, u, v = _param_grid(rows, cols, u_range, v_range, grid_angle, grid_shear)
     return SurfacePair(_associated_family(u, v, t0), _associated_family(u, v, t1), grid_faces(rows, cols),
                        (rows, cols), np.stack([u, v], axis=1), f"associated family t={t0:g},{t1:g}")
 
@@ -158,7 +161,8 @@ def _cumulative_integral(fun: Callable, s: np.ndarray) -> np.ndarray:
 
 def revolution_deformation_pair(rows: int = 9, cols: int = 9, *, stretch: float = 1.2,
                                 s_range=(-0.6, 0.6), phi_range=(0.0, 1.0),
-                                meridian: Optional[tuple] = None, grid_angle: float = 0.0) -> SurfacePair:
+                                meridian: Optional[tuple] = None, grid_angle: float = 0.0,
+                                grid_shear: float = 0.0) -> SurfacePair:
     """A surface of revolution and its isometric deformation (Fig. 7).
 
     meridian : ``(r, dr)`` callables of the arc length s with ``|dr| <= 1``;
@@ -167,13 +171,14 @@ def revolution_deformation_pair(rows: int = 9, cols: int = 9, *, stretch: float 
     ``(c r cos(phi/c), c r sin(phi/c), z_c)`` with ``c = stretch`` and
     ``z_c(s) = int sqrt(1 - c^2 r'(s)^2) ds``; it needs ``c |r'| < 1`` on s_range.
     grid_angle turns the sampling grid in the (s, phi) plane (0: meridians and
-    parallels, which are conjugate, so (25) degenerates there).
+    parallels, which are conjugate, so (25) degenerates there); grid_shear
+    shears it (on the sphere every orthogonal grid is conjugate: shear it).
     """
     c = float(stretch)
     if not np.isfinite(c) or c <= 0:
         raise MeshError(f"stretch must be positive and finite, got {stretch!r}")
     r, dr = meridian if meridian is not None else (np.cos, lambda s: -np.sin(s))
-    rows, cols, s, phi = _param_grid(rows, cols, s_range, phi_range, grid_angle)
+    rows, cols, s, phi = _param_grid(rows, cols, s_range, phi_range, grid_angle, grid_shear)
     fine = np.linspace(s.min(), s.max(), 64 * rows)
     for k, nm in ((1.0, "the meridian"), (c, "the deformation")):
         if np.max(np.abs(k * dr(fine))) >= 1.0:

@@ -91,3 +91,16 @@ def test_t_and_tbar_are_distinct_unit_vectors():
     assert np.allclose(np.linalg.norm(cf.vectors, axis=1), 1) and np.allclose(np.linalg.norm(cf.vectors_bar, axis=1), 1)
     cos = np.abs(np.einsum("fi,fi->f", cf.vectors, cf.vectors_bar))
     assert np.max(cos) < 0.1  # meridian and parallel are orthogonal on the sphere
+
+
+def test_t_net_positions_are_checkerboard_isometric_and_their_grid_conjugate():
+    """Two positions of a flexing T-net (numeric.catalog): rigid faces keep (8) exactly, and its
+    planar-quad grid is a conjugate net, so (25) determines no form on any face (named, not OK)."""
+    from numeric.catalog.revolution import t_net
+    from numeric.remesh import SurfacePair, checkerboard_residual
+
+    seq = t_net(5, 6, seed=3)
+    p = SurfacePair(seq.positions[0], seq.positions[-1], seq.faces, seq.grid_shape)
+    assert checkerboard_residual(p).max_relative < 1e-13
+    cf = conjugate_cross_field(p)
+    assert np.all(cf.status == DEGENERATE) and "30 of 30 faces" in cf.message()

@@ -1,0 +1,58 @@
+"""Making a pair checkerboard-isometric: the energy of (8) on LM (paper 3.2 step 1)."""
+import numpy as np
+import pytest
+
+from numeric import MeshError
+from numeric.problem import VariableLayout
+from numeric.remesh import (SurfacePair, catenoid_helicoid_pair, checkerboard_residual, cylinder_bending_pair,
+                            sphere_cap_plane_pair)
+from numeric.remesh.isometrize import CCheckerboard, IsometrizeOptions, make_checkerboard_isometric
+
+_TARGET = IsometrizeOptions().target
+
+
+def test_jacobian_matches_finite_differences():
+    p = catenoid_helicoid_pair(4, 5, grid_angle=0.3)
+    layout = VariableLayout()
+    X, Y = layout.add("X", p.V0), layout.add("Y", p.V1 + 0.05)
+    block = CCheckerboard(p.F, X, Y, scale2=0.7)
+    z = layout.initial()
+    c, vals = block.evaluate(z, True)
+    J = np.zeros((c.size, z.size))
+    np.add.at(J, (block.rows, block.cols), vals)
+    h = 1e-6
+    for k in range(z.size):
+        dz = np.zeros_like(z)
+        dz[k] = h
+        fd = (block.residuals(z + dz) - block.residuals(z - dz)) / (2 * h)
+        assert np.allclose(J[:, k], fd, atol=1e-8)
+    assert np.allclose(c.reshape(-1, 3) * 0.7, checkerboard_residual(SurfacePair(p.V0, p.V1 + 0.05, p.F)).absolute)
+
+
+def test_noisy_bending_is_repaired_nearby():
+    p = cylinder_bending_pair(9, 9, grid_angle=0.3)
+    noisy = SurfacePair(p.V0, p.V1 + 0.01 * np.random.default_rng(0).standard_normal(p.V1.shape), p.F)
+    r = make_checkerboard_isometric(noisy)
+    assert r.before.max_relative > 0.1
+    assert r.reached and r.after.max_relative <= _TARGET
+    assert r.after.max_relative == checkerboard_residual(r.pair).max_relative
+    assert np.array_equal(r.pair.V0, p.V0)  # M is held fixed
+    assert r.displacement < 0.2  # of a face diagonal; the noise was 0.01 per coordinate
+
+
+def test_sampled_isometry_moves_by_its_sampling_error_only():
+    p = catenoid_helicoid_pair(17, 17)
+    r = make_checkerboard_isometric(p)
+    assert r.reached and r.displacement < 10 * r.before.max_relative
+
+
+def test_non_isometric_pair_is_met_only_far_away():
+    """A sphere cap cannot stay a cap and be isometric to the plane: (8) is met, but M'
+    had to move by a third of a face diagonal (the displacement says so)."""
+    r = make_checkerboard_isometric(sphere_cap_plane_pair(9, 9))
+    assert r.reached and r.displacement > 0.2
+
+
+def test_bad_options():
+    with pytest.raises(MeshError, match="proximity"):
+        make_checkerboard_isometric(cylinder_bending_pair(4, 4), IsometrizeOptions(proximity=-1.0))

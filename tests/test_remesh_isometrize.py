@@ -56,3 +56,10 @@ def test_non_isometric_pair_is_met_only_far_away():
 def test_bad_options():
     with pytest.raises(MeshError, match="proximity"):
         make_checkerboard_isometric(cylinder_bending_pair(4, 4), IsometrizeOptions(proximity=-1.0))
+
+
+def test_proximity_stage_then_polish():
+    p = cylinder_bending_pair(7, 7, grid_angle=0.3)
+    noisy = SurfacePair(p.V0, p.V1 + 0.005 * np.random.default_rng(2).standard_normal(p.V1.shape), p.F)
+    r = make_checkerboard_isometric(noisy, IsometrizeOptions(proximity=0.1))
+    assert r.polish_lm is not None and r.reached

@@ -10,8 +10,16 @@ where ``c_f`` are the three differences of (8) (``|v0 - v2|^2``, ``|v1 - v3|^2``
 and ``v'_i,0`` the given M'.  The proximity term is a plain regulariser that
 keeps M' near its input (Jiang et al. use closeness to the surface and
 fairness; not implemented here).  With ``polish`` a second LM run from the
-result drops the proximity term, so (8) can be met to rounding (the problem has
-about as many unknowns 3 nV as conditions 3 nF; LM's damped steps stay near).  Solved by :func:`numeric.lm.levenberg_marquardt`
+result drops the proximity term, so (8) can be met to rounding.
+
+Default: no proximity term (one run).  Measured (plane / cylinder, grid turned
+0.3, M' perturbed by 0.1 h per coordinate, benchmarks/remesh_foundations.py):
+with lambda_prox = 1e-4, 1e-2 or 0.1 the first run hits LM's 100-iteration limit
+(2.5 / 15 / 32 s at 9 / 17 / 33 vertices a side) and the final displacement is
+the same as without it (0.25-0.32 face diagonals); without it LM converges in
+8 / 15 / 28 iterations (0.05 / 0.4 / 3.0 s).  LM's damped steps from the given
+M' already stay near it (the problem has about as many unknowns, 3 nV, as
+conditions, 3 nF).  Solved by :func:`numeric.lm.levenberg_marquardt`
 (Madsen et al. 2004) with analytic sparse Jacobians.  The result says whether
 (8) was reached (``max_relative`` of the residual at most the target), never
 assumes it.
@@ -89,7 +97,7 @@ class IsometrizeOptions:
     """proximity : lambda_prox; polish : a second run without the proximity term;
     target : the relative residual of (8) called reached; lm : LMOptions (each run)."""
 
-    proximity: float = 1e-4
+    proximity: float = 0.0
     polish: bool = True
     target: float = 1e-8
     lm: LMOptions = LMOptions(max_iterations=100)
@@ -120,7 +128,7 @@ def make_checkerboard_isometric(pair: SurfacePair, options: IsometrizeOptions = 
     scale2 = float(np.mean(0.5 * (np.sum(d1 * d1, axis=1) + np.sum(d2 * d2, axis=1))))
     res = _solve(pair, pair.V1, scale2, options.proximity, options.lm)
     V1, polish = res[0], None
-    if options.polish:
+    if options.polish and options.proximity > 0:
         V1, polish = _solve(pair, V1, scale2, 0.0, options.lm)
     out = SurfacePair(pair.V0, V1, pair.F, pair.grid_shape, pair.params, pair.name)
     after = checkerboard_residual(out)

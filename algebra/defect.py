@@ -4,31 +4,72 @@ distance from flexing, in radians.
 Definition (the closure gap)
 ----------------------------
 Drop one of the four vertex relations, ``T_d``; the other three leave a
-one-parameter curve (a chain around three vertices of the central face).
-Follow the branch of it through the actual configuration (the fold angles of
-position 0) by pseudo-arclength continuation (``algebra.continuation``) over
-an arclength range chosen from the data and reported: the stretch of the
-chain that the given positions occupy (their nearest chain points), padded
-by 5% (at least 0.01 rad) at each end; for a single position (or positions
-whose fold angles move by less than 1e-3 rad) +-1.5 rad, as far as the chain
-goes.  At each point ``p`` of the chain the *closure gap* is the
-distance, in radians in the plane of the two fold angles that ``T_d``
-relates, from ``p`` to the real curve ``T_d = 0``.  The defect is the largest
-closure gap over the chain points.
+one-parameter curve ``C`` (the chain around three vertices of the central
+face).  Follow the branch of ``C`` through the actual configuration (the fold
+angles of the anchor position) by pseudo-arclength continuation
+(``algebra.continuation``).  At each point ``p`` of the chain the *closure
+gap* is the distance, in radians in the plane of the two fold angles that
+``T_d`` relates, from ``p`` to the real curve ``T_d = 0``.  The defect is the
+largest closure gap over the certified chain points of the stretch below.
 
-- A flexible submesh has gap 0 along the whole branch (its flexion lies in
-  the chain), so a closed-form flexion gives rounding-level defects.
 - Moving a vertex of a flexible mesh by ``eps`` times the edge length moves
   the chain and the curve ``T_d = 0`` by ``O(eps)``: the defect is of order
-  ``eps`` (slope 1 on a log-log plot; see ``benchmarks/calibration.py``).
-  The distance to the curve, not the distance along one fold angle to a root
-  of ``T_d(., u)``, keeps this true near points where ``dT_d/dw = 0``.
+  ``eps`` (slope 1 on a log-log plot; ``benchmarks/calibration.py``).  The
+  distance to the curve, not the distance along one fold angle to a root of
+  ``T_d(., u)``, keeps this true near points where ``dT_d/dw = 0``.
 - The plain size of the resultant H has no such calibration (near a flexible
   mesh F and G nearly share a factor and ``|H|`` falls like ``eps^2`` or
   faster); H is reported separately.
 
 The dropped relation is the one whose removal leaves the best-conditioned
 chain at the configuration (largest normalised 3x3 minor).
+
+Why a flexible mesh has gap 0 along the whole branch
+----------------------------------------------------
+The relations are polynomials in the half-angle sines and cosines
+(``algebra.continuation``), so ``C`` is a real algebraic curve on the torus
+of fold angles.  Let ``p0`` be a smooth point of ``C`` (the kept relations'
+Jacobian has rank 3; otherwise the chain cannot leave it and nothing is
+certified).  Near ``p0``, ``C`` is one real-analytic arc.  A flexion is a
+continuous, non-constant path of configurations through ``p0``; it lies in
+``C`` (it satisfies all four relations), so it covers a piece of that arc
+with ``p0`` at its end, and ``T_d`` vanishes on that piece.  ``T_d``
+restricted to the arc is a real-analytic function of the arc's parameter,
+zero on an interval, hence zero on the whole connected arc of smooth points
+of ``C`` through ``p0``: the gap is 0 from ``p0`` up to the first singular
+point of ``C`` in each direction (or all the way round a closed loop).  At a
+singular point (a node where branches of ``C`` cross, a cusp) continuation may
+turn onto another branch, which may lie in another irreducible component of
+``C`` on which ``T_d`` does not vanish; so the argument, and the stretch,
+stop there.  Conversely, for a rigid submesh ``T_d`` is not zero on the arc,
+and its zeros on it (the configurations) are isolated.
+
+The stretch (why it does not shrink with the data)
+---------------------------------------------------
+Near two isolated configurations ``d`` apart on the arc the gap is of order
+``d^2`` between them, so a stretch as short as the data's proves nothing
+(a rigid mesh in two close configurations, the bistable snaps of Fig. 9).
+The defect is therefore measured over a stretch fixed in advance, whatever
+the positions: ``DEFAULT_LENGTH`` (1.5 rad) each way for one position,
+``SEQUENCE_LENGTH`` (1 rad) each way for N > 1 positions, extended to cover
+the stretch the positions occupy (their nearest chain points, padded by 5 %,
+at least ``MIN_PAD``).  It stops short of nodes: of the curve ``T_d = 0`` and
+of the chain itself, detected where the tested relation's gradient or the
+chain's conditioning falls below ``NODE_FRACTION`` of its value at the anchor
+(there a perturbation splits the crossing and the gap grows like the square
+root of the perturbation, not like it), and at the first chain point or tube
+that is not certified (below).  The *certified stretch* is what remains; the
+rigid meshes in close configurations then show gaps of order (arclength)^2,
+far above any useful tolerance (``tests/test_defect.py``).
+
+Where the certified stretch is shorter than ``MIN_STRETCH`` (0.75 rad in all;
+``short``), the defect alone supports no ``flexible``: ``algebra.certificate``
+then requires Theorem 3.2's premises (N mutually isometric generic positions
+above the bound, which a rigid mesh cannot have), and otherwise answers
+``inconclusive``.  The lower bound that supports ``rigid`` is taken over the
+data's own stretch (``lower``; for one position, the whole stretch), as
+before: a gap beyond the data (``lower_beyond``) only withholds ``flexible``
+(an approximate flexion of limited range, or isolated configurations).
 
 Rigour
 ------
@@ -42,12 +83,28 @@ it, intermediate value theorem) and a lower bound from proving ``T_d != 0``
 on a box containing a disc around the chain point.  Angle differences are
 bounded from tangent differences by ``|atan a - atan b| <= |a - b| / (1 +
 m^2)`` (``m`` the smallest ``|t|`` between them), so no transcendental
-function enters the bounds.  What is rigorous: each reported chain point is a
-true point of the chain curve (within its box) and the gap bounds hold there.
-What is numerical: that consecutive points lie on one branch (the steps are
-small and the tangents consistent, but no tube is certified).  A point whose
-certification fails makes the upper bound infinite (never rounds towards a
-claim).
+function enters the bounds.
+
+Certified tubes: between consecutive certified points a parametric Krawczyk
+test on the chord's slab (:func:`_tube`, as in certified homotopy tracking:
+Duff and Lee's Krawczyk-based tracker, HomotopyContinuation.jl's
+certification) proves that for every slice offset along the chord the chain
+has exactly one point in a thin box around the chord, with every Jacobian
+there nonsingular: one smooth arc joins the two points, with no singular
+point and no other branch of the chain in the box.  A failed tube is halved
+(a certified midpoint and two half tubes) up to ``TUBE_BISECTIONS`` times,
+as an adaptive tracker halves its step; a tube that still fails ends the
+certified stretch there.  So what is reported is one connected smooth arc of
+the chain through the anchor's configuration, and a branch jump of the float
+continuation between points cannot enter it (``tests/test_defect.py`` builds
+one).
+
+What is numerical: the gap is bounded at the certified points, not between
+them (the sampling of the arc, at most ``length / 12`` apart); the choice of
+the stretch and the node thresholds are judgements (``algebra.tolerances``);
+and "flexible within tol" is the calibrated, first-order meaning above, not a
+proof that a flexing mesh lies within ``tol``.  A point whose certification
+fails ends the stretch (never rounds towards a claim).
 """
 from __future__ import annotations
 
@@ -56,14 +113,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .ball64 import Ball, ball_dot_rows
-from .bricard import X_VAR, Y_VAR
+from .bricard import X_VAR, Y_VAR, evaluate_relation
+from .domains import BALL64
+from .tolerances import (DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
+                         NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
+                         TUBE_MARGIN)
 from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
-__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH"]
-
-DEFAULT_LENGTH = 1.5      # radians of arclength each way for one position (or congruent positions)
-MIN_PAD = 0.01            # radians: the least padding of a moving sequence's range at each end
-MIN_REACH_FRACTION = 0.25  # a chain shorter than this fraction of 2L leaves the defect undecided
+__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH"]
 
 _XV = np.asarray(X_VAR)
 _YV = np.asarray(Y_VAR)
@@ -73,14 +130,20 @@ _YV = np.asarray(Y_VAR)
 class DefectResult:
     """Flexibility defects of a batch of submeshes (radians).
 
-    ``lower``/``upper``: rigorous bounds (``upper = inf`` where not certified);
-    ``estimate``: floating-point value; ``dropped``: index 0..3 of the relation
-    tested (T1..T4); ``length`` (B, 2): the arclength range measured (from,
-    to; position 0 at 0);
-    ``reach`` (B, 2): arclength reached backwards / forwards; ``stop`` (B, 2):
-    why each direction stopped; ``n_points``/``n_certified``: chain points and
-    how many were certified; ``note``: per submesh, why the upper bound is
-    infinite (empty when it is finite)."""
+    ``lower``/``upper``: rigorous bounds over the certified branch stretch
+    (``upper = inf`` where nothing was certified); ``estimate``:
+    floating-point value; ``dropped``: index 0..3 of the relation tested
+    (T1..T4); ``length`` (B, 2): the arclength range wanted (from, to; the
+    anchor at 0), after stopping short of nodes of the tested curve;
+    ``reach`` (B, 2): arclength followed backwards / forwards; ``stop``
+    (B, 2): why each direction stopped; ``n_points``/``n_certified``: chain
+    points in the range and how many are on the certified branch (point and
+    tube certificates unbroken from the anchor); ``stretch`` (B, 2): the
+    certified branch's arclength range; ``short`` (B,): that stretch is
+    shorter than ``MIN_STRETCH`` (the defect alone then supports no
+    ``flexible``); ``note``: per submesh, why (empty when all is well);
+    ``lower`` is taken over the data's own stretch (the whole range for one
+    position), ``lower_beyond`` over the whole certified stretch."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -92,6 +155,9 @@ class DefectResult:
     n_points: np.ndarray
     n_certified: np.ndarray
     note: tuple
+    stretch: np.ndarray
+    short: np.ndarray
+    lower_beyond: np.ndarray
 
     def stop_reasons(self, i):
         return tuple(STOP_NAMES[int(s)] for s in self.stop[i])
@@ -123,43 +189,15 @@ def choose_dropped(T, psi0):
     return best
 
 
-# ----------------------------------------------------------- ball polynomials
-def _entry(M: Ball, i, j):
-    return Ball(M.mid[..., i, j], M.rad[..., i, j])
-
-
+# ----------------------------------------------------------- relations (one evaluator: algebra.bricard)
 def _rel_ball(M: Ball, x, y):
     """``T(x, y)`` and its partials for ball coefficients ``M`` (..., 3, 3)
     and ball (or exact float) arguments."""
-    x = x if isinstance(x, Ball) else Ball(x)
-    y = y if isinstance(y, Ball) else Ball(y)
-    one = Ball(np.ones_like(x.mid))
-    xs = [one, x, x.sqr()]
-    ys = [one, y, y.sqr()]
-    val = None
-    dx = None
-    dy = None
-    for i in range(3):
-        for j in range(3):
-            m = _entry(M, i, j)
-            t = m * xs[i] * ys[j]
-            val = t if val is None else val + t
-            if i:
-                t = m * (i * 1.0) * xs[i - 1] * ys[j]
-                dx = t if dx is None else dx + t
-            if j:
-                t = m * (j * 1.0) * xs[i] * ys[j - 1]
-                dy = t if dy is None else dy + t
-    return val, dx, dy
+    return evaluate_relation(M, x, y, partials=True, dom=BALL64)
 
 
 def _rel_float(M, x, y):
-    xs = np.stack([np.ones_like(x), x, x * x], -1)
-    ys = np.stack([np.ones_like(y), y, y * y], -1)
-    dxs = np.stack([np.zeros_like(x), np.ones_like(x), 2 * x], -1)
-    dys = np.stack([np.zeros_like(y), np.ones_like(y), 2 * y], -1)
-    return (np.einsum("pi,pij,pj->p", xs, M, ys), np.einsum("pi,pij,pj->p", dxs, M, ys),
-            np.einsum("pi,pij,pj->p", xs, M, dys))
+    return evaluate_relation(M, x, y, partials=True)
 
 
 def _system_float(Mf, kept, x, slice_dir, x_ref):
@@ -181,71 +219,231 @@ def _system_float(Mf, kept, x, slice_dir, x_ref):
     return f, J
 
 
-def _krawczyk(Mb: Ball, kept, xt, slice_dir):
-    """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
-    ``slice_dir . (x - xt) = 0``.  Returns (ok (P,), box Ball (P, 4))."""
-    P = xt.shape[0]
-    rows = np.arange(P)
-    Mf = Mb.mid
-    f0, J0 = _system_float(Mf, kept, xt, slice_dir, xt)
+def _relations_ball(Mb: Ball, kept, X):
+    """Kept relations at the ball points ``X`` (P, 4): values (Ball (P, 3)) and
+    the Jacobian's three relation rows (mid, rad (P, 3, 4))."""
+    P = X.shape[0]
+    a = np.arange(P)
+    vm, vr = np.zeros((P, 3)), np.zeros((P, 3))
+    Jm, Jr = np.zeros((P, 4, 4)), np.zeros((P, 4, 4))
+    for rr in range(3):
+        k = kept[:, rr]
+        v, dx, dy = _rel_ball(Mb[a, k], X[a, _XV[k]], X[a, _YV[k]])
+        vm[:, rr], vr[:, rr] = v.mid, v.rad
+        Jm[a, rr, _XV[k]] += dx.mid
+        Jr[a, rr, _XV[k]] += dx.rad
+        Jm[a, rr, _YV[k]] += dy.mid
+        Jr[a, rr, _YV[k]] += dy.rad
+    return Ball(vm, vr), Jm, Jr
+
+
+def _float_inverse(Mf, kept, m, slice_dir):
+    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner)."""
+    _, J0 = _system_float(Mf, kept, m, slice_dir, m)
     with np.errstate(all="ignore"):
         J0 = np.where(np.isfinite(J0), J0, 0.0)
         try:
             Y = np.linalg.inv(J0)
         except np.linalg.LinAlgError:
             Y = batched_pinv(J0)
-    Y = np.where(np.isfinite(Y), Y, 0.0)
-    # f at the exact float point, in balls
-    fb_mid = np.zeros((P, 4))
-    fb_rad = np.zeros((P, 4))
-    for r in range(3):
-        k = kept[:, r]
-        M = Mb[rows, k]
-        v, _, _ = _rel_ball(M, xt[rows, _XV[k]], xt[rows, _YV[k]])
-        fb_mid[:, r] = v.mid
-        fb_rad[:, r] = v.rad
-    fb = Ball(fb_mid, fb_rad)       # slice residual is exactly 0 at xt
+    return np.where(np.isfinite(Y), Y, 0.0)
+
+
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
+    """One Krawczyk test of the kept relations plus the slice
+    ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
+
+    ``g`` (Ball (P,)) encloses the slice residual at ``m`` for every slice
+    offset considered (0 for a single slice through ``m``; an interval for a
+    tube).  With ``Y`` the float inverse of the Jacobian at ``m``,
+    ``K = m - Y F(m) + (I - Y J(X)) (X - m)``; ``K`` inside the interior of
+    ``X`` proves, for every slice offset in ``g``, exactly one solution in
+    ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
+    1983).  Returns (inside (P,), K Ball (P, 4))."""
+    P = m.shape[0]
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir)
+    fm, _, _ = _relations_ball(Mb, kept, Ball(m))
+    fb = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    _, Jm, Jr = _relations_ball(Mb, kept, Ball(m, r))
+    Jm[:, 3, :] = slice_dir
+    Yb = Ball(Y)
+    YJ = ball_dot_rows(Yb, Ball(Jm, Jr))
+    I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+    d = Ball(np.zeros((P, 4, 1)), r[:, :, None])
+    K = (Ball(m[..., None]) - ball_dot_rows(Yb, fb.reshape(P, 4, 1)) + ball_dot_rows(I_YJ, d)).reshape(P, 4)
+    hi = np.nextafter(m + r, -np.inf)
+    lo = np.nextafter(m - r, np.inf)
+    return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
+
+
+def _krawczyk(Mb: Ball, kept, xt, slice_dir):
+    """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
+    ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
+    Ball (P, 4)): a unique chain point on the slice in each certified box."""
+    P = xt.shape[0]
     ok = np.zeros(P, bool)
     box = Ball(xt.copy(), np.full((P, 4), np.inf))
     scale = 1.0 + np.abs(xt).max(1)
-    newton = np.abs(np.einsum("pij,pj->pi", Y, f0)).max(1)
-    for factor in (1e3, 1e6, 1e9):
-        todo = ~ok
-        if not todo.any():
+    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt)
+    with np.errstate(all="ignore"):
+        newton = np.abs(batched_solve(J0, f0)).max(1)
+    for factor in KRAWCZYK_INFLATION:
+        idx = np.flatnonzero(~ok)
+        if idx.size == 0:
             break
-        idx = np.flatnonzero(todo)
         r = np.maximum(factor * newton[idx], 1e-13 * factor * scale[idx])
         r = np.minimum(r, 1e-3 * scale[idx])
-        X = Ball(xt[idx], np.repeat(r[:, None], 4, 1))
-        Jm = np.zeros((idx.size, 4, 4))
-        Jr = np.zeros((idx.size, 4, 4))
-        for rr in range(3):
-            k = kept[idx, rr]
-            M = Mb[idx, k]
-            _, dx, dy = _rel_ball(M, X[np.arange(idx.size), _XV[k]], X[np.arange(idx.size), _YV[k]])
-            a = np.arange(idx.size)
-            Jm[a, rr, _XV[k]] += dx.mid
-            Jr[a, rr, _XV[k]] += dx.rad
-            Jm[a, rr, _YV[k]] += dy.mid
-            Jr[a, rr, _YV[k]] += dy.rad
-        Jm[:, 3, :] = slice_dir[idx]
-        JX = Ball(Jm, Jr)
-        Yb = Ball(Y[idx])
-        YJ = ball_dot_rows(Yb, JX)
-        I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
-        d = Ball(np.zeros((idx.size, 4, 1)), np.repeat(r[:, None, None], 4, 1))
-        Yf = ball_dot_rows(Yb, fb[idx].reshape(idx.size, 4, 1))
-        corr = ball_dot_rows(I_YJ, d)
-        K = Ball(xt[idx][..., None]) - Yf + corr
-        K = K.reshape(idx.size, 4)
-        hi = np.nextafter(xt[idx] + r[:, None], -np.inf)
-        lo = np.nextafter(xt[idx] - r[:, None], np.inf)
-        inside = (K.upper() < hi).all(1) & (K.lower() > lo).all(1)
+        inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
+                                   Ball(np.zeros(idx.size)))
         good = idx[inside]
         ok[good] = True
         box.mid[good] = K.mid[inside]
         box.rad[good] = K.rad[inside]
     return ok, box
+
+
+# ----------------------------------------------------------- certified tubes between chain points
+def _chord_frames(t):
+    """Orthonormal frames (P, 4, 4) (float) whose first column is the unit chord ``t``."""
+    P = t.shape[0]
+    big = np.argmax(np.abs(t), axis=1)
+    others = np.array([[j for j in range(4) if j != k] for k in range(4)])[big]      # (P, 3)
+    A = np.zeros((P, 4, 4))
+    A[:, :, 0] = t                               # t replaces the unit vector it is closest to
+    A[np.arange(P)[:, None], others, np.arange(1, 4)[None, :]] = 1.0
+    Q, _ = np.linalg.qr(A)
+    return Q * np.where(np.einsum("pi,pi->p", Q[:, :, 0], t) < 0, -1.0, 1.0)[:, None, None]
+
+
+def _frame_coordinates(Q, V: Ball) -> Ball:
+    """Enclosure of ``Q^-1 v`` for ``v`` in the balls ``V`` (P, 4): ``Q^T v``
+    widened by ``|E| |Q^T v| / (1 - |E|)``, ``E = I - Q^T Q`` (infinity norms;
+    ``Q`` is orthogonal up to rounding)."""
+    R = Ball(np.swapaxes(Q, 1, 2))
+    E = Ball(np.eye(4)[None]) - ball_dot_rows(R, Ball(Q))
+    e = E.mag().sum(2).max(1)
+    y = ball_dot_rows(R, V.reshape(V.shape[0], 4, 1)).reshape(V.shape[0], 4)
+    with np.errstate(all="ignore"):
+        extra = np.where(e < 0.5, e * y.mag().max(1) / (1 - e), np.inf)
+    return Ball(y.mid, np.nextafter((y.rad + extra[:, None]) * (1 + 4e-16), np.inf))
+
+
+def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
+    """Krawczyk test of the tube between two certified chain points (boxes
+    ``boxa``, ``boxb``; ``xa`` the float point of ``a``), in the chord's frame.
+
+    With ``t`` the unit chord and ``Q`` an orthonormal frame whose first axis
+    is ``t``, the unknowns are ``y`` with ``x = m + Q y`` (``m`` the chord's
+    midpoint); the slice ``t . (x - xa) = sigma`` has ``sigma`` running over an
+    interval ``S`` that encloses both boxes' offsets.  The box ``Y`` is long
+    along the chord (it holds ``S``) and thin across it (the arc's bow), its
+    thickness found by epsilon-inflation (a few Krawczyk iterates).  Success
+    (``K(Y)`` inside ``Y``) proves: for every ``sigma`` in ``S`` the chain has
+    exactly one point in ``m + Q Y`` on that slice, and every Jacobian there
+    is nonsingular, so these points form one smooth arc (the implicit
+    function theorem); ``a`` and ``b`` (their boxes inside, their offsets in
+    ``S``) lie on it: no branch jump and no singular point between them.
+    Returns ok (P,)."""
+    P = xa.shape[0]
+    chord = boxb.mid - boxa.mid
+    h = np.linalg.norm(chord, axis=1)
+    ok = np.zeros(P, bool)
+    idx = np.flatnonzero((h > 0) & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if idx.size == 0:
+        return ok
+    Mb, kept, boxa, boxb, xa, h = Mb[idx], kept[idx], boxa[idx], boxb[idx], xa[idx], h[idx]
+    t = chord[idx] / h[:, None]
+    Q = _chord_frames(t)
+    m = 0.5 * (boxa.mid + boxb.mid)
+    tb = Ball(t)
+    sa = (tb * (boxa - Ball(xa))).sum(axis=1)
+    sb = (tb * (boxb - Ball(xa))).sum(axis=1)
+    S = Ball.from_bounds(np.minimum(sa.lower(), sb.lower()), np.maximum(sa.upper(), sb.upper()))
+    g = (tb * (Ball(m) - Ball(xa))).sum(axis=1) - S          # slice residual at m, every offset in S
+    need = np.maximum(_frame_coordinates(Q, boxa - Ball(m)).mag(), _frame_coordinates(Q, boxb - Ball(m)).mag())
+    r = need.copy()                                          # Y holds both point boxes
+    r[:, 0] = np.maximum(r[:, 0], g.mag()) * (1 + TUBE_MARGIN) + 1e-15
+    r[:, 1:] += TUBE_MARGIN * h[:, None]
+    Qb = Ball(Q)
+    fm, _, _ = _relations_ball(Mb, kept, Ball(m))
+    Fm = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    slice_row = ball_dot_rows(tb.reshape(-1, 1, 4), Qb).reshape(-1, 4)      # t^T Q, ~ (1, 0, 0, 0)
+    J0 = np.einsum("pij,pjk->pik", _system_float(Mb.mid, kept, m, t, m)[1], Q)
+    with np.errstate(all="ignore"):
+        try:
+            Y = np.linalg.inv(np.where(np.isfinite(J0), J0, 0.0))
+        except np.linalg.LinAlgError:
+            Y = batched_pinv(J0)
+    Yb = Ball(np.where(np.isfinite(Y), Y, 0.0))
+    YF = ball_dot_rows(Yb, Fm.reshape(-1, 4, 1)).reshape(-1, 4)
+    done = np.zeros(idx.size, bool)
+    for _ in range(TUBE_ITERATIONS):
+        rx = np.nextafter(np.einsum("pij,pj->pi", np.abs(Q), r) * (1 + 1e-12), np.inf)
+        _, Jm, Jr = _relations_ball(Mb, kept, Ball(m, rx))     # J over an x-box holding m + Q Y
+        JQ = ball_dot_rows(Ball(Jm, Jr), Qb)
+        JQ = Ball(np.concatenate([JQ.mid[:, :3], slice_row.mid[:, None]], 1),
+                  np.concatenate([JQ.rad[:, :3], slice_row.rad[:, None]], 1))
+        YJ = ball_dot_rows(Yb, JQ)
+        I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+        K = ball_dot_rows(I_YJ, Ball(np.zeros(r.shape + (1,)), r[..., None])).reshape(-1, 4) - YF
+        lim = np.nextafter(r, -np.inf)
+        inside = (K.upper() < lim).all(1) & (K.lower() > -lim).all(1)
+        done |= inside
+        if done.all():
+            break
+        grow = np.maximum(r, np.nextafter(TUBE_INFLATE * K.mag(), np.inf))   # epsilon-inflation
+        grow[:, 0] = r[:, 0]
+        r = np.where(done[:, None], r, grow)
+    ok[idx] = done
+    return ok
+
+
+def _chain_point(Mb: Ball, kept, x0, slice_dir):
+    """Float chain point on the slice through ``x0`` with normal ``slice_dir``
+    (Newton), and its point certificate: (x, ok, box)."""
+    x = x0.copy()
+    for _ in range(4):
+        f, J = _system_float(Mb.mid, kept, x, slice_dir, x0)
+        with np.errstate(all="ignore"):
+            dx = batched_solve(J, f)
+        x = x - np.where(np.isfinite(dx), dx, 0.0)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir)
+    return x, ok, box
+
+
+def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BISECTIONS):
+    """Whether consecutive certified points ``a``, ``b`` are joined by
+    certified tubes: one tube, or (where it fails) a certified midpoint and
+    two half tubes, bisecting up to ``depth`` times (as an adaptive certified
+    path tracker halves its step).  Returns ok (P,)."""
+    ok = _tube(Mb, kept, boxa, boxb, xa)
+    bad = np.flatnonzero(~ok & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if depth == 0 or bad.size == 0:
+        return ok
+    chord = boxb.mid[bad] - boxa.mid[bad]
+    nrm = np.linalg.norm(chord, axis=1, keepdims=True)
+    xm, okm, boxm = _chain_point(Mb[bad], kept[bad], 0.5 * (xa[bad] + xb[bad]), chord / np.where(nrm > 0, nrm, 1.0))
+    first = _links(Mb[bad], kept[bad], xa[bad], boxa[bad], xm, boxm, depth - 1)
+    second = _links(Mb[bad], kept[bad], xm, boxm, xb[bad], boxb[bad], depth - 1)
+    ok[bad] = okm & first & second
+    return ok
+
+
+def _on_branch(item, arclength, ok_point, ok_link):
+    """Points on the certified branch through the anchor: the anchor point
+    (arclength 0) and every point whose chain of certified points and tubes
+    back to the anchor is unbroken.  ``ok_link[p]``: the tube from the
+    previous point towards the anchor to ``p``.  Points must be sorted by
+    (item, arclength)."""
+    side = np.sign(arclength).astype(int)
+    key = item * 3 + side + 1
+    rank = np.abs(arclength)
+    good = ok_point & (ok_link | (side == 0))
+    first_bad = np.full(int(key.max()) + 1 if key.size else 1, np.inf)
+    np.minimum.at(first_bad, key[~good], rank[~good])
+    anchor_bad = np.zeros(int(item.max()) + 1 if item.size else 1, bool)
+    anchor_bad[item[(side == 0) & ~good]] = True
+    return (rank < first_bad[key]) & ~anchor_bad[item]
 
 
 def _atan_dist_upper(x, t1, t2):
@@ -361,25 +559,43 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
     return lo - pad, hi + pad
 
 
-NODE_FRACTION = 0.25   # stop where |grad T_d| falls below this fraction of its value at the start
+def _chain_conditioning(Tf, cs, kept):
+    """Smallest singular value of the kept relations' Jacobian (angle
+    coordinates, each row scaled by its relation's coefficient size) at every
+    chain point: it vanishes at a singular point of the chain (a node, where
+    branches of the chain cross) and is small near one that a perturbation
+    has split."""
+    k = kept[cs.item]
+    _, J = chain_jacobian(Tf[cs.item], cs.psi, k)
+    scale = np.linalg.norm(Tf[cs.item[:, None], k], axis=(2, 3))
+    Jn = J / np.maximum(scale[:, :, None], 1e-300)
+    Jn = np.where(np.isfinite(Jn), Jn, 0.0)
+    try:
+        return np.linalg.svd(Jn, compute_uv=False)[:, -1]
+    except np.linalg.LinAlgError:
+        return np.zeros(cs.item.size)
 
 
-def _node_limits(Tf, cs, dropped, B):
-    """Arclength, in each direction, of the first chain point where the
-    tested relation's gradient (in angle coordinates, normalised by its
-    coefficients) falls below ``NODE_FRACTION`` of its value at position 0:
-    the chain approaches a node of the curve ``T_d = 0`` (e.g. the flat state
-    of a flat-foldable vertex, where two branches cross).  There a
-    perturbation splits the crossing and the distance to the curve is no
-    longer of the order of the perturbation, so the range stops short of it."""
+def _node_limits(Tf, cs, dropped, kept, B):
+    """Arclength, in each direction, of the first chain point near a node:
+    where the tested relation's gradient (in angle coordinates, normalised by
+    its coefficients) or the chain's conditioning (:func:`_chain_conditioning`)
+    falls below ``NODE_FRACTION`` of its value at the anchor.  Near a node of
+    the curve ``T_d = 0`` or of the chain (e.g. the flat state of flat-foldable
+    vertices, where branches cross) a perturbation splits the crossing, the
+    perturbed chain can turn onto another branch, and the gap is no longer of
+    the order of the perturbation (it grows like its square root), so the
+    range stops short of it."""
     d = dropped[cs.item]
     M = Tf[cs.item, d]
     _, ga, gb = relation_value_grad(M, cs.psi[np.arange(d.size), _XV[d]], cs.psi[np.arange(d.size), _YV[d]])
-    g = np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300)
-    g0 = np.zeros(B)
     at0 = np.abs(cs.arclength) == 0
-    np.maximum.at(g0, cs.item[at0], g[at0])
-    low = g < NODE_FRACTION * g0[cs.item]
+    low = np.zeros(cs.item.size, bool)
+    for g in (np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300),
+              _chain_conditioning(Tf, cs, kept)):
+        g0 = np.zeros(B)
+        np.maximum.at(g0, cs.item[at0], g[at0])
+        low |= g < NODE_FRACTION * g0[cs.item]
     lim_lo = np.full(B, -np.inf)
     lim_hi = np.full(B, np.inf)
     neg = low & (cs.arclength < 0)
@@ -389,8 +605,68 @@ def _node_limits(Tf, cs, dropped, B):
     return lim_lo, lim_hi
 
 
+def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=None):
+    """Follow the chains and choose the arclength range measured (module
+    docstring, "The stretch"): ``(cs, r_lo, r_hi, h_lo, h_hi)``, the last two
+    the data's own stretch (the whole range for one position)."""
+    B = psi0.shape[0]
+    if length is not None:
+        follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
+        cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
+        return cs, -follow, follow, -follow, follow
+    if targets is not None and len(targets) > 1:
+        span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
+        follow = np.maximum(SEQUENCE_LENGTH, np.minimum(FOLLOW_SPAN_FACTOR * span + 2 * min_pad, MAX_FOLLOW))
+    else:
+        targets = None
+        follow = np.full(B, DEFAULT_LENGTH)
+    cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
+    if targets is None:
+        return cs, -follow, follow, -follow, follow
+    # the data's own stretch; a submesh whose fold angles do not move while others do gets +-(the
+    # largest span), and a sequence that does not move at all the fixed stretch (as one position)
+    still = ~(span > STILL_SPAN)
+    moving = span[~still]
+    still_len = DEFAULT_LENGTH if moving.size == 0 else max(float(moving.max()) * (1 + margin), min_pad)
+    h_lo, h_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
+    h_lo = np.where(still, -still_len, h_lo)
+    h_hi = np.where(still, still_len, h_hi)
+    return cs, np.minimum(h_lo, -SEQUENCE_LENGTH), np.maximum(h_hi, SEQUENCE_LENGTH), h_lo, h_hi
+
+
+def _sorted_points(cs, keep):
+    """Chain points in the range, sorted by (submesh, arclength)."""
+    idx = np.flatnonzero(keep)
+    order = np.lexsort((cs.arclength[idx], cs.item[idx]))
+    idx = idx[order]
+    return cs.item[idx], cs.psi[idx], cs.tangent[idx], cs.arclength[idx]
+
+
+def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
+    """Certify the points (tangent coordinates) and the tubes between
+    consecutive ones; returns (x, ok_point, box, on_branch)."""
+    xt = np.tan(0.5 * psi_pts)
+    slice_dir = tang * (1.0 + xt * xt) * 0.5
+    sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
+    slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
+    Mb = T[item]
+    kp = kept[item]
+    x, ok, box = _chain_point(Mb, kp, xt, slice_dir)
+    # the link of each point: the tube from its neighbour towards the anchor
+    n = item.size
+    prev = np.where(s > 0, np.arange(n) - 1, np.arange(n) + 1)
+    valid = (s != 0) & (prev >= 0) & (prev < n)
+    prev = np.clip(prev, 0, max(n - 1, 0))
+    valid &= item[prev] == item
+    link = np.zeros(n, bool)
+    v = np.flatnonzero(valid & ok & ok[prev])
+    if v.size:
+        link[v] = _links(Mb[v], kp[v], x[prev[v]], box[prev[v]], x[v], box[v])
+    return x, ok, box, _on_branch(item, s, ok, link | (s == 0))
+
+
 def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
-                       min_pad: float = MIN_PAD, margin: float = 0.05) -> DefectResult:
+                       min_pad: float = MIN_PAD, margin: float = 0.05, max_step=None) -> DefectResult:
     """Flexibility defect of a batch of 3x3 submeshes (see the module docstring).
 
     Parameters
@@ -398,109 +674,75 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     T : Ball (B, 4, 3, 3)
         Normalised coefficient matrices of T1..T4 in binary64 balls.
     psi0 : (B, 4) float
-        Fold angles psi_1..psi_4 of the configuration to start from (position 0).
+        Fold angles psi_1..psi_4 of the configuration to start from (the anchor).
     length : float or (B,) float, optional
-        Arclength (radians) in each direction; overrides the range from data.
+        Arclength (radians) in each direction; overrides the range below
+        (a stretch shorter than ``MIN_STRETCH`` is then reported short).
     targets : (N, B, 4) float, optional
-        Fold angles of all positions: the chain is then measured over the range
-        the positions occupy along it (their nearest chain points), padded by
-        ``margin`` of its length on each side (at least ``min_pad``): where the
-        data is.  A rigid mesh has gap ~ |arclength|, so over a range of length
-        R its defect is of order R times its closure rate, far above any useful
-        tolerance unless R is below ~1e-6 rad, when the positions count as not
-        moving.  A submesh whose fold angles move by less than 1e-3 rad while
-        others move more is measured over +-(the largest span of the
-        sequence).  Without targets, or when no submesh moves:
-        ``DEFAULT_LENGTH`` each way, as far as the chain goes (a long range is the most sensitive:
-        a perturbation can leave a mesh flexible to second order at its
-        configuration, with a gap growing like arclength squared).
+        Fold angles of all positions.  The range measured is
+        ``DEFAULT_LENGTH`` each way from the anchor, extended to the stretch
+        the positions occupy along the chain (their nearest chain points,
+        padded by ``margin`` of its length, at least ``min_pad``): never less
+        than the fixed stretch, whatever the data.
     dropped : (B,) int, optional
         Relation to test (0..3); default :func:`choose_dropped`.
+    max_step : float or (B,) float, optional
+        Largest continuation step (default ``algebra.continuation``'s: a
+        twelfth of the length followed).
     """
     Tf = T.mid
     psi0 = np.asarray(psi0, float)
     B = psi0.shape[0]
-    if dropped is None:
-        dropped = choose_dropped(Tf, psi0)
-    dropped = np.asarray(dropped, int)
+    dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
     kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
-    if length is not None:
-        follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
-        targets = None
-    elif targets is not None and len(targets) > 1:
-        targets = np.asarray(targets, float)
-        span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
-        still = ~(span > 1e-3)
-        moving = span[~still]
-        # a submesh that barely moves while others do is measured over the arclength the sequence moves
-        # (its largest span); only a sequence that does not move at all gets the single-position range
-        still_len = DEFAULT_LENGTH if moving.size == 0 else max(float(moving.max()) * (1 + margin), min_pad)
-        follow = np.where(still, still_len, np.minimum(1.2 * span + 2 * min_pad, 3.5))
-    else:
-        targets = None
-        still = np.ones(B, bool)
-        follow = np.full(B, DEFAULT_LENGTH)
-    cs = follow_chain(Tf, psi0, kept, follow)
-    if length is not None:
-        r_lo, r_hi = -follow, follow
-    else:
-        r_lo, r_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
-        r_lo = np.where(still, -follow, r_lo)
-        r_hi = np.where(still, follow, r_hi)
-    n_lo, n_hi = _node_limits(Tf, cs, dropped, B)
+    targets = None if targets is None else np.asarray(targets, float)
+    cs, r_lo, r_hi, h_lo, h_hi = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step)
+    n_lo, n_hi = _node_limits(Tf, cs, dropped, kept, B)
     at_node = (n_lo > r_lo) | (n_hi < r_hi)
-    wanted = r_hi - r_lo
     r_lo = np.maximum(r_lo, n_lo)
     r_hi = np.minimum(r_hi, n_hi)
     keep = (cs.arclength >= r_lo[cs.item] - 1e-12) & (cs.arclength <= r_hi[cs.item] + 1e-12)
-    item = cs.item[keep]
-    psi_pts = cs.psi[keep]
-    tang = cs.tangent[keep]
-    # certification in tangent coordinates
-    xt = np.tan(0.5 * psi_pts)
-    slice_dir = tang * (1.0 + xt * xt) * 0.5
-    sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
-    slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
-    Mb = T[item]
-    kp = kept[item]
-    # refine in tangent coordinates (float Newton on relations + slice through the point)
-    x = xt.copy()
-    for _ in range(2):
-        f, J = _system_float(Mb.mid, kp, x, slice_dir, xt)
-        with np.errstate(all="ignore"):
-            dx = batched_solve(J, f)
-        dx = np.where(np.isfinite(dx), dx, 0.0)
-        x = x - dx
-    ok, box = _krawczyk(Mb, kp, x, slice_dir)
-    lo, hi, est = _gap_bounds(Mb, dropped[item], box, ok)
-    hi = np.where(ok, hi, np.inf)
-    lower = np.zeros(B)
-    upper = np.zeros(B)
-    estimate = np.zeros(B)
-    np.maximum.at(lower, item, lo)
-    np.maximum.at(upper, item, hi)
-    np.maximum.at(estimate, item, np.where(np.isfinite(est), est, np.inf))
+    item, psi_pts, tang, s = _sorted_points(cs, keep)
+    x, ok, box, branch = _certified_branch(T, kept, item, psi_pts, tang, s)
+    lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
+    sel = branch & ok
+    lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+    in_data = sel & (s >= h_lo[item] - 1e-12) & (s <= h_hi[item] + 1e-12)
+    np.maximum.at(lower, item[in_data], lo[in_data])
+    np.maximum.at(lower_all, item[sel], lo[sel])
+    np.maximum.at(upper, item[sel], hi[sel])
+    np.maximum.at(estimate, item[sel], np.where(np.isfinite(est[sel]), est[sel], np.inf))
     n_points = np.bincount(item, minlength=B)
-    n_cert = np.bincount(item, weights=ok.astype(float), minlength=B).astype(int)
-    # how much of the wanted range the chain covered (stopping short of nodes counts against it)
-    covered = np.maximum(np.minimum(cs.reach[:, 1], r_hi), 0) + np.maximum(np.minimum(cs.reach[:, 0], -r_lo), 0)
-    short = covered < MIN_REACH_FRACTION * wanted
+    n_cert = np.bincount(item[sel], minlength=B)
+    # the certified stretch: from the farthest branch point backwards to the farthest forwards
+    s_lo, s_hi = np.zeros(B), np.zeros(B)
+    np.minimum.at(s_lo, item[sel], s[sel])
+    np.maximum.at(s_hi, item[sel], s[sel])
+    stretch = s_hi - s_lo
+    short = stretch < MIN_STRETCH
+    upper = np.where(n_cert > 0, upper, np.inf)
+    broken = n_cert < n_points
+    notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
+    return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
+                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all)
+
+
+def _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper):
     notes = []
     for b in range(B):
-        if covered[b] == 0 and n_points[b] <= 1:
-            notes.append("the chain cannot leave the configuration: it is a singular point of the vertex relations "
-                         "(e.g. a flat state where two branches cross)")
-        elif n_cert[b] < n_points[b]:
-            notes.append(f"{n_points[b] - n_cert[b]} of {n_points[b]} chain points not certified")
+        why = []
+        if n_points[b] <= 1 and stretch[b] == 0:
+            why.append("the chain cannot leave the configuration: it is a singular point of the vertex relations "
+                       "(e.g. a flat state where two branches cross)")
         elif short[b]:
-            why = "; ".join(STOP_NAMES[int(s)] for s in cs.stop[b])
+            stops = "; ".join(STOP_NAMES[int(x)] for x in cs.stop[b])
+            if broken[b]:
+                stops = (f"{n_points[b] - n_cert[b]} of {n_points[b]} chain points or tubes not certified "
+                         f"(a singular point or a branch jump); " + stops)
             if at_node[b]:
-                why = "near a node of the tested relation's curve; " + why
-            notes.append(f"chain measured over only {covered[b]:.3g} of {wanted[b]:.3g} rad ({why})")
+                stops = "near a node of the tested relation's curve; " + stops
+            why.append(f"certified stretch of the chain only {stretch[b]:.3g} rad < {MIN_STRETCH} rad ({stops})")
         elif not np.isfinite(upper[b]):
-            notes.append("no certified point of the tested relation's curve near the chain")
-        else:
-            notes.append("")
-    upper = np.where(short, np.inf, upper)
-    return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
-                        n_points, n_cert, tuple(notes))
+            why.append("no certified point of the tested relation's curve near the chain")
+        notes.append("; ".join(why))
+    return notes

@@ -22,7 +22,8 @@ import numpy as np
 from .errors import AlgebraInputError
 from .tolerances import DEGENERATE_REL
 
-__all__ = ["check_faces", "check_positions", "Submeshes", "find_submeshes", "infer_grid", "interior_vertices",
+__all__ = ["check_faces", "check_positions", "as_real_array", "Submeshes", "find_submeshes", "infer_grid",
+           "interior_vertices",
            "vertex_one_rings"]
 
 
@@ -69,13 +70,25 @@ def check_faces(faces, n_vertices: int) -> np.ndarray:
     return F
 
 
+def as_real_array(x, name: str) -> np.ndarray:
+    """``x`` as a float64 array; complex, text, bytes and booleans are errors (numpy
+    would drop imaginary parts, parse strings as numbers, or read booleans as 0/1)."""
+    try:
+        A = np.asarray(x)
+    except Exception:
+        raise AlgebraInputError(f"{name} are not a rectangular numeric array") from None
+    if A.dtype.kind in "cUSbMmV":
+        raise AlgebraInputError(f"{name} must be real numbers, got an array of {A.dtype}")
+    try:
+        return A.astype(np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise AlgebraInputError(f"{name} are not a numeric array") from None
+
+
 def check_positions(positions, faces: np.ndarray) -> np.ndarray:
     """Positions as (N, nV, 3) float64; NaN/inf, zero-length edges and
     degenerate faces (collinear corner triangles) are errors."""
-    try:
-        P = np.asarray(positions, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise AlgebraInputError("positions are not a numeric array") from None
+    P = as_real_array(positions, "positions")
     if P.ndim == 2:
         P = P[None]
     if P.ndim != 3 or P.shape[2] != 3 or P.shape[0] == 0:
@@ -263,8 +276,14 @@ def find_submeshes(faces, n_vertices: int, grid_shape=None, require_regular: boo
                 f"vertex {int(bad[0])} is interior with valence {int(valence[bad[0]])}: 3x3 submeshes and "
                 f"Prop. 2.2 need a regular mesh (every interior vertex of valence 4)")
     if grid_shape is not None:
-        gs = tuple(int(x) for x in grid_shape)
-        if len(gs) != 2 or gs[0] * gs[1] != n_vertices:
+        try:
+            gs = tuple(int(x) for x in np.asarray(grid_shape, dtype=object).ravel()
+                       if float(x) == int(x))
+        except (TypeError, ValueError, OverflowError):
+            raise AlgebraInputError(f"grid_shape must be two integers (rows, cols), got {grid_shape!r}") from None
+        if len(gs) != 2 or min(gs) < 2:
+            raise AlgebraInputError(f"grid_shape must be two integers (rows, cols) >= 2, got {grid_shape!r}")
+        if gs[0] * gs[1] != n_vertices:
             raise AlgebraInputError(f"grid_shape {grid_shape} does not match {n_vertices} vertices")
         G = np.arange(n_vertices, dtype=np.int64).reshape(gs)
     else:

@@ -113,8 +113,14 @@ def validate_faces(F, nV: int) -> np.ndarray:
 
 def _as_positions(P, name: str, ndim: int) -> np.ndarray:
     try:
-        P = np.asarray(P, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        A = np.asarray(P)
+    except Exception:
+        raise MeshError(f"{name} are not a rectangular numeric array") from None
+    if A.dtype.kind in "cUSbMmV":   # numpy would drop imaginary parts, parse text, read booleans as 0/1
+        raise MeshError(f"{name} must be real numbers, got an array of {A.dtype}")
+    try:
+        P = A.astype(np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise MeshError(f"{name} are not a numeric array ({exc})") from None
     if P.ndim != ndim or P.shape[-1] != 3:
         want = "(nV, 3)" if ndim == 2 else "(N, nV, 3)"
@@ -152,11 +158,13 @@ def _check_grid(grid_shape, nV: int, F: np.ndarray):
     if grid_shape is None:
         return None
     try:
-        gs = tuple(int(x) for x in np.asarray(grid_shape).ravel())
+        raw = [float(x) for x in np.asarray(grid_shape).ravel()]
     except (TypeError, ValueError):
         raise MeshError(f"grid_shape must be two integers, got {grid_shape!r}") from None
-    if len(gs) != 2 or gs[0] < 2 or gs[1] < 2:
-        raise MeshError(f"grid_shape must be (rows, cols) with rows, cols >= 2, got {grid_shape!r}")
+    if len(raw) != 2 or not all(np.isfinite(x) and x == int(x) and 2 <= x <= nV for x in raw):
+        shown = [f"{x:g}" for x in raw[:3]]
+        raise MeshError(f"grid_shape must be (rows, cols), integers in 2..{nV}, got ({', '.join(shown)})")
+    gs = (int(raw[0]), int(raw[1]))
     if gs[0] * gs[1] != nV:
         raise MeshError(f"grid_shape {gs} needs {gs[0] * gs[1]} vertices, the mesh has {nV}")
     G = grid_faces(*gs)

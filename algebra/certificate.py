@@ -65,7 +65,7 @@ from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
-from .theorem32 import effective_premise, samples_required
+from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
                          DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, VANISHING_ABS, VANISHING_REL)
 
@@ -247,6 +247,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     timings = clock.total()
     prog(5, 5, verdict)
     theorem["data_tol"] = gen.data_tol
+    theorem["precision_relation"] = precision_relation(verdict, theorem["premises_hold"], gen.data_tol, opts.tol)
     theorem["anchor_position"] = co.anchor
     left = gen.n_undecided - gen.escalated
     capped = f" ({left} more left undecided: at most {MAX_ESCALATED_SUBMESHES} are retried)" if left else ""

@@ -24,12 +24,9 @@ from .commands import certify, demo, design, explore, flex, proofs, refine  # no
 COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "design": design, "explore": explore,
             "proofs": proofs}
 
-from .exit_codes import EXIT_BAD_INPUT  # noqa: E402
-
-
 # CommandError lives in qmm.errors: a command raising it needs no import of this dispatcher
 from .errors import CommandError  # noqa: E402
-from .exit_codes import EXIT_OK  # noqa: E402
+from .exit_codes import EXIT_BAD_INPUT, EXIT_OK  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):

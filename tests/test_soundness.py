@@ -55,3 +55,16 @@ def test_short_length_gives_no_flexible():
     from algebra.certificate import certify_sequence
     q = cat.get("rigid_skew", rows=3, cols=3, seed=1, mode="single")
     assert certify_sequence(q.positions, q.faces, q.grid_shape, length=1e-6).verdict != "flexible"
+
+
+@pytest.mark.xfail(reason="issue 10 item 1: found by the campaign, flexible at the DEFAULT tol 1e-8 today (certified "
+                          "defect 1.7e-9 over the positions' short stretch; the branch ends within 0.3 rad); engineer "
+                          "defect's fix; drop this mark once merged", strict=False)
+def test_multiconfig_skew_seed52_not_flexible_at_default_tol():
+    """A rigid skew 3x3 (normalised |H| 3e-5) in 4 exactly isometric configurations."""
+    from algebra.certificate import certify_sequence
+    from numeric.multiconfig import sample_multiconfig
+    q = sample_multiconfig(4, planar=False, seed=52)
+    c = certify_sequence(q.positions, q.faces, q.grid_shape)
+    assert c.submeshes[0].H["normalized_size"] > 1e-8
+    assert c.verdict != "flexible"

@@ -44,8 +44,6 @@ def test_case_ground_truth():
     assert near.false_flexible(1e-8, 1e-6) and not near.false_flexible(1e-8, 1e-20)   # |H| ~ 0: still flexible
 
 
-@pytest.mark.xfail(reason="issue 10 item 1: a short --length makes the measured stretch short, so the defect of a "
-                          "rigid mesh passes any tol (engineer defect's fix); drop this mark once merged", strict=False)
 def test_short_length_gives_no_flexible():
     """A rigid random 3x3: measuring the chain over 1e-6 rad must not earn `flexible`."""
     import numeric.catalog as cat
@@ -54,9 +52,6 @@ def test_short_length_gives_no_flexible():
     assert certify_sequence(q.positions, q.faces, q.grid_shape, length=1e-6).verdict != "flexible"
 
 
-@pytest.mark.xfail(reason="issue 10 item 1: found by the campaign, flexible at the DEFAULT tol 1e-8 today (certified "
-                          "defect 1.7e-9 over the positions' short stretch; the branch ends within 0.3 rad); engineer "
-                          "defect's fix; drop this mark once merged", strict=False)
 def test_multiconfig_skew_seed52_not_flexible_at_default_tol():
     """A rigid skew 3x3 (normalised |H| 3e-5) in 4 exactly isometric configurations."""
     from algebra.certificate import certify_sequence

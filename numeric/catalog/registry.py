@@ -7,6 +7,7 @@ import inspect
 from dataclasses import dataclass
 from typing import Callable, Optional
 
+from ..design.named import ENTRIES as _DESIGNED
 from ..errors import MeshError
 from ..mesh import MeshSequence
 from .flat_foldable import flat_foldable_3x3
@@ -50,7 +51,7 @@ _ENTRIES = (
                  "non-isometric positions / rigid motions / single", False, True, True),
     CatalogEntry("rigid_skew", rigid_skew, "control: generic rigid skew grid, N non-isometric "
                  "positions / rigid motions / single", False, False, True),
-)
+) + tuple(CatalogEntry(*e) for e in _DESIGNED)     # the designed 3x3 types of numeric.design (4.3.1)
 
 
 _BY_NAME = {e.name: e for e in _ENTRIES}

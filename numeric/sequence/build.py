@@ -16,6 +16,7 @@ import numpy as np
 
 from ..admissible import non_degenerate
 from ..energies import e_flex, e_geom, e_handle, e_iso
+from ..face_geometry import face_normals
 from ..metrics import face_pair_list
 from ..problem import Problem, VariableLayout, position_partition
 from ..residuals import CAnchor
@@ -62,14 +63,6 @@ def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle
         blocks += e_flex(F, X, I1, I2, order, fixed_face, weights)
         groups += [I1] + ([I2] if order == 2 else [])
     return lay, Problem(lay, blocks, partition=position_partition(groups, reference))
-
-
-def face_normals(P, F) -> np.ndarray:
-    """Unit face normals ``(v2 - v0) x (v3 - v1)`` normalised: (..., nF, 3) for
-    positions (..., nV, 3) -- the start of the normal variables of (20)."""
-    Q = np.asarray(P, dtype=np.float64)[..., np.asarray(F), :]
-    n = np.cross(Q[..., 2, :] - Q[..., 0, :], Q[..., 3, :] - Q[..., 1, :])
-    return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
 
 
 def sequence_goal(lay, prob, F, shape, reference: int, emax_goal: float, with_flex: bool,

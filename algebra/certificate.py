@@ -405,7 +405,7 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
     sub, N, tol = inp.sub, inp.n_positions, opts.tol
     self_res, bres = checks
     hdeg, hsize, hodd = h_report
-    below = dres.upper < tol
+    below = (dres.upper < tol) & (dres.estimate_range < tol)
     status = np.where(below & ~dres.short, "below_tol", np.where(dres.lower > tol, "above_tol",
                                                                   np.where(below, "short", "undecided")))
     status = np.where(co.degenerate, "degenerate", status)
@@ -499,6 +499,8 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     dlo = float(np.max(dres.lower))
     degenerate = co.degenerate
     short = dres.short & (dres.upper < tol)
+    # the float chain beyond a failed point or tube: a gap above tol there is evidence against flexing
+    gap_beyond = (dres.upper < tol) & ~(dres.estimate_range < tol)
     reasons = []
     basis = "defect"
     if degenerate.any():
@@ -507,7 +509,8 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
                        f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
-    elif (dres.upper < tol).all() and not _not_isometric(inp, opts) and (not short.any() or not prem_reasons):
+    elif ((dres.upper < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
+          and (not short.any() or not prem_reasons)):
         verdict, proof = "flexible", "numerical"
         reasons.append(f"every 3x3 submesh ({nS}) has flexibility defect < {tol:.1e} rad "
                        f"(max certified bound {dmax:.2e})")
@@ -556,6 +559,12 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
 
 def _defect_reason(inp, dres, subs, prem_reasons, nS, tol) -> str:
     """The defect's side of an inconclusive verdict: beyond the data, short stretches, undecided."""
+    seen = np.flatnonzero((dres.upper < tol) & ~(dres.estimate_range < tol))
+    if seen.size and (dres.upper < tol).all():
+        b = int(seen[np.argmax(dres.estimate_range[seen])])
+        return (f"{seen.size} of {nS} submeshes have defect certifiably < {tol:.1e} rad on their certified branch "
+                f"but the float chain beyond it (past a point or tube that failed certification) shows a closure "
+                f"gap of {dres.estimate_range[b]:.2e} rad > tol (submesh {subs[b].origin}): not certified flexible")
     beyond = np.flatnonzero(dres.lower_beyond > tol)
     if beyond.size:
         b = int(beyond[np.argmax(dres.lower_beyond[beyond])])

@@ -143,7 +143,11 @@ class DefectResult:
     shorter than ``MIN_STRETCH`` (the defect alone then supports no
     ``flexible``); ``note``: per submesh, why (empty when all is well);
     ``lower`` is taken over the data's own stretch (the whole range for one
-    position), ``lower_beyond`` over the whole certified stretch."""
+    position), ``lower_beyond`` over the whole certified stretch;
+    ``estimate_range`` (B,): the floating-point gap over EVERY chain point in
+    the measured range, certified or not (a point or tube that failed
+    certification cuts the certified branch, but what the float chain shows
+    beyond the cut is still evidence: ``flexible`` may not ignore it)."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -158,6 +162,7 @@ class DefectResult:
     stretch: np.ndarray
     short: np.ndarray
     lower_beyond: np.ndarray
+    estimate_range: np.ndarray
 
     def stop_reasons(self, i):
         return tuple(STOP_NAMES[int(s)] for s in self.stop[i])
@@ -712,6 +717,8 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     np.maximum.at(lower_all, item[sel], lo[sel])
     np.maximum.at(upper, item[sel], hi[sel])
     np.maximum.at(estimate, item[sel], np.where(np.isfinite(est[sel]), est[sel], np.inf))
+    estimate_range = np.zeros(B)
+    np.maximum.at(estimate_range, item, np.where(np.isfinite(est), est, np.inf))
     n_points = np.bincount(item, minlength=B)
     n_cert = np.bincount(item[sel], minlength=B)
     # the certified stretch: from the farthest branch point backwards to the farthest forwards
@@ -724,7 +731,8 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     broken = n_cert < n_points
     notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
     return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
-                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all)
+                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all,
+                        estimate_range)
 
 
 def _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper):

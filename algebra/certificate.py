@@ -107,6 +107,11 @@ class Certificate:
         """True only for a ``flexible`` verdict (False does not mean rigid)."""
         return self.verdict == "flexible"
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the summary, Theorem 3.2 and submesh tables (``algebra.report_html``)."""
+        from .report_html import certificate_html
+        return certificate_html(self)
+
 
 def _jsonable(x):
     if isinstance(x, dict):

@@ -1,4 +1,4 @@
-"""``qmm certify INPUT [--json OUT] [--report OUT.md] [--tol X]``.
+"""``qmm certify INPUT [--json OUT] [--report OUT.md] [--html OUT.html] [--tol X]``.
 
 INPUT is an ``.npz``, an ``.obj``, a folder of ``.obj`` files (read with
 ``numeric.io``) or exact input ``.json`` (``algebra.exact``).  Exit 0 when the
@@ -17,13 +17,15 @@ def add_parser(sub):
     p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, or exact .json")
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write a self-contained HTML report (3D flexion viewer, defects, fold angles; works offline)")
     p.add_argument("--tol", type=float, default=1e-8, help="flexibility defect accepted as flexible (radians, default 1e-8)")
     p.add_argument("--iso-tol", type=float, default=1e-6, help="E_max for mutually isometric positions (default 1e-6)")
     p.add_argument("--planar-tol", type=float, default=1e-10, help="face planarity for 'planar faces' (default 1e-10)")
     p.add_argument("--data-tol", type=float, default=None,
                    help="relative data precision for genericity / property (A) (default max(1e-12, E_max))")
     p.add_argument("--length", type=float, default=None, help="chain arclength in each direction (radians)")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
 
@@ -34,7 +36,7 @@ def run(args) -> int:
     for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
-    for out in (args.json, args.report):
+    for out in (args.json, args.report, args.html):
         if out and not Path(out).resolve().parent.is_dir():
             raise CommandError(f"{out}: folder does not exist")
     prog = Progress("certify", quiet=args.quiet)
@@ -43,6 +45,7 @@ def run(args) -> int:
         from algebra.exact import certify_exact, read_exact
         mesh = read_exact(inp[0])
         cert = certify_exact(mesh, progress=prog)
+        positions, faces = _exact_positions(mesh), mesh.faces
     else:
         from numeric.io import read_sequence
         from algebra.certificate import certify_sequence
@@ -51,12 +54,25 @@ def run(args) -> int:
         cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=args.tol, iso_tol=args.iso_tol,
                                 planar_tol=args.planar_tol, data_tol=args.data_tol, velocities=seq.velocities,
                                 accelerations=seq.accelerations, length=args.length, progress=prog)
+        positions, faces = seq.positions, seq.faces
     from numeric.io import write_text
     if args.json:
         write_text(args.json, report.to_json(cert))
     if args.report:
         write_text(args.report, report.to_markdown(cert, title=f"Certificate: {' '.join(inp)}"))
+    if args.html:
+        from ..html_report import write_html_report
+        write_html_report(args.html, positions, faces, cert, title=f"Certificate: {' '.join(inp)}")
     print(report.summary_line(cert))
     for r in cert.reasons:
         print(f"  {r}")
     return 0
+
+
+def _exact_positions(mesh):
+    """Float coordinates (1, nV, 3) of exact coordinate input (for the HTML
+    report's views), None for sector-angle input (no coordinates given)."""
+    if getattr(mesh, "kind", None) != "coordinates" or mesh.vertices is None:
+        return None
+    import numpy as np
+    return np.array([[float(c.p) / float(c.q) for c in v] for v in mesh.vertices])[None]

@@ -37,7 +37,7 @@ def summary_line(cert) -> str:
     parts = [f"{cert.verdict}{proof}", f"{cert.faces} faces", f"{len(cert.submeshes)} submeshes"]
     if cert.mode == "float":
         parts.append(f"defect <= {_fmt(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)})")
-        parts.append(f"N = {cert.n_positions}, E_max = {_fmt(cert.isometry['E_max'])}")
+        parts.append(f"N = {cert.n_positions}, E_max = {_fmt(cert.isometry['E_max'])} (against position 0)")
         parts.append("Thm 3.2 premises " + ("hold" if cert.theorem_3_2.get("premises_hold") else "do not hold"))
     else:
         parts.append("H == 0 for all" if all(s.H.get("is_zero") for s in cert.submeshes) else "H != 0 somewhere")
@@ -58,7 +58,7 @@ def to_markdown(cert, title: str = "Certificate") -> str:
           f"| positions N | {cert.n_positions} |"]
     if cert.mode == "float":
         iso = cert.isometry
-        L += [f"| E_2 / E_max (Table 1) | {_fmt(iso['E_2'])} / {_fmt(iso['E_max'])} |",
+        L += [f"| E_2 / E_max (Table 1, position 0 against the others) | {_fmt(iso['E_2'])} / {_fmt(iso['E_max'])} |",
               f"| orientation flips (11) | {iso['orientation_flips']} |",
               f"| flexibility defect (max over submeshes) | {_fmt(cert.flexibility_defect_lower)} .. "
               f"{_fmt(cert.flexibility_defect)} rad (tol {_fmt(cert.tol, 0)}) |"]

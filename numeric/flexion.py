@@ -103,6 +103,15 @@ JOINT_ITERATIONS = 10
 FLEX_GOAL = 1e-6
 
 
+def _stage_callback(callback, name: str):
+    """The progress callback for LM stage ``name``: ``callback.stage(name)`` when
+    the callback offers it (``qmm.progress.Progress`` does: its lines then name
+    the stage), else ``callback`` itself (called as ``callback(k, n, note)``)."""
+    if callback is not None and callable(getattr(callback, "stage", None)):
+        return callback.stage(name)
+    return callback
+
+
 @dataclass(frozen=True)
 class FlexionResult:
     """A time-discrete flexion and how well it was reached.
@@ -111,8 +120,9 @@ class FlexionResult:
         accelerations of every position when ``order >= 1`` / ``2``); None
         when the solver produced a degenerate mesh (then ``success`` is False).
     positions : (N, nV, 3) the positions reached, valid meshes or not.
-    lm : the last LM run (the joint one); ``meta["stages"]`` lists all runs
-        and ``meta["iterations"]`` their total iterations.
+    lm : the last LM run (the joint one); ``meta["stages"]`` lists all runs,
+        ``meta["cost_histories"]`` their cost histories by stage name and
+        ``meta["iterations"]`` their total iterations.
     metrics : E_2 / E_max of Table 1 of every position against ``reference``.
     reference : index of M_0 in ``sequence`` (the mesh the E_iso terms use).
     motion : (N,) rigid deviation of each position from M_0 (0 = congruent).
@@ -304,7 +314,7 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
 
     if strategy == "staged" and order >= 1:
         lay, prob = build(Ps, 0, None, None)
-        res = levenberg_marquardt(prob, options, callback=callback,
+        res = levenberg_marquardt(prob, options, callback=_stage_callback(callback, "positions"),
                                   goal=goal_for(lay, prob, target * POSITIONS_GOAL, False),
                                   admissible=admissible_for(lay, prob))
         stages.append(("positions", res))
@@ -323,7 +333,7 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
         if strategy == "staged" and order == 2:
             lay, prob = build(Ps, order, d1, d2, fix_positions=True)
             res = levenberg_marquardt(prob, replace(options, max_iterations=min(
-                options.max_iterations, DERIVATIVE_ITERATIONS)), callback=callback)
+                options.max_iterations, DERIVATIVE_ITERATIONS)), callback=_stage_callback(callback, "derivatives"))
             stages.append(("derivatives", res))
             d1 = lay.values(res.z, "D1").reshape(N, nV, 3)
             d2 = lay.values(res.z, "D2").reshape(N, nV, 3)
@@ -334,7 +344,7 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     lay, prob = build(Ps, order, d1, d2)
     joint_opts = options if strategy == "joint" else replace(
         options, max_iterations=min(options.max_iterations, joint_iterations))
-    res = levenberg_marquardt(prob, joint_opts, callback=callback,
+    res = levenberg_marquardt(prob, joint_opts, callback=_stage_callback(callback, "joint"),
                               goal=goal_for(lay, prob, target, order >= 1),
                               admissible=admissible_for(lay, prob))
     stages.append(("joint", res))
@@ -346,7 +356,7 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     final = res
     if strategy == "staged" and order >= 1 and not goal_for(lay, prob, target, False)(res.x):
         lay0, prob0 = build(Ps, 0, None, None)
-        final = levenberg_marquardt(prob0, options, callback=callback,
+        final = levenberg_marquardt(prob0, options, callback=_stage_callback(callback, "isometry"),
                                     goal=goal_for(lay0, prob0, target, False),
                                     admissible=admissible_for(lay0, prob0))
         stages.append(("isometry", final))
@@ -374,6 +384,7 @@ def _solve_sequence(P, F, grid_shape, *, reference: int, fixed: Sequence[int], o
     metrics = isometry_metrics(Pout, F, reference=reference)
     motion = rigid_deviation(Pout, reference=reference)
     meta = dict(meta, scale=s, stages=[(name, r.short_report()) for name, r in stages],
+                cost_histories={name: r.cost_history for name, r in stages},
                 iterations=sum(r.iterations for _, r in stages),
                 max_fl=tuple(mc[k] for k in ("c_fl,1", "c_fl,2") if k in mc),
                 base_change=float(np.abs(Pout[reference] - P[reference]).max()

@@ -29,7 +29,7 @@ def _known_flexible_mesh():
     return miura_ori(3, 3).mesh(0)
 
 
-def _certify(seq, out_dir, emax):
+def _certify(seq, out_dir, emax, cost_history=None):
     """Certify ``seq`` with ``algebra`` and write certificate.json / .md into
     ``out_dir``; returns the one-line summary.  The tolerance (radians of
     flexibility defect accepted) is 1e-4: an optimised flexion is only as
@@ -45,6 +45,9 @@ def _certify(seq, out_dir, emax):
     from numeric.io import write_text
     write_text(Path(out_dir) / "certificate.json", report.to_json(cert))
     write_text(Path(out_dir) / "certificate.md", report.to_markdown(cert, "qmm demo certificate"))
+    from ..html_report import write_html_report
+    write_html_report(Path(out_dir) / "report.html", seq.positions, seq.faces, cert, title="qmm demo: Miura-ori 3x3",
+                      cost_history=cost_history)
     return report.summary_line(cert) + f" [tol {tol:.1e} rad]"
 
 
@@ -59,8 +62,8 @@ def run(args) -> int:
     write_npz(out / "mesh.npz", MeshSequence(mesh.V[None], mesh.F, mesh.grid_shape))
     progress.say(f"Miura-ori 3x3 ({mesh.n_vertices} vertices): handle-driven flexion, 20 positions")
     res = handle_flexion(mesh, n_positions=20, rel_range=0.15, callback=progress)
-    line = (f"qmm demo: flexion of 20 positions, {res.iterations} iterations, "
-            f"E_2 {res.metrics.e2:.2e}, E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
+    line = (f"qmm demo: flexion of 20 positions, {res.iterations} iterations, E_2 {res.metrics.e2:.2e}, "
+            f"E_max {res.metrics.emax:.2e} (against position {res.reference}, the input), {res.time:.2f} s")
     if not res.success:
         print(f"{line}: FAILED ({res.reason})", file=sys.stderr)
         return 1
@@ -68,9 +71,9 @@ def run(args) -> int:
     write_obj_folder(out / "flexion_obj", res.sequence)
     _picture(res, out / "flexion.png")
     progress.say("certify the flexion (algebra)")
-    verdict = _certify(res.sequence, out, res.metrics.emax)
+    verdict = _certify(res.sequence, out, res.metrics.emax, res.meta.get("cost_histories"))
     print(line)
-    print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md")
+    print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md, report.html")
     print(f"qmm demo: certificate: {verdict}")
     return 0
 

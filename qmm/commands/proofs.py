@@ -23,7 +23,7 @@ def add_parser(subparsers):
     p.add_argument("--json", metavar="OUT", help="write the records as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")
     p.add_argument("--reduced", action="store_true", help="smaller instances (as the tests use)")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
 

@@ -60,7 +60,7 @@ def _mesh_traces(V, F, face_values=None, colour_options=None):
     import plotly.graph_objects as go
     i, j, k = _triangles(F)
     kw = dict(x=V[:, 0], y=V[:, 1], z=V[:, 2], i=i, j=j, k=k, flatshading=True, hoverinfo="skip",
-              lighting=dict(ambient=0.72, diffuse=0.5, specular=0.1), lightposition=dict(x=1e5, y=-1e5, z=2e5), name="faces")
+              lighting=dict(ambient=0.72, diffuse=0.5, specular=0.1), lightposition=dict(x=5e4, y=-5e4, z=1e5), name="faces")
     if face_values is None:
         mesh = go.Mesh3d(color=FACE_COLOUR, **kw)
     else:

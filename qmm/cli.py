@@ -16,7 +16,7 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-COMMANDS = ["demo", "certify", "flex", "refine", "design", "proofs"]
+COMMANDS = ["demo", "certify", "flex", "refine", "design", "export", "catalog", "proofs"]
 
 EXIT_OK = 0
 EXIT_SOLVER_FAILED = 1

@@ -287,6 +287,13 @@ class MeshSequence:
     def __len__(self) -> int:
         return self.n_positions
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the interactive 3D view of the positions (``numeric.viewer``;
+        plotly.js embedded, works offline)."""
+        from .viewer import figure_html, sequence_figure
+        title = f"{self.n_positions} positions, {self.n_vertices} vertices, {self.n_faces} faces"
+        return figure_html(sequence_figure(self.positions, self.faces, title=title), include_plotlyjs=True)
+
     @classmethod
     def from_meshes(cls, meshes: Sequence[QuadMesh]) -> "MeshSequence":
         """Stack meshes with identical faces into a sequence."""

@@ -27,7 +27,7 @@ from typing import Iterable, Sequence, Union
 import numpy as np
 
 from .errors import MeshError
-from .mesh import MeshSequence, QuadMesh
+from .mesh import MeshSequence, QuadMesh, check_geometry, validate_faces
 
 __all__ = ["read_sequence", "read_obj", "write_npz", "write_obj", "write_obj_folder",
            "read_npz", "write_text"]
@@ -87,7 +87,9 @@ def read_obj(path: PathLike) -> QuadMesh:
     if not F:
         raise MeshError(f"{path}: no faces")
     try:
-        return QuadMesh(np.array(V), np.array(F, dtype=np.int64), grid_shape)
+        V, F = np.array(V), np.array(F, dtype=np.int64)
+        check_geometry(V, validate_faces(F, V.shape[0], base=1), base=1)    # messages number as the file does
+        return QuadMesh(V, F, grid_shape)
     except MeshError as exc:
         raise MeshError(f"{path}: {exc}") from None
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import MeshError
 
-__all__ = ["QuadMesh", "MeshSequence", "grid_faces", "validate_faces",
+__all__ = ["QuadMesh", "MeshSequence", "grid_faces", "validate_faces", "check_geometry", "numbering",
            "edge_list", "boundary_vertices"]
 
 
@@ -89,8 +89,16 @@ def boundary_vertices(F: np.ndarray, nV: int) -> np.ndarray:
     return mask
 
 
-def validate_faces(F, nV: int) -> np.ndarray:
+def numbering(base: int = 0) -> str:
+    """How a message numbers vertices and faces: ``base`` 0 (arrays) or 1 (OBJ files)."""
+    return "numbers 1-based, as in the .obj file" if base == 1 else "numbers 0-based"
+
+
+def validate_faces(F, nV: int, *, base: int = 0) -> np.ndarray:
     """Check a face array against ``nV`` vertices; return it as int64.
+
+    Messages add ``base`` to the vertex and face numbers they print and say
+    which numbering they use (``base=1`` for an OBJ file's ``f`` lines).
 
     Raises :class:`MeshError` for: wrong shape, non-integer indices,
     indices out of range, a repeated vertex in a face, an edge shared by more
@@ -100,22 +108,24 @@ def validate_faces(F, nV: int) -> np.ndarray:
     F = _as_faces(F)
     if F.min() < 0 or F.max() >= nV:
         bad = int(np.flatnonzero((F < 0).any(axis=1) | (F >= nV).any(axis=1))[0])
-        raise MeshError(f"face {bad} has a vertex index outside 0..{nV - 1}: {F[bad].tolist()}")
+        raise MeshError(f"face {bad + base} has a vertex index outside {base}..{nV - 1 + base}: "
+                        f"{(F[bad] + base).tolist()} ({numbering(base)})")
     srt = np.sort(F, axis=1)
     rep = np.flatnonzero((srt[:, 1:] == srt[:, :-1]).any(axis=1))
     if rep.size:
-        raise MeshError(f"face {int(rep[0])} repeats a vertex: {F[rep[0]].tolist()}")
+        raise MeshError(f"face {int(rep[0]) + base} repeats a vertex: {(F[rep[0]] + base).tolist()} ({numbering(base)})")
     he = np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2)
     _, inv, cnt = np.unique(he, axis=0, return_inverse=True, return_counts=True)
     if cnt.max() > 1:
         k = int(np.flatnonzero(cnt[inv.ravel()] > 1)[0])
         a, b = he[k]
-        raise MeshError(f"inconsistent orientation: edge ({a}, {b}) is traversed in the same "
-                        f"direction by two faces (face {k // 4} and another)")
+        raise MeshError(f"inconsistent orientation: edge ({a + base}, {b + base}) is traversed in the same "
+                        f"direction by two faces (face {k // 4 + base} and another; {numbering(base)})")
     E, count = edge_list(F)
     if count.max() > 2:
         k = int(np.flatnonzero(count > 2)[0])
-        raise MeshError(f"non-manifold edge ({E[k, 0]}, {E[k, 1]}) is shared by {count[k]} faces")
+        raise MeshError(f"non-manifold edge ({E[k, 0] + base}, {E[k, 1] + base}) is shared by {count[k]} faces "
+                        f"({numbering(base)})")
     return F
 
 
@@ -133,8 +143,9 @@ def _as_positions(P, name: str, ndim: int) -> np.ndarray:
     return P
 
 
-def _check_geometry(P: np.ndarray, F: np.ndarray, where: str = "") -> None:
-    """Zero-length edges and degenerate faces (all four vertices on a line)."""
+def check_geometry(P: np.ndarray, F: np.ndarray, where: str = "", *, base: int = 0) -> None:
+    """Zero-length edges and degenerate faces (all four vertices on a line);
+    numbers in messages as in :func:`validate_faces`."""
     Q = P[F]  # (nF, 4, 3)
     edges = np.roll(Q, -1, axis=1) - Q
     elen = np.linalg.norm(edges, axis=2)
@@ -143,7 +154,7 @@ def _check_geometry(P: np.ndarray, F: np.ndarray, where: str = "") -> None:
     if (elen <= tol).any():
         f, k = np.argwhere(elen <= tol)[0]
         a, b = F[f, k], F[f, (k + 1) % 4]
-        raise MeshError(f"zero-length edge ({a}, {b}) in face {f}{where}")
+        raise MeshError(f"zero-length edge ({a + base}, {b + base}) in face {f + base}{where} ({numbering(base)})")
     # degenerate face: every corner triangle has zero area
     d1 = Q[:, 2] - Q[:, 0]
     d2 = Q[:, 3] - Q[:, 1]
@@ -152,7 +163,7 @@ def _check_geometry(P: np.ndarray, F: np.ndarray, where: str = "") -> None:
     bad = (corner.max(axis=1) <= 1e-12 * np.maximum(elen.max(axis=1) ** 2, 1e-300)) | (diag <= tol * tol)
     if bad.any():
         f = int(np.flatnonzero(bad)[0])
-        raise MeshError(f"degenerate face {f} (its vertices are collinear or coincide){where}")
+        raise MeshError(f"degenerate face {f + base} (its vertices are collinear or coincide){where} ({numbering(base)})")
 
 
 def _check_grid(grid_shape, nV: int, F: np.ndarray):
@@ -208,7 +219,7 @@ class QuadMesh:
     def __post_init__(self):
         V = _as_positions(self.V, "vertices", 2)
         F = validate_faces(self.F, V.shape[0])
-        _check_geometry(V, F)
+        check_geometry(V, F)
         gs = _check_grid(self.grid_shape, V.shape[0], F)
         object.__setattr__(self, "V", _readonly(V))
         object.__setattr__(self, "F", _readonly(F))
@@ -255,7 +266,7 @@ class MeshSequence:
             raise MeshError("sequence has no position")
         F = validate_faces(self.faces, P.shape[1])
         for k in range(P.shape[0]):
-            _check_geometry(P[k], F, where=f" (position {k})")
+            check_geometry(P[k], F, where=f" (position {k})")
         gs = _check_grid(self.grid_shape, P.shape[1], F)
         for name in ("velocities", "accelerations"):
             D = getattr(self, name)
@@ -314,3 +325,4 @@ class MeshSequence:
         P = np.asarray(positions, dtype=np.float64)
         P = P.reshape(P.shape[0], rows * cols, 3)
         return cls(P, grid_faces(rows, cols), (rows, cols), **kw)
+

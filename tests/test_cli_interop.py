@@ -103,3 +103,23 @@ def test_progress_names_its_stage():
     quiet = io.StringIO()
     handle_flexion(mesh, n_positions=6, rel_range=0.05, callback=Progress("demo", stream=quiet, quiet=True))
     assert quiet.getvalue() == ""
+
+
+@pytest.mark.parametrize("text,want", [
+    ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 2 4\n", "face 1 repeats a vertex: [1, 2, 2, 4]"),
+    ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 9\n", "face 1 has a vertex index outside 1..4: [1, 2, 3, 9]"),
+    ("v 0 0 0\nv 0 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", "zero-length edge (1, 2) in face 1"),
+])
+def test_obj_messages_number_as_the_file(text, want, tmp_path, capsys):
+    p = tmp_path / "bad.obj"
+    p.write_text(text)
+    assert main(["certify", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert want in err and "1-based" in err
+
+
+def test_array_messages_say_zero_based():
+    from numeric import MeshError, QuadMesh
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    with pytest.raises(MeshError, match=r"face 0 repeats a vertex: \[0, 1, 1, 3\] \(numbers 0-based\)"):
+        QuadMesh(V, np.array([[0, 1, 1, 3]]))

@@ -99,12 +99,12 @@ def submesh_table_html(cert, limit: int = 200) -> str:
         return "<p>no 3x3 submesh</p>"
     if cert.mode == "float":
         subs.sort(key=lambda s: -s.defect if not math.isnan(s.defect) else 0.0)
-        head = ["origin", "central face", "defect (rad)", "status", "tested", "property (A)", "generic samples",
+        head = ["origin (row, col; 0-based)", "central face", "defect (rad)", "status", "tested", "property (A)", "generic samples",
                 "deg H", "note"]
         rows = [[s.origin, s.central_face, f"{_fmt(s.defect_lower)} .. {_fmt(s.defect)}", s.defect_status,
                  s.dropped_relation, s.property_A, s.n_good_samples, s.H.get("degree"), s.note] for s in subs[:limit]]
     else:
-        head = ["origin", "central face", "H == 0", "deg H", "odd powers", "note"]
+        head = ["origin (row, col; 0-based)", "central face", "H == 0", "deg H", "odd powers", "note"]
         rows = [[s.origin, s.central_face, s.H.get("is_zero"), s.H.get("degree"), s.H.get("has_odd_powers"), s.note]
                 for s in subs[:limit]]
     th = "".join(f"<th>{_e(h)}</th>" for h in head)

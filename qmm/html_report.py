@@ -26,6 +26,7 @@ import numpy as np
 
 __all__ = ["write_html_report", "build_html_report", "MAX_FOLD_SUBMESHES"]
 
+_DASHES = ("solid", "dash", "dot", "dashdot")
 MAX_FOLD_SUBMESHES = 8       # submeshes whose central fold angles are plotted (largest defects first)
 DEFECT_FLOOR = 1e-18         # defects below this are drawn at this value on the log scale
 DEFECT_DECADES = 3.0         # the colour scale spans at least tol / 10^3 .. tol * 10^3
@@ -86,15 +87,18 @@ def _fold_section(P, F, cert):
     shown = order[:MAX_FOLD_SUBMESHES]
     fig = go.Figure()
     x = np.arange(P.shape[0])
-    for i in shown:
+    palette = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2")
+    for n, i in enumerate(shown):
         origin = cert.submeshes[i].origin if len(cert.submeshes) == nS else i
-        for k in range(4):
+        for k in range(4):      # one colour per submesh, one dash style per central edge
             fig.add_trace(go.Scatter(x=x, y=np.degrees(psi[:, i, k]), mode="lines+markers", marker=dict(size=4),
-                                     name=f"submesh {origin}: psi_{k + 1}"))
+                                     line=dict(color=palette[n % len(palette)], dash=_DASHES[k]),
+                                     legendgroup=str(origin), name=f"submesh {origin}: psi_{k + 1}"))
     fig.update_layout(height=420, xaxis_title="position", yaxis_title="fold angle psi (degrees)",
                       margin=dict(l=60, r=10, t=10, b=50))
     note = (f"psi_1..psi_4 of the central edges (variables w, z, v, u = tan(psi/2) of Appendix A), signed, 0 for "
-            f"coplanar faces; {len(shown)} of {nS} submeshes shown" + (", largest defects first" if nS > 1 else ""))
+            f"coplanar faces; one colour per submesh, line styles solid / dash / dot / dash-dot for psi_1..psi_4 "
+            f"(click a legend entry to hide it); {len(shown)} of {nS} submeshes shown" + (", largest defects first" if nS > 1 else ""))
     return _section("Fold angles of the central edges", figure_html(fig, False, "qmm-folds"), note)
 
 

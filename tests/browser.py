@@ -7,6 +7,7 @@ downloads a browser: the driver is the system ``chromedriver``.
 """
 from __future__ import annotations
 
+import importlib.util
 import io
 import os
 import shutil
@@ -36,9 +37,7 @@ def browser_or_skip_reason():
     a missing browser fails the tests in CI instead of skipping them."""
     if os.environ.get("QMM_REQUIRE_BROWSER") == "1":
         return None
-    try:
-        import selenium  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("selenium") is None:
         return "selenium is not installed (pip install '.[test]')"
     if _binary() is None:
         return "no Chromium here (apt-get install chromium chromium-driver; .ci/run does it)"

@@ -6,6 +6,7 @@
 - FOLD with ``file_frames`` for the positions (:func:`write_fold`,
   :func:`read_fold`);
 - animated GIF (:func:`write_gif`);
+- :func:`read_any` reads any of them that holds positions (npz, obj, fold, gltf, glb);
 - the PyRigi framework of a mesh's body-hinge structure
   (``numeric.export.pyrigi.body_hinge_framework``, needs PyRigi).
 
@@ -24,11 +25,27 @@ from .gif import write_gif
 from .gltf import read_gltf, write_gltf
 from .obj import write_obj_sequence
 
-__all__ = ["write_sequence", "check_sequence_path", "FORMATS", "SUFFIXES", "write_obj_sequence",
+__all__ = ["write_sequence", "check_sequence_path", "read_any", "FORMATS", "SUFFIXES", "write_obj_sequence",
            "write_gltf", "read_gltf", "write_fold", "read_fold", "write_gif"]
 
 FORMATS = ("npz", "obj", "gltf", "glb", "fold", "gif")
 SUFFIXES = tuple("." + f for f in FORMATS)
+
+
+def read_any(src) -> MeshSequence:
+    """Read a sequence from what ``numeric.io.read_sequence`` reads (.npz, .obj,
+    a folder or list of .obj) or from one ``.fold`` / ``.gltf`` / ``.glb`` file."""
+    from ..io import read_sequence
+    if isinstance(src, (list, tuple)):
+        if len(src) != 1:
+            return read_sequence(list(src))
+        src = src[0]
+    suf = Path(src).suffix.lower()
+    if suf == ".fold":
+        return read_fold(src)
+    if suf in (".gltf", ".glb"):
+        return read_gltf(src)
+    return read_sequence(src)
 
 
 def check_sequence_path(path) -> str:

@@ -1,7 +1,9 @@
 """``qmm certify INPUT [--json OUT] [--report OUT.md] [--html OUT.html] [--tol X]``.
 
-INPUT is an ``.npz``, an ``.obj``, a folder of ``.obj`` files (read with
-``numeric.io``) or exact input ``.json`` (``algebra.exact``).  Exit 0 when the
+INPUT is an ``.npz``, an ``.obj``, a folder of ``.obj`` files, a ``.fold`` or
+``.gltf``/``.glb`` file (read with ``numeric.export.read_any``) or exact input
+``.json`` (``algebra.exact``).  glTF coordinates are float32: certify the
+``.npz`` where the float64 positions exist.  Exit 0 when the
 analysis ran, whatever the verdict; 2 for bad input.
 """
 from __future__ import annotations
@@ -14,7 +16,7 @@ from ..progress import Progress
 def add_parser(sub):
     p = sub.add_parser("certify", help="certify that a mesh (sequence of positions) is a mechanism",
                        description="Certify flexibility of a quad mesh from N positions (float) or exact input (JSON).")
-    p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, or exact .json")
+    p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, .fold, .gltf/.glb, or exact .json")
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")
     p.add_argument("--html", metavar="OUT.html",
@@ -47,9 +49,9 @@ def run(args) -> int:
         cert = certify_exact(mesh, progress=prog)
         positions, faces = _exact_positions(mesh), mesh.faces
     else:
-        from numeric.io import read_sequence
+        from numeric.export import read_any
         from algebra.certificate import certify_sequence
-        seq = read_sequence(inp if len(inp) > 1 else inp[0])
+        seq = read_any(inp)
         prog.say(f"certify {seq.n_positions} positions, {seq.n_vertices} vertices, {seq.n_faces} faces")
         cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=args.tol, iso_tol=args.iso_tol,
                                 planar_tol=args.planar_tol, data_tol=args.data_tol, velocities=seq.velocities,

@@ -23,19 +23,6 @@ def add_parser(sub):
     return p
 
 
-def _read(inputs):
-    from numeric.export import read_fold, read_gltf
-    from numeric.io import read_sequence
-    if len(inputs) == 1:
-        suf = Path(inputs[0]).suffix.lower()
-        if suf == ".fold":
-            return read_fold(inputs[0])
-        if suf in (".gltf", ".glb"):
-            return read_gltf(inputs[0])
-        return read_sequence(inputs[0])
-    return read_sequence(list(inputs))
-
-
 def _obj_names(out: Path) -> list:
     """Files an OBJ export to ``out`` may write (NAME_000.obj ... for any N)."""
     return list(out.parent.glob(f"{out.stem}_[0-9]*.obj"))
@@ -43,7 +30,7 @@ def _obj_names(out: Path) -> list:
 
 def run(args) -> int:
     from ..cli import CommandError
-    from numeric.export import check_sequence_path, write_obj_sequence, write_sequence
+    from numeric.export import check_sequence_path, read_any, write_obj_sequence, write_sequence
     out = Path(args.out)
     suf = out.suffix.lower()
     if args.to != "obj" and suf != "." + args.to:
@@ -58,7 +45,7 @@ def run(args) -> int:
     targets = [out] if args.to != "obj" or out.suffix.lower() != ".obj" else [out] + _obj_names(out)
     if any(t.resolve() in ins for t in targets):
         raise CommandError(f"{out}: would overwrite the input; choose another output")
-    seq = _read(args.input)
+    seq = read_any(args.input)
     paths = write_obj_sequence(out, seq) if args.to == "obj" else write_sequence(out, seq)
     if not args.quiet:
         where = str(paths[0]) if len(paths) == 1 else f"{paths[0]} .. {paths[-1]} ({len(paths)} files)"

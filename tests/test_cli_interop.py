@@ -123,3 +123,11 @@ def test_array_messages_say_zero_based():
     V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
     with pytest.raises(MeshError, match=r"face 0 repeats a vertex: \[0, 1, 1, 3\] \(numbers 0-based\)"):
         QuadMesh(V, np.array([[0, 1, 1, 3]]))
+
+
+def test_demo_writes_the_html_report(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "-q"]) == 0
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert "qmm-flexion" in text and "<h2>Levenberg-Marquardt cost history</h2>" in text
+    assert "report.html" in capsys.readouterr().out

@@ -101,6 +101,12 @@ def test_report_in_headless_chromium(report_file, tmp_path):
         assert "WebGL" not in d.find_element(By.CSS_SELECTOR, "#qmm-flexion").text   # plotly's no-WebGL notice
         before = _viewer_png(d)
         assert before.var() > BLANK_VARIANCE, f"viewer looks blank (variance {before.var():.1f})"
+        for div in ("qmm-defect", "qmm-folds", "qmm-cost"):      # the other plots drew something too
+            el = d.find_element(By.ID, div)
+            d.execute_script("arguments[0].scrollIntoView({block: 'center'})", el)
+            time.sleep(0.3)
+            assert gray(el.screenshot_as_png).var() > BLANK_VARIANCE, f"{div} looks blank"
+        d.execute_script("window.scrollTo(0, 0)")
         # drag the slider: click its rail at about 90 % of its length
         rail = d.find_element(By.CSS_SELECTOR, "#qmm-flexion .slider-rail-rect")
         w = rail.size["width"]

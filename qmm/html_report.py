@@ -27,6 +27,7 @@ import numpy as np
 __all__ = ["write_html_report", "build_html_report", "MAX_FOLD_SUBMESHES"]
 
 _DASHES = ("solid", "dash", "dot", "dashdot")
+MAX_FOLD_EDGES = 16          # interior edges plotted when the mesh has no 3x3 submesh
 MAX_FOLD_SUBMESHES = 8       # submeshes whose central fold angles are plotted (largest defects first)
 DEFECT_FLOOR = 1e-18         # defects below this are drawn at this value on the log scale
 DEFECT_DECADES = 3.0         # the colour scale spans at least tol / 10^3 .. tol * 10^3
@@ -80,7 +81,7 @@ def _fold_section(P, F, cert):
         return _section("Fold angles of the central edges", f"<p>not available: {_e(exc)}</p>")
     nS = psi.shape[1]
     if nS == 0:
-        return _section("Fold angles of the central edges", "<p>no 3x3 submesh</p>")
+        return _edge_fold_section(P, F)
     order = list(range(nS))
     if cert.mode == "float" and len(cert.submeshes) == nS:
         order.sort(key=lambda i: -(cert.submeshes[i].defect if np.isfinite(cert.submeshes[i].defect) else 1e300))
@@ -100,6 +101,25 @@ def _fold_section(P, F, cert):
             f"coplanar faces; one colour per submesh, line styles solid / dash / dot / dash-dot for psi_1..psi_4 "
             f"(click a legend entry to hide it); {len(shown)} of {nS} submeshes shown" + (", largest defects first" if nS > 1 else ""))
     return _section("Fold angles of the central edges", figure_html(fig, False, "qmm-folds"), note)
+
+
+def _edge_fold_section(P, F):
+    """No 3x3 submesh (a strip): the fold angle of every interior edge instead."""
+    import plotly.graph_objects as go
+    from algebra.fold_angles import fold_angles
+    from numeric.viewer import figure_html
+    E, psi0 = fold_angles(P[0], F)
+    inner = np.flatnonzero(np.isfinite(psi0[:, 0]))[:MAX_FOLD_EDGES]
+    if inner.size == 0:
+        return _section("Fold angles of the interior edges", "<p>no interior edge</p>")
+    psi = np.stack([fold_angles(P[k], F)[1][inner, 0] for k in range(P.shape[0])])
+    fig = go.Figure([go.Scatter(x=np.arange(P.shape[0]), y=np.degrees(psi[:, n]), mode="lines+markers",
+                                marker=dict(size=4), name=f"edge ({E[e, 0]}, {E[e, 1]})") for n, e in enumerate(inner)])
+    fig.update_layout(height=420, xaxis_title="position", yaxis_title="fold angle (degrees)",
+                      margin=dict(l=60, r=10, t=10, b=50))
+    note = (f"no 3x3 submesh, so no central edges: the signed fold angle of each interior edge (vertex numbers "
+            f"0-based; measured at its first vertex), {inner.size} edges shown")
+    return _section("Fold angles of the interior edges", figure_html(fig, False, "qmm-folds"), note)
 
 
 def _cost_section(cost_history):

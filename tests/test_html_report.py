@@ -133,3 +133,11 @@ def test_play_button_animates(report_file):
         play[0].click()
         assert wait_for(d, "return " + CURRENT + ".trim() === 'position 11'", 20), "play did not reach the last position"
         assert js_errors(d) == []
+
+
+def test_report_of_a_strip_plots_interior_edges():
+    s = catalog.get("strip_2xn", n=4, n_positions=5)
+    c = certify_sequence(s.positions, s.faces, s.grid_shape)
+    assert len(c.submeshes) == 0
+    text = build_html_report(s.positions, s.faces, c)
+    assert "<h2>Fold angles of the interior edges</h2>" in text and 'id="qmm-folds"' in text

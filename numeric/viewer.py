@@ -16,16 +16,18 @@ vendored by hand; k3d and pythreejs are Jupyter widgets whose static HTML
 export needs their JS from a CDN or a running kernel; matplotlib gives static
 pictures only (used for the GIF export).
 
-Quads are drawn as two triangles ``(a, b, c), (a, c, d)`` with their outline
+Coordinates go into the page as float32 (a picture needs no more; the data
+files keep float64).  Quads are drawn as two triangles ``(a, b, c), (a, c, d)`` with their outline
 drawn as lines, so skew faces show their four true edges.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sequence_figure", "mesh_figure", "figure_html"]
+__all__ = ["sequence_figure", "mesh_figure", "figure_html", "outline_order"]
 
 FACE_COLOUR = "#8fb8de"
+DISPLAY_DTYPE = np.float32   # coordinates in the page: display only (7 digits), half the size of float64
 EDGE_COLOUR = "#1f2d3d"
 
 
@@ -35,14 +37,39 @@ def _triangles(F):
     return T[:, 0], T[:, 1], T[:, 2]
 
 
-def _outline(V, F):
-    """x, y, z of the quads' edges as one polyline with None breaks (each edge once)."""
+def outline_order(F) -> np.ndarray:
+    """Vertex indices that draw every edge of the quads once as few polylines as
+    possible (greedy walks, started at odd-degree vertices first), ``-1`` where a
+    polyline ends: about nE + (number of walks) points instead of 3 nE."""
     F = np.asarray(F)
-    E = np.sort(np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
-    E = np.unique(E, axis=0)
-    P = np.full((E.shape[0] * 3, 3), np.nan)
-    P[0::3], P[1::3] = V[E[:, 0]], V[E[:, 1]]
-    return [[None if np.isnan(x) else float(x) for x in P[:, a]] for a in range(3)]
+    E = np.unique(np.sort(np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2), axis=1), axis=0)
+    adj = {}
+    for k, (a, b) in enumerate(E.tolist()):
+        adj.setdefault(a, []).append((b, k))
+        adj.setdefault(b, []).append((a, k))
+    used = np.zeros(E.shape[0], dtype=bool)
+    odd = [v for v, nb in adj.items() if len(nb) % 2]
+    starts = odd + list(adj)
+    out = []
+    for v0 in starts:
+        while any(not used[k] for _, k in adj[v0]):
+            v, path = v0, [v0]
+            while True:
+                nxt = next(((w, k) for w, k in adj[v] if not used[k]), None)
+                if nxt is None:
+                    break
+                used[nxt[1]] = True
+                v = nxt[0]
+                path.append(v)
+            out += path + [-1]
+    return np.asarray(out[:-1] if out else [], dtype=np.int64)
+
+
+def _outline(V, order):
+    """x, y, z of the polylines of :func:`outline_order` (NaN breaks them: plotly.js gaps)."""
+    P = np.asarray(V, dtype=DISPLAY_DTYPE)[np.maximum(order, 0)]
+    P[order < 0] = np.nan
+    return P[:, 0], P[:, 1], P[:, 2]
 
 
 def _scene(P):
@@ -56,8 +83,9 @@ def _scene(P):
                 camera=dict(eye=dict(x=1.2, y=-1.2, z=0.9)), **axes)
 
 
-def _mesh_traces(V, F, face_values=None, colour_options=None):
+def _mesh_traces(V, F, face_values=None, colour_options=None, order=None):
     import plotly.graph_objects as go
+    V = np.asarray(V, dtype=DISPLAY_DTYPE)
     i, j, k = _triangles(F)
     kw = dict(x=V[:, 0], y=V[:, 1], z=V[:, 2], i=i, j=j, k=k, flatshading=True, hoverinfo="skip",
               lighting=dict(ambient=0.72, diffuse=0.5, specular=0.1), lightposition=dict(x=5e4, y=-5e4, z=1e5), name="faces")
@@ -67,10 +95,18 @@ def _mesh_traces(V, F, face_values=None, colour_options=None):
         vals = np.asarray(face_values, dtype=float)
         mesh = go.Mesh3d(intensity=np.concatenate([vals, vals]), intensitymode="cell", **kw,
                          **(colour_options or {}))
-    x, y, z = _outline(V, F)
+    x, y, z = _outline(V, outline_order(F) if order is None else order)
     lines = go.Scatter3d(x=x, y=y, z=z, mode="lines", line=dict(color=EDGE_COLOUR, width=3),
                          hoverinfo="skip", name="edges", showlegend=False)
     return [mesh, lines]
+
+
+def _frame_traces(V, order):
+    """What changes from frame to frame: the coordinates (connectivity and style stay with the traces)."""
+    import plotly.graph_objects as go
+    V = np.asarray(V, dtype=DISPLAY_DTYPE)
+    x, y, z = _outline(V, order)
+    return [go.Mesh3d(x=V[:, 0], y=V[:, 1], z=V[:, 2]), go.Scatter3d(x=x, y=y, z=z)]
 
 
 def sequence_figure(positions, faces, *, title: str = "", labels=None, height: int = 560):
@@ -86,8 +122,9 @@ def sequence_figure(positions, faces, *, title: str = "", labels=None, height: i
     F = np.asarray(faces)
     N = P.shape[0]
     labels = [str(k) for k in range(N)] if labels is None else [str(s) for s in labels]
-    fig = go.Figure(data=_mesh_traces(P[0], F))
-    fig.frames = [go.Frame(name=str(k), data=_mesh_traces(P[k], F), traces=[0, 1]) for k in range(N)]
+    order = outline_order(F)
+    fig = go.Figure(data=_mesh_traces(P[0], F, order=order))
+    fig.frames = [go.Frame(name=str(k), data=_frame_traces(P[k], order), traces=[0, 1]) for k in range(N)]
     step_args = dict(mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))
     steps = [dict(method="animate", label=labels[k], args=[[str(k)], step_args]) for k in range(N)]
     fig.update_layout(

@@ -28,6 +28,7 @@ __all__ = ["write_html_report", "build_html_report", "MAX_FOLD_SUBMESHES"]
 
 _DASHES = ("solid", "dash", "dot", "dashdot")
 MAX_FOLD_EDGES = 16          # interior edges plotted when the mesh has no 3x3 submesh
+MAX_VIEWER_VERTICES = 400_000  # vertex positions (N x nV) in the viewer (~60 bytes each in the page); beyond, a stride
 MAX_FOLD_SUBMESHES = 8       # submeshes whose central fold angles are plotted (largest defects first)
 DEFECT_FLOOR = 1e-18         # defects below this are drawn at this value on the log scale
 DEFECT_DECADES = 3.0         # the colour scale spans at least tol / 10^3 .. tol * 10^3
@@ -35,6 +36,14 @@ DEFECT_DECADES = 3.0         # the colour scale spans at least tol / 10^3 .. tol
 
 def _e(x) -> str:
     return html.escape(str(x))
+
+
+def _viewer_positions(N: int, nV: int) -> list:
+    """Indices of the positions in the 3D viewer: all of them up to
+    ``MAX_VIEWER_VERTICES`` vertex positions in total, else every k-th and the last."""
+    stride = max(1, math.ceil(N * nV / MAX_VIEWER_VERTICES))
+    idx = list(range(0, N, stride))
+    return idx if idx[-1] == N - 1 else idx + [N - 1]
 
 
 def _section(title: str, body: str, note: str = "") -> str:
@@ -169,9 +178,12 @@ def build_html_report(positions, faces, certificate, *, title: str = "qmm report
         P = np.asarray(positions, dtype=np.float64)
         P = P[None] if P.ndim == 2 else P
         F = np.asarray(faces, dtype=np.int64)
-        fig = sequence_figure(P, F)
+        shown = _viewer_positions(P.shape[0], P.shape[1])
+        fig = sequence_figure(P[shown], F, labels=shown)
+        every = "" if len(shown) == P.shape[0] else (f" ({len(shown)} of them in the viewer, every "
+                                                     f"{shown[1] - shown[0]}-th and the last, to keep the file small)")
         parts.append(_section("Flexion", figure_html(fig, False, "qmm-flexion"),
-                              f"{P.shape[0]} positions; drag to rotate, slider or play to move through them"))
+                              f"{P.shape[0]} positions{every}; drag to rotate, slider or play to move through them"))
         parts.append(_defect_section(P, F, cert))
         parts.append(_fold_section(P, F, cert))
     parts.append(_section("Theorem 3.2", theorem32_table_html(cert)))

@@ -25,9 +25,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .errors import MeshError
+from .tolerances import DIVISION_FLOOR, degeneracy_threshold, is_degenerate_length
 
 __all__ = ["QuadMesh", "MeshSequence", "grid_faces", "validate_faces", "check_geometry", "numbering",
-           "edge_list", "boundary_vertices"]
+           "edge_list"]
 
 
 def grid_faces(rows: int, cols: int) -> np.ndarray:
@@ -78,15 +79,6 @@ def edge_list(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     und = np.sort(he, axis=1)
     E, count = np.unique(und, axis=0, return_counts=True)
     return E, count
-
-
-def boundary_vertices(F: np.ndarray, nV: int) -> np.ndarray:
-    """Boolean mask (nV,) of vertices on a boundary edge."""
-    E, count = edge_list(F)
-    mask = np.zeros(nV, dtype=bool)
-    b = E[count == 1]
-    mask[b.ravel()] = True
-    return mask
 
 
 def numbering(base: int = 0) -> str:
@@ -150,7 +142,7 @@ def check_geometry(P: np.ndarray, F: np.ndarray, where: str = "", *, base: int =
     edges = np.roll(Q, -1, axis=1) - Q
     elen = np.linalg.norm(edges, axis=2)
     scale = max(float(np.abs(P).max()), 1.0)
-    tol = 1e-12 * scale
+    tol = degeneracy_threshold(scale)
     if (elen <= tol).any():
         f, k = np.argwhere(elen <= tol)[0]
         a, b = F[f, k], F[f, (k + 1) % 4]
@@ -160,7 +152,8 @@ def check_geometry(P: np.ndarray, F: np.ndarray, where: str = "", *, base: int =
     d2 = Q[:, 3] - Q[:, 1]
     corner = np.linalg.norm(np.cross(edges, -np.roll(edges, 1, axis=1)), axis=2)  # (nF, 4)
     diag = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
-    bad = (corner.max(axis=1) <= 1e-12 * np.maximum(elen.max(axis=1) ** 2, 1e-300)) | (diag <= tol * tol)
+    bad = (is_degenerate_length(corner.max(axis=1), np.maximum(elen.max(axis=1) ** 2, DIVISION_FLOOR))
+           | (diag <= tol * tol))
     if bad.any():
         f = int(np.flatnonzero(bad)[0])
         raise MeshError(f"degenerate face {f + base} (its vertices are collinear or coincide){where} ({numbering(base)})")

@@ -55,7 +55,7 @@ def _list() -> int:
 
 
 def run(args) -> int:
-    from ..cli import CommandError
+    from ..errors import CommandError
     if args.name is None:
         if args.out or args.set or args.positions is not None:
             raise CommandError("--out, --set and --positions need a class NAME (qmm catalog lists them)")

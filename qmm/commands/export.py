@@ -29,7 +29,7 @@ def _obj_names(out: Path) -> list:
 
 
 def run(args) -> int:
-    from ..cli import CommandError
+    from ..errors import CommandError
     from numeric.export import check_sequence_path, read_any, write_obj_sequence, write_sequence
     out = Path(args.out)
     suf = out.suffix.lower()

@@ -33,13 +33,14 @@ Theorem 3.2 premises, verdict, straight hinge lines).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from .ball64 import Ball
 from .bricard import evaluate_relation, stack_matrices, submesh_fold_tangents, submesh_relations
+from .collisions import CollisionOptions, check_collisions
 from .creases import straight_lines
 from .defect import flexibility_defect
 from .derivatives import infinitesimal_order
@@ -123,7 +124,7 @@ def _escalate(P0, Psamples, index, delta):
 def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
                      iso_tol: float = DEFAULT_ISO_TOL, planar_tol: float = DEFAULT_PLANAR_TOL,
                      data_tol: float | None = None, velocities=None, accelerations=None, length=None,
-                     progress=None) -> Certificate:
+                     progress=None, collisions=False) -> Certificate:
     """Certify N floating-point positions of a quad mesh.
 
     Parameters
@@ -145,6 +146,10 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
         default from the data: the stretch the positions occupy along the
         chain, padded, at least 0.6 in total (``algebra.defect``)
     progress : optional callable ``progress(step, total, note)``
+    collisions : True (or an ``algebra.collisions.CollisionOptions``) adds the
+        face-face collision check along the positions in the given order
+        (``Certificate.collisions``); it does not change the verdict, which is
+        about flexibility
 
     Floating-point exceptions (overflow, 0 * inf) only widen balls to
     infinity, which every decision treats as unknown, so numpy's warnings
@@ -153,7 +158,11 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
     """
     opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length)
     with np.errstate(all="ignore"):
-        return _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
+        cert = _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
+    if collisions is not False and collisions is not None:
+        copts = collisions if isinstance(collisions, CollisionOptions) else None
+        cert = replace(cert, collisions=check_collisions(positions, faces, copts).to_dict())
+    return cert
 
 
 class _Clock:

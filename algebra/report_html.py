@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 import math
 
-__all__ = ["certificate_html", "summary_table_html", "theorem32_table_html", "submesh_table_html",
+__all__ = ["certificate_html", "collisions_html", "summary_table_html", "theorem32_table_html", "submesh_table_html",
            "verdict_html", "STYLE"]
 
 STYLE = """<style>
@@ -113,8 +113,19 @@ def submesh_table_html(cert, limit: int = 200) -> str:
     return f"<table><tr>{th}</tr>{tr}</table>{more}"
 
 
+def collisions_html(cert) -> str:
+    """The collision section (``algebra.collisions``), or '' when it was not asked for."""
+    c = getattr(cert, "collisions", None)
+    if not c:
+        return ""
+    pairs = [("status", c.get("status")), ("summary", c.get("summary"))]
+    pairs += [(k.replace("_", " "), v) for k, v in c.items() if k not in ("status", "summary")]
+    return f"<table>{_rows(pairs)}</table>"
+
+
 def certificate_html(cert, title: str = "Certificate") -> str:
     """The whole certificate as one HTML fragment (style included)."""
     return (f'{STYLE}<div class="qmm-cert"><h3>{_e(title)}</h3>{verdict_html(cert)}'
             f"<h4>Summary</h4>{summary_table_html(cert)}<h4>Theorem 3.2</h4>{theorem32_table_html(cert)}"
-            f"<h4>3x3 submeshes</h4>{submesh_table_html(cert)}</div>")
+            f"<h4>3x3 submeshes</h4>{submesh_table_html(cert)}"
+            + (f"<h4>Collisions</h4>{collisions_html(cert)}" if collisions_html(cert) else "") + "</div>")

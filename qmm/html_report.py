@@ -10,7 +10,8 @@ certificate (``algebra``), which is why it lives in ``qmm``.  The page holds
   face), on a colour scale centred at the tolerance;
 - the fold angles psi_1..psi_4 of the central edges over the sequence
   (``algebra.fold_angles.submesh_fold_angles``, section 3.4);
-- the Theorem 3.2 table and the submesh table;
+- the Theorem 3.2 table and the submesh table (and the collision check when
+  the certificate has one);
 - for sequences from the solver, the Levenberg-Marquardt cost history.
 
 plotly.js is embedded once in the page's head (``plotly.offline.get_plotlyjs``,
@@ -170,7 +171,8 @@ def build_html_report(positions, faces, certificate, *, title: str = "qmm report
         per stage) or a dict ``{stage name: array}``.
     """
     import plotly.offline
-    from algebra.report_html import STYLE, submesh_table_html, summary_table_html, theorem32_table_html, verdict_html
+    from algebra.report_html import (STYLE, collisions_html, submesh_table_html, summary_table_html,
+                                     theorem32_table_html, verdict_html)
     from numeric.viewer import figure_html, sequence_figure
     cert = certificate
     parts = [_section("Verdict", verdict_html(cert)), _section("Summary", summary_table_html(cert))]
@@ -188,6 +190,8 @@ def build_html_report(positions, faces, certificate, *, title: str = "qmm report
         parts.append(_fold_section(P, F, cert))
     parts.append(_section("Theorem 3.2", theorem32_table_html(cert)))
     parts.append(_section("3x3 submeshes", submesh_table_html(cert)))
+    if collisions_html(cert):
+        parts.append(_section("Collisions", collisions_html(cert)))
     if cost_history is not None:
         parts.append(_cost_section(cost_history))
     body = "".join(parts)

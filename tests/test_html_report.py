@@ -141,3 +141,12 @@ def test_report_of_a_strip_plots_interior_edges():
     assert len(c.submeshes) == 0
     text = build_html_report(s.positions, s.faces, c)
     assert "<h2>Fold angles of the interior edges</h2>" in text and 'id="qmm-folds"' in text
+
+
+def test_report_shows_the_collision_check_when_asked_for():
+    s = catalog.get("miura_ori", rows=3, cols=3, n_positions=6)
+    c = certify_sequence(s.positions, s.faces, s.grid_shape, collisions=True)
+    text = build_html_report(s.positions, s.faces, c)
+    assert "<h2>Collisions</h2>" in text and html.escape(c.collisions["summary"]) in text
+    assert "<h2>Collisions</h2>" not in build_html_report(s.positions, s.faces,
+                                                         certify_sequence(s.positions, s.faces, s.grid_shape))

@@ -1,16 +1,14 @@
 """Atomic file writing for the exporters (a writer never leaves a partial file).
 
-The same rule as ``numeric.io`` (write a temporary file in the target folder,
-rename it into place); kept here so the exporters depend only on the public
-names of ``numeric.io``.
+Thin wrappers over ``numeric.io.atomic_write`` (temporary file in the target
+folder, renamed into place, mode as for any new file under the umask).
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from ..errors import MeshError
+from ..io import atomic_write
 
 __all__ = ["atomic_write_bytes", "atomic_write_with", "check_out_folder"]
 
@@ -24,33 +22,14 @@ def check_out_folder(path) -> Path:
     return path
 
 
+def atomic_write_with(path, writer) -> None:
+    """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it into place."""
+    atomic_write(check_out_folder(path), writer)
+
+
 def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` atomically."""
     def writer(tmp):
         with open(tmp, "wb") as fh:
             fh.write(data)
     atomic_write_with(path, writer)
-
-
-def atomic_write_with(path, writer) -> None:
-    """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it
-    into place (mode as for a new file under the umask); nothing is left on failure."""
-    path = check_out_folder(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-" + path.name, suffix=path.suffix)
-    os.close(fd)
-    try:
-        writer(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask

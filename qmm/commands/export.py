@@ -37,13 +37,12 @@ def run(args) -> int:
         raise CommandError(f"{out}: --to {args.to} writes a .{args.to} file")
     if args.to == "obj" and suf not in (".obj", ""):
         raise CommandError(f"{out}: --to obj writes NAME.obj files or a folder")
+    from numeric.io import check_output_path
     if suf:
         check_sequence_path(out)
-    elif not out.parent.is_dir():
-        raise CommandError(f"{out}: folder {out.parent} does not exist")
+    check_output_path(out, args.input, kind="file" if suf else "folder", option="--out")
     ins = {Path(p).resolve() for p in args.input}
-    targets = [out] if args.to != "obj" or out.suffix.lower() != ".obj" else [out] + _obj_names(out)
-    if any(t.resolve() in ins for t in targets):
+    if args.to == "obj" and suf == ".obj" and any(t.resolve() in ins for t in _obj_names(out)):
         raise CommandError(f"{out}: would overwrite the input; choose another output")
     seq = read_any(args.input)
     paths = write_obj_sequence(out, seq) if args.to == "obj" else write_sequence(out, seq)

@@ -88,6 +88,8 @@ def theorem32_table_html(cert) -> str:
     held = t.get("premises_hold")
     cls = "qmm-ok" if held else "qmm-bad"
     body = _rows(pairs) + f'<tr><th>premises hold</th><td class="{cls}"><b>{_e(held)}</b></td></tr>'
+    if t.get("precision_relation"):       # premises at the data's precision, the defect at --tol
+        body += f"<tr><th>how the two read together</th><td>{_e(t['precision_relation'])}</td></tr>"
     reasons = "".join(f"<li>{_e(r)}</li>" for r in t.get("reasons", []))
     return f"<table>{body}</table>" + (f"<ul>{reasons}</ul>" if reasons else "")
 

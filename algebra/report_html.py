@@ -71,6 +71,8 @@ def summary_table_html(cert) -> str:
                   ("flexibility defect, max over submeshes (rad)",
                    f"{_fmt(cert.flexibility_defect_lower)} .. {_fmt(cert.flexibility_defect)}"),
                   ("tolerance --tol (rad)", _fmt(cert.tol, 1))]
+        from .report import basis_phrase
+        pairs.append(("verdict rests on", basis_phrase(cert)))
     return f"<table>{_rows(pairs)}</table>"
 
 

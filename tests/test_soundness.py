@@ -1,0 +1,54 @@
+"""benchmarks/soundness.py --quick: the soundness campaign in small (issue 10, item 1)."""
+import importlib.util
+import os
+import sys
+
+
+_PATH = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "soundness.py")
+
+
+def _campaign():
+    spec = importlib.util.spec_from_file_location("soundness_campaign", _PATH)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod          # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_quick_campaign_no_false_flexible_at_default_tol(capsys):
+    """Every kind (random rigid, perturbed flexible, multi-configuration rigid in
+    both orders) at the default tol 1e-8: no false `flexible`."""
+    rc = _campaign().main(["--quick", "--tols", "1e-8"])
+    out = capsys.readouterr().out
+    assert "false flexible claims: 0" in out
+    assert rc == 0
+
+
+def test_quick_campaign_multiconfig_loose_tols(capsys):
+    """The multi-configuration rigid meshes (numeric.multiconfig) at tol 1e-6 and 1e-4: no false `flexible`
+    (the defect's stretch does not shrink with the data, algebra.defect)."""
+    rc = _campaign().main(["--quick", "--tols", "1e-6,1e-4", "--kinds", "multiconfig_planar,multiconfig_skew"])
+    out = capsys.readouterr().out
+    assert "false flexible claims: 0" in out
+    assert rc == 0
+
+
+def test_case_ground_truth():
+    """What counts as a false `flexible`: always for rigid meshes far from flexible
+    ones; for an eps-perturbed flexible mesh only where tol <= eps / 100."""
+    m = _campaign()
+    rigid = m.single_case("rigid_skew", 0)
+    near = m.single_case("voss_net+1e-06", 0)
+    assert rigid.false_flexible(1e-4) and near.false_flexible(1e-8)
+    assert not near.false_flexible(1e-6) and not near.false_flexible(1e-4)
+    assert near.false_flexible(1e-8, 1e-6) and not near.false_flexible(1e-8, 1e-20)   # |H| ~ 0: still flexible
+
+
+@pytest.mark.xfail(reason="issue 10 item 1: a short --length makes the measured stretch short, so the defect of a "
+                          "rigid mesh passes any tol (engineer defect's fix); drop this mark once merged", strict=False)
+def test_short_length_gives_no_flexible():
+    """A rigid random 3x3: measuring the chain over 1e-6 rad must not earn `flexible`."""
+    import numeric.catalog as cat
+    from algebra.certificate import certify_sequence
+    q = cat.get("rigid_skew", rows=3, cols=3, seed=1, mode="single")
+    assert certify_sequence(q.positions, q.faces, q.grid_shape, length=1e-6).verdict != "flexible"

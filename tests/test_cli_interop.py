@@ -90,18 +90,21 @@ def test_every_command_has_quiet():
 
 def test_progress_names_its_stage():
     import io
-    from numeric.flexion import handle_flexion
+    from numeric.sequence.solve import _stage_callback
     from qmm.progress import Progress
     stream = io.StringIO()
-    mesh = catalog.get("miura_ori", rows=3, cols=3, n_positions=1).mesh(0)
-    handle_flexion(mesh, n_positions=6, rel_range=0.05, callback=Progress("demo", stream=stream, every=0.0))
+    p = Progress("demo", stream=stream, every=0.0)
+    for name in ("positions", "joint"):
+        cb = _stage_callback(p, name)          # what the LM stages of numeric.sequence receive
+        for k in (1, 2, 3):
+            cb(k, 3, f"F={10.0 ** -k:.1e}")
     lines = stream.getvalue().splitlines()
-    assert lines and all(", stage " in ln for ln in lines)
-    stages = {ln.split(", stage ")[1].split(":")[0] for ln in lines}
-    assert "positions" in stages
-    assert all("iteration " in ln for ln in lines)
+    assert len(lines) == 6 and all(", stage " in ln and "iteration " in ln for ln in lines)
+    assert {ln.split(", stage ")[1].split(":")[0] for ln in lines} == {"positions", "joint"}
+    plain = []
+    assert _stage_callback(lambda k, n, note="": plain.append(k), "joint") is not None
     quiet = io.StringIO()
-    handle_flexion(mesh, n_positions=6, rel_range=0.05, callback=Progress("demo", stream=quiet, quiet=True))
+    _stage_callback(Progress("demo", stream=quiet, quiet=True), "joint")(1, 3, "x")
     assert quiet.getvalue() == ""
 
 

@@ -163,6 +163,7 @@ def make_result(method: str, V_input, F, grid_shape, scale: float, options, sol:
     V_in = np.asarray(V_input, dtype=np.float64)
     bbox = float(np.linalg.norm(V_in.max(0) - V_in.min(0)))
     meta = dict(meta, scale=s, stages=[(name, r.short_report()) for name, r in stages],
+                cost_histories={name: r.cost_history for name, r in stages},
                 iterations=sum(r.iterations for _, r in stages),
                 max_fl=_derivative_residuals(Ps, F, d1, d2, order, options.fixed_face, options.weights),
                 base_change=float(np.linalg.norm(Pout[reference] - V_in, axis=1).max() / bbox),

@@ -55,6 +55,15 @@ class LMStages:
     fallback: str = ""
 
 
+def _stage_callback(callback, name: str):
+    """The progress callback for LM stage ``name``: ``callback.stage(name)`` when
+    the callback offers it (``qmm.progress.Progress`` does: its lines then name
+    the stage), else ``callback`` itself (called as ``callback(k, n, note)``)."""
+    if callback is not None and callable(getattr(callback, "stage", None)):
+        return callback.stage(name)
+    return callback
+
+
 class _Stager:
     """Runs LM stages of one sequence problem and keeps their records."""
 
@@ -77,7 +86,7 @@ class _Stager:
         lm = o.lm if iterations is None else replace(o.lm, max_iterations=min(o.lm.max_iterations,
                                                                                 iterations))
         goal = None if goal_emax is None else self.goal(lay, prob, goal_emax, with_flex)
-        res = levenberg_marquardt(prob, lm, callback=self.callback, goal=goal,
+        res = levenberg_marquardt(prob, lm, callback=_stage_callback(self.callback, name), goal=goal,
                                   admissible=None if fix_positions else self.admissible(lay, prob))
         self.stages.append((name, res))
         N, nV = inp.shape

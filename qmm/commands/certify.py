@@ -1,7 +1,9 @@
-"""``qmm certify INPUT [--json OUT] [--report OUT.md] [--tol X]``.
+"""``qmm certify INPUT [--json OUT] [--report OUT.md] [--html OUT.html] [--tol X]``.
 
-INPUT is an ``.npz``, an ``.obj``, a folder of ``.obj`` files (read with
-``numeric.io``) or exact input ``.json`` (``algebra.exact``).  Exit 0 when the
+INPUT is an ``.npz``, an ``.obj``, a folder of ``.obj`` files, a ``.fold`` or
+``.gltf``/``.glb`` file (read with ``numeric.export.read_any``) or exact input
+``.json`` (``algebra.exact``).  glTF coordinates are float32: certify the
+``.npz`` where the float64 positions exist.  Exit 0 when the
 analysis ran, whatever the verdict; 2 for bad input.
 """
 from __future__ import annotations
@@ -14,9 +16,11 @@ from ..progress import Progress
 def add_parser(sub):
     p = sub.add_parser("certify", help="certify that a mesh (sequence of positions) is a mechanism",
                        description="Certify flexibility of a quad mesh from N positions (float) or exact input (JSON).")
-    p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, or exact .json")
+    p.add_argument("input", nargs="+", help=".npz, .obj, folder of .obj, list of .obj, .fold, .gltf/.glb, or exact .json")
     p.add_argument("--json", metavar="OUT", help="write the certificate as JSON")
     p.add_argument("--report", metavar="OUT.md", help="write a Markdown report")
+    p.add_argument("--html", metavar="OUT.html",
+                   help="write a self-contained HTML report (3D flexion viewer, defects, fold angles; works offline)")
     p.add_argument("--tol", type=float, default=DEFAULT_TOL, help="flexibility defect accepted as flexible (radians, default %(default)g)")
     p.add_argument("--iso-tol", type=float, default=DEFAULT_ISO_TOL, help="E_max for mutually isometric positions (default %(default)g)")
     p.add_argument("--planar-tol", type=float, default=DEFAULT_PLANAR_TOL, help="face planarity for 'planar faces' (default %(default)g)")
@@ -26,7 +30,7 @@ def add_parser(sub):
     p.add_argument("--collisions", action="store_true",
                    help="also check that faces do not meet, at the positions and along the motion between "
                         "consecutive positions (float input; a section of the certificate)")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
 
@@ -38,10 +42,10 @@ def run(args) -> int:
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
     from numeric.io import check_distinct_outputs, check_output_path
-    for out, opt in ((args.json, "--json"), (args.report, "--report")):
+    for out, opt in ((args.json, "--json"), (args.report, "--report"), (args.html, "--html")):
         if out:
             check_output_path(out, args.input, option=opt)
-    check_distinct_outputs((args.json, args.report), ("--json", "--report"))
+    check_distinct_outputs((args.json, args.report, args.html), ("--json", "--report", "--html"))
     prog = Progress("certify", quiet=args.quiet)
     inp = args.input
     if len(inp) == 1 and inp[0].lower().endswith(".json"):
@@ -50,21 +54,35 @@ def run(args) -> int:
             raise CommandError("--collisions needs positions (.npz or .obj input), not exact input")
         mesh = read_exact(inp[0])
         cert = certify_exact(mesh, progress=prog)
+        positions, faces = _exact_positions(mesh), mesh.faces
     else:
-        from numeric.io import read_sequence
+        from numeric.export import read_any
         from algebra.certificate import certify_sequence
-        seq = read_sequence(inp if len(inp) > 1 else inp[0])
+        seq = read_any(inp)
         prog.say(f"certify {seq.n_positions} positions, {seq.n_vertices} vertices, {seq.n_faces} faces")
         cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=args.tol, iso_tol=args.iso_tol,
                                 planar_tol=args.planar_tol, data_tol=args.data_tol, velocities=seq.velocities,
                                 accelerations=seq.accelerations, length=args.length, progress=prog,
                                 collisions=args.collisions)
+        positions, faces = seq.positions, seq.faces
     from numeric.io import write_text
     if args.json:
         write_text(args.json, report.to_json(cert))
     if args.report:
         write_text(args.report, report.to_markdown(cert, title=f"Certificate: {' '.join(inp)}"))
+    if args.html:
+        from ..html_report import write_html_report
+        write_html_report(args.html, positions, faces, cert, title=f"Certificate: {' '.join(inp)}")
     print(report.summary_line(cert))
     for r in cert.reasons:
         print(f"  {r}")
     return 0
+
+
+def _exact_positions(mesh):
+    """Float coordinates (1, nV, 3) of exact coordinate input (for the HTML
+    report's views), None for sector-angle input (no coordinates given)."""
+    if getattr(mesh, "kind", None) != "coordinates" or mesh.vertices is None:
+        return None
+    import numpy as np
+    return np.array([[float(c.p) / float(c.q) for c in v] for v in mesh.vertices])[None]

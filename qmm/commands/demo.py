@@ -61,7 +61,7 @@ def run(args) -> int:
     run_ = certified_flexion(seq_in, FlexRequest("handle", DEMO_POSITIONS, range=DEMO_RANGE), progress=progress)
     res = run_.solver
     line = (f"qmm demo: flexion of {DEMO_POSITIONS} positions, {res.iterations} iterations, "
-            f"E_max {res.metrics.emax:.2e}, {res.time:.2f} s")
+            f"E_max {res.metrics.emax:.2e} (against position {res.reference}), {res.time:.2f} s")
     if not run_.success:
         print(f"{line}: FAILED ({res.reason})", file=sys.stderr)
         return EXIT_SOLVER_FAILED
@@ -71,8 +71,13 @@ def run(args) -> int:
     _picture(pr, res.meta["handle"], out / "flexion.png")
     write_text(out / "certificate.json", pipeline_json(pr, {"command": "demo", "mesh": "Miura-ori 3x3"}))
     write_text(out / "certificate.md", pipeline_markdown(pr, "qmm demo certificate"))
+    if pr.certificate is not None:
+        from ..html_report import write_html_report
+        write_html_report(out / "report.html", pr.sequence.positions, pr.sequence.faces, pr.certificate,
+                          title="qmm demo: Miura-ori 3x3", cost_history=res.meta.get("cost_histories"))
     print(line)
-    print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md")
+    print(f"qmm demo: wrote {out}/mesh.npz, flexion.npz, flexion_obj/, flexion.png, certificate.json, certificate.md"
+          + (", report.html" if pr.certificate is not None else ""))
     print(f"qmm demo: {pr.summary()}")
     return EXIT_OK
 

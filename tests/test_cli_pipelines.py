@@ -125,3 +125,30 @@ def test_demo_flexes_its_own_mesh_and_certifies(tmp_path, capsys):
     assert _length_error_to(given, seq) <= 1e-12
     assert (out / "flexion.png").stat().st_size > 0 and (out / "certificate.md").exists()
     assert "verdict flexible" in capsys.readouterr().out
+
+
+def test_flex_writes_by_suffix_with_html_report_and_collision_check(tmp_path, capsys):
+    """`--out` by suffix (a GLB here), the HTML report beside it, and the collision check of the
+    certified sequence in the certificate JSON and the summary line (on by default)."""
+    from numeric.export import read_any
+    mesh = cat.get("miura_ori", rows=3, cols=3, n_positions=1, velocities=False)
+    src = _input(tmp_path, MeshSequence(mesh.positions[:1], mesh.faces, mesh.grid_shape))
+    out = tmp_path / "out.glb"
+    assert main(["flex", str(src), "--method", "handle", "-n", "6", "-o", str(out), "-q"]) == 0
+    line = capsys.readouterr().out
+    assert out.exists() and (tmp_path / "out.report.html").exists()
+    d = json.loads((tmp_path / "out.certificate.json").read_text())
+    assert d["certificate"]["collisions"]["status"] == "collision-free" and "collision-free" in line
+    back = read_any(out)
+    assert back.positions.shape == (d["n_positions"], mesh.positions.shape[1], 3)
+    html = (tmp_path / "out.report.html").read_text()
+    assert "plotly" in html.lower() and "<script src=\"http" not in html     # self-contained
+
+
+def test_flex_unknown_output_suffix_is_refused_before_work(tmp_path, capsys):
+    mesh = cat.get("miura_ori", rows=3, cols=3, n_positions=1, velocities=False)
+    src = _input(tmp_path, MeshSequence(mesh.positions[:1], mesh.faces, mesh.grid_shape))
+    assert main(["flex", str(src), "--method", "handle", "-o", str(tmp_path / "out.xyz"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qmm: error:") and "unknown output format" in err and len(err.strip().splitlines()) == 1
+    assert not any(p.name.startswith("out") for p in tmp_path.iterdir())

@@ -45,6 +45,8 @@ def add_parser(subparsers):
     p.add_argument("--free-base", action="store_true",
                    help="let the given mesh move (a non-flexible input may become a nearby flexible "
                         "one); the summary and the JSON give its distance to the input")
+    p.add_argument("--no-collisions", action="store_true",
+                   help="skip the collision check of the certified sequence (algebra.collisions; on by default)")
     p.add_argument("--no-certify", action="store_true",
                    help="skip polish and certificate (the verdict is then 'not certified')")
     p.add_argument("--tol", type=float, default=1e-6, help="largest accepted E_max of the solve (default 1e-6)")
@@ -57,20 +59,24 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from numeric import read_sequence
-    from numeric.io import write_npz, write_text
+    from numeric.io import write_text
     from ..pipelines.flexion import FlexRequest, certified_flexion
     from ..pipelines.options import PipelineOptions
     from numeric.io import check_output_path
     from ..pipelines.output import certificate_path, pipeline_json
 
+    from numeric.export import check_sequence_path, write_sequence
+    check_sequence_path(args.out)
     cpath = certificate_path(args.out)
+    hpath = certificate_path(args.out, ".report.html")
     check_output_path(args.out, [args.input])
     check_output_path(cpath, [args.input], option="--out (its certificate)")
+    check_output_path(hpath, [args.input], option="--out (its HTML report)")
     seq = read_sequence(args.input)
     req = FlexRequest(args.method, args.positions, None if args.handle is None else tuple(args.handle),
                       args.range, args.tol, args.iterations)
     req.check(seq)
-    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, free_base=args.free_base)
+    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, collisions=not args.no_collisions, free_base=args.free_base)
     progress = Progress(f"flex {args.method}", quiet=args.quiet)
     progress.say(f"{args.method} flexion of {seq.n_vertices} vertices, {args.positions} positions")
     run_ = certified_flexion(seq, req, opts, progress=progress)
@@ -83,7 +89,20 @@ def run(args) -> int:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
     pr = run_.pipeline
-    write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "flex", "method": args.method, "input": str(args.input)}))
-    print(f"qmm flex: {args.method}: {pr.summary()} -> {args.out}, {cpath.name}")
+    written = _html(hpath, pr, f"qmm flex --method {args.method}: {args.input}", run_)
+    print(f"qmm flex: {args.method}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     return EXIT_OK
+
+
+def _html(path, pr, title, run_) -> str:
+    """The HTML report (qmm.html_report) beside the output when there is a certificate;
+    returns the part of the summary line that names it."""
+    if pr.certificate is None:
+        return ""
+    from ..html_report import write_html_report
+    costs = getattr(run_.solver, "meta", {}).get("cost_histories")
+    write_html_report(path, pr.sequence.positions, pr.sequence.faces, pr.certificate, title=title,
+                      cost_history=costs)
+    return f", {path.name}"

@@ -40,6 +40,8 @@ def add_parser(subparsers):
                    help="position playing M_0 in the isometry terms (default 0)")
     p.add_argument("--iterations", type=int, default=None,
                    help="joint LM iterations per round (default 10, as in Table 1)")
+    p.add_argument("--no-collisions", action="store_true",
+                   help="skip the collision check of the certified sequence (algebra.collisions; on by default)")
     p.add_argument("--no-certify", action="store_true",
                    help="skip the polish (shape free) and the certificate; by default the refined "
                         "sequence is polished to machine precision and certified at the certifier's "
@@ -52,7 +54,7 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from numeric import MeshError, read_sequence, write_npz
+    from numeric import MeshError, read_sequence
     from numeric.io import write_text
     from numeric.refine import REFINE_ITERATIONS, REFINE_TOL
     from ..pipelines.flexion import certified_refinement
@@ -68,14 +70,18 @@ def run(args) -> int:
     iterations = REFINE_ITERATIONS if args.iterations is None else args.iterations
     if iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {iterations}")
+    from numeric.export import check_sequence_path, write_sequence
+    check_sequence_path(args.out)
     cpath = certificate_path(args.out)
+    hpath = certificate_path(args.out, ".report.html")
     check_output_path(args.out, [args.input])
     check_output_path(cpath, [args.input], option="--out (its certificate)")
+    check_output_path(hpath, [args.input], option="--out (its HTML report)")
     seq = read_sequence(args.input)
     progress = Progress("refine", quiet=args.quiet)
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "
                  f"{args.rounds} round(s)")
-    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify)
+    opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, collisions=not args.no_collisions)
     run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
                                 planar=args.planar, tol=tol, iterations=iterations)
     res = run_.solver
@@ -90,10 +96,23 @@ def run(args) -> int:
         print(f"{line}: FAILED ({res.reason}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
     pr = run_.pipeline
-    write_npz(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference,
-              start_emax=res.start_metrics.emax, verdict=pr.verdict)
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference,
+                   start_emax=res.start_metrics.emax, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input)}))
-    print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}")
+    written = _html(hpath, pr, f"qmm refine: {args.input}", run_)
+    print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in pr.notes:
         print(f"qmm refine: note: {n}")
     return EXIT_OK
+
+
+def _html(path, pr, title, run_) -> str:
+    """The HTML report (qmm.html_report) beside the output when there is a certificate;
+    returns the part of the summary line that names it."""
+    if pr.certificate is None:
+        return ""
+    from ..html_report import write_html_report
+    costs = getattr(run_.solver, "meta", {}).get("cost_histories")
+    write_html_report(path, pr.sequence.positions, pr.sequence.faces, pr.certificate, title=title,
+                      cost_history=costs)
+    return f", {path.name}"

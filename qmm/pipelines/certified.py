@@ -205,7 +205,22 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     else:
         stop = f"round limit ({options.max_rounds}) reached"
     _, bseq, bref, bcert, binf, ba = loop.best
+    if bcert is not None and options.collisions:
+        bcert = _with_collisions(bcert, bseq, progress)
     return _result(loop, bseq, bref, bcert, binf, ba, stop, base)
+
+
+def _with_collisions(cert, seq, progress=None):
+    """The final certificate with the collision check of the sequence it certifies
+    (algebra.collisions: faces meeting at a position or between consecutive ones); run
+    once per pipeline, not per densify round.  The verdict is unchanged: a flexion whose
+    faces meet is still a flexion of the linkage, the record says where they meet."""
+    from dataclasses import replace
+    from algebra.collisions import check_collisions
+    say = getattr(progress, "say", None)
+    if say is not None:
+        say(f"collision check over {seq.n_positions} positions")
+    return replace(cert, collisions=check_collisions(seq.positions, seq.faces).to_dict())
 
 
 def _next_action(a, seq, k, options, can_densify: bool) -> str:

@@ -36,6 +36,8 @@ class PipelineOptions:
     max_rounds, max_positions : the limit of the densify loop.
     densify : ``"insert"`` (between neighbours, numeric.densify.insert_between) or
         ``"extend"`` (past the ends, extend_ends).
+    collisions : check the final sequence for faces meeting (algebra.collisions) and record it
+        in the certificate (on by default: issue 10 item 3; ``--no-collisions`` switches it off).
     """
 
     tol: float = DEFAULT_TOL
@@ -47,6 +49,7 @@ class PipelineOptions:
     max_rounds: int = MAX_ROUNDS
     max_positions: int = MAX_POSITIONS
     densify: str = "insert"
+    collisions: bool = True
 
 
 PIPELINE_OPTIONS = PipelineOptions()

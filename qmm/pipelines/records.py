@@ -117,6 +117,9 @@ class PipelineResult:
         elif self.infinitesimal is not None:
             parts.append(f"{self.infinitesimal['n_nontrivial']} non-trivial infinitesimal flexion(s)")
         parts.append(f"E_max {self.e_max:.1e}")
+        col = None if self.certificate is None else getattr(self.certificate, "collisions", None)
+        if col:
+            parts.append("collision-free" if col.get("status") == "collision-free" else col.get("summary", ""))
         if self.base_distance is not None:
             parts.append(f"base moved {self.base_distance:.1e} (of the bbox diagonal)" if self.base_moved
                          else "base = input")

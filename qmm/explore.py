@@ -162,7 +162,12 @@ def run_sweep(tasks, out_dir, *, scheduler: str | None = None, n_workers: int | 
               progress=None, task_fn=run_task) -> dict:
     """Run the tasks not yet in DIR's catalogue on Dask; append one record per task as it
     finishes.  Returns counts ``{"skipped", "ok", "failed", "seconds"}``."""
-    from distributed import as_completed
+    try:
+        from distributed import as_completed
+    except ImportError:
+        from .errors import CommandError
+        raise CommandError("qmm explore runs on dask.distributed, which is not installed: "
+                           "pip install 'quad-mesh-mechanisms[explore]'") from None
     out = Path(out_dir)
     (out / "meshes").mkdir(parents=True, exist_ok=True)
     done = {r["id"] for r in read_catalogue(out)}

@@ -1,6 +1,8 @@
 """CLI: qmm catalog, qmm export, qmm certify --html, -q everywhere, progress names its stage."""
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 import pytest
 
@@ -82,9 +84,17 @@ def test_certify_html(tmp_path, capsys):
 def test_every_command_has_quiet():
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    for name, p in sub.choices.items():
-        opts = {o for a in p._actions for o in a.option_strings}
-        assert {"-q", "--quiet"} <= opts, f"qmm {name} has no -q/--quiet"
+    def leaves(name, p):          # a command with sub-commands (qmm design 3x3 / combescure): each of them
+        subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield name, p
+        for a in subs:
+            for n, q in a.choices.items():
+                yield from leaves(f"{name} {n}", q)
+    for top, tp in sub.choices.items():
+        for name, p in leaves(top, tp):
+            opts = {o for a in p._actions for o in a.option_strings}
+            assert {"-q", "--quiet"} <= opts, f"qmm {name} has no -q/--quiet"
     assert set(sub.choices) >= {"catalog", "export", "certify", "demo", "flex", "refine", "proofs"} & set(COMMANDS)
 
 

@@ -66,10 +66,10 @@ def run(args) -> int:
     from ..pipelines.output import certificate_path, pipeline_json
 
     from numeric.export import check_sequence_path, write_sequence
-    check_sequence_path(args.out)
     cpath = certificate_path(args.out)
     hpath = certificate_path(args.out, ".report.html")
     check_output_path(args.out, [args.input])
+    check_sequence_path(args.out)           # the format by suffix, before any work
     check_output_path(cpath, [args.input], option="--out (its certificate)")
     check_output_path(hpath, [args.input], option="--out (its HTML report)")
     seq = read_sequence(args.input)

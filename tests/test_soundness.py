@@ -3,6 +3,9 @@ import importlib.util
 import os
 import sys
 
+import numpy as np
+import pytest
+
 
 _PATH = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "soundness.py")
 
@@ -60,3 +63,24 @@ def test_multiconfig_skew_seed52_not_flexible_at_default_tol():
     c = certify_sequence(q.positions, q.faces, q.grid_shape)
     assert c.submeshes[0].H["normalized_size"] > 1e-8
     assert c.verdict != "flexible"
+
+
+@pytest.mark.xfail(strict=True, reason="known open case (issue 10 item 1): a rigid planar 3x3 in 4 exactly isometric "
+                   "configurations (normalised |H| 6.3e-7) whose closure gap stays below 7.8e-5 rad over a certified "
+                   "stretch of 1.2 rad (cut at a node of the tested curve) is `flexible` at tol 1e-4; a fixed "
+                   "stretch cannot refute a rigid mesh this close to flexing -- following the whole branch might")
+def test_campaign_seed_112_planar_not_flexible_at_1e_4():
+    from algebra.certificate import certify_sequence
+    c = _campaign().multi_case("multiconfig_planar", 112)
+    assert certify_sequence(c.positions, c.faces, c.grid_shape, tol=1e-4).verdict != "flexible"
+
+
+def test_campaign_seed_4_planar_float_chain_beyond_the_cut():
+    """Rigid planar 3x3 in 6 exactly isometric configurations (|H| 1.1e-4): certified stretch 0.96 rad with
+    defect 2.1e-5, but the float chain past a failed tube shows a gap of 2.9e-4 > tol: not flexible at 1e-4."""
+    from algebra.certificate import certify_sequence
+    c = _campaign().multi_case("multiconfig_planar", 4)
+    for P in (c.positions, c.positions[::-1]):
+        cert = certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape, tol=1e-4)
+        assert cert.verdict == "inconclusive" and "float chain beyond" in cert.reasons[0]
+        assert certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape).verdict == "rigid"

@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import html
 import math
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-__all__ = ["write_html_report", "build_html_report", "MAX_FOLD_SUBMESHES"]
+__all__ = ["write_html_report", "write_pipeline_report", "build_html_report", "MAX_FOLD_SUBMESHES"]
 
 _DASHES = ("solid", "dash", "dot", "dashdot")
 MAX_FOLD_EDGES = 16          # interior edges plotted when the mesh has no 3x3 submesh
@@ -206,3 +207,15 @@ def write_html_report(path, positions, faces, certificate, *, title: str = "qmm 
     """Write the self-contained HTML report to ``path`` (atomic; see :func:`build_html_report`)."""
     from numeric.io import write_text
     write_text(path, build_html_report(positions, faces, certificate, title=title, cost_history=cost_history))
+
+
+def write_pipeline_report(path, pr, title: str, run_) -> str:
+    """The HTML report of a pipeline's result ``pr`` (qmm.pipelines) beside its output, with
+    the solver's LM cost histories (``run_.solver.meta["cost_histories"]``) when there is a
+    certificate; returns the part of the summary line that names it ('' when none)."""
+    if pr.certificate is None:
+        return ""
+    costs = getattr(run_.solver, "meta", {}).get("cost_histories")
+    write_html_report(path, pr.sequence.positions, pr.sequence.faces, pr.certificate, title=title,
+                      cost_history=costs)
+    return f", {Path(path).name}"

@@ -63,6 +63,7 @@ def run(args) -> int:
     from ..pipelines.flexion import FlexRequest, certified_flexion
     from ..pipelines.options import PipelineOptions
     from numeric.io import check_output_path
+    from ..html_report import write_pipeline_report
     from ..pipelines.output import certificate_path, pipeline_json
 
     from numeric.export import check_sequence_path, write_sequence
@@ -91,18 +92,6 @@ def run(args) -> int:
     pr = run_.pipeline
     write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "flex", "method": args.method, "input": str(args.input)}))
-    written = _html(hpath, pr, f"qmm flex --method {args.method}: {args.input}", run_)
+    written = write_pipeline_report(hpath, pr, f"qmm flex --method {args.method}: {args.input}", run_)
     print(f"qmm flex: {args.method}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     return EXIT_OK
-
-
-def _html(path, pr, title, run_) -> str:
-    """The HTML report (qmm.html_report) beside the output when there is a certificate;
-    returns the part of the summary line that names it."""
-    if pr.certificate is None:
-        return ""
-    from ..html_report import write_html_report
-    costs = getattr(run_.solver, "meta", {}).get("cost_histories")
-    write_html_report(path, pr.sequence.positions, pr.sequence.faces, pr.certificate, title=title,
-                      cost_history=costs)
-    return f", {path.name}"

@@ -60,6 +60,7 @@ def run(args) -> int:
     from ..pipelines.flexion import certified_refinement
     from ..pipelines.options import PipelineOptions
     from numeric.io import check_output_path
+    from ..html_report import write_pipeline_report
     from ..pipelines.output import certificate_path, pipeline_json
 
     tol = REFINE_TOL if args.tol is None else args.tol
@@ -99,20 +100,8 @@ def run(args) -> int:
     write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference,
                    start_emax=res.start_metrics.emax, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input)}))
-    written = _html(hpath, pr, f"qmm refine: {args.input}", run_)
+    written = write_pipeline_report(hpath, pr, f"qmm refine: {args.input}", run_)
     print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in pr.notes:
         print(f"qmm refine: note: {n}")
     return EXIT_OK
-
-
-def _html(path, pr, title, run_) -> str:
-    """The HTML report (qmm.html_report) beside the output when there is a certificate;
-    returns the part of the summary line that names it."""
-    if pr.certificate is None:
-        return ""
-    from ..html_report import write_html_report
-    costs = getattr(run_.solver, "meta", {}).get("cost_histories")
-    write_html_report(path, pr.sequence.positions, pr.sequence.faces, pr.certificate, title=title,
-                      cost_history=costs)
-    return f", {path.name}"

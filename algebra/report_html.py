@@ -11,6 +11,8 @@ from __future__ import annotations
 import html
 import math
 
+from .report import _fmt   # one number format for the Markdown and the HTML tables
+
 __all__ = ["certificate_html", "collisions_html", "summary_table_html", "theorem32_table_html", "submesh_table_html",
            "verdict_html", "STYLE"]
 
@@ -27,22 +29,6 @@ STYLE = """<style>
 
 def _e(x) -> str:
     return html.escape(str(x))
-
-
-def _fmt(x, digits=2) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, bool):
-        return str(x)
-    if isinstance(x, float):
-        if math.isnan(x):
-            return "-"
-        if math.isinf(x):
-            return "inf"
-        if x == 0:
-            return "0"
-        return f"{x:.{digits}e}"
-    return str(x)
 
 
 def _rows(pairs) -> str:

@@ -9,10 +9,17 @@ algebra.certificate.certify_sequence at its DEFAULT tol.  Controls: pairs of
 positions of exactly flexible catalogue meshes (Miura-ori, T-net, skew 2 x n
 strip, Voss net) from other seeds/parameters.
 
-Columns: non-trivial (success: E_max <= 1e-6, motion >= 1e-4, no degenerate
+Columns: phase (closure: the two-phase start of numeric.interpolation for a
+3x3 -- the shape made flexible by the closure of its vertex chain, then its
+flexion traced and polished; anchored: the anchored LM of every mesh free, the
+fallback), non-trivial (success: E_max <= 1e-6, motion >= 1e-4, no degenerate
 mesh), exact (polish converged: E_max <= 1e-13 target, (13)/(15) <= 1e-11),
 E_max <= 1e-12, order 2 (the certificate's infinitesimal order), certified
-flexible.  Run: python benchmarks/interpolate_rate.py [n_pairs] (default 20).
+flexible, d(M0) / d(M1): largest vertex distance of the end meshes to the
+given pair over the bbox diagonal (d_rig: up to a rigid motion), wall and
+CPU seconds per pair.  Run: python benchmarks/interpolate_rate.py [n_pairs
+[first_seed [start]]] (default 20 pairs from seed 0, start "auto"; the
+controls only from seed 0).
 """
 from __future__ import annotations
 
@@ -29,6 +36,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from algebra.certificate import certify_sequence  # noqa: E402
 from numeric import catalog  # noqa: E402
 from numeric.flexion import interpolate  # noqa: E402
+from numeric.interpolation import end_distances  # noqa: E402
 from numeric.mesh import QuadMesh  # noqa: E402
 from numeric.scenarios import mesh_scale  # noqa: E402
 
@@ -50,11 +58,14 @@ def flexible_pair(k: int):
     return seq.mesh(1), seq.mesh(3), seq.meta["name"]
 
 
-def run_one(A, B):
-    t0 = time.perf_counter()
-    res = interpolate(A, B, n_positions=20)
+def run_one(A, B, start="auto"):
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = interpolate(A, B, n_positions=20, start=start)
+    ends = end_distances(res.positions, A.V, B.V)
     row = dict(nontrivial=bool(res.success), exact=bool(res.exact), emax=float(res.metrics.emax),
-               order=0, flexible=False, verdict="-", defect=float("nan"))
+               order=0, flexible=False, verdict="-", defect=float("nan"),
+               phase="closure" if "closure_gap" in res.meta else "anchored",
+               d0=ends["end_distance"][0], d1=ends["end_distance"][1], d1r=ends["end_distance_rigid"][1])
     if res.sequence is not None:
         s = res.sequence
         c = certify_sequence(s.positions, s.faces, s.grid_shape, velocities=s.velocities,
@@ -62,6 +73,7 @@ def run_one(A, B):
         row.update(order=int(c.theorem_3_2.get("order", 0)), verdict=c.verdict,
                    flexible=c.verdict == "flexible", defect=float(c.flexibility_defect))
     row["time"] = time.perf_counter() - t0
+    row["cpu"] = time.process_time() - c0
     row["motion"] = float(res.motion.max())
     return row
 
@@ -69,11 +81,13 @@ def run_one(A, B):
 def table(title, rows):
     n = len(rows)
     print(f"\n{title}: {n} pairs")
-    print(f"{'':>4} {'non-trivial':>11} {'exact':>6} {'E_max':>9} {'order':>5} {'verdict':>9} "
-          f"{'defect':>9} {'motion':>7} {'time':>6}")
-    for k, r in enumerate(rows):
-        print(f"{k:>4} {str(r['nontrivial']):>11} {str(r['exact']):>6} {r['emax']:9.1e} {r['order']:>5} "
-              f"{r['verdict']:>9} {r['defect']:9.1e} {r['motion']:7.3f} {r['time']:6.1f}")
+    print(f"{'seed':>4} {'phase':>8} {'non-trivial':>11} {'exact':>6} {'E_max':>9} {'order':>5} {'verdict':>12} "
+          f"{'defect':>9} {'motion':>7} {'d(M0)':>6} {'d(M1)':>6} {'d_rig(M1)':>9} {'wall':>6} {'cpu':>6}")
+    for k, r in rows:
+        print(f"{k:>4} {r['phase']:>8} {str(r['nontrivial']):>11} {str(r['exact']):>6} {r['emax']:9.1e} "
+              f"{r['order']:>5} {r['verdict']:>12} {r['defect']:9.1e} {r['motion']:7.3f} {r['d0']:6.3f} "
+              f"{r['d1']:6.3f} {r['d1r']:9.3f} {r['time']:6.1f} {r['cpu']:6.1f}", flush=True)
+    rows = [r for _, r in rows]
 
     def rate(key, f=lambda v: bool(v)):
         return f"{sum(f(r[key]) for r in rows)}/{n} ({100.0 * sum(f(r[key]) for r in rows) / n:.0f} %)"
@@ -84,17 +98,22 @@ def table(title, rows):
 
 def main():
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    first = int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    start = sys.argv[3] if len(sys.argv) > 3 else "auto"
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                                 text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
     print(f"interpolate_rate: machine {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}, commit {commit}")
-    table("random skew 3x3, second position a 2 % deformation", [run_one(*random_pair(s)) for s in range(n)])
-    flex = [flexible_pair(k) for k in range(max(4, n // 4))]
-    table("controls: two positions of an exactly flexible catalogue mesh (" +
-          ", ".join(sorted({f[2] for f in flex})) + ")", [run_one(A, B) for A, B, _ in flex])
+          f"{platform.python_version()}, commit {commit}, start {start!r}, load {os.getloadavg()[0]:.1f}")
+    table(f"random skew 3x3 (seeds {first}..{first + n - 1}), second position a 2 % deformation",
+          [(s, run_one(*random_pair(s), start=start)) for s in range(first, first + n)])
+    if first == 0:
+        flex = [flexible_pair(k) for k in range(max(4, n // 4))]
+        table("controls: two positions of an exactly flexible catalogue mesh (" +
+              ", ".join(sorted({f[2] for f in flex})) + ")",
+              [(k, run_one(A, B, start=start)) for k, (A, B, _) in enumerate(flex)])
 
 
 if __name__ == "__main__":

@@ -37,7 +37,8 @@ import numpy as np
 from .continuation import ContinuationOptions, handle_continuation
 from .energies import Weights
 from .errors import MeshError
-from .interpolation import anchored_interpolation
+from .closure import is_3x3
+from .interpolation import anchored_interpolation, closure_interpolation
 from .lm import LMOptions
 from .polish import PolishOptions, polish_sequence
 from .scenarios import initial_derivatives, mesh_scale
@@ -307,7 +308,7 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
                 weights: Weights = Weights(), options: LMOptions = FLEXION_OPTIONS,
                 tol: float = FLEXION_TOL, strategy: str = "staged",
                 polish: Optional[PolishOptions] = PolishOptions(), schedule=ANCHOR_SCHEDULE,
-                callback: Optional[Callable] = None) -> FlexionResult:
+                callback: Optional[Callable] = None, start: str = "auto") -> FlexionResult:
     """Interpolation between two positions (3.5.3), all meshes free.
 
     Parameters
@@ -320,6 +321,12 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         polished with the shape free.
     schedule : decreasing weights of the anchors of the end meshes to the
         given pair (numeric.interpolation: they exclude the trivial solution).
+    start : "closure" (3x3 meshes only: the two phases of
+        numeric.interpolation.closure_interpolation -- the shape made exactly
+        flexible first, then its flexion traced towards the second mesh and
+        polished), "anchored" (the anchored LM of every mesh free, then the
+        shape-free polish), or "auto" (closure for a 3x3 mesh, anchored when
+        its first phase finds no usable flexible mesh, and for other meshes).
     """
     if last is None:
         seq = sequence_input(first)
@@ -335,7 +342,24 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         raise MeshError(f"interpolation needs N >= 2 positions, got {n_positions}")
     _check_order(order)
     _check_tol(tol)
+    if start not in ("auto", "closure", "anchored"):
+        raise MeshError(f"start must be auto, closure or anchored, got {start!r}")
     opts = SequenceOptions(reference=0, fixed=(), order=order, fixed_face=fixed_face,
                            weights=weights, lm=options, tol=tol, strategy=strategy, polish=polish)
-    return anchored_interpolation(A, B, F, gs, int(n_positions), opts, schedule=schedule,
-                                  callback=callback)
+    note = None
+    if start != "anchored" and is_3x3(F, gs):
+        if callable(getattr(callback, "stage", None)):
+            callback.stage("interpolate: shape made flexible (closure of the vertex chain)")
+        res, cl = closure_interpolation(A, B, F, gs, int(n_positions), opts)
+        if res is not None:
+            return res
+        note = f"two-phase start not used: {cl.reason or 'closure gap %.1e' % cl.gap}"
+        if start == "closure":
+            raise MeshError(f"interpolate: {note}")
+    elif start == "closure":
+        raise MeshError("interpolate: start 'closure' needs a 3x3 mesh (4 x 4 vertices)")
+    res = anchored_interpolation(A, B, F, gs, int(n_positions), opts, schedule=schedule,
+                                 callback=callback)
+    if note is not None:
+        res = replace(res, meta=dict(res.meta, closure=note))
+    return res

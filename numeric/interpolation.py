@@ -36,22 +36,46 @@ for M_0 and M_{N-1}) and the runs (``meta["schedule"]``).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
 
+from .closure import ClosureOptions, chain_positions, is_3x3, make_flexible, _trace
+from .linkage import rigid_fit
+from .polish import PolishOptions, polish_sequence
+from .scenarios import mesh_scale
 from .sequence.driver import solve_sequence
 from .sequence.options import SequenceOptions
-from .sequence.result import FlexionResult
-from .tolerances import ANCHOR_SCHEDULE, INTERPOLATION_LM_GOAL
+from .sequence.result import FlexionResult, Solution, make_result
+from .tolerances import (ANCHOR_SCHEDULE, CLOSURE_USABLE_GAP, INTERPOLATION_LM_GOAL,
+                         INTERPOLATION_MIN_SPAN, INTERPOLATION_SCAN_STEP)
 
-__all__ = ["anchored_interpolation", "motion_handle"]
+__all__ = ["anchored_interpolation", "closure_interpolation", "motion_handle", "end_distances"]
 
 
 def _end_distance(P, A, B):
     diag = float(np.linalg.norm(A.max(0) - A.min(0)))
     return (float(np.linalg.norm(P[0] - A, axis=1).max() / diag),
             float(np.linalg.norm(P[-1] - B, axis=1).max() / diag))
+
+
+def _rigid_distance(X, Y, diag):
+    """Largest vertex distance of ``X`` (.., nV, 3) to ``Y`` after the best
+    rigid motion of X onto Y, over ``diag``."""
+    R, t, _ = rigid_fit(X, np.broadcast_to(Y, np.shape(X)))
+    Xf = np.einsum("...ij,...kj->...ki", R, X) + t[..., None, :]
+    return np.linalg.norm(Xf - Y, axis=-1).max(axis=-1) / diag
+
+
+def end_distances(P, A, B) -> dict:
+    """How far the end meshes of ``P`` (N, nV, 3) are from the given pair
+    ``A``, ``B``: the largest vertex distance over the bbox diagonal of ``A``,
+    as placed (``end_distance``) and up to a rigid motion (``end_distance_rigid``)."""
+    diag = float(np.linalg.norm(A.max(0) - A.min(0)))
+    return {"end_distance": _end_distance(P, A, B),
+            "end_distance_rigid": (float(_rigid_distance(P[0], A, diag)),
+                                   float(_rigid_distance(P[-1], B, diag)))}
 
 
 def motion_handle(A, B, F):
@@ -99,3 +123,88 @@ def anchored_interpolation(A, B, F, grid_shape, n_positions: int, options: Seque
     meta = dict(res.meta, schedule=tuple(runs), end_distance=_end_distance(res.positions, A, B),
                 handle=(i, j), distances=handle[2], iterations=total)
     return replace(res, meta=meta)
+
+
+# ----------------------------------------------------------------------------- two phases (3x3)
+
+def _stretch_towards(X, B, back, forward):
+    """Signed arclength in ``[-back, forward]`` along the chain of the flexible
+    ``X`` whose position is nearest (up to rigid motion) to ``B``, at least
+    INTERPOLATION_MIN_SPAN (or the longer side when the stretch is shorter)."""
+    n = int(np.ceil(max(back, forward) / INTERPOLATION_SCAN_STEP))
+    turns, _ = _trace(X[None], n, INTERPOLATION_SCAN_STEP)
+    arc = (np.arange(2 * n + 1) - n) * INTERPOLATION_SCAN_STEP
+    ok = np.all(np.isfinite(turns[0]), axis=1) & (arc >= -back) & (arc <= forward)
+    diag = float(np.linalg.norm(X.max(0) - X.min(0)))
+    d = np.full(arc.size, np.inf)
+    d[ok] = _rigid_distance(chain_positions(X, turns[0][ok]), B, diag)
+    k = int(np.argmin(d))
+    s = float(arc[k])
+    if abs(s) < INTERPOLATION_MIN_SPAN:
+        side = 1.0 if s > 0 or (s == 0 and forward >= back) else -1.0
+        s = side * min(INTERPOLATION_MIN_SPAN, forward if side > 0 else back)
+    return s, float(d[k])
+
+
+def _align_to(P, B, lam):
+    """Rigid motions of the positions (N, nV, 3) growing with ``lam`` (N,) from
+    the identity to the one that puts the last position best onto ``B``
+    (positions stay isometric; the first is untouched when lam[0] = 0)."""
+    from scipy.spatial.transform import Rotation
+    R, t, _ = rigid_fit(P[-1], B)
+    rv = Rotation.from_matrix(R).as_rotvec()
+    c = P[-1].mean(axis=0)
+    c_to = R @ c + t
+    out = np.empty_like(P)
+    for k, l in enumerate(lam):
+        Rk = Rotation.from_rotvec(l * rv).as_matrix()
+        ck = P[k].mean(axis=0)
+        out[k] = (P[k] - ck) @ Rk.T + ck + l * (c_to - c)
+    return out
+
+
+def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: SequenceOptions,
+                          closure: ClosureOptions = ClosureOptions(), callback=None):
+    """Interpolation of a 3x3 pair in two phases (module docstring): the shape
+    of ``A`` made exactly flexible (numeric.closure.make_flexible), its
+    flexion traced by pseudo-arclength continuation from the moved ``A``
+    towards the position nearest ``B``, ``n_positions`` positions spread
+    evenly in arclength, then the polish with that shape held.  Returns a
+    FlexionResult, or None when the first phase does not reach
+    CLOSURE_USABLE_GAP (the caller falls back to the anchored LM)."""
+    t0 = time.perf_counter()
+    A = np.asarray(A, dtype=np.float64)
+    B = np.asarray(B, dtype=np.float64)
+    cl = make_flexible(A, F, grid_shape, closure)
+    if not cl.gap <= CLOSURE_USABLE_GAP:
+        return None, cl
+    X = cl.positions
+    arc, near = _stretch_towards(X, B, cl.step[0] * cl.n_steps, cl.step[1] * cl.n_steps)
+    N = int(n_positions)
+    turns, _ = _trace(X[None], N - 1, abs(arc) / (N - 1))
+    T = turns[0, N - 1:] if arc > 0 else turns[0, :N][::-1]
+    if not np.all(np.isfinite(T)):
+        return None, cl
+    lam = np.linspace(0.0, 1.0, N)
+    P = _align_to(chain_positions(X, T), B, lam)
+    s = mesh_scale(X, F)
+    po = replace(options.polish or PolishOptions(), order=options.order, fixed_face=options.fixed_face)
+    pol = polish_sequence(P, F, reference=0, free_shape=False, options=po)
+    if not pol.converged:
+        # phase 1 closed the chain to CLOSURE_USABLE_GAP only: let the shape move too
+        free = polish_sequence(P, F, reference=0, free_shape=True, options=po)
+        if free.converged or free.emax < pol.emax:
+            pol, X = free, free.positions[0]
+    d1 = None if pol.velocities is None else pol.velocities / s
+    d2 = None if pol.accelerations is None else pol.accelerations / s
+    meta = {"closure": (f"shape made flexible: largest closure gap {cl.gap_start:.1e} -> {cl.gap:.1e} "
+                        f"over -{cl.step[0] * cl.n_steps:.2f} .. +{cl.step[1] * cl.n_steps:.2f} rad in {cl.iterations} Gauss-Newton iterations, "
+                        f"vertices moved <= {cl.moved:.3f} bbox diagonals"
+                        + (f" ({cl.reason})" if cl.reason else "")),
+            "closure_gap": cl.gap, "shape_change": cl.moved, "arclength": arc,
+            "polish": pol.summary(), **end_distances(pol.positions, A, B)}
+    opts = replace(options, reference=0)
+    sol = Solution(pol.positions / s, d1, d2, held={0: X}, polish=pol)
+    res = make_result("interpolate", A, F, grid_shape, s, opts, sol, meta=meta,
+                      elapsed=time.perf_counter() - t0)
+    return res, cl

@@ -26,6 +26,7 @@ __all__ = [
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
     "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH",
+    "CLOSURE_USABLE_GAP", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
     "POLISH_DENSE_LIMIT", "POLISH_STALL_WINDOW", "POLISH_STALL_FACTOR",
@@ -261,3 +262,18 @@ FREE_SHAPE_MAX_ITERATIONS = 100
 #: E_max 5e-13 and certifies flexible (defect 1.7e-11 rad); the others stay
 #: as they were.
 INTERPOLATION_LM_GOAL = 1e-11
+
+
+#: Two-phase interpolation of a 3x3 pair (numeric.interpolation.closure_interpolation):
+#: the largest closure gap (numeric.closure, cos of the corner angle) at which the
+#: shape of phase 1 is used (below it the polish with the shape held finishes; above
+#: it the anchored LM of every mesh free is run instead).
+CLOSURE_USABLE_GAP = 1e-9
+#: Smallest corner angle of a face (radians; and pi minus it the largest) phase 1 may make.
+CLOSURE_MIN_ANGLE = 0.1
+#: Least |component| of the chain's unit tangent phase 1 may make (a hinge that stays put).
+CLOSURE_MIN_RATE = 0.005
+#: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
+INTERPOLATION_SCAN_STEP = 0.01
+#: Least arclength the positions span (radians): a flexion, not a snap between close positions.
+INTERPOLATION_MIN_SPAN = 0.2

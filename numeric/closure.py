@@ -1,0 +1,434 @@
+"""The closure of the chain of four spherical 4-bar linkages of a 3x3 quad mesh.
+
+A 3x3 mesh (4 x 4 vertices, vertex ``(i, j)`` at ``4 i + j``) flexes with
+rigid faces iff the four vertex linkages around its central face close
+along a continuum (Prop. 2.2; Appendix A: ``H = 0``).  This module writes
+that closure with rotations only (no Bricard polynomial; ``numeric`` never
+imports ``algebra``, whose T1-T4 are the certifier's):
+
+- hold the central face; each of the four *edge faces* (left ``L``, below
+  ``S``, right ``R``, above ``U``) can only turn about its central edge, by
+  ``t_L, t_S, t_R, t_U`` (radians, 0 at the given mesh ``X``);
+- at a central vertex ``p`` the *corner face* joins the two edge faces
+  through ``p``: the angle between their outer edges at ``p`` is the corner
+  face's sector angle, so ``(Rot(u_in, t_in) w_in) . (Rot(u_out, t_out)
+  w_out) = w_in . w_out`` (the spherical 4-bar of ``p``; ``u`` the unit
+  central-edge axes, ``w`` the outer edges at ``p``).  Given ``t_in`` this is
+  ``A cos t_out + B sin t_out = C``: two roots, the one followed is the one
+  nearest the previous step (the branch through ``X``);
+- going round ``L -> S -> R -> U -> L`` (vertices 5, 6, 10, 9) from ``t_L =
+  theta`` returns ``t_L' (theta)``; the *closure gap* ``g(theta) = t_L' -
+  theta`` vanishes at ``theta = 0`` for every mesh, and identically on an
+  interval iff the mesh flexes (the whole mesh follows from the four turns:
+  :func:`chain_positions`).  Skew faces need nothing extra: the rotations
+  are of the faces themselves.
+
+:func:`make_flexible` moves the vertices of ``X`` as little as possible
+(Gauss-Newton with minimum-norm steps, truncated SVD, as numeric.polish)
+until ``g`` vanishes to rounding at ``K`` angles spread over a stretch of
+the branch: the shape-only first phase of the interpolation
+(numeric.interpolation).  ``K`` exceeds the 32 roots a non-zero ``H`` can
+have (deg H <= 32, Appendix A), so a mesh with all ``K`` gaps zero flexes.
+
+Libraries: none of the field computes this (the closure of a linkage chain
+with skew faces); numpy only.  ``numeric.multiconfig.chain_closure_gap``
+is the same chain through the planar vertex relation (local dihedrals),
+written for another purpose; this one uses rotations so that skew faces are
+exact and batches many meshes (the finite-difference Jacobian).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .errors import MeshError
+from .linkage import frame_motions, rotation_matrices
+from .tolerances import CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE, CLOSURE_USABLE_GAP
+
+__all__ = ["ClosureOptions", "ClosureResult", "grid_cells", "closure_gaps", "chain_turns",
+           "chain_positions", "make_flexible", "branch_length", "is_3x3", "corner_angles", "chain_tangent"]
+
+GRID = (4, 4)
+#: Edge faces (left, below, right, above): cell (row, col), axis (p, q) on the central face.
+EDGE_CELLS = ((1, 0), (0, 1), (1, 2), (2, 1))
+EDGE_AXES = ((5, 9), (5, 6), (6, 10), (9, 10))
+#: Moving vertices of each edge face (not on its axis).
+EDGE_MOVERS = ((4, 8), (1, 2), (7, 11), (13, 14))
+#: Chain steps: (vertex p, edge face in, edge face out, outer vertex of in at p, outer vertex of out at p,
+#: corner vertex of the corner face at p).
+STEPS = ((5, 0, 1, 4, 1, 0), (6, 1, 2, 2, 7, 3), (10, 2, 3, 11, 14, 15), (9, 3, 0, 13, 8, 12))
+
+
+@dataclass(frozen=True)
+class ClosureOptions:
+    """half_range : the arclength of the chain sampled each way (radians of the
+    edge-face turns), reached in ``stages`` (fractions), each side cut to
+    ``range_fraction`` of where the chain ends when it ends sooner (stages
+    shorter than ``min_length`` are not tried); samples : ``K`` points (both
+    sides together); max_iterations (per stage), goal (largest gap: cos of the
+    corner angle's error), accept (the largest gap a result may keep),
+    rank_rtol (SVD truncation); min_angle: no step may make a corner angle
+    of a face smaller than this or larger than pi minus this (degenerate
+    vertex stars flex trivially, and the certifier refuses them); min_rate:
+    nor a component of the chain's unit tangent smaller than this (a hinge
+    that stays put: Gauss-Newton is drawn to such degenerate flexible meshes)."""
+
+    half_range: float = 1.0
+    stages: Tuple[float, ...] = (0.25, 0.5, 1.0)
+    range_fraction: float = 0.8
+    min_length: float = 0.1
+    accept: float = CLOSURE_USABLE_GAP
+    min_angle: float = CLOSURE_MIN_ANGLE
+    min_rate: float = CLOSURE_MIN_RATE
+    samples: int = 40
+    max_iterations: int = 40
+    goal: float = 1e-14
+    rank_rtol: float = 1e-10
+
+
+@dataclass(frozen=True)
+class ClosureResult:
+    """positions: the flexible mesh (nV, 3); step: arclength steps (back,
+    forward) and n_steps: their number each way, of the stretch closed; gap:
+    largest |g| over it; gap_start: at the start (full stretch); moved: largest
+    vertex move over the bbox diagonal; iterations; converged (gap <= goal);
+    reason: why a stage stopped short."""
+
+    positions: np.ndarray
+    step: float
+    n_steps: int
+    gap: float
+    gap_start: float
+    moved: float
+    iterations: int
+    converged: bool
+    reason: str = ""
+
+
+def is_3x3(F, grid_shape) -> bool:
+    """True when ``F`` is the 4 x 4-vertex grid (in any face order / rotation of a face)."""
+    try:
+        grid_cells(F, grid_shape)
+    except MeshError:
+        return False
+    return True
+
+
+def grid_cells(F, grid_shape) -> np.ndarray:
+    """Face index of each cell ``(i, j)`` of a 4 x 4-vertex grid: (3, 3) int.
+    MeshError unless ``F`` is that grid."""
+    if grid_shape is None or tuple(int(x) for x in grid_shape) != GRID or len(F) != 9:
+        raise MeshError("the closure chain needs a 3x3 mesh (4 x 4 vertices)")
+    sets = {frozenset(int(v) for v in f): k for k, f in enumerate(np.asarray(F))}
+    out = np.zeros((3, 3), dtype=np.int64)
+    for i in range(3):
+        for j in range(3):
+            key = frozenset((4 * i + j, 4 * i + j + 1, 4 * i + j + 5, 4 * i + j + 4))
+            if key not in sets:
+                raise MeshError("the faces are not the cells of the 4 x 4 vertex grid")
+            out[i, j] = sets[key]
+    return out
+
+
+def _unit(v):
+    """Unit vectors; analytic (no conjugate), so that complex steps pass through."""
+    return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
+
+
+def _rot(u, t, w):
+    """Rodrigues: ``w`` (B, 3) turned by ``t`` (B,) about unit ``u`` (B, 3)."""
+    c, s = np.cos(t)[:, None], np.sin(t)[:, None]
+    return w * c + np.cross(u, w) * s + u * np.sum(u * w, axis=1, keepdims=True) * (1.0 - c)
+
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _drot(u, t, w):
+    """d/dt of :func:`_rot`."""
+    c, s = np.cos(t)[:, None], np.sin(t)[:, None]
+    return -w * s + np.cross(u, w) * c + u * np.sum(u * w, axis=1, keepdims=True) * s
+
+
+class _Chain:
+    """The four vertex relations of a batch of meshes X (B, 16, 3): relation
+    ``k`` at vertex ``STEPS[k][0]`` is ``E_k = (Rot(u_in, t_in) w_in) . (Rot(u_out,
+    t_out) w_out) / (|w_in| |w_out|) - cos(sector angle)`` (0 when the corner face
+    fits), in the turns ``t = (t_L, t_S, t_R, t_U)``."""
+
+    def __init__(self, X):
+        X = np.asarray(X)
+        self.u = [_unit(X[:, q] - X[:, p]) for p, q in EDGE_AXES]
+        self.w_in, self.w_out, self.c = [], [], []
+        for p, fin, fout, qin, qout, _ in STEPS:
+            wi, wo = X[:, qin] - X[:, p], X[:, qout] - X[:, p]
+            n = np.sqrt(np.sum(wi * wi, axis=1) * np.sum(wo * wo, axis=1))[:, None]
+            self.w_in.append(wi / np.sqrt(n))
+            self.w_out.append(wo / np.sqrt(n))
+            self.c.append(np.sum(wi * wo, axis=1) / n[:, 0])
+
+    def relations(self, t, ks=(0, 1, 2, 3), jacobian=False):
+        """``E_k`` (B, len(ks)) at turns ``t`` (B, 4); with ``jacobian`` also
+        dE/dt (B, len(ks), 4)."""
+        dt = np.result_type(t, self.c[0])
+        E = np.empty((t.shape[0], len(ks)), dtype=dt)
+        J = np.zeros((t.shape[0], len(ks), 4), dtype=dt) if jacobian else None
+        for r, k in enumerate(ks):
+            _, fin, fout, *_ = STEPS[k]
+            a = _rot(self.u[fin], t[:, fin], self.w_in[k])
+            b = _rot(self.u[fout], t[:, fout], self.w_out[k])
+            E[:, r] = np.sum(a * b, axis=1) - self.c[k]
+            if jacobian:
+                J[:, r, fin] = np.sum(_drot(self.u[fin], t[:, fin], self.w_in[k]) * b, axis=1)
+                J[:, r, fout] = np.sum(a * _drot(self.u[fout], t[:, fout], self.w_out[k]), axis=1)
+        return E, J
+
+
+def _tangent(J, prev=None):
+    """Unit null vectors (B, 4) of J (B, 3, 4) (the signed 3x3 minors: analytic,
+    so complex steps pass through), oriented along ``prev`` (or with a positive
+    ``t_L`` component)."""
+    cols = [np.linalg.det(np.delete(J, j, axis=2)) * (-1.0) ** j for j in range(4)]
+    tau = _unit(np.stack(cols, axis=1))
+    ref = prev if prev is not None else np.broadcast_to([1.0, 0, 0, 0], tau.shape)
+    sgn = np.where(np.real(np.sum(tau * ref, axis=1)) < 0, -1.0, 1.0)
+    return tau * sgn[:, None]
+
+
+def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14):
+    """Pseudo-arclength continuation of the chain of relations 0, 1, 2 from
+    the turns 0 (the mesh ``X`` itself) in both directions, ``n_steps`` steps of
+    length ``h`` each way (arclength in radians of the turns; ``h = (back,
+    forward)`` for different steps on the two sides).  Returns
+    ``turns`` (B, 2 n + 1, 4) (index ``n`` the mesh itself, the negative
+    direction first) and ``gaps`` (B, 2 n + 1): ``E_3``, 0 on a flexion; nan
+    from where a corrector failed (a singular point or the end of the chain)."""
+    X = np.asarray(X)
+    B = X.shape[0]
+    ch = _Chain(X)
+    turns = np.full((B, 2 * n_steps + 1, 4), np.nan, dtype=X.dtype)
+    turns[:, n_steps] = 0.0
+    t0 = np.zeros((B, 4), dtype=X.dtype)
+    _, J0 = ch.relations(t0, (0, 1, 2), jacobian=True)
+    tau0 = _tangent(J0)
+    hb, hf = (float(h), float(h)) if np.ndim(h) == 0 else (float(h[0]), float(h[1]))
+    for sign, h in ((1.0, hf), (-1.0, hb)):
+        t, tau = t0.copy(), sign * tau0
+        alive = np.ones(B, dtype=bool)
+        for k in range(1, n_steps + 1):
+            x = t + h * tau
+            extra = 1
+            for _ in range(newton):
+                E, J = ch.relations(x, (0, 1, 2), jacobian=True)
+                r = np.concatenate([E, (np.sum((x - t) * tau, axis=1) - h)[:, None]], axis=1)
+                if not np.any(np.abs(r.real) > tol):
+                    if extra == 0:
+                        break
+                    extra -= 1
+                A = np.concatenate([J, tau[:, None, :]], axis=1)
+                with np.errstate(all="ignore"):
+                    try:
+                        dx = np.linalg.solve(A, -r[..., None])[..., 0]
+                    except np.linalg.LinAlgError:
+                        dx = np.full_like(x, np.nan)
+                x = x + dx
+            E, J = ch.relations(x, (0, 1, 2), jacobian=True)
+            alive &= np.all(np.isfinite(x), axis=1) & (np.abs(E.real).max(axis=1) <= 1e3 * tol)
+            alive &= np.linalg.norm((x - t).real, axis=1) <= 2.0 * h
+            idx = n_steps + int(sign) * k
+            turns[:, idx] = np.where(alive[:, None], x, np.nan)
+            if not alive.any():
+                break
+            tau = _tangent(np.nan_to_num(J), tau)
+            t = np.where(alive[:, None], x, t)
+    gaps = np.full((B, 2 * n_steps + 1), np.nan, dtype=X.dtype)
+    for i in range(2 * n_steps + 1):
+        ok = np.all(np.isfinite(turns[:, i]), axis=1)
+        if ok.any():
+            E, _ = ch.relations(np.nan_to_num(turns[:, i]), (3,))
+            gaps[:, i] = np.where(ok, E[:, 0], np.nan)
+    return turns, gaps
+
+
+def closure_gaps(X, n_steps: int, h: float):
+    """Closure gaps (B, 2 n) (or (2 n,) for one mesh) of the chain of ``X``
+    at ``n_steps`` arclength steps ``h`` each way (:func:`_trace`; the mesh
+    itself, where the gap is 0 for every mesh, left out)."""
+    X = np.asarray(X)
+    single = X.ndim == 2
+    _, gaps = _trace(X[None] if single else X, n_steps, h)
+    gaps = np.delete(gaps, n_steps, axis=1)
+    return gaps[0] if single else gaps
+
+
+def chain_turns(X, n_steps: int, h: float) -> np.ndarray:
+    """Turns ``(t_L, t_S, t_R, t_U)`` (2 n + 1, 4) along the chain through ``X``."""
+    turns, _ = _trace(np.asarray(X, dtype=np.float64)[None], n_steps, h)
+    return turns[0]
+
+
+def branch_length(X, max_length: float, h: float = 0.02) -> Tuple[float, float]:
+    """Arclength (radians of the turns) the chain through ``X`` can be followed
+    in each direction, up to ``max_length``: ``(back, forward)``."""
+    n = int(np.ceil(max_length / h))
+    turns, _ = _trace(np.asarray(X, dtype=np.float64)[None], n, h)
+    ok = np.all(np.isfinite(turns[0]), axis=1)
+    fwd = ok[n + 1:]
+    back = ok[:n][::-1]
+    nf = n if fwd.all() else int(np.argmin(fwd))
+    nb = n if back.all() else int(np.argmin(back))
+    return nb * h, nf * h
+
+
+def chain_positions(X, turns) -> np.ndarray:
+    """The mesh ``X`` (16, 3) with its edge faces turned by ``turns`` (K, 4)
+    about the central edges and each corner face moved rigidly onto its two
+    neighbours' outer edges: (K, 16, 3).  Exact positions of a flexion when
+    the chain closes (the corner at vertex 9 joins U and L)."""
+    X = np.asarray(X, dtype=np.float64)
+    T = np.asarray(turns, dtype=np.float64)
+    K = T.shape[0]
+    P = np.repeat(X[None], K, axis=0)
+    for f, ((p, q), movers) in enumerate(zip(EDGE_AXES, EDGE_MOVERS)):
+        Rm = rotation_matrices(np.broadcast_to(X[q] - X[p], (K, 3)), T[:, f])
+        for m in movers:
+            P[:, m] = X[p] + np.einsum("kij,j->ki", Rm, X[m] - X[p])
+    for p, _, _, qin, qout, corner in STEPS:
+        ref = np.broadcast_to(np.stack([X[p], X[qin], X[qout]]), (K, 3, 3))
+        cur = np.stack([P[:, p], P[:, qin], P[:, qout]], axis=1)
+        R, t = frame_motions(ref, cur)
+        P[:, corner] = np.einsum("kij,j->ki", R, X[corner]) + t
+    return P
+
+
+#: Complex step of the derivatives (Squire and Trapp 1998: exact to rounding, no cancellation).
+_COMPLEX_STEP = 1e-30
+
+
+def corner_angles(X, F) -> np.ndarray:
+    """The angle at every corner of every face (nF, 4) radians: the sector
+    angles of the vertex stars (a degenerate star has one near 0 or pi)."""
+    X = np.asarray(X, dtype=np.float64)
+    F = np.asarray(F)
+    a = X[np.roll(F, 1, axis=1)] - X[F]
+    b = X[np.roll(F, -1, axis=1)] - X[F]
+    c = np.sum(a * b, axis=2) / (np.linalg.norm(a, axis=2) * np.linalg.norm(b, axis=2))
+    return np.arccos(np.clip(c, -1.0, 1.0))
+
+
+def chain_tangent(X) -> np.ndarray:
+    """Unit tangent (4,) of the chain at the mesh ``X`` itself: the rates of the
+    turns ``t_L, t_S, t_R, t_U`` (a component near 0 is a hinge that stays put:
+    a degenerate vertex star decoupling the chain)."""
+    ch = _Chain(np.asarray(X, dtype=np.float64)[None])
+    _, J = ch.relations(np.zeros((1, 4)), (0, 1, 2), jacobian=True)
+    return _tangent(J)[0]
+
+
+def _admissible(Xs, F, options):
+    ang = corner_angles(Xs, F)
+    if ang.min() < options.min_angle or ang.max() > np.pi - options.min_angle:
+        return False
+    return bool(np.abs(chain_tangent(Xs)).min() >= options.min_rate)
+
+
+def _jacobian(Xs, n_steps, h):
+    """d gaps / d coordinates (2 n, 48) by complex steps, one mesh of the batch per coordinate."""
+    n = Xs.size
+    E = np.eye(n).reshape(n, *Xs.shape) * (1j * _COMPLEX_STEP)
+    g = closure_gaps(Xs[None] + E, n_steps, h)
+    return (g.imag / _COMPLEX_STEP).T
+
+
+#: Truncation levels tried in turn (factors on rank_rtol): a trust region on the min-norm step.
+_CUTS = (1.0, 1e2, 1e4, 1e6)
+
+
+def _gauss_newton(Xs, F, n_steps, h, options):
+    """Min-norm Gauss-Newton on the gaps at fixed steps; returns (Xs, gaps, iterations, reason)."""
+    g = closure_gaps(Xs, n_steps, h)
+    it, reason = 0, ""
+    while True:
+        if not np.all(np.isfinite(g)):
+            return Xs, g, it, "the chain ends inside the stretch"
+        gm = float(np.max(np.abs(g)))
+        if gm <= options.goal:
+            return Xs, g, it, ""
+        if it >= options.max_iterations:
+            return Xs, g, it, f"max iterations: largest gap {gm:.1e}"
+        J = _jacobian(Xs, n_steps, h)
+        if not np.all(np.isfinite(J)):
+            return Xs, g, it, "the chain of a nearby mesh ends inside the stretch"
+        U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+        b = U.T @ g
+        nr = float(np.linalg.norm(g))
+        it += 1
+        best = None
+        for cut in _CUTS:
+            keep = sv > options.rank_rtol * cut * sv[0]
+            step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
+            for t in (1.0, 0.5, 0.25, 0.125, 0.0625):
+                if not _admissible(Xs + t * step, F, options):
+                    continue
+                gn = closure_gaps(Xs + t * step, n_steps, h)
+                if np.all(np.isfinite(gn)) and float(np.linalg.norm(gn)) < nr:
+                    best = (Xs + t * step, gn)
+                    break
+            if best is not None:
+                break
+        if best is None:
+            return Xs, g, it, f"no descent at largest gap {gm:.1e} (rank {int(keep.sum())})"
+        Xs, g = best
+
+
+def _stage_steps(Xs, length, n, fraction):
+    """Steps (back, forward) of a stage: ``length`` each way, cut to
+    ``fraction`` of where the chain through ``Xs`` ends."""
+    back, fwd = branch_length(Xs, length)
+    hb = (length if back >= length else fraction * back) / n
+    hf = (length if fwd >= length else fraction * fwd) / n
+    return hb, hf
+
+
+def make_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(), callback=None) -> ClosureResult:
+    """A mesh near ``X`` whose chain closes at ``options.samples`` points
+    spread over ``options.half_range`` each way (module docstring): the first,
+    shape-only phase of interpolation.  The stretch grows in stages
+    (``options.stages``: fractions of the full stretch, each side cut short of
+    where the chain ends), each solved from the previous one by Gauss-Newton
+    with minimum-norm steps.  The result is the last stage whose largest gap
+    is at most ``options.accept`` (its stretch in ``step``).  ``X`` (16, 3)."""
+    grid_cells(F, grid_shape)
+    X0 = np.asarray(X, dtype=np.float64)
+    diag = float(np.linalg.norm(X0.max(0) - X0.min(0)))
+    Xs = X0 / diag
+    n = max(2, options.samples // 2)
+    g0 = float(np.nanmax(np.abs(closure_gaps(Xs, n, _stage_steps(Xs, options.half_range, n,
+                                                                   options.range_fraction)))))
+    total, reason, good = 0, "", None
+    for frac in options.stages:
+        h = _stage_steps(Xs, options.half_range * frac, n, options.range_fraction)
+        if min(h) * n < options.min_length:
+            reason = f"stretch {frac * options.half_range:.2f} rad: the chain ends within {min(h) * n:.3f} rad"
+            break
+        Xn, g, it, why = _gauss_newton(Xs, F, n, h, options)
+        total += it
+        if callback is not None:
+            callback(frac, g, it, why)
+        gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
+        if gap <= options.accept:
+            good = (Xn, h, gap)
+        if why:
+            reason = f"stretch {frac * options.half_range:.2f} rad: {why}"
+            if gap > options.accept:
+                break
+        Xs = Xn
+    if good is None:
+        return ClosureResult(X0, (0.0, 0.0), n, np.inf, g0, 0.0, total, False, reason or "no stage closed")
+    Xs, h, gap = good
+    Xout = Xs * diag
+    moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
+    return ClosureResult(Xout, h, n, gap, g0, moved, total, gap <= options.goal, reason)

@@ -45,7 +45,8 @@ import numpy as np
 
 from .errors import MeshError
 from .linkage import frame_motions, rotation_matrices
-from .tolerances import CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE, CLOSURE_USABLE_GAP
+from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE,
+                         CLOSURE_USABLE_GAP)
 
 __all__ = ["ClosureOptions", "ClosureResult", "grid_cells", "closure_gaps", "chain_turns",
            "chain_positions", "make_flexible", "branch_length", "is_3x3", "corner_angles", "chain_tangent"]
@@ -68,20 +69,29 @@ class ClosureOptions:
     ``range_fraction`` of where the chain ends when it ends sooner (stages
     shorter than ``min_length`` are not tried); samples : ``K`` points (both
     sides together); max_iterations (per stage), goal (largest gap: cos of the
-    corner angle's error), accept (the largest gap a result may keep),
+    corner angle's error), accept (the largest gap a result may keep) and
+    accept_length (the least stretch, both sides together, it must hold on: a
+    small gap over a short stretch does not make a mesh flexible),
     rank_rtol (SVD truncation); min_angle: no step may make a corner angle
     of a face smaller than this or larger than pi minus this (degenerate
     vertex stars flex trivially, and the certifier refuses them); min_rate:
     nor a component of the chain's unit tangent smaller than this (a hinge
-    that stays put: Gauss-Newton is drawn to such degenerate flexible meshes)."""
+    that stays put: Gauss-Newton is drawn to such degenerate flexible meshes);
+    barrier_rate, barrier_angle, barrier_weight: residual rows that push back
+    (linearly, with this weight) where a tangent component or corner angle
+    comes within these of the limits, so that the steps slide along them."""
 
     half_range: float = 1.0
     stages: Tuple[float, ...] = (0.25, 0.5, 1.0)
     range_fraction: float = 0.8
     min_length: float = 0.1
     accept: float = CLOSURE_USABLE_GAP
+    accept_length: float = 1.0
     min_angle: float = CLOSURE_MIN_ANGLE
     min_rate: float = CLOSURE_MIN_RATE
+    barrier_rate: float = CLOSURE_BARRIER_RATE
+    barrier_angle: float = CLOSURE_BARRIER_ANGLE
+    barrier_weight: float = 1.0
     samples: int = 40
     max_iterations: int = 40
     goal: float = 1e-14
@@ -335,11 +345,36 @@ def _admissible(Xs, F, options):
     return bool(np.abs(chain_tangent(Xs)).min() >= options.min_rate)
 
 
-def _jacobian(Xs, n_steps, h):
-    """d gaps / d coordinates (2 n, 48) by complex steps, one mesh of the batch per coordinate."""
+def _barriers(Xb, F, options):
+    """Barrier rows (B, 4 + 2 * 4 nF) of meshes Xb (B, nV, 3): positive where a
+    component of the chain's unit tangent falls below ``barrier_rate`` or a
+    corner angle below ``barrier_angle`` (or above pi minus it), else 0;
+    analytic where positive (complex steps pass through)."""
+    B = Xb.shape[0]
+    ch = _Chain(Xb)
+    _, J = ch.relations(np.zeros((B, 4), dtype=Xb.dtype), (0, 1, 2), jacobian=True)
+    tau = _tangent(J)
+    tau = tau * np.where(tau.real < 0, -1.0, 1.0)
+    r_rate = options.barrier_rate - tau
+    F = np.asarray(F)
+    a = Xb[:, np.roll(F, 1, axis=1)] - Xb[:, F]
+    b = Xb[:, np.roll(F, -1, axis=1)] - Xb[:, F]
+    c = (np.sum(a * b, axis=3) / np.sqrt(np.sum(a * a, axis=3) * np.sum(b * b, axis=3))).reshape(B, -1)
+    cm = np.cos(options.barrier_angle)
+    rows = np.concatenate([r_rate, c - cm, -cm - c], axis=1)
+    return options.barrier_weight * np.where(rows.real > 0, rows, 0.0)
+
+
+def _residuals(Xb, F, n_steps, h, options):
+    """Gaps (B, 2 n) and barrier rows of meshes Xb (B, nV, 3)."""
+    return np.concatenate([closure_gaps(Xb, n_steps, h), _barriers(Xb, F, options)], axis=1)
+
+
+def _jacobian(Xs, F, n_steps, h, options):
+    """d residuals / d coordinates (rows, 48) by complex steps, one mesh of the batch per coordinate."""
     n = Xs.size
     E = np.eye(n).reshape(n, *Xs.shape) * (1j * _COMPLEX_STEP)
-    g = closure_gaps(Xs[None] + E, n_steps, h)
+    g = _residuals(Xs[None] + E, F, n_steps, h, options)
     return (g.imag / _COMPLEX_STEP).T
 
 
@@ -348,23 +383,26 @@ _CUTS = (1.0, 1e2, 1e4, 1e6)
 
 
 def _gauss_newton(Xs, F, n_steps, h, options):
-    """Min-norm Gauss-Newton on the gaps at fixed steps; returns (Xs, gaps, iterations, reason)."""
-    g = closure_gaps(Xs, n_steps, h)
-    it, reason = 0, ""
+    """Min-norm Gauss-Newton on the gaps (and barrier rows) at fixed steps;
+    returns (Xs, gaps, iterations, reason)."""
+    r = _residuals(Xs[None], F, n_steps, h, options)[0]
+    ng = 2 * n_steps
+    it = 0
     while True:
-        if not np.all(np.isfinite(g)):
+        g = r[:ng]
+        if not np.all(np.isfinite(r)):
             return Xs, g, it, "the chain ends inside the stretch"
         gm = float(np.max(np.abs(g)))
-        if gm <= options.goal:
+        if gm <= options.goal and not np.any(r[ng:]):
             return Xs, g, it, ""
         if it >= options.max_iterations:
             return Xs, g, it, f"max iterations: largest gap {gm:.1e}"
-        J = _jacobian(Xs, n_steps, h)
+        J = _jacobian(Xs, F, n_steps, h, options)
         if not np.all(np.isfinite(J)):
             return Xs, g, it, "the chain of a nearby mesh ends inside the stretch"
         U, sv, Vt = np.linalg.svd(J, full_matrices=False)
-        b = U.T @ g
-        nr = float(np.linalg.norm(g))
+        b = U.T @ r
+        nr = float(np.linalg.norm(r))
         it += 1
         best = None
         for cut in _CUTS:
@@ -373,15 +411,15 @@ def _gauss_newton(Xs, F, n_steps, h, options):
             for t in (1.0, 0.5, 0.25, 0.125, 0.0625):
                 if not _admissible(Xs + t * step, F, options):
                     continue
-                gn = closure_gaps(Xs + t * step, n_steps, h)
-                if np.all(np.isfinite(gn)) and float(np.linalg.norm(gn)) < nr:
-                    best = (Xs + t * step, gn)
+                rn = _residuals((Xs + t * step)[None], F, n_steps, h, options)[0]
+                if np.all(np.isfinite(rn)) and float(np.linalg.norm(rn)) < nr:
+                    best = (Xs + t * step, rn)
                     break
             if best is not None:
                 break
         if best is None:
             return Xs, g, it, f"no descent at largest gap {gm:.1e} (rank {int(keep.sum())})"
-        Xs, g = best
+        Xs, r = best
 
 
 def _stage_steps(Xs, length, n, fraction):
@@ -419,7 +457,7 @@ def make_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(), 
         if callback is not None:
             callback(frac, g, it, why)
         gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
-        if gap <= options.accept:
+        if gap <= options.accept and n * (h[0] + h[1]) >= options.accept_length:
             good = (Xn, h, gap)
         if why:
             reason = f"stretch {frac * options.half_range:.2f} rad: {why}"

@@ -26,7 +26,8 @@ __all__ = [
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
     "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH",
-    "CLOSURE_USABLE_GAP", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
+    "CLOSURE_USABLE_GAP", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
+    "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
     "POLISH_DENSE_LIMIT", "POLISH_STALL_WINDOW", "POLISH_STALL_FACTOR",
@@ -273,6 +274,9 @@ CLOSURE_USABLE_GAP = 1e-9
 CLOSURE_MIN_ANGLE = 0.1
 #: Least |component| of the chain's unit tangent phase 1 may make (a hinge that stays put).
 CLOSURE_MIN_RATE = 0.005
+#: Where phase 1's barrier rows start pushing back (tangent component, corner angle in radians).
+CLOSURE_BARRIER_RATE = 0.05
+CLOSURE_BARRIER_ANGLE = 0.2
 #: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
 INTERPOLATION_SCAN_STEP = 0.01
 #: Least arclength the positions span (radians): a flexion, not a snap between close positions.

@@ -20,8 +20,10 @@ def _certify(seq, tol):
 
 
 def test_interpolated_skew_flexion_of_limited_range_is_not_certified_flexible():
+    # The anchored LM of every mesh free (numeric.interpolation.anchored_interpolation) gives such a
+    # sequence; the default two-phase start of a 3x3 makes the mesh flex exactly instead (tests/test_closure.py).
     M, Mp, _ = second_position(random_skew_grid(3, 3, seed=4), t=0.6)
-    res = interpolate(M, Mp, n_positions=20)
+    res = interpolate(M, Mp, n_positions=20, start="anchored")
     assert res.success
     from algebra.fold_angles import submesh_fold_angles
     psi, _, _ = submesh_fold_angles(res.sequence.positions, res.sequence.faces, res.sequence.grid_shape)

@@ -1,0 +1,55 @@
+"""numeric.closure: the chain of four spherical 4-bars of a 3x3 mesh closes exactly on
+flexible meshes, not on rigid ones; its positions are isometric; make_flexible yields a
+mesh whose flexion the certifier confirms (issue 9 item 4)."""
+import numpy as np
+import pytest
+
+import numeric.catalog as cat
+from numeric.closure import (ClosureOptions, chain_positions, chain_tangent, chain_turns, closure_gaps,
+                             corner_angles, grid_cells, is_3x3, make_flexible)
+from numeric.errors import MeshError
+from numeric.metrics import isometry_metrics, rigid_deviation
+from numeric.multiconfig import chain_gap_profile
+
+
+@pytest.mark.parametrize("seq", [cat.miura_ori(3, 3, n_positions=3), cat.t_net(3, 3, seed=2, n_positions=3),
+                                 cat.voss_net(3, 3, seed=1, n_positions=3)],
+                         ids=["miura", "t_net", "voss"])
+def test_chain_closes_on_flexible_meshes_and_its_positions_are_isometric(seq):
+    X = seq.mesh(1).V
+    g = closure_gaps(X, 20, 0.05)                     # +-1 rad of the chain
+    assert np.all(np.isfinite(g)) and np.abs(g).max() < 1e-12
+    T = chain_turns(X, 20, 0.05)
+    P = chain_positions(X, T)
+    assert isometry_metrics(P, seq.faces).emax < 1e-12
+    assert rigid_deviation(P, 20).max() > 0.05          # a real motion
+
+
+def test_chain_does_not_close_on_a_rigid_mesh():
+    X = cat.rigid_skew(3, 3, seed=3, mode="single").mesh(0).V
+    g = closure_gaps(X, 20, 0.05)
+    assert np.nanmax(np.abs(g)) > 1e-2
+    # independently: numeric.multiconfig's chain of planar-star relations (local dihedrals)
+    assert np.nanmax(chain_gap_profile(X, np.linspace(-0.5, 0.5, 41) + 0.0)) > 1e-3
+
+
+def test_grid_cells_rejects_other_meshes():
+    strip = cat.strip_2xn(4, seed=0, n_positions=2).mesh(0)
+    assert not is_3x3(strip.F, strip.grid_shape)
+    with pytest.raises(MeshError):
+        grid_cells(strip.F, strip.grid_shape)
+
+
+def test_make_flexible_closes_the_chain_of_a_rigid_mesh_and_the_certifier_agrees():
+    from algebra.certificate import certify_sequence
+    A = cat.rigid_skew(3, 3, seed=3, mode="single").mesh(0)
+    res = make_flexible(A.V, A.F, A.grid_shape)
+    assert res.converged and res.gap <= 1e-13, res.reason
+    assert 0 < res.moved < 0.1                                   # near the given mesh
+    assert np.abs(chain_tangent(res.positions)).min() >= ClosureOptions().min_rate
+    assert corner_angles(res.positions, A.F).min() >= ClosureOptions().min_angle
+    T = chain_turns(res.positions, 10, 0.05)[10:]
+    P = chain_positions(res.positions, T)
+    assert isometry_metrics(P, A.F).emax < 1e-11
+    c = certify_sequence(P, A.F, A.grid_shape)
+    assert c.verdict == "flexible" and c.tol == 1e-8, c.reasons

@@ -93,7 +93,7 @@ class ClosureOptions:
     barrier_angle: float = CLOSURE_BARRIER_ANGLE
     barrier_weight: float = 1.0
     samples: int = 40
-    max_iterations: int = 40
+    max_iterations: int = 25
     goal: float = 1e-14
     rank_rtol: float = 1e-10
 
@@ -449,7 +449,7 @@ def make_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(), 
     total, reason, good = 0, "", None
     for frac in options.stages:
         h = _stage_steps(Xs, options.half_range * frac, n, options.range_fraction)
-        if min(h) * n < options.min_length:
+        if min(h) * n < min(options.min_length, 0.99 * frac * options.half_range):
             reason = f"stretch {frac * options.half_range:.2f} rad: the chain ends within {min(h) * n:.3f} rad"
             break
         Xn, g, it, why = _gauss_newton(Xs, F, n, h, options)

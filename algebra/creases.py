@@ -113,8 +113,10 @@ def straight_lines(V, F, max_deviation=np.inf):
         for a, p, b in zip(line, line[1:], line[2:]):
             e1 = V[a] - V[p]
             e2 = V[b] - V[p]
-            c = np.dot(e1, e2) / (np.linalg.norm(e1) * np.linalg.norm(e2))
-            dev = max(dev, float(np.pi - np.arccos(np.clip(c, -1.0, 1.0))))
+            # pi - angle(e1, e2) = atan2(|e1 x e2|, -e1.e2): accurate near a straight line, where
+            # pi - arccos(cos) is not (arccos near -1 loses half the digits: a line straight to
+            # rounding read 1.5e-8 .. 2.1e-8 rad, above the default tol 1e-8; notes/refine1.md)
+            dev = max(dev, float(np.arctan2(np.linalg.norm(np.cross(e1, e2)), -np.dot(e1, e2))))
         if dev <= max_deviation and _separates(F, line):
             out.append(EdgeLine(tuple(int(x) for x in line), dev))
     return sorted(out, key=lambda l: l.deviation)

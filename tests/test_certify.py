@@ -278,3 +278,50 @@ def test_a_short_stretch_supports_flexible_only_with_theorem_32():
     assert not two.theorem_3_2["premises_hold"]
     assert two.verdict == "inconclusive" and "shorter than" in two.reasons[0]
     assert certify_sequence(seq.positions[:2], seq.faces, seq.grid_shape).verdict == "flexible"
+
+
+def _oblique_hinged_sequence(n=6, seed=11, angles=(0.0, 0.2, 0.4, 0.6)):
+    """A random skew n x n grid whose vertex column 2 lies on a line of generic (oblique) direction, and the
+    part beyond it turned about that line by each of ``angles`` (Rodrigues): positions isometric to rounding
+    (the coordinates of the line are rounded, unlike an axis-aligned line)."""
+    rng = np.random.default_rng(seed)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    V = np.stack([j * 1.0, i * 1.1, 0.3 * rng.standard_normal((n, n))], -1).reshape(-1, 3)
+    d = np.array([0.31, 0.87, 0.38])
+    d /= np.linalg.norm(d)
+    p0 = np.array([2.0, 0.0, 0.1])
+    col = np.arange(n) * n + 2
+    V[col] = p0 + np.outer(np.arange(n) * 1.1, d)          # column 2 on the oblique line
+    moving = (np.arange(n * n) % n) > 2                     # vertex columns 3.. turn about it
+    K = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
+    out = []
+    for t in angles:
+        Rm = np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+        W = V.copy()
+        W[moving] = p0 + (V[moving] - p0) @ Rm.T
+        out.append(W)
+    return np.stack(out)
+
+
+def test_oblique_straight_hinge_line_to_rounding_is_a_flexion():
+    """A fold about a straight line of hinges whose coordinates are rounded (oblique direction): the line's
+    deviation, computed independently here from cross products, is at rounding level; the certificate finds the
+    line and says flexible.  (Before: pi - arccos(cos) read the line as bent by 1.5e-8 .. 2.1e-8 rad > tol 1e-8
+    and the certificate said rigid -- table1 row 5/23l's 27 positions, isometric to 7e-16, folding about such a
+    column: notes/refine1.md.)"""
+    from algebra.creases import straight_lines
+    from algebra.isometry import isometry_errors
+    from numeric.mesh import grid_faces
+    n = 6
+    P = _oblique_hinged_sequence(n)
+    F = grid_faces(n, n)
+    assert isometry_errors(P, F).E_max < 1e-13
+    col = np.arange(n) * n + 2
+    for W in P:                                             # independent: sines of the bend angles
+        e = np.diff(W[col], axis=0)
+        ln = np.linalg.norm(e, axis=1)
+        assert (np.linalg.norm(np.cross(e[:-1], e[1:]), axis=1) / (ln[:-1] * ln[1:])).max() < 1e-14
+        line = [l for l in straight_lines(W, F) if set(l.vertices) == set(col.tolist())]
+        assert line and line[0].deviation < 1e-13
+    c = certify_sequence(P, F, (n, n))
+    assert c.verdict == "flexible" and c.basis == "straight_hinge_line"

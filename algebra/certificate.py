@@ -67,7 +67,8 @@ from .strips import certify_strip
 from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
-                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, VANISHING_ABS, VANISHING_REL)
+                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, STILL_SUBMESH_REL, VANISHING_ABS,
+                         VANISHING_REL)
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
            "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL"]
@@ -503,6 +504,7 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     gap_beyond = (dres.upper < tol) & ~(dres.estimate_range < tol)
     reasons = []
     basis = "defect"
+    unsupported = _rigid_only_where_still(inp, dres, opts) if (dres.lower > tol).any() else None
     if degenerate.any():
         verdict, proof, basis = "inconclusive", None, ""
         reasons.append(f"{int(degenerate.sum())} of {nS} submeshes have a degenerate vertex star (|sin| of a sector "
@@ -524,6 +526,9 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
         if any(gen_all[k] != "certified" for k in gen_all):
             reasons.append("genericity not certified: H == 0 would prove nothing for those submeshes "
                            "(e.g. Miura-ori's A22 = A20 = 0); the defect does not rely on it")
+    elif (dres.lower > tol).any() and unsupported is not None:
+        verdict, proof, basis = "inconclusive", None, ""
+        reasons.append(unsupported)
     elif (dres.lower > tol).any():
         verdict, proof = "rigid", "interval"
         worst = int(np.argmax(dres.lower))
@@ -537,6 +542,38 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
         verdict, proof, basis = "inconclusive", None, ""
         reasons.append(_inconclusive_reason(inp, dres, subs, prem_reasons, opts))
     return verdict, proof, reasons, basis
+
+
+def _still_submeshes(inp) -> np.ndarray:
+    """(nS,) bool: the submesh is congruent in all N positions to the data's stated precision (the
+    distances between its 16 vertices change by at most ``iso_tol``-level relative amounts,
+    STILL_SUBMESH_REL): in the data's motion it moves as one rigid body."""
+    X = inp.P[:, inp.sub.index]                                  # (N, nS, 16, 3)
+    D = np.linalg.norm(X[:, :, :, None] - X[:, :, None, :], axis=-1)
+    size = D[0].max(axis=(1, 2))
+    return np.ptp(D, axis=0).max(axis=(1, 2)) <= STILL_SUBMESH_REL * size
+
+
+def _rigid_only_where_still(inp, dres, opts):
+    """Why a ``rigid`` would be unsupported, or None.  Prop. 2.2's "only if" (a flexible mesh has
+    flexible 3x3 submeshes) does not cover a flexion that moves some submeshes rigidly: rigid blocks
+    of faces turning about straight hinge segments (algebra.creases: a part can stay still only if
+    it is hinged along straight lines).  When N > 1 mutually isometric positions move the mesh while
+    every submesh whose defect is certifiably above tol stays congruent, the data show exactly such
+    a motion, and those defects prove nothing about the mesh (measured: table1 row 16b, 27 positions
+    isometric to 9e-14 folding only along straight segments, 144 of 372 submeshes still; a built
+    flexion of rigid skew blocks of a flexing 2x2 strip, tests/test_certify.py; notes/refine1.md)."""
+    if inp.n_positions < 2 or _not_isometric(inp, opts):
+        return None
+    still = _still_submeshes(inp)
+    above = dres.lower > opts.tol
+    if not still[above].all() or still.all():
+        return None
+    return (f"{int(above.sum())} of {len(above)} submeshes have defect certifiably > {opts.tol:.1e} rad, but every "
+            f"one of them is congruent in all {inp.n_positions} positions while {int((~still).sum())} others move "
+            f"(positions mutually isometric to E_max = {inp.iso.E_max:.1e}): the data move those submeshes "
+            f"rigidly (rigid blocks turning about straight hinge segments), a flexion Prop. 2.2's 'only if' does "
+            f"not cover, so their defects do not show the mesh rigid; the mesh as a whole is not certified either way")
 
 
 def _not_isometric(inp, opts) -> bool:

@@ -19,7 +19,7 @@ __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_S
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
            "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH", "MIN_PAD", "NODE_FRACTION",
            "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS",
-           "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
+           "STILL_SUBMESH_REL", "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
 
 #: Radians.  The flexibility defect (``algebra.defect``) accepted as flexible: ``--tol``.
 #: Judgement: closed-form flexions certify with defects of 1e-13 .. 1e-10 (tests/test_certify.py),
@@ -99,6 +99,12 @@ MIN_STRETCH = 0.75
 #: Radians: fold angles moving less than this over the positions count as still (the data's own stretch is
 #: then the largest span of the others, or the fixed stretch).  Judgement.
 STILL_SPAN = 1e-3
+
+#: Relative change of the distances between a submesh's 16 vertices over the positions below which the
+#: submesh counts as congruent in all of them (moved as one rigid body by the data): a ``rigid`` from its
+#: defect then needs Prop. 2.2's "only if", which such a motion escapes (certificate.py
+#: ``_rigid_only_where_still``).  Judgement: the default iso_tol, the data's stated precision of isometry.
+STILL_SUBMESH_REL = 1e-6
 
 #: Radians.  Longest chain followed in each direction from the anchor when the range comes from the
 #: data (``min(FOLLOW_SPAN_FACTOR * span + 2 min_pad, MAX_FOLLOW)``): a little more than pi, a full turn

@@ -325,3 +325,63 @@ def test_oblique_straight_hinge_line_to_rounding_is_a_flexion():
         assert line and line[0].deviation < 1e-13
     c = certify_sequence(P, F, (n, n))
     assert c.verdict == "flexible" and c.basis == "straight_hinge_line"
+
+
+def _rigid_block_flexion(m=3, seed=2, n_positions=5):
+    """An exact flexion in which most 3x3 submeshes move rigidly: every face of an exactly flexing 2x2 strip
+    (numeric.catalog.strip_2xn, closed form) becomes a rigid m x m block of random skew fine faces, the fine
+    vertices on the strip's inner edges lying on those (straight) edges; position k moves each block by its
+    face's rigid motion (Kabsch on the face's four corners).  Returns (positions, faces, grid_shape, blocks)."""
+    from numeric.catalog import strip_2xn
+    from numeric.mesh import grid_faces
+    seq = strip_2xn(2, seed=seed, n_positions=n_positions)
+    Pc = seq.positions.reshape(n_positions, 3, 3, 3)
+    rng = np.random.default_rng(seed)
+    n = 2 * m + 1
+    X0, owner = np.zeros((n, n, 3)), np.zeros((n, n), int)
+    for a in range(n):
+        for b in range(n):
+            fi, fj = min(a // m, 1), min(b // m, 1)
+            s, t = (a - fi * m) / m, (b - fj * m) / m
+            c = Pc[0]
+            X0[a, b] = ((1 - s) * (1 - t) * c[fi, fj] + s * (1 - t) * c[fi + 1, fj] + (1 - s) * t * c[fi, fj + 1]
+                        + s * t * c[fi + 1, fj + 1])
+            if a != m and b != m:                             # off the hinge segments: skew blocks
+                X0[a, b] += 0.15 * rng.standard_normal(3)
+            owner[a, b] = 2 * fi + fj
+    out = []
+    for k in range(n_positions):
+        X = np.zeros_like(X0)
+        for f in range(4):
+            fi, fj = divmod(f, 2)
+            A, B = Pc[0, fi:fi + 2, fj:fj + 2].reshape(4, 3), Pc[k, fi:fi + 2, fj:fj + 2].reshape(4, 3)
+            U, _, Vt = np.linalg.svd((A - A.mean(0)).T @ (B - B.mean(0)))
+            R = Vt.T @ np.diag([1, 1, np.sign(np.linalg.det(Vt.T @ U.T))]) @ U.T
+            X[owner == f] = (X0[owner == f] - A.mean(0)) @ R.T + B.mean(0)
+        out.append(X.reshape(-1, 3))
+    return np.stack(out), grid_faces(n, n), (n, n), owner.ravel()
+
+
+def test_rigid_blocks_turning_about_straight_segments_are_not_certified_rigid():
+    """A flexion that moves some 3x3 submeshes rigidly is not covered by Prop. 2.2's 'only if': the rigid
+    defects of those submeshes do not show the mesh rigid.  Built exactly (rigid skew blocks of a flexing 2x2
+    strip) and checked independently here: positions isometric to rounding, each block congruent in every
+    position, the mesh moving.  The certificate said rigid (the four corner submeshes, each inside one block,
+    have defect > tol); now inconclusive, naming the still submeshes (table1 row 16b's polished sequences are
+    such a motion: notes/refine1.md)."""
+    from algebra.isometry import isometry_errors
+    P, F, gs, owner = _rigid_block_flexion()
+    assert isometry_errors(P, F).E_max < 1e-13
+    for f in range(4):                                        # every block congruent in every position
+        X = P[:, owner == f]
+        D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+        assert np.ptp(D, axis=0).max() < 1e-12
+    X = P[:, owner <= 1]                                      # two blocks: they turn against each other
+    D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+    assert np.ptp(D, axis=0).max() > 0.1
+    c = certify_sequence(P, F, gs)
+    assert c.verdict == "inconclusive"
+    assert "congruent in all 5 positions" in c.reasons[0]
+    assert sum(s.defect_status == "above_tol" for s in c.submeshes) == 4
+    c2 = certify_sequence(P[:1], F, gs)                       # one position: no motion seen, rigid as before
+    assert c2.verdict == "rigid"

@@ -25,7 +25,7 @@ __all__ = [
     "INFINITESIMAL_RANK_TOL", "EIGSH_SHIFT_RELATIVE",
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
-    "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH",
+    "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH", "STILL_SUBMESH_REL",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
     "POLISH_DENSE_LIMIT", "POLISH_STALL_WINDOW", "POLISH_STALL_FACTOR",
@@ -166,6 +166,12 @@ GOAL_MARGIN = 0.25
 #: Smallest rigid deviation (rms over bbox diagonal) of some position from
 #: M_0 for a sequence to count as a non-trivial flexion (2.2.3).
 MIN_MOTION = 1e-4
+
+#: A 3x3 submesh whose 16 vertices keep their pair distances over all positions to this fraction of
+#: its diameter is still: the sequence moves it as a rigid body (numeric.motion).  Judgement: the
+#: certifier's iso_tol default (1e-6), the precision at which positions count as isometric; the
+#: still submeshes of the measured partial motions vary by 1e-15 .. 1e-12, moving ones by >= 1e-3.
+STILL_SUBMESH_REL = 1e-6
 
 #: Shortest admissible distance of two vertices of a face, in mean edge
 #: lengths of the input: below it a flexion is degenerate.

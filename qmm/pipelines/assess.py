@@ -93,6 +93,10 @@ def assess(cert, polished: bool, free_shape: bool = False) -> Assessment:
                               f"N >= {target} isometric positions (2nd order, {faces} faces) to force a mechanism")
         return Assessment(NOT_FLEXIBLE, n_needed, False, "; ".join(rests),
                           f"{cert.verdict} at tol {cert.tol:.0e} with E_max {iso['E_max']:.1e}")
+    if getattr(cert, "basis", "") == "straight_hinge_line":
+        return Assessment(DEGENERATE, 0, False, "a fold about a straight line of hinges (algebra.creases)",
+                          "flexible by a straight line of hinges: Theorem 3.2 is not needed, more positions "
+                          "do not change it")
     if not polished and (not isometric or order < 2):
         return Assessment(POLISH, n_needed, False, "; ".join(rests),
                           f"flexible but E_max {iso['E_max']:.1e} / order {order}")

@@ -32,6 +32,7 @@ import numpy as np
 
 from numeric.densify import densify
 from numeric.metrics import isometry_metrics
+from numeric.motion import partial_motion
 from numeric.topology import irregular_vertices
 
 from . import assess as A
@@ -117,11 +118,18 @@ class _Loop:
         return cert, inf
 
     def keep(self, seq, reference, cert, inf, a):
+        # with the shape free, a partial motion (rigid blocks turning about straight hinge segments,
+        # numeric.motion) is the solver's collapse, not a flexion of the mesh: ranked below a whole
+        # motion of the same verdict and isometry
+        whole = 1
+        if self.options.free_shape or self.options.free_base:
+            pm = partial_motion(seq.positions, seq.grid_shape)
+            whole = int(pm is None or not pm.partial)
         if cert is None:
-            rank = (0, 0, 0, 0, 0.0, 0.0)
+            rank = (0, 0, whole, 0, 0, 0.0, 0.0)
         else:
             iso = cert.isometry
-            rank = (int(cert.verdict == "flexible"), int(iso["E_max"] <= iso["iso_tol"]),
+            rank = (int(cert.verdict == "flexible"), int(iso["E_max"] <= iso["iso_tol"]), whole,
                     int(bool(cert.theorem_3_2.get("premises_hold"))), int(a.generic_premises),
                     -float(cert.flexibility_defect), -float(iso["E_max"]))
         if self.best is None or rank > self.best[0]:
@@ -246,15 +254,21 @@ def _next_action(a, seq, k, options, can_densify: bool) -> str:
 
 def _result(loop, seq, ref, cert, inf, a, stop, base) -> PipelineResult:
     dist, lerr = input_distance(seq, ref, base)
+    pm = partial_motion(seq.positions, seq.grid_shape)
+    motion = None if pm is None else pm.to_dict()
+    if pm is not None and pm.partial:
+        loop.notes.append(pm.summary() + (": the solver's collapse with the shape free, not a flexion of the "
+                                          "whole mesh" if loop.options.free_shape or loop.options.free_base
+                                          else ""))
     emax = float(isometry_metrics(seq.positions, seq.faces, reference=ref).emax)
     if cert is None:
         notes = tuple(loop.notes) + ((inf["note"],) if inf else ())
         return PipelineResult(seq, None, NOT_CERTIFIED, None, seq.n_positions, float("nan"), None, None,
                               "", stop, tuple(loop.rounds), dict(loop.stages), ref, dist, lerr, emax,
-                              infinitesimal=inf, notes=notes)
+                              infinitesimal=inf, notes=notes, motion=motion)
     return PipelineResult(seq, cert, cert.verdict, cert.proof, cert.n_positions,
                           float(cert.flexibility_defect), bool(cert.theorem_3_2.get("premises_hold")),
                           bool(a.generic_premises), a.rests_on if cert.verdict == "flexible" else "",
                           stop, tuple(loop.rounds), dict(loop.stages), ref, dist, lerr,
                           float(cert.isometry["E_max"]),
-                          notes=tuple(loop.notes))
+                          notes=tuple(loop.notes), motion=motion)

@@ -68,6 +68,16 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
                              f"the polish made the positions congruent (rigid deviation {moved_before:.1e} -> "
                              f"{moved_after:.1e} < {MIN_MOTION:.0e}: a trivial flexion, 2.2.3); kept the "
                              f"unpolished sequence")
+    if free_base or free_shape:
+        from numeric.motion import partial_motion
+        pm = partial_motion(P, seq.grid_shape)
+        pm0 = partial_motion(seq.positions, seq.grid_shape)
+        if pm is not None and pm.partial and not pm0.partial:
+            # the free shape let the polish make rigid blocks that turn about straight hinge segments: a
+            # mechanism of blocks, not of the mesh (numeric.motion); never accepted
+            return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,
+                                 f"the polish collapsed onto a {pm.summary()}: not a flexion of the whole mesh; "
+                                 f"kept the unpolished sequence")
     before = float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
     after = float(isometry_metrics(P, seq.faces, reference=reference).emax)
     if not res.converged and after > before:

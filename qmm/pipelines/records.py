@@ -69,6 +69,8 @@ class PipelineResult:
     infinitesimal : for irregular meshes (no certificate: Prop. 2.2 covers regular meshes
         only), the infinitesimal count of position ``reference`` (numeric.infinitesimal).
     notes : other facts worth a line (polish stalls, limits).
+    motion : numeric.motion.PartialMotion.to_dict() of ``sequence`` (grids with a 3x3 submesh;
+        None otherwise): ``partial`` when some submeshes stay congruent while others move.
     """
 
     sequence: object
@@ -89,12 +91,18 @@ class PipelineResult:
     e_max: float
     infinitesimal: Optional[dict] = None
     notes: tuple = ()
+    motion: Optional[dict] = None
     meta: dict = field(default_factory=dict, compare=False)
 
     @property
     def is_flexible(self) -> bool:
         """True only when the certificate said ``flexible`` (False does not mean rigid)."""
         return self.verdict == "flexible"
+
+    @property
+    def partial_motion(self) -> bool:
+        """Some 3x3 submeshes stay congruent while others move (rigid blocks, numeric.motion)."""
+        return bool(self.motion and self.motion.get("partial"))
 
     @property
     def base_moved(self) -> bool:
@@ -105,8 +113,12 @@ class PipelineResult:
         parts = [f"verdict {self.verdict}" + (f" ({self.proof})" if self.proof else ""),
                  f"N = {self.n_positions}"]
         if self.certificate is not None:
-            parts.append(f"defect <= {self.defect:.1e} rad (tol {self.certificate.tol:.0e})")
-            if not self.certificate.submeshes:
+            hinge = getattr(self.certificate, "basis", "") == "straight_hinge_line"
+            if not hinge:
+                parts.append(f"defect <= {self.defect:.1e} rad (tol {self.certificate.tol:.0e})")
+            if hinge:
+                parts.append("a fold about a straight line of hinges (Theorem 3.2 not needed)")
+            elif not self.certificate.submeshes:
                 parts.append("no 3x3 submesh (Theorem 3.2 not needed)")
             elif self.premises_hold:
                 parts.append("Thm 3.2 premises hold")
@@ -117,6 +129,9 @@ class PipelineResult:
         elif self.infinitesimal is not None:
             parts.append(f"{self.infinitesimal['n_nontrivial']} non-trivial infinitesimal flexion(s)")
         parts.append(f"E_max {self.e_max:.1e}")
+        if self.partial_motion:
+            parts.append(f"partial motion ({self.motion['n_still']} of {self.motion['n_submeshes']} submeshes "
+                         f"still)")
         col = None if self.certificate is None else getattr(self.certificate, "collisions", None)
         if col:
             parts.append("collision-free" if col.get("status") == "collision-free" else col.get("summary", ""))
@@ -134,7 +149,7 @@ class PipelineResult:
             "stop": self.stop, "reference": self.reference, "E_max": self.e_max,
             "base_moved": self.base_moved, "base_distance": self.base_distance,
             "input_length_error": self.input_length_error, "infinitesimal": self.infinitesimal,
-            "notes": list(self.notes), "rounds": [r.to_dict() for r in self.rounds],
+            "notes": list(self.notes), "motion": self.motion, "rounds": [r.to_dict() for r in self.rounds],
             "stages": {k: dict(v.__dict__) for k, v in self.stages.items()},
             "summary": self.summary(),
         }

@@ -21,7 +21,8 @@ from .certified import certified_sequence
 from .options import PIPELINE_OPTIONS, PipelineOptions
 from .records import PipelineResult, StageTime
 
-__all__ = ["FlexRequest", "CertifiedRun", "certified_flexion", "certified_refinement", "handle_within_reach",
+__all__ = ["FlexRequest", "CertifiedRun", "certified_flexion", "certified_refinement", "shape_first_refinement",
+           "subdivided_reference", "handle_within_reach",
            "DEFAULT_HANDLE_RANGE", "DEFAULT_EXTRAPOLATION_TIME", "FLEX_SOLVER_TOL"]
 
 #: Relative change of the handle distance each way (3.5.2).
@@ -200,3 +201,48 @@ def certified_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELI
     out = certified_sequence(res.sequence, replace(options, free_shape=True), reference=int(res.reference),
                              base=None, solve=solve, progress=progress)
     return CertifiedRun(res, out)
+
+
+def subdivided_reference(seq, rounds: int = 1, reference: int = 0):
+    """Position ``reference`` of ``seq`` refined by ``rounds`` rounds of Catmull-Clark
+    (numeric.subdivision, 4.2) and nothing else: a numeric.QuadMesh."""
+    from numeric import QuadMesh
+    from numeric.subdivision import catmull_clark
+    X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape
+    for _ in range(int(rounds)):
+        sub = catmull_clark(F, X.shape[0], grid_shape=gs)
+        X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
+    return QuadMesh(X, F, gs)
+
+
+def shape_first_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_OPTIONS, *,
+                           reference: int = 0, n_positions: Optional[int] = None,
+                           rel_range: float = DEFAULT_HANDLE_RANGE, progress=None, **flex_kw) -> CertifiedRun:
+    """Shape first, positions second (4.2 done the other way round): refine the user's mesh
+    M_0 alone (:func:`subdivided_reference`), then flex that refined mesh with M_0' held
+    (numeric.flexion.handle_flexion: continuation in the handle distance, each position
+    solved from the previous one; the range retried within the flexion's reach) and certify
+    in the loop with the base held.  Exact wherever the refinement keeps the mesh in a
+    flexible class: Catmull-Clark on a regular grid is a tensor product of one curve rule,
+    so a translational net (Miura-ori included) refines to a translational net, which flexes
+    (measured: tests/test_refine_shape_first.py).  Where the refined M_0' is rigid the
+    continuation stops at its first step ("rigid to first order") and the run has no
+    pipeline result: nothing is claimed.  ``n_positions`` defaults to the sequence's N."""
+    if int(rounds) < 1:
+        raise MeshError(f"rounds must be at least 1, got {rounds}")
+    if not 0 <= int(reference) < seq.n_positions:
+        raise MeshError(f"reference must lie in 0..{seq.n_positions - 1}, got {reference}")
+    n = int(seq.n_positions if n_positions is None else n_positions)
+    if n < 2:
+        raise MeshError(f"n_positions must be at least 2, got {n}")
+    mesh = subdivided_reference(seq, rounds, reference)
+    if progress is not None and hasattr(progress, "say"):
+        progress.say(f"shape first: M_0 refined {rounds}x to {mesh.V.shape[0]} vertices; flexing it (held)")
+    res, note = handle_within_reach(mesh, None, n, rel_range, free_base=False, callback=progress, **flex_kw)
+    notes = (note,) if note else ()
+    if not res.success:
+        return CertifiedRun(res, None, notes)
+    solve = StageTime(float(res.time), int(res.iterations), 1)
+    out = certified_sequence(res.sequence, replace(options, free_base=False, free_shape=False),
+                             reference=int(res.reference), base=mesh.V, solve=solve, progress=progress)
+    return CertifiedRun(res, out, notes)

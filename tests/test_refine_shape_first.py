@@ -59,3 +59,24 @@ def test_bad_arguments():
     for kw in ({"rounds": 0}, {"reference": 5}, {"n_positions": 1}):
         with pytest.raises(MeshError):
             shape_first_refinement(seq, **kw)
+
+
+def test_cli_refine_shape_first_writes_a_flexible_refined_mesh(tmp_path, capsys):
+    """`qmm refine --shape-first` on a translational net (the user's path): the written file is the refined
+    mesh's flexion, an independent certificate of the file says flexible at the default tol."""
+    import json
+    from numeric import read_sequence, write_npz
+    from qmm.cli import main
+    src, out = tmp_path / "in.npz", tmp_path / "fine.npz"
+    write_npz(src, translational_net(3, 3, seed=1, n_positions=5))
+    assert main(["refine", str(src), "--shape-first", "-o", str(out), "-q"]) == 0
+    rec = json.loads((tmp_path / "fine.certificate.json").read_text())
+    fine = read_sequence(out)
+    assert fine.n_vertices == 49 and rec["verdict"] == "flexible" and rec["base_distance"] == 0.0
+    c = certify_sequence(fine.positions, fine.faces, fine.grid_shape)
+    assert c.verdict == "flexible"
+    assert rec["summary"] in capsys.readouterr().out
+    write_npz(src, voss_net(3, 3, n_positions=4))                      # refined Voss net: rigid, exit 1
+    out2 = tmp_path / "fine2.npz"
+    assert main(["refine", str(src), "--shape-first", "-o", str(out2), "-q"]) == 1
+    assert not out2.exists() and "does not flex" in capsys.readouterr().err

@@ -48,6 +48,11 @@ def add_parser(subparsers):
                         "default tol, adding positions where Theorem 3.2 needs more (irregular meshes: "
                         "the infinitesimal count instead, Prop. 2.2 covers regular meshes only); the "
                         "certificate goes to OUT.certificate.json")
+    p.add_argument("--shape-first", action="store_true",
+                   help="refine the first position (M_0) alone and flex the refined mesh with it held "
+                        "(continuation in a handle distance), instead of refining every position and "
+                        "re-optimising; exact where subdivision keeps the mesh in a flexible class "
+                        "(translational nets, T-nets); exit 1 when the refined mesh does not flex")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
@@ -83,6 +88,8 @@ def run(args) -> int:
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "
                  f"{args.rounds} round(s)")
     opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, collisions=not args.no_collisions)
+    if args.shape_first:
+        return _shape_first(args, seq, opts, progress, cpath, hpath)
     run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
                                 planar=args.planar, tol=tol, iterations=iterations)
     res = run_.solver
@@ -103,5 +110,30 @@ def run(args) -> int:
     written = write_pipeline_report(hpath, pr, f"qmm refine: {args.input}", run_)
     print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in pr.notes:
+        print(f"qmm refine: note: {n}")
+    return EXIT_OK
+
+
+def _shape_first(args, seq, opts, progress, cpath, hpath) -> int:
+    """``--shape-first``: qmm.pipelines.flexion.shape_first_refinement, written like the default path."""
+    from numeric.export import write_sequence
+    from numeric.io import write_text
+    from ..html_report import write_pipeline_report
+    from ..pipelines.flexion import shape_first_refinement
+    from ..pipelines.output import pipeline_json
+    run_ = shape_first_refinement(seq, args.rounds, opts, reference=args.reference, progress=progress)
+    res = run_.solver
+    head = f"qmm refine: shape first, M_0 refined {args.rounds}x"
+    if not run_.success:
+        print(f"{head}: the refined mesh does not flex ({res.reason}); nothing written", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
+    pr = run_.pipeline
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
+                                         "shape_first": True}))
+    written = write_pipeline_report(hpath, pr, f"qmm refine --shape-first: {args.input}", run_)
+    print(f"{head} to {pr.sequence.n_vertices} vertices, flexed with it held ({res.iterations} iterations, "
+          f"{res.time:.2f} s): {pr.summary()} -> {args.out}, {cpath.name}{written}")
+    for n in tuple(run_.notes) + tuple(pr.notes):
         print(f"qmm refine: note: {n}")
     return EXIT_OK

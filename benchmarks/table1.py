@@ -39,7 +39,11 @@ Theorem 3.2's premises lack them on the generic submeshes.  Columns: N the paper
 (more where the certificate needed more), time and iterations of solve / polish, the polish's share of
 the row's time, certify + densify time, the verdict and what it rests on.  The vertex-star rows
 (irregular: Prop. 2.2 covers regular meshes only) keep numeric.infinitesimal's count of non-trivial
-infinitesimal flexions of position 0.
+infinitesimal flexions of position 0.  The last column tries each refined row shape first
+(qmm.pipelines.flexion.shape_first_refinement: the coarse M_0 refined alone, then flexed with it held),
+which is exact where subdivision keeps the class flexible (translational nets, T-nets) and stops at once
+where the refined M_0 is rigid to first order; the verdict column flags a partial motion (numeric.motion:
+rigid blocks turning about straight hinge segments, notes/refine1.md).
 """
 from __future__ import annotations
 
@@ -173,6 +177,7 @@ def build_rows(wanted):
         cur = chains[key]()
         rows[coarse_name] = cur
         for name, rounds, w, planar in fine:
+            start = cur
             if rounds == 2:       # the paper's row is the result of two rounds: time both
                 mid = _refine_row(name, cur, w, planar)
                 t_mid, it_mid = mid.time, mid.iterations
@@ -183,6 +188,7 @@ def build_rows(wanted):
                 cur = cur2
             else:
                 cur = _refine_row(name, cur, w, planar)
+            cur.coarse, cur.rounds = start, rounds
             rows[name] = cur
     return [rows[n] for n in PAPER if n in rows and n in wanted]
 
@@ -212,11 +218,30 @@ def certify(row):
                                 ", Thm 3.2 premises hold" if pr.premises_hold else
                                 (f", rests on the defect ({pr.rests_on_defect})" if pr.rests_on_defect
                                  else ", premises do not hold"))
+        if pr.partial_motion:
+            verdict += f", partial motion ({pr.motion['n_still']} of {pr.motion['n_submeshes']} submeshes still)"
         defect = f"{pr.defect:.1e}"
     cols = [f"{row.seq.n_positions} / {pr.n_positions}", f"{st['polish'].seconds:.2f} ({st['polish'].iterations})",
             f"{share:.0f} %", f"{st['certify'].seconds + st['densify'].seconds:.2f}",
             f"{pr.e_max:.1e}", defect, verdict]
     return pr, cols
+
+
+def shape_first(row):
+    """The refined row the other way round (qmm.pipelines.flexion.shape_first_refinement): the coarse
+    row's M_0 refined alone, then flexed with it held; '-' for a row that is not refined.  Returns the
+    column text (verdict, or why the refined mesh does not flex)."""
+    coarse = getattr(row, "coarse", None)
+    if coarse is None or row.seq.grid_shape is None:
+        return "-"
+    from qmm.pipelines.flexion import shape_first_refinement
+    t0 = time.perf_counter()
+    run = shape_first_refinement(coarse.seq, row.rounds, reference=coarse.reference)
+    dt = time.perf_counter() - t0
+    if not run.success:
+        why = run.solver.reason
+        return ("CC(M_0) rigid to first order" if "rigid to first order" in why else why[:60]) + f" ({dt:.1f} s)"
+    return f"{run.pipeline.verdict}, N = {run.pipeline.n_positions} ({dt:.1f} s)"
 
 
 def _fmt(x, spec):
@@ -237,14 +262,15 @@ def main():
     hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
            "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
            "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
-           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict", "shape first (refined M_0 held)"]
     out = []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
-        cert = ["-"] * 7
+        cert = ["-"] * 8
         if not args.no_certify:
             pr, cert = certify(r)
+            cert = cert + [shape_first(r)]
             print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
                   + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
                   + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)

@@ -1,0 +1,193 @@
+"""A refinement that stays a discrete Voss net (4.2 with the class kept; Table 1 rows 18b, 18c).
+
+Catmull-Clark does not keep a Voss net a Voss net: the subdivided 3x3 net of Table 1 row 18a is rigid to
+first order (0 non-trivial infinitesimal flexions, measured; notes/refine1.md), and the LM / polish route
+of numeric.refine ends rigid at the certifier's tol.  Here the refined mesh is chosen *in* the class: the
+discrete Voss net (planar faces, every interior vertex isogonal) closest to the Catmull-Clark refinement
+``T`` of M_0, among the nets numeric.angle_mesh builds from Voss data (as numeric.catalog.voss_net does):
+the sector angle alpha on row 1 and column 1, the folds ``x_i = tan(psi_i/2)`` of the row polylines and
+``y_j`` of the column polylines, and the free edge lengths.  The other angles follow from the face closure
+and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x, y -> y / tau``.
+
+:func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` and minimises the vertex
+distances after the best rigid alignment (scipy.optimize.least_squares, trust-region reflective with
+finite-difference Jacobians: some 50 parameters, one construction per evaluation, cheap), and reports
+the distance reached.  :meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net,
+with M_0 the fitted net itself (parameter 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .angle_mesh import planar_mesh_from_angles
+from .catalog.common import _angle_sequence
+from .catalog.voss import _isogonal_beta
+from .errors import MeshError
+
+__all__ = ["VossFit", "fit_voss_net", "voss_sectors"]
+
+_LENGTH_KEYS = ("row_lengths", "col_lengths", "top", "bottom", "left", "right")
+
+
+def voss_sectors(al_row, al_col, x, y):
+    """Sector angles (I, J, 4) of the Voss net with alpha ``al_row`` (J,) on row 1 and ``al_col`` (I,)
+    on column 1 (``al_col[0]`` is replaced by ``al_row[0]``) and folds x (I,), y (J,): the marching of
+    numeric.catalog.voss.voss_angles (face closure, then the isogonal relation)."""
+    I, J = len(x), len(y)
+    P = np.outer(x, y)
+    al = np.zeros((I, J))
+    be = np.zeros((I, J))
+    al[0, :] = al_row
+    al[1:, 0] = al_col[1:]
+    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
+    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
+    for a in range(1, I):
+        for b in range(1, J):
+            al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
+            be[a, b] = _isogonal_beta(al[a, b], P[a, b])
+    return np.stack([al, be, al, be], axis=-1)
+
+
+def _folds(x, y, m, n, t):
+    tau = np.exp(np.atleast_1d(np.asarray(t, dtype=np.float64)))[:, None]
+    psi = 2 * np.arctan(x[None, :] * tau)
+    phi = 2 * np.arctan(y[None, :] / tau)
+    return np.repeat(psi[:, :, None], n - 1, axis=2), np.repeat(phi[:, None, :], m - 1, axis=1)
+
+
+@dataclass(frozen=True)
+class VossFit:
+    """The fitted Voss net: its data (``al_row``, ``al_col``, ``x``, ``y``, ``lengths``), ``grid_shape``,
+    ``positions`` (nV, 3) aligned onto the target, ``distance`` (largest vertex distance to the target
+    over its bounding-box diagonal), ``rms`` (same, root mean square), ``evaluations``."""
+
+    al_row: np.ndarray
+    al_col: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    lengths: dict
+    grid_shape: tuple
+    positions: np.ndarray
+    distance: float
+    rms: float
+    evaluations: int
+
+    def flexion(self, n_positions: int, t_range=None):
+        """N exact positions of the fitted net (numeric.MeshSequence; position 0 is the fitted net
+        itself up to a rigid motion, parameter log(tau) = 0); ``t_range`` (lo, hi) of log(tau), default
+        the stretch keeping every fold within 120 degrees, from 0."""
+        m, n = self.grid_shape
+        sec = voss_sectors(self.al_row, self.al_col, self.x, self.y)
+        if t_range is None:
+            T = 0.8 * min(np.log(np.tan(np.pi / 3) / np.max(np.abs(self.x))),
+                          np.log(np.tan(np.pi / 3) / np.max(np.abs(self.y))))
+            t_range = (0.0, T)
+        ts = np.linspace(t_range[0], t_range[1], int(n_positions))
+        return _angle_sequence("voss_fit", sec, lambda t: _folds(self.x, self.y, m, n, t), self.lengths, ts,
+                               (-np.inf, np.inf), True, dict(flexible=True, planar=True,
+                                                            parameter="log(tau) of the fitted Voss net"))
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _angle(u, v):
+    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+
+
+def _normals(G):
+    """Face normals (m-1, n-1, 3) of a vertex grid G (m, n, 3), from the diagonals."""
+    return _unit(np.cross(G[1:, 1:] - G[:-1, :-1], G[:-1, 1:] - G[1:, :-1]))
+
+
+def _measured(G, sign_row: float, sign_col: float):
+    """Voss data read off a grid G (m, n, 3): alpha (s_rd) on row 1 and column 1, the mean fold of each
+    interior row / column polyline (signs per numeric.angle_mesh, calibrated by the caller), lengths."""
+    m, n = G.shape[:2]
+    s_rd = _angle(G[1:-1, 2:] - G[1:-1, 1:-1], G[2:, 1:-1] - G[1:-1, 1:-1])          # (m-2, n-2)
+    N = _normals(G)
+    er = _unit(G[1:-1, 1:] - G[1:-1, :-1])                                           # row edges (m-2, n-1)
+    fr = np.arctan2(np.sum(np.cross(N[:-1], N[1:]) * er, -1), np.sum(N[:-1] * N[1:], -1))
+    ec = _unit(G[1:, 1:-1] - G[:-1, 1:-1])                                           # column edges (m-1, n-2)
+    fc = np.arctan2(np.sum(np.cross(N[:, :-1], N[:, 1:]) * ec, -1), np.sum(N[:, :-1] * N[:, 1:], -1))
+    x = np.tan(0.5 * sign_row * fr.mean(axis=1))
+    y = np.tan(0.5 * sign_col * fc.mean(axis=0))
+    L = lambda a, b: np.linalg.norm(a - b, axis=-1)
+    lengths = dict(row_lengths=L(G[1, 2:n - 1], G[1, 1:n - 2]), col_lengths=L(G[2:m - 1, 1], G[1:m - 2, 1]),
+                   top=L(G[1, 1:n - 1], G[0, 1:n - 1]), bottom=L(G[m - 1, 1:n - 1], G[m - 2, 1:n - 1]),
+                   left=L(G[1:m - 1, 1], G[1:m - 1, 0]), right=L(G[1:m - 1, n - 1], G[1:m - 1, n - 2]))
+    return s_rd[0, :], s_rd[:, 0], x, y, lengths
+
+
+def _kabsch(A, B):
+    """A aligned onto B by the best proper rigid motion."""
+    a0, b0 = A.mean(0), B.mean(0)
+    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    return (A - a0) @ (Vt.T @ D @ U.T).T + b0
+
+
+def _calibrated_signs():
+    """(sign_row, sign_col) relating :func:`_measured`'s folds to numeric.angle_mesh's, read off a
+    catalogue Voss net with known folds."""
+    from .catalog import voss_net
+    s = voss_net(3, 3, n_positions=3)
+    G = s.positions[1].reshape(*s.grid_shape, 3)          # parameter 0: folds 2 atan(x), 2 atan(y)
+    _, _, x, y, _ = _measured(G, 1.0, 1.0)
+    return float(np.sign(x[0] * s.meta["x"][0])), float(np.sign(y[0] * s.meta["y"][0]))
+
+
+def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
+    """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring).
+    Raises MeshError when the target is too small (fewer than 3 x 3 vertices) or no net closes near it."""
+    from scipy.optimize import least_squares
+    m, n = (int(v) for v in grid_shape)
+    if m < 4 or n < 4:
+        raise MeshError(f"a Voss net fit needs at least 4 x 4 vertices, got {m} x {n}")
+    T = np.asarray(target, dtype=np.float64)
+    G = T.reshape(m, n, 3)
+    sr, sc = _calibrated_signs()
+    al_row, al_col, x, y, lengths = _measured(G, sr, sc)
+    sizes = [len(al_row), len(al_col) - 1, len(x), len(y)] + [len(lengths[k]) for k in _LENGTH_KEYS]
+    z0 = np.concatenate([al_row, al_col[1:], x, y] + [np.log(lengths[k]) for k in _LENGTH_KEYS])
+    cut = np.cumsum(sizes)[:-1]
+    diag = float(np.linalg.norm(T.max(0) - T.min(0)))
+
+    def unpack(z):
+        p = np.split(z, cut)
+        return (p[0], np.concatenate([p[0][:1], p[1]]), p[2], p[3],
+                {k: np.exp(v) for k, v in zip(_LENGTH_KEYS, p[4:])})
+
+    def build(z):
+        ar, ac, xx, yy, L = unpack(z)
+        sec = voss_sectors(ar, ac, xx, yy)
+        if np.any(sec <= 0) or np.any(sec >= np.pi):
+            return None
+        rf, cf = _folds(xx, yy, m, n, 0.0)
+        try:
+            res = planar_mesh_from_angles(sec, rf[0], cf[0], **L)
+        except MeshError:
+            return None
+        if max(res.vertex_closure, res.frame_closure, res.ray_gap) > 1e-9:
+            return None
+        return res.positions
+
+    def resid(z):
+        X = build(z)
+        if X is None or not np.all(np.isfinite(X)):
+            return np.full(T.size, 10.0)
+        return ((_kabsch(X, T) - T) / diag).ravel()
+
+    if build(z0) is None:
+        raise MeshError("no Voss net closes at the angles measured on the target")
+    sol = least_squares(resid, z0, method="trf", x_scale="jac", max_nfev=int(max_evaluations))
+    X = build(sol.x)
+    if X is None:
+        raise MeshError("the Voss net fit left the nets that close")
+    A = _kabsch(X, T)
+    d = np.linalg.norm(A - T, axis=1) / diag
+    ar, ac, xx, yy, L = unpack(sol.x)
+    return VossFit(ar, ac, xx, yy, L, (m, n), A, float(d.max()), float(np.sqrt(np.mean(d ** 2))), int(sol.nfev))

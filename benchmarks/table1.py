@@ -42,7 +42,9 @@ the row's time, certify + densify time, the verdict and what it rests on.  The v
 infinitesimal flexions of position 0.  The last column tries each refined row shape first
 (qmm.pipelines.flexion.shape_first_refinement: the coarse M_0 refined alone, then flexed with it held),
 which is exact where subdivision keeps the class flexible (translational nets, T-nets) and stops at once
-where the refined M_0 is rigid to first order; the verdict column flags a partial motion (numeric.motion:
+where the refined M_0 is rigid to first order; the Voss rows 18b, 18c then refine in the class
+(qmm.pipelines.flexion.voss_refinement: per round the Voss net closest to the subdivided mesh, its exact
+flexion certified, the fit distance reported); the verdict column flags a partial motion (numeric.motion:
 rigid blocks turning about straight hinge segments, notes/refine1.md).
 """
 from __future__ import annotations
@@ -152,6 +154,12 @@ def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     return r
 
 
+def _voss_row():
+    row = _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n))
+    row.cls = "voss"          # its refinements are also tried in the class (numeric.voss_refine)
+    return row
+
+
 def build_rows(wanted):
     """All rows (in order) whose name is in ``wanted`` (their coarse rows are built too)."""
     rows = {}
@@ -159,7 +167,7 @@ def build_rows(wanted):
         "16": lambda: _handle_row("16a", strip_2xn(16, seed=0).mesh(0), 6, 0.05),
         "16c": lambda: _handle_row("16c", strip_2xn(16, seed=0, planar=True).mesh(0), 6, 0.02, PLANAR),
         "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
-        "18": lambda: _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n)),
+        "18": lambda: _voss_row(),
         "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6),
                                  lambda n: vertex_star(6, seed=1, planar=False, n_positions=n)),
         "23": lambda: _handle_row("5/23l", cylinder_moebius_grid(), 5, 0.05),
@@ -176,8 +184,9 @@ def build_rows(wanted):
             continue
         cur = chains[key]()
         rows[coarse_name] = cur
+        root, total = cur, 0          # the coarse row and the rounds from it (for the shape-first column)
         for name, rounds, w, planar in fine:
-            start = cur
+            total += rounds
             if rounds == 2:       # the paper's row is the result of two rounds: time both
                 mid = _refine_row(name, cur, w, planar)
                 t_mid, it_mid = mid.time, mid.iterations
@@ -188,7 +197,7 @@ def build_rows(wanted):
                 cur = cur2
             else:
                 cur = _refine_row(name, cur, w, planar)
-            cur.coarse, cur.rounds = start, rounds
+            cur.coarse, cur.rounds = root, total
             rows[name] = cur
     return [rows[n] for n in PAPER if n in rows and n in wanted]
 
@@ -234,14 +243,23 @@ def shape_first(row):
     coarse = getattr(row, "coarse", None)
     if coarse is None or row.seq.grid_shape is None:
         return "-"
-    from qmm.pipelines.flexion import shape_first_refinement
+    from qmm.pipelines.flexion import shape_first_refinement, voss_refinement
     t0 = time.perf_counter()
     run = shape_first_refinement(coarse.seq, row.rounds, reference=coarse.reference)
     dt = time.perf_counter() - t0
-    if not run.success:
-        why = run.solver.reason
-        return ("CC(M_0) rigid to first order" if "rigid to first order" in why else why[:60]) + f" ({dt:.1f} s)"
-    return f"{run.pipeline.verdict}, N = {run.pipeline.n_positions} ({dt:.1f} s)"
+    if run.success:
+        return f"{run.pipeline.verdict}, N = {run.pipeline.n_positions} ({dt:.1f} s)"
+    why = run.solver.reason
+    text = ("CC(M_0) rigid to first order" if "rigid to first order" in why else why[:60]) + f" ({dt:.1f} s)"
+    if getattr(coarse, "cls", None) == "voss":         # the class kept: the closest Voss net per round
+        t0, c0 = time.perf_counter(), time.process_time()
+        vr = voss_refinement(coarse.seq, row.rounds, reference=coarse.reference)
+        p = vr.pipeline
+        text += (f"; Voss net fit (distance {', '.join(f'{f.distance:.1e}' for f in vr.solver)} of the bbox "
+                 f"diagonal): {p.verdict}, N = {p.n_positions}, E_max {p.e_max:.1e}, defect {p.defect:.1e} "
+                 f"({time.perf_counter() - t0:.1f} s, {time.process_time() - c0:.1f} s CPU)")
+        print(f"  [{row.name}] Voss refinement: {p.summary()}; {p.stop}", file=sys.stderr, flush=True)
+    return text
 
 
 def _fmt(x, spec):

@@ -26,9 +26,19 @@ from .bricard import X_VAR, Y_VAR, evaluate_relation_trig
 
 __all__ = ["relation_value_grad", "chain_jacobian", "follow_chain", "ChainSamples", "null_vector"]
 
-STOP_REACHED, STOP_SINGULAR, STOP_FOLDED, STOP_MAXITER = 0, 1, 2, 3
+STOP_REACHED, STOP_SINGULAR, STOP_FOLDED, STOP_MAXITER, STOP_CLOSED = 0, 1, 2, 3, 4
 STOP_NAMES = {STOP_REACHED: "range reached", STOP_SINGULAR: "step size collapsed (singular point?)",
-              STOP_FOLDED: "a fold angle approached +-pi", STOP_MAXITER: "iteration limit"}
+              STOP_FOLDED: "a fold angle approached +-pi", STOP_MAXITER: "iteration limit",
+              STOP_CLOSED: "the branch closed (a loop: the two directions met)"}
+
+#: The two directions of one chain have met (the branch is a closed loop) when their fronts are within
+#: this many largest steps of each other with opposite tangents (cosine below -CLOSE_COS) after both
+#: travelled more than CLOSE_MIN_TRAVEL largest steps in all.  Judgement: a front moves at most two
+#: largest steps per iteration, so two fronts passing each other come within about that distance; the
+#: tangent test excludes a branch crossing itself (a node: transverse tangents).
+CLOSE_STEPS = 2.5
+CLOSE_COS = 0.9
+CLOSE_MIN_TRAVEL = 6.0
 
 
 def relation_value_grad(M, a, b):
@@ -107,6 +117,22 @@ def null_vector(J):
     scale = np.prod(np.linalg.norm(J, axis=2), axis=1)  # Hadamard bound of the minors
     with np.errstate(invalid="ignore", divide="ignore"):
         return n / nn[:, None], nn / np.where(scale > 0, scale, 1.0)
+
+
+def _closed(psi, t, s, hmax, active, stop, B):
+    """Stop both directions of every chain whose two fronts have met (a closed
+    loop, covered once by the two directions together; ``CLOSE_STEPS``)."""
+    both = np.flatnonzero(active[:B] & active[B:])
+    if both.size == 0:
+        return
+    lim = CLOSE_STEPS * np.maximum(hmax[both], hmax[B + both])
+    far = s[both] + s[B + both] > CLOSE_MIN_TRAVEL * np.maximum(hmax[both], hmax[B + both])
+    near = np.linalg.norm(psi[both] - psi[B + both], axis=1) < lim
+    opposite = np.einsum("mi,mi->m", t[both], t[B + both]) < -CLOSE_COS
+    met = both[far & near & opposite]
+    for idx in (met, B + met):
+        active[idx] = False
+        stop[idx] = STOP_CLOSED
 
 
 @dataclass(frozen=True)
@@ -222,6 +248,7 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
         done = a_idx[s[a_idx] >= Li[a_idx]]
         active[done] = False
         stop[done] = STOP_REACHED
+        _closed(psi, t, s, hmax, active, stop, B)
     reach = np.stack([s[:B], s[B:]], 1)
     stops = np.stack([stop[:B], stop[B:]], 1)
     return ChainSamples(np.concatenate(out_psi), np.concatenate(out_t), np.concatenate(out_item),

@@ -11,7 +11,9 @@ Verdicts for float input
   (``algebra.defect``, radians) certifiably below ``tol`` over a certified
   stretch of its chain that does not shrink with the data (at least
   ``MIN_STRETCH``; a submesh with a shorter one counts only where Theorem
-  3.2's premises hold, ``basis = "theorem_3_2"``), and N > 1 positions are
+  3.2's premises hold, ``basis = "theorem_3_2"``), with no gap above ``tol``
+  anywhere along the chain's whole branch (``BRANCH_LENGTH`` each way or to
+  its own end: ``algebra.defect``, "The branch"), and N > 1 positions are
   mutually isometric (``E_max <= iso_tol``): positions that disagree never
   give ``flexible``, whatever ``tol`` (straight hinge lines included).  The
   premises of Theorem 3.2 are checked and reported separately
@@ -171,8 +173,11 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
         noise.  The flexibility defect always uses the data as given.
     velocities, accelerations : (N, nV, 3), optional derivatives (15)
     length : arclength (radians) of the chain measured in each direction;
-        default from the data: the stretch the positions occupy along the
-        chain, padded, at least 0.6 in total (``algebra.defect``)
+        default: the chain's whole branch (``BRANCH_LENGTH`` = 3.5 rad each
+        way, or to its end), the data's stretch (at least 1 rad each way)
+        for the lower bound behind ``rigid``; a ``length`` that cuts the
+        branch below ``BRANCH_LENGTH`` supports no ``flexible`` by the defect
+        alone (``algebra.defect``)
     progress : optional callable ``progress(step, total, note)``
     collisions : True (or an ``algebra.collisions.CollisionOptions``) adds the
         face-face collision check along the positions in the given order

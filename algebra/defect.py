@@ -50,7 +50,7 @@ Near two isolated configurations ``d`` apart on the arc the gap is of order
 ``d^2`` between them, so a stretch as short as the data's proves nothing
 (a rigid mesh in two close configurations, the bistable snaps of Fig. 9).
 The defect is therefore measured over a stretch fixed in advance, whatever
-the positions: ``DEFAULT_LENGTH`` (1.5 rad) each way for one position,
+the positions (and then along the whole branch, below): ``DEFAULT_LENGTH`` (1.5 rad) each way for one position,
 ``SEQUENCE_LENGTH`` (1 rad) each way for N > 1 positions, extended to cover
 the stretch the positions occupy (their nearest chain points, padded by 5 %,
 at least ``MIN_PAD``).  It stops short of nodes: of the curve ``T_d = 0`` and
@@ -62,14 +62,57 @@ that is not certified (below).  The *certified stretch* is what remains; the
 rigid meshes in close configurations then show gaps of order (arclength)^2,
 far above any useful tolerance (``tests/test_defect.py``).
 
+The branch (what "flexible within tol" means)
+---------------------------------------------
+A fixed stretch still shrinks relative to the curve: a rigid mesh whose
+configurations lie close together and whose ``|H|`` is small (normalised
+1e-7 .. 1e-4) has a gap that grows slowly away from them, and 7 of 494 such
+planar meshes of the soundness campaign kept it below 1e-4 over +-1 rad
+(seed 112: 7.8e-5), so they were ``flexible`` at tol 1e-4 with a certified
+stretch of more than ``MIN_STRETCH``.  The bounds that *withhold* ``flexible``
+are therefore taken over the chain's whole branch through the anchor: it is
+followed ``BRANCH_LENGTH`` (3.5 rad, more than a full turn of the half-angle
+tangents) each way, sampled at the step of the data's stretch (a twelfth of
+it), unless it ends sooner, where its own geometry ends it:
+
+- it closes into a loop (the two directions meet, ``STOP_CLOSED`` in
+  ``algebra.continuation``): the whole compact branch has been seen;
+- a fold angle reaches +-pi (two faces folded onto each other: a flexion of
+  the mesh as a physical object ends there, and ``tan(psi/2)`` has a pole);
+- it comes near a node of the chain or of the tested curve (above), or the
+  continuation's step collapses (a singular point);
+- a chain point or tube fails certification: the certified branch ends
+  there, and the float chain beyond it still counts as evidence
+  (``estimate_range``: a gap above ``tol`` there withholds ``flexible``).
+
+So ``flexible`` within ``tol`` means: for every submesh, the branch of its
+chain through the anchor's configuration was followed ``BRANCH_LENGTH`` each
+way or to its own end (loop closed, fold angle +-pi, node, singular point);
+the closure gap is certifiably below ``tol`` at every certified point of the
+connected smooth arc certified from the anchor (points and tubes unbroken,
+at least ``MIN_STRETCH`` long, as far as the certified tubes reach), and the
+float chain along the rest of the branch shows no gap above ``tol``.  A
+flexible mesh passes (gap 0 on the whole arc, by the analytic argument above;
+rounding and data error move it by ``O(eps)``, ``benchmarks/calibration.py``);
+a rigid one passes only if it is within ``tol`` of closing all along its
+branch, a continuous family of configurations each within ``tol``: that is
+what the tolerance accepts, whatever the data's own stretch.  What the rule
+cannot refute is a rigid mesh whose gap stays below ``tol`` over the whole
+branch (within ``tol`` of a flexible mesh everywhere): it is flexible within
+``tol`` by this definition, and the calibration says how far that is in
+vertex positions.
+
 Where the certified stretch is shorter than ``MIN_STRETCH`` (0.75 rad in all;
-``short``), the defect alone supports no ``flexible``: ``algebra.certificate``
-then requires Theorem 3.2's premises (N mutually isometric generic positions
-above the bound, which a rigid mesh cannot have), and otherwise answers
-``inconclusive``.  The lower bound that supports ``rigid`` is taken over the
-data's own stretch (``lower``; for one position, the whole stretch), as
-before: a gap beyond the data (``lower_beyond``) only withholds ``flexible``
-(an approximate flexion of limited range, or isolated configurations).
+``short``), or the caller's ``length`` cut the range below ``BRANCH_LENGTH``
+before the branch ended, the defect alone supports no ``flexible``:
+``algebra.certificate`` then requires Theorem 3.2's premises (N mutually
+isometric generic positions above the bound, which a rigid mesh cannot have),
+and otherwise answers ``inconclusive``.  The lower bound that supports
+``rigid`` is taken over the data's own stretch (``lower``; for one position
++-``DEFAULT_LENGTH``), as before, so ``rigid`` is no easier to earn: a gap
+beyond it (``lower_beyond``, over the whole branch) only withholds
+``flexible`` (an approximate flexion of limited range, or isolated
+configurations).
 
 Rigour
 ------
@@ -115,12 +158,13 @@ import numpy as np
 from .ball64 import Ball, ball_dot_rows
 from .bricard import X_VAR, Y_VAR, evaluate_relation
 from .domains import BALL64
-from .tolerances import (DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
+from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
                          NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
                          TUBE_MARGIN)
-from .continuation import STOP_NAMES, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
+from .continuation import STOP_NAMES, STOP_REACHED, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
 
-__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH"]
+__all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH",
+           "BRANCH_LENGTH"]
 
 _XV = np.asarray(X_VAR)
 _YV = np.asarray(Y_VAR)
@@ -612,22 +656,28 @@ def _node_limits(Tf, cs, dropped, kept, B):
 
 def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=None):
     """Follow the chains and choose the arclength range measured (module
-    docstring, "The stretch"): ``(cs, r_lo, r_hi, h_lo, h_hi)``, the last two
-    the data's own stretch (the whole range for one position)."""
+    docstring, "The stretch" and "The branch"): ``(cs, r_lo, r_hi, h_lo,
+    h_hi, follow)``; ``h_lo, h_hi`` the data's own stretch (for one position
+    +-``DEFAULT_LENGTH``), the window of the lower bound behind ``rigid``;
+    ``r_lo, r_hi`` the whole branch followed (``BRANCH_LENGTH`` each way,
+    sampled at the step of the data's stretch), the range of every bound that
+    withholds ``flexible``."""
     B = psi0.shape[0]
     if length is not None:
         follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
         cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
-        return cs, -follow, follow, -follow, follow
+        return cs, -follow, follow, -follow, follow, follow
     if targets is not None and len(targets) > 1:
         span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
-        follow = np.maximum(SEQUENCE_LENGTH, np.minimum(FOLLOW_SPAN_FACTOR * span + 2 * min_pad, MAX_FOLLOW))
+        base = np.maximum(SEQUENCE_LENGTH, np.minimum(FOLLOW_SPAN_FACTOR * span + 2 * min_pad, MAX_FOLLOW))
     else:
         targets = None
-        follow = np.full(B, DEFAULT_LENGTH)
-    cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
+        base = np.full(B, DEFAULT_LENGTH)
+    step = np.maximum(base / 12.0, 1e-4) if max_step is None else max_step
+    follow = np.maximum(base, BRANCH_LENGTH)
+    cs = follow_chain(Tf, psi0, kept, follow, max_step=step)
     if targets is None:
-        return cs, -follow, follow, -follow, follow
+        return cs, -follow, follow, -base, base, follow
     # the data's own stretch; a submesh whose fold angles do not move while others do gets +-(the
     # largest span), and a sequence that does not move at all the fixed stretch (as one position)
     still = ~(span > STILL_SPAN)
@@ -636,7 +686,7 @@ def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=N
     h_lo, h_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
     h_lo = np.where(still, -still_len, h_lo)
     h_hi = np.where(still, still_len, h_hi)
-    return cs, np.minimum(h_lo, -SEQUENCE_LENGTH), np.maximum(h_hi, SEQUENCE_LENGTH), h_lo, h_hi
+    return cs, np.minimum(h_lo, -follow), np.maximum(h_hi, follow), h_lo, h_hi, follow
 
 
 def _sorted_points(cs, keep):
@@ -682,13 +732,16 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
         Fold angles psi_1..psi_4 of the configuration to start from (the anchor).
     length : float or (B,) float, optional
         Arclength (radians) in each direction; overrides the range below
-        (a stretch shorter than ``MIN_STRETCH`` is then reported short).
+        (a range cut by it below ``BRANCH_LENGTH`` before the branch ends,
+        or a stretch shorter than ``MIN_STRETCH``, is then reported short).
     targets : (N, B, 4) float, optional
-        Fold angles of all positions.  The range measured is
-        ``DEFAULT_LENGTH`` each way from the anchor, extended to the stretch
-        the positions occupy along the chain (their nearest chain points,
-        padded by ``margin`` of its length, at least ``min_pad``): never less
-        than the fixed stretch, whatever the data.
+        Fold angles of all positions.  The data's stretch is
+        ``SEQUENCE_LENGTH`` each way from the anchor (``DEFAULT_LENGTH``
+        without targets), extended to the stretch the positions occupy along
+        the chain (their nearest chain points, padded by ``margin`` of its
+        length, at least ``min_pad``): never less than the fixed stretch,
+        whatever the data.  The range measured is the whole branch
+        (``BRANCH_LENGTH`` each way or to its end; module docstring).
     dropped : (B,) int, optional
         Relation to test (0..3); default :func:`choose_dropped`.
     max_step : float or (B,) float, optional
@@ -701,7 +754,7 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
     kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
     targets = None if targets is None else np.asarray(targets, float)
-    cs, r_lo, r_hi, h_lo, h_hi = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step)
+    cs, r_lo, r_hi, h_lo, h_hi, follow = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step)
     n_lo, n_hi = _node_limits(Tf, cs, dropped, kept, B)
     at_node = (n_lo > r_lo) | (n_hi < r_hi)
     r_lo = np.maximum(r_lo, n_lo)
@@ -726,7 +779,9 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     np.minimum.at(s_lo, item[sel], s[sel])
     np.maximum.at(s_hi, item[sel], s[sel])
     stretch = s_hi - s_lo
-    short = stretch < MIN_STRETCH
+    # a range cut by the caller's ``length`` below BRANCH_LENGTH (not by the branch's own end) is short too
+    cut = (length is not None) & (follow < BRANCH_LENGTH) & (cs.stop == STOP_REACHED).any(1)
+    short = (stretch < MIN_STRETCH) | cut
     upper = np.where(n_cert > 0, upper, np.inf)
     broken = n_cert < n_points
     notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)

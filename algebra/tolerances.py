@@ -17,7 +17,7 @@ from __future__ import annotations
 __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
            "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
-           "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH", "MIN_PAD", "NODE_FRACTION",
+           "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MIN_PAD", "NODE_FRACTION",
            "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS",
            "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
 
@@ -90,6 +90,15 @@ DEFAULT_LENGTH = 1.5
 #: (tests/test_defect.py), and the solver's optimised flexions of catalogue meshes (E_max ~ 3e-7) keep
 #: defects below 1e-4 over it (tests/test_end_to_end.py).
 SEQUENCE_LENGTH = 1.0
+
+#: Radians of arclength each way along which the chain's branch through the anchor is followed, unless it ends
+#: sooner (it closes into a loop, reaches a fold angle of +-pi, a node or a singular point): the stretch on which
+#: every bound that withholds `flexible` is measured (algebra.defect, "The branch").  The data's stretch
+#: (DEFAULT_LENGTH, SEQUENCE_LENGTH, the positions' span) keeps the lower bound behind `rigid` and sets the
+#: sampling step (a twelfth of it).  Judgement: MAX_FOLLOW, a full turn of the half-angle tangents; rigid 3x3
+#: meshes in several exactly isometric configurations whose gap stays below 1e-4 over +-1 rad (the soundness
+#: campaign's seed 112: 7.8e-5) exceed 1e-4 within it (notes/soundbranch.md).
+BRANCH_LENGTH = 3.5
 
 #: Radians: the least certified stretch (in all) on which the defect alone supports `flexible`; shorter
 #: (stopped at a node, a fold angle near +-pi, or an uncertified tube) needs Theorem 3.2's premises.

@@ -148,7 +148,8 @@ def test_float_continuation_jumps_branches_and_the_certified_branch_stops_before
     assert ok_pt[other].all()                   # true chain points, each certified: only the tubes tell
     # the same chain followed finely is certified along the branch, through the turn near the node
     ok = flexibility_defect(Ball(T), psi0, length=1.0, dropped=np.array([3]), max_step=0.01)
-    assert ok.n_certified[0] == ok.n_points[0] and not ok.short[0]
+    assert ok.n_certified[0] == ok.n_points[0] and ok.stretch[0, 1] - ok.stretch[0, 0] >= MIN_STRETCH
+    assert ok.short[0]       # but cut by the caller's length (1 rad < BRANCH_LENGTH), not by the branch's end
 
 
 def test_tube_between_two_branches_fails_and_along_one_branch_holds():

@@ -65,22 +65,48 @@ def test_multiconfig_skew_seed52_not_flexible_at_default_tol():
     assert c.verdict != "flexible"
 
 
-@pytest.mark.xfail(strict=True, reason="known open case (issue 10 item 1): a rigid planar 3x3 in 4 exactly isometric "
-                   "configurations (normalised |H| 6.3e-7) whose closure gap stays below 7.8e-5 rad over a certified "
-                   "stretch of 1.2 rad (cut at a node of the tested curve) is `flexible` at tol 1e-4; a fixed "
-                   "stretch cannot refute a rigid mesh this close to flexing -- following the whole branch might")
-def test_campaign_seed_112_planar_not_flexible_at_1e_4():
+TOLS_ALL = (1e-8, 1e-6, 1e-5, 1e-4, 1e-3)
+
+
+def _tracked_gap(cert, P):
+    """An independent float tracker (tests/multiconfig_local.track_chain: small SVD steps, its own evaluation of the
+    relations) of the chain the certificate measured (its anchor, its dropped relation), BRANCH_LENGTH each way:
+    (arclength, first-order closure gap |R_d| / |grad R_d|)."""
+    from algebra.defect import BRANCH_LENGTH
+    from multiconfig_local import fold_angles, relations, track_chain
+    X = P[cert.theorem_3_2["anchor_position"]]
+    drop = ("T1", "T2", "T3", "T4").index(cert.submeshes[0].dropped_relation)
+    S, _, gap = track_chain(relations(X), fold_angles(X), drop=drop, length=BRANCH_LENGTH, h=0.01)
+    return S, gap
+
+
+def test_campaign_seed_112_planar_not_flexible_at_any_tol():
+    """Rigid planar 3x3 in 4 exactly isometric configurations (normalised |H| 6.3e-7) whose closure gap
+    stays below 7.8e-5 rad over +-1 rad of its chain (the previous fixed stretch: `flexible` at 1e-4 then).
+    Along the chain's branch (BRANCH_LENGTH each way) it leaves every tol: never `flexible`, either order.
+    Independently, a plain float tracker shows the gap above 1e-2 on the branch, below 1e-6 at the anchor."""
     from algebra.certificate import certify_sequence
     c = _campaign().multi_case("multiconfig_planar", 112)
-    assert certify_sequence(c.positions, c.faces, c.grid_shape, tol=1e-4).verdict != "flexible"
+    for P in (c.positions, c.positions[::-1]):
+        P = np.ascontiguousarray(P)
+        for tol in TOLS_ALL:
+            cert = certify_sequence(P, c.faces, c.grid_shape, tol=tol)
+            assert cert.verdict != "flexible", (tol, cert.reasons)
+        S, gap = _tracked_gap(cert, P)
+        assert gap[S == 0].max() < 1e-6
+        # one side stays below 1e-4 for 0.9 rad (why +-1 rad was not enough at tol 1e-4), yet leaves 1e-2 later
+        slow = [side for side in (-1, 1) if gap[(np.sign(S) == side) & (np.abs(S) <= 0.9)].max() < 1e-4]
+        assert slow and all(gap[np.sign(S) == side].max() > 1e-2 for side in slow)
+    assert cert.submeshes[0].H["normalized_size"] > 1e-8
 
 
 def test_campaign_seed_4_planar_float_chain_beyond_the_cut():
     """Rigid planar 3x3 in 6 exactly isometric configurations (|H| 1.1e-4): certified stretch 0.96 rad with
-    defect 2.1e-5, but the float chain past a failed tube shows a gap of 2.9e-4 > tol: not flexible at 1e-4."""
+    defect 2.1e-5 over +-1 rad, but the float chain past a failed tube showed a gap of 2.9e-4 > tol; along the
+    whole branch (BRANCH_LENGTH) a certified lower bound beyond the data exceeds tol: not flexible at 1e-4."""
     from algebra.certificate import certify_sequence
     c = _campaign().multi_case("multiconfig_planar", 4)
     for P in (c.positions, c.positions[::-1]):
         cert = certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape, tol=1e-4)
-        assert cert.verdict == "inconclusive" and "float chain beyond" in cert.reasons[0]
+        assert cert.verdict == "inconclusive" and "beyond" in cert.reasons[0]
         assert certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape).verdict == "rigid"

@@ -26,7 +26,9 @@ def add_parser(sub):
     p.add_argument("--planar-tol", type=float, default=DEFAULT_PLANAR_TOL, help="face planarity for 'planar faces' (default %(default)g)")
     p.add_argument("--data-tol", type=float, default=None,
                    help="relative data precision for genericity / property (A) (default max(1e-12, E_max))")
-    p.add_argument("--length", type=float, default=None, help="chain arclength in each direction (radians)")
+    p.add_argument("--length", type=float, default=None,
+                   help="chain arclength in each direction (radians); default the chain's whole branch (3.5 rad each "
+                        "way or to its end); a shorter one gives no 'flexible' from the defect alone")
     p.add_argument("--collisions", action="store_true",
                    help="also check that faces do not meet, at the positions and along the motion between "
                         "consecutive positions (float input; a section of the certificate)")

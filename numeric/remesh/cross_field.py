@@ -39,7 +39,7 @@ import numpy as np
 from .fundamental_form import SecondForm, checkerboard_second_form
 from .pairs import SurfacePair
 
-__all__ = ["CrossField", "conjugate_cross_field", "OK", "COMPLEX", "DEGENERATE", "DISCRIMINANT_TOL",
+__all__ = ["CrossField", "conjugate_cross_field", "skew_cross_field", "gram_form", "OK", "COMPLEX", "DEGENERATE", "DISCRIMINANT_TOL",
            "GRID_CONJUGACY_WARN"]
 
 OK, COMPLEX, DEGENERATE = 0, 1, 2
@@ -136,6 +136,39 @@ def _unit_in_mesh(coords, basis):
     return coords / norm[:, None], vec / norm[:, None]
 
 
+def _pencil(LA: np.ndarray, LB: np.ndarray):
+    """Real roots of ``det(lambda LA + mu LB) = 0`` per face (LA, LB : (nF, 2, 2)
+    symmetric) and the kernels of the two singular members: ``(k0, k1, status,
+    disc)`` with k0, k1 (nF, 2) coordinates (unnormalised; garbage where not OK)."""
+    a, c = np.linalg.det(LA), np.linalg.det(LB)
+    b = LA[:, 0, 0] * LB[:, 1, 1] + LA[:, 1, 1] * LB[:, 0, 0] - 2 * LA[:, 0, 1] * LB[:, 0, 1]
+    scale = (np.linalg.norm(LA.reshape(-1, 4), axis=1) * np.linalg.norm(LB.reshape(-1, 4), axis=1)) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = (b * b - 4 * a * c) / scale
+    status = np.where(disc > DISCRIMINANT_TOL, OK, np.where(disc < -DISCRIMINANT_TOL, COMPLEX, DEGENERATE))
+    status[~np.isfinite(disc)] = DEGENERATE
+    ok = status == OK
+    # stable roots (lambda : mu) = (q : a) and (c : q) with q = -(b + sign(b) sqrt(D)) / 2
+    sq = np.sqrt(np.where(ok, b * b - 4 * a * c, 0.0))
+    q = -0.5 * (b + np.where(b >= 0, 1.0, -1.0) * sq)
+    vecs = []
+    for lam, mu in ((q, a), (c, q)):
+        M = lam[:, None, None] * LA + mu[:, None, None] * LB
+        vecs.append(_kernel(M))
+    return vecs[0], vecs[1], status, disc
+
+
+def _field(A: SecondForm, B: SecondForm, LA, LB, degenerate) -> CrossField:
+    k0, k1, status, disc = _pencil(LA, LB)
+    status[degenerate] = DEGENERATE
+    ok = status == OK
+    t, tv = _unit_in_mesh(k0, A.basis)
+    tb, tbv = _unit_in_mesh(k1, A.basis)
+    for arr in (t, tv, tb, tbv):
+        arr[~ok] = np.nan
+    return CrossField(t, tb, tv, tbv, status, disc, A, B)
+
+
 def conjugate_cross_field(pair: SurfacePair) -> CrossField:
     """Solve (26) per face of ``pair`` by the pencil ``det(lambda Lambda_f + mu Lambda_f') = 0``.
 
@@ -143,25 +176,34 @@ def conjugate_cross_field(pair: SurfacePair) -> CrossField:
     """
     A = checkerboard_second_form(pair.V0, pair.F)
     B = checkerboard_second_form(pair.V1, pair.F)
-    LA, LB = A.Lambda, B.Lambda
-    a, c = np.linalg.det(LA), np.linalg.det(LB)
-    b = LA[:, 0, 0] * LB[:, 1, 1] + LA[:, 1, 1] * LB[:, 0, 0] - 2 * LA[:, 0, 1] * LB[:, 0, 1]
-    scale = (np.linalg.norm(LA.reshape(-1, 4), axis=1) * np.linalg.norm(LB.reshape(-1, 4), axis=1)) ** 2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        disc = (b * b - 4 * a * c) / scale
-    status = np.where(disc > DISCRIMINANT_TOL, OK, np.where(disc < -DISCRIMINANT_TOL, COMPLEX, DEGENERATE))
-    status[A.degenerate | B.degenerate | ~np.isfinite(disc)] = DEGENERATE
-    ok = status == OK
-    # stable roots (lambda : mu) = (q : a) and (c : q) with q = -(b + sign(b) sqrt(D)) / 2
-    sq = np.sqrt(np.where(ok, b * b - 4 * a * c, 0.0))
-    q = -0.5 * (b + np.where(b >= 0, 1.0, -1.0) * sq)
-    roots = [(q, a), (c, q)]
-    vecs = []
-    for lam, mu in roots:
-        M = lam[:, None, None] * LA + mu[:, None, None] * LB
-        vecs.append(_kernel(M))
-    t, tv = _unit_in_mesh(vecs[0], A.basis)
-    tb, tbv = _unit_in_mesh(vecs[1], A.basis)
-    for arr in (t, tv, tb, tbv):
-        arr[~ok] = np.nan
-    return CrossField(t, tb, tv, tbv, status, disc, A, B)
+    return _field(A, B, A.Lambda, B.Lambda, A.degenerate | B.degenerate)
+
+
+def gram_form(form: SecondForm) -> SecondForm:
+    """The inner product of M in the coordinates of the basis (22), as a
+    :class:`SecondForm` whose ``Lambda`` is the Gram matrix ``[<b_i, b_j>]``
+    (the first constraint of (27), ``<t, tbar> = 0``)."""
+    G = np.einsum("fik,fjk->fij", form.basis, form.basis)
+    return SecondForm(form.basis, form.normals, form.r, form.alpha, form.beta, G, form.one_sided,
+                      np.ones(G.shape[0]), np.zeros(G.shape[0], dtype=bool))
+
+
+def skew_cross_field(pair: SurfacePair) -> CrossField:
+    """The skew case (3.3, (27)): ``<t, tbar> = 0`` on M (``pair.V0``, Phi_1) and
+    ``Pi'(t, tbar) = 0`` on the difference mesh ``Phi' = Phi_2 - Phi_1`` (vertex-wise).
+
+    The basis (22) of Phi' is the difference of the bases of Phi_2 and Phi_1, so one
+    coordinate vector names corresponding tangent vectors of f and f' (the linear map
+    of 3.3).  The pencil ``det(lambda G_f + mu Lambda_f') = 0`` with the Gram matrix
+    ``G_f`` (positive definite) has real roots on every face where ``Lambda_f'`` is not
+    a multiple of ``G_f`` (3.3: "always solvable"); those faces and faces where the
+    difference mesh's form (25) degenerates are DEGENERATE.  The returned field's
+    ``form`` is the Gram form of M (:func:`gram_form`), ``form_prime`` the difference
+    mesh's; the vectors are unit length on M.  Raises MeshError when a face of the
+    difference mesh has a degenerate inscribed parallelogram (M' = M there).
+    """
+    A = checkerboard_second_form(pair.V0, pair.F)
+    D = checkerboard_second_form(pair.V1 - pair.V0, pair.F)
+    G = gram_form(A)
+    # the difference mesh's basis is b(V1) - b(V0): coordinates refer to M's basis, as (27) asks
+    return _field(G, D, G.Lambda, D.Lambda, D.degenerate)

@@ -18,12 +18,12 @@ import sys
 # threads when another process holds a core; one thread is never slower here.  Users can override it.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .commands import catalog, certify, demo, design, explore, export, flex, proofs, refine  # noqa: E402
+from .commands import catalog, certify, demo, design, explore, export, flex, proofs, refine, remesh  # noqa: E402
 
 #: The sub-commands, registered explicitly (an ImportError in one is a bug to see, not to skip).
 COMMANDS = {"demo": demo, "certify": certify, "flex": flex, "refine": refine, "design": design, "explore": explore,
             "export": export, "catalog": catalog,
-            "proofs": proofs}
+            "proofs": proofs, "remesh": remesh}
 
 # CommandError lives in qmm.errors: a command raising it needs no import of this dispatcher
 from .errors import CommandError  # noqa: E402

@@ -1,0 +1,132 @@
+"""Step 2 of the remeshing pipeline (paper 4.1; 3.2 planar faces, 3.3 skew faces): from a
+checkerboard-isometric pair Phi, Phi' to two combinatorially equal quad meshes M, M'.
+
+1. Planar faces: Prop. 2.8's check on the rotation diagram (:mod:`.rotation`, grid
+   pairs only) and the conjugate cross field (26) by the per-face pencil
+   (:func:`.cross_field.conjugate_cross_field`).  Skew faces: the field of (27)
+   (:func:`.cross_field.skew_cross_field`).
+2. Where a face has no pencil solution (COMPLEX or DEGENERATE), the optimisation of
+   3.2.2 / 3.3 (:func:`.field_optimise.optimise_cross_field`) instead; faces it
+   leaves unsolved make the outcome ``REMESH_IMPOSSIBLE`` with the message naming
+   them (and Prop. 2.8's verdict).
+3. Combing (:mod:`.combing`), least-squares parametrisation and integer-grid
+   extraction with barycentric transfer to Phi' (:mod:`.extract`).
+
+Never raises for a pair that cannot be remeshed: :class:`RemeshResult` carries the
+outcome and its one-line reason.  Bad arguments raise MeshError.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import MeshError
+from .combing import comb_cross_field
+from .cross_field import OK, conjugate_cross_field, skew_cross_field
+from .extract import ExtractedGrid, extract_grid, parametrise
+from .field_optimise import optimise_cross_field
+from .pairs import SurfacePair
+from .rotation import prop28_check
+
+__all__ = ["RemeshOptions", "RemeshResult", "remesh_pair", "REMESHED", "REMESH_IMPOSSIBLE", "MIN_GRID"]
+
+REMESHED = "remeshed"
+REMESH_IMPOSSIBLE = "remeshing impossible"
+#: Fewest vertices a side of M for a 3x3 submesh (the certifier's unit, Prop. 2.2).
+MIN_GRID = 4
+
+
+@dataclass(frozen=True)
+class RemeshOptions:
+    """skew : 3.3 (27) instead of 3.2 (26); spacing : edge length of M (input units;
+    None: a quarter of the smaller side of the pair's bounding box over 3, i.e. about
+    6 x 6 vertices on a square patch); optimise : 'auto' (only where the pencil fails),
+    'always' or 'never'."""
+
+    skew: bool = False
+    spacing: Optional[float] = None
+    optimise: str = "auto"
+
+    def __post_init__(self):
+        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
+            raise MeshError(f"--spacing must be positive, got {self.spacing}")
+        if self.optimise not in ("auto", "always", "never"):
+            raise MeshError(f"optimise must be auto, always or never, got {self.optimise!r}")
+
+
+@dataclass(frozen=True)
+class RemeshResult:
+    """outcome (REMESHED or REMESH_IMPOSSIBLE), reason ('' when remeshed), grid (the
+    :class:`ExtractedGrid` M, M' or None), field_source ('pencil' or 'optimisation'),
+    prop28 (Prop. 2.8's message or ''), n_faces_unsolved, field_residual (max relative
+    residual of (26) / (27) of the field used), spacing, seconds."""
+
+    outcome: str
+    reason: str
+    grid: Optional[ExtractedGrid]
+    field_source: str
+    prop28: str
+    n_faces_unsolved: int
+    field_residual: float
+    spacing: float
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return self.outcome == REMESHED
+
+
+def default_spacing(pair: SurfacePair) -> float:
+    ext = np.sort(pair.V0.max(0) - pair.V0.min(0))
+    return float(ext[1] / 5.0)
+
+
+def _field(pair, opts):
+    """(t, tbar (nF, 3), weights (nF,), source, residual, unsolved message)."""
+    cf = (skew_cross_field if opts.skew else conjugate_cross_field)(pair)
+    need = opts.optimise == "always" or (opts.optimise == "auto" and not cf.solvable)
+    if not need:
+        if not cf.solvable:
+            return None, None, None, "pencil", float("nan"), cf.message()
+        q = np.minimum(cf.form.grid_conjugacy, cf.form_prime.grid_conjugacy) * np.sqrt(np.clip(cf.discriminant, 0, None))
+        res = float(np.nanmax(cf.conjugacy_residual()))
+        return cf.vectors, cf.vectors_bar, q / q.max(), "pencil", res, ""
+    fr = optimise_cross_field(pair, skew=opts.skew)
+    if not fr.solved:
+        return None, None, None, "optimisation", float(np.nanmax(fr.residual)), fr.message()
+    return fr.vectors, fr.vectors_bar, np.ones(pair.F.shape[0]), "optimisation", float(np.nanmax(fr.residual)), ""
+
+
+def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> RemeshResult:
+    """M, M' from ``pair`` (module docstring)."""
+    t0 = time.perf_counter()
+    h = default_spacing(pair) if options.spacing is None else float(options.spacing)
+    p28 = ""
+    if not options.skew and pair.grid_shape is not None and min(pair.grid_shape) >= 4:
+        p28 = prop28_check(pair).message()
+    t, tb, w, source, res, why = _field(pair, options)
+    if t is None:
+        reason = why + (f"; {p28}" if p28 else "")
+        n_bad = int(why.split(" of ")[0]) if why[:1].isdigit() else pair.F.shape[0]
+        return RemeshResult(REMESH_IMPOSSIBLE, reason, None, source, p28, n_bad, res, h, time.perf_counter() - t0)
+    normals = np.cross(*_basis(pair.V0, pair.F))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    comb = comb_cross_field(pair.F, pair.V0.shape[0], t, tb, normals, w)
+    try:
+        uv = parametrise(pair.V0, pair.F, comb.t, comb.tbar, h, weights=w)
+        grid = extract_grid(uv, pair.V0, pair.V1, pair.F)
+    except MeshError as exc:
+        return RemeshResult(REMESH_IMPOSSIBLE, str(exc), None, source, p28, 0, res, h, time.perf_counter() - t0)
+    if min(grid.grid_shape) < MIN_GRID:
+        return RemeshResult(REMESH_IMPOSSIBLE, f"the extracted grid is {grid.grid_shape[0]} x {grid.grid_shape[1]} "
+                            f"vertices, fewer than {MIN_GRID} a side (no 3x3 submesh): lower --spacing below {h:.3g}",
+                            grid, source, p28, 0, res, h, time.perf_counter() - t0)
+    return RemeshResult(REMESHED, "", grid, source, p28, 0, res, h, time.perf_counter() - t0)
+
+
+def _basis(V, F):
+    v0, v1, v2, v3 = (V[F[:, k]] for k in range(4))
+    return 0.5 * ((v2 - v3) + (v1 - v0)), 0.5 * ((v3 - v0) + (v2 - v1))

@@ -1,0 +1,81 @@
+"""`qmm remesh`: the remeshing pipeline of 4.1 (two isometric surfaces to a certified flexion).
+
+The work is qmm.pipelines.remesh.certified_remesh.  This module parses, calls, prints
+and sets the exit code:
+
+- 0: the pipeline ran to its certificate; OUT.npz, OUT.certificate.json and
+  OUT.report.html are written whatever the verdict (the summary states it);
+- 1: a named outcome of 4.1's limitations (remeshing impossible, interpolation not
+  converging, far from Phi): one line saying which and why; nothing written;
+- 2: bad input, ``qmm: error: ...``; nothing written.
+"""
+from __future__ import annotations
+
+import sys
+
+from ..exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
+from ..progress import Progress
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "remesh", help="remesh two isometric surfaces into a certified quad mesh mechanism (paper 4.1)",
+        description="From a checkerboard-isometric pair PAIR (Phi, Phi'; paper 2.2.1) compute conjugate "
+                    "(--planar, 3.2) or orthogonal-conjugate (--skew, 3.3) cross fields, extract quad meshes "
+                    "M, M' along them, interpolate and optimise N positions (3.5.3, weights of Table 1, "
+                    "closeness to Phi and Phi'), polish and certify them (Theorem 3.2).  Writes OUT.npz, "
+                    "OUT.certificate.json and OUT.report.html.")
+    p.add_argument("pair", metavar="PAIR", help=".npz with 2 positions, or a folder / two .obj files")
+    mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--planar", action="store_true", help="planar faces (3.2, conjugate cross fields (26))")
+    mode.add_argument("--skew", action="store_true", help="skew faces (3.3, constraint (27))")
+    p.add_argument("--spacing", type=float, default=None, metavar="H",
+                   help="edge length of the extracted mesh in PAIR's units (default: a fifth of the "
+                        "bounding box's middle side)")
+    p.add_argument("--positions", "-n", type=int, default=20, metavar="N",
+                   help="positions of the interpolation (default 20, as the paper; the certificate may add more)")
+    p.add_argument("--out", "-o", required=True, metavar="OUT.npz", help="output file")
+    p.add_argument("--max-distance", type=float, default=None, metavar="D",
+                   help="largest accepted distance of M_0 from Phi over the bbox diagonal (default 1e-2)")
+    p.add_argument("--no-collisions", action="store_true", help="skip the collision check")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args) -> int:
+    from numeric.io import check_output_path, write_text
+    from numeric.remesh import read_pair
+    from numeric.export import check_sequence_path, write_sequence
+    from ..html_report import write_pipeline_report
+    from ..pipelines.options import PipelineOptions
+    from ..pipelines.output import certificate_path, pipeline_json
+    from ..pipelines.remesh import MAX_DISTANCE, RemeshRequest, certified_remesh
+
+    cpath = certificate_path(args.out)
+    hpath = certificate_path(args.out, ".report.html")
+    check_output_path(args.out, [args.pair])
+    check_sequence_path(args.out)
+    check_output_path(cpath, [args.pair], option="--out (its certificate)")
+    check_output_path(hpath, [args.pair], option="--out (its HTML report)")
+    req = RemeshRequest(skew=bool(args.skew), spacing=args.spacing, n_positions=args.positions,
+                        max_distance=MAX_DISTANCE if args.max_distance is None else args.max_distance)
+    req.check()
+    pair = read_pair(args.pair)
+    progress = Progress("remesh", quiet=args.quiet)
+    kind = "skew" if args.skew else "planar"
+    progress.say(f"remesh ({kind}) a pair of {pair.V0.shape[0]} vertices, {args.positions} positions")
+    run_ = certified_remesh(pair, req, PipelineOptions(collisions=not args.no_collisions), progress=progress)
+    if not run_.success:
+        print(f"qmm remesh: {run_.outcome}: {run_.reason}; nothing written", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
+    pr, m = run_.pipeline, run_.metrics["certified"]
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "remesh", "mode": kind, "input": str(args.pair),
+                                         "remesh": run_.metrics}))
+    written = write_pipeline_report(hpath, pr, f"qmm remesh --{kind}: {args.pair}", run_)
+    g = run_.remesh.grid.grid_shape
+    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices; closeness to Phi max {m['closeness_phi']['max']:.1e} "
+          f"mean {m['closeness_phi']['rms']:.1e}; planarity max {m['planarity']['max']:.1e}; "
+          f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
+    return EXIT_OK

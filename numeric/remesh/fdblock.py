@@ -3,7 +3,7 @@
 :class:`FDBlock` wraps a vectorised residual function ``fun(x) -> r`` and its
 structural Jacobian pattern (0/1 sparse matrix).  Columns that share no row
 are grouped (greedy colouring, as Curtis, Powell and Reid 1974), and one
-forward difference per group fills all of its columns: about as many
+central difference per group fills all of its columns: about twice as many
 residual evaluations per Jacobian as the widest row has entries.  The block
 runs on the project's LM (numeric.lm.levenberg_marquardt) through a
 one-group VariableLayout (padded to whole 3-vectors, the padding fixed).
@@ -22,8 +22,10 @@ from ..residuals import ResidualBlock
 
 __all__ = ["FDBlock", "column_groups", "FD_STEP"]
 
-#: Relative forward-difference step (about sqrt of the float64 epsilon).
-FD_STEP = 1.5e-8
+#: Relative central-difference step (about the cube root of the float64 epsilon).  Measured:
+#: forward differences (step 1.5e-8) left LM converging linearly at (26) ~ 3e-6 on a
+#: 7 x 7 pair (the Jacobian's error times its condition); central ones converge.
+FD_STEP = 6e-6
 
 
 def column_groups(pattern: sp.spmatrix) -> np.ndarray:
@@ -76,11 +78,12 @@ class FDBlock(ResidualBlock):
         col_colour = self.colour[self.cols]
         for c in range(int(self.colour.max()) + 1):
             sel = self.colour == c
-            xp = x.copy()
+            xp, xm = x.copy(), x.copy()
             xp[sel] += step[sel]
-            dr = (self.fun(xp) - r)
+            xm[sel] -= step[sel]
+            dr = self.fun(xp) - self.fun(xm)
             k = col_colour == c
-            vals[k] = dr[self.rows[k]] / step[self.cols[k]]
+            vals[k] = dr[self.rows[k]] / (2 * step[self.cols[k]])
         return r, vals
 
     def solve(self, x0, max_iterations: int):

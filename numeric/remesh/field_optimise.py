@@ -70,8 +70,20 @@ __all__ = ["FieldWeights", "FieldResult", "optimise_cross_field", "CONJUGACY_TOL
 CONJUGACY_TOL = 1e-6
 #: |sin| of the angle between t and tbar below this: the cross has collapsed to a line.
 CROSS_SIN_MIN = 0.2
-#: LM iterations of each of the two solves.
-MAX_ITERATIONS = 60
+#: Factor of the smoothness weights in the second solve (the first selects a smooth field; the
+#: second, started there, meets the constraints per face: measured, any smoothness left makes the
+#: optimum a compromise with (26) at 1e-6).
+SHARPEN = 0.0
+#: Factor of the proximity weight in the second solve.  Measured: any proximity left makes
+#: the optimum a compromise with (8) (the sampled pair is isometric to O(h^2) only) and LM
+#: converge linearly; without it the constraints form a consistent system, LM converges
+#: (26) to 1e-13 in about 20 iterations and the damped steps keep the vertices near the
+#: first solve's (displacement reported: 1.4 % of the bbox diagonal on a 7 x 7 sphere pair).
+SHARPEN_PROXIMITY = 0.0
+#: LM iterations of the first (smoothing) solve; measured: it stalls after about 6.
+SMOOTH_ITERATIONS = 15
+#: LM iterations of the second solve.
+MAX_ITERATIONS = 200
 
 
 @dataclass(frozen=True)
@@ -175,6 +187,7 @@ class _Problem:
         self.edges = e.reshape(-1, 2)
         self.lam_sign = start["lam_sign"]
         self.rho = start["rho"]
+        self.rscale = start["rscale"]
         self.x0 = start["x"]
 
     def meshes(self, x):
@@ -209,7 +222,7 @@ class _Problem:
                 nmi = np.where((self.nb[:, m] >= 0)[:, None], n[np.maximum(self.nb[:, m], 0)], n)
                 r = np.cross(n, npl - nmi)
                 co = ab[:, 2 * j:2 * j + 2]
-                out.append(np.sqrt(w.r) * (r - co[:, :1] * c1 - co[:, 1:] * c2).ravel() / self.rho[k])
+                out.append(np.sqrt(w.r) * (r - co[:, :1] * c1 - co[:, 1:] * c2).ravel() / self.rscale[k])
             al, be = ab[:, :2], ab[:, 2:]
             out.append(np.sqrt(w.form) * np.concatenate([(L[:, 0] * al[:, 0] + L[:, 1] * al[:, 1]) / self.rho[k],
                                                          (L[:, 1] * be[:, 0] + L[:, 2] * be[:, 1]) / self.rho[k],
@@ -310,7 +323,8 @@ def _start_form(Y, F):
     L = np.where(small[:, None], np.array([1.0, 0.0, 1.0]) / np.sqrt(2), L / np.where(small, 1.0, norm)[:, None])
     ab = np.concatenate([sf.alpha, sf.beta], axis=1)
     rho = float(np.median(np.linalg.norm(ab, axis=1)))
-    return sf, sf.normals, ab, L, max(rho, 1e-8)
+    rscale = float(np.median(np.linalg.norm(sf.r, axis=2)))
+    return sf, sf.normals, ab, L, max(rho, 1e-8), max(rscale, 1e-8)
 
 
 def _coords(vec, basis):
@@ -345,9 +359,10 @@ def optimise_cross_field(pair: SurfacePair, *, skew: bool = False, weights: Fiel
     (27)) for ``pair``, started from the per-face pencil (module docstring).
 
     Two solves: with ``weights`` (smoothness selects a smooth field), then from there
-    with the smoothness weights divided by 1e6, so that the constraints hold to the
-    solver's precision wherever a conjugate field exists near the given surfaces (the
-    proximity weight stays: the surfaces may not move far to make (26) solvable).
+    with the smoothness weights times SHARPEN and the proximity times
+    SHARPEN_PROXIMITY, so that the constraints hold to the solver's precision
+    wherever a conjugate field exists near the given surfaces; the result reports
+    how far the surfaces moved (``displacement``).
     """
     t0 = time.perf_counter()
     F = pair.F
@@ -364,23 +379,25 @@ def optimise_cross_field(pair: SurfacePair, *, skew: bool = False, weights: Fiel
     lay = _Layout(V0.shape[0], F.shape[0], len(meshes))
     x = np.zeros(lay.size)
     x[lay.X[0]], x[lay.X[1]] = V0, V1
-    for k, (_, n, ab, L, _) in enumerate(starts):
+    for k, (_, n, ab, L, _, _) in enumerate(starts):
         x[lay.N[k]], x[lay.AB[k]], x[lay.L[k]] = n, ab, L
     x[lay.T] = np.concatenate([_coords(comb.t, form0.basis), _coords(comb.tbar, form0.basis)], axis=1)
-    start = {"lam_sign": [_sign_walk(st[3], nb) for st in starts], "rho": [st[4] for st in starts], "x": x}
+    start = {"lam_sign": [_sign_walk(st[3], nb) for st in starts], "rho": [st[4] for st in starts],
+             "rscale": [st[5] for st in starts], "x": x}
     prob = _Problem(V0, V1, F, skew, weights, start)
     block = FDBlock(prob.residuals, prob.sparsity())
     nfev, status = 0, ""
-    for w in (weights, _sharpen(weights)):
+    for w, its in ((weights, SMOOTH_ITERATIONS), (_sharpen(weights), max_iterations)):
         prob.w = w
-        x, res = block.solve(x, max_iterations)
+        x, res = block.solve(x, its)
         nfev, status = nfev + int(res.iterations), res.message
     return _result(prob, x, pair, h, skew, nfev, time.perf_counter() - t0, status)
 
 
 def _sharpen(w: FieldWeights) -> FieldWeights:
     from dataclasses import replace
-    return replace(w, smooth=w.smooth * 1e-6, form_smooth=w.form_smooth * 1e-6)
+    return replace(w, smooth=w.smooth * SHARPEN, form_smooth=w.form_smooth * SHARPEN,
+                   proximity=w.proximity * SHARPEN_PROXIMITY)
 
 
 def _result(prob, x, pair, h, skew, nfev, seconds, status) -> FieldResult:

@@ -45,9 +45,20 @@ LM with exact sparse steps converges in tens of iterations.
 
 Outcome per face: the relative residual of (26) / (27) on the optimised
 meshes, and ``unsolved`` faces where it stays above ``CONJUGACY_TOL`` or
-where ``t`` and ``tbar`` nearly coincide (``|sin| < CROSS_SIN_MIN``): no real
-conjugate pair near the given surfaces (negative curvature without Prop.
-2.8's condition), named by :meth:`FieldResult.message`.
+where ``t`` and ``tbar`` nearly coincide (``|sin| < CROSS_SIN_MIN``), or
+whose parallelogram degenerated (``PARALLELOGRAM_MIN``): no real conjugate
+pair near the given surfaces (negative curvature without Prop. 2.8's
+condition), named by :meth:`FieldResult.message`.
+
+Measured (7 x 7 pairs, ``tests/test_remesh_field_optimise.py``): the planar
+case converges on a sphere pair, sheared or on its conjugate grid, to (26)
+~1e-13 on both surfaces in about 23 LM iterations, the surfaces moving 1.4 %
+of the bbox diagonal; on the catenoid / helicoid pair it meets (26) only by
+collapsing the cross (|sin| 1e-6): unsolved, as Prop. 2.8 predicts.  The skew
+case is weaker: the difference mesh is small, the vertices drift (12 % of the
+diagonal after 160 iterations, or a degenerated difference face), so the
+pipeline uses the skew pencil, which 3.3 shows always solvable, and calls
+this only for faces where the pencil is degenerate.
 """
 from __future__ import annotations
 
@@ -80,6 +91,9 @@ SHARPEN = 0.0
 #: (26) to 1e-13 in about 20 iterations and the damped steps keep the vertices near the
 #: first solve's (displacement reported: 1.4 % of the bbox diagonal on a 7 x 7 sphere pair).
 SHARPEN_PROXIMITY = 0.0
+#: A face whose inscribed parallelogram (of S, S' or the difference mesh) shrank below this
+#: fraction of its start area has degenerated: its form means nothing, the face is unsolved.
+PARALLELOGRAM_MIN = 1e-3
 #: LM iterations of the first (smoothing) solve; measured: it stalls after about 6.
 SMOOTH_ITERATIONS = 15
 #: LM iterations of the second solve.
@@ -139,7 +153,8 @@ class FieldResult:
         why = ("" if self.skew else " (negative curvature without Prop. 2.8's condition)")
         return (f"{bad.size} of {self.unsolved.size} faces: no real cross field satisfies {eq} near the given "
                 f"surfaces{why}: faces {_ranges(bad)} (max residual {np.nanmax(self.residual):.1e}, "
-                f"min |sin(t, tbar)| {self.cross_sin.min():.2f})")
+                f"min |sin(t, tbar)| {self.cross_sin.min():.2f}, surfaces moved {self.displacement:.1e} "
+                f"of the bbox diagonal)")
 
 
 class _Layout:
@@ -425,5 +440,9 @@ def _result(prob, x, pair, h, skew, nfev, seconds, status) -> FieldResult:
     iso = float(np.max(np.abs(g0 - g1).max(1) / prob.s2))
     diag = float(np.linalg.norm(pair.V0.max(0) - pair.V0.min(0)))
     disp = float(max(np.linalg.norm(X0 * h - pair.V0, axis=1).max(), np.linalg.norm(X1 * h - pair.V1, axis=1).max())) / diag
-    unsolved = (res.max(axis=1) > CONJUGACY_TOL) | (sin < CROSS_SIN_MIN) | ~np.isfinite(res.max(axis=1))
+    collapsed = np.zeros(F.shape[0], dtype=bool)
+    for Y, Y0 in zip(forms, [prob.V1i - prob.V0i] if skew else [prob.V0i, prob.V1i]):
+        area = np.linalg.norm(np.cross(*_basis(Y, F)), axis=1)
+        collapsed |= area < PARALLELOGRAM_MIN * np.linalg.norm(np.cross(*_basis(Y0, F)), axis=1)
+    unsolved = (res.max(axis=1) > CONJUGACY_TOL) | (sin < CROSS_SIN_MIN) | ~np.isfinite(res.max(axis=1)) | collapsed
     return FieldResult(t, tb, tv, tbv, X0 * h, X1 * h, res, sin, iso, disp, unsolved, skew, nfev, seconds, status)

@@ -117,7 +117,8 @@ def fold_count(uv, F) -> int:
     """Number of (u, v) triangles of the quads' split whose orientation differs from the majority."""
     T = _triangles(np.asarray(F))
     p = uv[T]
-    area = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     s = np.sign(np.sum(area))
     return int(np.sum(s * area < -FOLD_TOL * np.mean(np.abs(area))))
 

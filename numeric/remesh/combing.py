@@ -27,10 +27,12 @@ import numpy as np
 
 from .fundamental_form import face_neighbours
 
-__all__ = ["CombedField", "comb_cross_field", "MATCH_COS"]
+__all__ = ["CombedField", "comb_cross_field", "smooth_cross_field", "MATCH_COS", "SMOOTH_STRENGTH"]
 
 #: Smallest |cos| between a face's t (and tbar) and its parent's counted as a smooth match.
 MATCH_COS = 0.7
+#: Weight of the smoothness term of :func:`smooth_cross_field` against a weight-1 face.
+SMOOTH_STRENGTH = 1.0
 
 
 @dataclass(frozen=True)
@@ -97,3 +99,37 @@ def comb_cross_field(F, n_vertices: int, t, tbar, normals, quality=None) -> Comb
             if k >= 0 and not done[k]:
                 heapq.heappush(heap, (-(q[k] if has[k] else -np.inf), int(k), int(g)))
     return CombedField(out_t, out_b, filled, mism, seed)
+
+
+def smooth_cross_field(F, n_vertices: int, t, tbar, normals, weights, strength: float = SMOOTH_STRENGTH,
+                       orthogonal: bool = False):
+    """A smoothed copy of a combed field: per direction the least-squares solution of
+    ``sum_f w_f |x_f - t_f|^2 + strength * sum_{f ~ g} |x_f - x_g|^2`` (one sparse solve per
+    coordinate), projected into each face's tangent plane and normalised.  Faces with a
+    small weight (an ill-conditioned pencil) follow their neighbours.  ``orthogonal``
+    (the skew case, (27)'s ``<t, tbar> = 0``): tbar is replaced by ``n x t`` on the side of
+    the smoothed tbar.  Returns ``(t, tbar)`` (nF, 3)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    nb = face_neighbours(F, n_vertices)
+    nF = nb.shape[0]
+    f = np.repeat(np.arange(nF), 4)
+    g = nb.ravel()
+    keep = g >= 0
+    f, g = f[keep], g[keep]
+    A = sp.csr_matrix((np.ones(f.size), (f, g)), shape=(nF, nF))
+    L = sp.diags(np.asarray(A.sum(axis=1)).ravel()) - A
+    w = np.clip(np.nan_to_num(np.asarray(weights, dtype=np.float64)), 0.0, None)
+    w = w / w.max() if w.max() > 0 else np.ones(nF)
+    M = (sp.diags(w + 1e-12) + strength * L).tocsc()
+    solve = spla.factorized(M)
+    out = []
+    for v in (np.asarray(t, float), np.asarray(tbar, float)):
+        x = np.stack([solve(w * v[:, k]) for k in range(3)], axis=1)
+        x -= np.einsum("fk,fk->f", x, normals)[:, None] * normals
+        out.append(x / np.linalg.norm(x, axis=1)[:, None])
+    t2, tb2 = out
+    if orthogonal:
+        nt = np.cross(normals, t2)
+        tb2 = nt * np.sign(np.einsum("fk,fk->f", nt, tb2))[:, None]
+    return t2, tb2

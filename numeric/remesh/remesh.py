@@ -9,8 +9,10 @@ checkerboard-isometric pair Phi, Phi' to two combinatorially equal quad meshes M
    3.2.2 / 3.3 (:func:`.field_optimise.optimise_cross_field`) instead; faces it
    leaves unsolved make the outcome ``REMESH_IMPOSSIBLE`` with the message naming
    them (and Prop. 2.8's verdict).
-3. Combing (:mod:`.combing`), least-squares parametrisation and integer-grid
-   extraction with barycentric transfer to Phi' (:mod:`.extract`).
+3. Combing and a weighted smoothing of the field (:mod:`.combing`: faces whose pencil
+   is ill-conditioned follow their neighbours; 3.2.2's "with smoothness"),
+   least-squares parametrisation and integer-grid extraction with barycentric
+   transfer to Phi' (:mod:`.extract`).
 
 Never raises for a pair that cannot be remeshed: :class:`RemeshResult` carries the
 outcome and its one-line reason.  Bad arguments raise MeshError.
@@ -24,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import MeshError
-from .combing import comb_cross_field
+from .combing import comb_cross_field, smooth_cross_field
 from .cross_field import OK, conjugate_cross_field, skew_cross_field
 from .extract import ExtractedGrid, extract_grid, parametrise
 from .field_optimise import optimise_cross_field
@@ -115,8 +117,10 @@ def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> 
     normals = np.cross(*_basis(pair.V0, pair.F))
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     comb = comb_cross_field(pair.F, pair.V0.shape[0], t, tb, normals, w)
+    ts, tbs = smooth_cross_field(pair.F, pair.V0.shape[0], comb.t, comb.tbar, normals, w,
+                                 orthogonal=options.skew)
     try:
-        uv = parametrise(pair.V0, pair.F, comb.t, comb.tbar, h, weights=w)
+        uv = parametrise(pair.V0, pair.F, ts, tbs, h)
         grid = extract_grid(uv, pair.V0, pair.V1, pair.F)
     except MeshError as exc:
         return RemeshResult(REMESH_IMPOSSIBLE, str(exc), None, source, p28, 0, res, h, time.perf_counter() - t0)

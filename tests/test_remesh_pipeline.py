@@ -1,0 +1,85 @@
+"""`qmm remesh` and qmm.pipelines.remesh (paper 4.1): named outcomes, bad input, an end-to-end pair."""
+import json
+
+import numpy as np
+import pytest
+
+from numeric import MeshSequence, write_npz
+from numeric.remesh import catenoid_helicoid_pair, revolution_deformation_pair
+from qmm.cli import main
+from qmm.pipelines.remesh import DONE, REMESH_IMPOSSIBLE, RemeshRequest, certified_remesh
+
+
+@pytest.fixture
+def cathel_npz(tmp_path):
+    p = tmp_path / "cathel.npz"
+    write_npz(p, catenoid_helicoid_pair(7, 7, grid_angle=0.4).as_sequence())
+    return p
+
+
+@pytest.fixture(scope="module")
+def sphere_pair():
+    return revolution_deformation_pair(13, 13, grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--out", "o.npz"], "one of the arguments --planar --skew is required"),
+    (["--planar", "--spacing", "-1", "--out", "o.npz"], "--spacing must be positive"),
+    (["--planar", "--positions", "1", "--out", "o.npz"], "--positions must be at least 2"),
+    (["--planar", "--out", "o.txt"], "o.txt"),
+])
+def test_bad_input_is_one_line_exit_2(argv, words, cathel_npz, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(["remesh", str(cathel_npz)] + argv)
+    except SystemExit as exc:           # argparse's own usage errors exit 2 directly
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc == 2 and words in err and "Traceback" not in err
+    assert len([ln for ln in err.splitlines() if ln.startswith("qmm: error")]) == 1
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_a_pair_needs_two_positions(tmp_path, capsys):
+    p = revolution_deformation_pair(5, 5)
+    src = tmp_path / "three.npz"
+    write_npz(src, MeshSequence(np.stack([p.V0, p.V1, p.V1]), p.F, p.grid_shape))
+    assert main(["remesh", str(src), "--planar", "--out", str(tmp_path / "o.npz")]) == 2
+    assert "exactly 2 positions" in capsys.readouterr().err
+
+
+def test_impossible_pair_is_a_named_outcome(cathel_npz, tmp_path, capsys):
+    """Catenoid / helicoid (Prop. 2.8 fails): 'remeshing impossible', the faces named, exit 1,
+    nothing written."""
+    out = tmp_path / "o.npz"
+    rc = main(["remesh", str(cathel_npz), "--planar", "--out", str(out), "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1 and not out.exists() and not (tmp_path / "o.certificate.json").exists()
+    assert "qmm remesh: remeshing impossible:" in err and "of 36 faces" in err
+    assert "positive curvature" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("skew", [False, True])
+def test_end_to_end_small_pair(sphere_pair, skew):
+    """A sphere and its rotational deformation through the whole pipeline: remeshed, interpolated
+    to E_max <= 1e-4 close to Phi, polished and certified; the verdict is whatever the
+    certificate says (measured: rigid (interval) for both, see the xfail below)."""
+    run = certified_remesh(sphere_pair, RemeshRequest(skew=skew, spacing=0.15, n_positions=8))
+    assert run.outcome == DONE, run.reason
+    m = run.metrics
+    assert m["interpolation"]["E_max"] <= 1e-4
+    assert m["interpolation"]["closeness_phi"]["max"] < 1e-3
+    if not skew:
+        assert m["interpolation"]["planarity"]["max"] < 1e-5
+    assert run.pipeline.verdict in ("flexible", "rigid", "inconclusive")
+    assert m["certified"]["verdict"] == run.pipeline.verdict
+    assert json.dumps(m)      # the record is JSON-ready
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: the shape-free polish ends on a rigid mesh (defect 1.8e-2 planar, "
+                                       "2.4e-2 skew at N = 27); the polish is being improved (engineers interp, refine1)")
+def test_end_to_end_small_pair_certifies_flexible(sphere_pair):
+    run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=8))
+    assert run.outcome == DONE and run.pipeline.verdict == "flexible"

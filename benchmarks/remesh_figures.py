@@ -1,0 +1,141 @@
+"""The remeshing pipeline (paper 4.1): Fig. 12 (planar faces), Fig. 13 (skew faces) and the
+ablation of Table 2, on generated pairs.
+
+Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation]
+
+(1) Figs. 12 / 13: qmm.pipelines.remesh.certified_remesh on
+    - Fig. 12 (planar): a sphere patch and its rotational deformation c = 1.2 (Prop. 2.8 holds);
+    - Fig. 13 (skew): a catenoid patch (K < 0) and its rotational deformation c = 0.8;
+    sampled 17 x 17 (grid turned 0.5, sheared 0.3: (25) collapses on conjugate grids), spacing
+    0.12, N = 20.  Printed: the extracted grid, closeness of M_0 to Phi (max and mean over Phi's
+    bbox diagonal), planarity (max over all positions), E_max, the verdict, times (wall best of
+    --repeat, CPU of that run).  The paper's figures beside (Table 1 rows 12, 13; Table 2).
+(2) Table 2: the interpolation of (1)'s planar example with each weight group of (21) set to 0 in
+    turn, measured on the interpolation's output (Table 2 measures the optimised meshes; the
+    exact polish that follows ignores the weights): isometry E_2 / E_max, planarity (rms / max),
+    closeness of M_0 to Phi (rms / max); ours beside the paper's.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import numpy as np  # noqa: E402
+
+from numeric.remesh import revolution_deformation_pair  # noqa: E402
+from numeric.remesh.flexion import PLANAR_WEIGHTS, RemeshFlexOptions, interpolate_close  # noqa: E402
+from numeric.remesh.remesh import RemeshOptions, remesh_pair  # noqa: E402
+from qmm.pipelines.remesh import RemeshRequest, _metrics, certified_remesh  # noqa: E402
+
+_CAT = (lambda s: np.sqrt(1 + s * s), lambda s: s / np.sqrt(1 + s * s))
+GRID = dict(grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
+EXAMPLES = {
+    "Fig. 12 (planar): sphere / rotational c=1.2": (False, lambda: revolution_deformation_pair(17, 17, **GRID)),
+    "Fig. 13 (skew): catenoid / rotational c=0.8": (True, lambda: revolution_deformation_pair(
+        17, 17, meridian=_CAT, stretch=0.8, **GRID)),
+}
+SPACING, N_POSITIONS = 0.12, 20
+PAPER = {False: "Table 1 row 12: |V| 1048, E_max 6.0e-05; Table 2: closeness 7.2e-04 avg / 2.6e-03 max, "
+                "planarity 9.2e-06 / 4.9e-05",
+         True: "Table 1 row 13: |V| 745, E_max 1.8e-05"}
+ABLATION = [("lambda_len, lambda_vol -> 0", dict(len=0.0, vol=0.0), "isometry",
+             "5.2e-06 -> 7.8e-03", "6.0e-05 -> 2.5e-02"),
+            ("lambda_pl, lambda_n1 -> 0", dict(pl=0.0, n1=0.0), "planarity",
+             "9.2e-06 -> 6.3e-03", "4.9e-05 -> 2.8e-02"),
+            ("lambda_cl -> 0", dict(cl=0.0), "closeness", "7.2e-04 -> 2.2e-03", "2.6e-03 -> 6.6e-03"),
+            ("lambda_f1, lambda_f2, lambda_fix -> 0", dict(fl1=0.0, fl2=0.0, fix=0.0), "isometry",
+             "5.2e-06 -> 7.3e-04", "6.0e-05 -> 3.5e-03")]
+
+
+def _header():
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        commit = "?"
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"commit {commit}, load {load:.1f}")
+
+
+def figures(repeat: int):
+    print(f"\n(1) Figs. 12 / 13: spacing {SPACING}, N = {N_POSITIONS}, tol 1e-8 (the certifier's default)")
+    for name, (skew, gen) in EXAMPLES.items():
+        pair = gen()
+        best = None
+        for _ in range(repeat):
+            w, c = time.perf_counter(), time.process_time()
+            run = certified_remesh(pair, RemeshRequest(skew=skew, spacing=SPACING, n_positions=N_POSITIONS))
+            w, c = time.perf_counter() - w, time.process_time() - c
+            if best is None or w < best[0]:
+                best = (w, c, run)
+        w, c, run = best
+        print(f"\n{name}")
+        print(f"  outcome: {run.outcome}" + (f" ({run.reason})" if run.reason else ""))
+        if run.remesh.grid is not None:
+            g = run.remesh.grid.grid_shape
+            print(f"  M: {g[0]} x {g[1]} vertices, cross field by {run.remesh.field_source}; {run.remesh.prop28}")
+        for stage in ("interpolation", "certified"):
+            m = run.metrics.get(stage)
+            if m is None:
+                continue
+            print(f"  {stage:<13}: closeness to Phi max {m['closeness_phi']['max']:.1e} mean "
+                  f"{m['closeness_phi']['rms']:.1e}; to Phi' max {m['closeness_phi_prime']['max']:.1e}; planarity "
+                  f"max {m['planarity']['max']:.1e}; E_max {m['E_max']:.1e}"
+                  + (f"; verdict {m['verdict']}" if "verdict" in m else ""))
+        if run.pipeline is not None:
+            print(f"  certificate: {run.pipeline.summary()}")
+        print(f"  time: {w:.1f} s wall (best of {repeat}), {c:.1f} s CPU")
+        print(f"  paper: {PAPER[skew]}")
+
+
+def ablation():
+    name, (skew, gen) = next(iter(EXAMPLES.items()))
+    pair = gen()
+    rm = remesh_pair(pair, RemeshOptions(spacing=SPACING))
+    g = rm.grid
+    print(f"\n(2) Table 2 ablation on {name}: {g.grid_shape[0]} x {g.grid_shape[1]} vertices, N = {N_POSITIONS}; "
+          f"interpolation output (before the polish); closeness of M_0 to Phi")
+    base = _run(pair, g, PLANAR_WEIGHTS)
+    print(f"  all weights (Table 1 row 12): isometry E_2 {base['E_2']:.1e} / E_max {base['E_max']:.1e}; planarity "
+          f"{base['planarity']['rms']:.1e} / {base['planarity']['max']:.1e}; closeness "
+          f"{base['closeness_phi']['rms']:.1e} / {base['closeness_phi']['max']:.1e}")
+    print(f"  {'weight change':<38}{'effect':<11}{'ours l2 average':<24}{'ours maximum':<24}"
+          f"{'paper l2 average':<22}paper maximum")
+    for label, change, effect, p_avg, p_max in ABLATION:
+        m = _run(pair, g, PLANAR_WEIGHTS.but(**change))
+        key = {"isometry": ("E_2", "E_max"), "planarity": ("planarity",), "closeness": ("closeness_phi",)}[effect]
+        if effect == "isometry":
+            a0, a1, m0, m1 = base["E_2"], m["E_2"], base["E_max"], m["E_max"]
+        else:
+            a0, a1 = base[key[0]]["rms"], m[key[0]]["rms"]
+            m0, m1 = base[key[0]]["max"], m[key[0]]["max"]
+        print(f"  {label:<38}{effect:<11}{a0:.1e} -> {a1:.1e}{'':<6}{m0:.1e} -> {m1:.1e}{'':<6}{p_avg:<22}{p_max}")
+
+
+def _run(pair, g, weights):
+    fx = interpolate_close(g.V0, g.V1, g.F, (pair.V0, pair.F), (pair.V1, pair.F),
+                           RemeshFlexOptions(n_positions=N_POSITIONS, planar=True, weights=weights))
+    return dict(_metrics(fx.positions, g.F, pair), E_max=fx.e_max, E_2=fx.e2)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--skip-figures", action="store_true")
+    ap.add_argument("--skip-ablation", action="store_true")
+    a = ap.parse_args()
+    _header()
+    if not a.skip_figures:
+        figures(a.repeat)
+    if not a.skip_ablation:
+        ablation()
+
+
+if __name__ == "__main__":
+    main()

@@ -44,8 +44,8 @@ MIN_GRID = 4
 @dataclass(frozen=True)
 class RemeshOptions:
     """skew : 3.3 (27) instead of 3.2 (26); spacing : edge length of M (input units;
-    None: a quarter of the smaller side of the pair's bounding box over 3, i.e. about
-    6 x 6 vertices on a square patch); optimise : 'auto' (only where the pencil fails),
+    None: a fifth of the middle side of Phi's bounding box, about 6 x 6 vertices on a
+    square patch); optimise : 'auto' (only where the pencil fails),
     'always' or 'never'."""
 
     skew: bool = False
@@ -87,19 +87,21 @@ def default_spacing(pair: SurfacePair) -> float:
 
 
 def _field(pair, opts):
-    """(t, tbar (nF, 3), weights (nF,), source, residual, unsolved message)."""
+    """(t, tbar (nF, 3), weights (nF,), source, residual, unsolved message, number of unsolved faces)."""
     cf = (skew_cross_field if opts.skew else conjugate_cross_field)(pair)
     need = opts.optimise == "always" or (opts.optimise == "auto" and not cf.solvable)
     if not need:
         if not cf.solvable:
-            return None, None, None, "pencil", float("nan"), cf.message()
+            return None, None, None, "pencil", float("nan"), cf.message(), int(np.sum(cf.status != OK))
         q = np.minimum(cf.form.grid_conjugacy, cf.form_prime.grid_conjugacy) * np.sqrt(np.clip(cf.discriminant, 0, None))
         res = float(np.nanmax(cf.conjugacy_residual()))
-        return cf.vectors, cf.vectors_bar, q / q.max(), "pencil", res, ""
+        return cf.vectors, cf.vectors_bar, q / q.max(), "pencil", res, "", 0
     fr = optimise_cross_field(pair, skew=opts.skew)
     if not fr.solved:
-        return None, None, None, "optimisation", float(np.nanmax(fr.residual)), fr.message()
-    return fr.vectors, fr.vectors_bar, np.ones(pair.F.shape[0]), "optimisation", float(np.nanmax(fr.residual)), ""
+        return (None, None, None, "optimisation", float(np.nanmax(fr.residual)), fr.message(),
+                int(fr.unsolved.sum()))
+    return (fr.vectors, fr.vectors_bar, np.ones(pair.F.shape[0]), "optimisation", float(np.nanmax(fr.residual)),
+            "", 0)
 
 
 def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> RemeshResult:
@@ -109,10 +111,9 @@ def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> 
     p28 = ""
     if not options.skew and pair.grid_shape is not None and min(pair.grid_shape) >= 4:
         p28 = prop28_check(pair).message()
-    t, tb, w, source, res, why = _field(pair, options)
+    t, tb, w, source, res, why, n_bad = _field(pair, options)
     if t is None:
         reason = why + (f"; {p28}" if p28 else "")
-        n_bad = int(why.split(" of ")[0]) if why[:1].isdigit() else pair.F.shape[0]
         return RemeshResult(REMESH_IMPOSSIBLE, reason, None, source, p28, n_bad, res, h, time.perf_counter() - t0)
     normals = np.cross(*_basis(pair.V0, pair.F))
     normals /= np.linalg.norm(normals, axis=1)[:, None]

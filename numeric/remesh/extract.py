@@ -182,6 +182,6 @@ def extract_grid(uv, V0, V1, F) -> ExtractedGrid:
     w = bary[idx]
     X0 = np.einsum("ki,kij->kj", w, np.asarray(V0)[Tv])
     X1 = np.einsum("ki,kij->kj", w, np.asarray(V1)[Tv])
-    rows, cols = r1 - r0 + 1, c1 - c0 + 1
+    rows, cols = int(r1 - r0 + 1), int(c1 - c0 + 1)
     return ExtractedGrid(X0, X1, grid_faces(rows, cols), (rows, cols), Q[idx].astype(np.int64),
                          int(found.sum()), 0)

@@ -1,7 +1,7 @@
 """The remeshing pipeline (paper 4.1): Fig. 12 (planar faces), Fig. 13 (skew faces) and the
 ablation of Table 2, on generated pairs.
 
-Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation]
+Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation] [--png DIR]
 
 (1) Figs. 12 / 13: qmm.pipelines.remesh.certified_remesh on
     - Fig. 12 (planar): a sphere patch and its rotational deformation c = 1.2 (Prop. 2.8 holds);
@@ -63,7 +63,36 @@ def _header():
           f"commit {commit}, load {load:.1f}")
 
 
-def figures(repeat: int):
+def _png(path, pair, run, title):
+    """Fig. 12 / 13 as a picture: Phi with M_0 and Phi' with M_n (top), four positions (bottom)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    P = run.pipeline.sequence.positions if run.pipeline is not None else run.flexion.positions
+    F = run.remesh.grid.F
+    fig = plt.figure(figsize=(12, 6))
+    picks = np.unique(np.linspace(0, P.shape[0] - 1, 4).round().astype(int))
+    panels = [(pair.V0, P[0], "Phi and M_0"), (pair.V1, P[-1], "Phi' and M_n")]
+    for k, (S, M, label) in enumerate(panels):
+        ax = fig.add_subplot(2, 4, (2 * k + 1, 2 * k + 2), projection="3d")
+        for q in pair.F:
+            ax.plot(*S[np.append(q, q[0])].T, color="0.8", lw=0.4)
+        for q in F:
+            ax.plot(*M[np.append(q, q[0])].T, color="tab:blue", lw=1.2)
+        ax.set_title(label)
+        ax.set_axis_off()
+    for k, i in enumerate(picks):
+        ax = fig.add_subplot(2, 4, 5 + k, projection="3d")
+        for q in F:
+            ax.plot(*P[i][np.append(q, q[0])].T, color="tab:orange", lw=1.0)
+        ax.set_title(f"M_{i}")
+        ax.set_axis_off()
+    fig.suptitle(title)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def figures(repeat: int, png_dir=None):
     print(f"\n(1) Figs. 12 / 13: spacing {SPACING}, N = {N_POSITIONS}, tol 1e-8 (the certifier's default)")
     for name, (skew, gen) in EXAMPLES.items():
         pair = gen()
@@ -92,6 +121,10 @@ def figures(repeat: int):
             print(f"  certificate: {run.pipeline.summary()}")
         print(f"  time: {w:.1f} s wall (best of {repeat}), {c:.1f} s CPU")
         print(f"  paper: {PAPER[skew]}")
+        if png_dir and run.remesh.grid is not None and run.flexion is not None:
+            path = os.path.join(png_dir, "remesh_fig13.png" if skew else "remesh_fig12.png")
+            _png(path, pair, run, f"{name}: {run.pipeline.summary() if run.pipeline else run.outcome}"[:110])
+            print(f"  picture: {path}")
 
 
 def ablation():
@@ -129,10 +162,11 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-figures", action="store_true")
     ap.add_argument("--skip-ablation", action="store_true")
+    ap.add_argument("--png", metavar="DIR", default=None, help="write remesh_fig12.png / remesh_fig13.png there")
     a = ap.parse_args()
     _header()
     if not a.skip_figures:
-        figures(a.repeat)
+        figures(a.repeat, a.png)
     if not a.skip_ablation:
         ablation()
 

@@ -71,6 +71,8 @@ def _png(path, pair, run, title):
     P = run.pipeline.sequence.positions if run.pipeline is not None else run.flexion.positions
     F = run.remesh.grid.F
     fig = plt.figure(figsize=(12, 6))
+    c = pair.V0.mean(axis=0)
+    view = dict(elev=15.0, azim=float(np.degrees(np.arctan2(c[1], c[0]))))   # facing the patch
     picks = np.unique(np.linspace(0, P.shape[0] - 1, 4).round().astype(int))
     panels = [(pair.V0, P[0], "Phi and M_0"), (pair.V1, P[-1], "Phi' and M_n")]
     for k, (S, M, label) in enumerate(panels):
@@ -80,12 +82,14 @@ def _png(path, pair, run, title):
         for q in F:
             ax.plot(*M[np.append(q, q[0])].T, color="tab:blue", lw=1.2)
         ax.set_title(label)
+        ax.view_init(**view)
         ax.set_axis_off()
     for k, i in enumerate(picks):
         ax = fig.add_subplot(2, 4, 5 + k, projection="3d")
         for q in F:
             ax.plot(*P[i][np.append(q, q[0])].T, color="tab:orange", lw=1.0)
         ax.set_title(f"M_{i}")
+        ax.view_init(**view)
         ax.set_axis_off()
     fig.suptitle(title)
     fig.savefig(path, dpi=90)

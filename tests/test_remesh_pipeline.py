@@ -83,3 +83,25 @@ def test_end_to_end_small_pair(sphere_pair, skew):
 def test_end_to_end_small_pair_certifies_flexible(sphere_pair):
     run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=8))
     assert run.outcome == DONE and run.pipeline.verdict == "flexible"
+
+
+def test_interpolation_not_converging_is_a_named_outcome(sphere_pair):
+    """Without E_iso (lambda_len = lambda_vol = 0, Table 2's first row) the interpolated meshes
+    are not isometric: 'interpolation not converging', with the E_max reached; no certificate."""
+    from numeric.remesh.flexion import PLANAR_WEIGHTS
+    from qmm.pipelines.remesh import NOT_CONVERGING
+    run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=4,
+                                                      weights=PLANAR_WEIGHTS.but(len=0.0, vol=0.0)))
+    assert run.outcome == NOT_CONVERGING and run.pipeline is None
+    assert "reached E_max" in run.reason and run.metrics["interpolation"]["E_max"] > 1e-4
+
+
+def test_far_from_phi_is_a_named_outcome(sphere_pair):
+    """A max_distance below what closeness (19) reaches (measured ~2e-5 of the diagonal before
+    the polish) gives 'far from Phi' with the distance (certificate skipped to keep this fast)."""
+    from qmm.pipelines import PipelineOptions
+    from qmm.pipelines.remesh import FAR_FROM_PHI
+    run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=4, max_distance=1e-9),
+                           PipelineOptions(certify=False, polish=False))
+    assert run.outcome == FAR_FROM_PHI and "from Phi" in run.reason
+    assert run.metrics["certified"]["closeness_phi"]["max"] > 1e-9

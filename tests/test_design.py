@@ -17,7 +17,7 @@ from numeric.design.stars import pair_coefficients
 from numeric.design.types import APPENDIX_B_LETTERS, TYPES, linear_conjugate_residuals
 from numeric.linkage import vertex_relation
 
-TYPE_NAMES = ("voss", "isogonal", "linear_conjugate", "orthodiagonal", "trapezoidal")
+TYPE_NAMES = ("voss", "isogonal", "linear_conjugate", "orthodiagonal", "trapezoidal", "equimodular")
 
 
 def measured_sectors(P):
@@ -186,3 +186,55 @@ def test_named_designed_classes(entry):
     mid = 0.5 * (seq.velocities[1] + seq.velocities[2])
     assert np.linalg.norm(fd - mid) < 0.1 * np.linalg.norm(mid)
     assert certify_sequence(seq.positions, seq.faces, seq.grid_shape).verdict == "flexible"
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_equimodular_designs_are_elliptic_with_equal_moduli(seed):
+    """The type's own checks (numeric.design.elliptic): every coupling elliptic (no isogram,
+    anti-isogram, orthodiagonal vertex, four distinct branch points), the four modulus invariants
+    equal, the covers of every central fold equal; and the certificate says flexible."""
+    from numeric.design.elliptic import classify_couplings, cover_quadratic, _chain_coefficients, _EDGES
+    d = design_3x3("equimodular", seed=seed, n_positions=6)
+    rep = classify_couplings(d.sectors.ravel())
+    assert rep.elliptic and rep.equimodular
+    K = _chain_coefficients(d.sectors.ravel())
+    for ends in _EDGES.values():
+        p, q = (cover_quadratic(K[i], role) for i, role in ends)
+        assert np.linalg.norm(np.cross(p / np.linalg.norm(p), q / np.linalg.norm(q))) < 1e-12
+    assert len(d.params["samples"]) == 5
+
+
+def test_other_types_are_not_equimodular_elliptic():
+    """The classification check is not vacuous: Voss (isograms) and orthodiagonal designs are degenerate."""
+    from numeric.design.elliptic import classify_couplings
+    for name in ("voss", "orthodiagonal", "linear_conjugate"):
+        d = design_3x3(name, seed=0, n_positions=4)
+        assert not classify_couplings(d.sectors.ravel()).elliptic
+
+
+# Example 4 of Nurmatov et al. 2025 (arXiv:2511.19376; nurmaton/qs-nets, Example4/visualization4.py):
+# the published flat angles (degrees) of an equimodular elliptic Kokotsakis polyhedron, vertex
+# A_i with (alpha_i, beta_i, gamma_i, delta_i); delta_i in the base.  Mapping: NOTATION.md.
+QS_EXAMPLE4 = dict(alpha=[91.32487959870187, 115.75047063536742, 31.19200181228523, 28.19551791700786],
+                   beta=[27.53122212644406, 29.335366103921295, 113.66642350596918, 107.67391515450669],
+                   gamma=[103.21844931187813, 109.7807695499394, 89.61760260813426, 121.75654544610931],
+                   delta=[120.0, 80.0, 85.0, 75.0])
+
+
+def test_published_equimodular_example_satisfies_our_system_and_certifies():
+    """An independent check of numeric.design.elliptic: the qs-nets Example 4 angles (not produced by
+    our Newton) satisfy our cover conditions, are classified equimodular elliptic, and, followed and
+    realised by our curve code, certify flexible; Newton leaves them where they are."""
+    from numeric.design.elliptic import classify_couplings, equimodular_residuals
+    from numeric.design.elliptic import from_qs_angles
+    X = from_qs_angles(**QS_EXAMPLE4)
+    assert np.max(np.abs(equimodular_residuals(X, ()))) < 1e-12
+    rep = classify_couplings(X)
+    assert rep.elliptic and rep.equimodular
+    d = design_3x3("equimodular", angles=X, n_positions=8)
+    assert np.max(np.abs(d.sectors.ravel() - X)) < 1e-12
+    assert certify_sequence(d.sequence.positions, d.sequence.faces, (4, 4)).verdict == "flexible"
+    # a wrong label mapping (alpha and gamma swapped at every vertex) is not of the type
+    Y = from_qs_angles(alpha=QS_EXAMPLE4["gamma"], beta=QS_EXAMPLE4["beta"], gamma=QS_EXAMPLE4["alpha"],
+                       delta=QS_EXAMPLE4["delta"])
+    assert np.max(np.abs(equimodular_residuals(Y, ()))) > 1e-3

@@ -21,7 +21,7 @@ from .realise import design_3x3
 from .types import TYPES
 
 __all__ = ["voss_3x3", "isogonal_3x3", "linear_conjugate_3x3", "orthodiagonal_3x3", "trapezoidal_3x3",
-           "ENTRIES"]
+           "equimodular_3x3", "ENTRIES"]
 
 
 def _designed(type_name, seed, n_positions, velocities) -> MeshSequence:
@@ -56,8 +56,14 @@ def trapezoidal_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = 
     return _designed("trapezoidal", seed, n_positions, velocities)
 
 
+def equimodular_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 of the equimodular elliptic type (Izmestiev 2017; :mod:`.elliptic`)."""
+    return _designed("equimodular", seed, n_positions, velocities)
+
+
 ENTRIES = tuple((f"{name}_3x3", fn, f"designed planar 3x3 (4.3.1): {TYPES[name].description}; exact flexion "
                  "along the configuration curve", True, True, True)
                 for name, fn in (("voss", voss_3x3), ("isogonal", isogonal_3x3),
                                  ("linear_conjugate", linear_conjugate_3x3),
-                                 ("orthodiagonal", orthodiagonal_3x3), ("trapezoidal", trapezoidal_3x3)))
+                                 ("orthodiagonal", orthodiagonal_3x3), ("trapezoidal", trapezoidal_3x3),
+                                 ("equimodular", equimodular_3x3)))

@@ -164,12 +164,19 @@ def _param_choices(t, params, rng):
 
 
 def _attempt(type_name, x0, params, n_positions, options, rng):
+    t = get_type(type_name)
+    if t.prepare is not None:
+        x0, extra = t.prepare(x0, params, options.newton)
+        params.update(extra)
     nr = solve_angles(type_name, x0, params, options)
     if not nr.converged:
         raise MeshError(f"Newton did not converge (residual {nr.residual:.2e} after {nr.iterations} iterations)")
     X = nr.x
     if np.any(X <= options.min_angle) or np.any(X >= np.pi - options.min_angle):
         raise MeshError(f"the solution has a sector angle outside ({options.min_angle}, pi - {options.min_angle})")
+    reason = t.reject(X) if t.reject is not None else None
+    if reason:
+        raise MeshError(f"the solution is not of the {type_name} type: {reason}")
     starts = DRIVE_STARTS if options.drive is None else (options.drive,)
     last = None
     for psi0 in starts:

@@ -55,6 +55,12 @@ linear_conjugate (Appendix B: linear conjugate, anti-deltoid subtype)
     face across the top (vertices 1, 2) or bottom (3, 4) central edge, c_i the
     other side face.  :data:`APPENDIX_B_LETTERS` maps them to X.
 
+equimodular (Izmestiev 2017's equimodular elliptic type; Nurmatov et al. 2025)
+    The covers of every central fold agree (8 equations; equal moduli follow)
+    + planarity + closure at 5 sampled drive folds; a two-stage Newton
+    (``prepare``) and a classification of the solution (``reject``: every
+    coupling elliptic, moduli equal).  :mod:`.elliptic`.
+
 Every type is checked by certification (tests/test_design.py), not by
 trusting the formula.
 """
@@ -65,6 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MeshError
+from .elliptic import equimodular_guess, equimodular_residuals, prepare_equimodular, reject_equimodular
 from .stars import pair_coefficients, quadratic_roots
 
 __all__ = ["TYPES", "DesignType", "isogonal_residuals", "linear_conjugate_residuals",
@@ -204,6 +211,8 @@ class DesignType:
     guess: object
     description: str
     normalised: bool = False      # Newton on residuals(X, normalised=True) (no degenerate zeros)
+    prepare: object = None        # (x0, params, newton_options) -> (x0', extra params) before Newton
+    reject: object = None         # X -> None or the reason a converged X is not of this type
 
 
 def _iso_guess(rng, kinds=("iso",) * 4, **_):
@@ -246,6 +255,10 @@ TYPES = {
                                    {"kappa": (("S", "S"), ("S", "C"), ("C", "S"), ("C", "C"))},
                                    _b_guess, "Appendix B: linear conjugate, anti-deltoid subtype, "
                                              "with the errata of proofs/appendix_b.py"),
+    "equimodular": DesignType("equimodular", equimodular_residuals, {}, equimodular_guess,
+                              "equimodular elliptic type (Izmestiev 2017; Nurmatov et al. 2025): the covers of "
+                              "every central fold agree, closure at sampled drive folds",
+                              prepare=prepare_equimodular, reject=reject_equimodular),
 }
 
 

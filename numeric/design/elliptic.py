@@ -154,14 +154,26 @@ def equimodular_guess(rng, **_):
     return rng.uniform(0.6, 2.4, 16)
 
 
+def _pick_samples(x, grid=None, n=N_SAMPLES):
+    """N_SAMPLES positive drive folds of ``grid`` (default SAMPLE_GRID) spread over those where all
+    of w, v, u are real for some root choice (the closure residual is even in the folds, so
+    negative samples would repeat positive ones); MeshError when too few exist."""
+    from ..errors import MeshError
+    grid = SAMPLE_GRID if grid is None else grid
+    with np.errstate(all="ignore"):
+        cand, _ = central_candidates(np.asarray(x).reshape(2, 2, 4), np.tan(grid / 2))
+    real = grid[np.any(np.all(np.isfinite(cand), axis=-1), axis=-1)]
+    if len(real) < n:
+        raise MeshError(f"only {len(real)} drive folds with real configurations")
+    pick = np.round(np.linspace(0, len(real) - 1, n + 2)[1:-1]).astype(int)
+    return tuple(float(v) for v in real[pick])
+
+
 def prepare_equimodular(x0, params, newton_options):
     """Two-stage start (4.3.1's Newton run twice): first the smooth part (planarity and the
-    covers, 13 residuals) from x0, then pick ``N_SAMPLES`` drive folds spread over the real
-    stretch of the configuration space (positive psi_z of :data:`SAMPLE_GRID` where all of
-    w, v, u are real for some root choice; the closure residual is even in the folds, so
-    negative samples would repeat positive ones).  Returns ``(x1, {"samples": tuple})``; the
-    user's ``params["samples"]`` are kept.  Raises MeshError when stage 1 fails or too few
-    real samples exist."""
+    covers, 13 residuals) from x0, then :func:`_pick_samples`.  Returns ``(x1, {"samples":
+    tuple})``; the user's ``params["samples"]`` are kept.  Raises MeshError when stage 1 fails
+    or too few real samples exist."""
     from dataclasses import replace
 
     from ..errors import MeshError
@@ -171,14 +183,9 @@ def prepare_equimodular(x0, params, newton_options):
     with np.errstate(all="ignore"):
         nr = regularised_newton(lambda x: equimodular_residuals(x, ()), x0,
                                 replace(newton_options, tol=STAGE1_TOL))
-        if not nr.converged:
-            raise MeshError(f"equimodular stage 1 (covers) did not converge (residual {nr.residual:.1e})")
-        cand, _ = central_candidates(nr.x.reshape(2, 2, 4), np.tan(SAMPLE_GRID / 2))
-    real = SAMPLE_GRID[np.any(np.all(np.isfinite(cand), axis=-1), axis=-1)]
-    if len(real) < N_SAMPLES:
-        raise MeshError(f"equimodular: only {len(real)} drive folds with real configurations after stage 1")
-    pick = np.round(np.linspace(0, len(real) - 1, N_SAMPLES + 2)[1:-1]).astype(int)
-    return nr.x, {"samples": tuple(float(v) for v in real[pick])}
+    if not nr.converged:
+        raise MeshError(f"equimodular stage 1 (covers) did not converge (residual {nr.residual:.1e})")
+    return nr.x, {"samples": _pick_samples(nr.x)}
 
 
 def reject_equimodular(X):

@@ -36,6 +36,7 @@ class NewtonOptions:
     max_step: float = 0.5
     stall_iterations: int = 12
     stall_factor: float = 0.5
+    rcond: float = 1e-15          # relative cut of small singular values in the pseudo-inverse (numpy's default)
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ def regularised_newton(fun: Callable[[np.ndarray], np.ndarray], x0,
         J = _jacobian(fun, x, options.step)
         if not np.all(np.isfinite(J)):
             return NewtonResult(x, it, res, False)
-        h = -np.linalg.pinv(J) @ r
+        h = -np.linalg.pinv(J, rcond=options.rcond) @ r
         nh = float(np.linalg.norm(h))
         if nh > options.max_step:
             h *= options.max_step / nh

@@ -7,6 +7,11 @@
 - ``qmm design combescure INPUT --scale ROW COL [--polylines I J] --out OUT.npz``:
   the parallel mesh of every position of a planar-faced grid sequence (4.3.2)
   and its certificate.
+- ``qmm design explore INPUT --constraints planar,vertical-cols [...] --out OUT.npz``:
+  partial-class constraints by LM, flexibility restored by a handle-driven
+  flexion with the certificate in the loop, the T-net conditions checked
+  (4.3.3; :mod:`qmm.design_explore`).  Like ``qmm flex``: exit 0 and written
+  when the solver reached its goal, whatever the verdict (the summary says it).
 
 Exit 0 when the work ran and the result certifies ``flexible``; 1 when no
 design was found or the result does not certify (nothing written); 2 for bad
@@ -51,6 +56,21 @@ def add_parser(subparsers):
     c.add_argument("--out", "-o", required=True, metavar="OUT.npz")
     c.add_argument("--quiet", "-q", action="store_true")
     c.set_defaults(run=run_combescure)
+    e = sub.add_parser("explore", help="partial-class constraints, then flexibility restored by a certified "
+                                       "handle-driven flexion (4.3.3)")
+    e.add_argument("input", metavar="INPUT", help=".npz or .obj grid mesh (its first position is used)")
+    e.add_argument("--constraints", required=True, metavar="LIST",
+                   help="comma-separated: planar, vertical-rows | vertical-cols (one family of polylines in "
+                        "vertical planes), close (closeness to the reference surface)")
+    e.add_argument("--reference", metavar="REF", help="reference surface of 'close' (.npz/.obj; default INPUT)")
+    e.add_argument("--positions", "-n", type=int, default=10, metavar="N", help="positions of the flexion")
+    e.add_argument("--range", type=float, default=None, metavar="R",
+                   help="relative change of the handle distance each way (default 0.02)")
+    e.add_argument("--handle", type=int, nargs=2, metavar=("I", "J"), help="handle vertices")
+    e.add_argument("--iterations", type=int, default=200, help="LM iterations per stage (default 200)")
+    e.add_argument("--out", "-o", required=True, metavar="OUT.npz")
+    e.add_argument("--quiet", "-q", action="store_true")
+    e.set_defaults(run=run_explore)
     return p
 
 
@@ -182,4 +202,41 @@ def run_combescure(args) -> int:
             f"{min(res.row_ratios.min(), res.col_ratios.min()):.3g}..{max(res.row_ratios.max(), res.col_ratios.max()):.3g}")
     _write(args.out, out, cert, row_ratios=res.row_ratios, col_ratios=res.col_ratios)
     print(f"{line} -> {args.out}")
+    return EXIT_OK
+
+
+def run_explore(args) -> int:
+    from numeric import read_sequence
+    from numeric.io import write_text
+
+    from ..design_explore import ExploreRequest, explore_design, explore_record, parse_constraints, tnet_summary
+    from ..errors import CommandError
+    from ..pipelines.output import pipeline_json
+    _check_out(args.out, [args.input, args.reference])
+    if args.positions < 2:
+        raise CommandError(f"--positions must be at least 2, got {args.positions}")
+    if args.range is not None and not (0 < args.range < 1):
+        raise CommandError(f"--range must lie in (0, 1), got {args.range}")
+    seq = read_sequence(args.input)
+    ref = None
+    if args.reference:
+        r = read_sequence(args.reference)
+        ref = (r.positions[0], r.faces)
+    cons = parse_constraints(args.constraints, ref)
+    req = ExploreRequest(cons, args.positions, None if args.handle is None else tuple(args.handle),
+                         0.02 if args.range is None else args.range, args.iterations)
+    progress = Progress("design explore", quiet=args.quiet)
+    run = explore_design(seq, req, progress=progress)
+    res = run.solver
+    pc = ", ".join(f"{k} {v:.1e}" for k, v in run.partial.max_constraints.items())
+    head = f"qmm design explore: constraints {pc} (moved {run.partial.moved:.2e} of the bbox diagonal)"
+    if not run.success:
+        print(f"{head}; flexion FAILED ({res.reason}); nothing written", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
+    pr = run.pipeline
+    from numeric.io import write_npz
+    write_npz(args.out, pr.sequence)
+    write_text(_certificate_path(args.out), pipeline_json(pr, {"command": "design explore", "input": str(args.input),
+                                                               "explore": explore_record(run)}))
+    print(f"{head}; {pr.summary()}; {tnet_summary(run.tnet)} -> {args.out}")
     return EXIT_OK

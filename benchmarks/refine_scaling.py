@@ -42,12 +42,13 @@ N_POSITIONS = 20
 LEVELS = {16: 0, 49: 1, 169: 2, 625: 3, 2401: 4, 9409: 5}
 
 
-def one_size(n_vertices: int, solver: str) -> dict:
-    """Measure one size in this process (called in a subprocess)."""
+def build_system(n_vertices: int):
+    """The joint refined problem of the module docstring at ``n_vertices``
+    (a 3x3 skew grid subdivided, N = 20, order 2) at its subdivided start:
+    ``(problem, build seconds)``, or ``(None, numeric.memory's refusal dict)``
+    when the estimate exceeds the available memory."""
     from numeric.energies import Weights
     from numeric.flexion import _build
-    from numeric.sparse import dense_rows, make_spd_solver
-    from numeric.lm import normal_equations
     from numeric.meminfo import available_memory_bytes
     from numeric.memory import estimate_refine_memory
     from numeric.mesh import MeshSequence
@@ -65,18 +66,29 @@ def one_size(n_vertices: int, solver: str) -> dict:
     seq = MeshSequence(P0, base.F, base.grid_shape, velocities=d1 * s, accelerations=d2 * s)
     est = estimate_refine_memory(base.F, 16, level, N_POSITIONS, flexion_order=2)
     avail = available_memory_bytes()
-    out = {"n_vertices": n_vertices, "estimate_gib": est.peak_bytes_for(avail) / 2 ** 30,
-           "available_gib": avail / 2 ** 30}
+    info = {"n_vertices": n_vertices, "estimate_gib": est.peak_bytes_for(avail) / 2 ** 30,
+            "available_gib": avail / 2 ** 30}
     if est.peak_bytes_for(avail) > avail:          # the test of numeric.memory.check_memory
-        out["refused"] = est.summary()
-        return out
+        info["refused"] = est.summary()
+        return None, info
     fine = subdivide_sequence(seq, level) if level else seq
     P, F = fine.positions, fine.faces
     s = mesh_scale(P[0], F)
     t = time.perf_counter()
     lay, prob = _build(P / s, F, reference=0, fixed=[], order=2, fixed_face=0, weights=Weights(),
                        handle_s=None, D1=fine.velocities / s, D2=fine.accelerations / s)
-    out["build"] = time.perf_counter() - t
+    info["build"] = time.perf_counter() - t
+    return prob, info
+
+
+def one_size(n_vertices: int, solver: str) -> dict:
+    """Measure one size in this process (called in a subprocess)."""
+    from numeric.sparse import dense_rows, make_spd_solver
+    from numeric.lm import normal_equations
+
+    prob, out = build_system(n_vertices)
+    if prob is None:
+        return out
     out["n_free"] = prob.n_free
     x = prob.x0
     sol = make_spd_solver(solver, structure=prob.block_structure)

@@ -100,6 +100,11 @@ REFINE_OPTIONS = replace(FLEXION_OPTIONS, fast_decrease=True)
 #: Rescale the subdivided derivatives so that c_fl,norm (17) holds before a round.
 NORMALISE_DERIVATIVES = True
 
+#: How a round starts its derivatives (numeric.sequence.options.SequenceOptions
+#: ``derivative_start``) and the LM iterations of stage (2) after that start.
+ROUND_DERIVATIVE_START = "given"
+ROUND_DERIVATIVE_ITERATIONS = 10
+
 #: Joint iterations per round (Table 1 reports 10 for every refined row).
 REFINE_ITERATIONS = 10
 
@@ -323,7 +328,9 @@ def _restore(P, F, gs, D1, D2, level: int, opts: RoundOptions, t0: float):
                           handle=None, derivatives=derivs, callback=opts.callback, method="refine",
                           tol=opts.tol, meta={}, goal_margin=opts.goal_margin, planar=opts.planar,
                           joint_iterations=opts.iterations,
-                          normalise_derivatives=NORMALISE_DERIVATIVES)
+                          normalise_derivatives=NORMALISE_DERIVATIVES,
+                          derivative_start=ROUND_DERIVATIVE_START,
+                          derivative_iterations=ROUND_DERIVATIVE_ITERATIONS)
     rnd = RefineRound(level=level, n_vertices=nV, n_faces=int(F.shape[0]), n_positions=N,
                       start_metrics=start, metrics=res.metrics, iterations=res.iterations,
                       time=time.perf_counter() - t0, success=res.success, reason=res.reason,

@@ -137,13 +137,27 @@ class CLen(ResidualBlock):
         return c, vals
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` for (..., 3) arrays, componentwise: the same values as
+    ``np.cross`` without its per-call overhead (axis handling, ``moveaxis``),
+    which on the small batches of one LM iteration cost more than the
+    arithmetic (measured: 12,844 calls, 1.35 s of a 17a flexion's 8 s CPU)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
+
+
 def _det_and_grad(P0, P1, P2, P3):
     """``det(a, b, c)`` with ``a = P1-P0``, ``b = P2-P0``, ``c = P3-P0`` and its
     gradients w.r.t. P0..P3 (each (..., 3))."""
     a, b, c = P1 - P0, P2 - P0, P3 - P0
-    bxc = np.cross(b, c)
-    cxa = np.cross(c, a)
-    axb = np.cross(a, b)
+    bxc = _cross(b, c)
+    cxa = _cross(c, a)
+    axb = _cross(a, b)
     det = np.einsum("...k,...k->...", a, bxc)
     return det, (-(bxc + cxa + axb), bxc, cxa, axb)
 
@@ -557,12 +571,12 @@ class CVolDot(ResidualBlock):
         grads = [[np.zeros_like(abc[0][0]) for _ in range(3)] for _ in self.levels]
         for coef, (la, lb, lc) in _TERMS_VOLDOT[self.order]:
             u, v, w = abc[la][0], abc[lb][1], abc[lc][2]
-            vxw = np.cross(v, w)
+            vxw = _cross(v, w)
             c = c + coef * np.einsum("...k,...k->...", u, vxw)
             if jacobian:
                 grads[la][0] += coef * vxw
-                grads[lb][1] += coef * np.cross(w, u)
-                grads[lc][2] += coef * np.cross(u, v)
+                grads[lb][1] += coef * _cross(w, u)
+                grads[lc][2] += coef * _cross(u, v)
         c = np.asarray(c).ravel()
         if not jacobian:
             return c, None

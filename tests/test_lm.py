@@ -84,7 +84,7 @@ def test_spd_solvers_agree(name):
         assert np.linalg.norm(A @ x + shift * x - b) <= 1e-9 * np.linalg.norm(b)
 
 
-@pytest.mark.parametrize("name", [n for n in available_solvers() if n in ("splu", "dense", "cholmod")])
+@pytest.mark.parametrize("name", [n for n in available_solvers() if n in ("splu", "dense", "cholmod", "pardiso")])
 def test_spd_solvers_refuse_indefinite(name):
     A = sp.csr_matrix(np.diag([1.0, -2.0, 3.0]))
     with pytest.raises(NotPositiveDefinite):

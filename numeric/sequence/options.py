@@ -46,6 +46,12 @@ class SequenceOptions:
     planar : face normals of (20) as variables (faces kept planar).
     joint_iterations : cap of the joint stage (3).
     normalise_derivatives : rescale given derivatives to fulfil (17).
+    derivative_start : ``"given"`` (the caller's derivatives, normalised if
+        asked, refined by LM stage (2)) or ``"fitted"`` (given derivatives
+        fitted to the positions of stage (1) by linear least squares,
+        numeric.sequence.start.fitted_derivatives); without given derivatives
+        3.1's initial derivatives either way.
+    derivative_iterations : cap of LM stage (2) (0: no LM run there).
     admissible_fraction : numeric.admissible (0 switches the test off).
     anchor_weight : weight of the anchors of the input (numeric.residuals.
         CAnchor; interpolation's end meshes), 0 = off.
@@ -67,6 +73,8 @@ class SequenceOptions:
     planar: bool = False
     joint_iterations: int = JOINT_ITERATIONS
     normalise_derivatives: bool = False
+    derivative_start: str = "given"
+    derivative_iterations: int = DERIVATIVE_ITERATIONS
     admissible_fraction: float = ADMISSIBLE_FRACTION
     anchor_weight: float = 0.0
     polish: Optional[PolishOptions] = PolishOptions()
@@ -78,6 +86,10 @@ class SequenceOptions:
             raise MeshError(f"tol must be a positive number, got {self.tol}")
         if self.strategy not in ("staged", "joint"):
             raise MeshError(f"strategy must be 'staged' or 'joint', got {self.strategy!r}")
+        if self.derivative_start not in ("given", "fitted"):
+            raise MeshError(f"derivative_start must be 'given' or 'fitted', got {self.derivative_start!r}")
+        if int(self.derivative_iterations) < 0:
+            raise MeshError(f"derivative_iterations must be >= 0, got {self.derivative_iterations}")
         object.__setattr__(self, "fixed", tuple(int(k) for k in self.fixed))
 
     @property

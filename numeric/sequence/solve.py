@@ -33,8 +33,8 @@ import numpy as np
 from ..lm import LMResult, levenberg_marquardt
 from .build import admissible_test, build_problem, face_normals, sequence_goal
 from .inputs import SequenceInput
-from .options import DERIVATIVE_ITERATIONS, POSITIONS_GOAL, SequenceOptions
-from .start import start_derivatives
+from .options import POSITIONS_GOAL, SequenceOptions
+from .start import fitted_derivatives, start_derivatives
 
 __all__ = ["LMStages", "solve_lm"]
 
@@ -119,8 +119,10 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
         if st.reached(out):
             isometric = {"X": Ps.copy(), "N": None if st.normals is None else st.normals.copy()}
     d1, d2 = start_derivatives(inp, Ps, opts)
-    if staged and opts.order == 2:                                     # (2)
-        out = st.run("derivatives", Ps, 2, d1, d2, iterations=DERIVATIVE_ITERATIONS,
+    if opts.order >= 1 and opts.derivative_start == "fitted" and inp.derivatives_s is not None:
+        d1, d2 = fitted_derivatives(Ps, inp.F, d1, opts.order, opts.fixed_face, opts.weights)
+    if staged and opts.order == 2 and opts.derivative_iterations > 0:   # (2)
+        out = st.run("derivatives", Ps, 2, d1, d2, iterations=opts.derivative_iterations,
                      fix_positions=True)
         d1, d2 = out["D1"], out["D2"]
     if isometric is not None:

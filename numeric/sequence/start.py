@@ -4,17 +4,30 @@ Positions start where the caller puts them (copies of M_0, the straight
 path between two positions, an extrapolation along the derivatives).  The
 derivatives start from the exact E_flex,1 minimiser and the least-squares
 accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1), or from
-the caller's derivatives, rescaled to fulfil (17) when asked.
+the caller's derivatives, rescaled to fulfil (17) when asked, or fitted to
+the positions (:func:`fitted_derivatives`: the caller's velocities corrected
+by the minimum-norm least-squares step onto (13) and (18), then (17), and the
+least-squares accelerations of (15) given them).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..scenarios import initial_derivatives
+from ..energies import Weights
+from ..problem import VariableLayout, Problem
+from ..residuals import CFix, CFl1
+from ..scenarios import _second_order_given_first, initial_derivatives
+from ..sparse.lsqr import lsqr_batch
 from .inputs import SequenceInput
 from .options import SequenceOptions
 
-__all__ = ["start_derivatives", "normalised_derivatives"]
+__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
+
+#: LSQR settings of :func:`fitted_derivatives` (those of
+#: numeric.scenarios._second_order_given_first: atol = btol = 1e-14, at most
+#: 20 n iterations per position).
+FIT_LSQR_TOL = 1e-14
+FIT_LSQR_ITERATIONS_PER_VARIABLE = 20
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -41,3 +54,39 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
     if opts.normalise_derivatives:
         d1, d2 = normalised_derivatives(d1, d2)
     return d1, d2
+
+
+def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face: int = 0,
+                       weights: Weights = Weights()):
+    """Derivatives of positions ``Ps`` (N, nV, 3, scaled units) near the guess
+    ``d1`` (N, nV, 3), e.g. the subdivided velocities of 4.2:
+
+    - ``D1 = d1 + delta`` with ``delta`` the minimum-norm least-squares solution
+      of ``A (d1 + delta) = 0``, ``A`` the rigidity matrix (13) with the fixed
+      face's rows (18) (weights ``lambda_fl,1``, ``lambda_fix``) of each
+      position: LSQR from 0 (numeric.sparse.lsqr.lsqr_batch, all positions at
+      once), so ``D1`` keeps the direction of the guess wherever (13) does not
+      decide it; then normalised to (17) (:func:`normalised_derivatives`);
+    - ``D2`` (order 2) the least-squares accelerations of (15) and (18) given
+      ``D1`` (numeric.scenarios, as for 3.1's initial derivatives).
+
+    Linear solves only (no LM iteration).  Returns ``(D1, D2)``."""
+    Ps = np.asarray(Ps, dtype=np.float64)
+    N, nV = Ps.shape[0], Ps.shape[1]
+    lay = VariableLayout()
+    xi = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
+    di = lay.add("D1", np.asarray(d1, dtype=np.float64).reshape(-1, 3)).reshape(N, nV, 3)
+    lay.fix("X")
+    f0 = np.asarray(F)[fixed_face]
+    prob = Problem(lay, [CFl1(F, xi, di, max(weights.fl1, 1e-300)),
+                         CFix(f0, di, max(weights.fix, 1e-300))])
+    r, J = prob.evaluate(prob.x0)
+    n = 3 * nV
+    col_block = np.repeat(np.arange(N), n)
+    delta = lsqr_batch(J, -r, col_block, N, atol=FIT_LSQR_TOL, btol=FIT_LSQR_TOL,
+                       iter_lim=FIT_LSQR_ITERATIONS_PER_VARIABLE * n)
+    D1 = np.asarray(d1, dtype=np.float64) + delta.reshape(N, nV, 3)
+    D1, _ = normalised_derivatives(D1, np.zeros_like(D1))
+    if order < 2:
+        return D1, np.zeros_like(D1)
+    return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights)

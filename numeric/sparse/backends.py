@@ -1,6 +1,7 @@
 """Library backends of the sparse SPD solve (numeric.sparse.linsolve):
 SuperLU in symmetric mode, SuperLU general (``spsolve``), dense LAPACK,
-CHOLMOD (scikit-sparse, optional) and QDLDL (optional).  What each is and how
+CHOLMOD (scikit-sparse, optional), MKL PARDISO (pypardiso, optional) and
+QDLDL (optional).  What each is and how
 it measured: numeric.sparse.linsolve's module docstring and
 benchmarks/RESULTS.md "flex".
 """
@@ -110,6 +111,50 @@ class _QDLDL(SPDSolver):
         return np.column_stack([self._solver.solve(np.ascontiguousarray(b[:, j])) for j in range(b.shape[1])])
 
 
+class _Pardiso(SPDSolver):
+    """MKL PARDISO (through pypardiso's ctypes wrapper, MKL from pip wheels) as a
+    real SPD solver (``mtype = 2``: supernodal Cholesky, METIS ordering): the
+    upper triangle of ``A + shift I`` in CSR, the symbolic analysis (phase 11)
+    once per pattern, then numeric factorisation (22) and solves (33).  A
+    non-positive pivot (PARDISO error -4) is :class:`NotPositiveDefinite`.
+    Threads: MKL's (``MKL_NUM_THREADS``)."""
+
+    name = "pardiso"
+
+    def __init__(self):
+        import pypardiso  # noqa: F401  (ImportError if unavailable)
+        self._ps = pypardiso.PyPardisoSolver(mtype=2)
+        self._err = pypardiso.pardiso_wrapper.PyPardisoError
+        self._key = None
+        self._M = None
+
+    def _call(self, phase, M, b):
+        self._ps.set_phase(phase)
+        try:
+            return self._ps._call_pardiso(M, np.asfortranarray(b))
+        except self._err as exc:
+            raise NotPositiveDefinite(f"PARDISO error {exc}") from None
+
+    def factor_solve(self, A, shift, b):
+        M = sp.triu(with_shift(A, shift), format="csr")
+        M.sort_indices()
+        self._ps.set_iparm(12, 0)
+        key = (M.indptr.copy(), M.indices.copy())
+        b = np.asarray(b, dtype=np.float64)
+        if self._key is None or not (np.array_equal(key[0], self._key[0])
+                                     and np.array_equal(key[1], self._key[1])):
+            self._call(11, M, np.zeros((M.shape[0], 1)))
+            self._key = key
+        self._call(22, M, np.zeros((M.shape[0], 1)))
+        self._M = M
+        return check_finite(self.solve_again(b))
+
+    def solve_again(self, b):
+        b = np.asarray(b, dtype=np.float64)
+        x = self._call(33, self._M, b.reshape(b.shape[0], -1))
+        return x.reshape(b.shape)
+
+
 #: The library backends by name (numeric.sparse.linsolve.make_spd_solver).
 LIBRARY_BACKENDS = {
     "splu": _SuperLUSymmetric,
@@ -117,4 +162,5 @@ LIBRARY_BACKENDS = {
     "dense": _Dense,
     "cholmod": _Cholmod,
     "qdldl": _QDLDL,
+    "pardiso": _Pardiso,
 }

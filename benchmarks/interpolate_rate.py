@@ -79,15 +79,18 @@ def run_one(A, B, start="auto"):
 
 
 def table(title, rows):
-    n = len(rows)
-    print(f"\n{title}: {n} pairs")
+    """Print a header, then each row as it is computed (rows: an iterable of (seed, row))."""
+    print(f"\n{title}", flush=True)
     print(f"{'seed':>4} {'phase':>8} {'non-trivial':>11} {'exact':>6} {'E_max':>9} {'order':>5} {'verdict':>12} "
           f"{'defect':>9} {'motion':>7} {'d(M0)':>6} {'d(M1)':>6} {'d_rig(M1)':>9} {'wall':>6} {'cpu':>6}")
+    done = []
     for k, r in rows:
+        done.append(r)
         print(f"{k:>4} {r['phase']:>8} {str(r['nontrivial']):>11} {str(r['exact']):>6} {r['emax']:9.1e} "
               f"{r['order']:>5} {r['verdict']:>12} {r['defect']:9.1e} {r['motion']:7.3f} {r['d0']:6.3f} "
               f"{r['d1']:6.3f} {r['d1r']:9.3f} {r['time']:6.1f} {r['cpu']:6.1f}", flush=True)
-    rows = [r for _, r in rows]
+    rows = done
+    n = len(rows)
 
     def rate(key, f=lambda v: bool(v)):
         return f"{sum(f(r[key]) for r in rows)}/{n} ({100.0 * sum(f(r[key]) for r in rows) / n:.0f} %)"
@@ -108,12 +111,12 @@ def main():
     print(f"interpolate_rate: machine {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}, commit {commit}, start {start!r}, load {os.getloadavg()[0]:.1f}")
     table(f"random skew 3x3 (seeds {first}..{first + n - 1}), second position a 2 % deformation",
-          [(s, run_one(*random_pair(s), start=start)) for s in range(first, first + n)])
+          ((s, run_one(*random_pair(s), start=start)) for s in range(first, first + n)))
     if first == 0:
         flex = [flexible_pair(k) for k in range(max(4, n // 4))]
         table("controls: two positions of an exactly flexible catalogue mesh (" +
               ", ".join(sorted({f[2] for f in flex})) + ")",
-              [(k, run_one(A, B, start=start)) for k, (A, B, _) in enumerate(flex)])
+              ((k, run_one(A, B, start=start)) for k, (A, B, _) in enumerate(flex)))
 
 
 if __name__ == "__main__":

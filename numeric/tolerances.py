@@ -278,10 +278,13 @@ INTERPOLATION_LM_GOAL = 1e-11
 CLOSURE_USABLE_GAP = 1e-9
 #: Smallest corner angle of a face (radians; and pi minus it the largest) phase 1 may make.
 CLOSURE_MIN_ANGLE = 0.1
-#: Least |component| of the chain's unit tangent phase 1 may make (a hinge that stays put).
-CLOSURE_MIN_RATE = 0.005
-#: Where phase 1's barrier rows start pushing back (tangent component, corner angle in radians).
-CLOSURE_BARRIER_RATE = 0.05
+#: Least |component| of the chain's unit tangent phase 1 may make (a hinge that stays put), and
+#: where its barrier rows start pushing back: off (0) by default -- the given random meshes
+#: themselves have components 0.001-0.05 (seeds 4, 0, 3 of benchmarks/interpolate_rate.py), and
+#: with 0.005 / 0.05 seed 3 no longer closed (gap 4.8e-8) while it closes exactly without them.
+CLOSURE_MIN_RATE = 0.0
+CLOSURE_BARRIER_RATE = 0.0
+#: Where phase 1's barrier rows against degenerate corner angles start pushing back (radians).
 CLOSURE_BARRIER_ANGLE = 0.2
 #: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
 INTERPOLATION_SCAN_STEP = 0.01

@@ -120,18 +120,19 @@ class _Loop:
     def keep(self, seq, reference, cert, inf, a):
         # with the shape free, a partial motion (rigid blocks turning about straight hinge segments,
         # numeric.motion) is the solver's collapse, not a flexion of the mesh: ranked below a whole
-        # motion of the same verdict and isometry
+        # motion of the same verdict among isometric sequences, else a tie-break only
         whole = 1
         if self.options.free_shape or self.options.free_base:
             pm = partial_motion(seq.positions, seq.grid_shape)
             whole = int(pm is None or not pm.partial)
         if cert is None:
-            rank = (0, 0, whole, 0, 0, 0.0, 0.0)
+            rank = (0, 0, 0, 0, 0, 0.0, 0.0, whole)         # the same length as below
         else:
             iso = cert.isometry
-            rank = (int(cert.verdict == "flexible"), int(iso["E_max"] <= iso["iso_tol"]), whole,
+            isometric = int(iso["E_max"] <= iso["iso_tol"])
+            rank = (int(cert.verdict == "flexible"), isometric, whole * isometric,
                     int(bool(cert.theorem_3_2.get("premises_hold"))), int(a.generic_premises),
-                    -float(cert.flexibility_defect), -float(iso["E_max"]))
+                    -float(cert.flexibility_defect), -float(iso["E_max"]), whole)
         if self.best is None or rank > self.best[0]:
             self.best = (rank, seq, reference, cert, inf, a)
 

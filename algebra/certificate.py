@@ -548,10 +548,11 @@ def _still_submeshes(inp) -> np.ndarray:
     """(nS,) bool: the submesh is congruent in all N positions to the data's stated precision (the
     distances between its 16 vertices change by at most ``iso_tol``-level relative amounts,
     STILL_SUBMESH_REL): in the data's motion it moves as one rigid body."""
-    X = inp.P[:, inp.sub.index]                                  # (N, nS, 16, 3)
-    D = np.linalg.norm(X[:, :, :, None] - X[:, :, None, :], axis=-1)
-    size = D[0].max(axis=(1, 2))
-    return np.ptp(D, axis=0).max(axis=(1, 2)) <= STILL_SUBMESH_REL * size
+    lo = hi = None
+    for X in inp.P[:, inp.sub.index]:                            # (nS, 16, 3) per position: small memory
+        D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+        lo, hi = (D, D) if lo is None else (np.minimum(lo, D), np.maximum(hi, D))
+    return (hi - lo).max(axis=(1, 2)) <= STILL_SUBMESH_REL * hi.max(axis=(1, 2))
 
 
 def _rigid_only_where_still(inp, dres, opts):

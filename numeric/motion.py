@@ -73,9 +73,12 @@ def still_submeshes(positions, grid_shape, rel: float = STILL_SUBMESH_REL) -> np
     rows, cols = (int(x) for x in grid_shape)
     if rows < 4 or cols < 4:
         return np.zeros(0, dtype=bool)
-    X = P[:, _submesh_index(rows, cols)]                            # (N, nS, 16, 3)
-    D = np.linalg.norm(X[:, :, :, None] - X[:, :, None, :], axis=-1)
-    return np.ptp(D, axis=0).max(axis=(1, 2)) <= rel * D[0].max(axis=(1, 2))
+    idx = _submesh_index(rows, cols)
+    lo = hi = None
+    for X in P[:, idx]:                                               # (nS, 16, 3) per position
+        D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+        lo, hi = (D, D) if lo is None else (np.minimum(lo, D), np.maximum(hi, D))
+    return (hi - lo).max(axis=(1, 2)) <= rel * hi.max(axis=(1, 2))
 
 
 def partial_motion(positions, grid_shape, rel: float = STILL_SUBMESH_REL) -> Optional[PartialMotion]:

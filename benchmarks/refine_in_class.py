@@ -1,0 +1,77 @@
+"""Refinements that stay in a flexible class, certified at the certifier's default tol (issue 9 item 5).
+
+Run:  python3 benchmarks/refine_in_class.py [--markdown] [--repeat 3]
+
+Rows: a translational net and a T-net refined shape first (qmm.pipelines.flexion.shape_first_refinement:
+Catmull-Clark of M_0 alone, then a held handle continuation), and Table 1 rows 18b / 18c (the Voss net
+of 18a refined once / twice in the class of Voss nets: qmm.pipelines.flexion.voss_refinement).  Columns:
+vertices, N certified, verdict at tol 1e-8, E_max, defect bound, the distance of the refined M_0 from the
+Catmull-Clark refinement (over the bbox diagonal; 0 when it is that refinement), best-of-``repeat`` wall
+and CPU seconds (time.process_time) with the load average.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from numeric.catalog import t_net, translational_net, voss_net  # noqa: E402
+from qmm.pipelines.flexion import shape_first_refinement, voss_refinement  # noqa: E402
+
+CASES = [
+    ("translational_net(3, 3, seed=1), 1 round, shape first", lambda: shape_first_refinement(
+        translational_net(3, 3, seed=1, n_positions=5), 1)),
+    ("t_net(3, 4), 1 round, shape first", lambda: shape_first_refinement(t_net(3, 4, n_positions=5), 1)),
+    ("18b: voss_net(3, 3), 1 round in the class", lambda: voss_refinement(voss_net(3, 3, n_positions=4), 1)),
+    ("18c: voss_net(3, 3), 2 rounds in the class", lambda: voss_refinement(voss_net(3, 3, n_positions=4), 2)),
+]
+
+
+def _row(name, fn, repeat):
+    best_w = best_c = float("inf")
+    run = None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        run = fn()
+        best_w, best_c = min(best_w, time.perf_counter() - t0), min(best_c, time.process_time() - c0)
+    pr = run.pipeline
+    dist = ", ".join(f"{f.distance:.1e}" for f in run.solver) if isinstance(run.solver, list) else "0"
+    return [name, str(pr.sequence.n_vertices), str(pr.n_positions), pr.verdict, f"{pr.e_max:.1e}",
+            f"{pr.defect:.1e}", dist, f"{best_w:.2f}", f"{best_c:.2f}"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parents[1]).stdout.strip()
+    except OSError:
+        commit = "?"
+    print(f"# refine_in_class ({time.strftime('%Y-%m-%d %H:%M')}, {platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, commit {commit}, load {os.getloadavg()[0]:.1f})\n")
+    hdr = ["case", "|V|", "N", "verdict (tol 1e-8)", "E_max", "defect [rad]", "distance to CC(M_0)",
+           f"wall [s] best of {args.repeat}", "CPU [s]"]
+    rows = [_row(n, f, args.repeat) for n, f in CASES]
+    if args.markdown:
+        print("| " + " | ".join(hdr) + " |\n|" + "---|" * len(hdr))
+        for r in rows:
+            print("| " + " | ".join(r) + " |")
+    else:
+        for r in [hdr] + rows:
+            print("  ".join(r))
+
+
+if __name__ == "__main__":
+    main()

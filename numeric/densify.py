@@ -16,7 +16,10 @@ Conventions
   c_fl,norm (17), mean |v|^2 = 1): :func:`insert_between` orients and scales
   them along the chord between neighbours before using them.
 - ``reference`` (the position that is the user's mesh, M_0) is never moved;
-  its new index is in ``meta["reference"]`` of the result.
+  its new index is in ``meta["reference"]`` of the result.  ``densify(...,
+  align=True)`` first turns the other positions rigidly onto their neighbours
+  (:func:`aligned`): insertion between positions left in arbitrary frames by a
+  solver that frees every mesh would average rigid motions.
 
 Methods
 -------
@@ -38,7 +41,7 @@ import numpy as np
 from .errors import MeshError
 from .mesh import MeshSequence
 
-__all__ = ["insert_between", "extend_ends", "densify", "gap_sizes"]
+__all__ = ["insert_between", "extend_ends", "densify", "gap_sizes", "aligned"]
 
 
 def gap_sizes(positions) -> np.ndarray:
@@ -138,12 +141,65 @@ def extend_ends(seq: MeshSequence, reference: int = 0, step: float = 1.0) -> Mes
     return _rebuild(seq, Pn, D1, D2, reference + 1, "extended at both ends")
 
 
+def _proper_rotation(A, B):
+    """(R, t) of the best proper rigid motion x -> R x + t taking A (nV, 3) onto B (Kabsch)."""
+    a0, b0 = A.mean(0), B.mean(0)
+    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return R, b0 - R @ a0
+
+
+def _without_rigid_part(X, w):
+    """``w`` (nV, 3) minus its best fit by an infinitesimal rigid motion ``omega x (X - Xc) + c``
+    (least squares over the vertices): the tangent of a curve whose positions are aligned onto their
+    neighbours has (to first order) no rigid part."""
+    Y = X - X.mean(0)
+    c = w.mean(0)
+    J = np.sum(Y * Y) * np.eye(3) - Y.T @ Y
+    rhs = np.sum(np.cross(Y, w - c), axis=0)
+    try:
+        om = np.linalg.solve(J, rhs)
+    except np.linalg.LinAlgError:
+        return w
+    return w - c - np.cross(om, Y)
+
+
+def aligned(seq: MeshSequence, reference: int = 0) -> MeshSequence:
+    """The positions moved by rigid motions so that each is best aligned onto its neighbour towards
+    ``reference`` (which stays put), velocities and accelerations turned with them.  Solvers that free
+    every mesh (numeric.refine, free-base flexions) leave the positions in arbitrary frames; a chord
+    between two such neighbours is mostly a rigid motion, and its midpoint shrinks every face (measured:
+    the LM refinements of table1 rows 18b / 16b, rms distance to M_0 0.25 / 0.33 of the bbox diagonal
+    against a rigid deviation of 0.09 / 0.02; midpoints inserted unaligned had E_max 0.11 / 4.3e-3).
+    Isometry errors and certificates are unchanged by it.  The turned velocities lose their
+    infinitesimal rigid part (:func:`_without_rigid_part`; 16b's start: E_max 5.4e-3 -> 9.0e-4)."""
+    _check(seq, reference)
+    P = np.array(seq.positions, dtype=np.float64)
+    D1 = None if seq.velocities is None else np.array(seq.velocities, dtype=np.float64)
+    D2 = None if seq.accelerations is None else np.array(seq.accelerations, dtype=np.float64)
+    order = list(range(reference + 1, seq.n_positions)) + list(range(reference - 1, -1, -1))
+    for k in order:
+        nb = k - 1 if k > reference else k + 1
+        R, t = _proper_rotation(P[k], P[nb])
+        P[k] = P[k] @ R.T + t
+        if D1 is not None:
+            D1[k] = _without_rigid_part(P[k], D1[k] @ R.T)
+        if D2 is not None:
+            D2[k] = D2[k] @ R.T
+    return _rebuild(seq, P, D1, D2, reference, "aligned")
+
+
 def densify(seq: MeshSequence, n_target: int, reference: int = 0,
-            mode: str = "insert") -> MeshSequence:
+            mode: str = "insert", align: bool = False) -> MeshSequence:
     """At least ``n_target`` positions: ``mode="insert"`` splits the largest
     gaps (:func:`gap_sizes`) until there are ``n_target``; ``"extend"`` adds
     positions past both ends (:func:`extend_ends`) until there are at least
-    ``n_target``.  The result's ``meta["reference"]`` is the reference's index."""
+    ``n_target``.  The result's ``meta["reference"]`` is the reference's index.  ``align``: first
+    turn the positions onto their neighbours (:func:`aligned`), for sequences whose solver left every
+    mesh in its own frame (free shape); a sequence in one frame keeps its own tangents (aligning turns
+    each position by its own rotation, and the turned velocities are only approximately tangent:
+    measured on catalogue T-nets, the Hermite start's E_max grew to 7.6e-3 from ~1e-3)."""
     _check(seq, reference)
     if int(n_target) <= seq.n_positions:
         return _rebuild(seq, seq.positions, seq.velocities, seq.accelerations, reference, "unchanged")
@@ -155,7 +211,7 @@ def densify(seq: MeshSequence, n_target: int, reference: int = 0,
         return out
     if mode != "insert":
         raise MeshError(f"densify mode must be 'insert' or 'extend', got {mode!r}")
-    out = seq
+    out = aligned(seq, reference) if align else seq
     while out.n_positions < n_target:
         g = gap_sizes(out.positions)
         want = min(int(n_target) - out.n_positions, g.size)

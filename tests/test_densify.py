@@ -43,3 +43,29 @@ def test_extend_ends_and_bad_input():
         insert_between(s, [7])
     with pytest.raises(MeshError):
         densify(s, 8, mode="nowhere")
+
+
+def test_densify_aligns_positions_left_in_arbitrary_frames():
+    """Positions of one flexion each moved by an arbitrary rigid motion (as a solver that frees every mesh
+    leaves them): densify(align=True) turns them back before inserting, so the inserted starts are about as
+    good as from the sequence in one frame (the turned velocities lose their rigid part, so not exactly);
+    without it the starts are midpoints of rigid motions; the reference stays bitwise."""
+    import numpy as np
+    from numeric.catalog import translational_net
+    from numeric.densify import densify
+    from numeric.mesh import MeshSequence
+    from numeric.metrics import isometry_metrics
+    seq = translational_net(3, 3, seed=2, n_positions=4)
+    rng = np.random.default_rng(1)
+    P, V = seq.positions.copy(), seq.velocities.copy()
+    for k in range(1, 4):
+        Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+        Q *= np.sign(np.linalg.det(Q))
+        P[k], V[k] = P[k] @ Q.T + rng.standard_normal(3), V[k] @ Q.T
+    moved = MeshSequence(P, seq.faces, seq.grid_shape, velocities=V)
+    e = lambda s: isometry_metrics(s.positions, s.faces, reference=int(s.meta["reference"])).emax
+    good = densify(MeshSequence(seq.positions, seq.faces, seq.grid_shape, velocities=seq.velocities), 7)
+    out = densify(moved, 7, align=True)
+    assert e(densify(moved, 7)) > 10 * e(out)                  # unaligned: midpoints of rigid motions
+    assert e(out) <= 3 * e(good) + 1e-12
+    assert np.array_equal(out.positions[out.meta["reference"]], P[0])

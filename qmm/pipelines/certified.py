@@ -141,7 +141,9 @@ def _densified(seq, reference, n, producer, options):
     if producer is not None:
         out = producer(int(n))
         return out, int(out.meta.get("reference", 0))
-    out = densify(seq, int(n), reference=reference, mode=options.densify)
+    # a free shape leaves every position in its own frame (numeric.refine, free-base LM): align first
+    out = densify(seq, int(n), reference=reference, mode=options.densify,
+                  align=bool(options.free_shape or options.free_base))
     return out, int(out.meta["reference"])
 
 

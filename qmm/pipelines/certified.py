@@ -132,7 +132,8 @@ class _Loop:
             isometric = int(iso["E_max"] <= iso["iso_tol"])
             rank = (int(cert.verdict == "flexible"), isometric, whole * isometric,
                     int(bool(cert.theorem_3_2.get("premises_hold"))), int(a.generic_premises),
-                    -float(cert.flexibility_defect), -float(iso["E_max"]), whole)
+                    # the defect of positions that disagree says little: then the smaller E_max first
+                    -float(cert.flexibility_defect if isometric else iso["E_max"]), -float(iso["E_max"]), whole)
         if self.best is None or rank > self.best[0]:
             self.best = (rank, seq, reference, cert, inf, a)
 

@@ -241,7 +241,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     clock.tick("genericity")
     prog(3, 5, "flexibility defect (chain continuation and certification)")
     dres = flexibility_defect(co.T, co.psi[co.anchor], length=opts.length,
-                              targets=co.psi if inp.n_positions > 1 else None)
+                              targets=co.psi if inp.n_positions > 1 else None, certify_below=opts.tol)
     clock.tick("defect")
     prog(4, 5, "verdict")
     subs = _submesh_records(inp, co, checks, h_report, gen, dres, opts)

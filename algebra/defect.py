@@ -656,17 +656,19 @@ def _node_limits(Tf, cs, dropped, kept, B):
 
 def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=None):
     """Follow the chains and choose the arclength range measured (module
-    docstring, "The stretch" and "The branch"): ``(cs, r_lo, r_hi, h_lo,
-    h_hi, follow)``; ``h_lo, h_hi`` the data's own stretch (for one position
-    +-``DEFAULT_LENGTH``), the window of the lower bound behind ``rigid``;
-    ``r_lo, r_hi`` the whole branch followed (``BRANCH_LENGTH`` each way,
-    sampled at the step of the data's stretch), the range of every bound that
-    withholds ``flexible``."""
+    docstring, "The stretch" and "The branch"): ``(cs, r_lo, r_hi, b_lo,
+    b_hi, h_lo, h_hi, follow)``; ``h_lo, h_hi`` the data's own stretch (for
+    one position +-``DEFAULT_LENGTH``), the window of the lower bound behind
+    ``rigid``; ``b_lo, b_hi`` the fixed stretch (at least
+    +-``SEQUENCE_LENGTH`` for a sequence), always certified; ``r_lo, r_hi``
+    the whole branch followed (``BRANCH_LENGTH`` each way, sampled at the
+    step of the data's stretch), the range of every bound that withholds
+    ``flexible``."""
     B = psi0.shape[0]
     if length is not None:
         follow = np.broadcast_to(np.asarray(length, float), (B,)).copy()
         cs = follow_chain(Tf, psi0, kept, follow, max_step=max_step)
-        return cs, -follow, follow, -follow, follow, follow
+        return cs, -follow, follow, -follow, follow, -follow, follow, follow
     if targets is not None and len(targets) > 1:
         span = np.linalg.norm(targets - psi0[None], axis=2).max(0)
         base = np.maximum(SEQUENCE_LENGTH, np.minimum(FOLLOW_SPAN_FACTOR * span + 2 * min_pad, MAX_FOLLOW))
@@ -677,7 +679,7 @@ def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=N
     follow = np.maximum(base, BRANCH_LENGTH)
     cs = follow_chain(Tf, psi0, kept, follow, max_step=step)
     if targets is None:
-        return cs, -follow, follow, -base, base, follow
+        return cs, -follow, follow, -base, base, -base, base, follow
     # the data's own stretch; a submesh whose fold angles do not move while others do gets +-(the
     # largest span), and a sequence that does not move at all the fixed stretch (as one position)
     still = ~(span > STILL_SPAN)
@@ -686,7 +688,8 @@ def _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step=N
     h_lo, h_hi = _target_range(cs, B, psi0, targets, min_pad, margin)
     h_lo = np.where(still, -still_len, h_lo)
     h_hi = np.where(still, still_len, h_hi)
-    return cs, np.minimum(h_lo, -follow), np.maximum(h_hi, follow), h_lo, h_hi, follow
+    b_lo, b_hi = np.minimum(h_lo, -SEQUENCE_LENGTH), np.maximum(h_hi, SEQUENCE_LENGTH)
+    return cs, np.minimum(h_lo, -follow), np.maximum(h_hi, follow), b_lo, b_hi, h_lo, h_hi, follow
 
 
 def _sorted_points(cs, keep):
@@ -720,8 +723,38 @@ def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
     return x, ok, box, _on_branch(item, s, ok, link | (s == 0))
 
 
+def _float_gaps_below(T: Ball, dropped, item, psi_pts, base, tol, B) -> bool:
+    """Whether every submesh's float closure gap at its chain points on the
+    fixed stretch (``base``) is below ``tol``: only then can the mesh be
+    ``flexible`` at ``tol``, and only then is the branch beyond certified."""
+    i = np.flatnonzero(base)
+    _, _, est = _gap_bounds(T[item[i]], dropped[item[i]], Ball(np.tan(0.5 * psi_pts[i])), np.zeros(i.size, bool))
+    worst = np.zeros(B)
+    np.maximum.at(worst, item[i], np.where(np.isfinite(est), est, np.inf))
+    return bool((worst < tol).all())
+
+
+def _certify_some(T: Ball, kept, item, psi_pts, tang, s, todo):
+    """:func:`_certified_branch` on the points ``todo`` (for each submesh and
+    direction a run from the anchor outwards); the others are not certified
+    (they end the certified branch) and get the float point as their box."""
+    n = item.size
+    ok = np.zeros(n, bool)
+    branch = np.zeros(n, bool)
+    box = Ball(np.tan(0.5 * psi_pts))
+    i = np.flatnonzero(todo)
+    if i.size:
+        _, ok_i, box_i, br_i = _certified_branch(T, kept, item[i], psi_pts[i], tang[i], s[i])
+        ok[i], branch[i] = ok_i, br_i
+        box[i] = box_i
+    # ``todo`` holds, for each submesh and direction, a run from the anchor: the branch certified on it is the
+    # branch of all points (a point outside ``todo`` is not certified, so the branch ends before it)
+    return ok, box, branch
+
+
 def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
-                       min_pad: float = MIN_PAD, margin: float = 0.05, max_step=None) -> DefectResult:
+                       min_pad: float = MIN_PAD, margin: float = 0.05, max_step=None,
+                       certify_below=None) -> DefectResult:
     """Flexibility defect of a batch of 3x3 submeshes (see the module docstring).
 
     Parameters
@@ -747,6 +780,12 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     max_step : float or (B,) float, optional
         Largest continuation step (default ``algebra.continuation``'s: a
         twelfth of the length followed).
+    certify_below : float, optional
+        Cost only: certify the branch beyond the fixed stretch only if every
+        submesh's float gap on the fixed stretch is below this (the caller's
+        ``tol``: otherwise no ``flexible`` is possible and the float chain
+        beyond, in ``estimate_range``, is all the report needs).  Points not
+        certified end the certified branch; every bound stays sound.
     """
     Tf = T.mid
     psi0 = np.asarray(psi0, float)
@@ -754,14 +793,18 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
     kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
     targets = None if targets is None else np.asarray(targets, float)
-    cs, r_lo, r_hi, h_lo, h_hi, follow = _measured_range(Tf, psi0, kept, length, targets, min_pad, margin, max_step)
+    cs, r_lo, r_hi, b_lo, b_hi, h_lo, h_hi, follow = _measured_range(Tf, psi0, kept, length, targets, min_pad,
+                                                                      margin, max_step)
     n_lo, n_hi = _node_limits(Tf, cs, dropped, kept, B)
     at_node = (n_lo > r_lo) | (n_hi < r_hi)
     r_lo = np.maximum(r_lo, n_lo)
     r_hi = np.minimum(r_hi, n_hi)
     keep = (cs.arclength >= r_lo[cs.item] - 1e-12) & (cs.arclength <= r_hi[cs.item] + 1e-12)
     item, psi_pts, tang, s = _sorted_points(cs, keep)
-    x, ok, box, branch = _certified_branch(T, kept, item, psi_pts, tang, s)
+    todo = (s >= b_lo[item] - 1e-12) & (s <= b_hi[item] + 1e-12)
+    if certify_below is None or _float_gaps_below(T, dropped, item, psi_pts, todo, certify_below, B):
+        todo[:] = True
+    ok, box, branch = _certify_some(T, kept, item, psi_pts, tang, s, todo)
     lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
     sel = branch & ok
     lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)

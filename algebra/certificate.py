@@ -69,7 +69,8 @@ from .strips import certify_strip
 from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
-                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, VANISHING_ABS, VANISHING_REL)
+                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, MAX_SUBMESHES, VANISHING_ABS,
+                         VANISHING_REL)
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
            "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL"]
@@ -154,7 +155,7 @@ def _check_options(tol, iso_tol, planar_tol, data_tol, length):
 def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
                      iso_tol: float = DEFAULT_ISO_TOL, planar_tol: float = DEFAULT_PLANAR_TOL,
                      data_tol: float | None = None, velocities=None, accelerations=None, length=None,
-                     progress=None, collisions=False) -> Certificate:
+                     progress=None, collisions=False, max_submeshes: int = MAX_SUBMESHES) -> Certificate:
     """Certify N floating-point positions of a quad mesh.
 
     Parameters
@@ -179,6 +180,11 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
         branch below ``BRANCH_LENGTH`` supports no ``flexible`` by the defect
         alone (``algebra.defect``)
     progress : optional callable ``progress(step, total, note)``
+    max_submeshes : the size budget (``algebra.tolerances.MAX_SUBMESHES``):
+        a mesh with more 3x3 submeshes is certified on this many, spread
+        evenly over it (``Certificate.budget``); `rigid` if one of them is
+        certifiably rigid, `flexible` only from a straight line of hinges,
+        otherwise `inconclusive` with the reason
     collisions : True (or an ``algebra.collisions.CollisionOptions``) adds the
         face-face collision check along the positions in the given order
         (``Certificate.collisions``); it does not change the verdict, which is
@@ -190,7 +196,10 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
     ``algebra.tolerances``' defaults (:class:`CertifyOptions`).
     """
     _check_options(tol, iso_tol, planar_tol, data_tol, length)
-    opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length)
+    if isinstance(max_submeshes, bool) or not isinstance(max_submeshes, (int, np.integer)) or max_submeshes < 1:
+        raise AlgebraInputError(f"max_submeshes must be a positive integer, got {max_submeshes!r}")
+    opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length,
+                          max_submeshes=int(max_submeshes))
     with np.errstate(all="ignore"):
         cert = _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
     if collisions is not False and collisions is not None:
@@ -228,7 +237,9 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
             raise AlgebraInputError("mesh has no interior vertex: it is too small to contain a 3x3 submesh "
                                     "(nothing to certify)")
         return certify_strip(inp, opts, clock.timings, clock.start)
-    prog(0, 5, f"{len(inp.sub)} submeshes, {inp.n_positions} positions")
+    inp, budget = _within_budget(inp, opts)
+    prog(0, 5, f"{len(inp.sub)} submeshes, {inp.n_positions} positions"
+               + (f" (of {budget['n_submeshes']}: the size budget)" if budget else ""))
     co = _coefficients(inp, opts)
     clock.tick("coefficients")
     checks = _bricard_check(inp, co)
@@ -248,6 +259,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     theorem, prem_reasons, gen_all = _theorem_premises(inp, gen, opts)
     verdict, proof, reasons, basis = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
     verdict, proof, reasons, basis, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts)
+    verdict, proof, reasons, basis = _budget_verdict(budget, verdict, proof, reasons, basis, opts)
     theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
     timings = clock.total()
     prog(5, 5, verdict)
@@ -266,7 +278,40 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
         n_faces=int(inp.F.shape[0]), grid_shape=tuple(inp.sub.grid_shape) if inp.sub.grid_shape else None,
         tol=float(opts.tol), isometry=inp.isometry_dict(opts.iso_tol), flexibility_defect=float(np.max(dres.upper)),
         flexibility_defect_lower=float(np.max(dres.lower)), theorem_3_2=theorem, submeshes=tuple(subs),
-        arithmetic=arith, timings=timings, basis=basis)
+        arithmetic=arith, timings=timings, basis=basis, budget=budget)
+
+
+# --------------------------------------------------------------------------- size budget
+def _within_budget(inp: FloatInput, opts):
+    """At most ``opts.max_submeshes`` submeshes, spread evenly over the mesh
+    (every k-th in the order of ``find_submeshes``): ``(inp, budget)``,
+    ``budget`` None when all are kept."""
+    n = len(inp.sub)
+    if n <= opts.max_submeshes:
+        return inp, None
+    keep = np.unique(np.linspace(0, n - 1, opts.max_submeshes).round().astype(int))
+    sub = replace(inp.sub, index=inp.sub.index[keep], central_face=inp.sub.central_face[keep],
+                  origin=inp.sub.origin[keep])
+    return replace(inp, sub=sub), {"n_submeshes": n, "certified": int(keep.size), "max_submeshes": opts.max_submeshes}
+
+
+def _budget_verdict(budget, verdict, proof, reasons, basis, opts):
+    """A verdict from part of the submeshes: `rigid` stands (one rigid
+    submesh makes the mesh rigid), `flexible` only from a straight line of
+    hinges (which needs no submesh); a `flexible` from the defect needs every
+    submesh and becomes `inconclusive`."""
+    if budget is None:
+        return verdict, proof, reasons, basis
+    part = (f"{budget['certified']} of the mesh's {budget['n_submeshes']} 3x3 submeshes, spread evenly over it, were "
+            f"certified (the size budget max_submeshes = {budget['max_submeshes']})")
+    if verdict == "flexible" and basis != "straight_hinge_line":
+        return "inconclusive", None, [part + f": all of them are flexible within {opts.tol:.1e} rad, but "
+                                      "'flexible' needs every submesh (Prop. 2.2); raise max_submeshes "
+                                      "(qmm certify --max-submeshes) to certify them all"] + list(reasons), ""
+    reasons = [r for r in reasons if not r.startswith("with --tol above")]     # the others were not measured
+    if verdict == "rigid":
+        return verdict, proof, reasons + [part + ": one certifiably rigid submesh makes the mesh rigid"], basis
+    return verdict, proof, reasons + [part], basis
 
 
 # --------------------------------------------------------------------------- stage 1: setup

@@ -18,7 +18,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .tolerances import DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL
+from .tolerances import DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, MAX_SUBMESHES
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "FloatInput"]
 
@@ -71,6 +71,9 @@ class Certificate:
     #: "straight_hinge_line", "vertex_stars" (no 3x3 submesh), "exact"; "" when inconclusive
     basis: str = ""
     collisions: Optional[dict] = None     # algebra.collisions.CollisionReport.to_dict(), when asked for
+    #: the size budget: {"n_submeshes": all, "certified": how many, "max_submeshes": the budget}; None when
+    #: every submesh was certified
+    budget: Optional[dict] = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -116,6 +119,8 @@ class CertifyOptions:
     data_tol : relative precision of the data for the genericity conditions
         and property (A); None: ``max(DATA_TOL_FLOOR, E_max)``
     length : chain arclength (radians) in each direction; None: from the data
+    max_submeshes : at most this many 3x3 submeshes are certified (spread
+        evenly over a larger mesh; ``algebra.tolerances.MAX_SUBMESHES``)
     """
 
     tol: float = DEFAULT_TOL
@@ -123,6 +128,7 @@ class CertifyOptions:
     planar_tol: float = DEFAULT_PLANAR_TOL
     data_tol: Optional[float] = None
     length: Any = None
+    max_submeshes: int = MAX_SUBMESHES
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
            "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
-           "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MIN_PAD", "NODE_FRACTION",
+           "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MAX_SUBMESHES", "MIN_PAD", "NODE_FRACTION",
            "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS",
            "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
 
@@ -133,6 +133,16 @@ TUBE_MARGIN = 0.01
 TUBE_ITERATIONS = 3
 TUBE_INFLATE = 1.5
 TUBE_BISECTIONS = 3
+
+# ---------------------------------------------------------------- size budget (certificate.py)
+
+#: 3x3 submeshes certified at most (``CertifyOptions.max_submeshes``, ``qmm certify --max-submeshes``).  A mesh
+#: with more is certified on this many submeshes spread evenly over it: `rigid` if one of them is certifiably
+#: rigid (a flexible mesh needs every submesh flexible, Prop. 2.2), `flexible` only from a straight line of
+#: hinges (which needs no submesh), otherwise `inconclusive` with the reason.  Judgement from measurements
+#: (notes/soundbranch.md; 2-core VM): about 12 ms CPU and 0.3 MB per submesh of one position, so 4096
+#: submeshes cost about a minute of CPU and under 2 GB; a 10^5-vertex grid has 98,596.
+MAX_SUBMESHES = 4096
 
 # ---------------------------------------------------------------- input checks, isometry
 

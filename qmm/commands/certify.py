@@ -8,7 +8,7 @@ analysis ran, whatever the verdict; 2 for bad input.
 """
 from __future__ import annotations
 
-from algebra.tolerances import DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL
+from algebra.tolerances import DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, MAX_SUBMESHES
 
 from ..progress import Progress
 
@@ -29,6 +29,10 @@ def add_parser(sub):
     p.add_argument("--length", type=float, default=None,
                    help="chain arclength in each direction (radians); default the chain's whole branch (3.5 rad each "
                         "way or to its end); a shorter one gives no 'flexible' from the defect alone")
+    p.add_argument("--max-submeshes", type=int, default=MAX_SUBMESHES, metavar="N",
+                   help="size budget: certify at most N 3x3 submeshes, spread evenly over a larger mesh (rigid if "
+                        "one is rigid, else inconclusive; default %(default)d: about a minute of CPU and under 2 GB "
+                        "for one position of a 10^5-vertex grid, which has 98,596)")
     p.add_argument("--collisions", action="store_true",
                    help="also check that faces do not meet, at the positions and along the motion between "
                         "consecutive positions (float input; a section of the certificate)")
@@ -40,7 +44,8 @@ def add_parser(sub):
 def run(args) -> int:
     from algebra import report
     from ..errors import CommandError
-    for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol")):
+    for x, name in ((args.tol, "--tol"), (args.iso_tol, "--iso-tol"), (args.planar_tol, "--planar-tol"),
+                    (args.max_submeshes, "--max-submeshes")):
         if not (x > 0):
             raise CommandError(f"{name} must be positive")
     from numeric.io import check_distinct_outputs, check_output_path
@@ -65,7 +70,7 @@ def run(args) -> int:
         cert = certify_sequence(seq.positions, seq.faces, seq.grid_shape, tol=args.tol, iso_tol=args.iso_tol,
                                 planar_tol=args.planar_tol, data_tol=args.data_tol, velocities=seq.velocities,
                                 accelerations=seq.accelerations, length=args.length, progress=prog,
-                                collisions=args.collisions)
+                                collisions=args.collisions, max_submeshes=args.max_submeshes)
         positions, faces = seq.positions, seq.faces
     from numeric.io import write_text
     if args.json:

@@ -175,7 +175,9 @@ class DefectResult:
     """Flexibility defects of a batch of submeshes (radians).
 
     ``lower``/``upper``: rigorous bounds over the certified branch stretch
-    (``upper = inf`` where nothing was certified); ``estimate``:
+    (``upper = inf`` where nothing was certified; beyond the fixed stretch
+    only where ``certify_below`` let the branch be certified there);
+    ``estimate``:
     floating-point value; ``dropped``: index 0..3 of the relation tested
     (T1..T4); ``length`` (B, 2): the arclength range wanted (from, to; the
     anchor at 0), after stopping short of nodes of the tested curve;

@@ -455,7 +455,7 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
     sub, N, tol = inp.sub, inp.n_positions, opts.tol
     self_res, bres = checks
     hdeg, hsize, hodd = h_report
-    below = (dres.upper < tol) & (dres.estimate_range < tol)
+    below = (dres.upper_branch < tol) & (dres.estimate_range < tol)
     status = np.where(below & ~dres.short, "below_tol", np.where(dres.lower > tol, "above_tol",
                                                                   np.where(below, "short", "undecided")))
     status = np.where(co.degenerate, "degenerate", status)
@@ -548,9 +548,9 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
     degenerate = co.degenerate
-    short = dres.short & (dres.upper < tol)
+    short = dres.short & (dres.upper_branch < tol)
     # the float chain beyond a failed point or tube: a gap above tol there is evidence against flexing
-    gap_beyond = (dres.upper < tol) & ~(dres.estimate_range < tol)
+    gap_beyond = (dres.upper_branch < tol) & ~(dres.estimate_range < tol)
     reasons = []
     basis = "defect"
     if degenerate.any():
@@ -559,11 +559,12 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
                        f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
-    elif ((dres.upper < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
+    elif ((dres.upper_branch < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
           and (not short.any() or not prem_reasons)):
         verdict, proof = "flexible", "numerical"
         reasons.append(f"every 3x3 submesh ({nS}) has flexibility defect < {tol:.1e} rad "
-                       f"(max certified bound {dmax:.2e})")
+                       f"(max certified bound {dmax:.2e}; {float(np.max(dres.upper_branch)):.2e} along the chain's "
+                       f"whole branch, none above tol on its float chain)")
         if short.any():
             basis = "theorem_3_2"
             reasons.append(f"{int(short.sum())} of {nS} submeshes were measured over a certified stretch shorter "
@@ -601,7 +602,7 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
         head = (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
                 f"iso_tol = {opts.iso_tol:.0e}; positions that disagree with the data's stated precision never "
                 f"give 'flexible' (the defect measures the anchor's mesh only)")
-        if (dres.upper < tol).all():
+        if (dres.upper_branch < tol).all():
             return head + f"; every defect is below {tol:.1e} rad"
         return head + "; and " + _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
     return _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
@@ -609,8 +610,8 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
 
 def _defect_reason(inp, dres, subs, prem_reasons, nS, tol) -> str:
     """The defect's side of an inconclusive verdict: beyond the data, short stretches, undecided."""
-    seen = np.flatnonzero((dres.upper < tol) & ~(dres.estimate_range < tol))
-    if seen.size and (dres.upper < tol).all():
+    seen = np.flatnonzero((dres.upper_branch < tol) & ~(dres.estimate_range < tol))
+    if seen.size and (dres.upper_branch < tol).all():
         b = int(seen[np.argmax(dres.estimate_range[seen])])
         return (f"{seen.size} of {nS} submeshes have defect certifiably < {tol:.1e} rad on their certified branch "
                 f"but the float chain beyond it (past a point or tube that failed certification) shows a closure "
@@ -666,7 +667,8 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
         reasons.append(f"but the edge line through vertices {ln.vertices[0]} .. {ln.vertices[-1]} is straight to "
                        f"{dev:.1e} rad: the mesh is within about that of folding about a straight line of hinges")
     if verdict == "rigid" and not _not_isometric(inp, opts):
-        accept = min(dmax if not dres.short.any() else np.inf, dev)
+        along = max(dmax, float(np.max(dres.estimate_range)))      # the whole branch (float beyond the fixed stretch)
+        accept = min(along if not dres.short.any() else np.inf, dev)
         if np.isfinite(accept):
-            reasons.append(f"with --tol above {accept:.1e} rad it would be accepted as flexible")
+            reasons.append(f"with --tol above about {accept:.1e} rad it would be accepted as flexible")
     return verdict, proof, reasons, basis, lines

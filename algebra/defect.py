@@ -85,6 +85,15 @@ it), unless it ends sooner, where its own geometry ends it:
   there, and the float chain beyond it still counts as evidence
   (``estimate_range``: a gap above ``tol`` there withholds ``flexible``).
 
+The defect reported (``upper``, the calibrated figure of
+``benchmarks/calibration.py``) stays the fixed stretch's; ``upper_branch``
+bounds the gap over the whole certified branch and is what ``flexible``
+needs below ``tol``.  Cost: the branch beyond the fixed stretch is certified
+only when every submesh's float gap on the fixed stretch is below the
+caller's ``tol`` (``certify_below``; otherwise no ``flexible`` is possible and
+the float chain beyond suffices), so rigid and undecided meshes cost what
+they did; a flexible one costs about twice (notes/soundbranch.md).
+
 So ``flexible`` within ``tol`` means: for every submesh, the branch of its
 chain through the anchor's configuration was followed ``BRANCH_LENGTH`` each
 way or to its own end (loop closed, fold angle +-pi, node, singular point);
@@ -174,10 +183,11 @@ _YV = np.asarray(Y_VAR)
 class DefectResult:
     """Flexibility defects of a batch of submeshes (radians).
 
-    ``lower``/``upper``: rigorous bounds over the certified branch stretch
-    (``upper = inf`` where nothing was certified; beyond the fixed stretch
-    only where ``certify_below`` let the branch be certified there);
-    ``estimate``:
+    ``lower``/``upper``: rigorous bounds over the certified branch within
+    the fixed stretch (the calibrated defect, ``upper = inf`` where nothing
+    was certified); ``upper_branch``: the upper bound over the whole
+    certified branch (beyond the fixed stretch only where ``certify_below``
+    let it be certified; what ``flexible`` needs below tol); ``estimate``:
     floating-point value; ``dropped``: index 0..3 of the relation tested
     (T1..T4); ``length`` (B, 2): the arclength range wanted (from, to; the
     anchor at 0), after stopping short of nodes of the tested curve;
@@ -209,6 +219,7 @@ class DefectResult:
     short: np.ndarray
     lower_beyond: np.ndarray
     estimate_range: np.ndarray
+    upper_branch: np.ndarray
 
     def stop_reasons(self, i):
         return tuple(STOP_NAMES[int(s)] for s in self.stop[i])
@@ -809,12 +820,15 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     ok, box, branch = _certify_some(T, kept, item, psi_pts, tang, s, todo)
     lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
     sel = branch & ok
+    fixed = sel & (s >= b_lo[item] - 1e-12) & (s <= b_hi[item] + 1e-12)
     lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+    upper_branch = np.zeros(B)
     in_data = sel & (s >= h_lo[item] - 1e-12) & (s <= h_hi[item] + 1e-12)
     np.maximum.at(lower, item[in_data], lo[in_data])
     np.maximum.at(lower_all, item[sel], lo[sel])
-    np.maximum.at(upper, item[sel], hi[sel])
-    np.maximum.at(estimate, item[sel], np.where(np.isfinite(est[sel]), est[sel], np.inf))
+    np.maximum.at(upper, item[fixed], hi[fixed])
+    np.maximum.at(upper_branch, item[sel], hi[sel])
+    np.maximum.at(estimate, item[fixed], np.where(np.isfinite(est[fixed]), est[fixed], np.inf))
     estimate_range = np.zeros(B)
     np.maximum.at(estimate_range, item, np.where(np.isfinite(est), est, np.inf))
     n_points = np.bincount(item, minlength=B)
@@ -827,12 +841,13 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     # a range cut by the caller's ``length`` below BRANCH_LENGTH (not by the branch's own end) is short too
     cut = (length is not None) & (follow < BRANCH_LENGTH) & (cs.stop == STOP_REACHED).any(1)
     short = (stretch < MIN_STRETCH) | cut
-    upper = np.where(n_cert > 0, upper, np.inf)
+    upper = np.where(np.bincount(item[fixed], minlength=B) > 0, upper, np.inf)
+    upper_branch = np.where(n_cert > 0, upper_branch, np.inf)
     broken = n_cert < n_points
     notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
     return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
                         n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all,
-                        estimate_range)
+                        estimate_range, upper_branch)
 
 
 def _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper):

@@ -1,7 +1,7 @@
 """The remeshing pipeline (paper 4.1): Fig. 12 (planar faces), Fig. 13 (skew faces) and the
 ablation of Table 2, on generated pairs.
 
-Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation] [--png DIR]
+Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation] [--raw] [--png DIR]
 
 (1) Figs. 12 / 13: qmm.pipelines.remesh.certified_remesh on
     - Fig. 12 (planar): a sphere patch and its rotational deformation c = 1.2 (Prop. 2.8 holds);
@@ -155,6 +155,25 @@ def ablation():
         print(f"  {label:<38}{effect:<11}{a0:.1e} -> {a1:.1e}{'':<6}{m0:.1e} -> {m1:.1e}{'':<6}{p_avg:<22}{p_max}")
 
 
+def raw_certificates(tols=(1e-8, 1e-6, 1e-4)):
+    """The interpolation's output of each example, certified as it is (no polish), at several
+    tolerances: what the paper's E_max level (6e-5, 1.8e-5) supports under our certifier."""
+    from algebra.certificate import certify_sequence
+    print("\n(3) the interpolation's output without the polish, certified at several tol "
+          "(algebra.certificate.certify_sequence; the pipeline uses 1e-8 after the polish)")
+    for name, (skew, gen) in EXAMPLES.items():
+        pair = gen()
+        rm = remesh_pair(pair, RemeshOptions(skew=skew, spacing=SPACING))
+        g = rm.grid
+        fx = interpolate_close(g.V0, g.V1, g.F, (pair.V0, pair.F), (pair.V1, pair.F),
+                               RemeshFlexOptions(n_positions=N_POSITIONS, planar=not skew))
+        for tol in tols:
+            cert = certify_sequence(fx.positions, g.F, g.grid_shape, tol=tol, velocities=fx.velocities,
+                                    accelerations=fx.accelerations)
+            print(f"  {name}: E_max {fx.e_max:.1e}, tol {tol:.0e}: {cert.verdict}, defect <= "
+                  f"{cert.flexibility_defect:.1e}" + (f" ({cert.reasons[0]})" if cert.reasons else ""))
+
+
 def _run(pair, g, weights):
     fx = interpolate_close(g.V0, g.V1, g.F, (pair.V0, pair.F), (pair.V1, pair.F),
                            RemeshFlexOptions(n_positions=N_POSITIONS, planar=True, weights=weights))
@@ -166,6 +185,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-figures", action="store_true")
     ap.add_argument("--skip-ablation", action="store_true")
+    ap.add_argument("--raw", action="store_true", help="also (3): the unpolished interpolation certified at "
+                    "tol 1e-8 / 1e-6 / 1e-4")
     ap.add_argument("--png", metavar="DIR", default=None, help="write remesh_fig12.png / remesh_fig13.png there")
     a = ap.parse_args()
     _header()
@@ -173,6 +194,8 @@ def main():
         figures(a.repeat, a.png)
     if not a.skip_ablation:
         ablation()
+    if a.raw:
+        raw_certificates()
 
 
 if __name__ == "__main__":

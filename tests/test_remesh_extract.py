@@ -62,7 +62,7 @@ def test_rotational_pair_remeshes_to_nearly_planar_isometric_meshes():
     """3.2 on a sphere and its rotational deformation: M, M' follow meridians and parallels,
     so their faces are nearly planar and M, M' nearly isometric with rigid faces."""
     p = revolution_deformation_pair(17, 17, grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
-    r = remesh_pair(p, RemeshOptions(spacing=0.15))
+    r = remesh_pair(p, RemeshOptions(spacing=0.15, optimise="never"))
     assert r.outcome == REMESHED and r.field_source == "pencil" and "negative curvature" in r.prop28
     g = r.grid
     assert min(g.grid_shape) >= 4
@@ -72,5 +72,20 @@ def test_rotational_pair_remeshes_to_nearly_planar_isometric_meshes():
 
 def test_remeshing_too_coarse_is_a_named_outcome():
     p = revolution_deformation_pair(9, 9, grid_angle=0.5, grid_shear=0.3)
-    r = remesh_pair(p, RemeshOptions(spacing=0.5))
+    r = remesh_pair(p, RemeshOptions(spacing=0.5, optimise="never"))
     assert r.outcome == REMESH_IMPOSSIBLE and ("fewer than 4 a side" in r.reason or "too large" in r.reason)
+
+
+def test_noisy_pencil_goes_to_the_optimisation():
+    """'auto': a planar pair with ill-conditioned faces (the grid nearly conjugate there) gets
+    the field of 3.2.2's optimisation, and M, M' come from its surfaces."""
+    from numeric.remesh import conjugate_cross_field
+    p = revolution_deformation_pair(9, 9, grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
+    assert conjugate_cross_field(p).ill_conditioned.any()
+    r = remesh_pair(p, RemeshOptions(spacing=0.2))
+    assert r.outcome == REMESHED and r.field_source == "optimisation" and r.field_residual < 1e-10
+    g = r.grid
+    assert min(g.grid_shape) >= 4 and planarity(g.V0, g.F)[1] < 2e-2
+    # rigid-face isometry of M, M' up to the barycentric transfer's chord error on this coarse
+    # 9 x 9 sampling (as the cylinder test above: measured 2.2e-3)
+    assert isometry_metrics(np.stack([g.V0, g.V1]), g.F).emax < 5e-3

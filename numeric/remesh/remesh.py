@@ -5,10 +5,14 @@ checkerboard-isometric pair Phi, Phi' to two combinatorially equal quad meshes M
    pairs only) and the conjugate cross field (26) by the per-face pencil
    (:func:`.cross_field.conjugate_cross_field`).  Skew faces: the field of (27)
    (:func:`.cross_field.skew_cross_field`).
-2. Where a face has no pencil solution (COMPLEX or DEGENERATE), the optimisation of
-   3.2.2 / 3.3 (:func:`.field_optimise.optimise_cross_field`) instead; faces it
-   leaves unsolved make the outcome ``REMESH_IMPOSSIBLE`` with the message naming
-   them (and Prop. 2.8's verdict).
+2. Where a face has no pencil solution (COMPLEX or DEGENERATE) or, planar case, an
+   ill-conditioned one (noisy: the sampling grid nearly conjugate there), the
+   optimisation of 3.2.2 / 3.3 (:func:`.field_optimise.optimise_cross_field`) instead;
+   M, M' are then extracted from its surfaces S, S' (exactly checkerboard-isometric,
+   carrying the field; they moved about 1 % of the diagonal).  Faces it leaves unsolved
+   make the outcome ``REMESH_IMPOSSIBLE`` with the message naming them (and Prop.
+   2.8's verdict).  Measured: 17 x 17 sphere pair (20 ill-conditioned faces of 256):
+   solved to (26) 4e-16 in 51 LM iterations, 15 s CPU.
 3. Combing and a weighted smoothing of the field (:mod:`.combing`: faces whose pencil
    is ill-conditioned follow their neighbours; 3.2.2's "with smoothness"),
    least-squares parametrisation and integer-grid extraction with barycentric
@@ -86,22 +90,33 @@ def default_spacing(pair: SurfacePair) -> float:
     return float(ext[1] / 5.0)
 
 
+def _needs_optimisation(cf, opts) -> bool:
+    """'auto': planar faces where a face has no pencil solution or an ill-conditioned one
+    (noisy, 3.2.2); skew faces only where the pencil fails (the skew optimisation drifts,
+    see field_optimise, while the skew pencil is real wherever it is defined)."""
+    if opts.optimise != "auto":
+        return opts.optimise == "always"
+    if not cf.solvable:
+        return True
+    return not opts.skew and bool(cf.ill_conditioned.any())
+
+
 def _field(pair, opts):
-    """(t, tbar (nF, 3), weights (nF,), source, residual, unsolved message, number of unsolved faces)."""
+    """(t, tbar (nF, 3), weights (nF,), source, residual, unsolved message, number of unsolved
+    faces, (V0, V1) the surfaces that carry the field)."""
     cf = (skew_cross_field if opts.skew else conjugate_cross_field)(pair)
-    need = opts.optimise == "always" or (opts.optimise == "auto" and not cf.solvable)
-    if not need:
+    if not _needs_optimisation(cf, opts):
         if not cf.solvable:
-            return None, None, None, "pencil", float("nan"), cf.message(), int(np.sum(cf.status != OK))
+            return (None, None, None, "pencil", float("nan"), cf.message(), int(np.sum(cf.status != OK)),
+                    (pair.V0, pair.V1))
         q = np.minimum(cf.form.grid_conjugacy, cf.form_prime.grid_conjugacy) * np.sqrt(np.clip(cf.discriminant, 0, None))
         res = float(np.nanmax(cf.conjugacy_residual()))
-        return cf.vectors, cf.vectors_bar, q / q.max(), "pencil", res, "", 0
+        return cf.vectors, cf.vectors_bar, q / q.max(), "pencil", res, "", 0, (pair.V0, pair.V1)
     fr = optimise_cross_field(pair, skew=opts.skew)
+    res = float(np.nanmax(fr.residual))
     if not fr.solved:
-        return (None, None, None, "optimisation", float(np.nanmax(fr.residual)), fr.message(),
-                int(fr.unsolved.sum()))
-    return (fr.vectors, fr.vectors_bar, np.ones(pair.F.shape[0]), "optimisation", float(np.nanmax(fr.residual)),
-            "", 0)
+        return None, None, None, "optimisation", res, fr.message(), int(fr.unsolved.sum()), (fr.V0, fr.V1)
+    return (fr.vectors, fr.vectors_bar, np.ones(pair.F.shape[0]), "optimisation", res, "", 0, (fr.V0, fr.V1))
 
 
 def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> RemeshResult:
@@ -111,18 +126,18 @@ def remesh_pair(pair: SurfacePair, options: RemeshOptions = RemeshOptions()) -> 
     p28 = ""
     if not options.skew and pair.grid_shape is not None and min(pair.grid_shape) >= 4:
         p28 = prop28_check(pair).message()
-    t, tb, w, source, res, why, n_bad = _field(pair, options)
+    t, tb, w, source, res, why, n_bad, (S0, S1) = _field(pair, options)
     if t is None:
         reason = why + (f"; {p28}" if p28 else "")
         return RemeshResult(REMESH_IMPOSSIBLE, reason, None, source, p28, n_bad, res, h, time.perf_counter() - t0)
-    normals = np.cross(*_basis(pair.V0, pair.F))
+    normals = np.cross(*_basis(S0, pair.F))
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     comb = comb_cross_field(pair.F, pair.V0.shape[0], t, tb, normals, w)
     ts, tbs = smooth_cross_field(pair.F, pair.V0.shape[0], comb.t, comb.tbar, normals, w,
                                  orthogonal=options.skew)
     try:
-        uv = parametrise(pair.V0, pair.F, ts, tbs, h)
-        grid = extract_grid(uv, pair.V0, pair.V1, pair.F)
+        uv = parametrise(S0, pair.F, ts, tbs, h)
+        grid = extract_grid(uv, S0, S1, pair.F)
     except MeshError as exc:
         return RemeshResult(REMESH_IMPOSSIBLE, str(exc), None, source, p28, 0, res, h, time.perf_counter() - t0)
     if min(grid.grid_shape) < MIN_GRID:

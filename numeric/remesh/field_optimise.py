@@ -94,6 +94,10 @@ SHARPEN_PROXIMITY = 0.0
 #: A face whose inscribed parallelogram (of S, S' or the difference mesh) shrank below this
 #: fraction of its start area has degenerated: its form means nothing, the face is unsolved.
 PARALLELOGRAM_MIN = 1e-3
+#: Floor of the residual scales of (23)-(25) (median |r|, |alpha|; mean edge length 1, where
+#: they are about twice the curvature times the edge).  Measured: a flat mesh (a plane, |r| = 0)
+#: with the old floor 1e-8 weighted (23) by 1e8 and LM stalled at (26) 5e-5.
+SCALE_FLOOR = 1e-2
 #: LM iterations of the first (smoothing) solve; measured: it stalls after about 6.
 SMOOTH_ITERATIONS = 15
 #: LM iterations of the second solve.
@@ -150,7 +154,7 @@ class FieldResult:
         if not bad.size:
             return ""
         eq = "(27)" if self.skew else "(26)"
-        why = ("" if self.skew else " (negative curvature without Prop. 2.8's condition)")
+        why = ("" if self.skew else " (as with negative curvature without Prop. 2.8's condition)")
         return (f"{bad.size} of {self.unsolved.size} faces: no real cross field satisfies {eq} near the given "
                 f"surfaces{why}: faces {_ranges(bad)} (max residual {np.nanmax(self.residual):.1e}, "
                 f"min |sin(t, tbar)| {self.cross_sin.min():.2f}, surfaces moved {self.displacement:.1e} "
@@ -339,7 +343,7 @@ def _start_form(Y, F):
     ab = np.concatenate([sf.alpha, sf.beta], axis=1)
     rho = float(np.median(np.linalg.norm(ab, axis=1)))
     rscale = float(np.median(np.linalg.norm(sf.r, axis=2)))
-    return sf, sf.normals, ab, L, max(rho, 1e-8), max(rscale, 1e-8)
+    return sf, sf.normals, ab, L, max(rho, SCALE_FLOOR), max(rscale, SCALE_FLOOR)
 
 
 def _coords(vec, basis):

@@ -43,13 +43,15 @@ REMESHED = "remeshed"
 REMESH_IMPOSSIBLE = "remeshing impossible"
 #: Fewest vertices a side of M for a 3x3 submesh (the certifier's unit, Prop. 2.2).
 MIN_GRID = 4
+#: Default spacing: the middle side of Phi's bounding box over this (measured: a fifth gave a
+#: 3 x 3 grid on a plane / cylinder pair whose field is turned against the patch).
+DEFAULT_DIVISIONS = 8
 
 
 @dataclass(frozen=True)
 class RemeshOptions:
     """skew : 3.3 (27) instead of 3.2 (26); spacing : edge length of M (input units;
-    None: a fifth of the middle side of Phi's bounding box, about 6 x 6 vertices on a
-    square patch); optimise : 'auto' (only where the pencil fails),
+    None: the middle side of Phi's bounding box over DEFAULT_DIVISIONS); optimise : 'auto' (only where the pencil fails),
     'always' or 'never'."""
 
     skew: bool = False
@@ -87,7 +89,7 @@ class RemeshResult:
 
 def default_spacing(pair: SurfacePair) -> float:
     ext = np.sort(pair.V0.max(0) - pair.V0.min(0))
-    return float(ext[1] / 5.0)
+    return float(ext[1] / DEFAULT_DIVISIONS)
 
 
 def _needs_optimisation(cf, opts) -> bool:

@@ -30,7 +30,7 @@ def add_parser(subparsers):
     mode.add_argument("--planar", action="store_true", help="planar faces (3.2, conjugate cross fields (26))")
     mode.add_argument("--skew", action="store_true", help="skew faces (3.3, constraint (27))")
     p.add_argument("--spacing", type=float, default=None, metavar="H",
-                   help="edge length of the extracted mesh in PAIR's units (default: a fifth of the "
+                   help="edge length of the extracted mesh in PAIR's units (default: an eighth of the "
                         "bounding box's middle side)")
     p.add_argument("--positions", "-n", type=int, default=20, metavar="N",
                    help="positions of the interpolation (default 20, as the paper; the certificate may add more)")

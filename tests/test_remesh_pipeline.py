@@ -78,8 +78,9 @@ def test_end_to_end_small_pair(sphere_pair, skew):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: the shape-free polish ends on a rigid mesh (defect 1.8e-2 planar, "
-                                       "2.4e-2 skew at N = 27); the polish is being improved (engineers interp, refine1)")
+@pytest.mark.xfail(strict=True, reason="measured (also after merging main at a075a88): rigid (interval) at tol 1e-8; "
+                                       "the shape-free polish stalls, and the unpolished interpolation is rigid even "
+                                       "at tol 1e-4 (notes/remesh2.md)")
 def test_end_to_end_small_pair_certifies_flexible(sphere_pair):
     run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=8))
     assert run.outcome == DONE and run.pipeline.verdict == "flexible"

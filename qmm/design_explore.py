@@ -31,7 +31,10 @@ EXPLORE_HANDLE_RANGE = 0.02      # relative change of the handle distance each w
 @dataclass(frozen=True)
 class ExploreRequest:
     """constraints: numeric.design.partial.PartialConstraints; n_positions (N >= 2); handle (i, j)
-    or None (numeric.flexion's default); range (relative); iterations (LM per stage)."""
+    or None (numeric.flexion's default); range (relative); iterations (LM per stage); restore:
+    ``"handle"`` (the handle-driven flexion, any grid) or a type of numeric.design.TYPES (planar
+    3x3 only: the nearest angles of that type by the regularised Newton of 4.3.1 from the
+    constrained mesh's sector angles, then the exact flexion; :func:`_restore_by_type`)."""
 
     constraints: object
     n_positions: int = 10
@@ -39,6 +42,7 @@ class ExploreRequest:
     range: float = EXPLORE_HANDLE_RANGE
     iterations: int = 200
     solver_tol: float = EXPLORE_SOLVER_TOL
+    restore: str = "handle"
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,8 @@ def explore_design(seq, req: ExploreRequest, options=None, progress=None) -> Exp
         progress.say(f"partial-class constraints {', '.join(c.names())} (LM, 4.3.3)")
     part = constrain_mesh(seq.positions[0], seq.faces, seq.grid_shape, c)
     before = tnet_conditions(part.V, seq.grid_shape)
+    if req.restore != "handle":
+        return _restore_by_type(part, before, seq, req, options, progress)
     mesh = QuadMesh(part.V, seq.faces, grid_shape=seq.grid_shape)
     w = Weights(pl=1.0, n1=1.0) if c.planar else Weights()
     if progress:
@@ -112,6 +118,49 @@ def explore_design(seq, req: ExploreRequest, options=None, progress=None) -> Exp
                              solve=StageTime(float(res.time), int(res.iterations), 1), progress=progress)
     after = tnet_conditions(out.sequence.positions[out.reference], seq.grid_shape)
     return ExploreRun(part, res, out, after, before, notes)
+
+
+def _restore_by_type(part, before, seq, req, options, progress) -> ExploreRun:
+    """Restoration in the angles (planar 3x3): the design type's Newton from the constrained
+    mesh's sector angles (the minimum-norm steps land on the type's variety near them), the
+    exact flexion, certified (qmm.pipelines, base held: the positions are exact)."""
+    from numeric.design import design_3x3
+    from numeric.design.partial import grid_sector_angles, tnet_conditions
+    from numeric.errors import MeshError
+
+    from .pipelines.certified import certified_sequence
+    from .pipelines.options import PipelineOptions
+    from .pipelines.records import StageTime
+    if not req.constraints.planar:
+        raise MeshError(f"--restore {req.restore} works in the sector angles: it needs planar faces (add 'planar')")
+    X = grid_sector_angles(part.V, seq.grid_shape)
+    if progress:
+        progress.say(f"restore flexibility in the angles: nearest {req.restore} design (4.3.1 Newton)")
+    try:
+        d = design_3x3(req.restore, angles=X, n_positions=int(req.n_positions))
+    except MeshError as exc:
+        return ExploreRun(part, _Failed(str(exc)), None, None, before, ())
+    out = certified_sequence(d.sequence, options or PipelineOptions(), reference=0, base=None,
+                             solve=StageTime(0.0, int(d.newton.iterations), 1), progress=progress)
+    after = tnet_conditions(out.sequence.positions[out.reference], seq.grid_shape)
+    note = (f"restored in the angles as type {req.restore} {d.params}: largest sector change "
+            f"{float(abs(d.sectors.ravel() - X).max()):.3g} rad")
+    return ExploreRun(part, _Failed(""), out, after, before, (note,))
+
+
+@dataclass(frozen=True)
+class _Failed:
+    """A solver record for the angle restoration (success when ``reason`` is empty)."""
+
+    reason: str
+
+    @property
+    def success(self) -> bool:
+        return not self.reason
+
+    @property
+    def meta(self) -> dict:
+        return {}
 
 
 def tnet_summary(rep) -> str:

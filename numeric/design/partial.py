@@ -38,7 +38,7 @@ from ..lm import LMOptions, levenberg_marquardt
 from ..problem import Problem, VariableLayout
 from ..residuals import CAnchor, CClose, CNorm, CPlanar, ResidualBlock
 
-__all__ = ["CVerticalPolylines", "PartialConstraints", "PartialResult", "constrain_mesh", "grid_polylines",
+__all__ = ["grid_sector_angles", "CVerticalPolylines", "PartialConstraints", "PartialResult", "constrain_mesh", "grid_polylines",
            "tnet_conditions", "TNetReport", "TNET_TOL"]
 
 #: A T-net condition holds when its measure (radians, or planarity over the mean diagonal) is below this.
@@ -208,3 +208,20 @@ def tnet_conditions(V, grid_shape, tol: float = TNET_TOL) -> TNetReport:
         failed.append(f"trapezoidal faces: neither family of opposite edges is parallel (largest angle "
                       f"between row edges {np.degrees(rp):.3g} deg, between column edges {np.degrees(cp):.3g} deg)")
     return TNetReport(pl, rp, cp, vr, vc, not failed, tuple(failed))
+
+
+def grid_sector_angles(V, grid_shape=(4, 4)) -> np.ndarray:
+    """Sector angles (16,) of the four interior vertices of a 4x4-vertex grid mesh, in the order of
+    :mod:`numeric.design.stars` (the design variables of 4.3.1)."""
+    if tuple(int(v) for v in grid_shape) != (4, 4):
+        raise MeshError(f"sector angles of a 3x3 mesh need a 4x4 vertex grid, got {tuple(grid_shape)}")
+    P = np.asarray(V, dtype=np.float64).reshape(4, 4, 3)
+    out = np.zeros((2, 2, 4))
+    for a in range(2):
+        for b in range(2):
+            c = P[a + 1, b + 1]
+            e = [P[a + 1, b + 2] - c, P[a + 2, b + 1] - c, P[a + 1, b] - c, P[a, b + 1] - c]
+            for k in range(4):
+                x, y = e[k], e[(k + 1) % 4]
+                out[a, b, k] = np.arccos(np.clip(np.dot(x, y) / np.linalg.norm(x) / np.linalg.norm(y), -1, 1))
+    return out.ravel()

@@ -68,6 +68,9 @@ def add_parser(subparsers):
                    help="relative change of the handle distance each way (default 0.02)")
     e.add_argument("--handle", type=int, nargs=2, metavar=("I", "J"), help="handle vertices")
     e.add_argument("--iterations", type=int, default=200, help="LM iterations per stage (default 200)")
+    e.add_argument("--restore", default="handle", metavar="HOW",
+                   help="handle (default: handle-driven flexion, every mesh free, any grid) or a 3x3 type "
+                        "(planar 3x3: nearest angles of that type, exact flexion)")
     e.add_argument("--out", "-o", required=True, metavar="OUT.npz")
     e.add_argument("--quiet", "-q", action="store_true")
     e.set_defaults(run=run_explore)
@@ -224,7 +227,10 @@ def run_explore(args) -> int:
         ref = (r.positions[0], r.faces)
     cons = parse_constraints(args.constraints, ref)
     req = ExploreRequest(cons, args.positions, None if args.handle is None else tuple(args.handle),
-                         0.02 if args.range is None else args.range, args.iterations)
+                         0.02 if args.range is None else args.range, args.iterations, restore=args.restore)
+    if args.restore != "handle":
+        from numeric.design.types import get_type
+        get_type(args.restore)
     progress = Progress("design explore", quiet=args.quiet)
     run = explore_design(seq, req, progress=progress)
     res = run.solver
@@ -233,6 +239,8 @@ def run_explore(args) -> int:
     if not run.success:
         print(f"{head}; flexion FAILED ({res.reason}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
+    for n in run.notes:
+        print(f"qmm design explore: note: {n}", file=sys.stderr)
     pr = run.pipeline
     from numeric.io import write_npz
     write_npz(args.out, pr.sequence)

@@ -12,7 +12,8 @@ record per finished task (``id``, ``type``, ``seed``, ``positions``, ``status`` 
 ``failed``, ``verdict``, ``proof``, ``defect``, ``attempts``, ``seconds``, ``mesh`` (path of
 the task's .npz relative to DIR), ``error``).  Resumable: tasks whose ``id`` is already in the
 catalogue are skipped.  A task that raises is recorded as ``failed`` with the message; the
-others run on.  Scheduler: a ``dask.distributed`` LocalCluster (one single-threaded worker
+others run on.  With Parquet output (:func:`write_parquet`, pyarrow) the same records also go to
+``DIR/catalogue.parquet`` at the end.  Scheduler: a ``dask.distributed`` LocalCluster (one single-threaded worker
 process per core) unless an address of an existing cluster is given.
 """
 from __future__ import annotations
@@ -23,9 +24,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Task", "CombescureTask", "parse_spec", "run_task", "run_sweep", "read_catalogue"]
+__all__ = ["Task", "CombescureTask", "parse_spec", "run_task", "run_sweep", "read_catalogue", "write_parquet"]
 
 CATALOGUE = "catalogue.jsonl"
+PARQUET = "catalogue.parquet"
+#: Parquet columns (every record's keys; nested values such as ``params`` as JSON text).
+PARQUET_COLUMNS = ("id", "type", "seed", "positions", "input", "row", "col", "status", "verdict", "proof", "defect",
+                   "attempts", "params", "seconds", "mesh", "error")
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,34 @@ def read_catalogue(out_dir) -> list:
     if not path.exists():
         return []
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def write_parquet(out_dir) -> Path:
+    """DIR/catalogue.parquet from every record of DIR/catalogue.jsonl (the JSON lines stay the
+    resumable record; the Parquet file is rewritten whole).  Needs pyarrow (the 'parquet' extra)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        from .errors import CommandError
+        raise CommandError("Parquet output needs pyarrow, which is not installed: "
+                           "pip install 'quad-mesh-mechanisms[parquet]'") from None
+    recs = read_catalogue(out_dir)
+    cols = {k: [] for k in PARQUET_COLUMNS}
+    for r in recs:
+        for k in PARQUET_COLUMNS:
+            v = r.get(k)
+            cols[k].append(json.dumps(v) if isinstance(v, (dict, list)) else v)
+    types = dict(id=pa.string(), type=pa.string(), seed=pa.int64(), positions=pa.int64(), input=pa.string(),
+                 row=pa.float64(), col=pa.float64(), status=pa.string(), verdict=pa.string(), proof=pa.string(),
+                 defect=pa.float64(), attempts=pa.int64(), params=pa.string(), seconds=pa.float64(),
+                 mesh=pa.string(), error=pa.string())
+    table = pa.table({k: pa.array(cols[k], type=types[k]) for k in PARQUET_COLUMNS})
+    path = Path(out_dir) / PARQUET
+    tmp = path.with_suffix(".parquet.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
 
 
 def _client(scheduler, n_workers):

@@ -68,3 +68,20 @@ def test_combescure_grid_sweep(tmp_path):
         assert (r["status"] == "ok" and r["verdict"] == "flexible") or \
             (r["status"] == "failed" and "turn face" in r["error"])
     assert any(r["status"] == "ok" for r in recs.values())
+
+
+def test_cli_explore_parquet_matches_the_json_lines(tmp_path, capsys):
+    pq = pytest.importorskip("pyarrow.parquet")
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"types": ["linear_conjugate"],
+                                "seeds": [2, 4], "positions": 4}))
+    assert main(["explore", str(spec), "--out", str(tmp_path / "cat"), "--workers", "1", "-q",
+                 "--format", "parquet"]) == 0
+    assert "catalogue.parquet" in capsys.readouterr().out
+    t = pq.read_table(tmp_path / "cat" / "catalogue.parquet").to_pylist()
+    recs = {r["id"]: r for r in read_catalogue(tmp_path / "cat")}
+    assert len(t) == 2 and {r["id"] for r in t} == set(recs)
+    for r in t:
+        j = recs[r["id"]]
+        assert r["verdict"] == j["verdict"] == "flexible" and r["defect"] == j["defect"]
+        assert json.loads(r["params"]) == j["params"] and r["mesh"] == j["mesh"]

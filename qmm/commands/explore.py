@@ -20,6 +20,9 @@ def add_parser(subparsers):
     p.add_argument("--out", "-o", required=True, metavar="DIR", help="catalogue folder (created)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask.distributed scheduler")
     p.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
+    p.add_argument("--format", choices=["jsonl", "parquet"], default="jsonl",
+                   help="catalogue format: JSON lines (default; always written, resumable) or also "
+                        "DIR/catalogue.parquet at the end (needs pyarrow: the 'parquet' extra)")
     p.add_argument("--quiet", "-q", action="store_true")
     p.set_defaults(run=run)
     return p
@@ -35,6 +38,12 @@ def run(args) -> int:
     except UnicodeDecodeError:
         raise CommandError(f"{args.spec}: not a JSON text file") from None
     tasks = parse_spec(data)
+    if args.format == "parquet":
+        try:
+            import pyarrow  # noqa: F401  (checked before any work)
+        except ImportError:
+            raise CommandError("--format parquet needs pyarrow, which is not installed: "
+                               "pip install 'quad-mesh-mechanisms[parquet]'") from None
     if args.workers is not None and args.workers < 1:
         raise CommandError("--workers must be at least 1")
     from numeric.io import check_output_path
@@ -43,6 +52,10 @@ def run(args) -> int:
     progress.say(f"explore: {len(tasks)} tasks on {'scheduler ' + args.scheduler if args.scheduler else 'a local cluster'}")
     c = run_sweep(tasks, out, scheduler=args.scheduler, n_workers=args.workers, progress=progress)
     rate = (c["ok"] + c["failed"]) / c["seconds"] if c["seconds"] else 0.0
+    extra = ""
+    if args.format == "parquet":
+        from ..explore import write_parquet
+        extra = f", {write_parquet(out).name}"
     print(f"qmm explore: {c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped (already in the catalogue), "
-          f"{c['seconds']:.1f} s ({rate:.2f} tasks/s) -> {out / 'catalogue.jsonl'}")
+          f"{c['seconds']:.1f} s ({rate:.2f} tasks/s) -> {out / 'catalogue.jsonl'}{extra}")
     return EXIT_OK

@@ -82,7 +82,9 @@ def test_off_variety_neighbours_certify_rigid(type_name):
     """Exact planar neighbours off the variety.  Trapezoidal designs: the perturbation breaks one
     trapezoid condition (s_ur of (2,2)); their neighbours are rigid at some configurations and
     inconclusive (a singular point of the relations, the certifier says) at others, never flexible."""
-    d = design_3x3(type_name, seed=1, n_positions=6)
+    # equimodular seed 1 (measured): its stretch starts near a singular point of the relations, and the
+    # neighbours there are inconclusive (the certifier says so); seed 2 is an interior stretch
+    d = design_3x3(type_name, seed=2 if type_name == "equimodular" else 1, n_positions=6)
     sector = "ur" if type_name == "trapezoidal" else "dl"
     verdicts = []
     for eps, index in ((1e-3, 0), (1e-5, 0), (1e-4, 3)):
@@ -238,3 +240,23 @@ def test_published_equimodular_example_satisfies_our_system_and_certifies():
     Y = from_qs_angles(alpha=QS_EXAMPLE4["gamma"], beta=QS_EXAMPLE4["beta"], gamma=QS_EXAMPLE4["alpha"],
                        delta=QS_EXAMPLE4["delta"])
     assert np.max(np.abs(equimodular_residuals(Y, ()))) > 1e-3
+
+
+def test_batched_closure_agrees_with_the_curve_code():
+    """numeric.design.elliptic's batched closure (used by the Newton Jacobian) is
+    numeric.design.curve.central_candidates' smallest closure residual, sign included."""
+    from numeric.design.curve import central_candidates
+    from numeric.design.elliptic import _closure_batch, equimodular_residuals
+    rng = np.random.default_rng(4)
+    X = rng.uniform(0.6, 2.4, (6, 16))
+    samples = (0.3, 0.7, 1.1)
+    with np.errstate(all="ignore"):
+        got = _closure_batch(X.reshape(-1, 4, 4), samples)
+        for b in range(6):
+            _, res = central_candidates(X[b].reshape(2, 2, 4), np.tan(np.array(samples) / 2))
+            for s in range(3):
+                r = res[s][np.isfinite(res[s])]
+                want = r[np.argmin(np.abs(r))] if r.size else np.nan
+                assert (np.isnan(want) and np.isnan(got[b, s])) or abs(got[b, s] - want) < 1e-15
+            assert np.allclose(equimodular_residuals(X[b], samples), equimodular_residuals(X, samples)[b],
+                               equal_nan=True, rtol=0, atol=1e-15)

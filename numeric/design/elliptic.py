@@ -78,11 +78,7 @@ def _chain_coefficients(X):
 def cover_quadratic(c, role):
     """(a, b, c) (3,) of the branch quartic ``a X^2 + b X + c`` (X = t^2) of the cover over the
     fold ``role`` ('x' or 'y') of the pair relation with coefficients c (module docstring)."""
-    k22, k20, k02, k11, k00 = c
-    b = k11 * k11 - 4 * (k22 * k00 + k20 * k02)
-    if role == "x":
-        return np.array([-4 * k22 * k20, b, -4 * k02 * k00])
-    return np.array([-4 * k22 * k02, b, -4 * k20 * k00])
+    return _cover_batch(np.asarray(c, dtype=np.float64), role)
 
 
 def modulus_invariant(c):
@@ -92,22 +88,55 @@ def modulus_invariant(c):
         return b * b / (a * cc)
 
 
+def _closure_batch(S, samples):
+    """Signed closure residual (B, s) of the root combination smallest in size at each sampled
+    drive fold: the batched form of :func:`.curve.central_candidates` (same relations, same root
+    formulas; tested against it).  S (B, 4, 4) sector blocks."""
+    from .curve import closure_residuals
+    from .stars import solve_x, solve_y
+    z = np.broadcast_to(np.tan(np.asarray(samples, dtype=np.float64) / 2), (S.shape[0], len(samples)))
+    c00 = pair_coefficients(S[:, 0], 0)[:, None, :]           # (1,1) right/down: z -> w
+    c01 = pair_coefficients(S[:, 1], 1)[:, None, :]           # (1,2) down/left: z -> v
+    c10 = pair_coefficients(S[:, 2], 3)[:, None, None, :]     # (2,1) up/right: w -> u
+    c11 = pair_coefficients(S[:, 3], 2)[:, None, None, None, None, :]   # (2,2) left/up: (u, v)
+    W = solve_y(c00, z)                                       # (B, s, 2)
+    Vv = solve_x(c01, z)                                      # (B, s, 2)
+    U = solve_y(c10, W)                                       # (B, s, 2, 2): [i (w root), k]
+    res = closure_residuals(c11, U[:, :, :, None, :], Vv[:, :, None, :, None])   # (B, s, i, j, k)
+    res = res.reshape(res.shape[0], res.shape[1], 8)
+    finite = np.isfinite(res)
+    k = np.argmin(np.where(finite, np.abs(res), np.inf), axis=-1)
+    best = np.take_along_axis(res, k[..., None], -1)[..., 0]
+    return np.where(np.any(finite, axis=-1), best, np.nan)
+
+
 def equimodular_residuals(X, samples=SAMPLES):
-    """1 + 12 + len(samples) residuals of the equimodular elliptic type (module docstring)."""
+    """1 + 12 + len(samples) residuals of the equimodular elliptic type (module docstring).
+
+    X (16,) or a batch (B, 16) (then (B, m): the Newton Jacobian evaluates all its differences
+    in one call)."""
     X = np.asarray(X, dtype=np.float64)
-    K = _chain_coefficients(X)
-    central = X[[0, 5, 14, 11]]
-    out = [np.sum(central) - 2 * np.pi]
+    single = X.ndim == 1
+    S = X.reshape(-1, 4, 4)
+    K = [pair_coefficients(S[:, blk], k) for blk, k in _CHAIN]
+    out = [np.sum(S.reshape(-1, 16)[:, [0, 5, 14, 11]], axis=1) - 2 * np.pi]
     for ends in _EDGES.values():
-        p, q = (cover_quadratic(K[i], role) for i, role in ends)
-        out += list(np.cross(p / np.linalg.norm(p), q / np.linalg.norm(q)))
+        p, q = (_cover_batch(K[i], role) for i, role in ends)
+        cr = np.cross(p / np.linalg.norm(p, axis=1, keepdims=True), q / np.linalg.norm(q, axis=1, keepdims=True))
+        out += [cr[:, 0], cr[:, 1], cr[:, 2]]
     if len(samples):
-        _, res = central_candidates(X.reshape(2, 2, 4), np.tan(np.asarray(samples, dtype=np.float64) / 2))
-        finite = np.isfinite(res)
-        k = np.argmin(np.where(finite, np.abs(res), np.inf), axis=-1)
-        best = np.where(np.any(finite, axis=-1), np.take_along_axis(res, k[:, None], -1)[:, 0], np.nan)
-        out += list(best)          # signed: Newton converges quadratically on a signed residual
-    return np.array(out)
+        # signed: Newton converges quadratically on a signed residual
+        out += list(_closure_batch(S, samples).T)
+    r = np.stack(out, axis=1)
+    return r[0] if single else r
+
+
+def _cover_batch(c, role):
+    k22, k20, k02, k11, k00 = np.moveaxis(c, -1, 0)
+    b = k11 * k11 - 4 * (k22 * k00 + k20 * k02)
+    if role == "x":
+        return np.stack([-4 * k22 * k20, b, -4 * k02 * k00], axis=-1)
+    return np.stack([-4 * k22 * k02, b, -4 * k20 * k00], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -182,7 +211,7 @@ def prepare_equimodular(x0, params, newton_options):
         return np.asarray(x0, dtype=np.float64), {}
     with np.errstate(all="ignore"):
         nr = regularised_newton(lambda x: equimodular_residuals(x, ()), x0,
-                                replace(newton_options, tol=STAGE1_TOL))
+                                replace(newton_options, tol=STAGE1_TOL), vectorised=True)
     if not nr.converged:
         raise MeshError(f"equimodular stage 1 (covers) did not converge (residual {nr.residual:.1e})")
     return nr.x, {"samples": _pick_samples(nr.x)}

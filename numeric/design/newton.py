@@ -49,7 +49,11 @@ class NewtonResult:
     converged: bool
 
 
-def _jacobian(fun, x, h):
+def _jacobian(fun, x, h, vectorised=False):
+    if vectorised:                      # fun takes (B, n) -> (B, m): all differences in one call
+        E = h * np.eye(x.size)
+        R = np.asarray(fun(np.concatenate([x + E, x - E])))
+        return ((R[:x.size] - R[x.size:]) / (2 * h)).T
     cols = []
     for e in np.eye(x.size):
         cols.append((fun(x + h * e) - fun(x - h * e)) / (2 * h))
@@ -57,11 +61,12 @@ def _jacobian(fun, x, h):
 
 
 def regularised_newton(fun: Callable[[np.ndarray], np.ndarray], x0,
-                       options: NewtonOptions = NewtonOptions()) -> NewtonResult:
+                       options: NewtonOptions = NewtonOptions(), vectorised: bool = False) -> NewtonResult:
     """Solve ``fun(x) = 0`` by ``x <- x - pinv(J(x)) fun(x)`` (4.3.1) from ``x0``.
 
     fun : (n,) -> (m,) float, m <= n typically.  Non-finite residuals stop the
-    iteration (not converged).  Returns a :class:`NewtonResult`.
+    iteration (not converged).  ``vectorised``: fun also maps (B, n) -> (B, m) (the
+    Jacobian's 2n evaluations then take one call).  Returns a :class:`NewtonResult`.
     """
     x = np.array(x0, dtype=np.float64)
     r = np.asarray(fun(x), dtype=np.float64)
@@ -76,7 +81,7 @@ def regularised_newton(fun: Callable[[np.ndarray], np.ndarray], x0,
         k = options.stall_iterations
         if len(history) > k and not res < options.stall_factor * history[-1 - k]:
             return NewtonResult(x, it, res, False)
-        J = _jacobian(fun, x, options.step)
+        J = _jacobian(fun, x, options.step, vectorised)
         if not np.all(np.isfinite(J)):
             return NewtonResult(x, it, res, False)
         h = -np.linalg.pinv(J, rcond=options.rcond) @ r

@@ -101,7 +101,8 @@ def solve_angles(type_name, x0, params, options=DesignOptions()):
     t = get_type(type_name)
     extra = {"normalised": True} if t.normalised else {}
     with np.errstate(all="ignore"):
-        return regularised_newton(lambda x: t.residuals(x, **params, **extra), x0, options.newton)
+        return regularised_newton(lambda x: t.residuals(x, **params, **extra), x0, options.newton,
+                                  vectorised=t.vectorised)
 
 
 def _lengths_try(options, rng):

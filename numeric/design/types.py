@@ -213,6 +213,7 @@ class DesignType:
     normalised: bool = False      # Newton on residuals(X, normalised=True) (no degenerate zeros)
     prepare: object = None        # (x0, params, newton_options) -> (x0', extra params) before Newton
     reject: object = None         # X -> None or the reason a converged X is not of this type
+    vectorised: bool = False      # residuals also take a batch (B, 16) -> (B, m) (one call per Jacobian)
 
 
 def _iso_guess(rng, kinds=("iso",) * 4, **_):
@@ -258,7 +259,7 @@ TYPES = {
     "equimodular": DesignType("equimodular", equimodular_residuals, {}, equimodular_guess,
                               "equimodular elliptic type (Izmestiev 2017; Nurmatov et al. 2025): the covers of "
                               "every central fold agree, closure at sampled drive folds",
-                              prepare=prepare_equimodular, reject=reject_equimodular),
+                              prepare=prepare_equimodular, reject=reject_equimodular, vectorised=True),
 }
 
 

@@ -3,7 +3,7 @@
 For each type and each seed 0..K-1: ``numeric.design.design_3x3`` (random guesses from the seed,
 regularised Newton, exact curve following, realisation; up to DesignOptions.attempts restarts)
 and ``algebra.certificate.certify_sequence`` at the default tol.  Best of 3 repetitions of the
-whole per-type loop (wall time).  Usage: python benchmarks/design_rates.py [K] [N]
+whole per-type loop (wall time; CPU time of this process beside it, the machine being shared).  Usage: python benchmarks/design_rates.py [K] [N]
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from numeric.design import TYPES, design_3x3  # noqa: E402
 
 def run_type(name, K, N):
     ok = certified = attempts = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for seed in range(K):
         try:
             d = design_3x3(name, seed=seed, n_positions=N)
@@ -35,7 +35,7 @@ def run_type(name, K, N):
         attempts += d.attempts
         c = certify_sequence(d.sequence.positions, d.sequence.faces, (4, 4))
         certified += c.verdict == "flexible"
-    return time.perf_counter() - t0, ok, certified, attempts
+    return time.perf_counter() - t0, ok, certified, attempts, time.process_time() - c0
 
 
 def main(argv=None):
@@ -45,15 +45,18 @@ def main(argv=None):
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
           f"commit {commit}; {K} seeds per type, N = {N} positions, best of 3")
-    print(f"{'type':<18} {'designed':>9} {'certified':>10} {'attempts/design':>16} {'s/design':>9} {'certified/min':>14}")
+    print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"{'type':<18} {'designed':>9} {'certified':>10} {'attempts/design':>16} {'s/design':>9} {'certified/min':>14} "
+          f"{'CPU s/design':>13} {'certified/CPU-min':>18}")
     for name in TYPES:
         best = None
         for _ in range(3):
             r = run_type(name, K, N)
             best = r if best is None or r[0] < best[0] else best
-        wall, ok, cert, att = best
+        wall, ok, cert, att, cpu = best
         print(f"{name:<18} {ok:>6}/{K:<2} {cert:>7}/{K:<2} {att / max(ok, 1):>16.1f} {wall / max(ok, 1):>9.2f} "
-              f"{60 * cert / wall:>14.1f}")
+              f"{60 * cert / wall:>14.1f} {cpu / max(ok, 1):>13.2f} {60 * cert / cpu:>18.1f}")
+    print(f"load average at end: {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

@@ -95,3 +95,16 @@ def test_cli_design_explore(tmp_path):
     assert "verdict flexible" in p.stdout and "not a T-net" in p.stdout
     rec = json.loads((tmp_path / "o.certificate.json").read_text())
     assert rec["context"]["explore"]["certified_tnet"]["is_tnet"] is False
+
+
+def test_cli_design_explore_refuses_bad_restore_before_work(tmp_path):
+    import os
+    from numeric.io import write_npz
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    write_npz(tmp_path / "in.npz", MeshSequence(bumpy_grid(4, 5)[None], grid_faces(4, 5), (4, 5)))
+    for cons, restore, msg in (("vertical-cols", "voss", "planar faces"), ("planar", "voss", "4x4 vertex grid"),
+                               ("planar", "nope", "unknown 3x3 design type")):
+        p = _qmm("design", "explore", str(tmp_path / "in.npz"), "--constraints", cons, "--restore", restore,
+                 "--out", str(tmp_path / "o.npz"), cwd=root)
+        assert p.returncode == 2 and msg in p.stderr and "partial-class" not in p.stderr   # no LM ran
+    assert not (tmp_path / "o.npz").exists()

@@ -231,6 +231,13 @@ def run_explore(args) -> int:
     if args.restore != "handle":
         from numeric.design.types import get_type
         get_type(args.restore)
+        if not cons.planar:
+            raise CommandError(f"--restore {args.restore} works in the sector angles: it needs planar faces "
+                               "(add 'planar' to --constraints)")
+        if tuple(seq.grid_shape or ()) != (4, 4):
+            raise CommandError(f"--restore {args.restore} designs a 3x3 mesh: INPUT must be a 4x4 vertex grid")
+    elif seq.grid_shape is None:
+        raise CommandError("qmm design explore needs a regular grid mesh (grid_shape)")
     progress = Progress("design explore", quiet=args.quiet)
     run = explore_design(seq, req, progress=progress)
     res = run.solver

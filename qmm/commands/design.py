@@ -34,7 +34,7 @@ def add_parser(subparsers):
     sub = p.add_subparsers(dest="design_command", metavar="WHAT", required=True)
     q = sub.add_parser("3x3", help="a flexible planar 3x3 of a named type with its exact flexion")
     q.add_argument("--type", required=True,
-                   help="voss, isogonal, linear_conjugate, orthodiagonal or trapezoidal (notes/design.md; "
+                   help="voss, isogonal, linear_conjugate, orthodiagonal, trapezoidal or equimodular (notes/design.md; "
                         "the list is numeric.design.TYPES, checked when the command runs)")
     src = q.add_mutually_exclusive_group()
     src.add_argument("--angles", metavar="FILE.json",
@@ -68,6 +68,9 @@ def add_parser(subparsers):
                    help="relative change of the handle distance each way (default 0.02)")
     e.add_argument("--handle", type=int, nargs=2, metavar=("I", "J"), help="handle vertices")
     e.add_argument("--iterations", type=int, default=200, help="LM iterations per stage (default 200)")
+    e.add_argument("--restore", default="handle", metavar="HOW",
+                   help="handle (default: handle-driven flexion, every mesh free, any grid) or a 3x3 type "
+                        "(planar 3x3: nearest angles of that type, exact flexion)")
     e.add_argument("--out", "-o", required=True, metavar="OUT.npz")
     e.add_argument("--quiet", "-q", action="store_true")
     e.set_defaults(run=run_explore)
@@ -224,7 +227,17 @@ def run_explore(args) -> int:
         ref = (r.positions[0], r.faces)
     cons = parse_constraints(args.constraints, ref)
     req = ExploreRequest(cons, args.positions, None if args.handle is None else tuple(args.handle),
-                         0.02 if args.range is None else args.range, args.iterations)
+                         0.02 if args.range is None else args.range, args.iterations, restore=args.restore)
+    if args.restore != "handle":
+        from numeric.design.types import get_type
+        get_type(args.restore)
+        if not cons.planar:
+            raise CommandError(f"--restore {args.restore} works in the sector angles: it needs planar faces "
+                               "(add 'planar' to --constraints)")
+        if tuple(seq.grid_shape or ()) != (4, 4):
+            raise CommandError(f"--restore {args.restore} designs a 3x3 mesh: INPUT must be a 4x4 vertex grid")
+    elif seq.grid_shape is None:
+        raise CommandError("qmm design explore needs a regular grid mesh (grid_shape)")
     progress = Progress("design explore", quiet=args.quiet)
     run = explore_design(seq, req, progress=progress)
     res = run.solver
@@ -233,6 +246,8 @@ def run_explore(args) -> int:
     if not run.success:
         print(f"{head}; flexion FAILED ({res.reason}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
+    for n in run.notes:
+        print(f"qmm design explore: note: {n}", file=sys.stderr)
     pr = run.pipeline
     from numeric.io import write_npz
     write_npz(args.out, pr.sequence)

@@ -198,18 +198,26 @@ def main():
     S = starts()
     hdr = ["row", "|V|", "|F|", "N", "#it ours/paper", "T [s] ours/paper", "E_max ours/paper",
            "E_2 ours/paper", "ok", "N certified", "polish T [s] (#it)", "certify+densify T [s]",
-           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
-    rows = []
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict", "CPU [s] solve + cert ours / paper",
+           "ratio ours/paper"]
+    rows, ratios = [], []
     for row, (kind, data) in S.items():
+        c0 = time.process_time()
         res = run_row(kind, data)
         p = PAPER[row]
         nF = (data[0] if kind == "interpolate" else data).F.shape[0]
         cert = ["-"] * 6 if args.no_certify or not res.success else certified_columns(row, kind, res)
+        cpu = time.process_time() - c0
+        ratios.append(cpu / p[3])
         rows.append([row, str(res.positions.shape[1]), str(nF), str(res.positions.shape[0]),
                      f"{res.iterations} / {p[2]}", f"{res.time:.2f} / {p[3]}",
                      f"{res.metrics.emax:.1e} / {p[4]:.1e}", f"{res.metrics.e2:.1e} / {p[5]:.1e}",
-                     "yes" if res.success else "NO: " + res.reason, *cert])
+                     "yes" if res.success else "NO: " + res.reason, *cert, f"{cpu:.2f} / {p[3]}",
+                     f"{cpu / p[3]:.0f}"])
     _table(hdr, rows, md)
+    print(f"\nCPU time ours/paper ({'solve only' if args.no_certify else 'solve + certified pipeline'}): "
+          f"median {float(np.median(ratios)):.0f}, best {min(ratios):.0f}, worst {max(ratios):.0f}; "
+          f"load average {os.getloadavg()[0]:.1f}")
     if args.only_flexions:
         return
     print("\n# Where a row's time goes (cProfile shares)\n")

@@ -122,7 +122,26 @@ def one(n_vertices: int, solver: str, repeat: int) -> dict:
     out["cpu"], out["wall"] = min(cpu), min(wall)
     out["peak_rss_gib"] = _rss_gib()
     out["blas"] = _linked_blas(solver)
+    if solver == "multifrontal":            # multiply-adds of one factorisation: the rate reached
+        from numeric.sparse import factor_statistics
+        st = factor_statistics(sol._mf)
+        out["gflops"] = 2.0 * st["flops"] / 1e9
+        out["blas"] += f"; {out['gflops']:.0f} GFlop per factorisation, hub {st['hub']}"
     return out
+
+
+def dgemm_rate(n: int = 3000) -> float:
+    """GFlop/s of one ``n x n`` dgemm through scipy's BLAS in this process (CPU time):
+    what the dense kernels of the project's solvers can reach here at best."""
+    from scipy.linalg import blas
+    a = np.random.default_rng(0).normal(size=(n, n))
+    blas.dgemm(1.0, a, a)
+    best = float("inf")
+    for _ in range(3):
+        c0 = time.process_time()
+        blas.dgemm(1.0, a, a)
+        best = min(best, time.process_time() - c0)
+    return 2.0 * n ** 3 / best / 1e9
 
 
 def main():
@@ -145,6 +164,7 @@ def main():
           f"commit {commit}, N = 20, order 2, best of {args.repeat} refactorisations, "
           f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, "
           f"MKL_NUM_THREADS={os.environ['MKL_NUM_THREADS']}, load {os.getloadavg()[0]:.1f})\n")
+    print(f"dgemm 3000 x 3000 (scipy's OpenBLAS, 1 thread): {dgemm_rate():.1f} GFlop/s CPU\n")
     rows = []
     for n in (int(v) for v in args.sizes.split(",")):
         for name in args.solvers.split(","):

@@ -94,6 +94,7 @@ class Row:
         self.name, self.seq, self.iterations, self.time = name, seq, iterations, seconds
         self.ok, self.note, self.weights = ok, note, weights
         self.free_shape, self.producer = free_shape, producer
+        self.cpu = seconds        # CPU seconds of the solve (build_rows sets it; time.process_time)
         self.base = None          # the given mesh of a handle row (for the distance of a moved base)
         self.reference = int(seq.meta.get("reference", 0))
         self.metrics = isometry_metrics(seq.positions, seq.faces, reference=seq.meta.get("reference", 0))
@@ -170,9 +171,12 @@ def build_rows(wanted):
         names = [coarse_name] + [f[0] for f in fine]
         if not any(n in wanted for n in names):
             continue
+        c0 = time.process_time()
         cur = chains[key]()
+        cur.cpu = time.process_time() - c0
         rows[coarse_name] = cur
         for name, rounds, w, planar in fine:
+            c0 = time.process_time()
             if rounds == 2:       # the paper's row is the result of two rounds: time both
                 mid = _refine_row(name, cur, w, planar)
                 t_mid, it_mid = mid.time, mid.iterations
@@ -183,6 +187,7 @@ def build_rows(wanted):
                 cur = cur2
             else:
                 cur = _refine_row(name, cur, w, planar)
+            cur.cpu = time.process_time() - c0
             rows[name] = cur
     return [rows[n] for n in PAPER if n in rows and n in wanted]
 
@@ -237,24 +242,36 @@ def main():
     hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
            "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
            "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
-           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
-    out = []
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict",
+           "CPU [s] solve + cert ours / paper", "ratio ours/paper"]
+    out, ratios = [], []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
         cert = ["-"] * 7
+        cpu = r.cpu
         if not args.no_certify:
+            c0 = time.process_time()
             pr, cert = certify(r)
+            cpu += time.process_time() - c0
             print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
                   + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
                   + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)
         wt = " ".join(f"{v:g}" for v in (w.len, w.vol, w.pl, w.n1, w.cl, w.fl1, w.fl2, w.fix))
         out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
                     f"{r.iterations} / {_fmt(p[2], 'd')}", f"{r.time:.2f} / {_fmt(p[3], 'g')}",
-                    f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert])
+                    f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert,
+                    f"{cpu:.2f} / {_fmt(p[3], 'g')}", "-" if p[3] is None else f"{cpu / p[3]:.1f}"])
+        if p[3] is not None and r.iterations > 0:      # optimised rows only
+            ratios.append(cpu / p[3])
         print(f"  [{r.name}] {r.note}", file=sys.stderr, flush=True)
     from flex_table1 import _table
     _table(hdr, out, args.markdown)
+    if ratios:
+        what = "solve only (--no-certify)" if args.no_certify else "solve + certified pipeline"
+        print(f"\nCPU time ours/paper over the {len(ratios)} optimised rows ({what}): median "
+              f"{float(np.median(ratios)):.1f}, best {min(ratios):.1f}, worst {max(ratios):.1f}; "
+              f"load average {os.getloadavg()[0]:.1f} at the end")
 
 
 if __name__ == "__main__":

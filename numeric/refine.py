@@ -39,13 +39,12 @@ get a sequence of finer meshes" (4.2, Figs. 16-18, 20; Table 1 rows 16b, 16d,
    quads and rows 17c, 18b, 20b of Table 1; (1) first does not.
 
    Why a round needs more than the paper's 10 iterations
-   (benchmarks/RESULTS.md "table1"): (1) takes 4-6 iterations (quadratic
-   convergence from E_max 0.1-0.7 to the target), (2) its 10 (it never
-   converges in them: the subdivided derivatives do not fit the moved
-   positions), (3) its 10 (the flex goal is never met: the refined meshes
-   are not infinitesimally flexible at isometry, certified rigid), and (4)
-   0-20 of linear convergence back to the target (the solution sets are
-   singular).
+   (benchmarks/RESULTS.md "table1"): (1) takes 3-5 iterations (quadratic
+   convergence from E_max 0.1-0.7 to the target), (3) its 10 (the flex goal
+   is never met: the refined meshes are not infinitesimally flexible at
+   isometry, certified rigid), and (4) 0-4 of linear convergence back to the
+   target (the solution sets are singular).  Before the fitted start, (2)
+   took 10 LM iterations that never converged and (4) up to 47 (row 17b).
 
 The input need not be exactly isometric: its E_max is reported
 (``start_metrics``) and a warning is recorded when it exceeds ``tol``; it is
@@ -101,9 +100,18 @@ REFINE_OPTIONS = replace(FLEXION_OPTIONS, fast_decrease=True)
 NORMALISE_DERIVATIVES = True
 
 #: How a round starts its derivatives (numeric.sequence.options.SequenceOptions
-#: ``derivative_start``) and the LM iterations of stage (2) after that start.
-ROUND_DERIVATIVE_START = "given"
-ROUND_DERIVATIVE_ITERATIONS = 10
+#: ``derivative_start``) and the LM iterations of stage (2) after that start:
+#: the subdivided derivatives fitted to the positions of stage (1) by linear
+#: least squares (numeric.sequence.start.fitted_derivatives), no LM stage (2).
+#: Measured (benchmarks/table1.py rows, one round each, CPU time; before: the
+#: subdivided derivatives rescaled to (17) and 10 LM iterations of stage (2)):
+#: 17b 71 -> 18 iterations (0.62 -> 0.26 s), 17c 27 -> 17 (1.95 -> 1.30 s),
+#: 18b 29 -> 17, 18c 29 -> 15 (1.50 -> 1.34 s), 20b 25 -> 15; E_max at the
+#: same targets.  Stage (2) never converged in its 10 iterations (the
+#: subdivided derivatives do not fit the moved positions: F 165 .. 5033 at
+#: its start) and the joint stage then had to repair them.
+ROUND_DERIVATIVE_START = "fitted"
+ROUND_DERIVATIVE_ITERATIONS = 0
 
 #: Joint iterations per round (Table 1 reports 10 for every refined row).
 REFINE_ITERATIONS = 10

@@ -135,13 +135,15 @@ def _first_order(X, F, fixed_face, w: Weights):
     return (s * u).reshape(nV, 3), sv
 
 
-def _second_order_given_first(X, D1, F, fixed_face, w: Weights):
+def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-14,
+                              iterations_per_variable: int = 20):
     """Least-squares D2 of c_fl,2 (15) and c_fix^2 (18) for fixed X, D1 (linear in D2).
 
     ``X``, ``D1`` : (nV, 3) or a batch (nb, nV, 3) of independent meshes;
     returns D2 of the same shape.  Solved by LSQR (Paige & Saunders 1982) from
-    0 with ``atol = btol = 1e-14``, ``conlim = 1e8`` and at most ``20 n``
-    iterations per mesh (n = 3 |V|), all meshes at once by
+    0 with ``atol = btol = tol`` (default 1e-14), ``conlim = 1e8`` and at most
+    ``iterations_per_variable * n`` (default 20 n) iterations per mesh
+    (n = 3 |V|), all meshes at once by
     :func:`numeric.sparse.lsqr.lsqr_batch`
     (the iterates and stopping tests of ``scipy.sparse.linalg.lsqr`` per mesh,
     to rounding: on ill-conditioned meshes, where LSQR stops at ``conlim``,
@@ -163,7 +165,7 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights):
     r, J = prob.evaluate(prob.x0)
     n = 3 * nV
     col_block = np.repeat(np.arange(nb), n)          # free variables: D2 of mesh 0, 1, ...
-    sol = lsqr_batch(J, -r, col_block, nb, atol=1e-14, btol=1e-14, iter_lim=20 * n)
+    sol = lsqr_batch(J, -r, col_block, nb, atol=tol, btol=tol, iter_lim=iterations_per_variable * n)
     out = sol.reshape(nb, nV, 3)
     return out[0] if single else out
 

@@ -19,6 +19,10 @@ def _c_fl(P, D1, D2, F):
     return float(np.abs(c1).max()), float(np.abs(c2).max())
 
 
+#: LSQR run to 3.1's settings (the default stops early: a start, not a solution)
+EXACT = dict(tol=1e-14, iterations_per_variable=20)
+
+
 def _scaled(seq):
     s = mesh_scale(seq.positions[0], seq.faces)
     return seq.positions / s, seq.velocities / s
@@ -47,7 +51,7 @@ def test_an_exact_flexion_fits_13_17_and_least_squares_15():
     solution of (15) + (18): their residual is the dense minimum's."""
     seq = t_net(3, 3, seed=7)
     P, D1 = _scaled(seq)
-    fit1, fit2 = fitted_derivatives(P, seq.faces, D1, order=2, fixed_face=0)
+    fit1, fit2 = fitted_derivatives(P, seq.faces, D1, order=2, fixed_face=0, **EXACT)
     c1, _ = _c_fl(P, fit1, fit2, seq.faces)
     assert c1 <= 1e-9
     assert np.abs(fit1[:, seq.faces[0]]).max() <= 1e-9         # (18)
@@ -68,10 +72,15 @@ def test_a_perturbed_guess_is_corrected_onto_13():
     rng = np.random.default_rng(0)
     guess = D1 + 0.05 * rng.normal(size=D1.shape) * np.abs(D1).max()
     before, _ = _c_fl(P, guess, np.zeros_like(guess), seq.faces)
-    fit1, fit2 = fitted_derivatives(P, seq.faces, guess, order=2, fixed_face=0)
+    fit1, fit2 = fitted_derivatives(P, seq.faces, guess, order=2, fixed_face=0, **EXACT)
     c1, c2 = _c_fl(P, fit1, fit2, seq.faces)
     assert before > 1e-3
     assert c1 <= 1e-8 * before
+    # the default (LSQR stopped early, the refinement rounds' start) still removes most of it
+    fit1, fit2 = fitted_derivatives(P, seq.faces, guess, order=2, fixed_face=0)
+    c1, _ = _c_fl(P, fit1, fit2, seq.faces)
+    assert c1 <= 1e-2 * before
+    assert np.allclose(np.mean(np.sum(fit1 * fit1, axis=2), axis=1), 1.0)
 
 
 def test_order_one_gives_zero_accelerations():

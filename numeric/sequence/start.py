@@ -23,11 +23,16 @@ from .options import SequenceOptions
 
 __all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
 
-#: LSQR settings of :func:`fitted_derivatives` (those of
-#: numeric.scenarios._second_order_given_first: atol = btol = 1e-14, at most
-#: 20 n iterations per position).
-FIT_LSQR_TOL = 1e-14
-FIT_LSQR_ITERATIONS_PER_VARIABLE = 20
+#: LSQR settings of :func:`fitted_derivatives`: ``atol = btol = FIT_LSQR_TOL``,
+#: at most ``FIT_LSQR_ITERATIONS_PER_VARIABLE * n`` iterations per position
+#: (n = 3 |V|).  A start, not a solution: stopped early, LSQR is a regularised
+#: least-squares solve (measured on Table 1's refined rows 17b, 17c, 18b, 18c,
+#: 20b: with 3.1's settings, 1e-14 and 20 n, the accelerations of a refined
+#: Voss net reach 7e4 on the near-singular (15) and the fit costs 2-3x the
+#: round's LM time; with 1e-8 and 2 n they stay O(100), the fit takes 0.3 s at
+#: 169 vertices, and the rounds need the same or fewer LM iterations).
+FIT_LSQR_TOL = 1e-8
+FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -57,7 +62,8 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
 
 
 def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face: int = 0,
-                       weights: Weights = Weights()):
+                       weights: Weights = Weights(), tol: float = None,
+                       iterations_per_variable: int = None):
     """Derivatives of positions ``Ps`` (N, nV, 3, scaled units) near the guess
     ``d1`` (N, nV, 3), e.g. the subdivided velocities of 4.2:
 
@@ -70,7 +76,12 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
     - ``D2`` (order 2) the least-squares accelerations of (15) and (18) given
       ``D1`` (numeric.scenarios, as for 3.1's initial derivatives).
 
-    Linear solves only (no LM iteration).  Returns ``(D1, D2)``."""
+    Linear solves only (no LM iteration), LSQR with ``atol = btol = tol`` and
+    at most ``iterations_per_variable * 3 |V|`` iterations per position
+    (defaults :data:`FIT_LSQR_TOL`, :data:`FIT_LSQR_ITERATIONS_PER_VARIABLE`).
+    Returns ``(D1, D2)``."""
+    tol = FIT_LSQR_TOL if tol is None else float(tol)
+    ipv = FIT_LSQR_ITERATIONS_PER_VARIABLE if iterations_per_variable is None else int(iterations_per_variable)
     Ps = np.asarray(Ps, dtype=np.float64)
     N, nV = Ps.shape[0], Ps.shape[1]
     lay = VariableLayout()
@@ -83,10 +94,10 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
     r, J = prob.evaluate(prob.x0)
     n = 3 * nV
     col_block = np.repeat(np.arange(N), n)
-    delta = lsqr_batch(J, -r, col_block, N, atol=FIT_LSQR_TOL, btol=FIT_LSQR_TOL,
-                       iter_lim=FIT_LSQR_ITERATIONS_PER_VARIABLE * n)
+    delta = lsqr_batch(J, -r, col_block, N, atol=tol, btol=tol, iter_lim=ipv * n)
     D1 = np.asarray(d1, dtype=np.float64) + delta.reshape(N, nV, 3)
     D1, _ = normalised_derivatives(D1, np.zeros_like(D1))
     if order < 2:
         return D1, np.zeros_like(D1)
-    return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights)
+    return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights, tol=tol,
+                                         iterations_per_variable=ipv)

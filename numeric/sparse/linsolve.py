@@ -33,8 +33,13 @@ The library backends (numeric.sparse.backends):
   analysis reused, ``A + mu I`` factored in place via ``beta``); ``G`` by
   Woodbury.  Optional: on PyPI scikit-sparse is a source tarball that needs
   SuiteSparse headers and a C compiler, so it does not install by plain
-  ``pip`` on a fresh machine (and on this machine it links the reference
-  BLAS: 3 s for a factorisation the multifrontal solver does in 0.3 s).
+  ``pip`` on a fresh machine.  Linked to OpenBLAS (Debian's
+  libopenblas0-pthread as the libblas.so.3 alternative) it refactors the
+  625-vertex refined system (benchmarks/sparse_solvers.py) in 2.9 s CPU
+  against the multifrontal solver's 2.3 s (with the reference BLAS: 220 s).
+- ``"pardiso"``: MKL PARDISO through pypardiso (MKL from pip wheels, real SPD
+  mode, METIS ordering, analysis once per pattern); ``G`` by Woodbury.
+  Optional (extra ``sparse``); 7.5 s CPU on the 625-vertex system, 1 thread.
 - ``"qdldl"``: the QDLDL LDL^T of OSQP (wheels on PyPI), symbolic analysis
   reused through ``Solver.update``; ``G`` by Woodbury.  Optional; slower
   than ``"multifrontal"`` at every size measured (no BLAS), so not needed.
@@ -173,7 +178,7 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) 
     """A fresh solver (it keeps the symbolic analysis of one problem).
 
     ``name``: one of ``"auto"``, ``"multifrontal"``, ``"blockarrow"``,
-    ``"splu"``, ``"cholmod"``, ``"qdldl"``, ``"spsolve"``, ``"dense"``.
+    ``"splu"``, ``"cholmod"``, ``"pardiso"``, ``"qdldl"``, ``"spsolve"``, ``"dense"``.
     ``structure``: the problem's block-arrow partition (required by
     ``"blockarrow"``, used by ``"multifrontal"`` and ``"auto"``).  ``"auto"``
     takes ``"blockarrow"`` for sequence problems whose largest block has at

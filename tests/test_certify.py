@@ -278,3 +278,110 @@ def test_a_short_stretch_supports_flexible_only_with_theorem_32():
     assert not two.theorem_3_2["premises_hold"]
     assert two.verdict == "inconclusive" and "shorter than" in two.reasons[0]
     assert certify_sequence(seq.positions[:2], seq.faces, seq.grid_shape).verdict == "flexible"
+
+
+def _oblique_hinged_sequence(n=6, seed=11, angles=(0.0, 0.2, 0.4, 0.6)):
+    """A random skew n x n grid whose vertex column 2 lies on a line of generic (oblique) direction, and the
+    part beyond it turned about that line by each of ``angles`` (Rodrigues): positions isometric to rounding
+    (the coordinates of the line are rounded, unlike an axis-aligned line)."""
+    rng = np.random.default_rng(seed)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    V = np.stack([j * 1.0, i * 1.1, 0.3 * rng.standard_normal((n, n))], -1).reshape(-1, 3)
+    d = np.array([0.31, 0.87, 0.38])
+    d /= np.linalg.norm(d)
+    p0 = np.array([2.0, 0.0, 0.1])
+    col = np.arange(n) * n + 2
+    V[col] = p0 + np.outer(np.arange(n) * 1.1, d)          # column 2 on the oblique line
+    moving = (np.arange(n * n) % n) > 2                     # vertex columns 3.. turn about it
+    K = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
+    out = []
+    for t in angles:
+        Rm = np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+        W = V.copy()
+        W[moving] = p0 + (V[moving] - p0) @ Rm.T
+        out.append(W)
+    return np.stack(out)
+
+
+def test_oblique_straight_hinge_line_to_rounding_is_a_flexion():
+    """A fold about a straight line of hinges whose coordinates are rounded (oblique direction): the line's
+    deviation, computed independently here from cross products, is at rounding level; the certificate finds the
+    line and says flexible.  (Before: pi - arccos(cos) read the line as bent by 1.5e-8 .. 2.1e-8 rad > tol 1e-8
+    and the certificate said rigid -- table1 row 5/23l's 27 positions, isometric to 7e-16, folding about such a
+    column: notes/refine1.md.)"""
+    from algebra.creases import straight_lines
+    from algebra.isometry import isometry_errors
+    from numeric.mesh import grid_faces
+    n = 6
+    P = _oblique_hinged_sequence(n)
+    F = grid_faces(n, n)
+    assert isometry_errors(P, F).E_max < 1e-13
+    col = np.arange(n) * n + 2
+    for W in P:                                             # independent: sines of the bend angles
+        e = np.diff(W[col], axis=0)
+        ln = np.linalg.norm(e, axis=1)
+        assert (np.linalg.norm(np.cross(e[:-1], e[1:]), axis=1) / (ln[:-1] * ln[1:])).max() < 1e-14
+        line = [l for l in straight_lines(W, F) if set(l.vertices) == set(col.tolist())]
+        assert line and line[0].deviation < 1e-13
+    c = certify_sequence(P, F, (n, n))
+    assert c.verdict == "flexible" and c.basis == "straight_hinge_line"
+
+
+def _rigid_block_flexion(m=3, seed=2, n_positions=5):
+    """An exact flexion in which most 3x3 submeshes move rigidly: every face of an exactly flexing 2x2 strip
+    (numeric.catalog.strip_2xn, closed form) becomes a rigid m x m block of random skew fine faces, the fine
+    vertices on the strip's inner edges lying on those (straight) edges; position k moves each block by its
+    face's rigid motion (Kabsch on the face's four corners).  Returns (positions, faces, grid_shape, blocks)."""
+    from numeric.catalog import strip_2xn
+    from numeric.mesh import grid_faces
+    seq = strip_2xn(2, seed=seed, n_positions=n_positions)
+    Pc = seq.positions.reshape(n_positions, 3, 3, 3)
+    rng = np.random.default_rng(seed)
+    n = 2 * m + 1
+    X0, owner = np.zeros((n, n, 3)), np.zeros((n, n), int)
+    for a in range(n):
+        for b in range(n):
+            fi, fj = min(a // m, 1), min(b // m, 1)
+            s, t = (a - fi * m) / m, (b - fj * m) / m
+            c = Pc[0]
+            X0[a, b] = ((1 - s) * (1 - t) * c[fi, fj] + s * (1 - t) * c[fi + 1, fj] + (1 - s) * t * c[fi, fj + 1]
+                        + s * t * c[fi + 1, fj + 1])
+            if a != m and b != m:                             # off the hinge segments: skew blocks
+                X0[a, b] += 0.15 * rng.standard_normal(3)
+            owner[a, b] = 2 * fi + fj
+    out = []
+    for k in range(n_positions):
+        X = np.zeros_like(X0)
+        for f in range(4):
+            fi, fj = divmod(f, 2)
+            A, B = Pc[0, fi:fi + 2, fj:fj + 2].reshape(4, 3), Pc[k, fi:fi + 2, fj:fj + 2].reshape(4, 3)
+            U, _, Vt = np.linalg.svd((A - A.mean(0)).T @ (B - B.mean(0)))
+            R = Vt.T @ np.diag([1, 1, np.sign(np.linalg.det(Vt.T @ U.T))]) @ U.T
+            X[owner == f] = (X0[owner == f] - A.mean(0)) @ R.T + B.mean(0)
+        out.append(X.reshape(-1, 3))
+    return np.stack(out), grid_faces(n, n), (n, n), owner.ravel()
+
+
+def test_rigid_blocks_turning_about_straight_segments_are_not_certified_rigid():
+    """A flexion that moves some 3x3 submeshes rigidly is not covered by Prop. 2.2's 'only if': the rigid
+    defects of those submeshes do not show the mesh rigid.  Built exactly (rigid skew blocks of a flexing 2x2
+    strip) and checked independently here: positions isometric to rounding, each block congruent in every
+    position, the mesh moving.  The certificate said rigid (the four corner submeshes, each inside one block,
+    have defect > tol); now inconclusive, naming the still submeshes (table1 row 16b's polished sequences are
+    such a motion: notes/refine1.md)."""
+    from algebra.isometry import isometry_errors
+    P, F, gs, owner = _rigid_block_flexion()
+    assert isometry_errors(P, F).E_max < 1e-13
+    for f in range(4):                                        # every block congruent in every position
+        X = P[:, owner == f]
+        D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+        assert np.ptp(D, axis=0).max() < 1e-12
+    X = P[:, owner <= 1]                                      # two blocks: they turn against each other
+    D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+    assert np.ptp(D, axis=0).max() > 0.1
+    c = certify_sequence(P, F, gs)
+    assert c.verdict == "inconclusive"
+    assert "congruent in all 5 positions" in c.reasons[0]
+    assert sum(s.defect_status == "above_tol" for s in c.submeshes) == 4
+    c2 = certify_sequence(P[:1], F, gs)                       # one position: no motion seen, rigid as before
+    assert c2.verdict == "rigid"

@@ -211,6 +211,12 @@ class _ExtendAdd:
                      for a, b in zip(s, e)]
         self.by_runs = len(self.runs) <= MAX_RUNS
 
+    def covers(self, n: int) -> bool:
+        """Whether the update goes to the whole ``n x n`` target in order (one run,
+        rows 0..n-1 of a hub matrix): then it can be accumulated in place."""
+        return (self.q == 0 and len(self.runs) == 1 and self.runs[0][0] == 0
+                and self.runs[0][1] == n and self.runs[0][2] == 0 and self.ncols in (0, n))
+
     def apply(self, UT: np.ndarray, T11, T21, T22) -> None:
         """Add the stacked updates ``UT`` (g, ncols, b) into the parent's
         stacked blocks (pivots T11, below them T21, boundary T22)."""

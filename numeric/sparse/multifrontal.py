@@ -434,7 +434,10 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray) ->
         T22 = np.zeros((g, na, b)) if na else None
         for c in fr.children:
             fronts[c].add.apply(pending.pop(c), T11, T21, T22)
-        W = np.zeros((b - na, b - na), order="F") if na < b else None
+        # the hub x hub update: straight into the hub matrix when the front's hub
+        # boundary is the whole hub in order (every arm's root front), else via W
+        direct = na < b and fr.hub_add.covers(HT.shape[0])
+        W = HT.T if direct else (np.zeros((b - na, b - na), order="F") if na < b else None)
         for i in range(g):
             _potrf(T11[i])
             if b:
@@ -447,10 +450,12 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray) ->
                     if not np.may_share_memory(U, T22):
                         T22[i].T[...] = U
                 if W is not None:
-                    W = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
+                    Wn = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
+                    if not np.may_share_memory(Wn, W):     # f2py copied: write back
+                        W[...] = Wn
         if na and fr.parent >= 0:
             pending[t] = T22
-        if W is not None:
+        if W is not None and not direct:
             fr.hub_add.apply(W.T[None], None, None, HT[None])
         ch.L11.append(T11)
         ch.L21.append(T21)

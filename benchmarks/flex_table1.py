@@ -161,7 +161,7 @@ def compare_lm(prob, iterations=40):
                 ls_total=rec[-1][0] if rec else float("nan"))
 
 
-SOLVERS = ("blockarrow", "multifrontal", "cholmod", "qdldl", "splu", "spsolve", "dense")
+SOLVERS = ("blockarrow", "multifrontal", "cholmod", "pardiso", "qdldl", "splu", "spsolve", "dense")
 
 
 def compare_solvers(prob, repeats=5):
@@ -221,13 +221,14 @@ def main():
     if args.only_flexions:
         return
     print("\n# Where a row's time goes (cProfile shares)\n")
-    hdr = ["row", "total [s]", "Jacobian assembly", "J^T J, J^T r", "factorisation + solve",
-           "initial derivatives", "rest (Python: LM, goals, metrics)"]
+    hdr = ["row", "total CPU [s]", "Jacobian assembly", "J^T J, J^T r", "factorisation + solve",
+           "initial derivatives", "dense SVDs (polish, derivatives)", "rest (Python: LM, goals, metrics)"]
     rows = []
     for row, (kind, data) in S.items():
         p = profile_row(kind, data)
         rows.append([row, f"{p['total']:.2f}"] + [f"{100 * p[k] / p['total']:.0f} %"
-                                                 for k in ("assemble", "normal", "solve", "init", "rest")])
+                                                 for k in ("assemble", "normal", "solve", "init", "svd",
+                                                           "rest")])
     _table(hdr, rows, md)
     print("\n# LM vs scipy.optimize.least_squares(trf, sparse Jacobian, lsmr): joint energy (21), "
           "same residuals, same start\n")
@@ -253,13 +254,16 @@ def main():
 
 
 def profile_row(kind, data):
-    """Shares of a row's time (cProfile, so a little slower than the timed run):
-    Jacobian assembly (Problem.evaluate), normal matrix (J^T J, J^T r and the
-    transposes: scipy's sparse products), factorisation + solve (the SPD solver),
-    initial derivatives, and the rest (Python in LM / flexion, goals, metrics)."""
+    """Shares of a row's CPU time (cProfile with ``time.process_time`` as its clock,
+    so a little slower than the timed run): Jacobian assembly (Problem.evaluate),
+    normal matrix (J^T J, J^T r and the transposes: scipy's sparse products),
+    factorisation + solve (the SPD solver), initial derivatives, dense SVDs
+    (numpy's, own time: the polish's minimum-norm steps and derivatives), and the
+    rest (Python in LM / flexion / polish, goals, metrics).  The first columns are
+    cumulative times of their entry points, the polish's calls included."""
     import cProfile
     import pstats
-    pr = cProfile.Profile()
+    pr = cProfile.Profile(time.process_time)
     pr.enable()
     run_row(kind, data)
     pr.disable()
@@ -278,8 +282,9 @@ def profile_row(kind, data):
     solve = cum(lambda k: k[0].endswith(entry) and k[2] == "__call__")
     init = cum(lambda k: k[0].endswith("scenarios.py") and k[2] == "initial_derivatives")
     normal = tot(lambda k: "csr_matmat" in k[2] or "csr_tocsc" in k[2] or "csr_matvec" in k[2])
-    return dict(total=total, assemble=assemble, normal=normal, solve=solve, init=init,
-                rest=total - assemble - normal - solve - init)
+    svd = tot(lambda k: k[0].endswith(os.path.join("linalg", "_linalg.py")) and k[2] == "svd")
+    return dict(total=total, assemble=assemble, normal=normal, solve=solve, init=init, svd=svd,
+                rest=total - assemble - normal - solve - init - svd)
 
 
 def _table(hdr, rows, md):

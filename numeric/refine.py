@@ -105,8 +105,8 @@ NORMALISE_DERIVATIVES = True
 #: least squares (numeric.sequence.start.fitted_derivatives), no LM stage (2).
 #: Measured (benchmarks/table1.py rows, one round each, CPU time; before: the
 #: subdivided derivatives rescaled to (17) and 10 LM iterations of stage (2)):
-#: 17b 71 -> 18 iterations (0.62 -> 0.26 s), 17c 27 -> 17 (1.95 -> 1.30 s),
-#: 18b 29 -> 17, 18c 29 -> 15 (1.50 -> 1.34 s), 20b 25 -> 15; E_max at the
+#: 17b 71 -> 18 iterations (0.62 -> 0.28 s), 17c 27 -> 19 (1.95 -> 1.19 s),
+#: 18b 29 -> 17, 18c 29 -> 21 (1.50 -> 1.37 s), 20b 25 -> 15; E_max at the
 #: same targets.  Stage (2) never converged in its 10 iterations (the
 #: subdivided derivatives do not fit the moved positions: F 165 .. 5033 at
 #: its start) and the joint stage then had to repair them.

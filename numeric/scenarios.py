@@ -136,14 +136,14 @@ def _first_order(X, F, fixed_face, w: Weights):
 
 
 def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-14,
-                              iterations_per_variable: int = 20):
+                              iterations_per_variable: int = 20, max_iterations: Optional[int] = None):
     """Least-squares D2 of c_fl,2 (15) and c_fix^2 (18) for fixed X, D1 (linear in D2).
 
     ``X``, ``D1`` : (nV, 3) or a batch (nb, nV, 3) of independent meshes;
     returns D2 of the same shape.  Solved by LSQR (Paige & Saunders 1982) from
     0 with ``atol = btol = tol`` (default 1e-14), ``conlim = 1e8`` and at most
-    ``iterations_per_variable * n`` (default 20 n) iterations per mesh
-    (n = 3 |V|), all meshes at once by
+    ``iterations_per_variable * n`` (default 20 n; at most ``max_iterations``
+    when given) iterations per mesh (n = 3 |V|), all meshes at once by
     :func:`numeric.sparse.lsqr.lsqr_batch`
     (the iterates and stopping tests of ``scipy.sparse.linalg.lsqr`` per mesh,
     to rounding: on ill-conditioned meshes, where LSQR stops at ``conlim``,
@@ -165,7 +165,9 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
     r, J = prob.evaluate(prob.x0)
     n = 3 * nV
     col_block = np.repeat(np.arange(nb), n)          # free variables: D2 of mesh 0, 1, ...
-    sol = lsqr_batch(J, -r, col_block, nb, atol=tol, btol=tol, iter_lim=iterations_per_variable * n)
+    lim = iterations_per_variable * n if max_iterations is None else min(iterations_per_variable * n,
+                                                                         int(max_iterations))
+    sol = lsqr_batch(J, -r, col_block, nb, atol=tol, btol=tol, iter_lim=lim)
     out = sol.reshape(nb, nV, 3)
     return out[0] if single else out
 

@@ -20,7 +20,7 @@ def _c_fl(P, D1, D2, F):
 
 
 #: LSQR run to 3.1's settings (the default stops early: a start, not a solution)
-EXACT = dict(tol=1e-14, iterations_per_variable=20)
+EXACT = dict(tol=1e-14, iterations_per_variable=20, max_iterations=10 ** 6)
 
 
 def _scaled(seq):

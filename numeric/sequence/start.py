@@ -24,15 +24,19 @@ from .options import SequenceOptions
 __all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
 
 #: LSQR settings of :func:`fitted_derivatives`: ``atol = btol = FIT_LSQR_TOL``,
-#: at most ``FIT_LSQR_ITERATIONS_PER_VARIABLE * n`` iterations per position
-#: (n = 3 |V|).  A start, not a solution: stopped early, LSQR is a regularised
+#: at most ``min(FIT_LSQR_ITERATIONS_PER_VARIABLE * n, FIT_LSQR_MAX_ITERATIONS)``
+#: iterations per position (n = 3 |V|).  A start, not a solution: stopped early, LSQR is a regularised
 #: least-squares solve (measured on Table 1's refined rows 17b, 17c, 18b, 18c,
 #: 20b: with 3.1's settings, 1e-14 and 20 n, the accelerations of a refined
 #: Voss net reach 7e4 on the near-singular (15) and the fit costs 2-3x the
 #: round's LM time; with 1e-8 and 2 n they stay O(100), the fit takes 0.3 s at
-#: 169 vertices, and the rounds need the same or fewer LM iterations).
+#: 169 vertices, and the rounds need the same or fewer LM iterations; the cap of
+#: 300 keeps the fit at 0.4 s CPU at 625 vertices instead of 4.4 s, with the
+#: same iteration counts on rows 17b-20b; a cap of 100 gave 53-59 iterations on
+#: 17c / 18c).
 FIT_LSQR_TOL = 1e-8
 FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
+FIT_LSQR_MAX_ITERATIONS = 300
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -63,7 +67,7 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
 
 def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face: int = 0,
                        weights: Weights = Weights(), tol: float = None,
-                       iterations_per_variable: int = None):
+                       iterations_per_variable: int = None, max_iterations: int = None):
     """Derivatives of positions ``Ps`` (N, nV, 3, scaled units) near the guess
     ``d1`` (N, nV, 3), e.g. the subdivided velocities of 4.2:
 
@@ -77,8 +81,9 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
       ``D1`` (numeric.scenarios, as for 3.1's initial derivatives).
 
     Linear solves only (no LM iteration), LSQR with ``atol = btol = tol`` and
-    at most ``iterations_per_variable * 3 |V|`` iterations per position
-    (defaults :data:`FIT_LSQR_TOL`, :data:`FIT_LSQR_ITERATIONS_PER_VARIABLE`).
+    at most ``iterations_per_variable * 3 |V|`` iterations per position, and
+    never more than ``max_iterations`` (defaults :data:`FIT_LSQR_TOL`,
+    :data:`FIT_LSQR_ITERATIONS_PER_VARIABLE`, :data:`FIT_LSQR_MAX_ITERATIONS`).
     Returns ``(D1, D2)``."""
     tol = FIT_LSQR_TOL if tol is None else float(tol)
     ipv = FIT_LSQR_ITERATIONS_PER_VARIABLE if iterations_per_variable is None else int(iterations_per_variable)
@@ -94,10 +99,11 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
     r, J = prob.evaluate(prob.x0)
     n = 3 * nV
     col_block = np.repeat(np.arange(N), n)
-    delta = lsqr_batch(J, -r, col_block, N, atol=tol, btol=tol, iter_lim=ipv * n)
+    lim = min(ipv * n, FIT_LSQR_MAX_ITERATIONS if max_iterations is None else int(max_iterations))
+    delta = lsqr_batch(J, -r, col_block, N, atol=tol, btol=tol, iter_lim=lim)
     D1 = np.asarray(d1, dtype=np.float64) + delta.reshape(N, nV, 3)
     D1, _ = normalised_derivatives(D1, np.zeros_like(D1))
     if order < 2:
         return D1, np.zeros_like(D1)
     return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights, tol=tol,
-                                         iterations_per_variable=ipv)
+                                         iterations_per_variable=ipv, max_iterations=lim)

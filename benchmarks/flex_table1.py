@@ -177,10 +177,12 @@ def compare_solvers(prob, repeats=5):
             continue
         s = make_spd_solver(name, structure=prob.block_structure)
         s(A, mu, -g, lowrank=G)  # symbolic analysis
-        t = time.perf_counter()
-        for k in range(repeats):
+        best = float("inf")
+        for k in range(repeats):            # best of the repeats, CPU time (the machine is shared)
+            t = time.process_time()
             s(A, mu * (1 + k), -g, lowrank=G)
-        out[name] = (time.perf_counter() - t) / repeats
+            best = min(best, time.process_time() - t)
+        out[name] = best
     return A.shape[0], A.nnz, out
 
 
@@ -243,7 +245,7 @@ def main():
                      f"{c['t_ls']:.3f} ({c['ls_nfev']})", f"{c['t_ls'] / c['t_ours']:.1f}",
                      f"{c['ours_cost']:.1e} / {c['ls_cost']:.1e}"])
     _table(hdr, rows, md)
-    print("\n# SPD solve of (J^T J + mu I) h = -g, one numeric factorisation + solve [ms]\n")
+    print("\n# SPD solve of (J^T J + mu I) h = -g, one numeric factorisation + solve [ms CPU, best of 5]\n")
     hdr = ["row", "n", "nnz(A) (without the c_fl,norm rows)", *SOLVERS]
     rows = []
     for row, (kind, data) in S.items():

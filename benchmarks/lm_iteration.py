@@ -1,0 +1,87 @@
+"""Cost of one LM iteration on small refined systems, and its pieces (issue 12 item 3).
+
+Run:  python3 benchmarks/lm_iteration.py [--sizes 16,49,169] [--iterations 10] [--markdown]
+
+The system is the one of benchmarks/refine_scaling.py (a 3x3 skew grid subdivided to |V|
+vertices, N = 20 positions, order 2, at the subdivided start).  "LM" runs numeric.lm for
+``--iterations`` iterations (eps1 = eps2 = 0, so it runs them all) and reports CPU milliseconds
+(``time.process_time``) per iteration, best of 3.  The pieces (best of 15 each, CPU ms): the
+residuals and Jacobian (Problem.evaluate), the residuals alone (the trial point), J^T J and J^T r
+(numeric.lm.normal_equations), one factorisation + solve of the backend "auto" picks; "rest" is
+the LM iteration minus the pieces (LM's bookkeeping, the gain ratio, the damping).
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def _best(f, n):
+    out = float("inf")
+    for _ in range(n):
+        c0 = time.process_time()
+        f()
+        out = min(out, time.process_time() - c0)
+    return 1e3 * out
+
+
+def measure(n_vertices: int, iterations: int) -> list:
+    from refine_scaling import build_system
+    from numeric.lm import LMOptions, levenberg_marquardt, normal_equations
+    from numeric.sparse import dense_rows, make_spd_solver
+
+    prob, _ = build_system(n_vertices)
+    x = prob.x0
+    opts = LMOptions(max_iterations=iterations, eps1=0.0, eps2=0.0)
+    levenberg_marquardt(prob, LMOptions(max_iterations=2))            # warm-up
+    lm = float("inf")
+    for _ in range(3):
+        c0 = time.process_time()
+        res = levenberg_marquardt(prob, opts)
+        lm = min(lm, 1e3 * (time.process_time() - c0) / max(res.iterations, 1))
+    r, J = prob.evaluate(x)
+    d = dense_rows(J)
+    A, G, g = normal_equations(r, J, d)
+    sol = make_spd_solver("auto", structure=prob.block_structure)
+    mu = 1e-6 * float(A.diagonal().max())
+    sol(A, mu, -g, lowrank=G)
+    ev = _best(lambda: prob.evaluate(x), 15)
+    tr = _best(lambda: prob.residuals(x), 15)
+    ne = _best(lambda: normal_equations(r, J, d), 15)
+    so = _best(lambda: sol(A, mu, -g, lowrank=G), 5)
+    rest = lm - ev - tr - ne - so
+    return [str(n_vertices), str(prob.n_free), sol.name, f"{lm:.1f}", f"{ev:.2f}", f"{tr:.2f}", f"{ne:.2f}",
+            f"{so:.1f}", f"{rest:.1f}"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="16,49,169")
+    ap.add_argument("--iterations", type=int, default=10)
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    from flex_table1 import _table
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=ROOT).stdout.strip()
+    print(f"# LM iteration cost ({time.strftime('%Y-%m-%d %H:%M')}, {platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, commit {commit}, N = 20, order 2, CPU ms, "
+          f"LM best of 3, pieces best of 15, load {os.getloadavg()[0]:.1f})\n")
+    rows = [measure(int(n), args.iterations) for n in args.sizes.split(",")]
+    _table(["|V|", "variables", "solver", "LM [ms/it]", "evaluate + J", "residuals (trial)", "J^T J, J^T r",
+            "factorisation + solve", "rest"], rows, args.markdown)
+
+
+if __name__ == "__main__":
+    main()

@@ -69,7 +69,8 @@ from .strips import certify_strip
 from .submeshes import as_real_array, check_faces, check_positions, find_submeshes
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
-                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, STILL_SUBMESH_REL, VANISHING_ABS,
+                         DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, MAX_SUBMESHES,
+                         STILL_SUBMESH_REL, VANISHING_ABS,
                          VANISHING_REL)
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
@@ -155,7 +156,7 @@ def _check_options(tol, iso_tol, planar_tol, data_tol, length):
 def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_TOL,
                      iso_tol: float = DEFAULT_ISO_TOL, planar_tol: float = DEFAULT_PLANAR_TOL,
                      data_tol: float | None = None, velocities=None, accelerations=None, length=None,
-                     progress=None, collisions=False) -> Certificate:
+                     progress=None, collisions=False, max_submeshes: int = MAX_SUBMESHES) -> Certificate:
     """Certify N floating-point positions of a quad mesh.
 
     Parameters
@@ -180,6 +181,11 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
         branch below ``BRANCH_LENGTH`` supports no ``flexible`` by the defect
         alone (``algebra.defect``)
     progress : optional callable ``progress(step, total, note)``
+    max_submeshes : the size budget (``algebra.tolerances.MAX_SUBMESHES``):
+        a mesh with more 3x3 submeshes is certified on this many, spread
+        evenly over it (``Certificate.budget``); `rigid` if one of them is
+        certifiably rigid, `flexible` only from a straight line of hinges,
+        otherwise `inconclusive` with the reason
     collisions : True (or an ``algebra.collisions.CollisionOptions``) adds the
         face-face collision check along the positions in the given order
         (``Certificate.collisions``); it does not change the verdict, which is
@@ -191,7 +197,10 @@ def certify_sequence(positions, faces, grid_shape=None, *, tol: float = DEFAULT_
     ``algebra.tolerances``' defaults (:class:`CertifyOptions`).
     """
     _check_options(tol, iso_tol, planar_tol, data_tol, length)
-    opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length)
+    if isinstance(max_submeshes, bool) or not isinstance(max_submeshes, (int, np.integer)) or max_submeshes < 1:
+        raise AlgebraInputError(f"max_submeshes must be a positive integer, got {max_submeshes!r}")
+    opts = CertifyOptions(tol=tol, iso_tol=iso_tol, planar_tol=planar_tol, data_tol=data_tol, length=length,
+                          max_submeshes=int(max_submeshes))
     with np.errstate(all="ignore"):
         cert = _certify_sequence(positions, faces, grid_shape, velocities, accelerations, opts, progress)
     if collisions is not False and collisions is not None:
@@ -229,7 +238,9 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
             raise AlgebraInputError("mesh has no interior vertex: it is too small to contain a 3x3 submesh "
                                     "(nothing to certify)")
         return certify_strip(inp, opts, clock.timings, clock.start)
-    prog(0, 5, f"{len(inp.sub)} submeshes, {inp.n_positions} positions")
+    inp, budget = _within_budget(inp, opts)
+    prog(0, 5, f"{len(inp.sub)} submeshes, {inp.n_positions} positions"
+               + (f" (of {budget['n_submeshes']}: the size budget)" if budget else ""))
     co = _coefficients(inp, opts)
     clock.tick("coefficients")
     checks = _bricard_check(inp, co)
@@ -242,13 +253,14 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     clock.tick("genericity")
     prog(3, 5, "flexibility defect (chain continuation and certification)")
     dres = flexibility_defect(co.T, co.psi[co.anchor], length=opts.length,
-                              targets=co.psi if inp.n_positions > 1 else None)
+                              targets=co.psi if inp.n_positions > 1 else None, certify_below=opts.tol)
     clock.tick("defect")
     prog(4, 5, "verdict")
     subs = _submesh_records(inp, co, checks, h_report, gen, dres, opts)
     theorem, prem_reasons, gen_all = _theorem_premises(inp, gen, opts)
     verdict, proof, reasons, basis = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
     verdict, proof, reasons, basis, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts)
+    verdict, proof, reasons, basis = _budget_verdict(budget, verdict, proof, reasons, basis, opts)
     theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
     timings = clock.total()
     prog(5, 5, verdict)
@@ -267,7 +279,40 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
         n_faces=int(inp.F.shape[0]), grid_shape=tuple(inp.sub.grid_shape) if inp.sub.grid_shape else None,
         tol=float(opts.tol), isometry=inp.isometry_dict(opts.iso_tol), flexibility_defect=float(np.max(dres.upper)),
         flexibility_defect_lower=float(np.max(dres.lower)), theorem_3_2=theorem, submeshes=tuple(subs),
-        arithmetic=arith, timings=timings, basis=basis)
+        arithmetic=arith, timings=timings, basis=basis, budget=budget)
+
+
+# --------------------------------------------------------------------------- size budget
+def _within_budget(inp: FloatInput, opts):
+    """At most ``opts.max_submeshes`` submeshes, spread evenly over the mesh
+    (every k-th in the order of ``find_submeshes``): ``(inp, budget)``,
+    ``budget`` None when all are kept."""
+    n = len(inp.sub)
+    if n <= opts.max_submeshes:
+        return inp, None
+    keep = np.unique(np.linspace(0, n - 1, opts.max_submeshes).round().astype(int))
+    sub = replace(inp.sub, index=inp.sub.index[keep], central_face=inp.sub.central_face[keep],
+                  origin=inp.sub.origin[keep])
+    return replace(inp, sub=sub), {"n_submeshes": n, "certified": int(keep.size), "max_submeshes": opts.max_submeshes}
+
+
+def _budget_verdict(budget, verdict, proof, reasons, basis, opts):
+    """A verdict from part of the submeshes: `rigid` stands (one rigid
+    submesh makes the mesh rigid), `flexible` only from a straight line of
+    hinges (which needs no submesh); a `flexible` from the defect needs every
+    submesh and becomes `inconclusive`."""
+    if budget is None:
+        return verdict, proof, reasons, basis
+    part = (f"{budget['certified']} of the mesh's {budget['n_submeshes']} 3x3 submeshes, spread evenly over it, were "
+            f"certified (the size budget max_submeshes = {budget['max_submeshes']})")
+    if verdict == "flexible" and basis != "straight_hinge_line":
+        return "inconclusive", None, [part + f": all of them are flexible within {opts.tol:.1e} rad, but "
+                                      "'flexible' needs every submesh (Prop. 2.2); raise max_submeshes "
+                                      "(qmm certify --max-submeshes) to certify them all"] + list(reasons), ""
+    reasons = [r for r in reasons if not r.startswith("with --tol above")]     # the others were not measured
+    if verdict == "rigid":
+        return verdict, proof, reasons + [part + ": one certifiably rigid submesh makes the mesh rigid"], basis
+    return verdict, proof, reasons + [part], basis
 
 
 # --------------------------------------------------------------------------- stage 1: setup
@@ -411,7 +456,7 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
     sub, N, tol = inp.sub, inp.n_positions, opts.tol
     self_res, bres = checks
     hdeg, hsize, hodd = h_report
-    below = (dres.upper < tol) & (dres.estimate_range < tol)
+    below = (dres.upper_branch < tol) & (dres.estimate_range < tol)
     status = np.where(below & ~dres.short, "below_tol", np.where(dres.lower > tol, "above_tol",
                                                                   np.where(below, "short", "undecided")))
     status = np.where(co.degenerate, "degenerate", status)
@@ -504,9 +549,9 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
     degenerate = co.degenerate
-    short = dres.short & (dres.upper < tol)
+    short = dres.short & (dres.upper_branch < tol)
     # the float chain beyond a failed point or tube: a gap above tol there is evidence against flexing
-    gap_beyond = (dres.upper < tol) & ~(dres.estimate_range < tol)
+    gap_beyond = (dres.upper_branch < tol) & ~(dres.estimate_range < tol)
     reasons = []
     basis = "defect"
     unsupported = _rigid_only_where_still(inp, dres, opts) if (dres.lower > tol).any() else None
@@ -516,11 +561,12 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
                        f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
-    elif ((dres.upper < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
+    elif ((dres.upper_branch < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
           and (not short.any() or not prem_reasons)):
         verdict, proof = "flexible", "numerical"
         reasons.append(f"every 3x3 submesh ({nS}) has flexibility defect < {tol:.1e} rad "
-                       f"(max certified bound {dmax:.2e})")
+                       f"(max certified bound {dmax:.2e}; {float(np.max(dres.upper_branch)):.2e} along the chain's "
+                       f"whole branch, none above tol on its float chain)")
         if short.any():
             basis = "theorem_3_2"
             reasons.append(f"{int(short.sum())} of {nS} submeshes were measured over a certified stretch shorter "
@@ -553,10 +599,11 @@ def _still_submeshes(inp) -> np.ndarray:
     """(nS,) bool: the submesh is congruent in all N positions to the data's stated precision (the
     distances between its 16 vertices change by at most ``iso_tol``-level relative amounts,
     STILL_SUBMESH_REL): in the data's motion it moves as one rigid body."""
-    X = inp.P[:, inp.sub.index]                                  # (N, nS, 16, 3)
-    D = np.linalg.norm(X[:, :, :, None] - X[:, :, None, :], axis=-1)
-    size = D[0].max(axis=(1, 2))
-    return np.ptp(D, axis=0).max(axis=(1, 2)) <= STILL_SUBMESH_REL * size
+    lo = hi = None
+    for X in inp.P[:, inp.sub.index]:                            # (nS, 16, 3) per position: small memory
+        D = np.linalg.norm(X[:, :, None] - X[:, None, :], axis=-1)
+        lo, hi = (D, D) if lo is None else (np.minimum(lo, D), np.maximum(hi, D))
+    return (hi - lo).max(axis=(1, 2)) <= STILL_SUBMESH_REL * hi.max(axis=(1, 2))
 
 
 def _rigid_only_where_still(inp, dres, opts):
@@ -593,7 +640,7 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
         head = (f"the {inp.n_positions} positions are not mutually isometric: E_max = {inp.iso.E_max:.2e} > "
                 f"iso_tol = {opts.iso_tol:.0e}; positions that disagree with the data's stated precision never "
                 f"give 'flexible' (the defect measures the anchor's mesh only)")
-        if (dres.upper < tol).all():
+        if (dres.upper_branch < tol).all():
             return head + f"; every defect is below {tol:.1e} rad"
         return head + "; and " + _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
     return _defect_reason(inp, dres, subs, prem_reasons, nS, tol)
@@ -601,8 +648,8 @@ def _inconclusive_reason(inp, dres, subs, prem_reasons, opts) -> str:
 
 def _defect_reason(inp, dres, subs, prem_reasons, nS, tol) -> str:
     """The defect's side of an inconclusive verdict: beyond the data, short stretches, undecided."""
-    seen = np.flatnonzero((dres.upper < tol) & ~(dres.estimate_range < tol))
-    if seen.size and (dres.upper < tol).all():
+    seen = np.flatnonzero((dres.upper_branch < tol) & ~(dres.estimate_range < tol))
+    if seen.size and (dres.upper_branch < tol).all():
         b = int(seen[np.argmax(dres.estimate_range[seen])])
         return (f"{seen.size} of {nS} submeshes have defect certifiably < {tol:.1e} rad on their certified branch "
                 f"but the float chain beyond it (past a point or tube that failed certification) shows a closure "
@@ -658,7 +705,8 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
         reasons.append(f"but the edge line through vertices {ln.vertices[0]} .. {ln.vertices[-1]} is straight to "
                        f"{dev:.1e} rad: the mesh is within about that of folding about a straight line of hinges")
     if verdict == "rigid" and not _not_isometric(inp, opts):
-        accept = min(dmax if not dres.short.any() else np.inf, dev)
+        along = max(dmax, float(np.max(dres.estimate_range)))      # the whole branch (float beyond the fixed stretch)
+        accept = min(along if not dres.short.any() else np.inf, dev)
         if np.isfinite(accept):
-            reasons.append(f"with --tol above {accept:.1e} rad it would be accepted as flexible")
+            reasons.append(f"with --tol above about {accept:.1e} rad it would be accepted as flexible")
     return verdict, proof, reasons, basis, lines

@@ -678,7 +678,7 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
     tol = opts.tol
     dmax = float(np.max(dres.upper))
     dlo = float(np.max(dres.lower))
-    lines = straight_lines(inp.P[co.anchor], inp.F)
+    lines = straight_lines(inp.P[co.anchor], inp.F, limit=3)      # the straightest three are all that is used
     dev = lines[0].deviation if lines else float("inf")
     if lines and dev <= tol and verdict != "flexible" and _not_isometric(inp, opts):
         reasons.append(f"the edge line through vertices {lines[0].vertices[0]} .. {lines[0].vertices[-1]} is "

@@ -73,53 +73,70 @@ def edge_lines(F, nV):
     return lines, stars
 
 
-def _separates(F, line):
+class _FaceGraph:
+    """Faces joined across shared edges (``scipy.sparse.csgraph``): whether
+    removing a set of edges splits the faces is one connected-components call
+    (linear in the faces), not a Python union-find per line (measured: 15 CPU s
+    for the 198 lines of a 10^4-vertex grid before, minutes at 10^5)."""
+
+    def __init__(self, F):
+        F = np.asarray(F)
+        nf = F.shape[0]
+        e = np.stack([F, np.roll(F, -1, axis=1)], -1).reshape(-1, 2)          # (4 nf, 2) directed edges
+        e = np.sort(e, axis=1)
+        face = np.repeat(np.arange(nf), F.shape[1])
+        order = np.lexsort((e[:, 1], e[:, 0]))
+        e, face = e[order], face[order]
+        same = (e[1:] == e[:-1]).all(1)                                       # interior edges: two faces
+        self.nf = nf
+        self.a, self.b = face[:-1][same], face[1:][same]
+        self.key = e[:-1][same]
+        self._index = {(int(x), int(y)): k for k, (x, y) in enumerate(self.key.tolist())}
+
+    def separates(self, line) -> bool:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+        cut = [self._index.get(tuple(sorted((int(p), int(q))))) for p, q in zip(line, line[1:])]
+        keep = np.ones(self.a.size, bool)
+        keep[[k for k in cut if k is not None]] = False
+        g = coo_matrix((np.ones(int(keep.sum())), (self.a[keep], self.b[keep])), shape=(self.nf, self.nf))
+        return connected_components(g, directed=False)[0] > 1
+
+
+def _separates(F, line, graph=None):
     """Whether removing the line's edges splits the faces into two or more parts."""
-    cut = {tuple(sorted(e)) for e in zip(line, line[1:])}
-    nf = len(F)
-    parent = list(range(nf))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-    owner = {}
-    for fi, face in enumerate(F.tolist()):
-        for e in zip(face, face[1:] + face[:1]):
-            e = tuple(sorted(e))
-            if e in cut:
-                continue
-            if e in owner:
-                ra, rb = find(owner[e]), find(fi)
-                if ra != rb:
-                    parent[ra] = rb
-            else:
-                owner[e] = fi
-    return len({find(i) for i in range(nf)}) > 1
+    return (graph or _FaceGraph(F)).separates(line)
 
 
-def straight_lines(V, F, max_deviation=np.inf):
+def _deviation(V, line) -> float:
+    """Largest ``pi - angle`` between consecutive line edges (radians), vectorised:
+    ``atan2(|e1 x e2|, -e1.e2)``, accurate near a straight line, where
+    ``pi - arccos(cos)`` is not (arccos near -1 loses half the digits: a line straight to
+    rounding read 1.5e-8 .. 2.1e-8 rad, above the default tol 1e-8; notes/refine1.md)."""
+    L = np.asarray(line)
+    e1 = V[L[:-2]] - V[L[1:-1]]
+    e2 = V[L[2:]] - V[L[1:-1]]
+    d = np.arctan2(np.linalg.norm(np.cross(e1, e2), axis=1), -np.einsum("ij,ij->i", e1, e2))
+    return float(np.max(np.nan_to_num(d, nan=np.inf)))
+
+
+def straight_lines(V, F, max_deviation=np.inf, limit=None):
     """Separating edge lines of positions ``V`` (nV, 3) with their deviation
-    from straight (radians), those with deviation <= ``max_deviation``."""
+    from straight (radians), those with deviation <= ``max_deviation``,
+    straightest first; ``limit``: at most that many (the straightest), so that
+    only as many lines as needed are tested for separating the mesh."""
     V = np.asarray(V, float)
     F = np.asarray(F)
     lines, _ = edge_lines(F, V.shape[0])
+    cand = sorted(((_deviation(V, line), k) for k, line in enumerate(lines) if len(line) >= 3))
+    graph = _FaceGraph(F)
     out = []
-    for line in lines:
-        if len(line) < 3:
-            continue
-        dev = 0.0
-        for a, p, b in zip(line, line[1:], line[2:]):
-            e1 = V[a] - V[p]
-            e2 = V[b] - V[p]
-            # pi - angle(e1, e2) = atan2(|e1 x e2|, -e1.e2): accurate near a straight line, where
-            # pi - arccos(cos) is not (arccos near -1 loses half the digits: a line straight to
-            # rounding read 1.5e-8 .. 2.1e-8 rad, above the default tol 1e-8; notes/refine1.md)
-            dev = max(dev, float(np.arctan2(np.linalg.norm(np.cross(e1, e2)), -np.dot(e1, e2))))
-        if dev <= max_deviation and _separates(F, line):
-            out.append(EdgeLine(tuple(int(x) for x in line), dev))
-    return sorted(out, key=lambda l: l.deviation)
+    for dev, k in cand:
+        if not dev <= max_deviation or (limit is not None and len(out) >= limit):
+            break
+        if graph.separates(lines[k]):
+            out.append(EdgeLine(tuple(int(x) for x in lines[k]), dev))
+    return out
 
 
 def exact_straight_lines(vertices, F):

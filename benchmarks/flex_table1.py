@@ -161,7 +161,7 @@ def compare_lm(prob, iterations=40):
                 ls_total=rec[-1][0] if rec else float("nan"))
 
 
-SOLVERS = ("blockarrow", "multifrontal", "cholmod", "qdldl", "splu", "spsolve", "dense")
+SOLVERS = ("blockarrow", "multifrontal", "cholmod", "pardiso", "qdldl", "splu", "spsolve", "dense")
 
 
 def compare_solvers(prob, repeats=5):
@@ -177,10 +177,12 @@ def compare_solvers(prob, repeats=5):
             continue
         s = make_spd_solver(name, structure=prob.block_structure)
         s(A, mu, -g, lowrank=G)  # symbolic analysis
-        t = time.perf_counter()
-        for k in range(repeats):
+        best = float("inf")
+        for k in range(repeats):            # best of the repeats, CPU time (the machine is shared)
+            t = time.process_time()
             s(A, mu * (1 + k), -g, lowrank=G)
-        out[name] = (time.perf_counter() - t) / repeats
+            best = min(best, time.process_time() - t)
+        out[name] = best
     return A.shape[0], A.nnz, out
 
 
@@ -198,28 +200,37 @@ def main():
     S = starts()
     hdr = ["row", "|V|", "|F|", "N", "#it ours/paper", "T [s] ours/paper", "E_max ours/paper",
            "E_2 ours/paper", "ok", "N certified", "polish T [s] (#it)", "certify+densify T [s]",
-           "E_max certified", "defect [rad] (tol 1e-8)", "verdict"]
-    rows = []
+           "E_max certified", "defect [rad] (tol 1e-8)", "verdict", "CPU [s] solve + cert ours / paper",
+           "ratio ours/paper"]
+    rows, ratios = [], []
     for row, (kind, data) in S.items():
+        c0 = time.process_time()
         res = run_row(kind, data)
         p = PAPER[row]
         nF = (data[0] if kind == "interpolate" else data).F.shape[0]
         cert = ["-"] * 6 if args.no_certify or not res.success else certified_columns(row, kind, res)
+        cpu = time.process_time() - c0
+        ratios.append(cpu / p[3])
         rows.append([row, str(res.positions.shape[1]), str(nF), str(res.positions.shape[0]),
                      f"{res.iterations} / {p[2]}", f"{res.time:.2f} / {p[3]}",
                      f"{res.metrics.emax:.1e} / {p[4]:.1e}", f"{res.metrics.e2:.1e} / {p[5]:.1e}",
-                     "yes" if res.success else "NO: " + res.reason, *cert])
+                     "yes" if res.success else "NO: " + res.reason, *cert, f"{cpu:.2f} / {p[3]}",
+                     f"{cpu / p[3]:.0f}"])
     _table(hdr, rows, md)
+    print(f"\nCPU time ours/paper ({'solve only' if args.no_certify else 'solve + certified pipeline'}): "
+          f"median {float(np.median(ratios)):.0f}, best {min(ratios):.0f}, worst {max(ratios):.0f}; "
+          f"load average {os.getloadavg()[0]:.1f}")
     if args.only_flexions:
         return
     print("\n# Where a row's time goes (cProfile shares)\n")
-    hdr = ["row", "total [s]", "Jacobian assembly", "J^T J, J^T r", "factorisation + solve",
-           "initial derivatives", "rest (Python: LM, goals, metrics)"]
+    hdr = ["row", "total CPU [s]", "Jacobian assembly", "J^T J, J^T r", "factorisation + solve",
+           "initial derivatives", "dense SVDs (polish, derivatives)", "rest (Python: LM, goals, metrics)"]
     rows = []
     for row, (kind, data) in S.items():
         p = profile_row(kind, data)
         rows.append([row, f"{p['total']:.2f}"] + [f"{100 * p[k] / p['total']:.0f} %"
-                                                 for k in ("assemble", "normal", "solve", "init", "rest")])
+                                                 for k in ("assemble", "normal", "solve", "init", "svd",
+                                                           "rest")])
     _table(hdr, rows, md)
     print("\n# LM vs scipy.optimize.least_squares(trf, sparse Jacobian, lsmr): joint energy (21), "
           "same residuals, same start\n")
@@ -234,7 +245,7 @@ def main():
                      f"{c['t_ls']:.3f} ({c['ls_nfev']})", f"{c['t_ls'] / c['t_ours']:.1f}",
                      f"{c['ours_cost']:.1e} / {c['ls_cost']:.1e}"])
     _table(hdr, rows, md)
-    print("\n# SPD solve of (J^T J + mu I) h = -g, one numeric factorisation + solve [ms]\n")
+    print("\n# SPD solve of (J^T J + mu I) h = -g, one numeric factorisation + solve [ms CPU, best of 5]\n")
     hdr = ["row", "n", "nnz(A) (without the c_fl,norm rows)", *SOLVERS]
     rows = []
     for row, (kind, data) in S.items():
@@ -245,13 +256,16 @@ def main():
 
 
 def profile_row(kind, data):
-    """Shares of a row's time (cProfile, so a little slower than the timed run):
-    Jacobian assembly (Problem.evaluate), normal matrix (J^T J, J^T r and the
-    transposes: scipy's sparse products), factorisation + solve (the SPD solver),
-    initial derivatives, and the rest (Python in LM / flexion, goals, metrics)."""
+    """Shares of a row's CPU time (cProfile with ``time.process_time`` as its clock,
+    so a little slower than the timed run): Jacobian assembly (Problem.evaluate),
+    normal matrix (J^T J, J^T r and the transposes: scipy's sparse products),
+    factorisation + solve (the SPD solver), initial derivatives, dense SVDs
+    (numpy's, own time: the polish's minimum-norm steps and derivatives), and the
+    rest (Python in LM / flexion / polish, goals, metrics).  The first columns are
+    cumulative times of their entry points, the polish's calls included."""
     import cProfile
     import pstats
-    pr = cProfile.Profile()
+    pr = cProfile.Profile(time.process_time)
     pr.enable()
     run_row(kind, data)
     pr.disable()
@@ -270,8 +284,9 @@ def profile_row(kind, data):
     solve = cum(lambda k: k[0].endswith(entry) and k[2] == "__call__")
     init = cum(lambda k: k[0].endswith("scenarios.py") and k[2] == "initial_derivatives")
     normal = tot(lambda k: "csr_matmat" in k[2] or "csr_tocsc" in k[2] or "csr_matvec" in k[2])
-    return dict(total=total, assemble=assemble, normal=normal, solve=solve, init=init,
-                rest=total - assemble - normal - solve - init)
+    svd = tot(lambda k: k[0].endswith(os.path.join("linalg", "_linalg.py")) and k[2] == "svd")
+    return dict(total=total, assemble=assemble, normal=normal, solve=solve, init=init, svd=svd,
+                rest=total - assemble - normal - solve - init - svd)
 
 
 def _table(hdr, rows, md):

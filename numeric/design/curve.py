@@ -128,7 +128,6 @@ def all_folds(S, z, w, v, u):
     r22, d22, e3 = best
     if r12 is None or d21 is None or r22 is None:
         raise MeshError("a vertex star does not close at this configuration")
-    s22 = vertex_stars(S[1, 1], r22, d22)
     rows = np.array([[float(s11["fold_left"]), fz, r12], [float(s21["fold_left"]), fu, r22]])
     cols = np.array([[float(s11["fold_up"]), float(s12["fold_up"])], [fw, fv], [d21, d22]])
     err = max(e1, e2, e3, abs(float(s11["gap"])))

@@ -23,31 +23,12 @@ import numpy as np
 
 from .angle_mesh import planar_mesh_from_angles
 from .catalog.common import _angle_sequence
-from .catalog.voss import _isogonal_beta
+from .catalog.voss import voss_sectors
 from .errors import MeshError
 
 __all__ = ["VossFit", "fit_voss_net", "voss_sectors"]
 
 _LENGTH_KEYS = ("row_lengths", "col_lengths", "top", "bottom", "left", "right")
-
-
-def voss_sectors(al_row, al_col, x, y):
-    """Sector angles (I, J, 4) of the Voss net with alpha ``al_row`` (J,) on row 1 and ``al_col`` (I,)
-    on column 1 (``al_col[0]`` is replaced by ``al_row[0]``) and folds x (I,), y (J,): the marching of
-    numeric.catalog.voss.voss_angles (face closure, then the isogonal relation)."""
-    I, J = len(x), len(y)
-    P = np.outer(x, y)
-    al = np.zeros((I, J))
-    be = np.zeros((I, J))
-    al[0, :] = al_row
-    al[1:, 0] = al_col[1:]
-    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
-    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
-    for a in range(1, I):
-        for b in range(1, J):
-            al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
-            be[a, b] = _isogonal_beta(al[a, b], P[a, b])
-    return np.stack([al, be, al, be], axis=-1)
 
 
 def _folds(x, y, m, n, t):

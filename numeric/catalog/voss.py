@@ -34,6 +34,25 @@ def _isogonal_beta(alpha, P):
     return np.mod(np.arctan2(np.sin(alpha) * (1 - P * P), 2 * P - np.cos(alpha) * (1 + P * P)), np.pi)
 
 
+def voss_sectors(al_row, al_col, x, y):
+    """Sector angles (I, J, 4) ``(alpha, beta, alpha, beta)`` of the Voss net with alpha ``al_row`` (J,) on
+    row 1 and ``al_col`` (I,) on column 1 (``al_col[0]`` is replaced by ``al_row[0]``) and folds x (I,),
+    y (J,): alpha by the face closure, beta by the isogonal vertex relation (:func:`_isogonal_beta`)."""
+    I, J = len(x), len(y)
+    P = np.outer(x, y)
+    al = np.zeros((I, J))
+    be = np.zeros((I, J))
+    al[0, :] = al_row
+    al[1:, 0] = al_col[1:]
+    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
+    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
+    for a in range(1, I):
+        for b in range(1, J):
+            al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
+            be[a, b] = _isogonal_beta(al[a, b], P[a, b])
+    return np.stack([al, be, al, be], axis=-1)
+
+
 def voss_angles(rows: int, cols: int, *, seed: int = 0, fold: float = 0.6,
                 shape: Optional[float] = None):
     """Sector angles and folds of a discrete Voss net with ``rows x cols`` faces.
@@ -68,23 +87,15 @@ def voss_angles(rows: int, cols: int, *, seed: int = 0, fold: float = 0.6,
     x = (-1.0) ** np.arange(I) * X
     y = (-1.0) ** np.arange(J) * Y
     P = x[:, None] * y[None, :]
-    al = np.zeros((I, J))
-    be = np.zeros((I, J))
     row = _smooth(rng, J, shape, span=span)
     col = _smooth(rng, I, shape, span=span)
-    al[0, :] = np.pi / 2 - P[0, :] + row
-    al[:, 0] = np.pi / 2 - P[:, 0] + col - col[0] + row[0]
-    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
-    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
-    for a in range(1, I):
-        for b in range(1, J):
-            al[a, b] = 2 * np.pi - al[a - 1, b - 1] - be[a - 1, b] - be[a, b - 1]
-            be[a, b] = _isogonal_beta(al[a, b], P[a, b])
+    sectors = voss_sectors(np.pi / 2 - P[0, :] + row, np.pi / 2 - P[:, 0] + col - col[0] + row[0], x, y)
+    al, be = sectors[..., 0], sectors[..., 1]
     lo, hi = SECTOR_ANGLE_MARGIN, np.pi - SECTOR_ANGLE_MARGIN
     if np.any(al <= lo) or np.any(al >= hi) or np.any(be <= lo) or np.any(be >= hi):
         raise MeshError(f"the Voss angles of a {rows} x {cols} net left ({lo}, pi - {lo}); "
                         f"use a smaller fold or shape")
-    return np.stack([al, be, al, be], axis=-1), x, y
+    return sectors, x, y
 
 
 def voss_net(rows: int = 4, cols: int = 4, *, seed: int = 0, fold: float = 0.6,

@@ -62,17 +62,11 @@ def run(args) -> int:
     from numeric.io import write_text
     from ..pipelines.flexion import FlexRequest, certified_flexion
     from ..pipelines.options import PipelineOptions
-    from numeric.io import check_output_path
     from ..html_report import write_pipeline_report
-    from ..pipelines.output import certificate_path, pipeline_json
+    from ..pipelines.output import checked_outputs, pipeline_json
 
-    from numeric.export import check_sequence_path, write_sequence
-    cpath = certificate_path(args.out)
-    hpath = certificate_path(args.out, ".report.html")
-    check_output_path(args.out, [args.input])
-    check_sequence_path(args.out)           # the format by suffix, before any work
-    check_output_path(cpath, [args.input], option="--out (its certificate)")
-    check_output_path(hpath, [args.input], option="--out (its HTML report)")
+    from numeric.export import write_sequence
+    cpath, hpath = checked_outputs(args.out, [args.input])   # before any work
     seq = read_sequence(args.input)
     req = FlexRequest(args.method, args.positions, None if args.handle is None else tuple(args.handle),
                       args.range, args.tol, args.iterations)

@@ -64,9 +64,8 @@ def run(args) -> int:
     from numeric.refine import REFINE_ITERATIONS, REFINE_TOL
     from ..pipelines.flexion import certified_refinement
     from ..pipelines.options import PipelineOptions
-    from numeric.io import check_output_path
     from ..html_report import write_pipeline_report
-    from ..pipelines.output import certificate_path, pipeline_json
+    from ..pipelines.output import checked_outputs, pipeline_json
 
     tol = REFINE_TOL if args.tol is None else args.tol
     if not (tol > 0):
@@ -76,13 +75,8 @@ def run(args) -> int:
     iterations = REFINE_ITERATIONS if args.iterations is None else args.iterations
     if iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {iterations}")
-    from numeric.export import check_sequence_path, write_sequence
-    cpath = certificate_path(args.out)
-    hpath = certificate_path(args.out, ".report.html")
-    check_output_path(args.out, [args.input])
-    check_sequence_path(args.out)           # the format by suffix, before any work
-    check_output_path(cpath, [args.input], option="--out (its certificate)")
-    check_output_path(hpath, [args.input], option="--out (its HTML report)")
+    from numeric.export import write_sequence
+    cpath, hpath = checked_outputs(args.out, [args.input])   # before any work
     seq = read_sequence(args.input)
     progress = Progress("refine", quiet=args.quiet)
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "

@@ -44,20 +44,15 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from numeric.io import check_output_path, write_text
+    from numeric.io import write_text
     from numeric.remesh import read_pair
-    from numeric.export import check_sequence_path, write_sequence
+    from numeric.export import write_sequence
     from ..html_report import write_pipeline_report
     from ..pipelines.options import PipelineOptions
-    from ..pipelines.output import certificate_path, pipeline_json
+    from ..pipelines.output import checked_outputs, pipeline_json
     from ..pipelines.remesh import MAX_DISTANCE, RemeshRequest, certified_remesh
 
-    cpath = certificate_path(args.out)
-    hpath = certificate_path(args.out, ".report.html")
-    check_output_path(args.out, [args.pair])
-    check_sequence_path(args.out)
-    check_output_path(cpath, [args.pair], option="--out (its certificate)")
-    check_output_path(hpath, [args.pair], option="--out (its HTML report)")
+    cpath, hpath = checked_outputs(args.out, [args.pair])   # before any work
     req = RemeshRequest(skew=bool(args.skew), spacing=args.spacing, n_positions=args.positions,
                         max_distance=MAX_DISTANCE if args.max_distance is None else args.max_distance)
     req.check()

@@ -43,6 +43,20 @@ def certificate_path(out, suffix: str = CERTIFICATE_SUFFIX) -> Path:
     return p.with_name(stem + suffix)
 
 
+def checked_outputs(out, inputs) -> tuple[Path, Path]:
+    """Check a pipeline command's outputs before any work: ``out`` (its folder exists, it is not an
+    input, its format is known by suffix) and the certificate and HTML report written beside it.
+    Returns ``(certificate path, report path)``; raises the one-line ``MeshError`` otherwise."""
+    from numeric.export import check_sequence_path
+    from numeric.io import check_output_path
+    cpath, hpath = certificate_path(out), certificate_path(out, ".report.html")
+    check_output_path(out, list(inputs))
+    check_sequence_path(out)                # the format by suffix
+    check_output_path(cpath, list(inputs), option="--out (its certificate)")
+    check_output_path(hpath, list(inputs), option="--out (its HTML report)")
+    return cpath, hpath
+
+
 def pipeline_json(result, context: dict | None = None) -> str:
     """The pipeline record plus the certificate as JSON; ``context`` (command, input, ...) is
     added under ``"context"``."""

@@ -3,6 +3,8 @@ random designs certify flexible, exact off-variety neighbours certify rigid."""
 import math
 
 import numpy as np
+
+from numeric.design.partial import grid_sector_angles
 import pytest
 from scipy.optimize import brentq
 
@@ -22,16 +24,7 @@ TYPE_NAMES = ("voss", "isogonal", "linear_conjugate", "orthodiagonal", "trapezoi
 
 def measured_sectors(P):
     """Sector angles (2, 2, 4) measured from a 4x4 grid position (16, 3)."""
-    P = np.asarray(P).reshape(4, 4, 3)
-    out = np.zeros((2, 2, 4))
-    for a in range(2):
-        for b in range(2):
-            c = P[a + 1, b + 1]
-            e = [P[a + 1, b + 2] - c, P[a + 2, b + 1] - c, P[a + 1, b] - c, P[a, b + 1] - c]
-            for k in range(4):
-                x, y = e[k], e[(k + 1) % 4]
-                out[a, b, k] = math.acos(np.dot(x, y) / np.linalg.norm(x) / np.linalg.norm(y))
-    return out
+    return grid_sector_angles(P).reshape(2, 2, 4)
 
 
 def face_distances(P, F):

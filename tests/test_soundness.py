@@ -110,3 +110,25 @@ def test_campaign_seed_4_planar_float_chain_beyond_the_cut():
         cert = certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape, tol=1e-4)
         assert cert.verdict == "inconclusive" and "beyond" in cert.reasons[0]
         assert certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape).verdict == "rigid"
+
+
+def test_campaign_seed_228_planar_not_flexible_up_to_tol_1e4():
+    """Rigid planar 3x3 in 5 exactly isometric configurations (normalised |H| 4.2e-7, certified nonzero):
+    never `flexible` at tol 1e-8 .. 1e-4, either order (the quiet campaign of RESULTS, second part)."""
+    from algebra.certificate import certify_sequence
+    c = _campaign().multi_case("multiconfig_planar", 228)
+    for P in (c.positions, c.positions[::-1]):
+        for tol in (1e-8, 1e-6, 1e-4):
+            cert = certify_sequence(np.ascontiguousarray(P), c.faces, c.grid_shape, tol=tol)
+            assert cert.verdict != "flexible", (tol, cert.reasons)
+    assert cert.submeshes[0].H["normalized_size"] > 1e-8
+
+
+@pytest.mark.xfail(strict=True, reason="known open case of issue 10 item 1: the closure gap of seed 228 stays "
+                   "below 4.1e-4 rad along its chain's whole closed branch, so at tol 1e-3 the whole-branch rule "
+                   "says flexible (within tol) although the mesh is exactly rigid")
+def test_campaign_seed_228_planar_not_flexible_at_tol_1e3():
+    from algebra.certificate import certify_sequence
+    c = _campaign().multi_case("multiconfig_planar", 228)
+    cert = certify_sequence(c.positions, c.faces, c.grid_shape, tol=1e-3)
+    assert cert.verdict != "flexible", cert.reasons

@@ -29,7 +29,7 @@ from .face_geometry import face_pairs
 from .residuals import closest_points
 from .tolerances import DIVISION_FLOOR
 
-__all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "planarity", "closeness",
+__all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "face_planarity", "planarity", "closeness",
            "rigid_deviation", "corner_sines"]
 
 
@@ -95,9 +95,9 @@ def isometry_metrics(positions, F, reference: int = 0) -> IsometryMetrics:
     return IsometryMetrics(e2, float(emaxk.max()), e2k, emaxk)
 
 
-def planarity(V, F):
-    """Planarity of faces (Table 2): ``(rms, max)`` of the distance of the two
-    diagonal lines of each face over the mean length of its diagonals."""
+def face_planarity(V, F) -> np.ndarray:
+    """Planarity of each face (Table 2): the distance of its two diagonal
+    lines over the mean length of its diagonals, (nF,) float (0: planar)."""
     Q = np.asarray(V, dtype=np.float64)[np.asarray(F)]
     d1 = Q[:, 2] - Q[:, 0]
     d2 = Q[:, 3] - Q[:, 1]
@@ -106,7 +106,12 @@ def planarity(V, F):
     w = Q[:, 1] - Q[:, 0]
     dist = np.abs(np.einsum("fk,fk->f", w, n)) / np.maximum(nn, DIVISION_FLOOR)
     mean_diag = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
-    p = dist / mean_diag
+    return dist / mean_diag
+
+
+def planarity(V, F):
+    """Planarity of faces (Table 2): ``(rms, max)`` of :func:`face_planarity`."""
+    p = face_planarity(V, F)
     return float(np.sqrt(np.mean(p * p))), float(p.max())
 
 

@@ -25,6 +25,15 @@ length of M_0):
   free (``free_shape=True``: free base, interpolation, refinement; then every
   position is a variable).  The gauge (rigid motions) is fixed by the
   minimum-norm step itself: it never moves along the rigid motions.
+- planarity (``PolishOptions.keep_planar``, default on): every face of M_0
+  planar in the input (to ``planar_tol``, numeric.metrics.face_planarity)
+  stays planar.  With the shape free, c_planar and c_norm of (20) on every
+  position (a unit normal variable per face and position, as 3.5.3's E_geom)
+  join the positions and joint stages, and the planarity of those faces is
+  a target like E_max (``emax_goal``).  With M_0 fixed no row is added: c_len
+  (10) on all six pairs and c_vol (11) make each face of M_k congruent to
+  M_0's, so it is exactly as planar as given (rows on M_k would contradict
+  them when M_0's face is planar only to ``planar_tol``).
 - derivatives (positions fixed, each position on its own): c_fl,1 (13)/(15),
   the volume rows ``d/dt det`` (numeric.residuals.CVolDot, which exclude the
   spurious twist of planar faces), c_fix (18) on face ``fixed_face`` and
@@ -42,7 +51,10 @@ Public API
 ----------
 ``PolishOptions`` (frozen): ``order`` (0, 1, 2), ``fixed_face``,
 ``max_iterations`` (per stage and position), ``emax_goal``, ``flex_goal``,
-``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``.
+``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``,
+``keep_planar``, ``planar_tol``.
+
+``planar_input_faces(X, faces, tol)``: the faces the polish keeps planar.
 
 ``polish_sequence(positions, faces, *, reference=0, free_shape=False,
 handle=None, velocities=None, accelerations=None, options=PolishOptions())
@@ -69,6 +81,8 @@ the handle distances, nan without a handle), ``residual_13``, ``residual_15``
 ((13) and (15) relative: ``max |c_fl,1| / max(|e| max|de|)`` and ``max
 |c_fl,2| / max(|e| max|dde| + max|de|^2)``, the certifier's scales),
 ``volume_error`` (largest ``|c_vol|`` over the mean edge cubed),
+``planar_faces`` (the faces kept planar), ``planarity`` (their largest
+planarity over all positions, nan without any),
 ``orientation_flips`` (faces whose volume sign differs from M_0's where both
 are clear of zero), ``motion`` (largest rigid deviation of a position from
 M_0, numeric.metrics.rigid_deviation: near 0 the polish found the trivial,
@@ -113,19 +127,21 @@ from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import dense_rows, make_spd_solver
 from .lm import normal_equations
-from .metrics import isometry_metrics, rigid_deviation
+from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition
-from .residuals import CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CVol, CVolDot, face_pairs
+from .residuals import (CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm, CPlanar, CVol, CVolDot,
+                        face_pairs)
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
 from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
-                         POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
+                         POLISH_PLANAR_INPUT_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
+                         POLISH_SPARSE_RTOL_MIN)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
-           "gauss_newton"]
+           "gauss_newton", "planar_input_faces"]
 
 
 @dataclass(frozen=True)
@@ -146,6 +162,14 @@ class PolishOptions:
     dense_limit : at most this many free variables: dense SVD step.
     stall_window, stall_factor : a stage has stagnated when ``||c||`` fell by
         less than ``stall_factor`` over ``stall_window`` iterations.
+    keep_planar : keep the faces of M_0 that are planar in the input planar
+        (c_planar and c_norm of (20) on every position, one normal variable
+        per face and position) in the shape-free stages; with M_0 fixed they
+        stay as planar as given without extra rows (c_len (10) + c_vol (11)
+        make each face of M_k congruent to M_0's).  Default on.
+    planar_tol : a face of the input M_0 counts as planar when its planarity
+        (numeric.metrics.face_planarity) is at most this
+        (``POLISH_PLANAR_INPUT_TOL``).
     """
 
     order: int = 2
@@ -157,11 +181,13 @@ class PolishOptions:
     dense_limit: int = POLISH_DENSE_LIMIT
     stall_window: int = POLISH_STALL_WINDOW
     stall_factor: float = POLISH_STALL_FACTOR
+    keep_planar: bool = True
+    planar_tol: float = POLISH_PLANAR_INPUT_TOL
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
             raise MeshError(f"polish order must be 0, 1 or 2, got {self.order}")
-        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor"):
+        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor", "planar_tol"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise MeshError(f"polish option {name} must be positive, got {v}")
@@ -221,6 +247,8 @@ class PolishResult:
     converged: bool
     reason: str
     meta: dict = field(default_factory=dict, compare=False)
+    planar_faces: tuple = ()
+    planarity: float = float("nan")
 
     @property
     def iterations(self) -> int:
@@ -230,8 +258,10 @@ class PolishResult:
         verdict = "converged" if self.converged else "NOT converged: " + self.reason
         r15 = "" if not np.isfinite(self.residual_15) else f", (15) {self.residual_15:.1e}"
         r13 = "" if not np.isfinite(self.residual_13) else f", (13) {self.residual_13:.1e}"
+        pl = (f", planarity {self.planarity:.1e} ({len(self.planar_faces)} planar faces)"
+              if self.planar_faces else "")
         return (f"polish: {self.positions.shape[0]} positions, {self.iterations} iterations, "
-                f"E_max {self.emax:.1e}{r13}{r15}, {self.orientation_flips} orientation flips, "
+                f"E_max {self.emax:.1e}{r13}{r15}{pl}, {self.orientation_flips} orientation flips, "
                 f"{self.time:.2f} s, {verdict}")
 
 
@@ -407,10 +437,11 @@ def _emax(Ps, F, reference):
 
 # ----------------------------------------------------------------------------- positions
 
-def _position_problem(Ps, F, reference, free_shape, handle_s, rows=None):
+def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
     """Positions problem: c_len, c_vol of every position against the
-    reference, the handle; ``rows`` restricts the moving positions (M_0 fixed
-    unless ``free_shape``)."""
+    reference, the handle (M_0 fixed unless ``free_shape``); with the shape
+    free and face indices ``planar``, c_planar / c_norm (20) of those faces
+    on every position (:func:`_planar_blocks`)."""
     N, nV = Ps.shape[:2]
     lay = VariableLayout()
     X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
@@ -421,11 +452,43 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, rows=None):
     blocks = [CLen(F, X[others], Y), CVol(F, X[others], Y)]
     if handle_s is not None:
         blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
-    part = position_partition([X], reference) if free_shape else None
+    groups = [X]
+    if free_shape and planar is not None and len(planar):
+        pblocks, Nidx = _planar_blocks(lay, X, Ps, F, planar)
+        blocks += pblocks
+        groups.append(Nidx)
+    part = position_partition(groups, reference) if free_shape else None
     return lay, X, Problem(lay, blocks, partition=part)
 
 
-def _positions_done(lay, prob, F, shape, reference, handle_s, goal):
+def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL) -> np.ndarray:
+    """Indices of the faces of ``X`` (nV, 3) planar to ``tol``
+    (numeric.metrics.face_planarity): the faces the polish keeps planar."""
+    return np.flatnonzero(face_planarity(X, F) <= tol).astype(np.int64)
+
+
+def _planar_blocks(lay, X, Ps, F, planar):
+    """Planarity (20) of the faces ``planar`` on every position: a normal
+    variable ``n_f`` per face and position (group "N", started at the unit
+    normal of the diagonals), c_planar ``<v_i - v_j, n_f>`` on the face's six
+    pairs and c_norm ``|n_f|^2 - 1``.  Returns ``(blocks, N index (N, np, 3))``."""
+    Fp = np.asarray(F)[np.asarray(planar, dtype=np.int64)]
+    Q = Ps[:, Fp]                                       # (N, np, 4, 3)
+    n = np.cross(Q[:, :, 2] - Q[:, :, 0], Q[:, :, 3] - Q[:, :, 1])
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    Nidx = lay.add("N", n.reshape(-1, 3)).reshape(Ps.shape[0], Fp.shape[0], 3)
+    return [CPlanar(Fp, X, Nidx), CNorm(Nidx)], Nidx
+
+
+def _planarity(Ps, F, planar) -> float:
+    """Largest planarity of the faces ``planar`` over all positions (nan: none)."""
+    if planar is None or not len(planar):
+        return float("nan")
+    Fp = np.asarray(F)[planar]
+    return float(max(face_planarity(Q, Fp).max() for Q in Ps))
+
+
+def _positions_done(lay, prob, F, shape, reference, handle_s, goal, planar=None):
     N, nV = shape
     Xi = lay.index("X")
 
@@ -434,6 +497,8 @@ def _positions_done(lay, prob, F, shape, reference, handle_s, goal):
         if _emax(Q, F, reference) > goal:
             return False
         if handle_s is not None and _handle_error(Q, handle_s) > goal:
+            return False
+        if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
             return False
         vol = _face_volumes(Q, F)
         return bool(np.abs(vol - vol[reference]).max() <= goal)
@@ -468,13 +533,15 @@ def _patient(opts: PolishOptions) -> PolishOptions:
                    max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS))
 
 
-def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
+def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None):
     """All positions (scaled units): one coupled problem when the shape is
-    free, else one small problem per position against the fixed M_0."""
+    free (with the planarity of the faces ``planar``), else one small problem
+    per position against the fixed M_0."""
     N, nV = Ps.shape[:2]
     if free_shape or N == 1:
-        lay, _, prob = _position_problem(Ps, F, reference, True, handle_s)
-        done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+        pl = planar if free_shape else None
+        lay, _, prob = _position_problem(Ps, F, reference, True, handle_s, planar=pl)
+        done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, pl)
         x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
@@ -671,8 +738,9 @@ def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts):
 
 # ----------------------------------------------------------------------------- joint
 
-def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
-    """Positions and derivatives together, every position free (scaled units)."""
+def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts, planar=None):
+    """Positions and derivatives together, every position free (scaled units),
+    the faces ``planar`` kept planar (:func:`_planar_blocks`)."""
     N, nV = Ps.shape[:2]
     order = opts.order
     lay = VariableLayout()
@@ -686,8 +754,12 @@ def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
         blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
     blocks += _derivative_blocks(F, X, I1, I2, order, opts.fixed_face)
     groups = [X, I1] + ([I2] if order == 2 else [])
+    if planar is not None and len(planar):
+        pblocks, Nidx = _planar_blocks(lay, X, Ps, F, planar)
+        blocks += pblocks
+        groups.append(Nidx)
     prob = Problem(lay, blocks, partition=position_partition(groups, reference))
-    pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+    pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, planar)
     der_done = _derivatives_done(lay, prob, F, order, opts.flex_goal, N, nV)
     x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), _patient(opts),
                           "joint (shape free)")
@@ -771,7 +843,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         if hs[2].shape != (N,):
             raise MeshError(f"handle needs {N} distances, got {hs[2].shape[0]}")
     stages = []
-    Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options)
+    planar = (planar_input_faces(Ps[reference], F, options.planar_tol) if options.keep_planar
+              else np.zeros(0, dtype=np.int64))
+    planar0 = _planarity(Ps[reference:reference + 1], F, planar)
+    Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options, planar)
     stages += reps
     reason = ""
     bad = [r for r in reps if not r.converged]
@@ -784,7 +859,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         stages += dreps
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:
-            Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options)
+            Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options, planar)
             stages.append(jrep)
             if not jrep.converged:
                 reason = _stall_reason(jrep, "the nearest exact solution is not a mechanism "
@@ -809,7 +884,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol)
         if options.order >= 1 else (),
         stages=tuple(stages), time=time.perf_counter() - t0, converged=False, reason=reason,
-        meta={"scale": s})
+        planar_faces=tuple(int(f) for f in planar), planarity=_planarity(Ps, F, planar),
+        meta={"scale": s,
+              # held M_0: its faces' planarity is what the positions can have (congruent faces)
+              "planarity_goal": options.emax_goal + (0.0 if free_shape or not len(planar) else planar0)})
     ok = _targets_met(res, options)
     if ok:
         reason = ""
@@ -832,6 +910,8 @@ def _unmet(res: PolishResult, opts: PolishOptions) -> str:
         out.append(f"(13) {res.residual_13:.1e}")
     if opts.order == 2 and not res.residual_15 <= opts.flex_goal:
         out.append(f"(15) {res.residual_15:.1e}")
+    if res.planar_faces and not res.planarity <= res.meta.get("planarity_goal", opts.emax_goal):
+        out.append(f"planarity {res.planarity:.1e} of {len(res.planar_faces)} planar faces")
     if res.orientation_flips:
         out.append(f"{res.orientation_flips} orientation flips")
     return ", ".join(out)

@@ -36,6 +36,7 @@ __all__ = [
     "CONTINUATION_MAX_CORRECTION", "CORRECTOR_MAX_ITERATIONS", "CONTINUATION_MIN_RATE",
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
     "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
+    "POLISH_PLANAR_INPUT_TOL",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -250,6 +251,15 @@ ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
 #: number of infinitesimal flexions is counted; above, Gauss-Newton with the
 #: sparse step.
 POLISH_DERIVATIVE_DENSE_LIMIT = 1500
+
+#: A face of the polish's input M_0 counts as planar, and the shape-free polish
+#: keeps it planar (c_planar (20), ``PolishOptions.keep_planar``), when its
+#: planarity (numeric.metrics.face_planarity: distance of the diagonals over
+#: their mean length) is at most this.  Measured: the planar catalogue classes
+#: are planar to <= 5e-14, the interpolation of the remeshing pipeline to
+#: 2.4e-5 (the paper's Table 2: 4.9e-5), while the skew classes' most planar
+#: face is at 1.6e-2 (strip_2xn), 1.9e-2 (vertex_star), 2.9e-2 (rigid_skew).
+POLISH_PLANAR_INPUT_TOL = 1e-4
 
 #: Shape-free polish stages (positions of every mesh, joint): near a singular
 #: solution set Gauss-Newton converges linearly, so these stages get more

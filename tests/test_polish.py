@@ -77,3 +77,44 @@ def test_volume_derivative_rows_match_finite_differences(order):
     t = 1e-4
     fd = (det(t) - det(-t)) / (2 * t) if order == 1 else (det(t) - 2 * det(0) + det(-t)) / t ** 2
     assert np.abs(fd - r).max() < 1e-5
+
+
+# ----------------------------------------------------------------------------- planarity (20)
+
+def _max_planarity(P, F):
+    from numeric.metrics import face_planarity
+    return max(float(face_planarity(Q, F).max()) for Q in P)
+
+
+@pytest.mark.parametrize("seq", [catalog.miura_ori(3, 4, a=1.0, b=1.3, n_positions=5),
+                                 catalog.voss_net(3, 4, n_positions=5)], ids=["miura_uneven", "voss_net"])
+def test_free_shape_polish_keeps_planar_faces_planar(seq):
+    P = seq.positions + 1e-6 * np.random.default_rng(3).normal(size=seq.positions.shape)
+    assert 1e-8 < _max_planarity(P[:1], seq.faces) < 1e-4        # planar to the input tolerance only
+    res = polish_sequence(P, seq.faces, free_shape=True)
+    assert res.converged, res.summary()
+    assert res.planar_faces == tuple(range(seq.faces.shape[0]))
+    assert _max_planarity(res.positions, seq.faces) <= 1e-12      # recomputed on every position
+    assert res.planarity == pytest.approx(_max_planarity(res.positions, seq.faces), rel=1e-6, abs=1e-16)
+    m = isometry_metrics(res.positions, seq.faces)
+    assert m.emax <= EXACT_EMAX
+    # the same polish without the rows leaves skew faces: the constraint is what keeps them planar
+    off = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(keep_planar=False))
+    assert off.planar_faces == () and _max_planarity(off.positions, seq.faces) > 1e-9
+
+
+def test_planar_faces_of_the_input_are_the_ones_kept():
+    from numeric.polish import planar_input_faces
+    skew = catalog.strip_2xn(5, planar=False)
+    assert planar_input_faces(skew.positions[0], skew.faces).size == 0
+    assert polish_sequence(skew.positions, skew.faces, free_shape=True,
+                           options=PolishOptions(order=0)).planar_faces == ()
+    flat = catalog.strip_2xn(5, planar=True)
+    assert planar_input_faces(flat.positions[0], flat.faces).size == flat.faces.shape[0]
+    # a fixed base adds no rows, and its congruent faces stay as planar as given
+    seq = catalog.t_net(3, 4, n_positions=4)
+    res = polish_sequence(_noisy(seq, 1e-6), seq.faces, options=PolishOptions(order=0))
+    assert res.converged and len(res.planar_faces) == seq.faces.shape[0]
+    assert _max_planarity(res.positions, seq.faces) <= 1e-12
+    with pytest.raises(Exception):
+        PolishOptions(planar_tol=0.0)

@@ -137,11 +137,16 @@ from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
                          POLISH_PLANAR_INPUT_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
-                         POLISH_SPARSE_RTOL_MIN)
+                         POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
+                         POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
-           "gauss_newton", "planar_input_faces"]
+           "gauss_newton", "planar_input_faces", "diagnose_stall", "STEP_KINDS"]
+
+
+#: The kinds of minimum-norm step (``PolishOptions.step``).
+STEP_KINDS = ("auto", "svd", "normal", "lsmr", "lsmr-warm", "qr")
 
 
 @dataclass(frozen=True)
@@ -170,6 +175,12 @@ class PolishOptions:
     planar_tol : a face of the input M_0 counts as planar when its planarity
         (numeric.metrics.face_planarity) is at most this
         (``POLISH_PLANAR_INPUT_TOL``).
+    step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
+        truncated SVD up to ``dense_limit`` free variables, "normal" above),
+        "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
+        SPD solvers), "lsmr" / "lsmr-warm" (scipy's damped LSMR, from zero /
+        from the previous step), "qr" (SuiteSparseQR through the optional
+        ``sparseqr``; a basic, not minimum-norm, solution) or "auto".
     """
 
     order: int = 2
@@ -183,10 +194,13 @@ class PolishOptions:
     stall_factor: float = POLISH_STALL_FACTOR
     keep_planar: bool = True
     planar_tol: float = POLISH_PLANAR_INPUT_TOL
+    step: str = "auto"
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
             raise MeshError(f"polish order must be 0, 1 or 2, got {self.order}")
+        if self.step not in STEP_KINDS:
+            raise MeshError(f"polish step must be one of {', '.join(STEP_KINDS)}, got {self.step!r}")
         for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor", "planar_tol"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -199,7 +213,14 @@ class PolishOptions:
 class StageReport:
     """One Gauss-Newton stage: name, iterations, ``||c||`` at start and end,
     status ('converged', 'stalled', 'no_descent', 'max_iterations'), rank and
-    size of the last Jacobian (rank None for the sparse step), time, reason."""
+    size of the last Jacobian (rank None for the sparse step), time, reason
+    (the stall diagnosis, :func:`diagnose_stall`), and its measures:
+    ``gradient_ratio`` ``||J^T c|| / (||J||_2 ||c||)`` at the last iterate,
+    ``linear_ratio`` ``||c + J h|| / ||c||`` of the last step (what the
+    linearisation could remove), ``rate`` the mean factor per iteration of
+    ``||c||`` over the last ``stall_window`` iterations (nan when converged),
+    ``step`` the step kind used, ``stall`` the diagnosis' class
+    ("local_minimum", "no_descent", "linear"; "" when converged)."""
 
     name: str
     iterations: int
@@ -210,6 +231,11 @@ class StageReport:
     n_free: int
     time: float
     reason: str = ""
+    gradient_ratio: float = float("nan")
+    linear_ratio: float = float("nan")
+    rate: float = float("nan")
+    step: str = ""
+    stall: str = ""
 
     @property
     def converged(self) -> bool:
@@ -274,25 +300,33 @@ _CUT_FACTORS = (1.0, 1e2, 1e4, 1e6)
 
 class _Stepper:
     """Minimum-norm solutions ``h`` of ``J h = -r`` at rising truncation
-    levels (dense: truncated SVD; sparse: Tikhonov ``mu``) for one ``J``."""
+    levels for one ``J`` (module docstring, "Steps"): the dense truncated SVD,
+    the sparse normal equations with Tikhonov ``mu``, damped LSMR, or a
+    sparse QR."""
 
-    def __init__(self, J, r, opts: PolishOptions, structure=None):
+    def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None):
         self.n = J.shape[1]
         self.opts = opts
         self.rank = None
-        self.dense = self.n <= opts.dense_limit
+        self.J, self.r, self.warm = J, r, warm
+        self.kind = kind
+        if kind == "svd" and self.n > opts.dense_limit:
+            self.kind = "normal"
+        self.dense = self.kind == "svd"
         if self.n == 0:
             return
         if self.dense:
             U, self.s, self.Vt = np.linalg.svd(J.toarray(), full_matrices=False)
             self.b = U.T @ r
-        else:
+        elif self.kind == "normal":
             self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
             self.dmax = float(d.max())
             self.solve = make_spd_solver("auto", structure=structure)
+        else:
+            self.dmax = float(np.asarray(J.multiply(J).sum(axis=0)).max())
 
     def step(self, factor: float) -> Optional[np.ndarray]:
         if self.n == 0:
@@ -304,6 +338,10 @@ class _Stepper:
             keep = self.s > rt * self.s[0]
             self.rank = int(keep.sum())
             return -(self.Vt[keep].T @ (self.b[keep] / self.s[keep]))
+        if self.kind in ("lsmr", "lsmr-warm"):
+            return self._lsmr(rt) if rt < 1 else None
+        if self.kind == "qr":
+            return self._qr(rt) if rt < 1 else None
         rt = max(rt, POLISH_SPARSE_RTOL_MIN * factor)
         if rt >= 1:
             return None
@@ -315,6 +353,35 @@ class _Stepper:
                 mu *= 100.0
         return None
 
+    def _lsmr(self, rt):
+        """Damped LSMR: ``min ||J h + r||^2 + (rt sigma)^2 ||h||^2`` (sigma the largest
+        column norm), from zero (minimum-norm) or from the previous step."""
+        from scipy.sparse.linalg import lsmr
+        x0 = self.warm if (self.kind == "lsmr-warm" and self.warm is not None
+                           and self.warm.shape == (self.n,)) else None
+        out = lsmr(self.J, -self.r, damp=rt * np.sqrt(self.dmax), atol=POLISH_LSMR_TOL,
+                   btol=POLISH_LSMR_TOL, maxiter=POLISH_LSMR_MAX_ITERATIONS, x0=x0)
+        self.lsmr_iterations = int(out[2])
+        return out[0]
+
+    def _qr(self, rt):
+        """SuiteSparseQR's basic least-squares solution (column norms of ``R``
+        below ``rt sigma`` count as zero); None without ``sparseqr``."""
+        try:
+            import sparseqr
+        except ImportError:
+            return None
+        h = sparseqr.solve(self.J.tocoo(), -self.r, tolerance=rt * np.sqrt(self.dmax))
+        return None if h is None else np.asarray(h, dtype=np.float64).ravel()
+
+
+def _step_kind(opts: PolishOptions, n: int) -> str:
+    """The step of a stage with ``n`` free variables: ``opts.step``, and for
+    "auto" the measured choice (module docstring, "Steps")."""
+    if opts.step != "auto":
+        return opts.step
+    return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
+
 
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
                  name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
@@ -322,7 +389,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     until ``done(x)``; returns ``(x, StageReport)``.  A step that does not
     reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
     and then halved.  Never claims more than it reached: the report says why
-    it stopped."""
+    it stopped (:func:`diagnose_stall`)."""
     t0 = time.perf_counter()
     x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     hist: List[float] = []
@@ -330,6 +397,9 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     status = "max_iterations"
     it = 0
     structure = getattr(prob, "block_structure", None)
+    kind = _step_kind(opts, prob.n_free)
+    lin = float("nan")
+    last = None
     while True:
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
@@ -346,15 +416,86 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if len(hist) > w and hist[-1] > opts.stall_factor * hist[-1 - w]:
             status = "stalled"
             break
-        xn = _descent(prob, _Stepper(J, r, opts, structure), x, nr)
+        stepper = _Stepper(J, r, opts, structure, kind, warm=last)
+        xn = _descent(prob, stepper, x, nr)
         it += 1
         if xn is None:
             status = "no_descent"
+            h = stepper.step(1.0)
+            if h is not None and nr > 0:
+                lin = float(np.linalg.norm(r + J @ h)) / nr
             break
-        x, rank = xn
+        xnew, rank = xn
+        last = xnew - x
+        if nr > 0:
+            lin = float(np.linalg.norm(r + J @ last)) / nr
+        x = xnew
     rep = StageReport(name, it, hist[0], hist[-1], status, rank, prob.n_free,
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, step=kind)
+    if status != "converged":
+        rep = diagnose_stall(rep, r, J, hist, lin, opts.stall_window)
     return x, rep
+
+
+def _norm2_estimate(J, iterations: int = 30) -> float:
+    """``||J||_2`` by power iteration on ``J^T J`` (a lower bound, within a
+    few per cent after 30 iterations on these Jacobians)."""
+    if J.shape[1] == 0 or J.nnz == 0:
+        return 0.0
+    v = np.random.default_rng(0).normal(size=J.shape[1])
+    s = 0.0
+    for _ in range(iterations):
+        v /= np.linalg.norm(v)
+        u = J @ v
+        s = float(np.linalg.norm(u))
+        v = J.T @ u
+        if not np.linalg.norm(v) > 0:
+            break
+    return s
+
+
+def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> StageReport:
+    """Why a Gauss-Newton stage stopped short of its goal, measured at its last
+    iterate (``r``, ``J``): the gradient ratio ``||J^T c|| / (||J||_2 ||c||)``
+    (the cosine between ``c`` and the Jacobian's range), the linear ratio
+    ``||c + J h|| / ||c||`` of the last step and the rate of ``||c||`` over the
+    last ``window`` iterations.  Classification (``rep.reason``):
+
+    - linear ratio >= ``STALL_LINEAR_MINIMUM``: the linearisation cannot
+      remove ``c`` -- ``c`` is (nearly) orthogonal to the range of ``J``: a
+      local minimum of ``||c||``, no exact solution near the start;
+    - else, status "no_descent": the linear model would remove ``c`` but no
+      trial point of the step reduces it (the constraints curve away within
+      the step: the start is outside the region where Gauss-Newton converges);
+    - else: the linear model removes most of ``c`` but ``||c||`` falls by
+      only ``rate`` per iteration -- linear convergence, the signature of a
+      rank-deficient (singular) solution set, where the minimum-norm step
+      loses the quadratic rate.
+    """
+    nr = float(np.linalg.norm(r))
+    g = float(np.linalg.norm(J.T @ r)) if J is not None else float("nan")
+    nj = _norm2_estimate(J) if J is not None else float("nan")
+    grad = g / (nj * nr) if nj > 0 and nr > 0 else float("nan")
+    k = min(window, len(hist) - 1)
+    rate = (hist[-1] / hist[-1 - k]) ** (1.0 / k) if k > 0 and hist[-1 - k] > 0 else float("nan")
+    if np.isfinite(lin) and lin >= STALL_LINEAR_MINIMUM:
+        kind = "local_minimum"
+        why = (f"a local minimum of ||c|| ({rep.residual:.1e}): the linearised step removes only "
+               f"{100 * (1 - lin):.2g} % of c (||c + J h|| / ||c|| = {lin:.3g}), "
+               f"||J^T c|| / (||J|| ||c||) = {grad:.1e}: c is nearly orthogonal to the Jacobian's range, "
+               f"no exact solution near the start")
+    elif rep.status == "no_descent":
+        kind = "no_descent"
+        why = (f"no trial point of the step reduces ||c|| ({rep.residual:.1e}) although the linearisation "
+               f"removes {100 * (1 - lin):.3g} % of it (||c + J h|| / ||c|| = {lin:.1e}, ||J^T c|| / "
+               f"(||J|| ||c||) = {grad:.1e}): the constraints curve away within the step")
+    else:
+        kind = "linear"
+        why = (f"slow linear convergence: ||c|| ({rep.residual:.1e}) falls by {rate:.3g} per iteration "
+               f"although the linearised step removes {100 * (1 - lin):.3g} % of it (||c + J h|| / ||c|| = "
+               f"{lin:.1e}, ||J^T c|| / (||J|| ||c||) = {grad:.1e}): a singular (rank-deficient) solution set "
+               f"or a zero far away")
+    return replace(rep, reason=why, gradient_ratio=grad, linear_ratio=lin, rate=rate, stall=kind)
 
 
 def _descent(prob, stepper, x, nr):
@@ -805,9 +946,13 @@ def _nontrivial_flexions(Ps, F, fixed_face, rtol):
 
 
 def _stall_reason(rep: StageReport, what: str) -> str:
+    """The result's reason: the stage, where it stopped, the measured diagnosis
+    (:func:`diagnose_stall`) and, for a local minimum, what that means (``what``)."""
     rk = "" if rep.rank is None else f", Jacobian rank {rep.rank} of {rep.n_free}"
-    return (f"{rep.name}: {rep.status} at ||c|| {rep.residual:.1e} after {rep.iterations} "
-            f"iterations{rk}: {what}")
+    head = f"{rep.name}: {rep.status} at ||c|| {rep.residual:.1e} after {rep.iterations} iterations{rk}"
+    if rep.stall == "local_minimum" or not rep.reason:
+        return f"{head}: {what}" + (f" -- {rep.reason}" if rep.reason else "")
+    return f"{head}: {rep.reason}"
 
 
 def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = False,

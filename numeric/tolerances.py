@@ -36,7 +36,8 @@ __all__ = [
     "CONTINUATION_MAX_CORRECTION", "CORRECTOR_MAX_ITERATIONS", "CONTINUATION_MIN_RATE",
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
     "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
-    "POLISH_PLANAR_INPUT_TOL",
+    "POLISH_PLANAR_INPUT_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
+    "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -260,6 +261,22 @@ POLISH_DERIVATIVE_DENSE_LIMIT = 1500
 #: 2.4e-5 (the paper's Table 2: 4.9e-5), while the skew classes' most planar
 #: face is at 1.6e-2 (strip_2xn), 1.9e-2 (vertex_star), 2.9e-2 (rigid_skew).
 POLISH_PLANAR_INPUT_TOL = 1e-4
+
+#: ``PolishOptions(step="auto")``: free variables up to which a Gauss-Newton
+#: step is the dense truncated SVD; above, the sparse normal equations
+#: (numeric.polish's module docstring, "Steps", says what was measured).
+POLISH_AUTO_DENSE_LIMIT = 1200
+
+#: LSMR steps (``step="lsmr"``): stopping tolerances ``atol = btol`` and the
+#: iteration cap of one solve.
+POLISH_LSMR_TOL = 1e-12
+POLISH_LSMR_MAX_ITERATIONS = 20000
+
+#: A stalled Gauss-Newton stage whose last linearised step removes less than
+#: half of the residual (``||c + J h|| >= 0.5 ||c||``) sits at a local minimum
+#: of ``||c||`` (c nearly orthogonal to the Jacobian's range), not on a slow
+#: path to a zero (numeric.polish.diagnose_stall).
+STALL_LINEAR_MINIMUM = 0.5
 
 #: Shape-free polish stages (positions of every mesh, joint): near a singular
 #: solution set Gauss-Newton converges linearly, so these stages get more

@@ -1,4 +1,6 @@
 """numeric.polish: the constraints solved to machine precision (issue 9 item 2)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -118,3 +120,51 @@ def test_planar_faces_of_the_input_are_the_ones_kept():
     assert _max_planarity(res.positions, seq.faces) <= 1e-12
     with pytest.raises(Exception):
         PolishOptions(planar_tol=0.0)
+
+
+# ----------------------------------------------------------------------------- sparse steps
+
+def test_sparse_step_agrees_with_the_dense_step():
+    """The sparse steps are the Tikhonov step ``-(J^T J + mu I)^-1 J^T c`` (minimum-norm, in the
+    row space of J); computed densely from the SVD they agree to rounding of the conditioning."""
+    from numeric.polish import _position_problem, _Stepper
+    from numeric.scenarios import mesh_scale
+    from numeric.tolerances import POLISH_SPARSE_RTOL_MIN
+    seq = catalog.miura_ori(3, 4, a=1.0, b=1.3, n_positions=3)
+    P = _noisy(seq, 1e-5, seed=4)
+    Ps = P / mesh_scale(P[0], seq.faces)
+    _, _, prob = _position_problem(Ps, seq.faces, 0, True, None)
+    r, J = prob.evaluate(prob.x0)
+    U, sv, Vt = np.linalg.svd(J.toarray(), full_matrices=False)
+    opts = PolishOptions()
+
+    def tikhonov(mu):
+        return -(Vt.T @ (sv / (sv * sv + mu) * (U.T @ r)))
+    for kind, rt in (("normal", max(opts.rank_rtol, POLISH_SPARSE_RTOL_MIN)), ("lsmr", opts.rank_rtol)):
+        st = _Stepper(J, r, opts, prob.block_structure, kind)
+        h = st.step(1.0)
+        ref = tikhonov(rt * rt * st.dmax)
+        # the same linearised effect; the normal equations (condition 1/rt^2) lose digits only along
+        # the near-null directions, whose effect on c is small: h itself agrees to 1e-2
+        assert np.linalg.norm(J @ (h - ref)) <= 1e-6 * np.linalg.norm(r), kind
+        assert np.linalg.norm(h - ref) <= 1e-2 * np.linalg.norm(ref), kind
+        # the null space (rigid motions, exact flexions of the linearisation): rounding only, a far
+        # cry from a basic (non-minimum-norm) solution, whose null part is of the size of h
+        assert np.linalg.norm(Vt[sv < 1e-12 * sv[0]] @ h) <= 1e-2 * np.linalg.norm(h), kind
+
+
+@pytest.mark.parametrize("step", ["normal", "lsmr"])
+def test_sparse_polish_reaches_the_targets_of_the_dense_one(step):
+    seq = catalog.t_net(3, 4, n_positions=5)
+    P = seq.positions + 1e-6 * np.random.default_rng(0).normal(size=seq.positions.shape)
+    dense = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(step="svd"))
+    sparse = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(step=step))
+    assert dense.converged and sparse.converged, sparse.summary()
+    assert {s.step for s in sparse.stages if s.name.startswith(("positions", "joint"))} == {step}
+    for res in (dense, sparse):
+        m = isometry_metrics(res.positions, seq.faces)
+        r13, r15 = flex_residuals(res.positions, seq.faces, res.velocities, res.accelerations)
+        assert m.emax <= EXACT_EMAX and r13 <= EXACT_FLEX and r15 <= EXACT_FLEX
+        assert _max_planarity(res.positions, seq.faces) <= 1e-12
+    # both moved the input by about the size of its perturbation, onto nearby exact flexions
+    assert np.abs(sparse.positions - dense.positions).max() < 1e-4

@@ -1,0 +1,104 @@
+"""The polish (numeric.polish) alone on captured Table 1 inputs: iterations, CPU time, targets and
+the stall diagnosis, per Gauss-Newton step kind.
+
+Run:  python3 benchmarks/polish_steps.py [--cases 17a:pipeline,23r:pipeline] [--steps svd,normal]
+                                         [--repeat 1] [--markdown] [--inputs FILE]
+
+The inputs are those of benchmarks/polish_inputs.py (default benchmarks/data/polish_inputs.npz):
+the sequences the flex rows' solvers and the certified pipeline hand to the polish.  Each case is
+polished with ``PolishOptions(step=...)`` for every step kind asked for (numeric.polish's module
+docstring: "svd" the dense truncated SVD up to ``dense_limit`` free variables, the sparse step
+above, as before; "normal" the sparse normal equations everywhere; "lsmr" damped LSMR).  Printed per
+case and step: iterations per stage, CPU seconds (time.process_time, best of ``--repeat``) and wall
+seconds, E_max, (13), (15), planarity where faces are kept planar, converged, and the reason (the
+stall diagnosis of the stage that did not converge).
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+import numpy as np  # noqa: E402
+import scipy  # noqa: E402
+
+from numeric.polish import PolishOptions, polish_sequence  # noqa: E402
+from polish_inputs import OUT, load  # noqa: E402
+
+
+def run_case(case, step, repeat=1, options=None):
+    """Polish one captured case with step kind ``step``: (best CPU, wall, PolishResult)."""
+    base = options or PolishOptions()
+    opts = replace(base, order=case["order"], fixed_face=case["fixed_face"], step=step)
+    best, wall, res = float("inf"), float("nan"), None
+    for _ in range(repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        res = polish_sequence(case["positions"], case["faces"], reference=case["reference"],
+                              free_shape=case["free_shape"], handle=case["handle"],
+                              velocities=case["velocities"], accelerations=case["accelerations"], options=opts)
+        c = time.process_time() - c0
+        if c < best:
+            best, wall = c, time.perf_counter() - t0
+    return best, wall, res
+
+
+def _stages(res):
+    """Iterations per stage kind: positions / derivatives (summed) / joint."""
+    pos = sum(s.iterations for s in res.stages if s.name.startswith("position"))
+    der = sum(s.iterations for s in res.stages if s.name.startswith("derivatives"))
+    joint = sum(s.iterations for s in res.stages if s.name.startswith("joint"))
+    return f"{pos} / {der} / {joint}"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--inputs", default=str(OUT))
+    ap.add_argument("--cases", default="", help="comma-separated case names (default: all)")
+    ap.add_argument("--steps", default="svd,normal")
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    cases = load(args.inputs)
+    names = [c for c in args.cases.split(",") if c] or list(cases)
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True,
+                                text=True).stdout.strip()
+    except OSError:
+        commit = "?"
+    print(f"# polish steps ({time.strftime('%Y-%m-%d %H:%M')}, commit {commit}, {platform.machine()}, "
+          f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, scipy "
+          f"{scipy.__version__}, load {os.getloadavg()[0]:.1f}, best of {args.repeat} CPU)\n")
+    hdr = ["case", "|V| x N", "shape free", "step", "it pos / der / joint", "CPU [s]", "wall [s]", "E_max",
+           "(13)", "(15)", "planarity", "converged", "reason"]
+    if args.markdown:
+        print("| " + " | ".join(hdr) + " |")
+        print("|" + "---|" * len(hdr))
+    for name in names:
+        case = cases[name]
+        N, nV = case["positions"].shape[:2]
+        for step in args.steps.split(","):
+            cpu, wall, res = run_case(case, step, args.repeat)
+            pl = f"{res.planarity:.1e}" if res.planar_faces else "-"
+            cols = [name, f"{nV} x {N}", "yes" if case["free_shape"] else "no", step, _stages(res), f"{cpu:.2f}",
+                    f"{wall:.1f}", f"{res.emax:.1e}", f"{res.residual_13:.1e}", f"{res.residual_15:.1e}", pl,
+                    "yes" if res.converged else "no", res.reason or "-"]
+            if args.markdown:
+                print("| " + " | ".join(cols) + " |", flush=True)
+            else:
+                print("  ".join(cols), flush=True)
+
+
+if __name__ == "__main__":
+    main()

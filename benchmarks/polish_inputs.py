@@ -121,7 +121,7 @@ def main():
             store = {k: d[k] for k in d.files if k != "cases"}
     flex_rows(wanted, store)
     refined_rows(wanted, store)
-    cases = sorted({k.split("/")[0] for k in store})
+    cases = sorted({k.rsplit("/", 1)[0] for k in store})
     np.savez_compressed(out, cases=np.array(cases), **store)
     print(f"wrote {out}: {', '.join(cases)}")
 
@@ -131,8 +131,7 @@ def load(path=OUT):
     velocities, accelerations, handle)}`` (absent entries None)."""
     out = {}
     with np.load(path) as d:
-        for c in d["cases"]:
-            c = str(c)
+        for c in sorted({k.rsplit("/", 1)[0] for k in d.files if k != "cases"}):
             fl = d[c + "/flags"]
             h = d.get(c + "/handle")
             out[c] = dict(positions=d[c + "/positions"], faces=d[c + "/faces"], reference=int(fl[0]),

@@ -54,12 +54,12 @@ def run_case(case, step, repeat=1, options=None):
     return best, wall, res
 
 
-def _stages(res):
-    """Iterations per stage kind: positions / derivatives (summed) / joint."""
-    pos = sum(s.iterations for s in res.stages if s.name.startswith("position"))
-    der = sum(s.iterations for s in res.stages if s.name.startswith("derivatives"))
-    joint = sum(s.iterations for s in res.stages if s.name.startswith("joint"))
-    return f"{pos} / {der} / {joint}"
+def _stages(res, what="iterations"):
+    """Iterations (or wall seconds) per stage kind: positions / derivatives (summed) / joint."""
+    def tot(prefix):
+        v = sum(getattr(s, what) for s in res.stages if s.name.startswith(prefix))
+        return f"{v:.1f}" if what == "time" else str(v)
+    return " / ".join(tot(p) for p in ("position", "derivatives", "joint"))
 
 
 def main():
@@ -80,7 +80,8 @@ def main():
     print(f"# polish steps ({time.strftime('%Y-%m-%d %H:%M')}, commit {commit}, {platform.machine()}, "
           f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, scipy "
           f"{scipy.__version__}, load {os.getloadavg()[0]:.1f}, best of {args.repeat} CPU)\n")
-    hdr = ["case", "|V| x N", "shape free", "step", "it pos / der / joint", "CPU [s]", "wall [s]", "E_max",
+    hdr = ["case", "|V| x N", "shape free", "step", "it pos / der / joint", "wall [s] pos / der / joint",
+           "CPU [s]", "wall [s]", "E_max",
            "(13)", "(15)", "planarity", "converged", "reason"]
     if args.markdown:
         print("| " + " | ".join(hdr) + " |")
@@ -91,7 +92,8 @@ def main():
         for step in args.steps.split(","):
             cpu, wall, res = run_case(case, step, args.repeat)
             pl = f"{res.planarity:.1e}" if res.planar_faces else "-"
-            cols = [name, f"{nV} x {N}", "yes" if case["free_shape"] else "no", step, _stages(res), f"{cpu:.2f}",
+            cols = [name, f"{nV} x {N}", "yes" if case["free_shape"] else "no", step, _stages(res),
+                    _stages(res, "time"), f"{cpu:.2f}",
                     f"{wall:.1f}", f"{res.emax:.1e}", f"{res.residual_13:.1e}", f"{res.residual_15:.1e}", pl,
                     "yes" if res.converged else "no", res.reason or "-"]
             if args.markdown:

@@ -26,8 +26,9 @@ length of M_0):
   position is a variable).  The gauge (rigid motions) is fixed by the
   minimum-norm step itself: it never moves along the rigid motions.
 - planarity (``PolishOptions.keep_planar``, default on): every face of M_0
-  planar in the input (to ``planar_tol``, numeric.metrics.face_planarity)
-  stays planar.  With the shape free, c_planar and c_norm of (20) on every
+  planar in the input stays planar (:func:`planar_input_faces`: all faces
+  when the input is a planar-quad mesh to ``planar_tol``, else the faces
+  planar to ``planar_face_tol``; numeric.metrics.face_planarity).  With the shape free, c_planar and c_norm of (20) on every
   position (a unit normal variable per face and position, as 3.5.3's E_geom)
   join the positions and joint stages, and the planarity of those faces is
   a target like E_max (``emax_goal``).  With M_0 fixed no row is added: c_len
@@ -54,7 +55,7 @@ Public API
 ``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``,
 ``keep_planar``, ``planar_tol``.
 
-``planar_input_faces(X, faces, tol)``: the faces the polish keeps planar.
+``planar_input_faces(X, faces, tol, face_tol)``: the faces the polish keeps planar.
 
 ``polish_sequence(positions, faces, *, reference=0, free_shape=False,
 handle=None, velocities=None, accelerations=None, options=PolishOptions())
@@ -136,7 +137,7 @@ from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
-                         POLISH_PLANAR_INPUT_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
+                         POLISH_PLANAR_INPUT_TOL, POLISH_PLANAR_FACE_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
                          POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
                          POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM)
 
@@ -172,9 +173,11 @@ class PolishOptions:
         per face and position) in the shape-free stages; with M_0 fixed they
         stay as planar as given without extra rows (c_len (10) + c_vol (11)
         make each face of M_k congruent to M_0's).  Default on.
-    planar_tol : a face of the input M_0 counts as planar when its planarity
-        (numeric.metrics.face_planarity) is at most this
-        (``POLISH_PLANAR_INPUT_TOL``).
+    planar_tol, planar_face_tol : which faces of the input M_0 are kept
+        planar (:func:`planar_input_faces`): all when every face's planarity
+        (numeric.metrics.face_planarity) is at most ``planar_tol``
+        (``POLISH_PLANAR_INPUT_TOL``), else those planar to ``planar_face_tol``
+        (``POLISH_PLANAR_FACE_TOL``).
     step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
         truncated SVD up to ``dense_limit`` free variables, "normal" above),
         "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
@@ -194,6 +197,7 @@ class PolishOptions:
     stall_factor: float = POLISH_STALL_FACTOR
     keep_planar: bool = True
     planar_tol: float = POLISH_PLANAR_INPUT_TOL
+    planar_face_tol: float = POLISH_PLANAR_FACE_TOL
     step: str = "auto"
 
     def __post_init__(self):
@@ -201,7 +205,8 @@ class PolishOptions:
             raise MeshError(f"polish order must be 0, 1 or 2, got {self.order}")
         if self.step not in STEP_KINDS:
             raise MeshError(f"polish step must be one of {', '.join(STEP_KINDS)}, got {self.step!r}")
-        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor", "planar_tol"):
+        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor", "planar_tol",
+                     "planar_face_tol"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise MeshError(f"polish option {name} must be positive, got {v}")
@@ -220,7 +225,8 @@ class StageReport:
     linearisation could remove), ``rate`` the mean factor per iteration of
     ``||c||`` over the last ``stall_window`` iterations (nan when converged),
     ``step`` the step kind used, ``stall`` the diagnosis' class
-    ("local_minimum", "no_descent", "linear"; "" when converged)."""
+    ("local_minimum", "no_descent", "linear"; "" when converged);
+    ``history`` ``||c||`` per iterate, ``linear_history`` the linear ratio per step."""
 
     name: str
     iterations: int
@@ -236,6 +242,8 @@ class StageReport:
     rate: float = float("nan")
     step: str = ""
     stall: str = ""
+    history: tuple = field(default=(), compare=False, repr=False)
+    linear_history: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def converged(self) -> bool:
@@ -399,6 +407,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     structure = getattr(prob, "block_structure", None)
     kind = _step_kind(opts, prob.n_free)
     lin = float("nan")
+    lins: List[float] = []
     last = None
     while True:
         r, J = prob.evaluate(x, jacobian=True)
@@ -429,9 +438,10 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         last = xnew - x
         if nr > 0:
             lin = float(np.linalg.norm(r + J @ last)) / nr
+        lins.append(lin)
         x = xnew
     rep = StageReport(name, it, hist[0], hist[-1], status, rank, prob.n_free,
-                      time.perf_counter() - t0, step=kind)
+                      time.perf_counter() - t0, step=kind, history=tuple(hist), linear_history=tuple(lins))
     if status != "converged":
         rep = diagnose_stall(rep, r, J, hist, lin, opts.stall_window)
     return x, rep
@@ -602,10 +612,19 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
     return lay, X, Problem(lay, blocks, partition=part)
 
 
-def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL) -> np.ndarray:
-    """Indices of the faces of ``X`` (nV, 3) planar to ``tol``
-    (numeric.metrics.face_planarity): the faces the polish keeps planar."""
-    return np.flatnonzero(face_planarity(X, F) <= tol).astype(np.int64)
+def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL,
+                       face_tol: float = POLISH_PLANAR_FACE_TOL) -> np.ndarray:
+    """Indices of the faces of ``X`` (nV, 3) that the polish keeps planar
+    (planarity by numeric.metrics.face_planarity): every face when all are
+    planar to ``tol`` (a planar-quad mesh to the precision of the solver that
+    made it), else the faces planar to ``face_tol`` (planar by construction).
+    A per-face test at ``tol`` would catch the faces of a fine skew mesh that
+    are nearly planar by smoothness (refined rows 16b, 23r: 20 and 13 faces
+    between 3.7e-6 and 1e-4, while the planar row 16d spans 1.2e-8 .. 9.6e-6)."""
+    p = face_planarity(X, F)
+    if p.size and float(p.max()) <= tol:
+        return np.arange(p.size, dtype=np.int64)
+    return np.flatnonzero(p <= face_tol).astype(np.int64)
 
 
 def _planar_blocks(lay, X, Ps, F, planar):
@@ -790,7 +809,8 @@ def _linear_derivatives(Xk, t, F, order, opts):
     f0 = np.asarray(F)[opts.fixed_face]
     rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
     A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
-    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    # the whole right singular basis (the null space) needs full matrices only when A is wide
+    U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
     null = svf <= opts.rank_rtol * max(float(sv.max()), 1e-300)
     if not null.any():
@@ -925,7 +945,7 @@ def flexion_basis(X, F, fixed_face: int = 0, rtol: float = POLISH_RANK_RTOL):
     f0 = np.asarray(F)[fixed_face]
     prob = Problem(lay, [CFl1(F, Xi, D), CVolDot(F, Xi, D, order=1), CFix(f0, D, order=1)])
     A = prob.jacobian(prob.x0).toarray()
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    _, s, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])   # Vt square either way
     s = np.concatenate([s, np.zeros(max(0, A.shape[1] - s.size))])
     order = np.argsort(s)
     null = s[order] <= rtol * max(float(s.max()), 1e-300)
@@ -988,8 +1008,8 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         if hs[2].shape != (N,):
             raise MeshError(f"handle needs {N} distances, got {hs[2].shape[0]}")
     stages = []
-    planar = (planar_input_faces(Ps[reference], F, options.planar_tol) if options.keep_planar
-              else np.zeros(0, dtype=np.int64))
+    planar = (planar_input_faces(Ps[reference], F, options.planar_tol, options.planar_face_tol)
+              if options.keep_planar else np.zeros(0, dtype=np.int64))
     planar0 = _planarity(Ps[reference:reference + 1], F, planar)
     Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options, planar)
     stages += reps

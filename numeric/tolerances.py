@@ -36,7 +36,7 @@ __all__ = [
     "CONTINUATION_MAX_CORRECTION", "CORRECTOR_MAX_ITERATIONS", "CONTINUATION_MIN_RATE",
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
     "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
-    "POLISH_PLANAR_INPUT_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
+    "POLISH_PLANAR_INPUT_TOL", "POLISH_PLANAR_FACE_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
     "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM",
 ]
 
@@ -253,14 +253,22 @@ ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
 #: sparse step.
 POLISH_DERIVATIVE_DENSE_LIMIT = 1500
 
-#: A face of the polish's input M_0 counts as planar, and the shape-free polish
-#: keeps it planar (c_planar (20), ``PolishOptions.keep_planar``), when its
-#: planarity (numeric.metrics.face_planarity: distance of the diagonals over
-#: their mean length) is at most this.  Measured: the planar catalogue classes
-#: are planar to <= 5e-14, the interpolation of the remeshing pipeline to
-#: 2.4e-5 (the paper's Table 2: 4.9e-5), while the skew classes' most planar
-#: face is at 1.6e-2 (strip_2xn), 1.9e-2 (vertex_star), 2.9e-2 (rigid_skew).
+#: The polish's input M_0 is a planar-quad mesh, and the shape-free polish
+#: keeps all its faces planar (c_planar (20), ``PolishOptions.keep_planar``),
+#: when every face's planarity (numeric.metrics.face_planarity: distance of
+#: the diagonals over their mean length) is at most this.  Measured: the
+#: planar catalogue classes are planar to <= 5e-14, the LM-refined planar row
+#: 16d to 9.6e-6, the interpolation of the remeshing pipeline to 2.4e-5 (the
+#: paper's Table 2: 4.9e-5); the skew classes' *most* planar face is at 1.6e-2
+#: (strip_2xn), 1.9e-2 (vertex_star), 2.9e-2 (rigid_skew), and their least
+#: planar faces above 6e-2.
 POLISH_PLANAR_INPUT_TOL = 1e-4
+
+#: Otherwise only the faces planar to this are kept planar (planar by
+#: construction; the certifier's DEFAULT_PLANAR_TOL is the same number).  The
+#: faces of fine skew meshes that are nearly planar by smoothness (refined
+#: rows 16b, 23r: 3.7e-6 .. 1e-4) stay free.
+POLISH_PLANAR_FACE_TOL = 1e-10
 
 #: ``PolishOptions(step="auto")``: free variables up to which a Gauss-Newton
 #: step is the dense truncated SVD; above, the sparse normal equations

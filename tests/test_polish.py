@@ -113,6 +113,18 @@ def test_planar_faces_of_the_input_are_the_ones_kept():
                            options=PolishOptions(order=0)).planar_faces == ()
     flat = catalog.strip_2xn(5, planar=True)
     assert planar_input_faces(flat.positions[0], flat.faces).size == flat.faces.shape[0]
+    # a skew mesh keeps only its faces planar by construction, not those nearly planar by chance
+    X = skew.positions[0].copy()
+    f0, f1 = skew.faces[0], skew.faces[3]
+    for f, off in ((f0, 0.0), (f1, 1e-6)):
+        a, b, c = X[f[0]], X[f[1]], X[f[2]]
+        n = np.cross(b - a, c - a)
+        n /= np.linalg.norm(n)
+        X[f[3]] -= (np.dot(X[f[3]] - a, n) - off) * n       # on the plane of the other three (+ off)
+    from numeric.metrics import face_planarity
+    p = face_planarity(X, skew.faces)
+    assert p[0] < 1e-14 and 1e-8 < p[3] < 1e-5
+    assert list(planar_input_faces(X, skew.faces)) == [0]
     # a fixed base adds no rows, and its congruent faces stay as planar as given
     seq = catalog.t_net(3, 4, n_positions=4)
     res = polish_sequence(_noisy(seq, 1e-6), seq.faces, options=PolishOptions(order=0))

@@ -8,7 +8,9 @@ The inputs are those of benchmarks/polish_inputs.py (default benchmarks/data/pol
 the sequences the flex rows' solvers and the certified pipeline hand to the polish.  Each case is
 polished with ``PolishOptions(step=...)`` for every step kind asked for (numeric.polish's module
 docstring: "svd" the dense truncated SVD up to ``dense_limit`` free variables, the sparse step
-above, as before; "normal" the sparse normal equations everywhere; "lsmr" damped LSMR).  Printed per
+above; "normal" the sparse normal equations everywhere; "lsmr" damped LSMR; "auto" the default;
+"before" the polish as it was before this branch: "svd" without the early stop at a local
+minimum and without the planarity rows, ``minimum_window=0, keep_planar=False``).  Printed per
 case and step: iterations per stage, CPU seconds (time.process_time, best of ``--repeat``) and wall
 seconds, E_max, (13), (15), planarity where faces are kept planar, converged, and the reason (the
 stall diagnosis of the stage that did not converge).
@@ -41,6 +43,8 @@ from polish_inputs import OUT, load  # noqa: E402
 def run_case(case, step, repeat=1, options=None):
     """Polish one captured case with step kind ``step``: (best CPU, wall, PolishResult)."""
     base = options or PolishOptions()
+    if step == "before":        # the polish as it was (commit fff2d6c): dense SVD up to dense_limit, no early stop
+        base, step = replace(base, minimum_window=0, keep_planar=False), "svd"
     opts = replace(base, order=case["order"], fixed_face=case["fixed_face"], step=step)
     best, wall, res = float("inf"), float("nan"), None
     for _ in range(repeat):

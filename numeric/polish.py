@@ -139,7 +139,8 @@ from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
                          POLISH_PLANAR_INPUT_TOL, POLISH_PLANAR_FACE_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
                          POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
-                         POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM)
+                         POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM, POLISH_FREE_SHAPE_STEP,
+                         POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
@@ -168,6 +169,10 @@ class PolishOptions:
     dense_limit : at most this many free variables: dense SVD step.
     stall_window, stall_factor : a stage has stagnated when ``||c||`` fell by
         less than ``stall_factor`` over ``stall_window`` iterations.
+    minimum_window : a stage stops at a local minimum of ``||c||`` when, for
+        this many steps, the linearisation removed less than 10 % of ``c``
+        and ``||c||`` extrapolates to a non-zero limit (:func:`diagnose_stall`;
+        0: never).
     keep_planar : keep the faces of M_0 that are planar in the input planar
         (c_planar and c_norm of (20) on every position, one normal variable
         per face and position) in the shape-free stages; with M_0 fixed they
@@ -195,6 +200,7 @@ class PolishOptions:
     dense_limit: int = POLISH_DENSE_LIMIT
     stall_window: int = POLISH_STALL_WINDOW
     stall_factor: float = POLISH_STALL_FACTOR
+    minimum_window: int = POLISH_MINIMUM_WINDOW
     keep_planar: bool = True
     planar_tol: float = POLISH_PLANAR_INPUT_TOL
     planar_face_tol: float = POLISH_PLANAR_FACE_TOL
@@ -440,11 +446,45 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
         x = xnew
+        if _at_local_minimum(hist + [float(np.linalg.norm(prob.residuals(x)))], lins, opts):
+            status = "stalled"
+            r, J = prob.evaluate(x, jacobian=True)
+            hist.append(float(np.linalg.norm(r)))
+            break
     rep = StageReport(name, it, hist[0], hist[-1], status, rank, prob.n_free,
                       time.perf_counter() - t0, step=kind, history=tuple(hist), linear_history=tuple(lins))
     if status != "converged":
         rep = diagnose_stall(rep, r, J, hist, lin, opts.stall_window)
     return x, rep
+
+
+def _extrapolated_limit(hist, k: int) -> float:
+    """The limit of ``||c||`` if its last ``k`` decrements keep falling
+    geometrically (their mean ratio ``q``): ``c_n - d_n q / (1 - q)``; -inf
+    when they do not fall (no finite extrapolation)."""
+    if k < 2 or len(hist) < k + 1:
+        return float("-inf")
+    c = np.asarray(hist[-k - 1:], dtype=np.float64)
+    d = c[:-1] - c[1:]
+    if not np.all(d > 0):
+        return float("-inf")
+    q = (d[-1] / d[0]) ** (1.0 / (k - 1))
+    if not q < 1.0:
+        return float("-inf")
+    return float(c[-1] - d[-1] * q / (1.0 - q))
+
+
+def _at_local_minimum(hist, lins, opts: PolishOptions) -> bool:
+    """A stage sits in the basin of a local minimum of ``||c||`` (not of a
+    zero) when, for the last ``minimum_window`` steps, the linearisation
+    removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` and the
+    geometric extrapolation of ``||c||`` stays above
+    ``POLISH_MINIMUM_LIMIT`` of its value: Gauss-Newton creeps towards a
+    non-zero minimum (diagnose_stall)."""
+    w = opts.minimum_window
+    if w <= 0 or len(lins) < w or min(lins[-w:]) < POLISH_MINIMUM_LINEAR:
+        return False
+    return _extrapolated_limit(hist, w) >= POLISH_MINIMUM_LIMIT * hist[-1]
 
 
 def _norm2_estimate(J, iterations: int = 30) -> float:
@@ -490,7 +530,9 @@ def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> Sta
     rate = (hist[-1] / hist[-1 - k]) ** (1.0 / k) if k > 0 and hist[-1 - k] > 0 else float("nan")
     if np.isfinite(lin) and lin >= STALL_LINEAR_MINIMUM:
         kind = "local_minimum"
-        why = (f"a local minimum of ||c|| ({rep.residual:.1e}): the linearised step removes only "
+        lim = _extrapolated_limit(hist, min(5, len(hist) - 1))
+        ext = (f", extrapolated limit of ||c|| {lim:.1e}" if np.isfinite(lim) and lim > 0 else "")
+        why = (f"a local minimum of ||c|| ({rep.residual:.1e}{ext}): the linearised step removes only "
                f"{100 * (1 - lin):.2g} % of c (||c + J h|| / ||c|| = {lin:.3g}), "
                f"||J^T c|| / (||J|| ||c||) = {grad:.1e}: c is nearly orthogonal to the Jacobian's range, "
                f"no exact solution near the start")
@@ -687,10 +729,12 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
 
 def _patient(opts: PolishOptions) -> PolishOptions:
     """The options of a shape-free stage: at least FREE_SHAPE_* patience
-    (linear convergence near singular solution sets)."""
+    (linear convergence near singular solution sets); the "auto" step is
+    the sparse normal equations (module docstring, "Steps")."""
     return replace(opts, stall_window=max(opts.stall_window, FREE_SHAPE_STALL_WINDOW),
                    stall_factor=max(opts.stall_factor, FREE_SHAPE_STALL_FACTOR),
-                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS))
+                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS),
+                   step=POLISH_FREE_SHAPE_STEP if opts.step == "auto" else opts.step)
 
 
 def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None):

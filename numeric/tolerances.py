@@ -37,7 +37,8 @@ __all__ = [
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
     "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
     "POLISH_PLANAR_INPUT_TOL", "POLISH_PLANAR_FACE_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
-    "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM",
+    "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM", "POLISH_FREE_SHAPE_STEP",
+    "POLISH_MINIMUM_WINDOW", "POLISH_MINIMUM_LINEAR", "POLISH_MINIMUM_LIMIT",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -279,6 +280,22 @@ POLISH_AUTO_DENSE_LIMIT = 1200
 #: iteration cap of one solve.
 POLISH_LSMR_TOL = 1e-12
 POLISH_LSMR_MAX_ITERATIONS = 20000
+
+#: The "auto" step of the shape-free stages (positions of every mesh, joint):
+#: the sparse normal equations (numeric.polish's module docstring, "Steps").
+POLISH_FREE_SHAPE_STEP = "normal"
+
+#: Early stop at a local minimum of ||c|| (numeric.polish._at_local_minimum):
+#: for POLISH_MINIMUM_WINDOW steps the linearised step removed less than
+#: 1 - POLISH_MINIMUM_LINEAR of c, and the geometric extrapolation of ||c||
+#: stays above POLISH_MINIMUM_LIMIT of its value.  Measured on the stalled
+#: Table 1 polishes (17a, 17b, 18b, 23r, 5/23l): the ratio ||c + J h|| / ||c||
+#: is 0.92-0.997 from the second step on, and ||c|| creeps down by 0.3-8 % per
+#: step towards a non-zero limit; the converging polishes have ratios below
+#: 1e-2.
+POLISH_MINIMUM_WINDOW = 5
+POLISH_MINIMUM_LINEAR = 0.9
+POLISH_MINIMUM_LIMIT = 0.5
 
 #: A stalled Gauss-Newton stage whose last linearised step removes less than
 #: half of the residual (``||c + J h|| >= 0.5 ||c||``) sits at a local minimum

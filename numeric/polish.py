@@ -899,7 +899,10 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name):
         c = float(np.linalg.norm(prob.residuals(prob.x0)))
         rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0)
         return D1k, D2k, rep
-    x, rep = gauss_newton(prob, done, opts, name)
+    # "auto": the sparse normal equations here too (a 165-vertex position of row 16d, 990 variables:
+    # 49 dense-SVD steps took 123 s of its polish)
+    dopts = replace(opts, step=POLISH_FREE_SHAPE_STEP) if opts.step == "auto" else opts
+    x, rep = gauss_newton(prob, done, dopts, name)
     z = prob.full(x)
     d1 = lay.values(z, "D1")
     d2 = lay.values(z, "D2") if order == 2 else None

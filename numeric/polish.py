@@ -140,7 +140,8 @@ from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          POLISH_PLANAR_INPUT_TOL, POLISH_PLANAR_FACE_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
                          POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
                          POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM, POLISH_FREE_SHAPE_STEP,
-                         POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT)
+                         POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT,
+                         POLISH_FLEXION_COUNT_LIMIT)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
@@ -318,7 +319,8 @@ class _Stepper:
     the sparse normal equations with Tikhonov ``mu``, damped LSMR, or a
     sparse QR."""
 
-    def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None):
+    def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None,
+                 solver=None):
         self.n = J.shape[1]
         self.opts = opts
         self.rank = None
@@ -338,7 +340,8 @@ class _Stepper:
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
             self.dmax = float(d.max())
-            self.solve = make_spd_solver("auto", structure=structure)
+            # one solver per stage: its symbolic analysis (ordering, fronts) is kept between steps
+            self.solve = solver if solver is not None else make_spd_solver("auto", structure=structure)
         else:
             self.dmax = float(np.asarray(J.multiply(J).sum(axis=0)).max())
 
@@ -415,6 +418,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lin = float("nan")
     lins: List[float] = []
     last = None
+    solver = None
     while True:
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
@@ -431,7 +435,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if len(hist) > w and hist[-1] > opts.stall_factor * hist[-1 - w]:
             status = "stalled"
             break
-        stepper = _Stepper(J, r, opts, structure, kind, warm=last)
+        stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver)
+        solver = getattr(stepper, "solve", solver)
         xn = _descent(prob, stepper, x, nr)
         it += 1
         if xn is None:
@@ -1002,10 +1007,12 @@ def flexion_basis(X, F, fixed_face: int = 0, rtol: float = POLISH_RANK_RTOL):
 
 def _nontrivial_flexions(Ps, F, fixed_face, rtol):
     """Per position: the number of non-trivial infinitesimal flexions
-    (:func:`flexion_basis`); -1 where the mesh is too large for a dense SVD."""
+    (:func:`flexion_basis`); -1 where the mesh has more than
+    ``POLISH_FLEXION_COUNT_LIMIT`` velocity columns (a report only: at 441
+    vertices its five dense SVDs were a third of a polish's CPU time)."""
     out = []
     for k in range(Ps.shape[0]):
-        if 3 * Ps.shape[1] > POLISH_DERIVATIVE_DENSE_LIMIT:
+        if 3 * Ps.shape[1] > POLISH_FLEXION_COUNT_LIMIT:
             out.append(-1)
             continue
         out.append(int(flexion_basis(Ps[k], F, fixed_face, rtol)[0].shape[0]))

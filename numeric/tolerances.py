@@ -39,6 +39,7 @@ __all__ = [
     "POLISH_PLANAR_INPUT_TOL", "POLISH_PLANAR_FACE_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
     "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM", "POLISH_FREE_SHAPE_STEP",
     "POLISH_MINIMUM_WINDOW", "POLISH_MINIMUM_LINEAR", "POLISH_MINIMUM_LIMIT",
+    "POLISH_FLEXION_COUNT_LIMIT",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -248,11 +249,12 @@ CONTINUATION_MIN_RATE = 1e-9
 #: exact constraints without anchors by minimum-norm steps from there.
 ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
 
-#: Velocity columns (3 |V|) up to which the derivatives of a position are
-#: computed by one dense SVD (numeric.polish._linear_derivatives) and the
-#: number of infinitesimal flexions is counted; above, Gauss-Newton with the
-#: sparse step.
-POLISH_DERIVATIVE_DENSE_LIMIT = 1500
+#: Velocity columns (3 |V|) up to which the derivatives of a position start
+#: from one dense SVD (numeric.polish._linear_derivatives); above, Gauss-Newton
+#: with the sparse step alone.  Measured on row 23r's polish (441 vertices,
+#: 1323 columns, 5 positions): with the SVDs 13.4 s CPU, without 3.5 s, the
+#: same derivatives ((13) 1.4e-5, (15) 5.8e-6 at the stalled positions); was 1500.
+POLISH_DERIVATIVE_DENSE_LIMIT = 600
 
 #: The polish's input M_0 is a planar-quad mesh, and the shape-free polish
 #: keeps all its faces planar (c_planar (20), ``PolishOptions.keep_planar``),
@@ -302,6 +304,12 @@ POLISH_MINIMUM_LIMIT = 0.5
 #: of ``||c||`` (c nearly orthogonal to the Jacobian's range), not on a slow
 #: path to a zero (numeric.polish.diagnose_stall).
 STALL_LINEAR_MINIMUM = 0.5
+
+#: Velocity columns (3 |V|) up to which the polish counts each position's
+#: non-trivial infinitesimal flexions (PolishResult.nontrivial_flexions, a
+#: report: one dense SVD per position); above, -1.  Measured (row 23r, 441
+#: vertices, 1323 columns): 2-3 s CPU per position, a third of its polish.
+POLISH_FLEXION_COUNT_LIMIT = 600
 
 #: Shape-free polish stages (positions of every mesh, joint): near a singular
 #: solution set Gauss-Newton converges linearly, so these stages get more

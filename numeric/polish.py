@@ -7,13 +7,55 @@ defect such a sequence has).  This stage solves the constraints themselves,
 ``c(z) = 0``, to rounding, by the paper's regularised Newton method (4.3.1):
 linearise, ``J h = -c``, and take the least-norm solution (Moore-Penrose
 pseudo-inverse), i.e. move as little as possible onto the constraint set.
-Dense problems take the truncated SVD (singular values below
-``rank_rtol * sigma_max`` count as zero, so the near-null direction of a
-mechanism, whose singular value shrinks with the distance to the solution set,
-does not disturb the step); larger ones the Tikhonov-regularised normal
-equations ``(J^T J + mu I) h = -J^T c`` with ``mu = rank_rtol^2 max diag``
-(numeric.sparse's solvers: the limit mu -> 0 of LM).  A step that does not
-reduce ``||c||`` is halved (at most 8 times).
+A step that does not reduce ``||c||`` is retried at coarser truncation, then
+halved (at most 8 times).
+
+Steps (``PolishOptions.step``)
+------------------------------
+- "normal" (the default of every shape-free stage and of the derivative
+  stages): the Tikhonov-regularised normal equations ``(J^T J + mu I) h =
+  -J^T c``, ``mu = rt^2 max diag(J^T J)``, ``rt = max(rank_rtol,
+  POLISH_SPARSE_RTOL_MIN)`` (the limit mu -> 0 of LM), by numeric.sparse's
+  SPD solvers (block-arrow / multifrontal Cholesky, the dense c_fl,norm rows
+  by Woodbury), one solver per stage so that its symbolic analysis is kept.
+  The solution ``-J^T (J J^T + mu I)^{-1} c`` lies in the row space of ``J``:
+  a minimum-norm step that never moves along the rigid motions or the exact
+  flexions of the linearisation (to the normal equations' rounding, ``~1/rt^2
+  eps``: 0.1-0.7 % of ``h``).
+- "svd": the dense truncated SVD (singular values below ``rank_rtol *
+  sigma_max`` count as zero, so the near-null direction of a mechanism, whose
+  singular value shrinks with the distance to the solution set, does not
+  disturb the step) up to ``dense_limit`` free variables, "normal" above: the
+  polish as it was, and the default of the small fixed-base position problems
+  (one position against M_0, the handle continuation's corrector).
+- "lsmr" / "lsmr-warm": scipy's LSMR on ``J`` with ``damp = rt sigma``
+  (no squared condition), from zero (minimum-norm) or warm-started from the
+  previous step; "qr": SuiteSparseQR through the optional ``sparseqr``.
+
+Measured (benchmarks/polish_step_kinds.py: one shape-free positions step of
+the captured Table 1 inputs, benchmarks/polish_inputs.py; CPU, load 19):
+"normal" 5.6 ms at 960 variables (row 17a), 17 ms at 2160 (5/23l), 170 ms at
+6615 (23r), against the dense SVD's 529 ms and 11.0 s (960, 2160); within
+0.2-0.8 % of the exact Tikhonov step.  LSMR lost: 1.2-6.6 s per step (100-1000
+times "normal") and still 10-100 % away from the Tikhonov step at ``atol =
+btol = 1e-12`` (singular values down to 1e-7 of the largest: Krylov methods
+need thousands of iterations); warm-started, it is no longer minimum-norm and
+a 5-position T-net took 23 instead of 7 iterations.  SPQR lost: as fast as
+"normal" (7-191 ms), but its rank-revealing solve gives a *basic* solution,
+99-100 % of it in the Jacobian's null space (``||h||`` 57 to 18,000 times the
+minimum-norm step's), so the iterates wander along the rigid motions and
+flexions: a perturbed 4x5 Miura-ori stalled at ``||c||`` 2.6e-10 (no descent)
+where "normal" converges (E_max 2e-14); a minimum-norm solve with SPQR needs a second
+factorisation (of ``J^T``).  Whole polishes (benchmarks/polish_steps.py,
+"before" = "svd" without the early stop): row 17a 5.95 -> 0.98 s CPU, 16d
+39.4 -> 5.0 s, 23r 28.7 -> 3.5 s (the derivative stages' dense SVDs dropped
+as well), same final residuals.
+
+Stalls: every stage stops early at a local minimum of ``||c||``
+(:func:`_at_local_minimum`: ``minimum_window`` steps whose linearisation
+removes less than 10 % of ``c``, with a non-zero extrapolated limit), and a
+stage that did not converge says why in its :class:`StageReport`
+(:func:`diagnose_stall`: gradient ratio, linear ratio, rate, class).
 
 Constraints (paper's equations; all unweighted, in units of the mean edge
 length of M_0):
@@ -105,7 +147,8 @@ least-squares minimum, not a zero (the residual is orthogonal to the
 Jacobian's range); the result says so in ``reason`` and never claims
 convergence.
 
-Libraries measured (one position of a Miura-ori 4x5 with uneven strips moved
+Libraries measured for the steps: above ("Steps").  For the whole solver
+(one position of a Miura-ori 4x5 with uneven strips moved
 by 1e-4, M_0 fixed): scipy.optimize.least_squares also reaches machine
 precision there (method "lm": E_max 4e-16 after 46 evaluations, 0.13 s;
 "trf": 7e-16, 55 evaluations, 0.24 s) against 5e-15 in 2 Gauss-Newton

@@ -180,3 +180,26 @@ def test_sparse_polish_reaches_the_targets_of_the_dense_one(step):
         assert _max_planarity(res.positions, seq.faces) <= 1e-12
     # both moved the input by about the size of its perturbation, onto nearby exact flexions
     assert np.abs(sparse.positions - dense.positions).max() < 1e-4
+
+
+# ----------------------------------------------------------------------------- stall diagnosis
+
+def test_a_stall_says_at_what_and_why():
+    """A rigid skew 3x3 with the shape free: the positions become isometric, but no isometric
+    sequence near them is 2nd order flexible; the joint stage stops early at a local minimum of
+    ||c|| and its report gives the measures (linearised residual, gradient ratio, rate)."""
+    seq = catalog.rigid_skew(3, 3, seed=3, n_positions=4, noise=0.01)
+    res = polish_sequence(seq.positions, seq.faces, free_shape=True)
+    assert not res.converged
+    first = res.stages[0]
+    assert first.converged and first.stall == "" and first.reason == ""
+    joint = [s for s in res.stages if s.name.startswith("joint")]
+    assert len(joint) == 1
+    j = joint[0]
+    assert j.stall == "local_minimum" and j.linear_ratio >= 0.9 and j.gradient_ratio < 1e-2
+    assert j.residual > 1e-3 and 0 < j.rate < 1
+    assert j.iterations < 100                       # stopped at the minimum, not at the iteration cap
+    # the reason quotes the measures; recomputed: c + J h of the last step is as large as c
+    assert "local minimum of ||c||" in res.reason and "||c + J h|| / ||c||" in res.reason
+    assert len(j.history) == j.iterations + 1 and len(j.linear_history) == j.iterations
+    assert min(j.linear_history[-5:]) >= 0.9

@@ -494,7 +494,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
         x = xnew
-        if _at_local_minimum(hist + [float(np.linalg.norm(prob.residuals(x)))], lins, opts):
+        if (_at_local_minimum(hist + [float(np.linalg.norm(prob.residuals(x)))], lins, opts)
+                and not done(x)):
             status = "stalled"
             r, J = prob.evaluate(x, jacobian=True)
             hist.append(float(np.linalg.norm(r)))

@@ -1,0 +1,173 @@
+"""A refinement that stays a flexible translational net (4.2 with the class kept; Table 1 rows 16b, 16d).
+
+A translational net ``V(i, j) = o + a_i + b_j`` flexes when its two profiles lie in orthogonal planes
+through a common axis (numeric.catalog.translational_net: ``a`` in the plane of ``e1, e3``, ``b`` in the
+plane of ``e2, e3``; the flexion keeps every edge length and every product ``z_i w_j`` of the axial
+increments).  Catmull-Clark on a regular grid is a tensor product of one curve rule, so it keeps this
+class (the refined net is again such a net; notes/refine1.md measured the mixed differences at 2e-16).
+
+:func:`fit_translational_net` returns the flexible translational net closest to a target grid ``T``
+(the Catmull-Clark refinement of M_0): for a fixed orthonormal frame ``R = (e1, e2, e3)`` the best net is
+linear least squares and has a closed form (the ``e1`` coordinate of ``T`` averaged over ``j``, the
+``e2`` coordinate over ``i``, the ``e3`` coordinate as the best sum ``alpha_i + beta_j``); the frame (3
+parameters, a rotation vector) is found by scipy.optimize.least_squares from the mean grid directions
+of ``T`` and a few fixed turns of them.  The reported ``distance`` is the largest vertex distance to
+``T`` over ``T``'s bounding-box diagonal.  :meth:`TranslationalFit.flexion` gives N exact positions of
+the fitted net (numeric.catalog.translational_net's closed form, turned into the fitted frame), with
+position 0 the fitted net itself (parameter ``log(lambda) = 0``).
+
+Why a fit and not a polish: the refined strips of rows 16b, 16d are rigid to first order (0 non-trivial
+infinitesimal flexions, notes/refine1.md), and the exact isometric sequences the shape-free polish
+reaches there are crease mechanisms.  A class fit is a few least-squares problems of 3 unknowns.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import MeshError
+from .tolerances import is_degenerate_length
+
+__all__ = ["TranslationalFit", "fit_translational_net", "translational_profiles"]
+
+#: The flexion's default stretch: from 0 towards the longer side of the parameter domain, at most this
+#: fraction of it (numeric.catalog.translational_net keeps 70 % of the domain by default too) and at most
+#: |log lambda| = 1, and only as far as every fold angle stays within FOLD_LIMIT (near +-pi the
+#: certifier's configuration curve has a node: measured on row 16b, a 0.7-domain stretch reached folds
+#: near pi and its certified stretch shrank to 0.36 rad).
+FLEXION_DOMAIN_FRACTION = 0.7
+#: Largest |fold angle| (rad) on the default stretch (numeric.voss_refine keeps 120 degrees too).
+FOLD_LIMIT = 2.0 * np.pi / 3.0
+#: Parameter values scanned for the fold limit.
+FOLD_SCAN = 41
+
+
+def _rotation(rotvec):
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_rotvec(rotvec).as_matrix()
+
+
+def translational_profiles(G, R):
+    """Least-squares translational net of a grid ``G`` (m, n, 3) in the frame ``R`` (3, 3; columns
+    e1, e2, e3): ``(P (m,), Q (n,), Z (m,), W (n,), origin (3,))`` with the net
+    ``origin + R @ (P_i, Q_j, Z_i + W_j)``, ``P_0 = Q_0 = Z_0 = W_0 = 0``."""
+    Y = G @ R
+    P = Y[..., 0].mean(axis=1)
+    Q = Y[..., 1].mean(axis=0)
+    Zm = Y[..., 2]
+    Z = Zm.mean(axis=1)
+    W = Zm.mean(axis=0) - Zm.mean()
+    origin = R @ np.array([P[0], Q[0], Z[0] + W[0]])
+    return P - P[0], Q - Q[0], Z - Z[0], W - W[0], origin
+
+
+def _net(P, Q, Z, W, origin, R):
+    m, n = len(P), len(Q)
+    C = np.stack([np.broadcast_to(P[:, None], (m, n)), np.broadcast_to(Q[None, :], (m, n)),
+                  Z[:, None] + W[None, :]], axis=-1)
+    return C @ R.T + origin
+
+
+def _initial_frame(G):
+    e1 = (G[1:] - G[:-1]).reshape(-1, 3).mean(axis=0)
+    e2 = (G[:, 1:] - G[:, :-1]).reshape(-1, 3).mean(axis=0)
+    if np.linalg.norm(e1) == 0 or np.linalg.norm(e2) == 0:
+        raise MeshError("a translational net fit needs a grid whose rows and columns advance")
+    e1 = e1 / np.linalg.norm(e1)
+    e2 = e2 - (e2 @ e1) * e1
+    if np.linalg.norm(e2) == 0:
+        raise MeshError("a translational net fit needs rows and columns in different directions")
+    e2 = e2 / np.linalg.norm(e2)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+
+
+@dataclass(frozen=True)
+class TranslationalFit:
+    """The fitted flexible translational net: frame ``R`` (3, 3), ``origin``, profiles ``P, Q, Z, W``
+    (:func:`translational_profiles`), ``grid_shape``, ``positions`` (nV, 3), ``distance`` (largest vertex
+    distance to the target over its bounding-box diagonal), ``rms`` (same, root mean square),
+    ``evaluations`` (residual evaluations of the frame search)."""
+
+    R: np.ndarray
+    origin: np.ndarray
+    P: np.ndarray
+    Q: np.ndarray
+    Z: np.ndarray
+    W: np.ndarray
+    grid_shape: tuple
+    positions: np.ndarray
+    distance: float
+    rms: float
+    evaluations: int
+
+    def flexion(self, n_positions: int, t_range=None):
+        """N exact positions (numeric.MeshSequence, exact velocities) of the fitted net; position 0 is
+        the fitted net itself (``log(lambda) = 0``).  ``t_range`` (lo, hi) of ``log(lambda)``; default
+        from 0 over FLEXION_DOMAIN_FRACTION of the domain on its longer side, at most 1."""
+        from .catalog import translational_net
+        from .mesh import MeshSequence
+        m, n = self.grid_shape
+        pa, za, qb, wb = np.diff(self.P), np.diff(self.Z), np.diff(self.Q), np.diff(self.W)
+        probe = translational_net(m - 1, n - 1, profile_a=np.stack([pa, za], 1), profile_b=np.stack([qb, wb], 1),
+                                  n_positions=2, t_range=(0.0, 0.0), velocities=False)
+        lo, hi = probe.meta["domain"]
+        A, B = np.stack([pa, za], 1), np.stack([qb, wb], 1)
+        if t_range is None:
+            t_range = (0.0, self._stretch(A, B, lo, hi))
+        seq = translational_net(m - 1, n - 1, profile_a=A, profile_b=B, n_positions=int(n_positions),
+                                t_range=t_range)
+        X = seq.positions @ self.R.T + self.origin      # the catalogue's vertex (0, 0) sits at 0
+        D = None if seq.velocities is None else seq.velocities @ self.R.T
+        meta = dict(seq.meta, name="translational_fit", frame=self.R, origin=self.origin)
+        return MeshSequence(X, seq.faces, seq.grid_shape, velocities=D, meta=meta)
+
+
+    def _stretch(self, A, B, lo, hi):
+        """The default end of the stretch (FLEXION_DOMAIN_FRACTION, FOLD_LIMIT)."""
+        from .catalog import translational_net
+        from .linkage import fold_angles
+        m, n = self.grid_shape
+        side = hi if hi >= -lo else lo
+        side = float(np.clip(FLEXION_DOMAIN_FRACTION * side, -1.0, 1.0))
+        scan = translational_net(m - 1, n - 1, profile_a=A, profile_b=B, n_positions=FOLD_SCAN,
+                                 t_range=(0.0, side), velocities=False)
+        _, psi = fold_angles(scan.positions, scan.faces)
+        within = np.all(np.abs(psi) <= FOLD_LIMIT, axis=1) if psi.size else np.ones(FOLD_SCAN, bool)
+        k = FOLD_SCAN - 1 if within.all() else int(np.argmin(within)) - 1
+        return side * max(k, 1) / (FOLD_SCAN - 1)
+
+
+def fit_translational_net(target, grid_shape, max_evaluations: int = 400) -> TranslationalFit:
+    """The flexible translational net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid
+    (module docstring).  Raises MeshError for fewer than 2 x 2 vertices, a degenerate grid, or a fit
+    whose profiles do not advance (a zero in-plane increment: no closed-form flexion)."""
+    from scipy.optimize import least_squares
+    m, n = (int(v) for v in grid_shape)
+    T = np.asarray(target, dtype=np.float64)
+    if m < 2 or n < 2 or T.shape != (m * n, 3) or not np.all(np.isfinite(T)):
+        raise MeshError(f"a translational net fit needs a finite ({m * n}, 3) grid of at least 2 x 2 vertices")
+    G = T.reshape(m, n, 3)
+    diag = float(np.linalg.norm(T.max(0) - T.min(0)))
+    R0 = _initial_frame(G)
+
+    def resid(r):
+        R = R0 @ _rotation(r)
+        return ((_net(*translational_profiles(G, R), R) - G) / diag).ravel()
+
+    quarter = 0.5 * np.pi
+    starts = [np.zeros(3), np.array([quarter, 0, 0]), np.array([0, quarter, 0]), np.array([0, 0, quarter])]
+    best, evals = None, 0
+    for s in starts:
+        sol = least_squares(resid, s, max_nfev=int(max_evaluations))
+        evals += int(sol.nfev)
+        if best is None or sol.cost < best.cost:
+            best = sol
+    R = R0 @ _rotation(best.x)
+    P, Q, Z, W, origin = translational_profiles(G, R)
+    if np.any(is_degenerate_length(np.abs(np.diff(P)), diag)) or np.any(is_degenerate_length(np.abs(np.diff(Q)), diag)):
+        raise MeshError("the translational net fit has a profile that does not advance (no closed-form flexion)")
+    X = _net(P, Q, Z, W, origin, R).reshape(-1, 3)
+    d = np.linalg.norm(X - T, axis=1) / diag
+    return TranslationalFit(R, origin, P, Q, Z, W, (m, n), X, float(d.max()), float(np.sqrt(np.mean(d ** 2))),
+                            evals)

@@ -1,0 +1,160 @@
+"""Refinement in a flexible class (4.2 with the class kept; issue 9 item 5), certified in the loop.
+
+The refined meshes of Table 1 are rigid to first order where Catmull-Clark leaves the flexible class of
+the coarse mesh (notes/refine1.md).  :func:`class_refinement` subdivides M_0 and replaces the result by
+the nearest mesh of a flexible class with a closed-form or exactly constructed flexion, tries every class
+asked for, keeps the nearest to the Catmull-Clark refinement ``CC^r(M_0)``, and certifies that mesh's
+exact flexion in the loop with the fitted mesh held (more positions come from the same flexion):
+
+- ``"translational"`` (numeric.translational_refine): the flexible translational net (profiles in
+  orthogonal planes) nearest to ``CC^r(M_0)``; Catmull-Clark keeps the class, so one fit at the last
+  round is the nearest over every round;
+- ``"voss"`` (numeric.voss_refine): per round the discrete Voss net nearest to the subdivided mesh
+  (qmm.pipelines.flexion.voss_refinement's rounds).
+
+Every candidate's ``distance`` is measured the same way, against ``CC^r(M_0)`` itself after the best
+rigid alignment (largest vertex distance over its bounding-box diagonal), so candidates and rows compare.
+A class whose fit does not exist (no Voss net closes near the target, a profile that does not advance)
+is recorded with the reason and skipped.  Nothing is claimed when no class fits.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Optional
+
+import numpy as np
+
+from numeric.errors import MeshError
+
+from .certified import certified_sequence
+from .flexion import CertifiedRun, subdivided_reference
+from .options import PIPELINE_OPTIONS, PipelineOptions
+from .records import StageTime
+
+__all__ = ["CLASSES", "ClassCandidate", "ClassRefinement", "class_refinement", "aligned_distance"]
+
+#: The classes :func:`class_refinement` knows, in the order tried.
+CLASSES = ("translational", "voss")
+
+
+@dataclass(frozen=True)
+class ClassCandidate:
+    """One class tried: ``name``, ``distance`` / ``rms`` to CC^r(M_0) over its bbox diagonal (None when
+    the fit does not exist), ``round_distances`` (each round's fit to its own subdivided mesh),
+    ``evaluations``, ``cpu_seconds`` (time.process_time), ``note`` (why it was skipped), ``fit``."""
+
+    name: str
+    distance: Optional[float]
+    rms: Optional[float]
+    round_distances: tuple
+    evaluations: int
+    cpu_seconds: float
+    note: str = ""
+    fit: object = None
+
+    def to_dict(self) -> dict:
+        return dict(name=self.name, distance=self.distance, rms=self.rms, round_distances=list(self.round_distances),
+                    evaluations=self.evaluations, cpu_seconds=self.cpu_seconds, note=self.note)
+
+
+@dataclass(frozen=True)
+class ClassRefinement:
+    """The solver record of :func:`class_refinement`: the chosen candidate (None: no class fits) and all."""
+
+    chosen: Optional[ClassCandidate]
+    candidates: tuple
+
+    @property
+    def success(self) -> bool:
+        return self.chosen is not None
+
+    def summary(self) -> str:
+        parts = [f"{c.name}: " + (f"distance {c.distance:.1e}" if c.distance is not None else c.note)
+                 for c in self.candidates]
+        head = f"refined in the class {self.chosen.name}" if self.chosen else "no flexible class fits"
+        return head + " (" + "; ".join(parts) + ")"
+
+
+def aligned_distance(X, T) -> tuple:
+    """``(max, rms)`` vertex distance of ``X`` (nV, 3) from ``T`` after the best proper rigid motion of
+    ``X`` onto ``T`` (Kabsch), over ``T``'s bounding-box diagonal."""
+    X, T = np.asarray(X, dtype=np.float64), np.asarray(T, dtype=np.float64)
+    a0, b0 = X.mean(0), T.mean(0)
+    U, _, Vt = np.linalg.svd((X - a0).T @ (T - b0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    A = (X - a0) @ (Vt.T @ D @ U.T).T + b0
+    d = np.linalg.norm(A - T, axis=1) / float(np.linalg.norm(T.max(0) - T.min(0)))
+    return float(d.max()), float(np.sqrt(np.mean(d ** 2)))
+
+
+def _translational(seq, rounds, reference, target):
+    from numeric.translational_refine import fit_translational_net
+    fit = fit_translational_net(target.V, target.grid_shape)
+    return fit, (fit.distance,), fit.evaluations
+
+
+def _voss(seq, rounds, reference, target):
+    from numeric.subdivision import catmull_clark
+    from numeric.voss_refine import fit_voss_net
+    X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape
+    fits = []
+    for _ in range(int(rounds)):
+        sub = catmull_clark(F, X.shape[0], grid_shape=gs)
+        X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
+        fits.append(fit_voss_net(X, gs))
+        X = fits[-1].positions
+    return fits[-1], tuple(f.distance for f in fits), sum(f.evaluations for f in fits)
+
+
+_FITTERS = {"translational": _translational, "voss": _voss}
+
+
+def _candidate(name, seq, rounds, reference, target, progress) -> ClassCandidate:
+    c0 = time.process_time()
+    try:
+        fit, per_round, evals = _FITTERS[name](seq, rounds, reference, target)
+    except MeshError as exc:
+        return ClassCandidate(name, None, None, (), 0, time.process_time() - c0, str(exc))
+    dmax, drms = aligned_distance(fit.positions, target.V)
+    cand = ClassCandidate(name, dmax, drms, per_round, int(evals), time.process_time() - c0, "", fit)
+    if progress is not None and hasattr(progress, "say"):
+        progress.say(f"class fit {name}: distance {dmax:.1e} of the bbox diagonal from CC^{rounds}(M_0)")
+    return cand
+
+
+def class_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_OPTIONS, *,
+                     classes=CLASSES, reference: int = 0, n_positions: Optional[int] = None,
+                     progress=None) -> CertifiedRun:
+    """Refine ``seq``'s position ``reference`` by ``rounds`` rounds of Catmull-Clark in a flexible class
+    (module docstring): the nearest candidate's exact flexion (N positions, default the sequence's N,
+    position 0 the fitted mesh) certified in the loop with the fitted mesh held.  ``solver`` of the
+    result: a :class:`ClassRefinement`; ``pipeline`` None when no class fits (nothing claimed)."""
+    if int(rounds) < 1:
+        raise MeshError(f"rounds must be at least 1, got {rounds}")
+    if seq.grid_shape is None:
+        raise MeshError("a refinement in a flexible class needs a regular grid (grid_shape)")
+    if not 0 <= int(reference) < seq.n_positions:
+        raise MeshError(f"reference must lie in 0..{seq.n_positions - 1}, got {reference}")
+    unknown = [c for c in classes if c not in _FITTERS]
+    if unknown or not classes:
+        raise MeshError(f"classes must be among {', '.join(CLASSES)}, got {', '.join(unknown) or 'none'}")
+    n = int(seq.n_positions if n_positions is None else n_positions)
+    if n < 2:
+        raise MeshError(f"n_positions must be at least 2, got {n}")
+    t0 = time.perf_counter()
+    target = subdivided_reference(seq, rounds, reference)
+    cands = tuple(_candidate(c, seq, rounds, reference, target, progress) for c in classes)
+    fitted = [c for c in cands if c.distance is not None]
+    if not fitted:
+        return CertifiedRun(ClassRefinement(None, cands), None, ("no flexible class fits CC(M_0)",))
+    best = min(fitted, key=lambda c: c.distance)
+    exact = best.fit.flexion(n)
+    solve = StageTime(time.perf_counter() - t0, int(sum(c.evaluations for c in cands)), int(rounds))
+    out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
+                             base=exact.positions[0], producer=lambda k: best.fit.flexion(int(k)),
+                             solve=solve, progress=progress)
+    note = (f"refined in the class {best.name}: the nearest of " + ", ".join(
+        f"{c.name} ({c.distance:.1e})" if c.distance is not None else f"{c.name} (no fit: {c.note})"
+        for c in cands) + f" to CC^{rounds}(M_0), as distances over its bbox diagonal")
+    return CertifiedRun(ClassRefinement(best, cands), out, (note,))

@@ -1,0 +1,82 @@
+"""numeric.translational_refine and qmm.pipelines.class_refine.class_refinement: a refinement that stays in a
+flexible class (Table 1 rows 16b, 16d) certifies flexible at the certifier's default tol; class membership
+and the distance to the Catmull-Clark refinement are checked here, independently of the fit."""
+import numpy as np
+import pytest
+
+from algebra.certificate import DEFAULT_TOL, certify_sequence
+from algebra.isometry import isometry_errors
+from numeric.catalog import strip_2xn, translational_net
+from numeric.errors import MeshError
+from numeric.linkage import fold_angles
+from numeric.translational_refine import fit_translational_net
+from qmm.pipelines.class_refine import class_refinement
+from qmm.pipelines.flexion import subdivided_reference
+
+
+def _mixed_difference(X, grid_shape):
+    """Largest |X(i+1,j+1) - X(i+1,j) - X(i,j+1) + X(i,j)| over the bbox diagonal (0: a translational net)."""
+    G = X.reshape(*grid_shape, 3)
+    d = G[1:, 1:] - G[1:, :-1] - G[:-1, 1:] + G[:-1, :-1]
+    return float(np.linalg.norm(d, axis=-1).max() / np.linalg.norm(X.max(0) - X.min(0)))
+
+
+def _profile_planes(X, grid_shape):
+    """(smallest singular value / largest of the column increments, of the row increments, |n_a . n_b|):
+    both profiles planar and their planes orthogonal for a flexible translational net."""
+    G = X.reshape(*grid_shape, 3)
+    out = []
+    normals = []
+    for D in (G[1:, 0] - G[:-1, 0], G[0, 1:] - G[0, :-1]):
+        _, s, Vt = np.linalg.svd(D)
+        out.append(s[-1] / s[0])
+        normals.append(Vt[-1])
+    return out[0], out[1], abs(float(normals[0] @ normals[1]))
+
+
+def _kabsch_distance(X, T):
+    A = X - X.mean(0)
+    U, _, Vt = np.linalg.svd(A.T @ (T - T.mean(0)))
+    R = Vt.T @ np.diag([1, 1, np.sign(np.linalg.det(Vt.T @ U.T))]) @ U.T
+    return float(np.linalg.norm(A @ R.T + T.mean(0) - T, axis=1).max() / np.linalg.norm(T.max(0) - T.min(0)))
+
+
+def test_a_translational_net_fits_itself():
+    s = translational_net(3, 4, seed=2, n_positions=3)
+    f = fit_translational_net(s.positions[1], s.grid_shape)
+    assert f.distance < 1e-10
+    fl = f.flexion(3)
+    assert np.abs(fl.positions[0] - f.positions).max() < 1e-12
+
+
+def test_refined_planar_strip_in_the_translational_class_certifies_flexible():
+    coarse = strip_2xn(6, seed=3, planar=True, n_positions=5)       # a small row 16c
+    run = class_refinement(coarse, 1, classes=("translational",))
+    pr = run.pipeline
+    assert run.solver.chosen.name == "translational"
+    assert pr.verdict == "flexible" and pr.certificate.tol == DEFAULT_TOL and pr.e_max <= 1e-12
+    P, F, gs = pr.sequence.positions, pr.sequence.faces, pr.sequence.grid_shape
+    assert gs == (5, 13) and pr.base_distance == 0.0
+    T = subdivided_reference(coarse, 1).V
+    assert _mixed_difference(T, gs) > 1e-3                           # CC(M_0) itself is not in the class
+    for X in P:                                                      # every position is in the class
+        assert _mixed_difference(X, gs) < 1e-12
+        sa, sb, cos_ab = _profile_planes(X, gs)
+        assert sa < 1e-12 and sb < 1e-12 and cos_ab < 1e-9
+    assert isometry_errors(P, F).E_max < 1e-12
+    _, psi = fold_angles(P, F)
+    assert np.ptp(psi, axis=0).max() > 0.1                           # a real flexion: the folds change
+    d = _kabsch_distance(P[0], T)                                    # distance to CC(M_0), recomputed
+    assert d < 5e-2 and abs(d - run.solver.chosen.distance) < 1e-9
+    c = certify_sequence(P, F, gs)                                   # the positions alone, certified again
+    assert c.verdict == "flexible" and c.flexibility_defect < DEFAULT_TOL
+
+
+def test_bad_input():
+    seq = strip_2xn(3, seed=0, n_positions=3)
+    with pytest.raises(MeshError):
+        class_refinement(seq, 0)
+    with pytest.raises(MeshError, match="classes"):
+        class_refinement(seq, 1, classes=("moebius",))
+    with pytest.raises(MeshError):
+        fit_translational_net(np.zeros((4, 3)), (2, 2))

@@ -39,13 +39,20 @@ Theorem 3.2's premises lack them on the generic submeshes.  Columns: N the paper
 (more where the certificate needed more), time and iterations of solve / polish, the polish's share of
 the row's time, certify + densify time, the verdict and what it rests on.  The vertex-star rows
 (irregular: Prop. 2.2 covers regular meshes only) keep numeric.infinitesimal's count of non-trivial
-infinitesimal flexions of position 0.  The last column tries each refined row shape first
+infinitesimal flexions of position 0.  With --shape-first a column tries each refined row shape first
 (qmm.pipelines.flexion.shape_first_refinement: the coarse M_0 refined alone, then flexed with it held),
 which is exact where subdivision keeps the class flexible (translational nets, T-nets) and stops at once
-where the refined M_0 is rigid to first order; the Voss rows 18b, 18c then refine in the class
-(qmm.pipelines.flexion.voss_refinement: per round the Voss net closest to the subdivided mesh, its exact
-flexion certified, the fit distance reported); the verdict column flags a partial motion (numeric.motion:
-rigid blocks turning about straight hinge segments, notes/refine1.md).
+where the refined M_0 is rigid to first order (16b, 16d, 17b, 17c, 18b, 18c, 23r: notes/refine1.md).
+
+In a flexible class: every refined grid row is also refined in a flexible class
+(qmm.pipelines.class_refine.class_refinement: the flexible translational net nearest to CC^r(M_0), and
+per round the Voss net nearest to the subdivided mesh; the nearer one's exact flexion certified in the
+loop with the fitted mesh held, N the paper's), with its distance to CC^r(M_0) beside the distance of
+the paper-style LM refinement's M_0 from CC^r(M_0) (both after the best rigid alignment, over the bbox
+diagonal).  A second table gives per row the route that certifies (the class route for a refined row
+when it is flexible); the verdict flags a partial motion (numeric.motion: rigid blocks turning about
+straight hinge segments, notes/refine1.md).  --class-only skips the LM route's polish and certificate
+on the refined rows (the long part: 23r's shape-free polish alone took 874 s in notes/refine1.md).
 """
 from __future__ import annotations
 
@@ -90,6 +97,9 @@ PAPER = {
     "23r": (441, 400, 10, 3.82, 1.3e-4, 2.8e-5),
 }
 PLANAR = Weights(pl=1.0, n1=1.0)
+#: The paper's N per row (Figs. 16-18, 20, 23): the coarse row's positions, which its refinements keep.
+PAPER_N = {"16a": 6, "16b": 6, "16c": 6, "16d": 6, "17a": 4, "17b": 4, "17c": 4, "18a": 4, "18b": 4, "18c": 4,
+           "20a": 6, "20b": 6, "5/23l": 5, "23r": 5}
 
 
 class Row:
@@ -248,23 +258,89 @@ def shape_first(row):
     coarse = getattr(row, "coarse", None)
     if coarse is None or row.seq.grid_shape is None:
         return "-"
-    from qmm.pipelines.flexion import shape_first_refinement, voss_refinement
+    from qmm.pipelines.flexion import shape_first_refinement
     t0 = time.perf_counter()
     run = shape_first_refinement(coarse.seq, row.rounds, reference=coarse.reference)
     dt = time.perf_counter() - t0
     if run.success:
         return f"{run.pipeline.verdict}, N = {run.pipeline.n_positions} ({dt:.1f} s)"
     why = run.solver.reason
-    text = ("CC(M_0) rigid to first order" if "rigid to first order" in why else why[:60]) + f" ({dt:.1f} s)"
-    if getattr(coarse, "cls", None) == "voss":         # the class kept: the closest Voss net per round
-        t0, c0 = time.perf_counter(), time.process_time()
-        vr = voss_refinement(coarse.seq, row.rounds, reference=coarse.reference)
-        p = vr.pipeline
-        text += (f"; Voss net fit (distance {', '.join(f'{f.distance:.1e}' for f in vr.solver)} of the bbox "
-                 f"diagonal): {p.verdict}, N = {p.n_positions}, E_max {p.e_max:.1e}, defect {p.defect:.1e} "
-                 f"({time.perf_counter() - t0:.1f} s, {time.process_time() - c0:.1f} s CPU)")
-        print(f"  [{row.name}] Voss refinement: {p.summary()}; {p.stop}", file=sys.stderr, flush=True)
-    return text
+    return ("CC(M_0) rigid to first order" if "rigid to first order" in why else why[:60]) + f" ({dt:.1f} s)"
+
+
+def lm_distance(row):
+    """The paper-style LM refinement's distance from CC^r(M_0) (position ``reference`` of the refined
+    row against the Catmull-Clark refinement of the coarse row's M_0, after the best rigid alignment,
+    over the bbox diagonal); None for a row that is not a refined grid row."""
+    coarse = getattr(row, "coarse", None)
+    if coarse is None or row.seq.grid_shape is None:
+        return None
+    from qmm.pipelines.class_refine import aligned_distance
+    from qmm.pipelines.flexion import subdivided_reference
+    T = subdivided_reference(coarse.seq, row.rounds, coarse.reference).V
+    return aligned_distance(row.seq.positions[row.reference], T)[0]
+
+
+def class_route(row):
+    """The refined row in a flexible class (qmm.pipelines.class_refine.class_refinement: the nearest
+    flexible translational net or Voss net to CC^r(M_0), its exact flexion certified in the loop);
+    None for a row that is not a refined grid row, else ``(run, cpu seconds, wall seconds)``."""
+    coarse = getattr(row, "coarse", None)
+    if coarse is None or row.seq.grid_shape is None:
+        return None
+    from qmm.pipelines.class_refine import class_refinement
+    t0, c0 = time.perf_counter(), time.process_time()
+    run = class_refinement(coarse.seq, row.rounds, reference=coarse.reference,
+                           n_positions=PAPER_N.get(row.name, coarse.seq.n_positions))
+    return run, time.process_time() - c0, time.perf_counter() - t0
+
+
+def _class_text(cr):
+    if cr is None:
+        return "-"
+    run, cpu, wall = cr
+    cands = "; ".join(f"{c.name} " + (f"{c.distance:.1e}" if c.distance is not None else "no fit")
+                      for c in run.solver.candidates)
+    if run.pipeline is None:
+        return f"no class fits ({cands})"
+    p = run.pipeline
+    return (f"{run.solver.chosen.name} (distances: {cands}): {p.verdict}, N = {p.n_positions}, E_max "
+            f"{p.e_max:.1e}, defect {p.defect:.1e} ({cpu:.1f} s CPU, {wall:.1f} s wall)")
+
+
+def _share(st):
+    total = st["solve"].seconds + st["polish"].seconds + st["certify"].seconds + st["densify"].seconds
+    return 100.0 * st["polish"].seconds / total if total > 0 else 0.0
+
+
+def summary_row(r, pr, pr_cpu, cr, d_lm):
+    """One line of the per-row summary: the route that certifies (the class route for a refined row
+    when its verdict is flexible, else the row's own pipeline)."""
+    p = PAPER[r.name]
+    use_class = cr is not None and cr[0].pipeline is not None and (
+        cr[0].pipeline.verdict == "flexible" or pr is None)
+    if use_class:
+        run, cpu, _ = cr
+        q, ch = run.pipeline, run.solver.chosen
+        route = f"in the class: {ch.name} net nearest to CC^{r.rounds}(M_0)"
+        its = f"{q.stages['solve'].iterations} fit ev. + {q.stages['polish'].iterations} polish"
+        dist = f"{ch.distance:.1e}"
+    elif pr is not None:
+        q, cpu = pr, pr_cpu
+        route = "LM refinement + polish" if d_lm is not None else ("exact catalogue flexion" if r.iterations == 0
+                                                                   else "flexion + polish")
+        its = f"{r.iterations} solve + {q.stages['polish'].iterations} polish"
+        dist = "-" if d_lm is None else f"{d_lm:.1e}"
+    else:
+        return [r.name, "not run", f"{r.seq.n_positions} / -", "-", "-", "-", "-", "-", "-", "-"]
+    if q.certificate is None:
+        inf = q.infinitesimal or {}
+        verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular, not certified)"
+    else:
+        verdict = q.verdict + (" (partial motion)" if q.partial_motion else "")
+    return [r.name, route, f"{PAPER_N.get(r.name, r.seq.n_positions)} / {q.n_positions}", verdict,
+            f"{q.e_max:.1e} / {p[4]:.1e}", dist, "-" if d_lm is None else f"{d_lm:.1e}",
+            f"{cpu:.1f}", its, f"{_share(q.stages):.0f} %"]
 
 
 def _fmt(x, spec):
@@ -276,46 +352,78 @@ def main():
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--rows", default=",".join(PAPER), help="comma-separated rows (default: all)")
     ap.add_argument("--no-certify", action="store_true")
+    ap.add_argument("--class-only", action="store_true",
+                    help="refined grid rows: certify the class route only (skip the LM refinement's polish "
+                         "and certificate; its solve still runs, for its columns and its distance to CC(M_0))")
+    ap.add_argument("--shape-first", action="store_true", help="also try each refined row shape first")
     args = ap.parse_args()
     wanted = set(args.rows.split(","))
     machine = (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
                f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
                f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
-    print(f"# table1 ({time.strftime('%Y-%m-%d')}, {machine})\n")
+    print(f"# table1 ({time.strftime('%Y-%m-%d %H:%M')}, {machine}, commit {_commit()}, "
+          f"load {os.getloadavg()[0]:.1f})\n")
     hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
            "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
            "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
            "E_max certified", "defect [rad] (tol 1e-8)", "verdict", "shape first (refined M_0 held)",
+           "in a flexible class (distance to CC^r(M_0))", "LM's distance to CC^r(M_0)",
            "CPU [s] solve + cert ours / paper", "ratio ours/paper"]
-    out, ratios = [], []
+    out, ratios, summary = [], [], []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
-        cert = ["-"] * 8
+        cert, pr, pr_cpu, cr, d_lm = ["-"] * 7, None, 0.0, None, lm_distance(r)
         cpu = r.cpu
+        refined = getattr(r, "coarse", None) is not None and r.seq.grid_shape is not None
         if not args.no_certify:
-            c0 = time.process_time()
-            pr, cert = certify(r)
-            cpu += time.process_time() - c0        # the certified pipeline; not the extra column below
-            cert = cert + [shape_first(r)]
-            print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
-                  + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
-                  + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)
+            if not (args.class_only and refined):
+                c0 = time.process_time()
+                pr, cert = certify(r)
+                pr_cpu = r.cpu + time.process_time() - c0
+                cpu = pr_cpu                       # the certified pipeline; not the extra columns
+                print(f"  [{r.name}] pipeline: {pr.summary()}; {pr.stop}; rounds: "
+                      + "; ".join(f"N={x.n_positions} {x.verdict} {x.defect:.1e} -> {x.action}" for x in pr.rounds)
+                      + ("; notes: " + " | ".join(pr.notes) if pr.notes else ""), file=sys.stderr, flush=True)
+            cr = class_route(r)
+            if cr is not None:
+                print(f"  [{r.name}] class route: {cr[0].solver.summary()}"
+                      + (f"; {cr[0].pipeline.summary()}; {cr[0].pipeline.stop}" if cr[0].pipeline else ""),
+                      file=sys.stderr, flush=True)
+            summary.append(summary_row(r, pr, pr_cpu, cr, d_lm))
+        cert = cert + [shape_first(r) if args.shape_first else "-", _class_text(cr),
+                       "-" if d_lm is None else f"{d_lm:.1e}"]
         wt = " ".join(f"{v:g}" for v in (w.len, w.vol, w.pl, w.n1, w.cl, w.fl1, w.fl2, w.fix))
         out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
                     f"{r.iterations} / {_fmt(p[2], 'd')}", f"{r.time:.2f} / {_fmt(p[3], 'g')}",
                     f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert,
                     f"{cpu:.2f} / {_fmt(p[3], 'g')}", "-" if p[3] is None else f"{cpu / p[3]:.1f}"])
-        if p[3] is not None and r.iterations > 0:      # optimised rows only
+        if p[3] is not None and r.iterations > 0 and pr is not None:      # optimised rows only
             ratios.append(cpu / p[3])
         print(f"  [{r.name}] {r.note}", file=sys.stderr, flush=True)
     from flex_table1 import _table
     _table(hdr, out, args.markdown)
+    if summary:
+        print("\nPer row, the route that certifies (a refined row: its class route when that is flexible); "
+              "distances over the bbox diagonal of CC^r(M_0); CPU s of that route (time.process_time); "
+              "polish share of that route's solve + polish + certify + densify seconds\n")
+        _table(["row", "route", "N paper / used", "verdict at tol 1e-8", "E_max ours / paper",
+                "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "iterations", "polish share"],
+               summary, args.markdown)
     if ratios:
         what = "solve only (--no-certify)" if args.no_certify else "solve + certified pipeline"
         print(f"\nCPU time ours/paper over the {len(ratios)} optimised rows ({what}): median "
               f"{float(np.median(ratios)):.1f}, best {min(ratios):.1f}, worst {max(ratios):.1f}; "
               f"load average {os.getloadavg()[0]:.1f} at the end")
+
+
+def _commit():
+    import subprocess
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).resolve().parents[1]).stdout.strip() or "?"
+    except OSError:
+        return "?"
 
 
 if __name__ == "__main__":

@@ -80,3 +80,33 @@ def test_bad_input():
         class_refinement(seq, 1, classes=("moebius",))
     with pytest.raises(MeshError):
         fit_translational_net(np.zeros((4, 3)), (2, 2))
+
+
+def test_cli_refine_in_class_writes_a_flexible_refined_mesh(tmp_path, capsys):
+    """`qmm refine --in-class` on a skew strip the class does not contain (the user's path): the written
+    file is the fitted net's flexion, an independent certificate of the file says flexible at the default
+    tol; a class that does not fit (a Voss net needs 4 x 4 vertices) exits 1, writing nothing."""
+    import json
+    from numeric import MeshSequence, read_sequence, write_npz
+    from numeric.mesh import grid_faces
+    from qmm.cli import main
+    src, out = tmp_path / "in.npz", tmp_path / "fine.npz"
+    write_npz(src, strip_2xn(5, seed=7, n_positions=4))
+    assert main(["refine", str(src), "--in-class", "-o", str(out), "-q"]) == 0
+    rec = json.loads((tmp_path / "fine.certificate.json").read_text())
+    fine = read_sequence(out)
+    assert fine.n_vertices == 5 * 11 and rec["verdict"] == "flexible"
+    assert rec["context"]["in_class"] == "translational"
+    d = [c["distance"] for c in rec["context"]["candidates"] if c["name"] == "translational"][0]
+    T = subdivided_reference(read_sequence(src), 1).V
+    assert abs(_kabsch_distance(fine.positions[0], T) - d) < 1e-9
+    c = certify_sequence(fine.positions, fine.faces, fine.grid_shape)
+    assert c.verdict == "flexible"
+    assert "translational net at distance" in capsys.readouterr().out
+    one = read_sequence(src)                   # one row of faces: refined, too small for a Voss net
+    write_npz(src, MeshSequence(one.positions[:, :12], grid_faces(2, 6), (2, 6)))
+    out2 = tmp_path / "fine2.npz"
+    assert main(["refine", str(src), "--in-class", "voss", "-o", str(out2), "-q"]) == 1
+    assert not out2.exists() and "no flexible class fits" in capsys.readouterr().err
+    assert main(["refine", str(src), "--in-class", "moebius", "-o", str(out2), "-q"]) == 2
+    assert not out2.exists()

@@ -53,6 +53,11 @@ def add_parser(subparsers):
                         "(continuation in a handle distance), instead of refining every position and "
                         "re-optimising; exact where subdivision keeps the mesh in a flexible class "
                         "(translational nets, T-nets); exit 1 when the refined mesh does not flex")
+    p.add_argument("--in-class", nargs="?", const="translational,voss", default=None, metavar="CLASSES",
+                   help="refine M_0 in a flexible class instead: the nearest mesh of each class "
+                        "(comma-separated among translational, voss; default both) to the Catmull-Clark "
+                        "refinement of M_0, the nearest one's exact flexion certified with it held; the "
+                        "summary gives its distance to the refinement; exit 1 when no class fits")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
@@ -62,6 +67,7 @@ def run(args) -> int:
     from numeric import MeshError, read_sequence
     from numeric.io import write_text
     from numeric.refine import REFINE_ITERATIONS, REFINE_TOL
+    from ..pipelines.class_refine import CLASSES
     from ..pipelines.flexion import certified_refinement
     from ..pipelines.options import PipelineOptions
     from ..html_report import write_pipeline_report
@@ -72,6 +78,10 @@ def run(args) -> int:
         raise MeshError(f"--tol must be positive, got {tol}")
     if args.rounds < 1:
         raise MeshError(f"--rounds must be at least 1, got {args.rounds}")
+    if args.in_class is not None:
+        bad = [c for c in args.in_class.split(",") if c not in CLASSES]
+        if bad or not args.in_class:
+            raise MeshError(f"--in-class takes classes among {', '.join(CLASSES)}, got {args.in_class!r}")
     iterations = REFINE_ITERATIONS if args.iterations is None else args.iterations
     if iterations < 1:
         raise MeshError(f"--iterations must be at least 1, got {iterations}")
@@ -82,6 +92,10 @@ def run(args) -> int:
     progress.say(f"refine {seq.n_positions} positions of {seq.n_vertices} vertices, "
                  f"{args.rounds} round(s)")
     opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, collisions=not args.no_collisions)
+    if args.in_class is not None:
+        if args.shape_first:
+            raise MeshError("--in-class and --shape-first are two different routes: give one")
+        return _in_class(args, seq, opts, progress, cpath, hpath)
     if args.shape_first:
         return _shape_first(args, seq, opts, progress, cpath, hpath)
     run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
@@ -128,6 +142,34 @@ def _shape_first(args, seq, opts, progress, cpath, hpath) -> int:
     written = write_pipeline_report(hpath, pr, f"qmm refine --shape-first: {args.input}", run_)
     print(f"{head} to {pr.sequence.n_vertices} vertices, flexed with it held ({res.iterations} iterations, "
           f"{res.time:.2f} s): {pr.summary()} -> {args.out}, {cpath.name}{written}")
+    for n in tuple(run_.notes) + tuple(pr.notes):
+        print(f"qmm refine: note: {n}")
+    return EXIT_OK
+
+
+def _in_class(args, seq, opts, progress, cpath, hpath) -> int:
+    """``--in-class``: qmm.pipelines.class_refine.class_refinement, written like the default path."""
+    from numeric.export import write_sequence
+    from numeric.io import write_text
+    from ..html_report import write_pipeline_report
+    from ..pipelines.class_refine import class_refinement
+    from ..pipelines.output import pipeline_json
+    run_ = class_refinement(seq, args.rounds, opts, classes=tuple(args.in_class.split(",")),
+                            reference=args.reference, progress=progress)
+    res = run_.solver
+    head = f"qmm refine: in a flexible class, M_0 refined {args.rounds}x"
+    if not run_.success:
+        print(f"{head}: {res.summary()}; nothing written", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
+    pr = run_.pipeline
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
+                                         "in_class": res.chosen.name,
+                                         "candidates": [c.to_dict() for c in res.candidates]}))
+    written = write_pipeline_report(hpath, pr, f"qmm refine --in-class: {args.input}", run_)
+    print(f"{head} to {pr.sequence.n_vertices} vertices: {res.chosen.name} net at distance "
+          f"{res.chosen.distance:.1e} of the bbox diagonal from the Catmull-Clark refinement: "
+          f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in tuple(run_.notes) + tuple(pr.notes):
         print(f"qmm refine: note: {n}")
     return EXIT_OK

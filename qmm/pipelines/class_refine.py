@@ -15,7 +15,11 @@ exact flexion in the loop with the fitted mesh held (more positions come from th
 Every candidate's ``distance`` is measured the same way, against ``CC^r(M_0)`` itself after the best
 rigid alignment (largest vertex distance over its bounding-box diagonal), so candidates and rows compare.
 A class whose fit does not exist (no Voss net closes near the target, a profile that does not advance)
-is recorded with the reason and skipped.  Nothing is claimed when no class fits.
+is recorded with the reason and skipped.  Nothing is claimed when no class fits.  The flexion is exact, so
+positions cost nothing: where the certificate is inconclusive at the asked N (a short certified stretch
+on some submesh, with Theorem 3.2's premises short of positions), Theorem 3.2's count for the certified
+order is asked of the same flexion and certified again (item 3: positions added while the premises lack
+them); the verdict is always the certificate's.
 """
 from __future__ import annotations
 
@@ -149,12 +153,40 @@ def class_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_O
     if not fitted:
         return CertifiedRun(ClassRefinement(None, cands), None, ("no flexible class fits CC(M_0)",))
     best = min(fitted, key=lambda c: c.distance)
-    exact = best.fit.flexion(n)
     solve = StageTime(time.perf_counter() - t0, int(sum(c.evaluations for c in cands)), int(rounds))
-    out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
-                             base=exact.positions[0], producer=lambda k: best.fit.flexion(int(k)),
-                             solve=solve, progress=progress)
+    out = _certified(best.fit, n, options, solve, progress)
+    n_more = _count_asked(out, options)
+    notes = []
+    if n_more:
+        more = _certified(best.fit, n_more, options, solve, progress)
+        notes.append(f"inconclusive with the exact flexion at N = {n}: Theorem 3.2's count N = {n_more} "
+                     f"asked of the same flexion: {more.verdict}")
+        if more.verdict == "flexible" or out.verdict != "flexible":
+            out = more
     note = (f"refined in the class {best.name}: the nearest of " + ", ".join(
         f"{c.name} ({c.distance:.1e})" if c.distance is not None else f"{c.name} (no fit: {c.note})"
         for c in cands) + f" to CC^{rounds}(M_0), as distances over its bbox diagonal")
-    return CertifiedRun(ClassRefinement(best, cands), out, (note,))
+    return CertifiedRun(ClassRefinement(best, cands), out, (note, *notes))
+
+
+def _certified(fit, n, options, solve, progress):
+    """The fitted mesh's exact flexion at N = ``n`` through the certified loop, the fitted mesh held
+    (more positions, where the loop asks for them, come from the same flexion)."""
+    exact = fit.flexion(n)
+    return certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
+                              base=exact.positions[0], producer=lambda k: fit.flexion(int(k)),
+                              solve=solve, progress=progress)
+
+
+def _count_asked(out, options) -> int:
+    """Positions to ask of the exact flexion when the certificate of ``out`` is inconclusive (not rigid)
+    with fewer positions than Theorem 3.2 counts for its certified order (any samples; capped at
+    ``options.max_positions``): the certificate lets Theorem 3.2 decide a submesh whose defect is below
+    tol over a short stretch only when the premises hold.  0 when nothing more is to be asked."""
+    cert = out.certificate
+    if cert is None or cert.verdict != "inconclusive" or not cert.submeshes:
+        return 0
+    from algebra.theorem32 import samples_required
+    order = int(cert.theorem_3_2.get("order", 0) or 0)
+    need = min(samples_required(cert.faces, order, generic=False).N, int(options.max_positions))
+    return need if need > cert.n_positions else 0

@@ -7,7 +7,9 @@ Catmull-Clark of M_0 alone, then a held handle continuation), and Table 1 rows 1
 of 18a refined once / twice in the class of Voss nets: qmm.pipelines.flexion.voss_refinement).  Columns:
 vertices, N certified, verdict at tol 1e-8, E_max, defect bound, the distance of the refined M_0 from the
 Catmull-Clark refinement (over the bbox diagonal; 0 when it is that refinement), best-of-``repeat`` wall
-and CPU seconds (time.process_time) with the load average.
+and CPU seconds (time.process_time) with the load average.  Two more rows: the strips of rows 16d / 16b
+(numeric.catalog.strip_2xn, seed 0, M_0 as given; Table 1 uses the handle flexion's M_0, the same mesh)
+refined to the nearest flexible translational net (qmm.pipelines.class_refine.class_refinement).
 """
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from numeric.catalog import t_net, translational_net, voss_net  # noqa: E402
+from numeric.catalog import strip_2xn, t_net, translational_net, voss_net  # noqa: E402
+from qmm.pipelines.class_refine import class_refinement  # noqa: E402
 from qmm.pipelines.flexion import shape_first_refinement, voss_refinement  # noqa: E402
 
 CASES = [
@@ -33,6 +36,10 @@ CASES = [
     ("t_net(3, 4), 1 round, shape first", lambda: shape_first_refinement(t_net(3, 4, n_positions=5), 1)),
     ("18b: voss_net(3, 3), 1 round in the class", lambda: voss_refinement(voss_net(3, 3, n_positions=4), 1)),
     ("18c: voss_net(3, 3), 2 rounds in the class", lambda: voss_refinement(voss_net(3, 3, n_positions=4), 2)),
+    ("16d-like: strip_2xn(16, planar), 1 round, nearest translational net",
+     lambda: class_refinement(strip_2xn(16, seed=0, planar=True, n_positions=6), 1, classes=("translational",))),
+    ("16b-like: strip_2xn(16), 2 rounds, nearest translational net",
+     lambda: class_refinement(strip_2xn(16, seed=0, n_positions=6), 2, classes=("translational",))),
 ]
 
 
@@ -44,7 +51,12 @@ def _row(name, fn, repeat):
         run = fn()
         best_w, best_c = min(best_w, time.perf_counter() - t0), min(best_c, time.process_time() - c0)
     pr = run.pipeline
-    dist = ", ".join(f"{f.distance:.1e}" for f in run.solver) if isinstance(run.solver, list) else "0"
+    if isinstance(run.solver, list):
+        dist = ", ".join(f"{f.distance:.1e}" for f in run.solver)
+    elif hasattr(run.solver, "chosen"):
+        dist = f"{run.solver.chosen.distance:.1e}"
+    else:
+        dist = "0"
     return [name, str(pr.sequence.n_vertices), str(pr.n_positions), pr.verdict, f"{pr.e_max:.1e}",
             f"{pr.defect:.1e}", dist, f"{best_w:.2f}", f"{best_c:.2f}"]
 

@@ -166,9 +166,7 @@ def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
 
 
 def _voss_row():
-    row = _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n))
-    row.cls = "voss"          # its refinements are also tried in the class (numeric.voss_refine)
-    return row
+    return _exact_row("18a", voss_net(3, 3, n_positions=4), lambda n: voss_net(3, 3, n_positions=n))
 
 
 def build_rows(wanted):

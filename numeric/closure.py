@@ -38,7 +38,7 @@ exact and batches many meshes (the finite-difference Jacobian).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
 import numpy as np
@@ -72,12 +72,19 @@ class ClosureOptions:
     corner angle's error), accept (the largest gap a result may keep) and
     accept_length (the least stretch, both sides together, it must hold on: a
     small gap over a short stretch does not make a mesh flexible),
-    rank_rtol (SVD truncation); min_angle: no step may make a corner angle
+    rank_rtol (SVD truncation); damping: how the Gauss-Newton step is
+    shortened when the full step does not descend ("truncate": the SVD cut
+    at rising levels, a trust region in rank; "lm": Levenberg-Marquardt,
+    Madsen, Nielsen, Tingleff 2004 3.2, a damping mu times the largest
+    singular value squared, raised by 10 until the step descends and
+    lowered after each success); min_angle: no step may make a corner angle
     of a face smaller than this or larger than pi minus this (degenerate
     vertex stars flex trivially, and the certifier refuses them); min_rate:
     nor a component of the chain's unit tangent smaller than this (a hinge
     that stays put: Gauss-Newton is drawn to such degenerate flexible meshes);
-    barrier_rate, barrier_angle, barrier_weight: residual rows that push back
+    isogonal: add rows (weight ``isogonal_weight``) that make every central
+    vertex isogonal (module docstring, "Isogonal start"); barrier_rate,
+    barrier_angle, barrier_weight: residual rows that push back
     (linearly, with this weight) where a tangent component or corner angle
     comes within these of the limits, so that the steps slide along them."""
 
@@ -96,6 +103,12 @@ class ClosureOptions:
     max_iterations: int = 25
     goal: float = 1e-14
     rank_rtol: float = 1e-10
+    damping: str = "truncate"
+    isogonal: bool = False
+    isogonal_weight: float = 1.0
+    isogonal_signs: Optional[Tuple[float, ...]] = None
+    barrier_straight: float = 0.0
+    straight_weight: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -365,9 +378,61 @@ def _barriers(Xb, F, options):
     return options.barrier_weight * np.where(rows.real > 0, rows, 0.0)
 
 
+#: Central vertices of the 4 x 4 grid and their four neighbours in cyclic order (left, below, right, above).
+CENTRAL_STARS = tuple((4 * i + j, (4 * i + j - 1, 4 * i + j - 4, 4 * i + j + 1, 4 * i + j + 4))
+                      for i, j in ((1, 1), (1, 2), (2, 2), (2, 1)))
+
+
+def sector_cosines(Xb) -> np.ndarray:
+    """Cosines of the four sector angles (B, 4, 4) of each central vertex
+    (:data:`CENTRAL_STARS`; angle k between neighbours k and k + 1), analytic."""
+    out = []
+    for p, nb in CENTRAL_STARS:
+        e = _unit(Xb[:, list(nb)] - Xb[:, p:p + 1])
+        out.append(np.sum(e * np.roll(e, -1, axis=1), axis=2))
+    return np.stack(out, axis=1)
+
+
+def isogonal_signs(X) -> np.ndarray:
+    """Per central vertex (4,): +1 where opposite sector angles are nearer equal
+    (alpha_1 = alpha_3, alpha_2 = alpha_4) than supplementary (alpha_1 + alpha_3 =
+    alpha_2 + alpha_4 = pi), else -1: the isogonal variant :func:`isogonal_rows` aims at."""
+    c = sector_cosines(np.asarray(X, dtype=np.float64)[None])[0]
+    eq = np.abs(c[:, 0] - c[:, 2]) + np.abs(c[:, 1] - c[:, 3])
+    sup = np.abs(c[:, 0] + c[:, 2]) + np.abs(c[:, 1] + c[:, 3])
+    return np.where(eq <= sup, 1.0, -1.0)
+
+
+def isogonal_rows(Xb, signs) -> np.ndarray:
+    """(B, 8): ``cos a_1 - s cos a_3`` and ``cos a_2 - s cos a_4`` at each
+    central vertex (``s`` of :func:`isogonal_signs`): 0 on isogonal vertices."""
+    c = sector_cosines(Xb)
+    s = np.asarray(signs)[None, :]
+    return np.concatenate([c[:, :, 0] - s * c[:, :, 2], c[:, :, 1] - s * c[:, :, 3]], axis=1)
+
+
+def straight_rows(Xb, limit) -> np.ndarray:
+    """(B, 8): positive where two opposite edges of a central vertex come within
+    ``limit`` radians of a straight line (``-cos(limit) - e_k . e_(k+2)``), else 0:
+    the barrier against straight hinge lines (a mesh that folds about one
+    flexes trivially, and the isogonal rows are drawn to it)."""
+    out = []
+    for p, nb in CENTRAL_STARS:
+        e = _unit(Xb[:, list(nb)] - Xb[:, p:p + 1])
+        out.append(np.sum(e[:, :2] * e[:, 2:], axis=2))
+    rows = -np.cos(limit) - np.concatenate(out, axis=1)
+    return np.where(rows.real > 0, rows, 0.0)
+
+
 def _residuals(Xb, F, n_steps, h, options):
-    """Gaps (B, 2 n) and barrier rows of meshes Xb (B, nV, 3)."""
-    return np.concatenate([closure_gaps(Xb, n_steps, h), _barriers(Xb, F, options)], axis=1)
+    """Gaps (B, 2 n), barrier rows and (``options.isogonal``) the isogonal rows and
+    straight-line barrier of meshes Xb (B, nV, 3)."""
+    parts = [closure_gaps(Xb, n_steps, h), _barriers(Xb, F, options)]
+    if options.isogonal:
+        parts.append(options.isogonal_weight * isogonal_rows(Xb, options.isogonal_signs))
+    if options.barrier_straight > 0:
+        parts.append(options.straight_weight * straight_rows(Xb, options.barrier_straight))
+    return np.concatenate(parts, axis=1)
 
 
 def _jacobian(Xs, F, n_steps, h, options):
@@ -382,44 +447,68 @@ def _jacobian(Xs, F, n_steps, h, options):
 _CUTS = (1.0, 1e2, 1e4, 1e6)
 
 
+def _descend(Xs, F, n_steps, h, options, J, r, mu):
+    """A descent step from ``Xs`` (residuals ``r``, Jacobian ``J``): the first
+    admissible trial (module docstring of :class:`ClosureOptions`, ``damping``)
+    whose residual norm is smaller.  Returns ``(Xs, r, rank, mu)`` or None."""
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    b = U.T @ r
+    nr = float(np.linalg.norm(r))
+    if options.damping == "lm":
+        trials = [(None, m) for m in mu * 10.0 ** np.arange(0, 14)]
+    else:
+        trials = [(cut, None) for cut in _CUTS]
+    keep = sv > 0
+    for cut, m in trials:
+        if m is None:
+            keep = sv > options.rank_rtol * cut * sv[0]
+            coef = np.where(keep, b / np.where(keep, sv, 1.0), 0.0)
+            fractions = (1.0, 0.5, 0.25, 0.125, 0.0625)
+        else:
+            coef = b * sv / (sv ** 2 + m * sv[0] ** 2)
+            fractions = (1.0,)
+        step = -(Vt.T @ coef).reshape(Xs.shape)
+        for t in fractions:
+            if not _admissible(Xs + t * step, F, options):
+                continue
+            rn = _residuals((Xs + t * step)[None], F, n_steps, h, options)[0]
+            if np.all(np.isfinite(rn)) and float(np.linalg.norm(rn)) < nr:
+                return Xs + t * step, rn, int(keep.sum()), (max(m / 100.0, 1e-24) if m is not None else mu)
+    return None
+
+
+def _n_barriers(F):
+    return 4 + 8 * len(F)
+
+
+def _iso_ok(r, ng, F, options):
+    rest = r[ng + _n_barriers(F):]
+    return rest.size == 0 or float(np.abs(rest).max()) <= options.goal
+
+
 def _gauss_newton(Xs, F, n_steps, h, options):
     """Min-norm Gauss-Newton on the gaps (and barrier rows) at fixed steps;
     returns (Xs, gaps, iterations, reason)."""
     r = _residuals(Xs[None], F, n_steps, h, options)[0]
     ng = 2 * n_steps
-    it = 0
+    it, mu = 0, 1e-20
     while True:
         g = r[:ng]
         if not np.all(np.isfinite(r)):
             return Xs, g, it, "the chain ends inside the stretch"
         gm = float(np.max(np.abs(g)))
-        if gm <= options.goal and not np.any(r[ng:]):
+        if gm <= options.goal and not np.any(r[ng:ng + _n_barriers(F)]) and _iso_ok(r, ng, F, options):
             return Xs, g, it, ""
         if it >= options.max_iterations:
             return Xs, g, it, f"max iterations: largest gap {gm:.1e}"
         J = _jacobian(Xs, F, n_steps, h, options)
         if not np.all(np.isfinite(J)):
             return Xs, g, it, "the chain of a nearby mesh ends inside the stretch"
-        U, sv, Vt = np.linalg.svd(J, full_matrices=False)
-        b = U.T @ r
-        nr = float(np.linalg.norm(r))
         it += 1
-        best = None
-        for cut in _CUTS:
-            keep = sv > options.rank_rtol * cut * sv[0]
-            step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
-            for t in (1.0, 0.5, 0.25, 0.125, 0.0625):
-                if not _admissible(Xs + t * step, F, options):
-                    continue
-                rn = _residuals((Xs + t * step)[None], F, n_steps, h, options)[0]
-                if np.all(np.isfinite(rn)) and float(np.linalg.norm(rn)) < nr:
-                    best = (Xs + t * step, rn)
-                    break
-            if best is not None:
-                break
+        best = _descend(Xs, F, n_steps, h, options, J, r, mu)
         if best is None:
-            return Xs, g, it, f"no descent at largest gap {gm:.1e} (rank {int(keep.sum())})"
-        Xs, r = best
+            return Xs, g, it, f"no descent at largest gap {gm:.1e}"
+        Xs, r, _, mu = best
 
 
 def _stage_steps(Xs, length, n, fraction):
@@ -441,6 +530,8 @@ def make_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(), 
     is at most ``options.accept`` (its stretch in ``step``).  ``X`` (16, 3)."""
     grid_cells(F, grid_shape)
     X0 = np.asarray(X, dtype=np.float64)
+    if options.isogonal and options.isogonal_signs is None:
+        options = replace(options, isogonal_signs=tuple(float(v) for v in isogonal_signs(X0)))
     diag = float(np.linalg.norm(X0.max(0) - X0.min(0)))
     Xs = X0 / diag
     n = max(2, options.samples // 2)
@@ -470,3 +561,152 @@ def make_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(), 
     Xout = Xs * diag
     moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
     return ClosureResult(Xout, h, n, gap, g0, moved, total, gap <= options.goal, reason)
+
+
+# ----------------------------------------------------------------------------- isogonal start
+
+#: Half-angle tangents of the input turns at which each vertex map is sampled (turns 0, +-0.1 rad):
+#: close enough that the branch through the mesh is the small root, far enough that the fitted
+#: Moebius map is accurate to ~1e-13 (rounding / spacing^2).
+_MOBIUS_X = (-np.tan(0.05), 0.0, np.tan(0.05))
+
+
+def _small_roots(u, w, a, c, x):
+    """Half-angle tangents ``y`` (B, len(x)) of the turn ``t`` about ``u`` of ``w``
+    with ``a(x_j) . Rot(u, t) w = c`` on the branch through ``t = 0`` (``a`` a
+    function of the sample tangent giving (B, 3)): ``A cos t + B sin t = C`` in
+    ``y = tan(t/2)`` is ``(C + A) y^2 - 2 B y + (C - A) = 0``; its small root in the
+    stable form ``(C - A) / (B + sgn(B) sqrt(A^2 + B^2 - C^2))``.  Analytic."""
+    proj = np.sum(u * w, axis=1)
+    wperp, uxw = w - u * proj[:, None], np.cross(u, w)
+    out = []
+    for xv in x:
+        av = a(xv)
+        A = np.sum(av * wperp, axis=1)
+        Bc = np.sum(av * uxw, axis=1)
+        C = c - np.sum(av * u, axis=1) * proj
+        sg = np.where(Bc.real < 0, -1.0, 1.0)
+        out.append((C - A) / (Bc + sg * np.sqrt(A * A + Bc * Bc - C * C)))
+    return np.stack(out, axis=1)
+
+
+def _vertex_points(ch, k, x):
+    """Three points ``(x_j, y_j)`` (each (B, 3)) of vertex relation ``k`` near the
+    mesh, in half-angle tangents of its input and output turns: sampled at the
+    tangents ``x`` in whichever turn moves less along the chain (slope from
+    the relation's Jacobian at the mesh), the other solved for (:func:`_small_roots`)."""
+    _, fin, fout, *_ = STEPS[k]
+    B = ch.c[k].shape[0]
+    _, J = ch.relations(np.zeros((B, 4), dtype=ch.c[k].dtype), (k,), jacobian=True)
+    flat = np.abs(J[:, 0, fout].real) >= np.abs(J[:, 0, fin].real)     # |d t_out / d t_in| <= 1
+    X = np.broadcast_to(np.asarray(x, dtype=float), (B, len(x)))
+    turn = lambda xv: np.full(B, 2.0 * np.arctan(xv)).astype(ch.c[k].dtype)   # noqa: E731
+    y_out = _small_roots(ch.u[fout], ch.w_out[k], lambda xv: _rot(ch.u[fin], turn(xv), ch.w_in[k]), ch.c[k], x)
+    x_in = _small_roots(ch.u[fin], ch.w_in[k], lambda xv: _rot(ch.u[fout], turn(xv), ch.w_out[k]), ch.c[k], x)
+    xs = np.where(flat[:, None], X, x_in)
+    ys = np.where(flat[:, None], y_out, X)
+    return xs, ys
+
+
+def mobius_closure_rows(Xb) -> np.ndarray:
+    """(B, 3): how far the composition of the four vertex maps, each replaced by
+    the Moebius map ``y = (a x + b) / (c x + d)`` through three of its points
+    (:data:`_MOBIUS_X`), is from the identity: ``(P_12, P_21, P_11 - P_22) / |P|``
+    of the product ``P``.  On isogonal vertices the vertex maps are Moebius maps
+    (module docstring, "Isogonal start"), so these rows vanish iff the chain
+    closes: three conditions instead of the whole gap function."""
+    ch = _Chain(np.asarray(Xb))
+    B = Xb.shape[0]
+    x = np.asarray(_MOBIUS_X)
+    P = np.broadcast_to(np.eye(2), (B, 2, 2)).astype(np.result_type(Xb.dtype, float))
+    for k in range(4):
+        xs, y = _vertex_points(ch, k, x)
+        M = np.stack([xs, np.ones_like(y), -xs * y, -y], axis=2)   # (B, 3, 4)
+        cols = [np.linalg.det(np.delete(M, j, axis=2)) * (-1.0) ** j for j in range(4)]
+        a, b, c, d = cols
+        Mk = np.stack([np.stack([a, b], axis=1), np.stack([c, d], axis=1)], axis=1)
+        Mk = Mk / np.sqrt(np.sum(Mk * Mk, axis=(1, 2)))[:, None, None]
+        P = Mk @ P
+    n = np.sqrt(np.sum(P * P, axis=(1, 2)))
+    return np.stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], axis=1) / n[:, None]
+
+
+def _isogonal_residuals(Xb, F, options, closing):
+    """Rows of the isogonal start: the isogonal rows, the barriers (corner
+    angles, straight hinge lines), and with ``closing`` the Moebius closure rows."""
+    parts = [options.isogonal_weight * isogonal_rows(Xb, options.isogonal_signs), _barriers(Xb, F, options)]
+    if options.barrier_straight > 0:
+        parts.append(options.straight_weight * straight_rows(Xb, options.barrier_straight))
+    if closing:
+        parts.append(mobius_closure_rows(Xb))
+    return np.concatenate(parts, axis=1)
+
+
+def _solve_rows(Xs, F, options, closing):
+    """Min-norm Gauss-Newton (truncated SVD, backtracking) on the rows of
+    :func:`_isogonal_residuals`; returns (Xs, largest row, iterations, reason)."""
+    fun = lambda Xb: _isogonal_residuals(Xb, F, options, closing)   # noqa: E731
+    r = fun(Xs[None])[0]
+    n = Xs.size
+    for it in range(options.max_iterations + 1):
+        if not np.all(np.isfinite(r)):
+            return Xs, np.inf, it, "a vertex map has no real branch at the mesh"
+        rm = float(np.abs(r).max())
+        if rm <= options.goal:
+            return Xs, rm, it, ""
+        if it == options.max_iterations:
+            break
+        E = np.eye(n).reshape(n, *Xs.shape) * (1j * _COMPLEX_STEP)
+        J = (fun(Xs[None] + E).imag / _COMPLEX_STEP).T
+        if not np.all(np.isfinite(J)):
+            return Xs, rm, it, "a vertex map of a nearby mesh has no real branch"
+        U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+        b, nr, best = U.T @ r, float(np.linalg.norm(r)), None
+        for cut in _CUTS:
+            keep = sv > options.rank_rtol * cut * sv[0]
+            step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
+            for t in (1.0, 0.5, 0.25, 0.125, 0.0625):
+                if not _admissible(Xs + t * step, F, options):
+                    continue
+                rn = fun((Xs + t * step)[None])[0]
+                if np.all(np.isfinite(rn)) and float(np.linalg.norm(rn)) < nr:
+                    best = (Xs + t * step, rn)
+                    break
+            if best is not None:
+                break
+        if best is None:
+            return Xs, rm, it, f"no descent at largest row {rm:.1e}"
+        Xs, r = best
+    return Xs, rm, options.max_iterations, f"max iterations: largest row {rm:.1e}"
+
+
+def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions()) -> ClosureResult:
+    """A flexible mesh near ``X`` with isogonal central vertices (module
+    docstring, "Isogonal start"): the vertices moved least-norm onto
+    isogonality (opposite sector angles equal, or supplementary, per vertex
+    whichever is nearer), then with the Moebius closure rows added, then the
+    chain's closure gaps measured over ``options.half_range`` each way (cut to
+    ``range_fraction`` of where the chain ends) as :func:`make_flexible` reports
+    them.  ``X`` (16, 3)."""
+    grid_cells(F, grid_shape)
+    X0 = np.asarray(X, dtype=np.float64)
+    if options.isogonal_signs is None:
+        options = replace(options, isogonal_signs=tuple(float(v) for v in isogonal_signs(X0)))
+    diag = float(np.linalg.norm(X0.max(0) - X0.min(0)))
+    Xs = X0 / diag
+    n = max(2, options.samples // 2)
+    h0 = _stage_steps(Xs, options.half_range, n, options.range_fraction)
+    g0 = float(np.nanmax(np.abs(closure_gaps(Xs, n, h0))))
+    Xs, _, it1, why = _solve_rows(Xs, F, options, closing=False)
+    it2 = 0
+    if not why:
+        Xs, _, it2, why = _solve_rows(Xs, F, options, closing=True)
+    h = _stage_steps(Xs, options.half_range, n, options.range_fraction)
+    g = closure_gaps(Xs, n, h)
+    gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
+    if why or n * (h[0] + h[1]) < options.accept_length:
+        why = why or f"the chain of the isogonal mesh ends within {n * min(h):.3f} rad"
+    Xout = Xs * diag
+    moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
+    return ClosureResult(Xout, h, n, gap, g0, moved, it1 + it2, gap <= options.goal and not why,
+                         ("isogonal start: " + why) if why else "isogonal start")

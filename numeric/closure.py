@@ -45,11 +45,13 @@ import numpy as np
 
 from .errors import MeshError
 from .linkage import frame_motions, rotation_matrices
-from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE,
-                         CLOSURE_USABLE_GAP)
+from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_ISOGONAL_GAP,
+                         CLOSURE_ISOGONAL_STARTS, CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE, CLOSURE_USABLE_GAP)
 
 __all__ = ["ClosureOptions", "ClosureResult", "grid_cells", "closure_gaps", "chain_turns",
-           "chain_positions", "make_flexible", "branch_length", "is_3x3", "corner_angles", "chain_tangent"]
+           "chain_positions", "make_flexible", "branch_length", "is_3x3", "corner_angles", "chain_tangent",
+           "make_isogonal_flexible", "flexible_candidates", "isogonal_sign_patterns", "isogonal_rows",
+           "isogonal_signs", "sector_cosines", "mobius_closure_rows", "straight_rows"]
 
 GRID = (4, 4)
 #: Edge faces (left, below, right, above): cell (row, col), axis (p, q) on the central face.
@@ -586,7 +588,8 @@ def _small_roots(u, w, a, c, x):
         Bc = np.sum(av * uxw, axis=1)
         C = c - np.sum(av * u, axis=1) * proj
         sg = np.where(Bc.real < 0, -1.0, 1.0)
-        out.append((C - A) / (Bc + sg * np.sqrt(A * A + Bc * Bc - C * C)))
+        with np.errstate(invalid="ignore", divide="ignore"):      # no real branch: nan (the caller's test)
+            out.append((C - A) / (Bc + sg * np.sqrt(A * A + Bc * Bc - C * C)))
     return np.stack(out, axis=1)
 
 
@@ -622,7 +625,8 @@ def mobius_closure_rows(Xb) -> np.ndarray:
     for k in range(4):
         xs, y = _vertex_points(ch, k, x)
         M = np.stack([xs, np.ones_like(y), -xs * y, -y], axis=2)   # (B, 3, 4)
-        cols = [np.linalg.det(np.delete(M, j, axis=2)) * (-1.0) ** j for j in range(4)]
+        with np.errstate(invalid="ignore"):
+            cols = [np.linalg.det(np.delete(M, j, axis=2)) * (-1.0) ** j for j in range(4)]
         a, b, c, d = cols
         Mk = np.stack([np.stack([a, b], axis=1), np.stack([c, d], axis=1)], axis=1)
         Mk = Mk / np.sqrt(np.sum(Mk * Mk, axis=(1, 2)))[:, None, None]
@@ -708,5 +712,47 @@ def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOp
         why = why or f"the chain of the isogonal mesh ends within {n * min(h):.3f} rad"
     Xout = Xs * diag
     moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
+    signs = "".join("+" if v > 0 else "-" for v in options.isogonal_signs)
     return ClosureResult(Xout, h, n, gap, g0, moved, it1 + it2, gap <= options.goal and not why,
-                         ("isogonal start: " + why) if why else "isogonal start")
+                         f"isogonal start {signs}" + (f": {why}" if why else ""))
+
+
+def isogonal_sign_patterns(X):
+    """The 16 isogonal variants (a sign per central vertex, :func:`isogonal_rows`),
+    nearest to ``X`` first (sum of the absolute isogonal rows at ``X``)."""
+    import itertools
+    X = np.asarray(X, dtype=np.float64)
+    pats = [tuple(p) for p in itertools.product((1.0, -1.0), repeat=4)]
+    return sorted(pats, key=lambda p: float(np.abs(isogonal_rows(X[None], p)).sum()))
+
+
+def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptions(),
+                        starts: int = CLOSURE_ISOGONAL_STARTS, general: bool = True):
+    """Flexible meshes near ``X`` (ClosureResults whose chain closes over the
+    stretch), cheapest first: ``X`` itself when its chain closes already, the isogonal start of :func:`make_isogonal_flexible`
+    for up to ``starts`` sign patterns (nearest first) whose closure gap is at
+    most CLOSURE_ISOGONAL_GAP over at least ``options.accept_length``, then (with
+    ``general``) :func:`make_flexible` if it reaches ``options.accept``.  A
+    generator: the caller judges each (numeric.interpolation takes the first
+    whose polish converges; qmm.pipelines.interpolation the first the
+    certificate calls flexible) and stops when satisfied.  The isogonal
+    starts move a random skew 3x3 by 0.06-0.1 bbox diagonals and take ~1 s
+    each; the general start 3-40 s (notes/interp3.md)."""
+    grid_cells(F, grid_shape)
+    X0 = np.asarray(X, dtype=np.float64)
+    diag = float(np.linalg.norm(X0.max(0) - X0.min(0)))
+    n = max(2, options.samples // 2)
+    h = _stage_steps(X0 / diag, options.half_range, n, options.range_fraction)
+    g = closure_gaps(X0 / diag, n, h)
+    if np.all(np.isfinite(g)) and float(np.abs(g).max()) <= CLOSURE_ISOGONAL_GAP and n * sum(h) >= options.accept_length:
+        yield ClosureResult(X0, h, n, float(np.abs(g).max()), float(np.abs(g).max()), 0.0, 0, True,
+                            "the given mesh flexes")
+    for signs in isogonal_sign_patterns(X)[:int(starts)]:
+        r = make_isogonal_flexible(X, F, grid_shape, replace(options, isogonal_signs=signs,
+                                                              max_iterations=max(60, options.max_iterations)))
+        if r.gap <= CLOSURE_ISOGONAL_GAP and r.n_steps * (r.step[0] + r.step[1]) >= options.accept_length:
+            yield replace(r, converged=True)
+    if general:
+        r = make_flexible(X, F, grid_shape, options)
+        if r.gap <= options.accept:
+            yield r

@@ -38,7 +38,7 @@ from .continuation import ContinuationOptions, handle_continuation
 from .energies import Weights
 from .errors import MeshError
 from .closure import is_3x3
-from .interpolation import anchored_interpolation, closure_interpolation
+from .interpolation import anchored_interpolation, closure_candidates
 from .lm import LMOptions
 from .polish import PolishOptions, polish_sequence
 from .scenarios import initial_derivatives, mesh_scale
@@ -330,6 +330,9 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         polished), "anchored" (the anchored LM of every mesh free, then the
         shape-free polish), or "auto" (closure for a 3x3 mesh, anchored when
         its first phase finds no usable flexible mesh, and for other meshes).
+        The first phase tries the flexible meshes of
+        numeric.closure.flexible_candidates in turn (isogonal starts, then the
+        general one) and keeps the first whose polish converges (else the first).
     """
     if last is None:
         seq = sequence_input(first)
@@ -353,10 +356,14 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
     if start != "anchored" and is_3x3(F, gs):
         if callable(getattr(callback, "stage", None)):
             callback.stage("interpolate: shape made flexible (closure of the vertex chain)")
-        res, cl = closure_interpolation(A, B, F, gs, int(n_positions), opts)
-        if res is not None:
-            return res
-        note = f"two-phase start not used: {cl.reason or 'closure gap %.1e' % cl.gap}"
+        first = None
+        for res, cl in closure_candidates(A, B, F, gs, int(n_positions), opts):
+            if res.exact:
+                return res
+            first = first or res
+        if first is not None:
+            return first
+        note = "two-phase start not used: no flexible mesh found near the first position"
         if start == "closure":
             raise MeshError(f"interpolate: {note}")
     elif start == "closure":

@@ -41,7 +41,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .closure import ClosureOptions, chain_positions, is_3x3, make_flexible, _trace
+from .closure import ClosureOptions, chain_positions, flexible_candidates, is_3x3, make_flexible, _trace
 from .linkage import rigid_fit
 from .polish import PolishOptions, polish_sequence
 from .scenarios import mesh_scale
@@ -51,7 +51,8 @@ from .sequence.result import FlexionResult, Solution, make_result
 from .tolerances import (ANCHOR_SCHEDULE, CLOSURE_USABLE_GAP, INTERPOLATION_LM_GOAL,
                          INTERPOLATION_MIN_SPAN, INTERPOLATION_SCAN_STEP)
 
-__all__ = ["anchored_interpolation", "closure_interpolation", "motion_handle", "end_distances"]
+__all__ = ["anchored_interpolation", "closure_interpolation", "closure_candidates", "motion_handle",
+           "end_distances"]
 
 
 def _end_distance(P, A, B):
@@ -164,18 +165,19 @@ def _align_to(P, B, lam):
 
 
 def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: SequenceOptions,
-                          closure: ClosureOptions = ClosureOptions(), callback=None):
+                          closure: ClosureOptions = ClosureOptions(), callback=None, phase1=None):
     """Interpolation of a 3x3 pair in two phases (module docstring): the shape
     of ``A`` made exactly flexible (numeric.closure.make_flexible), its
     flexion traced by pseudo-arclength continuation from the moved ``A``
     towards the position nearest ``B``, ``n_positions`` positions spread
     evenly in arclength, then the polish with that shape held.  Returns a
     FlexionResult, or None when the first phase does not reach
-    CLOSURE_USABLE_GAP (the caller falls back to the anchored LM)."""
+    CLOSURE_USABLE_GAP (the caller falls back to the anchored LM).  ``phase1``:
+    a ClosureResult of phase 1 already computed (numeric.closure.flexible_candidates)."""
     t0 = time.perf_counter()
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
-    cl = make_flexible(A, F, grid_shape, closure)
+    cl = make_flexible(A, F, grid_shape, closure) if phase1 is None else phase1
     if not cl.gap <= CLOSURE_USABLE_GAP:
         return None, cl
     X = cl.positions
@@ -208,3 +210,18 @@ def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: Sequen
     res = make_result("interpolate", A, F, grid_shape, s, opts, sol, meta=meta,
                       elapsed=time.perf_counter() - t0)
     return res, cl
+
+
+def closure_candidates(A, B, F, grid_shape, n_positions: int, options: SequenceOptions,
+                       closure: ClosureOptions = ClosureOptions(), starts=None, general: bool = True):
+    """Two-phase interpolations of a 3x3 pair, one per flexible mesh of
+    numeric.closure.flexible_candidates (isogonal starts nearest first, then
+    the general start): a generator of ``(FlexionResult, ClosureResult)``, the
+    caller judges them (numeric.flexion.interpolate: the first exact one;
+    qmm.pipelines.interpolation: the first the certificate calls flexible)."""
+    A = np.asarray(A, dtype=np.float64)
+    kw = {} if starts is None else {"starts": int(starts)}
+    for cl in flexible_candidates(A, F, grid_shape, closure, general=general, **kw):
+        res, cl = closure_interpolation(A, B, F, grid_shape, n_positions, options, closure, phase1=cl)
+        if res is not None:
+            yield res, cl

@@ -26,7 +26,7 @@ __all__ = [
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
     "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH", "STILL_SUBMESH_REL",
-    "CLOSURE_USABLE_GAP", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
+    "CLOSURE_USABLE_GAP", "CLOSURE_ISOGONAL_GAP", "CLOSURE_ISOGONAL_STARTS", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
     "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
@@ -286,6 +286,12 @@ CLOSURE_MIN_RATE = 0.0
 CLOSURE_BARRIER_RATE = 0.0
 #: Where phase 1's barrier rows against degenerate corner angles start pushing back (radians).
 CLOSURE_BARRIER_ANGLE = 0.2
+#: Isogonal start of phase 1 (numeric.closure.make_isogonal_flexible): the largest closure gap over
+#: the stretch at which its mesh is offered as a candidate (the Moebius rows are solved to rounding
+#: / spacing^2 of their samples, ~1e-13; the certifier judges the candidates), and the largest
+#: number of isogonal sign patterns tried (there are 16).
+CLOSURE_ISOGONAL_GAP = 1e-12
+CLOSURE_ISOGONAL_STARTS = 16
 #: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
 INTERPOLATION_SCAN_STEP = 0.01
 #: Least arclength the positions span (radians): a flexion, not a snap between close positions.

@@ -30,6 +30,44 @@ the branch: the shape-only first phase of the interpolation
 (numeric.interpolation).  ``K`` exceeds the 32 roots a non-zero ``H`` can
 have (deg H <= 32, Appendix A), so a mesh with all ``K`` gaps zero flexes.
 
+Isogonal start
+--------------
+The general start above is ill-conditioned: the gaps at ``K`` points of a
+short stretch are nearly a Taylor series in the arclength, the Jacobian's
+singular values fall geometrically (measured: 1e2, 9, 1.2, 3.5e-2, 1e-4,
+7e-6, ... for seed 1 of benchmarks/interpolate_rate.py), and Gauss-Newton
+stalls for about half the random skew 3x3 at gaps 1e-2 .. 1e-8.
+:func:`make_isogonal_flexible` aims at a class where the closure is three
+well-conditioned conditions.  A central vertex is *isogonal* when its
+opposite sector angles are equal (``alpha_1 = alpha_3, alpha_2 = alpha_4``) or
+supplementary (``alpha_1 + alpha_3 = alpha_2 + alpha_4 = pi``, the same up
+to reversing one edge): its spherical 4-bar then relates the half-angle
+tangents of the two central-edge turns by a Moebius map ``y = (a x + b) /
+(c x + d)`` (Izmestiev's isogonal/anti-isogonal vertices; the turn differs
+from the vertex's own dihedral angle by a constant, which is a Moebius map
+of the half-angle tangent too; checked numerically: the 3x4 fit matrix has
+singular value 1e-17 along the chain).  The chain closes iff the product of
+the four maps is the identity in PGL(2): :func:`mobius_closure_rows`, each
+map fitted through three of its points.  Skew faces need nothing extra (the
+maps are of the faces' turns).  The start: least-norm Gauss-Newton onto the
+isogonal rows (:func:`isogonal_rows`, 8 rows), then with the three closure
+rows, under the corner-angle barrier; sixteen sign patterns (equal or
+supplementary per vertex), nearest first (:func:`flexible_candidates`).
+Measured on seeds 0..2: closes to 1e-14 .. 4e-13 over +-1 rad in ~1 s CPU,
+moving the mesh 0.06 .. 0.1 bbox diagonals (the general start: 3-40 s CPU,
+0.05 .. 0.32, half of them stall).  The supplementary variant is drawn to
+straight hinge lines (two opposite edges of a central vertex collinear: the
+mesh then folds trivially about that line); :func:`straight_rows` is an
+optional barrier against it, and the certifier reports such lines.  Each
+vertex map is fitted on the small root of its quadratic: near a node of
+the vertex's curve the three fitted points can mix its two Moebius factors,
+the rows vanish and the chain does not close (measured: seed 9, gap 1.4e-2
+at rows 5.5e-12); :func:`flexible_candidates` therefore offers a mesh only
+after measuring the chain's own gaps.  (Choosing the root nearer the branch's
+tangent line instead, and rows measuring the turn error at three fixed
+points instead of the entries of the product, converged less often on seed 2:
+tried and reverted.)
+
 Libraries: none of the field computes this (the closure of a linkage chain
 with skew faces); numpy only.  ``numeric.multiconfig.chain_closure_gap``
 is the same chain through the planar vertex relation (local dihedrals),

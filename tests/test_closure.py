@@ -77,3 +77,56 @@ def test_interpolation_of_a_random_skew_pair_certifies_flexible_at_the_default_t
                          accelerations=s.accelerations)
     assert c.tol == 1e-8 and c.verdict == "flexible", c.reasons
     assert c.theorem_3_2["order"] == 2
+
+
+def test_isogonal_and_moebius_rows_vanish_on_isogonal_flexible_meshes_not_on_a_rigid_one():
+    """The rows of the isogonal start (numeric.closure, "Isogonal start"): 0 to rounding on the
+    catalogue's Miura-ori and Voss net (isogonal vertices, flexible); the Moebius closure rows
+    of a rigid skew 3x3 moved onto isogonality (8 rows only) are far from 0 (it does not flex)."""
+    from numeric.closure import isogonal_rows, isogonal_signs, mobius_closure_rows
+    for seq in (cat.miura_ori(3, 3, n_positions=3), cat.voss_net(3, 3, seed=1, n_positions=3)):
+        X = seq.mesh(1).V
+        assert np.abs(isogonal_rows(X[None], isogonal_signs(X))).max() < 1e-12
+        assert np.abs(mobius_closure_rows(X[None])).max() < 1e-12
+    A = cat.rigid_skew(3, 3, seed=3, mode="single").mesh(0)
+    assert np.abs(isogonal_rows(A.V[None], isogonal_signs(A.V))).max() > 1e-2
+
+
+def test_isogonal_candidate_of_a_rigid_mesh_closes_and_the_certifier_agrees():
+    from algebra.certificate import certify_sequence
+    from numeric.closure import flexible_candidates
+    A = cat.rigid_skew(3, 3, seed=5, mode="single").mesh(0)
+    res = next(flexible_candidates(A.V, A.F, A.grid_shape, general=False))
+    assert res.reason.startswith("isogonal start") and res.gap <= 1e-12
+    assert 0 < res.moved < 0.2
+    assert corner_angles(res.positions, A.F).min() >= ClosureOptions().min_angle
+    g = closure_gaps(res.positions / np.linalg.norm(np.ptp(res.positions, axis=0)), 20, 0.05)
+    assert np.all(np.isfinite(g)) and np.abs(g).max() < 1e-12                  # +-1 rad of the chain
+    T = chain_turns(res.positions, 10, 0.05)[10:]
+    P = chain_positions(res.positions, T)
+    assert isometry_metrics(P, A.F).emax < 1e-11
+    c = certify_sequence(P, A.F, A.grid_shape)
+    assert c.verdict == "flexible" and c.tol == 1e-8, c.reasons
+
+
+def test_judged_interpolation_of_an_untuned_pair_certifies_flexible():
+    """Issue 9 item 4 on a seed outside the table's (not used for tuning): the pipeline's
+    judged interpolation (qmm.pipelines.interpolation) certifies flexible at the default tol,
+    order 2, near the given pair."""
+    import sys
+    import os
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), "benchmarks"))
+    from interpolate_rate import random_pair
+    from numeric.interpolation import end_distances
+    from qmm.pipelines.interpolation import judged_interpolation
+    A, B = random_pair(SEED_UNTUNED)
+    j = judged_interpolation(A, B, n_positions=20)
+    assert j.phase == "closure" and j.flexible, j.tried
+    assert j.certificate.tol == 1e-8 and j.certificate.theorem_3_2["order"] == 2
+    assert j.result.exact and j.result.motion.max() > 1e-3
+    ends = end_distances(j.result.positions, A.V, B.V)
+    assert max(ends["end_distance"]) < 0.2, ends
+
+
+#: A seed of benchmarks/interpolate_rate.py's pairs outside 0..19 and 100..119.
+SEED_UNTUNED = 203

@@ -152,6 +152,7 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
 
 
 def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
+    pipeline_options = options
     from numeric.flexion import FLEXION_OPTIONS, extrapolate, interpolate
     from numeric.scenarios import flexion_derivatives
     opts = replace(FLEXION_OPTIONS, max_iterations=int(req.iterations))
@@ -162,6 +163,14 @@ def _solve(seq, req: FlexRequest, options: PipelineOptions, progress):
                                    free_base=options.free_base, options=opts, tol=req.solver_tol,
                                    callback=progress)
     if req.method == "interpolate":
+        from numeric.closure import is_3x3
+        if is_3x3(seq.faces, seq.grid_shape):
+            from .interpolation import judged_interpolation
+            if progress is not None and hasattr(progress, "say"):
+                progress.say("interpolate: flexible meshes near M_0 (numeric.closure), each certified")
+            j = judged_interpolation(seq.mesh(0), seq.mesh(seq.n_positions - 1), n, options=pipeline_options,
+                                     options_lm=opts, tol=req.solver_tol, callback=progress)
+            return j.result, ("interpolation candidates: " + "; ".join(j.tried)) if j.tried else ""
         return interpolate(seq.mesh(0), seq.mesh(seq.n_positions - 1), n_positions=n, options=opts,
                            tol=req.solver_tol, callback=progress), ""
     T = DEFAULT_EXTRAPOLATION_TIME if req.range is None else req.range

@@ -56,12 +56,13 @@ def _certify(res, options):
 
 def judged_interpolation(first, last, n_positions: int = 20, *, options: PipelineOptions = PIPELINE_OPTIONS,
                          max_tries: int = MAX_CANDIDATES, order: int = 2, fallback: bool = True,
-                         **interp_kw) -> JudgedInterpolation:
+                         options_lm=None, **interp_kw) -> JudgedInterpolation:
     """Interpolate the 3x3 pair ``first``, ``last`` (numeric.QuadMesh each) through
     ``n_positions`` meshes: the first two-phase candidate the certificate calls
     ``flexible`` (module docstring), else the anchored interpolation (``fallback``).
     MeshError for input that is not a 3x3 pair (before any work).  ``interp_kw`` go to
-    numeric.flexion.interpolate for the fallback."""
+    numeric.flexion.interpolate for the fallback, ``options_lm`` (numeric.lm.LMOptions) as
+    its ``options``."""
     from algebra.errors import AlgebraInputError
     from numeric.closure import is_3x3
     from numeric.errors import MeshError
@@ -76,8 +77,9 @@ def judged_interpolation(first, last, n_positions: int = 20, *, options: Pipelin
         raise MeshError("judged interpolation needs a 3x3 mesh (4 x 4 vertices)")
     if int(n_positions) < 2:
         raise MeshError(f"interpolation needs N >= 2 positions, got {n_positions}")
-    opts = SequenceOptions(reference=0, fixed=(), order=order, fixed_face=0, lm=FLEXION_OPTIONS,
-                           tol=FLEXION_TOL, polish=PolishOptions())
+    lm = FLEXION_OPTIONS if options_lm is None else options_lm
+    opts = SequenceOptions(reference=0, fixed=(), order=order, fixed_face=0, lm=lm,
+                           tol=float(interp_kw.get("tol", FLEXION_TOL)), polish=PolishOptions())
     A, B = np.asarray(first.V, dtype=np.float64), np.asarray(last.V, dtype=np.float64)
     tried, best = [], None
     for k, (res, cl) in enumerate(closure_candidates(A, B, first.F, first.grid_shape, int(n_positions), opts)):
@@ -96,6 +98,8 @@ def judged_interpolation(first, last, n_positions: int = 20, *, options: Pipelin
             best = (res, cert)
     if not fallback and best is not None:
         return JudgedInterpolation(best[0], best[1], tuple(tried), "closure")
+    if options_lm is not None:
+        interp_kw = dict(interp_kw, options=options_lm)
     res = interpolate(first, last, n_positions=int(n_positions), order=order, start="anchored", **interp_kw)
     try:
         cert = _certify(res, options)

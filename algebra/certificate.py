@@ -24,13 +24,76 @@ Verdicts for float input
 - ``rigid`` / ``interval``: some submesh has a defect certifiably above
   ``tol`` on the data's own stretch (the whole stretch for one position):
   the mesh as given is farther than ``tol`` from flexing (to first order).
+- ``rigid`` / ``algebraic`` (``basis = "resultant"``): the defect alone would
+  say ``flexible``, but some submesh is certifiably rigid for every mesh
+  within the data's precision (the algebraic veto, below); the defect, below
+  ``tol``, is reported beside it (``Certificate.algebraic``).
 - ``inconclusive``: anything else, with the reason (e.g. a defect above
   ``tol`` only beyond the data: an approximate flexion of limited range, or
   isolated configurations close together).
 
+The algebraic veto
+------------------
+The defect's ``flexible`` means "within ``tol`` of closing all along the
+chain's branch" (``algebra.defect``, "The branch"); a rigid mesh whose gap
+stays below ``tol`` along its whole branch passes that test (campaign seed
+228: 5 exactly isometric configurations, E_max 1.2e-15, gap <= 4.1e-4 rad
+along its whole branch -- 3.5 rad one way, to a fold angle of +-pi the other --
+``flexible`` at tol 1e-3).  Where the data are more
+precise than ``tol`` says, that claim is refuted algebraically:
+
+- *A flexible 3x3 has H identically zero.*  Let a submesh flex, its central
+  folds ``(w, z, v, u)`` moving along a path on which T1..T4 vanish.  At each
+  point, T1 and T2 share the root ``z`` (so the formal resultant ``F(w, v)``
+  vanishes there), T3 and T4 share ``u`` (``G(w, v) = 0``), and ``F(., v)``,
+  ``G(., v)`` share ``w`` (``H(v) = 0``): the paper's (35) argument, valid
+  for formal resultants (``algebra.resultants``) whatever the leading
+  coefficients.  If ``v`` takes infinitely many values, ``H`` has infinitely
+  many roots: ``H == 0``.  A flexion that keeps ``v`` fixed moves another
+  central fold, and the same argument for the relations taken round the
+  face from T2, T3 or T4 (so that the resultant ends in ``u``, ``w`` or
+  ``z``) makes that resultant vanish; a continuous flexion moves some central
+  fold (with all four fixed, each corner face is placed by its two side
+  faces, up to a turn about two collinear edges -- a straight hinge, which
+  ``_hinge_lines`` decides after the veto whatever H says).  Degenerate
+  vertex stars never reach the veto (``inconclusive`` first).
+- *The box.*  The four resultants are computed in binary64 ball arithmetic
+  from the anchor's coordinates taken as balls of radius ``precision`` x
+  (mean edge length): each coefficient's ball encloses that coefficient for
+  every mesh in the box.  If, for a submesh, each of the four has a
+  coefficient whose ball excludes 0, no mesh in the box has that submesh
+  flexible (moving a central fold), so none flexes the way the defect
+  claims: ``flexible`` is not earned and the answer is ``rigid`` (proof
+  ``algebraic``; ``inconclusive`` where the data move every such submesh
+  rigidly while others move, the case Prop. 2.2's 'only if' does not cover,
+  as for ``rigid`` from the defect).
+- *The data's precision* (:func:`_veto_precision`).  N >= 2 mutually
+  isometric positions measure it: ``max(DATA_TOL_FLOOR, E_max)`` (the
+  positions agree to E_max, so the faces they show are known no better; the
+  floor, 1e-12, as for the genericity conditions, keeps binary64 rounding of
+  a truly flexible mesh inside the box).  A stated ``data_tol`` can only
+  widen it.  One position measures nothing; its stated precision is
+  ``data_tol`` if given, else the call's own ``tol`` -- the user accepts
+  meshes about ``tol`` from flexing -- widened by ``VETO_TOL_FACTOR`` (10):
+  the calibration (defect = c x eps, c 0.72 .. 3.94) puts every mesh the
+  defect accepts within ``tol / 0.72`` of a flexible one, inside the box.
+  (Rounding, 1e-12, would veto every 1e-6-perturbed catalogue mesh at tol
+  1e-4, i.e. ignore the tolerance the caller stated.)
+- *It cannot veto a truly flexible input*: a flexible mesh given to the
+  data's precision lies in its own box, where all four H vanish
+  identically, so every ball contains 0.  It can veto an approximate
+  flexion whose positions agree (E_max) far better than its mesh is
+  flexible (defect); that is the same mesh as a rigid one in close
+  configurations, and ``rigid`` at the data's precision is what is known.
+  Measured: every catalogue, third-party, calibration and pipeline test
+  passes unchanged (notes/sound3.md).
+- It only withholds ``flexible``: where the defect gives ``rigid`` or
+  ``inconclusive``, those stand.  Cost: four resultants over the box, only
+  when the defect says ``flexible``.
+
 ``Certificate.basis`` says what a verdict rests on ("defect",
-"theorem_3_2", "straight_hinge_line", "vertex_stars", "exact"; "" when
-inconclusive); ``algebra.report`` prints it instead of an unbounded defect.
+"theorem_3_2", "straight_hinge_line", "vertex_stars", "exact", "resultant";
+"" when inconclusive); ``algebra.report`` prints it instead of an unbounded defect.
 "False" never means "the opposite is proved": an undecided condition is
 reported as undecided.  Conditions undecided in binary64 balls are retried in
 arb at 128 and 256 bits before being reported undecided, for at most
@@ -70,7 +133,7 @@ from .submeshes import as_real_array, check_faces, check_positions, find_submesh
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
                          DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, MAX_SUBMESHES,
-                         STILL_SUBMESH_REL, VANISHING_ABS,
+                         STILL_SUBMESH_REL, VANISHING_ABS, VETO_TOL_FACTOR,
                          VANISHING_REL)
 
 __all__ = ["Certificate", "SubmeshCertificate", "CertifyOptions", "certify_sequence", "face_planarity",
@@ -258,14 +321,15 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     prog(4, 5, "verdict")
     subs = _submesh_records(inp, co, checks, h_report, gen, dres, opts)
     theorem, prem_reasons, gen_all = _theorem_premises(inp, gen, opts)
-    verdict, proof, reasons, basis = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
+    verdict, proof, reasons, basis, algebraic = _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts)
     verdict, proof, reasons, basis, lines = _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts)
     verdict, proof, reasons, basis = _budget_verdict(budget, verdict, proof, reasons, basis, opts)
     theorem["straightest_hinge_lines"] = [{"vertices": list(l.vertices), "deviation": l.deviation} for l in lines[:3]]
     timings = clock.total()
     prog(5, 5, verdict)
     theorem["data_tol"] = gen.data_tol
-    theorem["precision_relation"] = precision_relation(verdict, theorem["premises_hold"], gen.data_tol, opts.tol)
+    theorem["precision_relation"] = precision_relation(verdict, theorem["premises_hold"], gen.data_tol, opts.tol,
+                                                       proof=proof)
     theorem["anchor_position"] = co.anchor
     left = gen.n_undecided - gen.escalated
     capped = f" ({left} more left undecided: at most {MAX_ESCALATED_SUBMESHES} are retried)" if left else ""
@@ -279,7 +343,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
         n_faces=int(inp.F.shape[0]), grid_shape=tuple(inp.sub.grid_shape) if inp.sub.grid_shape else None,
         tol=float(opts.tol), isometry=inp.isometry_dict(opts.iso_tol), flexibility_defect=float(np.max(dres.upper)),
         flexibility_defect_lower=float(np.max(dres.lower)), theorem_3_2=theorem, submeshes=tuple(subs),
-        arithmetic=arith, timings=timings, basis=basis, budget=budget)
+        arithmetic=arith, timings=timings, basis=basis, budget=budget, algebraic=algebraic)
 
 
 # --------------------------------------------------------------------------- size budget
@@ -554,6 +618,7 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     gap_beyond = (dres.upper_branch < tol) & ~(dres.estimate_range < tol)
     reasons = []
     basis = "defect"
+    algebraic = None
     unsupported = _rigid_only_where_still(inp, dres, opts) if (dres.lower > tol).any() else None
     if degenerate.any():
         verdict, proof, basis = "inconclusive", None, ""
@@ -561,6 +626,11 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
                        f"angle below {co.deg_thr:.0e}: within the data's precision a corner of 0 or 180 degrees, e.g. "
                        f"submesh {subs[int(np.argmax(degenerate))].origin}): a face turns about a straight hinge, "
                        f"the vertex relations do not apply")
+    elif ((dres.upper_branch < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
+          and (not short.any() or not prem_reasons)
+          and (veto := _algebraic_veto(inp, co, dres, subs, opts)) is not None):
+        verdict, proof, basis, reasons = veto["verdict"], veto["proof"], veto["basis"], list(veto["reasons"])
+        algebraic = veto["record"]
     elif ((dres.upper_branch < tol).all() and not gap_beyond.any() and not _not_isometric(inp, opts)
           and (not short.any() or not prem_reasons)):
         verdict, proof = "flexible", "numerical"
@@ -592,8 +662,92 @@ def _verdict(inp, co, dres, subs, prem_reasons, gen_all, opts):
     else:
         verdict, proof, basis = "inconclusive", None, ""
         reasons.append(_inconclusive_reason(inp, dres, subs, prem_reasons, opts))
-    return verdict, proof, reasons, basis
+    return verdict, proof, reasons, basis, algebraic
 
+
+# --------------------------------------------------------------------------- the algebraic veto
+def _veto_precision(inp, opts) -> float:
+    """The data's relative precision for the algebraic veto (:func:`_h_certified_nonzero`).
+
+    N >= 2 positions: measured, ``max(DATA_TOL_FLOOR, E_max, data_tol)`` (the positions agree with
+    one another to E_max, so the mesh they show is known no better; a stated ``data_tol`` can only
+    widen the box).  One position measures nothing: the precision the call states is ``data_tol``
+    if given, else ``tol`` itself, widened by ``VETO_TOL_FACTOR`` (the defect of a mesh ``eps`` from
+    a flexible one is ``c eps`` with ``c`` 0.72 .. 3.94 in ``benchmarks/calibration.py``, so every
+    mesh that ``tol`` accepts as within tol of flexing lies inside the box)."""
+    if inp.n_positions >= 2:
+        return max(DATA_TOL_FLOOR, inp.iso.E_max, opts.data_tol or 0.0)
+    if opts.data_tol is not None:
+        return max(DATA_TOL_FLOOR, float(opts.data_tol))
+    return VETO_TOL_FACTOR * opts.tol
+
+
+def _h_certified_nonzero(inp, co, precision):
+    """Per submesh, on the box of every mesh whose anchor coordinates lie within ``precision`` x (mean
+    edge length) of the data's: ``(nonzero (nS,) bool, margin (nS,))``.  ``nonzero``: for each of the
+    four central folds ``x`` (w, z, v, u), the resultant ``H_x`` that ends in ``x`` (H of Appendix A
+    for the relations taken from T1, T2, T3 or T4 round the central face) has a coefficient whose
+    ball excludes 0.  ``margin``: the smallest over the four of the best coefficient's ``mig / mag``
+    (1 for a point ball, 0 where every ball contains 0: how clearly it excludes 0)."""
+    P, F, sub = inp.P, inp.F, inp.sub
+    X = P[co.anchor]
+    elen = np.linalg.norm(X[F] - X[np.roll(F, -1, axis=1)], axis=2).mean()
+    delta = precision * elen
+    Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index)]
+    Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
+    T = list(submesh_relations(BALL64, Pb0).T)
+    nonzero = np.ones(len(sub), bool)
+    size = np.full(len(sub), np.inf)
+    for k in range(4):                     # [T1..T4] rotated by k: H ends in v, u, w, z in turn
+        H = resultants_FGH(tuple(T[k:] + T[:k]), BALL64).H
+        migs = np.stack([h.mig() for h in H])            # (33, nS)
+        mags = np.stack([h.mag() for h in H])
+        nz = (migs > 0).any(0)
+        with np.errstate(all="ignore"):
+            rel = np.where(nz, (migs / np.maximum(mags, 1e-300)).max(0), 0.0)
+        nonzero &= nz
+        size = np.minimum(size, rel)
+    return nonzero, size
+
+def _algebraic_veto(inp, co, dres, subs, opts):
+    """The algebraic veto on a ``flexible`` from the defect: None, or a dict (``verdict``, ``proof``,
+    ``basis``, ``reasons``, ``record``) when some submesh is rigid for every mesh within the data's
+    precision (:func:`_h_certified_nonzero` on the box of :func:`_veto_precision`).  The verdict is
+    then ``rigid`` (proof ``algebraic``), or ``inconclusive`` where the data move every such submesh
+    rigidly while others move (Prop. 2.2's 'only if' does not cover that flexion,
+    :func:`_rigid_only_where_still`).  See the module docstring, "The algebraic veto"."""
+    precision = _veto_precision(inp, opts)
+    nonzero, size = _h_certified_nonzero(inp, co, precision)
+    if not nonzero.any():
+        return None
+    nS, tol = len(inp.sub), opts.tol
+    b = int(np.argmax(np.where(nonzero, size, -1.0)))
+    source = (f"E_max = {inp.iso.E_max:.1e} of the {inp.n_positions} mutually isometric positions, at least "
+              f"{DATA_TOL_FLOOR:.0e}" if inp.n_positions >= 2
+              else ("the stated data_tol" if opts.data_tol is not None
+                    else f"{VETO_TOL_FACTOR:g} x tol: one position states no precision of its own"))
+    hsize = float(subs[b].H["normalized_size"])
+    record = {"precision": precision, "precision_source": source, "rigid_submeshes": int(nonzero.sum()),
+              "submesh": list(subs[b].origin), "h_normalized_size": hsize, "h_margin": float(size[b]),
+              "defect_branch_upper": float(np.max(dres.upper_branch)), "defect_upper": float(np.max(dres.upper))}
+    head = (f"{int(nonzero.sum())} of {nS} submeshes (e.g. {subs[b].origin}) are rigid for every mesh within the "
+            f"data's precision (coordinates within {precision:.1e} x the mean edge length of the given ones; "
+            f"{source}): each of their four resultants H (one ending in each central fold, Appendix A) has a "
+            f"coefficient certifiably nonzero on that box (ball margin mig/mag {size[b]:.2f}; normalised |H| "
+            f"{hsize:.1e}), and a 3x3 submesh "
+            f"whose flexion moves a central fold has that H identically 0 (35)")
+    within = (f"the flexibility defect is below tol = {tol:.1e} rad along the chain's whole branch (max certified "
+              f"bound {np.max(dres.upper):.2e} over the fixed stretch, {np.max(dres.upper_branch):.2e} along the "
+              f"branch): the mesh is within tol of closing all along it, but no mesh at the data's precision "
+              f"flexes, so 'flexible' is not earned")
+    still = _still_submeshes(inp) if inp.n_positions >= 2 else np.zeros(nS, bool)
+    if still[nonzero].all() and not still.all():
+        reasons = [head + f"; but every one of them is congruent in all {inp.n_positions} positions while "
+                   f"{int((~still).sum())} others move: the data move them rigidly (Prop. 2.2's 'only if' does not "
+                   f"cover that flexion), so the mesh as a whole is not certified either way", within]
+        return {"verdict": "inconclusive", "proof": None, "basis": "", "reasons": reasons, "record": record}
+    return {"verdict": "rigid", "proof": "algebraic", "basis": "resultant", "reasons": [head, within],
+            "record": record}
 
 def _still_submeshes(inp) -> np.ndarray:
     """(nS,) bool: the submesh is congruent in all N positions to the data's stated precision (the
@@ -704,7 +858,7 @@ def _hinge_lines(inp, co, dres, subs, verdict, proof, reasons, basis, opts):
         ln = lines[0]
         reasons.append(f"but the edge line through vertices {ln.vertices[0]} .. {ln.vertices[-1]} is straight to "
                        f"{dev:.1e} rad: the mesh is within about that of folding about a straight line of hinges")
-    if verdict == "rigid" and not _not_isometric(inp, opts):
+    if verdict == "rigid" and proof != "algebraic" and not _not_isometric(inp, opts):
         along = max(dmax, float(np.max(dres.estimate_range)))      # the whole branch (float beyond the fixed stretch)
         accept = min(along if not dres.short.any() else np.inf, dev)
         if np.isfinite(accept):

@@ -109,7 +109,18 @@ what the tolerance accepts, whatever the data's own stretch.  What the rule
 cannot refute is a rigid mesh whose gap stays below ``tol`` over the whole
 branch (within ``tol`` of a flexible mesh everywhere): it is flexible within
 ``tol`` by this definition, and the calibration says how far that is in
-vertex positions.
+vertex positions.  Measured: campaign seed 228 (planar, 5 exactly isometric
+configurations, E_max 1.2e-15, normalised |H| 4.2e-7), gap at most 4.1e-4
+rad along its whole branch (3.5 rad one way, to a fold angle of +-pi the
+other), so ``flexible`` at tol 1e-3 by the defect.
+Where the data state a precision finer than that, the certificate does not
+leave it there: ``algebra.certificate``'s *algebraic veto* ("The algebraic
+veto" there) withholds such a ``flexible`` when the resultant H is
+certifiably nonzero for every mesh within the data's precision (no mesh
+there flexes), answering ``rigid`` (proof ``algebraic``) with this gap
+reported beside it.  The defect's meaning is unchanged; what ``flexible``
+needs is the defect below ``tol`` *and* no certified rigidity at the data's
+precision.
 
 Where the certified stretch is shorter than ``MIN_STRETCH`` (0.75 rad in all;
 ``short``), or the caller's ``length`` cut the range below ``BRANCH_LENGTH``

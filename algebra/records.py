@@ -68,12 +68,18 @@ class Certificate:
     timings: dict = field(default_factory=dict)
     #: what a ``flexible`` or ``rigid`` verdict rests on: "defect" (the flexibility defect over a
     #: certified stretch), "theorem_3_2" (its premises, the defect's stretch being short),
-    #: "straight_hinge_line", "vertex_stars" (no 3x3 submesh), "exact"; "" when inconclusive
+    #: "straight_hinge_line", "vertex_stars" (no 3x3 submesh), "exact", "resultant" (the algebraic veto:
+    #: H certifiably nonzero at the data's precision); "" when inconclusive
     basis: str = ""
     collisions: Optional[dict] = None     # algebra.collisions.CollisionReport.to_dict(), when asked for
     #: the size budget: {"n_submeshes": all, "certified": how many, "max_submeshes": the budget}; None when
     #: every submesh was certified
     budget: Optional[dict] = None
+    #: the algebraic veto (algebra.certificate, "The algebraic veto"): {"precision", "precision_source",
+    #: "rigid_submeshes", "submesh", "h_normalized_size", "h_margin", "defect_branch_upper",
+    #: "defect_upper"} when it
+    #: withheld a ``flexible`` the defect alone would give; None otherwise
+    algebraic: Optional[dict] = None
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -33,7 +33,8 @@ def _fmt(x, digits=2):
 
 _BASIS = {"defect": "the flexibility defect", "theorem_3_2": "Theorem 3.2 (premises hold)",
           "straight_hinge_line": "a straight line of hinges", "vertex_stars": "regular vertex stars (no 3x3 submesh)",
-          "exact": "exact H", "": "nothing decisive (inconclusive)"}
+          "exact": "exact H", "resultant": "H certifiably nonzero at the data's precision",
+          "": "nothing decisive (inconclusive)"}
 
 
 def basis_phrase(cert) -> str:
@@ -47,6 +48,10 @@ def basis_phrase(cert) -> str:
         return f"folds about a straight line of hinges (straight to {_fmt(lines[0].get('deviation'))} rad, {tol})"
     if basis == "vertex_stars":
         return "no 3x3 submesh: regular vertex stars (implicit function theorem)"
+    if basis == "resultant":
+        a = getattr(cert, "algebraic", None) or {}
+        return (f"H != 0 for every mesh within {_fmt(a.get('precision'), 1)} x edge length of the data (its precision), "
+                f"though the defect is <= {_fmt(a.get('defect_branch_upper'))} rad < {tol} along the branch")
     if basis == "theorem_3_2":
         return f"Theorem 3.2 premises hold; defect <= {_fmt(up)} rad over a short stretch ({tol})"
     if cert.verdict == "flexible":

@@ -15,7 +15,7 @@ flexible at 1e-4 rad, 570-66000x on the 4 that do not (certified rigid).
 from __future__ import annotations
 
 __all__ = ["DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
-           "DATA_TOL_FLOOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
+           "DATA_TOL_FLOOR", "VETO_TOL_FACTOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
            "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MAX_SUBMESHES", "MIN_PAD", "NODE_FRACTION",
            "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS",
@@ -55,6 +55,13 @@ DEGENERATE_ISO_FACTOR = 100.0
 #: coefficient that vanishes in exact arithmetic (Miura-ori's A22) is not certified nonzero by the
 #: rounding noise of binary64 data.
 DATA_TOL_FLOOR = 1e-12
+
+#: One position measures no precision of its own: the algebraic veto (algebra.certificate,
+#: ``_veto_precision``) then takes the box of meshes within ``VETO_TOL_FACTOR * tol`` x (mean edge
+#: length) of the data.  Judgement: the defect of a mesh ``eps`` from a flexible one is ``c eps`` with
+#: ``c`` = 0.72 .. 3.94 in benchmarks/calibration.py (fixed stretch and whole branch), so a mesh that
+#: ``tol`` accepts lies within ``tol / 0.72`` of a flexible one; 10 leaves a margin above that.
+VETO_TOL_FACTOR = 10.0
 
 #: A coefficient ``A_ij`` of (28) with ``|A_ij| <= VANISHING_REL * delta + VANISHING_ABS`` (``delta`` the
 #: radius of the coordinate balls) is reported as "vanishing to data precision" (a report line, no

@@ -1,6 +1,6 @@
 """Soundness campaign (issue 10, item 1): no unearned `flexible`, at any tolerance.
 
-    python3 benchmarks/soundness.py [--n 10000] [--tols 1e-8,1e-6,1e-4] [--quick] [--seed 0]
+    python3 benchmarks/soundness.py [--n 10000] [--tols 1e-8,1e-6,1e-4,1e-3] [--quick] [--seed 0]
 
 Kinds of 3x3 meshes (all rigid; what makes a `flexible` verdict false):
 
@@ -22,7 +22,8 @@ Single-position meshes are certified in batches (disjoint unions, one call per b
 certified defect bounds do not depend on tol); a mesh whose certified lower bound exceeds
 tol counts as `rigid` at that tol, every other one is certified on its own at that tol and
 its own verdict counts (so every `flexible` and `inconclusive` is a real
-verdict of :func:`algebra.certificate.certify_sequence`).  Multi-configuration meshes are
+verdict of :func:`algebra.certificate.certify_sequence`; column "of which algebraic": the
+`rigid` verdicts with proof ``algebraic``, the algebraic veto of ``algebra.certificate``).  Multi-configuration meshes are
 certified one by one.  ``--quick`` certifies a few dozen meshes one by one (the fast test
 suite runs it).  Exit status 1 if any `flexible` is false.
 """
@@ -45,7 +46,7 @@ from numeric import MeshError                                        # noqa: E40
 from numeric.multiconfig import sample_multiconfig                   # noqa: E402
 from algebra.certificate import certify_sequence                     # noqa: E402
 
-TOLS = (1e-8, 1e-6, 1e-4)
+TOLS = (1e-8, 1e-6, 1e-4, 1e-3)
 FLEX_CLASSES = ("miura_ori", "voss_net", "translational_net", "t_net", "flat_foldable_3x3")
 EPSILONS = (1e-3, 1e-6)
 EPS_MARGIN = 100.0       # a perturbed mesh's `flexible` is false where tol <= eps / EPS_MARGIN ...
@@ -109,10 +110,12 @@ class Tally:
     def __init__(self):
         self.rows = {}
 
-    def add(self, row, tol, verdict, false, seconds):
-        d = self.rows.setdefault((row, tol), dict(n=0, flexible=0, false=0, rigid=0, inconclusive=0, time=0.0))
+    def add(self, row, tol, verdict, false, seconds, algebraic=False):
+        d = self.rows.setdefault((row, tol), dict(n=0, flexible=0, false=0, rigid=0, algebraic=0, inconclusive=0,
+                                                  time=0.0))
         d["n"] += 1
         d[verdict] += 1
+        d["algebraic"] += int(bool(algebraic))
         d["false"] += int(verdict == "flexible" and false)
         d["time"] += seconds
 
@@ -148,7 +151,8 @@ def run_single(cases, tols, tally, batch, individual):
                     tally.add(c.kind, tol, "rigid", False, per / len(tols))
                     continue
                 cert, sec = _certify(c.positions, c.faces, c.grid_shape, tol)
-                tally.add(c.kind, tol, cert.verdict, c.false_flexible(tol, _h_size(cert)), per / len(tols) + sec)
+                tally.add(c.kind, tol, cert.verdict, c.false_flexible(tol, _h_size(cert)), per / len(tols) + sec,
+                          cert.proof == "algebraic")
 
 
 def _h_size(cert):
@@ -160,7 +164,7 @@ def run_multi(cases, tols, tally):
         for row, P in ((c.kind, c.positions), (c.kind + " reversed", c.positions[::-1])):
             for tol in tols:
                 cert, sec = _certify(np.ascontiguousarray(P), c.faces, c.grid_shape, tol)
-                tally.add(row, tol, cert.verdict, c.false_flexible(tol), sec)
+                tally.add(row, tol, cert.verdict, c.false_flexible(tol), sec, cert.proof == "algebraic")
 
 
 def _commit():
@@ -178,15 +182,16 @@ def print_table(tally, tols, n_meshes, gen_time, total, rows_order, out=sys.stdo
     print(f"# benchmarks/soundness.py: {n_meshes} meshes, tols {', '.join(f'{t:g}' for t in tols)}; "
           f"commit {_COMMIT}; {platform.machine()}, Python {platform.python_version()}; "
           f"generation {gen_time:.0f} s, total {total:.0f} s", file=out)
-    print("| kind | tol | meshes | flexible | false flexible | rigid | inconclusive | s/mesh |", file=out)
-    print("|---|---|---|---|---|---|---|---|", file=out)
+    print("| kind | tol | meshes | flexible | false flexible | rigid | of which algebraic | inconclusive | s/mesh |",
+          file=out)
+    print("|---|---|---|---|---|---|---|---|---|", file=out)
     for row in rows_order:
         for tol in tols:
             d = tally.rows.get((row, tol))
             if d is None:
                 continue
             print(f"| {row} | {tol:g} | {d['n']} | {d['flexible']} | {d['false']} | {d['rigid']} | "
-                  f"{d['inconclusive']} | {d['time'] / max(d['n'], 1):.3f} |", file=out)
+                  f"{d['algebraic']} | {d['inconclusive']} | {d['time'] / max(d['n'], 1):.3f} |", file=out)
     print(f"false flexible claims: {tally.false_total()}", file=out)
 
 

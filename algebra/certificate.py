@@ -89,7 +89,9 @@ precise than ``tol`` says, that claim is refuted algebraically:
   passes unchanged (notes/sound3.md).
 - It only withholds ``flexible``: where the defect gives ``rigid`` or
   ``inconclusive``, those stand.  Cost: four resultants over the box, only
-  when the defect says ``flexible``.
+  when the defect says ``flexible`` and only for submeshes whose H at the
+  data's rounding (the resultants stage) already has a coefficient excluding
+  0 (the box contains those point balls; a flexible mesh skips it all).
 
 ``Certificate.basis`` says what a verdict rests on ("defect",
 "theorem_3_2", "straight_hinge_line", "vertex_stars", "exact", "resultant";
@@ -682,22 +684,28 @@ def _veto_precision(inp, opts) -> float:
     return VETO_TOL_FACTOR * opts.tol
 
 
-def _h_certified_nonzero(inp, co, precision):
+def _h_certified_nonzero(inp, co, precision, candidates=None):
     """Per submesh, on the box of every mesh whose anchor coordinates lie within ``precision`` x (mean
     edge length) of the data's: ``(nonzero (nS,) bool, margin (nS,))``.  ``nonzero``: for each of the
     four central folds ``x`` (w, z, v, u), the resultant ``H_x`` that ends in ``x`` (H of Appendix A
     for the relations taken from T1, T2, T3 or T4 round the central face) has a coefficient whose
     ball excludes 0.  ``margin``: the smallest over the four of the best coefficient's ``mig / mag``
-    (1 for a point ball, 0 where every ball contains 0: how clearly it excludes 0)."""
+    (1 for a point ball, 0 where every ball contains 0: how clearly it excludes 0).  ``candidates``
+    (nS,) bool: only those submeshes are computed (the others count as not certified)."""
     P, F, sub = inp.P, inp.F, inp.sub
+    nS = len(sub)
+    cand = np.ones(nS, bool) if candidates is None else np.asarray(candidates, bool)
+    nonzero, margin = np.zeros(nS, bool), np.zeros(nS)
+    if not cand.any():
+        return nonzero, margin
     X = P[co.anchor]
     elen = np.linalg.norm(X[F] - X[np.roll(F, -1, axis=1)], axis=2).mean()
     delta = precision * elen
-    Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index)]
+    Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index[cand])]
     Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
     T = list(submesh_relations(BALL64, Pb0).T)
-    nonzero = np.ones(len(sub), bool)
-    size = np.full(len(sub), np.inf)
+    nz_c = np.ones(int(cand.sum()), bool)
+    size = np.full(int(cand.sum()), np.inf)
     for k in range(4):                     # [T1..T4] rotated by k: H ends in v, u, w, z in turn
         H = resultants_FGH(tuple(T[k:] + T[:k]), BALL64).H
         migs = np.stack([h.mig() for h in H])            # (33, nS)
@@ -705,9 +713,10 @@ def _h_certified_nonzero(inp, co, precision):
         nz = (migs > 0).any(0)
         with np.errstate(all="ignore"):
             rel = np.where(nz, (migs / np.maximum(mags, 1e-300)).max(0), 0.0)
-        nonzero &= nz
+        nz_c &= nz
         size = np.minimum(size, rel)
-    return nonzero, size
+    nonzero[cand], margin[cand] = nz_c, np.where(nz_c, size, 0.0)
+    return nonzero, margin
 
 def _algebraic_veto(inp, co, dres, subs, opts):
     """The algebraic veto on a ``flexible`` from the defect: None, or a dict (``verdict``, ``proof``,
@@ -717,7 +726,11 @@ def _algebraic_veto(inp, co, dres, subs, opts):
     rigidly while others move (Prop. 2.2's 'only if' does not cover that flexion,
     :func:`_rigid_only_where_still`).  See the module docstring, "The algebraic veto"."""
     precision = _veto_precision(inp, opts)
-    nonzero, size = _h_certified_nonzero(inp, co, precision)
+    # the box contains the data's own point balls: where their H (the resultants stage, radius = rounding) has
+    # no coefficient excluding 0, the box's (wider balls, same operations) has none either, up to the rounding of
+    # ball midpoints; skipping can only withhold a veto, never make one (a truly flexible mesh costs nothing here)
+    candidates = np.array([s.H["degree"] >= 0 for s in subs])
+    nonzero, size = _h_certified_nonzero(inp, co, precision, candidates)
     if not nonzero.any():
         return None
     nS, tol = len(inp.sub), opts.tol

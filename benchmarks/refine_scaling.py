@@ -42,11 +42,12 @@ N_POSITIONS = 20
 LEVELS = {16: 0, 49: 1, 169: 2, 625: 3, 2401: 4, 9409: 5}
 
 
-def build_system(n_vertices: int):
+def build_system(n_vertices: int, faces: bool = False):
     """The joint refined problem of the module docstring at ``n_vertices``
     (a 3x3 skew grid subdivided, N = 20, order 2) at its subdivided start:
-    ``(problem, build seconds)``, or ``(None, numeric.memory's refusal dict)``
-    when the estimate exceeds the available memory."""
+    ``(problem, info)`` (info: build seconds, the memory estimate), or ``(None,
+    numeric.memory's refusal dict)`` when the estimate exceeds the available
+    memory; ``faces``: ``(problem, info, faces of the refined mesh)``."""
     from numeric.energies import Weights
     from numeric.flexion import _build
     from numeric.meminfo import available_memory_bytes
@@ -70,7 +71,7 @@ def build_system(n_vertices: int):
             "available_gib": avail / 2 ** 30}
     if est.peak_bytes_for(avail) > avail:          # the test of numeric.memory.check_memory
         info["refused"] = est.summary()
-        return None, info
+        return (None, info, None) if faces else (None, info)
     fine = subdivide_sequence(seq, level) if level else seq
     P, F = fine.positions, fine.faces
     s = mesh_scale(P[0], F)
@@ -78,7 +79,7 @@ def build_system(n_vertices: int):
     lay, prob = _build(P / s, F, reference=0, fixed=[], order=2, fixed_face=0, weights=Weights(),
                        handle_s=None, D1=fine.velocities / s, D2=fine.accelerations / s)
     info["build"] = time.perf_counter() - t
-    return prob, info
+    return (prob, info, F) if faces else (prob, info)
 
 
 def one_size(n_vertices: int, solver: str) -> dict:

@@ -44,6 +44,7 @@ import scipy.sparse as sp
 
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import dense_rows, make_spd_solver
+from .sparse.pcg import PCGOptions
 from .problem import Problem
 from .tolerances import LM_EPS1, LM_EPS2, LM_MU_MAX, LM_STALL_DECREASE, LM_TAU
 
@@ -85,6 +86,8 @@ class LMOptions:
         less than the fraction ``stall_decrease`` over the last
         ``stall_iterations`` iterations (0 = off, as in Algorithm 3.16): LM
         crawling along the boundary of the caller's admissible set.
+    pcg : options of the inexact backend ``linear_solver="pcg"``
+        (numeric.sparse.pcg: CG tolerance and cap per step).
     fast_decrease : on an accepted step with gain ratio ``rho >= 1/2`` take
         Nielsen's largest decrease ``mu *= 1/3`` (off: ``mu *= max(1/3, 1 -
         (2 rho - 1)^3)``, Algorithm 3.16, which at the ``rho ~ 0.7`` of the
@@ -100,6 +103,7 @@ class LMOptions:
     stall_iterations: int = 0
     stall_decrease: float = LM_STALL_DECREASE
     fast_decrease: bool = False
+    pcg: PCGOptions = PCGOptions()
 
 
 @dataclass(frozen=True)
@@ -108,6 +112,7 @@ class LMResult:
 
     x : (n_free,) free variables at the end; z : full variable vector.
     cost_history : F after the start and after every iteration (len = iterations + 1).
+    linear_iterations : CG iterations of the inexact backend ``"pcg"`` (0 for a direct solver).
     """
 
     x: np.ndarray
@@ -125,6 +130,7 @@ class LMResult:
     n_free: int
     n_residuals: int
     factorisation_failures: int = 0
+    linear_iterations: int = 0
     energies: Dict[str, float] = field(default_factory=dict)
     max_constraints: Dict[str, float] = field(default_factory=dict)
 
@@ -224,9 +230,10 @@ class _Iterate:
     g_inf: float
 
 
-def _linearise(x, r, J, dense) -> _Iterate:
-    """``F``, the normal equations and ``||g||_inf`` at ``x`` with residuals ``r``, Jacobian ``J``."""
-    A, G, g = normal_equations(r, J, dense)
+def _linearise(x, r, J, dense, solve=None) -> _Iterate:
+    """``F``, the normal equations and ``||g||_inf`` at ``x`` with residuals ``r``, Jacobian ``J``
+    (a solver with its own ``normal_equations``, the inexact ``"pcg"``, builds them itself)."""
+    A, G, g = getattr(solve, "normal_equations", normal_equations)(r, J, dense)
     return _Iterate(x, 0.5 * float(r @ r), A, G, g, float(np.abs(g).max()))
 
 
@@ -245,7 +252,9 @@ class _Run:
                         accepted=self.accepted, termination=term, gradient_norm=g_inf, mu=mu,
                         time=time.perf_counter() - self.t0, linear_solver=self.solve.name,
                         n_free=self.x.size, n_residuals=p.n_residuals,
-                        factorisation_failures=self.fails, energies=p.energies(self.x),
+                        factorisation_failures=self.fails,
+                        linear_iterations=getattr(getattr(self.solve, "stats", None), "total_iterations", 0),
+                        energies=p.energies(self.x),
                         max_constraints=p.max_abs_constraint(self.x))
 
 
@@ -277,7 +286,8 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     Returns an :class:`LMResult`; failure to converge is reported there, not raised.
     """
     t0 = time.perf_counter()
-    solve = make_spd_solver(options.linear_solver, structure=getattr(problem, "block_structure", None))
+    solve = make_spd_solver(options.linear_solver, structure=getattr(problem, "block_structure", None),
+                            pcg=options.pcg)
     x = (problem.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     kmax = int(options.max_iterations)
     problem.update(x)
@@ -290,7 +300,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
     if x.size == 0:
         return run.finish(Termination.GRADIENT, 0.0, 0.0)
     dense = dense_rows(J)
-    it = _linearise(x, r, J, dense)
+    it = _linearise(x, r, J, dense, solve)
     mu, nu = _initial_damping(it.A, it.G, options.tau), 2.0
     w = int(options.stall_iterations)
 
@@ -322,7 +332,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             run.accepted += 1
             problem.update(x_new)
             r, J = problem.evaluate(x_new, jacobian=True)
-            it = _linearise(x_new, r, J, dense)
+            it = _linearise(x_new, r, J, dense, solve)
             run.x, run.F = it.x, it.F
             mu, nu = _damping_after_accept(mu, rho, options.fast_decrease), 2.0
             history.append(it.F)

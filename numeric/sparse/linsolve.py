@@ -68,6 +68,7 @@ from .backends import LIBRARY_BACKENDS, _Dense
 from .base import SPDSolver
 from .blockarrow import BlockArrow, _BlockArrowSolver
 from .multifrontal import MultifrontalCholesky
+from .pcg import BlockJacobiPCG, PCGOptions
 
 __all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend",
            "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
@@ -174,10 +175,11 @@ DENSE_ROW_MIN = 32
 DENSE_ROW_FACTOR = 4.0
 
 
-def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) -> SPDSolver:
+def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
+                    pcg: Optional[PCGOptions] = None) -> SPDSolver:
     """A fresh solver (it keeps the symbolic analysis of one problem).
 
-    ``name``: one of ``"auto"``, ``"multifrontal"``, ``"blockarrow"``,
+    ``name``: one of ``"auto"``, ``"multifrontal"``, ``"blockarrow"``, ``"pcg"``,
     ``"splu"``, ``"cholmod"``, ``"pardiso"``, ``"qdldl"``, ``"spsolve"``, ``"dense"``.
     ``structure``: the problem's block-arrow partition (required by
     ``"blockarrow"``, used by ``"multifrontal"`` and ``"auto"``).  ``"auto"``
@@ -186,6 +188,7 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) 
     :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), else ``"multifrontal"``
     (measured, benchmarks/RESULTS.md "flex" and "refine-scaling").  An
     explicitly named backend that does not import raises ``ImportError``.
+    ``pcg``: the options of the inexact backend ``"pcg"`` (numeric.sparse.pcg).
     """
     if name == "blockarrow":
         if structure is None:
@@ -193,6 +196,10 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) 
         return _BlockArrowSolver(structure)
     if name == "multifrontal":
         return _Multifrontal(structure)
+    if name == "pcg":
+        if structure is None:
+            raise ValueError("linear solver 'pcg' needs the problem's BlockArrow partition")
+        return BlockJacobiPCG(structure, PCGOptions() if pcg is None else pcg)
     if name == "auto":
         if structure is None:
             return _AutoUnstructured()
@@ -201,5 +208,5 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None) 
         return _Multifrontal(structure)
     if name not in _BACKENDS:
         raise ValueError(f"unknown linear solver {name!r}; choose from "
-                         f"{['auto', 'blockarrow', *_BACKENDS]}")
+                         f"{['auto', 'blockarrow', 'pcg', *_BACKENDS]}")
     return _BACKENDS[name]()

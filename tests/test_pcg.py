@@ -1,0 +1,110 @@
+"""numeric.sparse.pcg: inexact LM steps by block-Jacobi PCG on the normal equations."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from numeric.lm import LMOptions, levenberg_marquardt, normal_equations
+from numeric.sparse import NotPositiveDefinite, dense_rows, make_spd_solver
+from numeric.sparse.pcg import BlockJacobiPCG, PCGOptions
+
+
+def _sequence_problem(order=2, n_positions=4, seed=3, noise=0.05, size=4):
+    """A sequence problem of 3.5 (E_iso against M_0 + E_flex,k, c_fl,norm (17)
+    dense rows included) at a random point near a skew 3x3 grid."""
+    from numeric.energies import Weights
+    from numeric.flexion import _build
+    from numeric.starts import random_skew_grid
+    m = random_skew_grid(size, size, seed=seed)
+    rng = np.random.default_rng(seed)
+    P = m.V[None] + noise * rng.normal(size=(n_positions,) + m.V.shape)
+    D1, D2 = rng.normal(size=P.shape), rng.normal(size=P.shape)
+    _, prob = _build(P, m.F, reference=0, fixed=[], order=order, fixed_face=0, weights=Weights(),
+                     handle_s=None, D1=D1, D2=D2)
+    return prob
+
+
+def _system(prob):
+    r, J = prob.evaluate(prob.x0)
+    d = dense_rows(J)
+    A, G, g = normal_equations(r, J, d)
+    M = (A + G @ G.T).toarray() if G is not None else A.toarray()
+    return r, J, d, A, G, g, M
+
+
+def test_pcg_solves_the_normal_equations_to_its_tolerance():
+    """Run to a tight tolerance, PCG's step is the direct solver's (residual of
+    (J^T J + mu I) h = -g at the tolerance, on the full-matrix call and on the
+    matrix-free call that LM makes through normal_equations)."""
+    prob = _sequence_problem()
+    r, J, d, A, G, g, M = _system(prob)
+    assert G is not None and G.shape[1] == 4       # one c_fl,norm row per position
+    mu = 1e-6 * float(M.diagonal().max())
+    h_ref = make_spd_solver("splu")(A, mu, -g, lowrank=G)
+    opts = PCGOptions(rtol=1e-12, max_iterations=5000)
+    s = BlockJacobiPCG(prob.block_structure, opts)
+    h = s(A, mu, -g, lowrank=G)
+    Mmu = M + mu * np.eye(M.shape[0])
+    assert np.linalg.norm(Mmu @ h + g) <= 1e-11 * np.linalg.norm(g)
+    assert s.stats.relative_residual <= 1e-12
+    # matrix-free: the LM hook returns the diagonal blocks only, products go through J
+    t = BlockJacobiPCG(prob.block_structure, opts)
+    A_bd, G2, g2 = t.normal_equations(r, J, d)
+    assert np.allclose(g2, g) and A_bd.nnz < A.nnz
+    h2 = t(A_bd, mu, -g2, lowrank=G2)
+    assert np.linalg.norm(Mmu @ h2 + g) <= 1e-11 * np.linalg.norm(g)
+    ev = np.linalg.eigvalsh(Mmu)
+    cond = ev[-1] / ev[0]
+    assert np.linalg.norm(h2 - h_ref) <= 1e-11 * cond * np.linalg.norm(h_ref)
+
+
+def test_truncated_step_keeps_lm_predicted_decrease_exact():
+    """A truncated PCG step from 0 satisfies h^T (J^T J + mu I) h = -h^T g, so
+    LM's predicted decrease h^T (mu h - g) / 2 equals the model decrease
+    -g^T h - ||J h||^2 / 2 (the gain ratio of Algorithm 3.16 stays valid)."""
+    prob = _sequence_problem()
+    r, J, d, A, G, g, M = _system(prob)
+    mu = 1e-6 * float(M.diagonal().max())
+    for k in (1, 2, 5):
+        s = BlockJacobiPCG(prob.block_structure, PCGOptions(rtol=0.0, max_iterations=k))
+        A_bd, G2, g2 = s.normal_equations(r, J, d)
+        h = s(A_bd, mu, -g2, lowrank=G2)
+        assert s.stats.iterations == k and s.stats.relative_residual > 1e-8   # truly truncated
+        lm_pred = 0.5 * float(h @ (mu * h - g))
+        Jh = J @ h
+        model = -float(g @ h) - 0.5 * float(Jh @ Jh)
+        assert lm_pred > 0 and abs(lm_pred - model) <= 1e-10 * abs(model)
+
+
+def test_lm_with_exact_pcg_follows_the_direct_iterates():
+    """LM with PCG run to rounding takes the direct solver's steps: the same
+    cost history (to 1e-6 relative), the same acceptances."""
+    prob = _sequence_problem()
+    a = levenberg_marquardt(prob, LMOptions(max_iterations=8, linear_solver="pcg",
+                                            pcg=PCGOptions(rtol=1e-13, max_iterations=5000)))
+    b = levenberg_marquardt(prob, LMOptions(max_iterations=8, linear_solver="splu"))
+    assert a.linear_solver == "pcg" and a.linear_iterations > 0
+    assert a.iterations == b.iterations and a.accepted == b.accepted
+    assert np.allclose(a.cost_history, b.cost_history, rtol=1e-6, atol=0)
+
+
+def test_lm_with_truncated_pcg_converges_on_a_flexible_sequence():
+    """Default (truncated) PCG steps: LM still brings a perturbed flexible
+    sequence back down (F falls by orders of magnitude; every accepted step
+    lowers F, the acceptance test is Algorithm 3.16's)."""
+    prob = _sequence_problem(noise=0.02, seed=5)
+    res = levenberg_marquardt(prob, LMOptions(max_iterations=30, linear_solver="pcg"))
+    ref = levenberg_marquardt(prob, LMOptions(max_iterations=30, linear_solver="splu"))
+    assert res.linear_iterations > 0
+    assert np.all(np.diff(res.cost_history) <= 0)
+    assert res.cost <= 1e-3 * res.initial_cost
+    assert ref.cost <= 1e-3 * ref.initial_cost
+
+
+def test_pcg_refuses_indefinite_and_needs_a_partition():
+    from numeric.sparse import BlockArrow
+    st = BlockArrow((np.array([0]), np.array([1]), np.array([2])))
+    A = sp.csr_matrix(np.diag([1.0, -2.0, 3.0]))
+    with pytest.raises(NotPositiveDefinite):
+        make_spd_solver("pcg", structure=st)(A, 0.0, np.ones(3))
+    with pytest.raises(ValueError):
+        make_spd_solver("pcg")

@@ -328,6 +328,48 @@ class MultifrontalCholesky:
         U, UH = self._forward(B)
         return self._backward(U, UH)
 
+    def invert_pivots(self) -> None:
+        """After :meth:`factor`: the inverses of every front's diagonal factor
+        block, stacked over the arms of a chunk, for :meth:`solve_inverted`
+        (one batched product per front instead of one ``dtrsm`` per arm and
+        front; the solves of a preconditioner, numeric.sparse.pcg)."""
+        for ch in self._chunks:
+            inv = []
+            for L11 in ch.L11:
+                p = L11.shape[1]
+                # the lower triangle of L11[i].T is the factor (dpotrf leaves the other
+                # triangle as it was); its inverse, batched over the chunk's arms
+                L = np.tril(L11.transpose(0, 2, 1))
+                inv.append(np.linalg.solve(L, np.broadcast_to(np.eye(p), L11.shape)))
+            ch.Linv = inv
+
+    def solve_inverted(self, b: np.ndarray) -> np.ndarray:
+        """``(A + shift I)^{-1} b`` for ``b`` (n,) or (n, k) with the factor of
+        the last :meth:`factor` and the inverted pivot blocks of
+        :meth:`invert_pivots` (products with triangular inverses: the rounding
+        of an explicit inverse, fine for a preconditioner).  No hub: the
+        block-diagonal matrices of numeric.sparse.pcg."""
+        if self._hub.size:
+            raise ValueError("solve_inverted: only for matrices without a hub (block diagonal)")
+        b = np.asarray(b, dtype=np.float64)
+        B = b.reshape(self._n, -1)
+        x = np.zeros(B.shape)
+        for ch in self._chunks:
+            fronts = ch.an.fronts
+            Y = B[ch.globs]                                   # (g, m, k), a copy
+            for fr, Li, L21 in zip(fronts, ch.Linv, ch.L21):
+                yp = np.matmul(Li, Y[:, fr.piv])
+                Y[:, fr.piv] = yp
+                if fr.bnd.size:
+                    Y[:, fr.bnd] -= np.matmul(L21.transpose(0, 2, 1), yp)
+            for fr, Li, L21 in zip(fronts[::-1], ch.Linv[::-1], ch.L21[::-1]):
+                xp = Y[:, fr.piv]
+                if fr.bnd.size:
+                    xp -= np.matmul(L21, Y[:, fr.bnd])
+                Y[:, fr.piv] = np.matmul(Li.transpose(0, 2, 1), xp)
+            x[ch.globs] = Y
+        return x.reshape(b.shape)
+
     def __call__(self, A, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
         A = sp.csr_matrix(A)
         self.factor(A, shift)

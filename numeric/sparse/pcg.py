@@ -15,7 +15,8 @@ independent sparse systems whose Cholesky factors stay small.  So:
   of ``J^T J`` (every position's own variables, position 0's included),
   ``+ shift I``, factored by the multifrontal Cholesky with one symbolic
   analysis shared by the positions (numeric.sparse.multifrontal, an empty
-  hub); the dense rows of c_fl,norm (17) live inside one position each, so
+  hub), its pivot blocks inverted so that a solve is one batched product per
+  front over all positions; the dense rows of c_fl,norm (17) live inside one position each, so
   ``G G^T`` is block diagonal too and enters by the Woodbury identity;
 - *products*: matrix-free, ``(J^T J + shift I) v = J^T (J v) + shift v``
   with the Jacobian itself (``J^T J`` is never formed off its diagonal
@@ -158,17 +159,19 @@ class BlockJacobiPCG(SPDSolver):
         return check_finite(h)
 
     def _preconditioner(self, A_bd, shift: float, lowrank):
-        """``v -> (A_bd + G G^T + shift I)^{-1} v`` (one factorisation, Woodbury)."""
+        """``v -> (A_bd + G G^T + shift I)^{-1} v`` (one factorisation, its pivot
+        blocks inverted for batched solves, Woodbury for ``G``)."""
         mf = self._mf
         mf.factor(A_bd, shift)
+        mf.invert_pivots()
         if lowrank is None or lowrank.shape[1] == 0:
-            return lambda v: mf.solve_factored(v[:, None])[:, 0]
+            return mf.solve_inverted
         G = lowrank.toarray() if sp.issparse(lowrank) else np.asarray(lowrank, dtype=np.float64)
-        Z = mf.solve_factored(G)
+        Z = mf.solve_inverted(G)
         LC = capacitance_factor(np.eye(G.shape[1]) + G.T @ Z)
 
         def precond(v):
-            y = mf.solve_factored(v[:, None])[:, 0]
+            y = mf.solve_inverted(v)
             return y - Z @ capacitance_solve(LC, G.T @ y)
         return precond
 

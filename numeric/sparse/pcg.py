@@ -47,8 +47,7 @@ from typing import Optional
 import numpy as np
 import scipy.sparse as sp
 
-from .base import NotPositiveDefinite, SPDSolver, block_arrow_labels, capacitance_factor, \
-    capacitance_solve, check_finite
+from .base import NotPositiveDefinite, SPDSolver, capacitance_factor, capacitance_solve, check_finite
 from .blockarrow import BlockArrow
 from .multifrontal import MultifrontalCholesky
 
@@ -82,7 +81,12 @@ class PCGStats:
 
 class BlockJacobiPCG(SPDSolver):
     """PCG with a block-Jacobi (per-position sparse Cholesky) preconditioner
-    (module docstring).  ``structure``: the problem's block-arrow partition."""
+    (module docstring).  ``structure``: the problem's block-arrow partition.
+
+    The preconditioner works in the *block order* ``perm`` (the variables of
+    block 0, then block 1, ...), where the diagonal blocks are contiguous and
+    their CSR matrices are concatenated without a global sort; the CG
+    iteration itself runs in the problem's order."""
 
     name = "pcg"
 
@@ -92,87 +96,117 @@ class BlockJacobiPCG(SPDSolver):
         self.structure = structure
         self.options = options
         self.stats = PCGStats()
-        self._mf = MultifrontalCholesky(structure.blocks)
-        self._key = None            # pattern of the full matrix the mask below was made for
-        self._mask = None           # entries of that pattern inside a diagonal block
-        self._bd_key = None         # (indptr, indices) of the block-diagonal part
+        self._perm = np.concatenate(structure.blocks) if structure.blocks else np.zeros(0, np.int64)
+        sizes = np.array([b.size for b in structure.blocks], dtype=np.int64)
+        self._offsets = np.concatenate([[0], np.cumsum(sizes)])
+        self._mf = MultifrontalCholesky([np.arange(self._offsets[k], self._offsets[k + 1])
+                                         for k in range(sizes.size)])
         self._J = self._JT = None   # matrix-free products (normal_equations)
-        self._A_bd = None
+        self._A_perm = None
 
-    # -- the block-diagonal part of a pattern ------------------------------------
-    def _block_diagonal(self, A: sp.csr_matrix) -> sp.csr_matrix:
-        """The entries of CSR ``A`` inside the partition's diagonal blocks (a
-        cached mask per sparsity pattern)."""
-        if not (self._key is not None and self._key[0].size == A.indptr.size
-                and self._key[1].size == A.indices.size and np.array_equal(self._key[0], A.indptr)
-                and np.array_equal(self._key[1], A.indices)):
-            n = A.shape[0]
-            rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
-            _, _, _, off = block_arrow_labels(self.structure.blocks, n, rows, A.indices.astype(np.int64))
-            self._mask = np.flatnonzero(~off)
-            counts = np.bincount(rows[self._mask], minlength=n)
-            indptr = np.zeros(n + 1, dtype=A.indptr.dtype)
-            np.cumsum(counts, out=indptr[1:])
-            self._bd_key = (indptr, A.indices[self._mask])
-            self._key = (A.indptr.copy(), A.indices.copy())
-        ip, ix = self._bd_key
-        return sp.csr_matrix((A.data[self._mask], ix, ip), shape=A.shape, copy=False)
+    # -- the diagonal blocks in block order ---------------------------------------
+    def _blocks_of(self, rowsT: Optional[sp.csr_matrix] = None, A: Optional[sp.csr_matrix] = None):
+        """``blockdiag(A_kk)`` in block order (CSR): ``A_kk = B_k B_k^T`` with
+        ``B_k = rowsT[block k]`` (``rowsT``: the transposed Jacobian without
+        its dense rows), or ``A_kk = A[block k][:, block k]`` of a full matrix."""
+        indptr, indices, data = [np.zeros(1, dtype=np.int64)], [], []
+        for k, b in enumerate(self.structure.blocks):
+            if rowsT is not None:
+                Bk = rowsT[b]
+                Akk = (Bk @ Bk.T).tocsr()
+            else:
+                Akk = A[b][:, b].tocsr()
+            indptr.append(Akk.indptr[1:].astype(np.int64) + indptr[-1][-1])
+            indices.append(Akk.indices.astype(np.int64) + self._offsets[k])
+            data.append(Akk.data)
+        n = int(self._offsets[-1])
+        ix = np.concatenate(indices) if indices else np.zeros(0, np.int64)
+        idx_t = np.int32 if ix.size < 2 ** 31 and n < 2 ** 31 else np.int64
+        return sp.csr_matrix((np.concatenate(data) if data else np.zeros(0), ix.astype(idx_t),
+                              np.concatenate(indptr).astype(idx_t)), shape=(n, n), copy=False)
+
+    def _check_arrow(self, A: sp.csr_matrix) -> None:
+        """``ValueError`` when ``A`` couples two non-hub blocks (not block-arrow)."""
+        n = A.shape[0]
+        blk = np.full(n, -1, dtype=np.int32)
+        for k, b in enumerate(self.structure.blocks):
+            blk[b] = k
+        if np.any(blk < 0):
+            raise ValueError("block-arrow partition misses some variables")
+        br = np.repeat(blk, np.diff(A.indptr))
+        bc = blk[A.indices]
+        if np.any((br != bc) & (br != 0) & (bc != 0)):
+            raise ValueError("matrix couples two non-hub blocks: not block-arrow")
 
     def normal_equations(self, r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
         """LM's linearisation for this backend: ``(A_bd, G, g)`` with ``A_bd``
-        the diagonal blocks of ``J_rest^T J_rest``, ``G = J_dense^T`` (CSC or
-        None) and ``g = J^T r``; the Jacobian is kept for the products."""
+        the diagonal blocks of ``J_rest^T J_rest`` and ``G = J_dense^T``
+        (CSC or None), both in block order (only this solver reads them; LM
+        takes the largest diagonal entry for its initial damping, which the
+        order does not change), and ``g = J^T r`` in the problem's order.
+        The Jacobian is kept for the products; ``J^T J`` is never formed."""
         J = sp.csr_matrix(J)
-        keep = np.ones(J.shape[0], dtype=bool)
-        keep[dense] = False
-        Js = J[keep] if dense.size else J
-        JsT = Js.T.tocsr()
-        A_bd = self._block_diagonal((JsT @ Js).tocsr())
-        del JsT, Js
         self._J, self._JT = J, J.T.tocsr()
-        self._A_bd = A_bd
-        G = J[dense].T.tocsc() if dense.size else None
-        return A_bd, G, self._JT @ r
+        if dense.size:
+            keep = np.ones(J.shape[0], dtype=bool)
+            keep[dense] = False
+            rowsT = J[keep].T.tocsr()
+            G = J[dense].T.tocsr()[self._perm].tocsc()
+        else:
+            rowsT, G = self._JT, None
+        self._A_perm = self._blocks_of(rowsT=rowsT)
+        del rowsT
+        return self._A_perm, G, self._JT @ r
 
     # -- the solve ---------------------------------------------------------------
     def __call__(self, A, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
         b = np.asarray(b, dtype=np.float64)
         if b.ndim != 1:
             return np.column_stack([self(A, shift, b[:, j], lowrank) for j in range(b.shape[1])])
-        if self._A_bd is not None and A is self._A_bd:
+        if self._A_perm is not None and A is self._A_perm:
             J, JT = self._J, self._JT
 
             def apply(v):
                 return JT @ (J @ v) + shift * v
-            A_bd = A
-        else:
+            A_perm, G_perm = A, lowrank
+        else:           # a full matrix: products with it, its diagonal blocks as preconditioner
             A = sp.csr_matrix(A)
-            Gl = None if lowrank is None else sp.csc_matrix(lowrank)
+            self._check_arrow(A)
+            Gl = None if lowrank is None else sp.csr_matrix(lowrank)
             GlT = None if Gl is None else Gl.T.tocsr()
 
             def apply(v):
                 out = A @ v + shift * v
                 return out if Gl is None else out + Gl @ (GlT @ v)
-            A_bd = self._block_diagonal(A)
-        precond = self._preconditioner(A_bd, shift, lowrank)
+            A_perm = self._blocks_of(A=A)
+            G_perm = None if Gl is None else Gl[self._perm]
+        precond = self._preconditioner(A_perm, shift, G_perm)
         h = _pcg(apply, precond, b, self.options, self.stats)
         return check_finite(h)
 
-    def _preconditioner(self, A_bd, shift: float, lowrank):
-        """``v -> (A_bd + G G^T + shift I)^{-1} v`` (one factorisation, its pivot
-        blocks inverted for batched solves, Woodbury for ``G``)."""
-        mf = self._mf
-        mf.factor(A_bd, shift)
+    def _preconditioner(self, A_perm, shift: float, G_perm):
+        """``v -> (A_bd + G G^T + shift I)^{-1} v`` in the problem's order (one
+        factorisation in block order, its pivot blocks inverted for batched
+        solves, Woodbury for ``G``)."""
+        mf, perm = self._mf, self._perm
+        mf.factor(A_perm, shift)
         mf.invert_pivots()
-        if lowrank is None or lowrank.shape[1] == 0:
-            return mf.solve_inverted
-        G = lowrank.toarray() if sp.issparse(lowrank) else np.asarray(lowrank, dtype=np.float64)
+        n = perm.size
+        if G_perm is None or G_perm.shape[1] == 0:
+            def precond(v):
+                out = np.empty(n)
+                out[perm] = mf.solve_inverted(v[perm])
+                return out
+            return precond
+        G = G_perm.toarray() if sp.issparse(G_perm) else np.asarray(G_perm, dtype=np.float64)
         Z = mf.solve_inverted(G)
         LC = capacitance_factor(np.eye(G.shape[1]) + G.T @ Z)
 
         def precond(v):
-            y = mf.solve_inverted(v)
-            return y - Z @ capacitance_solve(LC, G.T @ y)
+            y = mf.solve_inverted(v[perm])
+            out = np.empty(n)
+            out[perm] = y - Z @ capacitance_solve(LC, G.T @ y)
+            return out
         return precond
 
 

@@ -14,8 +14,9 @@ eps1 = eps2 = 0, so it runs them all) with the linear solver of each configurati
 
 Each (size, configuration, repeat) runs in its own process.  Reported: CPU seconds of the LM run
 (``time.process_time``; best of ``--repeat``) and per iteration, the wall time of that run, the peak
-resident set of the process (``ru_maxrss``, which includes building the system) and the resident
-set before LM, the final F = 1/2 ||r||^2, E_max and E_2 of the positions (numeric.metrics,
+resident set of the process (``ru_maxrss``, which includes building the system), the peak of the build alone, the
+resident set (VmRSS) when LM starts and the largest VmRSS while LM runs (sampled every 20 ms by a
+thread: the solver's own peak, which the goal of 3 GiB is about), the final F = 1/2 ||r||^2, E_max and E_2 of the positions (numeric.metrics,
 Table 1's), accepted steps, and for PCG the CG iterations (total, per LM iteration).
 """
 from __future__ import annotations
@@ -39,7 +40,35 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def _rss_gib() -> float:
+    """Peak resident set of this process so far (ru_maxrss) [GiB]."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 2 ** 30
+
+
+def _vmrss_gib() -> float:
+    """Current resident set (VmRSS of /proc/self/status) [GiB]."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024 / 2 ** 30
+    return float("nan")
+
+
+class _PeakSampler:
+    """The largest VmRSS seen while LM runs (a thread samples it every 20 ms)."""
+
+    def __init__(self):
+        import threading
+        self.peak, self._stop = _vmrss_gib(), threading.Event()
+        self._t = threading.Thread(target=self._run, daemon=True)
+        self._t.start()
+
+    def _run(self):
+        while not self._stop.wait(0.02):
+            self.peak = max(self.peak, _vmrss_gib())
+
+    def stop(self) -> float:
+        self._stop.set()
+        self._t.join()
+        return max(self.peak, _vmrss_gib())
 
 
 def _options(config: str, iterations: int):
@@ -64,11 +93,13 @@ def one_run(n_vertices: int, config: str, iterations: int) -> dict:
     if prob is None:
         return info
     opts = _options(config, iterations)
-    out = {"n_free": prob.n_free, "rss_before_gib": _rss_gib()}
+    out = {"n_free": prob.n_free, "rss_before_gib": _vmrss_gib(), "build_peak_gib": _rss_gib()}
+    sampler = _PeakSampler()
     c0, w0 = time.process_time(), time.perf_counter()
     res = levenberg_marquardt(prob, opts)
     out["cpu"] = time.process_time() - c0
     out["wall"] = time.perf_counter() - w0
+    out["lm_peak_gib"] = sampler.stop()
     out["peak_gib"] = _rss_gib()
     out["iterations"], out["accepted"] = res.iterations, res.accepted
     out["F0"], out["F"] = res.initial_cost, res.cost
@@ -118,17 +149,18 @@ def main():
                     best = out
             rows.append(_row(n, config, best))
             print(" | ".join(rows[-1]), file=sys.stderr, flush=True)
-    _table(["|V|", "variables", "config", "LM CPU [s]", "CPU per it [s]", "wall [s]", "peak RSS [GiB]",
-            "RSS before LM [GiB]", "accepted", "F start -> end", "E_max", "E_2", "CG iterations (per LM it)"], rows, args.markdown)
+    _table(["|V|", "variables", "config", "LM CPU [s]", "CPU per it [s]", "wall [s]", "LM peak RSS [GiB]",
+            "process peak [GiB]", "build peak [GiB]", "RSS at LM start [GiB]", "accepted", "F start -> end", "E_max", "E_2", "CG iterations (per LM it)"], rows, args.markdown)
     print("\nload at the end:", f"{os.getloadavg()[0]:.1f}")
 
 
 def _row(n, config, o):
     if "cpu" not in o:
-        return [str(n), "-", config] + ["-"] * 9 + [o.get("error", o.get("refused", "?"))]
+        return [str(n), "-", config] + ["-"] * 11 + [o.get("error", o.get("refused", "?"))]
     it = max(o["iterations"], 1)
     return [str(n), str(o["n_free"]), config, f"{o['cpu']:.2f}", f"{o['cpu'] / it:.3f}", f"{o['wall']:.1f}",
-            f"{o['peak_gib']:.2f}", f"{o['rss_before_gib']:.2f}", f"{o['accepted']}/{o['iterations']}",
+            f"{o.get('lm_peak_gib', float('nan')):.2f}", f"{o['peak_gib']:.2f}",
+            f"{o.get('build_peak_gib', float('nan')):.2f}", f"{o['rss_before_gib']:.2f}", f"{o['accepted']}/{o['iterations']}",
             f"{o['F0']:.3e} -> {o['F']:.3e}", f"{o['emax']:.2e}", f"{o['e2']:.2e}",
             f"{o['cg']} ({o['cg'] / it:.1f})" if o["cg"] else "-"]
 

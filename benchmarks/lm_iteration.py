@@ -1,6 +1,6 @@
 """Cost of one LM iteration on small refined systems, and its pieces (issue 12 item 3).
 
-Run:  python3 benchmarks/lm_iteration.py [--sizes 16,49,169] [--iterations 10] [--markdown]
+Run:  python3 benchmarks/lm_iteration.py [--sizes 16,49,169] [--iterations 10] [--solver auto] [--markdown]
 
 The system is the one of benchmarks/refine_scaling.py (a 3x3 skew grid subdivided to |V|
 vertices, N = 20 positions, order 2, at the subdivided start).  "LM" runs numeric.lm for
@@ -9,6 +9,9 @@ vertices, N = 20 positions, order 2, at the subdivided start).  "LM" runs numeri
 residuals and Jacobian (Problem.evaluate), the residuals alone (the trial point), J^T J and J^T r
 (numeric.lm.normal_equations), one factorisation + solve of the backend "auto" picks; "rest" is
 the LM iteration minus the pieces (LM's bookkeeping, the gain ratio, the damping).
+``--solver pcg`` measures the inexact backend (numeric.sparse.pcg, default options) instead: its
+"J^T J" column is then its own linearisation (diagonal blocks only) and its "factorisation + solve"
+one preconditioner factorisation plus the CG iterations of one step.
 """
 from __future__ import annotations
 
@@ -37,15 +40,15 @@ def _best(f, n):
     return 1e3 * out
 
 
-def measure(n_vertices: int, iterations: int) -> list:
+def measure(n_vertices: int, iterations: int, solver: str = "auto") -> list:
     from refine_scaling import build_system
     from numeric.lm import LMOptions, levenberg_marquardt, normal_equations
     from numeric.sparse import dense_rows, make_spd_solver
 
     prob, _ = build_system(n_vertices)
     x = prob.x0
-    opts = LMOptions(max_iterations=iterations, eps1=0.0, eps2=0.0)
-    levenberg_marquardt(prob, LMOptions(max_iterations=2))            # warm-up
+    opts = LMOptions(max_iterations=iterations, eps1=0.0, eps2=0.0, linear_solver=solver)
+    levenberg_marquardt(prob, LMOptions(max_iterations=2, linear_solver=solver))     # warm-up
     lm = float("inf")
     for _ in range(3):
         c0 = time.process_time()
@@ -53,13 +56,15 @@ def measure(n_vertices: int, iterations: int) -> list:
         lm = min(lm, 1e3 * (time.process_time() - c0) / max(res.iterations, 1))
     r, J = prob.evaluate(x)
     d = dense_rows(J)
-    A, G, g = normal_equations(r, J, d)
-    sol = make_spd_solver("auto", structure=prob.block_structure)
+    sol = make_spd_solver(solver, structure=prob.block_structure)
+    lin = getattr(sol, "normal_equations", normal_equations)
+    A, G, g = lin(r, J, d)
     mu = 1e-6 * float(A.diagonal().max())
     sol(A, mu, -g, lowrank=G)
     ev = _best(lambda: prob.evaluate(x), 15)
     tr = _best(lambda: prob.residuals(x), 15)
-    ne = _best(lambda: normal_equations(r, J, d), 15)
+    ne = _best(lambda: lin(r, J, d), 15)
+    A, G, g = lin(r, J, d)
     so = _best(lambda: sol(A, mu, -g, lowrank=G), 5)
     rest = lm - ev - tr - ne - so
     return [str(n_vertices), str(prob.n_free), sol.name, f"{lm:.1f}", f"{ev:.2f}", f"{tr:.2f}", f"{ne:.2f}",
@@ -70,15 +75,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="16,49,169")
     ap.add_argument("--iterations", type=int, default=10)
+    ap.add_argument("--solver", default="auto")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     from flex_table1 import _table
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=ROOT).stdout.strip()
     print(f"# LM iteration cost ({time.strftime('%Y-%m-%d %H:%M')}, {platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, commit {commit}, N = 20, order 2, CPU ms, "
+          f"Python {platform.python_version()}, commit {commit}, N = 20, order 2, solver {args.solver}, CPU ms, "
           f"LM best of 3, pieces best of 15, load {os.getloadavg()[0]:.1f})\n")
-    rows = [measure(int(n), args.iterations) for n in args.sizes.split(",")]
+    rows = [measure(int(n), args.iterations, args.solver) for n in args.sizes.split(",")]
     _table(["|V|", "variables", "solver", "LM [ms/it]", "evaluate + J", "residuals (trial)", "J^T J, J^T r",
             "factorisation + solve", "rest"], rows, args.markdown)
 

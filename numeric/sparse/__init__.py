@@ -13,6 +13,8 @@ Modules (one job each):
   Cholesky (numeric factorisation and solves; the symbolic analysis of an
   arm; nested dissection), the default above the smallest sizes;
 - ``backends``: the library backends (SuperLU, CHOLMOD, QDLDL, dense LAPACK);
+- ``pcg``: inexact LM steps, block-Jacobi preconditioned CG with matrix-free
+  ``J^T J`` products (the backend ``"pcg"``);
 - ``lsqr``: :func:`lsqr_batch`, LSQR on many independent systems at once.
 
 No module of the package imports the package itself, nor anything of numeric

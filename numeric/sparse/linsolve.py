@@ -23,6 +23,12 @@ Backends (``make_spd_solver(name)``), all measured by
   structure of the flexion problems (3.5) given as a :class:`BlockArrow`
   partition of the variables into positions.  Fastest for the smallest meshes
   (16 vertices).
+- ``"pcg"``: numeric.sparse.pcg -- an *inexact* step: preconditioned CG on
+  the normal equations, block-Jacobi preconditioner (every position's own
+  block factored by the multifrontal Cholesky, no hub), matrix-free ``J^T J``
+  products, stopped at a relative residual (``LMOptions.pcg``).  Never forms
+  the dense hub; for the large refined systems (measured in
+  benchmarks/inexact_lm.py, notes/perf3.md).
 The library backends (numeric.sparse.backends):
 
 - ``"splu"``: scipy's SuperLU (``scipy.sparse.linalg.splu``) with the

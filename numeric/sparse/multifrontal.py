@@ -332,10 +332,13 @@ class MultifrontalCholesky:
         """After :meth:`factor`: the inverses of every front's diagonal factor
         block, stacked over the arms of a chunk, for :meth:`solve_inverted`
         (one batched product per front instead of one ``dtrsm`` per arm and
-        front; the solves of a preconditioner, numeric.sparse.pcg)."""
+        front; the solves of a preconditioner, numeric.sparse.pcg).  They
+        replace the diagonal blocks (memory): :meth:`solve_factored` needs a
+        new :meth:`factor` afterwards."""
         for ch in self._chunks:
             inv = []
-            for L11 in ch.L11:
+            while ch.L11:
+                L11 = ch.L11.pop(0)
                 p = L11.shape[1]
                 # the lower triangle of L11[i].T is the factor (dpotrf leaves the other
                 # triangle as it was); its inverse, batched over the chunk's arms

@@ -330,6 +330,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             trace.append((run.k, it.F, mu, rho))
         if rho > 0:
             run.accepted += 1
+            it.A = it.G = J = None             # the old normal equations go before the new come
             problem.update(x_new)
             r, J = problem.evaluate(x_new, jacobian=True)
             it = _linearise(x_new, r, J, dense, solve)

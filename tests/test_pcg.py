@@ -108,3 +108,28 @@ def test_pcg_refuses_indefinite_and_needs_a_partition():
         make_spd_solver("pcg", structure=st)(A, 0.0, np.ones(3))
     with pytest.raises(ValueError):
         make_spd_solver("pcg")
+
+
+def test_inverted_pivot_solves_equal_the_factor_solves():
+    """MultifrontalCholesky.solve_inverted (batched products with the inverted
+    pivot blocks, the preconditioner's solves) solves the block-diagonal
+    system like the factor's own substitutions (to rounding)."""
+    from numeric.sparse import MultifrontalCholesky
+    prob = _sequence_problem()
+    r, J, d, A, G, g, M = _system(prob)
+    s = BlockJacobiPCG(prob.block_structure)
+    A_perm, _, _ = s.normal_equations(r, J, d)
+    blocks = [np.arange(s._offsets[k], s._offsets[k + 1]) for k in range(len(prob.block_structure.blocks))]
+    mu = 1e-3 * float(A_perm.diagonal().max())
+    rng = np.random.default_rng(1)
+    B = rng.normal(size=(A_perm.shape[0], 3))
+    ref = MultifrontalCholesky(blocks)
+    X_ref = ref(A_perm, mu, B)
+    mf = MultifrontalCholesky(blocks)
+    mf.factor(A_perm, mu)
+    mf.invert_pivots()
+    X = mf.solve_inverted(B)
+    Md = A_perm.toarray() + mu * np.eye(A_perm.shape[0])
+    assert np.linalg.norm(Md @ X - B) <= 1e-10 * np.linalg.norm(B)
+    assert np.allclose(X[:, 0], mf.solve_inverted(B[:, 0]))
+    assert np.linalg.norm(X - X_ref) <= 1e-8 * np.linalg.norm(X_ref)

@@ -88,6 +88,7 @@ class _Chunk:
         self.S11 = [srcs[:, fr.e11] for fr in an.fronts]
         self.S21 = [srcs[:, fr.e21] for fr in an.fronts]
         self.L11: list = []
+        self.Linv: list = []
         self.L21: list = []
 
 
@@ -241,7 +242,7 @@ class MultifrontalCholesky:
         nh = self._hub.size
         self._LH = None                            # the previous factor goes before the new one comes
         for ch in self._chunks:
-            ch.L11, ch.L21 = [], []
+            ch.L11, ch.L21, ch.Linv = [], [], []
         HT = np.zeros((nh, nh))                    # transposed storage: H = HT.T
         Hv = HT.reshape(-1)
         Hv[self._hdst] = data[self._hsrc]

@@ -145,8 +145,9 @@ class BlockJacobiPCG(SPDSolver):
         takes the largest diagonal entry for its initial damping, which the
         order does not change), and ``g = J^T r`` in the problem's order.
         The Jacobian is kept for the products; ``J^T J`` is never formed."""
+        self._J = self._JT = self._A_perm = None       # the previous linearisation goes first
         J = sp.csr_matrix(J)
-        self._J, self._JT = J, J.T.tocsr()
+        self._J, self._JT = J, J.T                    # J.T: a CSC view, no copy
         if dense.size:
             keep = np.ones(J.shape[0], dtype=bool)
             keep[dense] = False

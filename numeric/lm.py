@@ -10,6 +10,7 @@ prescribe (damping parameter 1e-6):
                                                       dense rows of J as a low-rank term)
         if ||h|| <= eps2 (||x|| + eps2): stop (STEP)
         rho = (F(x) - F(x + h)) / (L(0) - L(h)),  L(0) - L(h) = h^T (mu h - g) / 2
+                                                     (-h^T g - ||J h||^2 / 2 for an inexact h)
         if rho > 0: x = x + h; recompute A, g; mu *= max(1/3, 1 - (2 rho - 1)^3); nu = 2
                     stop if ||g||_inf <= eps1 (GRADIENT)
         else:       mu *= nu; nu *= 2
@@ -206,10 +207,18 @@ def _trial_cost(problem: Problem, x_new, admissible) -> float:
     return 0.5 * float(r_new @ r_new)
 
 
-def _gain_ratio(F: float, F_new: float, h, mu: float, g) -> float:
-    """Actual over predicted decrease, ``(F - F_new) / (h^T (mu h - g) / 2)``;
-    -1 when the prediction is not positive or ``F_new`` is not finite."""
-    denom = 0.5 * float(h @ (mu * h - g))
+def _gain_ratio(F: float, F_new: float, h, mu: float, g, J=None) -> float:
+    """Actual over predicted decrease, ``(F - F_new) / (L(0) - L(h))``;
+    -1 when the prediction is not positive or ``F_new`` is not finite.
+    ``L(0) - L(h) = -h^T g - ||J h||^2 / 2`` (Madsen et al. 2004, (3.7b)),
+    which is ``h^T (mu h - g) / 2`` for the exact step ``(J^T J + mu I) h =
+    -g`` (the direct solvers); with ``J`` given (an inexact step,
+    numeric.sparse.pcg) the model decrease itself."""
+    if J is None:
+        denom = 0.5 * float(h @ (mu * h - g))
+    else:
+        Jh = J @ h
+        denom = -float(h @ g) - 0.5 * float(Jh @ Jh)
     return (F - F_new) / denom if (denom > 0 and np.isfinite(F_new)) else -1.0
 
 
@@ -325,7 +334,7 @@ def levenberg_marquardt(problem: Problem, options: LMOptions = LMOptions(),
             return run.finish(Termination.STEP, it.g_inf, mu)
         x_new = it.x + h
         F_new = _trial_cost(problem, x_new, admissible)
-        rho = _gain_ratio(it.F, F_new, h, mu, it.g)
+        rho = _gain_ratio(it.F, F_new, h, mu, it.g, J if getattr(solve, "inexact", False) else None)
         if trace is not None:
             trace.append((run.k, it.F, mu, rho))
         if rho > 0:

@@ -58,21 +58,25 @@ def test_pcg_solves_the_normal_equations_to_its_tolerance():
 
 
 def test_truncated_step_keeps_lm_predicted_decrease_exact():
-    """A truncated PCG step from 0 satisfies h^T (J^T J + mu I) h = -h^T g, so
-    LM's predicted decrease h^T (mu h - g) / 2 equals the model decrease
-    -g^T h - ||J h||^2 / 2 (the gain ratio of Algorithm 3.16 stays valid)."""
+    """A truncated PCG step from 0 (double-precision preconditioner) satisfies
+    h^T (J^T J + mu I) h = -h^T g, so the model decrease -g^T h - ||J h||^2 / 2
+    that LM uses for an inexact step equals h^T (mu h - g) / 2 of the exact
+    step's formula; with the single-precision preconditioner they agree to its
+    rounding, and the model decrease is positive."""
     prob = _sequence_problem()
     r, J, d, A, G, g, M = _system(prob)
     mu = 1e-6 * float(M.diagonal().max())
-    for k in (1, 2, 5):
-        s = BlockJacobiPCG(prob.block_structure, PCGOptions(rtol=0.0, max_iterations=k))
-        A_bd, G2, g2 = s.normal_equations(r, J, d)
-        h = s(A_bd, mu, -g2, lowrank=G2)
-        assert s.stats.iterations == k and s.stats.relative_residual > 1e-8   # truly truncated
-        lm_pred = 0.5 * float(h @ (mu * h - g))
-        Jh = J @ h
-        model = -float(g @ h) - 0.5 * float(Jh @ Jh)
-        assert lm_pred > 0 and abs(lm_pred - model) <= 1e-10 * abs(model)
+    for precision, tol in (("double", 1e-10), ("single", 1e-4)):
+        for k in (1, 2, 5):
+            s = BlockJacobiPCG(prob.block_structure, PCGOptions(rtol=0.0, max_iterations=k,
+                                                                precision=precision))
+            A_bd, G2, g2 = s.normal_equations(r, J, d)
+            h = s(A_bd, mu, -g2, lowrank=G2)
+            assert s.stats.iterations == k and s.stats.relative_residual > 1e-8   # truly truncated
+            lm_pred = 0.5 * float(h @ (mu * h - g))
+            Jh = J @ h
+            model = -float(g @ h) - 0.5 * float(Jh @ Jh)
+            assert model > 0 and abs(lm_pred - model) <= tol * abs(model)
 
 
 def test_lm_with_exact_pcg_follows_the_direct_iterates():
@@ -127,9 +131,16 @@ def test_inverted_pivot_solves_equal_the_factor_solves():
     X_ref = ref(A_perm, mu, B)
     mf = MultifrontalCholesky(blocks)
     mf.factor(A_perm, mu)
-    mf.invert_pivots()
+    mf.invert_pivots(np.float64)
     X = mf.solve_inverted(B)
     Md = A_perm.toarray() + mu * np.eye(A_perm.shape[0])
     assert np.linalg.norm(Md @ X - B) <= 1e-10 * np.linalg.norm(B)
     assert np.allclose(X[:, 0], mf.solve_inverted(B[:, 0]))
     assert np.linalg.norm(X - X_ref) <= 1e-8 * np.linalg.norm(X_ref)
+    # the default: single precision (a preconditioner), accurate to single precision
+    mf.factor(A_perm, mu)
+    mf.invert_pivots()
+    X32 = mf.solve_inverted(B)
+    assert X32.dtype == np.float64 and mf._chunks[0].L21[0].dtype == np.float32
+    err = np.linalg.norm(X32 - X_ref) / np.linalg.norm(X_ref)
+    assert 0 < err <= 1e-4

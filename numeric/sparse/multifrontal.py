@@ -329,30 +329,37 @@ class MultifrontalCholesky:
         U, UH = self._forward(B)
         return self._backward(U, UH)
 
-    def invert_pivots(self) -> None:
+    def invert_pivots(self, dtype=np.float32) -> None:
         """After :meth:`factor`: the inverses of every front's diagonal factor
         block, stacked over the arms of a chunk, for :meth:`solve_inverted`
         (one batched product per front instead of one ``dtrsm`` per arm and
-        front; the solves of a preconditioner, numeric.sparse.pcg).  They
-        replace the diagonal blocks (memory): :meth:`solve_factored` needs a
-        new :meth:`factor` afterwards."""
+        front; the solves of a preconditioner, numeric.sparse.pcg), stored
+        with the off-diagonal factor blocks in ``dtype`` (default single
+        precision: a solve reads the whole factor twice and is bound by memory
+        bandwidth, so half the bytes is nearly half the time, and half the
+        memory; a preconditioner needs no more than single precision).  They
+        replace the factor (memory): :meth:`solve_factored` needs a new
+        :meth:`factor` afterwards."""
+        self._inv_dtype = np.dtype(dtype)
         for ch in self._chunks:
-            inv = []
+            inv, l21 = [], []
             while ch.L11:
-                L11 = ch.L11.pop(0)
+                L11, L21 = ch.L11.pop(0), ch.L21.pop(0)
                 p = L11.shape[1]
                 # the lower triangle of L11[i].T is the factor (dpotrf leaves the other
                 # triangle as it was); its inverse, batched over the chunk's arms
                 L = np.tril(L11.transpose(0, 2, 1))
-                inv.append(np.linalg.solve(L, np.broadcast_to(np.eye(p), L11.shape)))
-            ch.Linv = inv
+                inv.append(np.linalg.solve(L, np.broadcast_to(np.eye(p), L11.shape)).astype(dtype))
+                l21.append(L21.astype(dtype))
+            ch.Linv, ch.L21 = inv, l21
 
     def solve_inverted(self, b: np.ndarray) -> np.ndarray:
         """``(A + shift I)^{-1} b`` for ``b`` (n,) or (n, k) with the factor of
         the last :meth:`factor` and the inverted pivot blocks of
-        :meth:`invert_pivots` (products with triangular inverses: the rounding
-        of an explicit inverse, fine for a preconditioner).  No hub: the
-        block-diagonal matrices of numeric.sparse.pcg."""
+        :meth:`invert_pivots`, in their precision (products with triangular
+        inverses: the rounding of an explicit inverse, fine for a
+        preconditioner); float64 out.  No hub: the block-diagonal matrices of
+        numeric.sparse.pcg."""
         if self._hub.size:
             raise ValueError("solve_inverted: only for matrices without a hub (block diagonal)")
         b = np.asarray(b, dtype=np.float64)
@@ -360,7 +367,7 @@ class MultifrontalCholesky:
         x = np.zeros(B.shape)
         for ch in self._chunks:
             fronts = ch.an.fronts
-            Y = B[ch.globs]                                   # (g, m, k), a copy
+            Y = B[ch.globs].astype(self._inv_dtype)             # (g, m, k), a copy
             for fr, Li, L21 in zip(fronts, ch.Linv, ch.L21):
                 yp = np.matmul(Li, Y[:, fr.piv])
                 Y[:, fr.piv] = yp

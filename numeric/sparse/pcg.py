@@ -24,12 +24,15 @@ independent sparse systems whose Cholesky factors stay small.  So:
 - *stopping*: relative residual ``||b - M h|| <= rtol ||b||`` or
   ``max_iterations`` CG iterations, whichever comes first.
 
-PCG started at ``h = 0`` keeps the Galerkin property ``h^T (J^T J + shift I)
-h = h^T b`` at every iterate, so LM's predicted decrease ``L(0) - L(h) =
-h^T (shift h - g) / 2`` (Madsen et al. 2004, (3.16); ``b = -g``) is exact
-for the truncated step as well: the gain ratio and the acceptance test of
-numeric.lm stay those of Algorithm 3.16, unchanged.  A step that is too
-inexact only shows as a smaller gain ratio.
+The acceptance test of numeric.lm stays that of Algorithm 3.16: the gain
+ratio of actual to predicted decrease, the predicted decrease being the
+model's ``L(0) - L(h) = -h^T g - ||J h||^2 / 2`` (one product with ``J``;
+the backend says ``inexact = True``).  For the exact step that is LM's
+``h^T (shift h - g) / 2``; PCG from ``h = 0`` with a symmetric
+preconditioner keeps it for the truncated step too (the Galerkin property
+``h^T (J^T J + shift I) h = h^T b``), to the rounding of the single-precision
+preconditioner.  A step that is too inexact only shows as a smaller gain
+ratio.
 
 The backend is ``"pcg"`` of numeric.sparse.linsolve.make_spd_solver; LM
 hands it the Jacobian through :meth:`BlockJacobiPCG.normal_equations`.
@@ -63,10 +66,17 @@ PCG_MAX_ITERATIONS = 40
 
 @dataclass(frozen=True)
 class PCGOptions:
-    """rtol : stop at ``||b - M h|| <= rtol ||b||``; max_iterations : CG cap."""
+    """rtol : stop at ``||b - M h|| <= rtol ||b||``; max_iterations : CG cap;
+    precision : ``"single"`` or ``"double"``, the preconditioner's stored
+    inverse pivot blocks and factor (numeric.sparse.multifrontal.invert_pivots)."""
 
     rtol: float = PCG_RTOL
     max_iterations: int = PCG_MAX_ITERATIONS
+    precision: str = "single"
+
+    def __post_init__(self):
+        if self.precision not in ("single", "double"):
+            raise ValueError(f"precision must be 'single' or 'double', got {self.precision!r}")
 
 
 @dataclass
@@ -89,6 +99,7 @@ class BlockJacobiPCG(SPDSolver):
     iteration itself runs in the problem's order."""
 
     name = "pcg"
+    inexact = True
 
     def __init__(self, structure: BlockArrow, options: PCGOptions = PCGOptions()):
         if not isinstance(structure, BlockArrow):
@@ -191,7 +202,7 @@ class BlockJacobiPCG(SPDSolver):
         solves, Woodbury for ``G``)."""
         mf, perm = self._mf, self._perm
         mf.factor(A_perm, shift)
-        mf.invert_pivots()
+        mf.invert_pivots(np.float32 if self.options.precision == "single" else np.float64)
         n = perm.size
         if G_perm is None or G_perm.shape[1] == 0:
             def precond(v):

@@ -144,3 +144,19 @@ def test_inverted_pivot_solves_equal_the_factor_solves():
     assert X32.dtype == np.float64 and mf._chunks[0].L21[0].dtype == np.float32
     err = np.linalg.norm(X32 - X_ref) / np.linalg.norm(X_ref)
     assert 0 < err <= 1e-4
+
+
+def test_auto_takes_pcg_only_for_a_large_hub():
+    """The direct path stays where it wins: "auto" takes the inexact step only
+    when the hub (position 0's coupled variables) has PCG_MIN_HUB of them."""
+    from numeric.sparse import BlockArrow
+    from numeric.sparse.linsolve import PCG_MIN_HUB, auto_backend
+    big = 10 ** 12
+    assert auto_backend(10 ** 4, 10 ** 6, available=big, hub=PCG_MIN_HUB) == "pcg"
+    assert auto_backend(10 ** 4, 10 ** 6, available=big, hub=PCG_MIN_HUB - 1) == "multifrontal"
+    prob = _sequence_problem()
+    assert prob.block_structure.coupled[0] < PCG_MIN_HUB
+    assert make_spd_solver("auto", structure=prob.block_structure).name in ("blockarrow", "multifrontal")
+    b = [np.arange(PCG_MIN_HUB + 10), np.arange(PCG_MIN_HUB + 10, 2 * PCG_MIN_HUB + 20)]
+    st = BlockArrow(tuple(b), coupled=(PCG_MIN_HUB, PCG_MIN_HUB))
+    assert make_spd_solver("auto", structure=st).name == "pcg"

@@ -53,7 +53,8 @@ The library backends (numeric.sparse.backends):
 - ``"dense"``: LAPACK Cholesky of the densified matrix (``scipy.linalg.cho_factor``);
   a reference for small systems.
 
-``"auto"`` takes ``"blockarrow"`` when the problem supplies its partition and
+``"auto"`` takes ``"pcg"`` when the partition's hub has at least
+:data:`PCG_MIN_HUB` coupled variables, else ``"blockarrow"`` when the problem supplies its partition and
 a position has at most :data:`BLOCKARROW_MAX_BLOCK` variables (and the dense
 blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), ``"dense"``
 for a problem without partition of at most that many variables, else
@@ -76,7 +77,7 @@ from .blockarrow import BlockArrow, _BlockArrowSolver
 from .multifrontal import MultifrontalCholesky
 from .pcg import BlockJacobiPCG, PCGOptions
 
-__all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend",
+__all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend", "PCG_MIN_HUB",
            "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
 
 #: Largest block (variables of one position) for which ``"auto"`` takes the
@@ -95,14 +96,30 @@ BLOCKARROW_MAX_BLOCK = 160
 BLOCKARROW_MEMORY_FRACTION = 0.25
 
 
-def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] = None) -> str:
+#: ``"auto"`` takes the inexact ``"pcg"`` step (numeric.sparse.pcg) when the
+#: hub -- the variables of position 0 coupled to other positions, whose dense
+#: Schur complement the direct solvers form -- has at least this many
+#: variables (3 |V|).  Measured (benchmarks/inexact_lm.py, notes/perf3.md):
+#: the joint LM stage at 625 vertices (hub 1875) is as fast or faster direct,
+#: at 2401 vertices (hub 7203) the direct factorisation costs 43 s and 4.7 GiB
+#: per iteration (the hub's fill), the PCG step a fraction of that.
+PCG_MIN_HUB = 4000
+
+
+def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] = None,
+                 hub: int = 0) -> str:
     """The backend ``"auto"`` takes for a sequence problem whose largest
     position block has ``largest_block`` variables and whose dense block-arrow
     blocks take ``dense_bytes``: ``"blockarrow"`` while the block has at most
     :data:`BLOCKARROW_MAX_BLOCK` variables and the blocks fit
     :data:`BLOCKARROW_MEMORY_FRACTION` of ``available`` bytes (default
     MemAvailable, read only when needed), else ``"multifrontal"``.  The one
-    rule: make_spd_solver and numeric.memory's estimate both ask it."""
+    rule: make_spd_solver and numeric.memory's estimate both ask it.  With
+    ``hub`` (coupled variables of the hub block) at least :data:`PCG_MIN_HUB`:
+    ``"pcg"`` (numeric.memory, which does not pass ``hub``, keeps estimating
+    the direct path: an upper bound of the inexact one's memory)."""
+    if hub >= PCG_MIN_HUB:
+        return "pcg"
     if largest_block <= BLOCKARROW_MAX_BLOCK:
         avail = available_memory_bytes() if available is None else available
         if dense_bytes <= BLOCKARROW_MEMORY_FRACTION * avail:
@@ -209,7 +226,11 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
     if name == "auto":
         if structure is None:
             return _AutoUnstructured()
-        if auto_backend(structure.largest, structure.dense_bytes()) == "blockarrow":
+        hub = structure.coupled[0] if structure.coupled else 0
+        choice = auto_backend(structure.largest, structure.dense_bytes(), hub=hub)
+        if choice == "pcg":
+            return BlockJacobiPCG(structure, PCGOptions() if pcg is None else pcg)
+        if choice == "blockarrow":
             return _BlockArrowSolver(structure)
         return _Multifrontal(structure)
     if name not in _BACKENDS:

@@ -345,11 +345,15 @@ class MultifrontalCholesky:
             inv, l21 = [], []
             while ch.L11:
                 L11, L21 = ch.L11.pop(0), ch.L21.pop(0)
-                p = L11.shape[1]
-                # the lower triangle of L11[i].T is the factor (dpotrf leaves the other
-                # triangle as it was); its inverse, batched over the chunk's arms
-                L = np.tril(L11.transpose(0, 2, 1))
-                inv.append(np.linalg.solve(L, np.broadcast_to(np.eye(p), L11.shape)).astype(dtype))
+                Li = np.empty(L11.shape, dtype=dtype)
+                for i in range(L11.shape[0]):
+                    # the lower triangle of L11[i].T is the factor (dpotrf leaves the
+                    # other triangle as it was): dtrtri reads only that triangle
+                    T, info = _lapack.dtrtri(L11[i].T, lower=1, overwrite_c=1)
+                    if info != 0:
+                        raise NotPositiveDefinite(f"singular pivot block (dtrtri info {info})")
+                    Li[i] = np.tril(T)
+                inv.append(Li)
                 l21.append(L21.astype(dtype))
             ch.Linv, ch.L21 = inv, l21
 

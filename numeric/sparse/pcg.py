@@ -21,6 +21,9 @@ independent sparse systems whose Cholesky factors stay small.  So:
 - *products*: matrix-free, ``(J^T J + shift I) v = J^T (J v) + shift v``
   with the Jacobian itself (``J^T J`` is never formed off its diagonal
   blocks);
+- *reuse*: after a rejected step LM solves again with the same matrix and a
+  larger shift; the preconditioner of the smaller shift is kept (an SPD
+  approximation all the same; no refactorisation);
 - *stopping*: relative residual ``||b - M h|| <= rtol ||b||`` or
   ``max_iterations`` CG iterations, whichever comes first.
 
@@ -114,6 +117,7 @@ class BlockJacobiPCG(SPDSolver):
                                          for k in range(sizes.size)])
         self._J = self._JT = None   # matrix-free products (normal_equations)
         self._A_perm = None
+        self._pre_for = self._precond = None   # the preconditioner and the matrix it was made for
 
     # -- the diagonal blocks in block order ---------------------------------------
     def _blocks_of(self, rowsT: Optional[sp.csr_matrix] = None, A: Optional[sp.csr_matrix] = None):
@@ -157,6 +161,7 @@ class BlockJacobiPCG(SPDSolver):
         order does not change), and ``g = J^T r`` in the problem's order.
         The Jacobian is kept for the products; ``J^T J`` is never formed."""
         self._J = self._JT = self._A_perm = None       # the previous linearisation goes first
+        self._pre_for = self._precond = None
         J = sp.csr_matrix(J)
         self._J, self._JT = J, J.T                    # J.T: a CSC view, no copy
         if dense.size:
@@ -192,8 +197,10 @@ class BlockJacobiPCG(SPDSolver):
                 return out if Gl is None else out + Gl @ (GlT @ v)
             A_perm = self._blocks_of(A=A)
             G_perm = None if Gl is None else Gl[self._perm]
-        precond = self._preconditioner(A_perm, shift, G_perm)
-        h = _pcg(apply, precond, b, self.options, self.stats)
+        if A_perm is not self._pre_for:         # a rejected step (same matrix, larger shift)
+            self._precond = self._preconditioner(A_perm, shift, G_perm)   # keeps the last one
+            self._pre_for = A_perm
+        h = _pcg(apply, self._precond, b, self.options, self.stats)
         return check_finite(h)
 
     def _preconditioner(self, A_perm, shift: float, G_perm):

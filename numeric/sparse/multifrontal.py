@@ -88,6 +88,7 @@ class _Chunk:
         self.S11 = [srcs[:, fr.e11] for fr in an.fronts]
         self.S21 = [srcs[:, fr.e21] for fr in an.fronts]
         self.L11: list = []
+        self.Linv: list = []
         self.L21: list = []
 
 
@@ -241,7 +242,7 @@ class MultifrontalCholesky:
         nh = self._hub.size
         self._LH = None                            # the previous factor goes before the new one comes
         for ch in self._chunks:
-            ch.L11, ch.L21 = [], []
+            ch.L11, ch.L21, ch.Linv = [], [], []
         HT = np.zeros((nh, nh))                    # transposed storage: H = HT.T
         Hv = HT.reshape(-1)
         Hv[self._hdst] = data[self._hsrc]
@@ -327,6 +328,62 @@ class MultifrontalCholesky:
         B = np.asarray(B, dtype=np.float64).reshape(self._n, -1)
         U, UH = self._forward(B)
         return self._backward(U, UH)
+
+    def invert_pivots(self, dtype=np.float32) -> None:
+        """After :meth:`factor`: the inverses of every front's diagonal factor
+        block, stacked over the arms of a chunk, for :meth:`solve_inverted`
+        (one batched product per front instead of one ``dtrsm`` per arm and
+        front; the solves of a preconditioner, numeric.sparse.pcg), stored
+        with the off-diagonal factor blocks in ``dtype`` (default single
+        precision: a solve reads the whole factor twice and is bound by memory
+        bandwidth, so half the bytes is nearly half the time, and half the
+        memory; a preconditioner needs no more than single precision).  They
+        replace the factor (memory): :meth:`solve_factored` needs a new
+        :meth:`factor` afterwards."""
+        self._inv_dtype = np.dtype(dtype)
+        for ch in self._chunks:
+            inv, l21 = [], []
+            while ch.L11:
+                L11, L21 = ch.L11.pop(0), ch.L21.pop(0)
+                Li = np.empty(L11.shape, dtype=dtype)
+                for i in range(L11.shape[0]):
+                    # the lower triangle of L11[i].T is the factor (dpotrf leaves the
+                    # other triangle as it was): dtrtri reads only that triangle
+                    T, info = _lapack.dtrtri(L11[i].T, lower=1, overwrite_c=1)
+                    if info != 0:
+                        raise NotPositiveDefinite(f"singular pivot block (dtrtri info {info})")
+                    Li[i] = np.tril(T)
+                inv.append(Li)
+                l21.append(L21.astype(dtype))
+            ch.Linv, ch.L21 = inv, l21
+
+    def solve_inverted(self, b: np.ndarray) -> np.ndarray:
+        """``(A + shift I)^{-1} b`` for ``b`` (n,) or (n, k) with the factor of
+        the last :meth:`factor` and the inverted pivot blocks of
+        :meth:`invert_pivots`, in their precision (products with triangular
+        inverses: the rounding of an explicit inverse, fine for a
+        preconditioner); float64 out.  No hub: the block-diagonal matrices of
+        numeric.sparse.pcg."""
+        if self._hub.size:
+            raise ValueError("solve_inverted: only for matrices without a hub (block diagonal)")
+        b = np.asarray(b, dtype=np.float64)
+        B = b.reshape(self._n, -1)
+        x = np.zeros(B.shape)
+        for ch in self._chunks:
+            fronts = ch.an.fronts
+            Y = B[ch.globs].astype(self._inv_dtype)             # (g, m, k), a copy
+            for fr, Li, L21 in zip(fronts, ch.Linv, ch.L21):
+                yp = np.matmul(Li, Y[:, fr.piv])
+                Y[:, fr.piv] = yp
+                if fr.bnd.size:
+                    Y[:, fr.bnd] -= np.matmul(L21.transpose(0, 2, 1), yp)
+            for fr, Li, L21 in zip(fronts[::-1], ch.Linv[::-1], ch.L21[::-1]):
+                xp = Y[:, fr.piv]
+                if fr.bnd.size:
+                    xp -= np.matmul(L21, Y[:, fr.bnd])
+                Y[:, fr.piv] = np.matmul(Li.transpose(0, 2, 1), xp)
+            x[ch.globs] = Y
+        return x.reshape(b.shape)
 
     def __call__(self, A, shift: float, b: np.ndarray, lowrank=None) -> np.ndarray:
         A = sp.csr_matrix(A)

@@ -158,6 +158,30 @@ def default_handle(F, V) -> Tuple[int, int]:
     return (int(min(i, j)), int(max(i, j)))
 
 
+def moving_handle(F, V) -> Optional[Tuple[int, int]]:
+    """The vertex pair (not in a common face) whose distance the mesh's first-order flexion changes
+    fastest relative to the distance squared, ``|<V_i - V_j, U_i - U_j>| / |V_i - V_j|^2`` (2.3: ``U``
+    the non-trivial infinitesimal flexion of (13), numeric.infinitesimal).  None unless the mesh has
+    exactly one.  A handle for a mesh whose farthest pair (:func:`default_handle`) barely moves to
+    first order, where a continuation in that distance stalls at once (measured on refined axial
+    T-nets: relative rate 0.02 of the largest, notes/design3.md)."""
+    from .infinitesimal import infinitesimal_flexibility
+    F = np.asarray(F)
+    inf = infinitesimal_flexibility(V, F)
+    if inf.n_nontrivial != 1:
+        return None
+    U = inf.basis[0]
+    D = V[:, None] - V[None]
+    rate = np.abs(np.sum(D * (U[:, None] - U[None]), axis=2)) / np.maximum(np.sum(D * D, axis=2), 1e-300)
+    for a in range(4):
+        for b in range(4):
+            rate[F[:, a], F[:, b]] = -1.0
+    i, j = np.unravel_index(np.argmax(rate), rate.shape)
+    if rate[i, j] <= 0:
+        return None
+    return (int(min(i, j)), int(max(i, j)))
+
+
 def handle_distances(d0: float, n_positions: int, rel_range: float) -> Tuple[np.ndarray, int]:
     """Sweep of handle distances around ``d0``: ``n_positions`` values from
     ``d0 (1 - rel_range)`` to ``d0 (1 + rel_range)``, one of them ``d0``

@@ -9,8 +9,9 @@ the sector angle alpha on row 1 and column 1, the folds ``x_i = tan(psi_i/2)`` o
 ``y_j`` of the column polylines, and the free edge lengths.  The other angles follow from the face closure
 and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x, y -> y / tau``.
 
-:func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` and minimises the vertex
-distances after the best rigid alignment (scipy.optimize.least_squares, trust-region reflective with
+:func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` (where the net marched
+from row 1 and column 1 does not close, from the Voss angles closest to all of ``T``'s sector angles
+instead) and minimises the vertex distances after the best rigid alignment (scipy.optimize.least_squares, trust-region reflective with
 finite-difference Jacobians: some 50 parameters, one construction per evaluation, cheap), and reports
 the distance reached.  :meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net,
 with M_0 the fitted net itself (parameter 0).
@@ -103,6 +104,33 @@ def _measured(G, sign_row: float, sign_col: float):
     return s_rd[0, :], s_rd[:, 0], x, y, lengths
 
 
+def _grid_sectors(G):
+    """Sector angles (m-2, n-2, 4) ``(s_rd, s_dl, s_lu, s_ur)`` of a vertex grid G (m, n, 3)
+    (numeric.angle_mesh's order)."""
+    c = G[1:-1, 1:-1]
+    r, d, l, u = G[1:-1, 2:] - c, G[2:, 1:-1] - c, G[1:-1, :-2] - c, G[:-2, 1:-1] - c
+    return np.stack([_angle(r, d), _angle(d, l), _angle(l, u), _angle(u, r)], axis=-1)
+
+
+def _angle_start(G, al_row, al_col, x, y):
+    """Voss data whose sectors are closest (least squares) to every sector angle measured on G, from
+    the data measured on row 1 and column 1 (a better start than those alone when G is far from a Voss
+    net: marching the closure from one row and one column amplifies the error, and the nets it gives
+    need not close with positive lengths; measured on Catmull-Clark refinements of designed Voss
+    3x3 nets, notes/design3.md)."""
+    from scipy.optimize import least_squares
+    meas = _grid_sectors(G)
+    I, J = len(x), len(y)
+    cut = np.cumsum([J, I - 1, I])
+
+    def data(z):
+        p = np.split(z, cut)
+        return p[0], np.concatenate([p[0][:1], p[1]]), p[2], p[3]
+
+    sol = least_squares(lambda z: (voss_sectors(*data(z)) - meas).ravel(), np.concatenate([al_row, al_col[1:], x, y]))
+    return data(sol.x)
+
+
 def _kabsch(A, B):
     """A aligned onto B by the best proper rigid motion."""
     a0, b0 = A.mean(0), B.mean(0)
@@ -133,7 +161,8 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     sr, sc = _calibrated_signs()
     al_row, al_col, x, y, lengths = _measured(G, sr, sc)
     sizes = [len(al_row), len(al_col) - 1, len(x), len(y)] + [len(lengths[k]) for k in _LENGTH_KEYS]
-    z0 = np.concatenate([al_row, al_col[1:], x, y] + [np.log(lengths[k]) for k in _LENGTH_KEYS])
+    logs = [np.log(lengths[k]) for k in _LENGTH_KEYS]
+    z0 = np.concatenate([al_row, al_col[1:], x, y] + logs)
     cut = np.cumsum(sizes)[:-1]
     diag = float(np.linalg.norm(T.max(0) - T.min(0)))
 
@@ -163,7 +192,11 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
         return ((_kabsch(X, T) - T) / diag).ravel()
 
     if build(z0) is None:
-        raise MeshError("no Voss net closes at the angles measured on the target")
+        ar, ac, xx, yy = _angle_start(G, al_row, al_col, x, y)
+        z0 = np.concatenate([ar, ac[1:], xx, yy] + logs)
+    if build(z0) is None:
+        raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
+                        "closest to them)")
     sol = least_squares(resid, z0, method="trf", x_scale="jac", max_nfev=int(max_evaluations))
     X = build(sol.x)
     if X is None:

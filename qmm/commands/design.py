@@ -43,6 +43,14 @@ def add_parser(subparsers):
     src.add_argument("--seed", type=int, default=0, help="random initial guesses from this seed (default 0; with --angles, "
                      "seed 0 draws the edge-length retries)")
     q.add_argument("--positions", "-n", type=int, default=20, metavar="N", help="positions of the flexion")
+    q.add_argument("--params", metavar="JSON",
+                   help='the type\'s discrete choices, e.g. \'{"branches": [1, 1, 1, 1]}\' for voss: every vertex '
+                        'on the branch with equal opposite folds (folds constant along every polyline: the '
+                        'discrete Voss net that `qmm refine --voss` refines in its class)')
+    q.add_argument("--tnet", action="store_true",
+                   help="trapezoidal only: realise the designed angles as an axial T-net (every face a "
+                        "trapezoid, rows in parallel planes, columns in planes through one axis; "
+                        "numeric.design.tnet), the form Catmull-Clark keeps (`qmm refine --shape-first`)")
     q.add_argument("--out", "-o", required=True, metavar="OUT.npz")
     q.add_argument("--quiet", "-q", action="store_true")
     q.set_defaults(run=run_3x3)
@@ -118,6 +126,25 @@ def _read_angles(path):
     return vals, params, drive
 
 
+def _read_params(text, t, name):
+    """The --params JSON object (the type's discrete choices), checked against the type; None if absent."""
+    from ..errors import CommandError
+    if text is None:
+        return None
+    try:
+        params = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CommandError(f"--params: not JSON ({exc.msg})") from None
+    if not isinstance(params, dict):
+        raise CommandError("--params must be a JSON object")
+    for k, v in params.items():
+        if k not in t.choices:
+            raise CommandError(f"--params: unknown choice {k!r} for type {name} (known: {sorted(t.choices)})")
+        if not isinstance(v, list) or tuple(v) not in t.choices[k]:
+            raise CommandError(f"--params: {k} must be one of {[list(c) for c in t.choices[k]]}, got {v!r}")
+    return {k: tuple(v) for k, v in params.items()}
+
+
 def _certify(seq, progress):
     from algebra.certificate import certify_sequence
     return certify_sequence(seq.positions, seq.faces, seq.grid_shape, progress=progress)
@@ -145,11 +172,14 @@ def run_3x3(args) -> int:
     if args.positions < 2:
         raise CommandError(f"--positions must be at least 2, got {args.positions}")
     t = get_type(args.type)
-    options, angles, params = DesignOptions(), None, None
+    if args.tnet and args.type != "trapezoidal":
+        raise CommandError(f"--tnet realises trapezoidal designs only, not {args.type}")
+    options, angles, params = DesignOptions(), None, _read_params(args.params, t, args.type)
     if args.angles:
-        vals, params, drive = _read_angles(args.angles)
+        vals, file_params, drive = _read_angles(args.angles)
+        params = {**file_params, **(params or {})} or None
         angles = _check_angles(np.array(vals, dtype=float))
-        unknown = set(params) - set(t.choices)
+        unknown = set(params or {}) - set(t.choices)
         if unknown:
             raise CommandError(f"{args.angles}: unknown params {sorted(unknown)} for type {args.type} "
                                f"(known: {sorted(t.choices)})")
@@ -160,6 +190,10 @@ def run_3x3(args) -> int:
     try:
         d = design_3x3(args.type, angles=angles, seed=args.seed,
                        n_positions=args.positions, params=params, options=options)
+        if args.tnet:
+            from numeric.design.tnet import realise_tnet
+            progress.say("realise the angles as an axial T-net (numeric.design.tnet)")
+            d, _ = realise_tnet(d, args.positions, seed=args.seed)
     except MeshError as exc:
         print(f"qmm design 3x3: FAILED ({exc}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED

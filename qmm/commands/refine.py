@@ -53,6 +53,11 @@ def add_parser(subparsers):
                         "(continuation in a handle distance), instead of refining every position and "
                         "re-optimising; exact where subdivision keeps the mesh in a flexible class "
                         "(translational nets, T-nets); exit 1 when the refined mesh does not flex")
+    p.add_argument("--voss", action="store_true",
+                   help="refine in the class of discrete Voss nets: per round the Voss net closest to the "
+                        "Catmull-Clark refinement of the reference position (numeric.voss_refine), its exact "
+                        "flexion certified; other positions of the input are tried when no net closes near "
+                        "the reference's refinement; exit 1 when none does")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
     return p
@@ -67,6 +72,8 @@ def run(args) -> int:
     from ..html_report import write_pipeline_report
     from ..pipelines.output import checked_outputs, pipeline_json
 
+    if args.shape_first and args.voss:
+        raise MeshError("--shape-first and --voss are two different refinements: give one")
     tol = REFINE_TOL if args.tol is None else args.tol
     if not (tol > 0):
         raise MeshError(f"--tol must be positive, got {tol}")
@@ -84,6 +91,8 @@ def run(args) -> int:
     opts = PipelineOptions(certify=not args.no_certify, polish=not args.no_certify, collisions=not args.no_collisions)
     if args.shape_first:
         return _shape_first(args, seq, opts, progress, cpath, hpath)
+    if args.voss:
+        return _voss(args, seq, opts, progress, cpath, hpath)
     run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
                                 planar=args.planar, tol=tol, iterations=iterations)
     res = run_.solver
@@ -128,6 +137,37 @@ def _shape_first(args, seq, opts, progress, cpath, hpath) -> int:
     written = write_pipeline_report(hpath, pr, f"qmm refine --shape-first: {args.input}", run_)
     print(f"{head} to {pr.sequence.n_vertices} vertices, flexed with it held ({res.iterations} iterations, "
           f"{res.time:.2f} s): {pr.summary()} -> {args.out}, {cpath.name}{written}")
+    for n in tuple(run_.notes) + tuple(pr.notes):
+        print(f"qmm refine: note: {n}")
+    return EXIT_OK
+
+
+def _voss(args, seq, opts, progress, cpath, hpath) -> int:
+    """``--voss``: qmm.pipelines.flexion.voss_refinement (other positions tried), written like the
+    default path."""
+    from numeric import MeshError
+    from numeric.export import write_sequence
+    from numeric.io import write_text
+    from ..html_report import write_pipeline_report
+    from ..pipelines.flexion import voss_refinement
+    from ..pipelines.output import pipeline_json
+    head = f"qmm refine: in the class of Voss nets, {args.rounds} round(s)"
+    if seq.grid_shape is None:
+        raise MeshError("--voss needs a regular grid mesh (grid_shape)")
+    if not 0 <= args.reference < seq.n_positions:
+        raise MeshError(f"--reference must lie in 0..{seq.n_positions - 1}, got {args.reference}")
+    try:
+        run_ = voss_refinement(seq, args.rounds, opts, reference=args.reference, progress=progress,
+                               other_positions=True)
+    except MeshError as exc:
+        print(f"{head}: no Voss net found near the refinement ({exc}); nothing written", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
+    pr = run_.pipeline
+    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
+    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
+                                         "voss": True, "fit_distances": [f.distance for f in run_.solver]}))
+    written = write_pipeline_report(hpath, pr, f"qmm refine --voss: {args.input}", run_)
+    print(f"{head} to {pr.sequence.n_vertices} vertices: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in tuple(run_.notes) + tuple(pr.notes):
         print(f"qmm refine: note: {n}")
     return EXIT_OK

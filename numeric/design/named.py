@@ -21,7 +21,7 @@ from .realise import design_3x3
 from .types import TYPES
 
 __all__ = ["voss_3x3", "isogonal_3x3", "linear_conjugate_3x3", "orthodiagonal_3x3", "trapezoidal_3x3",
-           "equimodular_3x3", "ENTRIES"]
+           "equimodular_3x3", "voss_net_3x3", "tnet_3x3", "ENTRIES"]
 
 
 def _designed(type_name, seed, n_positions, velocities) -> MeshSequence:
@@ -61,9 +61,38 @@ def equimodular_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = 
     return _designed("equimodular", seed, n_positions, velocities)
 
 
+def voss_net_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed 3x3 discrete Voss net with every vertex on the branch of equal opposite folds (the
+    ``voss`` type with ``branches (1, 1, 1, 1)``: folds constant along every polyline), the class
+    ``qmm refine --voss`` refines in (notes/design3.md)."""
+    d = design_3x3("voss", seed=seed, n_positions=n_positions, velocities=velocities,
+                   params={"branches": (1, 1, 1, 1)})
+    seq = d.sequence
+    seq.meta.update(name="voss_net_3x3", seed=seed, domain=(float(d.psi[0]), float(d.psi[-1])))
+    return seq
+
+
+def tnet_3x3(*, seed: int = 0, n_positions: int = 20, velocities: bool = True) -> MeshSequence:
+    """Designed trapezoidal 3x3 realised as an axial T-net (:mod:`.tnet`): every face a trapezoid,
+    the rows in parallel planes, the columns in planes through one axis; Catmull-Clark keeps the form,
+    so ``qmm refine --shape-first`` refines it to a mesh that flexes.  Every position is an axial T-net."""
+    from .tnet import realise_tnet
+    d, _ = realise_tnet(design_3x3("trapezoidal", seed=seed, n_positions=max(n_positions, 2)), n_positions,
+                        seed=seed, velocities=velocities)
+    seq = d.sequence
+    seq.meta.update(name="tnet_3x3", seed=seed, domain=tuple(sorted((float(d.psi[0]), float(d.psi[-1])))))
+    return seq
+
+
 ENTRIES = tuple((f"{name}_3x3", fn, f"designed planar 3x3 (4.3.1): {TYPES[name].description}; exact flexion "
                  "along the configuration curve", True, True, True)
                 for name, fn in (("voss", voss_3x3), ("isogonal", isogonal_3x3),
                                  ("linear_conjugate", linear_conjugate_3x3),
                                  ("orthodiagonal", orthodiagonal_3x3), ("trapezoidal", trapezoidal_3x3),
-                                 ("equimodular", equimodular_3x3)))
+                                 ("equimodular", equimodular_3x3))) + (
+    ("voss_net_3x3", voss_net_3x3, "designed planar 3x3 (4.3.1): a discrete Voss net, every vertex on the branch "
+     "of equal opposite folds; exact flexion along the configuration curve; refines in its class "
+     "(qmm refine --voss)", True, True, True),
+    ("tnet_3x3", tnet_3x3, "designed planar 3x3 (4.3.1): trapezoidal angles realised as an axial T-net "
+     "(rows in parallel planes, columns through one axis); exact flexion; Catmull-Clark keeps it flexible "
+     "(qmm refine --shape-first)", True, True, True))

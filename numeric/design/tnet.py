@@ -26,8 +26,8 @@ flexible: an affine image), so the axial form is the one to fit.
 Levenberg-Marquardt from random starts; 13 parameters after fixing the similarity gauge);
 :func:`realise_tnet` gives the exact flexion of that T-net: its free edge lengths fed to
 :func:`numeric.angle_mesh.planar_mesh_from_angles` along the configuration curve (:mod:`.curve`)
-through the T-net's own configuration (position 0 is the T-net itself), the corner vertices placed in
-their faces by the T-net's affine weights (a corner vertex lies on one face only).  Nothing is fitted
+through the T-net's own configuration, the corner vertices placed in their faces by the T-net's affine
+weights (a corner vertex lies on one face only).  Every position is an axial T-net again.  Nothing is fitted
 along the flexion.
 """
 from __future__ import annotations
@@ -41,8 +41,9 @@ from ..errors import MeshError
 from ..mesh import MeshSequence, grid_faces
 from .curve import CurveOptions, _walk, all_folds, central_candidates
 from .partial import grid_sector_angles
+from .realise import END_MARGIN
 
-__all__ = ["AxialTNet", "axial_tnet_positions", "fit_axial_tnet", "realise_tnet", "tnet_lengths",
+__all__ = ["AxialTNet", "axial_tnet_positions", "fit_axial_tnet", "realise_tnet", "tnet_lengths", "tnet_velocities",
            "TNET_FIT_TOL", "TNET_FIT_STARTS"]
 
 #: Largest accepted sector-angle mismatch (radians) of the fitted T-net.
@@ -205,12 +206,32 @@ def _own_configuration(S, V, lengths, W, opts):
     return best[1]
 
 
+def tnet_velocities(sectors, psi, central, lengths, weights, h: float = 1e-3):
+    """d positions / d psi_z (N, 16, 3) of the T-net's flexion: five-point differences of the exact
+    construction at psi +- h, +- 2h (and h/2), Richardson-extrapolated (as
+    numeric.design.realise.flexion_velocities, with the T-net's corners)."""
+    from .realise import _configuration       # noqa: I001
+    S = np.asarray(sectors, dtype=np.float64).reshape(2, 2, 4)
+
+    def pos(ps):
+        return _place(S, np.array([_configuration(S, p, c) for p, c in zip(ps, central)]), lengths, weights)[0]
+
+    def five(step):
+        with np.errstate(all="ignore"):
+            P = [pos(np.asarray(psi) + k * step) for k in (-2, -1, 1, 2)]
+        return (P[0] - 8 * P[1] + 8 * P[2] - P[3]) / (12 * step)
+
+    return (16 * five(h / 2) - five(h)) / 15
+
+
 def realise_tnet(design, n_positions: int | None = None, *, seed: int = 0, curve: CurveOptions = CurveOptions(),
-                 span: float = 0.6):
+                 span: float = 0.6, velocities: bool = False):
     """The designed ``trapezoidal`` 3x3 ``design`` (numeric.design.Design) realised as an axial T-net
-    with the same sector angles, and its exact flexion (module docstring): a new Design whose position
-    0 is the T-net and whose other positions follow the configuration curve one way from it (the
-    longer way, within ``span`` radians of psi_z).  Raises MeshError when no axial T-net has the
+    with the same sector angles, and its exact flexion (module docstring): a new Design whose N
+    positions follow the configuration curve through the fitted T-net (within ``span`` radians of
+    psi_z either way, 5 % off the ends of the followed stretch: the T-net's own configuration can be a
+    turning point of psi_z); every position is an axial T-net again (the flexion keeps the form,
+    measured: tests/test_coarse_to_fine_design.py); ``velocities``: also d positions / d psi_z.  Raises MeshError when no axial T-net has the
     angles or the curve is too short."""
     S = np.asarray(design.sectors, dtype=np.float64).reshape(2, 2, 4)
     n = int(design.sequence.n_positions if n_positions is None else n_positions)
@@ -228,24 +249,28 @@ def realise_tnet(design, n_positions: int | None = None, *, seed: int = 0, curve
                 return str(exc)
             if np.max(np.abs(2 * np.arctan(state))) > curve.max_fold:
                 return f"a fold above {np.degrees(curve.max_fold):.0f} degrees"
-            side = max((_walk(S, psi0, state, psi0 + s * span, curve) for s in (1.0, -1.0)), key=len)
-        if len(side) < max(n - 1, int(np.ceil(MIN_SPAN / curve.step))):
-            return f"the configuration curve from it has only {len(side)} steps"
-        found.update(L=L, W=W, psi0=psi0, state=state, side=side)
+            lo, hi = (_walk(S, psi0, state, psi0 + s * span, curve) for s in (-1.0, 1.0))
+        pts = lo[::-1] + [(psi0, np.asarray(state, dtype=np.float64), 0.0)] + hi
+        if pts[-1][0] - pts[0][0] < MIN_SPAN or len(pts) < n + 4:
+            return f"the configuration curve through it is only {pts[-1][0] - pts[0][0]:.3g} rad long"
+        found.update(L=L, W=W, psi0=psi0, pts=pts)
         return None
 
     fit = fit_axial_tnet(S.ravel(), seed=seed, accept=accept)
-    L, W, psi0, state, side = (found[k] for k in ("L", "W", "psi0", "state", "side"))
-    pick = np.unique(np.round(np.linspace(0, len(side) - 1, n)[1:]).astype(int))
-    psi = np.concatenate([[psi0], [side[k][0] for k in pick]])
-    central = np.array([[state[0], np.tan(psi0 / 2), state[1], state[2]]] +
-                       [[side[k][1][0], np.tan(side[k][0] / 2), side[k][1][1], side[k][1][2]] for k in pick])
+    L, W, psi0, pts = (found[k] for k in ("L", "W", "psi0", "pts"))
+    margin = max(2, int(round(END_MARGIN * len(pts))))       # off the curve's ends (a turning point may end it)
+    pick = np.unique(np.round(np.linspace(margin, len(pts) - 1 - margin, n)).astype(int))
+    if len(pick) < n:
+        raise MeshError(f"the configuration curve through the T-net has fewer than {n} distinct steps")
+    psi = np.array([pts[k][0] for k in pick])
+    central = np.array([[pts[k][1][0], np.tan(pts[k][0] / 2), pts[k][1][1], pts[k][1][2]] for k in pick])
     with np.errstate(all="ignore"):
         P, closure = _place(S, central, L, W)
     meta = dict(design.sequence.meta)
-    meta.update(name=f"design_{design.type}_tnet", realisation="axial T-net", parameter_values=psi,
+    meta.update(name=f"design_{design.type}_tnet", realisation="axial T-net", parameter_values=psi, tnet_psi=psi0,
                 closure_defect=closure, tnet_fit_residual=fit.residual, tnet_profile=fit.profile,
                 tnet_scales=fit.scales, tnet_heights=fit.heights,
                 lengths={k: np.asarray(v).tolist() for k, v in L.items()})
-    seq = MeshSequence(P, grid_faces(4, 4), (4, 4), meta=meta)
+    D = tnet_velocities(S, psi, central, L, W) if velocities else None
+    seq = MeshSequence(P, grid_faces(4, 4), (4, 4), velocities=D, meta=meta)
     return replace(design, psi=psi, sequence=seq, closure=closure, lengths=L, central=central), fit

@@ -9,10 +9,12 @@ handle-driven flexion of 3.5.2) and algebra (the certificate, through
    (planar faces, one family of polylines in vertical planes, closeness to a
    reference surface) by LM: "some, but not all of the constraints that define
    a flexible mesh class" (4.3.3).  Such a mesh is in general rigid.
-2. Flexibility is "restored by optimization": the handle-driven flexion of
-   3.5.2 with every mesh free (the base moves: ``free_base``), planar faces
-   kept when ``planar`` was asked, then polished and certified in the loop
-   (qmm.pipelines).  The certificate says whether a mechanism was found; the
+2. Flexibility is "restored by optimization": first the handle-driven flexion
+   of 3.5.2 with the constrained mesh held (a mesh that already flexes is
+   certified as it is: :func:`_held_flexion`); where that stops (the mesh is
+   rigid), the flexion with every mesh free (the base moves: ``free_base``),
+   planar faces kept when ``planar`` was asked, then polished and certified in
+   the loop (qmm.pipelines).  The certificate says whether a mechanism was found; the
    distance the base moved from the constrained mesh is reported.
 3. The T-net conditions are checked on the certified base mesh and the failing
    ones named (Fig. 19: "a flexible quad mesh which is not a T-net").
@@ -103,6 +105,9 @@ def explore_design(seq, req: ExploreRequest, options=None, progress=None) -> Exp
     if req.restore != "handle":
         return _restore_by_type(part, before, seq, req, options, progress)
     mesh = QuadMesh(part.V, seq.faces, grid_shape=seq.grid_shape)
+    held = _held_flexion(mesh, part, before, seq, req, options, progress)
+    if held is not None:
+        return held
     w = Weights(pl=1.0, n1=1.0) if c.planar else Weights()
     if progress:
         progress.say(f"handle-driven flexion (3.5.2), every mesh free, {req.n_positions} positions")
@@ -110,13 +115,51 @@ def explore_design(seq, req: ExploreRequest, options=None, progress=None) -> Exp
                                     planar=bool(c.planar), weights=w, tol=req.solver_tol,
                                     options=replace(FLEXION_OPTIONS, max_iterations=int(req.iterations)),
                                     callback=progress)
-    notes = (note,) if note else ()
+    notes = (HELD_RIGID_NOTE,) + ((note,) if note else ())
     if not res.success:
         return ExploreRun(part, res, None, None, before, notes)
     opts = replace(options or PipelineOptions(), free_base=True)
     out = certified_sequence(res.sequence, opts, reference=int(res.reference), base=part.V,
                              solve=StageTime(float(res.time), int(res.iterations), 1), progress=progress)
     after = tnet_conditions(out.sequence.positions[out.reference], seq.grid_shape)
+    return ExploreRun(part, res, out, after, before, notes)
+
+
+HELD_RIGID_NOTE = ("the constrained mesh does not flex with it held (the continuation of 3.5.2 stopped); "
+                   "every mesh freed")
+
+
+def _held_flexion(mesh, part, before, seq, req, options, progress):
+    """The handle-driven flexion with the constrained mesh held (continuation, numeric.flexion), certified
+    with the base held; the ExploreRun when the constrained mesh already flexes, else None.
+
+    Tried first because the free-base LM and the shape-free polish move a mesh that already flexes off
+    the flexible set (notes/design2.md: a flexible 5x5 T-net came back inconclusive, base moved 1.2e-3,
+    planarity 2.3e-4); a constrained mesh that is rigid (the usual case: "we cannot expect
+    flexibility", Fig. 19) stops the continuation at its first step, and the free route runs."""
+    from dataclasses import replace as _replace
+
+    from numeric.design.partial import tnet_conditions
+    from numeric.flexion import FLEXION_OPTIONS
+
+    from .pipelines.certified import certified_sequence
+    from .pipelines.flexion import handle_within_reach
+    from .pipelines.options import PipelineOptions
+    from .pipelines.records import StageTime
+    if progress:
+        progress.say(f"handle-driven flexion (3.5.2) with the constrained mesh held, {req.n_positions} positions")
+    res, note = handle_within_reach(mesh, req.handle, int(req.n_positions), float(req.range), free_base=False,
+                                    tol=req.solver_tol, callback=progress,
+                                    options=_replace(FLEXION_OPTIONS, max_iterations=int(req.iterations)))
+    if not res.success:
+        return None
+    opts = _replace(options or PipelineOptions(), free_base=False, free_shape=False)
+    out = certified_sequence(res.sequence, opts, reference=int(res.reference), base=part.V,
+                             solve=StageTime(float(res.time), int(res.iterations), 1), progress=progress)
+    if out.verdict != "flexible":
+        return None
+    after = tnet_conditions(out.sequence.positions[out.reference], seq.grid_shape)
+    notes = ("the constrained mesh flexes with it held: certified without moving it",) + ((note,) if note else ())
     return ExploreRun(part, res, out, after, before, notes)
 
 

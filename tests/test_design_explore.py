@@ -108,3 +108,29 @@ def test_cli_design_explore_refuses_bad_restore_before_work(tmp_path):
                  "--out", str(tmp_path / "o.npz"), cwd=root)
         assert p.returncode == 2 and msg in p.stderr and "partial-class" not in p.stderr   # no LM ran
     assert not (tmp_path / "o.npz").exists()
+
+
+def test_explore_handle_route_keeps_a_flexible_t_net_flexible():
+    """4.3.3's handle route on a mesh that already flexes (a 4x4-face discrete surface of revolution,
+    planar constraint): the held continuation certifies it as it is (notes/design2.md measured the
+    free-base route moving such a T-net off the flexible set: inconclusive, planarity 2.3e-4)."""
+    from numeric import catalog
+    from qmm.design_explore import ExploreRequest, explore_design
+    s = catalog.t_net(4, 4, seed=1, n_positions=2, velocities=False)
+    seq = MeshSequence(s.positions[:1], s.faces, s.grid_shape)
+    run = explore_design(seq, ExploreRequest(PartialConstraints(planar=True), n_positions=6))
+    pr = run.pipeline
+    assert pr is not None and pr.verdict == "flexible" and pr.certificate.tol == 1e-8
+    assert pr.base_distance == 0.0 and run.tnet.is_tnet                        # held: still the T-net
+    assert np.abs(run.partial.V - s.positions[0]).max() < 1e-9                 # the constraints held already
+    assert any("flexes with it held" in n for n in run.notes)
+
+
+def test_explore_handle_route_frees_a_rigid_constrained_mesh():
+    """A constrained bumpy grid is rigid: the held continuation stops, the free route runs (and says so)."""
+    from qmm.design_explore import HELD_RIGID_NOTE, ExploreRequest, explore_design
+    seq = MeshSequence(bumpy_grid(4, 4, seed=1)[None], grid_faces(4, 4), (4, 4))
+    run = explore_design(seq, ExploreRequest(PartialConstraints(planar=True, vertical="cols"), n_positions=4,
+                                             iterations=20))
+    assert HELD_RIGID_NOTE in run.notes
+    assert run.pipeline is None or run.pipeline.base_distance > 0.0

@@ -253,3 +253,25 @@ def test_batched_closure_agrees_with_the_curve_code():
                 assert (np.isnan(want) and np.isnan(got[b, s])) or abs(got[b, s] - want) < 1e-15
             assert np.allclose(equimodular_residuals(X[b], samples), equimodular_residuals(X, samples)[b],
                                equal_nan=True, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["voss", "isogonal", "orthodiagonal", "trapezoidal", "linear_conjugate"])
+def test_batched_residuals_equal_the_single_ones(name):
+    """The residuals take a batch (B, 16) (the Newton Jacobian's 32 evaluations in one call): each row
+    equals the residuals of that row alone (rounding), for every discrete choice of the type."""
+    import itertools
+    from numeric.design.types import TYPES
+    t = TYPES[name]
+    rng = np.random.default_rng(4)
+    X = np.stack([t.guess(rng) for _ in range(6)])
+    extra = {"normalised": True} if t.normalised else {}
+    keys = list(t.choices)
+    for combo in itertools.islice(itertools.product(*(t.choices[k] for k in keys)), 6):
+        p = dict(zip(keys, combo))
+        with np.errstate(all="ignore"):
+            R = t.residuals(X, **p, **extra)
+            one = np.stack([t.residuals(x, **p, **extra) for x in X])
+        assert R.shape == one.shape and t.vectorised
+        ok = np.isfinite(one)
+        assert np.array_equal(ok, np.isfinite(R))
+        assert np.allclose(R[ok], one[ok], rtol=1e-13, atol=1e-15)

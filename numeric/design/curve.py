@@ -23,6 +23,7 @@ Nothing is fitted.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -49,8 +50,15 @@ class CurveOptions:
 
 def _coefs(S):
     S = np.asarray(S, dtype=np.float64).reshape(2, 2, 4)
-    c = {(a, b, k): pair_coefficients(S[a, b], k) for a in (0, 1) for b in (0, 1) for k in range(4)}
-    return S, c
+    return S, _pair_table(S.tobytes())
+
+
+@lru_cache(maxsize=16)
+def _pair_table(key: bytes) -> dict:
+    """The 16 pair relations of the sectors with these bytes (cached: a curve is followed in some
+    hundred steps with one set of angles; the entries are read, never written)."""
+    S = np.frombuffer(key, dtype=np.float64).reshape(2, 2, 4)
+    return {(a, b, k): pair_coefficients(S[a, b], k) for a in (0, 1) for b in (0, 1) for k in range(4)}
 
 
 def central_candidates(S, z):

@@ -91,11 +91,12 @@ CENTRAL_SECTORS = (4 * 0 + RD, 4 * 1 + DL, 4 * 3 + LU, 4 * 2 + UR)
 
 
 def _S(X):
-    return np.asarray(X, dtype=np.float64).reshape(4, 4)
+    X = np.asarray(X, dtype=np.float64)
+    return X.reshape(X.shape[:-1] + (4, 4))
 
 
 def _planarity(X):
-    return np.sum(np.asarray(X)[list(CENTRAL_SECTORS)]) - 2 * np.pi
+    return np.sum(np.asarray(X)[..., list(CENTRAL_SECTORS)], axis=-1) - 2 * np.pi
 
 
 # the chain pairs: vertex block, pair k (edges k, k+1), x/y roles documented in .curve
@@ -105,10 +106,10 @@ _CHAIN = ((0, 0), (1, 1), (2, 3), (3, 2))   # (block, k): V11 (r,d), V12 (d,l), 
 def _monomial(S4, k, kind, branch):
     """(constant, exponent) of y = c x^e at one chain vertex."""
     c = pair_coefficients(S4, k)
-    k22, k20, k02, k11, k00 = c
+    k22, k20, k02, k11, k00 = np.moveaxis(c, -1, 0)
     if kind == "iso":
-        return quadratic_roots(k22, k11, k00)[branch], -1
-    return quadratic_roots(k02, k11, k20)[branch], 1
+        return quadratic_roots(k22, k11, k00)[..., branch], -1
+    return quadratic_roots(k02, k11, k20)[..., branch], 1
 
 
 def isogonal_exponents_ok(kinds):
@@ -118,22 +119,22 @@ def isogonal_exponents_ok(kinds):
 
 def isogonal_residuals(X, kinds=("iso",) * 4, branches=(0, 0, 0, 0)):
     """10 residuals of the isogonal type (module docstring), kinds and branches
-    per vertex block (1,1), (1,2), (2,1), (2,2)."""
+    per vertex block (1,1), (1,2), (2,1), (2,2).  X (16,) or a batch (B, 16) -> (..., 10)."""
     S = _S(X)
     out = []
     for blk, kind in enumerate(kinds):
         if kind == "iso":
-            out += [S[blk, RD] - S[blk, LU], S[blk, DL] - S[blk, UR]]
+            out += [S[..., blk, RD] - S[..., blk, LU], S[..., blk, DL] - S[..., blk, UR]]
         else:
-            out += [S[blk, RD] + S[blk, LU] - np.pi, S[blk, DL] + S[blk, UR] - np.pi]
+            out += [S[..., blk, RD] + S[..., blk, LU] - np.pi, S[..., blk, DL] + S[..., blk, UR] - np.pi]
     out.append(_planarity(X))
-    (A, e1), (c12, e2), (B, e3), (C, e4) = (_monomial(S[blk], k, kinds[blk], branches[blk])
+    (A, e1), (c12, e2), (B, e3), (C, e4) = (_monomial(S[..., blk, :], k, kinds[blk], branches[blk])
                                             for blk, k in _CHAIN)
     # V12 relates x = v, y = z: iso  v z = P -> v = P / z; anti  z = rho v -> v = z / rho
     D = c12 if kinds[1] == "iso" else 1.0 / c12
     R = C * B ** e4 * A ** (e3 * e4)
-    out.append((D - R) / (abs(D) + abs(R)))
-    return np.array(out)
+    out.append((D - R) / (np.abs(D) + np.abs(R)))
+    return np.stack(out, axis=-1)
 
 
 def _kappa(a, b, kind):
@@ -143,9 +144,9 @@ def _kappa(a, b, kind):
 
 
 def linear_conjugate_residuals(X, kappa=("S", "S")):
-    """11 residuals of Appendix B's type with the errata (module docstring)."""
+    """11 residuals of Appendix B's type with the errata (module docstring); X (16,) or (B, 16)."""
     X = np.asarray(X, dtype=np.float64)
-    g = lambda L, i: X[APPENDIX_B_LETTERS[(L, i)]]                    # noqa: E731
+    g = lambda L, i: X[..., APPENDIX_B_LETTERS[(L, i)]]               # noqa: E731
     out = [g("d", 1) + g("d", 2) + g("d", 3) + g("d", 4) - 2 * np.pi]
     for p, i, q, j in (("a", 1, "d", 1), ("b", 1, "c", 1), ("a", 3, "b", 3), ("c", 3, "d", 3),
                        ("a", 2, "c", 2), ("b", 2, "d", 2), ("a", 4, "c", 4), ("b", 4, "d", 4)):
@@ -155,7 +156,7 @@ def linear_conjugate_residuals(X, kappa=("S", "S")):
     k2 = _kappa(g("a", 2), g("b", 2), kappa[0])
     k4 = _kappa(g("a", 4), g("b", 4), kappa[1])
     out += [k4 * (mu1 - 1) / np.cos(g("d", 1)) - k2 * (lam3 - 1) / np.cos(g("d", 3)), k4 ** 2 * mu1 - lam3]
-    return np.array(out)
+    return np.stack(out, axis=-1)
 
 
 def orthodiagonal_residuals(X, normalised=False):
@@ -168,18 +169,19 @@ def orthodiagonal_residuals(X, normalised=False):
     normalised form.
     """
     S = _S(X)
-    out = [np.cos(S[b, 0]) * np.cos(S[b, 2]) - np.cos(S[b, 1]) * np.cos(S[b, 3]) for b in range(4)]
+    out = [np.cos(S[..., b, 0]) * np.cos(S[..., b, 2]) - np.cos(S[..., b, 1]) * np.cos(S[..., b, 3])
+           for b in range(4)]
     out.append(_planarity(X))
     K = []
     for blk, k in _CHAIN:
-        c = pair_coefficients(S[blk], k)
-        K.append(c / np.linalg.norm(c))
+        c = pair_coefficients(S[..., blk, :], k)
+        K.append(np.moveaxis(c / np.linalg.norm(c, axis=-1, keepdims=True), -1, 0))
     (k11, k12, k21, k22) = K           # chain vertices (1,1), (1,2), (2,1), (2,2); entries (k22, k20, k02, k11, k00)
     # involution constant of x: k02 / k22, of y: k20 / k22; equal ratios p/q = r/s as the relative
     # cross product (p s - r q) / (|p s| + |r q|), which is nan (not 0) at the degenerate q = s = 0
     def same(p, q, r, t):
         if normalised:
-            return (p * t - r * q) / (abs(p * t) + abs(r * q))
+            return (p * t - r * q) / (np.abs(p * t) + np.abs(r * q))
         return p * t - r * q
 
     out += [same(k11[2], k11[0], k12[1], k12[0]),       # z: x at (1,1), y at (1,2)
@@ -188,15 +190,15 @@ def orthodiagonal_residuals(X, normalised=False):
             same(k12[2], k12[0], k22[1], k22[0])]       # v: x at (1,2), y at (2,2)
     # products Z W = c11, V Z = c12, W U = c21, U V = c22 with c = -k11 / k22: c11 c22 = c12 c21
     out.append(same(k11[3] * k22[3], k11[0] * k22[0], k12[3] * k21[3], k12[0] * k21[0]))
-    return np.array(out)
+    return np.stack(out, axis=-1)
 
 
 def trapezoidal_residuals(X, normalised=False):
     """The orthodiagonal system plus trapezoidal faces (module docstring): 14 residuals."""
     S = _S(X)
-    trap = [S[0, RD] + S[2, UR] - np.pi, S[1, DL] + S[3, LU] - np.pi,      # central face: legs w, v
-            S[0, DL] + S[2, LU] - np.pi, S[1, RD] + S[3, UR] - np.pi]      # left, right side faces
-    return np.concatenate([orthodiagonal_residuals(X, normalised), trap])
+    trap = [S[..., 0, RD] + S[..., 2, UR] - np.pi, S[..., 1, DL] + S[..., 3, LU] - np.pi,   # central face: legs w, v
+            S[..., 0, DL] + S[..., 2, LU] - np.pi, S[..., 1, RD] + S[..., 3, UR] - np.pi]   # left, right side faces
+    return np.concatenate([orthodiagonal_residuals(X, normalised), np.stack(trap, axis=-1)], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -238,7 +240,8 @@ TYPES = {
     "voss": DesignType("voss", isogonal_residuals,
                        {"kinds": (("iso",) * 4,), "branches": tuple((i, j, k, l) for i in (0, 1) for j in (0, 1)
                                                                    for k in (0, 1) for l in (0, 1))},
-                       _iso_guess, "isogonal type, all four vertices isograms: the 3x3 discrete Voss net"),
+                       _iso_guess, "isogonal type, all four vertices isograms: the 3x3 discrete Voss net",
+                       vectorised=True),
     "isogonal": DesignType("isogonal", isogonal_residuals,
                            {"kinds": (("iso", "anti", "iso", "anti"), ("anti", "anti", "iso", "iso"),
                                       ("anti", "iso", "anti", "iso"), ("iso", "iso", "anti", "anti"),
@@ -246,16 +249,17 @@ TYPES = {
                             "branches": tuple((i, j, k, l) for i in (0, 1) for j in (0, 1)
                                               for k in (0, 1) for l in (0, 1))},
                            _iso_guess, "isogonal type with anti-isograms (opposite sectors "
-                                        "supplementary) at an even number of vertices"),
+                                        "supplementary) at an even number of vertices", vectorised=True),
     "orthodiagonal": DesignType("orthodiagonal", orthodiagonal_residuals, {}, _deltoid_guess,
                                 "orthodiagonal involutive type (T-nets of Graf and Sauer are a special case)",
-                                True),
+                                True, vectorised=True),
     "trapezoidal": DesignType("trapezoidal", trapezoidal_residuals, {}, _deltoid_guess,
-                              "orthodiagonal type with trapezoidal faces (row edges parallel): T-nets", True),
+                              "orthodiagonal type with trapezoidal faces (row edges parallel): T-nets", True,
+                              vectorised=True),
     "linear_conjugate": DesignType("linear_conjugate", linear_conjugate_residuals,
                                    {"kappa": (("S", "S"), ("S", "C"), ("C", "S"), ("C", "C"))},
                                    _b_guess, "Appendix B: linear conjugate, anti-deltoid subtype, "
-                                             "with the errata of proofs/appendix_b.py"),
+                                             "with the errata of proofs/appendix_b.py", vectorised=True),
     "equimodular": DesignType("equimodular", equimodular_residuals, {}, equimodular_guess,
                               "equimodular elliptic type (Izmestiev 2017; Nurmatov et al. 2025): the covers of "
                               "every central fold agree, closure at sampled drive folds",

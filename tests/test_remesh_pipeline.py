@@ -59,13 +59,36 @@ def test_impossible_pair_is_a_named_outcome(cathel_npz, tmp_path, capsys):
     assert "positive curvature" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("mode", ["--skew", "--planar"])
+def test_end_to_end_small_pair_certifies_flexible_through_qmm_remesh(sphere_pair, mode, tmp_path, capsys):
+    """Issue 15 item 6: a sphere patch and its rotational deformation (Fig. 7) through `qmm remesh`
+    at the default tol: remeshed along meridians and parallels, interpolated close to Phi, then the
+    discrete surface of revolution nearest M_0 flexed exactly to the one nearest M_n; the
+    certificate says flexible, with both ends within 2e-3 of Phi / Phi' (measured 1.0e-3 .. 1.2e-3)."""
+    from qmm.pipelines.remesh import REVOLUTION
+    src, out = tmp_path / "sphere.npz", tmp_path / "o.npz"
+    write_npz(src, sphere_pair.as_sequence())
+    rc = main(["remesh", str(src), mode, "--spacing", "0.15", "--positions", "8", "--out", str(out), "-q"])
+    assert rc == 0, capsys.readouterr().err
+    cert = json.loads((tmp_path / "o.certificate.json").read_text())
+    assert cert["certificate"]["verdict"] == "flexible"
+    m = cert["context"]["remesh"]
+    assert m["flexible_mesh"] == REVOLUTION
+    c = m["certified"]
+    assert c["verdict"] == "flexible" and c["E_max"] < 1e-12
+    assert c["closeness_phi"]["max"] < 2e-3 and c["closeness_phi_prime"]["max"] < 2e-3
+    assert c["planarity"]["max"] < 1e-12          # isosceles trapezoids, planar also for --skew
+    assert m["interpolation"]["E_max"] <= 1e-4
+    assert "flexible" in capsys.readouterr().out
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("skew", [False, True])
-def test_end_to_end_small_pair(sphere_pair, skew):
-    """A sphere and its rotational deformation through the whole pipeline: remeshed, interpolated
-    to E_max <= 1e-4 close to Phi, polished and certified; the verdict is whatever the
-    certificate says (measured: rigid (interval) for both, see the xfail below)."""
-    run = certified_remesh(sphere_pair, RemeshRequest(skew=skew, spacing=0.15, n_positions=8))
+def test_end_to_end_small_pair_with_the_shape_free_polish(sphere_pair, skew):
+    """in_class='never' (the step 4 of notes/remesh2.md): remeshed, interpolated to E_max <= 1e-4
+    close to Phi, polished with the shape free and certified; the verdict is whatever the
+    certificate says (measured: rigid (interval) for both)."""
+    run = certified_remesh(sphere_pair, RemeshRequest(skew=skew, spacing=0.15, n_positions=8, in_class="never"))
     assert run.outcome == DONE, run.reason
     m = run.metrics
     assert m["interpolation"]["E_max"] <= 1e-4
@@ -74,16 +97,8 @@ def test_end_to_end_small_pair(sphere_pair, skew):
         assert m["interpolation"]["planarity"]["max"] < 1e-5
     assert run.pipeline.verdict in ("flexible", "rigid", "inconclusive")
     assert m["certified"]["verdict"] == run.pipeline.verdict
+    assert m["flexible_mesh"] == "shape-free polish"
     assert json.dumps(m)      # the record is JSON-ready
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured (also after merging main at a075a88): rigid (interval) at tol 1e-8; "
-                                       "the shape-free polish stalls, and the unpolished interpolation is rigid even "
-                                       "at tol 1e-4 (notes/remesh2.md)")
-def test_end_to_end_small_pair_certifies_flexible(sphere_pair):
-    run = certified_remesh(sphere_pair, RemeshRequest(spacing=0.15, n_positions=8))
-    assert run.outcome == DONE and run.pipeline.verdict == "flexible"
 
 
 def test_interpolation_not_converging_is_a_named_outcome(sphere_pair):

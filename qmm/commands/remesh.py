@@ -37,6 +37,10 @@ def add_parser(subparsers):
     p.add_argument("--out", "-o", required=True, metavar="OUT.npz", help="output file")
     p.add_argument("--max-distance", type=float, default=None, metavar="D",
                    help="largest accepted distance of M_0 from Phi over the bbox diagonal (default 1e-2)")
+    p.add_argument("--in-class", choices=("auto", "never"), default="auto",
+                   help="auto (default): flex the discrete surface of revolution nearest the interpolation when "
+                        "both ends lie within --max-distance of Phi and Phi' (an exact flexion), else polish "
+                        "with the shape free; never: always the shape-free polish")
     p.add_argument("--no-collisions", action="store_true", help="skip the collision check")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
@@ -54,7 +58,8 @@ def run(args) -> int:
 
     cpath, hpath = checked_outputs(args.out, [args.pair])   # before any work
     req = RemeshRequest(skew=bool(args.skew), spacing=args.spacing, n_positions=args.positions,
-                        max_distance=MAX_DISTANCE if args.max_distance is None else args.max_distance)
+                        max_distance=MAX_DISTANCE if args.max_distance is None else args.max_distance,
+                        in_class=args.in_class)
     req.check()
     pair = read_pair(args.pair)
     progress = Progress("remesh", quiet=args.quiet)
@@ -70,7 +75,7 @@ def run(args) -> int:
                                          "remesh": run_.metrics}))
     written = write_pipeline_report(hpath, pr, f"qmm remesh --{kind}: {args.pair}", run_)
     g = run_.remesh.grid.grid_shape
-    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices; closeness to Phi max {m['closeness_phi']['max']:.1e} "
+    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices, {run_.metrics['flexible_mesh']}; closeness to Phi max {m['closeness_phi']['max']:.1e} "
           f"mean {m['closeness_phi']['rms']:.1e}; planarity max {m['planarity']['max']:.1e}; "
           f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
     return EXIT_OK

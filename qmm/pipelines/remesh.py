@@ -5,9 +5,18 @@
    integer-grid extraction, barycentric transfer) gives M, M';
 3. interpolation plus optimisation (numeric.remesh.flexion: 3.5.3, every weight of
    (21), closeness (19) of M_0 to Phi and M_n to Phi');
-4. the certified loop the other pipelines use (qmm.pipelines.certified:
-   shape-free polish, certificate at the default tol, densify while Theorem 3.2
-   needs positions).
+4. the flexible mesh near the interpolation's output:
+   - in the class (``in_class='auto'``, the default): the discrete surface of
+     revolution nearest M_0 (numeric.remesh.revolution_fit; Fig. 7, Prop. 2.8:
+     the conjugate net of meridians and parallels of a rotational pair gives
+     such a mesh) and its exact flexion to the one nearest M_n, accepted when
+     both ends lie within ``max_distance`` of Phi and Phi' (else the next item);
+     the certified loop then holds that net (more positions from the same
+     flexion), as qmm.pipelines.flexion.voss_refinement does for Voss nets;
+   - otherwise the certified loop the other pipelines use (qmm.pipelines.certified:
+     shape-free polish, certificate at the default tol, densify while Theorem 3.2
+     needs positions).  Measured (notes/remesh2.md): rigid on every generated pair,
+     the polish having no planarity term.
 
 Outcomes (measured and named, never a traceback; 4.1 admits each):
 ``REMESH_IMPOSSIBLE`` (no real cross field, e.g. Prop. 2.8's condition fails; or
@@ -34,7 +43,8 @@ from .options import PIPELINE_OPTIONS, PipelineOptions
 from .records import StageTime
 
 __all__ = ["RemeshRequest", "RemeshRun", "certified_remesh", "DONE", "REMESH_IMPOSSIBLE", "NOT_CONVERGING",
-           "FAR_FROM_PHI", "REMESH_SOLVER_TOL", "MAX_DISTANCE"]
+           "FAR_FROM_PHI", "REMESH_SOLVER_TOL", "MAX_DISTANCE",
+           "IN_CLASS_MODES", "REVOLUTION", "POLISHED"]
 
 DONE = "done"
 NOT_CONVERGING = "interpolation not converging"
@@ -45,6 +55,11 @@ REMESH_SOLVER_TOL = 1e-4
 #: Largest accepted distance of the certified M_0 from Phi over Phi's bbox diagonal (Table 2's
 #: closeness maxima: 2.6e-3 with lambda_cl = 0.01, 6.6e-3 with lambda_cl = 0).
 MAX_DISTANCE = 1e-2
+#: Step 4's choices: 'auto' (the surface-of-revolution net when near, else the shape-free polish),
+#: 'never' (the shape-free polish only).
+IN_CLASS_MODES = ("auto", "never")
+REVOLUTION = "discrete surface of revolution (in class)"
+POLISHED = "shape-free polish"
 
 
 @dataclass(frozen=True)
@@ -57,8 +72,11 @@ class RemeshRequest:
     n_positions: int = 20
     max_distance: float = MAX_DISTANCE
     weights: object = None
+    in_class: str = "auto"
 
     def check(self) -> None:
+        if self.in_class not in IN_CLASS_MODES:
+            raise MeshError(f"in_class must be one of {', '.join(IN_CLASS_MODES)}, got {self.in_class!r}")
         RemeshOptions(skew=self.skew, spacing=self.spacing)
         RemeshFlexOptions(n_positions=self.n_positions, planar=not self.skew)
         if not (np.isfinite(self.max_distance) and self.max_distance > 0):
@@ -118,14 +136,51 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
                          f"{fx.e_max:.1e} > {REMESH_SOLVER_TOL:.0e} ({fx.iterations} LM iterations)", rm, fx, None,
                          {"interpolation": m})
     seq = MeshSequence(fx.positions, g.F, g.grid_shape, velocities=fx.velocities, accelerations=fx.accelerations)
-    out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None,
-                             solve=StageTime(float(fx.seconds), int(fx.iterations), 1), progress=progress)
+    solve = StageTime(float(fx.seconds), int(fx.iterations), 1)
+    fit = _in_class(fx.positions, g, pair, req, say) if req.in_class == "auto" else None
+    if fit is not None:
+        net, fl, _ = fit
+        exact = fl[0]
+        out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
+                                 base=exact.positions[0], producer=lambda k: net.flexion_to(fx.positions[-1], int(k))[0],
+                                 solve=solve, progress=progress)
+    else:
+        out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None, solve=solve,
+                                 progress=progress)
     P = out.sequence.positions
     mc = dict(_metrics(P, g.F, pair), E_max=float(out.e_max), verdict=out.verdict)
     metrics = {"interpolation": m, "certified": mc, "grid_shape": list(g.grid_shape), "spacing": rm.spacing,
-               "field_source": rm.field_source, "prop28": rm.prop28}
+               "field_source": rm.field_source, "prop28": rm.prop28,
+               "flexible_mesh": REVOLUTION if fit is not None else POLISHED}
+    if fit is not None:
+        metrics["revolution_fit"] = fit[2]
     far = mc["closeness_phi"]["max"]
     if far > req.max_distance:
         return RemeshRun(FAR_FROM_PHI, f"the certified M_0 lies {far:.1e} (of the bbox diagonal) from Phi, above "
                          f"{req.max_distance:.0e}; verdict {out.verdict}", rm, fx, out, metrics)
     return RemeshRun(DONE, "", rm, fx, out, metrics)
+
+
+def _in_class(P, g, pair, req, say):
+    """Step 4's in-class candidate: ``(RevolutionFit, (MeshSequence, end distance, end theta), record)``
+    for the discrete surface of revolution nearest the interpolation's M_0 = P[0] flexed to the one
+    nearest M_n = P[-1], or None when either end lies farther than ``req.max_distance`` from Phi / Phi'
+    (the record is then said on progress)."""
+    from numeric.remesh.revolution_fit import fit_revolution_net
+    try:
+        net = fit_revolution_net(P[0], g.grid_shape)
+        fl = net.flexion_to(P[-1], int(req.n_positions))
+    except (MeshError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        say(f"no discrete surface of revolution near M_0 ({exc}): shape-free polish")
+        return None
+    seq = fl[0]
+    c0 = closeness(seq.positions[0], pair.V0, pair.F)
+    c1 = closeness(seq.positions[-1], pair.V1, pair.F)
+    rec = {"theta": [float(net.theta), float(fl[2])], "vertex_distance_m0": float(net.distance),
+           "vertex_distance_mn": float(fl[1]), "closeness_phi_max": c0[1], "closeness_phi_prime_max": c1[1],
+           "evaluations": int(net.evaluations)}
+    ok = bool(np.all(np.isfinite(seq.positions))) and max(c0[1], c1[1]) <= req.max_distance
+    say(f"discrete surface of revolution nearest M_0: vertex distance {net.distance:.1e}, closeness to Phi "
+        f"{c0[1]:.1e} / Phi' {c1[1]:.1e} (max over the bbox diagonal), theta {net.theta:.4g} -> {fl[2]:.4g}"
+        + ("" if ok else f": above {req.max_distance:.0e}, shape-free polish instead"))
+    return (net, fl, rec) if ok else None

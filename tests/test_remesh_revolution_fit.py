@@ -58,3 +58,24 @@ def test_a_mesh_far_from_any_surface_of_revolution_gets_a_large_distance():
 def test_too_small_a_grid_is_refused():
     with pytest.raises(MeshError, match="at least 3 x 3"):
         fit_revolution_net(np.zeros((4, 3)), (2, 2))
+
+
+def test_fit_to_surfaces_moves_both_ends_onto_them():
+    """Targets off a T-net by noise, the surfaces the T-net's own positions 0 and 4: the refined
+    flexion lies nearer both than the vertex fit, and is still an exact flexion."""
+    from numeric.metrics import closeness
+    from numeric.remesh.revolution_fit import fit_to_surfaces
+    s = t_net(4, 5, seed=2, n_positions=5)
+    rng = np.random.default_rng(4)
+    T0, T1 = (s.positions[k] + 0.01 * rng.normal(size=s.positions[k].shape) for k in (0, 4))
+    surf = ((s.positions[0], s.faces), (s.positions[4], s.faces))
+    fit = fit_revolution_net(T0, s.grid_shape)
+    end = fit.end_nearest(T1)
+    before = fit.flexion(3, end)
+    f2, e2 = fit_to_surfaces(fit, end, (T0, T1), surf)
+    after = f2.flexion(3, e2)
+    for k, j in ((0, 0), (-1, 1)):
+        c_before = closeness(before.positions[k], *surf[j])[1]
+        c_after = closeness(after.positions[k], *surf[j])[1]
+        assert c_after < 0.5 * c_before
+    assert isometry_metrics(after.positions, after.faces).emax < 1e-12

@@ -38,13 +38,18 @@ import numpy as np
 from ..errors import MeshError
 from ..mesh import MeshSequence, grid_faces
 
-__all__ = ["RevolutionFit", "fit_revolution_net", "DOMAIN_MARGIN"]
+__all__ = ["RevolutionFit", "fit_revolution_net", "fit_to_surfaces", "DOMAIN_MARGIN", "VERTEX_WEIGHT",
+           "SURFACE_ROUNDS"]
 
 #: Complex step of the velocities (exact to rounding for an analytic map).
 _COMPLEX_STEP = 1e-30
 #: Margin kept inside theta's domain (a leg turning horizontal ends it): the fraction of
 #: ``l_i^2`` that ``(r'_{i+1} - r'_i)^2`` may reach.
 DOMAIN_MARGIN = 0.98
+#: :func:`fit_to_surfaces`: weight of the vertex distances to the targets beside the closeness to
+#: the surfaces (the tangential position), and the outer rounds (closest points recomputed).
+VERTEX_WEIGHT = 0.1
+SURFACE_ROUNDS = 3
 
 
 def _rodrigues(w):
@@ -72,6 +77,19 @@ def _local(r, z, theta, n):
     ang = np.arange(n)[None, :] * theta
     return np.stack([r[:, None] * np.cos(ang), r[:, None] * np.sin(ang),
                      np.broadcast_to(z[:, None], (r.shape[0], n))], axis=-1)
+
+
+def _flexed_local(r, z, theta, theta1, n):
+    """Local vertices (m, n, 3) of the net with profile (r, z) at step theta, flexed to step theta1
+    (trapezoids kept: chords ``2 r_i sin(theta/2)`` and legs; real or complex theta1)."""
+    sg = np.sign(np.real(theta))
+    ch = 2 * r * np.sin(sg * theta / 2)
+    legs2 = np.diff(r) ** 2 + np.diff(z) ** 2
+    r1 = ch / (2 * np.sin(sg * theta1 / 2))
+    dr = np.diff(r1)
+    dz = np.sign(np.real(np.diff(z))) * np.sqrt(legs2 - dr * dr)
+    z1 = z[0] + np.concatenate([np.zeros(1, dtype=np.result_type(dz, 1.0)), np.cumsum(dz)])
+    return _local(r1, z1, theta1, n)
 
 
 def _kabsch(A, B):
@@ -122,19 +140,16 @@ class RevolutionFit:
 
     def local(self, theta):
         """Local vertices (m, n, 3) of the flexed net at step ``theta`` (same sign as self.theta)."""
-        sg = np.sign(self.theta)
-        m, n = self.r.shape[0], (self.grid_shape[0] if self.transposed else self.grid_shape[1])
-        ch, l = self.chords, self.legs
-        r = ch / (2 * np.sin(sg * theta / 2))
-        dr = np.diff(r)
-        dz = np.sign(np.diff(self.z)) * np.sqrt(l ** 2 - dr * dr)
-        z = self.z[0] + np.concatenate([np.zeros(1, dtype=np.result_type(theta, 1.0)), np.cumsum(dz)])
-        return _local(r, z, theta, n)
+        n = self.grid_shape[0] if self.transposed else self.grid_shape[1]
+        return _flexed_local(self.r, self.z, self.theta, theta, n)
 
-    def flexion_to(self, target, n_positions: int, max_evaluations: int = 200):
-        """N exact positions (MeshSequence with velocities) from this net (position 0, in place) to
-        the flexed net nearest ``target`` (nV, 3) after a rigid alignment (position N-1), and the
-        vertex distance of that last position to ``target`` over its bbox diagonal."""
+    def place(self, theta, rotation, origin):
+        """Vertices (nV, 3) of the net flexed to ``theta``, placed by x -> rotation x + origin."""
+        return self._order(self.local(theta)) @ np.asarray(rotation).T + origin
+
+    def end_nearest(self, target, max_evaluations: int = 200):
+        """``(theta', R', o')``: the flexed net nearest ``target`` (nV, 3) after a rigid alignment
+        (Kabsch), theta' by a bounded search over :meth:`domain` (same sign as theta)."""
         from scipy.optimize import minimize_scalar
         T = np.asarray(target, dtype=np.float64)
         diag = float(np.linalg.norm(T.max(0) - T.min(0)))
@@ -149,25 +164,38 @@ class RevolutionFit:
         res = minimize_scalar(dist, bounds=(lo, hi), method="bounded",
                               options=dict(xatol=1e-12, maxiter=int(max_evaluations)))
         th1 = sg * float(res.x)
-        X1 = self._order(self.local(th1))
-        R1, o1 = _kabsch(X1, T)
+        R1, o1 = _kabsch(self._order(self.local(th1)), T)
+        return th1, R1, o1
+
+    def flexion(self, n_positions: int, end):
+        """N exact positions (MeshSequence with velocities) from this net (position 0, in place) to
+        ``end = (theta', R', o')`` (position N-1), the placement interpolated by a screw motion
+        (a rigid motion per position keeps the isometry); velocities d/dt (t in [0, 1]) by the
+        complex step."""
+        th1, R1, o1 = end
         R0, o0 = self.rotation, self.origin
         w = _log_rotation(R1 @ R0.T)
 
         def place(t):
             th = self.theta + t * (th1 - self.theta)
-            Rt = _rodrigues(t * w) @ R0
-            return self._order(self.local(th)) @ Rt.T + ((1 - t) * o0 + t * o1)
+            return self.place(th, _rodrigues(t * w) @ R0, (1 - t) * o0 + t * o1)
 
         ts = np.linspace(0.0, 1.0, int(n_positions))
         P = np.stack([place(t) for t in ts])
         Vd = np.stack([place(t + 1j * _COMPLEX_STEP).imag / _COMPLEX_STEP for t in ts])
-        d_end = float(np.max(np.linalg.norm(P[-1] - T, axis=1)) / diag)
         m, n = self.grid_shape
-        seq = MeshSequence(P, grid_faces(m, n), (m, n), velocities=Vd,
-                           meta=dict(flexible=True, planar=True, parameter="t: theta from the fitted "
-                                     f"{self.theta:.6g} to {th1:.6g} (discrete surface of revolution)"))
-        return seq, d_end, th1
+        return MeshSequence(P, grid_faces(m, n), (m, n), velocities=Vd,
+                            meta=dict(flexible=True, planar=True, parameter="t: theta from the fitted "
+                                      f"{self.theta:.6g} to {th1:.6g} (discrete surface of revolution)"))
+
+    def flexion_to(self, target, n_positions: int, max_evaluations: int = 200):
+        """:meth:`flexion` to :meth:`end_nearest` ``target``: ``(MeshSequence, the largest vertex
+        distance of its last position to target over target's bbox diagonal, theta')``."""
+        T = np.asarray(target, dtype=np.float64)
+        end = self.end_nearest(T, max_evaluations)
+        seq = self.flexion(n_positions, end)
+        diag = float(np.linalg.norm(T.max(0) - T.min(0)))
+        return seq, float(np.max(np.linalg.norm(seq.positions[-1] - T, axis=1)) / diag), end[0]
 
 
 def _initial(G):
@@ -252,3 +280,63 @@ def fit_revolution_net(target, grid_shape, max_evaluations: int = 2000) -> Revol
     if best is None:
         raise MeshError("no discrete surface of revolution fits the target (degenerate parallels)")
     return best
+
+
+def _feet(X, surface):
+    """Closest points (nV, 3) of X on the triangulated quad mesh ``surface = (V, F)`` and the unit
+    normals (nV, 3) of their triangles (c_close (19)'s linearisation: the tangent plane there)."""
+    from ..residuals import closest_points
+    V, F = np.asarray(surface[0], dtype=np.float64), np.asarray(surface[1], dtype=np.int64)
+    tris = np.concatenate([F[:, [0, 1, 2]], F[:, [0, 2, 3]]], axis=0)
+    foot, tri = closest_points(X, V, tris)
+    A, B, C = (V[tris[tri, k]] for k in range(3))
+    nrm = np.cross(B - A, C - A)
+    return foot, nrm / np.maximum(np.linalg.norm(nrm, axis=1), 1e-300)[:, None]
+
+
+def fit_to_surfaces(fit: RevolutionFit, end, targets, surfaces, vertex_weight: float = VERTEX_WEIGHT,
+                    rounds: int = SURFACE_ROUNDS, max_evaluations: int = 200):
+    """Both ends of a fitted flexion moved onto the given surfaces (closeness c_close (19), paper
+    3.5.3 / 4.1): ``fit`` (M_0's net) and ``end = (theta', R', o')`` are refined together so that
+    the net lies near ``surfaces[0] = (V, F)`` (Phi) and its flexion to theta' near ``surfaces[1]``
+    (Phi'), the vertices held near ``targets = (M_0, M_n)`` with ``vertex_weight`` (the tangential
+    position, which closeness leaves free).  ``rounds`` outer rounds, closest points and their
+    tangent planes recomputed each round (as numeric.residuals.CClose), each a least-squares solve
+    (scipy trust-region reflective, finite differences, 2 m + 14 parameters).  Returns the refined
+    ``(RevolutionFit, end)``; distances in the fit are to ``targets[0]``."""
+    from scipy.optimize import least_squares
+    T0, T1 = (np.asarray(t, dtype=np.float64) for t in targets)
+    diag = float(np.linalg.norm(T0.max(0) - T0.min(0)))
+    m = fit.r.shape[0]
+    n = fit.grid_shape[0] if fit.transposed else fit.grid_shape[1]
+    order = fit._order
+    R0, o0, th0, r0, z0 = fit.rotation, fit.origin, fit.theta, fit.r, fit.z
+    th1, R1, o1 = end
+    nfev = fit.evaluations
+    for _ in range(int(rounds)):
+        X0 = order(_local(r0, z0, th0, n)) @ R0.T + o0
+        X1 = order(_flexed_local(r0, z0, th0, th1, n)) @ R1.T + o1
+        (f0, n0), (f1, n1) = _feet(X0, surfaces[0]), _feet(X1, surfaces[1])
+
+        def unpack(x, R0=R0, o0=o0, R1=R1, o1=o1):
+            return (_rodrigues(x[:3]) @ R0, o0 + x[3:6], x[6], x[7:7 + m], x[7 + m:7 + 2 * m], x[7 + 2 * m],
+                    _rodrigues(x[8 + 2 * m:11 + 2 * m]) @ R1, o1 + x[11 + 2 * m:])
+
+        def resid(x, f0=f0, n0=n0, f1=f1, n1=n1, unpack=unpack):
+            Ra, oa, th, r, z, t1, Rb, ob = unpack(x)
+            Y0 = order(_local(r, z, th, n)) @ Ra.T + oa
+            with np.errstate(invalid="ignore"):          # a trial step outside theta's domain: NaN -> 1
+                Y1 = order(_flexed_local(r, z, th, t1, n)) @ Rb.T + ob
+            out = [np.sum((Y0 - f0) * n0, 1), np.sum((Y1 - f1) * n1, 1),
+                   vertex_weight * (Y0 - T0).ravel(), vertex_weight * (Y1 - T1).ravel()]
+            return np.nan_to_num(np.concatenate(out) / diag, nan=1.0)
+
+        x0 = np.concatenate([np.zeros(6), [th0], r0, z0, [th1], np.zeros(6)])
+        sol = least_squares(resid, x0, method="trf", x_scale="jac", max_nfev=int(max_evaluations))
+        nfev += int(sol.nfev)
+        R0, o0, th0, r0, z0, th1, R1, o1 = unpack(sol.x)
+    X0 = order(_local(r0, z0, th0, n)) @ R0.T + o0
+    d = np.linalg.norm(X0 - T0, axis=1) / diag
+    out = RevolutionFit(fit.transposed, R0, o0, float(th0), r0, z0, fit.grid_shape, X0, float(d.max()),
+                        float(np.sqrt(np.mean(d * d))), nfev)
+    return out, (float(th1), R1, o1)

@@ -139,10 +139,9 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
     solve = StageTime(float(fx.seconds), int(fx.iterations), 1)
     fit = _in_class(fx.positions, g, pair, req, say) if req.in_class == "auto" else None
     if fit is not None:
-        net, fl, _ = fit
-        exact = fl[0]
+        net, end, exact, _ = fit
         out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
-                                 base=exact.positions[0], producer=lambda k: net.flexion_to(fx.positions[-1], int(k))[0],
+                                 base=exact.positions[0], producer=lambda k: net.flexion(int(k), end),
                                  solve=solve, progress=progress)
     else:
         out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None, solve=solve,
@@ -153,7 +152,7 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
                "field_source": rm.field_source, "prop28": rm.prop28,
                "flexible_mesh": REVOLUTION if fit is not None else POLISHED}
     if fit is not None:
-        metrics["revolution_fit"] = fit[2]
+        metrics["revolution_fit"] = fit[3]
     far = mc["closeness_phi"]["max"]
     if far > req.max_distance:
         return RemeshRun(FAR_FROM_PHI, f"the certified M_0 lies {far:.1e} (of the bbox diagonal) from Phi, above "
@@ -162,25 +161,25 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
 
 
 def _in_class(P, g, pair, req, say):
-    """Step 4's in-class candidate: ``(RevolutionFit, (MeshSequence, end distance, end theta), record)``
-    for the discrete surface of revolution nearest the interpolation's M_0 = P[0] flexed to the one
-    nearest M_n = P[-1], or None when either end lies farther than ``req.max_distance`` from Phi / Phi'
-    (the record is then said on progress)."""
-    from numeric.remesh.revolution_fit import fit_revolution_net
+    """Step 4's in-class candidate: ``(RevolutionFit, end, MeshSequence, record)`` for the discrete
+    surface of revolution nearest the interpolation's M_0 = P[0], flexed to the one nearest M_n =
+    P[-1], both ends then moved towards Phi and Phi' (numeric.remesh.revolution_fit.fit_to_surfaces);
+    None when either end lies farther than ``req.max_distance`` from Phi / Phi' (said on progress)."""
+    from numeric.remesh.revolution_fit import fit_revolution_net, fit_to_surfaces
     try:
         net = fit_revolution_net(P[0], g.grid_shape)
-        fl = net.flexion_to(P[-1], int(req.n_positions))
+        end = net.end_nearest(P[-1])
+        net, end = fit_to_surfaces(net, end, (P[0], P[-1]), ((pair.V0, pair.F), (pair.V1, pair.F)))
+        seq = net.flexion(int(req.n_positions), end)
     except (MeshError, FloatingPointError, np.linalg.LinAlgError) as exc:
         say(f"no discrete surface of revolution near M_0 ({exc}): shape-free polish")
         return None
-    seq = fl[0]
     c0 = closeness(seq.positions[0], pair.V0, pair.F)
     c1 = closeness(seq.positions[-1], pair.V1, pair.F)
-    rec = {"theta": [float(net.theta), float(fl[2])], "vertex_distance_m0": float(net.distance),
-           "vertex_distance_mn": float(fl[1]), "closeness_phi_max": c0[1], "closeness_phi_prime_max": c1[1],
-           "evaluations": int(net.evaluations)}
+    rec = {"theta": [float(net.theta), float(end[0])], "vertex_distance_m0": float(net.distance),
+           "closeness_phi_max": c0[1], "closeness_phi_prime_max": c1[1], "evaluations": int(net.evaluations)}
     ok = bool(np.all(np.isfinite(seq.positions))) and max(c0[1], c1[1]) <= req.max_distance
     say(f"discrete surface of revolution nearest M_0: vertex distance {net.distance:.1e}, closeness to Phi "
-        f"{c0[1]:.1e} / Phi' {c1[1]:.1e} (max over the bbox diagonal), theta {net.theta:.4g} -> {fl[2]:.4g}"
+        f"{c0[1]:.1e} / Phi' {c1[1]:.1e} (max over the bbox diagonal), theta {net.theta:.4g} -> {end[0]:.4g}"
         + ("" if ok else f": above {req.max_distance:.0e}, shape-free polish instead"))
-    return (net, fl, rec) if ok else None
+    return (net, end, seq, rec) if ok else None

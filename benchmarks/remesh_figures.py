@@ -2,6 +2,7 @@
 ablation of Table 2, on generated pairs.
 
 Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip-ablation] [--raw] [--png DIR]
+       [--samples S] [--spacing H] [--positions N] [--only planar|skew] [--in-class auto|never]
 
 (1) Figs. 12 / 13: qmm.pipelines.remesh.certified_remesh on
     - Fig. 12 (planar): a sphere patch and its rotational deformation c = 1.2 (Prop. 2.8 holds);
@@ -35,12 +36,14 @@ from qmm.pipelines.remesh import RemeshRequest, _metrics, certified_remesh  # no
 
 _CAT = (lambda s: np.sqrt(1 + s * s), lambda s: s / np.sqrt(1 + s * s))
 GRID = dict(grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
+SAMPLES = 17
 EXAMPLES = {
-    "Fig. 12 (planar): sphere / rotational c=1.2": (False, lambda: revolution_deformation_pair(17, 17, **GRID)),
+    "Fig. 12 (planar): sphere / rotational c=1.2": (False, lambda: revolution_deformation_pair(SAMPLES, SAMPLES,
+                                                                                               **GRID)),
     "Fig. 13 (skew): catenoid / rotational c=0.8": (True, lambda: revolution_deformation_pair(
-        17, 17, meridian=_CAT, stretch=0.8, **GRID)),
+        SAMPLES, SAMPLES, meridian=_CAT, stretch=0.8, **GRID)),
 }
-SPACING, N_POSITIONS = 0.12, 20
+SPACING, N_POSITIONS, IN_CLASS, ONLY = 0.12, 20, "auto", None
 PAPER = {False: "Table 1 row 12: |V| 1048, E_max 6.0e-05; Table 2: closeness 7.2e-04 avg / 2.6e-03 max, "
                 "planarity 9.2e-06 / 4.9e-05",
          True: "Table 1 row 13: |V| 745, E_max 1.8e-05"}
@@ -97,13 +100,17 @@ def _png(path, pair, run, title):
 
 
 def figures(repeat: int, png_dir=None):
-    print(f"\n(1) Figs. 12 / 13: spacing {SPACING}, N = {N_POSITIONS}, tol 1e-8 (the certifier's default)")
+    print(f"\n(1) Figs. 12 / 13: pairs sampled {SAMPLES} x {SAMPLES}, spacing {SPACING}, N = {N_POSITIONS}, "
+          f"in_class {IN_CLASS}, tol 1e-8 (the certifier's default)")
     for name, (skew, gen) in EXAMPLES.items():
+        if ONLY is not None and skew != (ONLY == "skew"):
+            continue
         pair = gen()
         best = None
         for _ in range(repeat):
             w, c = time.perf_counter(), time.process_time()
-            run = certified_remesh(pair, RemeshRequest(skew=skew, spacing=SPACING, n_positions=N_POSITIONS))
+            run = certified_remesh(pair, RemeshRequest(skew=skew, spacing=SPACING, n_positions=N_POSITIONS,
+                                                       in_class=IN_CLASS))
             w, c = time.perf_counter() - w, time.process_time() - c
             if best is None or w < best[0]:
                 best = (w, c, run)
@@ -112,7 +119,11 @@ def figures(repeat: int, png_dir=None):
         print(f"  outcome: {run.outcome}" + (f" ({run.reason})" if run.reason else ""))
         if run.remesh.grid is not None:
             g = run.remesh.grid.grid_shape
-            print(f"  M: {g[0]} x {g[1]} vertices, cross field by {run.remesh.field_source}; {run.remesh.prop28}")
+            print(f"  M: {g[0]} x {g[1]} = {g[0] * g[1]} vertices, cross field by {run.remesh.field_source}; "
+                  f"{run.remesh.prop28}")
+        if "flexible_mesh" in run.metrics:
+            print(f"  flexible mesh: {run.metrics['flexible_mesh']}"
+                  + (f" {run.metrics['revolution_fit']}" if "revolution_fit" in run.metrics else ""))
         for stage in ("interpolation", "certified"):
             m = run.metrics.get(stage)
             if m is None:
@@ -123,7 +134,11 @@ def figures(repeat: int, png_dir=None):
                   + (f"; verdict {m['verdict']}" if "verdict" in m else ""))
         if run.pipeline is not None:
             print(f"  certificate: {run.pipeline.summary()}")
-        print(f"  time: {w:.1f} s wall (best of {repeat}), {c:.1f} s CPU")
+        print(f"  time: {w:.1f} s wall (best of {repeat}), {c:.1f} s CPU; load {os.getloadavg()[0]:.1f}")
+        if "seconds" in run.metrics:
+            sec = run.metrics["seconds"]
+            print("  wall by stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in sec.items())
+                  + f", other (collisions, report) {w - sum(sec.values()):.1f} s")
         print(f"  paper: {PAPER[skew]}")
         if png_dir and run.remesh.grid is not None and run.flexion is not None:
             path = os.path.join(png_dir, "remesh_fig13.png" if skew else "remesh_fig12.png")
@@ -181,6 +196,7 @@ def _run(pair, g, weights):
 
 
 def main():
+    global SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-figures", action="store_true")
@@ -188,7 +204,13 @@ def main():
     ap.add_argument("--raw", action="store_true", help="also (3): the unpolished interpolation certified at "
                     "tol 1e-8 / 1e-6 / 1e-4")
     ap.add_argument("--png", metavar="DIR", default=None, help="write remesh_fig12.png / remesh_fig13.png there")
+    ap.add_argument("--samples", type=int, default=SAMPLES, help="vertices a side of the sampled pairs")
+    ap.add_argument("--spacing", type=float, default=SPACING, help="edge length of M")
+    ap.add_argument("--positions", type=int, default=N_POSITIONS, help="N")
+    ap.add_argument("--only", choices=("planar", "skew"), default=None)
+    ap.add_argument("--in-class", choices=("auto", "never"), default=IN_CLASS)
     a = ap.parse_args()
+    SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY = a.samples, a.spacing, a.positions, a.in_class, a.only
     _header()
     if not a.skip_figures:
         figures(a.repeat, a.png)

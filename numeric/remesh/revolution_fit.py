@@ -49,6 +49,8 @@ DOMAIN_MARGIN = 0.98
 #: :func:`fit_to_surfaces`: weight of the vertex distances to the targets beside the closeness to
 #: the surfaces (the tangential position), and the outer rounds (closest points recomputed).
 VERTEX_WEIGHT = 0.1
+#: Points of the scan of theta' in :meth:`RevolutionFit.end_nearest`.
+END_SCAN = 120
 SURFACE_ROUNDS = 3
 
 
@@ -149,7 +151,8 @@ class RevolutionFit:
 
     def end_nearest(self, target, max_evaluations: int = 200):
         """``(theta', R', o')``: the flexed net nearest ``target`` (nV, 3) after a rigid alignment
-        (Kabsch), theta' by a bounded search over :meth:`domain` (same sign as theta)."""
+        (Kabsch), theta' by a geometric scan of END_SCAN points over :meth:`domain` and a bounded
+        search around the best (same sign as theta)."""
         from scipy.optimize import minimize_scalar
         T = np.asarray(target, dtype=np.float64)
         diag = float(np.linalg.norm(T.max(0) - T.min(0)))
@@ -161,7 +164,11 @@ class RevolutionFit:
             R, o = _kabsch(X, T)
             return float(np.sqrt(np.mean(np.sum((X @ R.T + o - T) ** 2, axis=1)))) / diag
 
-        res = minimize_scalar(dist, bounds=(lo, hi), method="bounded",
+        # the distance is multimodal in theta' (measured: a bounded search over the whole domain
+        # stopped at 1.76 for a true 0.112): a geometric scan first, then a bounded search around its best
+        grid = np.geomspace(max(lo, 1e-6 * abs(self.theta)), hi * (1 - 1e-9), END_SCAN)
+        k = int(np.argmin([dist(a) for a in grid]))
+        res = minimize_scalar(dist, bounds=(grid[max(k - 1, 0)], grid[min(k + 1, END_SCAN - 1)]), method="bounded",
                               options=dict(xatol=1e-12, maxiter=int(max_evaluations)))
         th1 = sg * float(res.x)
         R1, o1 = _kabsch(self._order(self.local(th1)), T)

@@ -27,6 +27,7 @@ diagonal), ``DONE`` (the work ran: the verdict says what the certificate found).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 from typing import Optional
 
@@ -137,7 +138,9 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
                          {"interpolation": m})
     seq = MeshSequence(fx.positions, g.F, g.grid_shape, velocities=fx.velocities, accelerations=fx.accelerations)
     solve = StageTime(float(fx.seconds), int(fx.iterations), 1)
+    t_fit = time.perf_counter()
     fit = _in_class(fx.positions, g, pair, req, say) if req.in_class == "auto" else None
+    t_fit = time.perf_counter() - t_fit
     if fit is not None:
         net, end, exact, _ = fit
         out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
@@ -153,6 +156,8 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
                "flexible_mesh": REVOLUTION if fit is not None else POLISHED}
     if fit is not None:
         metrics["revolution_fit"] = fit[3]
+    metrics["seconds"] = dict({"remesh": float(rm.seconds), "interpolation": float(fx.seconds), "in_class_fit": t_fit},
+                              **{k: float(v.seconds) for k, v in out.stages.items() if k != "solve"})
     far = mc["closeness_phi"]["max"]
     if far > req.max_distance:
         return RemeshRun(FAR_FROM_PHI, f"the certified M_0 lies {far:.1e} (of the bbox diagonal) from Phi, above "

@@ -11,10 +11,10 @@ Usage: python benchmarks/remesh_figures.py [--repeat 3] [--skip-figures] [--skip
     0.12, N = 20.  Printed: the extracted grid, closeness of M_0 to Phi (max and mean over Phi's
     bbox diagonal), planarity (max over all positions), E_max, the verdict, times (wall best of
     --repeat, CPU of that run).  The paper's figures beside (Table 1 rows 12, 13; Table 2).
-(2) Table 2: the interpolation of (1)'s planar example with each weight group of (21) set to 0 in
-    turn, measured on the interpolation's output (Table 2 measures the optimised meshes; the
-    exact polish that follows ignores the weights): isometry E_2 / E_max, planarity (rms / max),
-    closeness of M_0 to Phi (rms / max); ours beside the paper's.
+(2) Table 2: (1)'s planar example through the whole pipeline with each weight group of (21) set
+    to 0 in turn in the interpolation, measured on the interpolation's output and on the final
+    (certified) sequence: isometry E_2 / E_max, planarity (rms / max), closeness of M_0 to Phi
+    (rms / max); ours beside the paper's, with the outcome and the verdict.
 """
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ EXAMPLES = {
     "Fig. 13 (skew): catenoid / rotational c=0.8": (True, lambda: revolution_deformation_pair(
         SAMPLES, SAMPLES, meridian=_CAT, stretch=0.8, **GRID)),
 }
-SPACING, N_POSITIONS, IN_CLASS, ONLY = 0.12, 20, "auto", None
+SPACING, N_POSITIONS, IN_CLASS, ONLY, OPTIMISE = 0.12, 20, "auto", None, "auto"
 PAPER = {False: "Table 1 row 12: |V| 1048, E_max 6.0e-05; Table 2: closeness 7.2e-04 avg / 2.6e-03 max, "
                 "planarity 9.2e-06 / 4.9e-05",
          True: "Table 1 row 13: |V| 745, E_max 1.8e-05"}
@@ -101,7 +101,7 @@ def _png(path, pair, run, title):
 
 def figures(repeat: int, png_dir=None):
     print(f"\n(1) Figs. 12 / 13: pairs sampled {SAMPLES} x {SAMPLES}, spacing {SPACING}, N = {N_POSITIONS}, "
-          f"in_class {IN_CLASS}, tol 1e-8 (the certifier's default)")
+          f"in_class {IN_CLASS}, field optimisation {OPTIMISE}, tol 1e-8 (the certifier's default)")
     for name, (skew, gen) in EXAMPLES.items():
         if ONLY is not None and skew != (ONLY == "skew"):
             continue
@@ -110,7 +110,7 @@ def figures(repeat: int, png_dir=None):
         for _ in range(repeat):
             w, c = time.perf_counter(), time.process_time()
             run = certified_remesh(pair, RemeshRequest(skew=skew, spacing=SPACING, n_positions=N_POSITIONS,
-                                                       in_class=IN_CLASS))
+                                                       in_class=IN_CLASS, optimise=OPTIMISE))
             w, c = time.perf_counter() - w, time.process_time() - c
             if best is None or w < best[0]:
                 best = (w, c, run)
@@ -147,27 +147,44 @@ def figures(repeat: int, png_dir=None):
 
 
 def ablation():
+    """Table 2 on the final pipeline: each weight group of (21) set to 0 in the interpolation, then
+    the rest of the pipeline (in-class step or polish, certificate) as it is."""
     name, (skew, gen) = next(iter(EXAMPLES.items()))
     pair = gen()
-    rm = remesh_pair(pair, RemeshOptions(spacing=SPACING))
-    g = rm.grid
-    print(f"\n(2) Table 2 ablation on {name}: {g.grid_shape[0]} x {g.grid_shape[1]} vertices, N = {N_POSITIONS}; "
-          f"interpolation output (before the polish); closeness of M_0 to Phi")
-    base = _run(pair, g, PLANAR_WEIGHTS)
-    print(f"  all weights (Table 1 row 12): isometry E_2 {base['E_2']:.1e} / E_max {base['E_max']:.1e}; planarity "
-          f"{base['planarity']['rms']:.1e} / {base['planarity']['max']:.1e}; closeness "
-          f"{base['closeness_phi']['rms']:.1e} / {base['closeness_phi']['max']:.1e}")
-    print(f"  {'weight change':<38}{'effect':<11}{'ours l2 average':<24}{'ours maximum':<24}"
-          f"{'paper l2 average':<22}paper maximum")
-    for label, change, effect, p_avg, p_max in ABLATION:
-        m = _run(pair, g, PLANAR_WEIGHTS.but(**change))
-        key = {"isometry": ("E_2", "E_max"), "planarity": ("planarity",), "closeness": ("closeness_phi",)}[effect]
-        if effect == "isometry":
-            a0, a1, m0, m1 = base["E_2"], m["E_2"], base["E_max"], m["E_max"]
-        else:
-            a0, a1 = base[key[0]]["rms"], m[key[0]]["rms"]
-            m0, m1 = base[key[0]]["max"], m[key[0]]["max"]
-        print(f"  {label:<38}{effect:<11}{a0:.1e} -> {a1:.1e}{'':<6}{m0:.1e} -> {m1:.1e}{'':<6}{p_avg:<22}{p_max}")
+    print(f"\n(2) Table 2 ablation on {name}, the whole pipeline (qmm.pipelines.remesh.certified_remesh), "
+          f"N = {N_POSITIONS}; interpolation = its output, final = the certified sequence; closeness of M_0 to Phi")
+    runs = [("all weights (Table 1 row 12)", PLANAR_WEIGHTS, None, "", "", "")]
+    runs += [(label, PLANAR_WEIGHTS.but(**change), effect, p_avg, p_max, "") for label, change, effect, p_avg, p_max
+             in ABLATION]
+    base = None
+    print(f"  {'weight change':<38}{'effect':<11}{'interpolation avg / max':<26}{'final avg / max':<24}"
+          f"{'paper avg':<22}{'paper max':<22}outcome, verdict, flexible mesh")
+    for label, w, effect, p_avg, p_max, _ in runs:
+        c = time.process_time()
+        run = certified_remesh(pair, RemeshRequest(skew=False, spacing=SPACING, n_positions=N_POSITIONS, weights=w,
+                                                   in_class=IN_CLASS, optimise=OPTIMISE))
+        c = time.process_time() - c
+        mi, mf = run.metrics.get("interpolation", {}), run.metrics.get("certified")
+        if base is None:
+            base = (mi, mf)
+            g = run.metrics.get("grid_shape")
+            print(f"  (M: {g} vertices)")
+        effects = [effect] if effect else ["isometry", "planarity", "closeness"]
+        for eff in effects:
+            vi, vf = _pick(mi, eff), (_pick(mf, eff) if mf else None)
+            fin = f"{vf[0]:.1e} / {vf[1]:.1e}" if vf else "-"
+            print(f"  {label:<38}{eff:<11}{vi[0]:.1e} / {vi[1]:.1e}{'':<9}{fin:<24}{p_avg:<22}{p_max:<22}"
+                  f"{run.outcome}, {mf['verdict'] if mf else '-'}, {run.metrics.get('flexible_mesh', '-')} "
+                  f"({c:.0f} s CPU)")
+            label = ""
+
+
+def _pick(m, effect):
+    """(average, maximum) of an effect in a metrics dict (isometry: E_2 / E_max)."""
+    if effect == "isometry":
+        return m.get("E_2", float("nan")), m["E_max"]
+    key = {"planarity": "planarity", "closeness": "closeness_phi"}[effect]
+    return m[key]["rms"], m[key]["max"]
 
 
 def raw_certificates(tols=(1e-8, 1e-6, 1e-4)):
@@ -189,14 +206,8 @@ def raw_certificates(tols=(1e-8, 1e-6, 1e-4)):
                   f"{cert.flexibility_defect:.1e}" + (f" ({cert.reasons[0]})" if cert.reasons else ""))
 
 
-def _run(pair, g, weights):
-    fx = interpolate_close(g.V0, g.V1, g.F, (pair.V0, pair.F), (pair.V1, pair.F),
-                           RemeshFlexOptions(n_positions=N_POSITIONS, planar=True, weights=weights))
-    return dict(_metrics(fx.positions, g.F, pair), E_max=fx.e_max, E_2=fx.e2)
-
-
 def main():
-    global SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY
+    global SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY, OPTIMISE
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-figures", action="store_true")
@@ -209,8 +220,11 @@ def main():
     ap.add_argument("--positions", type=int, default=N_POSITIONS, help="N")
     ap.add_argument("--only", choices=("planar", "skew"), default=None)
     ap.add_argument("--in-class", choices=("auto", "never"), default=IN_CLASS)
+    ap.add_argument("--optimise", choices=("auto", "never", "always"), default=OPTIMISE,
+                    help="the cross field's 3.2.2 optimisation (numeric.remesh.RemeshOptions.optimise)")
     a = ap.parse_args()
     SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY = a.samples, a.spacing, a.positions, a.in_class, a.only
+    OPTIMISE = a.optimise
     _header()
     if not a.skip_figures:
         figures(a.repeat, a.png)

@@ -41,6 +41,10 @@ def add_parser(subparsers):
                    help="auto (default): flex the discrete surface of revolution nearest the interpolation when "
                         "both ends lie within --max-distance of Phi and Phi' (an exact flexion), else polish "
                         "with the shape free; never: always the shape-free polish")
+    p.add_argument("--field", choices=("auto", "pencil", "optimise"), default="auto",
+                   help="cross field: auto (default: the per-face pencil, the optimisation of 3.2.2 where a face "
+                        "has no solution or, planar, an ill-conditioned one), pencil (never optimise: measured "
+                        "1000x faster on a 33 x 33 pair), optimise (always)")
     p.add_argument("--no-collisions", action="store_true", help="skip the collision check")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
@@ -59,7 +63,8 @@ def run(args) -> int:
     cpath, hpath = checked_outputs(args.out, [args.pair])   # before any work
     req = RemeshRequest(skew=bool(args.skew), spacing=args.spacing, n_positions=args.positions,
                         max_distance=MAX_DISTANCE if args.max_distance is None else args.max_distance,
-                        in_class=args.in_class)
+                        in_class=args.in_class,
+                        optimise={"auto": "auto", "pencil": "never", "optimise": "always"}[args.field])
     req.check()
     pair = read_pair(args.pair)
     progress = Progress("remesh", quiet=args.quiet)

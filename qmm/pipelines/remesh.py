@@ -35,7 +35,7 @@ import numpy as np
 
 from numeric import MeshSequence
 from numeric.errors import MeshError
-from numeric.metrics import closeness, planarity
+from numeric.metrics import closeness, isometry_metrics, planarity
 from numeric.remesh.flexion import RemeshFlexOptions, interpolate_close
 from numeric.remesh.remesh import REMESH_IMPOSSIBLE, RemeshOptions, remesh_pair
 
@@ -66,7 +66,8 @@ POLISHED = "shape-free polish"
 @dataclass(frozen=True)
 class RemeshRequest:
     """skew (3.3) or planar (3.2); spacing (edge length of M, None: default); n_positions N;
-    max_distance (FAR_FROM_PHI above it); weights (None: Table 1 rows 12 / 13)."""
+    max_distance (FAR_FROM_PHI above it); weights (None: Table 1 rows 12 / 13); in_class
+    (IN_CLASS_MODES); optimise (the cross field's 3.2.2 optimisation: numeric.remesh.RemeshOptions)."""
 
     skew: bool = False
     spacing: Optional[float] = None
@@ -74,11 +75,12 @@ class RemeshRequest:
     max_distance: float = MAX_DISTANCE
     weights: object = None
     in_class: str = "auto"
+    optimise: str = "auto"
 
     def check(self) -> None:
         if self.in_class not in IN_CLASS_MODES:
             raise MeshError(f"in_class must be one of {', '.join(IN_CLASS_MODES)}, got {self.in_class!r}")
-        RemeshOptions(skew=self.skew, spacing=self.spacing)
+        RemeshOptions(skew=self.skew, spacing=self.spacing, optimise=self.optimise)
         RemeshFlexOptions(n_positions=self.n_positions, planar=not self.skew)
         if not (np.isfinite(self.max_distance) and self.max_distance > 0):
             raise MeshError(f"--max-distance must be positive, got {self.max_distance}")
@@ -122,7 +124,7 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
     """The pipeline of the module docstring on ``pair`` (numeric.remesh.SurfacePair)."""
     req.check()
     say = getattr(progress, "say", lambda s: None)
-    rm = remesh_pair(pair, RemeshOptions(skew=req.skew, spacing=req.spacing))
+    rm = remesh_pair(pair, RemeshOptions(skew=req.skew, spacing=req.spacing, optimise=req.optimise))
     if not rm.ok:
         return RemeshRun(REMESH_IMPOSSIBLE, rm.reason, rm, None, None, {})
     g = rm.grid
@@ -150,7 +152,8 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
         out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None, solve=solve,
                                  progress=progress)
     P = out.sequence.positions
-    mc = dict(_metrics(P, g.F, pair), E_max=float(out.e_max), verdict=out.verdict)
+    mc = dict(_metrics(P, g.F, pair), E_max=float(out.e_max), E_2=float(isometry_metrics(P, g.F).e2),
+              verdict=out.verdict)
     metrics = {"interpolation": m, "certified": mc, "grid_shape": list(g.grid_shape), "spacing": rm.spacing,
                "field_source": rm.field_source, "prop28": rm.prop28,
                "flexible_mesh": REVOLUTION if fit is not None else POLISHED}

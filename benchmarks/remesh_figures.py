@@ -44,6 +44,21 @@ EXAMPLES = {
         SAMPLES, SAMPLES, meridian=_CAT, stretch=0.8, **GRID)),
 }
 SPACING, N_POSITIONS, IN_CLASS, ONLY, OPTIMISE = 0.12, 20, "auto", None, "auto"
+PROGRESS = None
+
+
+class _Say:
+    """--verbose: the pipeline's stage messages on stderr with wall and CPU time."""
+
+    def __init__(self):
+        self.w, self.c = time.perf_counter(), time.process_time()
+
+    def say(self, text):
+        print(f"  [{time.perf_counter() - self.w:7.1f} s wall {time.process_time() - self.c:7.1f} s CPU] {text}",
+              file=sys.stderr, flush=True)
+
+    def __call__(self, *args):          # LM's per-iteration callback: quiet
+        pass
 PAPER = {False: "Table 1 row 12: |V| 1048, E_max 6.0e-05; Table 2: closeness 7.2e-04 avg / 2.6e-03 max, "
                 "planarity 9.2e-06 / 4.9e-05",
          True: "Table 1 row 13: |V| 745, E_max 1.8e-05"}
@@ -110,7 +125,8 @@ def figures(repeat: int, png_dir=None):
         for _ in range(repeat):
             w, c = time.perf_counter(), time.process_time()
             run = certified_remesh(pair, RemeshRequest(skew=skew, spacing=SPACING, n_positions=N_POSITIONS,
-                                                       in_class=IN_CLASS, optimise=OPTIMISE))
+                                                       in_class=IN_CLASS, optimise=OPTIMISE),
+                                   progress=PROGRESS)
             w, c = time.perf_counter() - w, time.process_time() - c
             if best is None or w < best[0]:
                 best = (w, c, run)
@@ -207,7 +223,7 @@ def raw_certificates(tols=(1e-8, 1e-6, 1e-4)):
 
 
 def main():
-    global SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY, OPTIMISE
+    global SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY, OPTIMISE, PROGRESS
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-figures", action="store_true")
@@ -215,6 +231,7 @@ def main():
     ap.add_argument("--raw", action="store_true", help="also (3): the unpolished interpolation certified at "
                     "tol 1e-8 / 1e-6 / 1e-4")
     ap.add_argument("--png", metavar="DIR", default=None, help="write remesh_fig12.png / remesh_fig13.png there")
+    ap.add_argument("--verbose", action="store_true", help="stage messages on stderr")
     ap.add_argument("--samples", type=int, default=SAMPLES, help="vertices a side of the sampled pairs")
     ap.add_argument("--spacing", type=float, default=SPACING, help="edge length of M")
     ap.add_argument("--positions", type=int, default=N_POSITIONS, help="N")
@@ -225,6 +242,7 @@ def main():
     a = ap.parse_args()
     SAMPLES, SPACING, N_POSITIONS, IN_CLASS, ONLY = a.samples, a.spacing, a.positions, a.in_class, a.only
     OPTIMISE = a.optimise
+    PROGRESS = _Say() if a.verbose else None
     _header()
     if not a.skip_figures:
         figures(a.repeat, a.png)

@@ -102,11 +102,17 @@ def _first_order_matrix(X, F, fixed_face, w: Weights):
     return prob.jacobian(prob.x0)
 
 
-def _smallest_right_singular(A, k: int = 4):
+#: Columns up to which :func:`_smallest_right_singular` takes a dense SVD (beyond: shift-invert
+#: eigsh of A^T A).  Measured (a 24 x 24 remeshed grid, 1728 columns, 2-core VM): dense 4.3 s CPU,
+#: eigsh 0.025 s, the four smallest singular values equal to 1e-7 relative.
+DENSE_SVD_COLUMNS = 4000
+
+
+def _smallest_right_singular(A, k: int = 4, dense_limit: int = DENSE_SVD_COLUMNS):
     """Smallest singular values (ascending, up to k) and the right singular
-    vector of the smallest, of a sparse matrix A (dense SVD up to 4000 columns)."""
+    vector of the smallest, of a sparse matrix A (dense SVD up to ``dense_limit`` columns)."""
     n = A.shape[1]
-    if n <= 4000:
+    if n <= dense_limit:
         # all n right singular vectors; U only as large as needed
         _, s, Vt = np.linalg.svd(A.toarray(), full_matrices=A.shape[0] < n)
         sv = np.zeros(n)
@@ -119,7 +125,7 @@ def _smallest_right_singular(A, k: int = 4):
     return np.sqrt(np.maximum(vals[order], 0.0)), vecs[:, order[0]]
 
 
-def _first_order(X, F, fixed_face, w: Weights):
+def _first_order(X, F, fixed_face, w: Weights, dense_limit: int = DENSE_SVD_COLUMNS):
     """Exact minimiser of E_flex,1 over D1 for fixed X (scaled units).
 
     E(D1) = ||A D1||^2 + lambda_n2 (||D1||^2/|V| - 1)^2 is minimised by
@@ -127,7 +133,7 @@ def _first_order(X, F, fixed_face, w: Weights):
     s^2 = |V| (1 - |V| sigma^2 / (2 lambda_n2)) (or 0 if negative)."""
     nV = X.shape[0]
     A = _first_order_matrix(X, F, fixed_face, w)
-    sv, u = _smallest_right_singular(A)
+    sv, u = _smallest_right_singular(A, dense_limit=dense_limit)
     sigma = sv[0]
     t = nV * (1.0 - nV * sigma ** 2 / (2.0 * w.n2)) if w.n2 > 0 else float(nV)
     s = np.sqrt(max(t, 0.0))
@@ -172,18 +178,20 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
     return out[0] if single else out
 
 
-def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights = Weights()):
+def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights = Weights(),
+                        dense_limit: int = DENSE_SVD_COLUMNS):
     """Good initial derivatives for scaled positions ``X`` (nV, 3): D1 the exact
     E_flex,1 minimiser, D2 (order 2) the least-squares solution of the linear
     c_fl,2 given D1.  Returns ``(D1, D2)`` (D2 zeros for order < 2).
+    ``dense_limit``: columns (3 nV) up to which D1 comes from a dense SVD (else eigsh).
 
     ``X`` may be a batch (nb, nV, 3) of meshes: then D1, D2 are (nb, nV, 3),
     each mesh treated on its own (the D2 solves run together, lsqr_batch)."""
     X = np.asarray(X, dtype=np.float64)
     if X.ndim == 3:
-        D1 = np.stack([_first_order(Xk, F, fixed_face, weights)[0] for Xk in X])
+        D1 = np.stack([_first_order(Xk, F, fixed_face, weights, dense_limit)[0] for Xk in X])
     else:
-        D1, _ = _first_order(X, F, fixed_face, weights)
+        D1, _ = _first_order(X, F, fixed_face, weights, dense_limit)
     D2 = _second_order_given_first(X, D1, F, fixed_face, weights) if order >= 2 else np.zeros_like(X)
     return D1, D2
 

@@ -135,3 +135,16 @@ def test_lsqr_batch_follows_scipy_lsqr():
         assert np.linalg.norm(B[k].ravel() - ref) <= 1e-9 * np.linalg.norm(ref)
         single = _second_order_given_first(Xs[k], D1s[k], m.F, 0, Weights())
         assert np.allclose(single, B[k], rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_first_order_by_eigsh_matches_the_dense_svd():
+    """initial_derivatives(dense_limit=0) (shift-invert eigsh of A^T A, what large meshes get) gives
+    the dense SVD's D1 up to its sign, on a rigid skew mesh (a unique smallest singular vector)."""
+    from numeric.scenarios import initial_derivatives, mesh_scale
+    m = random_skew_3x3(3)
+    V, F = m.V, m.F
+    X = V / mesh_scale(V, F)
+    D_dense, _ = initial_derivatives(X, F, 1)
+    D_eig, _ = initial_derivatives(X, F, 1, dense_limit=0)
+    s = np.sign(np.sum(D_dense * D_eig))
+    assert np.allclose(D_eig * s, D_dense, atol=1e-6 * np.abs(D_dense).max())

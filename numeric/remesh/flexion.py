@@ -40,6 +40,9 @@ from ..sequence.build import build_problem
 
 __all__ = ["RemeshFlexOptions", "RemeshFlexion", "interpolate_close", "PLANAR_WEIGHTS", "SKEW_WEIGHTS"]
 
+#: Stage (2)'s dense-SVD limit (numeric.scenarios.initial_derivatives): above 1000 columns (333
+#: vertices) the shift-invert eigsh, 170x faster on a 24 x 24 grid (measured, DENSE_SVD_COLUMNS there).
+DENSE_SVD_COLUMNS = 1000
 #: Table 1, row 12 (Fig. 12, planar faces).
 PLANAR_WEIGHTS = Weights(pl=1.0, n1=1.0, cl=0.01)
 #: Table 1, row 13 (Fig. 13, skew faces).
@@ -121,7 +124,7 @@ def interpolate_close(M0, M1, F, reference0, reference1, options: RemeshFlexOpti
     Ps = z[lay.index("X")].reshape(Ps.shape)
     if normals is not None:
         normals = z[lay.index("N")].reshape(normals.shape)
-    D1, D2 = initial_derivatives(Ps, F, 2, 0, w)
+    D1, D2 = initial_derivatives(Ps, F, 2, 0, w, dense_limit=DENSE_SVD_COLUMNS)
     lay, prob = _problem(Ps, F, w, 2, D1, D2, normals, refs)
     res = levenberg_marquardt(prob, replace(lm, max_iterations=int(options.joint_iterations)), callback=callback)
     stages.append(("joint", res))

@@ -461,11 +461,15 @@ def closest_points(P: np.ndarray, V: np.ndarray, T: np.ndarray, chunk: int = 2_0
     Returns ``(foot, tri)``: ``foot`` (n, 3) the closest points and ``tri``
     (n,) the triangle each lies on.  Brute force over all triangles,
     vectorised (Ericson, *Real-Time Collision Detection*, 5.1.5), in chunks of
-    at most ``chunk`` point-triangle pairs.
+    at most ``chunk`` point-triangle pairs; above ``TREE_PAIRS`` pairs over the
+    triangles that can be nearest only (:func:`_closest_points_tree`, the same
+    answer: ties go to the lowest triangle index in both).
     """
     P = np.asarray(P, dtype=np.float64)
     A, B, C = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
     nT = T.shape[0]
+    if P.shape[0] * nT > TREE_PAIRS and nT > TREE_SEEDS:
+        return _closest_points_tree(P, A, B, C, chunk)
     step = max(1, chunk // max(nT, 1))
     feet = np.empty_like(P)
     tris = np.empty(P.shape[0], dtype=np.int64)
@@ -476,6 +480,57 @@ def closest_points(P: np.ndarray, V: np.ndarray, T: np.ndarray, chunk: int = 2_0
         k = np.argmin(d2, axis=1)
         feet[s:s + step] = q[np.arange(q.shape[0]), k]
         tris[s:s + step] = k
+    return feet, tris
+
+
+#: closest_points: point-triangle pairs above which a KD-tree of the triangles' centroids picks
+#: the candidates (measured in the remeshing pipeline, 576 points on 2048 triangles: the brute
+#: force took about half of the interpolation's time), and the nearest centroids giving the
+#: first upper bound.
+TREE_PAIRS = 200_000
+TREE_SEEDS = 8
+#: Largest padded point-candidate chunk of :func:`_closest_points_tree` (points sorted by their
+#: number of candidates, so the padding stays small).
+TREE_CHUNK = 20_000
+
+
+def _closest_points_tree(P, A, B, C, chunk):
+    """:func:`closest_points` over candidates: the TREE_SEEDS triangles of nearest centroid give
+    an upper bound ``d`` of each point's distance; a triangle can be nearer only if its centroid
+    lies within ``d + R`` (R: the largest centroid-to-corner distance), so those (a superset of
+    the nearest) are searched exactly, in ascending index order (the brute force's tie rule)."""
+    from scipy.spatial import cKDTree
+    cen = (A + B + C) / 3.0
+    R = float(np.sqrt(max(np.max(np.sum((X - cen) ** 2, axis=1)) for X in (A, B, C))))
+    tree = cKDTree(cen)
+    _, seeds = tree.query(P, k=TREE_SEEDS)
+    q = _closest_on_triangles(P[:, None, :], A[seeds], B[seeds], C[seeds])
+    bound = np.sqrt(np.min(np.einsum("ntk,ntk->nt", q - P[:, None], q - P[:, None]), axis=1))
+    cands = tree.query_ball_point(P, bound * (1 + 1e-12) + R * (1 + 1e-12) + 1e-300, return_sorted=True)
+    feet = np.empty_like(P)
+    tris = np.empty(P.shape[0], dtype=np.int64)
+    sizes = np.array([len(c) for c in cands])
+    order = np.argsort(sizes, kind="stable")
+    s, chunk = 0, min(int(chunk), TREE_CHUNK)
+    while s < P.shape[0]:                       # chunks of points with about ``chunk`` pairs each
+        kmax = int(sizes[order[s]])
+        e = s
+        while e < P.shape[0] and (e - s + 1) * max(kmax, int(sizes[order[e]])) <= max(chunk, int(sizes[order[e]])):
+            kmax = max(kmax, int(sizes[order[e]]))
+            e += 1
+        idx = order[s:e]
+        K = np.empty((idx.size, kmax), dtype=np.int64)
+        for r, i in enumerate(idx):
+            c = cands[i]
+            K[r, :len(c)] = c
+            K[r, len(c):] = c[-1]
+        p = P[idx, None, :]
+        q = _closest_on_triangles(p, A[K], B[K], C[K])
+        d2 = np.einsum("ntk,ntk->nt", q - p, q - p)
+        k = np.argmin(d2, axis=1)
+        feet[idx] = q[np.arange(idx.size), k]
+        tris[idx] = K[np.arange(idx.size), k]
+        s = e
     return feet, tris
 
 

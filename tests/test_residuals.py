@@ -113,3 +113,22 @@ def test_closest_points_against_dense_sampling():
     d = np.linalg.norm(P - foot, axis=1)
     assert np.all(d <= dmin + 1e-12)
     assert np.all(d >= dmin - 5e-3)
+
+
+def test_closest_points_by_tree_equal_the_brute_force(monkeypatch):
+    """Above TREE_PAIRS the candidates come from a KD-tree of the centroids: the same feet and
+    triangles as the brute force, for points near, on and far from a curved mesh."""
+    import numeric.residuals as R
+    from numeric.mesh import grid_faces
+    u, v = np.meshgrid(np.linspace(-1, 1, 25), np.linspace(-1, 1, 25), indexing="ij")
+    V = np.stack([u, v, 0.5 * np.sin(2 * u) * np.cos(v)], -1).reshape(-1, 3)
+    F = grid_faces(25, 25)
+    tris = np.concatenate([F[:, [0, 1, 2]], F[:, [0, 2, 3]]])
+    rng = np.random.default_rng(1)
+    P = np.concatenate([V[rng.choice(len(V), 300)] + 0.03 * rng.normal(size=(300, 3)), V[:40],
+                        3 * rng.normal(size=(20, 3))])
+    assert P.shape[0] * tris.shape[0] > R.TREE_PAIRS
+    f_tree, t_tree = R.closest_points(P, V, tris)
+    monkeypatch.setattr(R, "TREE_PAIRS", 10 ** 18)
+    f_brute, t_brute = R.closest_points(P, V, tris)
+    assert np.array_equal(t_tree, t_brute) and np.array_equal(f_tree, f_brute)

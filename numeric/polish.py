@@ -169,7 +169,7 @@ import numpy as np
 from .energies import Weights
 from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
-from .sparse.linsolve import dense_rows, make_spd_solver
+from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
 from .lm import normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition
@@ -384,7 +384,7 @@ class _Stepper:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
             self.dmax = float(d.max())
             # one solver per stage: its symbolic analysis (ordering, fronts) is kept between steps
-            self.solve = solver if solver is not None else make_spd_solver("auto", structure=structure)
+            self.solve = solver if solver is not None else _direct_spd_solver(structure)
         else:
             self.dmax = float(np.asarray(J.multiply(J).sum(axis=0)).max())
 
@@ -433,6 +433,15 @@ class _Stepper:
             return None
         h = sparseqr.solve(self.J.tocoo(), -self.r, tolerance=rt * np.sqrt(self.dmax))
         return None if h is None else np.asarray(h, dtype=np.float64).ravel()
+
+
+def _direct_spd_solver(structure):
+    """A direct (Cholesky) solver of numeric.sparse for the normal equations:
+    "auto"'s choice without its inexact "pcg" (a CG step stopped at a
+    relative residual is not the minimum-norm step the polish needs)."""
+    if structure is None:
+        return make_spd_solver("auto")
+    return make_spd_solver(auto_backend(structure.largest, structure.dense_bytes()), structure=structure)
 
 
 def _step_kind(opts: PolishOptions, n: int) -> str:

@@ -47,9 +47,9 @@ minimum-norm step's), so the iterates wander along the rigid motions and
 flexions: a perturbed 4x5 Miura-ori stalled at ``||c||`` 2.6e-10 (no descent)
 where "normal" converges (E_max 2e-14); a minimum-norm solve with SPQR needs a second
 factorisation (of ``J^T``).  Whole polishes (benchmarks/polish_steps.py,
-"before" = "svd" without the early stop): row 17a 5.95 -> 0.98 s CPU, 16d
-39.4 -> 5.0 s, 23r 28.7 -> 3.5 s (the derivative stages' dense SVDs dropped
-as well), same final residuals.
+"before" = "svd" without the early stop): row 17a 5.95 -> 0.96 s CPU, 16d
+39.4 -> 3.6 s, 23r 28.7 -> 3.8 s (the derivative stages' dense SVDs dropped
+as well), the same stalls at the same residuals (notes/polish3.md).
 
 Stalls: every stage stops early at a local minimum of ``||c||``
 (:func:`_at_local_minimum`: ``minimum_window`` steps whose linearisation

@@ -114,10 +114,10 @@ class ClosureOptions:
     small gap over a short stretch does not make a mesh flexible),
     rank_rtol (SVD truncation); damping: how the Gauss-Newton step is
     shortened when the full step does not descend ("truncate": the SVD cut
-    at rising levels, a trust region in rank; "lm": Levenberg-Marquardt,
-    Madsen, Nielsen, Tingleff 2004 3.2, a damping mu times the largest
-    singular value squared, raised by 10 until the step descends and
-    lowered after each success); min_angle: no step may make a corner angle
+    at rising levels, a trust region in rank; "lm": Levenberg-Marquardt
+    steps ``V diag(s / (s^2 + mu s_0^2)) U^T r``, mu raised by 10 until the
+    step descends (the general start keeps mu, lowered 100-fold after each
+    success; the isogonal start tries mu from 1e-12 each iteration)); min_angle: no step may make a corner angle
     of a face smaller than this or larger than pi minus this (degenerate
     vertex stars flex trivially, and the certifier refuses them); min_rate:
     nor a component of the chain's unit tangent smaller than this (a hinge
@@ -704,9 +704,13 @@ def _solve_rows(Xs, F, options, closing):
             return Xs, rm, it, "a vertex map of a nearby mesh has no real branch"
         U, sv, Vt = np.linalg.svd(J, full_matrices=False)
         b, nr, best = U.T @ r, float(np.linalg.norm(r)), None
-        for cut in _CUTS:
-            keep = sv > options.rank_rtol * cut * sv[0]
-            step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
+        trials = _CUTS if options.damping != "lm" else 10.0 ** np.arange(-12, 4, 1.0)
+        for cut in trials:
+            if options.damping == "lm":
+                step = -(Vt.T @ (b * sv / (sv ** 2 + cut * sv[0] ** 2))).reshape(Xs.shape)
+            else:
+                keep = sv > options.rank_rtol * cut * sv[0]
+                step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
             for t in (1.0, 0.5, 0.25, 0.125, 0.0625):
                 if not _admissible(Xs + t * step, F, options):
                     continue
@@ -785,11 +789,17 @@ def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptio
     if np.all(np.isfinite(g)) and float(np.abs(g).max()) <= CLOSURE_ISOGONAL_GAP and n * sum(h) >= options.accept_length:
         yield ClosureResult(X0, h, n, float(np.abs(g).max()), float(np.abs(g).max()), 0.0, 0, True,
                             "the given mesh flexes")
-    for signs in isogonal_sign_patterns(X)[:int(starts)]:
-        r = make_isogonal_flexible(X, F, grid_shape, replace(options, isogonal_signs=signs,
-                                                              max_iterations=max(60, options.max_iterations)))
-        if r.gap <= CLOSURE_ISOGONAL_GAP and r.n_steps * (r.step[0] + r.step[1]) >= options.accept_length:
-            yield replace(r, converged=True)
+    left = isogonal_sign_patterns(X)[:int(starts)]
+    for damping in ("truncate", "lm"):
+        failed = []
+        for signs in left:
+            r = make_isogonal_flexible(X, F, grid_shape, replace(options, isogonal_signs=signs, damping=damping,
+                                                                  max_iterations=max(40, options.max_iterations)))
+            if r.gap <= CLOSURE_ISOGONAL_GAP and r.n_steps * (r.step[0] + r.step[1]) >= options.accept_length:
+                yield replace(r, converged=True, reason=r.reason.replace("isogonal start", f"isogonal start ({damping})", 1))
+            else:
+                failed.append(signs)
+        left = failed
     if general:
         r = make_flexible(X, F, grid_shape, options)
         if r.gap <= options.accept:

@@ -76,10 +76,12 @@ def test_extrapolation_of_a_flexible_mesh(miura_sequence):
 
 
 def test_interpolation_result_is_reported_failed_when_not_reached(skew_mesh):
-    # two unrelated positions of a rigid mesh, 2 iterations: E_max stays large
+    # two unrelated positions of a rigid mesh, 2 iterations of the anchored LM: E_max stays large
+    # (the default two-phase start of a 3x3 uses no LM iterations: its isogonal start makes this
+    # mesh exactly flexible, so it is not the way to a failed solve)
     from numeric.lm import LMOptions
     other = QuadMesh(skew_mesh.V + 0.2 * np.sin(skew_mesh.V[:, [1, 2, 0]]), skew_mesh.F, (4, 4))
-    res = interpolate(skew_mesh, other, 5, options=LMOptions(max_iterations=2))
+    res = interpolate(skew_mesh, other, 5, options=LMOptions(max_iterations=2), start="anchored")
     assert not res.success and res.reason
     assert "FAILED" in res.summary()
 

@@ -1,4 +1,6 @@
 """numeric.polish: the constraints solved to machine precision (issue 9 item 2)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -77,3 +79,104 @@ def test_volume_derivative_rows_match_finite_differences(order):
     t = 1e-4
     fd = (det(t) - det(-t)) / (2 * t) if order == 1 else (det(t) - 2 * det(0) + det(-t)) / t ** 2
     assert np.abs(fd - r).max() < 1e-5
+
+
+# ----------------------------------------------------------------------------- planarity (20)
+
+def _max_planarity(P, F):
+    from numeric.metrics import face_planarity
+    return max(float(face_planarity(Q, F).max()) for Q in P)
+
+
+@pytest.mark.parametrize("seq", [catalog.miura_ori(3, 4, a=1.0, b=1.3, n_positions=5),
+                                 catalog.voss_net(3, 4, n_positions=5)], ids=["miura_uneven", "voss_net"])
+def test_free_shape_polish_keeps_planar_faces_planar(seq):
+    P = seq.positions + 1e-6 * np.random.default_rng(3).normal(size=seq.positions.shape)
+    assert 1e-8 < _max_planarity(P[:1], seq.faces) < 1e-4        # planar to the input tolerance only
+    res = polish_sequence(P, seq.faces, free_shape=True)
+    assert res.converged, res.summary()
+    assert res.planar_faces == tuple(range(seq.faces.shape[0]))
+    assert _max_planarity(res.positions, seq.faces) <= 1e-12      # recomputed on every position
+    assert res.planarity == pytest.approx(_max_planarity(res.positions, seq.faces), rel=1e-6, abs=1e-16)
+    m = isometry_metrics(res.positions, seq.faces)
+    assert m.emax <= EXACT_EMAX
+    # the same polish without the rows leaves skew faces: the constraint is what keeps them planar
+    off = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(keep_planar=False))
+    assert off.planar_faces == () and _max_planarity(off.positions, seq.faces) > 1e-9
+
+
+def test_planar_faces_of_the_input_are_the_ones_kept():
+    from numeric.polish import planar_input_faces
+    skew = catalog.strip_2xn(5, planar=False)
+    assert planar_input_faces(skew.positions[0], skew.faces).size == 0
+    assert polish_sequence(skew.positions, skew.faces, free_shape=True,
+                           options=PolishOptions(order=0)).planar_faces == ()
+    flat = catalog.strip_2xn(5, planar=True)
+    assert planar_input_faces(flat.positions[0], flat.faces).size == flat.faces.shape[0]
+    # a skew mesh keeps only its faces planar by construction, not those nearly planar by chance
+    X = skew.positions[0].copy()
+    f0, f1 = skew.faces[0], skew.faces[3]
+    for f, off in ((f0, 0.0), (f1, 1e-6)):
+        a, b, c = X[f[0]], X[f[1]], X[f[2]]
+        n = np.cross(b - a, c - a)
+        n /= np.linalg.norm(n)
+        X[f[3]] -= (np.dot(X[f[3]] - a, n) - off) * n       # on the plane of the other three (+ off)
+    from numeric.metrics import face_planarity
+    p = face_planarity(X, skew.faces)
+    assert p[0] < 1e-14 and 1e-8 < p[3] < 1e-5
+    assert list(planar_input_faces(X, skew.faces)) == [0]
+    # a fixed base adds no rows, and its congruent faces stay as planar as given
+    seq = catalog.t_net(3, 4, n_positions=4)
+    res = polish_sequence(_noisy(seq, 1e-6), seq.faces, options=PolishOptions(order=0))
+    assert res.converged and len(res.planar_faces) == seq.faces.shape[0]
+    assert _max_planarity(res.positions, seq.faces) <= 1e-12
+    with pytest.raises(Exception):
+        PolishOptions(planar_tol=0.0)
+
+
+# ----------------------------------------------------------------------------- sparse steps
+
+def test_sparse_step_agrees_with_the_dense_step():
+    """The sparse steps are the Tikhonov step ``-(J^T J + mu I)^-1 J^T c`` (minimum-norm, in the
+    row space of J); computed densely from the SVD they agree to rounding of the conditioning."""
+    from numeric.polish import _position_problem, _Stepper
+    from numeric.scenarios import mesh_scale
+    from numeric.tolerances import POLISH_SPARSE_RTOL_MIN
+    seq = catalog.miura_ori(3, 4, a=1.0, b=1.3, n_positions=3)
+    P = _noisy(seq, 1e-5, seed=4)
+    Ps = P / mesh_scale(P[0], seq.faces)
+    _, _, prob = _position_problem(Ps, seq.faces, 0, True, None)
+    r, J = prob.evaluate(prob.x0)
+    U, sv, Vt = np.linalg.svd(J.toarray(), full_matrices=False)
+    opts = PolishOptions()
+
+    def tikhonov(mu):
+        return -(Vt.T @ (sv / (sv * sv + mu) * (U.T @ r)))
+    for kind, rt in (("normal", max(opts.rank_rtol, POLISH_SPARSE_RTOL_MIN)), ("lsmr", opts.rank_rtol)):
+        st = _Stepper(J, r, opts, prob.block_structure, kind)
+        h = st.step(1.0)
+        ref = tikhonov(rt * rt * st.dmax)
+        # the same linearised effect; the normal equations (condition 1/rt^2) lose digits only along
+        # the near-null directions, whose effect on c is small: h itself agrees to 1e-2
+        assert np.linalg.norm(J @ (h - ref)) <= 1e-6 * np.linalg.norm(r), kind
+        assert np.linalg.norm(h - ref) <= 1e-2 * np.linalg.norm(ref), kind
+        # the null space (rigid motions, exact flexions of the linearisation): rounding only, a far
+        # cry from a basic (non-minimum-norm) solution, whose null part is of the size of h
+        assert np.linalg.norm(Vt[sv < 1e-12 * sv[0]] @ h) <= 1e-2 * np.linalg.norm(h), kind
+
+
+@pytest.mark.parametrize("step", ["normal", "lsmr"])
+def test_sparse_polish_reaches_the_targets_of_the_dense_one(step):
+    seq = catalog.t_net(3, 4, n_positions=5)
+    P = seq.positions + 1e-6 * np.random.default_rng(0).normal(size=seq.positions.shape)
+    dense = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(step="svd"))
+    sparse = polish_sequence(P, seq.faces, free_shape=True, options=PolishOptions(step=step))
+    assert dense.converged and sparse.converged, sparse.summary()
+    assert {s.step for s in sparse.stages if s.name.startswith(("positions", "joint"))} == {step}
+    for res in (dense, sparse):
+        m = isometry_metrics(res.positions, seq.faces)
+        r13, r15 = flex_residuals(res.positions, seq.faces, res.velocities, res.accelerations)
+        assert m.emax <= EXACT_EMAX and r13 <= EXACT_FLEX and r15 <= EXACT_FLEX
+        assert _max_planarity(res.positions, seq.faces) <= 1e-12
+    # both moved the input by about the size of its perturbation, onto nearby exact flexions
+    assert np.abs(sparse.positions - dense.positions).max() < 1e-4

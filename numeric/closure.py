@@ -777,9 +777,11 @@ def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptio
     ``general``) :func:`make_flexible` if it reaches ``options.accept``.  A
     generator: the caller judges each (numeric.interpolation takes the first
     whose polish converges; qmm.pipelines.interpolation the first the
-    certificate calls flexible) and stops when satisfied.  The isogonal
-    starts move a random skew 3x3 by 0.06-0.1 bbox diagonals and take ~1 s
-    each; the general start 3-40 s (notes/interp3.md)."""
+    certificate calls flexible) and stops when satisfied.  Measured on 40
+    random skew 3x3 (benchmarks/interpolate_rate.py): an isogonal start takes
+    ~1 s CPU, the first candidate moves the mesh 0.025 .. 0.4 (median 0.08)
+    bbox diagonals and was certified flexible for all 40; the general start
+    takes 3-40 s (notes/interp3.md)."""
     grid_cells(F, grid_shape)
     X0 = np.asarray(X, dtype=np.float64)
     diag = float(np.linalg.norm(X0.max(0) - X0.min(0)))

@@ -23,12 +23,15 @@ solution is excluded by construction:
   as possible.
 
 Measured (benchmarks/interpolate_rate.py, 20 random skew 3x3 pairs with a 2 %
-deformation, N = 20): 13 give a non-trivial sequence at LM precision, 5
-certify flexible at the certifier's default tolerance (4 of them polished to
-machine precision); the others stall in the polish at a least-squares
-minimum -- a random skew 3x3 is rigid, and an exactly flexible mesh is not
-always within reach.  Pairs of positions of a flexible mesh (catalogue)
-interpolate exactly and certify flexible (5 of 5).
+deformation, N = 20), the anchored LM alone: 13 give a non-trivial sequence
+at LM precision, 5 certify flexible at the certifier's default tolerance; the
+others stall in the polish at a least-squares minimum -- a random skew 3x3
+is rigid, and an exactly flexible mesh is not always within reach.  For a
+3x3 the two-phase start (:func:`closure_candidates`: a flexible mesh first,
+numeric.closure's isogonal start) is the default; with each candidate judged
+by the certificate (qmm.pipelines.interpolation) 40 of 40 pairs certify
+flexible (notes/interp3.md).  Pairs of positions of a flexible mesh
+(catalogue) interpolate exactly and certify flexible (5 of 5).
 
 The result records how far the end meshes ended from the given pair
 (``meta["end_distance"]``: largest vertex distance over the bbox diagonal,

@@ -160,3 +160,27 @@ def test_auto_takes_pcg_only_for_a_large_hub():
     b = [np.arange(PCG_MIN_HUB + 10), np.arange(PCG_MIN_HUB + 10, 2 * PCG_MIN_HUB + 20)]
     st = BlockArrow(tuple(b), coupled=(PCG_MIN_HUB, PCG_MIN_HUB))
     assert make_spd_solver("auto", structure=st).name == "pcg"
+
+
+@pytest.mark.parametrize("name", ["blockarrow", "multifrontal"])
+def test_symbolic_analysis_shared_across_solvers(name):
+    """A second solver on the same sparsity pattern reuses the first one's
+    symbolic analysis (numeric.sparse.base.AnalysisCache) and solves the same
+    (the factors are not shared: both solvers stay usable, in any order)."""
+    from numeric.sparse import blockarrow, multifrontal
+    cache = {"blockarrow": blockarrow._ANALYSES, "multifrontal": multifrontal._ANALYSES}[name]
+    prob = _sequence_problem()
+    r, J = prob.evaluate(prob.x0)
+    A = (J.T @ J).tocsr()
+    g = J.T @ r
+    mu = 1e-4 * float(A.diagonal().max())
+    s1 = make_spd_solver(name, structure=prob.block_structure)
+    h1 = s1(A, mu, -g)
+    hits = cache.hits
+    s2 = make_spd_solver(name, structure=prob.block_structure)
+    h2 = s2(A, 2 * mu, -g)
+    assert cache.hits == hits + 1
+    assert np.array_equal(s1(A, mu, -g), h1)          # s1 unaffected by s2's factorisation
+    M = A.toarray()
+    for h, m in ((h1, mu), (h2, 2 * mu)):
+        assert np.linalg.norm(M @ h + m * h + g) <= 1e-10 * np.linalg.norm(g)

@@ -23,6 +23,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 __all__ = ["NotPositiveDefinite", "SPDSolver", "same_pattern", "block_arrow_labels", "woodbury",
+           "AnalysisCache",
            "capacitance_factor", "capacitance_solve", "lowrank_residual", "check_finite",
            "with_shift"]
 
@@ -39,6 +40,44 @@ def same_pattern(key, A) -> bool:
     ip, ix = key
     return (ip.size == A.indptr.size and ix.size == A.indices.size
             and np.array_equal(ip, A.indptr) and np.array_equal(ix, A.indices))
+
+
+class AnalysisCache:
+    """The symbolic analyses of the last few sparsity patterns, shared by the
+    solvers of one kind across LM runs (every stage of a staged solve and
+    every run of an interpolation schedule builds a new problem, hence a new
+    solver, on a pattern seen before).  Key: the pattern ``(indptr,
+    indices)`` and the partition; a hit is checked entry by entry, not by
+    hash alone.  The cached analysis must be read-only for its users."""
+
+    def __init__(self, size: int = 4):
+        self.size = int(size)
+        self._items: list = []          # (key tuple, arrays to compare, analysis), newest last
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def _arrays(A, blocks):
+        arrs = [A.indptr, A.indices]
+        if blocks is not None:
+            arrs += [np.asarray(b) for b in blocks]
+        return arrs
+
+    def get(self, A, blocks=None):
+        arrs = self._arrays(A, blocks)
+        key = tuple((a.size, hash(a.tobytes())) for a in arrs)
+        for i, (k, stored, value) in enumerate(self._items):
+            if k == key and all(np.array_equal(a, b) for a, b in zip(arrs, stored)):
+                self._items.append(self._items.pop(i))
+                self.hits += 1
+                return value
+        self.misses += 1
+        return None
+
+    def put(self, A, blocks, value) -> None:
+        arrs = [a.copy() for a in self._arrays(A, blocks)]
+        key = tuple((a.size, hash(a.tobytes())) for a in arrs)
+        self._items.append((key, arrs, value))
+        del self._items[:-self.size]
 
 
 def block_arrow_labels(blocks, n: int, rows: np.ndarray, cols: np.ndarray):

@@ -21,7 +21,8 @@ from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 import scipy.sparse as sp
 
-from .base import NotPositiveDefinite, SPDSolver, block_arrow_labels, check_finite, same_pattern
+from .base import AnalysisCache, NotPositiveDefinite, SPDSolver, block_arrow_labels, check_finite, \
+    same_pattern
 
 __all__ = ["BlockArrow"]
 
@@ -64,6 +65,13 @@ class BlockArrow:
         m = [b.size for b in self.blocks]
         c = list(self.coupled) if self.coupled is not None else m
         return int(8 * (sum(x * x for x in m) + sum(ck * c[0] for ck in c[1:])))
+
+
+#: Analyses of the block-arrow solver shared across solver instances (read-only).
+_ANALYSES = AnalysisCache()
+
+_ANALYSIS_FIELDS = ("_m", "_n_hub_rows", "_order", "_boff", "_hub_cpl", "_diag_sel", "_diag_pos",
+                    "_coff", "_cpl_sel", "_cpl_pos", "_key")
 
 
 class _BlockArrowSolver(SPDSolver):
@@ -136,7 +144,13 @@ class _BlockArrowSolver(SPDSolver):
     def factor_solve(self, A, shift, b):
         A = sp.csr_matrix(A)       # any index order: the analysis maps entries as they come
         if not self._same_pattern(A):
-            self._analyse(A)
+            hit = _ANALYSES.get(A, self.structure.blocks)
+            if hit is not None:
+                for name, value in zip(_ANALYSIS_FIELDS, hit):
+                    setattr(self, name, value)
+            else:
+                self._analyse(A)
+                _ANALYSES.put(A, self.structure.blocks, tuple(getattr(self, f) for f in _ANALYSIS_FIELDS))
         m, hr = self._m, self._n_hub_rows
         m0 = int(m[0])
         # B_k row-major in buf; a symmetric row-major block is its own

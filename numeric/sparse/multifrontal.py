@@ -58,8 +58,8 @@ import scipy.sparse as sp
 from scipy.linalg import blas as _blas
 from scipy.linalg import lapack as _lapack
 
-from .base import (NotPositiveDefinite, block_arrow_labels, capacitance_factor, capacitance_solve,
-                   lowrank_residual, same_pattern)
+from .base import (AnalysisCache, NotPositiveDefinite, block_arrow_labels, capacitance_factor,
+                   capacitance_solve, lowrank_residual, same_pattern)
 from .fronts import _ArmAnalysis
 
 __all__ = ["MultifrontalCholesky", "LEAF_WEIGHT", "factor_statistics"]
@@ -91,6 +91,13 @@ class _Chunk:
         self.Linv: list = []
         self.L21: list = []
 
+    def fresh(self) -> "_Chunk":
+        """The same arms and assembly maps (shared, read-only), no factor."""
+        out = _Chunk.__new__(_Chunk)
+        out.an, out.globs, out.g, out.S11, out.S21 = self.an, self.globs, self.g, self.S11, self.S21
+        out.L11, out.Linv, out.L21 = [], [], []
+        return out
+
 
 def factor_statistics(solver: "MultifrontalCholesky") -> dict:
     """Sizes of an analysed solver (for benchmarks and numeric.memory's check):
@@ -106,6 +113,11 @@ def factor_statistics(solver: "MultifrontalCholesky") -> dict:
             "arms": arms, "groups": len(solver._groups), "chunks": len(solver._chunks),
             "fronts": fronts, "working_bytes": int(max((ch.g * ch.an.working_bytes()
                                                         for ch in solver._chunks), default=0))}
+
+
+#: Symbolic analyses shared across solver instances (the chunks' factors are not:
+#: every instance gets fresh chunks over the shared maps).
+_ANALYSES = AnalysisCache()
 
 
 class MultifrontalCholesky:
@@ -237,7 +249,17 @@ class MultifrontalCholesky:
         """Numeric factorisation of ``A + shift I`` (analysis if the pattern is new)."""
         A = sp.csr_matrix(A)
         if not self._same_pattern(A):
-            self.analyse(A)
+            key = [np.array([self.leaf_weight, -1 if self.blocks is None else len(self.blocks), CHUNK_BYTES])]
+            key += [] if self.blocks is None else list(self.blocks)
+            hit = _ANALYSES.get(A, key)
+            if hit is not None:
+                (self._groups, chunks, self._hub, self._hub_rank, self._hsrc, self._hdst, self._n,
+                 self._key) = hit
+                self._chunks = [ch.fresh() for ch in chunks]
+            else:
+                self.analyse(A)
+                _ANALYSES.put(A, key, (self._groups, [ch.fresh() for ch in self._chunks], self._hub,
+                                       self._hub_rank, self._hsrc, self._hdst, self._n, self._key))
         data = A.data
         nh = self._hub.size
         self._LH = None                            # the previous factor goes before the new one comes

@@ -38,7 +38,7 @@ from .continuation import ContinuationOptions, handle_continuation
 from .energies import Weights
 from .errors import MeshError
 from .closure import is_3x3
-from .interpolation import anchored_interpolation, closure_interpolation
+from .interpolation import anchored_interpolation, closure_candidates
 from .lm import LMOptions
 from .polish import PolishOptions, polish_sequence
 from .scenarios import initial_derivatives, mesh_scale
@@ -155,6 +155,30 @@ def default_handle(F, V) -> Tuple[int, int]:
     i, j = np.unravel_index(np.argmax(D), D.shape)
     if D[i, j] < 0:
         raise MeshError("every vertex pair shares a face: no handle pair exists")
+    return (int(min(i, j)), int(max(i, j)))
+
+
+def moving_handle(F, V) -> Optional[Tuple[int, int]]:
+    """The vertex pair (not in a common face) whose distance the mesh's first-order flexion changes
+    fastest relative to the distance squared, ``|<V_i - V_j, U_i - U_j>| / |V_i - V_j|^2`` (2.3: ``U``
+    the non-trivial infinitesimal flexion of (13), numeric.infinitesimal).  None unless the mesh has
+    exactly one.  A handle for a mesh whose farthest pair (:func:`default_handle`) barely moves to
+    first order, where a continuation in that distance stalls at once (measured on refined axial
+    T-nets: relative rate 0.02 of the largest, notes/design3.md)."""
+    from .infinitesimal import infinitesimal_flexibility
+    F = np.asarray(F)
+    inf = infinitesimal_flexibility(V, F)
+    if inf.n_nontrivial != 1:
+        return None
+    U = inf.basis[0]
+    D = V[:, None] - V[None]
+    rate = np.abs(np.sum(D * (U[:, None] - U[None]), axis=2)) / np.maximum(np.sum(D * D, axis=2), 1e-300)
+    for a in range(4):
+        for b in range(4):
+            rate[F[:, a], F[:, b]] = -1.0
+    i, j = np.unravel_index(np.argmax(rate), rate.shape)
+    if rate[i, j] <= 0:
+        return None
     return (int(min(i, j)), int(max(i, j)))
 
 
@@ -330,6 +354,9 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
         polished), "anchored" (the anchored LM of every mesh free, then the
         shape-free polish), or "auto" (closure for a 3x3 mesh, anchored when
         its first phase finds no usable flexible mesh, and for other meshes).
+        The first phase tries the flexible meshes of
+        numeric.closure.flexible_candidates in turn (isogonal starts, then the
+        general one) and keeps the first whose polish converges (else the first).
     """
     if last is None:
         seq = sequence_input(first)
@@ -353,10 +380,14 @@ def interpolate(first, last=None, n_positions: int = 20, *, order: int = 2, fixe
     if start != "anchored" and is_3x3(F, gs):
         if callable(getattr(callback, "stage", None)):
             callback.stage("interpolate: shape made flexible (closure of the vertex chain)")
-        res, cl = closure_interpolation(A, B, F, gs, int(n_positions), opts)
-        if res is not None:
-            return res
-        note = f"two-phase start not used: {cl.reason or 'closure gap %.1e' % cl.gap}"
+        first = None
+        for res, cl in closure_candidates(A, B, F, gs, int(n_positions), opts):
+            if res.exact:
+                return res
+            first = first or res
+        if first is not None:
+            return first
+        note = "two-phase start not used: no flexible mesh found near the first position"
         if start == "closure":
             raise MeshError(f"interpolate: {note}")
     elif start == "closure":

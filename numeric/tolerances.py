@@ -26,7 +26,7 @@ __all__ = [
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
     "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH", "STILL_SUBMESH_REL",
-    "CLOSURE_USABLE_GAP", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
+    "CLOSURE_USABLE_GAP", "CLOSURE_ISOGONAL_GAP", "CLOSURE_ISOGONAL_STARTS", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
     "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
@@ -36,6 +36,9 @@ __all__ = [
     "CONTINUATION_MAX_CORRECTION", "CORRECTOR_MAX_ITERATIONS", "CONTINUATION_MIN_RATE",
     "ANCHOR_SCHEDULE", "POLISH_DERIVATIVE_DENSE_LIMIT", "FREE_SHAPE_STALL_WINDOW",
     "FREE_SHAPE_STALL_FACTOR", "FREE_SHAPE_MAX_ITERATIONS", "INTERPOLATION_LM_GOAL",
+    "POLISH_PLANAR_INPUT_TOL", "POLISH_PLANAR_FACE_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
+    "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM", "POLISH_FREE_SHAPE_STEP",
+    "POLISH_MINIMUM_WINDOW", "POLISH_MINIMUM_LINEAR", "POLISH_MINIMUM_LIMIT",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -251,6 +254,55 @@ ANCHOR_SCHEDULE = (1.0, 1e-2, 1e-4, 0.0)
 #: sparse step.
 POLISH_DERIVATIVE_DENSE_LIMIT = 1500
 
+#: The polish's input M_0 is a planar-quad mesh, and the shape-free polish
+#: keeps all its faces planar (c_planar (20), ``PolishOptions.keep_planar``),
+#: when every face's planarity (numeric.metrics.face_planarity: distance of
+#: the diagonals over their mean length) is at most this.  Measured: the
+#: planar catalogue classes are planar to <= 5e-14, the LM-refined planar row
+#: 16d to 9.6e-6, the interpolation of the remeshing pipeline to 2.4e-5 (the
+#: paper's Table 2: 4.9e-5); the skew classes' *most* planar face is at 1.6e-2
+#: (strip_2xn), 1.9e-2 (vertex_star), 2.9e-2 (rigid_skew), and their least
+#: planar faces above 6e-2.
+POLISH_PLANAR_INPUT_TOL = 1e-4
+
+#: Otherwise only the faces planar to this are kept planar (planar by
+#: construction; the certifier's DEFAULT_PLANAR_TOL is the same number).  The
+#: faces of fine skew meshes that are nearly planar by smoothness (refined
+#: rows 16b, 23r: 3.7e-6 .. 1e-4) stay free.
+POLISH_PLANAR_FACE_TOL = 1e-10
+
+#: ``PolishOptions(step="auto")``: free variables up to which a Gauss-Newton
+#: step is the dense truncated SVD; above, the sparse normal equations
+#: (numeric.polish's module docstring, "Steps", says what was measured).
+POLISH_AUTO_DENSE_LIMIT = 1200
+
+#: LSMR steps (``step="lsmr"``): stopping tolerances ``atol = btol`` and the
+#: iteration cap of one solve.
+POLISH_LSMR_TOL = 1e-12
+POLISH_LSMR_MAX_ITERATIONS = 20000
+
+#: The "auto" step of the shape-free stages (positions of every mesh, joint):
+#: the sparse normal equations (numeric.polish's module docstring, "Steps").
+POLISH_FREE_SHAPE_STEP = "normal"
+
+#: Early stop at a local minimum of ||c|| (numeric.polish._at_local_minimum):
+#: for POLISH_MINIMUM_WINDOW steps the linearised step removed less than
+#: 1 - POLISH_MINIMUM_LINEAR of c, and the geometric extrapolation of ||c||
+#: stays above POLISH_MINIMUM_LIMIT of its value.  Measured on the stalled
+#: Table 1 polishes (17a, 17b, 18b, 23r, 5/23l): the ratio ||c + J h|| / ||c||
+#: is 0.92-0.997 from the second step on, and ||c|| creeps down by 0.3-8 % per
+#: step towards a non-zero limit; the converging polishes have ratios below
+#: 1e-2.
+POLISH_MINIMUM_WINDOW = 5
+POLISH_MINIMUM_LINEAR = 0.9
+POLISH_MINIMUM_LIMIT = 0.5
+
+#: A stalled Gauss-Newton stage whose last linearised step removes less than
+#: half of the residual (``||c + J h|| >= 0.5 ||c||``) sits at a local minimum
+#: of ``||c||`` (c nearly orthogonal to the Jacobian's range), not on a slow
+#: path to a zero (numeric.polish.diagnose_stall).
+STALL_LINEAR_MINIMUM = 0.5
+
 #: Shape-free polish stages (positions of every mesh, joint): near a singular
 #: solution set Gauss-Newton converges linearly, so these stages get more
 #: patience: stagnation is a fall of less than 10 % over 10 iterations, at
@@ -286,6 +338,12 @@ CLOSURE_MIN_RATE = 0.0
 CLOSURE_BARRIER_RATE = 0.0
 #: Where phase 1's barrier rows against degenerate corner angles start pushing back (radians).
 CLOSURE_BARRIER_ANGLE = 0.2
+#: Isogonal start of phase 1 (numeric.closure.make_isogonal_flexible): the largest closure gap over
+#: the stretch at which its mesh is offered as a candidate (the Moebius rows are solved to rounding
+#: / spacing^2 of their samples, ~1e-13; the certifier judges the candidates), and the largest
+#: number of isogonal sign patterns tried (there are 16).
+CLOSURE_ISOGONAL_GAP = 1e-12
+CLOSURE_ISOGONAL_STARTS = 16
 #: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
 INTERPOLATION_SCAN_STEP = 0.01
 #: Least arclength the positions span (radians): a flexion, not a snap between close positions.

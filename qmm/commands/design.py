@@ -1,9 +1,11 @@
 """`qmm design`: flexible meshes by design (paper 4.3).
 
-- ``qmm design 3x3 --type TYPE [--angles FILE.json | --seed S] --positions N --out OUT.npz``:
-  a planar 3x3 of an implemented type of the classification (4.3.1), its
+- ``qmm design 3x3 --type TYPE [--angles FILE.json | --seed S] [--params JSON] [--tnet] --positions N
+  --out OUT.npz``: a planar 3x3 of an implemented type of the classification (4.3.1), its
   exact flexion driven by the fold of the top central edge, and its
-  certificate (``OUT.certificate.json`` beside OUT.npz).
+  certificate (``OUT.certificate.json`` beside OUT.npz); ``--params`` fixes the type's discrete
+  choices, ``--tnet`` realises a trapezoidal design as an axial T-net (numeric.design.tnet: the
+  form Catmull-Clark keeps, for ``qmm refine --shape-first``).
 - ``qmm design combescure INPUT --scale ROW COL [--polylines I J] --out OUT.npz``:
   the parallel mesh of every position of a planar-faced grid sequence (4.3.2)
   and its certificate.

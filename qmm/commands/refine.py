@@ -9,6 +9,9 @@ summary states; exit 0); otherwise exit 1 with the achieved figures and
 nothing written.  An input that is not isometric to
 --tol is refined all the same, with a warning giving its starting E_max.
 Rounds that would not fit in memory are refused with the estimate (exit 2).
+``--shape-first`` refines M_0 alone and flexes it held; ``--voss`` refines in the class of
+discrete Voss nets (qmm.pipelines.flexion.voss_refinement); both exit 1 with nothing written
+when the refined mesh does not flex / no Voss net is found.
 """
 from __future__ import annotations
 

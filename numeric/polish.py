@@ -25,6 +25,16 @@ length of M_0):
   free (``free_shape=True``: free base, interpolation, refinement; then every
   position is a variable).  The gauge (rigid motions) is fixed by the
   minimum-norm step itself: it never moves along the rigid motions.
+- planarity (``PolishOptions.keep_planar``, default on): every face of M_0
+  planar in the input stays planar (:func:`planar_input_faces`: all faces
+  when the input is a planar-quad mesh to ``planar_tol``, else the faces
+  planar to ``planar_face_tol``; numeric.metrics.face_planarity).  With the shape free, c_planar and c_norm of (20) on every
+  position (a unit normal variable per face and position, as 3.5.3's E_geom)
+  join the positions and joint stages, and the planarity of those faces is
+  a target like E_max (``emax_goal``).  With M_0 fixed no row is added: c_len
+  (10) on all six pairs and c_vol (11) make each face of M_k congruent to
+  M_0's, so it is exactly as planar as given (rows on M_k would contradict
+  them when M_0's face is planar only to ``planar_tol``).
 - derivatives (positions fixed, each position on its own): c_fl,1 (13)/(15),
   the volume rows ``d/dt det`` (numeric.residuals.CVolDot, which exclude the
   spurious twist of planar faces), c_fix (18) on face ``fixed_face`` and
@@ -42,7 +52,10 @@ Public API
 ----------
 ``PolishOptions`` (frozen): ``order`` (0, 1, 2), ``fixed_face``,
 ``max_iterations`` (per stage and position), ``emax_goal``, ``flex_goal``,
-``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``.
+``rank_rtol``, ``dense_limit``, ``stall_window``, ``stall_factor``,
+``keep_planar``, ``planar_tol``.
+
+``planar_input_faces(X, faces, tol, face_tol)``: the faces the polish keeps planar.
 
 ``polish_sequence(positions, faces, *, reference=0, free_shape=False,
 handle=None, velocities=None, accelerations=None, options=PolishOptions())
@@ -69,6 +82,8 @@ the handle distances, nan without a handle), ``residual_13``, ``residual_15``
 ((13) and (15) relative: ``max |c_fl,1| / max(|e| max|de|)`` and ``max
 |c_fl,2| / max(|e| max|dde| + max|de|^2)``, the certifier's scales),
 ``volume_error`` (largest ``|c_vol|`` over the mean edge cubed),
+``planar_faces`` (the faces kept planar), ``planarity`` (their largest
+planarity over all positions, nan without any),
 ``orientation_flips`` (faces whose volume sign differs from M_0's where both
 are clear of zero), ``motion`` (largest rigid deviation of a position from
 M_0, numeric.metrics.rigid_deviation: near 0 the polish found the trivial,
@@ -113,19 +128,27 @@ from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import dense_rows, make_spd_solver
 from .lm import normal_equations
-from .metrics import isometry_metrics, rigid_deviation
+from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .problem import Problem, VariableLayout, position_partition
-from .residuals import CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CVol, CVolDot, face_pairs
+from .residuals import (CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm, CPlanar, CVol, CVolDot,
+                        face_pairs)
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
 from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
-                         POLISH_STALL_FACTOR, POLISH_STALL_WINDOW, POLISH_SPARSE_RTOL_MIN)
+                         POLISH_PLANAR_INPUT_TOL, POLISH_PLANAR_FACE_TOL, POLISH_STALL_FACTOR, POLISH_STALL_WINDOW,
+                         POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
+                         POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM, POLISH_FREE_SHAPE_STEP,
+                         POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT)
 
 __all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
-           "gauss_newton"]
+           "gauss_newton", "planar_input_faces", "diagnose_stall", "STEP_KINDS"]
+
+
+#: The kinds of minimum-norm step (``PolishOptions.step``).
+STEP_KINDS = ("auto", "svd", "normal", "lsmr", "lsmr-warm", "qr")
 
 
 @dataclass(frozen=True)
@@ -146,6 +169,26 @@ class PolishOptions:
     dense_limit : at most this many free variables: dense SVD step.
     stall_window, stall_factor : a stage has stagnated when ``||c||`` fell by
         less than ``stall_factor`` over ``stall_window`` iterations.
+    minimum_window : a stage stops at a local minimum of ``||c||`` when, for
+        this many steps, the linearisation removed less than 10 % of ``c``
+        and ``||c||`` extrapolates to a non-zero limit (:func:`diagnose_stall`;
+        0: never).
+    keep_planar : keep the faces of M_0 that are planar in the input planar
+        (c_planar and c_norm of (20) on every position, one normal variable
+        per face and position) in the shape-free stages; with M_0 fixed they
+        stay as planar as given without extra rows (c_len (10) + c_vol (11)
+        make each face of M_k congruent to M_0's).  Default on.
+    planar_tol, planar_face_tol : which faces of the input M_0 are kept
+        planar (:func:`planar_input_faces`): all when every face's planarity
+        (numeric.metrics.face_planarity) is at most ``planar_tol``
+        (``POLISH_PLANAR_INPUT_TOL``), else those planar to ``planar_face_tol``
+        (``POLISH_PLANAR_FACE_TOL``).
+    step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
+        truncated SVD up to ``dense_limit`` free variables, "normal" above),
+        "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
+        SPD solvers), "lsmr" / "lsmr-warm" (scipy's damped LSMR, from zero /
+        from the previous step), "qr" (SuiteSparseQR through the optional
+        ``sparseqr``; a basic, not minimum-norm, solution) or "auto".
     """
 
     order: int = 2
@@ -157,11 +200,19 @@ class PolishOptions:
     dense_limit: int = POLISH_DENSE_LIMIT
     stall_window: int = POLISH_STALL_WINDOW
     stall_factor: float = POLISH_STALL_FACTOR
+    minimum_window: int = POLISH_MINIMUM_WINDOW
+    keep_planar: bool = True
+    planar_tol: float = POLISH_PLANAR_INPUT_TOL
+    planar_face_tol: float = POLISH_PLANAR_FACE_TOL
+    step: str = "auto"
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
             raise MeshError(f"polish order must be 0, 1 or 2, got {self.order}")
-        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor"):
+        if self.step not in STEP_KINDS:
+            raise MeshError(f"polish step must be one of {', '.join(STEP_KINDS)}, got {self.step!r}")
+        for name in ("emax_goal", "flex_goal", "rank_rtol", "stall_factor", "planar_tol",
+                     "planar_face_tol"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise MeshError(f"polish option {name} must be positive, got {v}")
@@ -173,7 +224,15 @@ class PolishOptions:
 class StageReport:
     """One Gauss-Newton stage: name, iterations, ``||c||`` at start and end,
     status ('converged', 'stalled', 'no_descent', 'max_iterations'), rank and
-    size of the last Jacobian (rank None for the sparse step), time, reason."""
+    size of the last Jacobian (rank None for the sparse step), time, reason
+    (the stall diagnosis, :func:`diagnose_stall`), and its measures:
+    ``gradient_ratio`` ``||J^T c|| / (||J||_2 ||c||)`` at the last iterate,
+    ``linear_ratio`` ``||c + J h|| / ||c||`` of the last step (what the
+    linearisation could remove), ``rate`` the mean factor per iteration of
+    ``||c||`` over the last ``stall_window`` iterations (nan when converged),
+    ``step`` the step kind used, ``stall`` the diagnosis' class
+    ("local_minimum", "no_descent", "linear"; "" when converged);
+    ``history`` ``||c||`` per iterate, ``linear_history`` the linear ratio per step."""
 
     name: str
     iterations: int
@@ -184,6 +243,13 @@ class StageReport:
     n_free: int
     time: float
     reason: str = ""
+    gradient_ratio: float = float("nan")
+    linear_ratio: float = float("nan")
+    rate: float = float("nan")
+    step: str = ""
+    stall: str = ""
+    history: tuple = field(default=(), compare=False, repr=False)
+    linear_history: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def converged(self) -> bool:
@@ -221,6 +287,8 @@ class PolishResult:
     converged: bool
     reason: str
     meta: dict = field(default_factory=dict, compare=False)
+    planar_faces: tuple = ()
+    planarity: float = float("nan")
 
     @property
     def iterations(self) -> int:
@@ -230,8 +298,10 @@ class PolishResult:
         verdict = "converged" if self.converged else "NOT converged: " + self.reason
         r15 = "" if not np.isfinite(self.residual_15) else f", (15) {self.residual_15:.1e}"
         r13 = "" if not np.isfinite(self.residual_13) else f", (13) {self.residual_13:.1e}"
+        pl = (f", planarity {self.planarity:.1e} ({len(self.planar_faces)} planar faces)"
+              if self.planar_faces else "")
         return (f"polish: {self.positions.shape[0]} positions, {self.iterations} iterations, "
-                f"E_max {self.emax:.1e}{r13}{r15}, {self.orientation_flips} orientation flips, "
+                f"E_max {self.emax:.1e}{r13}{r15}{pl}, {self.orientation_flips} orientation flips, "
                 f"{self.time:.2f} s, {verdict}")
 
 
@@ -244,25 +314,33 @@ _CUT_FACTORS = (1.0, 1e2, 1e4, 1e6)
 
 class _Stepper:
     """Minimum-norm solutions ``h`` of ``J h = -r`` at rising truncation
-    levels (dense: truncated SVD; sparse: Tikhonov ``mu``) for one ``J``."""
+    levels for one ``J`` (module docstring, "Steps"): the dense truncated SVD,
+    the sparse normal equations with Tikhonov ``mu``, damped LSMR, or a
+    sparse QR."""
 
-    def __init__(self, J, r, opts: PolishOptions, structure=None):
+    def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None):
         self.n = J.shape[1]
         self.opts = opts
         self.rank = None
-        self.dense = self.n <= opts.dense_limit
+        self.J, self.r, self.warm = J, r, warm
+        self.kind = kind
+        if kind == "svd" and self.n > opts.dense_limit:
+            self.kind = "normal"
+        self.dense = self.kind == "svd"
         if self.n == 0:
             return
         if self.dense:
             U, self.s, self.Vt = np.linalg.svd(J.toarray(), full_matrices=False)
             self.b = U.T @ r
-        else:
+        elif self.kind == "normal":
             self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
             self.dmax = float(d.max())
             self.solve = make_spd_solver("auto", structure=structure)
+        else:
+            self.dmax = float(np.asarray(J.multiply(J).sum(axis=0)).max())
 
     def step(self, factor: float) -> Optional[np.ndarray]:
         if self.n == 0:
@@ -274,6 +352,10 @@ class _Stepper:
             keep = self.s > rt * self.s[0]
             self.rank = int(keep.sum())
             return -(self.Vt[keep].T @ (self.b[keep] / self.s[keep]))
+        if self.kind in ("lsmr", "lsmr-warm"):
+            return self._lsmr(rt) if rt < 1 else None
+        if self.kind == "qr":
+            return self._qr(rt) if rt < 1 else None
         rt = max(rt, POLISH_SPARSE_RTOL_MIN * factor)
         if rt >= 1:
             return None
@@ -285,6 +367,35 @@ class _Stepper:
                 mu *= 100.0
         return None
 
+    def _lsmr(self, rt):
+        """Damped LSMR: ``min ||J h + r||^2 + (rt sigma)^2 ||h||^2`` (sigma the largest
+        column norm), from zero (minimum-norm) or from the previous step."""
+        from scipy.sparse.linalg import lsmr
+        x0 = self.warm if (self.kind == "lsmr-warm" and self.warm is not None
+                           and self.warm.shape == (self.n,)) else None
+        out = lsmr(self.J, -self.r, damp=rt * np.sqrt(self.dmax), atol=POLISH_LSMR_TOL,
+                   btol=POLISH_LSMR_TOL, maxiter=POLISH_LSMR_MAX_ITERATIONS, x0=x0)
+        self.lsmr_iterations = int(out[2])
+        return out[0]
+
+    def _qr(self, rt):
+        """SuiteSparseQR's basic least-squares solution (column norms of ``R``
+        below ``rt sigma`` count as zero); None without ``sparseqr``."""
+        try:
+            import sparseqr
+        except ImportError:
+            return None
+        h = sparseqr.solve(self.J.tocoo(), -self.r, tolerance=rt * np.sqrt(self.dmax))
+        return None if h is None else np.asarray(h, dtype=np.float64).ravel()
+
+
+def _step_kind(opts: PolishOptions, n: int) -> str:
+    """The step of a stage with ``n`` free variables: ``opts.step``, and for
+    "auto" the measured choice (module docstring, "Steps")."""
+    if opts.step != "auto":
+        return opts.step
+    return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
+
 
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
                  name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
@@ -292,7 +403,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     until ``done(x)``; returns ``(x, StageReport)``.  A step that does not
     reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
     and then halved.  Never claims more than it reached: the report says why
-    it stopped."""
+    it stopped (:func:`diagnose_stall`)."""
     t0 = time.perf_counter()
     x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     hist: List[float] = []
@@ -300,6 +411,10 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     status = "max_iterations"
     it = 0
     structure = getattr(prob, "block_structure", None)
+    kind = _step_kind(opts, prob.n_free)
+    lin = float("nan")
+    lins: List[float] = []
+    last = None
     while True:
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
@@ -316,15 +431,123 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if len(hist) > w and hist[-1] > opts.stall_factor * hist[-1 - w]:
             status = "stalled"
             break
-        xn = _descent(prob, _Stepper(J, r, opts, structure), x, nr)
+        stepper = _Stepper(J, r, opts, structure, kind, warm=last)
+        xn = _descent(prob, stepper, x, nr)
         it += 1
         if xn is None:
             status = "no_descent"
+            h = stepper.step(1.0)
+            if h is not None and nr > 0:
+                lin = float(np.linalg.norm(r + J @ h)) / nr
             break
-        x, rank = xn
+        xnew, rank = xn
+        last = xnew - x
+        if nr > 0:
+            lin = float(np.linalg.norm(r + J @ last)) / nr
+        lins.append(lin)
+        x = xnew
+        if _at_local_minimum(hist + [float(np.linalg.norm(prob.residuals(x)))], lins, opts):
+            status = "stalled"
+            r, J = prob.evaluate(x, jacobian=True)
+            hist.append(float(np.linalg.norm(r)))
+            break
     rep = StageReport(name, it, hist[0], hist[-1], status, rank, prob.n_free,
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, step=kind, history=tuple(hist), linear_history=tuple(lins))
+    if status != "converged":
+        rep = diagnose_stall(rep, r, J, hist, lin, opts.stall_window)
     return x, rep
+
+
+def _extrapolated_limit(hist, k: int) -> float:
+    """The limit of ``||c||`` if its last ``k`` decrements keep falling
+    geometrically (their mean ratio ``q``): ``c_n - d_n q / (1 - q)``; -inf
+    when they do not fall (no finite extrapolation)."""
+    if k < 2 or len(hist) < k + 1:
+        return float("-inf")
+    c = np.asarray(hist[-k - 1:], dtype=np.float64)
+    d = c[:-1] - c[1:]
+    if not np.all(d > 0):
+        return float("-inf")
+    q = (d[-1] / d[0]) ** (1.0 / (k - 1))
+    if not q < 1.0:
+        return float("-inf")
+    return float(c[-1] - d[-1] * q / (1.0 - q))
+
+
+def _at_local_minimum(hist, lins, opts: PolishOptions) -> bool:
+    """A stage sits in the basin of a local minimum of ``||c||`` (not of a
+    zero) when, for the last ``minimum_window`` steps, the linearisation
+    removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` and the
+    geometric extrapolation of ``||c||`` stays above
+    ``POLISH_MINIMUM_LIMIT`` of its value: Gauss-Newton creeps towards a
+    non-zero minimum (diagnose_stall)."""
+    w = opts.minimum_window
+    if w <= 0 or len(lins) < w or min(lins[-w:]) < POLISH_MINIMUM_LINEAR:
+        return False
+    return _extrapolated_limit(hist, w) >= POLISH_MINIMUM_LIMIT * hist[-1]
+
+
+def _norm2_estimate(J, iterations: int = 30) -> float:
+    """``||J||_2`` by power iteration on ``J^T J`` (a lower bound, within a
+    few per cent after 30 iterations on these Jacobians)."""
+    if J.shape[1] == 0 or J.nnz == 0:
+        return 0.0
+    v = np.random.default_rng(0).normal(size=J.shape[1])
+    s = 0.0
+    for _ in range(iterations):
+        v /= np.linalg.norm(v)
+        u = J @ v
+        s = float(np.linalg.norm(u))
+        v = J.T @ u
+        if not np.linalg.norm(v) > 0:
+            break
+    return s
+
+
+def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> StageReport:
+    """Why a Gauss-Newton stage stopped short of its goal, measured at its last
+    iterate (``r``, ``J``): the gradient ratio ``||J^T c|| / (||J||_2 ||c||)``
+    (the cosine between ``c`` and the Jacobian's range), the linear ratio
+    ``||c + J h|| / ||c||`` of the last step and the rate of ``||c||`` over the
+    last ``window`` iterations.  Classification (``rep.reason``):
+
+    - linear ratio >= ``STALL_LINEAR_MINIMUM``: the linearisation cannot
+      remove ``c`` -- ``c`` is (nearly) orthogonal to the range of ``J``: a
+      local minimum of ``||c||``, no exact solution near the start;
+    - else, status "no_descent": the linear model would remove ``c`` but no
+      trial point of the step reduces it (the constraints curve away within
+      the step: the start is outside the region where Gauss-Newton converges);
+    - else: the linear model removes most of ``c`` but ``||c||`` falls by
+      only ``rate`` per iteration -- linear convergence, the signature of a
+      rank-deficient (singular) solution set, where the minimum-norm step
+      loses the quadratic rate.
+    """
+    nr = float(np.linalg.norm(r))
+    g = float(np.linalg.norm(J.T @ r)) if J is not None else float("nan")
+    nj = _norm2_estimate(J) if J is not None else float("nan")
+    grad = g / (nj * nr) if nj > 0 and nr > 0 else float("nan")
+    k = min(window, len(hist) - 1)
+    rate = (hist[-1] / hist[-1 - k]) ** (1.0 / k) if k > 0 and hist[-1 - k] > 0 else float("nan")
+    if np.isfinite(lin) and lin >= STALL_LINEAR_MINIMUM:
+        kind = "local_minimum"
+        lim = _extrapolated_limit(hist, min(5, len(hist) - 1))
+        ext = (f", extrapolated limit of ||c|| {lim:.1e}" if np.isfinite(lim) and lim > 0 else "")
+        why = (f"a local minimum of ||c|| ({rep.residual:.1e}{ext}): the linearised step removes only "
+               f"{100 * (1 - lin):.2g} % of c (||c + J h|| / ||c|| = {lin:.3g}), "
+               f"||J^T c|| / (||J|| ||c||) = {grad:.1e}: c is nearly orthogonal to the Jacobian's range, "
+               f"no exact solution near the start")
+    elif rep.status == "no_descent":
+        kind = "no_descent"
+        why = (f"no trial point of the step reduces ||c|| ({rep.residual:.1e}) although the linearisation "
+               f"removes {100 * (1 - lin):.3g} % of it (||c + J h|| / ||c|| = {lin:.1e}, ||J^T c|| / "
+               f"(||J|| ||c||) = {grad:.1e}): the constraints curve away within the step")
+    else:
+        kind = "linear"
+        why = (f"slow linear convergence: ||c|| ({rep.residual:.1e}) falls by {rate:.3g} per iteration "
+               f"although the linearised step removes {100 * (1 - lin):.3g} % of it (||c + J h|| / ||c|| = "
+               f"{lin:.1e}, ||J^T c|| / (||J|| ||c||) = {grad:.1e}): a singular (rank-deficient) solution set "
+               f"or a zero far away")
+    return replace(rep, reason=why, gradient_ratio=grad, linear_ratio=lin, rate=rate, stall=kind)
 
 
 def _descent(prob, stepper, x, nr):
@@ -407,10 +630,11 @@ def _emax(Ps, F, reference):
 
 # ----------------------------------------------------------------------------- positions
 
-def _position_problem(Ps, F, reference, free_shape, handle_s, rows=None):
+def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
     """Positions problem: c_len, c_vol of every position against the
-    reference, the handle; ``rows`` restricts the moving positions (M_0 fixed
-    unless ``free_shape``)."""
+    reference, the handle (M_0 fixed unless ``free_shape``); with the shape
+    free and face indices ``planar``, c_planar / c_norm (20) of those faces
+    on every position (:func:`_planar_blocks`)."""
     N, nV = Ps.shape[:2]
     lay = VariableLayout()
     X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
@@ -421,11 +645,52 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, rows=None):
     blocks = [CLen(F, X[others], Y), CVol(F, X[others], Y)]
     if handle_s is not None:
         blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
-    part = position_partition([X], reference) if free_shape else None
+    groups = [X]
+    if free_shape and planar is not None and len(planar):
+        pblocks, Nidx = _planar_blocks(lay, X, Ps, F, planar)
+        blocks += pblocks
+        groups.append(Nidx)
+    part = position_partition(groups, reference) if free_shape else None
     return lay, X, Problem(lay, blocks, partition=part)
 
 
-def _positions_done(lay, prob, F, shape, reference, handle_s, goal):
+def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL,
+                       face_tol: float = POLISH_PLANAR_FACE_TOL) -> np.ndarray:
+    """Indices of the faces of ``X`` (nV, 3) that the polish keeps planar
+    (planarity by numeric.metrics.face_planarity): every face when all are
+    planar to ``tol`` (a planar-quad mesh to the precision of the solver that
+    made it), else the faces planar to ``face_tol`` (planar by construction).
+    A per-face test at ``tol`` would catch the faces of a fine skew mesh that
+    are nearly planar by smoothness (refined rows 16b, 23r: 20 and 13 faces
+    between 3.7e-6 and 1e-4, while the planar row 16d spans 1.2e-8 .. 9.6e-6)."""
+    p = face_planarity(X, F)
+    if p.size and float(p.max()) <= tol:
+        return np.arange(p.size, dtype=np.int64)
+    return np.flatnonzero(p <= face_tol).astype(np.int64)
+
+
+def _planar_blocks(lay, X, Ps, F, planar):
+    """Planarity (20) of the faces ``planar`` on every position: a normal
+    variable ``n_f`` per face and position (group "N", started at the unit
+    normal of the diagonals), c_planar ``<v_i - v_j, n_f>`` on the face's six
+    pairs and c_norm ``|n_f|^2 - 1``.  Returns ``(blocks, N index (N, np, 3))``."""
+    Fp = np.asarray(F)[np.asarray(planar, dtype=np.int64)]
+    Q = Ps[:, Fp]                                       # (N, np, 4, 3)
+    n = np.cross(Q[:, :, 2] - Q[:, :, 0], Q[:, :, 3] - Q[:, :, 1])
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    Nidx = lay.add("N", n.reshape(-1, 3)).reshape(Ps.shape[0], Fp.shape[0], 3)
+    return [CPlanar(Fp, X, Nidx), CNorm(Nidx)], Nidx
+
+
+def _planarity(Ps, F, planar) -> float:
+    """Largest planarity of the faces ``planar`` over all positions (nan: none)."""
+    if planar is None or not len(planar):
+        return float("nan")
+    Fp = np.asarray(F)[planar]
+    return float(max(face_planarity(Q, Fp).max() for Q in Ps))
+
+
+def _positions_done(lay, prob, F, shape, reference, handle_s, goal, planar=None):
     N, nV = shape
     Xi = lay.index("X")
 
@@ -434,6 +699,8 @@ def _positions_done(lay, prob, F, shape, reference, handle_s, goal):
         if _emax(Q, F, reference) > goal:
             return False
         if handle_s is not None and _handle_error(Q, handle_s) > goal:
+            return False
+        if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
             return False
         vol = _face_volumes(Q, F)
         return bool(np.abs(vol - vol[reference]).max() <= goal)
@@ -462,19 +729,23 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
 
 def _patient(opts: PolishOptions) -> PolishOptions:
     """The options of a shape-free stage: at least FREE_SHAPE_* patience
-    (linear convergence near singular solution sets)."""
+    (linear convergence near singular solution sets); the "auto" step is
+    the sparse normal equations (module docstring, "Steps")."""
     return replace(opts, stall_window=max(opts.stall_window, FREE_SHAPE_STALL_WINDOW),
                    stall_factor=max(opts.stall_factor, FREE_SHAPE_STALL_FACTOR),
-                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS))
+                   max_iterations=max(opts.max_iterations, FREE_SHAPE_MAX_ITERATIONS),
+                   step=POLISH_FREE_SHAPE_STEP if opts.step == "auto" else opts.step)
 
 
-def _polish_positions(Ps, F, reference, free_shape, handle_s, opts):
+def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None):
     """All positions (scaled units): one coupled problem when the shape is
-    free, else one small problem per position against the fixed M_0."""
+    free (with the planarity of the faces ``planar``), else one small problem
+    per position against the fixed M_0."""
     N, nV = Ps.shape[:2]
     if free_shape or N == 1:
-        lay, _, prob = _position_problem(Ps, F, reference, True, handle_s)
-        done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+        pl = planar if free_shape else None
+        lay, _, prob = _position_problem(Ps, F, reference, True, handle_s, planar=pl)
+        done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, pl)
         x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
@@ -582,7 +853,8 @@ def _linear_derivatives(Xk, t, F, order, opts):
     f0 = np.asarray(F)[opts.fixed_face]
     rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
     A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
-    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    # the whole right singular basis (the null space) needs full matrices only when A is wide
+    U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
     null = svf <= opts.rank_rtol * max(float(sv.max()), 1e-300)
     if not null.any():
@@ -627,7 +899,10 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name):
         c = float(np.linalg.norm(prob.residuals(prob.x0)))
         rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0)
         return D1k, D2k, rep
-    x, rep = gauss_newton(prob, done, opts, name)
+    # "auto": the sparse normal equations here too (a 165-vertex position of row 16d, 990 variables:
+    # 49 dense-SVD steps took 123 s of its polish)
+    dopts = replace(opts, step=POLISH_FREE_SHAPE_STEP) if opts.step == "auto" else opts
+    x, rep = gauss_newton(prob, done, dopts, name)
     z = prob.full(x)
     d1 = lay.values(z, "D1")
     d2 = lay.values(z, "D2") if order == 2 else None
@@ -671,8 +946,9 @@ def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts):
 
 # ----------------------------------------------------------------------------- joint
 
-def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
-    """Positions and derivatives together, every position free (scaled units)."""
+def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts, planar=None):
+    """Positions and derivatives together, every position free (scaled units),
+    the faces ``planar`` kept planar (:func:`_planar_blocks`)."""
     N, nV = Ps.shape[:2]
     order = opts.order
     lay = VariableLayout()
@@ -686,8 +962,12 @@ def _polish_joint(Ps, D1, D2, F, reference, handle_s, opts):
         blocks.append(CHandle(handle_s[0], handle_s[1], X, handle_s[2]))
     blocks += _derivative_blocks(F, X, I1, I2, order, opts.fixed_face)
     groups = [X, I1] + ([I2] if order == 2 else [])
+    if planar is not None and len(planar):
+        pblocks, Nidx = _planar_blocks(lay, X, Ps, F, planar)
+        blocks += pblocks
+        groups.append(Nidx)
     prob = Problem(lay, blocks, partition=position_partition(groups, reference))
-    pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal)
+    pos_done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, planar)
     der_done = _derivatives_done(lay, prob, F, order, opts.flex_goal, N, nV)
     x, rep = gauss_newton(prob, lambda x: pos_done(x) and der_done(x), _patient(opts),
                           "joint (shape free)")
@@ -712,7 +992,7 @@ def flexion_basis(X, F, fixed_face: int = 0, rtol: float = POLISH_RANK_RTOL):
     f0 = np.asarray(F)[fixed_face]
     prob = Problem(lay, [CFl1(F, Xi, D), CVolDot(F, Xi, D, order=1), CFix(f0, D, order=1)])
     A = prob.jacobian(prob.x0).toarray()
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    _, s, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])   # Vt square either way
     s = np.concatenate([s, np.zeros(max(0, A.shape[1] - s.size))])
     order = np.argsort(s)
     null = s[order] <= rtol * max(float(s.max()), 1e-300)
@@ -733,9 +1013,13 @@ def _nontrivial_flexions(Ps, F, fixed_face, rtol):
 
 
 def _stall_reason(rep: StageReport, what: str) -> str:
+    """The result's reason: the stage, where it stopped, the measured diagnosis
+    (:func:`diagnose_stall`) and, for a local minimum, what that means (``what``)."""
     rk = "" if rep.rank is None else f", Jacobian rank {rep.rank} of {rep.n_free}"
-    return (f"{rep.name}: {rep.status} at ||c|| {rep.residual:.1e} after {rep.iterations} "
-            f"iterations{rk}: {what}")
+    head = f"{rep.name}: {rep.status} at ||c|| {rep.residual:.1e} after {rep.iterations} iterations{rk}"
+    if rep.stall == "local_minimum" or not rep.reason:
+        return f"{head}: {what}" + (f" -- {rep.reason}" if rep.reason else "")
+    return f"{head}: {rep.reason}"
 
 
 def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = False,
@@ -771,7 +1055,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         if hs[2].shape != (N,):
             raise MeshError(f"handle needs {N} distances, got {hs[2].shape[0]}")
     stages = []
-    Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options)
+    planar = (planar_input_faces(Ps[reference], F, options.planar_tol, options.planar_face_tol)
+              if options.keep_planar else np.zeros(0, dtype=np.int64))
+    planar0 = _planarity(Ps[reference:reference + 1], F, planar)
+    Ps, reps = _polish_positions(Ps, F, reference, free_shape, hs, options, planar)
     stages += reps
     reason = ""
     bad = [r for r in reps if not r.converged]
@@ -784,7 +1071,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         stages += dreps
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:
-            Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options)
+            Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options, planar)
             stages.append(jrep)
             if not jrep.converged:
                 reason = _stall_reason(jrep, "the nearest exact solution is not a mechanism "
@@ -809,7 +1096,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol)
         if options.order >= 1 else (),
         stages=tuple(stages), time=time.perf_counter() - t0, converged=False, reason=reason,
-        meta={"scale": s})
+        planar_faces=tuple(int(f) for f in planar), planarity=_planarity(Ps, F, planar),
+        meta={"scale": s,
+              # held M_0: its faces' planarity is what the positions can have (congruent faces)
+              "planarity_goal": options.emax_goal + (0.0 if free_shape or not len(planar) else planar0)})
     ok = _targets_met(res, options)
     if ok:
         reason = ""
@@ -832,6 +1122,8 @@ def _unmet(res: PolishResult, opts: PolishOptions) -> str:
         out.append(f"(13) {res.residual_13:.1e}")
     if opts.order == 2 and not res.residual_15 <= opts.flex_goal:
         out.append(f"(15) {res.residual_15:.1e}")
+    if res.planar_faces and not res.planarity <= res.meta.get("planarity_goal", opts.emax_goal):
+        out.append(f"planarity {res.planarity:.1e} of {len(res.planar_faces)} planar faces")
     if res.orientation_flips:
         out.append(f"{res.orientation_flips} orientation flips")
     return ", ".join(out)

@@ -179,11 +179,12 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
 
 
 def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights = Weights(),
-                        dense_limit: int = DENSE_SVD_COLUMNS):
+                        dense_limit: int = DENSE_SVD_COLUMNS, d2_iterations: Optional[int] = None):
     """Good initial derivatives for scaled positions ``X`` (nV, 3): D1 the exact
     E_flex,1 minimiser, D2 (order 2) the least-squares solution of the linear
     c_fl,2 given D1.  Returns ``(D1, D2)`` (D2 zeros for order < 2).
-    ``dense_limit``: columns (3 nV) up to which D1 comes from a dense SVD (else eigsh).
+    ``dense_limit``: columns (3 nV) up to which D1 comes from a dense SVD (else eigsh);
+    ``d2_iterations``: a cap on D2's LSQR iterations per mesh (None: 20 n).
 
     ``X`` may be a batch (nb, nV, 3) of meshes: then D1, D2 are (nb, nV, 3),
     each mesh treated on its own (the D2 solves run together, lsqr_batch)."""
@@ -192,7 +193,8 @@ def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights 
         D1 = np.stack([_first_order(Xk, F, fixed_face, weights, dense_limit)[0] for Xk in X])
     else:
         D1, _ = _first_order(X, F, fixed_face, weights, dense_limit)
-    D2 = _second_order_given_first(X, D1, F, fixed_face, weights) if order >= 2 else np.zeros_like(X)
+    D2 = (_second_order_given_first(X, D1, F, fixed_face, weights, max_iterations=d2_iterations) if order >= 2
+          else np.zeros_like(X))
     return D1, D2
 
 

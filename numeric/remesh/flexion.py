@@ -43,6 +43,10 @@ __all__ = ["RemeshFlexOptions", "RemeshFlexion", "interpolate_close", "PLANAR_WE
 #: Stage (2)'s dense-SVD limit (numeric.scenarios.initial_derivatives): above 1000 columns (333
 #: vertices) the shift-invert eigsh, 170x faster on a 24 x 24 grid (measured, DENSE_SVD_COLUMNS there).
 DENSE_SVD_COLUMNS = 1000
+#: Cap on the LSQR iterations of stage (2)'s D2 per mesh (numeric.scenarios: 20 n by default, n = 3 nV;
+#: the cap changes nothing below 84 vertices).  D2 is a start for stage (3); measured on a 24 x 24
+#: grid, N = 20: the uncapped LSQR took over 2 minutes of CPU, more than stage (1).
+D2_START_ITERATIONS = 5000
 #: Table 1, row 12 (Fig. 12, planar faces).
 PLANAR_WEIGHTS = Weights(pl=1.0, n1=1.0, cl=0.01)
 #: Table 1, row 13 (Fig. 13, skew faces).
@@ -124,7 +128,7 @@ def interpolate_close(M0, M1, F, reference0, reference1, options: RemeshFlexOpti
     Ps = z[lay.index("X")].reshape(Ps.shape)
     if normals is not None:
         normals = z[lay.index("N")].reshape(normals.shape)
-    D1, D2 = initial_derivatives(Ps, F, 2, 0, w, dense_limit=DENSE_SVD_COLUMNS)
+    D1, D2 = initial_derivatives(Ps, F, 2, 0, w, dense_limit=DENSE_SVD_COLUMNS, d2_iterations=D2_START_ITERATIONS)
     lay, prob = _problem(Ps, F, w, 2, D1, D2, normals, refs)
     res = levenberg_marquardt(prob, replace(lm, max_iterations=int(options.joint_iterations)), callback=callback)
     stages.append(("joint", res))

@@ -48,10 +48,10 @@ _COMPLEX_STEP = 1e-30
 DOMAIN_MARGIN = 0.98
 #: :func:`fit_to_surfaces`: weight of the vertex distances to the targets beside the closeness to
 #: the surfaces (the tangential position), and the outer rounds (closest points recomputed).
-VERTEX_WEIGHT = 0.1
+VERTEX_WEIGHT = 0.03
 #: Points of the scan of theta' in :meth:`RevolutionFit.end_nearest`.
 END_SCAN = 120
-SURFACE_ROUNDS = 3
+SURFACE_ROUNDS = 5
 
 
 def _rodrigues(w):
@@ -291,14 +291,21 @@ def fit_revolution_net(target, grid_shape, max_evaluations: int = 2000) -> Revol
 
 def _feet(X, surface):
     """Closest points (nV, 3) of X on the triangulated quad mesh ``surface = (V, F)`` and the unit
-    normals (nV, 3) of their triangles (c_close (19)'s linearisation: the tangent plane there)."""
+    directions (nV, 3) of (19)'s linearisation: towards X from the foot, or the triangle's normal
+    where X lies on the surface."""
     from ..residuals import closest_points
     V, F = np.asarray(surface[0], dtype=np.float64), np.asarray(surface[1], dtype=np.int64)
     tris = np.concatenate([F[:, [0, 1, 2]], F[:, [0, 2, 3]]], axis=0)
     foot, tri = closest_points(X, V, tris)
     A, B, C = (V[tris[tri, k]] for k in range(3))
     nrm = np.cross(B - A, C - A)
-    return foot, nrm / np.maximum(np.linalg.norm(nrm, axis=1), 1e-300)[:, None]
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1), 1e-300)[:, None]
+    # as numeric.residuals.CClose: off the surface the direction to the foot (a vertex beyond the
+    # patch's boundary is then pulled back, measured: corners of a 24 x 24 net 8e-3 outside)
+    d = X - foot
+    dist = np.linalg.norm(d, axis=1)
+    off = (dist > 1e-9 * float(np.linalg.norm(V.max(0) - V.min(0))))[:, None]
+    return foot, np.where(off, d / np.maximum(dist, 1e-300)[:, None], nrm)
 
 
 def fit_to_surfaces(fit: RevolutionFit, end, targets, surfaces, vertex_weight: float = VERTEX_WEIGHT,
@@ -306,8 +313,9 @@ def fit_to_surfaces(fit: RevolutionFit, end, targets, surfaces, vertex_weight: f
     """Both ends of a fitted flexion moved onto the given surfaces (closeness c_close (19), paper
     3.5.3 / 4.1): ``fit`` (M_0's net) and ``end = (theta', R', o')`` are refined together so that
     the net lies near ``surfaces[0] = (V, F)`` (Phi) and its flexion to theta' near ``surfaces[1]``
-    (Phi'), the vertices held near ``targets = (M_0, M_n)`` with ``vertex_weight`` (the tangential
-    position, which closeness leaves free).  ``rounds`` outer rounds, closest points and their
+    (Phi'), the vertices held near ``targets = (M_0, M_n)`` with ``vertex_weight`` in the tangent
+    planes only (the tangential position, which closeness leaves free; measured on a 24 x 24
+    remeshed catenoid: full vertex terms left the net 2.9e-3 of the diagonal off Phi).  ``rounds`` outer rounds, closest points and their
     tangent planes recomputed each round (as numeric.residuals.CClose), each a least-squares solve
     (scipy trust-region reflective, finite differences, 2 m + 14 parameters).  Returns the refined
     ``(RevolutionFit, end)``; distances in the fit are to ``targets[0]``."""
@@ -334,8 +342,11 @@ def fit_to_surfaces(fit: RevolutionFit, end, targets, surfaces, vertex_weight: f
             Y0 = order(_local(r, z, th, n)) @ Ra.T + oa
             with np.errstate(invalid="ignore"):          # a trial step outside theta's domain: NaN -> 1
                 Y1 = order(_flexed_local(r, z, th, t1, n)) @ Rb.T + ob
+            D0, D1 = Y0 - T0, Y1 - T1          # the vertex terms act tangentially only
+            D0 = D0 - np.sum(D0 * n0, 1)[:, None] * n0
+            D1 = D1 - np.sum(D1 * n1, 1)[:, None] * n1
             out = [np.sum((Y0 - f0) * n0, 1), np.sum((Y1 - f1) * n1, 1),
-                   vertex_weight * (Y0 - T0).ravel(), vertex_weight * (Y1 - T1).ravel()]
+                   vertex_weight * D0.ravel(), vertex_weight * D1.ravel()]
             return np.nan_to_num(np.concatenate(out) / diag, nan=1.0)
 
         x0 = np.concatenate([np.zeros(6), [th0], r0, z0, [th1], np.zeros(6)])

@@ -315,8 +315,9 @@ def fit_to_surfaces(fit: RevolutionFit, end, targets, surfaces, vertex_weight: f
     the net lies near ``surfaces[0] = (V, F)`` (Phi) and its flexion to theta' near ``surfaces[1]``
     (Phi'), the vertices held near ``targets = (M_0, M_n)`` with ``vertex_weight`` in the tangent
     planes only (the tangential position, which closeness leaves free; measured on a 24 x 24
-    remeshed catenoid: full vertex terms left the net 2.9e-3 of the diagonal off Phi).  ``rounds`` outer rounds, closest points and their
-    tangent planes recomputed each round (as numeric.residuals.CClose), each a least-squares solve
+    remeshed catenoid: full vertex terms left the net 2.9e-3 of the diagonal off Phi).  ``rounds``
+    outer rounds, closest points and their directions recomputed each round (as
+    numeric.residuals.CClose), each a least-squares solve
     (scipy trust-region reflective, finite differences, 2 m + 14 parameters).  Returns the refined
     ``(RevolutionFit, end)``; distances in the fit are to ``targets[0]``."""
     from scipy.optimize import least_squares

@@ -80,7 +80,8 @@ def run(args) -> int:
                                          "remesh": run_.metrics}))
     written = write_pipeline_report(hpath, pr, f"qmm remesh --{kind}: {args.pair}", run_)
     g = run_.remesh.grid.grid_shape
-    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices, {run_.metrics['flexible_mesh']}; closeness to Phi max {m['closeness_phi']['max']:.1e} "
-          f"mean {m['closeness_phi']['rms']:.1e}; planarity max {m['planarity']['max']:.1e}; "
-          f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
+    c0, c1 = m["closeness_phi"], m["closeness_phi_prime"]
+    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices, {run_.metrics['flexible_mesh']}; closeness to Phi max "
+          f"{c0['max']:.1e} mean {c0['rms']:.1e}, to Phi' max {c1['max']:.1e}; planarity max "
+          f"{m['planarity']['max']:.1e}; {pr.summary()} -> {args.out}, {cpath.name}{written}")
     return EXIT_OK

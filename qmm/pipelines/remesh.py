@@ -9,8 +9,9 @@
    - in the class (``in_class='auto'``, the default): the discrete surface of
      revolution nearest M_0 (numeric.remesh.revolution_fit; Fig. 7, Prop. 2.8:
      the conjugate net of meridians and parallels of a rotational pair gives
-     such a mesh) and its exact flexion to the one nearest M_n, accepted when
-     both ends lie within ``max_distance`` of Phi and Phi' (else the next item);
+     such a mesh) and its exact flexion to the one nearest M_n, both ends then
+     moved towards Phi and Phi' (closeness (19), revolution_fit.fit_to_surfaces),
+     accepted when both lie within ``max_distance`` of Phi and Phi' (else the next item);
      the certified loop then holds that net (more positions from the same
      flexion), as qmm.pipelines.flexion.voss_refinement does for Voss nets;
    - otherwise the certified loop the other pipelines use (qmm.pipelines.certified:

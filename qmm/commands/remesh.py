@@ -44,7 +44,7 @@ def add_parser(subparsers):
     p.add_argument("--field", choices=("auto", "pencil", "optimise"), default="auto",
                    help="cross field: auto (default: the per-face pencil, the optimisation of 3.2.2 where a face "
                         "has no solution or, planar, an ill-conditioned one), pencil (never optimise: measured "
-                        "1000x faster on a 33 x 33 pair), optimise (always)")
+                        "0.2 s against 228 s CPU on a 33 x 33 sphere pair), optimise (always)")
     p.add_argument("--no-collisions", action="store_true", help="skip the collision check")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)

@@ -16,8 +16,8 @@
      flexion), as qmm.pipelines.flexion.voss_refinement does for Voss nets;
    - otherwise the certified loop the other pipelines use (qmm.pipelines.certified:
      shape-free polish, certificate at the default tol, densify while Theorem 3.2
-     needs positions).  Measured (notes/remesh2.md): rigid on every generated pair,
-     the polish having no planarity term.
+     needs positions).  Measured (notes/remesh3.md): rigid on every generated pair,
+     with the polish's planarity term too (a generic planar mesh does not flex).
 
 Outcomes (measured and named, never a traceback; 4.1 admits each):
 ``REMESH_IMPOSSIBLE`` (no real cross field, e.g. Prop. 2.8's condition fails; or

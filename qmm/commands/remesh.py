@@ -44,7 +44,7 @@ def add_parser(subparsers):
     p.add_argument("--field", choices=("auto", "pencil", "optimise"), default="auto",
                    help="cross field: auto (default: the per-face pencil, the optimisation of 3.2.2 where a face "
                         "has no solution or, planar, an ill-conditioned one), pencil (never optimise: measured "
-                        "1000x faster on a 33 x 33 pair), optimise (always)")
+                        "0.2 s against 228 s CPU on a 33 x 33 sphere pair), optimise (always)")
     p.add_argument("--no-collisions", action="store_true", help="skip the collision check")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(run=run)
@@ -80,7 +80,8 @@ def run(args) -> int:
                                          "remesh": run_.metrics}))
     written = write_pipeline_report(hpath, pr, f"qmm remesh --{kind}: {args.pair}", run_)
     g = run_.remesh.grid.grid_shape
-    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices, {run_.metrics['flexible_mesh']}; closeness to Phi max {m['closeness_phi']['max']:.1e} "
-          f"mean {m['closeness_phi']['rms']:.1e}; planarity max {m['planarity']['max']:.1e}; "
-          f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
+    c0, c1 = m["closeness_phi"], m["closeness_phi_prime"]
+    print(f"qmm remesh: {kind}, {g[0]} x {g[1]} vertices, {run_.metrics['flexible_mesh']}; closeness to Phi max "
+          f"{c0['max']:.1e} mean {c0['rms']:.1e}, to Phi' max {c1['max']:.1e}; planarity max "
+          f"{m['planarity']['max']:.1e}; {pr.summary()} -> {args.out}, {cpath.name}{written}")
     return EXIT_OK

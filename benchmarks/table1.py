@@ -318,19 +318,20 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
     use_class = cr is not None and cr[0].pipeline is not None and (
         cr[0].pipeline.verdict == "flexible" or pr is None)
     if use_class:
-        run, cpu, _ = cr
+        run, cpu, wall = cr
         q, ch = run.pipeline, run.solver.chosen
         route = f"in the class: {ch.name} net nearest to CC^{r.rounds}(M_0)"
         its = f"{q.stages['solve'].iterations} fit ev. + {q.stages['polish'].iterations} polish"
         dist = f"{ch.distance:.1e}"
     elif pr is not None:
         q, cpu = pr, pr_cpu
+        wall = sum(st.seconds for st in q.stages.values())
         route = "LM refinement + polish" if d_lm is not None else ("exact catalogue flexion" if r.iterations == 0
                                                                    else "flexion + polish")
         its = f"{r.iterations} solve + {q.stages['polish'].iterations} polish"
         dist = "-" if d_lm is None else f"{d_lm:.1e}"
     else:
-        return [r.name, "not run", f"{r.seq.n_positions} / -", "-", "-", "-", "-", "-", "-", "-"]
+        return [r.name, "not run", f"{r.seq.n_positions} / -", "-", "-", "-", "-", "-", "-", "-", "-"]
     if q.certificate is None:
         inf = q.infinitesimal or {}
         verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular, not certified)"
@@ -338,7 +339,7 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
         verdict = q.verdict + (" (partial motion)" if q.partial_motion else "")
     return [r.name, route, f"{PAPER_N.get(r.name, r.seq.n_positions)} / {q.n_positions}", verdict,
             f"{q.e_max:.1e} / {p[4]:.1e}", dist, "-" if d_lm is None else f"{d_lm:.1e}",
-            f"{cpu:.1f}", its, f"{_share(q.stages):.0f} %"]
+            f"{cpu:.1f}", f"{wall:.1f}", its, f"{_share(q.stages):.0f} %"]
 
 
 def _fmt(x, spec):
@@ -406,7 +407,7 @@ def main():
               "distances over the bbox diagonal of CC^r(M_0); CPU s of that route (time.process_time); "
               "polish share of that route's solve + polish + certify + densify seconds\n")
         _table(["row", "route", "N paper / used", "verdict at tol 1e-8", "E_max ours / paper",
-                "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "iterations", "polish share"],
+                "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "wall [s]", "iterations", "polish share"],
                summary, args.markdown)
     if ratios:
         what = "solve only (--no-certify)" if args.no_certify else "solve + certified pipeline"

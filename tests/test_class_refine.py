@@ -9,6 +9,7 @@ from algebra.isometry import isometry_errors
 from numeric.catalog import strip_2xn, translational_net
 from numeric.errors import MeshError
 from numeric.linkage import fold_angles
+from numeric.motion import partial_motion
 from numeric.translational_refine import fit_translational_net
 from qmm.pipelines.class_refine import class_refinement
 from qmm.pipelines.flexion import subdivided_reference
@@ -66,6 +67,7 @@ def test_refined_planar_strip_in_the_translational_class_certifies_flexible():
     assert isometry_errors(P, F).E_max < 1e-12
     _, psi = fold_angles(P, F)
     assert np.ptp(psi, axis=0).max() > 0.1                           # a real flexion: the folds change
+    assert not partial_motion(P, gs).partial                          # of the whole mesh, not of blocks
     d = _kabsch_distance(P[0], T)                                    # distance to CC(M_0), recomputed
     assert d < 5e-2 and abs(d - run.solver.chosen.distance) < 1e-9
     c = certify_sequence(P, F, gs)                                   # the positions alone, certified again

@@ -5,9 +5,18 @@
    integer-grid extraction, barycentric transfer) gives M, M';
 3. interpolation plus optimisation (numeric.remesh.flexion: 3.5.3, every weight of
    (21), closeness (19) of M_0 to Phi and M_n to Phi');
-4. the certified loop the other pipelines use (qmm.pipelines.certified:
-   shape-free polish, certificate at the default tol, densify while Theorem 3.2
-   needs positions).
+4. the flexible mesh near the interpolation's output:
+   - in the class (``in_class='auto'``, the default): the discrete surface of
+     revolution nearest M_0 (numeric.remesh.revolution_fit; Fig. 7, Prop. 2.8:
+     the conjugate net of meridians and parallels of a rotational pair gives
+     such a mesh) and its exact flexion to the one nearest M_n, accepted when
+     both ends lie within ``max_distance`` of Phi and Phi' (else the next item);
+     the certified loop then holds that net (more positions from the same
+     flexion), as qmm.pipelines.flexion.voss_refinement does for Voss nets;
+   - otherwise the certified loop the other pipelines use (qmm.pipelines.certified:
+     shape-free polish, certificate at the default tol, densify while Theorem 3.2
+     needs positions).  Measured (notes/remesh2.md): rigid on every generated pair,
+     the polish having no planarity term.
 
 Outcomes (measured and named, never a traceback; 4.1 admits each):
 ``REMESH_IMPOSSIBLE`` (no real cross field, e.g. Prop. 2.8's condition fails; or
@@ -18,6 +27,7 @@ diagonal), ``DONE`` (the work ran: the verdict says what the certificate found).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 from typing import Optional
 
@@ -25,7 +35,7 @@ import numpy as np
 
 from numeric import MeshSequence
 from numeric.errors import MeshError
-from numeric.metrics import closeness, planarity
+from numeric.metrics import closeness, isometry_metrics, planarity
 from numeric.remesh.flexion import RemeshFlexOptions, interpolate_close
 from numeric.remesh.remesh import REMESH_IMPOSSIBLE, RemeshOptions, remesh_pair
 
@@ -34,7 +44,8 @@ from .options import PIPELINE_OPTIONS, PipelineOptions
 from .records import StageTime
 
 __all__ = ["RemeshRequest", "RemeshRun", "certified_remesh", "DONE", "REMESH_IMPOSSIBLE", "NOT_CONVERGING",
-           "FAR_FROM_PHI", "REMESH_SOLVER_TOL", "MAX_DISTANCE"]
+           "FAR_FROM_PHI", "REMESH_SOLVER_TOL", "MAX_DISTANCE",
+           "IN_CLASS_MODES", "REVOLUTION", "POLISHED"]
 
 DONE = "done"
 NOT_CONVERGING = "interpolation not converging"
@@ -45,21 +56,31 @@ REMESH_SOLVER_TOL = 1e-4
 #: Largest accepted distance of the certified M_0 from Phi over Phi's bbox diagonal (Table 2's
 #: closeness maxima: 2.6e-3 with lambda_cl = 0.01, 6.6e-3 with lambda_cl = 0).
 MAX_DISTANCE = 1e-2
+#: Step 4's choices: 'auto' (the surface-of-revolution net when near, else the shape-free polish),
+#: 'never' (the shape-free polish only).
+IN_CLASS_MODES = ("auto", "never")
+REVOLUTION = "discrete surface of revolution (in class)"
+POLISHED = "shape-free polish"
 
 
 @dataclass(frozen=True)
 class RemeshRequest:
     """skew (3.3) or planar (3.2); spacing (edge length of M, None: default); n_positions N;
-    max_distance (FAR_FROM_PHI above it); weights (None: Table 1 rows 12 / 13)."""
+    max_distance (FAR_FROM_PHI above it); weights (None: Table 1 rows 12 / 13); in_class
+    (IN_CLASS_MODES); optimise (the cross field's 3.2.2 optimisation: numeric.remesh.RemeshOptions)."""
 
     skew: bool = False
     spacing: Optional[float] = None
     n_positions: int = 20
     max_distance: float = MAX_DISTANCE
     weights: object = None
+    in_class: str = "auto"
+    optimise: str = "auto"
 
     def check(self) -> None:
-        RemeshOptions(skew=self.skew, spacing=self.spacing)
+        if self.in_class not in IN_CLASS_MODES:
+            raise MeshError(f"in_class must be one of {', '.join(IN_CLASS_MODES)}, got {self.in_class!r}")
+        RemeshOptions(skew=self.skew, spacing=self.spacing, optimise=self.optimise)
         RemeshFlexOptions(n_positions=self.n_positions, planar=not self.skew)
         if not (np.isfinite(self.max_distance) and self.max_distance > 0):
             raise MeshError(f"--max-distance must be positive, got {self.max_distance}")
@@ -103,7 +124,7 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
     """The pipeline of the module docstring on ``pair`` (numeric.remesh.SurfacePair)."""
     req.check()
     say = getattr(progress, "say", lambda s: None)
-    rm = remesh_pair(pair, RemeshOptions(skew=req.skew, spacing=req.spacing))
+    rm = remesh_pair(pair, RemeshOptions(skew=req.skew, spacing=req.spacing, optimise=req.optimise))
     if not rm.ok:
         return RemeshRun(REMESH_IMPOSSIBLE, rm.reason, rm, None, None, {})
     g = rm.grid
@@ -118,14 +139,55 @@ def certified_remesh(pair, req: RemeshRequest = RemeshRequest(), options: Pipeli
                          f"{fx.e_max:.1e} > {REMESH_SOLVER_TOL:.0e} ({fx.iterations} LM iterations)", rm, fx, None,
                          {"interpolation": m})
     seq = MeshSequence(fx.positions, g.F, g.grid_shape, velocities=fx.velocities, accelerations=fx.accelerations)
-    out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None,
-                             solve=StageTime(float(fx.seconds), int(fx.iterations), 1), progress=progress)
+    solve = StageTime(float(fx.seconds), int(fx.iterations), 1)
+    t_fit = time.perf_counter()
+    fit = _in_class(fx.positions, g, pair, req, say) if req.in_class == "auto" else None
+    t_fit = time.perf_counter() - t_fit
+    if fit is not None:
+        net, end, exact, _ = fit
+        out = certified_sequence(exact, replace(options, free_base=False, free_shape=False), reference=0,
+                                 base=exact.positions[0], producer=lambda k: net.flexion(int(k), end),
+                                 solve=solve, progress=progress)
+    else:
+        out = certified_sequence(seq, replace(options, free_shape=True), reference=0, base=None, solve=solve,
+                                 progress=progress)
     P = out.sequence.positions
-    mc = dict(_metrics(P, g.F, pair), E_max=float(out.e_max), verdict=out.verdict)
+    mc = dict(_metrics(P, g.F, pair), E_max=float(out.e_max), E_2=float(isometry_metrics(P, g.F).e2),
+              verdict=out.verdict)
     metrics = {"interpolation": m, "certified": mc, "grid_shape": list(g.grid_shape), "spacing": rm.spacing,
-               "field_source": rm.field_source, "prop28": rm.prop28}
+               "field_source": rm.field_source, "prop28": rm.prop28,
+               "flexible_mesh": REVOLUTION if fit is not None else POLISHED}
+    if fit is not None:
+        metrics["revolution_fit"] = fit[3]
+    metrics["seconds"] = dict({"remesh": float(rm.seconds), "interpolation": float(fx.seconds), "in_class_fit": t_fit},
+                              **{k: float(v.seconds) for k, v in out.stages.items() if k != "solve"})
     far = mc["closeness_phi"]["max"]
     if far > req.max_distance:
         return RemeshRun(FAR_FROM_PHI, f"the certified M_0 lies {far:.1e} (of the bbox diagonal) from Phi, above "
                          f"{req.max_distance:.0e}; verdict {out.verdict}", rm, fx, out, metrics)
     return RemeshRun(DONE, "", rm, fx, out, metrics)
+
+
+def _in_class(P, g, pair, req, say):
+    """Step 4's in-class candidate: ``(RevolutionFit, end, MeshSequence, record)`` for the discrete
+    surface of revolution nearest the interpolation's M_0 = P[0], flexed to the one nearest M_n =
+    P[-1], both ends then moved towards Phi and Phi' (numeric.remesh.revolution_fit.fit_to_surfaces);
+    None when either end lies farther than ``req.max_distance`` from Phi / Phi' (said on progress)."""
+    from numeric.remesh.revolution_fit import fit_revolution_net, fit_to_surfaces
+    try:
+        net = fit_revolution_net(P[0], g.grid_shape)
+        end = net.end_nearest(P[-1])
+        net, end = fit_to_surfaces(net, end, (P[0], P[-1]), ((pair.V0, pair.F), (pair.V1, pair.F)))
+        seq = net.flexion(int(req.n_positions), end)
+    except (MeshError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        say(f"no discrete surface of revolution near M_0 ({exc}): shape-free polish")
+        return None
+    c0 = closeness(seq.positions[0], pair.V0, pair.F)
+    c1 = closeness(seq.positions[-1], pair.V1, pair.F)
+    rec = {"theta": [float(net.theta), float(end[0])], "vertex_distance_m0": float(net.distance),
+           "closeness_phi_max": c0[1], "closeness_phi_prime_max": c1[1], "evaluations": int(net.evaluations)}
+    ok = bool(np.all(np.isfinite(seq.positions))) and max(c0[1], c1[1]) <= req.max_distance
+    say(f"discrete surface of revolution nearest M_0: vertex distance {net.distance:.1e}, closeness to Phi "
+        f"{c0[1]:.1e} / Phi' {c1[1]:.1e} (max over the bbox diagonal), theta {net.theta:.4g} -> {end[0]:.4g}"
+        + ("" if ok else f": above {req.max_distance:.0e}, shape-free polish instead"))
+    return (net, end, seq, rec) if ok else None

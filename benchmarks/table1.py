@@ -199,20 +199,37 @@ def build_rows(wanted):
         for name, rounds, w, planar in fine:
             c0 = time.process_time()
             total += rounds
-            if rounds == 2:       # the paper's row is the result of two rounds: time both
-                mid = _refine_row(name, cur, w, planar)
-                t_mid, it_mid = mid.time, mid.iterations
-                cur2 = _refine_row(name, mid, w, planar)
-                cur2.time += t_mid
-                cur2.iterations += it_mid
-                cur2.note = f"{mid.note} | then {cur2.note}"
-                cur = cur2
-            else:
-                cur = _refine_row(name, cur, w, planar)
+            try:
+                if getattr(cur, "lm_failed", False):
+                    raise RuntimeError(f"{name}: its coarser LM row failed")
+                if rounds == 2:       # the paper's row is the result of two rounds: time both
+                    mid = _refine_row(name, cur, w, planar)
+                    t_mid, it_mid = mid.time, mid.iterations
+                    cur2 = _refine_row(name, mid, w, planar)
+                    cur2.time += t_mid
+                    cur2.iterations += it_mid
+                    cur2.note = f"{mid.note} | then {cur2.note}"
+                    cur = cur2
+                else:
+                    cur = _refine_row(name, cur, w, planar)
+            except RuntimeError as exc:      # the LM route failed: the class route still runs
+                cur = _failed_row(name, root, total, str(exc))
             cur.cpu = time.process_time() - c0
             cur.coarse, cur.rounds = root, total
             rows[name] = cur
     return [rows[n] for n in PAPER if n in rows and n in wanted]
+
+
+def _failed_row(name, root, rounds, why):
+    """A refined row whose LM refinement failed: CC^r(M_0) of the coarse row alone (one position), so
+    that the class route (which starts from the coarse row) still runs; flagged ``lm_failed``."""
+    from numeric import MeshSequence
+    from qmm.pipelines.flexion import subdivided_reference
+    mesh = subdivided_reference(root.seq, rounds, root.reference)
+    row = Row(name, MeshSequence(mesh.V[None], mesh.F, mesh.grid_shape), 0, 0.0, False,
+              f"LM refinement FAILED ({why})")
+    row.lm_failed = True
+    return row
 
 
 def _start_17a():
@@ -271,7 +288,7 @@ def lm_distance(row):
     row against the Catmull-Clark refinement of the coarse row's M_0, after the best rigid alignment,
     over the bbox diagonal); None for a row that is not a refined grid row."""
     coarse = getattr(row, "coarse", None)
-    if coarse is None or row.seq.grid_shape is None:
+    if coarse is None or row.seq.grid_shape is None or getattr(row, "lm_failed", False):
         return None
     from qmm.pipelines.class_refine import aligned_distance
     from qmm.pipelines.flexion import subdivided_reference
@@ -376,7 +393,7 @@ def main():
         cpu = r.cpu
         refined = getattr(r, "coarse", None) is not None and r.seq.grid_shape is not None
         if not args.no_certify:
-            if not (args.class_only and refined):
+            if not (args.class_only and refined) and not getattr(r, "lm_failed", False):
                 c0 = time.process_time()
                 pr, cert = certify(r)
                 pr_cpu = r.cpu + time.process_time() - c0

@@ -199,20 +199,37 @@ def build_rows(wanted):
         for name, rounds, w, planar in fine:
             c0 = time.process_time()
             total += rounds
-            if rounds == 2:       # the paper's row is the result of two rounds: time both
-                mid = _refine_row(name, cur, w, planar)
-                t_mid, it_mid = mid.time, mid.iterations
-                cur2 = _refine_row(name, mid, w, planar)
-                cur2.time += t_mid
-                cur2.iterations += it_mid
-                cur2.note = f"{mid.note} | then {cur2.note}"
-                cur = cur2
-            else:
-                cur = _refine_row(name, cur, w, planar)
+            try:
+                if getattr(cur, "lm_failed", False):
+                    raise RuntimeError(f"{name}: its coarser LM row failed")
+                if rounds == 2:       # the paper's row is the result of two rounds: time both
+                    mid = _refine_row(name, cur, w, planar)
+                    t_mid, it_mid = mid.time, mid.iterations
+                    cur2 = _refine_row(name, mid, w, planar)
+                    cur2.time += t_mid
+                    cur2.iterations += it_mid
+                    cur2.note = f"{mid.note} | then {cur2.note}"
+                    cur = cur2
+                else:
+                    cur = _refine_row(name, cur, w, planar)
+            except RuntimeError as exc:      # the LM route failed: the class route still runs
+                cur = _failed_row(name, root, total, str(exc))
             cur.cpu = time.process_time() - c0
             cur.coarse, cur.rounds = root, total
             rows[name] = cur
     return [rows[n] for n in PAPER if n in rows and n in wanted]
+
+
+def _failed_row(name, root, rounds, why):
+    """A refined row whose LM refinement failed: CC^r(M_0) of the coarse row alone (one position), so
+    that the class route (which starts from the coarse row) still runs; flagged ``lm_failed``."""
+    from numeric import MeshSequence
+    from qmm.pipelines.flexion import subdivided_reference
+    mesh = subdivided_reference(root.seq, rounds, root.reference)
+    row = Row(name, MeshSequence(mesh.V[None], mesh.F, mesh.grid_shape), 0, 0.0, False,
+              f"LM refinement FAILED ({why})")
+    row.lm_failed = True
+    return row
 
 
 def _start_17a():
@@ -271,7 +288,7 @@ def lm_distance(row):
     row against the Catmull-Clark refinement of the coarse row's M_0, after the best rigid alignment,
     over the bbox diagonal); None for a row that is not a refined grid row."""
     coarse = getattr(row, "coarse", None)
-    if coarse is None or row.seq.grid_shape is None:
+    if coarse is None or row.seq.grid_shape is None or getattr(row, "lm_failed", False):
         return None
     from qmm.pipelines.class_refine import aligned_distance
     from qmm.pipelines.flexion import subdivided_reference
@@ -318,19 +335,20 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
     use_class = cr is not None and cr[0].pipeline is not None and (
         cr[0].pipeline.verdict == "flexible" or pr is None)
     if use_class:
-        run, cpu, _ = cr
+        run, cpu, wall = cr
         q, ch = run.pipeline, run.solver.chosen
         route = f"in the class: {ch.name} net nearest to CC^{r.rounds}(M_0)"
         its = f"{q.stages['solve'].iterations} fit ev. + {q.stages['polish'].iterations} polish"
         dist = f"{ch.distance:.1e}"
     elif pr is not None:
         q, cpu = pr, pr_cpu
+        wall = sum(st.seconds for st in q.stages.values())
         route = "LM refinement + polish" if d_lm is not None else ("exact catalogue flexion" if r.iterations == 0
                                                                    else "flexion + polish")
         its = f"{r.iterations} solve + {q.stages['polish'].iterations} polish"
         dist = "-" if d_lm is None else f"{d_lm:.1e}"
     else:
-        return [r.name, "not run", f"{r.seq.n_positions} / -", "-", "-", "-", "-", "-", "-", "-"]
+        return [r.name, "not run", f"{r.seq.n_positions} / -", "-", "-", "-", "-", "-", "-", "-", "-"]
     if q.certificate is None:
         inf = q.infinitesimal or {}
         verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular, not certified)"
@@ -338,7 +356,7 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
         verdict = q.verdict + (" (partial motion)" if q.partial_motion else "")
     return [r.name, route, f"{PAPER_N.get(r.name, r.seq.n_positions)} / {q.n_positions}", verdict,
             f"{q.e_max:.1e} / {p[4]:.1e}", dist, "-" if d_lm is None else f"{d_lm:.1e}",
-            f"{cpu:.1f}", its, f"{_share(q.stages):.0f} %"]
+            f"{cpu:.1f}", f"{wall:.1f}", its, f"{_share(q.stages):.0f} %"]
 
 
 def _fmt(x, spec):
@@ -375,7 +393,7 @@ def main():
         cpu = r.cpu
         refined = getattr(r, "coarse", None) is not None and r.seq.grid_shape is not None
         if not args.no_certify:
-            if not (args.class_only and refined):
+            if not (args.class_only and refined) and not getattr(r, "lm_failed", False):
                 c0 = time.process_time()
                 pr, cert = certify(r)
                 pr_cpu = r.cpu + time.process_time() - c0
@@ -406,7 +424,7 @@ def main():
               "distances over the bbox diagonal of CC^r(M_0); CPU s of that route (time.process_time); "
               "polish share of that route's solve + polish + certify + densify seconds\n")
         _table(["row", "route", "N paper / used", "verdict at tol 1e-8", "E_max ours / paper",
-                "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "iterations", "polish share"],
+                "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "wall [s]", "iterations", "polish share"],
                summary, args.markdown)
     if ratios:
         what = "solve only (--no-certify)" if args.no_certify else "solve + certified pipeline"

@@ -343,7 +343,7 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
     elif pr is not None:
         q, cpu = pr, pr_cpu
         wall = sum(st.seconds for st in q.stages.values())
-        route = "LM refinement + polish" if d_lm is not None else ("exact catalogue flexion" if r.iterations == 0
+        route = "LM refinement + polish" if d_lm is not None else ("exact flexion (catalogue, or the closure start of 3.5.3)" if r.iterations == 0
                                                                    else "flexion + polish")
         its = f"{r.iterations} solve + {q.stages['polish'].iterations} polish"
         dist = "-" if d_lm is None else f"{d_lm:.1e}"

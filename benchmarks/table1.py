@@ -129,6 +129,15 @@ def _flex_row(name, res, weights=Weights(), free_shape=True):
     return row
 
 
+def _interpolation_row(name, res):
+    """An interpolation row (3.5.3, every mesh free).  When the interpolation is exact (its polish
+    reached machine precision, e.g. numeric.closure made M_0 exactly flexible first), the certified
+    loop holds that M_0 (qmm.pipelines.flexion.certified_flexion does the same): more positions for Theorem 3.2 are then isometric positions of
+    a flexing mesh, each an exactly solvable problem, where a shape-free polish of midpoints stalls
+    near 5e-12 (measured on 17a) and loses the flexion."""
+    return _flex_row(name, res, free_shape=not (res.success and res.exact))
+
+
 def _handle_row(name, mesh, n, rng, weights=Weights()):
     """A handle-driven row with the given mesh kept (continuation, numeric.flexion), the range
     clipped to the flexion's reach where it is shorter (qmm.pipelines.flexion.handle_within_reach)."""
@@ -175,7 +184,7 @@ def build_rows(wanted):
     chains = {
         "16": lambda: _handle_row("16a", strip_2xn(16, seed=0).mesh(0), 6, 0.05),
         "16c": lambda: _handle_row("16c", strip_2xn(16, seed=0, planar=True).mesh(0), 6, 0.02, PLANAR),
-        "17": lambda: _flex_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
+        "17": lambda: _interpolation_row("17a", interpolate(*_start_17a(), n_positions=4, tol=PAPER["17a"][4])),
         "18": lambda: _voss_row(),
         "20": lambda: _exact_row("20a", vertex_star(6, seed=1, planar=False, n_positions=6),
                                  lambda n: vertex_star(6, seed=1, planar=False, n_positions=n)),

@@ -192,6 +192,11 @@ def certified_flexion(seq, req: FlexRequest, options: PipelineOptions = PIPELINE
     notes = (note,) if note else ()
     if not res.success:
         return CertifiedRun(res, None, notes)
+    if req.method == "interpolate" and res.exact:
+        # every mesh was free (3.5.3) and the result is exact: its M_0 is the mesh that flexes, so
+        # the loop holds it (more positions are isometric positions of a flexing mesh, each exactly
+        # solvable; a shape-free polish of inserted midpoints stalls near 5e-12: table1 row 17a)
+        options = replace(options, free_base=False, free_shape=False)
     solve = StageTime(float(res.time), int(res.iterations), 1)
     out = certified_sequence(res.sequence, options, reference=int(res.reference), base=seq.positions[0],
                              solve=solve, progress=progress)

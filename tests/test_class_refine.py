@@ -112,3 +112,27 @@ def test_cli_refine_in_class_writes_a_flexible_refined_mesh(tmp_path, capsys):
     assert not out2.exists() and "no flexible class fits" in capsys.readouterr().err
     assert main(["refine", str(src), "--in-class", "moebius", "-o", str(out2), "-q"]) == 2
     assert not out2.exists()
+
+
+def test_a_candidate_whose_flexion_degenerates_is_a_named_outcome(monkeypatch):
+    """Measured on table1 row 17b (an isogonal coarse 3x3): the nearest Voss net's flexion reaches a
+    zero-length edge.  The nearest candidate that degenerates is skipped with a note, the next one is
+    certified; when every candidate degenerates nothing is claimed (no traceback)."""
+    import qmm.pipelines.class_refine as cr
+    coarse = strip_2xn(6, seed=3, planar=True, n_positions=5)
+    real = cr._FITTERS["translational"]
+
+    def degenerate(*args):
+        fit, per_round, evals = real(*args)
+
+        class Broken:
+            positions = fit.positions
+
+            def flexion(self, n):
+                raise MeshError("zero-length edge (1, 2) in face 0 (position 3)")
+        return Broken(), per_round, evals
+
+    monkeypatch.setitem(cr._FITTERS, "translational", degenerate)
+    run = class_refinement(coarse, 1, classes=("translational",))
+    assert run.pipeline is None and not run.success
+    assert any("degenerates" in n and "zero-length edge" in n for n in run.notes)

@@ -152,21 +152,33 @@ def class_refinement(seq, rounds: int = 1, options: PipelineOptions = PIPELINE_O
     fitted = [c for c in cands if c.distance is not None]
     if not fitted:
         return CertifiedRun(ClassRefinement(None, cands), None, ("no flexible class fits CC(M_0)",))
-    best = min(fitted, key=lambda c: c.distance)
     solve = StageTime(time.perf_counter() - t0, int(sum(c.evaluations for c in cands)), int(rounds))
-    out = _certified(best.fit, n, options, solve, progress)
+    failed = []
+    for best in sorted(fitted, key=lambda c: c.distance):      # nearest first; a flexion that
+        try:                                                    # degenerates is a named outcome
+            out = _certified(best.fit, n, options, solve, progress)
+            break
+        except MeshError as exc:
+            failed.append(f"{best.name} net at distance {best.distance:.1e}: its flexion degenerates ({exc})")
+    else:
+        return CertifiedRun(ClassRefinement(None, cands), None, tuple(failed))
     n_more = _count_asked(out, options)
     notes = []
     if n_more:
-        more = _certified(best.fit, n_more, options, solve, progress)
-        notes.append(f"inconclusive with the exact flexion at N = {n}: Theorem 3.2's count N = {n_more} "
-                     f"asked of the same flexion: {more.verdict}")
-        if more.verdict == "flexible" or out.verdict != "flexible":
-            out = more
+        try:
+            more = _certified(best.fit, n_more, options, solve, progress)
+        except MeshError as exc:
+            notes.append(f"inconclusive with the exact flexion at N = {n}; Theorem 3.2's count N = {n_more} "
+                         f"not reached: the flexion degenerates ({exc})")
+        else:
+            notes.append(f"inconclusive with the exact flexion at N = {n}: Theorem 3.2's count N = {n_more} "
+                         f"asked of the same flexion: {more.verdict}")
+            if more.verdict == "flexible" or out.verdict != "flexible":
+                out = more
     note = (f"refined in the class {best.name}: the nearest of " + ", ".join(
         f"{c.name} ({c.distance:.1e})" if c.distance is not None else f"{c.name} (no fit: {c.note})"
         for c in cands) + f" to CC^{rounds}(M_0), as distances over its bbox diagonal")
-    return CertifiedRun(ClassRefinement(best, cands), out, (note, *notes))
+    return CertifiedRun(ClassRefinement(best, cands), out, (note, *failed, *notes))
 
 
 def _certified(fit, n, options, solve, progress):

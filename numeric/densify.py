@@ -40,6 +40,7 @@ import numpy as np
 
 from .errors import MeshError
 from .mesh import MeshSequence
+from .rigid_motion import proper_rigid_motion
 
 __all__ = ["insert_between", "extend_ends", "densify", "gap_sizes", "aligned"]
 
@@ -141,15 +142,6 @@ def extend_ends(seq: MeshSequence, reference: int = 0, step: float = 1.0) -> Mes
     return _rebuild(seq, Pn, D1, D2, reference + 1, "extended at both ends")
 
 
-def _proper_rotation(A, B):
-    """(R, t) of the best proper rigid motion x -> R x + t taking A (nV, 3) onto B (Kabsch)."""
-    a0, b0 = A.mean(0), B.mean(0)
-    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return R, b0 - R @ a0
-
-
 def _without_rigid_part(X, w):
     """``w`` (nV, 3) minus its best fit by an infinitesimal rigid motion ``omega x (X - Xc) + c``
     (least squares over the vertices): the tangent of a curve whose positions are aligned onto their
@@ -181,7 +173,7 @@ def aligned(seq: MeshSequence, reference: int = 0) -> MeshSequence:
     order = list(range(reference + 1, seq.n_positions)) + list(range(reference - 1, -1, -1))
     for k in order:
         nb = k - 1 if k > reference else k + 1
-        R, t = _proper_rotation(P[k], P[nb])
+        R, t = proper_rigid_motion(P[k], P[nb])
         P[k] = P[k] @ R.T + t
         if D1 is not None:
             D1[k] = _without_rigid_part(P[k], D1[k] @ R.T)

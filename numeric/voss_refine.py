@@ -26,6 +26,7 @@ from .angle_mesh import planar_mesh_from_angles
 from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors
 from .errors import MeshError
+from .rigid_motion import aligned_onto
 
 __all__ = ["VossFit", "fit_voss_net", "voss_sectors"]
 
@@ -131,14 +132,6 @@ def _angle_start(G, al_row, al_col, x, y):
     return data(sol.x)
 
 
-def _kabsch(A, B):
-    """A aligned onto B by the best proper rigid motion."""
-    a0, b0 = A.mean(0), B.mean(0)
-    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    return (A - a0) @ (Vt.T @ D @ U.T).T + b0
-
-
 def _calibrated_signs():
     """(sign_row, sign_col) relating :func:`_measured`'s folds to numeric.angle_mesh's, read off a
     catalogue Voss net with known folds."""
@@ -189,7 +182,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
         X = build(z)
         if X is None or not np.all(np.isfinite(X)):
             return np.full(T.size, 10.0)
-        return ((_kabsch(X, T) - T) / diag).ravel()
+        return ((aligned_onto(X, T) - T) / diag).ravel()
 
     if build(z0) is None:
         ar, ac, xx, yy = _angle_start(G, al_row, al_col, x, y)
@@ -201,7 +194,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     X = build(sol.x)
     if X is None:
         raise MeshError("the Voss net fit left the nets that close")
-    A = _kabsch(X, T)
+    A = aligned_onto(X, T)
     d = np.linalg.norm(A - T, axis=1) / diag
     ar, ac, xx, yy, L = unpack(sol.x)
     return VossFit(ar, ac, xx, yy, L, (m, n), A, float(d.max()), float(np.sqrt(np.mean(d ** 2))), int(sol.nfev))

@@ -39,6 +39,7 @@ import numpy as np
 from ..angle_mesh import planar_mesh_from_angles
 from ..errors import MeshError
 from ..mesh import MeshSequence, grid_faces
+from ..rigid_motion import aligned_distance_max
 from .curve import CurveOptions, _walk, all_folds, central_candidates
 from .partial import grid_sector_angles
 from .realise import END_MARGIN
@@ -171,14 +172,6 @@ def _place(S, central, lengths, W):
     return P, max(res.vertex_closure, res.frame_closure, res.ray_gap, max(f[2] for f in folds))
 
 
-def _kabsch_distance(A, B):
-    a0, b0 = A.mean(0), B.mean(0)
-    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return float(np.max(np.linalg.norm((A - a0) @ R.T + b0 - B, axis=1)))
-
-
 def _own_configuration(S, V, lengths, W, opts):
     """(psi_z, (w, v, u)) of the configuration curve at which the realisation is V itself."""
     G = V.reshape(4, 4, 3)
@@ -197,7 +190,7 @@ def _own_configuration(S, V, lengths, W, opts):
                 P, _ = _place(S, c[None], lengths, W)
             except MeshError:
                 continue
-            dist = _kabsch_distance(P[0], V) / diag
+            dist = aligned_distance_max(P[0], V) / diag
             if dist < best[0]:
                 best = (dist, (psi, cand[k]))
     if best[0] > TNET_MATCH_TOL:

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import MeshError
 from ..mesh import MeshSequence, grid_faces
+from ..rigid_motion import proper_rigid_motion
 
 __all__ = ["RevolutionFit", "fit_revolution_net", "fit_to_surfaces", "DOMAIN_MARGIN", "VERTEX_WEIGHT",
            "SURFACE_ROUNDS"]
@@ -92,15 +93,6 @@ def _flexed_local(r, z, theta, theta1, n):
     dz = np.sign(np.real(np.diff(z))) * np.sqrt(legs2 - dr * dr)
     z1 = z[0] + np.concatenate([np.zeros(1, dtype=np.result_type(dz, 1.0)), np.cumsum(dz)])
     return _local(r1, z1, theta1, n)
-
-
-def _kabsch(A, B):
-    """(R, o): the proper rigid motion x -> R x + o taking A (k, 3) nearest B."""
-    a0, b0 = A.mean(0), B.mean(0)
-    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    return R, b0 - R @ a0
 
 
 @dataclass(frozen=True)
@@ -161,7 +153,7 @@ class RevolutionFit:
 
         def dist(a):
             X = self._order(self.local(sg * a))
-            R, o = _kabsch(X, T)
+            R, o = proper_rigid_motion(X, T)
             return float(np.sqrt(np.mean(np.sum((X @ R.T + o - T) ** 2, axis=1)))) / diag
 
         # the distance is multimodal in theta' (measured: a bounded search over the whole domain
@@ -171,7 +163,7 @@ class RevolutionFit:
         res = minimize_scalar(dist, bounds=(grid[max(k - 1, 0)], grid[min(k + 1, END_SCAN - 1)]), method="bounded",
                               options=dict(xatol=1e-12, maxiter=int(max_evaluations)))
         th1 = sg * float(res.x)
-        R1, o1 = _kabsch(self._order(self.local(th1)), T)
+        R1, o1 = proper_rigid_motion(self._order(self.local(th1)), T)
         return th1, R1, o1
 
     def flexion(self, n_positions: int, end):

@@ -1,0 +1,37 @@
+"""The best proper rigid motion between two point sets (Kabsch's algorithm), written once.
+
+Used where positions from solvers that leave each mesh in its own frame are compared or
+averaged: the densification's alignment (numeric.densify), the in-class fits' distances
+(numeric.voss_refine, numeric.design.tnet, numeric.remesh.revolution_fit).  scipy's
+``Rotation.align_vectors`` does the same for centred vectors; this keeps the translation and the
+proper (det = +1) constraint in one place, on plain (k, 3) arrays.
+"""
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+__all__ = ["proper_rigid_motion", "aligned_onto", "aligned_distance_max"]
+
+
+def proper_rigid_motion(A, B) -> Tuple[np.ndarray, np.ndarray]:
+    """``(R, t)``: the proper rigid motion ``x -> R x + t`` taking ``A`` (k, 3) nearest ``B`` (k, 3)
+    in the least-squares sense (Kabsch; a reflection is excluded by the sign of the determinant)."""
+    A, B = np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)
+    a0, b0 = A.mean(0), B.mean(0)
+    U, _, Vt = np.linalg.svd((A - a0).T @ (B - b0))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    R = Vt.T @ D @ U.T
+    return R, b0 - R @ a0
+
+
+def aligned_onto(A, B) -> np.ndarray:
+    """``A`` moved onto ``B`` by :func:`proper_rigid_motion`."""
+    R, t = proper_rigid_motion(A, B)
+    return np.asarray(A, dtype=np.float64) @ R.T + t
+
+
+def aligned_distance_max(A, B) -> float:
+    """Largest vertex distance between ``B`` and ``A`` aligned onto it."""
+    return float(np.max(np.linalg.norm(aligned_onto(A, B) - np.asarray(B, dtype=np.float64), axis=1)))

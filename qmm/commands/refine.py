@@ -136,36 +136,21 @@ def run(args) -> int:
 
 def _shape_first(args, seq, opts, progress, cpath, hpath) -> int:
     """``--shape-first``: qmm.pipelines.flexion.shape_first_refinement, written like the default path."""
-    from numeric.export import write_sequence
-    from numeric.io import write_text
-    from ..html_report import write_pipeline_report
     from ..pipelines.flexion import shape_first_refinement
-    from ..pipelines.output import pipeline_json
     run_ = shape_first_refinement(seq, args.rounds, opts, reference=args.reference, progress=progress)
     res = run_.solver
     head = f"qmm refine: shape first, M_0 refined {args.rounds}x"
     if not run_.success:
         print(f"{head}: the refined mesh does not flex ({res.reason}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
-    pr = run_.pipeline
-    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
-    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
-                                         "shape_first": True}))
-    written = write_pipeline_report(hpath, pr, f"qmm refine --shape-first: {args.input}", run_)
-    print(f"{head} to {pr.sequence.n_vertices} vertices, flexed with it held ({res.iterations} iterations, "
-          f"{res.time:.2f} s): {pr.summary()} -> {args.out}, {cpath.name}{written}")
-    for n in tuple(run_.notes) + tuple(pr.notes):
-        print(f"qmm refine: note: {n}")
-    return EXIT_OK
+    return _write_route(args, run_, cpath, hpath, "--shape-first", {"shape_first": True},
+                        f"{head} to {run_.pipeline.sequence.n_vertices} vertices, flexed with it held "
+                        f"({res.iterations} iterations, {res.time:.2f} s)")
 
 
 def _in_class(args, seq, opts, progress, cpath, hpath) -> int:
     """``--in-class``: qmm.pipelines.class_refine.class_refinement, written like the default path."""
-    from numeric.export import write_sequence
-    from numeric.io import write_text
-    from ..html_report import write_pipeline_report
     from ..pipelines.class_refine import class_refinement
-    from ..pipelines.output import pipeline_json
     run_ = class_refinement(seq, args.rounds, opts, classes=tuple(args.in_class.split(",")),
                             reference=args.reference, progress=progress)
     res = run_.solver
@@ -173,29 +158,18 @@ def _in_class(args, seq, opts, progress, cpath, hpath) -> int:
     if not run_.success:
         print(f"{head}: {res.summary()}; nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
-    pr = run_.pipeline
-    write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
-    write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
-                                         "in_class": res.chosen.name,
-                                         "candidates": [c.to_dict() for c in res.candidates]}))
-    written = write_pipeline_report(hpath, pr, f"qmm refine --in-class: {args.input}", run_)
-    print(f"{head} to {pr.sequence.n_vertices} vertices: {res.chosen.name} net at distance "
-          f"{res.chosen.distance:.1e} of the bbox diagonal from the Catmull-Clark refinement: "
-          f"{pr.summary()} -> {args.out}, {cpath.name}{written}")
-    for n in tuple(run_.notes) + tuple(pr.notes):
-        print(f"qmm refine: note: {n}")
-    return EXIT_OK
+    return _write_route(args, run_, cpath, hpath, "--in-class",
+                        {"in_class": res.chosen.name, "candidates": [c.to_dict() for c in res.candidates]},
+                        f"{head} to {run_.pipeline.sequence.n_vertices} vertices: {res.chosen.name} net at "
+                        f"distance {res.chosen.distance:.1e} of the bbox diagonal from the Catmull-Clark "
+                        f"refinement")
 
 
 def _voss(args, seq, opts, progress, cpath, hpath) -> int:
     """``--voss``: qmm.pipelines.flexion.voss_refinement (other positions tried), written like the
     default path."""
     from numeric import MeshError
-    from numeric.export import write_sequence
-    from numeric.io import write_text
-    from ..html_report import write_pipeline_report
     from ..pipelines.flexion import voss_refinement
-    from ..pipelines.output import pipeline_json
     head = f"qmm refine: in the class of Voss nets, {args.rounds} round(s)"
     if seq.grid_shape is None:
         raise MeshError("--voss needs a regular grid mesh (grid_shape)")
@@ -207,12 +181,24 @@ def _voss(args, seq, opts, progress, cpath, hpath) -> int:
     except MeshError as exc:
         print(f"{head}: no Voss net found near the refinement ({exc}); nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
+    return _write_route(args, run_, cpath, hpath, "--voss",
+                        {"voss": True, "fit_distances": [f.distance for f in run_.solver]},
+                        f"{head} to {run_.pipeline.sequence.n_vertices} vertices")
+
+
+def _write_route(args, run_, cpath, hpath, flag: str, extra: dict, line: str) -> int:
+    """Write a refinement route's certified sequence, its JSON certificate (``extra`` added) and its
+    HTML report, and print ``line``, the summary and the notes."""
+    from numeric.export import write_sequence
+    from numeric.io import write_text
+    from ..html_report import write_pipeline_report
+    from ..pipelines.output import pipeline_json
     pr = run_.pipeline
     write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "refine", "rounds": args.rounds, "input": str(args.input),
-                                         "voss": True, "fit_distances": [f.distance for f in run_.solver]}))
-    written = write_pipeline_report(hpath, pr, f"qmm refine --voss: {args.input}", run_)
-    print(f"{head} to {pr.sequence.n_vertices} vertices: {pr.summary()} -> {args.out}, {cpath.name}{written}")
+                                         **extra}))
+    written = write_pipeline_report(hpath, pr, f"qmm refine {flag}: {args.input}", run_)
+    print(f"{line}: {pr.summary()} -> {args.out}, {cpath.name}{written}")
     for n in tuple(run_.notes) + tuple(pr.notes):
         print(f"qmm refine: note: {n}")
     return EXIT_OK

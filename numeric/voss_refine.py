@@ -154,8 +154,11 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     sr, sc = _calibrated_signs()
     al_row, al_col, x, y, lengths = _measured(G, sr, sc)
     sizes = [len(al_row), len(al_col) - 1, len(x), len(y)] + [len(lengths[k]) for k in _LENGTH_KEYS]
-    logs = [np.log(lengths[k]) for k in _LENGTH_KEYS]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logs = [np.log(lengths[k]) for k in _LENGTH_KEYS]
     z0 = np.concatenate([al_row, al_col[1:], x, y] + logs)
+    if not np.all(np.isfinite(z0)):
+        raise MeshError("the target has zero-length edges or undefined angles: no Voss net data to start from")
     cut = np.cumsum(sizes)[:-1]
     diag = float(np.linalg.norm(T.max(0) - T.min(0)))
 

@@ -59,3 +59,19 @@ def test_bad_input():
         fit_voss_net(np.zeros((9, 3)), (3, 3))
     with pytest.raises(MeshError):
         voss_refinement(voss_net(3, 3, n_positions=3), 0)
+
+
+def test_a_target_with_a_zero_length_edge_is_a_mesh_error():
+    """Measured on table1 row 17c (from the isogonal coarse 17a): a target with a collapsed edge made
+    scipy raise 'Initial guess is outside of provided bounds' (log of a zero length); it is a
+    MeshError now, which class_refinement records as 'no fit'."""
+    import numpy as np
+    import pytest
+    from numeric.catalog import voss_net
+    from numeric.errors import MeshError
+    from numeric.voss_refine import fit_voss_net
+    s = voss_net(3, 3, n_positions=2)
+    X = s.positions[0].copy()
+    X[1] = X[s.grid_shape[1] + 1]                  # vertex (0, 1) onto (1, 1): a zero 'top' length
+    with pytest.raises(MeshError, match="zero-length"):
+        fit_voss_net(X, s.grid_shape)

@@ -27,7 +27,8 @@ for _p in (str(ROOT), str(HERE)):
     if _p not in sys.path:
         sys.path.insert(0, _p)
 
-__all__ = ["ROOT", "HERE", "commit", "load", "machine", "header", "best_of", "parser", "use_tree"]
+__all__ = ["ROOT", "HERE", "commit", "load", "machine", "header", "best_of", "parser", "use_tree",
+           "warm_imports", "cold_caches"]
 
 
 def commit(root=ROOT) -> str:
@@ -93,3 +94,51 @@ def use_tree(tree) -> Path:
     for p in (str(tree / "benchmarks"), str(tree)):
         sys.path.insert(0, p)
     return tree
+
+
+def warm_imports(packages=("numeric", "algebra", "qmm", "proofs")) -> int:
+    """Import every module of ``packages`` once, so that a timed row does not pay for Python's module
+    loading (scipy.optimize, python-flint, the catalogue: ~1 s of the first row's CPU otherwise).  The
+    paper's times are those of the optimisation, not of a program start; a table that calls this says
+    so in its header.  Modules that fail to import (an optional dependency missing) are skipped.
+    Returns the number of modules imported."""
+    import importlib
+    import pkgutil
+    n = 0
+    for name in packages:
+        try:
+            pkg = importlib.import_module(name)
+        except ImportError:
+            continue
+        n += 1
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=name + "."):
+            if info.name.endswith("__main__"):
+                continue
+            try:
+                importlib.import_module(info.name)
+                n += 1
+            except Exception:           # noqa: BLE001 -- an optional backend; the row will say so
+                continue
+    return n
+
+
+def cold_caches(packages=("numeric", "algebra", "qmm")) -> int:
+    """Empty the project's in-process caches (the sparse solvers' symbolic analyses, every functools
+    cache of ``packages``), so that the second and third run of a best-of-3 pay what the first did
+    rather than reusing its analyses.  Returns the number of caches emptied."""
+    import functools
+    import gc
+    n = 0
+    try:
+        from numeric.sparse.base import AnalysisCache
+    except ImportError:
+        AnalysisCache = ()
+    for obj in gc.get_objects():
+        if AnalysisCache and isinstance(obj, AnalysisCache):
+            obj._items.clear()
+            n += 1
+        elif isinstance(obj, functools._lru_cache_wrapper) and \
+                str(getattr(obj, "__module__", "")).split(".")[0] in packages:
+            obj.cache_clear()
+            n += 1
+    return n

@@ -244,10 +244,14 @@ def main():
     ap.add_argument("--markdown", action="store_true", help="print Markdown tables")
     ap.add_argument("--no-certify", action="store_true", help="skip the certified pipeline of the first table")
     ap.add_argument("--only-flexions", action="store_true", help="print the first table only")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per row of the first table, the least CPU shown (default 1)")
     args = ap.parse_args()
     md = args.markdown
-    print(_common.header("flex: Table 1", libraries=True,
-                         extra=(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}",)) + "\n")
+    n_mod = _common.warm_imports()
+    print(_common.header("flex: Table 1", libraries=True, repeat=args.repeat,
+                         extra=(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}",
+                                f"{n_mod} modules imported before timing")) + "\n")
     S = starts()
     hdr = ["row", "|V|", "|F|", "N", "#it ours/paper", "iterations by stage (LM per stage)", "T [s] ours/paper",
            "E_max ours/paper", "E_2 ours/paper", "ok", "N certified", "polish T [s] (#it)", "polish share",
@@ -255,12 +259,17 @@ def main():
            "CPU [s] solve + cert ours / paper", "wall [s] solve + cert", "ratio ours/paper (CPU)"]
     rows, ratios = [], []
     for row, (kind, data) in S.items():
-        c0, t0 = time.process_time(), time.perf_counter()
-        res = run_row(kind, data)
         p = PAPER[row]
         nF = (data[0] if kind == "interpolate" else data).F.shape[0]
-        cert = ["-"] * 7 if args.no_certify or not res.success else certified_columns(row, kind, res)
-        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+        cpu = float("inf")
+        for _ in range(max(1, args.repeat)):        # the run with the least CPU time is shown
+            _common.cold_caches()                  # each run pays for its own symbolic analyses
+            c0, t0 = time.process_time(), time.perf_counter()
+            res_k = run_row(kind, data)
+            cert_k = ["-"] * 7 if args.no_certify or not res_k.success else certified_columns(row, kind, res_k)
+            cpu_k, wall_k = time.process_time() - c0, time.perf_counter() - t0
+            if cpu_k < cpu:
+                res, cert, cpu, wall = res_k, cert_k, cpu_k, wall_k
         ratios.append(cpu / p[3])
         rows.append([row, str(res.positions.shape[1]), str(nF), str(res.positions.shape[0]),
                      f"{res.iterations} / {p[2]}", iteration_text(res), f"{res.time:.2f} / {p[3]}",

@@ -373,7 +373,7 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
         verdict = q.verdict + (" (partial motion)" if q.partial_motion else "")
     return [r.name, route, f"{PAPER_N.get(r.name, r.seq.n_positions)} / {q.n_positions}", verdict,
             f"{q.e_max:.1e} / {p[4]:.1e}", dist, "-" if d_lm is None else f"{d_lm:.1e}",
-            f"{cpu:.1f}", f"{wall:.1f}", its, by_stage, f"{_share(q.stages):.0f} %",
+            f"{cpu:.2f}", f"{wall:.2f}", its, by_stage, f"{_share(q.stages):.0f} %",
             "-" if p[3] is None else f"{p[3]:g}", "-" if p[3] is None else f"{cpu / p[3]:.1f}"]
 
 
@@ -390,23 +390,43 @@ def main():
                     help="refined grid rows: certify the class route only (skip the LM refinement's polish "
                          "and certificate; its solve still runs, for its columns and its distance to CC(M_0))")
     ap.add_argument("--shape-first", action="store_true", help="also try each refined row shape first")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of the whole table; per row, the run with the least CPU time of its route "
+                         "is shown (default 1)")
     args = ap.parse_args()
     wanted = set(args.rows.split(","))
-    print(_common.header("table1", libraries=True,
-                         extra=(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}",)) + "\n")
-    hdr = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
+    n_mod = _common.warm_imports()
+    print(_common.header("table1", libraries=True, repeat=args.repeat,
+                         extra=(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}",
+                                f"{n_mod} modules imported before timing")) + "\n")
+    runs = []
+    for _ in range(max(1, args.repeat)):
+        _common.cold_caches()                 # each run pays for its own symbolic analyses
+        runs.append(_run_table(args, wanted))
+    best = [min((run[i] for run in runs), key=lambda x: x["cpu"]) for i in range(len(runs[0]))]
+    _print_tables(args, best)
+
+
+_HEADER = ["row", "|V|", "|F|", "weights (len vol pl n1 cl f1 f2 fix)", "#it solve ours/paper",
            "iterations by stage (solve)", "T [s] solve ours/paper", "E_max solve ours/paper", "E_2 solve ours/paper",
            "N paper's (solve) / certified", "polish T [s] (#it)", "polish share", "certify+densify T [s]",
            "E_max certified", "defect [rad] (tol 1e-8)", "verdict", "shape first (refined M_0 held)",
            "in a flexible class (distance to CC^r(M_0))", "LM's distance to CC^r(M_0)",
            "CPU [s] solve + cert ours / paper", "ratio ours/paper"]
-    out, ratios, summary = [], [], []
+
+
+def _run_table(args, wanted):
+    """One run of every wanted row: per row a dict with its line of the first table (``out``), its
+    summary line (``summary``, or None), the ratio of the optimised rows (``ratio``) and ``cpu``, the CPU
+    seconds of the route that certifies (the summary's, else the row's), by which --repeat picks."""
+    res = []
     for r in build_rows(wanted):
         p = PAPER[r.name]
         w = r.weights
         cert, pr, pr_cpu, cr, d_lm = ["-"] * 7, None, 0.0, None, lm_distance(r)
         cpu = r.cpu
         refined = getattr(r, "coarse", None) is not None and r.seq.grid_shape is not None
+        summ = None
         if not args.no_certify:
             if not (args.class_only and refined) and not getattr(r, "lm_failed", False):
                 c0 = time.process_time()
@@ -421,23 +441,31 @@ def main():
                 print(f"  [{r.name}] class route: {cr[0].solver.summary()}"
                       + (f"; {cr[0].pipeline.summary()}; {cr[0].pipeline.stop}" if cr[0].pipeline else ""),
                       file=sys.stderr, flush=True)
-            summary.append(summary_row(r, pr, pr_cpu, cr, d_lm))
+            summ = summary_row(r, pr, pr_cpu, cr, d_lm)
         cert = cert + [shape_first(r) if args.shape_first else "-", _class_text(cr),
                        "-" if d_lm is None else f"{d_lm:.1e}"]
         wt = " ".join(f"{v:g}" for v in (w.len, w.vol, w.pl, w.n1, w.cl, w.fl1, w.fl2, w.fix))
-        out.append([r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
-                    f"{r.iterations} / {_fmt(p[2], 'd')}", r.its_text, f"{r.time:.2f} / {_fmt(p[3], 'g')}",
-                    f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert,
-                    f"{cpu:.2f} / {_fmt(p[3], 'g')}", "-" if p[3] is None else f"{cpu / p[3]:.1f}"])
-        if p[3] is not None and r.iterations > 0 and pr is not None:      # optimised rows only
-            ratios.append(cpu / p[3])
+        out = [r.name, str(r.seq.n_vertices), str(r.seq.n_faces), wt,
+               f"{r.iterations} / {_fmt(p[2], 'd')}", r.its_text, f"{r.time:.2f} / {_fmt(p[3], 'g')}",
+               f"{r.metrics.emax:.1e} / {p[4]:.1e}", f"{r.metrics.e2:.1e} / {p[5]:.1e}", *cert,
+               f"{cpu:.2f} / {_fmt(p[3], 'g')}", "-" if p[3] is None else f"{cpu / p[3]:.1f}"]
+        ratio = cpu / p[3] if (p[3] is not None and r.iterations > 0 and pr is not None) else None
+        key = float(summ[7]) if summ is not None and summ[7] != "-" else cpu
+        res.append({"out": out, "summary": summ, "ratio": ratio, "cpu": key})
         print(f"  [{r.name}] {r.note}", file=sys.stderr, flush=True)
+    return res
+
+
+def _print_tables(args, best):
     from flex_table1 import _table
-    _table(hdr, out, args.markdown)
+    _table(_HEADER, [b["out"] for b in best], args.markdown)
+    summary = [b["summary"] for b in best if b["summary"] is not None]
+    ratios = [b["ratio"] for b in best if b["ratio"] is not None]
     if summary:
         print("\nPer row, the route that certifies (a refined row: its class route when that is flexible); "
               "distances over the bbox diagonal of CC^r(M_0); CPU s of that route (time.process_time); "
-              "polish share of that route's solve + polish + certify + densify seconds\n")
+              "polish share of that route's solve + polish + certify + densify seconds"
+              + (f"; per row the least-CPU of {args.repeat} runs" if args.repeat > 1 else "") + "\n")
         _table(["row", "route", "N paper / used", "verdict at tol 1e-8", "E_max ours / paper",
                 "distance to CC^r(M_0)", "LM's distance", "CPU [s]", "wall [s]", "iterations",
                 "iterations by stage (LM per stage; the certified loop's polish not included)", "polish share",

@@ -197,26 +197,30 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
         P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[..., a - 1, None] * D[..., a - 1, 0, :]
     scale = float(np.mean(_re(np.concatenate([np.reshape(x, (-1,)) for x in lengths]))))
     gap = 0.0
-    for a in range(1, I):          # vertex (a+1, b+1) from the face (a, b)
-        for b in range(1, J):
-            D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
-            R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
-            w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
-            g11 = np.sum(D1 * D1, axis=-1)
-            g12 = -np.sum(D1 * R2, axis=-1)
-            g22 = np.sum(R2 * R2, axis=-1)
-            h1 = np.sum(D1 * w, axis=-1)
-            h2 = -np.sum(R2 * w, axis=-1)
-            det = g11 * g22 - g12 * g12
-            sd = (g22 * h1 - g12 * h2) / det
-            tr = (g11 * h2 - g12 * h1) / det
-            if np.any(_re(sd) <= 0) or np.any(_re(tr) <= 0):
-                raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
-                                f"(vertex ({a + 1}, {b + 1}))")
-            p1 = P[..., a, b + 1, :] + sd[..., None] * D1
-            p2 = P[..., a + 1, b, :] + tr[..., None] * R2
-            gap = max(gap, float(np.max(np.linalg.norm(p1 - p2, axis=-1))) / scale)
-            P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
+    for s in range(2, I + J - 1):  # vertex (a+1, b+1) from the face (a, b), by anti-diagonals a + b = s (each
+        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)   # needs the diagonal before; the same
+        b = s - a                                                  # arithmetic per vertex, the same bits)
+        D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
+        R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
+        w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
+        g11 = np.sum(D1 * D1, axis=-1)
+        g12 = -np.sum(D1 * R2, axis=-1)
+        g22 = np.sum(R2 * R2, axis=-1)
+        h1 = np.sum(D1 * w, axis=-1)
+        h2 = -np.sum(R2 * w, axis=-1)
+        det = g11 * g22 - g12 * g12
+        sd = (g22 * h1 - g12 * h2) / det
+        tr = (g11 * h2 - g12 * h1) / det
+        bad = (_re(sd) <= 0) | (_re(tr) <= 0)
+        if np.any(bad):
+            k = int(np.argmax(bad.reshape(-1, a.size).any(axis=0)))
+            raise MeshError(f"face ({a[k]}, {b[k]}) does not close with positive edge lengths "
+                            f"(vertex ({a[k] + 1}, {b[k] + 1}))")
+        p1 = P[..., a, b + 1, :] + sd[..., None] * D1
+        p2 = P[..., a + 1, b, :] + tr[..., None] * R2
+        for g in np.linalg.norm(p1 - p2, axis=-1).reshape(-1, a.size).max(axis=0):    # per vertex, as the
+            gap = max(gap, float(g) / scale)                                        # march (NaN skipped alike)
+        P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
     P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[..., :, None] * U[..., 0, :, :]
     P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[..., :, None] * D[..., I - 1, :, :]
     P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[..., :, None] * L[..., :, 0, :]

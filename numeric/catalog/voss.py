@@ -58,10 +58,11 @@ def voss_sectors(al_row, al_col, x, y):
     P = np.broadcast_to(P, shape)
     be[..., 0, :] = _isogonal_beta(al[..., 0, :], P[..., 0, :])
     be[..., :, 0] = _isogonal_beta(al[..., :, 0], P[..., :, 0])
-    for a in range(1, I):
-        for b in range(1, J):
-            al[..., a, b] = 2 * np.pi - al[..., a - 1, b - 1] - be[..., a - 1, b] - be[..., a, b - 1]
-            be[..., a, b] = _isogonal_beta(al[..., a, b], P[..., a, b])
+    for s in range(2, I + J - 1):      # by anti-diagonals a + b = s: each cell needs the two diagonals before
+        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)      # (same arithmetic per cell as the
+        b = s - a                                                     # cell-by-cell march: the same bits)
+        al[..., a, b] = 2 * np.pi - al[..., a - 1, b - 1] - be[..., a - 1, b] - be[..., a, b - 1]
+        be[..., a, b] = _isogonal_beta(al[..., a, b], P[..., a, b])
     return np.stack([al, be, al, be], axis=-1)
 
 

@@ -32,6 +32,7 @@ from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
+from .fd_jacobian import batched_least_squares_jac
 from .mesh import MeshSequence, grid_faces
 from .rigid_motion import aligned_onto, aligned_onto_derivative
 
@@ -185,10 +186,13 @@ def _angle_start(G, al_row, al_col, x, y):
     cut = np.cumsum([J, I - 1, I])
 
     def data(z):
-        p = np.split(z, cut)
-        return p[0], np.concatenate([p[0][:1], p[1]]), p[2], p[3]
+        p = np.split(z, cut, axis=-1)
+        return p[0], np.concatenate([p[0][..., :1], p[1]], axis=-1), p[2], p[3]
 
-    sol = least_squares(lambda z: (voss_sectors(*data(z)) - meas).ravel(), np.concatenate([al_row, al_col[1:], x, y]))
+    # scipy's two-point differences, their columns in one batched voss_sectors (numeric.fd_jacobian: the same
+    # bits as least_squares' own differences; 23r: 14 s -> 0.5 s CPU)
+    fun, jac = batched_least_squares_jac(lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
+    sol = least_squares(fun, np.concatenate([al_row, al_col[1:], x, y]), jac=jac)
     return data(sol.x)
 
 

@@ -41,7 +41,8 @@ import numpy as np
 from .errors import MeshError
 from .linkage import rotation_matrices
 
-__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "vertex_stars"]
+__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "planar_mesh_length_basis",
+           "vertex_stars"]
 
 
 @dataclass(frozen=True)
@@ -180,14 +181,15 @@ def _glue_frames(st, batch, I, J):
     return R, D, L, U, fclose
 
 
-def _place_vertices(R, D, L, U, lengths, batch, m, n):
+def _place_vertices(R, D, L, U, lengths, batch, m, n, check=True):
     """Vertex positions (batch + (m, n, 3)) from the glued edge directions and
     the free lengths ``(row, col, top, bottom, left, right)``: row 1 and
     column 1 by the given lengths, vertex ``(a+1, b+1)`` where the down ray of
     ``(a, b+1)`` meets the right ray of ``(a+1, b)`` (the midpoint of the
     closest points; their distance over the mean length is the ray gap), the
     boundary rows and columns by the given lengths, corners completing
-    parallelograms.  Returns ``(P, ray gap)``."""
+    parallelograms.  Returns ``(P, ray gap)``.  ``check`` False: no positivity check of the ray
+    intersections (:func:`planar_mesh_length_basis`, whose unit lengths are not a mesh)."""
     Lr, Lc, Lt, Lb, Ll, Lrt = lengths
     I, J = m - 2, n - 2
     P = np.zeros(batch + (m, n, 3), dtype=np.result_type(R, *lengths))
@@ -212,7 +214,7 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
         sd = (g22 * h1 - g12 * h2) / det
         tr = (g11 * h2 - g12 * h1) / det
         bad = (_re(sd) <= 0) | (_re(tr) <= 0)
-        if np.any(bad):
+        if check and np.any(bad):
             k = int(np.argmax(bad.reshape(-1, a.size).any(axis=0)))
             raise MeshError(f"face ({a[k]}, {b[k]}) does not close with positive edge lengths "
                             f"(vertex ({a[k] + 1}, {b[k] + 1}))")
@@ -309,3 +311,22 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
     R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2)
     P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
     return P.reshape(batch + (m * n, 3))
+
+
+def planar_mesh_length_basis(sectors, row_folds, col_folds) -> np.ndarray:
+    """The positions ``(K, m*n, 3)`` of the march of real ``sectors`` (m-2, n-2, 4) and folds (as
+    :func:`planar_mesh_from_angles`, no batch axes) with the ``K`` free lengths ``(row, col, top, bottom,
+    left, right)`` (that order, concatenated) in turn 1 and the others 0.  The placement is linear in the
+    lengths once the edge directions are glued (every step a sum of lengths times directions, or a ray
+    intersection linear in the vertices it starts from), so the positions for lengths ``ell`` are
+    ``sum_k ell_k B_k`` and ``dX / d log ell_k = ell_k B_k`` exactly: the length columns of the Voss fit's
+    Jacobian (numeric.voss_refine) from one real placement, without the complex march."""
+    S = _as_float(sectors)
+    m, n = S.shape[0] + 2, S.shape[1] + 2
+    st = vertex_stars(S, _as_float(row_folds)[:, 1:], _as_float(col_folds)[1:, :])
+    R, D, L, U, _ = _glue_frames(st, (), m - 2, n - 2)
+    sizes = (n - 3, m - 3, n - 2, n - 2, m - 2, m - 2)
+    E = np.eye(sum(sizes))
+    Ls = tuple(np.split(E, np.cumsum(sizes)[:-1], axis=1))
+    P, _ = _place_vertices(R, D, L, U, Ls, (E.shape[0],), m, n, check=False)
+    return P.reshape(E.shape[0], m * n, 3)

@@ -229,15 +229,40 @@ def _starts(G):
     return out
 
 
+def _batch_residuals(G, diag, R0, p0):
+    """The axis search's residuals for parameter vectors Z (B, 4) in one call (B, m*n*3): the steps of
+    :func:`axial_profiles` and :func:`_net` with a batch axis (Rotation, matmul and SVD per matrix, the means
+    over the same axis), so that row b has the bits of the unbatched residual at Z[b]
+    (tests/test_fit_jacobians.py) and numeric.fd_jacobian's differences are scipy's own."""
+    from scipy.spatial.transform import Rotation
+    m, n = G.shape[:2]
+
+    def resid(Z):
+        B = Z.shape[0]
+        rv = np.zeros((B, 3))
+        rv[:, :2] = Z[:, :2]
+        R = R0 @ Rotation.from_rotvec(rv).as_matrix()                                 # (B, 3, 3)
+        o = p0 + np.stack([R[b, :, :2] @ Z[b, 2:] for b in range(B)])                  # (B, 3)
+        Y = (G[None] - o[:, None, None, :]) @ R[:, None]
+        mu = Y[..., 2].mean(axis=-1)
+        U, sv, Vt = np.linalg.svd(Y[..., :2].reshape(B, m, -1), full_matrices=False)
+        lam = U[:, :, 0] * np.sqrt(sv[:, :1])
+        P = (Vt[:, 0] * np.sqrt(sv[:, :1])).reshape(B, n, 2)
+        flip = lam.sum(axis=-1) < 0
+        lam[flip], P[flip] = -lam[flip], -P[flip]
+        C = np.concatenate([lam[:, :, None, None] * P[:, None], np.broadcast_to(mu[:, :, None, None], (B, m, n, 1))],
+                           axis=-1)
+        return ((C @ np.swapaxes(R, -1, -2)[:, None] + o[:, None, None, :] - G) / diag).reshape(B, -1)
+    return resid
+
+
 def _fit_oriented(G, diag, max_evaluations):
     from scipy.optimize import least_squares
+    from .fd_jacobian import batched_least_squares_jac
     best, evals = None, 0
     for R0, p0 in _starts(G):
-        def resid(z, R0=R0, p0=p0):
-            R = R0 @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
-            o = p0 + R[:, :2] @ z[2:]
-            return ((_net(*axial_profiles(G, R, o), R, o) - G) / diag).ravel()
-        sol = least_squares(resid, np.zeros(4), max_nfev=int(max_evaluations), x_scale=np.array([1, 1, diag, diag]),
+        resid, jac = batched_least_squares_jac(_batch_residuals(G, diag, R0, p0))
+        sol = least_squares(resid, np.zeros(4), jac=jac, max_nfev=int(max_evaluations), x_scale=np.array([1, 1, diag, diag]),
                             xtol=1e-15, ftol=1e-15, gtol=1e-15)
         evals += int(sol.nfev)
         if best is None or sol.cost < best[0].cost:

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MeshError
+from .fd_jacobian import batched_least_squares_jac
 from .fitted_net import FittedNet, fit_distances, grid_target
 from .rigid_motion import frame_about, rotation_from_vector
 
@@ -246,6 +247,28 @@ def _skew(X, grid_shape):
     return float(d.max() / e)
 
 
+def _batch_residuals(T, diag, R0, o0, grid_shape):
+    """The fit's residuals ``(build(z)[0] - T) / diag`` for parameter vectors Z (B, 11) in one call (B, m*n*3):
+    :func:`helical_positions` and the frame with a batch axis (Rotation and matmul per matrix, the same
+    arithmetic per entry), so row b has the bits of the unbatched residual at Z[b] and numeric.fd_jacobian's
+    differences are scipy's own (tests/test_fit_jacobians.py)."""
+    from scipy.spatial.transform import Rotation
+    m, n = grid_shape
+    i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+
+    def resid(Z):
+        B = Z.shape[0]
+        rv = np.zeros((B, 3))
+        rv[:, :2] = Z[:, :2]
+        R = R0 @ Rotation.from_rotvec(rv).as_matrix()                                 # (B, 3, 3)
+        o = o0 + np.stack([R[b, :, :2] @ Z[b, 2:4] for b in range(B)])                 # (B, 3)
+        r, p0, z0, a, b, h, k = (Z[:, c, None, None] for c in range(4, 11))
+        t = p0 + i * a + j * b
+        Y = np.stack([r * np.cos(t), r * np.sin(t), z0 + i * h + j * k], axis=-1).reshape(B, -1, 3)
+        return ((Y @ np.swapaxes(R, -1, -2) + o[:, None, :] - T) / diag).reshape(B, -1)
+    return resid
+
+
 def fit_helical_lattice(target, grid_shape, max_evaluations: int = MAX_EVALUATIONS) -> HelicalFit:
     """The helical lattice nearest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module
     docstring).  Raises MeshError for fewer than 2 x 2 vertices, a non-finite target, or a lattice that
@@ -264,11 +287,9 @@ def fit_helical_lattice(target, grid_shape, max_evaluations: int = MAX_EVALUATIO
             r, p0, z0, a, b, h, k = z[4:]
             return helical_positions(r, a, b, h, k, p0, z0, (m, n)) @ R.T + o, R, o
 
-        def resid(z):
-            return ((build(z)[0] - T) / diag).ravel()
-
+        resid, jac = batched_least_squares_jac(_batch_residuals(T, diag, R0, o0, (m, n)))
         z0 = np.concatenate([np.zeros(4), x0])
-        sol = least_squares(resid, z0, max_nfev=int(max_evaluations), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        sol = least_squares(resid, z0, jac=jac, max_nfev=int(max_evaluations), xtol=1e-15, ftol=1e-15, gtol=1e-15)
         evals += int(sol.nfev)
         if best is None or sol.cost < best[0].cost:
             best = (sol, build)

@@ -28,6 +28,7 @@ import numpy as np
 
 from .fitted_net import FittedNet, fit_distances, grid_target
 from .errors import MeshError
+from .fd_jacobian import batched_least_squares_jac
 from .rigid_motion import rotation_from_vector
 from .tolerances import is_degenerate_length
 
@@ -151,6 +152,28 @@ class TranslationalFit(FittedNet):
         return side * max(k, 1) / (FOLD_SCAN - 1)
 
 
+def _batch_residuals(G, diag, R0):
+    """The frame search's residuals for rotation vectors Z (B, 3) in one call (B, m*n*3):
+    :func:`translational_profiles` and :func:`_net` with a batch axis (Rotation and matmul per matrix, the
+    means over the same axes), so row b has the bits of the unbatched residual at Z[b] and numeric.fd_jacobian's
+    differences are scipy's own (tests/test_fit_jacobians.py)."""
+    from scipy.spatial.transform import Rotation
+    m, n = G.shape[:2]
+
+    def resid(Zr):
+        B = Zr.shape[0]
+        R = R0 @ Rotation.from_rotvec(Zr).as_matrix()                                 # (B, 3, 3)
+        Y = G[None] @ R[:, None]
+        P, Q, Zm = Y[..., 0].mean(axis=-1), Y[..., 1].mean(axis=-2), Y[..., 2]
+        Z, W = Zm.mean(axis=-1), Zm.mean(axis=-2) - np.array([Zm[b].mean() for b in range(B)])[:, None]
+        origin = np.stack([R[b] @ np.array([P[b, 0], Q[b, 0], Z[b, 0] + W[b, 0]]) for b in range(B)])
+        P, Q, Z, W = P - P[:, :1], Q - Q[:, :1], Z - Z[:, :1], W - W[:, :1]
+        C = np.stack([np.broadcast_to(P[:, :, None], (B, m, n)), np.broadcast_to(Q[:, None, :], (B, m, n)),
+                      Z[:, :, None] + W[:, None, :]], axis=-1)
+        return ((C @ np.swapaxes(R, -1, -2)[:, None] + origin[:, None, None, :] - G) / diag).reshape(B, -1)
+    return resid
+
+
 def fit_translational_net(target, grid_shape, max_evaluations: int = 400) -> TranslationalFit:
     """The flexible translational net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid
     (module docstring).  Raises MeshError for fewer than 2 x 2 vertices, a degenerate grid, or a fit
@@ -159,15 +182,12 @@ def fit_translational_net(target, grid_shape, max_evaluations: int = 400) -> Tra
     m, n, T, G, diag = grid_target(target, grid_shape, "a translational net fit")
     R0 = _initial_frame(G)
 
-    def resid(r):
-        R = R0 @ rotation_from_vector(r)
-        return ((_net(*translational_profiles(G, R), R) - G) / diag).ravel()
-
     quarter = 0.5 * np.pi
     starts = [np.zeros(3), np.array([quarter, 0, 0]), np.array([0, quarter, 0]), np.array([0, 0, quarter])]
     best, evals = None, 0
     for s in starts:
-        sol = least_squares(resid, s, max_nfev=int(max_evaluations))
+        resid, jac = batched_least_squares_jac(_batch_residuals(G, diag, R0))
+        sol = least_squares(resid, s, jac=jac, max_nfev=int(max_evaluations))
         evals += int(sol.nfev)
         if best is None or sol.cost < best.cost:
             best = sol

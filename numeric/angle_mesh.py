@@ -41,8 +41,7 @@ import numpy as np
 from .errors import MeshError
 from .linkage import rotation_matrices
 
-__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "planar_mesh_length_basis",
-           "vertex_stars"]
+__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "vertex_stars"]
 
 
 @dataclass(frozen=True)
@@ -181,15 +180,14 @@ def _glue_frames(st, batch, I, J):
     return R, D, L, U, fclose
 
 
-def _place_vertices(R, D, L, U, lengths, batch, m, n, check=True):
+def _place_vertices(R, D, L, U, lengths, batch, m, n):
     """Vertex positions (batch + (m, n, 3)) from the glued edge directions and
     the free lengths ``(row, col, top, bottom, left, right)``: row 1 and
     column 1 by the given lengths, vertex ``(a+1, b+1)`` where the down ray of
     ``(a, b+1)`` meets the right ray of ``(a+1, b)`` (the midpoint of the
     closest points; their distance over the mean length is the ray gap), the
     boundary rows and columns by the given lengths, corners completing
-    parallelograms.  Returns ``(P, ray gap)``.  ``check`` False: no positivity check of the ray
-    intersections (:func:`planar_mesh_length_basis`, whose unit lengths are not a mesh)."""
+    parallelograms.  Returns ``(P, ray gap)``."""
     Lr, Lc, Lt, Lb, Ll, Lrt = lengths
     I, J = m - 2, n - 2
     P = np.zeros(batch + (m, n, 3), dtype=np.result_type(R, *lengths))
@@ -214,7 +212,7 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n, check=True):
         sd = (g22 * h1 - g12 * h2) / det
         tr = (g11 * h2 - g12 * h1) / det
         bad = (_re(sd) <= 0) | (_re(tr) <= 0)
-        if check and np.any(bad):
+        if np.any(bad):
             k = int(np.argmax(bad.reshape(-1, a.size).any(axis=0)))
             raise MeshError(f"face ({a[k]}, {b[k]}) does not close with positive edge lengths "
                             f"(vertex ({a[k] + 1}, {b[k] + 1}))")
@@ -291,7 +289,7 @@ def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
     return AngleMesh(P.reshape(batch + (m * n, 3)), (m, n), vclose, fclose, gap)
 
 
-def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
+def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_lengths=None) -> np.ndarray:
     """The positions ``batch + (m*n, 3)`` of :func:`planar_mesh_from_angles`, without its input checks
     and closure measures, every input with leading batch axes and possibly complex: ``sectors``
     (..., m-2, n-2, 4), the folds as there, ``lengths`` the six arrays ``(row, col, top, bottom, left,
@@ -299,7 +297,13 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
     gives complex-step derivatives ``Im X(z + i h e_k) / h`` for every parameter ``k`` at once (the Voss
     fit's Jacobian, numeric.voss_refine: one march of a batch instead of one march per parameter).
     Real input gives the same bits as :func:`planar_mesh_from_angles`.  Raises :class:`MeshError` where
-    a ray intersection is not positive (on the real parts)."""
+    a ray intersection is not positive (on the real parts).
+
+    ``shared_lengths`` (six arrays (K, k), a batch of one axis (B,) above): K more placements with the
+    edge directions of the last batch element, returned after the B: ``(B + K, m*n, 3)``.  The directions
+    depend on the angles only, so where only the lengths change (the Voss fit's length columns, ~60 % of
+    its parameters) the vertex stars and the gluing are done once, and each placement is the same
+    arithmetic, the same bits, as a batch element of its own."""
     S = _as_float(sectors)
     RF, CF = _as_float(row_folds), _as_float(col_folds)
     Ls = tuple(_as_float(x) for x in lengths)
@@ -310,23 +314,11 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
     st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :])
     R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2)
     P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
-    return P.reshape(batch + (m * n, 3))
+    P = P.reshape(batch + (m * n, 3))
+    if shared_lengths is None:
+        return P
+    Ks = tuple(_as_float(x) for x in shared_lengths)
+    K = Ks[0].shape[0]
+    Q, _ = _place_vertices(R[-1], D[-1], L[-1], U[-1], Ks, (K,), m, n)
+    return np.concatenate([P, Q.reshape(K, m * n, 3)], axis=0)
 
-
-def planar_mesh_length_basis(sectors, row_folds, col_folds) -> np.ndarray:
-    """The positions ``(K, m*n, 3)`` of the march of real ``sectors`` (m-2, n-2, 4) and folds (as
-    :func:`planar_mesh_from_angles`, no batch axes) with the ``K`` free lengths ``(row, col, top, bottom,
-    left, right)`` (that order, concatenated) in turn 1 and the others 0.  The placement is linear in the
-    lengths once the edge directions are glued (every step a sum of lengths times directions, or a ray
-    intersection linear in the vertices it starts from), so the positions for lengths ``ell`` are
-    ``sum_k ell_k B_k`` and ``dX / d log ell_k = ell_k B_k`` exactly: the length columns of the Voss fit's
-    Jacobian (numeric.voss_refine) from one real placement, without the complex march."""
-    S = _as_float(sectors)
-    m, n = S.shape[0] + 2, S.shape[1] + 2
-    st = vertex_stars(S, _as_float(row_folds)[:, 1:], _as_float(col_folds)[1:, :])
-    R, D, L, U, _ = _glue_frames(st, (), m - 2, n - 2)
-    sizes = (n - 3, m - 3, n - 2, n - 2, m - 2, m - 2)
-    E = np.eye(sum(sizes))
-    Ls = tuple(np.split(E, np.cumsum(sizes)[:-1], axis=1))
-    P, _ = _place_vertices(R, D, L, U, Ls, (E.shape[0],), m, n, check=False)
-    return P.reshape(E.shape[0], m * n, 3)

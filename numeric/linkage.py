@@ -73,9 +73,6 @@ def rotation_matrices(axis, angle) -> np.ndarray:
     K[..., 1, 0], K[..., 1, 2] = k[..., 2], -k[..., 0]
     K[..., 2, 0], K[..., 2, 1] = -k[..., 1], k[..., 0]
     eye = np.broadcast_to(np.eye(3), K.shape)
-    if dtype == np.complex128:     # K K = k k^T - (k . k) I for any k: the same analytic function without a
-        KK = k[..., :, None] * k[..., None, :] - np.sum(k * k, axis=-1)[..., None, None] * eye   # stacked complex
-        return eye + s[..., None, None] * K + (1.0 - c)[..., None, None] * KK        # matmul (3x faster)
     return eye + s[..., None, None] * K + (1.0 - c)[..., None, None] * (K @ K)
 
 

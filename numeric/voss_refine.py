@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .angle_mesh import planar_mesh_from_angles, planar_mesh_length_basis, planar_mesh_positions
+from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions
 from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors
 from .fitted_net import FittedNet, fit_distances
@@ -109,19 +109,18 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
     finite-difference column costs a march of its own."""
     m, n = grid_shape
     z = np.asarray(z, dtype=np.float64)
+    Z = z[None, :] + 1j * COMPLEX_STEP * np.eye(z.size)
     na = int(cut[3])                 # the angle parameters (alphas, folds); then the logs of the lengths
-    Z = np.concatenate([z[None, :na] + 1j * COMPLEX_STEP * np.eye(na), np.broadcast_to(z[na:], (na, z.size - na))],
-                       axis=-1)
-    ar, ac, xx, yy, L = _unpack(Z, cut)
+    # the length columns change no angle: their edge directions are those of z itself (the last of na + 1
+    # marches), placed with the shifted lengths (numeric.angle_mesh.planar_mesh_positions' shared_lengths):
+    # each column the same arithmetic as its own march (the same bits), the stars and gluing done once
+    ar, ac, xx, yy, L = _unpack(np.concatenate([Z[:na], (z + 0j)[None]]), cut)
+    shifted = _unpack(Z[na:], cut)[4]
     rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
-    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS])
-    # the positions are linear in the lengths (numeric.angle_mesh.planar_mesh_length_basis): their columns
-    # exactly, from one real placement (about 60 % of the parameters: the complex batch shrinks as much)
-    ar, ac, xx, yy, _ = _unpack(z, cut)
-    rf, cf = _folds(xx, yy, m, n, 0.0)
-    B = planar_mesh_length_basis(voss_sectors(ar, ac, xx, yy), rf[0], cf[0])
-    return np.concatenate([X.imag / COMPLEX_STEP, np.exp(z[na:])[:, None, None] * B], axis=0)
+    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
+                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS])
+    return np.concatenate([X[:na], X[na + 1:]]).imag / COMPLEX_STEP
 
 
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with

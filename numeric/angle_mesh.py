@@ -73,6 +73,14 @@ def _unit(v):
     return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))     # np.linalg.norm's bits; analytic for complex
 
 
+def _cross(a, b):
+    """``np.cross(a, b)`` over the last axis (length 3): the same products and differences (the same bits),
+    without np.cross's axis handling (a third of the march's Python time at 9 x 65 vertices)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _re(x):
     """The real part of complex-step input (the closure checks), ``x`` itself otherwise."""
     return x.real if np.iscomplexobj(x) else x
@@ -120,18 +128,18 @@ def vertex_stars(sectors, fold_right, fold_down):
     n0 = ez
     n1 = np.einsum("...ij,...j->...i", Rd, ez)
     n3 = np.einsum("...ij,...j->...i", Rr, ez)
-    n2 = _unit(np.cross(l, u))
+    n2 = _unit(_cross(l, u))
     gap = np.arccos(np.clip(_re(np.sum(l * u, axis=-1)), -1.0, 1.0)) - _re(s[..., 2])
     # face (i, j-1) traverses the left edge towards the vertex; face (i-1, j) the up edge away
     # (gap and the implied folds are closure checks: real parts of complex-step input)
-    fold_left = np.arctan2(_re(np.sum(np.cross(n1, n2) * (-l), axis=-1)), _re(np.sum(n1 * n2, axis=-1)))
-    fold_up = np.arctan2(_re(np.sum(np.cross(n3, n2) * u, axis=-1)), _re(np.sum(n3 * n2, axis=-1)))
+    fold_left = np.arctan2(_re(np.sum(_cross(n1, n2) * (-l), axis=-1)), _re(np.sum(n1 * n2, axis=-1)))
+    fold_up = np.arctan2(_re(np.sum(_cross(n3, n2) * u, axis=-1)), _re(np.sum(n3 * n2, axis=-1)))
     return {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2),
             "gap": gap, "fold_left": fold_left, "fold_up": fold_up}
 
 
 def _frame(a, b):
-    return np.stack([a, b, np.cross(a, b)], axis=-1)
+    return np.stack([a, b, _cross(a, b)], axis=-1)
 
 
 def _lengths(x, k, name):

@@ -126,7 +126,14 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with
 #: an exact Jacobian neither scaling alone was at least as near as the finite-difference fit on every
 #: Table 1 row (measured, notes/voss5.md: "jac" 17c 1.20e-1 against 1.05e-1, 1.0 23r 9.1e-2 against 7.6e-2).
-FIT_SCALINGS = ("jac", 1.0)
+#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`).
+FIT_SCALINGS = (1.0, "jac")
+#: scipy least_squares statuses of a run that stopped at a stationary point (gtol, ftol); the others (0: the
+#: evaluation cap, 3: xtol, the trust region collapsed against nets that do not close, optimality ~1) leave
+#: the second scaling to run.  Measured (notes/fit6.md): of 13 first runs (x_scale 1) that stopped so, on
+#: Table 1's rounds and 7 other inputs, the second scaling was never nearer (a tie to 7 digits in 12, farther
+#: in 1: row 17b, 1.01e-1 against 9.5e-2); with "jac" first, 17b's second run would have been the nearer.
+STATIONARY_STATUS = (1, 2)
 
 
 #: Shortest edge of an accepted net, as a fraction of the target's shortest edge: a fitted net whose edge
@@ -234,7 +241,15 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     F = grid_faces(m, n)
     e_min = float(_edges(T, F).min())
 
-    def build(z):
+    last = {}
+
+    def build(z):                # the last net remembered: least_squares asks the Jacobian where it just
+        key = z.tobytes()        # evaluated the residual (one real march less per Jacobian)
+        if last.get("key") != key:
+            last["key"], last["X"] = key, _build(z)
+        return last["X"]
+
+    def _build(z):
         ar, ac, xx, yy, L = _unpack(z, cut)
         sec = voss_sectors(ar, ac, xx, yy)
         if np.any(sec <= 0) or np.any(sec >= np.pi):
@@ -256,10 +271,17 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
             return np.full(T.size, 10.0)
         return ((aligned_onto(X, T) - T) / diag).ravel()
 
+    start = {}
+
     def jac(z):                  # at the points least_squares accepts, where build(z) succeeded
+        if start.get("key") == z.tobytes():      # the second run starts where the first did: its first Jacobian
+            return np.copy(start["J"])           # is the first run's (np.copy keeps the F order: the same bits)
         X = build(z)
         dA = aligned_onto_derivative(X, positions_jacobian(z, cut, (m, n)), T)
-        return dA.reshape(z.size, -1).T / diag
+        J = dA.reshape(z.size, -1).T / diag
+        if not start:
+            start["key"], start["J"] = z.tobytes(), np.copy(J)
+        return J
 
     if build(z0) is None:
         ar, ac, xx, yy = _angle_start(G, al_row, al_col, x, y)
@@ -268,17 +290,19 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
     runs, evals = [], 0
-    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
+    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex); the next
+        if runs and runs[-1][4] in STATIONARY_STATUS:                  # only when the last did not stop at a
+            break                                                      # stationary point
         sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
         evals += int(sol.nfev)
         X = build(sol.x)
         if X is not None:
             A = aligned_onto(X, T)
-            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev)))
+            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     fits = []
-    for dist, z, A, nfev in sorted(runs, key=lambda r: r[0][0]):
+    for dist, z, A, nfev, _ in sorted(runs, key=lambda r: r[0][0]):
         ar, ac, xx, yy, L = _unpack(z, cut)
         fits.append(VossFit((m, n), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L))
     return replace(fits[0], evaluations=evals, alternatives=tuple(fits[1:]))

@@ -95,7 +95,7 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def vertex_stars(sectors, fold_right, fold_down):
+def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
     """Vertex stars from sector angles and two adjacent folds (spherical 4-bar).
 
     sectors : (..., 4) ``(s_rd, s_dl, s_lu, s_ur)``; fold_right, fold_down :
@@ -104,7 +104,8 @@ def vertex_stars(sectors, fold_right, fold_down):
     edge directions ``r, d, l, u`` (..., 3), face normals ``n`` (..., 4, 3) of
     the faces ``(i, j), (i, j-1), (i-1, j-1), (i-1, j)``, the closure defect
     ``gap`` = angle(l, u) - s_lu, and the folds ``fold_left``, ``fold_up`` the
-    star implies.
+    star implies (``checks`` False: without these three, for
+    :func:`planar_mesh_positions`, which does not measure closure).
     """
     s = _as_float(sectors)
     xr = _as_float(fold_right)
@@ -129,13 +130,15 @@ def vertex_stars(sectors, fold_right, fold_down):
     n1 = np.einsum("...ij,...j->...i", Rd, ez)
     n3 = np.einsum("...ij,...j->...i", Rr, ez)
     n2 = _unit(_cross(l, u))
+    star = {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2)}
+    if not checks:             # the positions only (planar_mesh_positions): no closure checks
+        return star
     gap = np.arccos(np.clip(_re(np.sum(l * u, axis=-1)), -1.0, 1.0)) - _re(s[..., 2])
     # face (i, j-1) traverses the left edge towards the vertex; face (i-1, j) the up edge away
     # (gap and the implied folds are closure checks: real parts of complex-step input)
     fold_left = np.arctan2(_re(np.sum(_cross(n1, n2) * (-l), axis=-1)), _re(np.sum(n1 * n2, axis=-1)))
     fold_up = np.arctan2(_re(np.sum(_cross(n3, n2) * u, axis=-1)), _re(np.sum(n3 * n2, axis=-1)))
-    return {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2),
-            "gap": gap, "fold_left": fold_left, "fold_up": fold_up}
+    return {**star, "gap": gap, "fold_left": fold_left, "fold_up": fold_up}
 
 
 def _frame(a, b):
@@ -151,7 +154,7 @@ def _lengths(x, k, name):
     return x
 
 
-def _glue_frames(st, batch, I, J):
+def _glue_frames(st, batch, I, J, closure: bool = True):
     """Rotate the local frames of the vertex stars ``st`` (:func:`vertex_stars`
     on the ``I x J`` interior vertices) into one frame: along row 1 through the
     row edges, then down every column.  Returns the edge directions ``R, D,
@@ -176,6 +179,8 @@ def _glue_frames(st, batch, I, J):
     R, D, L, U = (mv(Q, x) for x in (r, d, l, u))
     N = np.einsum("...ij,...kj->...ki", Q, nn)
     fclose = 0.0
+    if not closure:            # the positions only (planar_mesh_positions)
+        return R, D, L, U, fclose
     if J > 1:  # row adjacencies not used for gluing (rows >= 2) and all normals across row edges
         fclose = max(float(np.max(np.linalg.norm(R[..., :, :-1, :] + L[..., :, 1:, :], axis=-1))),
                      float(np.max(np.linalg.norm(N[..., :, :-1, 0, :] - N[..., :, 1:, 1, :], axis=-1))),
@@ -319,8 +324,8 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
     batch = np.broadcast_shapes(S.shape[:-3], RF.shape[:-2], CF.shape[:-2], *(x.shape[:-1] for x in Ls))
     RF = np.broadcast_to(RF, batch + RF.shape[-2:])
     CF = np.broadcast_to(CF, batch + CF.shape[-2:])
-    st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :])
-    R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2)
+    st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :], checks=False)
+    R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2, closure=False)
     P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
     P = P.reshape(batch + (m * n, 3))
     if shared_lengths is None:

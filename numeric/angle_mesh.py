@@ -302,7 +302,28 @@ def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
     return AngleMesh(P.reshape(batch + (m * n, 3)), (m, n), vclose, fclose, gap)
 
 
-def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_lengths=None) -> np.ndarray:
+def _stars_like_last(S, xr, xd):
+    """:func:`vertex_stars` (no checks) of a batch (B, I, J): the cells whose inputs equal (bit for bit) those
+    of the last batch element take its star, only the others are computed (each cell's star is elementwise
+    in its inputs: the same bits either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step
+    Jacobian every parameter moves only the cells after it (the face closure runs down and to the right):
+    about half of the stars."""
+    B = S.shape[0]
+    base = vertex_stars(S[-1], xr[-1], xd[-1], checks=False)
+    moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
+    k, a, b = np.nonzero(moved)
+    some = vertex_stars(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b], checks=False)
+    out = {}
+    for key, v in base.items():
+        full = np.empty((B,) + v.shape, dtype=np.result_type(v, some[key]))
+        full[:] = v
+        full[:-1][k, a, b] = some[key]
+        out[key] = full
+    return out
+
+
+def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_lengths=None,
+                          like_last: bool = False) -> np.ndarray:
     """The positions ``batch + (m*n, 3)`` of :func:`planar_mesh_from_angles`, without its input checks
     and closure measures, every input with leading batch axes and possibly complex: ``sectors``
     (..., m-2, n-2, 4), the folds as there, ``lengths`` the six arrays ``(row, col, top, bottom, left,
@@ -316,7 +337,9 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
     edge directions of the last batch element, returned after the B: ``(B + K, m*n, 3)``.  The directions
     depend on the angles only, so where only the lengths change (the Voss fit's length columns, ~60 % of
     its parameters) the vertex stars and the gluing are done once, and each placement is the same
-    arithmetic, the same bits, as a batch element of its own."""
+    arithmetic, the same bits, as a batch element of its own.  ``like_last`` (a batch of one axis): the
+    vertex stars of cells whose inputs are the last batch element's are copied from it
+    (:func:`_stars_like_last`; the same bits)."""
     S = _as_float(sectors)
     RF, CF = _as_float(row_folds), _as_float(col_folds)
     Ls = tuple(_as_float(x) for x in lengths)
@@ -324,7 +347,10 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
     batch = np.broadcast_shapes(S.shape[:-3], RF.shape[:-2], CF.shape[:-2], *(x.shape[:-1] for x in Ls))
     RF = np.broadcast_to(RF, batch + RF.shape[-2:])
     CF = np.broadcast_to(CF, batch + CF.shape[-2:])
-    st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :], checks=False)
+    if like_last and len(batch) == 1 and batch[0] > 1:
+        st = _stars_like_last(np.broadcast_to(S, batch + S.shape[-3:]), RF[..., :, 1:], CF[..., 1:, :])
+    else:
+        st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :], checks=False)
     R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2, closure=False)
     P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
     P = P.reshape(batch + (m * n, 3))

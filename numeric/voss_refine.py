@@ -119,7 +119,7 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
     rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
     X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
-                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS])
+                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS], like_last=True)
     return np.concatenate([X[:na], X[na + 1:]]).imag / COMPLEX_STEP
 
 

@@ -12,14 +12,17 @@ and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x
 :func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` (where the net marched
 from row 1 and column 1 does not close, from the Voss angles closest to all of ``T``'s sector angles
 instead) and minimises the vertex distances after the best rigid alignment (scipy.optimize.least_squares,
-trust-region reflective, two runs with ``x_scale`` "jac" and 1, the nearer kept: :data:`FIT_SCALINGS`), and
-reports the distance reached.  The Jacobian is exact: complex step through one batched march of every
-parameter at once (:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions) and the chain
-rule through the alignment (numeric.rigid_motion.aligned_onto_derivative).  It replaced scipy's finite
+trust-region reflective, ``x_scale`` 1 and then, unless that run stopped at a stationary point, "jac", the
+nearer kept: :data:`FIT_SCALINGS`), and reports the distance reached.  The Jacobian is exact: complex
+step through one batched march of the angle parameters, the length columns placed on the same directions
+(:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions), and the chain rule through the
+alignment (numeric.rigid_motion.aligned_onto_derivative).  Its bits are kept deliberately (notes/fit6.md:
+a 1e-16 change of the Jacobian moved row 23r's capped fit from 6.3e-2 to 1.2e-1).  It replaced scipy's finite
 differences, one march of the whole net per parameter (notes/voss5.md: 0.08 s against 0.8 s per Jacobian
 at 189 vertices; the marches dominated every class-refined row of Table 1).  Hand-written rather than
-jax / autograd (not dependencies of the project; the march is numpy loops over the grid).  :meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net,
-with M_0 the fitted net itself (parameter 0).
+jax / autograd (not dependencies of the project; the march is numpy loops over the grid).
+:meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net, with M_0 the fitted net
+itself (parameter 0).
 """
 from __future__ import annotations
 

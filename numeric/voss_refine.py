@@ -222,10 +222,27 @@ def _calibrated_signs():
     return float(np.sign(x[0] * s.meta["x"][0])), float(np.sign(y[0] * s.meta["y"][0]))
 
 
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations):
+    """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
+    point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
+    whose end point is a net that closes."""
+    from scipy.optimize import least_squares
+    runs, evals = [], 0
+    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
+        if runs and runs[-1][4] in STATIONARY_STATUS:
+            break
+        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
+        evals += int(sol.nfev)
+        X = build(sol.x)
+        if X is not None:
+            A = aligned_onto(X, T)
+            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
+    return runs, evals
+
+
 def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring).
     Raises MeshError when the target is too small (fewer than 3 x 3 vertices) or no net closes near it."""
-    from scipy.optimize import least_squares
     m, n = (int(v) for v in grid_shape)
     if m < 4 or n < 4:
         raise MeshError(f"a Voss net fit needs at least 4 x 4 vertices, got {m} x {n}")
@@ -292,16 +309,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = [], 0
-    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex); the next
-        if runs and runs[-1][4] in STATIONARY_STATUS:                  # only when the last did not stop at a
-            break                                                      # stationary point
-        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
-        evals += int(sol.nfev)
-        X = build(sol.x)
-        if X is not None:
-            A = aligned_onto(X, T)
-            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     fits = []

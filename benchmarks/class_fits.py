@@ -109,7 +109,9 @@ def main():
     if args.inputs:
         rows.update(other_inputs())
     print(_common.header("class_fits" + (" (fits only)" if args.fits_only else ""), repeat=args.repeat,
-                         extra=(f"tree {args.tree or 'this'} at {_common.commit(args.tree) if args.tree else _common.commit()}",
+                         extra=((f"the project imported from {args.tree} (its commit: {_common.commit(args.tree)}; "
+                                 "the header's commit is this script's checkout)") if args.tree else
+                                "the project of this checkout",
                                 f"{n_mod} modules imported before timing")) + "\n")
     head = ["row", "route CPU [s]", "wall [s]", "fits CPU [s]"] + [f"{c} distance (CPU s)" for c in CLASSES] + [
         "chosen", "distance", "N", "verdict", "E_max"]

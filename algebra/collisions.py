@@ -259,12 +259,18 @@ def _crosses(p, q, a, b, c):
     pts = (a, b, c, p), (a, b, c, q), (p, q, a, b), (p, q, b, c), (p, q, c, a)
     o = [_orient(*x) for x in pts]
     hit = _crossing_signs(*o)
-    unsure = hit & np.logical_or.reduce([np.abs(v) <= _orient_error(*x) for v, x in zip(o, pts)])
-    if np.any(unsure):
-        hit = np.array(hit, dtype=bool)
-        X = [[np.broadcast_to(t, hit.shape + (3,)) for t in x] for x in pts]
-        for i in map(tuple, np.argwhere(np.broadcast_to(unsure, hit.shape))):
-            hit[i] = _crossing_signs(*(_orient_exact(*(t[i] for t in x)) for x in X))
+    if not np.any(hit):
+        return hit
+    # the rounding bounds only where the rounded signs say "crossing" (elementwise the same values as
+    # bounds over the whole array: the same unsure set, at a fraction of the cost)
+    hit = np.array(hit, dtype=bool)
+    sel = np.nonzero(hit)
+    X = [[np.broadcast_to(t, hit.shape + (3,))[sel] for t in x] for x in pts]
+    ov = [np.broadcast_to(v, hit.shape)[sel] for v in o]
+    unsure = np.logical_or.reduce([np.abs(v) <= _orient_error(*x) for v, x in zip(ov, X)])
+    for n in np.flatnonzero(unsure):
+        idx = tuple(ax[n] for ax in sel)
+        hit[idx] = _crossing_signs(*(_orient_exact(*(t[n] for t in x)) for x in X))
     return hit
 
 
@@ -275,27 +281,30 @@ def _crossing_signs(sp, sq, o1, o2, o3):
 def _segment_triangle(p, q, a, b, c):
     """Distance between segments pq and triangles abc: 0 where the segment
     crosses the triangle, else the nearest of endpoints-to-triangle and
-    segment-to-edges."""
-    d = np.minimum(_point_triangle(p, a, b, c), _point_triangle(q, a, b, c))
-    for u, v in ((a, b), (b, c), (c, a)):
-        d = np.minimum(d, _segment_segment(p, q, u, v))
+    segment-to-edges (both endpoints, and the three edges, in one broadcast call each)."""
+    a1, b1, c1 = a[..., None, :], b[..., None, :], c[..., None, :]
+    d = _point_triangle(np.stack([p, q], -2), a1, b1, c1).min(-1)
+    d = np.minimum(d, _segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
+                                       np.stack([b, c, a], -2)).min(-1))
     return np.where(_crosses(p, q, a, b, c), 0.0, d)
 
 
 def triangle_distance(A, B) -> np.ndarray:
     """Distances between triangles ``A`` (M, 3, 3) and ``B`` (M, 3, 3) (0 when
     they intersect): the nearest of the six vertex-triangle and nine
-    edge-edge distances, 0 where an edge of one crosses the other."""
+    edge-edge distances, 0 where an edge of one crosses the other.
+
+    The three vertices (edges) of one triangle are tested against the other in one broadcast
+    call, the nine edge pairs in another: elementwise the same operations as one call per
+    vertex or pair (the same bits, tests/test_collisions.py), a third of the numpy calls."""
     d = np.full(A.shape[:-2], np.inf)
     hit = np.zeros(A.shape[:-2], dtype=bool)
     for X, Y in ((A, B), (B, A)):
-        for m in range(3):
-            d = np.minimum(d, _point_triangle(X[..., m, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :]))
-            hit |= _crosses(X[..., m, :], X[..., (m + 1) % 3, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :])
-    for m in range(3):
-        for n in range(3):
-            d = np.minimum(d, _segment_segment(A[..., m, :], A[..., (m + 1) % 3, :],
-                                               B[..., n, :], B[..., (n + 1) % 3, :]))
+        ya, yb, yc = (Y[..., None, m, :] for m in range(3))
+        d = np.minimum(d, _point_triangle(X, ya, yb, yc).min(-1))
+        hit |= _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1)
+    d = np.minimum(d, _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :],
+                                       B[..., None, :, :], B[..., None, [1, 2, 0], :]).min((-2, -1)))
     return np.where(hit, 0.0, d)
 
 
@@ -452,15 +461,25 @@ def _lower_gaps(pairs, X0, X1, s, shared):
     return np.minimum(l1, l2), np.full(l1.shape, np.inf)
 
 
-def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
+def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):
     """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower
     bound.  ``settle``: also make the minimum exact, evaluating the other
-    pairs in the order of their lower bounds until none can beat it."""
-    lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
+    pairs in the order of their lower bounds until none can beat it.
+    ``lb``: the lower bounds at ``s`` when already computed; ``cache``: an
+    :class:`_EndGaps` (an end of a piece) that supplies exact gaps already
+    computed at bitwise the same vertex coordinates and records the new ones."""
+    if lb is None:
+        lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
     m = need(lb)
     out = lb.copy()
+
+    def exact(idx):
+        if cache is None:
+            return _gaps(_subset(pairs, idx), X0, X1, np.asarray(s)[idx], shared)
+        return cache.exact(pairs, idx, lambda sub: _gaps(_subset(pairs, sub), X0, X1, np.asarray(s)[sub], shared))
+
     if m.any():
-        out[m] = _gaps(_subset(pairs, m), X0, X1, np.asarray(s)[m], shared)
+        out[m] = exact(np.flatnonzero(m))
     if settle:
         rest = np.flatnonzero(~m)
         rest = rest[np.argsort(out[rest], kind="stable")]
@@ -471,10 +490,49 @@ def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
             chunk = chunk[out[chunk] < best]
             if not chunk.size:
                 break
-            out[chunk] = _gaps(_subset(pairs, chunk), X0, X1, np.asarray(s)[chunk], shared)
+            out[chunk] = exact(chunk)
             best = min(best, float(out[chunk].min()))
             k, size = k + size, 2 * size
     return out
+
+
+class _EndGaps:
+    """Exact gaps of triangle pairs at one end of a piece of the motion, handed to the next
+    piece, whose start is the same configuration: ``X(1)`` of a piece is ``X(0)`` of the next
+    (bitwise inside an interval; across positions ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}``
+    may differ in the last bit, so a pair's gap is reused only when its six vertices have
+    bitwise the same coordinates in both: then it is the very number the next piece would
+    compute, the report unchanged).  ``exact(pairs, idx, compute)``: the gaps of ``pairs[idx]``,
+    reused where known and valid, computed (and recorded for the next piece) elsewhere."""
+
+    def __init__(self, n_triangles, X, previous=None):
+        self.nT, self.X = int(n_triangles), X
+        self.keys, self.vals = [], []
+        self.prev = None
+        keys = np.concatenate(previous.keys) if previous is not None and previous.keys else np.zeros(0, np.int64)
+        if keys.size:
+            same = np.all(previous.X == X, axis=1)           # vertices with bitwise the same coordinates
+            order = np.argsort(keys, kind="stable")
+            self.prev = (keys[order], np.concatenate(previous.vals)[order], same)
+
+    def exact(self, pairs, idx, compute):
+        keys = pairs.i[idx].astype(np.int64) * self.nT + pairs.j[idx]
+        out = np.empty(idx.size)
+        known = np.zeros(idx.size, dtype=bool)
+        if self.prev is not None:
+            pk, pv, same = self.prev
+            at = np.minimum(np.searchsorted(pk, keys), max(pk.size - 1, 0))
+            known = (pk[at] == keys) & same[pairs.vi[idx]].all(1) & same[pairs.vj[idx]].all(1)
+            out[known] = pv[at[known]]
+        if not known.all():
+            new = ~known
+            out[new] = compute(idx[new])
+            self.keys.append(keys[new])
+            self.vals.append(out[new])
+        if known.any():
+            self.keys.append(keys[known])
+            self.vals.append(out[known])
+        return out
 
 
 def _subset(pairs, m):
@@ -602,9 +660,10 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
+def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None):
     """Earliest contact on the motion from X0 (position k) to X1, and the
-    static summary at X0 (and X1).  Returns (event or None, summaries, info)."""
+    static summary at X0 (and X1).  Returns (event or None, summaries, info, end):
+    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
     hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
     i, j = _box_pairs(lo, hi)
@@ -614,15 +673,19 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
     if three[0].size:
         events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
     ends = []
+    nT = T.shape[0]
+    c0 = _EndGaps(nT, X0, start) if moving else None
+    c1 = _EndGaps(nT, X1) if moving else None
     for cls, shared in ((far, False), (one, True)):
         n = cls.i.size
         L = _lipschitz(cls, D)
         lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
         lb1, _ = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, None)
         undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True)
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True,
+                           lb=lb0, cache=c0)
         g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=True) if moving else g0
+                           settle=True, lb=lb1, cache=c1) if moving else g0
         ends.append((g0, g1))
         if moving:
             ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
@@ -645,7 +708,7 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
     summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
     if moving:
         summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
-    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub)
+    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub), c1
 
 
 def _pieces(P, step):
@@ -690,9 +753,10 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
     n_pairs, n_cubics = 0, 0
+    end = None          # exact gaps at the end of the previous piece (_EndGaps), the start of this one
     for k, sa, sb, X0, X1, moving in steps:
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, ncub) = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap)
+        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end)
         n_pairs += npairs
         n_cubics += ncub
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

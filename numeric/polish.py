@@ -890,7 +890,7 @@ def _derivatives_done(lay, prob, F, order, goal, nb, nV):
     return done
 
 
-def _linear_derivatives(Xk, t, F, order, opts):
+def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     """Derivatives of one position by linear algebra (one dense SVD), or None
     for meshes above ``POLISH_DERIVATIVE_DENSE_LIMIT`` columns.
 
@@ -898,7 +898,8 @@ def _linear_derivatives(Xk, t, F, order, opts):
     2nd-order volume rows and c_fix^2 are ``A D2 + b(D1)``, with the same
     ``A``.  So ``D1`` = the projection of the start ``t`` onto ``null(A)``,
     (17)-normalised, and ``D2 = -A^+ b(D1)`` (truncated pseudo-inverse):
-    exact when the position is 1st (2nd) order flexible along ``t``."""
+    exact when the position is 1st (2nd) order flexible along ``t``.  ``nullity``: a list
+    that receives the nullity of ``A`` (the count of :func:`flexion_basis`) when the SVD ran."""
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None
@@ -915,6 +916,10 @@ def _linear_derivatives(Xk, t, F, order, opts):
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
     null = svf <= opts.rank_rtol * max(float(sv.max()), 1e-300)
+    if nullity is not None:
+        # A is the matrix of flexion_basis (same blocks, same columns, same SVD call): its nullity is
+        # the position's count of non-trivial infinitesimal flexions, kept for the report
+        nullity.append(int(null.sum()))
     if not null.any():
         return None
     Nb = Vt[null]
@@ -933,13 +938,13 @@ def _linear_derivatives(Xk, t, F, order, opts):
     return d1, d2.reshape(nV, 3)
 
 
-def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name):
+def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
     """Derivatives of one position: linear algebra first, Gauss-Newton on
     (13)/(15)/(17)/(18) from there when that did not meet the goal (several
     infinitesimal flexions, a velocity that does not extend to 2nd order)."""
     t0 = time.perf_counter()
     nV = Xk.shape[0]
-    fast = _linear_derivatives(Xk, D1k, F, order, opts)
+    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity)
     if fast is not None:
         D1k = fast[0]
         if order == 2:
@@ -986,15 +991,20 @@ def sequence_derivatives(positions, faces, *, order: int = 2, velocities=None, a
     return d1 * s, (None if d2 is None else d2 * s), reps
 
 
-def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts):
+def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts=None):
+    """Derivatives of every position (:func:`_derivatives_of_position`); ``counts``: a dict
+    that receives per position the nullity its dense SVD found (:func:`_linear_derivatives`)."""
     given = None if velocities is None else np.asarray(velocities, dtype=np.float64) / s
     D1 = _start_velocities(Ps, F, given, opts.fixed_face)
     D2 = None if accelerations is None else np.asarray(accelerations, dtype=np.float64) / s
     out2 = np.zeros_like(D1) if order == 2 else None
     reps = []
     for k in range(Ps.shape[0]):
+        nullity = []
         d1, d2, rep = _derivatives_of_position(Ps[k], D1[k], None if D2 is None else D2[k], F,
-                                               order, opts, f"derivatives {k}")
+                                               order, opts, f"derivatives {k}", nullity)
+        if counts is not None and nullity:
+            counts[k] = nullity[0]
         D1[k] = d1
         if d2 is not None:
             out2[k] = d2
@@ -1058,13 +1068,19 @@ def flexion_basis(X, F, fixed_face: int = 0, rtol: float = POLISH_RANK_RTOL):
     return basis, s[order][:8]
 
 
-def _nontrivial_flexions(Ps, F, fixed_face, rtol):
+def _nontrivial_flexions(Ps, F, fixed_face, rtol, known=None):
     """Per position: the number of non-trivial infinitesimal flexions
     (:func:`flexion_basis`); -1 where the mesh has more than
     ``POLISH_FLEXION_COUNT_LIMIT`` velocity columns (a report only: at 441
-    vertices its five dense SVDs were a third of a polish's CPU time)."""
+    vertices its five dense SVDs were a third of a polish's CPU time).  ``known``: position ->
+    count already found by the derivatives stage's SVD of the same matrix at the same position
+    (:func:`_linear_derivatives`; bitwise the same matrix, tests/test_polish.py), not computed
+    again: that second SVD was half the polish of an exact class flexion at 169 vertices."""
     out = []
     for k in range(Ps.shape[0]):
+        if known and k in known:
+            out.append(int(known[k]))
+            continue
         if 3 * Ps.shape[1] > POLISH_FLEXION_COUNT_LIMIT:
             out.append(-1)
             continue
@@ -1126,12 +1142,15 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         reason = _stall_reason(bad[0], "no exact isometric position near the start (M_0 does not "
                                "flex there, or the handle distance is beyond the flexion's reach)")
     D1 = D2 = None
+    counts = {}         # position -> nullity of (13)+(18)+volume rows, from the derivatives stage's SVD
     if options.order >= 1:
-        D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options)
+        D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options,
+                                            counts)
         stages += dreps
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:
             Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options, planar)
+            counts.clear()                      # the positions moved: the counts are of the old ones
             stages.append(jrep)
             if not jrep.converged:
                 reason = _stall_reason(jrep, "the nearest exact solution is not a mechanism "
@@ -1153,7 +1172,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         volume_error=float(np.abs(vol - vol[reference]).max()),
         motion=float(rigid_deviation(Ps, reference).max()),
         orientation_flips=orientation_flips(Ps, F, reference),
-        nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol)
+        nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol, counts)
         if options.order >= 1 else (),
         stages=tuple(stages), time=time.perf_counter() - t0, converged=False, reason=reason,
         planar_faces=tuple(int(f) for f in planar), planarity=_planarity(Ps, F, planar),

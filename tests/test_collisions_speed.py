@@ -1,0 +1,115 @@
+"""The faster collision check reports what the old one did (algebra.collisions against the frozen
+copy tests/collisions_reference.py; loop6, issue 12).
+
+The speed-up (broadcast predicates, rounding bounds only where a crossing is found, exact gaps reused
+between consecutive pieces of the motion where a pair's six vertices are bitwise the same) changes no
+number: every report field but the time must be equal, on random motions (with and without meetings),
+nearly coplanar flat strips (the exact confirmation of crossings), hinges folding shut or through,
+Miura-ori folded flat and through flat, and a flat sheet moving in its own plane.
+"""
+import numpy as np
+import pytest
+
+import collisions_reference as reference
+from algebra.collisions import CollisionOptions, check_collisions, triangle_distance
+from numeric.catalog import _miura_positions, miura_ori, t_net, voss_net
+from numeric.mesh import grid_faces
+
+
+def _report(r):
+    d = r.to_dict()
+    d.pop("time")
+    return d
+
+
+def _same(P, F, options=None):
+    new = check_collisions(P, F, options)
+    old = reference.check_collisions(P, F, options)
+    assert _report(new) == _report(old), (_report(new), _report(old))
+    return new
+
+
+def _hinge_pair(theta):
+    return np.array([[0, 0, 0], [0, 1, 0], [1, 1, 0], [1, 0, 0],
+                     [np.cos(theta), 1, np.sin(theta)], [np.cos(theta), 0, np.sin(theta)]], float)
+
+
+HINGE_F = np.array([[0, 3, 2, 1], [0, 1, 4, 5]])
+
+
+def _flat_strip(seed):
+    rng = np.random.default_rng(seed)
+    R, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    w = 0.2 + 0.3 * rng.random()
+    s = np.cumsum(0.1 + 0.2 * rng.random(3))
+    X = np.array([(0.0, y, 0.0) for y in s] + [(w, y + 0.01 * rng.standard_normal(), 0.0) for y in s])
+    return X @ R.T + rng.standard_normal(3), np.array([[0, 3, 4, 1], [1, 4, 5, 2]])
+
+
+def test_triangle_distance_bitwise_as_before():
+    rng = np.random.default_rng(11)
+    A = rng.normal(size=(400, 3, 3))
+    B = rng.normal(size=(400, 3, 3)) + rng.normal(scale=1.2, size=(400, 1, 3))
+    # nearly coplanar pairs too (a flat strip's triangles, rotated)
+    X, _ = _flat_strip(5)
+    C = np.repeat(X[None, [0, 3, 4]], 50, 0) + rng.normal(scale=1e-13, size=(50, 3, 3))
+    D = np.repeat(X[None, [1, 4, 5]], 50, 0)
+    for P, Q in ((A, B), (C, D)):
+        assert np.array_equal(triangle_distance(P, Q), reference.triangle_distance(P, Q))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_motions_same_report(seed):
+    """Catalogue flexions with noise, and large random motions (many meetings)."""
+    rng = np.random.default_rng(seed)
+    meshes = [voss_net(3, 4, seed=seed, n_positions=5), t_net(3, 4, seed=seed, n_positions=4),
+              miura_ori(3, 4, n_positions=4)]
+    statuses = set()
+    for seq in meshes:
+        P, F = seq.positions, seq.faces
+        statuses.add(_same(P, F).status)
+        noisy = P + rng.normal(scale=0.02, size=P.shape)
+        statuses.add(_same(noisy, F).status)
+        wild = P[:2] + rng.normal(scale=0.5, size=P[:2].shape)
+        statuses.add(_same(wild, F).status)
+        statuses.add(_same(wild, F, CollisionOptions(continuous=False)).status)
+        statuses.add(_same(noisy, F, CollisionOptions(contact_tol=1e-3)).status)
+    assert statuses == {"collision", "collision-free"}
+
+
+def test_near_degenerate_same_report():
+    for seed in range(40):
+        X, F = _flat_strip(seed)
+        _same(X[None], F, CollisionOptions(continuous=False))
+        # the strip moving rigidly a little (coplanar throughout), and bent slightly out of plane
+        u = np.cross(X[1] - X[0], X[3] - X[0])
+        moved = np.stack([X, X + 1e-3 * (X[1] - X[0]), X + 1e-12 * u])
+        _same(moved, F)
+        Y = X.copy()
+        Y[[2, 5]] += 1e-9 * u
+        _same(np.stack([X, Y]), F)
+    for thetas in ((np.pi, 1.0, 0.2), (1.0, 0.5, 0.0), (0.6, 0.3, -0.3, -0.6), (2.0, -2.0)):
+        _same(np.stack([_hinge_pair(t) for t in thetas]), HINGE_F)
+
+
+def test_miura_through_flat_folded_same_report():
+    """A self-intersecting flexion: Miura-ori folded flat and through; the meeting is still found."""
+    gamma = np.pi / 3
+    seq = miura_ori(3, 4, n_positions=5, t_range=(0.2 * gamma, 0.95 * gamma))
+    flat = _miura_positions(3, 4, 1.0, 1.0, gamma, [gamma])
+    assert _same(np.concatenate([seq.positions, flat]), seq.faces).status == "collision"
+    mirror = seq.positions[::-1].copy()
+    mirror[..., 1] *= -1
+    P = np.concatenate([seq.positions, mirror])
+    assert _same(P, seq.faces, CollisionOptions(continuous=False)).status == "collision-free"
+    assert _same(P, seq.faces).status == "collision"
+
+
+def test_flat_sheet_moving_in_its_plane_same_report():
+    rows, cols = 4, 5
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    V = np.stack([j.ravel() * 1.0, i.ravel() * 1.0, np.zeros(rows * cols)], 1)
+    F = grid_faces(rows, cols)
+    c, s = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    assert _same(np.stack([V, V @ R.T + [0.5, 0.1, 0.0], V + [3.0, 0, 0]]), F).status == "collision-free"

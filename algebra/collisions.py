@@ -108,6 +108,8 @@ _ORIENT_ROUNDING = 16.0  # orient3d's rounding error bound in units of eps |b-a|
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
+_TINY = np.finfo(float).tiny
+_EPS = np.finfo(float).eps
 _DEGREE_DROP = 1e-13      # a cubic's leading coefficients below this x the largest are dropped before roots
 
 
@@ -181,29 +183,43 @@ def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _norm(x):
+    """``np.linalg.norm(x, axis=-1)`` of a real array, as numpy computes it (``sqrt(add.reduce(x * x))``:
+    the same bits) without its argument handling (10,000s of calls on small arrays)."""
+    return np.sqrt(np.add.reduce(x * x, axis=-1))
+
+
 def _cross(a, b):
     """``np.cross`` of (..., 3) arrays with its products and differences in the same order (the
     same bits), without its axis bookkeeping: np.cross was 0.58 s of a 3.8 s certified 17a row
     (flex5's profile).  The solver half has its own copy (the halves share no code)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
 
 
 def _point_segment(p, a, b):
     ab = b - a
-    t = np.clip(_dot(p - a, ab) / np.maximum(_dot(ab, ab), np.finfo(float).tiny), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+    t = np.clip(_dot(p - a, ab) / np.maximum(_dot(ab, ab), _TINY), 0.0, 1.0)
+    return _norm(p - (a + t[..., None] * ab))
 
 
 def _point_triangle(p, a, b, c):
-    """Distance of points p to triangles abc (broadcast over leading axes)."""
+    """Distance of points p to triangles abc (broadcast over leading axes).  The three edges
+    are handled in one broadcast call each (elementwise the same operations as one call per edge)."""
     n = _cross(b - a, c - a)
-    inside = ((_dot(_cross(b - a, p - a), n) >= 0) & (_dot(_cross(c - b, p - b), n) >= 0)
-              & (_dot(_cross(a - c, p - c), n) >= 0))
-    nn = np.linalg.norm(n, axis=-1)
-    plane = np.abs(_dot(p - a, n)) / np.maximum(nn, np.finfo(float).tiny)
-    edges = np.minimum(np.minimum(_point_segment(p, a, b), _point_segment(p, b, c)), _point_segment(p, c, a))
+    V0 = np.stack(np.broadcast_arrays(a, b, c), -2)            # (..., 3 vertices, 3)
+    E = np.stack(np.broadcast_arrays(b, c, a), -2) - V0          # edges b - a, c - b, a - c
+    W = p[..., None, :] - V0                                     # p - a, p - b, p - c
+    inside = (_dot(_cross(E, W), n[..., None, :]) >= 0).all(-1)
+    nn = _norm(n)
+    plane = np.abs(_dot(W[..., 0, :], n)) / np.maximum(nn, _TINY)
+    t = np.clip(_dot(W, E) / np.maximum(_dot(E, E), _TINY), 0.0, 1.0)
+    edges = _norm(p[..., None, :] - (V0 + t[..., None] * E)).min(-1)
     return np.where(inside & (nn > 0), plane, edges)
 
 
@@ -213,13 +229,13 @@ def _segment_segment(p1, q1, p2, q2):
     a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
     c, b = _dot(d1, r), _dot(d1, d2)
     den = a * e - b * b
-    tiny = np.finfo(float).tiny
+    tiny = _TINY
     s = np.where(den > _PARALLEL * a * e, np.clip((b * f - c * e) / np.maximum(den, tiny), 0.0, 1.0), 0.0)
     t = (b * s + f) / np.maximum(e, tiny)
     s = np.where(t < 0, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0),
                  np.where(t > 1, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), s))
     t = np.clip(t, 0.0, 1.0)
-    return np.linalg.norm((p1 + s[..., None] * d1) - (p2 + t[..., None] * d2), axis=-1)
+    return _norm((p1 + s[..., None] * d1) - (p2 + t[..., None] * d2))
 
 
 def _orient(a, b, c, d):
@@ -231,8 +247,7 @@ def _orient_error(a, b, c, d):
     (Shewchuk's orient3d bound (7 + 56 eps) eps times the permanent of
     |b - a|, |c - a|, |d - a|, the permanent at most 1.2 |b - a| |c - a| |d - a|;
     ``_ORIENT_ROUNDING`` = 16 leaves a factor 2)."""
-    n = np.linalg.norm
-    return _ORIENT_ROUNDING * np.finfo(float).eps * n(b - a, axis=-1) * n(c - a, axis=-1) * n(d - a, axis=-1)
+    return _ORIENT_ROUNDING * _EPS * _norm(b - a) * _norm(c - a) * _norm(d - a)
 
 
 def _orient_exact(a, b, c, d):
@@ -421,7 +436,7 @@ def _gaps(pairs, X0, X1, s, shared):
 
 def _ball(X):
     c = X.mean(-2)
-    return c, np.linalg.norm(X - c[..., None, :], axis=-1).max(-1)
+    return c, _norm(X - c[..., None, :]).max(-1)
 
 
 def _ball_gap(X, Y):
@@ -429,7 +444,7 @@ def _ball_gap(X, Y):
     by their centroid balls; also the centroid distance (an upper bound when
     both centroids lie in the sets)."""
     (cx, rx), (cy, ry) = _ball(X), _ball(Y)
-    d = np.linalg.norm(cx - cy, axis=-1)
+    d = _norm(cx - cy)
     return d - rx - ry, d
 
 
@@ -438,7 +453,7 @@ def _plane_gap(X, T):
     (M, 3, 3): when all of X lies on one side of T's plane, its nearest
     distance to that plane; else 0."""
     n = _cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.finfo(float).tiny)
+    n = n / np.maximum(_norm(n)[:, None], _TINY)
     d = np.einsum("mki,mi->mk", X - T[:, :1], n)
     lo, hi = d.min(1), d.max(1)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
@@ -546,7 +561,7 @@ def _lipschitz(pairs, D):
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
     ``sum_ab alpha_a beta_b (D_a - D_b)``)."""
-    return np.linalg.norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :], axis=-1).max((1, 2))
+    return _norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :]).max((1, 2))
 
 
 def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):

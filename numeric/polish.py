@@ -471,6 +471,14 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lins: List[float] = []
     last = None
     solver = None
+    # an input that meets its goals already (an exact flexion, the positions of a densified sequence
+    # that were solved before) stops at once, without the Jacobian it would never use
+    r, _ = prob.evaluate(x, jacobian=False)
+    nr = float(np.linalg.norm(r))
+    if np.isfinite(nr) and done(x):
+        rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
+                          step=kind, history=(nr,), linear_history=())
+        return x, rep
     while True:
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))

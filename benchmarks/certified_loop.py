@@ -1,0 +1,148 @@
+"""The certified loop's CPU by stage on Table 1 rows (issue 12 item 1, loop6).
+
+Run:  python benchmarks/certified_loop.py [--rows 17a,17b,17c,18b,18c,f17a,f22,f5/23l] [--repeat R]
+                                           [--tree /path/to/other/checkout] [--markdown]
+
+Per row, the route that certifies it:
+  17a            table1's interpolation row (N = 4, the loop densifies to Theorem 3.2's count)
+  17b 17c 18b 18c  table1's class route (qmm.pipelines.class_refine.class_refinement: the class fits,
+                 then the certified loop of the nearest class's exact flexion)
+  f17a f22 f5/23l  benchmarks/flex_table1.py's flexion rows at N = 20 (solve + certified loop)
+and, inside its certified loop (qmm.pipelines.certified.certified_sequence), the CPU seconds
+(time.process_time) of each stage: polish (numeric.polish behind qmm.pipelines.polishing), certify
+(algebra.certificate), densify (numeric.densify), collisions (algebra.collisions, once on the final
+sequence) and the rest of the loop (assessment, metrics, partial motion), measured by wrapping the
+loop module's names.  Also the route's whole CPU, the verdict, N and E_max of the certified sequence.
+
+``--tree`` runs another checkout's numeric / algebra / qmm (and its benchmarks' row builders) with this
+script: alternate it with this tree under the same load for a before/after table.  Per row the run
+with the least route CPU of ``--repeat`` is shown (caches emptied between runs, _common.cold_caches).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _common  # noqa: E402
+
+ROWS = ("17a", "17b", "17c", "18b", "18c", "f17a", "f22", "f5/23l")
+STAGES = ("polish", "certify", "densify", "collisions")
+
+
+class _Clock:
+    """CPU seconds per stage of the certified loop, by wrapping qmm.pipelines.certified's names."""
+
+    def __init__(self):
+        import qmm.pipelines.certified as C
+        self.C = C
+        self.cpu = dict.fromkeys(STAGES + ("loop",), 0.0)
+        self.calls = dict.fromkeys(STAGES + ("loop",), 0)
+        for stage, name in (("polish", "polish"), ("certify", "certify_once"), ("densify", "densify"),
+                            ("collisions", "_with_collisions")):
+            setattr(C, name, self._wrap(stage, getattr(C, name)))
+        # the loop itself, under every name it was imported as
+        import importlib
+        loop = self._wrap("loop", C.certified_sequence)
+        for mod in ("qmm.pipelines.certified", "qmm.pipelines", "qmm.pipelines.class_refine",
+                    "qmm.pipelines.flexion", "qmm.pipelines.remesh"):
+            m = importlib.import_module(mod)
+            if hasattr(m, "certified_sequence"):
+                setattr(m, "certified_sequence", loop)
+
+    def _wrap(self, stage, fn):
+        def timed(*a, **k):
+            c0 = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                self.cpu[stage] += time.process_time() - c0
+                self.calls[stage] += 1
+        return timed
+
+    def reset(self):
+        for k in self.cpu:
+            self.cpu[k], self.calls[k] = 0.0, 0
+
+
+def _route(name, cache):
+    """Run row ``name``'s certifying route: ``(PipelineResult, route CPU seconds)``.  As in the
+    tables: a flex row's CPU is its solve and certified loop; table1's 17a the interpolation (its
+    ``Row.cpu``) plus the certified loop; a class row the class route (fits and loop), the coarse
+    row it starts from built once beforehand (not timed)."""
+    if name.startswith("f"):
+        import flex_table1
+        kind, data = flex_table1.starts()[name[1:]]
+        c0 = time.process_time()
+        res = flex_table1.run_row(kind, data)
+        from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
+        free = not res.exact and (kind == "interpolate" or res.meta.get("input_position", 0) is None)
+        pr = certified_sequence(res.sequence, PipelineOptions(free_base=free), reference=int(res.reference),
+                                solve=StageTime(res.time, res.iterations, 1))
+        return pr, time.process_time() - c0
+    import table1
+    chain = {"17": "17a", "18": "18a"}[name[:2]]
+    if name == "17a":
+        row = table1.build_rows(["17a"])[0]         # its cpu: the interpolation alone (table1's column)
+        c0 = time.process_time()
+        pr = table1.certify(row)[0]
+        return pr, row.cpu + time.process_time() - c0
+    if chain not in cache:          # the coarse row and the refined rows' M_0 (not timed: the LM refinement)
+        cache[chain] = {r.name: r for r in table1.build_rows([chain, chain[:2] + "b", chain[:2] + "c"])}
+    c0 = time.process_time()
+    run, _, _ = table1.class_route(cache[chain][name])
+    return run.pipeline, time.process_time() - c0
+
+
+def _route_rows(name, cache):
+    """Build (once) the rows a class route starts from, before its timing."""
+    import table1
+    chain = {"17": "17a", "18": "18a"}[name[:2]]
+    if chain not in cache:
+        cache[chain] = {r.name: r for r in table1.build_rows([chain, chain[:2] + "b", chain[:2] + "c"])}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", default=",".join(ROWS))
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--tree", default=None, help="another checkout to measure (before/after tables)")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    tree = _common.use_tree(args.tree) if args.tree else _common.ROOT
+    if not args.tree:
+        sys.path.insert(0, str(_common.ROOT))
+    n_mod = _common.warm_imports()
+    clock = _Clock()
+    print(_common.header("certified loop by stage", repeat=args.repeat,
+                         extra=(f"tree {tree} at commit {_common.commit(tree)}", f"{n_mod} modules imported")))
+    wanted = [r for r in args.rows.split(",") if r]
+    cache, out = {}, []
+    for name in wanted:
+        best = None
+        for _ in range(max(1, args.repeat)):
+            _common.cold_caches()
+            if name in ("17b", "17c", "18b", "18c"):
+                _route_rows(name, cache)
+            clock.reset()
+            pr, cpu = _route(name, cache)
+            if best is None or cpu < best[0]:
+                best = (cpu, dict(clock.cpu), pr)
+        cpu, st, pr = best
+        rest = st["loop"] - sum(st[k] for k in STAGES)
+        out.append([name, f"{cpu:.2f}", f"{st['loop']:.2f}"] + [f"{st[k]:.2f}" for k in STAGES]
+                   + [f"{rest:.2f}", pr.verdict + (" (premises hold)" if pr.premises_hold else
+                                                    " (rests on the defect)" if pr.rests_on_defect else ""),
+                      str(pr.n_positions), f"{pr.e_max:.1e}",
+                      "-" if pr.certificate is None or pr.certificate.collisions is None
+                      else pr.certificate.collisions["status"]])
+        print(f"  [{name}] {pr.summary()}", file=sys.stderr, flush=True)
+    import flex_table1
+    flex_table1._table(["row", "route CPU [s]", "loop CPU [s]", "polish", "certify", "densify", "collisions",
+                        "rest of loop", "verdict", "N", "E_max", "collisions"], out, args.markdown)
+
+
+if __name__ == "__main__":
+    main()

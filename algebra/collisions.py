@@ -512,42 +512,56 @@ def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=N
 
 
 class _EndGaps:
-    """Exact gaps of triangle pairs at one end of a piece of the motion, handed to the next
-    piece, whose start is the same configuration: ``X(1)`` of a piece is ``X(0)`` of the next
-    (bitwise inside an interval; across positions ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}``
-    may differ in the last bit, so a pair's gap is reused only when its six vertices have
-    bitwise the same coordinates in both: then it is the very number the next piece would
-    compute, the report unchanged).  ``exact(pairs, idx, compute)``: the gaps of ``pairs[idx]``,
-    reused where known and valid, computed (and recorded for the next piece) elsewhere."""
+    """Gaps of triangle pairs at one end of a piece of the motion, handed to the next piece,
+    whose start is the same configuration: ``X(1)`` of a piece is ``X(0)`` of the next (bitwise
+    inside an interval; across positions ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}`` may differ
+    in the last bit, so a pair's value is reused only when its six vertices have bitwise the
+    same coordinates in both: then it is the very number the next piece would compute, the
+    report unchanged).  Two tables: the exact gaps (:func:`_gaps`) and the cheap lower bounds
+    (:func:`_lower_gaps`).  ``exact(pairs, idx, compute)`` / ``lower(pairs, compute)``: the
+    values of ``pairs[idx]`` (all pairs), reused where known and valid, computed (and recorded
+    for the next piece) elsewhere.  Measured (benchmarks/certified_loop.py, tests/test_collisions_speed.py):
+    on row 16d's T-net (92 pieces) and the flex rows (one piece per interval, 98-100 % of the vertices
+    bitwise equal across positions) most values are reused."""
 
     def __init__(self, n_triangles, X, previous=None):
         self.nT, self.X = int(n_triangles), X
-        self.keys, self.vals = [], []
-        self.prev = None
-        keys = np.concatenate(previous.keys) if previous is not None and previous.keys else np.zeros(0, np.int64)
-        if keys.size:
-            same = np.all(previous.X == X, axis=1)           # vertices with bitwise the same coordinates
-            order = np.argsort(keys, kind="stable")
-            self.prev = (keys[order], np.concatenate(previous.vals)[order], same)
+        self.tables = {"exact": ([], []), "lower": ([], [])}
+        self.prev = {}
+        if previous is None:
+            return
+        same = None
+        for name, (keys, vals) in previous.tables.items():
+            k = np.concatenate(keys) if keys else np.zeros(0, np.int64)
+            if not k.size:
+                continue
+            if same is None:
+                same = np.all(previous.X == X, axis=1)       # vertices with bitwise the same coordinates
+            order = np.argsort(k, kind="stable")
+            self.prev[name] = (k[order], np.concatenate(vals)[order], same)
 
-    def exact(self, pairs, idx, compute):
+    def _values(self, name, pairs, idx, compute):
         keys = pairs.i[idx].astype(np.int64) * self.nT + pairs.j[idx]
         out = np.empty(idx.size)
         known = np.zeros(idx.size, dtype=bool)
-        if self.prev is not None:
-            pk, pv, same = self.prev
-            at = np.minimum(np.searchsorted(pk, keys), max(pk.size - 1, 0))
+        if name in self.prev:
+            pk, pv, same = self.prev[name]
+            at = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
             known = (pk[at] == keys) & same[pairs.vi[idx]].all(1) & same[pairs.vj[idx]].all(1)
             out[known] = pv[at[known]]
         if not known.all():
             new = ~known
             out[new] = compute(idx[new])
-            self.keys.append(keys[new])
-            self.vals.append(out[new])
-        if known.any():
-            self.keys.append(keys[known])
-            self.vals.append(out[known])
+        store_k, store_v = self.tables[name]
+        store_k.append(keys)
+        store_v.append(out)
         return out
+
+    def exact(self, pairs, idx, compute):
+        return self._values("exact", pairs, idx, compute)
+
+    def lower(self, pairs, compute):
+        return self._values("lower", pairs, np.arange(pairs.i.size), compute)
 
 
 def _subset(pairs, m):
@@ -694,8 +708,12 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, 
     for cls, shared in ((far, False), (one, True)):
         n = cls.i.size
         L = _lipschitz(cls, D)
-        lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
-        lb1, _ = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, None)
+        if moving:
+            lb0 = c0.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.zeros(sub.size), shared)[0])
+            lb1 = c1.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.ones(sub.size), shared)[0])
+        else:
+            lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+            lb1 = lb0
         undecided = lb0 + lb1 - L <= 2 * tol
         g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True,
                            lb=lb0, cache=c0)

@@ -29,6 +29,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common  # noqa: E402
 
 ROWS = ("17a", "17b", "17c", "18b", "18c", "f17a", "f22", "f5/23l")
+#: Inputs not in Table 1 (``--rows x...``): another seed of a catalogue class refined in its class, a
+#: rigid mesh that must stay rigid, and a flexion through Miura-ori's flat-folded state (self-intersecting:
+#: its collision must still be reported).
+EXTRA = ("xvoss", "xtnet", "xrigid", "xmiura")
 STAGES = ("polish", "certify", "densify", "collisions")
 
 
@@ -72,6 +76,8 @@ def _route(name, cache):
     tables: a flex row's CPU is its solve and certified loop; table1's 17a the interpolation (its
     ``Row.cpu``) plus the certified loop; a class row the class route (fits and loop), the coarse
     row it starts from built once beforehand (not timed)."""
+    if name.startswith("x"):
+        return _extra(name)
     if name.startswith("f"):
         import flex_table1
         kind, data = flex_table1.starts()[name[1:]]
@@ -94,6 +100,28 @@ def _route(name, cache):
     c0 = time.process_time()
     run, _, _ = table1.class_route(cache[chain][name])
     return run.pipeline, time.process_time() - c0
+
+
+def _extra(name):
+    import numpy as np
+    from qmm.pipelines import PIPELINE_OPTIONS, certified_sequence
+    from numeric import MeshSequence
+    from numeric.catalog import _miura_positions, miura_ori, rigid_skew, t_net, voss_net
+    c0 = time.process_time()
+    if name in ("xvoss", "xtnet"):
+        from qmm.pipelines.class_refine import class_refinement
+        seq = voss_net(3, 4, seed=7, n_positions=4) if name == "xvoss" else t_net(3, 4, seed=3, n_positions=4)
+        pr = class_refinement(seq, 1, n_positions=4).pipeline
+    elif name == "xrigid":
+        pr = certified_sequence(rigid_skew(3, 3, seed=9, n_positions=4), PIPELINE_OPTIONS)
+    else:
+        gamma = np.pi / 3
+        seq = miura_ori(3, 4, n_positions=6, t_range=(0.5 * gamma, 0.97 * gamma))
+        mirror = seq.positions[::-1].copy()
+        mirror[..., 1] *= -1                 # past psi = gamma: the mirror image, through the flat-folded state
+        P = np.concatenate([seq.positions, mirror])
+        pr = certified_sequence(MeshSequence(P, seq.faces, seq.grid_shape), PIPELINE_OPTIONS)
+    return pr, time.process_time() - c0
 
 
 def _route_rows(name, cache):

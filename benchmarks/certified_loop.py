@@ -5,9 +5,10 @@ Run:  python benchmarks/certified_loop.py [--rows 17a,17b,17c,18b,18c,f17a,f22,f
 
 Per row, the route that certifies it:
   17a            table1's interpolation row (N = 4, the loop densifies to Theorem 3.2's count)
-  17b 17c 18b 18c  table1's class route (qmm.pipelines.class_refine.class_refinement: the class fits,
+  17b 17c 18b 18c  (also 16b 16d 23r)  table1's class route (qmm.pipelines.class_refine.class_refinement: the class fits,
                  then the certified loop of the nearest class's exact flexion)
   f17a f22 f5/23l  benchmarks/flex_table1.py's flexion rows at N = 20 (solve + certified loop)
+  xvoss xtnet xrigid xmiura  inputs not in Table 1 (EXTRA below)
 and, inside its certified loop (qmm.pipelines.certified.certified_sequence), the CPU seconds
 (time.process_time) of each stage: polish (numeric.polish behind qmm.pipelines.polishing), certify
 (algebra.certificate), densify (numeric.densify), collisions (algebra.collisions, once on the final
@@ -89,16 +90,14 @@ def _route(name, cache):
                                 solve=StageTime(res.time, res.iterations, 1))
         return pr, time.process_time() - c0
     import table1
-    chain = {"17": "17a", "18": "18a"}[name[:2]]
     if name == "17a":
         row = table1.build_rows(["17a"])[0]         # its cpu: the interpolation alone (table1's column)
         c0 = time.process_time()
         pr = table1.certify(row)[0]
         return pr, row.cpu + time.process_time() - c0
-    if chain not in cache:          # the coarse row and the refined rows' M_0 (not timed: the LM refinement)
-        cache[chain] = {r.name: r for r in table1.build_rows([chain, chain[:2] + "b", chain[:2] + "c"])}
+    _route_rows(name, cache)
     c0 = time.process_time()
-    run, _, _ = table1.class_route(cache[chain][name])
+    run, _, _ = table1.class_route(cache[name])
     return run.pipeline, time.process_time() - c0
 
 
@@ -124,12 +123,15 @@ def _extra(name):
     return pr, time.process_time() - c0
 
 
+#: The coarse row each class row starts from (table1.build_rows builds its chain).
+COARSE = {"16b": "16a", "16d": "16c", "17b": "17a", "17c": "17a", "18b": "18a", "18c": "18a", "23r": "5/23l"}
+
+
 def _route_rows(name, cache):
-    """Build (once) the rows a class route starts from, before its timing."""
+    """Build (once) the row a class route starts from (with its coarse row), before its timing."""
     import table1
-    chain = {"17": "17a", "18": "18a"}[name[:2]]
-    if chain not in cache:
-        cache[chain] = {r.name: r for r in table1.build_rows([chain, chain[:2] + "b", chain[:2] + "c"])}
+    if name not in cache:
+        cache.update({r.name: r for r in table1.build_rows([COARSE[name], name])})
 
 
 def main():
@@ -152,7 +154,7 @@ def main():
         best = None
         for _ in range(max(1, args.repeat)):
             _common.cold_caches()
-            if name in ("17b", "17c", "18b", "18c"):
+            if name in COARSE:
                 _route_rows(name, cache)
             clock.reset()
             pr, cpu = _route(name, cache)

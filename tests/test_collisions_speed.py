@@ -113,3 +113,15 @@ def test_flat_sheet_moving_in_its_plane_same_report():
     c, s = np.cos(0.3), np.sin(0.3)
     R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     assert _same(np.stack([V, V @ R.T + [0.5, 0.1, 0.0], V + [3.0, 0, 0]]), F).status == "collision-free"
+
+
+def test_table1_final_sequences_same_report():
+    """The final sequences of Table 1 rows' certified loops (captured with main 0920b47: flex rows 17a and
+    5/23l at N = 20, table1's 17a at N = 11, 18c's Voss net, 23r's Voss net at 441 vertices, where faces
+    meet): the same reports, the meeting of 23r included."""
+    from pathlib import Path
+    d = np.load(Path(__file__).parent / "data" / "loop6_table1_final_sequences.npz")
+    statuses = {}
+    for name in ("f17a", "f5_23l", "t17a", "r23r", "c18c"):
+        statuses[name] = _same(d[name + "_P"], d[name + "_F"]).status
+    assert statuses["r23r"] == "collision" and statuses["f17a"] == "collision-free"

@@ -87,6 +87,24 @@ Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
   *Real-Time Collision Detection*, 2005, sections 5.1.5 and 5.1.9),
   vectorised over pairs, with no extra dependency: ``pip install .`` suffices.
   Timings: ``benchmarks/collisions.py``.
+
+Cost (loop6, issue 12)
+----------------------
+On the Table 1 rows the check is many numpy calls on small arrays (8-300 pairs
+per call): the predicates test a triangle's three vertices / edges, and the
+nine edge pairs, in one broadcast call each; the rounding bound of an
+orientation is computed only where the rounded signs say "crossing" (the
+entries the exact confirmation re-checks); and the exact gaps and lower bounds
+at a piece's end are reused at the next piece's start where the pair's six
+vertices are bitwise the same (:class:`_EndGaps`).  Every number of the report
+is as before (tests/test_collisions_speed.py runs the previous module,
+tests/collisions_reference.py, beside this one).  Measured on the captured
+final sequences of the rows' certified loops (CPU, best of 2, load ~6):
+0.21-0.30 -> 0.07-0.11 s (flex rows 17a / 22 / 5/23l, N = 20; table1 17a,
+N = 11), 0.39-0.42 -> 0.19 s (17c, 18c: 169 vertices, N = 4), 3.79 -> 1.31 s
+(16d's T-net: 92 pieces).  FCL's broad phase alone (0.05 s for 5,000
+triangles, above) would be a third to half of the whole check at these sizes,
+and its narrow phase cannot replace the predicates: not used.
 """
 from __future__ import annotations
 

@@ -24,10 +24,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _common  # noqa: E402
+import _common  # noqa: E402,I001  (benchmarks/_common.py: the repository and benchmarks/ on sys.path)
 
 ROWS = ("17a", "17b", "17c", "18b", "18c", "f17a", "f22", "f5/23l")
 #: Inputs not in Table 1 (``--rows x...``): another seed of a catalogue class refined in its class, a
@@ -105,7 +103,7 @@ def _extra(name):
     import numpy as np
     from qmm.pipelines import PIPELINE_OPTIONS, certified_sequence
     from numeric import MeshSequence
-    from numeric.catalog import _miura_positions, miura_ori, rigid_skew, t_net, voss_net
+    from numeric.catalog import miura_ori, rigid_skew, t_net, voss_net
     c0 = time.process_time()
     if name in ("xvoss", "xtnet"):
         from qmm.pipelines.class_refine import class_refinement
@@ -142,8 +140,6 @@ def main():
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     tree = _common.use_tree(args.tree) if args.tree else _common.ROOT
-    if not args.tree:
-        sys.path.insert(0, str(_common.ROOT))
     n_mod = _common.warm_imports()
     clock = _Clock()
     print(_common.header("certified loop by stage", repeat=args.repeat,

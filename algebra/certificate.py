@@ -192,13 +192,13 @@ def _escalate(P0, Psamples, index, delta):
             ball = lambda x: flint.arb(float(x), float(delta))
             Q = [tuple(ball(x) for x in P0[index[q]]) for q in range(16)]
             sysa = submesh_relations(dom, Q)
-            res = resultants_FGH(sysa.T, dom)
-            mc = mesh_conditions(dom, sysa.T, res.F, res.G)
+            Fa, Ga = res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3])    # the conditions use F and G, not H
+            mc = mesh_conditions(dom, sysa.T, Fa, Ga)
             samples = []
             for X in Psamples:
                 Qk = [tuple(ball(x) for x in X[index[q]]) for q in range(16)]
                 samples.append(submesh_fold_tangents(dom, Qk))
-            sc = [sample_conditions(dom, sysa.T, res.F, res.G, s) for s in samples]
+            sc = [sample_conditions(dom, sysa.T, Fa, Ga, s) for s in samples]
             pa = property_A(dom, samples)
         out = {"mesh": {k: int(v[0]) for k, v in mc.items()},
                "samples": [{k: int(v[0]) for k, v in s.items()} for s in sc],

@@ -9,6 +9,8 @@ batched or not, runs the same code.  Degrees are formal: nothing is trimmed.
 """
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = ["padd", "psub", "pmul", "pneg", "peval", "p2eval"]
 
 
@@ -113,7 +115,97 @@ class FlintPolyRing:
         return -p
 
 
+class BallPolyRing:
+    """Univariate polynomials with binary64 :class:`~algebra.ball64.Ball`
+    coefficients held as ONE ball of shape ``(n, *batch)`` (row ``k`` the
+    coefficient of ``x**k``): the operations of :class:`ListPolyRing` on
+    coefficient lists, done a row (or a whole polynomial) at a time.
+
+    Every coefficient comes out bit for bit as :class:`ListPolyRing` computes
+    it: the ball formulas are elementwise, so one operation on stacked rows is
+    the same operations as one per row, and :meth:`mul` keeps the schoolbook
+    order of :func:`pmul` (the products ``p[i] q[j]`` at once, then for ``i =
+    0, 1, ...`` the row ``p[i] q`` added into ``out[i:]``, so each ``out[k]``
+    sums its terms in increasing ``i``, its first term assigned, as there).
+    Padding to a common length uses ``p[0] * 0``, as :func:`padd` does.  What
+    changes is the number of Python-level ball operations: ``len(p)`` instead
+    of ``2 len(p) len(q)`` per product, which is what a resultant of one or a
+    few submeshes costs (issue 12, notes/cert6.md: the list ring's per-call
+    overhead was 60-70 % of a 3x3 certificate)."""
+
+    name = "ball-rows"
+
+    @staticmethod
+    def from_coeffs(cs):
+        from .ball64 import Ball, _ball
+        cs = [_ball(c) for c in cs]
+        mids = np.broadcast_arrays(*[c.mid for c in cs])
+        rads = np.broadcast_arrays(*[c.rad for c in cs])
+        return Ball._new(np.stack(mids), np.stack(rads))
+
+    @staticmethod
+    def coeffs(p, n):
+        from .ball64 import Ball
+        k = min(n, p.mid.shape[0])
+        out = [Ball._new(p.mid[i].copy(), p.rad[i].copy()) for i in range(k)]
+        if k < n:
+            z = out[0] * 0 if out else 0
+            out += [z] * (n - k)
+        return out
+
+    @staticmethod
+    def _pad(p, n, z):
+        """``p`` padded to ``n`` rows with the ball ``z`` (one row)."""
+        from .ball64 import Ball
+        m = p.mid.shape[0]
+        if m == n:
+            return p
+        reps = (n - m,) + (1,) * (p.mid.ndim - 1)
+        return Ball._new(np.concatenate([p.mid, np.tile(z.mid, reps)]),
+                         np.concatenate([p.rad, np.tile(z.rad, reps)]))
+
+    @classmethod
+    def _aligned(cls, p, q):
+        from .ball64 import Ball
+        if p.mid.shape[0] == q.mid.shape[0]:
+            return p, q
+        r = p if p.mid.shape[0] else q
+        z = Ball._new(r.mid[:1], r.rad[:1]) * 0          # padd's p[0] * 0 (no sanitising of NaN midpoints)
+        n = max(p.mid.shape[0], q.mid.shape[0])
+        return cls._pad(p, n, z), cls._pad(q, n, z)
+
+    @classmethod
+    def add(cls, p, q):
+        a, b = cls._aligned(p, q)
+        return a + b
+
+    @classmethod
+    def sub(cls, p, q):
+        a, b = cls._aligned(p, q)
+        return a - b
+
+    @staticmethod
+    def neg(p):
+        return -p
+
+    @staticmethod
+    def mul(p, q):
+        from .ball64 import Ball
+        lp, lq = p.mid.shape[0], q.mid.shape[0]
+        t = Ball._new(p.mid[:, None], p.rad[:, None]) * Ball._new(q.mid[None], q.rad[None])   # (lp, lq, ...)
+        mid = np.empty((lp + lq - 1,) + t.mid.shape[2:])
+        rad = np.empty_like(mid)
+        mid[:lq], rad[:lq] = t.mid[0], t.rad[0]
+        for i in range(1, lp):
+            if lq > 1:
+                s = Ball._new(mid[i:i + lq - 1], rad[i:i + lq - 1]) + Ball._new(t.mid[i, :lq - 1], t.rad[i, :lq - 1])
+                mid[i:i + lq - 1], rad[i:i + lq - 1] = s.mid, s.rad
+            mid[i + lq - 1], rad[i + lq - 1] = t.mid[i, lq - 1], t.rad[i, lq - 1]
+        return Ball._new(mid, rad)
+
+
 LIST_RING = ListPolyRing()
+BALL_RING = BallPolyRing()
 _FLINT_RINGS = {}
 
 
@@ -122,7 +214,13 @@ def ring_for(x):
     polynomials for ``fmpq`` / ``arb``; coefficient lists otherwise (batched
     ``Ball`` / float arrays, whose per-coefficient operations are already
     vectorised over the batch, and sympy expressions).  Measured: array-at-a-
-    time convolutions were no faster than coefficient lists of (B,) arrays."""
+    time convolutions were no faster than coefficient lists of (B,) arrays
+    (kern4, large batches); binary64 balls use :class:`BallPolyRing`, whose
+    rows give the list ring's bits with a few Python calls (small batches:
+    the 3x3 and 7x7 meshes of Table 1, where the calls were the cost)."""
+    from .ball64 import Ball
+    if isinstance(x, Ball):
+        return BALL_RING
     try:
         import flint
     except ImportError:  # pragma: no cover
@@ -169,5 +267,5 @@ class BiRing:
         return out
 
 
-__all__ += ["ListPolyRing", "FlintPolyRing", "BiRing", "ring_for", "LIST_RING"]
+__all__ += ["ListPolyRing", "BallPolyRing", "FlintPolyRing", "BiRing", "ring_for", "LIST_RING", "BALL_RING"]
 

@@ -1,6 +1,7 @@
 """CPU and wall time of one certificate of the 441-vertex benchmark mesh (issue 12 / kern4).
 
 Run:  python3 benchmarks/certify_speed.py [--tree PATH] [--repeat 3] [--markdown]
+      python3 benchmarks/certify_speed.py --sizes [--before PATH] [--rounds 3] [--markdown]
 
 The mesh is benchmarks/certify.py's last row: a 20 x 20-face translational net
 (``numeric.catalog``, seed 3), N = 20 positions with velocities, certified by
@@ -11,6 +12,16 @@ each as CPU seconds (``time.process_time``: user + system) and wall seconds, wit
 the minor page faults of the call (``ru_minflt``) and the verdict.  ``--tree``
 imports ``algebra`` and ``numeric`` from another checkout (before/after tables).
 Target: <= 1 s CPU (benchmarks/certify.py's docstring).
+
+``--sizes`` (issue 12 item 1, notes/cert6.md): the certificate at the sizes of
+Table 1's rows (:data:`SIZES`: 3x3 faces at N = 4 / 11 / 20, 6x6 faces at
+N = 20, 7x7 and 13x13 vertices at N = 4, 21x21 vertices at N = 5; catalogue
+meshes with velocities, as the pipelines certify them), CPU ms per call, the
+best of ``--repeat`` calls after one warm-up call in one process.  With
+``--before PATH`` the same is run from another checkout too, the two trees
+alternating (``--rounds`` rounds, each a fresh process per tree; per size the
+least CPU over all rounds), so both see the same load; verdicts and defects are
+printed beside the times.
 """
 from __future__ import annotations
 
@@ -45,14 +56,93 @@ def _one(tree: str, calls: int) -> list:
     return out
 
 
+#: (label, catalogue name, face rows = cols, positions): the certify calls of Table 1's row sizes
+SIZES = (("3x3 faces (4x4 vertices), N = 4", "translational_net", 3, 4),
+         ("3x3 faces, N = 11 (17a)", "translational_net", 3, 11),
+         ("3x3 faces, N = 20 (flex rows)", "translational_net", 3, 20),
+         ("6x6 faces (7x7 vertices), N = 20 (flex rows)", "translational_net", 6, 20),
+         ("7x7 vertices Voss net, N = 4 (18b)", "voss_net", 6, 4),
+         ("13x13 vertices Voss net, N = 4 (17c / 18c)", "voss_net", 12, 4),
+         ("21x21 vertices, N = 5", "translational_net", 20, 5))
+
+
+def _sizes(tree: str, repeat: int) -> list:
+    """In this process: per size of :data:`SIZES` the least CPU / wall of ``repeat`` calls after a warm-up."""
+    _common.use_tree(tree)
+    import numeric.catalog as cat
+    from algebra.certificate import certify_sequence
+    out = []
+    for label, name, rows, n in SIZES:
+        q = cat.get(name, rows=rows, cols=rows, seed=3, n_positions=n)
+        call = lambda: certify_sequence(q.positions, q.faces, q.grid_shape, velocities=q.velocities)
+        call()
+        c, wall, cpu = _common.best_of(call, repeat)
+        out.append({"label": label, "cpu": cpu, "wall": wall, "verdict": f"{c.verdict} ({c.proof})",
+                    "defect": c.flexibility_defect, "submeshes": len(c.submeshes)})
+    return out
+
+
+def _run_sizes(args, tree):
+    trees = [("before", str(Path(args.before).resolve()))] if args.before else []
+    trees.append(("after", tree))
+    best = {}
+    load0 = os.getloadavg()[0]
+    for _ in range(args.rounds):
+        for name, t in trees:
+            cmd = [sys.executable, __file__, "--tree", t, "--repeat", str(args.repeat), "--sizes-child"]
+            res = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+            for r in res:
+                k = (name, r["label"])
+                if k not in best or r["cpu"] < best[k]["cpu"]:
+                    best[k] = r
+    extra = [f"{name}: numeric/algebra of commit {_common.commit(t)} ({t})" for name, t in trees]
+    print(_common.header("certify_sequence at Table 1's row sizes, CPU ms per call", repeat=args.repeat,
+                         extra=extra + [f"{args.rounds} alternating rounds", f"load at the start {load0:.1f}",
+                                        f"load at the end {os.getloadavg()[0]:.1f}"]) + "\n")
+    hdr = ["size", "submeshes"]
+    for name, _t in trees:
+        hdr += [f"{name} CPU [ms]"]
+    if args.before:
+        hdr += ["after / before"]
+    for name, _t in trees:
+        hdr += [f"{name} verdict", f"{name} defect"]
+    rows = []
+    for label, *_ in SIZES:
+        b = [best[(name, label)] for name, _t in trees]
+        row = [label, str(b[-1]["submeshes"])] + [f"{x['cpu'] * 1e3:.1f}" for x in b]
+        if args.before:
+            row.append(f"{b[1]['cpu'] / b[0]['cpu']:.2f}")
+        for x in b:
+            row += [x["verdict"], f"{x['defect']:.3e}"]
+        rows.append(row)
+    sep = " | "
+    if args.markdown:
+        print("| " + sep.join(hdr) + " |\n|" + "---|" * len(hdr))
+        for r in rows:
+            print("| " + sep.join(r) + " |")
+    else:
+        for r in [hdr] + rows:
+            print(sep.join(r))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--tree", default=str(ROOT))
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--sizes", action="store_true", help="the certificate at Table 1's row sizes (SIZES)")
+    ap.add_argument("--before", help="with --sizes: another checkout, run alternating with --tree")
+    ap.add_argument("--rounds", type=int, default=3, help="with --sizes: alternating rounds")
+    ap.add_argument("--sizes-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     tree = str(Path(args.tree).resolve())
+    if args.sizes_child:
+        print(json.dumps(_sizes(tree, args.repeat)))
+        return
+    if args.sizes:
+        _run_sizes(args, tree)
+        return
     if args.child:
         print(json.dumps(_one(tree, args.child)))
         return

@@ -324,7 +324,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     h_report = _h_report(resultants_FGH(co.relations, BALL64))
     clock.tick("resultants")
     prog(2, 5, "genericity and property (A)")
-    gen = _genericity(inp, co.anchor, opts)
+    gen = _genericity(inp, co, opts)
     clock.tick("genericity")
     prog(3, 5, "flexibility defect (chain continuation and certification)")
     dres = flexibility_defect(co.T, co.psi[co.anchor], length=opts.length,
@@ -418,7 +418,12 @@ class _Coefficients:
     binary64 balls.  ``psi`` (N, nS, 4); ``tangents`` the four Balls (N, nS)
     of ``w, z, v, u``; ``relations`` the four 3x3 Ball matrices; ``T`` the
     same stacked (nS, 4, 3, 3); ``sins`` (16, nS) |sin| of the sector angles;
-    ``degenerate`` (nS,) bool below ``deg_thr``."""
+    ``degenerate`` (nS,) bool below ``deg_thr``.  ``data_tol``, ``delta`` and
+    ``relations_data``: the genericity stage's precision (:func:`_genericity`)
+    and T1..T4 of the anchor with its coordinates as balls of radius ``delta``
+    (computed in one call with ``relations``: every ball operation is
+    elementwise, so a stack of the two radii gives each the balls of its own
+    call, bit for bit)."""
 
     anchor: int
     psi: np.ndarray
@@ -428,6 +433,27 @@ class _Coefficients:
     sins: np.ndarray
     deg_thr: float
     degenerate: np.ndarray
+    data_tol: float
+    delta: float
+    relations_data: tuple
+
+
+def _split_system(sys2):
+    """The two halves (leading axis 0 and 1) of a BricardSystem computed on stacked balls."""
+    def part(x, i):
+        if isinstance(x, Ball):
+            return Ball._new(x.mid[i], x.rad[i])      # the stacked call's results, as the separate call's
+        return tuple(part(y, i) for y in x)
+    return [part(sys2.T, i) for i in range(2)], [part(sys2.sectors, i) for i in range(2)]
+
+
+def _data_precision(inp: FloatInput, anchor: int, opts):
+    """``(data_tol, delta)`` of the genericity stage: the relative precision (``max(1e-12, E_max)``
+    or the stated ``data_tol``) and the radius it gives the anchor's coordinates (x mean edge length)."""
+    P, F = inp.P, inp.F
+    elen = np.linalg.norm(P[anchor][F] - P[anchor][np.roll(F, -1, axis=1)], axis=2).mean()
+    dtol = max(DATA_TOL_FLOOR, inp.iso.E_max) if opts.data_tol is None else float(opts.data_tol)
+    return dtol, dtol * elen
 
 
 def _coefficients(inp: FloatInput, opts) -> _Coefficients:
@@ -439,14 +465,17 @@ def _coefficients(inp: FloatInput, opts) -> _Coefficients:
     # chain is followed over the shortest stretch in each direction; its face shapes define "the mesh"
     spread = np.linalg.norm(psi[:, None] - psi[None, :], axis=3).max(axis=(1, 2)) if N > 1 else np.zeros(1)
     anchor = int(np.argmin(spread))
-    Qb0 = [tuple(Ball(c.mid[anchor], c.rad[anchor]) for c in q) for q in QbN]
-    sysb = submesh_relations(BALL64, Qb0)
-    Tb = stack_matrices(sysb.T)                      # Ball (nS, 4, 3, 3)
+    dtol, delta = _data_precision(inp, anchor, opts)
+    # the anchor's coordinates as exact balls and as balls of radius delta (genericity), stacked: (2, nS)
+    Q2 = [tuple(Ball(np.stack([c.mid[anchor]] * 2), np.stack([c.rad[anchor], np.full(c.mid[anchor].shape, delta)]))
+                for c in q) for q in QbN]
+    (T0, Tn), (sec0, _) = _split_system(submesh_relations(BALL64, Q2))
+    Tb = stack_matrices(T0)                          # Ball (nS, 4, 3, 3)
     # degenerate vertex stars: a sector angle of (nearly) 0 or pi makes two edges collinear, a face can then
     # turn about a straight hinge without changing any central fold, and the vertex relations miss it
-    sins = np.stack([np.abs(sysb.sectors[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
+    sins = np.stack([np.abs(sec0[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
     deg_thr = max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(inp.iso.E_max, opts.iso_tol))
-    return _Coefficients(anchor, psi, tanb, sysb.T, Tb, sins, deg_thr, sins.min(0) < deg_thr)
+    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn)
 
 
 def _bricard_check(inp: FloatInput, co: _Coefficients):
@@ -486,23 +515,19 @@ class _Genericity:
     escalated: int
 
 
-def _genericity(inp: FloatInput, anchor: int, opts) -> _Genericity:
+def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     """(29), (30), (32)-(34) and property (A) with the coordinates as balls of
-    radius ``data_tol`` x (mean edge length); undecided submeshes retried in
-    arb (:func:`_escalate`)."""
-    P, F, sub, N = inp.P, inp.F, inp.sub, inp.n_positions
-    elen = np.linalg.norm(P[anchor][F] - P[anchor][np.roll(F, -1, axis=1)], axis=2).mean()
-    dtol = max(DATA_TOL_FLOOR, inp.iso.E_max) if opts.data_tol is None else float(opts.data_tol)
-    delta = dtol * elen
+    radius ``data_tol`` x (mean edge length) (``co.relations_data``, ``co.delta``);
+    undecided submeshes retried in arb (:func:`_escalate`)."""
+    P, sub, N, anchor = inp.P, inp.sub, inp.n_positions, co.anchor
+    dtol, delta, Tn = co.data_tol, co.delta, co.relations_data
     Pn = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(P, sub.index)]
-    Pn0 = [tuple(Ball(c.mid[anchor], c.rad[anchor]) for c in q) for q in Pn]
-    sysn = submesh_relations(BALL64, Pn0)
-    Fn = res_F(sysn.T[0], sysn.T[1])
-    Gn = res_G(sysn.T[2], sysn.T[3])
+    Fn = res_F(Tn[0], Tn[1])
+    Gn = res_G(Tn[2], Tn[3])
     tann = submesh_fold_tangents(BALL64, Pn)
-    mc = mesh_conditions(BALL64, sysn.T, Fn, Gn)
+    mc = mesh_conditions(BALL64, Tn, Fn, Gn)
     samples = [tuple(Ball(t.mid[k], t.rad[k]) for t in tann) for k in range(N)]
-    sc = [sample_conditions(BALL64, sysn.T, Fn, Gn, s) for s in samples]
+    sc = [sample_conditions(BALL64, Tn, Fn, Gn, s) for s in samples]
     pa = property_A(BALL64, samples)
     mesh_cond = {k: v.copy() for k, v in mc.items()}
     samp_good = np.stack([tri_all(*s.values()) for s in sc])          # (N, nS)
@@ -516,7 +541,7 @@ def _genericity(inp: FloatInput, anchor: int, opts) -> _Genericity:
             mesh_cond[k][b] = v
         samp_good[:, b] = [tri_all(*[np.array([x], np.int8) for x in s.values()])[0] for s in e["samples"]]
         pa[b] = e["property_A"]
-    coef_sizes = {name: np.abs(sysn.T[k][i][j].mid) for name, (k, i, j) in _NAMED.items()}
+    coef_sizes = {name: np.abs(Tn[k][i][j].mid) for name, (k, i, j) in _NAMED.items()}
     return _Genericity(dtol, delta, mesh_cond, samp_good, pa, (samp_good == TRUE).sum(0), coef_sizes,
                        int(undecided_sub.size), escalated)
 

@@ -235,9 +235,89 @@ class BricardSystem:
     sectors: tuple
 
 
+def _stackable(dom, Q) -> bool:
+    """Whether the 16 points of ``Q`` are stacked along a new leading axis (the stacked
+    forms of :func:`submesh_relations` and :func:`submesh_fold_tangents`): binary64
+    Balls of one shape.  (Float arrays: measured slower stacked, 0.8 against 0.7 ms,
+    their operations being cheap; scalar domains cannot stack.)"""
+    from .ball64 import Ball
+    if not dom.batched or not isinstance(Q[0][0], Ball):
+        return False
+    shape = Q[0][0].mid.shape
+    return all(isinstance(c, Ball) and c.mid.shape == shape and c.rad.shape == shape for q in Q for c in q)
+
+
+def _stack_points(Q, vertices):
+    """The points ``Q[v]`` for ``v`` in ``vertices``, stacked along a new leading axis."""
+    from .ball64 import Ball
+    if isinstance(Q[0][0], Ball):
+        return tuple(Ball._new(np.stack([Q[v][d].mid for v in vertices]), np.stack([Q[v][d].rad for v in vertices]))
+                     for d in range(3))
+    return tuple(np.stack([Q[v][d] for v in vertices]) for d in range(3))
+
+
+def _unstack(x, k):
+    """Item ``k`` of the leading axis of a stacked result (nested lists and tuples followed)."""
+    from .ball64 import Ball
+    if isinstance(x, Ball):
+        return Ball._new(x.mid[k].copy(), x.rad[k].copy())
+    if isinstance(x, (list, tuple)):
+        return type(x)(_unstack(y, k) for y in x)
+    return x[k].copy() if isinstance(x, np.ndarray) and x.ndim else x
+
+
+#: the corners of :func:`submesh_relations` (vertex, next, previous) for the four relations k (rows)
+#: and the four sector angles a1..a4 (columns), and the six points of each twist (edge c_{k-1} -> c_k)
+_CORNERS = [[(CENTRAL[k],) + _nxt_prv(face, CENTRAL[k])
+             for face in (CENTRAL, LOCAL_FACES[SIDE[(k - 1) % 4]], LOCAL_FACES[CORNER[k]], LOCAL_FACES[SIDE[k]])]
+            for k in range(4)]
+_TWIST_NORMALS = [[(CENTRAL[(k - 1) % 4],) + _nxt_prv(CENTRAL, CENTRAL[(k - 1) % 4]),
+                   (CENTRAL[k],) + _nxt_prv(CENTRAL, CENTRAL[k]),
+                   (CENTRAL[(k - 1) % 4],) + _nxt_prv(LOCAL_FACES[SIDE[(k - 1) % 4]], CENTRAL[(k - 1) % 4]),
+                   (CENTRAL[k],) + _nxt_prv(LOCAL_FACES[SIDE[(k - 1) % 4]], CENTRAL[k])] for k in range(4)]
+
+
+def _submesh_relations_stacked(dom, Q) -> BricardSystem:
+    """:func:`submesh_relations` with the four relations (and the four sector angles of
+    each) stacked along a leading axis: every operation is elementwise, so each
+    coefficient gets the bits of the loop over ``k``, with a sixteenth of the
+    operations for the sector angles and a quarter for the rest (small batches:
+    their Python-level cost, notes/cert6.md)."""
+    pts = lambda col, sel: _stack_points(Q, [sel[k][m][col] for k in range(4) for m in range(4)])
+    cs = corner_cos_sin(dom, pts(0, _CORNERS), pts(1, _CORNERS), pts(2, _CORNERS))       # (16, ...): k-major
+    cs4 = [tuple(_take_m(c, m) for c in cs) for m in range(4)]                           # per angle: (4, ...)
+    M = vertex_relation(*cs4)
+    nrm = corner_normal(pts(0, _TWIST_NORMALS), pts(1, _TWIST_NORMALS), pts(2, _TWIST_NORMALS))   # (16, ...)
+    nf_a, nf_b, ng_a, ng_b = [tuple(_take_m(c, m) for c in nrm) for m in range(4)]
+    a = _stack_points(Q, [CENTRAL[(k - 1) % 4] for k in range(4)])
+    b = _stack_points(Q, [CENTRAL[k] for k in range(4)])
+    zt = edge_twist(dom, a, b, nf_a, nf_b, ng_a, ng_b)
+    s, c = half_pair(dom, zt)
+    M = substitute_second(M, s, c)
+    Tn = normalize(M)
+    T = tuple(_unstack(Tn, k) for k in range(4))
+    T_raw = tuple(_unstack(M, k) for k in range(4))
+    tw = tuple(_unstack((s, c), k) for k in range(4))
+    sec = tuple(tuple(_unstack(cs4[m], k) for m in range(4)) for k in range(4))
+    return BricardSystem(T, T_raw, tw, sec)
+
+
+def _take_m(x, m):
+    """Column ``m`` of a (16, ...) k-major stack of Balls or arrays: the (4, ...) stack over k."""
+    from .ball64 import Ball
+    if isinstance(x, Ball):
+        return Ball._new(x.mid.reshape((4, 4) + x.mid.shape[1:])[:, m], x.rad.reshape((4, 4) + x.rad.shape[1:])[:, m])
+    return x.reshape((4, 4) + x.shape[1:])[:, m]
+
+
 def submesh_relations(dom, Q) -> BricardSystem:
     """T1..T4 of the 3x3 submesh with vertices ``Q`` (sequence of 16 points,
-    local index ``4a + b``; each point a 3-tuple of ``dom`` scalars)."""
+    local index ``4a + b``; each point a 3-tuple of ``dom`` scalars).  Batched
+    domains with coordinates of one shape run the four relations as one stack
+    (:func:`_submesh_relations_stacked`, the same bits); others loop over them."""
+    if _stackable(dom, Q):
+        with dom.context():
+            return _submesh_relations_stacked(dom, Q)
     with dom.context():
         T, T_raw, tw, sec = [], [], [], []
         for k in range(4):
@@ -270,6 +350,20 @@ def submesh_fold_tangents(dom, Q):
     """``(w, z, v, u)``: tangents of the half fold angles psi_1..psi_4 of the
     central edges of the submesh at the position ``Q`` (each measured at the
     start of its edge, see the module docstring)."""
+    if _stackable(dom, Q):
+        # the four edges as one stack (elementwise operations: the bits of the loop below)
+        with dom.context():
+            st = lambda sel: _stack_points(Q, sel)
+            a = [CENTRAL[k] for k in range(4)]
+            b = [CENTRAL[(k + 1) % 4] for k in range(4)]
+            nf_n, nf_p = zip(*[_nxt_prv(CENTRAL, CENTRAL[k]) for k in range(4)])
+            ng_n, ng_p = zip(*[_nxt_prv(LOCAL_FACES[SIDE[k]], CENTRAL[k]) for k in range(4)])
+            Qa = st(a)
+            nf = corner_normal(Qa, st(nf_n), st(nf_p))
+            ng = corner_normal(Qa, st(ng_n), st(ng_p))
+            t = half_tan(dom, angle_about(dom, nf, ng, vsub(st(b), Qa)))
+            z, v, u, w = [_unstack(t, k) for k in range(4)]
+            return w, z, v, u
     with dom.context():
         out = []
         for k in range(4):     # edge c_k -> c_{k+1}: variable X_VAR[k]

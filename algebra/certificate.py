@@ -527,10 +527,12 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     tann = submesh_fold_tangents(BALL64, Pn)
     mc = mesh_conditions(BALL64, Tn, Fn, Gn)
     samples = [tuple(Ball(t.mid[k], t.rad[k]) for t in tann) for k in range(N)]
-    sc = [sample_conditions(BALL64, Tn, Fn, Gn, s) for s in samples]
+    # (30), (33), (34) of all N samples in one call: the samples stacked (N, nS) against the relations' (nS,)
+    # coefficients (elementwise ball operations: each sample's own bits)
+    sc = sample_conditions(BALL64, Tn, Fn, Gn, tuple(Ball(t.mid, t.rad) for t in tann))
     pa = property_A(BALL64, samples)
     mesh_cond = {k: v.copy() for k, v in mc.items()}
-    samp_good = np.stack([tri_all(*s.values()) for s in sc])          # (N, nS)
+    samp_good = tri_all(*sc.values()).reshape(N, len(sub))          # (N, nS)
     undecided_sub = np.flatnonzero((pa == UNDECIDED) | (np.stack(list(mc.values())) == UNDECIDED).any(0)
                                    | (samp_good == UNDECIDED).any(0))
     escalated = 0

@@ -274,31 +274,29 @@ def _rel_float(M, x, y):
 
 
 def _gather_float(Mf, kept):
-    """Per kept relation its float coefficients (P, 3, 3) and variable indices, for
-    :func:`_system_float` (gathered once where a Newton loop evaluates them again)."""
+    """The three kept relations' float coefficients, stacked over the relations (nested 3 x 3, each
+    (3, P), contiguous), and their variable indices (3, P) each, for :func:`_system_float` (gathered
+    once where a Newton loop evaluates them again)."""
     rows = np.arange(kept.shape[0])
-    out = []
-    for r in range(3):
-        M = Mf[rows, kept[:, r]]
-        # the nine coefficients as contiguous arrays (the values of M[..., i, j], read faster)
-        out.append(([[np.ascontiguousarray(M[:, i, j]) for j in range(3)] for i in range(3)],
-                    _XV[kept[:, r]], _YV[kept[:, r]]))
-    return out
+    M = Mf[rows[None, :], kept.T]                       # (3, P, 3, 3): relation rr of item p at [rr, p]
+    return ([[np.ascontiguousarray(M[..., i, j]) for j in range(3)] for i in range(3)], _XV[kept.T], _YV[kept.T])
 
 
 def _system_float(Mf, kept, x, slice_dir, x_ref, gathered=None):
     """Kept relations + slice in tangent coordinates: values (P, 4), Jacobian (P, 4, 4).
-    ``gathered``: :func:`_gather_float` of ``(Mf, kept)``, if already taken."""
+    ``gathered``: :func:`_gather_float` of ``(Mf, kept)``, if already taken.  The three relations
+    are evaluated as one stack (elementwise: each relation's own bits, a third of the calls)."""
     P = x.shape[0]
     rows = np.arange(P)
+    M, ix, iy = _gather_float(Mf, kept) if gathered is None else gathered
     f = np.empty((P, 4))
     J = np.zeros((P, 4, 4))
-    for r, (M, ix, iy) in enumerate(_gather_float(Mf, kept) if gathered is None else gathered):
-        v, dx, dy = _rel_float(M, x[rows, ix], x[rows, iy])
-        f[:, r] = v
-        # one x and one other y column per relation: the sums 0 + d of an accumulation
-        J[rows, r, ix] = dx + 0.0
-        J[rows, r, iy] = dy + 0.0
+    v, dx, dy = _rel_float(M, x[rows[None, :], ix], x[rows[None, :], iy])     # (3, P) each
+    f[:, :3] = v.T
+    # one x and one other y column per relation: the sums 0 + d of an accumulation
+    r3 = np.arange(3)[:, None]
+    J[rows[None, :], r3, ix] = dx + 0.0
+    J[rows[None, :], r3, iy] = dy + 0.0
     f[:, 3] = np.einsum("pi,pi->p", slice_dir, x - x_ref)
     J[:, 3, :] = slice_dir
     return f, J
@@ -306,56 +304,58 @@ def _system_float(Mf, kept, x, slice_dir, x_ref, gathered=None):
 
 class _Kept:
     """The three kept relations of a batch, their coefficients taken out of
-    ``Mb`` (Ball (P, 4, 3, 3)) once: per relation the nested 3x3 coefficient
-    balls (P,) and the indices of its two variables (a gather is exact), for
-    the callers that evaluate the same relations at several boxes (a
-    Krawczyk test, the iterations of a tube).  :meth:`values` and
-    :meth:`jacobian` compute only what the caller uses, each entry by the
-    operations of ``algebra.bricard.evaluate_relation`` (tests/
+    ``Mb`` (Ball (P, 4, 3, 3)) once, stacked over the relations: the nested
+    3x3 coefficient balls (3, P) and the indices of the two variables of each
+    (3, P) (a gather is exact), for the callers that evaluate the same
+    relations at several boxes (a Krawczyk test, the iterations of a tube).
+    :meth:`values` and :meth:`jacobian` compute only what the caller uses,
+    each entry by the operations of ``algebra.bricard.evaluate_relation``, the
+    three relations in one stack (elementwise ball operations: each relation's
+    own bits, a third of the Python-level operations; tests/
     test_certify_identity.py checks the balls against the evaluator of
     earlier versions, bit for bit)."""
 
-    __slots__ = ("rel", "n")
+    __slots__ = ("M", "ix", "iy", "n")
 
     def __init__(self, Mb: Ball, kept, rel=None):
         if rel is None:
             a = np.arange(kept.shape[0])
-            rel = tuple((_nested(Mb[a, kept[:, rr]]), _XV[kept[:, rr]], _YV[kept[:, rr]]) for rr in range(3))
-        self.rel = rel
-        self.n = rel[0][1].shape[0]
+            rel = (_nested(Mb[a[None, :], kept.T]), _XV[kept.T], _YV[kept.T])
+        self.M, self.ix, self.iy = rel
+        self.n = self.ix.shape[1]
 
     def take(self, idx) -> "_Kept":
         """The relations of the items ``idx``."""
-        return _Kept(None, None, tuple(([[c[idx] for c in row] for row in M], ix[idx], iy[idx])
-                                       for M, ix, iy in self.rel))
+        return _Kept(None, None, ([[c[:, idx] for c in row] for row in self.M], self.ix[:, idx], self.iy[:, idx]))
+
+    def _args(self, X: Ball):
+        a = np.arange(self.n)[None, :]
+        return X[a, self.ix], X[a, self.iy]                 # (3, P) each
 
     def values(self, X: Ball) -> Ball:
         """Values of the kept relations at the ball points ``X`` (P, 4): Ball (P, 3)."""
-        P = self.n
-        a = np.arange(P)
-        vm, vr = np.zeros((P, 3)), np.zeros((P, 3))
-        for rr, (M, ix, iy) in enumerate(self.rel):
-            bx, _ = poly_basis(X[a, ix])
-            by, _ = poly_basis(X[a, iy])
-            v = relation_form(M, bx, by)
-            vm[:, rr], vr[:, rr] = v.mid, v.rad
-        return Ball(vm, vr)
+        x, y = self._args(X)
+        bx, _ = poly_basis(x)
+        by, _ = poly_basis(y)
+        v = relation_form(self.M, bx, by)
+        return Ball(np.ascontiguousarray(v.mid.T), np.ascontiguousarray(v.rad.T))
 
     def jacobian(self, X: Ball):
         """The Jacobian's three relation rows at the ball points ``X`` (P, 4):
         mid, rad (P, 4, 4), the fourth row zero."""
         P = self.n
-        a = np.arange(P)
+        a = np.arange(P)[None, :]
+        r3 = np.arange(3)[:, None]
+        x, y = self._args(X)
+        bx, dbx = poly_basis(x)
+        by, dby = poly_basis(y)
+        dx = relation_form(self.M, dbx, by)
+        dy = relation_form(self.M, bx, dby)
         Jm, Jr = np.zeros((P, 4, 4)), np.zeros((P, 4, 4))
-        for rr, (M, ix, iy) in enumerate(self.rel):
-            bx, dbx = poly_basis(X[a, ix])
-            by, dby = poly_basis(X[a, iy])
-            dx = relation_form(M, dbx, by)
-            dy = relation_form(M, bx, dby)
-            Jm[a, rr, ix] += dx.mid
-            Jr[a, rr, ix] += dx.rad
-            Jm[a, rr, iy] += dy.mid
-            Jr[a, rr, iy] += dy.rad
+        Jm[a, r3, self.ix] += dx.mid
+        Jr[a, r3, self.ix] += dx.rad
+        Jm[a, r3, self.iy] += dy.mid
+        Jr[a, r3, self.iy] += dy.rad
         return Jm, Jr
 
 

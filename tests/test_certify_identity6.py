@@ -2,7 +2,8 @@
 
 The current certificate against the one of commit b52f94d (tests/certify_reference6.py: its
 ``_certify_sequence``, ``_coefficients``, ``_genericity``, ``_escalate`` and ``ring_for``, verbatim,
-installed in their place), on flexible, rigid, perturbed, multi-configuration, skew, degenerate and
+installed in their place, with the defect's and the ball arithmetic's internals of tests/
+certify_reference.py, which b52f94d's equal bit for bit), on flexible, rigid, perturbed, multi-configuration, skew, degenerate and
 outside-group inputs, at the tolerances where the algebraic veto and the arb escalation decide: the
 whole certificate (verdict, proof, reasons, every bound, every submesh record) must be identical --
 equal as dicts, i.e. the defects differ by 0, not by rounding.  The polynomial ring of binary64 balls
@@ -25,10 +26,14 @@ from algebra.polys import BALL_RING, LIST_RING, BiRing
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import certify_reference6 as ref  # noqa: E402
+import test_certify_identity as kern4  # noqa: E402
 import user5_fixtures as U5  # noqa: E402
 
 
 def _as_before(monkeypatch):
+    """b52f94d's stages, with the defect's internals of d638f5f (tests/certify_reference.py, which
+    b52f94d's equal bit for bit: tests/test_certify_identity.py)."""
+    kern4._as_before(monkeypatch)
     monkeypatch.setattr(certificate, "_certify_sequence", ref._certify_sequence)
     monkeypatch.setattr(resultants, "ring_for", ref.ring_for)
     monkeypatch.setattr(polys, "ring_for", ref.ring_for)

@@ -184,20 +184,21 @@ _NAMED = {"A22": (0, 2, 2), "B22": (1, 2, 2), "C22": (2, 2, 2), "D22": (3, 2, 2)
 def _escalate(P0, Psamples, index, delta):
     """Recompute the conditions of one submesh in arb at rising precision
     (coordinates as balls of radius ``delta``)."""
+    import flint
     out = {}
+    d = float(delta)
+    # the coordinates as Python floats once (the values float() gives each entry, for every precision)
+    X0 = np.asarray(P0)[np.asarray(index)].tolist()                       # 16 x 3
+    XN = np.asarray(Psamples)[:, np.asarray(index)].tolist()              # N x 16 x 3
     for prec in ESCALATION_PRECISIONS:
         dom = arb_domain(prec)
         with dom.context():
-            import flint
-            ball = lambda x: flint.arb(float(x), float(delta))
-            Q = [tuple(ball(x) for x in P0[index[q]]) for q in range(16)]
+            arb = flint.arb
+            Q = [tuple(arb(x, d) for x in q) for q in X0]
             sysa = submesh_relations(dom, Q)
             Fa, Ga = res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3])    # the conditions use F and G, not H
             mc = mesh_conditions(dom, sysa.T, Fa, Ga)
-            samples = []
-            for X in Psamples:
-                Qk = [tuple(ball(x) for x in X[index[q]]) for q in range(16)]
-                samples.append(submesh_fold_tangents(dom, Qk))
+            samples = [submesh_fold_tangents(dom, [tuple(arb(x, d) for x in q) for q in X]) for X in XN]
             sc = [sample_conditions(dom, sysa.T, Fa, Ga, s) for s in samples]
             pa = property_A(dom, samples)
         out = {"mesh": {k: int(v[0]) for k, v in mc.items()},

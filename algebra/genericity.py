@@ -47,6 +47,10 @@ def tri(dom, x) -> np.ndarray:
 def tri_all(*results) -> np.ndarray:
     """Conjunction of three-valued arrays: false if any is false, true if all
     are true, else undecided."""
+    if all(type(r) is np.ndarray and r.shape == (1,) for r in results):
+        # one item each (scalar domains, e.g. the arb escalation): the same answer without array temporaries
+        v = [int(r[0]) for r in results]
+        return np.array([FALSE if FALSE in v else (TRUE if all(x == TRUE for x in v) else UNDECIDED)], np.int8)
     return _conjunction(np.stack([np.asarray(r, np.int8) for r in results]))
 
 

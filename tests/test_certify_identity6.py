@@ -197,3 +197,14 @@ def test_resultants_ball_ring_equal_list_ring_bit_for_bit(monkeypatch):
     for a, b in zip([c for r in new.F + new.G for c in r] + new.H, [c for r in old.F + old.G for c in r] + old.H):
         assert all(np.array_equal(x, y) for x, y in zip(_bits(a), _bits(b)))
     assert BiRing(BALL_RING).R is BALL_RING
+
+
+def test_tri_all_single_items_equal_the_array_conjunction():
+    """The one-item shortcut of algebra.genericity.tri_all (the arb escalation) against the array form."""
+    import itertools
+    from algebra.genericity import _conjunction, tri_all
+    for n in (1, 2, 3, 4):
+        for combo in itertools.product([0, 1, 2], repeat=n):
+            rs = [np.array([c], np.int8) for c in combo]
+            a, b = tri_all(*rs), _conjunction(np.stack(rs))
+            assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b), combo

@@ -188,6 +188,32 @@ class BallPolyRing:
     def neg(p):
         return -p
 
+    #: batches up to this many items stack the six minors of a 4x4 determinant (measured: 3.8 / 5.0 / 8.9 /
+    #: 21.8 ms stacked against 5.6 / 6.7 / 9.2 / 18.0 ms in the loop for F, G, H of 1 / 25 / 100 / 361
+    #: submeshes; both give the same bits, so this only picks the faster)
+    STACK_MAX_ITEMS = 160
+
+    @staticmethod
+    def stackable(ps) -> bool:
+        """Whether :meth:`stack` applies (and pays): one length and batch shape, a small batch."""
+        return (len({(p.mid.shape, p.rad.shape) for p in ps}) == 1
+                and ps[0].mid[0].size <= BallPolyRing.STACK_MAX_ITEMS)
+
+    @staticmethod
+    def stack(ps):
+        """Polynomials of one length and batch shape as one, with a new batch axis after the
+        coefficient axis (for :func:`algebra.resultants._det`'s six minors at once; :meth:`unstack`
+        takes one out); None if their shapes differ."""
+        from .ball64 import Ball
+        if not BallPolyRing.stackable(ps):
+            return None
+        return Ball._new(np.stack([p.mid for p in ps], 1), np.stack([p.rad for p in ps], 1))
+
+    @staticmethod
+    def unstack(P, k):
+        from .ball64 import Ball
+        return Ball._new(P.mid[:, k].copy(), P.rad[:, k].copy())
+
     @staticmethod
     def mul(p, q):
         from .ball64 import Ball

@@ -57,6 +57,8 @@ def _det(B, ring):
         return B[0][0]
     if n == 2:
         return ring.sub(ring.mul(B[0][0], B[1][1]), ring.mul(B[0][1], B[1][0]))
+    if n == 4 and hasattr(ring, "stack") and ring.stackable([x for row in B for x in row]):
+        return _det4_stacked(B, ring)
     if n == 4:
         # Laplace expansion along rows 0, 1: six pairs of 2x2 minors
         out = None
@@ -76,6 +78,29 @@ def _det(B, ring):
         minor = [row[:c] + row[c + 1:] for row in B[1:]]
         term = ring.mul(B[0][c], _det(minor, ring))
         if c % 2:
+            term = ring.neg(term)
+        out = term if out is None else ring.add(out, term)
+    return out
+
+
+def _det4_stacked(B, ring):
+    """The Laplace expansion of :func:`_det` (n = 4) with its six pairs of minors as one
+    stack (``ring.stack`` / ``ring.unstack``, :class:`algebra.polys.BallPolyRing`): the
+    products and differences of the minors are elementwise, so each term gets the bits of
+    the loop in :func:`_det`; the six terms are then summed in the loop's order."""
+    cols = range(4)
+    pairs = list(combinations(cols, 2))
+    rests = [tuple(k for k in cols if k not in c) for c in pairs]
+    st = ring.stack
+    top = ring.sub(ring.mul(st([B[0][c[0]] for c in pairs]), st([B[1][c[1]] for c in pairs])),
+                   ring.mul(st([B[0][c[1]] for c in pairs]), st([B[1][c[0]] for c in pairs])))
+    bot = ring.sub(ring.mul(st([B[2][r[0]] for r in rests]), st([B[3][r[1]] for r in rests])),
+                   ring.mul(st([B[2][r[1]] for r in rests]), st([B[3][r[0]] for r in rests])))
+    terms = ring.mul(top, bot)
+    out = None
+    for k, c in enumerate(pairs):
+        term = ring.unstack(terms, k)
+        if (1 + c[0] + c[1]) % 2:  # sign (-1)^(1+c0+c1) with 0-based columns
             term = ring.neg(term)
         out = term if out is None else ring.add(out, term)
     return out

@@ -131,7 +131,8 @@ class BallPolyRing:
     changes is the number of Python-level ball operations: ``len(p)`` instead
     of ``2 len(p) len(q)`` per product, which is what a resultant of one or a
     few submeshes costs (issue 12, notes/cert6.md: the list ring's per-call
-    overhead was 60-70 % of a 3x3 certificate)."""
+    overhead, the resultants stage, was half of a 3x3 certificate: F, G, H of 1 / 16 / 100 / 324 submeshes
+    66 / 46 / 49 / 53 ms in the list ring, 4.1 / 5.1 / 9.0 / 18.5 ms here)."""
 
     name = "ball-rows"
 

@@ -187,18 +187,18 @@ def _escalate(P0, Psamples, index, delta):
     import flint
     out = {}
     d = float(delta)
-    # the coordinates as Python floats once (the values float() gives each entry, for every precision)
-    X0 = np.asarray(P0)[np.asarray(index)].tolist()                       # 16 x 3
-    XN = np.asarray(Psamples)[:, np.asarray(index)].tolist()              # N x 16 x 3
+    # the coordinates as arb balls once for both precisions: arb(float, float) is exact in its midpoint and
+    # its radius's upper bound whatever the context's precision (the same balls as built per precision)
+    arb = flint.arb
+    Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
+    QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
     for prec in ESCALATION_PRECISIONS:
         dom = arb_domain(prec)
         with dom.context():
-            arb = flint.arb
-            Q = [tuple(arb(x, d) for x in q) for q in X0]
             sysa = submesh_relations(dom, Q)
             Fa, Ga = res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3])    # the conditions use F and G, not H
             mc = mesh_conditions(dom, sysa.T, Fa, Ga)
-            samples = [submesh_fold_tangents(dom, [tuple(arb(x, d) for x in q) for q in X]) for X in XN]
+            samples = [submesh_fold_tangents(dom, Qk) for Qk in QN]
             sc = [sample_conditions(dom, sysa.T, Fa, Ga, s) for s in samples]
             pa = property_A(dom, samples)
         out = {"mesh": {k: int(v[0]) for k, v in mc.items()},

@@ -208,3 +208,16 @@ def test_tri_all_single_items_equal_the_array_conjunction():
             rs = [np.array([c], np.int8) for c in combo]
             a, b = tri_all(*rs), _conjunction(np.stack(rs))
             assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b), combo
+
+
+@pytest.mark.parametrize("delta", [1e-12, 1e-6, 0.0])
+def test_escalation_equals_b52f94d(delta):
+    """The arb escalation (F, G only; the arb balls built once for both precisions) against the reference,
+    on Voss-net submeshes (undecided (32): both precisions run) and a rigid skew one."""
+    from algebra.submeshes import find_submeshes
+    for q in (cat.get("voss_net", rows=4, cols=4, seed=3, n_positions=3),
+              cat.get("rigid_skew", rows=3, cols=3, seed=8, mode="single")):
+        sub = find_submeshes(q.faces, q.positions.shape[1], q.grid_shape)
+        for b in range(min(3, len(sub))):
+            args = (q.positions[0], q.positions, sub.index[b], delta)
+            assert certificate._escalate(*args) == ref._escalate(*args)

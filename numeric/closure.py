@@ -83,7 +83,7 @@ import numpy as np
 
 from .errors import MeshError
 from .linkage import frame_motions, rotation_matrices
-from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_ISOGONAL_GAP,
+from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_HOPELESS_ROWS, CLOSURE_ISOGONAL_GAP,
                          CLOSURE_ISOGONAL_STARTS, CLOSURE_MIN_ANGLE, CLOSURE_MIN_RATE, CLOSURE_USABLE_GAP)
 
 __all__ = ["ClosureOptions", "ClosureResult", "grid_cells", "closure_gaps", "chain_turns",
@@ -373,7 +373,7 @@ def _tangent(J, prev=None):
     return tau * sgn[:, None]
 
 
-def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14):
+def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: Optional[float] = None):
     """Pseudo-arclength continuation of the chain of relations 0, 1, 2 from
     the turns 0 (the mesh ``X`` itself) in both directions, ``n_steps`` steps of
     length ``h`` each way (arclength in radians of the turns; ``h = (back,
@@ -385,7 +385,12 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14):
     Both directions of every mesh go in one batch (rows ``0 .. B-1`` forward,
     ``B .. 2B-1`` back) with the relations in closed form (:class:`_Forms`); a
     step's corrector runs until every live chain has converged (plus one
-    iteration); a chain that has ended neither takes part nor holds the others."""
+    iteration); a chain that has ended neither takes part nor holds the others.
+
+    ``stop_above``: stop after the first step where a chain has ended or a gap exceeds it (the
+    remaining entries nan).  A step depends on the earlier ones only, so the entries traced are
+    those of the whole trace: a caller that refuses any gap above ``stop_above`` and any nan
+    (:func:`isogonal_start`) decides as from the whole trace."""
     X = np.asarray(X)
     B = X.shape[0]
     forms = _Forms.of_meshes(X)
@@ -420,6 +425,10 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14):
         turns[:, n_steps - k] = np.where(alive[B:, None], x[B:], np.nan)
         if not alive.any():
             break
+        if stop_above is not None:
+            E3, _ = both.relations(x, (3,))
+            if not alive.all() or np.any(np.abs(E3.real) > stop_above):
+                break
         tau = _tangent(np.nan_to_num(J), tau)
         t = np.where(alive[:, None], x, t)
     ok = np.all(np.isfinite(turns), axis=2)
@@ -444,13 +453,13 @@ def _solve_each(A, b):
             return out
 
 
-def closure_gaps(X, n_steps: int, h: float):
+def closure_gaps(X, n_steps: int, h: float, stop_above: Optional[float] = None):
     """Closure gaps (B, 2 n) (or (2 n,) for one mesh) of the chain of ``X``
-    at ``n_steps`` arclength steps ``h`` each way (:func:`_trace`; the mesh
-    itself, where the gap is 0 for every mesh, left out)."""
+    at ``n_steps`` arclength steps ``h`` each way (:func:`_trace`, also for
+    ``stop_above``; the mesh itself, where the gap is 0 for every mesh, left out)."""
     X = np.asarray(X)
     single = X.ndim == 2
-    _, gaps = _trace(X[None] if single else X, n_steps, h)
+    _, gaps = _trace(X[None] if single else X, n_steps, h, stop_above=stop_above)
     gaps = np.delete(gaps, n_steps, axis=1)
     return gaps[0] if single else gaps
 
@@ -499,6 +508,23 @@ def chain_positions(X, turns) -> np.ndarray:
 _COMPLEX_STEP = 1e-30
 
 
+#: (F bytes, shape) -> (F, F rolled by +1, F rolled by -1) of the last few face arrays.
+_ROLLED: dict = {}
+
+
+def _rolled_faces(F):
+    """``(F, np.roll(F, 1, axis=1), np.roll(F, -1, axis=1))`` (remembered: every residual and
+    admissibility evaluation of the Gauss-Newton stages needs them, ~1,600 times per interpolation)."""
+    F = np.asarray(F)
+    key = (F.shape, F.dtype.str, F.tobytes())
+    hit = _ROLLED.get(key)
+    if hit is None:
+        if len(_ROLLED) >= 8:
+            _ROLLED.pop(next(iter(_ROLLED)))
+        hit = _ROLLED[key] = (F.copy(), np.roll(F, 1, axis=1), np.roll(F, -1, axis=1))
+    return hit
+
+
 def corner_angles(X, F) -> np.ndarray:
     """The angle at every corner of every face (nF, 4) radians: the sector
     angles of the vertex stars (a degenerate star has one near 0 or pi)."""
@@ -526,9 +552,9 @@ def _admissible(Xs, F, options):
 
 def _admissible_batch(Xb, F, options) -> np.ndarray:
     """:func:`_admissible` of each mesh of a batch Xb (B, nV, 3): (B,) bool, the same arithmetic."""
-    F = np.asarray(F)
-    a = Xb[:, np.roll(F, 1, axis=1)] - Xb[:, F]
-    b = Xb[:, np.roll(F, -1, axis=1)] - Xb[:, F]
+    F, Fp, Fm = _rolled_faces(F)
+    a = Xb[:, Fp] - Xb[:, F]
+    b = Xb[:, Fm] - Xb[:, F]
     c = np.sum(a * b, axis=3) / (np.linalg.norm(a, axis=3) * np.linalg.norm(b, axis=3))
     ang = np.arccos(np.clip(c, -1.0, 1.0)).reshape(Xb.shape[0], -1)
     ok = (ang.min(axis=1) >= options.min_angle) & (ang.max(axis=1) <= np.pi - options.min_angle)
@@ -568,9 +594,9 @@ def _barriers(Xb, F, options):
         r_rate = options.barrier_rate - tau
     else:       # barrier_rate - |tau| <= 0: these rows are 0 (the same zeros, without the tangent)
         r_rate = np.zeros((B, 4), dtype=Xb.dtype)
-    F = np.asarray(F)
-    a = Xb[:, np.roll(F, 1, axis=1)] - Xb[:, F]
-    b = Xb[:, np.roll(F, -1, axis=1)] - Xb[:, F]
+    F, Fp, Fm = _rolled_faces(F)
+    a = Xb[:, Fp] - Xb[:, F]
+    b = Xb[:, Fm] - Xb[:, F]
     c = ((a * b).sum(axis=3) / np.sqrt((a * a).sum(axis=3) * (b * b).sum(axis=3))).reshape(B, -1)
     cm = np.cos(options.barrier_angle)
     rows = np.concatenate([r_rate, c - cm, -cm - c], axis=1)
@@ -582,14 +608,18 @@ CENTRAL_STARS = tuple((4 * i + j, (4 * i + j - 1, 4 * i + j - 4, 4 * i + j + 1, 
                       for i, j in ((1, 1), (1, 2), (2, 2), (2, 1)))
 
 
+_STAR_CENTRES = np.array([p for p, _ in CENTRAL_STARS])
+_STAR_NEIGHBOURS = np.array([nb for _, nb in CENTRAL_STARS])
+_NEXT_NEIGHBOUR = np.array([1, 2, 3, 0])
+
+
 def sector_cosines(Xb) -> np.ndarray:
     """Cosines of the four sector angles (B, 4, 4) of each central vertex
-    (:data:`CENTRAL_STARS`; angle k between neighbours k and k + 1), analytic."""
-    out = []
-    for p, nb in CENTRAL_STARS:
-        e = _unit(Xb[:, list(nb)] - Xb[:, p:p + 1])
-        out.append((e * np.roll(e, -1, axis=1)).sum(axis=2))
-    return np.stack(out, axis=1)
+    (:data:`CENTRAL_STARS`; angle k between neighbours k and k + 1), analytic.
+    The four stars in one batch (the same products and sums per angle as one
+    star at a time: the same bits, tests/test_closure_starts.py)."""
+    e = _unit(Xb[:, _STAR_NEIGHBOURS] - Xb[:, _STAR_CENTRES][:, :, None])    # (B, 4 stars, 4 edges, 3)
+    return (e * e[:, :, _NEXT_NEIGHBOUR]).sum(axis=3)
 
 
 def isogonal_signs(X) -> np.ndarray:
@@ -887,14 +917,39 @@ def _solve_rows(Xs, F, options, closing, origin=None):
     return Xs, rm, options.max_iterations, f"max iterations: largest row {rm:.1e}"
 
 
-def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions()) -> ClosureResult:
+#: Isogonal rows at most this fraction of the Moebius rows for :func:`_hopeless` (the vertex maps are
+#: then Moebius maps to well within the distance of their composition from the identity).
+_HOPELESS_ISO_FRACTION = 1e-2
+
+
+def _hopeless(Xs, signs) -> bool:
+    """True when the chain of ``Xs`` cannot close to CLOSURE_ISOGONAL_GAP, judged from its rows alone:
+    its central vertices isogonal (rows of ``signs`` at most :data:`_HOPELESS_ISO_FRACTION` of the
+    Moebius rows) and the composed vertex map farther than CLOSURE_HOPELESS_ROWS from the identity
+    (numeric.tolerances explains the margin).  Undecided (nan rows, a vertex map without a real branch):
+    False, the chain is traced."""
+    iso = float(np.abs(isogonal_rows(Xs[None], signs)).max())
+    with np.errstate(invalid="ignore"):
+        mob = float(np.abs(mobius_closure_rows(Xs[None])).max())
+    return bool(np.isfinite(iso) and np.isfinite(mob) and mob > CLOSURE_HOPELESS_ROWS
+                and iso <= _HOPELESS_ISO_FRACTION * mob)
+
+
+def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOptions(),
+                           measure_all: bool = True) -> ClosureResult:
     """A flexible mesh near ``X`` with isogonal central vertices (module
     docstring, "Isogonal start"): the vertices moved least-norm onto
     isogonality (opposite sector angles equal, or supplementary, per vertex
     whichever is nearer), then with the Moebius closure rows added, then the
     chain's closure gaps measured over ``options.half_range`` each way (cut to
     ``range_fraction`` of where the chain ends) as :func:`make_flexible` reports
-    them.  ``X`` (16, 3)."""
+    them.  ``X`` (16, 3).  ``measure_all`` False measures only as far as
+    :func:`isogonal_start`'s decision needs: a start whose Gauss-Newton stopped
+    short where its rows say the chain cannot close (:func:`_hopeless`) is
+    returned untraced (gap inf, stretch 0), and the gaps are traced only up to
+    the first above CLOSURE_ISOGONAL_GAP (gap inf then): the two traces of the
+    measurement were a third of a failed start's time (17a of
+    benchmarks/flex_table1.py: 10 failed starts before the one that closes)."""
     grid_cells(F, grid_shape)
     X0 = np.asarray(X, dtype=np.float64)
     if options.isogonal_signs is None:
@@ -908,14 +963,20 @@ def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOp
     it2 = 0
     if not why:
         Xs, _, it2, why = _solve_rows(Xs, F, options, closing=True, origin=origin)
+    signs = "".join("+" if v > 0 else "-" for v in options.isogonal_signs)
+    if why and not measure_all and _hopeless(Xs, options.isogonal_signs):
+        Xout = Xs * diag
+        moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
+        return ClosureResult(Xout, (0.0, 0.0), n, np.inf, g0, moved, it1 + it2, False,
+                             f"isogonal start {signs} (Gauss-Newton {it1} + {it2}): {why}; "
+                             "its rows say the chain cannot close (not traced)")
     h = _stage_steps(Xs, options.half_range, n, options.range_fraction)
-    g = closure_gaps(Xs, n, h)
+    g = closure_gaps(Xs, n, h, stop_above=None if measure_all else CLOSURE_ISOGONAL_GAP)
     gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
     if why or n * (h[0] + h[1]) < options.accept_length:
         why = why or f"the chain of the isogonal mesh ends within {n * min(h):.3f} rad"
     Xout = Xs * diag
     moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
-    signs = "".join("+" if v > 0 else "-" for v in options.isogonal_signs)
     return ClosureResult(Xout, h, n, gap, g0, moved, it1 + it2, gap <= options.goal and not why,
                          f"isogonal start {signs} (Gauss-Newton {it1} + {it2})" + (f": {why}" if why else ""))
 
@@ -969,9 +1030,12 @@ def isogonal_start(X, F, grid_shape, signs, damping: str = "truncate", options: 
     """The isogonal start of sign pattern ``signs`` with ``damping`` ("truncate"
     or "lm"; at least 40 iterations per stage) when its chain's own gap is at
     most CLOSURE_ISOGONAL_GAP over at least ``options.accept_length``
-    (ClosureResult, ``converged``); else None."""
+    (ClosureResult, ``converged``); else None.  A start whose Gauss-Newton stops
+    where its rows say the chain cannot close is refused without tracing the
+    chain (:func:`_hopeless`: the same refusals, measured in notes/flex6.md)."""
     r = make_isogonal_flexible(X, F, grid_shape, replace(options, isogonal_signs=tuple(signs), damping=damping,
-                                                          max_iterations=max(40, options.max_iterations)))
+                                                          max_iterations=max(40, options.max_iterations)),
+                               measure_all=False)
     if r.gap <= CLOSURE_ISOGONAL_GAP and r.n_steps * (r.step[0] + r.step[1]) >= options.accept_length:
         return replace(r, converged=True, reason=r.reason.replace("isogonal start", f"isogonal start ({damping})", 1))
     return None

@@ -26,7 +26,7 @@ __all__ = [
     "LM_TAU", "LM_EPS1", "LM_EPS2", "LM_STALL_DECREASE", "LM_MU_MAX",
     # flexions, polish, continuation, interpolation (numeric.flexion, numeric.polish, ...)
     "FLEXION_TOL", "FLEX_GOAL", "GOAL_MARGIN", "MIN_MOTION", "MIN_PAIR_LENGTH", "STILL_SUBMESH_REL",
-    "CLOSURE_USABLE_GAP", "CLOSURE_ISOGONAL_GAP", "CLOSURE_ISOGONAL_STARTS", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
+    "CLOSURE_USABLE_GAP", "CLOSURE_ISOGONAL_GAP", "CLOSURE_ISOGONAL_STARTS", "CLOSURE_HOPELESS_ROWS", "CLOSURE_MIN_ANGLE", "CLOSURE_MIN_RATE", "CLOSURE_BARRIER_RATE", "CLOSURE_BARRIER_ANGLE",
     "INTERPOLATION_SCAN_STEP", "INTERPOLATION_MIN_SPAN",
     "POLISH_EMAX_GOAL", "POLISH_FLEX_GOAL", "EXACT_EMAX", "EXACT_FLEX",
     "POLISH_MAX_ITERATIONS", "POLISH_RANK_RTOL", "POLISH_SPARSE_RTOL_MIN",
@@ -357,6 +357,16 @@ CLOSURE_BARRIER_ANGLE = 0.2
 #: number of isogonal sign patterns tried (there are 16).
 CLOSURE_ISOGONAL_GAP = 1e-12
 CLOSURE_ISOGONAL_STARTS = 16
+#: An isogonal start whose Gauss-Newton stopped with its Moebius closure rows above this (and its
+#: isogonal rows below a hundredth of them) is refused without tracing its chain
+#: (numeric.closure.isogonal_start): on isogonal vertices the composed vertex map is then that far
+#: from the identity, and the chain's gap over the stretch is at least ~0.05 of it (the map fixes 0;
+#: its offset from ``x -> x`` is linear in x with these coefficients, sampled up to tan(1/2)), i.e.
+#: >= ~5e-10, far above CLOSURE_ISOGONAL_GAP.  Measured (notes/flex6.md: 704 starts, 16 patterns x 2
+#: dampings on 22 inputs): 180 refused this way, none of them accepted by its measured gap (3.0e-4 ..
+#: 0.8, or the chain ends; gap / rows >= 0.06 where the rows are below 0.5, they saturate near 1); the
+#: accepted starts stop at rows <= 1.1e-11.
+CLOSURE_HOPELESS_ROWS = 1e-8
 #: Arclength step (radians of the edge-face turns) of the scan for the position nearest M_1.
 INTERPOLATION_SCAN_STEP = 0.01
 #: Least arclength the positions span (radians): a flexion, not a snap between close positions.

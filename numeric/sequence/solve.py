@@ -19,7 +19,12 @@ singular: flexible meshes are special), so LM also stops as soon as the
 sequence is good enough (numeric.sequence.build.sequence_goal): stage (1) at
 ``E_max <= POSITIONS_GOAL * goal_margin * tol``, stage (2) after at most
 ``DERIVATIVE_ITERATIONS`` iterations, the last stage at ``E_max <= goal_margin *
-tol`` with every ``|c_fl,m|`` (15) at most ``flex_goal``.  Every stage
+tol`` with every ``|c_fl,m|`` (15) at most ``flex_goal``.  When (1) reached
+``E_max <= goal_margin * tol``, (2) stops as soon as the joint stage's goal holds
+(the positions held: every ``|c_fl,m| <= flex_goal``), and (3) then starts at its
+goal: measured (notes/flex6.md), row 5/23l's free solve 10 -> 1 derivative
+iterations, a 4x4 skew mesh 3 -> 0, the polished outputs the same bits (the
+polish refits the derivatives); where (1) does not reach it, (2) runs as before.  Every stage
 rejects steps that leave the admissible set (numeric.admissible).  Exactness
 is the polish's job (numeric.polish), not LM's.
 """
@@ -123,7 +128,8 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
         d1, d2 = fitted_derivatives(Ps, inp.F, d1, opts.order, opts.fixed_face, opts.weights)
     if staged and opts.order == 2 and opts.derivative_iterations > 0:   # (2)
         out = st.run("derivatives", Ps, 2, d1, d2, iterations=opts.derivative_iterations,
-                     fix_positions=True)
+                     fix_positions=True, with_flex=True,              # (3)'s goal, once (1) met E_max
+                     goal_emax=None if isometric is None else st.target)
         d1, d2 = out["D1"], out["D2"]
     if isometric is not None:
         isometric["D"] = (d1.copy(), None if d2 is None else d2.copy())

@@ -867,15 +867,42 @@ def mobius_closure_rows(Xb) -> np.ndarray:
     return np.stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], axis=1) / n[:, None]
 
 
-def _isogonal_residuals(Xb, F, options, closing):
+def _isogonal_residuals(Xb, F, options, closing, barriers: bool = True):
     """Rows of the isogonal start: the isogonal rows, the barriers (corner
-    angles, straight hinge lines), and with ``closing`` the Moebius closure rows."""
-    parts = [options.isogonal_weight * isogonal_rows(Xb, options.isogonal_signs), _barriers(Xb, F, options)]
+    angles, straight hinge lines), and with ``closing`` the Moebius closure rows.
+    ``barriers`` False: the corner-angle and rate barrier rows 0 (for a caller
+    that knows none is active)."""
+    bar = _barriers(Xb, F, options) if barriers else np.zeros((Xb.shape[0], _n_barriers(F)), dtype=Xb.dtype)
+    parts = [options.isogonal_weight * isogonal_rows(Xb, options.isogonal_signs), bar]
     if options.barrier_straight > 0:
         parts.append(options.straight_weight * straight_rows(Xb, options.barrier_straight))
     if closing:
         parts.append(mobius_closure_rows(Xb))
     return np.concatenate(parts, axis=1)
+
+
+#: Isogonal rows ahead of the barrier rows in :func:`_isogonal_residuals` (two per central vertex).
+_ISOGONAL_ROWS = 8
+#: Coordinates of the 4 x 4 grid's vertices other than its four corners: the isogonal, straight-line and
+#: Moebius rows depend on these only (the corners enter only the corner-angle barriers).
+_CHAIN_COORDS = np.array([3 * v + k for v in range(16) if v not in (0, 3, 12, 15) for k in range(3)])
+
+
+def _rows_jacobian(Xs, r, F, options, closing):
+    """d rows / d coordinates (rows, 48) of :func:`_isogonal_residuals` at ``Xs`` (rows ``r``) by
+    complex steps, one mesh of the batch per coordinate.  Where no barrier row is active at ``Xs``,
+    the barrier rows and their derivatives are 0 (a complex step keeps the real parts, so the same
+    rows are inactive) and the other rows do not depend on the four corner vertices: then only the
+    36 other coordinates are stepped, with the barrier rows left 0 -- the same numbers (a coordinate
+    that enters no row has an exactly zero complex step; tests/test_closure_starts.py)."""
+    n = Xs.size
+    E = np.eye(n).reshape(n, *Xs.shape) * (1j * _COMPLEX_STEP)
+    if np.any(r[_ISOGONAL_ROWS:_ISOGONAL_ROWS + _n_barriers(F)]):
+        return (_isogonal_residuals(Xs[None] + E, F, options, closing).imag / _COMPLEX_STEP).T
+    J = np.zeros((r.size, n))
+    rows = _isogonal_residuals(Xs[None] + E[_CHAIN_COORDS], F, options, closing, barriers=False)
+    J[:, _CHAIN_COORDS] = (rows.imag / _COMPLEX_STEP).T
+    return J
 
 
 def _solve_rows(Xs, F, options, closing, origin=None):
@@ -895,8 +922,7 @@ def _solve_rows(Xs, F, options, closing, origin=None):
             return Xs, rm, it, f"moved farther than {options.max_move:.3f} bbox diagonals"
         if it == options.max_iterations:
             break
-        E = np.eye(n).reshape(n, *Xs.shape) * (1j * _COMPLEX_STEP)
-        J = (fun(Xs[None] + E).imag / _COMPLEX_STEP).T
+        J = _rows_jacobian(Xs, r, F, options, closing)
         if not np.all(np.isfinite(J)):
             return Xs, rm, it, "a vertex map of a nearby mesh has no real branch"
         U, sv, Vt = np.linalg.svd(J, full_matrices=False)

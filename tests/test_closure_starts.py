@@ -122,3 +122,27 @@ def test_batched_sector_cosines_and_rolled_faces_are_the_previous_arithmetic():
     assert np.array_equal(F0, F) and np.array_equal(Fp, np.roll(F, 1, axis=1))
     assert np.array_equal(Fm, np.roll(F, -1, axis=1))
     assert C._rolled_faces(F.copy())[1] is Fp                 # remembered by content
+
+
+def test_rows_jacobian_without_active_barriers_is_the_whole_complex_step():
+    """_rows_jacobian steps only the 36 non-corner coordinates where no barrier row is active: the
+    same matrix as stepping all 48 (the previous code), bit for bit, at the given mesh and at its
+    isogonal projections (projection and closing rows)."""
+    name, X, F = _inputs()[0]
+    Xs = X / float(np.linalg.norm(X.max(0) - X.min(0)))
+    E = np.eye(48).reshape(48, 16, 3) * (1j * C._COMPLEX_STEP)
+    checked = skipped = 0
+    for signs in PATTERNS[:8]:
+        o = replace(C.ClosureOptions(), isogonal_signs=signs, max_iterations=40)
+        Y = C._solve_rows(Xs, F, o, closing=False)[0]
+        for M in (Xs, Y):
+            for closing in (False, True):
+                r = C._isogonal_residuals(M[None], F, o, closing)[0]
+                if not np.all(np.isfinite(r)):            # _solve_rows stops before its Jacobian there
+                    continue
+                whole = (C._isogonal_residuals(M[None] + E, F, o, closing).imag / C._COMPLEX_STEP).T
+                active = np.any(r[C._ISOGONAL_ROWS:C._ISOGONAL_ROWS + C._n_barriers(F)])
+                skipped += not active
+                assert np.array_equal(C._rows_jacobian(M, r, F, o, closing), whole)
+                checked += 1
+    assert checked >= 16 and skipped >= 8

@@ -47,7 +47,7 @@ try:                                   # scipy's compiled CSR kernels (private; 
 except ImportError:                    # pragma: no cover - a scipy without it: the plain product
     _sparsetools = None
 
-from .sparse.base import NotPositiveDefinite
+from .sparse.base import AnalysisCache, NotPositiveDefinite
 from .sparse.heap import retained_heap
 from .sparse.linsolve import dense_rows, make_spd_solver
 from .sparse.pcg import PCGOptions
@@ -187,7 +187,8 @@ def normal_equations(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray):
 
 class _CachedNormalEquations:
     """:func:`normal_equations` for one LM run, the bookkeeping of a fixed
-    Jacobian pattern done once: the rows kept (not dense), the permutation that
+    Jacobian pattern done once (and shared with later runs on the same pattern,
+    :data:`_NORMAL_ANALYSES`): the rows kept (not dense), the permutation that
     transposes ``J_rest`` (``J_rest^T`` has a fixed pattern too), and the
     symbolic pass of ``A = J_rest^T J_rest`` (the bound on its entries); the
     numeric pass is scipy's own CSR product kernel (``_sparsetools.csr_matmat``,
@@ -206,10 +207,28 @@ class _CachedNormalEquations:
     around it.  Falls back to :func:`normal_equations` for a Jacobian of
     another pattern, or a scipy without the kernel."""
 
+    _FIELDS = ("_sel", "_tperm", "_keep", "_dense", "_kernel", "_maxnnz", "_JsT_pattern", "_Js_pattern",
+               "_Js_shape", "_idt")
+
     def __init__(self):
         self._key = None
 
     def _analyse(self, J: sp.csr_matrix, dense: np.ndarray) -> None:
+        """The bookkeeping of ``J``'s pattern and ``dense``: from :data:`_NORMAL_ANALYSES` when an
+        earlier LM run analysed them (every stage of a staged solve and every run of an
+        interpolation schedule builds a new problem on a pattern seen before), else
+        :meth:`_analyse_new`.  The cached arrays are read-only for their users."""
+        extra = [np.asarray(dense, dtype=np.int64), np.asarray(J.shape, dtype=np.int64)]
+        hit = _NORMAL_ANALYSES.get(J, extra)
+        if hit is not None:
+            for name, value in zip(self._FIELDS, hit):
+                setattr(self, name, value)
+        else:
+            self._analyse_new(J, dense)
+            _NORMAL_ANALYSES.put(J, extra, tuple(getattr(self, f, None) for f in self._FIELDS))
+        self._key = (J.indptr, J.indices, J.shape)
+
+    def _analyse_new(self, J: sp.csr_matrix, dense: np.ndarray) -> None:
         n_rows = J.shape[0]
         keep = np.ones(n_rows, dtype=bool)
         keep[dense] = False
@@ -223,7 +242,6 @@ class _CachedNormalEquations:
         col = Js.indices.astype(np.int64)
         self._tperm = np.lexsort((np.arange(col.size), col))
         self._keep, self._dense = keep, dense.copy()
-        self._key = (J.indptr, J.indices, J.shape)
         self._kernel = getattr(_sparsetools, "csr_matmat", None)
         maxnnz = getattr(_sparsetools, "csr_matmat_maxnnz", None)
         if self._kernel is None or maxnnz is None or not hasattr(JsT, "_get_index_dtype"):
@@ -275,6 +293,11 @@ class _CachedNormalEquations:
             return A, None, JsT @ r
         G = J[self._dense].T.tocsc()
         return A, G, JsT @ r[self._keep] + G @ r[self._dense]
+
+
+#: The pattern analyses of :class:`_CachedNormalEquations`, shared across LM runs (read-only; emptied
+#: by benchmarks/_common.cold_caches like the solvers' analysis caches).
+_NORMAL_ANALYSES = AnalysisCache()
 
 
 def _initial_damping(A, G, tau: float) -> float:

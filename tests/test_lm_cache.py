@@ -77,3 +77,23 @@ def test_retained_heap_nests():
         assert heap._depth in (0, 1)      # 1 on glibc, 0 where it does nothing
         del a
     assert heap._depth == 0
+
+
+def test_normal_equations_analysis_shared_across_runs_changes_nothing():
+    """A second LM run on a pattern seen before takes the analysis of the first
+    (numeric.lm._NORMAL_ANALYSES) and follows the same iterates as a run that
+    analysed afresh; a new instance on a hit gives the plain normal equations bit for bit."""
+    prob, _ = build_system(16)
+    opts = LMOptions(max_iterations=3, eps1=0.0, eps2=0.0)
+    lm._NORMAL_ANALYSES._items.clear()
+    fresh = levenberg_marquardt(prob, opts)
+    hits = lm._NORMAL_ANALYSES.hits
+    again = levenberg_marquardt(prob, opts)
+    assert lm._NORMAL_ANALYSES.hits == hits + 1
+    assert np.array_equal(fresh.cost_history, again.cost_history) and np.array_equal(fresh.x, again.x)
+    r, J = prob.evaluate(prob.x0 + 1e-3)
+    d = dense_rows(J)
+    _same(normal_equations(r, J, d), lm._CachedNormalEquations()(r, J, d))
+    # another dense-row selection on the same pattern is another analysis, not the cached one
+    d2 = np.array([0, 5], dtype=np.int64)
+    _same(normal_equations(r, J, d2), lm._CachedNormalEquations()(r, J, d2))

@@ -2,9 +2,13 @@
 
 Run:  python3 benchmarks/lm_iteration.py [--sizes 16,49,169] [--iterations 10] [--solver auto] [--markdown]
       [--tree PATH] [--compare-solvers multifrontal,blockarrow,cholmod,pardiso]
+      [--problems joint,positions] [--positions 20,4]
 
 The system is the one of benchmarks/refine_scaling.py (a 3x3 skew grid subdivided to |V|
-vertices, N = 20 positions, order 2, at the subdivided start).  "LM" runs numeric.lm for
+vertices, N = 20 positions, order 2, at the subdivided start): ``joint``, stage (3) of a
+refined round (numeric.sequence.solve).  ``--problems positions`` adds stage (1), the
+positions alone (E_iso only, order 0), and ``--positions 20,4`` the same at N = 4 (Table 1's
+refined rows have N = 4 or 20).  "LM" runs numeric.lm for
 ``--iterations`` iterations (eps1 = eps2 = 0, so it runs them all) and reports CPU milliseconds
 (``time.process_time``) per iteration, best of 3, and the wall milliseconds per iteration (best of
 the same 3 runs).  The pieces (best of 15 each, CPU ms, with freed memory kept in the heap as in
@@ -39,9 +43,39 @@ def _best(f, n):
     return 1e3 * out
 
 
-def measure(n_vertices: int, iterations: int, solver: str = "auto") -> list:
+def build(n_vertices: int, n_positions: int = 20, problem: str = "joint"):
+    """benchmarks/refine_scaling.build_system with ``n_positions`` positions; ``problem``
+    ``"joint"`` (positions + velocities + accelerations, order 2) or ``"positions"`` (order 0)."""
+    import numpy as np
+    import refine_scaling as rs
+    if n_positions == rs.N_POSITIONS and problem == "joint":
+        return rs.build_system(n_vertices)
+    from numeric.energies import Weights
+    from numeric.flexion import _build
+    from numeric.mesh import MeshSequence
+    from numeric.scenarios import initial_derivatives, mesh_scale
+    from numeric.starts import random_skew_grid
+    from numeric.subdivision import subdivide_sequence
+    level = rs.LEVELS[n_vertices]
+    base = random_skew_grid(3, 3, seed=0)
+    rng = np.random.default_rng(0)
+    P0 = base.V[None] + 0.02 * rng.normal(size=(n_positions,) + base.V.shape)
+    s = mesh_scale(P0[0], base.F)
+    d1, d2 = initial_derivatives(P0 / s, base.F, 2)
+    seq = MeshSequence(P0, base.F, base.grid_shape, velocities=d1 * s, accelerations=d2 * s)
+    fine = subdivide_sequence(seq, level) if level else seq
+    P, F = fine.positions, fine.faces
+    s = mesh_scale(P[0], F)
+    order = 2 if problem == "joint" else 0
+    _, prob = _build(P / s, F, reference=0, fixed=[], order=order, fixed_face=0, weights=Weights(),
+                     handle_s=None, D1=fine.velocities / s if order else None,
+                     D2=fine.accelerations / s if order else None)
+    return prob, {}
+
+
+def measure(n_vertices: int, iterations: int, solver: str = "auto", n_positions: int = 20,
+            problem: str = "joint") -> list:
     from contextlib import nullcontext
-    from refine_scaling import build_system
     import numeric.lm as lmmod
     from numeric.lm import LMOptions, levenberg_marquardt, normal_equations
     from numeric.sparse import dense_rows, make_spd_solver
@@ -50,7 +84,7 @@ def measure(n_vertices: int, iterations: int, solver: str = "auto") -> list:
     except ImportError:             # an older tree
         retained_heap = nullcontext
 
-    prob, _ = build_system(n_vertices)
+    prob, _ = build(n_vertices, n_positions, problem)
     x = prob.x0
     opts = LMOptions(max_iterations=iterations, eps1=0.0, eps2=0.0, linear_solver=solver)
     levenberg_marquardt(prob, LMOptions(max_iterations=2, linear_solver=solver))     # warm-up
@@ -78,7 +112,8 @@ def measure(n_vertices: int, iterations: int, solver: str = "auto") -> list:
     so = _best(lambda: sol(A, mu, -g, lowrank=G), 5)
     heap.__exit__(None, None, None)
     rest = lm - ev - tr - ne - so
-    return [str(n_vertices), str(prob.n_free), sol.name, f"{lm:.1f}", f"{wall:.1f}", f"{ev:.2f}", f"{tr:.2f}",
+    return [problem, str(n_positions), str(n_vertices), str(prob.n_free), sol.name, f"{lm:.1f}", f"{wall:.1f}",
+            f"{ev:.2f}", f"{tr:.2f}",
             f"{ne:.2f}", f"{so:.1f}", f"{rest:.1f}"]
 
 
@@ -120,6 +155,8 @@ def main():
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--solver", default="auto")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--problems", default="joint", help="joint and/or positions (comma-separated)")
+    ap.add_argument("--positions", default="20", help="N, comma-separated (e.g. 20,4)")
     ap.add_argument("--tree", help="import numeric from this checkout (default: this one)")
     ap.add_argument("--compare-solvers", default="",
                     help="also: ms per refactorisation + solve with these backends (e.g. multifrontal,cholmod)")
@@ -129,11 +166,14 @@ def main():
     from flex_table1 import _table
     print(_common.header("LM iteration cost", extra=(
         *((f"numeric of commit {_common.commit(tree)} ({tree})",) if tree != ROOT else ()),
-        f"N = 20, order 2, solver {args.solver}, CPU ms, LM best of 3, pieces best of 15")) + "\n")
-    rows = [measure(int(n), args.iterations, args.solver) for n in args.sizes.split(",")]
+        f"problems {args.problems}, N = {args.positions}, solver {args.solver}, CPU ms, LM best of 3, "
+        "pieces best of 15")) + "\n")
+    rows = [measure(int(n), args.iterations, args.solver, int(npos), pb)
+            for pb in args.problems.split(",") for npos in args.positions.split(",")
+            for n in args.sizes.split(",")]
     import numeric
     print(f"(numeric imported from {Path(numeric.__file__).parent.parent})\n")
-    _table(["|V|", "variables", "solver", "LM CPU [ms/it]", "LM wall [ms/it]", "evaluate + J", "residuals (trial)", "J^T J, J^T r",
+    _table(["problem", "N", "|V|", "variables", "solver", "LM CPU [ms/it]", "LM wall [ms/it]", "evaluate + J", "residuals (trial)", "J^T J, J^T r",
             "factorisation + solve", "rest"], rows, args.markdown)
     if args.compare_solvers:
         names = args.compare_solvers.split(",")

@@ -431,6 +431,29 @@ class MultifrontalCholesky:
             raise NotPositiveDefinite("solution has NaN or inf")
         return X.ravel() if vec else X
 
+    def _lowrank_columns(self, Gs: sp.csc_matrix) -> list:
+        """Per chunk and arm the columns of ``G`` with support in that arm (sorted int64 arrays),
+        for the pattern of ``Gs`` (CSC): computed once per pattern of ``G`` and analysis of
+        ``A`` (``G``'s pattern is that of the dense Jacobian rows, fixed in an LM run)."""
+        key = getattr(self, "_gkey", None)
+        if key is not None and key[2] is self._chunks and same_pattern(key[:2], Gs):
+            return self._gcols
+        r = Gs.shape[1]
+        owner = np.full(self._n, -1, dtype=np.int64)
+        slot = np.zeros(self._n, dtype=np.int64)
+        for c, ch in enumerate(self._chunks):
+            owner[ch.globs] = c
+            slot[ch.globs] = np.arange(ch.g)[:, None]
+        col_of = np.repeat(np.arange(r), np.diff(Gs.indptr))
+        own = owner[Gs.indices]
+        gcols = []
+        for c, ch in enumerate(self._chunks):
+            here = own == c
+            gcols.append([np.unique(col_of[here & (slot[Gs.indices] == i)]) for i in range(ch.g)])
+        self._gcols = gcols
+        self._gkey = (Gs.indptr.copy(), Gs.indices.copy(), self._chunks)
+        return gcols
+
     def _woodbury(self, A, shift, B, lowrank):
         """``(M + G G^T)^{-1} B``, ``M = L L^T``: with ``u = L^{-1} B``,
         ``V = L^{-1} G`` (forward substitutions only; a column of ``G`` living
@@ -443,17 +466,7 @@ class MultifrontalCholesky:
         Gs = sp.csc_matrix(lowrank)
         G = Gs.toarray()
         r = G.shape[1]
-        owner = np.full(self._n, -1, dtype=np.int64)
-        slot = np.zeros(self._n, dtype=np.int64)
-        for c, ch in enumerate(self._chunks):
-            owner[ch.globs] = c
-            slot[ch.globs] = np.arange(ch.g)[:, None]
-        col_of = np.repeat(np.arange(r), np.diff(Gs.indptr))
-        own = owner[Gs.indices]
-        gcols = []
-        for c, ch in enumerate(self._chunks):
-            here = own == c
-            gcols.append([np.unique(col_of[here & (slot[Gs.indices] == i)]) for i in range(ch.g)])
+        gcols = self._lowrank_columns(Gs)
         k = B.shape[1]
         U, UH = self._forward(B, G, gcols)
         VH = UH[:, k:]
@@ -540,10 +553,14 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray, in
                     U = _blas.dgemm(-1.0, L21, L21[:na], beta=1.0, c=T22[i].T, trans_b=1, overwrite_c=1)
                     if not np.may_share_memory(U, T22):
                         T22[i].T[...] = U
-                if W is not None:
-                    Wn = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
-                    if not np.may_share_memory(Wn, W):     # f2py copied: write back
-                        W[...] = Wn
+        if W is not None and g:
+            # - sum_i L21_i,H L21_i,H^T of every arm in one dsyrk: the arms' hub rows side by side,
+            # X = [L21_0,H ... L21_g-1,H] ((b - na) x g p, column-major: XT's rows are the
+            # arms' pivot columns); one call of width g p instead of g calls of width p
+            XT = T21.reshape(g * p, b) if na == 0 else T21[:, :, na:].reshape(g * p, b - na)
+            Wn = _blas.dsyrk(-1.0, XT.T, beta=1.0, c=W, lower=1, overwrite_c=1)
+            if not np.may_share_memory(Wn, W):     # f2py copied: write back
+                W[...] = Wn
         if na and fr.parent >= 0:
             pending[t] = T22
         if W is not None and not direct:

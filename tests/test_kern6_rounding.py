@@ -166,3 +166,24 @@ def test_woodbury_columns_remembered_per_pattern_change_nothing():
     h4 = sol(A, mu, -g, lowrank=G2)
     h5 = mfmod.MultifrontalCholesky(prob.block_structure.blocks)(A, mu, -g, lowrank=G2)
     assert np.array_equal(h4, h5)
+
+
+def test_auto_takes_the_multifrontal_for_blocks_coupled_throughout():
+    """The positions stage (order 0: every variable of a block is coupled to the hub) goes to the
+    multifrontal from 512 coupled variables on; the joint problem at 16 vertices stays block-arrow."""
+    from numeric.sparse.linsolve import BLOCKARROW_MAX_COUPLED, auto_backend
+    big = 10 ** 12
+    assert auto_backend(147, 1000, available=big) == "blockarrow"            # callers without coupling
+    assert auto_backend(147, 1000, available=big, coupled=(147,) * 4, sizes=(147,) * 4) == "multifrontal"
+    assert auto_backend(48, 1000, available=big, coupled=(48,) * 4, sizes=(48,) * 4) == "blockarrow"
+    assert auto_backend(144, 1000, available=big, coupled=(48,) * 20, sizes=(144,) * 20) == "blockarrow"
+    n = BLOCKARROW_MAX_COUPLED // 64
+    assert auto_backend(64, 1000, available=big, coupled=(64,) * n, sizes=(64,) * n) == "multifrontal"
+    assert auto_backend(64, 1000, available=big, coupled=(64,) * (n - 1), sizes=(64,) * (n - 1)) == "blockarrow"
+    for problem, n_vertices, n_positions, name in [("positions", 49, 20, "multifrontal"),
+                                                   ("positions", 49, 4, "multifrontal"),
+                                                   ("positions", 16, 4, "blockarrow"),
+                                                   ("joint", 16, 20, "blockarrow"),
+                                                   ("joint", 16, 4, "blockarrow")]:
+        prob, _ = lm_iteration.build(n_vertices, n_positions, problem)
+        assert make_spd_solver("auto", structure=prob.block_structure).name == name

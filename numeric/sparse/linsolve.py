@@ -56,7 +56,8 @@ The library backends (numeric.sparse.backends):
 ``"auto"`` takes ``"pcg"`` when the partition's hub has at least
 :data:`PCG_MIN_HUB` coupled variables, else ``"blockarrow"`` when the problem supplies its partition and
 a position has at most :data:`BLOCKARROW_MAX_BLOCK` variables (and the dense
-blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), ``"dense"``
+blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory, and not most of a
+block's variables are coupled to the hub: :data:`BLOCKARROW_MAX_COUPLED_FRACTION`), ``"dense"``
 for a problem without partition of at most that many variables, else
 ``"multifrontal"`` (:func:`auto_backend`).  A solver raises
 :class:`numeric.sparse.base.NotPositiveDefinite` when the
@@ -65,7 +66,7 @@ damping.
 """
 from __future__ import annotations
 
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -78,7 +79,8 @@ from .multifrontal import MultifrontalCholesky
 from .pcg import BlockJacobiPCG, PCGOptions
 
 __all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend", "PCG_MIN_HUB",
-           "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
+           "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MAX_COUPLED", "BLOCKARROW_MAX_COUPLED_FRACTION",
+           "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
 
 #: Largest block (variables of one position) for which ``"auto"`` takes the
 #: dense block-arrow solver, and largest problem without partition it solves
@@ -89,6 +91,19 @@ __all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend",
 #: order 2 (441) 16.9 / 14.9 ms at N = 4, 80 / 55 ms at N = 20; 169 vertices
 #: (1521) 295 / 72 ms at N = 4.
 BLOCKARROW_MAX_BLOCK = 160
+
+#: ... but not when more than this fraction of a block's variables is coupled to the hub and the
+#: blocks have at least :data:`BLOCKARROW_MAX_COUPLED` coupled variables in all: the positions stage
+#: (E_iso alone, order 0: every variable of a position is a vertex position of (21), coupled to
+#: M_0), where the block-arrow's dense per-position Schur updates cost more than the multifrontal's
+#: sparse arms.  Measured (kern6, one factorisation + solve, CPU ms, blockarrow / multifrontal, after
+#: the block-arrow's dsyrk update; notes/kern6.md): order 0 at 25 / 36 / 40 / 49 vertices, N = 20:
+#: 2.06 / 1.82, 4.59 / 3.41, 5.90 / 4.26, 9.30 / 5.62; N = 4: 0.37 / 0.46 (300 coupled), 0.81 /
+#: 0.77 (432), 1.03 / 1.13 (480), 1.48 / 1.31 (588); 16 vertices, N = 20 (960) 1.1 / 0.8; whereas
+#: with derivatives (order 1 at 25 vertices: 75 of 150 coupled, N = 20) 7.23 / 7.89 and order 2 at
+#: 16 vertices (48 of 144, N = 20) 4.1 / 4.7, the block-arrow's case.
+BLOCKARROW_MAX_COUPLED_FRACTION = 0.5
+BLOCKARROW_MAX_COUPLED = 512
 
 #: ``"auto"`` takes the block-arrow solver only while its dense blocks
 #: (:meth:`BlockArrow.dense_bytes`) take at most this fraction of the
@@ -107,7 +122,7 @@ PCG_MIN_HUB = 4000
 
 
 def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] = None,
-                 hub: int = 0) -> str:
+                 hub: int = 0, coupled: Tuple[int, ...] = (), sizes: Tuple[int, ...] = ()) -> str:
     """The backend ``"auto"`` takes for a sequence problem whose largest
     position block has ``largest_block`` variables and whose dense block-arrow
     blocks take ``dense_bytes``: ``"blockarrow"`` while the block has at most
@@ -117,10 +132,15 @@ def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] 
     rule: make_spd_solver and numeric.memory's estimate both ask it.  With
     ``hub`` (coupled variables of the hub block) at least :data:`PCG_MIN_HUB`:
     ``"pcg"`` (numeric.memory, which does not pass ``hub``, keeps estimating
-    the direct path: an upper bound of the inexact one's memory)."""
+    the direct path: an upper bound of the inexact one's memory).  With ``coupled`` and ``sizes``
+    (per block: variables coupled to another block, variables; numeric.sparse.blockarrow.BlockArrow)
+    ``"multifrontal"`` also when a block has more than :data:`BLOCKARROW_MAX_COUPLED_FRACTION` of
+    its variables coupled and all blocks at least :data:`BLOCKARROW_MAX_COUPLED` coupled variables."""
     if hub >= PCG_MIN_HUB:
         return "pcg"
-    if largest_block <= BLOCKARROW_MAX_BLOCK:
+    dense_coupling = bool(coupled) and sum(coupled) >= BLOCKARROW_MAX_COUPLED and any(
+        c > BLOCKARROW_MAX_COUPLED_FRACTION * m for c, m in zip(coupled, sizes) if m)
+    if largest_block <= BLOCKARROW_MAX_BLOCK and not dense_coupling:
         avail = available_memory_bytes() if available is None else available
         if dense_bytes <= BLOCKARROW_MEMORY_FRACTION * avail:
             return "blockarrow"
@@ -208,7 +228,8 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
     ``"blockarrow"``, used by ``"multifrontal"`` and ``"auto"``).  ``"auto"``
     takes ``"blockarrow"`` for sequence problems whose largest block has at
     most :data:`BLOCKARROW_MAX_BLOCK` variables (and whose dense blocks fit
-    :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), else ``"multifrontal"``
+    :data:`BLOCKARROW_MEMORY_FRACTION` of the memory, and whose blocks are not
+    coupled to the hub throughout: :func:`auto_backend`), else ``"multifrontal"``
     (measured, benchmarks/RESULTS.md "flex" and "refine-scaling").  An
     explicitly named backend that does not import raises ``ImportError``.
     ``pcg``: the options of the inexact backend ``"pcg"`` (numeric.sparse.pcg).
@@ -227,7 +248,8 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
         if structure is None:
             return _AutoUnstructured()
         hub = structure.coupled[0] if structure.coupled else 0
-        choice = auto_backend(structure.largest, structure.dense_bytes(), hub=hub)
+        choice = auto_backend(structure.largest, structure.dense_bytes(), hub=hub,
+                              coupled=structure.coupled or (), sizes=tuple(b.size for b in structure.blocks))
         if choice == "pcg":
             return BlockJacobiPCG(structure, PCGOptions() if pcg is None else pcg)
         if choice == "blockarrow":

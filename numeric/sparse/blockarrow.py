@@ -185,7 +185,7 @@ class _BlockArrowSolver(SPDSolver):
             factors.append((U, y, WT))
         if WTs:     # S[hc, hc] -= sum_k W_k^T W_k, one rank-update of all blocks
             WTall = np.hstack(WTs)
-            _schur_update(S, hc, WTall)
+            S[np.ix_(hc, hc)] -= WTall @ WTall.T
             rhs0[hc] -= WTall @ np.concatenate(ys)
         if m0:
             U0 = _cholesky_upper(S)
@@ -198,21 +198,6 @@ class _BlockArrowSolver(SPDSolver):
                 y[int(m[k]) - int(hr[k]):] -= WT.T @ h0[hc]
             h[self._order[k]] = _trtrs(U, y, trans=0)
         return check_finite(h)
-
-
-def _schur_update(S: np.ndarray, hc: np.ndarray, WT: np.ndarray) -> None:
-    """``S[hc, hc] -= WT WT^T`` on the upper triangle (what :func:`_cholesky_upper` reads) of the
-    column-major hub matrix ``S`` (``hc`` ascending), by one ``dsyrk``: half the multiply-adds of
-    the full product (the largest part of the factorisation when every variable of a position
-    touches the hub: the positions stage, E_iso alone); in place when ``hc`` is the whole hub."""
-    m0 = S.shape[0]
-    whole = hc.size == m0 and (m0 == 0 or (hc[0] == 0 and hc[-1] == m0 - 1))
-    C = S if whole else np.asfortranarray(S[np.ix_(hc, hc)])
-    Cn = _blas.dsyrk(-1.0, WT, beta=1.0, c=C, lower=0, overwrite_c=1)
-    if whole and not np.may_share_memory(Cn, S):
-        S[...] = Cn
-    elif not whole:
-        S[np.ix_(hc, hc)] = Cn
 
 
 def _cholesky_upper(M: np.ndarray) -> np.ndarray:

@@ -96,12 +96,12 @@ BLOCKARROW_MAX_BLOCK = 160
 #: blocks have at least :data:`BLOCKARROW_MAX_COUPLED` coupled variables in all: the positions stage
 #: (E_iso alone, order 0: every variable of a position is a vertex position of (21), coupled to
 #: M_0), where the block-arrow's dense per-position Schur updates cost more than the multifrontal's
-#: sparse arms.  Measured (kern6, one factorisation + solve, CPU ms, blockarrow / multifrontal, after
-#: the block-arrow's dsyrk update; notes/kern6.md): order 0 at 25 / 36 / 40 / 49 vertices, N = 20:
-#: 2.06 / 1.82, 4.59 / 3.41, 5.90 / 4.26, 9.30 / 5.62; N = 4: 0.37 / 0.46 (300 coupled), 0.81 /
-#: 0.77 (432), 1.03 / 1.13 (480), 1.48 / 1.31 (588); 16 vertices, N = 20 (960) 1.1 / 0.8; whereas
-#: with derivatives (order 1 at 25 vertices: 75 of 150 coupled, N = 20) 7.23 / 7.89 and order 2 at
-#: 16 vertices (48 of 144, N = 20) 4.1 / 4.7, the block-arrow's case.
+#: sparse arms.  Measured (kern6, 2026-12-17, load 10, one factorisation + solve, CPU ms,
+#: blockarrow / multifrontal, random skew grids; notes/kern6.md): order 0 at 25 / 36 / 40 / 49
+#: vertices, N = 20: 2.56 / 1.83, 5.24 / 3.67, 5.99 / 6.21, 10.30 / 6.56; N = 4: 0.45 / 0.45
+#: (300 coupled), 0.85 / 0.77 (432), 1.01 / 1.03 (480), 2.50 / 1.97 (588); whereas with
+#: derivatives the block-arrow's case stays (order 1 at 25 vertices, 75 of 150 coupled, N = 4:
+#: 1.58 / 1.99; order 2 at 16 vertices, 48 of 144 coupled: the figures above).
 BLOCKARROW_MAX_COUPLED_FRACTION = 0.5
 BLOCKARROW_MAX_COUPLED = 512
 

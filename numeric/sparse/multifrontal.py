@@ -553,14 +553,10 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray, in
                     U = _blas.dgemm(-1.0, L21, L21[:na], beta=1.0, c=T22[i].T, trans_b=1, overwrite_c=1)
                     if not np.may_share_memory(U, T22):
                         T22[i].T[...] = U
-        if W is not None and g:
-            # - sum_i L21_i,H L21_i,H^T of every arm in one dsyrk: the arms' hub rows side by side,
-            # X = [L21_0,H ... L21_g-1,H] ((b - na) x g p, column-major: XT's rows are the
-            # arms' pivot columns); one call of width g p instead of g calls of width p
-            XT = T21.reshape(g * p, b) if na == 0 else T21[:, :, na:].reshape(g * p, b - na)
-            Wn = _blas.dsyrk(-1.0, XT.T, beta=1.0, c=W, lower=1, overwrite_c=1)
-            if not np.may_share_memory(Wn, W):     # f2py copied: write back
-                W[...] = Wn
+                if W is not None:
+                    Wn = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
+                    if not np.may_share_memory(Wn, W):     # f2py copied: write back
+                        W[...] = Wn
         if na and fr.parent >= 0:
             pending[t] = T22
         if W is not None and not direct:

@@ -9,6 +9,7 @@ import pytest
 from numeric import catalog, read_sequence
 from numeric.export import read_fold, read_gltf
 from qmm.cli import COMMANDS, build_parser, main
+from slow_marks import SLOW_CATALOGUE, slow_if
 
 
 def test_catalog_lists_every_class(capsys):
@@ -19,7 +20,7 @@ def test_catalog_lists_every_class(capsys):
     assert "rigid control" in out and "parameters:" in out
 
 
-@pytest.mark.parametrize("name", catalog.names())
+@pytest.mark.parametrize("name", slow_if(catalog.names(), SLOW_CATALOGUE))
 def test_catalog_writes_each_class_with_its_flexion(name, tmp_path, capsys):
     out = tmp_path / f"{name}.npz"
     assert main(["catalog", name, "--out", str(out), "-n", "5"]) == 0

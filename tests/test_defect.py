@@ -77,15 +77,29 @@ def _check_never_flexible(family):
             assert c.verdict in ("rigid", "inconclusive"), (f[:3], c.reasons)
 
 
+@pytest.mark.slow          # 10 s CPU; fast: the same distances on seed 0 only, below
 def test_rigid_meshes_in_two_exactly_isometric_close_configurations_are_never_flexible():
     family = _family(2, (1e-3, 1e-2, 0.3), (0, 1))
     assert len(family) >= 10
     _check_never_flexible(family)
 
 
+def test_rigid_meshes_of_one_seed_in_two_exactly_isometric_close_configurations_are_never_flexible():
+    family = _family(2, (1e-3, 1e-2, 0.3), (0,))   # every distance, planar and skew (5 s CPU)
+    assert len(family) == 6
+    _check_never_flexible(family)
+
+
+@pytest.mark.slow          # 6 s CPU; fast: seed 2 only, below
 def test_rigid_meshes_in_several_exactly_isometric_configurations_are_never_flexible():
     family = _family(5, (3e-3, 0.1), (2, 3))      # N = 3, 4, 6: the slow campaign and the generator test below
     assert len(family) >= 5
+    _check_never_flexible(family)
+
+
+def test_rigid_meshes_of_one_seed_in_five_exactly_isometric_configurations_are_never_flexible():
+    family = _family(5, (3e-3, 0.1), (2,))        # both distances, planar and skew (3.5 s CPU)
+    assert len(family) == 4
     _check_never_flexible(family)
 
 

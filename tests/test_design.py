@@ -53,8 +53,12 @@ def test_pair_relations_hold_on_closed_stars():
     del rng
 
 
-@pytest.mark.parametrize("type_name", TYPE_NAMES)
-@pytest.mark.parametrize("seed", [0, 5])
+# (type, seed) cases of 2.3-5 s CPU (measured, loaded VM): slow; the type's other seed stays in the fast suite
+SLOW_DESIGNS = frozenset({("conjugate", 0), ("orthodiagonal_anti", 0), ("elliptic_chimera", 5)})
+
+
+@pytest.mark.parametrize("seed, type_name", [pytest.param(s, t, marks=pytest.mark.slow) if (t, s) in SLOW_DESIGNS
+                                             else (s, t) for s in (0, 5) for t in TYPE_NAMES])
 def test_random_designs_certify_flexible(type_name, seed):
     d = design_3x3(type_name, seed=seed, n_positions=8)
     assert d.newton.converged and d.newton.residual < 1e-12
@@ -169,10 +173,16 @@ def test_bad_design_input():
         design_3x3("voss", n_positions=1)
 
 
-@pytest.mark.parametrize("entry", __import__("numeric.design", fromlist=["ENTRIES"]).ENTRIES, ids=lambda e: e[0])
-def test_named_designed_classes(entry):
+_ENTRIES = __import__("numeric.design", fromlist=["ENTRIES"]).ENTRIES
+# entries whose seed 2 costs ~7 s CPU (measured, loaded VM; seed 0: 2 s): slow at seed 2, fast at seed 0
+SLOW_NAMED = frozenset({"elliptic_chimera_3x3", "trivial_3x3"})
+
+
+@pytest.mark.parametrize("entry", [pytest.param(e, marks=pytest.mark.slow) if e[0] in SLOW_NAMED else e
+                                   for e in _ENTRIES], ids=lambda e: e[0])
+def test_named_designed_classes(entry, seed=2):
     name, gen, desc, flexible, planar, grid = entry
-    seq = gen(seed=2, n_positions=6)
+    seq = gen(seed=seed, n_positions=6)
     assert seq.meta["name"] == name and seq.meta["flexible"] and seq.n_positions == 6
     lo, hi = seq.meta["domain"]
     assert lo <= seq.meta["parameter_values"].min() and seq.meta["parameter_values"].max() <= hi
@@ -186,6 +196,13 @@ def test_named_designed_classes(entry):
     mid = 0.5 * (seq.velocities[1] + seq.velocities[2])
     assert np.linalg.norm(fd - mid) < 0.1 * np.linalg.norm(mid)
     assert certify_sequence(seq.positions, seq.faces, seq.grid_shape).verdict == "flexible"
+
+
+@pytest.mark.parametrize("entry", [e for e in _ENTRIES if e[0] in SLOW_NAMED], ids=lambda e: e[0])
+def test_named_designed_classes_at_a_quicker_seed(entry):
+    """test_named_designed_classes's checks (meta, first-order isometric velocities, their sign and scale,
+    the certificate) on the entries whose seed 2 is slow, at seed 0."""
+    test_named_designed_classes(entry, seed=0)
 
 
 @pytest.mark.parametrize("seed", [0, 3])

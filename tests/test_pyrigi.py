@@ -18,6 +18,7 @@ from numeric.infinitesimal import infinitesimal_flexibility
 
 pytest.importorskip("pyrigi", reason="PyRigi is an optional test dependency (pip install pyrigi)")
 from numeric.export.pyrigi import body_hinge_bars, body_hinge_framework  # noqa: E402
+from slow_marks import SLOW_CATALOGUE, slow_if  # noqa: E402
 
 
 def _pyrigi_count(V, F, apex):
@@ -38,7 +39,7 @@ def test_bars_are_the_six_pairs_of_every_face():
     assert B.shape == (4 * 6 - 4, 2) and np.all(B[:, 0] < B[:, 1])
 
 
-@pytest.mark.parametrize("name", catalog.names())
+@pytest.mark.parametrize("name", slow_if(catalog.names(), SLOW_CATALOGUE))
 def test_catalogue_class_counts_agree(name):
     s = catalog.get(name, n_positions=3)
     V, F = s.positions[1], s.faces

@@ -111,6 +111,13 @@ def test_end_to_end_small_pair_with_the_shape_free_polish(sphere_pair, skew):
     assert json.dumps(m)      # the record is JSON-ready
 
 
+@pytest.fixture(scope="module")
+def small_sphere_pair():
+    """The sphere pair on a 9 x 9 input grid (the obj_pair below): the fast suite's named outcomes."""
+    return revolution_deformation_pair(9, 9, grid_angle=0.5, grid_shear=0.3, phi_range=(0.0, 1.2))
+
+
+@pytest.mark.slow          # 4.8 s CPU; fast: the same on the 9 x 9 pair (1.8 s), below
 def test_interpolation_not_converging_is_a_named_outcome(sphere_pair):
     """Without E_iso (lambda_len = lambda_vol = 0, Table 2's first row) the interpolated meshes
     are not isometric: 'interpolation not converging', with the E_max reached; no certificate."""
@@ -122,6 +129,12 @@ def test_interpolation_not_converging_is_a_named_outcome(sphere_pair):
     assert "reached E_max" in run.reason and run.metrics["interpolation"]["E_max"] > 1e-4
 
 
+def test_interpolation_not_converging_on_a_small_pair_is_a_named_outcome(small_sphere_pair):
+    """test_interpolation_not_converging_is_a_named_outcome on the 9 x 9 pair (measured E_max 0.97)."""
+    test_interpolation_not_converging_is_a_named_outcome(small_sphere_pair)
+
+
+@pytest.mark.slow          # 7.8 s CPU; fast: the same on the 9 x 9 pair (4.5 s), below
 def test_far_from_phi_is_a_named_outcome(sphere_pair):
     """A max_distance below what closeness (19) reaches (measured ~2e-5 of the diagonal before
     the polish) gives 'far from Phi' with the distance (certificate skipped to keep this fast)."""
@@ -131,6 +144,11 @@ def test_far_from_phi_is_a_named_outcome(sphere_pair):
                            PipelineOptions(certify=False, polish=False))
     assert run.outcome == FAR_FROM_PHI and "from Phi" in run.reason
     assert run.metrics["certified"]["closeness_phi"]["max"] > 1e-9
+
+
+def test_far_from_phi_on_a_small_pair_is_a_named_outcome(small_sphere_pair):
+    """test_far_from_phi_is_a_named_outcome on the 9 x 9 pair (measured closeness 1.9e-4 > 1e-9)."""
+    test_far_from_phi_is_a_named_outcome(small_sphere_pair)
 
 
 def _write_obj(path, V, F, triangles=False):

@@ -28,6 +28,7 @@ def test_quick_campaign_no_false_flexible_at_default_tol(capsys):
     assert rc == 0
 
 
+@pytest.mark.slow          # 6.8 s CPU; fast: the campaign at 1e-8 above, test_defect's multiconfig meshes at 1e-3
 def test_quick_campaign_multiconfig_loose_tols(capsys):
     """The multi-configuration rigid meshes (numeric.multiconfig) at tol 1e-6, 1e-4 and 1e-3: no false `flexible`
     (the defect's stretch does not shrink with the data, algebra.defect; the algebraic veto, algebra.certificate)."""

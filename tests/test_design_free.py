@@ -43,7 +43,7 @@ def test_an_orthodiagonal_free_design_is_recognised_by_its_angle_distance():
     assert "orthodiagonal" in cl.holds and cl.distances["orthodiagonal"] < 1e-8
 
 
-@pytest.mark.parametrize("seed", [3, 5])
+@pytest.mark.parametrize("seed", [3, pytest.param(5, marks=pytest.mark.slow)])   # seed 5: 2.4 s CPU
 def test_conjugate_designs_have_a_moebius_pair_and_are_no_other_type(seed):
     d = design_3x3("conjugate", seed=seed, n_positions=12)
     a, b = d.params["covers"]
@@ -70,7 +70,7 @@ def test_degenerate_vertices_are_refused():
     assert reject_free(design_3x3("voss", seed=0, n_positions=4).sectors.ravel()) is None
 
 
-@pytest.mark.parametrize("seed", [0, 4])
+@pytest.mark.parametrize("seed", [pytest.param(0, marks=pytest.mark.slow), 4])   # seed 0: 2.3 s CPU
 def test_anti_involutive_designs_are_orthodiagonal_with_opposite_involutions(seed):
     """Every vertex orthodiagonal, the two involution constants at every central fold opposite (so not
     the involutive type: its system is far from 0), a real flexion, certified."""

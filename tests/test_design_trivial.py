@@ -11,7 +11,7 @@ from numeric.design.types import trivial_residuals
 from numeric.linkage import rigid_fit
 
 
-@pytest.mark.parametrize("seed", [0, 5])
+@pytest.mark.parametrize("seed", [pytest.param(0, marks=pytest.mark.slow), 5])   # seed 0: 1.7 s CPU
 def test_trivial_designs_turn_the_top_row_and_certify(seed):
     d = design_3x3("trivial", seed=seed, n_positions=6)
     assert np.max(np.abs(trivial_residuals(d.sectors.ravel()))) < 1e-12

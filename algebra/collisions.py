@@ -87,6 +87,24 @@ Libraries measured (2-core x86_64 VM, Python 3.11, Miura-ori positions)
   *Real-Time Collision Detection*, 2005, sections 5.1.5 and 5.1.9),
   vectorised over pairs, with no extra dependency: ``pip install .`` suffices.
   Timings: ``benchmarks/collisions.py``.
+
+Cost (loop6, issue 12)
+----------------------
+On the Table 1 rows the check is many numpy calls on small arrays (8-300 pairs
+per call): the predicates test a triangle's three vertices / edges, and the
+nine edge pairs, in one broadcast call each; the rounding bound of an
+orientation is computed only where the rounded signs say "crossing" (the
+entries the exact confirmation re-checks); and the exact gaps and lower bounds
+at a piece's end are reused at the next piece's start where the pair's six
+vertices are bitwise the same (:class:`_EndGaps`).  Every number of the report
+is as before (tests/test_collisions_speed.py runs the previous module,
+tests/collisions_reference.py, beside this one).  Measured on the captured
+final sequences of the rows' certified loops (CPU, best of 2, load ~6):
+0.21-0.30 -> 0.07-0.11 s (flex rows 17a / 22 / 5/23l, N = 20; table1 17a,
+N = 11), 0.39-0.42 -> 0.19 s (17c, 18c: 169 vertices, N = 4), 3.79 -> 1.31 s
+(16d's T-net: 92 pieces).  FCL's broad phase alone (0.05 s for 5,000
+triangles, above) would be a third to half of the whole check at these sizes,
+and its narrow phase cannot replace the predicates: not used.
 """
 from __future__ import annotations
 
@@ -108,6 +126,8 @@ _ORIENT_ROUNDING = 16.0  # orient3d's rounding error bound in units of eps |b-a|
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
+_TINY = np.finfo(float).tiny
+_EPS = np.finfo(float).eps
 _DEGREE_DROP = 1e-13      # a cubic's leading coefficients below this x the largest are dropped before roots
 
 
@@ -181,29 +201,43 @@ def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _norm(x):
+    """``np.linalg.norm(x, axis=-1)`` of a real array, as numpy computes it (``sqrt(add.reduce(x * x))``:
+    the same bits) without its argument handling (10,000s of calls on small arrays)."""
+    return np.sqrt(np.add.reduce(x * x, axis=-1))
+
+
 def _cross(a, b):
     """``np.cross`` of (..., 3) arrays with its products and differences in the same order (the
     same bits), without its axis bookkeeping: np.cross was 0.58 s of a 3.8 s certified 17a row
     (flex5's profile).  The solver half has its own copy (the halves share no code)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
 
 
 def _point_segment(p, a, b):
     ab = b - a
-    t = np.clip(_dot(p - a, ab) / np.maximum(_dot(ab, ab), np.finfo(float).tiny), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+    t = np.clip(_dot(p - a, ab) / np.maximum(_dot(ab, ab), _TINY), 0.0, 1.0)
+    return _norm(p - (a + t[..., None] * ab))
 
 
 def _point_triangle(p, a, b, c):
-    """Distance of points p to triangles abc (broadcast over leading axes)."""
+    """Distance of points p to triangles abc (broadcast over leading axes).  The three edges
+    are handled in one broadcast call each (elementwise the same operations as one call per edge)."""
     n = _cross(b - a, c - a)
-    inside = ((_dot(_cross(b - a, p - a), n) >= 0) & (_dot(_cross(c - b, p - b), n) >= 0)
-              & (_dot(_cross(a - c, p - c), n) >= 0))
-    nn = np.linalg.norm(n, axis=-1)
-    plane = np.abs(_dot(p - a, n)) / np.maximum(nn, np.finfo(float).tiny)
-    edges = np.minimum(np.minimum(_point_segment(p, a, b), _point_segment(p, b, c)), _point_segment(p, c, a))
+    V0 = np.stack(np.broadcast_arrays(a, b, c), -2)            # (..., 3 vertices, 3)
+    E = np.stack(np.broadcast_arrays(b, c, a), -2) - V0          # edges b - a, c - b, a - c
+    W = p[..., None, :] - V0                                     # p - a, p - b, p - c
+    inside = (_dot(_cross(E, W), n[..., None, :]) >= 0).all(-1)
+    nn = _norm(n)
+    plane = np.abs(_dot(W[..., 0, :], n)) / np.maximum(nn, _TINY)
+    t = np.clip(_dot(W, E) / np.maximum(_dot(E, E), _TINY), 0.0, 1.0)
+    edges = _norm(p[..., None, :] - (V0 + t[..., None] * E)).min(-1)
     return np.where(inside & (nn > 0), plane, edges)
 
 
@@ -213,13 +247,13 @@ def _segment_segment(p1, q1, p2, q2):
     a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
     c, b = _dot(d1, r), _dot(d1, d2)
     den = a * e - b * b
-    tiny = np.finfo(float).tiny
+    tiny = _TINY
     s = np.where(den > _PARALLEL * a * e, np.clip((b * f - c * e) / np.maximum(den, tiny), 0.0, 1.0), 0.0)
     t = (b * s + f) / np.maximum(e, tiny)
     s = np.where(t < 0, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0),
                  np.where(t > 1, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), s))
     t = np.clip(t, 0.0, 1.0)
-    return np.linalg.norm((p1 + s[..., None] * d1) - (p2 + t[..., None] * d2), axis=-1)
+    return _norm((p1 + s[..., None] * d1) - (p2 + t[..., None] * d2))
 
 
 def _orient(a, b, c, d):
@@ -231,8 +265,7 @@ def _orient_error(a, b, c, d):
     (Shewchuk's orient3d bound (7 + 56 eps) eps times the permanent of
     |b - a|, |c - a|, |d - a|, the permanent at most 1.2 |b - a| |c - a| |d - a|;
     ``_ORIENT_ROUNDING`` = 16 leaves a factor 2)."""
-    n = np.linalg.norm
-    return _ORIENT_ROUNDING * np.finfo(float).eps * n(b - a, axis=-1) * n(c - a, axis=-1) * n(d - a, axis=-1)
+    return _ORIENT_ROUNDING * _EPS * _norm(b - a) * _norm(c - a) * _norm(d - a)
 
 
 def _orient_exact(a, b, c, d):
@@ -259,12 +292,18 @@ def _crosses(p, q, a, b, c):
     pts = (a, b, c, p), (a, b, c, q), (p, q, a, b), (p, q, b, c), (p, q, c, a)
     o = [_orient(*x) for x in pts]
     hit = _crossing_signs(*o)
-    unsure = hit & np.logical_or.reduce([np.abs(v) <= _orient_error(*x) for v, x in zip(o, pts)])
-    if np.any(unsure):
-        hit = np.array(hit, dtype=bool)
-        X = [[np.broadcast_to(t, hit.shape + (3,)) for t in x] for x in pts]
-        for i in map(tuple, np.argwhere(np.broadcast_to(unsure, hit.shape))):
-            hit[i] = _crossing_signs(*(_orient_exact(*(t[i] for t in x)) for x in X))
+    if not np.any(hit):
+        return hit
+    # the rounding bounds only where the rounded signs say "crossing" (elementwise the same values as
+    # bounds over the whole array: the same unsure set, at a fraction of the cost)
+    hit = np.array(hit, dtype=bool)
+    sel = np.nonzero(hit)
+    X = [[np.broadcast_to(t, hit.shape + (3,))[sel] for t in x] for x in pts]
+    ov = [np.broadcast_to(v, hit.shape)[sel] for v in o]
+    unsure = np.logical_or.reduce([np.abs(v) <= _orient_error(*x) for v, x in zip(ov, X)])
+    for n in np.flatnonzero(unsure):
+        idx = tuple(ax[n] for ax in sel)
+        hit[idx] = _crossing_signs(*(_orient_exact(*(t[n] for t in x)) for x in X))
     return hit
 
 
@@ -275,27 +314,30 @@ def _crossing_signs(sp, sq, o1, o2, o3):
 def _segment_triangle(p, q, a, b, c):
     """Distance between segments pq and triangles abc: 0 where the segment
     crosses the triangle, else the nearest of endpoints-to-triangle and
-    segment-to-edges."""
-    d = np.minimum(_point_triangle(p, a, b, c), _point_triangle(q, a, b, c))
-    for u, v in ((a, b), (b, c), (c, a)):
-        d = np.minimum(d, _segment_segment(p, q, u, v))
+    segment-to-edges (both endpoints, and the three edges, in one broadcast call each)."""
+    a1, b1, c1 = a[..., None, :], b[..., None, :], c[..., None, :]
+    d = _point_triangle(np.stack([p, q], -2), a1, b1, c1).min(-1)
+    d = np.minimum(d, _segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
+                                       np.stack([b, c, a], -2)).min(-1))
     return np.where(_crosses(p, q, a, b, c), 0.0, d)
 
 
 def triangle_distance(A, B) -> np.ndarray:
     """Distances between triangles ``A`` (M, 3, 3) and ``B`` (M, 3, 3) (0 when
     they intersect): the nearest of the six vertex-triangle and nine
-    edge-edge distances, 0 where an edge of one crosses the other."""
+    edge-edge distances, 0 where an edge of one crosses the other.
+
+    The three vertices (edges) of one triangle are tested against the other in one broadcast
+    call, the nine edge pairs in another: elementwise the same operations as one call per
+    vertex or pair (the same bits, tests/test_collisions.py), a third of the numpy calls."""
     d = np.full(A.shape[:-2], np.inf)
     hit = np.zeros(A.shape[:-2], dtype=bool)
     for X, Y in ((A, B), (B, A)):
-        for m in range(3):
-            d = np.minimum(d, _point_triangle(X[..., m, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :]))
-            hit |= _crosses(X[..., m, :], X[..., (m + 1) % 3, :], Y[..., 0, :], Y[..., 1, :], Y[..., 2, :])
-    for m in range(3):
-        for n in range(3):
-            d = np.minimum(d, _segment_segment(A[..., m, :], A[..., (m + 1) % 3, :],
-                                               B[..., n, :], B[..., (n + 1) % 3, :]))
+        ya, yb, yc = (Y[..., None, m, :] for m in range(3))
+        d = np.minimum(d, _point_triangle(X, ya, yb, yc).min(-1))
+        hit |= _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1)
+    d = np.minimum(d, _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :],
+                                       B[..., None, :, :], B[..., None, [1, 2, 0], :]).min((-2, -1)))
     return np.where(hit, 0.0, d)
 
 
@@ -412,7 +454,7 @@ def _gaps(pairs, X0, X1, s, shared):
 
 def _ball(X):
     c = X.mean(-2)
-    return c, np.linalg.norm(X - c[..., None, :], axis=-1).max(-1)
+    return c, _norm(X - c[..., None, :]).max(-1)
 
 
 def _ball_gap(X, Y):
@@ -420,7 +462,7 @@ def _ball_gap(X, Y):
     by their centroid balls; also the centroid distance (an upper bound when
     both centroids lie in the sets)."""
     (cx, rx), (cy, ry) = _ball(X), _ball(Y)
-    d = np.linalg.norm(cx - cy, axis=-1)
+    d = _norm(cx - cy)
     return d - rx - ry, d
 
 
@@ -429,7 +471,7 @@ def _plane_gap(X, T):
     (M, 3, 3): when all of X lies on one side of T's plane, its nearest
     distance to that plane; else 0."""
     n = _cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.finfo(float).tiny)
+    n = n / np.maximum(_norm(n)[:, None], _TINY)
     d = np.einsum("mki,mi->mk", X - T[:, :1], n)
     lo, hi = d.min(1), d.max(1)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
@@ -452,15 +494,25 @@ def _lower_gaps(pairs, X0, X1, s, shared):
     return np.minimum(l1, l2), np.full(l1.shape, np.inf)
 
 
-def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
+def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):
     """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower
     bound.  ``settle``: also make the minimum exact, evaluating the other
-    pairs in the order of their lower bounds until none can beat it."""
-    lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
+    pairs in the order of their lower bounds until none can beat it.
+    ``lb``: the lower bounds at ``s`` when already computed; ``cache``: an
+    :class:`_EndGaps` (an end of a piece) that supplies exact gaps already
+    computed at bitwise the same vertex coordinates and records the new ones."""
+    if lb is None:
+        lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
     m = need(lb)
     out = lb.copy()
+
+    def exact(idx):
+        if cache is None:
+            return _gaps(_subset(pairs, idx), X0, X1, np.asarray(s)[idx], shared)
+        return cache.exact(pairs, idx, lambda sub: _gaps(_subset(pairs, sub), X0, X1, np.asarray(s)[sub], shared))
+
     if m.any():
-        out[m] = _gaps(_subset(pairs, m), X0, X1, np.asarray(s)[m], shared)
+        out[m] = exact(np.flatnonzero(m))
     if settle:
         rest = np.flatnonzero(~m)
         rest = rest[np.argsort(out[rest], kind="stable")]
@@ -471,10 +523,63 @@ def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False):
             chunk = chunk[out[chunk] < best]
             if not chunk.size:
                 break
-            out[chunk] = _gaps(_subset(pairs, chunk), X0, X1, np.asarray(s)[chunk], shared)
+            out[chunk] = exact(chunk)
             best = min(best, float(out[chunk].min()))
             k, size = k + size, 2 * size
     return out
+
+
+class _EndGaps:
+    """Gaps of triangle pairs at one end of a piece of the motion, handed to the next piece,
+    whose start is the same configuration: ``X(1)`` of a piece is ``X(0)`` of the next (bitwise
+    inside an interval; across positions ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}`` may differ
+    in the last bit, so a pair's value is reused only when its six vertices have bitwise the
+    same coordinates in both: then it is the very number the next piece would compute, the
+    report unchanged).  Two tables: the exact gaps (:func:`_gaps`) and the cheap lower bounds
+    (:func:`_lower_gaps`).  ``exact(pairs, idx, compute)`` / ``lower(pairs, compute)``: the
+    values of ``pairs[idx]`` (all pairs), reused where known and valid, computed (and recorded
+    for the next piece) elsewhere.  Measured (benchmarks/certified_loop.py, tests/test_collisions_speed.py):
+    on row 16d's T-net (92 pieces) and the flex rows (one piece per interval, 98-100 % of the vertices
+    bitwise equal across positions) most values are reused."""
+
+    def __init__(self, n_triangles, X, previous=None):
+        self.nT, self.X = int(n_triangles), X
+        self.tables = {"exact": ([], []), "lower": ([], [])}
+        self.prev = {}
+        if previous is None:
+            return
+        same = None
+        for name, (keys, vals) in previous.tables.items():
+            k = np.concatenate(keys) if keys else np.zeros(0, np.int64)
+            if not k.size:
+                continue
+            if same is None:
+                same = np.all(previous.X == X, axis=1)       # vertices with bitwise the same coordinates
+            order = np.argsort(k, kind="stable")
+            self.prev[name] = (k[order], np.concatenate(vals)[order], same)
+
+    def _values(self, name, pairs, idx, compute):
+        keys = pairs.i[idx].astype(np.int64) * self.nT + pairs.j[idx]
+        out = np.empty(idx.size)
+        known = np.zeros(idx.size, dtype=bool)
+        if name in self.prev:
+            pk, pv, same = self.prev[name]
+            at = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
+            known = (pk[at] == keys) & same[pairs.vi[idx]].all(1) & same[pairs.vj[idx]].all(1)
+            out[known] = pv[at[known]]
+        if not known.all():
+            new = ~known
+            out[new] = compute(idx[new])
+        store_k, store_v = self.tables[name]
+        store_k.append(keys)
+        store_v.append(out)
+        return out
+
+    def exact(self, pairs, idx, compute):
+        return self._values("exact", pairs, idx, compute)
+
+    def lower(self, pairs, compute):
+        return self._values("lower", pairs, np.arange(pairs.i.size), compute)
 
 
 def _subset(pairs, m):
@@ -488,7 +593,7 @@ def _lipschitz(pairs, D):
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
     ``sum_ab alpha_a beta_b (D_a - D_b)``)."""
-    return np.linalg.norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :], axis=-1).max((1, 2))
+    return _norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :]).max((1, 2))
 
 
 def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):
@@ -602,9 +707,10 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
+def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None):
     """Earliest contact on the motion from X0 (position k) to X1, and the
-    static summary at X0 (and X1).  Returns (event or None, summaries, info)."""
+    static summary at X0 (and X1).  Returns (event or None, summaries, info, end):
+    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
     hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
     i, j = _box_pairs(lo, hi)
@@ -614,15 +720,23 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
     if three[0].size:
         events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
     ends = []
+    nT = T.shape[0]
+    c0 = _EndGaps(nT, X0, start) if moving else None
+    c1 = _EndGaps(nT, X1) if moving else None
     for cls, shared in ((far, False), (one, True)):
         n = cls.i.size
         L = _lipschitz(cls, D)
-        lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
-        lb1, _ = _lower_gaps(cls, X0, X1, np.ones(n), shared) if moving else (lb0, None)
+        if moving:
+            lb0 = c0.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.zeros(sub.size), shared)[0])
+            lb1 = c1.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.ones(sub.size), shared)[0])
+        else:
+            lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+            lb1 = lb0
         undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True)
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True,
+                           lb=lb0, cache=c0)
         g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=True) if moving else g0
+                           settle=True, lb=lb1, cache=c1) if moving else g0
         ends.append((g0, g1))
         if moving:
             ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
@@ -645,7 +759,7 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf):
     summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
     if moving:
         summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
-    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub)
+    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub), c1
 
 
 def _pieces(P, step):
@@ -690,9 +804,10 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
     n_pairs, n_cubics = 0, 0
+    end = None          # exact gaps at the end of the previous piece (_EndGaps), the start of this one
     for k, sa, sb, X0, X1, moving in steps:
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, ncub) = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap)
+        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end)
         n_pairs += npairs
         n_cubics += ncub
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

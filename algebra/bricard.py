@@ -267,7 +267,8 @@ def _unstack(x, k):
 
 
 #: the corners of :func:`submesh_relations` (vertex, next, previous) for the four relations k (rows)
-#: and the four sector angles a1..a4 (columns), and the six points of each twist (edge c_{k-1} -> c_k)
+#: and the four sector angles a1..a4 (columns), and the corners of the four normals nf_a, nf_b, ng_a,
+#: ng_b of each relation's twist (edge c_{k-1} -> c_k)
 _CORNERS = [[(CENTRAL[k],) + _nxt_prv(face, CENTRAL[k])
              for face in (CENTRAL, LOCAL_FACES[SIDE[(k - 1) % 4]], LOCAL_FACES[CORNER[k]], LOCAL_FACES[SIDE[k]])]
             for k in range(4)]
@@ -312,9 +313,9 @@ def _take_m(x, m):
 
 def submesh_relations(dom, Q) -> BricardSystem:
     """T1..T4 of the 3x3 submesh with vertices ``Q`` (sequence of 16 points,
-    local index ``4a + b``; each point a 3-tuple of ``dom`` scalars).  Batched
-    domains with coordinates of one shape run the four relations as one stack
-    (:func:`_submesh_relations_stacked`, the same bits); others loop over them."""
+    local index ``4a + b``; each point a 3-tuple of ``dom`` scalars).  Binary64
+    balls of one shape run the four relations as one stack
+    (:func:`_submesh_relations_stacked`, the same bits); other scalars loop over them."""
     if _stackable(dom, Q):
         with dom.context():
             return _submesh_relations_stacked(dom, Q)

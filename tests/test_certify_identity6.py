@@ -4,10 +4,11 @@ The current certificate against the one of commit b52f94d (tests/certify_referen
 ``_certify_sequence``, ``_coefficients``, ``_genericity``, ``_escalate`` and ``ring_for``, verbatim,
 installed in their place, with the defect's and the ball arithmetic's internals of tests/
 certify_reference.py, which b52f94d's equal bit for bit), on flexible, rigid, perturbed,
-multi-configuration, skew, degenerate and outside-group inputs, at the tolerances where the algebraic
-veto and the arb escalation decide: the whole certificate (verdict, proof, reasons, every bound, every submesh record) must be identical --
-equal as dicts, i.e. the defects differ by 0, not by rounding.  The polynomial ring of binary64 balls
-is compared with the coefficient-list ring bit for bit, signed zeros, NaN and infinite radii included.
+multi-configuration, skew, degenerate and outside-group inputs, at the tolerances where the
+algebraic veto and the arb escalation decide: the whole certificate (verdict, proof, reasons,
+every bound, every submesh record) must be identical -- equal as dicts, i.e. the defects differ
+by 0, not by rounding.  The polynomial ring of binary64 balls is compared with the
+coefficient-list ring bit for bit, signed zeros, NaN and infinite radii included.
 """
 import sys
 from pathlib import Path

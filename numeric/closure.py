@@ -911,7 +911,6 @@ def _solve_rows(Xs, F, options, closing, origin=None):
     ``origin``: the mesh (scaled as ``Xs``) that ``options.max_move`` is measured from."""
     fun = lambda Xb: _isogonal_residuals(Xb, F, options, closing)   # noqa: E731
     r = fun(Xs[None])[0]
-    n = Xs.size
     for it in range(options.max_iterations + 1):
         if not np.all(np.isfinite(r)):
             return Xs, np.inf, it, "a vertex map has no real branch at the mesh"

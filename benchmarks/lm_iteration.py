@@ -173,8 +173,8 @@ def main():
             for n in args.sizes.split(",")]
     import numeric
     print(f"(numeric imported from {Path(numeric.__file__).parent.parent})\n")
-    _table(["problem", "N", "|V|", "variables", "solver", "LM CPU [ms/it]", "LM wall [ms/it]", "evaluate + J", "residuals (trial)", "J^T J, J^T r",
-            "factorisation + solve", "rest"], rows, args.markdown)
+    _table(["problem", "N", "|V|", "variables", "solver", "LM CPU [ms/it]", "LM wall [ms/it]", "evaluate + J",
+            "residuals (trial)", "J^T J, J^T r", "factorisation + solve", "rest"], rows, args.markdown)
     if args.compare_solvers:
         names = args.compare_solvers.split(",")
         print("\nrefactorisation + solve, CPU ms, best of 5:\n")

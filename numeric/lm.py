@@ -225,7 +225,9 @@ class _CachedNormalEquations:
                 setattr(self, name, value)
         else:
             self._analyse_new(J, dense)
-            _NORMAL_ANALYSES.put(J, extra, tuple(getattr(self, f, None) for f in self._FIELDS))
+            value = tuple(getattr(self, f, None) for f in self._FIELDS)
+            if _nbytes(value) + 8 * (J.indptr.size + J.indices.size) <= NORMAL_CACHE_MAX_BYTES:
+                _NORMAL_ANALYSES.put(J, extra, value)
         self._key = (J.indptr, J.indices, J.shape)
 
     def _analyse_new(self, J: sp.csr_matrix, dense: np.ndarray) -> None:
@@ -298,6 +300,21 @@ class _CachedNormalEquations:
 #: The pattern analyses of :class:`_CachedNormalEquations`, shared across LM runs (read-only; emptied
 #: by benchmarks/_common.cold_caches like the solvers' analysis caches).
 _NORMAL_ANALYSES = AnalysisCache()
+
+#: Largest analysis (bytes, with the copy of the Jacobian's pattern) :data:`_NORMAL_ANALYSES` keeps after
+#: its run: ~32 bytes per Jacobian entry, 25 MiB at 169 vertices / N = 20 (where it saves 1-4 ms per
+#: iteration of a 10-iteration run), ~85 MiB at 625 (where the factorisation takes seconds): larger ones are
+#: not kept, so that no run holds memory for the next beyond the solvers' own caches.
+NORMAL_CACHE_MAX_BYTES = 32 * 2 ** 20
+
+
+def _nbytes(value) -> int:
+    """Bytes of the numpy arrays in ``value`` (nested tuples)."""
+    if isinstance(value, np.ndarray):
+        return value.nbytes
+    if isinstance(value, tuple):
+        return sum(_nbytes(v) for v in value)
+    return 0
 
 
 def _initial_damping(A, G, tau: float) -> float:

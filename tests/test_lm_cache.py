@@ -97,3 +97,16 @@ def test_normal_equations_analysis_shared_across_runs_changes_nothing():
     # another dense-row selection on the same pattern is another analysis, not the cached one
     d2 = np.array([0, 5], dtype=np.int64)
     _same(normal_equations(r, J, d2), lm._CachedNormalEquations()(r, J, d2))
+
+
+def test_normal_equations_analysis_above_the_cap_is_not_kept(monkeypatch):
+    prob, _ = build_system(16)
+    r, J = prob.evaluate(prob.x0)
+    d = dense_rows(J)
+    lm._NORMAL_ANALYSES._items.clear()
+    monkeypatch.setattr(lm, "NORMAL_CACHE_MAX_BYTES", 1000)
+    _same(normal_equations(r, J, d), lm._CachedNormalEquations()(r, J, d))
+    assert not lm._NORMAL_ANALYSES._items
+    monkeypatch.setattr(lm, "NORMAL_CACHE_MAX_BYTES", 2 ** 30)
+    _same(normal_equations(r, J, d), lm._CachedNormalEquations()(r, J, d))
+    assert len(lm._NORMAL_ANALYSES._items) == 1

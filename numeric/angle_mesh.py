@@ -73,6 +73,14 @@ def _unit(v):
     return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))     # np.linalg.norm's bits; analytic for complex
 
 
+def _cross(a, b):
+    """``np.cross(a, b)`` over the last axis (length 3): the same products and differences (the same bits),
+    without np.cross's axis handling (a third of the march's Python time at 9 x 65 vertices)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _re(x):
     """The real part of complex-step input (the closure checks), ``x`` itself otherwise."""
     return x.real if np.iscomplexobj(x) else x
@@ -87,7 +95,7 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def vertex_stars(sectors, fold_right, fold_down):
+def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
     """Vertex stars from sector angles and two adjacent folds (spherical 4-bar).
 
     sectors : (..., 4) ``(s_rd, s_dl, s_lu, s_ur)``; fold_right, fold_down :
@@ -96,7 +104,8 @@ def vertex_stars(sectors, fold_right, fold_down):
     edge directions ``r, d, l, u`` (..., 3), face normals ``n`` (..., 4, 3) of
     the faces ``(i, j), (i, j-1), (i-1, j-1), (i-1, j)``, the closure defect
     ``gap`` = angle(l, u) - s_lu, and the folds ``fold_left``, ``fold_up`` the
-    star implies.
+    star implies (``checks`` False: without these three, for
+    :func:`planar_mesh_positions`, which does not measure closure).
     """
     s = _as_float(sectors)
     xr = _as_float(fold_right)
@@ -120,18 +129,20 @@ def vertex_stars(sectors, fold_right, fold_down):
     n0 = ez
     n1 = np.einsum("...ij,...j->...i", Rd, ez)
     n3 = np.einsum("...ij,...j->...i", Rr, ez)
-    n2 = _unit(np.cross(l, u))
+    n2 = _unit(_cross(l, u))
+    star = {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2)}
+    if not checks:             # the positions only (planar_mesh_positions): no closure checks
+        return star
     gap = np.arccos(np.clip(_re(np.sum(l * u, axis=-1)), -1.0, 1.0)) - _re(s[..., 2])
     # face (i, j-1) traverses the left edge towards the vertex; face (i-1, j) the up edge away
     # (gap and the implied folds are closure checks: real parts of complex-step input)
-    fold_left = np.arctan2(_re(np.sum(np.cross(n1, n2) * (-l), axis=-1)), _re(np.sum(n1 * n2, axis=-1)))
-    fold_up = np.arctan2(_re(np.sum(np.cross(n3, n2) * u, axis=-1)), _re(np.sum(n3 * n2, axis=-1)))
-    return {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2),
-            "gap": gap, "fold_left": fold_left, "fold_up": fold_up}
+    fold_left = np.arctan2(_re(np.sum(_cross(n1, n2) * (-l), axis=-1)), _re(np.sum(n1 * n2, axis=-1)))
+    fold_up = np.arctan2(_re(np.sum(_cross(n3, n2) * u, axis=-1)), _re(np.sum(n3 * n2, axis=-1)))
+    return {**star, "gap": gap, "fold_left": fold_left, "fold_up": fold_up}
 
 
 def _frame(a, b):
-    return np.stack([a, b, np.cross(a, b)], axis=-1)
+    return np.stack([a, b, _cross(a, b)], axis=-1)
 
 
 def _lengths(x, k, name):
@@ -143,7 +154,7 @@ def _lengths(x, k, name):
     return x
 
 
-def _glue_frames(st, batch, I, J):
+def _glue_frames(st, batch, I, J, closure: bool = True):
     """Rotate the local frames of the vertex stars ``st`` (:func:`vertex_stars`
     on the ``I x J`` interior vertices) into one frame: along row 1 through the
     row edges, then down every column.  Returns the edge directions ``R, D,
@@ -168,6 +179,8 @@ def _glue_frames(st, batch, I, J):
     R, D, L, U = (mv(Q, x) for x in (r, d, l, u))
     N = np.einsum("...ij,...kj->...ki", Q, nn)
     fclose = 0.0
+    if not closure:            # the positions only (planar_mesh_positions)
+        return R, D, L, U, fclose
     if J > 1:  # row adjacencies not used for gluing (rows >= 2) and all normals across row edges
         fclose = max(float(np.max(np.linalg.norm(R[..., :, :-1, :] + L[..., :, 1:, :], axis=-1))),
                      float(np.max(np.linalg.norm(N[..., :, :-1, 0, :] - N[..., :, 1:, 1, :], axis=-1))),
@@ -197,26 +210,30 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
         P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[..., a - 1, None] * D[..., a - 1, 0, :]
     scale = float(np.mean(_re(np.concatenate([np.reshape(x, (-1,)) for x in lengths]))))
     gap = 0.0
-    for a in range(1, I):          # vertex (a+1, b+1) from the face (a, b)
-        for b in range(1, J):
-            D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
-            R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
-            w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
-            g11 = np.sum(D1 * D1, axis=-1)
-            g12 = -np.sum(D1 * R2, axis=-1)
-            g22 = np.sum(R2 * R2, axis=-1)
-            h1 = np.sum(D1 * w, axis=-1)
-            h2 = -np.sum(R2 * w, axis=-1)
-            det = g11 * g22 - g12 * g12
-            sd = (g22 * h1 - g12 * h2) / det
-            tr = (g11 * h2 - g12 * h1) / det
-            if np.any(_re(sd) <= 0) or np.any(_re(tr) <= 0):
-                raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
-                                f"(vertex ({a + 1}, {b + 1}))")
-            p1 = P[..., a, b + 1, :] + sd[..., None] * D1
-            p2 = P[..., a + 1, b, :] + tr[..., None] * R2
-            gap = max(gap, float(np.max(np.linalg.norm(p1 - p2, axis=-1))) / scale)
-            P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
+    for s in range(2, I + J - 1):  # vertex (a+1, b+1) from the face (a, b), by anti-diagonals a + b = s (each
+        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)   # needs the diagonal before; the same
+        b = s - a                                                  # arithmetic per vertex, the same bits)
+        D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
+        R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
+        w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
+        g11 = np.sum(D1 * D1, axis=-1)
+        g12 = -np.sum(D1 * R2, axis=-1)
+        g22 = np.sum(R2 * R2, axis=-1)
+        h1 = np.sum(D1 * w, axis=-1)
+        h2 = -np.sum(R2 * w, axis=-1)
+        det = g11 * g22 - g12 * g12
+        sd = (g22 * h1 - g12 * h2) / det
+        tr = (g11 * h2 - g12 * h1) / det
+        bad = (_re(sd) <= 0) | (_re(tr) <= 0)
+        if np.any(bad):
+            k = int(np.argmax(bad.reshape(-1, a.size).any(axis=0)))
+            raise MeshError(f"face ({a[k]}, {b[k]}) does not close with positive edge lengths "
+                            f"(vertex ({a[k] + 1}, {b[k] + 1}))")
+        p1 = P[..., a, b + 1, :] + sd[..., None] * D1
+        p2 = P[..., a + 1, b, :] + tr[..., None] * R2
+        for g in np.linalg.norm(p1 - p2, axis=-1).reshape(-1, a.size).max(axis=0):    # per vertex, as the
+            gap = max(gap, float(g) / scale)                                        # march (NaN skipped alike)
+        P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
     P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[..., :, None] * U[..., 0, :, :]
     P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[..., :, None] * D[..., I - 1, :, :]
     P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[..., :, None] * L[..., :, 0, :]
@@ -285,7 +302,28 @@ def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
     return AngleMesh(P.reshape(batch + (m * n, 3)), (m, n), vclose, fclose, gap)
 
 
-def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
+def _stars_like_last(S, xr, xd):
+    """:func:`vertex_stars` (no checks) of a batch (B, I, J): the cells whose inputs equal (bit for bit) those
+    of the last batch element take its star, only the others are computed (each cell's star is elementwise
+    in its inputs: the same bits either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step
+    Jacobian every parameter moves only the cells after it (the face closure runs down and to the right):
+    about half of the stars."""
+    B = S.shape[0]
+    base = vertex_stars(S[-1], xr[-1], xd[-1], checks=False)
+    moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
+    k, a, b = np.nonzero(moved)
+    some = vertex_stars(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b], checks=False)
+    out = {}
+    for key, v in base.items():
+        full = np.empty((B,) + v.shape, dtype=np.result_type(v, some[key]))
+        full[:] = v
+        full[:-1][k, a, b] = some[key]
+        out[key] = full
+    return out
+
+
+def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_lengths=None,
+                          like_last: bool = False) -> np.ndarray:
     """The positions ``batch + (m*n, 3)`` of :func:`planar_mesh_from_angles`, without its input checks
     and closure measures, every input with leading batch axes and possibly complex: ``sectors``
     (..., m-2, n-2, 4), the folds as there, ``lengths`` the six arrays ``(row, col, top, bottom, left,
@@ -293,7 +331,15 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
     gives complex-step derivatives ``Im X(z + i h e_k) / h`` for every parameter ``k`` at once (the Voss
     fit's Jacobian, numeric.voss_refine: one march of a batch instead of one march per parameter).
     Real input gives the same bits as :func:`planar_mesh_from_angles`.  Raises :class:`MeshError` where
-    a ray intersection is not positive (on the real parts)."""
+    a ray intersection is not positive (on the real parts).
+
+    ``shared_lengths`` (six arrays (K, k), a batch of one axis (B,) above): K more placements with the
+    edge directions of the last batch element, returned after the B: ``(B + K, m*n, 3)``.  The directions
+    depend on the angles only, so where only the lengths change (the Voss fit's length columns, ~60 % of
+    its parameters) the vertex stars and the gluing are done once, and each placement is the same
+    arithmetic, the same bits, as a batch element of its own.  ``like_last`` (a batch of one axis): the
+    vertex stars of cells whose inputs are the last batch element's are copied from it
+    (:func:`_stars_like_last`; the same bits)."""
     S = _as_float(sectors)
     RF, CF = _as_float(row_folds), _as_float(col_folds)
     Ls = tuple(_as_float(x) for x in lengths)
@@ -301,7 +347,17 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths) -> np.ndarray:
     batch = np.broadcast_shapes(S.shape[:-3], RF.shape[:-2], CF.shape[:-2], *(x.shape[:-1] for x in Ls))
     RF = np.broadcast_to(RF, batch + RF.shape[-2:])
     CF = np.broadcast_to(CF, batch + CF.shape[-2:])
-    st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :])
-    R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2)
+    if like_last and len(batch) == 1 and batch[0] > 1:
+        st = _stars_like_last(np.broadcast_to(S, batch + S.shape[-3:]), RF[..., :, 1:], CF[..., 1:, :])
+    else:
+        st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :], checks=False)
+    R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2, closure=False)
     P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
-    return P.reshape(batch + (m * n, 3))
+    P = P.reshape(batch + (m * n, 3))
+    if shared_lengths is None:
+        return P
+    Ks = tuple(_as_float(x) for x in shared_lengths)
+    K = Ks[0].shape[0]
+    Q, _ = _place_vertices(R[-1], D[-1], L[-1], U[-1], Ks, (K,), m, n)
+    return np.concatenate([P, Q.reshape(K, m * n, 3)], axis=0)
+

@@ -12,14 +12,17 @@ and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x
 :func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` (where the net marched
 from row 1 and column 1 does not close, from the Voss angles closest to all of ``T``'s sector angles
 instead) and minimises the vertex distances after the best rigid alignment (scipy.optimize.least_squares,
-trust-region reflective, two runs with ``x_scale`` "jac" and 1, the nearer kept: :data:`FIT_SCALINGS`), and
-reports the distance reached.  The Jacobian is exact: complex step through one batched march of every
-parameter at once (:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions) and the chain
-rule through the alignment (numeric.rigid_motion.aligned_onto_derivative).  It replaced scipy's finite
+trust-region reflective, ``x_scale`` 1 and then, unless that run stopped at a stationary point, "jac", the
+nearer kept: :data:`FIT_SCALINGS`), and reports the distance reached.  The Jacobian is exact: complex
+step through one batched march of the angle parameters, the length columns placed on the same directions
+(:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions), and the chain rule through the
+alignment (numeric.rigid_motion.aligned_onto_derivative).  Its bits are kept deliberately (notes/fit6.md:
+a 1e-16 change of the Jacobian moved row 23r's capped fit from 6.3e-2 to 1.2e-1).  It replaced scipy's finite
 differences, one march of the whole net per parameter (notes/voss5.md: 0.08 s against 0.8 s per Jacobian
 at 189 vertices; the marches dominated every class-refined row of Table 1).  Hand-written rather than
-jax / autograd (not dependencies of the project; the march is numpy loops over the grid).  :meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net,
-with M_0 the fitted net itself (parameter 0).
+jax / autograd (not dependencies of the project; the march is numpy loops over the grid).
+:meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net, with M_0 the fitted net
+itself (parameter 0).
 """
 from __future__ import annotations
 
@@ -32,6 +35,7 @@ from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
+from .fd_jacobian import batched_least_squares_jac
 from .mesh import MeshSequence, grid_faces
 from .rigid_motion import aligned_onto, aligned_onto_derivative
 
@@ -109,17 +113,30 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
     m, n = grid_shape
     z = np.asarray(z, dtype=np.float64)
     Z = z[None, :] + 1j * COMPLEX_STEP * np.eye(z.size)
-    ar, ac, xx, yy, L = _unpack(Z, cut)
+    na = int(cut[3])                 # the angle parameters (alphas, folds); then the logs of the lengths
+    # the length columns change no angle: their edge directions are those of z itself (the last of na + 1
+    # marches), placed with the shifted lengths (numeric.angle_mesh.planar_mesh_positions' shared_lengths):
+    # each column the same arithmetic as its own march (the same bits), the stars and gluing done once
+    ar, ac, xx, yy, L = _unpack(np.concatenate([Z[:na], (z + 0j)[None]]), cut)
+    shifted = _unpack(Z[na:], cut)[4]
     rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
-    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS])
-    return X.imag / COMPLEX_STEP
+    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
+                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS], like_last=True)
+    return np.concatenate([X[:na], X[na + 1:]]).imag / COMPLEX_STEP
 
 
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with
 #: an exact Jacobian neither scaling alone was at least as near as the finite-difference fit on every
 #: Table 1 row (measured, notes/voss5.md: "jac" 17c 1.20e-1 against 1.05e-1, 1.0 23r 9.1e-2 against 7.6e-2).
-FIT_SCALINGS = ("jac", 1.0)
+#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`).
+FIT_SCALINGS = (1.0, "jac")
+#: scipy least_squares statuses of a run that stopped at a stationary point (gtol, ftol); the others (0: the
+#: evaluation cap, 3: xtol, the trust region collapsed against nets that do not close, optimality ~1) leave
+#: the second scaling to run.  Measured (notes/fit6.md): of 13 first runs (x_scale 1) that stopped so, on
+#: Table 1's rounds and 7 other inputs, the second scaling was never nearer (a tie to 7 digits in 12, farther
+#: in 1: row 17b, 1.01e-1 against 9.5e-2); with "jac" first, 17b's second run would have been the nearer.
+STATIONARY_STATUS = (1, 2)
 
 
 #: Shortest edge of an accepted net, as a fraction of the target's shortest edge: a fitted net whose edge
@@ -185,10 +202,13 @@ def _angle_start(G, al_row, al_col, x, y):
     cut = np.cumsum([J, I - 1, I])
 
     def data(z):
-        p = np.split(z, cut)
-        return p[0], np.concatenate([p[0][:1], p[1]]), p[2], p[3]
+        p = np.split(z, cut, axis=-1)
+        return p[0], np.concatenate([p[0][..., :1], p[1]], axis=-1), p[2], p[3]
 
-    sol = least_squares(lambda z: (voss_sectors(*data(z)) - meas).ravel(), np.concatenate([al_row, al_col[1:], x, y]))
+    # scipy's two-point differences, their columns in one batched voss_sectors (numeric.fd_jacobian: the same
+    # bits as least_squares' own differences; 23r: 14 s -> 0.5 s CPU)
+    fun, jac = batched_least_squares_jac(lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
+    sol = least_squares(fun, np.concatenate([al_row, al_col[1:], x, y]), jac=jac)
     return data(sol.x)
 
 
@@ -202,10 +222,27 @@ def _calibrated_signs():
     return float(np.sign(x[0] * s.meta["x"][0])), float(np.sign(y[0] * s.meta["y"][0]))
 
 
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations):
+    """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
+    point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
+    whose end point is a net that closes."""
+    from scipy.optimize import least_squares
+    runs, evals = [], 0
+    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
+        if runs and runs[-1][4] in STATIONARY_STATUS:
+            break
+        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
+        evals += int(sol.nfev)
+        X = build(sol.x)
+        if X is not None:
+            A = aligned_onto(X, T)
+            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
+    return runs, evals
+
+
 def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring).
     Raises MeshError when the target is too small (fewer than 3 x 3 vertices) or no net closes near it."""
-    from scipy.optimize import least_squares
     m, n = (int(v) for v in grid_shape)
     if m < 4 or n < 4:
         raise MeshError(f"a Voss net fit needs at least 4 x 4 vertices, got {m} x {n}")
@@ -224,7 +261,15 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     F = grid_faces(m, n)
     e_min = float(_edges(T, F).min())
 
-    def build(z):
+    last = {}
+
+    def build(z):                # the last net remembered: least_squares asks the Jacobian where it just
+        key = z.tobytes()        # evaluated the residual (one real march less per Jacobian)
+        if last.get("key") != key:
+            last["key"], last["X"] = key, _build(z)
+        return last["X"]
+
+    def _build(z):
         ar, ac, xx, yy, L = _unpack(z, cut)
         sec = voss_sectors(ar, ac, xx, yy)
         if np.any(sec <= 0) or np.any(sec >= np.pi):
@@ -246,10 +291,17 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
             return np.full(T.size, 10.0)
         return ((aligned_onto(X, T) - T) / diag).ravel()
 
+    start = {}
+
     def jac(z):                  # at the points least_squares accepts, where build(z) succeeded
+        if start.get("key") == z.tobytes():      # the second run starts where the first did: its first Jacobian
+            return np.copy(start["J"])           # is the first run's (np.copy keeps the F order: the same bits)
         X = build(z)
         dA = aligned_onto_derivative(X, positions_jacobian(z, cut, (m, n)), T)
-        return dA.reshape(z.size, -1).T / diag
+        J = dA.reshape(z.size, -1).T / diag
+        if not start:
+            start["key"], start["J"] = z.tobytes(), np.copy(J)
+        return J
 
     if build(z0) is None:
         ar, ac, xx, yy = _angle_start(G, al_row, al_col, x, y)
@@ -257,18 +309,11 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = [], 0
-    for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
-        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
-        evals += int(sol.nfev)
-        X = build(sol.x)
-        if X is not None:
-            A = aligned_onto(X, T)
-            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev)))
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     fits = []
-    for dist, z, A, nfev in sorted(runs, key=lambda r: r[0][0]):
+    for dist, z, A, nfev, _ in sorted(runs, key=lambda r: r[0][0]):
         ar, ac, xx, yy, L = _unpack(z, cut)
         fits.append(VossFit((m, n), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L))
     return replace(fits[0], evaluations=evals, alternatives=tuple(fits[1:]))

@@ -56,8 +56,7 @@ The library backends (numeric.sparse.backends):
 ``"auto"`` takes ``"pcg"`` when the partition's hub has at least
 :data:`PCG_MIN_HUB` coupled variables, else ``"blockarrow"`` when the problem supplies its partition and
 a position has at most :data:`BLOCKARROW_MAX_BLOCK` variables (and the dense
-blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory, and not most of a
-block's variables are coupled to the hub: :data:`BLOCKARROW_MAX_COUPLED_FRACTION`), ``"dense"``
+blocks fit :data:`BLOCKARROW_MEMORY_FRACTION` of the memory), ``"dense"``
 for a problem without partition of at most that many variables, else
 ``"multifrontal"`` (:func:`auto_backend`).  A solver raises
 :class:`numeric.sparse.base.NotPositiveDefinite` when the
@@ -66,7 +65,7 @@ damping.
 """
 from __future__ import annotations
 
-from typing import Callable, Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional
 
 import numpy as np
 import scipy.sparse as sp
@@ -79,8 +78,7 @@ from .multifrontal import MultifrontalCholesky
 from .pcg import BlockJacobiPCG, PCGOptions
 
 __all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend", "PCG_MIN_HUB",
-           "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MAX_COUPLED", "BLOCKARROW_MAX_COUPLED_FRACTION",
-           "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
+           "BLOCKARROW_MAX_BLOCK", "BLOCKARROW_MEMORY_FRACTION", "DENSE_ROW_MIN", "DENSE_ROW_FACTOR"]
 
 #: Largest block (variables of one position) for which ``"auto"`` takes the
 #: dense block-arrow solver, and largest problem without partition it solves
@@ -92,18 +90,10 @@ __all__ = ["make_spd_solver", "dense_rows", "available_solvers", "auto_backend",
 #: (1521) 295 / 72 ms at N = 4.
 BLOCKARROW_MAX_BLOCK = 160
 
-#: ... but not when more than this fraction of a block's variables is coupled to the hub and the
-#: blocks have at least :data:`BLOCKARROW_MAX_COUPLED` coupled variables in all: the positions stage
-#: (E_iso alone, order 0: every variable of a position is a vertex position of (21), coupled to
-#: M_0), where the block-arrow's dense per-position Schur updates cost more than the multifrontal's
-#: sparse arms.  Measured (kern6, 2026-12-17, load 10, one factorisation + solve, CPU ms,
-#: blockarrow / multifrontal, random skew grids; notes/kern6.md): order 0 at 25 / 36 / 40 / 49
-#: vertices, N = 20: 2.56 / 1.83, 5.24 / 3.67, 5.99 / 6.21, 10.30 / 6.56; N = 4: 0.45 / 0.45
-#: (300 coupled), 0.85 / 0.77 (432), 1.01 / 1.03 (480), 2.50 / 1.97 (588); whereas with
-#: derivatives the block-arrow's case stays (order 1 at 25 vertices, 75 of 150 coupled, N = 4:
-#: 1.58 / 1.99; order 2 at 16 vertices, 48 of 144 coupled: the figures above).
-BLOCKARROW_MAX_COUPLED_FRACTION = 0.5
-BLOCKARROW_MAX_COUPLED = 512
+#: (kern6 measured a second condition -- the multifrontal for blocks coupled to the hub throughout,
+#: the positions stage at 25-49 vertices, N = 20: 18.3 -> 12.4 ms per iteration at 49 -- and the lead
+#: left it out: no Table 1 row gained measurably, and its other rounding moved the rows' results;
+#: notes/kern6.md, benchmarks/RESULTS.md "sixth part".)
 
 #: ``"auto"`` takes the block-arrow solver only while its dense blocks
 #: (:meth:`BlockArrow.dense_bytes`) take at most this fraction of the
@@ -122,7 +112,7 @@ PCG_MIN_HUB = 4000
 
 
 def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] = None,
-                 hub: int = 0, coupled: Tuple[int, ...] = (), sizes: Tuple[int, ...] = ()) -> str:
+                 hub: int = 0) -> str:
     """The backend ``"auto"`` takes for a sequence problem whose largest
     position block has ``largest_block`` variables and whose dense block-arrow
     blocks take ``dense_bytes``: ``"blockarrow"`` while the block has at most
@@ -132,15 +122,10 @@ def auto_backend(largest_block: int, dense_bytes: int, available: Optional[int] 
     rule: make_spd_solver and numeric.memory's estimate both ask it.  With
     ``hub`` (coupled variables of the hub block) at least :data:`PCG_MIN_HUB`:
     ``"pcg"`` (numeric.memory, which does not pass ``hub``, keeps estimating
-    the direct path: an upper bound of the inexact one's memory).  With ``coupled`` and ``sizes``
-    (per block: variables coupled to another block, variables; numeric.sparse.blockarrow.BlockArrow)
-    ``"multifrontal"`` also when a block has more than :data:`BLOCKARROW_MAX_COUPLED_FRACTION` of
-    its variables coupled and all blocks at least :data:`BLOCKARROW_MAX_COUPLED` coupled variables."""
+    the direct path: an upper bound of the inexact one's memory)."""
     if hub >= PCG_MIN_HUB:
         return "pcg"
-    dense_coupling = bool(coupled) and sum(coupled) >= BLOCKARROW_MAX_COUPLED and any(
-        c > BLOCKARROW_MAX_COUPLED_FRACTION * m for c, m in zip(coupled, sizes) if m)
-    if largest_block <= BLOCKARROW_MAX_BLOCK and not dense_coupling:
+    if largest_block <= BLOCKARROW_MAX_BLOCK:
         avail = available_memory_bytes() if available is None else available
         if dense_bytes <= BLOCKARROW_MEMORY_FRACTION * avail:
             return "blockarrow"
@@ -228,8 +213,7 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
     ``"blockarrow"``, used by ``"multifrontal"`` and ``"auto"``).  ``"auto"``
     takes ``"blockarrow"`` for sequence problems whose largest block has at
     most :data:`BLOCKARROW_MAX_BLOCK` variables (and whose dense blocks fit
-    :data:`BLOCKARROW_MEMORY_FRACTION` of the memory, and whose blocks are not
-    coupled to the hub throughout: :func:`auto_backend`), else ``"multifrontal"``
+    :data:`BLOCKARROW_MEMORY_FRACTION` of the memory: :func:`auto_backend`), else ``"multifrontal"``
     (measured, benchmarks/RESULTS.md "flex" and "refine-scaling").  An
     explicitly named backend that does not import raises ``ImportError``.
     ``pcg``: the options of the inexact backend ``"pcg"`` (numeric.sparse.pcg).
@@ -248,8 +232,7 @@ def make_spd_solver(name: str = "auto", structure: Optional[BlockArrow] = None,
         if structure is None:
             return _AutoUnstructured()
         hub = structure.coupled[0] if structure.coupled else 0
-        choice = auto_backend(structure.largest, structure.dense_bytes(), hub=hub,
-                              coupled=structure.coupled or (), sizes=tuple(b.size for b in structure.blocks))
+        choice = auto_backend(structure.largest, structure.dense_bytes(), hub=hub)
         if choice == "pcg":
             return BlockJacobiPCG(structure, PCGOptions() if pcg is None else pcg)
         if choice == "blockarrow":

@@ -330,12 +330,10 @@ def triangle_distance(A, B) -> np.ndarray:
     The three vertices (edges) of one triangle are tested against the other in one broadcast
     call, the nine edge pairs in another: elementwise the same operations as one call per
     vertex or pair (the same bits, tests/test_collisions.py), a third of the numpy calls."""
-    d = np.full(A.shape[:-2], np.inf)
-    hit = np.zeros(A.shape[:-2], dtype=bool)
-    for X, Y in ((A, B), (B, A)):
-        ya, yb, yc = (Y[..., None, m, :] for m in range(3))
-        d = np.minimum(d, _point_triangle(X, ya, yb, yc).min(-1))
-        hit |= _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1)
+    X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
+    ya, yb, yc = (Y[..., None, m, :] for m in range(3))
+    d = _point_triangle(X, ya, yb, yc).min(-1).min(0)
+    hit = _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1).any(0)
     d = np.minimum(d, _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :],
                                        B[..., None, :, :], B[..., None, [1, 2, 0], :]).min((-2, -1)))
     return np.where(hit, 0.0, d)
@@ -344,9 +342,8 @@ def triangle_distance(A, B) -> np.ndarray:
 def _vertex_gap(A, B):
     """Triangles A, B (M, 3, 3) sharing vertex 0: distance of each one's
     opposite edge to the other triangle (0 iff they meet beyond vertex 0)."""
-    g1 = _segment_triangle(A[:, 1], A[:, 2], B[:, 0], B[:, 1], B[:, 2])
-    g2 = _segment_triangle(B[:, 1], B[:, 2], A[:, 0], A[:, 1], A[:, 2])
-    return np.minimum(g1, g2)
+    X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
+    return _segment_triangle(X[:, :, 1], X[:, :, 2], Y[:, :, 0], Y[:, :, 1], Y[:, :, 2]).min(0)
 
 
 def _hinge_angle(U, W, C, D):
@@ -470,10 +467,10 @@ def _plane_gap(X, T):
     """Lower bound of the distance of point sets X (M, k, 3) to triangles T
     (M, 3, 3): when all of X lies on one side of T's plane, its nearest
     distance to that plane; else 0."""
-    n = _cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    n = n / np.maximum(_norm(n)[:, None], _TINY)
-    d = np.einsum("mki,mi->mk", X - T[:, :1], n)
-    lo, hi = d.min(1), d.max(1)
+    n = _cross(T[..., 1, :] - T[..., 0, :], T[..., 2, :] - T[..., 0, :])
+    n = n / np.maximum(_norm(n)[..., None], _TINY)
+    d = np.einsum("...ki,...i->...k", X - T[..., :1, :], n)
+    lo, hi = d.min(-1), d.max(-1)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
@@ -486,12 +483,12 @@ def _lower_gaps(pairs, X0, X1, s, shared):
     B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
     if not shared:
         lb, ub = _ball_gap(A, B)
-        return np.maximum(lb, np.maximum(_plane_gap(B, A), _plane_gap(A, B))), ub
-    l1, _ = _ball_gap(A[:, 1:], B)
-    l2, _ = _ball_gap(B[:, 1:], A)
-    l1 = np.maximum(l1, _plane_gap(A[:, 1:], B))
-    l2 = np.maximum(l2, _plane_gap(B[:, 1:], A))
-    return np.minimum(l1, l2), np.full(l1.shape, np.inf)
+        pg = _plane_gap(np.stack([B, A]), np.stack([A, B]))
+        return np.maximum(lb, np.maximum(pg[0], pg[1])), ub
+    X, Y = np.stack([A[:, 1:], B[:, 1:]]), np.stack([B, A])     # both directions in one call
+    lb, _ = _ball_gap(X, Y)
+    lb = np.maximum(lb, _plane_gap(X, Y))
+    return np.minimum(lb[0], lb[1]), np.full(lb.shape[1:], np.inf)
 
 
 def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):

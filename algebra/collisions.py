@@ -464,8 +464,8 @@ def _ball_gap(X, Y):
 
 
 def _plane_gap(X, T):
-    """Lower bound of the distance of point sets X (M, k, 3) to triangles T
-    (M, 3, 3): when all of X lies on one side of T's plane, its nearest
+    """Lower bound of the distance of point sets X (..., k, 3) to triangles T
+    (..., 3, 3): when all of X lies on one side of T's plane, its nearest
     distance to that plane; else 0."""
     n = _cross(T[..., 1, :] - T[..., 0, :], T[..., 2, :] - T[..., 0, :])
     n = n / np.maximum(_norm(n)[..., None], _TINY)

@@ -371,6 +371,9 @@ def summary_row(r, pr, pr_cpu, cr, d_lm):
         verdict = f"{inf.get('n_nontrivial', '-')} inf. flexions (irregular, not certified)"
     else:
         verdict = q.verdict + (" (partial motion)" if q.partial_motion else "")
+        col = getattr(q.certificate, "collisions", None)
+        if col and col.get("first"):               # the collision check's report (algebra.collisions)
+            verdict += f"; {col['summary']}"
     return [r.name, route, f"{PAPER_N.get(r.name, r.seq.n_positions)} / {q.n_positions}", verdict,
             f"{q.e_max:.1e} / {p[4]:.1e}", dist, "-" if d_lm is None else f"{d_lm:.1e}",
             f"{cpu:.2f}", f"{wall:.2f}", its, by_stage, f"{_share(q.stages):.0f} %",

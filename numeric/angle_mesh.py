@@ -177,10 +177,10 @@ def _glue_frames(st, batch, I, J, closure: bool = True):
         Fw = _frame(u[..., a + 1, :, :], nn[..., a + 1, :, 3, :])
         Q[..., a + 1, :, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
     R, D, L, U = (mv(Q, x) for x in (r, d, l, u))
-    N = np.einsum("...ij,...kj->...ki", Q, nn)
     fclose = 0.0
     if not closure:            # the positions only (planar_mesh_positions)
         return R, D, L, U, fclose
+    N = np.einsum("...ij,...kj->...ki", Q, nn)
     if J > 1:  # row adjacencies not used for gluing (rows >= 2) and all normals across row edges
         fclose = max(float(np.max(np.linalg.norm(R[..., :, :-1, :] + L[..., :, 1:, :], axis=-1))),
                      float(np.max(np.linalg.norm(N[..., :, :-1, 0, :] - N[..., :, 1:, 1, :], axis=-1))),
@@ -191,6 +191,21 @@ def _glue_frames(st, batch, I, J, closure: bool = True):
                      float(np.max(np.linalg.norm(N[..., :-1, :, 1, :] - N[..., 1:, :, 2, :], axis=-1))))
 
     return R, D, L, U, fclose
+
+
+def _ray_meet(D1, R2, Pa, Pb):
+    """The closest points ``p1 = Pa + sd D1``, ``p2 = Pb + tr R2`` of the down ray ``D1`` from ``Pa`` and
+    the right ray ``R2`` from ``Pb`` (:func:`_place_vertices`): ``(sd, tr, p1, p2)``."""
+    w = Pb - Pa
+    g11 = np.sum(D1 * D1, axis=-1)
+    g12 = -np.sum(D1 * R2, axis=-1)
+    g22 = np.sum(R2 * R2, axis=-1)
+    h1 = np.sum(D1 * w, axis=-1)
+    h2 = -np.sum(R2 * w, axis=-1)
+    det = g11 * g22 - g12 * g12
+    sd = (g22 * h1 - g12 * h2) / det
+    tr = (g11 * h2 - g12 * h1) / det
+    return sd, tr, Pa + sd[..., None] * D1, Pb + tr[..., None] * R2
 
 
 def _place_vertices(R, D, L, U, lengths, batch, m, n):
@@ -215,22 +230,12 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
         b = s - a                                                  # arithmetic per vertex, the same bits)
         D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
         R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
-        w = P[..., a + 1, b, :] - P[..., a, b + 1, :]
-        g11 = np.sum(D1 * D1, axis=-1)
-        g12 = -np.sum(D1 * R2, axis=-1)
-        g22 = np.sum(R2 * R2, axis=-1)
-        h1 = np.sum(D1 * w, axis=-1)
-        h2 = -np.sum(R2 * w, axis=-1)
-        det = g11 * g22 - g12 * g12
-        sd = (g22 * h1 - g12 * h2) / det
-        tr = (g11 * h2 - g12 * h1) / det
+        sd, tr, p1, p2 = _ray_meet(D1, R2, P[..., a, b + 1, :], P[..., a + 1, b, :])
         bad = (_re(sd) <= 0) | (_re(tr) <= 0)
         if np.any(bad):
             k = int(np.argmax(bad.reshape(-1, a.size).any(axis=0)))
             raise MeshError(f"face ({a[k]}, {b[k]}) does not close with positive edge lengths "
                             f"(vertex ({a[k] + 1}, {b[k] + 1}))")
-        p1 = P[..., a, b + 1, :] + sd[..., None] * D1
-        p2 = P[..., a + 1, b, :] + tr[..., None] * R2
         for g in np.linalg.norm(p1 - p2, axis=-1).reshape(-1, a.size).max(axis=0):    # per vertex, as the
             gap = max(gap, float(g) / scale)                                        # march (NaN skipped alike)
         P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
@@ -319,7 +324,119 @@ def _stars_like_last(S, xr, xd):
         full[:] = v
         full[:-1][k, a, b] = some[key]
         out[key] = full
+    return out, moved
+
+
+def _first_moved(moved, Ls):
+    """Per batch element of a :func:`_stars_like_last` batch (B, I, J), the first row ``r0`` and the first
+    column ``c0`` of the interior vertices whose star differs from the last element's (I, J if none; 0, 0 for
+    the last element itself, and for an element whose lengths differ from the last's).  Every glued frame,
+    edge direction and interior position of vertex ``(a, b)`` with ``a < r0`` or ``b < c0`` depends on
+    unmoved stars only (the gluing and the ray intersections run down and to the right)."""
+    B, I, J = moved.shape[0] + 1, moved.shape[1], moved.shape[2]
+    rows, cols = moved.any(axis=2), moved.any(axis=1)
+    r0 = np.where(rows.any(axis=1), np.argmax(rows, axis=1), I)
+    c0 = np.where(cols.any(axis=1), np.argmax(cols, axis=1), J)
+    other = np.zeros(B - 1, dtype=bool)
+    for x in Ls:
+        xb = np.broadcast_to(x, (B,) + x.shape[-1:])
+        other |= (xb[:-1] != xb[-1:]).any(axis=-1)
+    r0, c0 = np.where(other, 0, r0), np.where(other, 0, c0)
+    return np.append(r0, 0), np.append(c0, 0)
+
+
+def _first_moved_lengths(Ls, I, J):
+    """:func:`_first_moved` of a batch (B,) of placements on one set of edge directions whose lengths
+    ``Ls`` (six arrays (B, k)) differ from the last element's: the interior position of vertex ``(a, b)``
+    depends on the row-1 lengths before column ``b`` and the column-1 lengths before row ``a`` only (the
+    top, bottom, left, right lengths on no interior vertex)."""
+    def first(x, none):                   # first index where x differs from the last element's, per element
+        dif = x[:-1] != x[-1:]
+        if dif.shape[1] == 0:
+            return np.full(dif.shape[0], none)
+        return np.where(dif.any(axis=1), np.argmax(dif, axis=1), none)
+    jr = first(Ls[0], J) + 1              # row-1 length j places interior vertex (0, j + 1) on
+    ic = first(Ls[1], I) + 1              # column-1 length i places interior vertex (i + 1, 0) on
+    both = (jr <= J - 1) & (ic <= I - 1)
+    r0 = np.where(both, 0, np.where(jr <= J - 1, 0, np.minimum(ic, I)))
+    c0 = np.where(both, 0, np.where(jr <= J - 1, jr, np.where(ic <= I - 1, 0, J)))
+    return np.append(r0, 0), np.append(c0, 0)
+
+
+def _glue_like_last(st, B, I, J, r0, c0):
+    """:func:`_glue_frames` (no closure) of a batch (B,) whose element ``k`` differs from the last one only
+    at interior vertices ``(a, b)``, ``a >= r0[k]`` and ``b >= c0[k]`` (:func:`_first_moved`): the frames
+    and directions of the others are copied from the last element, each computed one with the arithmetic
+    of :func:`_glue_frames` (the same bits, tests/test_fit_jacobians.py).  Returns ``R, D, L, U``."""
+    Q = np.zeros((B, I, J, 3, 3), dtype=st["l"].dtype)
+    Q[:, 0, 0, :, :] = np.eye(3)
+    r, d, l, u, nn = st["r"], st["d"], st["l"], st["u"], st["n"]
+
+    def mv(A, x):
+        return np.einsum("...ij,...j->...i", A, x)
+
+    row = np.flatnonzero(r0 == 0)                # the last element is the last index of every selection
+    for b in range(J - 1):
+        k = row[c0[row] <= b + 1]
+        Fv = _frame(mv(Q[k, 0, b, :, :], r[k, 0, b, :]), mv(Q[k, 0, b, :, :], nn[k, 0, b, 0, :]))
+        Fw = _frame(-l[k, 0, b + 1, :], nn[k, 0, b + 1, 1, :])
+        Qn = Fv @ np.swapaxes(Fw, -1, -2)
+        Q[:, 0, b + 1, :, :] = Qn[-1]
+        Q[k, 0, b + 1, :, :] = Qn
+    cols = np.arange(J)
+    for a in range(I - 1):
+        k, b = np.nonzero((r0[:, None] <= a + 1) & (cols[None, :] >= c0[:, None]))
+        A = Q[k, a, b, :, :]
+        Fv = _frame(-mv(A, d[k, a, b, :]), mv(A, nn[k, a, b, 0, :]))
+        Fw = _frame(u[k, a + 1, b, :], nn[k, a + 1, b, 3, :])
+        Qn = Fv @ np.swapaxes(Fw, -1, -2)
+        Q[:, a + 1, :, :, :] = Qn[-J:]
+        Q[k, a + 1, b, :, :] = Qn
+    k, a, b = np.nonzero((np.arange(I)[None, :, None] >= r0[:, None, None])
+                         & (cols[None, None, :] >= c0[:, None, None]))
+    out = []
+    for x in (r, d, l, u):
+        y = np.empty(Q.shape[:-1], dtype=np.result_type(Q, x))
+        y[:] = mv(Q[-1], x[-1])
+        y[k, a, b] = mv(Q[k, a, b], x[k, a, b])
+        out.append(y)
     return out
+
+
+def _place_like_last(R, D, L, U, lengths, B, m, n, r0, c0):
+    """:func:`_place_vertices` (no ray gap) of a batch like :func:`_glue_like_last`'s: the interior
+    intersections of vertex ``(a, b)`` (interior index) only where ``a >= r0[k]`` and ``b >= c0[k]``, the
+    others the last element's; each the arithmetic of :func:`_place_vertices` (the same bits)."""
+    Lr, Lc, Lt, Lb, Ll, Lrt = lengths
+    I, J = m - 2, n - 2
+    P = np.zeros((B, m, n, 3), dtype=np.result_type(R, *lengths))
+    for b in range(1, J):
+        P[..., 1, b + 1, :] = P[..., 1, b, :] + Lr[..., b - 1, None] * R[..., 0, b - 1, :]
+    for a in range(1, I):
+        P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[..., a - 1, None] * D[..., a - 1, 0, :]
+    for s in range(2, I + J - 1):
+        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
+        b = s - a
+        k, j = np.nonzero((a[None, :] >= r0[:, None]) & (b[None, :] >= c0[:, None]))
+        a_, b_ = a[j], b[j]
+        sd, tr, p1, p2 = _ray_meet(D[k, a_ - 1, b_, :], R[k, a_, b_ - 1, :], P[k, a_, b_ + 1, :],
+                                   P[k, a_ + 1, b_, :])
+        bad = (_re(sd) <= 0) | (_re(tr) <= 0)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise MeshError(f"face ({a_[i]}, {b_[i]}) does not close with positive edge lengths "
+                            f"(vertex ({a_[i] + 1}, {b_[i] + 1}))")
+        Pn = 0.5 * (p1 + p2)
+        P[:, a + 1, b + 1, :] = Pn[-a.size:]
+        P[k, a_ + 1, b_ + 1, :] = Pn
+    P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[..., :, None] * U[..., 0, :, :]
+    P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[..., :, None] * D[..., I - 1, :, :]
+    P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[..., :, None] * L[..., :, 0, :]
+    P[..., 1:m - 1, n - 1, :] = P[..., 1:m - 1, n - 2, :] + Lrt[..., :, None] * R[..., :, J - 1, :]
+    for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
+                               ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
+        P[..., ci, cj, :] = P[..., ci, aj, :] + P[..., ai, cj, :] - P[..., ai, aj, :]
+    return P
 
 
 def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_lengths=None,
@@ -348,16 +465,22 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
     RF = np.broadcast_to(RF, batch + RF.shape[-2:])
     CF = np.broadcast_to(CF, batch + CF.shape[-2:])
     if like_last and len(batch) == 1 and batch[0] > 1:
-        st = _stars_like_last(np.broadcast_to(S, batch + S.shape[-3:]), RF[..., :, 1:], CF[..., 1:, :])
+        st, moved = _stars_like_last(np.broadcast_to(S, batch + S.shape[-3:]), RF[..., :, 1:], CF[..., 1:, :])
+        r0, c0 = _first_moved(moved, Ls)
+        R, D, L, U = _glue_like_last(st, batch[0], m - 2, n - 2, r0, c0)
+        P = _place_like_last(R, D, L, U, Ls, batch[0], m, n, r0, c0)
     else:
         st = vertex_stars(S, RF[..., :, 1:], CF[..., 1:, :], checks=False)
-    R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2, closure=False)
-    P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
+        R, D, L, U, _ = _glue_frames(st, batch, m - 2, n - 2, closure=False)
+        P, _ = _place_vertices(R, D, L, U, Ls, batch, m, n)
     P = P.reshape(batch + (m * n, 3))
     if shared_lengths is None:
         return P
     Ks = tuple(_as_float(x) for x in shared_lengths)
     K = Ks[0].shape[0]
-    Q, _ = _place_vertices(R[-1], D[-1], L[-1], U[-1], Ks, (K,), m, n)
-    return np.concatenate([P, Q.reshape(K, m * n, 3)], axis=0)
+    Ks = tuple(np.concatenate([np.broadcast_to(x, (K,) + x.shape[-1:]), y[-1:]]) for x, y in zip(Ks, Ls))
+    r0, c0 = _first_moved_lengths(Ks, m - 2, n - 2)       # K + 1: the last, z's own lengths, the base
+    Q = _place_like_last(*(np.broadcast_to(x[-1], (K + 1,) + x.shape[1:]) for x in (R, D, L, U)),
+                         Ks, K + 1, m, n, r0, c0)
+    return np.concatenate([P, Q[:-1].reshape(K, m * n, 3)], axis=0)
 

@@ -228,6 +228,8 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
     for s in range(2, I + J - 1):  # vertex (a+1, b+1) from the face (a, b), by anti-diagonals a + b = s (each
         a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)   # needs the diagonal before; the same
         b = s - a                                                  # arithmetic per vertex, the same bits)
+        if a.size == 0:                 # a grid of one interior row or column: no interior intersection
+            continue
         D1 = D[..., a - 1, b, :]        # down ray of (a, b+1)
         R2 = R[..., a, b - 1, :]        # right ray of (a+1, b)
         sd, tr, p1, p2 = _ray_meet(D1, R2, P[..., a, b + 1, :], P[..., a + 1, b, :])

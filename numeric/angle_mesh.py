@@ -396,11 +396,11 @@ def _glue_like_last(st, B, I, J, r0, c0):
         Q[k, a + 1, b, :, :] = Qn
     k, a, b = np.nonzero((np.arange(I)[None, :, None] >= r0[:, None, None])
                          & (cols[None, None, :] >= c0[:, None, None]))
-    out = []
+    Qk, out = Q[k, a, b], []
     for x in (r, d, l, u):
         y = np.empty(Q.shape[:-1], dtype=np.result_type(Q, x))
         y[:] = mv(Q[-1], x[-1])
-        y[k, a, b] = mv(Q[k, a, b], x[k, a, b])
+        y[k, a, b] = mv(Qk, x[k, a, b])
         out.append(y)
     return out
 

@@ -458,7 +458,10 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
     its parameters) the vertex stars and the gluing are done once, and each placement is the same
     arithmetic, the same bits, as a batch element of its own.  ``like_last`` (a batch of one axis): the
     vertex stars of cells whose inputs are the last batch element's are copied from it
-    (:func:`_stars_like_last`; the same bits)."""
+    (:func:`_stars_like_last`), and so are the glued frames, directions and interior positions that depend
+    on such cells only (each element marched from its first moved row / column: :func:`_glue_like_last`,
+    :func:`_place_like_last`; the shared-length placements likewise from their first moved length); the
+    same bits (tests/test_voss_submarch.py)."""
     S = _as_float(sectors)
     RF, CF = _as_float(row_folds), _as_float(col_folds)
     Ls = tuple(_as_float(x) for x in lengths)

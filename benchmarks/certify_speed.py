@@ -115,8 +115,12 @@ def _run_sizes(args, tree):
         for x in b:
             row += [x["verdict"], f"{x['defect']:.3e}"]
         rows.append(row)
+    _print_table(hdr, rows, args.markdown)
+
+
+def _print_table(hdr, rows, markdown):
     sep = " | "
-    if args.markdown:
+    if markdown:
         print("| " + sep.join(hdr) + " |\n|" + "---|" * len(hdr))
         for r in rows:
             print("| " + sep.join(r) + " |")
@@ -155,20 +159,13 @@ def main():
     print(_common.header("certify_sequence, 441-vertex translational net, N = 20 with velocities",
                          repeat=args.repeat, extra=(f"numeric/algebra of commit {_common.commit(tree)} ({tree})",
                                                     f"load at the start {load0:.1f}")) + "\n")
-    sep = " | "
     hdr = ["call", "CPU [s]", "wall [s]", "minor faults", "verdict", "defect"]
     rows = []
     for name, runs in (("first in a fresh process", cold), ("warm (same process)", warm)):
         b = min(runs, key=lambda o: o["cpu"])
         rows.append([name, f"{b['cpu']:.3f}", f"{min(o['wall'] for o in runs):.3f}", str(b["faults"]),
                      b["verdict"], f"{b['defect']:.3e}"])
-    if args.markdown:
-        print("| " + sep.join(hdr) + " |\n|" + "---|" * len(hdr))
-        for r in rows:
-            print("| " + sep.join(r) + " |")
-    else:
-        for r in [hdr] + rows:
-            print(sep.join(r))
+    _print_table(hdr, rows, args.markdown)
 
 
 if __name__ == "__main__":

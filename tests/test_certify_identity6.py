@@ -40,17 +40,6 @@ def _as_before(monkeypatch):
     monkeypatch.setattr(polys, "ring_for", ref.ring_for)
 
 
-def _dict(c):
-    d = c.to_dict()
-    d.pop("timings")
-    return d
-
-
-def _perturbed(name, eps, s):
-    q = cat.get(name, rows=3, cols=3, n_positions=2, seed=s) if name != "miura_ori" else \
-        cat.get(name, rows=3, cols=3, n_positions=2)
-    q = cat.perturb(q, eps, vertex=[5, 6, 9, 10, 1, 4][s % 6], seed=s)
-    return (q.positions[:1], q.faces, q.grid_shape, None)
 
 
 def _cat(name, n=None, velocities=False, **kw):
@@ -83,9 +72,9 @@ def _case(key):
         "rigid skew rigid motions N=3": lambda: (_cat("rigid_skew", 3, rows=3, cols=3, seed=11,
                                                       mode="rigid_motions"), 1e-8),
         "rigid planar 5x5 noisy N=3 at 1e-4": lambda: (_cat("rigid_planar", 3, rows=5, cols=5, seed=9), 1e-4),
-        "voss+1e-6 at 1e-4 (veto)": lambda: (_perturbed("voss_net", 1e-6, 3), 1e-4),
-        "miura+1e-3 at 1e-3": lambda: (_perturbed("miura_ori", 1e-3, 4), 1e-3),
-        "t_net+1e-6 at 1e-6": lambda: (_perturbed("t_net", 1e-6, 6), 1e-6),
+        "voss+1e-6 at 1e-4 (veto)": lambda: (kern4._perturbed("voss_net", 1e-6, 3), 1e-4),
+        "miura+1e-3 at 1e-3": lambda: (kern4._perturbed("miura_ori", 1e-3, 4), 1e-3),
+        "t_net+1e-6 at 1e-6": lambda: (kern4._perturbed("t_net", 1e-6, 6), 1e-6),
         "multiconfig planar seed 228 N=5 at 1e-3": lambda: (_mc(sample_multiconfig(5, planar=True, seed=228)), 1e-3),
         "multiconfig skew seed 13 N=3 at 1e-3": lambda: (_mc(sample_multiconfig(3, planar=False, seed=13)), 1e-3),
         "soundness union of 12 single cases at 1e-6": lambda: (_union(
@@ -125,7 +114,7 @@ def test_certificate_identical_to_b52f94d(key, monkeypatch):
         _as_before(m)
         old = certify_sequence(P, F, gs, tol=tol, velocities=V)
     assert new.verdict == old.verdict and new.proof == old.proof
-    assert _dict(new) == _dict(old)
+    assert kern4._dict(new) == kern4._dict(old)
 
 
 def test_the_reference_is_the_old_code_path(monkeypatch):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import collisions_reference as reference
+from test_collisions import _flat_strip
 from algebra.collisions import CollisionOptions, check_collisions, triangle_distance
 from numeric.catalog import _miura_positions, miura_ori, t_net, voss_net
 from numeric.mesh import grid_faces
@@ -37,13 +38,6 @@ def _hinge_pair(theta):
 HINGE_F = np.array([[0, 3, 2, 1], [0, 1, 4, 5]])
 
 
-def _flat_strip(seed):
-    rng = np.random.default_rng(seed)
-    R, _ = np.linalg.qr(rng.standard_normal((3, 3)))
-    w = 0.2 + 0.3 * rng.random()
-    s = np.cumsum(0.1 + 0.2 * rng.random(3))
-    X = np.array([(0.0, y, 0.0) for y in s] + [(w, y + 0.01 * rng.standard_normal(), 0.0) for y in s])
-    return X @ R.T + rng.standard_normal(3), np.array([[0, 3, 4, 1], [1, 4, 5, 2]])
 
 
 def test_triangle_distance_bitwise_as_before():

@@ -241,6 +241,18 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
         for g in np.linalg.norm(p1 - p2, axis=-1).reshape(-1, a.size).max(axis=0):    # per vertex, as the
             gap = max(gap, float(g) / scale)                                        # march (NaN skipped alike)
         P[..., a + 1, b + 1, :] = 0.5 * (p1 + p2)
+    _place_boundary(P, (Lt, Lb, Ll, Lrt), (U, D, L, R), I, J)
+    return P, gap
+
+
+
+def _place_boundary(P, lengths, directions, I, J) -> None:
+    """The boundary vertices of ``P`` (in place) from the interior ones: the top / bottom / left / right
+    rows along their edge directions (``lengths`` = top, bottom, left, right edge lengths; ``directions``
+    = U, D, L, R), then each corner closing its face as a parallelogram (its one free choice)."""
+    Lt, Lb, Ll, Lrt = lengths
+    U, D, L, R = directions
+    m, n = P.shape[-3], P.shape[-2]
     P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[..., :, None] * U[..., 0, :, :]
     P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[..., :, None] * D[..., I - 1, :, :]
     P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[..., :, None] * L[..., :, 0, :]
@@ -248,8 +260,6 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
     for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
                                ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
         P[..., ci, cj, :] = P[..., ci, aj, :] + P[..., ai, cj, :] - P[..., ai, aj, :]
-    return P, gap
-
 
 def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
                             col_lengths=None, top=None, bottom=None, left=None,
@@ -431,13 +441,7 @@ def _place_like_last(R, D, L, U, lengths, B, m, n, r0, c0):
         Pn = 0.5 * (p1 + p2)
         P[:, a + 1, b + 1, :] = Pn[-a.size:]
         P[k, a_ + 1, b_ + 1, :] = Pn
-    P[..., 0, 1:n - 1, :] = P[..., 1, 1:n - 1, :] + Lt[..., :, None] * U[..., 0, :, :]
-    P[..., m - 1, 1:n - 1, :] = P[..., m - 2, 1:n - 1, :] + Lb[..., :, None] * D[..., I - 1, :, :]
-    P[..., 1:m - 1, 0, :] = P[..., 1:m - 1, 1, :] + Ll[..., :, None] * L[..., :, 0, :]
-    P[..., 1:m - 1, n - 1, :] = P[..., 1:m - 1, n - 2, :] + Lrt[..., :, None] * R[..., :, J - 1, :]
-    for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
-                               ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
-        P[..., ci, cj, :] = P[..., ci, aj, :] + P[..., ai, cj, :] - P[..., ai, aj, :]
+    _place_boundary(P, (Lt, Lb, Ll, Lrt), (U, D, L, R), I, J)
     return P
 
 

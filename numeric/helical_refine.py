@@ -40,7 +40,7 @@ import numpy as np
 from .errors import MeshError
 from .fd_jacobian import batched_least_squares_jac
 from .fitted_net import FittedNet, fit_distances, grid_target
-from .rigid_motion import frame_about, rotation_from_vector
+from .rigid_motion import frame_about, rotation_from_vector, tilted_axis_frames
 
 __all__ = ["HelicalFit", "fit_helical_lattice", "helical_positions", "helical_family"]
 
@@ -252,16 +252,12 @@ def _batch_residuals(T, diag, R0, o0, grid_shape):
     :func:`helical_positions` and the frame with a batch axis (Rotation and matmul per matrix, the same
     arithmetic per entry), so row b has the bits of the unbatched residual at Z[b] and numeric.fd_jacobian's
     differences are scipy's own (tests/test_fit_jacobians.py)."""
-    from scipy.spatial.transform import Rotation
     m, n = grid_shape
     i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
 
     def resid(Z):
         B = Z.shape[0]
-        rv = np.zeros((B, 3))
-        rv[:, :2] = Z[:, :2]
-        R = R0 @ Rotation.from_rotvec(rv).as_matrix()                                 # (B, 3, 3)
-        o = o0 + np.stack([R[b, :, :2] @ Z[b, 2:4] for b in range(B)])                 # (B, 3)
+        R, o = tilted_axis_frames(R0, o0, Z)                                         # (B, 3, 3), (B, 3)
         r, p0, z0, a, b, h, k = (Z[:, c, None, None] for c in range(4, 11))
         t = p0 + i * a + j * b
         Y = np.stack([r * np.cos(t), r * np.sin(t), z0 + i * h + j * k], axis=-1).reshape(B, -1, 3)

@@ -13,7 +13,7 @@ from typing import Tuple
 import numpy as np
 
 __all__ = ["proper_rigid_motion", "aligned_onto", "aligned_onto_derivative", "aligned_distance_max",
-           "rotation_from_vector", "frame_about"]
+           "rotation_from_vector", "frame_about", "tilted_axis_frames"]
 
 
 def proper_rigid_motion(A, B) -> Tuple[np.ndarray, np.ndarray]:
@@ -68,6 +68,19 @@ def rotation_from_vector(rotvec) -> np.ndarray:
     """The rotation matrix (3, 3) of a rotation vector (axis times angle; scipy's ``Rotation``)."""
     from scipy.spatial.transform import Rotation
     return Rotation.from_rotvec(rotvec).as_matrix()
+
+
+def tilted_axis_frames(R0, o0, Z):
+    """The frames ``R`` (B, 3, 3) and axis points ``o`` (B, 3) of the axis searches of the axial T-net and
+    helical-lattice fits (numeric.tnet_refine, numeric.helical_refine) for parameter rows ``Z`` (B, >= 4):
+    ``R0`` turned by the rotation vector ``(Z[:, 0], Z[:, 1], 0)`` in its own frame, ``o0`` moved by
+    ``Z[:, 2:4]`` along the turned frame's first two columns (one matrix product per row, so each row has
+    the bits of the unbatched frame)."""
+    rv = np.zeros((Z.shape[0], 3))
+    rv[:, :2] = Z[:, :2]
+    R = R0 @ rotation_from_vector(rv)
+    o = o0 + np.stack([R[b, :, :2] @ Z[b, 2:4] for b in range(Z.shape[0])])
+    return R, o
 
 
 def frame_about(axis) -> np.ndarray:

@@ -40,7 +40,7 @@ import numpy as np
 
 from .errors import MeshError
 from .fitted_net import FittedNet, fit_distances, grid_target
-from .rigid_motion import frame_about, rotation_from_vector
+from .rigid_motion import frame_about, rotation_from_vector, tilted_axis_frames
 from .tolerances import is_degenerate_length
 
 __all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions"]
@@ -234,15 +234,11 @@ def _batch_residuals(G, diag, R0, p0):
     :func:`axial_profiles` and :func:`_net` with a batch axis (Rotation, matmul and SVD per matrix, the means
     over the same axis), so that row b has the bits of the unbatched residual at Z[b]
     (tests/test_fit_jacobians.py) and numeric.fd_jacobian's differences are scipy's own."""
-    from scipy.spatial.transform import Rotation
     m, n = G.shape[:2]
 
     def resid(Z):
         B = Z.shape[0]
-        rv = np.zeros((B, 3))
-        rv[:, :2] = Z[:, :2]
-        R = R0 @ Rotation.from_rotvec(rv).as_matrix()                                 # (B, 3, 3)
-        o = p0 + np.stack([R[b, :, :2] @ Z[b, 2:] for b in range(B)])                  # (B, 3)
+        R, o = tilted_axis_frames(R0, p0, Z)                                         # (B, 3, 3), (B, 3)
         Y = (G[None] - o[:, None, None, :]) @ R[:, None]
         mu = Y[..., 2].mean(axis=-1)
         U, sv, Vt = np.linalg.svd(Y[..., :2].reshape(B, m, -1), full_matrices=False)

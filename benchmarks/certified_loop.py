@@ -139,6 +139,10 @@ def main():
     ap.add_argument("--tree", default=None, help="another checkout to measure (before/after tables)")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
+    known = tuple(dict.fromkeys((*ROWS, *COARSE, *EXTRA)))
+    unknown = sorted(set(r for r in args.rows.split(",") if r) - set(known))
+    if unknown:
+        ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(known)}")
     tree = _common.use_tree(args.tree) if args.tree else _common.ROOT
     n_mod = _common.warm_imports()
     clock = _Clock()

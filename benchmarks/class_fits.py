@@ -104,6 +104,9 @@ def main():
     ap.add_argument("--tree", default=None, help="import the project from this checkout")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
+    unknown = sorted(set(r for r in args.rows.split(",") if r) - set(TABLE_ROWS))
+    if unknown:
+        ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(TABLE_ROWS)}")
     n_mod = _common.warm_imports()
     rows = table_rows(set(args.rows.split(","))) if args.rows else {}
     if args.inputs:

@@ -95,18 +95,28 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
-    """Vertex stars from sector angles and two adjacent folds (spherical 4-bar).
+def _rotations_about_x(angle):
+    """``rotation_matrices((1, 0, 0), angle)`` (numeric.linkage, Rodrigues), the axis's cross-product matrix
+    ``K`` and ``K @ K`` made once instead of once per matrix: the same elementwise operations on the same
+    values per matrix (``K`` and ``K @ K`` are exact: 0 and +-1), the same bits (tests/test_voss_submarch.py)."""
+    dtype = np.complex128 if np.iscomplexobj(angle) else np.float64
+    k = np.array([1.0, 0.0, 0.0], dtype=dtype)
+    k = k / np.sqrt(np.sum(k * k, axis=-1, keepdims=True))
+    K = np.zeros((3, 3), dtype=dtype)
+    K[0, 1], K[0, 2] = -k[2], k[1]
+    K[1, 0], K[1, 2] = k[2], -k[0]
+    K[2, 0], K[2, 1] = -k[1], k[0]
+    t = np.asarray(angle, dtype=dtype)
+    c, s = np.cos(t), np.sin(t)
+    return np.eye(3) + s[..., None, None] * K + (1.0 - c)[..., None, None] * (K @ K)
 
-    sectors : (..., 4) ``(s_rd, s_dl, s_lu, s_ur)``; fold_right, fold_down :
-    (...,) folds of the right and down edges.  In a local frame where face
-    ``(i, j)`` has normal +z and the right edge is +x, returns a dict with unit
-    edge directions ``r, d, l, u`` (..., 3), face normals ``n`` (..., 4, 3) of
-    the faces ``(i, j), (i, j-1), (i-1, j-1), (i-1, j)``, the closure defect
-    ``gap`` = angle(l, u) - s_lu, and the folds ``fold_left``, ``fold_up`` the
-    star implies (``checks`` False: without these three, for
-    :func:`planar_mesh_positions`, which does not measure closure).
-    """
+
+def _mv(A, x):
+    return np.einsum("...ij,...j->...i", A, x)
+
+
+def _star_axes(sectors, fold_right, fold_down):
+    """The inputs of :func:`vertex_stars` broadcast, and its fixed vectors: ``(s, xr, xd, zero, ez, r, d)``."""
     s = _as_float(sectors)
     xr = _as_float(fold_right)
     xd = _as_float(fold_down)
@@ -119,16 +129,39 @@ def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
     ez = np.stack([zero, zero, one], axis=-1)
     r = np.stack([one, zero, zero], axis=-1)
     d = np.stack([np.cos(s[..., 0]), np.sin(s[..., 0]), zero], axis=-1)
-    l_flat = np.stack([np.cos(s[..., 0] + s[..., 1]), np.sin(s[..., 0] + s[..., 1]), zero], axis=-1)
+    return s, xr, xd, zero, ez, r, d
+
+
+def _star_up(s, xr, zero, ez):
+    """The up edge ``u`` and the normal ``n3`` of face ``(i-1, j)`` of :func:`vertex_stars` (the right fold)."""
     u_flat = np.stack([np.cos(s[..., 3]), -np.sin(s[..., 3]), zero], axis=-1)
-    # face (i, j) traverses the down edge towards the vertex (-d), the right edge away (+r)
-    Rd = rotation_matrices(-d, xd)
-    Rr = rotation_matrices(r, xr)
-    l = np.einsum("...ij,...j->...i", Rd, l_flat)
-    u = np.einsum("...ij,...j->...i", Rr, u_flat)
+    Rr = _rotations_about_x(xr)          # face (i, j) traverses the right edge away from the vertex (+r)
+    return _mv(Rr, u_flat), _mv(Rr, ez)
+
+
+def _star_left(s, xd, zero, ez, d):
+    """The left edge ``l`` and the normal ``n1`` of face ``(i, j-1)`` of :func:`vertex_stars` (the down fold)."""
+    l_flat = np.stack([np.cos(s[..., 0] + s[..., 1]), np.sin(s[..., 0] + s[..., 1]), zero], axis=-1)
+    Rd = rotation_matrices(-d, xd)       # face (i, j) traverses the down edge towards the vertex (-d)
+    return _mv(Rd, l_flat), _mv(Rd, ez)
+
+
+def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
+    """Vertex stars from sector angles and two adjacent folds (spherical 4-bar).
+
+    sectors : (..., 4) ``(s_rd, s_dl, s_lu, s_ur)``; fold_right, fold_down :
+    (...,) folds of the right and down edges.  In a local frame where face
+    ``(i, j)`` has normal +z and the right edge is +x, returns a dict with unit
+    edge directions ``r, d, l, u`` (..., 3), face normals ``n`` (..., 4, 3) of
+    the faces ``(i, j), (i, j-1), (i-1, j-1), (i-1, j)``, the closure defect
+    ``gap`` = angle(l, u) - s_lu, and the folds ``fold_left``, ``fold_up`` the
+    star implies (``checks`` False: without these three, for
+    :func:`planar_mesh_positions`, which does not measure closure).
+    """
+    s, xr, xd, zero, ez, r, d = _star_axes(sectors, fold_right, fold_down)
+    l, n1 = _star_left(s, xd, zero, ez, d)
+    u, n3 = _star_up(s, xr, zero, ez)
     n0 = ez
-    n1 = np.einsum("...ij,...j->...i", Rd, ez)
-    n3 = np.einsum("...ij,...j->...i", Rr, ez)
     n2 = _unit(_cross(l, u))
     star = {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2)}
     if not checks:             # the positions only (planar_mesh_positions): no closure checks
@@ -320,21 +353,40 @@ def planar_mesh_from_angles(sectors, row_folds, col_folds, *, row_lengths=None,
 
 
 def _stars_like_last(S, xr, xd):
-    """:func:`vertex_stars` (no checks) of a batch (B, I, J): the cells whose inputs equal (bit for bit) those
-    of the last batch element take its star, only the others are computed (each cell's star is elementwise
-    in its inputs: the same bits either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step
-    Jacobian every parameter moves only the cells after it (the face closure runs down and to the right):
-    about half of the stars."""
-    B = S.shape[0]
-    base = vertex_stars(S[-1], xr[-1], xd[-1], checks=False)
+    """The vertex stars of a batch (B, I, J) as the gluing of :func:`planar_mesh_positions` reads them
+    (:func:`_glue_like_last`): the cells whose inputs equal (bit for bit) those of the last batch element take
+    its star, only the others are computed (each cell's star is elementwise in its inputs: the same bits
+    either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step Jacobian every parameter moves
+    only the cells after it (the face closure runs down and to the right): about half of the stars.  Returns
+    ``(star, moved)``: ``star`` with ``r, d, u`` and the normals ``n0`` (+z), ``n3`` (B, I, J, 3) of
+    :func:`vertex_stars`, and its ``l`` and ``n1`` only where the gluing uses them: ``l_top``, ``n1_top``
+    (B, J, 3) on interior row 0, ``l_left`` (B, I, 3) on interior column 0 (the down fold's rotation, half
+    of a star's cost, is needed nowhere else)."""
+    B, I, J = S.shape[:3]
+    s, r_, d_, zero, ez, r, d = _star_axes(S[-1], xr[-1], xd[-1])
+    l, n1 = _star_left(s, d_, zero, ez, d)
+    u, n3 = _star_up(s, r_, zero, ez)
+    base = {"r": r, "d": d, "u": u, "n0": ez, "n3": n3, "l_top": l[0], "n1_top": n1[0], "l_left": l[:, 0]}
     moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
     k, a, b = np.nonzero(moved)
-    some = vertex_stars(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b], checks=False)
-    out = {}
-    for key, v in base.items():
-        full = np.empty((B,) + v.shape, dtype=np.result_type(v, some[key]))
-        full[:] = v
-        full[:-1][k, a, b] = some[key]
+    sm, xrm, xdm, zero, ez, r, d = _star_axes(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b])
+    u, n3 = _star_up(sm, xrm, zero, ez)
+    edge = (a == 0) | (b == 0)                   # the cells whose l and n1 the gluing reads
+    e = np.flatnonzero(edge)
+    l, n1 = _star_left(sm[e], xdm[e], zero[e], ez[e], d[e])
+    top, left = a[e] == 0, b[e] == 0
+    some = {"d": d, "u": u, "n3": n3}
+    dtype = np.result_type(base["u"], u)
+    out = {"r": np.broadcast_to(base["r"], (B, I, J, 3)), "n0": np.broadcast_to(base["n0"].astype(dtype), (B, I, J, 3))}
+    for key, v in some.items():
+        full = np.empty((B, I, J, 3), dtype=np.result_type(base[key], v))
+        full[:] = base[key]
+        full[:-1][k, a, b] = v
+        out[key] = full
+    for key, v, where, idx in (("l_top", l, top, b), ("n1_top", n1, top, b), ("l_left", l, left, a)):
+        full = np.empty((B,) + base[key].shape, dtype=np.result_type(base[key], v))
+        full[:] = base[key]
+        full[:-1][k[e][where], idx[e][where]] = v[where]
         out[key] = full
     return out, moved
 
@@ -377,21 +429,20 @@ def _first_moved_lengths(Ls, I, J):
 
 def _glue_like_last(st, B, I, J, r0, c0):
     """:func:`_glue_frames` (no closure) of a batch (B,) whose element ``k`` differs from the last one only
-    at interior vertices ``(a, b)``, ``a >= r0[k]`` and ``b >= c0[k]`` (:func:`_first_moved`): the frames
-    and directions of the others are copied from the last element, each computed one with the arithmetic
-    of :func:`_glue_frames` (the same bits, tests/test_fit_jacobians.py).  Returns ``R, D, L, U``."""
-    Q = np.zeros((B, I, J, 3, 3), dtype=st["l"].dtype)
+    at interior vertices ``(a, b)``, ``a >= r0[k]`` and ``b >= c0[k]`` (:func:`_first_moved`), on the stars
+    of :func:`_stars_like_last`: the frames and directions of the others are copied from the last element,
+    each computed one with the arithmetic of :func:`_glue_frames` (the same bits,
+    tests/test_fit_jacobians.py).  Returns ``R, D`` (B, I, J, 3) and ``L`` (B, I, 1, 3), ``U`` (B, 1, J, 3):
+    the placement reads the left directions on interior column 0 and the up directions on row 0 only."""
+    Q = np.zeros((B, I, J, 3, 3), dtype=st["u"].dtype)
     Q[:, 0, 0, :, :] = np.eye(3)
-    r, d, l, u, nn = st["r"], st["d"], st["l"], st["u"], st["n"]
-
-    def mv(A, x):
-        return np.einsum("...ij,...j->...i", A, x)
-
+    r, d, u, n0, n3 = st["r"], st["d"], st["u"], st["n0"], st["n3"]
+    mv = _mv
     row = np.flatnonzero(r0 == 0)                # the last element is the last index of every selection
     for b in range(J - 1):
         k = row[c0[row] <= b + 1]
-        Fv = _frame(mv(Q[k, 0, b, :, :], r[k, 0, b, :]), mv(Q[k, 0, b, :, :], nn[k, 0, b, 0, :]))
-        Fw = _frame(-l[k, 0, b + 1, :], nn[k, 0, b + 1, 1, :])
+        Fv = _frame(mv(Q[k, 0, b, :, :], r[k, 0, b, :]), mv(Q[k, 0, b, :, :], n0[k, 0, b, :]))
+        Fw = _frame(-st["l_top"][k, b + 1, :], st["n1_top"][k, b + 1, :])
         Qn = Fv @ np.swapaxes(Fw, -1, -2)
         Q[:, 0, b + 1, :, :] = Qn[-1]
         Q[k, 0, b + 1, :, :] = Qn
@@ -399,20 +450,28 @@ def _glue_like_last(st, B, I, J, r0, c0):
     for a in range(I - 1):
         k, b = np.nonzero((r0[:, None] <= a + 1) & (cols[None, :] >= c0[:, None]))
         A = Q[k, a, b, :, :]
-        Fv = _frame(-mv(A, d[k, a, b, :]), mv(A, nn[k, a, b, 0, :]))
-        Fw = _frame(u[k, a + 1, b, :], nn[k, a + 1, b, 3, :])
+        Fv = _frame(-mv(A, d[k, a, b, :]), mv(A, n0[k, a, b, :]))
+        Fw = _frame(u[k, a + 1, b, :], n3[k, a + 1, b, :])
         Qn = Fv @ np.swapaxes(Fw, -1, -2)
         Q[:, a + 1, :, :, :] = Qn[-J:]
         Q[k, a + 1, b, :, :] = Qn
     k, a, b = np.nonzero((np.arange(I)[None, :, None] >= r0[:, None, None])
                          & (cols[None, None, :] >= c0[:, None, None]))
     Qk, out = Q[k, a, b], []
-    for x in (r, d, l, u):
+    for x in (r, d):
         y = np.empty(Q.shape[:-1], dtype=np.result_type(Q, x))
         y[:] = mv(Q[-1], x[-1])
         y[k, a, b] = mv(Qk, x[k, a, b])
         out.append(y)
-    return out
+    kl, al = np.nonzero((np.arange(I)[None, :] >= r0[:, None]) & (c0[:, None] == 0))
+    L = np.empty((B, I, 1, 3), dtype=np.result_type(Q, st["l_left"]))
+    L[:, :, 0] = mv(Q[-1, :, 0], st["l_left"][-1])
+    L[kl, al, 0] = mv(Q[kl, al, 0], st["l_left"][kl, al])
+    ku, bu = np.nonzero((r0[:, None] == 0) & (cols[None, :] >= c0[:, None]))
+    U = np.empty((B, 1, J, 3), dtype=np.result_type(Q, u))
+    U[:, 0] = mv(Q[-1, 0], u[-1, 0])
+    U[ku, 0, bu] = mv(Q[ku, 0, bu], u[ku, 0, bu])
+    return out + [L, U]
 
 
 def _place_like_last(R, D, L, U, lengths, B, m, n, r0, c0):

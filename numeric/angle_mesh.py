@@ -115,6 +115,13 @@ def _mv(A, x):
     return np.einsum("...ij,...j->...i", A, x)
 
 
+def _column(A, j):
+    """``_mv(A, e_j)`` for the unit vector ``e_j`` (+x or +z of the star frames), without the products: for
+    finite ``A`` the same bits (einsum's sum ``0 + a_0 e_0 + a_1 e_1 + a_2 e_2`` adds exact zeros to ``a_j``,
+    and turns a -0 into +0, as ``+ 0.0`` does; tests/test_voss_submarch.py)."""
+    return A[..., :, j] + 0.0
+
+
 def _star_axes(sectors, fold_right, fold_down):
     """The inputs of :func:`vertex_stars` broadcast, and its fixed vectors: ``(s, xr, xd, zero, ez, r, d)``."""
     s = _as_float(sectors)
@@ -358,15 +365,15 @@ def _stars_like_last(S, xr, xd):
     its star, only the others are computed (each cell's star is elementwise in its inputs: the same bits
     either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step Jacobian every parameter moves
     only the cells after it (the face closure runs down and to the right): about half of the stars.  Returns
-    ``(star, moved)``: ``star`` with ``r, d, u`` and the normals ``n0`` (+z), ``n3`` (B, I, J, 3) of
-    :func:`vertex_stars`, and its ``l`` and ``n1`` only where the gluing uses them: ``l_top``, ``n1_top``
+    ``(star, moved)``: ``star`` with ``d, u`` and the normal ``n3`` (B, I, J, 3) of :func:`vertex_stars`
+    (``r`` and ``n0`` are +x and +z in every star frame), and its ``l`` and ``n1`` only where the gluing uses them: ``l_top``, ``n1_top``
     (B, J, 3) on interior row 0, ``l_left`` (B, I, 3) on interior column 0 (the down fold's rotation, half
     of a star's cost, is needed nowhere else)."""
     B, I, J = S.shape[:3]
     s, r_, d_, zero, ez, r, d = _star_axes(S[-1], xr[-1], xd[-1])
     l, n1 = _star_left(s, d_, zero, ez, d)
     u, n3 = _star_up(s, r_, zero, ez)
-    base = {"r": r, "d": d, "u": u, "n0": ez, "n3": n3, "l_top": l[0], "n1_top": n1[0], "l_left": l[:, 0]}
+    base = {"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0], "l_left": l[:, 0]}
     moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
     k, a, b = np.nonzero(moved)
     sm, xrm, xdm, zero, ez, r, d = _star_axes(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b])
@@ -376,8 +383,7 @@ def _stars_like_last(S, xr, xd):
     l, n1 = _star_left(sm[e], xdm[e], zero[e], ez[e], d[e])
     top, left = a[e] == 0, b[e] == 0
     some = {"d": d, "u": u, "n3": n3}
-    dtype = np.result_type(base["u"], u)
-    out = {"r": np.broadcast_to(base["r"], (B, I, J, 3)), "n0": np.broadcast_to(base["n0"].astype(dtype), (B, I, J, 3))}
+    out = {}
     for key, v in some.items():
         full = np.empty((B, I, J, 3), dtype=np.result_type(base[key], v))
         full[:] = base[key]
@@ -436,12 +442,13 @@ def _glue_like_last(st, B, I, J, r0, c0):
     the placement reads the left directions on interior column 0 and the up directions on row 0 only."""
     Q = np.zeros((B, I, J, 3, 3), dtype=st["u"].dtype)
     Q[:, 0, 0, :, :] = np.eye(3)
-    r, d, u, n0, n3 = st["r"], st["d"], st["u"], st["n0"], st["n3"]
+    d, u, n3 = st["d"], st["u"], st["n3"]
     mv = _mv
     row = np.flatnonzero(r0 == 0)                # the last element is the last index of every selection
     for b in range(J - 1):
         k = row[c0[row] <= b + 1]
-        Fv = _frame(mv(Q[k, 0, b, :, :], r[k, 0, b, :]), mv(Q[k, 0, b, :, :], n0[k, 0, b, :]))
+        A = Q[k, 0, b, :, :]                     # r = +x and n0 = +z in every star frame
+        Fv = _frame(_column(A, 0), _column(A, 2))
         Fw = _frame(-st["l_top"][k, b + 1, :], st["n1_top"][k, b + 1, :])
         Qn = Fv @ np.swapaxes(Fw, -1, -2)
         Q[:, 0, b + 1, :, :] = Qn[-1]
@@ -450,19 +457,17 @@ def _glue_like_last(st, B, I, J, r0, c0):
     for a in range(I - 1):
         k, b = np.nonzero((r0[:, None] <= a + 1) & (cols[None, :] >= c0[:, None]))
         A = Q[k, a, b, :, :]
-        Fv = _frame(-mv(A, d[k, a, b, :]), mv(A, n0[k, a, b, :]))
+        Fv = _frame(-mv(A, d[k, a, b, :]), _column(A, 2))
         Fw = _frame(u[k, a + 1, b, :], n3[k, a + 1, b, :])
         Qn = Fv @ np.swapaxes(Fw, -1, -2)
         Q[:, a + 1, :, :, :] = Qn[-J:]
         Q[k, a + 1, b, :, :] = Qn
     k, a, b = np.nonzero((np.arange(I)[None, :, None] >= r0[:, None, None])
                          & (cols[None, None, :] >= c0[:, None, None]))
-    Qk, out = Q[k, a, b], []
-    for x in (r, d):
-        y = np.empty(Q.shape[:-1], dtype=np.result_type(Q, x))
-        y[:] = mv(Q[-1], x[-1])
-        y[k, a, b] = mv(Qk, x[k, a, b])
-        out.append(y)
+    D = np.empty(Q.shape[:-1], dtype=np.result_type(Q, d))
+    D[:] = mv(Q[-1], d[-1])
+    D[k, a, b] = mv(Q[k, a, b], d[k, a, b])
+    out = [_column(Q, 0), D]                     # R = Q r, r = +x: every element (the copies alike)
     kl, al = np.nonzero((np.arange(I)[None, :] >= r0[:, None]) & (c0[:, None] == 0))
     L = np.empty((B, I, 1, 3), dtype=np.result_type(Q, st["l_left"]))
     L[:, :, 0] = mv(Q[-1, :, 0], st["l_left"][-1])

@@ -143,7 +143,7 @@ def _star_up(s, xr, zero, ez):
     """The up edge ``u`` and the normal ``n3`` of face ``(i-1, j)`` of :func:`vertex_stars` (the right fold)."""
     u_flat = np.stack([np.cos(s[..., 3]), -np.sin(s[..., 3]), zero], axis=-1)
     Rr = _rotations_about_x(xr)          # face (i, j) traverses the right edge away from the vertex (+r)
-    return _mv(Rr, u_flat), _mv(Rr, ez)
+    return _mv(Rr, u_flat), _column(Rr, 2)       # n3 = Rr ez
 
 
 def _star_left(s, xd, zero, ez, d):

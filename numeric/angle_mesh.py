@@ -440,7 +440,7 @@ def _glue_like_last(st, B, I, J, r0, c0):
     each computed one with the arithmetic of :func:`_glue_frames` (the same bits,
     tests/test_fit_jacobians.py).  Returns ``R, D`` (B, I, J, 3) and ``L`` (B, I, 1, 3), ``U`` (B, 1, J, 3):
     the placement reads the left directions on interior column 0 and the up directions on row 0 only."""
-    Q = np.zeros((B, I, J, 3, 3), dtype=st["u"].dtype)
+    Q = np.empty((B, I, J, 3, 3), dtype=st["u"].dtype)      # every frame is written below
     Q[:, 0, 0, :, :] = np.eye(3)
     d, u, n3 = st["d"], st["u"], st["n3"]
     mv = _mv

@@ -123,7 +123,7 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
     X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
                               shared_lengths=[shifted[k] for k in _LENGTH_KEYS], like_last=True)
-    return np.concatenate([X[:na], X[na + 1:]]).imag / COMPLEX_STEP
+    return np.delete(X.imag, na, axis=0) / COMPLEX_STEP      # z's own march (element na) dropped
 
 
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with

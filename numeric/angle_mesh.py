@@ -98,7 +98,7 @@ def _wrap(a):
 def _rotations_about_x(angle):
     """``rotation_matrices((1, 0, 0), angle)`` (numeric.linkage, Rodrigues), the axis's cross-product matrix
     ``K`` and ``K @ K`` made once instead of once per matrix: the same elementwise operations on the same
-    values per matrix (``K`` and ``K @ K`` are exact: 0 and +-1), the same bits (tests/test_voss_submarch.py)."""
+    values per matrix (``K`` and ``K @ K`` are exact: 0 and +-1), the same bits (tests/test_voss_stars7.py)."""
     dtype = np.complex128 if np.iscomplexobj(angle) else np.float64
     k = np.array([1.0, 0.0, 0.0], dtype=dtype)
     k = k / np.sqrt(np.sum(k * k, axis=-1, keepdims=True))
@@ -118,7 +118,7 @@ def _mv(A, x):
 def _column(A, j):
     """``_mv(A, e_j)`` for the unit vector ``e_j`` (+x or +z of the star frames), without the products: for
     finite ``A`` the same bits (einsum's sum ``0 + a_0 e_0 + a_1 e_1 + a_2 e_2`` adds exact zeros to ``a_j``,
-    and turns a -0 into +0, as ``+ 0.0`` does; tests/test_voss_submarch.py)."""
+    and turns a -0 into +0, as ``+ 0.0`` does; tests/test_voss_stars7.py)."""
     return A[..., :, j] + 0.0
 
 
@@ -366,17 +366,17 @@ def _stars_like_last(S, xr, xd):
     either way, tests/test_fit_jacobians.py).  In the Voss fit's complex-step Jacobian every parameter moves
     only the cells after it (the face closure runs down and to the right): about half of the stars.  Returns
     ``(star, moved)``: ``star`` with ``d, u`` and the normal ``n3`` (B, I, J, 3) of :func:`vertex_stars`
-    (``r`` and ``n0`` are +x and +z in every star frame), and its ``l`` and ``n1`` only where the gluing uses them: ``l_top``, ``n1_top``
-    (B, J, 3) on interior row 0, ``l_left`` (B, I, 3) on interior column 0 (the down fold's rotation, half
-    of a star's cost, is needed nowhere else)."""
+    (``r`` and ``n0`` are +x and +z in every star frame), and its ``l`` and ``n1`` only where the gluing
+    reads them: ``l_top``, ``n1_top`` (B, J, 3) on interior row 0, ``l_left`` (B, I, 3) on interior column 0
+    (the down fold's rotation, half of a star's cost, is needed nowhere else; tests/test_voss_stars7.py)."""
     B, I, J = S.shape[:3]
-    s, r_, d_, zero, ez, r, d = _star_axes(S[-1], xr[-1], xd[-1])
-    l, n1 = _star_left(s, d_, zero, ez, d)
-    u, n3 = _star_up(s, r_, zero, ez)
+    s, xr0, xd0, zero, ez, _, d = _star_axes(S[-1], xr[-1], xd[-1])
+    l, n1 = _star_left(s, xd0, zero, ez, d)
+    u, n3 = _star_up(s, xr0, zero, ez)
     base = {"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0], "l_left": l[:, 0]}
     moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
     k, a, b = np.nonzero(moved)
-    sm, xrm, xdm, zero, ez, r, d = _star_axes(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b])
+    sm, xrm, xdm, zero, ez, _, d = _star_axes(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b])
     u, n3 = _star_up(sm, xrm, zero, ez)
     edge = (a == 0) | (b == 0)                   # the cells whose l and n1 the gluing reads
     e = np.flatnonzero(edge)

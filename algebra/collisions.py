@@ -704,10 +704,16 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None):
+def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None,
+              ends_at=(True, True)):
     """Earliest contact on the motion from X0 (position k) to X1, and the
     static summary at X0 (and X1).  Returns (event or None, summaries, info, end):
-    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1."""
+    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1.
+    ``ends_at``: whether X0 / X1 are positions of the sequence.  Only there is the summary
+    (closest approach) reported, so only there is the minimum gap settled exactly; a piece's
+    inner end needs exact gaps only where the bisection uses them (the settled extra values
+    belong to pairs the first test of :func:`_first_contact` drops either way: their lower
+    bounds already prove them apart)."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
     hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
     i, j = _box_pairs(lo, hi)
@@ -730,10 +736,10 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, 
             lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
             lb1 = lb0
         undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True,
-                           lb=lb0, cache=c0)
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided,
+                           settle=ends_at[0], lb=lb0, cache=c0)
         g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=True, lb=lb1, cache=c1) if moving else g0
+                           settle=ends_at[1], lb=lb1, cache=c1) if moving else g0
         ends.append((g0, g1))
         if moving:
             ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
@@ -804,7 +810,8 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     end = None          # exact gaps at the end of the previous piece (_EndGaps), the start of this one
     for k, sa, sb, X0, X1, moving in steps:
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end)
+        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end,
+                                                       ends_at=(sa == 0, sb == 1))
         n_pairs += npairs
         n_cubics += ncub
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

@@ -5,6 +5,7 @@ Run:  python benchmarks/certified_loop.py [--rows 17a,17b,17c,18b,18c,f17a,f22,f
 
 Per row, the route that certifies it:
   17a            table1's interpolation row (N = 4, the loop densifies to Theorem 3.2's count)
+  5/23l 16a 16c 18a  table1's other flexion rows (their ``certify``: the certified loop of the row's flexion)
   17b 17c 18b 18c  (also 16b 16d 23r)  table1's class route (qmm.pipelines.class_refine.class_refinement: the class fits,
                  then the certified loop of the nearest class's exact flexion)
   f17a f22 f5/23l  benchmarks/flex_table1.py's flexion rows at N = 20 (solve + certified loop)
@@ -28,6 +29,8 @@ import time
 import _common  # noqa: E402,I001  (benchmarks/_common.py: the repository and benchmarks/ on sys.path)
 
 ROWS = ("17a", "17b", "17c", "18b", "18c", "f17a", "f22", "f5/23l")
+#: table1 rows certified as computed (table1.certify: the row's own flexion, no class route).
+DIRECT = ("17a", "5/23l", "16a", "16c", "18a")
 #: Inputs not in Table 1 (``--rows x...``): another seed of a catalogue class refined in its class, a
 #: rigid mesh that must stay rigid, and a flexion through Miura-ori's flat-folded state (self-intersecting:
 #: its collision must still be reported).
@@ -88,8 +91,8 @@ def _route(name, cache):
                                 solve=StageTime(res.time, res.iterations, 1))
         return pr, time.process_time() - c0
     import table1
-    if name == "17a":
-        row = table1.build_rows(["17a"])[0]         # its cpu: the interpolation alone (table1's column)
+    if name in DIRECT:
+        row = table1.build_rows([name])[0]          # its cpu: the solve alone (table1's column)
         c0 = time.process_time()
         pr = table1.certify(row)[0]
         return pr, row.cpu + time.process_time() - c0
@@ -139,7 +142,7 @@ def main():
     ap.add_argument("--tree", default=None, help="another checkout to measure (before/after tables)")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
-    known = tuple(dict.fromkeys((*ROWS, *COARSE, *EXTRA)))
+    known = tuple(dict.fromkeys((*ROWS, *DIRECT, *COARSE, *EXTRA)))
     unknown = sorted(set(r for r in args.rows.split(",") if r) - set(known))
     if unknown:
         ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(known)}")

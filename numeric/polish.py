@@ -27,7 +27,11 @@ Steps (``PolishOptions.step``)
   singular value shrinks with the distance to the solution set, does not
   disturb the step) up to ``dense_limit`` free variables, "normal" above: the
   polish as it was, and the default of the small fixed-base position problems
-  (one position against M_0, the handle continuation's corrector).
+  (one position against M_0, the handle continuation's corrector).  With
+  ``dense_qr`` (default) the full step is the same truncated-SVD solution
+  computed by a pivoted QR (numeric.minimum_norm) whenever its gap test makes the
+  SVD's rank certain: 36 against 123 ms at 896 x 495 (row 16d), the positions
+  after the step bitwise as with the SVD there (loop7).
 - "lsmr" / "lsmr-warm": scipy's LSMR on ``J`` with ``damp = rt sigma``
   (no squared condition), from zero (minimum-norm) or warm-started from the
   previous step; "qr": SuiteSparseQR through the optional ``sparseqr``.
@@ -110,8 +114,9 @@ target ``handle = (i, j, d)``): the corrector of the handle continuation.
 
 ``sequence_derivatives(positions, faces, *, order=2, velocities=None, ...)``
 -> ``(velocities, accelerations, [StageReport])``: the derivatives stage alone
-(per position one dense SVD of (13) + volume rows + (18): D1 is the start
-projected onto the null space, D2 the pseudo-inverse solution of (15), whose
+(per position one dense SVD of (13) + volume rows + (18) -- computed through a
+rank-revealing QR where that certifies the SVD's rank, numeric.minimum_norm --: D1 is
+the start projected onto the null space, D2 the pseudo-inverse solution of (15), whose
 D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal).
 
 ``flexion_basis(X, faces, fixed_face=0) -> (basis (k, nV, 3), singular values)``:
@@ -172,6 +177,7 @@ from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
 from .lm import normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
+from .minimum_norm import rank_revealing_qr
 from .problem import Problem, VariableLayout, position_partition
 from .residuals import (CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm, CPlanar, CVol, CVolDot,
                         face_pairs)
@@ -227,6 +233,10 @@ class PolishOptions:
         (numeric.metrics.face_planarity) is at most ``planar_tol``
         (``POLISH_PLANAR_INPUT_TOL``), else those planar to ``planar_face_tol``
         (``POLISH_PLANAR_FACE_TOL``).
+    dense_qr : compute the dense truncated-SVD steps and the derivatives stage's null space
+        and pseudo-inverse through a rank-revealing QR (numeric.minimum_norm: the same rank,
+        the same step to rounding, a third of the time) wherever its gap test makes the rank
+        certain, the SVD elsewhere; False: the SVD always (as before loop7).
     step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
         truncated SVD up to ``dense_limit`` free variables, "normal" above),
         "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
@@ -249,6 +259,7 @@ class PolishOptions:
     planar_tol: float = POLISH_PLANAR_INPUT_TOL
     planar_face_tol: float = POLISH_PLANAR_FACE_TOL
     step: str = "auto"
+    dense_qr: bool = True
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
@@ -375,8 +386,13 @@ class _Stepper:
         if self.n == 0:
             return
         if self.dense:
-            U, self.s, self.Vt = np.linalg.svd(J.toarray(), full_matrices=False)
-            self.b = U.T @ r
+            Jd = J.toarray()
+            # the full step (factor 1) through a rank-revealing QR where its rank is certain; the
+            # SVD for the retries at coarser truncation (rare) or when the QR cannot tell the rank
+            self.qr = rank_revealing_qr(Jd, opts.rank_rtol) if opts.dense_qr else None
+            self.Jd, self.s = Jd, None
+            if self.qr is None:
+                self._svd()
         elif self.kind == "normal":
             self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
             d = self.A.diagonal()
@@ -388,11 +404,20 @@ class _Stepper:
         else:
             self.dmax = float(np.asarray(J.multiply(J).sum(axis=0)).max())
 
+    def _svd(self):
+        U, self.s, self.Vt = np.linalg.svd(self.Jd, full_matrices=False)
+        self.b = U.T @ self.r
+
     def step(self, factor: float) -> Optional[np.ndarray]:
         if self.n == 0:
             return np.zeros(0)
         rt = self.opts.rank_rtol * factor
         if self.dense:
+            if factor == 1.0 and self.qr is not None:
+                self.rank = self.qr.rank
+                return -self.qr.solve(self.r)
+            if self.s is None:
+                self._svd()
             if self.s.size == 0 or self.s[0] == 0 or rt >= 1:
                 return None
             keep = self.s > rt * self.s[0]
@@ -907,7 +932,11 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     ``A``.  So ``D1`` = the projection of the start ``t`` onto ``null(A)``,
     (17)-normalised, and ``D2 = -A^+ b(D1)`` (truncated pseudo-inverse):
     exact when the position is 1st (2nd) order flexible along ``t``.  ``nullity``: a list
-    that receives the nullity of ``A`` (the count of :func:`flexion_basis`) when the SVD ran."""
+    that receives the nullity of ``A`` (the count of :func:`flexion_basis`) when the SVD ran.
+    With ``opts.dense_qr`` the rank, null space and pseudo-inverse come from a pivoted QR
+    where its gap test certifies the SVD's rank (numeric.minimum_norm; 16d: 35 against 92 ms
+    per position; velocities within 2e-13, accelerations within 1e-12 relative of the SVD's,
+    (13)/(15) residuals as small), else from the SVD as before."""
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None
@@ -920,6 +949,19 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     f0 = np.asarray(F)[opts.fixed_face]
     rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
     A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
+    qrf = rank_revealing_qr(A, opts.rank_rtol) if opts.dense_qr else None
+    if qrf is not None:
+        # the SVD's rank, null space and truncated pseudo-inverse through the pivoted QR
+        # (numeric.minimum_norm: the same rank; the same projection and D2 to rounding)
+        if nullity is not None:
+            nullity.append(qrf.nullity)
+        if not qrf.nullity:
+            return None
+        Nb = qrf.null_basis().T
+        d1 = Nb.T @ (Nb @ t.ravel())
+        if np.linalg.norm(d1) > 0:
+            return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
+        nullity = None          # the start is orthogonal to the null space: the SVD's choice below
     # the whole right singular basis (the null space) needs full matrices only when A is wide
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
@@ -934,6 +976,16 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     d1 = Nb.T @ (Nb @ t.ravel())
     if not np.linalg.norm(d1) > 0:
         d1 = Nb[0].copy()
+    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
+    return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0,
+                              lambda b: -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep])))
+
+
+def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
+    """``(D1, D2)`` of :func:`_linear_derivatives`: ``d1`` (17)-normalised and, for order 2,
+    ``D2 = pinv(b(D1))`` (``pinv``: minus the truncated pseudo-inverse applied to the
+    right-hand side of c_fl,2, the 2nd-order volume rows and c_fix^2)."""
+    nV = Xk.shape[0]
     d1 = (d1 / np.sqrt(np.mean(np.sum(d1.reshape(nV, 3) ** 2, axis=1)))).reshape(nV, 3)
     if order < 2:
         return d1, None
@@ -941,9 +993,7 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     z[lay.index("D1").ravel()] = d1.ravel()
     rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
     b = np.concatenate([blk.residuals(z) for blk in rows2])
-    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
-    d2 = -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep]))
-    return d1, d2.reshape(nV, 3)
+    return d1, pinv(b).reshape(nV, 3)
 
 
 def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):

@@ -28,7 +28,7 @@ Steps (``PolishOptions.step``)
   disturb the step) up to ``dense_limit`` free variables, "normal" above: the
   polish as it was, and the default of the small fixed-base position problems
   (one position against M_0, the handle continuation's corrector).  With
-  ``dense_qr`` (default) the full step is the same truncated-SVD solution
+  ``dense_qr`` the full step is the same truncated-SVD solution
   computed by a pivoted QR (numeric.minimum_norm) whenever its gap test makes the
   SVD's rank certain: 36 against 123 ms at 896 x 495 (row 16d), the positions
   after the step bitwise as with the SVD there (loop7).
@@ -236,7 +236,11 @@ class PolishOptions:
     dense_qr : compute the dense truncated-SVD steps and the derivatives stage's null space
         and pseudo-inverse through a rank-revealing QR (numeric.minimum_norm: the same rank,
         the same step to rounding, a third of the time) wherever its gap test makes the rank
-        certain, the SVD elsewhere; False: the SVD always (as before loop7).
+        certain, the SVD elsewhere.  Default False (the SVD always, every bit as before); the
+        certified loop's polish of a sequence with M_0 held turns it on
+        (qmm.pipelines.polishing).  Not for the shape-free polishes: their joint stage starts
+        from the derivatives stage's output and amplifies its rounding (row 17a at N = 11:
+        derivatives 1e-13 apart became positions 4.5e-12 apart, E_max 6.4e-15 -> 6.5e-15).
     step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
         truncated SVD up to ``dense_limit`` free variables, "normal" above),
         "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
@@ -259,7 +263,7 @@ class PolishOptions:
     planar_tol: float = POLISH_PLANAR_INPUT_TOL
     planar_face_tol: float = POLISH_PLANAR_FACE_TOL
     step: str = "auto"
-    dense_qr: bool = True
+    dense_qr: bool = False
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):

@@ -108,3 +108,17 @@ def test_rigid_mesh_stays_unconverged_with_the_same_diagnosis():
     assert [s.status for s in a.stages] == [s.status for s in b.stages]
     assert [s.rank for s in a.stages] == [s.rank for s in b.stages]
     assert a.nontrivial_flexions == b.nontrivial_flexions
+
+
+def test_the_certified_loop_polishes_with_the_qr_only_with_m0_held():
+    """qmm.pipelines.polishing: M_0 held -> dense_qr on; the shape free -> the SVD (bits as before)."""
+    from qmm.pipelines.polishing import polish
+    seq = catalog.voss_net(4, 4, seed=3, n_positions=4)
+    P = _perturbed(seq, 1e-9, 2)
+    from numeric import MeshSequence
+    s = MeshSequence(P, seq.faces, seq.grid_shape, velocities=seq.velocities, accelerations=seq.accelerations)
+    for free, qr in ((False, True), (True, False)):
+        got = polish(s, 0, free_shape=free).sequence
+        ref = polish_sequence(P, seq.faces, free_shape=free, velocities=seq.velocities,
+                              accelerations=seq.accelerations, options=PolishOptions(dense_qr=qr))
+        assert np.array_equal(got.velocities, ref.velocities) and np.array_equal(got.accelerations, ref.accelerations)

@@ -46,9 +46,12 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
         from numeric import polish as npolish
     except ImportError:
         return PolishOutcome(seq, 0, 0.0, False, "numeric.polish is not available", available=False)
-    res = npolish.polish_sequence(seq.positions, seq.faces, reference=reference,
-                                  free_shape=bool(free_base or free_shape), velocities=seq.velocities,
-                                  accelerations=seq.accelerations)
+    free = bool(free_base or free_shape)
+    # M_0 held: the dense steps and derivatives through the pivoted QR where it certifies the SVD's rank
+    # (numeric.minimum_norm; the same rank, the same results to rounding, a third of the time)
+    res = npolish.polish_sequence(seq.positions, seq.faces, reference=reference, free_shape=free,
+                                  velocities=seq.velocities, accelerations=seq.accelerations,
+                                  options=npolish.PolishOptions(dense_qr=not free))
     from numeric import MeshError, MeshSequence
     from numeric.metrics import isometry_metrics
     P = np.array(res.positions, dtype=np.float64)

@@ -119,3 +119,63 @@ def test_table1_final_sequences_same_report():
     for name in ("f17a", "f5_23l", "t17a", "r23r", "c18c"):
         statuses[name] = _same(d[name + "_P"], d[name + "_F"]).status
     assert statuses["r23r"] == "collision" and statuses["f17a"] == "collision-free"
+
+
+# ----------------------------------------------------------------------------- loop7: sharper lower bounds
+
+def _pairs_of(n, rng, shared):
+    from algebra.collisions import _Pairs
+    vi = rng.permutation(6 * n).reshape(n, 6)
+    if shared:
+        vi[:, 3] = vi[:, 0]                       # triangle j starts with the shared vertex of i
+    return _Pairs(np.arange(n), np.arange(n) + n, vi[:, :3], vi[:, 3:])
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_lower_bounds_never_exceed_the_exact_gaps(shared):
+    """The centroid-axis bound (loop7) beside the balls and planes: below the exact gap on random,
+    thin, nearly coplanar and nearly touching triangle pairs (the decisions rest on it)."""
+    from algebra.collisions import _gaps, _lower_gaps
+    rng = np.random.default_rng(7 + shared)
+    n = 600
+    pairs = _pairs_of(n, rng, shared)
+    X = rng.normal(size=(6 * n, 3))
+    cases = [X, X * [1.0, 1.0, 1e-9],                                      # nearly coplanar
+             X * [1.0, 1e-3, 1.0] + rng.normal(scale=3.0, size=(1, 3))]  # thin triangles
+    # nearly touching: triangle j moved towards i by its gap, again and again (a move by the gap never
+    # makes them cross: the gap is 1-Lipschitz in the move), until they nearly touch
+    Y = X.copy()
+    ci, cj = X[pairs.vi].mean(1), X[pairs.vj].mean(1)
+    u = (ci - cj) / np.linalg.norm(ci - cj, axis=1, keepdims=True)
+    if not shared:
+        for _ in range(25):
+            g = _gaps(pairs, Y, Y, np.zeros(n), shared)
+            Y[pairs.vj.ravel()] += np.repeat(g[:, None] * u, 3, 0)
+    cases.append(Y)
+    for Z in cases:
+        Z1 = Z + rng.normal(scale=0.3, size=Z.shape)
+        for s in (rng.uniform(size=n), np.zeros(n)):          # along a motion, and at the position
+            lb = _lower_gaps(pairs, Z, Z1, s, shared)
+            ex = _gaps(pairs, Z, Z1, s, shared)
+            assert np.all(lb <= ex + 1e-12 * (1 + np.abs(ex))), float((lb - ex).max())
+    ex = _gaps(pairs, Y, Y, np.zeros(n), shared)
+    assert shared or np.median(ex) < 1e-6                    # the touching case does touch
+
+
+def test_large_motions_many_pieces_same_report():
+    """Motions of several mean edge lengths per step (many broad-phase pieces, the pieces' inner ends
+    unsettled), with and without meetings, and a fine net folding until its faces nearly touch."""
+    rng = np.random.default_rng(21)
+    statuses = set()
+    for seq in (t_net(4, 6, seed=5, n_positions=5, t_range=(0.25, 3.0)),
+                voss_net(5, 5, seed=4, n_positions=5, fold=1.2)):
+        P, F = seq.positions, seq.faces
+        statuses.add(_same(P, F).status)
+        statuses.add(_same(P + rng.normal(scale=1e-3, size=P.shape), F).status)
+        far = np.stack([P[0], P[0] + rng.normal(scale=2.0, size=P[0].shape)])
+        statuses.add(_same(far, F).status)
+        statuses.add(_same(P[::-1], F, CollisionOptions(contact_tol=1e-2)).status)
+    gamma = np.pi / 3
+    tight = miura_ori(4, 4, n_positions=6, t_range=(0.6 * gamma, (1 - 1e-7) * gamma))
+    statuses.add(_same(tight.positions, tight.faces).status)
+    assert statuses == {"collision", "collision-free"}

@@ -24,9 +24,13 @@ three at a third of the cost (measured on the 896 x 495 and 908 x 495 matrices o
   as small (tests/test_minimum_norm.py).
 - **minimum-norm solution**: the basic solution ``P [R11^{-1} (Q^T b)_1; 0]`` with its null-space
   part removed (every solution of the rank-``r`` system differs from it by a null vector):
-  the same solution as ``V_r S_r^{-1} U_r^T b`` to ``||R22|| / sigma_r^2`` relative (1e-12 on
-  16d's derivatives; for a positions step of size 1e-9 that is far below the last bit of the
-  positions it moves: 16d's polished positions come out bitwise as with the SVD).
+  within :meth:`RankRevealingQR.deviation` (``3 ||R22|| ||b|| / sigma_r^2``, Wedin's bound) of
+  ``V_r S_r^{-1} U_r^T b`` (measured 1e-12 relative on 16d's derivatives).  numeric.polish takes a
+  Gauss-Newton step from the QR only when that bound is below half the last bit of the
+  positions it moves (16d: a step of 1e-9, bound ~3e-17; the polished positions come out
+  bitwise as with the SVD), else from the SVD: far from the solution set, where the flexion's
+  singular value is small but kept, the two steps differ by more (row 17a at N = 11: 1e-7 of a
+  step) and the positions would land elsewhere on the solution curve.
 
 Libraries: numpy.linalg.svd (gesdd: already the QR-preconditioned path for tall enough
 matrices, not taken at these shapes, ``m < 11 n / 6``), scipy.linalg.svd(gesvd) 306 ms, scipy's
@@ -63,10 +67,21 @@ class RankRevealingQR:
     perm: np.ndarray           # column permutation: A[:, perm] = Q R
     R11_inv: np.ndarray        # (r, r)
     T: np.ndarray              # R11^{-1} R12, (r, n - r)
+    tail: float = 0.0          # ||R22||_F >= sigma_{r+1}(A)
+    sigma_r: float = 0.0       # 1 / ||R11^{-1}||_F <= sigma_r(A)
 
     @property
     def nullity(self) -> int:
         return int(self.shape[1] - self.rank)
+
+    def deviation(self, b_norm: float) -> float:
+        """A bound on ``||x - x_svd||`` for ``x = solve(b)`` and the truncated SVD's ``x_svd``
+        (``||b|| = b_norm``): both are pseudo-inverse solutions of rank-r matrices within
+        ``2 ||R22||`` of each other, so (Wedin) ``||x - x_svd|| <= sqrt(2) 2 ||R22|| ||b|| /
+        sigma_r^2``; the factor 3 covers ``sqrt(2) 2`` and the rounding of both."""
+        if self.nullity == 0 and self.tail == 0.0:
+            return 0.0
+        return 3.0 * self.tail * float(b_norm) / self.sigma_r ** 2
 
     def _unpermute(self, Y):
         out = np.empty_like(Y)
@@ -124,4 +139,4 @@ def rank_revealing_qr(A, rtol: float) -> Optional[RankRevealingQR]:
     tail = float(np.linalg.norm(R[r:, r:])) if r < k else 0.0
     if not (sr_lower > GAP_MARGIN * rtol * smax_upper and tail <= rtol * d[0] / GAP_MARGIN):
         return None
-    return RankRevealingQR((m, n), r, h[:, :k], tau, perm, inv, inv @ R[:r, r:])
+    return RankRevealingQR((m, n), r, h[:, :k], tau, perm, inv, inv @ R[:r, r:], tail, sr_lower)

@@ -366,6 +366,8 @@ class PolishResult:
 
 # ----------------------------------------------------------------------------- the engine
 
+_EPS = float(np.finfo(np.float64).eps)
+
 #: Truncation levels tried in turn when a step does not reduce ``||c||``
 #: (factors on ``rank_rtol``): a trust region on the minimum-norm step.
 _CUT_FACTORS = (1.0, 1e2, 1e4, 1e6)
@@ -378,8 +380,9 @@ class _Stepper:
     sparse QR."""
 
     def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None,
-                 solver=None):
+                 solver=None, x_scale: Optional[float] = None):
         self.n = J.shape[1]
+        self.x_scale = x_scale
         self.opts = opts
         self.rank = None
         self.J, self.r, self.warm = J, r, warm
@@ -393,7 +396,8 @@ class _Stepper:
             Jd = J.toarray()
             # the full step (factor 1) through a rank-revealing QR where its rank is certain; the
             # SVD for the retries at coarser truncation (rare) or when the QR cannot tell the rank
-            self.qr = rank_revealing_qr(Jd, opts.rank_rtol) if opts.dense_qr else None
+            self.qr = (rank_revealing_qr(Jd, opts.rank_rtol) if opts.dense_qr and x_scale is not None
+                       else None)
             self.Jd, self.s = Jd, None
             if self.qr is None:
                 self._svd()
@@ -418,8 +422,12 @@ class _Stepper:
         rt = self.opts.rank_rtol * factor
         if self.dense:
             if factor == 1.0 and self.qr is not None:
-                self.rank = self.qr.rank
-                return -self.qr.solve(self.r)
+                h = -self.qr.solve(self.r)
+                # the SVD's step to below half the last bit of the positions it moves (minimum_norm)
+                if self.qr.deviation(float(np.linalg.norm(self.r))) <= 0.5 * _EPS * self.x_scale:
+                    self.rank = self.qr.rank
+                    return h
+                self.qr = None
             if self.s is None:
                 self._svd()
             if self.s.size == 0 or self.s[0] == 0 or rt >= 1:
@@ -524,7 +532,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if len(hist) > w and hist[-1] > opts.stall_factor * hist[-1 - w]:
             status = "stalled"
             break
-        stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver)
+        stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
+                           x_scale=float(np.abs(x).max(initial=0.0)))
         solver = getattr(stepper, "solve", solver)
         xn = _descent(prob, stepper, x, nr)
         it += 1

@@ -122,3 +122,17 @@ def test_the_certified_loop_polishes_with_the_qr_only_with_m0_held():
         ref = polish_sequence(P, seq.faces, free_shape=free, velocities=seq.velocities,
                               accelerations=seq.accelerations, options=PolishOptions(dense_qr=qr))
         assert np.array_equal(got.velocities, ref.velocities) and np.array_equal(got.accelerations, ref.accelerations)
+
+
+@pytest.mark.parametrize("tail", [1e-14, 1e-12, 1e-10])
+def test_deviation_bounds_the_distance_to_the_svd_solution(tail):
+    """Wedin's bound (RankRevealingQR.deviation): the QR's rank-r solution within it of the SVD's."""
+    rng = np.random.default_rng(int(-np.log10(tail)))
+    for shape, rank in (((80, 50), 44), ((50, 70), 40)):
+        A = _matrix(*shape, rank, rng, tail=tail, low=1e-2)
+        f = rank_revealing_qr(A, RT)
+        assert f is not None and f.rank == rank
+        _, _, pinv = _svd_reference(A)
+        for _ in range(5):
+            b = rng.normal(size=shape[0])
+            assert np.linalg.norm(f.solve(b) - pinv(b)) <= f.deviation(np.linalg.norm(b))

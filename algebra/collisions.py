@@ -497,6 +497,55 @@ def _lower_gaps(pairs, X0, X1, s, shared):
     return np.minimum(lb[0], lb[1])
 
 
+def _triangle_frames(X, T):
+    """Per triangle of ``T`` at configuration ``X``: centroid (nT, 3), centroid-ball radius (nT,),
+    unit normal (nT, 3) and plane offset ``<n, v0>`` (nT,): what :func:`_end_lower_gaps` needs of
+    each triangle, computed once per configuration instead of once per pair."""
+    P = X[T]
+    c = P.mean(1)
+    r = _norm(P - c[:, None, :]).max(1)
+    nrm = _cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+    nrm = nrm / np.maximum(_norm(nrm), _TINY)[:, None]
+    return c, r, nrm, _dot(nrm, P[:, 0])
+
+
+def _hull_gap(P, cp, rp, Q, cq, rq):
+    """The ball and centroid-axis bounds of :func:`_ball_gap` for point sets P (M, k, 3), Q (M, l, 3)
+    with their centroids and ball radii given."""
+    u = cq - cp
+    d = _norm(u)
+    u = u / np.maximum(d, _TINY)[:, None]
+    axis = np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    return np.maximum(d - rp - rq, axis)
+
+
+def _side_gap(P, nrm, off):
+    """:func:`_plane_gap` of point sets P (M, k, 3) against planes ``<n, x> = off`` (unit n)."""
+    d = np.einsum("mki,mi->mk", P, nrm) - off[:, None]
+    lo, hi = d.min(1), d.max(1)
+    return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
+
+
+def _end_lower_gaps(pairs, X, shared, frames):
+    """:func:`_lower_gaps` at a configuration ``X`` (a piece's end) from the triangles' frames
+    (:func:`_triangle_frames`): the same three bounds (balls, centroid axis, planes), each triangle's
+    centroid, radius and plane computed once (they differ from the per-pair values only in rounding;
+    any valid lower bound leaves the decisions as they were, see :func:`_lower_gaps`)."""
+    c, r, nrm, off = frames
+    i, j = pairs.i, pairs.j
+    A, B = X[pairs.vi], X[pairs.vj]
+    if not shared:
+        return np.maximum(np.maximum(_hull_gap(A, c[i], r[i], B, c[j], r[j]), _side_gap(B, nrm[i], off[i])),
+                          _side_gap(A, nrm[j], off[j]))
+    out = None
+    for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
+        ce = E.mean(1)
+        re = _norm(E - ce[:, None, :]).max(1)
+        g = np.maximum(_hull_gap(E, ce, re, Tt, c[t], r[t]), _side_gap(E, nrm[t], off[t]))
+        out = g if out is None else np.minimum(out, g)
+    return out
+
+
 def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):
     """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower
     bound.  ``settle``: also make the minimum exact, evaluating the other
@@ -547,6 +596,7 @@ class _EndGaps:
 
     def __init__(self, n_triangles, X, previous=None):
         self.nT, self.X = int(n_triangles), X
+        self._frames = None
         self.tables = {"exact": ([], []), "lower": ([], [])}
         self.prev = {}
         if previous is None:
@@ -583,6 +633,12 @@ class _EndGaps:
 
     def lower(self, pairs, compute):
         return self._values("lower", pairs, np.arange(pairs.i.size), compute)
+
+    def frames(self, T):
+        """The triangles' frames at this end (:func:`_triangle_frames`), computed once."""
+        if self._frames is None:
+            self._frames = _triangle_frames(self.X, T)
+        return self._frames
 
 
 def _subset(pairs, m):
@@ -736,10 +792,10 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, 
         n = cls.i.size
         L = _lipschitz(cls, D)
         if moving:
-            lb0 = c0.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.zeros(sub.size), shared))
-            lb1 = c1.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.ones(sub.size), shared))
+            lb0 = c0.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X0, shared, c0.frames(T)))
+            lb1 = c1.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X1, shared, c1.frames(T)))
         else:
-            lb0 = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+            lb0 = _end_lower_gaps(cls, X0, shared, _triangle_frames(X0, T))
             lb1 = lb0
         undecided = lb0 + lb1 - L <= 2 * tol
         g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided,

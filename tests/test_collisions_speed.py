@@ -135,7 +135,7 @@ def _pairs_of(n, rng, shared):
 def test_lower_bounds_never_exceed_the_exact_gaps(shared):
     """The centroid-axis bound (loop7) beside the balls and planes: below the exact gap on random,
     thin, nearly coplanar and nearly touching triangle pairs (the decisions rest on it)."""
-    from algebra.collisions import _gaps, _lower_gaps
+    from algebra.collisions import _end_lower_gaps, _gaps, _lower_gaps, _triangle_frames
     rng = np.random.default_rng(7 + shared)
     n = 600
     pairs = _pairs_of(n, rng, shared)
@@ -158,6 +158,12 @@ def test_lower_bounds_never_exceed_the_exact_gaps(shared):
             lb = _lower_gaps(pairs, Z, Z1, s, shared)
             ex = _gaps(pairs, Z, Z1, s, shared)
             assert np.all(lb <= ex + 1e-12 * (1 + np.abs(ex))), float((lb - ex).max())
+        # at a piece's end, from the triangles' frames
+        T = np.concatenate([pairs.vi, pairs.vj])
+        lb = _end_lower_gaps(pairs, Z, shared, _triangle_frames(Z, T))
+        ex = _gaps(pairs, Z, Z, np.zeros(n), shared)
+        assert np.all(lb <= ex + 1e-12 * (1 + np.abs(ex))), float((lb - ex).max())
+        assert np.any(lb > 0)                                     # the bound decides something
     ex = _gaps(pairs, Y, Y, np.zeros(n), shared)
     assert shared or np.median(ex) < 1e-6                    # the touching case does touch
 

@@ -105,6 +105,18 @@ N = 11), 0.39-0.42 -> 0.19 s (17c, 18c: 169 vertices, N = 4), 3.79 -> 1.31 s
 (16d's T-net: 92 pieces).  FCL's broad phase alone (0.05 s for 5,000
 triangles, above) would be a third to half of the whole check at these sizes,
 and its narrow phase cannot replace the predicates: not used.
+
+loop7: the closest approach is settled exactly only at the positions (the only
+ends whose summary is reported; a piece's inner end needs exact gaps only where
+the bisection uses them); the cheap lower bounds gained the separation along the
+line of the two centroids (on 16d it decides 97 % of the pairs the balls and
+planes left to the exact distance: 141k -> 3.6k exact pair gaps) and are
+computed at a piece's ends from per-triangle frames (centroid, radius, plane once
+per configuration).  A sharper valid lower bound changes no decision: a pair is
+evaluated exactly wherever its bound does not decide, and its exact gap (at least
+the bound) would decide the same way.  Reports equal to the previous module's
+(tests/test_collisions_speed.py); 16d's check 1.31 -> 0.61 s, 17c / 18c
+0.19-0.21 -> 0.13-0.16 s, the small rows 0-25 % less (CPU, best of 3, load 8).
 """
 from __future__ import annotations
 

@@ -7,6 +7,9 @@
 - :func:`infinitesimal_flexibility`: the number of non-trivial infinitesimal
   flexions (nullity minus 6, Definition 2.4) by a rank-revealing SVD with the
   singular-value gap reported, and an orthonormal basis of them.
+- :func:`first_order_rigidity`: a proof (up to a stated rounding bound) that a
+  mesh has no non-trivial infinitesimal flexion: the 7th smallest singular
+  value of (13), values only, against the SVD's error bound.
 - :func:`face_motions`: ``c_f, cbar_f`` of (12) per face in least squares.
 - :func:`velocity_diagrams`: the velocity, rotation and translation diagrams
   of an infinitesimal flexion with the checks of Props. 2.3 / 2.5.
@@ -48,6 +51,7 @@ from .mesh import validate_faces
 from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL
 
 __all__ = ["rigidity_matrix", "InfinitesimalFlexibility", "infinitesimal_flexibility",
+           "FirstOrderRigidity", "first_order_rigidity", "RIGIDITY_SVD_SAFETY", "RIGIDITY_DENSE_COLUMNS",
            "trivial_flexions", "face_motions", "DiagramChecks", "Diagrams", "velocity_diagrams", "PairDiagrams",
            "pair_diagrams", "velocities_from_rotations"]
 
@@ -216,6 +220,82 @@ def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = IN
     return InfinitesimalFlexibility(n_nontrivial=null - 6, nullity=null,
                                     singular_values=s[:min(s.size, null + 6)].copy(), threshold=float(thr),
                                     gap=gap, basis=basis, method=method, rigid_faces=rigid_faces)
+
+
+#: Safety factor on the rounding bound of :func:`first_order_rigidity` (the bound
+#: itself: ``max(m, n) eps sigma_max + eps ||R||_F``, module text there).
+RIGIDITY_SVD_SAFETY = 10.0
+
+#: Largest number of columns (3 |V|) :func:`first_order_rigidity` decides by a
+#: dense SVD (18 ms at 363 columns, 1.4 s at 1323 on this 2-core VM); larger
+#: meshes are reported undecided (``rigid`` False, ``checked`` False).
+RIGIDITY_DENSE_COLUMNS = 900
+
+
+@dataclass(frozen=True)
+class FirstOrderRigidity:
+    """Result of :func:`first_order_rigidity` (one mesh).
+
+    rigid : True only when proved: ``sigma > RIGIDITY_SVD_SAFETY * bound``, so the
+        exact 7th smallest singular value of (13) at the given float coordinates is
+        positive and the only infinitesimal flexions are the 6 trivial ones
+        (Definition 2.4).  False means "not proved" (flexible, or undecided).
+    sigma : the computed 7th smallest singular value of the pair rows of (13)
+        (not normalised: the matrix ``c_fl,1 = R vdot`` of (15) uses).
+    sigma_max : the largest one.  bound : the rounding bound on ``sigma``.
+    checked : False when the mesh has more than RIGIDITY_DENSE_COLUMNS columns.
+    """
+
+    rigid: bool
+    sigma: float
+    sigma_max: float
+    bound: float
+    checked: bool = True
+
+    def summary(self) -> str:
+        if not self.checked:
+            return "first-order rigidity not checked (mesh above the dense SVD limit)"
+        return (f"sigma_7 of (13) {self.sigma:.1e} {'>' if self.rigid else '<='} {RIGIDITY_SVD_SAFETY:g} x "
+                f"rounding bound {self.bound:.1e} (sigma_max {self.sigma_max:.1e})")
+
+
+def first_order_rigidity(V, F) -> FirstOrderRigidity:
+    """Prove that ``(V, F)`` has no non-trivial infinitesimal flexion (2.3, Definition 2.4).
+
+    ``R`` = the pair rows of :func:`rigidity_matrix` (13) (no volume rows, not
+    normalised), ``m x n`` with ``n = 3 |V|``; its null space holds the 6 trivial
+    flexions, so the mesh is first-order rigid iff the 7th smallest singular value
+    ``sigma_7`` (ascending, zeros padded when ``m < n``) of the exact ``R(V)`` is
+    positive.  Bound on the computed ``sigma_7``: forming ``R`` rounds each entry
+    ``v_i - v_j`` by at most ``eps`` relative (``||dR||_F <= eps ||R||_F``), and
+    LAPACK's SVD (numpy.linalg.svd, gesdd) returns singular values within
+    ``p(m, n) eps sigma_max`` of those of the matrix it was given (LAPACK Users'
+    Guide 4.9; ``p`` "a modestly growing function", taken as ``max(m, n)``), so by
+    Weyl's inequality the exact ``sigma_7 >= computed - bound`` with ``bound =
+    max(m, n) eps sigma_max + eps ||R||_F``; ``rigid`` asks ``computed >
+    RIGIDITY_SVD_SAFETY * bound``.  Without the volume rows (11) a planar face's
+    twist counts as a flexion, so a planar-faced mesh is never called rigid here
+    (conservative: with them the null space can only be smaller).
+
+    This is a statement about the given coordinates only: a first-order rigid mesh
+    may still have approximate flexions (``sigma_7`` small) and nearby flexible
+    meshes.  Values only (no singular vectors); meshes above
+    RIGIDITY_DENSE_COLUMNS columns are not decided.
+    """
+    V, F = _check(V, F)
+    n = 3 * V.shape[0]
+    if n > RIGIDITY_DENSE_COLUMNS:
+        return FirstOrderRigidity(False, float("nan"), float("nan"), float("nan"), checked=False)
+    R = rigidity_matrix(V, F, rigid_faces=False).toarray()
+    m = R.shape[0]
+    s = np.linalg.svd(R, compute_uv=False)                          # descending, min(m, n) values
+    asc = np.concatenate([np.zeros(max(n - s.size, 0)), s[::-1]])
+    eps = np.finfo(np.float64).eps
+    smax = float(s[0]) if s.size else 0.0
+    bound = max(m, n) * eps * smax + eps * float(np.linalg.norm(R))
+    sigma = float(asc[6]) if n > 6 else 0.0
+    return FirstOrderRigidity(rigid=bool(sigma > RIGIDITY_SVD_SAFETY * bound), sigma=sigma, sigma_max=smax,
+                              bound=float(bound))
 
 
 def face_motions(V, F, Vdot):

@@ -46,6 +46,28 @@ get a sequence of finer meshes" (4.2, Figs. 16-18, 20; Table 1 rows 16b, 16d,
    target (the solution sets are singular).  Before the fitted start, (2)
    took 10 LM iterations that never converged and (4) up to 47 (row 17b).
 
+The joint stage on a first-order rigid mesh (``rigid_stop=True``, off by
+default).  Stage (3)'s goal asks every ``|c_fl,m| <= FLEX_GOAL``, an
+infinitesimal flexion of every position; where stage (1) reached ``E_max <=
+goal_margin * tol`` and every position it returned is *proved* first-order
+rigid (numeric.infinitesimal.first_order_rigidity: the 7th smallest singular
+value of (13) above a stated rounding bound), the round stops there: the
+positions of (1) with the fitted derivatives, no stage (3) or (4), and the
+round reports ``stopped = "first-order rigid: ..."`` (its joint stage
+"stopped: first-order rigid after 0 iterations"); the flex goal is *not*
+reached and nothing says so ( ``max_fl`` gives the |c_fl| left).  Where a
+position is not proved rigid the round is solved again exactly as without
+the option (stage (1) then runs twice).  What this does and does not prove:
+no non-trivial infinitesimal flexion at the positions of (1) -- stage (3)
+also moves the positions (0.2-0.4 mean edge lengths on row 20b), and the
+rigid meshes of 20b have sigma_7 of only 4e-7 .. 6e-5 (mean edge length 1),
+so the proof does not show that (3) could never reach its goal; measured on
+20b (notes/r20b7.md): (3) with 100 iterations gets round 1 to |c_fl| 8e-6
+(still falling slowly) and stalls in round 2 at |c_fl| 6e-4 (F 3.8e-6 after
+47 iterations).  Row 20b with the stop: 10 LM iterations (5 + 5), E_max
+8.0e-5 before and 2.0e-5 after the polish (without: 34 iterations, 9.1e-5,
+2.9e-5; paper 1.2e-4).
+
 The input need not be exactly isometric: its E_max is reported
 (``start_metrics``) and a warning is recorded when it exceeds ``tol``; it is
 refined all the same.  When the input has no derivatives they are initialised
@@ -75,6 +97,7 @@ import numpy as np
 from .energies import Weights
 from .errors import MeshError
 from .flexion import FLEXION_OPTIONS, _solve_sequence
+from .infinitesimal import first_order_rigidity
 from .lm import LMOptions
 from .memory import check_memory, estimate_refine_memory
 from .mesh import MeshSequence
@@ -139,6 +162,7 @@ class RoundOptions:
     lm: LMOptions
     goal_margin: float
     callback: Optional[Callable[[int, int, str], None]] = None
+    rigid_stop: bool = False
 
 
 @dataclass(frozen=True)
@@ -149,7 +173,9 @@ class RefineRound:
     metrics : after optimising; iterations : LM iterations of all stages;
     stages : one-line LM reports; max_fl : largest ``|c_fl,m|`` (15) at the
     returned positions and derivatives (scaled units); planarity : largest
-    face planarity (Table 2 measure) over all positions, when ``planar``.
+    face planarity (Table 2 measure) over all positions, when ``planar``;
+    stopped : '' or why the round stopped before its joint stage reached its
+    goal (``rigid_stop``: "first-order rigid: ..."; the goal is not reached).
     """
 
     level: int
@@ -166,13 +192,14 @@ class RefineRound:
     max_fl: tuple
     motion: float
     planarity: Optional[float] = None
+    stopped: str = ""
 
     def summary(self) -> str:
         verdict = "ok" if self.success else "FAILED: " + self.reason
         return (f"round {self.level}: {self.n_vertices} vertices, {self.n_faces} faces, "
                 f"{self.n_positions} positions: E_max {self.start_metrics.emax:.2e} -> "
                 f"{self.metrics.emax:.2e}, E_2 {self.metrics.e2:.2e}, {self.iterations} iterations, "
-                f"{self.time:.2f} s, {verdict}")
+                f"{self.time:.2f} s, {verdict}" + (f"; stopped: {self.stopped}" if self.stopped else ""))
 
 
 @dataclass(frozen=True)
@@ -225,7 +252,8 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
                     tol: float = REFINE_TOL, iterations: int = REFINE_ITERATIONS,
                     options: LMOptions = REFINE_OPTIONS,
                     goal_margin: float = REFINE_GOAL_MARGIN, memory_limit: Optional[int] = None,
-                    callback: Optional[Callable[[int, int, str], None]] = None) -> RefineResult:
+                    callback: Optional[Callable[[int, int, str], None]] = None,
+                    rigid_stop: bool = False) -> RefineResult:
     """Refine a sequence ``rounds`` times, restoring isometry after each (4.2).
 
     Parameters
@@ -245,6 +273,9 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
         (:data:`REFINE_GOAL_MARGIN`: at the target).
     memory_limit : bytes (default: MemAvailable).
     callback : progress ``(k, n, note)``; called with LM's iterations.
+    rigid_stop : stop a round after stage (1) where its positions are proved
+        first-order rigid (module docstring; off by default: the stopping
+        rule of the paper's method is then unchanged).
 
     Returns a :class:`RefineResult`; raises :class:`MeshError` for bad input
     and for rounds that would exceed memory (the message gives the estimate).
@@ -290,7 +321,7 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
     round_options = RoundOptions(reference=reference, order=order, fixed_face=fixed_face,
                                  weights=weights, planar=planar, tol=float(tol),
                                  iterations=int(iterations), lm=options, goal_margin=goal_margin,
-                                 callback=callback)
+                                 callback=callback, rigid_stop=bool(rigid_stop))
     done = []
     ok = True
     for level in range(1, int(rounds) + 1):
@@ -324,28 +355,61 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
 def _restore(P, F, gs, D1, D2, level: int, opts: RoundOptions, t0: float):
     """Step 2 of round ``level`` (module docstring) on subdivided ``P`` (N, nV, 3):
     the staged strategy of numeric.flexion started from the subdivided
-    derivatives ``D1``, ``D2``, with the options ``opts`` of every round.
+    derivatives ``D1``, ``D2``, with the options ``opts`` of every round
+    (with ``opts.rigid_stop``: :func:`_rigid_stop_solve` first).
     Returns ``(RefineRound, positions, velocities, accelerations)``."""
     N, nV = P.shape[0], P.shape[1]
     start = isometry_metrics(P, F, reference=opts.reference)
     derivs = None
     if opts.order >= 1:
         derivs = (D1, D2 if D2 is not None else np.zeros_like(D1))
-    res = _solve_sequence(P, F, gs, reference=opts.reference, fixed=[], order=opts.order,
-                          fixed_face=opts.fixed_face, weights=opts.weights, options=opts.lm,
-                          handle=None, derivatives=derivs, callback=opts.callback, method="refine",
-                          tol=opts.tol, meta={}, goal_margin=opts.goal_margin, planar=opts.planar,
-                          joint_iterations=opts.iterations,
-                          normalise_derivatives=NORMALISE_DERIVATIVES,
-                          derivative_start=ROUND_DERIVATIVE_START,
-                          derivative_iterations=ROUND_DERIVATIVE_ITERATIONS)
+    res, stopped = None, ""
+    if opts.rigid_stop and opts.order >= 1:
+        res, stopped = _rigid_stop_solve(P, F, gs, derivs, opts)
+    if res is None:
+        res = _round_solve(P, F, gs, derivs, opts, opts.iterations)
+    stages = tuple(f"{name}: {rep}" for name, rep in res.meta["stages"])
+    if stopped:
+        stages = tuple(f"joint: stopped: first-order rigid after 0 iterations ({stopped})"
+                       if st.startswith("joint:") else st for st in stages)
     rnd = RefineRound(level=level, n_vertices=nV, n_faces=int(F.shape[0]), n_positions=N,
                       start_metrics=start, metrics=res.metrics, iterations=res.iterations,
                       time=time.perf_counter() - t0, success=res.success, reason=res.reason,
-                      stages=tuple(f"{name}: {rep}" for name, rep in res.meta["stages"]),
-                      max_fl=tuple(res.meta.get("max_fl", ())), motion=float(res.motion.max()),
-                      planarity=res.meta.get("planarity"))
+                      stages=stages, max_fl=tuple(res.meta.get("max_fl", ())),
+                      motion=float(res.motion.max()), planarity=res.meta.get("planarity"),
+                      stopped=f"first-order rigid: {stopped}" if stopped else "")
     seq = res.sequence
     vel = None if seq is None else seq.velocities
     acc = None if seq is None else seq.accelerations
     return rnd, res.positions, vel, acc
+
+
+def _round_solve(P, F, gs, derivs, opts: RoundOptions, joint_iterations: int):
+    """numeric.flexion's staged solve of one round with ``joint_iterations`` in stage (3)."""
+    return _solve_sequence(P, F, gs, reference=opts.reference, fixed=[], order=opts.order,
+                           fixed_face=opts.fixed_face, weights=opts.weights, options=opts.lm,
+                           handle=None, derivatives=derivs, callback=opts.callback, method="refine",
+                           tol=opts.tol, meta={}, goal_margin=opts.goal_margin, planar=opts.planar,
+                           joint_iterations=joint_iterations,
+                           normalise_derivatives=NORMALISE_DERIVATIVES,
+                           derivative_start=ROUND_DERIVATIVE_START,
+                           derivative_iterations=ROUND_DERIVATIVE_ITERATIONS)
+
+
+def _rigid_stop_solve(P, F, gs, derivs, opts: RoundOptions):
+    """The round with stage (3) capped at 0 iterations (stage (1), the fitted derivatives, the
+    joint problem evaluated once), kept when stage (1) reached its goal and every position it
+    returned is proved first-order rigid (numeric.infinitesimal.first_order_rigidity); then
+    ``(result, what was proved)``, else ``(None, "")`` (the caller solves the round as usual)."""
+    res = _round_solve(P, F, gs, derivs, opts, 0)
+    names = [name for name, _ in res.meta["stages"]]
+    if names != ["positions", "joint"] or res.sequence is None or not res.success:
+        return None, ""                 # stage (1) missed its goal: stage (4) ran, or the round failed
+    proofs = [first_order_rigidity(X, F) for X in res.positions]
+    if not all(p.rigid for p in proofs):
+        return None, ""
+    low = min(proofs, key=lambda p: p.sigma / max(p.bound, 1e-300))
+    left = ", ".join(f"{v:.1e}" for v in res.meta.get("max_fl", ()))
+    return res, (f"every one of the {len(proofs)} positions of stage (1) has no non-trivial infinitesimal "
+                 f"flexion (least margin: {low.summary()}); flex goal NOT reached (max |c_fl,1|, "
+                 f"|c_fl,2| {left})")

@@ -161,9 +161,16 @@ def _exact_row(name, seq, producer):
                producer=producer)
 
 
+#: Rows refined with numeric.refine's ``rigid_stop`` (a round stops after its positions stage where every
+#: position is proved first-order rigid; reported "joint 0 (stopped: first-order rigid)", the flex goal not
+#: reached): 20b, whose LM route is the route it is reported by (an irregular mesh: no class route, no
+#: certificate); every other refined row keeps the paper's stopping rule (notes/r20b7.md).
+RIGID_STOP_ROWS = frozenset({"20b"})
+
+
 def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     res = refine_sequence(coarse.seq, 1, reference=coarse.reference, tol=PAPER[name][4],
-                          weights=weights, planar=planar)
+                          weights=weights, planar=planar, rigid_stop=name in RIGID_STOP_ROWS)
     seq = res.sequence if res.success else None
     if seq is None:
         raise RuntimeError(f"{name}: {res.summary()}")
@@ -172,7 +179,7 @@ def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     r = Row(name, seq, res.iterations, res.time, res.success, note, weights)
     r.planarity = res.rounds[-1].planarity
     r.reference = int(res.reference)
-    r.its_text = stage_text(rnd.stages)
+    r.its_text = stage_text(rnd.stages) + (" (stopped: first-order rigid)" if rnd.stopped else "")
     return r
 
 

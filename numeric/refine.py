@@ -405,9 +405,11 @@ def _rigid_stop_solve(P, F, gs, derivs, opts: RoundOptions):
     names = [name for name, _ in res.meta["stages"]]
     if names != ["positions", "joint"] or res.sequence is None or not res.success:
         return None, ""                 # stage (1) missed its goal: stage (4) ran, or the round failed
-    proofs = [first_order_rigidity(X, F) for X in res.positions]
-    if not all(p.rigid for p in proofs):
-        return None, ""
+    proofs = []
+    for X in res.positions:             # the first position not proved rigid ends the test
+        proofs.append(first_order_rigidity(X, F))
+        if not proofs[-1].rigid:
+            return None, ""
     low = min(proofs, key=lambda p: p.sigma / max(p.bound, 1e-300))
     left = ", ".join(f"{v:.1e}" for v in res.meta.get("max_fl", ()))
     return res, (f"every one of the {len(proofs)} positions of stage (1) has no non-trivial infinitesimal "

@@ -14,11 +14,11 @@ from numeric.energies import Weights
 from numeric.flexion import _solve_sequence
 from numeric.infinitesimal import (RIGIDITY_DENSE_COLUMNS, first_order_rigidity, infinitesimal_flexibility,
                                    rigidity_matrix)
-from numeric.tolerances import FLEX_GOAL
 import numeric.refine as refine_mod
 from numeric.refine import REFINE_OPTIONS, refine_sequence
 from numeric.scenarios import initial_derivatives, mesh_scale
 from numeric.subdivision import catmull_clark
+from numeric.tolerances import FLEX_GOAL
 
 
 @pytest.mark.parametrize("name,kw", [

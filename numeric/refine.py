@@ -55,7 +55,7 @@ value of (13) above a stated rounding bound), the round stops there: the
 positions of (1) with the fitted derivatives, no stage (3) or (4), and the
 round reports ``stopped = "first-order rigid: ..."`` (its joint stage
 "stopped: first-order rigid after 0 iterations"); the flex goal is *not*
-reached and nothing says so ( ``max_fl`` gives the |c_fl| left).  Where a
+reached, and the round says so (``max_fl`` gives the |c_fl| left).  Where a
 position is not proved rigid the round is solved again exactly as without
 the option (stage (1) then runs twice).  What this does and does not prove:
 no non-trivial infinitesimal flexion at the positions of (1) -- stage (3)
@@ -65,8 +65,10 @@ so the proof does not show that (3) could never reach its goal; measured on
 20b (notes/r20b7.md): (3) with 100 iterations gets round 1 to |c_fl| 8e-6
 (still falling slowly) and stalls in round 2 at |c_fl| 6e-4 (F 3.8e-6 after
 47 iterations).  Row 20b with the stop: 10 LM iterations (5 + 5), E_max
-8.0e-5 before and 2.0e-5 after the polish (without: 34 iterations, 9.1e-5,
-2.9e-5; paper 1.2e-4).
+8.0e-5 before and 1.9e-5 after the polish (without: 34 iterations, 9.1e-5,
+2.9e-5; paper 1.2e-4); on other vertex stars the E_max after the polish is
+better or worse (3.3e-6 against 1.2e-5, 1.1e-5 against 3.9e-6), inside the
+target always.
 
 The input need not be exactly isometric: its E_max is reported
 (``start_metrics``) and a warning is recorded when it exceeds ``tol``; it is

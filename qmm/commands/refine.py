@@ -43,6 +43,10 @@ def add_parser(subparsers):
                    help="position playing M_0 in the isometry terms (default 0)")
     p.add_argument("--iterations", type=int, default=None,
                    help="joint LM iterations per round (default 10, as in Table 1)")
+    p.add_argument("--rigid-stop", action="store_true",
+                   help="end a round after its positions stage where every position is proved first-order "
+                        "rigid (numeric.refine, rigid_stop): the joint stage's flex goal is then reported "
+                        "NOT reached; off by default (the paper's stopping rule)")
     p.add_argument("--no-collisions", action="store_true",
                    help="skip the collision check of the certified sequence (algebra.collisions; on by default)")
     p.add_argument("--no-certify", action="store_true",
@@ -91,6 +95,8 @@ def run(args) -> int:
     if len(routes) > 1:
         raise MeshError(f"{' and '.join(routes)} are different refinement routes: give one"
                         + (" (--voss is --in-class voss)" if args.voss and args.in_class is not None else ""))
+    if args.rigid_stop and routes:
+        raise MeshError(f"--rigid-stop applies to the default LM route, not to {routes[0]}")
     if args.voss:
         args.in_class = "voss"
     tol = REFINE_TOL if args.tol is None else args.tol
@@ -119,12 +125,15 @@ def run(args) -> int:
     if args.shape_first:
         return _shape_first(args, seq, opts, progress, cpath, hpath)
     run_ = certified_refinement(seq, args.rounds, opts, progress=progress, reference=args.reference,
-                                planar=args.planar, tol=tol, iterations=iterations)
+                                planar=args.planar, tol=tol, iterations=iterations,
+                                rigid_stop=args.rigid_stop)
     res = run_.solver
     for w in res.warnings:
         print(f"qmm refine: warning: {w}", file=sys.stderr)
     for r in res.rounds:
         progress.say(r.summary())
+        if r.stopped:
+            print(f"qmm refine: note: round {r.level} stopped: {r.stopped}", file=sys.stderr)
     line = (f"qmm refine: {len(res.rounds)} round(s), {res.positions.shape[1]} vertices, "
             f"{res.iterations} iterations, E_max {res.metrics.emax:.2e} "
             f"(input {res.start_metrics.emax:.2e}), {res.time:.2f} s")

@@ -238,9 +238,10 @@ class PolishOptions:
         the same step to rounding, a third of the time) wherever its gap test makes the rank
         certain, the SVD elsewhere.  Default False (the SVD always, every bit as before); the
         certified loop's polish of a sequence with M_0 held turns it on
-        (qmm.pipelines.polishing).  Not for the shape-free polishes: their joint stage starts
-        from the derivatives stage's output and amplifies its rounding (row 17a at N = 11:
-        derivatives 1e-13 apart became positions 4.5e-12 apart, E_max 6.4e-15 -> 6.5e-15).
+        (qmm.pipelines.polishing).  The shape-free polishes keep the SVD (their bits as
+        before): their joint stage (sparse steps, tens of iterations) starts from the
+        derivatives stage's output, and its sensitivity to that start's rounding was not
+        measured.
     step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
         truncated SVD up to ``dense_limit`` free variables, "normal" above),
         "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's

@@ -3,6 +3,7 @@
 Run:  python3 benchmarks/lm_iteration.py [--sizes 16,49,169] [--iterations 10] [--solver auto] [--markdown]
       [--tree PATH] [--compare-solvers multifrontal,blockarrow,cholmod,pardiso]
       [--problems joint,positions] [--positions 20,4]
+      [--calls [--positions 4,10,20,40]]
 
 The system is the one of benchmarks/refine_scaling.py (a 3x3 skew grid subdivided to |V|
 vertices, N = 20 positions, order 2, at the subdivided start): ``joint``, stage (3) of a
@@ -16,6 +17,18 @@ LM, numeric.sparse.heap): the residuals and Jacobian (Problem.evaluate), the res
 trial point), J^T J and J^T r (as LM forms them: numeric.lm._CachedNormalEquations where it
 exists, else numeric.lm.normal_equations), one factorisation + solve of the backend "auto"
 picks; "rest" is the LM iteration minus the pieces (LM's bookkeeping, the gain ratio, the damping).
+``--calls`` (issue 12 item 3's criterion, "no per-iteration Python overhead that grows with the
+number of residual blocks") prints instead, per system, the function calls per LM iteration (Python
+calls and calls of C functions, as ``sys.setprofile`` sees them: cProfile's count) and the CPU ms per
+iteration of the phases of an iteration: evaluation (the residual blocks' ``evaluate`` /
+``residuals`` / ``update``), Jacobian assembly (numeric.problem.Problem.evaluate around the
+blocks: scaling, concatenation, CSR values), J^T J (numeric.lm._linearise: normal equations and
+||g||), factorisation + solve (the solver's ``__call__``) and bookkeeping (the rest of
+numeric.lm: damping, gain ratio, step norm, the run's set-up and result).  Counts are of one
+``--iterations`` run (set-up included, divided by the iterations); ms best of 3 per phase (phase
+timers, no profiler).  A per-position Python loop shows as calls growing linearly with N: the
+second table gives the calls added per position (least squares over ``--positions``, default
+4,10,20,40 with ``--calls``).
 The script runs on older trees too (``--tree``), for before/after tables.
 ``--solver pcg`` measures the inexact backend (numeric.sparse.pcg, default options) instead: its
 "J^T J" column is then its own linearisation (diagonal blocks only) and its "factorisation + solve"
@@ -117,6 +130,157 @@ def measure(n_vertices: int, iterations: int, solver: str = "auto", n_positions:
             f"{ne:.2f}", f"{so:.1f}", f"{rest:.1f}"]
 
 
+#: The phases of an LM iteration that ``--calls`` counts and times (module docstring).
+PHASES = ("evaluation", "assembly", "J^T J", "factorisation + solve", "bookkeeping")
+
+
+def _phase_entries(prob, sol):
+    """``{function: phase}`` of the functions that start a phase (module docstring, ``--calls``);
+    the phase of Problem.evaluate is "assembly" with the Jacobian, else "evaluation"."""
+    import numeric.lm as lmmod
+    out = {}
+    for cls in {type(b) for b in prob.blocks}:
+        for name in ("evaluate", "residuals", "update", "jacobian_values"):
+            if hasattr(cls, name):
+                out[(cls, name)] = "evaluation"
+    pc = type(prob)
+    out[(pc, "update")] = out[(pc, "residuals")] = "evaluation"
+    out[(pc, "evaluate")] = "assembly"
+    out[(lmmod, "_linearise")] = "J^T J"
+    out[(type(sol), "__call__")] = "factorisation + solve"
+    return out
+
+
+def _jacobian_asked(args, kwargs) -> bool:
+    """Whether a call ``Problem.evaluate(self, x, jacobian=True)`` asks for the Jacobian."""
+    return bool(args[2] if len(args) > 2 else kwargs.get("jacobian", True))
+
+
+def _count_calls(run, entries) -> dict:
+    """Function calls (Python and C, ``sys.setprofile`` events) made by ``run()`` in each phase of
+    ``entries`` (the innermost phase entered; "bookkeeping" outside every phase)."""
+    import sys
+    codes = {getattr(owner, name).__code__: phase for (owner, name), phase in entries.items()}
+    evaluate_code = getattr(next(o for (o, n) in entries if n == "evaluate" and entries[(o, n)] == "assembly"),
+                            "evaluate").__code__
+    counts = dict.fromkeys(PHASES, 0)
+    stack = []
+
+    def prof(frame, event, arg):
+        if event == "call":
+            phase = codes.get(frame.f_code)
+            if phase is not None:
+                if frame.f_code is evaluate_code and not frame.f_locals.get("jacobian", True):
+                    phase = "evaluation"
+                stack.append((phase, frame))
+            counts[stack[-1][0] if stack else "bookkeeping"] += 1
+        elif event == "c_call":
+            counts[stack[-1][0] if stack else "bookkeeping"] += 1
+        elif event == "return" and stack and stack[-1][1] is frame:
+            stack.pop()
+    sys.setprofile(prof)
+    try:
+        run()
+    finally:
+        sys.setprofile(None)
+    return counts
+
+
+def _time_phases(run, entries) -> dict:
+    """CPU ms spent by ``run()`` in each phase of ``entries`` (exclusive: a phase entered inside
+    another counts for the inner one), measured by timers wrapped around the entry functions;
+    "bookkeeping" = the run's CPU minus the phases."""
+    import functools
+    ms = dict.fromkeys(PHASES, 0.0)
+    stack = []
+
+    def wrap(f, phase):
+        @functools.wraps(f)
+        def timed(*args, **kwargs):
+            ph = phase if phase != "assembly" or _jacobian_asked(args, kwargs) else "evaluation"
+            stack.append([ph, 0.0])
+            t0 = time.process_time()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                dt = time.process_time() - t0
+                ph, child = stack.pop()
+                ms[ph] += 1e3 * (dt - child)
+                if stack:
+                    stack[-1][1] += dt
+        return timed
+    saved = []
+    for (owner, name), phase in entries.items():
+        saved.append((owner, name, owner.__dict__.get(name) if isinstance(owner, type) else getattr(owner, name)))
+        setattr(owner, name, wrap(getattr(owner, name), phase))
+    try:
+        c0 = time.process_time()
+        run()
+        total = 1e3 * (time.process_time() - c0)
+    finally:
+        for owner, name, value in reversed(saved):
+            if value is None:
+                delattr(owner, name)
+            else:
+                setattr(owner, name, value)
+    ms["bookkeeping"] = total - sum(ms[p] for p in PHASES if p != "bookkeeping")
+    ms["total"] = total
+    return ms
+
+
+def measure_calls(n_vertices: int, iterations: int, solver: str = "auto", n_positions: int = 20,
+                  problem: str = "joint") -> dict:
+    """Per LM iteration (``iterations``, eps1 = eps2 = 0): function calls and CPU ms (best of 3) of
+    every phase (:data:`PHASES`, module docstring ``--calls``)."""
+    from numeric.lm import LMOptions, levenberg_marquardt
+    from numeric.sparse import make_spd_solver
+    prob, _ = build(n_vertices, n_positions, problem)
+    opts = LMOptions(max_iterations=iterations, eps1=0.0, eps2=0.0, linear_solver=solver)
+    levenberg_marquardt(prob, LMOptions(max_iterations=2, linear_solver=solver))     # warm-up
+    sol = make_spd_solver(solver, structure=prob.block_structure)
+    entries = _phase_entries(prob, sol)
+    res = []
+    counts = _count_calls(lambda: res.append(levenberg_marquardt(prob, opts)), entries)
+    it = max(res[-1].iterations, 1)
+    best = None
+    for _ in range(3):
+        ms = _time_phases(lambda: levenberg_marquardt(prob, opts), entries)
+        best = ms if best is None else {k: min(v, ms[k]) for k, v in best.items()}
+    return {"problem": problem, "N": n_positions, "V": n_vertices, "solver": sol.name,
+            "calls": {p: counts[p] / it for p in PHASES}, "ms": {p: v / it for p, v in best.items()}}
+
+
+def calls_tables(rows, markdown: bool):
+    """The ``--calls`` tables: calls / CPU ms per iteration and phase, and the calls (and ms) that one
+    more position adds (least-squares slope over the N measured)."""
+    import numpy as np
+    from flex_table1 import _table
+    body = []
+    for r in rows:
+        cells = [f"{r['calls'][p]:.0f} / {r['ms'][p]:.2f}" for p in PHASES]
+        body.append([r["problem"], str(r["N"]), str(r["V"]), r["solver"], *cells,
+                     f"{sum(r['calls'].values()):.0f} / {r['ms']['total']:.2f}"])
+    print("function calls / CPU ms per LM iteration, by phase:\n")
+    _table(["problem", "N", "|V|", "solver", *PHASES, "total"], body, markdown)
+    slopes = []
+    for key in dict.fromkeys((r["problem"], r["V"]) for r in rows):
+        mine = [r for r in rows if (r["problem"], r["V"]) == key]
+        if len({r["N"] for r in mine}) < 2:
+            continue
+        N = np.array([r["N"] for r in mine], dtype=float)
+
+        def slope(vals):
+            return float(np.polyfit(N, np.asarray(vals, dtype=float), 1)[0])
+        cells = [f"{slope([r['calls'][p] for r in mine]):.1f} / {slope([r['ms'][p] for r in mine]):.3f}"
+                 for p in PHASES]
+        tot = slope([sum(r["calls"].values()) for r in mine])
+        slopes.append([key[0], str(key[1]), ",".join(str(int(n)) for n in N), *cells,
+                       f"{tot:.1f} / {slope([r['ms']['total'] for r in mine]):.3f}"])
+    if slopes:
+        print("\nadded per position (least-squares slope over N): function calls / CPU ms per iteration:\n")
+        _table(["problem", "|V|", "N", *PHASES, "total"], slopes, markdown)
+
+
 def compare_solvers(n_vertices: int, solvers) -> list:
     """CPU ms of one refactorisation + solve (best of 5, after a first call that analyses the
     pattern) of ``(A + G G^T + mu I) h = -g`` at the subdivided start, per backend."""
@@ -156,18 +320,30 @@ def main():
     ap.add_argument("--solver", default="auto")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--problems", default="joint", help="joint and/or positions (comma-separated)")
-    ap.add_argument("--positions", default="20", help="N, comma-separated (e.g. 20,4)")
+    ap.add_argument("--positions", default=None,
+                    help="N, comma-separated (default 20; with --calls 4,10,20,40)")
+    ap.add_argument("--calls", action="store_true",
+                    help="function calls and CPU ms per iteration by phase, against N (module docstring)")
     ap.add_argument("--tree", help="import numeric from this checkout (default: this one)")
     ap.add_argument("--compare-solvers", default="",
                     help="also: ms per refactorisation + solve with these backends (e.g. multifrontal,cholmod)")
     args = ap.parse_args()
+    if args.positions is None:
+        args.positions = "4,10,20,40" if args.calls else "20"
     # the tree's own benchmarks (refine_scaling puts its checkout first on the path) and numeric
     tree = _common.use_tree(args.tree) if args.tree else ROOT
     from flex_table1 import _table
     print(_common.header("LM iteration cost", extra=(
         *((f"numeric of commit {_common.commit(tree)} ({tree})",) if tree != ROOT else ()),
         f"problems {args.problems}, N = {args.positions}, solver {args.solver}, CPU ms, LM best of 3, "
-        "pieces best of 15")) + "\n")
+        + ("phases best of 3, calls of one run" if args.calls else "pieces best of 15"))) + "\n")
+    if args.calls:
+        rows = [measure_calls(int(n), args.iterations, args.solver, int(npos), pb)
+                for pb in args.problems.split(",") for n in args.sizes.split(",")
+                for npos in args.positions.split(",")]
+        calls_tables(rows, args.markdown)
+        print(f"\nload at the end: {os.getloadavg()[0]:.1f}")
+        return
     rows = [measure(int(n), args.iterations, args.solver, int(npos), pb)
             for pb in args.problems.split(",") for npos in args.positions.split(",")
             for n in args.sizes.split(",")]

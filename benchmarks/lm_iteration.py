@@ -19,7 +19,8 @@ exists, else numeric.lm.normal_equations), one factorisation + solve of the back
 picks; "rest" is the LM iteration minus the pieces (LM's bookkeeping, the gain ratio, the damping).
 ``--calls`` (issue 12 item 3's criterion, "no per-iteration Python overhead that grows with the
 number of residual blocks") prints instead, per system, the function calls per LM iteration (Python
-calls and calls of C functions, as ``sys.setprofile`` sees them: cProfile's count) and the CPU ms per
+calls and calls of C functions, as ``sys.setprofile`` sees them: cProfile's count; and every call of a
+BLAS / LAPACK routine of scipy.linalg.blas / .lapack, which the profiler does not see) and the CPU ms per
 iteration of the phases of an iteration: evaluation (the residual blocks' ``evaluate`` /
 ``residuals`` / ``update``), Jacobian assembly (numeric.problem.Problem.evaluate around the
 blocks: scaling, concatenation, CSR values), J^T J (numeric.lm._linearise: normal equations and
@@ -178,12 +179,35 @@ def _count_calls(run, entries) -> dict:
             counts[stack[-1][0] if stack else "bookkeeping"] += 1
         elif event == "return" and stack and stack[-1][1] is frame:
             stack.pop()
+    saved = _count_f2py_calls()
     sys.setprofile(prof)
     try:
         run()
     finally:
         sys.setprofile(None)
+        for module, name, f in saved:
+            setattr(module, name, f)
     return counts
+
+
+def _count_f2py_calls() -> list:
+    """Make the BLAS / LAPACK routines of scipy.linalg.blas / .lapack visible to ``sys.setprofile``
+    (f2py's routines are neither Python nor C functions to the profiler): each wrapped by a Python
+    function, one call per routine call.  Returns ``(module, name, routine)`` to restore.  Routines
+    that scipy.linalg's own functions (cho_factor, ...) fetch themselves stay counted as the call
+    of that function."""
+    import scipy.linalg.blas as blas
+    import scipy.linalg.lapack as lapack
+    saved = []
+    for module in (blas, lapack):
+        for name in dir(module):
+            f = getattr(module, name)
+            if type(f).__name__ == "fortran":
+                def call(*args, _f=f, **kwargs):
+                    return _f(*args, **kwargs)
+                saved.append((module, name, f))
+                setattr(module, name, call)
+    return saved
 
 
 def _time_phases(run, entries) -> dict:

@@ -71,7 +71,7 @@ class BlockArrow:
 _ANALYSES = AnalysisCache()
 
 _ANALYSIS_FIELDS = ("_m", "_n_hub_rows", "_order", "_boff", "_hub_cpl", "_diag_sel", "_diag_pos",
-                    "_coff", "_cpl_sel", "_cpl_pos", "_key")
+                    "_coff", "_cpl_sel", "_cpl_pos", "_key", "_diag_all", "_order_rest")
 
 
 class _BlockArrowSolver(SPDSolver):
@@ -136,6 +136,11 @@ class _BlockArrowSolver(SPDSolver):
         sel = np.flatnonzero(cpl)
         srt = np.argsort(pos, kind="stable")
         self._cpl_sel, self._cpl_pos = sel[srt], pos[srt]
+        # every block's diagonal in buf (the shift goes on in one operation) and the variables of
+        # blocks 1.. in order (the right-hand sides gathered, the solution scattered, at once)
+        self._diag_all = np.concatenate([self._boff[k] + np.arange(mk) * (mk + 1)
+                                         for k, mk in enumerate(self._m)])
+        self._order_rest = np.concatenate(order[1:]) if nb > 1 else np.zeros(0, dtype=np.int64)
         self._key = (A.indptr.copy(), A.indices.copy())
 
     def _same_pattern(self, A) -> bool:
@@ -152,37 +157,22 @@ class _BlockArrowSolver(SPDSolver):
                 self._analyse(A)
                 _ANALYSES.put(A, self.structure.blocks, tuple(getattr(self, f) for f in _ANALYSIS_FIELDS),
                               pattern=self._key)
-        m, hr = self._m, self._n_hub_rows
-        m0 = int(m[0])
+        m0 = int(self._m[0])
         # B_k row-major in buf; a symmetric row-major block is its own
         # column-major transpose, so LAPACK works on buf in place (no copies).
         buf = np.zeros(int(self._boff[-1]))
         buf[self._diag_pos] = A.data[self._diag_sel]
+        buf[self._diag_all] += shift                  # every block's diagonal, the hub's too
         cbuf = np.zeros(int(self._coff[-1]))
         cbuf[self._cpl_pos] = A.data[self._cpl_sel]
         b = np.asarray(b, dtype=np.float64)
         h = np.empty_like(b)
         S = buf[:m0 * m0].reshape(m0, m0).T           # column-major view
-        S[np.diag_indices(m0)] += shift
         rhs0 = b[self._order[0]].copy()
         hc = self._hub_cpl
-        nc = hc.size
-        factors, WTs, ys = [], [], []
-        for k in range(1, len(m)):
-            mk, hk = int(m[k]), int(hr[k])
-            Bk = buf[self._boff[k]:self._boff[k + 1]].reshape(mk, mk).T
-            Bk[np.diag_indices(mk)] += shift
-            U = _cholesky_upper(Bk)                    # B_k = U^T U
-            y = _trtrs(U, b[self._order[k]], trans=1)  # U^T y = b_k
-            WT = None
-            if hk:
-                # W = U_XX^{-T} C_k, computed as W^T = C_k^T U_XX^{-1} (column-major C_k^T)
-                Ck_T = cbuf[self._coff[k]:self._coff[k + 1]].reshape(hk, nc).T
-                UX = np.asfortranarray(U[mk - hk:, mk - hk:])
-                WT = _blas.dtrsm(1.0, UX, Ck_T, side=1, lower=0, trans_a=0, overwrite_b=1)
-                WTs.append(WT)
-                ys.append(y[mk - hk:])
-            factors.append((U, y, WT))
+        factors, WTs, ys = _factor_blocks(buf, cbuf, b[self._order_rest], self._m.tolist(),
+                                          self._n_hub_rows.tolist(), self._boff.tolist(), self._coff.tolist(),
+                                          self._hub_cpl.size)
         if WTs:     # S[hc, hc] -= sum_k W_k^T W_k, one rank-update of all blocks
             WTall = np.hstack(WTs)
             S[np.ix_(hc, hc)] -= WTall @ WTall.T
@@ -193,11 +183,52 @@ class _BlockArrowSolver(SPDSolver):
         else:       # no free hub variable (M_0 held fixed): block-diagonal
             h0 = rhs0
         h[self._order[0]] = h0
-        for k, (U, y, WT) in zip(range(1, len(m)), factors):
+        h0c = h0[hc]
+        xs = []
+        trtrs = _lapack.dtrtrs
+        for U, y, WT, mx in factors:
             if WT is not None:
-                y[int(m[k]) - int(hr[k]):] -= WT.T @ h0[hc]
-            h[self._order[k]] = _trtrs(U, y, trans=0)
+                y[mx:] -= WT.T @ h0c
+            x, info = trtrs(U, y, lower=0, trans=0)
+            if info != 0:
+                raise NotPositiveDefinite(f"singular triangular factor (dtrtrs info {info})")
+            xs.append(x)
+        if xs:
+            h[self._order_rest] = np.concatenate(xs)
         return check_finite(h)
+
+
+def _factor_blocks(buf, cbuf, b_rest, m, hr, boff, coff, nc):
+    """The blocks ``k >= 1`` of :meth:`_BlockArrowSolver.factor_solve`: ``B_k = U^T U`` in place in
+    ``buf`` (row-major block ``k`` at ``boff[k]``, shift added), ``U^T y = b_k`` (``b_rest``: the
+    right-hand sides of blocks 1.. in order), and for a block with ``hr[k]`` hub rows ``W^T = C_k^T
+    U_XX^{-1}`` (``C_k^T`` column-major in ``cbuf`` at ``coff[k]``, ``nc`` hub columns).  Returns
+    ``(factors, WTs, ys)``: per block ``(U, y, W^T or None, first hub row)``, and the ``W^T`` and the
+    hub rows of ``y`` of the blocks with hub rows.  Per block two LAPACK calls and a BLAS one, the
+    rest plain Python ints (numpy's stacked Cholesky is slower than these calls and has no stacked
+    triangular solve: notes/lmk7.md)."""
+    factors, WTs, ys = [], [], []
+    potrf, trtrs, trsm = _lapack.dpotrf, _lapack.dtrtrs, _blas.dtrsm
+    off = 0
+    for k in range(1, len(m)):
+        mk, hk = m[k], hr[k]
+        U, info = potrf(buf[boff[k]:boff[k + 1]].reshape(mk, mk).T, lower=0, clean=0, overwrite_a=1)
+        if info != 0:                              # B_k = U^T U
+            raise NotPositiveDefinite(f"dense block not positive definite (dpotrf info {info})")
+        y, info = trtrs(U, b_rest[off:off + mk], lower=0, trans=1)     # U^T y = b_k
+        if info != 0:
+            raise NotPositiveDefinite(f"singular triangular factor (dtrtrs info {info})")
+        off += mk
+        WT = None
+        if hk:
+            # W = U_XX^{-T} C_k, computed as W^T = C_k^T U_XX^{-1} (column-major C_k^T)
+            Ck_T = cbuf[coff[k]:coff[k + 1]].reshape(hk, nc).T
+            UX = np.asfortranarray(U[mk - hk:, mk - hk:])
+            WT = trsm(1.0, UX, Ck_T, side=1, lower=0, trans_a=0, overwrite_b=1)
+            WTs.append(WT)
+            ys.append(y[mk - hk:])
+        factors.append((U, y, WT, mk - hk))
+    return factors, WTs, ys
 
 
 def _cholesky_upper(M: np.ndarray) -> np.ndarray:

@@ -319,12 +319,16 @@ class MultifrontalCholesky:
             an, g = ch.an, ch.g
             m = an.m
             cols = gcols[c] if r else [()] * g
-            rc = max((len(cc) for cc in cols), default=0)
+            ca = self._garr[c] if r else None            # (g, rc): every arm rc columns, or None
+            rc = ca.shape[1] if ca is not None else max((len(cc) for cc in cols), default=0)
             Y = np.zeros((g, m + nh, k + rc))
             Y[:, :m, :k] = B[ch.globs]
-            for i, cc in enumerate(cols):
-                if len(cc):
-                    Y[i, :m, k:k + len(cc)] = G[ch.globs[i]][:, cc]
+            if ca is not None:
+                Y[:, :m, k:] = G[ch.globs[:, :, None], ca[:, None, :]]
+            else:
+                for i, cc in enumerate(cols):
+                    if len(cc):
+                        Y[i, :m, k:k + len(cc)] = G[ch.globs[i]][:, cc]
             for fr, L11, L21 in zip(an.fronts, ch.L11, ch.L21):
                 yp = Y[:, fr.piv]
                 for i in range(g):
@@ -334,9 +338,12 @@ class MultifrontalCholesky:
                     Y[:, fr.bnd] -= np.matmul(L21.transpose(0, 2, 1), yp)
             if nh:
                 HubR[self._hub_rank, :k] += Y[:, m:, :k].sum(axis=0)
-                for i, cc in enumerate(cols):
-                    if len(cc):
-                        HubR[np.ix_(self._hub_rank, k + np.asarray(cc))] += Y[i, m:, k:k + len(cc)]
+                if ca is not None:      # the arms' columns are distinct: one add per entry, as below
+                    HubR[np.ix_(self._hub_rank, k + ca.ravel())] += Y[:, m:, k:].transpose(1, 0, 2).reshape(nh, -1)
+                else:
+                    for i, cc in enumerate(cols):
+                        if len(cc):
+                            HubR[np.ix_(self._hub_rank, k + np.asarray(cc))] += Y[i, m:, k:k + len(cc)]
             out.append(Y[:, :m])
         if nh:
             HubR = _blas.dtrsm(1.0, self._LH, HubR, side=0, lower=1, trans_a=0)
@@ -451,6 +458,7 @@ class MultifrontalCholesky:
             here = own == c
             gcols.append([np.unique(col_of[here & (slot[Gs.indices] == i)]) for i in range(ch.g)])
         self._gcols = gcols
+        self._garr = [_uniform_columns(cols) for cols in gcols]
         self._gkey = (Gs.indptr.copy(), Gs.indices.copy(), self._chunks)
         return gcols
 
@@ -471,38 +479,79 @@ class MultifrontalCholesky:
         U, UH = self._forward(B, G, gcols)
         VH = UH[:, k:]
         C = np.eye(r) + VH.T @ VH
-        V = []
-        for Uc, cols in zip(U, gcols):
-            Vc = []
-            for i, cc in enumerate(cols):
-                Va = Uc[i, :, k:k + len(cc)]
-                if len(cc):
-                    C[np.ix_(cc, cc)] += Va.T @ Va
-                Vc.append((Va, cc))
-            V.append(Vc)
+        V = [_ArmColumns(Uc, k, cols, ca) for Uc, cols, ca in zip(U, gcols, self._garr)]
+        for Vc in V:
+            Vc.add_gram(C)
         LC = capacitance_factor(C)
 
         def finish(Ub, UHb):
             kk = UHb.shape[1]
             rhs = VH.T @ UHb
             for Vc, Uc in zip(V, Ub):
-                for i, (Va, cc) in enumerate(Vc):
-                    if len(cc):
-                        rhs[cc] += Va.T @ Uc[i, :, :kk]
+                Vc.add_transposed_product(rhs, Uc[:, :, :kk])
             coef = capacitance_solve(LC, rhs)
-            W = []
-            for Vc, Uc in zip(V, Ub):
-                Wc = Uc[:, :, :kk].copy()
-                for i, (Va, cc) in enumerate(Vc):
-                    if len(cc):
-                        Wc[i] -= Va @ coef[cc]
-                W.append(Wc)
+            W = [Vc.subtract_product(Uc[:, :, :kk].copy(), coef) for Vc, Uc in zip(V, Ub)]
             return self._backward(W, UHb - VH @ coef)
 
         X = finish(U, UH[:, :k])
         for _ in range(self.refine):
             X = X + finish(*self._forward(lowrank_residual(A, shift, G, Gs.T, X, B)))
         return X
+
+
+def _uniform_columns(cols: list):
+    """The columns of ``G`` per arm of a chunk (``cols``, :meth:`MultifrontalCholesky._lowrank_columns`)
+    as one (g, rc) int64 array when every arm has the same number ``rc >= 1`` of them and no column is
+    in two arms (then the per-arm products and additions of the Woodbury step are stacked: each entry
+    gets the same single addition as in the loop over the arms); else None."""
+    widths = {len(cc) for cc in cols}
+    if len(widths) != 1 or 0 in widths:
+        return None
+    ca = np.stack([np.asarray(cc, dtype=np.int64) for cc in cols])
+    return ca if np.unique(ca).size == ca.size else None
+
+
+class _ArmColumns:
+    """``V = L^{-1} G`` on the arms of one chunk (:meth:`MultifrontalCholesky._woodbury`): the rows
+    ``Uc[i, :, k:k + len(cols[i])]`` of arm ``i`` for its columns ``cols[i]`` of ``G``.  With
+    ``ca`` (:func:`_uniform_columns`) the products run on the stack of arms in one ``np.matmul``
+    (per arm the same matrix product, the same operands and strides, so the same BLAS call as the
+    product of that arm alone: the same bits, tests/test_lmk7_batched.py); else one per arm."""
+
+    def __init__(self, Uc: np.ndarray, k: int, cols: list, ca):
+        self.ca, self.cols = ca, cols
+        if ca is not None:
+            self.Vs = Uc[:, :, k:k + ca.shape[1]]                   # (g, m, rc)
+        else:
+            self.Va = [Uc[i, :, k:k + len(cc)] for i, cc in enumerate(cols)]
+
+    def add_gram(self, C: np.ndarray) -> None:
+        """``C[cc, cc] += V_i^T V_i`` for every arm ``i``."""
+        if self.ca is not None:
+            C[self.ca[:, :, None], self.ca[:, None, :]] += np.matmul(self.Vs.transpose(0, 2, 1), self.Vs)
+            return
+        for Va, cc in zip(self.Va, self.cols):
+            if len(cc):
+                C[np.ix_(cc, cc)] += Va.T @ Va
+
+    def add_transposed_product(self, rhs: np.ndarray, Ub: np.ndarray) -> None:
+        """``rhs[cc] += V_i^T Ub[i]`` for every arm ``i``."""
+        if self.ca is not None:
+            rhs[self.ca.ravel()] += np.matmul(self.Vs.transpose(0, 2, 1), Ub).reshape(-1, Ub.shape[2])
+            return
+        for i, (Va, cc) in enumerate(zip(self.Va, self.cols)):
+            if len(cc):
+                rhs[cc] += Va.T @ Ub[i]
+
+    def subtract_product(self, W: np.ndarray, coef: np.ndarray) -> np.ndarray:
+        """``W[i] -= V_i coef[cc]`` for every arm ``i``; returns ``W``."""
+        if self.ca is not None:
+            W -= np.matmul(self.Vs, coef[self.ca])
+            return W
+        for i, (Va, cc) in enumerate(zip(self.Va, self.cols)):
+            if len(cc):
+                W[i] -= Va @ coef[cc]
+        return W
 
 
 def _potrf(T: np.ndarray) -> None:
@@ -542,20 +591,31 @@ def _factor_chunk(ch: _Chunk, data: np.ndarray, shift: float, HT: np.ndarray, in
         # boundary is the whole hub in order (every arm's root front), else via W
         direct = na < b and fr.hub_add.covers(HT.shape[0])
         W = HT.T if direct else (np.zeros((b - na, b - na), order="F") if na < b else None)
+        # per arm: dpotrf, dtrsm, dgemm, dsyrk in place (f2py returns its argument itself when it
+        # did not copy; else the copy is written back): the loop's Python work is these four calls
+        # (lapack.dpotrf / blas.* bound once; numpy has no stacked triangular solve, and its
+        # stacked Cholesky is slower than these calls on every front here: notes/lmk7.md)
+        potrf, trsm, gemm, syrk = _lapack.dpotrf, _blas.dtrsm, _blas.dgemm, _blas.dsyrk
         for i in range(g):
-            _potrf(T11[i])
+            L11 = T11[i].T
+            L, info = potrf(L11, lower=1, clean=0, overwrite_a=1)
+            if info != 0:
+                raise NotPositiveDefinite(f"front not positive definite (dpotrf info {info})")
+            if L is not L11:
+                L11[...] = L
             if b:
-                L21 = _blas.dtrsm(1.0, T11[i].T, T21[i].T, side=1, lower=1, trans_a=1, overwrite_b=1)
-                if not np.may_share_memory(L21, T21):
-                    T21[i].T[...] = L21
                 L21 = T21[i].T
+                X = trsm(1.0, L11, L21, side=1, lower=1, trans_a=1, overwrite_b=1)
+                if X is not L21:
+                    L21[...] = X
                 if na:
-                    U = _blas.dgemm(-1.0, L21, L21[:na], beta=1.0, c=T22[i].T, trans_b=1, overwrite_c=1)
-                    if not np.may_share_memory(U, T22):
-                        T22[i].T[...] = U
+                    C = T22[i].T
+                    U = gemm(-1.0, L21, L21[:na], beta=1.0, c=C, trans_b=1, overwrite_c=1)
+                    if U is not C:
+                        C[...] = U
                 if W is not None:
-                    Wn = _blas.dsyrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
-                    if not np.may_share_memory(Wn, W):     # f2py copied: write back
+                    Wn = syrk(-1.0, L21[na:], beta=1.0, c=W, lower=1, overwrite_c=1)
+                    if Wn is not W:
                         W[...] = Wn
         if na and fr.parent >= 0:
             pending[t] = T22

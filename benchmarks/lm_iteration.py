@@ -162,8 +162,7 @@ def _count_calls(run, entries) -> dict:
     ``entries`` (the innermost phase entered; "bookkeeping" outside every phase)."""
     import sys
     codes = {getattr(owner, name).__code__: phase for (owner, name), phase in entries.items()}
-    evaluate_code = getattr(next(o for (o, n) in entries if n == "evaluate" and entries[(o, n)] == "assembly"),
-                            "evaluate").__code__
+    assembly = {code for code, phase in codes.items() if phase == "assembly"}      # Problem.evaluate
     counts = dict.fromkeys(PHASES, 0)
     stack = []
 
@@ -171,7 +170,7 @@ def _count_calls(run, entries) -> dict:
         if event == "call":
             phase = codes.get(frame.f_code)
             if phase is not None:
-                if frame.f_code is evaluate_code and not frame.f_locals.get("jacobian", True):
+                if frame.f_code in assembly and not frame.f_locals.get("jacobian", True):
                     phase = "evaluation"
                 stack.append((phase, frame))
             counts[stack[-1][0] if stack else "bookkeeping"] += 1

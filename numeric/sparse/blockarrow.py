@@ -48,23 +48,25 @@ class BlockArrow:
                                                  for b in self.blocks))
         if self.coupled is not None:
             object.__setattr__(self, "coupled", tuple(int(c) for c in self.coupled))
+        # the block sizes once (every LM run asks for them: no loop over the blocks per run)
+        object.__setattr__(self, "_sizes", np.array([b.size for b in self.blocks], dtype=np.int64))
 
     @property
     def n(self) -> int:
-        return int(sum(b.size for b in self.blocks))
+        return int(self._sizes.sum())
 
     @property
     def largest(self) -> int:
-        return int(max((b.size for b in self.blocks), default=0))
+        return int(self._sizes.max()) if self._sizes.size else 0
 
     def dense_bytes(self) -> int:
         """Bytes of the dense blocks the block-arrow solver holds: every block
         ``m_k x m_k`` and its hub coupling ``c_k x c_0`` (``coupled``: the
         number of variables of each block that share a residual with the
         other side; without it the block sizes, an upper bound)."""
-        m = [b.size for b in self.blocks]
-        c = list(self.coupled) if self.coupled is not None else m
-        return int(8 * (sum(x * x for x in m) + sum(ck * c[0] for ck in c[1:])))
+        m = self._sizes
+        c = np.array(self.coupled, dtype=np.int64) if self.coupled is not None else m
+        return int(8 * (int(m @ m) + (int(c[1:].sum()) * int(c[0]) if c.size else 0)))
 
 
 #: Analyses of the block-arrow solver shared across solver instances (read-only).

@@ -10,6 +10,14 @@ not over faces), the variables of block k that touch the hub (its positions
 is solved through its Schur complement ``B_0 - sum_k C_k^T B_k^{-1} C_k``.
 ``G G^T`` is added to the dense blocks.  Fastest for the smallest meshes
 (16 vertices; numeric.sparse.linsolve ``"blockarrow"``).
+
+The loop over the positions makes three LAPACK / BLAS calls per position (``dpotrf``,
+``dtrtrs``, ``dtrsm``; one more ``dtrtrs`` for the solution); the shift, the right-hand sides and
+the solution of all blocks go in one array operation each.  Measured and not taken (notes/lmk7.md):
+numpy's stacked Cholesky ``np.linalg.cholesky`` on the ``(N - 1, m, m)`` stack is slower than the
+per-block ``dpotrf`` (20 blocks of 144: 1.9 against 1.0 ms) and gives other bits; numpy has no
+stacked triangular solve; one ``dpotrf`` of the block-diagonal matrix costs the fill of the whole
+matrix (200x); ``scipy.linalg.cho_factor`` per block adds ~5 us per call to ``dpotrf``.
 """
 from __future__ import annotations
 

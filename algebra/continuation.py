@@ -24,6 +24,12 @@ import numpy as np
 
 from .bricard import X_VAR, Y_VAR, evaluate_relation_trig
 
+#: Up to this many items (submesh directions) :func:`_trig_stacked` carries the relations of the followed
+#: chain as stacked arrays; above it the nine coefficient arrays one by one (the same operations: measured
+#: 26 against 52 us at 2 items, equal near 64-128, 550 against 210 us at 648, where the stacked products
+#: no longer fit the cache).
+STACKED_MAX_ITEMS = 96
+
 __all__ = ["relation_value_grad", "chain_jacobian", "follow_chain", "ChainSamples", "null_vector"]
 
 STOP_REACHED, STOP_SINGULAR, STOP_FOLDED, STOP_MAXITER, STOP_CLOSED = 0, 1, 2, 3, 4
@@ -56,29 +62,99 @@ def chain_jacobian(T, psi, kept):
     return _kept_jacobian(_gather_kept(T, kept), psi)
 
 
+_X_VAR = np.asarray(X_VAR)
+_Y_VAR = np.asarray(Y_VAR)
+
+
 def _gather_kept(T, kept):
-    """The kept relations' coefficients (nested 3 x 3, each (m, 3)) and variable indices (m, 3) each,
-    gathered once for :func:`_kept_jacobian` (a Newton loop evaluates the same ones
-    again and again)."""
+    """The kept relations' coefficients and variable indices, gathered once for
+    :func:`_kept_jacobian` (a Newton loop evaluates the same ones again and again):
+    ``(M, idx, ix, iy)`` with ``M`` (3, 3, m, 3) contiguous, ``M[i, j][k, r]`` the
+    coefficient ``M_ij`` of relation ``kept[k, r]``; ``ix``, ``iy`` (m, 3) the columns of
+    its first and second angle and ``idx`` (2, m, 3) the two stacked."""
     rows = np.arange(kept.shape[0])[:, None]
-    M = T[rows, kept]
-    # the nine coefficients as contiguous arrays (the values of M[..., i, j], read faster)
-    return ([[np.ascontiguousarray(M[..., i, j]) for j in range(3)] for i in range(3)],
-            np.asarray(X_VAR)[kept], np.asarray(Y_VAR)[kept])
+    M = np.ascontiguousarray(np.moveaxis(T[rows, kept], (2, 3), (0, 1)))
+    ix, iy = _X_VAR[kept], _Y_VAR[kept]
+    return M, np.stack([ix, iy]), ix, iy
+
+
+def _take_kept(gathered, idx):
+    """Items ``idx`` of a :func:`_gather_kept` result (the same numbers as gathering them anew)."""
+    M, both, ix, iy = gathered
+    return M[:, :, idx], both[:, idx], ix[idx], iy[idx]
+
+
+def _trig_stacked(M, ang):
+    """The trigonometric relation ``R(a, b)`` and its partials ``(R, dR/da, dR/db)``
+    (each (m, 3)) for stacked coefficients ``M`` (3, 3, m, 3) and angles ``ang`` (2, m, 3)
+    (``a = ang[0]``, ``b = ang[1]``).
+
+    The operations of :func:`algebra.bricard.evaluate_relation_trig` elementwise, in
+    its order (the half-angle bases ``(cos^2, sin cos, sin^2)`` and their derivatives
+    ``(-sin cos, (cos^2 - sin^2) / 2, sin cos)``, the inner sums ``sum_j M_ij by_j``
+    from j = 0 up, then the outer sums from i = 0 up), carried by stacked arrays: about
+    20 numpy calls instead of about 65 on arrays of a few numbers, where a call's cost
+    does not depend on its size.  The same bits (tests/test_certify_identity7.py)."""
+    if ang.shape[1] > STACKED_MAX_ITEMS:
+        return evaluate_relation_trig([[M[i, j] for j in range(3)] for i in range(3)], ang[0], ang[1])
+    half = 0.5 * ang
+    s = np.sin(half)
+    c = np.cos(half)
+    B = np.empty((2, 6) + ang.shape[1:])       # [a or b][cc, sc, ss, -sc, (cc - ss)/2, sc]
+    np.multiply(c, c, out=B[:, 0])
+    np.multiply(s, c, out=B[:, 1])
+    np.multiply(s, s, out=B[:, 2])
+    np.negative(B[:, 1], out=B[:, 3])
+    np.subtract(B[:, 0], B[:, 2], out=B[:, 4])
+    np.multiply(B[:, 4], 0.5, out=B[:, 4])
+    B[:, 5] = B[:, 1]
+    X = B[0].reshape((2, 3) + ang.shape[1:])   # [basis, derivative][i] of a
+    Y = B[1].reshape((2, 3) + ang.shape[1:])   # the same of b
+    P = M[None] * Y[:, None]                   # [basis or derivative of b][i][j]
+    rows = P[:, :, 0] + P[:, :, 1]
+    rows += P[:, :, 2]                          # sum_j M_ij by_j, sum_j M_ij dby_j
+    Q = rows[:, None] * X[None]                 # [b's][a's][i]
+    out = Q[:, :, 0] + Q[:, :, 1]
+    out += Q[:, :, 2]
+    return out[0, 0], out[0, 1], out[1, 0]
 
 
 def _kept_jacobian(gathered, psi):
     """:func:`chain_jacobian` from the coefficients of :func:`_gather_kept`."""
-    M, ix, iy = gathered
+    M, idx, ix, iy = gathered
     m = psi.shape[0]
     rows = np.arange(m)[:, None]
-    R, ga, gb = relation_value_grad(M, psi[rows, ix], psi[rows, iy])
+    R, ga, gb = _trig_stacked(M, psi[rows, idx])
     J = np.zeros((m, 3, 4))
     r3 = np.arange(3)[None, :]
     # each (row, relation) has one x and one other y column: the sums 0 + g of an accumulation
     J[rows, r3, ix] = ga + 0.0
     J[rows, r3, iy] = gb + 0.0
     return R, J
+
+
+try:        # numpy's LAPACK gufuncs, called as numpy.linalg.solve / det call them (without the wrappers' checks)
+    from numpy.linalg import _umath_linalg
+except ImportError:       # pragma: no cover - another numpy layout: the public functions, the same results
+    _umath_linalg = None
+
+
+def _solve(A, b):
+    """``numpy.linalg.solve(A, b)`` for float64 stacks ``A`` (m, n, n), ``b`` (m, n, 1)
+    by the gufunc it calls, without its wrapper's checks (a third of its cost on a few
+    4x4 systems).  A singular item gives NaN here where numpy.linalg.solve raises
+    LinAlgError: :func:`batched_solve` treats both alike (the per-item fallback)."""
+    if _umath_linalg is None:
+        return np.linalg.solve(A, b)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore", under="ignore"):
+        return _umath_linalg.solve(A, b, signature="dd->d")
+
+
+def _det(A):
+    """``numpy.linalg.det(A)`` for a float64 stack ``A`` (..., n, n), by the gufunc it calls."""
+    if _umath_linalg is None:
+        return np.linalg.det(A)
+    return _umath_linalg.det(A, signature="d->d")
 
 
 def _finite(A):
@@ -92,7 +168,7 @@ def batched_solve(A, b):
     A = _finite(A)
     b = _finite(b)
     try:
-        x = np.linalg.solve(A, b[..., None])[..., 0]
+        x = _solve(A, b[..., None])[..., 0]
         if np.isfinite(x).all():
             return x
     except np.linalg.LinAlgError:
@@ -121,13 +197,17 @@ def batched_pinv(A):
         return out
 
 
+_MINOR_COLUMNS = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
+_MINOR_SIGNS = np.array([1.0, -1.0, 1.0, -1.0])
+
+
 def null_vector(J):
     """Unit null vector of full-rank 3x4 matrices (m, 3, 4) by signed 3x3
     minors (generalised cross product), with its norm before normalising
-    (small = nearly singular)."""
-    cols = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]]
+    (small = nearly singular).  The four minors of each item as one stack of
+    determinants (each the LU determinant of its own 3x3 matrix, as four calls)."""
     J = _finite(J)
-    n = np.stack([(-1) ** i * np.linalg.det(J[:, :, c]) for i, c in enumerate(cols)], -1)
+    n = _det(J[:, :, _MINOR_COLUMNS].swapaxes(1, 2)) * _MINOR_SIGNS
     nn = np.linalg.norm(n, axis=1)
     scale = np.prod(np.linalg.norm(J, axis=2), axis=1)  # Hadamard bound of the minors
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -210,6 +290,7 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
     s = np.zeros(n)
     active = np.isfinite(t).all(1) & (cond > 1e-12)
     stop = np.where(active, STOP_MAXITER, STOP_SINGULAR)
+    gathered = _gather_kept(Ti, ki)            # the active items' part of it taken at each step
     out_psi = [psi0.astype(float)]
     out_t = [t[:B] * -1.0]
     out_item = [np.arange(B)]
@@ -224,7 +305,7 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
         pred = x0 + hh[:, None] * t0
         x = pred.copy()
         ok = np.ones(idx.size, bool)
-        kept_idx = _gather_kept(Ti[idx], ki[idx])
+        kept_idx = gathered if idx.size == n else _take_kept(gathered, idx)
         for _k in range(8):
             R, J = _kept_jacobian(kept_idx, x)
             A = np.concatenate([J, t0[:, None, :]], axis=1)

@@ -1,0 +1,151 @@
+"""cont7's certify speed-ups change no verdict and no number (issue 12 item 1).
+
+The current certificate against the one of commit f15ca04 (tests/certify_reference7.py: the float
+continuation of algebra/continuation.py verbatim, installed in its place), on the inputs of
+tests/test_certify_identity6.py (flexible, rigid, perturbed, multi-configuration, skew, degenerate,
+at the tolerances where the algebraic veto and the arb escalation decide): the whole certificate
+(verdict, proof, reasons, every bound, every chain point count, every submesh record) must be
+identical -- equal as dicts.  The followed chains themselves are compared bit for bit (int64 views),
+on small and large batches (both sides of ``STACKED_MAX_ITEMS``), and the LAPACK gufunc calls
+against numpy.linalg's, singular and non-finite systems included.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import algebra.continuation as continuation
+import algebra.defect as defect
+import numeric.catalog as cat
+from algebra.certificate import certify_sequence
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import certify_reference7 as ref  # noqa: E402
+import test_certify_identity as kern4  # noqa: E402
+import test_certify_identity6 as cert6  # noqa: E402
+
+_CONTINUATION = ("chain_jacobian", "_gather_kept", "_kept_jacobian", "batched_solve", "null_vector", "follow_chain")
+_DEFECT = ("chain_jacobian", "batched_solve", "follow_chain")
+
+
+def _as_before(monkeypatch):
+    """f15ca04's float continuation in place of the current one (in algebra.continuation and where
+    algebra.defect imported it)."""
+    for name in _CONTINUATION:
+        monkeypatch.setattr(continuation, name, getattr(ref, name))
+    for name in _DEFECT:
+        monkeypatch.setattr(defect, name, getattr(ref, name))
+
+
+@pytest.mark.parametrize("key", cert6.CASES)
+def test_certificate_identical_to_f15ca04(key, monkeypatch):
+    (P, F, gs, V), tol = cert6._case(key)
+    new = certify_sequence(P, F, gs, tol=tol, velocities=V)
+    with monkeypatch.context() as m:
+        _as_before(m)
+        old = certify_sequence(P, F, gs, tol=tol, velocities=V)
+    assert new.verdict == old.verdict and new.proof == old.proof
+    assert kern4._dict(new) == kern4._dict(old)
+
+
+def test_the_reference_is_the_old_code_path(monkeypatch):
+    """The patch reaches the code it replaces (else the comparison above would compare the new code with itself)."""
+    calls = []
+
+    def counted(*a, **k):
+        calls.append(1)
+        return ref.follow_chain(*a, **k)
+
+    q = cat.get("translational_net", rows=3, cols=3, seed=3, n_positions=2)
+    with monkeypatch.context() as m:
+        _as_before(m)
+        m.setattr(defect, "follow_chain", counted)
+        certify_sequence(q.positions, q.faces, q.grid_shape)
+    assert calls == [1]
+    assert defect.follow_chain is continuation.follow_chain is not ref.follow_chain
+
+
+def _bits(a):
+    """dtype, shape and the bits of every number (signed zeros, infinities), NaNs as one canonical NaN: the
+    sign of a NaN is not even reproducible between numpy's loops for one operation (x86 passes on the
+    first operand's NaN, and a compiled loop may commute a sum; seen for the old code's relation sums at
+    5 items), and no NaN reaches a record (the continuation drops non-finite points and zeroes
+    non-finite matrix entries before a solve)."""
+    a = np.asarray(a)
+    if a.dtype != np.float64:
+        return a.dtype, a.shape, a.tobytes()
+    return a.dtype, a.shape, np.where(np.isnan(a), np.nan, a).view(np.int64).tobytes()
+
+
+def _same_chains(a, b):
+    for f in ("psi", "tangent", "item", "arclength", "reach", "stop"):
+        assert _bits(getattr(a, f)) == _bits(getattr(b, f)), f
+
+
+def _chain_inputs(name, rows, n, seed, monkeypatch):
+    """The (T, psi0) the certificate follows its chains from (captured from a certify call)."""
+    seen = []
+
+    def capture(T, psi0, *a, **k):
+        seen.append((T, psi0))
+        return continuation.follow_chain(T, psi0, *a, **k)
+
+    q = cat.get(name, rows=rows, cols=rows, seed=seed, n_positions=n)
+    with monkeypatch.context() as m:
+        m.setattr(defect, "follow_chain", capture)
+        certify_sequence(q.positions, q.faces, q.grid_shape)
+    return seen[0]
+
+
+@pytest.mark.parametrize("name,rows,seed", [("translational_net", 3, 3), ("voss_net", 6, 5), ("t_net", 5, 2),
+                                            ("translational_net", 14, 7)])
+def test_follow_chain_bit_for_bit(name, rows, seed, monkeypatch):
+    """Chains of 1, 16, 9 and 169 submeshes (2 to 338 items: both sides of STACKED_MAX_ITEMS), every
+    dropped relation, long and short ranges, a coarse and a fine step."""
+    T, psi0 = _chain_inputs(name, rows, 2, seed, monkeypatch)
+    B = T.shape[0]
+    for drop in range(4):
+        kept = np.tile(np.array([k for k in range(4) if k != drop]), (B, 1))
+        for length, step in ((0.3, None), (2.5, 0.05), (np.linspace(0.1, 1.0, B), None)):
+            new = continuation.follow_chain(T, psi0, kept, length, max_step=step)
+            old = ref.follow_chain(T, psi0, kept, length, max_step=step)
+            _same_chains(new, old)
+    assert B * 2 > continuation.STACKED_MAX_ITEMS or rows < 14
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_kept_jacobian_and_null_vector_bit_for_bit_special_values():
+    """The stacked relation evaluation and the minors on NaN, infinite, signed-zero and huge angles
+    (NaN positions compared, not NaN signs: :func:`_bits`)."""
+    rng = np.random.default_rng(7)
+    for m in (1, 2, 5, 40, 97, 130):
+        T = rng.normal(size=(m, 4, 3, 3)) * 10.0 ** rng.integers(-3, 4, size=(m, 4, 1, 1))
+        psi = rng.uniform(-3.2, 3.2, size=(m, 4))
+        psi.ravel()[rng.integers(0, psi.size, size=min(3, psi.size))] = [np.nan, np.inf, -0.0][:min(3, psi.size)]
+        kept = np.array([rng.permutation(4)[:3] for _ in range(m)])
+        Rn, Jn = continuation.chain_jacobian(T, psi, kept)
+        Ro, Jo = ref.chain_jacobian(T, psi, kept)
+        assert _bits(Rn) == _bits(Ro) and _bits(Jn) == _bits(Jo)
+        with np.errstate(all="ignore"):
+            for a, b in zip(continuation.null_vector(Jn), ref.null_vector(Jo)):
+                assert _bits(a) == _bits(b)
+
+
+def test_batched_solve_equals_numpy_linalg_solve():
+    """The gufunc call against numpy.linalg.solve: regular, singular (the per-item fallback) and non-finite."""
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 4, 4))
+    b = rng.normal(size=(6, 4))
+    assert _bits(continuation.batched_solve(A, b)) == _bits(ref.batched_solve(A, b))
+    assert _bits(continuation.batched_solve(A, b)) == _bits(np.linalg.solve(A, b[..., None])[..., 0])
+    S = A.copy()
+    S[2, 3] = S[2, 0]                      # singular item: numpy raises, the gufunc gives NaN; both fall back
+    N = A.copy()
+    N[4, 1, 1] = np.inf
+    H = A * 1e300                          # overflow in the solution
+    for X in (S, N, H):
+        with np.errstate(all="ignore"):
+            assert _bits(continuation.batched_solve(X, b)) == _bits(ref.batched_solve(X, b))
+    D = rng.normal(size=(5, 4, 3, 3))
+    assert _bits(continuation._det(D)) == _bits(np.linalg.det(D))

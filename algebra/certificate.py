@@ -141,6 +141,7 @@ from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_mesh_sequence, find_submeshes
+from .zero_crossing import undecided_at_every_precision
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
                          DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, MAX_SUBMESHES,
@@ -181,9 +182,11 @@ _NAMED = {"A22": (0, 2, 2), "B22": (1, 2, 2), "C22": (2, 2, 2), "D22": (3, 2, 2)
           "A20": (0, 2, 0), "A00": (0, 0, 0)}
 
 
-def _escalate(P0, Psamples, index, delta):
+def _escalate(P0, Psamples, index, delta, last_only=False):
     """Recompute the conditions of one submesh in arb at rising precision
-    (coordinates as balls of radius ``delta``)."""
+    (coordinates as balls of radius ``delta``).  ``last_only``: at the last precision only, for a
+    submesh whose earlier precisions are proven to leave a condition undecided
+    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer."""
     import flint
     out = {}
     d = float(delta)
@@ -192,7 +195,7 @@ def _escalate(P0, Psamples, index, delta):
     arb = flint.arb
     Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
     QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
-    for prec in ESCALATION_PRECISIONS:
+    for prec in (ESCALATION_PRECISIONS[-1:] if last_only else ESCALATION_PRECISIONS):
         dom = arb_domain(prec)
         with dom.context():
             sysa = submesh_relations(dom, Q)
@@ -537,8 +540,10 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     undecided_sub = np.flatnonzero((pa == UNDECIDED) | (np.stack(list(mc.values())) == UNDECIDED).any(0)
                                    | (samp_good == UNDECIDED).any(0))
     escalated = 0
-    for b in undecided_sub[:MAX_ESCALATED_SUBMESHES]:          # arb is per submesh: bounded effort
-        e = _escalate(P[anchor], P, sub.index[b], delta)
+    retried = undecided_sub[:MAX_ESCALATED_SUBMESHES]           # arb is per submesh: bounded effort
+    last_only = undecided_at_every_precision(P[anchor], sub.index[retried], delta)
+    for b, lo in zip(retried, last_only):
+        e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo))
         escalated += 1
         for k, v in e["mesh"].items():
             mesh_cond[k][b] = v

@@ -1,16 +1,26 @@
-"""The float continuation as it was before cont7's speed-ups (commit f15ca04, algebra/continuation.py), verbatim.
+"""The float continuation and the arb escalation as they were before cont7's speed-ups (commit f15ca04,
+algebra/continuation.py; algebra/certificate.py's ``_escalate`` and ``_genericity``), verbatim.
 
 tests/test_certify_identity7.py installs these in place of the current ones and checks that every
 chain and every certificate comes out the same, bit for bit: the trigonometric relations of
 the followed chain evaluated as stacked arrays (a few numpy calls instead of ~65), the 4x4 Newton
 systems solved by numpy's solve gufunc without the linalg wrapper, the four minors of the null
-vector as one det call, change no point and no record.
+vector as one det call, change no point and no record; nor does starting the arb escalation at its
+last precision where algebra.zero_crossing proves the first one undecided.
 Do not edit: this is the reference.
 """
 # flake8: noqa
 import numpy as np
 
-from algebra.bricard import X_VAR, Y_VAR
+from algebra.ball64 import Ball
+from algebra.bricard import X_VAR, Y_VAR, submesh_fold_tangents, submesh_relations
+from algebra.certificate import _NAMED, _Coefficients, _Genericity
+from algebra.domains import BALL64, arb_domain
+from algebra.fold_angles import gather_points
+from algebra.genericity import TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all
+from algebra.records import FloatInput
+from algebra.resultants import res_F, res_G
+from algebra.tolerances import ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES
 from algebra.continuation import (STOP_FOLDED, STOP_MAXITER, STOP_REACHED, STOP_SINGULAR, ChainSamples, _closed,
                                   _finite, batched_pinv, relation_value_grad)
 
@@ -184,3 +194,67 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
     return ChainSamples(np.concatenate(out_psi), np.concatenate(out_t), np.concatenate(out_item),
                         np.concatenate(out_s), reach, stops)
 
+
+
+
+def _escalate(P0, Psamples, index, delta):
+    """Recompute the conditions of one submesh in arb at rising precision
+    (coordinates as balls of radius ``delta``)."""
+    import flint
+    out = {}
+    d = float(delta)
+    # the coordinates as arb balls once for both precisions: arb(float, float) is exact in its midpoint and
+    # its radius's upper bound whatever the context's precision (the same balls as built per precision)
+    arb = flint.arb
+    Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
+    QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
+    for prec in ESCALATION_PRECISIONS:
+        dom = arb_domain(prec)
+        with dom.context():
+            sysa = submesh_relations(dom, Q)
+            Fa, Ga = res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3])    # the conditions use F and G, not H
+            mc = mesh_conditions(dom, sysa.T, Fa, Ga)
+            samples = [submesh_fold_tangents(dom, Qk) for Qk in QN]
+            sc = [sample_conditions(dom, sysa.T, Fa, Ga, s) for s in samples]
+            pa = property_A(dom, samples)
+        out = {"mesh": {k: int(v[0]) for k, v in mc.items()},
+               "samples": [{k: int(v[0]) for k, v in s.items()} for s in sc],
+               "property_A": int(pa[0]), "prec": prec}
+        undecided = [v for v in out["mesh"].values() if v == UNDECIDED]
+        undecided += [v for s in out["samples"] for v in s.values() if v == UNDECIDED]
+        if out["property_A"] != UNDECIDED and not undecided:
+            break
+    return out
+
+
+def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
+    """(29), (30), (32)-(34) and property (A) with the coordinates as balls of
+    radius ``data_tol`` x (mean edge length) (``co.relations_data``, ``co.delta``);
+    undecided submeshes retried in arb (:func:`_escalate`)."""
+    P, sub, N, anchor = inp.P, inp.sub, inp.n_positions, co.anchor
+    dtol, delta, Tn = co.data_tol, co.delta, co.relations_data
+    Pn = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(P, sub.index)]
+    Fn = res_F(Tn[0], Tn[1])
+    Gn = res_G(Tn[2], Tn[3])
+    tann = submesh_fold_tangents(BALL64, Pn)
+    mc = mesh_conditions(BALL64, Tn, Fn, Gn)
+    samples = [tuple(Ball(t.mid[k], t.rad[k]) for t in tann) for k in range(N)]
+    # (30), (33), (34) of all N samples in one call: the samples stacked (N, nS) against the relations' (nS,)
+    # coefficients (elementwise ball operations: each sample's own bits)
+    sc = sample_conditions(BALL64, Tn, Fn, Gn, tuple(Ball(t.mid, t.rad) for t in tann))
+    pa = property_A(BALL64, samples)
+    mesh_cond = {k: v.copy() for k, v in mc.items()}
+    samp_good = tri_all(*sc.values()).reshape(N, len(sub))          # (N, nS)
+    undecided_sub = np.flatnonzero((pa == UNDECIDED) | (np.stack(list(mc.values())) == UNDECIDED).any(0)
+                                   | (samp_good == UNDECIDED).any(0))
+    escalated = 0
+    for b in undecided_sub[:MAX_ESCALATED_SUBMESHES]:          # arb is per submesh: bounded effort
+        e = _escalate(P[anchor], P, sub.index[b], delta)
+        escalated += 1
+        for k, v in e["mesh"].items():
+            mesh_cond[k][b] = v
+        samp_good[:, b] = [tri_all(*[np.array([x], np.int8) for x in s.values()])[0] for s in e["samples"]]
+        pa[b] = e["property_A"]
+    coef_sizes = {name: np.abs(Tn[k][i][j].mid) for name, (k, i, j) in _NAMED.items()}
+    return _Genericity(dtol, delta, mesh_cond, samp_good, pa, (samp_good == TRUE).sum(0), coef_sizes,
+                       int(undecided_sub.size), escalated)

@@ -15,10 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import algebra.certificate as certificate
 import algebra.continuation as continuation
 import algebra.defect as defect
 import numeric.catalog as cat
 from algebra.certificate import certify_sequence
+from algebra.genericity import UNDECIDED
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import certify_reference7 as ref  # noqa: E402
@@ -31,7 +33,9 @@ _DEFECT = ("chain_jacobian", "batched_solve", "follow_chain")
 
 def _as_before(monkeypatch):
     """f15ca04's float continuation in place of the current one (in algebra.continuation and where
-    algebra.defect imported it)."""
+    algebra.defect imported it), and its genericity stage (the arb escalation from the first precision
+    for every submesh)."""
+    monkeypatch.setattr(certificate, "_genericity", ref._genericity)
     for name in _CONTINUATION:
         monkeypatch.setattr(continuation, name, getattr(ref, name))
     for name in _DEFECT:
@@ -57,13 +61,22 @@ def test_the_reference_is_the_old_code_path(monkeypatch):
         calls.append(1)
         return ref.follow_chain(*a, **k)
 
-    q = cat.get("translational_net", rows=3, cols=3, seed=3, n_positions=2)
+    escalations = []
+    old_escalate = ref._escalate
+
+    def counted_escalation(*a, **k):
+        escalations.append(1)
+        return old_escalate(*a, **k)
+
+    q = cat.get("voss_net", rows=4, cols=4, seed=3, n_positions=2)
     with monkeypatch.context() as m:
         _as_before(m)
         m.setattr(defect, "follow_chain", counted)
+        m.setattr(ref, "_escalate", counted_escalation)
         certify_sequence(q.positions, q.faces, q.grid_shape)
-    assert calls == [1]
+    assert calls == [1] and len(escalations) > 0
     assert defect.follow_chain is continuation.follow_chain is not ref.follow_chain
+    assert certificate._genericity is not ref._genericity
 
 
 def _bits(a):
@@ -149,3 +162,80 @@ def test_batched_solve_equals_numpy_linalg_solve():
             assert _bits(continuation.batched_solve(X, b)) == _bits(ref.batched_solve(X, b))
     D = rng.normal(size=(5, 4, 3, 3))
     assert _bits(continuation._det(D)) == _bits(np.linalg.det(D))
+
+
+# ----------------------------------------------------------------------------- the arb escalation's start
+def _submesh_boxes():
+    """(label, P0, Psamples, index rows) of Voss, T-net, Miura, translational, flat-foldable, rigid and perturbed
+    meshes (planar and skew faces)."""
+    from algebra.submeshes import find_submeshes
+    meshes = [("voss 6x6", cat.get("voss_net", rows=6, cols=6, seed=3, n_positions=3)),
+              ("voss 5x5 seed 9", cat.get("voss_net", rows=5, cols=5, seed=9, n_positions=2)),
+              ("t_net 5x5", cat.get("t_net", rows=5, cols=5, seed=1, n_positions=3)),
+              ("miura 3x5", cat.get("miura_ori", rows=3, cols=5, n_positions=2)),
+              ("translational 4x4", cat.get("translational_net", rows=4, cols=4, seed=2, n_positions=2)),
+              ("flat_foldable", cat.get("flat_foldable_3x3", seed=4, n_positions=2)),
+              ("rigid skew 4x4", cat.get("rigid_skew", rows=4, cols=4, seed=8, mode="single"))]
+    for name, eps, s in (("voss_net", 1e-6, 3), ("t_net", 1e-9, 6), ("miura_ori", 1e-11, 4)):
+        P, F, gs, _ = kern4._perturbed(name, eps, s)
+        meshes.append((f"{name}+{eps:g}", type("Q", (), {"positions": P, "faces": F, "grid_shape": gs})))
+    for label, q in meshes:
+        sub = find_submeshes(q.faces, q.positions.shape[1], q.grid_shape)
+        yield label, q.positions[0], q.positions, sub.index
+
+
+@pytest.mark.parametrize("delta", [1e-12, 1e-9, 1e-6, 0.0])
+def test_proven_undecided_submeshes_escalate_to_the_same_answer(delta):
+    """Where algebra.zero_crossing proves (32) or (32') undecided at every precision: the first precision
+    alone indeed leaves one of them undecided (the theorem, checked in arb), and the escalation from the last
+    precision returns what f15ca04's full escalation returns.  Where it proves nothing, nothing changes."""
+    from algebra.zero_crossing import undecided_at_every_precision
+    proven_total = 0
+    for label, P0, PS, index in _submesh_boxes():
+        proven = undecided_at_every_precision(P0, index, delta)
+        assert proven.shape == (len(index),) and proven.dtype == bool
+        proven_total += int(proven.sum())
+        for b in range(min(len(index), 6)):
+            old = ref._escalate(P0, PS, index[b], delta)
+            new = certificate._escalate(P0, PS, index[b], delta, last_only=bool(proven[b]))
+            assert new == old, (label, b)
+            if proven[b]:
+                first = _first_precision_only(P0, PS, index[b], delta)
+                assert UNDECIDED in (first["(32) B20,B00,A02 != 0"], first["(32') D20,C02,C00 != 0"]), (label, b)
+    if delta == 0.0:
+        assert proven_total == 0           # a point box has no sign change: nothing is proven
+    elif delta <= 1e-9:
+        assert proven_total > 0            # the Voss nets' (32) vanish to the data's precision
+
+
+def _first_precision_only(P0, PS, index, delta):
+    from algebra.genericity import mesh_conditions
+    from algebra.domains import arb_domain
+    from algebra.bricard import submesh_relations
+    from algebra.resultants import res_F, res_G
+    import flint
+    dom = arb_domain(certificate.ESCALATION_PRECISIONS[0])
+    Q = [tuple(flint.arb(x, float(delta)) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]
+    with dom.context():
+        sysa = submesh_relations(dom, Q)
+        mc = mesh_conditions(dom, sysa.T, res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3]))
+    return {k: int(v[0]) for k, v in mc.items()}
+
+
+def test_zero_crossing_needs_both_signs_and_a_guard():
+    """No proof without a sign change: a rigid skew submesh (no coefficient of (32) near 0) and
+    a box of radius 0 prove nothing; a NaN coordinate proves nothing."""
+    from algebra.submeshes import find_submeshes
+    from algebra.zero_crossing import undecided_at_every_precision
+    q = cat.get("rigid_skew", rows=3, cols=3, seed=8, mode="single")
+    sub = find_submeshes(q.faces, q.positions.shape[1], q.grid_shape)
+    assert not undecided_at_every_precision(q.positions[0], sub.index, 1e-12).any()
+    v = cat.get("voss_net", rows=4, cols=4, seed=3, n_positions=2)
+    sv = find_submeshes(v.faces, v.positions.shape[1], v.grid_shape)
+    assert undecided_at_every_precision(v.positions[0], sv.index, 1e-12).all()
+    assert not undecided_at_every_precision(v.positions[0], sv.index, 0.0).any()
+    P = v.positions[0].copy()
+    P[sv.index[0, 5], 0] = np.nan
+    with np.errstate(all="ignore"):
+        assert not undecided_at_every_precision(P, sv.index[:1], 1e-12).any()
+    assert undecided_at_every_precision(P, sv.index[:0], 1e-12).shape == (0,)

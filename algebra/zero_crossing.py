@@ -17,11 +17,13 @@ exact zero ball, so none is "violated", and the condition (their conjunction,
 starts at its last precision, whose answer the record holds either way: the same record
 (tests/test_certify_identity7.py compares it with the full escalation).
 
-The two signs are certified at two points ``x +- delta/2 sign(grad c)`` of the box
-(gradient by forward differences in floats: it only chooses the points), each in binary64
-point balls (``algebra.ball64``: rigorous).  Between them ``c`` changes sign: by the
-intermediate value theorem on the segment (inside the box) ``c`` vanishes on it where it
-is continuous; where it is not, some divisor of its formula vanishes on the segment
+The two signs are certified at points ``x + delta/2 s`` of the box, ``s`` a few fixed
+opposite pairs of sign vectors (:data:`DIRECTIONS`; a coefficient that is ~0 at the
+midpoint and not flat takes opposite signs on most pairs), each in binary64 point balls
+(``algebra.ball64``: rigorous), all submeshes and points in one stacked call.  Between a
+point of each sign ``c`` changes sign: by the intermediate value theorem on the segment
+joining them (inside the box, which is convex) ``c`` vanishes on it where it is
+continuous; where it is not, some divisor of its formula vanishes on the segment
 (edge-length products, the normalisation ``T[1][1]``: the formula uses +, -, *, / and
 square roots of sums of squares), and an arb division by a ball containing 0 gives an
 indeterminate ball, which contains 0 too (it propagates: NaN times anything is NaN).  The
@@ -33,7 +35,10 @@ normalisations ``T_raw[k][1][1]`` must be certainly nonzero over the whole box i
 balls (no divisor vanishes anywhere in it).
 
 A submesh for which any step fails (``delta`` 0, a point not inside the box, no certified
-sign change) is escalated as before, from the first precision.
+sign change) is escalated as before, from the first precision.  Cost: one call of
+binary64 balls on 7 n items, ~3 ms for 16 submeshes and ~6 ms for 64, against ~0.8 ms of
+python-flint arithmetic per submesh saved (measured: 16 / 64 Voss submeshes escalated at
+128 and 256 bits 31 / 127 ms, at 256 bits only 18 / 65 ms).
 """
 from __future__ import annotations
 
@@ -50,9 +55,9 @@ __all__ = ["CONDITIONS_32", "undecided_at_every_precision"]
 CONDITIONS_32 = {"(32) B20,B00,A02 != 0": ((1, 2, 0), (1, 0, 0), (0, 0, 2)),
                  "(32') D20,C02,C00 != 0": ((3, 2, 0), (2, 0, 2), (2, 0, 0))}
 
-#: the points tested lie at this fraction of ``delta`` from the midpoint in every coordinate; a point
-#: counts as inside the box when (that distance + one ulp) <= BOX_MARGIN x delta (floats; the margin
-#: absorbs the rounding of that comparison)
+#: the points tested lie at this fraction of ``delta`` from the midpoint in every coordinate; they count
+#: as inside the box when (that distance + one ulp of the coordinate) <= BOX_MARGIN x delta (floats: the
+#: margin absorbs the rounding of that comparison; arb's radius of ``arb(x, delta)`` is >= delta)
 POINT_FRACTION = 0.5
 BOX_MARGIN = 0.9
 

@@ -157,6 +157,36 @@ def _det(A):
     return _umath_linalg.det(A, signature="d->d")
 
 
+def _corrector(gathered, pred, t0, iterations=8, stop=1e-15):
+    """Newton corrector from the predictor ``pred`` (m, 4) on the kept relations
+    (:func:`_gather_kept`) and the arclength hyperplane ``t0 . (x - pred) = 0``: the
+    systems ``[J; t0] dx = -[R; t0 . (x - pred)]`` (Keller), assembled in place (the
+    values of concatenating ``J`` and ``t0``), at most ``iterations`` steps, until
+    ``max |dx| < stop``."""
+    M, both, ix, iy = gathered
+    m = pred.shape[0]
+    rows = np.arange(m)[:, None]
+    r3 = np.arange(3)[None, :]
+    base = np.zeros((m, 4, 4))
+    base[:, 3] = t0
+    rhs = np.empty((m, 4))
+    x = pred.copy()
+    for _ in range(iterations):
+        R, ga, gb = _trig_stacked(M, x[rows, both])
+        A = base.copy()
+        # each (row, relation) has one x and one other y column: the sums 0 + g of an accumulation
+        A[rows, r3, ix] = ga + 0.0
+        A[rows, r3, iy] = gb + 0.0
+        rhs[:, :3] = R
+        rhs[:, 3] = np.einsum("mi,mi->m", t0, x - pred)
+        np.negative(rhs, out=rhs)
+        dx = batched_solve(A, rhs)
+        x = x + dx
+        if np.max(np.abs(dx)) < stop:
+            break
+    return x
+
+
 def _finite(A):
     return np.where(np.isfinite(A), A, 0.0)
 
@@ -303,17 +333,8 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
         t0 = t[idx]
         hh = h[idx]
         pred = x0 + hh[:, None] * t0
-        x = pred.copy()
-        ok = np.ones(idx.size, bool)
         kept_idx = gathered if idx.size == n else _take_kept(gathered, idx)
-        for _k in range(8):
-            R, J = _kept_jacobian(kept_idx, x)
-            A = np.concatenate([J, t0[:, None, :]], axis=1)
-            rhs = -np.concatenate([R, np.einsum("mi,mi->m", t0, x - pred)[:, None]], axis=1)
-            dx = batched_solve(A, rhs)
-            x = x + dx
-            if np.max(np.abs(dx)) < 1e-15:
-                break
+        x = _corrector(kept_idx, pred, t0)
         R, J = _kept_jacobian(kept_idx, x)
         tn, cond = null_vector(J)
         sgn = np.sign(np.einsum("mi,mi->m", tn, t0))

@@ -25,10 +25,10 @@ import numpy as np
 from .bricard import X_VAR, Y_VAR, evaluate_relation_trig
 
 #: Up to this many items (submesh directions) :func:`_trig_stacked` carries the relations of the followed
-#: chain as stacked arrays; above it the nine coefficient arrays one by one (the same operations: measured
-#: 26 against 52 us at 2 items, equal near 64-128, 550 against 210 us at 648, where the stacked products
-#: no longer fit the cache).
-STACKED_MAX_ITEMS = 96
+#: chain as stacked arrays; above it the nine coefficient arrays one by one (the same operations).  Measured
+#: (per evaluation, loaded machine, load 8): 41 against 82 us at 2 items, 73 / 96 at 96, 108 / 133 at 200,
+#: equal near 256, 930 against 310 us at 648, where the stacked products no longer fit the cache.
+STACKED_MAX_ITEMS = 256
 
 __all__ = ["relation_value_grad", "chain_jacobian", "follow_chain", "ChainSamples", "null_vector"]
 
@@ -100,16 +100,16 @@ def _trig_stacked(M, ang):
     half = 0.5 * ang
     s = np.sin(half)
     c = np.cos(half)
-    B = np.empty((2, 6) + ang.shape[1:])       # [a or b][cc, sc, ss, -sc, (cc - ss)/2, sc]
-    np.multiply(c, c, out=B[:, 0])
-    np.multiply(s, c, out=B[:, 1])
-    np.multiply(s, s, out=B[:, 2])
-    np.negative(B[:, 1], out=B[:, 3])
-    np.subtract(B[:, 0], B[:, 2], out=B[:, 4])
-    np.multiply(B[:, 4], 0.5, out=B[:, 4])
-    B[:, 5] = B[:, 1]
-    X = B[0].reshape((2, 3) + ang.shape[1:])   # [basis, derivative][i] of a
-    Y = B[1].reshape((2, 3) + ang.shape[1:])   # the same of b
+    B = np.empty((6,) + ang.shape)             # [cc, sc, ss, -sc, (cc - ss)/2, sc][a or b]: contiguous rows
+    np.multiply(c, c, out=B[0])
+    np.multiply(s, c, out=B[1])
+    np.multiply(s, s, out=B[2])
+    np.negative(B[1], out=B[3])
+    np.subtract(B[0], B[2], out=B[4])
+    B[4] *= 0.5
+    B[5] = B[1]
+    X = B[:, 0].reshape((2, 3) + ang.shape[1:])   # [basis, derivative][i] of a
+    Y = B[:, 1].reshape((2, 3) + ang.shape[1:])   # the same of b
     P = M[None] * Y[:, None]                   # [basis or derivative of b][i][j]
     rows = P[:, :, 0] + P[:, :, 1]
     rows += P[:, :, 2]                          # sum_j M_ij by_j, sum_j M_ij dby_j

@@ -132,7 +132,7 @@ def test_kept_jacobian_and_null_vector_bit_for_bit_special_values():
     """The stacked relation evaluation and the minors on NaN, infinite, signed-zero and huge angles
     (NaN positions compared, not NaN signs: :func:`_bits`)."""
     rng = np.random.default_rng(7)
-    for m in (1, 2, 5, 40, 97, 130):
+    for m in (1, 2, 5, 40, 97, 130, 300):
         T = rng.normal(size=(m, 4, 3, 3)) * 10.0 ** rng.integers(-3, 4, size=(m, 4, 1, 1))
         psi = rng.uniform(-3.2, 3.2, size=(m, 4))
         psi.ravel()[rng.integers(0, psi.size, size=min(3, psi.size))] = [np.nan, np.inf, -0.0][:min(3, psi.size)]

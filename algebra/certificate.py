@@ -107,7 +107,9 @@ precise than ``tol`` says, that claim is refuted algebraically:
 "False" never means "the opposite is proved": an undecided condition is
 reported as undecided.  Conditions undecided in binary64 balls are retried in
 arb at 128 and 256 bits before being reported undecided, for at most
-``MAX_ESCALATED_SUBMESHES`` (64) submeshes; ``theorem_3_2["arb_escalation"]``
+``MAX_ESCALATED_SUBMESHES`` (64) submeshes (at 256 bits directly where
+``algebra.zero_crossing`` proves that 128 bits leave (32) or (32') undecided: the
+same answer); ``theorem_3_2["arb_escalation"]``
 says how many were undecided, retried, and left undecided by that cap.
 
 Stages (``_certify_sequence``): setup (input checks, submeshes, isometry,

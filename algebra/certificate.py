@@ -143,7 +143,7 @@ from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
 from .resultants import res_F, res_G, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_mesh_sequence, find_submeshes
-from .zero_crossing import undecided_at_every_precision
+from .zero_crossing import CONDITIONS_32, undecided_at_every_precision
 from .theorem32 import effective_premise, precision_relation, samples_required
 from .tolerances import (DATA_TOL_FLOOR, DEFAULT_ISO_TOL, DEFAULT_PLANAR_TOL, DEFAULT_TOL, DEGENERATE_ISO_FACTOR,
                          DEGENERATE_SIN, ESCALATION_PRECISIONS, MAX_ESCALATED_SUBMESHES, MAX_SUBMESHES,
@@ -543,7 +543,14 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
                                    | (samp_good == UNDECIDED).any(0))
     escalated = 0
     retried = undecided_sub[:MAX_ESCALATED_SUBMESHES]           # arb is per submesh: bounded effort
-    last_only = undecided_at_every_precision(P[anchor], sub.index[retried], delta)
+    # the submeshes whose (32) or (32') binary64 left undecided (only those can be proven undecided at every
+    # precision; a condition decided over the box has no sign change in it)
+    cand = np.zeros(retried.size, bool)
+    for k in CONDITIONS_32:
+        cand |= mc[k][retried] == UNDECIDED
+    last_only = np.zeros(retried.size, bool)
+    if cand.any():
+        last_only[cand] = undecided_at_every_precision(P[anchor], sub.index[retried[cand]], delta)
     for b, lo in zip(retried, last_only):
         e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo))
         escalated += 1

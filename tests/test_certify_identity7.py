@@ -239,3 +239,30 @@ def test_zero_crossing_needs_both_signs_and_a_guard():
     with np.errstate(all="ignore"):
         assert not undecided_at_every_precision(P, sv.index[:1], 1e-12).any()
     assert undecided_at_every_precision(P, sv.index[:0], 1e-12).shape == (0,)
+
+
+def test_zero_crossing_conditions_are_the_genericity_stage_s():
+    """The names and coefficients of (32), (32') in algebra.zero_crossing are those of
+    algebra.genericity.mesh_conditions and of the certificate's coefficient table."""
+    from algebra.certificate import _NAMED
+    from algebra.zero_crossing import CONDITIONS_32
+    assert set(CONDITIONS_32) == {"(32) B20,B00,A02 != 0", "(32') D20,C02,C00 != 0"}
+    names = {"(32) B20,B00,A02 != 0": ("B20", "B00", "A02"), "(32') D20,C02,C00 != 0": ("D20", "C02", "C00")}
+    for k, coefs in CONDITIONS_32.items():
+        assert tuple(_NAMED[n] for n in names[k]) == coefs
+    # functionally: mesh_conditions' (32), (32') are the conjunctions of these coefficients' "!= 0"
+    from algebra.ball64 import Ball
+    from algebra.bricard import submesh_relations
+    from algebra.domains import BALL64
+    from algebra.genericity import mesh_conditions, tri, tri_all
+    from algebra.resultants import res_F, res_G
+    from algebra.submeshes import find_submeshes
+    q = cat.get("voss_net", rows=4, cols=4, seed=3, n_positions=2)
+    sub = find_submeshes(q.faces, q.positions.shape[1], q.grid_shape)
+    X = q.positions[0][sub.index]
+    for r in (0.0, 1e-12):
+        T = submesh_relations(BALL64, [tuple(Ball(X[:, p, e], np.full(len(sub), r)) for e in range(3))
+                                       for p in range(16)]).T
+        mc = mesh_conditions(BALL64, T, res_F(T[0], T[1]), res_G(T[2], T[3]))
+        for k, coefs in CONDITIONS_32.items():
+            assert np.array_equal(mc[k], tri_all(*[tri(BALL64, T[a][i][j]) for a, i, j in coefs]))

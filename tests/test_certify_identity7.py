@@ -266,3 +266,19 @@ def test_zero_crossing_conditions_are_the_genericity_stage_s():
         mc = mesh_conditions(BALL64, T, res_F(T[0], T[1]), res_G(T[2], T[3]))
         for k, coefs in CONDITIONS_32.items():
             assert np.array_equal(mc[k], tri_all(*[tri(BALL64, T[a][i][j]) for a, i, j in coefs]))
+
+
+def test_voss_escalations_start_at_the_last_precision(monkeypatch):
+    """The shortcut is taken where it should be: on a Voss net every escalated submesh has (32) vanishing to
+    the data's precision, and every one starts at the last precision."""
+    flags = []
+    real = certificate._escalate
+
+    def spy(*a, last_only=False, **k):
+        flags.append(last_only)
+        return real(*a, last_only=last_only, **k)
+
+    monkeypatch.setattr(certificate, "_escalate", spy)
+    q = cat.get("voss_net", rows=5, cols=5, seed=4, n_positions=3)
+    c = certify_sequence(q.positions, q.faces, q.grid_shape)
+    assert c.theorem_3_2["arb_escalation"]["retried_in_arb"] == len(flags) == 9 and all(flags)

@@ -133,10 +133,23 @@ def _kept_jacobian(gathered, psi):
     return R, J
 
 
-try:        # numpy's LAPACK gufuncs, called as numpy.linalg.solve / det call them (without the wrappers' checks)
-    from numpy.linalg import _umath_linalg
-except ImportError:       # pragma: no cover - another numpy layout: the public functions, the same results
-    _umath_linalg = None
+def _private_gufuncs():
+    """numpy's LAPACK gufuncs, called as numpy.linalg.solve / det call them (without the wrappers'
+    checks), if this numpy has them with that calling convention (probed once on a 1x1 system);
+    else None: the public functions, the same results.  A private module: the probe keeps a numpy
+    that renames or re-signs it on the public path instead of failing at the first certificate."""
+    try:
+        from numpy.linalg import _umath_linalg as g
+        one = np.ones((1, 1, 1))
+        if (g.solve(one, one, signature="dd->d")[0, 0, 0] == 1.0
+                and g.det(one, signature="d->d")[0] == 1.0):
+            return g
+    except Exception:   # pragma: no cover - another numpy layout
+        pass
+    return None
+
+
+_umath_linalg = _private_gufuncs()
 
 
 def _solve(A, b):

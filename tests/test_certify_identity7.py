@@ -282,3 +282,14 @@ def test_voss_escalations_start_at_the_last_precision(monkeypatch):
     q = cat.get("voss_net", rows=5, cols=5, seed=4, n_positions=3)
     c = certify_sequence(q.positions, q.faces, q.grid_shape)
     assert c.theorem_3_2["arb_escalation"]["retried_in_arb"] == len(flags) == 9 and all(flags)
+
+
+def test_public_path_gives_the_same_chains(monkeypatch):
+    """Without numpy's private gufuncs (another numpy layout: continuation._private_gufuncs gives None)
+    the public numpy.linalg functions give the same chains bit for bit."""
+    assert continuation._umath_linalg is not None       # this numpy: the probe accepted the private module
+    T, psi0 = _chain_inputs("voss_net", 6, 2, 5, monkeypatch)
+    kept = np.tile(np.array([0, 1, 2]), (T.shape[0], 1))
+    fast = continuation.follow_chain(T, psi0, kept, 0.3)
+    monkeypatch.setattr(continuation, "_umath_linalg", None)
+    _same_chains(continuation.follow_chain(T, psi0, kept, 0.3), fast)

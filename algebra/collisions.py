@@ -105,6 +105,18 @@ N = 11), 0.39-0.42 -> 0.19 s (17c, 18c: 169 vertices, N = 4), 3.79 -> 1.31 s
 (16d's T-net: 92 pieces).  FCL's broad phase alone (0.05 s for 5,000
 triangles, above) would be a third to half of the whole check at these sizes,
 and its narrow phase cannot replace the predicates: not used.
+
+loop7: the closest approach is settled exactly only at the positions (the only
+ends whose summary is reported; a piece's inner end needs exact gaps only where
+the bisection uses them); the cheap lower bounds gained the separation along the
+line of the two centroids (on 16d it decides 97 % of the pairs the balls and
+planes left to the exact distance: 141k -> 3.6k exact pair gaps) and are
+computed at a piece's ends from per-triangle frames (centroid, radius, plane once
+per configuration).  A sharper valid lower bound changes no decision: a pair is
+evaluated exactly wherever its bound does not decide, and its exact gap (at least
+the bound) would decide the same way.  Reports equal to the previous module's
+(tests/test_collisions_speed.py); 16d's check 1.31 -> 0.61 s, 17c / 18c
+0.19-0.21 -> 0.13-0.16 s, the small rows 0-25 % less (CPU, best of 3, load 8).
 """
 from __future__ import annotations
 
@@ -455,12 +467,18 @@ def _ball(X):
 
 
 def _ball_gap(X, Y):
-    """Lower bound of the distance of point sets X (..., k, 3), Y (..., l, 3)
-    by their centroid balls; also the centroid distance (an upper bound when
-    both centroids lie in the sets)."""
+    """Lower bounds of the distance of point sets X (..., k, 3), Y (..., l, 3)
+    (their convex hulls): by their centroid balls, and by their separation along
+    the line of the centroids (projection onto a line does not increase distances:
+    ``min <y, u> - max <x, u>``, ``u`` the unit vector from X's centroid to Y's;
+    much sharper than the balls for the thin triangles of a fine mesh: on row 16d's
+    moving pieces it decides 97 % of the pairs the balls and planes leave open)."""
     (cx, rx), (cy, ry) = _ball(X), _ball(Y)
-    d = _norm(cx - cy)
-    return d - rx - ry, d
+    u = cy - cx
+    d = _norm(u)
+    u = u / np.maximum(d, _TINY)[..., None]
+    axis = (np.einsum("...ki,...i->...k", Y, u).min(-1) - np.einsum("...ki,...i->...k", X, u).max(-1))
+    return np.maximum(d - rx - ry, axis)
 
 
 def _plane_gap(X, T):
@@ -475,20 +493,69 @@ def _plane_gap(X, T):
 
 
 def _lower_gaps(pairs, X0, X1, s, shared):
-    """Cheap lower bounds of :func:`_gaps` (centroid balls, and one triangle
-    on one side of the other's plane) and, for pairs apart, an upper bound
-    (centroid distance)."""
+    """Cheap lower bounds of :func:`_gaps` (centroid balls, the centroid axis, and one
+    triangle on one side of the other's plane).  Only their values change with a sharper
+    bound, never a decision: a pair is evaluated exactly wherever its bound does not
+    decide, and an exact gap would decide the same way (it is at least the bound)."""
     s = np.asarray(s, dtype=np.float64)[:, None, None]
     A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
     B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
     if not shared:
-        lb, ub = _ball_gap(A, B)
+        lb = _ball_gap(A, B)
         pg = _plane_gap(np.stack([B, A]), np.stack([A, B]))
-        return np.maximum(lb, np.maximum(pg[0], pg[1])), ub
+        return np.maximum(lb, np.maximum(pg[0], pg[1]))
     X, Y = np.stack([A[:, 1:], B[:, 1:]]), np.stack([B, A])     # both directions in one call
-    lb, _ = _ball_gap(X, Y)
-    lb = np.maximum(lb, _plane_gap(X, Y))
-    return np.minimum(lb[0], lb[1]), np.full(lb.shape[1:], np.inf)
+    lb = np.maximum(_ball_gap(X, Y), _plane_gap(X, Y))
+    return np.minimum(lb[0], lb[1])
+
+
+def _triangle_frames(X, T):
+    """Per triangle of ``T`` at configuration ``X``: centroid (nT, 3), centroid-ball radius (nT,),
+    unit normal (nT, 3) and plane offset ``<n, v0>`` (nT,): what :func:`_end_lower_gaps` needs of
+    each triangle, computed once per configuration instead of once per pair."""
+    P = X[T]
+    c = P.mean(1)
+    r = _norm(P - c[:, None, :]).max(1)
+    nrm = _cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+    nrm = nrm / np.maximum(_norm(nrm), _TINY)[:, None]
+    return c, r, nrm, _dot(nrm, P[:, 0])
+
+
+def _hull_gap(P, cp, rp, Q, cq, rq):
+    """The ball and centroid-axis bounds of :func:`_ball_gap` for point sets P (M, k, 3), Q (M, l, 3)
+    with their centroids and ball radii given."""
+    u = cq - cp
+    d = _norm(u)
+    u = u / np.maximum(d, _TINY)[:, None]
+    axis = np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    return np.maximum(d - rp - rq, axis)
+
+
+def _side_gap(P, nrm, off):
+    """:func:`_plane_gap` of point sets P (M, k, 3) against planes ``<n, x> = off`` (unit n)."""
+    d = np.einsum("mki,mi->mk", P, nrm) - off[:, None]
+    lo, hi = d.min(1), d.max(1)
+    return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
+
+
+def _end_lower_gaps(pairs, X, shared, frames):
+    """:func:`_lower_gaps` at a configuration ``X`` (a piece's end) from the triangles' frames
+    (:func:`_triangle_frames`): the same three bounds (balls, centroid axis, planes), each triangle's
+    centroid, radius and plane computed once (they differ from the per-pair values only in rounding;
+    any valid lower bound leaves the decisions as they were, see :func:`_lower_gaps`)."""
+    c, r, nrm, off = frames
+    i, j = pairs.i, pairs.j
+    A, B = X[pairs.vi], X[pairs.vj]
+    if not shared:
+        return np.maximum(np.maximum(_hull_gap(A, c[i], r[i], B, c[j], r[j]), _side_gap(B, nrm[i], off[i])),
+                          _side_gap(A, nrm[j], off[j]))
+    out = None
+    for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
+        ce = E.mean(1)
+        re = _norm(E - ce[:, None, :]).max(1)
+        g = np.maximum(_hull_gap(E, ce, re, Tt, c[t], r[t]), _side_gap(E, nrm[t], off[t]))
+        out = g if out is None else np.minimum(out, g)
+    return out
 
 
 def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):
@@ -499,7 +566,7 @@ def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=N
     :class:`_EndGaps` (an end of a piece) that supplies exact gaps already
     computed at bitwise the same vertex coordinates and records the new ones."""
     if lb is None:
-        lb, _ = _lower_gaps(pairs, X0, X1, s, shared)
+        lb = _lower_gaps(pairs, X0, X1, s, shared)
     m = need(lb)
     out = lb.copy()
 
@@ -541,6 +608,7 @@ class _EndGaps:
 
     def __init__(self, n_triangles, X, previous=None):
         self.nT, self.X = int(n_triangles), X
+        self._frames = None
         self.tables = {"exact": ([], []), "lower": ([], [])}
         self.prev = {}
         if previous is None:
@@ -577,6 +645,12 @@ class _EndGaps:
 
     def lower(self, pairs, compute):
         return self._values("lower", pairs, np.arange(pairs.i.size), compute)
+
+    def frames(self, T):
+        """The triangles' frames at this end (:func:`_triangle_frames`), computed once."""
+        if self._frames is None:
+            self._frames = _triangle_frames(self.X, T)
+        return self._frames
 
 
 def _subset(pairs, m):
@@ -704,10 +778,16 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None):
+def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None,
+              ends_at=(True, True)):
     """Earliest contact on the motion from X0 (position k) to X1, and the
     static summary at X0 (and X1).  Returns (event or None, summaries, info, end):
-    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1."""
+    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1.
+    ``ends_at``: whether X0 / X1 are positions of the sequence.  Only there is the summary
+    (closest approach) reported, so only there is the minimum gap settled exactly; a piece's
+    inner end needs exact gaps only where the bisection uses them (the settled extra values
+    belong to pairs the first test of :func:`_first_contact` drops either way: their lower
+    bounds already prove them apart)."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
     hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
     i, j = _box_pairs(lo, hi)
@@ -724,16 +804,16 @@ def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, 
         n = cls.i.size
         L = _lipschitz(cls, D)
         if moving:
-            lb0 = c0.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.zeros(sub.size), shared)[0])
-            lb1 = c1.lower(cls, lambda sub: _lower_gaps(_subset(cls, sub), X0, X1, np.ones(sub.size), shared)[0])
+            lb0 = c0.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X0, shared, c0.frames(T)))
+            lb1 = c1.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X1, shared, c1.frames(T)))
         else:
-            lb0, _ = _lower_gaps(cls, X0, X1, np.zeros(n), shared)
+            lb0 = _end_lower_gaps(cls, X0, shared, _triangle_frames(X0, T))
             lb1 = lb0
         undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided, settle=True,
-                           lb=lb0, cache=c0)
+        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided,
+                           settle=ends_at[0], lb=lb0, cache=c0)
         g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=True, lb=lb1, cache=c1) if moving else g0
+                           settle=ends_at[1], lb=lb1, cache=c1) if moving else g0
         ends.append((g0, g1))
         if moving:
             ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
@@ -804,7 +884,8 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     end = None          # exact gaps at the end of the previous piece (_EndGaps), the start of this one
     for k, sa, sb, X0, X1, moving in steps:
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end)
+        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end,
+                                                       ends_at=(sa == 0, sb == 1))
         n_pairs += npairs
         n_cubics += ncub
         for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

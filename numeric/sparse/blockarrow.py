@@ -10,6 +10,14 @@ not over faces), the variables of block k that touch the hub (its positions
 is solved through its Schur complement ``B_0 - sum_k C_k^T B_k^{-1} C_k``.
 ``G G^T`` is added to the dense blocks.  Fastest for the smallest meshes
 (16 vertices; numeric.sparse.linsolve ``"blockarrow"``).
+
+The loop over the positions makes three LAPACK / BLAS calls per position (``dpotrf``,
+``dtrtrs``, ``dtrsm``; one more ``dtrtrs`` for the solution); the shift, the right-hand sides and
+the solution of all blocks go in one array operation each.  Measured and not taken (notes/lmk7.md):
+numpy's stacked Cholesky ``np.linalg.cholesky`` on the ``(N - 1, m, m)`` stack is slower than the
+per-block ``dpotrf`` (20 blocks of 144: 1.9 against 1.0 ms) and gives other bits; numpy has no
+stacked triangular solve; one ``dpotrf`` of the block-diagonal matrix costs the fill of the whole
+matrix (200x); ``scipy.linalg.cho_factor`` per block adds ~5 us per call to ``dpotrf``.
 """
 from __future__ import annotations
 
@@ -48,30 +56,32 @@ class BlockArrow:
                                                  for b in self.blocks))
         if self.coupled is not None:
             object.__setattr__(self, "coupled", tuple(int(c) for c in self.coupled))
+        # the block sizes once (every LM run asks for them: no loop over the blocks per run)
+        object.__setattr__(self, "_sizes", np.array([b.size for b in self.blocks], dtype=np.int64))
 
     @property
     def n(self) -> int:
-        return int(sum(b.size for b in self.blocks))
+        return int(self._sizes.sum())
 
     @property
     def largest(self) -> int:
-        return int(max((b.size for b in self.blocks), default=0))
+        return int(self._sizes.max()) if self._sizes.size else 0
 
     def dense_bytes(self) -> int:
         """Bytes of the dense blocks the block-arrow solver holds: every block
         ``m_k x m_k`` and its hub coupling ``c_k x c_0`` (``coupled``: the
         number of variables of each block that share a residual with the
         other side; without it the block sizes, an upper bound)."""
-        m = [b.size for b in self.blocks]
-        c = list(self.coupled) if self.coupled is not None else m
-        return int(8 * (sum(x * x for x in m) + sum(ck * c[0] for ck in c[1:])))
+        m = self._sizes
+        c = np.array(self.coupled, dtype=np.int64) if self.coupled is not None else m
+        return int(8 * (int(m @ m) + (int(c[1:].sum()) * int(c[0]) if c.size else 0)))
 
 
 #: Analyses of the block-arrow solver shared across solver instances (read-only).
 _ANALYSES = AnalysisCache()
 
 _ANALYSIS_FIELDS = ("_m", "_n_hub_rows", "_order", "_boff", "_hub_cpl", "_diag_sel", "_diag_pos",
-                    "_coff", "_cpl_sel", "_cpl_pos", "_key")
+                    "_coff", "_cpl_sel", "_cpl_pos", "_key", "_diag_all", "_order_rest")
 
 
 class _BlockArrowSolver(SPDSolver):
@@ -136,6 +146,11 @@ class _BlockArrowSolver(SPDSolver):
         sel = np.flatnonzero(cpl)
         srt = np.argsort(pos, kind="stable")
         self._cpl_sel, self._cpl_pos = sel[srt], pos[srt]
+        # every block's diagonal in buf (the shift goes on in one operation) and the variables of
+        # blocks 1.. in order (the right-hand sides gathered, the solution scattered, at once)
+        self._diag_all = np.concatenate([self._boff[k] + np.arange(mk) * (mk + 1)
+                                         for k, mk in enumerate(self._m)])
+        self._order_rest = np.concatenate(order[1:]) if nb > 1 else np.zeros(0, dtype=np.int64)
         self._key = (A.indptr.copy(), A.indices.copy())
 
     def _same_pattern(self, A) -> bool:
@@ -152,37 +167,22 @@ class _BlockArrowSolver(SPDSolver):
                 self._analyse(A)
                 _ANALYSES.put(A, self.structure.blocks, tuple(getattr(self, f) for f in _ANALYSIS_FIELDS),
                               pattern=self._key)
-        m, hr = self._m, self._n_hub_rows
-        m0 = int(m[0])
+        m0 = int(self._m[0])
         # B_k row-major in buf; a symmetric row-major block is its own
         # column-major transpose, so LAPACK works on buf in place (no copies).
         buf = np.zeros(int(self._boff[-1]))
         buf[self._diag_pos] = A.data[self._diag_sel]
+        buf[self._diag_all] += shift                  # every block's diagonal, the hub's too
         cbuf = np.zeros(int(self._coff[-1]))
         cbuf[self._cpl_pos] = A.data[self._cpl_sel]
         b = np.asarray(b, dtype=np.float64)
         h = np.empty_like(b)
         S = buf[:m0 * m0].reshape(m0, m0).T           # column-major view
-        S[np.diag_indices(m0)] += shift
         rhs0 = b[self._order[0]].copy()
         hc = self._hub_cpl
-        nc = hc.size
-        factors, WTs, ys = [], [], []
-        for k in range(1, len(m)):
-            mk, hk = int(m[k]), int(hr[k])
-            Bk = buf[self._boff[k]:self._boff[k + 1]].reshape(mk, mk).T
-            Bk[np.diag_indices(mk)] += shift
-            U = _cholesky_upper(Bk)                    # B_k = U^T U
-            y = _trtrs(U, b[self._order[k]], trans=1)  # U^T y = b_k
-            WT = None
-            if hk:
-                # W = U_XX^{-T} C_k, computed as W^T = C_k^T U_XX^{-1} (column-major C_k^T)
-                Ck_T = cbuf[self._coff[k]:self._coff[k + 1]].reshape(hk, nc).T
-                UX = np.asfortranarray(U[mk - hk:, mk - hk:])
-                WT = _blas.dtrsm(1.0, UX, Ck_T, side=1, lower=0, trans_a=0, overwrite_b=1)
-                WTs.append(WT)
-                ys.append(y[mk - hk:])
-            factors.append((U, y, WT))
+        factors, WTs, ys = _factor_blocks(buf, cbuf, b[self._order_rest], self._m.tolist(),
+                                          self._n_hub_rows.tolist(), self._boff.tolist(), self._coff.tolist(),
+                                          self._hub_cpl.size)
         if WTs:     # S[hc, hc] -= sum_k W_k^T W_k, one rank-update of all blocks
             WTall = np.hstack(WTs)
             S[np.ix_(hc, hc)] -= WTall @ WTall.T
@@ -193,11 +193,52 @@ class _BlockArrowSolver(SPDSolver):
         else:       # no free hub variable (M_0 held fixed): block-diagonal
             h0 = rhs0
         h[self._order[0]] = h0
-        for k, (U, y, WT) in zip(range(1, len(m)), factors):
+        h0c = h0[hc]
+        xs = []
+        trtrs = _lapack.dtrtrs
+        for U, y, WT, mx in factors:
             if WT is not None:
-                y[int(m[k]) - int(hr[k]):] -= WT.T @ h0[hc]
-            h[self._order[k]] = _trtrs(U, y, trans=0)
+                y[mx:] -= WT.T @ h0c
+            x, info = trtrs(U, y, lower=0, trans=0)
+            if info != 0:
+                raise NotPositiveDefinite(f"singular triangular factor (dtrtrs info {info})")
+            xs.append(x)
+        if xs:
+            h[self._order_rest] = np.concatenate(xs)
         return check_finite(h)
+
+
+def _factor_blocks(buf, cbuf, b_rest, m, hr, boff, coff, nc):
+    """The blocks ``k >= 1`` of :meth:`_BlockArrowSolver.factor_solve`: ``B_k = U^T U`` in place in
+    ``buf`` (row-major block ``k`` at ``boff[k]``, shift added), ``U^T y = b_k`` (``b_rest``: the
+    right-hand sides of blocks 1.. in order), and for a block with ``hr[k]`` hub rows ``W^T = C_k^T
+    U_XX^{-1}`` (``C_k^T`` column-major in ``cbuf`` at ``coff[k]``, ``nc`` hub columns).  Returns
+    ``(factors, WTs, ys)``: per block ``(U, y, W^T or None, first hub row)``, and the ``W^T`` and the
+    hub rows of ``y`` of the blocks with hub rows.  Per block two LAPACK calls and a BLAS one, the
+    rest plain Python ints (numpy's stacked Cholesky is slower than these calls and has no stacked
+    triangular solve: notes/lmk7.md)."""
+    factors, WTs, ys = [], [], []
+    potrf, trtrs, trsm = _lapack.dpotrf, _lapack.dtrtrs, _blas.dtrsm
+    off = 0
+    for k in range(1, len(m)):
+        mk, hk = m[k], hr[k]
+        U, info = potrf(buf[boff[k]:boff[k + 1]].reshape(mk, mk).T, lower=0, clean=0, overwrite_a=1)
+        if info != 0:                              # B_k = U^T U
+            raise NotPositiveDefinite(f"dense block not positive definite (dpotrf info {info})")
+        y, info = trtrs(U, b_rest[off:off + mk], lower=0, trans=1)     # U^T y = b_k
+        if info != 0:
+            raise NotPositiveDefinite(f"singular triangular factor (dtrtrs info {info})")
+        off += mk
+        WT = None
+        if hk:
+            # W = U_XX^{-T} C_k, computed as W^T = C_k^T U_XX^{-1} (column-major C_k^T)
+            Ck_T = cbuf[coff[k]:coff[k + 1]].reshape(hk, nc).T
+            UX = np.asfortranarray(U[mk - hk:, mk - hk:])
+            WT = trsm(1.0, UX, Ck_T, side=1, lower=0, trans_a=0, overwrite_b=1)
+            WTs.append(WT)
+            ys.append(y[mk - hk:])
+        factors.append((U, y, WT, mk - hk))
+    return factors, WTs, ys
 
 
 def _cholesky_upper(M: np.ndarray) -> np.ndarray:

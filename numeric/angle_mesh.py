@@ -139,7 +139,7 @@ def _star_axes(sectors, fold_right, fold_down):
     return s, xr, xd, zero, ez, r, d
 
 
-def _star_up(s, xr, zero, ez):
+def _star_up(s, xr, zero):
     """The up edge ``u`` and the normal ``n3`` of face ``(i-1, j)`` of :func:`vertex_stars` (the right fold)."""
     u_flat = np.stack([np.cos(s[..., 3]), -np.sin(s[..., 3]), zero], axis=-1)
     Rr = _rotations_about_x(xr)          # face (i, j) traverses the right edge away from the vertex (+r)
@@ -167,7 +167,7 @@ def vertex_stars(sectors, fold_right, fold_down, *, checks: bool = True):
     """
     s, xr, xd, zero, ez, r, d = _star_axes(sectors, fold_right, fold_down)
     l, n1 = _star_left(s, xd, zero, ez, d)
-    u, n3 = _star_up(s, xr, zero, ez)
+    u, n3 = _star_up(s, xr, zero)
     n0 = ez
     n2 = _unit(_cross(l, u))
     star = {"r": r, "d": d, "l": l, "u": u, "n": np.stack([n0, n1, n2, n3], axis=-2)}
@@ -372,12 +372,12 @@ def _stars_like_last(S, xr, xd):
     B, I, J = S.shape[:3]
     s, xr0, xd0, zero, ez, _, d = _star_axes(S[-1], xr[-1], xd[-1])
     l, n1 = _star_left(s, xd0, zero, ez, d)
-    u, n3 = _star_up(s, xr0, zero, ez)
+    u, n3 = _star_up(s, xr0, zero)
     base = {"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0], "l_left": l[:, 0]}
     moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
     k, a, b = np.nonzero(moved)
     sm, xrm, xdm, zero, ez, _, d = _star_axes(S[:-1][k, a, b], xr[:-1][k, a, b], xd[:-1][k, a, b])
-    u, n3 = _star_up(sm, xrm, zero, ez)
+    u, n3 = _star_up(sm, xrm, zero)
     edge = (a == 0) | (b == 0)                   # the cells whose l and n1 the gluing reads
     e = np.flatnonzero(edge)
     l, n1 = _star_left(sm[e], xdm[e], zero[e], ez[e], d[e])

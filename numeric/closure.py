@@ -81,6 +81,11 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+try:        # the gufuncs behind np.linalg.det / solve (called directly on the chain's tiny stacks)
+    from numpy.linalg import _umath_linalg as _LA
+except ImportError:         # pragma: no cover - a numpy without it: np.linalg's public functions
+    _LA = None
+
 from .errors import MeshError
 from .linkage import frame_motions, rotation_matrices
 from .tolerances import (CLOSURE_BARRIER_ANGLE, CLOSURE_BARRIER_RATE, CLOSURE_HOPELESS_ROWS, CLOSURE_ISOGONAL_GAP,
@@ -280,6 +285,10 @@ _AXIS_TO = np.array([a[1] for a in EDGE_AXES])
 _VERTEX = np.array([s[0] for s in STEPS])
 _OUTER_IN = np.array([s[3] for s in STEPS])
 _OUTER_OUT = np.array([s[4] for s in STEPS])
+#: Heads and tails of the edge vectors of :meth:`_Forms.of_meshes` (the four axes, the outer edges in, out).
+_EDGE_HEADS = np.concatenate([_AXIS_TO, _OUTER_IN, _OUTER_OUT])
+_EDGE_TAILS = np.concatenate([_AXIS_FROM, _VERTEX, _VERTEX])
+_FACE_IN_OUT = np.concatenate([_FACE_IN, _FACE_OUT])
 
 
 def _rotation_basis(u, w):
@@ -307,12 +316,18 @@ class _Forms:
         """The forms of meshes X (B, 16, 3), the four relations at once (the arithmetic of
         :class:`_Chain` and :meth:`of`, vectorised over the relations)."""
         X = np.asarray(X)
-        u = _unit(X[:, _AXIS_TO] - X[:, _AXIS_FROM])                               # (B, 4, 3)
-        wi, wo = X[:, _OUTER_IN] - X[:, _VERTEX], X[:, _OUTER_OUT] - X[:, _VERTEX]
-        n = np.sqrt((wi * wi).sum(axis=2) * (wo * wo).sum(axis=2))[..., None]
+        B = X.shape[0]
+        d = X[:, _EDGE_HEADS] - X[:, _EDGE_TAILS]            # (B, 12, 3): axes, outer edges in, out
+        u = _unit(d[:, :4])                                   # (B, 4, 3)
+        wi, wo = d[:, 4:8], d[:, 8:]
+        nn = (d[:, 4:] * d[:, 4:]).sum(axis=2)
+        n = np.sqrt(nn[:, :4] * nn[:, 4:])[..., None]
         c = (wi * wo).sum(axis=2) / n[..., 0]
         rn = np.sqrt(n)
-        bi, bo = _rotation_basis(u[:, _FACE_IN], wi / rn), _rotation_basis(u[:, _FACE_OUT], wo / rn)
+        # both outer edges' Rodrigues bases in one call (the same element-wise arithmetic as two)
+        w = (d[:, 4:].reshape(B, 2, 4, 3) / rn[:, None]).reshape(B, 8, 3)
+        basis = _rotation_basis(u[:, _FACE_IN_OUT], w)
+        bi, bo = np.ascontiguousarray(basis[:, :4]), np.ascontiguousarray(basis[:, 4:])
         return cls(np.einsum("bkix,bkjx->bkij", bi, bo), c)
 
     def tile(self, reps: int) -> "_Forms":
@@ -333,10 +348,7 @@ class _Forms:
         with ``jacobian`` also dE/dt (B, ..., K, 4), as :meth:`_Chain.relations`.  One product
         ``[v; v'](t_in) G [v, v'](t_out)`` (2 x 2 per relation) gives ``E + c``, ``dE/dt_in`` and
         ``dE/dt_out`` at once."""
-        ks = tuple(ks)
-        kl = list(ks)
-        fin, fout = (slice(0, 3), slice(1, 4)) if ks == (0, 1, 2) else (_FACE_IN[kl], _FACE_OUT[kl])
-        G, c = self._slices(ks, t.ndim)
+        G, c, fin, fout, rows, jin, jout = self._slices(tuple(ks), t.ndim)
         ct, st = np.cos(t), np.sin(t)
         W = np.empty(t.shape + (2, 3), dtype=ct.dtype)              # (B, ..., 4, 2, 3): v(t), v'(t) per turn
         W[..., 0, 0], W[..., 0, 1], W[..., 0, 2] = 1.0, ct, st
@@ -346,39 +358,56 @@ class _Forms:
             return E[..., 0, 0] - c, None
         Z = np.matmul(np.matmul(W[..., fin, :, :], G), np.swapaxes(W[..., fout, :, :], -1, -2))
         J = np.zeros(Z.shape[:-2] + (4,), dtype=Z.dtype)
-        rows = np.arange(len(ks))
-        J[..., rows, _FACE_IN[kl]] = Z[..., 1, 0]
-        J[..., rows, _FACE_OUT[kl]] = Z[..., 0, 1]
+        J[..., rows, jin] = Z[..., 1, 0]
+        J[..., rows, jout] = Z[..., 0, 1]
         return Z[..., 0, 0] - c, J
 
     def _slices(self, ks, ndim):
-        """``G`` and ``c`` of relations ``ks`` shaped for turns of ``ndim`` axes (remembered)."""
+        """``G`` and ``c`` of relations ``ks`` shaped for turns of ``ndim`` axes, the turns' slices or
+        indices in and out, and the Jacobian's row and column indices (remembered)."""
         key = (ks, ndim)
         hit = self._cache.get(key)
         if hit is None:
+            kl = list(ks)
             lead = (self.G.shape[0],) + (1,) * (ndim - 2) + (len(ks),)
-            hit = (self.G[:, list(ks)].reshape(lead + (3, 3)), self.c[:, list(ks)].reshape(lead))
+            fin, fout = (slice(0, 3), slice(1, 4)) if ks == (0, 1, 2) else (_FACE_IN[kl], _FACE_OUT[kl])
+            hit = (self.G[:, kl].reshape(lead + (3, 3)), self.c[:, kl].reshape(lead), fin, fout,
+                   np.arange(len(ks)), _FACE_IN[kl], _FACE_OUT[kl])
             self._cache[key] = hit
         return hit
+
+
+#: The reference direction of :func:`_tangent` without a previous tangent (a positive ``t_L`` component).
+_FIRST_AXIS = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def _det(a):
+    """``np.linalg.det`` of a float64 or complex128 stack (..., n, n): the same gufunc (LAPACK's LU,
+    the same numbers), called without np.linalg's Python-level checks (a fifth of the small tangent's
+    time, measured: notes/close7.md)."""
+    if _LA is None:
+        return np.linalg.det(a)
+    return _LA.det(a, signature="D->D" if a.dtype.kind == "c" else "d->d")
 
 
 def _tangent(J, prev=None):
     """Unit null vectors (B, 4) of J (B, 3, 4) (the signed 3x3 minors: analytic,
     so complex steps pass through), oriented along ``prev`` (or with a positive
     ``t_L`` component)."""
-    minors = np.linalg.det(np.swapaxes(J[:, :, _MINOR_COLUMNS], 1, 2))     # (B, 4): one batched call
+    minors = _det(np.swapaxes(J[:, :, _MINOR_COLUMNS], 1, 2))     # (B, 4): one batched call
     tau = _unit(minors * _MINOR_SIGNS)
-    ref = prev if prev is not None else np.broadcast_to([1.0, 0, 0, 0], tau.shape)
-    sgn = np.where(np.real((tau * ref).sum(axis=1)) < 0, -1.0, 1.0)
+    ref = prev if prev is not None else _FIRST_AXIS
+    sgn = np.where((tau * ref).sum(axis=1).real < 0, -1.0, 1.0)
     return tau * sgn[:, None]
 
 
-def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: Optional[float] = None):
+def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: Optional[float] = None,
+           each: bool = False):
     """Pseudo-arclength continuation of the chain of relations 0, 1, 2 from
     the turns 0 (the mesh ``X`` itself) in both directions, ``n_steps`` steps of
     length ``h`` each way (arclength in radians of the turns; ``h = (back,
-    forward)`` for different steps on the two sides).  Returns
-    ``turns`` (B, 2 n + 1, 4) (index ``n`` the mesh itself, the negative
+    forward)`` for different steps on the two sides; with ``each`` also (B, 2), a pair per mesh).
+    Returns ``turns`` (B, 2 n + 1, 4) (index ``n`` the mesh itself, the negative
     direction first) and ``gaps`` (B, 2 n + 1): ``E_3``, 0 on a flexion; nan
     from where a corrector failed (a singular point or the end of the chain).
 
@@ -390,7 +419,13 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
     ``stop_above``: stop after the first step where a chain has ended or a gap exceeds it (the
     remaining entries nan).  A step depends on the earlier ones only, so the entries traced are
     those of the whole trace: a caller that refuses any gap above ``stop_above`` and any nan
-    (:func:`isogonal_start`) decides as from the whole trace."""
+    (:func:`isogonal_start`) decides as from the whole trace.
+
+    ``each``: the meshes are traced independently, each as if alone in the batch (its two
+    directions' corrector runs until both have converged plus one iteration, then holds; its
+    ``stop_above`` stops it alone): the entries of ``_trace(X[i:i + 1], ...)`` for every ``i``, bit
+    for bit (tests/test_closure_batch.py), at the cost of one batch -- the isogonal starts' traces
+    together (:func:`_isogonal_starts`; one mesh's trace is Python-call bound)."""
     X = np.asarray(X)
     B = X.shape[0]
     forms = _Forms.of_meshes(X)
@@ -399,26 +434,19 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
     turns[:, n_steps] = 0.0
     t0 = np.zeros((B, 4), dtype=X.dtype)
     tau0 = _tangent(forms.jacobian_at_mesh())
-    hb, hf = (float(h), float(h)) if np.ndim(h) == 0 else (float(h[0]), float(h[1]))
-    hs = np.repeat([hf, hb], B)
+    H = np.broadcast_to(np.asarray(h, dtype=np.float64).reshape(-1, 2) if np.ndim(h) else np.full((1, 2), float(h)),
+                        (B, 2)) if each else None
+    if each:
+        hs = np.concatenate([H[:, 1], H[:, 0]])
+    else:
+        hb, hf = (float(h), float(h)) if np.ndim(h) == 0 else (float(h[0]), float(h[1]))
+        hs = np.repeat([hf, hb], B)
     t, tau = np.concatenate([t0, t0]), np.concatenate([tau0, -tau0])
     alive = np.ones(2 * B, dtype=bool)
     eye = np.eye(4)
     for k in range(1, n_steps + 1):
         x = t + hs[:, None] * tau
-        extra, fresh = 1, False
-        for _ in range(newton):
-            E, J = both.relations(x, (0, 1, 2), jacobian=True)
-            r = np.concatenate([E, (((x - t) * tau).sum(axis=1) - hs)[:, None]], axis=1)
-            if not np.any(np.abs(r.real[alive]) > tol):
-                if extra == 0:
-                    fresh = True                 # E, J are of this x: no second evaluation
-                    break
-                extra -= 1
-            A = np.where(alive[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
-            x = x + _solve_each(A, -np.where(alive[:, None], r, 0.0))
-        if not fresh:
-            E, J = both.relations(x, (0, 1, 2), jacobian=True)
+        x, E, J = (_correct_each if each else _correct)(both, x, t, tau, hs, alive, newton, tol, eye)
         alive &= np.all(np.isfinite(x), axis=1) & (np.abs(E.real).max(axis=1) <= 1e3 * tol)
         alive &= np.linalg.norm((x - t).real, axis=1) <= 2.0 * hs
         turns[:, n_steps + k] = np.where(alive[:B, None], x[:B], np.nan)
@@ -427,9 +455,14 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
             break
         if stop_above is not None:
             E3, _ = both.relations(x, (3,))
-            if not alive.all() or np.any(np.abs(E3.real) > stop_above):
+            far = (np.abs(E3.real[:, 0]) > stop_above).reshape(2, B).any(axis=0)
+            stop = far | ~alive.reshape(2, B).all(axis=0)              # per mesh
+            if not each and stop.any():
                 break
-        tau = _tangent(np.nan_to_num(J), tau)
+            if stop.all():
+                break
+            alive &= np.concatenate([~stop, ~stop])
+        tau = _tangent(J if np.isfinite(J).all() else np.nan_to_num(J), tau)     # nan_to_num copies a finite J
         t = np.where(alive[:, None], x, t)
     ok = np.all(np.isfinite(turns), axis=2)
     E3, _ = forms.relations(np.nan_to_num(turns), (3,))
@@ -437,9 +470,56 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
     return turns, gaps
 
 
+def _correct(both, x, t, tau, hs, alive, newton, tol, eye):
+    """The corrector of one step of :func:`_trace`: Newton on relations 0, 1, 2 and the step's
+    hyperplane until every live chain has converged, plus one iteration.  Returns ``(x, E, J)``."""
+    extra, fresh = 1, False
+    for _ in range(newton):
+        E, J = both.relations(x, (0, 1, 2), jacobian=True)
+        r = np.concatenate([E, (((x - t) * tau).sum(axis=1) - hs)[:, None]], axis=1)
+        if not np.any(np.abs(r.real[alive]) > tol):
+            if extra == 0:
+                fresh = True                 # E, J are of this x: no second evaluation
+                break
+            extra -= 1
+        A = np.where(alive[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
+        x = x + _solve_each(A, -np.where(alive[:, None], r, 0.0))
+    if not fresh:
+        E, J = both.relations(x, (0, 1, 2), jacobian=True)
+    return x, E, J
+
+
+def _correct_each(both, x, t, tau, hs, alive, newton, tol, eye):
+    """:func:`_correct` for each mesh of the batch as if alone (``_trace(..., each=True)``): a mesh
+    (rows ``i``, ``i + B``) whose live rows have converged counts down its own extra iteration and then
+    holds (its rows stay out of the solve; their ``E, J`` are re-evaluated at the same ``x``, the same
+    numbers)."""
+    B2 = x.shape[0]
+    extra = np.ones(B2 // 2, dtype=np.int64)
+    done = np.zeros(B2 // 2, dtype=bool)
+    for _ in range(newton):
+        E, J = both.relations(x, (0, 1, 2), jacobian=True)
+        r = np.concatenate([E, (((x - t) * tau).sum(axis=1) - hs)[:, None]], axis=1)
+        big = (np.abs(r.real) > tol).any(axis=1) & alive
+        conv = ~big.reshape(2, -1).any(axis=0) & ~done
+        done |= conv & (extra == 0)
+        extra -= conv & (extra > 0)
+        if done.all():
+            return x, E, J
+        act = alive & ~np.concatenate([done, done])
+        A = np.where(act[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
+        x = x + _solve_each(A, -np.where(act[:, None], r, 0.0))
+    E, J = both.relations(x, (0, 1, 2), jacobian=True)
+    return x, E, J
+
+
 def _solve_each(A, b):
     """``A^-1 b`` for a batch (B, 4, 4), (B, 4); nan for a member whose matrix LAPACK finds singular
     (only that member: the batch call raises for all)."""
+    if _LA is not None:     # the gufunc of np.linalg.solve: a singular member's solution is nan
+        with np.errstate(all="ignore"):
+            return _LA.solve(A, b[..., None], signature="DD->D" if np.result_type(A, b).kind == "c"
+                             else "dd->d")[..., 0]
     with np.errstate(all="ignore"):
         try:
             return np.linalg.solve(A, b[..., None])[..., 0]
@@ -475,12 +555,25 @@ def branch_length(X, max_length: float, h: float = 0.02) -> Tuple[float, float]:
     in each direction, up to ``max_length``: ``(back, forward)``."""
     n = int(np.ceil(max_length / h))
     turns, _ = _trace(np.asarray(X, dtype=np.float64)[None], n, h)
-    ok = np.all(np.isfinite(turns[0]), axis=1)
+    return _followed(turns[0], n, h)
+
+
+def _followed(turns, n, h):
+    """``(back, forward)`` of :func:`branch_length` from one mesh's traced turns (2 n + 1, 4)."""
+    ok = np.all(np.isfinite(turns), axis=1)
     fwd = ok[n + 1:]
     back = ok[:n][::-1]
     nf = n if fwd.all() else int(np.argmin(fwd))
     nb = n if back.all() else int(np.argmin(back))
     return nb * h, nf * h
+
+
+def _branch_lengths(Xb, max_length: float, h: float = 0.02):
+    """:func:`branch_length` of each mesh of Xb (B, 16, 3), traced in one batch (``_trace(...,
+    each=True)``: the same numbers as one at a time)."""
+    n = int(np.ceil(max_length / h))
+    turns, _ = _trace(np.asarray(Xb, dtype=np.float64), n, h, each=True)
+    return [_followed(t, n, h) for t in turns]
 
 
 def chain_positions(X, turns) -> np.ndarray:
@@ -552,29 +645,53 @@ def _admissible(Xs, F, options):
 
 def _admissible_batch(Xb, F, options) -> np.ndarray:
     """:func:`_admissible` of each mesh of a batch Xb (B, nV, 3): (B,) bool, the same arithmetic."""
+    return _admissible_parts(Xb, F, options)[0]
+
+
+def _admissible_parts(Xb, F, options):
+    """``(ok, (a, b), forms, tau)``: :func:`_admissible` of each mesh of Xb (B, nV, 3) and what it
+    computes on the way -- the faces' corner edge vectors, the chain's forms (:class:`_Forms`) and its
+    unit tangent at each mesh -- for the trial points' rows (:func:`_trial_rows`)."""
     F, Fp, Fm = _rolled_faces(F)
     a = Xb[:, Fp] - Xb[:, F]
     b = Xb[:, Fm] - Xb[:, F]
-    c = np.sum(a * b, axis=3) / (np.linalg.norm(a, axis=3) * np.linalg.norm(b, axis=3))
+    sums = ((a * b).sum(axis=3), (a * a).sum(axis=3), (b * b).sum(axis=3))
+    # np.linalg.norm(a, axis=3) is sqrt of the sum of a * a (numpy's own code for real arrays): the same bits
+    c = sums[0] / (np.sqrt(sums[1]) * np.sqrt(sums[2]))
     ang = np.arccos(np.clip(c, -1.0, 1.0)).reshape(Xb.shape[0], -1)
     ok = (ang.min(axis=1) >= options.min_angle) & (ang.max(axis=1) <= np.pi - options.min_angle)
-    tau = _tangent(_Forms.of_meshes(Xb).jacobian_at_mesh())
-    return ok & (np.abs(tau).min(axis=1) >= options.min_rate)
+    forms = _Forms.of_meshes(Xb)
+    tau = _tangent(forms.jacobian_at_mesh())
+    return ok & (np.abs(tau).min(axis=1) >= options.min_rate), sums, forms, tau
 
 
-def _first_descent(Xs, steps, fun, F, options, nr):
-    """The first of the trial points ``Xs + steps[k]`` (in order) that is admissible
-    and whose rows are finite with a norm below ``nr``: ``(X, rows)`` or None.  The
-    first trial alone, then the rest in one batch (a step that fails tries up to 80:
-    one call instead of 80)."""
+def _trial_rows(Xb, F, options, closing):
+    """``(idx, rows)``: the admissible meshes of the trial batch Xb (their indices, :func:`_admissible`)
+    and their rows (:func:`_isogonal_residuals`), with the corner edges, forms and tangents computed
+    once for both (each mesh's numbers as before: they were computed up to three times, a third of
+    the trial points' time in cProfile of 17a, notes/close7.md)."""
+    ok, sums, forms, tau = _admissible_parts(Xb, F, options)
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return idx, None
+    if idx.size < Xb.shape[0]:
+        Xb, sums, tau = Xb[idx], tuple(v[idx] for v in sums), tau[idx]
+        forms = _Forms(forms.G[idx], forms.c[idx])
+    return idx, _isogonal_residuals(Xb, F, options, closing, pre=(sums, forms, tau))
+
+
+def _first_descent(Xs, steps, F, options, closing, nr):
+    """The first of the trial points ``Xs + steps[k]`` (in order) that is admissible and whose
+    rows (:func:`_isogonal_residuals`, ``closing``) are finite with a norm below ``nr``:
+    ``(X, rows)`` or None.  The first trial alone, then the rest in one batch (a step that fails
+    tries up to 80: one call instead of 80)."""
     for lo, hi in ((0, 1), (1, len(steps))):
         if lo >= hi:
             break
         Xb = Xs[None] + np.asarray(steps[lo:hi])
-        idx = np.flatnonzero(_admissible_batch(Xb, F, options))
+        idx, R = _trial_rows(Xb, F, options, closing)
         if idx.size == 0:
             continue
-        R = fun(Xb[idx])
         good = np.all(np.isfinite(R), axis=1) & (np.linalg.norm(R, axis=1) < nr)
         if good.any():
             k = int(np.flatnonzero(good)[0])
@@ -582,22 +699,25 @@ def _first_descent(Xs, steps, fun, F, options, nr):
     return None
 
 
-def _barriers(Xb, F, options):
+def _barriers(Xb, F, options, sums=None, tau=None):
     """Barrier rows (B, 4 + 2 * 4 nF) of meshes Xb (B, nV, 3): positive where a
     component of the chain's unit tangent falls below ``barrier_rate`` or a
     corner angle below ``barrier_angle`` (or above pi minus it), else 0;
-    analytic where positive (complex steps pass through)."""
+    analytic where positive (complex steps pass through).  ``sums``, ``tau``: the corner edge
+    vectors' products ``(a . b, a . a, b . b)`` and the chain's tangent of these meshes when the
+    caller has them (:func:`_admissible_parts`)."""
     B = Xb.shape[0]
     if options.barrier_rate > 0:
-        tau = _tangent(_Forms.of_meshes(Xb).jacobian_at_mesh())
+        tau = _tangent(_Forms.of_meshes(Xb).jacobian_at_mesh()) if tau is None else tau
         tau = tau * np.where(tau.real < 0, -1.0, 1.0)
         r_rate = options.barrier_rate - tau
     else:       # barrier_rate - |tau| <= 0: these rows are 0 (the same zeros, without the tangent)
         r_rate = np.zeros((B, 4), dtype=Xb.dtype)
-    F, Fp, Fm = _rolled_faces(F)
-    a = Xb[:, Fp] - Xb[:, F]
-    b = Xb[:, Fm] - Xb[:, F]
-    c = ((a * b).sum(axis=3) / np.sqrt((a * a).sum(axis=3) * (b * b).sum(axis=3))).reshape(B, -1)
+    if sums is None:
+        F, Fp, Fm = _rolled_faces(F)
+        a, b = Xb[:, Fp] - Xb[:, F], Xb[:, Fm] - Xb[:, F]
+        sums = ((a * b).sum(axis=3), (a * a).sum(axis=3), (b * b).sum(axis=3))
+    c = (sums[0] / np.sqrt(sums[1] * sums[2])).reshape(B, -1)
     cm = np.cos(options.barrier_angle)
     rows = np.concatenate([r_rate, c - cm, -cm - c], axis=1)
     return options.barrier_weight * np.where(rows.real > 0, rows, 0.0)
@@ -765,6 +885,11 @@ def _stage_steps(Xs, length, n, fraction):
     """Steps (back, forward) of a stage: ``length`` each way, cut to
     ``fraction`` of where the chain through ``Xs`` ends."""
     back, fwd = branch_length(Xs, length)
+    return _steps_of(back, fwd, length, n, fraction)
+
+
+def _steps_of(back, fwd, length, n, fraction):
+    """:func:`_stage_steps` from the branch lengths ``back``, ``fwd``."""
     hb = (length if back >= length else fraction * back) / n
     hf = (length if fwd >= length else fraction * fwd) / n
     return hb, hf
@@ -829,6 +954,23 @@ def _small_roots(A, Bc, C):
         return (C - A) / (Bc + sg * np.sqrt(A * A + Bc * Bc - C * C))
 
 
+_SAMPLE_VECTORS: dict = {}
+
+
+def _sample_vectors(x):
+    """``(x, V)``: the tangents ``x`` as an array and ``V`` (len(x), 3) the vectors ``v(t) = (1, cos t,
+    sin t)`` at their turns ``t = 2 atan x`` (remembered: :func:`_vertex_points` samples the same three)."""
+    key = tuple(float(v) for v in np.ravel(x))
+    hit = _SAMPLE_VECTORS.get(key)
+    if hit is None:
+        xa = np.asarray(x, dtype=float)
+        turn = 2.0 * np.arctan(xa)
+        hit = (xa, np.stack([np.ones_like(turn), np.cos(turn), np.sin(turn)], axis=1))
+        if len(_SAMPLE_VECTORS) < 8:
+            _SAMPLE_VECTORS[key] = hit
+    return hit
+
+
 def _vertex_points(forms, x):
     """Three points ``(x_j, y_j)`` (each (B, 4, len(x))) of every vertex relation near the mesh,
     in half-angle tangents of its input and output turns: sampled at the tangents ``x`` in whichever
@@ -837,9 +979,7 @@ def _vertex_points(forms, x):
     (:class:`_Forms`: with ``t_in`` given, ``E = (v_in^T G) v(t_out) - c``; :func:`_small_roots`)."""
     G, c = forms.G, forms.c[..., None]
     flat = np.abs((G[..., 0, 2] + G[..., 1, 2]).real) >= np.abs((G[..., 2, 0] + G[..., 2, 1]).real)
-    x = np.asarray(x, dtype=float)
-    turn = 2.0 * np.arctan(x)
-    V = np.stack([np.ones_like(turn), np.cos(turn), np.sin(turn)], axis=1)     # (len(x), 3)
+    x, V = _sample_vectors(x)
     vG = np.einsum("pi,bkij->bkpj", V, G)                     # v(t_in)^T G at the samples
     Gv = np.einsum("bkij,pj->bkpi", G, V)                     # G v(t_out) at the samples
     y_out = _small_roots(vG[..., 1], vG[..., 2], c - vG[..., 0])
@@ -848,18 +988,19 @@ def _vertex_points(forms, x):
     return np.where(flat[..., None], X, x_in), np.where(flat[..., None], y_out, X)
 
 
-def mobius_closure_rows(Xb) -> np.ndarray:
+def mobius_closure_rows(Xb, forms=None) -> np.ndarray:
     """(B, 3): how far the composition of the four vertex maps, each replaced by
     the Moebius map ``y = (a x + b) / (c x + d)`` through three of its points
     (:data:`_MOBIUS_X`), is from the identity: ``(P_12, P_21, P_11 - P_22) / |P|``
     of the product ``P``.  On isogonal vertices the vertex maps are Moebius maps
     (module docstring, "Isogonal start"), so these rows vanish iff the chain
     closes: three conditions instead of the whole gap function.  The four
-    vertices and three points in one batch (:func:`_vertex_points`)."""
-    xs, y = _vertex_points(_Forms.of_meshes(Xb), _MOBIUS_X)
+    vertices and three points in one batch (:func:`_vertex_points`).  ``forms``: the meshes'
+    :class:`_Forms` when the caller has them."""
+    xs, y = _vertex_points(_Forms.of_meshes(Xb) if forms is None else forms, _MOBIUS_X)
     M = np.stack([xs, np.ones_like(y), -xs * y, -y], axis=-1)               # (B, 4, 3, 4)
     with np.errstate(invalid="ignore"):
-        cols = np.linalg.det(np.moveaxis(M[..., _MINOR_COLUMNS], 3, 2)) * _MINOR_SIGNS   # (B, 4, 4)
+        cols = _det(np.moveaxis(M[..., _MINOR_COLUMNS], 3, 2)) * _MINOR_SIGNS   # (B, 4, 4)
     Mk = cols.reshape(cols.shape[:2] + (2, 2))                               # [[a, b], [c, d]] per vertex
     Mk = Mk / np.sqrt(np.sum(Mk * Mk, axis=(2, 3)))[..., None, None]
     P = Mk[:, 3] @ (Mk[:, 2] @ (Mk[:, 1] @ Mk[:, 0]))
@@ -867,17 +1008,20 @@ def mobius_closure_rows(Xb) -> np.ndarray:
     return np.stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], axis=1) / n[:, None]
 
 
-def _isogonal_residuals(Xb, F, options, closing, barriers: bool = True):
+def _isogonal_residuals(Xb, F, options, closing, barriers: bool = True, pre=None):
     """Rows of the isogonal start: the isogonal rows, the barriers (corner
     angles, straight hinge lines), and with ``closing`` the Moebius closure rows.
     ``barriers`` False: the corner-angle and rate barrier rows 0 (for a caller
-    that knows none is active)."""
-    bar = _barriers(Xb, F, options) if barriers else np.zeros((Xb.shape[0], _n_barriers(F)), dtype=Xb.dtype)
+    that knows none is active).  ``pre``: ``(sums, forms, tau)`` of these meshes
+    (:func:`_admissible_parts`), not computed again."""
+    sums, forms, tau = pre if pre is not None else (None, None, None)
+    bar = (_barriers(Xb, F, options, sums, tau) if barriers
+           else np.zeros((Xb.shape[0], _n_barriers(F)), dtype=Xb.dtype))
     parts = [options.isogonal_weight * isogonal_rows(Xb, options.isogonal_signs), bar]
     if options.barrier_straight > 0:
         parts.append(options.straight_weight * straight_rows(Xb, options.barrier_straight))
     if closing:
-        parts.append(mobius_closure_rows(Xb))
+        parts.append(mobius_closure_rows(Xb, forms))
     return np.concatenate(parts, axis=1)
 
 
@@ -909,8 +1053,7 @@ def _solve_rows(Xs, F, options, closing, origin=None):
     """Min-norm Gauss-Newton (truncated SVD, backtracking) on the rows of
     :func:`_isogonal_residuals`; returns (Xs, largest row, iterations, reason).
     ``origin``: the mesh (scaled as ``Xs``) that ``options.max_move`` is measured from."""
-    fun = lambda Xb: _isogonal_residuals(Xb, F, options, closing)   # noqa: E731
-    r = fun(Xs[None])[0]
+    r = _isogonal_residuals(Xs[None], F, options, closing)[0]
     for it in range(options.max_iterations + 1):
         if not np.all(np.isfinite(r)):
             return Xs, np.inf, it, "a vertex map has no real branch at the mesh"
@@ -927,15 +1070,19 @@ def _solve_rows(Xs, F, options, closing, origin=None):
         U, sv, Vt = np.linalg.svd(J, full_matrices=False)
         b, nr = U.T @ r, float(np.linalg.norm(r))
         trials = _CUTS if options.damping != "lm" else 10.0 ** np.arange(-12, 4, 1.0)
-        steps = []
+        steps, seen = [], set()
         for cut in trials:
             if options.damping == "lm":
                 step = -(Vt.T @ (b * sv / (sv ** 2 + cut * sv[0] ** 2))).reshape(Xs.shape)
             else:
                 keep = sv > options.rank_rtol * cut * sv[0]
                 step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
+            key = step.tobytes()
+            if key in seen:     # the same trial points as an earlier level, all of which failed: skip
+                continue
+            seen.add(key)
             steps += [t * step for t in (1.0, 0.5, 0.25, 0.125, 0.0625)]
-        best = _first_descent(Xs, steps, fun, F, options, nr)
+        best = _first_descent(Xs, steps, F, options, closing, nr)
         if best is None:
             return Xs, rm, it, f"no descent at largest row {rm:.1e}"
         Xs, r = best
@@ -975,6 +1122,33 @@ def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOp
     the first above CLOSURE_ISOGONAL_GAP (gap inf then): the two traces of the
     measurement were a third of a failed start's time (17a of
     benchmarks/flex_table1.py: 10 failed starts before the one that closes)."""
+    solved = _isogonal_solve(X, F, grid_shape, options, measure_all)
+    return solved if isinstance(solved, ClosureResult) else _isogonal_measure([solved], measure_all)[0]
+
+
+@dataclass(frozen=True)
+class _Solved:
+    """An isogonal start after its Gauss-Newton stages, before its chain is traced
+    (:func:`_isogonal_solve`, :func:`_isogonal_measure`): the given mesh ``X0``, the solved mesh ``Xs``
+    (over the bbox diagonal ``diag``), samples per side ``n``, the given mesh's gap ``g0``, the stages'
+    iterations, why they stopped, the sign pattern (text) and the largest row at the end."""
+
+    X0: np.ndarray
+    Xs: np.ndarray
+    diag: float
+    n: int
+    g0: float
+    it1: int
+    it2: int
+    why: str
+    signs: str
+    rows: float
+    options: ClosureOptions
+
+
+def _isogonal_solve(X, F, grid_shape, options, measure_all):
+    """The Gauss-Newton stages of :func:`make_isogonal_flexible`: a :class:`_Solved` to trace, or
+    (``measure_all`` False, :func:`_hopeless`) the refused start's untraced ClosureResult."""
     grid_cells(F, grid_shape)
     X0 = np.asarray(X, dtype=np.float64)
     if options.isogonal_signs is None:
@@ -984,10 +1158,10 @@ def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOp
     n = max(2, options.samples // 2)
     g0 = float(np.nanmax(np.abs(_stretch_gaps(Xs, options.half_range, n, options.range_fraction)[1])))
     origin = Xs.copy()
-    Xs, _, it1, why = _solve_rows(Xs, F, options, closing=False, origin=origin)
+    Xs, rm, it1, why = _solve_rows(Xs, F, options, closing=False, origin=origin)
     it2 = 0
     if not why:
-        Xs, _, it2, why = _solve_rows(Xs, F, options, closing=True, origin=origin)
+        Xs, rm, it2, why = _solve_rows(Xs, F, options, closing=True, origin=origin)
     signs = "".join("+" if v > 0 else "-" for v in options.isogonal_signs)
     if why and not measure_all and _hopeless(Xs, options.isogonal_signs):
         Xout = Xs * diag
@@ -995,15 +1169,37 @@ def make_isogonal_flexible(X, F, grid_shape, options: ClosureOptions = ClosureOp
         return ClosureResult(Xout, (0.0, 0.0), n, np.inf, g0, moved, it1 + it2, False,
                              f"isogonal start {signs} (Gauss-Newton {it1} + {it2}): {why}; "
                              "its rows say the chain cannot close (not traced)")
-    h = _stage_steps(Xs, options.half_range, n, options.range_fraction)
-    g = closure_gaps(Xs, n, h, stop_above=None if measure_all else CLOSURE_ISOGONAL_GAP)
-    gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
-    if why or n * (h[0] + h[1]) < options.accept_length:
-        why = why or f"the chain of the isogonal mesh ends within {n * min(h):.3f} rad"
-    Xout = Xs * diag
-    moved = float(np.linalg.norm(Xout - X0, axis=1).max() / diag)
-    return ClosureResult(Xout, h, n, gap, g0, moved, it1 + it2, gap <= options.goal and not why,
-                         f"isogonal start {signs} (Gauss-Newton {it1} + {it2})" + (f": {why}" if why else ""))
+    return _Solved(X0, Xs, diag, n, g0, it1, it2, why, signs, rm, options)
+
+
+def _isogonal_measure(solved, measure_all):
+    """The ClosureResults of :func:`make_isogonal_flexible` for a list of :class:`_Solved` (any sign
+    patterns and inputs with one ``n`` and stretch): their chains' branch lengths and closure gaps
+    traced in one batch each (``_trace(..., each=True)``: every start's numbers as traced alone; one
+    start's trace is Python-call bound, measured: 11 ms alone, 14.5 ms for 8 together)."""
+    if not solved:
+        return []
+    o, n = solved[0].options, solved[0].n
+    assert all(s.n == n and s.options.half_range == o.half_range and s.options.range_fraction == o.range_fraction
+               for s in solved)
+    Xb = np.stack([s.Xs for s in solved])
+    H = np.array([_steps_of(b, f, o.half_range, n, o.range_fraction)
+                  for b, f in _branch_lengths(Xb, o.half_range)])
+    _, gaps = _trace(Xb, n, H, stop_above=None if measure_all else CLOSURE_ISOGONAL_GAP, each=True)
+    gaps = np.delete(gaps, n, axis=1)
+    out = []
+    for s, h, g in zip(solved, H, gaps):
+        h = (float(h[0]), float(h[1]))
+        gap = float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else np.inf
+        why = s.why
+        if why or n * (h[0] + h[1]) < s.options.accept_length:
+            why = why or f"the chain of the isogonal mesh ends within {n * min(h):.3f} rad"
+        Xout = s.Xs * s.diag
+        moved = float(np.linalg.norm(Xout - s.X0, axis=1).max() / s.diag)
+        out.append(ClosureResult(Xout, h, n, gap, s.g0, moved, s.it1 + s.it2, gap <= s.options.goal and not why,
+                                 f"isogonal start {s.signs} (Gauss-Newton {s.it1} + {s.it2})"
+                                 + (f": {why}" if why else "")))
+    return out
 
 
 def isogonal_sign_patterns(X):
@@ -1058,12 +1254,51 @@ def isogonal_start(X, F, grid_shape, signs, damping: str = "truncate", options: 
     (ClosureResult, ``converged``); else None.  A start whose Gauss-Newton stops
     where its rows say the chain cannot close is refused without tracing the
     chain (:func:`_hopeless`: the same refusals, measured in notes/flex6.md)."""
-    r = make_isogonal_flexible(X, F, grid_shape, replace(options, isogonal_signs=tuple(signs), damping=damping,
-                                                          max_iterations=max(40, options.max_iterations)),
-                               measure_all=False)
+    r = make_isogonal_flexible(X, F, grid_shape, _start_options(options, signs, damping), measure_all=False)
+    return _accepted(r, damping, options)
+
+
+def _start_options(options, signs, damping):
+    """The options of :func:`isogonal_start`'s pattern ``signs`` and ``damping``."""
+    return replace(options, isogonal_signs=tuple(signs), damping=damping, max_iterations=max(40, options.max_iterations))
+
+
+def _accepted(r, damping, options):
+    """``r`` marked converged when :func:`isogonal_start` accepts it, else None."""
     if r.gap <= CLOSURE_ISOGONAL_GAP and r.n_steps * (r.step[0] + r.step[1]) >= options.accept_length:
         return replace(r, converged=True, reason=r.reason.replace("isogonal start", f"isogonal start ({damping})", 1))
     return None
+
+
+#: :func:`_isogonal_starts` traces the deferred starts together once this many wait, or once a start's
+#: Gauss-Newton ends with its largest row at most :data:`_PROMISING_ROWS` (likely to close: measured,
+#: notes/flex6.md, the accepted starts end at rows <= 1.1e-11, the refused ones that are traced at
+#: >= 2e-8).  Only the schedule: a start deferred behind one that closes costs its Gauss-Newton for nothing.
+_DEFERRED_STARTS = 8
+_PROMISING_ROWS = 1e-9
+
+
+def _isogonal_starts(X, F, grid_shape, patterns, damping, options):
+    """``(signs, isogonal_start(X, F, grid_shape, signs, damping, options))`` for each of ``patterns``
+    in order (a generator), with the same numbers: each start's Gauss-Newton alone, the chains of the
+    starts that need tracing traced together (:func:`_isogonal_measure`) when :data:`_DEFERRED_STARTS`
+    wait or one looks likely to close (:data:`_PROMISING_ROWS`) -- a refused start's trace is Python-call
+    bound (11 ms of 17a's ~25 ms per start; 8 together 14.5 ms, notes/close7.md)."""
+    queue, waiting = [], []
+    for k, signs in enumerate(patterns):
+        solved = _isogonal_solve(X, F, grid_shape, _start_options(options, signs, damping), measure_all=False)
+        if isinstance(solved, _Solved):
+            queue.append((signs, len(waiting)))
+            waiting.append(solved)
+        else:
+            queue.append((signs, solved))
+        last = k == len(patterns) - 1
+        if last or (waiting and (len(waiting) >= _DEFERRED_STARTS or
+                                 (isinstance(solved, _Solved) and solved.rows <= _PROMISING_ROWS))):
+            measured = _isogonal_measure(waiting, measure_all=False)
+            for sg, r in queue:
+                yield sg, _accepted(measured[r] if isinstance(r, int) else r, damping, options)
+            queue, waiting = [], []
 
 
 def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptions(),
@@ -1087,8 +1322,7 @@ def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptio
     left = isogonal_sign_patterns(X)[:int(starts)]
     for damping in ("truncate", "lm"):
         failed = []
-        for signs in left:
-            r = isogonal_start(X, F, grid_shape, signs, damping, options)
+        for signs, r in _isogonal_starts(X, F, grid_shape, left, damping, options):
             if r is not None:
                 yield r
             else:

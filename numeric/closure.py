@@ -444,13 +444,17 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
     t, tau = np.concatenate([t0, t0]), np.concatenate([tau0, -tau0])
     alive = np.ones(2 * B, dtype=bool)
     eye = np.eye(4)
+    hcol, hmax, emax = hs[:, None], 2.0 * hs, 1e3 * tol
+    correct = _correct_each if each else _correct
     for k in range(1, n_steps + 1):
-        x = t + hs[:, None] * tau
-        x, E, J = (_correct_each if each else _correct)(both, x, t, tau, hs, alive, newton, tol, eye)
-        alive &= np.all(np.isfinite(x), axis=1) & (np.abs(E.real).max(axis=1) <= 1e3 * tol)
-        alive &= np.linalg.norm((x - t).real, axis=1) <= 2.0 * hs
-        turns[:, n_steps + k] = np.where(alive[:B, None], x[:B], np.nan)
-        turns[:, n_steps - k] = np.where(alive[B:, None], x[B:], np.nan)
+        x = t + hcol * tau
+        x, E, J = correct(both, x, t, tau, hs, alive, newton, tol, eye)
+        d = (x - t).real
+        # np.linalg.norm(d, axis=1) is sqrt of the sum of d * d for a real d (numpy's code): the same bits
+        alive &= np.isfinite(x).all(axis=1) & (np.abs(E.real).max(axis=1) <= emax) & (np.sqrt((d * d).sum(axis=1)) <= hmax)
+        xa = np.where(alive[:, None], x, np.nan)
+        turns[:, n_steps + k] = xa[:B]
+        turns[:, n_steps - k] = xa[B:]
         if not alive.any():
             break
         if stop_above is not None:
@@ -474,16 +478,17 @@ def _correct(both, x, t, tau, hs, alive, newton, tol, eye):
     """The corrector of one step of :func:`_trace`: Newton on relations 0, 1, 2 and the step's
     hyperplane until every live chain has converged, plus one iteration.  Returns ``(x, E, J)``."""
     extra, fresh = 1, False
+    a2, a3, tau3 = alive[:, None], alive[:, None, None], tau[:, None, :]
     for _ in range(newton):
         E, J = both.relations(x, (0, 1, 2), jacobian=True)
         r = np.concatenate([E, (((x - t) * tau).sum(axis=1) - hs)[:, None]], axis=1)
-        if not np.any(np.abs(r.real[alive]) > tol):
+        if not (np.abs(r.real[alive]) > tol).any():
             if extra == 0:
                 fresh = True                 # E, J are of this x: no second evaluation
                 break
             extra -= 1
-        A = np.where(alive[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
-        x = x + _solve_each(A, -np.where(alive[:, None], r, 0.0))
+        A = np.where(a3, np.concatenate([J, tau3], axis=1), eye)
+        x = x + _solve_each(A, -np.where(a2, r, 0.0))
     if not fresh:
         E, J = both.relations(x, (0, 1, 2), jacobian=True)
     return x, E, J

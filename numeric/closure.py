@@ -685,15 +685,54 @@ def _trial_rows(Xb, F, options, closing):
     return idx, _isogonal_residuals(Xb, F, options, closing, pre=(sums, forms, tau))
 
 
+class _TrialSteps:
+    """The trial steps of one iteration of :func:`_solve_rows`, in order: per truncation level
+    (``_CUTS``) or LM damping the min-norm step from the SVD ``sv, Vt`` of the Jacobian and ``b = U^T
+    r``, times 1, 1/2, .. 1/16.  ``first()`` is the first trial alone; ``rest()`` the others, built only
+    when it fails (most iterations take the first: the other levels' steps were a sixth of an
+    iteration's Python calls) and without a level whose step equals an earlier one's (the same trial
+    points, all of which failed)."""
+
+    FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+
+    def __init__(self, shape, options, sv, Vt, b):
+        self.shape, self.options, self.sv, self.Vt, self.b = shape, options, sv, Vt, b
+        self.lm = options.damping == "lm"
+        self.levels = 10.0 ** np.arange(-12, 4, 1.0) if self.lm else _CUTS
+        self._first = self._step(self.levels[0])
+
+    def _step(self, cut):
+        sv, Vt, b = self.sv, self.Vt, self.b
+        if self.lm:
+            return -(Vt.T @ (b * sv / (sv ** 2 + cut * sv[0] ** 2))).reshape(self.shape)
+        keep = sv > self.options.rank_rtol * cut * sv[0]
+        return -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(self.shape)
+
+    def first(self):
+        return [self.FRACTIONS[0] * self._first]
+
+    def rest(self):
+        out, seen = [t * self._first for t in self.FRACTIONS[1:]], {self._first.tobytes()}
+        for cut in self.levels[1:]:
+            step = self._step(cut)
+            key = step.tobytes()
+            if key in seen:
+                continue
+            seen.add(key)
+            out += [t * step for t in self.FRACTIONS]
+        return out
+
+
 def _first_descent(Xs, steps, F, options, closing, nr):
-    """The first of the trial points ``Xs + steps[k]`` (in order) that is admissible and whose
-    rows (:func:`_isogonal_residuals`, ``closing``) are finite with a norm below ``nr``:
-    ``(X, rows)`` or None.  The first trial alone, then the rest in one batch (a step that fails
-    tries up to 80: one call instead of 80)."""
-    for lo, hi in ((0, 1), (1, len(steps))):
-        if lo >= hi:
+    """The first of the trial points ``Xs + step`` (in the order of ``steps``, a :class:`_TrialSteps`)
+    that is admissible and whose rows (:func:`_isogonal_residuals`, ``closing``) are finite with a
+    norm below ``nr``: ``(X, rows)`` or None.  The first trial alone, then the rest in one batch (a
+    step that fails tries up to 80: one call instead of 80)."""
+    for part in (steps.first, steps.rest):
+        trial = part()
+        if not trial:
             break
-        Xb = Xs[None] + np.asarray(steps[lo:hi])
+        Xb = Xs[None] + np.asarray(trial)
         idx, R = _trial_rows(Xb, F, options, closing)
         if idx.size == 0:
             continue
@@ -1002,12 +1041,23 @@ def mobius_closure_rows(Xb, forms=None) -> np.ndarray:
     closes: three conditions instead of the whole gap function.  The four
     vertices and three points in one batch (:func:`_vertex_points`).  ``forms``: the meshes'
     :class:`_Forms` when the caller has them."""
-    xs, y = _vertex_points(_Forms.of_meshes(Xb) if forms is None else forms, _MOBIUS_X)
+    return _closure_of(_vertex_maps(_Forms.of_meshes(Xb) if forms is None else forms))
+
+
+def _vertex_maps(forms):
+    """(B, 4, 2, 2): the Moebius map ``[[a, b], [c, d]]`` of each vertex relation (unit Frobenius
+    norm) through its three points (:func:`_vertex_points`); each relation's map depends on its own
+    form only (:func:`_stepped_mobius_rows` relies on it)."""
+    xs, y = _vertex_points(forms, _MOBIUS_X)
     M = np.stack([xs, np.ones_like(y), -xs * y, -y], axis=-1)               # (B, 4, 3, 4)
     with np.errstate(invalid="ignore"):
         cols = _det(np.moveaxis(M[..., _MINOR_COLUMNS], 3, 2)) * _MINOR_SIGNS   # (B, 4, 4)
     Mk = cols.reshape(cols.shape[:2] + (2, 2))                               # [[a, b], [c, d]] per vertex
-    Mk = Mk / np.sqrt(np.sum(Mk * Mk, axis=(2, 3)))[..., None, None]
+    return Mk / np.sqrt(np.sum(Mk * Mk, axis=(2, 3)))[..., None, None]
+
+
+def _closure_of(Mk):
+    """The rows of :func:`mobius_closure_rows` from the vertex maps Mk (B, 4, 2, 2)."""
     P = Mk[:, 3] @ (Mk[:, 2] @ (Mk[:, 1] @ Mk[:, 0]))
     n = np.sqrt(np.sum(P * P, axis=(1, 2)))
     return np.stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], axis=1) / n[:, None]
@@ -1049,9 +1099,68 @@ def _rows_jacobian(Xs, r, F, options, closing):
     if np.any(r[_ISOGONAL_ROWS:_ISOGONAL_ROWS + _n_barriers(F)]):
         return (_isogonal_residuals(Xs[None] + E, F, options, closing).imag / _COMPLEX_STEP).T
     J = np.zeros((r.size, n))
-    rows = _isogonal_residuals(Xs[None] + E[_CHAIN_COORDS], F, options, closing, barriers=False)
+    rows = _isogonal_residuals(Xs[None] + E[_CHAIN_COORDS], F, options, False, barriers=False)
+    if closing:
+        rows = np.concatenate([rows, _stepped_mobius_rows(Xs)], axis=1)
     J[:, _CHAIN_COORDS] = (rows.imag / _COMPLEX_STEP).T
     return J
+
+
+def _relation_coordinates():
+    """Per vertex relation, the set of mesh coordinates its form reads (:meth:`_Forms.of_meshes`: the
+    axes of its two edge faces, its vertex and its two outer vertices)."""
+    out = []
+    for k in range(4):
+        verts = {int(_AXIS_FROM[_FACE_IN[k]]), int(_AXIS_TO[_FACE_IN[k]]), int(_AXIS_FROM[_FACE_OUT[k]]),
+                 int(_AXIS_TO[_FACE_OUT[k]]), int(_VERTEX[k]), int(_OUTER_IN[k]), int(_OUTER_OUT[k])}
+        out.append({3 * v + j for v in verts for j in range(3)})
+    return out
+
+
+def _colouring():
+    """Complex-step meshes for the Moebius rows' Jacobian: ``steps`` (M, 48) (row 0 no step) stepping
+    several coordinates at once where the relations they enter are disjoint, and ``source`` (36, 4):
+    for each of :data:`_CHAIN_COORDS` and each relation, the row whose mesh carries that coordinate's
+    step in that relation (0 where the coordinate does not enter it).  Greedy, the coordinates that
+    enter most relations first: 36 coordinates in 15 meshes (the four central vertices' coordinates
+    enter three relations each, the outer vertices' one)."""
+    rel = _relation_coordinates()
+    used, members = [], []
+    source = np.zeros((len(_CHAIN_COORDS), 4), dtype=np.int64)
+    enters = [{k for k in range(4) if int(c) in rel[k]} for c in _CHAIN_COORDS]
+    for i in sorted(range(len(_CHAIN_COORDS)), key=lambda i: -len(enters[i])):
+        c, ks = _CHAIN_COORDS[i], enters[i]
+        for m, u in enumerate(used):
+            if not (u & ks):
+                break
+        else:
+            m = len(used)
+            used.append(set())
+            members.append([])
+        used[m] |= ks
+        members[m].append(int(c))
+        for k in ks:
+            source[i, k] = m + 1
+    steps = np.zeros((len(used) + 1, 48))
+    for m, cs in enumerate(members):
+        steps[m + 1, cs] = 1.0
+    return steps, source
+
+
+_COLOUR_STEPS, _COLOUR_SOURCE = _colouring()
+
+
+def _stepped_mobius_rows(Xs):
+    """``mobius_closure_rows(Xs[None] + E[_CHAIN_COORDS])`` (E the complex steps of
+    :func:`_rows_jacobian`), the same numbers from 16 meshes instead of 36: a vertex relation's map
+    (:func:`_vertex_maps`) reads only its own coordinates, so the maps of a mesh stepped in several
+    coordinates that enter disjoint relations are each that of the mesh stepped in one
+    (:func:`_colouring`; a relation no step enters is that of the unstepped mesh, row 0), and only
+    the product of the four maps is formed per coordinate.  The Moebius rows were 70 % of the closing
+    stage's Jacobian (notes/close7.md)."""
+    Xm = Xs[None] + (_COLOUR_STEPS * (1j * _COMPLEX_STEP)).reshape(-1, *Xs.shape)
+    maps = _vertex_maps(_Forms.of_meshes(Xm))                               # (16, 4, 2, 2)
+    return _closure_of(maps[_COLOUR_SOURCE, np.arange(4)])
 
 
 def _solve_rows(Xs, F, options, closing, origin=None):
@@ -1074,20 +1183,7 @@ def _solve_rows(Xs, F, options, closing, origin=None):
             return Xs, rm, it, "a vertex map of a nearby mesh has no real branch"
         U, sv, Vt = np.linalg.svd(J, full_matrices=False)
         b, nr = U.T @ r, float(np.linalg.norm(r))
-        trials = _CUTS if options.damping != "lm" else 10.0 ** np.arange(-12, 4, 1.0)
-        steps, seen = [], set()
-        for cut in trials:
-            if options.damping == "lm":
-                step = -(Vt.T @ (b * sv / (sv ** 2 + cut * sv[0] ** 2))).reshape(Xs.shape)
-            else:
-                keep = sv > options.rank_rtol * cut * sv[0]
-                step = -(Vt[keep].T @ (b[keep] / sv[keep])).reshape(Xs.shape)
-            key = step.tobytes()
-            if key in seen:     # the same trial points as an earlier level, all of which failed: skip
-                continue
-            seen.add(key)
-            steps += [t * step for t in (1.0, 0.5, 0.25, 0.125, 0.0625)]
-        best = _first_descent(Xs, steps, F, options, closing, nr)
+        best = _first_descent(Xs, _TrialSteps(Xs.shape, options, sv, Vt, b), F, options, closing, nr)
         if best is None:
             return Xs, rm, it, f"no descent at largest row {rm:.1e}"
         Xs, r = best

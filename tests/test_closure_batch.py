@@ -157,3 +157,15 @@ def test_forms_and_gufuncs_are_the_previous_arithmetic():
             assert np.isnan(x[i]).all()      # singular: nan for that member only
         else:
             assert np.array_equal(x[i], np.linalg.solve(A[i], b[i]))
+
+
+def test_stepped_moebius_rows_are_the_36_mesh_complex_step():
+    """The Moebius rows' complex steps from 16 coloured meshes (_stepped_mobius_rows) equal those of
+    one mesh per coordinate, bit for bit (also where a vertex map has no real branch: nan)."""
+    E = np.eye(48).reshape(48, 16, 3) * (1j * C._COMPLEX_STEP)
+    rng = np.random.default_rng(11)
+    meshes = list(_meshes()) + [_scaled(random_skew_grid(3, 3, seed=s, jitter=0.3, height=4.0).V) for s in (4, 5)]
+    for X in meshes + [X + 0.05 * rng.normal(size=X.shape) for X in meshes[:4]]:
+        whole = C.mobius_closure_rows(X[None] + E[C._CHAIN_COORDS])
+        assert np.array_equal(C._stepped_mobius_rows(X), whole, equal_nan=True)
+    assert C._COLOUR_STEPS.shape[0] == 16

@@ -66,7 +66,11 @@ at rows 5.5e-12); :func:`flexible_candidates` therefore offers a mesh only
 after measuring the chain's own gaps.  (Choosing the root nearer the branch's
 tangent line instead, and rows measuring the turn error at three fixed
 points instead of the entries of the product, converged less often on seed 2:
-tried and reverted.)
+tried and reverted.)  The starts' Gauss-Newton runs one start at a time; the chains of
+the starts that need tracing are traced together (:func:`_isogonal_starts`, ``_trace(..., each=True)``:
+each mesh's numbers as traced alone), and the closing stage's complex steps of the Moebius rows share
+meshes between coordinates that enter disjoint vertex relations (:func:`_stepped_mobius_rows`): the
+same meshes bit for bit, a third less CPU on Table 1's 17a start (notes/close7.md).
 
 Libraries: none of the field computes this (the closure of a linkage chain
 with skew faces); numpy only.  ``numeric.multiconfig.chain_closure_gap``

@@ -87,7 +87,12 @@ import numpy as np
 
 try:        # the gufuncs behind np.linalg.det / solve (called directly on the chain's tiny stacks)
     from numpy.linalg import _umath_linalg as _LA
-except ImportError:         # pragma: no cover - a numpy without it: np.linalg's public functions
+    # probed once with the calling convention used below: a numpy that changes the private module
+    # falls back to the public functions instead of failing inside a solve
+    if not (_LA.det(np.eye(2)[None], signature="d->d")[0] == 1.0 and
+            _LA.solve(np.eye(2)[None], np.ones((1, 2, 1)), signature="dd->d")[0, 0, 0] == 1.0):
+        _LA = None
+except Exception:           # pragma: no cover - a numpy without it: np.linalg's public functions
     _LA = None
 
 from .errors import MeshError

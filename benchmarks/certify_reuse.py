@@ -130,6 +130,11 @@ def main():
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--save", default=None, help="pickle the captured calls to this file")
     args = ap.parse_args()
+    import certified_loop as CL
+    known = tuple(dict.fromkeys((*CL.ROWS, *CL.DIRECT, *CL.COARSE, *CL.EXTRA, "xtransl")))
+    unknown = sorted(set(r for r in args.rows.split(",") if r) - set(known))
+    if unknown:
+        ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(known)}")
     n_mod = _common.warm_imports()
     print(_common.header("certify_sequence calls per route and what an exact-key cache could reuse",
                          repeat=args.repeat, extra=(f"{n_mod} modules imported",)))

@@ -937,7 +937,7 @@ def _derivatives_done(lay, prob, F, order, goal, nb, nV):
     return done
 
 
-def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
+def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     """Derivatives of one position by linear algebra (one dense SVD), or None
     for meshes above ``POLISH_DERIVATIVE_DENSE_LIMIT`` columns.
 
@@ -950,7 +950,9 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     With ``opts.dense_qr`` the rank, null space and pseudo-inverse come from a pivoted QR
     where its gap test certifies the SVD's rank (numeric.minimum_norm; 16d: 35 against 92 ms
     per position; velocities within 2e-13, accelerations within 1e-12 relative of the SVD's,
-    (13)/(15) residuals as small), else from the SVD as before."""
+    (13)/(15) residuals as small), else from the SVD as before.  ``unreachable``: a list that
+    receives the text of :func:`_flexion_unreachable` where ``A`` has nullity 0 and its smallest
+    singular value proves the derivatives goal unreachable at this position."""
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None
@@ -970,12 +972,16 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
         if nullity is not None:
             nullity.append(qrf.nullity)
         if not qrf.nullity:
-            return None
-        Nb = qrf.null_basis().T
-        d1 = Nb.T @ (Nb @ t.ravel())
-        if np.linalg.norm(d1) > 0:
-            return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
-        nullity = None          # the start is orthogonal to the null space: the SVD's choice below
+            if unreachable is None or not _flexion_unreachable(A, qrf.sigma_r, _qr_margin(A, qrf), Xk,
+                                                               F, opts.flex_goal, "pivoted QR"):
+                return None
+            # proved by the QR's bound: the SVD below gives the least-squares velocity (and its own bound)
+        else:
+            Nb = qrf.null_basis().T
+            d1 = Nb.T @ (Nb @ t.ravel())
+            if np.linalg.norm(d1) > 0:
+                return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
+        nullity = None          # counted above; the start is orthogonal to the null space: the SVD's choice
     # the whole right singular basis (the null space) needs full matrices only when A is wide
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
@@ -984,15 +990,72 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
         # A is the matrix of flexion_basis (same blocks, same columns, same SVD call): its nullity is
         # the position's count of non-trivial infinitesimal flexions, kept for the report
         nullity.append(int(null.sum()))
+    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
+
+    def pinv(b):
+        return -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep]))
     if not null.any():
+        # LAPACK's SVD: computed singular values within ~max(m, n) eps sigma_max of A's
+        why = ([] if unreachable is None or A.shape[0] < A.shape[1] else
+               _flexion_unreachable(A, float(sv[-1]), max(A.shape) * _EPS * float(sv[0]), Xk, F,
+                                    opts.flex_goal, "SVD"))
+        if why:
+            # the least-squares velocity: the smallest right singular vector (minimises ||A d|| under
+            # (17)), signed along the start; D2 the pseudo-inverse solution of (15) given it
+            v = Vt[sv.size - 1].copy()
+            v = -v if float(v @ t.ravel()) < 0 else v
+            unreachable.append((why[0], _second_from_first(Xk, v, F, order, lay, X, D1, D2, f0, pinv)))
         return None
     Nb = Vt[null]
     d1 = Nb.T @ (Nb @ t.ravel())
     if not np.linalg.norm(d1) > 0:
         d1 = Nb[0].copy()
-    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
-    return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0,
-                              lambda b: -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep])))
+    return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv)
+
+
+#: Factor by which the lower bound on ``sigma_min`` of the velocity matrix must exceed the
+#: threshold of :func:`_flexion_unreachable` (covers the rounding of the goal test itself:
+#: ``flex_residuals`` and the constraint values are computed to a few eps of |e| |de|, far below
+#: ``flex_goal``).
+POLISH_UNREACHABLE_SAFETY = 2.0
+
+
+def _qr_margin(A, qrf) -> float:
+    """How far ``qrf.sigma_r`` (``1 / ||R^{-1}||_F`` of the computed factors) may lie above
+    ``sigma_min(A)``: Householder QR is backward stable (``A + dA = Q R``, ``||dA||_2 <= m n eps
+    ||A||_F``, generous against Higham's Thm. 19.4) and the computed triangular inverse has
+    relative error ``<= n eps kappa_F(R)`` (Higham 8.2); the margin adds both, in absolute terms."""
+    m, n = A.shape
+    kappa = float(np.linalg.norm(qrf.R11_inv)) * float(np.linalg.norm(A))   # ||R||_F = ||A||_F (to rounding)
+    return m * n * _EPS * float(np.linalg.norm(A)) + n * _EPS * kappa * qrf.sigma_r
+
+
+def _flexion_unreachable(A, sigma, margin, Xk, F, goal, how) -> list:
+    """``[text]`` when no velocity ``d`` of the fixed position ``Xk`` meets the derivatives goal
+    (:func:`_derivatives_done`: (13) relative, the volume rows and c_fix (18) to ``goal``, c_fl,norm
+    (17) to ``goal``), else ``[]``.  ``A`` = the rows (13) + volume + (18) (in that order, m13 =
+    6 |F| pair rows first), ``sigma`` a computed smallest singular value of ``A`` (m >= n), ``margin``
+    how far it may lie above the true one.
+
+    Proof.  (17) to ``goal``: ``||d||_2^2 >= |V| (1 - goal)``.  (13) relative to ``goal``: every pair
+    row ``|<e, de>| <= goal L max|de| <= goal L sqrt(2) ||d||_2`` (L the longest pair vector,
+    ``|d_i - d_j|^2 <= 2 (|d_i|^2 + |d_j|^2)``); the other m_o rows ``<= goal``.  So
+    ``||A d||_2^2 <= goal^2 (2 m13 L^2 ||d||^2 + m_o)`` (the inf-norm against the 2-norm over the
+    row count), while ``||A d||_2 >= sigma_min(A) ||d||_2``: the goal is met only if
+    ``sigma_min(A) <= tau = goal sqrt(2 m13 L^2 + m_o / (|V| (1 - goal)))``.  It is proved
+    unreachable when ``sigma - margin > POLISH_UNREACHABLE_SAFETY tau`` -- for every ``d`` (any D2
+    too: order 2 only adds conditions), not only along the Gauss-Newton path."""
+    pairs, _ = face_pairs(F)
+    nV = Xk.shape[0]
+    m13 = pairs.shape[0]
+    L = float(np.linalg.norm(Xk[pairs[:, 0]] - Xk[pairs[:, 1]], axis=1).max())
+    tau = goal * float(np.sqrt(2.0 * m13 * L * L + (A.shape[0] - m13) / (nV * (1.0 - goal))))
+    low = sigma - margin
+    if not (goal < 1.0 and A.shape[0] >= A.shape[1] and low > POLISH_UNREACHABLE_SAFETY * tau):
+        return []
+    return [f"no infinitesimal flexion (bound: sigma_min of (13)+(18)+volume rows >= {low:.2e} "
+            f"({how}) > {POLISH_UNREACHABLE_SAFETY:g} x {tau:.2e}, the largest sigma_min at which "
+            f"(13), (17), (18) could hold to {goal:.0e})"]
 
 
 def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
@@ -1013,14 +1076,21 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
 def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
     """Derivatives of one position: linear algebra first, Gauss-Newton on
     (13)/(15)/(17)/(18) from there when that did not meet the goal (several
-    infinitesimal flexions, a velocity that does not extend to 2nd order)."""
+    infinitesimal flexions, a velocity that does not extend to 2nd order).  Where the
+    dense SVD / QR found no non-trivial flexion and :func:`_flexion_unreachable` proves
+    the goal unreachable at this fixed position, no Gauss-Newton: the start
+    derivatives are returned, the report's status "unreachable" and its reason the
+    bound (the goal is never claimed); elsewhere the Gauss-Newton as before."""
     t0 = time.perf_counter()
     nV = Xk.shape[0]
-    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity)
+    unreachable = []
+    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity, unreachable)
     if fast is not None:
         D1k = fast[0]
         if order == 2:
             D2k = fast[1]
+    elif unreachable:
+        why, (D1k, D2k) = unreachable[0]
     elif order == 2 and D2k is None:
         D2k = _second_order_start(Xk, D1k, F, opts.fixed_face)
     lay = VariableLayout()
@@ -1029,6 +1099,16 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
     D2 = lay.add("D2", D2k)[None] if order == 2 else None
     lay.fix("X")
     prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    if unreachable:
+        # proved (_flexion_unreachable): no velocity meets the goal at this fixed position, so the
+        # Gauss-Newton could only stall; returned: the SVD's least-squares derivatives, reported as
+        # they are (0 iterations, their ||c||), the goal not claimed
+        c = float(np.linalg.norm(prob.residuals(prob.x0)))
+        rep = StageReport(name, 0, c, c, "unreachable", None, prob.n_free, time.perf_counter() - t0,
+                          reason=why + "; returned: the least-squares velocity (the smallest right "
+                          "singular vector, signed along the start, (17)-normalised) and the "
+                          "pseudo-inverse accelerations of (15) given it")
+        return D1k, D2k, rep
     done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
     if fast is not None and done(prob.x0):
         c = float(np.linalg.norm(prob.residuals(prob.x0)))

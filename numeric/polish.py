@@ -117,7 +117,14 @@ target ``handle = (i, j, d)``): the corrector of the handle continuation.
 (per position one dense SVD of (13) + volume rows + (18) -- computed through a
 rank-revealing QR where that certifies the SVD's rank, numeric.minimum_norm --: D1 is
 the start projected onto the null space, D2 the pseudo-inverse solution of (15), whose
-D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal).
+D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal, and not where
+that matrix has no null space and its smallest singular value proves the goal -- (13), (17),
+(18) and the volume rows to ``flex_goal`` -- unreachable at the fixed position
+(:func:`_flexion_unreachable`): there the stage's status is "unreachable", its reason the
+bound, and it returns the least-squares derivatives (the smallest right singular vector,
+(17)-normalised, and D2 from the pseudo-inverse).  Row 20b (121 vertices, every position
+first-order rigid): the polish 1.29 -> 0.59 s CPU, the same positions and E_max; (13) of the
+result 8.7e-4 -> 4.9e-4, (15) 4.5e-5 -> 5.1e-5 (notes/rigid7.md).
 
 ``flexion_basis(X, faces, fixed_face=0) -> (basis (k, nV, 3), singular values)``:
 the non-trivial infinitesimal flexions of one position with f_0 held.

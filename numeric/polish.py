@@ -1080,18 +1080,20 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
     return d1, pinv(b).reshape(nV, 3)
 
 
-def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
+def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, skip_unreachable=True):
     """Derivatives of one position: linear algebra first, Gauss-Newton on
     (13)/(15)/(17)/(18) from there when that did not meet the goal (several
     infinitesimal flexions, a velocity that does not extend to 2nd order).  Where the
     dense SVD / QR found no non-trivial flexion and :func:`_flexion_unreachable` proves
-    the goal unreachable at this fixed position, no Gauss-Newton: the start
+    the goal unreachable at this fixed position, no Gauss-Newton: the SVD's least-squares
     derivatives are returned, the report's status "unreachable" and its reason the
-    bound (the goal is never claimed); elsewhere the Gauss-Newton as before."""
+    bound (the goal is never claimed); elsewhere, and always when not ``skip_unreachable``
+    (the output is a later stage's start), the Gauss-Newton as before."""
     t0 = time.perf_counter()
     nV = Xk.shape[0]
     unreachable = []
-    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity, unreachable)
+    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity,
+                               unreachable if skip_unreachable else None)
     if fast is not None:
         D1k = fast[0]
         if order == 2:
@@ -1150,9 +1152,12 @@ def sequence_derivatives(positions, faces, *, order: int = 2, velocities=None, a
     return d1 * s, (None if d2 is None else d2 * s), reps
 
 
-def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts=None):
+def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts=None,
+                        skip_unreachable=True):
     """Derivatives of every position (:func:`_derivatives_of_position`); ``counts``: a dict
-    that receives per position the nullity its dense SVD found (:func:`_linear_derivatives`)."""
+    that receives per position the nullity its dense SVD found (:func:`_linear_derivatives`);
+    ``skip_unreachable``: no Gauss-Newton where the goal is proved unreachable (False when the
+    shape-free joint stage will start from these derivatives)."""
     given = None if velocities is None else np.asarray(velocities, dtype=np.float64) / s
     D1 = _start_velocities(Ps, F, given, opts.fixed_face)
     D2 = None if accelerations is None else np.asarray(accelerations, dtype=np.float64) / s
@@ -1161,7 +1166,8 @@ def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts
     for k in range(Ps.shape[0]):
         nullity = []
         d1, d2, rep = _derivatives_of_position(Ps[k], D1[k], None if D2 is None else D2[k], F,
-                                               order, opts, f"derivatives {k}", nullity)
+                                               order, opts, f"derivatives {k}", nullity,
+                                               skip_unreachable)
         if counts is not None and nullity:
             counts[k] = nullity[0]
         D1[k] = d1
@@ -1303,8 +1309,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
     D1 = D2 = None
     counts = {}         # position -> nullity of (13)+(18)+volume rows, from the derivatives stage's SVD
     if options.order >= 1:
+        # the shape-free joint stage follows a converged positions stage and starts from these
+        # derivatives: there they are computed as before (no unreachable-goal skip), bit for bit
         D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options,
-                                            counts)
+                                            counts, skip_unreachable=not (free_shape and not bad))
         stages += dreps
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:

@@ -193,3 +193,16 @@ def test_flexible_meshes_never_fire_bit_for_bit(name, kw, free, monkeypatch):
                      (new.accelerations, old.accelerations)):
             assert np.array_equal(a, b)
         assert [s.status for s in new.stages] == [s.status for s in old.stages]
+
+
+def test_no_skip_where_the_joint_stage_starts_from_the_derivatives(monkeypatch):
+    """Shape free with a converged positions stage: the joint stage starts from the derivatives, so
+    they are computed by the Gauss-Newton as before (no 'unreachable' stage), bit for bit."""
+    seq = catalog.get("rigid_skew", rows=4, cols=5, seed=11, n_positions=3)
+    new = polish_sequence(seq.positions, seq.faces, free_shape=True)
+    assert new.stages[0].converged and any(s.name.startswith("joint") for s in new.stages)
+    assert all(s.status != "unreachable" for s in new.stages)
+    monkeypatch.setattr(polish, "_flexion_unreachable", lambda *a, **k: [])
+    old = polish_sequence(seq.positions, seq.faces, free_shape=True)
+    assert np.array_equal(new.positions, old.positions) and np.array_equal(new.velocities, old.velocities)
+    assert new.emax == old.emax

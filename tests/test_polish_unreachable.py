@@ -60,7 +60,7 @@ def _proof(V, F, opts=PolishOptions()):
     inner = polish._flexion_unreachable
 
     def spy(A, sigma, margin, *a):
-        used.append(sigma - margin)
+        used.append((sigma - margin, sigma, margin))
         return inner(A, sigma, margin, *a)
     t = np.ones_like(V) / np.sqrt(3.0)
     polish._flexion_unreachable = spy
@@ -68,7 +68,7 @@ def _proof(V, F, opts=PolishOptions()):
         assert polish._linear_derivatives(V, t, F, 2, opts, [], out) is None
     finally:
         polish._flexion_unreachable = inner
-    return (out[0][0], out[0][1], used[-1]) if out else None
+    return (out[0][0], out[0][1], *used[-1]) if out else None
 
 
 def _check_against_independent(V, F):
@@ -77,8 +77,9 @@ def _check_against_independent(V, F):
     tau = _tau(V, F, A.shape[0])
     proof = _proof(V, F)
     assert proof, "the bound did not fire"
-    text, (d1, d2), low = proof
+    text, (d1, d2), low, computed, margin = proof
     assert low <= sigma                              # the lower bound holds
+    assert abs(computed - sigma) <= margin           # the same matrix: the two SVDs agree within the margin
     assert sigma > 2 * tau                           # the goal is unreachable by the independent sigma
     # the least-squares velocity (the best any d can do for ||A d|| / ||d||) misses the goal
     r13, _ = polish.flex_residuals(V[None], F, d1[None], d2[None])
@@ -113,7 +114,7 @@ def test_bound_on_a_rigid_catalogue_mesh_against_30_digits():
     F = seq.faces
     V = seq.positions[0] / mesh_scale(seq.positions[0], F)
     _check_against_independent(V, F)
-    low = _proof(V, F)[2]
+    _, _, low, computed, margin = _proof(V, F)
     nV = V.shape[0]
     with mpmath.workdps(30):
         Vm = [[mpmath.mpf(float(x)) for x in row] for row in V]
@@ -146,6 +147,7 @@ def test_bound_on_a_rigid_catalogue_mesh_against_30_digits():
                 r += 1
         exact = float(min(mpmath.svd_r(A, compute_uv=False)))
     assert low <= exact
+    assert abs(computed - exact) <= margin
     assert exact > 2 * _tau(V, F, m)
 
 

@@ -958,8 +958,11 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     where its gap test certifies the SVD's rank (numeric.minimum_norm; 16d: 35 against 92 ms
     per position; velocities within 2e-13, accelerations within 1e-12 relative of the SVD's,
     (13)/(15) residuals as small), else from the SVD as before.  ``unreachable``: a list that
-    receives the text of :func:`_flexion_unreachable` where ``A`` has nullity 0 and its smallest
-    singular value proves the derivatives goal unreachable at this position."""
+    receives ``(reason, (D1, D2))`` where ``A`` has nullity 0 and its smallest singular value
+    proves the derivatives goal unreachable at this position (:func:`_flexion_unreachable`; the
+    QR's bound only as a pre-test, the SVD's decides): the reason and the least-squares
+    derivatives (D1 the smallest right singular vector, D2 as above); the return value is None
+    there as before."""
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None

@@ -117,7 +117,14 @@ target ``handle = (i, j, d)``): the corrector of the handle continuation.
 (per position one dense SVD of (13) + volume rows + (18) -- computed through a
 rank-revealing QR where that certifies the SVD's rank, numeric.minimum_norm --: D1 is
 the start projected onto the null space, D2 the pseudo-inverse solution of (15), whose
-D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal).
+D2-Jacobian is the same matrix; Gauss-Newton only when that misses the goal, and not where
+that matrix has no null space and its smallest singular value proves the goal -- (13), (17),
+(18) and the volume rows to ``flex_goal`` -- unreachable at the fixed position
+(:func:`_flexion_unreachable`): there the stage's status is "unreachable", its reason the
+bound, and it returns the least-squares derivatives (the smallest right singular vector,
+(17)-normalised, and D2 from the pseudo-inverse).  Row 20b (121 vertices, every position
+first-order rigid): the polish 1.29 -> 0.59 s CPU, the same positions and E_max; (13) of the
+result 8.7e-4 -> 4.9e-4, (15) 4.5e-5 -> 5.1e-5 (notes/rigid7.md).
 
 ``flexion_basis(X, faces, fixed_face=0) -> (basis (k, nV, 3), singular values)``:
 the non-trivial infinitesimal flexions of one position with f_0 held.
@@ -937,7 +944,7 @@ def _derivatives_done(lay, prob, F, order, goal, nb, nV):
     return done
 
 
-def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
+def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     """Derivatives of one position by linear algebra (one dense SVD), or None
     for meshes above ``POLISH_DERIVATIVE_DENSE_LIMIT`` columns.
 
@@ -950,7 +957,12 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
     With ``opts.dense_qr`` the rank, null space and pseudo-inverse come from a pivoted QR
     where its gap test certifies the SVD's rank (numeric.minimum_norm; 16d: 35 against 92 ms
     per position; velocities within 2e-13, accelerations within 1e-12 relative of the SVD's,
-    (13)/(15) residuals as small), else from the SVD as before."""
+    (13)/(15) residuals as small), else from the SVD as before.  ``unreachable``: a list that
+    receives ``(reason, (D1, D2))`` where ``A`` has nullity 0 and its smallest singular value
+    proves the derivatives goal unreachable at this position (:func:`_flexion_unreachable`; the
+    QR's bound only as a pre-test, the SVD's decides): the reason and the least-squares
+    derivatives (D1 the smallest right singular vector, D2 as above); the return value is None
+    there as before."""
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None
@@ -970,12 +982,16 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
         if nullity is not None:
             nullity.append(qrf.nullity)
         if not qrf.nullity:
-            return None
-        Nb = qrf.null_basis().T
-        d1 = Nb.T @ (Nb @ t.ravel())
-        if np.linalg.norm(d1) > 0:
-            return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
-        nullity = None          # the start is orthogonal to the null space: the SVD's choice below
+            if unreachable is None or not _flexion_unreachable(A, qrf.sigma_r, _qr_margin(A, qrf), Xk,
+                                                               F, opts.flex_goal, "pivoted QR"):
+                return None
+            # proved by the QR's bound: the SVD below gives the least-squares velocity (and its own bound)
+        else:
+            Nb = qrf.null_basis().T
+            d1 = Nb.T @ (Nb @ t.ravel())
+            if np.linalg.norm(d1) > 0:
+                return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
+        nullity = None          # counted above; the start is orthogonal to the null space: the SVD's choice
     # the whole right singular basis (the null space) needs full matrices only when A is wide
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
@@ -984,15 +1000,72 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None):
         # A is the matrix of flexion_basis (same blocks, same columns, same SVD call): its nullity is
         # the position's count of non-trivial infinitesimal flexions, kept for the report
         nullity.append(int(null.sum()))
+    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
+
+    def pinv(b):
+        return -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep]))
     if not null.any():
+        # LAPACK's SVD: computed singular values within ~max(m, n) eps sigma_max of A's
+        why = ([] if unreachable is None or A.shape[0] < A.shape[1] else
+               _flexion_unreachable(A, float(sv[-1]), max(A.shape) * _EPS * float(sv[0]), Xk, F,
+                                    opts.flex_goal, "SVD"))
+        if why:
+            # the least-squares velocity: the smallest right singular vector (minimises ||A d|| under
+            # (17)), signed along the start; D2 the pseudo-inverse solution of (15) given it
+            v = Vt[sv.size - 1].copy()
+            v = -v if float(v @ t.ravel()) < 0 else v
+            unreachable.append((why[0], _second_from_first(Xk, v, F, order, lay, X, D1, D2, f0, pinv)))
         return None
     Nb = Vt[null]
     d1 = Nb.T @ (Nb @ t.ravel())
     if not np.linalg.norm(d1) > 0:
         d1 = Nb[0].copy()
-    keep = sv > opts.rank_rtol * max(float(sv.max()), 1e-300)
-    return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0,
-                              lambda b: -(Vt[:sv.size][keep].T @ ((U[:, :sv.size][:, keep].T @ b) / sv[keep])))
+    return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv)
+
+
+#: Factor by which the lower bound on ``sigma_min`` of the velocity matrix must exceed the
+#: threshold of :func:`_flexion_unreachable` (covers the rounding of the goal test itself:
+#: ``flex_residuals`` and the constraint values are computed to a few eps of |e| |de|, far below
+#: ``flex_goal``).
+POLISH_UNREACHABLE_SAFETY = 2.0
+
+
+def _qr_margin(A, qrf) -> float:
+    """How far ``qrf.sigma_r`` (``1 / ||R^{-1}||_F`` of the computed factors) may lie above
+    ``sigma_min(A)``: Householder QR is backward stable (``A + dA = Q R``, ``||dA||_2 <= m n eps
+    ||A||_F``, generous against Higham's Thm. 19.4) and the computed triangular inverse has
+    relative error ``<= n eps kappa_F(R)`` (Higham 8.2); the margin adds both, in absolute terms."""
+    m, n = A.shape
+    kappa = float(np.linalg.norm(qrf.R11_inv)) * float(np.linalg.norm(A))   # ||R||_F = ||A||_F (to rounding)
+    return m * n * _EPS * float(np.linalg.norm(A)) + n * _EPS * kappa * qrf.sigma_r
+
+
+def _flexion_unreachable(A, sigma, margin, Xk, F, goal, how) -> list:
+    """``[text]`` when no velocity ``d`` of the fixed position ``Xk`` meets the derivatives goal
+    (:func:`_derivatives_done`: (13) relative, the volume rows and c_fix (18) to ``goal``, c_fl,norm
+    (17) to ``goal``), else ``[]``.  ``A`` = the rows (13) + volume + (18) (in that order, m13 =
+    6 |F| pair rows first), ``sigma`` a computed smallest singular value of ``A`` (m >= n), ``margin``
+    how far it may lie above the true one.
+
+    Proof.  (17) to ``goal``: ``||d||_2^2 >= |V| (1 - goal)``.  (13) relative to ``goal``: every pair
+    row ``|<e, de>| <= goal L max|de| <= goal L sqrt(2) ||d||_2`` (L the longest pair vector,
+    ``|d_i - d_j|^2 <= 2 (|d_i|^2 + |d_j|^2)``); the other m_o rows ``<= goal``.  So
+    ``||A d||_2^2 <= goal^2 (2 m13 L^2 ||d||^2 + m_o)`` (the inf-norm against the 2-norm over the
+    row count), while ``||A d||_2 >= sigma_min(A) ||d||_2``: the goal is met only if
+    ``sigma_min(A) <= tau = goal sqrt(2 m13 L^2 + m_o / (|V| (1 - goal)))``.  It is proved
+    unreachable when ``sigma - margin > POLISH_UNREACHABLE_SAFETY tau`` -- for every ``d`` (any D2
+    too: order 2 only adds conditions), not only along the Gauss-Newton path."""
+    pairs, _ = face_pairs(F)
+    nV = Xk.shape[0]
+    m13 = pairs.shape[0]
+    L = float(np.linalg.norm(Xk[pairs[:, 0]] - Xk[pairs[:, 1]], axis=1).max())
+    tau = goal * float(np.sqrt(2.0 * m13 * L * L + (A.shape[0] - m13) / (nV * (1.0 - goal))))
+    low = sigma - margin
+    if not (goal < 1.0 and A.shape[0] >= A.shape[1] and low > POLISH_UNREACHABLE_SAFETY * tau):
+        return []
+    return [f"no infinitesimal flexion (bound: sigma_min of (13)+(18)+volume rows >= {low:.2e} "
+            f"({how}) > {POLISH_UNREACHABLE_SAFETY:g} x {tau:.2e}, the largest sigma_min at which "
+            f"(13), (17), (18) could hold to {goal:.0e})"]
 
 
 def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
@@ -1010,17 +1083,26 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
     return d1, pinv(b).reshape(nV, 3)
 
 
-def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
+def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, skip_unreachable=True):
     """Derivatives of one position: linear algebra first, Gauss-Newton on
     (13)/(15)/(17)/(18) from there when that did not meet the goal (several
-    infinitesimal flexions, a velocity that does not extend to 2nd order)."""
+    infinitesimal flexions, a velocity that does not extend to 2nd order).  Where the
+    dense SVD / QR found no non-trivial flexion and :func:`_flexion_unreachable` proves
+    the goal unreachable at this fixed position, no Gauss-Newton: the SVD's least-squares
+    derivatives are returned, the report's status "unreachable" and its reason the
+    bound (the goal is never claimed); elsewhere, and always when not ``skip_unreachable``
+    (the output is a later stage's start), the Gauss-Newton as before."""
     t0 = time.perf_counter()
     nV = Xk.shape[0]
-    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity)
+    unreachable = []
+    fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity,
+                               unreachable if skip_unreachable else None)
     if fast is not None:
         D1k = fast[0]
         if order == 2:
             D2k = fast[1]
+    elif unreachable:
+        why, (D1k, D2k) = unreachable[0]
     elif order == 2 and D2k is None:
         D2k = _second_order_start(Xk, D1k, F, opts.fixed_face)
     lay = VariableLayout()
@@ -1029,6 +1111,16 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None):
     D2 = lay.add("D2", D2k)[None] if order == 2 else None
     lay.fix("X")
     prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    if unreachable:
+        # proved (_flexion_unreachable): no velocity meets the goal at this fixed position, so the
+        # Gauss-Newton could only stall; returned: the SVD's least-squares derivatives, reported as
+        # they are (0 iterations, their ||c||), the goal not claimed
+        c = float(np.linalg.norm(prob.residuals(prob.x0)))
+        rep = StageReport(name, 0, c, c, "unreachable", None, prob.n_free, time.perf_counter() - t0,
+                          reason=why + "; returned: the least-squares velocity (the smallest right "
+                          "singular vector, signed along the start, (17)-normalised) and the "
+                          "pseudo-inverse accelerations of (15) given it")
+        return D1k, D2k, rep
     done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
     if fast is not None and done(prob.x0):
         c = float(np.linalg.norm(prob.residuals(prob.x0)))
@@ -1063,9 +1155,12 @@ def sequence_derivatives(positions, faces, *, order: int = 2, velocities=None, a
     return d1 * s, (None if d2 is None else d2 * s), reps
 
 
-def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts=None):
+def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts=None,
+                        skip_unreachable=True):
     """Derivatives of every position (:func:`_derivatives_of_position`); ``counts``: a dict
-    that receives per position the nullity its dense SVD found (:func:`_linear_derivatives`)."""
+    that receives per position the nullity its dense SVD found (:func:`_linear_derivatives`);
+    ``skip_unreachable``: no Gauss-Newton where the goal is proved unreachable (False when the
+    shape-free joint stage will start from these derivatives)."""
     given = None if velocities is None else np.asarray(velocities, dtype=np.float64) / s
     D1 = _start_velocities(Ps, F, given, opts.fixed_face)
     D2 = None if accelerations is None else np.asarray(accelerations, dtype=np.float64) / s
@@ -1074,7 +1169,8 @@ def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts
     for k in range(Ps.shape[0]):
         nullity = []
         d1, d2, rep = _derivatives_of_position(Ps[k], D1[k], None if D2 is None else D2[k], F,
-                                               order, opts, f"derivatives {k}", nullity)
+                                               order, opts, f"derivatives {k}", nullity,
+                                               skip_unreachable)
         if counts is not None and nullity:
             counts[k] = nullity[0]
         D1[k] = d1
@@ -1216,8 +1312,10 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
     D1 = D2 = None
     counts = {}         # position -> nullity of (13)+(18)+volume rows, from the derivatives stage's SVD
     if options.order >= 1:
+        # the shape-free joint stage follows a converged positions stage and starts from these
+        # derivatives: there they are computed as before (no unreachable-goal skip), bit for bit
         D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options,
-                                            counts)
+                                            counts, skip_unreachable=not (free_shape and not bad))
         stages += dreps
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:

@@ -106,15 +106,21 @@ CASES = ["translational 3x3 N=11 velocities", "translational 6x6 N=20 velocities
          "user5 generic skew qnet", "user5 helical lattice, 6 positions"]
 
 
-@pytest.mark.parametrize("key", CASES)
-def test_certificate_identical_to_b52f94d(key, monkeypatch):
+def assert_identical_to_old(key, monkeypatch, as_before):
+    """The certificate of case ``key`` with the current code and with ``as_before(monkeypatch)``'s old code
+    in place: the same verdict, proof and whole record (as a dict)."""
     (P, F, gs, V), tol = _case(key)
     new = certify_sequence(P, F, gs, tol=tol, velocities=V)
     with monkeypatch.context() as m:
-        _as_before(m)
+        as_before(m)
         old = certify_sequence(P, F, gs, tol=tol, velocities=V)
     assert new.verdict == old.verdict and new.proof == old.proof
     assert kern4._dict(new) == kern4._dict(old)
+
+
+@pytest.mark.parametrize("key", CASES)
+def test_certificate_identical_to_b52f94d(key, monkeypatch):
+    assert_identical_to_old(key, monkeypatch, _as_before)
 
 
 def test_the_reference_is_the_old_code_path(monkeypatch):

@@ -44,13 +44,7 @@ def _as_before(monkeypatch):
 
 @pytest.mark.parametrize("key", cert6.CASES)
 def test_certificate_identical_to_f15ca04(key, monkeypatch):
-    (P, F, gs, V), tol = cert6._case(key)
-    new = certify_sequence(P, F, gs, tol=tol, velocities=V)
-    with monkeypatch.context() as m:
-        _as_before(m)
-        old = certify_sequence(P, F, gs, tol=tol, velocities=V)
-    assert new.verdict == old.verdict and new.proof == old.proof
-    assert kern4._dict(new) == kern4._dict(old)
+    cert6.assert_identical_to_old(key, monkeypatch, _as_before)
 
 
 def test_the_reference_is_the_old_code_path(monkeypatch):

@@ -336,6 +336,20 @@ def _compare(build_system, normal_equations, dense_rows, make_spd_solver, n_vert
     return out
 
 
+def _check_args(ap, args):
+    """One-line argparse errors (exit 2) for sizes, problems or N this script has no system for."""
+    from refine_scaling import LEVELS
+    bad = [n for n in args.sizes.split(",") if not n.isdigit() or int(n) not in LEVELS]
+    if bad:
+        ap.error(f"--sizes: no system of {', '.join(bad)} vertices; choose from {', '.join(map(str, LEVELS))}")
+    bad = [p for p in args.problems.split(",") if p not in ("joint", "positions")]
+    if bad:
+        ap.error(f"--problems: unknown {', '.join(bad)}; choose from joint, positions")
+    bad = [n for n in args.positions.split(",") if not n.isdigit() or int(n) < 2]
+    if bad:
+        ap.error(f"--positions: N must be integers >= 2, got {', '.join(bad)}")
+
+
 def main():
     ap = _common.parser(__doc__)
     ap.add_argument("--sizes", default="16,49,169")
@@ -355,6 +369,7 @@ def main():
         args.positions = "4,10,20,40" if args.calls else "20"
     # the tree's own benchmarks (refine_scaling puts its checkout first on the path) and numeric
     tree = _common.use_tree(args.tree) if args.tree else ROOT
+    _check_args(ap, args)       # after use_tree: refine_scaling is imported from the tree measured
     from flex_table1 import _table
     print(_common.header("LM iteration cost", extra=(
         *((f"numeric of commit {_common.commit(tree)} ({tree})",) if tree != ROOT else ()),

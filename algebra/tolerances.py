@@ -14,7 +14,7 @@ flexible at 1e-4 rad, 570-66000x on the 4 that do not (certified rigid).
 """
 from __future__ import annotations
 
-__all__ = ["COORDINATE_MAX", "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
+__all__ = ["ZERO_CROSSING_POINT_FRACTION", "ZERO_CROSSING_BOX_MARGIN", "COORDINATE_MAX", "DEFAULT_TOL", "DEFAULT_ISO_TOL", "DEFAULT_PLANAR_TOL", "DEGENERATE_SIN", "DEGENERATE_ISO_FACTOR",
            "DATA_TOL_FLOOR", "VETO_TOL_FACTOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
            "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MAX_SUBMESHES", "MIN_PAD", "NODE_FRACTION",
@@ -196,3 +196,11 @@ ROOT_IMAG = 1e-6
 #: coplanar over the interval (a flat sheet moving in its plane) and is decided at the positions.
 #: Judgement: about 100 unit roundoffs of a volume.
 FLAT_CUBIC = 1e-14
+
+#: algebra.zero_crossing: the points tested lie at this fraction of ``delta`` from the midpoint in every
+#: coordinate; they count as inside the box when (that distance + one ulp of the coordinate) <=
+#: ZERO_CROSSING_BOX_MARGIN x delta (floats: the margin absorbs the rounding of that comparison; arb's
+#: radius of ``arb(x, delta)`` is >= delta).  Judgement (cont7): every escalated Voss / T-net / Miura
+#: submesh tested is proved with them.
+ZERO_CROSSING_POINT_FRACTION = 0.5
+ZERO_CROSSING_BOX_MARGIN = 0.9

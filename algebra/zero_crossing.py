@@ -47,6 +47,7 @@ import numpy as np
 from .ball64 import Ball
 from .bricard import submesh_relations
 from .domains import BALL64
+from .tolerances import ZERO_CROSSING_BOX_MARGIN as BOX_MARGIN, ZERO_CROSSING_POINT_FRACTION as POINT_FRACTION
 
 __all__ = ["CONDITIONS_32", "undecided_at_every_precision"]
 
@@ -54,12 +55,6 @@ __all__ = ["CONDITIONS_32", "undecided_at_every_precision"]
 #: proven undecidable here: (32) B20, B00, A02 and (32') D20, C02, C00
 CONDITIONS_32 = {"(32) B20,B00,A02 != 0": ((1, 2, 0), (1, 0, 0), (0, 0, 2)),
                  "(32') D20,C02,C00 != 0": ((3, 2, 0), (2, 0, 2), (2, 0, 0))}
-
-#: the points tested lie at this fraction of ``delta`` from the midpoint in every coordinate; they count
-#: as inside the box when (that distance + one ulp of the coordinate) <= BOX_MARGIN x delta (floats: the
-#: margin absorbs the rounding of that comparison; arb's radius of ``arb(x, delta)`` is >= delta)
-POINT_FRACTION = 0.5
-BOX_MARGIN = 0.9
 
 _COEFS = [c for cs in CONDITIONS_32.values() for c in cs]        # the six coefficients, in order
 

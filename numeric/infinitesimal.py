@@ -48,7 +48,7 @@ from .errors import MeshError
 from .face_geometry import FACE_PAIRS
 from .linkage import interior_edges
 from .mesh import validate_faces
-from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL
+from .tolerances import EIGSH_SHIFT_RELATIVE, INFINITESIMAL_RANK_TOL, RIGIDITY_DENSE_COLUMNS, RIGIDITY_SVD_SAFETY
 
 __all__ = ["rigidity_matrix", "InfinitesimalFlexibility", "infinitesimal_flexibility",
            "FirstOrderRigidity", "first_order_rigidity", "RIGIDITY_SVD_SAFETY", "RIGIDITY_DENSE_COLUMNS",
@@ -220,16 +220,6 @@ def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = IN
     return InfinitesimalFlexibility(n_nontrivial=null - 6, nullity=null,
                                     singular_values=s[:min(s.size, null + 6)].copy(), threshold=float(thr),
                                     gap=gap, basis=basis, method=method, rigid_faces=rigid_faces)
-
-
-#: Safety factor on the rounding bound of :func:`first_order_rigidity` (the bound
-#: itself: ``max(m, n) eps sigma_max + eps ||R||_F``, module text there).
-RIGIDITY_SVD_SAFETY = 10.0
-
-#: Largest number of columns (3 |V|) :func:`first_order_rigidity` decides by a
-#: dense SVD (18 ms at 363 columns, 1.4 s at 1323 on this 2-core VM); larger
-#: meshes are reported undecided (``rigid`` False, ``checked`` False).
-RIGIDITY_DENSE_COLUMNS = 900
 
 
 @dataclass(frozen=True)

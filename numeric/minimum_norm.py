@@ -48,11 +48,9 @@ from typing import Optional
 import numpy as np
 from scipy.linalg import lapack, qr
 
-__all__ = ["RankRevealingQR", "rank_revealing_qr"]
+from .tolerances import MINIMUM_NORM_GAP_MARGIN as GAP_MARGIN
 
-#: The gap test's margin (module docstring): sigma_r above, sigma_{r+1} below the SVD's
-#: threshold ``rtol sigma_max`` by at least this factor.
-GAP_MARGIN = 2.0
+__all__ = ["RankRevealingQR", "rank_revealing_qr"]
 
 
 @dataclass(frozen=True)

@@ -189,7 +189,7 @@ from .problem import Problem, VariableLayout, position_partition
 from .residuals import (CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm, CPlanar, CVol, CVolDot,
                         face_pairs)
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
-from .tolerances import (FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
+from .tolerances import (POLISH_UNREACHABLE_SAFETY, FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
@@ -1021,13 +1021,6 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     if not np.linalg.norm(d1) > 0:
         d1 = Nb[0].copy()
     return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv)
-
-
-#: Factor by which the lower bound on ``sigma_min`` of the velocity matrix must exceed the
-#: threshold of :func:`_flexion_unreachable` (covers the rounding of the goal test itself:
-#: ``flex_residuals`` and the constraint values are computed to a few eps of |e| |de|, far below
-#: ``flex_goal``).
-POLISH_UNREACHABLE_SAFETY = 2.0
 
 
 def _qr_margin(A, qrf) -> float:

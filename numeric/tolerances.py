@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "RIGIDITY_SVD_SAFETY", "RIGIDITY_DENSE_COLUMNS", "POLISH_UNREACHABLE_SAFETY", "MINIMUM_NORM_GAP_MARGIN",
     "DEGENERACY_RELATIVE", "degeneracy_threshold", "is_degenerate_length", "COORDINATE_MAX",
     "DIVISION_FLOOR",
     "ADMISSIBLE_FRACTION",
@@ -372,3 +373,22 @@ CLOSURE_HOPELESS_ROWS = 1e-8
 INTERPOLATION_SCAN_STEP = 0.01
 #: Least arclength the positions span (radians): a flexion, not a snap between close positions.
 INTERPOLATION_MIN_SPAN = 0.2
+
+#: Safety factor on the rounding bound of numeric.infinitesimal.first_order_rigidity (the bound
+#: itself: ``max(m, n) eps sigma_max + eps ||R||_F``, module text there).
+RIGIDITY_SVD_SAFETY = 10.0
+
+#: Largest number of columns (3 |V|) numeric.infinitesimal.first_order_rigidity decides by a
+#: dense SVD (18 ms at 363 columns, 1.4 s at 1323 on this 2-core VM); larger
+#: meshes are reported undecided (``rigid`` False, ``checked`` False).
+RIGIDITY_DENSE_COLUMNS = 900
+
+#: Factor by which the lower bound on ``sigma_min`` of the velocity matrix must exceed the
+#: threshold of numeric.polish._flexion_unreachable (covers the rounding of the goal test itself:
+#: ``flex_residuals`` and the constraint values are computed to a few eps of |e| |de|, far below
+#: ``flex_goal``).
+POLISH_UNREACHABLE_SAFETY = 2.0
+
+#: numeric.minimum_norm's gap test margin (its module docstring): sigma_r above, sigma_{r+1} below the SVD's
+#: threshold ``rtol sigma_max`` by at least this factor.
+MINIMUM_NORM_GAP_MARGIN = 2.0

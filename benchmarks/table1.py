@@ -167,6 +167,12 @@ def _exact_row(name, seq, producer):
 #: certificate); every other refined row keeps the paper's stopping rule (notes/r20b7.md).
 RIGID_STOP_ROWS = frozenset({"20b"})
 
+#: Rows whose certified loop densifies to Theorem 3.2's count before its first certificate
+#: (PipelineOptions.count_first): 17a, a random (generic) skew mesh at N = 4, whose first certificate
+#: would only ask for N >= 11 (notes/cache7.md, notes/loop8.md); the same N = 11 sequence and
+#: certificate, one certificate fewer.  Every other row certifies its given N first.
+COUNT_FIRST_ROWS = frozenset({"17a"})
+
 
 def _refine_row(name, coarse: Row, weights=Weights(), planar=False):
     res = refine_sequence(coarse.seq, 1, reference=coarse.reference, tol=PAPER[name][4],
@@ -260,7 +266,7 @@ def certify(row):
     """The row through the certified pipeline: (PipelineResult, its columns)."""
     from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
     seq = row.seq
-    opts = PipelineOptions(free_shape=row.free_shape)
+    opts = PipelineOptions(free_shape=row.free_shape, count_first=row.name in COUNT_FIRST_ROWS)
     solve = StageTime(row.time, row.iterations, 1)
     pr = certified_sequence(seq, opts, reference=row.reference, producer=row.producer,
                             solve=solve, base=row.base)

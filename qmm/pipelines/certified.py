@@ -173,6 +173,8 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     if options.polish and options.certify:
         cur, can_polish = loop.polish(cur, ref)
     polished = True     # polished now, or nothing more can be done to the data
+    if options.count_first and options.certify and producer is None and can_polish:
+        cur, ref = _count_first(loop, cur, ref)
     if not options.certify:
         return _result(loop, cur, ref, None, None, None, "not certified (certification skipped)", base)
     stop = ""
@@ -220,6 +222,47 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
     if bcert is not None and options.collisions:
         bcert = _with_collisions(bcert, bseq, progress)
     return _result(loop, bseq, bref, bcert, binf, ba, stop, base)
+
+
+def _count_first(loop, seq, ref):
+    """``(seq, reference)`` densified and polished to Theorem 3.2's count before the first
+    certificate (``PipelineOptions.count_first``): ``samples_required(faces, order, generic=True)``
+    for the face kind (planarity of every position at the certificate's ``DEFAULT_PLANAR_TOL``)
+    and the infinitesimal order (algebra.derivatives.infinitesimal_order at ``iso_tol``) that the
+    certificate's setup stage finds -- the count :func:`assess` asks for when every sample of a
+    generic submesh is good.  Unchanged when already at the count, above ``max_positions``, for an
+    irregular mesh or one without a 3x3 submesh.  The densify and its reason go into the notes."""
+    from algebra.derivatives import infinitesimal_order
+    from algebra.errors import AlgebraInputError
+    from algebra.isometry import face_planarity
+    from algebra.submeshes import find_submeshes
+    from algebra.theorem32 import samples_required
+    from algebra.tolerances import DEFAULT_PLANAR_TOL
+    o = loop.options
+    if _is_irregular(seq):
+        return seq, ref
+    try:
+        if find_submeshes(seq.faces, seq.n_vertices, seq.grid_shape).index.shape[0] == 0:
+            return seq, ref
+    except AlgebraInputError:
+        return seq, ref
+    P = np.asarray(seq.positions, dtype=np.float64)
+    plan = max(float(np.max(face_planarity(X, seq.faces))) for X in P)
+    faces = "planar" if plan <= DEFAULT_PLANAR_TOL else "skew"
+    order, _ = infinitesimal_order(P, seq.faces, seq.velocities, seq.accelerations, o.iso_tol)
+    bound = samples_required(faces, int(order), generic=True)
+    n0 = seq.n_positions
+    if n0 >= bound.N or bound.N > o.max_positions:
+        return seq, ref
+    t0 = time.perf_counter()
+    out, ref = _densified(seq, ref, bound.N, None, o)
+    loop.stages["densify"] = loop.stages["densify"].plus(time.perf_counter() - t0)
+    loop.notes.append(f"densified N = {n0} -> {bound.N} before the first certificate (count first): "
+                      f"{bound.statement}; a certificate at N = {n0} could not meet it")
+    loop.say(f"count first: densify N = {n0} -> {bound.N} ({bound.statement})")
+    if o.polish:
+        out, _ = loop.polish(out, ref)
+    return out, ref
 
 
 def _with_collisions(cert, seq, progress=None):

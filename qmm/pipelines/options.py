@@ -38,6 +38,14 @@ class PipelineOptions:
         ``"extend"`` (past the ends, extend_ends).
     collisions : check the final sequence for faces meeting (algebra.collisions) and record it
         in the certificate (on by default: issue 10 item 3; ``--no-collisions`` switches it off).
+    count_first : before the first certificate, densify (numeric.densify, no producer) to
+        Theorem 3.2's count for generic samples of the order and face kind the certificate will
+        find (algebra.theorem32.samples_required): the count a first certificate of a generic mesh
+        below it would only ask for (table1's 17a, N = 4 -> 11, notes/cache7.md).  Off by default:
+        on a degenerate mesh (a Voss net, a fold about a straight hinge line) the first certificate
+        at the given N rests on the defect and ends the loop; with this option the loop certifies
+        the longer sequence instead.  The densify is in the result's notes, not in its rounds
+        (each round is a certificate).
     """
 
     tol: float = DEFAULT_TOL
@@ -50,6 +58,7 @@ class PipelineOptions:
     max_positions: int = MAX_POSITIONS
     densify: str = "insert"
     collisions: bool = True
+    count_first: bool = False
 
 
 PIPELINE_OPTIONS = PipelineOptions()

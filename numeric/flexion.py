@@ -69,7 +69,8 @@ def _solve_sequence(P, F, grid_shape, *, reference, fixed, order, fixed_face, we
                     planar=False, joint_iterations=JOINT_ITERATIONS,
                     normalise_derivatives=False, admissible_fraction=None,
                     polish: Optional[PolishOptions] = None, derivative_start: str = "given",
-                    derivative_iterations: int = DERIVATIVE_ITERATIONS) -> FlexionResult:
+                    derivative_iterations: int = DERIVATIVE_ITERATIONS,
+                    rigid_stop: bool = False) -> FlexionResult:
     """The former keyword interface of the sequence solver (numeric.refine
     calls it): the same run as :func:`solve_sequence` with the options
     gathered into a :class:`SequenceOptions` (polish off unless given)."""
@@ -79,7 +80,7 @@ def _solve_sequence(P, F, grid_shape, *, reference, fixed, order, fixed_face, we
                            planar=planar, joint_iterations=joint_iterations,
                            normalise_derivatives=normalise_derivatives, polish=polish,
                            derivative_start=derivative_start,
-                           derivative_iterations=derivative_iterations,
+                           derivative_iterations=derivative_iterations, rigid_stop=rigid_stop,
                            **({} if admissible_fraction is None
                               else {"admissible_fraction": admissible_fraction}))
     return solve_sequence(P, F, grid_shape, opts, handle=handle, derivatives=derivatives,

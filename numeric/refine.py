@@ -56,8 +56,9 @@ positions of (1) with the fitted derivatives, no stage (3) or (4), and the
 round reports ``stopped = "first-order rigid: ..."`` (its joint stage
 "stopped: first-order rigid after 0 iterations"); the flex goal is *not*
 reached, and the round says so (``max_fl`` gives the |c_fl| left).  Where a
-position is not proved rigid the round is solved again exactly as without
-the option (stage (1) then runs twice).  What this does and does not prove:
+position is not proved rigid the solve goes on exactly as without
+the option (stage (1) runs once: the test sits in numeric.sequence.solve
+after it, loop8).  What this does and does not prove:
 no non-trivial infinitesimal flexion at the positions of (1) -- stage (3)
 also moves the positions (0.2-0.4 mean edge lengths on row 20b), and the
 rigid meshes of 20b have sigma_7 of only 4e-7 .. 6e-5 (mean edge length 1),
@@ -99,7 +100,6 @@ import numpy as np
 from .energies import Weights
 from .errors import MeshError
 from .flexion import FLEXION_OPTIONS, _solve_sequence
-from .infinitesimal import first_order_rigidity
 from .lm import LMOptions
 from .memory import check_memory, estimate_refine_memory
 from .mesh import MeshSequence
@@ -386,8 +386,9 @@ def _restore(P, F, gs, D1, D2, level: int, opts: RoundOptions, t0: float):
     return rnd, res.positions, vel, acc
 
 
-def _round_solve(P, F, gs, derivs, opts: RoundOptions, joint_iterations: int):
-    """numeric.flexion's staged solve of one round with ``joint_iterations`` in stage (3)."""
+def _round_solve(P, F, gs, derivs, opts: RoundOptions, joint_iterations: int, rigid_stop: bool = False):
+    """numeric.flexion's staged solve of one round with ``joint_iterations`` in stage (3)
+    (``rigid_stop``: numeric.sequence.solve's stop after stage (1))."""
     return _solve_sequence(P, F, gs, reference=opts.reference, fixed=[], order=opts.order,
                            fixed_face=opts.fixed_face, weights=opts.weights, options=opts.lm,
                            handle=None, derivatives=derivs, callback=opts.callback, method="refine",
@@ -395,23 +396,23 @@ def _round_solve(P, F, gs, derivs, opts: RoundOptions, joint_iterations: int):
                            joint_iterations=joint_iterations,
                            normalise_derivatives=NORMALISE_DERIVATIVES,
                            derivative_start=ROUND_DERIVATIVE_START,
-                           derivative_iterations=ROUND_DERIVATIVE_ITERATIONS)
+                           derivative_iterations=ROUND_DERIVATIVE_ITERATIONS, rigid_stop=rigid_stop)
 
 
 def _rigid_stop_solve(P, F, gs, derivs, opts: RoundOptions):
-    """The round with stage (3) capped at 0 iterations (stage (1), the fitted derivatives, the
-    joint problem evaluated once), kept when stage (1) reached its goal and every position it
-    returned is proved first-order rigid (numeric.infinitesimal.first_order_rigidity); then
-    ``(result, what was proved)``, else ``(None, "")`` (the caller solves the round as usual)."""
-    res = _round_solve(P, F, gs, derivs, opts, 0)
-    names = [name for name, _ in res.meta["stages"]]
-    if names != ["positions", "joint"] or res.sequence is None or not res.success:
-        return None, ""                 # stage (1) missed its goal: stage (4) ran, or the round failed
-    proofs = []
-    for X in res.positions:             # the first position not proved rigid ends the test
-        proofs.append(first_order_rigidity(X, F))
-        if not proofs[-1].rigid:
-            return None, ""
+    """The round solved once with the stop tested after stage (1) (numeric.sequence.solve.
+    _rigid_stop: stage (3) capped at 0 iterations, kept when stage (1) reached its goal and every
+    position it returned is proved first-order rigid, numeric.infinitesimal.first_order_rigidity).
+    Returns ``(result, what was proved)`` when it stopped; ``(result, "")`` when it did not (the
+    solve went on: the round as without the option); ``(None, "")`` when it stopped but the result
+    failed (the caller solves the round as usual).  Before (loop8) the capped round was a solve of
+    its own and a round not proved rigid was solved again from the start (stage (1) twice)."""
+    res = _round_solve(P, F, gs, derivs, opts, opts.iterations, rigid_stop=True)
+    proofs = res.meta.pop("rigid_stop", None)
+    if not proofs:
+        return res, ""
+    if res.sequence is None or not res.success:
+        return None, ""                 # the stopped round failed: solved again without the stop
     low = min(proofs, key=lambda p: p.sigma / max(p.bound, 1e-300))
     left = ", ".join(f"{v:.1e}" for v in res.meta.get("max_fl", ()))
     return res, (f"every one of the {len(proofs)} positions of stage (1) has no non-trivial infinitesimal "

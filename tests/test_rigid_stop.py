@@ -14,7 +14,7 @@ from numeric.energies import Weights
 from numeric.flexion import _solve_sequence
 from numeric.infinitesimal import (RIGIDITY_DENSE_COLUMNS, first_order_rigidity, infinitesimal_flexibility,
                                    rigidity_matrix)
-import numeric.refine as refine_mod
+import numeric.sequence.solve as solve_mod
 from numeric.refine import REFINE_OPTIONS, refine_sequence
 from numeric.scenarios import initial_derivatives, mesh_scale
 from numeric.subdivision import catmull_clark
@@ -122,12 +122,12 @@ def test_default_is_the_previous_round_bit_for_bit(star):
 def test_unproved_round_is_solved_as_without_the_option(star, monkeypatch):
     """Where a position is not proved rigid, the round is the default round, bit for bit."""
     plain = refine_sequence(star, 1, tol=1.2e-4)
-    real = refine_mod.first_order_rigidity
+    real = solve_mod.first_order_rigidity
 
     def not_proved(V, F):
         p = real(V, F)
         return type(p)(False, p.sigma, p.sigma_max, p.bound)
-    monkeypatch.setattr(refine_mod, "first_order_rigidity", not_proved)
+    monkeypatch.setattr(solve_mod, "first_order_rigidity", not_proved)      # where the proof is made (loop8)
     res = refine_sequence(star, 1, tol=1.2e-4, rigid_stop=True)
     assert res.rounds[0].stopped == ""
     assert np.array_equal(res.positions, plain.positions)

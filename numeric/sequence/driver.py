@@ -44,6 +44,8 @@ def solve_sequence(P, F, grid_shape, options: SequenceOptions = SequenceOptions(
     meta = dict(meta or {})
     if lm.fallback:
         meta["fallback"] = lm.fallback
+    if lm.rigid:
+        meta["rigid_stop"] = lm.rigid
     pol = None
     if options.polish is not None:
         pol = _polish_stage(inp, Ps, options)

@@ -58,6 +58,10 @@ class SequenceOptions:
     polish : PolishOptions of the final stage (numeric.polish), None = no
         polish.  The shape is free in the polish exactly when no position is
         in ``fixed``.
+    rigid_stop : (order >= 1, staged) end the solve after stage (1) where it
+        reached its goal and every position is proved first-order rigid
+        (numeric.sequence.solve._rigid_stop; numeric.refine's ``rigid_stop``);
+        the proofs go to the result's ``meta["rigid_stop"]``.
     """
 
     reference: int = 0
@@ -78,6 +82,7 @@ class SequenceOptions:
     admissible_fraction: float = ADMISSIBLE_FRACTION
     anchor_weight: float = 0.0
     polish: Optional[PolishOptions] = PolishOptions()
+    rigid_stop: bool = False
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):

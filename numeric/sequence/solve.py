@@ -35,6 +35,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..infinitesimal import first_order_rigidity
 from ..lm import LMResult, levenberg_marquardt
 from .build import admissible_test, build_problem, face_normals, sequence_goal
 from .inputs import SequenceInput
@@ -48,8 +49,10 @@ __all__ = ["LMStages", "solve_lm"]
 class LMStages:
     """What the LM stages reached (scaled units): positions ``Ps``, face
     normals (or None), derivatives ``d1``, ``d2`` (None below the order),
-    ``stages`` ((name, LMResult) per run), ``final`` (the last run) and
-    ``fallback`` ('' or why the positions of stage (1) were returned)."""
+    ``stages`` ((name, LMResult) per run), ``final`` (the last run),
+    ``fallback`` ('' or why the positions of stage (1) were returned) and
+    ``rigid`` (``opts.rigid_stop``: the first-order rigidity proofs of every
+    returned position when the solve stopped after stage (1), else ())."""
 
     Ps: np.ndarray
     normals: Optional[np.ndarray]
@@ -58,6 +61,7 @@ class LMStages:
     stages: tuple
     final: LMResult
     fallback: str = ""
+    rigid: tuple = ()
 
 
 def _stage_callback(callback, name: str):
@@ -133,6 +137,10 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
         d1, d2 = out["D1"], out["D2"]
     if isometric is not None:
         isometric["D"] = (d1.copy(), None if d2 is None else d2.copy())
+        if opts.rigid_stop and staged and opts.order >= 1:
+            stop = _rigid_stop(st, Ps, d1, d2)
+            if stop is not None:
+                return stop
     out = st.run("joint", Ps, opts.order, d1, d2, goal_emax=st.target, with_flex=opts.order >= 1,
                  iterations=None if not staged else opts.joint_iterations)    # (3)
     Ps = out["X"]
@@ -150,3 +158,33 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
                         "with the derivatives of stage (2)")
     return LMStages(Ps, st.normals, d1, d2 if opts.order == 2 else None, tuple(st.stages),
                     st.stages[-1][1], fallback)
+
+
+def _rigid_stop(st: _Stager, Ps, d1, d2) -> Optional[LMStages]:
+    """``opts.rigid_stop`` (numeric.refine's round stop, notes/r20b7.md), tested where stage (1)
+    reached ``E_max <= goal_margin * tol``: the joint stage (3) capped at 0 iterations (the joint
+    problem evaluated once, its record kept) and every returned position, in input units as the
+    result stage writes them, proved first-order rigid (numeric.infinitesimal.first_order_rigidity).
+    Then the solve ends here (``LMStages.rigid`` = the proofs); else the capped run is forgotten
+    (its record dropped, the face normals put back) and None: the solve goes on from stage (3)
+    as without the option -- so stage (1) runs once either way (before: a second solve from the
+    start, which repeated it bit for bit)."""
+    o, inp = st.opts, st.inp
+    normals = None if st.normals is None else st.normals.copy()
+    out = st.run("joint", Ps, o.order, d1, d2, goal_emax=st.target, with_flex=True, iterations=0)
+    proofs = []
+    if st.reached(out):
+        P_out = out["X"] * inp.scale                 # numeric.sequence.result.make_result's Pout
+        for k in o.fixed:
+            P_out[k] = inp.P[k]
+        for X in P_out:                              # the first position not proved rigid ends the test
+            proofs.append(first_order_rigidity(X, inp.F))
+            if not proofs[-1].rigid:
+                break
+    if not proofs or not proofs[-1].rigid:
+        st.stages.pop()
+        st.normals = normals
+        return None
+    d2_out = out["D2"] if o.order == 2 else None
+    return LMStages(out["X"], st.normals, out["D1"], d2_out, tuple(st.stages), st.stages[-1][1], "",
+                    rigid=tuple(proofs))

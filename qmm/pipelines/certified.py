@@ -90,6 +90,7 @@ class _Loop:
         self.stages = {k: StageTime() for k in ("solve", "polish", "certify", "densify")}
         self.rounds, self.notes = [], []
         self.stalls = []          # per polish: it did not reach its targets
+        self.polished_n = []      # per polish: the number of positions polished
         self.best = None          # (rank, seq, reference, cert, inf, assessment); ties keep the earlier
 
     def say(self, text):
@@ -105,6 +106,7 @@ class _Loop:
             return seq, False
         self.stages["polish"] = self.stages["polish"].plus(out.seconds, out.iterations)
         self.stalls.append(not out.ok)
+        self.polished_n.append(seq.n_positions)
         if not out.ok:
             self.notes.append(f"polish at N = {seq.n_positions}: {out.note or 'did not reach its targets'}")
         self.say(f"polish N = {seq.n_positions}: {out.iterations} iterations, {out.seconds:.2f} s"
@@ -197,8 +199,8 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
         action = _next_action(a, cur, k, options, can_densify=producer is not None or can_polish)
         if action.startswith("densify") and producer is None and loop.stalls[-2:] == [True, True]:
             action = (f"stop: {a.kind}, but the polish stalled at the last two sizes (N = "
-                      f"{loop.rounds[-1].n_positions if loop.rounds else cur.n_positions} and "
-                      f"{cur.n_positions}): more positions do not bring an exact solution nearer")
+                      f"{loop.polished_n[-2]} and {loop.polished_n[-1]}): more positions do not bring an "
+                      f"exact solution nearer")
         loop.rounds.append(Round(k, cur.n_positions, float(cert.isometry["E_max"]), cert.verdict,
                                  float(cert.flexibility_defect), cert.theorem_3_2.get("premises_hold"),
                                  f"{a.kind}: {a.detail}", action))

@@ -35,7 +35,8 @@ Certification: every row goes through the certified pipeline (qmm.pipelines.cert
 polish to machine precision (numeric.polish; refined and free-base rows with the shape free), the
 certificate of algebra.certificate at its DEFAULT tol (1e-8 rad) and iso_tol, and positions added
 (numeric.densify between neighbours, or more positions of the exact flexion for 18a / 20a) while
-Theorem 3.2's premises lack them on the generic submeshes.  Columns: N the paper's / the certificate's
+Theorem 3.2's premises lack them on the generic submeshes (17a: to the count before its first certificate,
+COUNT_FIRST_ROWS).  Columns: N the paper's / the certificate's
 (more where the certificate needed more), time and iterations of solve / polish, the polish's share of
 the row's time, certify + densify time, the verdict and what it rests on.  The vertex-star rows
 (irregular: Prop. 2.2 covers regular meshes only) keep numeric.infinitesimal's count of non-trivial

@@ -1172,6 +1172,76 @@ def _stepped_mobius_rows(Xs):
     return _closure_of(maps[_COLOUR_SOURCE, np.arange(4)])
 
 
+#: :func:`_step_basis` takes the SVD of the rows that can be non-zero only (:func:`_active_jacobian`);
+#: False: the SVD of the whole complex-step Jacobian (:func:`_rows_jacobian`), the code before
+#: notes/close8.md (tests compare the two).
+_ACTIVE_ROWS = True
+
+
+def _isogonal_jacobian(Xs, signs):
+    """d :func:`isogonal_rows` / d coordinates (8, 16, 3) at one mesh ``Xs`` (16, 3), analytic: the
+    derivative of ``c = e_a . e_b`` (unit edges ``e = d / |d|`` of a central vertex) is ``(e_b - c e_a)
+    / |d_a|`` along the edge ``d_a`` and ``(e_a - c e_b) / |d_b|`` along ``d_b``; the centre moves both
+    edges.  Equal to the complex step (:func:`_rows_jacobian`) to rounding (tests/test_closure_active.py)."""
+    d = Xs[_STAR_NEIGHBOURS] - Xs[_STAR_CENTRES][:, None]                     # (4 stars, 4 edges, 3)
+    ln = np.sqrt((d * d).sum(axis=2))[..., None]
+    e = d / ln
+    en = e[:, _NEXT_NEIGHBOUR]
+    c = (e * en).sum(axis=2)[..., None]                                       # angle k: edges k, k + 1
+    ga = (en - c * e) / ln                                                   # d c_k / d edge k
+    gb = (e - c * en) / ln[:, _NEXT_NEIGHBOUR]                                # d c_k / d edge k + 1
+    sg = -np.asarray(signs, dtype=np.float64)[:, None]
+    # rows 0-3: c_0 - s c_2 (edges 0, 1 | 2, 3); rows 4-7: c_1 - s c_3 (edges 1, 2 | 3, 0), per star
+    W = np.concatenate([np.stack([ga[:, 0], gb[:, 0], sg * ga[:, 2], sg * gb[:, 2]], axis=1),
+                        np.stack([sg * gb[:, 3], ga[:, 1], gb[:, 1], sg * ga[:, 3]], axis=1)])   # (8, 4, 3)
+    J = np.zeros((8, 16, 3))
+    rows = np.arange(8)
+    J[rows[:, None], np.concatenate([_STAR_NEIGHBOURS] * 2)] = W
+    J[rows, np.concatenate([_STAR_CENTRES] * 2)] = -W.sum(axis=1)
+    return J
+
+
+def _active_jacobian(Xs, r, F, options, closing):
+    """``(rows, J_a)``: the indices of the rows of :func:`_isogonal_residuals` at ``Xs`` (rows ``r``)
+    that can have a non-zero derivative, and their derivatives (len(rows), 36) along
+    :data:`_CHAIN_COORDS` -- or None where :func:`_rows_jacobian`'s general case holds (a barrier row
+    active, or the straight-line barrier on).  Where no barrier row is active, :func:`_rows_jacobian`'s
+    matrix is zero but on the 8 isogonal rows and (``closing``) the 3 Moebius rows, and zero on the four
+    corner vertices' coordinates: the isogonal rows' derivatives analytic here (:func:`_isogonal_jacobian`),
+    the Moebius rows' the same complex steps (:func:`_stepped_mobius_rows`)."""
+    if options.barrier_straight > 0 or np.any(r[_ISOGONAL_ROWS:_ISOGONAL_ROWS + _n_barriers(F)]):
+        return None
+    Ja = options.isogonal_weight * _isogonal_jacobian(Xs, options.isogonal_signs).reshape(8, -1)[:, _CHAIN_COORDS]
+    if not closing:
+        return np.arange(_ISOGONAL_ROWS), Ja
+    Jm = (_stepped_mobius_rows(Xs).imag / _COMPLEX_STEP).T                    # (3, 36)
+    rows = np.concatenate([np.arange(_ISOGONAL_ROWS), np.arange(r.size - 3, r.size)])
+    return rows, np.concatenate([Ja, Jm])
+
+
+def _step_basis(Xs, r, F, options, closing):
+    """``(sv, Vt, b)`` for :class:`_TrialSteps`: the SVD ``J = U diag(sv) Vt`` of the rows' Jacobian at
+    ``Xs`` and ``b = U^T r``; None where the Jacobian is not finite.  With :data:`_ACTIVE_ROWS`, the SVD of
+    the rows and columns that can be non-zero only (:func:`_active_jacobian`: 8-11 of 84-87 rows, 36 of 48
+    columns; Vt padded with zero columns): the same singular values and right vectors up to rounding at a
+    fifth of the LAPACK time (notes/close8.md); the dropped rows of ``r`` are zero barrier rows, which ``U``
+    does not reach."""
+    act = _active_jacobian(Xs, r, F, options, closing) if _ACTIVE_ROWS else None
+    if act is None:
+        J = _rows_jacobian(Xs, r, F, options, closing)
+        if not np.all(np.isfinite(J)):
+            return None
+        U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+        return sv, Vt, U.T @ r
+    rows, Ja = act
+    if not np.all(np.isfinite(Ja)):
+        return None
+    U, sv, Va = np.linalg.svd(Ja, full_matrices=False)
+    Vt = np.zeros((sv.size, Xs.size))
+    Vt[:, _CHAIN_COORDS] = Va
+    return sv, Vt, U.T @ r[rows]
+
+
 def _solve_rows(Xs, F, options, closing, origin=None):
     """Min-norm Gauss-Newton (truncated SVD, backtracking) on the rows of
     :func:`_isogonal_residuals`; returns (Xs, largest row, iterations, reason).
@@ -1187,11 +1257,11 @@ def _solve_rows(Xs, F, options, closing, origin=None):
             return Xs, rm, it, f"moved farther than {options.max_move:.3f} bbox diagonals"
         if it == options.max_iterations:
             break
-        J = _rows_jacobian(Xs, r, F, options, closing)
-        if not np.all(np.isfinite(J)):
+        basis = _step_basis(Xs, r, F, options, closing)
+        if basis is None:
             return Xs, rm, it, "a vertex map of a nearby mesh has no real branch"
-        U, sv, Vt = np.linalg.svd(J, full_matrices=False)
-        b, nr = U.T @ r, float(np.linalg.norm(r))
+        sv, Vt, b = basis
+        nr = float(np.linalg.norm(r))
         best = _first_descent(Xs, _TrialSteps(Xs.shape, options, sv, Vt, b), F, options, closing, nr)
         if best is None:
             return Xs, rm, it, f"no descent at largest row {rm:.1e}"

@@ -307,7 +307,10 @@ def _handle_by_continuation(V, F, grid_shape, i, j, dist, order, fixed_face, wei
     pol, d1, d2 = None, None, None
     s = mesh_scale(V, F)
     if P.shape[0] >= 2 and (order >= 1 or polish is not None):
-        po = replace(polish or PolishOptions(), order=order, fixed_face=fixed_face)
+        # M_0 held: the dense steps and derivatives through the pivoted QR where it certifies the SVD's
+        # rank, as the certified loop's polish of a held sequence (qmm.pipelines.polishing; the same
+        # rank, the same results to rounding: 5/23l's polish 96 -> 72 ms CPU, notes/close8.md)
+        po = replace(polish or PolishOptions(), order=order, fixed_face=fixed_face, dense_qr=True)
         pol = polish_sequence(P, F, reference=ref, handle=(i, j, cont.distances), options=po)
         meta["polish"] = pol.summary()
         P = pol.positions

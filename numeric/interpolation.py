@@ -194,7 +194,9 @@ def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: Sequen
     P = _align_to(chain_positions(X, T), B, lam)
     s = mesh_scale(X, F)
     po = replace(options.polish or PolishOptions(), order=options.order, fixed_face=options.fixed_face)
-    pol = polish_sequence(P, F, reference=0, free_shape=False, options=po)
+    # the shape held: the pivoted QR's steps and derivatives where it certifies the SVD's rank, as the
+    # certified loop's polish of a held sequence (qmm.pipelines.polishing; the same results to rounding)
+    pol = polish_sequence(P, F, reference=0, free_shape=False, options=replace(po, dense_qr=True))
     if not pol.converged:
         # phase 1 closed the chain to CLOSURE_USABLE_GAP only: let the shape move too
         free = polish_sequence(P, F, reference=0, free_shape=True, options=po)

@@ -33,10 +33,26 @@ __all__ = ["IsometryMetrics", "isometry_metrics", "face_pair_list", "face_planar
            "rigid_deviation", "corner_sines"]
 
 
+#: The last few face arrays' pair lists (:func:`face_pair_list`): the polish and the continuation's
+#: corrector measure E_max of the same faces at every iteration (84 np.unique calls, 10 % of 5/23l's
+#: continuation in cProfile, notes/close8.md).
+_PAIR_LISTS: dict = {}
+_PAIR_LISTS_SIZE = 8
+
+
 def face_pair_list(F: np.ndarray) -> np.ndarray:
-    """Unique vertex pairs (i < j) lying in a common face: (nP, 2) int64."""
-    pairs, _ = face_pairs(F)
-    return np.unique(np.sort(pairs, axis=1), axis=0)
+    """Unique vertex pairs (i < j) lying in a common face: (nP, 2) int64 (a fresh array; remembered
+    for the last few ``F``)."""
+    F = np.asarray(F)
+    key = (F.shape, F.dtype.str, F.tobytes())
+    hit = _PAIR_LISTS.get(key)
+    if hit is None:
+        pairs, _ = face_pairs(F)
+        hit = np.unique(np.sort(pairs, axis=1), axis=0)
+        if len(_PAIR_LISTS) >= _PAIR_LISTS_SIZE:
+            _PAIR_LISTS.pop(next(iter(_PAIR_LISTS)))
+        _PAIR_LISTS[key] = hit
+    return hit.copy()
 
 
 def corner_sines(P, F) -> np.ndarray:

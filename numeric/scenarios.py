@@ -178,6 +178,19 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
     return out[0] if single else out
 
 
+def _distinct_meshes(X):
+    """``(U, inv)``: the distinct meshes of a batch X (nb, nV, 3), bitwise, in order of first
+    appearance, and the index into ``U`` of each mesh (``U[inv]`` is ``X``)."""
+    first, keep, inv = {}, [], np.empty(X.shape[0], dtype=np.int64)
+    for k in range(X.shape[0]):
+        key = X[k].tobytes()
+        if key not in first:
+            first[key] = len(keep)
+            keep.append(k)
+        inv[k] = first[key]
+    return (X if len(keep) == X.shape[0] else X[keep]), inv
+
+
 def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights = Weights(),
                         dense_limit: int = DENSE_SVD_COLUMNS, d2_iterations: Optional[int] = None):
     """Good initial derivatives for scaled positions ``X`` (nV, 3): D1 the exact
@@ -190,6 +203,12 @@ def initial_derivatives(X, F, order: int, fixed_face: int = 0, weights: Weights 
     each mesh treated on its own (the D2 solves run together, lsqr_batch)."""
     X = np.asarray(X, dtype=np.float64)
     if X.ndim == 3:
+        # equal meshes (the free-base handle flexion starts from N copies of M_0) solved once: each
+        # mesh is treated on its own, so the copies' derivatives are the same bits (tests/test_close8.py)
+        U, inv = _distinct_meshes(X)
+        if U.shape[0] < X.shape[0]:
+            D1, D2 = initial_derivatives(U, F, order, fixed_face, weights, dense_limit, d2_iterations)
+            return D1[inv], D2[inv]
         D1 = np.stack([_first_order(Xk, F, fixed_face, weights, dense_limit)[0] for Xk in X])
     else:
         D1, _ = _first_order(X, F, fixed_face, weights, dense_limit)

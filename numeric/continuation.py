@@ -14,7 +14,14 @@ given, by a predictor-corrector continuation in ``d`` (Allgower & Georg,
   points) or the quadratic (three points) through the last positions;
 - corrector: numeric.polish.correct_position, Gauss-Newton with
   minimum-norm steps on c_len, c_vol and the handle constraint, to E_max
-  ``<= options.corrector.emax_goal`` (1e-13);
+  ``<= options.corrector.emax_goal`` (1e-13); the steps through the sparse
+  normal equations (``step="normal"``, Tikhonov ``mu -> 0``: numeric.polish,
+  "Steps") rather than the dense SVD, which was half the continuation's CPU
+  (row 5/23l of benchmarks/flex_table1.py: 48 SVDs of 177 x 108, 86 of 160 ms;
+  with "normal" 0.32 -> 0.17 s, the same 19 steps and 46 corrector iterations,
+  the positions the same up to a rigid motion of each (9e-5 of the bbox: the
+  Tikhonov steps' rounding along the rigid motions, which no constraint
+  fixes), 9e-15 after aligning them; notes/close8.md);
 - adaptive step: a step is accepted when the corrector converged within
   ``corrector.max_iterations`` and moved the prediction by less than
   ``options.max_correction`` of the step (otherwise it may have jumped to
@@ -49,7 +56,11 @@ from .tolerances import (CONTINUATION_GROW, CONTINUATION_INITIAL_STEP, CONTINUAT
                          CONTINUATION_MAX_STEP, CONTINUATION_MAX_STEPS, CONTINUATION_MIN_RATE,
                          CONTINUATION_MIN_STEP, CORRECTOR_MAX_ITERATIONS)
 
-__all__ = ["ContinuationOptions", "ContinuationResult", "handle_continuation"]
+__all__ = ["ContinuationOptions", "ContinuationResult", "handle_continuation", "CORRECTOR_STEP"]
+
+#: The corrector's minimum-norm step (numeric.polish.PolishOptions.step; module docstring): the sparse
+#: normal equations.  "svd" is the dense truncated SVD of the code before notes/close8.md.
+CORRECTOR_STEP = "normal"
 
 
 @dataclass(frozen=True)
@@ -62,7 +73,7 @@ class ContinuationOptions:
         predictor's step (larger: rejected, possibly another branch).
     max_steps : accepted + rejected steps in all.
     fixed_face : the face f_0 held in the velocities of the first predictor (18).
-    corrector : PolishOptions of the corrector (order ignored).
+    corrector : PolishOptions of the corrector (order ignored; its step :data:`CORRECTOR_STEP`).
     """
 
     initial_step: float = CONTINUATION_INITIAL_STEP
@@ -72,7 +83,7 @@ class ContinuationOptions:
     max_correction: float = CONTINUATION_MAX_CORRECTION
     max_steps: int = CONTINUATION_MAX_STEPS
     fixed_face: int = 0
-    corrector: PolishOptions = PolishOptions(order=0, max_iterations=CORRECTOR_MAX_ITERATIONS)
+    corrector: PolishOptions = PolishOptions(order=0, max_iterations=CORRECTOR_MAX_ITERATIONS, step=CORRECTOR_STEP)
 
 
 @dataclass(frozen=True)

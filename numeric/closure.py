@@ -70,7 +70,10 @@ tried and reverted.)  The starts' Gauss-Newton runs one start at a time; the cha
 the starts that need tracing are traced together (:func:`_isogonal_starts`, ``_trace(..., each=True)``:
 each mesh's numbers as traced alone), and the closing stage's complex steps of the Moebius rows share
 meshes between coordinates that enter disjoint vertex relations (:func:`_stepped_mobius_rows`): the
-same meshes bit for bit, a third less CPU on Table 1's 17a start (notes/close7.md).
+same meshes bit for bit, a third less CPU on Table 1's 17a start (notes/close7.md).  Each Gauss-Newton step
+takes the SVD of the 8-11 rows (of 84-87) and 36 coordinates that can be non-zero where no barrier is active, the
+isogonal rows' derivatives analytic (:func:`_step_basis`): the same decisions on every first candidate of 30 inputs,
+a fifth less CPU on 17a's start (notes/close8.md).
 
 Libraries: none of the field computes this (the closure of a linkage chain
 with skew faces); numpy only.  ``numeric.multiconfig.chain_closure_gap``

@@ -60,6 +60,8 @@ COMPLEX_STEP = 1e-30
 ACCELERATION_STEP = 1e-5
 #: Least-squares evaluations per start of the axis search.
 MAX_EVALUATIONS = 300
+#: The axis search's xtol / ftol / gtol (as scipy's least_squares took them: converge to rounding).
+AXIS_TOLERANCE = 1e-15
 
 
 
@@ -229,44 +231,68 @@ def _starts(G):
     return out
 
 
-def _batch_residuals(G, diag, R0, p0):
-    """The axis search's residuals for parameter vectors Z (B, 4) in one call (B, m*n*3): the steps of
-    :func:`axial_profiles` and :func:`_net` with a batch axis (Rotation, matmul and SVD per matrix, the means
-    over the same axis), so that row b has the bits of the unbatched residual at Z[b]
-    (tests/test_fit_jacobians.py) and numeric.fd_jacobian's differences are scipy's own."""
-    m, n = G.shape[:2]
+def _rank_one(X, Y):
+    """The best rank-1 approximation of the (B, m, 2n) matrices ``H = [X Y]`` (the profiles' coordinates
+    ``X``, ``Y`` (B, m, n) of :func:`axial_profiles`, its columns in another order), as its two halves
+    (B, m, n): ``u u^T H`` with ``u`` the top eigenvector of ``H H^T`` (m x m), or ``H v v^T`` with ``v``
+    that of ``H^T H`` (2n x 2n), whichever is smaller -- the Eckart-Young approximation of the SVD's first
+    term, without the SVD (the product ``lambda_i P_j`` does not depend on the singular vectors' signs)."""
+    m, n = X.shape[1:]
+    if m <= 2 * n:
+        u = np.linalg.eigh(X @ np.swapaxes(X, 1, 2) + Y @ np.swapaxes(Y, 1, 2))[1][..., -1]      # (B, m)
+        return (u[:, :, None] * np.einsum("bm,bmn->bn", u, A)[:, None, :] for A in (X, Y))
+    Xt, Yt = np.swapaxes(X, 1, 2), np.swapaxes(Y, 1, 2)
+    M = np.concatenate([np.concatenate([Xt @ X, Xt @ Y], axis=2), np.concatenate([Yt @ X, Yt @ Y], axis=2)], axis=1)
+    v = np.linalg.eigh(M)[1][..., -1]                                                         # (B, 2n)
+    Hv = np.einsum("bmn,bn->bm", X, v[:, :n]) + np.einsum("bmn,bn->bm", Y, v[:, n:])
+    return (Hv[:, :, None] * w[:, None, :] for w in (v[:, :n], v[:, n:]))
 
-    def resid(Z):
+
+def _start_residuals(G, diag, R0s, p0s):
+    """The axis searches' residuals of every start at once: ``resid(Z (B, 4), idx (B,))`` (B, 3*m*n) of
+    start ``idx[b]`` (frame ``R0s[idx]``, point ``p0s[idx]``) at parameters ``Z[b]``: the net of
+    :func:`axial_profiles` and :func:`_net` for that axis minus the target, over ``diag``, as
+    ``R (C - Y)`` (``Y`` the target's axis-frame coordinates, ``C`` the net's: the profiles' rank-1 part by
+    :func:`_rank_one`, ``mu`` the rows' mean heights), coordinates first (the residual's entries in another
+    order; numeric.lockstep_lm's batch function).  Coordinates relative to the target's centroid.  World
+    coordinates, not the axis frame's ``C - Y`` (the same cost and stationary axes): that took 2-3x the
+    evaluations on row 23r (its Gauss-Newton matrix carries the frame's turn)."""
+    m, n = G.shape[:2]
+    c = G.reshape(-1, 3).mean(axis=0)
+    Gc = (G.reshape(-1, 3) - c).T                                                     # (3, m n)
+    R0s, q0s = np.asarray(R0s), np.asarray(p0s) - c
+
+    def resid(Z, idx):
         B = Z.shape[0]
-        R, o = tilted_axis_frames(R0, p0, Z)                                         # (B, 3, 3), (B, 3)
-        Y = (G[None] - o[:, None, None, :]) @ R[:, None]
-        mu = Y[..., 2].mean(axis=-1)
-        U, sv, Vt = np.linalg.svd(Y[..., :2].reshape(B, m, -1), full_matrices=False)
-        lam = U[:, :, 0] * np.sqrt(sv[:, :1])
-        P = (Vt[:, 0] * np.sqrt(sv[:, :1])).reshape(B, n, 2)
-        flip = lam.sum(axis=-1) < 0
-        lam[flip], P[flip] = -lam[flip], -P[flip]
-        C = np.concatenate([lam[:, :, None, None] * P[:, None], np.broadcast_to(mu[:, :, None, None], (B, m, n, 1))],
-                           axis=-1)
-        return ((C @ np.swapaxes(R, -1, -2)[:, None] + o[:, None, None, :] - G) / diag).reshape(B, -1)
+        rv = np.zeros((B, 3))
+        rv[:, :2] = Z[:, :2]
+        R = R0s[idx] @ rotation_from_vector(rv)                                       # (B, 3, 3)
+        o = q0s[idx] + np.einsum("bij,bj->bi", R[:, :, :2], Z[:, 2:4])
+        Rt = np.swapaxes(R, 1, 2)
+        Y = (Rt @ Gc - np.einsum("bji,bj->bi", R, o)[:, :, None]).reshape(B, 3, m, n)
+        D = np.empty((B, 3, m, n))
+        for k, A in enumerate(_rank_one(Y[:, 0], Y[:, 1])):
+            D[:, k] = A - Y[:, k]
+        D[:, 2] = Y[:, 2].mean(axis=-1)[:, :, None] - Y[:, 2]
+        return (R @ D.reshape(B, 3, m * n)).reshape(B, -1) / diag
     return resid
 
 
 def _fit_oriented(G, diag, max_evaluations):
-    from scipy.optimize import least_squares
-    from .fd_jacobian import batched_least_squares_jac
-    best, evals = None, 0
-    for R0, p0 in _starts(G):
-        resid, jac = batched_least_squares_jac(_batch_residuals(G, diag, R0, p0))
-        sol = least_squares(resid, np.zeros(4), jac=jac, max_nfev=int(max_evaluations), x_scale=np.array([1, 1, diag, diag]),
-                            xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        evals += int(sol.nfev)
-        if best is None or sol.cost < best[0].cost:
-            best = (sol, R0, p0)
-    sol, R0, p0 = best
-    R = R0 @ rotation_from_vector(np.array([sol.x[0], sol.x[1], 0.0]))
-    o = p0 + R[:, :2] @ sol.x[2:]
-    return sol.cost, R, o, evals
+    """The axis search from every start of :func:`_starts` at once (numeric.lockstep_lm): ``(cost, R, o,
+    evaluations)`` of the start that ends nearest in the least-squares sense."""
+    from .lockstep_lm import lockstep_least_squares
+    starts = _starts(G)
+    R0s = np.stack([R for R, _ in starts])
+    p0s = np.stack([p for _, p in starts])
+    sol = lockstep_least_squares(_start_residuals(G, diag, R0s, p0s), np.zeros((len(starts), 4)),
+                                 np.array([1.0, 1.0, diag, diag]), max_nfev=int(max_evaluations),
+                                 xtol=AXIS_TOLERANCE, ftol=AXIS_TOLERANCE, gtol=AXIS_TOLERANCE)
+    b = int(np.argmin(sol.cost))
+    z = sol.x[b]
+    R = R0s[b] @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
+    o = p0s[b] + R[:, :2] @ z[2:]
+    return float(sol.cost[b]), R, o, int(sol.nfev.sum())
 
 
 def fit_axial_tnet_grid(target, grid_shape, max_evaluations: int = MAX_EVALUATIONS) -> AxialTNetFit:

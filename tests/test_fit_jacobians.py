@@ -1,7 +1,7 @@
 """The class fits' cheaper Jacobians and marches (fit6) give the fits' old numbers to the bit.
 
 - numeric.fd_jacobian.two_point_jacobian is scipy's two-point Jacobian (approx_derivative, what least_squares
-  computes without ``jac``) bit for bit, on each class fit's batched residual (T-net axis search, helical
+  computes without ``jac``) bit for bit, on each class fit's batched residual (helical
   lattice, translational frame, the Voss fit's angle start), whose rows are the unbatched residual's bits;
 - numeric.catalog.voss_sectors and numeric.angle_mesh's vertex placement by anti-diagonals are the
   cell-by-cell recurrences (written out here) bit for bit;
@@ -14,7 +14,6 @@ import pytest
 from scipy.optimize._numdiff import approx_derivative
 
 from numeric import helical_refine as hr
-from numeric import tnet_refine as tr
 from numeric import translational_refine as trl
 from numeric import voss_refine as vr
 from numeric.angle_mesh import _glue_frames, _place_vertices, planar_mesh_positions, vertex_stars
@@ -54,19 +53,6 @@ def _same_rows_and_jacobian(batch, single, z, rng, scale):
     f0 = single(Z[0])
     assert np.array_equal(two_point_jacobian(batch, Z[0], f0),
                           approx_derivative(single, Z[0], method="2-point", f0=f0))
-
-
-def test_tnet_batched_residuals_are_the_unbatched_bits():
-    rng = np.random.default_rng(1)
-    T = _target(voss_net(3, 3, n_positions=3))
-    m, n, _, G, diag = tr.grid_target(T.V, T.grid_shape, "x")
-    for R0, p0 in tr._starts(G)[:3]:
-        def single(z, R0=R0, p0=p0):
-            R = R0 @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
-            o = p0 + R[:, :2] @ z[2:]
-            return ((tr._net(*tr.axial_profiles(G, R, o), R, o) - G) / diag).ravel()
-        _same_rows_and_jacobian(tr._batch_residuals(G, diag, R0, p0), single, np.zeros(4), rng,
-                                np.array([0.1, 0.1, diag, diag]) * 0.1)
 
 
 def test_helical_batched_residuals_are_the_unbatched_bits():

@@ -1,0 +1,184 @@
+"""Levenberg-Marquardt for many small dense least-squares problems at once, in lockstep.
+
+The class fits' axis searches (numeric.tnet_refine: 4 parameters, 8 starts per grid orientation) solve the
+same small problem from several starts.  Run one by one through ``scipy.optimize.least_squares`` (trf), each
+iteration costs a residual call, a Jacobian call and trf's bookkeeping (an SVD of the Jacobian, the trust
+region's secular equation), mostly Python overhead on arrays of a few thousand entries: on Table 1's row 18b
+the 16 starts took 636 evaluations and 409 Jacobians, 0.26 s CPU, for 16 least-squares problems of 4
+parameters (notes/tfit8.md).  Here every start is a problem of one batch: each iteration evaluates the trial
+points of all unfinished problems in **one** residual call and their two-point Jacobians in **one** more,
+and solves the damped normal equations of all of them in one batched SVD.
+
+Method: Levenberg-Marquardt with the damping update of Madsen, Nielsen and Tingleff ("Methods for non-linear
+least squares problems", 2004, Algorithm 3.16: ``mu0 = tau max diag(J^T J)``; on a gain ratio ``rho > 0``
+the step is taken and ``mu *= max(1/3, 1 - (2 rho - 1)^3)``, ``nu = 2``; else ``mu *= nu``, ``nu *= 2``), in
+the variables scaled by ``x_scale`` (scipy's meaning: ``x = x_scale * u``).  The step solves
+``(J_u^T J_u + mu I) h = -J_u^T f`` by the eigen-decomposition of the k x k matrix ``J_u^T J_u``, once per
+Jacobian (a rejected step only changes ``mu``).  The Jacobian is
+scipy's two-point finite difference (numeric.fd_jacobian's steps ``sqrt(eps) sign(x) max(1, |x|)``), so a
+problem's stationary points -- where ``J_fd(x)^T f(x) = 0`` -- are the ones least_squares(trf) with its
+default differences converges to; the paths there differ, so a start may reach another stationary point
+than trf from the same start (tests/test_lockstep_lm.py compares the two on the fits' problems).
+
+Stops, per problem (scipy's tests, same meaning of the tolerances): ``gtol`` -- ``|J_u^T f|_inf < gtol``;
+``xtol`` -- ``|h| < xtol (xtol + |u|)``; ``ftol`` -- an accepted step with ``dF < ftol F`` and ``rho > 0.25``;
+or ``max_nfev`` residual evaluations (the Jacobians' differences not counted, as least_squares counts).
+
+Libraries measured: scipy.optimize.least_squares (trf and lm) solves one problem per call (a loop over the
+starts; its per-iteration overhead is what this removes); its "lm" method (MINPACK) would also need one
+call per start.  No library batches independent small problems in lockstep without a new dependency (jax).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fd_jacobian import RELATIVE_STEP
+
+__all__ = ["LockstepResult", "lockstep_least_squares", "two_point_jacobians"]
+
+#: Madsen-Nielsen-Tingleff's initial damping factor (``mu0 = tau max diag(J^T J)``).
+INITIAL_DAMPING = 1e-3
+#: Gain ratio above which an ftol stop counts (scipy's check_termination).
+FTOL_RATIO = 0.25
+#: A model Hessian ``J^T J + S`` whose smallest eigenvalue is below this fraction of its largest is
+#: replaced by ``J^T J`` (the secant term reset): the damped step then stays a descent step.
+SECANT_DEFINITENESS = 1e-14
+#: Scipy's status codes, reused: max_nfev, gtol, ftol, xtol.
+STATUS_MAX_NFEV, STATUS_GTOL, STATUS_FTOL, STATUS_XTOL = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class LockstepResult:
+    """Per problem (S of them): ``x`` (S, k), ``fun`` (S, M) the residual at ``x``, ``cost`` (S,)
+    ``0.5 |fun|^2``, ``nfev`` (S,) residual evaluations, ``status`` (S,) scipy's codes (0 max_nfev, 1 gtol,
+    2 ftol, 3 xtol)."""
+
+    x: np.ndarray
+    fun: np.ndarray
+    cost: np.ndarray
+    nfev: np.ndarray
+    status: np.ndarray
+
+
+def two_point_jacobians(batch_fun, X, F0, idx) -> np.ndarray:
+    """``(S, M, k)`` two-point Jacobians of problems ``idx`` (S,) at ``X`` (S, k) with residuals ``F0``
+    (S, M), in one call ``batch_fun(Z (S k, k), problem index (S k,))``: scipy's steps and quotients
+    (numeric.fd_jacobian.two_point_jacobian, per problem)."""
+    S, k = X.shape
+    sign = (X >= 0).astype(float) * 2 - 1
+    h = RELATIVE_STEP * sign * np.maximum(1.0, np.abs(X))
+    Z = np.repeat(X[:, None, :], k, axis=1)                      # (S, k, k): row j moves parameter j
+    ar = np.arange(k)
+    Z[:, ar, ar] = X + h
+    dx = (X + h) - X
+    F = batch_fun(Z.reshape(S * k, k), np.repeat(idx, k)).reshape(S, k, -1)
+    return np.swapaxes((F - F0[:, None, :]) / dx[:, :, None], 1, 2)
+
+
+def _model(A, Sm):
+    """Per problem the eigen-decomposition ``(w (S, k), Q (S, k, k))`` of the model Hessian ``A + Sm``
+    (``A = Ju^T Ju``, ``Sm`` the secant second-order term), or of ``A`` alone where ``A + Sm`` is not
+    positive definite (that problem's ``Sm`` is reset to 0, in place)."""
+    w, Q = np.linalg.eigh(A + Sm)
+    bad = w[:, 0] <= SECANT_DEFINITENESS * np.maximum(w[:, -1], np.finfo(float).tiny)
+    if np.any(bad):
+        Sm[bad] = 0.0
+        w[bad], Q[bad] = np.linalg.eigh(A[bad])
+    return np.maximum(w, 0.0), Q
+
+
+def _secant_update(Sm, s, y, ys):
+    """Dennis, Gay and Welsch's update of the second-order term (NL2SOL, ACM TOMS 7 (1981), eq. 4.4, with
+    its sizing ``tau = min(1, |s.ys| / |s.Sm s|)``): ``Sm`` (S, k, k) after the steps ``s`` (S, k), with
+    ``y = g_+ - g`` and ``ys = (J_+ - J)^T f_+`` (S, k); problems with ``y.s <= 0`` keep theirs."""
+    ysd = np.einsum("sk,sk->s", y, s)
+    ok = ysd > 0
+    if not np.any(ok):
+        return Sm
+    Sm, s, y, ys, ysd = Sm[ok], s[ok], y[ok], ys[ok], ysd[ok]
+    sSs = np.einsum("sk,skj,sj->s", s, Sm, s)
+    tau = np.where(sSs != 0, np.minimum(1.0, np.abs(np.einsum("sk,sk->s", s, ys)) / np.where(sSs != 0, np.abs(sSs), 1.0)), 1.0)
+    Sm = tau[:, None, None] * Sm
+    v = ys - np.einsum("skj,sj->sk", Sm, s)
+    Sn = Sm + (v[:, :, None] * y[:, None, :] + y[:, :, None] * v[:, None, :]) / ysd[:, None, None] \
+        - (np.einsum("sk,sk->s", v, s) / ysd ** 2)[:, None, None] * y[:, :, None] * y[:, None, :]
+    out = np.zeros((ok.size,) + Sn.shape[1:])
+    out[ok] = Sn
+    return out
+
+
+def _damped_steps(w, Q, g, mu):
+    """Per problem the step ``h`` (S, k) of ``(M + mu I) h = -g`` (``M = Q diag(w) Q^T`` the model Hessian)
+    and the predicted reduction ``0.5 h . (mu h - g) = -(g.h + 0.5 h.M h)`` (S,) of the model (Madsen,
+    Nielsen and Tingleff, eq. 3.14)."""
+    h = -np.einsum("sij,sj->si", Q, np.einsum("sji,sj->si", Q, g) / (w + mu[:, None]))
+    return h, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)
+
+
+def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, ftol: float = 1e-8,
+                           xtol: float = 1e-8, gtol: float = 1e-8, secant: bool = True) -> LockstepResult:
+    """Minimise ``0.5 |f_s(x)|^2`` for every problem ``s`` from ``x0[s]`` (S, k) (module docstring).
+    ``batch_fun(X (B, k), idx (B,))`` returns the residuals (B, M) of problems ``idx`` at the rows of
+    ``X``; it must be deterministic row by row.  ``x_scale`` (k,) the variables' scales (default 1).
+    ``secant``: the model Hessian ``J^T J + S`` with NL2SOL's secant second-order term (else Gauss-Newton's
+    ``J^T J``)."""
+    X = np.array(x0, dtype=np.float64, ndmin=2)
+    S, k = X.shape
+    D = np.ones(k) if x_scale is None else np.broadcast_to(np.asarray(x_scale, dtype=np.float64), (k,)).copy()
+    allp = np.arange(S)
+    F = np.asarray(batch_fun(X, allp), dtype=np.float64)
+    cost = 0.5 * np.einsum("sm,sm->s", F, F)
+    nfev = np.ones(S, dtype=int)
+    status = np.full(S, -1)
+    J = two_point_jacobians(batch_fun, X, F, allp) * D
+    A, g = np.einsum("smi,smj->sij", J, J), np.einsum("smk,sm->sk", J, F)
+    Sm = np.zeros((S, k, k))
+    w, Q = _model(A, Sm)
+    mu = INITIAL_DAMPING * np.max(np.einsum("sii->si", A), axis=1)
+    nu = np.full(S, 2.0)
+    status[np.max(np.abs(g), axis=1) < gtol] = STATUS_GTOL
+    while True:
+        act = np.flatnonzero(status < 0)
+        act = act[nfev[act] < max_nfev]
+        status[(status < 0) & (nfev >= max_nfev)] = STATUS_MAX_NFEV
+        if act.size == 0:
+            break
+        h, pred = _damped_steps(w[act], Q[act], g[act], mu[act])
+        u = X[act] / D
+        small = np.linalg.norm(h, axis=1) < xtol * (xtol + np.linalg.norm(u, axis=1))
+        status[act[small]] = STATUS_XTOL
+        act, h, pred, u = act[~small], h[~small], pred[~small], u[~small]
+        if act.size == 0:
+            continue
+        Xn = (u + h) * D
+        Fn = np.asarray(batch_fun(Xn, act), dtype=np.float64)
+        nfev[act] += 1
+        cn = 0.5 * np.einsum("sm,sm->s", Fn, Fn)
+        dF = cost[act] - cn
+        rho = np.where(pred > 0, dF / np.where(pred > 0, pred, 1.0), -1.0)
+        good = (rho > 0) & np.isfinite(cn)
+        bad = act[~good]
+        mu[bad] *= nu[bad]
+        nu[bad] *= 2.0
+        acc = act[good]
+        if acc.size:
+            r = rho[good]
+            fstop = (dF[good] < ftol * cost[acc]) & (r > FTOL_RATIO)
+            X[acc], F[acc], cost[acc] = Xn[good], Fn[good], cn[good]
+            mu[acc] *= np.maximum(1.0 / 3.0, 1.0 - (2.0 * r - 1.0) ** 3)
+            nu[acc] = 2.0
+            Jn = two_point_jacobians(batch_fun, X[acc], F[acc], acc) * D
+            gn = np.einsum("smk,sm->sk", Jn, F[acc])
+            if secant:
+                ys = gn - np.einsum("smk,sm->sk", J[acc], F[acc])
+                Sm[acc] = _secant_update(Sm[acc], h[good], gn - g[acc], ys)
+            J[acc], g[acc], A[acc] = Jn, gn, np.einsum("smi,smj->sij", Jn, Jn)
+            Sa = Sm[acc]
+            w[acc], Q[acc] = _model(A[acc], Sa)
+            Sm[acc] = Sa
+            status[acc[fstop]] = STATUS_FTOL
+            gstop = np.max(np.abs(gn), axis=1) < gtol
+            status[acc[gstop & (status[acc] < 0)]] = STATUS_GTOL
+    return LockstepResult(X, F, cost, nfev, status)

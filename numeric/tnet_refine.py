@@ -26,10 +26,13 @@ Velocities are exact too (complex-step derivatives of the closed form).
 :func:`fit_axial_tnet_grid` returns the axial T-net nearest to a target grid (the Catmull-Clark
 refinement of M_0): for a fixed axis (direction and a point on it) the best net is closed form (``mu_i``
 the mean axial coordinate of row ``i``, ``lambda_i P_j`` the best rank-1 approximation of the radial
-coordinates, an SVD); the axis (4 parameters) is found by scipy.optimize.least_squares from a few starts
-(row-plane normals and the rows' homothety centres, the principal directions), for both grid
-orientations (rows along ``i`` or along ``j``).  Reported ``distance``: the largest vertex distance to the
-target over its bounding-box diagonal.  The net is planar-faced: a nearer mesh of this class near a skew
+coordinates, an SVD); the axis (4 parameters) is found by least squares from a few starts (row-plane
+normals and the rows' homothety centres, the principal directions), for both grid orientations (rows along
+``i`` or along ``j``).  The starts of one orientation run together in one numeric.lockstep_lm run (one
+residual call for the trial points of all of them, one for their two-point Jacobians), the rank-1 part by
+the top eigenvector of the smaller Gram matrix instead of the SVD; before (tfit8), each start was one
+scipy.optimize.least_squares (trf) run: the same stationary axes, 3-4x the CPU (notes/tfit8.md).
+Reported ``distance``: the largest vertex distance to the target over its bounding-box diagonal.  The net is planar-faced: a nearer mesh of this class near a skew
 target is still not skew (say so where it is used).
 """
 from __future__ import annotations
@@ -40,7 +43,7 @@ import numpy as np
 
 from .errors import MeshError
 from .fitted_net import FittedNet, fit_distances, grid_target
-from .rigid_motion import frame_about, rotation_from_vector, tilted_axis_frames
+from .rigid_motion import frame_about, rotation_from_vector
 from .tolerances import is_degenerate_length
 
 __all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions"]

@@ -92,11 +92,12 @@ def _model(A, Sm):
 def _secant_update(Sm, s, y, ys):
     """Dennis, Gay and Welsch's update of the second-order term (NL2SOL, ACM TOMS 7 (1981), eq. 4.4, with
     its sizing ``tau = min(1, |s.ys| / |s.Sm s|)``): ``Sm`` (S, k, k) after the steps ``s`` (S, k), with
-    ``y = g_+ - g`` and ``ys = (J_+ - J)^T f_+`` (S, k); problems with ``y.s <= 0`` keep theirs."""
+    ``y = g_+ - g`` and ``ys = (J_+ - J)^T f_+`` (S, k); a problem with ``y.s <= 0`` (no positive curvature
+    along its step) restarts from ``S = 0``, Gauss-Newton's model."""
     ysd = np.einsum("sk,sk->s", y, s)
     ok = ysd > 0
     if not np.any(ok):
-        return Sm
+        return np.zeros_like(Sm)
     Sm, s, y, ys, ysd = Sm[ok], s[ok], y[ok], ys[ok], ysd[ok]
     sSs = np.einsum("sk,skj,sj->s", s, Sm, s)
     tau = np.where(sSs != 0, np.minimum(1.0, np.abs(np.einsum("sk,sk->s", s, ys)) / np.where(sSs != 0, np.abs(sSs), 1.0)), 1.0)

@@ -7,14 +7,18 @@ region's secular equation), mostly Python overhead on arrays of a few thousand e
 the 16 starts took 636 evaluations and 409 Jacobians, 0.26 s CPU, for 16 least-squares problems of 4
 parameters (notes/tfit8.md).  Here every start is a problem of one batch: each iteration evaluates the trial
 points of all unfinished problems in **one** residual call and their two-point Jacobians in **one** more,
-and solves the damped normal equations of all of them in one batched SVD.
+and solves the damped k x k systems of all of them in one batched eigen-decomposition.
 
 Method: Levenberg-Marquardt with the damping update of Madsen, Nielsen and Tingleff ("Methods for non-linear
 least squares problems", 2004, Algorithm 3.16: ``mu0 = tau max diag(J^T J)``; on a gain ratio ``rho > 0``
 the step is taken and ``mu *= max(1/3, 1 - (2 rho - 1)^3)``, ``nu = 2``; else ``mu *= nu``, ``nu *= 2``), in
 the variables scaled by ``x_scale`` (scipy's meaning: ``x = x_scale * u``).  The step solves
-``(J_u^T J_u + mu I) h = -J_u^T f`` by the eigen-decomposition of the k x k matrix ``J_u^T J_u``, once per
-Jacobian (a rejected step only changes ``mu``).  The Jacobian is
+``(M + mu I) h = -J_u^T f`` by the eigen-decomposition of the k x k model Hessian ``M``, once per Jacobian
+(a rejected step only changes ``mu``).  ``M = J_u^T J_u + S`` with the secant second-order term ``S`` of
+Dennis, Gay and Welsch (NL2SOL, ACM TOMS 7 (1981) 348-368: the structured update of ``sum f_i Hess f_i``
+from ``(J_+ - J)^T f_+``, with its sizing), reset to ``J_u^T J_u`` where ``M`` is not positive definite or
+a step shows no positive curvature: the T-net fit is a large-residual problem, where Gauss-Newton's ``J^T J``
+alone converged linearly, ~0.74 per evaluation on row 16b (notes/tfit8.md).  The Jacobian is
 scipy's two-point finite difference (numeric.fd_jacobian's steps ``sqrt(eps) sign(x) max(1, |x|)``), so a
 problem's stationary points -- where ``J_fd(x)^T f(x) = 0`` -- are the ones least_squares(trf) with its
 default differences converges to; the paths there differ, so a start may reach another stationary point

@@ -164,7 +164,31 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
         if res.success:
             return res, (f"the handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
                          f"taken -{lo:.3%} .. +{hi:.3%} instead")
+    one_sided = _one_side(res, d0, n, lo, hi)
+    if one_sided is not None:           # the retries ran out before the short side was dropped
+        dd, lo, hi = one_sided
+        res = handle_flexion(mesh, handle=(i, j), distances=dd, **base, **kw)
+        if res.success:
+            return res, (f"the handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
+                         f"taken -{lo:.3%} .. +{hi:.3%} instead (M_0 next to a turning point of the "
+                         f"handle distance)")
     return res, ""
+
+
+def _one_side(res, d0: float, n: int, lo: float, hi: float):
+    """The last resort of :func:`handle_within_reach`: when the continuation still stops short on one
+    side only after REACH_RETRIES halvings (M_0 within a fraction of a per cent of a turning point of the
+    handle distance: measured on a 4x5 Voss net, 0.03 %), the sweep with that side dropped (M_0 at one
+    end, the other side's range kept); None when both sides, or neither, stop short."""
+    nxt = _within_reach(res, d0, n, lo, hi)
+    if nxt is None:
+        return None
+    _, lo2, hi2 = nxt
+    if hi2 < hi and lo2 == lo and lo > 0:
+        return _targets(d0, n, lo, 0.0), lo, 0.0
+    if lo2 < lo and hi2 == hi and hi > 0:
+        return _targets(d0, n, 0.0, hi), 0.0, hi
+    return None
 
 
 #: The free-base handle flexion (3.5.2, every mesh free) is solved on at most this many positions

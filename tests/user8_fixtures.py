@@ -241,3 +241,48 @@ def other_configurations(X0, F, count=2, seed=0, tries=80, kick=0.4):
             if len(found) > count:
                 break
     return np.array(found[1:])
+
+
+def axial_tnet(rows=4, cols=5, seed=0, axis=(0.0, 0.0, 1.0)):
+    """One position of a T-net of homothetic rows: row ``i`` is ``c_i + s_i q`` for one planar, non-regular
+    polygon ``q`` in the plane z = 0, with centres ``c_i`` on the line through 0 along ``axis`` at heights
+    ``h_i``.  A vertical ``axis`` gives an axial T-net (flexible); an oblique one (measured: (0.4, 0.1, 1))
+    does not flex (this module's :func:`flex` stalls at a residual 2e-6 on the first 1 % step)."""
+    rng = np.random.default_rng(seed)
+    ang = np.cumsum(rng.uniform(0.3, 0.6, cols - 1))
+    r = rng.uniform(0.8, 1.2, cols)
+    q = np.stack([3 * np.cos(np.r_[0, ang]) * r, 3 * np.sin(np.r_[0, ang]) * r, np.zeros(cols)], axis=1)
+    w = np.asarray(axis, float)
+    h = np.cumsum(np.r_[0, rng.uniform(0.7, 1.3, rows - 1)])
+    s = np.cumprod(np.r_[1, rng.uniform(0.75, 1.3, rows - 1)])
+    X = np.concatenate([h[i] * w / w[2] + s[i] * q for i in range(rows)])
+    return X[None], grid_faces(rows, cols), (rows, cols)
+
+
+def close_configurations(X0, F, delta, seed=1, skew=False):
+    """A rigid mesh near ``X0`` in two exactly isometric configurations ``X``, ``Y`` whose handle distances
+    (vertices 0 and last) differ by ``delta`` times the mesh's size: minimum-norm Newton on both positions
+    (``X`` planar-faced unless ``skew``, faces of ``Y`` congruent to those of ``X`` with the same signed
+    volumes, face 0 held in both).  Returns ``(X, Y, residual)``."""
+    nV = len(X0)
+    rng = np.random.default_rng(seed)
+    h = (0, nV - 1)
+    s = np.abs(X0 - X0.mean(0)).max()
+    held = np.unique(F[0])
+
+    def fun(z):
+        X, Y = z[:3 * nV].reshape(-1, 3), z[3 * nV:].reshape(-1, 3)
+        QX, QY = X[F], Y[F]
+        parts = [] if skew else [_signed_volumes(QX) / s ** 3]
+        parts += [(((QX[:, a] - QX[:, b]) ** 2).sum(-1) - ((QY[:, a] - QY[:, b]) ** 2).sum(-1)) / s ** 2
+                  for a, b in PAIRS]
+        parts += [(_signed_volumes(QX) - _signed_volumes(QY)) / s ** 3, (X[held] - Y[held]).ravel() / s,
+                  (X[held] - X0[held]).ravel() / s]
+        dY = np.sqrt(((Y[h[0]] - Y[h[1]]) ** 2).sum())
+        dX = np.sqrt(((X[h[0]] - X[h[1]]) ** 2).sum())
+        parts.append(np.atleast_1d((dY - dX - delta * s) / s))
+        return np.concatenate(parts)
+
+    z = np.concatenate([X0.ravel(), (X0 + 1e-3 * s * rng.standard_normal(X0.shape)).ravel()])
+    z, res = _newton(fun, z, iterations=80, goal=1e-15)
+    return z[:3 * nV].reshape(-1, 3), z[3 * nV:].reshape(-1, 3), res

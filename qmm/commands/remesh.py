@@ -66,7 +66,13 @@ def add_parser(subparsers):
     return p
 
 
+#: The held base of a remeshing is the mesh it extracted from the surfaces (and fitted in a class), never a
+#: mesh the user gave: the summary says "base = the remeshed M_0" (was "base = input"), the JSON "base" the same.
+REMESHED_BASE = "the remeshed M_0"
+
+
 def run(args) -> int:
+    from dataclasses import replace
     from numeric.io import write_text
     from numeric.remesh import read_pair
     from numeric.export import write_sequence
@@ -94,6 +100,7 @@ def run(args) -> int:
         print(f"qmm remesh: {run_.outcome}: {run_.reason}; nothing written", file=sys.stderr)
         return EXIT_SOLVER_FAILED
     pr, m = run_.pipeline, run_.metrics["certified"]
+    pr = replace(pr, meta={**pr.meta, "base_label": REMESHED_BASE})
     write_sequence(args.out, pr.sequence, emax=pr.e_max, reference=pr.reference, verdict=pr.verdict)
     write_text(cpath, pipeline_json(pr, {"command": "remesh", "mode": kind, "input": " ".join(args.pair),
                                          "remesh": run_.metrics}))

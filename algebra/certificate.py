@@ -140,7 +140,7 @@ from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_co
                          tri_name)
 from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
-from .resultants import res_F, res_G, resultants_FGH
+from .resultants import res_F, res_G, res_H, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_mesh_sequence, find_submeshes
 from .zero_crossing import CONDITIONS_32, undecided_at_every_precision
@@ -429,7 +429,9 @@ class _Coefficients:
     and T1..T4 of the anchor with its coordinates as balls of radius ``delta``
     (computed in one call with ``relations``: every ball operation is
     elementwise, so a stack of the two radii gives each the balls of its own
-    call, bit for bit)."""
+    call, bit for bit).  ``resultants_data``: ``(F, G)`` of ``relations_data`` (``res_F(T1, T2)``,
+    ``res_G(T3, T4)``), for the genericity stage and the algebraic veto's box where its radius is
+    ``delta`` (:func:`_h_certified_nonzero`)."""
 
     anchor: int
     psi: np.ndarray
@@ -442,6 +444,7 @@ class _Coefficients:
     data_tol: float
     delta: float
     relations_data: tuple
+    resultants_data: tuple = None
 
 
 def _split_system(sys2):
@@ -481,7 +484,8 @@ def _coefficients(inp: FloatInput, opts) -> _Coefficients:
     # turn about a straight hinge without changing any central fold, and the vertex relations miss it
     sins = np.stack([np.abs(sec0[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
     deg_thr = max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(inp.iso.E_max, opts.iso_tol))
-    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn)
+    FGn = (res_F(Tn[0], Tn[1]), res_G(Tn[2], Tn[3]))
+    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn, FGn)
 
 
 def _bricard_check(inp: FloatInput, co: _Coefficients):
@@ -528,8 +532,7 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     P, sub, N, anchor = inp.P, inp.sub, inp.n_positions, co.anchor
     dtol, delta, Tn = co.data_tol, co.delta, co.relations_data
     Pn = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(P, sub.index)]
-    Fn = res_F(Tn[0], Tn[1])
-    Gn = res_G(Tn[2], Tn[3])
+    Fn, Gn = co.resultants_data
     tann = submesh_fold_tangents(BALL64, Pn)
     mc = mesh_conditions(BALL64, Tn, Fn, Gn)
     samples = [tuple(Ball(t.mid[k], t.rad[k]) for t in tann) for k in range(N)]
@@ -737,6 +740,48 @@ def _veto_precision(inp, opts) -> float:
     return VETO_TOL_FACTOR * opts.tol
 
 
+def _take_raw(x, idx):
+    """Items ``idx`` of every Ball in a nested tuple/list of Balls, as the results of the operations
+    that computed them on those items alone (``Ball._new``: no normalisation of non-finite values)."""
+    if isinstance(x, Ball):
+        return Ball._new(x.mid[..., idx], x.rad[..., idx]) if x.ndim else x
+    if isinstance(x, (list, tuple)):
+        return [_take_raw(y, idx) for y in x]
+    return x
+
+
+def _side_by_side(rels):
+    """One relation (nested 3x3) whose balls are the balls of ``rels`` (each nested 3x3 of Balls over the same
+    items) concatenated along the items, in order."""
+    n = max(int(np.size(rels[0][i][j].mid)) for i in range(3) for j in range(3))
+
+    def items(b):
+        return np.broadcast_to(b.mid, (n,)), np.broadcast_to(b.rad, (n,))
+    out = []
+    for i in range(3):
+        row = []
+        for j in range(3):
+            parts = [items(M[i][j]) for M in rels]
+            row.append(Ball._new(np.concatenate([m for m, _ in parts]), np.concatenate([r for _, r in parts])))
+        out.append(row)
+    return out
+
+
+def _box_of_genericity(co, delta, cand):
+    """``(T, (F, G))`` of the algebraic veto's box on the submeshes ``cand`` when its radius ``delta`` is
+    the genericity stage's (``co.delta``; the usual case: both are ``max(1e-12, E_max)`` x the anchor's
+    mean edge length): T1..T4 are then ``co.relations_data`` on those submeshes and ``F``, ``G`` of the
+    first rotation ``co.resultants_data`` -- every ball operation is elementwise over the submeshes, so
+    the items of the whole batch's balls are those of computing them for the candidates alone, bit
+    for bit (tests/test_certify_identity8.py).  None otherwise (the veto computes them itself)."""
+    FG = getattr(co, "resultants_data", None)
+    if FG is None or not (delta == co.delta):
+        return None
+    idx = np.flatnonzero(cand)
+    T = [_take_raw(t, idx) for t in co.relations_data]
+    return T, (_take_raw(FG[0], idx), _take_raw(FG[1], idx))
+
+
 def _h_certified_nonzero(inp, co, precision, candidates=None):
     """Per submesh, on the box of every mesh whose anchor coordinates lie within ``precision`` x (mean
     edge length) of the data's: ``(nonzero (nS,) bool, margin (nS,))``.  ``nonzero``: for each of the
@@ -754,13 +799,24 @@ def _h_certified_nonzero(inp, co, precision, candidates=None):
     X = P[co.anchor]
     elen = np.linalg.norm(X[F] - X[np.roll(F, -1, axis=1)], axis=2).mean()
     delta = precision * elen
-    Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index[cand])]
-    Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
-    T = list(submesh_relations(BALL64, Pb0).T)
-    nz_c = np.ones(int(cand.sum()), bool)
-    size = np.full(int(cand.sum()), np.inf)
-    for k in range(4):                     # [T1..T4] rotated by k: H ends in v, u, w, z in turn
-        H = resultants_FGH(tuple(T[k:] + T[:k]), BALL64).H
+    shared = _box_of_genericity(co, delta, cand)
+    if shared is None:
+        Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index[cand])]
+        Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
+        T = list(submesh_relations(BALL64, Pb0).T)
+        FG0 = None
+    else:
+        T, FG0 = shared
+    nc = int(cand.sum())
+    nz_c = np.ones(nc, bool)
+    size = np.full(nc, np.inf)
+    # [T1..T4] rotated by k: H ends in v, u, w, z in turn.  The rotations not taken from the genericity stage
+    # as one batch (the rotations' relations side by side along the submeshes: elementwise ball operations, so
+    # each rotation's balls are those of its own call, bit for bit; one call instead of four)
+    rot = [k for k in range(4) if not (k == 0 and FG0 is not None)]
+    H_rot = resultants_FGH(tuple(_side_by_side([T[(r + k) % 4] for k in rot]) for r in range(4)), BALL64).H
+    for q, k in enumerate(rot + ([0] if FG0 is not None else [])):
+        H = _take_raw(H_rot, slice(q * nc, (q + 1) * nc)) if k else res_H(*FG0)
         migs = np.stack([h.mig() for h in H])            # (33, nS)
         mags = np.stack([h.mag() for h in H])
         nz = (migs > 0).any(0)

@@ -281,7 +281,11 @@ class ChainSamples:
     tangents there; ``item`` (P,): submesh of each point; ``arclength`` (P,):
     signed arclength from the start; ``reach`` (B, 2): arclength reached in
     the negative and positive directions; ``stop`` (B, 2): why each direction
-    stopped (codes in ``STOP_NAMES``)."""
+    stopped (codes in ``STOP_NAMES``); ``jacobian`` (P, 3, 4) or None: the kept
+    relations' Jacobian at each point, ``chain_jacobian(T[item], psi, kept[item])[1]``
+    bit for bit (:func:`follow_chain` evaluates it at every accepted point for the
+    tangent; ``algebra.defect``'s chain conditioning reuses it instead of evaluating
+    it again)."""
 
     psi: np.ndarray
     tangent: np.ndarray
@@ -289,6 +293,7 @@ class ChainSamples:
     arclength: np.ndarray
     reach: np.ndarray
     stop: np.ndarray
+    jacobian: np.ndarray | None = None
 
 
 def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margin=0.05,
@@ -338,6 +343,8 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
     out_t = [t[:B] * -1.0]
     out_item = [np.arange(B)]
     out_s = [np.zeros(B)]
+    # the Jacobian at the start points as given (psi0, not the corrected psi: the points recorded)
+    out_J = [chain_jacobian(T, out_psi[0], kept)[1]]
     for _ in range(max_iter):
         idx = np.flatnonzero(active)
         if idx.size == 0:
@@ -367,6 +374,7 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
             out_t.append(tn[acc])
             out_item.append(it_sub[a_idx])
             out_s.append(s[a_idx] * it_dir[a_idx])
+            out_J.append(J[acc])
         h[a_idx] = np.minimum(hh[acc] * 1.6, hmax[a_idx])
         rej = idx[~ok]
         h[rej] *= 0.5
@@ -383,4 +391,4 @@ def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margi
     reach = np.stack([s[:B], s[B:]], 1)
     stops = np.stack([stop[:B], stop[B:]], 1)
     return ChainSamples(np.concatenate(out_psi), np.concatenate(out_t), np.concatenate(out_item),
-                        np.concatenate(out_s), reach, stops)
+                        np.concatenate(out_s), reach, stops, np.concatenate(out_J))

@@ -359,9 +359,11 @@ class _Kept:
         return Jm, Jr
 
 
-def _float_inverse(Mf, kept, m, slice_dir):
-    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner)."""
-    _, J0 = _system_float(Mf, kept, m, slice_dir, m)
+def _float_inverse(Mf, kept, m, slice_dir, J0=None):
+    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner).  ``J0``: that
+    Jacobian (``_system_float(Mf, kept, m, slice_dir, m)[1]``), if the caller has it already."""
+    if J0 is None:
+        _, J0 = _system_float(Mf, kept, m, slice_dir, m)
     with np.errstate(all="ignore"):
         J0 = np.where(np.isfinite(J0), J0, 0.0)
         try:
@@ -371,7 +373,7 @@ def _float_inverse(Mf, kept, m, slice_dir):
     return np.where(np.isfinite(Y), Y, 0.0)
 
 
-def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None):
     """One Krawczyk test of the kept relations plus the slice
     ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
 
@@ -381,9 +383,10 @@ def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
     ``K = m - Y F(m) + (I - Y J(X)) (X - m)``; ``K`` inside the interior of
     ``X`` proves, for every slice offset in ``g``, exactly one solution in
     ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
-    1983).  Returns (inside (P,), K Ball (P, 4))."""
+    1983).  ``J0``: the float Jacobian of the system at ``m``, if the caller has it (else computed).
+    Returns (inside (P,), K Ball (P, 4))."""
     P = m.shape[0]
-    Y = _float_inverse(Mb.mid, kept, m, slice_dir)      # (for the whole batch: a singular item's fallback)
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir, J0)  # (for the whole batch: a singular item's fallback)
     inside = np.zeros(P, bool)
     Km, Kr = np.empty((P, 4)), np.empty((P, 4))
     for c in _chunks(P):
@@ -428,8 +431,9 @@ def _krawczyk(Mb: Ball, kept, xt, slice_dir):
             break
         r = np.maximum(factor * newton[idx], 1e-13 * factor * scale[idx])
         r = np.minimum(r, 1e-3 * scale[idx])
+        # J0[idx]: the Jacobian at xt[idx] (elementwise: the rows of evaluating it for those items)
         inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
-                                   Ball(np.zeros(idx.size)))
+                                   Ball(np.zeros(idx.size)), J0[idx])
         good = idx[inside]
         ok[good] = True
         box.mid[good] = K.mid[inside]
@@ -740,9 +744,10 @@ def _chain_conditioning(Tf, cs, kept):
     coordinates, each row scaled by its relation's coefficient size) at every
     chain point: it vanishes at a singular point of the chain (a node, where
     branches of the chain cross) and is small near one that a perturbation
-    has split."""
+    has split.  The Jacobian is the one :func:`~algebra.continuation.follow_chain` evaluated
+    at each point (``cs.jacobian``, the same bits as evaluating it again), if it kept it."""
     k = kept[cs.item]
-    _, J = chain_jacobian(Tf[cs.item], cs.psi, k)
+    J = chain_jacobian(Tf[cs.item], cs.psi, k)[1] if cs.jacobian is None else cs.jacobian
     scale = np.linalg.norm(Tf[cs.item[:, None], k], axis=(2, 3))
     Jn = J / np.maximum(scale[:, :, None], 1e-300)
     Jn = np.where(np.isfinite(Jn), Jn, 0.0)

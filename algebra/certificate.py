@@ -815,8 +815,8 @@ def _h_certified_nonzero(inp, co, precision, candidates=None):
     # each rotation's balls are those of its own call, bit for bit; one call instead of four)
     rot = [k for k in range(4) if not (k == 0 and FG0 is not None)]
     H_rot = resultants_FGH(tuple(_side_by_side([T[(r + k) % 4] for k in rot]) for r in range(4)), BALL64).H
-    for q, k in enumerate(rot + ([0] if FG0 is not None else [])):
-        H = _take_raw(H_rot, slice(q * nc, (q + 1) * nc)) if k else res_H(*FG0)
+    for q in range(4):
+        H = _take_raw(H_rot, slice(q * nc, (q + 1) * nc)) if q < len(rot) else res_H(*FG0)
         migs = np.stack([h.mig() for h in H])            # (33, nS)
         mags = np.stack([h.mag() for h in H])
         nz = (migs > 0).any(0)

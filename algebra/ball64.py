@@ -355,4 +355,43 @@ def ball_dot_rows(A: Ball, B: Ball) -> Ball:
     return Ball(m, r)
 
 
-__all__.append("ball_dot_rows")
+def ball_dot_rows_exact(A: Ball, B: Ball, exact_a: bool = False, exact_b: bool = False) -> Ball:
+    """:func:`ball_dot_rows` where the caller expects ``A`` (``exact_a``) or ``B`` (``exact_b``) to be
+    exact floats (radius 0 everywhere, as ``Ball(x)`` of finite ``x`` makes them; checked): the product
+    with that zero radius is not formed where it is exactly 0, so the result is :func:`ball_dot_rows`'
+    bit for bit.
+
+    ``A.rad @ (|B.mid| + B.rad)`` with ``A.rad == +0`` is a matrix of zeros when ``B`` is finite (each
+    product ``+0 * s`` with ``s >= 0`` finite is ``+0``; a sum of them, in any order, with or without
+    fused multiply-add, is ``+-0``), and ``x + (+-0) == x`` for the non-negative ``x = |A.mid| @
+    B.rad``; likewise ``|A.mid| @ B.rad`` with ``B.rad == +0`` and finite ``A.mid`` is ``+0``, and
+    ``+0 + x == x`` for the non-negative ``x`` it is added to.  Where an operand has an infinite or NaN
+    entry (``0 * inf`` is NaN) the products are formed as before.  Two of the four matrix products of
+    a 4x4 ball product are floating-point work on zeros (~60 us each on 2048 items)."""
+    if not (exact_a or exact_b):
+        return ball_dot_rows(A, B)
+    # the hints checked: the radius really zero (Ball() of a non-finite float gives it an infinite one)
+    skip_r2 = exact_a and not A.rad.any() and bool(np.isfinite(B.mid).all() and np.isfinite(B.rad).all())
+    skip_r1 = exact_b and not B.rad.any() and bool(np.isfinite(A.mid).all())
+    if not (skip_r1 or skip_r2):
+        return ball_dot_rows(A, B)
+    k = A.shape[-1]
+    m = A.mid @ B.mid
+    absA = np.abs(A.mid)
+    absB = np.abs(B.mid)
+    a = absA @ absB
+    g = gamma(k + 1)
+    a *= g
+    if skip_r1 and skip_r2:
+        r = a                                   # (+-0 + +-0) + a * g: a * g
+    else:
+        r = absA @ B.rad if skip_r2 else A.rad @ (absB + B.rad)
+        r += a
+    r *= 1.0 + 2 * g
+    r += k * _TINY
+    r *= _INFLATE
+    r += _TINY
+    return Ball(m, r)
+
+
+__all__ += ["ball_dot_rows", "ball_dot_rows_exact"]

@@ -184,19 +184,43 @@ _NAMED = {"A22": (0, 2, 2), "B22": (1, 2, 2), "C22": (2, 2, 2), "D22": (3, 2, 2)
           "A20": (0, 2, 0), "A00": (0, 0, 0)}
 
 
-def _escalate(P0, Psamples, index, delta, last_only=False):
+class _ArbPoints:
+    """The coordinates of the anchor ``P0`` (nV, 3) and of every position ``Psamples`` (N, nV, 3) as arb
+    balls of radius ``delta``, built once per vertex for all the submeshes escalated (a vertex lies in up
+    to nine of them): ``arb(float, float)`` is exact in its midpoint and its radius's upper bound whatever
+    the context's precision, so these are the balls each submesh built for itself before."""
+
+    def __init__(self, P0, Psamples, delta):
+        import flint
+        self._arb, self._d = flint.arb, float(delta)
+        self._P0, self._PS = np.asarray(P0), np.asarray(Psamples)
+        self._anchor, self._samples = {}, {}
+
+    def _point(self, cache, key, xyz):
+        q = cache.get(key)
+        if q is None:
+            arb, d = self._arb, self._d
+            q = cache[key] = tuple(arb(x, d) for x in xyz)
+        return q
+
+    def submesh(self, index):
+        """``(Q, QN)``: the submesh's 16 anchor points and its 16 points at each position (tuples of 3 arbs)."""
+        idx = [int(v) for v in np.asarray(index)]
+        A, S = self._P0[idx].tolist(), self._PS[:, idx].tolist()
+        Q = [self._point(self._anchor, v, A[i]) for i, v in enumerate(idx)]
+        QN = [[self._point(self._samples, (k, v), X[i]) for i, v in enumerate(idx)] for k, X in enumerate(S)]
+        return Q, QN
+
+
+def _escalate(P0, Psamples, index, delta, last_only=False, points=None):
     """Recompute the conditions of one submesh in arb at rising precision
     (coordinates as balls of radius ``delta``).  ``last_only``: at the last precision only, for a
     submesh whose earlier precisions are proven to leave a condition undecided
-    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer."""
-    import flint
+    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer.
+    ``points``: an :class:`_ArbPoints` of ``(P0, Psamples, delta)`` shared by the submeshes escalated."""
     out = {}
-    d = float(delta)
-    # the coordinates as arb balls once for both precisions: arb(float, float) is exact in its midpoint and
-    # its radius's upper bound whatever the context's precision (the same balls as built per precision)
-    arb = flint.arb
-    Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
-    QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
+    # the coordinates as arb balls once for both precisions (and, through ``points``, for every submesh)
+    Q, QN = (_ArbPoints(P0, Psamples, delta) if points is None else points).submesh(index)      # 16 x 3, N x 16 x 3
     for prec in (ESCALATION_PRECISIONS[-1:] if last_only else ESCALATION_PRECISIONS):
         dom = arb_domain(prec)
         with dom.context():
@@ -554,8 +578,9 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     last_only = np.zeros(retried.size, bool)
     if cand.any():
         last_only[cand] = undecided_at_every_precision(P[anchor], sub.index[retried[cand]], delta)
+    points = _ArbPoints(P[anchor], P, delta) if retried.size else None
     for b, lo in zip(retried, last_only):
-        e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo))
+        e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo), points=points)
         escalated += 1
         for k, v in e["mesh"].items():
             mesh_cond[k][b] = v

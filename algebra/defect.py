@@ -175,7 +175,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ball64 import Ball, ball_dot_rows
+from .ball64 import Ball, ball_dot_rows, ball_dot_rows_exact
 from .bricard import X_VAR, Y_VAR, _nested, evaluate_relation, poly_basis, relation_form
 from .domains import BALL64
 from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
@@ -405,10 +405,11 @@ def _krawczyk_balls(Mb: Ball, kept, m, r, slice_dir, g: Ball, Y):
     Jm, Jr = rel.jacobian(Ball(m, r))
     Jm[:, 3, :] = slice_dir
     Yb = Ball(Y)
-    YJ = ball_dot_rows(Yb, Ball(Jm, Jr))
+    YJ = ball_dot_rows_exact(Yb, Ball(Jm, Jr), exact_a=True)
     I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
     d = Ball(np.zeros((P, 4, 1)), r[:, :, None])
-    K = (Ball(m[..., None]) - ball_dot_rows(Yb, fb.reshape(P, 4, 1)) + ball_dot_rows(I_YJ, d)).reshape(P, 4)
+    K = (Ball(m[..., None]) - ball_dot_rows_exact(Yb, fb.reshape(P, 4, 1), exact_a=True)
+         + ball_dot_rows(I_YJ, d)).reshape(P, 4)
     hi = np.nextafter(m + r, -np.inf)
     lo = np.nextafter(m - r, np.inf)
     return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
@@ -460,7 +461,7 @@ def _frame_coordinates(Q, V: Ball, frame=None) -> Ball:
     ``Q`` is orthogonal up to rounding).  ``frame``: :func:`_frame_bound` of
     ``Q``, if already computed (it depends on ``Q`` only)."""
     R, e = _frame_bound(Q) if frame is None else frame
-    y = ball_dot_rows(R, V.reshape(V.shape[0], 4, 1)).reshape(V.shape[0], 4)
+    y = ball_dot_rows_exact(R, V.reshape(V.shape[0], 4, 1), exact_a=True).reshape(V.shape[0], 4)
     with np.errstate(all="ignore"):
         extra = np.where(e < 0.5, e * y.mag().max(1) / (1 - e), np.inf)
     return Ball(y.mid, np.nextafter((y.rad + extra[:, None]) * (1 + 4e-16), np.inf))
@@ -469,7 +470,7 @@ def _frame_coordinates(Q, V: Ball, frame=None) -> Ball:
 def _frame_bound(Q):
     """``(Q^T`` as exact balls, ``|I - Q^T Q|_inf`` bounded above) for :func:`_frame_coordinates`."""
     R = Ball(np.swapaxes(Q, 1, 2))
-    E = Ball(np.eye(4)[None]) - ball_dot_rows(R, Ball(Q))
+    E = Ball(np.eye(4)[None]) - ball_dot_rows_exact(R, Ball(Q), exact_a=True, exact_b=True)
     return R, E.mag().sum(2).max(1)
 
 
@@ -544,9 +545,9 @@ def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
     rel = _Kept(Mb, kept)
     fm = rel.values(Ball(m))
     Fm = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
-    slice_row = ball_dot_rows(tb.reshape(-1, 1, 4), Qb).reshape(-1, 4)      # t^T Q, ~ (1, 0, 0, 0)
+    slice_row = ball_dot_rows_exact(tb.reshape(-1, 1, 4), Qb, exact_a=True, exact_b=True).reshape(-1, 4)  # t^T Q
     Yb = Ball(Y)
-    YF = ball_dot_rows(Yb, Fm.reshape(-1, 4, 1)).reshape(-1, 4)
+    YF = ball_dot_rows_exact(Yb, Fm.reshape(-1, 4, 1), exact_a=True).reshape(-1, 4)
     n = t.shape[0]
     done = np.zeros(n, bool)
     # the items still iterating (a tube once proved stays proved, its box fixed): every item's
@@ -558,11 +559,11 @@ def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
         Qa = Q if full else Q[act]
         rx = np.nextafter(np.einsum("pij,pj->pi", np.abs(Qa), ra) * (1 + 1e-12), np.inf)
         Jm, Jr = (rel if full else rel.take(act)).jacobian(Ball(m if full else m[act], rx))  # J over an x-box holding m + Q Y
-        JQ = ball_dot_rows(Ball(Jm, Jr), Qb if full else Qb[act])
+        JQ = ball_dot_rows_exact(Ball(Jm, Jr), Qb if full else Qb[act], exact_b=True)
         sr = slice_row if full else slice_row[act]
         JQ = Ball(np.concatenate([JQ.mid[:, :3], sr.mid[:, None]], 1),
                   np.concatenate([JQ.rad[:, :3], sr.rad[:, None]], 1))
-        YJ = ball_dot_rows(Yb if full else Yb[act], JQ)
+        YJ = ball_dot_rows_exact(Yb if full else Yb[act], JQ, exact_a=True)
         I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
         K = ball_dot_rows(I_YJ, Ball(np.zeros(ra.shape + (1,)), ra[..., None])).reshape(-1, 4) \
             - (YF if full else YF[act])

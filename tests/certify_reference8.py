@@ -1,32 +1,35 @@
 """The certificate's internals as they were before cert8's speed-ups (main 2b3395c: algebra/continuation.py's
 ``follow_chain``, algebra/defect.py's ``_chain_conditioning``, ``_float_inverse``, ``_krawczyk_core``,
-``_krawczyk``, algebra/certificate.py's ``_coefficients``, ``_genericity`` and ``_h_certified_nonzero``),
+``_krawczyk``, ``_krawczyk_balls``, ``_frame_coordinates``, ``_frame_bound``, ``_tube_balls``, algebra/certificate.py's ``_coefficients``, ``_escalate``, ``_genericity`` and ``_h_certified_nonzero``),
 verbatim.
 
 tests/test_certify_identity8.py installs these in place of the current ones and checks that every
 certificate comes out the same, as a dict: the chain conditioning taking the Jacobians the
 continuation evaluated at its points, the Krawczyk preconditioner taking the float Jacobian the test
 evaluated at the same point, and the algebraic veto taking the genericity stage's relations and F, G
-on its box (its four rotations in one batch) change no number and no record.
+on its box (its four rotations in one batch), the ball products skipping the products with an exact
+operand's zero radius, and the arb escalation building each vertex's balls once change no number and no
+record.
 Do not edit: this is the reference.
 """
 # flake8: noqa
 import numpy as np
 
-from algebra.ball64 import Ball
+from algebra.ball64 import Ball, ball_dot_rows
 from algebra.bricard import stack_matrices, submesh_fold_tangents, submesh_relations
-from algebra.certificate import (_NAMED, _Coefficients, _Genericity, _ball_points, _data_precision, _escalate,
-                                 _split_system)
+from algebra.certificate import (_NAMED, _Coefficients, _Genericity, _ball_points, _data_precision, _split_system)
 from algebra.continuation import (STOP_CLOSED, STOP_FOLDED, STOP_MAXITER, STOP_REACHED, STOP_SINGULAR, ChainSamples,
                                   _closed, _corrector, _finite, _gather_kept, _kept_jacobian, _take_kept, batched_pinv,
                                   batched_solve, chain_jacobian, null_vector)
-from algebra.defect import _krawczyk_balls, _chunks, _system_float
+from algebra.defect import _Kept, _chunks, _system_float
 from algebra.domains import BALL64
 from algebra.fold_angles import gather_points
 from algebra.genericity import TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all
 from algebra.records import FloatInput
 from algebra.resultants import res_F, res_G, resultants_FGH
-from algebra.tolerances import (DEGENERATE_ISO_FACTOR, DEGENERATE_SIN, KRAWCZYK_INFLATION, MAX_ESCALATED_SUBMESHES)
+from algebra.tolerances import (DEGENERATE_ISO_FACTOR, DEGENERATE_SIN, ESCALATION_PRECISIONS, KRAWCZYK_INFLATION,
+                                MAX_ESCALATED_SUBMESHES, TUBE_INFLATE, TUBE_ITERATIONS, TUBE_MARGIN)
+from algebra.domains import arb_domain
 from algebra.zero_crossing import CONDITIONS_32, undecided_at_every_precision
 
 def follow_chain(T, psi0, kept, length, max_step=None, min_step=1e-7, fold_margin=0.05,
@@ -297,3 +300,125 @@ def _h_certified_nonzero(inp, co, precision, candidates=None):
         size = np.minimum(size, rel)
     nonzero[cand], margin[cand] = nz_c, np.where(nz_c, size, 0.0)
     return nonzero, margin
+
+
+def _krawczyk_balls(Mb: Ball, kept, m, r, slice_dir, g: Ball, Y):
+    """The ball part of :func:`_krawczyk_core` for a batch of its items
+    (``Y`` given): (inside, K)."""
+    P = m.shape[0]
+    rel = _Kept(Mb, kept)
+    fm = rel.values(Ball(m))
+    fb = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    Jm, Jr = rel.jacobian(Ball(m, r))
+    Jm[:, 3, :] = slice_dir
+    Yb = Ball(Y)
+    YJ = ball_dot_rows(Yb, Ball(Jm, Jr))
+    I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+    d = Ball(np.zeros((P, 4, 1)), r[:, :, None])
+    K = (Ball(m[..., None]) - ball_dot_rows(Yb, fb.reshape(P, 4, 1)) + ball_dot_rows(I_YJ, d)).reshape(P, 4)
+    hi = np.nextafter(m + r, -np.inf)
+    lo = np.nextafter(m - r, np.inf)
+    return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
+
+
+def _frame_coordinates(Q, V: Ball, frame=None) -> Ball:
+    """Enclosure of ``Q^-1 v`` for ``v`` in the balls ``V`` (P, 4): ``Q^T v``
+    widened by ``|E| |Q^T v| / (1 - |E|)``, ``E = I - Q^T Q`` (infinity norms;
+    ``Q`` is orthogonal up to rounding).  ``frame``: :func:`_frame_bound` of
+    ``Q``, if already computed (it depends on ``Q`` only)."""
+    R, e = _frame_bound(Q) if frame is None else frame
+    y = ball_dot_rows(R, V.reshape(V.shape[0], 4, 1)).reshape(V.shape[0], 4)
+    with np.errstate(all="ignore"):
+        extra = np.where(e < 0.5, e * y.mag().max(1) / (1 - e), np.inf)
+    return Ball(y.mid, np.nextafter((y.rad + extra[:, None]) * (1 + 4e-16), np.inf))
+
+
+def _frame_bound(Q):
+    """``(Q^T`` as exact balls, ``|I - Q^T Q|_inf`` bounded above) for :func:`_frame_coordinates`."""
+    R = Ball(np.swapaxes(Q, 1, 2))
+    E = Ball(np.eye(4)[None]) - ball_dot_rows(R, Ball(Q))
+    return R, E.mag().sum(2).max(1)
+
+
+def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
+    """The ball part of :func:`_tube` for a batch of its items (chord ``t``,
+    frame ``Q``, midpoint ``m``, float preconditioner ``Y`` given): ok per item."""
+    tb = Ball(t)
+    sa = (tb * (boxa - Ball(xa))).sum(axis=1)
+    sb = (tb * (boxb - Ball(xa))).sum(axis=1)
+    S = Ball.from_bounds(np.minimum(sa.lower(), sb.lower()), np.maximum(sa.upper(), sb.upper()))
+    g = (tb * (Ball(m) - Ball(xa))).sum(axis=1) - S          # slice residual at m, every offset in S
+    frame = _frame_bound(Q)
+    need = np.maximum(_frame_coordinates(Q, boxa - Ball(m), frame).mag(),
+                      _frame_coordinates(Q, boxb - Ball(m), frame).mag())
+    r = need.copy()                                          # Y holds both point boxes
+    r[:, 0] = np.maximum(r[:, 0], g.mag()) * (1 + TUBE_MARGIN) + 1e-15
+    r[:, 1:] += TUBE_MARGIN * h[:, None]
+    Qb = Ball(Q)
+    rel = _Kept(Mb, kept)
+    fm = rel.values(Ball(m))
+    Fm = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
+    slice_row = ball_dot_rows(tb.reshape(-1, 1, 4), Qb).reshape(-1, 4)      # t^T Q, ~ (1, 0, 0, 0)
+    Yb = Ball(Y)
+    YF = ball_dot_rows(Yb, Fm.reshape(-1, 4, 1)).reshape(-1, 4)
+    n = t.shape[0]
+    done = np.zeros(n, bool)
+    # the items still iterating (a tube once proved stays proved, its box fixed): every item's
+    # iterates are those of iterating all of them, computed for fewer
+    act = np.arange(n)
+    for _ in range(TUBE_ITERATIONS):
+        full = act.size == n
+        ra = r if full else r[act]
+        Qa = Q if full else Q[act]
+        rx = np.nextafter(np.einsum("pij,pj->pi", np.abs(Qa), ra) * (1 + 1e-12), np.inf)
+        Jm, Jr = (rel if full else rel.take(act)).jacobian(Ball(m if full else m[act], rx))  # J over an x-box holding m + Q Y
+        JQ = ball_dot_rows(Ball(Jm, Jr), Qb if full else Qb[act])
+        sr = slice_row if full else slice_row[act]
+        JQ = Ball(np.concatenate([JQ.mid[:, :3], sr.mid[:, None]], 1),
+                  np.concatenate([JQ.rad[:, :3], sr.rad[:, None]], 1))
+        YJ = ball_dot_rows(Yb if full else Yb[act], JQ)
+        I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
+        K = ball_dot_rows(I_YJ, Ball(np.zeros(ra.shape + (1,)), ra[..., None])).reshape(-1, 4) \
+            - (YF if full else YF[act])
+        lim = np.nextafter(ra, -np.inf)
+        inside = (K.upper() < lim).all(1) & (K.lower() > -lim).all(1)
+        done[act[inside]] = True
+        if done.all():
+            break
+        grow = np.maximum(ra, np.nextafter(TUBE_INFLATE * K.mag(), np.inf))   # epsilon-inflation
+        grow[:, 0] = ra[:, 0]
+        r[act[~inside]] = grow[~inside]
+        act = act[~inside]
+    return done
+
+
+def _escalate(P0, Psamples, index, delta, last_only=False):
+    """Recompute the conditions of one submesh in arb at rising precision
+    (coordinates as balls of radius ``delta``).  ``last_only``: at the last precision only, for a
+    submesh whose earlier precisions are proven to leave a condition undecided
+    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer."""
+    import flint
+    out = {}
+    d = float(delta)
+    # the coordinates as arb balls once for both precisions: arb(float, float) is exact in its midpoint and
+    # its radius's upper bound whatever the context's precision (the same balls as built per precision)
+    arb = flint.arb
+    Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
+    QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
+    for prec in (ESCALATION_PRECISIONS[-1:] if last_only else ESCALATION_PRECISIONS):
+        dom = arb_domain(prec)
+        with dom.context():
+            sysa = submesh_relations(dom, Q)
+            Fa, Ga = res_F(sysa.T[0], sysa.T[1]), res_G(sysa.T[2], sysa.T[3])    # the conditions use F and G, not H
+            mc = mesh_conditions(dom, sysa.T, Fa, Ga)
+            samples = [submesh_fold_tangents(dom, Qk) for Qk in QN]
+            sc = [sample_conditions(dom, sysa.T, Fa, Ga, s) for s in samples]
+            pa = property_A(dom, samples)
+        out = {"mesh": {k: int(v[0]) for k, v in mc.items()},
+               "samples": [{k: int(v[0]) for k, v in s.items()} for s in sc],
+               "property_A": int(pa[0]), "prec": prec}
+        undecided = [v for v in out["mesh"].values() if v == UNDECIDED]
+        undecided += [v for s in out["samples"] for v in s.values() if v == UNDECIDED]
+        if out["property_A"] != UNDECIDED and not undecided:
+            break
+    return out

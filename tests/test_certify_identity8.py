@@ -5,7 +5,9 @@ cert8 changed, verbatim, installed in their place): the chain conditioning of al
 the Jacobians that algebra.continuation.follow_chain evaluated at its points, the Krawczyk point test
 taking its own float Jacobian for the preconditioner, and the algebraic veto taking the genericity
 stage's relations and F, G where its box is the genericity stage's (the four rotations' resultants
-in one batch).  On the inputs of tests/test_certify_identity6.py (flexible, rigid, perturbed,
+in one batch), the ball products of the tubes and point tests skipping the products with an exact
+operand's zero radius (algebra.ball64.ball_dot_rows_exact), and the arb escalation building each
+vertex's balls once for all its submeshes.  On the inputs of tests/test_certify_identity6.py (flexible, rigid, perturbed,
 multi-configuration, skew, degenerate; the veto and the arb escalation deciding) and on class-row-like
 nets (Voss, T-net, translational, perturbed flexible ones, a rigid skew one) the whole certificate
 must be identical -- equal as dicts.  The reused arrays are compared with the recomputed ones bit
@@ -29,8 +31,9 @@ import certify_reference8 as ref  # noqa: E402
 import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 
-_DEFECT = ("follow_chain", "_chain_conditioning", "_float_inverse", "_krawczyk_core", "_krawczyk")
-_CERTIFICATE = ("_coefficients", "_genericity", "_h_certified_nonzero")
+_DEFECT = ("follow_chain", "_chain_conditioning", "_float_inverse", "_krawczyk_core", "_krawczyk", "_krawczyk_balls",
+           "_frame_coordinates", "_frame_bound", "_tube_balls")
+_CERTIFICATE = ("_coefficients", "_genericity", "_h_certified_nonzero", "_escalate")
 
 
 def _as_before(monkeypatch):
@@ -201,3 +204,36 @@ def test_veto_box_is_the_genericity_stage_s():
         certificate._box_of_genericity, certificate._setup = orig, orig_setup
     assert taken == [True]
     assert c.algebraic is not None and c.algebraic["rigid_submeshes"] > 0
+
+
+def test_ball_dot_rows_exact_is_ball_dot_rows_bit_for_bit():
+    """Random stacks (4x4, 4x1, 1x4; magnitudes 1e-300 .. 1e300, so products overflow), signed zeros,
+    infinite radii and midpoints, NaN, an operand that is not exact after all: the same bits."""
+    from algebra.ball64 import ball_dot_rows, ball_dot_rows_exact
+    rng = np.random.default_rng(8)
+    n = 0
+    with np.errstate(all="ignore"):
+        for trial in range(300):
+            P = int(rng.integers(1, 40))
+            sa, sb = [((4, 4), (4, 4)), ((4, 4), (4, 1)), ((1, 4), (4, 4))][trial % 3]
+            A = rng.standard_normal((P,) + sa) * 10.0 ** rng.integers(-300, 300, (P, 1, 1))
+            B = rng.standard_normal((P,) + sb) * 10.0 ** rng.integers(-300, 300, (P, 1, 1))
+            Ar = np.abs(rng.standard_normal(A.shape)) * 1e-15 * np.abs(A)
+            Br = np.abs(rng.standard_normal(B.shape)) * 1e-15 * np.abs(B)
+            if trial % 7 == 0:
+                A.flat[0], B.flat[-1] = 0.0, -0.0
+            if trial % 11 == 0:
+                Br.flat[0] = np.inf
+            if trial % 13 == 0:
+                B.flat[0] = np.inf
+            if trial % 17 == 0:
+                A.flat[-1] = np.nan
+            for ea, eb in ((True, False), (False, True), (True, True)):
+                a = Ball(A) if ea else Ball(A, Ar)
+                b = Ball(B) if eb else Ball(B, Br)
+                assert _ball_bits(ball_dot_rows(a, b)) == _ball_bits(ball_dot_rows_exact(a, b, ea, eb))
+                # a wrong hint (a radius that is not zero) is noticed, not trusted
+                assert _ball_bits(ball_dot_rows(Ball(A, Ar), b)) == _ball_bits(
+                    ball_dot_rows_exact(Ball(A, Ar), b, exact_a=True, exact_b=eb))
+                n += 1
+    assert n == 900

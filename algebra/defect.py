@@ -415,15 +415,16 @@ def _krawczyk_balls(Mb: Ball, kept, m, r, slice_dir, g: Ball, Y):
     return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
 
 
-def _krawczyk(Mb: Ball, kept, xt, slice_dir):
+def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None):
     """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
     ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
-    Ball (P, 4)): a unique chain point on the slice in each certified box."""
+    Ball (P, 4)): a unique chain point on the slice in each certified box.
+    ``gathered``: :func:`_gather_float` of ``(Mb.mid, kept)``, if the caller took it."""
     P = xt.shape[0]
     ok = np.zeros(P, bool)
     box = Ball(xt.copy(), np.full((P, 4), np.inf))
     scale = 1.0 + np.abs(xt).max(1)
-    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt)
+    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt, gathered)
     with np.errstate(all="ignore"):
         newton = np.abs(batched_solve(J0, f0)).max(1)
     for factor in KRAWCZYK_INFLATION:
@@ -589,7 +590,7 @@ def _chain_point(Mb: Ball, kept, x0, slice_dir):
         with np.errstate(all="ignore"):
             dx = batched_solve(J, f)
         x = x - np.where(np.isfinite(dx), dx, 0.0)
-    ok, box = _krawczyk(Mb, kept, x, slice_dir)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir, gathered)
     return x, ok, box
 
 

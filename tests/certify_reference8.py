@@ -1,6 +1,6 @@
 """The certificate's internals as they were before cert8's speed-ups (main 2b3395c: algebra/continuation.py's
 ``follow_chain``, algebra/defect.py's ``_chain_conditioning``, ``_float_inverse``, ``_krawczyk_core``,
-``_krawczyk``, ``_krawczyk_balls``, ``_frame_coordinates``, ``_frame_bound``, ``_tube_balls``, algebra/certificate.py's ``_coefficients``, ``_escalate``, ``_genericity`` and ``_h_certified_nonzero``),
+``_krawczyk``, ``_chain_point``, ``_krawczyk_balls``, ``_frame_coordinates``, ``_frame_bound``, ``_tube_balls``, algebra/certificate.py's ``_coefficients``, ``_escalate``, ``_genericity`` and ``_h_certified_nonzero``),
 verbatim.
 
 tests/test_certify_identity8.py installs these in place of the current ones and checks that every
@@ -21,7 +21,7 @@ from algebra.certificate import (_NAMED, _Coefficients, _Genericity, _ball_point
 from algebra.continuation import (STOP_CLOSED, STOP_FOLDED, STOP_MAXITER, STOP_REACHED, STOP_SINGULAR, ChainSamples,
                                   _closed, _corrector, _finite, _gather_kept, _kept_jacobian, _take_kept, batched_pinv,
                                   batched_solve, chain_jacobian, null_vector)
-from algebra.defect import _Kept, _chunks, _system_float
+from algebra.defect import _Kept, _chunks, _gather_float, _system_float
 from algebra.domains import BALL64
 from algebra.fold_angles import gather_points
 from algebra.genericity import TRUE, UNDECIDED, mesh_conditions, property_A, sample_conditions, tri_all
@@ -422,3 +422,17 @@ def _escalate(P0, Psamples, index, delta, last_only=False):
         if out["property_A"] != UNDECIDED and not undecided:
             break
     return out
+
+
+def _chain_point(Mb: Ball, kept, x0, slice_dir):
+    """Float chain point on the slice through ``x0`` with normal ``slice_dir``
+    (Newton), and its point certificate: (x, ok, box)."""
+    x = x0.copy()
+    gathered = _gather_float(Mb.mid, kept)
+    for _ in range(4):
+        f, J = _system_float(Mb.mid, kept, x, slice_dir, x0, gathered)
+        with np.errstate(all="ignore"):
+            dx = batched_solve(J, f)
+        x = x - np.where(np.isfinite(dx), dx, 0.0)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir)
+    return x, ok, box

@@ -3,7 +3,7 @@
 The current certificate against the one of main 2b3395c (tests/certify_reference8.py: the functions
 cert8 changed, verbatim, installed in their place): the chain conditioning of algebra.defect taking
 the Jacobians that algebra.continuation.follow_chain evaluated at its points, the Krawczyk point test
-taking its own float Jacobian for the preconditioner, and the algebraic veto taking the genericity
+taking its own float Jacobian for the preconditioner (and the chain point's gathered coefficients), and the algebraic veto taking the genericity
 stage's relations and F, G where its box is the genericity stage's (the four rotations' resultants
 in one batch), the ball products of the tubes and point tests skipping the products with an exact
 operand's zero radius (algebra.ball64.ball_dot_rows_exact), and the arb escalation building each
@@ -31,8 +31,8 @@ import certify_reference8 as ref  # noqa: E402
 import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 
-_DEFECT = ("follow_chain", "_chain_conditioning", "_float_inverse", "_krawczyk_core", "_krawczyk", "_krawczyk_balls",
-           "_frame_coordinates", "_frame_bound", "_tube_balls")
+_DEFECT = ("follow_chain", "_chain_conditioning", "_float_inverse", "_krawczyk_core", "_krawczyk", "_chain_point",
+           "_krawczyk_balls", "_frame_coordinates", "_frame_bound", "_tube_balls")
 _CERTIFICATE = ("_coefficients", "_genericity", "_h_certified_nonzero", "_escalate")
 
 

@@ -22,6 +22,11 @@ best of ``--repeat`` calls after one warm-up call in one process.  With
 alternating (``--rounds`` rounds, each a fresh process per tree; per size the
 least CPU over all rounds), so both see the same load; verdicts and defects are
 printed beside the times.
+
+``--sizes --calls FILE`` (cert8): instead of :data:`SIZES`, the certify calls a
+route really made, as ``benchmarks/certify_reuse.py --rows ... --save FILE``
+pickled them (e.g. the class rows 17c / 18c / 23r / 16d and 17a: the refined
+meshes those routes certify), each labelled by its row, call, N and vertices.
 """
 from __future__ import annotations
 
@@ -66,15 +71,36 @@ SIZES = (("3x3 faces (4x4 vertices), N = 4", "translational_net", 3, 4),
          ("21x21 vertices, N = 5", "translational_net", 20, 5))
 
 
-def _sizes(tree: str, repeat: int) -> list:
-    """In this process: per size of :data:`SIZES` the least CPU / wall of ``repeat`` calls after a warm-up."""
+def _size_calls(calls_file):
+    """``[(label, thunk-maker)]``: :data:`SIZES`, or the captured calls of ``calls_file``
+    (``certify_reuse.py --save``: ``{row: [(args, kwargs, cpu)]}``)."""
+    if calls_file is None:
+        import numeric.catalog as cat
+        out = []
+        for label, name, rows, n in SIZES:
+            q = cat.get(name, rows=rows, cols=rows, seed=3, n_positions=n)
+            out.append((label, (q.positions, q.faces, q.grid_shape), {"velocities": q.velocities}))
+        return out
+    import pickle
+    with open(calls_file, "rb") as fh:
+        calls = pickle.load(fh)
+    out = []
+    for row, cs in calls.items():
+        for i, (a, k, _cpu) in enumerate(cs):
+            P = a[0]
+            label = f"{row} call {i + 1} (N = {P.shape[0]}, {P.shape[1]} vertices)"
+            out.append((label, a, k))
+    return out
+
+
+def _sizes(tree: str, repeat: int, calls_file=None) -> list:
+    """In this process: per size of :data:`SIZES` (or per captured call of ``calls_file``) the least
+    CPU / wall of ``repeat`` calls after a warm-up."""
     _common.use_tree(tree)
-    import numeric.catalog as cat
     from algebra.certificate import certify_sequence
     out = []
-    for label, name, rows, n in SIZES:
-        q = cat.get(name, rows=rows, cols=rows, seed=3, n_positions=n)
-        call = lambda: certify_sequence(q.positions, q.faces, q.grid_shape, velocities=q.velocities)
+    for label, a, k in _size_calls(calls_file):
+        call = lambda: certify_sequence(*a, **k)
         call()
         c, wall, cpu = _common.best_of(call, repeat)
         out.append({"label": label, "cpu": cpu, "wall": wall, "verdict": f"{c.verdict} ({c.proof})",
@@ -90,13 +116,16 @@ def _run_sizes(args, tree):
     for _ in range(args.rounds):
         for name, t in trees:
             cmd = [sys.executable, __file__, "--tree", t, "--repeat", str(args.repeat), "--sizes-child"]
+            if args.calls:
+                cmd += ["--calls", str(Path(args.calls).resolve())]
             res = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
             for r in res:
                 k = (name, r["label"])
                 if k not in best or r["cpu"] < best[k]["cpu"]:
                     best[k] = r
     extra = [f"{name}: numeric/algebra of commit {_common.commit(t)} ({t})" for name, t in trees]
-    print(_common.header("certify_sequence at Table 1's row sizes, CPU ms per call", repeat=args.repeat,
+    print(_common.header("certify_sequence at Table 1's row sizes, CPU ms per call" if not args.calls else
+                         f"certify_sequence on the calls captured in {args.calls}, CPU ms per call", repeat=args.repeat,
                          extra=extra + [f"{args.rounds} alternating rounds", f"load at the start {load0:.1f}",
                                         f"load at the end {os.getloadavg()[0]:.1f}"]) + "\n")
     hdr = ["size", "submeshes"]
@@ -107,7 +136,7 @@ def _run_sizes(args, tree):
     for name, _t in trees:
         hdr += [f"{name} verdict", f"{name} defect"]
     rows = []
-    for label, *_ in SIZES:
+    for label in dict.fromkeys(lbl for _name, lbl in best):
         b = [best[(name, label)] for name, _t in trees]
         row = [label, str(b[-1]["submeshes"])] + [f"{x['cpu'] * 1e3:.1f}" for x in b]
         if args.before:
@@ -138,11 +167,17 @@ def main():
     ap.add_argument("--sizes", action="store_true", help="the certificate at Table 1's row sizes (SIZES)")
     ap.add_argument("--before", help="with --sizes: another checkout, run alternating with --tree")
     ap.add_argument("--rounds", type=int, default=3, help="with --sizes: alternating rounds")
+    ap.add_argument("--calls", help="with --sizes: the captured calls of benchmarks/certify_reuse.py --save FILE "
+                                    "instead of SIZES")
     ap.add_argument("--sizes-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.calls and not args.sizes:
+        ap.error("--calls needs --sizes")
+    if args.calls and not Path(args.calls).is_file():
+        ap.error(f"--calls: no such file {args.calls}")
     tree = str(Path(args.tree).resolve())
     if args.sizes_child:
-        print(json.dumps(_sizes(tree, args.repeat)))
+        print(json.dumps(_sizes(tree, args.repeat, args.calls)))
         return
     if args.sizes:
         _run_sizes(args, tree)

@@ -171,7 +171,7 @@ def main():
                                     "instead of SIZES")
     ap.add_argument("--sizes-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
-    if args.calls and not args.sizes:
+    if args.calls and not (args.sizes or args.sizes_child):
         ap.error("--calls needs --sizes")
     if args.calls and not Path(args.calls).is_file():
         ap.error(f"--calls: no such file {args.calls}")

@@ -140,7 +140,7 @@ from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_co
                          tri_name)
 from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
-from .resultants import res_F, res_G, res_H, resultants_FGH
+from .resultants import Resultants, res_F, res_G, res_H, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_mesh_sequence, find_submeshes
 from .zero_crossing import CONDITIONS_32, undecided_at_every_precision
@@ -351,7 +351,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     checks = _bricard_check(inp, co)
     clock.tick("bricard")
     prog(1, 5, "resultants F, G, H")
-    h_report = _h_report(resultants_FGH(co.relations, BALL64))
+    h_report = _h_report(_point_resultants(co))
     clock.tick("resultants")
     prog(2, 5, "genericity and property (A)")
     gen = _genericity(inp, co, opts)
@@ -455,7 +455,8 @@ class _Coefficients:
     elementwise, so a stack of the two radii gives each the balls of its own
     call, bit for bit).  ``resultants_data``: ``(F, G)`` of ``relations_data`` (``res_F(T1, T2)``,
     ``res_G(T3, T4)``), for the genericity stage and the algebraic veto's box where its radius is
-    ``delta`` (:func:`_h_certified_nonzero`)."""
+    ``delta`` (:func:`_h_certified_nonzero`); ``resultants_point``: ``(F, G)`` of ``relations`` (the
+    resultants stage's), computed in the same call."""
 
     anchor: int
     psi: np.ndarray
@@ -469,6 +470,7 @@ class _Coefficients:
     delta: float
     relations_data: tuple
     resultants_data: tuple = None
+    resultants_point: tuple = None
 
 
 def _split_system(sys2):
@@ -478,6 +480,12 @@ def _split_system(sys2):
             return Ball._new(x.mid[i], x.rad[i])      # the stacked call's results, as the separate call's
         return tuple(part(y, i) for y in x)
     return [part(sys2.T, i) for i in range(2)], [part(sys2.sectors, i) for i in range(2)]
+
+
+def _split_stacked(x):
+    """The two halves (leading axis 0 and 1) of a nested 5x5 list of Balls computed on the stack of
+    :func:`_coefficients` (F or G of both radii at once)."""
+    return [[[Ball._new(c.mid[i], c.rad[i]) for c in row] for row in x] for i in range(2)]
 
 
 def _data_precision(inp: FloatInput, anchor: int, opts):
@@ -502,14 +510,26 @@ def _coefficients(inp: FloatInput, opts) -> _Coefficients:
     # the anchor's coordinates as exact balls and as balls of radius delta (genericity), stacked: (2, nS)
     Q2 = [tuple(Ball(np.stack([c.mid[anchor]] * 2), np.stack([c.rad[anchor], np.full(c.mid[anchor].shape, delta)]))
                 for c in q) for q in QbN]
-    (T0, Tn), (sec0, _) = _split_system(submesh_relations(BALL64, Q2))
+    sys2 = submesh_relations(BALL64, Q2)
+    (T0, Tn), (sec0, _) = _split_system(sys2)
+    # F and G of both halves in one call (elementwise over the stack: each half's own bits)
+    (F0, Fn), (G0, Gn) = _split_stacked(res_F(sys2.T[0], sys2.T[1])), _split_stacked(res_G(sys2.T[2], sys2.T[3]))
     Tb = stack_matrices(T0)                          # Ball (nS, 4, 3, 3)
     # degenerate vertex stars: a sector angle of (nearly) 0 or pi makes two edges collinear, a face can then
     # turn about a straight hinge without changing any central fold, and the vertex relations miss it
     sins = np.stack([np.abs(sec0[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
     deg_thr = max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(inp.iso.E_max, opts.iso_tol))
-    FGn = (res_F(Tn[0], Tn[1]), res_G(Tn[2], Tn[3]))
-    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn, FGn)
+    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn,
+                         (Fn, Gn), (F0, G0))
+
+
+def _point_resultants(co):
+    """F, G, H of the anchor's relations (``resultants_FGH(co.relations)``), F and G taken from
+    ``co.resultants_point`` where the coefficients stage computed them."""
+    FG = getattr(co, "resultants_point", None)
+    if FG is None:
+        return resultants_FGH(co.relations, BALL64)
+    return Resultants(FG[0], FG[1], res_H(*FG))
 
 
 def _bricard_check(inp: FloatInput, co: _Coefficients):

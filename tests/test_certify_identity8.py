@@ -237,3 +237,22 @@ def test_ball_dot_rows_exact_is_ball_dot_rows_bit_for_bit():
                     ball_dot_rows_exact(Ball(A, Ar), b, exact_a=True, exact_b=eb))
                 n += 1
     assert n == 900
+
+
+@pytest.mark.parametrize("key", ["voss 8x8 N=3 seed 11", "t_net 5x5 N=3 +1e-5 at 1e-4", "rigid skew 5x5 rigid motions N=3"])
+def test_coefficients_stage_resultants_are_the_separate_ones(key):
+    """F and G of the anchor's exact relations and of its relations at the data's radius, computed on their
+    stack in one call, are ``res_F`` / ``res_G`` of each half, bit for bit (and H from them is
+    ``resultants_FGH``'s)."""
+    (P, F, gs, V), tol = EXTRA[key]()
+    inp = certificate._setup(P, F, gs, V, None, certificate.CertifyOptions(tol=tol))
+    co = certificate._coefficients(inp, certificate.CertifyOptions(tol=tol))
+
+    def nested_bits(x):
+        return [[_ball_bits(c) for c in row] for row in x]
+
+    for T, FG in ((co.relations, co.resultants_point), (co.relations_data, co.resultants_data)):
+        assert nested_bits(certificate.res_F(T[0], T[1])) == nested_bits(FG[0])
+        assert nested_bits(certificate.res_G(T[2], T[3])) == nested_bits(FG[1])
+    H_old = certificate.resultants_FGH(co.relations, certificate.BALL64).H
+    assert [_ball_bits(h) for h in H_old] == [_ball_bits(h) for h in certificate._point_resultants(co).H]

@@ -140,7 +140,7 @@ from .genericity import (TRUE, UNDECIDED, mesh_conditions, property_A, sample_co
                          tri_name)
 from .isometry import face_planarity, isometry_errors
 from .records import Certificate, CertifyOptions, FloatInput, SubmeshCertificate
-from .resultants import res_F, res_G, resultants_FGH
+from .resultants import Resultants, res_F, res_G, res_H, resultants_FGH
 from .strips import certify_strip
 from .submeshes import as_real_array, check_mesh_sequence, find_submeshes
 from .zero_crossing import CONDITIONS_32, undecided_at_every_precision
@@ -184,19 +184,43 @@ _NAMED = {"A22": (0, 2, 2), "B22": (1, 2, 2), "C22": (2, 2, 2), "D22": (3, 2, 2)
           "A20": (0, 2, 0), "A00": (0, 0, 0)}
 
 
-def _escalate(P0, Psamples, index, delta, last_only=False):
+class _ArbPoints:
+    """The coordinates of the anchor ``P0`` (nV, 3) and of every position ``Psamples`` (N, nV, 3) as arb
+    balls of radius ``delta``, built once per vertex for all the submeshes escalated (a vertex lies in up
+    to nine of them): ``arb(float, float)`` is exact in its midpoint and its radius's upper bound whatever
+    the context's precision, so these are the balls each submesh built for itself before."""
+
+    def __init__(self, P0, Psamples, delta):
+        import flint
+        self._arb, self._d = flint.arb, float(delta)
+        self._P0, self._PS = np.asarray(P0), np.asarray(Psamples)
+        self._anchor, self._samples = {}, {}
+
+    def _point(self, cache, key, xyz):
+        q = cache.get(key)
+        if q is None:
+            arb, d = self._arb, self._d
+            q = cache[key] = tuple(arb(x, d) for x in xyz)
+        return q
+
+    def submesh(self, index):
+        """``(Q, QN)``: the submesh's 16 anchor points and its 16 points at each position (tuples of 3 arbs)."""
+        idx = [int(v) for v in np.asarray(index)]
+        A, S = self._P0[idx].tolist(), self._PS[:, idx].tolist()
+        Q = [self._point(self._anchor, v, A[i]) for i, v in enumerate(idx)]
+        QN = [[self._point(self._samples, (k, v), X[i]) for i, v in enumerate(idx)] for k, X in enumerate(S)]
+        return Q, QN
+
+
+def _escalate(P0, Psamples, index, delta, last_only=False, points=None):
     """Recompute the conditions of one submesh in arb at rising precision
     (coordinates as balls of radius ``delta``).  ``last_only``: at the last precision only, for a
     submesh whose earlier precisions are proven to leave a condition undecided
-    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer."""
-    import flint
+    (``algebra.zero_crossing``), so that they would run on to the last one: the same answer.
+    ``points``: an :class:`_ArbPoints` of ``(P0, Psamples, delta)`` shared by the submeshes escalated."""
     out = {}
-    d = float(delta)
-    # the coordinates as arb balls once for both precisions: arb(float, float) is exact in its midpoint and
-    # its radius's upper bound whatever the context's precision (the same balls as built per precision)
-    arb = flint.arb
-    Q = [tuple(arb(x, d) for x in q) for q in np.asarray(P0)[np.asarray(index)].tolist()]            # 16 x 3
-    QN = [[tuple(arb(x, d) for x in q) for q in X] for X in np.asarray(Psamples)[:, np.asarray(index)].tolist()]
+    # the coordinates as arb balls once for both precisions (and, through ``points``, for every submesh)
+    Q, QN = (_ArbPoints(P0, Psamples, delta) if points is None else points).submesh(index)      # 16 x 3, N x 16 x 3
     for prec in (ESCALATION_PRECISIONS[-1:] if last_only else ESCALATION_PRECISIONS):
         dom = arb_domain(prec)
         with dom.context():
@@ -327,7 +351,7 @@ def _certify_sequence(positions, faces, grid_shape, velocities, accelerations, o
     checks = _bricard_check(inp, co)
     clock.tick("bricard")
     prog(1, 5, "resultants F, G, H")
-    h_report = _h_report(resultants_FGH(co.relations, BALL64))
+    h_report = _h_report(_point_resultants(co))
     clock.tick("resultants")
     prog(2, 5, "genericity and property (A)")
     gen = _genericity(inp, co, opts)
@@ -429,7 +453,10 @@ class _Coefficients:
     and T1..T4 of the anchor with its coordinates as balls of radius ``delta``
     (computed in one call with ``relations``: every ball operation is
     elementwise, so a stack of the two radii gives each the balls of its own
-    call, bit for bit)."""
+    call, bit for bit).  ``resultants_data``: ``(F, G)`` of ``relations_data`` (``res_F(T1, T2)``,
+    ``res_G(T3, T4)``), for the genericity stage and the algebraic veto's box where its radius is
+    ``delta`` (:func:`_h_certified_nonzero`); ``resultants_point``: ``(F, G)`` of ``relations`` (the
+    resultants stage's), computed in the same call."""
 
     anchor: int
     psi: np.ndarray
@@ -442,6 +469,8 @@ class _Coefficients:
     data_tol: float
     delta: float
     relations_data: tuple
+    resultants_data: tuple = None
+    resultants_point: tuple = None
 
 
 def _split_system(sys2):
@@ -451,6 +480,12 @@ def _split_system(sys2):
             return Ball._new(x.mid[i], x.rad[i])      # the stacked call's results, as the separate call's
         return tuple(part(y, i) for y in x)
     return [part(sys2.T, i) for i in range(2)], [part(sys2.sectors, i) for i in range(2)]
+
+
+def _split_stacked(x):
+    """The two halves (leading axis 0 and 1) of a nested 5x5 list of Balls computed on the stack of
+    :func:`_coefficients` (F or G of both radii at once)."""
+    return [[[Ball._new(c.mid[i], c.rad[i]) for c in row] for row in x] for i in range(2)]
 
 
 def _data_precision(inp: FloatInput, anchor: int, opts):
@@ -475,13 +510,26 @@ def _coefficients(inp: FloatInput, opts) -> _Coefficients:
     # the anchor's coordinates as exact balls and as balls of radius delta (genericity), stacked: (2, nS)
     Q2 = [tuple(Ball(np.stack([c.mid[anchor]] * 2), np.stack([c.rad[anchor], np.full(c.mid[anchor].shape, delta)]))
                 for c in q) for q in QbN]
-    (T0, Tn), (sec0, _) = _split_system(submesh_relations(BALL64, Q2))
+    sys2 = submesh_relations(BALL64, Q2)
+    (T0, Tn), (sec0, _) = _split_system(sys2)
+    # F and G of both halves in one call (elementwise over the stack: each half's own bits)
+    (F0, Fn), (G0, Gn) = _split_stacked(res_F(sys2.T[0], sys2.T[1])), _split_stacked(res_G(sys2.T[2], sys2.T[3]))
     Tb = stack_matrices(T0)                          # Ball (nS, 4, 3, 3)
     # degenerate vertex stars: a sector angle of (nearly) 0 or pi makes two edges collinear, a face can then
     # turn about a straight hinge without changing any central fold, and the vertex relations miss it
     sins = np.stack([np.abs(sec0[k][m][1].mid) for k in range(4) for m in range(4)])   # (16, nS)
     deg_thr = max(DEGENERATE_SIN, DEGENERATE_ISO_FACTOR * min(inp.iso.E_max, opts.iso_tol))
-    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn)
+    return _Coefficients(anchor, psi, tanb, T0, Tb, sins, deg_thr, sins.min(0) < deg_thr, dtol, delta, Tn,
+                         (Fn, Gn), (F0, G0))
+
+
+def _point_resultants(co):
+    """F, G, H of the anchor's relations (``resultants_FGH(co.relations)``), F and G taken from
+    ``co.resultants_point`` where the coefficients stage computed them."""
+    FG = getattr(co, "resultants_point", None)
+    if FG is None:
+        return resultants_FGH(co.relations, BALL64)
+    return Resultants(FG[0], FG[1], res_H(*FG))
 
 
 def _bricard_check(inp: FloatInput, co: _Coefficients):
@@ -528,8 +576,7 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     P, sub, N, anchor = inp.P, inp.sub, inp.n_positions, co.anchor
     dtol, delta, Tn = co.data_tol, co.delta, co.relations_data
     Pn = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(P, sub.index)]
-    Fn = res_F(Tn[0], Tn[1])
-    Gn = res_G(Tn[2], Tn[3])
+    Fn, Gn = co.resultants_data
     tann = submesh_fold_tangents(BALL64, Pn)
     mc = mesh_conditions(BALL64, Tn, Fn, Gn)
     samples = [tuple(Ball(t.mid[k], t.rad[k]) for t in tann) for k in range(N)]
@@ -551,8 +598,9 @@ def _genericity(inp: FloatInput, co: _Coefficients, opts) -> _Genericity:
     last_only = np.zeros(retried.size, bool)
     if cand.any():
         last_only[cand] = undecided_at_every_precision(P[anchor], sub.index[retried[cand]], delta)
+    points = _ArbPoints(P[anchor], P, delta) if retried.size else None
     for b, lo in zip(retried, last_only):
-        e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo))
+        e = _escalate(P[anchor], P, sub.index[b], delta, last_only=bool(lo), points=points)
         escalated += 1
         for k, v in e["mesh"].items():
             mesh_cond[k][b] = v
@@ -737,6 +785,48 @@ def _veto_precision(inp, opts) -> float:
     return VETO_TOL_FACTOR * opts.tol
 
 
+def _take_raw(x, idx):
+    """Items ``idx`` of every Ball in a nested tuple/list of Balls, as the results of the operations
+    that computed them on those items alone (``Ball._new``: no normalisation of non-finite values)."""
+    if isinstance(x, Ball):
+        return Ball._new(x.mid[..., idx], x.rad[..., idx]) if x.ndim else x
+    if isinstance(x, (list, tuple)):
+        return [_take_raw(y, idx) for y in x]
+    return x
+
+
+def _side_by_side(rels):
+    """One relation (nested 3x3) whose balls are the balls of ``rels`` (each nested 3x3 of Balls over the same
+    items) concatenated along the items, in order."""
+    n = max(int(np.size(rels[0][i][j].mid)) for i in range(3) for j in range(3))
+
+    def items(b):
+        return np.broadcast_to(b.mid, (n,)), np.broadcast_to(b.rad, (n,))
+    out = []
+    for i in range(3):
+        row = []
+        for j in range(3):
+            parts = [items(M[i][j]) for M in rels]
+            row.append(Ball._new(np.concatenate([m for m, _ in parts]), np.concatenate([r for _, r in parts])))
+        out.append(row)
+    return out
+
+
+def _box_of_genericity(co, delta, cand):
+    """``(T, (F, G))`` of the algebraic veto's box on the submeshes ``cand`` when its radius ``delta`` is
+    the genericity stage's (``co.delta``; the usual case: both are ``max(1e-12, E_max)`` x the anchor's
+    mean edge length): T1..T4 are then ``co.relations_data`` on those submeshes and ``F``, ``G`` of the
+    first rotation ``co.resultants_data`` -- every ball operation is elementwise over the submeshes, so
+    the items of the whole batch's balls are those of computing them for the candidates alone, bit
+    for bit (tests/test_certify_identity8.py).  None otherwise (the veto computes them itself)."""
+    FG = getattr(co, "resultants_data", None)
+    if FG is None or not (delta == co.delta):
+        return None
+    idx = np.flatnonzero(cand)
+    T = [_take_raw(t, idx) for t in co.relations_data]
+    return T, (_take_raw(FG[0], idx), _take_raw(FG[1], idx))
+
+
 def _h_certified_nonzero(inp, co, precision, candidates=None):
     """Per submesh, on the box of every mesh whose anchor coordinates lie within ``precision`` x (mean
     edge length) of the data's: ``(nonzero (nS,) bool, margin (nS,))``.  ``nonzero``: for each of the
@@ -754,13 +844,24 @@ def _h_certified_nonzero(inp, co, precision, candidates=None):
     X = P[co.anchor]
     elen = np.linalg.norm(X[F] - X[np.roll(F, -1, axis=1)], axis=2).mean()
     delta = precision * elen
-    Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index[cand])]
-    Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
-    T = list(submesh_relations(BALL64, Pb0).T)
-    nz_c = np.ones(int(cand.sum()), bool)
-    size = np.full(int(cand.sum()), np.inf)
-    for k in range(4):                     # [T1..T4] rotated by k: H ends in v, u, w, z in turn
-        H = resultants_FGH(tuple(T[k:] + T[:k]), BALL64).H
+    shared = _box_of_genericity(co, delta, cand)
+    if shared is None:
+        Pb = [tuple(Ball(c, np.full(c.shape, delta)) for c in q) for q in gather_points(X[None], sub.index[cand])]
+        Pb0 = [tuple(Ball(c.mid[0], c.rad[0]) for c in q) for q in Pb]
+        T = list(submesh_relations(BALL64, Pb0).T)
+        FG0 = None
+    else:
+        T, FG0 = shared
+    nc = int(cand.sum())
+    nz_c = np.ones(nc, bool)
+    size = np.full(nc, np.inf)
+    # [T1..T4] rotated by k: H ends in v, u, w, z in turn.  The rotations not taken from the genericity stage
+    # as one batch (the rotations' relations side by side along the submeshes: elementwise ball operations, so
+    # each rotation's balls are those of its own call, bit for bit; one call instead of four)
+    rot = [k for k in range(4) if not (k == 0 and FG0 is not None)]
+    H_rot = resultants_FGH(tuple(_side_by_side([T[(r + k) % 4] for k in rot]) for r in range(4)), BALL64).H
+    for q in range(4):
+        H = _take_raw(H_rot, slice(q * nc, (q + 1) * nc)) if q < len(rot) else res_H(*FG0)
         migs = np.stack([h.mig() for h in H])            # (33, nS)
         mags = np.stack([h.mag() for h in H])
         nz = (migs > 0).any(0)

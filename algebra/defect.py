@@ -175,7 +175,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ball64 import Ball, ball_dot_rows
+from .ball64 import Ball, ball_dot_rows, ball_dot_rows_exact
 from .bricard import X_VAR, Y_VAR, _nested, evaluate_relation, poly_basis, relation_form
 from .domains import BALL64
 from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
@@ -359,9 +359,11 @@ class _Kept:
         return Jm, Jr
 
 
-def _float_inverse(Mf, kept, m, slice_dir):
-    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner)."""
-    _, J0 = _system_float(Mf, kept, m, slice_dir, m)
+def _float_inverse(Mf, kept, m, slice_dir, J0=None):
+    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner).  ``J0``: that
+    Jacobian (``_system_float(Mf, kept, m, slice_dir, m)[1]``), if the caller has it already."""
+    if J0 is None:
+        _, J0 = _system_float(Mf, kept, m, slice_dir, m)
     with np.errstate(all="ignore"):
         J0 = np.where(np.isfinite(J0), J0, 0.0)
         try:
@@ -371,7 +373,7 @@ def _float_inverse(Mf, kept, m, slice_dir):
     return np.where(np.isfinite(Y), Y, 0.0)
 
 
-def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None):
     """One Krawczyk test of the kept relations plus the slice
     ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
 
@@ -381,9 +383,10 @@ def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball):
     ``K = m - Y F(m) + (I - Y J(X)) (X - m)``; ``K`` inside the interior of
     ``X`` proves, for every slice offset in ``g``, exactly one solution in
     ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
-    1983).  Returns (inside (P,), K Ball (P, 4))."""
+    1983).  ``J0``: the float Jacobian of the system at ``m``, if the caller has it (else computed).
+    Returns (inside (P,), K Ball (P, 4))."""
     P = m.shape[0]
-    Y = _float_inverse(Mb.mid, kept, m, slice_dir)      # (for the whole batch: a singular item's fallback)
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir, J0)  # (for the whole batch: a singular item's fallback)
     inside = np.zeros(P, bool)
     Km, Kr = np.empty((P, 4)), np.empty((P, 4))
     for c in _chunks(P):
@@ -402,24 +405,26 @@ def _krawczyk_balls(Mb: Ball, kept, m, r, slice_dir, g: Ball, Y):
     Jm, Jr = rel.jacobian(Ball(m, r))
     Jm[:, 3, :] = slice_dir
     Yb = Ball(Y)
-    YJ = ball_dot_rows(Yb, Ball(Jm, Jr))
+    YJ = ball_dot_rows_exact(Yb, Ball(Jm, Jr), exact_a=True)
     I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
     d = Ball(np.zeros((P, 4, 1)), r[:, :, None])
-    K = (Ball(m[..., None]) - ball_dot_rows(Yb, fb.reshape(P, 4, 1)) + ball_dot_rows(I_YJ, d)).reshape(P, 4)
+    K = (Ball(m[..., None]) - ball_dot_rows_exact(Yb, fb.reshape(P, 4, 1), exact_a=True)
+         + ball_dot_rows(I_YJ, d)).reshape(P, 4)
     hi = np.nextafter(m + r, -np.inf)
     lo = np.nextafter(m - r, np.inf)
     return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
 
 
-def _krawczyk(Mb: Ball, kept, xt, slice_dir):
+def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None):
     """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
     ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
-    Ball (P, 4)): a unique chain point on the slice in each certified box."""
+    Ball (P, 4)): a unique chain point on the slice in each certified box.
+    ``gathered``: :func:`_gather_float` of ``(Mb.mid, kept)``, if the caller took it."""
     P = xt.shape[0]
     ok = np.zeros(P, bool)
     box = Ball(xt.copy(), np.full((P, 4), np.inf))
     scale = 1.0 + np.abs(xt).max(1)
-    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt)
+    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt, gathered)
     with np.errstate(all="ignore"):
         newton = np.abs(batched_solve(J0, f0)).max(1)
     for factor in KRAWCZYK_INFLATION:
@@ -428,8 +433,9 @@ def _krawczyk(Mb: Ball, kept, xt, slice_dir):
             break
         r = np.maximum(factor * newton[idx], 1e-13 * factor * scale[idx])
         r = np.minimum(r, 1e-3 * scale[idx])
+        # J0[idx]: the Jacobian at xt[idx] (elementwise: the rows of evaluating it for those items)
         inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
-                                   Ball(np.zeros(idx.size)))
+                                   Ball(np.zeros(idx.size)), J0[idx])
         good = idx[inside]
         ok[good] = True
         box.mid[good] = K.mid[inside]
@@ -456,7 +462,7 @@ def _frame_coordinates(Q, V: Ball, frame=None) -> Ball:
     ``Q`` is orthogonal up to rounding).  ``frame``: :func:`_frame_bound` of
     ``Q``, if already computed (it depends on ``Q`` only)."""
     R, e = _frame_bound(Q) if frame is None else frame
-    y = ball_dot_rows(R, V.reshape(V.shape[0], 4, 1)).reshape(V.shape[0], 4)
+    y = ball_dot_rows_exact(R, V.reshape(V.shape[0], 4, 1), exact_a=True).reshape(V.shape[0], 4)
     with np.errstate(all="ignore"):
         extra = np.where(e < 0.5, e * y.mag().max(1) / (1 - e), np.inf)
     return Ball(y.mid, np.nextafter((y.rad + extra[:, None]) * (1 + 4e-16), np.inf))
@@ -465,7 +471,7 @@ def _frame_coordinates(Q, V: Ball, frame=None) -> Ball:
 def _frame_bound(Q):
     """``(Q^T`` as exact balls, ``|I - Q^T Q|_inf`` bounded above) for :func:`_frame_coordinates`."""
     R = Ball(np.swapaxes(Q, 1, 2))
-    E = Ball(np.eye(4)[None]) - ball_dot_rows(R, Ball(Q))
+    E = Ball(np.eye(4)[None]) - ball_dot_rows_exact(R, Ball(Q), exact_a=True, exact_b=True)
     return R, E.mag().sum(2).max(1)
 
 
@@ -540,9 +546,9 @@ def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
     rel = _Kept(Mb, kept)
     fm = rel.values(Ball(m))
     Fm = Ball(np.concatenate([fm.mid, g.mid[:, None]], 1), np.concatenate([fm.rad, g.rad[:, None]], 1))
-    slice_row = ball_dot_rows(tb.reshape(-1, 1, 4), Qb).reshape(-1, 4)      # t^T Q, ~ (1, 0, 0, 0)
+    slice_row = ball_dot_rows_exact(tb.reshape(-1, 1, 4), Qb, exact_a=True, exact_b=True).reshape(-1, 4)  # t^T Q
     Yb = Ball(Y)
-    YF = ball_dot_rows(Yb, Fm.reshape(-1, 4, 1)).reshape(-1, 4)
+    YF = ball_dot_rows_exact(Yb, Fm.reshape(-1, 4, 1), exact_a=True).reshape(-1, 4)
     n = t.shape[0]
     done = np.zeros(n, bool)
     # the items still iterating (a tube once proved stays proved, its box fixed): every item's
@@ -554,11 +560,11 @@ def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
         Qa = Q if full else Q[act]
         rx = np.nextafter(np.einsum("pij,pj->pi", np.abs(Qa), ra) * (1 + 1e-12), np.inf)
         Jm, Jr = (rel if full else rel.take(act)).jacobian(Ball(m if full else m[act], rx))  # J over an x-box holding m + Q Y
-        JQ = ball_dot_rows(Ball(Jm, Jr), Qb if full else Qb[act])
+        JQ = ball_dot_rows_exact(Ball(Jm, Jr), Qb if full else Qb[act], exact_b=True)
         sr = slice_row if full else slice_row[act]
         JQ = Ball(np.concatenate([JQ.mid[:, :3], sr.mid[:, None]], 1),
                   np.concatenate([JQ.rad[:, :3], sr.rad[:, None]], 1))
-        YJ = ball_dot_rows(Yb if full else Yb[act], JQ)
+        YJ = ball_dot_rows_exact(Yb if full else Yb[act], JQ, exact_a=True)
         I_YJ = Ball(np.eye(4)[None] - YJ.mid, YJ.rad)
         K = ball_dot_rows(I_YJ, Ball(np.zeros(ra.shape + (1,)), ra[..., None])).reshape(-1, 4) \
             - (YF if full else YF[act])
@@ -584,7 +590,7 @@ def _chain_point(Mb: Ball, kept, x0, slice_dir):
         with np.errstate(all="ignore"):
             dx = batched_solve(J, f)
         x = x - np.where(np.isfinite(dx), dx, 0.0)
-    ok, box = _krawczyk(Mb, kept, x, slice_dir)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir, gathered)
     return x, ok, box
 
 
@@ -740,9 +746,10 @@ def _chain_conditioning(Tf, cs, kept):
     coordinates, each row scaled by its relation's coefficient size) at every
     chain point: it vanishes at a singular point of the chain (a node, where
     branches of the chain cross) and is small near one that a perturbation
-    has split."""
+    has split.  The Jacobian is the one :func:`~algebra.continuation.follow_chain` evaluated
+    at each point (``cs.jacobian``, the same bits as evaluating it again), if it kept it."""
     k = kept[cs.item]
-    _, J = chain_jacobian(Tf[cs.item], cs.psi, k)
+    J = chain_jacobian(Tf[cs.item], cs.psi, k)[1] if cs.jacobian is None else cs.jacobian
     scale = np.linalg.norm(Tf[cs.item[:, None], k], axis=(2, 3))
     Jn = J / np.maximum(scale[:, :, None], 1e-300)
     Jn = np.where(np.isfinite(Jn), Jn, 0.0)

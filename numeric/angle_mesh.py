@@ -557,3 +557,211 @@ def planar_mesh_positions(sectors, row_folds, col_folds, lengths, *, shared_leng
                          Ks, K + 1, m, n, r0, c0)
     return np.concatenate([P, Q[:-1].reshape(K, m * n, 3)], axis=0)
 
+
+
+def _frame_tangent(a, b, da, db):
+    """The tangent of :func:`_frame` ``(a, b)`` along ``(da, db)``: the columns ``da, db`` and
+    ``da x b + a x db`` (forward mode; :func:`planar_mesh_tangents`)."""
+    return np.stack([da, db, _cross(da, b) + _cross(a, db)], axis=-1)
+
+
+def _mm(A, x):
+    """``A x`` over the last axes (..., 3, 3) x (..., 3), broadcast: three products and two sums (the
+    tangents' matrix-vector products; faster than einsum on these shapes)."""
+    return A[..., 0] * x[..., 0, None] + A[..., 1] * x[..., 1, None] + A[..., 2] * x[..., 2, None]
+
+
+#: The columns ``e0, e2, e0 x e2 = -e1``: ``_frame(Q e0, Q e2) = Q _ROW_FRAME`` for a rotation ``Q``.
+_ROW_FRAME = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def _glue_values(val, I, J):
+    """:func:`_glue_frames` of one (real) element whose stars are ``val`` (:func:`_stars_like_last`'s keys):
+    the frames ``Q`` (I, J, 3, 3), the down directions ``D`` (I, J, 3) and the row / column gluing's right
+    factors ``Fw_row`` (J - 1, 3, 3), ``Fw_col`` (I, J, 3, 3) (frames of the stars, not transposed)."""
+    Q = np.empty((I, J, 3, 3))
+    Q[0, 0] = np.eye(3)
+    Fw_row = _frame(-val["l_top"][1:], val["n1_top"][1:])
+    for b in range(J - 1):
+        Q[0, b + 1] = _frame(Q[0, b, :, 0], Q[0, b, :, 2]) @ Fw_row[b].T
+    Fw_col = _frame(val["u"], val["n3"])
+    D = np.empty((I, J, 3))
+    for a in range(I - 1):
+        D[a] = _mv(Q[a], val["d"][a])
+        Q[a + 1] = _frame(-D[a], Q[a, :, :, 2]) @ np.swapaxes(Fw_col[a + 1], -1, -2)
+    D[I - 1] = _mv(Q[I - 1], val["d"][I - 1])
+    return Q, D, Fw_row, Fw_col
+
+
+def _glue_tangents(S, xr, xd):
+    """Forward-mode :func:`_glue_like_last` of a complex-step batch (B,) (sectors ``S`` (B, I, J, 4), right
+    and down folds ``xr``, ``xd`` (B, I, J); the last element real, the base): the base's stars
+    (:func:`vertex_stars`) and glued frames (:func:`_glue_values`), marched once in real arithmetic, and
+    the tangents along the other ``K = B - 1`` elements, whose seeds are the imaginary parts of ``S``,
+    ``xr``, ``xd``.  The frames are rotations: a frame's tangent is ``dQ = Q [omega]x`` (omega (K, I, J, 3)
+    in the frame's own axes), and a gluing step ``Q' = Q M`` (``M = _ROW_FRAME Fw^T`` along row 1, ``M =
+    frame(-d, e2) Fw^T`` down a column, as ``frame(Q a, Q b) = Q frame(a, b)``) gives ``omega' = M^T omega +
+    mu`` with ``[mu]x = M^T dM``.  The star frames are products of rotations about the star's axes:
+    ``frame(u, n3) = Rx(x_r) Rz(-s_ur) C`` and ``frame(-l, n1) = Rz(s_rd) Rx(-x_d) Rz(s_dl + pi) C``, ``d =
+    Rz(s_rd) e0`` (:func:`vertex_stars`), so they turn by ``sigma_up = dx_r e0 - ds_ur n3`` and
+    ``sigma_left = ds_rd e2 - dx_d d + ds_dl n1``, and ``mu = -sigma_left`` along row 1, ``(ds_rd + ds_ur')
+    n3' - dx_r' e0`` down a column (primes: the star below).  A step is one 3 x 3 matrix-vector product per
+    element and cell, and the stars are not differentiated at all (the complex march builds each moved
+    star in complex arithmetic and multiplies complex 3 x 3 frames).  Returns the directions ``(R, D, L,
+    U)`` (I, J, 3), (I, J, 3), (I, 3), (J, 3) and their tangents (K, ...)."""
+    st = vertex_stars(S[-1].real, xr[-1].real, xd[-1].real, checks=False)
+    d, l, u, n1, n3 = st["d"], st["l"], st["u"], st["n"][..., 1, :], st["n"][..., 3, :]
+    I, J = d.shape[:2]
+    Q, D, Fw_row, Fw_col = _glue_values({"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0],
+                                         "l_left": l[:, 0]}, I, J)
+    ds, dxr, dxd = S[:-1].imag, xr[:-1].imag, xd[:-1].imag
+    K = ds.shape[0]
+    e0, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+
+    def left_spin(a, b):                         # sigma_left of the cells [a, b]
+        return ds[:, a, b, 0, None] * e2 - dxd[:, a, b, None] * d[a, b] + ds[:, a, b, 1, None] * n1[a, b]
+    om = np.zeros((K, I, J, 3))
+    if J > 1:                                    # along row 1
+        MrowT = Fw_row @ _ROW_FRAME.T
+        mu = -left_spin(0, slice(1, None))
+        for b in range(J - 1):
+            om[:, 0, b + 1] = _mm(MrowT[b], om[:, 0, b]) + mu[:, b]
+    if I > 1:                                    # down every column
+        ez = np.broadcast_to(e2, d[:-1].shape)
+        McolT = Fw_col[1:] @ np.swapaxes(_frame(-d[:-1], ez), -1, -2)
+        mu = (ds[:, :-1, :, 0] + ds[:, 1:, :, 3])[..., None] * n3[1:]
+        mu[..., 0] -= dxr[:, 1:]
+        for a in range(I - 1):
+            om[:, a + 1] = _mm(McolT[a], om[:, a]) + mu[:, a]
+    up = -ds[:, 0, :, 3, None] * n3[0]           # sigma_up on row 0
+    up[..., 0] += dxr[:, 0]
+    dR = _mm(Q, _cross(om, e0))
+    dD = _mm(Q, _cross(om, d) + ds[..., 0, None] * _cross(e2, d))
+    L = _mv(Q[:, 0], l[:, 0])
+    dL = _mm(Q[:, 0], _cross(om[:, :, 0] + left_spin(slice(None), 0), l[:, 0]))
+    U = _mv(Q[0], u[0])
+    dU = _mm(Q[0], _cross(om[:, 0] + up, u[0]))
+    return (Q[..., 0], D, L, U), (dR, dD, dL, dU)
+
+
+def _dot(x, y):
+    return np.sum(x * y, axis=-1)
+
+
+def _ray_meet_linear(D1, R2, Pa, Pb):
+    """The derivative of :func:`_ray_meet`'s midpoint ``0.5 (p1 + p2)`` (the placed vertex) at real ``(D1,
+    R2, Pa, Pb)`` (..., 3): ``(Mw, MD, MR)`` (..., 3, 3) with ``dP = 0.5 (dPa + dPb) + Mw (dPb - dPa) + MD
+    dD1 + MR dR2`` (sd, tr the ray parameters of :func:`_ray_meet`, differentiated by hand), and ``(sd,
+    tr)`` for the positivity check."""
+    w = Pb - Pa
+    g11, g12, g22 = _dot(D1, D1), -_dot(D1, R2), _dot(R2, R2)
+    h1, h2 = _dot(D1, w), -_dot(R2, w)
+    det = g11 * g22 - g12 * g12
+    sd = (g22 * h1 - g12 * h2) / det
+    tr = (g11 * h2 - g12 * h1) / det
+    e = lambda x: x[..., None]                   # noqa: E731  (scalars against vectors)
+    gdet_D = 2 * e(g22) * D1 + 2 * e(g12) * R2   # gradients of det, sd, tr by D1, R2 and w
+    gdet_R = 2 * e(g11) * R2 + 2 * e(g12) * D1
+    gsd_w = (e(g22) * D1 + e(g12) * R2) / e(det)
+    gtr_w = -(e(g11) * R2 + e(g12) * D1) / e(det)
+    gsd_D = (e(g22) * w + e(h2) * R2 - e(sd) * gdet_D) / e(det)
+    gtr_D = (2 * e(h2) * D1 + e(h1) * R2 - e(g12) * w - e(tr) * gdet_D) / e(det)
+    gsd_R = (2 * e(h1) * R2 + e(h2) * D1 + e(g12) * w - e(sd) * gdet_R) / e(det)
+    gtr_R = (-e(g11) * w + e(h1) * D1 - e(tr) * gdet_R) / e(det)
+
+    def outer(x, y):
+        return x[..., :, None] * y[..., None, :]
+    eye = np.eye(3)
+    Mw = 0.5 * (outer(D1, gsd_w) + outer(R2, gtr_w))
+    MD = 0.5 * (outer(D1, gsd_D) + outer(R2, gtr_D) + sd[..., None, None] * eye)
+    MR = 0.5 * (outer(D1, gsd_R) + outer(R2, gtr_R) + tr[..., None, None] * eye)
+    return Mw, MD, MR, sd, tr
+
+
+def _place_tangents(vals, tans, lengths, dlengths, m, n, r0, c0):
+    """Forward-mode :func:`_place_like_last`: the positions of the last batch element placed once
+    (:func:`_place_vertices`, real) and the tangents (Ka + Ks, m, n, 3) of the positions along Ka
+    directions that move the edge directions (``tans`` = dR, dD, dL, dU (Ka, ...) of :func:`_glue_tangents`;
+    the lengths fixed) and Ks that move the lengths only (``dlengths``, six arrays (Ks, k); the directions
+    fixed).  Each placed vertex's tangent is linear in its two neighbours' and in its rays' tangents, with
+    coefficients of the values only (:func:`_ray_meet_linear`, one call for every cell); element ``k`` is
+    marched from ``r0[k]``, ``c0[k]`` only (the others zero, as in :func:`_place_like_last`)."""
+    R, D, L, U = vals
+    dR, dD, dL, dU = tans
+    I, J = m - 2, n - 2
+    Ka, Ks = dR.shape[0], dlengths[0].shape[0]
+    P, _ = _place_vertices(R, D, L[:, None], U[None], lengths, (), m, n)     # raises where a ray is not positive
+    Lr, Lc, Lt, Lb, Ll, Lrt = lengths
+    dLr, dLc, dLt, dLb, dLl, dLrt = dlengths
+    dP = np.zeros((Ka + Ks, m, n, 3))
+    A, S = dP[:Ka], dP[Ka:]
+    if J > 1:
+        A[:, 1, 2:J + 1] = np.cumsum(Lr[:, None] * dR[:, 0, :J - 1], axis=1)
+        S[:, 1, 2:J + 1] = np.cumsum(dLr[:, :, None] * R[0, :J - 1], axis=1)
+    if I > 1:
+        A[:, 2:I + 1, 1] = np.cumsum(Lc[:, None] * dD[:, :I - 1, 0], axis=1)
+        S[:, 2:I + 1, 1] = np.cumsum(dLc[:, :, None] * D[:I - 1, 0], axis=1)
+    if I > 1 and J > 1:       # vertex (a+1, b+1) from face (a, b), 1 <= a < I, 1 <= b < J: coefficients at [a-1, b-1]
+        Mw, MD, MR, _, _ = _ray_meet_linear(D[:-1, 1:], R[1:, :-1], P[1:I, 2:J + 1], P[2:I + 1, 1:J])
+        F = np.zeros((Ka + Ks, I - 1, J - 1, 3))
+        F[:Ka] = np.sum(MD * dD[:, :-1, 1:, None, :], axis=-1) + np.sum(MR * dR[:, 1:, :-1, None, :], axis=-1)
+        for s in range(2, I + J - 1):            # by anti-diagonals (each needs the one before)
+            a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
+            b = s - a
+            k, j = np.nonzero((a[None, :] >= r0[:, None]) & (b[None, :] >= c0[:, None]))
+            a_, b_ = a[j], b[j]
+            dPa, dPb = dP[k, a_, b_ + 1], dP[k, a_ + 1, b_]
+            dP[k, a_ + 1, b_ + 1] = 0.5 * (dPa + dPb) + _mv(Mw[a_ - 1, b_ - 1], dPb - dPa) + F[k, a_ - 1, b_ - 1]
+    dP[:, 0, 1:n - 1] = dP[:, 1, 1:n - 1]        # the boundary (_place_boundary), differentiated
+    A[:, 0, 1:n - 1] += Lt[:, None] * dU
+    S[:, 0, 1:n - 1] += dLt[:, :, None] * U
+    dP[:, m - 1, 1:n - 1] = dP[:, m - 2, 1:n - 1]
+    A[:, m - 1, 1:n - 1] += Lb[:, None] * dD[:, I - 1]
+    S[:, m - 1, 1:n - 1] += dLb[:, :, None] * D[I - 1]
+    dP[:, 1:m - 1, 0] = dP[:, 1:m - 1, 1]
+    A[:, 1:m - 1, 0] += Ll[:, None] * dL
+    S[:, 1:m - 1, 0] += dLl[:, :, None] * L
+    dP[:, 1:m - 1, n - 1] = dP[:, 1:m - 1, n - 2]
+    A[:, 1:m - 1, n - 1] += Lrt[:, None] * dR[:, :, J - 1]
+    S[:, 1:m - 1, n - 1] += dLrt[:, :, None] * R[:, J - 1]
+    for (ci, cj), (ai, aj) in (((0, 0), (1, 1)), ((0, n - 1), (1, n - 2)),
+                               ((m - 1, 0), (m - 2, 1)), ((m - 1, n - 1), (m - 2, n - 2))):
+        dP[:, ci, cj] = dP[:, ci, aj] + dP[:, ai, cj] - dP[:, ai, aj]
+    return dP
+
+
+def planar_mesh_tangents(sectors, row_folds, col_folds, lengths, shared_lengths) -> np.ndarray:
+    """The imaginary parts ``(B - 1 + K, m*n, 3)`` that :func:`planar_mesh_positions` (``like_last``,
+    ``shared_lengths``) gives for a complex-step batch (B,) whose last element is real (the base: ``z``'s
+    own march) and whose lengths are the base's, dropping the base: the same derivatives (to rounding) in
+    forward mode.  The sector angles and vertex stars are still complex steps (elementwise per cell:
+    :func:`_stars_like_last`); the gluing and placement march the base's values once and propagate the
+    ``B - 1 + K`` tangents in real arithmetic (:func:`_glue_tangents`, :func:`_place_tangents`), where the
+    complex march recomputes the base's real part in every element and each complex operation costs 2-4
+    real ones.  Differs from the complex march by rounding only (another order of the same derivative's
+    terms; tests/test_voss_tangents8.py).  Raises :class:`MeshError` where a ray intersection of the base
+    is not positive."""
+    S = _as_float(sectors)
+    RF, CF = _as_float(row_folds), _as_float(col_folds)
+    Ls = tuple(_as_float(x) for x in lengths)
+    m, n = S.shape[-3] + 2, S.shape[-2] + 2
+    B = S.shape[0]
+    if S.ndim != 4 or B < 2:
+        raise MeshError(f"planar_mesh_tangents needs a batch (B, m-2, n-2, 4) with B >= 2, got {S.shape}")
+    RF = np.broadcast_to(RF, (B,) + RF.shape[-2:])
+    CF = np.broadcast_to(CF, (B,) + CF.shape[-2:])
+    Ls = tuple(np.broadcast_to(x, (B,) + x.shape[-1:]) for x in Ls)
+    if any(np.any(x != x[-1:]) for x in Ls):
+        raise MeshError("planar_mesh_tangents: the batch's lengths must be the last element's "
+                        "(length directions go in shared_lengths)")
+    xr, xd = RF[..., :, 1:], CF[..., 1:, :]
+    moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
+    r0, c0 = _first_moved(moved, Ls)
+    vals, tans = _glue_tangents(S, xr, xd)
+    Ks = tuple(_as_float(x) for x in shared_lengths)
+    K = Ks[0].shape[0]
+    Ks = tuple(np.concatenate([np.broadcast_to(x, (K,) + x.shape[-1:]), y[-1:]]) for x, y in zip(Ks, Ls))
+    r1, c1 = _first_moved_lengths(Ks, m - 2, n - 2)
+    dP = _place_tangents(vals, tans, [x[-1].real for x in Ls], [x[:-1].imag for x in Ks], m, n,
+                         np.concatenate([r0[:-1], r1[:-1]]), np.concatenate([c0[:-1], c1[:-1]]))
+    return dP.reshape(B - 1 + K, m * n, 3)

@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions
+from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions, planar_mesh_tangents
 from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors
 from .fitted_net import FittedNet, fit_distances
@@ -105,7 +105,7 @@ def _unpack(z, cut):
             {k: np.exp(v) for k, v in zip(_LENGTH_KEYS, p[4:])})
 
 
-def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
+def positions_jacobian(z, cut, grid_shape, method: str = "tangent") -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
     :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, by complex step in one
     batched march (:func:`numeric.angle_mesh.planar_mesh_positions`): exact to rounding, where a
@@ -121,9 +121,12 @@ def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
     shifted = _unpack(Z[na:], cut)[4]
     rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
-    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
-                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS], like_last=True)
-    return np.delete(X.imag, na, axis=0) / COMPLEX_STEP      # z's own march (element na) dropped
+    args = (voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS])
+    shared = [shifted[k] for k in _LENGTH_KEYS]
+    if method == "complex":
+        X = planar_mesh_positions(*args, shared_lengths=shared, like_last=True)
+        return np.delete(X.imag, na, axis=0) / COMPLEX_STEP      # z's own march (element na) dropped
+    return planar_mesh_tangents(*args, shared) / COMPLEX_STEP
 
 
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with

@@ -645,25 +645,32 @@ def _glue_tangents(S, xr, xd):
 
 
 def _dot(x, y):
-    return np.sum(x * y, axis=-1)
+    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
 
 
-def _ray_meet_linear(D1, R2, Pa, Pb):
-    """The derivative of :func:`_ray_meet`'s midpoint ``0.5 (p1 + p2)`` (the placed vertex) at real ``(D1,
-    R2, Pa, Pb)`` (..., 3): ``(Mw, MD, MR)`` (..., 3, 3) with ``dP = 0.5 (dPa + dPb) + Mw (dPb - dPa) + MD
-    dD1 + MR dR2`` (sd, tr the ray parameters of :func:`_ray_meet`, differentiated by hand), and ``(sd,
-    tr)`` for the positivity check."""
-    w = Pb - Pa
+def _ray_weights(D1, R2):
+    """The ray meet of :func:`_ray_meet` for fixed rays ``D1``, ``R2`` (..., 3) is affine in the two
+    positions: ``0.5 (p1 + p2) = 0.5 (Pa + Pb) + Mw (Pb - Pa)`` (``sd``, ``tr`` are linear in ``Pb - Pa``).
+    Returns ``Mw`` (..., 3, 3), the Gram entries ``(g11, g12, g22, det)`` and the gradients of ``sd``, ``tr``
+    by ``Pb - Pa``."""
     g11, g12, g22 = _dot(D1, D1), -_dot(D1, R2), _dot(R2, R2)
-    h1, h2 = _dot(D1, w), -_dot(R2, w)
-    det = g11 * g22 - g12 * g12
-    sd = (g22 * h1 - g12 * h2) / det
-    tr = (g11 * h2 - g12 * h1) / det
+    det = (g11 * g22 - g12 * g12)[..., None]
+    gsd = (g22[..., None] * D1 + g12[..., None] * R2) / det
+    gtr = -(g11[..., None] * R2 + g12[..., None] * D1) / det
+    Mw = 0.5 * (D1[..., :, None] * gsd[..., None, :] + R2[..., :, None] * gtr[..., None, :])
+    return Mw, (g11, g12, g22, det[..., 0]), gsd, gtr
+
+
+def _ray_linear(D1, R2, w, gram, gsd, gtr):
+    """The derivatives ``(MD, MR)`` (..., 3, 3) of :func:`_ray_meet`'s midpoint by its rays ``D1``, ``R2``
+    at the gap ``w = Pb - Pa`` (:func:`_ray_weights`' ``gram``, ``gsd``, ``tr``), and the ray parameters
+    ``(sd, tr)``: ``dP = 0.5 (dPa + dPb) + Mw (dPb - dPa) + MD dD1 + MR dR2``."""
+    g11, g12, g22, det = gram
     e = lambda x: x[..., None]                   # noqa: E731  (scalars against vectors)
-    gdet_D = 2 * e(g22) * D1 + 2 * e(g12) * R2   # gradients of det, sd, tr by D1, R2 and w
+    sd, tr = _dot(gsd, w), _dot(gtr, w)
+    h1, h2 = _dot(D1, w), -_dot(R2, w)
+    gdet_D = 2 * e(g22) * D1 + 2 * e(g12) * R2   # gradients of det, sd, tr by D1 and R2 (by hand)
     gdet_R = 2 * e(g11) * R2 + 2 * e(g12) * D1
-    gsd_w = (e(g22) * D1 + e(g12) * R2) / e(det)
-    gtr_w = -(e(g11) * R2 + e(g12) * D1) / e(det)
     gsd_D = (e(g22) * w + e(h2) * R2 - e(sd) * gdet_D) / e(det)
     gtr_D = (2 * e(h2) * D1 + e(h1) * R2 - e(g12) * w - e(tr) * gdet_D) / e(det)
     gsd_R = (2 * e(h1) * R2 + e(h2) * D1 + e(g12) * w - e(sd) * gdet_R) / e(det)
@@ -672,46 +679,82 @@ def _ray_meet_linear(D1, R2, Pa, Pb):
     def outer(x, y):
         return x[..., :, None] * y[..., None, :]
     eye = np.eye(3)
-    Mw = 0.5 * (outer(D1, gsd_w) + outer(R2, gtr_w))
     MD = 0.5 * (outer(D1, gsd_D) + outer(R2, gtr_D) + sd[..., None, None] * eye)
     MR = 0.5 * (outer(D1, gsd_R) + outer(R2, gtr_R) + tr[..., None, None] * eye)
-    return Mw, MD, MR, sd, tr
+    return MD, MR, sd, tr
 
 
-def _place_tangents(vals, tans, lengths, dlengths, m, n, r0, c0):
-    """Forward-mode :func:`_place_like_last`: the positions of the last batch element placed once
-    (:func:`_place_vertices`, real) and the tangents (Ka + Ks, m, n, 3) of the positions along Ka
-    directions that move the edge directions (``tans`` = dR, dD, dL, dU (Ka, ...) of :func:`_glue_tangents`;
-    the lengths fixed) and Ks that move the lengths only (``dlengths``, six arrays (Ks, k); the directions
-    fixed).  Each placed vertex's tangent is linear in its two neighbours' and in its rays' tangents, with
-    coefficients of the values only (:func:`_ray_meet_linear`, one call for every cell); element ``k`` is
-    marched from ``r0[k]``, ``c0[k]`` only (the others zero, as in :func:`_place_like_last`)."""
+def _skewed(lead, I, J, tail=(3,)):
+    """Zeroed storage ``Y`` (lead + (I + J - 1, I) + tail) of the interior vertices' anti-diagonals
+    (``Y[..., t, p, :]`` is interior vertex ``(p + 1, t - p + 1)``, local ``(p, q = t - p)``) and the grid
+    view ``X`` (lead + (I, J) + tail) of the same memory (``X[..., p, q, :] = Y[..., p + q, p, :]``), so the
+    march reads each anti-diagonal as a slice and the rest reads and writes the grid, without copies."""
+    lead, tail = tuple(lead), tuple(tail)
+    Y = np.zeros(lead + (I + J - 1, I) + tail)
+    st = Y.strides
+    k = len(lead)
+    X = np.lib.stride_tricks.as_strided(Y, lead + (I, J) + tail,
+                                        st[:k] + (st[k] + st[k + 1], st[k]) + st[k + 2:], writeable=True)
+    return Y, X
+
+
+def _skew_march(Y, Ma, F, I, J):
+    """The interior vertices' recurrence of :func:`_place_vertices` (in place) on the anti-diagonals ``Y``
+    of :func:`_skewed`: each anti-diagonal ``t`` one slice, from two slices of ``t - 1``: ``X(p, q) =
+    X(p, q-1) + Ma (X(p-1, q) - X(p, q-1)) + F`` (``Ma`` (I + J - 1, I, 3, 3), ``F`` like ``Y`` or None,
+    on the same layout)."""
+    for t in range(2, I + J - 1):
+        lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+        if lo > hi:
+            continue
+        Ya, Yb = Y[:, t - 1, lo - 1:hi], Y[:, t - 1, lo:hi + 1]
+        new = Yb + _mm(Ma[t, lo:hi + 1], Ya - Yb)
+        if F is not None:
+            new += F[:, t, lo:hi + 1]
+        Y[:, t, lo:hi + 1] = new
+
+
+def _place_tangents(vals, tans, lengths, dlengths, m, n):
+    """Forward-mode :func:`_place_like_last`: the positions of the base placed once and the tangents (Ka +
+    Ks, m, n, 3) of the positions along Ka directions that move the edge directions (``tans`` = dR, dD, dL,
+    dU (Ka, ...) of :func:`_glue_tangents`; the lengths fixed) and Ks that move the lengths only
+    (``dlengths``, six arrays (Ks, k); the directions fixed).  A placed vertex is affine in its two
+    neighbours for fixed rays (:func:`_ray_weights`: ``0.5 (Pa + Pb) + Mw (Pb - Pa)``), so the base and the
+    tangents run the same recurrence (:func:`_skew_march`, one slice per anti-diagonal for every element
+    at once), the tangents with the rays' part ``MD dD1 + MR dR2`` (:func:`_ray_linear`, every cell in one
+    call).  Raises :class:`MeshError` where a ray parameter of the base is not positive (as
+    :func:`_place_vertices`)."""
     R, D, L, U = vals
     dR, dD, dL, dU = tans
     I, J = m - 2, n - 2
     Ka, Ks = dR.shape[0], dlengths[0].shape[0]
-    P, _ = _place_vertices(R, D, L[:, None], U[None], lengths, (), m, n)     # raises where a ray is not positive
     Lr, Lc, Lt, Lb, Ll, Lrt = lengths
     dLr, dLc, dLt, dLb, dLl, dLrt = dlengths
+    Yv, Xv = _skewed((1,), I, J)                    # the base: row 1 and column 1 by their lengths
+    Xv[0, 0, 1:] = np.cumsum(Lr[:, None] * R[0, :J - 1], axis=0)
+    Xv[0, 1:, 0] = np.cumsum(Lc[:, None] * D[:I - 1, 0], axis=0)
+    Y, X = _skewed((Ka + Ks,), I, J)
+    X[:Ka, 0, 1:] = np.cumsum(Lr[:, None] * dR[:, 0, :J - 1], axis=1)
+    X[Ka:, 0, 1:] = np.cumsum(dLr[:, :, None] * R[0, :J - 1], axis=1)
+    X[:Ka, 1:, 0] = np.cumsum(Lc[:, None] * dD[:, :I - 1, 0], axis=1)
+    X[Ka:, 1:, 0] = np.cumsum(dLc[:, :, None] * D[:I - 1, 0], axis=1)
+    if I > 1 and J > 1:                          # face (a, b) = interior vertex (a, b), 1 <= a < I, 1 <= b < J
+        D1, R2 = D[:-1, 1:], R[1:, :-1]
+        Mw, gram, gsd, gtr = _ray_weights(D1, R2)
+        Ma, Ma_grid = _skewed((), I, J, (3, 3))
+        Ma_grid[1:, 1:] = 0.5 * np.eye(3) - Mw
+        _skew_march(Yv, Ma, None, I, J)
+        MD, MR, sd, tr = _ray_linear(D1, R2, Xv[0, 1:, :-1] - Xv[0, :-1, 1:], gram, gsd, gtr)
+        bad = (sd <= 0) | (tr <= 0)
+        if np.any(bad):
+            a, b = (int(v[0]) + 1 for v in np.nonzero(bad))
+            raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths (vertex ({a + 1}, {b + 1}))")
+        F, FX = _skewed((Ka + Ks,), I, J)
+        FX[:Ka, 1:, 1:] = _mm(MD, dD[:, :-1, 1:]) + _mm(MR, dR[:, 1:, :-1])
+        _skew_march(Y, Ma, F, I, J)
     dP = np.zeros((Ka + Ks, m, n, 3))
     A, S = dP[:Ka], dP[Ka:]
-    if J > 1:
-        A[:, 1, 2:J + 1] = np.cumsum(Lr[:, None] * dR[:, 0, :J - 1], axis=1)
-        S[:, 1, 2:J + 1] = np.cumsum(dLr[:, :, None] * R[0, :J - 1], axis=1)
-    if I > 1:
-        A[:, 2:I + 1, 1] = np.cumsum(Lc[:, None] * dD[:, :I - 1, 0], axis=1)
-        S[:, 2:I + 1, 1] = np.cumsum(dLc[:, :, None] * D[:I - 1, 0], axis=1)
-    if I > 1 and J > 1:       # vertex (a+1, b+1) from face (a, b), 1 <= a < I, 1 <= b < J: coefficients at [a-1, b-1]
-        Mw, MD, MR, _, _ = _ray_meet_linear(D[:-1, 1:], R[1:, :-1], P[1:I, 2:J + 1], P[2:I + 1, 1:J])
-        F = np.zeros((Ka + Ks, I - 1, J - 1, 3))
-        F[:Ka] = np.sum(MD * dD[:, :-1, 1:, None, :], axis=-1) + np.sum(MR * dR[:, 1:, :-1, None, :], axis=-1)
-        for s in range(2, I + J - 1):            # by anti-diagonals (each needs the one before)
-            a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
-            b = s - a
-            k, j = np.nonzero((a[None, :] >= r0[:, None]) & (b[None, :] >= c0[:, None]))
-            a_, b_ = a[j], b[j]
-            dPa, dPb = dP[k, a_, b_ + 1], dP[k, a_ + 1, b_]
-            dP[k, a_ + 1, b_ + 1] = 0.5 * (dPa + dPb) + _mv(Mw[a_ - 1, b_ - 1], dPb - dPa) + F[k, a_ - 1, b_ - 1]
+    dP[:, 1:I + 1, 1:J + 1] = X
     dP[:, 0, 1:n - 1] = dP[:, 1, 1:n - 1]        # the boundary (_place_boundary), differentiated
     A[:, 0, 1:n - 1] += Lt[:, None] * dU
     S[:, 0, 1:n - 1] += dLt[:, :, None] * U
@@ -754,14 +797,8 @@ def planar_mesh_tangents(sectors, row_folds, col_folds, lengths, shared_lengths)
     if any(np.any(x != x[-1:]) for x in Ls):
         raise MeshError("planar_mesh_tangents: the batch's lengths must be the last element's "
                         "(length directions go in shared_lengths)")
-    xr, xd = RF[..., :, 1:], CF[..., 1:, :]
-    moved = (S[:-1] != S[-1:]).any(axis=-1) | (xr[:-1] != xr[-1:]) | (xd[:-1] != xd[-1:])
-    r0, c0 = _first_moved(moved, Ls)
-    vals, tans = _glue_tangents(S, xr, xd)
-    Ks = tuple(_as_float(x) for x in shared_lengths)
-    K = Ks[0].shape[0]
-    Ks = tuple(np.concatenate([np.broadcast_to(x, (K,) + x.shape[-1:]), y[-1:]]) for x, y in zip(Ks, Ls))
-    r1, c1 = _first_moved_lengths(Ks, m - 2, n - 2)
-    dP = _place_tangents(vals, tans, [x[-1].real for x in Ls], [x[:-1].imag for x in Ks], m, n,
-                         np.concatenate([r0[:-1], r1[:-1]]), np.concatenate([c0[:-1], c1[:-1]]))
+    vals, tans = _glue_tangents(S, RF[..., :, 1:], CF[..., 1:, :])
+    K = shared_lengths[0].shape[0]
+    dP = _place_tangents(vals, tans, [x[-1].real for x in Ls],
+                         [np.broadcast_to(_as_float(x), (K,) + x.shape[-1:]).imag for x in shared_lengths], m, n)
     return dP.reshape(B - 1 + K, m * n, 3)

@@ -593,12 +593,10 @@ def _glue_values(val, I, J):
     return Q, D, Fw_row, Fw_col
 
 
-def _glue_tangents(S, xr, xd):
-    """Forward-mode :func:`_glue_like_last` of a complex-step batch (B,) (sectors ``S`` (B, I, J, 4), right
-    and down folds ``xr``, ``xd`` (B, I, J); the last element real, the base): the base's stars
-    (:func:`vertex_stars`) and glued frames (:func:`_glue_values`), marched once in real arithmetic, and
-    the tangents along the other ``K = B - 1`` elements, whose seeds are the imaginary parts of ``S``,
-    ``xr``, ``xd``.  The frames are rotations: a frame's tangent is ``dQ = Q [omega]x`` (omega (K, I, J, 3)
+def _glue_tangents(S, xr, xd, ds, dxr, dxd):
+    """Forward-mode :func:`_glue_frames`: the stars (:func:`vertex_stars`) and glued frames
+    (:func:`_glue_values`) of real sectors ``S`` (I, J, 4) and right and down folds ``xr``, ``xd`` (I, J),
+    marched once, and their tangents along ``K`` directions ``ds`` (K, I, J, 4), ``dxr``, ``dxd`` (K, I, J).  The frames are rotations: a frame's tangent is ``dQ = Q [omega]x`` (omega (K, I, J, 3)
     in the frame's own axes), and a gluing step ``Q' = Q M`` (``M = _ROW_FRAME Fw^T`` along row 1, ``M =
     frame(-d, e2) Fw^T`` down a column, as ``frame(Q a, Q b) = Q frame(a, b)``) gives ``omega' = M^T omega +
     mu`` with ``[mu]x = M^T dM``.  The star frames are products of rotations about the star's axes:
@@ -609,12 +607,11 @@ def _glue_tangents(S, xr, xd):
     element and cell, and the stars are not differentiated at all (the complex march builds each moved
     star in complex arithmetic and multiplies complex 3 x 3 frames).  Returns the directions ``(R, D, L,
     U)`` (I, J, 3), (I, J, 3), (I, 3), (J, 3) and their tangents (K, ...)."""
-    st = vertex_stars(S[-1].real, xr[-1].real, xd[-1].real, checks=False)
+    st = vertex_stars(S, xr, xd, checks=False)
     d, l, u, n1, n3 = st["d"], st["l"], st["u"], st["n"][..., 1, :], st["n"][..., 3, :]
     I, J = d.shape[:2]
     Q, D, Fw_row, Fw_col = _glue_values({"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0],
                                          "l_left": l[:, 0]}, I, J)
-    ds, dxr, dxd = S[:-1].imag, xr[:-1].imag, xd[:-1].imag
     K = ds.shape[0]
     e0, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -773,32 +770,26 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
     return dP
 
 
-def planar_mesh_tangents(sectors, row_folds, col_folds, lengths, shared_lengths) -> np.ndarray:
-    """The imaginary parts ``(B - 1 + K, m*n, 3)`` that :func:`planar_mesh_positions` (``like_last``,
-    ``shared_lengths``) gives for a complex-step batch (B,) whose last element is real (the base: ``z``'s
-    own march) and whose lengths are the base's, dropping the base: the same derivatives (to rounding) in
-    forward mode.  The sector angles and vertex stars are still complex steps (elementwise per cell:
-    :func:`_stars_like_last`); the gluing and placement march the base's values once and propagate the
-    ``B - 1 + K`` tangents in real arithmetic (:func:`_glue_tangents`, :func:`_place_tangents`), where the
-    complex march recomputes the base's real part in every element and each complex operation costs 2-4
-    real ones.  Differs from the complex march by rounding only (another order of the same derivative's
-    terms; tests/test_voss_tangents8.py).  Raises :class:`MeshError` where a ray intersection of the base
-    is not positive."""
-    S = _as_float(sectors)
-    RF, CF = _as_float(row_folds), _as_float(col_folds)
-    Ls = tuple(_as_float(x) for x in lengths)
-    m, n = S.shape[-3] + 2, S.shape[-2] + 2
-    B = S.shape[0]
-    if S.ndim != 4 or B < 2:
-        raise MeshError(f"planar_mesh_tangents needs a batch (B, m-2, n-2, 4) with B >= 2, got {S.shape}")
-    RF = np.broadcast_to(RF, (B,) + RF.shape[-2:])
-    CF = np.broadcast_to(CF, (B,) + CF.shape[-2:])
-    Ls = tuple(np.broadcast_to(x, (B,) + x.shape[-1:]) for x in Ls)
-    if any(np.any(x != x[-1:]) for x in Ls):
-        raise MeshError("planar_mesh_tangents: the batch's lengths must be the last element's "
-                        "(length directions go in shared_lengths)")
-    vals, tans = _glue_tangents(S, RF[..., :, 1:], CF[..., 1:, :])
-    K = shared_lengths[0].shape[0]
-    dP = _place_tangents(vals, tans, [x[-1].real for x in Ls],
-                         [np.broadcast_to(_as_float(x), (K,) + x.shape[-1:]).imag for x in shared_lengths], m, n)
-    return dP.reshape(B - 1 + K, m * n, 3)
+def planar_mesh_tangents(sectors, row_folds, col_folds, lengths, d_sectors, d_row_folds, d_col_folds,
+                         d_lengths) -> np.ndarray:
+    """Directional derivatives of the positions of :func:`planar_mesh_positions` (one net: ``sectors``
+    (m-2, n-2, 4), the folds as there, ``lengths`` the six arrays ``(row, col, top, bottom, left, right)``,
+    all real) in forward mode: ``(Ka + Ks, m*n, 3)`` along ``Ka`` directions that move the angles
+    (``d_sectors`` (Ka, m-2, n-2, 4), ``d_row_folds`` (Ka, m-2, n-1), ``d_col_folds`` (Ka, m-1, n-2); the
+    lengths fixed) and then ``Ks`` that move the lengths (``d_lengths``, six arrays (Ks, k); the angles
+    fixed).  The net is marched once and the ``Ka + Ks`` tangents propagated in real arithmetic
+    (:func:`_glue_tangents`: the glued frames' angular velocities; :func:`_place_tangents`: the placement's
+    affine recurrence), where a complex-step batch (:func:`planar_mesh_positions` with ``like_last``)
+    recomputes the net's real part in every element and pays 2-4 real operations per complex one: the same
+    derivatives to rounding (tests/test_voss_tangents8.py), not the same bits.  Raises :class:`MeshError`
+    where a ray intersection is not positive."""
+    S = np.asarray(sectors, dtype=np.float64)
+    m, n = S.shape[0] + 2, S.shape[1] + 2
+    RF, CF = np.asarray(row_folds, dtype=np.float64), np.asarray(col_folds, dtype=np.float64)
+    dS = np.asarray(d_sectors, dtype=np.float64)
+    dRF, dCF = np.asarray(d_row_folds, dtype=np.float64), np.asarray(d_col_folds, dtype=np.float64)
+    Ls = [np.asarray(x, dtype=np.float64) for x in lengths]
+    dLs = [np.asarray(x, dtype=np.float64) for x in d_lengths]
+    vals, tans = _glue_tangents(S, RF[:, 1:], CF[1:, :], dS, dRF[:, :, 1:], dCF[:, 1:, :])
+    dP = _place_tangents(vals, tans, Ls, dLs, m, n)
+    return dP.reshape(dP.shape[0], m * n, 3)

@@ -32,7 +32,7 @@ import numpy as np
 
 from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions, planar_mesh_tangents
 from .catalog.common import _angle_sequence
-from .catalog.voss import voss_sectors
+from .catalog.voss import voss_sectors, voss_sectors_tangents
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
 from .fd_jacobian import batched_least_squares_jac
@@ -107,9 +107,33 @@ def _unpack(z, cut):
 
 def positions_jacobian(z, cut, grid_shape, method: str = "tangent") -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
-    :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, by complex step in one
-    batched march (:func:`numeric.angle_mesh.planar_mesh_positions`): exact to rounding, where a
-    finite-difference column costs a march of its own."""
+    :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, exact to rounding.
+    ``method`` "tangent" (default): forward mode, the net marched once and the ``k`` directions propagated
+    in real arithmetic (numeric.catalog.voss.voss_sectors_tangents, numeric.angle_mesh.planar_mesh_tangents;
+    the angle parameters move the sectors and folds, the logs of the lengths the lengths); "complex": the
+    complex step through one batched march (numeric.angle_mesh.planar_mesh_positions; notes/voss7.md), ~2x
+    the CPU; the two agree to ~1e-14 relative (tests/test_voss_tangents8.py), not bit for bit."""
+    if method == "complex":
+        return _complex_step_jacobian(z, cut, grid_shape)
+    m, n = grid_shape
+    z = np.asarray(z, dtype=np.float64)
+    na = int(cut[3])                 # the angle parameters (alphas, folds); then the logs of the lengths
+    ar, ac, x, y, L = _unpack(z, cut)
+    dar, dac, dx, dy = np.split(np.eye(na), cut[:3], axis=1)
+    dac = np.concatenate([dar[:, :1], dac], axis=1)                  # as _unpack: column 1 starts on row 1
+    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy)
+    rf, cf = _folds(x, y, m, n, 0.0)
+    g = 2 / (1 + x * x), 2 / (1 + y * y)                             # d (2 arctan x)
+    drf = np.repeat((dx * g[0])[:, :, None], n - 1, axis=2)
+    dcf = np.repeat((dy * g[1])[:, None, :], m - 1, axis=1)
+    lengths = [L[k] for k in _LENGTH_KEYS]
+    sizes = [v.size for v in lengths]
+    dL = np.split(np.diag(np.concatenate(lengths)), np.cumsum(sizes)[:-1], axis=1)   # d exp(log l) = l
+    return planar_mesh_tangents(S, rf[0], cf[0], lengths, dS, drf, dcf, dL)
+
+
+def _complex_step_jacobian(z, cut, grid_shape) -> np.ndarray:
+    """:func:`positions_jacobian` by complex step (the sessions-5-to-7 path, kept as the tests' reference)."""
     m, n = grid_shape
     z = np.asarray(z, dtype=np.float64)
     Z = z[None, :] + 1j * COMPLEX_STEP * np.eye(z.size)
@@ -121,12 +145,9 @@ def positions_jacobian(z, cut, grid_shape, method: str = "tangent") -> np.ndarra
     shifted = _unpack(Z[na:], cut)[4]
     rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
     cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
-    args = (voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS])
-    shared = [shifted[k] for k in _LENGTH_KEYS]
-    if method == "complex":
-        X = planar_mesh_positions(*args, shared_lengths=shared, like_last=True)
-        return np.delete(X.imag, na, axis=0) / COMPLEX_STEP      # z's own march (element na) dropped
-    return planar_mesh_tangents(*args, shared) / COMPLEX_STEP
+    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS],
+                              shared_lengths=[shifted[k] for k in _LENGTH_KEYS], like_last=True)
+    return np.delete(X.imag, na, axis=0) / COMPLEX_STEP      # z's own march (element na) dropped
 
 
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with

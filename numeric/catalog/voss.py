@@ -66,6 +66,43 @@ def voss_sectors(al_row, al_col, x, y):
     return np.stack([al, be, al, be], axis=-1)
 
 
+def _isogonal_beta_slopes(alpha, P):
+    """The partial derivatives ``(d beta / d alpha, d beta / d P)`` of :func:`_isogonal_beta` (real): with
+    ``num = sin(alpha) (1 - P^2)``, ``den = 2 P - cos(alpha) (1 + P^2)``, ``d atan2(num, den) = (den dnum -
+    num dden) / (num^2 + den^2)``."""
+    sa, ca, PP = np.sin(alpha), np.cos(alpha), P * P
+    num, den = sa * (1 - PP), 2 * P - ca * (1 + PP)
+    r = num * num + den * den
+    return (den * ca * (1 - PP) - num * sa * (1 + PP)) / r, (-den * 2 * sa * P - num * (2 - 2 * ca * P)) / r
+
+
+def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy):
+    """:func:`voss_sectors` (I, J, 4) of real data and its directional derivatives (K, I, J, 4) along K
+    directions ``d_al_row`` (K, J), ``d_al_col`` (K, I) (column 0 unused: replaced by row 1's), ``dx`` (K,
+    I), ``dy`` (K, J): forward mode, the face closure (each cell's d alpha minus the three earlier cells'
+    d alpha, d beta, d beta) and the vertex relation's slopes (:func:`_isogonal_beta_slopes`) by the same
+    anti-diagonals (the Voss fit's Jacobian, numeric.voss_refine.positions_jacobian)."""
+    S = voss_sectors(al_row, al_col, x, y)
+    al = S[..., 0]
+    I, J = al.shape
+    P = x[:, None] * y[None, :]
+    ga, gP = _isogonal_beta_slopes(al, P)
+    dP = gP * (dx[:, :, None] * y[None, None, :] + x[None, :, None] * dy[:, None, :])      # beta's part by P
+    K = dP.shape[0]
+    dal = np.zeros((K, I, J))
+    dbe = np.zeros((K, I, J))
+    dal[:, 0, :] = d_al_row
+    dal[:, 1:, 0] = d_al_col[:, 1:]
+    dbe[:, 0, :] = ga[0] * dal[:, 0, :] + dP[:, 0, :]
+    dbe[:, 1:, 0] = ga[1:, 0] * dal[:, 1:, 0] + dP[:, 1:, 0]
+    for s in range(2, I + J - 1):      # by anti-diagonals, as voss_sectors
+        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
+        b = s - a
+        dal[:, a, b] = -dal[:, a - 1, b - 1] - dbe[:, a - 1, b] - dbe[:, a, b - 1]
+        dbe[:, a, b] = ga[a, b] * dal[:, a, b] + dP[:, a, b]
+    return S, np.stack([dal, dbe, dal, dbe], axis=-1)
+
+
 def voss_angles(rows: int, cols: int, *, seed: int = 0, fold: float = 0.6,
                 shape: Optional[float] = None):
     """Sector angles and folds of a discrete Voss net with ``rows x cols`` faces.

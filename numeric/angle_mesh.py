@@ -613,7 +613,7 @@ def _glue_tangents(S, xr, xd, ds, dxr, dxd):
     Q, D, Fw_row, Fw_col = _glue_values({"d": d, "u": u, "n3": n3, "l_top": l[0], "n1_top": n1[0],
                                          "l_left": l[:, 0]}, I, J)
     K = ds.shape[0]
-    e0, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    e2 = np.array([0.0, 0.0, 1.0])
 
     def left_spin(a, b):                         # sigma_left of the cells [a, b]
         return ds[:, a, b, 0, None] * e2 - dxd[:, a, b, None] * d[a, b] + ds[:, a, b, 1, None] * n1[a, b]
@@ -632,8 +632,12 @@ def _glue_tangents(S, xr, xd, ds, dxr, dxd):
             om[:, a + 1] = _mm(McolT[a], om[:, a]) + mu[:, a]
     up = -ds[:, 0, :, 3, None] * n3[0]           # sigma_up on row 0
     up[..., 0] += dxr[:, 0]
-    dR = _mm(Q, _cross(om, e0))
-    dD = _mm(Q, _cross(om, d) + ds[..., 0, None] * _cross(e2, d))
+    Q1, Q2 = Q[..., 1], Q[..., 2]
+    dR = om[..., 2, None] * Q1 - om[..., 1, None] * Q2                # Q (omega x e0)
+    # Q (omega x d + ds_rd e2 x d) with d = (d0, d1, 0): (omega_2 + ds_rd) Q (e2 x d) + (omega_0 d1 - omega_1 d0) Q e2
+    Qe2d = Q1 * d[..., 0, None] - Q[..., 0] * d[..., 1, None]
+    dD = ((om[..., 2] + ds[..., 0])[..., None] * Qe2d
+          + (om[..., 0] * d[..., 1] - om[..., 1] * d[..., 0])[..., None] * Q2)
     L = _mv(Q[:, 0], l[:, 0])
     dL = _mm(Q[:, 0], _cross(om[:, :, 0] + left_spin(slice(None), 0), l[:, 0]))
     U = _mv(Q[0], u[0])
@@ -730,11 +734,12 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
     Yv, Xv = _skewed((1,), I, J)                    # the base: row 1 and column 1 by their lengths
     Xv[0, 0, 1:] = np.cumsum(Lr[:, None] * R[0, :J - 1], axis=0)
     Xv[0, 1:, 0] = np.cumsum(Lc[:, None] * D[:I - 1, 0], axis=0)
-    Y, X = _skewed((Ka + Ks,), I, J)
+    inner = np.flatnonzero((dLr != 0).any(axis=1) | (dLc != 0).any(axis=1))   # the others: the boundary only
+    Y, X = _skewed((Ka + inner.size,), I, J)
     X[:Ka, 0, 1:] = np.cumsum(Lr[:, None] * dR[:, 0, :J - 1], axis=1)
-    X[Ka:, 0, 1:] = np.cumsum(dLr[:, :, None] * R[0, :J - 1], axis=1)
+    X[Ka:, 0, 1:] = np.cumsum(dLr[inner, :, None] * R[0, :J - 1], axis=1)
     X[:Ka, 1:, 0] = np.cumsum(Lc[:, None] * dD[:, :I - 1, 0], axis=1)
-    X[Ka:, 1:, 0] = np.cumsum(dLc[:, :, None] * D[:I - 1, 0], axis=1)
+    X[Ka:, 1:, 0] = np.cumsum(dLc[inner, :, None] * D[:I - 1, 0], axis=1)
     if I > 1 and J > 1:                          # face (a, b) = interior vertex (a, b), 1 <= a < I, 1 <= b < J
         D1, R2 = D[:-1, 1:], R[1:, :-1]
         Mw, gram, gsd, gtr = _ray_weights(D1, R2)
@@ -746,12 +751,13 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
         if np.any(bad):
             a, b = (int(v[0]) + 1 for v in np.nonzero(bad))
             raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths (vertex ({a + 1}, {b + 1}))")
-        F, FX = _skewed((Ka + Ks,), I, J)
+        F, FX = _skewed((Ka + inner.size,), I, J)
         FX[:Ka, 1:, 1:] = _mm(MD, dD[:, :-1, 1:]) + _mm(MR, dR[:, 1:, :-1])
         _skew_march(Y, Ma, F, I, J)
     dP = np.zeros((Ka + Ks, m, n, 3))
     A, S = dP[:Ka], dP[Ka:]
-    dP[:, 1:I + 1, 1:J + 1] = X
+    A[:, 1:I + 1, 1:J + 1] = X[:Ka]
+    S[inner, 1:I + 1, 1:J + 1] = X[Ka:]
     dP[:, 0, 1:n - 1] = dP[:, 1, 1:n - 1]        # the boundary (_place_boundary), differentiated
     A[:, 0, 1:n - 1] += Lt[:, None] * dU
     S[:, 0, 1:n - 1] += dLt[:, :, None] * U

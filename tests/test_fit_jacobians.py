@@ -186,8 +186,8 @@ def test_voss_jacobian_with_shared_length_directions_is_the_all_complex_one_and_
     for rows, cols in ((3, 3), (4, 7), (6, 5)):
         z, cut, gs = _voss_z(rows, cols)
         z = z + 1e-3 * rng.normal(size=z.size)
-        J = vr.positions_jacobian(z, cut, gs)
-        assert np.array_equal(J, _all_complex_jacobian(z, cut, gs))
+        J = vr.positions_jacobian(z, cut, gs, method="complex")       # the complex step (the default, forward
+        assert np.array_equal(J, _all_complex_jacobian(z, cut, gs))    # mode: tests/test_voss_tangents8.py)
         m, n = gs
 
         def march(w):

@@ -19,7 +19,7 @@ from test_fit_jacobians import _all_complex_jacobian, _voss_z
 def test_voss_jacobian_is_the_all_complex_one_bit_for_bit(rows, cols, seed):
     z, cut, gs = _voss_z(rows, cols, seed=seed)
     z = z + 1e-4 * np.random.default_rng(seed).normal(size=z.size)
-    J, ref = vr.positions_jacobian(z, cut, gs), _all_complex_jacobian(z, cut, gs)
+    J, ref = vr.positions_jacobian(z, cut, gs, method="complex"), _all_complex_jacobian(z, cut, gs)
     assert J.dtype == ref.dtype and J.tobytes() == ref.tobytes()        # byte for byte: signed zeros too
 
 

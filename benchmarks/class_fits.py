@@ -1,7 +1,7 @@
 """The class route of Table 1's class-refined rows: each class fit's CPU and distance, the route's CPU and verdict.
 
 Run:  python3 benchmarks/class_fits.py [--rows 16b,16d,...] [--inputs] [--fits-only] [--tree PATH] [--repeat 3]
-      [--markdown]
+      [--markdown] [--voss-jacobian complex|tangent]
 
 Per row (Table 1's 16b, 16d, 17b, 17c, 18b, 18c, 23r: the coarse row of benchmarks/table1.py, refined as
 ``table1.class_route`` does, qmm.pipelines.class_refine.class_refinement with the paper's N), the CPU seconds
@@ -103,7 +103,14 @@ def main():
     ap.add_argument("--fits-only", action="store_true", help="the class fits only (no certified loop)")
     ap.add_argument("--tree", default=None, help="import the project from this checkout")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--voss-jacobian", choices=("complex", "tangent"), default=None,
+                    help="numeric.voss_refine.JACOBIAN_METHOD for the Voss fits (default: the tree's own)")
     args = ap.parse_args()
+    if args.voss_jacobian:
+        import numeric.voss_refine as vr
+        if not hasattr(vr, "JACOBIAN_METHOD"):
+            ap.error(f"--voss-jacobian: the tree {args.tree or '.'} has no numeric.voss_refine.JACOBIAN_METHOD")
+        vr.JACOBIAN_METHOD = args.voss_jacobian
     unknown = sorted(set(r for r in args.rows.split(",") if r) - set(TABLE_ROWS))
     if unknown:
         ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(TABLE_ROWS)}")
@@ -115,7 +122,8 @@ def main():
                          extra=((f"the project imported from {args.tree} (its commit: {_common.commit(args.tree)}; "
                                  "the header's commit is this script's checkout)") if args.tree else
                                 "the project of this checkout",
-                                f"{n_mod} modules imported before timing")) + "\n")
+                                f"{n_mod} modules imported before timing")
+                         + ((f"Voss Jacobian {args.voss_jacobian}",) if args.voss_jacobian else ())) + "\n")
     head = ["row", "route CPU [s]", "wall [s]", "fits CPU [s]"] + [f"{c} distance (CPU s)" for c in CLASSES] + [
         "chosen", "distance", "N", "verdict", "E_max"]
     lines = []

@@ -105,14 +105,29 @@ def _unpack(z, cut):
             {k: np.exp(v) for k, v in zip(_LENGTH_KEYS, p[4:])})
 
 
-def positions_jacobian(z, cut, grid_shape, method: str = "tangent") -> np.ndarray:
+#: How :func:`positions_jacobian` differentiates by default: "complex" (the complex step: the bits of every
+#: fit since session 5) or "tangent" (forward mode, ~3.5x less CPU at 9 x 65 vertices, the same derivatives to
+#: ~1e-14 relative but not the same bits).  The capped Voss fits of Table 1 rows 16b, 17c (round 2) and 23r
+#: are chaotic in the Jacobian's rounding (a relative 1e-15 perturbation moves them by up to 3x), and on its
+#: own "tangent" lands 16b and 17c farther (notes/vjac8.md): "complex" stays the default until a fit-quality
+#: campaign of the combined solver changes accepts the other (benchmarks/class_fits.py --voss-jacobian).
+JACOBIAN_METHOD = "complex"
+#: The methods of :func:`positions_jacobian`.
+JACOBIAN_METHODS = ("complex", "tangent")
+
+
+def positions_jacobian(z, cut, grid_shape, method: str | None = None) -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
     :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, exact to rounding.
-    ``method`` "tangent" (default): forward mode, the net marched once and the ``k`` directions propagated
-    in real arithmetic (numeric.catalog.voss.voss_sectors_tangents, numeric.angle_mesh.planar_mesh_tangents;
-    the angle parameters move the sectors and folds, the logs of the lengths the lengths); "complex": the
-    complex step through one batched march (numeric.angle_mesh.planar_mesh_positions; notes/voss7.md), ~2x
-    the CPU; the two agree to ~1e-14 relative (tests/test_voss_tangents8.py), not bit for bit."""
+    ``method`` (default :data:`JACOBIAN_METHOD`): "complex", the complex step through one batched march
+    (numeric.angle_mesh.planar_mesh_positions; notes/voss7.md); "tangent", forward mode: the net marched once
+    and the ``k`` directions propagated in real arithmetic (numeric.catalog.voss.voss_sectors_tangents,
+    numeric.angle_mesh.planar_mesh_tangents; the angle parameters move the sectors and folds, the logs of the
+    lengths the lengths), ~3.5x less CPU at 9 x 65 vertices; the two agree to ~1e-14 relative per column
+    (tests/test_voss_tangents8.py), not bit for bit."""
+    method = JACOBIAN_METHOD if method is None else method
+    if method not in JACOBIAN_METHODS:
+        raise ValueError(f"positions_jacobian: method must be one of {JACOBIAN_METHODS}, got {method!r}")
     if method == "complex":
         return _complex_step_jacobian(z, cut, grid_shape)
     m, n = grid_shape

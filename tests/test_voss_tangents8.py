@@ -1,6 +1,6 @@
-"""The Voss fit's Jacobian in forward mode (vjac8): numeric.voss_refine.positions_jacobian (default
-"tangent": numeric.catalog.voss.voss_sectors_tangents, numeric.angle_mesh.planar_mesh_tangents) against the
-complex step it replaced (method "complex", byte-identical to the all-parameter complex march:
+"""The Voss fit's Jacobian in forward mode (vjac8): numeric.voss_refine.positions_jacobian with method
+"tangent" (numeric.catalog.voss.voss_sectors_tangents, numeric.angle_mesh.planar_mesh_tangents) against the
+complex step (method "complex", the default, byte-identical to the all-parameter complex march:
 tests/test_voss_submarch.py) and against central finite differences, on Table 1's Voss grid sizes and other
 grids (7 x 3, 3 x 7, 4 x 4, 3 x 3 vertices); the parts on their own (sectors, general directions of the
 march, a net that does not close)."""
@@ -35,7 +35,7 @@ def _column_error(J, ref):
 def test_forward_mode_jacobian_is_the_complex_step_one(rows, cols, seed):
     z, cut, gs = _voss_z(rows, cols, seed=seed)
     z = z + 1e-3 * np.random.default_rng(seed).normal(size=z.size)       # off the catalogue net
-    J = vr.positions_jacobian(z, cut, gs)
+    J = vr.positions_jacobian(z, cut, gs, method="tangent")
     ref = vr.positions_jacobian(z, cut, gs, method="complex")
     assert J.shape == ref.shape == (z.size, gs[0] * gs[1], 3) and J.dtype == np.float64
     assert _column_error(J, ref) <= TANGENT_RTOL
@@ -51,7 +51,7 @@ def test_forward_mode_jacobian_matches_finite_differences(rows, cols):
         rf, cf = vr._folds(x, y, m, n, 0.0)
         return planar_mesh_from_angles(voss_sectors(ar, ac, x, y), rf[0], cf[0], **L).positions.ravel()
     Jf = approx_derivative(march, z, method="3-point")
-    J = vr.positions_jacobian(z, cut, gs).reshape(z.size, -1).T
+    J = vr.positions_jacobian(z, cut, gs, method="tangent").reshape(z.size, -1).T
     assert np.abs(J - Jf).max() <= FD_RTOL * np.abs(Jf).max()
 
 
@@ -102,3 +102,12 @@ def test_march_tangents_raise_where_the_net_does_not_close():
     with pytest.raises(MeshError):
         planar_mesh_tangents(sec, rf, cf, L, np.zeros((1,) + sec.shape), np.zeros((1,) + rf.shape),
                              np.zeros((1,) + cf.shape), [np.zeros((1, v.size)) for v in L])
+
+
+def test_the_default_method_is_the_complex_step_bit_for_bit():
+    """The default keeps every fit's bits (numeric.voss_refine.JACOBIAN_METHOD); an unknown method is an error."""
+    z, cut, gs = _voss_z(4, 5, seed=1)
+    assert vr.JACOBIAN_METHOD == "complex"
+    assert vr.positions_jacobian(z, cut, gs).tobytes() == vr.positions_jacobian(z, cut, gs, method="complex").tobytes()
+    with pytest.raises(ValueError):
+        vr.positions_jacobian(z, cut, gs, method="finite")

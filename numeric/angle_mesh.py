@@ -15,6 +15,10 @@ their common edges, and the vertices follow by intersecting rays inside the
 faces.  Keeping the angles and lengths and changing the folds along a curve on
 which every vertex star still closes gives an exact flexion (this is how the
 catalogue builds discrete Voss nets, :func:`numeric.catalog.voss_net`).
+Derivatives of the positions: complex input to :func:`planar_mesh_positions`
+(complex step, a batch of directions at once), or forward mode in real
+arithmetic, :func:`planar_mesh_tangents` (hand-written: jax / autograd would
+need the march rewritten in their array types and are not dependencies).
 
 Conventions
 -----------
@@ -41,7 +45,7 @@ import numpy as np
 from .errors import MeshError
 from .linkage import rotation_matrices
 
-__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "vertex_stars"]
+__all__ = ["AngleMesh", "planar_mesh_from_angles", "planar_mesh_positions", "planar_mesh_tangents", "vertex_stars"]
 
 
 @dataclass(frozen=True)
@@ -596,8 +600,9 @@ def _glue_values(val, I, J):
 def _glue_tangents(S, xr, xd, ds, dxr, dxd):
     """Forward-mode :func:`_glue_frames`: the stars (:func:`vertex_stars`) and glued frames
     (:func:`_glue_values`) of real sectors ``S`` (I, J, 4) and right and down folds ``xr``, ``xd`` (I, J),
-    marched once, and their tangents along ``K`` directions ``ds`` (K, I, J, 4), ``dxr``, ``dxd`` (K, I, J).  The frames are rotations: a frame's tangent is ``dQ = Q [omega]x`` (omega (K, I, J, 3)
-    in the frame's own axes), and a gluing step ``Q' = Q M`` (``M = _ROW_FRAME Fw^T`` along row 1, ``M =
+    marched once, and their tangents along ``K`` directions ``ds`` (K, I, J, 4), ``dxr``, ``dxd`` (K, I, J).
+    The frames are rotations: a frame's tangent is ``dQ = Q [omega]x`` (omega (K, I, J, 3) in the frame's
+    own axes), and a gluing step ``Q' = Q M`` (``M = _ROW_FRAME Fw^T`` along row 1, ``M =
     frame(-d, e2) Fw^T`` down a column, as ``frame(Q a, Q b) = Q frame(a, b)``) gives ``omega' = M^T omega +
     mu`` with ``[mu]x = M^T dM``.  The star frames are products of rotations about the star's axes:
     ``frame(u, n3) = Rx(x_r) Rz(-s_ur) C`` and ``frame(-l, n1) = Rz(s_rd) Rx(-x_d) Rz(s_dl + pi) C``, ``d =
@@ -731,7 +736,7 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
     Ka, Ks = dR.shape[0], dlengths[0].shape[0]
     Lr, Lc, Lt, Lb, Ll, Lrt = lengths
     dLr, dLc, dLt, dLb, dLl, dLrt = dlengths
-    Yv, Xv = _skewed((1,), I, J)                    # the base: row 1 and column 1 by their lengths
+    Yv, Xv = _skewed((1,), I, J)                 # the base: row 1 and column 1 by their lengths
     Xv[0, 0, 1:] = np.cumsum(Lr[:, None] * R[0, :J - 1], axis=0)
     Xv[0, 1:, 0] = np.cumsum(Lc[:, None] * D[:I - 1, 0], axis=0)
     inner = np.flatnonzero((dLr != 0).any(axis=1) | (dLc != 0).any(axis=1))   # the others: the boundary only
@@ -750,7 +755,8 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
         bad = (sd <= 0) | (tr <= 0)
         if np.any(bad):
             a, b = (int(v[0]) + 1 for v in np.nonzero(bad))
-            raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths (vertex ({a + 1}, {b + 1}))")
+            raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
+                            f"(vertex ({a + 1}, {b + 1}))")
         F, FX = _skewed((Ka + inner.size,), I, J)
         FX[:Ka, 1:, 1:] = _mm(MD, dD[:, :-1, 1:]) + _mm(MR, dR[:, 1:, :-1])
         _skew_march(Y, Ma, F, I, J)

@@ -30,9 +30,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions
+from .angle_mesh import planar_mesh_from_angles, planar_mesh_positions, planar_mesh_tangents
 from .catalog.common import _angle_sequence
-from .catalog.voss import voss_sectors
+from .catalog.voss import voss_sectors, voss_sectors_tangents
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
 from .fd_jacobian import batched_least_squares_jac
@@ -105,11 +105,50 @@ def _unpack(z, cut):
             {k: np.exp(v) for k, v in zip(_LENGTH_KEYS, p[4:])})
 
 
-def positions_jacobian(z, cut, grid_shape) -> np.ndarray:
+#: How :func:`positions_jacobian` differentiates by default: "complex" (the complex step: the bits of every
+#: fit since session 5) or "tangent" (forward mode, ~3.5x less CPU at 9 x 65 vertices, the same derivatives to
+#: ~1e-14 relative but not the same bits).  The capped Voss fits of Table 1 rows 16b, 17c (round 2) and 23r
+#: are chaotic in the Jacobian's rounding (a relative 1e-15 perturbation moves them by up to 3x), and on its
+#: own "tangent" lands 16b and 17c farther (notes/vjac8.md): "complex" stays the default until a fit-quality
+#: campaign of the combined solver changes accepts the other (benchmarks/class_fits.py --voss-jacobian).
+JACOBIAN_METHOD = "complex"
+#: The methods of :func:`positions_jacobian`.
+JACOBIAN_METHODS = ("complex", "tangent")
+
+
+def positions_jacobian(z, cut, grid_shape, method: str | None = None) -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
-    :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, by complex step in one
-    batched march (:func:`numeric.angle_mesh.planar_mesh_positions`): exact to rounding, where a
-    finite-difference column costs a march of its own."""
+    :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, exact to rounding.
+    ``method`` (default :data:`JACOBIAN_METHOD`): "complex", the complex step through one batched march
+    (numeric.angle_mesh.planar_mesh_positions; notes/voss7.md); "tangent", forward mode: the net marched once
+    and the ``k`` directions propagated in real arithmetic (numeric.catalog.voss.voss_sectors_tangents,
+    numeric.angle_mesh.planar_mesh_tangents; the angle parameters move the sectors and folds, the logs of the
+    lengths the lengths), ~3.5x less CPU at 9 x 65 vertices; the two agree to ~1e-14 relative per column
+    (tests/test_voss_tangents8.py), not bit for bit."""
+    method = JACOBIAN_METHOD if method is None else method
+    if method not in JACOBIAN_METHODS:
+        raise ValueError(f"positions_jacobian: method must be one of {JACOBIAN_METHODS}, got {method!r}")
+    if method == "complex":
+        return _complex_step_jacobian(z, cut, grid_shape)
+    m, n = grid_shape
+    z = np.asarray(z, dtype=np.float64)
+    na = int(cut[3])                 # the angle parameters (alphas, folds); then the logs of the lengths
+    ar, ac, x, y, L = _unpack(z, cut)
+    dar, dac, dx, dy = np.split(np.eye(na), cut[:3], axis=1)
+    dac = np.concatenate([dar[:, :1], dac], axis=1)                  # as _unpack: column 1 starts on row 1
+    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy)
+    rf, cf = _folds(x, y, m, n, 0.0)
+    g = 2 / (1 + x * x), 2 / (1 + y * y)                             # d (2 arctan x)
+    drf = np.repeat((dx * g[0])[:, :, None], n - 1, axis=2)
+    dcf = np.repeat((dy * g[1])[:, None, :], m - 1, axis=1)
+    lengths = [L[k] for k in _LENGTH_KEYS]
+    sizes = [v.size for v in lengths]
+    dL = np.split(np.diag(np.concatenate(lengths)), np.cumsum(sizes)[:-1], axis=1)   # d exp(log l) = l
+    return planar_mesh_tangents(S, rf[0], cf[0], lengths, dS, drf, dcf, dL)
+
+
+def _complex_step_jacobian(z, cut, grid_shape) -> np.ndarray:
+    """:func:`positions_jacobian` by complex step (the sessions-5-to-7 path, kept as the tests' reference)."""
     m, n = grid_shape
     z = np.asarray(z, dtype=np.float64)
     Z = z[None, :] + 1j * COMPLEX_STEP * np.eye(z.size)

@@ -137,6 +137,17 @@ FIT_SCALINGS = (1.0, "jac")
 #: Table 1's rounds and 7 other inputs, the second scaling was never nearer (a tie to 7 digits in 12, farther
 #: in 1: row 17b, 1.01e-1 against 9.5e-2); with "jac" first, 17b's second run would have been the nearer.
 STATIONARY_STATUS = (1, 2)
+#: least_squares' gtol in the Voss fit (scipy's default, passed explicitly: :func:`_gradient_exceeds_gtol`
+#: proves a gradient above it).
+FIT_GTOL = 1e-8
+#: Factor over FIT_GTOL by which the directional lower bound of ``||J^T f||_inf`` must exceed it before the
+#: last Jacobian of a capped run is skipped: the bound and scipy's ``J^T f`` differ by rounding, about
+#: ``k eps ||J|| ||f||`` (~1e-12 on Table 1's fits), far below ``FIT_GTOL``.
+GRADIENT_PROOF_MARGIN = 2.0
+#: Skip the last Jacobian of a run that reaches the evaluation cap where the gradient provably fails the gtol
+#: test (scipy's trf evaluates it only for that test and stops): the same iterates, end point and status.
+#: Measured (notes/vsolve8.md): 4 of 65 Jacobians of row 16b's fit (0.37 s CPU), 4 of 54 of 23r's (0.16 s).
+SKIP_FINAL_JACOBIAN = True
 
 
 #: Shortest edge of an accepted net, as a fraction of the target's shortest edge: a fitted net whose edge
@@ -222,16 +233,53 @@ def _calibrated_signs():
     return float(np.sign(x[0] * s.meta["x"][0])), float(np.sign(y[0] * s.meta["y"][0]))
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations):
+def _positions_along(z, v, cut, grid_shape) -> np.ndarray:
+    """The derivative ``(m*n, 3)`` of the Voss net's positions at ``z`` along the direction ``v`` (complex
+    step through one march of one batch element: ``positions_jacobian(z).T @ v`` to rounding)."""
+    m, n = grid_shape
+    ar, ac, xx, yy, L = _unpack((np.asarray(z, dtype=np.float64) + 1j * COMPLEX_STEP * np.asarray(v))[None], cut)
+    rf = np.repeat(2 * np.arctan(xx)[..., :, None], n - 1, axis=-1)
+    cf = np.repeat(2 * np.arctan(yy)[..., None, :], m - 1, axis=-2)
+    X = planar_mesh_positions(voss_sectors(ar, ac, xx, yy), rf, cf, [L[k] for k in _LENGTH_KEYS])
+    return X.imag[0] / COMPLEX_STEP
+
+
+def _gradient_exceeds_gtol(z, z_before, f, X, T, cut, grid_shape, diag) -> bool:
+    """True when the fit's gradient ``g = J^T f`` at ``z`` provably has ``||g||_inf >= GRADIENT_PROOF_MARGIN
+    * FIT_GTOL``: with ``v`` the unit step from ``z_before``, ``||g||_inf >= ||g||_2 / sqrt(k) >= |f . J v| /
+    sqrt(k)``, and ``J v`` is one directional derivative (:func:`_positions_along` through the alignment,
+    numeric.rigid_motion.aligned_onto_derivative, which is linear in its directions).  False: undecided."""
+    v = np.asarray(z, dtype=np.float64) - np.asarray(z_before, dtype=np.float64)
+    nv = float(np.linalg.norm(v))
+    if not nv > 0:
+        return False
+    Jv = aligned_onto_derivative(X, _positions_along(z, v / nv, cut, grid_shape)[None], T).ravel() / diag
+    return bool(abs(np.dot(f, Jv)) / np.sqrt(z.size) >= GRADIENT_PROOF_MARGIN * FIT_GTOL)
+
+
+def _final_placeholder(f, k) -> np.ndarray:
+    """A Jacobian (f.size, k) whose gradient ``J^T f`` is ``(1, 0, ..., 0)`` (to rounding): what scipy's trf
+    reads from its last Jacobian of a capped run (the gtol test, then it stops), where
+    :func:`_gradient_exceeds_gtol` proved the real one fails the gtol test as well."""
+    J = np.zeros((f.size, k))
+    J[:, 0] = f / np.dot(f, f)
+    return J
+
+
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
     point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
-    whose end point is a net that closes."""
+    whose end point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point)
+    is reset before each run."""
     from scipy.optimize import least_squares
     runs, evals = [], 0
     for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
         if runs and runs[-1][4] in STATIONARY_STATUS:
             break
-        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations))
+        run.clear()
+        run.update(evaluations=0, z=z0)
+        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
+                            gtol=FIT_GTOL)
         evals += int(sol.nfev)
         X = build(sol.x)
         if X is not None:
@@ -285,11 +333,17 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
             return None                          # a collapsing edge: no flexion (table1 rows 17b, 17c)
         return res.positions
 
+    run = {}                     # per least_squares run: evaluations, the last residual, the last Jacobian's z
+
     def resid(z):
+        run["evaluations"] += 1
         X = build(z)
         if X is None or not np.all(np.isfinite(X)):
-            return np.full(T.size, 10.0)
-        return ((aligned_onto(X, T) - T) / diag).ravel()
+            f = np.full(T.size, 10.0)
+        else:
+            f = ((aligned_onto(X, T) - T) / diag).ravel()
+        run["f"] = (z.tobytes(), f)
+        return f
 
     start = {}
 
@@ -297,6 +351,10 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
         if start.get("key") == z.tobytes():      # the second run starts where the first did: its first Jacobian
             return np.copy(start["J"])           # is the first run's (np.copy keeps the F order: the same bits)
         X = build(z)
+        z_before, run["z"] = run["z"], z.copy()
+        if (SKIP_FINAL_JACOBIAN and run["evaluations"] >= int(max_evaluations) and run["f"][0] == z.tobytes()
+                and _gradient_exceeds_gtol(z, z_before, run["f"][1], X, T, cut, (m, n), diag)):
+            return _final_placeholder(run["f"][1], z.size)   # the cap: scipy stops after its gtol test
         dA = aligned_onto_derivative(X, positions_jacobian(z, cut, (m, n)), T)
         J = dA.reshape(z.size, -1).T / diag
         if not start:
@@ -309,7 +367,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations)
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     fits = []

@@ -56,7 +56,26 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     Wx[:, 0, 1], Wx[:, 0, 2], Wx[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
     Wx[:, 1, 0], Wx[:, 2, 0], Wx[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
     dR = R @ Wx
-    return np.einsum("vj,kij->kvi", Ac, dR) + dAc @ R.T
+    out = _rows_times(Ac, dR)
+    out += dAc @ R.T
+    return out
+
+
+def _rows_times(Ac, dR) -> np.ndarray:
+    """``out[k, v, i] = sum_j Ac[v, j] dR[k, i, j]`` (k, nV, 3), the products summed as ``((p0 + p2) + p1) + 0``:
+    elementwise IEEE operations on contiguous (k, nV) rows, 3 ms against 9.5 ms for
+    ``np.einsum("vj,kij->kvi", Ac, dR)`` at k = 347, nV = 585 (the Voss fit of Table 1 row 16b), and the
+    einsum's bytes on this build (numpy 2.4 sums the three products in two lanes, p0 + p2 and p1:
+    notes/kabsch7.md, tests/test_voss_final_jacobian.py), so the fits it feeds keep theirs."""
+    AcT = np.ascontiguousarray(Ac.T)
+    out = np.empty((dR.shape[0], Ac.shape[0], 3))
+    for i in range(3):
+        o = dR[:, i, 0, None] * AcT[0]
+        o += dR[:, i, 2, None] * AcT[2]
+        o += dR[:, i, 1, None] * AcT[1]
+        o += 0.0                                 # -0 -> +0, as the einsum's sum from +0 (nothing else moves)
+        out[:, :, i] = o
+    return out
 
 
 def aligned_distance_max(A, B) -> float:

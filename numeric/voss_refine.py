@@ -38,6 +38,7 @@ from .errors import MeshError
 from .fd_jacobian import batched_least_squares_jac
 from .mesh import MeshSequence, grid_faces
 from .rigid_motion import aligned_onto, aligned_onto_derivative
+from .trust_region import trust_region_lsq
 
 __all__ = ["VossFit", "fit_voss_net", "voss_sectors"]
 
@@ -148,6 +149,13 @@ GRADIENT_PROOF_MARGIN = 2.0
 #: test (scipy's trf evaluates it only for that test and stops): the same iterates, end point and status.
 #: Measured (notes/vsolve8.md): 4 of 65 Jacobians of row 16b's fit (0.37 s CPU), 4 of 54 of 23r's (0.16 s).
 SKIP_FINAL_JACOBIAN = True
+#: The trust-region solvers of the fit's runs: "scipy" (default: scipy.optimize.least_squares, method trf,
+#: one SVD of the Jacobian per iteration) and "normal" (numeric.trust_region.trust_region_lsq: the same
+#: algorithm, its subproblem on Cholesky factors of the normal matrix; ~15x cheaper per subproblem at
+#: 1755 x 347).  Not the default: the capped fits are chaotic in rounding, and on Table 1 the "normal" runs
+#: end farther from CC^r(M_0) on rows 17c (9.72e-2 against 9.50e-2) and 23r (1.21e-1 against 6.31e-2, which
+#: would hand 23r to the T-net), measured in notes/vsolve8.md.
+FIT_SOLVERS = ("scipy", "normal")
 
 
 #: Shortest edge of an accepted net, as a fraction of the target's shortest edge: a fitted net whose edge
@@ -266,11 +274,11 @@ def _final_placeholder(f, k) -> np.ndarray:
     return J
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run):
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver="scipy"):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
     point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
     whose end point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point)
-    is reset before each run."""
+    is reset before each run.  ``solver`` :data:`FIT_SOLVERS`."""
     from scipy.optimize import least_squares
     runs, evals = [], 0
     for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
@@ -278,8 +286,11 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run):
             break
         run.clear()
         run.update(evaluations=0, z=z0)
-        sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
-                            gtol=FIT_GTOL)
+        if solver == "normal":
+            sol = trust_region_lsq(resid, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL)
+        else:
+            sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
+                                gtol=FIT_GTOL)
         evals += int(sol.nfev)
         X = build(sol.x)
         if X is not None:
@@ -288,9 +299,12 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run):
     return runs, evals
 
 
-def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
-    """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring).
-    Raises MeshError when the target is too small (fewer than 3 x 3 vertices) or no net closes near it."""
+def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str = "scipy") -> VossFit:
+    """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
+    ``solver`` one of :data:`FIT_SOLVERS`.  Raises MeshError when the target is too small (fewer than 3 x 3
+    vertices) or no net closes near it."""
+    if solver not in FIT_SOLVERS:
+        raise MeshError(f"unknown Voss fit solver {solver!r}; choose from {', '.join(FIT_SOLVERS)}")
     m, n = (int(v) for v in grid_shape)
     if m < 4 or n < 4:
         raise MeshError(f"a Voss net fit needs at least 4 x 4 vertices, got {m} x {n}")
@@ -367,7 +381,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000) -> VossFit:
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run)
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     fits = []

@@ -50,3 +50,16 @@ def test_positions_along_is_the_jacobian_times_the_direction():
 def test_no_step_decides_nothing():
     z = np.zeros(5)
     assert vr._gradient_exceeds_gtol(z, z, np.ones(3), None, None, None, None, 1.0) is False
+
+
+def test_normal_solver_option_gives_the_same_converged_net():
+    """On a fit that converges (no cap), the "normal" trust-region solver stops at the scipy run's net to
+    rounding (the capped fits are chaotic in rounding: notes/vsolve8.md)."""
+    s = voss_net(4, 5, seed=2, n_positions=3)
+    T, gs = perturb(s, 0.01, seed=5).positions[0], s.grid_shape
+    a = vr.fit_voss_net(T, gs)
+    b = vr.fit_voss_net(T, gs, solver="normal")
+    assert abs(a.distance - b.distance) <= 1e-9 * a.distance
+    assert np.max(np.abs(a.positions - b.positions)) <= 1e-8
+    with pytest.raises(vr.MeshError):
+        vr.fit_voss_net(T, gs, solver="lsmr")

@@ -17,16 +17,20 @@ above ~1e5, or a factorisation breaks down) the iteration falls back to scipy's 
 iterate, so the normal equations never decide a step whose accuracy they cannot give.
 
 Why not scipy: on the Voss fit of Table 1 row 16b (numeric.voss_refine, 1755 residuals x 347 parameters) the
-SVD is ~60 ms CPU per iteration on this 2-core VM (numpy / scipy gesdd alike; 1.9 s of the 7.5 s fit, 31
-iterations), ``J_h^T J_h`` 3.5 ms and a Cholesky factor 0.8 ms (a subproblem takes 1-5 of them).  Measured
-alternatives (notes/vsolve8.md): ``tr_solver="lsmr"`` (a 2-d subspace step, another algorithm), MINPACK's
-``method="lm"`` (unblocked QR with pivoting per Jacobian, and it counts evaluations differently), the
-project's numeric.lm (sparse, Madsen-Nielsen-Tingleff damping, another algorithm).  The last Jacobian of a
+SVD is 26-60 ms CPU per iteration on this 2-core VM (numpy / scipy gesdd alike, by load; 2.1 s of the 8.7 s fit,
+80 SVDs), ``J_h^T J_h`` 3.5 ms and a Cholesky factor 0.8 ms (a subproblem takes 1-5 of them); the fit
+8.7 -> 7.2 s.  Other candidates change the algorithm, not only its linear algebra: ``tr_solver="lsmr"`` (a
+2-d subspace step), MINPACK's ``method="lm"`` (unblocked QR with pivoting per Jacobian; it counts evaluations
+differently), the project's numeric.lm (sparse, Madsen-Nielsen-Tingleff damping).  The last Jacobian of a
 run that stops at the evaluation cap is not evaluated (scipy evaluates it and uses it only to report the
 gradient): such a run reports status 0 even where scipy, seeing a gradient below gtol there, would report 1.
 
 The iterates differ from scipy's in rounding, and the capped Voss fits are chaotic in rounding
-(notes/fit6.md): a change like this one is judged by the fit-quality campaign of notes/vsolve8.md.
+(notes/fit6.md): on the fit-quality campaign (notes/vsolve8.md) every fit that converges gave the same net to
+1e-15, but the capped rounds of rows 17c and 23r ended farther from CC^r(M_0) (23r 6.3e-2 -> 1.2e-1; so does
+scipy's own trf with the cap moved by two evaluations), so numeric.voss_refine keeps scipy by default and offers
+this as ``fit_voss_net(..., solver="normal")``.  ``tr_solver="lsmr"`` and ``method="lm"`` were slower there and
+farther on 16b.
 """
 from __future__ import annotations
 
@@ -85,10 +89,7 @@ class _Cholesky:
     def gauss_newton(self):
         """``(full rank, p(0), ||p||, phi'(0))``: full rank where A factors with rcond >= NORMAL_RCOND_MIN;
         raises LinAlgError where A does not factor or is too ill-conditioned to decide (the SVD decides)."""
-        try:
-            c = self.factor(0.0)
-        except LinAlgError:
-            raise
+        c = self.factor(0.0)
         rcond, info = lapack.dpocon(c, np.linalg.norm(self.A, 1), uplo="L")
         if info != 0 or not rcond >= NORMAL_RCOND_MIN:
             raise LinAlgError("ill-conditioned normal matrix")

@@ -13,7 +13,10 @@ and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x
 from row 1 and column 1 does not close, from the Voss angles closest to all of ``T``'s sector angles
 instead) and minimises the vertex distances after the best rigid alignment (scipy.optimize.least_squares,
 trust-region reflective, ``x_scale`` 1 and then, unless that run stopped at a stationary point, "jac", the
-nearer kept: :data:`FIT_SCALINGS`), and reports the distance reached.  The Jacobian is exact: complex
+nearer kept: :data:`FIT_SCALINGS`; the last Jacobian of a run at the evaluation cap skipped where the gradient
+test provably fails there, :data:`SKIP_FINAL_JACOBIAN`), and reports the distance reached.  ``solver="normal"``
+runs the same algorithm with its subproblem on the normal matrix (numeric.trust_region; not the default: the
+capped fits are chaotic in rounding, notes/vsolve8.md).  The Jacobian is exact: complex
 step through one batched march of the angle parameters, the length columns placed on the same directions
 (:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions), and the chain rule through the
 alignment (numeric.rigid_motion.aligned_onto_derivative).  Its bits are kept deliberately (notes/fit6.md:

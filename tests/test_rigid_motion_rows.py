@@ -1,5 +1,6 @@
 """numeric.rigid_motion._rows_times (the Kabsch derivative's largest term): the bytes of the einsum it
-replaced and of the explicit ``((p0 + p2) + p1) + 0`` sum, on the Voss fits' shapes and others, +-0 included."""
+replaced (on this build; within rounding on any) and of the explicit ``((p0 + p2) + p1) + 0`` sum, on the Voss
+fits' shapes and others, +-0 included."""
 import numpy as np
 import pytest
 
@@ -21,7 +22,16 @@ def test_rows_times_bytes(k, V):
     out = _rows_times(Ac, dR)
     p = [Ac[None, :, None, j] * dR[:, None, :, j] for j in range(3)]
     assert out.tobytes() == (((p[0] + p[2]) + p[1]) + 0.0).tobytes()
-    assert out.tobytes() == np.einsum("vj,kij->kvi", Ac, dR).tobytes()   # this build's einsum order
+    _assert_einsum_rounding(out, np.einsum("vj,kij->kvi", Ac, dR), np.abs(p[0]) + np.abs(p[1]) + np.abs(p[2]))
+
+
+def _assert_einsum_rounding(got, ref, scale):
+    """numpy 2.4's einsum on this x86-64 build sums in the same order (the same bytes, which keeps the Voss
+    fits bit for bit: notes/vsolve8.md); another numpy or CPU may sum in another order, so what is asserted
+    everywhere is agreement to the rounding of a 3-term sum (2 ulps of the terms' absolute sum)."""
+    if got.tobytes() == ref.tobytes():
+        return
+    assert np.all(np.abs(got - ref) <= 2 * np.finfo(float).eps * scale)
 
 
 def test_aligned_onto_derivative_bytes_unchanged():
@@ -44,4 +54,5 @@ def test_aligned_onto_derivative_bytes_unchanged():
     Wx[:, 0, 1], Wx[:, 0, 2], Wx[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
     Wx[:, 1, 0], Wx[:, 2, 0], Wx[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
     ref = np.einsum("vj,kij->kvi", Ac, R @ Wx) + dAc @ R.T
-    assert got.tobytes() == ref.tobytes()
+    scale = np.einsum("vj,kij->kvi", np.abs(Ac), np.abs(R @ Wx)) + np.abs(dAc) @ np.abs(R.T)
+    _assert_einsum_rounding(got, ref, 2 * scale)

@@ -91,15 +91,16 @@ def run_row(kind, data):
     return res
 
 
-def certified_columns(row, kind, res):
+def certified_columns(row, kind, res, reuse_polish: bool = False):
     """The row's flexion through the certified pipeline (qmm.pipelines): polish (all meshes
     free for the 3.5.3 interpolation; the given mesh held for the handle-driven 3.5.2), the
     certificate at its default tol, positions added where Theorem 3.2 needs more).  An exact
     flexion (polished to machine precision: its M_0, moved or not, flexes) is certified with
-    that M_0 held."""
+    that M_0 held.  ``reuse_polish``: PipelineOptions.reuse_polish (a sequence the solver polished
+    with the loop's options is not polished again, notes/dup8.md)."""
     from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
     free = not res.exact and (kind == "interpolate" or res.meta.get("input_position", 0) is None)
-    pr = certified_sequence(res.sequence, PipelineOptions(free_base=free),
+    pr = certified_sequence(res.sequence, PipelineOptions(free_base=free, reuse_polish=reuse_polish),
                             reference=int(res.reference),
                             solve=StageTime(res.time, res.iterations, 1))
     st = pr.stages
@@ -246,6 +247,8 @@ def main():
     ap.add_argument("--only-flexions", action="store_true", help="print the first table only")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per row of the first table, the least CPU shown (default 1)")
+    ap.add_argument("--reuse-polish", action="store_true",
+                    help="the certified pipeline does not repeat the solver's own polish (PipelineOptions.reuse_polish)")
     args = ap.parse_args()
     md = args.markdown
     n_mod = _common.warm_imports()
@@ -266,7 +269,8 @@ def main():
             _common.cold_caches()                  # each run pays for its own symbolic analyses
             c0, t0 = time.process_time(), time.perf_counter()
             res_k = run_row(kind, data)
-            cert_k = ["-"] * 7 if args.no_certify or not res_k.success else certified_columns(row, kind, res_k)
+            cert_k = ["-"] * 7 if args.no_certify or not res_k.success else certified_columns(row, kind, res_k,
+                                                                                                   args.reuse_polish)
             cpu_k, wall_k = time.process_time() - c0, time.perf_counter() - t0
             if cpu_k < cpu:
                 res, cert, cpu, wall = res_k, cert_k, cpu_k, wall_k

@@ -40,7 +40,7 @@ from .errors import MeshError
 from .closure import is_3x3
 from .interpolation import anchored_interpolation, closure_candidates
 from .lm import LMOptions
-from .polish import PolishOptions, polish_sequence
+from .polish import PolishOptions, polish_sequence, stamp_sequence
 from .scenarios import initial_derivatives, mesh_scale
 from .sequence.build import build_problem, face_normals, sequence_goal
 from .sequence.inputs import check_handle, sequence_input
@@ -319,8 +319,12 @@ def _handle_by_continuation(V, F, grid_shape, i, j, dist, order, fixed_face, wei
         d2 = None if pol.accelerations is None else pol.accelerations / s
     opts = SequenceOptions(reference=ref, order=order, fixed_face=fixed_face, weights=weights, tol=tol)
     sol = Solution(P / s, d1, d2, held={ref: V}, polish=pol, continuation=cont)
-    return make_result("handle", V, F, grid_shape, s, opts, sol, handle=(i, j, cont.distances),
-                       meta=meta, elapsed=time.perf_counter() - t0)
+    res = make_result("handle", V, F, grid_shape, s, opts, sol, handle=(i, j, cont.distances),
+                      meta=meta, elapsed=time.perf_counter() - t0)
+    if pol is not None and res.sequence is not None:
+        # what the certified loop's polish needs to know that this sequence is polished (its arrays)
+        stamp_sequence(res.sequence, pol, po, handle=True)
+    return res
 
 
 def _small_root(a: float, b: float, c: float) -> float:

@@ -46,7 +46,7 @@ import numpy as np
 
 from .closure import ClosureOptions, chain_positions, flexible_candidates, make_flexible, _trace
 from .linkage import rigid_fit
-from .polish import PolishOptions, polish_sequence
+from .polish import PolishOptions, polish_sequence, stamp_sequence
 from .scenarios import mesh_scale
 from .sequence.driver import solve_sequence
 from .sequence.options import SequenceOptions
@@ -196,12 +196,13 @@ def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: Sequen
     po = replace(options.polish or PolishOptions(), order=options.order, fixed_face=options.fixed_face)
     # the shape held: the pivoted QR's steps and derivatives where it certifies the SVD's rank, as the
     # certified loop's polish of a held sequence (qmm.pipelines.polishing; the same results to rounding)
-    pol = polish_sequence(P, F, reference=0, free_shape=False, options=replace(po, dense_qr=True))
+    used = replace(po, dense_qr=True)
+    pol = polish_sequence(P, F, reference=0, free_shape=False, options=used)
     if not pol.converged:
         # phase 1 closed the chain to CLOSURE_USABLE_GAP only: let the shape move too
         free = polish_sequence(P, F, reference=0, free_shape=True, options=po)
         if free.converged or free.emax < pol.emax:
-            pol, X = free, free.positions[0]
+            pol, X, used = free, free.positions[0], po
     d1 = None if pol.velocities is None else pol.velocities / s
     d2 = None if pol.accelerations is None else pol.accelerations / s
     meta = {"closure": (f"shape made flexible: largest closure gap {cl.gap_start:.1e} -> {cl.gap:.1e} "
@@ -214,6 +215,8 @@ def closure_interpolation(A, B, F, grid_shape, n_positions: int, options: Sequen
     sol = Solution(pol.positions / s, d1, d2, held={0: X}, polish=pol)
     res = make_result("interpolate", A, F, grid_shape, s, opts, sol, meta=meta,
                       elapsed=time.perf_counter() - t0)
+    if res.sequence is not None:
+        stamp_sequence(res.sequence, pol, used)     # for the certified loop's polish (its arrays)
     return res, cl
 
 

@@ -199,7 +199,7 @@ from .tolerances import (POLISH_UNREACHABLE_SAFETY, FREE_SHAPE_MAX_ITERATIONS, F
                          POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT,
                          POLISH_FLEXION_COUNT_LIMIT)
 
-__all__ = ["PolishOptions", "PolishResult", "StageReport", "CorrectionReport", "polish_sequence",
+__all__ = ["PolishOptions", "PolishResult", "PolishStamp", "array_digest", "stamp_sequence", "StageReport", "CorrectionReport", "polish_sequence",
            "correct_position", "sequence_derivatives", "flex_residuals", "orientation_flips", "flexion_basis",
            "gauss_newton", "planar_input_faces", "diagnose_stall", "STEP_KINDS"]
 
@@ -370,6 +370,47 @@ class PolishResult:
         return (f"polish: {self.positions.shape[0]} positions, {self.iterations} iterations, "
                 f"E_max {self.emax:.1e}{r13}{r15}{pl}, {self.orientation_flips} orientation flips, "
                 f"{self.time:.2f} s, {verdict}")
+
+
+@dataclass(frozen=True)
+class PolishStamp:
+    """The record a solver leaves on a sequence it built from a :class:`PolishResult`
+    (``MeshSequence.meta["polish_stamp"]``, :func:`stamp_sequence`): the options, the reference,
+    ``free_shape``, whether a handle constraint was added (3.5.2), ``converged`` and the
+    :func:`array_digest` of the sequence's positions, velocities and accelerations as stored.
+    A later polish (qmm.pipelines.polishing) may take the sequence as polished only when the
+    digest of the arrays it is given equals this one (the arrays unchanged since) and the
+    options, reference and freedom are its own."""
+
+    options: "PolishOptions"
+    reference: int
+    free_shape: bool
+    handle: bool
+    converged: bool
+    digest: str
+
+
+def array_digest(*arrays) -> str:
+    """blake2b of the arrays' dtypes, shapes and bytes (``None`` counted as such)."""
+    import hashlib
+    h = hashlib.blake2b(digest_size=16)
+    for a in arrays:
+        if a is None:
+            h.update(b"none;")
+            continue
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape};".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def stamp_sequence(seq, result: "PolishResult", options: "PolishOptions", handle: bool = False):
+    """Put a :class:`PolishStamp` of ``result`` (polished with ``options``) into ``seq.meta``;
+    ``seq`` holds the result's arrays (as the solver stores them).  Returns ``seq``."""
+    seq.meta["polish_stamp"] = PolishStamp(options, int(result.reference), bool(result.free_shape),
+                                           bool(handle), bool(result.converged),
+                                           array_digest(seq.positions, seq.velocities, seq.accelerations))
+    return seq
 
 
 # ----------------------------------------------------------------------------- the engine

@@ -99,7 +99,7 @@ class _Loop:
 
     def polish(self, seq, reference):
         o = self.options
-        out = polish(seq, reference, free_base=o.free_base, free_shape=o.free_shape)
+        out = polish(seq, reference, free_base=o.free_base, free_shape=o.free_shape, reuse=o.reuse_polish)
         if not out.available:
             if out.note not in self.notes:
                 self.notes.append(out.note)
@@ -109,6 +109,8 @@ class _Loop:
         self.polished_n.append(seq.n_positions)
         if not out.ok:
             self.notes.append(f"polish at N = {seq.n_positions}: {out.note or 'did not reach its targets'}")
+        elif out.reused:
+            self.notes.append(f"polish at N = {seq.n_positions}: {out.note}")
         self.say(f"polish N = {seq.n_positions}: {out.iterations} iterations, {out.seconds:.2f} s"
                  + ("" if out.ok else f" ({out.note})"))
         return out.sequence, True

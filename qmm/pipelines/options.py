@@ -46,6 +46,13 @@ class PipelineOptions:
         at the given N rests on the defect and ends the loop; with this option the loop certifies
         the longer sequence instead.  The densify is in the result's notes, not in its rounds
         (each round is a certificate).
+    reuse_polish : do not polish again a sequence its solver already polished with the options
+        the loop's polish would use (qmm.pipelines.polishing.already_polished: the solver's stamp,
+        the same options and freedom, converged, the arrays' digest unchanged, the targets as
+        given); the notes say so.  Off by default: a repeat keeps the positions bitwise but
+        re-projects the derivatives (rounding, 2e-16 .. 2.4e-14 relative on the flex rows), so
+        with the option the certified sequence's derivatives are the solver polish's, not the
+        repeat's (notes/dup8.md).
     """
 
     tol: float = DEFAULT_TOL
@@ -59,6 +66,7 @@ class PipelineOptions:
     densify: str = "insert"
     collisions: bool = True
     count_first: bool = False
+    reuse_polish: bool = False
 
 
 PIPELINE_OPTIONS = PipelineOptions()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PolishOutcome", "polish", "polish_available", "BASE_ROUNDING"]
+__all__ = ["PolishOutcome", "polish", "polish_available", "already_polished", "BASE_ROUNDING"]
 
 #: A held reference position that moved by at most this (relative to its bounding-box
 #: diagonal) in the polish moved by the rounding of its scaled units only.
@@ -31,6 +31,7 @@ class PolishOutcome:
     ok: bool
     note: str
     available: bool = True
+    reused: bool = False      # the input was already polished (:func:`already_polished`): not repeated
 
 
 def polish_available() -> bool:
@@ -38,9 +39,49 @@ def polish_available() -> bool:
     return importlib.util.find_spec("numeric.polish") is not None
 
 
-def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool = False) -> PolishOutcome:
+def already_polished(seq, reference: int, options, free: bool) -> str:
+    """Why ``seq`` needs no polish with ``options`` (numeric.polish.PolishOptions), reference
+    ``reference`` and the shape free or not, or "" (polish it).  Only when the solver that built
+    ``seq`` stamped it (numeric.polish.stamp_sequence: numeric.flexion's handle continuation,
+    numeric.interpolation's closure interpolation) after a polish with the *same* options,
+    reference and freedom (a handle constraint of 3.5.2 only adds rows) that converged; when the
+    digest of ``seq``'s positions, velocities and accelerations is the stamp's (the arrays are
+    those the polish returned, nothing changed them since: any densify, edit or other solver
+    gives another digest); and when the polish's targets hold on the arrays as given (E_max,
+    (13), (15) -- the goals the stamped polish met before its output was rescaled to input units).
+    A repeat would stop its positions stage at iteration 0 (positions the same bits, measured on
+    the flex rows) and re-project the derivatives from the given ones (rounding only: 2e-16 ..
+    2.4e-14 relative on flex 17a / 22 / 5/23l, notes/dup8.md) -- what the skip does not do."""
+    st = seq.meta.get("polish_stamp") if isinstance(getattr(seq, "meta", None), dict) else None
+    if st is None or not st.converged or st.options != options or st.free_shape != bool(free):
+        return ""
+    if st.reference != int(reference) % seq.n_positions:
+        return ""
+    from numeric import polish as npolish
+    if st.digest != npolish.array_digest(seq.positions, seq.velocities, seq.accelerations):
+        return ""
+    if options.order >= 1 and (seq.velocities is None or (options.order == 2 and seq.accelerations is None)):
+        return ""
+    from numeric.metrics import isometry_metrics
+    emax = float(isometry_metrics(seq.positions, seq.faces, reference=reference).emax)
+    r13, r15 = npolish.flex_residuals(seq.positions, seq.faces, seq.velocities,
+                                      seq.accelerations if options.order == 2 else None)
+    if not (emax <= options.emax_goal and (options.order < 1 or r13 <= options.flex_goal)
+            and (options.order < 2 or r15 <= options.flex_goal)):
+        return ""
+    held = "the shape free" if free else f"M_0 = position {st.reference} held"
+    return (f"input already polished by the solver's own polish (same options, {held}"
+            f"{', plus its handle constraint' if st.handle else ''}; converged; arrays unchanged since: "
+            f"the same digest; as given E_max {emax:.1e}, (13) {r13:.1e}"
+            + (f", (15) {r15:.1e}" if options.order == 2 else "") + "): not repeated")
+
+
+def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool = False,
+           reuse: bool = False) -> PolishOutcome:
     """Polish ``seq`` (numeric.MeshSequence) to machine precision: positions, velocities,
-    accelerations; position ``reference`` held unless ``free_base`` or ``free_shape``."""
+    accelerations; position ``reference`` held unless ``free_base`` or ``free_shape``.
+    ``reuse``: return ``seq`` unchanged (``reused=True``, the reason in ``note``) where
+    :func:`already_polished` says it is the output of a polish with these options."""
     t0 = time.perf_counter()
     try:
         from numeric import polish as npolish
@@ -49,9 +90,14 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
     free = bool(free_base or free_shape)
     # M_0 held: the dense steps and derivatives through the pivoted QR where it certifies the SVD's rank
     # (numeric.minimum_norm; the same rank, the same results to rounding, a third of the time)
+    popts = npolish.PolishOptions(dense_qr=not free)
+    if reuse:
+        why = already_polished(seq, reference, popts, free)
+        if why:
+            return PolishOutcome(seq, 0, time.perf_counter() - t0, True, why, reused=True)
     res = npolish.polish_sequence(seq.positions, seq.faces, reference=reference, free_shape=free,
                                   velocities=seq.velocities, accelerations=seq.accelerations,
-                                  options=npolish.PolishOptions(dense_qr=not free))
+                                  options=popts)
     from numeric import MeshError, MeshSequence
     from numeric.metrics import isometry_metrics
     P = np.array(res.positions, dtype=np.float64)

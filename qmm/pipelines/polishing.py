@@ -134,7 +134,10 @@ def polish(seq, reference: int = 0, *, free_base: bool = False, free_shape: bool
                              f"{res.reason}; E_max {before:.1e} -> {after:.1e}: kept the unpolished sequence")
     try:
         out = MeshSequence(P, seq.faces, seq.grid_shape, velocities=res.velocities,
-                           accelerations=res.accelerations, meta=dict(seq.meta, reference=int(reference)))
+                           accelerations=res.accelerations,
+                           # a solver's stamp describes the arrays it returned, not these
+                           meta={**{k: v for k, v in seq.meta.items() if k != "polish_stamp"},
+                                 "reference": int(reference)})
     except MeshError as exc:          # a degenerate polished position: keep the input
         return PolishOutcome(seq, int(res.iterations), time.perf_counter() - t0, False,
                              f"polished sequence invalid: {exc}")

@@ -263,11 +263,17 @@ def _start_17a():
     return starts()["17a"][1]
 
 
+#: PipelineOptions.reuse_polish of :func:`certify` (``--reuse-polish``: a sequence its solver already
+#: polished with the loop's options is not polished again, notes/dup8.md).
+REUSE_POLISH = [False]
+
+
 def certify(row):
     """The row through the certified pipeline: (PipelineResult, its columns)."""
     from qmm.pipelines import PipelineOptions, StageTime, certified_sequence
     seq = row.seq
-    opts = PipelineOptions(free_shape=row.free_shape, count_first=row.name in COUNT_FIRST_ROWS)
+    opts = PipelineOptions(free_shape=row.free_shape, count_first=row.name in COUNT_FIRST_ROWS,
+                           reuse_polish=REUSE_POLISH[0])
     solve = StageTime(row.time, row.iterations, 1)
     pr = certified_sequence(seq, opts, reference=row.reference, producer=row.producer,
                             solve=solve, base=row.base)
@@ -410,7 +416,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs of the whole table; per row, the run with the least CPU time of its route "
                          "is shown (default 1)")
+    ap.add_argument("--reuse-polish", action="store_true",
+                    help="the certified pipeline does not repeat the solver's own polish (PipelineOptions.reuse_polish)")
     args = ap.parse_args()
+    REUSE_POLISH[0] = args.reuse_polish
     wanted = set(args.rows.split(","))
     n_mod = _common.warm_imports()
     print(_common.header("table1", libraries=True, repeat=args.repeat,

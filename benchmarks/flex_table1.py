@@ -91,7 +91,7 @@ def run_row(kind, data):
     return res
 
 
-def certified_columns(row, kind, res, reuse_polish: bool = False):
+def certified_columns(row, kind, res, reuse_polish: bool = True):
     """The row's flexion through the certified pipeline (qmm.pipelines): polish (all meshes
     free for the 3.5.3 interpolation; the given mesh held for the handle-driven 3.5.2), the
     certificate at its default tol, positions added where Theorem 3.2 needs more).  An exact
@@ -247,8 +247,9 @@ def main():
     ap.add_argument("--only-flexions", action="store_true", help="print the first table only")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per row of the first table, the least CPU shown (default 1)")
-    ap.add_argument("--reuse-polish", action="store_true",
-                    help="the certified pipeline does not repeat the solver's own polish (PipelineOptions.reuse_polish)")
+    ap.add_argument("--repeat-polish", action="store_true",
+                    help="the certified pipeline polishes again a sequence its solver already polished "
+                         "(PipelineOptions(reuse_polish=False); the default reuses it)")
     args = ap.parse_args()
     md = args.markdown
     n_mod = _common.warm_imports()
@@ -270,7 +271,7 @@ def main():
             c0, t0 = time.process_time(), time.perf_counter()
             res_k = run_row(kind, data)
             cert_k = ["-"] * 7 if args.no_certify or not res_k.success else certified_columns(row, kind, res_k,
-                                                                                                   args.reuse_polish)
+                                                                                                   not args.repeat_polish)
             cpu_k, wall_k = time.process_time() - c0, time.perf_counter() - t0
             if cpu_k < cpu:
                 res, cert, cpu, wall = res_k, cert_k, cpu_k, wall_k

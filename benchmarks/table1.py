@@ -263,9 +263,9 @@ def _start_17a():
     return starts()["17a"][1]
 
 
-#: PipelineOptions.reuse_polish of :func:`certify` (``--reuse-polish``: a sequence its solver already
-#: polished with the loop's options is not polished again, notes/dup8.md).
-REUSE_POLISH = [False]
+#: PipelineOptions.reuse_polish of :func:`certify` (a sequence its solver already polished with the loop's options is not polished
+#: again, notes/dup8.md; ``--repeat-polish`` polishes it again).
+REUSE_POLISH = [True]
 
 
 def certify(row):
@@ -416,10 +416,11 @@ def main():
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs of the whole table; per row, the run with the least CPU time of its route "
                          "is shown (default 1)")
-    ap.add_argument("--reuse-polish", action="store_true",
-                    help="the certified pipeline does not repeat the solver's own polish (PipelineOptions.reuse_polish)")
+    ap.add_argument("--repeat-polish", action="store_true",
+                    help="the certified pipeline polishes again a sequence its solver already polished "
+                         "(PipelineOptions(reuse_polish=False); the default reuses it)")
     args = ap.parse_args()
-    REUSE_POLISH[0] = args.reuse_polish
+    REUSE_POLISH[0] = not args.repeat_polish
     wanted = set(args.rows.split(","))
     n_mod = _common.warm_imports()
     print(_common.header("table1", libraries=True, repeat=args.repeat,

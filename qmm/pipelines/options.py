@@ -49,10 +49,11 @@ class PipelineOptions:
     reuse_polish : do not polish again a sequence its solver already polished with the options
         the loop's polish would use (qmm.pipelines.polishing.already_polished: the solver's stamp,
         the same options and freedom, converged, the arrays' digest unchanged, the targets as
-        given); the notes say so.  Off by default: a repeat keeps the positions bitwise but
-        re-projects the derivatives (rounding, 2e-16 .. 2.4e-14 relative on the flex rows), so
-        with the option the certified sequence's derivatives are the solver polish's, not the
-        repeat's (notes/dup8.md).
+        given); the notes say so.  On by default (the lead, eighth session: the flex rows 15-23 %
+        less CPU): a repeat would keep the positions bitwise but re-project the derivatives
+        (rounding, 2e-16 .. 2.4e-14 relative on the flex rows), so the certified sequence's
+        derivatives are the solver polish's, which met the same goals with the same options
+        (notes/dup8.md).  ``False`` polishes again.
     """
 
     tol: float = DEFAULT_TOL
@@ -66,7 +67,7 @@ class PipelineOptions:
     densify: str = "insert"
     collisions: bool = True
     count_first: bool = False
-    reuse_polish: bool = False
+    reuse_polish: bool = True
 
 
 PIPELINE_OPTIONS = PipelineOptions()

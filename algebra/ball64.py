@@ -348,11 +348,16 @@ def ball_dot_rows(A: Ball, B: Ball) -> Ball:
     # _up((r + g a)(1 + 2 g) + k TINY), in place: the same operations in the same order
     a *= g
     r += a
+    return Ball(m, _product_radius_tail(r, k, g))
+
+
+def _product_radius_tail(r, k: int, g: float):
+    """The last steps of :func:`ball_dot_rows`' radius, in place: ``_up(r (1 + 2 g) + k TINY)``."""
     r *= 1.0 + 2 * g
     r += k * _TINY
     r *= _INFLATE
     r += _TINY
-    return Ball(m, r)
+    return r
 
 
 def ball_dot_rows_exact(A: Ball, B: Ball, exact_a: bool = False, exact_b: bool = False) -> Ball:
@@ -387,11 +392,7 @@ def ball_dot_rows_exact(A: Ball, B: Ball, exact_a: bool = False, exact_b: bool =
     else:
         r = absA @ B.rad if skip_r2 else A.rad @ (absB + B.rad)
         r += a
-    r *= 1.0 + 2 * g
-    r += k * _TINY
-    r *= _INFLATE
-    r += _TINY
-    return Ball(m, r)
+    return Ball(m, _product_radius_tail(r, k, g))
 
 
 __all__ += ["ball_dot_rows", "ball_dot_rows_exact"]

@@ -87,6 +87,15 @@ def parser(doc: str, repeat=None, **kw) -> argparse.ArgumentParser:
     return ap
 
 
+def tree_from_argv(argv=None):
+    """The checkout after ``--tree`` in ``argv`` (default sys.argv), or None: read before argparse, so that
+    ``use_tree`` can run before ``numeric`` is imported."""
+    argv = sys.argv if argv is None else argv
+    if "--tree" in argv and argv.index("--tree") + 1 < len(argv):
+        return argv[argv.index("--tree") + 1]
+    return None
+
+
 def use_tree(tree) -> Path:
     """Put another checkout ``tree`` (and its benchmarks/) first on ``sys.path``, for before/after tables
     (``--tree``); call it before ``numeric`` or ``algebra`` is imported.  Returns the resolved path."""

@@ -19,16 +19,10 @@ import sys
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-def _tree_from_argv():
-    if "--tree" in sys.argv:
-        return sys.argv[sys.argv.index("--tree") + 1]
-    return None
-
-
 import _common  # noqa: E402,I001  (benchmarks/_common.py: the repository on sys.path)
 
-if _tree_from_argv():
-    _common.use_tree(_tree_from_argv())
+if _common.tree_from_argv():
+    _common.use_tree(_common.tree_from_argv())
 
 import time  # noqa: E402
 

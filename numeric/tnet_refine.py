@@ -46,7 +46,7 @@ from .fitted_net import FittedNet, fit_distances, grid_target
 from .rigid_motion import frame_about, rotation_from_vector
 from .tolerances import is_degenerate_length
 
-__all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions"]
+__all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions", "axial_tnet_flexion_displacements"]
 
 #: The flexion's default stretch: from kappa = 0 towards the longer side of the domain, this fraction of it.
 FLEXION_DOMAIN_FRACTION = 0.7
@@ -89,34 +89,73 @@ def _net(lam, P, mu, R, o):
     return C @ R.T + o
 
 
-def axial_tnet_flexion_positions(lam, P, mu, kappa):
-    """Positions (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) at the parameters ``kappa``
-    (K,) (module docstring; complex ``kappa`` allowed, for the complex-step velocities).  The first vertex
-    of the profile keeps its angle.  Raises MeshError outside the closed form's domain (real input)."""
+def _half_angles(x, y):
+    """``2 atan(sqrt(x / y))`` (the profile triangle's angle at the axis from ``x = 4 a b sin^2(phi/2)``,
+    ``y = 4 a b cos^2(phi/2)``), complex-safe for the complex-step velocities."""
+    if np.iscomplexobj(x) or np.iscomplexobj(y):
+        return 2.0 * np.arctan(np.sqrt(x) / np.sqrt(y))
+    return 2.0 * np.arctan2(np.sqrt(x), np.sqrt(y))
+
+
+def axial_tnet_flexion_displacements(lam, P, mu, kappa):
+    """Displacements (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) from ``kappa = 0`` to the
+    parameters ``kappa`` (K,) (module docstring; complex ``kappa`` allowed, for the complex-step velocities;
+    exactly 0 at ``kappa = 0``).  The first vertex of the profile keeps its angle.  Raises MeshError outside
+    the closed form's domain (real input).
+
+    Evaluated to rounding (tflex8): each profile point is ``P_j`` turned by the change of its angle and
+    scaled by ``r_j(kappa) / r_j`` (``Q_j - P_j = (f cos d - 1) P_j + f sin d J P_j``, ``f - 1 = (kappa /
+    r_j^2) / (f + 1)``, ``cos d - 1 = -2 sin^2(d / 2)``), each height ``mu_i`` moved by the change of its
+    steps (``-kappa d lambda^2 / (|d mu| + sqrt(d mu^2 - kappa d lambda^2))``), so nothing at ``kappa = 0``
+    is rebuilt from lengths and a displacement is exact to rounding of its own size, not of the axis
+    frame's coordinates (16d: radii ~210 in the axis frame, ~16 in the world frame); the angle at the axis is Kahan's half-angle form
+    ``2 atan(sqrt((l^2 - (a - b)^2) / ((a + b)^2 - l^2)))`` with ``a - b = (r_j^2 - r_{j+1}^2) / (a + b)``
+    (kappa cancels: ``r_j^2 - r_{j+1}^2 = (P_j - P_{j+1}) . (P_j + P_{j+1})``), not ``arccos`` of the law of
+    cosines, which loses ``eps / phi`` per step (16d's profile: steps of 0.002 rad, 33 of them: 1e-10 in the
+    positions, the certified loop's polish then ran a pivoted-QR step per position)."""
     k = np.atleast_1d(kappa)
     cplx = np.iscomplexobj(k)
     r2 = np.sum(P * P, axis=1)
     ell2 = np.sum(np.diff(P, axis=0) ** 2, axis=1)
+    dr2 = np.sum((P[:-1] - P[1:]) * (P[:-1] + P[1:]), axis=1)            # r_j^2 - r_{j+1}^2, kappa-free
     turn = np.sign(P[:-1, 0] * P[1:, 1] - P[:-1, 1] * P[1:, 0])
     dl, dmu = np.diff(lam), np.diff(mu)
     rk2 = r2[None, :] + k[:, None]
     d2 = dmu[None, :] ** 2 - k[:, None] * dl[None, :] ** 2
     if not cplx and (np.any(rk2 <= 0) or np.any(d2 < 0)):
         raise MeshError("kappa outside the axial T-net's flexion domain (a radius or height step vanishes)")
+
+    def angles(rk):
+        s = rk[:, :-1] + rk[:, 1:]
+        x, y = ell2[None, :] - (dr2[None, :] / s) ** 2, s * s - ell2[None, :]
+        if not cplx and (np.any(x < 0) or np.any(y < 0)):
+            raise MeshError("kappa outside the axial T-net's flexion domain (a profile triangle does not close)")
+        return _half_angles(x, y)
+
     rk = np.sqrt(rk2)
-    c = (rk2[:, :-1] + rk2[:, 1:] - ell2[None, :]) / (2 * rk[:, :-1] * rk[:, 1:])
-    if not cplx and np.any(np.abs(c) > 1):
-        raise MeshError("kappa outside the axial T-net's flexion domain (a profile triangle does not close)")
-    phi = np.arccos(c) * turn[None, :]
-    t0 = np.arctan2(P[0, 1], P[0, 0])
-    t = t0 + np.concatenate([np.zeros((k.size, 1)), np.cumsum(phi, axis=1)], axis=1)
-    Q = np.stack([rk * np.cos(t), rk * np.sin(t)], axis=-1)                       # (K, n, 2)
-    step = np.sign(dmu)[None, :] * np.sqrt(d2)
-    M = mu[0] + np.concatenate([np.zeros((k.size, 1)), np.cumsum(step, axis=1)], axis=1)   # (K, m)
+    turned = turn[None, :] * (angles(rk) - angles(np.sqrt(r2)[None, :]))
+    delta = np.concatenate([np.zeros((k.size, 1)), np.cumsum(turned, axis=1)], axis=1)   # (K, n)
+    f = np.sqrt(rk2 / r2[None, :])
+    g = (k[:, None] / r2[None, :]) / (f + 1.0) * np.cos(delta) - 2.0 * np.sin(0.5 * delta) ** 2  # f cos - 1
+    h = f * np.sin(delta)
+    dQ = np.stack([g * P[:, 0] - h * P[:, 1], h * P[:, 0] + g * P[:, 1]], axis=-1)      # Q - P, (K, n, 2)
+    den = np.where(dmu == 0, 1.0, np.sqrt(d2) + np.abs(dmu)[None, :])
+    shift = np.where(dmu == 0, 0.0, -np.sign(dmu)[None, :] * k[:, None] * dl[None, :] ** 2 / den)  # step - d mu
+    dM = np.concatenate([np.zeros((k.size, 1)), np.cumsum(shift, axis=1)], axis=1)       # (K, m)
     m, n = len(lam), len(P)
-    XY = lam[None, :, None, None] * Q[:, None, :, :]
-    Z = np.broadcast_to(M[:, :, None, None], (k.size, m, n, 1))
+    XY = lam[None, :, None, None] * dQ[:, None, :, :]
+    Z = np.broadcast_to(dM[:, :, None, None], (k.size, m, n, 1))
     return np.concatenate([XY, Z], axis=-1)
+
+
+def axial_tnet_flexion_positions(lam, P, mu, kappa):
+    """Positions (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) at the parameters ``kappa``
+    (K,): ``lam_i P_j, mu_i`` plus :func:`axial_tnet_flexion_displacements` (complex ``kappa`` allowed, for
+    the complex-step velocities); ``kappa = 0`` gives ``lam_i P_j, mu_i`` bit for bit.  Raises MeshError
+    outside the closed form's domain (real input)."""
+    m, n = len(lam), len(P)
+    base = np.concatenate([lam[:, None, None] * P[None], np.broadcast_to(mu[:, None, None], (m, n, 1))], axis=-1)
+    return base[None] + axial_tnet_flexion_displacements(lam, P, mu, kappa)
 
 
 @dataclass(frozen=True)
@@ -135,8 +174,11 @@ class AxialTNetFit(FittedNet):
     transposed: bool
 
     def _grid(self, kappa):
-        X = axial_tnet_flexion_positions(self.scales, self.profile, self.heights, kappa)
-        X = X @ self.R.T + self.origin
+        # the fitted net (its own bits: kappa = 0 is ``positions``) plus the displacement turned into the world
+        # frame; the axis frame's coordinates (radii lam_i r_j, far larger than the mesh where the axis is far)
+        # are never rounded at kappa != 0 (tflex8)
+        D = axial_tnet_flexion_displacements(self.scales, self.profile, self.heights, kappa)
+        X = _net(self.scales, self.profile, self.heights, self.R, self.origin)[None] + D @ self.R.T
         if self.transposed:
             X = X.transpose(0, 2, 1, 3)
         return X.reshape(X.shape[0], -1, 3)

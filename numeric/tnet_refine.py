@@ -145,7 +145,8 @@ def axial_tnet_flexion_displacements(lam, P, mu, kappa):
     m, n = len(lam), len(P)
     XY = lam[None, :, None, None] * dQ[:, None, :, :]
     Z = np.broadcast_to(dM[:, :, None, None], (k.size, m, n, 1))
-    return np.concatenate([XY, Z], axis=-1)
+    D = np.concatenate([XY, Z], axis=-1)
+    return D - D[:, m // 2:m // 2 + 1, n // 2:n // 2 + 1]           # a translation: the middle vertex stays
 
 
 def axial_tnet_flexion_positions(lam, P, mu, kappa):

@@ -133,7 +133,7 @@ def axial_tnet_flexion_displacements(lam, P, mu, kappa):
         return _half_angles(x, y)
 
     rk = np.sqrt(rk2)
-    turned = turn[None, :] * (angles(rk) - angles(np.sqrt(r2)[None, :]))
+    turned = turn[None, :] * (angles(rk) - angles(np.sqrt(r2)[None, :].astype(rk.dtype)))   # one form: 0 at 0
     delta = np.concatenate([np.zeros((k.size, 1)), np.cumsum(turned, axis=1)], axis=1)   # (K, n)
     f = np.sqrt(rk2 / r2[None, :])
     g = (k[:, None] / r2[None, :]) / (f + 1.0) * np.cos(delta) - 2.0 * np.sin(0.5 * delta) ** 2  # f cos - 1

@@ -22,6 +22,9 @@ and march the new profile ``Q_j = r_j(kappa) (cos t_j, sin t_j)`` by the triangl
 row edges ``lambda_i l_j``, the legs ``d lambda_i^2 r_j^2 + d mu_i^2``, and both diagonals (the kappa
 terms cancel because ``(lambda_{i+1} - lambda_i)^2 = d lambda_i^2``), so it is a flexion with rigid faces.
 Velocities are exact too (complex-step derivatives of the closed form).
+The positions are the fitted net plus displacements evaluated to rounding
+(:func:`axial_tnet_flexion_displacements`): position 0 is the fit bit for bit, the others isometric to it to
+the rounding of the fit's own coordinates (tflex8).
 
 :func:`fit_axial_tnet_grid` returns the axial T-net nearest to a target grid (the Catmull-Clark
 refinement of M_0): for a fixed axis (direction and a point on it) the best net is closed form (``mu_i``
@@ -100,19 +103,23 @@ def _half_angles(x, y):
 def axial_tnet_flexion_displacements(lam, P, mu, kappa):
     """Displacements (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) from ``kappa = 0`` to the
     parameters ``kappa`` (K,) (module docstring; complex ``kappa`` allowed, for the complex-step velocities;
-    exactly 0 at ``kappa = 0``).  The first vertex of the profile keeps its angle.  Raises MeshError outside
-    the closed form's domain (real input).
+    exactly 0 at ``kappa = 0``).  Up to a translation that keeps the middle vertex ``(m // 2, n // 2)`` in
+    place (a rigid motion: it keeps every distance and the world coordinates near the mesh's), the first
+    vertex of the profile keeps its angle and the first row its height.  Raises MeshError outside the closed
+    form's domain (real input).
 
-    Evaluated to rounding (tflex8): each profile point is ``P_j`` turned by the change of its angle and
-    scaled by ``r_j(kappa) / r_j`` (``Q_j - P_j = (f cos d - 1) P_j + f sin d J P_j``, ``f - 1 = (kappa /
-    r_j^2) / (f + 1)``, ``cos d - 1 = -2 sin^2(d / 2)``), each height ``mu_i`` moved by the change of its
-    steps (``-kappa d lambda^2 / (|d mu| + sqrt(d mu^2 - kappa d lambda^2))``), so nothing at ``kappa = 0``
-    is rebuilt from lengths and a displacement is exact to rounding of its own size, not of the axis
-    frame's coordinates (16d: radii ~210 in the axis frame, ~16 in the world frame); the angle at the axis is Kahan's half-angle form
-    ``2 atan(sqrt((l^2 - (a - b)^2) / ((a + b)^2 - l^2)))`` with ``a - b = (r_j^2 - r_{j+1}^2) / (a + b)``
-    (kappa cancels: ``r_j^2 - r_{j+1}^2 = (P_j - P_{j+1}) . (P_j + P_{j+1})``), not ``arccos`` of the law of
-    cosines, which loses ``eps / phi`` per step (16d's profile: steps of 0.002 rad, 33 of them: 1e-10 in the
-    positions, the certified loop's polish then ran a pivoted-QR step per position)."""
+    Evaluated to rounding (tflex8): each profile point is ``P_j`` turned by the change ``d_j`` of its angle
+    and scaled by ``f_j = r_j(kappa) / r_j`` (``Q_j - P_j = (f cos d - 1) P_j + f sin d J P_j``, ``f cos d - 1
+    = (kappa / r_j^2) / (f + 1) cos d - 2 sin^2(d / 2)``), each height ``mu_i`` moved by the change of its
+    steps (``-kappa d lambda^2 / (|d mu| + sqrt(d mu^2 - kappa d lambda^2))``; a step ``d mu = 0`` stays 0,
+    as before), so nothing at ``kappa = 0`` is rebuilt from lengths and a displacement carries rounding of
+    its own size, not of the axis frame's coordinates (16d: radii ~210 in the axis frame, the mesh ~16
+    across).  The angle at the axis of the triangle (axis, Q_j, Q_j+1) is the half-angle form
+    ``2 atan(sqrt((l^2 - (a - b)^2) / ((a + b)^2 - l^2)))``, ``a - b = (r_j^2 - r_j+1^2) / (a + b)`` (kappa
+    cancels: ``r_j^2 - r_j+1^2 = (P_j - P_j+1) . (P_j + P_j+1)``), not ``arccos`` of the law of cosines,
+    which loses ``eps / phi`` per step (16d's profile: 32 steps of 0.002 rad; with the axis frame's
+    rounding, positions isometric to ~5e-11 and position 0 1e-10 off the fit: the certified loop's polish
+    then took a pivoted-QR step per position)."""
     k = np.atleast_1d(kappa)
     cplx = np.iscomplexobj(k)
     r2 = np.sum(P * P, axis=1)

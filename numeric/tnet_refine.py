@@ -64,6 +64,12 @@ COMPLEX_STEP = 1e-30
 #: Difference step of the flexion's accelerations (relative to max r_j^2): truncation ~ step^2, rounding
 #: ~ 1e-16 / step of the velocities' scale.
 ACCELERATION_STEP = 1e-5
+#: The flexion's accelerations by Cauchy's integral: points on the circle, its radius over the distance to the
+#: nearer end of the kappa domain (truncation ~ fraction^points = 4e-15), and the largest relative disagreement
+#: with the differences (their truncation: 1.5e-6 on row 16d) for which the circle's value is taken.
+CAUCHY_POINTS = 48
+CAUCHY_RADIUS_FRACTION = 0.5
+CAUCHY_AGREEMENT = 1e-3
 #: Least-squares evaluations per start of the axis search.
 MAX_EVALUATIONS = 300
 #: The axis search's xtol / ftol / gtol (as scipy's least_squares took them: converge to rounding).
@@ -232,10 +238,42 @@ class AxialTNetFit(FittedNet):
         # solve (15) from nothing by LSQR (numeric.polish: 15.9 -> 1.1 s CPU on row 23r's T-net, N = 5)
         a = ACCELERATION_STEP * scale * (1.0 if ks[-1] >= ks[0] else -1.0)
         v1, v2 = (np.imag(self._grid(ks + j * a + 1j * h)) / h for j in (1, 2))
-        A = (4 * v1 - v2 - 3 * D) / (2 * a)
+        A = self._cauchy_accelerations(ks, (4 * v1 - v2 - 3 * D) / (2 * a))
         meta = dict(name="axial_tnet_fit", flexible=True, planar=True, parameter="kappa (radius^2 shift) of the "
                     "fitted axial T-net", parameter_values=ks, frame=self.R, origin=self.origin)
         return MeshSequence(X, grid_faces(m, n), (m, n), velocities=D, accelerations=A, meta=meta)
+
+    def _cauchy_accelerations(self, ks, A_diff):
+        """d^2/dkappa^2 of the positions at ``ks`` to rounding: Cauchy's integral formula, ``f''(k) = 2 / (N
+        rho^2) sum_q f(k + rho w^q) w^(-2q)`` (``w = exp(2 pi i / N)``, the trapezoid rule on the circle,
+        error ``~ (rho / R)^N``), on a circle of ``CAUCHY_RADIUS_FRACTION`` of the distance to the nearer end
+        of the domain (the closed form's singularities -- a radius, a height step or a profile triangle
+        vanishing -- are real, at or beyond the ends), of the displacements (their own rounding, not the world
+        coordinates').  Where a position is at an end of the domain, or the two estimates disagree beyond the
+        differences' truncation (``CAUCHY_AGREEMENT``), the differences ``A_diff`` are kept (tflex8: the
+        differences left (15) at 3e-9 .. 9e-8 on row 16d, whose kappa = 0 is 0.78 from the domain's end, so
+        the polish's derivatives stage stepped at every position; the circle: 1e-13)."""
+        lo, hi = self.domain()
+        dist = np.minimum(ks - lo, hi - ks)
+        ok = dist > 0
+        if not ok.any():
+            return A_diff
+        rho = CAUCHY_RADIUS_FRACTION * dist[ok]
+        w = np.exp(2j * np.pi * np.arange(CAUCHY_POINTS) / CAUCHY_POINTS)
+        z = (ks[ok][:, None] + rho[:, None] * w[None]).ravel()
+        Dz = axial_tnet_flexion_displacements(self.scales, self.profile, self.heights, z)
+        Dz = Dz.reshape(int(ok.sum()), CAUCHY_POINTS, *Dz.shape[1:])
+        S = np.einsum("q,kq...->k...", w ** -2, Dz)
+        C = np.real(2.0 * S / (CAUCHY_POINTS * rho[:, None, None, None] ** 2)) @ self.R.T
+        if self.transposed:
+            C = C.transpose(0, 2, 1, 3)
+        C = C.reshape(C.shape[0], -1, 3)
+        A = A_diff.copy()
+        size = np.abs(C).max(axis=(1, 2))
+        agree = np.abs(C - A_diff[ok]).max(axis=(1, 2)) <= CAUCHY_AGREEMENT * np.maximum(size, np.finfo(float).tiny)
+        idx = np.flatnonzero(ok)[agree]
+        A[idx] = C[agree]
+        return A
 
     def _stretch(self):
         from .linkage import fold_angles

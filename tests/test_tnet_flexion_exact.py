@@ -15,9 +15,9 @@ import numpy as np
 
 from numeric.catalog import perturb, t_net
 from numeric.metrics import isometry_metrics
-from numeric.polish import polish_sequence
+from numeric.polish import flex_residuals, polish_sequence
 from numeric.tnet_refine import axial_tnet_flexion_displacements, fit_axial_tnet_grid
-from numeric.tolerances import POLISH_EMAX_GOAL
+from numeric.tolerances import POLISH_EMAX_GOAL, POLISH_FLEX_GOAL
 from qmm.pipelines.flexion import subdivided_reference
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
@@ -79,6 +79,19 @@ def _check(fit, n, bound):
         fd = fd.transpose(1, 0, 2)
     vel = seq.velocities[1]
     assert np.abs(fd.reshape(vel.shape) - vel).max() <= 1e-6 * np.abs(vel).max()
+    # the accelerations (Cauchy's integral on a circle): (13) and (15) at the polish's derivatives goal, and
+    # the second derivative of the displacements (central differences of them, truncation ~h^2)
+    for k in range(len(ks)):
+        r13, r15 = flex_residuals(seq.positions[k:k + 1], seq.faces, seq.velocities[k:k + 1],
+                                  seq.accelerations[k:k + 1])
+        assert r13 <= POLISH_FLEX_GOAL and r15 <= POLISH_FLEX_GOAL, (k, r13, r15)
+    h2 = 1e-3 * float(ks[1] - ks[0])
+    D3 = axial_tnet_flexion_displacements(fit.scales, fit.profile, fit.heights, k1 + h2 * np.array([-1.0, 0.0, 1.0]))
+    fd2 = ((D3[2] - 2 * D3[1] + D3[0]) / h2 ** 2) @ fit.R.T
+    if fit.transposed:
+        fd2 = fd2.transpose(1, 0, 2)
+    acc = seq.accelerations[1]
+    assert np.abs(fd2.reshape(acc.shape) - acc).max() <= 1e-4 * np.abs(acc).max()
     return emax
 
 

@@ -22,6 +22,9 @@ and march the new profile ``Q_j = r_j(kappa) (cos t_j, sin t_j)`` by the triangl
 row edges ``lambda_i l_j``, the legs ``d lambda_i^2 r_j^2 + d mu_i^2``, and both diagonals (the kappa
 terms cancel because ``(lambda_{i+1} - lambda_i)^2 = d lambda_i^2``), so it is a flexion with rigid faces.
 Velocities are exact too (complex-step derivatives of the closed form).
+The positions are the fitted net plus displacements evaluated to rounding
+(:func:`axial_tnet_flexion_displacements`): position 0 is the fit bit for bit, the others isometric to it to
+the rounding of the fit's own coordinates (tflex8).
 
 :func:`fit_axial_tnet_grid` returns the axial T-net nearest to a target grid (the Catmull-Clark
 refinement of M_0): for a fixed axis (direction and a point on it) the best net is closed form (``mu_i``
@@ -46,7 +49,7 @@ from .fitted_net import FittedNet, fit_distances, grid_target
 from .rigid_motion import frame_about, rotation_from_vector
 from .tolerances import is_degenerate_length
 
-__all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions"]
+__all__ = ["AxialTNetFit", "fit_axial_tnet_grid", "axial_tnet_flexion_positions", "axial_tnet_flexion_displacements"]
 
 #: The flexion's default stretch: from kappa = 0 towards the longer side of the domain, this fraction of it.
 FLEXION_DOMAIN_FRACTION = 0.7
@@ -61,6 +64,12 @@ COMPLEX_STEP = 1e-30
 #: Difference step of the flexion's accelerations (relative to max r_j^2): truncation ~ step^2, rounding
 #: ~ 1e-16 / step of the velocities' scale.
 ACCELERATION_STEP = 1e-5
+#: The flexion's accelerations by Cauchy's integral: points on the circle, its radius over the distance to the
+#: nearer end of the kappa domain (truncation ~ fraction^points = 4e-15), and the largest relative disagreement
+#: with the differences (their truncation: 1.5e-6 on row 16d) for which the circle's value is taken.
+CAUCHY_POINTS = 48
+CAUCHY_RADIUS_FRACTION = 0.5
+CAUCHY_AGREEMENT = 1e-3
 #: Least-squares evaluations per start of the axis search.
 MAX_EVALUATIONS = 300
 #: The axis search's xtol / ftol / gtol (as scipy's least_squares took them: converge to rounding).
@@ -89,34 +98,78 @@ def _net(lam, P, mu, R, o):
     return C @ R.T + o
 
 
-def axial_tnet_flexion_positions(lam, P, mu, kappa):
-    """Positions (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) at the parameters ``kappa``
-    (K,) (module docstring; complex ``kappa`` allowed, for the complex-step velocities).  The first vertex
-    of the profile keeps its angle.  Raises MeshError outside the closed form's domain (real input)."""
+def _half_angles(x, y):
+    """``2 atan(sqrt(x / y))`` (the profile triangle's angle at the axis from ``x = 4 a b sin^2(phi/2)``,
+    ``y = 4 a b cos^2(phi/2)``), complex-safe for the complex-step velocities."""
+    if np.iscomplexobj(x) or np.iscomplexobj(y):
+        return 2.0 * np.arctan(np.sqrt(x) / np.sqrt(y))
+    return 2.0 * np.arctan2(np.sqrt(x), np.sqrt(y))
+
+
+def axial_tnet_flexion_displacements(lam, P, mu, kappa):
+    """Displacements (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) from ``kappa = 0`` to the
+    parameters ``kappa`` (K,) (module docstring; complex ``kappa`` allowed, for the complex-step velocities;
+    exactly 0 at ``kappa = 0``).  Up to a translation that keeps the middle vertex ``(m // 2, n // 2)`` in
+    place (a rigid motion: it keeps every distance and the world coordinates near the mesh's), the first
+    vertex of the profile keeps its angle and the first row its height.  Raises MeshError outside the closed
+    form's domain (real input).
+
+    Evaluated to rounding (tflex8): each profile point is ``P_j`` turned by the change ``d_j`` of its angle
+    and scaled by ``f_j = r_j(kappa) / r_j`` (``Q_j - P_j = (f cos d - 1) P_j + f sin d J P_j``, ``f cos d - 1
+    = (kappa / r_j^2) / (f + 1) cos d - 2 sin^2(d / 2)``), each height ``mu_i`` moved by the change of its
+    steps (``-kappa d lambda^2 / (|d mu| + sqrt(d mu^2 - kappa d lambda^2))``; a step ``d mu = 0`` stays 0,
+    as before), so nothing at ``kappa = 0`` is rebuilt from lengths and a displacement carries rounding of
+    its own size, not of the axis frame's coordinates (16d: radii ~210 in the axis frame, the mesh ~16
+    across).  The angle at the axis of the triangle (axis, Q_j, Q_j+1) is the half-angle form
+    ``2 atan(sqrt((l^2 - (a - b)^2) / ((a + b)^2 - l^2)))``, ``a - b = (r_j^2 - r_j+1^2) / (a + b)`` (kappa
+    cancels: ``r_j^2 - r_j+1^2 = (P_j - P_j+1) . (P_j + P_j+1)``), not ``arccos`` of the law of cosines,
+    which loses ``eps / phi`` per step (16d's profile: 32 steps of 0.002 rad; with the axis frame's
+    rounding, positions isometric to ~5e-11 and position 0 1e-10 off the fit: the certified loop's polish
+    then took a pivoted-QR step per position)."""
     k = np.atleast_1d(kappa)
     cplx = np.iscomplexobj(k)
     r2 = np.sum(P * P, axis=1)
     ell2 = np.sum(np.diff(P, axis=0) ** 2, axis=1)
+    dr2 = np.sum((P[:-1] - P[1:]) * (P[:-1] + P[1:]), axis=1)            # r_j^2 - r_{j+1}^2, kappa-free
     turn = np.sign(P[:-1, 0] * P[1:, 1] - P[:-1, 1] * P[1:, 0])
     dl, dmu = np.diff(lam), np.diff(mu)
     rk2 = r2[None, :] + k[:, None]
     d2 = dmu[None, :] ** 2 - k[:, None] * dl[None, :] ** 2
     if not cplx and (np.any(rk2 <= 0) or np.any(d2 < 0)):
         raise MeshError("kappa outside the axial T-net's flexion domain (a radius or height step vanishes)")
+
+    def angles(rk):
+        s = rk[:, :-1] + rk[:, 1:]
+        x, y = ell2[None, :] - (dr2[None, :] / s) ** 2, s * s - ell2[None, :]
+        if not cplx and (np.any(x < 0) or np.any(y < 0)):
+            raise MeshError("kappa outside the axial T-net's flexion domain (a profile triangle does not close)")
+        return _half_angles(x, y)
+
     rk = np.sqrt(rk2)
-    c = (rk2[:, :-1] + rk2[:, 1:] - ell2[None, :]) / (2 * rk[:, :-1] * rk[:, 1:])
-    if not cplx and np.any(np.abs(c) > 1):
-        raise MeshError("kappa outside the axial T-net's flexion domain (a profile triangle does not close)")
-    phi = np.arccos(c) * turn[None, :]
-    t0 = np.arctan2(P[0, 1], P[0, 0])
-    t = t0 + np.concatenate([np.zeros((k.size, 1)), np.cumsum(phi, axis=1)], axis=1)
-    Q = np.stack([rk * np.cos(t), rk * np.sin(t)], axis=-1)                       # (K, n, 2)
-    step = np.sign(dmu)[None, :] * np.sqrt(d2)
-    M = mu[0] + np.concatenate([np.zeros((k.size, 1)), np.cumsum(step, axis=1)], axis=1)   # (K, m)
+    turned = turn[None, :] * (angles(rk) - angles(np.sqrt(r2)[None, :].astype(rk.dtype)))   # one form: 0 at 0
+    delta = np.concatenate([np.zeros((k.size, 1)), np.cumsum(turned, axis=1)], axis=1)   # (K, n)
+    f = np.sqrt(rk2 / r2[None, :])
+    g = (k[:, None] / r2[None, :]) / (f + 1.0) * np.cos(delta) - 2.0 * np.sin(0.5 * delta) ** 2  # f cos - 1
+    h = f * np.sin(delta)
+    dQ = np.stack([g * P[:, 0] - h * P[:, 1], h * P[:, 0] + g * P[:, 1]], axis=-1)      # Q - P, (K, n, 2)
+    den = np.where(dmu == 0, 1.0, np.sqrt(d2) + np.abs(dmu)[None, :])
+    shift = np.where(dmu == 0, 0.0, -np.sign(dmu)[None, :] * k[:, None] * dl[None, :] ** 2 / den)  # step - d mu
+    dM = np.concatenate([np.zeros((k.size, 1)), np.cumsum(shift, axis=1)], axis=1)       # (K, m)
     m, n = len(lam), len(P)
-    XY = lam[None, :, None, None] * Q[:, None, :, :]
-    Z = np.broadcast_to(M[:, :, None, None], (k.size, m, n, 1))
-    return np.concatenate([XY, Z], axis=-1)
+    XY = lam[None, :, None, None] * dQ[:, None, :, :]
+    Z = np.broadcast_to(dM[:, :, None, None], (k.size, m, n, 1))
+    D = np.concatenate([XY, Z], axis=-1)
+    return D - D[:, m // 2:m // 2 + 1, n // 2:n // 2 + 1]           # a translation: the middle vertex stays
+
+
+def axial_tnet_flexion_positions(lam, P, mu, kappa):
+    """Positions (K, m, n, 3) of the axial T-net ``(lam, P, mu)`` (axis frame) at the parameters ``kappa``
+    (K,): ``lam_i P_j, mu_i`` plus :func:`axial_tnet_flexion_displacements` (complex ``kappa`` allowed, for
+    the complex-step velocities); ``kappa = 0`` gives ``lam_i P_j, mu_i`` bit for bit.  Raises MeshError
+    outside the closed form's domain (real input)."""
+    m, n = len(lam), len(P)
+    base = np.concatenate([lam[:, None, None] * P[None], np.broadcast_to(mu[:, None, None], (m, n, 1))], axis=-1)
+    return base[None] + axial_tnet_flexion_displacements(lam, P, mu, kappa)
 
 
 @dataclass(frozen=True)
@@ -135,8 +188,11 @@ class AxialTNetFit(FittedNet):
     transposed: bool
 
     def _grid(self, kappa):
-        X = axial_tnet_flexion_positions(self.scales, self.profile, self.heights, kappa)
-        X = X @ self.R.T + self.origin
+        # the fitted net (its own bits: kappa = 0 is ``positions``) plus the displacement turned into the world
+        # frame; the axis frame's coordinates (radii lam_i r_j, far larger than the mesh where the axis is far)
+        # are never rounded at kappa != 0 (tflex8)
+        D = axial_tnet_flexion_displacements(self.scales, self.profile, self.heights, kappa)
+        X = _net(self.scales, self.profile, self.heights, self.R, self.origin)[None] + D @ self.R.T
         if self.transposed:
             X = X.transpose(0, 2, 1, 3)
         return X.reshape(X.shape[0], -1, 3)
@@ -182,10 +238,42 @@ class AxialTNetFit(FittedNet):
         # solve (15) from nothing by LSQR (numeric.polish: 15.9 -> 1.1 s CPU on row 23r's T-net, N = 5)
         a = ACCELERATION_STEP * scale * (1.0 if ks[-1] >= ks[0] else -1.0)
         v1, v2 = (np.imag(self._grid(ks + j * a + 1j * h)) / h for j in (1, 2))
-        A = (4 * v1 - v2 - 3 * D) / (2 * a)
+        A = self._cauchy_accelerations(ks, (4 * v1 - v2 - 3 * D) / (2 * a))
         meta = dict(name="axial_tnet_fit", flexible=True, planar=True, parameter="kappa (radius^2 shift) of the "
                     "fitted axial T-net", parameter_values=ks, frame=self.R, origin=self.origin)
         return MeshSequence(X, grid_faces(m, n), (m, n), velocities=D, accelerations=A, meta=meta)
+
+    def _cauchy_accelerations(self, ks, A_diff):
+        """d^2/dkappa^2 of the positions at ``ks`` to rounding: Cauchy's integral formula, ``f''(k) = 2 / (N
+        rho^2) sum_q f(k + rho w^q) w^(-2q)`` (``w = exp(2 pi i / N)``, the trapezoid rule on the circle,
+        error ``~ (rho / R)^N``), on a circle of ``CAUCHY_RADIUS_FRACTION`` of the distance to the nearer end
+        of the domain (the closed form's singularities -- a radius, a height step or a profile triangle
+        vanishing -- are real, at or beyond the ends), of the displacements (their own rounding, not the world
+        coordinates').  Where a position is at an end of the domain, or the two estimates disagree beyond the
+        differences' truncation (``CAUCHY_AGREEMENT``), the differences ``A_diff`` are kept (tflex8: the
+        differences left (15) at 3e-9 .. 9e-8 on row 16d, whose kappa = 0 is 0.78 from the domain's end, so
+        the polish's derivatives stage stepped at every position; the circle: 1e-13)."""
+        lo, hi = self.domain()
+        dist = np.minimum(ks - lo, hi - ks)
+        ok = dist > 0
+        if not ok.any():
+            return A_diff
+        rho = CAUCHY_RADIUS_FRACTION * dist[ok]
+        w = np.exp(2j * np.pi * np.arange(CAUCHY_POINTS) / CAUCHY_POINTS)
+        z = (ks[ok][:, None] + rho[:, None] * w[None]).ravel()
+        Dz = axial_tnet_flexion_displacements(self.scales, self.profile, self.heights, z)
+        Dz = Dz.reshape(int(ok.sum()), CAUCHY_POINTS, *Dz.shape[1:])
+        S = np.einsum("q,kq...->k...", w ** -2, Dz)
+        C = np.real(2.0 * S / (CAUCHY_POINTS * rho[:, None, None, None] ** 2)) @ self.R.T
+        if self.transposed:
+            C = C.transpose(0, 2, 1, 3)
+        C = C.reshape(C.shape[0], -1, 3)
+        A = A_diff.copy()
+        size = np.abs(C).max(axis=(1, 2))
+        agree = np.abs(C - A_diff[ok]).max(axis=(1, 2)) <= CAUCHY_AGREEMENT * np.maximum(size, np.finfo(float).tiny)
+        idx = np.flatnonzero(ok)[agree]
+        A[idx] = C[agree]
+        return A
 
     def _stretch(self):
         from .linkage import fold_angles

@@ -1175,10 +1175,14 @@ def _stepped_mobius_rows(Xs):
     return _closure_of(maps[_COLOUR_SOURCE, np.arange(4)])
 
 
-#: :func:`_step_basis` takes the SVD of the rows that can be non-zero only (:func:`_active_jacobian`);
-#: False: the SVD of the whole complex-step Jacobian (:func:`_rows_jacobian`), the code before
-#: notes/close8.md (tests compare the two).
-_ACTIVE_ROWS = True
+#: True: :func:`_step_basis` takes the SVD of the rows that can be non-zero only (:func:`_active_jacobian`,
+#: 17a's closure start 232 -> 185 ms, notes/close8.md); False (the default): the SVD of the whole
+#: complex-step Jacobian (:func:`_rows_jacobian`), the code before close8 (tests compare the two).  Off
+#: because it moves 17a's flexible mesh by rounding (6e-8 relative), and Table 1's rows 17b / 17c refine
+#: that mesh: their capped Voss fits, chaotic in rounding (notes/vjac8.md), land elsewhere -- 17c's Voss net
+#: 9.497e-2 -> 9.716e-2, which does not certify, so the route takes the translational net 1.33e-1 at N = 14
+#: (2.1 -> 5.8 s CPU; the lead, eighth session).
+_ACTIVE_ROWS = False
 
 
 def _isogonal_jacobian(Xs, signs):

@@ -42,12 +42,27 @@ def _without_times(d):
     return d
 
 
+def _inserted(seq):
+    """The positions the loop's densify inserted (meta "inserted into gaps [g1, g2, ...]": gap g_k's new
+    position is at g_k + 1 + k)."""
+    note = seq.meta.get("densified", "")
+    if "gaps [" not in note:
+        return []
+    gaps = sorted(int(g) for g in note.split("gaps [")[1].split("]")[0].split(",") if g.strip())
+    return [g + 1 + k for k, g in enumerate(gaps)]
+
+
 def _same_results(new, old):
-    """Everything the loop certified is the same bits; the derivatives equal to rounding."""
+    """Everything the loop certified is the same bits, but the positions a densify inserted after the skip:
+    their Hermite midpoints read the velocities, which a repeat re-projects (rounding, notes/dup8.md), so
+    they agree to rounding; the derivatives equal to rounding."""
     assert new.verdict == old.verdict and new.n_positions == old.n_positions
     assert new.e_max == old.e_max and new.defect == old.defect
     assert new.premises_hold == old.premises_hold and new.rests_on_defect == old.rests_on_defect
-    assert np.array_equal(new.sequence.positions, old.sequence.positions)
+    P, Q = new.sequence.positions, old.sequence.positions
+    differ = [i for i in range(len(Q)) if not np.array_equal(P[i], Q[i])]
+    assert set(differ) <= set(_inserted(old.sequence)), differ
+    assert np.abs(P - Q).max() <= _ROUNDING * np.abs(Q).max()
     for a, b in ((new.sequence.velocities, old.sequence.velocities),
                  (new.sequence.accelerations, old.sequence.accelerations)):
         assert np.abs(a - b).max() <= _ROUNDING * np.abs(b).max()

@@ -96,6 +96,13 @@ def tree_from_argv(argv=None):
     return None
 
 
+def print_rows(head, lines, markdown: bool) -> None:
+    """Print a benchmark's table (flex_table1's plain / Markdown layout) and the load average at the end."""
+    from flex_table1 import _table
+    _table(head, lines, markdown)
+    print(f"\nload average {load():.1f} at the end")
+
+
 def use_tree(tree) -> Path:
     """Put another checkout ``tree`` (and its benchmarks/) first on ``sys.path``, for before/after tables
     (``--tree``); call it before ``numeric`` or ``algebra`` is imported.  Returns the resolved path."""

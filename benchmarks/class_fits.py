@@ -140,9 +140,7 @@ def main():
                   "-" if pipe is None else f"{pipe.e_max:.1e}"]
         lines.append(cells)
         print("  " + " | ".join(cells), file=sys.stderr, flush=True)
-    from flex_table1 import _table
-    _table(head, lines, args.markdown)
-    print(f"\nload average {_common.load():.1f} at the end")
+    _common.print_rows(head, lines, args.markdown)
 
 
 if __name__ == "__main__":

@@ -94,9 +94,7 @@ def main():
             cells.append(f"{float((np.abs(A - B).max(axis=1) / np.abs(A).max(axis=1)).max()):.1e}")
         lines.append(cells)
         print("  " + " | ".join(cells), file=sys.stderr, flush=True)
-    from flex_table1 import _table
-    _table(head, lines, args.markdown)
-    print(f"\nload average {_common.load():.1f} at the end")
+    _common.print_rows(head, lines, args.markdown)
 
 
 if __name__ == "__main__":

@@ -17,20 +17,9 @@ import pytest
 from algebra.theorem32 import samples_required
 from numeric.catalog import strip_2xn, voss_net
 from qmm.pipelines import PipelineOptions, certified_sequence
+from record_helpers import without_times
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
-
-#: Certificate fields that are clocks, not results.
-_TIMES = ("timings", "time")
-
-
-def _without_times(d):
-    if isinstance(d, dict):
-        return {k: _without_times(v) for k, v in d.items() if k not in _TIMES}
-    if isinstance(d, (list, tuple)):
-        return [_without_times(v) for v in d]
-    return d
-
 
 @pytest.fixture(scope="module")
 def row17a():
@@ -57,8 +46,8 @@ def test_count_first_17a_same_certificate_one_round_fewer(row17a):
         assert np.array_equal(a, b)
     assert new.verdict == old.verdict == "flexible" and new.premises_hold and old.premises_hold
     assert new.e_max == old.e_max and new.defect == old.defect and new.n_positions == 11
-    assert (_without_times(dataclasses.asdict(new.certificate))
-            == _without_times(dataclasses.asdict(old.certificate)))
+    assert (without_times(dataclasses.asdict(new.certificate))
+            == without_times(dataclasses.asdict(old.certificate)))
 
 
 def test_count_first_table1_uses_it_for_17a_only():

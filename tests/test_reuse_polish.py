@@ -25,21 +25,13 @@ from numeric.polish import PolishOptions
 from qmm.pipelines import PipelineOptions, certified_sequence
 from qmm.pipelines.flexion import FlexRequest, certified_flexion
 from qmm.pipelines.polishing import already_polished
+from record_helpers import without_times
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
 
-_TIMES = ("timings", "time")
 #: the derivatives a repeat re-projects: equal to the skipped ones to rounding (measured 2e-16 .. 2.4e-14)
 _ROUNDING = 1e-12
 _REUSED = "input already polished by the solver's own polish"
-
-
-def _without_times(d):
-    if isinstance(d, dict):
-        return {k: _without_times(v) for k, v in d.items() if k not in _TIMES}
-    if isinstance(d, (list, tuple)):
-        return [_without_times(v) for v in d]
-    return d
 
 
 def _inserted(seq):
@@ -66,7 +58,7 @@ def _same_results(new, old):
     for a, b in ((new.sequence.velocities, old.sequence.velocities),
                  (new.sequence.accelerations, old.sequence.accelerations)):
         assert np.abs(a - b).max() <= _ROUNDING * np.abs(b).max()
-    a, b = (_without_times(dataclasses.asdict(r.certificate)) for r in (new, old))
+    a, b = (without_times(dataclasses.asdict(r.certificate)) for r in (new, old))
     # the one field that reads the derivatives' residual: "derivatives satisfy (15) to 9.5e-16: order 2"
     # (the repeat's re-projected derivatives: 1.0e-15 on the voss net); the order it concludes the same
     na, nb = (d["theorem_3_2"].pop("order_note") for d in (a, b))

@@ -46,30 +46,33 @@ def _polyline(rng, n, step=1.0, direction=(1.0, 0.0, 0.0), wobble=0.35):
     return np.array(pts)
 
 
-def tnet(rows=4, cols=5, seed=0):
-    """One position of a generic T-net (trapezoid faces, the ``i``-edges of each face parallel)."""
+def _grid_from_boundary(rows, cols, seed, corner):
+    """One position of a grid net: random row-0 and column-0 polylines, then each vertex (i + 1, j + 1) from
+    its three neighbours by ``corner(rng, X, i, j)``, in row order (the draws in that order)."""
     rng = np.random.default_rng(seed)
     X = np.zeros((rows, cols, 3))
     X[0] = _polyline(rng, cols, direction=(0.0, 1.0, 0.0))
     X[:, 0] = _polyline(rng, rows, direction=(1.0, 0.0, 0.3))
     for i in range(rows - 1):
         for j in range(cols - 1):
-            lam = rng.uniform(0.8, 1.25)
-            X[i + 1, j + 1] = X[i, j + 1] + lam * (X[i + 1, j] - X[i, j])
+            X[i + 1, j + 1] = corner(rng, X, i, j)
     return X.reshape(-1, 3)[None], grid_faces(rows, cols), (rows, cols)
+
+
+def tnet(rows=4, cols=5, seed=0):
+    """One position of a generic T-net (trapezoid faces, the ``i``-edges of each face parallel)."""
+    def corner(rng, X, i, j):
+        lam = rng.uniform(0.8, 1.25)
+        return X[i, j + 1] + lam * (X[i + 1, j] - X[i, j])
+    return _grid_from_boundary(rows, cols, seed, corner)
 
 
 def qnet(rows=4, cols=4, seed=0):
     """One position of a generic planar-faced net: rigid (no flexible class)."""
-    rng = np.random.default_rng(seed)
-    X = np.zeros((rows, cols, 3))
-    X[0] = _polyline(rng, cols, direction=(0.0, 1.0, 0.0))
-    X[:, 0] = _polyline(rng, rows, direction=(1.0, 0.0, 0.3))
-    for i in range(rows - 1):
-        for j in range(cols - 1):
-            a, b = rng.uniform(0.8, 1.2, 2)
-            X[i + 1, j + 1] = X[i, j] + a * (X[i + 1, j] - X[i, j]) + b * (X[i, j + 1] - X[i, j])
-    return X.reshape(-1, 3)[None], grid_faces(rows, cols), (rows, cols)
+    def corner(rng, X, i, j):
+        a, b = rng.uniform(0.8, 1.2, 2)
+        return X[i, j] + a * (X[i + 1, j] - X[i, j]) + b * (X[i, j + 1] - X[i, j])
+    return _grid_from_boundary(rows, cols, seed, corner)
 
 
 def _smooth_grid(rows, cols, rng, amp=0.3):

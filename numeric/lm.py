@@ -325,6 +325,29 @@ def _initial_damping(A, G, tau: float) -> float:
     return tau if mu <= 0.0 else mu
 
 
+def _gradient_and_damping(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray, tau: float):
+    """``(g, mu0)`` of :func:`normal_equations` and :func:`_initial_damping` without forming
+    ``J_rest^T J_rest`` (a run capped at 0 iterations, numeric.sequence.solve's ``rigid_stop``
+    test, needs only the start's record).  Bit for bit: ``g`` by the same products; the diagonal
+    of ``J_rest^T J_rest`` as the column sums of the squared entries of ``J_rest`` in row order
+    (``np.bincount``: from 0, row after row) -- the order in which scipy's product kernel
+    (``csr_matmat``) accumulates each diagonal entry, the same products ``v * v``
+    (tests/test_lm9.py checks ``mu0`` and ``g`` against the full normal equations)."""
+    J = sp.csr_matrix(J)
+    if dense.size == 0:
+        Js, G, g = J, None, J.T.tocsr() @ r
+    else:
+        keep = np.ones(J.shape[0], dtype=bool)
+        keep[dense] = False
+        Js, G = J[keep], J[dense].T.tocsc()
+        g = Js.T.tocsr() @ r[keep] + G @ r[dense]
+    diag = np.bincount(Js.indices, weights=Js.data * Js.data, minlength=J.shape[1])
+    if G is not None:
+        diag = diag + np.asarray(G.multiply(G).sum(axis=1)).ravel()
+    mu = tau * float(diag.max())
+    return g, (tau if mu <= 0.0 else mu)
+
+
 def _converged(g_inf: float, F: float, x, options: LMOptions, goal) -> Optional[Termination]:
     """The stopping tests at an accepted point: gradient, cost, the caller's goal."""
     if g_inf <= options.eps1:
@@ -455,6 +478,12 @@ def _levenberg_marquardt(problem, options, x0, callback, goal, admissible, trace
     if x.size == 0:
         return run.finish(Termination.GRADIENT, 0.0, 0.0)
     dense = dense_rows(J)
+    if kmax <= 0 and getattr(solve, "normal_equations", None) is None:
+        # no iteration will run: the start's record (F, ||g||_inf, mu0, the goal) without J^T J
+        g, mu = _gradient_and_damping(r, J, dense, options.tau)
+        g_inf = float(np.abs(g).max())
+        term = _converged(g_inf, F0, x, options, goal)
+        return run.finish(Termination.MAX_ITERATIONS if term is None else term, g_inf, mu)
     normal = _CachedNormalEquations()
     it = _linearise(x, r, J, dense, solve, normal)
     mu, nu = _initial_damping(it.A, it.G, options.tau), 2.0

@@ -327,8 +327,8 @@ def _initial_damping(A, G, tau: float) -> float:
 
 def _gradient_and_damping(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray, tau: float):
     """``(g, mu0)`` of :func:`normal_equations` and :func:`_initial_damping` without forming
-    ``J_rest^T J_rest`` (a run capped at 0 iterations, numeric.sequence.solve's ``rigid_stop``
-    test, needs only the start's record).  Bit for bit: ``g`` by the same products; the diagonal
+    ``J_rest^T J_rest`` (a run that ends at its start -- capped at 0 iterations, numeric.sequence.
+    solve's ``rigid_stop`` test, or at its goal -- needs only the start's record).  Bit for bit: ``g`` by the same products; the diagonal
     of ``J_rest^T J_rest`` as the column sums of the squared entries of ``J_rest`` in row order
     (``np.bincount``: from 0, row after row) -- the order in which scipy's product kernel
     (``csr_matmat``) accumulates each diagonal entry, the same products ``v * v``
@@ -478,12 +478,16 @@ def _levenberg_marquardt(problem, options, x0, callback, goal, admissible, trace
     if x.size == 0:
         return run.finish(Termination.GRADIENT, 0.0, 0.0)
     dense = dense_rows(J)
-    if kmax <= 0 and getattr(solve, "normal_equations", None) is None:
-        # no iteration will run: the start's record (F, ||g||_inf, mu0, the goal) without J^T J
-        g, mu = _gradient_and_damping(r, J, dense, options.tau)
+    tested = getattr(solve, "normal_equations", None) is None
+    if tested:
+        # the start's stopping tests before J^T J is formed: a run that ends at its start (capped at
+        # 0 iterations: numeric.sequence.solve's rigid_stop test; a stage that starts at its goal)
+        # records it without the product -- the same g and mu0, bit for bit (_gradient_and_damping)
+        g, mu0 = _gradient_and_damping(r, J, dense, options.tau)
         g_inf = float(np.abs(g).max())
         term = _converged(g_inf, F0, x, options, goal)
-        return run.finish(Termination.MAX_ITERATIONS if term is None else term, g_inf, mu)
+        if term is not None or kmax <= 0:
+            return run.finish(Termination.MAX_ITERATIONS if term is None else term, g_inf, mu0)
     normal = _CachedNormalEquations()
     it = _linearise(x, r, J, dense, solve, normal)
     mu, nu = _initial_damping(it.A, it.G, options.tau), 2.0
@@ -491,7 +495,7 @@ def _levenberg_marquardt(problem, options, x0, callback, goal, admissible, trace
 
     def stalled(hist):
         return w > 0 and len(hist) > w and hist[-1] > (1.0 - options.stall_decrease) * hist[-1 - w]
-    term = _converged(it.g_inf, it.F, x, options, goal)
+    term = None if tested else _converged(it.g_inf, it.F, x, options, goal)
     if term is not None:
         return run.finish(term, it.g_inf, mu)
     while run.k < kmax:

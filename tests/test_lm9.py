@@ -161,10 +161,12 @@ def _capped_problem():
     return prob
 
 
-@pytest.mark.parametrize("goal", [None, lambda x: True, lambda x: False])
-def test_lm_capped_at_zero_iterations_equals_the_full_normal_equations(goal):
+@pytest.mark.parametrize("kmax, goal", [(0, None), (0, lambda x: True), (0, lambda x: False),
+                                        (10, lambda x: True)])
+def test_lm_that_ends_at_its_start_equals_the_full_normal_equations(kmax, goal):
+    """Capped at 0 iterations, or at its goal from the start: the record as from J^T J."""
     prob = _capped_problem()
-    opts = LMOptions(max_iterations=0)
+    opts = LMOptions(max_iterations=kmax)
     res = levenberg_marquardt(prob, opts, goal=goal)
     r, J = prob.evaluate(prob.x0, jacobian=True)
     J = sp.csr_matrix(J)

@@ -120,6 +120,22 @@ def test_lsqr_batch_bit_for_bit_random(seed, tol, lim):
     assert np.any(x != 0)
 
 
+def test_lsqr_batch_bit_for_bit_with_degenerate_systems():
+    """A system with a zero right-hand side (x = 0 from the start) and one without rows (all its
+    columns empty): the float recurrences meet the divisions by zero the array code met."""
+    A, b, cb, nb = _random_blocks(5, empty_row=False)
+    A = A.tolil()
+    A[:, np.flatnonzero(cb == 2)] = 0.0
+    A = A.tocsr()
+    b = b.copy()
+    rows1 = np.unique(A[:, np.flatnonzero(cb == 1)].nonzero()[0])
+    b[rows1] = 0.0
+    for tol, lim in ((1e-6, None), (1e-14, 50)):
+        x = lsqr_batch(A, b, cb, nb, atol=tol, btol=tol, iter_lim=lim)
+        assert np.array_equal(x, _lsqr_before(A, b, cb, nb, atol=tol, btol=tol, iter_lim=lim))
+        assert not np.any(x[cb == 1]) and np.any(x[cb == 0])
+
+
 def _star_second_order_system():
     """The D2 least-squares system (15) of a 6-position vertex star (numeric.scenarios), as LSQR gets it."""
     import numeric.scenarios as sc

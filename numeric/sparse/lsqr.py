@@ -12,11 +12,13 @@ It is one function of about 90 lines, as scipy's ``lsqr`` is: the two read
 side by side, recurrence by recurrence.  Its two sparse products and three block
 sums per iteration call scipy's CSR kernel directly (:func:`_product`,
 :func:`_block_sums`): the same sums in the same order as ``A @ v`` and
-``np.bincount``, bit for bit, without their dispatch (lm9: 14 % less CPU on the
-LSQRs of Table 1's rows 20b and 5/23l, tests/test_lm9.py).
+``np.bincount``, bit for bit, without their dispatch; the per-system scalars
+run on Python floats (:class:`_BlockScalars`).  lm9: the six LSQRs of Table 1's
+rows 20b and 5/23l 170 -> 115 ms CPU, the same bits (tests/test_lm9.py).
 """
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
@@ -70,13 +72,7 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
     alfa = norms(v, col_sums)
     v = np.where(alfa[col_block] > 0, v / safe(alfa)[col_block], v)
     w = v.copy()
-    rhobar, phibar = alfa.copy(), beta.copy()
-    anorm = np.zeros(nb)
-    ddnorm = np.zeros(nb)
-    xxnorm = np.zeros(nb)
-    z = np.zeros(nb)
-    cs2 = -np.ones(nb)
-    sn2 = np.zeros(nb)
+    st = _BlockScalars(alfa, beta, nb)
     active = alfa * beta != 0                        # arnorm == 0: x = 0 is the solution
     itn = 0
     # Only x is frozen once a system stops; its other iterates run on (the
@@ -87,43 +83,93 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
             u = matvec(v) - alfa[row_block] * u
             beta = norms(u, row_sums)
             u = u / safe(beta)[row_block]
-            anorm = np.sqrt(anorm ** 2 + alfa ** 2 + beta ** 2)
             v = matvec_t(u) - beta[col_block] * v
-            alfa = norms(v, col_sums)
+            alfa_old, alfa = alfa, norms(v, col_sums)
             v = v / safe(alfa)[col_block]
-            cs, sn, rho = _sym_ortho(rhobar, beta)
-            theta = sn * alfa
-            rhobar = -cs * alfa
-            phi = cs * phibar
-            phibar = sn * phibar
-            tau = sn * phi
-            t1 = phi / rho
-            t2 = -theta / rho
-            ddnorm = ddnorm + col_sums(w * w) / rho ** 2
+            rho = np.hypot(np.array(st.rhobar), beta)          # _sym_ortho's r
+            t1, t2, stop = st.step(alfa_old.tolist(), alfa.tolist(), beta.tolist(), rho.tolist(),
+                                   col_sums(w * w).tolist(), atol, btol, ctol)
             x = np.where(active[col_block], x + t1[col_block] * w, x)
             w = v + t2[col_block] * w
-            delta = sn2 * rho
-            gambar = -cs2 * rho
-            rhs = phi - delta * z
-            zbar = rhs / gambar
-            xnorm = np.sqrt(xxnorm + zbar ** 2)
-            gamma = np.sqrt(gambar ** 2 + theta ** 2)
-            cs2 = gambar / gamma
-            sn2 = theta / gamma
-            z = rhs / gamma
-            xxnorm = xxnorm + z ** 2
-            acond = anorm * np.sqrt(ddnorm)
-            rnorm = np.abs(phibar)
-            arnorm = alfa * np.abs(tau)
-            test1 = rnorm / bnorm
-            test2 = arnorm / (anorm * rnorm + eps)
-            test3 = 1.0 / (acond + eps)
-            t1 = test1 / (1 + anorm * xnorm / bnorm)
-            rtol = btol + atol * anorm * xnorm / bnorm
-            stop = ((1 + test3 <= 1) | (1 + test2 <= 1) | (1 + t1 <= 1) | (test3 <= ctol)
-                    | (test2 <= atol) | (test1 <= rtol))
             active = active & ~stop
     return x
+
+
+def _div(a: float, b: float) -> float:
+    """``a / b`` of IEEE arithmetic (numpy's, under ``errstate(divide="ignore", invalid="ignore")``)
+    on Python floats: +-inf or nan where Python would raise ZeroDivisionError."""
+    if b != 0.0:
+        return a / b
+    if a != a or a == 0.0:
+        return math.nan
+    return math.copysign(math.inf, a) * math.copysign(1.0, b)
+
+
+class _BlockScalars:
+    """The per-system scalars of LSQR (Paige & Saunders; ``scipy.sparse.linalg.lsqr``'s names):
+    the recurrences of one iteration on Python floats, system by system -- the operations, and
+    their order, of the former array code (``x ** 2`` as ``x * x``, numpy's ``np.square``;
+    ``math.sqrt`` and numpy's ``sqrt`` both IEEE's correctly rounded root; the division by
+    :func:`_div`), bit for bit (tests/test_lm9.py against the array code): at the 5-6 systems of a
+    sequence, ~45 array operations of a few elements each cost more than the floats
+    (lm9: the start accelerations' LSQR of Table 1's 5/23l, 748 iterations, 52 -> 33 ms CPU)."""
+
+    def __init__(self, alfa, beta, nb: int):
+        self.rhobar, self.phibar = alfa.tolist(), beta.tolist()
+        self.bnorm = beta.tolist()
+        self.anorm, self.ddnorm, self.xxnorm = [0.0] * nb, [0.0] * nb, [0.0] * nb
+        self.z, self.cs2, self.sn2 = [0.0] * nb, [-1.0] * nb, [0.0] * nb
+
+    def step(self, alfa_old, alfa, beta, rho, wsq, atol: float, btol: float, ctol: float):
+        """One iteration's scalars given the new ``alfa``, ``beta`` (and the last ``alfa_old``), ``rho``
+        (``hypot(rhobar, beta)``) and the block sums of ``w * w``: ``(t1, t2, stop)`` arrays."""
+        eps = _EPS
+        nb = len(alfa)
+        t1s, t2s, stops = [0.0] * nb, [0.0] * nb, [False] * nb
+        for k in range(nb):
+            a, bt, r, al = alfa[k], beta[k], rho[k], alfa_old[k]
+            anorm = math.sqrt(self.anorm[k] * self.anorm[k] + al * al + bt * bt)
+            rb = self.rhobar[k]
+            if r > 0:                                 # _sym_ortho
+                cs, sn = rb / r, bt / r
+            else:
+                cs, sn = 1.0, bt / 1.0
+            theta = sn * a
+            self.rhobar[k] = -cs * a
+            phi = cs * self.phibar[k]
+            phibar = sn * self.phibar[k]
+            self.phibar[k] = phibar
+            tau = sn * phi
+            t1s[k] = _div(phi, r)
+            t2s[k] = _div(-theta, r)
+            ddnorm = self.ddnorm[k] + _div(wsq[k], r * r)
+            delta = self.sn2[k] * r
+            gambar = -self.cs2[k] * r
+            rhs = phi - delta * self.z[k]
+            zbar = _div(rhs, gambar)
+            xnorm = math.sqrt(self.xxnorm[k] + zbar * zbar)
+            gamma = math.sqrt(gambar * gambar + theta * theta)
+            self.cs2[k] = _div(gambar, gamma)
+            self.sn2[k] = _div(theta, gamma)
+            z = _div(rhs, gamma)
+            self.z[k] = z
+            self.xxnorm[k] = self.xxnorm[k] + z * z
+            acond = anorm * math.sqrt(ddnorm)
+            rnorm = abs(phibar)
+            arnorm = a * abs(tau)
+            bnorm = self.bnorm[k]
+            test1 = _div(rnorm, bnorm)
+            test2 = _div(arnorm, anorm * rnorm + eps)
+            test3 = _div(1.0, acond + eps)
+            t1 = _div(test1, 1 + _div(anorm * xnorm, bnorm))
+            rtol = btol + _div(atol * anorm * xnorm, bnorm)
+            stops[k] = ((1 + test3 <= 1) or (1 + test2 <= 1) or (1 + t1 <= 1) or (test3 <= ctol)
+                        or (test2 <= atol) or (test1 <= rtol))
+            self.anorm[k], self.ddnorm[k] = anorm, ddnorm
+        return np.array(t1s), np.array(t2s), np.array(stops)
+
+
+_EPS = float(np.finfo(np.float64).eps)
 
 
 def _product(M):
@@ -160,7 +206,8 @@ def _sym_ortho(a, b):
     """``(c, s, r)`` with ``[c s; -s c] [a; b] = [r; 0]``, ``r = hypot(a, b) >= 0``,
     elementwise (the plane rotation of LSQR; scipy's ``_sym_ortho`` computes the
     same rotation with branches, equal to rounding; ``a = b = 0`` gives
-    ``c = 1, s = 0``)."""
+    ``c = 1, s = 0``).  :meth:`_BlockScalars.step` computes it system by system on
+    floats, from the same ``r``; this array form is the reference of tests/test_lm9.py."""
     r = np.hypot(a, b)
     safe = np.where(r > 0, r, 1.0)
     c = np.where(r > 0, a / safe, 1.0)

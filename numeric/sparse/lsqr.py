@@ -82,17 +82,25 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
             itn += 1
             u = matvec(v) - alfa[row_block] * u
             beta = norms(u, row_sums)
-            u = u / safe(beta)[row_block]
+            beta_l = beta.tolist()
+            u = u / _safe(beta_l)[row_block]
             v = matvec_t(u) - beta[col_block] * v
             alfa_old, alfa = alfa, norms(v, col_sums)
-            v = v / safe(alfa)[col_block]
+            alfa_l = alfa.tolist()
+            v = v / _safe(alfa_l)[col_block]
             rho = np.hypot(np.array(st.rhobar), beta)          # _sym_ortho's r
-            t1, t2, stop = st.step(alfa_old.tolist(), alfa.tolist(), beta.tolist(), rho.tolist(),
+            t1, t2, stop = st.step(alfa_old.tolist(), alfa_l, beta_l, rho.tolist(),
                                    col_sums(w * w).tolist(), atol, btol, ctol)
-            x = np.where(active[col_block], x + t1[col_block] * w, x)
+            # every system active (the common case): the update itself, what np.where takes for all of x
+            x = x + t1[col_block] * w if active.all() else np.where(active[col_block], x + t1[col_block] * w, x)
             w = v + t2[col_block] * w
             active = active & ~stop
     return x
+
+
+def _safe(values) -> np.ndarray:
+    """``np.where(a > 0, a, 1.0)`` of the list ``values`` (the divisor of a normalisation)."""
+    return np.array([a if a > 0 else 1.0 for a in values])
 
 
 def _div(a: float, b: float) -> float:

@@ -27,7 +27,9 @@ fixed during one iteration (the closest points of (19)) are updated at every
 accepted iterate, before ``A`` and ``g`` are recomputed (3.1); an optional
 stall test (``stall_iterations``) stops LM when ``F`` no longer falls; an
 optional faster damping decrease (``fast_decrease``) for steps whose gain
-ratio is at least 1/2.
+ratio is at least 1/2.  (Not a deviation: the start's stopping tests run before
+``J^T J`` is formed, so a run that ends there -- capped at 0 iterations, or at
+its goal -- does not form it; :func:`_gradient_and_damping`.)
 
 The solver never claims more than it reached: the result records the
 termination reason; ``converged`` means only that a stopping test of
@@ -328,11 +330,12 @@ def _initial_damping(A, G, tau: float) -> float:
 def _gradient_and_damping(r: np.ndarray, J: sp.spmatrix, dense: np.ndarray, tau: float):
     """``(g, mu0)`` of :func:`normal_equations` and :func:`_initial_damping` without forming
     ``J_rest^T J_rest`` (a run that ends at its start -- capped at 0 iterations, numeric.sequence.
-    solve's ``rigid_stop`` test, or at its goal -- needs only the start's record).  Bit for bit: ``g`` by the same products; the diagonal
-    of ``J_rest^T J_rest`` as the column sums of the squared entries of ``J_rest`` in row order
-    (``np.bincount``: from 0, row after row) -- the order in which scipy's product kernel
-    (``csr_matmat``) accumulates each diagonal entry, the same products ``v * v``
-    (tests/test_lm9.py checks ``mu0`` and ``g`` against the full normal equations)."""
+    solve's ``rigid_stop`` test, or at its goal -- needs only the start's record).  Bit for bit:
+    ``g`` by the same products; the diagonal of ``J_rest^T J_rest`` as the column sums of the
+    squared entries of ``J_rest`` in row order (``np.bincount``: from 0, row after row) -- the order
+    in which scipy's product kernel (``csr_matmat``) accumulates each diagonal entry, the same
+    products ``v * v`` (tests/test_lm9.py checks ``mu0`` and ``||g||_inf`` against the full normal
+    equations)."""
     J = sp.csr_matrix(J)
     if dense.size == 0:
         Js, G, g = J, None, J.T.tocsr() @ r

@@ -52,7 +52,6 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
     row_block[nz] = col_block[A.indices[A.indptr[:-1][nz]]]
     AT = A.T.tocsr()
     matvec, matvec_t = _product(A), _product(AT)
-    eps = np.finfo(np.float64).eps
     if iter_lim is None:
         iter_lim = 2 * int(np.bincount(col_block, minlength=nb).max())
     ctol = 1.0 / conlim if conlim > 0 else 0.0
@@ -92,7 +91,8 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
             t1, t2, stop = st.step(alfa_old.tolist(), alfa_l, beta_l, rho.tolist(),
                                    col_sums(w * w).tolist(), atol, btol, ctol)
             # every system active (the common case): the update itself, what np.where takes for all of x
-            x = x + t1[col_block] * w if active.all() else np.where(active[col_block], x + t1[col_block] * w, x)
+            step = x + t1[col_block] * w
+            x = step if active.all() else np.where(active[col_block], step, x)
             w = v + t2[col_block] * w
             active = active & ~stop
     return x

@@ -133,7 +133,9 @@ def main():
         cells = [name, f"{cpu:.2f}", f"{wall:.2f}", f"{sum(c.cpu_seconds for c in cands):.2f}"]
         for c in CLASSES:
             k = by.get(c)
-            cells.append("-" if k is None else ("no fit" if k.distance is None else f"{k.distance:.6e}")
+            lb = getattr(k, "lower_bound", None)
+            cells.append("-" if k is None else (f">= {lb:.3e} (not fitted)" if lb is not None else "no fit"
+                                                if k.distance is None else f"{k.distance:.6e}")
                          + ("" if k is None else f" ({k.cpu_seconds:.2f})"))
         cells += ["-" if chosen is None else chosen.name, "-" if chosen is None else f"{chosen.distance:.6e}",
                   "-" if pipe is None else str(pipe.n_positions), "-" if pipe is None else pipe.verdict,

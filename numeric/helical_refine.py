@@ -42,7 +42,7 @@ from .fd_jacobian import batched_least_squares_jac
 from .fitted_net import FittedNet, fit_distances, grid_target
 from .rigid_motion import frame_about, rotation_from_vector, tilted_axis_frames
 
-__all__ = ["HelicalFit", "fit_helical_lattice", "helical_positions", "helical_family"]
+__all__ = ["HelicalFit", "fit_helical_lattice", "helical_positions", "helical_family", "helical_distance_lower_bound"]
 
 #: Newton iterations per sample of the family, and the residual accepted (relative to r^2).
 NEWTON_ITERATIONS = 50
@@ -54,6 +54,9 @@ FOLD_LIMIT = 2.0 * np.pi / 3.0
 #: Largest step of the continuation in log(r / r_0) (sub-steps between two samples as needed).
 MAX_STEP = 0.005
 MAX_EVALUATIONS = 2000
+#: Subtracted from :func:`helical_distance_lower_bound` (relative to the bounding-box diagonal): it absorbs the
+#: rounding of the target's pair distances (each a few ulps of the diagonal), so the bound stays a bound.
+LOWER_BOUND_SLACK = 1e-12
 
 
 def helical_positions(r, a, b, h, k, phi0, z0, grid_shape):
@@ -214,6 +217,30 @@ class HelicalFit(FittedNet):
         raise MeshError("the fitted helical lattice's family has no stretch within the fold limit")
 
 
+
+
+def helical_distance_lower_bound(target, grid_shape) -> float:
+    """A lower bound, over the target's bounding-box diagonal, on the largest vertex distance of ``target``
+    (nV, 3) from **every** helical lattice on ``grid_shape`` after any rigid motion -- so on the distance of
+    :func:`fit_helical_lattice`'s net and of qmm.pipelines.class_refine's aligned candidate, whatever the fit
+    finds.  Why: in a helical lattice the vertices ``(i, j)`` and ``(i + di, j + dj)`` are ``p`` and
+    ``A^di B^dj p`` moved by ``A^i B^j`` (module docstring), so every pair of one grid offset ``(di, dj)`` is
+    the same distance apart, ``|S p - p|`` of (*) for the screw ``S = A^di B^dj``; a mesh whose vertices lie
+    within ``d`` of the target's changes each pair distance by at most ``2 d`` (triangle inequality), so
+    ``d >= (max - min) / 4`` of the target's pair distances over any one offset.  The largest over all offsets,
+    less LOWER_BOUND_SLACK (rounding), at least 0.  Raises MeshError as :func:`fit_helical_lattice`."""
+    m, n, T, G, diag = grid_target(target, grid_shape, "a helical lattice bound")
+    if m > n:                                         # the offsets cover both directions: loop the shorter
+        G, m, n = G.transpose(1, 0, 2), n, m
+    j, k = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    lo = np.full((m, 2 * n - 1), np.inf)
+    hi = np.full((m, 2 * n - 1), -np.inf)
+    for di in range(m):                               # pairs (r + di, j) - (r, k): offset (di, j - k)
+        L = np.linalg.norm(G[di:, :, None, :] - G[:m - di, None, :, :], axis=-1)        # (m - di, n, n)
+        np.minimum.at(lo[di], (j - k + n - 1).ravel(), L.min(axis=0).ravel())
+        np.maximum.at(hi[di], (j - k + n - 1).ravel(), L.max(axis=0).ravel())
+    width = np.where(np.isfinite(lo), hi - lo, 0.0)
+    return max(float(width.max()) / 4.0 / diag - LOWER_BOUND_SLACK, 0.0)
 
 
 def _start(G, axis):

@@ -112,7 +112,9 @@ VOSS_FIT_EVALUATIONS = 20
 class ClassCandidate:
     """One class tried: ``name``, ``distance`` / ``rms`` to CC^r(M_0) over its bbox diagonal (None when
     the fit does not exist), ``round_distances`` (each round's fit to its own subdivided mesh),
-    ``evaluations``, ``cpu_seconds`` (time.process_time), ``note`` (why it was skipped), ``fit``."""
+    ``evaluations``, ``cpu_seconds`` (time.process_time), ``note`` (why it was skipped), ``fit``, and
+    ``lower_bound`` for a class not fitted because a sound lower bound on its distance exceeds a nearer net's
+    (:func:`_deferred`; None otherwise)."""
 
     name: str
     distance: Optional[float]
@@ -122,10 +124,12 @@ class ClassCandidate:
     cpu_seconds: float
     note: str = ""
     fit: object = None
+    lower_bound: Optional[float] = None
 
     def to_dict(self) -> dict:
-        return dict(name=self.name, distance=self.distance, rms=self.rms, round_distances=list(self.round_distances),
-                    evaluations=self.evaluations, cpu_seconds=self.cpu_seconds, note=self.note)
+        out = dict(name=self.name, distance=self.distance, rms=self.rms, round_distances=list(self.round_distances),
+                   evaluations=self.evaluations, cpu_seconds=self.cpu_seconds, note=self.note)
+        return out if self.lower_bound is None else dict(out, lower_bound=self.lower_bound)
 
 
 @dataclass(frozen=True)
@@ -246,6 +250,37 @@ _FITTERS = {"translational": _translational, "voss": _voss, "tnet": _tnet, "heli
             "equimodular": _per_round(_type_net_fit("equimodular"))}
 
 
+#: Sound lower bounds on a class's distance to the target, whatever net its fit finds: name -> (module,
+#: function(target (nV, 3), grid_shape) -> bound over the target's bbox diagonal, after any rigid motion).
+#: Measured (notes/fits9.md): the helical bound exceeds the Voss net's distance on Table 1's 18b, 18c and on
+#: the 7 other inputs of benchmarks/class_fits.py, never on 16b, 16d, 17b, 17c, 23r.  The T-net bounds measured
+#: there (planarity, notes/tfit8.md; homothety of the rows) were too weak to keep.
+_LOWER_BOUNDS = {"helical": ("numeric.helical_refine", "helical_distance_lower_bound")}
+
+
+def _deferred(name, target, earlier):
+    """The record of class ``name`` left unfitted (for now) -- its lower bound beyond the distance of a
+    candidate fitted before it, so that it cannot be nearer than that one -- or None (no bound, no such
+    candidate, or the bound not beyond).  :func:`_fit_and_certify` fits it after all when the certification
+    reaches its bound."""
+    near = [c for c in earlier.values() if c.distance is not None]
+    if name not in _LOWER_BOUNDS or not near:
+        return None
+    from importlib import import_module
+    c0 = time.process_time()
+    module, function = _LOWER_BOUNDS[name]
+    try:
+        bound = float(getattr(import_module(module), function)(target.V, target.grid_shape))
+    except MeshError:
+        return None
+    nearest = min(near, key=lambda c: c.distance)
+    if not bound > nearest.distance:
+        return None
+    return ClassCandidate(name, None, None, (), 0, time.process_time() - c0,
+                          f"not fitted: every {name} net is at least {bound:.1e} away ({module}.{function}), "
+                          f"farther than the {nearest.name} net ({nearest.distance:.1e})", lower_bound=bound)
+
+
 #: Fitters that start from an earlier candidate's fit (name -> ClassCandidate of the classes fitted before).
 _STARTS_FROM_EARLIER = frozenset({"skew_vhedron"})
 
@@ -313,34 +348,55 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
     """Every class fitted to ``target``; the nearest whose exact flexion certifies flexible (a flexion that
     degenerates, or a verdict short of flexible, passes to the next class: row 23r's nearest net, a Voss net
     once its fit is bounded, has faces meeting at position 0 and is inconclusive); none flexible: the
-    nearest's verdict."""
-    earlier = {}
+    nearest's verdict.  A class with a sound lower bound on its distance (:data:`_LOWER_BOUNDS`) beyond a
+    candidate fitted before it is fitted only when the certification reaches that bound (the candidates
+    nearer than it all failed): it could not be chosen otherwise, so the chosen class, its distance, N and
+    verdict are those of fitting every class (:func:`_deferred`)."""
+    earlier, deferred = {}, {}
     for c in classes:
+        got = _deferred(c, target, earlier)
+        if got is not None:
+            deferred[c] = got
+            continue
         earlier[c] = _candidate(c, seq, rounds, reference, target, progress, earlier)
-    cands = tuple(earlier[c] for c in classes)
-    fitted = [c for c in cands if c.distance is not None]
+    fitted = [earlier[c] for c in classes if c in earlier and earlier[c].distance is not None]
     if not fitted:
+        cands = tuple(earlier[c] for c in classes)
         return CertifiedRun(ClassRefinement(None, cands), None, (f"no flexible class fits {what}",))
-    solve = StageTime(time.perf_counter() - t0, int(sum(c.evaluations for c in cands)), int(rounds))
-    failed, first = [], None
-    for best in sorted(fitted, key=lambda c: c.distance):      # nearest first; a flexion that degenerates,
-        try:                                                    # or a verdict short of flexible, passes
-            out, notes = _certified_with_count(best.fit, n, options, solve, progress)   # to the next class
-        except MeshError as exc:
+    solve = StageTime(time.perf_counter() - t0, int(sum(c.evaluations for c in earlier.values())), int(rounds))
+    failed, first, tried, found = [], None, set(), False
+    while not found:                                            # nearest first (ties: the classes' order)
+        left = sorted((earlier[c] for c in classes if c in earlier and earlier[c].distance is not None
+                       and c not in tried), key=lambda c: c.distance)
+        late = [c for c in classes if c in deferred and (not left or deferred[c].lower_bound <= left[0].distance)]
+        if late:                                                # a bound reached: fit that class first
+            for c in late:
+                del deferred[c]
+                earlier[c] = _candidate(c, seq, rounds, reference, target, progress, earlier)
+            continue
+        if not left:
+            break
+        best = left[0]
+        tried.add(best.name)
+        try:                                                    # a flexion that degenerates, or a verdict
+            out, notes = _certified_with_count(best.fit, n, options, solve, progress)   # short of flexible,
+        except MeshError as exc:                                # passes to the next class
             failed.append(f"{best.name} net at distance {best.distance:.1e}: its flexion degenerates ({exc})")
             continue
         if first is None:
             first = (best, out, notes)
-        if out.verdict == "flexible":
-            break
-        failed.append(f"{best.name} net at distance {best.distance:.1e}: {out.verdict} at N = {out.n_positions}; "
-                      "the next class is tried")
-    else:
+        found = out.verdict == "flexible"
+        if not found:
+            failed.append(f"{best.name} net at distance {best.distance:.1e}: {out.verdict} at N = "
+                          f"{out.n_positions}; the next class is tried")
+    cands = tuple(earlier[c] if c in earlier else deferred[c] for c in classes)
+    if not found:
         if first is None:
             return CertifiedRun(ClassRefinement(None, cands), None, tuple(failed))
         best, out, notes = first                                # none flexible: the nearest's verdict
     note = (f"{'refined' if rounds else 'fitted'} in the class {best.name}: the nearest of " + ", ".join(
-        f"{c.name} ({c.distance:.1e})" if c.distance is not None else f"{c.name} (no fit: {c.note})"
+        f"{c.name} ({c.distance:.1e})" if c.distance is not None else f"{c.name} (not fitted: at least "
+        f"{c.lower_bound:.1e})" if c.lower_bound is not None else f"{c.name} (no fit: {c.note})"
         for c in cands) + f" to {what}, as distances over its bbox diagonal")
     return CertifiedRun(ClassRefinement(best, cands), out, (note, *failed, *notes))
 

@@ -38,9 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MeshError
-from .fd_jacobian import batched_least_squares_jac
 from .fitted_net import FittedNet, fit_distances, grid_target
-from .rigid_motion import frame_about, rotation_from_vector, tilted_axis_frames
+from .rigid_motion import frame_about
 
 __all__ = ["HelicalFit", "fit_helical_lattice", "helical_positions", "helical_family", "helical_distance_lower_bound"]
 
@@ -54,6 +53,10 @@ FOLD_LIMIT = 2.0 * np.pi / 3.0
 #: Largest step of the continuation in log(r / r_0) (sub-steps between two samples as needed).
 MAX_STEP = 0.005
 MAX_EVALUATIONS = 2000
+#: The fit's xtol / ftol / gtol (numeric.lockstep_lm's tests, scipy's meaning: converge to rounding).
+FIT_TOLERANCE = 1e-15
+#: Below this turn (rad) the axis rotation's Rodrigues coefficients are their series (error ~ t^4 / 120).
+SMALL_TURN = 1e-4
 #: Subtracted from :func:`helical_distance_lower_bound` (relative to the bounding-box diagonal): it absorbs the
 #: rounding of the target's pair distances (each a few ulps of the diagonal), so the bound stays a bound.
 LOWER_BOUND_SLACK = 1e-12
@@ -274,52 +277,72 @@ def _skew(X, grid_shape):
     return float(d.max() / e)
 
 
-def _batch_residuals(T, diag, R0, o0, grid_shape):
-    """The fit's residuals ``(build(z)[0] - T) / diag`` for parameter vectors Z (B, 11) in one call (B, m*n*3):
-    :func:`helical_positions` and the frame with a batch axis (Rotation and matmul per matrix, the same
-    arithmetic per entry), so row b has the bits of the unbatched residual at Z[b] and numeric.fd_jacobian's
-    differences are scipy's own (tests/test_fit_jacobians.py)."""
-    m, n = grid_shape
-    i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+def _axis_rotations(Z):
+    """The rotations (B, 3, 3) of the rotation vectors ``(Z[:, 0], Z[:, 1], 0)`` (Rodrigues' formula
+    ``I + sin(t) / t K + (1 - cos t) / t^2 K^2``, ``K`` the cross-product matrix, written out for a vector in
+    the ``e1, e2`` plane; the series below SMALL_TURN)."""
+    x, y = Z[:, 0], Z[:, 1]
+    t2 = x * x + y * y
+    t = np.sqrt(t2)
+    small = t < SMALL_TURN
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 1.0 - t2 / 6.0, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(ts)) / (ts * ts))
+    R = np.empty((Z.shape[0], 3, 3))
+    R[:, 0, 0], R[:, 1, 1], R[:, 2, 2] = 1.0 - b * y * y, 1.0 - b * x * x, 1.0 - b * t2
+    R[:, 0, 1] = R[:, 1, 0] = b * x * y
+    R[:, 0, 2], R[:, 2, 0] = a * y, -a * y
+    R[:, 1, 2], R[:, 2, 1] = -a * x, a * x
+    return R
 
-    def resid(Z):
-        B = Z.shape[0]
-        R, o = tilted_axis_frames(R0, o0, Z)                                         # (B, 3, 3), (B, 3)
-        r, p0, z0, a, b, h, k = (Z[:, c, None, None] for c in range(4, 11))
-        t = p0 + i * a + j * b
-        Y = np.stack([r * np.cos(t), r * np.sin(t), z0 + i * h + j * k], axis=-1).reshape(B, -1, 3)
-        return ((Y @ np.swapaxes(R, -1, -2) + o[:, None, :] - T) / diag).reshape(B, -1)
+
+def _placed(Z, R0s, o0s, grid_shape):
+    """The lattices (B, m*n, 3) of parameter rows ``Z`` (B, 11) about the start frames ``R0s`` (B, 3, 3) and
+    points ``o0s`` (B, 3): the frame ``R0`` turned by ``(Z[:, 0], Z[:, 1], 0)`` in its own frame, the axis
+    point moved by ``Z[:, 2:4]`` along the turned frame's first two columns, :func:`helical_positions` of
+    ``Z[:, 4:]`` placed there; and the frames ``R`` (B, 3, 3), axis points ``o`` (B, 3)."""
+    m, n = grid_shape
+    i, j = np.divmod(np.arange(m * n, dtype=np.float64), n)          # vertex (i, j) at i n + j, exact
+    R = R0s @ _axis_rotations(Z)
+    o = o0s + R[:, :, 0] * Z[:, 2, None] + R[:, :, 1] * Z[:, 3, None]
+    r, p0, z0, a, b, h, k = (Z[:, c, None] for c in range(4, 11))
+    t = p0 + i * a + j * b
+    Y = np.stack([r * np.cos(t), r * np.sin(t), z0 + i * h + j * k], axis=1)             # (B, 3, m n)
+    return np.swapaxes(R @ Y, 1, 2) + o[:, None, :], R, o
+
+
+def _start_residuals(T, diag, R0s, o0s, grid_shape):
+    """The fit's residuals of every start at once: ``resid(Z (B, 11), idx (B,))`` (B, m*n*3) of start
+    ``idx[b]`` at parameters ``Z[b]``, ``(lattice - T) / diag`` (:func:`_placed`; numeric.lockstep_lm's batch
+    function: each row depends on its own start and parameters only)."""
+    R0s, o0s = np.asarray(R0s), np.asarray(o0s)
+
+    def resid(Z, idx):
+        X = _placed(Z, R0s[idx], o0s[idx], grid_shape)[0]
+        return ((X - T) / diag).reshape(Z.shape[0], -1)
     return resid
 
 
 def fit_helical_lattice(target, grid_shape, max_evaluations: int = MAX_EVALUATIONS) -> HelicalFit:
     """The helical lattice nearest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module
-    docstring).  Raises MeshError for fewer than 2 x 2 vertices, a non-finite target, or a lattice that
-    degenerates (zero radius or zero screw steps)."""
-    from scipy.optimize import least_squares
+    docstring): the three starts of :func:`_start` (cylinders about the principal directions) in one
+    numeric.lockstep_lm run (trust region, Gauss-Newton model), the least cost kept.  Raises MeshError for
+    fewer than 2 x 2 vertices, a non-finite target, or a lattice that degenerates (zero radius or zero screw
+    steps)."""
+    from .lockstep_lm import lockstep_least_squares
     m, n, T, G, diag = grid_target(target, grid_shape, "a helical lattice fit")
     c = T.mean(axis=0)
-    axes = list(np.linalg.svd(T - c, full_matrices=False)[2])
-    best, evals = None, 0
-    for ax in axes:
-        R0, o0, x0 = _start(G, ax)
-
-        def build(z, R0=R0, o0=o0):
-            R = R0 @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
-            o = o0 + R[:, :2] @ z[2:4]
-            r, p0, z0, a, b, h, k = z[4:]
-            return helical_positions(r, a, b, h, k, p0, z0, (m, n)) @ R.T + o, R, o
-
-        resid, jac = batched_least_squares_jac(_batch_residuals(T, diag, R0, o0, (m, n)))
-        z0 = np.concatenate([np.zeros(4), x0])
-        sol = least_squares(resid, z0, jac=jac, max_nfev=int(max_evaluations), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        evals += int(sol.nfev)
-        if best is None or sol.cost < best[0].cost:
-            best = (sol, build)
-    sol, build = best
-    X, R, o = build(sol.x)
-    r, p0, z0, a, b, h, k = (float(v) for v in sol.x[4:])
+    starts = [_start(G, ax) for ax in np.linalg.svd(T - c, full_matrices=False)[2]]
+    R0s, o0s = np.stack([s[0] for s in starts]), np.stack([s[1] for s in starts])
+    Z0 = np.stack([np.concatenate([np.zeros(4), s[2]]) for s in starts])
+    sol = lockstep_least_squares(_start_residuals(T, diag, R0s, o0s, (m, n)), Z0, max_nfev=int(max_evaluations),
+                                 xtol=FIT_TOLERANCE, ftol=FIT_TOLERANCE, gtol=FIT_TOLERANCE, secant=False,
+                                 method="trust")
+    best = int(np.argmin(sol.cost))
+    Xb, Rb, ob = _placed(sol.x[best:best + 1], R0s[best:best + 1], o0s[best:best + 1], (m, n))
+    X, R, o = Xb[0], Rb[0], ob[0]
+    r, p0, z0, a, b, h, k = (float(v) for v in sol.x[best, 4:])
     if r <= 0 or (abs(a) <= 1e-12 and abs(h) <= 1e-12) or (abs(b) <= 1e-12 and abs(k) <= 1e-12):
         raise MeshError("the helical lattice fit degenerates (zero radius or a zero screw step)")
-    return HelicalFit((m, n), X, *fit_distances(X, T), evals, R=R, origin=o, params=(r, a, b, h, k, p0, z0),
-                      skew=_skew(X, (m, n)))
+    return HelicalFit((m, n), X, *fit_distances(X, T), int(sol.nfev.sum()), R=R, origin=o,
+                      params=(r, a, b, h, k, p0, z0), skew=_skew(X, (m, n)))

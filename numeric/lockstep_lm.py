@@ -49,6 +49,15 @@ FTOL_RATIO = 0.25
 #: A model Hessian ``J^T J + S`` whose smallest eigenvalue is below this fraction of its largest is
 #: replaced by ``J^T J`` (the secant term reset): the damped step then stays a descent step.
 SECANT_DEFINITENESS = 1e-14
+#: The trust-region variant (``method="trust"``): scipy trf's radius rule (shrink to a quarter of the step
+#: below this gain ratio, double a step on the boundary above the next), the secular equation solved to this
+#: relative accuracy of the step length in at most TRUST_NEWTON_STEPS Newton steps (scipy's
+#: solve_lsq_trust_region: rtol 0.01, 10 iterations), a step counted on the boundary from this fraction of it.
+TRUST_SHRINK_RATIO, TRUST_GROW_RATIO, TRUST_BOUNDARY = 0.25, 0.75, 0.95
+TRUST_RTOL, TRUST_NEWTON_STEPS = 0.01, 10
+#: The secular equation's first damping, relative to the model's largest eigenvalue (a singular model's
+#: Gauss-Newton step is infinite; this keeps the first Newton point finite and below the root).
+TRUST_MU_FLOOR = 1e-12
 #: Scipy's status codes, reused: max_nfev, gtol, ftol, xtol.
 STATUS_MAX_NFEV, STATUS_GTOL, STATUS_FTOL, STATUS_XTOL = 0, 1, 2, 3
 
@@ -122,13 +131,48 @@ def _damped_steps(w, Q, g, mu):
     return h, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)
 
 
+def _trust_steps(w, Q, g, radius):
+    """Per problem the step ``h`` (S, k) of the trust-region subproblem ``min g.h + 0.5 h.M h``, ``|h| <=
+    radius`` (``M = Q diag(w) Q^T`` positive semi-definite), as scipy's exact trf solver (Moré and Sorensen):
+    the Gauss-Newton step where it is inside, else ``(M + mu I) h = -g`` with ``mu > 0`` solving ``|h(mu)| =
+    radius`` to TRUST_RTOL (Newton on ``1 / radius - 1 / |h(mu)|`` from below: monotone), and the predicted
+    reduction (S,) as :func:`_damped_steps`."""
+    c = np.einsum("sji,sj->si", Q, g)                            # g in the eigenbasis
+    c2 = c * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.sqrt(np.sum(c2 / (w * w), axis=1))                # |Gauss-Newton step| (inf or nan: singular)
+    out = ~(q <= radius)
+    mu = np.zeros(w.shape[0])
+    if out.any():
+        c2o, wo, ro = c2[out], w[out], radius[out]
+        mo = np.maximum(TRUST_MU_FLOOR * wo[:, -1] + np.finfo(float).tiny - wo[:, 0], 0.0)
+        for _ in range(TRUST_NEWTON_STEPS):
+            d2 = c2o / (wo + mo[:, None]) ** 2
+            qo = np.sqrt(d2.sum(axis=1))
+            if np.all(np.abs(qo - ro) <= TRUST_RTOL * ro):
+                break
+            mo = mo + (qo / ro - 1.0) * qo * qo / np.sum(d2 / (wo + mo[:, None]), axis=1)
+        mu[out] = mo
+    h = -np.einsum("sij,sj->si", Q, c / (w + mu[:, None]))
+    return h, mu, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)
+
+
 def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, ftol: float = 1e-8,
-                           xtol: float = 1e-8, gtol: float = 1e-8, secant: bool = True) -> LockstepResult:
+                           xtol: float = 1e-8, gtol: float = 1e-8, secant: bool = True,
+                           method: str = "lm") -> LockstepResult:
     """Minimise ``0.5 |f_s(x)|^2`` for every problem ``s`` from ``x0[s]`` (S, k) (module docstring).
     ``batch_fun(X (B, k), idx (B,))`` returns the residuals (B, M) of problems ``idx`` at the rows of
     ``X``; it must be deterministic row by row.  ``x_scale`` (k,) the variables' scales (default 1).
     ``secant``: the model Hessian ``J^T J + S`` with NL2SOL's secant second-order term (else Gauss-Newton's
-    ``J^T J``)."""
+    ``J^T J``).  ``method``: ``"lm"`` (Levenberg-Marquardt's damping, the module docstring) or ``"trust"``
+    (scipy trf's trust region instead: the radius from ``|x0 / x_scale|`` (1 where 0), the steps of
+    :func:`_trust_steps`, the radius quartered to a quarter of the step below a gain ratio of 0.25 and doubled
+    above 0.75 for a step on its boundary, as trf; measured on the helical-lattice fit, whose Levenberg-Marquardt
+    steps from some starts jumped into a valley running off to an infinite radius: notes/fits9.md).  A problem
+    of the batch follows its own path whatever the others do."""
+    if method not in ("lm", "trust"):
+        raise ValueError(f"method must be 'lm' or 'trust', got {method!r}")
+    trust = method == "trust"
     X = np.array(x0, dtype=np.float64, ndmin=2)
     S, k = X.shape
     D = np.ones(k) if x_scale is None else np.broadcast_to(np.asarray(x_scale, dtype=np.float64), (k,)).copy()
@@ -143,6 +187,9 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
     w, Q = _model(A, Sm)
     mu = INITIAL_DAMPING * np.max(np.einsum("sii->si", A), axis=1)
     nu = np.full(S, 2.0)
+    if trust:
+        radius = np.linalg.norm(X / D, axis=1)
+        radius[radius == 0] = 1.0
     status[np.max(np.abs(g), axis=1) < gtol] = STATUS_GTOL
     while True:
         act = np.flatnonzero(status < 0)
@@ -150,13 +197,17 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
         status[(status < 0) & (nfev >= max_nfev)] = STATUS_MAX_NFEV
         if act.size == 0:
             break
-        h, pred = _damped_steps(w[act], Q[act], g[act], mu[act])
+        if trust:
+            h, _, pred = _trust_steps(w[act], Q[act], g[act], radius[act])
+        else:
+            h, pred = _damped_steps(w[act], Q[act], g[act], mu[act])
         u = X[act] / D
         small = np.linalg.norm(h, axis=1) < xtol * (xtol + np.linalg.norm(u, axis=1))
-        status[act[small]] = STATUS_XTOL
-        act, h, pred, u = act[~small], h[~small], pred[~small], u[~small]
-        if act.size == 0:
-            continue
+        if not trust:                                           # Levenberg-Marquardt: a small step stops
+            status[act[small]] = STATUS_XTOL                    # before it is taken
+            act, h, pred, u = act[~small], h[~small], pred[~small], u[~small]
+            if act.size == 0:
+                continue
         Xn = (u + h) * D
         Fn = np.asarray(batch_fun(Xn, act), dtype=np.float64)
         nfev[act] += 1
@@ -164,6 +215,13 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
         dF = cost[act] - cn
         rho = np.where(pred > 0, dF / np.where(pred > 0, pred, 1.0), -1.0)
         good = (rho > 0) & np.isfinite(cn)
+        if trust:                                               # trf's radius rule, and its xtol test after
+            hn = np.linalg.norm(h, axis=1)                      # the trial (a reducing step is taken first)
+            shrink = ~good | (rho < TRUST_SHRINK_RATIO)
+            grow = ~shrink & (rho > TRUST_GROW_RATIO) & (hn >= TRUST_BOUNDARY * radius[act])
+            radius[act[shrink]] = TRUST_SHRINK_RATIO * hn[shrink]
+            radius[act[grow]] *= 2.0
+            status[act[small]] = STATUS_XTOL
         bad = act[~good]
         mu[bad] *= nu[bad]
         nu[bad] *= 2.0
@@ -174,6 +232,12 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
             X[acc], F[acc], cost[acc] = Xn[good], Fn[good], cn[good]
             mu[acc] *= np.maximum(1.0 / 3.0, 1.0 - (2.0 * r - 1.0) ** 3)
             nu[acc] = 2.0
+            if trust:                                           # stopped problems need no Jacobian
+                status[acc[fstop & (status[acc] < 0)]] = STATUS_FTOL
+                keep = status[acc] < 0
+                acc, good, fstop = acc[keep], np.flatnonzero(good)[keep], fstop[keep]
+                if acc.size == 0:
+                    continue
             Jn = two_point_jacobians(batch_fun, X[acc], F[acc], acc) * D
             gn = np.einsum("smk,sm->sk", Jn, F[acc])
             if secant:

@@ -84,9 +84,31 @@ def aligned_distance_max(A, B) -> float:
 
 
 def rotation_from_vector(rotvec) -> np.ndarray:
-    """The rotation matrix (3, 3) of a rotation vector (axis times angle; scipy's ``Rotation``)."""
+    """The rotation matrix (3, 3) of a rotation vector (axis times angle), or (B, 3, 3) of a stack (B, 3):
+    scipy's ``Rotation.from_rotvec(rotvec).as_matrix()``.  A stack of float64 vectors goes straight to the
+    Cython functions that call runs (scipy.spatial.transform._rotation_cy: the same code, so the same bits,
+    without the array-API dispatch: 29 -> 7 us per call, most of the rotations' cost in the class fits'
+    batched residuals, notes/fits9.md); anything else, or a scipy without that module, through ``Rotation``."""
+    rv = np.asarray(rotvec)
+    if _ROTATION_CY is not None and rv.ndim == 2 and rv.shape[1] == 3 and rv.dtype == np.float64:
+        return np.asarray(_ROTATION_CY.as_matrix(_ROTATION_CY.from_rotvec(np.ascontiguousarray(rv))))
     from scipy.spatial.transform import Rotation
     return Rotation.from_rotvec(rotvec).as_matrix()
+
+
+def _rotation_backend():
+    """scipy's Cython rotation functions where they exist and agree with ``Rotation`` bit for bit on a probe."""
+    try:
+        from scipy.spatial.transform import Rotation
+        from scipy.spatial.transform import _rotation_cy as cy
+        probe = np.array([[0.3, -0.2, 0.0], [1e-9, 2e-9, 0.0], [0.0, 0.0, 0.0], [2.0, 1.0, -0.5]])
+        same = np.asarray(cy.as_matrix(cy.from_rotvec(probe))).tobytes() == Rotation.from_rotvec(probe).as_matrix().tobytes()
+    except Exception:                                           # noqa: BLE001 -- any failure: the public path
+        return None
+    return cy if same else None
+
+
+_ROTATION_CY = _rotation_backend()
 
 
 def tilted_axis_frames(R0, o0, Z):

@@ -372,18 +372,44 @@ def _start_residuals(G, diag, R0s, p0s):
 def _fit_oriented(G, diag, max_evaluations):
     """The axis search from every start of :func:`_starts` at once (numeric.lockstep_lm): ``(cost, R, o,
     evaluations)`` of the start that ends nearest in the least-squares sense."""
+    return _search((G,), diag, max_evaluations)[0]
+
+
+def _search(grids, diag, max_evaluations):
+    """:func:`_fit_oriented` of each oriented grid of ``grids`` in **one** numeric.lockstep_lm run (the starts
+    of every orientation problems of one batch: one loop's bookkeeping instead of one per orientation; each
+    orientation's residual called on its own problems' rows, so every problem takes the steps it took in a run
+    of its orientation alone): a list of ``(cost, R, o, evaluations)``."""
     from .lockstep_lm import lockstep_least_squares
-    starts = _starts(G)
-    R0s = np.stack([R for R, _ in starts])
-    p0s = np.stack([p for _, p in starts])
-    sol = lockstep_least_squares(_start_residuals(G, diag, R0s, p0s), np.zeros((len(starts), 4)),
-                                 np.array([1.0, 1.0, diag, diag]), max_nfev=int(max_evaluations),
-                                 xtol=AXIS_TOLERANCE, ftol=AXIS_TOLERANCE, gtol=AXIS_TOLERANCE)
-    b = int(np.argmin(sol.cost))
-    z = sol.x[b]
-    R = R0s[b] @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
-    o = p0s[b] + R[:, :2] @ z[2:]
-    return float(sol.cost[b]), R, o, int(sol.nfev.sum())
+    parts, R0s, p0s, lo = [], [], [], 0
+    for G in grids:
+        starts = _starts(G)
+        R0, p0 = np.stack([R for R, _ in starts]), np.stack([p for _, p in starts])
+        parts.append((lo, lo + len(starts), _start_residuals(G, diag, R0, p0)))
+        R0s.append(R0)
+        p0s.append(p0)
+        lo += len(starts)
+    width = 3 * grids[0].shape[0] * grids[0].shape[1]
+
+    def batch(Z, idx):
+        out = np.empty((Z.shape[0], width))
+        for first, end, resid in parts:
+            sel = (idx >= first) & (idx < end)
+            if sel.any():
+                out[sel] = resid(Z[sel], idx[sel] - first)
+        return out
+    R0s, p0s = np.concatenate(R0s), np.concatenate(p0s)
+    sol = lockstep_least_squares(batch, np.zeros((lo, 4)), np.array([1.0, 1.0, diag, diag]),
+                                 max_nfev=int(max_evaluations), xtol=AXIS_TOLERANCE, ftol=AXIS_TOLERANCE,
+                                 gtol=AXIS_TOLERANCE)
+    out = []
+    for first, end, _ in parts:
+        b = first + int(np.argmin(sol.cost[first:end]))
+        z = sol.x[b]
+        R = R0s[b] @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
+        o = p0s[b] + R[:, :2] @ z[2:]
+        out.append((float(sol.cost[b]), R, o, int(sol.nfev[first:end].sum())))
+    return out
 
 
 def fit_axial_tnet_grid(target, grid_shape, max_evaluations: int = MAX_EVALUATIONS) -> AxialTNetFit:
@@ -391,13 +417,12 @@ def fit_axial_tnet_grid(target, grid_shape, max_evaluations: int = MAX_EVALUATIO
     Raises MeshError for fewer than 2 x 2 vertices, a non-finite target, or a fit whose net degenerates
     (a profile edge or a scale of zero length: no flexion)."""
     m, n, T, G, diag = grid_target(target, grid_shape, "an axial T-net fit")
-    fits, evals = [], 0
-    for transposed in (False, True):
-        Gt = G.transpose(1, 0, 2) if transposed else G
-        cost, R, o, ev = _fit_oriented(Gt, diag, max_evaluations)
-        evals += ev
-        fits.append((cost, transposed, R, o, Gt))
-    cost, transposed, R, o, Gt = min(fits, key=lambda f: f[0])
+    grids = (G, G.transpose(1, 0, 2))
+    found = _search(grids, diag, max_evaluations)
+    evals = sum(f[3] for f in found)
+    cost, transposed, R, o, Gt = min(((f[0], t, f[1], f[2], Gt) for t, (f, Gt) in enumerate(zip(found, grids))),
+                                     key=lambda f: f[0])
+    transposed = bool(transposed)
     lam, P, mu = axial_profiles(Gt, R, o)
     if np.any(is_degenerate_length(np.linalg.norm(np.diff(P, axis=0), axis=1), diag)) or \
             np.any(is_degenerate_length(np.abs(lam) * np.linalg.norm(P, axis=1).max(), diag)):

@@ -28,7 +28,6 @@ import numpy as np
 
 from .fitted_net import FittedNet, fit_distances, grid_target
 from .errors import MeshError
-from .fd_jacobian import batched_least_squares_jac
 from .rigid_motion import rotation_from_vector
 from .tolerances import is_degenerate_length
 
@@ -45,6 +44,13 @@ FOLD_LIMIT = 2.0 * np.pi / 3.0
 #: Parameter values scanned for the fold limit.
 FOLD_SCAN = 41
 
+
+#: The frame search's starts: the mean grid directions, and turned by a quarter about each of their axes.
+QUARTER = 0.5 * np.pi
+#: The frame search's xtol / ftol / gtol (numeric.lockstep_lm's tests): to rounding, as the other class fits (before
+#: fits9 scipy's defaults, 1e-8: an exact net then ended at 4e-16 or 1e-13 by the path taken).
+FIT_TOLERANCE = 1e-8
+FIT_GTOL = 1e-15
 
 #: Step (in log(lambda)) of the flexion's accelerations (five-point second differences).
 ACCELERATION_STEP = 1e-3
@@ -152,48 +158,43 @@ class TranslationalFit(FittedNet):
         return side * max(k, 1) / (FOLD_SCAN - 1)
 
 
-def _batch_residuals(G, diag, R0):
-    """The frame search's residuals for rotation vectors Z (B, 3) in one call (B, m*n*3):
-    :func:`translational_profiles` and :func:`_net` with a batch axis (Rotation and matmul per matrix, the
-    means over the same axes), so row b has the bits of the unbatched residual at Z[b] and numeric.fd_jacobian's
-    differences are scipy's own (tests/test_fit_jacobians.py)."""
-    from scipy.spatial.transform import Rotation
+def _start_residuals(G, diag, R0):
+    """The frame search's residuals of every start at once: ``resid(Z (B, 3), idx (B,))`` (B, m*n*3) at the
+    rotation vectors ``Z`` (the starts differ in their first point only: ``idx`` unused): the net of
+    :func:`translational_profiles` in the frame ``R0 R(z)`` minus the target, over ``diag``, as
+    ``(P_i, Q_j, Z_i + W_j) R^T - G`` (the profiles' shifts to ``P_0 = Q_0 = Z_0 = W_0 = 0`` and the origin
+    cancel; numeric.lockstep_lm's batch function, each row its own)."""
     m, n = G.shape[:2]
 
-    def resid(Zr):
-        B = Zr.shape[0]
-        R = R0 @ Rotation.from_rotvec(Zr).as_matrix()                                 # (B, 3, 3)
-        Y = G[None] @ R[:, None]
-        P, Q, Zm = Y[..., 0].mean(axis=-1), Y[..., 1].mean(axis=-2), Y[..., 2]
-        Z, W = Zm.mean(axis=-1), Zm.mean(axis=-2) - np.array([Zm[b].mean() for b in range(B)])[:, None]
-        origin = np.stack([R[b] @ np.array([P[b, 0], Q[b, 0], Z[b, 0] + W[b, 0]]) for b in range(B)])
-        P, Q, Z, W = P - P[:, :1], Q - Q[:, :1], Z - Z[:, :1], W - W[:, :1]
-        C = np.stack([np.broadcast_to(P[:, :, None], (B, m, n)), np.broadcast_to(Q[:, None, :], (B, m, n)),
-                      Z[:, :, None] + W[:, None, :]], axis=-1)
-        return ((C @ np.swapaxes(R, -1, -2)[:, None] + origin[:, None, None, :] - G) / diag).reshape(B, -1)
+    def resid(Z, idx):
+        R = R0 @ rotation_from_vector(Z)                                              # (B, 3, 3)
+        Y = G[None] @ R[:, None]                                                      # (B, m, n, 3)
+        C = np.empty_like(Y)
+        C[..., 0] = Y[..., 0].mean(axis=2)[:, :, None]
+        C[..., 1] = Y[..., 1].mean(axis=1)[:, None, :]
+        Zm = Y[..., 2]
+        C[..., 2] = Zm.mean(axis=2)[:, :, None] + (Zm.mean(axis=1) - Zm.mean(axis=(1, 2))[:, None])[:, None, :]
+        return ((C @ np.swapaxes(R, 1, 2)[:, None] - G) / diag).reshape(Z.shape[0], -1)
     return resid
 
 
 def fit_translational_net(target, grid_shape, max_evaluations: int = 400) -> TranslationalFit:
     """The flexible translational net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid
-    (module docstring).  Raises MeshError for fewer than 2 x 2 vertices, a degenerate grid, or a fit
-    whose profiles do not advance (a zero in-plane increment: no closed-form flexion)."""
-    from scipy.optimize import least_squares
+    (module docstring): the frame searched from the mean grid directions and three quarter turns of them, the
+    four starts in one numeric.lockstep_lm run (trust region, Gauss-Newton model), the least cost kept.  Raises
+    MeshError for fewer than 2 x 2 vertices, a degenerate grid, or a fit whose profiles do not advance (a zero
+    in-plane increment: no closed-form flexion)."""
+    from .lockstep_lm import lockstep_least_squares
     m, n, T, G, diag = grid_target(target, grid_shape, "a translational net fit")
     R0 = _initial_frame(G)
-
-    quarter = 0.5 * np.pi
-    starts = [np.zeros(3), np.array([quarter, 0, 0]), np.array([0, quarter, 0]), np.array([0, 0, quarter])]
-    best, evals = None, 0
-    for s in starts:
-        resid, jac = batched_least_squares_jac(_batch_residuals(G, diag, R0))
-        sol = least_squares(resid, s, jac=jac, max_nfev=int(max_evaluations))
-        evals += int(sol.nfev)
-        if best is None or sol.cost < best.cost:
-            best = sol
-    R = R0 @ rotation_from_vector(best.x)
+    starts = np.array([[0.0, 0.0, 0.0], [QUARTER, 0.0, 0.0], [0.0, QUARTER, 0.0], [0.0, 0.0, QUARTER]])
+    sol = lockstep_least_squares(_start_residuals(G, diag, R0), starts, max_nfev=int(max_evaluations),
+                                 xtol=FIT_TOLERANCE, ftol=FIT_TOLERANCE, gtol=FIT_GTOL, secant=False,
+                                 method="trust")
+    R = R0 @ rotation_from_vector(sol.x[int(np.argmin(sol.cost))])
     P, Q, Z, W, origin = translational_profiles(G, R)
     if np.any(is_degenerate_length(np.abs(np.diff(P)), diag)) or np.any(is_degenerate_length(np.abs(np.diff(Q)), diag)):
         raise MeshError("the translational net fit has a profile that does not advance (no closed-form flexion)")
     X = _net(P, Q, Z, W, origin, R).reshape(-1, 3)
-    return TranslationalFit((m, n), X, *fit_distances(X, T), evals, R=R, origin=origin, P=P, Q=Q, Z=Z, W=W)
+    return TranslationalFit((m, n), X, *fit_distances(X, T), int(sol.nfev.sum()), R=R, origin=origin, P=P, Q=Q,
+                            Z=Z, W=W)

@@ -146,12 +146,15 @@ def _trust_steps(w, Q, g, radius):
     if out.any():
         c2o, wo, ro = c2[out], w[out], radius[out]
         mo = np.maximum(TRUST_MU_FLOOR * wo[:, -1] + np.finfo(float).tiny - wo[:, 0], 0.0)
+        going = np.ones(mo.size, dtype=bool)                     # per problem: its own Newton steps only
         for _ in range(TRUST_NEWTON_STEPS):
             d2 = c2o / (wo + mo[:, None]) ** 2
             qo = np.sqrt(d2.sum(axis=1))
-            if np.all(np.abs(qo - ro) <= TRUST_RTOL * ro):
+            going &= np.abs(qo - ro) > TRUST_RTOL * ro
+            if not going.any():
                 break
-            mo = mo + (qo / ro - 1.0) * qo * qo / np.sum(d2 / (wo + mo[:, None]), axis=1)
+            step = (qo / ro - 1.0) * qo * qo / np.sum(d2 / (wo + mo[:, None]), axis=1)
+            mo = np.where(going, mo + step, mo)
         mu[out] = mo
     h = -np.einsum("sij,sj->si", Q, c / (w + mu[:, None]))
     return h, mu, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)

@@ -1,8 +1,8 @@
 """The class fits' cheaper Jacobians and marches (fit6) give the fits' old numbers to the bit.
 
 - numeric.fd_jacobian.two_point_jacobian is scipy's two-point Jacobian (approx_derivative, what least_squares
-  computes without ``jac``) bit for bit, on each class fit's batched residual (helical
-  lattice, translational frame, the Voss fit's angle start), whose rows are the unbatched residual's bits;
+  computes without ``jac``) bit for bit (the Voss fit's angle start; the helical and translational fits run
+  on numeric.lockstep_lm since fits9: tests/test_class_fits9.py);
 - numeric.catalog.voss_sectors and numeric.angle_mesh's vertex placement by anti-diagonals are the
   cell-by-cell recurrences (written out here) bit for bit;
 - numeric.voss_refine.positions_jacobian with the length columns on shared directions is the all-parameter
@@ -13,14 +13,11 @@ import numpy as np
 import pytest
 from scipy.optimize._numdiff import approx_derivative
 
-from numeric import helical_refine as hr
-from numeric import translational_refine as trl
 from numeric import voss_refine as vr
 from numeric.angle_mesh import _glue_frames, _place_vertices, planar_mesh_positions, vertex_stars
-from numeric.catalog import t_net, voss_net
+from numeric.catalog import voss_net
 from numeric.catalog.voss import _isogonal_beta, voss_angles, voss_sectors
 from numeric.fd_jacobian import batched_least_squares_jac, two_point_jacobian
-from numeric.rigid_motion import rotation_from_vector
 from qmm.pipelines.flexion import subdivided_reference
 
 #: central differences carry ~h^2 + 1e-16 / h (measured 5e-11 .. 3e-10 of the largest entry,
@@ -45,42 +42,6 @@ def test_two_point_jacobian_is_scipys():
         assert np.array_equal(J, approx_derivative(lambda v: batch(v[None])[0], x, method="2-point", f0=f0))
     fun, jac = batched_least_squares_jac(batch)
     assert np.array_equal(jac(x), approx_derivative(fun, x, method="2-point"))
-
-
-def _same_rows_and_jacobian(batch, single, z, rng, scale):
-    Z = z[None] + scale * rng.normal(size=(5, z.size))
-    assert np.array_equal(batch(Z), np.stack([single(w) for w in Z]))
-    f0 = single(Z[0])
-    assert np.array_equal(two_point_jacobian(batch, Z[0], f0),
-                          approx_derivative(single, Z[0], method="2-point", f0=f0))
-
-
-def test_helical_batched_residuals_are_the_unbatched_bits():
-    rng = np.random.default_rng(2)
-    T = _target(t_net(3, 4, seed=2, n_positions=3))
-    m, n, TT, G, diag = hr.grid_target(T.V, T.grid_shape, "x")
-    ax = np.linalg.svd(TT - TT.mean(0), full_matrices=False)[2][0]
-    R0, o0, x0 = hr._start(G, ax)
-
-    def single(z):
-        R = R0 @ rotation_from_vector(np.array([z[0], z[1], 0.0]))
-        o = o0 + R[:, :2] @ z[2:4]
-        r, p0, z0, a, b, h, k = z[4:]
-        return ((hr.helical_positions(r, a, b, h, k, p0, z0, (m, n)) @ R.T + o - TT) / diag).ravel()
-    _same_rows_and_jacobian(hr._batch_residuals(TT, diag, R0, o0, (m, n)), single, np.concatenate([np.zeros(4), x0]),
-                            rng, 0.05)
-
-
-def test_translational_batched_residuals_are_the_unbatched_bits():
-    rng = np.random.default_rng(3)
-    T = _target(voss_net(3, 4, seed=5, n_positions=3))
-    m, n, _, G, diag = trl.grid_target(T.V, T.grid_shape, "x")
-    R0 = trl._initial_frame(G)
-
-    def single(r):
-        R = R0 @ rotation_from_vector(r)
-        return ((trl._net(*trl.translational_profiles(G, R), R) - G) / diag).ravel()
-    _same_rows_and_jacobian(trl._batch_residuals(G, diag, R0), single, np.zeros(3), rng, 0.5)
 
 
 def _voss_sectors_by_cells(al_row, al_col, x, y):

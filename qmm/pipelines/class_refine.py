@@ -357,6 +357,8 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
         got = _deferred(c, target, earlier)
         if got is not None:
             deferred[c] = got
+            if progress is not None and hasattr(progress, "say"):
+                progress.say(f"class fit {c}: {got.note}")
             continue
         earlier[c] = _candidate(c, seq, rounds, reference, target, progress, earlier)
     fitted = [earlier[c] for c in classes if c in earlier and earlier[c].distance is not None]

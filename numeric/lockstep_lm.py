@@ -160,6 +160,17 @@ def _trust_steps(w, Q, g, radius):
     return h, mu, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)
 
 
+def _update_radius(radius, act, h, rho, good):
+    """scipy trf's trust-radius rule (``update_tr_radius``), in place for problems ``act``: a quarter of the
+    step's length where the trial did not reduce the cost or its gain ratio ``rho`` is below 0.25, twice the
+    radius where ``rho`` exceeds 0.75 and the step reached the boundary."""
+    hn = np.linalg.norm(h, axis=1)
+    shrink = ~good | (rho < TRUST_SHRINK_RATIO)
+    grow = ~shrink & (rho > TRUST_GROW_RATIO) & (hn >= TRUST_BOUNDARY * radius[act])
+    radius[act[shrink]] = TRUST_SHRINK_RATIO * hn[shrink]
+    radius[act[grow]] *= 2.0
+
+
 def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, ftol: float = 1e-8,
                            xtol: float = 1e-8, gtol: float = 1e-8, secant: bool = True,
                            method: str = "lm") -> LockstepResult:
@@ -190,9 +201,7 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
     w, Q = _model(A, Sm)
     mu = INITIAL_DAMPING * np.max(np.einsum("sii->si", A), axis=1)
     nu = np.full(S, 2.0)
-    if trust:
-        radius = np.linalg.norm(X / D, axis=1)
-        radius[radius == 0] = 1.0
+    radius = np.where(np.any(X != 0, axis=1), np.linalg.norm(X / D, axis=1), 1.0) if trust else None
     status[np.max(np.abs(g), axis=1) < gtol] = STATUS_GTOL
     while True:
         act = np.flatnonzero(status < 0)
@@ -219,11 +228,7 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
         rho = np.where(pred > 0, dF / np.where(pred > 0, pred, 1.0), -1.0)
         good = (rho > 0) & np.isfinite(cn)
         if trust:                                               # trf's radius rule, and its xtol test after
-            hn = np.linalg.norm(h, axis=1)                      # the trial (a reducing step is taken first)
-            shrink = ~good | (rho < TRUST_SHRINK_RATIO)
-            grow = ~shrink & (rho > TRUST_GROW_RATIO) & (hn >= TRUST_BOUNDARY * radius[act])
-            radius[act[shrink]] = TRUST_SHRINK_RATIO * hn[shrink]
-            radius[act[grow]] *= 2.0
+            _update_radius(radius, act, h, rho, good)           # the trial (a reducing step is taken first)
             status[act[small]] = STATUS_XTOL
         bad = act[~good]
         mu[bad] *= nu[bad]

@@ -143,7 +143,9 @@ def class_row(n: int, surface: str) -> str:
     t0, c0 = time.perf_counter(), time.process_time()
     run = class_fit(QuadMesh(V, F, gs), n_positions=N_POSITIONS)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    cands = "; ".join(f"{c.name} " + (f"{c.distance:.1e}" if c.distance is not None else "no fit")
+    cands = "; ".join(f"{c.name} " + (f"{c.distance:.1e}" if c.distance is not None
+                                          else f">= {c.lower_bound:.1e} (not fitted)"
+                                          if getattr(c, "lower_bound", None) is not None else "no fit")
                       for c in run.solver.candidates)
     head = f"| {n}x{n} | {surface} | {planarity(V, F)[1]:.1e} | {cands} |"
     if run.pipeline is None:

@@ -346,7 +346,9 @@ def _class_text(cr):
     if cr is None:
         return "-"
     run, cpu, wall = cr
-    cands = "; ".join(f"{c.name} " + (f"{c.distance:.1e}" if c.distance is not None else "no fit")
+    cands = "; ".join(f"{c.name} " + (f"{c.distance:.1e}" if c.distance is not None
+                                          else f">= {c.lower_bound:.1e} (not fitted)"
+                                          if getattr(c, "lower_bound", None) is not None else "no fit")
                       + f" ({c.cpu_seconds:.1f} s CPU)" for c in run.solver.candidates)
     if run.pipeline is None:
         return f"no class fits ({cands})"

@@ -102,7 +102,8 @@ def _rotation_backend():
         from scipy.spatial.transform import Rotation
         from scipy.spatial.transform import _rotation_cy as cy
         probe = np.array([[0.3, -0.2, 0.0], [1e-9, 2e-9, 0.0], [0.0, 0.0, 0.0], [2.0, 1.0, -0.5]])
-        same = np.asarray(cy.as_matrix(cy.from_rotvec(probe))).tobytes() == Rotation.from_rotvec(probe).as_matrix().tobytes()
+        ours = np.asarray(cy.as_matrix(cy.from_rotvec(probe)))
+        same = ours.tobytes() == Rotation.from_rotvec(probe).as_matrix().tobytes()
     except Exception:                                           # noqa: BLE001 -- any failure: the public path
         return None
     return cy if same else None

@@ -24,9 +24,13 @@ cylinder, and the vertices stay on the (bent) cylinder at every position.
 unknowns ``(a, b)`` solve two equations (``h``, ``k`` then follow from (*) with their signs) by Newton's
 method continued from the previous sample, to rounding; velocities are exact (implicit-function theorem
 on (*)).  :func:`fit_helical_lattice` finds the helical lattice nearest to a target grid
-(scipy.optimize.least_squares over the 11 parameters: axis direction 2, axis point 2, ``r, phi_0, z_0,
-a, b, h, k``; start from a cylinder fit about each principal direction).  Reported ``distance``: the
-largest vertex distance to the target over its bounding-box diagonal.
+(least squares over the 11 parameters: axis direction 2, axis point 2, ``r, phi_0, z_0, a, b, h, k``;
+start from a cylinder fit about each principal direction; the three starts in one numeric.lockstep_lm run,
+scipy trf's trust region: before fits9 one scipy.optimize.least_squares (trf) run per start, the same minima,
+its per-iteration overhead ~1.4x the CPU; Levenberg-Marquardt's damping lost, one start running off to an
+infinite radius: notes/fits9.md).  Reported ``distance``: the largest vertex distance to the target over its
+bounding-box diagonal.  :func:`helical_distance_lower_bound` bounds that distance from below for every helical
+lattice (qmm.pipelines.class_refine skips the fit when a nearer net is known).
 
 Only cylinders: a target that is not close to a helical lattice on a cylinder (e.g. a Moebius-inverted
 one, Table 1 rows 5/23l, 23r) is far from the class; the distance says how far.

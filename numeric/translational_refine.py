@@ -10,8 +10,9 @@ class (the refined net is again such a net; notes/refine1.md measured the mixed 
 (the Catmull-Clark refinement of M_0): for a fixed orthonormal frame ``R = (e1, e2, e3)`` the best net is
 linear least squares and has a closed form (the ``e1`` coordinate of ``T`` averaged over ``j``, the
 ``e2`` coordinate over ``i``, the ``e3`` coordinate as the best sum ``alpha_i + beta_j``); the frame (3
-parameters, a rotation vector) is found by scipy.optimize.least_squares from the mean grid directions
-of ``T`` and a few fixed turns of them.  The reported ``distance`` is the largest vertex distance to
+parameters, a rotation vector) is found by least squares from the mean grid directions of ``T`` and a
+few fixed turns of them, the four starts in one numeric.lockstep_lm run (scipy trf's trust region; before
+fits9 one scipy.optimize.least_squares run per start: the same minima, 2.5-3x the CPU, notes/fits9.md).  The reported ``distance`` is the largest vertex distance to
 ``T`` over ``T``'s bounding-box diagonal.  :meth:`TranslationalFit.flexion` gives N exact positions of
 the fitted net (numeric.catalog.translational_net's closed form, turned into the fitted frame), with
 position 0 the fitted net itself (parameter ``log(lambda) = 0``).

@@ -24,6 +24,11 @@ problem's stationary points -- where ``J_fd(x)^T f(x) = 0`` -- are the ones leas
 default differences converges to; the paths there differ, so a start may reach another stationary point
 than trf from the same start (tests/test_lockstep_lm.py compares the two on the fits' problems).
 
+``method="trust"`` replaces the damping by scipy trf's trust region (its radius rule, the damped step on the
+radius by Newton on the secular equation, trf's xtol test after the trial step): the helical-lattice and
+translational fits, whose Levenberg-Marquardt steps from some starts left for a valley running off to an
+infinite radius where trf's bounded first steps did not (notes/fits9.md).
+
 Stops, per problem (scipy's tests, same meaning of the tolerances): ``gtol`` -- ``|J_u^T f|_inf < gtol``;
 ``xtol`` -- ``|h| < xtol (xtol + |u|)``; ``ftol`` -- an accepted step with ``dF < ftol F`` and ``rho > 0.25``;
 or ``max_nfev`` residual evaluations (the Jacobians' differences not counted, as least_squares counts).

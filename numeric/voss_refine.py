@@ -11,18 +11,21 @@ and the isogonal vertex relation, so every such net flexes exactly: ``x -> tau x
 
 :func:`fit_voss_net` starts from the angles, folds and lengths measured on ``T`` (where the net marched
 from row 1 and column 1 does not close, from the Voss angles closest to all of ``T``'s sector angles
-instead) and minimises the vertex distances after the best rigid alignment (scipy.optimize.least_squares,
-trust-region reflective, ``x_scale`` 1 and then, unless that run stopped at a stationary point, "jac", the
-nearer kept: :data:`FIT_SCALINGS`; the last Jacobian of a run at the evaluation cap skipped where the gradient
-test provably fails there, :data:`SKIP_FINAL_JACOBIAN`), and reports the distance reached.  ``solver="normal"``
-runs the same algorithm with its subproblem on the normal matrix (numeric.trust_region; not the default: the
-capped fits are chaotic in rounding, notes/vsolve8.md).  The Jacobian is exact: complex
-step through one batched march of the angle parameters, the length columns placed on the same directions
-(:func:`positions_jacobian`, numeric.angle_mesh.planar_mesh_positions), and the chain rule through the
-alignment (numeric.rigid_motion.aligned_onto_derivative).  Its bits are kept deliberately (notes/fit6.md:
-a 1e-16 change of the Jacobian moved row 23r's capped fit from 6.3e-2 to 1.2e-1).  It replaced scipy's finite
-differences, one march of the whole net per parameter (notes/voss5.md: 0.08 s against 0.8 s per Jacobian
-at 189 vertices; the marches dominated every class-refined row of Table 1).  Hand-written rather than
+instead) and minimises the vertex distances after the best rigid alignment plus an **edge barrier**
+(:data:`BARRIER_WEIGHT`: residuals that grow without bound as a grid edge shrinks towards the hard cut
+:data:`MIN_EDGE_FRACTION`), by the trust-region reflective algorithm (:data:`FIT_SOLVER`: scipy's trf with its
+subproblem on the normal matrix, numeric.trust_region), ``x_scale`` 1 and then, unless that run stopped at a
+stationary point, "jac", the nearer kept (:data:`FIT_SCALINGS`), and reports the distance reached.  Why the
+barrier (notes/voss9.md): without it the nearest Voss net of Table 1 rows 16b, 17c, 23r lies beyond the nets
+that close (an edge through zero length: 11-12 of the 20 trial nets of 23r's round 2 did not close), the runs
+creep along that boundary until the evaluation cap or trf's xtol stop, and the end point was a draw of
+rounding (a relative 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1); with it every
+round of Table 1 converges (ftol) to an interior stationary point, the same to ~1e-6 under such changes
+(tests/test_voss_stable9.py).  The Jacobian is exact: forward mode through the march
+(:func:`positions_jacobian`, :data:`JACOBIAN_METHOD`; the complex step kept as the reference) and the chain
+rule through the alignment (numeric.rigid_motion.aligned_onto_derivative).  Finite differences (one march of
+the whole net per parameter) were replaced in session 5 (notes/voss5.md: 0.08 s against 0.8 s per Jacobian at
+189 vertices).  Hand-written rather than
 jax / autograd (not dependencies of the project; the march is numpy loops over the grid).
 :meth:`VossFit.flexion` gives N exact positions (MeshSequence) of the fitted net, with M_0 the fitted net
 itself (parameter 0).
@@ -38,7 +41,6 @@ from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors, voss_sectors_tangents
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
-from .fd_jacobian import batched_least_squares_jac
 from .mesh import MeshSequence, grid_faces
 from .rigid_motion import aligned_onto, aligned_onto_derivative
 from .trust_region import trust_region_lsq
@@ -109,13 +111,12 @@ def _unpack(z, cut):
             {k: np.exp(v) for k, v in zip(_LENGTH_KEYS, p[4:])})
 
 
-#: How :func:`positions_jacobian` differentiates by default: "complex" (the complex step: the bits of every
-#: fit since session 5) or "tangent" (forward mode, ~3.5x less CPU at 9 x 65 vertices, the same derivatives to
-#: ~1e-14 relative but not the same bits).  The capped Voss fits of Table 1 rows 16b, 17c (round 2) and 23r
-#: are chaotic in the Jacobian's rounding (a relative 1e-15 perturbation moves them by up to 3x), and on its
-#: own "tangent" lands 16b and 17c farther (notes/vjac8.md): "complex" stays the default until a fit-quality
-#: campaign of the combined solver changes accepts the other (benchmarks/class_fits.py --voss-jacobian).
-JACOBIAN_METHOD = "complex"
+#: How :func:`positions_jacobian` differentiates by default: "tangent" (forward mode, ~3.5x less CPU than the
+#: complex step at 9 x 65 vertices, the same derivatives to ~1e-14 relative: notes/vjac8.md) or "complex" (the
+#: complex step, the sessions-5-to-8 default).  "tangent" is the default since the fit converges (the edge
+#: barrier, notes/voss9.md): a converged fit does not depend on the Jacobian's rounding, so the choice no longer
+#: re-rolls the answer as it did for the capped fits (benchmarks/class_fits.py --voss-jacobian).
+JACOBIAN_METHOD = "tangent"
 #: The methods of :func:`positions_jacobian`.
 JACOBIAN_METHODS = ("complex", "tangent")
 
@@ -183,6 +184,10 @@ STATIONARY_STATUS = (1, 2)
 #: least_squares' gtol in the Voss fit (scipy's default, passed explicitly: :func:`_gradient_exceeds_gtol`
 #: proves a gradient above it).
 FIT_GTOL = 1e-8
+#: least_squares' ftol in the Voss fit (scipy's default, passed explicitly): every round of Table 1 stops on it
+#: (status 2) with the edge barrier, and the route's distance of the net reached is then the same to ~1e-6
+#: relative under a 1e-15 relative change of the Jacobian (measured, notes/voss9.md).
+FIT_FTOL = 1e-8
 #: Factor over FIT_GTOL by which the directional lower bound of ``||J^T f||_inf`` must exceed it before the
 #: last Jacobian of a capped run is skipped: the bound and scipy's ``J^T f`` differ by rounding, about
 #: ``k eps ||J|| ||f||`` (~1e-12 on Table 1's fits), far below ``FIT_GTOL``.
@@ -191,18 +196,67 @@ GRADIENT_PROOF_MARGIN = 2.0
 #: test (scipy's trf evaluates it only for that test and stops): the same iterates, end point and status.
 #: Measured (notes/vsolve8.md): 4 of 65 Jacobians of row 16b's fit (0.37 s CPU), 4 of 54 of 23r's (0.16 s).
 SKIP_FINAL_JACOBIAN = True
-#: The trust-region solvers of the fit's runs: "scipy" (default: scipy.optimize.least_squares, method trf,
-#: one SVD of the Jacobian per iteration) and "normal" (numeric.trust_region.trust_region_lsq: the same
-#: algorithm, its subproblem on Cholesky factors of the normal matrix; ~15x cheaper per subproblem at
-#: 1755 x 347).  Not the default: the capped fits are chaotic in rounding, and on Table 1 the "normal" runs
-#: end farther from CC^r(M_0) on rows 17c (9.72e-2 against 9.50e-2) and 23r (1.21e-1 against 6.31e-2, which
-#: would hand 23r to the T-net), measured in notes/vsolve8.md.
+#: The trust-region solvers of the fit's runs: "scipy" (scipy.optimize.least_squares, method trf, one SVD of
+#: the Jacobian per iteration) and "normal" (numeric.trust_region.trust_region_lsq: the same algorithm, its
+#: subproblem on Cholesky factors of the normal matrix; ~15x cheaper per subproblem at 1755 x 347).  At the old
+#: evaluation cap the two ended elsewhere (notes/vsolve8.md: the capped fits were chaotic in rounding).
 FIT_SOLVERS = ("scipy", "normal")
+#: The default of :data:`FIT_SOLVERS`: "normal" since the fit converges (the edge barrier): a converged run ends
+#: at the same stationary point with either solver (to rounding amplified by the stop: notes/voss9.md), so
+#: the cheaper subproblem no longer changes the answer as it did at the cap (notes/vsolve8.md).
+FIT_SOLVER = "normal"
 
 
 #: Shortest edge of an accepted net, as a fraction of the target's shortest edge: a fitted net whose edge
 #: collapses has no flexion (measured on table1 rows 17b, 17c: the nearest net had a zero-length edge).
 MIN_EDGE_FRACTION = 0.1
+
+
+#: The edge barrier of the fit (notes/voss9.md): a residual ``BARRIER_WEIGHT * (e_b - e) / (e - e_c)`` per grid
+#: edge of length ``e`` below ``e_b = BARRIER_FRACTION * e_min`` (0 at ``e_b``, unbounded at the hard cut
+#: ``e_c = MIN_EDGE_FRACTION * e_min``; ``e_min`` the target's shortest edge), 0 on longer edges.  The nearest
+#: Voss net of the capped rounds (rows 16b, 17c, 23r) lies beyond the nets that close (an edge through zero
+#: length or below the cut: measured, 11-12 of 20 trial nets of 23r's round 2 did not close, half of them
+#: "face does not close with positive edge lengths", half the cut), so without it the fit creeps along that
+#: boundary (trf's xtol stop or the cap) and its end point is a draw of rounding; with it the fit has an
+#: interior stationary point and stops on ftol.  Measured (notes/voss9.md): a barrier that is finite at the cut
+#: (``w (e_b / e - 1)``, w 0.01, e_b 0.15 e_min) still left 23r's round 2 at an xtol stop, 1.2e-1; this one at
+#: w 0.01 / 0.001, e_b 0.2 / 0.3 e_min gave 23r 3.4236e-2 .. 3.4241e-2 and 17c 9.36e-2 .. 9.61e-2 (the weight
+#: and fraction matter little: chosen once, not per row).  The residuals are distances over the bbox diagonal
+#: (~1e-2), so w = 0.01 makes the barrier comparable to them where an edge is halfway down to the cut.
+#: 0 turns it off (the old objective).
+BARRIER_WEIGHT = 0.01
+BARRIER_FRACTION = 0.2
+
+
+def _grid_edges(m, n):
+    """Vertex index pairs (nE, 2) of the grid edges of an m x n vertex grid (rows, then columns)."""
+    idx = np.arange(m * n).reshape(m, n)
+    return np.concatenate([np.stack([idx[:, :-1].ravel(), idx[:, 1:].ravel()], 1),
+                           np.stack([idx[:-1, :].ravel(), idx[1:, :].ravel()], 1)])
+
+
+def _barrier(X, E, e_b, e_c):
+    """The barrier residuals (nE,) of the net X: ``w (e_b - e) / (e - e_c)`` on the edges shorter than e_b (0 at
+    e_b, infinite at the hard cut e_c), 0 on the others; and the edges' lengths and vectors."""
+    d = X[E[:, 1]] - X[E[:, 0]]
+    e = np.sqrt(np.sum(d * d, axis=1))
+    act = e < e_b
+    r = np.zeros(e.shape)
+    r[act] = BARRIER_WEIGHT * (e_b - e[act]) / (e[act] - e_c)
+    return r, e, d
+
+
+def _barrier_jacobian(X, P, E, e_b, e_c):
+    """Rows (nE, k) of the barrier's Jacobian from the positions' derivatives P (k, nV, 3)."""
+    r, e, d = _barrier(X, E, e_b, e_c)
+    out = np.zeros((E.shape[0], P.shape[0]))
+    act = np.nonzero(e < e_b)[0]
+    if act.size:
+        u = d[act] / e[act, None]
+        de = np.einsum("kai,ai->ak", P[:, E[act, 1]] - P[:, E[act, 0]], u)
+        out[act] = (-BARRIER_WEIGHT * (e_b - e_c) / (e[act] - e_c) ** 2)[:, None] * de
+    return out
 
 
 def _edges(X, F):
@@ -251,25 +305,42 @@ def _grid_sectors(G):
     return np.stack([_angle(r, d), _angle(d, l), _angle(l, u), _angle(u, r)], axis=-1)
 
 
+#: Weight of the angle start's pull towards the data measured on row 1 and column 1 (:func:`_angle_start`), in
+#: radians of sector per unit of parameter.  Measured (notes/voss9.md): without it the sector fit is flat along
+#: some directions (it stopped on ftol at optimality 3e-3 .. 4e-4 on row 16b's round 2, its folds wandering far
+#: from the measured ones), so a 1e-6 change of its target moved the start along the valley and the position
+#: fit into another basin (16b 2.070e-2 or 2.022e-2); with the pull the start is the same to rounding and
+#: 16b's fit the same to 2e-13 under a relative 1e-15 change of the Jacobian.
+ANGLE_START_PULL = 1e-3
+
+
 def _angle_start(G, al_row, al_col, x, y):
     """Voss data whose sectors are closest (least squares) to every sector angle measured on G, from
     the data measured on row 1 and column 1 (a better start than those alone when G is far from a Voss
     net: marching the closure from one row and one column amplifies the error, and the nets it gives
     need not close with positive lengths; measured on Catmull-Clark refinements of designed Voss
-    3x3 nets, notes/design3.md)."""
+    3x3 nets, notes/design3.md), pulled towards that measured data (:data:`ANGLE_START_PULL`) so that the
+    minimiser is unique; exact Jacobian (numeric.catalog.voss.voss_sectors_tangents)."""
     from scipy.optimize import least_squares
     meas = _grid_sectors(G)
     I, J = len(x), len(y)
     cut = np.cumsum([J, I - 1, I])
+    z_meas = np.concatenate([al_row, al_col[1:], x, y])
+    D = np.split(np.eye(z_meas.size), cut, axis=1)
+    dac = np.concatenate([D[0][:, :1], D[1]], axis=1)
 
     def data(z):
         p = np.split(z, cut, axis=-1)
         return p[0], np.concatenate([p[0][..., :1], p[1]], axis=-1), p[2], p[3]
 
-    # scipy's two-point differences, their columns in one batched voss_sectors (numeric.fd_jacobian: the same
-    # bits as least_squares' own differences; 23r: 14 s -> 0.5 s CPU)
-    fun, jac = batched_least_squares_jac(lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
-    sol = least_squares(fun, np.concatenate([al_row, al_col[1:], x, y]), jac=jac)
+    def fun(z):
+        return np.concatenate([(voss_sectors(*data(z)) - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
+
+    def jac(z):
+        _, dS = voss_sectors_tangents(*data(z), D[0], dac, D[2], D[3])
+        return np.concatenate([dS.reshape(z.size, -1).T, ANGLE_START_PULL * np.eye(z.size)])
+
+    sol = least_squares(fun, z_meas, jac=jac)
     return data(sol.x)
 
 
@@ -316,7 +387,7 @@ def _final_placeholder(f, k) -> np.ndarray:
     return J
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver="scipy"):
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
     point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
     whose end point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point)
@@ -329,10 +400,11 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver="scipy")
         run.clear()
         run.update(evaluations=0, z=z0)
         if solver == "normal":
-            sol = trust_region_lsq(resid, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL)
+            sol = trust_region_lsq(resid, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL,
+                                   ftol=FIT_FTOL)
         else:
             sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
-                                gtol=FIT_GTOL)
+                                gtol=FIT_GTOL, ftol=FIT_FTOL)
         evals += int(sol.nfev)
         X = build(sol.x)
         if X is not None:
@@ -341,10 +413,11 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver="scipy")
     return runs, evals
 
 
-def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str = "scipy") -> VossFit:
+def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
-    ``solver`` one of :data:`FIT_SOLVERS`.  Raises MeshError when the target is too small (fewer than 3 x 3
+    ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  Raises MeshError when the target is too small (fewer than 3 x 3
     vertices) or no net closes near it."""
+    solver = FIT_SOLVER if solver is None else solver
     if solver not in FIT_SOLVERS:
         raise MeshError(f"unknown Voss fit solver {solver!r}; choose from {', '.join(FIT_SOLVERS)}")
     m, n = (int(v) for v in grid_shape)
@@ -364,6 +437,8 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str = 
     diag = float(np.linalg.norm(T.max(0) - T.min(0)))
     F = grid_faces(m, n)
     e_min = float(_edges(T, F).min())
+    E, e_b, e_c = _grid_edges(m, n), BARRIER_FRACTION * e_min, MIN_EDGE_FRACTION * e_min
+    nE = E.shape[0] if BARRIER_WEIGHT > 0 else 0
 
     last = {}
 
@@ -395,9 +470,11 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str = 
         run["evaluations"] += 1
         X = build(z)
         if X is None or not np.all(np.isfinite(X)):
-            f = np.full(T.size, 10.0)
+            f = np.full(T.size + nE, 10.0)
         else:
             f = ((aligned_onto(X, T) - T) / diag).ravel()
+            if nE:
+                f = np.concatenate([f, _barrier(X, E, e_b, e_c)[0]])
         run["f"] = (z.tobytes(), f)
         return f
 
@@ -408,11 +485,14 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str = 
             return np.copy(start["J"])           # is the first run's (np.copy keeps the F order: the same bits)
         X = build(z)
         z_before, run["z"] = run["z"], z.copy()
-        if (SKIP_FINAL_JACOBIAN and run["evaluations"] >= int(max_evaluations) and run["f"][0] == z.tobytes()
+        if (SKIP_FINAL_JACOBIAN and not nE and run["evaluations"] >= int(max_evaluations) and run["f"][0] == z.tobytes()
                 and _gradient_exceeds_gtol(z, z_before, run["f"][1], X, T, cut, (m, n), diag)):
             return _final_placeholder(run["f"][1], z.size)   # the cap: scipy stops after its gtol test
-        dA = aligned_onto_derivative(X, positions_jacobian(z, cut, (m, n)), T)
+        P = positions_jacobian(z, cut, (m, n))
+        dA = aligned_onto_derivative(X, P, T)
         J = dA.reshape(z.size, -1).T / diag
+        if nE:
+            J = np.concatenate([J, _barrier_jacobian(X, P, E, e_b, e_c)])
         if not start:
             start["key"], start["J"] = z.tobytes(), np.copy(J)
         return J

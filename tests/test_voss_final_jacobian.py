@@ -13,6 +13,10 @@ def _target():
 
 
 def _fit(monkeypatch, skip, cap):
+    # the skip belongs to scipy's trf without the edge barrier (numeric.trust_region never evaluates the last
+    # Jacobian of a capped run; with the barrier the residual has rows the directional proof does not cover)
+    monkeypatch.setattr(vr, "BARRIER_WEIGHT", 0.0)
+    monkeypatch.setattr(vr, "FIT_SOLVER", "scipy")
     monkeypatch.setattr(vr, "SKIP_FINAL_JACOBIAN", skip)
     used = []
     real = vr._final_placeholder

@@ -104,10 +104,11 @@ def test_march_tangents_raise_where_the_net_does_not_close():
                              np.zeros((1,) + cf.shape), [np.zeros((1, v.size)) for v in L])
 
 
-def test_the_default_method_is_the_complex_step_bit_for_bit():
-    """The default keeps every fit's bits (numeric.voss_refine.JACOBIAN_METHOD); an unknown method is an error."""
+def test_the_default_method_is_the_tangent_one():
+    """The default is forward mode since the fit converges (numeric.voss_refine.JACOBIAN_METHOD, notes/voss9.md);
+    an unknown method is an error."""
     z, cut, gs = _voss_z(4, 5, seed=1)
-    assert vr.JACOBIAN_METHOD == "complex"
-    assert vr.positions_jacobian(z, cut, gs).tobytes() == vr.positions_jacobian(z, cut, gs, method="complex").tobytes()
+    assert vr.JACOBIAN_METHOD == "tangent"
+    assert vr.positions_jacobian(z, cut, gs).tobytes() == vr.positions_jacobian(z, cut, gs, method="tangent").tobytes()
     with pytest.raises(ValueError):
         vr.positions_jacobian(z, cut, gs, method="finite")

@@ -12,9 +12,9 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   orthogonal planes) nearest to ``CC^r(M_0)``; Catmull-Clark keeps the class, so one fit at the last
   round is the nearest over every round;
 - ``"voss"`` (numeric.voss_refine): per round the discrete Voss net nearest to the subdivided mesh
-  (one fit per round, the next round subdividing the fitted net); on meshes above VOSS_FIT_FULL_VERTICES vertices
-  the fit stops after VOSS_FIT_EVALUATIONS evaluations (a nearer net may exist: the distance is
-  that of the net reached);
+  (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
+  (numeric.voss_refine's edge barrier), within a safety cap of VOSS_FIT_EVALUATIONS evaluations per run on
+  meshes above VOSS_FIT_FULL_VERTICES vertices that no measured fit reaches;
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -105,7 +105,12 @@ def faces_label(candidate) -> str:
 #: translational net: 1.3e-1); rounds of 169 vertices and fewer (18b, 18c, 17b, 17c) end within
 #: the cap or are not capped (18c: 6 evaluations per round either way).
 VOSS_FIT_FULL_VERTICES = 100
-VOSS_FIT_EVALUATIONS = 20
+#: Session 9 (notes/voss9.md): the cap was 20 from session 4 to 8, and every round above 100 vertices (rows 16b,
+#: 16d, 23r, 17c round 2) stopped there far from a stationary point, its end point a draw of rounding (a relative
+#: 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1).  With the fit's edge barrier every
+#: round converges (ftol): measured at most ~180 evaluations per run on Table 1 and class_fits' inputs, so the
+#: cap is now a safety bound only (a run that reaches it returns the net reached, as before).
+VOSS_FIT_EVALUATIONS = 600
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ from .catalog.common import _angle_sequence
 from .catalog.voss import voss_sectors, voss_sectors_tangents
 from .fitted_net import FittedNet, fit_distances
 from .errors import MeshError
+from .fd_jacobian import batched_least_squares_jac
 from .mesh import MeshSequence, grid_faces
 from .rigid_motion import aligned_onto, aligned_onto_derivative
 from .trust_region import trust_region_lsq
@@ -62,7 +63,8 @@ class VossFit(FittedNet):
     """The fitted Voss net (the fields of numeric.fitted_net.FittedNet; ``positions`` aligned onto the
     target) with its data: ``al_row``, ``al_col``, ``x``, ``y``, ``lengths``; ``alternatives`` the nets of
     the other runs (:data:`FIT_SCALINGS`), farther from this target (a caller measuring against another
-    reference may prefer one: qmm.pipelines.class_refine's last round against CC^r(M_0))."""
+    reference may prefer one: qmm.pipelines.class_refine's last round against CC^r(M_0)); ``status`` the
+    least-squares status of the run that gave this net (0 the evaluation cap, 1 gtol, 2 ftol, 3 xtol)."""
 
     al_row: np.ndarray
     al_col: np.ndarray
@@ -70,6 +72,7 @@ class VossFit(FittedNet):
     y: np.ndarray
     lengths: dict
     alternatives: tuple = ()
+    status: int = -1
 
     def flexion(self, n_positions: int, t_range=None):
         """N exact positions of the fitted net (numeric.MeshSequence; position 0 is the fitted net
@@ -311,6 +314,7 @@ def _grid_sectors(G):
 #: from the measured ones), so a 1e-6 change of its target moved the start along the valley and the position
 #: fit into another basin (16b 2.070e-2 or 2.022e-2); with the pull the start is the same to rounding and
 #: 16b's fit the same to 2e-13 under a relative 1e-15 change of the Jacobian.
+#: 0: the sessions-6-to-8 start (no pull, scipy's finite differences: their bits).
 ANGLE_START_PULL = 1e-3
 
 
@@ -332,6 +336,11 @@ def _angle_start(G, al_row, al_col, x, y):
     def data(z):
         p = np.split(z, cut, axis=-1)
         return p[0], np.concatenate([p[0][..., :1], p[1]], axis=-1), p[2], p[3]
+
+    if ANGLE_START_PULL == 0:            # sessions 6-8: scipy's two-point differences, their columns in one
+        fun, jac = batched_least_squares_jac(    # batched voss_sectors (numeric.fd_jacobian)
+            lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
+        return data(least_squares(fun, z_meas, jac=jac).x)
 
     def fun(z):
         return np.concatenate([(voss_sectors(*data(z)) - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
@@ -413,9 +422,14 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLV
     return runs, evals
 
 
-def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None) -> VossFit:
+def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None,
+                 reference=None) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
-    ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  Raises MeshError when the target is too small (fewer than 3 x 3
+    ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  ``reference`` (nV, 3), when given: of
+    every net the runs evaluated whose edges all stay outside the barrier (none shorter than
+    ``BARRIER_FRACTION * e_min``), the one with the least largest vertex distance to ``reference`` after the best
+    rigid motion is added to ``alternatives`` (:func:`_nearest_evaluated`: the class route's own score when
+    ``reference`` is CC^r(M_0), so that more evaluations can only bring the route nearer).  Raises MeshError when the target is too small (fewer than 3 x 3
     vertices) or no net closes near it."""
     solver = FIT_SOLVER if solver is None else solver
     if solver not in FIT_SOLVERS:
@@ -465,6 +479,8 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
         return res.positions
 
     run = {}                     # per least_squares run: evaluations, the last residual, the last Jacobian's z
+    ref = None if reference is None else np.asarray(reference, dtype=np.float64)
+    nearest = {}                 # the evaluated net nearest to ref (the route's score): score, z
 
     def resid(z):
         run["evaluations"] += 1
@@ -475,6 +491,10 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
             f = ((aligned_onto(X, T) - T) / diag).ravel()
             if nE:
                 f = np.concatenate([f, _barrier(X, E, e_b, e_c)[0]])
+            if ref is not None and not np.any(f[T.size:]):
+                score = float(np.max(np.linalg.norm(aligned_onto(X, ref) - ref, axis=1)))
+                if score < nearest.get("score", np.inf):
+                    nearest.update(score=score, z=np.copy(z))
         run["f"] = (z.tobytes(), f)
         return f
 
@@ -506,8 +526,11 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
+    if nearest and not any(np.array_equal(nearest["z"], r[1]) for r in runs):
+        A = aligned_onto(_build(nearest["z"]), T)
+        runs.append((fit_distances(A, T), nearest["z"], A, evals, -1))
     fits = []
-    for dist, z, A, nfev, _ in sorted(runs, key=lambda r: r[0][0]):
+    for dist, z, A, nfev, status in sorted(runs, key=lambda r: r[0][0]):
         ar, ac, xx, yy, L = _unpack(z, cut)
-        fits.append(VossFit((m, n), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L))
+        fits.append(VossFit((m, n), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L, status=status))
     return replace(fits[0], evaluations=evals, alternatives=tuple(fits[1:]))

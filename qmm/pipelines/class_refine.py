@@ -200,20 +200,23 @@ def _skew_vhedron(seq, rounds, reference, target, earlier=None):
     return fit, (fit.distance,), fit.evaluations + ev0
 
 
-def _per_round(fit_net):
+def _per_round(fit_net, scored=False):
     """A fitter that subdivides and fits ``fit_net(X, grid_shape)`` once per round (the next round
-    subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`)."""
+    subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`).  ``scored``: the last
+    round's fit is also given ``reference=`` the route's target (numeric.voss_refine.fit_voss_net keeps the
+    evaluated net nearest to it as an alternative)."""
     def fitter(seq, rounds, reference, target):
         from numeric.subdivision import catmull_clark
         X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape
         if int(rounds) == 0:
-            fit = fit_net(X, gs)
+            fit = fit_net(X, gs, reference=X) if scored else fit_net(X, gs)
             return fit, (fit.distance,), fit.evaluations
         fits = []
-        for _ in range(int(rounds)):
+        for r in range(int(rounds)):
             sub = catmull_clark(F, X.shape[0], grid_shape=gs)
             X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
-            fits.append(fit_net(X, gs))
+            last = scored and r == int(rounds) - 1
+            fits.append(fit_net(X, gs, reference=target.V) if last else fit_net(X, gs))
             X = fits[-1].positions
         # the last round's other runs (numeric.voss_refine's two scalings) measured against CC^r(M_0) too:
         # nearest to its own target is not always nearest to CC^r(M_0) (row 17c: 9.5e-2 against 1.0e-1)
@@ -223,10 +226,10 @@ def _per_round(fit_net):
     return fitter
 
 
-def _voss_fit(X, gs):
+def _voss_fit(X, gs, reference=None):
     from numeric.voss_refine import fit_voss_net
     cap = {} if X.shape[0] <= VOSS_FIT_FULL_VERTICES else {"max_evaluations": VOSS_FIT_EVALUATIONS}
-    return fit_voss_net(X, gs, **cap)
+    return fit_voss_net(X, gs, reference=reference, **cap)
 
 
 def _isogonal_fit(X, gs):
@@ -242,7 +245,7 @@ def _type_net_fit(type_name):
     return fit
 
 
-_voss = _per_round(_voss_fit)
+_voss = _per_round(_voss_fit, scored=True)
 _FITTERS = {"translational": _translational, "voss": _voss, "tnet": _tnet, "helical": _helical,
             "skew_vhedron": _skew_vhedron,
             "isogonal": _per_round(_isogonal_fit),

@@ -529,8 +529,15 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     if nearest and not any(np.array_equal(nearest["z"], r[1]) for r in runs):
         A = aligned_onto(_build(nearest["z"]), T)
         runs.append((fit_distances(A, T), nearest["z"], A, evals, -1))
+    return _voss_fits(runs, cut, (m, n), evals)
+
+
+def _voss_fits(runs, cut, grid_shape, evals) -> VossFit:
+    """The fit of :func:`fit_voss_net` from its runs ``(distances, z, aligned net, nfev, status)``: the nearest
+    to the target, the others its ``alternatives``."""
     fits = []
     for dist, z, A, nfev, status in sorted(runs, key=lambda r: r[0][0]):
         ar, ac, xx, yy, L = _unpack(z, cut)
-        fits.append(VossFit((m, n), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L, status=status))
+        fits.append(VossFit(tuple(grid_shape), A, *dist, nfev, al_row=ar, al_col=ac, x=xx, y=yy, lengths=L,
+                            status=status))
     return replace(fits[0], evaluations=evals, alternatives=tuple(fits[1:]))

@@ -108,8 +108,8 @@ VOSS_FIT_FULL_VERTICES = 100
 #: Session 9 (notes/voss9.md): the cap was 20 from session 4 to 8, and every round above 100 vertices (rows 16b,
 #: 16d, 23r, 17c round 2) stopped there far from a stationary point, its end point a draw of rounding (a relative
 #: 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1).  With the fit's edge barrier every
-#: round converges (ftol): measured at most ~180 evaluations per run on Table 1 and class_fits' inputs, so the
-#: cap is now a safety bound only (a run that reaches it returns the net reached, as before).
+#: round converges (ftol): measured at most 466 evaluations per run (16d's round; 23r's round 1 140) on Table 1
+#: and class_fits' inputs, so the cap is a safety bound only (a run that reaches it returns the net reached).
 VOSS_FIT_EVALUATIONS = 600
 
 

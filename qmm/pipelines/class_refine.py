@@ -12,9 +12,9 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   orthogonal planes) nearest to ``CC^r(M_0)``; Catmull-Clark keeps the class, so one fit at the last
   round is the nearest over every round;
 - ``"voss"`` (numeric.voss_refine): per round the discrete Voss net nearest to the subdivided mesh
-  (one fit per round, the next round subdividing the fitted net); on meshes above VOSS_FIT_FULL_VERTICES vertices
-  the fit stops after VOSS_FIT_EVALUATIONS evaluations (a nearer net may exist: the distance is
-  that of the net reached);
+  (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
+  (numeric.voss_refine's edge barrier), within a safety cap of VOSS_FIT_EVALUATIONS evaluations per run on
+  meshes above VOSS_FIT_FULL_VERTICES vertices that no measured fit reaches;
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -105,7 +105,12 @@ def faces_label(candidate) -> str:
 #: translational net: 1.3e-1); rounds of 169 vertices and fewer (18b, 18c, 17b, 17c) end within
 #: the cap or are not capped (18c: 6 evaluations per round either way).
 VOSS_FIT_FULL_VERTICES = 100
-VOSS_FIT_EVALUATIONS = 20
+#: Session 9 (notes/voss9.md): the cap was 20 from session 4 to 8, and every round above 100 vertices (rows 16b,
+#: 16d, 23r, 17c round 2) stopped there far from a stationary point, its end point a draw of rounding (a relative
+#: 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1).  With the fit's edge barrier every
+#: round converges (ftol): measured at most 466 evaluations per run (16d's round; 23r's round 1 140) on Table 1
+#: and class_fits' inputs, so the cap is a safety bound only (a run that reaches it returns the net reached).
+VOSS_FIT_EVALUATIONS = 600
 
 
 @dataclass(frozen=True)
@@ -199,20 +204,23 @@ def _skew_vhedron(seq, rounds, reference, target, earlier=None):
     return fit, (fit.distance,), fit.evaluations + ev0
 
 
-def _per_round(fit_net):
+def _per_round(fit_net, scored=False):
     """A fitter that subdivides and fits ``fit_net(X, grid_shape)`` once per round (the next round
-    subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`)."""
+    subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`).  ``scored``: the last
+    round's fit is also given ``reference=`` the route's target (numeric.voss_refine.fit_voss_net keeps the
+    evaluated net nearest to it as an alternative)."""
     def fitter(seq, rounds, reference, target):
         from numeric.subdivision import catmull_clark
         X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape
         if int(rounds) == 0:
-            fit = fit_net(X, gs)
+            fit = fit_net(X, gs, reference=X) if scored else fit_net(X, gs)
             return fit, (fit.distance,), fit.evaluations
         fits = []
-        for _ in range(int(rounds)):
+        for r in range(int(rounds)):
             sub = catmull_clark(F, X.shape[0], grid_shape=gs)
             X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
-            fits.append(fit_net(X, gs))
+            last = scored and r == int(rounds) - 1
+            fits.append(fit_net(X, gs, reference=target.V) if last else fit_net(X, gs))
             X = fits[-1].positions
         # the last round's other runs (numeric.voss_refine's two scalings) measured against CC^r(M_0) too:
         # nearest to its own target is not always nearest to CC^r(M_0) (row 17c: 9.5e-2 against 1.0e-1)
@@ -222,10 +230,10 @@ def _per_round(fit_net):
     return fitter
 
 
-def _voss_fit(X, gs):
+def _voss_fit(X, gs, reference=None):
     from numeric.voss_refine import fit_voss_net
     cap = {} if X.shape[0] <= VOSS_FIT_FULL_VERTICES else {"max_evaluations": VOSS_FIT_EVALUATIONS}
-    return fit_voss_net(X, gs, **cap)
+    return fit_voss_net(X, gs, reference=reference, **cap)
 
 
 def _isogonal_fit(X, gs):
@@ -241,7 +249,7 @@ def _type_net_fit(type_name):
     return fit
 
 
-_voss = _per_round(_voss_fit)
+_voss = _per_round(_voss_fit, scored=True)
 _FITTERS = {"translational": _translational, "voss": _voss, "tnet": _tnet, "helical": _helical,
             "skew_vhedron": _skew_vhedron,
             "isogonal": _per_round(_isogonal_fit),

@@ -1336,6 +1336,19 @@ class _Solved:
 def _isogonal_solve(X, F, grid_shape, options, measure_all):
     """The Gauss-Newton stages of :func:`make_isogonal_flexible`: a :class:`_Solved` to trace, or
     (``measure_all`` False, :func:`_hopeless`) the refused start's untraced ClosureResult."""
+    X0, Xs, diag, n, g0, options = _solve_prologue(X, F, grid_shape, options)
+    origin = Xs.copy()
+    Xs, rm, it1, why = _solve_rows(Xs, F, options, closing=False, origin=origin)
+    it2 = 0
+    if not why:
+        Xs, rm, it2, why = _solve_rows(Xs, F, options, closing=True, origin=origin)
+    return _solve_epilogue(X0, Xs, diag, n, g0, it1, it2, why, rm, options, measure_all)
+
+
+def _solve_prologue(X, F, grid_shape, options):
+    """What :func:`_isogonal_solve` prepares before its Gauss-Newton stages: ``(X0, Xs, diag, n, g0,
+    options)`` (the given mesh, it over its bbox diagonal, the samples per side, the given mesh's gap,
+    the options with the sign pattern filled in)."""
     grid_cells(F, grid_shape)
     X0 = np.asarray(X, dtype=np.float64)
     if options.isogonal_signs is None:
@@ -1344,11 +1357,12 @@ def _isogonal_solve(X, F, grid_shape, options, measure_all):
     Xs = X0 / diag
     n = max(2, options.samples // 2)
     g0 = float(np.nanmax(np.abs(_stretch_gaps(Xs, options.half_range, n, options.range_fraction)[1])))
-    origin = Xs.copy()
-    Xs, rm, it1, why = _solve_rows(Xs, F, options, closing=False, origin=origin)
-    it2 = 0
-    if not why:
-        Xs, rm, it2, why = _solve_rows(Xs, F, options, closing=True, origin=origin)
+    return X0, Xs, diag, n, g0, options
+
+
+def _solve_epilogue(X0, Xs, diag, n, g0, it1, it2, why, rm, options, measure_all):
+    """:func:`_isogonal_solve`'s result after its Gauss-Newton stages: a :class:`_Solved`, or the refused
+    start's untraced ClosureResult (``measure_all`` False, :func:`_hopeless`)."""
     signs = "".join("+" if v > 0 else "-" for v in options.isogonal_signs)
     if why and not measure_all and _hopeless(Xs, options.isogonal_signs):
         Xout = Xs * diag
@@ -1488,6 +1502,290 @@ def _isogonal_starts(X, F, grid_shape, patterns, damping, options):
             queue, waiting = [], []
 
 
+# ----------------------------------------------------------------------------- the starts in lockstep
+
+#: True: :func:`flexible_candidates` runs the isogonal starts' Gauss-Newton stages in lockstep
+#: (:func:`_lockstep_starts`: every unfinished start's residuals, Jacobian, SVD and trial points in one
+#: batch per iteration); False: one start at a time (:func:`_isogonal_starts`).  The same numbers bit for
+#: bit (each start's arithmetic as alone: tests/test_closure_lockstep.py), fewer Python calls.
+_LOCKSTEP = True
+#: Starts in flight at once in :func:`_lockstep_starts` (the next pattern enters when one finishes).  Only
+#: the schedule: starts taken beyond the first accepted one cost their Gauss-Newton for nothing.
+_LOCKSTEP_WIDTH = 8
+#: The complex steps of the 36 chain coordinates (:func:`_rows_jacobian`'s ``E[_CHAIN_COORDS]``).
+_CHAIN_STEPS = (np.eye(48).reshape(48, 16, 3) * (1j * _COMPLEX_STEP))[_CHAIN_COORDS]
+_COLOUR_MESH_STEPS = (_COLOUR_STEPS * (1j * _COMPLEX_STEP)).reshape(-1, 16, 3)
+#: The isogonal rows' complex steps from the same coloured meshes: row ``k`` and ``4 + k`` are of star ``k``
+#: (:data:`CENTRAL_STARS`), which reads the coordinates of vertex relation ``k`` (the same five vertices), so
+#: coordinate ``i``'s step in row ``r`` is carried by mesh ``_COLOUR_SOURCE[i, r % 4]`` (0: the unstepped
+#: mesh, whose star ``k`` is that of every mesh stepped outside it: the same numbers).
+_ISO_SOURCE = _COLOUR_SOURCE[:, np.arange(8) % 4]
+assert all({3 * v + j for v in (p,) + nb for j in range(3)} == rel
+           for (p, nb), rel in zip(CENTRAL_STARS, _relation_coordinates()))
+
+
+class _Start:
+    """One isogonal start's Gauss-Newton state in :func:`_lockstep_starts`: the stages of
+    :func:`_isogonal_solve` (:func:`_solve_rows` with ``closing`` False, then True) as a state machine,
+    :meth:`check` the top of :func:`_solve_rows`' loop.  ``r`` None: the rows of a new stage are due
+    (``head``: the isogonal and barrier rows at the same mesh, kept from the stage before)."""
+
+    def __init__(self, k, X, F, grid_shape, options):
+        self.k = k
+        self.X0, self.Xs, self.diag, self.n, self.g0, self.options = _solve_prologue(X, F, grid_shape, options)
+        self.signs = np.asarray(self.options.isogonal_signs, dtype=np.float64)
+        self.origin = self.Xs.copy()
+        self.closing, self.r, self.head, self.it, self.it1, self.it2 = False, None, None, 0, 0, 0
+        self.rm, self.why, self.done = np.inf, "", False
+
+    def check(self) -> bool:
+        """The checks at the top of an iteration; True when the start takes a step."""
+        r, o = self.r, self.options
+        if not np.all(np.isfinite(r)):
+            return self.end(np.inf, "a vertex map has no real branch at the mesh")
+        self.rm = rm = float(np.abs(r).max())
+        if rm <= o.goal:
+            return self.end(rm, "")
+        if float(np.linalg.norm(self.Xs - self.origin, axis=1).max()) > o.max_move:
+            return self.end(rm, f"moved farther than {o.max_move:.3f} bbox diagonals")
+        if self.it == o.max_iterations:
+            return self.end(rm, f"max iterations: largest row {rm:.1e}")
+        return True
+
+    def end(self, rm, why) -> bool:
+        """The stage stops (``why`` empty: converged); the closing stage follows a converged projection."""
+        self.rm, self.why = rm, why
+        if not self.closing and not why:
+            self.closing, self.head, self.r, self.it1, self.it = True, self.r, None, self.it, 0
+            return False
+        if self.closing:
+            self.it2 = self.it
+        else:
+            self.it1 = self.it
+        self.done = True
+        return False
+
+    def result(self):
+        """:func:`_isogonal_solve`'s answer (a :class:`_Solved` or the untraced refusal)."""
+        return _solve_epilogue(self.X0, self.Xs, self.diag, self.n, self.g0, self.it1, self.it2, self.why,
+                               self.rm, self.options, measure_all=False)
+
+
+def _isogonal_rows_of(Xb, S):
+    """:func:`isogonal_rows` with a sign pattern per mesh, S (B, 4): the same arithmetic."""
+    c = sector_cosines(Xb)
+    return np.concatenate([c[:, :, 0] - S * c[:, :, 2], c[:, :, 1] - S * c[:, :, 3]], axis=1)
+
+
+def _rows_of(Xb, F, options, S, closing, pre=None):
+    """:func:`_isogonal_residuals` of meshes Xb (B, nV, 3) with sign patterns S (B, 4) and a ``closing``
+    flag (B,) per mesh, as one batch: ``(head, R)``, head (B, 8 + barriers) and R the rows of the closing
+    meshes with their Moebius rows ((C, head + 3), C = closing.sum()) -- each row as
+    :func:`_isogonal_residuals` of that mesh alone (no straight-line barrier: the caller's)."""
+    sums, forms, tau = pre if pre is not None else (None, None, None)
+    head = np.concatenate([options.isogonal_weight * _isogonal_rows_of(Xb, S),
+                           _barriers(Xb, F, options, sums, tau)], axis=1)
+    ci = np.flatnonzero(closing)
+    if ci.size == 0:
+        return head, None
+    if ci.size < Xb.shape[0]:
+        Xb, forms = Xb[ci], None if forms is None else _Forms(forms.G[ci], forms.c[ci])
+    return head, np.concatenate([head[ci], mobius_closure_rows(Xb, forms)], axis=1)
+
+
+def _split_rows(head, R, closing):
+    """Per mesh its rows (a view of ``head`` or of ``R``, :func:`_rows_of`)."""
+    out, j = [], 0
+    for i, c in enumerate(closing):
+        if c:
+            out.append(R[j])
+            j += 1
+        else:
+            out.append(head[i])
+    return out
+
+
+def _fill_rows(starts, F):
+    """The rows of the starts whose new stage begins (``r`` None) at their meshes, one batch; a closing
+    stage keeps its isogonal and barrier rows from the stage before (the same mesh: the same numbers)."""
+    o = starts[0].options
+    keep = [st for st in starts if st.head is not None]
+    new = [st for st in starts if st.head is None]
+    if new:
+        head, R = _rows_of(np.stack([st.Xs for st in new]), F, o, np.stack([st.signs for st in new]),
+                           np.array([st.closing for st in new]))
+        for st, r in zip(new, _split_rows(head, R, [st.closing for st in new])):
+            st.r = r
+    if keep:
+        mob = mobius_closure_rows(np.stack([st.Xs for st in keep]))
+        for st, m in zip(keep, mob):
+            st.r, st.head = np.concatenate([st.head, m]), None
+
+
+def _jacobians_of(starts, F):
+    """:func:`_rows_jacobian` of each start at its mesh, the starts with no active barrier row in one
+    batch (their 36 complex-step meshes each; the closing ones' Moebius rows from their 16 coloured meshes,
+    :func:`_stepped_mobius_rows`), the others one by one (the general case)."""
+    nb = _n_barriers(F)
+    out = [None] * len(starts)
+    plain = []
+    for i, st in enumerate(starts):
+        if np.any(st.r[_ISOGONAL_ROWS:_ISOGONAL_ROWS + nb]):
+            out[i] = _rows_jacobian(st.Xs, st.r, F, st.options, st.closing)
+        else:
+            plain.append(i)
+    if not plain:
+        return out
+    o = starts[0].options
+    Xp = np.stack([starts[i].Xs for i in plain])
+    Xc = (Xp[:, None] + _COLOUR_MESH_STEPS[None]).reshape(-1, 16, 3)         # (P * 16, 16, 3)
+    S = np.repeat(np.stack([starts[i].signs for i in plain]), len(_COLOUR_MESH_STEPS), axis=0)
+    iso = (o.isogonal_weight * _isogonal_rows_of(Xc, S)).reshape(len(plain), -1, 8)
+    iso = iso[:, _ISO_SOURCE, np.arange(8)].imag / _COMPLEX_STEP                 # (P, 36, 8)
+    ci = [j for j, i in enumerate(plain) if starts[i].closing]
+    if ci:
+        Xm = Xc.reshape((len(plain), -1, 16, 3))[ci].reshape(-1, 16, 3)
+        maps = _vertex_maps(_Forms.of_meshes(Xm)).reshape((len(ci), -1) + (4, 2, 2))
+        mob = _closure_of(maps[:, _COLOUR_SOURCE, np.arange(4)].reshape(-1, 4, 2, 2))
+        mob = (mob.imag / _COMPLEX_STEP).reshape(len(ci), -1, 3)
+    m = 0
+    for j, i in enumerate(plain):
+        st = starts[i]
+        J = np.zeros((st.r.size, 48))
+        J[:_ISOGONAL_ROWS, _CHAIN_COORDS] = iso[j].T
+        if st.closing:
+            J[-3:, _CHAIN_COORDS] = mob[m].T
+            m += 1
+        out[i] = J
+    return out
+
+
+def _bases_of(starts, F):
+    """:func:`_step_basis` of each start (None where its Jacobian is not finite); the SVDs of the
+    Jacobians of one shape in one stacked call (LAPACK's gesdd per matrix: the same numbers)."""
+    Js = _jacobians_of(starts, F)
+    out = [None] * len(starts)
+    groups = {}
+    for i, J in enumerate(Js):
+        if np.all(np.isfinite(J)):
+            groups.setdefault(J.shape, []).append(i)
+    for idx in groups.values():
+        U, sv, Vt = np.linalg.svd(np.stack([Js[i] for i in idx]), full_matrices=False)
+        for j, i in enumerate(idx):
+            out[i] = (sv[j], Vt[j], U[j].T @ starts[i].r)
+    return out
+
+
+def _descents_of(starts, steps, F, trials):
+    """:func:`_first_descent` of each start for one part of its trial steps (``trials``: per start a list
+    of steps, empty when it has none left), all trial meshes in one batch: per start ``(X, rows)`` or
+    None (none of the part's trials is admissible and descends)."""
+    o = starts[0].options
+    owners = [i for i, t in enumerate(trials) for _ in t]
+    out = [None] * len(starts)
+    if not owners:
+        return out
+    Xb = np.concatenate([starts[i].Xs[None] + np.asarray(t) for i, t in enumerate(trials) if t])
+    ok, sums, forms, tau = _admissible_parts(Xb, F, o)
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return out
+    if idx.size < Xb.shape[0]:
+        sums, tau, forms = tuple(v[idx] for v in sums), tau[idx], _Forms(forms.G[idx], forms.c[idx])
+    own = np.asarray(owners)[idx]
+    closing = np.array([starts[i].closing for i in own])
+    head, R = _rows_of(Xb[idx], F, o, np.stack([starts[i].signs for i in own]), closing, (sums, forms, tau))
+    rows = _split_rows(head, R, closing)
+    norms = np.empty(idx.size)
+    ci = np.flatnonzero(closing)
+    oi = np.flatnonzero(~closing)
+    if ci.size:
+        norms[ci] = np.linalg.norm(R, axis=1)
+    if oi.size:
+        norms[oi] = np.linalg.norm(head[oi], axis=1)
+    for j in range(idx.size):
+        i = own[j]
+        if out[i] is None and np.all(np.isfinite(rows[j])) and norms[j] < steps[i][1]:
+            out[i] = (Xb[idx[j]], rows[j])
+    return out
+
+
+def _lockstep_iteration(pool, F):
+    """One iteration of :func:`_solve_rows` for every unfinished start of ``pool`` together (a start
+    whose stage ends enters the next one at the same mesh, as :func:`_isogonal_solve` does)."""
+    go, pending = [], [st for st in pool if not st.done]
+    while pending:
+        fresh = [st for st in pending if st.r is None]
+        if fresh:
+            _fill_rows(fresh, F)
+        nxt = []
+        for st in pending:
+            if st.check():
+                go.append(st)
+            elif not st.done:
+                nxt.append(st)
+        pending = nxt
+    if not go:
+        return
+    bases = _bases_of(go, F)
+    live, steps = [], []
+    for st, basis in zip(go, bases):
+        if basis is None:
+            st.end(st.rm, "a vertex map of a nearby mesh has no real branch")
+            continue
+        sv, Vt, b = basis
+        live.append(st)
+        steps.append((_TrialSteps(st.Xs.shape, st.options, sv, Vt, b), float(np.linalg.norm(st.r))))
+    best = _descents_of(live, steps, F, [s.first() for s, _ in steps])
+    left = [i for i, b in enumerate(best) if b is None]
+    if left:
+        more = _descents_of([live[i] for i in left], [steps[i] for i in left], F, [steps[i][0].rest() for i in left])
+        for i, b in zip(left, more):
+            best[i] = b
+    for st, b in zip(live, best):
+        if b is None:
+            st.end(st.rm, f"no descent at largest row {st.rm:.1e}")
+        else:
+            st.Xs, st.r = b
+            st.it += 1
+
+
+def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
+    """:func:`_isogonal_starts` (the same pairs, in order, the same numbers) with the starts' Gauss-Newton
+    in lockstep: one batched iteration for all starts in flight (:func:`_lockstep_iteration`), the next
+    pattern entering when one finishes; one start in flight at first, one more for each start that ends
+    unlikely to close (above :data:`_PROMISING_ROWS`), up to :data:`_LOCKSTEP_WIDTH` (where an early
+    pattern closes, as on 22 of benchmarks/flex_table1.py, the later ones are not started for nothing).  The solved starts' chains
+    are traced together (:func:`_isogonal_measure`) once a start likely to close (:data:`_PROMISING_ROWS`)
+    has all the patterns before it solved, or once all are; the answers are yielded in pattern order as
+    soon as they and all before them are known."""
+    todo, pool, res, solved, nxt, N = list(enumerate(patterns)), [], {}, {}, 0, len(patterns)
+    failed = 0
+    while nxt < N:
+        while todo and len(pool) < min(_LOCKSTEP_WIDTH, 1 + failed):
+            k, sg = todo.pop(0)
+            pool.append(_Start(k, X, F, grid_shape, _start_options(options, sg, damping)))
+        if pool:
+            _lockstep_iteration(pool, F)
+            for st in pool:
+                if st.done:
+                    out = st.result()
+                    (solved if isinstance(out, _Solved) else res)[st.k] = out
+                    failed += not (isinstance(out, _Solved) and out.rows <= _PROMISING_ROWS)
+            pool = [st for st in pool if not st.done]
+        ready = nxt
+        while ready < N and (ready in res or ready in solved):
+            ready += 1
+        if solved and (ready == N or any(s.rows <= _PROMISING_ROWS for k, s in solved.items() if k < ready)):
+            ks = sorted(solved)
+            res.update(zip(ks, _isogonal_measure([solved[k] for k in ks], measure_all=False)))
+            solved = {}
+        while nxt in res:
+            yield patterns[nxt], _accepted(res.pop(nxt), damping, options)
+            nxt += 1
+        assert pool or todo or solved or nxt in res or nxt == N, "lockstep starts: nothing left to do"
+
+
 def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptions(),
                         starts: int = CLOSURE_ISOGONAL_STARTS, general: bool = True):
     """Flexible meshes near ``X`` (ClosureResults whose chain closes over the
@@ -1509,7 +1807,8 @@ def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptio
     left = isogonal_sign_patterns(X)[:int(starts)]
     for damping in ("truncate", "lm"):
         failed = []
-        for signs, r in _isogonal_starts(X, F, grid_shape, left, damping, options):
+        starts = (_lockstep_starts if _LOCKSTEP and options.barrier_straight <= 0 else _isogonal_starts)
+        for signs, r in starts(X, F, grid_shape, left, damping, options):
             if r is not None:
                 yield r
             else:

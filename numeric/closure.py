@@ -1510,8 +1510,10 @@ def _isogonal_starts(X, F, grid_shape, patterns, damping, options):
 #: bit (each start's arithmetic as alone: tests/test_closure_lockstep.py), fewer Python calls.
 _LOCKSTEP = True
 #: Starts in flight at once in :func:`_lockstep_starts` (the next pattern enters when one finishes).  Only
-#: the schedule: starts taken beyond the first accepted one cost their Gauss-Newton for nothing.
-_LOCKSTEP_WIDTH = 8
+#: the schedule: starts taken beyond the first accepted one cost their Gauss-Newton for nothing (measured on
+#: 17a, 22 and six random skew 3x3: 4 in flight balances the batches' fixed cost, ~1 ms of Python calls per
+#: iteration, against the wasted starts' ~0.5 ms each per iteration; notes/close9.md).
+_LOCKSTEP_WIDTH = 4
 #: The complex steps of the 36 chain coordinates (:func:`_rows_jacobian`'s ``E[_CHAIN_COORDS]``).
 _CHAIN_STEPS = (np.eye(48).reshape(48, 16, 3) * (1j * _COMPLEX_STEP))[_CHAIN_COORDS]
 _COLOUR_MESH_STEPS = (_COLOUR_STEPS * (1j * _COMPLEX_STEP)).reshape(-1, 16, 3)
@@ -1753,16 +1755,16 @@ def _lockstep_iteration(pool, F):
 def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
     """:func:`_isogonal_starts` (the same pairs, in order, the same numbers) with the starts' Gauss-Newton
     in lockstep: one batched iteration for all starts in flight (:func:`_lockstep_iteration`), the next
-    pattern entering when one finishes; one start in flight at first, one more for each start that ends
-    unlikely to close (above :data:`_PROMISING_ROWS`), up to :data:`_LOCKSTEP_WIDTH` (where an early
-    pattern closes, as on 22 of benchmarks/flex_table1.py, the later ones are not started for nothing).  The solved starts' chains
+    pattern entering when one finishes (up to :data:`_LOCKSTEP_WIDTH` in flight), none while a start likely
+    to close (:data:`_PROMISING_ROWS`) waits for the patterns before it: a start taken beyond the first
+    accepted one costs its Gauss-Newton for nothing.  The solved starts' chains
     are traced together (:func:`_isogonal_measure`) once a start likely to close (:data:`_PROMISING_ROWS`)
     has all the patterns before it solved, or once all are; the answers are yielded in pattern order as
     soon as they and all before them are known."""
     todo, pool, res, solved, nxt, N = list(enumerate(patterns)), [], {}, {}, 0, len(patterns)
-    failed = 0
     while nxt < N:
-        while todo and len(pool) < min(_LOCKSTEP_WIDTH, 1 + failed):
+        likely = any(v.rows <= _PROMISING_ROWS for v in solved.values())
+        while todo and not likely and len(pool) < _LOCKSTEP_WIDTH:
             k, sg = todo.pop(0)
             pool.append(_Start(k, X, F, grid_shape, _start_options(options, sg, damping)))
         if pool:
@@ -1771,7 +1773,6 @@ def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
                 if st.done:
                     out = st.result()
                     (solved if isinstance(out, _Solved) else res)[st.k] = out
-                    failed += not (isinstance(out, _Solved) and out.rows <= _PROMISING_ROWS)
             pool = [st for st in pool if not st.done]
         ready = nxt
         while ready < N and (ready in res or ready in solved):

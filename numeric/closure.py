@@ -1763,7 +1763,8 @@ def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
     soon as they and all before them are known."""
     todo, pool, res, solved, nxt, N = list(enumerate(patterns)), [], {}, {}, 0, len(patterns)
     while nxt < N:
-        likely = any(v.rows <= _PROMISING_ROWS for v in solved.values())
+        likely = (any(v.rows <= _PROMISING_ROWS for v in solved.values()) or
+                  any(st.closing and st.rm <= _PROMISING_ROWS for st in pool))
         while todo and not likely and len(pool) < _LOCKSTEP_WIDTH:
             k, sg = todo.pop(0)
             pool.append(_Start(k, X, F, grid_shape, _start_options(options, sg, damping)))

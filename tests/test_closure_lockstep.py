@@ -52,7 +52,8 @@ def _run(monkeypatch, lockstep, width, fn):
     return fn()
 
 
-@pytest.mark.parametrize("row,damping", [("17a", "truncate"), ("17a", "lm"), ("22", "truncate")])
+@pytest.mark.parametrize("row,damping", [("17a", "truncate"), pytest.param("17a", "lm", marks=pytest.mark.slow),
+                                         ("22", "truncate")])
 def test_lockstep_starts_are_the_one_at_a_time_starts(row, damping, monkeypatch):
     V, F = _table_mesh(row)
     pats = C.isogonal_sign_patterns(V)
@@ -82,7 +83,8 @@ def _inputs():
     return out
 
 
-@pytest.mark.parametrize("name,V,F", _inputs(), ids=[t[0] for t in _inputs()])
+@pytest.mark.parametrize("name,V,F", [pytest.param(*t, marks=pytest.mark.slow) if t[0] == "skew11" else t
+                                      for t in _inputs()], ids=[t[0] for t in _inputs()])
 def test_first_candidates_bit_for_bit(name, V, F, monkeypatch):
     def first_two():
         g = C.flexible_candidates(V, F, (4, 4), general=False)

@@ -1809,7 +1809,9 @@ def flexible_candidates(X, F, grid_shape, options: ClosureOptions = ClosureOptio
     left = isogonal_sign_patterns(X)[:int(starts)]
     for damping in ("truncate", "lm"):
         failed = []
-        starts = (_lockstep_starts if _LOCKSTEP and options.barrier_straight <= 0 else _isogonal_starts)
+        # the lockstep batches the default path (no straight-line barrier; the whole SVD, not _ACTIVE_ROWS')
+        lockstep = _LOCKSTEP and not _ACTIVE_ROWS and options.barrier_straight <= 0
+        starts = _lockstep_starts if lockstep else _isogonal_starts
         for signs, r in starts(X, F, grid_shape, left, damping, options):
             if r is not None:
                 yield r

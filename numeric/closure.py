@@ -66,14 +66,17 @@ at rows 5.5e-12); :func:`flexible_candidates` therefore offers a mesh only
 after measuring the chain's own gaps.  (Choosing the root nearer the branch's
 tangent line instead, and rows measuring the turn error at three fixed
 points instead of the entries of the product, converged less often on seed 2:
-tried and reverted.)  The starts' Gauss-Newton runs one start at a time; the chains of
+tried and reverted.)  :func:`_isogonal_starts` runs the starts' Gauss-Newton one at a time; the chains of
 the starts that need tracing are traced together (:func:`_isogonal_starts`, ``_trace(..., each=True)``:
 each mesh's numbers as traced alone), and the closing stage's complex steps of the Moebius rows share
 meshes between coordinates that enter disjoint vertex relations (:func:`_stepped_mobius_rows`): the
 same meshes bit for bit, a third less CPU on Table 1's 17a start (notes/close7.md).  Each Gauss-Newton step
 takes the SVD of the 8-11 rows (of 84-87) and 36 coordinates that can be non-zero where no barrier is active, the
 isogonal rows' derivatives analytic (:func:`_step_basis`): the same decisions on every first candidate of 30 inputs,
-a fifth less CPU on 17a's start (notes/close8.md).
+a fifth less CPU on 17a's start (notes/close8.md).  :func:`flexible_candidates` runs the starts' Gauss-Newton in
+lockstep, four at a time (:func:`_lockstep_starts`: one batched Jacobian, stacked SVD and trial evaluation per
+iteration, the isogonal rows' complex steps on the Moebius rows' coloured meshes): the same meshes bit for bit, a
+quarter less CPU on 17a's start (notes/close9.md).
 
 Libraries: none of the field computes this (the closure of a linkage chain
 with skew faces); numpy only.  ``numeric.multiconfig.chain_closure_gap``
@@ -1514,8 +1517,6 @@ _LOCKSTEP = True
 #: 17a, 22 and six random skew 3x3: 4 in flight balances the batches' fixed cost, ~1 ms of Python calls per
 #: iteration, against the wasted starts' ~0.5 ms each per iteration; notes/close9.md).
 _LOCKSTEP_WIDTH = 4
-#: The complex steps of the 36 chain coordinates (:func:`_rows_jacobian`'s ``E[_CHAIN_COORDS]``).
-_CHAIN_STEPS = (np.eye(48).reshape(48, 16, 3) * (1j * _COMPLEX_STEP))[_CHAIN_COORDS]
 _COLOUR_MESH_STEPS = (_COLOUR_STEPS * (1j * _COMPLEX_STEP)).reshape(-1, 16, 3)
 #: The isogonal rows' complex steps from the same coloured meshes: row ``k`` and ``4 + k`` are of star ``k``
 #: (:data:`CENTRAL_STARS`), which reads the coordinates of vertex relation ``k`` (the same five vertices), so

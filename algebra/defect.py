@@ -181,7 +181,8 @@ from .domains import BALL64
 from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
                          NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
                          TUBE_MARGIN)
-from .continuation import STOP_NAMES, STOP_REACHED, batched_pinv, batched_solve, chain_jacobian, follow_chain, relation_value_grad
+from .continuation import (STOP_NAMES, STOP_REACHED, _finite, _solve, batched_pinv, batched_solve, chain_jacobian,
+                           follow_chain, relation_value_grad)
 
 __all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH",
            "BRANCH_LENGTH"]
@@ -359,21 +360,64 @@ class _Kept:
         return Jm, Jr
 
 
-def _float_inverse(Mf, kept, m, slice_dir, J0=None):
+def _groups(bounds, n):
+    """The group bounds of a batch of ``n`` items: ``bounds``, or one group."""
+    return np.array([0, n]) if bounds is None else np.asarray(bounds)
+
+
+def _grouped_inverse(J0, bounds=None):
+    """Float inverses of the finite stack ``J0`` (P, 4, 4), as each group ``J0[bounds[g]:bounds[g + 1]]``
+    was inverted alone before (one batch per group): ``numpy.linalg.inv`` of the group, or where it has a
+    singular item (``LinAlgError`` for the whole group) ``batched_pinv`` of the group.  One call where no
+    item is singular (each item's inverse is its own LAPACK solve: the bits of its group's call)."""
+    with np.errstate(all="ignore"):
+        try:
+            return np.linalg.inv(J0)
+        except np.linalg.LinAlgError:
+            pass
+        bounds = _groups(bounds, J0.shape[0])
+        Y = np.zeros(J0.shape[:-2] + (J0.shape[-1], J0.shape[-2]))
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            if b > a:
+                try:
+                    Y[a:b] = np.linalg.inv(J0[a:b])
+                except np.linalg.LinAlgError:
+                    Y[a:b] = batched_pinv(J0[a:b])
+        return Y
+
+
+def _grouped_solve(A, b, bounds=None):
+    """``batched_solve(A, b)`` of each group of items (``bounds`` as in :func:`_grouped_inverse`; its
+    per-item fallback takes the whole group): one gufunc call where every item's solution is finite
+    (then each group's call would return its items' gufunc solutions too), else the groups one by one."""
+    if bounds is None or len(bounds) <= 2:
+        return batched_solve(A, b)
+    try:
+        x = _solve(_finite(A), _finite(b)[..., None])[..., 0]
+        if np.isfinite(x).all():
+            return x
+    except np.linalg.LinAlgError:
+        pass
+    out = np.zeros(np.shape(b))
+    for a0, b0 in zip(bounds[:-1], bounds[1:]):
+        if b0 > a0:
+            out[a0:b0] = batched_solve(A[a0:b0], b[a0:b0])
+    return out
+
+
+def _float_inverse(Mf, kept, m, slice_dir, J0=None, bounds=None):
     """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner).  ``J0``: that
-    Jacobian (``_system_float(Mf, kept, m, slice_dir, m)[1]``), if the caller has it already."""
+    Jacobian (``_system_float(Mf, kept, m, slice_dir, m)[1]``), if the caller has it already.
+    ``bounds``: the groups of items inverted as separate batches before (:func:`_grouped_inverse`)."""
     if J0 is None:
         _, J0 = _system_float(Mf, kept, m, slice_dir, m)
     with np.errstate(all="ignore"):
         J0 = np.where(np.isfinite(J0), J0, 0.0)
-        try:
-            Y = np.linalg.inv(J0)
-        except np.linalg.LinAlgError:
-            Y = batched_pinv(J0)
+    Y = _grouped_inverse(J0, bounds)
     return np.where(np.isfinite(Y), Y, 0.0)
 
 
-def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None):
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None, bounds=None):
     """One Krawczyk test of the kept relations plus the slice
     ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
 
@@ -384,9 +428,10 @@ def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None):
     ``X`` proves, for every slice offset in ``g``, exactly one solution in
     ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
     1983).  ``J0``: the float Jacobian of the system at ``m``, if the caller has it (else computed).
-    Returns (inside (P,), K Ball (P, 4))."""
+    ``bounds``: groups of items (:func:`_grouped_inverse`).  Returns (inside (P,), K Ball (P, 4))."""
     P = m.shape[0]
-    Y = _float_inverse(Mb.mid, kept, m, slice_dir, J0)  # (for the whole batch: a singular item's fallback)
+    # (for each group as a whole: a singular item's fallback)
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir, J0, bounds)
     inside = np.zeros(P, bool)
     Km, Kr = np.empty((P, 4)), np.empty((P, 4))
     for c in _chunks(P):
@@ -415,18 +460,21 @@ def _krawczyk_balls(Mb: Ball, kept, m, r, slice_dir, g: Ball, Y):
     return (K.upper() < hi).all(1) & (K.lower() > lo).all(1), K
 
 
-def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None):
+def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None, bounds=None):
     """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
     ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
     Ball (P, 4)): a unique chain point on the slice in each certified box.
-    ``gathered``: :func:`_gather_float` of ``(Mb.mid, kept)``, if the caller took it."""
+    ``gathered``: :func:`_gather_float` of ``(Mb.mid, kept)``, if the caller took it; ``bounds``:
+    groups of items tested as separate batches before (:func:`_grouped_inverse`): each item's box
+    is the one of testing its group alone."""
     P = xt.shape[0]
     ok = np.zeros(P, bool)
     box = Ball(xt.copy(), np.full((P, 4), np.inf))
     scale = 1.0 + np.abs(xt).max(1)
     f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt, gathered)
     with np.errstate(all="ignore"):
-        newton = np.abs(batched_solve(J0, f0)).max(1)
+        newton = np.abs(_grouped_solve(J0, f0, bounds)).max(1)
+    bounds = _groups(bounds, P)
     for factor in KRAWCZYK_INFLATION:
         idx = np.flatnonzero(~ok)
         if idx.size == 0:
@@ -435,7 +483,7 @@ def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None):
         r = np.minimum(r, 1e-3 * scale[idx])
         # J0[idx]: the Jacobian at xt[idx] (elementwise: the rows of evaluating it for those items)
         inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
-                                   Ball(np.zeros(idx.size)), J0[idx])
+                                   Ball(np.zeros(idx.size)), J0[idx], np.searchsorted(idx, bounds))
         good = idx[inside]
         ok[good] = True
         box.mid[good] = K.mid[inside]
@@ -475,7 +523,7 @@ def _frame_bound(Q):
     return R, E.mag().sum(2).max(1)
 
 
-def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
+def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, bounds=None):
     """Krawczyk test of the tube between two certified chain points (boxes
     ``boxa``, ``boxb``; ``xa`` the float point of ``a``), in the chord's frame.
 
@@ -490,6 +538,7 @@ def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
     is nonsingular, so these points form one smooth arc (the implicit
     function theorem); ``a`` and ``b`` (their boxes inside, their offsets in
     ``S``) lie on it: no branch jump and no singular point between them.
+    ``bounds``: groups of items tested as separate batches before (:func:`_grouped_inverse`).
     Returns ok (P,)."""
     P = xa.shape[0]
     chord = boxb.mid - boxa.mid
@@ -504,10 +553,9 @@ def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
     m = 0.5 * (boxa.mid + boxb.mid)
     J0 = np.einsum("pij,pjk->pik", _system_float(Mb.mid, kept, m, t, m)[1], Q)
     with np.errstate(all="ignore"):
-        try:
-            Y = np.linalg.inv(np.where(np.isfinite(J0), J0, 0.0))
-        except np.linalg.LinAlgError:   # (for the whole batch, as before: the chunks below share it)
-            Y = batched_pinv(J0)
+        J0 = np.where(np.isfinite(J0), J0, 0.0)
+    # (a singular item's fallback for its whole group, as before: the chunks below share it)
+    Y = _grouped_inverse(J0, np.searchsorted(idx, _groups(bounds, P)))
     Y = np.where(np.isfinite(Y), Y, 0.0)
     done = np.zeros(idx.size, bool)
     for c in _chunks(idx.size):
@@ -580,35 +628,60 @@ def _tube_balls(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa, h, t, Q, m, Y):
     return done
 
 
-def _chain_point(Mb: Ball, kept, x0, slice_dir):
+def _chain_point(Mb: Ball, kept, x0, slice_dir, bounds=None):
     """Float chain point on the slice through ``x0`` with normal ``slice_dir``
-    (Newton), and its point certificate: (x, ok, box)."""
+    (Newton), and its point certificate: (x, ok, box).  ``bounds``: groups of items
+    computed as separate batches before (:func:`_grouped_inverse`, :func:`_grouped_solve`)."""
     x = x0.copy()
     gathered = _gather_float(Mb.mid, kept)
     for _ in range(4):
         f, J = _system_float(Mb.mid, kept, x, slice_dir, x0, gathered)
         with np.errstate(all="ignore"):
-            dx = batched_solve(J, f)
+            dx = _grouped_solve(J, f, bounds)
         x = x - np.where(np.isfinite(dx), dx, 0.0)
-    ok, box = _krawczyk(Mb, kept, x, slice_dir, gathered)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir, gathered, bounds)
     return x, ok, box
 
 
-def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BISECTIONS):
+def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BISECTIONS, bounds=None):
     """Whether consecutive certified points ``a``, ``b`` are joined by
     certified tubes: one tube, or (where it fails) a certified midpoint and
     two half tubes, bisecting up to ``depth`` times (as an adaptive certified
-    path tracker halves its step).  Returns ok (P,)."""
-    ok = _tube(Mb, kept, boxa, boxb, xa)
+    path tracker halves its step).  Returns ok (P,).
+
+    One level of bisection at a time, as one batch: the midpoints of every failed tube of the
+    level, then all their half tubes (first halves and second halves of each group side by
+    side).  Every item's tubes and points are those of bisecting it alone (elementwise ball
+    operations, per-item LAPACK solves); the batches the recursion over halves used to make are
+    kept as groups (``bounds``: items ``bounds[g]:bounds[g + 1]``) for the two fallbacks that act on
+    a whole batch (a singular item's pseudo-inverse, a non-finite Newton solve's least squares:
+    :func:`_grouped_inverse`, :func:`_grouped_solve`), so the records are the recursion's
+    (tests/test_certify_identity9.py)."""
+    bounds = _groups(bounds, xa.shape[0])
+    ok = _tube(Mb, kept, boxa, boxb, xa, bounds)
     bad = np.flatnonzero(~ok & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
     if depth == 0 or bad.size == 0:
         return ok
+    bb = np.searchsorted(bad, bounds)                 # group g's failed tubes: bad[bb[g]:bb[g + 1]]
     chord = boxb.mid[bad] - boxa.mid[bad]
     nrm = np.linalg.norm(chord, axis=1, keepdims=True)
-    xm, okm, boxm = _chain_point(Mb[bad], kept[bad], 0.5 * (xa[bad] + xb[bad]), chord / np.where(nrm > 0, nrm, 1.0))
-    first = _links(Mb[bad], kept[bad], xa[bad], boxa[bad], xm, boxm, depth - 1)
-    second = _links(Mb[bad], kept[bad], xm, boxm, xb[bad], boxb[bad], depth - 1)
-    ok[bad] = okm & first & second
+    xm, okm, boxm = _chain_point(Mb[bad], kept[bad], 0.5 * (xa[bad] + xb[bad]), chord / np.where(nrm > 0, nrm, 1.0),
+                                 bb)
+    # the next level: per group with failed tubes its first halves (a, m), then its second halves (m, b)
+    nb = bad.size
+    spans = [(lo, hi) for lo, hi in zip(bb[:-1].tolist(), bb[1:].tolist()) if hi > lo]
+    order = np.concatenate([np.r_[lo:hi, nb + lo:nb + hi] for lo, hi in spans])
+    nbounds = np.concatenate([[0], np.cumsum([hi - lo for lo, hi in spans for _ in range(2)])])
+    src = bad[order % nb]
+    ba, bm, bz = boxa[bad], boxm, boxb[bad]
+    xa2 = np.concatenate([xa[bad], xm])[order]
+    xb2 = np.concatenate([xm, xb[bad]])[order]
+    boxa2 = Ball._new(np.concatenate([ba.mid, bm.mid])[order], np.concatenate([ba.rad, bm.rad])[order])
+    boxb2 = Ball._new(np.concatenate([bm.mid, bz.mid])[order], np.concatenate([bm.rad, bz.rad])[order])
+    sub = _links(Mb[src], kept[src], xa2, boxa2, xb2, boxb2, depth - 1, nbounds)
+    at = np.empty(2 * nb, int)
+    at[order] = np.arange(2 * nb)
+    ok[bad] = okm & sub[at[:nb]] & sub[at[nb:]]
     return ok
 
 

@@ -1,0 +1,152 @@
+"""The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/defect.py's
+``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
+
+tests/test_certify_identity9.py installs these in place of the current ones and checks that every
+certificate comes out the same, as a dict: the bisections of the certified tubes (``_links``) run one
+level at a time as one batch (the recursion's batches kept as groups for the whole-batch fallbacks of
+the float inverse and the Newton solves) change no number and no record.
+Do not edit: this is the reference.
+"""
+# flake8: noqa
+import numpy as np
+
+from algebra.ball64 import Ball
+from algebra.continuation import batched_pinv, batched_solve
+from algebra.defect import _chunks, _chord_frames, _gather_float, _krawczyk_balls, _system_float, _tube_balls
+from algebra.tolerances import KRAWCZYK_INFLATION, TUBE_BISECTIONS
+
+def _float_inverse(Mf, kept, m, slice_dir, J0=None):
+    """Float inverse of the system's Jacobian at ``m`` (the Krawczyk preconditioner).  ``J0``: that
+    Jacobian (``_system_float(Mf, kept, m, slice_dir, m)[1]``), if the caller has it already."""
+    if J0 is None:
+        _, J0 = _system_float(Mf, kept, m, slice_dir, m)
+    with np.errstate(all="ignore"):
+        J0 = np.where(np.isfinite(J0), J0, 0.0)
+        try:
+            Y = np.linalg.inv(J0)
+        except np.linalg.LinAlgError:
+            Y = batched_pinv(J0)
+    return np.where(np.isfinite(Y), Y, 0.0)
+
+
+def _krawczyk_core(Mb: Ball, kept, m, r, slice_dir, g: Ball, J0=None):
+    """One Krawczyk test of the kept relations plus the slice
+    ``slice_dir . x = const`` on the boxes ``X = m +- r`` ((P, 4) floats).
+
+    ``g`` (Ball (P,)) encloses the slice residual at ``m`` for every slice
+    offset considered (0 for a single slice through ``m``; an interval for a
+    tube).  With ``Y`` the float inverse of the Jacobian at ``m``,
+    ``K = m - Y F(m) + (I - Y J(X)) (X - m)``; ``K`` inside the interior of
+    ``X`` proves, for every slice offset in ``g``, exactly one solution in
+    ``X``, and every Jacobian in ``J(X)`` nonsingular (Krawczyk 1969, Rump
+    1983).  ``J0``: the float Jacobian of the system at ``m``, if the caller has it (else computed).
+    Returns (inside (P,), K Ball (P, 4))."""
+    P = m.shape[0]
+    Y = _float_inverse(Mb.mid, kept, m, slice_dir, J0)  # (for the whole batch: a singular item's fallback)
+    inside = np.zeros(P, bool)
+    Km, Kr = np.empty((P, 4)), np.empty((P, 4))
+    for c in _chunks(P):
+        inside[c], K = _krawczyk_balls(Mb[c], kept[c], m[c], r[c], slice_dir[c], g[c], Y[c])
+        Km[c], Kr[c] = K.mid, K.rad
+    return inside, Ball(Km, Kr)
+
+
+def _krawczyk(Mb: Ball, kept, xt, slice_dir, gathered=None):
+    """Krawczyk test around ``xt`` (P, 4) for the kept relations + slice
+    ``slice_dir . (x - xt) = 0``, at rising box sizes.  Returns (ok (P,), box
+    Ball (P, 4)): a unique chain point on the slice in each certified box.
+    ``gathered``: :func:`_gather_float` of ``(Mb.mid, kept)``, if the caller took it."""
+    P = xt.shape[0]
+    ok = np.zeros(P, bool)
+    box = Ball(xt.copy(), np.full((P, 4), np.inf))
+    scale = 1.0 + np.abs(xt).max(1)
+    f0, J0 = _system_float(Mb.mid, kept, xt, slice_dir, xt, gathered)
+    with np.errstate(all="ignore"):
+        newton = np.abs(batched_solve(J0, f0)).max(1)
+    for factor in KRAWCZYK_INFLATION:
+        idx = np.flatnonzero(~ok)
+        if idx.size == 0:
+            break
+        r = np.maximum(factor * newton[idx], 1e-13 * factor * scale[idx])
+        r = np.minimum(r, 1e-3 * scale[idx])
+        # J0[idx]: the Jacobian at xt[idx] (elementwise: the rows of evaluating it for those items)
+        inside, K = _krawczyk_core(Mb[idx], kept[idx], xt[idx], np.repeat(r[:, None], 4, 1), slice_dir[idx],
+                                   Ball(np.zeros(idx.size)), J0[idx])
+        good = idx[inside]
+        ok[good] = True
+        box.mid[good] = K.mid[inside]
+        box.rad[good] = K.rad[inside]
+    return ok, box
+
+
+def _tube(Mb: Ball, kept, boxa: Ball, boxb: Ball, xa):
+    """Krawczyk test of the tube between two certified chain points (boxes
+    ``boxa``, ``boxb``; ``xa`` the float point of ``a``), in the chord's frame.
+
+    With ``t`` the unit chord and ``Q`` an orthonormal frame whose first axis
+    is ``t``, the unknowns are ``y`` with ``x = m + Q y`` (``m`` the chord's
+    midpoint); the slice ``t . (x - xa) = sigma`` has ``sigma`` running over an
+    interval ``S`` that encloses both boxes' offsets.  The box ``Y`` is long
+    along the chord (it holds ``S``) and thin across it (the arc's bow), its
+    thickness found by epsilon-inflation (a few Krawczyk iterates).  Success
+    (``K(Y)`` inside ``Y``) proves: for every ``sigma`` in ``S`` the chain has
+    exactly one point in ``m + Q Y`` on that slice, and every Jacobian there
+    is nonsingular, so these points form one smooth arc (the implicit
+    function theorem); ``a`` and ``b`` (their boxes inside, their offsets in
+    ``S``) lie on it: no branch jump and no singular point between them.
+    Returns ok (P,)."""
+    P = xa.shape[0]
+    chord = boxb.mid - boxa.mid
+    h = np.linalg.norm(chord, axis=1)
+    ok = np.zeros(P, bool)
+    idx = np.flatnonzero((h > 0) & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if idx.size == 0:
+        return ok
+    Mb, kept, boxa, boxb, xa, h = Mb[idx], kept[idx], boxa[idx], boxb[idx], xa[idx], h[idx]
+    t = chord[idx] / h[:, None]
+    Q = _chord_frames(t)
+    m = 0.5 * (boxa.mid + boxb.mid)
+    J0 = np.einsum("pij,pjk->pik", _system_float(Mb.mid, kept, m, t, m)[1], Q)
+    with np.errstate(all="ignore"):
+        try:
+            Y = np.linalg.inv(np.where(np.isfinite(J0), J0, 0.0))
+        except np.linalg.LinAlgError:   # (for the whole batch, as before: the chunks below share it)
+            Y = batched_pinv(J0)
+    Y = np.where(np.isfinite(Y), Y, 0.0)
+    done = np.zeros(idx.size, bool)
+    for c in _chunks(idx.size):
+        done[c] = _tube_balls(Mb[c], kept[c], boxa[c], boxb[c], xa[c], h[c], t[c], Q[c], m[c], Y[c])
+    ok[idx] = done
+    return ok
+
+
+def _chain_point(Mb: Ball, kept, x0, slice_dir):
+    """Float chain point on the slice through ``x0`` with normal ``slice_dir``
+    (Newton), and its point certificate: (x, ok, box)."""
+    x = x0.copy()
+    gathered = _gather_float(Mb.mid, kept)
+    for _ in range(4):
+        f, J = _system_float(Mb.mid, kept, x, slice_dir, x0, gathered)
+        with np.errstate(all="ignore"):
+            dx = batched_solve(J, f)
+        x = x - np.where(np.isfinite(dx), dx, 0.0)
+    ok, box = _krawczyk(Mb, kept, x, slice_dir, gathered)
+    return x, ok, box
+
+
+def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BISECTIONS):
+    """Whether consecutive certified points ``a``, ``b`` are joined by
+    certified tubes: one tube, or (where it fails) a certified midpoint and
+    two half tubes, bisecting up to ``depth`` times (as an adaptive certified
+    path tracker halves its step).  Returns ok (P,)."""
+    ok = _tube(Mb, kept, boxa, boxb, xa)
+    bad = np.flatnonzero(~ok & np.isfinite(boxa.rad).all(1) & np.isfinite(boxb.rad).all(1))
+    if depth == 0 or bad.size == 0:
+        return ok
+    chord = boxb.mid[bad] - boxa.mid[bad]
+    nrm = np.linalg.norm(chord, axis=1, keepdims=True)
+    xm, okm, boxm = _chain_point(Mb[bad], kept[bad], 0.5 * (xa[bad] + xb[bad]), chord / np.where(nrm > 0, nrm, 1.0))
+    first = _links(Mb[bad], kept[bad], xa[bad], boxa[bad], xm, boxm, depth - 1)
+    second = _links(Mb[bad], kept[bad], xm, boxm, xb[bad], boxb[bad], depth - 1)
+    ok[bad] = okm & first & second
+    return ok

@@ -176,7 +176,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .ball64 import Ball, ball_dot_rows, ball_dot_rows_exact
-from .bricard import X_VAR, Y_VAR, _nested, evaluate_relation, poly_basis, relation_form
+from .bricard import X_VAR, Y_VAR, evaluate_relation, poly_basis, relation_form
 from .domains import BALL64
 from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
                          NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
@@ -321,7 +321,12 @@ class _Kept:
     def __init__(self, Mb: Ball, kept, rel=None):
         if rel is None:
             a = np.arange(kept.shape[0])
-            rel = (_nested(Mb[a[None, :], kept.T]), _XV[kept.T], _YV[kept.T])
+            G = Mb[a[None, :], kept.T]                      # Ball (3, P, 3, 3), checked as Ball() checks
+            # each coefficient's (3, P) balls contiguous (the values of ``_nested(G)``'s strided views: the
+            # same elementwise operations on them, fewer cache lines)
+            mid = np.ascontiguousarray(np.moveaxis(G.mid, (2, 3), (0, 1)))
+            rad = np.ascontiguousarray(np.moveaxis(G.rad, (2, 3), (0, 1)))
+            rel = ([[Ball._new(mid[i, j], rad[i, j]) for j in range(3)] for i in range(3)], _XV[kept.T], _YV[kept.T])
         self.M, self.ix, self.iy = rel
         self.n = self.ix.shape[1]
 

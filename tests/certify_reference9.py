@@ -1,5 +1,5 @@
 """The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/defect.py's
-``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
+the class ``_Kept``, ``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
 
 tests/test_certify_identity9.py installs these in place of the current ones and checks that every
 certificate comes out the same, as a dict: the bisections of the certified tubes (``_links``) run one
@@ -11,8 +11,9 @@ Do not edit: this is the reference.
 import numpy as np
 
 from algebra.ball64 import Ball
+from algebra.bricard import _nested, poly_basis, relation_form
 from algebra.continuation import batched_pinv, batched_solve
-from algebra.defect import _chunks, _chord_frames, _gather_float, _krawczyk_balls, _system_float, _tube_balls
+from algebra.defect import _XV, _YV, _chunks, _chord_frames, _gather_float, _krawczyk_balls, _system_float, _tube_balls
 from algebra.tolerances import KRAWCZYK_INFLATION, TUBE_BISECTIONS
 
 def _float_inverse(Mf, kept, m, slice_dir, J0=None):
@@ -150,3 +151,60 @@ def _links(Mb: Ball, kept, xa, boxa: Ball, xb, boxb: Ball, depth: int = TUBE_BIS
     second = _links(Mb[bad], kept[bad], xm, boxm, xb[bad], boxb[bad], depth - 1)
     ok[bad] = okm & first & second
     return ok
+
+
+class _Kept:
+    """The three kept relations of a batch, their coefficients taken out of
+    ``Mb`` (Ball (P, 4, 3, 3)) once, stacked over the relations: the nested
+    3x3 coefficient balls (3, P) and the indices of the two variables of each
+    (3, P) (a gather is exact), for the callers that evaluate the same
+    relations at several boxes (a Krawczyk test, the iterations of a tube).
+    :meth:`values` and :meth:`jacobian` compute only what the caller uses,
+    each entry by the operations of ``algebra.bricard.evaluate_relation``, the
+    three relations in one stack (elementwise ball operations: each relation's
+    own bits, a third of the Python-level operations; tests/
+    test_certify_identity.py checks the balls against the evaluator of
+    earlier versions, bit for bit)."""
+
+    __slots__ = ("M", "ix", "iy", "n")
+
+    def __init__(self, Mb: Ball, kept, rel=None):
+        if rel is None:
+            a = np.arange(kept.shape[0])
+            rel = (_nested(Mb[a[None, :], kept.T]), _XV[kept.T], _YV[kept.T])
+        self.M, self.ix, self.iy = rel
+        self.n = self.ix.shape[1]
+
+    def take(self, idx) -> "_Kept":
+        """The relations of the items ``idx``."""
+        return _Kept(None, None, ([[c[:, idx] for c in row] for row in self.M], self.ix[:, idx], self.iy[:, idx]))
+
+    def _args(self, X: Ball):
+        a = np.arange(self.n)[None, :]
+        return X[a, self.ix], X[a, self.iy]                 # (3, P) each
+
+    def values(self, X: Ball) -> Ball:
+        """Values of the kept relations at the ball points ``X`` (P, 4): Ball (P, 3)."""
+        x, y = self._args(X)
+        bx, _ = poly_basis(x)
+        by, _ = poly_basis(y)
+        v = relation_form(self.M, bx, by)
+        return Ball(np.ascontiguousarray(v.mid.T), np.ascontiguousarray(v.rad.T))
+
+    def jacobian(self, X: Ball):
+        """The Jacobian's three relation rows at the ball points ``X`` (P, 4):
+        mid, rad (P, 4, 4), the fourth row zero."""
+        P = self.n
+        a = np.arange(P)[None, :]
+        r3 = np.arange(3)[:, None]
+        x, y = self._args(X)
+        bx, dbx = poly_basis(x)
+        by, dby = poly_basis(y)
+        dx = relation_form(self.M, dbx, by)
+        dy = relation_form(self.M, bx, dby)
+        Jm, Jr = np.zeros((P, 4, 4)), np.zeros((P, 4, 4))
+        Jm[a, r3, self.ix] += dx.mid
+        Jr[a, r3, self.ix] += dx.rad
+        Jm[a, r3, self.iy] += dy.mid
+        Jr[a, r3, self.iy] += dy.rad
+        return Jm, Jr

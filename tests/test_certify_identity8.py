@@ -14,6 +14,7 @@ must be identical -- equal as dicts.  The reused arrays are compared with the re
 for bit (int64 views).
 """
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from algebra.certificate import certify_sequence
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import certify_reference8 as ref  # noqa: E402
+import certify_reference9 as ref9  # noqa: E402
 import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 
@@ -37,10 +39,16 @@ _CERTIFICATE = ("_coefficients", "_genericity", "_h_certified_nonzero", "_escala
 
 
 def _as_before(monkeypatch):
-    """2b3395c's functions in place of the current ones (follow_chain also where algebra.defect imported it)."""
+    """2b3395c's functions in place of the current ones (follow_chain also where algebra.defect imported it).
+    ``_links`` and ``_tube`` too (cert9's take group bounds that 2b3395c's ``_chain_point`` does not): their
+    2b3395c code (unchanged until fd58708, tests/certify_reference9.py) bound to algebra.defect's names, so
+    that they call the 2b3395c functions installed here."""
     monkeypatch.setattr(continuation, "follow_chain", ref.follow_chain)
     for name in _DEFECT:
         monkeypatch.setattr(defect, name, getattr(ref, name))
+    for name in ("_links", "_tube"):
+        f = getattr(ref9, name)
+        monkeypatch.setattr(defect, name, types.FunctionType(f.__code__, defect.__dict__, name, f.__defaults__))
     for name in _CERTIFICATE:
         monkeypatch.setattr(certificate, name, getattr(ref, name))
 

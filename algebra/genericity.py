@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .domains import FALSE, TRUE, UNDECIDED
+from .domains import _ARB, FALSE, TRUE, UNDECIDED
 from .polys import peval
 
 __all__ = ["tri", "tri_all", "tri_every", "tri_any", "mesh_conditions", "sample_conditions", "property_A", "TRUE", "FALSE",
@@ -81,10 +81,48 @@ def tri_name(v) -> str:
     return {TRUE: "certified", FALSE: "violated", UNDECIDED: "undecided"}[int(v)]
 
 
+def _scalar(dom) -> bool:
+    """Whether ``dom`` is python-flint's arb (one submesh per call, the arb escalation): the three-valued
+    logic below then runs on Python ints (:func:`_tri1`, :func:`_all1`, :func:`_any1`): the same answers as
+    the int8 arrays of one item, without their temporaries (measured: a third of the escalation's
+    condition checks)."""
+    return isinstance(dom, _ARB)
+
+
+def _tri1(dom, x) -> int:
+    """:func:`tri` of one scalar, as an int."""
+    r = dom.nonzero(x)
+    return UNDECIDED if r is None else (TRUE if r else FALSE)
+
+
+def _all1(vals) -> int:
+    """:func:`tri_all` of one item each (false if any is false, true if all are true)."""
+    return FALSE if FALSE in vals else (TRUE if all(v == TRUE for v in vals) else UNDECIDED)
+
+
+def _any1(vals) -> int:
+    """:func:`tri_any` of one item each (true if any is true, false if all are false)."""
+    return FALSE if all(v == FALSE for v in vals) else (TRUE if TRUE in vals else UNDECIDED)
+
+
+def _one(v) -> np.ndarray:
+    return np.array([v], np.int8)
+
+
 def mesh_conditions(dom, T, F, G) -> dict:
     """Shape conditions of a submesh (no sample needed): (29), (32), the
     analogue of (32) for D4, and ``C4, D4`` not identically zero."""
     T1, T2, T3, T4 = T
+    if _scalar(dom):
+        with dom.context():
+            t = lambda x: _tri1(dom, x)   # noqa: E731
+            return {
+                "(29) A22,B22,C22,D22 != 0": _one(_all1([t(M[2][2]) for M in T])),
+                "(32) B20,B00,A02 != 0": _one(_all1([t(T2[2][0]), t(T2[0][0]), t(T1[0][2])])),
+                "(32') D20,C02,C00 != 0": _one(_all1([t(T4[2][0]), t(T3[0][2]), t(T3[0][0])])),
+                "C4 not identically 0": _one(_any1([t(c) for c in F[4]])),
+                "D4 not identically 0": _one(_any1([t(c) for c in G[4]])),
+            }
     with dom.context():
         out = {
             "(29) A22,B22,C22,D22 != 0": tri_all(*[tri(dom, M[2][2]) for M in T]),
@@ -107,6 +145,10 @@ def sample_conditions(dom, T, F, G, sample) -> dict:
         lc2 = peval([T2[0][2], T2[1][2], T2[2][2]], v)       # coefficient of z^2 in T2(v, z)
         lc3 = peval([T3[2][0], T3[2][1], T3[2][2]], v)       # coefficient of u^2 in T3(u, v)
         lc4 = peval([T4[0][2], T4[1][2], T4[2][2]], w)       # coefficient of u^2 in T4(w, u)
+        if _scalar(dom):
+            t = lambda x: _tri1(dom, x)   # noqa: E731
+            return {"(30)": _one(_all1([t(lc1), t(lc2)])), "(33)": _one(_all1([t(lc3), t(lc4)])),
+                    "(34)": _one(_all1([t(peval(list(F[4]), v)), t(peval(list(G[4]), v))]))}
         return {
             "(30)": tri_all(tri(dom, lc1), tri(dom, lc2)),
             "(33)": tri_all(tri(dom, lc3), tri(dom, lc4)),
@@ -119,6 +161,8 @@ def property_A(dom, samples) -> np.ndarray:
     the half fold angles at each position), three-valued per submesh."""
     if len(samples) == 0:
         return np.array([FALSE], np.int8)
+    if _scalar(dom):
+        return _one(_all1([_property_A1(dom, [s[j] for s in samples]) for j in range(4)]))
     res = []
     for j in range(4):
         col = [s[j] for s in samples]
@@ -133,6 +177,24 @@ def property_A(dom, samples) -> np.ndarray:
         r[mixed | (distinct == FALSE)] = FALSE
         res.append(r)
     return tri_all(*res)
+
+
+def _property_A1(dom, col) -> int:
+    """One fold angle's column of :func:`property_A` for one submesh (scalar domain), as an int."""
+    signs = []
+    for x in col:
+        sg = dom.sign(x)
+        signs.append(UNDECIDED if sg is None else sg)
+    pos = all(v == 1 for v in signs)
+    neg = all(v == -1 for v in signs)
+    mixed = all(v != UNDECIDED for v in signs) and not pos and not neg     # a certain zero or a sign change
+    distinct = int(_pairwise_distinct(dom, col)[0])
+    r = UNDECIDED
+    if (pos or neg) and distinct == TRUE:
+        r = TRUE
+    if mixed or distinct == FALSE:
+        r = FALSE
+    return r
 
 
 def _sign_arr(dom, x):

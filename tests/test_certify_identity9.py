@@ -260,3 +260,37 @@ def test_tubes_and_points_in_groups_are_each_group_s_own(singular, monkeypatch):
         assert pinv_calls and max(pinv_calls) <= 30 and set(pinv_calls) & {4, 26, 30}
     else:
         assert not pinv_calls
+
+
+def test_scalar_conditions_are_the_array_ones(monkeypatch):
+    """The arb escalation's three-valued logic on Python ints (``algebra.genericity._scalar``) against the
+    int8 arrays of one item (fd58708's path, unchanged below it): mesh conditions, sample conditions and
+    property (A) equal on 400 random arb inputs (exact zeros, balls containing 0, repeated samples)."""
+    import flint
+
+    import algebra.genericity as genericity
+    from algebra.domains import arb_domain
+
+    dom = arb_domain(128)
+    pool = [flint.arb(0), flint.arb(1.5), flint.arb(-2.0, 0.1), flint.arb(0.0, 1e-3), flint.arb(1e-20, 1e-19),
+            flint.arb(3.0, 4.0), flint.arb(-0.25), flint.arb(0.5, 1e-30)]
+    rng = np.random.default_rng(9)
+    pick = lambda: pool[int(rng.integers(len(pool)))]      # noqa: E731
+    fast = lambda d: isinstance(d, genericity._ARB)        # noqa: E731
+    for _ in range(400):
+        T = [[[pick() for _ in range(3)] for _ in range(3)] for _ in range(4)]
+        F = [[pick() for _ in range(5)] for _ in range(5)]
+        G = [[pick() for _ in range(5)] for _ in range(5)]
+        for P in (F, G):
+            if rng.random() < 0.15:          # C4 / D4 identically 0
+                P[4] = [flint.arb(0)] * 5
+        samples = [tuple(pick() for _ in range(4)) for _ in range(int(rng.integers(0, 4)))]
+        out = {}
+        for name, scalar in (("new", fast), ("old", lambda d: False)):
+            monkeypatch.setattr(genericity, "_scalar", scalar)
+            mc = genericity.mesh_conditions(dom, T, F, G)
+            sc = [genericity.sample_conditions(dom, T, F, G, s) for s in samples]
+            pa = genericity.property_A(dom, samples)
+            out[name] = ({k: v.tolist() for k, v in mc.items()}, [{k: v.tolist() for k, v in s.items()} for s in sc],
+                         pa.tolist(), pa.dtype)
+        assert out["new"] == out["old"]

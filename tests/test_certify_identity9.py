@@ -23,7 +23,7 @@ import algebra.defect as defect
 import numeric.catalog as cat
 from algebra.ball64 import Ball
 from algebra.certificate import certify_sequence
-from algebra.continuation import batched_pinv, batched_solve
+from algebra.continuation import ChainSamples, batched_pinv, batched_solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import certify_reference9 as ref  # noqa: E402
@@ -31,7 +31,7 @@ import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 import test_certify_identity8 as cert8  # noqa: E402
 
-_DEFECT = ("_Kept", "_float_inverse", "_krawczyk_core", "_krawczyk", "_tube", "_chain_point", "_links")
+_DEFECT = ("_target_range", "_Kept", "_float_inverse", "_krawczyk_core", "_krawczyk", "_tube", "_chain_point", "_links")
 
 
 def _as_before(monkeypatch):
@@ -294,3 +294,38 @@ def test_scalar_conditions_are_the_array_ones(monkeypatch):
             out[name] = ({k: v.tolist() for k, v in mc.items()}, [{k: v.tolist() for k, v in s.items()} for s in sc],
                          pa.tolist(), pa.dtype)
         assert out["new"] == out["old"]
+
+
+def _captured_ranges(case):
+    seen = []
+    orig = defect._target_range
+
+    def capture(*a, **k):
+        seen.append(a)
+        return orig(*a, **k)
+
+    (P, F, gs, V), tol = case
+    defect._target_range = capture
+    try:
+        certify_sequence(P, F, gs, tol=tol, velocities=V)
+    finally:
+        defect._target_range = orig
+    return seen
+
+
+@pytest.mark.parametrize("key", ["voss 12x12 N=4 velocities", "translational 5x5 N=7 seed 21", "t_net 7x7 N=4 seed 5"])
+def test_target_range_in_one_pass_is_the_loop_s(key, monkeypatch):
+    """``_target_range`` in one pass against its loop over the submeshes (the batched pass disabled), bit for
+    bit, on a certificate's own chains and on targets with ties (a target repeated, chain points doubled)."""
+    seen = _captured_ranges(cert8.EXTRA[key]())
+    assert seen
+    for cs, B, psi0, targets, min_pad, margin in seen:
+        tied = np.concatenate([targets, targets[:1]])
+        doubled = ChainSamples(np.concatenate([cs.psi, cs.psi]), cs.tangent, np.concatenate([cs.item, cs.item]),
+                                      np.concatenate([cs.arclength, -cs.arclength]), cs.reach, cs.stop)
+        for c, t in ((cs, targets), (cs, tied), (doubled, targets)):
+            new = defect._target_range(c, B, psi0, t, min_pad, margin)
+            with monkeypatch.context() as m:
+                m.setattr(defect, "_target_range_batched", lambda *a: False)
+                old = defect._target_range(c, B, psi0, t, min_pad, margin)
+            assert _bits(new[0]) == _bits(old[0]) and _bits(new[1]) == _bits(old[1])

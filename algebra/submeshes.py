@@ -254,6 +254,16 @@ def infer_grid(faces, n_vertices: int) -> Optional[np.ndarray]:
     return G
 
 
+def _rotated_to_min(Q):
+    """Each row of the int array ``Q`` (n, k) rotated to start at its (first) smallest entry, as tuples:
+    ``tuple(np.roll(q, -argmin(q)))`` of every row in one gather."""
+    Q = np.asarray(Q)
+    k = Q.shape[1]
+    start = np.argmin(Q, axis=1)
+    rolled = Q[np.arange(Q.shape[0])[:, None], (np.arange(k)[None, :] + start[:, None]) % k]
+    return [tuple(r) for r in rolled.tolist()]
+
+
 def _grid_submeshes(F, G):
     rows, cols = G.shape
     if rows < 4 or cols < 4:
@@ -265,15 +275,14 @@ def _grid_submeshes(F, G):
     idx = G[i[:, None] + a.ravel()[None], j[:, None] + b.ravel()[None]]
     # the orientation of the grid decides which way the local grid runs
     c = idx[:, [5, 6, 10, 9]]
-    fkey = {tuple(np.roll(f, -int(np.argmin(f)))): n for n, f in enumerate(F.tolist())}
-    f0 = tuple(np.roll(c[0], -int(np.argmin(c[0]))).tolist())
-    if f0 in fkey:
-        cf = [fkey[tuple(np.roll(x, -int(np.argmin(x))).tolist())] for x in c]
+    fkey = {f: n for n, f in enumerate(_rotated_to_min(F))}
+    if _rotated_to_min(c[:1])[0] in fkey:
+        cf = [fkey[x] for x in _rotated_to_min(c)]
     else:   # faces run the other way: mirror the local grid (swap a and b)
         idx = idx.reshape(-1, 4, 4).transpose(0, 2, 1).reshape(-1, 16)
         c = idx[:, [5, 6, 10, 9]]
         try:
-            cf = [fkey[tuple(np.roll(x, -int(np.argmin(x))).tolist())] for x in c]
+            cf = [fkey[x] for x in _rotated_to_min(c)]
         except KeyError:
             raise AlgebraInputError("faces do not match grid_shape") from None
     return idx, np.asarray(cf, np.int64), np.stack([i, j], 1)

@@ -1,4 +1,4 @@
-"""The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/defect.py's
+"""The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/submeshes.py's ``_grid_submeshes``, algebra/defect.py's
 ``_target_range``, the class ``_Kept``, ``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
 
 tests/test_certify_identity9.py installs these in place of the current ones and checks that every
@@ -14,6 +14,7 @@ from algebra.ball64 import Ball
 from algebra.bricard import _nested, poly_basis, relation_form
 from algebra.continuation import batched_pinv, batched_solve
 from algebra.defect import _XV, _YV, _chunks, _chord_frames, _gather_float, _krawczyk_balls, _system_float, _tube_balls
+from algebra.errors import AlgebraInputError
 from algebra.tolerances import KRAWCZYK_INFLATION, TUBE_BISECTIONS
 
 def _float_inverse(Mf, kept, m, slice_dir, J0=None):
@@ -228,3 +229,28 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
     width = hi - lo
     pad = np.maximum(margin * width, min_pad)
     return lo - pad, hi + pad
+
+
+def _grid_submeshes(F, G):
+    rows, cols = G.shape
+    if rows < 4 or cols < 4:
+        return np.zeros((0, 16), np.int64), np.zeros(0, np.int64), np.zeros((0, 2), np.int64)
+    i, j = np.meshgrid(np.arange(rows - 3), np.arange(cols - 3), indexing="ij")
+    i = i.ravel()
+    j = j.ravel()
+    a, b = np.meshgrid(np.arange(4), np.arange(4), indexing="ij")
+    idx = G[i[:, None] + a.ravel()[None], j[:, None] + b.ravel()[None]]
+    # the orientation of the grid decides which way the local grid runs
+    c = idx[:, [5, 6, 10, 9]]
+    fkey = {tuple(np.roll(f, -int(np.argmin(f)))): n for n, f in enumerate(F.tolist())}
+    f0 = tuple(np.roll(c[0], -int(np.argmin(c[0]))).tolist())
+    if f0 in fkey:
+        cf = [fkey[tuple(np.roll(x, -int(np.argmin(x))).tolist())] for x in c]
+    else:   # faces run the other way: mirror the local grid (swap a and b)
+        idx = idx.reshape(-1, 4, 4).transpose(0, 2, 1).reshape(-1, 16)
+        c = idx[:, [5, 6, 10, 9]]
+        try:
+            cf = [fkey[tuple(np.roll(x, -int(np.argmin(x))).tolist())] for x in c]
+        except KeyError:
+            raise AlgebraInputError("faces do not match grid_shape") from None
+    return idx, np.asarray(cf, np.int64), np.stack([i, j], 1)

@@ -329,3 +329,31 @@ def test_target_range_in_one_pass_is_the_loop_s(key, monkeypatch):
                 m.setattr(defect, "_target_range_batched", lambda *a: False)
                 old = defect._target_range(c, B, psi0, t, min_pad, margin)
             assert _bits(new[0]) == _bits(old[0]) and _bits(new[1]) == _bits(old[1])
+
+
+@pytest.mark.parametrize("rows,cols,mirror", [(4, 4, False), (13, 13, False), (7, 11, True), (21, 21, True), (5, 9, False)])
+def test_grid_submeshes_are_fd58708_s(rows, cols, mirror):
+    """``_grid_submeshes`` (the faces' canonical rotations in one gather) against fd58708's (``np.roll`` per
+    face): the same submesh indices, central faces and origins, both orientations of the faces; the same
+    outcome where a face does not match the grid."""
+    from algebra import submeshes
+    from algebra.errors import AlgebraInputError
+
+    G = np.arange(rows * cols).reshape(rows, cols)
+    F = np.stack([G[:-1, :-1], G[:-1, 1:], G[1:, 1:], G[1:, :-1]], -1).reshape(-1, 4)
+    if mirror:
+        F = F[:, ::-1]
+    F = np.roll(F, 1, axis=1)[np.random.default_rng(rows).permutation(F.shape[0])]
+    for a, b in zip(submeshes._grid_submeshes(F, G), ref._grid_submeshes(F, G)):
+        assert np.array_equal(a, b) and a.dtype == b.dtype
+    bad = F.copy()
+    bad[0] = bad[0][[0, 2, 1, 3]]                     # a face whose corners do not go round
+    for f in (submeshes._grid_submeshes, ref._grid_submeshes):
+        try:
+            out = f(bad, G)
+        except (AlgebraInputError, KeyError) as exc:      # (fd58708 lets a KeyError out of the first branch)
+            out = f"{type(exc).__name__}: {exc}"
+        if f is submeshes._grid_submeshes:
+            first = out
+    assert type(first) is type(out)
+    assert (first == out) if isinstance(out, str) else all(np.array_equal(a, b) for a, b in zip(first, out))

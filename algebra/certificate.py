@@ -130,6 +130,7 @@ from .ball64 import Ball
 from .bricard import evaluate_relation, stack_matrices, submesh_fold_tangents, submesh_relations
 from .collisions import CollisionOptions, check_collisions
 from .creases import straight_lines
+from .continuation import STOP_NAMES
 from .defect import MIN_STRETCH, flexibility_defect
 from .derivatives import infinitesimal_order
 from .domains import BALL64, FLOAT, arb_domain
@@ -622,29 +623,40 @@ def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
                                                                   np.where(below, "short", "undecided")))
     status = np.where(co.degenerate, "degenerate", status)
     subs = []
+    # the arrays as Python lists once (the same floats and ints as indexing them item by item)
+    L = lambda a: np.asarray(a).tolist()      # noqa: E731
+    mesh_cond = {k: L(v) for k, v in gen.mesh_cond.items()}
+    n_good, pa = L(gen.n_good), L(gen.property_A)
+    coef = {nm: L(v) for nm, v in gen.coef_sizes.items()}
+    small_thr = VANISHING_REL * gen.delta + VANISHING_ABS
+    origin, central, index = L(sub.origin), L(sub.central_face), L(sub.index)
+    upper, lower, estimate, status_l, dropped = L(dres.upper), L(dres.lower), L(dres.estimate), L(status), L(dres.dropped)
+    length, reach, stops, n_points, n_cert, stretch = (L(dres.length), L(dres.reach), L(dres.stop), L(dres.n_points),
+                                                       L(dres.n_certified), L(dres.stretch))
+    bres_l, self_l, hdeg_l, hsize_l, hodd_l, degenerate = L(bres), L(self_res), L(hdeg), L(hsize), L(hodd), L(co.degenerate)
     for b in range(len(sub)):
-        g = {k: tri_name(v[b]) for k, v in gen.mesh_cond.items()}
-        g["samples (30) (33) (34)"] = f"{int(gen.n_good[b])} of {N} certified"
-        small = [nm for nm, v in gen.coef_sizes.items() if v[b] <= VANISHING_REL * gen.delta + VANISHING_ABS]
+        g = {k: tri_name(v[b]) for k, v in mesh_cond.items()}
+        g["samples (30) (33) (34)"] = f"{int(n_good[b])} of {N} certified"
+        small = [nm for nm, v in coef.items() if v[b] <= small_thr]
         if small:
             g["vanishing to data precision"] = ", ".join(small)
         subs.append(SubmeshCertificate(
-            origin=tuple(int(x) for x in sub.origin[b]), central_face=int(sub.central_face[b]),
-            vertices=tuple(int(x) for x in sub.index[b]),
-            defect=float(dres.upper[b]), defect_lower=float(dres.lower[b]),
-            defect_estimate=float(dres.estimate[b]), defect_status=str(status[b]),
-            dropped_relation=RELATION_NAMES[int(dres.dropped[b])],
-            chain={"range": [float(x) for x in dres.length[b]], "reach": [float(x) for x in dres.reach[b]],
-                   "stop": list(dres.stop_reasons(b)), "points": int(dres.n_points[b]),
-                   "certified": int(dres.n_certified[b]),
-                   "certified_stretch": [float(x) for x in dres.stretch[b]]},
-            bricard_residual=float(bres[b]), self_check=float(self_res[b]),
-            property_A=tri_name(gen.property_A[b]), genericity=g, n_good_samples=int(gen.n_good[b]),
-            H={"degree_bound": 32, "degree": int(hdeg[b]), "normalized_size": float(hsize[b]),
-               "odd_part_relative": float(hodd[b])},
+            origin=tuple(int(x) for x in origin[b]), central_face=int(central[b]),
+            vertices=tuple(int(x) for x in index[b]),
+            defect=float(upper[b]), defect_lower=float(lower[b]),
+            defect_estimate=float(estimate[b]), defect_status=str(status_l[b]),
+            dropped_relation=RELATION_NAMES[int(dropped[b])],
+            chain={"range": [float(x) for x in length[b]], "reach": [float(x) for x in reach[b]],
+                   "stop": [STOP_NAMES[int(x)] for x in stops[b]], "points": int(n_points[b]),
+                   "certified": int(n_cert[b]),
+                   "certified_stretch": [float(x) for x in stretch[b]]},
+            bricard_residual=float(bres_l[b]), self_check=float(self_l[b]),
+            property_A=tri_name(pa[b]), genericity=g, n_good_samples=int(n_good[b]),
+            H={"degree_bound": 32, "degree": int(hdeg_l[b]), "normalized_size": float(hsize_l[b]),
+               "odd_part_relative": float(hodd_l[b])},
             note=(f"degenerate vertex star (|sin| of a sector angle {co.sins[:, b].min():.1e} < {co.deg_thr:.0e}): "
                   f"a face can turn about a straight hinge, which the vertex relations do not describe"
-                  if co.degenerate[b] else dres.note[b])))
+                  if degenerate[b] else dres.note[b])))
     return subs
 
 

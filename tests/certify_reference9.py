@@ -1,4 +1,4 @@
-"""The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/submeshes.py's ``_grid_submeshes``, algebra/defect.py's
+"""The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/certificate.py's ``_submesh_records``, algebra/submeshes.py's ``_grid_submeshes``, algebra/defect.py's
 ``_target_range``, the class ``_Kept``, ``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
 
 tests/test_certify_identity9.py installs these in place of the current ones and checks that every
@@ -10,6 +10,8 @@ Do not edit: this is the reference.
 # flake8: noqa
 import numpy as np
 
+from algebra.certificate import RELATION_NAMES, SubmeshCertificate, VANISHING_ABS, VANISHING_REL
+from algebra.genericity import tri_name
 from algebra.ball64 import Ball
 from algebra.bricard import _nested, poly_basis, relation_form
 from algebra.continuation import batched_pinv, batched_solve
@@ -254,3 +256,39 @@ def _grid_submeshes(F, G):
         except KeyError:
             raise AlgebraInputError("faces do not match grid_shape") from None
     return idx, np.asarray(cf, np.int64), np.stack([i, j], 1)
+
+
+def _submesh_records(inp, co, checks, h_report, gen, dres, opts) -> list:
+    """One :class:`SubmeshCertificate` per 3x3 submesh."""
+    sub, N, tol = inp.sub, inp.n_positions, opts.tol
+    self_res, bres = checks
+    hdeg, hsize, hodd = h_report
+    below = (dres.upper_branch < tol) & (dres.estimate_range < tol)
+    status = np.where(below & ~dres.short, "below_tol", np.where(dres.lower > tol, "above_tol",
+                                                                  np.where(below, "short", "undecided")))
+    status = np.where(co.degenerate, "degenerate", status)
+    subs = []
+    for b in range(len(sub)):
+        g = {k: tri_name(v[b]) for k, v in gen.mesh_cond.items()}
+        g["samples (30) (33) (34)"] = f"{int(gen.n_good[b])} of {N} certified"
+        small = [nm for nm, v in gen.coef_sizes.items() if v[b] <= VANISHING_REL * gen.delta + VANISHING_ABS]
+        if small:
+            g["vanishing to data precision"] = ", ".join(small)
+        subs.append(SubmeshCertificate(
+            origin=tuple(int(x) for x in sub.origin[b]), central_face=int(sub.central_face[b]),
+            vertices=tuple(int(x) for x in sub.index[b]),
+            defect=float(dres.upper[b]), defect_lower=float(dres.lower[b]),
+            defect_estimate=float(dres.estimate[b]), defect_status=str(status[b]),
+            dropped_relation=RELATION_NAMES[int(dres.dropped[b])],
+            chain={"range": [float(x) for x in dres.length[b]], "reach": [float(x) for x in dres.reach[b]],
+                   "stop": list(dres.stop_reasons(b)), "points": int(dres.n_points[b]),
+                   "certified": int(dres.n_certified[b]),
+                   "certified_stretch": [float(x) for x in dres.stretch[b]]},
+            bricard_residual=float(bres[b]), self_check=float(self_res[b]),
+            property_A=tri_name(gen.property_A[b]), genericity=g, n_good_samples=int(gen.n_good[b]),
+            H={"degree_bound": 32, "degree": int(hdeg[b]), "normalized_size": float(hsize[b]),
+               "odd_part_relative": float(hodd[b])},
+            note=(f"degenerate vertex star (|sin| of a sector angle {co.sins[:, b].min():.1e} < {co.deg_thr:.0e}): "
+                  f"a face can turn about a straight hinge, which the vertex relations do not describe"
+                  if co.degenerate[b] else dres.note[b])))
+    return subs

@@ -1,11 +1,13 @@
 """cert9's certify speed-ups change no verdict and no number (issue 12 item 1).
 
 The current certificate against the one of main fd58708 (tests/certify_reference9.py: the functions
-cert9 changed, verbatim, installed in their place): the bisections of the certified tubes
+cert9 changed, verbatim, installed in their place; the arb escalation's logic on its int8 arrays): the bisections of the certified tubes
 (``algebra.defect._links``) run one level at a time as one batch, with the batches the recursion
 made kept as groups for the fallbacks that act on a whole batch (a singular item's pseudo-inverse,
-a non-finite Newton solve's least squares), and the kept relations' coefficient balls of the tubes
-and point tests stored contiguously.  On the inputs of tests/test_certify_identity6.py and
+a non-finite Newton solve's least squares), the kept relations' coefficient balls of the tubes
+and point tests stored contiguously, the data's stretch of all submeshes in one pass, the arb
+escalation's three-valued logic on Python ints, the faces' canonical rotations in one gather and the
+submesh records from lists.  On the inputs of tests/test_certify_identity6.py and
 tests/test_certify_identity8.py (flexible, rigid planar / skew, perturbed, multi-configuration
 rigid meshes where the veto fires, the soundness union, Voss / T-net / translational nets of the
 class rows' sizes) and on more catalogue classes the whole certificate must be identical -- equal
@@ -19,7 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import algebra.certificate as certificate
 import algebra.defect as defect
+import algebra.genericity as genericity
+import algebra.submeshes as submeshes
 import numeric.catalog as cat
 from algebra.ball64 import Ball
 from algebra.certificate import certify_sequence
@@ -38,6 +43,9 @@ def _as_before(monkeypatch):
     """fd58708's functions in place of the current ones."""
     for name in _DEFECT:
         monkeypatch.setattr(defect, name, getattr(ref, name))
+    monkeypatch.setattr(certificate, "_submesh_records", ref._submesh_records)
+    monkeypatch.setattr(submeshes, "_grid_submeshes", ref._grid_submeshes)
+    monkeypatch.setattr(genericity, "_scalar", lambda dom: False)
 
 
 def _net(name, rows, cols, n, seed, eps=None, **kw):
@@ -99,13 +107,21 @@ def test_the_reference_is_the_old_code_path(monkeypatch):
         calls.append(len(a))
         return ref._links(*a, **k)
 
+    records = []
+
+    def counted_records(*a, **k):
+        records.append(1)
+        return ref._submesh_records(*a, **k)
+
     (P, F, gs, V), tol = cert8.EXTRA["voss 5x5 N=3 +1e-7 at 1e-8"]()
     with monkeypatch.context() as m:
         _as_before(m)
         m.setattr(defect, "_links", counted)
+        m.setattr(certificate, "_submesh_records", counted_records)
         certify_sequence(P, F, gs, tol=tol, velocities=V)
-    assert calls
+    assert calls and records == [1]
     assert defect._links is not ref._links and defect._Kept is not ref._Kept
+    assert certificate._submesh_records is not ref._submesh_records and genericity._scalar(genericity._ARB())
 
 
 def _bits(a):

@@ -809,43 +809,14 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
         order = np.argsort(cs.item, kind="stable")
         starts = np.searchsorted(cs.item[order], np.arange(B))
         ends = np.searchsorted(cs.item[order], np.arange(B), side="right")
-        if _target_range_batched(cs, B, targets, order, starts, ends, lo, hi):
-            return _padded(lo, hi, min_pad, margin)
         for b in range(B):
             sel = order[starts[b]:ends[b]]
             d = np.linalg.norm(cs.psi[sel][None, :, :] - targets[:, b][:, None, :], axis=2)   # (N, n_b)
             sk = cs.arclength[sel][np.argmin(d, axis=1)]
             lo[b], hi[b] = min(0.0, sk.min()), max(0.0, sk.max())
-    return _padded(lo, hi, min_pad, margin)
-
-
-def _padded(lo, hi, min_pad, margin):
     width = hi - lo
     pad = np.maximum(margin * width, min_pad)
     return lo - pad, hi + pad
-
-
-def _target_range_batched(cs, B, targets, order, starts, ends, lo, hi) -> bool:
-    """:func:`_target_range`'s loop over the submeshes as one pass (the same distances elementwise, the
-    first nearest point of each segment as ``argmin`` takes it): fills ``lo``, ``hi`` and returns True;
-    False (nothing filled) where a distance is not finite (``argmin``'s NaN rule: the loop decides) or a
-    submesh has no chain point."""
-    if not (ends > starts).all():
-        return False
-    psi = cs.psi[order]
-    item = cs.item[order]
-    d = np.linalg.norm(psi[None, :, :] - targets[:, item], axis=2)          # (N, points), the loop's d per segment
-    if not np.isfinite(d).all():
-        return False
-    dmin = np.minimum.reduceat(d, starts, axis=1)                            # (N, B)
-    pos = np.arange(item.size)
-    first = np.where(d == dmin[:, item], pos[None, :], item.size)           # first nearest point of each segment
-    at = np.minimum.reduceat(first, starts, axis=1)                          # (N, B) positions in ``order``
-    sk = cs.arclength[order][at]
-    smin, smax = sk.min(0), sk.max(0)
-    lo[:] = np.where(smin < 0.0, smin, 0.0)                                 # Python's min(0.0, x), max(0.0, x)
-    hi[:] = np.where(smax > 0.0, smax, 0.0)
-    return True
 
 
 def _chain_conditioning(Tf, cs, kept):

@@ -1,5 +1,5 @@
 """The certificate's internals as they were before cert9's speed-ups (main fd58708: algebra/certificate.py's ``_submesh_records``, algebra/submeshes.py's ``_grid_submeshes``, algebra/defect.py's
-``_target_range``, the class ``_Kept``, ``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
+the class ``_Kept``, ``_float_inverse``, ``_krawczyk_core``, ``_krawczyk``, ``_tube``, ``_chain_point`` and ``_links``), verbatim.
 
 tests/test_certify_identity9.py installs these in place of the current ones and checks that every
 certificate comes out the same, as a dict: the bisections of the certified tubes (``_links``) run one
@@ -211,26 +211,6 @@ class _Kept:
         Jm[a, r3, self.iy] += dy.mid
         Jr[a, r3, self.iy] += dy.rad
         return Jm, Jr
-
-
-def _target_range(cs, B, psi0, targets, min_pad, margin):
-    """Arclength range per submesh: the hull of 0 and the chain parameters of
-    the nearest chain points to the other positions, padded on each side by
-    ``margin`` of its length, at least ``min_pad``."""
-    lo = np.zeros(B)
-    hi = np.zeros(B)
-    if targets is not None and len(targets):
-        order = np.argsort(cs.item, kind="stable")
-        starts = np.searchsorted(cs.item[order], np.arange(B))
-        ends = np.searchsorted(cs.item[order], np.arange(B), side="right")
-        for b in range(B):
-            sel = order[starts[b]:ends[b]]
-            d = np.linalg.norm(cs.psi[sel][None, :, :] - targets[:, b][:, None, :], axis=2)   # (N, n_b)
-            sk = cs.arclength[sel][np.argmin(d, axis=1)]
-            lo[b], hi[b] = min(0.0, sk.min()), max(0.0, sk.max())
-    width = hi - lo
-    pad = np.maximum(margin * width, min_pad)
-    return lo - pad, hi + pad
 
 
 def _grid_submeshes(F, G):

@@ -5,7 +5,7 @@ cert9 changed, verbatim, installed in their place; the arb escalation's logic on
 (``algebra.defect._links``) run one level at a time as one batch, with the batches the recursion
 made kept as groups for the fallbacks that act on a whole batch (a singular item's pseudo-inverse,
 a non-finite Newton solve's least squares), the kept relations' coefficient balls of the tubes
-and point tests stored contiguously, the data's stretch of all submeshes in one pass, the arb
+and point tests stored contiguously, the arb
 escalation's three-valued logic on Python ints, the faces' canonical rotations in one gather and the
 submesh records from lists.  On the inputs of tests/test_certify_identity6.py and
 tests/test_certify_identity8.py (flexible, rigid planar / skew, perturbed, multi-configuration
@@ -28,7 +28,7 @@ import algebra.submeshes as submeshes
 import numeric.catalog as cat
 from algebra.ball64 import Ball
 from algebra.certificate import certify_sequence
-from algebra.continuation import ChainSamples, batched_pinv, batched_solve
+from algebra.continuation import batched_pinv, batched_solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import certify_reference9 as ref  # noqa: E402
@@ -36,7 +36,7 @@ import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 import test_certify_identity8 as cert8  # noqa: E402
 
-_DEFECT = ("_target_range", "_Kept", "_float_inverse", "_krawczyk_core", "_krawczyk", "_tube", "_chain_point", "_links")
+_DEFECT = ("_Kept", "_float_inverse", "_krawczyk_core", "_krawczyk", "_tube", "_chain_point", "_links")
 
 
 def _as_before(monkeypatch):
@@ -310,41 +310,6 @@ def test_scalar_conditions_are_the_array_ones(monkeypatch):
             out[name] = ({k: v.tolist() for k, v in mc.items()}, [{k: v.tolist() for k, v in s.items()} for s in sc],
                          pa.tolist(), pa.dtype)
         assert out["new"] == out["old"]
-
-
-def _captured_ranges(case):
-    seen = []
-    orig = defect._target_range
-
-    def capture(*a, **k):
-        seen.append(a)
-        return orig(*a, **k)
-
-    (P, F, gs, V), tol = case
-    defect._target_range = capture
-    try:
-        certify_sequence(P, F, gs, tol=tol, velocities=V)
-    finally:
-        defect._target_range = orig
-    return seen
-
-
-@pytest.mark.parametrize("key", ["voss 12x12 N=4 velocities", "translational 5x5 N=7 seed 21", "t_net 7x7 N=4 seed 5"])
-def test_target_range_in_one_pass_is_the_loop_s(key, monkeypatch):
-    """``_target_range`` in one pass against its loop over the submeshes (the batched pass disabled), bit for
-    bit, on a certificate's own chains and on targets with ties (a target repeated, chain points doubled)."""
-    seen = _captured_ranges(cert8.EXTRA[key]())
-    assert seen
-    for cs, B, psi0, targets, min_pad, margin in seen:
-        tied = np.concatenate([targets, targets[:1]])
-        doubled = ChainSamples(np.concatenate([cs.psi, cs.psi]), cs.tangent, np.concatenate([cs.item, cs.item]),
-                                      np.concatenate([cs.arclength, -cs.arclength]), cs.reach, cs.stop)
-        for c, t in ((cs, targets), (cs, tied), (doubled, targets)):
-            new = defect._target_range(c, B, psi0, t, min_pad, margin)
-            with monkeypatch.context() as m:
-                m.setattr(defect, "_target_range_batched", lambda *a: False)
-                old = defect._target_range(c, B, psi0, t, min_pad, margin)
-            assert _bits(new[0]) == _bits(old[0]) and _bits(new[1]) == _bits(old[1])
 
 
 @pytest.mark.parametrize("rows,cols,mirror", [(4, 4, False), (13, 13, False), (7, 11, True), (21, 21, True), (5, 9, False)])

@@ -138,6 +138,7 @@ _ORIENT_ROUNDING = 16.0  # orient3d's rounding error bound in units of eps |b-a|
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
+_GROUP_PAIRS = 4096       # candidate pairs of consecutive pieces checked together (at most; _checked_pieces)
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
 _DEGREE_DROP = 1e-13      # a cubic's leading coefficients below this x the largest are dropped before roots
@@ -380,6 +381,7 @@ class _Pairs:
     j: np.ndarray
     vi: np.ndarray      # (M, 3) vertex indices of triangle i (shared first)
     vj: np.ndarray
+    p: Optional[np.ndarray] = None   # (M,) the piece of each pair in a group of pieces (:func:`_group`)
 
 
 def _triangles(F):
@@ -453,11 +455,20 @@ def _classify(i, j, T, tface):
     return far, one, (i[three], j[three])
 
 
-def _gaps(pairs, X0, X1, s, shared):
-    """Gaps of ``pairs`` at parameters ``s`` (M,) between positions X0, X1."""
+def _interp(pairs, X0s, X1s, s):
+    """The two triangles of each pair at parameters ``s`` (M,) of its piece: ``(1 - s) X0 + s X1`` of the
+    piece's configurations ``X0s[p]``, ``X1s[p]`` (``(G, nV, 3)``, ``p = pairs.p``), elementwise the
+    formula of the single-piece check (the same bits)."""
     s = np.asarray(s, dtype=np.float64)[:, None, None]
-    A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
-    B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
+    p = pairs.p[:, None]
+    A = (1 - s) * X0s[p, pairs.vi] + s * X1s[p, pairs.vi]
+    B = (1 - s) * X0s[p, pairs.vj] + s * X1s[p, pairs.vj]
+    return A, B
+
+
+def _gaps(pairs, X0s, X1s, s, shared):
+    """Gaps of ``pairs`` at parameters ``s`` (M,) of their pieces (:func:`_interp`)."""
+    A, B = _interp(pairs, X0s, X1s, s)
     return triangle_distance(A, B) if not shared else _vertex_gap(A, B)
 
 
@@ -492,14 +503,12 @@ def _plane_gap(X, T):
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
-def _lower_gaps(pairs, X0, X1, s, shared):
+def _lower_gaps(pairs, X0s, X1s, s, shared):
     """Cheap lower bounds of :func:`_gaps` (centroid balls, the centroid axis, and one
     triangle on one side of the other's plane).  Only their values change with a sharper
     bound, never a decision: a pair is evaluated exactly wherever its bound does not
     decide, and an exact gap would decide the same way (it is at least the bound)."""
-    s = np.asarray(s, dtype=np.float64)[:, None, None]
-    A = (1 - s) * X0[pairs.vi] + s * X1[pairs.vi]
-    B = (1 - s) * X0[pairs.vj] + s * X1[pairs.vj]
+    A, B = _interp(pairs, X0s, X1s, s)
     if not shared:
         lb = _ball_gap(A, B)
         pg = _plane_gap(np.stack([B, A]), np.stack([A, B]))
@@ -509,16 +518,16 @@ def _lower_gaps(pairs, X0, X1, s, shared):
     return np.minimum(lb[0], lb[1])
 
 
-def _triangle_frames(X, T):
-    """Per triangle of ``T`` at configuration ``X``: centroid (nT, 3), centroid-ball radius (nT,),
-    unit normal (nT, 3) and plane offset ``<n, v0>`` (nT,): what :func:`_end_lower_gaps` needs of
-    each triangle, computed once per configuration instead of once per pair."""
-    P = X[T]
-    c = P.mean(1)
-    r = _norm(P - c[:, None, :]).max(1)
-    nrm = _cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
-    nrm = nrm / np.maximum(_norm(nrm), _TINY)[:, None]
-    return c, r, nrm, _dot(nrm, P[:, 0])
+def _triangle_frames(Xs, T):
+    """Per configuration of ``Xs`` (G, nV, 3) and triangle of ``T``: centroid (G, nT, 3), centroid-ball
+    radius (G, nT), unit normal (G, nT, 3) and plane offset ``<n, v0>`` (G, nT): what
+    :func:`_end_lower_gaps` needs of each triangle, computed once per configuration instead of once per pair."""
+    P = Xs[:, T]
+    c = P.mean(-2)
+    r = _norm(P - c[..., None, :]).max(-1)
+    nrm = _cross(P[..., 1, :] - P[..., 0, :], P[..., 2, :] - P[..., 0, :])
+    nrm = nrm / np.maximum(_norm(nrm), _TINY)[..., None]
+    return c, r, nrm, _dot(nrm, P[..., 0, :])
 
 
 def _hull_gap(P, cp, rp, Q, cq, rq):
@@ -538,176 +547,146 @@ def _side_gap(P, nrm, off):
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
-def _end_lower_gaps(pairs, X, shared, frames):
-    """:func:`_lower_gaps` at a configuration ``X`` (a piece's end) from the triangles' frames
+def _end_lower_gaps(pairs, Xs, shared, frames):
+    """:func:`_lower_gaps` at the configurations ``Xs[p]`` (pieces' ends) from the triangles' frames
     (:func:`_triangle_frames`): the same three bounds (balls, centroid axis, planes), each triangle's
     centroid, radius and plane computed once (they differ from the per-pair values only in rounding;
     any valid lower bound leaves the decisions as they were, see :func:`_lower_gaps`)."""
     c, r, nrm, off = frames
-    i, j = pairs.i, pairs.j
-    A, B = X[pairs.vi], X[pairs.vj]
+    p, i, j = pairs.p, pairs.i, pairs.j
+    A, B = Xs[p[:, None], pairs.vi], Xs[p[:, None], pairs.vj]
     if not shared:
-        return np.maximum(np.maximum(_hull_gap(A, c[i], r[i], B, c[j], r[j]), _side_gap(B, nrm[i], off[i])),
-                          _side_gap(A, nrm[j], off[j]))
+        return np.maximum(np.maximum(_hull_gap(A, c[p, i], r[p, i], B, c[p, j], r[p, j]),
+                                     _side_gap(B, nrm[p, i], off[p, i])), _side_gap(A, nrm[p, j], off[p, j]))
     out = None
     for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
         ce = E.mean(1)
         re = _norm(E - ce[:, None, :]).max(1)
-        g = np.maximum(_hull_gap(E, ce, re, Tt, c[t], r[t]), _side_gap(E, nrm[t], off[t]))
+        g = np.maximum(_hull_gap(E, ce, re, Tt, c[p, t], r[p, t]), _side_gap(E, nrm[p, t], off[p, t]))
         out = g if out is None else np.minimum(out, g)
     return out
 
 
-def _refined_gaps(pairs, X0, X1, s, shared, need, settle=False, lb=None, cache=None):
-    """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower
-    bound.  ``settle``: also make the minimum exact, evaluating the other
-    pairs in the order of their lower bounds until none can beat it.
-    ``lb``: the lower bounds at ``s`` when already computed; ``cache``: an
-    :class:`_EndGaps` (an end of a piece) that supplies exact gaps already
-    computed at bitwise the same vertex coordinates and records the new ones."""
+def _refined_gaps(pairs, X0s, X1s, s, shared, need, lb=None):
+    """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower bound
+    (``lb``: the lower bounds at ``s`` when already computed)."""
     if lb is None:
-        lb = _lower_gaps(pairs, X0, X1, s, shared)
+        lb = _lower_gaps(pairs, X0s, X1s, s, shared)
     m = need(lb)
     out = lb.copy()
-
-    def exact(idx):
-        if cache is None:
-            return _gaps(_subset(pairs, idx), X0, X1, np.asarray(s)[idx], shared)
-        return cache.exact(pairs, idx, lambda sub: _gaps(_subset(pairs, sub), X0, X1, np.asarray(s)[sub], shared))
-
     if m.any():
-        out[m] = exact(np.flatnonzero(m))
-    if settle:
-        rest = np.flatnonzero(~m)
-        rest = rest[np.argsort(out[rest], kind="stable")]
-        best = out[m].min(initial=np.inf)
-        k, size = 0, _SETTLE_CHUNK
-        while k < rest.size:                       # chunks doubling in size: few calls, little waste
-            chunk = rest[k:k + size]
-            chunk = chunk[out[chunk] < best]
-            if not chunk.size:
-                break
-            out[chunk] = exact(chunk)
-            best = min(best, float(out[chunk].min()))
-            k, size = k + size, 2 * size
+        idx = np.flatnonzero(m)
+        out[idx] = _gaps(_subset(pairs, idx), X0s, X1s, np.asarray(s)[idx], shared)
     return out
 
 
-class _EndGaps:
-    """Gaps of triangle pairs at one end of a piece of the motion, handed to the next piece,
-    whose start is the same configuration: ``X(1)`` of a piece is ``X(0)`` of the next (bitwise
-    inside an interval; across positions ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}`` may differ
-    in the last bit, so a pair's value is reused only when its six vertices have bitwise the
-    same coordinates in both: then it is the very number the next piece would compute, the
-    report unchanged).  Two tables: the exact gaps (:func:`_gaps`) and the cheap lower bounds
-    (:func:`_lower_gaps`).  ``exact(pairs, idx, compute)`` / ``lower(pairs, compute)``: the
-    values of ``pairs[idx]`` (all pairs), reused where known and valid, computed (and recorded
-    for the next piece) elsewhere.  Measured (benchmarks/certified_loop.py, tests/test_collisions_speed.py):
-    on row 16d's T-net (92 pieces) and the flex rows (one piece per interval, 98-100 % of the vertices
-    bitwise equal across positions) most values are reused."""
-
-    def __init__(self, n_triangles, X, previous=None):
-        self.nT, self.X = int(n_triangles), X
-        self._frames = None
-        self.tables = {"exact": ([], []), "lower": ([], [])}
-        self.prev = {}
-        if previous is None:
-            return
-        same = None
-        for name, (keys, vals) in previous.tables.items():
-            k = np.concatenate(keys) if keys else np.zeros(0, np.int64)
-            if not k.size:
-                continue
-            if same is None:
-                same = np.all(previous.X == X, axis=1)       # vertices with bitwise the same coordinates
-            order = np.argsort(k, kind="stable")
-            self.prev[name] = (k[order], np.concatenate(vals)[order], same)
-
-    def _values(self, name, pairs, idx, compute):
-        keys = pairs.i[idx].astype(np.int64) * self.nT + pairs.j[idx]
-        out = np.empty(idx.size)
-        known = np.zeros(idx.size, dtype=bool)
-        if name in self.prev:
-            pk, pv, same = self.prev[name]
-            at = np.minimum(np.searchsorted(pk, keys), pk.size - 1)
-            known = (pk[at] == keys) & same[pairs.vi[idx]].all(1) & same[pairs.vj[idx]].all(1)
-            out[known] = pv[at[known]]
-        if not known.all():
-            new = ~known
-            out[new] = compute(idx[new])
-        store_k, store_v = self.tables[name]
-        store_k.append(keys)
-        store_v.append(out)
+def _settle(pairs, exact, out, m, pieces):
+    """Make the minimum of ``out`` exact in each piece of ``pieces`` (bool per piece): its other pairs
+    (``~m``: still lower bounds) evaluated in the order of their lower bounds, in chunks doubling in
+    size from ``_SETTLE_CHUNK``, until none can beat the piece's best (``exact(idx)``: the exact gaps).  Every piece goes through the
+    chunks it would alone (the same evaluated pairs); all pieces' chunks of a round in one call."""
+    p = pairs.p
+    best = np.full(pieces.size, np.inf)
+    np.minimum.at(best, p[m], out[m])
+    rest = np.flatnonzero(~m & pieces[p])
+    if not rest.size:
         return out
-
-    def exact(self, pairs, idx, compute):
-        return self._values("exact", pairs, idx, compute)
-
-    def lower(self, pairs, compute):
-        return self._values("lower", pairs, np.arange(pairs.i.size), compute)
-
-    def frames(self, T):
-        """The triangles' frames at this end (:func:`_triangle_frames`), computed once."""
-        if self._frames is None:
-            self._frames = _triangle_frames(self.X, T)
-        return self._frames
+    rest = rest[np.lexsort((out[rest], p[rest]))]           # per piece, by lower bound (stable: by index)
+    pr = p[rest]
+    start = np.searchsorted(pr, np.arange(pieces.size))
+    rank = np.arange(rest.size) - start[pr]
+    active = pieces.copy()
+    k, size = 0, _SETTLE_CHUNK
+    while active.any():
+        inchunk = active[pr] & (rank >= k) & (rank < k + size)
+        chunk = rest[inchunk]
+        chunk = chunk[out[chunk] < best[p[chunk]]]
+        has = np.zeros(pieces.size, dtype=bool)
+        has[p[chunk]] = True
+        active &= has                                        # a piece with nothing to evaluate is settled
+        if not chunk.size:
+            break
+        out[chunk] = exact(chunk)
+        np.minimum.at(best, p[chunk], out[chunk])
+        k, size = k + size, 2 * size
+        active &= np.bincount(pr, minlength=pieces.size) > k  # pieces whose pairs are all seen are settled
+    return out
 
 
 def _subset(pairs, m):
-    return _Pairs(pairs.i[m], pairs.j[m], pairs.vi[m], pairs.vj[m])
+    return _Pairs(pairs.i[m], pairs.j[m], pairs.vi[m], pairs.vj[m], pairs.p[m])
 
 
 # ----------------------------------------------------------------------------- along the motion
 
-def _lipschitz(pairs, D):
+
+def _lipschitz(pairs, Ds):
     """Bound on |d gap / ds| of each pair: the largest relative displacement
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
-    ``sum_ab alpha_a beta_b (D_a - D_b)``)."""
-    return _norm(D[pairs.vi][:, :, None] - D[pairs.vj][:, None, :]).max((1, 2))
+    ``sum_ab alpha_a beta_b (D_a - D_b)``); ``Ds[p]`` the displacement of the pair's piece."""
+    p = pairs.p[:, None]
+    return _norm(Ds[p, pairs.vi][:, :, None] - Ds[p, pairs.vj][:, None, :]).max((1, 2))
 
 
-def _first_contact(pairs, shared, X0, X1, g0, g1, L, tol):
-    """Earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
+class _Best:
+    """The earliest contact ``(s, m, gap)`` found so far in each piece of a group (``m`` the pair's
+    index within its piece's class, -1: none): an offer replaces it only at a strictly smaller ``s``;
+    among one offer's entries of a piece the smallest ``s``, then the smallest ``m``, competes."""
+
+    def __init__(self, n_pieces, p, off):
+        self.s = np.full(n_pieces, np.inf)
+        self.m = np.full(n_pieces, -1)
+        self.g = np.full(n_pieces, np.nan)
+        self.p, self.off = p, off
+
+    def offer(self, s, idx, g):
+        if not s.size:
+            return
+        p = self.p[idx]
+        order = np.lexsort((idx, s, p))
+        ps = p[order]
+        k = order[np.flatnonzero(np.r_[True, ps[1:] != ps[:-1]])]     # each piece's earliest entry
+        pk = p[k]
+        better = s[k] < self.s[pk]
+        k, pk = k[better], pk[better]
+        self.s[pk], self.m[pk], self.g[pk] = s[k], idx[k] - self.off[pk], g[k]
+
+
+def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best):
+    """Per piece the earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
     ``tol`` along the interpolated motion, by the Lipschitz bisection of the
-    module docstring; ``None`` when every pair is proved apart.  ``g0``, ``g1``
-    may be lower bounds where they exceed ``tol``; midpoints are evaluated
-    exactly only where the cheap bounds of :func:`_lower_gaps` do not decide."""
-    best = [np.inf, -1, np.nan]
-
-    def offer(s, m, g):
-        if s.size:
-            k = int(np.lexsort((m, s))[0])
-            if s[k] < best[0]:
-                best[:] = [float(s[k]), int(m[k]), float(g[k])]
-
+    module docstring, into ``best`` (:class:`_Best`; ``m = -1``: every pair proved apart).  ``g0``,
+    ``g1`` may be lower bounds where they exceed ``tol``; midpoints are evaluated exactly only where
+    the cheap bounds of :func:`_lower_gaps` do not decide.  All pieces of a group in one loop: each
+    piece's intervals are those of its own bisection (the tests are elementwise, the pruning by its
+    own best), so every piece's answer is the one it would get alone."""
+    p = pairs.p
     h = g0 <= tol
-    offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
-    if best[1] >= 0:
-        return tuple(best)
-    h = g1 <= tol
-    offer(np.ones(int(h.sum())), np.flatnonzero(h), g1[h])
-    idx = np.arange(g0.size)
-    s0, s1, a, b = np.zeros(g0.size), np.ones(g0.size), g0, g1
+    best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
+    live = best.m < 0                          # a piece with a contact at its start is done
+    h = (g1 <= tol) & live[p]
+    best.offer(np.ones(int(h.sum())), np.flatnonzero(h), g1[h])
+    idx = np.flatnonzero(live[p])
+    s0, s1, a, b = np.zeros(idx.size), np.ones(idx.size), g0[idx], g1[idx]
     while idx.size:
         w = s1 - s0
-        keep = (a + b - L[idx] * w <= 2 * tol) & (s0 < best[0])
+        keep = (a + b - L[idx] * w <= 2 * tol) & (s0 < best.s[p[idx]])
         idx, s0, s1, a, b, w = idx[keep], s0[keep], s1[keep], a[keep], b[keep], w[keep]
         tiny = L[idx] * w <= tol
-        offer(s0[tiny], idx[tiny], np.minimum(a, b)[tiny])
+        best.offer(s0[tiny], idx[tiny], np.minimum(a, b)[tiny])
         idx, s0, s1, a, b = idx[~tiny], s0[~tiny], s1[~tiny], a[~tiny], b[~tiny]
         if not idx.size:
             break
         mid = 0.5 * (s0 + s1)
         half = L[idx] * (s1 - s0) / 2
-        gm = _refined_gaps(_subset(pairs, idx), X0, X1, mid, shared,
+        gm = _refined_gaps(_subset(pairs, idx), X0s, X1s, mid, shared,
                            lambda lb: (lb <= tol) | (a + lb - half <= 2 * tol) | (lb + b - half <= 2 * tol))
         h = gm <= tol
-        offer(mid[h], idx[h], gm[h])
+        best.offer(mid[h], idx[h], gm[h])
         idx = np.concatenate([idx, idx])
         s0, s1 = np.concatenate([s0, mid]), np.concatenate([mid, s1])
         a, b = np.concatenate([a, gm]), np.concatenate([gm, b])
-    return tuple(best) if best[1] >= 0 else None
 
 
 # Bernstein coefficients on [0, 1] of the cubic through its values at s = 0, 1/3, 2/3, 1
@@ -716,33 +695,51 @@ _VALUES_TO_BERNSTEIN = np.array([[1.0, 0.0, 0.0, 0.0], [-5 / 6, 3.0, -3 / 2, 1 /
 # power coefficients a0..a3 of the cubic from the same values
 _VALUES_TO_POWER = np.linalg.inv(np.vander(np.array([0.0, 1 / 3, 2 / 3, 1.0]), 4, increasing=True))
 
-
-def _hinge_volume(X0, X1, U, W, C, D, s):
-    """Signed volumes det[w - u, c - u, d - u] at parameters s (k,): (k, nH)."""
-    s = np.asarray(s, dtype=np.float64)[:, None, None]
-    P = [(1 - s) * X0[v][None] + s * X1[v][None] for v in (U, W, C, D)]
+def _hinge_volume(X0s, X1s, U, W, C, D, s):
+    """Signed volumes det[w - u, c - u, d - u] at parameters s (k,) of the pieces ``X0s[p]`` -> ``X1s[p]``
+    (``(G, nV, 3)``): (k, G, nH)."""
+    s = np.asarray(s, dtype=np.float64)[:, None, None, None]
+    P = [(1 - s) * X0s[:, v][None] + s * X1s[:, v][None] for v in (U, W, C, D)]
     return _orient(P[0], P[1], P[2], P[3])
 
 
-def _hinge_first(hinge, X0, X1, tol, scale):
-    """Hinges along the interval (module docstring): ``(event or None, cubics
-    solved)`` with event ``(s, m, gap, through)``; ``through``: a coplanar
-    moment with the faces on one side (they fold shut or through), else
-    folded shut within ``tol`` at an end of the interval."""
+def _hinge_firsts(hinge, X0s, X1s, tol, scale):
+    """Hinges along each piece ``X0s[p]`` -> ``X1s[p]`` of a group (module docstring): per piece
+    ``(event or None, cubics solved)`` with event ``(s, m, gap, through)``; ``through``: a coplanar
+    moment with the faces on one side (they fold shut or through), else folded shut within ``tol`` at
+    an end of the piece.  The angles at the ends and the volumes of all pieces in one call each
+    (elementwise); each piece's cubic from its own (4, nH) values, as the one-piece check computed it."""
     hi, hj, U, W, C, D = hinge
+    G = X0s.shape[0]
     if U.size == 0:
-        return None, 0
-    events = []
+        return [(None, 0)] * G
+    ends = []
     for s in (0.0, 1.0):
-        X = X0 + s * (X1 - X0)
-        th, hh = _hinge_angle(X[U], X[W], X[C], X[D])
-        m = np.flatnonzero(np.abs(th) * hh <= tol)
+        X = X0s + s * (X1s - X0s)
+        th, hh = _hinge_angle(X[:, U], X[:, W], X[:, C], X[:, D])
+        ends.append((s, th, hh, np.abs(th) * hh <= tol))
+    vals = _hinge_volume(X0s, X1s, U, W, C, D, [0.0, 1 / 3, 2 / 3, 1.0])     # (4, G, nH)
+    return [_hinge_piece(hinge, X0s[q], X1s[q], [(s, th[q], hh[q], c[q]) for s, th, hh, c in ends],
+                         np.ascontiguousarray(vals[:, q]), tol, scale) for q in range(G)]
+
+
+def _hinge_first(hinge, X0, X1, tol, scale):
+    """:func:`_hinge_firsts` of the one piece ``X0`` -> ``X1``: ``(event or None, cubics solved)``."""
+    return _hinge_firsts(hinge, X0[None], X1[None], tol, scale)[0]
+
+
+def _hinge_piece(hinge, X0, X1, ends, vals, tol, scale):
+    """:func:`_hinge_firsts` of one piece from its hinge angles at the ends and volumes ``vals`` (4, nH)."""
+    hi, hj, U, W, C, D = hinge
+    events = []
+    for s, th, hh, close in ends:
+        m = np.flatnonzero(close)
         events += [(s, int(k), float(np.abs(th[k]) * hh[k]), False) for k in m[:1]]
-    vals = _hinge_volume(X0, X1, U, W, C, D, [0.0, 1 / 3, 2 / 3, 1.0])     # (4, nH)
     bern = _VALUES_TO_BERNSTEIN @ vals
     flat = np.abs(bern).max(0) <= FLAT_CUBIC * scale ** 3
     cand = np.flatnonzero(~flat & ~((bern > 0).all(0) | (bern < 0).all(0)))
-    power = _VALUES_TO_POWER @ vals[:, cand]
+    if cand.size:
+        power = _VALUES_TO_POWER @ vals[:, cand]
     for n, k in enumerate(cand):
         a = power[:, n]
         lead = np.flatnonzero(np.abs(a[::-1]) > _DEGREE_DROP * np.abs(a).max())
@@ -778,65 +775,219 @@ def _static_summary(far, one, g0, X0, hinge, scale):
     return gmin / scale, pair, tmin, hm
 
 
-def _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap_from=np.inf, start=None,
-              ends_at=(True, True)):
-    """Earliest contact on the motion from X0 (position k) to X1, and the
-    static summary at X0 (and X1).  Returns (event or None, summaries, info, end):
-    ``start`` / ``end`` the :class:`_EndGaps` at X0 (from the previous piece) and at X1.
-    ``ends_at``: whether X0 / X1 are positions of the sequence.  Only there is the summary
-    (closest approach) reported, so only there is the minimum gap settled exactly; a piece's
-    inner end needs exact gaps only where the bisection uses them (the settled extra values
-    belong to pairs the first test of :func:`_first_contact` drops either way: their lower
-    bounds already prove them apart)."""
+def _broad(X0, X1, T, tface, tol):
+    """Broad phase of one piece: the candidate pairs of boxes swept over it, split into classes
+    (:func:`_classify`)."""
     lo = np.minimum(X0[T].min(1), X1[T].min(1)) - tol
     hi = np.maximum(X0[T].max(1), X1[T].max(1)) + tol
     i, j = _box_pairs(lo, hi)
-    far, one, three = _classify(i, j, T, tface)
-    D = X1 - X0
-    events = []
-    if three[0].size:
-        events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
-    ends = []
-    nT = T.shape[0]
-    c0 = _EndGaps(nT, X0, start) if moving else None
-    c1 = _EndGaps(nT, X1) if moving else None
-    for cls, shared in ((far, False), (one, True)):
-        n = cls.i.size
-        L = _lipschitz(cls, D)
-        if moving:
-            lb0 = c0.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X0, shared, c0.frames(T)))
-            lb1 = c1.lower(cls, lambda sub: _end_lower_gaps(_subset(cls, sub), X1, shared, c1.frames(T)))
+    return _classify(i, j, T, tface)
+
+
+def _concat(parts):
+    """One :class:`_Pairs` of the pieces' pairs, piece after piece (``p``: the piece), and each
+    piece's first index (``off``, with the total at the end)."""
+    sizes = [x.i.size for x in parts]
+    off = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    cat = _Pairs(*(np.concatenate([getattr(x, f) for x in parts]) for f in ("i", "j", "vi", "vj")),
+                 np.repeat(np.arange(len(parts)), sizes))
+    return cat, off
+
+
+def _end_gaps(exact, lb, undecided, tol, settle):
+    """Gaps at the pieces' end (s = 0 or 1) and the mask of the exact ones: exact (``exact(idx)``) where
+    the lower bound ``lb`` is within ``tol`` or does not prove the piece apart (``undecided``), else the
+    bound; the minimum made exact in the pieces whose end is a position of the sequence (``settle``,
+    :func:`_settle`)."""
+    m = (lb <= tol) | undecided
+    out = lb.copy()
+    done = np.zeros(lb.size, dtype=bool)
+
+    def evaluate(idx):
+        done[idx] = True
+        return exact(idx)
+
+    if m.any():
+        idx = np.flatnonzero(m)
+        out[idx] = evaluate(idx)
+    if settle.any():
+        out = _settle(exact.pairs, evaluate, out, m, settle)
+    return out, done
+
+
+class _Exact:
+    """``exact(idx)``: the exact gaps of ``pairs[idx]`` at the end ``s`` of their pieces; where a value at
+    bitwise the same six vertex coordinates is known (``known``: a :class:`_Carry` lookup, the previous
+    piece's end being this piece's start), it is taken instead of computed again (the very number)."""
+
+    def __init__(self, pairs, X0s, X1s, s, shared, known=None):
+        self.pairs, self.X0s, self.X1s, self.s, self.shared, self.known = pairs, X0s, X1s, float(s), shared, known
+
+    def __call__(self, idx):
+        out = np.empty(idx.size)
+        have = np.zeros(idx.size, dtype=bool)
+        if self.known is not None:
+            out, have = self.known(idx)
+        new = np.flatnonzero(~have)
+        if new.size:
+            out[new] = _gaps(_subset(self.pairs, idx[new]), self.X0s, self.X1s, np.full(new.size, self.s),
+                             self.shared)
+        return out
+
+
+class _Carry:
+    """Values at the pieces' ends (s = 1) of one class, looked up at the next pieces' starts (s = 0): the end
+    of piece q is the start of piece q + 1 (bitwise inside an interval; across positions
+    ``P_k + 1 (P_{k+1} - P_k)`` and ``P_{k+1}`` may differ in the last bit, so a pair's value is taken only
+    when its six vertices have bitwise the same coordinates in both: then it is the very number the start
+    would compute).  Entries are keyed ``(q + 1) nT^2 + i nT + j`` (``q = -1``: the last piece of the previous
+    group, ``prev``)."""
+
+    def __init__(self, nT, prev_X, prev, X0s, X1s):
+        self.nT2 = np.int64(nT) * nT
+        self.nT = nT
+        G = X0s.shape[0]
+        src = np.concatenate([prev_X[None] if prev_X is not None else np.full((1,) + X0s.shape[1:], np.nan),
+                              X1s[:-1]])
+        self.same = np.all(src == X0s, axis=-1)                     # (G, nV): vertices equal to the source's
+        self.tables = {} if prev is None else {k: v for k, v in prev.items()}
+        self.G = G
+
+    def key(self, pairs, idx, shift):
+        return (pairs.p[idx].astype(np.int64) + shift) * self.nT2 + pairs.i[idx].astype(np.int64) * self.nT \
+            + pairs.j[idx]
+
+    def add(self, name, pairs, idx, vals):
+        k = self.key(pairs, idx, 1)
+        old = self.tables.get(name)
+        if old is not None:
+            k, vals = np.concatenate([old[0], k]), np.concatenate([old[1], vals])
+        o = np.argsort(k, kind="stable")
+        self.tables[name] = (k[o], vals[o])
+
+    def lookup(self, name, pairs, idx):
+        out, known = np.empty(idx.size), np.zeros(idx.size, dtype=bool)
+        tab = self.tables.get(name)
+        if tab is None or not tab[0].size or not idx.size:
+            return out, known
+        keys = self.key(pairs, idx, 0)
+        tk, tv = tab
+        at = np.minimum(np.searchsorted(tk, keys), tk.size - 1)
+        p = pairs.p[idx][:, None]
+        known = (tk[at] == keys) & self.same[p, pairs.vi[idx]].all(1) & self.same[p, pairs.vj[idx]].all(1)
+        out[known] = tv[at[known]]
+        return out, known
+
+    def last(self, pairs):
+        """The entries of the group's last piece, re-keyed for the next group's first piece."""
+        out = {}
+        for name, (k, v) in self.tables.items():
+            m = k // self.nT2 == self.G
+            out[name] = (k[m] - self.G * self.nT2, v[m])
+        return out
+
+
+def _group(items, T, tface, hinge, tol, scale, carry=None):
+    """Earliest contact and the static summaries of each piece of a group (consecutive pieces, all moving
+    or all static): ``items`` = ``(X0, X1, moving, snap, ends_at, (far, one, three))`` per piece (the
+    piece from X0 to X1, ``snap`` the parameter from which a contact counts as at the next position,
+    ``ends_at`` whether X0 / X1 are positions of the sequence).  Returns per piece ``(event or None,
+    [summary at X0 or None, summary at X1 or None], (pairs tested, hinge cubics solved))`` and the carry for
+    the next group (the last end and its values, :class:`_Carry`; None when static).  The pieces'
+    pairs go through every stage together (one numpy call per stage for the group, not per piece);
+    each piece's numbers are those of its own check (elementwise formulas, per-piece pruning, settling
+    and first contacts)."""
+    G = len(items)
+    moving = items[0][2]
+    X0s = np.stack([it[0] for it in items])
+    X1s = np.stack([it[1] for it in items])
+    at0 = np.array([it[4][0] for it in items])
+    at1 = np.array([it[4][1] for it in items]) & moving
+    fr0 = _triangle_frames(X0s, T)
+    fr1 = _triangle_frames(X1s, T) if moving else fr0
+    Ds = X1s - X0s
+    hinges = _hinge_firsts(hinge, X0s, X1s if moving else X0s, tol, scale)
+    per_class, carry_out = [], []
+    for c, shared in ((0, False), (1, True)):
+        cls, off = _concat([it[5][c] for it in items])
+        L = _lipschitz(cls, Ds)
+        if not moving:
+            lb0 = _end_lower_gaps(cls, X0s, shared, fr0)
+            g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared), lb0, lb0 + lb0 - L <= 2 * tol, tol, at0)
+            g1 = g0
         else:
-            lb0 = _end_lower_gaps(cls, X0, shared, _triangle_frames(X0, T))
-            lb1 = lb0
-        undecided = lb0 + lb1 - L <= 2 * tol
-        g0 = _refined_gaps(cls, X0, X1, np.zeros(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=ends_at[0], lb=lb0, cache=c0)
-        g1 = _refined_gaps(cls, X0, X1, np.ones(n), shared, lambda lb: (lb <= tol) | undecided,
-                           settle=ends_at[1], lb=lb1, cache=c1) if moving else g0
-        ends.append((g0, g1))
+            cy = _Carry(T.shape[0], None if carry is None else carry[0], None if carry is None else carry[1][c],
+                        X0s, X1s)
+            lb1 = _end_lower_gaps(cls, X1s, shared, fr1)
+            everyone = np.arange(cls.i.size)
+            lb0, known = cy.lookup("lower", cls, everyone)
+            rest = np.flatnonzero(~known)
+            if rest.size:
+                lb0[rest] = _end_lower_gaps(_subset(cls, rest), X0s, shared, fr0)
+            undecided = lb0 + lb1 - L <= 2 * tol
+            g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at1)
+            cy.add("lower", cls, everyone, lb1)
+            cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
+            g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared, lambda idx: cy.lookup("exact", cls, idx)),
+                              lb0, undecided, tol, at0)
+            carry_out.append(cy.last(cls))
+        best = _Best(G, cls.p, off)
         if moving:
-            ev = _first_contact(cls, shared, X0, X1, g0, g1, L, tol)
+            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best)
         else:
-            h = np.flatnonzero(g0 <= tol)
-            ev = (0.0, int(h[0]), float(g0[h[0]])) if h.size else None
-        if ev is not None:
-            events.append((ev[0], "faces meet", int(cls.i[ev[1]]), int(cls.j[ev[1]]), None, ev[2]))
-    hev, ncub = _hinge_first(hinge, X0, X1 if moving else X0, tol, scale)
-    if hev is not None:
-        m = hev[1]
-        inside = hev[3] and 0.0 < hev[0] < min(1.0, snap_from)     # a coplanar moment strictly between positions
-        kind = "hinge folds through" if inside else "folded onto each other"
-        events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
-                       hev[2]))
-    # earliest first (a contact within the snap of the next position counts as at it); at equal parameters a
-    # hinge (it names the edge) before other pairs
-    events = [(1.0 if e[0] >= snap_from else e[0],) + tuple(e[1:]) for e in events]
-    first = min(events, key=lambda e: (e[0], e[4] is None, e[2], e[3])) if events else None
-    summaries = [_static_summary(far, one, [g[0] for g in ends], X0, hinge, 1.0)]
-    if moving:
-        summaries.append(_static_summary(far, one, [g[1] for g in ends], X1, hinge, 1.0))
-    return first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub), c1
+            h = g0 <= tol
+            best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
+        per_class.append((off, g0, g1, best))
+    out = []
+    for q, (X0, X1, _, snap, ends, (far, one, three)) in enumerate(items):
+        events = []
+        if three[0].size:
+            events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
+        for cls, (off, g0, g1, best) in zip((far, one), per_class):
+            if best.m[q] >= 0:
+                m = int(best.m[q])
+                events.append((float(best.s[q]), "faces meet", int(cls.i[m]), int(cls.j[m]), None,
+                               float(best.g[q])))
+        hev, ncub = hinges[q]
+        if hev is not None:
+            m = hev[1]
+            inside = hev[3] and 0.0 < hev[0] < min(1.0, snap)    # a coplanar moment strictly between positions
+            kind = "hinge folds through" if inside else "folded onto each other"
+            events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
+                           hev[2]))
+        # earliest first (a contact within the snap of the next position counts as at it); at equal parameters
+        # a hinge (it names the edge) before other pairs
+        events = [(1.0 if e[0] >= snap else e[0],) + tuple(e[1:]) for e in events]
+        first = min(events, key=lambda e: (e[0], e[4] is None, e[2], e[3])) if events else None
+        summaries = [_piece_summary(far, one, per_class, q, col, X, hinge) if flag else None
+                     for X, col, flag in ((X0, 1, ends[0]), (X1, 2, moving and ends[1]))]
+        out.append((first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub)))
+    return out, ((X1s[-1], carry_out) if moving else None)
+
+
+def _piece_summary(far, one, per_class, q, col, X, hinge):
+    """:func:`_static_summary` of piece ``q`` of a group at its start (``col`` 1) or end (2)."""
+    return _static_summary(far, one, [pc[col][pc[0][q]:pc[0][q + 1]] for pc in per_class], X, hinge, 1.0)
+
+
+def _checked_pieces(steps, T, tface, hinge, tol, scale):
+    """``(step, piece result)`` of every piece in order (:func:`_group`'s results), the pieces checked in
+    groups of consecutive ones: the first group is one piece (a contact at the first position, e.g. a
+    fitted net that intersects itself, costs one piece), each next group takes pieces until it holds at
+    least twice the previous budget of candidate pairs (``_GROUP_PAIRS`` at most).  A generator: the
+    caller stops at the first contact, and the pieces after that group are never checked."""
+    budget, group, npairs, carry = 1, [], 0, None
+    for n, st in enumerate(steps):
+        k, sa, sb, X0, X1, moving = st
+        snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
+        broad = _broad(X0, X1, T, tface, tol)
+        group.append((st, (X0, X1, moving, snap, (sa == 0, sb == 1), broad)))
+        npairs += broad[0].i.size + broad[1].i.size
+        if npairs >= budget or n == len(steps) - 1:
+            res, carry = _group([g[1] for g in group], T, tface, hinge, tol, scale, carry)
+            yield from zip([g[0] for g in group], res)
+            budget = min(max(2 * budget, 2 * npairs), _GROUP_PAIRS)
+            group, npairs = [], 0
 
 
 def _pieces(P, step):
@@ -881,16 +1032,14 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
     n_pairs, n_cubics = 0, 0
-    end = None          # exact gaps at the end of the previous piece (_EndGaps), the start of this one
-    for k, sa, sb, X0, X1, moving in steps:
-        snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
-        ev, summaries, (npairs, ncub), end = _interval(k, X0, X1, T, tface, hinge, tol, scale, moving, snap, end,
-                                                       ends_at=(sa == 0, sb == 1))
+    for (k, sa, sb, X0, X1, moving), (ev, summaries, (npairs, ncub)) in _checked_pieces(steps, T, tface, hinge,
+                                                                                       tol, scale):
         n_pairs += npairs
         n_cubics += ncub
-        for pos, (g, pair, th, hm) in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):
-            if pos is None:
+        for pos, summ in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):
+            if pos is None or summ is None:
                 continue
+            g, pair, th, hm = summ
             if g / scale < closest["gap"]:
                 closest = dict(gap=g / scale, position=pos,
                                faces=None if pair is None else (int(tface[pair[0]]), int(tface[pair[1]])))

@@ -124,11 +124,12 @@ def test_table1_final_sequences_same_report():
 # ----------------------------------------------------------------------------- loop7: sharper lower bounds
 
 def _pairs_of(n, rng, shared):
+    """n random pairs, all of piece 0 of a group (coll9: the helpers take a group's configurations (G, nV, 3))."""
     from algebra.collisions import _Pairs
     vi = rng.permutation(6 * n).reshape(n, 6)
     if shared:
         vi[:, 3] = vi[:, 0]                       # triangle j starts with the shared vertex of i
-    return _Pairs(np.arange(n), np.arange(n) + n, vi[:, :3], vi[:, 3:])
+    return _Pairs(np.arange(n), np.arange(n) + n, vi[:, :3], vi[:, 3:], np.zeros(n, dtype=np.int64))
 
 
 @pytest.mark.parametrize("shared", [False, True])
@@ -149,22 +150,22 @@ def test_lower_bounds_never_exceed_the_exact_gaps(shared):
     u = (ci - cj) / np.linalg.norm(ci - cj, axis=1, keepdims=True)
     if not shared:
         for _ in range(25):
-            g = _gaps(pairs, Y, Y, np.zeros(n), shared)
+            g = _gaps(pairs, Y[None], Y[None], np.zeros(n), shared)
             Y[pairs.vj.ravel()] += np.repeat(g[:, None] * u, 3, 0)
     cases.append(Y)
     for Z in cases:
         Z1 = Z + rng.normal(scale=0.3, size=Z.shape)
         for s in (rng.uniform(size=n), np.zeros(n)):          # along a motion, and at the position
-            lb = _lower_gaps(pairs, Z, Z1, s, shared)
-            ex = _gaps(pairs, Z, Z1, s, shared)
+            lb = _lower_gaps(pairs, Z[None], Z1[None], s, shared)
+            ex = _gaps(pairs, Z[None], Z1[None], s, shared)
             assert np.all(lb <= ex + 1e-12 * (1 + np.abs(ex))), float((lb - ex).max())
         # at a piece's end, from the triangles' frames
         T = np.concatenate([pairs.vi, pairs.vj])
-        lb = _end_lower_gaps(pairs, Z, shared, _triangle_frames(Z, T))
-        ex = _gaps(pairs, Z, Z, np.zeros(n), shared)
+        lb = _end_lower_gaps(pairs, Z[None], shared, _triangle_frames(Z[None], T))
+        ex = _gaps(pairs, Z[None], Z[None], np.zeros(n), shared)
         assert np.all(lb <= ex + 1e-12 * (1 + np.abs(ex))), float((lb - ex).max())
         assert np.any(lb > 0)                                     # the bound decides something
-    ex = _gaps(pairs, Y, Y, np.zeros(n), shared)
+    ex = _gaps(pairs, Y[None], Y[None], np.zeros(n), shared)
     assert shared or np.median(ex) < 1e-6                    # the touching case does touch
 
 

@@ -138,6 +138,7 @@ _ORIENT_ROUNDING = 16.0  # orient3d's rounding error bound in units of eps |b-a|
 _PARALLEL = 1e-14     # relative |d1 x d2|^2 below which two segments count as parallel
 _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
+_SWEEP_ROUNDING = 64.0    # rounding margin of _axis_separation, in units of eps x the largest coordinate
 _GROUP_PAIRS = 4096       # candidate pairs of consecutive pieces checked together (at most; _checked_pieces)
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
@@ -567,6 +568,31 @@ def _end_lower_gaps(pairs, Xs, shared, frames):
     return out
 
 
+def _axis_separation(P0, P1, Q0, Q1):
+    """A lower bound of the distance between the convex hulls of point sets P (M, k, 3) and Q (M, l, 3)
+    over a whole piece of the motion, every point moving linearly from ``P0`` to ``P1`` (``Q0`` to ``Q1``):
+    their separation along one fixed unit axis ``u`` (from P's centroid to Q's, at the piece's middle).
+    ``min_q <q(s), u> - max_p <p(s), u>`` is a minimum of functions linear in ``s`` minus a maximum of such,
+    concave in ``s``, so its least value over ``[0, 1]`` is at an end; projecting onto a line does not
+    increase distances, so it bounds the distance at every ``s`` of the piece."""
+    u = (Q0.mean(1) + Q1.mean(1)) - (P0.mean(1) + P1.mean(1))
+    u = u / np.maximum(_norm(u), _TINY)[:, None]
+    sep = [np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+           for P, Q in ((P0, Q0), (P1, Q1))]
+    return np.minimum(sep[0], sep[1])
+
+
+def _swept_apart(pairs, X0s, X1s, shared, threshold):
+    """Pairs proved farther apart than ``threshold`` over their whole piece (:func:`_axis_separation`; for a
+    pair sharing a vertex, each one's opposite edge against the other triangle, as :func:`_vertex_gap`)."""
+    p = pairs.p[:, None]
+    A0, A1, B0, B1 = X0s[p, pairs.vi], X1s[p, pairs.vi], X0s[p, pairs.vj], X1s[p, pairs.vj]
+    if not shared:
+        return _axis_separation(A0, A1, B0, B1) > threshold
+    return ((_axis_separation(A0[:, 1:], A1[:, 1:], B0, B1) > threshold)
+            & (_axis_separation(B0[:, 1:], B1[:, 1:], A0, A1) > threshold))
+
+
 def _refined_gaps(pairs, X0s, X1s, s, shared, need, lb=None):
     """Gaps at ``s``: exact where ``need(lower_bound)`` holds, else the lower bound
     (``lb``: the lower bounds at ``s`` when already computed)."""
@@ -653,7 +679,7 @@ class _Best:
         self.s[pk], self.m[pk], self.g[pk] = s[k], idx[k] - self.off[pk], g[k]
 
 
-def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best):
+def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart):
     """Per piece the earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
     ``tol`` along the interpolated motion, by the Lipschitz bisection of the
     module docstring, into ``best`` (:class:`_Best`; ``m = -1``: every pair proved apart).  ``g0``,
@@ -667,7 +693,7 @@ def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best):
     live = best.m < 0                          # a piece with a contact at its start is done
     h = (g1 <= tol) & live[p]
     best.offer(np.ones(int(h.sum())), np.flatnonzero(h), g1[h])
-    idx = np.flatnonzero(live[p])
+    idx = np.flatnonzero(live[p] & ~apart)
     s0, s1, a, b = np.zeros(idx.size), np.ones(idx.size), g0[idx], g1[idx]
     while idx.size:
         w = s1 - s0
@@ -906,6 +932,7 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
     fr0 = _triangle_frames(X0s, T)
     fr1 = _triangle_frames(X1s, T) if moving else fr0
     Ds = X1s - X0s
+    margin = _SWEEP_ROUNDING * _EPS * max(float(np.abs(X0s).max(initial=0.0)), float(np.abs(X1s).max(initial=0.0)))
     hinges = _hinge_firsts(hinge, X0s, X1s if moving else X0s, tol, scale)
     per_class, carry_out = [], []
     for c, shared in ((0, False), (1, True)):
@@ -925,6 +952,11 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
             if rest.size:
                 lb0[rest] = _end_lower_gaps(_subset(cls, rest), X0s, shared, fr0)
             undecided = lb0 + lb1 - L <= 2 * tol
+            apart = np.zeros(cls.i.size, dtype=bool)
+            u = np.flatnonzero(undecided)
+            if u.size:      # a contact needs a gap <= 1.5 tol somewhere in the piece: pairs proved above that
+                apart[u] = _swept_apart(_subset(cls, u), X0s, X1s, shared, 2 * tol + margin)   # leave the test
+            undecided &= ~apart
             g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at1)
             cy.add("lower", cls, everyone, lb1)
             cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
@@ -933,7 +965,7 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
             carry_out.append(cy.last(cls))
         best = _Best(G, cls.p, off)
         if moving:
-            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best)
+            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart)
         else:
             h = g0 <= tol
             best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
@@ -986,7 +1018,7 @@ def _checked_pieces(steps, T, tface, hinge, tol, scale):
         if npairs >= budget or n == len(steps) - 1:
             res, carry = _group([g[1] for g in group], T, tface, hinge, tol, scale, carry)
             yield from zip([g[0] for g in group], res)
-            budget = min(max(2 * budget, 2 * npairs), _GROUP_PAIRS)
+            budget = _GROUP_PAIRS
             group, npairs = [], 0
 
 

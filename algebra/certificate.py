@@ -441,6 +441,21 @@ def _setup(positions, faces, grid_shape, velocities, accelerations, opts) -> Flo
     return FloatInput(P, F, grid_shape, sub, iso, plan, faces_kind, order, order_note)
 
 
+
+def certificate_setup(positions, faces, grid_shape=None, *, iso_tol: float = DEFAULT_ISO_TOL,
+                      planar_tol: float = DEFAULT_PLANAR_TOL, velocities=None, accelerations=None) -> FloatInput:
+    """The certificate's setup stage alone (coll9): the checked input, its 3x3 submeshes (Prop. 2.2),
+    isometry errors (Table 1), face planarity and kind (Table 2) and the certified infinitesimal order
+    of the samples (15) -- exactly what :func:`certify_sequence` computes first with the same
+    ``iso_tol`` / ``planar_tol`` (the same function, :func:`_setup`).  For callers that need the face
+    kind and the order before certifying (qmm.pipelines.certified's count first: Theorem 3.2's count
+    ``samples_required(faces_kind, order)``) without re-deriving them.  Bad input: one-line
+    :class:`AlgebraInputError`, as :func:`certify_sequence`."""
+    _check_options(DEFAULT_TOL, iso_tol, planar_tol, None, None)
+    opts = CertifyOptions(iso_tol=iso_tol, planar_tol=planar_tol)
+    with np.errstate(all="ignore"):
+        return _setup(positions, faces, grid_shape, velocities, accelerations, opts)
+
 # --------------------------------------------------------------------------- stage 2: coefficients
 @dataclass(frozen=True)
 class _Coefficients:

@@ -231,30 +231,25 @@ def certified_sequence(seq, options: PipelineOptions = PIPELINE_OPTIONS, *, refe
 def _count_first(loop, seq, ref):
     """``(seq, reference)`` densified and polished to Theorem 3.2's count before the first
     certificate (``PipelineOptions.count_first``): ``samples_required(faces, order, generic=True)``
-    for the face kind (planarity of every position at the certificate's ``DEFAULT_PLANAR_TOL``)
-    and the infinitesimal order (algebra.derivatives.infinitesimal_order at ``iso_tol``) that the
-    certificate's setup stage finds -- the count :func:`assess` asks for when every sample of a
+    for the face kind and the infinitesimal order of the certificate's own setup stage
+    (``algebra.certificate.certificate_setup`` at ``iso_tol`` and the default planarity tolerance, the
+    function ``certify_sequence`` runs first) -- the count :func:`assess` asks for when every sample of a
     generic submesh is good.  Unchanged when already at the count, above ``max_positions``, for an
     irregular mesh or one without a 3x3 submesh.  The densify and its reason go into the notes."""
-    from algebra.derivatives import infinitesimal_order
+    from algebra.certificate import certificate_setup
     from algebra.errors import AlgebraInputError
-    from algebra.isometry import face_planarity
-    from algebra.submeshes import find_submeshes
     from algebra.theorem32 import samples_required
-    from algebra.tolerances import DEFAULT_PLANAR_TOL
     o = loop.options
     if _is_irregular(seq):
         return seq, ref
     try:
-        if find_submeshes(seq.faces, seq.n_vertices, seq.grid_shape).index.shape[0] == 0:
-            return seq, ref
-    except AlgebraInputError:
+        inp = certificate_setup(seq.positions, seq.faces, seq.grid_shape, iso_tol=o.iso_tol,
+                                velocities=seq.velocities, accelerations=seq.accelerations)
+    except AlgebraInputError:       # the certificate says why (the loop records its refusal)
         return seq, ref
-    P = np.asarray(seq.positions, dtype=np.float64)
-    plan = max(float(np.max(face_planarity(X, seq.faces))) for X in P)
-    faces = "planar" if plan <= DEFAULT_PLANAR_TOL else "skew"
-    order, _ = infinitesimal_order(P, seq.faces, seq.velocities, seq.accelerations, o.iso_tol)
-    bound = samples_required(faces, int(order), generic=True)
+    if len(inp.sub) == 0:
+        return seq, ref
+    bound = samples_required(inp.faces_kind, int(inp.order), generic=True)
     n0 = seq.n_positions
     if n0 >= bound.N or bound.N > o.max_positions:
         return seq, ref

@@ -4,7 +4,7 @@ algebra.collisions now checks consecutive pieces of the motion together (one num
 group instead of one per piece), each piece keeping its own bisection, settling and first contact, and
 drops from the bisection the pairs that one fixed axis separates by more than the contact needs over the
 whole piece (``_swept_apart``).  tests/collisions_main9.py is the module of main fd58708 verbatim; every
-report field but the time must be equal: on the captured final sequences of 13 rows' certified loops
+report field but the time must be equal: on 16 captured final sequences of the rows' certified loops
 (Table 1, the flex rows, inputs not in Table 1; 16b's and 23r's contacts among them), a strip rolled until
 its ends pass through each other between positions, the same strip passing its start 1e-6 edge lengths
 apart (a near miss), catalogue flexions with noise and large motions, other contact tolerances, static
@@ -56,7 +56,7 @@ def test_captured_rows_same_report(name):
         assert rep.first["faces"] == (386, 387) and rep.first["position"] == 0 and rep.first["parameter"] == 0.0
     if name == "xmiura":
         assert rep.status == "collision" and rep.first["position"] == 5
-    if name in ("t17a", "f17a", "f22", "c18c", "17c"):
+    if name in ("17a", "t17a", "f17a", "f22", "18c", "c18c", "17c", "flex5_23l"):
         assert rep.status == "collision-free"
 
 

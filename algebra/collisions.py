@@ -96,7 +96,7 @@ nine edge pairs, in one broadcast call each; the rounding bound of an
 orientation is computed only where the rounded signs say "crossing" (the
 entries the exact confirmation re-checks); and the exact gaps and lower bounds
 at a piece's end are reused at the next piece's start where the pair's six
-vertices are bitwise the same (:class:`_EndGaps`).  Every number of the report
+vertices are bitwise the same (now :class:`_Carry`).  Every number of the report
 is as before (tests/test_collisions_speed.py runs the previous module,
 tests/collisions_reference.py, beside this one).  Measured on the captured
 final sequences of the rows' certified loops (CPU, best of 2, load ~6):
@@ -117,12 +117,29 @@ evaluated exactly wherever its bound does not decide, and its exact gap (at leas
 the bound) would decide the same way.  Reports equal to the previous module's
 (tests/test_collisions_speed.py); 16d's check 1.31 -> 0.61 s, 17c / 18c
 0.19-0.21 -> 0.13-0.16 s, the small rows 0-25 % less (CPU, best of 3, load 8).
+
+coll9: the pieces are checked in groups of consecutive ones (:func:`_checked_pieces`: the first piece
+alone -- a fitted net that meets itself at position 0 costs one piece -- then up to ``_GROUP_PAIRS``
+candidate pairs at once), every stage one numpy call for the group (:func:`_group`: the pairs of all its
+pieces concatenated, each pair with its piece ``p``), not one per piece.  Each piece keeps its own
+numbers: the formulas are elementwise; the bisection's pruning and offers, the settling chunks and the
+first contact are per piece (:class:`_Best`, :func:`_settle`), the hinges' cubics per piece
+(:func:`_hinge_firsts`); pieces after a group's first contact are computed but not reported.  Pairs the
+Lipschitz test leaves undecided are first tried against a separation along one fixed axis over the whole
+piece (:func:`_axis_separation`: concave in ``s``, so its least value is at an end); one proved above
+``2 contact_tol`` leaves the bisection, which could only have offered it as a contact below ``1.5
+contact_tol`` (a tiny interval needs ``a + b <= 3 tol`` of exact end gaps).  Reports equal to main
+fd58708's (tests/test_collisions_groups.py, the old module beside the new on 16 captured final sequences
+and hand-made contacts and near misses).  Measured (benchmarks/collisions.py, CPU best of 3): table1 17a
+0.09 -> 0.02 s, the flex rows 0.06-0.07 -> 0.02-0.04, 18c 0.14 -> 0.10, 17c 0.16 -> 0.12, 16b and 23r
+about as before (one or two pieces per group: their pieces hold 1,000s of pairs).
 """
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
 from fractions import Fraction
+from functools import partial
 from typing import Optional
 
 import numpy as np
@@ -913,6 +930,34 @@ class _Carry:
         return out
 
 
+def _moving_ends(cls, shared, X0s, X1s, frames, L, tol, margin, carry, nT, at):
+    """The gaps of one class at both ends of the pieces of a moving group: ``(g0, g1, apart, carry out)``.
+    Lower bounds at both ends (those at the start taken from ``carry`` -- the previous group's last end --
+    or from the previous piece's end where the six vertices are bitwise the same, :class:`_Carry`); pairs the
+    bounds and the Lipschitz constant ``L`` leave undecided, unless one fixed axis keeps them apart over the
+    whole piece (``apart``, :func:`_swept_apart`), and pairs within ``tol`` evaluated exactly; the closest
+    approach settled at the ends that are positions (``at``: per piece, for s = 0 and s = 1)."""
+    cy = _Carry(nT, None if carry is None else carry[0], None if carry is None else carry[1], X0s, X1s)
+    lb1 = _end_lower_gaps(cls, X1s, shared, frames[1])
+    everyone = np.arange(cls.i.size)
+    lb0, known = cy.lookup("lower", cls, everyone)
+    rest = np.flatnonzero(~known)
+    if rest.size:
+        lb0[rest] = _end_lower_gaps(_subset(cls, rest), X0s, shared, frames[0])
+    undecided = lb0 + lb1 - L <= 2 * tol
+    apart = np.zeros(cls.i.size, dtype=bool)
+    u = np.flatnonzero(undecided)
+    if u.size:      # a contact needs a gap <= 1.5 tol somewhere in the piece: pairs proved above that leave the test
+        apart[u] = _swept_apart(_subset(cls, u), X0s, X1s, shared, 2 * tol + margin)
+    undecided &= ~apart
+    g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at[1])
+    cy.add("lower", cls, everyone, lb1)
+    cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
+    g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared, partial(cy.lookup, "exact", cls)), lb0, undecided, tol,
+                      at[0])
+    return g0, g1, apart, cy.last(cls)
+
+
 def _group(items, T, tface, hinge, tol, scale, carry=None):
     """Earliest contact and the static summaries of each piece of a group (consecutive pieces, all moving
     or all static): ``items`` = ``(X0, X1, moving, snap, ends_at, (far, one, three))`` per piece (the
@@ -938,31 +983,16 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
     for c, shared in ((0, False), (1, True)):
         cls, off = _concat([it[5][c] for it in items])
         L = _lipschitz(cls, Ds)
+        apart = None
         if not moving:
             lb0 = _end_lower_gaps(cls, X0s, shared, fr0)
             g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared), lb0, lb0 + lb0 - L <= 2 * tol, tol, at0)
             g1 = g0
         else:
-            cy = _Carry(T.shape[0], None if carry is None else carry[0], None if carry is None else carry[1][c],
-                        X0s, X1s)
-            lb1 = _end_lower_gaps(cls, X1s, shared, fr1)
-            everyone = np.arange(cls.i.size)
-            lb0, known = cy.lookup("lower", cls, everyone)
-            rest = np.flatnonzero(~known)
-            if rest.size:
-                lb0[rest] = _end_lower_gaps(_subset(cls, rest), X0s, shared, fr0)
-            undecided = lb0 + lb1 - L <= 2 * tol
-            apart = np.zeros(cls.i.size, dtype=bool)
-            u = np.flatnonzero(undecided)
-            if u.size:      # a contact needs a gap <= 1.5 tol somewhere in the piece: pairs proved above that
-                apart[u] = _swept_apart(_subset(cls, u), X0s, X1s, shared, 2 * tol + margin)   # leave the test
-            undecided &= ~apart
-            g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at1)
-            cy.add("lower", cls, everyone, lb1)
-            cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
-            g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared, lambda idx: cy.lookup("exact", cls, idx)),
-                              lb0, undecided, tol, at0)
-            carry_out.append(cy.last(cls))
+            g0, g1, apart, last = _moving_ends(cls, shared, X0s, X1s, (fr0, fr1), L, tol, margin,
+                                               None if carry is None else (carry[0], carry[1][c]), T.shape[0],
+                                               (at0, at1))
+            carry_out.append(last)
         best = _Best(G, cls.p, off)
         if moving:
             _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart)
@@ -972,29 +1002,34 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
         per_class.append((off, g0, g1, best))
     out = []
     for q, (X0, X1, _, snap, ends, (far, one, three)) in enumerate(items):
-        events = []
-        if three[0].size:
-            events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
-        for cls, (off, g0, g1, best) in zip((far, one), per_class):
-            if best.m[q] >= 0:
-                m = int(best.m[q])
-                events.append((float(best.s[q]), "faces meet", int(cls.i[m]), int(cls.j[m]), None,
-                               float(best.g[q])))
-        hev, ncub = hinges[q]
-        if hev is not None:
-            m = hev[1]
-            inside = hev[3] and 0.0 < hev[0] < min(1.0, snap)    # a coplanar moment strictly between positions
-            kind = "hinge folds through" if inside else "folded onto each other"
-            events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
-                           hev[2]))
-        # earliest first (a contact within the snap of the next position counts as at it); at equal parameters
-        # a hinge (it names the edge) before other pairs
-        events = [(1.0 if e[0] >= snap else e[0],) + tuple(e[1:]) for e in events]
-        first = min(events, key=lambda e: (e[0], e[4] is None, e[2], e[3])) if events else None
+        first = _piece_first(q, far, one, three, per_class, hinges[q], hinge, snap)
         summaries = [_piece_summary(far, one, per_class, q, col, X, hinge) if flag else None
                      for X, col, flag in ((X0, 1, ends[0]), (X1, 2, moving and ends[1]))]
-        out.append((first, summaries, (int(far.i.size + one.i.size + hinge[0].size), ncub)))
+        out.append((first, summaries, (int(far.i.size + one.i.size + hinge[0].size), hinges[q][1])))
     return out, ((X1s[-1], carry_out) if moving else None)
+
+
+def _piece_first(q, far, one, three, per_class, hinge_result, hinge, snap):
+    """The first contact of piece ``q`` of a group, or None: coincident triangles, each class's earliest
+    contact (:class:`_Best`), the hinges' (:func:`_hinge_firsts`)."""
+    events = []
+    if three[0].size:
+        events.append((0.0, "faces meet", int(three[0][0]), int(three[1][0]), None, 0.0))
+    for cls, (off, g0, g1, best) in zip((far, one), per_class):
+        if best.m[q] >= 0:
+            m = int(best.m[q])
+            events.append((float(best.s[q]), "faces meet", int(cls.i[m]), int(cls.j[m]), None, float(best.g[q])))
+    hev, _ = hinge_result
+    if hev is not None:
+        m = hev[1]
+        inside = hev[3] and 0.0 < hev[0] < min(1.0, snap)    # a coplanar moment strictly between positions
+        kind = "hinge folds through" if inside else "folded onto each other"
+        events.append((hev[0], kind, int(hinge[0][m]), int(hinge[1][m]), (int(hinge[2][m]), int(hinge[3][m])),
+                       hev[2]))
+    # earliest first (a contact within the snap of the next position counts as at it); at equal parameters
+    # a hinge (it names the edge) before other pairs
+    events = [(1.0 if e[0] >= snap else e[0],) + tuple(e[1:]) for e in events]
+    return min(events, key=lambda e: (e[0], e[4] is None, e[2], e[3])) if events else None
 
 
 def _piece_summary(far, one, per_class, q, col, X, hinge):

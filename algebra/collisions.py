@@ -626,8 +626,9 @@ def _refined_gaps(pairs, X0s, X1s, s, shared, need, lb=None):
 def _settle(pairs, exact, out, m, pieces):
     """Make the minimum of ``out`` exact in each piece of ``pieces`` (bool per piece): its other pairs
     (``~m``: still lower bounds) evaluated in the order of their lower bounds, in chunks doubling in
-    size from ``_SETTLE_CHUNK``, until none can beat the piece's best (``exact(idx)``: the exact gaps).  Every piece goes through the
-    chunks it would alone (the same evaluated pairs); all pieces' chunks of a round in one call."""
+    size from ``_SETTLE_CHUNK``, until none can beat the piece's best (``exact(idx)``: the exact gaps).
+    Every piece goes through the chunks it would alone (the same evaluated pairs); all pieces' chunks
+    of a round in one call."""
     p = pairs.p
     best = np.full(pieces.size, np.inf)
     np.minimum.at(best, p[m], out[m])

@@ -1,4 +1,4 @@
-"""Time the collision check (algebra.collisions): per Table 1 row on its certified loop's final sequence, and per position on Miura-ori flexions.
+"""Time the collision check (algebra.collisions) on the Table 1 rows' final sequences and on Miura-ori flexions.
 
 Usage: python3 benchmarks/collisions.py [--repeat 3] [--part rows|miura|both] [--rows 17a,16b,...]
                                         [--tree /path/to/other/checkout] [--markdown]

@@ -126,7 +126,8 @@ numbers: the formulas are elementwise; the bisection's pruning and offers, the s
 first contact are per piece (:class:`_Best`, :func:`_settle`), the hinges' cubics per piece
 (:func:`_hinge_firsts`); pieces after a group's first contact are computed but not reported.  Pairs the
 Lipschitz test leaves undecided are first tried against a separation along one fixed axis over the whole
-piece (:func:`_axis_separation`: concave in ``s``, so its least value is at an end); one proved above
+piece (:func:`_axis_separation`: concave in ``s``, so its least value is at an end; tried where both
+ends' lower bounds exceed ``2 contact_tol``); one proved above
 ``2 contact_tol`` leaves the bisection, which could only have offered it as a contact below ``1.5
 contact_tol`` (a tiny interval needs ``a + b <= 3 tol`` of exact end gaps).  Reports equal to main
 fd58708's (tests/test_collisions_groups.py, the old module beside the new on 16 captured final sequences
@@ -473,14 +474,21 @@ def _classify(i, j, T, tface):
     return far, one, (i[three], j[three])
 
 
+def _at(Xs, pairs, v):
+    """``Xs[p, v]`` of each pair's piece ``p`` (``v``: (M, k) vertex or triangle indices, or (M,)): the rows
+    of a group's per-piece arrays; a one-piece group indexes its only piece directly (the same values)."""
+    if Xs.shape[0] == 1:
+        return Xs[0][v]
+    return Xs[pairs.p[:, None] if v.ndim == 2 else pairs.p, v]
+
+
 def _interp(pairs, X0s, X1s, s):
     """The two triangles of each pair at parameters ``s`` (M,) of its piece: ``(1 - s) X0 + s X1`` of the
     piece's configurations ``X0s[p]``, ``X1s[p]`` (``(G, nV, 3)``, ``p = pairs.p``), elementwise the
     formula of the single-piece check (the same bits)."""
     s = np.asarray(s, dtype=np.float64)[:, None, None]
-    p = pairs.p[:, None]
-    A = (1 - s) * X0s[p, pairs.vi] + s * X1s[p, pairs.vi]
-    B = (1 - s) * X0s[p, pairs.vj] + s * X1s[p, pairs.vj]
+    A = (1 - s) * _at(X0s, pairs, pairs.vi) + s * _at(X1s, pairs, pairs.vi)
+    B = (1 - s) * _at(X0s, pairs, pairs.vj) + s * _at(X1s, pairs, pairs.vj)
     return A, B
 
 
@@ -570,17 +578,18 @@ def _end_lower_gaps(pairs, Xs, shared, frames):
     (:func:`_triangle_frames`): the same three bounds (balls, centroid axis, planes), each triangle's
     centroid, radius and plane computed once (they differ from the per-pair values only in rounding;
     any valid lower bound leaves the decisions as they were, see :func:`_lower_gaps`)."""
-    c, r, nrm, off = frames
-    p, i, j = pairs.p, pairs.i, pairs.j
-    A, B = Xs[p[:, None], pairs.vi], Xs[p[:, None], pairs.vj]
+    i, j = pairs.i, pairs.j
+    A, B = _at(Xs, pairs, pairs.vi), _at(Xs, pairs, pairs.vj)
     if not shared:
-        return np.maximum(np.maximum(_hull_gap(A, c[p, i], r[p, i], B, c[p, j], r[p, j]),
-                                     _side_gap(B, nrm[p, i], off[p, i])), _side_gap(A, nrm[p, j], off[p, j]))
+        ci, ri, ni, oi = (_at(f, pairs, i) for f in frames)
+        cj, rj, nj, oj = (_at(f, pairs, j) for f in frames)
+        return np.maximum(np.maximum(_hull_gap(A, ci, ri, B, cj, rj), _side_gap(B, ni, oi)), _side_gap(A, nj, oj))
     out = None
     for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
         ce = E.mean(1)
         re = _norm(E - ce[:, None, :]).max(1)
-        g = np.maximum(_hull_gap(E, ce, re, Tt, c[p, t], r[p, t]), _side_gap(E, nrm[p, t], off[p, t]))
+        ct, rt, nt, ot = (_at(f, pairs, t) for f in frames)
+        g = np.maximum(_hull_gap(E, ce, re, Tt, ct, rt), _side_gap(E, nt, ot))
         out = g if out is None else np.minimum(out, g)
     return out
 
@@ -602,8 +611,7 @@ def _axis_separation(P0, P1, Q0, Q1):
 def _swept_apart(pairs, X0s, X1s, shared, threshold):
     """Pairs proved farther apart than ``threshold`` over their whole piece (:func:`_axis_separation`; for a
     pair sharing a vertex, each one's opposite edge against the other triangle, as :func:`_vertex_gap`)."""
-    p = pairs.p[:, None]
-    A0, A1, B0, B1 = X0s[p, pairs.vi], X1s[p, pairs.vi], X0s[p, pairs.vj], X1s[p, pairs.vj]
+    A0, A1, B0, B1 = (_at(X, pairs, v) for v in (pairs.vi, pairs.vj) for X in (X0s, X1s))
     if not shared:
         return _axis_separation(A0, A1, B0, B1) > threshold
     return ((_axis_separation(A0[:, 1:], A1[:, 1:], B0, B1) > threshold)
@@ -635,25 +643,21 @@ def _settle(pairs, exact, out, m, pieces):
     rest = np.flatnonzero(~m & pieces[p])
     if not rest.size:
         return out
-    rest = rest[np.lexsort((out[rest], p[rest]))]           # per piece, by lower bound (stable: by index)
-    pr = p[rest]
-    start = np.searchsorted(pr, np.arange(pieces.size))
-    rank = np.arange(rest.size) - start[pr]
-    active = pieces.copy()
+    # the pairs come piece after piece (_concat): each piece's own, by lower bound (stable: by index)
+    cut = np.searchsorted(p[rest], np.arange(pieces.size + 1))
+    order = [rest[a:b][np.argsort(out[rest[a:b]], kind="stable")] for a, b in zip(cut[:-1], cut[1:])]
+    active = [q for q in range(pieces.size) if order[q].size]
     k, size = 0, _SETTLE_CHUNK
-    while active.any():
-        inchunk = active[pr] & (rank >= k) & (rank < k + size)
-        chunk = rest[inchunk]
-        chunk = chunk[out[chunk] < best[p[chunk]]]
-        has = np.zeros(pieces.size, dtype=bool)
-        has[p[chunk]] = True
-        active &= has                                        # a piece with nothing to evaluate is settled
-        if not chunk.size:
+    while active:
+        chunks = [c[out[c] < best[q]] for q, c in ((q, order[q][k:k + size]) for q in active)]
+        active = [q for q, c in zip(active, chunks) if c.size]      # a piece with nothing to evaluate is settled
+        if not active:
             break
+        chunk = np.concatenate([c for c in chunks if c.size])
         out[chunk] = exact(chunk)
         np.minimum.at(best, p[chunk], out[chunk])
         k, size = k + size, 2 * size
-        active &= np.bincount(pr, minlength=pieces.size) > k  # pieces whose pairs are all seen are settled
+        active = [q for q in active if order[q].size > k]            # pieces whose pairs are all seen are settled
     return out
 
 
@@ -669,8 +673,7 @@ def _lipschitz(pairs, Ds):
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
     ``sum_ab alpha_a beta_b (D_a - D_b)``); ``Ds[p]`` the displacement of the pair's piece."""
-    p = pairs.p[:, None]
-    return _norm(Ds[p, pairs.vi][:, :, None] - Ds[p, pairs.vj][:, None, :]).max((1, 2))
+    return _norm(_at(Ds, pairs, pairs.vi)[:, :, None] - _at(Ds, pairs, pairs.vj)[:, None, :]).max((1, 2))
 
 
 class _Best:
@@ -947,8 +950,10 @@ def _moving_ends(cls, shared, X0s, X1s, frames, L, tol, margin, carry, nT, at):
         lb0[rest] = _end_lower_gaps(_subset(cls, rest), X0s, shared, frames[0])
     undecided = lb0 + lb1 - L <= 2 * tol
     apart = np.zeros(cls.i.size, dtype=bool)
-    u = np.flatnonzero(undecided)
-    if u.size:      # a contact needs a gap <= 1.5 tol somewhere in the piece: pairs proved above that leave the test
+    # a contact needs a gap <= 1.5 tol somewhere in the piece: pairs proved above that leave the test (tried only
+    # where both ends' bounds exceed 2 tol: elsewhere it decided next to nothing on the captured rows)
+    u = np.flatnonzero(undecided & (np.minimum(lb0, lb1) > 2 * tol))
+    if u.size:
         apart[u] = _swept_apart(_subset(cls, u), X0s, X1s, shared, 2 * tol + margin)
     undecided &= ~apart
     g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at[1])

@@ -131,9 +131,10 @@ ends' lower bounds exceed ``2 contact_tol``); one proved above
 ``2 contact_tol`` leaves the bisection, which could only have offered it as a contact below ``1.5
 contact_tol`` (a tiny interval needs ``a + b <= 3 tol`` of exact end gaps).  Reports equal to main
 fd58708's (tests/test_collisions_groups.py, the old module beside the new on 16 captured final sequences
-and hand-made contacts and near misses).  Measured (benchmarks/collisions.py, CPU best of 3): table1 17a
-0.09 -> 0.02 s, the flex rows 0.06-0.07 -> 0.02-0.04, 18c 0.14 -> 0.10, 17c 0.16 -> 0.12, 16b and 23r
-about as before (one or two pieces per group: their pieces hold 1,000s of pairs).
+and hand-made contacts and near misses).  Measured (benchmarks/collisions.py, CPU best of 3, load 4.6):
+table1 17a 0.072 -> 0.023 s, the flex rows 0.049-0.066 -> 0.018-0.038, 17c 0.151 -> 0.110, 18c 0.116 ->
+0.103; 16b, 23r and Miura-ori 20 x 20 within 5 % of before (their pieces hold 1,000s of pairs, one or two
+per group: per-pair arithmetic, not calls).
 """
 from __future__ import annotations
 

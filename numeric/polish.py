@@ -173,6 +173,7 @@ neither reports the rank at a stall.  numpy's lstsq-style truncated SVD
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Callable, List, Optional, Tuple
 
@@ -249,6 +250,12 @@ class PolishOptions:
         before): their joint stage (sparse steps, tens of iterations) starts from the
         derivatives stage's output, and its sensitivity to that start's rounding was not
         measured.
+    keep_given : the derivatives stage keeps given velocities and accelerations that already meet
+        its goal at a position (carried to face f_0's frame and the (17) scale, then checked by the
+        test that ends its Gauss-Newton: (13), (15), volume rows, (18), (17) to ``flex_goal``) instead
+        of re-solving them (an exact flexion's own derivatives: the pivoted QR / SVD / sparse
+        Gauss-Newton of every position skipped; notes/deriv9.md).  Where they miss it the stage runs
+        as without the option, on the same inputs, bit for bit.  Default on.
     step : the minimum-norm step (module docstring, "Steps"): "svd" (dense
         truncated SVD up to ``dense_limit`` free variables, "normal" above),
         "normal" (sparse normal equations, Tikhonov mu -> 0, numeric.sparse's
@@ -272,6 +279,7 @@ class PolishOptions:
     planar_face_tol: float = POLISH_PLANAR_FACE_TOL
     step: str = "auto"
     dense_qr: bool = False
+    keep_given: bool = True
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
@@ -929,16 +937,22 @@ def _derivative_blocks(F, X, D1, D2, order, fixed_face):
     return blocks
 
 
-def _trivial_part(X, T, verts):
-    """The rigid motion ``c x v + cbar`` fitted to ``T`` on the vertices ``verts``
-    (least squares), evaluated at every vertex of ``X``."""
+def _rigid_fit(X, T, verts):
+    """``(c, cbar)`` of the infinitesimal rigid motion ``c x v + cbar`` fitted to ``T`` on the
+    vertices ``verts`` (least squares)."""
     A = np.zeros((3 * len(verts), 6))
     Xv = X[verts]
     for r, (x, y, z) in enumerate(Xv):
         A[3 * r:3 * r + 3, :3] = [[0, z, -y], [-z, 0, x], [y, -x, 0]]
         A[3 * r:3 * r + 3, 3:] = np.eye(3)
     sol = np.linalg.lstsq(A, T[verts].ravel(), rcond=None)[0]
-    c, cbar = sol[:3], sol[3:]
+    return sol[:3], sol[3:]
+
+
+def _trivial_part(X, T, verts):
+    """The rigid motion ``c x v + cbar`` fitted to ``T`` on the vertices ``verts``
+    (least squares), evaluated at every vertex of ``X``."""
+    c, cbar = _rigid_fit(X, T, verts)
     return np.cross(c, X) + cbar
 
 
@@ -966,6 +980,42 @@ def _start_velocities(Ps, F, given, fixed_face):
         if t is None:
             t = initial_derivatives(Ps[k], F, 1, fixed_face)[0]
         out[k] = t / np.sqrt(np.mean(np.sum(t * t, axis=1)))
+    return out
+
+
+def _given_start(Ps, F, velocities, accelerations, D1, fixed_face, order):
+    """The given derivatives carried to the stage's frame and scale, per position ``(D1[k], D2)``
+    or None (scaled units; :func:`_derivatives_of_position` checks them against the stage's goal).
+
+    :func:`_start_velocities` made the start ``D1[k] = a (T - W x - w)`` from the given velocity
+    ``T``: face f_0's fitted rigid motion ``W x + w`` (``W v = c x v``) removed, then (17)-normalised
+    (``a``).  That is the velocity of the path ``Q(t) P(t) + q(t)`` with ``Q(0) = I``, ``Q'(0) = -W``,
+    reparametrised by ``t = a u``; its acceleration is ``a^2 (A - 2 W T + Q''(0) x + q''(0))`` with
+    ``sym Q''(0) = W^2`` and the rest an infinitesimal rigid motion, chosen (fitted on f_0, as for
+    ``T``) to hold f_0 to second order (18).  (13), (15), the volume rows are invariant under rigid
+    motions of the path and (15) is homogeneous of degree 2 in the parameter, so this is the same
+    flexion seen from f_0 -- exactly, for exact input; the check decides to rounding.  None where the
+    start did not come from a given velocity (it fell back to the smallest singular vector) or an
+    order-2 stage has no given accelerations."""
+    if velocities is None or (order == 2 and accelerations is None):
+        return None
+    f0 = np.asarray(F)[fixed_face]
+    T = np.asarray(velocities, dtype=np.float64)
+    out = []
+    for k in range(Ps.shape[0]):
+        X = Ps[k]
+        c, cbar = _rigid_fit(X, T[k], f0)
+        t = T[k] - (np.cross(c, X) + cbar)
+        rms = np.sqrt(np.mean(np.sum(t * t, axis=1)))
+        if not np.linalg.norm(t) > 1e-9 * np.sqrt(Ps.shape[1]):
+            out.append(None)                    # _start_velocities fell back: nothing given to check
+            continue
+        if order < 2:
+            out.append((D1[k], None))
+            continue
+        A1 = np.asarray(accelerations[k], dtype=np.float64) - 2.0 * np.cross(c, T[k]) + np.cross(c, np.cross(c, X))
+        A2 = A1 - _trivial_part(X, A1, f0)
+        out.append((D1[k], A2 / (rms * rms)))
     return out
 
 
@@ -1007,15 +1057,8 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     nV = Xk.shape[0]
     if 3 * nV > POLISH_DERIVATIVE_DENSE_LIMIT:
         return None
-    lay = VariableLayout()
-    X = lay.add("X", Xk)[None]
-    D1 = lay.add("D1", np.zeros_like(Xk))[None]
-    D2 = lay.add("D2", np.zeros_like(Xk))[None]
-    lay.fix("X")
-    lay.fix("D1")
+    lay, X, D1, D2, A = _velocity_matrix(Xk, F, opts)
     f0 = np.asarray(F)[opts.fixed_face]
-    rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
-    A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
     qrf = rank_revealing_qr(A, opts.rank_rtol) if opts.dense_qr else None
     if qrf is not None:
         # the SVD's rank, null space and truncated pseudo-inverse through the pivoted QR
@@ -1062,6 +1105,35 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
     if not np.linalg.norm(d1) > 0:
         d1 = Nb[0].copy()
     return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv)
+
+
+def _velocity_matrix(Xk, F, opts):
+    """``(layout, X, D1, D2, A)`` of :func:`_linear_derivatives`: ``A`` the dense matrix of (13) +
+    volume rows + (18) at the fixed position ``Xk`` (the D1-Jacobian, written on the D2 columns)."""
+    lay = VariableLayout()
+    X = lay.add("X", Xk)[None]
+    D1 = lay.add("D1", np.zeros_like(Xk))[None]
+    D2 = lay.add("D2", np.zeros_like(Xk))[None]
+    lay.fix("X")
+    lay.fix("D1")
+    f0 = np.asarray(F)[opts.fixed_face]
+    rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
+    A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
+    return lay, X, D1, D2, A
+
+
+def _stage_nullity(Xk, F, opts) -> int:
+    """The nullity :func:`_linear_derivatives` reports for the position ``Xk`` (the same matrix, the
+    same rank decision: the pivoted QR where its gap test certifies the SVD's rank and
+    ``opts.dense_qr``, else the SVD's count at ``rank_rtol``), computed on its own: the count of a
+    position whose given derivatives met the goal, so that the stage did not factorise ``A``."""
+    A = _velocity_matrix(Xk, F, opts)[4]
+    qrf = rank_revealing_qr(A, opts.rank_rtol) if opts.dense_qr else None
+    if qrf is not None:
+        return int(qrf.nullity)
+    _, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])     # the stage's call, bit for bit
+    svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
+    return int((svf <= opts.rank_rtol * max(float(sv.max()), 1e-300)).sum())
 
 
 def _qr_margin(A, qrf) -> float:
@@ -1117,7 +1189,33 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
     return d1, pinv(b).reshape(nV, 3)
 
 
-def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, skip_unreachable=True):
+def _given_meet_goal(Xk, given, F, order, opts, name, t0):
+    """``(D1, D2, StageReport)`` when the given derivatives ``given = (D1, D2)`` (scaled units, in the
+    stage's frame: :func:`_given_start`) meet the stage's own goal at ``Xk`` -- the test that ends its
+    Gauss-Newton, :func:`_derivatives_done`: (13) and (15) relative, the volume rows, c_fix (18) and
+    c_fl,norm (17) to ``flex_goal`` --, else None."""
+    if given is None:
+        return None
+    lay = VariableLayout()
+    X = lay.add("X", Xk)[None]
+    D1 = lay.add("D1", given[0])[None]
+    D2 = lay.add("D2", given[1])[None] if order == 2 else None
+    lay.fix("X")
+    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    r = prob.residuals(prob.x0)
+    if not (np.all(np.isfinite(r)) and _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, Xk.shape[0])(prob.x0)):
+        return None
+    c = float(np.linalg.norm(r))
+    r13, r15 = flex_residuals(Xk[None], F, given[0][None], None if order < 2 else given[1][None])
+    why = (f"the given derivatives meet the goal ((13) {r13:.1e}" + (f", (15) {r15:.1e}" if order == 2 else "")
+           + f", (17), (18), volume rows to {opts.flex_goal:.0e}): kept, not re-solved")
+    rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0, reason=why,
+                      step="given")
+    return given[0], given[1], rep
+
+
+def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, skip_unreachable=True,
+                             given=None):
     """Derivatives of one position: linear algebra first, Gauss-Newton on
     (13)/(15)/(17)/(18) from there when that did not meet the goal (several
     infinitesimal flexions, a velocity that does not extend to 2nd order).  Where the
@@ -1125,8 +1223,15 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
     the goal unreachable at this fixed position, no Gauss-Newton: the SVD's least-squares
     derivatives are returned, the report's status "unreachable" and its reason the
     bound (the goal is never claimed); elsewhere, and always when not ``skip_unreachable``
-    (the output is a later stage's start), the Gauss-Newton as before."""
+    (the output is a later stage's start), the Gauss-Newton as before.  ``given``: the given
+    derivatives in the stage's frame (:func:`_given_start`); where they meet the goal already
+    (:func:`_given_meet_goal`) they are returned as they are, with no factorisation and no count
+    (``nullity`` gets nothing: :class:`FlexionCounts` computes it where it is read); elsewhere
+    everything above runs on exactly the inputs it had without ``given``."""
     t0 = time.perf_counter()
+    kept = _given_meet_goal(Xk, given, F, order, opts, name, t0)
+    if kept is not None:
+        return kept
     nV = Xk.shape[0]
     unreachable = []
     fast = _linear_derivatives(Xk, D1k, F, order, opts, nullity,
@@ -1198,13 +1303,14 @@ def _polish_derivatives(Ps, F, order, velocities, accelerations, s, opts, counts
     given = None if velocities is None else np.asarray(velocities, dtype=np.float64) / s
     D1 = _start_velocities(Ps, F, given, opts.fixed_face)
     D2 = None if accelerations is None else np.asarray(accelerations, dtype=np.float64) / s
+    starts = _given_start(Ps, F, given, D2, D1, opts.fixed_face, order) if opts.keep_given else None
     out2 = np.zeros_like(D1) if order == 2 else None
     reps = []
     for k in range(Ps.shape[0]):
         nullity = []
         d1, d2, rep = _derivatives_of_position(Ps[k], D1[k], None if D2 is None else D2[k], F,
                                                order, opts, f"derivatives {k}", nullity,
-                                               skip_unreachable)
+                                               skip_unreachable, None if starts is None else starts[k])
         if counts is not None and nullity:
             counts[k] = nullity[0]
         D1[k] = d1
@@ -1290,6 +1396,51 @@ def _nontrivial_flexions(Ps, F, fixed_face, rtol, known=None):
     return tuple(out)
 
 
+class FlexionCounts(Sequence):
+    """:attr:`PolishResult.nontrivial_flexions`: per position the number of non-trivial infinitesimal
+    flexions (a tuple's behaviour: indexing, iteration, ``==`` with a tuple), computed where it is
+    first read.  Positions whose derivatives stage factorised its matrix carry that stage's count
+    (``known``); a position whose given derivatives met the goal (``deferred``: the stage kept them and
+    factorised nothing, :func:`_given_meet_goal`) gets the count the stage would have reported --
+    the same matrix and the same rank decision, :func:`_stage_nullity` -- when it is read; the rest as
+    :func:`_nontrivial_flexions`.  No pipeline reads the count (qmm.pipelines.polishing returns the
+    sequence); the tests and the callers that do get the stage's numbers (tests/test_keep_given.py)."""
+
+    def __init__(self, Ps, F, opts, known, deferred=()):
+        self._args = (Ps, F, opts, dict(known), tuple(deferred))
+        self._n = int(Ps.shape[0])
+        self._values = None
+
+    def _get(self) -> tuple:
+        if self._values is None:
+            Ps, F, opts, known, deferred = self._args
+            stage = {k: _stage_nullity(Ps[k], F, opts) for k in deferred
+                     if k not in known and 3 * Ps.shape[1] <= POLISH_DERIVATIVE_DENSE_LIMIT}
+            self._values = _nontrivial_flexions(Ps, F, opts.fixed_face, opts.rank_rtol, {**known, **stage})
+            self._args = None
+        return self._values
+
+    def __len__(self):
+        return self._n
+
+    def __getitem__(self, i):
+        return self._get()[i]
+
+    def __iter__(self):
+        return iter(self._get())
+
+    def __eq__(self, other):
+        try:
+            return tuple(self) == tuple(other)
+        except TypeError:
+            return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._get())
+
+
 def _stall_reason(rep: StageReport, what: str) -> str:
     """The result's reason: the stage, where it stopped, the measured diagnosis
     (:func:`diagnose_stall`) and, for a local minimum, what that means (``what``)."""
@@ -1344,6 +1495,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         reason = _stall_reason(bad[0], "no exact isometric position near the start (M_0 does not "
                                "flex there, or the handle distance is beyond the flexion's reach)")
     D1 = D2 = None
+    kept = ()
     counts = {}         # position -> nullity of (13)+(18)+volume rows, from the derivatives stage's SVD
     if options.order >= 1:
         # the shape-free joint stage follows a converged positions stage and starts from these
@@ -1351,10 +1503,12 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         D1, D2, dreps = _polish_derivatives(Ps, F, options.order, velocities, accelerations, s, options,
                                             counts, skip_unreachable=not (free_shape and not bad))
         stages += dreps
+        kept = tuple(k for k, r in enumerate(dreps) if r.step == "given")    # counted where read
         dbad = [r for r in dreps if not r.converged]
         if dbad and free_shape and not bad:
             Ps, D1, D2, jrep = _polish_joint(Ps, D1, D2, F, reference, hs, options, planar)
             counts.clear()                      # the positions moved: the counts are of the old ones
+            kept = ()
             stages.append(jrep)
             if not jrep.converged:
                 reason = _stall_reason(jrep, "the nearest exact solution is not a mechanism "
@@ -1376,8 +1530,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
         volume_error=float(np.abs(vol - vol[reference]).max()),
         motion=float(rigid_deviation(Ps, reference).max()),
         orientation_flips=orientation_flips(Ps, F, reference),
-        nontrivial_flexions=_nontrivial_flexions(Ps, F, options.fixed_face, options.rank_rtol, counts)
-        if options.order >= 1 else (),
+        nontrivial_flexions=FlexionCounts(Ps, F, options, counts, kept) if options.order >= 1 else (),
         stages=tuple(stages), time=time.perf_counter() - t0, converged=False, reason=reason,
         planar_faces=tuple(int(f) for f in planar), planarity=_planarity(Ps, F, planar),
         meta={"scale": s,

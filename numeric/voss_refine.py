@@ -81,20 +81,59 @@ class VossFit(FittedNet):
             t_range = (0.0, 0.8 * (up if up >= down else -down))          # row 17b certified 0.6 rad only)
         ts = np.linspace(t_range[0], t_range[1], int(n_positions))
         seq = _angle_sequence("voss_fit", sec, lambda t: _folds(self.x, self.y, m, n, t), self.lengths, ts,
-                              (-np.inf, np.inf), True, dict(flexible=True, planar=True,
-                                                           parameter="log(tau) of the fitted Voss net"))
-        # accelerations by five-point second differences (error ~ h^4 + 1e-16 / h^2): a start the polish
-        # refines, so that it does not solve (15) from nothing by LSQR (numeric.polish)
+                              (-np.inf, np.inf), False, dict(flexible=True, planar=True,
+                                                            parameter="log(tau) of the fitted Voss net"))
+        # five-point second differences (error ~ h^4 + 1e-16 / h^2, ~5e-9): the check of the exact
+        # accelerations below, and what is kept where they cannot be had
         def pos(t):
             return planar_mesh_from_angles(sec, *_folds(self.x, self.y, m, n, t), **self.lengths).positions
         h = ACCELERATION_STEP
         A = (16 * (pos(ts + h) + pos(ts - h)) - pos(ts + 2 * h) - pos(ts - 2 * h) - 30 * seq.positions) / (12 * h * h)
-        return MeshSequence(seq.positions, seq.faces, seq.grid_shape, velocities=seq.velocities, accelerations=A,
+        D, A = self._exact_derivatives(sec, ts, A)
+        return MeshSequence(seq.positions, seq.faces, seq.grid_shape, velocities=D, accelerations=A,
                             meta=seq.meta)
+
+    def _exact_derivatives(self, sec, ts, A_diff):
+        """``(velocities, accelerations)`` d/dt, d^2/dt^2 (t = log tau) of the flexion's positions at ``ts``, to
+        rounding: the march (numeric.angle_mesh.planar_mesh_positions) continued to complex t -- the velocities
+        by the complex step ``Im X(t + ih) / h``, the accelerations by Cauchy's integral formula on the circle
+        ``|z - t| = CAUCHY_RADIUS`` (``CAUCHY_POINTS`` points, the trapezoid rule: error ~ (r / R)^K, R >= pi/2
+        the distance to the folds' branch points ``x tau = +-i``).  Row 18c: (13) 2.4e-12 -> 2e-15, (15)
+        6.3e-10 (the differences) -> 2e-15, so the polish keeps them (numeric.polish ``keep_given``:
+        notes/deriv9.md).  Where the circle's march fails or its result and the differences ``A_diff``
+        disagree beyond the differences' error (``CAUCHY_AGREEMENT`` relative), the differences are kept."""
+        m, n = self.grid_shape
+        Ls = tuple(np.asarray(self.lengths[k], dtype=np.float64) for k in _LENGTH_KEYS)
+
+        def pos(z):
+            tau = np.exp(np.asarray(z, dtype=np.complex128))[:, None]
+            psi = np.repeat((2 * np.arctan(self.x[None, :] * tau))[:, :, None], n - 1, axis=2)
+            phi = np.repeat((2 * np.arctan(self.y[None, :] / tau))[:, None, :], m - 1, axis=1)
+            return planar_mesh_positions(sec, psi, phi, Ls)
+        D = np.imag(pos(ts + 1j * COMPLEX_STEP)) / COMPLEX_STEP
+        K, r = CAUCHY_POINTS, CAUCHY_RADIUS
+        w = np.exp(2j * np.pi * np.arange(K) / K)
+        try:
+            Z = pos((ts[:, None] + r * w[None]).ravel()).reshape(ts.size, K, m * n, 3)
+        except MeshError:
+            return D, A_diff
+        C = np.real(2.0 * np.einsum("q,kq...->k...", w ** -2, Z) / (K * r * r))
+        size = np.abs(C).max(axis=(1, 2))
+        agree = np.abs(C - A_diff).max(axis=(1, 2)) <= CAUCHY_AGREEMENT * np.maximum(size, np.finfo(float).tiny)
+        return D, np.where(agree[:, None, None], C, A_diff)
 
 
 #: Step (in log tau) of the flexion's accelerations (five-point second differences).
 ACCELERATION_STEP = 1e-3
+
+#: Cauchy's integral formula for the flexion's accelerations (:meth:`VossFit._exact_derivatives`): the circle's
+#: radius in log tau and its points.  Measured on rows 18c / 23r / 17b (notes/deriv9.md): radius 0.25 with 24
+#: points (15) 2.4e-15 / 4.4e-15 / 4.0e-15; 0.5 with 24: 4.6e-12 (truncation); 0.1: 1.2e-14 .. 2.9e-14 (rounding).
+CAUCHY_RADIUS = 0.25
+CAUCHY_POINTS = 24
+#: The circle's accelerations are kept where they agree with the differences to this (relative to their size;
+#: the differences' error is ~1e-8 relative).
+CAUCHY_AGREEMENT = 1e-5
 
 #: Complex step of the Voss fit's Jacobian (:func:`positions_jacobian`): derivatives ``Im f(z + ih) / h``
 #: carry no subtraction, so any step far below the rounding of ``z`` gives them to rounding.

@@ -46,9 +46,6 @@ FOLD_LIMIT = 2.0 * np.pi / 3.0
 FOLD_SCAN = 41
 
 
-#: Step (in log(lambda)) of the flexion's accelerations (five-point second differences).
-ACCELERATION_STEP = 1e-3
-
 
 def translational_profiles(G, R):
     """Least-squares translational net of a grid ``G`` (m, n, 3) in the frame ``R`` (3, 3; columns
@@ -120,21 +117,13 @@ class TranslationalFit(FittedNet):
                             accelerations=self._accelerations(A, B, seq, t_range), meta=meta)
 
     def _accelerations(self, A, B, seq, t_range):
-        """Five-point second differences (step ACCELERATION_STEP in log(lambda)) of the positions: a start
-        the polish refines instead of solving (15) from nothing by LSQR; None where a shifted stretch
-        leaves the domain."""
-        from .catalog import translational_net
-        m, n = self.grid_shape
-        h = ACCELERATION_STEP
-
-        def shifted(j):
-            return translational_net(m - 1, n - 1, profile_a=A, profile_b=B, n_positions=seq.n_positions,
-                                     t_range=(t_range[0] + j * h, t_range[1] + j * h), velocities=False).positions
-        try:
-            S = {j: shifted(j) for j in (-2, -1, 1, 2)}
-        except MeshError:
-            return None
-        return ((16 * (S[1] + S[-1]) - S[2] - S[-2] - 30 * seq.positions) / (12 * h * h)) @ self.R.T
+        """The exact second derivatives d^2 / d log(lambda)^2 of the positions (the closed form,
+        numeric.catalog.translational; they were five-point second differences, (15) ~1e-9, which the polish
+        re-solved): (15) to rounding, so the polish keeps them (numeric.polish ``keep_given``,
+        notes/deriv9.md)."""
+        from .catalog.translational import _translational_positions
+        pa, za, qb, wb = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
+        return _translational_positions(pa, za, qb, wb, seq.meta["parameter_values"], deriv=2) @ self.R.T
 
 
     def _stretch(self, A, B, lo, hi):

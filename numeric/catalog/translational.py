@@ -20,7 +20,8 @@ from .common import _int, _parameters, _sequence, _smooth
 
 
 def _translational_positions(pa, za, qb, wb, t, deriv=False):
-    """Translational-net positions (N, nV, 3) at t = log(lambda) (N,), or exact t-derivatives."""
+    """Translational-net positions (N, nV, 3) at t = log(lambda) (N,), or exact t-derivatives
+    (``deriv`` True or 1: the first, 2: the second)."""
     lam = np.exp(np.asarray(t, dtype=np.float64))[:, None]
     la = np.hypot(pa, za)
     lb = np.hypot(qb, wb)
@@ -28,7 +29,9 @@ def _translational_positions(pa, za, qb, wb, t, deriv=False):
     w = wb / lam
     p = np.sign(pa) * np.sqrt(np.maximum(la * la - z * z, 0.0))
     q = np.sign(qb) * np.sqrt(np.maximum(lb * lb - w * w, 0.0))
-    if deriv:  # dz/dt = z, dw/dt = -w, p dp = -z dz, q dq = -w dw
+    if deriv == 2:  # z'' = z, w'' = w, p'' = (-z^2 / p)' = -z^2 (2 p^2 + z^2) / p^3, q'' = -w^2 (2 q^2 + w^2) / q^3
+        p, q = -z * z * (2 * p * p + z * z) / p ** 3, -w * w * (2 * q * q + w * w) / q ** 3
+    elif deriv:  # dz/dt = z, dw/dt = -w, p dp = -z dz, q dq = -w dw
         p, q, z, w = -z * z / p, w * w / q, z, -w
     zero = np.zeros((lam.shape[0], 1))
     P = np.concatenate([zero, np.cumsum(p, axis=1)], axis=1)

@@ -89,7 +89,15 @@ length of M_0):
   (central differences, the rigid motion of face ``fixed_face`` removed), so
   the chosen infinitesimal flexion is the one the sequence follows and its
   sign is consistent along the sequence; a single position starts from the
-  smallest right singular vector of (13)+(18).
+  smallest right singular vector of (13)+(18).  Given velocities *and*
+  accelerations (an exact flexion's own: the class route's Voss, T-net and
+  translational flexions give them to rounding) are carried to the same frame
+  and scale (:func:`_given_start`: face f_0's rigid motion removed to second
+  order, (17) normalised) and, where they meet the stage's goal already (the
+  test that ends its Gauss-Newton), kept: no factorisation at that position
+  (``PolishOptions.keep_given``, default on; rows 18c / 17c / 16d / 23r: the
+  polish 0.24-0.55 -> 0.03-0.15 s, notes/deriv9.md).  Where they miss it the
+  stage runs on exactly the inputs it had before, bit for bit.
 - jointly (``free_shape=True``): positions and derivatives together, so that
   the 2nd order conditions constrain the shape too -- what makes N samples a
   mechanism by Theorem 3.2.
@@ -122,7 +130,8 @@ that matrix has no null space and its smallest singular value proves the goal --
 (18) and the volume rows to ``flex_goal`` -- unreachable at the fixed position
 (:func:`_flexion_unreachable`): there the stage's status is "unreachable", its reason the
 bound, and it returns the least-squares derivatives (the smallest right singular vector,
-(17)-normalised, and D2 from the pseudo-inverse).  Row 20b (121 vertices, every position
+(17)-normalised, and D2 from the pseudo-inverse); none of it where the given derivatives meet the goal
+(``keep_given``: they are kept, the report's ``step`` "given").  Row 20b (121 vertices, every position
 first-order rigid): the polish 1.29 -> 0.59 s CPU, the same positions and E_max; (13) of the
 result 8.7e-4 -> 4.9e-4, (15) 4.5e-5 -> 5.1e-5 (notes/rigid7.md).
 
@@ -143,7 +152,9 @@ are clear of zero), ``motion`` (largest rigid deviation of a position from
 M_0, numeric.metrics.rigid_deviation: near 0 the polish found the trivial,
 congruent solution -- what a rigid mesh without a handle gets), ``nontrivial_flexions`` (per position: the nullity of
 (13)+(18)+volume rows, i.e. the number of independent non-trivial
-infinitesimal flexions of the polished position), ``stages`` (one
+infinitesimal flexions of the polished position; a :class:`FlexionCounts`,
+which computes the count of a position whose given derivatives were kept
+where it is first read, by the stage's own matrix and rank decision), ``stages`` (one
 :class:`StageReport` per stage), ``iterations``, ``time``, ``converged`` (all
 targets met) and ``reason`` (why not: the stage, the residual at which it
 stagnated, the rank of its Jacobian and what that means).
@@ -600,13 +611,13 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             if h is not None and nr > 0:
                 lin = float(np.linalg.norm(r + J @ h)) / nr
             break
-        xnew, rank = xn
+        xnew, rank, n_new = xn          # n_new: ||c(xnew)||, as _descent evaluated it (the same bits)
         last = xnew - x
         if nr > 0:
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
         x = xnew
-        if (_at_local_minimum(hist + [float(np.linalg.norm(prob.residuals(x)))], lins, opts)
+        if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
             status = "stalled"
             r, J = prob.evaluate(x, jacobian=True)
@@ -713,7 +724,9 @@ def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> Sta
 
 def _descent(prob, stepper, x, nr):
     """The first trial point that reduces ``||c||``: full minimum-norm steps at
-    rising truncation, then halved steps at the finest; None if none does."""
+    rising truncation, then halved steps at the finest, as ``(x, rank, ||c(x)||)``
+    (the norm it evaluated, so that the caller does not evaluate it again); None
+    if none does."""
     first = None
     for factor in _CUT_FACTORS:
         h = stepper.step(factor)
@@ -721,15 +734,17 @@ def _descent(prob, stepper, x, nr):
             break
         if first is None:
             first = (h, stepper.rank)
-        if float(np.linalg.norm(prob.residuals(x + h))) < nr:
-            return x + h, stepper.rank
+        nt = float(np.linalg.norm(prob.residuals(x + h)))
+        if nt < nr:
+            return x + h, stepper.rank, nt
     if first is None:
         return None
     h, rank = first
     t = 0.5
     for _ in range(8):
-        if float(np.linalg.norm(prob.residuals(x + t * h))) < nr:
-            return x + t * h, rank
+        nt = float(np.linalg.norm(prob.residuals(x + t * h)))
+        if nt < nr:
+            return x + t * h, rank, nt
         t *= 0.5
     return None
 
@@ -1196,6 +1211,11 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     c_fl,norm (17) to ``flex_goal`` --, else None."""
     if given is None:
         return None
+    # (13) / (15) first (the first test of _derivatives_done, without building the problem): a densified
+    # sequence's new positions (Hermite derivatives) miss it by orders of magnitude
+    r13, r15 = flex_residuals(Xk[None], F, given[0][None], None if order < 2 else given[1][None])
+    if not (r13 <= opts.flex_goal and (order < 2 or r15 <= opts.flex_goal)):
+        return None
     lay = VariableLayout()
     X = lay.add("X", Xk)[None]
     D1 = lay.add("D1", given[0])[None]
@@ -1206,7 +1226,6 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     if not (np.all(np.isfinite(r)) and _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, Xk.shape[0])(prob.x0)):
         return None
     c = float(np.linalg.norm(r))
-    r13, r15 = flex_residuals(Xk[None], F, given[0][None], None if order < 2 else given[1][None])
     why = (f"the given derivatives meet the goal ((13) {r13:.1e}" + (f", (15) {r15:.1e}" if order == 2 else "")
            + f", (17), (18), volume rows to {opts.flex_goal:.0e}): kept, not re-solved")
     rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0, reason=why,

@@ -16,23 +16,15 @@ import numpy as np
 import pytest
 
 import collisions_main9 as main9
+from record_helpers import same_collision_reports
 from algebra.collisions import CollisionOptions, check_collisions
 from numeric.catalog import miura_ori, t_net, voss_net
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
 
-def _report(r):
-    d = r.to_dict()
-    d.pop("time")
-    return d
-
-
 def _same(P, F, options=None):
-    new = check_collisions(P, F, options)
-    old = main9.check_collisions(P, F, options)
-    assert _report(new) == _report(old), (_report(new), _report(old))
-    return new
+    return same_collision_reports(check_collisions, main9.check_collisions, P, F, options)
 
 
 def _captured():

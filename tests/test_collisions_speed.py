@@ -12,22 +12,14 @@ import pytest
 
 import collisions_reference as reference
 from test_collisions import _flat_strip
+from record_helpers import same_collision_reports
 from algebra.collisions import CollisionOptions, check_collisions, triangle_distance
 from numeric.catalog import _miura_positions, miura_ori, t_net, voss_net
 from numeric.mesh import grid_faces
 
 
-def _report(r):
-    d = r.to_dict()
-    d.pop("time")
-    return d
-
-
 def _same(P, F, options=None):
-    new = check_collisions(P, F, options)
-    old = reference.check_collisions(P, F, options)
-    assert _report(new) == _report(old), (_report(new), _report(old))
-    return new
+    return same_collision_reports(check_collisions, reference.check_collisions, P, F, options)
 
 
 def _hinge_pair(theta):

@@ -1,13 +1,15 @@
-"""The Voss fit's answer is a property of its input, not a draw of rounding (notes/voss9.md).
+"""The Voss fit's answer is a property of its input, not a draw of rounding (notes/voss9.md, notes/vcap9.md).
 
 Until session 8 the Voss fits of the class route's rounds above 100 vertices stopped at a cap of 20
 evaluations far from a stationary point, and a relative 1e-15 change of the Jacobian moved the route's distance
 by up to 2x (Table 1 row 17c round 2: 9.27e-2 .. 9.72e-2; 23r 5.4e-2 .. 1.2e-1).  With the edge barrier and the
-pulled angle start (numeric.voss_refine) every round stops on its tolerances, and the same perturbation moves
-the route's distance (the largest vertex distance to CC^r(M_0) over its bbox diagonal, what
-qmm.pipelines.class_refine compares between classes) by at most ~1e-6 relative.  Here: row 17c (fast; 169
-vertices in round 2) and row 23r (slow; 441), each against the old settings on the same row, where the same
-draws scatter.
+pulled angle start (numeric.voss_refine) every round either stops on its tolerances or, above
+qmm.pipelines.class_refine.VOSS_FIT_FULL_VERTICES, at the route's cap VOSS_FIT_EVALUATIONS (60 since vcap9),
+and the same perturbation moves the route's distance (the largest vertex distance to CC^r(M_0) over its bbox
+diagonal, what qmm.pipelines.class_refine compares between classes) by at most ~1e-6 relative.  Here, at the
+route's own cap: row 17c (fast; 169 vertices in round 2, which converges within the cap) and row 23r (slow; 121
+and 441 vertices, both rounds stopped by the cap), each against the old settings on the same row, where the
+same draws scatter.
 """
 from __future__ import annotations
 
@@ -29,6 +31,8 @@ PERTURBATION = 1e-15
 STABLE_RTOL = 1e-6
 #: What "chaotic" means for the old settings: two draws whose distances differ by more than this (relative).
 CHAOTIC_RTOL = 1e-3
+#: The least-squares status of a run stopped by its evaluation cap (scipy's and numeric.trust_region's).
+CAP_STATUS = 0
 
 
 def _row(name):
@@ -38,14 +42,15 @@ def _row(name):
 
 
 def _draws(monkeypatch, row, seeds):
-    """The route's Voss distance per seed (None: unperturbed) and the status of every round's kept run."""
+    """The route's Voss distance per seed (None: unperturbed) and ``(vertices, status)`` of every round's runs."""
     seq, rounds, ref, target = row
     real_jac, real_fit = vr.positions_jacobian, vr.fit_voss_net
     out, statuses = [], []
 
     def fit(*a, **k):
         f = real_fit(*a, **k)
-        statuses.extend(g.status for g in (f,) + f.alternatives if g.status != -1)    # -1: the nearest evaluated
+        statuses.extend((a[0].shape[0], g.status) for g in (f,) + f.alternatives
+                        if g.status != -1)                                  # -1: the nearest evaluated
         return f
 
     monkeypatch.setattr(vr, "fit_voss_net", fit)
@@ -80,21 +85,23 @@ def _old_settings(monkeypatch):
 def _check(monkeypatch, name, seeds, old_seeds, main_distance):
     row = _row(name)
     d, statuses = _draws(monkeypatch, row, [None] + seeds)
-    assert set(statuses) <= set(vr.STATIONARY_STATUS)           # every round stopped on ftol / gtol, not a cap
+    for vertices, status in statuses:     # every run stopped on ftol / gtol, or at the route's cap where it has one
+        assert status in vr.STATIONARY_STATUS or (status == CAP_STATUS and vertices > cr.VOSS_FIT_FULL_VERTICES)
     assert np.max(np.abs(d - d[0])) <= STABLE_RTOL * d[0], d
     with monkeypatch.context() as mp:                          # the same row scatters with the old settings
         _old_settings(mp)
         old, _ = _draws(mp, row, [None] + old_seeds)
     assert old[0] == main_distance                             # the old settings are main's fit, bit for bit
     assert np.max(old) - np.min(old) > CHAOTIC_RTOL * np.min(old), old
-    return d
+    return d, statuses
 
 
 def test_row_17c_voss_distance_is_stable_under_jacobian_rounding(monkeypatch):
-    d = _check(monkeypatch, "17c", [1, 2, 3], [1001, 1003, 1005], 0.09496797522464454)
+    d, _ = _check(monkeypatch, "17c", [1, 2, 3], [1001, 1003, 1005], 0.09496797522464454)
     assert d[0] < 0.1                  # and nearer CC^2(M_0) than the converged old fit (9.716e-2 at cap >= 35)
 
 
 @pytest.mark.slow
 def test_row_23r_voss_distance_is_stable_under_jacobian_rounding(monkeypatch):
-    _check(monkeypatch, "23r", [1, 2], [1000, 1001, 1005], 0.0630839777158105)
+    _, statuses = _check(monkeypatch, "23r", [1, 2], [1000, 1001, 1005], 0.0630839777158105)
+    assert CAP_STATUS in {s for _, s in statuses}   # its runs reach the route's cap (60): the capped path

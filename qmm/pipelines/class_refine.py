@@ -13,8 +13,8 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   round is the nearest over every round;
 - ``"voss"`` (numeric.voss_refine): per round the discrete Voss net nearest to the subdivided mesh
   (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
-  (numeric.voss_refine's edge barrier), within a safety cap of VOSS_FIT_EVALUATIONS evaluations per run on
-  meshes above VOSS_FIT_FULL_VERTICES vertices that no measured fit reaches;
+  (numeric.voss_refine's edge barrier) or, on meshes above VOSS_FIT_FULL_VERTICES vertices, at
+  VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too);
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -107,10 +107,18 @@ def faces_label(candidate) -> str:
 VOSS_FIT_FULL_VERTICES = 100
 #: Session 9 (notes/voss9.md): the cap was 20 from session 4 to 8, and every round above 100 vertices (rows 16b,
 #: 16d, 23r, 17c round 2) stopped there far from a stationary point, its end point a draw of rounding (a relative
-#: 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1).  With the fit's edge barrier every
-#: round converges (ftol): measured at most 466 evaluations per run (16d's round; 23r's round 1 140) on Table 1
-#: and class_fits' inputs, so the cap is a safety bound only (a run that reaches it returns the net reached).
-VOSS_FIT_EVALUATIONS = 600
+#: 1e-15 change of the Jacobian moved 23r's distance over 5.4e-2 .. 1.2e-1).  With the fit's edge barrier and
+#: pulled angle start the fits converge (ftol; at most 466 evaluations per run, 16d) and capped runs are stable
+#: too.  The cap chosen by measurement (notes/vcap9.md; class_fits.py --rows 16b,16d,17c,23r; relative move of
+#: the route's Voss distance over 2 draws of 1e-15 Jacobian perturbations; Voss-fit evaluations per route):
+#:   cap | 16b: voss (evals, move) | 16d: tnet 1.4209e-2 (Voss evals) | 17c: voss (evals) | 23r: voss (evals, move)
+#:    60 | 2.0345e-2 (167, 2e-12)   | 120                              | 9.4342e-2 (55)    | 3.3976e-2 (240, 2e-13)
+#:   100 | 2.0381e-2 (233, 9e-13)   | 200                              | same              | 3.4200e-2 (276, 6e-14)
+#:   150 | 2.0482e-2 (287, 4e-12)   | 300                              | same              | 3.4240e-2 (215, 9e-14)
+#:   600 | 2.0494e-2 (223, 5e-13)   | 466                              | same              | 3.4240e-2 (215, 9e-14)
+#: (every row flexible, N 6 / 6 / 4 / 5 at every cap; 17c's rounds converge within 14 / 41 evaluations).  60 is
+#: the smallest cap tried where every row is stable, no chosen distance is farther and no verdict or N changes.
+VOSS_FIT_EVALUATIONS = 60
 
 
 @dataclass(frozen=True)

@@ -118,6 +118,8 @@ VOSS_FIT_FULL_VERTICES = 100
 #:   600 | 2.0494e-2 (223, 5e-13)   | 466                              | same              | 3.4240e-2 (215, 9e-14)
 #: (every row flexible, N 6 / 6 / 4 / 5 at every cap; 17c's rounds converge within 14 / 41 evaluations).  60 is
 #: the smallest cap tried where every row is stable, no chosen distance is farther and no verdict or N changes.
+#: Route CPU over the four rows (best of 4, load 2-10) 25.2 s at 600 -> 20.0 s at 60 (16d 7.6 -> 2.8; but 23r
+#: 5.8 -> 6.5: both scalings then run to the cap).
 VOSS_FIT_EVALUATIONS = 60
 
 

@@ -189,6 +189,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, List, Optional, Tuple
 
 import numpy as np
+from scipy.linalg import lapack
 
 from .energies import Weights
 from .errors import MeshError
@@ -201,7 +202,9 @@ from .problem import Problem, VariableLayout, position_partition
 from .residuals import (CFix, CFl1, CFl2, CFlNorm, CHandle, CLen, CNorm, CPlanar, CVol, CVolDot,
                         face_pairs)
 from .scenarios import _second_order_given_first, initial_derivatives, mesh_scale
-from .tolerances import (POLISH_UNREACHABLE_SAFETY, FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
+from .tolerances import (POLISH_UNREACHABLE_SAFETY, POLISH_VALUES_SVD_SPREAD, POLISH_INVERSE_ITERATION_TOL,
+                         POLISH_INVERSE_ITERATION_MAX, POLISH_INVERSE_ITERATION_RATE, POLISH_INVERSE_ITERATION_SIGN,
+                         FREE_SHAPE_MAX_ITERATIONS, FREE_SHAPE_STALL_FACTOR,
                          FREE_SHAPE_STALL_WINDOW, ORIENTATION_MIN_VOLUME, POLISH_DENSE_LIMIT, POLISH_DERIVATIVE_DENSE_LIMIT,
                          POLISH_EMAX_GOAL,
                          POLISH_FLEX_GOAL, POLISH_MAX_ITERATIONS, POLISH_RANK_RTOL,
@@ -1091,6 +1094,14 @@ def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
             if np.linalg.norm(d1) > 0:
                 return _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, lambda b: -qrf.solve(b))
         nullity = None          # counted above; the start is orthogonal to the null space: the SVD's choice
+    if unreachable is not None and A.shape[0] >= A.shape[1]:
+        first = _values_first(A, t, Xk, F, order, opts, (lay, X, D1, D2, f0))
+        if first is not None:
+            # the full SVD's decisions, taken from its values alone (nullity 0; proved or not)
+            if nullity is not None:
+                nullity.append(0)
+            unreachable.extend(first)
+            return None
     # the whole right singular basis (the null space) needs full matrices only when A is wide
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])
     svf = np.concatenate([sv, np.zeros(max(0, Vt.shape[0] - sv.size))])
@@ -1161,7 +1172,7 @@ def _qr_margin(A, qrf) -> float:
     return m * n * _EPS * float(np.linalg.norm(A)) + n * _EPS * kappa * qrf.sigma_r
 
 
-def _flexion_unreachable(A, sigma, margin, Xk, F, goal, how) -> list:
+def _flexion_unreachable(A, sigma, margin, Xk, F, goal, how, tau=None) -> list:
     """``[text]`` when no velocity ``d`` of the fixed position ``Xk`` meets the derivatives goal
     (:func:`_derivatives_done`: (13) relative, the volume rows and c_fix (18) to ``goal``, c_fl,norm
     (17) to ``goal``), else ``[]``.  ``A`` = the rows (13) + volume + (18) (in that order, m13 =
@@ -1175,18 +1186,111 @@ def _flexion_unreachable(A, sigma, margin, Xk, F, goal, how) -> list:
     row count), while ``||A d||_2 >= sigma_min(A) ||d||_2``: the goal is met only if
     ``sigma_min(A) <= tau = goal sqrt(2 m13 L^2 + m_o / (|V| (1 - goal)))``.  It is proved
     unreachable when ``sigma - margin > POLISH_UNREACHABLE_SAFETY tau`` -- for every ``d`` (any D2
-    too: order 2 only adds conditions), not only along the Gauss-Newton path."""
-    pairs, _ = face_pairs(F)
-    nV = Xk.shape[0]
-    m13 = pairs.shape[0]
-    L = float(np.linalg.norm(Xk[pairs[:, 0]] - Xk[pairs[:, 1]], axis=1).max())
-    tau = goal * float(np.sqrt(2.0 * m13 * L * L + (A.shape[0] - m13) / (nV * (1.0 - goal))))
+    too: order 2 only adds conditions), not only along the Gauss-Newton path.  ``tau``: that
+    threshold when already computed (:func:`_unreachable_tau`)."""
+    tau = _unreachable_tau(A, Xk, F, goal) if tau is None else tau
     low = sigma - margin
     if not (goal < 1.0 and A.shape[0] >= A.shape[1] and low > POLISH_UNREACHABLE_SAFETY * tau):
         return []
     return [f"no infinitesimal flexion (bound: sigma_min of (13)+(18)+volume rows >= {low:.2e} "
             f"({how}) > {POLISH_UNREACHABLE_SAFETY:g} x {tau:.2e}, the largest sigma_min at which "
             f"(13), (17), (18) could hold to {goal:.0e})"]
+
+
+def _unreachable_tau(A, Xk, F, goal) -> float:
+    """``tau`` of :func:`_flexion_unreachable`: the largest ``sigma_min(A)`` at which (13), (17), (18)
+    and the volume rows could all hold to ``goal``."""
+    pairs, _ = face_pairs(F)
+    nV = Xk.shape[0]
+    m13 = pairs.shape[0]
+    L = float(np.linalg.norm(Xk[pairs[:, 0]] - Xk[pairs[:, 1]], axis=1).max())
+    return goal * float(np.sqrt(2.0 * m13 * L * L + (A.shape[0] - m13) / (nV * (1.0 - goal))))
+
+
+def _values_first(A, t, Xk, F, order, opts, blocks) -> Optional[list]:
+    """The SVD path of :func:`_linear_derivatives` for a tall ``A`` (m >= n) from the singular values
+    alone (LAPACK's values-only gesdd: 17 against 42 ms at 20b's 684 x 363) where that path's
+    decisions do not need the singular vectors: ``[]`` when ``A`` has nullity 0 and the goal is not
+    proved unreachable (the full path returns None), ``[(reason, (D1, D2))]`` when it is proved (the
+    reason the same text; the least-squares derivatives of :func:`_least_squares_derivatives`), None
+    when the full SVD must run (a null space: its basis needs the vectors; a decision or a printed
+    digit within reach of the two SVDs' difference; the inverse iteration not certain).
+
+    The two computations of the values each lie within about ``max(m, n) eps sigma_max`` of the
+    exact ones (the margin :func:`_flexion_unreachable` already allows for), so they differ by at
+    most ``d = POLISH_VALUES_SVD_SPREAD max(m, n) eps sigma_max``; each decision is taken here only
+    where every value within ``d`` of the computed one decides it the same way: the rank
+    (``sigma_n > rank_rtol sigma_1``, the threshold itself moving by ``rank_rtol d``), the proof and
+    its reason's printed bound (:func:`_flexion_unreachable` at ``sigma_n - d`` and ``sigma_n + d``
+    giving the same text, the margin's own change ``max(m, n) eps d`` included)."""
+    m, n = A.shape
+    sv = np.linalg.svd(A, compute_uv=False)
+    smax = max(float(sv.max()), 1e-300)
+    d = POLISH_VALUES_SVD_SPREAD * max(m, n) * _EPS * smax
+    if not float(sv[-1]) - opts.rank_rtol * smax > (1.0 + opts.rank_rtol) * d:
+        return None
+    margin = max(m, n) * _EPS * float(sv[0])
+    tau = _unreachable_tau(A, Xk, F, opts.flex_goal)
+    dd = d * (1.0 + max(m, n) * _EPS)
+    lo, mid, hi = (_flexion_unreachable(A, float(sv[-1]) + e, margin, Xk, F, opts.flex_goal, "SVD", tau)
+                   for e in (-dd, 0.0, dd))
+    if not lo == mid == hi:
+        return None
+    if not mid:
+        return []
+    ls = _least_squares_derivatives(A, t, sv, Xk, F, order, blocks)
+    return None if ls is None else [(mid[0], ls)]
+
+
+def _least_squares_derivatives(A, t, sv, Xk, F, order, blocks):
+    """``(D1, D2)`` of a position proved unreachable (full column rank, ``sv`` the singular values of
+    ``A``), as the full SVD path defines them -- D1 the smallest right singular vector signed along
+    the start ``t``, (17)-normalised, D2 ``-A^+ b(D1)`` -- from one Householder QR ``A = Q R`` (LAPACK
+    geqrf, 6 ms at 684 x 363): D1 by inverse iteration ``x <- (R^T R)^{-1} x`` from ``t`` (two
+    triangular solves a step), D2 the least-squares solution ``R^{-1} (Q^T b)``.  Returns None (the
+    caller runs the full SVD) where the values' convergence factor ``(sigma_n / sigma_{n-1})^2``
+    exceeds ``POLISH_INVERSE_ITERATION_RATE``, the start's component along the limit is below
+    ``POLISH_INVERSE_ITERATION_SIGN`` (the sign could differ), or two unit iterates still differ by
+    more than ``POLISH_INVERSE_ITERATION_TOL`` after ``POLISH_INVERSE_ITERATION_MAX`` steps.  Not the
+    SVD's bits: both are backward-stable computations of the same vectors (the test compares them)."""
+    m, n = A.shape
+    tn = float(np.linalg.norm(t))
+    if n < 2 or not tn > 0 or not (float(sv[-1]) / float(sv[-2])) ** 2 <= POLISH_INVERSE_ITERATION_RATE:
+        return None
+    qr_, tau_h, _, info = lapack.dgeqrf(A)
+    if info != 0:
+        return None
+    R = np.asfortranarray(qr_[:n])          # LAPACK's trtrs reads only its upper triangle
+    x = t.ravel() / tn
+    for _ in range(POLISH_INVERSE_ITERATION_MAX):
+        z, info1 = lapack.dtrtrs(R, x, lower=0, trans=1)
+        y, info2 = lapack.dtrtrs(R, z, lower=0, trans=0)
+        if info1 != 0 or info2 != 0:
+            return None
+        ny = float(np.linalg.norm(y))
+        if not np.isfinite(ny) or not ny > 0:
+            return None
+        y /= ny
+        step = float(np.linalg.norm(y - x))
+        x = y
+        if step <= POLISH_INVERSE_ITERATION_TOL:
+            break
+    else:
+        return None
+    if not abs(float(x @ t.ravel())) > POLISH_INVERSE_ITERATION_SIGN * tn:
+        return None
+
+    def pinv(b):
+        c = lapack.dormqr("L", "T", qr_, tau_h, np.asarray(b, dtype=np.float64)[:, None], max(1, 64 * n),
+                          overwrite_c=0)
+        if c[-1] != 0:
+            raise ValueError(f"LAPACK dormqr failed (info {c[-1]})")
+        x2, info3 = lapack.dtrtrs(R, c[0][:n, 0], lower=0, trans=0)
+        if info3 != 0:
+            raise ValueError(f"LAPACK dtrtrs failed (info {info3})")
+        return -x2
+    lay, X, D1, D2, f0 = blocks
+    return _second_from_first(Xk, x, F, order, lay, X, D1, D2, f0, pinv)
 
 
 def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):

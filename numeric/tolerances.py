@@ -15,7 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "RIGIDITY_SVD_SAFETY", "RIGIDITY_DENSE_COLUMNS", "POLISH_UNREACHABLE_SAFETY", "MINIMUM_NORM_GAP_MARGIN",
+    "RIGIDITY_SVD_SAFETY", "RIGIDITY_DENSE_COLUMNS", "POLISH_UNREACHABLE_SAFETY", "POLISH_VALUES_SVD_SPREAD",
+    "POLISH_INVERSE_ITERATION_TOL", "POLISH_INVERSE_ITERATION_MAX", "POLISH_INVERSE_ITERATION_RATE",
+    "POLISH_INVERSE_ITERATION_SIGN", "MINIMUM_NORM_GAP_MARGIN",
     "DEGENERACY_RELATIVE", "degeneracy_threshold", "is_degenerate_length", "COORDINATE_MAX",
     "DIVISION_FLOOR",
     "ADMISSIBLE_FRACTION",
@@ -388,6 +390,26 @@ RIGIDITY_DENSE_COLUMNS = 900
 #: ``flex_residuals`` and the constraint values are computed to a few eps of |e| |de|, far below
 #: ``flex_goal``).
 POLISH_UNREACHABLE_SAFETY = 2.0
+
+#: numeric.polish's values-first derivatives stage (r20b9): how far apart, in units of
+#: ``max(m, n) eps sigma_max``, the singular values of one matrix from LAPACK's values-only gesdd and
+#: from its gesdd with vectors may lie (each is within about one unit of the exact ones; measured on
+#: 20b's 684 x 363 matrices: 0.04 units).  A decision (rank, unreachability, the printed bound) is taken
+#: from the values only when it is this far from its threshold; else the full SVD decides, as before.
+POLISH_VALUES_SVD_SPREAD = 4.0
+
+#: The least-squares velocity of a position proved unreachable by inverse iteration on the R of a
+#: QR of the velocity matrix (numeric.polish._least_squares_derivatives): stop when two unit iterates
+#: differ by at most this (2-norm) ...
+POLISH_INVERSE_ITERATION_TOL = 1e-14
+#: ... in at most this many iterations ...
+POLISH_INVERSE_ITERATION_MAX = 60
+#: ... and only where the values' convergence factor (sigma_n / sigma_{n-1})^2 is at most this
+#: (so the error after the stop is at most the tolerance); elsewhere the full SVD as before.
+POLISH_INVERSE_ITERATION_RATE = 0.5
+#: ... and where the start's component along the limit is at least this (relative): the sign of
+#: the SVD's vector, chosen along the start, is then the same.
+POLISH_INVERSE_ITERATION_SIGN = 1e-6
 
 #: numeric.minimum_norm's gap test margin (its module docstring): sigma_r above, sigma_{r+1} below the SVD's
 #: threshold ``rtol sigma_max`` by at least this factor.

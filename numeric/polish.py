@@ -1232,8 +1232,8 @@ def _values_first(A, t, Xk, F, order, opts, blocks) -> Optional[list]:
     margin = max(m, n) * _EPS * float(sv[0])
     tau = _unreachable_tau(A, Xk, F, opts.flex_goal)
     dd = d * (1.0 + max(m, n) * _EPS)
-    lo, mid, hi = (_flexion_unreachable(A, float(sv[-1]) + e, margin, Xk, F, opts.flex_goal, "SVD", tau)
-                   for e in (-dd, 0.0, dd))
+    lo, hi, mid = (_flexion_unreachable(A, float(sv[-1]) + e, margin, Xk, F, opts.flex_goal, "SVD", tau)
+                   for e in (-dd, dd, 0.0))
     if not lo == mid == hi:
         return None
     if not mid:

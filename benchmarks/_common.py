@@ -82,9 +82,20 @@ def parser(doc: str, repeat=None, **kw) -> argparse.ArgumentParser:
     ``--repeat R`` (runs per case, the best shown) when ``repeat`` is a default."""
     ap = argparse.ArgumentParser(description=(doc or "").strip().splitlines()[0] if doc else None, **kw)
     if repeat is not None:
-        ap.add_argument("--repeat", type=int, default=int(repeat),
+        ap.add_argument("--repeat", type=_positive_int, default=int(repeat),
                         help=f"runs per case, the best shown (default {int(repeat)})")
     return ap
+
+
+def _positive_int(text: str) -> int:
+    """``--repeat``'s type: an integer >= 1 (0 or fewer runs would time nothing)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
 
 
 def tree_from_argv(argv=None):
@@ -105,8 +116,14 @@ def print_rows(head, lines, markdown: bool) -> None:
 
 def use_tree(tree) -> Path:
     """Put another checkout ``tree`` (and its benchmarks/) first on ``sys.path``, for before/after tables
-    (``--tree``); call it before ``numeric`` or ``algebra`` is imported.  Returns the resolved path."""
+    (``--tree``); call it before ``numeric`` or ``algebra`` is imported.  Returns the resolved path.  A
+    folder without the project's ``numeric`` and ``algebra`` packages is refused before any work: one
+    line ``<script>: error: ...`` on stderr, exit 2 (argparse's convention), nothing imported from it."""
     tree = Path(tree).resolve()
+    if not all((tree / pkg / "__init__.py").is_file() for pkg in ("numeric", "algebra")):
+        print(f"{Path(sys.argv[0]).name}: error: --tree {tree}: not a checkout of the project "
+              f"(no numeric/ and algebra/ packages there)", file=sys.stderr)
+        raise SystemExit(2)
     for p in (str(tree / "benchmarks"), str(tree)):
         sys.path.insert(0, p)
     return tree

@@ -106,6 +106,8 @@ def main():
             ap.error(f"--voss-jacobian: the tree {args.tree or '.'} has no numeric.voss_refine.JACOBIAN_METHOD")
         vr.JACOBIAN_METHOD = args.voss_jacobian
     unknown = sorted(set(r for r in args.rows.split(",") if r) - set(TABLE_ROWS))
+    if not any(args.rows.split(",")) and not args.inputs:
+        ap.error(f"--rows: no rows given (and no --inputs); choose from {', '.join(TABLE_ROWS)}")
     if unknown:
         ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(TABLE_ROWS)}")
     n_mod = _common.warm_imports()

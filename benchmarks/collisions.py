@@ -78,6 +78,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     names = [r for r in args.rows.split(",") if r]
     unknown = sorted(set(names) - set(ROWS))
+    if not names and args.part in ("rows", "both"):
+        ap.error(f"--rows: no rows given; choose from {', '.join(ROWS)}")
     if unknown:
         ap.error(f"unknown rows {', '.join(unknown)}; choose from {', '.join(ROWS)}")
     tree = _common.use_tree(args.tree) if args.tree else _common.ROOT

@@ -186,7 +186,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -557,6 +557,32 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
 
+class _Unbuilt:
+    """The start-of-stage reads of a :class:`numeric.problem.Problem` without building it (no
+    column map, no Jacobian pattern): the full vector ``z0`` (= ``prob.full(prob.x0)``), the
+    weighted residuals ``r`` (``prob.evaluate(x0, jacobian=False)``), every block's largest
+    unweighted ``|c|`` (``prob.max_abs_constraint(x0)``) and ``n_free`` -- the same calls in the
+    same order on the same arrays, so the same bits.  "Check first, then build": a stage whose
+    input meets its goal (an exact flexion held, a position already isometric) stops here, and
+    the Problem is built only where a Gauss-Newton runs (flex9, notes/flex9.md)."""
+
+    def __init__(self, lay: VariableLayout, blocks):
+        self.blocks = [b for b in blocks if b.weight != 0.0]       # Problem's filter
+        self.z = lay.initial()
+        self.n_free = int(np.count_nonzero(~lay.fixed_mask()))
+        cs = [b.evaluate(self.z, False)[0] for b in self.blocks]
+        rs = [np.sqrt(b.weight) * c for b, c in zip(self.blocks, cs)]
+        self.r = np.concatenate(rs) if rs else np.zeros(0)
+        self._cs = cs
+
+    def max_abs_constraint(self) -> Dict[str, float]:
+        out: Dict[str, float] = {}
+        for b, c in zip(self.blocks, self._cs):
+            m = float(np.abs(c).max()) if c.size else 0.0
+            out[b.name] = max(out.get(b.name, 0.0), m)
+        return out
+
+
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
                  name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
     """Minimum-norm Gauss-Newton on ``prob``'s residuals (unweighted blocks)
@@ -811,6 +837,12 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
     reference, the handle (M_0 fixed unless ``free_shape``); with the shape
     free and face indices ``planar``, c_planar / c_norm (20) of those faces
     on every position (:func:`_planar_blocks`)."""
+    lay, X, blocks, part = _position_blocks(Ps, F, reference, free_shape, handle_s, planar)
+    return lay, X, Problem(lay, blocks, partition=part)
+
+
+def _position_blocks(Ps, F, reference, free_shape, handle_s, planar=None):
+    """``(layout, X, blocks, partition)`` of :func:`_position_problem`, the Problem not built."""
     N, nV = Ps.shape[:2]
     lay = VariableLayout()
     X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
@@ -827,7 +859,7 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
         blocks += pblocks
         groups.append(Nidx)
     part = position_partition(groups, reference) if free_shape else None
-    return lay, X, Problem(lay, blocks, partition=part)
+    return lay, X, blocks, part
 
 
 def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL,
@@ -871,16 +903,20 @@ def _positions_done(lay, prob, F, shape, reference, handle_s, goal, planar=None)
     Xi = lay.index("X")
 
     def done(x):
-        Q = prob.full(x)[Xi].reshape(N, nV, 3)
-        if _emax(Q, F, reference) > goal:
-            return False
-        if handle_s is not None and _handle_error(Q, handle_s) > goal:
-            return False
-        if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
-            return False
-        vol = _face_volumes(Q, F)
-        return bool(np.abs(vol - vol[reference]).max() <= goal)
+        return _positions_met(prob.full(x)[Xi].reshape(N, nV, 3), F, reference, handle_s, goal, planar)
     return done
+
+
+def _positions_met(Q, F, reference, handle_s, goal, planar=None) -> bool:
+    """The test of :func:`_positions_done` on the positions ``Q`` (N, nV, 3)."""
+    if _emax(Q, F, reference) > goal:
+        return False
+    if handle_s is not None and _handle_error(Q, handle_s) > goal:
+        return False
+    if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
+        return False
+    vol = _face_volumes(Q, F)
+    return bool(np.abs(vol - vol[reference]).max() <= goal)
 
 
 def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = PolishOptions(),
@@ -933,12 +969,32 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
         if handle_s is not None:
             hs = (handle_s[0], handle_s[1], np.array([handle_s[2][reference], handle_s[2][k]]))
         Q = np.stack([Ps[reference], Ps[k]])
-        lay, _, prob = _position_problem(Q, F, 0, False, hs)
+        lay, _, blocks, _ = _position_blocks(Q, F, 0, False, hs)
+        rep = _positions_at_goal(lay, blocks, F, nV, hs, opts, f"position {k}")
+        if rep is not None:                 # gauss_newton's first test, the Problem not built
+            out[k] = lay.values(lay.initial(), "X").reshape(2, nV, 3)[1]
+            reps.append(rep)
+            continue
+        prob = Problem(lay, blocks)
         done = _positions_done(lay, prob, F, (2, nV), 0, hs, opts.emax_goal)
         x, rep = gauss_newton(prob, done, opts, f"position {k}")
         out[k] = lay.values(prob.full(x), "X").reshape(2, nV, 3)[1]
         reps.append(rep)
     return out, reps
+
+
+def _positions_at_goal(lay, blocks, F, nV, handle_s, opts, name) -> Optional[StageReport]:
+    """:func:`gauss_newton`'s report of a held position pair ``(M_0, M_k)`` that meets its goal at
+    the start (0 iterations; its first test, ``||c||`` finite and :func:`_positions_done`), computed
+    without building the Problem (:class:`_Unbuilt`: the same numbers); None where it does not."""
+    t0 = time.perf_counter()
+    u = _Unbuilt(lay, blocks)
+    nr = float(np.linalg.norm(u.r))
+    if not (np.isfinite(nr) and _positions_met(u.z[lay.index("X")].reshape(2, nV, 3), F, 0, handle_s,
+                                               opts.emax_goal)):
+        return None
+    return StageReport(name, 0, nr, nr, "converged", None, u.n_free, time.perf_counter() - t0,
+                       step=_step_kind(opts, u.n_free), history=(nr,), linear_history=())
 
 
 # ----------------------------------------------------------------------------- derivatives
@@ -1035,19 +1091,22 @@ def _given_start(Ps, F, velocities, accelerations, D1, fixed_face, order):
 
 
 def _derivatives_done(lay, prob, F, order, goal, nb, nV):
-    X = lay.index("X")
-
     def done(x):
-        z = prob.full(x)
-        P = z[X].reshape(nb, nV, 3)
-        d1 = z[lay.index("D1")].reshape(nb, nV, 3)
-        d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
-        r13, r15 = flex_residuals(P, F, d1, d2)
-        if r13 > goal or (order == 2 and r15 > goal):
-            return False
-        mc = prob.max_abs_constraint(x)
-        return all(mc[k] <= goal for k in mc if not k.startswith("c_fl,") or k == "c_fl,norm")
+        return _derivatives_met(lay, prob.full(x), lambda: prob.max_abs_constraint(x), F, order, goal, nb, nV)
     return done
+
+
+def _derivatives_met(lay, z, max_abs, F, order, goal, nb, nV) -> bool:
+    """The test of :func:`_derivatives_done` at the full vector ``z``; ``max_abs()``: the blocks'
+    largest ``|c|`` there (read only when (13) / (15) pass)."""
+    P = z[lay.index("X")].reshape(nb, nV, 3)
+    d1 = z[lay.index("D1")].reshape(nb, nV, 3)
+    d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
+    r13, r15 = flex_residuals(P, F, d1, d2)
+    if r13 > goal or (order == 2 and r15 > goal):
+        return False
+    mc = max_abs()
+    return all(mc[k] <= goal for k in mc if not k.startswith("c_fl,") or k == "c_fl,norm")
 
 
 def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
@@ -1221,14 +1280,15 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     D1 = lay.add("D1", given[0])[None]
     D2 = lay.add("D2", given[1])[None] if order == 2 else None
     lay.fix("X")
-    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
-    r = prob.residuals(prob.x0)
-    if not (np.all(np.isfinite(r)) and _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, Xk.shape[0])(prob.x0)):
+    u = _Unbuilt(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    r = u.r
+    if not (np.all(np.isfinite(r)) and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order,
+                                                        opts.flex_goal, 1, Xk.shape[0])):
         return None
     c = float(np.linalg.norm(r))
     why = (f"the given derivatives meet the goal ((13) {r13:.1e}" + (f", (15) {r15:.1e}" if order == 2 else "")
            + f", (17), (18), volume rows to {opts.flex_goal:.0e}): kept, not re-solved")
-    rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0, reason=why,
+    rep = StageReport(name, 0, c, c, "converged", None, u.n_free, time.perf_counter() - t0, reason=why,
                       step="given")
     return given[0], given[1], rep
 
@@ -1268,22 +1328,25 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
     D1 = lay.add("D1", D1k)[None]
     D2 = lay.add("D2", D2k)[None] if order == 2 else None
     lay.fix("X")
-    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    blocks = _derivative_blocks(F, X, D1, D2, order, opts.fixed_face)
+    # check first, then build: the Problem (its Jacobian pattern) only where a Gauss-Newton runs
+    u = _Unbuilt(lay, blocks) if unreachable or fast is not None else None
     if unreachable:
         # proved (_flexion_unreachable): no velocity meets the goal at this fixed position, so the
         # Gauss-Newton could only stall; returned: the SVD's least-squares derivatives, reported as
         # they are (0 iterations, their ||c||), the goal not claimed
-        c = float(np.linalg.norm(prob.residuals(prob.x0)))
-        rep = StageReport(name, 0, c, c, "unreachable", None, prob.n_free, time.perf_counter() - t0,
+        c = float(np.linalg.norm(u.r))
+        rep = StageReport(name, 0, c, c, "unreachable", None, u.n_free, time.perf_counter() - t0,
                           reason=why + "; returned: the least-squares velocity (the smallest right "
                           "singular vector, signed along the start, (17)-normalised) and the "
                           "pseudo-inverse accelerations of (15) given it")
         return D1k, D2k, rep
-    done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
-    if fast is not None and done(prob.x0):
-        c = float(np.linalg.norm(prob.residuals(prob.x0)))
-        rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0)
+    if fast is not None and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order, opts.flex_goal, 1, nV):
+        c = float(np.linalg.norm(u.r))
+        rep = StageReport(name, 0, c, c, "converged", None, u.n_free, time.perf_counter() - t0)
         return D1k, D2k, rep
+    prob = Problem(lay, blocks)
+    done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
     # "auto": the sparse normal equations here too (a 165-vertex position of row 16d, 990 variables:
     # 49 dense-SVD steps took 123 s of its polish)
     dopts = replace(opts, step=POLISH_FREE_SHAPE_STEP) if opts.step == "auto" else opts

@@ -557,6 +557,11 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
 
+#: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
+#: before (the same numbers either way: tests/test_check_first.py compares the two).
+_CHECK_FIRST = True
+
+
 class _Unbuilt:
     """The start-of-stage reads of a :class:`numeric.problem.Problem` without building it (no
     column map, no Jacobian pattern): the full vector ``z0`` (= ``prob.full(prob.x0)``), the
@@ -567,6 +572,7 @@ class _Unbuilt:
     the Problem is built only where a Gauss-Newton runs (flex9, notes/flex9.md)."""
 
     def __init__(self, lay: VariableLayout, blocks):
+        self._lay, self._given = lay, blocks
         self.blocks = [b for b in blocks if b.weight != 0.0]       # Problem's filter
         self.z = lay.initial()
         self.n_free = int(np.count_nonzero(~lay.fixed_mask()))
@@ -581,6 +587,28 @@ class _Unbuilt:
             m = float(np.abs(c).max()) if c.size else 0.0
             out[b.name] = max(out.get(b.name, 0.0), m)
         return out
+
+    def problem(self) -> Problem:
+        """The Problem, built now (where the start did not meet the goal)."""
+        return Problem(self._lay, self._given)
+
+
+class _Built:
+    """:class:`_Unbuilt`'s reads from a Problem built first (``_CHECK_FIRST = False``: the code before)."""
+
+    def __init__(self, lay: VariableLayout, blocks):
+        self._prob = Problem(lay, blocks)
+        x0 = self._prob.x0
+        self.z, self.r, self.n_free = self._prob.full(x0), self._prob.residuals(x0), self._prob.n_free
+        self.max_abs_constraint = lambda: self._prob.max_abs_constraint(x0)
+
+    def problem(self) -> Problem:
+        return self._prob
+
+
+def _start_reads(lay: VariableLayout, blocks):
+    """A stage's start read without (:class:`_Unbuilt`) or with (:class:`_Built`) its Problem."""
+    return _Unbuilt(lay, blocks) if _CHECK_FIRST else _Built(lay, blocks)
 
 
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
@@ -970,7 +998,7 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
             hs = (handle_s[0], handle_s[1], np.array([handle_s[2][reference], handle_s[2][k]]))
         Q = np.stack([Ps[reference], Ps[k]])
         lay, _, blocks, _ = _position_blocks(Q, F, 0, False, hs)
-        rep = _positions_at_goal(lay, blocks, F, nV, hs, opts, f"position {k}")
+        rep = _positions_at_goal(lay, blocks, F, nV, hs, opts, f"position {k}") if _CHECK_FIRST else None
         if rep is not None:                 # gauss_newton's first test, the Problem not built
             out[k] = lay.values(lay.initial(), "X").reshape(2, nV, 3)[1]
             reps.append(rep)
@@ -1280,7 +1308,7 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     D1 = lay.add("D1", given[0])[None]
     D2 = lay.add("D2", given[1])[None] if order == 2 else None
     lay.fix("X")
-    u = _Unbuilt(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    u = _start_reads(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
     r = u.r
     if not (np.all(np.isfinite(r)) and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order,
                                                         opts.flex_goal, 1, Xk.shape[0])):
@@ -1330,7 +1358,7 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
     lay.fix("X")
     blocks = _derivative_blocks(F, X, D1, D2, order, opts.fixed_face)
     # check first, then build: the Problem (its Jacobian pattern) only where a Gauss-Newton runs
-    u = _Unbuilt(lay, blocks) if unreachable or fast is not None else None
+    u = _start_reads(lay, blocks) if unreachable or fast is not None else None
     if unreachable:
         # proved (_flexion_unreachable): no velocity meets the goal at this fixed position, so the
         # Gauss-Newton could only stall; returned: the SVD's least-squares derivatives, reported as
@@ -1345,7 +1373,7 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
         c = float(np.linalg.norm(u.r))
         rep = StageReport(name, 0, c, c, "converged", None, u.n_free, time.perf_counter() - t0)
         return D1k, D2k, rep
-    prob = Problem(lay, blocks)
+    prob = Problem(lay, blocks) if u is None else u.problem()
     done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
     # "auto": the sparse normal equations here too (a 165-vertex position of row 16d, 990 variables:
     # 49 dense-SVD steps took 123 s of its polish)

@@ -183,6 +183,8 @@ neither reports the rank at a stall.  numpy's lstsq-style truncated SVD
 """
 from __future__ import annotations
 
+import copy
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -1218,10 +1220,67 @@ def _velocity_matrix(Xk, F, opts):
     D2 = lay.add("D2", np.zeros_like(Xk))[None]
     lay.fix("X")
     lay.fix("D1")
-    f0 = np.asarray(F)[opts.fixed_face]
-    rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
-    A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
+    if _CHECK_FIRST:
+        # the blocks and the Problem's pattern depend on F and |V| only (index arrays, no values): built
+        # once per mesh, evaluated at this position's vector (the same Problem.evaluate, the same bits)
+        f0 = tuple(int(v) for v in np.asarray(F)[opts.fixed_face])
+        prob = copy.copy(_velocity_structure(*_faces_key(F), Xk.shape[0], f0)[0])
+        prob.z0 = lay.initial()
+    else:
+        f0 = np.asarray(F)[opts.fixed_face]
+        prob = Problem(lay, [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)])
+    A = prob.jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
     return lay, X, D1, D2, A
+
+
+def _faces_key(F) -> tuple:
+    """A hashable key of the face array ``F`` (the structure caches below)."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    return F.shape, F.tobytes()
+
+
+def _faces_of(key) -> np.ndarray:
+    shape, data = key
+    return np.frombuffer(data, dtype=np.int64).reshape(shape).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _velocity_structure(shape, data, nV: int, f0: tuple):
+    """``(Problem, rows2)`` of :func:`_velocity_matrix` / :func:`_second_from_first` for faces
+    ``(shape, data)`` and ``nV`` vertices: the layout X, D1, D2 (X, D1 fixed), the rows (13) + volume +
+    (18) on the D2 columns and the right-hand-side blocks c_fl,2, the 2nd-order volume rows, c_fix^2
+    (``f0``: the vertices of the fixed face).
+    Index arrays only (every position of a sequence has the same); the values are the caller's."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    zero = np.zeros((nV, 3))
+    X, D1, D2 = (lay.add(n, zero)[None] for n in ("X", "D1", "D2"))
+    lay.fix("X")
+    lay.fix("D1")
+    f0 = np.asarray(f0, dtype=np.int64)
+    prob = Problem(lay, [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)])
+    rows2 = (CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2))
+    return prob, rows2
+
+
+@functools.lru_cache(maxsize=8)
+def _derivative_structure(shape, data, nV: int, order: int, fixed_face: int) -> tuple:
+    """:func:`_derivative_blocks` on the layout X, D1[, D2] of one position (index arrays only)."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    zero = np.zeros((nV, 3))
+    X = lay.add("X", zero)[None]
+    D1 = lay.add("D1", zero)[None]
+    D2 = lay.add("D2", zero)[None] if order == 2 else None
+    return tuple(_derivative_blocks(F, X, D1, D2, order, fixed_face))
+
+
+def _position_derivative_blocks(F, X, D1, D2, order, fixed_face):
+    """:func:`_derivative_blocks` of one position's layout (X, D1[, D2] in that order): the cached
+    blocks where ``_CHECK_FIRST`` (:func:`_derivative_structure`; the same index arrays)."""
+    if not _CHECK_FIRST:
+        return _derivative_blocks(F, X, D1, D2, order, fixed_face)
+    return list(_derivative_structure(*_faces_key(F), X.shape[1], int(order), int(fixed_face)))
 
 
 def _stage_nullity(Xk, F, opts) -> int:
@@ -1286,7 +1345,10 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
         return d1, None
     z = lay.initial()
     z[lay.index("D1").ravel()] = d1.ravel()
-    rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
+    if _CHECK_FIRST:
+        rows2 = _velocity_structure(*_faces_key(F), nV, tuple(int(v) for v in np.ravel(f0)))[1]
+    else:
+        rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
     b = np.concatenate([blk.residuals(z) for blk in rows2])
     return d1, pinv(b).reshape(nV, 3)
 
@@ -1308,7 +1370,7 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     D1 = lay.add("D1", given[0])[None]
     D2 = lay.add("D2", given[1])[None] if order == 2 else None
     lay.fix("X")
-    u = _start_reads(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    u = _start_reads(lay, _position_derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
     r = u.r
     if not (np.all(np.isfinite(r)) and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order,
                                                         opts.flex_goal, 1, Xk.shape[0])):
@@ -1356,7 +1418,7 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
     D1 = lay.add("D1", D1k)[None]
     D2 = lay.add("D2", D2k)[None] if order == 2 else None
     lay.fix("X")
-    blocks = _derivative_blocks(F, X, D1, D2, order, opts.fixed_face)
+    blocks = _position_derivative_blocks(F, X, D1, D2, order, opts.fixed_face)
     # check first, then build: the Problem (its Jacobian pattern) only where a Gauss-Newton runs
     u = _start_reads(lay, blocks) if unreachable or fast is not None else None
     if unreachable:

@@ -1223,7 +1223,7 @@ def _velocity_matrix(Xk, F, opts):
     if _CHECK_FIRST:
         # the blocks and the Problem's pattern depend on F and |V| only (index arrays, no values): built
         # once per mesh, evaluated at this position's vector (the same Problem.evaluate, the same bits)
-        f0 = tuple(int(v) for v in np.asarray(F)[opts.fixed_face])
+        f0 = tuple(np.asarray(F)[opts.fixed_face].tolist())
         prob = copy.copy(_velocity_structure(*_faces_key(F), Xk.shape[0], f0)[0])
         prob.z0 = lay.initial()
     else:
@@ -1346,7 +1346,7 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
     z = lay.initial()
     z[lay.index("D1").ravel()] = d1.ravel()
     if _CHECK_FIRST:
-        rows2 = _velocity_structure(*_faces_key(F), nV, tuple(int(v) for v in np.ravel(f0)))[1]
+        rows2 = _velocity_structure(*_faces_key(F), nV, tuple(np.ravel(f0).tolist()))[1]
     else:
         rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
     b = np.concatenate([blk.residuals(z) for blk in rows2])

@@ -920,6 +920,54 @@ def _planar_blocks(lay, X, Ps, F, planar):
     return [CPlanar(Fp, X, Nidx), CNorm(Nidx)], Nidx
 
 
+@functools.lru_cache(maxsize=8)
+def _pair_structure(shape, data, nV: int, handle_ij) -> Problem:
+    """The Problem of :func:`_position_blocks` for a held pair ``(M_0, M_k)`` (reference 0, shape held)
+    of faces ``(shape, data)``, ``nV`` vertices and the handle's vertex pair ``handle_ij`` (or None):
+    its blocks and Jacobian pattern hold index arrays only (the handle's distances are set per call,
+    :func:`_held_pair`), the same for every position of a sequence and every corrector step."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    X = lay.add("X", np.zeros((2 * nV, 3))).reshape(2, nV, 3)
+    lay.fix("X", rows=np.arange(0, nV))
+    Y = np.repeat(X[0:1], 1, axis=0)
+    blocks = [CLen(F, X[[1]], Y), CVol(F, X[[1]], Y)]
+    if handle_ij is not None:
+        blocks.append(CHandle(handle_ij[0], handle_ij[1], X, np.ones(2)))
+    return Problem(lay, blocks)
+
+
+def _held_pair(Q, F, handle_s):
+    """``(layout, blocks, problem())`` of a held pair ``Q = (M_0, M_k)`` (:func:`_position_blocks` with
+    reference 0, the shape held): where ``_CHECK_FIRST``, the blocks and Problem of
+    :func:`_pair_structure` evaluated at this pair's vector (the handle block a copy with this pair's
+    distances, ``d2`` computed as CHandle does); ``problem()`` builds (or copies) the Problem."""
+    if not _CHECK_FIRST:
+        lay, _, blocks, _ = _position_blocks(Q, F, 0, False, handle_s)
+        return lay, blocks, lambda: Problem(lay, blocks)
+    nV = Q.shape[1]
+    lay = VariableLayout()
+    lay.add("X", Q.reshape(-1, 3))
+    lay.fix("X", rows=np.arange(0, nV))
+    ij = None if handle_s is None else (int(handle_s[0]), int(handle_s[1]))
+    cached = _pair_structure(*_faces_key(F), nV, ij)
+    blocks = list(cached.blocks)
+    if ij is not None:
+        h = copy.copy(blocks[2])
+        d = np.asarray(handle_s[2], dtype=np.float64).ravel()
+        if d.shape[0] != 2:
+            raise MeshError(f"c_handle: {d.shape[0]} distances for 2 meshes")
+        h.d2 = d * d
+        blocks[2] = h
+
+    def problem():
+        prob = copy.copy(cached)
+        prob.z0 = lay.initial()
+        prob.blocks = blocks
+        return prob
+    return lay, blocks, problem
+
+
 def _planarity(Ps, F, planar) -> float:
     """Largest planarity of the faces ``planar`` over all positions (nan: none)."""
     if planar is None or not len(planar):
@@ -963,7 +1011,8 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
     if handle is not None:
         hs = (int(handle[0]), int(handle[1]),
               np.array([np.linalg.norm(Ps[0, handle[0]] - Ps[0, handle[1]]), handle[2] / s]))
-    lay, _, prob = _position_problem(Ps, F, 0, False, hs)
+    lay, _, problem = _held_pair(Ps, F, hs)
+    prob = problem()
     done = _positions_done(lay, prob, F, Ps.shape[:2], 0, hs, options.emax_goal)
     x, rep = gauss_newton(prob, done, options, "position")
     return lay.values(prob.full(x), "X").reshape(2, -1, 3)[1] * s, rep
@@ -999,13 +1048,13 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
         if handle_s is not None:
             hs = (handle_s[0], handle_s[1], np.array([handle_s[2][reference], handle_s[2][k]]))
         Q = np.stack([Ps[reference], Ps[k]])
-        lay, _, blocks, _ = _position_blocks(Q, F, 0, False, hs)
+        lay, blocks, problem = _held_pair(Q, F, hs)
         rep = _positions_at_goal(lay, blocks, F, nV, hs, opts, f"position {k}") if _CHECK_FIRST else None
         if rep is not None:                 # gauss_newton's first test, the Problem not built
             out[k] = lay.values(lay.initial(), "X").reshape(2, nV, 3)[1]
             reps.append(rep)
             continue
-        prob = Problem(lay, blocks)
+        prob = problem()
         done = _positions_done(lay, prob, F, (2, nV), 0, hs, opts.emax_goal)
         x, rep = gauss_newton(prob, done, opts, f"position {k}")
         out[k] = lay.values(prob.full(x), "X").reshape(2, nV, 3)[1]

@@ -183,10 +183,12 @@ neither reports the rank at a stall.  numpy's lstsq-style truncated SVD
 """
 from __future__ import annotations
 
+import copy
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 from scipy.linalg import lapack
@@ -560,6 +562,60 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
 
+#: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
+#: before (the same numbers either way: tests/test_check_first.py compares the two).
+_CHECK_FIRST = True
+
+
+class _Unbuilt:
+    """The start-of-stage reads of a :class:`numeric.problem.Problem` without building it (no
+    column map, no Jacobian pattern): the full vector ``z0`` (= ``prob.full(prob.x0)``), the
+    weighted residuals ``r`` (``prob.evaluate(x0, jacobian=False)``), every block's largest
+    unweighted ``|c|`` (``prob.max_abs_constraint(x0)``) and ``n_free`` -- the same calls in the
+    same order on the same arrays, so the same bits.  "Check first, then build": a stage whose
+    input meets its goal (an exact flexion held, a position already isometric) stops here, and
+    the Problem is built only where a Gauss-Newton runs (flex9, notes/flex9.md)."""
+
+    def __init__(self, lay: VariableLayout, blocks):
+        self._lay, self._given = lay, blocks
+        self.blocks = [b for b in blocks if b.weight != 0.0]       # Problem's filter
+        self.z = lay.initial()
+        self.n_free = int(np.count_nonzero(~lay.fixed_mask()))
+        cs = [b.evaluate(self.z, False)[0] for b in self.blocks]
+        rs = [np.sqrt(b.weight) * c for b, c in zip(self.blocks, cs)]
+        self.r = np.concatenate(rs) if rs else np.zeros(0)
+        self._cs = cs
+
+    def max_abs_constraint(self) -> Dict[str, float]:
+        out: Dict[str, float] = {}
+        for b, c in zip(self.blocks, self._cs):
+            m = float(np.abs(c).max()) if c.size else 0.0
+            out[b.name] = max(out.get(b.name, 0.0), m)
+        return out
+
+    def problem(self) -> Problem:
+        """The Problem, built now (where the start did not meet the goal)."""
+        return Problem(self._lay, self._given)
+
+
+class _Built:
+    """:class:`_Unbuilt`'s reads from a Problem built first (``_CHECK_FIRST = False``: the code before)."""
+
+    def __init__(self, lay: VariableLayout, blocks):
+        self._prob = Problem(lay, blocks)
+        x0 = self._prob.x0
+        self.z, self.r, self.n_free = self._prob.full(x0), self._prob.residuals(x0), self._prob.n_free
+        self.max_abs_constraint = lambda: self._prob.max_abs_constraint(x0)
+
+    def problem(self) -> Problem:
+        return self._prob
+
+
+def _start_reads(lay: VariableLayout, blocks):
+    """A stage's start read without (:class:`_Unbuilt`) or with (:class:`_Built`) its Problem."""
+    return _Unbuilt(lay, blocks) if _CHECK_FIRST else _Built(lay, blocks)
+
+
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
                  name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
     """Minimum-norm Gauss-Newton on ``prob``'s residuals (unweighted blocks)
@@ -814,6 +870,12 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
     reference, the handle (M_0 fixed unless ``free_shape``); with the shape
     free and face indices ``planar``, c_planar / c_norm (20) of those faces
     on every position (:func:`_planar_blocks`)."""
+    lay, X, blocks, part = _position_blocks(Ps, F, reference, free_shape, handle_s, planar)
+    return lay, X, Problem(lay, blocks, partition=part)
+
+
+def _position_blocks(Ps, F, reference, free_shape, handle_s, planar=None):
+    """``(layout, X, blocks, partition)`` of :func:`_position_problem`, the Problem not built."""
     N, nV = Ps.shape[:2]
     lay = VariableLayout()
     X = lay.add("X", Ps.reshape(-1, 3)).reshape(N, nV, 3)
@@ -830,7 +892,7 @@ def _position_problem(Ps, F, reference, free_shape, handle_s, planar=None):
         blocks += pblocks
         groups.append(Nidx)
     part = position_partition(groups, reference) if free_shape else None
-    return lay, X, Problem(lay, blocks, partition=part)
+    return lay, X, blocks, part
 
 
 def planar_input_faces(X, F, tol: float = POLISH_PLANAR_INPUT_TOL,
@@ -861,6 +923,54 @@ def _planar_blocks(lay, X, Ps, F, planar):
     return [CPlanar(Fp, X, Nidx), CNorm(Nidx)], Nidx
 
 
+@functools.lru_cache(maxsize=8)
+def _pair_structure(shape, data, nV: int, handle_ij) -> Problem:
+    """The Problem of :func:`_position_blocks` for a held pair ``(M_0, M_k)`` (reference 0, shape held)
+    of faces ``(shape, data)``, ``nV`` vertices and the handle's vertex pair ``handle_ij`` (or None):
+    its blocks and Jacobian pattern hold index arrays only (the handle's distances are set per call,
+    :func:`_held_pair`), the same for every position of a sequence and every corrector step."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    X = lay.add("X", np.zeros((2 * nV, 3))).reshape(2, nV, 3)
+    lay.fix("X", rows=np.arange(0, nV))
+    Y = np.repeat(X[0:1], 1, axis=0)
+    blocks = [CLen(F, X[[1]], Y), CVol(F, X[[1]], Y)]
+    if handle_ij is not None:
+        blocks.append(CHandle(handle_ij[0], handle_ij[1], X, np.ones(2)))
+    return Problem(lay, blocks)
+
+
+def _held_pair(Q, F, handle_s):
+    """``(layout, blocks, problem())`` of a held pair ``Q = (M_0, M_k)`` (:func:`_position_blocks` with
+    reference 0, the shape held): where ``_CHECK_FIRST``, the blocks and Problem of
+    :func:`_pair_structure` evaluated at this pair's vector (the handle block a copy with this pair's
+    distances, ``d2`` computed as CHandle does); ``problem()`` builds (or copies) the Problem."""
+    if not _CHECK_FIRST:
+        lay, _, blocks, _ = _position_blocks(Q, F, 0, False, handle_s)
+        return lay, blocks, lambda: Problem(lay, blocks)
+    nV = Q.shape[1]
+    lay = VariableLayout()
+    lay.add("X", Q.reshape(-1, 3))
+    lay.fix("X", rows=np.arange(0, nV))
+    ij = None if handle_s is None else (int(handle_s[0]), int(handle_s[1]))
+    cached = _pair_structure(*_faces_key(F), nV, ij)
+    blocks = list(cached.blocks)
+    if ij is not None:
+        h = copy.copy(blocks[2])
+        d = np.asarray(handle_s[2], dtype=np.float64).ravel()
+        if d.shape[0] != 2:
+            raise MeshError(f"c_handle: {d.shape[0]} distances for 2 meshes")
+        h.d2 = d * d
+        blocks[2] = h
+
+    def problem():
+        prob = copy.copy(cached)
+        prob.z0 = lay.initial()
+        prob.blocks = blocks
+        return prob
+    return lay, blocks, problem
+
+
 def _planarity(Ps, F, planar) -> float:
     """Largest planarity of the faces ``planar`` over all positions (nan: none)."""
     if planar is None or not len(planar):
@@ -874,16 +984,20 @@ def _positions_done(lay, prob, F, shape, reference, handle_s, goal, planar=None)
     Xi = lay.index("X")
 
     def done(x):
-        Q = prob.full(x)[Xi].reshape(N, nV, 3)
-        if _emax(Q, F, reference) > goal:
-            return False
-        if handle_s is not None and _handle_error(Q, handle_s) > goal:
-            return False
-        if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
-            return False
-        vol = _face_volumes(Q, F)
-        return bool(np.abs(vol - vol[reference]).max() <= goal)
+        return _positions_met(prob.full(x)[Xi].reshape(N, nV, 3), F, reference, handle_s, goal, planar)
     return done
+
+
+def _positions_met(Q, F, reference, handle_s, goal, planar=None) -> bool:
+    """The test of :func:`_positions_done` on the positions ``Q`` (N, nV, 3)."""
+    if _emax(Q, F, reference) > goal:
+        return False
+    if handle_s is not None and _handle_error(Q, handle_s) > goal:
+        return False
+    if planar is not None and len(planar) and not _planarity(Q, F, planar) <= goal:
+        return False
+    vol = _face_volumes(Q, F)
+    return bool(np.abs(vol - vol[reference]).max() <= goal)
 
 
 def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = PolishOptions(),
@@ -900,7 +1014,8 @@ def correct_position(X, X_ref, F, *, handle=None, options: PolishOptions = Polis
     if handle is not None:
         hs = (int(handle[0]), int(handle[1]),
               np.array([np.linalg.norm(Ps[0, handle[0]] - Ps[0, handle[1]]), handle[2] / s]))
-    lay, _, prob = _position_problem(Ps, F, 0, False, hs)
+    lay, _, problem = _held_pair(Ps, F, hs)
+    prob = problem()
     done = _positions_done(lay, prob, F, Ps.shape[:2], 0, hs, options.emax_goal)
     x, rep = gauss_newton(prob, done, options, "position")
     return lay.values(prob.full(x), "X").reshape(2, -1, 3)[1] * s, rep
@@ -936,12 +1051,32 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
         if handle_s is not None:
             hs = (handle_s[0], handle_s[1], np.array([handle_s[2][reference], handle_s[2][k]]))
         Q = np.stack([Ps[reference], Ps[k]])
-        lay, _, prob = _position_problem(Q, F, 0, False, hs)
+        lay, blocks, problem = _held_pair(Q, F, hs)
+        rep = _positions_at_goal(lay, blocks, F, nV, hs, opts, f"position {k}") if _CHECK_FIRST else None
+        if rep is not None:                 # gauss_newton's first test, the Problem not built
+            out[k] = lay.values(lay.initial(), "X").reshape(2, nV, 3)[1]
+            reps.append(rep)
+            continue
+        prob = problem()
         done = _positions_done(lay, prob, F, (2, nV), 0, hs, opts.emax_goal)
         x, rep = gauss_newton(prob, done, opts, f"position {k}")
         out[k] = lay.values(prob.full(x), "X").reshape(2, nV, 3)[1]
         reps.append(rep)
     return out, reps
+
+
+def _positions_at_goal(lay, blocks, F, nV, handle_s, opts, name) -> Optional[StageReport]:
+    """:func:`gauss_newton`'s report of a held position pair ``(M_0, M_k)`` that meets its goal at
+    the start (0 iterations; its first test, ``||c||`` finite and :func:`_positions_done`), computed
+    without building the Problem (:class:`_Unbuilt`: the same numbers); None where it does not."""
+    t0 = time.perf_counter()
+    u = _Unbuilt(lay, blocks)
+    nr = float(np.linalg.norm(u.r))
+    if not (np.isfinite(nr) and _positions_met(u.z[lay.index("X")].reshape(2, nV, 3), F, 0, handle_s,
+                                               opts.emax_goal)):
+        return None
+    return StageReport(name, 0, nr, nr, "converged", None, u.n_free, time.perf_counter() - t0,
+                       step=_step_kind(opts, u.n_free), history=(nr,), linear_history=())
 
 
 # ----------------------------------------------------------------------------- derivatives
@@ -1038,19 +1173,22 @@ def _given_start(Ps, F, velocities, accelerations, D1, fixed_face, order):
 
 
 def _derivatives_done(lay, prob, F, order, goal, nb, nV):
-    X = lay.index("X")
-
     def done(x):
-        z = prob.full(x)
-        P = z[X].reshape(nb, nV, 3)
-        d1 = z[lay.index("D1")].reshape(nb, nV, 3)
-        d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
-        r13, r15 = flex_residuals(P, F, d1, d2)
-        if r13 > goal or (order == 2 and r15 > goal):
-            return False
-        mc = prob.max_abs_constraint(x)
-        return all(mc[k] <= goal for k in mc if not k.startswith("c_fl,") or k == "c_fl,norm")
+        return _derivatives_met(lay, prob.full(x), lambda: prob.max_abs_constraint(x), F, order, goal, nb, nV)
     return done
+
+
+def _derivatives_met(lay, z, max_abs, F, order, goal, nb, nV) -> bool:
+    """The test of :func:`_derivatives_done` at the full vector ``z``; ``max_abs()``: the blocks'
+    largest ``|c|`` there (read only when (13) / (15) pass)."""
+    P = z[lay.index("X")].reshape(nb, nV, 3)
+    d1 = z[lay.index("D1")].reshape(nb, nV, 3)
+    d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
+    r13, r15 = flex_residuals(P, F, d1, d2)
+    if r13 > goal or (order == 2 and r15 > goal):
+        return False
+    mc = max_abs()
+    return all(mc[k] <= goal for k in mc if not k.startswith("c_fl,") or k == "c_fl,norm")
 
 
 def _linear_derivatives(Xk, t, F, order, opts, nullity=None, unreachable=None):
@@ -1142,10 +1280,67 @@ def _velocity_matrix(Xk, F, opts):
     D2 = lay.add("D2", np.zeros_like(Xk))[None]
     lay.fix("X")
     lay.fix("D1")
-    f0 = np.asarray(F)[opts.fixed_face]
-    rows1 = [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)]
-    A = Problem(lay, rows1).jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
+    if _CHECK_FIRST:
+        # the blocks and the Problem's pattern depend on F and |V| only (index arrays, no values): built
+        # once per mesh, evaluated at this position's vector (the same Problem.evaluate, the same bits)
+        f0 = tuple(np.asarray(F)[opts.fixed_face].tolist())
+        prob = copy.copy(_velocity_structure(*_faces_key(F), Xk.shape[0], f0)[0])
+        prob.z0 = lay.initial()
+    else:
+        f0 = np.asarray(F)[opts.fixed_face]
+        prob = Problem(lay, [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)])
+    A = prob.jacobian(lay.initial()[~lay.fixed_mask()]).toarray()
     return lay, X, D1, D2, A
+
+
+def _faces_key(F) -> tuple:
+    """A hashable key of the face array ``F`` (the structure caches below)."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    return F.shape, F.tobytes()
+
+
+def _faces_of(key) -> np.ndarray:
+    shape, data = key
+    return np.frombuffer(data, dtype=np.int64).reshape(shape).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _velocity_structure(shape, data, nV: int, f0: tuple):
+    """``(Problem, rows2)`` of :func:`_velocity_matrix` / :func:`_second_from_first` for faces
+    ``(shape, data)`` and ``nV`` vertices: the layout X, D1, D2 (X, D1 fixed), the rows (13) + volume +
+    (18) on the D2 columns and the right-hand-side blocks c_fl,2, the 2nd-order volume rows, c_fix^2
+    (``f0``: the vertices of the fixed face).
+    Index arrays only (every position of a sequence has the same); the values are the caller's."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    zero = np.zeros((nV, 3))
+    X, D1, D2 = (lay.add(n, zero)[None] for n in ("X", "D1", "D2"))
+    lay.fix("X")
+    lay.fix("D1")
+    f0 = np.asarray(f0, dtype=np.int64)
+    prob = Problem(lay, [CFl1(F, X, D2), CVolDot(F, X, D2, order=1), CFix(f0, D2, order=1)])
+    rows2 = (CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2))
+    return prob, rows2
+
+
+@functools.lru_cache(maxsize=8)
+def _derivative_structure(shape, data, nV: int, order: int, fixed_face: int) -> tuple:
+    """:func:`_derivative_blocks` on the layout X, D1[, D2] of one position (index arrays only)."""
+    F = _faces_of((shape, data))
+    lay = VariableLayout()
+    zero = np.zeros((nV, 3))
+    X = lay.add("X", zero)[None]
+    D1 = lay.add("D1", zero)[None]
+    D2 = lay.add("D2", zero)[None] if order == 2 else None
+    return tuple(_derivative_blocks(F, X, D1, D2, order, fixed_face))
+
+
+def _position_derivative_blocks(F, X, D1, D2, order, fixed_face):
+    """:func:`_derivative_blocks` of one position's layout (X, D1[, D2] in that order): the cached
+    blocks where ``_CHECK_FIRST`` (:func:`_derivative_structure`; the same index arrays)."""
+    if not _CHECK_FIRST:
+        return _derivative_blocks(F, X, D1, D2, order, fixed_face)
+    return list(_derivative_structure(*_faces_key(F), X.shape[1], int(order), int(fixed_face)))
 
 
 def _stage_nullity(Xk, F, opts) -> int:
@@ -1303,7 +1498,10 @@ def _second_from_first(Xk, d1, F, order, lay, X, D1, D2, f0, pinv):
         return d1, None
     z = lay.initial()
     z[lay.index("D1").ravel()] = d1.ravel()
-    rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
+    if _CHECK_FIRST:
+        rows2 = _velocity_structure(*_faces_key(F), nV, tuple(np.ravel(f0).tolist()))[1]
+    else:
+        rows2 = [CFl2(F, X, D1, D2), CVolDot(F, X, D1, D2, order=2), CFix(f0, D2, order=2)]
     b = np.concatenate([blk.residuals(z) for blk in rows2])
     return d1, pinv(b).reshape(nV, 3)
 
@@ -1325,14 +1523,15 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     D1 = lay.add("D1", given[0])[None]
     D2 = lay.add("D2", given[1])[None] if order == 2 else None
     lay.fix("X")
-    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
-    r = prob.residuals(prob.x0)
-    if not (np.all(np.isfinite(r)) and _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, Xk.shape[0])(prob.x0)):
+    u = _start_reads(lay, _position_derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    r = u.r
+    if not (np.all(np.isfinite(r)) and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order,
+                                                        opts.flex_goal, 1, Xk.shape[0])):
         return None
     c = float(np.linalg.norm(r))
     why = (f"the given derivatives meet the goal ((13) {r13:.1e}" + (f", (15) {r15:.1e}" if order == 2 else "")
            + f", (17), (18), volume rows to {opts.flex_goal:.0e}): kept, not re-solved")
-    rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0, reason=why,
+    rep = StageReport(name, 0, c, c, "converged", None, u.n_free, time.perf_counter() - t0, reason=why,
                       step="given")
     return given[0], given[1], rep
 
@@ -1372,22 +1571,25 @@ def _derivatives_of_position(Xk, D1k, D2k, F, order, opts, name, nullity=None, s
     D1 = lay.add("D1", D1k)[None]
     D2 = lay.add("D2", D2k)[None] if order == 2 else None
     lay.fix("X")
-    prob = Problem(lay, _derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
+    blocks = _position_derivative_blocks(F, X, D1, D2, order, opts.fixed_face)
+    # check first, then build: the Problem (its Jacobian pattern) only where a Gauss-Newton runs
+    u = _start_reads(lay, blocks) if unreachable or fast is not None else None
     if unreachable:
         # proved (_flexion_unreachable): no velocity meets the goal at this fixed position, so the
         # Gauss-Newton could only stall; returned: the SVD's least-squares derivatives, reported as
         # they are (0 iterations, their ||c||), the goal not claimed
-        c = float(np.linalg.norm(prob.residuals(prob.x0)))
-        rep = StageReport(name, 0, c, c, "unreachable", None, prob.n_free, time.perf_counter() - t0,
+        c = float(np.linalg.norm(u.r))
+        rep = StageReport(name, 0, c, c, "unreachable", None, u.n_free, time.perf_counter() - t0,
                           reason=why + "; returned: the least-squares velocity (the smallest right "
                           "singular vector, signed along the start, (17)-normalised) and the "
                           "pseudo-inverse accelerations of (15) given it")
         return D1k, D2k, rep
-    done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
-    if fast is not None and done(prob.x0):
-        c = float(np.linalg.norm(prob.residuals(prob.x0)))
-        rep = StageReport(name, 0, c, c, "converged", None, prob.n_free, time.perf_counter() - t0)
+    if fast is not None and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order, opts.flex_goal, 1, nV):
+        c = float(np.linalg.norm(u.r))
+        rep = StageReport(name, 0, c, c, "converged", None, u.n_free, time.perf_counter() - t0)
         return D1k, D2k, rep
+    prob = Problem(lay, blocks) if u is None else u.problem()
+    done = _derivatives_done(lay, prob, F, order, opts.flex_goal, 1, nV)
     # "auto": the sparse normal equations here too (a 165-vertex position of row 16d, 990 variables:
     # 49 dense-SVD steps took 123 s of its polish)
     dopts = replace(opts, step=POLISH_FREE_SHAPE_STEP) if opts.step == "auto" else opts

@@ -28,7 +28,26 @@ Hermite interpolant ``(P0 + P1)/2 + h/8 (v0 - v1)`` with the velocities
 oriented along ``P1 - P0`` and ``h`` fitted to the chord
 (``P1 - P0 ~ h (v0 + v1)/2``); without velocities the midpoint.  Its
 velocity ``3/(2h) (P1 - P0) - (v0 + v1)/4`` and the mean of the
-accelerations start the derivatives.  ``extend_ends``: one step past each
+accelerations start the derivatives.
+
+*In the frame of a fixed face* (:func:`fixed_face`): derivatives that vanish on
+one face f_0 -- numeric.polish's, which meet c_fix (18) on ``fixed_face`` --
+are tangents of the curve *seen from f_0*, while the positions themselves may
+move f_0 (a held polish keeps each position in its solver's frame: 17a's
+interpolation turns f_0 by about as much as the chord, so the plain formula
+above mixes two frames and starts the midpoints at E_max 0.08-1.5).  There
+``P1`` and its derivatives are first moved by the rigid motion that puts its
+f_0 onto ``P0``'s (Kabsch on f_0's vertices: exact for congruent faces), the
+interpolant is taken there -- the quintic Hermite piece when accelerations are
+given (``(P0 + P1)/2 + 5h/32 (v0 - v1) + h^2/64 (a0 + a1)``, velocity
+``15/(8h) (P1 - P0) - 7/16 (v0 + v1) + h/32 (a1 - a0)``, acceleration
+``3/(2h) (v1 - v0) - (a0 + a1)/4``; ``h`` fitted to the chord by the
+trapezoid rule with its end correction, ``P1 - P0 ~ h (v0 + v1)/2 - h^2/12
+(a1 - a0)``, exact to O(h^5)), else the cubic one -- and the midpoint is put
+halfway between the two frames (half the rotation about its centroid, half the
+shift), its derivatives turned with it (still zero on f_0).  Measured on 17a's
+N = 4 -> 7 midpoints: E_max 0.08 .. 1.5 (plain) -> 5e-7 (cubic in f_0's
+frame) -> 1e-9 (quintic).  ``extend_ends``: one step past each
 end along ``P + h v + h^2/2 a`` with ``h`` the neighbouring gap (3.5.1's
 extrapolation formula).  Both are a few lines of numpy; no library does this
 for a mesh sequence (scipy.interpolate.CubicHermiteSpline needs one common
@@ -42,7 +61,15 @@ from .errors import MeshError
 from .mesh import MeshSequence
 from .rigid_motion import proper_rigid_motion
 
-__all__ = ["insert_between", "extend_ends", "densify", "gap_sizes", "aligned"]
+__all__ = ["insert_between", "extend_ends", "densify", "gap_sizes", "aligned", "fixed_face"]
+
+#: A face on which every given velocity and acceleration is at most this (relative to the rms of that
+#: derivative over the vertices) is the derivatives' fixed face f_0 (c_fix (18)); numeric.polish's
+#: derivatives meet (18) to rounding (17a: 3e-16 relative), far under its goal POLISH_FLEX_GOAL 1e-11.
+FIXED_FACE_RTOL = 1e-11
+#: Fixed-point steps of the chord fit of ``h`` with the end correction (the correction is O(h^2) of
+#: the chord: each step gains that factor; 17a: h to 1e-16 relative after 3).
+CHORD_FIT_STEPS = 4
 
 
 def gap_sizes(positions) -> np.ndarray:
@@ -56,8 +83,13 @@ def _oriented(v, chord):
     return -v if float(np.sum(v * chord)) < 0 else v
 
 
-def _hermite_mid(P0, P1, v0, v1, a0, a1):
-    """Midpoint position, velocity and acceleration of the cubic Hermite piece."""
+def _hermite_mid(P0, P1, v0, v1, a0, a1, face=None):
+    """Midpoint position, velocity and acceleration of the Hermite piece (module docstring); ``face``:
+    the vertices of the derivatives' fixed face (:func:`fixed_face`), or None (the plain formula)."""
+    if v0 is not None and face is not None:
+        out = _face_frame_mid(P0, P1, v0, v1, a0, a1, face)
+        if out is not None:
+            return out
     chord = P1 - P0
     if v0 is None:
         mid = 0.5 * (P0 + P1)
@@ -72,6 +104,63 @@ def _hermite_mid(P0, P1, v0, v1, a0, a1):
     vel = 1.5 / h * chord - 0.25 * (v0 + v1)
     acc = None if a0 is None else 0.5 * (a0 + a1)
     return mid, vel, acc
+
+
+def fixed_face(faces, velocities, accelerations=None):
+    """The first face on which every velocity (and acceleration, when given) of the sequence vanishes
+    to FIXED_FACE_RTOL of that derivative's rms -- the face f_0 of c_fix (18) the derivatives were
+    solved with (numeric.polish) -- or None."""
+    if velocities is None:
+        return None
+    mats = [np.asarray(velocities, dtype=np.float64)]
+    if accelerations is not None:
+        mats.append(np.asarray(accelerations, dtype=np.float64))
+    ok = None
+    for D in mats:
+        rms = np.sqrt(np.mean(np.sum(D * D, axis=2), axis=1))            # (N,)
+        if not np.all(rms > 0):
+            return None
+        vmax = np.abs(D[:, np.asarray(faces)]).max(axis=(2, 3))           # (N, nF)
+        good = np.all(vmax <= FIXED_FACE_RTOL * rms[:, None], axis=0)
+        ok = good if ok is None else ok & good
+    hits = np.flatnonzero(ok)
+    return None if hits.size == 0 else int(hits[0])
+
+
+def _face_frame_mid(P0, P1, v0, v1, a0, a1, face):
+    """The Hermite midpoint in the frame of the fixed face (module docstring), or None where the
+    tangents do not point along the chord (the caller's plain formula then decides)."""
+    from scipy.spatial.transform import Rotation
+    R, t = proper_rigid_motion(P1[face], P0[face])          # P1's f_0 onto P0's
+    Q1, w1 = P1 @ R.T + t, v1 @ R.T
+    b1 = None if a1 is None else a1 @ R.T
+    chord = Q1 - P0
+    v0, w1 = _oriented(v0, chord), _oriented(w1, chord)
+    m = 0.5 * (v0 + w1)
+    mm = float(np.sum(m * m))
+    if not mm > 0:
+        return None
+    quintic = a0 is not None and b1 is not None
+    h = float(np.sum(chord * m)) / mm
+    if quintic and h > 0:
+        dd = (b1 - a0) / 12.0
+        for _ in range(CHORD_FIT_STEPS):
+            h = float(np.sum((chord + h * h * dd) * m)) / mm
+    if not h > 0:
+        return None
+    if quintic:
+        mid = 0.5 * (P0 + Q1) + 5.0 * h / 32.0 * (v0 - w1) + h * h / 64.0 * (a0 + b1)
+        vel = 15.0 / (8.0 * h) * chord - 7.0 / 16.0 * (v0 + w1) + h / 32.0 * (b1 - a0)
+        acc = 1.5 / h * (w1 - v0) - 0.25 * (a0 + b1)
+    else:
+        mid = 0.5 * (P0 + Q1) + h / 8.0 * (v0 - w1)
+        vel = 1.5 / h * chord - 0.25 * (v0 + w1)
+        acc = None if a0 is None else 0.5 * (a0 + b1)
+    # halfway between the frames: half of the motion Q1 -> P1 (x -> (x - t) R), about the midpoint's centroid
+    H = Rotation.from_rotvec(0.5 * Rotation.from_matrix(R.T).as_rotvec()).as_matrix()
+    c = mid.mean(0)
+    mid = (mid - c) @ H.T + c + 0.5 * (P1.mean(0) - Q1.mean(0))
+    return mid, vel @ H.T, None if acc is None else acc @ H.T
 
 
 def _rebuild(seq, P, D1, D2, reference, note):
@@ -97,6 +186,8 @@ def insert_between(seq: MeshSequence, gaps, reference: int = 0) -> MeshSequence:
     if any(not 0 <= g < seq.n_positions - 1 for g in gaps):
         raise MeshError(f"gaps must lie in 0..{seq.n_positions - 2}, got {gaps}")
     P, V1, V2 = seq.positions, seq.velocities, seq.accelerations
+    f0 = fixed_face(seq.faces, V1, V2)
+    face = None if f0 is None else np.asarray(seq.faces[f0], dtype=np.intp)
     outP, out1, out2 = [], [], []
     ref_new = reference
     for k in range(seq.n_positions):
@@ -106,7 +197,7 @@ def insert_between(seq: MeshSequence, gaps, reference: int = 0) -> MeshSequence:
         if k in gaps:
             m, v, a = _hermite_mid(P[k], P[k + 1], None if V1 is None else V1[k],
                                    None if V1 is None else V1[k + 1],
-                                   None if V2 is None else V2[k], None if V2 is None else V2[k + 1])
+                                   None if V2 is None else V2[k], None if V2 is None else V2[k + 1], face)
             outP.append(m)
             out1.append(v if v is not None else (None if V1 is None else 0.5 * (V1[k] + V1[k + 1])))
             out2.append(a if a is not None else (None if V2 is None else 0.5 * (V2[k] + V2[k + 1])))

@@ -127,10 +127,18 @@ def fixed_face(faces, velocities, accelerations=None):
     return None if hits.size == 0 else int(hits[0])
 
 
+def _half_rotation(Q):
+    """``Q^(1/2)``, the rotation by half of the angle of the rotation ``Q`` (3, 3) about its axis: the
+    orthogonal polar factor of ``I + Q = Q^(1/2) (Q^(1/2) + Q^(-1/2))`` (the second factor symmetric
+    positive for angles below pi; at pi any rotation is half-way)."""
+    U, _, Vt = np.linalg.svd(np.eye(3) + Q)
+    H = U @ Vt
+    return H if np.linalg.det(H) > 0 else U @ np.diag([1.0, 1.0, -1.0]) @ Vt
+
+
 def _face_frame_mid(P0, P1, v0, v1, a0, a1, face):
     """The Hermite midpoint in the frame of the fixed face (module docstring), or None where the
     tangents do not point along the chord (the caller's plain formula then decides)."""
-    from scipy.spatial.transform import Rotation
     R, t = proper_rigid_motion(P1[face], P0[face])          # P1's f_0 onto P0's
     Q1, w1 = P1 @ R.T + t, v1 @ R.T
     b1 = None if a1 is None else a1 @ R.T
@@ -157,7 +165,7 @@ def _face_frame_mid(P0, P1, v0, v1, a0, a1, face):
         vel = 1.5 / h * chord - 0.25 * (v0 + w1)
         acc = None if a0 is None else 0.5 * (a0 + b1)
     # halfway between the frames: half of the motion Q1 -> P1 (x -> (x - t) R), about the midpoint's centroid
-    H = Rotation.from_rotvec(0.5 * Rotation.from_matrix(R.T).as_rotvec()).as_matrix()
+    H = _half_rotation(R.T)
     c = mid.mean(0)
     mid = (mid - c) @ H.T + c + 0.5 * (P1.mean(0) - Q1.mean(0))
     return mid, vel @ H.T, None if acc is None else acc @ H.T

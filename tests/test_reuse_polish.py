@@ -63,6 +63,21 @@ def _same_results(new, old):
     # (the repeat's re-projected derivatives: 1.0e-15 on the voss net); the order it concludes the same
     na, nb = (d["theorem_3_2"].pop("order_note") for d in (a, b))
     assert na.split(": ")[-1] == nb.split(": ")[-1] and na.split(" to ")[0] == nb.split(" to ")[0]
+    if differ:
+        # fields read off the inserted positions' coordinates, which agree to rounding (above): the rms
+        # isometry error E_2 and the collision check's closest approach (its gap to rounding; a tie of two
+        # positions' gaps may fall on either).  Since numeric.densify's midpoints start near the flexion
+        # (dens9: one Gauss-Newton step instead of two), the polish no longer washes the start's rounding out.
+        e2a, e2b = a["isometry"].pop("E_2"), b["isometry"].pop("E_2")
+        # E_2 is a relative length error, an rms of rounding-sized errors (2.5e-16): positions that agree to
+        # _ROUNDING relative move it by at most that much (absolutely)
+        assert abs(e2a - e2b) <= _ROUNDING and max(e2a, e2b) <= new.e_max
+        ca = a["collisions"].pop("closest_approach", None)
+        cb = b["collisions"].pop("closest_approach", None)
+        assert (ca is None) == (cb is None)
+        if ca is not None:
+            assert abs(ca["gap"] - cb["gap"]) <= _ROUNDING * max(abs(cb["gap"]), 1.0)
+            assert abs(ca["position"] - cb["position"]) <= 1
     assert a == b
     assert [r.n_positions for r in new.rounds] == [r.n_positions for r in old.rounds]
 

@@ -67,9 +67,11 @@ __all__ = ["insert_between", "extend_ends", "densify", "gap_sizes", "aligned", "
 #: derivative over the vertices) is the derivatives' fixed face f_0 (c_fix (18)); numeric.polish's
 #: derivatives meet (18) to rounding (17a: 3e-16 relative), far under its goal POLISH_FLEX_GOAL 1e-11.
 FIXED_FACE_RTOL = 1e-11
-#: Fixed-point steps of the chord fit of ``h`` with the end correction (the correction is O(h^2) of
-#: the chord: each step gains that factor; 17a: h to 1e-16 relative after 3).
-CHORD_FIT_STEPS = 4
+#: At most this many fixed-point steps of the chord fit of ``h`` with the end correction (the correction
+#: is O(h^2) of the chord: each step gains about that factor; 17a: 3 steps), stopped when ``h`` moves by
+#: at most CHORD_FIT_RTOL of itself.
+CHORD_FIT_STEPS = 30
+CHORD_FIT_RTOL = 1e-15
 
 
 def gap_sizes(positions) -> np.ndarray:
@@ -153,7 +155,11 @@ def _face_frame_mid(P0, P1, v0, v1, a0, a1, face):
     if quintic and h > 0:
         dd = (b1 - a0) / 12.0
         for _ in range(CHORD_FIT_STEPS):
-            h = float(np.sum((chord + h * h * dd) * m)) / mm
+            h_next = float(np.sum((chord + h * h * dd) * m)) / mm
+            done = abs(h_next - h) <= CHORD_FIT_RTOL * abs(h_next)
+            h = h_next
+            if done or not h > 0:
+                break
     if not h > 0:
         return None
     if quintic:

@@ -396,6 +396,15 @@ NEWTON_FALLBACK = 12
 #: rounds without it 8.1e-2 in 5 s (Voss start 1.0e-1); the fallback's fresh Jacobians and least squares
 #: dominate, so larger grids go without it and with fewer rounds.
 FIT_BUDGET = ((100, 20, NEWTON_FALLBACK), (200, 20, 0), (None, 6, 0))
+#: Evaluations (residual vectors; a Jacobian counts 151) after which the tangent descent stops with what it
+#: has (checked before each round and each trial step; one trial may overshoot it by at most
+#: 1 + CHORD_ITERATIONS + 151 * NEWTON_FALLBACK).  Above the largest count of the existing callers (the tests:
+#: 6,177; benchmarks/class_fits.py --inputs fits none, all beyond 5 x 5 faces) and of Voss / translational
+#: targets up to 5 x 5 faces (at most 8,778; notes/skewcap9.md), so those fits are unchanged.  It bounds the
+#: fits whose steps the chord never carries back (T-net targets: every trial then runs the Newton fallback,
+#: ~25,000 evaluations a round; the 2 x 2-face T-net refined once ran > 400 s, t_net(3, 3) 169,338 in 85 s);
+#: ~9 s CPU on a 5 x 5-vertex grid.
+FIT_EVALUATIONS = 10_000
 #: The Voss-net start on grids above VOSS_START_FULL vertices stops after VOSS_START_EVALUATIONS
 #: evaluations (qmm.pipelines.class_refine's cap of the Voss fit, for the same reason).
 VOSS_START_FULL, VOSS_START_EVALUATIONS = 100, 20
@@ -431,14 +440,18 @@ def _voss_start(T, grid_shape):
     return fit_voss_net(T, grid_shape, **cap).positions
 
 
-def _tangent_descent(G, signs, Tg, rounds, fallback=NEWTON_FALLBACK):
+def _tangent_descent(G, signs, Tg, rounds, fallback=NEWTON_FALLBACK, budget=FIT_EVALUATIONS):
     """Tangent steps of member G towards the target grid Tg, each corrected back onto the class (chord
     Newton with the round's Jacobian, then Newton with fresh ones): every round tries the whole step to the
     target's projection on the tangent space first, then halves it (a long step projected back goes
     farther along the curved class than short ones: 17b's fit reached 7.0e-2 so and stalled at 8.1e-2 with a
-    trust region grown from small steps, measured): ``(G, evaluations, rounds done)``."""
-    ev, done = 0, 0
+    trust region grown from small steps, measured).  Stops with what it has once ``budget`` evaluations are
+    spent (FIT_EVALUATIONS): ``(G, evaluations, rounds done, stopped on the budget)``."""
+    ev, done, stopped = 0, 0, False
     for done in range(1, rounds + 1):
+        if ev >= budget:
+            stopped, done = True, done - 1
+            break
         f = vhedron_residuals(G, signs)
         J = _jacobian(G, signs, f)
         ev += 1 + 150
@@ -450,6 +463,9 @@ def _tangent_descent(G, signs, Tg, rounds, fallback=NEWTON_FALLBACK):
         d0 = float(np.linalg.norm(Tg - G))
         lam, moved = 1.0, False
         while lam >= LAMBDA_MIN:
+            if ev >= budget:
+                stopped = True
+                break
             trial = G + lam * step
             Gn, r, e = _chord(trial, signs, apply, STEP_TOL)
             ev += e
@@ -462,7 +478,7 @@ def _tangent_descent(G, signs, Tg, rounds, fallback=NEWTON_FALLBACK):
             lam *= 0.5
         if not moved:
             break
-    return G, ev, done
+    return G, ev, done, stopped
 
 
 @dataclass(frozen=True)
@@ -471,7 +487,8 @@ class SkewVhedronFit(FittedNet):
     of its vertices), ``residual`` (largest |residual| of the class at the fitted net), ``skew`` (largest
     face planarity over the mean edge), ``start_distance`` (the Voss-net start's distance to the target),
     ``rounds`` (tangent steps taken), ``skew_interior`` (the same without the four corner faces: above
-    rounding only when the net is skew beyond its free corners)."""
+    rounding only when the net is skew beyond its free corners), ``stopped_on_budget`` (the tangent descent
+    stopped on FIT_EVALUATIONS before its rounds or its step halvings ran out)."""
 
     signs: tuple = ()
     residual: float = 0.0
@@ -479,6 +496,7 @@ class SkewVhedronFit(FittedNet):
     start_distance: float = 0.0
     rounds: int = 0
     skew_interior: float = 0.0
+    stopped_on_budget: bool = False
 
     def flexion(self, n_positions: int, t_range=None):
         """N exact positions (numeric.MeshSequence, exact velocities) of the fitted net; position 0 is the
@@ -555,9 +573,9 @@ def fit_skew_vhedron(target, grid_shape, start=None, rounds=None, fallback=None)
     b_rounds, b_fallback = _budget(m * n)
     rounds = b_rounds if rounds is None else int(rounds)
     fallback = b_fallback if fallback is None else int(fallback)
-    G, ev, done = _tangent_descent(G, signs, Tg, rounds, fallback)
+    G, ev, done, stopped = _tangent_descent(G, signs, Tg, rounds, fallback)
     G, _, res, it2 = project_to_class(G, signs, iterations=8, tol=MEMBER_TOL)
     X = G.reshape(-1, 3)
     dist, rms = fit_distances(X, T)
     return SkewVhedronFit((m, n), X, dist, rms, int(ev + it + it2), signs, res, planarity(G), d_start, done,
-                          planarity(G, interior=True))
+                          planarity(G, interior=True), stopped)

@@ -106,16 +106,23 @@ CASES = ["translational 3x3 N=11 velocities", "translational 6x6 N=20 velocities
          "user5 generic skew qnet", "user5 helical lattice, 6 positions"]
 
 
-def assert_identical_to_old(key, monkeypatch, as_before):
-    """The certificate of case ``key`` with the current code and with ``as_before(monkeypatch)``'s old code
-    in place: the same verdict, proof and whole record (as a dict)."""
-    (P, F, gs, V), tol = _case(key)
+def assert_case_identical(case, monkeypatch, as_before):
+    """The certificate of ``case`` (``((P, F, grid_shape, velocities), tol)``) with the current code and with
+    ``as_before(monkeypatch)``'s old code in place: the same verdict, proof and whole record (as a dict); the
+    new certificate."""
+    (P, F, gs, V), tol = case
     new = certify_sequence(P, F, gs, tol=tol, velocities=V)
     with monkeypatch.context() as m:
         as_before(m)
         old = certify_sequence(P, F, gs, tol=tol, velocities=V)
     assert new.verdict == old.verdict and new.proof == old.proof
     assert kern4._dict(new) == kern4._dict(old)
+    return new
+
+
+def assert_identical_to_old(key, monkeypatch, as_before):
+    """:func:`assert_case_identical` on case ``key`` of :data:`CASES`."""
+    assert_case_identical(_case(key), monkeypatch, as_before)
 
 
 @pytest.mark.parametrize("key", CASES)

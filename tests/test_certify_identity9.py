@@ -32,7 +32,6 @@ from algebra.continuation import batched_pinv, batched_solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import certify_reference9 as ref  # noqa: E402
-import test_certify_identity as kern4  # noqa: E402
 import test_certify_identity6 as cert6  # noqa: E402
 import test_certify_identity8 as cert8  # noqa: E402
 
@@ -73,14 +72,7 @@ def _miura(rows, cols, n):
 
 
 def _assert_identical(case, monkeypatch):
-    (P, F, gs, V), tol = case
-    new = certify_sequence(P, F, gs, tol=tol, velocities=V)
-    with monkeypatch.context() as m:
-        _as_before(m)
-        old = certify_sequence(P, F, gs, tol=tol, velocities=V)
-    assert new.verdict == old.verdict and new.proof == old.proof
-    assert kern4._dict(new) == kern4._dict(old)
-    return new
+    return cert6.assert_case_identical(case, monkeypatch, _as_before)
 
 
 @pytest.mark.parametrize("key", cert6.CASES)

@@ -82,12 +82,12 @@ def parser(doc: str, repeat=None, **kw) -> argparse.ArgumentParser:
     ``--repeat R`` (runs per case, the best shown) when ``repeat`` is a default."""
     ap = argparse.ArgumentParser(description=(doc or "").strip().splitlines()[0] if doc else None, **kw)
     if repeat is not None:
-        ap.add_argument("--repeat", type=_positive_int, default=int(repeat),
+        ap.add_argument("--repeat", type=positive_int, default=int(repeat),
                         help=f"runs per case, the best shown (default {int(repeat)})")
     return ap
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
     """``--repeat``'s type: an integer >= 1 (0 or fewer runs would time nothing)."""
     try:
         value = int(text)

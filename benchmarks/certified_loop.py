@@ -138,7 +138,7 @@ def _route_rows(name, cache):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", default=",".join(ROWS))
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--repeat", type=_common.positive_int, default=1)
     ap.add_argument("--tree", default=None, help="another checkout to measure (before/after tables)")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()

@@ -161,7 +161,7 @@ def _print_table(hdr, rows, markdown):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--tree", default=str(ROOT))
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=_common.positive_int, default=3)
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--sizes", action="store_true", help="the certificate at Table 1's row sizes (SIZES)")

@@ -245,7 +245,7 @@ def main():
     ap.add_argument("--markdown", action="store_true", help="print Markdown tables")
     ap.add_argument("--no-certify", action="store_true", help="skip the certified pipeline of the first table")
     ap.add_argument("--only-flexions", action="store_true", help="print the first table only")
-    ap.add_argument("--repeat", type=int, default=1,
+    ap.add_argument("--repeat", type=_common.positive_int, default=1,
                     help="runs per row of the first table, the least CPU shown (default 1)")
     ap.add_argument("--repeat-polish", action="store_true",
                     help="the certified pipeline polishes again a sequence its solver already polished "

@@ -415,7 +415,7 @@ def main():
                     help="refined grid rows: certify the class route only (skip the LM refinement's polish "
                          "and certificate; its solve still runs, for its columns and its distance to CC(M_0))")
     ap.add_argument("--shape-first", action="store_true", help="also try each refined row shape first")
-    ap.add_argument("--repeat", type=int, default=1,
+    ap.add_argument("--repeat", type=_common.positive_int, default=1,
                     help="runs of the whole table; per row, the run with the least CPU time of its route "
                          "is shown (default 1)")
     ap.add_argument("--repeat-polish", action="store_true",

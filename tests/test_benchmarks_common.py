@@ -73,7 +73,10 @@ def test_use_tree_refuses_a_folder_that_is_not_a_checkout(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("script, argv", [("collisions.py", ["--rows", ""]), ("collisions.py", ["--tree", "/"]),
-                                          ("class_fits.py", ["--rows", ","]), ("class_fits.py", ["--tree", "/"])])
+                                          ("class_fits.py", ["--rows", ","]), ("class_fits.py", ["--tree", "/"]),
+                                          ("table1.py", ["--repeat", "0"]), ("flex_table1.py", ["--repeat", "-1"]),
+                                          ("certified_loop.py", ["--repeat", "0"]),
+                                          ("certify_speed.py", ["--repeat", "0"])])
 def test_benchmark_bad_options_exit_2(script, argv):
     """user9: ``--rows ""`` ended in a TypeError traceback (an empty table); a bad ``--tree`` was not refused."""
     out = subprocess.run([sys.executable, str(_common.HERE / script), *argv], capture_output=True, text=True,

@@ -290,6 +290,9 @@ class _Chain:
 #: Columns kept in the 3x3 minor ``j`` of a 3x4 matrix (column ``j`` deleted) and its cofactor sign.
 _MINOR_COLUMNS = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
 _MINOR_SIGNS = np.array([1.0, -1.0, 1.0, -1.0])
+#: The rows of the minors of a (B, 3, 4) stack, broadcast against ``_MINOR_COLUMNS[:, None, :]``: the (B, 4, 3, 3)
+#: minors in one index (the entries of ``swapaxes(J[:, :, _MINOR_COLUMNS], 1, 2)``).
+_MINOR_ROWS = np.arange(3)[None, :, None]
 #: Input and output edge face (turn index) of each relation (:data:`STEPS`).
 _FACE_IN = np.array([s[1] for s in STEPS])
 _FACE_OUT = np.array([s[2] for s in STEPS])
@@ -373,8 +376,13 @@ class _Forms:
             return E[..., 0, 0] - c, None
         Z = np.matmul(np.matmul(W[..., fin, :, :], G), np.swapaxes(W[..., fout, :, :], -1, -2))
         J = np.zeros(Z.shape[:-2] + (4,), dtype=Z.dtype)
-        J[..., rows, jin] = Z[..., 1, 0]
-        J[..., rows, jout] = Z[..., 0, 1]
+        if ks == (0, 1, 2):     # the trace's relations: entries (r, r) and (r, r + 1), strided (no fancy index)
+            flat = J.reshape(J.shape[:-2] + (12,))
+            flat[..., 0::5] = Z[..., 1, 0]
+            flat[..., 1::5] = Z[..., 0, 1]
+        else:
+            J[..., rows, jin] = Z[..., 1, 0]
+            J[..., rows, jout] = Z[..., 0, 1]
         return Z[..., 0, 0] - c, J
 
     def _slices(self, ks, ndim):
@@ -402,6 +410,8 @@ def _det(a):
     time, measured: notes/close7.md)."""
     if _LA is None:
         return np.linalg.det(a)
+    if a.dtype.char in "dD":        # the loop numpy picks for the dtype (the same one; the keyword costs 2 us)
+        return _LA.det(a)
     return _LA.det(a, signature="D->D" if a.dtype.kind == "c" else "d->d")
 
 
@@ -409,7 +419,7 @@ def _tangent(J, prev=None):
     """Unit null vectors (B, 4) of J (B, 3, 4) (the signed 3x3 minors: analytic,
     so complex steps pass through), oriented along ``prev`` (or with a positive
     ``t_L`` component)."""
-    minors = _det(np.swapaxes(J[:, :, _MINOR_COLUMNS], 1, 2))     # (B, 4): one batched call
+    minors = _det(J[:, _MINOR_ROWS, _MINOR_COLUMNS[:, None, :]])     # (B, 4): one batched call
     tau = _unit(minors * _MINOR_SIGNS)
     ref = prev if prev is not None else _FIRST_AXIS
     sgn = np.where((tau * ref).sum(axis=1).real < 0, -1.0, 1.0)
@@ -461,28 +471,29 @@ def _trace(X, n_steps: int, h, newton: int = 8, tol: float = 1e-14, stop_above: 
     eye = np.eye(4)
     hcol, hmax, emax = hs[:, None], 2.0 * hs, 1e3 * tol
     correct = _correct_each if each else _correct
-    for k in range(1, n_steps + 1):
-        x = t + hcol * tau
-        x, E, J = correct(both, x, t, tau, hs, alive, newton, tol, eye)
-        d = (x - t).real
-        # np.linalg.norm(d, axis=1) is sqrt of the sum of d * d for a real d (numpy's code): the same bits
-        alive &= np.isfinite(x).all(axis=1) & (np.abs(E.real).max(axis=1) <= emax) & (np.sqrt((d * d).sum(axis=1)) <= hmax)
-        xa = np.where(alive[:, None], x, np.nan)
-        turns[:, n_steps + k] = xa[:B]
-        turns[:, n_steps - k] = xa[B:]
-        if not alive.any():
-            break
-        if stop_above is not None:
-            E3, _ = both.relations(x, (3,))
-            far = (np.abs(E3.real[:, 0]) > stop_above).reshape(2, B).any(axis=0)
-            stop = far | ~alive.reshape(2, B).all(axis=0)              # per mesh
-            if not each and stop.any():
+    with np.errstate(all="ignore"):     # the correctors' solves (nan where singular: the chain's end)
+        for k in range(1, n_steps + 1):
+            x = t + hcol * tau
+            x, E, J = correct(both, x, t, tau, hs, alive, newton, tol, eye)
+            d = (x - t).real
+            # np.linalg.norm(d, axis=1) is sqrt of the sum of d * d for a real d (numpy's code): the same bits
+            alive &= np.isfinite(x).all(axis=1) & (np.abs(E.real).max(axis=1) <= emax) & (np.sqrt((d * d).sum(axis=1)) <= hmax)
+            xa = np.where(alive[:, None], x, np.nan)
+            turns[:, n_steps + k] = xa[:B]
+            turns[:, n_steps - k] = xa[B:]
+            if not alive.any():
                 break
-            if stop.all():
-                break
-            alive &= np.concatenate([~stop, ~stop])
-        tau = _tangent(J if np.isfinite(J).all() else np.nan_to_num(J), tau)     # nan_to_num copies a finite J
-        t = np.where(alive[:, None], x, t)
+            if stop_above is not None:
+                E3, _ = both.relations(x, (3,))
+                far = (np.abs(E3.real[:, 0]) > stop_above).reshape(2, B).any(axis=0)
+                stop = far | ~alive.reshape(2, B).all(axis=0)              # per mesh
+                if not each and stop.any():
+                    break
+                if stop.all():
+                    break
+                alive &= np.concatenate([~stop, ~stop])
+            tau = _tangent(J if np.isfinite(J).all() else np.nan_to_num(J), tau)     # nan_to_num copies a finite J
+            t = np.where(alive[:, None], x, t)
     ok = np.all(np.isfinite(turns), axis=2)
     E3, _ = forms.relations(np.nan_to_num(turns), (3,))
     gaps = np.where(ok, E3[..., 0], np.nan)
@@ -494,16 +505,19 @@ def _correct(both, x, t, tau, hs, alive, newton, tol, eye):
     hyperplane until every live chain has converged, plus one iteration.  Returns ``(x, E, J)``."""
     extra, fresh = 1, False
     a2, a3, tau3 = alive[:, None], alive[:, None, None], tau[:, None, :]
+    every = bool(alive.all())           # then the masks select everything: the same numbers without them
     for _ in range(newton):
         E, J = both.relations(x, (0, 1, 2), jacobian=True)
         r = np.concatenate([E, (((x - t) * tau).sum(axis=1) - hs)[:, None]], axis=1)
-        if not (np.abs(r.real[alive]) > tol).any():
+        if not (np.abs(r.real if every else r.real[alive]) > tol).any():
             if extra == 0:
                 fresh = True                 # E, J are of this x: no second evaluation
                 break
             extra -= 1
-        A = np.where(a3, np.concatenate([J, tau3], axis=1), eye)
-        x = x + _solve_each(A, -np.where(a2, r, 0.0))
+        if every:
+            x = x + _solve_quiet(np.concatenate([J, tau3], axis=1), -r)
+        else:
+            x = x + _solve_quiet(np.where(a3, np.concatenate([J, tau3], axis=1), eye), -np.where(a2, r, 0.0))
     if not fresh:
         E, J = both.relations(x, (0, 1, 2), jacobian=True)
     return x, E, J
@@ -527,8 +541,11 @@ def _correct_each(both, x, t, tau, hs, alive, newton, tol, eye):
         if done.all():
             return x, E, J
         act = alive & ~np.concatenate([done, done])
-        A = np.where(act[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
-        x = x + _solve_each(A, -np.where(act[:, None], r, 0.0))
+        if act.all():       # the masks select everything: the same numbers without them
+            x = x + _solve_quiet(np.concatenate([J, tau[:, None, :]], axis=1), -r)
+        else:
+            A = np.where(act[:, None, None], np.concatenate([J, tau[:, None, :]], axis=1), eye)
+            x = x + _solve_quiet(A, -np.where(act[:, None], r, 0.0))
     E, J = both.relations(x, (0, 1, 2), jacobian=True)
     return x, E, J
 
@@ -538,8 +555,7 @@ def _solve_each(A, b):
     (only that member: the batch call raises for all)."""
     if _LA is not None:     # the gufunc of np.linalg.solve: a singular member's solution is nan
         with np.errstate(all="ignore"):
-            return _LA.solve(A, b[..., None], signature="DD->D" if np.result_type(A, b).kind == "c"
-                             else "dd->d")[..., 0]
+            return _solve_quiet(A, b)
     with np.errstate(all="ignore"):
         try:
             return np.linalg.solve(A, b[..., None])[..., 0]
@@ -551,6 +567,14 @@ def _solve_each(A, b):
                 except np.linalg.LinAlgError:
                     pass
             return out
+
+
+def _solve_quiet(A, b):
+    """:func:`_solve_each` inside the caller's ``np.errstate(all="ignore")`` (:func:`_trace`'s loop: one context
+    per trace instead of one per corrector iteration)."""
+    if _LA is None:
+        return _solve_each(A, b)
+    return _LA.solve(A, b[..., None], signature="DD->D" if np.result_type(A, b).kind == "c" else "dd->d")[..., 0]
 
 
 def closure_gaps(X, n_steps: int, h: float, stop_above: Optional[float] = None):
@@ -1757,8 +1781,9 @@ def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
     """:func:`_isogonal_starts` (the same pairs, in order, the same numbers) with the starts' Gauss-Newton
     in lockstep: one batched iteration for all starts in flight (:func:`_lockstep_iteration`), the next
     pattern entering when one finishes (up to :data:`_LOCKSTEP_WIDTH` in flight), none while a start likely
-    to close (:data:`_PROMISING_ROWS`) waits for the patterns before it: a start taken beyond the first
-    accepted one costs its Gauss-Newton for nothing.  The solved starts' chains
+    to close (:data:`_PROMISING_ROWS`) waits for the patterns before it, and the starts of later patterns in
+    flight wait too (from where they are, until it is refused): a start taken beyond the first accepted one
+    costs its Gauss-Newton for nothing.  The solved starts' chains
     are traced together (:func:`_isogonal_measure`) once a start likely to close (:data:`_PROMISING_ROWS`)
     has all the patterns before it solved, or once all are; the answers are yielded in pattern order as
     soon as they and all before them are known."""
@@ -1770,7 +1795,11 @@ def _lockstep_starts(X, F, grid_shape, patterns, damping, options):
             k, sg = todo.pop(0)
             pool.append(_Start(k, X, F, grid_shape, _start_options(options, sg, damping)))
         if pool:
-            _lockstep_iteration(pool, F)
+            # a start likely to close holds the patterns after it (their Gauss-Newton is for nothing when it is
+            # accepted; they go on from where they were when it is not): only the schedule, the same numbers
+            hold = min([k for k, v in solved.items() if v.rows <= _PROMISING_ROWS] +
+                       [st.k for st in pool if st.closing and st.rm <= _PROMISING_ROWS], default=N)
+            _lockstep_iteration([st for st in pool if st.k <= hold], F)
             for st in pool:
                 if st.done:
                     out = st.result()

@@ -22,12 +22,21 @@ from ..problem import Problem, VariableLayout, position_partition
 from ..residuals import CAnchor
 from ..tolerances import FLEX_GOAL
 
-__all__ = ["build_problem", "face_normals", "sequence_goal", "admissible_test"]
+__all__ = ["build_problem", "build_blocks", "face_normals", "sequence_goal", "admissible_test"]
 
 
 def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
                   fix_positions=False, normals=None, anchors=None):
-    """Layout and problem of one sequence (scaled units).
+    """Layout and problem of one sequence (scaled units): :func:`build_blocks` and their Problem."""
+    lay, blocks, groups = build_blocks(Ps, F, reference=reference, fixed=fixed, order=order, fixed_face=fixed_face,
+                                       weights=weights, handle_s=handle_s, D1=D1, D2=D2, fix_positions=fix_positions,
+                                       normals=normals, anchors=anchors)
+    return lay, Problem(lay, blocks, partition=position_partition(groups, reference))
+
+
+def build_blocks(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
+                 fix_positions=False, normals=None, anchors=None):
+    """Layout, residual blocks and variable groups (for the partition) of one sequence (scaled units).
 
     ``Ps`` (N, nV, 3) positions, ``fixed`` positions held, ``D1``/``D2``
     derivatives (order >= 1 / 2), ``fix_positions`` holds every position (the
@@ -62,7 +71,7 @@ def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle
         I2 = lay.add("D2", D2.reshape(-1, 3)).reshape(N, nV, 3) if order == 2 else None
         blocks += e_flex(F, X, I1, I2, order, fixed_face, weights)
         groups += [I1] + ([I2] if order == 2 else [])
-    return lay, Problem(lay, blocks, partition=position_partition(groups, reference))
+    return lay, blocks, groups
 
 
 def sequence_goal(lay, prob, F, shape, reference: int, emax_goal: float, with_flex: bool,

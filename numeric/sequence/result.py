@@ -22,7 +22,7 @@ from ..lm import LMResult
 from ..mesh import MeshSequence
 from ..metrics import IsometryMetrics, face_pair_list, isometry_metrics, planarity, rigid_deviation
 from ..tolerances import MIN_MOTION, MIN_PAIR_LENGTH
-from .build import build_problem
+from .build import build_blocks
 
 __all__ = ["FlexionResult", "Solution", "make_result", "input_distance"]
 
@@ -118,10 +118,17 @@ def _derivative_residuals(Ps, F, d1, d2, order, fixed_face, weights):
     """Largest |c_fl,1|, |c_fl,2| (15) at the returned positions and derivatives."""
     if order == 0 or d1 is None:
         return ()
-    _, prob = build_problem(Ps, F, reference=0, fixed=(), order=order, fixed_face=fixed_face,
-                            weights=weights, handle_s=None, D1=d1, D2=d2 if d2 is not None else d1,
-                            fix_positions=True)
-    mc = prob.max_abs_constraint(prob.x0)
+    # the blocks at the layout's vector, as Problem.max_abs_constraint(x0) reads them (full(x0) is that vector),
+    # without building the Problem (its column map and Jacobian pattern)
+    lay, blocks, _ = build_blocks(Ps, F, reference=0, fixed=(), order=order, fixed_face=fixed_face,
+                                  weights=weights, handle_s=None, D1=d1, D2=d2 if d2 is not None else d1,
+                                  fix_positions=True)
+    z = lay.initial()
+    mc = {}
+    for b in blocks:
+        if b.name in ("c_fl,1", "c_fl,2"):
+            c = b.residuals(z)
+            mc[b.name] = max(mc.get(b.name, 0.0), float(np.abs(c).max()) if c.size else 0.0)
     return tuple(mc[k] for k in ("c_fl,1", "c_fl,2") if k in mc)
 
 

@@ -177,13 +177,14 @@ class CVol(ResidualBlock):
         self.X = _batch(X, "c_vol X")
         self.Y = _batch(Y, "c_vol Y")
         _same_batch(self.X, self.Y)
-        cols = np.concatenate([self.X[:, self.F[:, k]] for k in range(4)] +
-                              [self.Y[:, self.F[:, k]] for k in range(4)], axis=2)
-        self._pattern(cols)
+        # the corners' index arrays, composed once (every evaluation read them through two indexings)
+        self._cx = [self.X[:, self.F[:, k]] for k in range(4)]
+        self._cy = [self.Y[:, self.F[:, k]] for k in range(4)]
+        self._pattern(np.concatenate(self._cx + self._cy, axis=2))
 
     def evaluate(self, z, jacobian=False):
-        PX = [z[self.X[:, self.F[:, k]]] for k in range(4)]
-        PY = [z[self.Y[:, self.F[:, k]]] for k in range(4)]
+        PX = [z[ix] for ix in self._cx]
+        PY = [z[iy] for iy in self._cy]
         dx, gx = _det_and_grad(*PX)
         dy, gy = _det_and_grad(*PY)
         c = (dx - dy).ravel()
@@ -614,13 +615,14 @@ class CVolDot(ResidualBlock):
             levels.append(_batch(D2, "c_vol'' D2"))
         _same_batch(*levels)
         self.levels = levels
-        cols = np.concatenate([L[:, self.F[:, k]] for L in levels for k in range(4)], axis=2)
-        self._pattern(cols)
+        # the corners' index arrays per level, composed once (every evaluation read them through two indexings)
+        self._corners = [[L[:, self.F[:, k]] for k in range(4)] for L in levels]
+        self._pattern(np.concatenate([ix for level in self._corners for ix in level], axis=2))
 
     def evaluate(self, z, jacobian=False):
         abc = []
-        for L in self.levels:
-            P = [z[L[:, self.F[:, k]]] for k in range(4)]
+        for level in self._corners:
+            P = [z[ix] for ix in level]
             abc.append((P[1] - P[0], P[2] - P[0], P[3] - P[0]))
         c = 0.0
         grads = [[np.zeros_like(abc[0][0]) for _ in range(3)] for _ in self.levels]

@@ -74,3 +74,70 @@ def test_cross_same_values():
         a, b = rng.normal(size=sa), rng.normal(size=sb)
         assert np.array_equal(_cross(a, b), np.cross(a, b))
         assert _cross(a, b).shape == np.broadcast_shapes(sa, sb)
+
+
+def _old_cvol_evaluate(self, z, jacobian=False):
+    """numeric.residuals.CVol.evaluate before close10 (main a340f28), verbatim."""
+    from numeric.residuals import _det_and_grad
+    PX = [z[self.X[:, self.F[:, k]]] for k in range(4)]
+    PY = [z[self.Y[:, self.F[:, k]]] for k in range(4)]
+    dx, gx = _det_and_grad(*PX)
+    dy, gy = _det_and_grad(*PY)
+    c = (dx - dy).ravel()
+    if not jacobian:
+        return c, None
+    vals = np.concatenate(list(gx) + [-g for g in gy], axis=2).ravel()
+    return c, vals
+
+
+def _old_cvoldot_evaluate(self, z, jacobian=False):
+    """numeric.residuals.CVolDot.evaluate before close10 (main a340f28), verbatim."""
+    from numeric.residuals import _TERMS_VOLDOT
+    abc = []
+    for L in self.levels:
+        P = [z[L[:, self.F[:, k]]] for k in range(4)]
+        abc.append((P[1] - P[0], P[2] - P[0], P[3] - P[0]))
+    c = 0.0
+    grads = [[np.zeros_like(abc[0][0]) for _ in range(3)] for _ in self.levels]
+    for coef, (la, lb, lc) in _TERMS_VOLDOT[self.order]:
+        u, v, w = abc[la][0], abc[lb][1], abc[lc][2]
+        vxw = _cross(v, w)
+        c = c + coef * np.einsum("...k,...k->...", u, vxw)
+        if jacobian:
+            grads[la][0] += coef * vxw
+            grads[lb][1] += coef * _cross(w, u)
+            grads[lc][2] += coef * _cross(u, v)
+    c = np.asarray(c).ravel()
+    if not jacobian:
+        return c, None
+    vals = []
+    for ga, gb, gc in grads:
+        vals += [-(ga + gb + gc), ga, gb, gc]
+    return c, np.concatenate(vals, axis=2).ravel()
+
+
+def test_face_volume_blocks_as_before():
+    """CVol / CVolDot read their corners through index arrays composed once: the same residuals, Jacobian
+    values and pattern as the code before, on a random vector of a 3 x 4 net's layout (3 positions)."""
+    from numeric.problem import VariableLayout
+    from numeric.residuals import CVol, CVolDot
+    rng = np.random.default_rng(7)
+    seq = voss_net(3, 4, n_positions=3)
+    P, F = seq.positions, seq.faces
+    N, nV = P.shape[:2]
+    lay = VariableLayout()
+    X = lay.add("X", P.reshape(-1, 3)).reshape(N, nV, 3)
+    D1 = lay.add("D1", rng.normal(size=(N * nV, 3))).reshape(N, nV, 3)
+    D2 = lay.add("D2", rng.normal(size=(N * nV, 3))).reshape(N, nV, 3)
+    z = lay.initial() + 1e-3 * rng.normal(size=lay.initial().size)
+    blocks = [CVol(F, X[1:], np.repeat(X[:1], N - 1, axis=0)), CVolDot(F, X, D1, order=1),
+              CVolDot(F, X, D1, D2, order=2)]
+    for b, old in zip(blocks, (_old_cvol_evaluate, _old_cvoldot_evaluate, _old_cvoldot_evaluate)):
+        for jac in (False, True):
+            c, v = b.evaluate(z, jacobian=jac)
+            c0, v0 = old(b, z, jacobian=jac)
+            assert c.tobytes() == c0.tobytes()
+            assert (v is None and v0 is None) or v.tobytes() == v0.tobytes()
+    ref = CVolDot(F, X, D1, D2, order=2)
+    assert np.array_equal(ref.cols, np.concatenate([L[:, ref.F[:, k]] for L in ref.levels for k in range(4)],
+                                                   axis=2).ravel())

@@ -86,6 +86,7 @@ exact and batches many meshes (the finite-difference Jacobian).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
@@ -943,8 +944,7 @@ def _gauss_newton(Xs, F, n_steps, h, options):
         Xs, r, _, mu = best
 
 
-#: The last few (mesh, stretch) -> (steps, gaps) of :func:`_stretch_gaps`.
-_STRETCH_MEMO: dict = {}
+#: How many (mesh, stretch) -> (steps, gaps) :func:`_stretch_gaps` remembers.
 _STRETCH_MEMO_SIZE = 8
 
 
@@ -952,16 +952,18 @@ def _stretch_gaps(Xs, length, n, fraction):
     """``(h, gaps)``: the steps of :func:`_stage_steps` and the closure gaps (2 n,) over them.  A pure
     function of its arguments, remembered for the last few meshes: every isogonal start and
     :func:`given_mesh_flexes` measure the given mesh the same way (17 times per interpolation)."""
-    Xs = np.asarray(Xs, dtype=np.float64)
-    key = (Xs.shape, Xs.tobytes(), float(length), int(n), float(fraction))
-    hit = _STRETCH_MEMO.get(key)
-    if hit is None:
-        h = _stage_steps(Xs, length, n, fraction)
-        hit = (h, closure_gaps(Xs, n, h))
-        if len(_STRETCH_MEMO) >= _STRETCH_MEMO_SIZE:
-            _STRETCH_MEMO.pop(next(iter(_STRETCH_MEMO)))
-        _STRETCH_MEMO[key] = hit
-    return hit[0], hit[1].copy()
+    Xs = np.ascontiguousarray(Xs, dtype=np.float64)
+    h, gaps = _stretch_memo(Xs.shape, Xs.tobytes(), float(length), int(n), float(fraction))
+    return h, gaps.copy()
+
+
+@functools.lru_cache(maxsize=_STRETCH_MEMO_SIZE)
+def _stretch_memo(shape, raw, length, n, fraction):
+    """:func:`_stretch_gaps` of the mesh with these bytes (an ``lru_cache``: benchmarks/_common.cold_caches
+    empties it with the package's other caches, so that a repeated run pays for its first measurement)."""
+    Xs = np.frombuffer(raw, dtype=np.float64).reshape(shape)
+    h = _stage_steps(Xs, length, n, fraction)
+    return h, closure_gaps(Xs, n, h)
 
 
 def _stage_steps(Xs, length, n, fraction):

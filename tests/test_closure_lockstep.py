@@ -48,7 +48,7 @@ def _table_mesh(row):
 def _run(monkeypatch, lockstep, width, fn):
     monkeypatch.setattr(C, "_LOCKSTEP", lockstep)
     monkeypatch.setattr(C, "_LOCKSTEP_WIDTH", width)
-    C._STRETCH_MEMO.clear()
+    C._stretch_memo.cache_clear()
     return fn()
 
 

@@ -93,7 +93,7 @@ def test_closure_candidates_bit_for_bit(reference):
     new = [c for args in inputs for c in _candidates(*args)]
     assert new, "no candidates"
     reference()
-    nc._STRETCH_MEMO.clear()
+    nc._stretch_memo.cache_clear()
     assert [c for args in inputs for c in _candidates(*args)] == new
 
 
@@ -115,5 +115,5 @@ def test_interpolations_bit_for_bit(reference):
     """Table 1's 17a start (N = 4, what 17b / 17c refine) and flex 22 (N = 20)."""
     new = _interpolations()
     reference()
-    nc._STRETCH_MEMO.clear()
+    nc._stretch_memo.cache_clear()
     assert _interpolations() == new

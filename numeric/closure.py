@@ -230,10 +230,28 @@ def _unit(v):
 def _cross(a, b):
     """``np.cross`` of (..., 3) arrays, the same products and differences (so the same bits),
     without its axis bookkeeping: it was a third of the isogonal start's time (cProfile, seed 4 of
-    benchmarks/interpolate_rate.py: 106,000 calls).  Analytic, so complex steps pass through."""
+    benchmarks/interpolate_rate.py: 106,000 calls).  Analytic, so complex steps pass through.  The
+    differences are written into the result (no ``np.stack`` of three temporaries: the same values)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape),
+                   dtype=np.result_type(a, b))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
+
+
+def _stack(parts, axis):
+    """``np.stack(parts, axis)`` of equal-shaped arrays written into one result (the same values, without
+    np.stack's per-part Python bookkeeping: the closure start's small batches call it ~850 times)."""
+    first = parts[0]
+    ax = axis if axis >= 0 else first.ndim + 1 + axis
+    out = np.empty(first.shape[:ax] + (len(parts),) + first.shape[ax:], dtype=np.result_type(*parts))
+    lead = (slice(None),) * ax
+    for i, part in enumerate(parts):
+        out[lead + (i,)] = part
+    return out
 
 
 def _rot(u, t, w):
@@ -314,7 +332,7 @@ def _rotation_basis(u, w):
     """(..., 3, 3) rows ``P, Q, R`` with ``Rot(u, t) w = P + Q cos t + R sin t`` (Rodrigues:
     ``P = u (u . w)``, ``Q = w - P``, ``R = u x w``) for ``u``, ``w`` (..., 3)."""
     P = u * (u * w).sum(axis=-1, keepdims=True)
-    return np.stack([P, w - P, _cross(u, w)], axis=-2)
+    return _stack([P, w - P, _cross(u, w)], -2)
 
 
 class _Forms:
@@ -1090,7 +1108,7 @@ def _vertex_maps(forms):
     norm) through its three points (:func:`_vertex_points`); each relation's map depends on its own
     form only (:func:`_stepped_mobius_rows` relies on it)."""
     xs, y = _vertex_points(forms, _MOBIUS_X)
-    M = np.stack([xs, np.ones_like(y), -xs * y, -y], axis=-1)               # (B, 4, 3, 4)
+    M = _stack([xs, np.ones_like(y), -xs * y, -y], -1)                      # (B, 4, 3, 4)
     with np.errstate(invalid="ignore"):
         cols = _det(np.moveaxis(M[..., _MINOR_COLUMNS], 3, 2)) * _MINOR_SIGNS   # (B, 4, 4)
     Mk = cols.reshape(cols.shape[:2] + (2, 2))                               # [[a, b], [c, d]] per vertex
@@ -1101,7 +1119,7 @@ def _closure_of(Mk):
     """The rows of :func:`mobius_closure_rows` from the vertex maps Mk (B, 4, 2, 2)."""
     P = Mk[:, 3] @ (Mk[:, 2] @ (Mk[:, 1] @ Mk[:, 0]))
     n = np.sqrt(np.sum(P * P, axis=(1, 2)))
-    return np.stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], axis=1) / n[:, None]
+    return _stack([P[:, 0, 1], P[:, 1, 0], P[:, 0, 0] - P[:, 1, 1]], 1) / n[:, None]
 
 
 def _isogonal_residuals(Xb, F, options, closing, barriers: bool = True, pre=None):

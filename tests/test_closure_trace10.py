@@ -117,3 +117,30 @@ def test_interpolations_bit_for_bit(reference):
     reference()
     nc._stretch_memo.cache_clear()
     assert _interpolations() == new
+
+
+def test_cross_and_stack_same_bits():
+    """numeric.closure._cross (differences written into the result) and _stack (np.stack written into one
+    result) against the expressions they replace (main a340f28's ``_cross`` was the np.stack of the three
+    differences), on real and complex-stepped arrays of the shapes the closure start uses."""
+    rng = np.random.default_rng(10)
+
+    def old_cross(a, b):
+        a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+        b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+        return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+    for shape in [(3,), (5, 3), (64, 8, 3), (4, 4, 4, 3)]:
+        a, b = rng.normal(size=shape), rng.normal(size=shape)
+        ac = a + 1e-30j * rng.normal(size=shape)
+        for x, y in ((a, b), (ac, b), (b, ac), (ac, ac)):
+            new, old = nc._cross(x, y), old_cross(x, y)
+            assert new.dtype == old.dtype and new.shape == old.shape and new.tobytes() == old.tobytes()
+    a, b = rng.normal(size=(6, 1, 3)), rng.normal(size=(6, 4, 3))
+    assert nc._cross(a, b).tobytes() == old_cross(a, b).tobytes()
+    for shape in [(64, 8, 3), (7, 4, 3), (12,)]:
+        parts = [rng.normal(size=shape) + 1j * rng.normal(size=shape), rng.normal(size=shape), np.ones(shape)]
+        for axis in range(-len(shape) - 1, len(shape) + 1):
+            new, old = nc._stack(parts, axis), np.stack(parts, axis=axis)
+            assert new.dtype == old.dtype and new.shape == old.shape and new.tobytes() == old.tobytes()
+            assert new.flags.c_contiguous

@@ -179,7 +179,7 @@ from .ball64 import Ball, ball_dot_rows, ball_dot_rows_exact
 from .bricard import X_VAR, Y_VAR, evaluate_relation, poly_basis, relation_form
 from .domains import BALL64
 from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAWCZYK_INFLATION, MAX_FOLLOW, MIN_PAD, MIN_STRETCH,
-                         NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
+                         NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, SVD_VALUE_MARGIN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
                          TUBE_MARGIN)
 from .continuation import (STOP_NAMES, STOP_REACHED, _finite, _solve, batched_pinv, batched_solve, chain_jacobian,
                            follow_chain, relation_value_grad)
@@ -819,22 +819,141 @@ def _target_range(cs, B, psi0, targets, min_pad, margin):
     return lo - pad, hi + pad
 
 
+def _normalised_chain_jacobians(Tf, cs, kept):
+    """The kept relations' Jacobian (angle coordinates) at every chain point, each row scaled by its
+    relation's coefficient size, non-finite entries 0: (P, 3, 4).  The Jacobian is the one
+    :func:`~algebra.continuation.follow_chain` evaluated at each point (``cs.jacobian``, the same bits as
+    evaluating it again), if it kept it."""
+    k = kept[cs.item]
+    J = chain_jacobian(Tf[cs.item], cs.psi, k)[1] if cs.jacobian is None else cs.jacobian
+    # each relation's coefficient size once per submesh, then gathered (the norm of the same 3x3 block,
+    # reduced alike: the bits of the norm of the gathered copies, a tenth of the work)
+    scale = np.linalg.norm(Tf, axis=(2, 3))[cs.item[:, None], k]
+    Jn = J / np.maximum(scale[:, :, None], 1e-300)
+    return np.where(np.isfinite(Jn), Jn, 0.0)
+
+
+def _smallest_singular_values(Jn):
+    """LAPACK's smallest singular value of each item of ``Jn`` (numpy.linalg.svd: one LAPACK call per
+    item, so an item's value does not depend on the batch it is in), None where the SVD fails."""
+    try:
+        return np.linalg.svd(Jn, compute_uv=False)[:, -1]
+    except np.linalg.LinAlgError:
+        return None
+
+
 def _chain_conditioning(Tf, cs, kept):
     """Smallest singular value of the kept relations' Jacobian (angle
     coordinates, each row scaled by its relation's coefficient size) at every
     chain point: it vanishes at a singular point of the chain (a node, where
     branches of the chain cross) and is small near one that a perturbation
-    has split.  The Jacobian is the one :func:`~algebra.continuation.follow_chain` evaluated
-    at each point (``cs.jacobian``, the same bits as evaluating it again), if it kept it."""
-    k = kept[cs.item]
-    J = chain_jacobian(Tf[cs.item], cs.psi, k)[1] if cs.jacobian is None else cs.jacobian
-    scale = np.linalg.norm(Tf[cs.item[:, None], k], axis=(2, 3))
-    Jn = J / np.maximum(scale[:, :, None], 1e-300)
-    Jn = np.where(np.isfinite(Jn), Jn, 0.0)
-    try:
-        return np.linalg.svd(Jn, compute_uv=False)[:, -1]
-    except np.linalg.LinAlgError:
-        return np.zeros(cs.item.size)
+    has split.  (:func:`_node_limits` compares it with its value at the anchor through
+    :func:`_conditioning_low`, which takes the SVD only where it is needed.)"""
+    s = _smallest_singular_values(_normalised_chain_jacobians(Tf, cs, kept))
+    return np.zeros(cs.item.size) if s is None else s
+
+
+#: Unit roundoff of binary64 and an absolute term for underflow in the a-priori bounds below.
+_U = 2.0 ** -53
+_UNDERFLOW = 1e-300
+
+
+def _gamma(n):
+    return n * _U / (1 - n * _U)
+
+
+def _minor_signs(G, t):
+    """``(positive, negative)`` (P,) bool for symmetric float Gram matrices ``G`` (``G[i][j]`` (P,)
+    arrays, ``G[i][j] is G[j][i]``) and shifts ``t`` (P,): where ``G - t I`` is certainly positive
+    definite (its three leading principal minors certainly positive: Sylvester) and where it certainly
+    has a negative eigenvalue (a leading minor certainly negative: ``d1`` or ``d2 < 0`` by interlacing,
+    ``d3 < 0`` as the product of the eigenvalues).  In floating point with a-priori error bounds:
+    ``A = fl(G - s I)`` is within ``u (|G_ii| + |s|)`` of ``G - s I`` on its diagonal (so within that
+    in the 2-norm), so ``s`` is ``t`` moved outwards by twice that for each test; a minor of ``A``
+    evaluated by cofactors (at most 5 roundings on a path) is within ``gamma_6`` x its absolute-value
+    expression (+ an underflow term) of the exact one (Higham, Accuracy and Stability, 3.1)."""
+    out = []
+    with np.errstate(all="ignore"):
+        eta = np.nextafter(4 * _U * (np.maximum(np.maximum(np.abs(G[0][0]), np.abs(G[1][1])), np.abs(G[2][2]))
+                                     + np.abs(t)), np.inf)
+        for shift, positive in ((np.nextafter(t + eta, np.inf), True), (np.nextafter(t - eta, -np.inf), False)):
+            a = [[G[i][j] - shift if i == j else G[i][j] for j in range(3)] for i in range(3)]
+            b = [[np.abs(x) for x in row] for row in a]
+            g = 1.0 + 16 * _U                     # the bounds' own rounding (sums and products of non-negatives)
+            d1 = a[0][0]
+            d2 = a[0][0] * a[1][1] - a[0][1] * a[1][0]
+            e2 = (_gamma(3) * (b[0][0] * b[1][1] + b[0][1] * b[1][0]) + _UNDERFLOW) * g
+            c = (a[1][1] * a[2][2] - a[1][2] * a[2][1], a[1][0] * a[2][2] - a[1][2] * a[2][0],
+                 a[1][0] * a[2][1] - a[1][1] * a[2][0])
+            cb = (b[1][1] * b[2][2] + b[1][2] * b[2][1], b[1][0] * b[2][2] + b[1][2] * b[2][0],
+                  b[1][0] * b[2][1] + b[1][1] * b[2][0])
+            d3 = a[0][0] * c[0] - a[0][1] * c[1] + a[0][2] * c[2]
+            e3 = (_gamma(6) * (b[0][0] * cb[0] + b[0][1] * cb[1] + b[0][2] * cb[2]) + _UNDERFLOW) * g
+            if positive:
+                out.append((d1 > 0) & (d2 > e2) & (d3 > e3))
+            else:
+                out.append((d1 < 0) | (d2 < -e2) | (d3 < -e3))
+    return out[0], out[1]
+
+
+def _sigma_decided(Jn, thr):
+    """``(above, below)`` (P,) bool: where LAPACK's smallest singular value ``s`` of ``Jn`` (P, 3, 4) is
+    certainly ``>= thr`` / ``< thr`` without computing it.  With ``sigma`` the exact smallest singular
+    value, ``|s - sigma| <= e = SVD_VALUE_MARGIN |Jn|_F`` (LAPACK's error bound, with a wide margin:
+    ``algebra.tolerances``); ``sigma^2`` is the smallest eigenvalue of the Gram matrix ``Jn Jn^T``
+    (3x3), whose float value ``G`` (symmetric: each entry computed once) is within
+    ``gamma_4 |Jn|_F^2`` of it in the 2-norm (Weyl: so are the eigenvalues).  So ``s >= thr`` where
+    ``sigma > thr + 2e``, i.e. ``G - t I`` certainly positive definite for
+    ``t >= (thr + 2e)^2 + gamma_4 |Jn|_F^2``, and ``s < thr`` where ``sigma < thr - 2e``, i.e.
+    ``G - t I`` certainly not positive semidefinite for ``t <= (thr - 2e)^2 - gamma_4 |Jn|_F^2``
+    (:func:`_minor_signs`).  Neither where that decides nothing (within about ``2e`` of the
+    threshold, or non-finite): those items take the SVD."""
+    with np.errstate(all="ignore"):
+        R = np.ascontiguousarray(np.moveaxis(Jn, 0, 2))             # (3, 4, P): contiguous rows of items
+        G = [[None] * 3 for _ in range(3)]
+        for i in range(3):
+            for j in range(i, 3):
+                G[i][j] = G[j][i] = ((R[i, 0] * R[j, 0] + R[i, 1] * R[j, 1]) + R[i, 2] * R[j, 2]) + R[i, 3] * R[j, 3]
+        fro2 = np.nextafter((G[0][0] + G[1][1] + G[2][2]) * (1 + 8 * _U), np.inf)      # >= |Jn|_F^2
+        e = np.nextafter(SVD_VALUE_MARGIN * np.sqrt(fro2), np.inf)
+        eta = np.nextafter(8 * _U * fro2, np.inf)                                     # >= gamma_4 |Jn|_F^2
+        hi = np.nextafter(thr + 2.0 * e, np.inf)
+        lo = np.nextafter(thr - 2.0 * e, -np.inf)
+        t_hi = np.nextafter(np.nextafter(hi * hi, np.inf) + eta, np.inf)
+        t_lo = np.nextafter(np.nextafter(lo * lo, -np.inf) - eta, -np.inf)
+        above, _ = _minor_signs(G, t_hi)
+        _, below = _minor_signs(G, t_lo)
+        ok = np.isfinite(fro2) & np.isfinite(thr)
+    return above & ok, below & ok & (lo > 0) & ~above
+
+
+def _conditioning_low(Tf, cs, kept, B, at0):
+    """Where :func:`_chain_conditioning` ``g`` is below ``NODE_FRACTION`` x ``g0``, the largest ``g`` at
+    each submesh's anchor points (``at0``), the same comparisons as computing ``g`` everywhere: LAPACK's
+    SVD at the anchor points and at the points :func:`_sigma_decided` leaves undecided (near the
+    threshold), the rest decided by the balls.  Where an SVD fails (``LinAlgError``, as it would for
+    the batch of every point) no point is below (``g`` all 0, as :func:`_chain_conditioning` returns).
+    Measured: the SVD of every point was 14 / 46 / 54 ms of the 18c / 23r / 16b certificates."""
+    Jn = _normalised_chain_jacobians(Tf, cs, kept)
+    low = np.zeros(cs.item.size, bool)
+    anchors = np.flatnonzero(at0)
+    g_anchor = _smallest_singular_values(Jn[anchors])
+    if g_anchor is None:
+        return low
+    g0 = np.zeros(B)
+    np.maximum.at(g0, cs.item[anchors], g_anchor)
+    thr = NODE_FRACTION * g0[cs.item]
+    low[anchors] = g_anchor < thr[anchors]
+    rest = np.flatnonzero(~at0)
+    above, below = _sigma_decided(Jn[rest], thr[rest])
+    low[rest[below]] = True
+    near = rest[~(above | below)]
+    if near.size:
+        g_near = _smallest_singular_values(Jn[near])
+        if g_near is None:
+            return np.zeros(cs.item.size, bool)
+        low[near] = g_near < thr[near]
+    return low
 
 
 def _node_limits(Tf, cs, dropped, kept, B):
@@ -851,12 +970,11 @@ def _node_limits(Tf, cs, dropped, kept, B):
     M = Tf[cs.item, d]
     _, ga, gb = relation_value_grad(M, cs.psi[np.arange(d.size), _XV[d]], cs.psi[np.arange(d.size), _YV[d]])
     at0 = np.abs(cs.arclength) == 0
-    low = np.zeros(cs.item.size, bool)
-    for g in (np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300),
-              _chain_conditioning(Tf, cs, kept)):
-        g0 = np.zeros(B)
-        np.maximum.at(g0, cs.item[at0], g[at0])
-        low |= g < NODE_FRACTION * g0[cs.item]
+    g = np.hypot(ga, gb) / np.maximum(np.linalg.norm(M, axis=(1, 2)), 1e-300)
+    g0 = np.zeros(B)
+    np.maximum.at(g0, cs.item[at0], g[at0])
+    low = g < NODE_FRACTION * g0[cs.item]
+    low |= _conditioning_low(Tf, cs, kept, B, at0)
     lim_lo = np.full(B, -np.inf)
     lim_hi = np.full(B, np.inf)
     neg = low & (cs.arclength < 0)

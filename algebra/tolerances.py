@@ -18,6 +18,7 @@ __all__ = ["ZERO_CROSSING_POINT_FRACTION", "ZERO_CROSSING_BOX_MARGIN", "COORDINA
            "DATA_TOL_FLOOR", "VETO_TOL_FACTOR", "VANISHING_REL", "VANISHING_ABS", "RIGID_MOTION_REL", "MAX_ESCALATED_SUBMESHES",
            "ESCALATION_PRECISIONS", "STILL_SPAN", "MAX_FOLLOW", "FOLLOW_SPAN_FACTOR", "DEGENERATE_REL",
            "ORIENTATION_REL", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "BRANCH_LENGTH", "MIN_STRETCH", "MAX_SUBMESHES", "MIN_PAD", "NODE_FRACTION",
+           "SVD_VALUE_MARGIN",
            "KRAWCZYK_INFLATION", "TUBE_MARGIN", "TUBE_ITERATIONS", "TUBE_INFLATE", "TUBE_BISECTIONS",
            "STILL_SUBMESH_REL", "CONTACT_TOL", "BROAD_STEP", "PARAM_SNAP", "ROOT_IMAG", "FLAT_CUBIC"]
 
@@ -135,6 +136,14 @@ MIN_PAD = 0.01
 #: fraction of its value at the anchor (near a node a perturbation's gap grows like its square root).
 #: Judgement: the calibration slopes stay 1 +- 0.02 with it (benchmarks/calibration.py).
 NODE_FRACTION = 0.25
+
+#: Relative to ``|J|_F``: how far LAPACK's smallest singular value of a chain point's normalised 3x4
+#: Jacobian may lie from the exact one, as the node limit's conditioning test (``algebra.defect``)
+#: assumes where it decides the comparison with ``NODE_FRACTION`` x (the anchor's) without the SVD.
+#: LAPACK's bound is ``p(m, n) eps |J|_2`` with ``p`` a modest function of the size (singular values
+#: are perfectly conditioned: Weyl); this is ~4.5e5 ``eps``, so the items decided are far from that
+#: bound, and the rest (within this margin of the threshold) take the SVD.
+SVD_VALUE_MARGIN = 1e-10
 
 #: Point certificates: Krawczyk boxes of radius factor x the Newton step, tried in turn.  Judgement.
 KRAWCZYK_INFLATION = (1e3, 1e6, 1e9)

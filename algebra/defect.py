@@ -303,6 +303,45 @@ def _system_float(Mf, kept, x, slice_dir, x_ref, gathered=None):
     return f, J
 
 
+class _RowsMid:
+    """The midpoints of :class:`_Rows`: ``R.mid[rows2, ...]`` is ``T.mid[rows][rows2, ...]``."""
+
+    __slots__ = ("mid", "rows")
+
+    def __init__(self, mid, rows):
+        self.mid, self.rows = mid, rows
+
+    def __getitem__(self, key):
+        return self.mid[(self.rows[key[0]],) + tuple(key[1:])]
+
+
+class _Rows:
+    """The coefficient balls of the items ``rows`` of ``T`` (Ball (B, 4, 3, 3), one per submesh), for
+    the certification of chain points and tubes, which used ``T[rows]`` (a (P, 4, 3, 3) copy, and a
+    copy again for every batch, group and chunk of items).  ``R[idx]`` is the items ``rows[idx]``
+    (no copy); ``R[rows2, k]`` and ``R.mid[rows2, k]`` (a tuple: items, then relation indices, the
+    gathers of :class:`_Kept`, :func:`_gather_float` and :func:`_gap_bounds`) are ``T[rows][rows2, k]``
+    and its midpoints, gathered from ``T`` directly (a gather copies the values: the same balls).
+    ``T`` must have finite midpoints and no NaN radius (as ``Ball`` makes them: indexing a Ball checks
+    that, so ``T[rows]`` had the values of ``T`` itself); :func:`_rows_of` checks it once."""
+
+    __slots__ = ("T", "rows", "mid")
+
+    def __init__(self, T: Ball, rows):
+        self.T, self.rows = T, rows
+        self.mid = _RowsMid(T.mid, rows)
+
+    def __getitem__(self, key):
+        if isinstance(key, tuple):
+            return self.T[(self.rows[key[0]],) + key[1:]]
+        return _Rows(self.T, self.rows[key])
+
+
+def _rows_of(T: Ball, rows) -> _Rows:
+    """:class:`_Rows` of ``T`` (non-finite midpoints and NaN radii mapped as ``Ball`` maps them, once)."""
+    return _Rows(Ball(T.mid, T.rad), np.asarray(rows))
+
+
 class _Kept:
     """The three kept relations of a batch, their coefficients taken out of
     ``Mb`` (Ball (P, 4, 3, 3)) once, stacked over the relations: the nested
@@ -1037,7 +1076,7 @@ def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
     slice_dir = tang * (1.0 + xt * xt) * 0.5
     sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
     slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
-    Mb = T[item]
+    Mb = _rows_of(T, item)                       # T[item], not copied (:class:`_Rows`)
     kp = kept[item]
     x, ok, box = _chain_point(Mb, kp, xt, slice_dir)
     # the link of each point: the tube from its neighbour towards the anchor
@@ -1058,7 +1097,8 @@ def _float_gaps_below(T: Ball, dropped, item, psi_pts, base, tol, B) -> bool:
     fixed stretch (``base``) is below ``tol``: only then can the mesh be
     ``flexible`` at ``tol``, and only then is the branch beyond certified."""
     i = np.flatnonzero(base)
-    _, _, est = _gap_bounds(T[item[i]], dropped[item[i]], Ball(np.tan(0.5 * psi_pts[i])), np.zeros(i.size, bool))
+    _, _, est = _gap_bounds(_rows_of(T, item[i]), dropped[item[i]], Ball(np.tan(0.5 * psi_pts[i])),
+                            np.zeros(i.size, bool))
     worst = np.zeros(B)
     np.maximum.at(worst, item[i], np.where(np.isfinite(est), est, np.inf))
     return bool((worst < tol).all())
@@ -1135,7 +1175,7 @@ def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
     if certify_below is None or _float_gaps_below(T, dropped, item, psi_pts, todo, certify_below, B):
         todo[:] = True
     ok, box, branch = _certify_some(T, kept, item, psi_pts, tang, s, todo)
-    lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
+    lo, hi, est = _gap_bounds(_rows_of(T, item), dropped[item], box, ok & branch)
     sel = branch & ok
     fixed = sel & (s >= b_lo[item] - 1e-12) & (s <= b_hi[item] + 1e-12)
     lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)

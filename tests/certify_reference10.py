@@ -1,16 +1,23 @@
-"""The node limits of the flexibility defect as they were before cert10 (main a340f28:
-algebra/defect.py's ``_chain_conditioning`` and ``_node_limits``), verbatim.
+"""The flexibility defect's internals as they were before cert10 (main a340f28: algebra/defect.py's
+``_chain_conditioning``, ``_node_limits``, ``_certified_branch``, ``_float_gaps_below`` and
+``flexibility_defect``), verbatim.
 
 tests/test_certify_identity10.py installs these in place of the current ones and checks that every
 certificate comes out the same, as a dict: the conditioning test decided by a-priori bounds on the
-Gram matrix where they decide, with LAPACK's SVD only near the threshold, changes no comparison.
+Gram matrix where they decide, with LAPACK's SVD only near the threshold, changes no comparison, and
+the coefficient balls of the chain points' submeshes taken from ``T`` by index (``_Rows``) instead of
+the copy ``T[item]`` change no ball.  (``flexibility_defect`` here calls this module's
+``_node_limits`` and ``_float_gaps_below``; ``_certify_some`` calls algebra.defect's
+``_certified_branch``, which the test replaces by this one.)
 Do not edit: this is the reference.
 """
 # flake8: noqa
 import numpy as np
 
-from algebra.continuation import chain_jacobian, relation_value_grad
-from algebra.defect import _XV, _YV
+from algebra.ball64 import Ball
+from algebra.continuation import STOP_REACHED, chain_jacobian, relation_value_grad
+from algebra.defect import (BRANCH_LENGTH, DefectResult, MIN_PAD, MIN_STRETCH, _XV, _YV, _certify_some, _chain_point,
+                            _gap_bounds, _links, _measured_range, _notes, _on_branch, _sorted_points, choose_dropped)
 from algebra.tolerances import NODE_FRACTION
 
 
@@ -59,3 +66,122 @@ def _node_limits(Tf, cs, dropped, kept, B):
     np.maximum.at(lim_lo, cs.item[neg], cs.arclength[neg])
     np.minimum.at(lim_hi, cs.item[pos], cs.arclength[pos])
     return lim_lo, lim_hi
+
+
+def _certified_branch(T: Ball, kept, item, psi_pts, tang, s):
+    """Certify the points (tangent coordinates) and the tubes between
+    consecutive ones; returns (x, ok_point, box, on_branch)."""
+    xt = np.tan(0.5 * psi_pts)
+    slice_dir = tang * (1.0 + xt * xt) * 0.5
+    sn = np.linalg.norm(slice_dir, axis=1, keepdims=True)
+    slice_dir = slice_dir / np.where(sn > 0, sn, 1.0)
+    Mb = T[item]
+    kp = kept[item]
+    x, ok, box = _chain_point(Mb, kp, xt, slice_dir)
+    # the link of each point: the tube from its neighbour towards the anchor
+    n = item.size
+    prev = np.where(s > 0, np.arange(n) - 1, np.arange(n) + 1)
+    valid = (s != 0) & (prev >= 0) & (prev < n)
+    prev = np.clip(prev, 0, max(n - 1, 0))
+    valid &= item[prev] == item
+    link = np.zeros(n, bool)
+    v = np.flatnonzero(valid & ok & ok[prev])
+    if v.size:
+        link[v] = _links(Mb[v], kp[v], x[prev[v]], box[prev[v]], x[v], box[v])
+    return x, ok, box, _on_branch(item, s, ok, link | (s == 0))
+
+
+def _float_gaps_below(T: Ball, dropped, item, psi_pts, base, tol, B) -> bool:
+    """Whether every submesh's float closure gap at its chain points on the
+    fixed stretch (``base``) is below ``tol``: only then can the mesh be
+    ``flexible`` at ``tol``, and only then is the branch beyond certified."""
+    i = np.flatnonzero(base)
+    _, _, est = _gap_bounds(T[item[i]], dropped[item[i]], Ball(np.tan(0.5 * psi_pts[i])), np.zeros(i.size, bool))
+    worst = np.zeros(B)
+    np.maximum.at(worst, item[i], np.where(np.isfinite(est), est, np.inf))
+    return bool((worst < tol).all())
+
+
+def flexibility_defect(T: Ball, psi0, length=None, dropped=None, targets=None,
+                       min_pad: float = MIN_PAD, margin: float = 0.05, max_step=None,
+                       certify_below=None) -> DefectResult:
+    """Flexibility defect of a batch of 3x3 submeshes (see the module docstring).
+
+    Parameters
+    ----------
+    T : Ball (B, 4, 3, 3)
+        Normalised coefficient matrices of T1..T4 in binary64 balls.
+    psi0 : (B, 4) float
+        Fold angles psi_1..psi_4 of the configuration to start from (the anchor).
+    length : float or (B,) float, optional
+        Arclength (radians) in each direction; overrides the range below
+        (a range cut by it below ``BRANCH_LENGTH`` before the branch ends,
+        or a stretch shorter than ``MIN_STRETCH``, is then reported short).
+    targets : (N, B, 4) float, optional
+        Fold angles of all positions.  The data's stretch is
+        ``SEQUENCE_LENGTH`` each way from the anchor (``DEFAULT_LENGTH``
+        without targets), extended to the stretch the positions occupy along
+        the chain (their nearest chain points, padded by ``margin`` of its
+        length, at least ``min_pad``): never less than the fixed stretch,
+        whatever the data.  The range measured is the whole branch
+        (``BRANCH_LENGTH`` each way or to its end; module docstring).
+    dropped : (B,) int, optional
+        Relation to test (0..3); default :func:`choose_dropped`.
+    max_step : float or (B,) float, optional
+        Largest continuation step (default ``algebra.continuation``'s: a
+        twelfth of the length followed).
+    certify_below : float, optional
+        Cost only: certify the branch beyond the fixed stretch only if every
+        submesh's float gap on the fixed stretch is below this (the caller's
+        ``tol``: otherwise no ``flexible`` is possible and the float chain
+        beyond, in ``estimate_range``, is all the report needs).  Points not
+        certified end the certified branch; every bound stays sound.
+    """
+    Tf = T.mid
+    psi0 = np.asarray(psi0, float)
+    B = psi0.shape[0]
+    dropped = choose_dropped(Tf, psi0) if dropped is None else np.asarray(dropped, int)
+    kept = np.array([[k for k in range(4) if k != d] for d in dropped], int).reshape(B, 3)
+    targets = None if targets is None else np.asarray(targets, float)
+    cs, r_lo, r_hi, b_lo, b_hi, h_lo, h_hi, follow = _measured_range(Tf, psi0, kept, length, targets, min_pad,
+                                                                      margin, max_step)
+    n_lo, n_hi = _node_limits(Tf, cs, dropped, kept, B)
+    at_node = (n_lo > r_lo) | (n_hi < r_hi)
+    r_lo = np.maximum(r_lo, n_lo)
+    r_hi = np.minimum(r_hi, n_hi)
+    keep = (cs.arclength >= r_lo[cs.item] - 1e-12) & (cs.arclength <= r_hi[cs.item] + 1e-12)
+    item, psi_pts, tang, s = _sorted_points(cs, keep)
+    todo = (s >= b_lo[item] - 1e-12) & (s <= b_hi[item] + 1e-12)
+    if certify_below is None or _float_gaps_below(T, dropped, item, psi_pts, todo, certify_below, B):
+        todo[:] = True
+    ok, box, branch = _certify_some(T, kept, item, psi_pts, tang, s, todo)
+    lo, hi, est = _gap_bounds(T[item], dropped[item], box, ok & branch)
+    sel = branch & ok
+    fixed = sel & (s >= b_lo[item] - 1e-12) & (s <= b_hi[item] + 1e-12)
+    lower, lower_all, upper, estimate = np.zeros(B), np.zeros(B), np.zeros(B), np.zeros(B)
+    upper_branch = np.zeros(B)
+    in_data = sel & (s >= h_lo[item] - 1e-12) & (s <= h_hi[item] + 1e-12)
+    np.maximum.at(lower, item[in_data], lo[in_data])
+    np.maximum.at(lower_all, item[sel], lo[sel])
+    np.maximum.at(upper, item[fixed], hi[fixed])
+    np.maximum.at(upper_branch, item[sel], hi[sel])
+    np.maximum.at(estimate, item[fixed], np.where(np.isfinite(est[fixed]), est[fixed], np.inf))
+    estimate_range = np.zeros(B)
+    np.maximum.at(estimate_range, item, np.where(np.isfinite(est), est, np.inf))
+    n_points = np.bincount(item, minlength=B)
+    n_cert = np.bincount(item[sel], minlength=B)
+    # the certified stretch: from the farthest branch point backwards to the farthest forwards
+    s_lo, s_hi = np.zeros(B), np.zeros(B)
+    np.minimum.at(s_lo, item[sel], s[sel])
+    np.maximum.at(s_hi, item[sel], s[sel])
+    stretch = s_hi - s_lo
+    # a range cut by the caller's ``length`` below BRANCH_LENGTH (not by the branch's own end) is short too
+    cut = (length is not None) & (follow < BRANCH_LENGTH) & (cs.stop == STOP_REACHED).any(1)
+    short = (stretch < MIN_STRETCH) | cut
+    upper = np.where(np.bincount(item[fixed], minlength=B) > 0, upper, np.inf)
+    upper_branch = np.where(n_cert > 0, upper_branch, np.inf)
+    broken = n_cert < n_points
+    notes = _notes(cs, B, stretch, short, broken, at_node, n_points, n_cert, upper)
+    return DefectResult(lower, upper, estimate, dropped, np.stack([r_lo, r_hi], 1), cs.reach, cs.stop,
+                        n_points, n_cert, tuple(notes), np.stack([s_lo, s_hi], 1), short, lower_all,
+                        estimate_range, upper_branch)

@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import algebra.certificate as certificate
 import algebra.defect as defect
+from algebra.ball64 import Ball
 from algebra.certificate import certify_sequence
 from algebra.continuation import ChainSamples
 from algebra.tolerances import NODE_FRACTION
@@ -31,8 +33,11 @@ import test_certify_identity9 as cert9  # noqa: E402
 
 
 def _as_before(monkeypatch):
-    """a340f28's node limits in place of the current ones."""
-    monkeypatch.setattr(defect, "_node_limits", ref._node_limits)
+    """a340f28's node limits, certified branch (``T[item]`` copied), float-gap test and
+    ``flexibility_defect`` in place of the current ones."""
+    for name in ("_node_limits", "_certified_branch", "_float_gaps_below", "flexibility_defect"):
+        monkeypatch.setattr(defect, name, getattr(ref, name))
+    monkeypatch.setattr(certificate, "flexibility_defect", ref.flexibility_defect)
 
 
 @pytest.mark.parametrize("key", cert6.CASES)
@@ -52,12 +57,18 @@ def test_more_certificates_identical_to_a340f28(key, monkeypatch):
 
 
 def test_the_reference_is_the_old_code_path(monkeypatch):
-    """The patch reaches the code it replaces, and the new path takes the SVD only for a few items."""
-    calls, svd_items = [], []
+    """The patch reaches the code it replaces (the old node limits and the old certified branch, which
+    copies ``T[item]``), and the new path takes the SVD only for a few items."""
+    calls, svd_items, branches = [], [], []
+    old_node_limits = ref._node_limits
 
     def counted(*a):
         calls.append(1)
-        return ref._node_limits(*a)
+        return old_node_limits(*a)
+
+    def counted_branch(*a):
+        branches.append(1)
+        return ref._certified_branch(*a)
 
     real_svd = np.linalg.svd
 
@@ -68,9 +79,11 @@ def test_the_reference_is_the_old_code_path(monkeypatch):
     (P, F, gs, V), tol = cert8.EXTRA["voss 12x12 N=4 velocities"]()
     with monkeypatch.context() as m:
         _as_before(m)
-        m.setattr(defect, "_node_limits", counted)
+        m.setattr(ref, "_node_limits", counted)
+        m.setattr(defect, "_certified_branch", counted_branch)
         certify_sequence(P, F, gs, tol=tol, velocities=V)
-    assert calls == [1] and defect._node_limits is not ref._node_limits
+    assert calls == [1] and branches == [1] and defect._node_limits is not ref._node_limits
+    assert certificate.flexibility_defect is not ref.flexibility_defect
     captured = _captured_node_limits(cert8.EXTRA["voss 12x12 N=4 velocities"]())[0]
     with monkeypatch.context() as m:
         m.setattr(np.linalg, "svd", spy)
@@ -248,3 +261,27 @@ def test_the_svd_of_an_item_does_not_depend_on_its_batch():
     idx = np.random.default_rng(1).permutation(Jn.shape[0])[:137]
     assert _bits(np.linalg.svd(Jn[idx], compute_uv=False)) == _bits(s[idx])
     assert _bits(np.linalg.svd(Jn[idx[:1]], compute_uv=False)) == _bits(s[idx[:1]])
+
+
+def test_rows_gather_the_copies_balls():
+    """``_Rows`` (the items of ``T`` by index) gives the balls of the copy ``T[rows]`` for every access
+    the certification makes: items of items, slices, the (item, relation) gathers of balls and
+    midpoints; ``_rows_of`` maps non-finite midpoints and NaN radii as ``Ball`` does."""
+    rng = np.random.default_rng(11)
+    mid = rng.standard_normal((9, 4, 3, 3))
+    rad = np.abs(rng.standard_normal((9, 4, 3, 3))) * 1e-15
+    mid[2, 1, 0, 2], mid[5, 3, 2, 2], rad[7, 0, 1, 1] = np.inf, np.nan, np.nan
+    T = Ball._new(mid, rad)
+    rows = rng.integers(0, 9, 40)
+    R, C = defect._rows_of(T, rows), Ball(mid, rad)[rows]
+    kept = rng.integers(0, 4, (40, 3))
+    for idx in (np.arange(40), rng.permutation(40)[:17], slice(3, 29), np.flatnonzero(rng.random(40) < 0.5)):
+        r, c = R[idx], C[idx]
+        n = len(np.arange(40)[idx])
+        a = np.arange(n)
+        for key in ((a[None, :], kept[idx].T), (a, kept[idx][:, 0])):
+            g, h = r[key], c[key]
+            assert _bits(g.mid) == _bits(h.mid) and _bits(g.rad) == _bits(h.rad)
+            assert _bits(r.mid[key]) == _bits(c.mid[key])
+        rr = r[np.arange(n)[::-1]]
+        assert _bits(rr[(np.arange(n), kept[idx][::-1, 1])].mid) == _bits(c[np.arange(n)[::-1]][(np.arange(n), kept[idx][::-1, 1])].mid)

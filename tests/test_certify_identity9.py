@@ -163,7 +163,10 @@ def _captured_links(case):
     orig = defect._links
 
     def capture(*a, **k):
-        seen.append(a)
+        # (cert10: the coefficient balls come as ``defect._Rows``, the items of the submeshes' balls by index;
+        # materialised here as the copy the certificate passed before, for the tests that edit them)
+        Mb = a[0].T[a[0].rows] if isinstance(a[0], defect._Rows) else a[0]
+        seen.append((Mb,) + tuple(a[1:]))
         return orig(*a, **k)
 
     (P, F, gs, V), tol = case

@@ -215,7 +215,9 @@ def _complex_step_jacobian(z, cut, grid_shape) -> np.ndarray:
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with
 #: an exact Jacobian neither scaling alone was at least as near as the finite-difference fit on every
 #: Table 1 row (measured, notes/voss5.md: "jac" 17c 1.20e-1 against 1.05e-1, 1.0 23r 9.1e-2 against 7.6e-2).
-#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`).
+#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`), nor at
+#: the evaluation cap where :func:`fit_voss_net` is asked ``rescale_capped=False`` (the class route's scored last
+#: round: qmm.pipelines.class_refine.VOSS_RESCALE_SCORED).
 FIT_SCALINGS = (1.0, "jac")
 #: scipy least_squares statuses of a run that stopped at a stationary point (gtol, ftol); the others (0: the
 #: evaluation cap, 3: xtol, the trust region collapsed against nets that do not close, optimality ~1) leave
@@ -223,6 +225,8 @@ FIT_SCALINGS = (1.0, "jac")
 #: Table 1's rounds and 7 other inputs, the second scaling was never nearer (a tie to 7 digits in 12, farther
 #: in 1: row 17b, 1.01e-1 against 9.5e-2); with "jac" first, 17b's second run would have been the nearer.
 STATIONARY_STATUS = (1, 2)
+#: The least-squares status of a run stopped by its evaluation cap (scipy's and numeric.trust_region's).
+CAP_STATUS = 0
 #: least_squares' gtol in the Voss fit (scipy's default, passed explicitly: :func:`_gradient_exceeds_gtol`
 #: proves a gradient above it).
 FIT_GTOL = 1e-8
@@ -435,15 +439,16 @@ def _final_placeholder(f, k) -> np.ndarray:
     return J
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER):
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER, rescale_capped=True):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
-    point, :data:`STATIONARY_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs
-    whose end point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point)
-    is reset before each run.  ``solver`` :data:`FIT_SOLVERS`."""
+    point, :data:`STATIONARY_STATUS`, nor -- ``rescale_capped`` False -- at the evaluation cap, status
+    :data:`CAP_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs whose end
+    point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point) is reset
+    before each run.  ``solver`` :data:`FIT_SOLVERS`."""
     from scipy.optimize import least_squares
-    runs, evals = [], 0
+    runs, evals, done = [], 0, STATIONARY_STATUS if rescale_capped else STATIONARY_STATUS + (CAP_STATUS,)
     for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
-        if runs and runs[-1][4] in STATIONARY_STATUS:
+        if runs and runs[-1][4] in done:
             break
         run.clear()
         run.update(evaluations=0, z=z0)
@@ -462,14 +467,15 @@ def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLV
 
 
 def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None,
-                 reference=None) -> VossFit:
+                 reference=None, rescale_capped: bool = True) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
     ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  ``reference`` (nV, 3), when given: of
     every net the runs evaluated whose edges all stay outside the barrier (none shorter than
     ``BARRIER_FRACTION * e_min``), the one with the least largest vertex distance to ``reference`` after the best
-    rigid motion is added to ``alternatives`` (:func:`_nearest_evaluated`: the class route's own score when
-    ``reference`` is CC^r(M_0), so that more evaluations can only bring the route nearer).  Raises MeshError when the target is too small (fewer than 3 x 3
-    vertices) or no net closes near it."""
+    rigid motion is added to ``alternatives`` (the class route's own score when ``reference`` is CC^r(M_0), so
+    that more evaluations can only bring the route nearer).  ``rescale_capped`` False: a run stopped by
+    ``max_evaluations`` is not followed by the next scaling of :data:`FIT_SCALINGS` (:func:`_scaled_runs`).
+    Raises MeshError when the target is too small (fewer than 4 x 4 vertices) or no net closes near it."""
     solver = FIT_SOLVER if solver is None else solver
     if solver not in FIT_SOLVERS:
         raise MeshError(f"unknown Voss fit solver {solver!r}; choose from {', '.join(FIT_SOLVERS)}")
@@ -562,7 +568,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver)
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver, rescale_capped)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     if nearest and not any(np.array_equal(nearest["z"], r[1]) for r in runs):

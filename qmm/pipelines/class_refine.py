@@ -14,7 +14,8 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
 - ``"voss"`` (numeric.voss_refine): per round the discrete Voss net nearest to the subdivided mesh
   (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
   (numeric.voss_refine's edge barrier) or, on meshes above VOSS_FIT_FULL_VERTICES vertices, at
-  VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too);
+  VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too),
+  the last round's one run (VOSS_RESCALE_SCORED: no second scaling after its cap);
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -121,6 +122,16 @@ VOSS_FIT_FULL_VERTICES = 100
 #: Route CPU over the four rows (best of 4, load 2-10) 25.2 s at 600 -> 20.0 s at 60 (16d 7.6 -> 2.8; but 23r
 #: 5.8 -> 6.5: both scalings then run to the cap).
 VOSS_FIT_EVALUATIONS = 60
+#: Whether the scored last round (fit_voss_net's ``reference=`` CC^r(M_0), the evaluated net nearest it kept)
+#: follows a run stopped by the cap with the second scaling (numeric.voss_refine.FIT_SCALINGS) as the other
+#: rounds do.  False since session 10 (notes/voss10.md): on Table 1's capped last rounds the second run never
+#: gave the route's net -- 23r round 2 (441 vertices) its end 3.529e-2 and nearest evaluated 3.552e-2 against the
+#: first run's 3.3976e-2, the chosen net, so 23r keeps its bits at 180 evaluations instead of 240 (Voss fit
+#: 4.8 -> 3.0 s CPU); 16d (165, one round, the T-net chosen) its nearest evaluated 1.4456810869174e-2 against the
+#: first run's 1.4456810869262e-2 (both at its 5th evaluation), 120 -> 60 evaluations (1.9 -> 0.9 s).  An
+#: earlier round keeps the second run: its net is the next round's start, and on 23r round 1 the second run's
+#: (4.0886e-2 to its own target, against 4.1059e-2) is the nearer; without it 23r ends at 3.4147e-2, farther.
+VOSS_RESCALE_SCORED = False
 
 
 @dataclass(frozen=True)
@@ -241,9 +252,11 @@ def _per_round(fit_net, scored=False):
 
 
 def _voss_fit(X, gs, reference=None):
+    """One round's Voss fit: capped above VOSS_FIT_FULL_VERTICES; the scored last round (``reference`` given)
+    runs the second scaling after a capped run only when VOSS_RESCALE_SCORED."""
     from numeric.voss_refine import fit_voss_net
     cap = {} if X.shape[0] <= VOSS_FIT_FULL_VERTICES else {"max_evaluations": VOSS_FIT_EVALUATIONS}
-    return fit_voss_net(X, gs, reference=reference, **cap)
+    return fit_voss_net(X, gs, reference=reference, rescale_capped=reference is None or VOSS_RESCALE_SCORED, **cap)
 
 
 def _isogonal_fit(X, gs):

@@ -215,9 +215,10 @@ def _complex_step_jacobian(z, cut, grid_shape) -> np.ndarray:
 #: least_squares ``x_scale`` of the Voss fit's runs, the nearer result kept: the fit is not convex, and with
 #: an exact Jacobian neither scaling alone was at least as near as the finite-difference fit on every
 #: Table 1 row (measured, notes/voss5.md: "jac" 17c 1.20e-1 against 1.05e-1, 1.0 23r 9.1e-2 against 7.6e-2).
-#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`), nor at
-#: the evaluation cap where :func:`fit_voss_net` is asked ``rescale_capped=False`` (the class route's scored last
-#: round: qmm.pipelines.class_refine.VOSS_RESCALE_SCORED).
+#: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`), nor --
+#: where :func:`fit_voss_net` is asked ``rescale_stalled=False`` (the class route's scored last round:
+#: qmm.pipelines.class_refine.VOSS_RESCALE_SCORED) -- at the evaluation cap after its cost stalled
+#: (:func:`_stalled`).
 FIT_SCALINGS = (1.0, "jac")
 #: scipy least_squares statuses of a run that stopped at a stationary point (gtol, ftol); the others (0: the
 #: evaluation cap, 3: xtol, the trust region collapsed against nets that do not close, optimality ~1) leave
@@ -227,6 +228,13 @@ FIT_SCALINGS = (1.0, "jac")
 STATIONARY_STATUS = (1, 2)
 #: The least-squares status of a run stopped by its evaluation cap (scipy's and numeric.trust_region's).
 CAP_STATUS = 0
+#: A run stopped by the cap has stalled when its least cost fell by less than STALL_DROP (relative) over its last
+#: STALL_WINDOW evaluations (:func:`_stalled`).  Measured (notes/voss10.md, the capped runs at cap 60):
+#: 16d 6.9e-7, 23r round 2 1.8e-3 (their second scaling never nearer CC^r(M_0): 1.4457e-2 a tie, 3.529e-2 against
+#: 3.398e-2), against 2.0e-1 on perturb(t_net(4,6,seed=1), 0.02) (class_fits.py --inputs), whose first run
+#: still descends at the cap and whose second gives the nearer net (5.006e-2 against 1.187e-1).
+STALL_WINDOW = 10
+STALL_DROP = 1e-2
 #: least_squares' gtol in the Voss fit (scipy's default, passed explicitly: :func:`_gradient_exceeds_gtol`
 #: proves a gradient above it).
 FIT_GTOL = 1e-8
@@ -439,42 +447,61 @@ def _final_placeholder(f, k) -> np.ndarray:
     return J
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER, rescale_capped=True):
+def _stalled(costs) -> bool:
+    """Whether the least of ``costs`` (a run's residual costs, in evaluation order) fell by less than
+    :data:`STALL_DROP` relative over the last :data:`STALL_WINDOW` evaluations."""
+    if len(costs) <= STALL_WINDOW:
+        return False
+    before = min(costs[:-STALL_WINDOW])
+    return bool(min(costs) >= (1.0 - STALL_DROP) * before)
+
+
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER, rescale_stalled=True):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
-    point, :data:`STATIONARY_STATUS`, nor -- ``rescale_capped`` False -- at the evaluation cap, status
-    :data:`CAP_STATUS`): ``([(distances, z, aligned net, nfev, status)], evaluations)``, the runs whose end
-    point is a net that closes.  ``run`` (the residual's evaluation count, the last Jacobian's point) is reset
-    before each run.  ``solver`` :data:`FIT_SOLVERS`."""
+    point, :data:`STATIONARY_STATUS`, nor -- ``rescale_stalled`` False -- at the evaluation cap,
+    :data:`CAP_STATUS`, with its cost stalled, :func:`_stalled`): ``([(distances, z, aligned
+    net, nfev, status)], evaluations)``, the runs whose end point is a net that closes.  ``run`` (the residual's
+    evaluation count, the last Jacobian's point) is reset before each run.  ``solver``
+    :data:`FIT_SOLVERS`."""
     from scipy.optimize import least_squares
-    runs, evals, done = [], 0, STATIONARY_STATUS if rescale_capped else STATIONARY_STATUS + (CAP_STATUS,)
+    runs, evals, last, costs = [], 0, None, []
+
+    def fun(z):                                  # resid, its costs recorded (for _stalled)
+        f = resid(z)
+        costs.append(float(np.dot(f, f)))
+        return f
     for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
-        if runs and runs[-1][4] in done:
+        if last is not None and (last in STATIONARY_STATUS or (
+                not rescale_stalled and last == CAP_STATUS and _stalled(costs))):
             break
         run.clear()
         run.update(evaluations=0, z=z0)
+        costs.clear()
         if solver == "normal":
-            sol = trust_region_lsq(resid, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL,
+            sol = trust_region_lsq(fun, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL,
                                    ftol=FIT_FTOL)
         else:
-            sol = least_squares(resid, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
+            sol = least_squares(fun, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
                                 gtol=FIT_GTOL, ftol=FIT_FTOL)
         evals += int(sol.nfev)
         X = build(sol.x)
         if X is not None:
             A = aligned_onto(X, T)
             runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
+            last = int(sol.status)
     return runs, evals
 
 
 def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None,
-                 reference=None, rescale_capped: bool = True) -> VossFit:
+                 reference=None, rescale_stalled: bool = True) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
     ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  ``reference`` (nV, 3), when given: of
     every net the runs evaluated whose edges all stay outside the barrier (none shorter than
     ``BARRIER_FRACTION * e_min``), the one with the least largest vertex distance to ``reference`` after the best
     rigid motion is added to ``alternatives`` (the class route's own score when ``reference`` is CC^r(M_0), so
-    that more evaluations can only bring the route nearer).  ``rescale_capped`` False: a run stopped by
-    ``max_evaluations`` is not followed by the next scaling of :data:`FIT_SCALINGS` (:func:`_scaled_runs`).
+    that more evaluations can only bring the route nearer).  ``rescale_stalled`` False: a run stopped by
+    ``max_evaluations`` whose cost stalled is not followed by the next scaling of :data:`FIT_SCALINGS`
+    (:func:`_scaled_runs`).
     Raises MeshError when the target is too small (fewer than 4 x 4 vertices) or no net closes near it."""
     solver = FIT_SOLVER if solver is None else solver
     if solver not in FIT_SOLVERS:
@@ -568,7 +595,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver, rescale_capped)
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver, rescale_stalled)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     if nearest and not any(np.array_equal(nearest["z"], r[1]) for r in runs):

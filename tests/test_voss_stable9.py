@@ -9,7 +9,9 @@ and the same perturbation moves the route's distance (the largest vertex distanc
 diagonal, what qmm.pipelines.class_refine compares between classes) by at most ~1e-6 relative.  Here, at the
 route's own cap: row 17c (fast; 169 vertices in round 2, which converges within the cap) and row 23r (slow; 121
 and 441 vertices, both rounds stopped by the cap), each against the old settings on the same row, where the
-same draws scatter.
+same draws scatter.  Since session 10 (notes/voss10.md) the scored last round runs one scaling when its first
+run stalls at the cap (qmm.pipelines.class_refine.VOSS_RESCALE_SCORED): row 16d (fast; one round of 165
+vertices) and 23r's round 2 take that path, stable, and at the distance of the two-run schedule (23r bit for bit).
 """
 from __future__ import annotations
 
@@ -101,7 +103,40 @@ def test_row_17c_voss_distance_is_stable_under_jacobian_rounding(monkeypatch):
     assert d[0] < 0.1                  # and nearer CC^2(M_0) than the converged old fit (9.716e-2 at cap >= 35)
 
 
+def _runs_per_round(statuses, draws):
+    """{vertices: runs per draw} from :func:`_draws`' statuses."""
+    out = {}
+    for vertices, _ in statuses:
+        out[vertices] = out.get(vertices, 0) + 1
+    return {v: k / draws for v, k in out.items()}
+
+
+def _two_run_schedule(monkeypatch, row):
+    """The route's Voss distance with session 9's schedule (the scored last round rescaled after its cap too)."""
+    with monkeypatch.context() as mp:
+        mp.setattr(cr, "VOSS_RESCALE_SCORED", True)
+        d, statuses = _draws(mp, row, [None])
+    return d[0], statuses
+
+
+def test_row_16d_voss_distance_is_stable_with_one_capped_run(monkeypatch):
+    """16d (165 vertices, one round, the T-net chosen): the scored round's first run stalls at the cap and is
+    not followed by the second scaling (notes/voss10.md); stable, and where the two-run schedule was."""
+    row = _row("16d")
+    d, statuses = _draws(monkeypatch, row, [None, 1, 2])
+    assert statuses == [(165, CAP_STATUS)] * 3                  # one capped run per draw: the new path
+    assert np.max(np.abs(d - d[0])) <= STABLE_RTOL * d[0], d
+    two, two_statuses = _two_run_schedule(monkeypatch, row)
+    assert two_statuses == [(165, CAP_STATUS)] * 2
+    assert abs(two - d[0]) <= STABLE_RTOL * d[0]                # the second run brought it no nearer
+
+
 @pytest.mark.slow
 def test_row_23r_voss_distance_is_stable_under_jacobian_rounding(monkeypatch):
-    _, statuses = _check(monkeypatch, "23r", [1, 2], [1000, 1001, 1005], 0.0630839777158105)
+    row = _row("23r")
+    d, statuses = _check(monkeypatch, "23r", [1, 2], [1000, 1001, 1005], 0.0630839777158105)
     assert CAP_STATUS in {s for _, s in statuses}   # its runs reach the route's cap (60): the capped path
+    assert _runs_per_round(statuses, 3) == {121: 2, 441: 1}   # the scored round 2: one run (notes/voss10.md)
+    two, two_statuses = _two_run_schedule(monkeypatch, row)
+    assert _runs_per_round(two_statuses, 1) == {121: 2, 441: 2}
+    assert two == d[0]                              # the second run of round 2 was never the route's net

@@ -15,7 +15,7 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
   (numeric.voss_refine's edge barrier) or, on meshes above VOSS_FIT_FULL_VERTICES vertices, at
   VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too),
-  the last round's one run (VOSS_RESCALE_SCORED: no second scaling after its cap);
+  the last round's one run when its cost stalled at the cap (VOSS_RESCALE_SCORED);
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -123,14 +123,18 @@ VOSS_FIT_FULL_VERTICES = 100
 #: 5.8 -> 6.5: both scalings then run to the cap).
 VOSS_FIT_EVALUATIONS = 60
 #: Whether the scored last round (fit_voss_net's ``reference=`` CC^r(M_0), the evaluated net nearest it kept)
-#: follows a run stopped by the cap with the second scaling (numeric.voss_refine.FIT_SCALINGS) as the other
-#: rounds do.  False since session 10 (notes/voss10.md): on Table 1's capped last rounds the second run never
-#: gave the route's net -- 23r round 2 (441 vertices) its end 3.529e-2 and nearest evaluated 3.552e-2 against the
-#: first run's 3.3976e-2, the chosen net, so 23r keeps its bits at 180 evaluations instead of 240 (Voss fit
-#: 4.8 -> 3.0 s CPU); 16d (165, one round, the T-net chosen) its nearest evaluated 1.4456810869174e-2 against the
-#: first run's 1.4456810869262e-2 (both at its 5th evaluation), 120 -> 60 evaluations (1.9 -> 0.9 s).  An
-#: earlier round keeps the second run: its net is the next round's start, and on 23r round 1 the second run's
-#: (4.0886e-2 to its own target, against 4.1059e-2) is the nearer; without it 23r ends at 3.4147e-2, farther.
+#: follows a run stopped by the cap after its cost stalled (numeric.voss_refine.STALL_DROP over STALL_WINDOW
+#: evaluations) with the second scaling (numeric.voss_refine.FIT_SCALINGS), as the other rounds do.  False since
+#: session 10 (notes/voss10.md): on Table 1's capped last rounds the second run never gave the route's net --
+#: 23r round 2 (441 vertices; cost drop 1.8e-3 over the last 10 evaluations) its end 3.529e-2 and nearest
+#: evaluated 3.552e-2 against the first run's 3.3976e-2, the chosen net, so 23r keeps its bits at 180 evaluations
+#: instead of 240 (Voss fit 4.4 -> 2.9 s CPU); 16d (165, one round, the T-net chosen; drop 7e-7) its nearest
+#: evaluated 1.44568108691735e-2 against the first run's 1.44568108692617e-2 (both at the 5th evaluation), 120 ->
+#: 60 evaluations (1.8 -> 0.9 s).  A run still descending at the cap keeps the second scaling
+#: (perturb(t_net(4,6,seed=1), 0.02) of class_fits.py --inputs: drop 0.2, its second run the nearer, 5.006e-2
+#: against 1.187e-1).  An earlier round keeps it always: its net is the next round's start, and on 23r round 1
+#: (stalled, drop 4e-5) the second run's is the nearer to its own target (4.0886e-2 against 4.1059e-2); without
+#: it 23r ends at 3.4147e-2, farther.
 VOSS_RESCALE_SCORED = False
 
 
@@ -256,7 +260,7 @@ def _voss_fit(X, gs, reference=None):
     runs the second scaling after a capped run only when VOSS_RESCALE_SCORED."""
     from numeric.voss_refine import fit_voss_net
     cap = {} if X.shape[0] <= VOSS_FIT_FULL_VERTICES else {"max_evaluations": VOSS_FIT_EVALUATIONS}
-    return fit_voss_net(X, gs, reference=reference, rescale_capped=reference is None or VOSS_RESCALE_SCORED, **cap)
+    return fit_voss_net(X, gs, reference=reference, rescale_stalled=reference is None or VOSS_RESCALE_SCORED, **cap)
 
 
 def _isogonal_fit(X, gs):

@@ -216,9 +216,9 @@ def _complex_step_jacobian(z, cut, grid_shape) -> np.ndarray:
 #: an exact Jacobian neither scaling alone was at least as near as the finite-difference fit on every
 #: Table 1 row (measured, notes/voss5.md: "jac" 17c 1.20e-1 against 1.05e-1, 1.0 23r 9.1e-2 against 7.6e-2).
 #: The second runs only when the first did not stop at a stationary point (:data:`STATIONARY_STATUS`), nor --
-#: where :func:`fit_voss_net` is asked ``rescale_stalled=False`` (the class route's scored last round:
-#: qmm.pipelines.class_refine.VOSS_RESCALE_SCORED) -- at the evaluation cap after its cost stalled
-#: (:func:`_stalled`).
+#: where :func:`fit_voss_net` is asked ``stop_stalled=True`` (the class route's scored last round of a capped
+#: fit: qmm.pipelines.class_refine.VOSS_STOP_STALLED) -- at its stall or its cap with its cost stalled
+#: (:data:`STALL_DROP`).
 FIT_SCALINGS = (1.0, "jac")
 #: scipy least_squares statuses of a run that stopped at a stationary point (gtol, ftol); the others (0: the
 #: evaluation cap, 3: xtol, the trust region collapsed against nets that do not close, optimality ~1) leave
@@ -228,13 +228,23 @@ FIT_SCALINGS = (1.0, "jac")
 STATIONARY_STATUS = (1, 2)
 #: The least-squares status of a run stopped by its evaluation cap (scipy's and numeric.trust_region's).
 CAP_STATUS = 0
-#: A run stopped by the cap has stalled when its least cost fell by less than STALL_DROP (relative) over its last
-#: STALL_WINDOW evaluations (:func:`_stalled`).  Measured (notes/voss10.md, the capped runs at cap 60):
-#: 16d 6.9e-7, 23r round 2 1.8e-3 (their second scaling never nearer CC^r(M_0): 1.4457e-2 a tie, 3.529e-2 against
-#: 3.398e-2), against 2.0e-1 on perturb(t_net(4,6,seed=1), 0.02) (class_fits.py --inputs), whose first run
-#: still descends at the cap and whose second gives the nearer net (5.006e-2 against 1.187e-1).
+#: A run's cost has stalled when its least cost fell by less than a fraction (relative) over its last
+#: STALL_WINDOW evaluations (:func:`_stalled`).  With ``stop_stalled`` (:func:`fit_voss_net`) a run stops at
+#: the first evaluation where it fell by less than STOP_DROP and no net nearer the reference was found in those
+#: evaluations (:func:`_stop_here`; status :data:`CAP_STATUS`: a budget, not a stationary point; its end point
+#: the run's iterate, the least cost evaluated), and a run that stopped so, or at the cap with a fall below
+#: STALL_DROP, is not followed by the second scaling.  Measured (notes/voss10.md; the class route's scored last
+#: rounds above 100 vertices, cap 60): the fall over the last 10 evaluations at the cap was 16d 6.9e-7 and 23r
+#: round 2 1.8e-3, whose second scaling was never nearer CC^r(M_0) (1.4457e-2 a tie, 3.529e-2 against the first
+#: run's 3.398e-2), against 2.0e-1 on perturb(t_net(4,6,seed=1), 0.02) (class_fits.py --inputs), whose first run
+#: still descends at the cap and whose second gives the nearer net (5.006e-2 against 1.187e-1).  Stopped: 16d
+#: at its 27th evaluation (the route's net its 5th), 16b round 2 at its 39th (the route's net its 29th; it
+#: stopped on ftol at 47); 23r round 2 never before its cap (3e-2 at the 59th).  Without the "no nearer net"
+#: condition benchmarks/fig23.py's 20 x 20 bending surface stopped at 18 of its 20 evaluations, 5.7e-5
+#: relative farther (its cost stalled while the route's score still fell).
 STALL_WINDOW = 10
 STALL_DROP = 1e-2
+STOP_DROP = 1e-3
 #: least_squares' gtol in the Voss fit (scipy's default, passed explicitly: :func:`_gradient_exceeds_gtol`
 #: proves a gradient above it).
 FIT_GTOL = 1e-8
@@ -447,61 +457,89 @@ def _final_placeholder(f, k) -> np.ndarray:
     return J
 
 
-def _stalled(costs) -> bool:
-    """Whether the least of ``costs`` (a run's residual costs, in evaluation order) fell by less than
-    :data:`STALL_DROP` relative over the last :data:`STALL_WINDOW` evaluations."""
+def _stalled(costs, drop) -> bool:
+    """Whether the least of ``costs`` (a run's residual costs, in evaluation order) fell by less than ``drop``
+    relative over the last :data:`STALL_WINDOW` evaluations."""
     if len(costs) <= STALL_WINDOW:
         return False
-    before = min(costs[:-STALL_WINDOW])
-    return bool(min(costs) >= (1.0 - STALL_DROP) * before)
+    return bool(min(costs) >= (1.0 - drop) * min(costs[:-STALL_WINDOW]))
 
 
-def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER, rescale_stalled=True):
+def _stop_here(costs, nearer_at) -> bool:
+    """Whether a ``stop_stalled`` run stops at its last evaluation: its cost stalled (:data:`STOP_DROP`) and no
+    net nearer the reference found in the last :data:`STALL_WINDOW` evaluations (the last at evaluation
+    ``nearer_at``, 1-based; 0: none in this run)."""
+    return len(costs) - int(nearer_at) >= STALL_WINDOW and _stalled(costs, STOP_DROP)
+
+
+class _Stalled(Exception):
+    """Raised by the residual of a run that stops at its stall (:data:`STOP_DROP`)."""
+
+
+def _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver=FIT_SOLVER, stop_stalled=False,
+                 nearest=None):
     """The runs of :data:`FIT_SCALINGS` from ``z0`` (the next only when the last did not stop at a stationary
-    point, :data:`STATIONARY_STATUS`, nor -- ``rescale_stalled`` False -- at the evaluation cap,
-    :data:`CAP_STATUS`, with its cost stalled, :func:`_stalled`): ``([(distances, z, aligned
-    net, nfev, status)], evaluations)``, the runs whose end point is a net that closes.  ``run`` (the residual's
-    evaluation count, the last Jacobian's point) is reset before each run.  ``solver``
+    point, :data:`STATIONARY_STATUS`, nor -- ``stop_stalled`` -- at its stall, :func:`_stop_here`, where it then
+    stops, or at the cap with its cost stalled, :data:`STALL_DROP`): ``([(distances, z, aligned net, nfev,
+    status)], evaluations)``, the runs whose end point is a net that closes.  ``run`` (the residual's evaluation
+    count, the last Jacobian's point) is reset before each run; ``nearest`` (fit_voss_net's record of the net
+    nearest its reference, which ``resid`` updates) tells :func:`_stop_here` when one was found.  ``solver``
     :data:`FIT_SOLVERS`."""
     from scipy.optimize import least_squares
-    runs, evals, last, costs = [], 0, None, []
+    runs, evals, last, costs, best, stopped = [], 0, None, [], {}, False
+    nearest = {} if nearest is None else nearest
 
     def fun(z):                                  # resid, its costs recorded (for _stalled)
+        score = nearest.get("score")
         f = resid(z)
-        costs.append(float(np.dot(f, f)))
+        c = float(np.dot(f, f))
+        if c < best.get("cost", np.inf):         # the run's iterate: trf takes every step that lowers the cost
+            best.update(cost=c, z=np.copy(z))
+        costs.append(c)
+        if nearest.get("score") != score:        # resid found a net nearer the reference
+            best["nearer"] = len(costs)
+        if stop_stalled and _stop_here(costs, best.get("nearer", 0)):
+            raise _Stalled
         return f
+
     for scale in FIT_SCALINGS:                   # the nearer of the runs (the fit is not convex)
-        if last is not None and (last in STATIONARY_STATUS or (
-                not rescale_stalled and last == CAP_STATUS and _stalled(costs))):
+        if stopped or (last is not None and (last in STATIONARY_STATUS or (
+                stop_stalled and last == CAP_STATUS and _stalled(costs, STALL_DROP)))):
             break
         run.clear()
         run.update(evaluations=0, z=z0)
         costs.clear()
-        if solver == "normal":
-            sol = trust_region_lsq(fun, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL,
-                                   ftol=FIT_FTOL)
-        else:
-            sol = least_squares(fun, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
-                                gtol=FIT_GTOL, ftol=FIT_FTOL)
-        evals += int(sol.nfev)
-        X = build(sol.x)
+        best.clear()
+        try:
+            if solver == "normal":
+                sol = trust_region_lsq(fun, jac, z0, x_scale=scale, max_nfev=int(max_evaluations), gtol=FIT_GTOL,
+                                       ftol=FIT_FTOL)
+            else:
+                sol = least_squares(fun, z0, jac=jac, method="trf", x_scale=scale, max_nfev=int(max_evaluations),
+                                    gtol=FIT_GTOL, ftol=FIT_FTOL)
+            x, nfev, status = sol.x, int(sol.nfev), int(sol.status)
+        except _Stalled:
+            x, nfev, status, stopped = best["z"], len(costs), CAP_STATUS, True
+        evals += nfev
+        X = build(x)
         if X is not None:
             A = aligned_onto(X, T)
-            runs.append((fit_distances(A, T), sol.x, A, int(sol.nfev), int(sol.status)))
-            last = int(sol.status)
+            runs.append((fit_distances(A, T), x, A, nfev, status))
+            last = status
     return runs, evals
 
 
 def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | None = None,
-                 reference=None, rescale_stalled: bool = True) -> VossFit:
+                 reference=None, stop_stalled: bool = False) -> VossFit:
     """The Voss net closest to ``target`` (nV, 3) on a ``grid_shape`` vertex grid (module docstring);
     ``solver`` one of :data:`FIT_SOLVERS` (default :data:`FIT_SOLVER`).  ``reference`` (nV, 3), when given: of
     every net the runs evaluated whose edges all stay outside the barrier (none shorter than
     ``BARRIER_FRACTION * e_min``), the one with the least largest vertex distance to ``reference`` after the best
     rigid motion is added to ``alternatives`` (the class route's own score when ``reference`` is CC^r(M_0), so
-    that more evaluations can only bring the route nearer).  ``rescale_stalled`` False: a run stopped by
-    ``max_evaluations`` whose cost stalled is not followed by the next scaling of :data:`FIT_SCALINGS`
-    (:func:`_scaled_runs`).
+    that more evaluations can only bring the route nearer).  ``stop_stalled``: a run stops where its cost
+    stalls with no net nearer ``reference`` found meanwhile (:func:`_stop_here`), and one that stopped so or at
+    ``max_evaluations`` with its cost stalled (:data:`STALL_DROP`) is not followed by the next scaling of
+    :data:`FIT_SCALINGS` (:func:`_scaled_runs`).
     Raises MeshError when the target is too small (fewer than 4 x 4 vertices) or no net closes near it."""
     solver = FIT_SOLVER if solver is None else solver
     if solver not in FIT_SOLVERS:
@@ -595,7 +633,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     if build(z0) is None:
         raise MeshError("no Voss net closes at the angles measured on the target (nor at the Voss angles "
                         "closest to them)")
-    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver, rescale_stalled)
+    runs, evals = _scaled_runs(resid, jac, build, z0, T, max_evaluations, run, solver, stop_stalled, nearest)
     if not runs:
         raise MeshError("the Voss net fit left the nets that close")
     if nearest and not any(np.array_equal(nearest["z"], r[1]) for r in runs):

@@ -9,9 +9,10 @@ and the same perturbation moves the route's distance (the largest vertex distanc
 diagonal, what qmm.pipelines.class_refine compares between classes) by at most ~1e-6 relative.  Here, at the
 route's own cap: row 17c (fast; 169 vertices in round 2, which converges within the cap) and row 23r (slow; 121
 and 441 vertices, both rounds stopped by the cap), each against the old settings on the same row, where the
-same draws scatter.  Since session 10 (notes/voss10.md) the scored last round runs one scaling when its first
-run stalls at the cap (qmm.pipelines.class_refine.VOSS_RESCALE_SCORED): row 16d (fast; one round of 165
-vertices) and 23r's round 2 take that path, stable, and at the distance of the two-run schedule (23r bit for bit).
+same draws scatter.  Since session 10 (notes/voss10.md) the scored last round of a capped fit stops a run where
+its cost stalls and runs no second scaling after it (qmm.pipelines.class_refine.VOSS_STOP_STALLED): row 16d
+(fast; one round of 165 vertices, stopped at its stall) and 23r's round 2 (stalled at the cap) take that path,
+stable, and at the distance of session 9's schedule (23r bit for bit).
 """
 from __future__ import annotations
 
@@ -112,20 +113,24 @@ def _runs_per_round(statuses, draws):
 
 
 def _two_run_schedule(monkeypatch, row):
-    """The route's Voss distance with session 9's schedule (the scored last round rescaled after its cap too)."""
+    """The route's Voss distance with session 9's schedule (every run to its tolerances or the cap, the second
+    scaling after the cap)."""
     with monkeypatch.context() as mp:
-        mp.setattr(cr, "VOSS_RESCALE_SCORED", True)
+        mp.setattr(cr, "VOSS_STOP_STALLED", False)
         d, statuses = _draws(mp, row, [None])
     return d[0], statuses
 
 
 def test_row_16d_voss_distance_is_stable_with_one_capped_run(monkeypatch):
-    """16d (165 vertices, one round, the T-net chosen): the scored round's first run stalls at the cap and is
-    not followed by the second scaling (notes/voss10.md); stable, and where the two-run schedule was."""
+    """16d (165 vertices, one round, the T-net chosen): the scored round's first run stops at its stall, before
+    the cap, and is not followed by the second scaling (notes/voss10.md); stable, and where the two-run schedule
+    was."""
     row = _row("16d")
     d, statuses = _draws(monkeypatch, row, [None, 1, 2])
-    assert statuses == [(165, CAP_STATUS)] * 3                  # one capped run per draw: the new path
+    assert statuses == [(165, CAP_STATUS)] * 3                  # one stopped run per draw: the new path
     assert np.max(np.abs(d - d[0])) <= STABLE_RTOL * d[0], d
+    seq, rounds, ref, target = row
+    assert cr._candidate("voss", seq, rounds, ref, target, None, {}).evaluations < cr.VOSS_FIT_EVALUATIONS
     two, two_statuses = _two_run_schedule(monkeypatch, row)
     assert two_statuses == [(165, CAP_STATUS)] * 2
     assert abs(two - d[0]) <= STABLE_RTOL * d[0]                # the second run brought it no nearer

@@ -15,7 +15,7 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
   (numeric.voss_refine's edge barrier) or, on meshes above VOSS_FIT_FULL_VERTICES vertices, at
   VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too),
-  the last round's one run when its cost stalled at the cap (VOSS_RESCALE_SCORED);
+  the last round's runs stopped where their cost stalls (VOSS_STOP_STALLED);
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -122,20 +122,21 @@ VOSS_FIT_FULL_VERTICES = 100
 #: Route CPU over the four rows (best of 4, load 2-10) 25.2 s at 600 -> 20.0 s at 60 (16d 7.6 -> 2.8; but 23r
 #: 5.8 -> 6.5: both scalings then run to the cap).
 VOSS_FIT_EVALUATIONS = 60
-#: Whether the scored last round (fit_voss_net's ``reference=`` CC^r(M_0), the evaluated net nearest it kept)
-#: follows a run stopped by the cap after its cost stalled (numeric.voss_refine.STALL_DROP over STALL_WINDOW
-#: evaluations) with the second scaling (numeric.voss_refine.FIT_SCALINGS), as the other rounds do.  False since
-#: session 10 (notes/voss10.md): on Table 1's capped last rounds the second run never gave the route's net --
-#: 23r round 2 (441 vertices; cost drop 1.8e-3 over the last 10 evaluations) its end 3.529e-2 and nearest
-#: evaluated 3.552e-2 against the first run's 3.3976e-2, the chosen net, so 23r keeps its bits at 180 evaluations
-#: instead of 240 (Voss fit 4.4 -> 2.9 s CPU); 16d (165, one round, the T-net chosen; drop 7e-7) its nearest
-#: evaluated 1.44568108691735e-2 against the first run's 1.44568108692617e-2 (both at the 5th evaluation), 120 ->
-#: 60 evaluations (1.8 -> 0.9 s).  A run still descending at the cap keeps the second scaling
-#: (perturb(t_net(4,6,seed=1), 0.02) of class_fits.py --inputs: drop 0.2, its second run the nearer, 5.006e-2
-#: against 1.187e-1).  An earlier round keeps it always: its net is the next round's start, and on 23r round 1
-#: (stalled, drop 4e-5) the second run's is the nearer to its own target (4.0886e-2 against 4.1059e-2); without
-#: it 23r ends at 3.4147e-2, farther.
-VOSS_RESCALE_SCORED = False
+#: Whether the scored last round of a capped fit (fit_voss_net's ``reference=`` CC^r(M_0), the evaluated net
+#: nearest it kept; above VOSS_FIT_FULL_VERTICES vertices) stops a run where its cost stalls and then runs no
+#: second scaling (numeric.voss_refine's ``stop_stalled``: STOP_DROP, STALL_DROP).  True since session 10
+#: (notes/voss10.md; the other rounds as in session 9: every run to its tolerances or the cap, and the second
+#: scaling after the cap).  Measured, the route's Voss distance the same bits on every Table 1 row: 23r round 2
+#: (441 vertices) its second run's end 3.529e-2 and nearest evaluated 3.552e-2 against the first run's 3.3976e-2,
+#: the chosen net: 240 -> 180 evaluations; 16b round 2 (585) stops at its 39th evaluation instead of ftol at the
+#: 47th (the route's net its 29th): 167 -> 159; 16d (165, one round, the T-net chosen) stops at its 27th, its
+#: second run gone (its nearest evaluated 1.44568108691735e-2 against the first run's 1.44568108692617e-2,
+#: both the 5th evaluation): 120 -> 27.  A run still descending at the cap keeps the second scaling
+#: (perturb(t_net(4,6,seed=1), 0.02), class_fits.py --inputs: its second run the nearer, 5.006e-2 against
+#: 1.187e-1).  An earlier round keeps every evaluation: its net is the next round's start, and on 23r round 1
+#: (stalled at the cap, 4e-5) the second run's is the nearer to its own target (4.0886e-2 against 4.1059e-2);
+#: without it 23r ends at 3.4147e-2, farther.
+VOSS_STOP_STALLED = True
 
 
 @dataclass(frozen=True)
@@ -256,11 +257,13 @@ def _per_round(fit_net, scored=False):
 
 
 def _voss_fit(X, gs, reference=None):
-    """One round's Voss fit: capped above VOSS_FIT_FULL_VERTICES; the scored last round (``reference`` given)
-    runs the second scaling after a capped run only when VOSS_RESCALE_SCORED."""
+    """One round's Voss fit: capped above VOSS_FIT_FULL_VERTICES, and then, in the scored last round
+    (``reference`` given), its runs stopped at a stall (VOSS_STOP_STALLED)."""
     from numeric.voss_refine import fit_voss_net
-    cap = {} if X.shape[0] <= VOSS_FIT_FULL_VERTICES else {"max_evaluations": VOSS_FIT_EVALUATIONS}
-    return fit_voss_net(X, gs, reference=reference, rescale_stalled=reference is None or VOSS_RESCALE_SCORED, **cap)
+    if X.shape[0] <= VOSS_FIT_FULL_VERTICES:
+        return fit_voss_net(X, gs, reference=reference)
+    return fit_voss_net(X, gs, reference=reference, max_evaluations=VOSS_FIT_EVALUATIONS,
+                        stop_stalled=VOSS_STOP_STALLED and reference is not None)
 
 
 def _isogonal_fit(X, gs):

@@ -15,7 +15,7 @@ certified, and so on (the nearest certified mechanism; the first verdict is kept
   (one fit per round, the next round subdividing the fitted net); every round stops on its tolerances
   (numeric.voss_refine's edge barrier) or, on meshes above VOSS_FIT_FULL_VERTICES vertices, at
   VOSS_FIT_EVALUATIONS evaluations per run (a cap chosen by measurement: the capped fits are stable too),
-  the last round's runs stopped where their cost stalls (VOSS_STOP_STALLED);
+  the last round's runs stopped where their cost stalls and no nearer net comes (VOSS_STOP_STALLED);
 - ``"tnet"`` (numeric.tnet_refine): the axial T-net (rows homothetic planar profiles about one axis,
   columns in planes through it; surfaces of revolution a special case) nearest to ``CC^r(M_0)``, with its
   closed-form T-hedron flexion; Catmull-Clark keeps the class, so one fit at the last round suffices;
@@ -123,8 +123,9 @@ VOSS_FIT_FULL_VERTICES = 100
 #: 5.8 -> 6.5: both scalings then run to the cap).
 VOSS_FIT_EVALUATIONS = 60
 #: Whether the scored last round of a capped fit (fit_voss_net's ``reference=`` CC^r(M_0), the evaluated net
-#: nearest it kept; above VOSS_FIT_FULL_VERTICES vertices) stops a run where its cost stalls and then runs no
-#: second scaling (numeric.voss_refine's ``stop_stalled``: STOP_DROP, STALL_DROP).  True since session 10
+#: nearest it kept; above VOSS_FIT_FULL_VERTICES vertices) stops a run where its cost stalls with no nearer net
+#: found meanwhile, and runs no second scaling after a run stopped so or stalled at the cap
+#: (numeric.voss_refine's ``stop_stalled``: STOP_DROP, STALL_DROP, STALL_WINDOW).  True since session 10
 #: (notes/voss10.md; the other rounds as in session 9: every run to its tolerances or the cap, and the second
 #: scaling after the cap).  Measured, the route's Voss distance the same bits on every Table 1 row: 23r round 2
 #: (441 vertices) its second run's end 3.529e-2 and nearest evaluated 3.552e-2 against the first run's 3.3976e-2,

@@ -145,3 +145,16 @@ def test_row_23r_voss_distance_is_stable_under_jacobian_rounding(monkeypatch):
     two, two_statuses = _two_run_schedule(monkeypatch, row)
     assert _runs_per_round(two_statuses, 1) == {121: 2, 441: 2}
     assert two == d[0]                              # the second run of round 2 was never the route's net
+
+
+@pytest.mark.slow
+def test_row_16b_voss_distance_is_stable_with_its_last_round_stopped_at_the_stall(monkeypatch):
+    """16b (165 and 585 vertices): round 2's run stops at its stall (its 39th evaluation; session 9's ran to ftol at
+    the 47th, the route's net its 29th): stable, and the distance of session 9's schedule bit for bit."""
+    row = _row("16b")
+    d, statuses = _draws(monkeypatch, row, [None, 1, 2])
+    assert statuses == [(165, CAP_STATUS), (165, CAP_STATUS), (585, CAP_STATUS)] * 3
+    assert np.max(np.abs(d - d[0])) <= STABLE_RTOL * d[0], d
+    two, two_statuses = _two_run_schedule(monkeypatch, row)
+    assert two_statuses == [(165, CAP_STATUS), (165, CAP_STATUS), (585, 2)]      # round 2 to ftol
+    assert two == d[0]

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
+import stat
 import tempfile
 import zipfile
 from pathlib import Path
@@ -266,6 +268,8 @@ def atomic_write(path: PathLike, writer) -> None:
     replaces, else ``0o666`` minus the umask (``tempfile`` alone would leave
     0600).  Raises :class:`MeshError` if the folder does not exist."""
     path = Path(path)
+    if _is_special_file(path):
+        return _write_special(path, writer)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise MeshError(f"{path}: folder {folder} does not exist")
@@ -287,6 +291,32 @@ def atomic_write(path: PathLike, writer) -> None:
         except OSError:
             pass
         raise
+
+
+def _is_special_file(path: Path) -> bool:
+    """Whether ``path`` exists (symbolic links followed) and is neither a regular file nor a folder: a
+    device (/dev/null, /dev/full), a pipe (/dev/stdout in a pipeline, a FIFO) or a socket.  Renaming a
+    temporary file onto it would replace the device node or link itself (as root: ``qmm certify ...
+    --json /dev/full`` left a regular file at /dev/full and exited 0; user10)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return False
+    return not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode))
+
+
+def _write_special(path: Path, writer) -> None:
+    """``writer`` fills a temporary file (same name, in a private temporary folder), whose bytes are then
+    written into the special file ``path`` itself (not atomic: a device or pipe has no old content to
+    keep).  A write error (ENOSPC on /dev/full, a closed pipe) is a one-line :class:`MeshError`."""
+    with tempfile.TemporaryDirectory(prefix=".qmm-special-") as d:
+        tmp = os.path.join(d, path.name or "out")
+        writer(tmp)
+        try:
+            with open(tmp, "rb") as src, open(path, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        except OSError as exc:
+            raise MeshError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
 def _input_paths(inputs) -> set:
@@ -325,6 +355,10 @@ def check_output_path(path: PathLike, inputs=(), kind: str = "file", option: str
     if kind == "file":
         if p.is_dir():
             raise MeshError(f"{option} {path}: is an existing folder (give a file name)")
+        if _is_special_file(p):                 # a device or pipe: written in place (atomic_write)
+            if not os.access(p, os.W_OK):
+                raise MeshError(f"{option} {path}: is not writable")
+            return p
         folder = target.parent
         if not folder.is_dir():
             raise MeshError(f"{option} {path}: folder {p.parent} does not exist")

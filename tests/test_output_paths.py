@@ -166,3 +166,44 @@ def test_proofs_files_follow_the_umask(tmp_path, capsys):
     for name in ("p.json", "p.md"):
         assert (tmp_path / name).stat().st_mode & 0o777 == 0o644, name
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.json", "p.md"]
+
+
+# ------------------------------------------------------------------ special files (user10)
+
+def test_atomic_write_into_a_device_keeps_the_device(tmp_path):
+    """A link to /dev/null stays a link to the device: the bytes go into the device (the old code renamed a
+    temporary file onto the path, so as root ``--json /dev/full`` replaced the device node by a file)."""
+    if not os.path.exists("/dev/null"):
+        pytest.skip("no /dev/null")
+    link = tmp_path / "sink.json"
+    link.symlink_to("/dev/null")
+    write_text(link, "{}")
+    assert link.is_symlink() and os.readlink(link) == "/dev/null"
+    assert check_output_path(link) == link
+    assert [q.name for q in tmp_path.iterdir()] == ["sink.json"]       # no temporary file left
+
+
+def test_atomic_write_into_a_fifo(tmp_path):
+    """A named pipe (e.g. /dev/stdout in a pipeline) receives the text; it stays a pipe."""
+    import stat
+    import threading
+    fifo = tmp_path / "pipe.md"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo, encoding="utf-8").read()), daemon=True)
+    reader.start()
+    write_text(fifo, "# report\n")
+    reader.join(10)
+    assert got == ["# report\n"] and stat.S_ISFIFO(os.stat(fifo).st_mode)
+
+
+def test_cli_json_into_a_full_device_is_a_one_line_error(tmp_path, miura_npz, capsys):
+    """``--json`` onto /dev/full (through a link): exit 2 with one line naming the path, the device kept."""
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    link = tmp_path / "full.json"
+    link.symlink_to("/dev/full")
+    assert main(["certify", "-q", str(miura_npz), "--json", str(link)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "full.json: cannot write (No space left on device)" in err[0], err
+    assert link.is_symlink() and os.readlink(link) == "/dev/full"

@@ -45,7 +45,7 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     dA = np.asarray(dA, dtype=np.float64)
     R, _ = proper_rigid_motion(A, B)
     Ac, Bc = A - A.mean(0), B - B.mean(0)
-    dAc = dA - dA.mean(axis=1, keepdims=True)
+    dAc = dA - _vertex_mean(dA)
     H = Ac.T @ Bc
     S = H @ R
     dH = np.einsum("kvi,vj->kij", dAc, Bc)
@@ -59,6 +59,19 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     out = _rows_times(Ac, dR)
     out += dAc @ R.T
     return out
+
+
+def _vertex_mean(dA) -> np.ndarray:
+    """``dA.mean(axis=1, keepdims=True)`` (k, 1, 3) of ``dA`` (k, nV, 3), the same bits at half the CPU: numpy sums a
+    reduction over a middle axis of a C-ordered array in order, ``((x_0 + x_1) + x_2) + ...`` (the inner loop runs
+    over the last axis, of length 3), and so does a reduction over the first axis of the transposed copy (nV, k,
+    3), whose inner loop runs over k * 3 contiguous values (2.7 against 1.3 ms at k = 347, nV = 585, the Voss
+    fit of Table 1 row 16b; tests/test_voss_eval10.py); then the same division by nV."""
+    k, nV = dA.shape[0], dA.shape[1]
+    if dA.ndim != 3 or nV < 2 or not dA.flags.c_contiguous:
+        return dA.mean(axis=1, keepdims=True)
+    s = np.add.reduce(np.ascontiguousarray(dA.transpose(1, 0, 2)), axis=0)
+    return np.true_divide(s, nV, out=s).reshape(k, 1, dA.shape[2])
 
 
 def _rows_times(Ac, dR) -> np.ndarray:

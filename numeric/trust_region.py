@@ -147,11 +147,19 @@ def _subproblem(model, g_norm, Delta, initial_alpha):
     return p * (Delta / np.linalg.norm(p)), alpha
 
 
-def _step(J_h, f, g_h, Delta, alpha, counts):
-    """The subproblem's step from the normal matrix, or from the SVD where that cannot decide."""
+def _step(J_h, f, g_h, Delta, alpha, counts, normal=None):
+    """The subproblem's step from the normal matrix, or from the SVD where that cannot decide.  ``normal``: a
+    dict kept for one ``J_h``, where its normal matrix ``J_h^T J_h`` is computed once (a rejected step retries
+    with the same ``J_h``: the same matrix, the same bits)."""
     g_norm = np.linalg.norm(g_h)
     try:
-        return _subproblem(_Cholesky(J_h.T @ J_h, g_h), g_norm, Delta, alpha)
+        if normal is None:
+            A = J_h.T @ J_h
+        else:
+            A = normal.get("A")
+            if A is None:
+                A = normal["A"] = J_h.T @ J_h
+        return _subproblem(_Cholesky(A, g_h), g_norm, Delta, alpha)
     except LinAlgError:
         counts["svd"] += 1
         return _subproblem(_Singular(J_h, f), g_norm, Delta, alpha)
@@ -204,6 +212,7 @@ def trust_region_lsq(fun, jac, x0, x_scale=1.0, max_nfev=None, ftol=1e-8, xtol=1
     else:
         scale = np.resize(np.asarray(x_scale, dtype=np.float64), x.shape)
         scale_inv = 1 / scale
+    ones = not jac_scale and bool(np.all(scale == 1.0))
     Delta = np.linalg.norm(x * scale_inv) or 1.0
     alpha, status = 0.0, None
     while True:
@@ -213,10 +222,13 @@ def trust_region_lsq(fun, jac, x0, x_scale=1.0, max_nfev=None, ftol=1e-8, xtol=1
         if status is not None or nfev == max_nfev:
             break
         d = scale
-        g_h, J_h = d * g, J * d
-        actual = -1
+        if ones:                        # x * 1.0 is x (every float): the scaled problem is the problem itself
+            g_h, J_h = g, J
+        else:
+            g_h, J_h = d * g, J * d
+        actual, normal = -1, {}
         while actual <= 0 and nfev < max_nfev:
-            step_h, alpha = _step(J_h, f, g_h, Delta, alpha, counts)
+            step_h, alpha = _step(J_h, f, g_h, Delta, alpha, counts, normal)
             Js = J_h.dot(step_h)
             predicted = -(0.5 * np.dot(Js, Js) + np.dot(step_h, g_h))
             step = d * step_h

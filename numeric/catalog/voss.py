@@ -76,13 +76,14 @@ def _isogonal_beta_slopes(alpha, P):
     return (den * ca * (1 - PP) - num * sa * (1 + PP)) / r, (-den * 2 * sa * P - num * (2 - 2 * ca * P)) / r
 
 
-def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy):
+def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy, sectors=None):
     """:func:`voss_sectors` (I, J, 4) of real data and its directional derivatives (K, I, J, 4) along K
     directions ``d_al_row`` (K, J), ``d_al_col`` (K, I) (column 0 unused: replaced by row 1's), ``dx`` (K,
     I), ``dy`` (K, J): forward mode, the face closure (each cell's d alpha minus the three earlier cells'
     d alpha, d beta, d beta) and the vertex relation's slopes (:func:`_isogonal_beta_slopes`) by the same
-    anti-diagonals (the Voss fit's Jacobian, numeric.voss_refine.positions_jacobian)."""
-    S = voss_sectors(al_row, al_col, x, y)
+    anti-diagonals (the Voss fit's Jacobian, numeric.voss_refine.positions_jacobian).  ``sectors``: the caller's
+    ``voss_sectors(al_row, al_col, x, y)`` of these very arrays, when it has it (not computed again)."""
+    S = voss_sectors(al_row, al_col, x, y) if sectors is None else sectors
     al = S[..., 0]
     I, J = al.shape
     P = x[:, None] * y[None, :]

@@ -212,10 +212,11 @@ def _glue_frames(st, batch, I, J, closure: bool = True):
     def mv(A, x):
         return np.einsum("...ij,...j->...i", A, x)
 
-    for b in range(J - 1):  # along row 1 through the row edges
-        Fv = _frame(mv(Q[..., 0, b, :, :], r[..., 0, b, :]), mv(Q[..., 0, b, :, :], nn[..., 0, b, 0, :]))
-        Fw = _frame(-l[..., 0, b + 1, :], nn[..., 0, b + 1, 1, :])
-        Q[..., 0, b + 1, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
+    if not (batch == () and Q.dtype == np.float64 and _glue_row_values(Q, l, nn, J)):
+        for b in range(J - 1):  # along row 1 through the row edges
+            Fv = _frame(mv(Q[..., 0, b, :, :], r[..., 0, b, :]), mv(Q[..., 0, b, :, :], nn[..., 0, b, 0, :]))
+            Fw = _frame(-l[..., 0, b + 1, :], nn[..., 0, b + 1, 1, :])
+            Q[..., 0, b + 1, :, :] = Fv @ np.swapaxes(Fw, -1, -2)
     for a in range(I - 1):  # down every column through the column edges
         Fv = _frame(-mv(Q[..., a, :, :, :], d[..., a, :, :]), mv(Q[..., a, :, :, :], nn[..., a, :, 0, :]))
         Fw = _frame(u[..., a + 1, :, :], nn[..., a + 1, :, 3, :])
@@ -235,6 +236,25 @@ def _glue_frames(st, batch, I, J, closure: bool = True):
                      float(np.max(np.linalg.norm(N[..., :-1, :, 1, :] - N[..., 1:, :, 2, :], axis=-1))))
 
     return R, D, L, U, fclose
+
+
+def _glue_row_values(Q, l, nn, J) -> bool:
+    """The row-1 gluing of :func:`_glue_frames` for one real net (in place on ``Q`` (I, J, 3, 3)), where its frames
+    are finite: every star's right factor ``Fw^T`` in one call (elementwise, the same bits), and the left factor
+    ``frame(Q e0, Q e2)`` in Python floats (``Q e_j`` by einsum is ``Q[:, j] + 0`` for finite ``Q``, as
+    :func:`_column`; the cross product's products and differences are IEEE double operations either way), so
+    the same products go to the same 3 x 3 matmul: the same bits at a quarter of the per-edge numpy calls (the
+    Voss fit's residual, numeric.voss_refine: 63 edges on Table 1 row 16b's 9 x 65 net).  False (nothing
+    done) where a factor is not finite."""
+    FwT = np.swapaxes(_frame(-l[0, 1:, :], nn[0, 1:, 1, :]), -1, -2)
+    if not np.all(np.isfinite(FwT)):
+        return False
+    for b in range(J - 1):
+        (a0, _, c0), (a1, _, c1), (a2, _, c2) = Q[0, b].tolist()
+        a0, a1, a2, c0, c1, c2 = a0 + 0.0, a1 + 0.0, a2 + 0.0, c0 + 0.0, c1 + 0.0, c2 + 0.0
+        Fv = np.array([[a0, c0, a1 * c2 - a2 * c1], [a1, c1, a2 * c0 - a0 * c2], [a2, c2, a0 * c1 - a1 * c0]])
+        Q[0, b + 1] = Fv @ FwT[b]
+    return True
 
 
 def _ray_meet(D1, R2, Pa, Pb):
@@ -263,12 +283,20 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
     Lr, Lc, Lt, Lb, Ll, Lrt = lengths
     I, J = m - 2, n - 2
     P = np.zeros(batch + (m, n, 3), dtype=np.result_type(R, *lengths))
-    for b in range(1, J):
-        P[..., 1, b + 1, :] = P[..., 1, b, :] + Lr[..., b - 1, None] * R[..., 0, b - 1, :]
-    for a in range(1, I):
-        P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[..., a - 1, None] * D[..., a - 1, 0, :]
+    if batch == () and P.dtype == np.float64:    # the same sums in order (np.cumsum from P[1, 1] = 0)
+        P[1, 1:J + 1] = np.cumsum(np.concatenate([P[1, 1:2], Lr[:, None] * R[0, :J - 1]]), axis=0)
+        P[1:I + 1, 1] = np.cumsum(np.concatenate([P[1:2, 1], Lc[:, None] * D[:I - 1, 0]]), axis=0)
+    else:
+        for b in range(1, J):
+            P[..., 1, b + 1, :] = P[..., 1, b, :] + Lr[..., b - 1, None] * R[..., 0, b - 1, :]
+        for a in range(1, I):
+            P[..., a + 1, 1, :] = P[..., a, 1, :] + Lc[..., a - 1, None] * D[..., a - 1, 0, :]
     scale = float(np.mean(_re(np.concatenate([np.reshape(x, (-1,)) for x in lengths]))))
     gap = 0.0
+    if batch == () and P.dtype == np.float64 and I > 1 and J > 1:     # one real net: on anti-diagonal views
+        gap = _place_interior_values(R, D, P, I, J, scale)
+        _place_boundary(P, (Lt, Lb, Ll, Lrt), (U, D, L, R), I, J)
+        return P, gap
     for s in range(2, I + J - 1):  # vertex (a+1, b+1) from the face (a, b), by anti-diagonals a + b = s (each
         a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)   # needs the diagonal before; the same
         b = s - a                                                  # arithmetic per vertex, the same bits)
@@ -288,6 +316,51 @@ def _place_vertices(R, D, L, U, lengths, batch, m, n):
     _place_boundary(P, (Lt, Lb, Ll, Lrt), (U, D, L, R), I, J)
     return P, gap
 
+
+
+def _place_interior_values(R, D, P, I, J, scale) -> float:
+    """The interior intersections of :func:`_place_vertices` for one real net (in place on ``P`` (m, n, 3), rows
+    and columns 1 placed): the same arithmetic per vertex (:func:`_ray_meet`, its Gram entries for every face in
+    one call: elementwise, and a sum over 3 per vertex either way), on the anti-diagonals of :func:`_skewed`
+    storage (slices instead of gathers), the gap of every anti-diagonal at once (``max`` skipping NaN, as the
+    per-vertex loop); the same bits, ~40 % fewer numpy calls per anti-diagonal.  Returns the ray gap."""
+    Y, X = _skewed((), I, J)                     # X[p, q]: interior vertex (p + 1, q + 1)
+    X[...] = P[1:I + 1, 1:J + 1]
+    Ds, Dg = _skewed((), I, J)
+    Rs, Rg = _skewed((), I, J)
+    Dg[...], Rg[...] = D, R
+    gram = []
+    for x, y, sign in ((Dg[:-1, 1:], Dg[:-1, 1:], 1), (Dg[:-1, 1:], Rg[1:, :-1], -1), (Rg[1:, :-1], Rg[1:, :-1], 1)):
+        Gs, Gg = _skewed((), I, J, ())
+        Gg[1:, 1:] = np.sum(x * y, axis=-1) if sign > 0 else -np.sum(x * y, axis=-1)
+        gram.append(Gs)
+    G11, G12, G22 = gram
+    gap = 0.0
+    for t in range(2, I + J - 1):
+        lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+        if lo > hi:
+            continue
+        D1, R2 = Ds[t - 1, lo - 1:hi], Rs[t - 1, lo:hi + 1]     # down ray of (p - 1, q), right ray of (p, q - 1)
+        Pa, Pb = Y[t - 1, lo - 1:hi], Y[t - 1, lo:hi + 1]
+        g11, g12, g22 = G11[t, lo:hi + 1], G12[t, lo:hi + 1], G22[t, lo:hi + 1]
+        w = Pb - Pa
+        h1 = np.sum(D1 * w, axis=-1)
+        h2 = -np.sum(R2 * w, axis=-1)
+        det = g11 * g22 - g12 * g12
+        sd = (g22 * h1 - g12 * h2) / det
+        tr = (g11 * h2 - g12 * h1) / det
+        bad = (sd <= 0) | (tr <= 0)
+        if np.any(bad):
+            a = lo + int(np.argmax(bad))
+            raise MeshError(f"face ({a}, {t - a}) does not close with positive edge lengths "
+                            f"(vertex ({a + 1}, {t - a + 1}))")
+        p1, p2 = Pa + sd[..., None] * D1, Pb + tr[..., None] * R2
+        g = np.fmax.reduce(np.linalg.norm(p1 - p2, axis=-1) / scale)
+        if g > gap:                              # NaN skipped, as max(gap, g) vertex by vertex
+            gap = float(g)
+        Y[t, lo:hi + 1] = 0.5 * (p1 + p2)
+    P[1:I + 1, 1:J + 1] = X
+    return gap
 
 
 def _place_boundary(P, lengths, directions, I, J) -> None:

@@ -47,6 +47,8 @@ def voss_sectors(al_row, al_col, x, y):
     derivatives (numeric.voss_refine's Jacobian)."""
     x, y = np.asarray(x), np.asarray(y)
     al_row, al_col = np.asarray(al_row), np.asarray(al_col)
+    if all(v.ndim == 1 and v.dtype == np.float64 for v in (al_row, al_col, x, y)):
+        return _voss_sectors_values(al_row, al_col, x, y)
     I, J = x.shape[-1], y.shape[-1]
     P = x[..., :, None] * y[..., None, :]
     shape = np.broadcast_shapes(al_row.shape[:-1], al_col.shape[:-1], P.shape[:-2]) + (I, J)
@@ -63,6 +65,42 @@ def voss_sectors(al_row, al_col, x, y):
         b = s - a                                                     # cell-by-cell march: the same bits)
         al[..., a, b] = 2 * np.pi - al[..., a - 1, b - 1] - be[..., a - 1, b] - be[..., a, b - 1]
         be[..., a, b] = _isogonal_beta(al[..., a, b], P[..., a, b])
+    return np.stack([al, be, al, be], axis=-1)
+
+
+def _voss_sectors_values(al_row, al_col, x, y):
+    """:func:`voss_sectors` of one real net: the same arithmetic per cell (the face closure ``((2 pi - alpha) -
+    beta) - beta``, :func:`_isogonal_beta`'s expressions with its P-terms ``1 - P^2``, ``2 P``, ``1 + P^2`` made
+    for every cell at once: elementwise, the same bits), on anti-diagonal views (numeric.angle_mesh's skewed
+    storage: slices instead of gathers), ~half the numpy calls per anti-diagonal (the Voss fit's residual)."""
+    from ..angle_mesh import _skewed
+    I, J = x.shape[0], y.shape[0]
+    P = x[:, None] * y[None, :]
+    terms = [np.asarray(v) for v in (1 - P * P, 2 * P, 1 + P * P)]
+    al = np.zeros((I, J))
+    be = np.zeros((I, J))
+    al[0, :] = al_row
+    al[1:, 0] = al_col[1:]
+    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
+    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
+    if I > 1 and J > 1:
+        (As, Ag), (Bs, Bg) = _skewed((), I, J, ()), _skewed((), I, J, ())
+        Ag[...], Bg[...] = al, be
+        sk = []
+        for v in terms:
+            Ts, Tg = _skewed((), I, J, ())
+            Tg[...] = v
+            sk.append(Ts)
+        omp, twp, opp = sk
+        for t in range(2, I + J - 1):            # by anti-diagonals: cell (p, q) from (p-1, q-1), (p-1, q), (p, q-1)
+            lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+            if lo > hi:
+                continue
+            a = 2 * np.pi - As[t - 2, lo - 1:hi] - Bs[t - 1, lo - 1:hi] - Bs[t - 1, lo:hi + 1]
+            As[t, lo:hi + 1] = a
+            num, den = np.sin(a) * omp[t, lo:hi + 1], twp[t, lo:hi + 1] - np.cos(a) * opp[t, lo:hi + 1]
+            Bs[t, lo:hi + 1] = np.mod(np.arctan2(num, den), np.pi)
+        al, be = Ag, Bg
     return np.stack([al, be, al, be], axis=-1)
 
 

@@ -659,8 +659,10 @@ def _glue_values(val, I, J):
     Q = np.empty((I, J, 3, 3))
     Q[0, 0] = np.eye(3)
     Fw_row = _frame(-val["l_top"][1:], val["n1_top"][1:])
-    for b in range(J - 1):
-        Q[0, b + 1] = _frame(Q[0, b, :, 0], Q[0, b, :, 2]) @ Fw_row[b].T
+    for b in range(J - 1):                       # _frame(Q e0, Q e2) in Python floats (IEEE double either way)
+        (a0, _, c0), (a1, _, c1), (a2, _, c2) = Q[0, b].tolist()
+        Fv = np.array([[a0, c0, a1 * c2 - a2 * c1], [a1, c1, a2 * c0 - a0 * c2], [a2, c2, a0 * c1 - a1 * c0]])
+        Q[0, b + 1] = Fv @ Fw_row[b].T
     Fw_col = _frame(val["u"], val["n3"])
     D = np.empty((I, J, 3))
     for a in range(I - 1):

@@ -56,9 +56,7 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     Wx[:, 0, 1], Wx[:, 0, 2], Wx[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
     Wx[:, 1, 0], Wx[:, 2, 0], Wx[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
     dR = R @ Wx
-    out = _rows_times(Ac, dR)
-    out += dAc @ R.T
-    return out
+    return _rows_times(Ac, dR, dAc @ R.T)
 
 
 def _vertex_mean(dA) -> np.ndarray:
@@ -74,20 +72,23 @@ def _vertex_mean(dA) -> np.ndarray:
     return np.true_divide(s, nV, out=s).reshape(k, 1, dA.shape[2])
 
 
-def _rows_times(Ac, dR) -> np.ndarray:
+def _rows_times(Ac, dR, plus=None) -> np.ndarray:
     """``out[k, v, i] = sum_j Ac[v, j] dR[k, i, j]`` (k, nV, 3), the products summed as ``((p0 + p2) + p1) + 0``:
     elementwise IEEE operations on contiguous (k, nV) rows, 3 ms against 9.5 ms for
     ``np.einsum("vj,kij->kvi", Ac, dR)`` at k = 347, nV = 585 (the Voss fit of Table 1 row 16b), and the
     einsum's bytes on this build (numpy 2.4 sums the three products in two lanes, p0 + p2 and p1:
     notes/kabsch7.md, tests/test_voss_final_jacobian.py), so the fits it feeds keep theirs."""
     AcT = np.ascontiguousarray(Ac.T)
-    out = np.empty((dR.shape[0], Ac.shape[0], 3))
+    out = np.empty((dR.shape[0], Ac.shape[0], 3)) if plus is None else plus
     for i in range(3):
         o = dR[:, i, 0, None] * AcT[0]
         o += dR[:, i, 2, None] * AcT[2]
         o += dR[:, i, 1, None] * AcT[1]
         o += 0.0                                 # -0 -> +0, as the einsum's sum from +0 (nothing else moves)
-        out[:, :, i] = o
+        if plus is None:
+            out[:, :, i] = o
+        else:                                    # out_i + plus_i (an IEEE sum commutes), in place in ``plus``
+            np.add(o, plus[:, :, i], out=plus[:, :, i])
     return out
 
 

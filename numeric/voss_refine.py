@@ -386,11 +386,16 @@ def _angle_start(G, al_row, al_col, x, y):
             lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
         return data(least_squares(fun, z_meas, jac=jac).x)
 
+    last = {}
+
     def fun(z):
-        return np.concatenate([(voss_sectors(*data(z)) - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
+        S = voss_sectors(*data(z))
+        last.update(key=z.tobytes(), S=S)        # least_squares asks the Jacobian where it just evaluated
+        return np.concatenate([(S - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
 
     def jac(z):
-        _, dS = voss_sectors_tangents(*data(z), D[0], dac, D[2], D[3])
+        S = last["S"] if last.get("key") == z.tobytes() else None
+        _, dS = voss_sectors_tangents(*data(z), D[0], dac, D[2], D[3], sectors=S)
         return np.concatenate([dS.reshape(z.size, -1).T, ANGLE_START_PULL * np.eye(z.size)])
 
     sol = least_squares(fun, z_meas, jac=jac)

@@ -128,17 +128,22 @@ def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy, sect
     ga, gP = _isogonal_beta_slopes(al, P)
     dP = gP * (dx[:, :, None] * y[None, None, :] + x[None, :, None] * dy[:, None, :])      # beta's part by P
     K = dP.shape[0]
-    dal = np.zeros((K, I, J))
-    dbe = np.zeros((K, I, J))
+    from ..angle_mesh import _skewed             # anti-diagonal views: slices instead of gathers (the same bits)
+    (dal_s, dal), (dbe_s, dbe) = _skewed((K,), I, J, ()), _skewed((K,), I, J, ())
     dal[:, 0, :] = d_al_row
     dal[:, 1:, 0] = d_al_col[:, 1:]
     dbe[:, 0, :] = ga[0] * dal[:, 0, :] + dP[:, 0, :]
     dbe[:, 1:, 0] = ga[1:, 0] * dal[:, 1:, 0] + dP[:, 1:, 0]
-    for s in range(2, I + J - 1):      # by anti-diagonals, as voss_sectors
-        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
-        b = s - a
-        dal[:, a, b] = -dal[:, a - 1, b - 1] - dbe[:, a - 1, b] - dbe[:, a, b - 1]
-        dbe[:, a, b] = ga[a, b] * dal[:, a, b] + dP[:, a, b]
+    if I > 1 and J > 1:
+        (ga_s, ga_g), (dP_s, dP_g) = _skewed((), I, J, ()), _skewed((K,), I, J, ())
+        ga_g[...], dP_g[...] = ga, dP
+        for t in range(2, I + J - 1):      # by anti-diagonals, as voss_sectors
+            lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+            if lo > hi:
+                continue
+            new = -dal_s[:, t - 2, lo - 1:hi] - dbe_s[:, t - 1, lo - 1:hi] - dbe_s[:, t - 1, lo:hi + 1]
+            dal_s[:, t, lo:hi + 1] = new
+            dbe_s[:, t, lo:hi + 1] = ga_s[t, lo:hi + 1] * new + dP_s[:, t, lo:hi + 1]
     return S, np.stack([dal, dbe, dal, dbe], axis=-1)
 
 

@@ -65,11 +65,10 @@ def _vertex_mean(dA) -> np.ndarray:
     over the last axis, of length 3), and so does a reduction over the first axis of the transposed copy (nV, k,
     3), whose inner loop runs over k * 3 contiguous values (2.7 against 1.3 ms at k = 347, nV = 585, the Voss
     fit of Table 1 row 16b; tests/test_voss_eval10.py); then the same division by nV."""
-    k, nV = dA.shape[0], dA.shape[1]
-    if dA.ndim != 3 or nV < 2 or not dA.flags.c_contiguous:
+    if dA.ndim != 3 or dA.shape[1] < 2 or not dA.flags.c_contiguous:
         return dA.mean(axis=1, keepdims=True)
     s = np.add.reduce(np.ascontiguousarray(dA.transpose(1, 0, 2)), axis=0)
-    return np.true_divide(s, nV, out=s).reshape(k, 1, dA.shape[2])
+    return np.true_divide(s, dA.shape[1], out=s).reshape(dA.shape[0], 1, dA.shape[2])
 
 
 def _rows_times(Ac, dR, plus=None) -> np.ndarray:

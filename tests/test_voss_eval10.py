@@ -107,8 +107,9 @@ def test_residual_march_same_bits():
 
 
 def test_residual_march_errors_and_edge_cases():
-    """A net that does not close (the same MeshError text), non-finite folds (the old path), one interior row /
-    column (3 x n, n x 3 vertices), and batched / complex input to voss_sectors (the old path)."""
+    """A net that does not close (the same MeshError text), non-finite folds (the old path), and batched / complex
+    input and one-row / one-column grids to voss_sectors (one interior row or column of planar_mesh_from_angles:
+    the catalogue nets 2 x 6 and 6 x 2 of :func:`_catalog_cases`)."""
     z, cut, gs = _catalog_cases()[3]
     bad = np.array(z)
     bad[cut[1]:cut[2]] *= 25.0                     # steep row folds: a face does not close
@@ -123,9 +124,6 @@ def test_residual_march_errors_and_edge_cases():
     rf[0, 1] = np.nan
     a, b = am.planar_mesh_from_angles(S, rf, cf, **L), ref.planar_mesh_from_angles(S, rf, cf, **L)
     assert np.array_equal(a.positions, b.positions, equal_nan=True)
-    for rows, cols in ((2, 6), (6, 2)):
-        s = voss_net(rows, cols, seed=1, n_positions=3)
-        assert s.positions.shape[1] == (rows + 1) * (cols + 1)
     rng = np.random.default_rng(3)
     x, y = rng.uniform(-0.4, 0.4, (2, 5)), rng.uniform(-0.4, 0.4, (2, 7))
     ar, ac = rng.uniform(1.2, 1.9, (2, 7)), rng.uniform(1.2, 1.9, (2, 5))

@@ -76,7 +76,7 @@ def _voss_sectors_values(al_row, al_col, x, y):
     from ..angle_mesh import _skewed
     I, J = x.shape[0], y.shape[0]
     P = x[:, None] * y[None, :]
-    terms = [np.asarray(v) for v in (1 - P * P, 2 * P, 1 + P * P)]
+    terms = (1 - P * P, 2 * P, 1 + P * P)
     al = np.zeros((I, J))
     be = np.zeros((I, J))
     al[0, :] = al_row

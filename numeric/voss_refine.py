@@ -163,7 +163,22 @@ JACOBIAN_METHOD = "tangent"
 JACOBIAN_METHODS = ("complex", "tangent")
 
 
-def positions_jacobian(z, cut, grid_shape, method: str | None = None, sectors=None) -> np.ndarray:
+_LAST_SECTORS: dict = {}        # :func:`_net_sectors`' one entry
+
+
+def _net_sectors(z, cut) -> np.ndarray:
+    """``voss_sectors`` of :func:`_unpack` ``(z, cut)``, the last one kept (one entry, keyed by the bytes of ``z``,
+    ``cut`` and the function): the fit's residual marches the net at ``z`` and least_squares then asks for the
+    Jacobian at the same ``z``, which needs the same sectors (the same array: not computed twice)."""
+    z = np.asarray(z, dtype=np.float64)
+    key = (voss_sectors, z.tobytes(), tuple(int(c) for c in cut))
+    if _LAST_SECTORS.get("key") != key:
+        ar, ac, xx, yy, _ = _unpack(z, cut)
+        _LAST_SECTORS.update(key=key, S=voss_sectors(ar, ac, xx, yy))
+    return _LAST_SECTORS["S"]
+
+
+def positions_jacobian(z, cut, grid_shape, method: str | None = None) -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
     :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, exact to rounding.
     ``method`` (default :data:`JACOBIAN_METHOD`): "complex", the complex step through one batched march
@@ -171,8 +186,7 @@ def positions_jacobian(z, cut, grid_shape, method: str | None = None, sectors=No
     and the ``k`` directions propagated in real arithmetic (numeric.catalog.voss.voss_sectors_tangents,
     numeric.angle_mesh.planar_mesh_tangents; the angle parameters move the sectors and folds, the logs of the
     lengths the lengths), ~3.5x less CPU at 9 x 65 vertices; the two agree to ~1e-14 relative per column
-    (tests/test_voss_tangents8.py), not bit for bit.  ``sectors``: ``voss_sectors`` of :func:`_unpack` ``(z, cut)``
-    where the caller has it (the fit's residual marched the same net; "tangent" only)."""
+    (tests/test_voss_tangents8.py), not bit for bit."""
     method = JACOBIAN_METHOD if method is None else method
     if method not in JACOBIAN_METHODS:
         raise ValueError(f"positions_jacobian: method must be one of {JACOBIAN_METHODS}, got {method!r}")
@@ -184,7 +198,7 @@ def positions_jacobian(z, cut, grid_shape, method: str | None = None, sectors=No
     ar, ac, x, y, L = _unpack(z, cut)
     dar, dac, dx, dy = np.split(np.eye(na), cut[:3], axis=1)
     dac = np.concatenate([dar[:, :1], dac], axis=1)                  # as _unpack: column 1 starts on row 1
-    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy, sectors=sectors)
+    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy, sectors=_net_sectors(z, cut))
     rf, cf = _folds(x, y, m, n, 0.0)
     g = 2 / (1 + x * x), 2 / (1 + y * y)                             # d (2 arctan x)
     drf = np.repeat((dx * g[0])[:, :, None], n - 1, axis=2)
@@ -508,14 +522,12 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
     def build(z):                # the last net remembered: least_squares asks the Jacobian where it just
         key = z.tobytes()        # evaluated the residual (one real march less per Jacobian)
         if last.get("key") != key:
-            last["key"], last["X"] = key, _build(z, last)
+            last["key"], last["X"] = key, _build(z)
         return last["X"]
 
-    def _build(z, keep=None):    # keep: a dict given the net's sectors (the Jacobian's, at the same z)
+    def _build(z):
         ar, ac, xx, yy, L = _unpack(z, cut)
-        sec = voss_sectors(ar, ac, xx, yy)
-        if keep is not None:
-            keep["S"] = sec
+        sec = _net_sectors(z, cut)               # kept for the Jacobian at z
         if np.any(sec <= 0) or np.any(sec >= np.pi):
             return None
         rf, cf = _folds(xx, yy, m, n, 0.0)
@@ -559,7 +571,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
         if (SKIP_FINAL_JACOBIAN and not nE and run["evaluations"] >= int(max_evaluations) and run["f"][0] == z.tobytes()
                 and _gradient_exceeds_gtol(z, z_before, run["f"][1], X, T, cut, (m, n), diag)):
             return _final_placeholder(run["f"][1], z.size)   # the cap: scipy stops after its gtol test
-        P = positions_jacobian(z, cut, (m, n), sectors=last["S"])
+        P = positions_jacobian(z, cut, (m, n))
         dA = aligned_onto_derivative(X, P, T)
         if nE:                   # the rows written in place: the values and (C) order of the concatenation
             J = np.empty((T.size + nE, z.size))

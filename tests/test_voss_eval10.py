@@ -147,7 +147,15 @@ def test_positions_jacobian_same_bits():
                 vr.positions_jacobian(z, cut, gs, method="tangent")
             continue
         assert _same(vr.positions_jacobian(z, cut, gs, method="tangent"), P0)
-        assert _same(vr.positions_jacobian(z, cut, gs, method="tangent", sectors=S), P0)
+        assert _same(vr._net_sectors(z, cut), S) and vr._net_sectors(z, cut) is vr._net_sectors(z, cut)
+        assert _same(cv.voss_sectors_tangents(*d, *_directions(z, cut), sectors=S)[1],
+                     ref.voss_sectors_tangents(*d, *_directions(z, cut))[1])
+
+
+def _directions(z, cut):
+    na = int(cut[3])
+    dar, dac, dx, dy = np.split(np.eye(na), cut[:3], axis=1)
+    return dar, np.concatenate([dar[:, :1], dac], axis=1), dx, dy
 
 
 def _kabsch_cases():
@@ -241,9 +249,6 @@ def _trust_region_runs(fun, jac):
 
 def _old_evaluations(monkeypatch):
     """numeric.voss_refine with the old evaluation functions installed (adapters for the new keywords)."""
-    def pj(z, cut, grid_shape, method=None, sectors=None):
-        return ref.positions_jacobian(z, cut, grid_shape, method)
-
     def bj(X, P, E, e_b, e_c, out=None):
         J = ref._barrier_jacobian(X, P, E, e_b, e_c)
         if out is None:
@@ -254,7 +259,7 @@ def _old_evaluations(monkeypatch):
     def vst(*args, sectors=None):
         return ref.voss_sectors_tangents(*args)
     for name, f in (("planar_mesh_from_angles", ref.planar_mesh_from_angles), ("voss_sectors", ref.voss_sectors),
-                    ("voss_sectors_tangents", vst), ("positions_jacobian", pj),
+                    ("voss_sectors_tangents", vst), ("positions_jacobian", ref.positions_jacobian),
                     ("aligned_onto_derivative", ref.aligned_onto_derivative), ("_barrier_jacobian", bj),
                     ("trust_region_lsq", ref.trust_region_lsq)):
         monkeypatch.setattr(vr, name, f)

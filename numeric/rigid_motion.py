@@ -45,7 +45,7 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     dA = np.asarray(dA, dtype=np.float64)
     R, _ = proper_rigid_motion(A, B)
     Ac, Bc = A - A.mean(0), B - B.mean(0)
-    dAc = dA - dA.mean(axis=1, keepdims=True)
+    dAc = dA - _vertex_mean(dA)
     H = Ac.T @ Bc
     S = H @ R
     dH = np.einsum("kvi,vj->kij", dAc, Bc)
@@ -56,25 +56,38 @@ def aligned_onto_derivative(A, dA, B) -> np.ndarray:
     Wx[:, 0, 1], Wx[:, 0, 2], Wx[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
     Wx[:, 1, 0], Wx[:, 2, 0], Wx[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
     dR = R @ Wx
-    out = _rows_times(Ac, dR)
-    out += dAc @ R.T
-    return out
+    return _rows_times(Ac, dR, dAc @ R.T)
 
 
-def _rows_times(Ac, dR) -> np.ndarray:
+def _vertex_mean(dA) -> np.ndarray:
+    """``dA.mean(axis=1, keepdims=True)`` (k, 1, 3) of ``dA`` (k, nV, 3), the same bits at half the CPU: numpy sums a
+    reduction over a middle axis of a C-ordered array in order, ``((x_0 + x_1) + x_2) + ...`` (the inner loop runs
+    over the last axis, of length 3), and so does a reduction over the first axis of the transposed copy (nV, k,
+    3), whose inner loop runs over k * 3 contiguous values (2.7 against 1.3 ms at k = 347, nV = 585, the Voss
+    fit of Table 1 row 16b; tests/test_voss_eval10.py); then the same division by nV."""
+    if dA.ndim != 3 or dA.shape[1] < 2 or not dA.flags.c_contiguous:
+        return dA.mean(axis=1, keepdims=True)
+    s = np.add.reduce(np.ascontiguousarray(dA.transpose(1, 0, 2)), axis=0)
+    return np.true_divide(s, dA.shape[1], out=s).reshape(dA.shape[0], 1, dA.shape[2])
+
+
+def _rows_times(Ac, dR, plus=None) -> np.ndarray:
     """``out[k, v, i] = sum_j Ac[v, j] dR[k, i, j]`` (k, nV, 3), the products summed as ``((p0 + p2) + p1) + 0``:
     elementwise IEEE operations on contiguous (k, nV) rows, 3 ms against 9.5 ms for
     ``np.einsum("vj,kij->kvi", Ac, dR)`` at k = 347, nV = 585 (the Voss fit of Table 1 row 16b), and the
     einsum's bytes on this build (numpy 2.4 sums the three products in two lanes, p0 + p2 and p1:
     notes/kabsch7.md, tests/test_voss_final_jacobian.py), so the fits it feeds keep theirs."""
     AcT = np.ascontiguousarray(Ac.T)
-    out = np.empty((dR.shape[0], Ac.shape[0], 3))
+    out = np.empty((dR.shape[0], Ac.shape[0], 3)) if plus is None else plus
     for i in range(3):
         o = dR[:, i, 0, None] * AcT[0]
         o += dR[:, i, 2, None] * AcT[2]
         o += dR[:, i, 1, None] * AcT[1]
         o += 0.0                                 # -0 -> +0, as the einsum's sum from +0 (nothing else moves)
-        out[:, :, i] = o
+        if plus is None:
+            out[:, :, i] = o
+        else:                                    # out_i + plus_i (an IEEE sum commutes), in place in ``plus``
+            np.add(o, plus[:, :, i], out=plus[:, :, i])
     return out
 
 

@@ -163,6 +163,21 @@ JACOBIAN_METHOD = "tangent"
 JACOBIAN_METHODS = ("complex", "tangent")
 
 
+_LAST_SECTORS: dict = {}        # :func:`_net_sectors`' one entry
+
+
+def _net_sectors(z, cut) -> np.ndarray:
+    """``voss_sectors`` of :func:`_unpack` ``(z, cut)``, the last one kept (one entry, keyed by the bytes of ``z``,
+    ``cut`` and the function): the fit's residual marches the net at ``z`` and least_squares then asks for the
+    Jacobian at the same ``z``, which needs the same sectors (the same array: not computed twice)."""
+    z = np.asarray(z, dtype=np.float64)
+    key = (voss_sectors, z.tobytes(), tuple(int(c) for c in cut))
+    if _LAST_SECTORS.get("key") != key:
+        ar, ac, xx, yy, _ = _unpack(z, cut)
+        _LAST_SECTORS.update(key=key, S=voss_sectors(ar, ac, xx, yy))
+    return _LAST_SECTORS["S"]
+
+
 def positions_jacobian(z, cut, grid_shape, method: str | None = None) -> np.ndarray:
     """Derivatives ``(k, m*n, 3)`` of the Voss net's positions (numeric.angle_mesh's march of the data
     :func:`_unpack` ``(z, cut)``, folds at parameter 0) by the ``k`` parameters, exact to rounding.
@@ -183,7 +198,7 @@ def positions_jacobian(z, cut, grid_shape, method: str | None = None) -> np.ndar
     ar, ac, x, y, L = _unpack(z, cut)
     dar, dac, dx, dy = np.split(np.eye(na), cut[:3], axis=1)
     dac = np.concatenate([dar[:, :1], dac], axis=1)                  # as _unpack: column 1 starts on row 1
-    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy)
+    S, dS = voss_sectors_tangents(ar, ac, x, y, dar, dac, dx, dy, sectors=_net_sectors(z, cut))
     rf, cf = _folds(x, y, m, n, 0.0)
     g = 2 / (1 + x * x), 2 / (1 + y * y)                             # d (2 arctan x)
     drf = np.repeat((dx * g[0])[:, :, None], n - 1, axis=2)
@@ -311,10 +326,14 @@ def _barrier(X, E, e_b, e_c):
     return r, e, d
 
 
-def _barrier_jacobian(X, P, E, e_b, e_c):
-    """Rows (nE, k) of the barrier's Jacobian from the positions' derivatives P (k, nV, 3)."""
+def _barrier_jacobian(X, P, E, e_b, e_c, out=None):
+    """Rows (nE, k) of the barrier's Jacobian from the positions' derivatives P (k, nV, 3) (written into ``out``
+    when given)."""
     r, e, d = _barrier(X, E, e_b, e_c)
-    out = np.zeros((E.shape[0], P.shape[0]))
+    if out is None:
+        out = np.zeros((E.shape[0], P.shape[0]))
+    else:
+        out[...] = 0.0
     act = np.nonzero(e < e_b)[0]
     if act.size:
         u = d[act] / e[act, None]
@@ -403,11 +422,16 @@ def _angle_start(G, al_row, al_col, x, y):
             lambda Z: (voss_sectors(*data(Z)) - meas).reshape(Z.shape[0], -1))
         return data(least_squares(fun, z_meas, jac=jac).x)
 
+    last = {}
+
     def fun(z):
-        return np.concatenate([(voss_sectors(*data(z)) - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
+        S = voss_sectors(*data(z))
+        last.update(key=z.tobytes(), S=S)        # least_squares asks the Jacobian where it just evaluated
+        return np.concatenate([(S - meas).ravel(), ANGLE_START_PULL * (z - z_meas)])
 
     def jac(z):
-        _, dS = voss_sectors_tangents(*data(z), D[0], dac, D[2], D[3])
+        S = last["S"] if last.get("key") == z.tobytes() else None
+        _, dS = voss_sectors_tangents(*data(z), D[0], dac, D[2], D[3], sectors=S)
         return np.concatenate([dS.reshape(z.size, -1).T, ANGLE_START_PULL * np.eye(z.size)])
 
     sol = least_squares(fun, z_meas, jac=jac)
@@ -574,7 +598,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
 
     def _build(z):
         ar, ac, xx, yy, L = _unpack(z, cut)
-        sec = voss_sectors(ar, ac, xx, yy)
+        sec = _net_sectors(z, cut)               # kept for the Jacobian at z
         if np.any(sec <= 0) or np.any(sec >= np.pi):
             return None
         rf, cf = _folds(xx, yy, m, n, 0.0)
@@ -620,9 +644,12 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
             return _final_placeholder(run["f"][1], z.size)   # the cap: scipy stops after its gtol test
         P = positions_jacobian(z, cut, (m, n))
         dA = aligned_onto_derivative(X, P, T)
-        J = dA.reshape(z.size, -1).T / diag
-        if nE:
-            J = np.concatenate([J, _barrier_jacobian(X, P, E, e_b, e_c)])
+        if nE:                   # the rows written in place: the values and (C) order of the concatenation
+            J = np.empty((T.size + nE, z.size))
+            np.divide(dA.reshape(z.size, -1).T, diag, out=J[:T.size])
+            _barrier_jacobian(X, P, E, e_b, e_c, out=J[T.size:])
+        else:
+            J = dA.reshape(z.size, -1).T / diag
         if not start:
             start["key"], start["J"] = z.tobytes(), np.copy(J)
         return J

@@ -617,12 +617,15 @@ def _start_reads(lay: VariableLayout, blocks):
 
 
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
-                 name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
+                 name: str, x0: Optional[np.ndarray] = None,
+                 resume: bool = False) -> Tuple[np.ndarray, StageReport]:
     """Minimum-norm Gauss-Newton on ``prob``'s residuals (unweighted blocks)
     until ``done(x)``; returns ``(x, StageReport)``.  A step that does not
     reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
     and then halved.  Never claims more than it reached: the report says why
-    it stopped (:func:`diagnose_stall`)."""
+    it stopped (:func:`diagnose_stall`).  ``resume`` (the shape-free positions
+    stage): in the local-minimum regime the next step's trials start at the
+    truncation the last step was accepted at (:func:`_resume_factor`)."""
     t0 = time.perf_counter()
     x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     hist: List[float] = []
@@ -635,6 +638,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lins: List[float] = []
     last = None
     solver = None
+    start = 1.0             # the truncation factor the next step's trials start at (_resume_factor)
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
     r, _ = prob.evaluate(x, jacobian=False)
@@ -662,7 +666,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
                            x_scale=float(np.abs(x).max(initial=0.0)))
         solver = getattr(stepper, "solve", solver)
-        xn = _descent(prob, stepper, x, nr)
+        taken: List[float] = []
+        xn = _descent(prob, stepper, x, nr, start, taken)
         it += 1
         if xn is None:
             status = "no_descent"
@@ -675,6 +680,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if nr > 0:
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
+        start = _resume_factor(taken, lin, stepper.kind) if resume else 1.0
         x = xnew
         if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
@@ -781,13 +787,36 @@ def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> Sta
     return replace(rep, reason=why, gradient_ratio=grad, linear_ratio=lin, rate=rate, stall=kind)
 
 
-def _descent(prob, stepper, x, nr):
+def _resume_factor(taken, lin: float, kind: str) -> float:
+    """Where the next step's trials start (:func:`gauss_newton`'s ``resume``): at the truncation
+    factor the last step was accepted at (``taken``, empty for a halved step) when that factor is
+    coarser than the finest, the step is the sparse "normal" kind (every trial one factorisation)
+    and its linearisation removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` (``lin``, the
+    local-minimum regime of :func:`_at_local_minimum`); else at the finest (1.0, as without it).
+
+    Not a proof that the finer trials would fail there: measured (notes/pos10.md) on every polish
+    of benchmarks/table1.py, flex_table1.py, interpolate_rate.py and the tests' inputs, in this
+    regime the finer trials were rejected every time (20b: 12 of 18 factorisations, all rejected at
+    ``||c(x + h)|| / ||c||`` 13-300), so the path is the same bit for bit; the converging stages
+    never enter it (linear ratios below 1e-2).  Where nothing from the resumed factor on reduces
+    ``||c||``, :func:`_descent` runs the whole schedule as without it."""
+    if not taken or not taken[0] > _CUT_FACTORS[0] or kind != "normal":
+        return _CUT_FACTORS[0]
+    return taken[0] if np.isfinite(lin) and lin >= POLISH_MINIMUM_LINEAR else _CUT_FACTORS[0]
+
+
+def _descent(prob, stepper, x, nr, start: float = 1.0, taken=None):
     """The first trial point that reduces ``||c||``: full minimum-norm steps at
     rising truncation, then halved steps at the finest, as ``(x, rank, ||c(x)||)``
     (the norm it evaluated, so that the caller does not evaluate it again); None
-    if none does."""
+    if none does.  ``start``: the trials begin at that truncation factor
+    (:func:`_resume_factor`); where none from there reduces ``||c||``, the whole
+    schedule from the finest runs as with ``start = 1``.  ``taken``: a list that
+    receives the factor of an accepted full step."""
     first = None
     for factor in _CUT_FACTORS:
+        if factor < start:
+            continue
         h = stepper.step(factor)
         if h is None:
             break
@@ -795,7 +824,11 @@ def _descent(prob, stepper, x, nr):
             first = (h, stepper.rank)
         nt = float(np.linalg.norm(prob.residuals(x + h)))
         if nt < nr:
+            if taken is not None:
+                taken.append(factor)
             return x + h, stepper.rank, nt
+    if start > _CUT_FACTORS[0]:
+        return _descent(prob, stepper, x, nr, _CUT_FACTORS[0], taken)
     if first is None:
         return None
     h, rank = first
@@ -1031,6 +1064,12 @@ def _patient(opts: PolishOptions) -> PolishOptions:
                    step=POLISH_FREE_SHAPE_STEP if opts.step == "auto" else opts.step)
 
 
+#: The shape-free positions stage resumes its trials at the last accepted truncation in the
+#: local-minimum regime (:func:`_resume_factor`); ``[False]``: the whole schedule every step (the code
+#: before, tests/test_resume_pos10.py compares the two).
+_RESUME = [True]
+
+
 def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None):
     """All positions (scaled units): one coupled problem when the shape is
     free (with the planarity of the faces ``planar``), else one small problem
@@ -1040,7 +1079,7 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
         pl = planar if free_shape else None
         lay, _, prob = _position_problem(Ps, F, reference, True, handle_s, planar=pl)
         done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, pl)
-        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
+        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)", resume=_RESUME[0])
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
     reps = []

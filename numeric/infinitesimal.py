@@ -186,7 +186,10 @@ def infinitesimal_flexibility(V, F, *, rigid_faces: bool = True, tol: float = IN
     if method == "auto":
         method = "dense_svd" if n <= dense_limit else "sparse_eigsh"
     if method == "dense_svd":
-        _, s, Vt = np.linalg.svd(R.toarray(), full_matrices=True)
+        # the whole right singular basis; the left one (unused) only as wide as needed: for a tall R
+        # LAPACK's gesdd takes the same path to s and Vt with JOBZ='S' as with 'A' (the same bits,
+        # tests/test_infinitesimal_pos10.py) without forming the m x m U (20b's 672 x 363: 62 -> 50 ms)
+        _, s, Vt = np.linalg.svd(R.toarray(), full_matrices=R.shape[0] < R.shape[1])
         s = np.concatenate([s, np.zeros(n - s.size)])[::-1]       # ascending, length n
         vecs = Vt[::-1].T
         thr = tol * s[-1]

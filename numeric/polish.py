@@ -59,7 +59,14 @@ Stalls: every stage stops early at a local minimum of ``||c||``
 (:func:`_at_local_minimum`: ``minimum_window`` steps whose linearisation
 removes less than 10 % of ``c``, with a non-zero extrapolated limit), and a
 stage that did not converge says why in its :class:`StageReport`
-(:func:`diagnose_stall`: gradient ratio, linear ratio, rate, class).
+(:func:`diagnose_stall`: gradient ratio, linear ratio, rate, class).  In
+that regime (the last step's linearisation removed less than 10 % of ``c``
+at a coarse truncation, ``||c||`` extrapolating to a plateau) the
+shape-free positions stage skips, every other step, the finer trials that
+raised ``||c||`` by ``POLISH_RESUME_MARGIN`` at the step before
+(:func:`_resume_factor`; the whole schedule where nothing from there
+reduces ``||c||``): row 20b 18 -> 14 factorisations, the same bits
+(measured, not proved: notes/pos10.md).
 
 Constraints (paper's equations; all unweighted, in units of the mean edge
 length of M_0):
@@ -214,6 +221,7 @@ from .tolerances import (POLISH_UNREACHABLE_SAFETY, POLISH_VALUES_SVD_SPREAD, PO
                          POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
                          POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM, POLISH_FREE_SHAPE_STEP,
                          POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT,
+                         POLISH_RESUME_MARGIN,
                          POLISH_FLEXION_COUNT_LIMIT)
 
 __all__ = ["PolishOptions", "PolishResult", "PolishStamp", "array_digest", "stamp_sequence", "StageReport", "CorrectionReport", "polish_sequence",
@@ -624,8 +632,9 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
     and then halved.  Never claims more than it reached: the report says why
     it stopped (:func:`diagnose_stall`).  ``resume`` (the shape-free positions
-    stage): in the local-minimum regime the next step's trials start at the
-    truncation the last step was accepted at (:func:`_resume_factor`)."""
+    stage): in the local-minimum regime a step after one that ran its whole
+    schedule skips the finer trials that failed there by a margin
+    (:func:`_resume_factor`)."""
     t0 = time.perf_counter()
     x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     hist: List[float] = []
@@ -666,8 +675,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
                            x_scale=float(np.abs(x).max(initial=0.0)))
         solver = getattr(stepper, "solve", solver)
-        taken: List[float] = []
-        xn = _descent(prob, stepper, x, nr, start, taken)
+        seen: List[Tuple[float, float]] = []
+        xn = _descent(prob, stepper, x, nr, start, seen)
         it += 1
         if xn is None:
             status = "no_descent"
@@ -680,7 +689,8 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if nr > 0:
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
-        start = _resume_factor(taken, lin, stepper.kind) if resume else 1.0
+        start = (_resume_factor(seen, nr, lin, stepper.kind, hist + [n_new], opts)
+                 if resume and start == _CUT_FACTORS[0] else _CUT_FACTORS[0])
         x = xnew
         if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
@@ -787,32 +797,51 @@ def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> Sta
     return replace(rep, reason=why, gradient_ratio=grad, linear_ratio=lin, rate=rate, stall=kind)
 
 
-def _resume_factor(taken, lin: float, kind: str) -> float:
-    """Where the next step's trials start (:func:`gauss_newton`'s ``resume``): at the truncation
-    factor the last step was accepted at (``taken``, empty for a halved step) when that factor is
-    coarser than the finest, the step is the sparse "normal" kind (every trial one factorisation)
-    and its linearisation removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` (``lin``, the
-    local-minimum regime of :func:`_at_local_minimum`); else at the finest (1.0, as without it).
+def _resume_factor(seen, nr: float, lin: float, kind: str, hist, opts: PolishOptions) -> float:
+    """Where the next step's trials start (:func:`gauss_newton`'s ``resume``), given this step's
+    whole schedule ``seen`` (``(factor, ||c(x + h)||)`` of every full trial, the accepted one last)
+    from ``||c(x)|| = nr``: past the finer trials that raised ``||c||`` by at least
+    ``POLISH_RESUME_MARGIN``, up to the accepted factor, where the step is the sparse "normal" kind
+    (every trial one factorisation) and the stage shows the signature of :func:`_at_local_minimum`
+    as far as its history ``hist`` (``||c||`` of every iterate, the new one last) measures it: this
+    step's linearisation removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` (``lin``) and the
+    geometric extrapolation of ``||c||`` over its last ``min(minimum_window, steps)`` (at least 2)
+    decrements stays above ``POLISH_MINIMUM_LIMIT`` of its value.  Else the finest (1.0, as without
+    it).  The caller asks only after a step that ran its whole schedule, so every skipped trial was
+    measured one step before and is measured again at the next.
 
-    Not a proof that the finer trials would fail there: measured (notes/pos10.md) on every polish
-    of benchmarks/table1.py, flex_table1.py, interpolate_rate.py and the tests' inputs, in this
-    regime the finer trials were rejected every time (20b: 12 of 18 factorisations, all rejected at
-    ``||c(x + h)|| / ||c||`` 13-300), so the path is the same bit for bit; the converging stages
-    never enter it (linear ratios below 1e-2).  Where nothing from the resumed factor on reduces
-    ``||c||``, :func:`_descent` runs the whole schedule as without it."""
-    if not taken or not taken[0] > _CUT_FACTORS[0] or kind != "normal":
-        return _CUT_FACTORS[0]
-    return taken[0] if np.isfinite(lin) and lin >= POLISH_MINIMUM_LINEAR else _CUT_FACTORS[0]
+    Not a proof that a skipped trial would fail again: measured (notes/pos10.md) on every polish
+    of benchmarks/table1.py, flex_table1.py, interpolate_rate.py, the captured Table 1 polish inputs
+    and the tests' inputs, the path is the same bit for bit.  The guards are what keep out the
+    stalled-looking stage that escapes (tests/test_free_base_continuation.py's flat corner: 14
+    steps at 1e4 with linear ratios 0.93-0.95 while its 1e2 trial crept from 2.0 to 1.02, then 1e2,
+    1 and converged; resumed on the linear ratio alone, it ran into max_iterations).  Where nothing
+    from the resumed factor on reduces ``||c||``, :func:`_descent` runs the whole schedule."""
+    finest = _CUT_FACTORS[0]
+    if kind != "normal" or not seen or not seen[-1][1] < nr or not nr > 0:
+        return finest
+    if not (np.isfinite(lin) and lin >= POLISH_MINIMUM_LINEAR):
+        return finest
+    k = min(opts.minimum_window, len(hist) - 1)
+    if k < 2 or not _extrapolated_limit(hist, k) >= POLISH_MINIMUM_LIMIT * hist[-1]:
+        return finest
+    start = finest
+    for i, (_, nt) in enumerate(seen[:-1]):
+        if not nt >= POLISH_RESUME_MARGIN * nr:
+            break
+        start = seen[i + 1][0]
+    return start
 
 
-def _descent(prob, stepper, x, nr, start: float = 1.0, taken=None):
+def _descent(prob, stepper, x, nr, start: float = 1.0, seen=None):
     """The first trial point that reduces ``||c||``: full minimum-norm steps at
     rising truncation, then halved steps at the finest, as ``(x, rank, ||c(x)||)``
     (the norm it evaluated, so that the caller does not evaluate it again); None
     if none does.  ``start``: the trials begin at that truncation factor
     (:func:`_resume_factor`); where none from there reduces ``||c||``, the whole
-    schedule from the finest runs as with ``start = 1``.  ``taken``: a list that
-    receives the factor of an accepted full step."""
+    schedule from the finest runs as with ``start = 1``.  ``seen``: a list that
+    receives ``(factor, ||c(x + h)||)`` of every full trial (of the whole schedule
+    only: empty after a resumed step)."""
     first = None
     for factor in _CUT_FACTORS:
         if factor < start:
@@ -823,12 +852,12 @@ def _descent(prob, stepper, x, nr, start: float = 1.0, taken=None):
         if first is None:
             first = (h, stepper.rank)
         nt = float(np.linalg.norm(prob.residuals(x + h)))
+        if seen is not None and start == _CUT_FACTORS[0]:
+            seen.append((factor, nt))
         if nt < nr:
-            if taken is not None:
-                taken.append(factor)
             return x + h, stepper.rank, nt
     if start > _CUT_FACTORS[0]:
-        return _descent(prob, stepper, x, nr, _CUT_FACTORS[0], taken)
+        return _descent(prob, stepper, x, nr, _CUT_FACTORS[0], seen)
     if first is None:
         return None
     h, rank = first
@@ -1064,9 +1093,9 @@ def _patient(opts: PolishOptions) -> PolishOptions:
                    step=POLISH_FREE_SHAPE_STEP if opts.step == "auto" else opts.step)
 
 
-#: The shape-free positions stage resumes its trials at the last accepted truncation in the
-#: local-minimum regime (:func:`_resume_factor`); ``[False]``: the whole schedule every step (the code
-#: before, tests/test_resume_pos10.py compares the two).
+#: The shape-free positions stage skips, every other step, the finer trials that failed by a margin in
+#: the local-minimum regime (:func:`_resume_factor`); ``[False]``: the whole schedule every step (the
+#: code before, tests/test_resume_pos10.py compares the two).
 _RESUME = [True]
 
 

@@ -43,7 +43,7 @@ __all__ = [
     "POLISH_PLANAR_INPUT_TOL", "POLISH_PLANAR_FACE_TOL", "POLISH_AUTO_DENSE_LIMIT", "POLISH_LSMR_TOL",
     "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM", "POLISH_FREE_SHAPE_STEP",
     "POLISH_MINIMUM_WINDOW", "POLISH_MINIMUM_LINEAR", "POLISH_MINIMUM_LIMIT",
-    "POLISH_FLEXION_COUNT_LIMIT",
+    "POLISH_RESUME_MARGIN", "POLISH_FLEXION_COUNT_LIMIT",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -307,6 +307,14 @@ POLISH_FREE_SHAPE_STEP = "normal"
 POLISH_MINIMUM_WINDOW = 5
 POLISH_MINIMUM_LINEAR = 0.9
 POLISH_MINIMUM_LIMIT = 0.5
+
+#: The shape-free positions stage skips a finer trial of the next step (numeric.polish._resume_factor)
+#: only where that trial, measured at this step, raised ||c|| by at least this factor
+#: (||c(x + h)|| >= POLISH_RESUME_MARGIN ||c||), in the local-minimum regime above; a skipped trial is
+#: measured again at the step after.  Measured: 20b's finer trials 12.7-13 (1e2) and 270-310 (1,
+#: every step); the one stalled-looking stage seen to escape (tests/test_free_base_continuation.py's
+#: flat corner) had its 1e2 trial at 2.0 -> 1.02 over 13 steps before it was taken, 1.96 from step 2.
+POLISH_RESUME_MARGIN = 2.0
 
 #: A stalled Gauss-Newton stage whose last linearised step removes less than
 #: half of the residual (``||c + J h|| >= 0.5 ||c||``) sits at a local minimum

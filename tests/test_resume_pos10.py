@@ -1,11 +1,13 @@
-"""numeric.polish: the shape-free positions stage resumes its trials at the last accepted truncation in
-the local-minimum regime (``_resume_factor``, ``_descent(start=...)``; notes/pos10.md), against the
-whole schedule every step (``_RESUME = [False]``: the code before, bit for bit).
+"""numeric.polish: the shape-free positions stage skips, every other step, the finer trials that raised
+``||c||`` by ``POLISH_RESUME_MARGIN`` at the step before, in the local-minimum regime (``_resume_factor``,
+``_descent(start=...)``; notes/pos10.md), against the whole schedule every step (``_RESUME = [False]``:
+the code before, bit for bit).
 
 On row 20b's refined sequence (a stalled stage: every step accepted at the coarsest truncation, the
-finer trials rejected) the polish is the same bit for bit with 8 of 18 factorisations fewer; on
-converging shape-free polishes the regime is never entered (the same bits, no resumed step); the rule
-and the fallback (nothing from the resumed factor on reduces ``||c||``: the whole schedule) directly."""
+finer trials rejected at 13x and 300x) the polish is the same bit for bit with 4 of 18 factorisations
+fewer; the stalled-looking stage that escapes (its 1e2 trial creeping to acceptance) keeps its path and
+converges; converging shape-free polishes never resume; the rule and the fallback (nothing from the
+resumed factor on reduces ``||c||``: the whole schedule) directly."""
 import numpy as np
 import pytest
 
@@ -18,24 +20,23 @@ from numeric.refine import refine_sequence
 
 def _polish(P, F, resume, **kw):
     """``polish_sequence(P, F, free_shape=True)`` with the resume on / off; also the trials
-    (``_Stepper.step`` calls) of its shape-free positions stage and the factors it resumed at."""
-    trials, resumed = [], []
-    step, rule = polish._Stepper.step, polish._resume_factor
+    (``_Stepper.step`` calls) and the ``start`` of every step (``_descent``)."""
+    trials, starts = [], []
+    step, descent = polish._Stepper.step, polish._descent
 
     def counted(self, factor):
         trials.append(factor)
         return step(self, factor)
 
-    def spied(*a):
-        f = rule(*a)
-        resumed.append(f)
-        return f
+    def spied(prob, stepper, x, nr, start=1.0, seen=None):
+        starts.append(start)
+        return descent(prob, stepper, x, nr, start, seen)
     with pytest.MonkeyPatch.context() as m:
         m.setattr(polish, "_RESUME", [resume])
         m.setattr(polish._Stepper, "step", counted)
-        m.setattr(polish, "_resume_factor", spied)
+        m.setattr(polish, "_descent", spied)
         res = polish_sequence(P, F, free_shape=True, **kw)
-    return res, trials, resumed
+    return res, trials, starts
 
 
 def _same(a, b):
@@ -60,20 +61,52 @@ def row20b():
 
 def test_row_20b_same_bits_fewer_factorisations(row20b):
     P, F = row20b.positions, row20b.faces
-    new, t_new, r_new = _polish(P, F, True)
-    old, t_old, r_old = _polish(P, F, False)
+    new, t_new, s_new = _polish(P, F, True)
+    old, t_old, s_old = _polish(P, F, False)
     _same(new, old)
     st = new.stages[0]
     assert st.name == "positions (shape free)" and st.status == "stalled" and st.stall == "local_minimum"
     assert "local minimum of ||c||" in new.reason
-    # the old stage: every step tried 1, 1e2, 1e4 and took 1e4; the new one resumes at 1e4 once the
-    # accepted step's linearisation removes < 10 % of c
-    assert r_old == []
-    assert any(f > 1.0 for f in r_new)
+    # the old stage: every step tried 1, 1e2, 1e4 and took 1e4; the new one, once the accepted step's
+    # linearisation removes < 10 % of c with a plateau ahead, starts every other step at 1e4
     n = st.iterations
-    assert len(t_old) == 3 * n
-    assert len(t_new) == len(t_old) - 2 * sum(1 for f in r_new[:n - 1] if f == 1e4)
-    assert len(t_new) < len(t_old)
+    assert s_old == [1.0] * n and len(t_old) == 3 * n
+    assert s_new[:2] == [1.0, 1.0] and 1e4 in s_new
+    assert all(a == 1.0 or b == 1.0 for a, b in zip(s_new, s_new[1:]))     # never two resumed in a row
+    assert len(t_new) == len(t_old) - 2 * s_new.count(1e4)
+
+
+def test_escaping_stage_keeps_its_path():
+    """The stalled-looking shape-free stage that escapes (a 4x4 free-base solve's polish onto a flat
+    corner, tests/test_free_base_continuation.py: 14 steps at 1e4 with linear ratios 0.93-0.95 while
+    its 1e2 trial crept from 2.0 to 1.02, then 1e2, 1, converged): resumed on the linear ratio alone it
+    ran into max_iterations; with the extrapolation and the margin it takes the old path, bit for bit."""
+    from numeric.starts import random_skew_grid
+    from qmm.pipelines.flexion import handle_within_reach
+    calls = []
+    inner = polish.polish_sequence
+
+    def capture(P, F, **kw):
+        calls.append((np.array(P), np.array(F), kw))
+        return inner(P, F, **kw)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(polish, "_RESUME", [False])
+        for mod in ("numeric.polish", "numeric.interpolation", "numeric.flexion", "numeric.sequence.driver",
+                    "qmm.pipelines.flexion"):
+            mm = __import__(mod, fromlist=["x"])
+            if getattr(mm, "polish_sequence", None) is inner:
+                m.setattr(mm, "polish_sequence", capture)
+        handle_within_reach(random_skew_grid(4, 4, seed=11), None, 12, 0.05, free_base=True)
+    cases = [c for c in calls if c[2].get("free_shape") and c[0].shape[0] * c[0].shape[1] * 3 == 375]
+    assert cases
+    P, F, kw = cases[0]
+    kw = {k: v for k, v in kw.items() if k != "free_shape"}
+    new, _, s_new = _polish(P, F, True, **kw)
+    old, _, s_old = _polish(P, F, False, **kw)
+    _same(new, old)
+    st = new.stages[0]
+    assert st.status == "converged" and st.iterations == 17
+    assert s_old == [1.0] * 17 and any(f > 1.0 for f in s_new)     # it entered the regime, and left it
 
 
 @pytest.mark.parametrize("name,kw", [("miura_ori", dict(rows=3, cols=4)), ("voss_net", dict(rows=4, cols=4)),
@@ -92,14 +125,21 @@ def test_converging_or_other_stages_unchanged(name, kw):
 
 def test_resume_rule():
     f = polish._resume_factor
-    lin_min = polish.POLISH_MINIMUM_LINEAR
-    assert f([1e4], 0.99, "normal") == 1e4
-    assert f([1e2], lin_min, "normal") == 1e2
-    assert f([1e4], 0.5, "normal") == 1.0            # the model removes half of c: the whole schedule
-    assert f([1e4], float("nan"), "normal") == 1.0
-    assert f([1.0], 0.99, "normal") == 1.0           # the finest accepted: nothing to skip
-    assert f([], 0.99, "normal") == 1.0              # a halved step
-    assert f([1e4], 0.99, "svd") == 1.0              # dense steps share one SVD: not resumed
+    o = polish.PolishOptions()
+    plateau = [1.75e-3, 2.74e-4, 2.66e-4]              # 20b's first three ||c||
+    both = [(1.0, 300.0), (1e2, 13.0), (1e4, 0.98)]
+    assert f(both, 1.0, 0.98, "normal", plateau, o) == 1e4
+    assert f([(1.0, 300.0), (1e2, 1.5), (1e4, 0.98)], 1.0, 0.98, "normal", plateau, o) == 1e2
+    assert f([(1.0, 1.5), (1e2, 13.0), (1e4, 0.98)], 1.0, 0.98, "normal", plateau, o) == 1.0
+    assert f(both, 1.0, 0.5, "normal", plateau, o) == 1.0          # the model removes half of c
+    assert f(both, 1.0, float("nan"), "normal", plateau, o) == 1.0
+    assert f(both, 1.0, 0.98, "svd", plateau, o) == 1.0            # dense steps share one SVD
+    assert f(both, 1.0, 0.98, "normal", [1.0, 0.93, 0.865, 0.80], o) == 1.0   # heading to zero
+    assert f(both, 1.0, 0.98, "normal", plateau[:2], o) == 1.0     # no extrapolation yet
+    assert f([(1.0, 0.5)], 1.0, 0.98, "normal", plateau, o) == 1.0  # the finest taken
+    halved = [(1.0, 3.0), (1e2, 2.0), (1e4, 1.5), (1e6, 1.2)]      # no full step reduced ||c||
+    assert f(halved, 1.0, 0.98, "normal", plateau, o) == 1.0
+    assert f([], 1.0, 0.98, "normal", plateau, o) == 1.0
 
 
 class _Steps:
@@ -126,22 +166,24 @@ class _Norms:
 
 def test_descent_falls_back_to_the_whole_schedule():
     """Resumed at 1e4 where only the finest trial reduces ||c||: the whole schedule runs and takes it,
-    as without the resume."""
+    as without the resume; ``seen`` records the whole schedule's trials only."""
     prob = _Norms({1.0: 0.5, 1e2: 2.0, 1e4: 2.0, 1e6: 3.0})
     x = np.zeros(1)
     s_new, s_old = _Steps(), _Steps()
-    taken_new, taken_old = [], []
-    new = polish._descent(prob, s_new, x, 1.0, 1e4, taken_new)
-    old = polish._descent(prob, s_old, x, 1.0, 1.0, taken_old)
+    seen_new, seen_old = [], []
+    new = polish._descent(prob, s_new, x, 1.0, 1e4, seen_new)
+    old = polish._descent(prob, s_old, x, 1.0, 1.0, seen_old)
     assert np.array_equal(new[0], old[0]) and new[2] == old[2] == 0.5
-    assert taken_new == taken_old == [1.0]
+    assert seen_new == seen_old == [(1.0, 0.5)]
     assert s_new.asked == [1e4, 1e6, 1.0] and s_old.asked == [1.0]
-    # resumed where the resumed trial reduces ||c||: only it is computed
+    # resumed where the resumed trial reduces ||c||: only it is computed, nothing recorded
     prob = _Norms({1.0: 4.0, 1e2: 2.0, 1e4: 0.7, 1e6: 3.0})
-    s = _Steps()
-    taken = []
-    out = polish._descent(prob, s, x, 1.0, 1e4, taken)
-    assert s.asked == [1e4] and taken == [1e4] and out[2] == 0.7
+    s, seen = _Steps(), []
+    out = polish._descent(prob, s, x, 1.0, 1e4, seen)
+    assert s.asked == [1e4] and seen == [] and out[2] == 0.7
+    seen = []
+    polish._descent(prob, _Steps(), x, 1.0, 1.0, seen)
+    assert seen == [(1.0, 4.0), (1e2, 2.0), (1e4, 0.7)]
     # nothing reduces ||c|| anywhere: the halving of the finest step, as before (None at the end)
     prob = _Norms({1.0: 4.0, 1e2: 2.0, 1e4: 2.0, 1e6: 3.0})
     assert polish._descent(prob, _Steps(), x, 1.0, 1e4, []) is None

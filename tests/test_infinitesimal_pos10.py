@@ -3,13 +3,17 @@
 its dense branch with ``full_matrices=True``, below): every returned field the same bits, on tall
 matrices on both sides of gesdd's QR threshold (m >= 11 n / 6: 20b's 672 x 363; below it: the catalogue
 meshes, 35 x 33 .. 112 x 75), flexible (a basis) and rigid meshes, and a wide one (unchanged)."""
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from numeric import catalog
-from numeric.catalog import vertex_star
 from numeric.infinitesimal import infinitesimal_flexibility, rigidity_matrix, trivial_flexions
-from numeric.refine import refine_sequence
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_values_first9 import row20b  # noqa: E402,F401  (row 20b's refined sequence, a module fixture)
 
 
 def _old_dense(V, F, tol=1e-8):
@@ -47,15 +51,9 @@ def _check(V, F):
     return shape, n_nt
 
 
-@pytest.fixture(scope="module")
-def refined_star():
-    """Row 20b's mesh size (121 vertices, R 672 x 363), two rounds of the vertex star."""
-    star = vertex_star(6, seed=1, planar=False, n_positions=6)
-    return refine_sequence(star, 2, tol=1.2e-4, rigid_stop=True).sequence
-
-
-def test_row_20b_mesh(refined_star):
-    shape, n_nt = _check(refined_star.positions[0], refined_star.faces)
+def test_row_20b_mesh(row20b):
+    """Row 20b's mesh (121 vertices, R 672 x 363: above gesdd's QR threshold)."""
+    shape, n_nt = _check(row20b.positions[0], row20b.faces)
     assert shape == (672, 363) and shape[0] >= 11 * shape[1] // 6 and n_nt == 0
 
 

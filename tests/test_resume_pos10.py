@@ -8,14 +8,18 @@ finer trials rejected at 13x and 300x) the polish is the same bit for bit with 4
 fewer; the stalled-looking stage that escapes (its 1e2 trial creeping to acceptance) keeps its path and
 converges; converging shape-free polishes never resume; the rule and the fallback (nothing from the
 resumed factor on reduces ``||c||``: the whole schedule) directly."""
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import numeric.polish as polish
 from numeric import catalog
-from numeric.catalog import vertex_star
 from numeric.polish import polish_sequence
-from numeric.refine import refine_sequence
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_values_first9 import row20b  # noqa: E402,F401  (row 20b's refined sequence, a module fixture)
 
 
 def _polish(P, F, resume, **kw):
@@ -50,13 +54,6 @@ def _same(a, b):
         assert (s.name, s.iterations, s.status, s.stall, s.reason, s.residual) == \
             (t.name, t.iterations, t.status, t.stall, t.reason, t.residual)
         assert s.history == t.history and s.linear_history == t.linear_history
-
-
-@pytest.fixture(scope="module")
-def row20b():
-    """Row 20b's refined sequence (table1: vertex star of valence 6, two rounds, the rigid stop)."""
-    star = vertex_star(6, seed=1, planar=False, n_positions=6)
-    return refine_sequence(star, 2, tol=1.2e-4, rigid_stop=True).sequence
 
 
 def test_row_20b_same_bits_fewer_factorisations(row20b):

@@ -339,7 +339,7 @@ def _rank_one(X, Y):
     return (Hv[:, :, None] * w[:, None, :] for w in (v[:, :n], v[:, n:]))
 
 
-def _start_residuals(G, diag, R0s, p0s):
+def _start_residuals(G, diag, R0s, p0s, which=None):
     """The axis searches' residuals of every start at once: ``resid(Z (B, 4), idx (B,))`` (B, 3*m*n) of
     start ``idx[b]`` (frame ``R0s[idx]``, point ``p0s[idx]``) at parameters ``Z[b]``: the net of
     :func:`axial_profiles` and :func:`_net` for that axis minus the target, over ``diag``, as
@@ -347,11 +347,17 @@ def _start_residuals(G, diag, R0s, p0s):
     :func:`_rank_one`, ``mu`` the rows' mean heights), coordinates first (the residual's entries in another
     order; numeric.lockstep_lm's batch function).  Coordinates relative to the target's centroid.  World
     coordinates, not the axis frame's ``C - Y`` (the same cost and stationary axes): that took 2-3x the
-    evaluations on row 23r (its Gauss-Newton matrix carries the frame's turn)."""
-    m, n = G.shape[:2]
-    c = G.reshape(-1, 3).mean(axis=0)
-    Gc = (G.reshape(-1, 3) - c).T                                                     # (3, m n)
-    R0s, q0s = np.asarray(R0s), np.asarray(p0s) - c
+    evaluations on row 23r (its Gauss-Newton matrix carries the frame's turn).  ``G`` one grid (m, n, 3),
+    or a stack (K, m, n, 3) of grids of one shape (a square grid's two orientations) with ``which`` (S,) the
+    grid of each start: one call for the starts of every grid, each start's row as in a call of its own grid
+    alone, bit for bit (every operation is per row; tests/test_tnet_search10.py)."""
+    Gs = np.asarray(G)[None] if np.ndim(G) == 3 else np.asarray(G)
+    m, n = Gs.shape[1:3]
+    which = np.zeros(len(R0s), dtype=int) if which is None else np.asarray(which)
+    cs = np.stack([g.reshape(-1, 3).mean(axis=0) for g in Gs])                      # each grid's centroid
+    Gcs = np.stack([(g.reshape(-1, 3) - c).T for g, c in zip(Gs, cs)])              # (K, 3, m n)
+    R0s, q0s = np.asarray(R0s), np.asarray(p0s) - cs[which]
+    one = Gcs.shape[0] == 1
 
     def resid(Z, idx):
         B = Z.shape[0]
@@ -360,6 +366,7 @@ def _start_residuals(G, diag, R0s, p0s):
         R = R0s[idx] @ rotation_from_vector(rv)                                       # (B, 3, 3)
         o = q0s[idx] + np.einsum("bij,bj->bi", R[:, :, :2], Z[:, 2:4])
         Rt = np.swapaxes(R, 1, 2)
+        Gc = Gcs[0] if one else Gcs[which[idx]]
         Y = (Rt @ Gc - np.einsum("bji,bj->bi", R, o)[:, :, None]).reshape(B, 3, m, n)
         D = np.empty((B, 3, m, n))
         for k, A in enumerate(_rank_one(Y[:, 0], Y[:, 1])):
@@ -379,25 +386,33 @@ def _search(grids, diag, max_evaluations):
     """:func:`_fit_oriented` of each oriented grid of ``grids`` in **one** numeric.lockstep_lm run (the starts
     of every orientation problems of one batch: one loop's bookkeeping instead of one per orientation; each
     orientation's residual called on its own problems' rows, so every problem takes the steps it took in a run
-    of its orientation alone): a list of ``(cost, R, o, evaluations)``."""
+    of its orientation alone): a list of ``(cost, R, o, evaluations)``.  Grids of one shape (a square grid's two
+    orientations) share one residual call per batch (:func:`_start_residuals` of the stack: the same rows, bit
+    for bit; half the calls, ~20 % of the fit's CPU on Table 1's 7 x 7 rows 17b / 18b, notes/small10.md)."""
     from .lockstep_lm import lockstep_least_squares
     parts, R0s, p0s, lo = [], [], [], 0
     for G in grids:
         starts = _starts(G)
         R0, p0 = np.stack([R for R, _ in starts]), np.stack([p for _, p in starts])
-        parts.append((lo, lo + len(starts), _start_residuals(G, diag, R0, p0)))
+        parts.append((lo, lo + len(starts), G))
         R0s.append(R0)
         p0s.append(p0)
         lo += len(starts)
     width = 3 * grids[0].shape[0] * grids[0].shape[1]
+    if len({G.shape for G in grids}) == 1:                      # one residual call for every grid's starts
+        which = np.concatenate([np.full(end - first, g) for g, (first, end, _) in enumerate(parts)])
+        batch = _start_residuals(np.stack(grids), diag, np.concatenate(R0s), np.concatenate(p0s), which)
+    else:
+        resids = [(first, end, _start_residuals(G, diag, R0, p0))
+                  for (first, end, G), R0, p0 in zip(parts, R0s, p0s)]
 
-    def batch(Z, idx):
-        out = np.empty((Z.shape[0], width))
-        for first, end, resid in parts:
-            sel = (idx >= first) & (idx < end)
-            if sel.any():
-                out[sel] = resid(Z[sel], idx[sel] - first)
-        return out
+        def batch(Z, idx):
+            out = np.empty((Z.shape[0], width))
+            for first, end, resid in resids:
+                sel = (idx >= first) & (idx < end)
+                if sel.any():
+                    out[sel] = resid(Z[sel], idx[sel] - first)
+            return out
     R0s, p0s = np.concatenate(R0s), np.concatenate(p0s)
     sol = lockstep_least_squares(batch, np.zeros((lo, 4)), np.array([1.0, 1.0, diag, diag]),
                                  max_nfev=int(max_evaluations), xtol=AXIS_TOLERANCE, ftol=AXIS_TOLERANCE,

@@ -392,6 +392,13 @@ def _angle_start(G, al_row, al_col, x, y):
     return data(sol.x)
 
 
+#: ``(sign_row, sign_col)`` of :func:`_calibrated_signs`: a constant of the two modules' fold conventions (not
+#: of the target), read off once here instead of per fit (its catalogue net and fit cost 6.5 ms CPU of every
+#: fit_voss_net call, 3 % of row 18b's class route; notes/small10.md); tests/test_voss_signs10.py checks that
+#: the calibration still gives it.
+FOLD_SIGNS = (-1.0, 1.0)
+
+
 def _calibrated_signs():
     """(sign_row, sign_col) relating :func:`_measured`'s folds to numeric.angle_mesh's, read off a
     catalogue Voss net with known folds."""
@@ -478,7 +485,7 @@ def fit_voss_net(target, grid_shape, max_evaluations: int = 4000, solver: str | 
         raise MeshError(f"a Voss net fit needs at least 4 x 4 vertices, got {m} x {n}")
     T = np.asarray(target, dtype=np.float64)
     G = T.reshape(m, n, 3)
-    sr, sc = _calibrated_signs()
+    sr, sc = FOLD_SIGNS
     al_row, al_col, x, y, lengths = _measured(G, sr, sc)
     sizes = [len(al_row), len(al_col) - 1, len(x), len(y)] + [len(lengths[k]) for k in _LENGTH_KEYS]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -65,6 +65,7 @@ TRUST_RTOL, TRUST_NEWTON_STEPS = 0.01, 10
 TRUST_MU_FLOOR = 1e-12
 #: Scipy's status codes, reused: max_nfev, gtol, ftol, xtol.
 STATUS_MAX_NFEV, STATUS_GTOL, STATUS_FTOL, STATUS_XTOL = 0, 1, 2, 3
+_TINY = np.finfo(float).tiny
 
 
 @dataclass(frozen=True)
@@ -98,9 +99,14 @@ def two_point_jacobians(batch_fun, X, F0, idx) -> np.ndarray:
 def _model(A, Sm):
     """Per problem the eigen-decomposition ``(w (S, k), Q (S, k, k))`` of the model Hessian ``A + Sm``
     (``A = Ju^T Ju``, ``Sm`` the secant second-order term), or of ``A`` alone where ``A + Sm`` is not
-    positive definite (that problem's ``Sm`` is reset to 0, in place)."""
+    positive definite (that problem's ``Sm`` is reset to 0, in place).  ``Sm`` None: Gauss-Newton's model
+    ``A`` (what ``Sm = 0`` gives, bit for bit: ``A`` has no ``-0.0``, an einsum's sums start from ``+0.0``, so
+    ``A + 0 == A``; and a problem's ``A`` decomposed again would give its own bytes again)."""
+    if Sm is None:
+        w, Q = np.linalg.eigh(A)
+        return np.maximum(w, 0.0), Q
     w, Q = np.linalg.eigh(A + Sm)
-    bad = w[:, 0] <= SECANT_DEFINITENESS * np.maximum(w[:, -1], np.finfo(float).tiny)
+    bad = w[:, 0] <= SECANT_DEFINITENESS * np.maximum(w[:, -1], _TINY)
     if np.any(bad):
         Sm[bad] = 0.0
         w[bad], Q[bad] = np.linalg.eigh(A[bad])
@@ -149,27 +155,32 @@ def _trust_steps(w, Q, g, radius):
     out = ~(q <= radius)
     mu = np.zeros(w.shape[0])
     if out.any():
-        c2o, wo, ro = c2[out], w[out], radius[out]
-        mo = np.maximum(TRUST_MU_FLOOR * wo[:, -1] + np.finfo(float).tiny - wo[:, 0], 0.0)
+        every = bool(out.all())                                  # (no copies when every step is damped)
+        c2o, wo, ro = (c2, w, radius) if every else (c2[out], w[out], radius[out])
+        mo = np.maximum(TRUST_MU_FLOOR * wo[:, -1] + _TINY - wo[:, 0], 0.0)
         going = np.ones(mo.size, dtype=bool)                     # per problem: its own Newton steps only
+        near = TRUST_RTOL * ro
         for _ in range(TRUST_NEWTON_STEPS):
-            d2 = c2o / (wo + mo[:, None]) ** 2
+            den = wo + mo[:, None]
+            d2 = c2o / den ** 2
             qo = np.sqrt(d2.sum(axis=1))
-            going &= np.abs(qo - ro) > TRUST_RTOL * ro
+            going &= np.abs(qo - ro) > near
             if not going.any():
                 break
-            step = (qo / ro - 1.0) * qo * qo / np.sum(d2 / (wo + mo[:, None]), axis=1)
+            step = (qo / ro - 1.0) * qo * qo / np.sum(d2 / den, axis=1)
             mo = np.where(going, mo + step, mo)
-        mu[out] = mo
+        if every:
+            mu = mo
+        else:
+            mu[out] = mo
     h = -np.einsum("sij,sj->si", Q, c / (w + mu[:, None]))
     return h, mu, 0.5 * np.einsum("sk,sk->s", h, mu[:, None] * h - g)
 
 
-def _update_radius(radius, act, h, rho, good):
+def _update_radius(radius, act, hn, rho, good):
     """scipy trf's trust-radius rule (``update_tr_radius``), in place for problems ``act``: a quarter of the
-    step's length where the trial did not reduce the cost or its gain ratio ``rho`` is below 0.25, twice the
-    radius where ``rho`` exceeds 0.75 and the step reached the boundary."""
-    hn = np.linalg.norm(h, axis=1)
+    step's length ``hn`` (``|h|`` per problem) where the trial did not reduce the cost or its gain ratio
+    ``rho`` is below 0.25, twice the radius where ``rho`` exceeds 0.75 and the step reached the boundary."""
     shrink = ~good | (rho < TRUST_SHRINK_RATIO)
     grow = ~shrink & (rho > TRUST_GROW_RATIO) & (hn >= TRUST_BOUNDARY * radius[act])
     radius[act[shrink]] = TRUST_SHRINK_RATIO * hn[shrink]
@@ -202,7 +213,7 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
     status = np.full(S, -1)
     J = two_point_jacobians(batch_fun, X, F, allp) * D
     A, g = np.einsum("smi,smj->sij", J, J), np.einsum("smk,sm->sk", J, F)
-    Sm = np.zeros((S, k, k))
+    Sm = np.zeros((S, k, k)) if secant else None                 # None: Gauss-Newton's model (_model)
     w, Q = _model(A, Sm)
     mu = INITIAL_DAMPING * np.max(np.einsum("sii->si", A), axis=1)
     nu = np.full(S, 2.0)
@@ -219,7 +230,8 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
         else:
             h, pred = _damped_steps(w[act], Q[act], g[act], mu[act])
         u = X[act] / D
-        small = np.linalg.norm(h, axis=1) < xtol * (xtol + np.linalg.norm(u, axis=1))
+        hn = np.linalg.norm(h, axis=1)
+        small = hn < xtol * (xtol + np.linalg.norm(u, axis=1))
         if not trust:                                           # Levenberg-Marquardt: a small step stops
             status[act[small]] = STATUS_XTOL                    # before it is taken
             act, h, pred, u = act[~small], h[~small], pred[~small], u[~small]
@@ -233,7 +245,7 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
         rho = np.where(pred > 0, dF / np.where(pred > 0, pred, 1.0), -1.0)
         good = (rho > 0) & np.isfinite(cn)
         if trust:                                               # trf's radius rule, and its xtol test after
-            _update_radius(radius, act, h, rho, good)           # the trial (a reducing step is taken first)
+            _update_radius(radius, act, hn, rho, good)          # the trial (a reducing step is taken first)
             status[act[small]] = STATUS_XTOL
         bad = act[~good]
         mu[bad] *= nu[bad]
@@ -257,9 +269,12 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
                 ys = gn - np.einsum("smk,sm->sk", J[acc], F[acc])
                 Sm[acc] = _secant_update(Sm[acc], h[good], gn - g[acc], ys)
             J[acc], g[acc], A[acc] = Jn, gn, np.einsum("smi,smj->sij", Jn, Jn)
-            Sa = Sm[acc]
-            w[acc], Q[acc] = _model(A[acc], Sa)
-            Sm[acc] = Sa
+            if secant:
+                Sa = Sm[acc]
+                w[acc], Q[acc] = _model(A[acc], Sa)
+                Sm[acc] = Sa
+            else:
+                w[acc], Q[acc] = _model(A[acc], None)
             status[acc[fstop]] = STATUS_FTOL
             gstop = np.max(np.abs(gn), axis=1) < gtol
             status[acc[gstop & (status[acc] < 0)]] = STATUS_GTOL

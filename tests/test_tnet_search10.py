@@ -55,3 +55,29 @@ def test_stacked_residual_rows_are_each_grids_own_rows():
         first = 0 if g == 0 else len(starts[0])
         assert sel.any()
         assert F[sel].tobytes() == alone(Z[sel], idx[sel] - first).tobytes()
+
+
+def _helical_bytes(fit):
+    return (fit.positions.tobytes(), fit.R.tobytes(), fit.origin.tobytes(), repr(fit.params), fit.distance, fit.rms,
+            fit.evaluations)
+
+
+def _translational_bytes(fit):
+    return (fit.positions.tobytes(), fit.distance, fit.rms, fit.evaluations)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_class_fits_on_the_old_lockstep_loop_are_the_same_bytes(name, monkeypatch):
+    """The loop's bookkeeping (one ``|h|`` per step, no second eigen-decomposition of Gauss-Newton's model, no
+    copies when every trust step is damped) changes no number of the T-net, helical or translational fit."""
+    import lockstep_reference10 as old_loop
+    import numeric.lockstep_lm as ll
+    from numeric.helical_refine import fit_helical_lattice
+    from numeric.translational_refine import fit_translational_net
+    V, gs = _target(*CASES[name])
+    new = (_fit_bytes(tr.fit_axial_tnet_grid(V, gs)), _helical_bytes(fit_helical_lattice(V, gs)),
+           _translational_bytes(fit_translational_net(V, gs)))
+    monkeypatch.setattr(ll, "lockstep_least_squares", old_loop.lockstep_least_squares)
+    old = (_fit_bytes(tr.fit_axial_tnet_grid(V, gs)), _helical_bytes(fit_helical_lattice(V, gs)),
+           _translational_bytes(fit_translational_net(V, gs)))
+    assert new == old

@@ -122,13 +122,17 @@ def _secant_update(Sm, s, y, ys):
     ok = ysd > 0
     if not np.any(ok):
         return np.zeros_like(Sm)
-    Sm, s, y, ys, ysd = Sm[ok], s[ok], y[ok], ys[ok], ysd[ok]
+    every = bool(ok.all())                                       # (no copies when every problem updates)
+    if not every:
+        Sm, s, y, ys, ysd = Sm[ok], s[ok], y[ok], ys[ok], ysd[ok]
     sSs = np.einsum("sk,skj,sj->s", s, Sm, s)
     tau = np.where(sSs != 0, np.minimum(1.0, np.abs(np.einsum("sk,sk->s", s, ys)) / np.where(sSs != 0, np.abs(sSs), 1.0)), 1.0)
     Sm = tau[:, None, None] * Sm
     v = ys - np.einsum("skj,sj->sk", Sm, s)
     Sn = Sm + (v[:, :, None] * y[:, None, :] + y[:, :, None] * v[:, None, :]) / ysd[:, None, None] \
         - (np.einsum("sk,sk->s", v, s) / ysd ** 2)[:, None, None] * y[:, :, None] * y[:, None, :]
+    if every:
+        return Sn
     out = np.zeros((ok.size,) + Sn.shape[1:])
     out[ok] = Sn
     return out

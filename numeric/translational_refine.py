@@ -32,7 +32,7 @@ from .errors import MeshError
 from .rigid_motion import rotation_from_vector
 from .tolerances import is_degenerate_length
 
-__all__ = ["TranslationalFit", "fit_translational_net", "translational_profiles"]
+__all__ = ["TranslationalFit", "fit_translational_net", "translational_profiles", "translational_distance_lower_bound"]
 
 #: The flexion's default stretch: from 0 towards the longer side of the parameter domain, at most this
 #: fraction of it (numeric.catalog.translational_net keeps 70 % of the domain by default too) and at most
@@ -52,6 +52,10 @@ QUARTER = 0.5 * np.pi
 #: fits9 scipy's defaults, 1e-8: an exact net then ended at 4e-16 or 1e-13 by the path taken).
 FIT_TOLERANCE = 1e-8
 FIT_GTOL = 1e-15
+#: Subtracted from :func:`translational_distance_lower_bound` (relative to the bounding-box diagonal): it absorbs
+#: the rounding of the target's centred coordinates and their four-term sums (a few ulps of the diagonal), so the
+#: bound stays a bound (numeric.helical_refine's LOWER_BOUND_SLACK, the same reasoning).
+LOWER_BOUND_SLACK = 1e-12
 
 
 def translational_profiles(G, R):
@@ -146,6 +150,29 @@ class TranslationalFit(FittedNet):
         within = np.all(np.abs(psi) <= FOLD_LIMIT, axis=1) if psi.size else np.ones(FOLD_SCAN, bool)
         k = FOLD_SCAN - 1 if within.all() else int(np.argmin(within)) - 1
         return side * max(k, 1) / (FOLD_SCAN - 1)
+
+
+def translational_distance_lower_bound(target, grid_shape) -> float:
+    """A lower bound, over the target's bounding-box diagonal, on the largest vertex distance of ``target``
+    (nV, 3) from **every** translational net ``V(i, j) = o + a_i + b_j`` on ``grid_shape`` after any rigid
+    motion -- so on the distance of :func:`fit_translational_net`'s (flexible) net and of
+    qmm.pipelines.class_refine's aligned candidate, whatever the fit finds.  Why: in a translational net every
+    rectangle of the grid closes, ``V(i, j') - V(i, j) - V(i', j') + V(i', j) = 0`` for all ``i, i', j, j'``
+    (the ``a``'s and ``b``'s cancel); a mesh whose vertices lie within ``d`` of the target's (moved rigidly:
+    the four-term sum is only turned) changes that sum by at most ``4 d``, so ``d >= |T(i, j') - T(i, j) -
+    T(i', j') + T(i', j)| / 4`` for every rectangle.  The largest over all rectangles, less LOWER_BOUND_SLACK
+    (rounding), at least 0.  Measured (notes/small10.md): within 1e-3 relative of the nearest translational net
+    SLSQP finds on row 18b (1.796e-2 against 1.797e-2), above the Voss net's distance on Table 1's 18b, 18c, 23r.
+    Raises MeshError as :func:`fit_translational_net`."""
+    m, n, T, G, diag = grid_target(target, grid_shape, "a translational net bound")
+    G = G - T.mean(axis=0)                          # centred: the sums' rounding is of the diagonal's size
+    if n > m:                                       # every rectangle is a pair of rows and a span of columns:
+        G, m, n = G.transpose(1, 0, 2), n, m        # loop over the spans of the shorter side
+    worst = 0.0
+    for s in range(1, n):
+        E = G[:, s:] - G[:, :-s]                                                        # (m, n - s, 3)
+        worst = max(worst, float(np.max(np.linalg.norm(E[:, None] - E[None, :], axis=-1))))
+    return max(worst / 4.0 / diag - LOWER_BOUND_SLACK, 0.0)
 
 
 def _start_residuals(G, diag, R0):

@@ -272,8 +272,12 @@ _FITTERS = {"translational": _translational, "voss": _voss, "tnet": _tnet, "heli
 #: function(target (nV, 3), grid_shape) -> bound over the target's bbox diagonal, after any rigid motion).
 #: Measured (notes/fits9.md): the helical bound exceeds the Voss net's distance on Table 1's 18b, 18c and on
 #: the 7 other inputs of benchmarks/class_fits.py, never on 16b, 16d, 17b, 17c, 23r.  The T-net bounds measured
-#: there (planarity, notes/tfit8.md; homothety of the rows) were too weak to keep.
-_LOWER_BOUNDS = {"helical": ("numeric.helical_refine", "helical_distance_lower_bound")}
+#: there (planarity, notes/tfit8.md; homothety of the rows) were too weak to keep; on 17b a T-net nearer than the
+#: Voss net exists (notes/small10.md), so no T-net bound can get there.  The translational bound (notes/small10.md)
+#: exceeds the nearest net's distance on 18b, 18c, 23r and 5 of the 7 other inputs.  The classes with a bound are
+#: fitted after those without (:func:`_fit_and_certify`), so that a nearer net is known when their turn comes.
+_LOWER_BOUNDS = {"helical": ("numeric.helical_refine", "helical_distance_lower_bound"),
+                 "translational": ("numeric.translational_refine", "translational_distance_lower_bound")}
 
 
 def _deferred(name, target, earlier):
@@ -371,7 +375,7 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
     nearer than it all failed): it could not be chosen otherwise, so the chosen class, its distance, N and
     verdict are those of fitting every class (:func:`_deferred`)."""
     earlier, deferred = {}, {}
-    for c in classes:
+    for c in sorted(classes, key=lambda c: c in _LOWER_BOUNDS):      # those with a bound last (the order kept)
         got = _deferred(c, target, earlier)
         if got is not None:
             deferred[c] = got

@@ -56,6 +56,10 @@ FIT_GTOL = 1e-15
 #: the rounding of the target's centred coordinates and their four-term sums (a few ulps of the diagonal), so the
 #: bound stays a bound (numeric.helical_refine's LOWER_BOUND_SLACK, the same reasoning).
 LOWER_BOUND_SLACK = 1e-12
+#: Rectangles :func:`translational_distance_lower_bound` looks at, at most (~10 ms): beyond, every k-th row of the
+#: longer side only (a subset of the rectangles bounds as well, less tightly); Table 1's grids stay below (16b's
+#: 9 x 65: 1.7e5; a 65 x 65 grid would take every third row).
+BOUND_RECTANGLES = 2_000_000
 
 
 def translational_profiles(G, R):
@@ -160,14 +164,15 @@ def translational_distance_lower_bound(target, grid_shape) -> float:
     rectangle of the grid closes, ``V(i, j') - V(i, j) - V(i', j') + V(i', j) = 0`` for all ``i, i', j, j'``
     (the ``a``'s and ``b``'s cancel); a mesh whose vertices lie within ``d`` of the target's (moved rigidly:
     the four-term sum is only turned) changes that sum by at most ``4 d``, so ``d >= |T(i, j') - T(i, j) -
-    T(i', j') + T(i', j)| / 4`` for every rectangle.  The largest over all rectangles, less LOWER_BOUND_SLACK
-    (rounding), at least 0.  Measured (notes/small10.md): within 1e-3 relative of the nearest translational net
+    T(i', j') + T(i', j)| / 4`` for every rectangle.  The largest over all rectangles (over those of every k-th
+    row beyond BOUND_RECTANGLES), less LOWER_BOUND_SLACK (rounding), at least 0.  Measured (notes/small10.md): within 1e-3 relative of the nearest translational net
     SLSQP finds on row 18b (1.796e-2 against 1.797e-2), above the Voss net's distance on Table 1's 18b, 18c, 23r.
     Raises MeshError as :func:`fit_translational_net`."""
     m, n, T, G, diag = grid_target(target, grid_shape, "a translational net bound")
     G = G - T.mean(axis=0)                          # centred: the sums' rounding is of the diagonal's size
     if n > m:                                       # every rectangle is a pair of rows and a span of columns:
         G, m, n = G.transpose(1, 0, 2), n, m        # loop over the spans of the shorter side
+    G = G[::max(1, int(np.ceil(m * n / np.sqrt(2.0 * BOUND_RECTANGLES))))]               # (BOUND_RECTANGLES)
     worst = 0.0
     for s in range(1, n):
         E = G[:, s:] - G[:, :-s]                                                        # (m, n - s, 3)

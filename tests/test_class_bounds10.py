@@ -87,3 +87,23 @@ def test_a_deferred_translational_fit_is_made_when_the_nearer_ones_fail(monkeypa
     assert [c.distance for c in run.solver.candidates] == [c.distance for c in full.solver.candidates]
     assert all(c.distance is not None and c.lower_bound is None for c in run.solver.candidates)
     assert run.notes == full.notes and len(run.notes) == 2
+
+
+def test_the_bound_of_a_large_grid_looks_at_fewer_rectangles_and_stays_a_bound():
+    """Beyond BOUND_RECTANGLES the rows of the longer side are thinned: still below eps for a net perturbed by
+    eps, and no larger than the bound over every rectangle."""
+    import numeric.translational_refine as trl
+    rng = np.random.default_rng(9)
+    m, n = 70, 40
+    X = (rng.normal(size=(m, 1, 3)) + rng.normal(size=(1, n, 3))).reshape(-1, 3)
+    d = rng.normal(size=X.shape)
+    d *= (1e-3 * _diag(X) * rng.random(X.shape[0]) / np.linalg.norm(d, axis=1))[:, None]
+    T = X + d
+    thin = translational_distance_lower_bound(T, (m, n))
+    assert 0.0 < thin <= float(np.linalg.norm(d, axis=1).max()) / _diag(T)
+    old, trl.BOUND_RECTANGLES = trl.BOUND_RECTANGLES, 10 ** 12
+    try:
+        full = translational_distance_lower_bound(T, (m, n))
+    finally:
+        trl.BOUND_RECTANGLES = old
+    assert thin <= full

@@ -163,7 +163,8 @@ def test_a_nearest_candidate_short_of_flexible_passes_to_the_next_class(monkeypa
     monkeypatch.setitem(cr._FITTERS, "translational", nearest)
     monkeypatch.setitem(cr._FITTERS, "second", real_fit)
     monkeypatch.setattr(cr, "_certified", certified)
-    monkeypatch.setattr(cr, "aligned_distance", lambda X, T: (0.0 if X is marked[0].positions else 1.0, 0.0))
-    run = class_refinement(coarse, 1, classes=("translational", "second"))
+    monkeypatch.setattr(cr, "aligned_distance", lambda X, T: (0.0 if marked and X is marked[0].positions else 1.0, 0.0))
+    run = class_refinement(coarse, 1, classes=("translational", "second"))     # ("second" is fitted first since
+    #                                  small10: "translational" has a lower bound, the bounded classes come last)
     assert run.solver.chosen.name == "second" and run.pipeline.verdict == "flexible"
     assert any("translational net" in n and "inconclusive" in n and "next class" in n for n in run.notes)

@@ -11,6 +11,7 @@ from numeric.mesh import QuadMesh, grid_faces
 from numeric.rigid_motion import rotation_from_vector
 from numeric.translational_refine import fit_translational_net, translational_distance_lower_bound
 from qmm.pipelines import class_refine as cr
+from test_class_bounds9 import assert_fitted_late
 
 
 def _diag(X):
@@ -85,8 +86,7 @@ def test_a_deferred_translational_fit_is_made_when_the_nearer_ones_fail(monkeypa
     full = cr.class_fit(_mesh(), classes=classes, n_positions=4)
     assert run.pipeline is None and full.pipeline is None
     assert [c.distance for c in run.solver.candidates] == [c.distance for c in full.solver.candidates]
-    assert all(c.distance is not None and c.lower_bound is None for c in run.solver.candidates)
-    assert run.notes == full.notes and len(run.notes) == 2
+    assert_fitted_late(run, full, "translational")
 
 
 def test_the_bound_of_a_large_grid_looks_at_fewer_rectangles_and_stays_a_bound():

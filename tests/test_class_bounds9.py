@@ -84,5 +84,17 @@ def test_a_deferred_class_is_fitted_when_the_nearer_ones_fail(monkeypatch):
     full = cr.class_fit(_mesh(), classes=("translational", "helical"), n_positions=4)
     assert run.pipeline is None and full.pipeline is None
     assert [c.distance for c in run.solver.candidates] == [c.distance for c in full.solver.candidates]
-    assert all(c.distance is not None and c.lower_bound is None for c in run.solver.candidates)
+    assert_fitted_late(run, full, "helical")
+
+
+def assert_fitted_late(run, full, name):
+    """``run`` (bounds on, every certification failed) has the candidates of ``full`` (no bounds): the same
+    distances and notes of the route, and the record of the class ``name`` fitted late keeps its deferral (its
+    bound, at most its distance, and a note); no other candidate has one."""
+    assert all(c.distance is not None for c in run.solver.candidates)
     assert run.notes == full.notes and len(run.notes) == 2
+    late, = [c for c in run.solver.candidates if c.lower_bound is not None]
+    assert late.name == name and late.lower_bound <= late.distance and "fitted late" in late.note
+    assert late.to_dict()["lower_bound"] == late.lower_bound
+    assert all(c.note == "" for c in run.solver.candidates if c is not late)
+    assert all(c.lower_bound is None and c.note == "" for c in full.solver.candidates)

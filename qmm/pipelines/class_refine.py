@@ -145,8 +145,9 @@ class ClassCandidate:
     """One class tried: ``name``, ``distance`` / ``rms`` to CC^r(M_0) over its bbox diagonal (None when
     the fit does not exist), ``round_distances`` (each round's fit to its own subdivided mesh),
     ``evaluations``, ``cpu_seconds`` (time.process_time), ``note`` (why it was skipped), ``fit``, and
-    ``lower_bound`` for a class not fitted because a sound lower bound on its distance exceeds a nearer net's
-    (:func:`_deferred`; None otherwise)."""
+    ``lower_bound`` for a class deferred because a sound lower bound on its distance exceeds a nearer net's
+    (:func:`_deferred`; None otherwise): not fitted (``distance`` None), or fitted later when the nearer nets
+    failed to certify (:func:`_fitted_late`: ``distance`` set, the bound kept and ``note`` saying so)."""
 
     name: str
     distance: Optional[float]
@@ -324,6 +325,15 @@ def _deferred(name, target, earlier):
                           f"farther than the {nearest.name} net ({nearest.distance:.1e})", lower_bound=bound)
 
 
+def _fitted_late(deferral, cand) -> ClassCandidate:
+    """``cand``, the fit of a class :func:`_deferred` left out and fitted after all (the certification reached
+    its bound), with the deferral kept in its record: the bound and a note (its CPU the bound's and the fit's)."""
+    why = (f"fitted late: deferred by its lower bound {deferral.lower_bound:.1e}, fitted when the nearer "
+           "nets failed to certify")
+    return replace(cand, lower_bound=deferral.lower_bound, cpu_seconds=deferral.cpu_seconds + cand.cpu_seconds,
+                   note=f"{cand.note}; {why}" if cand.note else why)
+
+
 #: Fitters that start from an earlier candidate's fit (name -> ClassCandidate of the classes fitted before).
 _STARTS_FROM_EARLIER = frozenset({"skew_vhedron"})
 
@@ -416,8 +426,8 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
         late = [c for c in classes if c in deferred and (not left or deferred[c].lower_bound <= left[0].distance)]
         if late:                                                # a bound reached: fit that class first
             for c in late:
-                del deferred[c]
-                earlier[c] = _candidate(c, seq, rounds, reference, target, progress, earlier)
+                earlier[c] = _fitted_late(deferred.pop(c), _candidate(c, seq, rounds, reference, target,
+                                                                      progress, earlier))
             continue
         if not left:
             break

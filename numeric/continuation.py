@@ -129,13 +129,33 @@ def _tangent(X, F, i, j, fixed_face):
     return v / nr, ""
 
 
-def _predict(X, F, hist, d_next, i, j, fixed_face):
+class _Tangents:
+    """:func:`_tangent` at the positions of one continuation, M_0's computed once: both directions
+    start at M_0 (the same array, the same call, so the same bits), and where M_0 is rigid to first
+    order both stop there with the same reason -- one flexion basis (an SVD of the rigidity matrix)
+    instead of two (row 5/23l of benchmarks/flex_table1.py: the given mesh's failed attempt and the
+    moved M_0's continuation each computed it twice)."""
+
+    def __init__(self, V, F, i, j, fixed_face):
+        self.V, self.F, self.i, self.j, self.fixed_face = V, F, i, j, fixed_face
+        self._at_start = None
+
+    def __call__(self, X):
+        if X is not self.V:
+            return _tangent(X, self.F, self.i, self.j, self.fixed_face)
+        if self._at_start is None:
+            self._at_start = _tangent(self.V, self.F, self.i, self.j, self.fixed_face)
+        return self._at_start
+
+
+def _predict(X, F, hist, d_next, i, j, fixed_face, tangent=None):
     """Prediction at handle distance ``d_next`` from the accepted ``hist``
-    (list of (d, X), nearest last): tangent, secant or quadratic."""
+    (list of (d, X), nearest last): tangent, secant or quadratic.  ``tangent``:
+    a :class:`_Tangents` of the continuation (default: :func:`_tangent` at ``X``)."""
     ds = np.array([h[0] for h in hist[-3:]])
     Xs = [h[1] for h in hist[-3:]]
     if len(hist) == 1:
-        v, why = _tangent(X, F, i, j, fixed_face)
+        v, why = _tangent(X, F, i, j, fixed_face) if tangent is None else tangent(X)
         if v is None:
             return None, why
         return X + (d_next - ds[-1]) * v, ""
@@ -147,9 +167,11 @@ def _predict(X, F, hist, d_next, i, j, fixed_face):
     return sum(wa * Xa for wa, Xa in zip(w, Xs)), ""
 
 
-def _march(V, F, i, j, targets, sign, s, opts, counts, callback=None):
+def _march(V, F, i, j, targets, sign, s, opts, counts, callback=None, tangent=None):
     """Positions at ``targets`` (all on one side of d_0, ordered away from it),
-    scaled units; returns (list of positions reached, reason)."""
+    scaled units; returns (list of positions reached, reason).  ``tangent``: the
+    continuation's :class:`_Tangents` (shared by both directions; default: a new one)."""
+    tangent = _Tangents(V, F, i, j, opts.fixed_face) if tangent is None else tangent
     d0 = float(np.linalg.norm(V[i] - V[j]))
     hist = [(d0, V)]
     out = []
@@ -163,7 +185,7 @@ def _march(V, F, i, j, targets, sign, s, opts, counts, callback=None):
         hit = sign * (d_next - targets[k]) >= 0
         if hit:
             d_next = targets[k]
-        P, why = _predict(X, F, hist, d_next, i, j, opts.fixed_face)
+        P, why = _predict(X, F, hist, d_next, i, j, opts.fixed_face, tangent)
         if P is None:
             return out, f"at handle distance {d * s:.6g}: {why}"
         Xc, rep = correct_position(P, V, F, handle=(i, j, d_next), options=opts.corrector, scale=1.0)
@@ -184,7 +206,7 @@ def _march(V, F, i, j, targets, sign, s, opts, counts, callback=None):
         counts["rejected"] += 1
         step *= 0.5
         if step < opts.min_step:
-            v, why = _tangent(X, F, i, j, opts.fixed_face)
+            v, why = tangent(X)
             if v is None:
                 extra = f": {why}"
             elif rep.converged:
@@ -226,8 +248,9 @@ def handle_continuation(V, F, handle, distances, *,
     at0 = np.isclose(ds, d0, rtol=1e-14, atol=0.0)
     up, down = ds[(ds > d0) & ~at0], ds[(ds < d0) & ~at0][::-1]
     counts = {"steps": 0, "rejected": 0, "corrector": 0}
-    hi, why_up = _march(Vs, F, i, j, up, +1, s, options, counts, callback)
-    lo, why_down = _march(Vs, F, i, j, down, -1, s, options, counts, callback)
+    tangent = _Tangents(Vs, F, i, j, options.fixed_face)     # M_0's tangent once for both directions
+    hi, why_up = _march(Vs, F, i, j, up, +1, s, options, counts, callback, tangent)
+    lo, why_down = _march(Vs, F, i, j, down, -1, s, options, counts, callback, tangent)
     reached_d = np.concatenate([down[:len(lo)][::-1], [d0], up[:len(hi)]])
     Ps = np.stack(lo[::-1] + [Vs] + hi) * s
     ref = len(lo)

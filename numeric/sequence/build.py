@@ -22,12 +22,25 @@ from ..problem import Problem, VariableLayout, position_partition
 from ..residuals import CAnchor
 from ..tolerances import FLEX_GOAL
 
-__all__ = ["build_problem", "face_normals", "sequence_goal", "admissible_test"]
+__all__ = ["build_problem", "problem_blocks", "max_abs_constraints", "face_normals", "sequence_goal",
+           "admissible_test"]
 
 
 def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
                   fix_positions=False, normals=None, anchors=None):
-    """Layout and problem of one sequence (scaled units).
+    """Layout and problem of one sequence (scaled units): :func:`problem_blocks`' blocks in one
+    Problem with the block-arrow partition of the positions."""
+    lay, blocks, groups = problem_blocks(Ps, F, reference=reference, fixed=fixed, order=order,
+                                         fixed_face=fixed_face, weights=weights, handle_s=handle_s,
+                                         D1=D1, D2=D2, fix_positions=fix_positions, normals=normals,
+                                         anchors=anchors)
+    return lay, Problem(lay, blocks, partition=position_partition(groups, reference))
+
+
+def problem_blocks(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
+                   fix_positions=False, normals=None, anchors=None):
+    """``(layout, blocks, groups)`` of one sequence (scaled units), the Problem not built
+    (``groups``: the variable groups of its partition, positions first).
 
     ``Ps`` (N, nV, 3) positions, ``fixed`` positions held, ``D1``/``D2``
     derivatives (order >= 1 / 2), ``fix_positions`` holds every position (the
@@ -62,7 +75,23 @@ def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle
         I2 = lay.add("D2", D2.reshape(-1, 3)).reshape(N, nV, 3) if order == 2 else None
         blocks += e_flex(F, X, I1, I2, order, fixed_face, weights)
         groups += [I1] + ([I2] if order == 2 else [])
-    return lay, Problem(lay, blocks, partition=position_partition(groups, reference))
+    return lay, blocks, groups
+
+
+def max_abs_constraints(lay, blocks) -> dict:
+    """``Problem(lay, blocks).max_abs_constraint(x0)`` without building the Problem (its column map
+    and Jacobian pattern): every block of non-zero weight evaluated at ``lay.initial()`` -- the vector
+    ``Problem.full(x0)`` holds, the same values -- in block order, the largest unweighted ``|c|`` by
+    block name: the same numbers (tests/test_hflex10.py)."""
+    z = lay.initial()
+    out = {}
+    for b in blocks:
+        if b.weight == 0.0:                         # Problem's filter
+            continue
+        c = b.residuals(z)
+        m = float(np.abs(c).max()) if c.size else 0.0
+        out[b.name] = max(out.get(b.name, 0.0), m)
+    return out
 
 
 def sequence_goal(lay, prob, F, shape, reference: int, emax_goal: float, with_flex: bool,

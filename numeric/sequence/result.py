@@ -22,7 +22,7 @@ from ..lm import LMResult
 from ..mesh import MeshSequence
 from ..metrics import IsometryMetrics, face_pair_list, isometry_metrics, planarity, rigid_deviation
 from ..tolerances import MIN_MOTION, MIN_PAIR_LENGTH
-from .build import build_problem
+from .build import max_abs_constraints, problem_blocks
 
 __all__ = ["FlexionResult", "Solution", "make_result", "input_distance"]
 
@@ -118,10 +118,10 @@ def _derivative_residuals(Ps, F, d1, d2, order, fixed_face, weights):
     """Largest |c_fl,1|, |c_fl,2| (15) at the returned positions and derivatives."""
     if order == 0 or d1 is None:
         return ()
-    _, prob = build_problem(Ps, F, reference=0, fixed=(), order=order, fixed_face=fixed_face,
-                            weights=weights, handle_s=None, D1=d1, D2=d2 if d2 is not None else d1,
-                            fix_positions=True)
-    mc = prob.max_abs_constraint(prob.x0)
+    lay, blocks, _ = problem_blocks(Ps, F, reference=0, fixed=(), order=order, fixed_face=fixed_face,
+                                    weights=weights, handle_s=None, D1=d1, D2=d2 if d2 is not None else d1,
+                                    fix_positions=True)
+    mc = max_abs_constraints(lay, blocks)             # the problem's own numbers, the problem not built
     return tuple(mc[k] for k in ("c_fl,1", "c_fl,2") if k in mc)
 
 

@@ -155,6 +155,7 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
     d0 = float(np.linalg.norm(mesh.V[i] - mesh.V[j]))
     lo = hi = rng
     first = res.reason
+    nxt = ()
     for _ in range(REACH_RETRIES):
         nxt = _within_reach(res, d0, n, lo, hi)
         if nxt is None:
@@ -164,7 +165,8 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
         if res.success:
             return res, (f"the handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
                          f"taken -{lo:.3%} .. +{hi:.3%} instead")
-    one_sided = _one_side(res, d0, n, lo, hi)
+    # _one_side starts with the _within_reach that just said None (the same res, lo, hi): None again
+    one_sided = None if nxt is None else _one_side(res, d0, n, lo, hi)
     if one_sided is not None:           # the retries ran out before the short side was dropped
         dd, lo, hi = one_sided
         res = handle_flexion(mesh, handle=(i, j), distances=dd, **base, **kw)

@@ -13,7 +13,9 @@ side by side, recurrence by recurrence.  Its two sparse products and three block
 sums per iteration call scipy's CSR kernel directly (:func:`_product`,
 :func:`_block_sums`): the same sums in the same order as ``A @ v`` and
 ``np.bincount``, bit for bit, without their dispatch; the per-system scalars
-run on Python floats (:class:`_BlockScalars`).  lm9: the six LSQRs of Table 1's
+run on Python floats (:class:`_BlockScalars`; hflex10: divisions inline where the divisor is
+not 0, the state bound to locals, the activity mask a list: 31 -> 27 ms on 5/23l's start
+accelerations, the same bits).  lm9: the six LSQRs of Table 1's
 rows 20b and 5/23l 170 -> 115 ms CPU, the same bits (tests/test_lm9.py).
 """
 from __future__ import annotations
@@ -72,29 +74,32 @@ def lsqr_batch(A, b, col_block, nb: int, atol: float = 1e-6, btol: float = 1e-6,
     v = np.where(alfa[col_block] > 0, v / safe(alfa)[col_block], v)
     w = v.copy()
     st = _BlockScalars(alfa, beta, nb)
-    active = alfa * beta != 0                        # arnorm == 0: x = 0 is the solution
+    active = (alfa * beta != 0).tolist()             # arnorm == 0: x = 0 is the solution
+    alfa_l = alfa.tolist()
     itn = 0
     # Only x is frozen once a system stops; its other iterates run on (the
     # products are block diagonal, so nothing leaks into other systems).
+    # ``active`` is a list of Python bools (hflex10: the mask's numpy calls per iteration, the same
+    # values); ``alfa_old`` is the last iteration's list.
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        while itn < iter_lim and active.any():
+        while itn < iter_lim and any(active):
             itn += 1
             u = matvec(v) - alfa[row_block] * u
             beta = norms(u, row_sums)
             beta_l = beta.tolist()
             u = u / _safe(beta_l)[row_block]
             v = matvec_t(u) - beta[col_block] * v
-            alfa_old, alfa = alfa, norms(v, col_sums)
+            alfa_old_l, alfa = alfa_l, norms(v, col_sums)
             alfa_l = alfa.tolist()
             v = v / _safe(alfa_l)[col_block]
             rho = np.hypot(np.array(st.rhobar), beta)          # _sym_ortho's r
-            t1, t2, stop = st.step(alfa_old.tolist(), alfa_l, beta_l, rho.tolist(),
+            t1, t2, stop = st.step(alfa_old_l, alfa_l, beta_l, rho.tolist(),
                                    col_sums(w * w).tolist(), atol, btol, ctol)
             # every system active (the common case): the update itself, what np.where takes for all of x
             step = x + t1[col_block] * w
-            x = step if active.all() else np.where(active[col_block], step, x)
+            x = step if all(active) else np.where(np.array(active)[col_block], step, x)
             w = v + t2[col_block] * w
-            active = active & ~stop
+            active = [a and not b for a, b in zip(active, stop)]
     return x
 
 
@@ -130,51 +135,74 @@ class _BlockScalars:
 
     def step(self, alfa_old, alfa, beta, rho, wsq, atol: float, btol: float, ctol: float):
         """One iteration's scalars given the new ``alfa``, ``beta`` (and the last ``alfa_old``), ``rho``
-        (``hypot(rhobar, beta)``) and the block sums of ``w * w``: ``(t1, t2, stop)`` arrays."""
+        (``hypot(rhobar, beta)``) and the block sums of ``w * w``: ``(t1, t2)`` arrays and ``stop``, a
+        list of bools.  ``a / b`` where ``b != 0`` and :func:`_div` otherwise: the same quotient
+        (hflex10: the call only where IEEE and Python differ; the state lists bound to locals)."""
         eps = _EPS
         nb = len(alfa)
         t1s, t2s, stops = [0.0] * nb, [0.0] * nb, [False] * nb
+        s_anorm, s_rhobar, s_phibar, s_ddnorm = self.anorm, self.rhobar, self.phibar, self.ddnorm
+        s_xxnorm, s_z, s_cs2, s_sn2, s_bnorm = self.xxnorm, self.z, self.cs2, self.sn2, self.bnorm
+        div, sqrt = _div, math.sqrt
         for k in range(nb):
             a, bt, r, al = alfa[k], beta[k], rho[k], alfa_old[k]
-            anorm = math.sqrt(self.anorm[k] * self.anorm[k] + al * al + bt * bt)
-            rb = self.rhobar[k]
+            an = s_anorm[k]
+            anorm = sqrt(an * an + al * al + bt * bt)
+            rb = s_rhobar[k]
             if r > 0:                                 # _sym_ortho
                 cs, sn = rb / r, bt / r
             else:
                 cs, sn = 1.0, bt / 1.0
             theta = sn * a
-            self.rhobar[k] = -cs * a
-            phi = cs * self.phibar[k]
-            phibar = sn * self.phibar[k]
-            self.phibar[k] = phibar
+            s_rhobar[k] = -cs * a
+            pb = s_phibar[k]
+            phi = cs * pb
+            phibar = sn * pb
+            s_phibar[k] = phibar
             tau = sn * phi
-            t1s[k] = _div(phi, r)
-            t2s[k] = _div(-theta, r)
-            ddnorm = self.ddnorm[k] + _div(wsq[k], r * r)
-            delta = self.sn2[k] * r
-            gambar = -self.cs2[k] * r
-            rhs = phi - delta * self.z[k]
-            zbar = _div(rhs, gambar)
-            xnorm = math.sqrt(self.xxnorm[k] + zbar * zbar)
-            gamma = math.sqrt(gambar * gambar + theta * theta)
-            self.cs2[k] = _div(gambar, gamma)
-            self.sn2[k] = _div(theta, gamma)
-            z = _div(rhs, gamma)
-            self.z[k] = z
-            self.xxnorm[k] = self.xxnorm[k] + z * z
-            acond = anorm * math.sqrt(ddnorm)
+            t1s[k] = phi / r if r != 0.0 else div(phi, r)
+            t2s[k] = -theta / r if r != 0.0 else div(-theta, r)
+            rr = r * r
+            ddnorm = s_ddnorm[k] + (wsq[k] / rr if rr != 0.0 else div(wsq[k], rr))
+            delta = s_sn2[k] * r
+            gambar = -s_cs2[k] * r
+            rhs = phi - delta * s_z[k]
+            zbar = rhs / gambar if gambar != 0.0 else div(rhs, gambar)
+            xnorm = sqrt(s_xxnorm[k] + zbar * zbar)
+            gamma = sqrt(gambar * gambar + theta * theta)
+            if gamma != 0.0:
+                s_cs2[k] = gambar / gamma
+                s_sn2[k] = theta / gamma
+                z = rhs / gamma
+            else:
+                s_cs2[k] = div(gambar, gamma)
+                s_sn2[k] = div(theta, gamma)
+                z = div(rhs, gamma)
+            s_z[k] = z
+            s_xxnorm[k] = s_xxnorm[k] + z * z
+            acond = anorm * sqrt(ddnorm)
             rnorm = abs(phibar)
             arnorm = a * abs(tau)
-            bnorm = self.bnorm[k]
-            test1 = _div(rnorm, bnorm)
-            test2 = _div(arnorm, anorm * rnorm + eps)
-            test3 = _div(1.0, acond + eps)
-            t1 = _div(test1, 1 + _div(anorm * xnorm, bnorm))
-            rtol = btol + _div(atol * anorm * xnorm, bnorm)
+            bnorm = s_bnorm[k]
+            axb = anorm * xnorm
+            if bnorm != 0.0:
+                test1 = rnorm / bnorm
+                q = axb / bnorm
+                rtol = btol + (atol * anorm * xnorm) / bnorm
+            else:
+                test1 = div(rnorm, bnorm)
+                q = div(axb, bnorm)
+                rtol = btol + div(atol * anorm * xnorm, bnorm)
+            den2 = anorm * rnorm + eps
+            test2 = arnorm / den2 if den2 != 0.0 else div(arnorm, den2)
+            den3 = acond + eps
+            test3 = 1.0 / den3 if den3 != 0.0 else div(1.0, den3)
+            den1 = 1 + q
+            t1 = test1 / den1 if den1 != 0.0 else div(test1, den1)
             stops[k] = ((1 + test3 <= 1) or (1 + test2 <= 1) or (1 + t1 <= 1) or (test3 <= ctol)
                         or (test2 <= atol) or (test1 <= rtol))
-            self.anorm[k], self.ddnorm[k] = anorm, ddnorm
-        return np.array(t1s), np.array(t2s), np.array(stops)
+            s_anorm[k], s_ddnorm[k] = anorm, ddnorm
+        return np.array(t1s), np.array(t2s), stops
 
 
 _EPS = float(np.finfo(np.float64).eps)

@@ -197,7 +197,7 @@ from .energies import Weights
 from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
-from .lm import normal_equations
+from .lm import _CachedNormalEquations, normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .minimum_norm import rank_revealing_qr
 from .problem import Problem, VariableLayout, position_partition
@@ -453,7 +453,7 @@ class _Stepper:
     sparse QR."""
 
     def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None,
-                 solver=None, x_scale: Optional[float] = None):
+                 solver=None, x_scale: Optional[float] = None, normals=None):
         self.n = J.shape[1]
         self.x_scale = x_scale
         self.opts = opts
@@ -475,7 +475,9 @@ class _Stepper:
             if self.qr is None:
                 self._svd()
         elif self.kind == "normal":
-            self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
+            # ``normals``: the stage's numeric.lm._CachedNormalEquations (the same A, G, g bit for bit,
+            # tests/test_lm_cache.py; the pattern's transposition and symbolic product done once)
+            self.A, self.G, self.g = (normal_equations if normals is None else normals)(r, J, dense_rows(J))
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
@@ -562,6 +564,16 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
 
+#: The "normal" steps' normal equations through numeric.lm's cached pattern analysis (one
+#: ``_CachedNormalEquations`` per Gauss-Newton stage; its analyses shared across stages of one pattern, e.g.
+#: the continuation's 19 correctors on 5/23l: 46 steps 9.3 -> 6.0 ms); False: ``normal_equations`` per step,
+#: as before (the same numbers: tests/test_hflex10.py).
+_CACHED_NORMALS = True
+
+#: gauss_newton does not ask ``done`` twice at its start vector (False: it does, as before; the same
+#: numbers either way, tests/test_hflex10.py).
+_JUDGED_ONCE = True
+
 #: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
 #: before (the same numbers either way: tests/test_check_first.py compares the two).
 _CHECK_FIRST = True
@@ -635,6 +647,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lins: List[float] = []
     last = None
     solver = None
+    normals = _CachedNormalEquations() if _CACHED_NORMALS else None      # one per stage, as the solver
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
     r, _ = prob.evaluate(x, jacobian=False)
@@ -643,6 +656,9 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
                           step=kind, history=(nr,), linear_history=())
         return x, rep
+    # done(x) at the start was just answered (False, where ||c|| is finite): the loop's first test of the
+    # same x is not asked again (``done`` is a pure test of x; hflex10)
+    judged = bool(np.isfinite(nr)) and _JUDGED_ONCE
     while True:
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
@@ -650,9 +666,10 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if not np.isfinite(nr):
             status = "no_descent"
             break
-        if done(x):
+        if not judged and done(x):
             status = "converged"
             break
+        judged = False
         if it >= opts.max_iterations:
             break
         w = opts.stall_window
@@ -660,7 +677,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             status = "stalled"
             break
         stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
-                           x_scale=float(np.abs(x).max(initial=0.0)))
+                           x_scale=float(np.abs(x).max(initial=0.0)), normals=normals)
         solver = getattr(stepper, "solve", solver)
         xn = _descent(prob, stepper, x, nr)
         it += 1

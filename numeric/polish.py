@@ -570,8 +570,8 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
 #: as before (the same numbers: tests/test_hflex10.py).
 _CACHED_NORMALS = True
 
-#: gauss_newton does not ask ``done`` twice at its start vector (False: it does, as before; the same
-#: numbers either way, tests/test_hflex10.py).
+#: gauss_newton asks ``done`` once per vector and, after a step, before that vector's Jacobian (unused
+#: where the goal is met; False: the loop as before; the same numbers either way, tests/test_hflex10.py).
 _JUDGED_ONCE = True
 
 #: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
@@ -656,20 +656,29 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
                           step=kind, history=(nr,), linear_history=())
         return x, rep
-    # done(x) at the start was just answered (False, where ||c|| is finite): the loop's first test of the
-    # same x is not asked again (``done`` is a pure test of x; hflex10)
-    judged = bool(np.isfinite(nr)) and _JUDGED_ONCE
+    # hflex10 (``_JUDGED_ONCE``): ``done`` is a pure test of x, asked once per x -- the start's answer (False
+    # where ||c|| is finite) kept for the loop's first test; after a step, asked before the Jacobian, with
+    # ||c(x)|| as _descent measured it (``known``: the same residuals, the same bits as ``evaluate``'s), so
+    # that the Jacobian at a vector that meets the goal (unused) is not evaluated
+    verdict = False if (_JUDGED_ONCE and np.isfinite(nr)) else None
+    known = None
     while True:
+        if known is not None:
+            if done(x):
+                hist.append(known)
+                status = "converged"
+                break
+            verdict = False
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
         hist.append(nr)
         if not np.isfinite(nr):
             status = "no_descent"
             break
-        if not judged and done(x):
+        if verdict is None and done(x):
             status = "converged"
             break
-        judged = False
+        verdict, known = None, None
         if it >= opts.max_iterations:
             break
         w = opts.stall_window
@@ -693,6 +702,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
         x = xnew
+        known = n_new if _JUDGED_ONCE else None
         if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
             status = "stalled"

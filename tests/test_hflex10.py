@@ -110,6 +110,17 @@ def test_flex_row_523l_bit_for_bit(monkeypatch):
     old, new = _both(lambda: ft.run_row(kind, data), monkeypatch)
     assert new.success and new.exact and new.continuation.steps == 19
     assert _result_key(old) == _result_key(new)
+    assert _timeless(sorted(old.sequence.meta.items())) == _timeless(sorted(new.sequence.meta.items()))
+    # the free-base route's sequence is a copy of the continuation's record with its meta (not validated
+    # again): the same fields as the MeshSequence built before
+    from numeric.mesh import MeshSequence
+    sq = new.sequence
+    again = MeshSequence(sq.positions, sq.faces, sq.grid_shape, velocities=sq.velocities,
+                         accelerations=sq.accelerations, meta=dict(sq.meta))
+    for name in ("positions", "faces", "velocities", "accelerations"):
+        a, b = getattr(again, name), getattr(sq, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b) and not b.flags.writeable
+    assert again.grid_shape == sq.grid_shape and sq.meta["input_position"] is None
 
 
 def test_table1_row_523l_bit_for_bit(monkeypatch):

@@ -10,6 +10,7 @@ result (``pipeline is None``): nothing is certified, and the CLI writes nothing.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
@@ -219,7 +220,7 @@ def _free_base_then_continuation(mesh, handle, n: int, rng: float, retry: bool, 
     exactly; ``meta["free_base_start"]`` is the small solve's summary, ``meta["stages"]`` its LM
     stages, and the iterations and time of both solves are counted."""
     from numeric.flexion import handle_flexion
-    from numeric.mesh import MeshSequence, QuadMesh
+    from numeric.mesh import QuadMesh
     from numeric.sequence.result import input_distance
     small_kw = dict(kw, tol=min(float(kw.get("tol", FLEX_SOLVER_TOL)), FLEX_SOLVER_TOL))
     from numeric.admissible import ADMISSIBLE_FRACTION, non_degenerate
@@ -246,10 +247,10 @@ def _free_base_then_continuation(mesh, handle, n: int, rng: float, retry: bool, 
                 base_change=float(np.linalg.norm(P[res.reference] - V, axis=1).max()
                                   / np.linalg.norm(V.max(0) - V.min(0))),
                 input_position=res.reference if same else None, **input_distance(P, V, mesh.F))
-    seq = res.sequence
-    seq = MeshSequence(seq.positions, seq.faces, seq.grid_shape, velocities=seq.velocities,
-                       accelerations=seq.accelerations,
-                       meta=dict(seq.meta, input_position=meta["input_position"]))
+    # the same (read-only, validated) arrays with this meta: a copy of the record, not a new validation
+    # of its 20 positions (numeric.mesh.MeshSequence.__post_init__, ~2 ms on flex 5/23l)
+    seq = copy.copy(res.sequence)
+    object.__setattr__(seq, "meta", dict(seq.meta, input_position=meta["input_position"]))
     text = (f"every mesh free on {k} positions (exact), then the continuation of "
             f"that moved M_0 to {n} positions" + (f"; {note}" if note else ""))
     return replace(res, sequence=seq, meta=meta, time=res.time + small.time), text

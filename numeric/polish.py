@@ -191,6 +191,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from .energies import Weights
@@ -477,7 +478,8 @@ class _Stepper:
         elif self.kind == "normal":
             # ``normals``: the stage's numeric.lm._CachedNormalEquations (the same A, G, g bit for bit,
             # tests/test_lm_cache.py; the pattern's transposition and symbolic product done once)
-            self.A, self.G, self.g = (normal_equations if normals is None else normals)(r, J, dense_rows(J))
+            dense = dense_rows(J) if normals is None else normals.dense_rows(J)
+            self.A, self.G, self.g = (normal_equations if normals is None else normals)(r, J, dense)
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
@@ -545,6 +547,24 @@ class _Stepper:
             return None
         h = sparseqr.solve(self.J.tocoo(), -self.r, tolerance=rt * np.sqrt(self.dmax))
         return None if h is None else np.asarray(h, dtype=np.float64).ravel()
+
+
+class _StageNormals(_CachedNormalEquations):
+    """The normal equations of one Gauss-Newton stage: numeric.lm's cached analysis, and the dense rows
+    (numeric.sparse.linsolve.dense_rows: a function of the row counts ``J.indptr`` only) kept while the
+    stage's Jacobians share their ``indptr`` array (a Problem's Jacobians do: the same pattern)."""
+
+    def __init__(self):
+        super().__init__()
+        self._rows_of = None
+
+    def dense_rows(self, J) -> np.ndarray:
+        if not sp.isspmatrix_csr(J):
+            return dense_rows(J)
+        ip = J.indptr
+        if self._rows_of is None or self._rows_of[0] is not ip or self._rows_of[1] != J.shape:
+            self._rows_of = (ip, J.shape, dense_rows(J))
+        return self._rows_of[2]
 
 
 def _direct_spd_solver(structure):
@@ -647,7 +667,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lins: List[float] = []
     last = None
     solver = None
-    normals = _CachedNormalEquations() if _CACHED_NORMALS else None      # one per stage, as the solver
+    normals = _StageNormals() if _CACHED_NORMALS else None      # one per stage, as the solver
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
     r, _ = prob.evaluate(x, jacobian=False)

@@ -235,3 +235,19 @@ def test_within_reach_none_means_one_side_none():
         res = SimpleNamespace(meta={"distances": np.array(sorted(got))})
         if _within_reach(res, d0, 6, 0.05, 0.05) is None:
             assert _one_side(res, d0, 6, 0.05, 0.05) is None
+
+
+def test_stage_dense_rows_follow_the_pattern():
+    """numeric.polish._StageNormals.dense_rows = numeric.sparse.linsolve.dense_rows: kept while the
+    Jacobians share their indptr (a Problem's), recomputed for another pattern, a CSC matrix passed on."""
+    import scipy.sparse as sp
+    from numeric.sparse.linsolve import dense_rows
+    rng = np.random.default_rng(2)
+    A = sp.random(60, 80, density=0.1, format="csr", random_state=3)
+    A = sp.vstack([A, sp.csr_matrix(rng.standard_normal((2, 80)))], format="csr")     # two dense rows
+    st = npo._StageNormals()
+    B = sp.csr_matrix((A.data * 2.0, A.indices, A.indptr), shape=A.shape, copy=False)  # the same indptr
+    C = sp.random(62, 80, density=0.05, format="csr", random_state=4)                    # another pattern
+    for M in (A, B, C, A.tocsc(), A):
+        assert np.array_equal(st.dense_rows(M), dense_rows(M))
+    assert st.dense_rows(B) is st.dense_rows(A) and dense_rows(A).size == 2

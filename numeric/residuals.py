@@ -144,7 +144,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     arithmetic (measured: 12,844 calls, 1.35 s of a 17a flexion's 8 s CPU)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    # equal shapes (every call of _det_and_grad): the shape itself, without broadcast_shapes' Python
+    # (hflex10: ~1,600 calls on flex 5/23l)
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
     np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
     np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
     np.subtract(a0 * b1, a1 * b0, out=out[..., 2])

@@ -251,3 +251,13 @@ def test_stage_dense_rows_follow_the_pattern():
     for M in (A, B, C, A.tocsc(), A):
         assert np.array_equal(st.dense_rows(M), dense_rows(M))
     assert st.dense_rows(B) is st.dense_rows(A) and dense_rows(A).size == 2
+
+
+def test_cross_equal_and_broadcast_shapes():
+    """numeric.residuals._cross: np.cross's values bit for bit, shapes equal (no broadcast_shapes) and not."""
+    from numeric.residuals import _cross
+    rng = np.random.default_rng(4)
+    for sa, sb in (((1, 25, 3), (1, 25, 3)), ((5, 7, 3), (7, 3)), ((3,), (4, 3)), ((2, 1, 3), (1, 6, 3))):
+        a, b = rng.standard_normal(sa), rng.standard_normal(sb)
+        got = _cross(a, b)
+        assert got.shape == np.broadcast_shapes(sa, sb) and np.array_equal(got, np.cross(a, b))

@@ -16,14 +16,11 @@ the same stage reports (every field but ``time``), the same records; on Table 1'
 skew grid with every mesh free, a perturbed held sequence whose polish runs Gauss-Newton)."""
 from __future__ import annotations
 
-import hashlib
 import re
 import sys
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import numeric.continuation as nco
 import numeric.polish as npo
@@ -33,20 +30,11 @@ from numeric.polish import PolishOptions, polish_sequence
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-
-def _sha(*arrays) -> str:
-    h = hashlib.sha256()
-    for a in arrays:
-        h.update(b"none" if a is None else np.ascontiguousarray(a, dtype=np.float64).tobytes())
-    return h.hexdigest()
+from test_check_first import _reports, _sha  # noqa: E402  (sha256 of arrays; stage reports but time)
 
 
 def _timeless(x) -> str:
     return re.sub(r"\d+\.\d+ s\b", "T s", repr(x))
-
-
-def _reports(stages) -> list:
-    return [tuple((f.name, repr(getattr(r, f.name))) for f in fields(r) if f.name != "time") for r in stages]
 
 
 def _cont_key(c):

@@ -670,17 +670,25 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     normals = _StageNormals() if _CACHED_NORMALS else None      # one per stage, as the solver
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
-    r, _ = prob.evaluate(x, jacobian=False)
-    nr = float(np.linalg.norm(r))
-    if np.isfinite(nr) and done(x):
+    # hflex10 (``_JUDGED_ONCE``): ``done`` is a pure test of x, asked once per x -- at the start before the
+    # residuals, which only a start that meets it needs (its report; a non-finite ||c|| goes on to the loop,
+    # which stops at once, as before), its answer kept for the loop's first test; after a step, asked before
+    # the Jacobian, with ||c(x)|| as _descent measured it (``known``: the same residuals, the same bits as
+    # ``evaluate``'s), so that the Jacobian at a vector that meets the goal (unused) is not evaluated
+    verdict = None
+    if _JUDGED_ONCE:
+        verdict = bool(done(x))
+        nr = float(np.linalg.norm(prob.evaluate(x, jacobian=False)[0])) if verdict else float("nan")
+        met = verdict and np.isfinite(nr)
+        verdict = None if verdict else False
+    else:
+        r, _ = prob.evaluate(x, jacobian=False)
+        nr = float(np.linalg.norm(r))
+        met = bool(np.isfinite(nr) and done(x))
+    if met:
         rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
                           step=kind, history=(nr,), linear_history=())
         return x, rep
-    # hflex10 (``_JUDGED_ONCE``): ``done`` is a pure test of x, asked once per x -- the start's answer (False
-    # where ||c|| is finite) kept for the loop's first test; after a step, asked before the Jacobian, with
-    # ||c(x)|| as _descent measured it (``known``: the same residuals, the same bits as ``evaluate``'s), so
-    # that the Jacobian at a vector that meets the goal (unused) is not evaluated
-    verdict = False if (_JUDGED_ONCE and np.isfinite(nr)) else None
     known = None
     while True:
         if known is not None:

@@ -590,8 +590,9 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
 #: as before (the same numbers: tests/test_hflex10.py).
 _CACHED_NORMALS = True
 
-#: gauss_newton asks ``done`` once per vector and, after a step, before that vector's Jacobian (unused
-#: where the goal is met; False: the loop as before; the same numbers either way, tests/test_hflex10.py).
+#: gauss_newton asks ``done`` once per vector: at the start before the residuals, after a step before that
+#: vector's Jacobian (either unused where the goal is met but for the report's ||c||); False: as before; the
+#: same numbers either way (tests/test_hflex10.py).
 _JUDGED_ONCE = True
 
 #: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as

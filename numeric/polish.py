@@ -198,13 +198,14 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from .energies import Weights
 from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
-from .lm import normal_equations
+from .lm import _CachedNormalEquations, normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .minimum_norm import rank_revealing_qr
 from .problem import Problem, VariableLayout, position_partition
@@ -461,7 +462,7 @@ class _Stepper:
     sparse QR."""
 
     def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None,
-                 solver=None, x_scale: Optional[float] = None):
+                 solver=None, x_scale: Optional[float] = None, normals=None):
         self.n = J.shape[1]
         self.x_scale = x_scale
         self.opts = opts
@@ -483,7 +484,10 @@ class _Stepper:
             if self.qr is None:
                 self._svd()
         elif self.kind == "normal":
-            self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
+            # ``normals``: the stage's numeric.lm._CachedNormalEquations (the same A, G, g bit for bit,
+            # tests/test_lm_cache.py; the pattern's transposition and symbolic product done once)
+            dense = dense_rows(J) if normals is None else normals.dense_rows(J)
+            self.A, self.G, self.g = (normal_equations if normals is None else normals)(r, J, dense)
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
@@ -553,6 +557,24 @@ class _Stepper:
         return None if h is None else np.asarray(h, dtype=np.float64).ravel()
 
 
+class _StageNormals(_CachedNormalEquations):
+    """The normal equations of one Gauss-Newton stage: numeric.lm's cached analysis, and the dense rows
+    (numeric.sparse.linsolve.dense_rows: a function of the row counts ``J.indptr`` only) kept while the
+    stage's Jacobians share their ``indptr`` array (a Problem's Jacobians do: the same pattern)."""
+
+    def __init__(self):
+        super().__init__()
+        self._rows_of = None
+
+    def dense_rows(self, J) -> np.ndarray:
+        if not sp.isspmatrix_csr(J):
+            return dense_rows(J)
+        ip = J.indptr
+        if self._rows_of is None or self._rows_of[0] is not ip or self._rows_of[1] != J.shape:
+            self._rows_of = (ip, J.shape, dense_rows(J))
+        return self._rows_of[2]
+
+
 def _direct_spd_solver(structure):
     """A direct (Cholesky) solver of numeric.sparse for the normal equations:
     "auto"'s choice without its inexact "pcg" (a CG step stopped at a
@@ -569,6 +591,17 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
         return opts.step
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
+
+#: The "normal" steps' normal equations through numeric.lm's cached pattern analysis (one
+#: ``_CachedNormalEquations`` per Gauss-Newton stage; its analyses shared across stages of one pattern, e.g.
+#: the continuation's 19 correctors on 5/23l: 46 steps 9.3 -> 6.0 ms); False: ``normal_equations`` per step,
+#: as before (the same numbers: tests/test_hflex10.py).
+_CACHED_NORMALS = True
+
+#: gauss_newton asks ``done`` once per vector: at the start before the residuals, after a step before that
+#: vector's Jacobian (either unused where the goal is met but for the report's ||c||); False: as before; the
+#: same numbers either way (tests/test_hflex10.py).
+_JUDGED_ONCE = True
 
 #: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
 #: before (the same numbers either way: tests/test_check_first.py compares the two).
@@ -648,24 +681,46 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     last = None
     solver = None
     start = 1.0             # the truncation factor the next step's trials start at (_resume_factor)
+    normals = _StageNormals() if _CACHED_NORMALS else None      # one per stage, as the solver
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
-    r, _ = prob.evaluate(x, jacobian=False)
-    nr = float(np.linalg.norm(r))
-    if np.isfinite(nr) and done(x):
+    # hflex10 (``_JUDGED_ONCE``): ``done`` is a pure test of x, asked once per x -- at the start before the
+    # residuals, which only a start that meets it needs (its report; a non-finite ||c|| goes on to the loop,
+    # which stops at once, as before), its answer kept for the loop's first test; after a step, asked before
+    # the Jacobian, with ||c(x)|| as _descent measured it (``known``: the same residuals, the same bits as
+    # ``evaluate``'s), so that the Jacobian at a vector that meets the goal (unused) is not evaluated
+    verdict = None
+    if _JUDGED_ONCE:
+        verdict = bool(done(x))
+        nr = float(np.linalg.norm(prob.evaluate(x, jacobian=False)[0])) if verdict else float("nan")
+        met = verdict and np.isfinite(nr)
+        verdict = None if verdict else False
+    else:
+        r, _ = prob.evaluate(x, jacobian=False)
+        nr = float(np.linalg.norm(r))
+        met = bool(np.isfinite(nr) and done(x))
+    if met:
         rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
                           step=kind, history=(nr,), linear_history=())
         return x, rep
+    known = None
     while True:
+        if known is not None:
+            if done(x):
+                hist.append(known)
+                status = "converged"
+                break
+            verdict = False
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
         hist.append(nr)
         if not np.isfinite(nr):
             status = "no_descent"
             break
-        if done(x):
+        if verdict is None and done(x):
             status = "converged"
             break
+        verdict, known = None, None
         if it >= opts.max_iterations:
             break
         w = opts.stall_window
@@ -673,7 +728,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             status = "stalled"
             break
         stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
-                           x_scale=float(np.abs(x).max(initial=0.0)))
+                           x_scale=float(np.abs(x).max(initial=0.0)), normals=normals)
         solver = getattr(stepper, "solve", solver)
         seen: List[Tuple[float, float]] = []
         xn = _descent(prob, stepper, x, nr, start, seen)
@@ -692,6 +747,7 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         start = (_resume_factor(seen, nr, lin, stepper.kind, hist + [n_new], opts)
                  if resume and start == _CUT_FACTORS[0] else _CUT_FACTORS[0])
         x = xnew
+        known = n_new if _JUDGED_ONCE else None
         if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
             status = "stalled"

@@ -10,6 +10,7 @@ result (``pipeline is None``): nothing is certified, and the CLI writes nothing.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
@@ -155,6 +156,7 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
     d0 = float(np.linalg.norm(mesh.V[i] - mesh.V[j]))
     lo = hi = rng
     first = res.reason
+    nxt = ()
     for _ in range(REACH_RETRIES):
         nxt = _within_reach(res, d0, n, lo, hi)
         if nxt is None:
@@ -164,7 +166,8 @@ def handle_within_reach(mesh, handle, n: int, rng: float, *, retry: bool = True,
         if res.success:
             return res, (f"the handle range +-{rng:.0%} is beyond the flexion's reach ({first}); "
                          f"taken -{lo:.3%} .. +{hi:.3%} instead")
-    one_sided = _one_side(res, d0, n, lo, hi)
+    # _one_side starts with the _within_reach that just said None (the same res, lo, hi): None again
+    one_sided = None if nxt is None else _one_side(res, d0, n, lo, hi)
     if one_sided is not None:           # the retries ran out before the short side was dropped
         dd, lo, hi = one_sided
         res = handle_flexion(mesh, handle=(i, j), distances=dd, **base, **kw)
@@ -217,7 +220,7 @@ def _free_base_then_continuation(mesh, handle, n: int, rng: float, retry: bool, 
     exactly; ``meta["free_base_start"]`` is the small solve's summary, ``meta["stages"]`` its LM
     stages, and the iterations and time of both solves are counted."""
     from numeric.flexion import handle_flexion
-    from numeric.mesh import MeshSequence, QuadMesh
+    from numeric.mesh import QuadMesh
     from numeric.sequence.result import input_distance
     small_kw = dict(kw, tol=min(float(kw.get("tol", FLEX_SOLVER_TOL)), FLEX_SOLVER_TOL))
     from numeric.admissible import ADMISSIBLE_FRACTION, non_degenerate
@@ -244,10 +247,10 @@ def _free_base_then_continuation(mesh, handle, n: int, rng: float, retry: bool, 
                 base_change=float(np.linalg.norm(P[res.reference] - V, axis=1).max()
                                   / np.linalg.norm(V.max(0) - V.min(0))),
                 input_position=res.reference if same else None, **input_distance(P, V, mesh.F))
-    seq = res.sequence
-    seq = MeshSequence(seq.positions, seq.faces, seq.grid_shape, velocities=seq.velocities,
-                       accelerations=seq.accelerations,
-                       meta=dict(seq.meta, input_position=meta["input_position"]))
+    # the same (read-only, validated) arrays with this meta: a copy of the record, not a new validation
+    # of its 20 positions (numeric.mesh.MeshSequence.__post_init__, ~2 ms on flex 5/23l)
+    seq = copy.copy(res.sequence)
+    object.__setattr__(seq, "meta", dict(seq.meta, input_position=meta["input_position"]))
     text = (f"every mesh free on {k} positions (exact), then the continuation of "
             f"that moved M_0 to {n} positions" + (f"; {note}" if note else ""))
     return replace(res, sequence=seq, meta=meta, time=res.time + small.time), text

@@ -59,7 +59,14 @@ Stalls: every stage stops early at a local minimum of ``||c||``
 (:func:`_at_local_minimum`: ``minimum_window`` steps whose linearisation
 removes less than 10 % of ``c``, with a non-zero extrapolated limit), and a
 stage that did not converge says why in its :class:`StageReport`
-(:func:`diagnose_stall`: gradient ratio, linear ratio, rate, class).
+(:func:`diagnose_stall`: gradient ratio, linear ratio, rate, class).  In
+that regime (the last step's linearisation removed less than 10 % of ``c``
+at a coarse truncation, ``||c||`` extrapolating to a plateau) the
+shape-free positions stage skips, every other step, the finer trials that
+raised ``||c||`` by ``POLISH_RESUME_MARGIN`` at the step before
+(:func:`_resume_factor`; the whole schedule where nothing from there
+reduces ``||c||``): row 20b 18 -> 14 factorisations, the same bits
+(measured, not proved: notes/pos10.md).
 
 Constraints (paper's equations; all unweighted, in units of the mean edge
 length of M_0):
@@ -191,13 +198,14 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from .energies import Weights
 from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
 from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
-from .lm import normal_equations
+from .lm import _CachedNormalEquations, normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
 from .minimum_norm import rank_revealing_qr
 from .problem import Problem, VariableLayout, position_partition
@@ -214,6 +222,7 @@ from .tolerances import (POLISH_UNREACHABLE_SAFETY, POLISH_VALUES_SVD_SPREAD, PO
                          POLISH_SPARSE_RTOL_MIN, POLISH_AUTO_DENSE_LIMIT, POLISH_LSMR_TOL,
                          POLISH_LSMR_MAX_ITERATIONS, STALL_LINEAR_MINIMUM, POLISH_FREE_SHAPE_STEP,
                          POLISH_MINIMUM_WINDOW, POLISH_MINIMUM_LINEAR, POLISH_MINIMUM_LIMIT,
+                         POLISH_RESUME_MARGIN,
                          POLISH_FLEXION_COUNT_LIMIT)
 
 __all__ = ["PolishOptions", "PolishResult", "PolishStamp", "array_digest", "stamp_sequence", "StageReport", "CorrectionReport", "polish_sequence",
@@ -453,7 +462,7 @@ class _Stepper:
     sparse QR."""
 
     def __init__(self, J, r, opts: PolishOptions, structure=None, kind: str = "normal", warm=None,
-                 solver=None, x_scale: Optional[float] = None):
+                 solver=None, x_scale: Optional[float] = None, normals=None):
         self.n = J.shape[1]
         self.x_scale = x_scale
         self.opts = opts
@@ -475,7 +484,10 @@ class _Stepper:
             if self.qr is None:
                 self._svd()
         elif self.kind == "normal":
-            self.A, self.G, self.g = normal_equations(r, J, dense_rows(J))
+            # ``normals``: the stage's numeric.lm._CachedNormalEquations (the same A, G, g bit for bit,
+            # tests/test_lm_cache.py; the pattern's transposition and symbolic product done once)
+            dense = dense_rows(J) if normals is None else normals.dense_rows(J)
+            self.A, self.G, self.g = (normal_equations if normals is None else normals)(r, J, dense)
             d = self.A.diagonal()
             if self.G is not None:
                 d = d + np.asarray(self.G.multiply(self.G).sum(axis=1)).ravel()
@@ -545,6 +557,24 @@ class _Stepper:
         return None if h is None else np.asarray(h, dtype=np.float64).ravel()
 
 
+class _StageNormals(_CachedNormalEquations):
+    """The normal equations of one Gauss-Newton stage: numeric.lm's cached analysis, and the dense rows
+    (numeric.sparse.linsolve.dense_rows: a function of the row counts ``J.indptr`` only) kept while the
+    stage's Jacobians share their ``indptr`` array (a Problem's Jacobians do: the same pattern)."""
+
+    def __init__(self):
+        super().__init__()
+        self._rows_of = None
+
+    def dense_rows(self, J) -> np.ndarray:
+        if not sp.isspmatrix_csr(J):
+            return dense_rows(J)
+        ip = J.indptr
+        if self._rows_of is None or self._rows_of[0] is not ip or self._rows_of[1] != J.shape:
+            self._rows_of = (ip, J.shape, dense_rows(J))
+        return self._rows_of[2]
+
+
 def _direct_spd_solver(structure):
     """A direct (Cholesky) solver of numeric.sparse for the normal equations:
     "auto"'s choice without its inexact "pcg" (a CG step stopped at a
@@ -561,6 +591,17 @@ def _step_kind(opts: PolishOptions, n: int) -> str:
         return opts.step
     return "svd" if n <= min(opts.dense_limit, POLISH_AUTO_DENSE_LIMIT) else "normal"
 
+
+#: The "normal" steps' normal equations through numeric.lm's cached pattern analysis (one
+#: ``_CachedNormalEquations`` per Gauss-Newton stage; its analyses shared across stages of one pattern, e.g.
+#: the continuation's 19 correctors on 5/23l: 46 steps 9.3 -> 6.0 ms); False: ``normal_equations`` per step,
+#: as before (the same numbers: tests/test_hflex10.py).
+_CACHED_NORMALS = True
+
+#: gauss_newton asks ``done`` once per vector: at the start before the residuals, after a step before that
+#: vector's Jacobian (either unused where the goal is met but for the report's ||c||); False: as before; the
+#: same numbers either way (tests/test_hflex10.py).
+_JUDGED_ONCE = True
 
 #: Judge a stage's start without building its Problem (:class:`_Unbuilt`); False: build it first, as
 #: before (the same numbers either way: tests/test_check_first.py compares the two).
@@ -617,12 +658,16 @@ def _start_reads(lay: VariableLayout, blocks):
 
 
 def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: PolishOptions,
-                 name: str, x0: Optional[np.ndarray] = None) -> Tuple[np.ndarray, StageReport]:
+                 name: str, x0: Optional[np.ndarray] = None,
+                 resume: bool = False) -> Tuple[np.ndarray, StageReport]:
     """Minimum-norm Gauss-Newton on ``prob``'s residuals (unweighted blocks)
     until ``done(x)``; returns ``(x, StageReport)``.  A step that does not
     reduce ``||c||`` is retried at a coarser truncation (``_CUT_FACTORS``)
     and then halved.  Never claims more than it reached: the report says why
-    it stopped (:func:`diagnose_stall`)."""
+    it stopped (:func:`diagnose_stall`).  ``resume`` (the shape-free positions
+    stage): in the local-minimum regime a step after one that ran its whole
+    schedule skips the finer trials that failed there by a margin
+    (:func:`_resume_factor`)."""
     t0 = time.perf_counter()
     x = (prob.x0 if x0 is None else np.asarray(x0, dtype=np.float64)).copy()
     hist: List[float] = []
@@ -635,24 +680,47 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
     lins: List[float] = []
     last = None
     solver = None
+    start = 1.0             # the truncation factor the next step's trials start at (_resume_factor)
+    normals = _StageNormals() if _CACHED_NORMALS else None      # one per stage, as the solver
     # an input that meets its goals already (an exact flexion, the positions of a densified sequence
     # that were solved before) stops at once, without the Jacobian it would never use
-    r, _ = prob.evaluate(x, jacobian=False)
-    nr = float(np.linalg.norm(r))
-    if np.isfinite(nr) and done(x):
+    # hflex10 (``_JUDGED_ONCE``): ``done`` is a pure test of x, asked once per x -- at the start before the
+    # residuals, which only a start that meets it needs (its report; a non-finite ||c|| goes on to the loop,
+    # which stops at once, as before), its answer kept for the loop's first test; after a step, asked before
+    # the Jacobian, with ||c(x)|| as _descent measured it (``known``: the same residuals, the same bits as
+    # ``evaluate``'s), so that the Jacobian at a vector that meets the goal (unused) is not evaluated
+    verdict = None
+    if _JUDGED_ONCE:
+        verdict = bool(done(x))
+        nr = float(np.linalg.norm(prob.evaluate(x, jacobian=False)[0])) if verdict else float("nan")
+        met = verdict and np.isfinite(nr)
+        verdict = None if verdict else False
+    else:
+        r, _ = prob.evaluate(x, jacobian=False)
+        nr = float(np.linalg.norm(r))
+        met = bool(np.isfinite(nr) and done(x))
+    if met:
         rep = StageReport(name, 0, nr, nr, "converged", None, prob.n_free, time.perf_counter() - t0,
                           step=kind, history=(nr,), linear_history=())
         return x, rep
+    known = None
     while True:
+        if known is not None:
+            if done(x):
+                hist.append(known)
+                status = "converged"
+                break
+            verdict = False
         r, J = prob.evaluate(x, jacobian=True)
         nr = float(np.linalg.norm(r))
         hist.append(nr)
         if not np.isfinite(nr):
             status = "no_descent"
             break
-        if done(x):
+        if verdict is None and done(x):
             status = "converged"
             break
+        verdict, known = None, None
         if it >= opts.max_iterations:
             break
         w = opts.stall_window
@@ -660,9 +728,10 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
             status = "stalled"
             break
         stepper = _Stepper(J, r, opts, structure, kind, warm=last, solver=solver,
-                           x_scale=float(np.abs(x).max(initial=0.0)))
+                           x_scale=float(np.abs(x).max(initial=0.0)), normals=normals)
         solver = getattr(stepper, "solve", solver)
-        xn = _descent(prob, stepper, x, nr)
+        seen: List[Tuple[float, float]] = []
+        xn = _descent(prob, stepper, x, nr, start, seen)
         it += 1
         if xn is None:
             status = "no_descent"
@@ -675,7 +744,10 @@ def gauss_newton(prob: Problem, done: Callable[[np.ndarray], bool], opts: Polish
         if nr > 0:
             lin = float(np.linalg.norm(r + J @ last)) / nr
         lins.append(lin)
+        start = (_resume_factor(seen, nr, lin, stepper.kind, hist + [n_new], opts)
+                 if resume and start == _CUT_FACTORS[0] else _CUT_FACTORS[0])
         x = xnew
+        known = n_new if _JUDGED_ONCE else None
         if (_at_local_minimum(hist + [n_new], lins, opts)
                 and not done(x)):
             status = "stalled"
@@ -781,21 +853,67 @@ def diagnose_stall(rep: StageReport, r, J, hist, lin: float, window: int) -> Sta
     return replace(rep, reason=why, gradient_ratio=grad, linear_ratio=lin, rate=rate, stall=kind)
 
 
-def _descent(prob, stepper, x, nr):
+def _resume_factor(seen, nr: float, lin: float, kind: str, hist, opts: PolishOptions) -> float:
+    """Where the next step's trials start (:func:`gauss_newton`'s ``resume``), given this step's
+    whole schedule ``seen`` (``(factor, ||c(x + h)||)`` of every full trial, the accepted one last)
+    from ``||c(x)|| = nr``: past the finer trials that raised ``||c||`` by at least
+    ``POLISH_RESUME_MARGIN``, up to the accepted factor, where the step is the sparse "normal" kind
+    (every trial one factorisation) and the stage shows the signature of :func:`_at_local_minimum`
+    as far as its history ``hist`` (``||c||`` of every iterate, the new one last) measures it: this
+    step's linearisation removed less than ``1 - POLISH_MINIMUM_LINEAR`` of ``c`` (``lin``) and the
+    geometric extrapolation of ``||c||`` over its last ``min(minimum_window, steps)`` (at least 2)
+    decrements stays above ``POLISH_MINIMUM_LIMIT`` of its value.  Else the finest (1.0, as without
+    it).  The caller asks only after a step that ran its whole schedule, so every skipped trial was
+    measured one step before and is measured again at the next.
+
+    Not a proof that a skipped trial would fail again: measured (notes/pos10.md) on every polish
+    of benchmarks/table1.py, flex_table1.py, interpolate_rate.py, the captured Table 1 polish inputs
+    and the tests' inputs, the path is the same bit for bit.  The guards are what keep out the
+    stalled-looking stage that escapes (tests/test_free_base_continuation.py's flat corner: 14
+    steps at 1e4 with linear ratios 0.93-0.95 while its 1e2 trial crept from 2.0 to 1.02, then 1e2,
+    1 and converged; resumed on the linear ratio alone, it ran into max_iterations).  Where nothing
+    from the resumed factor on reduces ``||c||``, :func:`_descent` runs the whole schedule."""
+    finest = _CUT_FACTORS[0]
+    if kind != "normal" or not seen or not seen[-1][1] < nr or not nr > 0:
+        return finest
+    if not (np.isfinite(lin) and lin >= POLISH_MINIMUM_LINEAR):
+        return finest
+    k = min(opts.minimum_window, len(hist) - 1)
+    if k < 2 or not _extrapolated_limit(hist, k) >= POLISH_MINIMUM_LIMIT * hist[-1]:
+        return finest
+    start = finest
+    for i, (_, nt) in enumerate(seen[:-1]):
+        if not nt >= POLISH_RESUME_MARGIN * nr:
+            break
+        start = seen[i + 1][0]
+    return start
+
+
+def _descent(prob, stepper, x, nr, start: float = 1.0, seen=None):
     """The first trial point that reduces ``||c||``: full minimum-norm steps at
     rising truncation, then halved steps at the finest, as ``(x, rank, ||c(x)||)``
     (the norm it evaluated, so that the caller does not evaluate it again); None
-    if none does."""
+    if none does.  ``start``: the trials begin at that truncation factor
+    (:func:`_resume_factor`); where none from there reduces ``||c||``, the whole
+    schedule from the finest runs as with ``start = 1``.  ``seen``: a list that
+    receives ``(factor, ||c(x + h)||)`` of every full trial (of the whole schedule
+    only: empty after a resumed step)."""
     first = None
     for factor in _CUT_FACTORS:
+        if factor < start:
+            continue
         h = stepper.step(factor)
         if h is None:
             break
         if first is None:
             first = (h, stepper.rank)
         nt = float(np.linalg.norm(prob.residuals(x + h)))
+        if seen is not None and start == _CUT_FACTORS[0]:
+            seen.append((factor, nt))
         if nt < nr:
             return x + h, stepper.rank, nt
+    if start > _CUT_FACTORS[0]:
+        return _descent(prob, stepper, x, nr, _CUT_FACTORS[0], seen)
     if first is None:
         return None
     h, rank = first
@@ -1031,6 +1149,12 @@ def _patient(opts: PolishOptions) -> PolishOptions:
                    step=POLISH_FREE_SHAPE_STEP if opts.step == "auto" else opts.step)
 
 
+#: The shape-free positions stage skips, every other step, the finer trials that failed by a margin in
+#: the local-minimum regime (:func:`_resume_factor`); ``[False]``: the whole schedule every step (the
+#: code before, tests/test_resume_pos10.py compares the two).
+_RESUME = [True]
+
+
 def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None):
     """All positions (scaled units): one coupled problem when the shape is
     free (with the planarity of the faces ``planar``), else one small problem
@@ -1040,7 +1164,7 @@ def _polish_positions(Ps, F, reference, free_shape, handle_s, opts, planar=None)
         pl = planar if free_shape else None
         lay, _, prob = _position_problem(Ps, F, reference, True, handle_s, planar=pl)
         done = _positions_done(lay, prob, F, (N, nV), reference, handle_s, opts.emax_goal, pl)
-        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)")
+        x, rep = gauss_newton(prob, done, _patient(opts), "positions (shape free)", resume=_RESUME[0])
         return lay.values(prob.full(x), "X").reshape(N, nV, 3), [rep]
     out = Ps.copy()
     reps = []

@@ -47,6 +47,8 @@ def voss_sectors(al_row, al_col, x, y):
     derivatives (numeric.voss_refine's Jacobian)."""
     x, y = np.asarray(x), np.asarray(y)
     al_row, al_col = np.asarray(al_row), np.asarray(al_col)
+    if all(v.ndim == 1 and v.dtype == np.float64 for v in (al_row, al_col, x, y)):
+        return _voss_sectors_values(al_row, al_col, x, y)
     I, J = x.shape[-1], y.shape[-1]
     P = x[..., :, None] * y[..., None, :]
     shape = np.broadcast_shapes(al_row.shape[:-1], al_col.shape[:-1], P.shape[:-2]) + (I, J)
@@ -66,6 +68,42 @@ def voss_sectors(al_row, al_col, x, y):
     return np.stack([al, be, al, be], axis=-1)
 
 
+def _voss_sectors_values(al_row, al_col, x, y):
+    """:func:`voss_sectors` of one real net: the same arithmetic per cell (the face closure ``((2 pi - alpha) -
+    beta) - beta``, :func:`_isogonal_beta`'s expressions with its P-terms ``1 - P^2``, ``2 P``, ``1 + P^2`` made
+    for every cell at once: elementwise, the same bits), on anti-diagonal views (numeric.angle_mesh's skewed
+    storage: slices instead of gathers), ~half the numpy calls per anti-diagonal (the Voss fit's residual)."""
+    from ..angle_mesh import _skewed
+    I, J = x.shape[0], y.shape[0]
+    P = x[:, None] * y[None, :]
+    terms = (1 - P * P, 2 * P, 1 + P * P)
+    al = np.zeros((I, J))
+    be = np.zeros((I, J))
+    al[0, :] = al_row
+    al[1:, 0] = al_col[1:]
+    be[0, :] = _isogonal_beta(al[0, :], P[0, :])
+    be[:, 0] = _isogonal_beta(al[:, 0], P[:, 0])
+    if I > 1 and J > 1:
+        (As, Ag), (Bs, Bg) = _skewed((), I, J, ()), _skewed((), I, J, ())
+        Ag[...], Bg[...] = al, be
+        sk = []
+        for v in terms:
+            Ts, Tg = _skewed((), I, J, ())
+            Tg[...] = v
+            sk.append(Ts)
+        omp, twp, opp = sk
+        for t in range(2, I + J - 1):            # by anti-diagonals: cell (p, q) from (p-1, q-1), (p-1, q), (p, q-1)
+            lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+            if lo > hi:
+                continue
+            a = 2 * np.pi - As[t - 2, lo - 1:hi] - Bs[t - 1, lo - 1:hi] - Bs[t - 1, lo:hi + 1]
+            As[t, lo:hi + 1] = a
+            num, den = np.sin(a) * omp[t, lo:hi + 1], twp[t, lo:hi + 1] - np.cos(a) * opp[t, lo:hi + 1]
+            Bs[t, lo:hi + 1] = np.mod(np.arctan2(num, den), np.pi)
+        al, be = Ag, Bg
+    return np.stack([al, be, al, be], axis=-1)
+
+
 def _isogonal_beta_slopes(alpha, P):
     """The partial derivatives ``(d beta / d alpha, d beta / d P)`` of :func:`_isogonal_beta` (real): with
     ``num = sin(alpha) (1 - P^2)``, ``den = 2 P - cos(alpha) (1 + P^2)``, ``d atan2(num, den) = (den dnum -
@@ -76,30 +114,36 @@ def _isogonal_beta_slopes(alpha, P):
     return (den * ca * (1 - PP) - num * sa * (1 + PP)) / r, (-den * 2 * sa * P - num * (2 - 2 * ca * P)) / r
 
 
-def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy):
+def voss_sectors_tangents(al_row, al_col, x, y, d_al_row, d_al_col, dx, dy, sectors=None):
     """:func:`voss_sectors` (I, J, 4) of real data and its directional derivatives (K, I, J, 4) along K
     directions ``d_al_row`` (K, J), ``d_al_col`` (K, I) (column 0 unused: replaced by row 1's), ``dx`` (K,
     I), ``dy`` (K, J): forward mode, the face closure (each cell's d alpha minus the three earlier cells'
     d alpha, d beta, d beta) and the vertex relation's slopes (:func:`_isogonal_beta_slopes`) by the same
-    anti-diagonals (the Voss fit's Jacobian, numeric.voss_refine.positions_jacobian)."""
-    S = voss_sectors(al_row, al_col, x, y)
+    anti-diagonals (the Voss fit's Jacobian, numeric.voss_refine.positions_jacobian).  ``sectors``: the caller's
+    ``voss_sectors(al_row, al_col, x, y)`` of these very arrays, when it has it (not computed again)."""
+    S = voss_sectors(al_row, al_col, x, y) if sectors is None else sectors
     al = S[..., 0]
     I, J = al.shape
     P = x[:, None] * y[None, :]
     ga, gP = _isogonal_beta_slopes(al, P)
     dP = gP * (dx[:, :, None] * y[None, None, :] + x[None, :, None] * dy[:, None, :])      # beta's part by P
     K = dP.shape[0]
-    dal = np.zeros((K, I, J))
-    dbe = np.zeros((K, I, J))
+    from ..angle_mesh import _skewed             # anti-diagonal views: slices instead of gathers (the same bits)
+    (dal_s, dal), (dbe_s, dbe) = _skewed((K,), I, J, ()), _skewed((K,), I, J, ())
     dal[:, 0, :] = d_al_row
     dal[:, 1:, 0] = d_al_col[:, 1:]
     dbe[:, 0, :] = ga[0] * dal[:, 0, :] + dP[:, 0, :]
     dbe[:, 1:, 0] = ga[1:, 0] * dal[:, 1:, 0] + dP[:, 1:, 0]
-    for s in range(2, I + J - 1):      # by anti-diagonals, as voss_sectors
-        a = np.arange(max(1, s - J + 1), min(I - 1, s - 1) + 1)
-        b = s - a
-        dal[:, a, b] = -dal[:, a - 1, b - 1] - dbe[:, a - 1, b] - dbe[:, a, b - 1]
-        dbe[:, a, b] = ga[a, b] * dal[:, a, b] + dP[:, a, b]
+    if I > 1 and J > 1:
+        (ga_s, ga_g), (dP_s, dP_g) = _skewed((), I, J, ()), _skewed((K,), I, J, ())
+        ga_g[...], dP_g[...] = ga, dP
+        for t in range(2, I + J - 1):      # by anti-diagonals, as voss_sectors
+            lo, hi = max(1, t - J + 1), min(I - 1, t - 1)
+            if lo > hi:
+                continue
+            new = -dal_s[:, t - 2, lo - 1:hi] - dbe_s[:, t - 1, lo - 1:hi] - dbe_s[:, t - 1, lo:hi + 1]
+            dal_s[:, t, lo:hi + 1] = new
+            dbe_s[:, t, lo:hi + 1] = ga_s[t, lo:hi + 1] * new + dP_s[:, t, lo:hi + 1]
     return S, np.stack([dal, dbe, dal, dbe], axis=-1)
 
 

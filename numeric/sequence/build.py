@@ -22,7 +22,8 @@ from ..problem import Problem, VariableLayout, position_partition
 from ..residuals import CAnchor
 from ..tolerances import FLEX_GOAL
 
-__all__ = ["build_problem", "build_blocks", "face_normals", "sequence_goal", "admissible_test"]
+__all__ = ["build_problem", "build_blocks", "max_abs_constraints", "face_normals", "sequence_goal",
+           "admissible_test"]
 
 
 def build_problem(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_s, D1, D2,
@@ -72,6 +73,23 @@ def build_blocks(Ps, F, *, reference, fixed, order, fixed_face, weights, handle_
         blocks += e_flex(F, X, I1, I2, order, fixed_face, weights)
         groups += [I1] + ([I2] if order == 2 else [])
     return lay, blocks, groups
+
+
+def max_abs_constraints(lay, blocks, names=None) -> dict:
+    """``Problem(lay, blocks).max_abs_constraint(x0)`` without building the Problem (its column map
+    and Jacobian pattern): every block of non-zero weight evaluated at ``lay.initial()`` -- the vector
+    ``Problem.full(x0)`` holds, the same values -- in block order, the largest unweighted ``|c|`` by
+    block name: the same numbers (tests/test_hflex10.py).  ``names``: only the blocks of those names
+    (the others' entries left out, not evaluated)."""
+    z = lay.initial()
+    out = {}
+    for b in blocks:
+        if b.weight == 0.0 or (names is not None and b.name not in names):     # Problem's filter
+            continue
+        c = b.residuals(z)
+        m = float(np.abs(c).max()) if c.size else 0.0
+        out[b.name] = max(out.get(b.name, 0.0), m)
+    return out
 
 
 def sequence_goal(lay, prob, F, shape, reference: int, emax_goal: float, with_flex: bool,

@@ -145,8 +145,9 @@ class ClassCandidate:
     """One class tried: ``name``, ``distance`` / ``rms`` to CC^r(M_0) over its bbox diagonal (None when
     the fit does not exist), ``round_distances`` (each round's fit to its own subdivided mesh),
     ``evaluations``, ``cpu_seconds`` (time.process_time), ``note`` (why it was skipped), ``fit``, and
-    ``lower_bound`` for a class not fitted because a sound lower bound on its distance exceeds a nearer net's
-    (:func:`_deferred`; None otherwise)."""
+    ``lower_bound`` for a class deferred because a sound lower bound on its distance exceeds a nearer net's
+    (:func:`_deferred`; None otherwise): not fitted (``distance`` None), or fitted later when the nearer nets
+    failed to certify (:func:`_fitted_late`: ``distance`` set, the bound kept and ``note`` saying so)."""
 
     name: str
     distance: Optional[float]
@@ -293,8 +294,12 @@ _FITTERS = {"translational": _translational, "voss": _voss, "tnet": _tnet, "heli
 #: function(target (nV, 3), grid_shape) -> bound over the target's bbox diagonal, after any rigid motion).
 #: Measured (notes/fits9.md): the helical bound exceeds the Voss net's distance on Table 1's 18b, 18c and on
 #: the 7 other inputs of benchmarks/class_fits.py, never on 16b, 16d, 17b, 17c, 23r.  The T-net bounds measured
-#: there (planarity, notes/tfit8.md; homothety of the rows) were too weak to keep.
-_LOWER_BOUNDS = {"helical": ("numeric.helical_refine", "helical_distance_lower_bound")}
+#: there (planarity, notes/tfit8.md; homothety of the rows) were too weak to keep; on 17b a T-net nearer than the
+#: Voss net exists (notes/small10.md), so no T-net bound can get there.  The translational bound (notes/small10.md)
+#: exceeds the nearest net's distance on 18b, 18c, 23r and 5 of the 7 other inputs.  The classes with a bound are
+#: fitted after those without (:func:`_fit_and_certify`), so that a nearer net is known when their turn comes.
+_LOWER_BOUNDS = {"helical": ("numeric.helical_refine", "helical_distance_lower_bound"),
+                 "translational": ("numeric.translational_refine", "translational_distance_lower_bound")}
 
 
 def _deferred(name, target, earlier):
@@ -318,6 +323,15 @@ def _deferred(name, target, earlier):
     return ClassCandidate(name, None, None, (), 0, time.process_time() - c0,
                           f"not fitted: every {name} net is at least {bound:.1e} away ({module}.{function}), "
                           f"farther than the {nearest.name} net ({nearest.distance:.1e})", lower_bound=bound)
+
+
+def _fitted_late(deferral, cand) -> ClassCandidate:
+    """``cand``, the fit of a class :func:`_deferred` left out and fitted after all (the certification reached
+    its bound), with the deferral kept in its record: the bound and a note (its CPU the bound's and the fit's)."""
+    why = (f"fitted late: deferred by its lower bound {deferral.lower_bound:.1e}, fitted when the nearer "
+           "nets failed to certify")
+    return replace(cand, lower_bound=deferral.lower_bound, cpu_seconds=deferral.cpu_seconds + cand.cpu_seconds,
+                   note=f"{cand.note}; {why}" if cand.note else why)
 
 
 #: Fitters that start from an earlier candidate's fit (name -> ClassCandidate of the classes fitted before).
@@ -392,7 +406,7 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
     nearer than it all failed): it could not be chosen otherwise, so the chosen class, its distance, N and
     verdict are those of fitting every class (:func:`_deferred`)."""
     earlier, deferred = {}, {}
-    for c in classes:
+    for c in sorted(classes, key=lambda c: c in _LOWER_BOUNDS):      # those with a bound last (the order kept)
         got = _deferred(c, target, earlier)
         if got is not None:
             deferred[c] = got
@@ -412,8 +426,8 @@ def _fit_and_certify(seq, rounds, reference, target, classes, n, options, progre
         late = [c for c in classes if c in deferred and (not left or deferred[c].lower_bound <= left[0].distance)]
         if late:                                                # a bound reached: fit that class first
             for c in late:
-                del deferred[c]
-                earlier[c] = _candidate(c, seq, rounds, reference, target, progress, earlier)
+                earlier[c] = _fitted_late(deferred.pop(c), _candidate(c, seq, rounds, reference, target,
+                                                                      progress, earlier))
             continue
         if not left:
             break

@@ -302,7 +302,22 @@ def _is_special_file(path: Path) -> bool:
         st = path.stat()
     except OSError:
         return False
-    return not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode))
+    return not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)) or _is_descriptor_link(path)
+
+
+def _is_descriptor_link(path: Path) -> bool:
+    """Whether ``path`` is, or links through, an open descriptor's entry ``/proc/<pid>/fd/<n>``
+    (/dev/stdout, /dev/fd/1, /proc/self/fd/1): its target may be a regular file (``... --json /dev/stdout >
+    out.json``), but renaming onto the path would replace the link (/dev/stdout itself, as root), not
+    write the file the descriptor has open."""
+    p = os.path.abspath(path)
+    for _ in range(40):                                   # the kernel's own limit on a chain of links
+        if re.fullmatch(r"/proc/\d+/fd", os.path.realpath(os.path.dirname(p))):
+            return True
+        if not os.path.islink(p):
+            return False
+        p = os.path.join(os.path.dirname(p), os.readlink(p))
+    return False
 
 
 def _write_special(path: Path, writer) -> None:

@@ -26,6 +26,7 @@ import os
 import re
 import shutil
 import stat
+import sys
 import tempfile
 import zipfile
 from pathlib import Path
@@ -310,14 +311,20 @@ def _is_descriptor_link(path: Path) -> bool:
     (/dev/stdout, /dev/fd/1, /proc/self/fd/1): its target may be a regular file (``... --json /dev/stdout >
     out.json``), but renaming onto the path would replace the link (/dev/stdout itself, as root), not
     write the file the descriptor has open."""
+    return _descriptor_entry(path) is not None
+
+
+def _descriptor_entry(path: Path):
+    """``(pid, n)`` of the entry ``/proc/<pid>/fd/<n>`` that ``path`` is or links through, else None."""
     p = os.path.abspath(path)
     for _ in range(40):                                   # the kernel's own limit on a chain of links
-        if re.fullmatch(r"/proc/\d+/fd", os.path.realpath(os.path.dirname(p))):
-            return True
+        m = re.fullmatch(r"/proc/(\d+)/fd", os.path.realpath(os.path.dirname(p)))
+        if m and os.path.basename(p).isdigit():
+            return int(m.group(1)), int(os.path.basename(p))
         if not os.path.islink(p):
-            return False
+            return None
         p = os.path.join(os.path.dirname(p), os.readlink(p))
-    return False
+    return None
 
 
 def _write_special(path: Path, writer) -> None:
@@ -327,9 +334,19 @@ def _write_special(path: Path, writer) -> None:
     with tempfile.TemporaryDirectory(prefix=".qmm-special-") as d:
         tmp = os.path.join(d, path.name or "out")
         writer(tmp)
+        entry = _descriptor_entry(path)
         try:
-            with open(tmp, "rb") as src, open(path, "wb") as dst:
-                shutil.copyfileobj(src, dst)
+            if entry is not None and entry[0] == os.getpid():     # our own descriptor: write through it (its
+                with open(tmp, "rb") as src:                       # offset, after what was printed to it)
+                    data = src.read()
+                for stream in (sys.stdout, sys.stderr):
+                    stream.flush()
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(entry[1], view):]
+            else:
+                with open(tmp, "rb") as src, open(path, "wb") as dst:
+                    shutil.copyfileobj(src, dst)
         except OSError as exc:
             raise MeshError(f"{path}: cannot write ({exc.strerror or exc})") from None
 

@@ -212,8 +212,9 @@ def test_cli_json_into_a_full_device_is_a_one_line_error(tmp_path, miura_npz, ca
 
 def test_atomic_write_through_a_descriptor_link_to_a_regular_file(tmp_path):
     """``--json /dev/stdout > out.json``: the output is a link to ``/proc/self/fd/1`` whose target is a
-    regular file; the text goes into that file and the link stays (the old code renamed a file onto the
-    link: as root it replaced /dev/stdout itself).  A link of our own stands for /dev/stdout here."""
+    regular file; the text goes into that file after what was printed before it, and the link stays (the
+    old code renamed a file onto the link: as root it replaced /dev/stdout itself).  A link of our own
+    stands for /dev/stdout here."""
     import subprocess
     import sys
     if not os.path.isdir("/proc/self/fd"):
@@ -222,10 +223,10 @@ def test_atomic_write_through_a_descriptor_link_to_a_regular_file(tmp_path):
     link.symlink_to("/proc/self/fd/1")
     out = tmp_path / "out.json"
     code = f"from numeric.io import check_output_path, write_text; check_output_path({str(link)!r}); " \
-           f"write_text({str(link)!r}, '{{}}\\n')"
+           f"print('before'); write_text({str(link)!r}, '{{}}\\n'); print('after')"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[1]),
                                                         os.environ.get("PYTHONPATH", "")]))
     with open(out, "w") as fh:
         subprocess.run([sys.executable, "-c", code], stdout=fh, check=True, env=env, timeout=60)
-    assert out.read_text() == "{}\n"
+    assert out.read_text() == "before\n{}\nafter\n"          # through the descriptor: nothing overwritten
     assert link.is_symlink() and os.readlink(link) == "/proc/self/fd/1"

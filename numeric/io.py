@@ -38,7 +38,8 @@ from .errors import MeshError
 from .mesh import MeshSequence, QuadMesh, check_geometry, validate_faces
 
 __all__ = ["read_sequence", "read_obj", "read_ply", "write_npz", "write_obj", "write_obj_folder",
-           "read_npz", "write_text", "atomic_write", "check_output_path", "check_distinct_outputs"]
+           "read_npz", "write_text", "atomic_write", "check_output_path", "check_distinct_outputs",
+           "writes_own_stdout"]
 
 PathLike = Union[str, os.PathLike]
 
@@ -325,6 +326,17 @@ def _descriptor_entry(path: Path):
             return None
         p = os.path.join(os.path.dirname(p), os.readlink(p))
     return None
+
+
+def writes_own_stdout(path: PathLike) -> bool:
+    """Whether writing ``path`` writes this process's standard output (``/dev/stdout``, ``/dev/fd/1``,
+    ``/proc/self/fd/1``, a link to one of them): :func:`atomic_write` then writes through descriptor 1, so
+    a command line keeps its human-readable lines off it (qmm.cli)."""
+    try:
+        entry = _descriptor_entry(Path(path))
+    except (OSError, ValueError):
+        return False
+    return entry == (os.getpid(), 1)
 
 
 def _write_special(path: Path, writer) -> None:

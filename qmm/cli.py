@@ -11,6 +11,7 @@ files become one line ``qmm: error: ...`` on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 
@@ -54,6 +55,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _stdout_is_an_output(args) -> bool:
+    """Whether a path argument names this process's standard output (numeric.io.writes_own_stdout): the
+    file written there must not be mixed with the command's printed lines."""
+    from numeric.io import writes_own_stdout
+    for value in vars(args).values():
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            if isinstance(v, (str, os.PathLike)) and writes_own_stdout(v):
+                return True
+    return False
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -62,6 +74,9 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     bad = _bad_input_types()
     try:
+        if _stdout_is_an_output(args):     # e.g. --json /dev/stdout | jq: the JSON alone on stdout, the
+            with contextlib.redirect_stdout(sys.stderr):        # summary lines on stderr
+                return int(args.run(args) or EXIT_OK)
         return int(args.run(args) or EXIT_OK)
     except BrokenPipeError:          # output piped into e.g. `head`: not an error of the input
         try:

@@ -230,3 +230,26 @@ def test_atomic_write_through_a_descriptor_link_to_a_regular_file(tmp_path):
         subprocess.run([sys.executable, "-c", code], stdout=fh, check=True, env=env, timeout=60)
     assert out.read_text() == "before\n{}\nafter\n"          # through the descriptor: nothing overwritten
     assert link.is_symlink() and os.readlink(link) == "/proc/self/fd/1"
+
+
+def test_cli_json_to_stdout_keeps_the_summary_off_it(tmp_path, miura_npz):
+    """``qmm certify ... --json /dev/stdout | jq``: stdout holds the JSON alone (it parses), the summary
+    lines go to stderr; without an output on stdout the summary stays on stdout (qmm.cli)."""
+    import json
+    import subprocess
+    import sys
+    if not os.path.isdir("/proc/self/fd"):
+        pytest.skip("no /proc/self/fd")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[1]),
+                                                        os.environ.get("PYTHONPATH", "")]))
+    run = [sys.executable, "-m", "qmm", "certify", "-q", str(miura_npz)]
+    got = subprocess.run(run + ["--json", "/dev/stdout"], capture_output=True, text=True, env=env, timeout=120)
+    assert got.returncode == 0, got.stderr
+    assert json.loads(got.stdout)["verdict"] == "flexible"
+    assert got.stderr.startswith("flexible")               # the summary line, on stderr
+    plain = subprocess.run(run, capture_output=True, text=True, env=env, timeout=120)
+    assert plain.returncode == 0 and plain.stdout.splitlines()[0] == got.stderr.splitlines()[0]
+    from numeric.io import writes_own_stdout
+    assert writes_own_stdout("/dev/stdout") and writes_own_stdout("/proc/self/fd/1")
+    assert not writes_own_stdout("/dev/stderr") and not writes_own_stdout(tmp_path / "x.json")
+    assert not writes_own_stdout("1e-8")

@@ -1302,13 +1302,16 @@ def _derivatives_done(lay, prob, F, order, goal, nb, nV):
     return done
 
 
-def _derivatives_met(lay, z, max_abs, F, order, goal, nb, nV) -> bool:
+def _derivatives_met(lay, z, max_abs, F, order, goal, nb, nV, flex=None) -> bool:
     """The test of :func:`_derivatives_done` at the full vector ``z``; ``max_abs()``: the blocks'
-    largest ``|c|`` there (read only when (13) / (15) pass)."""
-    P = z[lay.index("X")].reshape(nb, nV, 3)
-    d1 = z[lay.index("D1")].reshape(nb, nV, 3)
-    d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
-    r13, r15 = flex_residuals(P, F, d1, d2)
+    largest ``|c|`` there (read only when (13) / (15) pass); ``flex``: (13) / (15) at ``z`` when the
+    caller computed them already (:func:`flex_residuals` of the same arrays)."""
+    if flex is None:
+        P = z[lay.index("X")].reshape(nb, nV, 3)
+        d1 = z[lay.index("D1")].reshape(nb, nV, 3)
+        d2 = z[lay.index("D2")].reshape(nb, nV, 3) if order == 2 else None
+        flex = flex_residuals(P, F, d1, d2)
+    r13, r15 = flex
     if r13 > goal or (order == 2 and r15 > goal):
         return False
     mc = max_abs()
@@ -1650,7 +1653,7 @@ def _given_meet_goal(Xk, given, F, order, opts, name, t0):
     u = _start_reads(lay, _position_derivative_blocks(F, X, D1, D2, order, opts.fixed_face))
     r = u.r
     if not (np.all(np.isfinite(r)) and _derivatives_met(lay, u.z, u.max_abs_constraint, F, order,
-                                                        opts.flex_goal, 1, Xk.shape[0])):
+                                                        opts.flex_goal, 1, Xk.shape[0], (r13, r15))):
         return None
     c = float(np.linalg.norm(r))
     why = (f"the given derivatives meet the goal ((13) {r13:.1e}" + (f", (15) {r15:.1e}" if order == 2 else "")

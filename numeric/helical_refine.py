@@ -22,7 +22,8 @@ cylinder, and the vertices stay on the (bent) cylinder at every position.
 
 :meth:`HelicalFit.flexion` follows the family in the parameter ``log(r / r_0)``: at each ``r`` the two
 unknowns ``(a, b)`` solve two equations (``h``, ``k`` then follow from (*) with their signs) by Newton's
-method continued from the previous sample, to rounding; velocities are exact (implicit-function theorem
+method continued from the previous sample, to rounding (a step whose Newton start leaves the domain near a
+turning point of r is halved, up to MAX_HALVINGS times); velocities are exact (implicit-function theorem
 on (*)).  :func:`fit_helical_lattice` finds the helical lattice nearest to a target grid
 (least squares over the 11 parameters: axis direction 2, axis point 2, ``r, phi_0, z_0, a, b, h, k``;
 start from a cylinder fit about each principal direction; the three starts in one numeric.lockstep_lm run,
@@ -56,6 +57,10 @@ FLEXION_STRETCH = 0.3
 FOLD_LIMIT = 2.0 * np.pi / 3.0
 #: Largest step of the continuation in log(r / r_0) (sub-steps between two samples as needed).
 MAX_STEP = 0.005
+#: Halvings of a continuation step whose Newton start leaves the family's domain, before the family ends there.
+MAX_HALVINGS = 8
+#: Samples of the default stretch scanned for the fold limit and the family's end.
+STRETCH_SAMPLES = 21
 MAX_EVALUATIONS = 2000
 #: The fit's xtol / ftol / gtol (numeric.lockstep_lm's tests, scipy's meaning: converge to rounding).
 FIT_TOLERANCE = 1e-15
@@ -139,15 +144,29 @@ def helical_family(r0, a, b, h, k, log_r):
             if (t < 0) != (side < 0):
                 continue
             steps = max(1, int(np.ceil(abs(t - t_prev) / MAX_STEP)))
+            s_prev = t_prev
             for s in np.linspace(t_prev, t, steps + 1)[1:]:
-                y = _newton(r0 * np.exp(s), x, c, sh, sk)
-                x = y[:2]
+                x = _continued(r0, s_prev, s, x, c, sh, sk)
+                s_prev = s
             t_prev = t
             r = r0 * np.exp(t)
             sol = _newton(r, x, c, sh, sk) if t != 0 else np.array([a, b, h, k])
             out[idx] = np.concatenate([[r], sol])
             der[idx] = _tangent(r, sol)
     return out, der
+
+
+def _continued(r0, s_prev, s, x, c, sh, sk, depth=0):
+    """(a, b) at log(r / r0) = ``s`` by Newton from ``x`` (the solution at ``s_prev``); where Newton's start or
+    its steps leave the domain (the start's screw shift imaginary near a turning point of r), the step is
+    halved, up to MAX_HALVINGS times, before the family is said to end."""
+    try:
+        return _newton(r0 * np.exp(s), x, c, sh, sk)[:2]
+    except MeshError:
+        if depth >= MAX_HALVINGS:
+            raise
+    mid = 0.5 * (s_prev + s)
+    return _continued(r0, mid, s, _continued(r0, s_prev, mid, x, c, sh, sk, depth + 1), c, sh, sk, depth + 1)
 
 
 def _tangent(r, sol):
@@ -179,7 +198,8 @@ class HelicalFit(FittedNet):
     def flexion(self, n_positions: int, t_range=None):
         """N exact positions (numeric.MeshSequence, exact velocities d / d log r) of the fitted lattice;
         position 0 is the fitted lattice (log r = 0).  ``t_range`` (lo, hi) of log(r / r_0); default
-        (0, +-FLEXION_STRETCH), the side the family reaches, shortened to keep folds within FOLD_LIMIT."""
+        (0, +-FLEXION_STRETCH), the side the family reaches, shortened to keep folds within FOLD_LIMIT (or the
+        part it reaches where it ends on both sides: :meth:`_stretch`)."""
         from .mesh import MeshSequence, grid_faces
         m, n = self.grid_shape
         if t_range is None:
@@ -207,23 +227,53 @@ class HelicalFit(FittedNet):
         return np.array(X), np.array(D)
 
     def _stretch(self):
-        from .linkage import fold_angles
-        from .mesh import grid_faces
-        F = grid_faces(*self.grid_shape)
-        for side in (FLEXION_STRETCH, -FLEXION_STRETCH):
-            ts = np.linspace(0.0, side, 21)
-            try:
-                X, _ = self._positions(ts)
-            except MeshError:
-                continue
-            _, psi = fold_angles(X, F)
-            within = np.all(np.abs(psi) <= FOLD_LIMIT, axis=1) if psi.size else np.ones(ts.size, bool)
-            k = ts.size - 1 if within.all() else int(np.argmin(within)) - 1
-            if k >= 1:
-                return float(ts[k])
+        """The default end of log(r / r_0): the first side (+FLEXION_STRETCH, then -FLEXION_STRETCH) the family
+        reaches whole, shortened to keep folds within FOLD_LIMIT; when the family ends on both sides (a screw
+        shift (*) turns imaginary: r has a turning point there, and the parameter log r cannot pass it), the
+        reachable part of the side whose folds move most before its end."""
+        best = (0.0, 0.0)
+        for whole in (True, False):
+            for side in (FLEXION_STRETCH, -FLEXION_STRETCH):
+                ts = np.linspace(0.0, side, STRETCH_SAMPLES)
+                k, motion = self._within_fold_limit(ts if whole else ts[:self._reach(ts)])
+                if whole and k >= 1:
+                    return float(ts[k])
+                if not whole and k >= 1 and motion > best[1]:
+                    best = (float(ts[k]), motion)
+            if best[1] > 0.0:
+                return best[0]
         raise MeshError("the fitted helical lattice's family has no stretch within the fold limit")
 
+    def _within_fold_limit(self, ts):
+        """(k, motion): the last index of ``ts`` up to which every fold stays within FOLD_LIMIT (-1 when the
+        family does not reach all of ``ts``) and the largest fold change up to it."""
+        from .linkage import fold_angles
+        from .mesh import grid_faces
+        if ts.size < 2:
+            return -1, 0.0
+        try:
+            X, _ = self._positions(ts)
+        except MeshError:
+            return -1, 0.0
+        _, psi = fold_angles(X, grid_faces(*self.grid_shape))
+        if not psi.size:
+            return ts.size - 1, 0.0
+        within = np.all(np.abs(psi) <= FOLD_LIMIT, axis=1)
+        k = ts.size - 1 if within.all() else int(np.argmin(within)) - 1
+        return k, (float(np.max(np.abs(psi[k] - psi[0]))) if k >= 1 else 0.0)
 
+    def _reach(self, ts):
+        """How many of the samples ``ts`` (from 0, one side) the family reaches: bisection on the prefix
+        length (the continuation from 0 either reaches a sample or has ended before it)."""
+        lo, hi = 1, ts.size + 1             # ts[:lo] is reached (log r = 0 is the lattice itself), ts[:hi] not
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            try:
+                helical_family(*self.params[:5], ts[:mid])
+                lo = mid
+            except MeshError:
+                hi = mid
+        return lo
 
 
 def helical_distance_lower_bound(target, grid_shape) -> float:

@@ -437,7 +437,8 @@ def _probe_writable(folder: Path, what: str) -> None:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".qmm-probe-"):
             pass
     except OSError as exc:
-        raise MeshError(f"{what}: cannot write in folder {folder} ({exc.strerror or exc})") from None
+        raise MeshError(f"{what}: cannot write in folder {folder} (creating a test file there failed: "
+                        f"{exc.strerror or exc})") from None
 
 
 def check_distinct_outputs(paths, options) -> None:

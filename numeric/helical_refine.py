@@ -22,9 +22,9 @@ cylinder, and the vertices stay on the (bent) cylinder at every position.
 
 :meth:`HelicalFit.flexion` follows the family in the parameter ``log(r / r_0)``: at each ``r`` the two
 unknowns ``(a, b)`` solve two equations (``h``, ``k`` then follow from (*) with their signs) by Newton's
-method continued from the previous sample, to rounding (a step whose Newton start leaves the domain near a
-turning point of r is halved, up to MAX_HALVINGS times); velocities are exact (implicit-function theorem
-on (*)).  :func:`fit_helical_lattice` finds the helical lattice nearest to a target grid
+method continued from the previous sample, to rounding (where a shift (*) would turn imaginary -- it crosses
+0 there -- by Newton in all four unknowns ``(a, b, h, k)``; the family ends at a turning point of r); velocities
+are exact (implicit-function theorem on (*)).  :func:`fit_helical_lattice` finds the helical lattice nearest to a target grid
 (least squares over the 11 parameters: axis direction 2, axis point 2, ``r, phi_0, z_0, a, b, h, k``;
 start from a cylinder fit about each principal direction; the three starts in one numeric.lockstep_lm run,
 scipy trf's trust region: before fits9 one scipy.optimize.least_squares (trf) run per start, the same minima,
@@ -57,8 +57,6 @@ FLEXION_STRETCH = 0.3
 FOLD_LIMIT = 2.0 * np.pi / 3.0
 #: Largest step of the continuation in log(r / r_0) (sub-steps between two samples as needed).
 MAX_STEP = 0.005
-#: Halvings of a continuation step whose Newton start leaves the family's domain, before the family ends there.
-MAX_HALVINGS = 8
 #: Samples of the default stretch scanned for the fold limit and the family's end.
 STRETCH_SAMPLES = 21
 MAX_EVALUATIONS = 2000
@@ -133,51 +131,77 @@ def helical_family(r0, a, b, h, k, log_r):
     exact derivatives d/d log r (K, 5).  Raises MeshError where the family ends.  Continuation steps are at
     most MAX_STEP, so the samples do not change the branch followed."""
     c = _invariants(r0, a, b, h, k)
-    sh, sk = (1.0 if h >= 0 else -1.0), (1.0 if k >= 0 else -1.0)
     log_r = np.asarray(log_r, dtype=np.float64)
     order = np.argsort(np.abs(log_r))
     out, der = np.zeros((log_r.size, 5)), np.zeros((log_r.size, 5))
     for side in (-1.0, 1.0):
-        x, t_prev = np.array([a, b]), 0.0
+        y, t_prev = np.array([a, b, h, k], dtype=np.float64), 0.0
         for idx in order:
             t = float(log_r[idx])
             if (t < 0) != (side < 0):
                 continue
             steps = max(1, int(np.ceil(abs(t - t_prev) / MAX_STEP)))
-            s_prev = t_prev
             for s in np.linspace(t_prev, t, steps + 1)[1:]:
-                x = _continued(r0, s_prev, s, x, c, sh, sk)
-                s_prev = s
+                y = _continued(r0 * np.exp(s), y, c)
             t_prev = t
             r = r0 * np.exp(t)
-            sol = _newton(r, x, c, sh, sk) if t != 0 else np.array([a, b, h, k])
+            sol = _continued(r, y, c) if t != 0 else np.array([a, b, h, k])
             out[idx] = np.concatenate([[r], sol])
             der[idx] = _tangent(r, sol)
     return out, der
 
 
-def _continued(r0, s_prev, s, x, c, sh, sk, depth=0):
-    """(a, b) at log(r / r0) = ``s`` by Newton from ``x`` (the solution at ``s_prev``); where Newton's start or
-    its steps leave the domain (the start's screw shift imaginary near a turning point of r), the step is
-    halved, up to MAX_HALVINGS times, before the family is said to end."""
+def _continued(r, y, c):
+    """(a, b, h, k) at radius ``r`` from ``y``, the solution at the previous sample: Newton in (a, b) with the
+    shifts from (*) and the signs of ``y`` (:func:`_newton`); where that Newton's start or steps leave the domain
+    (a shift (*) imaginary: it crosses 0 there, or r turns), Newton in all four unknowns, whose equations (*)
+    have no domain (:func:`_newton4`); the family ends where that fails too (a turning point of r)."""
+    sh, sk = (1.0 if y[2] >= 0 else -1.0), (1.0 if y[3] >= 0 else -1.0)
     try:
-        return _newton(r0 * np.exp(s), x, c, sh, sk)[:2]
+        return _newton(r, y[:2], c, sh, sk)
     except MeshError:
-        if depth >= MAX_HALVINGS:
-            raise
-    mid = 0.5 * (s_prev + s)
-    return _continued(r0, mid, s, _continued(r0, s_prev, mid, x, c, sh, sk, depth + 1), c, sh, sk, depth + 1)
+        return _newton4(r, y, c)
+
+
+def _newton4(r, y, c):
+    """(a, b, h, k) at radius r with the invariants c: damped Newton on the four equations (*) from ``y``."""
+    y = np.array(y, dtype=np.float64)
+    scale = max(float(np.max(np.abs(c))), 1e-300)
+    f = _invariants(r, *y) - c
+    for _ in range(NEWTON_ITERATIONS):
+        if np.max(np.abs(f)) <= NEWTON_TOL * scale:
+            break
+        J = _jacobian(r, *y)[:, 1:]
+        try:
+            step = np.linalg.solve(J, f)
+        except np.linalg.LinAlgError:
+            break
+        for _ in range(30):
+            g = _invariants(r, *(y - step)) - c
+            if np.max(np.abs(g)) < np.max(np.abs(f)):
+                break
+            step = 0.5 * step
+        else:
+            break
+        y, f = y - step, g
+    if not np.all(np.isfinite(f)) or np.max(np.abs(f)) > 1e3 * NEWTON_TOL * scale:
+        raise MeshError(f"the helical lattice's family does not continue to r = {r:.6g} (a turning point of r; "
+                        f"residual {np.max(np.abs(f)):.1e})")
+    return y
+
+
+def _jacobian(r, a, b, h, k):
+    """Gradient rows (4, 5) of the four invariants (*) in (r, a, b, h, k)."""
+    def row(t, s, ca, cb, ch, ck):
+        return np.array([4 * r * (1 - np.cos(t)), 2 * r * r * np.sin(t) * ca, 2 * r * r * np.sin(t) * cb,
+                         2 * s * ch, 2 * s * ck])
+    return np.stack([row(a, h, 1, 0, 1, 0), row(b, k, 0, 1, 0, 1), row(a + b, h + k, 1, 1, 1, 1),
+                     row(b - a, k - h, -1, 1, -1, 1)])
 
 
 def _tangent(r, sol):
     """d (r, a, b, h, k) / d log r on the family (implicit-function theorem on (*))."""
-    a, b, h, k = sol
-    # gradient rows of the four invariants in (r, a, b, h, k)
-    def row(t, s, ca, cb, ch, ck):
-        return np.array([4 * r * (1 - np.cos(t)), 2 * r * r * np.sin(t) * ca, 2 * r * r * np.sin(t) * cb,
-                         2 * s * ch, 2 * s * ck])
-    J = np.stack([row(a, h, 1, 0, 1, 0), row(b, k, 0, 1, 0, 1), row(a + b, h + k, 1, 1, 1, 1),
-                  row(b - a, k - h, -1, 1, -1, 1)])
+    J = _jacobian(r, *sol)
     d = np.linalg.solve(J[:, 1:], -J[:, 0] * r)
     return np.concatenate([[r], d])
 

@@ -1,9 +1,10 @@
 """numeric.helical_refine's continuation in log(r / r_0) (the flexion of a fitted helical lattice, module
-docstring (*)): a step whose Newton start leaves the family's domain near a turning point of r is halved
-instead of ending the family (before, the same lattice flexed with 21 samples and "left its domain" with 4, so
-qmm.pipelines.class_refine passed a helical fit at 8.8e-4 over for a Voss net at 3.6e-2: notes/user10.md), and a
-family that ends on both sides within FLEXION_STRETCH flexes over the part it reaches.  Checked from the
-positions (every face's six vertex distances), independently of the closed forms."""
+docstring (*)): where the square root of a screw shift (*) leaves its domain along the way (a shift near 0), the
+step is solved by Newton in all four unknowns instead of ending the family (before, user10's lattice flexed with
+21 samples and "left its domain" with 4, so qmm.pipelines.class_refine passed a helical fit at 8.8e-4 over for a
+Voss net at 3.6e-2: notes/user10.md), and a family that ends on both sides within FLEXION_STRETCH (turning points
+of r) flexes over the part it reaches.  Paths that never left the domain keep their bits (an oracle copy of the
+old loop).  Checked from the positions (every face's six vertex distances), independently of the closed forms."""
 import numpy as np
 import pytest
 
@@ -18,12 +19,18 @@ from numeric.mesh import grid_faces
 #: of r at log r = 0.3, where a continuation step of 0.1 / 21 left the domain.
 NEAR_TURN = (1.0004235038222773, -0.3498336840753432, -0.12007963783789916, -0.07996204384057673,
              -0.2998941358022864)
-#: A lattice whose family ends within FLEXION_STRETCH on both sides (found by a random search).
-BOTH_END = (1.0, -0.35591081235012834, -0.5752318481629677, 0.09512169747803817, -0.034623987940996116)
+#: A lattice whose family ends within FLEXION_STRETCH on both sides: r has a maximum and a minimum there (found by
+#: a random search).
+BOTH_END = (1.0, -1.905842145598095, 0.3493474104452475, 0.6775780987982372, 0.49317766658113216)
+#: Helical fits of perturbed T-nets (seeds 0 and 1 at 1e-2): a screw shift near 0, where the shift's square root
+#: left the domain along the family (before: "no stretch within the fold limit", or 4 samples flexed, 6 did not).
+CROSSING = [(3.19633064501539, -0.0002842822628950954, 0.3893015524471169, 0.7760178449418258, 0.0011904244473945457),
+            (3.4698427135234264, 0.00037808522186548845, -0.3859968505111425, -0.7001478930974471,
+             0.00046835920494631324)]
 
 
 def _old_family(r0, a, b, h, k, log_r):
-    """helical_family before the halving (verbatim loop): the oracle for paths that never left the domain."""
+    """helical_family before this change (verbatim loop): the oracle for paths that never left the domain."""
     c = _invariants(r0, a, b, h, k)
     sh, sk = (1.0 if h >= 0 else -1.0), (1.0 if k >= 0 else -1.0)
     log_r = np.asarray(log_r, dtype=np.float64)
@@ -88,6 +95,21 @@ def test_the_family_reaches_the_same_end_with_any_sample_count():
     c0 = _invariants(*NEAR_TURN)
     for r, a, b, h, k in coarse:
         assert np.abs(_invariants(r, a, b, h, k) - c0).max() < 1e-13
+
+
+@pytest.mark.parametrize("params", CROSSING)
+def test_a_shift_near_zero_does_not_end_the_family(params):
+    fit = _fit(params, (5, 6))
+    for n in (4, 6, 11):
+        seq = fit.flexion(n)
+        assert _isometric(seq) < 1e-12
+        assert np.abs(seq.positions[-1] - seq.positions[0]).max() > 1e-3
+    ts = np.linspace(0.0, fit._stretch(), 11)
+    with pytest.raises(MeshError):                                          # the old continuation ended here
+        _old_family(*params, ts)
+    fam, _ = helical_family(*params, ts)
+    c0 = _invariants(*params)
+    assert max(np.abs(_invariants(*p) - c0).max() for p in fam) < 1e-12 * np.abs(c0).max()   # Newton's acceptance
 
 
 def test_a_family_that_ends_on_both_sides_flexes_over_the_part_it_reaches():

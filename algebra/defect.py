@@ -182,7 +182,7 @@ from .tolerances import (BRANCH_LENGTH, DEFAULT_LENGTH, FOLLOW_SPAN_FACTOR, KRAW
                          NODE_FRACTION, SEQUENCE_LENGTH, STILL_SPAN, SVD_VALUE_MARGIN, TUBE_BISECTIONS, TUBE_INFLATE, TUBE_ITERATIONS,
                          TUBE_MARGIN)
 from .continuation import (STOP_NAMES, STOP_REACHED, _finite, _solve, batched_pinv, batched_solve, chain_jacobian,
-                           follow_chain, relation_value_grad)
+                           follow_chain, pair_positions, put_pairs, relation_value_grad)
 
 __all__ = ["DefectResult", "flexibility_defect", "choose_dropped", "DEFAULT_LENGTH", "SEQUENCE_LENGTH", "MIN_STRETCH",
            "BRANCH_LENGTH"]
@@ -278,6 +278,9 @@ def _gather_float(Mf, kept):
     """The three kept relations' float coefficients, stacked over the relations (nested 3 x 3, each
     (3, P), contiguous), and their variable indices (3, P) each, for :func:`_system_float` (gathered
     once where a Newton loop evaluates them again)."""
+    if isinstance(Mf, _RowsMid):                        # (3, 3, 3, P): the same values, coefficient-major
+        M = Mf.kept_coefficients(kept)
+        return [[M[i, j] for j in range(3)] for i in range(3)], _XV[kept.T], _YV[kept.T]
     rows = np.arange(kept.shape[0])
     M = Mf[rows[None, :], kept.T]                       # (3, P, 3, 3): relation rr of item p at [rr, p]
     return ([[np.ascontiguousarray(M[..., i, j]) for j in range(3)] for i in range(3)], _XV[kept.T], _YV[kept.T])
@@ -295,9 +298,7 @@ def _system_float(Mf, kept, x, slice_dir, x_ref, gathered=None):
     v, dx, dy = _rel_float(M, x[rows[None, :], ix], x[rows[None, :], iy])     # (3, P) each
     f[:, :3] = v.T
     # one x and one other y column per relation: the sums 0 + d of an accumulation
-    r3 = np.arange(3)[:, None]
-    J[rows[None, :], r3, ix] = dx + 0.0
-    J[rows[None, :], r3, iy] = dy + 0.0
+    put_pairs(J, pair_positions(J.shape, rows[None, :], np.arange(3)[:, None], ix, iy), dx, dy)
     f[:, 3] = np.einsum("pi,pi->p", slice_dir, x - x_ref)
     J[:, 3, :] = slice_dir
     return f, J
@@ -306,13 +307,20 @@ def _system_float(Mf, kept, x, slice_dir, x_ref, gathered=None):
 class _RowsMid:
     """The midpoints of :class:`_Rows`: ``R.mid[rows2, ...]`` is ``T.mid[rows][rows2, ...]``."""
 
-    __slots__ = ("mid", "rows")
+    __slots__ = ("mid", "rows", "by_coefficient")
 
-    def __init__(self, mid, rows):
-        self.mid, self.rows = mid, rows
+    def __init__(self, mid, rows, by_coefficient):
+        self.mid, self.rows, self.by_coefficient = mid, rows, by_coefficient
 
     def __getitem__(self, key):
         return self.mid[(self.rows[key[0]],) + tuple(key[1:])]
+
+    def kept_coefficients(self, kept):
+        """``self[a[None, :], kept.T]`` (``a = arange(P)``: each item's kept relations) with the two
+        coefficient axes first: (3, 3, 3, P), C-contiguous, ``[i, j]`` the (3, P) coefficients ``M_ij``
+        of the three relations (the values of ``np.moveaxis(self[...], (2, 3), (0, 1))``, gathered from
+        :class:`_Rows`' coefficient-major copy of ``T``)."""
+        return self.by_coefficient("mid")[:, :, self.rows[None, :], kept.T]
 
 
 class _Rows:
@@ -323,18 +331,37 @@ class _Rows:
     gathers of :class:`_Kept`, :func:`_gather_float` and :func:`_gap_bounds`) are ``T[rows][rows2, k]``
     and its midpoints, gathered from ``T`` directly (a gather copies the values: the same balls).
     ``T`` must have finite midpoints and no NaN radius (as ``Ball`` makes them: indexing a Ball checks
-    that, so ``T[rows]`` had the values of ``T`` itself); :func:`_rows_of` checks it once."""
+    that, so ``T[rows]`` had the values of ``T`` itself); :func:`_rows_of` checks it once.
 
-    __slots__ = ("T", "rows", "mid")
+    :meth:`kept_coefficients` (and ``R.mid.kept_coefficients``) gathers the kept relations' balls
+    coefficient-major for :class:`_Kept` and :func:`_gather_float` from a copy of ``T`` with the two
+    coefficient axes first ((3, 3, B, 4), made once per :func:`_rows_of` and shared by the ``R[idx]``
+    derived from it): the same values as gathering ``T[rows][a, kept.T]`` and moving the axes (cert11;
+    that gather, its Ball check and the moved copy were ~0.8 ms per batch of 2048 items)."""
 
-    def __init__(self, T: Ball, rows):
+    __slots__ = ("T", "rows", "mid", "_by_coefficient")
+
+    def __init__(self, T: Ball, rows, by_coefficient=None):
         self.T, self.rows = T, rows
-        self.mid = _RowsMid(T.mid, rows)
+        self._by_coefficient = {} if by_coefficient is None else by_coefficient
+        self.mid = _RowsMid(T.mid, rows, self.by_coefficient)
+
+    def by_coefficient(self, part):
+        """``T.mid`` or ``T.rad`` (``part``) with the coefficient axes first, (3, 3, B, 4) C-contiguous."""
+        c = self._by_coefficient.get(part)
+        if c is None:
+            c = self._by_coefficient[part] = np.ascontiguousarray(np.moveaxis(getattr(self.T, part), (2, 3), (0, 1)))
+        return c
 
     def __getitem__(self, key):
         if isinstance(key, tuple):
             return self.T[(self.rows[key[0]],) + key[1:]]
-        return _Rows(self.T, self.rows[key])
+        return _Rows(self.T, self.rows[key], self._by_coefficient)
+
+    def kept_coefficients(self, kept):
+        """(mid, rad), each as :meth:`_RowsMid.kept_coefficients`."""
+        idx = (slice(None), slice(None), self.rows[None, :], kept.T)
+        return self.by_coefficient("mid")[idx], self.by_coefficient("rad")[idx]
 
 
 def _rows_of(T: Ball, rows) -> _Rows:
@@ -359,12 +386,15 @@ class _Kept:
 
     def __init__(self, Mb: Ball, kept, rel=None):
         if rel is None:
-            a = np.arange(kept.shape[0])
-            G = Mb[a[None, :], kept.T]                      # Ball (3, P, 3, 3), checked as Ball() checks
-            # each coefficient's (3, P) balls contiguous (the values of ``_nested(G)``'s strided views: the
-            # same elementwise operations on them, fewer cache lines)
-            mid = np.ascontiguousarray(np.moveaxis(G.mid, (2, 3), (0, 1)))
-            rad = np.ascontiguousarray(np.moveaxis(G.rad, (2, 3), (0, 1)))
+            if isinstance(Mb, _Rows):                       # the same values, gathered coefficient-major
+                mid, rad = Mb.kept_coefficients(kept)
+            else:
+                a = np.arange(kept.shape[0])
+                G = Mb[a[None, :], kept.T]                  # Ball (3, P, 3, 3), checked as Ball() checks
+                # each coefficient's (3, P) balls contiguous (the values of ``_nested(G)``'s strided views:
+                # the same elementwise operations on them, fewer cache lines)
+                mid = np.ascontiguousarray(np.moveaxis(G.mid, (2, 3), (0, 1)))
+                rad = np.ascontiguousarray(np.moveaxis(G.rad, (2, 3), (0, 1)))
             rel = ([[Ball._new(mid[i, j], rad[i, j]) for j in range(3)] for i in range(3)], _XV[kept.T], _YV[kept.T])
         self.M, self.ix, self.iy = rel
         self.n = self.ix.shape[1]
@@ -397,10 +427,10 @@ class _Kept:
         dx = relation_form(self.M, dbx, by)
         dy = relation_form(self.M, bx, dby)
         Jm, Jr = np.zeros((P, 4, 4)), np.zeros((P, 4, 4))
-        Jm[a, r3, self.ix] += dx.mid
-        Jr[a, r3, self.ix] += dx.rad
-        Jm[a, r3, self.iy] += dy.mid
-        Jr[a, r3, self.iy] += dy.rad
+        # the accumulations 0 + d into distinct entries (the x and the y column of each relation row)
+        pos = pair_positions(Jm.shape, a, r3, self.ix, self.iy)
+        put_pairs(Jm, pos, dx.mid, dy.mid)
+        put_pairs(Jr, pos, dx.rad, dy.rad)
         return Jm, Jr
 
 
@@ -841,18 +871,51 @@ def _gap_bounds(Mb: Ball, d, box: Ball, ok):
 def _target_range(cs, B, psi0, targets, min_pad, margin):
     """Arclength range per submesh: the hull of 0 and the chain parameters of
     the nearest chain points to the other positions, padded on each side by
-    ``margin`` of its length, at least ``min_pad``."""
+    ``margin`` of its length, at least ``min_pad``.
+
+    The nearest point of each submesh to each position over all submeshes at once, one position at a
+    time (a segmented first minimum: ``np.minimum.at`` of the distances, then of the indices of the
+    points at that minimum), not a loop over submeshes: the same distances (``np.linalg.norm`` of the
+    same 4-vectors) and the first point at the minimum in the points' order, as ``np.argmin`` of each
+    submesh's points in that order chose it (cert11: 10 -> 8 ms on 16b's 32866 points; a loop over
+    the submeshes where a distance is not finite, whose ``argmin`` treats NaN its own way)."""
     lo = np.zeros(B)
     hi = np.zeros(B)
     if targets is not None and len(targets):
-        order = np.argsort(cs.item, kind="stable")
-        starts = np.searchsorted(cs.item[order], np.arange(B))
-        ends = np.searchsorted(cs.item[order], np.arange(B), side="right")
-        for b in range(B):
-            sel = order[starts[b]:ends[b]]
-            d = np.linalg.norm(cs.psi[sel][None, :, :] - targets[:, b][:, None, :], axis=2)   # (N, n_b)
-            sk = cs.arclength[sel][np.argmin(d, axis=1)]
-            lo[b], hi[b] = min(0.0, sk.min()), max(0.0, sk.max())
+        item = cs.item
+        P = item.size
+        pos = np.arange(P)
+        first = np.empty((len(targets), B), np.intp)
+        for n in range(len(targets)):
+            d = np.linalg.norm(cs.psi - targets[n][item], axis=1)
+            if not np.isfinite(d).all():
+                return _target_range_by_submesh(cs, B, targets, min_pad, margin)
+            dmin = np.full(B, np.inf)
+            np.minimum.at(dmin, item, d)
+            f = np.full(B, P)
+            np.minimum.at(f, item, np.where(d == dmin[item], pos, P))
+            first[n] = f
+        sk = cs.arclength[first]                            # (N, B); every submesh has its anchor point
+        kmin, kmax = sk.min(0), sk.max(0)
+        lo = np.where(kmin < 0.0, kmin, 0.0)                # min(0.0, x), max(0.0, x) of Python floats
+        hi = np.where(kmax > 0.0, kmax, 0.0)
+    width = hi - lo
+    pad = np.maximum(margin * width, min_pad)
+    return lo - pad, hi + pad
+
+
+def _target_range_by_submesh(cs, B, targets, min_pad, margin):
+    """:func:`_target_range` submesh by submesh (``np.argmin`` of each one's distances)."""
+    lo = np.zeros(B)
+    hi = np.zeros(B)
+    order = np.argsort(cs.item, kind="stable")
+    starts = np.searchsorted(cs.item[order], np.arange(B))
+    ends = np.searchsorted(cs.item[order], np.arange(B), side="right")
+    for b in range(B):
+        sel = order[starts[b]:ends[b]]
+        d = np.linalg.norm(cs.psi[sel][None, :, :] - targets[:, b][:, None, :], axis=2)   # (N, n_b)
+        sk = cs.arclength[sel][np.argmin(d, axis=1)]
+        lo[b], hi[b] = min(0.0, sk.min()), max(0.0, sk.max())
     width = hi - lo
     pad = np.maximum(margin * width, min_pad)
     return lo - pad, hi + pad
@@ -901,38 +964,37 @@ def _gamma(n):
     return n * _U / (1 - n * _U)
 
 
-def _minor_signs(G, t):
-    """``(positive, negative)`` (P,) bool for symmetric float Gram matrices ``G`` (``G[i][j]`` (P,)
-    arrays, ``G[i][j] is G[j][i]``) and shifts ``t`` (P,): where ``G - t I`` is certainly positive
-    definite (its three leading principal minors certainly positive: Sylvester) and where it certainly
-    has a negative eigenvalue (a leading minor certainly negative: ``d1`` or ``d2 < 0`` by interlacing,
-    ``d3 < 0`` as the product of the eigenvalues).  In floating point with a-priori error bounds:
-    ``A = fl(G - s I)`` is within ``u (|G_ii| + |s|)`` of ``G - s I`` on its diagonal (so within that
-    in the 2-norm), so ``s`` is ``t`` moved outwards by twice that for each test; a minor of ``A``
+def _minor_signs(G, t, positive: bool):
+    """(P,) bool for symmetric float Gram matrices ``G`` (``G[i][j]`` (P,) arrays, ``G[i][j] is
+    G[j][i]``) and shifts ``t`` (P,): with ``positive``, where ``G - t I`` is certainly positive
+    definite (its three leading principal minors certainly positive: Sylvester); otherwise where it
+    certainly has a negative eigenvalue (a leading minor certainly negative: ``d1`` or ``d2 < 0`` by
+    interlacing, ``d3 < 0`` as the product of the eigenvalues).  In floating point with a-priori error
+    bounds: ``A = fl(G - s I)`` is within ``u (|G_ii| + |s|)`` of ``G - s I`` on its diagonal (so within
+    that in the 2-norm), so ``s`` is ``t`` moved outwards by twice that for each test; a minor of ``A``
     evaluated by cofactors (at most 5 roundings on a path) is within ``gamma_6`` x its absolute-value
-    expression (+ an underflow term) of the exact one (Higham, Accuracy and Stability, 3.1)."""
-    out = []
+    expression (+ an underflow term) of the exact one (Higham, Accuracy and Stability, 3.1).
+    (One test per call: the callers use one of the two at each shift; cert11: until bbcd02e both were
+    computed and one dropped, the same operations for the one kept.)"""
     with np.errstate(all="ignore"):
         eta = np.nextafter(4 * _U * (np.maximum(np.maximum(np.abs(G[0][0]), np.abs(G[1][1])), np.abs(G[2][2]))
                                      + np.abs(t)), np.inf)
-        for shift, positive in ((np.nextafter(t + eta, np.inf), True), (np.nextafter(t - eta, -np.inf), False)):
-            a = [[G[i][j] - shift if i == j else G[i][j] for j in range(3)] for i in range(3)]
-            b = [[np.abs(x) for x in row] for row in a]
-            g = 1.0 + 16 * _U                     # the bounds' own rounding (sums and products of non-negatives)
-            d1 = a[0][0]
-            d2 = a[0][0] * a[1][1] - a[0][1] * a[1][0]
-            e2 = (_gamma(3) * (b[0][0] * b[1][1] + b[0][1] * b[1][0]) + _UNDERFLOW) * g
-            c = (a[1][1] * a[2][2] - a[1][2] * a[2][1], a[1][0] * a[2][2] - a[1][2] * a[2][0],
-                 a[1][0] * a[2][1] - a[1][1] * a[2][0])
-            cb = (b[1][1] * b[2][2] + b[1][2] * b[2][1], b[1][0] * b[2][2] + b[1][2] * b[2][0],
-                  b[1][0] * b[2][1] + b[1][1] * b[2][0])
-            d3 = a[0][0] * c[0] - a[0][1] * c[1] + a[0][2] * c[2]
-            e3 = (_gamma(6) * (b[0][0] * cb[0] + b[0][1] * cb[1] + b[0][2] * cb[2]) + _UNDERFLOW) * g
-            if positive:
-                out.append((d1 > 0) & (d2 > e2) & (d3 > e3))
-            else:
-                out.append((d1 < 0) | (d2 < -e2) | (d3 < -e3))
-    return out[0], out[1]
+        shift = np.nextafter(t + eta, np.inf) if positive else np.nextafter(t - eta, -np.inf)
+        a = [[G[i][j] - shift if i == j else G[i][j] for j in range(3)] for i in range(3)]
+        b = [[np.abs(x) for x in row] for row in a]
+        g = 1.0 + 16 * _U                     # the bounds' own rounding (sums and products of non-negatives)
+        d1 = a[0][0]
+        d2 = a[0][0] * a[1][1] - a[0][1] * a[1][0]
+        e2 = (_gamma(3) * (b[0][0] * b[1][1] + b[0][1] * b[1][0]) + _UNDERFLOW) * g
+        c = (a[1][1] * a[2][2] - a[1][2] * a[2][1], a[1][0] * a[2][2] - a[1][2] * a[2][0],
+             a[1][0] * a[2][1] - a[1][1] * a[2][0])
+        cb = (b[1][1] * b[2][2] + b[1][2] * b[2][1], b[1][0] * b[2][2] + b[1][2] * b[2][0],
+              b[1][0] * b[2][1] + b[1][1] * b[2][0])
+        d3 = a[0][0] * c[0] - a[0][1] * c[1] + a[0][2] * c[2]
+        e3 = (_gamma(6) * (b[0][0] * cb[0] + b[0][1] * cb[1] + b[0][2] * cb[2]) + _UNDERFLOW) * g
+        if positive:
+            return (d1 > 0) & (d2 > e2) & (d3 > e3)
+        return (d1 < 0) | (d2 < -e2) | (d3 < -e3)
 
 
 def _sigma_decided(Jn, thr):
@@ -960,8 +1022,13 @@ def _sigma_decided(Jn, thr):
         lo = np.nextafter(thr - 2.0 * e, -np.inf)
         t_hi = np.nextafter(np.nextafter(hi * hi, np.inf) + eta, np.inf)
         t_lo = np.nextafter(np.nextafter(lo * lo, -np.inf) - eta, -np.inf)
-        above, _ = _minor_signs(G, t_hi)
-        _, below = _minor_signs(G, t_lo)
+        above = _minor_signs(G, t_hi, True)
+        # the negative test only where it can count (not above: the answer is ``below & ~above``);
+        # elementwise, so an item's answer is the one of testing every item
+        below = np.zeros(above.shape, bool)
+        rest = np.flatnonzero(~above)
+        if rest.size:
+            below[rest] = _minor_signs([[x[rest] for x in row] for row in G], t_lo[rest], False)
         ok = np.isfinite(fro2) & np.isfinite(thr)
     return above & ok, below & ok & (lo > 0) & ~above
 

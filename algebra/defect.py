@@ -795,7 +795,10 @@ def _gap_bounds(Mb: Ball, d, box: Ball, ok):
     rows = np.arange(P)
     ip, iq = _XV[d], _YV[d]
     M = Mb[rows, d]
-    Mf = M.mid
+    # the nine float coefficients as contiguous (P,) copies, not strided views of (P, 3, 3): the same
+    # elementwise operations on the same values in the nine evaluations below (cert11: 4.5 -> 3.1 ms each
+    # at 33k points)
+    Mf = [[np.ascontiguousarray(M.mid[:, i, j]) for j in range(3)] for i in range(3)]
     xp, xq = box.mid[rows, ip], box.mid[rows, iq]
     rp, rq = box.rad[rows, ip], box.rad[rows, iq]
     a0 = 2 * np.arctan(xp)

@@ -1,6 +1,7 @@
 """algebra/defect.py's and algebra/continuation.py's functions as they were before cert11 (main bbcd02e:
 ``continuation._kept_jacobian``, ``continuation._corrector``, ``defect._gather_float``, ``defect._system_float``, ``defect._Kept``,
-``defect._target_range``, ``defect._minor_signs``, ``defect._sigma_decided``), verbatim.
+``defect._target_range``, ``defect._minor_signs``, ``defect._sigma_decided``,
+``defect._gap_bounds``), verbatim.
 
 tests/test_certify_identity11.py installs these in place of the current ones and checks that every
 certificate comes out the same, as a dict, and the functions' outputs bit for bit.
@@ -12,7 +13,8 @@ import numpy as np
 from algebra.ball64 import Ball
 from algebra.bricard import poly_basis, relation_form
 from algebra.continuation import _trig_stacked, batched_solve
-from algebra.defect import _U, _UNDERFLOW, _XV, _YV, _gamma, _rel_float
+from algebra.continuation import relation_value_grad
+from algebra.defect import _U, _UNDERFLOW, _XV, _YV, _atan_dist_upper, _gamma, _rel_ball, _rel_float
 from algebra.tolerances import SVD_VALUE_MARGIN
 
 
@@ -234,3 +236,82 @@ def _sigma_decided(Jn, thr):
         _, below = _minor_signs(G, t_lo)
         ok = np.isfinite(fro2) & np.isfinite(thr)
     return above & ok, below & ok & (lo > 0) & ~above
+
+
+def _gap_bounds(Mb: Ball, d, box: Ball, ok):
+    """Rigorous bounds of the closure gap at certified chain points."""
+    P = d.size
+    rows = np.arange(P)
+    ip, iq = _XV[d], _YV[d]
+    M = Mb[rows, d]
+    Mf = M.mid
+    xp, xq = box.mid[rows, ip], box.mid[rows, iq]
+    rp, rq = box.rad[rows, ip], box.rad[rows, iq]
+    a0 = 2 * np.arctan(xp)
+    b0 = 2 * np.arctan(xq)
+    # float foot point on R_d = 0 (projection iterations in angle coordinates)
+    fa, fb = a0.copy(), b0.copy()
+    for _ in range(8):
+        R, Ra, Rb = relation_value_grad(Mf, fa, fb)
+        g2 = Ra * Ra + Rb * Rb
+        with np.errstate(all="ignore"):
+            step = np.where(g2 > 0, R / g2, 0.0)
+        fa = fa - step * Ra
+        fb = fb - step * Rb
+    R0, Ra0, Rb0 = relation_value_grad(Mf, a0, b0)
+    dstar = np.hypot(fa - a0, fb - b0)
+    est = np.where(np.isfinite(dstar), dstar, np.abs(R0) / np.hypot(Ra0, Rb0))
+    with np.errstate(all="ignore"):
+        gn = np.hypot(Ra0, Rb0)
+        na = np.where(dstar > 1e-13, (fa - a0) / dstar, np.where(R0 > 0, -Ra0, Ra0) / gn)
+        nb = np.where(dstar > 1e-13, (fb - b0) / dstar, np.where(R0 > 0, -Rb0, Rb0) / gn)
+    upper = np.full(P, np.inf)
+    chain_err = 2.0 * np.hypot(rp, rq) * (1 + 1e-12)
+    for beta0 in (1e-13, 1e-11, 1e-9):
+        todo = ok & ~np.isfinite(upper)
+        if not todo.any():
+            break
+        i = np.flatnonzero(todo)
+        beta = beta0 + 1e-3 * np.where(np.isfinite(dstar[i]), dstar[i], 0.0)
+        ea = a0[i] - beta * na[i]
+        eb = b0[i] - beta * nb[i]
+        far = np.where(np.isfinite(dstar[i]), dstar[i], 0.0) + beta
+        fa2 = a0[i] + far * na[i]
+        fb2 = b0[i] + far * nb[i]
+        if (np.abs(np.concatenate([ea, eb, fa2, fb2])) >= np.pi).any():
+            keep = (np.abs(ea) < np.pi) & (np.abs(eb) < np.pi) & (np.abs(fa2) < np.pi) & (np.abs(fb2) < np.pi)
+        else:
+            keep = np.ones(i.size, bool)
+        ta_p, ta_q = np.tan(0.5 * ea), np.tan(0.5 * eb)
+        tb_p, tb_q = np.tan(0.5 * fa2), np.tan(0.5 * fb2)
+        va, _, _ = _rel_ball(M[i], ta_p, ta_q)
+        vb, _, _ = _rel_ball(M[i], tb_p, tb_q)
+        change = ((va.is_positive() & vb.is_negative()) | (va.is_negative() & vb.is_positive())) & keep
+        ub = np.hypot(_atan_dist_upper(xp[i], ta_p, tb_p), _atan_dist_upper(xq[i], ta_q, tb_q))
+        ub = np.nextafter(ub * (1 + 1e-12), np.inf) + chain_err[i]
+        upper[i[change]] = ub[change]
+    # lower bounds: T_d != 0 on a box around the chain point
+    lower = np.zeros(P)
+    for frac in (0.85, 0.6, 0.3, 0.1):
+        todo = ok & (lower == 0) & (est > 1e-12)
+        if not todo.any():
+            break
+        i = np.flatnonzero(todo)
+        rho = frac * est[i]
+        rho_p = np.minimum(rho, np.pi - 0.05 - np.abs(a0[i]))
+        rho_q = np.minimum(rho, np.pi - 0.05 - np.abs(b0[i]))
+        good = (rho_p > 0) & (rho_q > 0)
+        dp = np.maximum(np.abs(np.tan(0.5 * (a0[i] + rho_p)) - xp[i]), np.abs(np.tan(0.5 * (a0[i] - rho_p)) - xp[i]))
+        dq = np.maximum(np.abs(np.tan(0.5 * (b0[i] + rho_q)) - xq[i]), np.abs(np.tan(0.5 * (b0[i] - rho_q)) - xq[i]))
+        Bp = Ball(xp[i], dp + rp[i])
+        Bq = Ball(xq[i], dq + rq[i])
+        # centred form: T(c) + dT(box) . (box - c)
+        vc, _, _ = _rel_ball(M[i], Ball(xp[i], rp[i]), Ball(xq[i], rq[i]))
+        vnaive, gx, gy = _rel_ball(M[i], Bp, Bq)
+        vbox = vc + gx * Ball(np.zeros(i.size), dp) + gy * Ball(np.zeros(i.size), dq)
+        excl = (vbox.is_nonzero() | vnaive.is_nonzero()) & good
+        cp = (Ball(dp) * 2.0) / ((Ball(np.abs(xp[i])) + (dp + rp[i])).sqr() + 1.0)
+        cq = (Ball(dq) * 2.0) / ((Ball(np.abs(xq[i])) + (dq + rq[i])).sqr() + 1.0)
+        lb = np.minimum(cp.lower(), cq.lower())
+        lower[i[excl]] = np.maximum(lb[excl], 0.0)
+    return lower, upper, est

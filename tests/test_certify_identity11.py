@@ -10,6 +10,7 @@ Against main bbcd02e's functions (tests/certify_reference11.py, verbatim, instal
 - the node test's minor signs computed only for the test used, and the negative one only where the positive
   one failed (``defect._minor_signs``, ``_sigma_decided``);
 - the data's stretch without a loop over submeshes (``defect._target_range``);
+- the gap bounds' float evaluations on contiguous coefficient copies (``defect._gap_bounds``);
 
 the whole certificate is identical (equal as dicts) on the inputs of tests/test_certify_identity6.py,
 test_certify_identity8.py and (slow) test_certify_identity9.py, and each function's output is the old one
@@ -35,7 +36,7 @@ import test_certify_identity9 as cert9  # noqa: E402
 import test_certify_identity10 as cert10  # noqa: E402
 
 _CONTINUATION = ("_kept_jacobian", "_corrector")
-_DEFECT = ("_gather_float", "_system_float", "_Kept", "_target_range", "_minor_signs", "_sigma_decided")
+_DEFECT = ("_gather_float", "_system_float", "_Kept", "_target_range", "_minor_signs", "_sigma_decided", "_gap_bounds")
 
 
 def _as_before(monkeypatch):
@@ -82,13 +83,13 @@ def test_the_reference_is_the_old_code_path(monkeypatch):
         _as_before(m)
         for name in ("_kept_jacobian", "_corrector"):
             m.setattr(continuation, name, spying(name, getattr(ref, name)))
-        for name in ("_gather_float", "_system_float", "_target_range", "_sigma_decided"):
+        for name in ("_gather_float", "_system_float", "_target_range", "_sigma_decided", "_gap_bounds"):
             m.setattr(defect, name, spying(name, getattr(ref, name)))
         m.setattr(ref, "_minor_signs", spying("_minor_signs", ref._minor_signs))
         m.setattr(ref._Kept, "jacobian", spying("_Kept", ref._Kept.jacobian))
         certify_sequence(P, F, gs, tol=tol, velocities=V)
     assert seen == {"_kept_jacobian", "_corrector", "_gather_float", "_system_float", "_target_range",
-                    "_sigma_decided", "_minor_signs", "_Kept"}
+                    "_sigma_decided", "_minor_signs", "_Kept", "_gap_bounds"}
     assert defect._Kept is not ref._Kept and continuation._corrector is not ref._corrector
 
 
@@ -238,3 +239,39 @@ def test_sigma_decided_is_bbcd02e_s(seed):
     pos, neg = ref._minor_signs(G, t)
     assert np.array_equal(defect._minor_signs(G, t, True), pos)
     assert np.array_equal(defect._minor_signs(G, t, False), neg)
+
+
+@pytest.mark.parametrize("seed", [9, 10])
+def test_gap_bounds_are_bbcd02e_s(seed):
+    """Random relations and boxes (some certified, some not, wide and exact boxes, a few non-finite
+    coefficients), on ``_Rows`` and on a plain Ball: the same lower / upper bounds and estimates, bit for
+    bit; and on the boxes of a real certificate's chain points."""
+    rng = np.random.default_rng(seed)
+    B, P = 7, 600
+    T = _coefficients(rng, B)
+    T.mid[np.isnan(T.mid)] = 1.0
+    rows = rng.integers(0, B, P)
+    d = rng.integers(0, 4, P)
+    box = Ball(rng.uniform(-1.5, 1.5, (P, 4)), np.abs(rng.standard_normal((P, 4))) * 10.0 ** rng.integers(-16, -4, (P, 1)))
+    box.rad[:20] = 0.0
+    ok = rng.random(P) < 0.8
+    for Mb in (defect._rows_of(T, rows), Ball(T.mid, T.rad)[rows]):
+        for a, b in zip(defect._gap_bounds(Mb, d, box, ok), ref._gap_bounds(Mb, d, box, ok)):
+            assert _bits(a) == _bits(b)
+    seen = []
+    orig = defect._gap_bounds
+
+    def capture(*a):
+        seen.append(a)
+        return orig(*a)
+
+    (P_, F, gs, V), tol = cert8.EXTRA["voss 12x12 N=4 velocities"]()
+    defect._gap_bounds = capture
+    try:
+        certify_sequence(P_, F, gs, tol=tol, velocities=V)
+    finally:
+        defect._gap_bounds = orig
+    assert seen
+    for args in seen:
+        for a, b in zip(defect._gap_bounds(*args), ref._gap_bounds(*args)):
+            assert _bits(a) == _bits(b)

@@ -428,12 +428,20 @@ def _hinges(T, tface):
 
 
 def _box_pairs(lo, hi):
-    """Index pairs (p < q) of axis-aligned boxes that overlap (closed)."""
+    """Index pairs (p < q) of axis-aligned boxes that overlap (closed).
+
+    Sort and sweep along the longest axis: the candidates ``(p, q)`` of sorted ranks ``p < q`` with
+    ``lo_q <= hi_p`` overlap along that axis already (``lo_p <= lo_q <= hi_p``, and ``lo <= hi``), so only
+    the two other axes are tested (coll11: on the sorted rows of one axis at a time, the second on the
+    first's survivors; the same pairs in the same order as testing all three axes of ``lo[i]``, ``hi[j]``)."""
     ax = int(np.argmax(hi.max(0) - lo.min(0)))
     order = np.argsort(lo[:, ax], kind="stable")
     los = lo[order, ax]
     end = np.searchsorted(los, hi[order, ax], side="right")
     count = np.maximum(end - np.arange(order.size) - 1, 0)
+    others = [a for a in range(3) if a != ax]
+    lo_s = [np.ascontiguousarray(lo[order, a]) for a in others]
+    hi_s = [np.ascontiguousarray(hi[order, a]) for a in others]
     out_i, out_j = [], []
     start = 0
     while start < order.size:
@@ -444,10 +452,11 @@ def _box_pairs(lo, hi):
         p = np.repeat(np.arange(start, stop), c)
         off = np.cumsum(c) - c
         q = p + 1 + (np.arange(p.size) - np.repeat(off, c))
-        i, j = order[p], order[q]
-        ok = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(1)
-        out_i.append(i[ok])
-        out_j.append(j[ok])
+        for ls, hs in zip(lo_s, hi_s):
+            ok = (ls[p] <= hs[q]) & (ls[q] <= hs[p])
+            p, q = p[ok], q[ok]
+        out_i.append(order[p])
+        out_j.append(order[q])
         start = stop
     i, j = np.concatenate(out_i), np.concatenate(out_j)
     return np.minimum(i, j), np.maximum(i, j)

@@ -235,9 +235,40 @@ def _dot(a, b):
 
 
 def _norm(x):
-    """``np.linalg.norm(x, axis=-1)`` of a real array, as numpy computes it (``sqrt(add.reduce(x * x))``:
-    the same bits) without its argument handling (10,000s of calls on small arrays)."""
-    return np.sqrt(np.add.reduce(x * x, axis=-1))
+    """``np.linalg.norm(x, axis=-1)`` of a real (..., 3) array, as numpy computes it (``sqrt(add.reduce(x * x))``,
+    whose three terms numpy adds in order: the same bits) without its argument handling (10,000s of calls on
+    small arrays), and the sum written out (coll11: a reduction over an axis of length 3 costs 3x the two adds)."""
+    y = x * x
+    return np.sqrt(y[..., 0] + y[..., 1] + y[..., 2])
+
+
+def _min_last(x):
+    """``x.min(-1)`` over a short last axis as a chain of ``np.minimum`` (coll11: numpy's reduction over an axis
+    of length 2-9 costs 5-7x the chain).  The same values: a minimum is exact and a NaN propagates either way;
+    only where the terms hold both signs of zero may the chain return the other one (distances are never -0.0;
+    a lower bound of 0 is never used as a value -- it is <= contact_tol, so the exact gap is evaluated there --
+    and compares equal)."""
+    out = np.minimum(x[..., 0], x[..., 1])
+    for k in range(2, x.shape[-1]):
+        np.minimum(out, x[..., k], out=out)
+    return out
+
+
+def _max_last(x):
+    """``x.max(-1)`` over a short last axis as a chain of ``np.maximum`` (as :func:`_min_last`)."""
+    out = np.maximum(x[..., 0], x[..., 1])
+    for k in range(2, x.shape[-1]):
+        np.maximum(out, x[..., k], out=out)
+    return out
+
+
+def _centroid(X):
+    """``X.mean(-2)`` of points X (..., k, 3) as numpy computes it (the k rows added in order, divided by k:
+    the same bits), without the reduction's cost over a short axis."""
+    c = X[..., 0, :] + X[..., 1, :]
+    for k in range(2, X.shape[-2]):
+        c = c + X[..., k, :]
+    return c / X.shape[-2]
 
 
 def _cross(a, b):
@@ -266,11 +297,12 @@ def _point_triangle(p, a, b, c):
     V0 = np.stack(np.broadcast_arrays(a, b, c), -2)            # (..., 3 vertices, 3)
     E = np.stack(np.broadcast_arrays(b, c, a), -2) - V0          # edges b - a, c - b, a - c
     W = p[..., None, :] - V0                                     # p - a, p - b, p - c
-    inside = (_dot(_cross(E, W), n[..., None, :]) >= 0).all(-1)
+    side = _dot(_cross(E, W), n[..., None, :]) >= 0
+    inside = side[..., 0] & side[..., 1] & side[..., 2]
     nn = _norm(n)
     plane = np.abs(_dot(W[..., 0, :], n)) / np.maximum(nn, _TINY)
     t = np.clip(_dot(W, E) / np.maximum(_dot(E, E), _TINY), 0.0, 1.0)
-    edges = _norm(p[..., None, :] - (V0 + t[..., None] * E)).min(-1)
+    edges = _min_last(_norm(p[..., None, :] - (V0 + t[..., None] * E)))
     return np.where(inside & (nn > 0), plane, edges)
 
 
@@ -349,9 +381,9 @@ def _segment_triangle(p, q, a, b, c):
     crosses the triangle, else the nearest of endpoints-to-triangle and
     segment-to-edges (both endpoints, and the three edges, in one broadcast call each)."""
     a1, b1, c1 = a[..., None, :], b[..., None, :], c[..., None, :]
-    d = _point_triangle(np.stack([p, q], -2), a1, b1, c1).min(-1)
-    d = np.minimum(d, _segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
-                                       np.stack([b, c, a], -2)).min(-1))
+    d = _min_last(_point_triangle(np.stack([p, q], -2), a1, b1, c1))
+    d = np.minimum(d, _min_last(_segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
+                                                 np.stack([b, c, a], -2))))
     return np.where(_crosses(p, q, a, b, c), 0.0, d)
 
 
@@ -365,10 +397,12 @@ def triangle_distance(A, B) -> np.ndarray:
     vertex or pair (the same bits, tests/test_collisions.py), a third of the numpy calls."""
     X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
     ya, yb, yc = (Y[..., None, m, :] for m in range(3))
-    d = _point_triangle(X, ya, yb, yc).min(-1).min(0)
-    hit = _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1).any(0)
-    d = np.minimum(d, _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :],
-                                       B[..., None, :, :], B[..., None, [1, 2, 0], :]).min((-2, -1)))
+    d = _min_last(_point_triangle(X, ya, yb, yc))
+    d = np.minimum(d[0], d[1])
+    h = _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc)
+    hit = (h[0, ..., 0] | h[0, ..., 1] | h[0, ..., 2]) | (h[1, ..., 0] | h[1, ..., 1] | h[1, ..., 2])
+    ss = _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :], B[..., None, :, :], B[..., None, [1, 2, 0], :])
+    d = np.minimum(d, _min_last(ss.reshape(ss.shape[:-2] + (9,))))
     return np.where(hit, 0.0, d)
 
 
@@ -376,7 +410,8 @@ def _vertex_gap(A, B):
     """Triangles A, B (M, 3, 3) sharing vertex 0: distance of each one's
     opposite edge to the other triangle (0 iff they meet beyond vertex 0)."""
     X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
-    return _segment_triangle(X[:, :, 1], X[:, :, 2], Y[:, :, 0], Y[:, :, 1], Y[:, :, 2]).min(0)
+    g = _segment_triangle(X[:, :, 1], X[:, :, 2], Y[:, :, 0], Y[:, :, 1], Y[:, :, 2])
+    return np.minimum(g[0], g[1])
 
 
 def _hinge_angle(U, W, C, D):
@@ -509,8 +544,8 @@ def _gaps(pairs, X0s, X1s, s, shared):
 
 
 def _ball(X):
-    c = X.mean(-2)
-    return c, _norm(X - c[..., None, :]).max(-1)
+    c = _centroid(X)
+    return c, _max_last(_norm(X - c[..., None, :]))
 
 
 def _ball_gap(X, Y):
@@ -524,7 +559,7 @@ def _ball_gap(X, Y):
     u = cy - cx
     d = _norm(u)
     u = u / np.maximum(d, _TINY)[..., None]
-    axis = (np.einsum("...ki,...i->...k", Y, u).min(-1) - np.einsum("...ki,...i->...k", X, u).max(-1))
+    axis = (_min_last(np.einsum("...ki,...i->...k", Y, u)) - _max_last(np.einsum("...ki,...i->...k", X, u)))
     return np.maximum(d - rx - ry, axis)
 
 
@@ -535,7 +570,7 @@ def _plane_gap(X, T):
     n = _cross(T[..., 1, :] - T[..., 0, :], T[..., 2, :] - T[..., 0, :])
     n = n / np.maximum(_norm(n)[..., None], _TINY)
     d = np.einsum("...ki,...i->...k", X - T[..., :1, :], n)
-    lo, hi = d.min(-1), d.max(-1)
+    lo, hi = _min_last(d), _max_last(d)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
@@ -559,8 +594,8 @@ def _triangle_frames(Xs, T):
     radius (G, nT), unit normal (G, nT, 3) and plane offset ``<n, v0>`` (G, nT): what
     :func:`_end_lower_gaps` needs of each triangle, computed once per configuration instead of once per pair."""
     P = Xs[:, T]
-    c = P.mean(-2)
-    r = _norm(P - c[..., None, :]).max(-1)
+    c = _centroid(P)
+    r = _max_last(_norm(P - c[..., None, :]))
     nrm = _cross(P[..., 1, :] - P[..., 0, :], P[..., 2, :] - P[..., 0, :])
     nrm = nrm / np.maximum(_norm(nrm), _TINY)[..., None]
     return c, r, nrm, _dot(nrm, P[..., 0, :])
@@ -572,14 +607,14 @@ def _hull_gap(P, cp, rp, Q, cq, rq):
     u = cq - cp
     d = _norm(u)
     u = u / np.maximum(d, _TINY)[:, None]
-    axis = np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    axis = _min_last(np.einsum("mki,mi->mk", Q, u)) - _max_last(np.einsum("mki,mi->mk", P, u))
     return np.maximum(d - rp - rq, axis)
 
 
 def _side_gap(P, nrm, off):
     """:func:`_plane_gap` of point sets P (M, k, 3) against planes ``<n, x> = off`` (unit n)."""
     d = np.einsum("mki,mi->mk", P, nrm) - off[:, None]
-    lo, hi = d.min(1), d.max(1)
+    lo, hi = _min_last(d), _max_last(d)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
@@ -596,8 +631,8 @@ def _end_lower_gaps(pairs, Xs, shared, frames):
         return np.maximum(np.maximum(_hull_gap(A, ci, ri, B, cj, rj), _side_gap(B, ni, oi)), _side_gap(A, nj, oj))
     out = None
     for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
-        ce = E.mean(1)
-        re = _norm(E - ce[:, None, :]).max(1)
+        ce = _centroid(E)
+        re = _max_last(_norm(E - ce[:, None, :]))
         ct, rt, nt, ot = (_at(f, pairs, t) for f in frames)
         g = np.maximum(_hull_gap(E, ce, re, Tt, ct, rt), _side_gap(E, nt, ot))
         out = g if out is None else np.minimum(out, g)
@@ -611,9 +646,9 @@ def _axis_separation(P0, P1, Q0, Q1):
     ``min_q <q(s), u> - max_p <p(s), u>`` is a minimum of functions linear in ``s`` minus a maximum of such,
     concave in ``s``, so its least value over ``[0, 1]`` is at an end; projecting onto a line does not
     increase distances, so it bounds the distance at every ``s`` of the piece."""
-    u = (Q0.mean(1) + Q1.mean(1)) - (P0.mean(1) + P1.mean(1))
+    u = (_centroid(Q0) + _centroid(Q1)) - (_centroid(P0) + _centroid(P1))
     u = u / np.maximum(_norm(u), _TINY)[:, None]
-    sep = [np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    sep = [_min_last(np.einsum("mki,mi->mk", Q, u)) - _max_last(np.einsum("mki,mi->mk", P, u))
            for P, Q in ((P0, Q0), (P1, Q1))]
     return np.minimum(sep[0], sep[1])
 
@@ -683,7 +718,8 @@ def _lipschitz(pairs, Ds):
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
     ``sum_ab alpha_a beta_b (D_a - D_b)``); ``Ds[p]`` the displacement of the pair's piece."""
-    return _norm(_at(Ds, pairs, pairs.vi)[:, :, None] - _at(Ds, pairs, pairs.vj)[:, None, :]).max((1, 2))
+    n = _norm(_at(Ds, pairs, pairs.vi)[:, :, None] - _at(Ds, pairs, pairs.vj)[:, None, :])
+    return _max_last(n.reshape(n.shape[0], 9))
 
 
 class _Best:

@@ -1,0 +1,211 @@
+"""The collision check of coll11 (issue 12) reports what main bbcd02e's did, bit for bit.
+
+coll11 changed algebra/collisions.py in three ways: the broad phase tests only the two axes its sweep leaves
+open; reductions over axes of length 2-9 are chains of ufuncs; and an exact gap at a piece's end that would
+only prove a pair apart is replaced by an anchor bound (the pair's latest exact gap less its vertices'
+relative displacement since, less a rounding margin: ``_Anchors``), with the settling of the closest
+approach made to see what it saw.  tests/collisions_main11.py is main bbcd02e's module verbatim; every
+report field but the time must be equal, compared as JSON text (so -0.0 against 0.0 would count): on the 15
+sequences that ``benchmarks/table1.py --class-only`` and ``benchmarks/flex_table1.py`` hand to the check
+(captured from a run of both, tests/data/coll11_sequences.npz: 16b, 17c and 23r meet between positions), and
+on made inputs: faces touching exactly at one position, near-touching ones just inside and just outside the
+contact tolerance, hinges folding shut at a position, thin and degenerate faces, rolled strips, noisy
+catalogue flexions with many positions and other tolerances.  And the pieces: the anchor bound below the
+exact gaps, the broad phase's pairs, the short reductions' bits.
+"""
+import json
+import os
+
+import numpy as np
+import pytest
+
+import collisions_main11 as main11
+from algebra import collisions as C
+from algebra.collisions import CollisionOptions, check_collisions
+from numeric.catalog import miura_ori, t_net, voss_net
+from test_collisions_groups import _rolled_strip
+
+DATA = os.path.join(os.path.dirname(__file__), "data")
+SEQ = np.load(os.path.join(DATA, "coll11_sequences.npz"))
+NAMES = sorted(k[:-2] for k in SEQ.files if k.endswith("_P"))
+
+
+def _text(rep):
+    d = rep.to_dict()
+    d.pop("time")
+    return json.dumps(d, sort_keys=True, default=repr)
+
+
+def _same(P, F, options=None):
+    new, old = check_collisions(P, F, options), main11.check_collisions(P, F, options)
+    assert _text(new) == _text(old), (_text(new), _text(old))
+    return new
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_captured_sequences_same_report(name, monkeypatch):
+    used = []                                  # ends where an anchor bound stood in for the exact gap
+    orig = C._end_gaps
+
+    def spy(exact, lb, undecided, tol, settle, resolved=None, bound=None):
+        out, done = orig(exact, lb, undecided, tol, settle, resolved, bound)
+        if resolved is not None:
+            used.append(int((resolved & ~done).sum()))
+        return out, done
+
+    monkeypatch.setattr(C, "_end_gaps", spy)
+    rep = _same(SEQ[name + "_P"], SEQ[name + "_F"])
+    contacts = {"16b": ((8, 455), 2), "17c": ((122, 133), 2), "23r": ((357, 381), 2)}
+    if name in contacts:
+        assert (rep.first["faces"], rep.first["position"]) == contacts[name] and 0 < rep.first["parameter"] < 1
+    else:
+        assert rep.status == "collision-free"
+    if name == "23r":                          # the anchors do their job there
+        assert sum(used) > 10_000
+
+
+def test_captured_sequences_cover_the_class_rows():
+    assert len(NAMES) == 15 and {"16b", "17c", "23r", "17a", "f22", "f5_23l", "5_23l"} <= set(NAMES)
+
+
+def _two_quads(heights, dx=0.0, thin=0.6):
+    """Quad 0 fixed in z = 0; quad 1 above it at height h (one per position), shifted by dx along x, its
+    width ``thin``; quad 2 shares an edge with quad 0, quad 3 a vertex."""
+    base = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0.3], [2, 1, 0.3], [2, 2, 0.1]], float)
+    P = []
+    for h in heights:
+        top = np.array([[0.2 + dx, 0.2, h], [0.2 + dx + thin, 0.2, h], [0.2 + dx + thin, 0.8, h],
+                        [0.2 + dx, 0.8, h]])
+        P.append(np.concatenate([base, top]))
+    F = np.array([[0, 1, 2, 3], [7, 8, 9, 10], [1, 4, 5, 2], [2, 5, 6, 6]])
+    F[3] = [2, 5, 6, 3]
+    return np.array(P), F
+
+
+@pytest.mark.parametrize("case", ["touch_at_position", "inside_tol", "outside_tol", "through", "thin",
+                                  "needle", "static"])
+def test_made_contacts_same_report(case):
+    tol = C.CONTACT_TOL
+    if case == "touch_at_position":
+        P, F = _two_quads([0.5, 0.3, 0.1, 0.0, 0.1, 0.2])
+    elif case == "inside_tol":      # the closest approach just inside the contact tolerance (of the mean edge)
+        P, F = _two_quads([0.4, 0.2, 0.9 * tol, 0.2, 0.4])
+    elif case == "outside_tol":     # ... and just outside it: collision-free
+        P, F = _two_quads([0.4, 0.2, 3 * tol, 0.2, 0.4])
+    elif case == "through":         # passes through between positions
+        P, F = _two_quads([0.5, 0.25, -0.25, -0.5])
+    elif case == "thin":            # a sliver face (width 1e-7) sweeping close over the others
+        P, F = _two_quads(np.linspace(0.3, 1e-3, 9), dx=0.1, thin=1e-7)
+    elif case == "needle":          # a nearly degenerate face (width 1e-9) moving sideways at a small height
+        P, F = _two_quads(np.full(8, 2e-3), dx=0.0, thin=1e-9)
+        P[:, 7:, 0] += np.linspace(0, 3, 8)[:, None]
+    else:
+        P, F = _two_quads([0.5, 0.0, 0.5])
+    rep = _same(P, F)
+    _same(P[::-1], F)
+    _same(P, F, CollisionOptions(contact_tol=1e-3))
+    _same(P, F, CollisionOptions(continuous=False))
+    if case in ("touch_at_position", "inside_tol", "through"):
+        assert rep.status == "collision"
+    if case in ("outside_tol", "thin"):
+        assert rep.status == "collision-free"
+
+
+def _hinge(angles):
+    """Two unit squares sharing the edge x = 0, the second turned about it by ``angles`` (pi: flat, 0: folded
+    shut onto the first)."""
+    P = [np.array([[0, 0, 0], [0, 1, 0], [1, 1, 0], [1, 0, 0], [np.cos(a), 0, np.sin(a)], [np.cos(a), 1, np.sin(a)]])
+         for a in angles]
+    return np.array(P, float), np.array([[0, 3, 2, 1], [0, 1, 5, 4]])
+
+
+def test_hinges_folding_shut_same_report():
+    _same(*_hinge(np.linspace(np.pi, 0.0, 7)))                 # folded shut exactly at the last position
+    _same(*_hinge(np.linspace(np.pi, -0.3, 7)))                # folds through between positions
+    rep = _same(*_hinge(np.linspace(np.pi, 0.05, 9)))
+    assert rep.status == "collision-free"
+
+
+def test_rolled_strips_same_report():
+    _same(*_rolled_strip([np.pi, 1.8 * np.pi, 2.3 * np.pi, 2.6 * np.pi]))
+    _same(*_rolled_strip(np.linspace(np.pi, 2 * np.pi, 12), shift=1 + 1e-6, n=8))
+    P, F = _rolled_strip(np.linspace(np.pi, 2 * np.pi, 12), shift=1 + 1e-6, n=8)
+    _same(P, F, CollisionOptions(contact_tol=1e-3))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_flexions_with_many_positions_same_report(seed):
+    """Many positions and pieces (the anchors carried over many ends), noise, large motions, reversed order,
+    other contact tolerances; both statuses."""
+    rng = np.random.default_rng(200 + seed)
+    statuses = set()
+    for seq in (voss_net(4, 5, seed=seed, n_positions=16), t_net(4, 6, seed=5, n_positions=12,
+                                                                     t_range=(0.25, 3.0)),
+                miura_ori(5, 5, n_positions=14)):
+        P, F = seq.positions, seq.faces
+        statuses.add(_same(P, F).status)
+        statuses.add(_same(P + rng.normal(scale=0.01, size=P.shape), F).status)
+        statuses.add(_same(P[::-1], F, CollisionOptions(contact_tol=1e-2)).status)
+        statuses.add(_same(P[::2], F, CollisionOptions(contact_tol=1e-3)).status)
+    assert statuses == {"collision", "collision-free"}
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_anchor_bound_below_the_gaps(shared):
+    """``_Anchors.bounds`` at a configuration X from an exact gap at X* is below the exact gap at X (random,
+    thin-but-accepted, nearly touching and rigidly moved pairs; displacements from 1e-9 to 1)."""
+    rng = np.random.default_rng(7 + shared)
+    n = 500
+    vi = rng.permutation(6 * n).reshape(n, 6)
+    if shared:
+        vi[:, 3] = vi[:, 0]
+    pairs = C._Pairs(np.arange(n), np.arange(n) + n, vi[:, :3], vi[:, 3:], np.zeros(n, dtype=np.int64))
+    T = np.concatenate([vi[:, :3], vi[:, 3:]])
+    checked = 0
+    for flat in (1.0, 1e-2):
+        Xa = rng.normal(size=(6 * n, 3)) * [1.0, 1.0, flat]
+        for scale in (1e-9, 1e-4, 1e-2, 0.3, 1.0):
+            Xb = Xa + rng.normal(scale=scale, size=Xa.shape)
+            if scale == 1e-4:                       # a rigid motion: no relative displacement at all
+                R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+                Xb = Xa @ R.T + 5.0
+            margin = C._anchor_margin(np.stack([Xa, Xb]), T)
+            store = C._Anchors(2 * n)
+            every = np.arange(n)
+            ga = C._gaps(pairs, Xa[None], Xa[None], np.zeros(n), shared)
+            ok = C._well_shaped(Xa[None], T)[0]
+            store.add(pairs, every, Xa[None], ga, ok[pairs.i] & ok[pairs.j])
+            b = store.bounds(pairs, every, Xb[None], margin)
+            gb = C._gaps(pairs, Xb[None], Xb[None], np.zeros(n), shared)
+            okb = C._well_shaped(Xb[None], T)[0]
+            use = np.isfinite(b) & okb[pairs.i] & okb[pairs.j]
+            checked += int(use.sum())
+            assert np.all(b[use] <= gb[use]), float((b[use] - gb[use]).max())
+    assert checked > 1000
+
+
+def test_box_pairs_same_as_main():
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        n = int(rng.integers(1, 300))
+        c = rng.normal(size=(n, 3)) * rng.choice([0.1, 1.0, 10.0])
+        w = rng.random((n, 3)) * rng.choice([0.01, 0.3, 3.0])
+        if k % 3 == 0:                               # ties in every coordinate
+            c, w = np.round(c, 1), np.round(w, 1)
+        new, old = C._box_pairs(c - w, c + w), main11._box_pairs(c - w, c + w)
+        assert all(np.array_equal(a, b) and a.dtype == b.dtype for a, b in zip(new, old))
+
+
+def test_short_reductions_same_bits():
+    rng = np.random.default_rng(6)
+    for shape in ((1000, 3), (2, 300, 3, 3), (50, 9), (400, 2)):
+        x = rng.normal(size=shape) * rng.choice([1e-200, 1e-8, 1.0, 1e150], size=shape[:-1] + (1,))
+        x[rng.random(shape) < 0.05] = 0.0
+        if shape[-1] == 3:
+            assert np.array_equal(C._norm(x), np.sqrt(np.add.reduce(x * x, axis=-1)))
+        d = np.abs(x)
+        assert np.array_equal(C._min_last(d), d.min(-1)) and np.array_equal(C._max_last(d), d.max(-1))
+        if x.ndim >= 3:
+            assert np.array_equal(C._centroid(x), x.mean(-2))
+    P = rng.normal(size=(100, 4, 3))
+    assert np.array_equal(C._centroid(P), P.mean(-2))

@@ -749,14 +749,18 @@ class _Best:
         self.s[pk], self.m[pk], self.g[pk] = s[k], idx[k] - self.off[pk], g[k]
 
 
-def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart):
+def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart, stop=None):
     """Per piece the earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
     ``tol`` along the interpolated motion, by the Lipschitz bisection of the
     module docstring, into ``best`` (:class:`_Best`; ``m = -1``: every pair proved apart).  ``g0``,
     ``g1`` may be lower bounds where they exceed ``tol``; midpoints are evaluated exactly only where
     the cheap bounds of :func:`_lower_gaps` do not decide.  All pieces of a group in one loop: each
     piece's intervals are those of its own bisection (the tests are elementwise, the pruning by its
-    own best), so every piece's answer is the one it would get alone."""
+    own best), so every piece's answer is the one it would get alone.
+
+    ``stop`` (coll11, per piece, :func:`_stops`): intervals starting after it are dropped -- an event of the
+    piece known already (a hinge's, the other class's) comes first; the piece's answer is the same wherever it
+    is at most ``stop``, and loses to that event otherwise."""
     p = pairs.p
     h = g0 <= tol
     best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
@@ -768,6 +772,8 @@ def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart):
     while idx.size:
         w = s1 - s0
         keep = (a + b - L[idx] * w <= 2 * tol) & (s0 < best.s[p[idx]])
+        if stop is not None:
+            keep &= s0 <= stop[p[idx]]
         idx, s0, s1, a, b, w = idx[keep], s0[keep], s1[keep], a[keep], b[keep], w[keep]
         tiny = L[idx] * w <= tol
         best.offer(s0[tiny], idx[tiny], np.minimum(a, b)[tiny])
@@ -1190,6 +1196,9 @@ def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
     margin = _SWEEP_ROUNDING * _EPS * max(float(np.abs(X0s).max(initial=0.0)), float(np.abs(X1s).max(initial=0.0)))
     hinges = _hinge_firsts(hinge, X0s, X1s if moving else X0s, tol, scale)
     good = (_well_shaped(X0s, T), _well_shaped(X1s, T)) if moving and anchors is not None else None
+    known = np.array([0.0 if it[5][2][0].size else (h[0][0] if h[0] is not None else np.inf)
+                      for it, h in zip(items, hinges)])
+    snaps = np.array([it[3] for it in items], dtype=float)
     per_class, carry_out = [], []
     for c, shared in ((0, False), (1, True)):
         cls, off = _concat([it[5][c] for it in items])
@@ -1206,7 +1215,8 @@ def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
             carry_out.append(last)
         best = _Best(G, cls.p, off)
         if moving:
-            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart)
+            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart, _stops(known, snaps))
+            known = np.where(best.m >= 0, np.minimum(known, best.s), known)
         else:
             h = g0 <= tol
             best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
@@ -1218,6 +1228,20 @@ def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
                      for X, col, flag in ((X0, 1, ends[0]), (X1, 2, moving and ends[1]))]
         out.append((first, summaries, (int(far.i.size + one.i.size + hinge[0].size), hinges[q][1])))
     return out, ((X1s[-1], carry_out) if moving else None)
+
+
+def _stops(known, snaps):
+    """Per piece of a group, the parameter after which a pair's contact cannot be the group's first (coll11):
+    ``known`` the earliest event found so far in each piece (coincident triangles at 0, a hinge's, the first
+    class's contact; inf: none).  :func:`_piece_first` takes the least parameter (one within ``snap`` of
+    the next position counting as 1), so in a piece whose known event is before its snap, a contact after
+    that event comes later; a piece after one with an event is never reported (the driver stops at the
+    first), so all of it is dropped (-1); elsewhere nothing (inf)."""
+    stop = np.where(known < snaps, known, np.inf)
+    ev = np.flatnonzero(np.isfinite(known))
+    if ev.size:
+        stop[ev[0] + 1:] = -1.0
+    return stop
 
 
 def _piece_first(q, far, one, three, per_class, hinge_result, hinge, snap):

@@ -1,10 +1,11 @@
 """The collision check of coll11 (issue 12) reports what main bbcd02e's did, bit for bit.
 
-coll11 changed algebra/collisions.py in three ways: the broad phase tests only the two axes its sweep leaves
-open; reductions over axes of length 2-9 are chains of ufuncs; and an exact gap at a piece's end that would
+coll11 changed algebra/collisions.py in four ways: the broad phase tests only the two axes its sweep leaves
+open; reductions over axes of length 2-9 are chains of ufuncs; an exact gap at a piece's end that would
 only prove a pair apart is replaced by an anchor bound (the pair's latest exact gap less its vertices'
 relative displacement since, less a rounding margin: ``_Anchors``), with the settling of the closest
-approach made to see what it saw.  tests/collisions_main11.py is main bbcd02e's module verbatim; every
+approach made to see what it saw; and the bisection drops what an event known in the piece already beats
+(``_stops``).  tests/collisions_main11.py is main bbcd02e's module verbatim; every
 report field but the time must be equal, compared as JSON text (so -0.0 against 0.0 would count): on the 15
 sequences that ``benchmarks/table1.py --class-only`` and ``benchmarks/flex_table1.py`` hand to the check
 (captured from a run of both, tests/data/coll11_sequences.npz: 16b, 17c and 23r meet between positions), and
@@ -209,3 +210,23 @@ def test_short_reductions_same_bits():
             assert np.array_equal(C._centroid(x), x.mean(-2))
     P = rng.normal(size=(100, 4, 3))
     assert np.array_equal(C._centroid(P), P.mean(-2))
+
+
+def test_stops_prune_and_reports_stay(monkeypatch):
+    """``_stops`` drops bisection intervals after an event known in the piece (a hinge's, the first class's)
+    and whole pieces after a piece with an event; on inputs where both happen the reports are main's."""
+    within, after = [], []
+    orig = C._stops
+
+    def spy(known, snaps):
+        stop = orig(known, snaps)
+        within.append(int((np.isfinite(stop) & (stop >= 0)).sum()))
+        after.append(int((stop < 0).sum()))
+        return stop
+
+    monkeypatch.setattr(C, "_stops", spy)
+    _same(*_hinge(np.linspace(np.pi, -0.3, 7)))
+    _same(*_rolled_strip([np.pi, 1.8 * np.pi, 2.3 * np.pi, 2.6 * np.pi]))
+    _same(*_two_quads([0.5, 0.3, 0.1, 0.0, 0.1, 0.2]))
+    _same(*_two_quads([0.5, 0.25, -0.25, -0.5]))
+    assert sum(within) > 0 and sum(after) > 0

@@ -135,6 +135,21 @@ and hand-made contacts and near misses).  Measured (benchmarks/collisions.py, CP
 table1 17a 0.072 -> 0.023 s, the flex rows 0.049-0.066 -> 0.018-0.038, 17c 0.151 -> 0.110, 18c 0.116 ->
 0.103; 16b, 23r and Miura-ori 20 x 20 within 5 % of before (their pieces hold 1,000s of pairs, one or two
 per group: per-pair arithmetic, not calls).
+
+coll11: on the sequences Table 1's class rows hand to the check (23r, 16b, 17c: 6,000 pairs a piece) most
+exact gaps at the pieces' ends are of pairs of neighbouring faces, whose cheap bounds are 0 (each triangle
+touches the other's plane on their common edge's line) and whose exact gaps then prove them apart at once
+(``g0 + g1 - L > 2 tol``).  An **anchor bound** stands in for those (:class:`_Anchors`): the pair's latest
+exact gap less its six vertices' relative displacement since (the Lipschitz bound between any two
+configurations), less a rounding margin, for well-shaped triangles; where it decides what the exact gap
+would, the bisection gets it and drops the pair at its first step as before (checked on the final values,
+:func:`_anchored_ends`), and the settling of the closest approach at the positions sees what it saw
+(:func:`_end_gaps`): 23r's exact end gaps 35,079 -> 19,049.  The bisection drops the intervals after an
+event already known in the piece, and the pieces after a piece with one (:func:`_stops`).  The broad
+phase tests only the two axes its sweep leaves open (4x less), and reductions over axes of length 2-9 are
+chains of ufuncs (a reduction there costs 3-7x the chain; the same values).  Reports equal to main bbcd02e's,
+bit for bit (tests/test_collisions_coll11.py: the 15 captured sequences of table1 --class-only and
+flex_table1, made contacts, near misses, hinges, thin faces).  Measured: notes/coll11.md.
 """
 from __future__ import annotations
 

@@ -136,20 +136,15 @@ table1 17a 0.072 -> 0.023 s, the flex rows 0.049-0.066 -> 0.018-0.038, 17c 0.151
 0.103; 16b, 23r and Miura-ori 20 x 20 within 5 % of before (their pieces hold 1,000s of pairs, one or two
 per group: per-pair arithmetic, not calls).
 
-coll11: on the sequences Table 1's class rows hand to the check (23r, 16b, 17c: 6,000 pairs a piece) most
-exact gaps at the pieces' ends are of pairs of neighbouring faces, whose cheap bounds are 0 (each triangle
-touches the other's plane on their common edge's line) and whose exact gaps then prove them apart at once
-(``g0 + g1 - L > 2 tol``).  An **anchor bound** stands in for those (:class:`_Anchors`): the pair's latest
-exact gap less its six vertices' relative displacement since (the Lipschitz bound between any two
-configurations), less a rounding margin, for well-shaped triangles; where it decides what the exact gap
-would, the bisection gets it and drops the pair at its first step as before (checked on the final values,
-:func:`_anchored_ends`), and the settling of the closest approach at the positions sees what it saw
-(:func:`_end_gaps`): 23r's exact end gaps 35,079 -> 19,049.  The bisection drops the intervals after an
-event already known in the piece, and the pieces after a piece with one (:func:`_stops`).  The broad
-phase tests only the two axes its sweep leaves open (4x less), and reductions over axes of length 2-9 are
-chains of ufuncs (a reduction there costs 3-7x the chain; the same values).  Reports equal to main bbcd02e's,
-bit for bit (tests/test_collisions_coll11.py: the 15 captured sequences of table1 --class-only and
-flex_table1, made contacts, near misses, hinges, thin faces).  Measured: notes/coll11.md.
+coll11: the broad phase tests only the two axes its sweep leaves open (4x less CPU for it); reductions over
+axes of length 2-9 (norms, minima and maxima of a triangle's three terms or a pair's nine, centroids) are
+chains of ufuncs (numpy's reduction over so short an axis costs 3-7x the chain; the same values); and the
+bisection drops the intervals after an event already known in the piece, and all of the pieces after a
+piece with one (:func:`_stops`).  Reports equal to main bbcd02e's bit for bit (tests/test_collisions_coll11.py:
+the 15 sequences table1 --class-only and flex_table1 hand to the check, made contacts, near misses, hinges,
+thin faces).  Tried and left out: exact end gaps replaced by anchor bounds (a pair's latest exact gap less
+its vertices' relative displacement since): 23r's exact end gaps 35,079 -> 19,049, but the bounds' own
+calls ate the saving (notes/coll11.md).
 """
 from __future__ import annotations
 
@@ -174,9 +169,6 @@ _PAIR_CHUNK = 2_000_000   # broad-phase candidate pairs handled at once (memory)
 _SETTLE_CHUNK = 512       # pairs evaluated at once (first chunk) while settling the closest approach
 _SWEEP_ROUNDING = 64.0    # rounding margin of _axis_separation, in units of eps x the largest coordinate
 _GROUP_PAIRS = 4096       # candidate pairs of consecutive pieces checked together (at most; _checked_pieces)
-_ANCHOR_SHAPE = 1e-3      # anchor bounds only for triangles whose angle at v0 has at least this sine (_Anchors)
-_ANCHOR_EDGE = 4e-6       # margin of the anchor bounds: x the longest triangle edge of the sequence ...
-_ANCHOR_COORD = 2e-9      # ... plus this x the largest coordinate (_anchor_margin)
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
 _DEGREE_DROP = 1e-13      # a cubic's leading coefficients below this x the largest are dropped before roots
@@ -911,18 +903,11 @@ def _concat(parts):
     return cat, off
 
 
-def _end_gaps(exact, lb, undecided, tol, settle, resolved=None, bound=None):
+def _end_gaps(exact, lb, undecided, tol, settle):
     """Gaps at the pieces' end (s = 0 or 1) and the mask of the exact ones: exact (``exact(idx)``) where
     the lower bound ``lb`` is within ``tol`` or does not prove the piece apart (``undecided``), else the
     bound; the minimum made exact in the pieces whose end is a position of the sequence (``settle``,
-    :func:`_settle`).
-
-    ``resolved`` (coll11): pairs whose anchor bound ``bound`` (:class:`_Anchors`, at most their exact gap)
-    already decides everything the exact gap would (:func:`_moving_ends`): they get ``bound`` instead where
-    they would be evaluated, and the settling sees what it saw before -- its starting minimum over the
-    evaluated pairs is made exact first (a resolved pair whose bound is below it is evaluated), and after it a
-    resolved pair whose bound is not above the piece's minimum is evaluated, so that the minimum, and the
-    first pair at it, are the ones the exact gaps everywhere gave."""
+    :func:`_settle`)."""
     m = (lb <= tol) | undecided
     out = lb.copy()
     done = np.zeros(lb.size, dtype=bool)
@@ -931,106 +916,12 @@ def _end_gaps(exact, lb, undecided, tol, settle, resolved=None, bound=None):
         done[idx] = True
         return exact(idx)
 
-    sub = m if resolved is None else m & ~resolved
-    if sub.any():
-        idx = np.flatnonzero(sub)
+    if m.any():
+        idx = np.flatnonzero(m)
         out[idx] = evaluate(idx)
-    if resolved is not None:
-        rm = m & resolved
-        out[rm] = bound[rm]
-        if settle.any():
-            p = exact.pairs.p
-            low = np.full(settle.size, np.inf)
-            np.minimum.at(low, p[sub], out[sub])
-            idx = np.flatnonzero(rm & settle[p] & (out < low[p]))
-            if idx.size:
-                out[idx] = evaluate(idx)
     if settle.any():
         out = _settle(exact.pairs, evaluate, out, m, settle)
-        if resolved is not None:
-            p = exact.pairs.p
-            low = np.full(settle.size, np.inf)
-            np.minimum.at(low, p, out)
-            idx = np.flatnonzero(rm & ~done & settle[p] & (out <= low[p]))
-            if idx.size:
-                out[idx] = evaluate(idx)
     return out, done
-
-
-class _Anchors:
-    """Exact gaps of one class's pairs at configurations checked before (coll11), for lower bounds later.
-
-    The gap of a pair is Lipschitz in its six vertices with the constant of the module docstring: between
-    any two configurations ``X*`` and ``X`` (the straight path from one to the other), ``gap(X) >= gap(X*) -
-    max_ab |D_a - D_b|``, ``D = X - X*`` over a vertex ``a`` of one triangle and ``b`` of the other.  Each
-    pair keeps its latest exact gap and its six vertices there (keyed by its triangles ``(i, j)``); the bound
-    at a later end is that minus ``margin`` (:func:`_anchor_margin`: the rounding of the two computed gaps,
-    which the bound must stay below).  Only configurations where both triangles are well shaped
-    (``_ANCHOR_SHAPE``) are kept or bounded: there the computed gaps are the distances up to that margin."""
-
-    def __init__(self, nT):
-        self.nT = np.int64(nT)
-        self.keys = np.zeros(0, dtype=np.int64)
-        self.g = np.zeros(0)
-        self.C = np.zeros((0, 6, 3))
-
-    def _key(self, pairs, idx):
-        return pairs.i[idx].astype(np.int64) * self.nT + pairs.j[idx]
-
-    def add(self, pairs, idx, Xs, vals, good):
-        """Keep ``vals`` (exact gaps of ``pairs[idx]`` at ``Xs[p]``) where ``good`` (both triangles well
-        shaped there); a later entry of a pair replaces its earlier one."""
-        idx = idx[good[idx]]
-        if not idx.size:
-            return
-        sub = _subset(pairs, idx)
-        C = np.concatenate([_at(Xs, sub, sub.vi), _at(Xs, sub, sub.vj)], axis=1)
-        keys = np.concatenate([self.keys, self._key(pairs, idx)])
-        order = np.argsort(keys, kind="stable")
-        k = keys[order]
-        last = order[np.r_[k[1:] != k[:-1], True]]
-        self.keys = keys[last]
-        self.g = np.concatenate([self.g, vals])[last]
-        self.C = np.concatenate([self.C, C])[last]
-
-    def bounds(self, pairs, idx, Xs, margin):
-        """Lower bounds of the gaps of ``pairs[idx]`` at ``Xs[p]`` (-inf where a pair has no anchor)."""
-        out = np.full(idx.size, -np.inf)
-        if not self.keys.size or not idx.size:
-            return out
-        keys = self._key(pairs, idx)
-        at = np.minimum(np.searchsorted(self.keys, keys), self.keys.size - 1)
-        hit = np.flatnonzero(self.keys[at] == keys)
-        if not hit.size:
-            return out
-        sub = _subset(pairs, idx[hit])
-        C = self.C[at[hit]]
-        DA = _at(Xs, sub, sub.vi) - C[:, :3]
-        DB = _at(Xs, sub, sub.vj) - C[:, 3:]
-        n = _norm(DA[:, :, None] - DB[:, None, :])
-        out[hit] = self.g[at[hit]] - _max_last(n.reshape(n.shape[0], 9)) - margin
-        return out
-
-
-def _well_shaped(Xs, T):
-    """Per configuration of ``Xs`` (G, nV, 3) and triangle of ``T``: the sine of its angle at ``v0`` is at
-    least ``_ANCHOR_SHAPE`` (:class:`_Anchors`)."""
-    P = Xs[:, T]
-    u, w = P[..., 1, :] - P[..., 0, :], P[..., 2, :] - P[..., 0, :]
-    return _norm(_cross(u, w)) >= _ANCHOR_SHAPE * _norm(u) * _norm(w)
-
-
-def _anchor_margin(P, T):
-    """The margin of :class:`_Anchors`' bounds for positions ``P`` (N, nV, 3): ``_ANCHOR_EDGE`` x the longest
-    triangle edge plus ``_ANCHOR_COORD`` x the largest coordinate (every interpolated configuration has
-    shorter edges and smaller coordinates).  What it covers, for two well-shaped triangles: the computed gap
-    is the least of point-plane, point-segment and segment-segment distances between points computed in
-    binary64, 0 only on a crossing confirmed in exact arithmetic; the plane distances and the inside tests
-    err by a few eps x coordinates / the sine of the angle (<= 1e-12 x the largest coordinate at
-    ``_ANCHOR_SHAPE`` 1e-3), and a segment pair counted parallel (``_PARALLEL``: sine <= 1e-7) takes an
-    end point, at most 1e-7 x its length above the distance; twice each, with room to spare."""
-    E = P[:, T] - P[:, T[:, [1, 2, 0]]]
-    return _ANCHOR_EDGE * float(_norm(E).max(initial=0.0)) + _ANCHOR_COORD * float(np.abs(P).max(initial=0.0))
 
 
 class _Exact:
@@ -1105,7 +996,7 @@ class _Carry:
         return out
 
 
-def _moving_ends(cls, shared, X0s, X1s, frames, L, tol, margin, carry, nT, at, anchors=None):
+def _moving_ends(cls, shared, X0s, X1s, frames, L, tol, margin, carry, nT, at):
     """The gaps of one class at both ends of the pieces of a moving group: ``(g0, g1, apart, carry out)``.
     Lower bounds at both ends (those at the start taken from ``carry`` -- the previous group's last end --
     or from the previous piece's end where the six vertices are bitwise the same, :class:`_Carry`); pairs the
@@ -1127,69 +1018,15 @@ def _moving_ends(cls, shared, X0s, X1s, frames, L, tol, margin, carry, nT, at, a
     if u.size:
         apart[u] = _swept_apart(_subset(cls, u), X0s, X1s, shared, 2 * tol + margin)
     undecided &= ~apart
-    exact1 = _Exact(cls, X0s, X1s, 1.0, shared)
-    exact0 = _Exact(cls, X0s, X1s, 0.0, shared, partial(cy.lookup, "exact", cls))
-    if anchors is None:
-        g1, done1 = _end_gaps(exact1, lb1, undecided, tol, at[1])
-        cy.add("lower", cls, everyone, lb1)
-        cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
-        g0, _ = _end_gaps(exact0, lb0, undecided, tol, at[0])
-        return g0, g1, apart, cy.last(cls)
-    g0, g1 = _anchored_ends(cls, anchors, cy, exact0, exact1, lb0, lb1, undecided, L, tol, at)
+    g1, done1 = _end_gaps(_Exact(cls, X0s, X1s, 1.0, shared), lb1, undecided, tol, at[1])
+    cy.add("lower", cls, everyone, lb1)
+    cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
+    g0, _ = _end_gaps(_Exact(cls, X0s, X1s, 0.0, shared, partial(cy.lookup, "exact", cls)), lb0, undecided, tol,
+                      at[0])
     return g0, g1, apart, cy.last(cls)
 
 
-def _anchored_ends(cls, anchors, cy, exact0, exact1, lb0, lb1, undecided, L, tol, at):
-    """:func:`_moving_ends`' exact gaps at both ends, where an anchor bound (:class:`_Anchors`) stands in for
-    the exact gap that would only prove the pair apart (coll11).  The exact gap is wanted at an end where
-    ``lb <= tol`` or ``undecided`` (``m0``, ``m1``); what the bisection gets there: the exact gap, the value
-    known from the previous group's end (free), or the anchor bound ``b`` (at most the exact gap).  A pair
-    whose values at both ends exceed ``tol`` and sum, less ``L``, to more than ``2 tol`` gets the bound at
-    s = 1 (and at s = 0 where no value is known); one not so resolved gets, after its exact gap at s = 1, a
-    second chance at s = 0 with it.  At the end each pair that got a bound is checked on its final values
-    (the settling may have made other ends exact): where they do not resolve it, its bound ends are
-    evaluated exactly.  So a pair with a bound makes no contact at an end and leaves the bisection at its
-    first step with the values it has, and did so with the exact gaps (larger or equal, the same test);
-    every other pair has the values it had; the settling sees what it saw (:func:`_end_gaps`).
-    Returns ``(g0, g1)``; the exact gaps computed become the pairs' anchors."""
-    store, good = anchors
-    n = lb0.size
-    p, i, j = cls.p, cls.i, cls.j
-    m0, m1 = (lb0 <= tol) | undecided, (lb1 <= tol) | undecided
-    b0, b1 = np.full(n, -np.inf), np.full(n, -np.inf)
-    need = np.flatnonzero(m0 | m1)
-    if store.keys.size and need.size:
-        sel = need[good[0][p[need], i[need]] & good[0][p[need], j[need]]
-                   & good[1][p[need], i[need]] & good[1][p[need], j[need]]]
-        b0[sel] = store.bounds(cls, sel, exact0.X0s, store.margin)
-        b1[sel] = store.bounds(cls, sel, exact1.X1s, store.margin)
-    e0, known0 = np.full(n, -np.inf), np.zeros(n, dtype=bool)
-    k = np.flatnonzero(m0)
-    if k.size:
-        e0[k], known0[k] = cy.lookup("exact", cls, k)
-        e0[~known0] = -np.inf
-    val0 = np.where(~m0, lb0, np.where(known0, e0, b0))
-    val1 = np.where(~m1, lb1, b1)
-    first = (val0 > tol) & (val1 > tol) & (val0 + val1 - L > 2 * tol)
-    r1 = m1 & first
-    g1, done1 = _end_gaps(exact1, lb1, undecided, tol, at[1], r1, b1)
-    cy.add("lower", cls, np.arange(n), lb1)
-    cy.add("exact", cls, np.flatnonzero(done1), g1[done1])
-    second = ~first & m0 & ~known0 & (b0 > tol) & (g1 > tol) & (b0 + g1 - L > 2 * tol)
-    r0 = (m0 & ~known0 & first) | second
-    g0, done0 = _end_gaps(exact0, lb0, undecided, tol, at[0], r0, b0)
-    bad = np.flatnonzero(((r0 & ~done0) | (r1 & ~done1)) & ~((g0 > tol) & (g1 > tol) & (g0 + g1 - L > 2 * tol)))
-    for g, done, r, exact in ((g1, done1, r1, exact1), (g0, done0, r0, exact0)):
-        idx = bad[r[bad] & ~done[bad]]
-        if idx.size:
-            g[idx] = exact(idx)
-            done[idx] = True
-    for Xs, g, done, ok in ((exact0.X0s, g0, done0, good[0]), (exact1.X1s, g1, done1, good[1])):
-        store.add(cls, np.flatnonzero(done), Xs, g[done], ok[p, i] & ok[p, j])
-    return g0, g1
-
-
-def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
+def _group(items, T, tface, hinge, tol, scale, carry=None):
     """Earliest contact and the static summaries of each piece of a group (consecutive pieces, all moving
     or all static): ``items`` = ``(X0, X1, moving, snap, ends_at, (far, one, three))`` per piece (the
     piece from X0 to X1, ``snap`` the parameter from which a contact counts as at the next position,
@@ -1210,7 +1047,6 @@ def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
     Ds = X1s - X0s
     margin = _SWEEP_ROUNDING * _EPS * max(float(np.abs(X0s).max(initial=0.0)), float(np.abs(X1s).max(initial=0.0)))
     hinges = _hinge_firsts(hinge, X0s, X1s if moving else X0s, tol, scale)
-    good = (_well_shaped(X0s, T), _well_shaped(X1s, T)) if moving and anchors is not None else None
     known = np.array([0.0 if it[5][2][0].size else (h[0][0] if h[0] is not None else np.inf)
                       for it, h in zip(items, hinges)])
     snaps = np.array([it[3] for it in items], dtype=float)
@@ -1226,7 +1062,7 @@ def _group(items, T, tface, hinge, tol, scale, carry=None, anchors=None):
         else:
             g0, g1, apart, last = _moving_ends(cls, shared, X0s, X1s, (fr0, fr1), L, tol, margin,
                                                None if carry is None else (carry[0], carry[1][c]), T.shape[0],
-                                               (at0, at1), None if good is None else (anchors[c], good))
+                                               (at0, at1))
             carry_out.append(last)
         best = _Best(G, cls.p, off)
         if moving:
@@ -1287,18 +1123,13 @@ def _piece_summary(far, one, per_class, q, col, X, hinge):
     return _static_summary(far, one, [pc[col][pc[0][q]:pc[0][q + 1]] for pc in per_class], X, hinge, 1.0)
 
 
-def _checked_pieces(steps, T, tface, hinge, tol, scale, anchor_margin=None):
+def _checked_pieces(steps, T, tface, hinge, tol, scale):
     """``(step, piece result)`` of every piece in order (:func:`_group`'s results), the pieces checked in
     groups of consecutive ones: the first group is one piece (a contact at the first position, e.g. a
     fitted net that intersects itself, costs one piece), each next group takes pieces until it holds at
     least twice the previous budget of candidate pairs (``_GROUP_PAIRS`` at most).  A generator: the
     caller stops at the first contact, and the pieces after that group are never checked."""
     budget, group, npairs, carry = 1, [], 0, None
-    anchors = None
-    if anchor_margin is not None:
-        anchors = [_Anchors(T.shape[0]), _Anchors(T.shape[0])]
-        for a in anchors:
-            a.margin = anchor_margin
     for n, st in enumerate(steps):
         k, sa, sb, X0, X1, moving = st
         snap = 1.0 - PARAM_SNAP / (sb - sa) if moving and sb == 1.0 else np.inf
@@ -1306,7 +1137,7 @@ def _checked_pieces(steps, T, tface, hinge, tol, scale, anchor_margin=None):
         group.append((st, (X0, X1, moving, snap, (sa == 0, sb == 1), broad)))
         npairs += broad[0].i.size + broad[1].i.size
         if npairs >= budget or n == len(steps) - 1:
-            res, carry = _group([g[1] for g in group], T, tface, hinge, tol, scale, carry, anchors)
+            res, carry = _group([g[1] for g in group], T, tface, hinge, tol, scale, carry)
             yield from zip([g[0] for g in group], res)
             budget = _GROUP_PAIRS
             group, npairs = [], 0
@@ -1354,9 +1185,8 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
     steps = _pieces(P, BROAD_STEP * scale) if continuous else [(k, 0.0, 0.0, P[k], P[k], False) for k in range(N)]
     first, closest, tight = None, dict(gap=np.inf), dict(theta=np.inf)
     n_pairs, n_cubics = 0, 0
-    margin = _anchor_margin(P, T) if continuous else None
     for (k, sa, sb, X0, X1, moving), (ev, summaries, (npairs, ncub)) in _checked_pieces(steps, T, tface, hinge,
-                                                                                       tol, scale, margin):
+                                                                                       tol, scale):
         n_pairs += npairs
         n_cubics += ncub
         for pos, summ in zip((k if sa == 0 else None, k + 1 if sb == 1 else None), summaries):

@@ -1,18 +1,15 @@
 """The collision check of coll11 (issue 12) reports what main bbcd02e's did, bit for bit.
 
-coll11 changed algebra/collisions.py in four ways: the broad phase tests only the two axes its sweep leaves
-open; reductions over axes of length 2-9 are chains of ufuncs; an exact gap at a piece's end that would
-only prove a pair apart is replaced by an anchor bound (the pair's latest exact gap less its vertices'
-relative displacement since, less a rounding margin: ``_Anchors``), with the settling of the closest
-approach made to see what it saw; and the bisection drops what an event known in the piece already beats
-(``_stops``).  tests/collisions_main11.py is main bbcd02e's module verbatim; every
+coll11 changed algebra/collisions.py in three ways: the broad phase tests only the two axes its sweep leaves
+open; reductions over axes of length 2-9 are chains of ufuncs; and the bisection drops what an event known
+in the piece already beats (``_stops``).  tests/collisions_main11.py is main bbcd02e's module verbatim; every
 report field but the time must be equal, compared as JSON text (so -0.0 against 0.0 would count): on the 15
 sequences that ``benchmarks/table1.py --class-only`` and ``benchmarks/flex_table1.py`` hand to the check
 (captured from a run of both, tests/data/coll11_sequences.npz: 16b, 17c and 23r meet between positions), and
 on made inputs: faces touching exactly at one position, near-touching ones just inside and just outside the
 contact tolerance, hinges folding shut at a position, thin and degenerate faces, rolled strips, noisy
-catalogue flexions with many positions and other tolerances.  And the pieces: the anchor bound below the
-exact gaps, the broad phase's pairs, the short reductions' bits.
+catalogue flexions with many positions and other tolerances.  And the pieces: the broad phase's pairs, the
+short reductions' bits.
 """
 import json
 import os
@@ -44,25 +41,13 @@ def _same(P, F, options=None):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_captured_sequences_same_report(name, monkeypatch):
-    used = []                                  # ends where an anchor bound stood in for the exact gap
-    orig = C._end_gaps
-
-    def spy(exact, lb, undecided, tol, settle, resolved=None, bound=None):
-        out, done = orig(exact, lb, undecided, tol, settle, resolved, bound)
-        if resolved is not None:
-            used.append(int((resolved & ~done).sum()))
-        return out, done
-
-    monkeypatch.setattr(C, "_end_gaps", spy)
+def test_captured_sequences_same_report(name):
     rep = _same(SEQ[name + "_P"], SEQ[name + "_F"])
     contacts = {"16b": ((8, 455), 2), "17c": ((122, 133), 2), "23r": ((357, 381), 2)}
     if name in contacts:
         assert (rep.first["faces"], rep.first["position"]) == contacts[name] and 0 < rep.first["parameter"] < 1
     else:
         assert rep.status == "collision-free"
-    if name == "23r":                          # the anchors do their job there
-        assert sum(used) > 10_000
 
 
 def test_captured_sequences_cover_the_class_rows():
@@ -136,8 +121,8 @@ def test_rolled_strips_same_report():
 
 @pytest.mark.parametrize("seed", range(2))
 def test_flexions_with_many_positions_same_report(seed):
-    """Many positions and pieces (the anchors carried over many ends), noise, large motions, reversed order,
-    other contact tolerances; both statuses."""
+    """Many positions and pieces, noise, large motions, reversed order, other contact tolerances; both
+    statuses."""
     rng = np.random.default_rng(200 + seed)
     statuses = set()
     for seq in (voss_net(4, 5, seed=seed, n_positions=16), t_net(4, 6, seed=5, n_positions=12,
@@ -149,40 +134,6 @@ def test_flexions_with_many_positions_same_report(seed):
         statuses.add(_same(P[::-1], F, CollisionOptions(contact_tol=1e-2)).status)
         statuses.add(_same(P[::2], F, CollisionOptions(contact_tol=1e-3)).status)
     assert statuses == {"collision", "collision-free"}
-
-
-@pytest.mark.parametrize("shared", [False, True])
-def test_anchor_bound_below_the_gaps(shared):
-    """``_Anchors.bounds`` at a configuration X from an exact gap at X* is below the exact gap at X (random,
-    thin-but-accepted, nearly touching and rigidly moved pairs; displacements from 1e-9 to 1)."""
-    rng = np.random.default_rng(7 + shared)
-    n = 500
-    vi = rng.permutation(6 * n).reshape(n, 6)
-    if shared:
-        vi[:, 3] = vi[:, 0]
-    pairs = C._Pairs(np.arange(n), np.arange(n) + n, vi[:, :3], vi[:, 3:], np.zeros(n, dtype=np.int64))
-    T = np.concatenate([vi[:, :3], vi[:, 3:]])
-    checked = 0
-    for flat in (1.0, 1e-2):
-        Xa = rng.normal(size=(6 * n, 3)) * [1.0, 1.0, flat]
-        for scale in (1e-9, 1e-4, 1e-2, 0.3, 1.0):
-            Xb = Xa + rng.normal(scale=scale, size=Xa.shape)
-            if scale == 1e-4:                       # a rigid motion: no relative displacement at all
-                R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-                Xb = Xa @ R.T + 5.0
-            margin = C._anchor_margin(np.stack([Xa, Xb]), T)
-            store = C._Anchors(2 * n)
-            every = np.arange(n)
-            ga = C._gaps(pairs, Xa[None], Xa[None], np.zeros(n), shared)
-            ok = C._well_shaped(Xa[None], T)[0]
-            store.add(pairs, every, Xa[None], ga, ok[pairs.i] & ok[pairs.j])
-            b = store.bounds(pairs, every, Xb[None], margin)
-            gb = C._gaps(pairs, Xb[None], Xb[None], np.zeros(n), shared)
-            okb = C._well_shaped(Xb[None], T)[0]
-            use = np.isfinite(b) & okb[pairs.i] & okb[pairs.j]
-            checked += int(use.sum())
-            assert np.all(b[use] <= gb[use]), float((b[use] - gb[use]).max())
-    assert checked > 1000
 
 
 def test_box_pairs_same_as_main():

@@ -7,8 +7,10 @@ Rows (``--part rows``, coll9): the final sequences the rows' certified loops han
 (qmm.pipelines.certified._with_collisions), captured and committed in tests/data/ (loop6's and coll9's
 npz files: table1 17a at N = 11, the flex rows 17a / 22 / 5/23l at N = 20, the class rows 16b / 17b / 17c /
 18b / 18c / 23r, table1's 5/23l, and two inputs not in Table 1: xmiura, a Miura-ori flexed through its
-flat-folded state, and xvoss, another seed of a Voss net).  Per row: N, faces, the candidate pairs tested,
-the check's least CPU (time.process_time) and wall seconds over --repeat runs, the report's status (or
+flat-folded state, and xvoss, another seed of a Voss net); and, named ``c11:ROW``, the 15 sequences a run of
+``table1.py --class-only`` and ``flex_table1.py`` handed to the check on main bbcd02e (coll11: every class
+row of Table 1 and the flex rows; 16b, 17c and 23r meet between positions).  Per row: N, faces, the candidate
+pairs tested, the check's least CPU (time.process_time) and wall seconds over --repeat runs, the report's status (or
 first contact) and a hash of the report without its time, so that two trees (``--tree``: another checkout's
 algebra.collisions on the same inputs, which are read from this tree) can be compared field for field.
 
@@ -29,7 +31,10 @@ ROWS = {"17a": ("coll9", "17a"), "f17a": ("loop6", "f17a"), "f22": ("coll9", "f2
         "f5/23l": ("coll9", "flex5_23l"), "5/23l": ("coll9", "5_23l"), "17b": ("coll9", "17b"),
         "18b": ("coll9", "18b"), "17c": ("coll9", "17c"), "18c": ("coll9", "18c"), "16b": ("coll9", "16b"),
         "23r": ("loop6", "r23r"), "xmiura": ("coll9", "xmiura"), "xvoss": ("coll9", "xvoss")}
-FILES = {"loop6": "loop6_table1_final_sequences.npz", "coll9": "coll9_final_sequences.npz"}
+ROWS.update({f"c11:{r}": ("coll11", r) for r in ("16a", "16b", "16c", "16d", "17a", "17b", "17c", "18a", "18b",
+                                                   "18c", "5_23l", "23r", "f17a", "f22", "f5_23l")})
+FILES = {"loop6": "loop6_table1_final_sequences.npz", "coll9": "coll9_final_sequences.npz",
+         "coll11": "coll11_sequences.npz"}
 
 
 def _inputs(names):

@@ -135,6 +135,16 @@ and hand-made contacts and near misses).  Measured (benchmarks/collisions.py, CP
 table1 17a 0.072 -> 0.023 s, the flex rows 0.049-0.066 -> 0.018-0.038, 17c 0.151 -> 0.110, 18c 0.116 ->
 0.103; 16b, 23r and Miura-ori 20 x 20 within 5 % of before (their pieces hold 1,000s of pairs, one or two
 per group: per-pair arithmetic, not calls).
+
+coll11: the broad phase tests only the two axes its sweep leaves open (4x less CPU for it); reductions over
+axes of length 2-9 (norms, minima and maxima of a triangle's three terms or a pair's nine, centroids) are
+chains of ufuncs (numpy's reduction over so short an axis costs 3-7x the chain; the same values); and the
+bisection drops the intervals after an event already known in the piece, and all of the pieces after a
+piece with one (:func:`_stops`).  Reports equal to main bbcd02e's bit for bit (tests/test_collisions_coll11.py:
+the 15 sequences table1 --class-only and flex_table1 hand to the check, made contacts, near misses, hinges,
+thin faces).  Tried and left out: exact end gaps replaced by anchor bounds (a pair's latest exact gap less
+its vertices' relative displacement since): 23r's exact end gaps 35,079 -> 19,049, but the bounds' own
+calls ate the saving (notes/coll11.md).
 """
 from __future__ import annotations
 
@@ -235,9 +245,40 @@ def _dot(a, b):
 
 
 def _norm(x):
-    """``np.linalg.norm(x, axis=-1)`` of a real array, as numpy computes it (``sqrt(add.reduce(x * x))``:
-    the same bits) without its argument handling (10,000s of calls on small arrays)."""
-    return np.sqrt(np.add.reduce(x * x, axis=-1))
+    """``np.linalg.norm(x, axis=-1)`` of a real (..., 3) array, as numpy computes it (``sqrt(add.reduce(x * x))``,
+    whose three terms numpy adds in order: the same bits) without its argument handling (10,000s of calls on
+    small arrays), and the sum written out (coll11: a reduction over an axis of length 3 costs 3x the two adds)."""
+    y = x * x
+    return np.sqrt(y[..., 0] + y[..., 1] + y[..., 2])
+
+
+def _min_last(x):
+    """``x.min(-1)`` over a short last axis as a chain of ``np.minimum`` (coll11: numpy's reduction over an axis
+    of length 2-9 costs 5-7x the chain).  The same values: a minimum is exact and a NaN propagates either way;
+    only where the terms hold both signs of zero may the chain return the other one (distances are never -0.0;
+    a lower bound of 0 is never used as a value -- it is <= contact_tol, so the exact gap is evaluated there --
+    and compares equal)."""
+    out = np.minimum(x[..., 0], x[..., 1])
+    for k in range(2, x.shape[-1]):
+        np.minimum(out, x[..., k], out=out)
+    return out
+
+
+def _max_last(x):
+    """``x.max(-1)`` over a short last axis as a chain of ``np.maximum`` (as :func:`_min_last`)."""
+    out = np.maximum(x[..., 0], x[..., 1])
+    for k in range(2, x.shape[-1]):
+        np.maximum(out, x[..., k], out=out)
+    return out
+
+
+def _centroid(X):
+    """``X.mean(-2)`` of points X (..., k, 3) as numpy computes it (the k rows added in order, divided by k:
+    the same bits), without the reduction's cost over a short axis."""
+    c = X[..., 0, :] + X[..., 1, :]
+    for k in range(2, X.shape[-2]):
+        c = c + X[..., k, :]
+    return c / X.shape[-2]
 
 
 def _cross(a, b):
@@ -266,11 +307,12 @@ def _point_triangle(p, a, b, c):
     V0 = np.stack(np.broadcast_arrays(a, b, c), -2)            # (..., 3 vertices, 3)
     E = np.stack(np.broadcast_arrays(b, c, a), -2) - V0          # edges b - a, c - b, a - c
     W = p[..., None, :] - V0                                     # p - a, p - b, p - c
-    inside = (_dot(_cross(E, W), n[..., None, :]) >= 0).all(-1)
+    side = _dot(_cross(E, W), n[..., None, :]) >= 0
+    inside = side[..., 0] & side[..., 1] & side[..., 2]
     nn = _norm(n)
     plane = np.abs(_dot(W[..., 0, :], n)) / np.maximum(nn, _TINY)
     t = np.clip(_dot(W, E) / np.maximum(_dot(E, E), _TINY), 0.0, 1.0)
-    edges = _norm(p[..., None, :] - (V0 + t[..., None] * E)).min(-1)
+    edges = _min_last(_norm(p[..., None, :] - (V0 + t[..., None] * E)))
     return np.where(inside & (nn > 0), plane, edges)
 
 
@@ -349,9 +391,9 @@ def _segment_triangle(p, q, a, b, c):
     crosses the triangle, else the nearest of endpoints-to-triangle and
     segment-to-edges (both endpoints, and the three edges, in one broadcast call each)."""
     a1, b1, c1 = a[..., None, :], b[..., None, :], c[..., None, :]
-    d = _point_triangle(np.stack([p, q], -2), a1, b1, c1).min(-1)
-    d = np.minimum(d, _segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
-                                       np.stack([b, c, a], -2)).min(-1))
+    d = _min_last(_point_triangle(np.stack([p, q], -2), a1, b1, c1))
+    d = np.minimum(d, _min_last(_segment_segment(p[..., None, :], q[..., None, :], np.stack([a, b, c], -2),
+                                                 np.stack([b, c, a], -2))))
     return np.where(_crosses(p, q, a, b, c), 0.0, d)
 
 
@@ -365,10 +407,12 @@ def triangle_distance(A, B) -> np.ndarray:
     vertex or pair (the same bits, tests/test_collisions.py), a third of the numpy calls."""
     X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
     ya, yb, yc = (Y[..., None, m, :] for m in range(3))
-    d = _point_triangle(X, ya, yb, yc).min(-1).min(0)
-    hit = _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc).any(-1).any(0)
-    d = np.minimum(d, _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :],
-                                       B[..., None, :, :], B[..., None, [1, 2, 0], :]).min((-2, -1)))
+    d = _min_last(_point_triangle(X, ya, yb, yc))
+    d = np.minimum(d[0], d[1])
+    h = _crosses(X, X[..., [1, 2, 0], :], ya, yb, yc)
+    hit = (h[0, ..., 0] | h[0, ..., 1] | h[0, ..., 2]) | (h[1, ..., 0] | h[1, ..., 1] | h[1, ..., 2])
+    ss = _segment_segment(A[..., :, None, :], A[..., [1, 2, 0], None, :], B[..., None, :, :], B[..., None, [1, 2, 0], :])
+    d = np.minimum(d, _min_last(ss.reshape(ss.shape[:-2] + (9,))))
     return np.where(hit, 0.0, d)
 
 
@@ -376,7 +420,8 @@ def _vertex_gap(A, B):
     """Triangles A, B (M, 3, 3) sharing vertex 0: distance of each one's
     opposite edge to the other triangle (0 iff they meet beyond vertex 0)."""
     X, Y = np.stack([A, B]), np.stack([B, A])          # both directions in one call
-    return _segment_triangle(X[:, :, 1], X[:, :, 2], Y[:, :, 0], Y[:, :, 1], Y[:, :, 2]).min(0)
+    g = _segment_triangle(X[:, :, 1], X[:, :, 2], Y[:, :, 0], Y[:, :, 1], Y[:, :, 2])
+    return np.minimum(g[0], g[1])
 
 
 def _hinge_angle(U, W, C, D):
@@ -428,12 +473,20 @@ def _hinges(T, tface):
 
 
 def _box_pairs(lo, hi):
-    """Index pairs (p < q) of axis-aligned boxes that overlap (closed)."""
+    """Index pairs (p < q) of axis-aligned boxes that overlap (closed).
+
+    Sort and sweep along the longest axis: the candidates ``(p, q)`` of sorted ranks ``p < q`` with
+    ``lo_q <= hi_p`` overlap along that axis already (``lo_p <= lo_q <= hi_p``, and ``lo <= hi``), so only
+    the two other axes are tested (coll11: on the sorted rows of one axis at a time, the second on the
+    first's survivors; the same pairs in the same order as testing all three axes of ``lo[i]``, ``hi[j]``)."""
     ax = int(np.argmax(hi.max(0) - lo.min(0)))
     order = np.argsort(lo[:, ax], kind="stable")
     los = lo[order, ax]
     end = np.searchsorted(los, hi[order, ax], side="right")
     count = np.maximum(end - np.arange(order.size) - 1, 0)
+    others = [a for a in range(3) if a != ax]
+    lo_s = [np.ascontiguousarray(lo[order, a]) for a in others]
+    hi_s = [np.ascontiguousarray(hi[order, a]) for a in others]
     out_i, out_j = [], []
     start = 0
     while start < order.size:
@@ -444,10 +497,11 @@ def _box_pairs(lo, hi):
         p = np.repeat(np.arange(start, stop), c)
         off = np.cumsum(c) - c
         q = p + 1 + (np.arange(p.size) - np.repeat(off, c))
-        i, j = order[p], order[q]
-        ok = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(1)
-        out_i.append(i[ok])
-        out_j.append(j[ok])
+        for ls, hs in zip(lo_s, hi_s):
+            ok = (ls[p] <= hs[q]) & (ls[q] <= hs[p])
+            p, q = p[ok], q[ok]
+        out_i.append(order[p])
+        out_j.append(order[q])
         start = stop
     i, j = np.concatenate(out_i), np.concatenate(out_j)
     return np.minimum(i, j), np.maximum(i, j)
@@ -500,8 +554,8 @@ def _gaps(pairs, X0s, X1s, s, shared):
 
 
 def _ball(X):
-    c = X.mean(-2)
-    return c, _norm(X - c[..., None, :]).max(-1)
+    c = _centroid(X)
+    return c, _max_last(_norm(X - c[..., None, :]))
 
 
 def _ball_gap(X, Y):
@@ -515,7 +569,7 @@ def _ball_gap(X, Y):
     u = cy - cx
     d = _norm(u)
     u = u / np.maximum(d, _TINY)[..., None]
-    axis = (np.einsum("...ki,...i->...k", Y, u).min(-1) - np.einsum("...ki,...i->...k", X, u).max(-1))
+    axis = (_min_last(np.einsum("...ki,...i->...k", Y, u)) - _max_last(np.einsum("...ki,...i->...k", X, u)))
     return np.maximum(d - rx - ry, axis)
 
 
@@ -526,7 +580,7 @@ def _plane_gap(X, T):
     n = _cross(T[..., 1, :] - T[..., 0, :], T[..., 2, :] - T[..., 0, :])
     n = n / np.maximum(_norm(n)[..., None], _TINY)
     d = np.einsum("...ki,...i->...k", X - T[..., :1, :], n)
-    lo, hi = d.min(-1), d.max(-1)
+    lo, hi = _min_last(d), _max_last(d)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
@@ -550,8 +604,8 @@ def _triangle_frames(Xs, T):
     radius (G, nT), unit normal (G, nT, 3) and plane offset ``<n, v0>`` (G, nT): what
     :func:`_end_lower_gaps` needs of each triangle, computed once per configuration instead of once per pair."""
     P = Xs[:, T]
-    c = P.mean(-2)
-    r = _norm(P - c[..., None, :]).max(-1)
+    c = _centroid(P)
+    r = _max_last(_norm(P - c[..., None, :]))
     nrm = _cross(P[..., 1, :] - P[..., 0, :], P[..., 2, :] - P[..., 0, :])
     nrm = nrm / np.maximum(_norm(nrm), _TINY)[..., None]
     return c, r, nrm, _dot(nrm, P[..., 0, :])
@@ -563,14 +617,14 @@ def _hull_gap(P, cp, rp, Q, cq, rq):
     u = cq - cp
     d = _norm(u)
     u = u / np.maximum(d, _TINY)[:, None]
-    axis = np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    axis = _min_last(np.einsum("mki,mi->mk", Q, u)) - _max_last(np.einsum("mki,mi->mk", P, u))
     return np.maximum(d - rp - rq, axis)
 
 
 def _side_gap(P, nrm, off):
     """:func:`_plane_gap` of point sets P (M, k, 3) against planes ``<n, x> = off`` (unit n)."""
     d = np.einsum("mki,mi->mk", P, nrm) - off[:, None]
-    lo, hi = d.min(1), d.max(1)
+    lo, hi = _min_last(d), _max_last(d)
     return np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
 
 
@@ -587,8 +641,8 @@ def _end_lower_gaps(pairs, Xs, shared, frames):
         return np.maximum(np.maximum(_hull_gap(A, ci, ri, B, cj, rj), _side_gap(B, ni, oi)), _side_gap(A, nj, oj))
     out = None
     for E, t, Tt in ((A[:, 1:], j, B), (B[:, 1:], i, A)):      # each one's opposite edge to the other
-        ce = E.mean(1)
-        re = _norm(E - ce[:, None, :]).max(1)
+        ce = _centroid(E)
+        re = _max_last(_norm(E - ce[:, None, :]))
         ct, rt, nt, ot = (_at(f, pairs, t) for f in frames)
         g = np.maximum(_hull_gap(E, ce, re, Tt, ct, rt), _side_gap(E, nt, ot))
         out = g if out is None else np.minimum(out, g)
@@ -602,9 +656,9 @@ def _axis_separation(P0, P1, Q0, Q1):
     ``min_q <q(s), u> - max_p <p(s), u>`` is a minimum of functions linear in ``s`` minus a maximum of such,
     concave in ``s``, so its least value over ``[0, 1]`` is at an end; projecting onto a line does not
     increase distances, so it bounds the distance at every ``s`` of the piece."""
-    u = (Q0.mean(1) + Q1.mean(1)) - (P0.mean(1) + P1.mean(1))
+    u = (_centroid(Q0) + _centroid(Q1)) - (_centroid(P0) + _centroid(P1))
     u = u / np.maximum(_norm(u), _TINY)[:, None]
-    sep = [np.einsum("mki,mi->mk", Q, u).min(1) - np.einsum("mki,mi->mk", P, u).max(1)
+    sep = [_min_last(np.einsum("mki,mi->mk", Q, u)) - _max_last(np.einsum("mki,mi->mk", P, u))
            for P, Q in ((P0, Q0), (P1, Q1))]
     return np.minimum(sep[0], sep[1])
 
@@ -674,7 +728,8 @@ def _lipschitz(pairs, Ds):
     ``|D_a - D_b|`` of a vertex a of one triangle and b of the other (a point
     of each at fixed barycentric coordinates has relative velocity
     ``sum_ab alpha_a beta_b (D_a - D_b)``); ``Ds[p]`` the displacement of the pair's piece."""
-    return _norm(_at(Ds, pairs, pairs.vi)[:, :, None] - _at(Ds, pairs, pairs.vj)[:, None, :]).max((1, 2))
+    n = _norm(_at(Ds, pairs, pairs.vi)[:, :, None] - _at(Ds, pairs, pairs.vj)[:, None, :])
+    return _max_last(n.reshape(n.shape[0], 9))
 
 
 class _Best:
@@ -701,14 +756,18 @@ class _Best:
         self.s[pk], self.m[pk], self.g[pk] = s[k], idx[k] - self.off[pk], g[k]
 
 
-def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart):
+def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart, stop=None):
     """Per piece the earliest ``(s, m, gap)`` in ``[0, 1]`` where pair ``m`` comes within
     ``tol`` along the interpolated motion, by the Lipschitz bisection of the
     module docstring, into ``best`` (:class:`_Best`; ``m = -1``: every pair proved apart).  ``g0``,
     ``g1`` may be lower bounds where they exceed ``tol``; midpoints are evaluated exactly only where
     the cheap bounds of :func:`_lower_gaps` do not decide.  All pieces of a group in one loop: each
     piece's intervals are those of its own bisection (the tests are elementwise, the pruning by its
-    own best), so every piece's answer is the one it would get alone."""
+    own best), so every piece's answer is the one it would get alone.
+
+    ``stop`` (coll11, per piece, :func:`_stops`): intervals starting after it are dropped -- an event of the
+    piece known already (a hinge's, the other class's) comes first; the piece's answer is the same wherever it
+    is at most ``stop``, and loses to that event otherwise."""
     p = pairs.p
     h = g0 <= tol
     best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
@@ -720,6 +779,8 @@ def _first_contacts(pairs, shared, X0s, X1s, g0, g1, L, tol, best, apart):
     while idx.size:
         w = s1 - s0
         keep = (a + b - L[idx] * w <= 2 * tol) & (s0 < best.s[p[idx]])
+        if stop is not None:
+            keep &= s0 <= stop[p[idx]]
         idx, s0, s1, a, b, w = idx[keep], s0[keep], s1[keep], a[keep], b[keep], w[keep]
         tiny = L[idx] * w <= tol
         best.offer(s0[tiny], idx[tiny], np.minimum(a, b)[tiny])
@@ -986,6 +1047,9 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
     Ds = X1s - X0s
     margin = _SWEEP_ROUNDING * _EPS * max(float(np.abs(X0s).max(initial=0.0)), float(np.abs(X1s).max(initial=0.0)))
     hinges = _hinge_firsts(hinge, X0s, X1s if moving else X0s, tol, scale)
+    known = np.array([0.0 if it[5][2][0].size else (h[0][0] if h[0] is not None else np.inf)
+                      for it, h in zip(items, hinges)])
+    snaps = np.array([it[3] for it in items], dtype=float)
     per_class, carry_out = [], []
     for c, shared in ((0, False), (1, True)):
         cls, off = _concat([it[5][c] for it in items])
@@ -1002,7 +1066,8 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
             carry_out.append(last)
         best = _Best(G, cls.p, off)
         if moving:
-            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart)
+            _first_contacts(cls, shared, X0s, X1s, g0, g1, L, tol, best, apart, _stops(known, snaps))
+            known = np.where(best.m >= 0, np.minimum(known, best.s), known)
         else:
             h = g0 <= tol
             best.offer(np.zeros(int(h.sum())), np.flatnonzero(h), g0[h])
@@ -1014,6 +1079,20 @@ def _group(items, T, tface, hinge, tol, scale, carry=None):
                      for X, col, flag in ((X0, 1, ends[0]), (X1, 2, moving and ends[1]))]
         out.append((first, summaries, (int(far.i.size + one.i.size + hinge[0].size), hinges[q][1])))
     return out, ((X1s[-1], carry_out) if moving else None)
+
+
+def _stops(known, snaps):
+    """Per piece of a group, the parameter after which a pair's contact cannot be the group's first (coll11):
+    ``known`` the earliest event found so far in each piece (coincident triangles at 0, a hinge's, the first
+    class's contact; inf: none).  :func:`_piece_first` takes the least parameter (one within ``snap`` of
+    the next position counting as 1), so in a piece whose known event is before its snap, a contact after
+    that event comes later; a piece after one with an event is never reported (the driver stops at the
+    first), so all of it is dropped (-1); elsewhere nothing (inf)."""
+    stop = np.where(known < snaps, known, np.inf)
+    ev = np.flatnonzero(np.isfinite(known))
+    if ev.size:
+        stop[ev[0] + 1:] = -1.0
+    return stop
 
 
 def _piece_first(q, far, one, three, per_class, hinge_result, hinge, snap):

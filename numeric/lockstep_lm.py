@@ -81,6 +81,12 @@ class LockstepResult:
     status: np.ndarray
 
 
+def _row_norms(a):
+    """``np.linalg.norm(a, axis=1)`` of a real (S, k) array, as numpy computes it (``sqrt`` of the sum of the
+    squares), without its wrapper: the same bytes."""
+    return np.sqrt(np.add.reduce(a * a, axis=1))
+
+
 def two_point_jacobians(batch_fun, X, F0, idx) -> np.ndarray:
     """``(S, M, k)`` two-point Jacobians of problems ``idx`` (S,) at ``X`` (S, k) with residuals ``F0``
     (S, M), in one call ``batch_fun(Z (S k, k), problem index (S k,))``: scipy's steps and quotients
@@ -222,64 +228,82 @@ def lockstep_least_squares(batch_fun, x0, x_scale=None, *, max_nfev: int = 100, 
     mu = INITIAL_DAMPING * np.max(np.einsum("sii->si", A), axis=1)
     nu = np.full(S, 2.0)
     radius = np.where(np.any(X != 0, axis=1), np.linalg.norm(X / D, axis=1), 1.0) if trust else None
-    status[np.max(np.abs(g), axis=1) < gtol] = STATUS_GTOL
-    while True:
-        act = np.flatnonzero(status < 0)
-        act = act[nfev[act] < max_nfev]
-        status[(status < 0) & (nfev >= max_nfev)] = STATUS_MAX_NFEV
+    status[np.abs(g).max(axis=1) < gtol] = STATUS_GTOL
+    while True:                                                 # (session 11: the same operations on the
+        live = status < 0                                       # same values as before, fewer of them: no
+        over = live & (nfev >= max_nfev)                        # gathers when every problem is active, no
+        if over.any():                                          # damping bookkeeping for the trust region,
+            status[over] = STATUS_MAX_NFEV                      # norms without np.linalg's wrapper;
+            live &= ~over                                       # tests/test_lockstep_lean11.py: bit for bit)
+        act = np.flatnonzero(live)
         if act.size == 0:
             break
+        full = act.size == S                                    # every problem active: views, not copies
         if trust:
-            h, _, pred = _trust_steps(w[act], Q[act], g[act], radius[act])
+            h, _, pred = _trust_steps(*((w, Q, g, radius) if full else (w[act], Q[act], g[act], radius[act])))
         else:
-            h, pred = _damped_steps(w[act], Q[act], g[act], mu[act])
-        u = X[act] / D
-        hn = np.linalg.norm(h, axis=1)
-        small = hn < xtol * (xtol + np.linalg.norm(u, axis=1))
-        if not trust:                                           # Levenberg-Marquardt: a small step stops
+            h, pred = _damped_steps(*((w, Q, g, mu) if full else (w[act], Q[act], g[act], mu[act])))
+        u = (X if full else X[act]) / D
+        hn = _row_norms(h)
+        small = hn < xtol * (xtol + _row_norms(u))
+        if not trust and small.any():                           # Levenberg-Marquardt: a small step stops
             status[act[small]] = STATUS_XTOL                    # before it is taken
-            act, h, pred, u = act[~small], h[~small], pred[~small], u[~small]
+            keep = ~small
+            act, h, pred, u, full = act[keep], h[keep], pred[keep], u[keep], False
             if act.size == 0:
                 continue
         Xn = (u + h) * D
         Fn = np.asarray(batch_fun(Xn, act), dtype=np.float64)
         nfev[act] += 1
         cn = 0.5 * np.einsum("sm,sm->s", Fn, Fn)
-        dF = cost[act] - cn
-        rho = np.where(pred > 0, dF / np.where(pred > 0, pred, 1.0), -1.0)
+        dF = (cost if full else cost[act]) - cn
+        pos = pred > 0
+        rho = np.where(pos, dF / np.where(pos, pred, 1.0), -1.0)
         good = (rho > 0) & np.isfinite(cn)
         if trust:                                               # trf's radius rule, and its xtol test after
             _update_radius(radius, act, hn, rho, good)          # the trial (a reducing step is taken first)
-            status[act[small]] = STATUS_XTOL
-        bad = act[~good]
-        mu[bad] *= nu[bad]
-        nu[bad] *= 2.0
-        acc = act[good]
-        if acc.size:
-            r = rho[good]
-            fstop = (dF[good] < ftol * cost[acc]) & (r > FTOL_RATIO)
+            if small.any():
+                status[act[small]] = STATUS_XTOL
+        elif not good.all():                                    # (the damping is Levenberg-Marquardt's only)
+            bad = act[~good]
+            mu[bad] *= nu[bad]
+            nu[bad] *= 2.0
+        every = bool(good.all())
+        acc = act if every else act[good]
+        if acc.size == 0:
+            continue
+        r = rho if every else rho[good]
+        fstop = ((dF if every else dF[good]) < ftol * cost[acc]) & (r > FTOL_RATIO)
+        if every:
+            X[acc], F[acc], cost[acc] = Xn, Fn, cn
+        else:
             X[acc], F[acc], cost[acc] = Xn[good], Fn[good], cn[good]
+        if not trust:
             mu[acc] *= np.maximum(1.0 / 3.0, 1.0 - (2.0 * r - 1.0) ** 3)
             nu[acc] = 2.0
-            if trust:                                           # stopped problems need no Jacobian
-                status[acc[fstop & (status[acc] < 0)]] = STATUS_FTOL
-                keep = status[acc] < 0
-                acc, good, fstop = acc[keep], np.flatnonzero(good)[keep], fstop[keep]
+        hg = h if every else h[good]
+        if trust:                                               # stopped problems need no Jacobian
+            sg = small if every else small[good]                # (their xtol status set above)
+            status[acc[fstop & ~sg]] = STATUS_FTOL
+            done = fstop | sg
+            if done.any():
+                keep = ~done
+                acc, hg, fstop = acc[keep], hg[keep], fstop[keep]
                 if acc.size == 0:
                     continue
-            Jn = two_point_jacobians(batch_fun, X[acc], F[acc], acc) * D
-            gn = np.einsum("smk,sm->sk", Jn, F[acc])
-            if secant:
-                ys = gn - np.einsum("smk,sm->sk", J[acc], F[acc])
-                Sm[acc] = _secant_update(Sm[acc], h[good], gn - g[acc], ys)
-            J[acc], g[acc], A[acc] = Jn, gn, np.einsum("smi,smj->sij", Jn, Jn)
-            if secant:
-                Sa = Sm[acc]
-                w[acc], Q[acc] = _model(A[acc], Sa)
-                Sm[acc] = Sa
-            else:
-                w[acc], Q[acc] = _model(A[acc], None)
-            status[acc[fstop]] = STATUS_FTOL
-            gstop = np.max(np.abs(gn), axis=1) < gtol
-            status[acc[gstop & (status[acc] < 0)]] = STATUS_GTOL
+        Xa, Fa = (X, F) if acc.size == S else (X[acc], F[acc])
+        Jn = two_point_jacobians(batch_fun, Xa, Fa, acc) * D
+        gn = np.einsum("smk,sm->sk", Jn, Fa)
+        An = np.einsum("smi,smj->sij", Jn, Jn)
+        if secant:
+            ys = gn - np.einsum("smk,sm->sk", J[acc], Fa)
+            Sa = _secant_update(Sm[acc], hg, gn - g[acc], ys)
+            w[acc], Q[acc] = _model(An, Sa)
+            Sm[acc] = Sa
+        else:
+            w[acc], Q[acc] = _model(An, None)
+        J[acc], g[acc], A[acc] = Jn, gn, An
+        status[acc[fstop]] = STATUS_FTOL
+        gstop = np.abs(gn).max(axis=1) < gtol
+        status[acc[gstop & (status[acc] < 0)]] = STATUS_GTOL
     return LockstepResult(X, F, cost, nfev, status)

@@ -371,7 +371,7 @@ def _start_residuals(G, diag, R0s, p0s, which=None):
         D = np.empty((B, 3, m, n))
         for k, A in enumerate(_rank_one(Y[:, 0], Y[:, 1])):
             D[:, k] = A - Y[:, k]
-        D[:, 2] = Y[:, 2].mean(axis=-1)[:, :, None] - Y[:, 2]
+        D[:, 2] = (np.add.reduce(Y[:, 2], axis=-1) / n)[:, :, None] - Y[:, 2]   # the rows' means (mean's bytes)
         return (R @ D.reshape(B, 3, m * n)).reshape(B, -1) / diag
     return resid
 

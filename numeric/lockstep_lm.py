@@ -96,8 +96,9 @@ def two_point_jacobians(batch_fun, X, F0, idx) -> np.ndarray:
     h = RELATIVE_STEP * sign * np.maximum(1.0, np.abs(X))
     Z = np.repeat(X[:, None, :], k, axis=1)                      # (S, k, k): row j moves parameter j
     ar = np.arange(k)
-    Z[:, ar, ar] = X + h
-    dx = (X + h) - X
+    Xh = X + h
+    Z[:, ar, ar] = Xh
+    dx = Xh - X
     F = batch_fun(Z.reshape(S * k, k), np.repeat(idx, k)).reshape(S, k, -1)
     return np.swapaxes((F - F0[:, None, :]) / dx[:, :, None], 1, 2)
 
@@ -161,7 +162,7 @@ def _trust_steps(w, Q, g, radius):
     c = np.einsum("sji,sj->si", Q, g)                            # g in the eigenbasis
     c2 = c * c
     with np.errstate(divide="ignore", invalid="ignore"):
-        q = np.sqrt(np.sum(c2 / (w * w), axis=1))                # |Gauss-Newton step| (inf or nan: singular)
+        q = np.sqrt((c2 / (w * w)).sum(axis=1))                  # |Gauss-Newton step| (inf or nan: singular)
     out = ~(q <= radius)
     mu = np.zeros(w.shape[0])
     if out.any():
@@ -177,7 +178,7 @@ def _trust_steps(w, Q, g, radius):
             going &= np.abs(qo - ro) > near
             if not going.any():
                 break
-            step = (qo / ro - 1.0) * qo * qo / np.sum(d2 / den, axis=1)
+            step = (qo / ro - 1.0) * qo * qo / (d2 / den).sum(axis=1)
             mo = np.where(going, mo + step, mo)
         if every:
             mu = mo

@@ -236,7 +236,8 @@ def _per_round(fit_net, scored=False):
     """A fitter that subdivides and fits ``fit_net(X, grid_shape)`` once per round (the next round
     subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`).  ``scored``: the last
     round's fit is also given ``reference=`` the route's target (numeric.voss_refine.fit_voss_net keeps the
-    evaluated net nearest to it as an alternative)."""
+    evaluated net nearest to it as an alternative).  ``target`` is the route's CC^rounds(M_0)
+    (:func:`class_refinement`): with one round it is the first round's mesh itself, not subdivided again."""
     def fitter(seq, rounds, reference, target):
         from numeric.subdivision import catmull_clark
         X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape

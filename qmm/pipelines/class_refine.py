@@ -236,7 +236,8 @@ def _per_round(fit_net, scored=False):
     """A fitter that subdivides and fits ``fit_net(X, grid_shape)`` once per round (the next round
     subdivides the fitted net); ``rounds == 0`` fits the mesh itself (:func:`class_fit`).  ``scored``: the last
     round's fit is also given ``reference=`` the route's target (numeric.voss_refine.fit_voss_net keeps the
-    evaluated net nearest to it as an alternative)."""
+    evaluated net nearest to it as an alternative).  ``target`` is the route's CC^rounds(M_0)
+    (:func:`class_refinement`): with one round it is the first round's mesh itself, not subdivided again."""
     def fitter(seq, rounds, reference, target):
         from numeric.subdivision import catmull_clark
         X, F, gs = np.asarray(seq.positions[reference], dtype=np.float64), np.asarray(seq.faces), seq.grid_shape
@@ -245,8 +246,11 @@ def _per_round(fit_net, scored=False):
             return fit, (fit.distance,), fit.evaluations
         fits = []
         for r in range(int(rounds)):
-            sub = catmull_clark(F, X.shape[0], grid_shape=gs)
-            X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
+            if r == 0 and int(rounds) == 1:                     # CC^1(M_0) is the route's target, subdivided
+                X, gs = np.array(target.V), target.grid_shape   # once already (the same bytes; 0.8 ms)
+            else:
+                sub = catmull_clark(F, X.shape[0], grid_shape=gs)
+                X, F, gs = np.asarray(sub.S @ X), np.asarray(sub.F), sub.grid_shape
             last = scored and r == int(rounds) - 1
             fits.append(fit_net(X, gs, reference=target.V) if last else fit_net(X, gs))
             X = fits[-1].positions

@@ -263,9 +263,11 @@ def handle_flexion(mesh, handle: Optional[Tuple[int, int]] = None, n_positions: 
     meta = {"handle": (i, j), "distances": dist}
     if free_base:
         P = _free_base_start(V, F, i, j, dist, ref, init, fixed_face, weights)
+        # the start accelerations by a truncated SVD (numeric.sequence.start.truncated_accelerations:
+        # the same positions on Table 1's 5/23l, its LSQR's 27 ms -> 5 ms; notes/flex11.md)
         opts = SequenceOptions(reference=ref, fixed=(), order=order, fixed_face=fixed_face,
                                weights=weights, lm=options, tol=tol, strategy=strategy,
-                               planar=planar, polish=polish)
+                               planar=planar, polish=polish, start_accelerations="truncated")
         return solve_sequence(P, F, seq.grid_shape, opts, handle=(i, j, dist), callback=callback,
                               method="handle", meta=meta)
     return _handle_by_continuation(V, F, seq.grid_shape, i, j, dist, order, fixed_face, weights,

@@ -108,13 +108,17 @@ def _first_order_matrix(X, F, fixed_face, w: Weights):
 DENSE_SVD_COLUMNS = 4000
 
 
-def _smallest_right_singular(A, k: int = 4, dense_limit: int = DENSE_SVD_COLUMNS):
+def _smallest_right_singular(A, k: int = 4, dense_limit: int = DENSE_SVD_COLUMNS, svd: Optional[list] = None):
     """Smallest singular values (ascending, up to k) and the right singular
-    vector of the smallest, of a sparse matrix A (dense SVD up to ``dense_limit`` columns)."""
+    vector of the smallest, of a sparse matrix A (dense SVD up to ``dense_limit`` columns).
+    ``svd``: a list that receives ``(dense A, U, s, Vt)`` where the dense SVD ran."""
     n = A.shape[1]
     if n <= dense_limit:
         # all n right singular vectors; U only as large as needed
-        _, s, Vt = np.linalg.svd(A.toarray(), full_matrices=A.shape[0] < n)
+        Ad = A.toarray()
+        U, s, Vt = np.linalg.svd(Ad, full_matrices=A.shape[0] < n)
+        if svd is not None:
+            svd.append((Ad, U, s, Vt))
         sv = np.zeros(n)
         sv[:s.size] = s
         order = np.argsort(sv)
@@ -125,15 +129,16 @@ def _smallest_right_singular(A, k: int = 4, dense_limit: int = DENSE_SVD_COLUMNS
     return np.sqrt(np.maximum(vals[order], 0.0)), vecs[:, order[0]]
 
 
-def _first_order(X, F, fixed_face, w: Weights, dense_limit: int = DENSE_SVD_COLUMNS):
-    """Exact minimiser of E_flex,1 over D1 for fixed X (scaled units).
+def _first_order(X, F, fixed_face, w: Weights, dense_limit: int = DENSE_SVD_COLUMNS, svd: Optional[list] = None):
+    """Exact minimiser of E_flex,1 over D1 for fixed X (scaled units); ``svd``: see
+    :func:`_smallest_right_singular` (the SVD of the matrix of (13) + (18)).
 
     E(D1) = ||A D1||^2 + lambda_n2 (||D1||^2/|V| - 1)^2 is minimised by
     D1 = s u with u the smallest right singular vector (sigma) of A and
     s^2 = |V| (1 - |V| sigma^2 / (2 lambda_n2)) (or 0 if negative)."""
     nV = X.shape[0]
     A = _first_order_matrix(X, F, fixed_face, w)
-    sv, u = _smallest_right_singular(A, dense_limit=dense_limit)
+    sv, u = _smallest_right_singular(A, dense_limit=dense_limit, svd=svd)
     sigma = sv[0]
     t = nV * (1.0 - nV * sigma ** 2 / (2.0 * w.n2)) if w.n2 > 0 else float(nV)
     s = np.sqrt(max(t, 0.0))
@@ -157,7 +162,23 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
     LSQR implementations)."""
     X = np.asarray(X, dtype=np.float64)
     single = X.ndim == 2
-    Xb = X[None] if single else X
+    r, J, nb, nV = _second_order_system(X, D1, F, fixed_face, w)
+    n = 3 * nV
+    col_block = np.repeat(np.arange(nb), n)          # free variables: D2 of mesh 0, 1, ...
+    lim = iterations_per_variable * n if max_iterations is None else min(iterations_per_variable * n,
+                                                                         int(max_iterations))
+    sol = lsqr_batch(J, -r, col_block, nb, atol=tol, btol=tol, iter_lim=lim)
+    out = sol.reshape(nb, nV, 3)
+    return out[0] if single else out
+
+
+def _second_order_system(X, D1, F, fixed_face, w: Weights):
+    """``(r, J, nb, nV)``: the linear system ``J D2 = -r`` of c_fl,2 (15) and c_fix^2 (18) in the
+    accelerations of fixed ``X``, ``D1`` ((nV, 3) or a batch (nb, nV, 3)): the residuals at
+    ``D2 = 0`` and the sparse Jacobian (CSR) on the D2 columns, mesh by mesh (column ``j``
+    belongs to mesh ``j // (3 nV)``; every row to one mesh)."""
+    X = np.asarray(X, dtype=np.float64)
+    Xb = X[None] if X.ndim == 2 else X
     D1b = np.asarray(D1, dtype=np.float64).reshape(Xb.shape)
     nb, nV = Xb.shape[0], Xb.shape[1]
     lay = VariableLayout()
@@ -169,13 +190,7 @@ def _second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float = 1e-
     f0 = np.asarray(F)[fixed_face]
     prob = Problem(lay, [CFl2(F, xi, d1, d2, max(w.fl2, 1e-300)), CFix(f0, d2, max(w.fix, 1e-300), 2)])
     r, J = prob.evaluate(prob.x0)
-    n = 3 * nV
-    col_block = np.repeat(np.arange(nb), n)          # free variables: D2 of mesh 0, 1, ...
-    lim = iterations_per_variable * n if max_iterations is None else min(iterations_per_variable * n,
-                                                                         int(max_iterations))
-    sol = lsqr_batch(J, -r, col_block, nb, atol=tol, btol=tol, iter_lim=lim)
-    out = sol.reshape(nb, nV, 3)
-    return out[0] if single else out
+    return r, J, nb, nV
 
 
 def _distinct_meshes(X):

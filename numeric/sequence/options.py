@@ -58,6 +58,10 @@ class SequenceOptions:
     polish : PolishOptions of the final stage (numeric.polish), None = no
         polish.  The shape is free in the polish exactly when no position is
         in ``fixed``.
+    start_accelerations : without given derivatives, the start accelerations of
+        (15): ``"lsqr"`` (numeric.scenarios.initial_derivatives' LSQR, default) or
+        ``"truncated"`` (numeric.sequence.start.truncated_accelerations: a truncated
+        SVD per position; the free-base handle flexion's choice, notes/flex11.md).
     rigid_stop : (order >= 1, staged) end the solve after stage (1) where it
         reached its goal and every position is proved first-order rigid
         (numeric.sequence.solve._rigid_stop; numeric.refine's ``rigid_stop``);
@@ -83,6 +87,7 @@ class SequenceOptions:
     anchor_weight: float = 0.0
     polish: Optional[PolishOptions] = PolishOptions()
     rigid_stop: bool = False
+    start_accelerations: str = "lsqr"
 
     def __post_init__(self):
         if self.order not in (0, 1, 2):
@@ -93,6 +98,8 @@ class SequenceOptions:
             raise MeshError(f"strategy must be 'staged' or 'joint', got {self.strategy!r}")
         if self.derivative_start not in ("given", "fitted"):
             raise MeshError(f"derivative_start must be 'given' or 'fitted', got {self.derivative_start!r}")
+        if self.start_accelerations not in ("lsqr", "truncated"):
+            raise MeshError(f"start_accelerations must be 'lsqr' or 'truncated', got {self.start_accelerations!r}")
         if int(self.derivative_iterations) < 0:
             raise MeshError(f"derivative_iterations must be >= 0, got {self.derivative_iterations}")
         object.__setattr__(self, "fixed", tuple(int(k) for k in self.fixed))

@@ -3,7 +3,9 @@
 Positions start where the caller puts them (copies of M_0, the straight
 path between two positions, an extrapolation along the derivatives).  The
 derivatives start from the exact E_flex,1 minimiser and the least-squares
-accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1), or from
+accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1; or, with
+``SequenceOptions.start_accelerations = "truncated"``, those accelerations by a
+truncated SVD, :func:`truncated_accelerations`), or from
 the caller's derivatives, rescaled to fulfil (17) when asked, or fitted to
 the positions (:func:`fitted_derivatives`: the caller's velocities corrected
 by the minimum-norm least-squares step onto (13) and (18), then (17), and the
@@ -11,17 +13,19 @@ least-squares accelerations of (15) given them).
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 from ..energies import Weights
 from ..problem import VariableLayout, Problem
 from ..residuals import CFix, CFl1
-from ..scenarios import _second_order_given_first, initial_derivatives
+from ..scenarios import _first_order, _second_order_given_first, _second_order_system, initial_derivatives
 from ..sparse.lsqr import lsqr_batch
 from .inputs import SequenceInput
 from .options import SequenceOptions
 
-__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
+__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives", "truncated_accelerations"]
 
 #: LSQR settings of :func:`fitted_derivatives`: ``atol = btol = FIT_LSQR_TOL``,
 #: at most ``min(FIT_LSQR_ITERATIONS_PER_VARIABLE * n, FIT_LSQR_MAX_ITERATIONS)``
@@ -37,6 +41,13 @@ __all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
 FIT_LSQR_TOL = 1e-8
 FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 FIT_LSQR_MAX_ITERATIONS = 300
+
+#: Singular values of (15)'s matrix below this fraction of its largest are dropped by
+#: :func:`truncated_accelerations` (``np.linalg.lstsq``'s ``rcond``).  Measured on the free-base
+#: start of Table 1's 5/23l (flex11): the five 162 x 108 matrices have one singular value at
+#: 0.9e-8 .. 3.1e-8 of the largest -- its right singular vector is D1's own direction to 1e-15 --
+#: and the next at 3e-4 .. 3.5e-4: the cut falls two orders of magnitude from either.
+START_D2_RTOL = 1e-6
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -57,6 +68,8 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
     if opts.order == 0:
         return None, None
     if inp.derivatives_s is None:
+        if opts.order == 2 and opts.start_accelerations == "truncated":
+            return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)
         return initial_derivatives(Ps, inp.F, opts.order, opts.fixed_face, opts.weights)
     d1, d2 = inp.derivatives_s
     d2 = np.zeros_like(d1) if d2 is None else d2
@@ -107,3 +120,61 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
         return D1, np.zeros_like(D1)
     return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights, tol=tol,
                                          iterations_per_variable=ipv, max_iterations=lim)
+
+
+def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
+    """``(D1, D2)`` of ``start_accelerations = "truncated"``: D1 3.1's exact E_flex,1 minimiser of
+    every position (numeric.scenarios.initial_derivatives' D1, the same bits), D2
+    :func:`truncated_accelerations` given it, from the SVD that found D1 where (15)'s matrix is
+    that one (equal weights ``fl1``, ``fl2``)."""
+    Ps = np.asarray(Ps, dtype=np.float64)
+    D1 = np.empty_like(Ps)
+    factors = []
+    for k in range(Ps.shape[0]):
+        svd = []
+        D1[k] = _first_order(Ps[k], F, fixed_face, weights, svd=svd)[0]
+        factors.append(svd[0] if svd else None)
+    return D1, truncated_accelerations(Ps, D1, F, fixed_face, weights, factors=factors)
+
+
+def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, fixed_face: int = 0,
+                            weights: Weights = Weights(), rtol: float = None,
+                            factors: Optional[list] = None) -> np.ndarray:
+    """Accelerations (N, nV, 3) of (15) and (18) given positions ``Ps`` and velocities ``D1``
+    (scaled units, (N, nV, 3)), each position on its own: the minimum-norm least-squares solution
+    with the singular values below ``rtol`` (default :data:`START_D2_RTOL`) times the largest
+    dropped (``np.linalg.lstsq``, LAPACK gelsd, on the dense matrix of the position).
+
+    The matrix of (15) in D2 is the rigidity matrix of (13) (with (18)): where the position is
+    nearly flexible along ``D1`` (3.1's D1 is its smallest right singular vector), adding ``c D1``
+    to D2 changes (15) by ``c sigma_min`` only -- the reparametrisation ``t -> t + c t^2 / 2`` of a
+    flexion.  The truncated solve takes none of that direction (D2 orthogonal to it); the LSQR of
+    numeric.scenarios.initial_derivatives stops at its condition limit (1e8) with a few per cent of
+    the least-squares component along it (0.4 - 5 % on Table 1's 5/23l, after ~700 iterations per
+    position: 27 ms against ~5 ms here), and the full least-squares solution (``rcond`` at
+    rounding) takes all of it, ``1 / sigma_min`` times the residual's part there: O(1) relative to
+    D2 there, and LM stage (2) then needs 10 iterations instead of 1 (flex11, notes/flex11.md).
+    ``factors``: per position ``(A, U, s, Vt)``, a dense matrix and its SVD (numeric.scenarios'
+    D1 SVD of (13) + (18)), or None; where ``A`` equals the position's matrix of (15) bit for bit
+    (equal weights of (13) and (15)) the truncated pseudo-inverse comes from that SVD, else from
+    ``np.linalg.lstsq``."""
+    rtol = START_D2_RTOL if rtol is None else float(rtol)
+    r, J, nb, nV = _second_order_system(Ps, D1, F, fixed_face, weights)
+    n = 3 * nV
+    J = J.tocsr()
+    counts = np.diff(J.indptr)
+    row_mesh = np.full(J.shape[0], -1, dtype=np.int64)
+    row_mesh[counts > 0] = J.indices[J.indptr[:-1][counts > 0]] // n     # every row touches one mesh
+    Jd = J.toarray()
+    out = np.empty((nb, n))
+    for k in range(nb):
+        rows = np.flatnonzero(row_mesh == k)
+        A, b = Jd[rows, k * n:(k + 1) * n], -r[rows]
+        f = None if factors is None else factors[k]
+        if f is not None and f[0].shape == A.shape and np.array_equal(f[0], A):
+            _, U, s, Vt = f
+            keep = s > rtol * s.max()
+            out[k] = Vt[:s.size][keep].T @ ((U[:, :s.size][:, keep].T @ b) / s[keep])
+        else:
+            out[k] = np.linalg.lstsq(A, b, rcond=rtol)[0]
+    return out.reshape(nb, nV, 3)

@@ -263,8 +263,8 @@ def handle_flexion(mesh, handle: Optional[Tuple[int, int]] = None, n_positions: 
     meta = {"handle": (i, j), "distances": dist}
     if free_base:
         P = _free_base_start(V, F, i, j, dist, ref, init, fixed_face, weights)
-        # the start accelerations by a truncated SVD (numeric.sequence.start.truncated_accelerations:
-        # the same positions on Table 1's 5/23l, its LSQR's 27 ms -> 5 ms; notes/flex11.md)
+        # the start accelerations from D1's SVD where that applies (numeric.sequence.start.
+        # truncated_accelerations; Table 1's 5/23l: the same outputs, its LSQR's 27 ms saved; flex11)
         opts = SequenceOptions(reference=ref, fixed=(), order=order, fixed_face=fixed_face,
                                weights=weights, lm=options, tol=tol, strategy=strategy,
                                planar=planar, polish=polish, start_accelerations="truncated")

@@ -24,7 +24,12 @@ tol`` with every ``|c_fl,m|`` (15) at most ``flex_goal``.  When (1) reached
 (the positions held: every ``|c_fl,m| <= flex_goal``), and (3) then starts at its
 goal: measured (notes/flex6.md), row 5/23l's free solve 10 -> 1 derivative
 iterations, a 4x4 skew mesh 3 -> 0, the polished outputs the same bits (the
-polish refits the derivatives); where (1) does not reach it, (2) runs as before.  Every stage
+polish refits the derivatives); where (1) does not reach it, (2) runs as before.  With
+``start_accelerations="truncated"`` (the free-base handle flexion) stage (2) starts, where (1)
+reached its goal, from the truncated-SVD accelerations (numeric.sequence.start.truncated_accelerations);
+where (2) does not reach its goal from them it is run again from the LSQR start (forgotten: the
+record and the result as without the option), and where (1) did not reach its goal the LSQR start
+is taken at once (notes/flex11.md).  Every stage
 rejects steps that leave the admissible set (numeric.admissible).  Exactness
 is the polish's job (numeric.polish), not LM's.
 """
@@ -36,7 +41,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..infinitesimal import first_order_rigidity
-from ..lm import LMResult, levenberg_marquardt
+from ..lm import LMResult, Termination, levenberg_marquardt
 from .build import admissible_test, build_problem, face_normals, sequence_goal
 from .inputs import SequenceInput
 from .options import POSITIONS_GOAL, SequenceOptions
@@ -127,13 +132,23 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
         Ps = out["X"]
         if st.reached(out):
             isometric = {"X": Ps.copy(), "N": None if st.normals is None else st.normals.copy()}
-    d1, d2 = start_derivatives(inp, Ps, opts)
+    # the truncated start accelerations only where stage (2) has its goal (stage (1) met E_max), and
+    # kept only where stage (2) reaches it from them; else the LSQR start (notes/flex11.md)
+    truncated = (opts.start_accelerations == "truncated" and staged and opts.order == 2
+                 and opts.derivative_iterations > 0 and isometric is not None and inp.derivatives_s is None)
+    lsqr_opts = opts if opts.start_accelerations == "lsqr" else replace(opts, start_accelerations="lsqr")
+    d1, d2 = start_derivatives(inp, Ps, opts if truncated else lsqr_opts)
     if opts.order >= 1 and opts.derivative_start == "fitted" and inp.derivatives_s is not None:
         d1, d2 = fitted_derivatives(Ps, inp.F, d1, opts.order, opts.fixed_face, opts.weights)
     if staged and opts.order == 2 and opts.derivative_iterations > 0:   # (2)
-        out = st.run("derivatives", Ps, 2, d1, d2, iterations=opts.derivative_iterations,
-                     fix_positions=True, with_flex=True,              # (3)'s goal, once (1) met E_max
-                     goal_emax=None if isometric is None else st.target)
+        def derivatives_stage(d1, d2):
+            return st.run("derivatives", Ps, 2, d1, d2, iterations=opts.derivative_iterations,
+                          fix_positions=True, with_flex=True,         # (3)'s goal, once (1) met E_max
+                          goal_emax=None if isometric is None else st.target)
+        out = derivatives_stage(d1, d2)
+        if truncated and out["res"].termination is not Termination.GOAL:
+            st.stages.pop()                  # forgotten: stage (2) again from the LSQR start, as before
+            out = derivatives_stage(*start_derivatives(inp, Ps, lsqr_opts))
         d1, d2 = out["D1"], out["D2"]
     if isometric is not None:
         isometric["D"] = (d1.copy(), None if d2 is None else d2.copy())

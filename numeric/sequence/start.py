@@ -4,8 +4,9 @@ Positions start where the caller puts them (copies of M_0, the straight
 path between two positions, an extrapolation along the derivatives).  The
 derivatives start from the exact E_flex,1 minimiser and the least-squares
 accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1; or, with
-``SequenceOptions.start_accelerations = "truncated"``, those accelerations by a
-truncated SVD, :func:`truncated_accelerations`), or from
+``SequenceOptions.start_accelerations = "truncated"``, those accelerations
+orthogonal to D1 from D1's own SVD where D1's direction is (15)'s only
+near-null one, :func:`truncated_accelerations`), or from
 the caller's derivatives, rescaled to fulfil (17) when asked, or fitted to
 the positions (:func:`fitted_derivatives`: the caller's velocities corrected
 by the minimum-norm least-squares step onto (13) and (18), then (17), and the
@@ -42,12 +43,16 @@ FIT_LSQR_TOL = 1e-8
 FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 FIT_LSQR_MAX_ITERATIONS = 300
 
-#: Singular values of (15)'s matrix below this fraction of its largest are dropped by
-#: :func:`truncated_accelerations` (``np.linalg.lstsq``'s ``rcond``).  Measured on the free-base
-#: start of Table 1's 5/23l (flex11): the five 162 x 108 matrices have one singular value at
-#: 0.9e-8 .. 3.1e-8 of the largest -- its right singular vector is D1's own direction to 1e-15 --
-#: and the next at 3e-4 .. 3.5e-4: the cut falls two orders of magnitude from either.
+#: :func:`truncated_accelerations` applies where exactly one singular value of (15)'s matrix is at
+#: most this fraction of its largest (D1's direction).  Measured on the free-base start of Table
+#: 1's 5/23l (flex11): the five 162 x 108 matrices have one singular value at 0.9e-8 .. 3.1e-8 of
+#: the largest -- its right singular vector is D1's own direction to 1e-15 -- and the next at
+#: 3e-4 .. 3.5e-4: the cut falls two orders of magnitude from either.
 START_D2_RTOL = 1e-6
+
+#: :func:`truncated_accelerations` drops a singular direction only when it is D1's own:
+#: ``|cos| >= 1 - GAUGE_COS_TOL`` (measured on 5/23l: 1 - 1e-15).
+GAUGE_COS_TOL = 1e-9
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -124,9 +129,9 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
 
 def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
     """``(D1, D2)`` of ``start_accelerations = "truncated"``: D1 3.1's exact E_flex,1 minimiser of
-    every position (numeric.scenarios.initial_derivatives' D1, the same bits), D2
-    :func:`truncated_accelerations` given it, from the SVD that found D1 where (15)'s matrix is
-    that one (equal weights ``fl1``, ``fl2``)."""
+    every position (numeric.scenarios.initial_derivatives' D1, the same bits) and D2
+    :func:`truncated_accelerations` from the SVD that found D1; where that does not apply to every
+    position, D2 the LSQR of initial_derivatives (the same bits as there)."""
     Ps = np.asarray(Ps, dtype=np.float64)
     D1 = np.empty_like(Ps)
     factors = []
@@ -134,31 +139,41 @@ def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
         svd = []
         D1[k] = _first_order(Ps[k], F, fixed_face, weights, svd=svd)[0]
         factors.append(svd[0] if svd else None)
-    return D1, truncated_accelerations(Ps, D1, F, fixed_face, weights, factors=factors)
+    D2 = truncated_accelerations(Ps, D1, F, factors, fixed_face, weights)
+    if D2 is None:
+        D2 = _second_order_given_first(Ps, D1, F, fixed_face, weights)
+    return D1, D2
 
 
-def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, fixed_face: int = 0,
-                            weights: Weights = Weights(), rtol: float = None,
-                            factors: Optional[list] = None) -> np.ndarray:
+def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fixed_face: int = 0,
+                            weights: Weights = Weights(), rtol: float = None) -> Optional[np.ndarray]:
     """Accelerations (N, nV, 3) of (15) and (18) given positions ``Ps`` and velocities ``D1``
-    (scaled units, (N, nV, 3)), each position on its own: the minimum-norm least-squares solution
-    with the singular values below ``rtol`` (default :data:`START_D2_RTOL`) times the largest
-    dropped (``np.linalg.lstsq``, LAPACK gelsd, on the dense matrix of the position).
+    (scaled units, (N, nV, 3)), each position on its own: the least-squares solution orthogonal to
+    D1 -- the truncated pseudo-inverse that drops D1's own singular direction --, or None where
+    that is not what the truncation at ``rtol`` (default :data:`START_D2_RTOL`) times the largest
+    singular value drops.
 
-    The matrix of (15) in D2 is the rigidity matrix of (13) (with (18)): where the position is
-    nearly flexible along ``D1`` (3.1's D1 is its smallest right singular vector), adding ``c D1``
-    to D2 changes (15) by ``c sigma_min`` only -- the reparametrisation ``t -> t + c t^2 / 2`` of a
-    flexion.  The truncated solve takes none of that direction (D2 orthogonal to it); the LSQR of
+    ``factors``: per position ``(A, U, s, Vt)``, the dense matrix of (13) + (18) and its SVD
+    (numeric.scenarios' D1 is the smallest right singular vector of ``A``), or None.  The matrix
+    of (15) in D2 is that rigidity matrix (equal weights of (13) and (15)): near a flexion its
+    smallest singular value belongs to D1's direction, and adding ``c D1`` to D2 changes (15) by
+    ``c sigma_min`` only -- the reparametrisation ``t -> t + c t^2 / 2`` of the flexion.  The
+    truncated solve takes none of that direction.  The LSQR of
     numeric.scenarios.initial_derivatives stops at its condition limit (1e8) with a few per cent of
     the least-squares component along it (0.4 - 5 % on Table 1's 5/23l, after ~700 iterations per
-    position: 27 ms against ~5 ms here), and the full least-squares solution (``rcond`` at
-    rounding) takes all of it, ``1 / sigma_min`` times the residual's part there: O(1) relative to
-    D2 there, and LM stage (2) then needs 10 iterations instead of 1 (flex11, notes/flex11.md).
-    ``factors``: per position ``(A, U, s, Vt)``, a dense matrix and its SVD (numeric.scenarios'
-    D1 SVD of (13) + (18)), or None; where ``A`` equals the position's matrix of (15) bit for bit
-    (equal weights of (13) and (15)) the truncated pseudo-inverse comes from that SVD, else from
-    ``np.linalg.lstsq``."""
+    position: 27 ms against < 1 ms here); the full least-squares solution (``rcond`` at rounding)
+    takes all of it, ``1 / sigma_min`` times the residual's part there: O(1) relative to D2, and
+    LM stage (2) then needs 10 iterations instead of 1 (flex11, notes/flex11.md).
+
+    None (the caller takes the LSQR) unless, for every position, ``factors`` holds the matrix of
+    (15) bit for bit, it is not wide, and exactly one singular value is at most ``rtol`` times the
+    largest, with its right singular vector D1's direction (``|cos| >= 1 - 1e-9``): a second
+    small singular value is not the reparametrisation (measured: a T-net of the catalogue, seed
+    3, freed: a second one at 2.3e-7, where the truncation gave a 14x larger (15) residual than the
+    LSQR), and none at all is a well-conditioned system LSQR solves itself."""
     rtol = START_D2_RTOL if rtol is None else float(rtol)
+    if any(f is None for f in factors):
+        return None
     r, J, nb, nV = _second_order_system(Ps, D1, F, fixed_face, weights)
     n = 3 * nV
     J = J.tocsr()
@@ -169,12 +184,15 @@ def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, fixed_face: int =
     out = np.empty((nb, n))
     for k in range(nb):
         rows = np.flatnonzero(row_mesh == k)
-        A, b = Jd[rows, k * n:(k + 1) * n], -r[rows]
-        f = None if factors is None else factors[k]
-        if f is not None and f[0].shape == A.shape and np.array_equal(f[0], A):
-            _, U, s, Vt = f
-            keep = s > rtol * s.max()
-            out[k] = Vt[:s.size][keep].T @ ((U[:, :s.size][:, keep].T @ b) / s[keep])
-        else:
-            out[k] = np.linalg.lstsq(A, b, rcond=rtol)[0]
+        A0, U, s, Vt = factors[k]
+        A = Jd[rows, k * n:(k + 1) * n]
+        if A.shape != A0.shape or A.shape[0] < A.shape[1] or not np.array_equal(A0, A):
+            return None
+        drop = s <= rtol * s.max()
+        u = D1[k].ravel()
+        u = u / np.linalg.norm(u)
+        if int(drop.sum()) != 1 or not abs(float(Vt[:s.size][drop][0] @ u)) >= 1.0 - GAUGE_COS_TOL:
+            return None
+        keep = ~drop
+        out[k] = Vt[:s.size][keep].T @ ((U[:, :s.size][:, keep].T @ -r[rows]) / s[keep])
     return out.reshape(nb, nV, 3)

@@ -72,7 +72,7 @@ def _old_second_order_given_first(X, D1, F, fixed_face, w: Weights, tol: float =
 def _lsqr_start(monkeypatch):
     """The code before: the truncated start replaced by initial_derivatives (LSQR)."""
     monkeypatch.setattr(nst, "_truncated_start",
-                        lambda Ps, F, ff, w: initial_derivatives(Ps, F, 2, ff, w))
+                        lambda Ps, F, ff, w: (*initial_derivatives(Ps, F, 2, ff, w), False))
 
 
 def _stage_iterations(res):
@@ -113,17 +113,21 @@ def _start_of(mesh):
     """The free-base solve's positions after LM stage (1), where the start derivatives are taken."""
     import numeric.sequence.solve as nss
     captured = {}
-    orig = nss.start_derivatives
+    origs = {name: getattr(nss, name) for name in ("start_derivatives", "truncated_start_derivatives")}
 
-    def cap(inp, Ps, opts):
-        captured.setdefault("Ps", Ps.copy())
-        captured.setdefault("F", inp.F)
-        return orig(inp, Ps, opts)
-    nss.start_derivatives = cap
+    def capturing(orig):
+        def cap(inp, Ps, opts):
+            captured.setdefault("Ps", Ps.copy())
+            captured.setdefault("F", inp.F)
+            return orig(inp, Ps, opts)
+        return cap
+    for name, orig in origs.items():
+        setattr(nss, name, capturing(orig))
     try:
         _small_solve(mesh)
     finally:
-        nss.start_derivatives = orig
+        for name, orig in origs.items():
+            setattr(nss, name, orig)
     return captured["Ps"], captured["F"]
 
 
@@ -140,9 +144,9 @@ def _factors(Ps, F, w=Weights()):
 def test_truncated_start_d1_bitwise_d2_without_its_d1_part(moebius):
     from numeric.scenarios import _second_order_system
     Ps, F = _start_of(moebius)
-    D1, D2 = nst._truncated_start(Ps, F, 0, Weights())
+    D1, D2, used = nst._truncated_start(Ps, F, 0, Weights())
     D1_ref, D2_lsqr = initial_derivatives(Ps, F, 2, 0, Weights())
-    assert np.array_equal(D1, D1_ref)
+    assert used and np.array_equal(D1, D1_ref)
     assert not np.array_equal(D2, D2_lsqr)              # the truncated solve applied
     factors = _factors(Ps, F)
     for k in range(Ps.shape[0]):
@@ -166,9 +170,9 @@ def test_truncated_start_d1_bitwise_d2_without_its_d1_part(moebius):
 
 def _lsqr_taken(Ps, F, w=Weights()):
     """_truncated_start = initial_derivatives bit for bit; returns truncated_accelerations' answer."""
-    D1, D2 = nst._truncated_start(Ps, F, 0, w)
+    D1, D2, used = nst._truncated_start(Ps, F, 0, w)
     D1_ref, D2_ref = initial_derivatives(Ps, F, 2, 0, w)
-    assert np.array_equal(D1, D1_ref) and np.array_equal(D2, D2_ref)
+    assert not used and np.array_equal(D1, D1_ref) and np.array_equal(D2, D2_ref)
     return nst.truncated_accelerations(Ps, D1, F, _factors(Ps, F, w), 0, w)
 
 
@@ -201,7 +205,7 @@ def test_stage_2_again_from_the_lsqr_start_where_it_misses_its_goal(moebius, mon
     start: the result and its records as without the option (forced here: a truncated start far off)."""
     def far(Ps, F, ff, w):
         D1, D2 = initial_derivatives(Ps, F, 2, ff, w)
-        return D1, D2 + 1e3
+        return D1, D2 + 1e3, True
     monkeypatch.setattr(nst, "_truncated_start", far)
     new = _small_solve(moebius, 6.4e-5)
     _lsqr_start(monkeypatch)

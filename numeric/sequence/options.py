@@ -60,8 +60,9 @@ class SequenceOptions:
         in ``fixed``.
     start_accelerations : without given derivatives, the start accelerations of
         (15): ``"lsqr"`` (numeric.scenarios.initial_derivatives' LSQR, default) or
-        ``"truncated"`` (numeric.sequence.start.truncated_accelerations: a truncated
-        SVD per position; the free-base handle flexion's choice, notes/flex11.md).
+        ``"truncated"`` (numeric.sequence.start.truncated_accelerations: orthogonal to
+        D1, from D1's own SVD, where D1's direction is (15)'s only near-null one; the
+        free-base handle flexion's choice; numeric.sequence.solve, notes/flex11.md).
     rigid_stop : (order >= 1, staged) end the solve after stage (1) where it
         reached its goal and every position is proved first-order rigid
         (numeric.sequence.solve._rigid_stop; numeric.refine's ``rigid_stop``);

@@ -45,7 +45,7 @@ from ..lm import LMResult, Termination, levenberg_marquardt
 from .build import admissible_test, build_problem, face_normals, sequence_goal
 from .inputs import SequenceInput
 from .options import POSITIONS_GOAL, SequenceOptions
-from .start import fitted_derivatives, start_derivatives
+from .start import fitted_derivatives, start_derivatives, truncated_start_derivatives
 
 __all__ = ["LMStages", "solve_lm"]
 
@@ -137,7 +137,10 @@ def solve_lm(inp: SequenceInput, opts: SequenceOptions,
     truncated = (opts.start_accelerations == "truncated" and staged and opts.order == 2
                  and opts.derivative_iterations > 0 and isometric is not None and inp.derivatives_s is None)
     lsqr_opts = opts if opts.start_accelerations == "lsqr" else replace(opts, start_accelerations="lsqr")
-    d1, d2 = start_derivatives(inp, Ps, opts if truncated else lsqr_opts)
+    if truncated:
+        d1, d2, truncated = truncated_start_derivatives(inp, Ps, opts)
+    else:
+        d1, d2 = start_derivatives(inp, Ps, lsqr_opts)
     if opts.order >= 1 and opts.derivative_start == "fitted" and inp.derivatives_s is not None:
         d1, d2 = fitted_derivatives(Ps, inp.F, d1, opts.order, opts.fixed_face, opts.weights)
     if staged and opts.order == 2 and opts.derivative_iterations > 0:   # (2)

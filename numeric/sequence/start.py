@@ -26,7 +26,8 @@ from ..sparse.lsqr import lsqr_batch
 from .inputs import SequenceInput
 from .options import SequenceOptions
 
-__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives", "truncated_accelerations"]
+__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives", "truncated_accelerations",
+           "truncated_start_derivatives"]
 
 #: LSQR settings of :func:`fitted_derivatives`: ``atol = btol = FIT_LSQR_TOL``,
 #: at most ``min(FIT_LSQR_ITERATIONS_PER_VARIABLE * n, FIT_LSQR_MAX_ITERATIONS)``
@@ -74,7 +75,7 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
         return None, None
     if inp.derivatives_s is None:
         if opts.order == 2 and opts.start_accelerations == "truncated":
-            return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)
+            return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)[:2]
         return initial_derivatives(Ps, inp.F, opts.order, opts.fixed_face, opts.weights)
     d1, d2 = inp.derivatives_s
     d2 = np.zeros_like(d1) if d2 is None else d2
@@ -127,11 +128,18 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
                                          iterations_per_variable=ipv, max_iterations=lim)
 
 
+def truncated_start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions):
+    """``(D1, D2, truncated)``: :func:`start_derivatives` with ``start_accelerations =
+    "truncated"`` (no given derivatives, order 2), and whether D2 is the truncated solve
+    (False: the LSQR's, where :func:`truncated_accelerations` does not apply)."""
+    return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)
+
+
 def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
-    """``(D1, D2)`` of ``start_accelerations = "truncated"``: D1 3.1's exact E_flex,1 minimiser of
-    every position (numeric.scenarios.initial_derivatives' D1, the same bits) and D2
+    """``(D1, D2, truncated)`` of ``start_accelerations = "truncated"``: D1 3.1's exact E_flex,1
+    minimiser of every position (numeric.scenarios.initial_derivatives' D1, the same bits) and D2
     :func:`truncated_accelerations` from the SVD that found D1; where that does not apply to every
-    position, D2 the LSQR of initial_derivatives (the same bits as there)."""
+    position, D2 the LSQR of initial_derivatives (the same bits as there) and ``truncated`` False."""
     Ps = np.asarray(Ps, dtype=np.float64)
     D1 = np.empty_like(Ps)
     factors = []
@@ -141,8 +149,8 @@ def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
         factors.append(svd[0] if svd else None)
     D2 = truncated_accelerations(Ps, D1, F, factors, fixed_face, weights)
     if D2 is None:
-        D2 = _second_order_given_first(Ps, D1, F, fixed_face, weights)
-    return D1, D2
+        return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights), False
+    return D1, D2, True
 
 
 def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fixed_face: int = 0,

@@ -44,6 +44,7 @@ __all__ = [
     "POLISH_LSMR_MAX_ITERATIONS", "STALL_LINEAR_MINIMUM", "POLISH_FREE_SHAPE_STEP",
     "POLISH_MINIMUM_WINDOW", "POLISH_MINIMUM_LINEAR", "POLISH_MINIMUM_LIMIT",
     "POLISH_RESUME_MARGIN", "POLISH_FLEXION_COUNT_LIMIT",
+    "START_D2_RTOL", "START_D2_GAUGE_COS_TOL",
 ]
 
 # --- geometry: when is a length zero -------------------------------------------
@@ -422,3 +423,13 @@ POLISH_INVERSE_ITERATION_SIGN = 1e-6
 #: numeric.minimum_norm's gap test margin (its module docstring): sigma_r above, sigma_{r+1} below the SVD's
 #: threshold ``rtol sigma_max`` by at least this factor.
 MINIMUM_NORM_GAP_MARGIN = 2.0
+
+#: numeric.sequence.start.truncated_accelerations (flex11): the start accelerations of (15) are taken
+#: orthogonal to D1 where exactly one singular value of (15)'s matrix is at most this fraction of its
+#: largest.  Measured on the free-base start of Table 1's 5/23l: the five 162 x 108 matrices have one
+#: singular value at 0.9e-8 .. 3.1e-8 of the largest -- D1's own direction -- and the next at 3e-4 ..
+#: 3.5e-4: the cut falls two orders of magnitude from either.
+START_D2_RTOL = 1e-6
+#: ... and only where that singular vector is D1's direction: ``|cos| >= 1 - START_D2_GAUGE_COS_TOL``
+#: (measured on 5/23l: 1 - 1e-15).
+START_D2_GAUGE_COS_TOL = 1e-9

@@ -23,6 +23,7 @@ from ..problem import VariableLayout, Problem
 from ..residuals import CFix, CFl1
 from ..scenarios import _first_order, _second_order_given_first, _second_order_system, initial_derivatives
 from ..sparse.lsqr import lsqr_batch
+from ..tolerances import START_D2_GAUGE_COS_TOL, START_D2_RTOL
 from .inputs import SequenceInput
 from .options import SequenceOptions
 
@@ -44,16 +45,6 @@ FIT_LSQR_TOL = 1e-8
 FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 FIT_LSQR_MAX_ITERATIONS = 300
 
-#: :func:`truncated_accelerations` applies where exactly one singular value of (15)'s matrix is at
-#: most this fraction of its largest (D1's direction).  Measured on the free-base start of Table
-#: 1's 5/23l (flex11): the five 162 x 108 matrices have one singular value at 0.9e-8 .. 3.1e-8 of
-#: the largest -- its right singular vector is D1's own direction to 1e-15 -- and the next at
-#: 3e-4 .. 3.5e-4: the cut falls two orders of magnitude from either.
-START_D2_RTOL = 1e-6
-
-#: :func:`truncated_accelerations` drops a singular direction only when it is D1's own:
-#: ``|cos| >= 1 - GAUGE_COS_TOL`` (measured on 5/23l: 1 - 1e-15).
-GAUGE_COS_TOL = 1e-9
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -158,7 +149,7 @@ def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fi
     """Accelerations (N, nV, 3) of (15) and (18) given positions ``Ps`` and velocities ``D1``
     (scaled units, (N, nV, 3)), each position on its own: the least-squares solution orthogonal to
     D1 -- the truncated pseudo-inverse that drops D1's own singular direction --, or None where
-    that is not what the truncation at ``rtol`` (default :data:`START_D2_RTOL`) times the largest
+    that is not what the truncation at ``rtol`` (default numeric.tolerances.START_D2_RTOL) times the largest
     singular value drops.
 
     ``factors``: per position ``(A, U, s, Vt)``, the dense matrix of (13) + (18) and its SVD
@@ -198,8 +189,11 @@ def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fi
             return None
         drop = s <= rtol * s.max()
         u = D1[k].ravel()
-        u = u / np.linalg.norm(u)
-        if int(drop.sum()) != 1 or not abs(float(Vt[:s.size][drop][0] @ u)) >= 1.0 - GAUGE_COS_TOL:
+        norm = float(np.linalg.norm(u))
+        if not norm > 0:
+            return None
+        u = u / norm
+        if int(drop.sum()) != 1 or not abs(float(Vt[:s.size][drop][0] @ u)) >= 1.0 - START_D2_GAUGE_COS_TOL:
             return None
         keep = ~drop
         out[k] = Vt[:s.size][keep].T @ ((U[:, :s.size][:, keep].T @ -r[rows]) / s[keep])

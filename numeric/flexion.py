@@ -263,9 +263,11 @@ def handle_flexion(mesh, handle: Optional[Tuple[int, int]] = None, n_positions: 
     meta = {"handle": (i, j), "distances": dist}
     if free_base:
         P = _free_base_start(V, F, i, j, dist, ref, init, fixed_face, weights)
+        # the start accelerations from D1's SVD where that applies (numeric.sequence.start.
+        # truncated_accelerations; Table 1's 5/23l: the same outputs, its LSQR's 27 ms saved; flex11)
         opts = SequenceOptions(reference=ref, fixed=(), order=order, fixed_face=fixed_face,
                                weights=weights, lm=options, tol=tol, strategy=strategy,
-                               planar=planar, polish=polish)
+                               planar=planar, polish=polish, start_accelerations="truncated")
         return solve_sequence(P, F, seq.grid_shape, opts, handle=(i, j, dist), callback=callback,
                               method="handle", meta=meta)
     return _handle_by_continuation(V, F, seq.grid_shape, i, j, dist, order, fixed_face, weights,

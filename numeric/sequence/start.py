@@ -3,7 +3,10 @@
 Positions start where the caller puts them (copies of M_0, the straight
 path between two positions, an extrapolation along the derivatives).  The
 derivatives start from the exact E_flex,1 minimiser and the least-squares
-accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1), or from
+accelerations of (15) (numeric.scenarios.initial_derivatives, 3.1; or, with
+``SequenceOptions.start_accelerations = "truncated"``, those accelerations
+orthogonal to D1 from D1's own SVD where D1's direction is (15)'s only
+near-null one, :func:`truncated_accelerations`), or from
 the caller's derivatives, rescaled to fulfil (17) when asked, or fitted to
 the positions (:func:`fitted_derivatives`: the caller's velocities corrected
 by the minimum-norm least-squares step onto (13) and (18), then (17), and the
@@ -11,17 +14,21 @@ least-squares accelerations of (15) given them).
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 from ..energies import Weights
 from ..problem import VariableLayout, Problem
 from ..residuals import CFix, CFl1
-from ..scenarios import _second_order_given_first, initial_derivatives
+from ..scenarios import _first_order, _second_order_given_first, _second_order_system, initial_derivatives
 from ..sparse.lsqr import lsqr_batch
+from ..tolerances import START_D2_GAUGE_COS_TOL, START_D2_RTOL
 from .inputs import SequenceInput
 from .options import SequenceOptions
 
-__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
+__all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives", "truncated_accelerations",
+           "truncated_start_derivatives"]
 
 #: LSQR settings of :func:`fitted_derivatives`: ``atol = btol = FIT_LSQR_TOL``,
 #: at most ``min(FIT_LSQR_ITERATIONS_PER_VARIABLE * n, FIT_LSQR_MAX_ITERATIONS)``
@@ -37,6 +44,7 @@ __all__ = ["start_derivatives", "normalised_derivatives", "fitted_derivatives"]
 FIT_LSQR_TOL = 1e-8
 FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 FIT_LSQR_MAX_ITERATIONS = 300
+
 
 
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
@@ -57,6 +65,8 @@ def start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions)
     if opts.order == 0:
         return None, None
     if inp.derivatives_s is None:
+        if opts.order == 2 and opts.start_accelerations == "truncated":
+            return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)[:2]
         return initial_derivatives(Ps, inp.F, opts.order, opts.fixed_face, opts.weights)
     d1, d2 = inp.derivatives_s
     d2 = np.zeros_like(d1) if d2 is None else d2
@@ -107,3 +117,84 @@ def fitted_derivatives(Ps: np.ndarray, F, d1: np.ndarray, order: int, fixed_face
         return D1, np.zeros_like(D1)
     return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights, tol=tol,
                                          iterations_per_variable=ipv, max_iterations=lim)
+
+
+def truncated_start_derivatives(inp: SequenceInput, Ps: np.ndarray, opts: SequenceOptions):
+    """``(D1, D2, truncated)``: :func:`start_derivatives` with ``start_accelerations =
+    "truncated"`` (no given derivatives, order 2), and whether D2 is the truncated solve
+    (False: the LSQR's, where :func:`truncated_accelerations` does not apply)."""
+    return _truncated_start(Ps, inp.F, opts.fixed_face, opts.weights)
+
+
+def _truncated_start(Ps: np.ndarray, F, fixed_face: int, weights: Weights):
+    """``(D1, D2, truncated)`` of ``start_accelerations = "truncated"``: D1 3.1's exact E_flex,1
+    minimiser of every position (numeric.scenarios.initial_derivatives' D1, the same bits) and D2
+    :func:`truncated_accelerations` from the SVD that found D1; where that does not apply to every
+    position, D2 the LSQR of initial_derivatives (the same bits as there) and ``truncated`` False."""
+    Ps = np.asarray(Ps, dtype=np.float64)
+    D1 = np.empty_like(Ps)
+    factors = []
+    for k in range(Ps.shape[0]):
+        svd = []
+        D1[k] = _first_order(Ps[k], F, fixed_face, weights, svd=svd)[0]
+        factors.append(svd[0] if svd else None)
+    D2 = truncated_accelerations(Ps, D1, F, factors, fixed_face, weights)
+    if D2 is None:
+        return D1, _second_order_given_first(Ps, D1, F, fixed_face, weights), False
+    return D1, D2, True
+
+
+def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fixed_face: int = 0,
+                            weights: Weights = Weights(), rtol: float = None) -> Optional[np.ndarray]:
+    """Accelerations (N, nV, 3) of (15) and (18) given positions ``Ps`` and velocities ``D1``
+    (scaled units, (N, nV, 3)), each position on its own: the least-squares solution orthogonal to
+    D1 -- the truncated pseudo-inverse that drops D1's own singular direction --, or None where
+    that is not what the truncation at ``rtol`` (default numeric.tolerances.START_D2_RTOL) times the largest
+    singular value drops.
+
+    ``factors``: per position ``(A, U, s, Vt)``, the dense matrix of (13) + (18) and its SVD
+    (numeric.scenarios' D1 is the smallest right singular vector of ``A``), or None.  The matrix
+    of (15) in D2 is that rigidity matrix (equal weights of (13) and (15)): near a flexion its
+    smallest singular value belongs to D1's direction, and adding ``c D1`` to D2 changes (15) by
+    ``c sigma_min`` only -- the reparametrisation ``t -> t + c t^2 / 2`` of the flexion.  The
+    truncated solve takes none of that direction.  The LSQR of
+    numeric.scenarios.initial_derivatives stops at its condition limit (1e8) with a few per cent of
+    the least-squares component along it (0.4 - 5 % on Table 1's 5/23l, after ~700 iterations per
+    position: 27 ms against < 1 ms here); the full least-squares solution (``rcond`` at rounding)
+    takes all of it, ``1 / sigma_min`` times the residual's part there: O(1) relative to D2, and
+    LM stage (2) then needs 10 iterations instead of 1 (flex11, notes/flex11.md).
+
+    None (the caller takes the LSQR) unless, for every position, ``factors`` holds the matrix of
+    (15) bit for bit, it is not wide, and exactly one singular value is at most ``rtol`` times the
+    largest, with its right singular vector D1's direction (``|cos| >= 1 - 1e-9``): a second
+    small singular value is not the reparametrisation (measured: a T-net of the catalogue, seed
+    3, freed: a second one at 2.3e-7, where the truncation gave a 14x larger (15) residual than the
+    LSQR), and none at all is a well-conditioned system LSQR solves itself."""
+    rtol = START_D2_RTOL if rtol is None else float(rtol)
+    if any(f is None for f in factors):
+        return None
+    r, J, nb, nV = _second_order_system(Ps, D1, F, fixed_face, weights)
+    n = 3 * nV
+    J = J.tocsr()
+    counts = np.diff(J.indptr)
+    row_mesh = np.full(J.shape[0], -1, dtype=np.int64)
+    row_mesh[counts > 0] = J.indices[J.indptr[:-1][counts > 0]] // n     # every row touches one mesh
+    Jd = J.toarray()
+    out = np.empty((nb, n))
+    for k in range(nb):
+        rows = np.flatnonzero(row_mesh == k)
+        A0, U, s, Vt = factors[k]
+        A = Jd[rows, k * n:(k + 1) * n]
+        if A.shape != A0.shape or A.shape[0] < A.shape[1] or not np.array_equal(A0, A):
+            return None
+        drop = s <= rtol * s.max()
+        u = D1[k].ravel()
+        norm = float(np.linalg.norm(u))
+        if not norm > 0:
+            return None
+        u = u / norm
+        if int(drop.sum()) != 1 or not abs(float(Vt[:s.size][drop][0] @ u)) >= 1.0 - START_D2_GAUGE_COS_TOL:
+            return None
+        keep = ~drop
+        out[k] = Vt[:s.size][keep].T @ ((U[:, :s.size][:, keep].T @ -r[rows]) / s[keep])
+    return out.reshape(nb, nV, 3)

@@ -122,6 +122,26 @@ def rigidity_matrix(V, F, *, rigid_faces: bool = True, normalized: bool = False)
     return sp.csr_matrix((v, (r, c)), shape=shape)
 
 
+def _pair_rows_dense(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """``rigidity_matrix(V, F, rigid_faces=False).toarray()`` for checked ``V, F``, written
+    straight into the dense array: the same entries (``0.0 + (+-(v_i - v_j))``, as ``toarray`` adds them
+    to zeros, so a zero coordinate difference is +0.0 there too; no two of them share a position --
+    ``i != j`` in a face, validate_faces -- so the sparse matrix sums nothing), without
+    checking the mesh a second time nor building the CSR matrix (r20b11: 1.2 -> 0.1 ms of
+    :func:`first_order_rigidity`'s overhead on 20b's 576 x 363, called 12 times per solve;
+    tests/test_rigidity_r20b11.py compares it with the sparse route bit for bit)."""
+    nF, nV = F.shape[0], V.shape[0]
+    i = F[:, FACE_PAIRS[:, 0]].ravel()
+    j = F[:, FACE_PAIRS[:, 1]].ravel()
+    d = V[i] - V[j]                                               # (6 nF, 3)
+    R = np.zeros((6 * nF, 3 * nV))
+    rows = np.arange(6 * nF)[:, None]
+    cols = np.arange(3)[None, :]
+    R[rows, 3 * i[:, None] + cols] = 0.0 + d                     # 0.0 + v: what toarray writes (a
+    R[rows, 3 * j[:, None] + cols] = 0.0 - d                     # zero entry +0.0, as the SVD saw it)
+    return R
+
+
 def trivial_flexions(V) -> np.ndarray:
     """Orthonormal basis (6, nV, 3) of the trivial flexions ``c x v_i + cbar``."""
     V = np.asarray(V, dtype=np.float64)
@@ -279,7 +299,7 @@ def first_order_rigidity(V, F) -> FirstOrderRigidity:
     n = 3 * V.shape[0]
     if n > RIGIDITY_DENSE_COLUMNS:
         return FirstOrderRigidity(False, float("nan"), float("nan"), float("nan"), checked=False)
-    R = rigidity_matrix(V, F, rigid_faces=False).toarray()
+    R = _pair_rows_dense(V, F)
     m = R.shape[0]
     s = np.linalg.svd(R, compute_uv=False)                          # descending, min(m, n) values
     asc = np.concatenate([np.zeros(max(n - s.size, 0)), s[::-1]])

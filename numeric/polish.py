@@ -204,6 +204,7 @@ from scipy.linalg import lapack
 from .energies import Weights
 from .errors import MeshError
 from .sparse.base import NotPositiveDefinite
+from .sparse.heap import retained_heap
 from .sparse.linsolve import auto_backend, dense_rows, make_spd_solver
 from .lm import _CachedNormalEquations, normal_equations
 from .metrics import face_planarity, isometry_metrics, rigid_deviation
@@ -1915,7 +1916,20 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
     handle : ``(i, j, distances (N,))`` handle constraint of 3.5.2, optional.
     velocities, accelerations : (N, nV, 3) starting derivatives, optional
         (default: the sequence's tangent, see :func:`sequence_derivatives`).
+
+    The stages run with freed memory kept in the heap (numeric.sparse.heap, as numeric.lm's
+    iterations do: every Gauss-Newton step's Jacobian, normal equations and factor fronts, and
+    the derivatives stage's dense matrices, reuse the pages of the last; speed only, the same
+    operations on the same values; r20b11: row 20b's polish 0.47 -> 0.40 s CPU).
     """
+    with retained_heap():
+        return _polish_sequence(positions, faces, reference, free_shape, handle, velocities, accelerations,
+                                options)
+
+
+def _polish_sequence(positions, faces, reference, free_shape, handle, velocities, accelerations,
+                     options: PolishOptions) -> PolishResult:
+    """The body of :func:`polish_sequence`."""
     t0 = time.perf_counter()
     P = np.asarray(positions, dtype=np.float64)
     F = np.asarray(faces)

@@ -105,6 +105,7 @@ from .memory import check_memory, estimate_refine_memory
 from .mesh import MeshSequence
 from .metrics import IsometryMetrics, isometry_metrics
 from .scenarios import initial_derivatives, mesh_scale
+from .sparse.heap import retained_heap
 from .subdivision import catmull_clark
 
 __all__ = ["RefineRound", "RefineResult", "refine_sequence", "REFINE_ITERATIONS", "REFINE_TOL"]
@@ -333,7 +334,11 @@ def refine_sequence(seq: MeshSequence, rounds: int = 1, *, reference: int = 0, o
         D1 = None if D1 is None else sub.apply(D1)
         D2 = None if D2 is None else sub.apply(D2)
         F, gs = np.array(sub.F), sub.grid_shape
-        rnd, P, D1, D2 = _restore(P, F, gs, D1, D2, level, round_options, t0=tr)
+        # the round's stages, rigid-stop proofs and fitted derivatives with freed memory kept in
+        # the heap (numeric.sparse.heap, as inside each LM run; returned to the kernel after the
+        # round): speed only, the same operations on the same values (r20b11)
+        with retained_heap():
+            rnd, P, D1, D2 = _restore(P, F, gs, D1, D2, level, round_options, t0=tr)
         done.append(rnd)
         if not rnd.success:
             ok = False

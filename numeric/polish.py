@@ -1920,7 +1920,7 @@ def polish_sequence(positions, faces, *, reference: int = 0, free_shape: bool = 
     The stages run with freed memory kept in the heap (numeric.sparse.heap, as numeric.lm's
     iterations do: every Gauss-Newton step's Jacobian, normal equations and factor fronts, and
     the derivatives stage's dense matrices, reuse the pages of the last; speed only, the same
-    operations on the same values; r20b11: row 20b's polish 0.47 -> 0.40 s CPU).
+    operations on the same values; r20b11: row 20b's certified pipeline 0.47 -> 0.40 s CPU).
     """
     with retained_heap():
         return _polish_sequence(positions, faces, reference, free_shape, handle, velocities, accelerations,

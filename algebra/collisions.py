@@ -195,7 +195,12 @@ class CollisionReport:
     positions), ``edge`` (the common edge of a hinge, else None) and ``gap``
     (distance at the contact, x mean edge length).
     ``closest_approach``: smallest distance of faces at the positions
-    (x mean edge length, hinges excluded), with its position and faces;
+    (x mean edge length, hinges excluded), with its position and faces, over
+    the pairs the broad phase keeps (boxes padded by the contact tolerance):
+    ``exact`` says whether that is the smallest over all pairs (it is when it
+    is at most ``reach``, ~2 x contact_tol less the coordinates' rounding: every
+    pair that close is kept), and ``at_least`` is a proved lower bound over all
+    pairs, ``min(gap, reach)``;
     ``tightest_hinge``: smallest ``|theta|`` (rad) of a hinge at the positions;
     ``hinge_cubics_solved``: hinges whose coplanarity cubic needed roots;
     ``pairs_tested``: candidate triangle pairs after the broad phase (summed
@@ -1206,6 +1211,10 @@ def check_collisions(positions, faces, options: CollisionOptions | None = None) 
             fi, fj = sorted((int(tface[ti]), int(tface[tj])))
             first = dict(position=pos, parameter=par, faces=(fi, fj), kind=kind, edge=edge, gap=gap / scale)
             break
+    # every pair within 2 tol at a position is kept by the broad phase (boxes padded by tol on each side), less
+    # the rounding of min - tol / max + tol on coordinates of this size
+    reach = max(0.0, 2 * tol - 4 * np.finfo(float).eps * float(np.abs(P).max())) / scale
+    closest.update(exact=bool(closest["gap"] <= reach), at_least=float(min(closest["gap"], reach)), reach=reach)
     if first is None:
         status = "collision-free"
         summary = (f"collision-free over the computed range ({N} positions"

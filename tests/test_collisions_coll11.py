@@ -21,6 +21,7 @@ import collisions_main11 as main11
 from algebra import collisions as C
 from algebra.collisions import CollisionOptions, check_collisions
 from numeric.catalog import miura_ori, t_net, voss_net
+from record_helpers import without_closest_bound
 from test_collisions_groups import _rolled_strip
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
@@ -29,7 +30,7 @@ NAMES = sorted(k[:-2] for k in SEQ.files if k.endswith("_P"))
 
 
 def _text(rep):
-    d = rep.to_dict()
+    d = without_closest_bound(rep.to_dict())
     d.pop("time")
     return json.dumps(d, sort_keys=True, default=repr)
 

@@ -686,7 +686,9 @@ def _glue_tangents(S, xr, xd, ds, dxr, dxd):
     n3' - dx_r' e0`` down a column (primes: the star below).  A step is one 3 x 3 matrix-vector product per
     element and cell, and the stars are not differentiated at all (the complex march builds each moved
     star in complex arithmetic and multiplies complex 3 x 3 frames).  Returns the directions ``(R, D, L,
-    U)`` (I, J, 3), (I, J, 3), (I, 3), (J, 3) and their tangents (K, ...)."""
+    U)`` (I, J, 3), (I, J, 3), (I, 3), (J, 3) and their tangents (K, ...).  The column march keeps omega a
+    component at a time (three (K, I, J) arrays): the same products and sums as :func:`_mm`'s, 6.7 against 7.8
+    ms at 9 x 65 vertices, K = 347 (notes/voss11.md; tests/test_voss_eval11.py)."""
     st = vertex_stars(S, xr, xd, checks=False)
     d, l, u, n1, n3 = st["d"], st["l"], st["u"], st["n"][..., 1, :], st["n"][..., 3, :]
     I, J = d.shape[:2]
@@ -697,31 +699,38 @@ def _glue_tangents(S, xr, xd, ds, dxr, dxd):
 
     def left_spin(a, b):                         # sigma_left of the cells [a, b]
         return ds[:, a, b, 0, None] * e2 - dxd[:, a, b, None] * d[a, b] + ds[:, a, b, 1, None] * n1[a, b]
-    om = np.zeros((K, I, J, 3))
+    om = np.zeros((3, K, I, J))                  # omega by component, each (K, I, J) contiguous (_mm's bits)
     if J > 1:                                    # along row 1
         MrowT = Fw_row @ _ROW_FRAME.T
         mu = -left_spin(0, slice(1, None))
+        row = np.zeros((K, J, 3))
         for b in range(J - 1):
-            om[:, 0, b + 1] = _mm(MrowT[b], om[:, 0, b]) + mu[:, b]
-    if I > 1:                                    # down every column
-        ez = np.broadcast_to(e2, d[:-1].shape)
-        McolT = Fw_col[1:] @ np.swapaxes(_frame(-d[:-1], ez), -1, -2)
-        mu = (ds[:, :-1, :, 0] + ds[:, 1:, :, 3])[..., None] * n3[1:]
-        mu[..., 0] -= dxr[:, 1:]
+            row[:, b + 1] = _mm(MrowT[b], row[:, b]) + mu[:, b]
+        om[:, :, 0] = np.moveaxis(row, -1, 0)
+    if I > 1:                                    # down every column, a component at a time: _mm's sums
+        ez = np.broadcast_to(e2, d[:-1].shape)   # ``(M_c0 w_0 + M_c1 w_1) + M_c2 w_2`` on (K, J) rows, whose
+        McolT = Fw_col[1:] @ np.swapaxes(_frame(-d[:-1], ez), -1, -2)   # inner loops run over J, not over 3
+        s = ds[:, :-1, :, 0] + ds[:, 1:, :, 3]
+        mu = [s * n3[1:, :, c] for c in range(3)]
+        mu[0] -= dxr[:, 1:]
         for a in range(I - 1):
-            om[:, a + 1] = _mm(McolT[a], om[:, a]) + mu[:, a]
+            for c in range(3):
+                o = McolT[a, :, c, 0] * om[0, :, a]
+                o += McolT[a, :, c, 1] * om[1, :, a]
+                o += McolT[a, :, c, 2] * om[2, :, a]
+                np.add(o, mu[c][:, a], out=om[c, :, a + 1])
     up = -ds[:, 0, :, 3, None] * n3[0]           # sigma_up on row 0
     up[..., 0] += dxr[:, 0]
     Q1, Q2 = Q[..., 1], Q[..., 2]
-    dR = om[..., 2, None] * Q1 - om[..., 1, None] * Q2                # Q (omega x e0)
+    dR = om[2][..., None] * Q1 - om[1][..., None] * Q2                # Q (omega x e0)
     # Q (omega x d + ds_rd e2 x d) with d = (d0, d1, 0): (omega_2 + ds_rd) Q (e2 x d) + (omega_0 d1 - omega_1 d0) Q e2
     Qe2d = Q1 * d[..., 0, None] - Q[..., 0] * d[..., 1, None]
-    dD = ((om[..., 2] + ds[..., 0])[..., None] * Qe2d
-          + (om[..., 0] * d[..., 1] - om[..., 1] * d[..., 0])[..., None] * Q2)
+    dD = ((om[2] + ds[..., 0])[..., None] * Qe2d
+          + (om[0] * d[..., 1] - om[1] * d[..., 0])[..., None] * Q2)
     L = _mv(Q[:, 0], l[:, 0])
-    dL = _mm(Q[:, 0], _cross(om[:, :, 0] + left_spin(slice(None), 0), l[:, 0]))
+    dL = _mm(Q[:, 0], _cross(np.moveaxis(om[:, :, :, 0], 0, -1) + left_spin(slice(None), 0), l[:, 0]))
     U = _mv(Q[0], u[0])
-    dU = _mm(Q[0], _cross(om[:, 0] + up, u[0]))
+    dU = _mm(Q[0], _cross(np.moveaxis(om[:, :, 0], 0, -1) + up, u[0]))
     return (Q[..., 0], D, L, U), (dR, dD, dL, dU)
 
 
@@ -789,10 +798,29 @@ def _skew_march(Y, Ma, F, I, J):
         if lo > hi:
             continue
         Ya, Yb = Y[:, t - 1, lo - 1:hi], Y[:, t - 1, lo:hi + 1]
-        new = Yb + _mm(Ma[t, lo:hi + 1], Ya - Yb)
+        new = np.add(Yb, _mm(Ma[t, lo:hi + 1], Ya - Yb), out=Y[:, t, lo:hi + 1])   # Yb, Ya: anti-diagonal t - 1
         if F is not None:
             new += F[:, t, lo:hi + 1]
-        Y[:, t, lo:hi + 1] = new
+
+
+def _forcing(MD, x, MR, y, out):
+    """``out[...] = _mm(MD, x) + _mm(MR, y)`` (the rays' part of :func:`_place_tangents`; ``MD``, ``MR`` (I, J, 3,
+    3), ``x``, ``y``, ``out`` (K, I, J, 3); ``out`` overlaps neither), a component at a time: the same products and
+    sums in the same order (``((M_i0 x_0 + M_i1 x_1) + M_i2 x_2) + ((...) + ...)``) on (K, I, J) rows, whose inner
+    loops run over the grid instead of over 3 (2.3 against 3.8 ms at 9 x 65 vertices, K = 347, with the store into
+    the skewed storage; measured, notes/voss11.md; tests/test_voss_eval11.py)."""
+    MDc = np.ascontiguousarray(np.moveaxis(MD, (-2, -1), (0, 1)))       # (3, 3, I, J): MDc[i, j] = MD[..., i, j]
+    MRc = np.ascontiguousarray(np.moveaxis(MR, (-2, -1), (0, 1)))
+    s, t = np.empty(x.shape[:-1]), np.empty(x.shape[:-1])
+    for i in range(3):
+        np.multiply(MDc[i, 0], x[..., 0], out=s)
+        s += np.multiply(MDc[i, 1], x[..., 1], out=t)
+        s += np.multiply(MDc[i, 2], x[..., 2], out=t)
+        o = out[..., i]
+        np.multiply(MRc[i, 0], y[..., 0], out=t)
+        t += np.multiply(MRc[i, 1], y[..., 1], out=o)
+        t += np.multiply(MRc[i, 2], y[..., 2], out=o)
+        np.add(s, t, out=o)
 
 
 def _place_tangents(vals, tans, lengths, dlengths, m, n):
@@ -833,7 +861,7 @@ def _place_tangents(vals, tans, lengths, dlengths, m, n):
             raise MeshError(f"face ({a}, {b}) does not close with positive edge lengths "
                             f"(vertex ({a + 1}, {b + 1}))")
         F, FX = _skewed((Ka + inner.size,), I, J)
-        FX[:Ka, 1:, 1:] = _mm(MD, dD[:, :-1, 1:]) + _mm(MR, dR[:, 1:, :-1])
+        _forcing(MD, dD[:, :-1, 1:], MR, dR[:, 1:, :-1], FX[:Ka, 1:, 1:])
         _skew_march(Y, Ma, F, I, J)
     dP = np.zeros((Ka + Ks, m, n, 3))
     A, S = dP[:Ka], dP[Ka:]

@@ -672,6 +672,14 @@ def _glue_values(val, I, J):
     return Q, D, Fw_row, Fw_col
 
 
+#: Angle directions x columns (K J) from which :func:`_glue_tangents` marches its columns a component at a time (the
+#: same bits either way).  Measured (notes/voss11.md, the Voss fits of Table 1): 6.7 against 7.8 ms at 9 x 65
+#: vertices (K J = 139 x 63), 3.2 against 3.4 at 21 x 21 (75 x 19), 1.23 against 1.26 at 5 x 33 (67 x 31), but 1.09
+#: against 1.08 at 13 x 13 (43 x 11), 0.83 against 0.80 at 11 x 11 (35 x 9), 0.48 against 0.44 at 7 x 7 (19 x 5):
+#: there the three times as many numpy calls per step cost more than the shorter inner loops save.
+COMPONENT_MARCH_MIN = 1024
+
+
 def _glue_tangents(S, xr, xd, ds, dxr, dxd):
     """Forward-mode :func:`_glue_frames`: the stars (:func:`vertex_stars`) and glued frames
     (:func:`_glue_values`) of real sectors ``S`` (I, J, 4) and right and down folds ``xr``, ``xd`` (I, J),
@@ -711,14 +719,20 @@ def _glue_tangents(S, xr, xd, ds, dxr, dxd):
         ez = np.broadcast_to(e2, d[:-1].shape)   # ``(M_c0 w_0 + M_c1 w_1) + M_c2 w_2`` on (K, J) rows, whose
         McolT = Fw_col[1:] @ np.swapaxes(_frame(-d[:-1], ez), -1, -2)   # inner loops run over J, not over 3
         s = ds[:, :-1, :, 0] + ds[:, 1:, :, 3]
-        mu = [s * n3[1:, :, c] for c in range(3)]
-        mu[0] -= dxr[:, 1:]
-        for a in range(I - 1):
-            for c in range(3):
-                o = McolT[a, :, c, 0] * om[0, :, a]
-                o += McolT[a, :, c, 1] * om[1, :, a]
-                o += McolT[a, :, c, 2] * om[2, :, a]
-                np.add(o, mu[c][:, a], out=om[c, :, a + 1])
+        if K * J < COMPONENT_MARCH_MIN:          # small rows: fewer numpy calls per step (_mm on the 3-vectors)
+            mu = s[..., None] * n3[1:]
+            mu[..., 0] -= dxr[:, 1:]
+            for a in range(I - 1):
+                om[:, :, a + 1] = np.moveaxis(_mm(McolT[a], np.moveaxis(om[:, :, a], 0, -1)) + mu[:, a], -1, 0)
+        else:
+            mu = [s * n3[1:, :, c] for c in range(3)]
+            mu[0] -= dxr[:, 1:]
+            for a in range(I - 1):
+                for c in range(3):
+                    o = McolT[a, :, c, 0] * om[0, :, a]
+                    o += McolT[a, :, c, 1] * om[1, :, a]
+                    o += McolT[a, :, c, 2] * om[2, :, a]
+                    np.add(o, mu[c][:, a], out=om[c, :, a + 1])
     up = -ds[:, 0, :, 3, None] * n3[0]           # sigma_up on row 0
     up[..., 0] += dxr[:, 0]
     Q1, Q2 = Q[..., 1], Q[..., 2]

@@ -41,10 +41,14 @@ def _tangent_inputs(z, cut, gs):
     return S, rf, cf, lengths, dS, drf, dcf, dL
 
 
-def test_tangents_same_bits():
-    """_glue_tangents' values and tangents, _place_tangents' and planar_mesh_tangents' output, byte for byte."""
-    checked = 0
-    for z, cut, gs in _all_cases():
+@pytest.mark.parametrize("component_min", [None, 0, 10 ** 9])
+def test_tangents_same_bits(monkeypatch, component_min):
+    """_glue_tangents' values and tangents, _place_tangents' and planar_mesh_tangents' output, byte for byte; with
+    the column march a component at a time on every grid (0), on none (10 ** 9) and as chosen (None)."""
+    if component_min is not None:
+        monkeypatch.setattr(am, "COMPONENT_MARCH_MIN", component_min)
+    checked, cases = 0, _all_cases()
+    for z, cut, gs in (cases if component_min is None else cases[::3]):
         S, rf, cf, lengths, dS, drf, dcf, dL = _tangent_inputs(z, cut, gs)
         glue_args = (S, rf[:, 1:], cf[1:, :], dS, drf[:, :, 1:], dcf[:, 1:, :])
         new, old = am._glue_tangents(*glue_args), ref._glue_tangents(*glue_args)
@@ -60,7 +64,7 @@ def test_tangents_same_bits():
         assert _same(am._place_tangents(old[0], old[1], lengths, dL, *gs),
                      ref._place_tangents(old[0], old[1], lengths, dL, *gs))
         checked += 1
-    assert checked >= 20
+    assert checked >= (20 if component_min is None else 7)
 
 
 def test_forcing_same_bits_with_signed_zeros():

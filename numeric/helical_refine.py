@@ -99,28 +99,11 @@ def _newton(r, ab, c, sh, sk):
         h, k = _hk(r, x[0], x[1], c, sh, sk)
         return (_invariants(r, x[0], x[1], h, k) - c)[2:]
 
-    scale = max(float(np.max(np.abs(c))), 1e-300)
-    f = res(ab)
-    for _ in range(NEWTON_ITERATIONS):
-        if np.max(np.abs(f)) <= NEWTON_TOL * scale:
-            break
-        eps = 1e-7 * max(1.0, float(np.max(np.abs(ab))))
-        J = np.stack([(res(ab + eps * e) - res(ab - eps * e)) / (2 * eps) for e in np.eye(2)], axis=1)
-        step = np.linalg.solve(J, f)
-        for _ in range(30):                 # damped: halve a step that leaves the domain or does not descend
-            try:
-                g = res(ab - step)
-            except MeshError:
-                g = None
-            if g is not None and np.max(np.abs(g)) < np.max(np.abs(f)):
-                break
-            step = 0.5 * step
-        else:
-            break
-        ab, f = ab - step, g
-    if not np.all(np.isfinite(f)) or np.max(np.abs(f)) > 1e3 * NEWTON_TOL * scale:
-        raise MeshError(f"the helical lattice's family does not continue to r = {r:.6g} "
-                        f"(residual {np.max(np.abs(f)):.1e})")
+    def jac(x):
+        eps = 1e-7 * max(1.0, float(np.max(np.abs(x))))
+        return np.stack([(res(x + eps * e) - res(x - eps * e)) / (2 * eps) for e in np.eye(2)], axis=1)
+
+    ab = _damped_newton(res, jac, ab, c, r, "")
     h, k = _hk(r, ab[0], ab[1], c, sh, sk)
     return np.array([ab[0], ab[1], h, k])
 
@@ -165,29 +148,37 @@ def _continued(r, y, c):
 
 def _newton4(r, y, c):
     """(a, b, h, k) at radius r with the invariants c: damped Newton on the four equations (*) from ``y``."""
-    y = np.array(y, dtype=np.float64)
+    return _damped_newton(lambda x: _invariants(r, *x) - c, lambda x: _jacobian(r, *x)[:, 1:],
+                          np.array(y, dtype=np.float64), c, r, "a turning point of r; ")
+
+
+def _damped_newton(res, jac, x, c, r, why):
+    """Newton on ``res(x) = 0`` from ``x`` to NEWTON_TOL relative to the invariants ``c``, each step halved while
+    it leaves the domain (``res`` raises MeshError) or does not descend; MeshError where it does not converge."""
     scale = max(float(np.max(np.abs(c))), 1e-300)
-    f = _invariants(r, *y) - c
+    f = res(x)
     for _ in range(NEWTON_ITERATIONS):
         if np.max(np.abs(f)) <= NEWTON_TOL * scale:
             break
-        J = _jacobian(r, *y)[:, 1:]
         try:
-            step = np.linalg.solve(J, f)
+            step = np.linalg.solve(jac(x), f)
         except np.linalg.LinAlgError:
             break
         for _ in range(30):
-            g = _invariants(r, *(y - step)) - c
-            if np.max(np.abs(g)) < np.max(np.abs(f)):
+            try:
+                g = res(x - step)
+            except MeshError:
+                g = None
+            if g is not None and np.max(np.abs(g)) < np.max(np.abs(f)):
                 break
             step = 0.5 * step
         else:
             break
-        y, f = y - step, g
+        x, f = x - step, g
     if not np.all(np.isfinite(f)) or np.max(np.abs(f)) > 1e3 * NEWTON_TOL * scale:
-        raise MeshError(f"the helical lattice's family does not continue to r = {r:.6g} (a turning point of r; "
-                        f"residual {np.max(np.abs(f)):.1e})")
-    return y
+        raise MeshError(f"the helical lattice's family does not continue to r = {r:.6g} "
+                        f"({why}residual {np.max(np.abs(f)):.1e})")
+    return x
 
 
 def _jacobian(r, a, b, h, k):

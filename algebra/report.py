@@ -100,10 +100,10 @@ def _collision_lines(col) -> list:
         L.append(f"| closest approach at the positions | {_fmt(ca['gap'])} x mean edge length "
                  f"(faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}) |")
     elif ca.get("at_least") is not None:        # beyond the broad phase's reach: only a lower bound is proved
-        kept = ("" if ca.get("faces") is None else f"; the nearest pair the broad phase kept: {_fmt(ca['gap'])}, "
-                f"faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}")
-        L.append(f"| closest approach at the positions | at least {_fmt(ca['at_least'])} x mean edge length "
-                 f"(no pair of faces is nearer{kept}) |")
+        kept = ("" if ca.get("faces") is None else f"; of the pairs it measured the nearest is {_fmt(ca['gap'])} "
+                f"(faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}), but others were not measured")
+        L.append(f"| closest approach at the positions | at least {_fmt(ca['at_least'])} x mean edge length, the "
+                 f"check's reach: no two faces come nearer{kept} |")
     if th.get("edge") is not None:
         L.append(f"| hinge closest to folded shut, at the positions | {th['theta']:.3g} rad "
                  f"(edge {th['edge'][0]}-{th['edge'][1]} at position {th['position']}) |")

@@ -51,7 +51,7 @@ def test_a_gap_beyond_reach_is_reported_as_a_lower_bound(continuous):
     assert rep.status == "collision-free" and not ca["exact"]
     assert ca["at_least"] <= true < ca["gap"]              # the bound holds; the kept pairs' gap is not the closest
     line = next(x for x in _collision_lines(rep.to_dict()) if "closest approach" in x)
-    assert "at least" in line and "no pair of faces is nearer" in line
+    assert "at least" in line and "no two faces come nearer" in line and "not measured" in line
 
 
 def test_far_apart_faces_are_exact_only_where_kept():

@@ -328,7 +328,11 @@ def _segment_segment(p1, q1, p2, q2):
     c, b = _dot(d1, r), _dot(d1, d2)
     den = a * e - b * b
     tiny = _TINY
-    s = np.where(den > _PARALLEL * a * e, np.clip((b * f - c * e) / np.maximum(den, tiny), 0.0, 1.0), 0.0)
+    # the divisor is at least the parallel threshold: where the quotient is used (den above it) it is den's
+    # (the same bits); elsewhere a near-zero den of long edges (a mesh scaled by 1e6) no longer overflows
+    parallel = _PARALLEL * a * e
+    s = np.where(den > parallel, np.clip((b * f - c * e) / np.maximum(den, np.maximum(parallel, tiny)), 0.0, 1.0),
+                 0.0)
     t = (b * s + f) / np.maximum(e, tiny)
     s = np.where(t < 0, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0),
                  np.where(t > 1, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), s))

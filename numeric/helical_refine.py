@@ -67,6 +67,10 @@ SMALL_TURN = 1e-4
 #: Subtracted from :func:`helical_distance_lower_bound` (relative to the bounding-box diagonal): it absorbs the
 #: rounding of the target's pair distances (each a few ulps of the diagonal), so the bound stays a bound.
 LOWER_BOUND_SLACK = 1e-12
+#: A target whose centroid is farther from the origin than this (x its bounding-box diagonal) is fitted about
+#: its centroid and placed back: the fit's residuals of coordinates ~1e8 lost the fit (user11: a lattice at 1e-3
+#: noise shifted by 1e8 fitted at 6.8e-2 instead of 1.5e-4, 1e7 at 1.535e-4); nearer targets keep their bits.
+FAR_FROM_ORIGIN = 1e4
 
 
 def helical_positions(r, a, b, h, k, phi0, z0, grid_shape):
@@ -420,6 +424,13 @@ def fit_helical_lattice(target, grid_shape, max_evaluations: int = MAX_EVALUATIO
     from .lockstep_lm import lockstep_least_squares
     m, n, T, G, diag = grid_target(target, grid_shape, "a helical lattice fit")
     c = T.mean(axis=0)
+    if float(np.abs(c).max()) > FAR_FROM_ORIGIN * diag:       # fitted about the centroid, placed back (user11)
+        fit = fit_helical_lattice(T - c, (m, n), max_evaluations)
+        r, a, b, h, k, p0, z0 = fit.params
+        o = fit.origin + c
+        X = helical_positions(r, a, b, h, k, p0, z0, (m, n)) @ fit.R.T + o      # as HelicalFit.flexion places it
+        return HelicalFit((m, n), X, *fit_distances(X, T), fit.evaluations, R=fit.R, origin=o, params=fit.params,
+                          skew=_skew(X, (m, n)))
     starts = [_start(G, ax) for ax in np.linalg.svd(T - c, full_matrices=False)[2]]
     R0s, o0s = np.stack([s[0] for s in starts]), np.stack([s[1] for s in starts])
     Z0 = np.stack([np.concatenate([np.zeros(4), s[2]]) for s in starts])

@@ -96,16 +96,18 @@ def _collision_lines(col) -> list:
          f"| method | {col['method']} |",
          f"| contact tolerance | {_fmt(col['contact_tol'], 0)} x mean edge length |"]
     ca, th = col["closest_approach"], col["tightest_hinge"]
+    # the check stops at the first contact: the positions after it are not summarised (user11)
+    at = "at the positions" if col.get("first") is None else "at the positions checked (up to the first contact)"
     if ca.get("faces") is not None and ca.get("exact", True):
-        L.append(f"| closest approach at the positions | {_fmt(ca['gap'])} x mean edge length "
+        L.append(f"| closest approach {at} | {_fmt(ca['gap'])} x mean edge length "
                  f"(faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}) |")
     elif ca.get("at_least") is not None:        # beyond the broad phase's reach: only a lower bound is proved
         kept = ("" if ca.get("faces") is None else f"; the nearest pair the broad phase kept: {_fmt(ca['gap'])}, "
                 f"faces {ca['faces'][0]}, {ca['faces'][1]} at position {ca['position']}")
-        L.append(f"| closest approach at the positions | at least {_fmt(ca['at_least'])} x mean edge length "
+        L.append(f"| closest approach {at} | at least {_fmt(ca['at_least'])} x mean edge length "
                  f"(no pair of faces is nearer{kept}) |")
     if th.get("edge") is not None:
-        L.append(f"| hinge closest to folded shut, at the positions | {th['theta']:.3g} rad "
+        L.append(f"| hinge closest to folded shut, {at} | {th['theta']:.3g} rad "
                  f"(edge {th['edge'][0]}-{th['edge'][1]} at position {th['position']}) |")
     f = col.get("first")
     if f:

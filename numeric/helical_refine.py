@@ -247,9 +247,9 @@ class HelicalFit(FittedNet):
 
     def _stretch(self):
         """The default end of log(r / r_0): the first side (+FLEXION_STRETCH, then -FLEXION_STRETCH) the family
-        reaches whole, shortened to keep folds within FOLD_LIMIT; when the family ends on both sides (a screw
-        shift (*) turns imaginary: r has a turning point there, and the parameter log r cannot pass it), the
-        reachable part of the side whose folds move most before its end."""
+        reaches whole, shortened to keep folds within FOLD_LIMIT; when the family ends on both sides (r has a
+        turning point there, which the parameter log r cannot pass: :func:`_continued`), the reachable part of
+        the side whose folds move most before its end."""
         best = (0.0, 0.0)
         for whole in (True, False):
             for side in (FLEXION_STRETCH, -FLEXION_STRETCH):

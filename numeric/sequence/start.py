@@ -46,7 +46,6 @@ FIT_LSQR_ITERATIONS_PER_VARIABLE = 2
 FIT_LSQR_MAX_ITERATIONS = 300
 
 
-
 def normalised_derivatives(d1: np.ndarray, d2: np.ndarray):
     """Derivatives ``(l d1, l^2 d2)`` of every position (N, nV, 3), scaled units,
     with ``l`` per position such that c_fl,norm (17) holds: the mean of
@@ -179,12 +178,11 @@ def truncated_accelerations(Ps: np.ndarray, D1: np.ndarray, F, factors: list, fi
     counts = np.diff(J.indptr)
     row_mesh = np.full(J.shape[0], -1, dtype=np.int64)
     row_mesh[counts > 0] = J.indices[J.indptr[:-1][counts > 0]] // n     # every row touches one mesh
-    Jd = J.toarray()
     out = np.empty((nb, n))
     for k in range(nb):
         rows = np.flatnonzero(row_mesh == k)
         A0, U, s, Vt = factors[k]
-        A = Jd[rows, k * n:(k + 1) * n]
+        A = J[rows][:, k * n:(k + 1) * n].toarray()        # one position's block (the whole J dense is N^2 blocks)
         if A.shape != A0.shape or A.shape[0] < A.shape[1] or not np.array_equal(A0, A):
             return None
         drop = s <= rtol * s.max()

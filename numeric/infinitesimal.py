@@ -99,9 +99,7 @@ def rigidity_matrix(V, F, *, rigid_faces: bool = True, normalized: bool = False)
     """
     V, F = _check(V, F)
     nF, nV = F.shape[0], V.shape[0]
-    i = F[:, FACE_PAIRS[:, 0]].ravel()
-    j = F[:, FACE_PAIRS[:, 1]].ravel()
-    d = (V[i] - V[j])
+    i, j, d = _pairs(V, F)
     rows = np.arange(6 * nF)
     if normalized:
         d = d / (np.sqrt(2.0) * np.linalg.norm(d, axis=1, keepdims=True))
@@ -122,6 +120,14 @@ def rigidity_matrix(V, F, *, rigid_faces: bool = True, normalized: bool = False)
     return sp.csr_matrix((v, (r, c)), shape=shape)
 
 
+def _pairs(V: np.ndarray, F: np.ndarray):
+    """``(i, j, v_i - v_j)`` of every face's six vertex pairs (numeric.face_geometry.FACE_PAIRS order): the
+    pair rows of (13), shared by :func:`rigidity_matrix` and :func:`_pair_rows_dense`."""
+    i = F[:, FACE_PAIRS[:, 0]].ravel()
+    j = F[:, FACE_PAIRS[:, 1]].ravel()
+    return i, j, V[i] - V[j]                                     # (6 nF, 3)
+
+
 def _pair_rows_dense(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """``rigidity_matrix(V, F, rigid_faces=False).toarray()`` for checked ``V, F``, written
     straight into the dense array: the same entries (``0.0 + (+-(v_i - v_j))``, as ``toarray`` adds them
@@ -131,9 +137,7 @@ def _pair_rows_dense(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     :func:`first_order_rigidity`'s overhead on 20b's 576 x 363, called 12 times per solve;
     tests/test_rigidity_r20b11.py compares it with the sparse route bit for bit)."""
     nF, nV = F.shape[0], V.shape[0]
-    i = F[:, FACE_PAIRS[:, 0]].ravel()
-    j = F[:, FACE_PAIRS[:, 1]].ravel()
-    d = V[i] - V[j]                                               # (6 nF, 3)
+    i, j, d = _pairs(V, F)
     R = np.zeros((6 * nF, 3 * nV))
     rows = np.arange(6 * nF)[:, None]
     cols = np.arange(3)[None, :]
